@@ -1,0 +1,313 @@
+//! Case files (`studies/nrc-*.toml`): one pump, one drive, run by `wavepump simulate`.
+//! Format: `docs/case-file.md`.
+
+use super::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use super::{read_toml, Checker};
+use crate::error::{Error, Result};
+use crate::pump::{Heads, Pump};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The raw case file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    /// Heads may stand at the top level ...
+    pub inlet_head_m: Option<f64>,
+    pub outlet_head_m: Option<f64>,
+    /// ... or in a `[heads]` table.
+    pub heads: Option<HeadsSection>,
+    pub pump: PumpSection,
+    pub fluid: FluidSection,
+    #[serde(default)]
+    pub effects: EffectsSection,
+    pub drive: DriveSection,
+    #[serde(default)]
+    pub solver: SolverSection,
+}
+
+/// `[drive]`, by `kind`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DriveSection {
+    /// The laboratory test: x = offset + stroke/2 sin(2 pi t / period) (A.16).
+    Sinusoid {
+        stroke_m: f64,
+        period_s: f64,
+        #[serde(default)]
+        offset_m: f64,
+        /// Number of periods (default 5, as in the report's runs).
+        cycles: Option<f64>,
+        /// Output sample spacing [s] (default period / 1000).
+        sample_dt_s: Option<f64>,
+    },
+    /// A measured or designed position series: CSV with `time_s,position_m`.
+    PositionSeries { csv: PathBuf },
+    /// A rod-force series: CSV with `time_s,force_n`; solved by the force-driven ODE (A.13).
+    ForceSeries { csv: PathBuf },
+    /// F = mean + amplitude cos(2 pi t / period) (the report's Figure 8 run).
+    ForceCosine {
+        amplitude_n: f64,
+        period_s: f64,
+        #[serde(default)]
+        mean_n: f64,
+        duration_s: f64,
+    },
+}
+
+/// `[solver]`: the force-driven ODE's settings.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    /// Step [s] (default 1 ms; the solver is stable at 10-50 ms).
+    pub dt_s: Option<f64>,
+    pub initial_position_m: Option<f64>,
+    pub initial_velocity_m_s: Option<f64>,
+}
+
+/// Checked solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSettings {
+    pub dt_s: f64,
+    pub initial_position_m: f64,
+    pub initial_velocity_m_s: f64,
+}
+
+/// Default force-driven step [s].
+pub const DEFAULT_DT_S: f64 = 1e-3;
+
+/// A checked drive.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DriveSpec {
+    Sinusoid {
+        stroke_m: f64,
+        period_s: f64,
+        offset_m: f64,
+        cycles: f64,
+        sample_dt_s: f64,
+    },
+    PositionSeries {
+        time_s: Vec<f64>,
+        position_m: Vec<f64>,
+    },
+    ForceSeries {
+        time_s: Vec<f64>,
+        force_n: Vec<f64>,
+    },
+    ForceCosine {
+        amplitude_n: f64,
+        period_s: f64,
+        mean_n: f64,
+        duration_s: f64,
+    },
+}
+
+/// A checked case, ready to run.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    pub path: PathBuf,
+    pub pump: Pump,
+    pub drive: DriveSpec,
+    pub solver: SolverSettings,
+}
+
+/// Heads from the top-level keys or the `[heads]` table (exactly one of the two).
+pub fn heads_of(
+    path: &Path,
+    top_inlet: Option<f64>,
+    top_outlet: Option<f64>,
+    table: Option<HeadsSection>,
+) -> Result<Heads> {
+    let c = Checker { path };
+    match (top_inlet, top_outlet, table) {
+        (Some(i), Some(o), None) => HeadsSection {
+            inlet_head_m: i,
+            outlet_head_m: o,
+        }
+        .validate(path, ""),
+        (None, None, Some(h)) => h.validate(path, "heads."),
+        (None, None, None) => c.fail("outlet_head_m", "missing: give inlet_head_m and outlet_head_m"),
+        (_, _, Some(_)) => c.fail("heads", "heads are given both at the top level and in [heads]"),
+        (None, Some(_), None) => c.fail("inlet_head_m", "missing (outlet_head_m is given)"),
+        (Some(_), None, None) => c.fail("outlet_head_m", "missing (inlet_head_m is given)"),
+    }
+}
+
+/// Read and check a case file.
+pub fn load_case(path: &Path) -> Result<Case> {
+    let raw: CaseFile = read_toml(path)?;
+    let c = Checker { path };
+    let fluid = raw.fluid.validate(path)?;
+    let params = raw.pump.validate(path, &raw.fluid)?;
+    let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
+    let effects = raw.effects.validate(path, &fluid)?;
+    let pump = Pump::new(params, fluid, heads, effects);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let drive = match raw.drive {
+        DriveSection::Sinusoid {
+            stroke_m,
+            period_s,
+            offset_m,
+            cycles,
+            sample_dt_s,
+        } => {
+            let stroke = c.positive("drive.stroke_m", stroke_m)?;
+            let period = c.positive("drive.period_s", period_s)?;
+            let offset = c.finite("drive.offset_m", offset_m)?;
+            if offset.abs() + 0.5 * stroke > pump.params.half_travel_m() + 1e-12 {
+                return c.fail(
+                    "drive.stroke_m",
+                    format!(
+                        "stroke {stroke} m at offset {offset} m leaves the cylinder (free travel +-{} m)",
+                        pump.params.half_travel_m()
+                    ),
+                );
+            }
+            let sample_dt = c.positive("drive.sample_dt_s", sample_dt_s.unwrap_or(period / 1000.0))?;
+            if sample_dt > period / 20.0 {
+                return c.fail(
+                    "drive.sample_dt_s",
+                    format!("{sample_dt} s is too coarse for a {period} s period (at most period/20)"),
+                );
+            }
+            DriveSpec::Sinusoid {
+                stroke_m: stroke,
+                period_s: period,
+                offset_m: offset,
+                cycles: c.positive("drive.cycles", cycles.unwrap_or(5.0))?,
+                sample_dt_s: sample_dt,
+            }
+        }
+        DriveSection::PositionSeries { csv } => {
+            let file = dir.join(&csv);
+            let (time_s, position_m) = read_two_columns(&file, "time_s", "position_m")?;
+            DriveSpec::PositionSeries { time_s, position_m }
+        }
+        DriveSection::ForceSeries { csv } => {
+            let file = dir.join(&csv);
+            let (time_s, force_n) = read_two_columns(&file, "time_s", "force_n")?;
+            DriveSpec::ForceSeries { time_s, force_n }
+        }
+        DriveSection::ForceCosine {
+            amplitude_n,
+            period_s,
+            mean_n,
+            duration_s,
+        } => DriveSpec::ForceCosine {
+            amplitude_n: c.finite("drive.amplitude_n", amplitude_n)?,
+            period_s: c.positive("drive.period_s", period_s)?,
+            mean_n: c.finite("drive.mean_n", mean_n)?,
+            duration_s: c.positive("drive.duration_s", duration_s)?,
+        },
+    };
+    let dt = c.positive("solver.dt_s", raw.solver.dt_s.unwrap_or(DEFAULT_DT_S))?;
+    let resolving_period = match &drive {
+        DriveSpec::ForceCosine { period_s, .. } => Some(*period_s),
+        _ => None,
+    };
+    if let Some(period) = resolving_period {
+        if dt > period / 20.0 {
+            return c.fail("solver.dt_s", format!("{dt} s is too coarse for a {period} s period (at most period/20)"));
+        }
+    }
+    if let DriveSpec::ForceSeries { time_s, .. } = &drive {
+        if dt > time_s[time_s.len() - 1] - time_s[0] {
+            return c.fail("solver.dt_s", format!("{dt} s is longer than the force series"));
+        }
+    }
+    let x0 = c.finite("solver.initial_position_m", raw.solver.initial_position_m.unwrap_or(0.0))?;
+    if x0.abs() > pump.params.half_travel_m() {
+        return c.fail(
+            "solver.initial_position_m",
+            format!("{x0} m is outside the free travel +-{} m", pump.params.half_travel_m()),
+        );
+    }
+    Ok(Case {
+        name: raw.name.unwrap_or_else(|| {
+            path.file_stem()
+                .map_or_else(|| "case".to_string(), |s| s.to_string_lossy().into_owned())
+        }),
+        path: path.to_path_buf(),
+        pump,
+        drive,
+        solver: SolverSettings {
+            dt_s: dt,
+            initial_position_m: x0,
+            initial_velocity_m_s: c.finite("solver.initial_velocity_m_s", raw.solver.initial_velocity_m_s.unwrap_or(0.0))?,
+        },
+    })
+}
+
+/// Read two named columns of a CSV with a header row; NaN, non-finite values and
+/// non-increasing time are refused with the line and column.
+pub fn read_two_columns(path: &Path, time_col: &str, value_col: &str) -> Result<(Vec<f64>, Vec<f64>)> {
+    let cols = read_columns(path, &[time_col, value_col])?;
+    let mut it = cols.into_iter();
+    let t = it.next().unwrap_or_default();
+    let v = it.next().unwrap_or_default();
+    Ok((t, v))
+}
+
+/// Read the named columns (the first is time) of a CSV with a header row.
+pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let data_err = |location: String, reason: String| Error::Data {
+        path: path.to_path_buf(),
+        location,
+        reason,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_path(path)
+        .map_err(|e| match e.kind() {
+            csv::ErrorKind::Io(_) => Error::io(path, std::io::Error::other(e.to_string())),
+            _ => data_err("header".into(), e.to_string()),
+        })?;
+    let header = reader
+        .headers()
+        .map_err(|e| data_err("header".into(), e.to_string()))?
+        .clone();
+    let mut idx = Vec::new();
+    for name in names {
+        match header.iter().position(|h| h == *name) {
+            Some(i) => idx.push(i),
+            None => {
+                return Err(data_err(
+                    "header".into(),
+                    format!("missing column `{name}` (found: {})", header.iter().collect::<Vec<_>>().join(", ")),
+                ))
+            }
+        }
+    }
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    for (row, rec) in reader.records().enumerate() {
+        let line = row + 2;
+        let rec = rec.map_err(|e| data_err(format!("line {line}"), e.to_string()))?;
+        for (c, &i) in idx.iter().enumerate() {
+            let text = rec.get(i).unwrap_or("");
+            let value: f64 = text.parse().map_err(|_| {
+                data_err(format!("line {line}, column `{}`", names[c]), format!("`{text}` is not a number"))
+            })?;
+            if !value.is_finite() {
+                return Err(data_err(format!("line {line}, column `{}`", names[c]), format!("{value} is not finite")));
+            }
+            cols[c].push(value);
+        }
+    }
+    let t = &cols[0];
+    if t.len() < 2 {
+        return Err(data_err("rows".into(), format!("need at least 2 samples, found {}", t.len())));
+    }
+    for i in 1..t.len() {
+        if t[i] <= t[i - 1] {
+            return Err(data_err(
+                format!("line {}, column `{}`", i + 2, names[0]),
+                format!("time {} does not increase (previous {})", t[i], t[i - 1]),
+            ));
+        }
+    }
+    Ok(cols)
+}

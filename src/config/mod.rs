@@ -1,0 +1,67 @@
+//! The files users write, as serde structs (unknown keys refused), and their checked forms.
+//!
+//! Raw tables (`*Section`) mirror the TOML exactly; `validate` turns them into the physical
+//! types of [`crate::pump`] and refuses non-physical values with the file, the key and the
+//! reason. See `docs/case-file.md` for the format.
+
+pub mod case;
+pub mod sections;
+
+pub use case::{load_case, Case, DriveSpec, SolverSettings};
+pub use sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Read a TOML file into `T`, with parse errors (unknown key, missing key, wrong type) naming
+/// the file, the key and the line.
+pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    toml::from_str(&text).map_err(|e| Error::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Checks a value and names its key in the error.
+pub(crate) struct Checker<'a> {
+    pub path: &'a Path,
+}
+
+impl Checker<'_> {
+    pub fn positive(&self, key: &str, value: f64) -> Result<f64> {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(Error::invalid(self.path, key, format!("must be a positive number, got {value}")))
+        }
+    }
+
+    pub fn non_negative(&self, key: &str, value: f64) -> Result<f64> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(value)
+        } else {
+            Err(Error::invalid(self.path, key, format!("must be zero or positive, got {value}")))
+        }
+    }
+
+    pub fn finite(&self, key: &str, value: f64) -> Result<f64> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(Error::invalid(self.path, key, format!("must be a finite number, got {value}")))
+        }
+    }
+
+    pub fn within(&self, key: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+        if value.is_finite() && value >= lo && value <= hi {
+            Ok(value)
+        } else {
+            Err(Error::invalid(self.path, key, format!("must lie in [{lo}, {hi}], got {value}")))
+        }
+    }
+
+    pub fn fail<T>(&self, key: &str, reason: impl Into<String>) -> Result<T> {
+        Err(Error::invalid(self.path, key, reason))
+    }
+}

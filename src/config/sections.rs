@@ -1,0 +1,342 @@
+//! The `[pump]`, `[fluid]`, `[heads]` and `[effects]` tables shared by case, study and campaign
+//! files, and their validation.
+
+use super::Checker;
+use crate::error::Result;
+use crate::pump::{
+    vapour_pressure_water_pa, Cavitation, CoulombFriction, Effects, FluidInertia, FluidParams, Heads, PumpParams,
+    ValveCracking,
+};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// `[pump]`: geometry and coefficients (report Table 1). `orifice_coefficient` and the damping
+/// may be left out only in a calibration campaign (they are then fitted).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PumpSection {
+    pub piston_mass_kg: f64,
+    pub piston_diameter_m: f64,
+    pub rod_diameter_m: f64,
+    pub cylinder_length_m: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub piston_length_m: Option<f64>,
+    pub orifice_diameter_m: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orifice_coefficient: Option<f64>,
+    /// c_visc given directly [N s/m] ...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous_damping_n_s_m: Option<f64>,
+    /// ... or from the film: c = mu A_s / c_p (report Appendix A), with `[fluid]`
+    /// `dynamic_viscosity_pa_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sliding_area_m2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial_clearance_m: Option<f64>,
+    pub lower_valve_height_m: f64,
+    pub upper_valve_height_m: f64,
+    pub hose_inner_diameter_m: f64,
+}
+
+/// `[fluid]`.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidSection {
+    pub density_kg_m3: f64,
+    pub temperature_c: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vapour_pressure_pa: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atmospheric_pressure_pa: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_m_s2: Option<f64>,
+    /// Needed only for c_visc from the film (`sliding_area_m2`, `radial_clearance_m`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamic_viscosity_pa_s: Option<f64>,
+}
+
+/// `[heads]` (the keys may also stand at the top level of a case file).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HeadsSection {
+    pub inlet_head_m: f64,
+    pub outlet_head_m: f64,
+}
+
+/// One effect's table; `enabled = false` switches a written-down effect off.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidInertiaSection {
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    pub inlet_hose_length_m: f64,
+    pub outlet_hose_length_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CavitationSection {
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Absolute clamp pressure [Pa]; the fluid's vapour pressure when left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release_pressure_pa: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CoulombFrictionSection {
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    pub force_n: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ValveCrackingSection {
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    pub cracking_pressure_pa: f64,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[effects]`: physics the NRC model lacks, each off unless its table is present.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsSection {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid_inertia: Option<FluidInertiaSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cavitation: Option<CavitationSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coulomb_friction: Option<CoulombFrictionSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub valve_cracking: Option<ValveCrackingSection>,
+}
+
+impl FluidSection {
+    /// Checked fluid; vapour pressure from the temperature (Buck 1996) unless given.
+    pub fn validate(&self, path: &Path) -> Result<FluidParams> {
+        let c = Checker { path };
+        let density = c.positive("fluid.density_kg_m3", self.density_kg_m3)?;
+        let temperature = c.within("fluid.temperature_c", self.temperature_c, -2.0, 100.0)?;
+        let atm = c.positive(
+            "fluid.atmospheric_pressure_pa",
+            self.atmospheric_pressure_pa.unwrap_or(crate::pump::params::DEFAULT_ATMOSPHERIC_PA),
+        )?;
+        let vapour = match self.vapour_pressure_pa {
+            Some(p) => c.non_negative("fluid.vapour_pressure_pa", p)?,
+            None => vapour_pressure_water_pa(temperature),
+        };
+        if vapour >= atm {
+            return c.fail(
+                "fluid.vapour_pressure_pa",
+                format!("vapour pressure {vapour} Pa is not below the atmospheric pressure {atm} Pa"),
+            );
+        }
+        let g = c.positive(
+            "fluid.gravity_m_s2",
+            self.gravity_m_s2.unwrap_or(crate::pump::params::DEFAULT_GRAVITY_M_S2),
+        )?;
+        if let Some(mu) = self.dynamic_viscosity_pa_s {
+            c.positive("fluid.dynamic_viscosity_pa_s", mu)?;
+        }
+        Ok(FluidParams {
+            density_kg_m3: density,
+            temperature_c: temperature,
+            vapour_pressure_pa: vapour,
+            atmospheric_pressure_pa: atm,
+            gravity_m_s2: g,
+        })
+    }
+}
+
+impl PumpSection {
+    /// Checked pump. `orifice_coefficient` and c_visc are required here; a campaign that
+    /// fits them fills them in first. `fluid` gives the viscosity for the film damping model.
+    pub fn validate(&self, path: &Path, fluid: &FluidSection) -> Result<PumpParams> {
+        let c = Checker { path };
+        let d = c.positive("pump.piston_diameter_m", self.piston_diameter_m)?;
+        let rod = c.non_negative("pump.rod_diameter_m", self.rod_diameter_m)?;
+        if rod >= d {
+            return c.fail(
+                "pump.rod_diameter_m",
+                format!("rod diameter {rod} m must be smaller than the piston diameter {d} m"),
+            );
+        }
+        let orifice = c.positive("pump.orifice_diameter_m", self.orifice_diameter_m)?;
+        if orifice > d {
+            return c.fail(
+                "pump.orifice_diameter_m",
+                format!("orifice diameter {orifice} m is wider than the bore {d} m"),
+            );
+        }
+        let length = c.positive("pump.cylinder_length_m", self.cylinder_length_m)?;
+        let piston_length = c.non_negative("pump.piston_length_m", self.piston_length_m.unwrap_or(0.0))?;
+        if piston_length >= length {
+            return c.fail(
+                "pump.piston_length_m",
+                format!("piston length {piston_length} m leaves no travel in a {length} m cylinder"),
+            );
+        }
+        let coefficient = match self.orifice_coefficient {
+            Some(v) => c.within("pump.orifice_coefficient", v, 1e-3, 1.0)?,
+            None => return c.fail("pump.orifice_coefficient", "missing (required outside a calibration campaign)"),
+        };
+        let damping = self.damping(path, fluid)?;
+        let damping = match damping {
+            Some(v) => v,
+            None => {
+                return c.fail(
+                    "pump.viscous_damping_n_s_m",
+                    "missing: give it, or `sliding_area_m2` and `radial_clearance_m` with `fluid.dynamic_viscosity_pa_s`",
+                )
+            }
+        };
+        Ok(PumpParams {
+            piston_mass_kg: c.positive("pump.piston_mass_kg", self.piston_mass_kg)?,
+            piston_diameter_m: d,
+            rod_diameter_m: rod,
+            cylinder_length_m: length,
+            piston_length_m: piston_length,
+            orifice_diameter_m: orifice,
+            orifice_coefficient: coefficient,
+            viscous_damping_n_s_m: damping,
+            lower_valve_height_m: c.finite("pump.lower_valve_height_m", self.lower_valve_height_m)?,
+            upper_valve_height_m: c.finite("pump.upper_valve_height_m", self.upper_valve_height_m)?,
+            hose_inner_diameter_m: c.positive("pump.hose_inner_diameter_m", self.hose_inner_diameter_m)?,
+        })
+    }
+
+    /// c_visc from `viscous_damping_n_s_m`, or mu A_s / c_p; `None` when neither is given.
+    pub fn damping(&self, path: &Path, fluid: &FluidSection) -> Result<Option<f64>> {
+        let c = Checker { path };
+        match (self.viscous_damping_n_s_m, self.sliding_area_m2, self.radial_clearance_m) {
+            (Some(v), None, None) => Ok(Some(c.non_negative("pump.viscous_damping_n_s_m", v)?)),
+            (Some(_), _, _) => c.fail(
+                "pump.viscous_damping_n_s_m",
+                "give either viscous_damping_n_s_m or sliding_area_m2 + radial_clearance_m, not both",
+            ),
+            (None, Some(area), Some(clearance)) => {
+                let area = c.positive("pump.sliding_area_m2", area)?;
+                let clearance = c.positive("pump.radial_clearance_m", clearance)?;
+                let Some(mu) = fluid.dynamic_viscosity_pa_s else {
+                    return c.fail(
+                        "fluid.dynamic_viscosity_pa_s",
+                        "needed for the film damping model (pump.sliding_area_m2, pump.radial_clearance_m)",
+                    );
+                };
+                Ok(Some(mu * area / clearance))
+            }
+            (None, Some(_), None) => c.fail("pump.radial_clearance_m", "missing (needed with sliding_area_m2)"),
+            (None, None, Some(_)) => c.fail("pump.sliding_area_m2", "missing (needed with radial_clearance_m)"),
+            (None, None, None) => Ok(None),
+        }
+    }
+}
+
+impl HeadsSection {
+    /// Checked heads; the outlet head must not be below the inlet head (otherwise water flows
+    /// straight through both valve pairs and the pump model does not apply).
+    pub fn validate(&self, path: &Path, prefix: &str) -> Result<Heads> {
+        let c = Checker { path };
+        let inlet = c.finite(&format!("{prefix}inlet_head_m"), self.inlet_head_m)?;
+        let outlet = c.finite(&format!("{prefix}outlet_head_m"), self.outlet_head_m)?;
+        if outlet < inlet {
+            return c.fail(
+                &format!("{prefix}outlet_head_m"),
+                format!("outlet head {outlet} m is below the inlet head {inlet} m: the water would flow through the pump unaided"),
+            );
+        }
+        Ok(Heads {
+            inlet_head_m: inlet,
+            outlet_head_m: outlet,
+        })
+    }
+}
+
+impl EffectsSection {
+    /// Checked effects; the cavitation release pressure defaults to the vapour pressure.
+    pub fn validate(&self, path: &Path, fluid: &FluidParams) -> Result<Effects> {
+        let c = Checker { path };
+        let mut e = Effects::default();
+        if let Some(f) = self.fluid_inertia.filter(|f| f.enabled) {
+            e.fluid_inertia = Some(FluidInertia {
+                inlet_hose_length_m: c.non_negative("effects.fluid_inertia.inlet_hose_length_m", f.inlet_hose_length_m)?,
+                outlet_hose_length_m: c
+                    .non_negative("effects.fluid_inertia.outlet_hose_length_m", f.outlet_hose_length_m)?,
+            });
+        }
+        if let Some(cav) = self.cavitation.filter(|f| f.enabled) {
+            let p = match cav.release_pressure_pa {
+                Some(p) => c.non_negative("effects.cavitation.release_pressure_pa", p)?,
+                None => fluid.vapour_pressure_pa,
+            };
+            if p >= fluid.atmospheric_pressure_pa {
+                return c.fail(
+                    "effects.cavitation.release_pressure_pa",
+                    format!("{p} Pa (absolute) is not below the atmosphere"),
+                );
+            }
+            e.cavitation = Some(Cavitation { release_pressure_pa: p });
+        }
+        if let Some(f) = self.coulomb_friction.filter(|f| f.enabled) {
+            e.coulomb_friction = Some(CoulombFriction {
+                force_n: c.non_negative("effects.coulomb_friction.force_n", f.force_n)?,
+            });
+        }
+        if let Some(v) = self.valve_cracking.filter(|f| f.enabled) {
+            e.valve_cracking = Some(ValveCracking {
+                cracking_pressure_pa: c.non_negative("effects.valve_cracking.cracking_pressure_pa", v.cracking_pressure_pa)?,
+            });
+        }
+        Ok(e)
+    }
+
+    /// The table that writes `effects` back (for `calibrate --write-pump`).
+    pub fn from_effects(e: &Effects) -> Self {
+        EffectsSection {
+            fluid_inertia: e.fluid_inertia.map(|f| FluidInertiaSection {
+                enabled: true,
+                inlet_hose_length_m: f.inlet_hose_length_m,
+                outlet_hose_length_m: f.outlet_hose_length_m,
+            }),
+            cavitation: e.cavitation.map(|c| CavitationSection {
+                enabled: true,
+                release_pressure_pa: Some(c.release_pressure_pa),
+            }),
+            coulomb_friction: e.coulomb_friction.map(|f| CoulombFrictionSection {
+                enabled: true,
+                force_n: f.force_n,
+            }),
+            valve_cracking: e.valve_cracking.map(|v| ValveCrackingSection {
+                enabled: true,
+                cracking_pressure_pa: v.cracking_pressure_pa,
+            }),
+        }
+    }
+}
+
+impl PumpSection {
+    /// The table that writes `p` back (for `calibrate --write-pump`).
+    pub fn from_params(p: &PumpParams) -> Self {
+        PumpSection {
+            piston_mass_kg: p.piston_mass_kg,
+            piston_diameter_m: p.piston_diameter_m,
+            rod_diameter_m: p.rod_diameter_m,
+            cylinder_length_m: p.cylinder_length_m,
+            piston_length_m: Some(p.piston_length_m),
+            orifice_diameter_m: p.orifice_diameter_m,
+            orifice_coefficient: Some(p.orifice_coefficient),
+            viscous_damping_n_s_m: Some(p.viscous_damping_n_s_m),
+            sliding_area_m2: None,
+            radial_clearance_m: None,
+            lower_valve_height_m: p.lower_valve_height_m,
+            upper_valve_height_m: p.upper_valve_height_m,
+            hose_inner_diameter_m: p.hose_inner_diameter_m,
+        }
+    }
+}

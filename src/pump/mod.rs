@@ -1,0 +1,439 @@
+//! The pump: the NRC double-acting model of Appendix A, plus the switchable effects.
+//!
+//! Sign conventions (report Appendix A): x and the rod force F positive up; chamber 1 above the
+//! piston (annulus A1, the rod passes through it), chamber 2 below (full bore A2).
+//!
+//! Every mode of wavepump (prescribed motion, force-driven ODE, float-coupled ODE) uses the
+//! chamber terms of [`Pump::regime`], so an effect added here is in all of them.
+//!
+//! # The chamber model
+//! A chamber k (area A_k, force on the piston sigma_k A_k p_k with sigma_1 = -1, sigma_2 = +1)
+//! whose outflow q = -sigma_k A_k x' is positive discharges through its outlet valve, otherwise it
+//! fills through its inlet valve. With the steady orifice law (A.2-A.4),
+//! alpha = sqrt(rho/2) / (C_orifice A_orifice):
+//! - discharging: p_k = p_out + p_crack + (alpha A_k x')^2 + rho L_out/A_h dq/dt
+//! - filling:     p_k = p_in  - p_crack - (alpha A_k x')^2 - rho L_in/A_h  dq_in/dt
+//! - clamped (cavitating, or collapsing a void): p_k = p_release - p_atm (gauge)
+//!
+//! Without effects this is exactly A.5/A.8 and the head and Bernoulli forces are
+//! beta (A.10) and gamma x'^2 sign(x') with gamma = alpha^2 (A1^3 + A2^3) (A.12).
+
+pub mod effects;
+pub mod params;
+pub mod prescribed;
+
+pub use effects::{Cavitation, CoulombFriction, Effects, FluidInertia, ValveCracking};
+pub use params::{vapour_pressure_water_pa, FluidParams, Heads, PumpParams};
+
+use serde::Serialize;
+
+/// Direction of piston motion. The report counts x' = 0 as upstroke (A.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Direction {
+    Up,
+    Down,
+}
+
+impl Direction {
+    /// +1 for up, -1 for down.
+    #[inline]
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        }
+    }
+
+    /// The direction of a velocity, x' >= 0 counted as up (A.5).
+    #[inline]
+    pub fn of_velocity(v_m_s: f64) -> Self {
+        if v_m_s >= 0.0 {
+            Direction::Up
+        } else {
+            Direction::Down
+        }
+    }
+}
+
+/// What one chamber is doing in a regime.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ChamberRole {
+    /// Outlet valve open, water delivered.
+    Discharge,
+    /// Inlet valve open, water drawn in.
+    Suction,
+    /// Pressure held at the release pressure (cavitating, or collapsing a void).
+    Clamped,
+}
+
+/// Pressure law of one chamber in a regime: p_k = static + quad v^2 + inertia a (gauge, Pa).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ChamberLaw {
+    pub role: ChamberRole,
+    /// Static-head part of the pressure [Pa].
+    pub head_pa: f64,
+    /// Valve cracking part [Pa].
+    pub crack_pa: f64,
+    /// Coefficient of v^2 [Pa s^2/m^2].
+    pub quad_pa_s2_m2: f64,
+    /// Coefficient of the piston acceleration [Pa s^2/m].
+    pub inertia_pa_s2_m: f64,
+}
+
+impl ChamberLaw {
+    /// Gauge pressure at piston velocity `v` and acceleration `a` [Pa].
+    #[inline]
+    pub fn pressure_pa(&self, v_m_s: f64, a_m_s2: f64) -> f64 {
+        self.head_pa + self.crack_pa + self.quad_pa_s2_m2 * v_m_s * v_m_s + self.inertia_pa_s2_m * a_m_s2
+    }
+}
+
+/// The pump's forces for one direction and chamber state: everything the ODE needs.
+///
+/// Net force on the piston (without the rod force and any drive terms):
+/// `constant_n - dir * gamma_n_s2_m2 * v^2 - c_visc v`, with effective mass
+/// `piston_mass_kg + added_mass_kg`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Regime {
+    pub direction: Direction,
+    pub chambers: [ChamberLaw; 2],
+    /// Fluid added mass from the accelerating hose columns [kg].
+    pub added_mass_kg: f64,
+    /// Head force beta (A.10) generalised to clamped chambers [N].
+    pub head_force_n: f64,
+    /// Force of the valve cracking pressures [N].
+    pub crack_force_n: f64,
+    /// Coulomb friction force, signed against the motion [N].
+    pub friction_force_n: f64,
+    /// Weight -m_p g [N].
+    pub weight_force_n: f64,
+    /// Sum of head, cracking, friction and weight forces [N].
+    pub constant_n: f64,
+    /// gamma of A.12 over the chambers that flow [N s^2/m^2].
+    pub gamma_n_s2_m2: f64,
+}
+
+/// A pump ready to evaluate: parameters, effects and derived constants.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Pump {
+    pub params: PumpParams,
+    pub fluid: FluidParams,
+    pub heads: Heads,
+    pub effects: Effects,
+    /// A1 [m^2].
+    pub area_upper_m2: f64,
+    /// A2 [m^2].
+    pub area_lower_m2: f64,
+    /// alpha of A.4 [sqrt(kg/m^3) / m^2].
+    pub alpha: f64,
+    /// gamma of A.12 [N s^2/m^2].
+    pub gamma_n_s2_m2: f64,
+    /// p_in, gauge [Pa].
+    pub inlet_pressure_pa: f64,
+    /// p_out, gauge [Pa].
+    pub outlet_pressure_pa: f64,
+    regime_up: Regime,
+    regime_down: Regime,
+}
+
+/// Chamber signs sigma_k: the force of chamber k on the piston is sigma_k A_k p_k.
+const SIGMA: [f64; 2] = [-1.0, 1.0];
+
+impl Pump {
+    /// Build the model. Parameters are assumed validated (see [`crate::config`]).
+    pub fn new(params: PumpParams, fluid: FluidParams, heads: Heads, effects: Effects) -> Self {
+        let a1 = params.area_upper_m2();
+        let a2 = params.area_lower_m2();
+        let alpha = (fluid.density_kg_m3 / 2.0).sqrt() / (params.orifice_coefficient * params.orifice_area_m2());
+        let gamma = alpha * alpha * (a1.powi(3) + a2.powi(3));
+        let rho_g = fluid.density_kg_m3 * fluid.gravity_m_s2;
+        let mut pump = Pump {
+            params,
+            fluid,
+            heads,
+            effects,
+            area_upper_m2: a1,
+            area_lower_m2: a2,
+            alpha,
+            gamma_n_s2_m2: gamma,
+            inlet_pressure_pa: rho_g * heads.inlet_head_m,
+            outlet_pressure_pa: rho_g * heads.outlet_head_m,
+            regime_up: dummy_regime(),
+            regime_down: dummy_regime(),
+        };
+        pump.regime_up = pump.build_regime(Direction::Up, [false, false]);
+        pump.regime_down = pump.build_regime(Direction::Down, [false, false]);
+        pump
+    }
+
+    /// The prototype of the report with no effects, for given heads.
+    pub fn nrc(heads: Heads) -> Self {
+        Pump::new(PumpParams::nrc_prototype(), FluidParams::fresh_water(17.0), heads, Effects::default())
+    }
+
+    /// Chamber areas [A1, A2] [m^2].
+    #[inline]
+    pub fn areas_m2(&self) -> [f64; 2] {
+        [self.area_upper_m2, self.area_lower_m2]
+    }
+
+    /// Piston mass [kg].
+    #[inline]
+    pub fn mass_kg(&self) -> f64 {
+        self.params.piston_mass_kg
+    }
+
+    /// Viscous damping c_visc [N s/m].
+    #[inline]
+    pub fn damping_n_s_m(&self) -> f64 {
+        self.params.viscous_damping_n_s_m
+    }
+
+    /// Release (clamp) pressure, absolute [Pa], if cavitation is on.
+    pub fn release_pressure_abs_pa(&self) -> Option<f64> {
+        self.effects.cavitation.map(|c| c.release_pressure_pa)
+    }
+
+    /// Cracking pressure of each valve [Pa] (0 when the effect is off).
+    #[inline]
+    pub fn cracking_pa(&self) -> f64 {
+        self.effects.valve_cracking.map_or(0.0, |v| v.cracking_pressure_pa)
+    }
+
+    /// Coulomb friction magnitude [N] (0 when the effect is off).
+    #[inline]
+    pub fn friction_n(&self) -> f64 {
+        self.effects.coulomb_friction.map_or(0.0, |f| f.force_n)
+    }
+
+    /// The regime for `direction` with no clamped chamber (cached).
+    #[inline]
+    pub fn regime_free(&self, direction: Direction) -> &Regime {
+        match direction {
+            Direction::Up => &self.regime_up,
+            Direction::Down => &self.regime_down,
+        }
+    }
+
+    /// The regime for `direction` with the given chambers ([1, 2]) clamped.
+    pub fn regime(&self, direction: Direction, clamped: [bool; 2]) -> Regime {
+        if clamped == [false, false] {
+            *self.regime_free(direction)
+        } else {
+            self.build_regime(direction, clamped)
+        }
+    }
+
+    fn build_regime(&self, direction: Direction, clamped: [bool; 2]) -> Regime {
+        let s = direction.sign();
+        let rho = self.fluid.density_kg_m3;
+        let areas = self.areas_m2();
+        let hose_area = self.params.hose_area_m2();
+        let (l_in, l_out) = self
+            .effects
+            .fluid_inertia
+            .map_or((0.0, 0.0), |f| (f.inlet_hose_length_m, f.outlet_hose_length_m));
+        let p_crack = self.cracking_pa();
+        let release_gauge = self
+            .release_pressure_abs_pa()
+            .map_or(0.0, |p| p - self.fluid.atmospheric_pressure_pa);
+        let alpha2 = self.alpha * self.alpha;
+        let mut chambers = [dummy_law(); 2];
+        for k in 0..2 {
+            let a = areas[k];
+            // Outflow per unit piston velocity: q_out = -sigma_k A_k x'.
+            let discharging = -SIGMA[k] * s > 0.0;
+            chambers[k] = if clamped[k] {
+                ChamberLaw {
+                    role: ChamberRole::Clamped,
+                    head_pa: release_gauge,
+                    crack_pa: 0.0,
+                    quad_pa_s2_m2: 0.0,
+                    inertia_pa_s2_m: 0.0,
+                }
+            } else if discharging {
+                // dq_out/dt = -sigma_k A_k a.
+                ChamberLaw {
+                    role: ChamberRole::Discharge,
+                    head_pa: self.outlet_pressure_pa,
+                    crack_pa: p_crack,
+                    quad_pa_s2_m2: alpha2 * a * a,
+                    inertia_pa_s2_m: rho * l_out / hose_area * (-SIGMA[k] * a),
+                }
+            } else {
+                // dq_in/dt = sigma_k A_k a.
+                ChamberLaw {
+                    role: ChamberRole::Suction,
+                    head_pa: self.inlet_pressure_pa,
+                    crack_pa: -p_crack,
+                    quad_pa_s2_m2: -alpha2 * a * a,
+                    inertia_pa_s2_m: -rho * l_in / hose_area * (SIGMA[k] * a),
+                }
+            };
+        }
+        let sum = |f: &dyn Fn(&ChamberLaw) -> f64| -> f64 { (0..2).map(|k| SIGMA[k] * areas[k] * f(&chambers[k])).sum() };
+        let head_force_n = sum(&|c| c.head_pa);
+        let crack_force_n = sum(&|c| c.crack_pa);
+        let quad = sum(&|c| c.quad_pa_s2_m2);
+        let added_mass_kg = -sum(&|c| c.inertia_pa_s2_m);
+        let friction_force_n = -s * self.friction_n();
+        let weight_force_n = -self.params.piston_mass_kg * self.fluid.gravity_m_s2;
+        Regime {
+            direction,
+            chambers,
+            added_mass_kg,
+            head_force_n,
+            crack_force_n,
+            friction_force_n,
+            weight_force_n,
+            constant_n: head_force_n + crack_force_n + friction_force_n + weight_force_n,
+            gamma_n_s2_m2: -s * quad,
+        }
+    }
+
+    /// Which chambers would fall below the release pressure at (v, a) in `regime` (only the
+    /// filling chambers can); all false when cavitation is off.
+    pub fn cavitating(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> [bool; 2] {
+        let Some(p_rel) = self.release_pressure_abs_pa() else {
+            return [false, false];
+        };
+        let p_atm = self.fluid.atmospheric_pressure_pa;
+        let mut out = [false, false];
+        for (k, law) in regime.chambers.iter().enumerate() {
+            out[k] = law.role == ChamberRole::Suction && p_atm + law.pressure_pa(v_m_s, a_m_s2) < p_rel;
+        }
+        out
+    }
+
+    /// Largest inflow the inlet can pass into a clamped chamber [m^3/s]:
+    /// q_max = sqrt(p_in,abs - p_crack - p_release) / alpha (steady orifice law, A.2).
+    pub fn clamped_inflow_m3_s(&self) -> f64 {
+        let Some(p_rel) = self.release_pressure_abs_pa() else {
+            return f64::INFINITY;
+        };
+        let dp = self.fluid.atmospheric_pressure_pa + self.inlet_pressure_pa - self.cracking_pa() - p_rel;
+        dp.max(0.0).sqrt() / self.alpha
+    }
+
+    /// Pressure force on the piston sum sigma_k A_k p_k = p2 A2 - p1 A1 [N].
+    #[inline]
+    pub fn pressure_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
+        regime.head_force_n + regime.crack_force_n - regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s
+            - regime.added_mass_kg * a_m_s2
+    }
+
+    /// Chamber gauge pressures [p1, p2] [Pa].
+    #[inline]
+    pub fn chamber_pressures_pa(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> [f64; 2] {
+        [
+            regime.chambers[0].pressure_pa(v_m_s, a_m_s2),
+            regime.chambers[1].pressure_pa(v_m_s, a_m_s2),
+        ]
+    }
+
+    /// Rod force needed for the motion (x', x'') in `regime` (A.1 solved for F, i.e. A.17 with
+    /// the effects): F = m_p (g + x'') + c x' + F_c sign(x') - (p2 A2 - p1 A1) [N].
+    #[inline]
+    pub fn rod_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
+        self.params.piston_mass_kg * a_m_s2 - regime.weight_force_n - regime.friction_force_n
+            + self.params.viscous_damping_n_s_m * v_m_s
+            - self.pressure_force_n(regime, v_m_s, a_m_s2)
+    }
+
+    /// The force components of the rod force (report Figure 12), which sum to it.
+    pub fn force_components(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> ForceComponents {
+        ForceComponents {
+            weight_n: -regime.weight_force_n,
+            inertia_n: self.params.piston_mass_kg * a_m_s2,
+            viscous_n: self.params.viscous_damping_n_s_m * v_m_s,
+            bernoulli_n: regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s,
+            head_n: -regime.head_force_n,
+            fluid_inertia_n: regime.added_mass_kg * a_m_s2,
+            friction_n: -regime.friction_force_n,
+            cracking_n: -regime.crack_force_n,
+        }
+    }
+
+    /// Hydraulic power of a delivered flow: q (p_out - p_in) [W].
+    #[inline]
+    pub fn hydraulic_power_w(&self, flow_m3_s: f64) -> f64 {
+        flow_m3_s * (self.outlet_pressure_pa - self.inlet_pressure_pa)
+    }
+
+    /// Area of the chamber that discharges in `direction` [m^2].
+    #[inline]
+    pub fn discharge_area_m2(&self, direction: Direction) -> f64 {
+        match direction {
+            Direction::Up => self.area_upper_m2,
+            Direction::Down => self.area_lower_m2,
+        }
+    }
+
+    /// Index (0: chamber 1, 1: chamber 2) of the chamber that discharges in `direction`.
+    #[inline]
+    pub fn discharge_chamber(direction: Direction) -> usize {
+        match direction {
+            Direction::Up => 0,
+            Direction::Down => 1,
+        }
+    }
+}
+
+/// The parts of the rod force (report Figure 12) [N]; their sum is the rod force.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct ForceComponents {
+    /// m_p g.
+    pub weight_n: f64,
+    /// m_p x''.
+    pub inertia_n: f64,
+    /// c_visc x'.
+    pub viscous_n: f64,
+    /// gamma x'^2 sign(x') (orifice losses).
+    pub bernoulli_n: f64,
+    /// -beta (static heads).
+    pub head_n: f64,
+    /// Hose water columns (effect `fluid_inertia`).
+    pub fluid_inertia_n: f64,
+    /// Seal friction (effect `coulomb_friction`).
+    pub friction_n: f64,
+    /// Valve cracking (effect `valve_cracking`).
+    pub cracking_n: f64,
+}
+
+impl ForceComponents {
+    /// Sum of the components: the rod force [N].
+    pub fn total_n(&self) -> f64 {
+        self.weight_n
+            + self.inertia_n
+            + self.viscous_n
+            + self.bernoulli_n
+            + self.head_n
+            + self.fluid_inertia_n
+            + self.friction_n
+            + self.cracking_n
+    }
+}
+
+fn dummy_law() -> ChamberLaw {
+    ChamberLaw {
+        role: ChamberRole::Clamped,
+        head_pa: 0.0,
+        crack_pa: 0.0,
+        quad_pa_s2_m2: 0.0,
+        inertia_pa_s2_m: 0.0,
+    }
+}
+
+fn dummy_regime() -> Regime {
+    Regime {
+        direction: Direction::Up,
+        chambers: [dummy_law(); 2],
+        added_mass_kg: 0.0,
+        head_force_n: 0.0,
+        crack_force_n: 0.0,
+        friction_force_n: 0.0,
+        weight_force_n: 0.0,
+        constant_n: 0.0,
+        gamma_n_s2_m2: 0.0,
+    }
+}

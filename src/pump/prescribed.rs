@@ -1,0 +1,129 @@
+//! The laboratory drive: prescribed piston motion -> rod force, chamber pressures and flow
+//! (report A.16-A.17, with the effects of [`crate::pump::effects`]).
+
+use super::{ChamberRole, Direction, Pump};
+use crate::series::Sample;
+
+/// Prescribed kinematics at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    pub time_s: f64,
+    pub position_m: f64,
+    pub velocity_m_s: f64,
+    pub acceleration_m_s2: f64,
+}
+
+/// The commanded sinusoid of the report (A.16): x = x0 + a0 sin(w t), with a0 = stroke/2.
+pub fn sinusoid(stroke_m: f64, period_s: f64, offset_m: f64, time_s: f64) -> Kinematics {
+    let a0 = 0.5 * stroke_m;
+    let w = 2.0 * std::f64::consts::PI / period_s;
+    let (s, c) = (w * time_s).sin_cos();
+    Kinematics {
+        time_s,
+        position_m: offset_m + a0 * s,
+        velocity_m_s: a0 * w * c,
+        acceleration_m_s2: -a0 * w * w * s,
+    }
+}
+
+/// Kinematics of a sampled position series by second-order finite differences on the
+/// (possibly non-uniform) grid; one-sided at the ends. Suitable for smooth commanded motion;
+/// noisy measured data is smoothed by the calibrator first.
+pub fn kinematics_from_positions(time_s: &[f64], position_m: &[f64]) -> Vec<Kinematics> {
+    let n = time_s.len();
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (v, a) = if n < 3 {
+            let v = if n == 2 {
+                (position_m[1] - position_m[0]) / (time_s[1] - time_s[0])
+            } else {
+                0.0
+            };
+            (v, 0.0)
+        } else {
+            let j = i.clamp(1, n - 2);
+            let (t0, t1, t2) = (time_s[j - 1], time_s[j], time_s[j + 1]);
+            let (x0, x1, x2) = (position_m[j - 1], position_m[j], position_m[j + 1]);
+            let (h0, h1) = (t1 - t0, t2 - t1);
+            // Derivatives of the interpolating parabola through the three points, at t_i.
+            let d01 = (x1 - x0) / h0;
+            let d12 = (x2 - x1) / h1;
+            let a = 2.0 * (d12 - d01) / (h0 + h1);
+            let v_mid = d01 + 0.5 * a * h0; // slope at t1
+            let v = v_mid + a * (time_s[i] - t1);
+            (v, a)
+        };
+        out.push(Kinematics {
+            time_s: time_s[i],
+            position_m: position_m[i],
+            velocity_m_s: v,
+            acceleration_m_s2: a,
+        });
+    }
+    out
+}
+
+/// Evaluate the pump along prescribed kinematics: rod force, chamber pressures, delivered flow.
+///
+/// Without cavitation each sample is independent (A.17, A.5/A.8, q = A1 x' or A2 |x'|).
+/// With cavitation the chamber voids are integrated between samples (see
+/// [`crate::pump::Cavitation`]): a clamped filling chamber grows a void, which the next
+/// discharge stroke collapses before delivering.
+pub fn evaluate(pump: &Pump, motion: &[Kinematics]) -> Vec<Sample> {
+    let areas = pump.areas_m2();
+    let q_max = pump.clamped_inflow_m3_s();
+    let mut void_m3 = [0.0_f64; 2];
+    let mut out = Vec::with_capacity(motion.len());
+    let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
+    for k in motion {
+        let dt = (k.time_s - t_prev).max(0.0);
+        t_prev = k.time_s;
+        let (v, a) = (k.velocity_m_s, k.acceleration_m_s2);
+        let dir = Direction::of_velocity(v);
+        let free = pump.regime_free(dir);
+        let mut clamped = [false, false];
+        let mut delivered = pump.discharge_area_m2(dir) * v.abs();
+        if pump.effects.cavitation.is_some() {
+            let cav = pump.cavitating(free, v, a);
+            for c in 0..2 {
+                let swept = areas[c] * v.abs() * dt;
+                match free.chambers[c].role {
+                    ChamberRole::Suction => {
+                        if void_m3[c] > 0.0 || cav[c] {
+                            clamped[c] = true;
+                            void_m3[c] = (void_m3[c] + swept - q_max * dt).max(0.0);
+                        }
+                    }
+                    ChamberRole::Discharge => {
+                        if void_m3[c] > 0.0 {
+                            clamped[c] = true;
+                            let collapsed = void_m3[c].min(swept);
+                            void_m3[c] -= collapsed;
+                            delivered = if dt > 0.0 {
+                                (swept - collapsed) / dt
+                            } else {
+                                0.0
+                            };
+                        }
+                    }
+                    ChamberRole::Clamped => {}
+                }
+            }
+        }
+        let regime = pump.regime(dir, clamped);
+        let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
+        out.push(Sample {
+            time_s: k.time_s,
+            position_m: k.position_m,
+            velocity_m_s: v,
+            acceleration_m_s2: a,
+            force_n: pump.rod_force_n(&regime, v, a),
+            p1_pa: p1,
+            p2_pa: p2,
+            flow_m3_s: delivered,
+            components: pump.force_components(&regime, v, a),
+            clamped,
+        });
+    }
+    out
+}
