@@ -45,8 +45,9 @@ pub struct RunSummary {
     pub cavitation_time_fraction: f64,
 }
 
-/// Summarise samples on a uniform or non-uniform grid (trapezoidal time means).
-pub fn summarise(pump: &Pump, samples: &[Sample]) -> RunSummary {
+/// Summarise samples on a uniform or non-uniform grid (trapezoidal time means). A solver that
+/// counts its delivered volume exactly passes it as `delivered_volume_m3`.
+pub fn summarise(pump: &Pump, samples: &[Sample], delivered_volume_m3: Option<f64>) -> RunSummary {
     let n = samples.len();
     let p_atm = pump.fluid.atmospheric_pressure_pa;
     let floor = pump.release_pressure_abs_pa().unwrap_or(pump.fluid.vapour_pressure_pa);
@@ -70,6 +71,7 @@ pub fn summarise(pump: &Pump, samples: &[Sample]) -> RunSummary {
         peak = peak.max(s.force_n.abs());
         pmin = pmin.min(s.p1_pa.min(s.p2_pa) + p_atm);
     }
+    let volume = delivered_volume_m3.unwrap_or(volume);
     let mean_flow = if duration > 0.0 { volume / duration } else { 0.0 };
     RunSummary {
         duration_s: duration,

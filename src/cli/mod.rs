@@ -1,0 +1,37 @@
+//! The command line (clap): one subcommand per job. Each subcommand's `run` parses nothing
+//! itself: it calls the library and prints a summary.
+
+pub mod simulate;
+
+use clap::{Parser, Subcommand};
+
+/// wavepump: design wave-driven double-acting reciprocating water pumps.
+///
+/// Grown from the NRC model (Boileau and Raman-Nair, OCRE-TR-2013-030, 2013): the pump's
+/// Appendix A equations plus fluid inertia, cavitation, seal friction and valve cracking; a
+/// stiff-stable solver; sea states to flow; design optimisation; calibration against lab data.
+#[derive(Debug, Parser)]
+#[command(name = "wavepump", version, about, long_about = None, after_help = EXAMPLES)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+const EXAMPLES: &str = "Examples:
+  wavepump simulate studies/nrc-flow-h3-t5.toml            one NRC lab case -> out/nrc-flow-h3-t5/
+  wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
+
+File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one case file: prescribed motion (the lab test) or a rod-force series.
+    Simulate(simulate::SimulateArgs),
+}
+
+/// Run the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+    }
+}

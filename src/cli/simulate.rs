@@ -1,0 +1,129 @@
+//! `wavepump simulate CASE.toml [--out DIR]`.
+
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+use wavepump::{config, report, simulate};
+
+/// Run one case: writes `timeseries.csv` and `summary.json` and prints a summary.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  wavepump simulate studies/nrc-flow-h3-t5.toml
+  wavepump simulate studies/nrc-flow-h1-t3.toml --out results/h1-t3
+
+Writes DIR/timeseries.csv (time_s, position_m, velocity_m_s, acceleration_m_s2, force_n,
+p1_pa, p2_pa, p1_abs_pa, p2_abs_pa, flow_m3_s, power_w, the force components *_n and the
+clamp flags) and DIR/summary.json. DIR defaults to out/<case name>.")]
+pub struct SimulateArgs {
+    /// The case file (TOML; see docs/case-file.md).
+    pub case: PathBuf,
+    /// Output directory (default: out/<case name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let case = config::load_case(&args.case)?;
+    let sim = simulate::run_case(&case);
+    let out = args.out.unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+    report::output::ensure_dir(&out)?;
+    let p_atm = case.pump.fluid.atmospheric_pressure_pa;
+    let mut table = report::output::CsvTable::new(
+        [
+            "time_s",
+            "position_m",
+            "velocity_m_s",
+            "acceleration_m_s2",
+            "force_n",
+            "p1_pa",
+            "p2_pa",
+            "p1_abs_pa",
+            "p2_abs_pa",
+            "flow_m3_s",
+            "power_w",
+            "weight_n",
+            "inertia_n",
+            "viscous_n",
+            "bernoulli_n",
+            "head_n",
+            "fluid_inertia_n",
+            "friction_n",
+            "cracking_n",
+            "clamped_1",
+            "clamped_2",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+    );
+    for s in &sim.samples {
+        let c = &s.components;
+        table.push_row(&[
+            s.time_s,
+            s.position_m,
+            s.velocity_m_s,
+            s.acceleration_m_s2,
+            s.force_n,
+            s.p1_pa,
+            s.p2_pa,
+            s.p1_pa + p_atm,
+            s.p2_pa + p_atm,
+            s.flow_m3_s,
+            case.pump.hydraulic_power_w(s.flow_m3_s),
+            c.weight_n,
+            c.inertia_n,
+            c.viscous_n,
+            c.bernoulli_n,
+            c.head_n,
+            c.fluid_inertia_n,
+            c.friction_n,
+            c.cracking_n,
+            f64::from(u8::from(s.clamped[0])),
+            f64::from(u8::from(s.clamped[1])),
+        ])?;
+    }
+    table.write_atomic(&out.join("timeseries.csv"))?;
+    let summary = serde_json::json!({
+        "case": case.name,
+        "case_file": case.path,
+        "drive": sim.drive,
+        "effects": case.pump.effects.enabled_names(),
+        "summary": sim.summary,
+        "force_driven": sim.force_driven,
+    });
+    report::output::write_json_atomic(&out.join("summary.json"), &summary)
+        .with_context(|| format!("writing {}", out.display()))?;
+    print_summary(&case, &sim, &out);
+    Ok(())
+}
+
+fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::path::Path) {
+    let s = &sim.summary;
+    let effects = case.pump.effects.enabled_names();
+    println!("wavepump simulate: {} ({} drive)", case.name, sim.drive);
+    println!(
+        "  effects             {}",
+        if effects.is_empty() { "none (the NRC model)".to_string() } else { effects.join(", ") }
+    );
+    println!("  duration            {:.3} s, {} samples", s.duration_s, s.samples);
+    println!(
+        "  mean flow           {:.4} L/s ({:.3} m3/h)",
+        s.mean_flow_m3_s * 1e3,
+        s.mean_flow_m3_s * 3600.0
+    );
+    println!("  hydraulic power     {:.2} W", s.mean_hydraulic_power_w);
+    println!("  peak rod force      {:.1} N", s.peak_rod_force_n);
+    println!(
+        "  min chamber press.  {:.2} kPa abs (margin {:.2} kPa to vapour/release)",
+        s.min_abs_chamber_pressure_pa / 1e3,
+        s.min_cavitation_margin_pa / 1e3
+    );
+    println!("  cavitating time     {:.2} %", 100.0 * s.cavitation_time_fraction);
+    if let Some(f) = &sim.force_driven {
+        println!("  step                {} ms, {} steps", f.dt_s * 1e3, f.steps);
+        println!("  end-stop impacts    {}", f.end_stop_impacts);
+        println!("  at rest             {:.1} % of the time", 100.0 * f.time_at_rest_fraction);
+        println!("  energy balance      {:.2e} relative", f.energy_balance_relative_error);
+    }
+    println!("  wrote               {}/timeseries.csv, summary.json", out.display());
+}

@@ -1,0 +1,222 @@
+//! Running one case (`wavepump simulate`): the prescribed-motion drive or the force-driven ODE.
+
+use crate::config::{Case, DriveSpec};
+use crate::pump::prescribed::{self, Kinematics};
+use crate::pump::{Direction, Pump};
+use crate::series::{summarise, RunSummary, Sample};
+use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
+use serde::Serialize;
+
+/// The outcome of a case.
+#[derive(Debug, Clone, Serialize)]
+pub struct Simulation {
+    pub name: String,
+    pub drive: &'static str,
+    #[serde(skip)]
+    pub samples: Vec<Sample>,
+    pub summary: RunSummary,
+    /// Force-driven runs only.
+    pub force_driven: Option<ForceDrivenTotals>,
+}
+
+/// Totals of a force-driven run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ForceDrivenTotals {
+    pub dt_s: f64,
+    pub steps: usize,
+    pub end_stop_impacts: u64,
+    /// Volume swept by the discharging chambers, A1 (upward travel) + A2 (downward travel) [m^3].
+    pub swept_volume_m3: f64,
+    pub delivered_volume_m3: f64,
+    pub time_at_rest_fraction: f64,
+    pub energy: EnergyLedger,
+    /// |applied work - sinks| / applied work.
+    pub energy_balance_relative_error: f64,
+}
+
+/// Run a checked case.
+pub fn run_case(case: &Case) -> Simulation {
+    match &case.drive {
+        DriveSpec::Sinusoid {
+            stroke_m,
+            period_s,
+            offset_m,
+            cycles,
+            sample_dt_s,
+        } => {
+            let n = (cycles * period_s / sample_dt_s).round() as usize;
+            let motion: Vec<Kinematics> = (0..=n)
+                .map(|i| prescribed::sinusoid(*stroke_m, *period_s, *offset_m, i as f64 * sample_dt_s))
+                .collect();
+            prescribed_result(case, "sinusoid", &motion)
+        }
+        DriveSpec::PositionSeries { time_s, position_m } => {
+            let motion = prescribed::kinematics_from_positions(time_s, position_m);
+            prescribed_result(case, "position_series", &motion)
+        }
+        DriveSpec::ForceSeries { time_s, force_n } => {
+            let t0 = time_s[0];
+            let duration = time_s[time_s.len() - 1] - t0;
+            let dt = case.solver.dt_s;
+            let steps = (duration / dt).floor() as usize;
+            let force: Vec<f64> = (0..=steps).map(|i| interpolate(time_s, force_n, t0 + i as f64 * dt)).collect();
+            force_result(case, "force_series", &force, t0)
+        }
+        DriveSpec::ForceCosine {
+            amplitude_n,
+            period_s,
+            mean_n,
+            duration_s,
+        } => {
+            let dt = case.solver.dt_s;
+            let steps = (duration_s / dt).round() as usize;
+            let w = 2.0 * std::f64::consts::PI / period_s;
+            let force: Vec<f64> = (0..=steps).map(|i| mean_n + amplitude_n * (w * i as f64 * dt).cos()).collect();
+            force_result(case, "force_cosine", &force, 0.0)
+        }
+    }
+}
+
+fn prescribed_result(case: &Case, drive: &'static str, motion: &[Kinematics]) -> Simulation {
+    let samples = prescribed::evaluate(&case.pump, motion);
+    let summary = summarise(&case.pump, &samples, None);
+    Simulation {
+        name: case.name.clone(),
+        drive,
+        samples,
+        summary,
+        force_driven: None,
+    }
+}
+
+fn force_result(case: &Case, drive: &'static str, force: &[f64], t0: f64) -> Simulation {
+    let run = run_force_driven(
+        &case.pump,
+        DriveTerms::default(),
+        force,
+        case.solver.dt_s,
+        case.solver.initial_position_m,
+        case.solver.initial_velocity_m_s,
+        true,
+    );
+    let mut samples = run.samples;
+    for s in &mut samples {
+        s.time_s += t0;
+    }
+    let summary = summarise(&case.pump, &samples, Some(run.totals.delivered_volume_m3));
+    Simulation {
+        name: case.name.clone(),
+        drive,
+        samples,
+        summary,
+        force_driven: Some(run.totals),
+    }
+}
+
+/// Result of [`run_force_driven`].
+pub struct ForceDrivenRun {
+    pub samples: Vec<Sample>,
+    pub totals: ForceDrivenTotals,
+}
+
+/// Solve the force-driven ODE (A.13, with the pump's effects and the drive terms) for an
+/// applied force sampled every `dt_s` (linear between samples), recording every step.
+///
+/// Samples: position, velocity and acceleration at the step's end, the applied rod force
+/// F - k x - c_drive x' - m_drive x'' as seen by the piston, chamber pressures of the current
+/// regime (at rest: those of the last direction at zero velocity, valves shut), and the mean
+/// delivered flow over the step.
+pub fn run_force_driven(
+    pump: &Pump,
+    drive: DriveTerms,
+    force_n: &[f64],
+    dt_s: f64,
+    x0_m: f64,
+    v0_m_s: f64,
+    track_energy: bool,
+) -> ForceDrivenRun {
+    let mut st = Stepper::new(pump, drive, dt_s, x0_m, v0_m_s);
+    if track_energy {
+        st.track_energy();
+    }
+    let areas = pump.areas_m2();
+    let mut samples = Vec::with_capacity(force_n.len());
+    let mut delivered = 0.0;
+    let mut swept = 0.0;
+    let mut stuck = 0.0;
+    samples.push(sample_of(pump, &drive, &st, force_n[0], 0.0));
+    for w in force_n.windows(2) {
+        let x_before = st.position_m;
+        let r = st.step(w[0], w[1]);
+        delivered += r.delivered_m3;
+        stuck += r.stuck_s;
+        let _ = x_before;
+        samples.push(sample_of(pump, &drive, &st, w[1], r.delivered_m3 / dt_s));
+    }
+    // Swept volume from the travel of the recorded path (independent of the solver's
+    // accounting): upward travel sweeps A1, downward A2. Exact when reversals fall on steps.
+    for w in samples.windows(2) {
+        let dx = w[1].position_m - w[0].position_m;
+        swept += if dx > 0.0 { areas[0] * dx } else { -areas[1] * dx };
+    }
+    let steps = force_n.len() - 1;
+    let energy = st.energy.unwrap_or_default();
+    ForceDrivenRun {
+        samples,
+        totals: ForceDrivenTotals {
+            dt_s,
+            steps,
+            end_stop_impacts: st.impacts,
+            swept_volume_m3: swept,
+            delivered_volume_m3: delivered,
+            time_at_rest_fraction: stuck / (steps as f64 * dt_s),
+            energy_balance_relative_error: energy.relative_residual(),
+            energy,
+        },
+    }
+}
+
+fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, flow: f64) -> Sample {
+    let (v, a, x) = (st.velocity_m_s, st.acceleration_m_s2, st.position_m);
+    let dir = match st.mode {
+        Mode::Moving(d) => d,
+        Mode::Stuck => st.last_direction,
+    };
+    let regime = pump.regime(dir, st.clamped);
+    let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
+    let rod = f_n - drive.stiffness_n_m * x - drive.extra_damping_n_s_m * v - drive.extra_mass_kg * a;
+    let mut components = pump.force_components(&regime, v, a);
+    if st.mode == Mode::Stuck {
+        // At rest the head and friction forces are reactions: report the balance as "head".
+        components = Default::default();
+        components.weight_n = pump.mass_kg() * pump.fluid.gravity_m_s2;
+        components.head_n = rod - components.weight_n;
+    }
+    let _ = Direction::Up;
+    Sample {
+        time_s: st.time_s,
+        position_m: x,
+        velocity_m_s: v,
+        acceleration_m_s2: a,
+        force_n: rod,
+        p1_pa: p1,
+        p2_pa: p2,
+        flow_m3_s: flow,
+        components,
+        clamped: st.clamped,
+    }
+}
+
+/// Linear interpolation in a increasing table (clamped at the ends).
+pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    if x <= xs[0] {
+        return ys[0];
+    }
+    let n = xs.len();
+    if x >= xs[n - 1] {
+        return ys[n - 1];
+    }
+    let i = xs.partition_point(|&v| v <= x);
+    let (x0, x1) = (xs[i - 1], xs[i]);
+    ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
+}

@@ -1,0 +1,452 @@
+//! The stiff-stable, event-aware stepper (see the module docs of [`crate::solve`]).
+
+use super::phi::phi123;
+use crate::pump::{ChamberRole, Direction, Pump, Regime};
+use serde::Serialize;
+
+/// What a drive adds to the piston's equation: a rigidly coupled body (a float) with its mass,
+/// damping and stiffness. All zero for a pure rod-force drive (A.13).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct DriveTerms {
+    /// Mass moving with the piston (float mass plus added mass) [kg].
+    pub extra_mass_kg: f64,
+    /// Linear damping of the moving body (radiation damping) [N s/m].
+    pub extra_damping_n_s_m: f64,
+    /// Stiffness on the position from mid-stroke (hydrostatic) [N/m].
+    pub stiffness_n_m: f64,
+}
+
+/// The piston's state of motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Mode {
+    /// Moving in a direction.
+    Moving(Direction),
+    /// At rest: the applied force lies inside the band the heads and friction hold, or the
+    /// piston is pressed against an end stop.
+    Stuck,
+}
+
+/// Work and energy terms integrated along the solution [J]; see [`EnergyLedger::residual_j`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct EnergyLedger {
+    /// Work done by the applied force, integral of F x' dt.
+    pub applied_work_j: f64,
+    /// Viscous dissipation, integral of c x'^2 dt (pump and drive damping).
+    pub viscous_j: f64,
+    /// Orifice (Bernoulli) dissipation, integral of gamma |x'|^3 dt.
+    pub orifice_j: f64,
+    /// Work against the static heads, integral of -beta x' dt.
+    pub head_work_j: f64,
+    /// Work against the valve cracking pressures.
+    pub cracking_j: f64,
+    /// Coulomb friction dissipation.
+    pub friction_j: f64,
+    /// Gravitational potential energy gained, m_p g (x_end - x_start).
+    pub potential_j: f64,
+    /// Elastic energy of the drive stiffness gained, k (x_end^2 - x_start^2)/2.
+    pub elastic_j: f64,
+    /// Kinetic energy gained (piston, drive mass and hose water).
+    pub kinetic_j: f64,
+    /// Kinetic energy lost in end-stop impacts.
+    pub impact_j: f64,
+}
+
+impl EnergyLedger {
+    /// Applied work minus every sink: zero for an exact solution.
+    pub fn residual_j(&self) -> f64 {
+        self.applied_work_j
+            - (self.viscous_j
+                + self.orifice_j
+                + self.head_work_j
+                + self.cracking_j
+                + self.friction_j
+                + self.potential_j
+                + self.elastic_j
+                + self.kinetic_j
+                + self.impact_j)
+    }
+
+    /// |residual| / applied work.
+    pub fn relative_residual(&self) -> f64 {
+        self.residual_j().abs() / self.applied_work_j.abs().max(f64::MIN_POSITIVE)
+    }
+}
+
+/// What happened during one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct StepReport {
+    /// Volume delivered during the step [m^3].
+    pub delivered_m3: f64,
+    /// Time spent at rest during the step [s].
+    pub stuck_s: f64,
+    /// End-stop impacts during the step.
+    pub impacts: u32,
+    /// Time with a chamber clamped at the release pressure [s].
+    pub clamped_s: f64,
+}
+
+/// Largest number of events (zero crossings, stops, breakaways) handled in one step; beyond it
+/// the piston is held for the rest of the step (guards against Zeno sequences).
+const MAX_EVENTS_PER_STEP: usize = 16;
+
+/// The stepper: advances the piston by fixed steps of an applied force that is linear between
+/// samples.
+#[derive(Debug, Clone)]
+pub struct Stepper<'a> {
+    pump: &'a Pump,
+    drive: DriveTerms,
+    dt_s: f64,
+    x_stop_m: f64,
+    damping_n_s_m: f64,
+    /// Time [s].
+    pub time_s: f64,
+    /// Position from mid-stroke [m].
+    pub position_m: f64,
+    /// Velocity [m/s].
+    pub velocity_m_s: f64,
+    /// Acceleration at the end of the last step [m/s^2].
+    pub acceleration_m_s2: f64,
+    /// Mode of motion.
+    pub mode: Mode,
+    /// Direction of the last motion (for the chamber pressures at rest).
+    pub last_direction: Direction,
+    /// Chamber voids [chamber 1, chamber 2] [m^3] (cavitation).
+    pub void_m3: [f64; 2],
+    /// Clamped chambers in the last moving sub-step.
+    pub clamped: [bool; 2],
+    /// End-stop impacts so far.
+    pub impacts: u64,
+    /// Energy ledger (when tracking is on).
+    pub energy: Option<EnergyLedger>,
+    q_max_m3_s: f64,
+}
+
+/// Closed-form solution of one linearised moving sub-step.
+#[derive(Debug, Clone, Copy)]
+struct Linear {
+    x0: f64,
+    v0: f64,
+    lambda: f64,
+    g0: f64,
+    g1: f64,
+}
+
+impl Linear {
+    /// Position and velocity after tau.
+    #[inline]
+    fn at(&self, tau: f64) -> (f64, f64) {
+        let (p1, p2, p3, _) = phi123(self.lambda * tau);
+        let t2 = tau * tau;
+        let v = self.v0 + tau * p1 * self.g0 + t2 * p2 * self.g1;
+        let x = self.x0 + self.v0 * tau + t2 * p2 * self.g0 + t2 * tau * p3 * self.g1;
+        (x, v)
+    }
+}
+
+impl<'a> Stepper<'a> {
+    /// A stepper at rest at `x0` (or moving at `v0`), step `dt_s`.
+    pub fn new(pump: &'a Pump, drive: DriveTerms, dt_s: f64, x0_m: f64, v0_m_s: f64) -> Self {
+        let mode = if v0_m_s == 0.0 {
+            Mode::Stuck
+        } else {
+            Mode::Moving(Direction::of_velocity(v0_m_s))
+        };
+        Stepper {
+            pump,
+            drive,
+            dt_s,
+            x_stop_m: pump.params.half_travel_m(),
+            damping_n_s_m: pump.damping_n_s_m() + drive.extra_damping_n_s_m,
+            time_s: 0.0,
+            position_m: x0_m,
+            velocity_m_s: v0_m_s,
+            acceleration_m_s2: 0.0,
+            mode,
+            last_direction: Direction::of_velocity(v0_m_s),
+            void_m3: [0.0; 2],
+            clamped: [false; 2],
+            impacts: 0,
+            energy: None,
+            q_max_m3_s: pump.clamped_inflow_m3_s(),
+        }
+    }
+
+    /// Integrate the energy ledger from now on (costs about 3x per step).
+    pub fn track_energy(&mut self) {
+        self.energy = Some(EnergyLedger::default());
+    }
+
+    /// Step size [s].
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Total moving mass in a regime [kg].
+    #[inline]
+    fn mass(&self, regime: &Regime) -> f64 {
+        self.pump.mass_kg() + regime.added_mass_kg + self.drive.extra_mass_kg
+    }
+
+    /// Net force on the moving system at (F, x, v) in `regime` [N].
+    #[inline]
+    fn net_force(&self, regime: &Regime, f_n: f64, x: f64, v: f64) -> f64 {
+        f_n - self.drive.stiffness_n_m * x + regime.constant_n
+            - regime.direction.sign() * regime.gamma_n_s2_m2 * v * v
+            - self.damping_n_s_m * v
+    }
+
+    /// Chambers clamped by a void (they stay at the release pressure until it is gone).
+    #[inline]
+    fn void_clamps(&self) -> [bool; 2] {
+        [self.void_m3[0] > 0.0, self.void_m3[1] > 0.0]
+    }
+
+    /// The regime for moving in `dir` from velocity `v` with applied force `f`.
+    fn moving_regime(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> Regime {
+        let free = self.pump.regime_free(dir);
+        if self.pump.effects.cavitation.is_none() {
+            return *free;
+        }
+        let a = self.net_force(free, f_n, x, v) / self.mass(free);
+        let cav = self.pump.cavitating(free, v, a);
+        let voids = self.void_clamps();
+        self.pump.regime(dir, [cav[0] || voids[0], cav[1] || voids[1]])
+    }
+
+    /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
+    pub fn step(&mut self, f_start_n: f64, f_end_n: f64) -> StepReport {
+        let dt = self.dt_s;
+        let slope = (f_end_n - f_start_n) / dt;
+        let mut report = StepReport::default();
+        let mut tau = 0.0;
+        let mut events = 0;
+        while tau < dt {
+            let f_tau = f_start_n + slope * tau;
+            match self.mode {
+                Mode::Stuck => {
+                    let (next_mode, until) = self.stuck_until(f_tau, slope, dt - tau);
+                    if events >= MAX_EVENTS_PER_STEP {
+                        report.stuck_s += dt - tau;
+                        break;
+                    }
+                    match next_mode {
+                        None => {
+                            report.stuck_s += dt - tau;
+                            self.refill_voids(dt - tau);
+                            tau = dt;
+                        }
+                        Some(dir) => {
+                            report.stuck_s += until;
+                            self.refill_voids(until);
+                            tau += until;
+                            self.mode = Mode::Moving(dir);
+                            self.last_direction = dir;
+                            events += 1;
+                        }
+                    }
+                }
+                Mode::Moving(dir) => {
+                    let used = self.move_until_event(dir, f_tau, slope, dt - tau, &mut report);
+                    tau += used;
+                    if !matches!(self.mode, Mode::Moving(_)) {
+                        events += 1;
+                    }
+                }
+            }
+        }
+        self.time_s += dt;
+        // Acceleration at the end of the step, for the output and the next cavitation check.
+        self.acceleration_m_s2 = match self.mode {
+            Mode::Stuck => 0.0,
+            Mode::Moving(dir) => {
+                let r = self.moving_regime(dir, f_end_n, self.position_m, self.velocity_m_s);
+                self.net_force(&r, f_end_n, self.position_m, self.velocity_m_s) / self.mass(&r)
+            }
+        };
+        report
+    }
+
+    /// Water keeps flowing into a clamped chamber's void while the piston rests.
+    fn refill_voids(&mut self, duration_s: f64) {
+        if self.pump.effects.cavitation.is_some() {
+            for v in &mut self.void_m3 {
+                if *v > 0.0 {
+                    *v = (*v - self.q_max_m3_s * duration_s).max(0.0);
+                }
+            }
+        }
+    }
+
+    /// At rest with applied force `f` now, changing at `slope`: the direction it leaves in and
+    /// after how long (within `remaining`), or `None` when it stays at rest.
+    fn stuck_until(&self, f_n: f64, slope: f64, remaining: f64) -> (Option<Direction>, f64) {
+        let voids = self.void_clamps();
+        let up = self.pump.regime(Direction::Up, voids);
+        let down = self.pump.regime(Direction::Down, voids);
+        let base = f_n - self.drive.stiffness_n_m * self.position_m;
+        let net_up = base + up.constant_n;
+        let net_down = base + down.constant_n;
+        let at_top = self.position_m >= self.x_stop_m;
+        let at_bottom = self.position_m <= -self.x_stop_m;
+        let scale = 1e-12 * (1.0 + f_n.abs());
+        if !at_top && net_up > scale {
+            return (Some(Direction::Up), 0.0);
+        }
+        if !at_bottom && net_down < -scale {
+            return (Some(Direction::Down), 0.0);
+        }
+        let mut best: Option<(Direction, f64)> = None;
+        if slope > 0.0 && !at_top {
+            let t = (-net_up / slope).max(0.0);
+            if t < remaining {
+                best = Some((Direction::Up, t));
+            }
+        }
+        if slope < 0.0 && !at_bottom {
+            let t = (-net_down / slope).max(0.0);
+            if t < remaining && best.is_none_or(|(_, b)| t < b) {
+                best = Some((Direction::Down, t));
+            }
+        }
+        match best {
+            Some((d, t)) => (Some(d), t),
+            None => (None, remaining),
+        }
+    }
+
+    /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
+    /// end stop). Returns the time used; updates the state, the report and the ledger.
+    fn move_until_event(&mut self, dir: Direction, f_n: f64, slope: f64, remaining: f64, report: &mut StepReport) -> f64 {
+        let s = dir.sign();
+        let (x0, v0) = (self.position_m, self.velocity_m_s);
+        let regime = self.moving_regime(dir, f_n, x0, v0);
+        self.clamped = [
+            regime.chambers[0].role == ChamberRole::Clamped,
+            regime.chambers[1].role == ChamberRole::Clamped,
+        ];
+        let m = self.mass(&regime);
+        let lin = Linear {
+            x0,
+            v0,
+            lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) / m,
+            g0: self.net_force(&regime, f_n, x0, v0) / m,
+            g1: (slope - self.drive.stiffness_n_m * v0) / m,
+        };
+        let (x1, v1) = lin.at(remaining);
+        let reversed = s * v1 <= 0.0;
+        let past_stop = s * x1 > self.x_stop_m;
+        let (used, x_end, v_end, event) = if !reversed && !past_stop {
+            (remaining, x1, v1, None)
+        } else {
+            // Earliest event: velocity zero (s v = 0) or the stop (s x = x_stop).
+            let t_zero = if reversed {
+                Some(first_crossing(remaining, |t| s * lin.at(t).1))
+            } else {
+                None
+            };
+            let t_stop = if past_stop {
+                Some(first_crossing(remaining, |t| self.x_stop_m - s * lin.at(t).0))
+            } else {
+                None
+            };
+            match (t_zero, t_stop) {
+                (Some(tz), Some(ts)) if ts < tz => (ts, s * self.x_stop_m, 0.0, Some(true)),
+                (_, Some(ts)) if t_zero.is_none() => (ts, s * self.x_stop_m, 0.0, Some(true)),
+                (Some(tz), _) => {
+                    let (x, _) = lin.at(tz);
+                    (tz, x.clamp(-self.x_stop_m, self.x_stop_m), 0.0, Some(false))
+                }
+                _ => unreachable!("an event was detected"),
+            }
+        };
+        let mut v_impact = 0.0;
+        if event == Some(true) {
+            v_impact = lin.at(used).1;
+            report.impacts += 1;
+            self.impacts += 1;
+        }
+        if let Some(ledger) = self.energy.as_mut() {
+            accumulate_energy(ledger, &regime, self.damping_n_s_m, &lin, f_n, slope, used);
+            ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
+            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
+            ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
+            ledger.impact_j += 0.5 * m * v_impact * v_impact;
+        }
+        // Delivered volume and voids.
+        let swept = (x_end - x0).abs();
+        let areas = self.pump.areas_m2();
+        let mut delivered = self.pump.discharge_area_m2(dir) * swept;
+        if self.pump.effects.cavitation.is_some() {
+            for k in 0..2 {
+                let role_free = self.pump.regime_free(dir).chambers[k].role;
+                if !self.clamped[k] {
+                    continue;
+                }
+                let vol = areas[k] * swept;
+                match role_free {
+                    ChamberRole::Suction => {
+                        self.void_m3[k] = (self.void_m3[k] + vol - self.q_max_m3_s * used).max(0.0);
+                    }
+                    ChamberRole::Discharge => {
+                        let collapsed = self.void_m3[k].min(vol);
+                        self.void_m3[k] -= collapsed;
+                        delivered -= collapsed;
+                    }
+                    ChamberRole::Clamped => {}
+                }
+            }
+            if self.clamped.iter().any(|&c| c) {
+                report.clamped_s += used;
+            }
+        }
+        report.delivered_m3 += delivered;
+        self.position_m = x_end;
+        self.velocity_m_s = v_end;
+        if event.is_some() {
+            self.mode = Mode::Stuck;
+            self.velocity_m_s = 0.0;
+        }
+        used
+    }
+}
+
+/// First root in (0, h] of a function positive just after 0 and not positive at h
+/// (bisection on the closed form; 52 halvings reach the step's round-off).
+fn first_crossing(h: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, h);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+/// 3-point Gauss-Legendre weights and nodes on [0, 1], applied on 8 panels per sub-step.
+const GL_NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
+const GL_WEIGHTS: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
+const GL_PANELS: usize = 8;
+
+/// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form).
+fn accumulate_energy(ledger: &mut EnergyLedger, regime: &Regime, damping: f64, lin: &Linear, f_n: f64, slope: f64, duration: f64) {
+    let panel = duration / GL_PANELS as f64;
+    for p in 0..GL_PANELS {
+        for (node, w) in GL_NODES.iter().zip(GL_WEIGHTS) {
+            let t = (p as f64 + node) * panel;
+            let (_, v) = lin.at(t);
+            let wt = w * panel;
+            ledger.applied_work_j += (f_n + slope * t) * v * wt;
+            ledger.viscous_j += damping * v * v * wt;
+            ledger.orifice_j += regime.gamma_n_s2_m2 * v * v * v.abs() * wt;
+            ledger.head_work_j -= regime.head_force_n * v * wt;
+            ledger.cracking_j -= regime.crack_force_n * v * wt;
+            ledger.friction_j -= regime.friction_force_n * v * wt;
+        }
+    }
+}
