@@ -54,11 +54,15 @@ fn check_plot(files: &PlotFiles, fig: Figure<'_>) {
         fig.title()
     );
     assert!(svg.trim_end().ends_with("</svg>"));
-    // No temporary files left beside the outputs.
+    // No temporary files of these outputs left beside them (other tests may share the dir).
     let dir = files.png.parent().unwrap();
+    let names: Vec<String> = [&files.png, &files.svg]
+        .iter()
+        .map(|p| format!(".{}.tmp-", p.file_name().unwrap().to_string_lossy()))
+        .collect();
     let leftovers: Vec<_> = dir_entries(dir)
         .into_iter()
-        .filter(|n| n.contains(".tmp-"))
+        .filter(|n| names.iter().any(|p| n.starts_with(p.as_str())))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 

@@ -338,24 +338,18 @@ fn font(size: f64) -> TextStyle<'static> {
     (FONT, size).into_font().color(&BLACK)
 }
 
-/// Viridis colormap samples (matplotlib's `viridis` at 0, 1/16, ..., 1).
-const VIRIDIS: [(u8, u8, u8); 17] = [
+/// Viridis colormap samples (matplotlib's `viridis` at 0, 0.1, ..., 1).
+const VIRIDIS: [(u8, u8, u8); 11] = [
     (68, 1, 84),
-    (71, 18, 101),
-    (72, 35, 116),
-    (69, 52, 127),
-    (64, 67, 135),
-    (58, 82, 139),
-    (52, 94, 141),
-    (46, 107, 142),
-    (41, 120, 142),
-    (36, 132, 141),
-    (32, 144, 140),
-    (30, 155, 138),
-    (34, 167, 132),
-    (53, 183, 121),
-    (84, 197, 104),
-    (121, 209, 81),
+    (72, 36, 117),
+    (65, 68, 135),
+    (53, 95, 141),
+    (42, 120, 142),
+    (33, 145, 140),
+    (34, 168, 132),
+    (68, 191, 112),
+    (122, 209, 81),
+    (189, 223, 38),
     (253, 231, 37),
 ];
 
@@ -733,6 +727,7 @@ fn draw_stacked<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     let de = |e| draw_err(title, e);
     let body = root
+        .margin(18, 0, 0, 0)
         .titled(
             title,
             font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Top)),
@@ -876,6 +871,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     let xe = edges(&s.x_centres);
     let ye = edges(&s.y_centres);
     let body = root
+        .margin(18, 0, 0, 0)
         .titled(
             &s.title,
             font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Top)),
@@ -984,7 +980,7 @@ fn draw_colorbar<DB: DrawingBackend>(
         .margin_bottom(80)
         .margin_left(10)
         .margin_right(10)
-        .set_label_area_size(LabelAreaPosition::Right, 120)
+        .set_label_area_size(LabelAreaPosition::Right, 95)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(de)?;
     bar.configure_mesh()
@@ -1076,6 +1072,64 @@ pub fn marching_squares(x: &[f64], y: &[f64], g: &[Vec<f64>]) -> Vec<[(f64, f64)
     segs
 }
 
+/// Polygons covering the feasible part of the grid: for each grid cell, the marching-squares
+/// polygon of the feasible corners (cut at edge midpoints where feasibility changes). A grid
+/// with a single row or column falls back to one rectangle per feasible point.
+pub fn feasible_polygons(x: &[f64], y: &[f64], feasible: &[Vec<bool>]) -> Vec<Vec<(f64, f64)>> {
+    let at = |j: usize, i: usize| {
+        feasible
+            .get(j)
+            .and_then(|r| r.get(i))
+            .copied()
+            .unwrap_or(false)
+    };
+    let mut polys = Vec::new();
+    if x.len() < 2 || y.len() < 2 {
+        let (xe, ye) = (edges(x), edges(y));
+        for j in 0..y.len() {
+            for i in 0..x.len() {
+                if at(j, i) {
+                    polys.push(vec![
+                        (xe[i], ye[j]),
+                        (xe[i + 1], ye[j]),
+                        (xe[i + 1], ye[j + 1]),
+                        (xe[i], ye[j + 1]),
+                    ]);
+                }
+            }
+        }
+        return polys;
+    }
+    for j in 0..y.len() - 1 {
+        for i in 0..x.len() - 1 {
+            // Corners counter-clockwise from the lower left.
+            let c = [
+                ((x[i], y[j]), at(j, i)),
+                ((x[i + 1], y[j]), at(j, i + 1)),
+                ((x[i + 1], y[j + 1]), at(j + 1, i + 1)),
+                ((x[i], y[j + 1]), at(j + 1, i)),
+            ];
+            let n_in = c.iter().filter(|k| k.1).count();
+            if n_in == 0 {
+                continue;
+            }
+            let mut poly = Vec::with_capacity(8);
+            for k in 0..4 {
+                let (p, inside) = c[k];
+                let (q, next_inside) = c[(k + 1) % 4];
+                if inside {
+                    poly.push(p);
+                }
+                if inside != next_inside {
+                    poly.push(((p.0 + q.0) / 2.0, (p.1 + q.1) / 2.0));
+                }
+            }
+            polys.push(poly);
+        }
+    }
+    polys
+}
+
 fn draw_region<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     s: &RegionPlot,
@@ -1103,6 +1157,28 @@ fn draw_region<DB: DrawingBackend>(
         .y_label_area_size(90)
         .build_cartesian_2d(xr.clone(), yr.clone())
         .map_err(de)?;
+    // Shading first (opaque, so abutting cells leave no seams), then the grid over it.
+    let shade = RGBColor(196, 232, 204);
+    if !s.feasible.is_empty() {
+        let polys = feasible_polygons(&s.x, &s.y, &s.feasible);
+        chart
+            .draw_series(
+                polys
+                    .iter()
+                    .map(|p| Polygon::new(p.clone(), shade.filled())),
+            )
+            .map_err(de)?
+            .label("Feasible")
+            .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], shade.filled()));
+        // The polygon rasteriser leaves hairline gaps between abutting cells; outlining
+        // each cell in the same colour closes them.
+        chart
+            .draw_series(polys.into_iter().map(|mut p| {
+                p.push(p[0]);
+                PathElement::new(p, shade.stroke_width(1))
+            }))
+            .map_err(de)?;
+    }
     chart
         .configure_mesh()
         .x_desc(&s.x_label)
@@ -1111,35 +1187,11 @@ fn draw_region<DB: DrawingBackend>(
         .axis_desc_style(font(DESC_SIZE))
         .x_label_formatter(&|v| format_tick(*v, xtol))
         .y_label_formatter(&|v| format_tick(*v, ytol))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(245, 245, 245))
+        // Translucent grid lines, so they stay subtle over the shading too.
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(BLACK.mix(0.04))
         .draw()
         .map_err(de)?;
-    let clamp = |(a, b): (f64, f64)| (a.clamp(xr.start, xr.end), b.clamp(yr.start, yr.end));
-    let shade = RGBColor(120, 200, 140).mix(0.45);
-    if !s.feasible.is_empty() {
-        let cells: Vec<_> = s
-            .feasible
-            .iter()
-            .enumerate()
-            .flat_map(|(j, row)| {
-                let (xe, ye) = (&xe, &ye);
-                row.iter()
-                    .enumerate()
-                    .filter(|(_, f)| **f)
-                    .map(move |(i, _)| ((xe[i], ye[j]), (xe[i + 1], ye[j + 1])))
-            })
-            .collect();
-        let ann = chart
-            .draw_series(
-                cells
-                    .into_iter()
-                    .map(|(a, b)| Rectangle::new([clamp(a), clamp(b)], shade.filled())),
-            )
-            .map_err(de)?;
-        ann.label("Feasible")
-            .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], shade.filled()));
-    }
     for (k, (name, g)) in s.boundaries.iter().enumerate() {
         let color = palette(k);
         let segs = marching_squares(&s.x, &s.y, g);
