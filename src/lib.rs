@@ -9,6 +9,7 @@
 pub mod config;
 pub mod error;
 pub mod pump;
+pub mod report;
 pub mod series;
 pub mod simulate;
 pub mod solve;
