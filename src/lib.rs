@@ -2,3 +2,8 @@
 //!
 //! Grown from the model of Boileau and Raman-Nair, *NRC wave pump tests for numerical model
 //! development*, NRC OCRE-TR-2013-030 (2013), doi 10.4224/21270175.
+
+pub mod error;
+pub mod sea;
+
+pub use error::{Error, Result};

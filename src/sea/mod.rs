@@ -1,0 +1,27 @@
+//! Sea states: wave spectra, spectral metrics, measured-spectrum readers and
+//! time-domain synthesis.
+//!
+//! * [`spectrum`] — the sampled [`Spectrum`] type and the parametric JONSWAP and
+//!   Pierson-Moskowitz constructors (IEC TS 62600-2, DNV-RP-C205).
+//! * [`metrics`] — spectral moments, Hm0, Te, T02, Tp, spectral width epsilon_0 and wave
+//!   power (IEC TS 62600-101, checked against MHKiT).
+//! * [`ndbc`] — reader for NDBC `swden` spectral-density text files.
+//! * [`csv_spectrum`] — reader for plain `freq_hz,density_m2_hz[,bin_width_hz]` CSV files.
+//! * [`sea_state`] — the `sea-states/*.toml` scatter-diagram / sea-state file format.
+//! * [`synthesis`] — surface elevation and linear responses by inverse real FFT.
+//!
+//! All quantities are SI and every field name carries its unit.
+
+pub mod csv_spectrum;
+pub mod metrics;
+pub mod ndbc;
+pub mod sea_state;
+pub mod spectrum;
+pub mod synthesis;
+
+pub use csv_spectrum::read_csv_spectrum;
+pub use metrics::SpectralMetrics;
+pub use ndbc::{read_swden, NdbcRecord, NdbcSwden, SkippedRecord};
+pub use sea_state::{RecordRef, SeaState, SeaStateSet, SpectrumSpec};
+pub use spectrum::{dnv_default_gamma, mhkit_bin_widths, uniform_grid, Jonswap, Spectrum};
+pub use synthesis::{ramp, stream_index, Amplitudes, Realisation, Synthesiser};

@@ -1,0 +1,504 @@
+//! Sea-state files (`sea-states/*.toml`): a named set of sea states, each with an
+//! occurrence and a spectrum. See `docs/sea-states.md` for the format.
+//!
+//! ```toml
+//! name = "Example"
+//! description = "optional"
+//! source = "optional"
+//!
+//! [[sea_state]]
+//! name = "Hs 1.5 Tp 8"
+//! hours_per_year = 1200          # or `probability = 0.137`; one kind per file
+//! spectrum = "jonswap"           # jonswap | pierson_moskowitz | ndbc | csv
+//! hs_m = 1.5
+//! tp_s = 8.0
+//! gamma = 3.3                    # optional: DNV-RP-C205 default when absent
+//! renormalise = true             # optional, default false
+//!
+//! [[sea_state]]
+//! name = "measured"
+//! hours_per_year = 10
+//! spectrum = "ndbc"
+//! file = "data/ndbc.txt"         # relative to this file
+//! record = "2018-01-01 00:40"    # timestamp or 0-based data-row index
+//! ```
+//!
+//! Occurrences are normalised: `probability_i = occ_i / sum(occ)` and
+//! `hours_per_year_i = probability_i * 8766` (8766 h = 365.25 d). Unknown keys, keys that
+//! do not belong to the chosen spectrum, mixed occurrence kinds, negative occurrences or a
+//! zero total, Hs/Tp not positive, gamma outside [1, 10] and missing or unreadable
+//! spectrum files are errors that name the file, the sea state and the key. Measured
+//! spectra are read when the file is loaded.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::sea::csv_spectrum::read_csv_spectrum;
+use crate::sea::ndbc::{read_swden, NdbcSwden};
+use crate::sea::spectrum::{check_gamma, uniform_grid, Spectrum};
+
+/// Hours per (Julian) year used to convert probabilities to hours: 365.25 x 24.
+pub const HOURS_PER_YEAR: f64 = 8766.0;
+
+/// Which NDBC record: a timestamp `YYYY-MM-DD hh:mm` or a 0-based data-row index.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RecordRef {
+    /// 0-based index among the file's data rows (skipped rows count).
+    Index(usize),
+    /// Timestamp `YYYY-MM-DD hh:mm`.
+    Timestamp(String),
+}
+
+impl std::fmt::Display for RecordRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RecordRef::Index(i) => write!(f, "row index {i}"),
+            RecordRef::Timestamp(t) => write!(f, "`{t}`"),
+        }
+    }
+}
+
+/// Spectrum kind keyword of a sea state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpectrumKind {
+    /// JONSWAP (hs_m, tp_s, gamma?, renormalise?).
+    Jonswap,
+    /// Pierson-Moskowitz (hs_m, tp_s).
+    PiersonMoskowitz,
+    /// NDBC swden record (file, record).
+    Ndbc,
+    /// CSV spectrum (file).
+    Csv,
+}
+
+/// The raw `[[sea_state]]` table as written in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeaStateToml {
+    /// Sea-state name.
+    pub name: String,
+    /// Occurrence in hours per year.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hours_per_year: Option<f64>,
+    /// Occurrence as a probability (or any relative weight).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probability: Option<f64>,
+    /// Spectrum kind.
+    pub spectrum: SpectrumKind,
+    /// Significant wave height (m), parametric spectra.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hs_m: Option<f64>,
+    /// Peak period (s), parametric spectra.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tp_s: Option<f64>,
+    /// JONSWAP peak-enhancement factor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
+    /// JONSWAP: scale to m0 = Hs^2/16 exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub renormalise: Option<bool>,
+    /// Spectrum file (ndbc, csv), relative to the sea-state file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<PathBuf>,
+    /// NDBC record.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record: Option<RecordRef>,
+}
+
+/// The raw file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeaStateFileToml {
+    /// Name of the set.
+    pub name: String,
+    /// Free-text description.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Provenance of the data.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+    /// The sea states.
+    #[serde(default)]
+    pub sea_state: Vec<SeaStateToml>,
+}
+
+/// A validated spectrum description.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpectrumSpec {
+    /// JONSWAP, see [`Spectrum::jonswap`].
+    Jonswap {
+        /// Significant wave height (m).
+        hs_m: f64,
+        /// Peak period (s).
+        tp_s: f64,
+        /// Peak-enhancement factor; `None` = DNV default.
+        gamma: Option<f64>,
+        /// Scale to Hs exactly on the grid.
+        renormalise: bool,
+    },
+    /// Pierson-Moskowitz, see [`Spectrum::pierson_moskowitz`].
+    PiersonMoskowitz {
+        /// Significant wave height (m).
+        hs_m: f64,
+        /// Peak period (s).
+        tp_s: f64,
+    },
+    /// A record of an NDBC swden file (already read).
+    Ndbc {
+        /// Resolved path of the file.
+        file: PathBuf,
+        /// The record reference as given.
+        record: RecordRef,
+        /// Its timestamp.
+        timestamp: String,
+        /// The measured spectrum.
+        spectrum: Spectrum,
+    },
+    /// A CSV spectrum file (already read).
+    Csv {
+        /// Resolved path of the file.
+        file: PathBuf,
+        /// The measured spectrum.
+        spectrum: Spectrum,
+    },
+}
+
+/// A spectrum realised from a [`SpectrumSpec`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedSpectrum {
+    /// The sampled spectrum.
+    pub spectrum: Spectrum,
+    /// JONSWAP gamma used (`None` for other kinds).
+    pub gamma: Option<f64>,
+    /// `true` when gamma came from the DNV default.
+    pub gamma_defaulted: bool,
+}
+
+/// Default frequency grid for parametric spectra: 0.01 to 2.0 Hz in 0.0025 Hz steps
+/// (797 points, MHKiT bin widths).
+pub fn default_grid_hz() -> Vec<f64> {
+    uniform_grid(0.01, 2.0, 797).expect("constant grid is valid")
+}
+
+impl SpectrumSpec {
+    /// Sample the spectrum. Parametric kinds use `freq_hz` (MHKiT bin-width convention);
+    /// measured kinds return their own spectrum and ignore the grid.
+    pub fn build(&self, freq_hz: &[f64]) -> Result<ResolvedSpectrum> {
+        match self {
+            SpectrumSpec::Jonswap {
+                hs_m,
+                tp_s,
+                gamma,
+                renormalise,
+            } => {
+                let j = Spectrum::jonswap(*hs_m, *tp_s, *gamma, *renormalise, freq_hz, None)?;
+                Ok(ResolvedSpectrum {
+                    spectrum: j.spectrum,
+                    gamma: Some(j.gamma),
+                    gamma_defaulted: j.gamma_defaulted,
+                })
+            }
+            SpectrumSpec::PiersonMoskowitz { hs_m, tp_s } => Ok(ResolvedSpectrum {
+                spectrum: Spectrum::pierson_moskowitz(*hs_m, *tp_s, freq_hz, None)?,
+                gamma: None,
+                gamma_defaulted: false,
+            }),
+            SpectrumSpec::Ndbc { spectrum, .. } | SpectrumSpec::Csv { spectrum, .. } => {
+                Ok(ResolvedSpectrum {
+                    spectrum: spectrum.clone(),
+                    gamma: None,
+                    gamma_defaulted: false,
+                })
+            }
+        }
+    }
+}
+
+/// One validated sea state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeaState {
+    /// 0-based position in the file (use it for [`crate::sea::synthesis::stream_index`]).
+    pub index: u32,
+    /// Name.
+    pub name: String,
+    /// Normalised probability of occurrence (sums to 1 over the file).
+    pub probability: f64,
+    /// Normalised occurrence in hours per year (sums to 8766 over the file).
+    pub hours_per_year: f64,
+    /// The occurrence exactly as given in the file.
+    pub occurrence_given: f64,
+    /// The spectrum.
+    pub spectrum: SpectrumSpec,
+}
+
+/// How occurrences are given in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OccurrenceKind {
+    /// `hours_per_year`.
+    HoursPerYear,
+    /// `probability`.
+    Probability,
+}
+
+/// A validated sea-state file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeaStateSet {
+    /// The file read.
+    pub file: PathBuf,
+    /// Name of the set.
+    pub name: String,
+    /// Description.
+    pub description: Option<String>,
+    /// Provenance.
+    pub source: Option<String>,
+    /// How occurrences were given.
+    pub occurrence_kind: OccurrenceKind,
+    /// Sum of the occurrences as given (hours or probability).
+    pub occurrence_total_given: f64,
+    /// The sea states, in file order.
+    pub sea_states: Vec<SeaState>,
+}
+
+impl SeaStateSet {
+    /// Read and validate a sea-state file (reads the measured spectra it references).
+    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parse and validate TOML text; `file` labels errors and relative paths resolve
+    /// against its directory.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Self> {
+        let raw: SeaStateFileToml = toml::from_str(text)
+            .map_err(|e| Error::config(file, "toml", e.to_string().trim_end().to_string()))?;
+        Self::from_raw(raw, file)
+    }
+
+    /// Validate an already-deserialised file.
+    pub fn from_raw(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
+        let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
+        if raw.sea_state.is_empty() {
+            return Err(Error::config(file, "sea_state", "no [[sea_state]] tables"));
+        }
+        let key = |i: usize, name: &str, k: &str| format!("sea_state[{i}] ({name}).{k}");
+        let mut kind = None;
+        let mut ndbc_cache: HashMap<PathBuf, NdbcSwden> = HashMap::new();
+        let mut states = Vec::with_capacity(raw.sea_state.len());
+        let mut occ = Vec::with_capacity(raw.sea_state.len());
+        for (i, s) in raw.sea_state.iter().enumerate() {
+            let name = s.name.as_str();
+            let err = |k: &str, r: String| Error::config(file, key(i, name, k), r);
+            // occurrence
+            let (k_here, v, kname) = match (s.hours_per_year, s.probability) {
+                (Some(h), None) => (OccurrenceKind::HoursPerYear, h, "hours_per_year"),
+                (None, Some(p)) => (OccurrenceKind::Probability, p, "probability"),
+                (Some(_), Some(_)) => {
+                    return Err(err(
+                        "probability",
+                        "give either hours_per_year or probability, not both".into(),
+                    ))
+                }
+                (None, None) => {
+                    return Err(err(
+                        "hours_per_year",
+                        "missing occurrence: give hours_per_year or probability".into(),
+                    ))
+                }
+            };
+            match kind {
+                None => kind = Some(k_here),
+                Some(k0) if k0 != k_here => {
+                    return Err(err(
+                        kname,
+                        "occurrence kinds are mixed in this file (use hours_per_year everywhere or probability everywhere)".into(),
+                    ))
+                }
+                _ => {}
+            }
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(err(
+                    kname,
+                    format!("must be finite and non-negative, got {v}"),
+                ));
+            }
+            occ.push(v);
+
+            // keys allowed per kind
+            let allowed: &[&str] = match s.spectrum {
+                SpectrumKind::Jonswap => &["hs_m", "tp_s", "gamma", "renormalise"],
+                SpectrumKind::PiersonMoskowitz => &["hs_m", "tp_s"],
+                SpectrumKind::Ndbc => &["file", "record"],
+                SpectrumKind::Csv => &["file"],
+            };
+            let present = [
+                ("hs_m", s.hs_m.is_some()),
+                ("tp_s", s.tp_s.is_some()),
+                ("gamma", s.gamma.is_some()),
+                ("renormalise", s.renormalise.is_some()),
+                ("file", s.file.is_some()),
+                ("record", s.record.is_some()),
+            ];
+            for (k, p) in present {
+                if p && !allowed.contains(&k) {
+                    return Err(err(
+                        k,
+                        format!(
+                            "not a key of spectrum = \"{}\" (allowed: {})",
+                            kind_name(s.spectrum),
+                            allowed.join(", ")
+                        ),
+                    ));
+                }
+            }
+            let positive = |k: &str, v: Option<f64>| -> Result<f64> {
+                let v = v.ok_or_else(|| err(k, "missing".into()))?;
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(err(k, format!("must be finite and positive, got {v}")));
+                }
+                Ok(v)
+            };
+            let resolve_file = || -> Result<PathBuf> {
+                let f = s
+                    .file
+                    .as_ref()
+                    .ok_or_else(|| err("file", "missing".into()))?;
+                let p = base.join(f);
+                if !p.is_file() {
+                    return Err(err(
+                        "file",
+                        format!("spectrum file {} not found", p.display()),
+                    ));
+                }
+                Ok(p)
+            };
+            let spectrum = match s.spectrum {
+                SpectrumKind::Jonswap => {
+                    let hs_m = positive("hs_m", s.hs_m)?;
+                    let tp_s = positive("tp_s", s.tp_s)?;
+                    if let Some(g) = s.gamma {
+                        check_gamma(g).map_err(|e| err("gamma", e.to_string()))?;
+                    }
+                    SpectrumSpec::Jonswap {
+                        hs_m,
+                        tp_s,
+                        gamma: s.gamma,
+                        renormalise: s.renormalise.unwrap_or(false),
+                    }
+                }
+                SpectrumKind::PiersonMoskowitz => SpectrumSpec::PiersonMoskowitz {
+                    hs_m: positive("hs_m", s.hs_m)?,
+                    tp_s: positive("tp_s", s.tp_s)?,
+                },
+                SpectrumKind::Ndbc => {
+                    let p = resolve_file()?;
+                    let record = s
+                        .record
+                        .clone()
+                        .ok_or_else(|| err("record", "missing".into()))?;
+                    if !ndbc_cache.contains_key(&p) {
+                        let d = read_swden(&p).map_err(|e| err("file", e.to_string()))?;
+                        ndbc_cache.insert(p.clone(), d);
+                    }
+                    let d = &ndbc_cache[&p];
+                    let found = match &record {
+                        RecordRef::Index(ix) => d.by_row_index(*ix),
+                        RecordRef::Timestamp(t) => d.by_timestamp(t),
+                    };
+                    let rec = match found {
+                        Some(r) => r,
+                        None => {
+                            let why = match &record {
+                                RecordRef::Index(ix) => d.skipped_reason(None, Some(*ix)),
+                                RecordRef::Timestamp(t) => d.skipped_reason(Some(t), None),
+                            };
+                            return Err(err(
+                                "record",
+                                match why {
+                                    Some(w) => format!(
+                                        "record {record} of {} was skipped: {w}",
+                                        p.display()
+                                    ),
+                                    None => {
+                                        format!("record {record} not found in {}", p.display())
+                                    }
+                                },
+                            ));
+                        }
+                    };
+                    SpectrumSpec::Ndbc {
+                        file: p.clone(),
+                        record,
+                        timestamp: rec.timestamp.clone(),
+                        spectrum: rec.spectrum.clone(),
+                    }
+                }
+                SpectrumKind::Csv => {
+                    let p = resolve_file()?;
+                    let spectrum = read_csv_spectrum(&p).map_err(|e| err("file", e.to_string()))?;
+                    SpectrumSpec::Csv { file: p, spectrum }
+                }
+            };
+            states.push(SeaState {
+                index: i as u32,
+                name: s.name.clone(),
+                probability: 0.0,
+                hours_per_year: 0.0,
+                occurrence_given: v,
+                spectrum,
+            });
+        }
+        let total: f64 = occ.iter().sum();
+        let kind = kind.expect("at least one sea state");
+        if !(total > 0.0) {
+            return Err(Error::config(
+                file,
+                match kind {
+                    OccurrenceKind::HoursPerYear => "sea_state[*].hours_per_year",
+                    OccurrenceKind::Probability => "sea_state[*].probability",
+                },
+                "occurrences sum to zero",
+            ));
+        }
+        for s in &mut states {
+            s.probability = s.occurrence_given / total;
+            s.hours_per_year = s.probability * HOURS_PER_YEAR;
+        }
+        Ok(SeaStateSet {
+            file: file.to_path_buf(),
+            name: raw.name,
+            description: raw.description,
+            source: raw.source,
+            occurrence_kind: kind,
+            occurrence_total_given: total,
+            sea_states: states,
+        })
+    }
+}
+
+fn kind_name(k: SpectrumKind) -> &'static str {
+    match k {
+        SpectrumKind::Jonswap => "jonswap",
+        SpectrumKind::PiersonMoskowitz => "pierson_moskowitz",
+        SpectrumKind::Ndbc => "ndbc",
+        SpectrumKind::Csv => "csv",
+    }
+}
+
+impl SeaState {
+    /// Sample this sea state's spectrum (see [`SpectrumSpec::build`]); errors name the
+    /// sea state.
+    pub fn spectrum(&self, freq_hz: &[f64]) -> Result<ResolvedSpectrum> {
+        self.spectrum.build(freq_hz).map_err(|e| {
+            Error::invalid(
+                format!("sea_state[{}] ({})", self.index, self.name),
+                e.to_string(),
+            )
+        })
+    }
+}

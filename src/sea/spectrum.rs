@@ -1,0 +1,443 @@
+//! The sampled one-sided wave spectrum and the parametric JONSWAP / Pierson-Moskowitz forms.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// A sampled one-sided variance-density spectrum of surface elevation.
+///
+/// Invariants (checked by [`Spectrum::new`]): the three vectors have the same non-zero
+/// length; frequencies are finite, strictly positive and strictly increasing; densities are
+/// finite and non-negative; bin widths are finite and strictly positive.
+///
+/// The spectrum is treated as a set of bins: bin `i` is centred (nominally) on
+/// `freq_hz[i]`, has width `bin_width_hz[i]` and carries variance
+/// `density_m2_hz[i] * bin_width_hz[i]` (m^2). All moments are the Riemann sums of
+/// [`crate::sea::metrics`].
+///
+/// **Bin-width convention** when the widths are not given (see [`mhkit_bin_widths`]):
+/// MHKiT's — bin 0 has width `f1 - f0`, bin `i >= 1` has the backward difference
+/// `f_i - f_{i-1}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawSpectrum")]
+pub struct Spectrum {
+    freq_hz: Vec<f64>,
+    density_m2_hz: Vec<f64>,
+    bin_width_hz: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpectrum {
+    freq_hz: Vec<f64>,
+    density_m2_hz: Vec<f64>,
+    #[serde(default)]
+    bin_width_hz: Option<Vec<f64>>,
+}
+
+impl TryFrom<RawSpectrum> for Spectrum {
+    type Error = Error;
+    fn try_from(r: RawSpectrum) -> Result<Self> {
+        Spectrum::new(r.freq_hz, r.density_m2_hz, r.bin_width_hz)
+    }
+}
+
+/// MHKiT's bin-width convention for a frequency vector without explicit widths:
+/// `df_0 = f_1 - f_0`, `df_i = f_i - f_{i-1}` for `i >= 1`
+/// (MHKiT-Python `mhkit.wave.resource.frequency_moment`, which uses `np.diff` and repeats
+/// the first difference). With fewer than two frequencies there is no difference to take
+/// and an empty vector is returned.
+pub fn mhkit_bin_widths(freq_hz: &[f64]) -> Vec<f64> {
+    if freq_hz.len() < 2 {
+        return Vec::new();
+    }
+    let mut w = Vec::with_capacity(freq_hz.len());
+    w.push(freq_hz[1] - freq_hz[0]);
+    for i in 1..freq_hz.len() {
+        w.push(freq_hz[i] - freq_hz[i - 1]);
+    }
+    w
+}
+
+/// A uniform frequency grid of `n` points from `f_min_hz` to `f_max_hz` inclusive.
+///
+/// Errors when `n < 2`, the bounds are not finite, `f_min_hz <= 0` or `f_max_hz <= f_min_hz`.
+pub fn uniform_grid(f_min_hz: f64, f_max_hz: f64, n: usize) -> Result<Vec<f64>> {
+    if n < 2 {
+        return Err(Error::invalid(
+            "n",
+            format!("need at least 2 points, got {n}"),
+        ));
+    }
+    if !(f_min_hz.is_finite() && f_min_hz > 0.0) {
+        return Err(Error::invalid(
+            "f_min_hz",
+            format!("must be finite and positive, got {f_min_hz}"),
+        ));
+    }
+    if !(f_max_hz.is_finite() && f_max_hz > f_min_hz) {
+        return Err(Error::invalid(
+            "f_max_hz",
+            format!("must be finite and above f_min_hz = {f_min_hz}, got {f_max_hz}"),
+        ));
+    }
+    let step = (f_max_hz - f_min_hz) / (n - 1) as f64;
+    Ok((0..n)
+        .map(|i| {
+            if i == n - 1 {
+                f_max_hz
+            } else {
+                f_min_hz + step * i as f64
+            }
+        })
+        .collect())
+}
+
+/// The DNV-RP-C205 (sec. 3.5.5.5) default peak-enhancement factor:
+///
+/// ```text
+/// gamma = 5                              if Tp/sqrt(Hs) <= 3.6
+/// gamma = exp(5.75 - 1.15 Tp/sqrt(Hs))   if 3.6 < Tp/sqrt(Hs) < 5
+/// gamma = 1                              if Tp/sqrt(Hs) >= 5
+/// ```
+/// with Tp in s and Hs in m.
+pub fn dnv_default_gamma(hs_m: f64, tp_s: f64) -> f64 {
+    let r = tp_s / hs_m.sqrt();
+    if r <= 3.6 {
+        5.0
+    } else if r >= 5.0 {
+        1.0
+    } else {
+        (5.75 - 1.15 * r).exp()
+    }
+}
+
+/// A JONSWAP spectrum together with the peak-enhancement factor actually used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Jonswap {
+    /// The sampled spectrum.
+    pub spectrum: Spectrum,
+    /// The peak-enhancement factor used (given, or the DNV default).
+    pub gamma: f64,
+    /// `true` when `gamma` was not given and [`dnv_default_gamma`] supplied it.
+    pub gamma_defaulted: bool,
+}
+
+fn check_hs_tp(hs_m: f64, tp_s: f64) -> Result<()> {
+    if !(hs_m.is_finite() && hs_m > 0.0) {
+        return Err(Error::invalid(
+            "hs_m",
+            format!("must be finite and positive, got {hs_m}"),
+        ));
+    }
+    if !(tp_s.is_finite() && tp_s > 0.0) {
+        return Err(Error::invalid(
+            "tp_s",
+            format!("must be finite and positive, got {tp_s}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Check that a peak-enhancement factor is within the range `[1, 10]` covered by the
+/// A_gamma normalisation (DNV-RP-C205 sec. 3.5.5.3 recommends 1 <= gamma <= 7; IEC TS
+/// 62600-2 quotes 1..10 for the fit).
+pub fn check_gamma(gamma: f64) -> Result<()> {
+    if !(gamma.is_finite() && (1.0..=10.0).contains(&gamma)) {
+        return Err(Error::invalid(
+            "gamma",
+            format!("must be within [1, 10], got {gamma}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Pierson-Moskowitz density at one frequency (IEC TS 62600-2 Annex, DNV-RP-C205 eq. 3.5.5.1
+/// in frequency form):
+///
+/// ```text
+/// S_PM(f) = (5/16) Hs^2 fp^4 f^-5 exp(-(5/4) (fp/f)^4),   fp = 1/Tp
+/// ```
+fn pm_density(hs_m: f64, fp_hz: f64, f_hz: f64) -> f64 {
+    let r4 = (fp_hz / f_hz).powi(4);
+    5.0 / 16.0 * hs_m * hs_m * fp_hz.powi(4) * f_hz.powi(-5) * (-1.25 * r4).exp()
+}
+
+impl Spectrum {
+    /// Build and validate a spectrum. `bin_width_hz = None` applies MHKiT's convention
+    /// ([`mhkit_bin_widths`]); a single-frequency spectrum then needs explicit widths.
+    pub fn new(
+        freq_hz: Vec<f64>,
+        density_m2_hz: Vec<f64>,
+        bin_width_hz: Option<Vec<f64>>,
+    ) -> Result<Self> {
+        if freq_hz.is_empty() {
+            return Err(Error::invalid("freq_hz", "spectrum has no frequencies"));
+        }
+        if density_m2_hz.len() != freq_hz.len() {
+            return Err(Error::invalid(
+                "density_m2_hz",
+                format!(
+                    "length {} differs from freq_hz length {}",
+                    density_m2_hz.len(),
+                    freq_hz.len()
+                ),
+            ));
+        }
+        for (i, &f) in freq_hz.iter().enumerate() {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(Error::invalid(
+                    format!("freq_hz[{i}]"),
+                    format!("must be finite and positive, got {f}"),
+                ));
+            }
+            if i > 0 && f <= freq_hz[i - 1] {
+                return Err(Error::invalid(
+                    format!("freq_hz[{i}]"),
+                    format!(
+                        "frequencies must increase strictly, got {f} after {}",
+                        freq_hz[i - 1]
+                    ),
+                ));
+            }
+        }
+        for (i, &s) in density_m2_hz.iter().enumerate() {
+            if !(s.is_finite() && s >= 0.0) {
+                return Err(Error::invalid(
+                    format!("density_m2_hz[{i}]"),
+                    format!("must be finite and non-negative, got {s}"),
+                ));
+            }
+        }
+        let bin_width_hz = match bin_width_hz {
+            Some(w) => {
+                if w.len() != freq_hz.len() {
+                    return Err(Error::invalid(
+                        "bin_width_hz",
+                        format!(
+                            "length {} differs from freq_hz length {}",
+                            w.len(),
+                            freq_hz.len()
+                        ),
+                    ));
+                }
+                w
+            }
+            None => {
+                if freq_hz.len() < 2 {
+                    return Err(Error::invalid(
+                        "bin_width_hz",
+                        "a single-frequency spectrum needs explicit bin widths",
+                    ));
+                }
+                mhkit_bin_widths(&freq_hz)
+            }
+        };
+        for (i, &w) in bin_width_hz.iter().enumerate() {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(Error::invalid(
+                    format!("bin_width_hz[{i}]"),
+                    format!("must be finite and positive, got {w}"),
+                ));
+            }
+        }
+        Ok(Spectrum {
+            freq_hz,
+            density_m2_hz,
+            bin_width_hz,
+        })
+    }
+
+    /// JONSWAP spectrum on the frequency grid `freq_hz` (IEC TS 62600-2 Annex;
+    /// DNV-RP-C205 sec. 3.5.5):
+    ///
+    /// ```text
+    /// S_J(f) = A_gamma S_PM(f) gamma^exp(-(f - fp)^2 / (2 sigma^2 fp^2))
+    /// A_gamma = 1 - 0.287 ln(gamma)
+    /// sigma = 0.07 for f <= fp, 0.09 for f > fp
+    /// ```
+    ///
+    /// with `S_PM` the Pierson-Moskowitz form of [`Spectrum::pierson_moskowitz`].
+    /// A_gamma is an approximation: the resulting Hm0 is within about 1 % of `hs_m` for
+    /// gamma in [1, 7]. With `renormalise = true` the density is then scaled so that
+    /// m0 = Hs^2/16 exactly on the given grid (with the bin widths of `bin_width_hz`,
+    /// or MHKiT's convention when `None`).
+    ///
+    /// `gamma = None` uses the DNV default ([`dnv_default_gamma`]); the value used is
+    /// returned in [`Jonswap::gamma`]. Errors: `hs_m` or `tp_s` not positive, gamma outside
+    /// [1, 10], invalid grid.
+    pub fn jonswap(
+        hs_m: f64,
+        tp_s: f64,
+        gamma: Option<f64>,
+        renormalise: bool,
+        freq_hz: &[f64],
+        bin_width_hz: Option<Vec<f64>>,
+    ) -> Result<Jonswap> {
+        check_hs_tp(hs_m, tp_s)?;
+        let (gamma, gamma_defaulted) = match gamma {
+            Some(g) => (g, false),
+            None => (dnv_default_gamma(hs_m, tp_s), true),
+        };
+        check_gamma(gamma)?;
+        let fp = 1.0 / tp_s;
+        let a_gamma = 1.0 - 0.287 * gamma.ln();
+        let density: Vec<f64> = freq_hz
+            .iter()
+            .map(|&f| {
+                if !(f > 0.0) {
+                    return f64::NAN; // rejected by Spectrum::new with a clear message
+                }
+                let sigma = if f <= fp { 0.07 } else { 0.09 };
+                let shape = (-(f - fp).powi(2) / (2.0 * sigma * sigma * fp * fp)).exp();
+                a_gamma * pm_density(hs_m, fp, f) * gamma.powf(shape)
+            })
+            .collect();
+        let mut spectrum = Spectrum::new(freq_hz.to_vec(), density, bin_width_hz)?;
+        if renormalise {
+            let m0 = spectrum.variance_m2();
+            if m0 > 0.0 {
+                let k = hs_m * hs_m / 16.0 / m0;
+                spectrum.density_m2_hz.iter_mut().for_each(|s| *s *= k);
+            }
+        }
+        Ok(Jonswap {
+            spectrum,
+            gamma,
+            gamma_defaulted,
+        })
+    }
+
+    /// Pierson-Moskowitz spectrum on the grid `freq_hz` (IEC TS 62600-2 Annex;
+    /// DNV-RP-C205 eq. 3.5.5.1):
+    ///
+    /// ```text
+    /// S_PM(f) = (5/16) Hs^2 fp^4 f^-5 exp(-(5/4) (fp/f)^4),   fp = 1/Tp
+    /// ```
+    ///
+    /// Equal to [`Spectrum::jonswap`] with gamma = 1 (then A_gamma = 1).
+    pub fn pierson_moskowitz(
+        hs_m: f64,
+        tp_s: f64,
+        freq_hz: &[f64],
+        bin_width_hz: Option<Vec<f64>>,
+    ) -> Result<Spectrum> {
+        check_hs_tp(hs_m, tp_s)?;
+        let fp = 1.0 / tp_s;
+        let density = freq_hz
+            .iter()
+            .map(|&f| {
+                if f > 0.0 {
+                    pm_density(hs_m, fp, f)
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        Spectrum::new(freq_hz.to_vec(), density, bin_width_hz)
+    }
+
+    /// Frequencies (Hz), strictly increasing.
+    pub fn freq_hz(&self) -> &[f64] {
+        &self.freq_hz
+    }
+
+    /// Variance densities (m^2/Hz).
+    pub fn density_m2_hz(&self) -> &[f64] {
+        &self.density_m2_hz
+    }
+
+    /// Bin widths (Hz).
+    pub fn bin_width_hz(&self) -> &[f64] {
+        &self.bin_width_hz
+    }
+
+    /// Number of bins.
+    pub fn len(&self) -> usize {
+        self.freq_hz.len()
+    }
+
+    /// Always `false` for a validated spectrum; provided for API completeness.
+    pub fn is_empty(&self) -> bool {
+        self.freq_hz.is_empty()
+    }
+
+    /// Zeroth moment m0 = sum S_i df_i (m^2), the variance of the surface elevation.
+    pub fn variance_m2(&self) -> f64 {
+        self.density_m2_hz
+            .iter()
+            .zip(&self.bin_width_hz)
+            .map(|(s, w)| s * w)
+            .sum()
+    }
+
+    /// Density at `f_hz` by linear interpolation between the sample points; zero outside
+    /// `[freq_hz[0], freq_hz[last]]` (a single-point spectrum gives its density only at
+    /// exactly that frequency).
+    pub fn density_at(&self, f_hz: f64) -> f64 {
+        let f = &self.freq_hz;
+        let n = f.len();
+        if !(f_hz >= f[0] && f_hz <= f[n - 1]) {
+            return 0.0;
+        }
+        // first index with f[i] >= f_hz
+        let i = f.partition_point(|&x| x < f_hz);
+        if f[i] == f_hz {
+            return self.density_m2_hz[i];
+        }
+        let (f0, f1) = (f[i - 1], f[i]);
+        let (s0, s1) = (self.density_m2_hz[i - 1], self.density_m2_hz[i]);
+        s0 + (s1 - s0) * (f_hz - f0) / (f1 - f0)
+    }
+
+    /// A copy with every density multiplied by `factor` (which must be finite and
+    /// non-negative).
+    pub fn scaled(&self, factor: f64) -> Result<Spectrum> {
+        if !(factor.is_finite() && factor >= 0.0) {
+            return Err(Error::invalid(
+                "factor",
+                format!("must be finite and non-negative, got {factor}"),
+            ));
+        }
+        let mut s = self.clone();
+        s.density_m2_hz.iter_mut().for_each(|d| *d *= factor);
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validation() {
+        assert!(Spectrum::new(vec![0.1, 0.2], vec![1.0, -1.0], None).is_err());
+        assert!(Spectrum::new(vec![0.2, 0.1], vec![1.0, 1.0], None).is_err());
+        assert!(Spectrum::new(vec![0.1, 0.2], vec![1.0, f64::NAN], None).is_err());
+        assert!(Spectrum::new(vec![0.1], vec![1.0], None).is_err());
+        assert!(Spectrum::new(vec![0.1], vec![1.0], Some(vec![0.01])).is_ok());
+        let s = Spectrum::new(vec![0.1, 0.2, 0.4], vec![1.0, 2.0, 0.0], None).unwrap();
+        assert_eq!(s.bin_width_hz(), &[0.1, 0.1, 0.2][..]);
+        assert_eq!(s.density_at(0.15), 1.5);
+        assert_eq!(s.density_at(0.05), 0.0);
+        assert_eq!(s.density_at(0.5), 0.0);
+        assert_eq!(s.density_at(0.4), 0.0);
+        assert_eq!(s.density_at(0.2), 2.0);
+    }
+
+    #[test]
+    fn gamma_rules() {
+        assert_eq!(dnv_default_gamma(4.0, 7.0), 5.0);
+        assert_eq!(dnv_default_gamma(1.0, 12.0), 1.0);
+        let g = dnv_default_gamma(4.0, 8.0);
+        assert!((g - (5.75f64 - 1.15 * 4.0).exp()).abs() < 1e-12);
+        let grid = uniform_grid(0.02, 1.0, 50).unwrap();
+        assert!(Spectrum::jonswap(1.0, 8.0, Some(0.5), false, &grid, None).is_err());
+        assert!(Spectrum::jonswap(1.0, 8.0, Some(11.0), false, &grid, None).is_err());
+        assert!(Spectrum::jonswap(0.0, 8.0, None, false, &grid, None).is_err());
+        assert!(Spectrum::jonswap(1.0, -8.0, None, false, &grid, None).is_err());
+        let j = Spectrum::jonswap(4.0, 8.0, None, false, &grid, None).unwrap();
+        assert!(j.gamma_defaulted);
+        assert_eq!(j.gamma, g);
+    }
+}

@@ -1,0 +1,470 @@
+//! Time-domain synthesis of surface elevation and of any linear response by inverse real
+//! FFT.
+//!
+//! # Method
+//!
+//! A record of `n` samples at step `dt` has duration `T = n dt`; the synthesis grid is
+//! `f_k = k df` with `df = 1/T`, so the record is exactly one repeat period (periodic, no
+//! leakage in its periodogram). For `k = 1 .. n/2 - 1` (DC and Nyquist are left empty) the
+//! complex amplitude is
+//!
+//! ```text
+//! a_k = A_k e^{i phi_k},  phi_k ~ U[0, 2 pi)
+//! A_k = sqrt(2 S(f_k) df)                         (random-phase, deterministic amplitude)
+//! A_k = sqrt(2 S(f_k) df) sqrt(-ln U_k),  U_k ~ U(0, 1]   (Rayleigh amplitude, E[A_k^2] equal)
+//! ```
+//!
+//! (IEC TS 62600-2 Annex on irregular-wave generation; DNV-RP-C205 sec. 3.3.2 — the
+//! random-phase model reproduces each bin's variance S df exactly in every record, the
+//! random-amplitude model only on average but is Gaussian for any number of bins; Tucker,
+//! Challenor & Carter 1984.) `S(f_k)` is the input spectrum interpolated linearly onto the
+//! FFT grid and zero outside its frequency range ([`Spectrum::density_at`]).
+//!
+//! A linear response with transfer function `H(f)` (H = 1: elevation; a force RAO: the
+//! excitation force) is
+//!
+//! ```text
+//! x(t_j) = Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j},  t_j = j dt,  j = 0 .. n-1
+//! ```
+//!
+//! computed with one inverse real FFT: realfft's unnormalised inverse gives
+//! `x_j = sum_{k=0}^{n-1} X_k e^{+i 2 pi j k / n}` for a Hermitian `X`, so `X_k = H_k a_k / 2`
+//! for `0 < k < n/2` and `X_0 = X_{n/2} = 0` (realfft rejects non-zero imaginary parts
+//! there).
+//!
+//! # Random streams
+//!
+//! Every realisation draws from `ChaCha8Rng::seed_from_u64(study_seed)` with
+//! `set_stream(stream)`, where [`stream_index`] combines the sea-state index and the
+//! realisation index; realisations are thus independent of evaluation order and thread
+//! count. The draws are: all phases `phi_k` (k ascending), then, for Rayleigh amplitudes,
+//! all `U_k`; each uniform variate is `(next_u64() >> 11) * 2^-53`.
+
+use std::collections::HashMap;
+use std::f64::consts::PI;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use realfft::{ComplexToReal, RealFftPlanner};
+
+use crate::error::{Error, Result};
+use crate::sea::spectrum::Spectrum;
+
+/// Fraction of m0 that may lie above the Nyquist frequency 1/(2 dt) before [`Realisation::new`]
+/// rejects the time step.
+pub const NYQUIST_TAIL_FRACTION: f64 = 1e-6;
+
+/// Amplitude model of a realisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Amplitudes {
+    /// A_k = sqrt(2 S df): every record carries exactly the bin variances (random phase).
+    #[default]
+    Deterministic,
+    /// A_k Rayleigh-distributed with E[A_k^2] = 2 S df (random amplitude and phase).
+    Rayleigh,
+}
+
+/// The random-stream index of realisation `realisation` of sea state `sea_state`:
+/// `(sea_state << 32) | realisation`, unique for every pair.
+pub fn stream_index(sea_state: u32, realisation: u32) -> u64 {
+    ((sea_state as u64) << 32) | realisation as u64
+}
+
+fn uniform01(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+type Plan = Arc<dyn ComplexToReal<f64>>;
+
+/// Process-wide cache of inverse plans, one per record length.
+fn plan_for(n: usize) -> Plan {
+    static PLANS: OnceLock<Mutex<(RealFftPlanner<f64>, HashMap<usize, Plan>)>> = OnceLock::new();
+    let m = PLANS.get_or_init(|| Mutex::new((RealFftPlanner::new(), HashMap::new())));
+    let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = g.1.get(&n) {
+        return p.clone();
+    }
+    let p = g.0.plan_fft_inverse(n);
+    g.1.insert(n, p.clone());
+    p
+}
+
+/// One realisation of a sea state on an FFT grid: the complex amplitudes a_k.
+#[derive(Clone)]
+pub struct Realisation {
+    n_samples: usize,
+    dt_s: f64,
+    df_hz: f64,
+    /// a_k for k = 0 ..= n/2 (entries 0 and n/2 are zero), in m.
+    amplitude_m: Vec<Complex<f64>>,
+    /// S(f_k) df for k = 0 ..= n/2 (m^2).
+    target_bin_variance_m2: Vec<f64>,
+    study_seed: u64,
+    stream: u64,
+    amplitudes: Amplitudes,
+    plan: Plan,
+}
+
+impl std::fmt::Debug for Realisation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Realisation")
+            .field("n_samples", &self.n_samples)
+            .field("dt_s", &self.dt_s)
+            .field("df_hz", &self.df_hz)
+            .field("study_seed", &self.study_seed)
+            .field("stream", &self.stream)
+            .field("amplitudes", &self.amplitudes)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Realisation {
+    /// Draw a realisation of `spectrum` for a record of `duration_s` at step `dt_s`.
+    ///
+    /// The number of samples is `n = round(duration_s/dt_s)` rounded up to even; the
+    /// effective duration is `n dt_s` ([`Realisation::duration_s`]). Errors: non-positive or
+    /// non-finite `duration_s`/`dt_s`; fewer than 4 samples; a time step whose Nyquist
+    /// frequency 1/(2 dt) lies below the highest frequency carrying more than
+    /// [`NYQUIST_TAIL_FRACTION`] of m0 (i.e. more than that fraction of the variance would
+    /// be lost); a spectrum with variance that falls entirely between FFT bins.
+    pub fn new(
+        spectrum: &Spectrum,
+        duration_s: f64,
+        dt_s: f64,
+        study_seed: u64,
+        stream: u64,
+        amplitudes: Amplitudes,
+    ) -> Result<Self> {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(Error::invalid(
+                "dt_s",
+                format!("must be finite and positive, got {dt_s}"),
+            ));
+        }
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(Error::invalid(
+                "duration_s",
+                format!("must be finite and positive, got {duration_s}"),
+            ));
+        }
+        let mut n = (duration_s / dt_s).round() as usize;
+        if n % 2 == 1 {
+            n += 1;
+        }
+        if n < 4 {
+            return Err(Error::invalid(
+                "duration_s",
+                format!("record of {duration_s} s at dt {dt_s} s has fewer than 4 samples"),
+            ));
+        }
+        // Resolution of the upper frequencies.
+        let m0 = spectrum.variance_m2();
+        let f_nyq = 0.5 / dt_s;
+        if m0 > 0.0 {
+            let mut tail = 0.0;
+            let mut f_needed = 0.0;
+            let f = spectrum.freq_hz();
+            let s = spectrum.density_m2_hz();
+            let w = spectrum.bin_width_hz();
+            for i in (0..f.len()).rev() {
+                tail += s[i] * w[i];
+                if tail > NYQUIST_TAIL_FRACTION * m0 {
+                    f_needed = f[i];
+                    break;
+                }
+            }
+            if f_needed > f_nyq {
+                return Err(Error::invalid(
+                    "dt_s",
+                    format!(
+                        "Nyquist frequency 1/(2 dt) = {f_nyq} Hz is below {f_needed} Hz, the highest \
+                         frequency carrying more than {NYQUIST_TAIL_FRACTION:e} of m0; use dt_s <= {}",
+                        0.5 / f_needed
+                    ),
+                ));
+            }
+        }
+        let df_hz = 1.0 / (n as f64 * dt_s);
+        let half = n / 2;
+        let mut target = vec![0.0; half + 1];
+        for (k, t) in target.iter_mut().enumerate().take(half).skip(1) {
+            *t = spectrum.density_at(k as f64 * df_hz) * df_hz;
+        }
+        if m0 > 0.0 && target.iter().all(|&t| t == 0.0) {
+            return Err(Error::invalid(
+                "duration_s",
+                format!(
+                    "no FFT frequency k/T (df = {df_hz} Hz, up to {f_nyq} Hz) falls inside the \
+                     spectrum's range {}..{} Hz",
+                    spectrum.freq_hz()[0],
+                    spectrum.freq_hz()[spectrum.len() - 1]
+                ),
+            ));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(study_seed);
+        rng.set_stream(stream);
+        let phases: Vec<f64> = (1..half).map(|_| 2.0 * PI * uniform01(&mut rng)).collect();
+        let mut amplitude_m = vec![Complex::new(0.0, 0.0); half + 1];
+        for k in 1..half {
+            let mut a = (2.0 * target[k]).sqrt();
+            if amplitudes == Amplitudes::Rayleigh {
+                let u = 1.0 - uniform01(&mut rng); // (0, 1]
+                a *= (-u.ln()).sqrt();
+            }
+            amplitude_m[k] = Complex::from_polar(a, phases[k - 1]);
+        }
+        Ok(Realisation {
+            n_samples: n,
+            dt_s,
+            df_hz,
+            amplitude_m,
+            target_bin_variance_m2: target,
+            study_seed,
+            stream,
+            amplitudes,
+            plan: plan_for(n),
+        })
+    }
+
+    /// Number of samples n (even).
+    pub fn n_samples(&self) -> usize {
+        self.n_samples
+    }
+    /// Time step (s).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+    /// Frequency spacing df = 1/(n dt) (Hz).
+    pub fn df_hz(&self) -> f64 {
+        self.df_hz
+    }
+    /// Effective record duration n dt (s), the repeat period.
+    pub fn duration_s(&self) -> f64 {
+        self.n_samples as f64 * self.dt_s
+    }
+    /// The study seed.
+    pub fn study_seed(&self) -> u64 {
+        self.study_seed
+    }
+    /// The random stream index.
+    pub fn stream(&self) -> u64 {
+        self.stream
+    }
+    /// The amplitude model.
+    pub fn amplitude_model(&self) -> Amplitudes {
+        self.amplitudes
+    }
+    /// Frequency of FFT bin k, k df (Hz).
+    pub fn freq_hz(&self, k: usize) -> f64 {
+        k as f64 * self.df_hz
+    }
+    /// Complex amplitudes a_k (m) for k = 0 ..= n/2 (entries 0 and n/2 are zero).
+    pub fn amplitudes_m(&self) -> &[Complex<f64>] {
+        &self.amplitude_m
+    }
+    /// Target bin variances S(f_k) df (m^2), k = 0 ..= n/2.
+    pub fn target_bin_variance_m2(&self) -> &[f64] {
+        &self.target_bin_variance_m2
+    }
+    /// Variance of this record, sum |a_k|^2 / 2 (m^2).
+    pub fn variance_m2(&self) -> f64 {
+        self.amplitude_m.iter().map(|a| 0.5 * a.norm_sqr()).sum()
+    }
+
+    /// Time series `Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j}` on `t_j = j dt`,
+    /// `j = 0 .. n-1`, by inverse real FFT (plan cached per `n`; buffers allocated per
+    /// call — use a [`Synthesiser`] to reuse them). `transfer` is evaluated only at the
+    /// frequencies with non-zero amplitude.
+    pub fn synthesise(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
+        let mut s = Synthesiser::for_realisation(self);
+        let mut out = vec![0.0; self.n_samples];
+        s.synthesise_into(self, transfer, &mut out)
+            .expect("buffers sized from the realisation");
+        out
+    }
+
+    /// Surface elevation (m), `synthesise(|_| 1)`.
+    pub fn elevation_m(&self) -> Vec<f64> {
+        self.synthesise(|_| Complex::new(1.0, 0.0))
+    }
+
+    /// Reference implementation: the same series by direct summation of
+    /// `Re(H(f_k) a_k e^{i 2 pi (k j mod n) / n})` over the non-zero bins (O(n x bins)).
+    pub fn synthesise_direct(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
+        let n = self.n_samples as u64;
+        let bins: Vec<(u64, Complex<f64>)> = self
+            .amplitude_m
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.norm_sqr() > 0.0)
+            .map(|(k, a)| (k as u64, transfer(self.freq_hz(k)) * a))
+            .collect();
+        let w = 2.0 * PI / n as f64;
+        (0..n)
+            .map(|j| {
+                bins.iter()
+                    .map(|&(k, c)| {
+                        let (s, co) = (w * ((k * j) % n) as f64).sin_cos();
+                        c.re * co - c.im * s
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+}
+
+/// A reusable inverse-FFT synthesiser for records of one length: holds the realfft plan,
+/// the half-spectrum buffer and the scratch space, so repeated syntheses (many transfer
+/// functions, many realisations) allocate nothing.
+pub struct Synthesiser {
+    n_samples: usize,
+    plan: Plan,
+    input: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+}
+
+impl Synthesiser {
+    /// A synthesiser for records of `n_samples` (even, >= 4).
+    pub fn new(n_samples: usize) -> Result<Self> {
+        if n_samples < 4 || n_samples % 2 == 1 {
+            return Err(Error::invalid(
+                "n_samples",
+                format!("must be even and at least 4, got {n_samples}"),
+            ));
+        }
+        Ok(Self::with_plan(n_samples, plan_for(n_samples)))
+    }
+
+    /// A synthesiser sharing the plan of `r`.
+    pub fn for_realisation(r: &Realisation) -> Self {
+        Self::with_plan(r.n_samples, r.plan.clone())
+    }
+
+    fn with_plan(n_samples: usize, plan: Plan) -> Self {
+        let input = plan.make_input_vec();
+        let scratch = plan.make_scratch_vec();
+        Synthesiser {
+            n_samples,
+            plan,
+            input,
+            scratch,
+        }
+    }
+
+    /// Record length this synthesiser handles.
+    pub fn n_samples(&self) -> usize {
+        self.n_samples
+    }
+
+    /// Write `Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j}` into `out` (length n). Errors when the
+    /// realisation or `out` has a different length.
+    pub fn synthesise_into(
+        &mut self,
+        r: &Realisation,
+        transfer: impl Fn(f64) -> Complex<f64>,
+        out: &mut [f64],
+    ) -> Result<()> {
+        if r.n_samples != self.n_samples || out.len() != self.n_samples {
+            return Err(Error::invalid(
+                "n_samples",
+                format!(
+                    "synthesiser for {} samples, realisation {}, output {}",
+                    self.n_samples,
+                    r.n_samples,
+                    out.len()
+                ),
+            ));
+        }
+        let zero = Complex::new(0.0, 0.0);
+        for (x, (k, a)) in self.input.iter_mut().zip(r.amplitude_m.iter().enumerate()) {
+            *x = if a.norm_sqr() > 0.0 {
+                transfer(r.freq_hz(k)) * a * 0.5
+            } else {
+                zero
+            };
+        }
+        let half = self.n_samples / 2;
+        self.input[0] = zero;
+        self.input[half] = zero;
+        self.plan
+            .process_with_scratch(&mut self.input, out, &mut self.scratch)
+            .map_err(|e| Error::invalid("fft", e.to_string()))
+    }
+
+    /// As [`Synthesiser::synthesise_into`], allocating the output.
+    pub fn synthesise(
+        &mut self,
+        r: &Realisation,
+        transfer: impl Fn(f64) -> Complex<f64>,
+    ) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.n_samples];
+        self.synthesise_into(r, transfer, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// Realisations `0 .. count` of sea state `sea_state`, drawn in parallel with rayon; each
+/// uses stream [`stream_index`]`(sea_state, i)`, so the result does not depend on the
+/// number of threads.
+pub fn realisations(
+    spectrum: &Spectrum,
+    duration_s: f64,
+    dt_s: f64,
+    study_seed: u64,
+    sea_state: u32,
+    count: u32,
+    amplitudes: Amplitudes,
+) -> Result<Vec<Realisation>> {
+    (0..count)
+        .into_par_iter()
+        .map(|i| {
+            Realisation::new(
+                spectrum,
+                duration_s,
+                dt_s,
+                study_seed,
+                stream_index(sea_state, i),
+                amplitudes,
+            )
+        })
+        .collect()
+}
+
+/// Half-cosine start-up ramp: multiplies the samples with `t = j dt_s < ramp_s` by
+/// `0.5 (1 - cos(pi t / ramp_s))` (a common start-up taper for time-domain wave
+/// simulations, e.g. WEC-Sim's ramp function). `ramp_s <= 0` leaves the series unchanged.
+pub fn ramp(series: &mut [f64], ramp_s: f64, dt_s: f64) {
+    if !(ramp_s > 0.0 && dt_s > 0.0) {
+        return;
+    }
+    for (j, x) in series.iter_mut().enumerate() {
+        let t = j as f64 * dt_s;
+        if t >= ramp_s {
+            break;
+        }
+        *x *= 0.5 * (1.0 - (PI * t / ramp_s).cos());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ramp_shape() {
+        let mut x = vec![1.0; 11];
+        ramp(&mut x, 1.0, 0.1);
+        assert_eq!(x[0], 0.0);
+        assert!((x[5] - 0.5).abs() < 1e-12);
+        assert_eq!(x[10], 1.0);
+    }
+
+    #[test]
+    fn stream_indices_unique() {
+        assert_ne!(stream_index(1, 0), stream_index(0, 1));
+        assert_eq!(stream_index(0, 7), 7);
+    }
+}
