@@ -46,7 +46,9 @@ pub fn run_case(case: &Case) -> Simulation {
         } => {
             let n = (cycles * period_s / sample_dt_s).round() as usize;
             let motion: Vec<Kinematics> = (0..=n)
-                .map(|i| prescribed::sinusoid(*stroke_m, *period_s, *offset_m, i as f64 * sample_dt_s))
+                .map(|i| {
+                    prescribed::sinusoid(*stroke_m, *period_s, *offset_m, i as f64 * sample_dt_s)
+                })
                 .collect();
             prescribed_result(case, "sinusoid", &motion)
         }
@@ -59,7 +61,9 @@ pub fn run_case(case: &Case) -> Simulation {
             let duration = time_s[time_s.len() - 1] - t0;
             let dt = case.solver.dt_s;
             let steps = (duration / dt).floor() as usize;
-            let force: Vec<f64> = (0..=steps).map(|i| interpolate(time_s, force_n, t0 + i as f64 * dt)).collect();
+            let force: Vec<f64> = (0..=steps)
+                .map(|i| interpolate(time_s, force_n, t0 + i as f64 * dt))
+                .collect();
             force_result(case, "force_series", &force, t0)
         }
         DriveSpec::ForceCosine {
@@ -71,7 +75,9 @@ pub fn run_case(case: &Case) -> Simulation {
             let dt = case.solver.dt_s;
             let steps = (duration_s / dt).round() as usize;
             let w = 2.0 * std::f64::consts::PI / period_s;
-            let force: Vec<f64> = (0..=steps).map(|i| mean_n + amplitude_n * (w * i as f64 * dt).cos()).collect();
+            let force: Vec<f64> = (0..=steps)
+                .map(|i| mean_n + amplitude_n * (w * i as f64 * dt).cos())
+                .collect();
             force_result(case, "force_cosine", &force, 0.0)
         }
     }
@@ -157,7 +163,11 @@ pub fn run_force_driven(
     // accounting): upward travel sweeps A1, downward A2. Exact when reversals fall on steps.
     for w in samples.windows(2) {
         let dx = w[1].position_m - w[0].position_m;
-        swept += if dx > 0.0 { areas[0] * dx } else { -areas[1] * dx };
+        swept += if dx > 0.0 {
+            areas[0] * dx
+        } else {
+            -areas[1] * dx
+        };
     }
     let steps = force_n.len() - 1;
     let energy = st.energy.unwrap_or_default();
@@ -184,7 +194,8 @@ fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, flow: f64)
     };
     let regime = pump.regime(dir, st.clamped);
     let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
-    let rod = f_n - drive.stiffness_n_m * x - drive.extra_damping_n_s_m * v - drive.extra_mass_kg * a;
+    let rod =
+        f_n - drive.stiffness_n_m * x - drive.extra_damping_n_s_m * v - drive.extra_mass_kg * a;
     let mut components = pump.force_components(&regime, v, a);
     if st.mode == Mode::Stuck {
         // At rest the head and friction forces are reactions: report the balance as "head".

@@ -17,7 +17,8 @@ struct Reference {
 /// A.16-A.17 for x = a0 sin(w t), with the chamber pressures of A.14/A.15 (upstroke) and A.8
 /// (downstroke), from Table 1 and the fitted coefficients.
 fn report_equations(t: f64, period_s: f64, outlet_head_m: f64) -> Reference {
-    let (m, d_piston, d_rod, d_orifice, c_orifice, c_visc) = (1.8303, 0.0635, 0.030, 0.0158, 0.4136, 1600.0);
+    let (m, d_piston, d_rod, d_orifice, c_orifice, c_visc) =
+        (1.8303, 0.0635, 0.030, 0.0158, 0.4136, 1600.0);
     let (rho, g) = (1000.0_f64, 9.81);
     let pi = std::f64::consts::PI;
     let a2 = pi * d_piston * d_piston / 4.0;
@@ -30,13 +31,26 @@ fn report_equations(t: f64, period_s: f64, outlet_head_m: f64) -> Reference {
     let (s, c) = (w * t).sin_cos();
     let v = a0 * w * c;
     let up = c >= 0.0;
-    let beta = if up { p_in * a2 - p_out * a1 } else { p_out * a2 - p_in * a1 };
-    let sign = if up { 1.0 } else { -1.0 };
-    let force = m * (g - w * w * a0 * s) + c_visc * w * a0 * c - beta + gamma * w * w * a0 * a0 * c * c * sign;
-    let (p1, p2, q) = if up {
-        (p_out + (alpha * a1 * v).powi(2), p_in - (alpha * a2 * v).powi(2), a1 * v)
+    let beta = if up {
+        p_in * a2 - p_out * a1
     } else {
-        (p_in - (alpha * a1 * v).powi(2), p_out + (alpha * a2 * v).powi(2), -a2 * v)
+        p_out * a2 - p_in * a1
+    };
+    let sign = if up { 1.0 } else { -1.0 };
+    let force = m * (g - w * w * a0 * s) + c_visc * w * a0 * c - beta
+        + gamma * w * w * a0 * a0 * c * c * sign;
+    let (p1, p2, q) = if up {
+        (
+            p_out + (alpha * a1 * v).powi(2),
+            p_in - (alpha * a2 * v).powi(2),
+            a1 * v,
+        )
+    } else {
+        (
+            p_in - (alpha * a1 * v).powi(2),
+            p_out + (alpha * a2 * v).powi(2),
+            -a2 * v,
+        )
     };
     Reference {
         force_n: force,
@@ -55,7 +69,9 @@ fn check_case(file: &str, period_s: f64, outlet_head_m: f64) {
         let r = report_equations(s.time_s, period_s, outlet_head_m);
         // Relative to the signal's scale (the force crosses zero).
         worst_f = worst_f.max(rel(s.force_n, r.force_n, 100.0));
-        worst_p = worst_p.max(rel(s.p1_pa, r.p1_pa, 1e3)).max(rel(s.p2_pa, r.p2_pa, 1e3));
+        worst_p = worst_p
+            .max(rel(s.p1_pa, r.p1_pa, 1e3))
+            .max(rel(s.p2_pa, r.p2_pa, 1e3));
         worst_q = worst_q.max(rel(s.flow_m3_s, r.flow_m3_s, 1e-4));
         // The components of Figure 12 add up to the rod force.
         assert!(rel(s.components.total_n(), s.force_n, 100.0) < 1e-12);
@@ -82,9 +98,20 @@ fn force_components_are_reported_separately() {
     // Peak of each component against its closed form: weight m g, inertia m w^2 a0,
     // viscous c w a0, Bernoulli gamma (w a0)^2, head -beta (two levels: p_out A1 and -p_out A2).
     let w = 2.0 * std::f64::consts::PI / 5.0;
-    let peak = |f: &dyn Fn(&wavepump::series::Sample) -> f64| sim.samples.iter().map(f).fold(0.0_f64, |a, b| a.max(b.abs()));
+    let peak = |f: &dyn Fn(&wavepump::series::Sample) -> f64| {
+        sim.samples
+            .iter()
+            .map(f)
+            .fold(0.0_f64, |a, b| a.max(b.abs()))
+    };
     assert!(rel(peak(&|s| s.components.weight_n), 1.8303 * 9.81, 1.0) < 1e-12);
-    assert!(rel(peak(&|s| s.components.inertia_n), 1.8303 * w * w * 0.12, 1e-3) < 1e-6);
+    assert!(
+        rel(
+            peak(&|s| s.components.inertia_n),
+            1.8303 * w * w * 0.12,
+            1e-3
+        ) < 1e-6
+    );
     assert!(rel(peak(&|s| s.components.viscous_n), 1600.0 * w * 0.12, 1.0) < 1e-6);
     let p_out = 1000.0 * 9.81 * 9.13;
     let a2 = std::f64::consts::PI * 0.0635_f64.powi(2) / 4.0;
@@ -97,5 +124,9 @@ fn force_components_are_reported_separately() {
     // Mean delivered flow of a sinusoid: (A1 + A2) a0 w / pi per unit time over whole cycles.
     let a1 = a2 - std::f64::consts::PI * 0.03_f64.powi(2) / 4.0;
     let expected = (a1 + a2) * 2.0 * 0.24 / 5.0 / 2.0;
-    assert!(rel(sim.summary.mean_flow_m3_s, expected, 1e-9) < 1e-5, "{}", sim.summary.mean_flow_m3_s);
+    assert!(
+        rel(sim.summary.mean_flow_m3_s, expected, 1e-9) < 1e-5,
+        "{}",
+        sim.summary.mean_flow_m3_s
+    );
 }

@@ -25,7 +25,9 @@ pub struct SimulateArgs {
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let case = config::load_case(&args.case)?;
     let sim = simulate::run_case(&case);
-    let out = args.out.unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
     report::output::ensure_dir(&out)?;
     let p_atm = case.pump.fluid.atmospheric_pressure_pa;
     let mut table = report::output::CsvTable::new(
@@ -103,9 +105,16 @@ fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::pat
     println!("wavepump simulate: {} ({} drive)", case.name, sim.drive);
     println!(
         "  effects             {}",
-        if effects.is_empty() { "none (the NRC model)".to_string() } else { effects.join(", ") }
+        if effects.is_empty() {
+            "none (the NRC model)".to_string()
+        } else {
+            effects.join(", ")
+        }
     );
-    println!("  duration            {:.3} s, {} samples", s.duration_s, s.samples);
+    println!(
+        "  duration            {:.3} s, {} samples",
+        s.duration_s, s.samples
+    );
     println!(
         "  mean flow           {:.4} L/s ({:.3} m3/h)",
         s.mean_flow_m3_s * 1e3,
@@ -118,12 +127,28 @@ fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::pat
         s.min_abs_chamber_pressure_pa / 1e3,
         s.min_cavitation_margin_pa / 1e3
     );
-    println!("  cavitating time     {:.2} %", 100.0 * s.cavitation_time_fraction);
+    println!(
+        "  cavitating time     {:.2} %",
+        100.0 * s.cavitation_time_fraction
+    );
     if let Some(f) = &sim.force_driven {
-        println!("  step                {} ms, {} steps", f.dt_s * 1e3, f.steps);
+        println!(
+            "  step                {} ms, {} steps",
+            f.dt_s * 1e3,
+            f.steps
+        );
         println!("  end-stop impacts    {}", f.end_stop_impacts);
-        println!("  at rest             {:.1} % of the time", 100.0 * f.time_at_rest_fraction);
-        println!("  energy balance      {:.2e} relative", f.energy_balance_relative_error);
+        println!(
+            "  at rest             {:.1} % of the time",
+            100.0 * f.time_at_rest_fraction
+        );
+        println!(
+            "  energy balance      {:.2e} relative",
+            f.energy_balance_relative_error
+        );
     }
-    println!("  wrote               {}/timeseries.csv, summary.json", out.display());
+    println!(
+        "  wrote               {}/timeseries.csv, summary.json",
+        out.display()
+    );
 }

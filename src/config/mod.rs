@@ -17,7 +17,7 @@ use std::path::Path;
 /// the file, the key and the line.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    toml::from_str(&text).map_err(|e| Error::Parse {
+    toml::from_str(&text).map_err(|e| Error::Toml {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })
@@ -33,7 +33,11 @@ impl Checker<'_> {
         if value.is_finite() && value > 0.0 {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must be a positive number, got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must be a positive number, got {value}"),
+            ))
         }
     }
 
@@ -41,7 +45,11 @@ impl Checker<'_> {
         if value.is_finite() && value >= 0.0 {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must be zero or positive, got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must be zero or positive, got {value}"),
+            ))
         }
     }
 
@@ -49,7 +57,11 @@ impl Checker<'_> {
         if value.is_finite() {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must be a finite number, got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must be a finite number, got {value}"),
+            ))
         }
     }
 
@@ -57,7 +69,11 @@ impl Checker<'_> {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must lie in [{lo}, {hi}], got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must lie in [{lo}, {hi}], got {value}"),
+            ))
         }
     }
 

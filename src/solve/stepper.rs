@@ -210,7 +210,8 @@ impl<'a> Stepper<'a> {
         let a = self.net_force(free, f_n, x, v) / self.mass(free);
         let cav = self.pump.cavitating(free, v, a);
         let voids = self.void_clamps();
-        self.pump.regime(dir, [cav[0] || voids[0], cav[1] || voids[1]])
+        self.pump
+            .regime(dir, [cav[0] || voids[0], cav[1] || voids[1]])
     }
 
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
@@ -316,7 +317,14 @@ impl<'a> Stepper<'a> {
 
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
-    fn move_until_event(&mut self, dir: Direction, f_n: f64, slope: f64, remaining: f64, report: &mut StepReport) -> f64 {
+    fn move_until_event(
+        &mut self,
+        dir: Direction,
+        f_n: f64,
+        slope: f64,
+        remaining: f64,
+        report: &mut StepReport,
+    ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
         let regime = self.moving_regime(dir, f_n, x0, v0);
@@ -345,7 +353,9 @@ impl<'a> Stepper<'a> {
                 None
             };
             let t_stop = if past_stop {
-                Some(first_crossing(remaining, |t| self.x_stop_m - s * lin.at(t).0))
+                Some(first_crossing(remaining, |t| {
+                    self.x_stop_m - s * lin.at(t).0
+                }))
             } else {
                 None
             };
@@ -434,7 +444,15 @@ const GL_WEIGHTS: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
 const GL_PANELS: usize = 8;
 
 /// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form).
-fn accumulate_energy(ledger: &mut EnergyLedger, regime: &Regime, damping: f64, lin: &Linear, f_n: f64, slope: f64, duration: f64) {
+fn accumulate_energy(
+    ledger: &mut EnergyLedger,
+    regime: &Regime,
+    damping: f64,
+    lin: &Linear,
+    f_n: f64,
+    slope: f64,
+    duration: f64,
+) {
     let panel = duration / GL_PANELS as f64;
     for p in 0..GL_PANELS {
         for (node, w) in GL_NODES.iter().zip(GL_WEIGHTS) {
