@@ -4,27 +4,38 @@
 //! (the stiff side, where it is well conditioned) and a Taylor series near zero.
 //! Source: Hochbruck and Ostermann, Exponential integrators, Acta Numerica 19 (2010) 209-286.
 
+/// Taylor coefficients 2!/(j+3)! of 2 phi3, j = 0..8 (|z| < 0.1: truncation below 1e-17).
+const PHI3_SERIES: [f64; 9] = [
+    1.0 / 3.0,
+    1.0 / 12.0,
+    1.0 / 60.0,
+    1.0 / 360.0,
+    1.0 / 2520.0,
+    1.0 / 20160.0,
+    1.0 / 181440.0,
+    1.0 / 1814400.0,
+    1.0 / 19958400.0,
+];
+
 /// (phi1, phi2, phi3) at z, and e^z.
+///
+/// For |z| >= 0.1 the recurrence (one division); rounding grows like 1/|z|^3 relative to
+/// phi3, below 1e-13 at |z| = 0.1. Nearer zero a 9-term Taylor series.
 #[inline]
 pub fn phi123(z: f64) -> (f64, f64, f64, f64) {
-    if z < -0.5 || z > 0.5 {
+    if z.abs() >= 0.1 {
         let e = z.exp();
-        let p1 = (e - 1.0) / z;
-        let p2 = (p1 - 1.0) / z;
-        let p3 = (p2 - 0.5) / z;
+        let iz = 1.0 / z;
+        let p1 = (e - 1.0) * iz;
+        let p2 = (p1 - 1.0) * iz;
+        let p3 = (p2 - 0.5) * iz;
         (p1, p2, p3, e)
     } else {
-        // Horner on the series of phi3 = sum z^j/(j+3)!, 14 terms (|z| <= 0.5: error < 1e-19).
-        let mut p3 = 0.0;
-        let mut k = 16.0;
-        while k >= 3.0 {
-            // coefficient 1/k! built by Horner: p3 = (1 + z p3') / (j+3) ...
-            p3 = 1.0 / k + z * p3 / k;
-            k -= 1.0;
+        let mut acc = PHI3_SERIES[8];
+        for &c in PHI3_SERIES[..8].iter().rev() {
+            acc = c + z * acc;
         }
-        // p3 now equals sum_j z^j * 2!/(j+3)! * ... normalise: the loop computes
-        // 1/3 (1 + z/4 (1 + z/5 (...))) = 2! * phi3.
-        let p3 = p3 / 2.0;
+        let p3 = 0.5 * acc;
         let p2 = 0.5 + z * p3;
         let p1 = 1.0 + z * p2;
         let e = 1.0 + z * p1;
@@ -52,12 +63,14 @@ mod tests {
 
     #[test]
     fn matches_series_across_the_switch() {
-        for &z in &[-0.49, -0.1, 0.0, 1e-8, 0.3, -0.51, -1.0, -3.0] {
+        for &z in &[
+            -0.49, -0.1, -0.0999, 0.0999, 0.0, 1e-8, 0.3, -0.51, -1.0, -3.0,
+        ] {
             let (p1, p2, p3, e) = phi123(z);
             assert!((e - (z as f64).exp()).abs() < 1e-14, "exp at {z}");
             assert!((p1 - series(z, 1)).abs() < 1e-13, "phi1 at {z}");
             assert!((p2 - series(z, 2)).abs() < 1e-13, "phi2 at {z}");
-            assert!((p3 - series(z, 3)).abs() < 1e-12, "phi3 at {z}");
+            assert!((p3 - series(z, 3)).abs() < 1e-13, "phi3 at {z}");
         }
     }
 

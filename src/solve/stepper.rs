@@ -104,7 +104,7 @@ pub struct Stepper<'a> {
     pub position_m: f64,
     /// Velocity [m/s].
     pub velocity_m_s: f64,
-    /// Acceleration at the end of the last step [m/s^2].
+    /// Acceleration at the end of the last step, from the step's linearised solution [m/s^2].
     pub acceleration_m_s2: f64,
     /// Mode of motion.
     pub mode: Mode,
@@ -119,6 +119,7 @@ pub struct Stepper<'a> {
     /// Energy ledger (when tracking is on).
     pub energy: Option<EnergyLedger>,
     q_max_m3_s: f64,
+    inv_dt_s: f64,
 }
 
 /// Closed-form solution of one linearised moving sub-step.
@@ -168,6 +169,7 @@ impl<'a> Stepper<'a> {
             impacts: 0,
             energy: None,
             q_max_m3_s: pump.clamped_inflow_m3_s(),
+            inv_dt_s: 1.0 / dt_s,
         }
     }
 
@@ -217,7 +219,7 @@ impl<'a> Stepper<'a> {
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
     pub fn step(&mut self, f_start_n: f64, f_end_n: f64) -> StepReport {
         let dt = self.dt_s;
-        let slope = (f_end_n - f_start_n) / dt;
+        let slope = (f_end_n - f_start_n) * self.inv_dt_s;
         let mut report = StepReport::default();
         let mut tau = 0.0;
         let mut events = 0;
@@ -257,13 +259,9 @@ impl<'a> Stepper<'a> {
         }
         self.time_s += dt;
         // Acceleration at the end of the step, for the output and the next cavitation check.
-        self.acceleration_m_s2 = match self.mode {
-            Mode::Stuck => 0.0,
-            Mode::Moving(dir) => {
-                let r = self.moving_regime(dir, f_end_n, self.position_m, self.velocity_m_s);
-                self.net_force(&r, f_end_n, self.position_m, self.velocity_m_s) / self.mass(&r)
-            }
-        };
+        if self.mode == Mode::Stuck {
+            self.acceleration_m_s2 = 0.0;
+        }
         report
     }
 
@@ -327,18 +325,25 @@ impl<'a> Stepper<'a> {
     ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        let regime = self.moving_regime(dir, f_n, x0, v0);
-        self.clamped = [
-            regime.chambers[0].role == ChamberRole::Clamped,
-            regime.chambers[1].role == ChamberRole::Clamped,
-        ];
-        let m = self.mass(&regime);
+        let owned;
+        let regime: &Regime = if self.pump.effects.cavitation.is_none() {
+            self.pump.regime_free(dir)
+        } else {
+            owned = self.moving_regime(dir, f_n, x0, v0);
+            self.clamped = [
+                owned.chambers[0].role == ChamberRole::Clamped,
+                owned.chambers[1].role == ChamberRole::Clamped,
+            ];
+            &owned
+        };
+        let m = self.mass(regime);
+        let inv_m = 1.0 / m;
         let lin = Linear {
             x0,
             v0,
-            lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) / m,
-            g0: self.net_force(&regime, f_n, x0, v0) / m,
-            g1: (slope - self.drive.stiffness_n_m * v0) / m,
+            lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) * inv_m,
+            g0: self.net_force(regime, f_n, x0, v0) * inv_m,
+            g1: (slope - self.drive.stiffness_n_m * v0) * inv_m,
         };
         let (x1, v1) = lin.at(remaining);
         let reversed = s * v1 <= 0.0;
@@ -376,7 +381,7 @@ impl<'a> Stepper<'a> {
             self.impacts += 1;
         }
         if let Some(ledger) = self.energy.as_mut() {
-            accumulate_energy(ledger, &regime, self.damping_n_s_m, &lin, f_n, slope, used);
+            accumulate_energy(ledger, regime, self.damping_n_s_m, &lin, f_n, slope, used);
             ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
             ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
             ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
@@ -412,6 +417,8 @@ impl<'a> Stepper<'a> {
         report.delivered_m3 += delivered;
         self.position_m = x_end;
         self.velocity_m_s = v_end;
+        // Acceleration of the linearised solution at the sub-step's end: w' = g0 + g1 t + lambda w.
+        self.acceleration_m_s2 = lin.g0 + lin.g1 * used + lin.lambda * (v_end - v0);
         if event.is_some() {
             self.mode = Mode::Stuck;
             self.velocity_m_s = 0.0;

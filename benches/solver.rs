@@ -1,0 +1,89 @@
+//! Throughput of the pump core: ns per step of the force-driven solver (A.13) at 20 ms, and
+//! the cost of a prescribed-motion evaluation (A.17) per sample.
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
+use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
+use wavepump::solve::{DriveTerms, Stepper};
+
+fn nrc(outlet_head_m: f64) -> Pump {
+    Pump::new(
+        PumpParams::nrc_prototype(),
+        FluidParams::fresh_water(17.0),
+        Heads {
+            inlet_head_m: 0.0,
+            outlet_head_m,
+        },
+        Effects::default(),
+    )
+}
+
+/// A wave-like rod force sampled at `dt` (two components, through the head band each cycle).
+fn force(dt: f64, n: usize) -> Vec<f64> {
+    (0..=n)
+        .map(|i| {
+            let t = i as f64 * dt;
+            18.0 + 520.0 * (std::f64::consts::TAU * t / 5.0).sin()
+                + 90.0 * (std::f64::consts::TAU * t / 11.0).sin()
+        })
+        .collect()
+}
+
+fn bench_force_driven(c: &mut Criterion) {
+    let pump = nrc(4.04);
+    let mut group = c.benchmark_group("force_driven_step");
+    for &dt in &[0.02, 0.001] {
+        let n = 100_000;
+        let f = force(dt, n);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::new("nrc_dt", dt), &f, |b, f| {
+            b.iter(|| {
+                let mut st = Stepper::new(&pump, DriveTerms::default(), dt, 0.0, 0.0);
+                let mut vol = 0.0;
+                for w in f.windows(2) {
+                    vol += st.step(w[0], w[1]).delivered_m3;
+                }
+                black_box(vol)
+            })
+        });
+    }
+    // Float-coupled (mass, stiffness, damping added), as in the sea-state studies.
+    let drive = DriveTerms {
+        extra_mass_kg: 300.0,
+        extra_damping_n_s_m: 200.0,
+        stiffness_n_m: 3000.0,
+    };
+    let n = 100_000;
+    let f: Vec<f64> = (0..=n)
+        .map(|i| 900.0 * (std::f64::consts::TAU * i as f64 * 0.02 / 7.0).sin())
+        .collect();
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function("float_dt_0.02", |b| {
+        b.iter(|| {
+            let mut st = Stepper::new(&pump, drive, 0.02, 0.0, 0.0);
+            let mut vol = 0.0;
+            for w in f.windows(2) {
+                vol += st.step(w[0], w[1]).delivered_m3;
+            }
+            black_box(vol)
+        })
+    });
+    group.finish();
+}
+
+fn bench_prescribed(c: &mut Criterion) {
+    let pump = nrc(9.13);
+    let n = 10_000;
+    let motion: Vec<Kinematics> = (0..n)
+        .map(|i| sinusoid(0.24, 5.0, 0.0, i as f64 * 25.0 / n as f64))
+        .collect();
+    let mut group = c.benchmark_group("prescribed_motion");
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function("nrc_h3_t5_samples", |b| {
+        b.iter(|| black_box(evaluate(&pump, black_box(&motion))))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_force_driven, bench_prescribed);
+criterion_main!(benches);
