@@ -13,13 +13,58 @@ use wavepump::{config, report, simulate};
 
 Writes DIR/timeseries.csv (time_s, position_m, velocity_m_s, acceleration_m_s2, force_n,
 p1_pa, p2_pa, p1_abs_pa, p2_abs_pa, flow_m3_s, power_w, the force components *_n and the
-clamp flags) and DIR/summary.json. DIR defaults to out/<case name>.")]
+clamp flags) and DIR/summary.json, and the plot DIR/timeseries.png/.svg. DIR defaults to out/<case name>.")]
 pub struct SimulateArgs {
     /// The case file (TOML; see docs/case-file.md).
     pub case: PathBuf,
     /// Output directory (default: out/<case name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Skip the time-series plot (timeseries.png/.svg).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Position, rod force, chamber pressures and flow, stacked on one time axis.
+fn plot_series(
+    case: &config::Case,
+    sim: &simulate::Simulation,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    use report::plot::{stacked_time_series, Panel};
+    let col = |f: &dyn Fn(&wavepump::series::Sample) -> f64| {
+        sim.samples.iter().map(f).collect::<Vec<f64>>()
+    };
+    let t = col(&|s| s.time_s);
+    let p_atm = case.pump.fluid.atmospheric_pressure_pa;
+    let panels = vec![
+        Panel {
+            y_label: "Position [m]".into(),
+            series: vec![("x".into(), col(&|s| s.position_m))],
+        },
+        Panel {
+            y_label: "Rod force [N]".into(),
+            series: vec![("F".into(), col(&|s| s.force_n))],
+        },
+        Panel {
+            y_label: "Pressure abs [kPa]".into(),
+            series: vec![
+                ("p1 (upper)".into(), col(&|s| (s.p1_pa + p_atm) / 1e3)),
+                ("p2 (lower)".into(), col(&|s| (s.p2_pa + p_atm) / 1e3)),
+            ],
+        },
+        Panel {
+            y_label: "Flow [L/s]".into(),
+            series: vec![("q".into(), col(&|s| s.flow_m3_s * 1e3))],
+        },
+    ];
+    stacked_time_series(
+        &out.join("timeseries"),
+        &format!("{} ({} drive)", case.name, sim.drive),
+        &t,
+        &panels,
+    )?;
+    Ok(())
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
@@ -95,6 +140,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     });
     report::output::write_json_atomic(&out.join("summary.json"), &summary)
         .with_context(|| format!("writing {}", out.display()))?;
+    if !args.no_plots {
+        plot_series(&case, &sim, &out)?;
+    }
     print_summary(&case, &sim, &out);
     Ok(())
 }
@@ -148,7 +196,7 @@ fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::pat
         );
     }
     println!(
-        "  wrote               {}/timeseries.csv, summary.json",
+        "  wrote               {}/timeseries.csv, summary.json, timeseries.png/.svg",
         out.display()
     );
 }
