@@ -404,8 +404,8 @@ fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
-/// Pads a linear range by `frac` of its span on both sides; a constant range is widened to
-/// `v +/- max(|v| * 0.1, 1)` ... scaled to a sensible half-width.
+/// Pads a linear range by `frac` of its span on both sides; a constant value `v` is widened
+/// to `v +/- 0.1 |v|` (or `+/- 1` when `v == 0`).
 fn pad_linear((lo, hi): (f64, f64), frac: f64) -> Range<f64> {
     if hi > lo {
         let d = (hi - lo) * frac;
