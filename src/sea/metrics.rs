@@ -210,7 +210,7 @@ pub fn group_velocity_m_s(f_hz: f64, depth_m: f64, g_m_s2: f64) -> f64 {
 /// Errors when `depth_m` is not positive (use `f64::INFINITY` for deep water, which
 /// differs from [`wave_power_deep_w_m`] only in that the latter uses the Hm0/Te formula).
 pub fn wave_power_w_m(s: &Spectrum, depth_m: f64, rho_kg_m3: f64, g_m_s2: f64) -> Result<f64> {
-    if !(depth_m > 0.0) {
+    if depth_m.is_nan() || depth_m <= 0.0 {
         return Err(Error::invalid(
             "depth_m",
             format!("must be positive (or infinite), got {depth_m}"),

@@ -190,7 +190,7 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
         let mut density = Vec::with_capacity(freq_hz.len());
         let mut missing = Vec::new();
         for (j, tok) in fields[n_date..].iter().enumerate() {
-            let column = || format!("{}", tokens[n_date + j]);
+            let column = || tokens[n_date + j].to_string();
             let v: f64 = tok.parse().map_err(|_| {
                 Error::parse(file, line, column(), format!("not a number: `{tok}`"))
             })?;

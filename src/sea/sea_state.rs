@@ -455,7 +455,7 @@ impl SeaStateSet {
         }
         let total: f64 = occ.iter().sum();
         let kind = kind.expect("at least one sea state");
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return Err(Error::config(
                 file,
                 match kind {

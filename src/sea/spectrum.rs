@@ -285,7 +285,7 @@ impl Spectrum {
         let density: Vec<f64> = freq_hz
             .iter()
             .map(|&f| {
-                if !(f > 0.0) {
+                if f.is_nan() || f <= 0.0 {
                     return f64::NAN; // rejected by Spectrum::new with a clear message
                 }
                 let sigma = if f <= fp { 0.07 } else { 0.09 };

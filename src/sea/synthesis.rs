@@ -78,10 +78,11 @@ fn uniform01(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 type Plan = Arc<dyn ComplexToReal<f64>>;
+type PlanCache = Mutex<(RealFftPlanner<f64>, HashMap<usize, Plan>)>;
 
 /// Process-wide cache of inverse plans, one per record length.
 fn plan_for(n: usize) -> Plan {
-    static PLANS: OnceLock<Mutex<(RealFftPlanner<f64>, HashMap<usize, Plan>)>> = OnceLock::new();
+    static PLANS: OnceLock<PlanCache> = OnceLock::new();
     let m = PLANS.get_or_init(|| Mutex::new((RealFftPlanner::new(), HashMap::new())));
     let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
     if let Some(p) = g.1.get(&n) {
