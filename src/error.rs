@@ -2,8 +2,12 @@
 //!
 //! Every variant names *where* the problem is (file, line, key or column) and *why*
 //! (`reason`), so that a message such as
-//! `sea-states/x.toml: key `sea_state[2].hs_m`: must be positive, got -1` can be acted on
-//! without a debugger. The variants are deliberately generic so that every module of the
+//!
+//! ```text
+//! sea-states/x.toml: key `sea_state[2] (storm).hs_m`: must be finite and positive, got -1
+//! ```
+//!
+//! can be acted on without a debugger. The variants are deliberately generic so that every module of the
 //! crate can reuse them.
 
 use std::path::PathBuf;
