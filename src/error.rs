@@ -37,7 +37,11 @@ pub enum Error {
 
 impl Error {
     /// An [`Error::Invalid`] for `key` in `path`.
-    pub fn invalid(path: impl Into<PathBuf>, key: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub fn invalid(
+        path: impl Into<PathBuf>,
+        key: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> Self {
         Error::Invalid {
             path: path.into(),
             key: key.into(),

@@ -49,7 +49,9 @@ pub struct RunSummary {
 pub fn summarise(pump: &Pump, samples: &[Sample]) -> RunSummary {
     let n = samples.len();
     let p_atm = pump.fluid.atmospheric_pressure_pa;
-    let floor = pump.release_pressure_abs_pa().unwrap_or(pump.fluid.vapour_pressure_pa);
+    let floor = pump
+        .release_pressure_abs_pa()
+        .unwrap_or(pump.fluid.vapour_pressure_pa);
     let mut volume = 0.0;
     let mut clamped_time = 0.0;
     for w in samples.windows(2) {
@@ -70,7 +72,11 @@ pub fn summarise(pump: &Pump, samples: &[Sample]) -> RunSummary {
         peak = peak.max(s.force_n.abs());
         pmin = pmin.min(s.p1_pa.min(s.p2_pa) + p_atm);
     }
-    let mean_flow = if duration > 0.0 { volume / duration } else { 0.0 };
+    let mean_flow = if duration > 0.0 {
+        volume / duration
+    } else {
+        0.0
+    };
     RunSummary {
         duration_s: duration,
         samples: n,
@@ -80,6 +86,10 @@ pub fn summarise(pump: &Pump, samples: &[Sample]) -> RunSummary {
         peak_rod_force_n: peak,
         min_abs_chamber_pressure_pa: pmin,
         min_cavitation_margin_pa: pmin - floor,
-        cavitation_time_fraction: if duration > 0.0 { clamped_time / duration } else { 0.0 },
+        cavitation_time_fraction: if duration > 0.0 {
+            clamped_time / duration
+        } else {
+            0.0
+        },
     }
 }

@@ -129,8 +129,14 @@ pub fn heads_of(
         }
         .validate(path, ""),
         (None, None, Some(h)) => h.validate(path, "heads."),
-        (None, None, None) => c.fail("outlet_head_m", "missing: give inlet_head_m and outlet_head_m"),
-        (_, _, Some(_)) => c.fail("heads", "heads are given both at the top level and in [heads]"),
+        (None, None, None) => c.fail(
+            "outlet_head_m",
+            "missing: give inlet_head_m and outlet_head_m",
+        ),
+        (_, _, Some(_)) => c.fail(
+            "heads",
+            "heads are given both at the top level and in [heads]",
+        ),
         (None, Some(_), None) => c.fail("inlet_head_m", "missing (outlet_head_m is given)"),
         (Some(_), None, None) => c.fail("outlet_head_m", "missing (inlet_head_m is given)"),
     }
@@ -166,11 +172,14 @@ pub fn load_case(path: &Path) -> Result<Case> {
                     ),
                 );
             }
-            let sample_dt = c.positive("drive.sample_dt_s", sample_dt_s.unwrap_or(period / 1000.0))?;
+            let sample_dt =
+                c.positive("drive.sample_dt_s", sample_dt_s.unwrap_or(period / 1000.0))?;
             if sample_dt > period / 20.0 {
                 return c.fail(
                     "drive.sample_dt_s",
-                    format!("{sample_dt} s is too coarse for a {period} s period (at most period/20)"),
+                    format!(
+                        "{sample_dt} s is too coarse for a {period} s period (at most period/20)"
+                    ),
                 );
             }
             DriveSpec::Sinusoid {
@@ -210,19 +219,31 @@ pub fn load_case(path: &Path) -> Result<Case> {
     };
     if let Some(period) = resolving_period {
         if dt > period / 20.0 {
-            return c.fail("solver.dt_s", format!("{dt} s is too coarse for a {period} s period (at most period/20)"));
+            return c.fail(
+                "solver.dt_s",
+                format!("{dt} s is too coarse for a {period} s period (at most period/20)"),
+            );
         }
     }
     if let DriveSpec::ForceSeries { time_s, .. } = &drive {
         if dt > time_s[time_s.len() - 1] - time_s[0] {
-            return c.fail("solver.dt_s", format!("{dt} s is longer than the force series"));
+            return c.fail(
+                "solver.dt_s",
+                format!("{dt} s is longer than the force series"),
+            );
         }
     }
-    let x0 = c.finite("solver.initial_position_m", raw.solver.initial_position_m.unwrap_or(0.0))?;
+    let x0 = c.finite(
+        "solver.initial_position_m",
+        raw.solver.initial_position_m.unwrap_or(0.0),
+    )?;
     if x0.abs() > pump.params.half_travel_m() {
         return c.fail(
             "solver.initial_position_m",
-            format!("{x0} m is outside the free travel +-{} m", pump.params.half_travel_m()),
+            format!(
+                "{x0} m is outside the free travel +-{} m",
+                pump.params.half_travel_m()
+            ),
         );
     }
     Ok(Case {
@@ -236,14 +257,21 @@ pub fn load_case(path: &Path) -> Result<Case> {
         solver: SolverSettings {
             dt_s: dt,
             initial_position_m: x0,
-            initial_velocity_m_s: c.finite("solver.initial_velocity_m_s", raw.solver.initial_velocity_m_s.unwrap_or(0.0))?,
+            initial_velocity_m_s: c.finite(
+                "solver.initial_velocity_m_s",
+                raw.solver.initial_velocity_m_s.unwrap_or(0.0),
+            )?,
         },
     })
 }
 
 /// Read two named columns of a CSV with a header row; NaN, non-finite values and
 /// non-increasing time are refused with the line and column.
-pub fn read_two_columns(path: &Path, time_col: &str, value_col: &str) -> Result<(Vec<f64>, Vec<f64>)> {
+pub fn read_two_columns(
+    path: &Path,
+    time_col: &str,
+    value_col: &str,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let cols = read_columns(path, &[time_col, value_col])?;
     let mut it = cols.into_iter();
     let t = it.next().unwrap_or_default();
@@ -277,7 +305,10 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
             None => {
                 return Err(data_err(
                     "header".into(),
-                    format!("missing column `{name}` (found: {})", header.iter().collect::<Vec<_>>().join(", ")),
+                    format!(
+                        "missing column `{name}` (found: {})",
+                        header.iter().collect::<Vec<_>>().join(", ")
+                    ),
                 ))
             }
         }
@@ -289,17 +320,26 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
         for (c, &i) in idx.iter().enumerate() {
             let text = rec.get(i).unwrap_or("");
             let value: f64 = text.parse().map_err(|_| {
-                data_err(format!("line {line}, column `{}`", names[c]), format!("`{text}` is not a number"))
+                data_err(
+                    format!("line {line}, column `{}`", names[c]),
+                    format!("`{text}` is not a number"),
+                )
             })?;
             if !value.is_finite() {
-                return Err(data_err(format!("line {line}, column `{}`", names[c]), format!("{value} is not finite")));
+                return Err(data_err(
+                    format!("line {line}, column `{}`", names[c]),
+                    format!("{value} is not finite"),
+                ));
             }
             cols[c].push(value);
         }
     }
     let t = &cols[0];
     if t.len() < 2 {
-        return Err(data_err("rows".into(), format!("need at least 2 samples, found {}", t.len())));
+        return Err(data_err(
+            "rows".into(),
+            format!("need at least 2 samples, found {}", t.len()),
+        ));
     }
     for i in 1..t.len() {
         if t[i] <= t[i - 1] {

@@ -33,7 +33,11 @@ impl Checker<'_> {
         if value.is_finite() && value > 0.0 {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must be a positive number, got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must be a positive number, got {value}"),
+            ))
         }
     }
 
@@ -41,7 +45,11 @@ impl Checker<'_> {
         if value.is_finite() && value >= 0.0 {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must be zero or positive, got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must be zero or positive, got {value}"),
+            ))
         }
     }
 
@@ -49,7 +57,11 @@ impl Checker<'_> {
         if value.is_finite() {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must be a finite number, got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must be a finite number, got {value}"),
+            ))
         }
     }
 
@@ -57,7 +69,11 @@ impl Checker<'_> {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(value)
         } else {
-            Err(Error::invalid(self.path, key, format!("must lie in [{lo}, {hi}], got {value}")))
+            Err(Error::invalid(
+                self.path,
+                key,
+                format!("must lie in [{lo}, {hi}], got {value}"),
+            ))
         }
     }
 

@@ -4,8 +4,8 @@
 use super::Checker;
 use crate::error::Result;
 use crate::pump::{
-    vapour_pressure_water_pa, Cavitation, CoulombFriction, Effects, FluidInertia, FluidParams, Heads, PumpParams,
-    ValveCracking,
+    vapour_pressure_water_pa, Cavitation, CoulombFriction, Effects, FluidInertia, FluidParams,
+    Heads, PumpParams, ValveCracking,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -125,7 +125,8 @@ impl FluidSection {
         let temperature = c.within("fluid.temperature_c", self.temperature_c, -2.0, 100.0)?;
         let atm = c.positive(
             "fluid.atmospheric_pressure_pa",
-            self.atmospheric_pressure_pa.unwrap_or(crate::pump::params::DEFAULT_ATMOSPHERIC_PA),
+            self.atmospheric_pressure_pa
+                .unwrap_or(crate::pump::params::DEFAULT_ATMOSPHERIC_PA),
         )?;
         let vapour = match self.vapour_pressure_pa {
             Some(p) => c.non_negative("fluid.vapour_pressure_pa", p)?,
@@ -134,12 +135,15 @@ impl FluidSection {
         if vapour >= atm {
             return c.fail(
                 "fluid.vapour_pressure_pa",
-                format!("vapour pressure {vapour} Pa is not below the atmospheric pressure {atm} Pa"),
+                format!(
+                    "vapour pressure {vapour} Pa is not below the atmospheric pressure {atm} Pa"
+                ),
             );
         }
         let g = c.positive(
             "fluid.gravity_m_s2",
-            self.gravity_m_s2.unwrap_or(crate::pump::params::DEFAULT_GRAVITY_M_S2),
+            self.gravity_m_s2
+                .unwrap_or(crate::pump::params::DEFAULT_GRAVITY_M_S2),
         )?;
         if let Some(mu) = self.dynamic_viscosity_pa_s {
             c.positive("fluid.dynamic_viscosity_pa_s", mu)?;
@@ -175,16 +179,24 @@ impl PumpSection {
             );
         }
         let length = c.positive("pump.cylinder_length_m", self.cylinder_length_m)?;
-        let piston_length = c.non_negative("pump.piston_length_m", self.piston_length_m.unwrap_or(0.0))?;
+        let piston_length =
+            c.non_negative("pump.piston_length_m", self.piston_length_m.unwrap_or(0.0))?;
         if piston_length >= length {
             return c.fail(
                 "pump.piston_length_m",
-                format!("piston length {piston_length} m leaves no travel in a {length} m cylinder"),
+                format!(
+                    "piston length {piston_length} m leaves no travel in a {length} m cylinder"
+                ),
             );
         }
         let coefficient = match self.orifice_coefficient {
             Some(v) => c.within("pump.orifice_coefficient", v, 1e-3, 1.0)?,
-            None => return c.fail("pump.orifice_coefficient", "missing (required outside a calibration campaign)"),
+            None => {
+                return c.fail(
+                    "pump.orifice_coefficient",
+                    "missing (required outside a calibration campaign)",
+                )
+            }
         };
         let damping = self.damping(path, fluid)?;
         let damping = match damping {
@@ -205,9 +217,12 @@ impl PumpSection {
             orifice_diameter_m: orifice,
             orifice_coefficient: coefficient,
             viscous_damping_n_s_m: damping,
-            lower_valve_height_m: c.finite("pump.lower_valve_height_m", self.lower_valve_height_m)?,
-            upper_valve_height_m: c.finite("pump.upper_valve_height_m", self.upper_valve_height_m)?,
-            hose_inner_diameter_m: c.positive("pump.hose_inner_diameter_m", self.hose_inner_diameter_m)?,
+            lower_valve_height_m: c
+                .finite("pump.lower_valve_height_m", self.lower_valve_height_m)?,
+            upper_valve_height_m: c
+                .finite("pump.upper_valve_height_m", self.upper_valve_height_m)?,
+            hose_inner_diameter_m: c
+                .positive("pump.hose_inner_diameter_m", self.hose_inner_diameter_m)?,
         })
     }
 
@@ -265,9 +280,14 @@ impl EffectsSection {
         let mut e = Effects::default();
         if let Some(f) = self.fluid_inertia.filter(|f| f.enabled) {
             e.fluid_inertia = Some(FluidInertia {
-                inlet_hose_length_m: c.non_negative("effects.fluid_inertia.inlet_hose_length_m", f.inlet_hose_length_m)?,
-                outlet_hose_length_m: c
-                    .non_negative("effects.fluid_inertia.outlet_hose_length_m", f.outlet_hose_length_m)?,
+                inlet_hose_length_m: c.non_negative(
+                    "effects.fluid_inertia.inlet_hose_length_m",
+                    f.inlet_hose_length_m,
+                )?,
+                outlet_hose_length_m: c.non_negative(
+                    "effects.fluid_inertia.outlet_hose_length_m",
+                    f.outlet_hose_length_m,
+                )?,
             });
         }
         if let Some(cav) = self.cavitation.filter(|f| f.enabled) {
@@ -281,7 +301,9 @@ impl EffectsSection {
                     format!("{p} Pa (absolute) is not below the atmosphere"),
                 );
             }
-            e.cavitation = Some(Cavitation { release_pressure_pa: p });
+            e.cavitation = Some(Cavitation {
+                release_pressure_pa: p,
+            });
         }
         if let Some(f) = self.coulomb_friction.filter(|f| f.enabled) {
             e.coulomb_friction = Some(CoulombFriction {
@@ -290,7 +312,10 @@ impl EffectsSection {
         }
         if let Some(v) = self.valve_cracking.filter(|f| f.enabled) {
             e.valve_cracking = Some(ValveCracking {
-                cracking_pressure_pa: c.non_negative("effects.valve_cracking.cracking_pressure_pa", v.cracking_pressure_pa)?,
+                cracking_pressure_pa: c.non_negative(
+                    "effects.valve_cracking.cracking_pressure_pa",
+                    v.cracking_pressure_pa,
+                )?,
             });
         }
         Ok(e)

@@ -84,7 +84,10 @@ impl ChamberLaw {
     /// Gauge pressure at piston velocity `v` and acceleration `a` [Pa].
     #[inline]
     pub fn pressure_pa(&self, v_m_s: f64, a_m_s2: f64) -> f64 {
-        self.head_pa + self.crack_pa + self.quad_pa_s2_m2 * v_m_s * v_m_s + self.inertia_pa_s2_m * a_m_s2
+        self.head_pa
+            + self.crack_pa
+            + self.quad_pa_s2_m2 * v_m_s * v_m_s
+            + self.inertia_pa_s2_m * a_m_s2
     }
 }
 
@@ -144,7 +147,8 @@ impl Pump {
     pub fn new(params: PumpParams, fluid: FluidParams, heads: Heads, effects: Effects) -> Self {
         let a1 = params.area_upper_m2();
         let a2 = params.area_lower_m2();
-        let alpha = (fluid.density_kg_m3 / 2.0).sqrt() / (params.orifice_coefficient * params.orifice_area_m2());
+        let alpha = (fluid.density_kg_m3 / 2.0).sqrt()
+            / (params.orifice_coefficient * params.orifice_area_m2());
         let gamma = alpha * alpha * (a1.powi(3) + a2.powi(3));
         let rho_g = fluid.density_kg_m3 * fluid.gravity_m_s2;
         let mut pump = Pump {
@@ -168,7 +172,12 @@ impl Pump {
 
     /// The prototype of the report with no effects, for given heads.
     pub fn nrc(heads: Heads) -> Self {
-        Pump::new(PumpParams::nrc_prototype(), FluidParams::fresh_water(17.0), heads, Effects::default())
+        Pump::new(
+            PumpParams::nrc_prototype(),
+            FluidParams::fresh_water(17.0),
+            heads,
+            Effects::default(),
+        )
     }
 
     /// Chamber areas [A1, A2] [m^2].
@@ -197,7 +206,9 @@ impl Pump {
     /// Cracking pressure of each valve [Pa] (0 when the effect is off).
     #[inline]
     pub fn cracking_pa(&self) -> f64 {
-        self.effects.valve_cracking.map_or(0.0, |v| v.cracking_pressure_pa)
+        self.effects
+            .valve_cracking
+            .map_or(0.0, |v| v.cracking_pressure_pa)
     }
 
     /// Coulomb friction magnitude [N] (0 when the effect is off).
@@ -229,10 +240,9 @@ impl Pump {
         let rho = self.fluid.density_kg_m3;
         let areas = self.areas_m2();
         let hose_area = self.params.hose_area_m2();
-        let (l_in, l_out) = self
-            .effects
-            .fluid_inertia
-            .map_or((0.0, 0.0), |f| (f.inlet_hose_length_m, f.outlet_hose_length_m));
+        let (l_in, l_out) = self.effects.fluid_inertia.map_or((0.0, 0.0), |f| {
+            (f.inlet_hose_length_m, f.outlet_hose_length_m)
+        });
         let p_crack = self.cracking_pa();
         let release_gauge = self
             .release_pressure_abs_pa()
@@ -271,7 +281,9 @@ impl Pump {
                 }
             };
         }
-        let sum = |f: &dyn Fn(&ChamberLaw) -> f64| -> f64 { (0..2).map(|k| SIGMA[k] * areas[k] * f(&chambers[k])).sum() };
+        let sum = |f: &dyn Fn(&ChamberLaw) -> f64| -> f64 {
+            (0..2).map(|k| SIGMA[k] * areas[k] * f(&chambers[k])).sum()
+        };
         let head_force_n = sum(&|c| c.head_pa);
         let crack_force_n = sum(&|c| c.crack_pa);
         let quad = sum(&|c| c.quad_pa_s2_m2);
@@ -300,7 +312,8 @@ impl Pump {
         let p_atm = self.fluid.atmospheric_pressure_pa;
         let mut out = [false, false];
         for (k, law) in regime.chambers.iter().enumerate() {
-            out[k] = law.role == ChamberRole::Suction && p_atm + law.pressure_pa(v_m_s, a_m_s2) < p_rel;
+            out[k] =
+                law.role == ChamberRole::Suction && p_atm + law.pressure_pa(v_m_s, a_m_s2) < p_rel;
         }
         out
     }
@@ -311,14 +324,17 @@ impl Pump {
         let Some(p_rel) = self.release_pressure_abs_pa() else {
             return f64::INFINITY;
         };
-        let dp = self.fluid.atmospheric_pressure_pa + self.inlet_pressure_pa - self.cracking_pa() - p_rel;
+        let dp = self.fluid.atmospheric_pressure_pa + self.inlet_pressure_pa
+            - self.cracking_pa()
+            - p_rel;
         dp.max(0.0).sqrt() / self.alpha
     }
 
     /// Pressure force on the piston sum sigma_k A_k p_k = p2 A2 - p1 A1 [N].
     #[inline]
     pub fn pressure_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
-        regime.head_force_n + regime.crack_force_n - regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s
+        regime.head_force_n + regime.crack_force_n
+            - regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s
             - regime.added_mass_kg * a_m_s2
     }
 

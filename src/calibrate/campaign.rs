@@ -1,0 +1,338 @@
+//! Campaign files: the pump, the fluid and one `[[run]]` per laboratory run with its CSV.
+//!
+//! Format: `docs/calibration.md`. Every error names the campaign or CSV file, the run and the
+//! reason; a bad run is skipped only when the caller asks for it (`--skip-bad-runs`), and is
+//! then listed in [`Campaign::skipped`].
+
+use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use crate::config::{case::read_columns, read_toml};
+use crate::error::{Error, Result};
+use crate::pump::{Effects, FluidParams, Heads, PumpParams};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Required CSV columns.
+pub const REQUIRED_COLUMNS: [&str; 4] = ["time_s", "position_m", "velocity_m_s", "force_n"];
+
+/// The raw campaign file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignFile {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    pub pump: PumpSection,
+    pub fluid: FluidSection,
+    /// Effects known to be present; their parameters are held fixed.
+    #[serde(default)]
+    pub effects: EffectsSection,
+    #[serde(rename = "run", default)]
+    pub runs: Vec<RunSection>,
+}
+
+/// One `[[run]]`.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    pub name: String,
+    /// CSV path, relative to the campaign file.
+    pub csv: PathBuf,
+    pub period_s: f64,
+    pub stroke_m: f64,
+    pub inlet_head_m: f64,
+    pub outlet_head_m: f64,
+}
+
+/// A measured channel besides the required ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Channel {
+    /// Rod force (load cell) [N].
+    Force,
+    /// Chamber 1 (upper) pressure, before the upper outlet valve [Pa].
+    P1,
+    /// Chamber 2 (lower) pressure, before the lower outlet valve [Pa].
+    P2,
+    /// Common inlet hose, before the inlet valves [Pa].
+    PSupply,
+    /// Common outlet hose, after the outlet valves [Pa].
+    PMainOut,
+    /// Flow meter [m^3/s].
+    Flow,
+}
+
+impl Channel {
+    pub const ALL: [Channel; 6] = [
+        Channel::Force,
+        Channel::P1,
+        Channel::P2,
+        Channel::PSupply,
+        Channel::PMainOut,
+        Channel::Flow,
+    ];
+
+    /// Index in [`Channel::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The CSV column.
+    pub fn column(self) -> &'static str {
+        match self {
+            Channel::Force => "force_n",
+            Channel::P1 => "p_upper_out_pa",
+            Channel::P2 => "p_lower_out_pa",
+            Channel::PSupply => "p_supply_pa",
+            Channel::PMainOut => "p_main_out_pa",
+            Channel::Flow => "flow_m3_s",
+        }
+    }
+
+    /// Short name used in reports (`force`, `p1`, `p2`, `p_supply`, `p_main_out`, `flow`).
+    pub fn short(self) -> &'static str {
+        match self {
+            Channel::Force => "force",
+            Channel::P1 => "p1",
+            Channel::P2 => "p2",
+            Channel::PSupply => "p_supply",
+            Channel::PMainOut => "p_main_out",
+            Channel::Flow => "flow",
+        }
+    }
+
+    /// SI unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Channel::Force => "n",
+            Channel::Flow => "m3_s",
+            _ => "pa",
+        }
+    }
+
+    pub fn is_pressure(self) -> bool {
+        matches!(
+            self,
+            Channel::P1 | Channel::P2 | Channel::PSupply | Channel::PMainOut
+        )
+    }
+}
+
+/// One loaded run.
+#[derive(Debug, Clone)]
+pub struct RunData {
+    pub name: String,
+    pub csv: PathBuf,
+    pub period_s: f64,
+    pub stroke_m: f64,
+    pub heads: Heads,
+    pub time_s: Vec<f64>,
+    pub position_m: Vec<f64>,
+    /// Tachometer reading (+-3 %); used only as a check.
+    pub velocity_m_s: Vec<f64>,
+    /// Measured channels by [`Channel::index`]; `None` when the column is absent.
+    pub channels: [Option<Vec<f64>>; 6],
+}
+
+impl RunData {
+    /// Channels present in this run.
+    pub fn present(&self) -> Vec<Channel> {
+        Channel::ALL
+            .into_iter()
+            .filter(|c| self.channels[c.index()].is_some())
+            .collect()
+    }
+}
+
+/// A run that was refused, with the reason (reported, and skipped only on request).
+#[derive(Debug, Clone, Serialize)]
+pub struct SkippedRun {
+    pub name: String,
+    pub reason: String,
+}
+
+/// A loaded, checked campaign.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    pub name: String,
+    pub path: PathBuf,
+    /// Pump with placeholders where a coefficient is to be fitted (see `fit_*`).
+    pub params: PumpParams,
+    pub fluid: FluidParams,
+    /// Effects known to be present (held fixed).
+    pub known_effects: Effects,
+    /// `Some(c)` when `viscous_damping_n_s_m` (or the film model) is given: held fixed.
+    pub fixed_damping_n_s_m: Option<f64>,
+    /// `Some(C)` when `orifice_coefficient` is given: held fixed.
+    pub fixed_orifice_coefficient: Option<f64>,
+    pub runs: Vec<RunData>,
+    pub skipped: Vec<SkippedRun>,
+    pub file: CampaignFile,
+}
+
+/// Read and check a campaign. With `skip_bad_runs` a bad run is recorded in
+/// [`Campaign::skipped`] and left out; otherwise the first bad run is an error.
+pub fn load_campaign(path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
+    let file: CampaignFile = read_toml(path)?;
+    let fluid = file.fluid.validate(path)?;
+    let fixed_damping = file.pump.damping(path, &file.fluid)?;
+    let mut section = file.pump.clone();
+    if section.orifice_coefficient.is_none() {
+        section.orifice_coefficient = Some(0.5);
+    }
+    if fixed_damping.is_none() {
+        section.viscous_damping_n_s_m = Some(0.0);
+    }
+    let params = section.validate(path, &file.fluid)?;
+    let known_effects = file.effects.validate(path, &fluid)?;
+    if file.runs.is_empty() {
+        return Err(Error::invalid(path, "run", "the campaign has no [[run]]"));
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut runs = Vec::new();
+    let mut skipped = Vec::new();
+    let mut names = std::collections::HashSet::new();
+    for (i, spec) in file.runs.iter().enumerate() {
+        if !names.insert(spec.name.clone()) {
+            return Err(Error::invalid(
+                path,
+                format!("run[{i}].name"),
+                format!("duplicate run name `{}`", spec.name),
+            ));
+        }
+        match load_run(path, dir, i, spec, &params) {
+            Ok(run) => runs.push(run),
+            Err(e) if skip_bad_runs => skipped.push(SkippedRun {
+                name: spec.name.clone(),
+                reason: e.to_string(),
+            }),
+            Err(e) => return Err(e),
+        }
+    }
+    if runs.is_empty() {
+        return Err(Error::invalid(
+            path,
+            "run",
+            format!(
+                "no usable run: {}",
+                skipped
+                    .iter()
+                    .map(|s| format!("{}: {}", s.name, s.reason))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        ));
+    }
+    Ok(Campaign {
+        name: file.name.clone(),
+        path: path.to_path_buf(),
+        params,
+        fluid,
+        known_effects,
+        fixed_damping_n_s_m: fixed_damping,
+        fixed_orifice_coefficient: file.pump.orifice_coefficient,
+        runs,
+        skipped,
+        file,
+    })
+}
+
+fn load_run(
+    campaign: &Path,
+    dir: &Path,
+    i: usize,
+    spec: &RunSection,
+    params: &PumpParams,
+) -> Result<RunData> {
+    let key = |k: &str| format!("run[{i}] `{}`: {k}", spec.name);
+    let c = crate::config::Checker { path: campaign };
+    let period = c.positive(&key("period_s"), spec.period_s)?;
+    let stroke = c.positive(&key("stroke_m"), spec.stroke_m)?;
+    if 0.5 * stroke > params.half_travel_m() + 1e-12 {
+        return c.fail(
+            &key("stroke_m"),
+            format!(
+                "stroke {stroke} m exceeds the free travel +-{} m",
+                params.half_travel_m()
+            ),
+        );
+    }
+    let heads = HeadsSection {
+        inlet_head_m: spec.inlet_head_m,
+        outlet_head_m: spec.outlet_head_m,
+    }
+    .validate(campaign, &format!("run[{i}] `{}`: ", spec.name))?;
+    let csv = dir.join(&spec.csv);
+    let run_err = |location: String, reason: String| Error::Data {
+        path: csv.clone(),
+        location: format!("run `{}`, {location}", spec.name),
+        reason,
+    };
+    if !csv.is_file() {
+        return Err(run_err(
+            "csv".into(),
+            format!("file not found (campaign {})", campaign.display()),
+        ));
+    }
+    let header = read_header(&csv).map_err(|e| run_err("header".into(), e))?;
+    let mut names: Vec<&str> = REQUIRED_COLUMNS.to_vec();
+    let optional: Vec<Channel> = Channel::ALL[1..]
+        .iter()
+        .copied()
+        .filter(|ch| header.iter().any(|h| h == ch.column()))
+        .collect();
+    names.extend(optional.iter().map(|c| c.column()));
+    let cols = read_columns(&csv, &names).map_err(|e| match e {
+        Error::Data {
+            location, reason, ..
+        } => run_err(location, reason),
+        other => run_err("read".into(), other.to_string()),
+    })?;
+    let mut it = cols.into_iter();
+    let time_s = it.next().unwrap_or_default();
+    let position_m = it.next().unwrap_or_default();
+    let velocity_m_s = it.next().unwrap_or_default();
+    let force = it.next().unwrap_or_default();
+    let mut channels: [Option<Vec<f64>>; 6] = Default::default();
+    channels[0] = Some(force);
+    for ch in &optional {
+        channels[ch.index()] = it.next();
+    }
+    let duration = time_s[time_s.len() - 1] - time_s[0];
+    if duration < period {
+        return Err(run_err(
+            "rows".into(),
+            format!("the samples cover {duration:.3} s, less than one whole cycle of {period} s"),
+        ));
+    }
+    let min_samples_per_cycle = 20.0;
+    let per_cycle = time_s.len() as f64 * period / duration;
+    if per_cycle < min_samples_per_cycle {
+        return Err(run_err(
+            "rows".into(),
+            format!(
+                "only {per_cycle:.1} samples per cycle (need at least {min_samples_per_cycle})"
+            ),
+        ));
+    }
+    Ok(RunData {
+        name: spec.name.clone(),
+        csv,
+        period_s: period,
+        stroke_m: stroke,
+        heads,
+        time_s,
+        position_m,
+        velocity_m_s,
+        channels,
+    })
+}
+
+fn read_header(path: &Path) -> std::result::Result<Vec<String>, String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_path(path)
+        .map_err(|e| e.to_string())?;
+    let h = reader.headers().map_err(|e| e.to_string())?;
+    Ok(h.iter().map(|s| s.to_string()).collect())
+}

@@ -1,0 +1,214 @@
+//! Robust piston kinematics from a noisy, quantised position record.
+//!
+//! The actuator is position-controlled on a sinusoid, so the position of a run is fitted by
+//! least squares with the commanded frequency and its harmonics,
+//! x(t) = x0 + sum_k (a_k cos k w t + b_k sin k w t), k = 1..K, with w refined by a bounded
+//! 1-D search (argmin `BrentOpt`) within +-2 % of the nominal 2 pi / period. Velocity and
+//! acceleration are the analytic derivatives of the fit: no differencing of raw samples.
+
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::brent::BrentOpt;
+use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
+
+/// Harmonics fitted to the position.
+pub const HARMONICS: usize = 6;
+
+/// A fitted periodic motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionFit {
+    /// Time origin of the fit (first sample) [s].
+    pub t0_s: f64,
+    /// Fitted angular frequency [rad/s].
+    pub omega_rad_s: f64,
+    pub mean_m: f64,
+    /// (a_k, b_k) for k = 1..K.
+    pub coeffs: Vec<(f64, f64)>,
+    /// RMS of position minus fit [m].
+    pub residual_rms_m: f64,
+    /// Phase of the fundamental at t0 (x ~ x0 + R sin(w (t - t0) + phi)) [rad].
+    pub phase0_rad: f64,
+}
+
+fn basis(omega: f64, tau: f64, k_max: usize, row: &mut [f64]) {
+    row[0] = 1.0;
+    for k in 1..=k_max {
+        let (s, c) = (k as f64 * omega * tau).sin_cos();
+        row[2 * k - 1] = c;
+        row[2 * k] = s;
+    }
+}
+
+fn lsq(time_s: &[f64], x: &[f64], omega: f64, k_max: usize) -> (DVector<f64>, f64) {
+    let n = time_s.len();
+    let m = 2 * k_max + 1;
+    let t0 = time_s[0];
+    let mut ata = DMatrix::<f64>::zeros(m, m);
+    let mut atb = DVector::<f64>::zeros(m);
+    let mut row = vec![0.0; m];
+    for i in 0..n {
+        basis(omega, time_s[i] - t0, k_max, &mut row);
+        for p in 0..m {
+            atb[p] += row[p] * x[i];
+            for q in p..m {
+                ata[(p, q)] += row[p] * row[q];
+            }
+        }
+    }
+    for p in 0..m {
+        for q in 0..p {
+            ata[(p, q)] = ata[(q, p)];
+        }
+    }
+    let sol = ata
+        .clone()
+        .cholesky()
+        .map(|c| c.solve(&atb))
+        .unwrap_or_else(|| {
+            ata.svd(true, true)
+                .solve(&atb, 1e-12)
+                .unwrap_or_else(|_| DVector::zeros(m))
+        });
+    let mut sse = 0.0;
+    for i in 0..n {
+        basis(omega, time_s[i] - t0, k_max, &mut row);
+        let f: f64 = row.iter().zip(sol.iter()).map(|(a, b)| a * b).sum();
+        sse += (x[i] - f).powi(2);
+    }
+    (sol, sse)
+}
+
+struct OmegaCost<'a> {
+    t: &'a [f64],
+    x: &'a [f64],
+}
+
+impl CostFunction for OmegaCost<'_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, omega: &f64) -> Result<f64, argmin::core::Error> {
+        Ok(lsq(self.t, self.x, *omega, HARMONICS).1)
+    }
+}
+
+/// Fit the motion of a run whose nominal period is `period_s`.
+pub fn fit_motion(time_s: &[f64], position_m: &[f64], period_s: f64) -> MotionFit {
+    let w0 = 2.0 * PI / period_s;
+    let duration = time_s[time_s.len() - 1] - time_s[0];
+    // Resolution of the frequency over the record; search +-2 % but at least a few bins.
+    let span = (0.02 * w0).max(2.0 * PI / duration * 0.5).min(0.2 * w0);
+    let mut omega = w0;
+    // Coarse scan first (the SSE has side lobes), then Brent on the best bracket.
+    let steps = 16;
+    let mut best = (f64::INFINITY, w0);
+    for j in 0..=steps {
+        let w = w0 - span + 2.0 * span * j as f64 / steps as f64;
+        let sse = lsq(time_s, position_m, w, HARMONICS).1;
+        if sse < best.0 {
+            best = (sse, w);
+        }
+    }
+    let h = 2.0 * span / steps as f64;
+    let solver = BrentOpt::new(best.1 - h, best.1 + h).set_tolerance(1e-10, 1e-10 * w0);
+    if let Ok(res) = Executor::new(
+        OmegaCost {
+            t: time_s,
+            x: position_m,
+        },
+        solver,
+    )
+    .configure(|s| s.max_iters(60))
+    .run()
+    {
+        if let Some(w) = res.state().best_param {
+            if res.state().best_cost <= best.0 {
+                omega = w;
+            } else {
+                omega = best.1;
+            }
+        }
+    }
+    let (sol, sse) = lsq(time_s, position_m, omega, HARMONICS);
+    let coeffs: Vec<(f64, f64)> = (1..=HARMONICS)
+        .map(|k| (sol[2 * k - 1], sol[2 * k]))
+        .collect();
+    let (a1, b1) = coeffs[0];
+    MotionFit {
+        t0_s: time_s[0],
+        omega_rad_s: omega,
+        mean_m: sol[0],
+        coeffs,
+        residual_rms_m: (sse / time_s.len() as f64).sqrt(),
+        phase0_rad: a1.atan2(b1),
+    }
+}
+
+impl MotionFit {
+    /// (x, x', x'') at `t`.
+    pub fn eval(&self, t: f64) -> (f64, f64, f64) {
+        let tau = t - self.t0_s;
+        let (mut x, mut v, mut a) = (self.mean_m, 0.0, 0.0);
+        for (k, &(ak, bk)) in self.coeffs.iter().enumerate() {
+            let kw = (k + 1) as f64 * self.omega_rad_s;
+            let (s, c) = (kw * tau).sin_cos();
+            x += ak * c + bk * s;
+            v += kw * (-ak * s + bk * c);
+            a += -kw * kw * (ak * c + bk * s);
+        }
+        (x, v, a)
+    }
+
+    /// Unwrapped phase of the fundamental at `t` [rad]: 0 at mid-stroke moving up.
+    pub fn phase_unwrapped(&self, t: f64) -> f64 {
+        self.omega_rad_s * (t - self.t0_s) + self.phase0_rad
+    }
+
+    /// Phase in [0, 2 pi).
+    pub fn phase(&self, t: f64) -> f64 {
+        self.phase_unwrapped(t).rem_euclid(2.0 * PI)
+    }
+
+    /// Index of the cycle (counted from the first sample) that contains `t`.
+    pub fn cycle(&self, t: f64) -> i64 {
+        ((self.phase_unwrapped(t) - self.phase0_rad) / (2.0 * PI)).floor() as i64
+    }
+
+    /// Number of whole cycles between the first sample and `t_end`.
+    pub fn whole_cycles(&self, t_end: f64) -> i64 {
+        ((self.phase_unwrapped(t_end) - self.phase0_rad) / (2.0 * PI) + 1e-9).floor() as i64
+    }
+
+    /// Fitted stroke (twice the fundamental amplitude) [m].
+    pub fn stroke_m(&self) -> f64 {
+        let (a1, b1) = self.coeffs[0];
+        2.0 * (a1 * a1 + b1 * b1).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_velocity_of_quantised_sinusoid() {
+        let period = 4.0;
+        let w = 2.0 * PI / period * 1.004;
+        let t: Vec<f64> = (0..2000).map(|i| i as f64 * 0.01).collect();
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&t| ((0.12 * (w * t + 0.3).sin()) / 1e-4).round() * 1e-4)
+            .collect();
+        let fit = fit_motion(&t, &x, period);
+        assert!(
+            (fit.omega_rad_s / w - 1.0).abs() < 1e-4,
+            "{}",
+            fit.omega_rad_s / w
+        );
+        for &ti in &[1.0, 7.3, 15.0] {
+            let (_, v, a) = fit.eval(ti);
+            assert!((v - 0.12 * w * (w * ti + 0.3).cos()).abs() < 1e-3);
+            assert!((a + 0.12 * w * w * (w * ti + 0.3).sin()).abs() < 2e-3);
+        }
+        assert!((fit.stroke_m() - 0.24).abs() < 1e-3);
+    }
+}

@@ -1,0 +1,106 @@
+//! Bound-constrained weighted least squares as a QP on clarabel.
+//!
+//! minimise 1/2 phi' P phi + q' phi subject to phi_j >= 0 for the nonnegative parameters, with
+//! the columns scaled to unit curvature (theta = D phi, D = diag(1/sqrt(P_jj))) so that
+//! parameters of very different size (N s/m, m, Pa) are equally well conditioned.
+
+use crate::error::{Error, Result};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+
+/// Solve min 1/2 x'Px + q'x, x_j >= 0 where `nonneg[j]`. `p` is dense symmetric (m x m).
+pub fn solve_bounded_ls(p: &[Vec<f64>], q: &[f64], nonneg: &[bool]) -> Result<Vec<f64>> {
+    let m = q.len();
+    if m == 0 {
+        return Ok(Vec::new());
+    }
+    let d: Vec<f64> = (0..m)
+        .map(|j| {
+            if p[j][j] > 0.0 {
+                1.0 / p[j][j].sqrt()
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    // Scaled upper triangle, with a tiny ridge for (near-)collinear columns.
+    let mut colptr = vec![0usize];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for c in 0..m {
+        for r in 0..=c {
+            let mut v = d[r] * p[r][c] * d[c];
+            if r == c {
+                v += 1e-10;
+            }
+            if v != 0.0 {
+                rowval.push(r);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let pm = CscMatrix::new(m, m, colptr, rowval, nzval);
+    let qs: Vec<f64> = (0..m).map(|j| d[j] * q[j]).collect();
+    let bounded: Vec<usize> = (0..m).filter(|&j| nonneg[j]).collect();
+    // -phi_j + s = 0, s >= 0.
+    let rows = bounded.len().max(1);
+    let mut colptr = vec![0usize];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for j in 0..m {
+        if let Some(r) = bounded.iter().position(|&b| b == j) {
+            rowval.push(r);
+            nzval.push(-1.0);
+        }
+        colptr.push(rowval.len());
+    }
+    let a = CscMatrix::new(rows, m, colptr, rowval, nzval);
+    // With no bounded parameter a single vacuous row 0 <= 1 keeps the cone non-empty.
+    let b = if bounded.is_empty() {
+        vec![1.0]
+    } else {
+        vec![0.0; rows]
+    };
+    let cones = [NonnegativeConeT(rows)];
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 200,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&pm, &qs, &a, &b, &cones, settings)
+        .map_err(|e| Error::model("calibration QP", format!("clarabel setup failed: {e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        other => {
+            return Err(Error::model(
+                "calibration QP",
+                format!("clarabel did not solve: {other:?}"),
+            ))
+        }
+    }
+    let mut x: Vec<f64> = (0..m).map(|j| d[j] * solver.solution.x[j]).collect();
+    for j in 0..m {
+        if nonneg[j] && x[j] < 0.0 {
+            x[j] = 0.0;
+        }
+    }
+    Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bound_is_active_when_unconstrained_optimum_is_negative() {
+        // min (x-2)^2 + (y+1)^2, y >= 0  ->  (2, 0)
+        let p = vec![vec![2.0, 0.0], vec![0.0, 2.0]];
+        let q = vec![-4.0, 2.0];
+        let x = solve_bounded_ls(&p, &q, &[false, true]).unwrap();
+        assert!((x[0] - 2.0).abs() < 1e-6 && x[1].abs() < 1e-6, "{x:?}");
+        let x = solve_bounded_ls(&p, &q, &[false, false]).unwrap();
+        assert!((x[1] + 1.0).abs() < 1e-6, "{x:?}");
+    }
+}
