@@ -1,0 +1,468 @@
+//! Virtual campaigns: the NRC prototype (C_orifice 0.4136, c_visc 1600 N s/m) driven through
+//! the report's test matrix with chosen hidden effects and realistic sensor noise, written as a
+//! campaign file plus one CSV per run (`wavepump synth-campaign`).
+//!
+//! Hidden effects are the library's (by the same names and keys as `calibrate` reports) plus
+//! two outside it, for testing that the calibration notices what it cannot explain:
+//! `binding` (a position-dependent binding force F_b exp(-((x - x_b)/w)^2) sign(x')) and
+//! `cubic_friction` (k x'^3).
+
+use super::atomic::{write_atomic, write_json_atomic};
+use super::campaign::{CampaignFile, RunSection};
+use super::model::first_order_lag;
+use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
+use crate::error::{Error, Result};
+use crate::pump::prescribed::{evaluate, sinusoid};
+use crate::pump::{
+    Cavitation, ChamberRole, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads,
+    Pump, PumpParams, ValveCracking,
+};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Sensor noise of a virtual campaign.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseLevel {
+    /// Report-like sensors (see [`SensorNoise::realistic`]).
+    Realistic,
+    /// Exact samples.
+    None,
+}
+
+/// Sensor noise: Gaussian standard deviations and quantisation steps (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SensorNoise {
+    pub position_sigma_m: f64,
+    pub position_step_m: f64,
+    /// Tachometer gain error bound (uniform +-, per run) and noise as a share of the peak.
+    pub tachometer_gain_error: f64,
+    pub tachometer_noise: f64,
+    pub force_sigma_n: f64,
+    pub force_step_n: f64,
+    pub pressure_sigma_pa: f64,
+    pub pressure_step_pa: f64,
+    pub flow_sigma_m3_s: f64,
+    pub flow_step_m3_s: f64,
+}
+
+impl SensorNoise {
+    /// Potentiometer +-0.05 in read to 0.1 mm, tachometer +-3 %, load cell ~4 N noise read to
+    /// 0.5 N, diaphragm pressure sensors ~0.25 kPa noise read to 0.1 kPa, paddle-wheel flow
+    /// meter ~3 mL/s noise.
+    pub fn realistic() -> Self {
+        SensorNoise {
+            position_sigma_m: 5e-5,
+            position_step_m: 1e-4,
+            tachometer_gain_error: 0.03,
+            tachometer_noise: 0.005,
+            force_sigma_n: 4.0,
+            force_step_n: 0.5,
+            pressure_sigma_pa: 250.0,
+            pressure_step_pa: 100.0,
+            flow_sigma_m3_s: 3e-6,
+            flow_step_m3_s: 1e-6,
+        }
+    }
+
+    pub fn none() -> Self {
+        SensorNoise {
+            position_sigma_m: 0.0,
+            position_step_m: 0.0,
+            tachometer_gain_error: 0.0,
+            tachometer_noise: 0.0,
+            force_sigma_n: 0.0,
+            force_step_n: 0.0,
+            pressure_sigma_pa: 0.0,
+            pressure_step_pa: 0.0,
+            flow_sigma_m3_s: 0.0,
+            flow_step_m3_s: 0.0,
+        }
+    }
+}
+
+/// Position-dependent binding (outside the library).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Binding {
+    pub force_n: f64,
+    pub position_m: f64,
+    pub width_m: f64,
+}
+
+/// The hidden truth of a virtual campaign.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct HiddenEffects {
+    pub pump_effects: Effects,
+    pub force_offset_n: f64,
+    /// p1, p2, p_supply, p_main_out offsets [Pa].
+    pub pressure_offsets_pa: [f64; 4],
+    /// (gain, time constant [s]).
+    pub flowmeter: Option<(f64, f64)>,
+    pub binding: Option<Binding>,
+    pub cubic_friction_n_s3_m3: Option<f64>,
+}
+
+/// Names accepted by `--effect`.
+pub const EFFECT_NAMES: [&str; 9] = [
+    "fluid_inertia",
+    "coulomb_friction",
+    "valve_cracking",
+    "cavitation",
+    "force_offset",
+    "flowmeter",
+    "pressure_offset",
+    "binding",
+    "cubic_friction",
+];
+
+impl HiddenEffects {
+    /// Add an effect from `NAME:key=value,...` (keys as in the calibration report).
+    pub fn add(&mut self, spec: &str) -> Result<()> {
+        let bad = |reason: String| Error::model(format!("--effect {spec}"), reason);
+        let (name, rest) = spec.split_once(':').unwrap_or((spec, ""));
+        let mut kv = std::collections::BTreeMap::new();
+        for part in rest.split(',').filter(|p| !p.trim().is_empty()) {
+            let (k, v) = part
+                .split_once('=')
+                .ok_or_else(|| bad(format!("`{part}` is not key=value")))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("`{v}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("`{k}` must be finite")));
+            }
+            kv.insert(k.trim().to_string(), v);
+        }
+        let allowed: &[(&str, f64)] = match name {
+            "fluid_inertia" => &[("inlet_hose_length_m", 0.0), ("outlet_hose_length_m", 0.0)],
+            "coulomb_friction" => &[("force_n", 30.0)],
+            "valve_cracking" => &[("cracking_pressure_pa", 7000.0)],
+            "cavitation" => &[("release_pressure_pa", 65000.0)],
+            "force_offset" => &[("offset_n", 15.0)],
+            "flowmeter" => &[("gain", 1.1), ("time_constant_s", 0.4)],
+            "pressure_offset" => &[
+                ("p1_pa", 0.0),
+                ("p2_pa", 0.0),
+                ("p_supply_pa", 0.0),
+                ("p_main_out_pa", 0.0),
+            ],
+            "binding" => &[("force_n", 60.0), ("position_m", 0.05), ("width_m", 0.02)],
+            "cubic_friction" => &[("coefficient_n_s3_m3", 20000.0)],
+            _ => {
+                return Err(bad(format!(
+                    "unknown effect `{name}` (known: {})",
+                    EFFECT_NAMES.join(", ")
+                )))
+            }
+        };
+        for k in kv.keys() {
+            if !allowed.iter().any(|(a, _)| a == k) {
+                return Err(bad(format!(
+                    "unknown key `{k}` for `{name}` (keys: {})",
+                    allowed.iter().map(|a| a.0).collect::<Vec<_>>().join(", ")
+                )));
+            }
+        }
+        let g = |k: &str| {
+            kv.get(k)
+                .copied()
+                .unwrap_or_else(|| allowed.iter().find(|a| a.0 == k).map_or(0.0, |a| a.1))
+        };
+        match name {
+            "fluid_inertia" => {
+                let (li, lo) = if kv.is_empty() {
+                    (3.0, 5.0)
+                } else {
+                    (g("inlet_hose_length_m"), g("outlet_hose_length_m"))
+                };
+                self.pump_effects.fluid_inertia = Some(FluidInertia {
+                    inlet_hose_length_m: li,
+                    outlet_hose_length_m: lo,
+                })
+            }
+            "coulomb_friction" => {
+                self.pump_effects.coulomb_friction = Some(CoulombFriction {
+                    force_n: g("force_n"),
+                })
+            }
+            "valve_cracking" => {
+                self.pump_effects.valve_cracking = Some(ValveCracking {
+                    cracking_pressure_pa: g("cracking_pressure_pa"),
+                })
+            }
+            "cavitation" => {
+                self.pump_effects.cavitation = Some(Cavitation {
+                    release_pressure_pa: g("release_pressure_pa"),
+                })
+            }
+            "force_offset" => self.force_offset_n = g("offset_n"),
+            "flowmeter" => self.flowmeter = Some((g("gain"), g("time_constant_s"))),
+            "pressure_offset" => {
+                self.pressure_offsets_pa = if kv.is_empty() {
+                    [1500.0, -1200.0, 800.0, -600.0]
+                } else {
+                    [g("p1_pa"), g("p2_pa"), g("p_supply_pa"), g("p_main_out_pa")]
+                }
+            }
+            "binding" => {
+                self.binding = Some(Binding {
+                    force_n: g("force_n"),
+                    position_m: g("position_m"),
+                    width_m: g("width_m"),
+                })
+            }
+            "cubic_friction" => self.cubic_friction_n_s3_m3 = Some(g("coefficient_n_s3_m3")),
+            _ => unreachable!(),
+        }
+        Ok(())
+    }
+}
+
+/// One run of the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunPlan {
+    pub outlet_head_m: f64,
+    pub period_s: f64,
+}
+
+/// The report's flow-test matrix (Table 3): head 0.64 m at periods 3-20 s, 4.04 m at 4-14 s,
+/// 9.13 m at 5 s; 240 mm stroke.
+pub fn report_matrix() -> Vec<RunPlan> {
+    let mut v = Vec::new();
+    for t in [3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 14.0, 20.0] {
+        v.push(RunPlan {
+            outlet_head_m: 0.64,
+            period_s: t,
+        });
+    }
+    for t in [4.0, 6.0, 8.0, 10.0, 14.0] {
+        v.push(RunPlan {
+            outlet_head_m: 4.04,
+            period_s: t,
+        });
+    }
+    v.push(RunPlan {
+        outlet_head_m: 9.13,
+        period_s: 5.0,
+    });
+    v
+}
+
+/// Options of a virtual campaign.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SynthOptions {
+    pub name: String,
+    pub seed: u64,
+    pub noise: NoiseLevel,
+    pub hidden: HiddenEffects,
+    pub runs: Vec<RunPlan>,
+    pub cycles: f64,
+    pub sample_rate_hz: f64,
+    pub stroke_m: f64,
+    pub inlet_head_m: f64,
+    /// Truth is computed this many times finer than the samples, then decimated.
+    pub oversample: usize,
+}
+
+impl Default for SynthOptions {
+    fn default() -> Self {
+        SynthOptions {
+            name: "virtual-nrc".into(),
+            seed: 1,
+            noise: NoiseLevel::Realistic,
+            hidden: HiddenEffects::default(),
+            runs: report_matrix(),
+            cycles: 5.0,
+            sample_rate_hz: 100.0,
+            stroke_m: 0.24,
+            inlet_head_m: 0.3,
+            oversample: 4,
+        }
+    }
+}
+
+fn quantise(v: f64, step: f64) -> f64 {
+    if step > 0.0 {
+        (v / step).round() * step
+    } else {
+        v
+    }
+}
+
+fn run_name(p: &RunPlan, stroke: f64, k: usize) -> String {
+    format!(
+        "Flow_H{:.2}_T{}_S{:.0}_{:03}",
+        p.outlet_head_m,
+        p.period_s,
+        stroke * 1000.0,
+        k + 1
+    )
+}
+
+/// Write a virtual campaign into `dir`: `campaign.toml`, `runs/*.csv` and `truth.json`.
+/// Returns the campaign file's path.
+pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
+    let params = PumpParams::nrc_prototype();
+    let fluid = FluidParams::fresh_water(17.0);
+    let noise = match opts.noise {
+        NoiseLevel::Realistic => SensorNoise::realistic(),
+        NoiseLevel::None => SensorNoise::none(),
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
+    let std_normal = Normal::new(0.0, 1.0).map_err(|e| Error::model("synth", e.to_string()))?;
+    let mut runs = Vec::new();
+    let h = &opts.hidden;
+    let areas = [params.area_upper_m2(), params.area_lower_m2()];
+    let kh = fluid.density_kg_m3 / params.hose_area_m2();
+    let (l_in, l_out) = h.pump_effects.fluid_inertia.map_or((0.0, 0.0), |f| {
+        (f.inlet_hose_length_m, f.outlet_hose_length_m)
+    });
+    for (k, plan) in opts.runs.iter().enumerate() {
+        let heads = Heads {
+            inlet_head_m: opts.inlet_head_m,
+            outlet_head_m: plan.outlet_head_m,
+        };
+        let pump = Pump::new(params.clone(), fluid.clone(), heads, h.pump_effects);
+        let fine_dt = 1.0 / (opts.sample_rate_hz * opts.oversample as f64);
+        let n_fine = (opts.cycles * plan.period_s / fine_dt).round() as usize + 1;
+        let motion: Vec<_> = (0..n_fine)
+            .map(|i| sinusoid(opts.stroke_m, plan.period_s, 0.0, i as f64 * fine_dt))
+            .collect();
+        let samples = evaluate(&pump, &motion);
+        let t_fine: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
+        let q_fine: Vec<f64> = samples.iter().map(|s| s.flow_m3_s).collect();
+        let q_meter = match h.flowmeter {
+            Some((gain, tau)) => first_order_lag(&t_fine, &q_fine, tau)
+                .into_iter()
+                .map(|q| gain * q)
+                .collect(),
+            None => q_fine.clone(),
+        };
+        let tach_gain = 1.0 + noise.tachometer_gain_error * (2.0 * rng.random::<f64>() - 1.0);
+        let v_peak = 0.5 * opts.stroke_m * 2.0 * std::f64::consts::PI / plan.period_s;
+        let mut csv = String::from(
+            "time_s,position_m,velocity_m_s,force_n,flow_m3_s,p_supply_pa,p_lower_out_pa,p_upper_out_pa,p_main_out_pa\n",
+        );
+        let mut nz = |s: f64| s * std_normal.sample(&mut rng);
+        for i in (0..n_fine).step_by(opts.oversample) {
+            let s = &samples[i];
+            let (v, a, x) = (s.velocity_m_s, s.acceleration_m_s2, s.position_m);
+            let sgn = if v >= 0.0 { 1.0 } else { -1.0 };
+            let mut force = s.force_n + h.force_offset_n;
+            if let Some(b) = h.binding {
+                force += b.force_n * (-((x - b.position_m) / b.width_m).powi(2)).exp() * sgn;
+            }
+            if let Some(c) = h.cubic_friction_n_s3_m3 {
+                force += c * v * v * v;
+            }
+            let dir = Direction::of_velocity(v);
+            let (dis, suc) = if dir == Direction::Up { (0, 1) } else { (1, 0) };
+            let free = pump.regime_free(dir);
+            let suction_open = !s.clamped[suc] && free.chambers[suc].role == ChamberRole::Suction;
+            let discharge_open = !s.clamped[dis];
+            let p_supply = pump.inlet_pressure_pa
+                - if suction_open {
+                    kh * l_in * sgn * areas[suc] * a
+                } else {
+                    0.0
+                };
+            let p_main = pump.outlet_pressure_pa
+                + if discharge_open {
+                    kh * l_out * sgn * areas[dis] * a
+                } else {
+                    0.0
+                };
+            let off = h.pressure_offsets_pa;
+            let row = [
+                s.time_s,
+                quantise(x + nz(noise.position_sigma_m), noise.position_step_m),
+                tach_gain * v + nz(noise.tachometer_noise * v_peak),
+                quantise(force + nz(noise.force_sigma_n), noise.force_step_n),
+                quantise(q_meter[i] + nz(noise.flow_sigma_m3_s), noise.flow_step_m3_s),
+                quantise(
+                    p_supply + off[2] + nz(noise.pressure_sigma_pa),
+                    noise.pressure_step_pa,
+                ),
+                quantise(
+                    s.p2_pa + off[1] + nz(noise.pressure_sigma_pa),
+                    noise.pressure_step_pa,
+                ),
+                quantise(
+                    s.p1_pa + off[0] + nz(noise.pressure_sigma_pa),
+                    noise.pressure_step_pa,
+                ),
+                quantise(
+                    p_main + off[3] + nz(noise.pressure_sigma_pa),
+                    noise.pressure_step_pa,
+                ),
+            ];
+            let mut line = String::new();
+            for (j, v) in row.iter().enumerate() {
+                if j > 0 {
+                    line.push(',');
+                }
+                let _ = write!(line, "{v:.9e}");
+            }
+            csv.push_str(&line);
+            csv.push('\n');
+        }
+        let name = run_name(plan, opts.stroke_m, k);
+        let rel = PathBuf::from("runs").join(format!("{name}.csv"));
+        write_atomic(&dir.join(&rel), csv.as_bytes())?;
+        runs.push(RunSection {
+            name,
+            csv: rel,
+            period_s: plan.period_s,
+            stroke_m: opts.stroke_m,
+            inlet_head_m: heads.inlet_head_m,
+            outlet_head_m: heads.outlet_head_m,
+        });
+    }
+    let mut pump = PumpSection::from_params(&params);
+    pump.orifice_coefficient = None;
+    pump.viscous_damping_n_s_m = None;
+    let file = CampaignFile {
+        name: opts.name.clone(),
+        description: Some(format!(
+            "virtual campaign from wavepump synth-campaign (seed {}, noise {:?}); hidden truth in truth.json",
+            opts.seed, opts.noise
+        )),
+        pump,
+        fluid: FluidSection {
+            density_kg_m3: fluid.density_kg_m3,
+            temperature_c: fluid.temperature_c,
+            vapour_pressure_pa: None,
+            atmospheric_pressure_pa: None,
+            gravity_m_s2: None,
+            dynamic_viscosity_pa_s: None,
+        },
+        effects: EffectsSection::default(),
+        runs,
+    };
+    let text = toml::to_string(&file).map_err(|e| Error::model("campaign.toml", e.to_string()))?;
+    let path = dir.join("campaign.toml");
+    write_atomic(&path, text.as_bytes())?;
+    #[derive(Serialize)]
+    struct Truth<'a> {
+        orifice_coefficient: f64,
+        viscous_damping_n_s_m: f64,
+        hidden: &'a HiddenEffects,
+        noise: SensorNoise,
+        options: &'a SynthOptions,
+    }
+    write_json_atomic(
+        &dir.join("truth.json"),
+        &Truth {
+            orifice_coefficient: params.orifice_coefficient,
+            viscous_damping_n_s_m: params.viscous_damping_n_s_m,
+            hidden: h,
+            noise,
+            options: opts,
+        },
+    )?;
+    Ok(path)
+}
