@@ -100,6 +100,25 @@ impl Context {
         }
     }
 
+    /// Re-estimate the noise floors from the second differences of `fit`'s residuals (which
+    /// removes the curvature of the signal itself from the estimate).
+    pub fn refine_noise(&mut self, fit: &Fit) {
+        for ch in self.present.clone() {
+            let (mut num, mut den) = (0.0, 0.0);
+            for r in 0..self.runs.len() {
+                if let Some(res) = fit.residual(self, r, ch) {
+                    let s = noise_sigma(&res);
+                    num += s * s * res.len() as f64;
+                    den += res.len() as f64;
+                }
+            }
+            if den > 0.0 {
+                let old = self.sigma[ch.index()];
+                self.sigma[ch.index()] = (num / den).sqrt().max(1e-9 * old).max(1e-300);
+            }
+        }
+    }
+
     /// Whether any pressure channel is present.
     pub fn has_pressures(&self) -> bool {
         self.present.iter().any(|c| c.is_pressure())
@@ -260,6 +279,9 @@ fn accumulate(
             };
             let w = 1.0 / ctx.sigma[ch.index()].powi(2);
             for i in 0..y.len() {
+                if run.near_reversal[i] {
+                    continue;
+                }
                 let (mut known, r) = row(&ctx.geo, run, st, release, *ch, i);
                 for j in 0..NP {
                     if let Status::Fixed(v) = status[j] {
@@ -510,6 +532,10 @@ pub fn predict(ctx: &Context, fit: &mut Fit) {
                         .map(|(a, b)| a * b)
                         .sum::<f64>();
                 let e = y[i] - v;
+                out.push(v);
+                if run.near_reversal[i] {
+                    continue;
+                }
                 match run.split[i] {
                     Split::Holdout => {
                         hold_sse[ch.index()] += e * e;
@@ -521,7 +547,6 @@ pub fn predict(ctx: &Context, fit: &mut Fit) {
                         train_res.push(e);
                     }
                 }
-                out.push(v);
             }
             n_eff += effective_count(train_res.len(), autocorrelation(&train_res, 1));
             p[ch.index()] = Some(out);

@@ -8,5 +8,7 @@ pub mod kinematics;
 pub mod library;
 pub mod model;
 pub mod qp;
+pub mod residual;
+pub mod select;
 pub mod stats;
 pub mod synth;

@@ -122,7 +122,7 @@ pub struct PreparedRun {
     pub position_fit_m: Vec<f64>,
     pub phase_rad: Vec<f64>,
     pub split: Vec<Split>,
-    /// Near a velocity reversal (direction uncertain from the fit): left out of structure tests.
+    /// At a velocity reversal (see [`REVERSAL_SHARE`]): left out of fits, errors and tests.
     pub near_reversal: Vec<bool>,
     /// p_in, p_out gauge [Pa].
     pub p_in_pa: f64,
@@ -130,6 +130,11 @@ pub struct PreparedRun {
     /// Tachometer gain relative to the fitted velocity.
     pub tachometer_gain: f64,
 }
+
+/// A sample is "at a reversal" when |x'| < REVERSAL_SHARE |x''| dt, i.e. within about half a
+/// sample step of the velocity zero: the valve state there is not determined by the model (and the
+/// sign of the fitted velocity is not reliable), so such samples are left out of fits and errors.
+pub const REVERSAL_SHARE: f64 = 0.6;
 
 /// Number of cross-validation folds (training cycles are dealt round-robin into them).
 pub const FOLDS: usize = 4;
@@ -159,7 +164,7 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
         } else {
             Split::Train(c.rem_euclid(FOLDS as i64) as usize)
         });
-        near.push(vi.abs() < 1.5 * ai.abs() * dt);
+        near.push(vi.abs() < REVERSAL_SHARE * ai.abs() * dt);
     }
     let (mut num, mut den) = (0.0, 0.0);
     for i in 0..n {

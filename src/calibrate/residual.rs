@@ -1,0 +1,196 @@
+//! Residual analysis: residual of each channel against phase, velocity, acceleration and
+//! position, structure tests, and correlation with each candidate effect's signature.
+//!
+//! Structure tests, per channel (samples within one sample step of a velocity reversal are
+//! left out, since the direction there is uncertain):
+//! - phase structure: per run, the residual is averaged in [`PHASE_BINS`] phase bins; with
+//!   white noise of the noise floor sigma, chi^2 = sum n_b mean_b^2 / sigma^2 is chi^2 with one
+//!   degree of freedom per bin, so z = (chi^2 - dof) / sqrt(2 dof) ~ N(0, 1). The size of the
+//!   structure is its RMS above the noise, sqrt((sum n_b mean_b^2 - dof sigma^2) / N).
+//! - lag-1 autocorrelation of the residual decimated to samples at least
+//!   [`DECORRELATION_S`] apart; white noise gives r1 ~ N(0, 1/n).
+//! A structure is significant when z > [`Z_LIMIT`] or r1 > [`Z_LIMIT`] / sqrt(n), and it is
+//! "above the noise floor" when its RMS exceeds [`STRUCTURE_SHARE`] of the noise floor.
+
+use super::campaign::Channel;
+use super::fit::{Context, Fit};
+use super::model::{row, Param, NP};
+use super::stats::{autocorrelation, correlation};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+pub const PHASE_BINS: usize = 24;
+pub const PROFILE_BINS: usize = 12;
+pub const DECORRELATION_S: f64 = 0.05;
+pub const Z_LIMIT: f64 = 5.0;
+pub const STRUCTURE_SHARE: f64 = 0.25;
+
+/// Structure of one channel's residual.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelStructure {
+    pub channel: &'static str,
+    pub noise_floor: f64,
+    pub rms: f64,
+    pub phase_chi2_z: f64,
+    pub structure_rms: f64,
+    pub structure_share_of_noise: f64,
+    pub lag1_autocorrelation: f64,
+    pub lag1_limit: f64,
+    pub significant: bool,
+    pub above_noise_floor: bool,
+    /// Mean residual per bin, pooled over runs: phase [0, 2 pi), and velocity, acceleration,
+    /// position each normalised by the run's peak to [-1, 1].
+    pub vs_phase: Vec<f64>,
+    pub vs_velocity: Vec<f64>,
+    pub vs_acceleration: Vec<f64>,
+    pub vs_position: Vec<f64>,
+}
+
+fn binned(values: &[(f64, f64)], lo: f64, hi: f64, bins: usize) -> Vec<f64> {
+    let mut s = vec![0.0; bins];
+    let mut n = vec![0usize; bins];
+    for &(x, r) in values {
+        let b = (((x - lo) / (hi - lo)) * bins as f64)
+            .floor()
+            .clamp(0.0, bins as f64 - 1.0) as usize;
+        s[b] += r;
+        n[b] += 1;
+    }
+    s.iter()
+        .zip(&n)
+        .map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
+        .collect()
+}
+
+/// Structure of every channel's residual for `fit` (all samples, training and held-out).
+pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
+    let mut out = Vec::new();
+    for &ch in &ctx.present {
+        let sigma = ctx.sigma[ch.index()];
+        let (mut chi2, mut dof, mut n_tot, mut between) = (0.0, 0.0, 0usize, 0.0);
+        let (mut r1_num, mut r1_n) = (0.0, 0usize);
+        let (mut ss, mut cnt) = (0.0, 0usize);
+        let (mut ph, mut vv, mut aa, mut xx) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (ri, run) in ctx.runs.iter().enumerate() {
+            let Some(res) = fit.residual(ctx, ri, ch) else {
+                continue;
+            };
+            let mut sum = vec![0.0; PHASE_BINS];
+            let mut n = vec![0usize; PHASE_BINS];
+            let vmax = run
+                .velocity_m_s
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .max(1e-12);
+            let amax = run
+                .acceleration_m_s2
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .max(1e-12);
+            let xmax = run
+                .position_fit_m
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                .max(1e-12);
+            for i in 0..res.len() {
+                ss += res[i] * res[i];
+                cnt += 1;
+                if run.near_reversal[i] {
+                    continue;
+                }
+                let b = ((run.phase_rad[i] / (2.0 * PI)) * PHASE_BINS as f64).floor() as usize
+                    % PHASE_BINS;
+                sum[b] += res[i];
+                n[b] += 1;
+                ph.push((run.phase_rad[i], res[i]));
+                vv.push((run.velocity_m_s[i] / vmax, res[i]));
+                aa.push((run.acceleration_m_s2[i] / amax, res[i]));
+                xx.push((run.position_fit_m[i] / xmax, res[i]));
+            }
+            for b in 0..PHASE_BINS {
+                if n[b] > 0 {
+                    let m = sum[b] / n[b] as f64;
+                    chi2 += n[b] as f64 * m * m / (sigma * sigma);
+                    between += n[b] as f64 * m * m;
+                    dof += 1.0;
+                    n_tot += n[b];
+                }
+            }
+            let dt = (run.data.time_s[run.data.time_s.len() - 1] - run.data.time_s[0])
+                / (res.len() - 1) as f64;
+            let stride = ((DECORRELATION_S / dt).ceil() as usize).max(1);
+            let dec: Vec<f64> = res.iter().step_by(stride).copied().collect();
+            r1_num += autocorrelation(&dec, 1) * dec.len() as f64;
+            r1_n += dec.len();
+        }
+        let z = if dof > 0.0 {
+            (chi2 - dof) / (2.0 * dof).sqrt()
+        } else {
+            0.0
+        };
+        let srms = if n_tot > 0 {
+            ((between - dof * sigma * sigma) / n_tot as f64)
+                .max(0.0)
+                .sqrt()
+        } else {
+            0.0
+        };
+        let r1 = if r1_n > 0 { r1_num / r1_n as f64 } else { 0.0 };
+        let r1_limit = Z_LIMIT / (r1_n.max(1) as f64).sqrt();
+        let significant = z > Z_LIMIT || r1 > r1_limit;
+        out.push(ChannelStructure {
+            channel: ch.short(),
+            noise_floor: sigma,
+            rms: if cnt > 0 {
+                (ss / cnt as f64).sqrt()
+            } else {
+                f64::NAN
+            },
+            phase_chi2_z: z,
+            structure_rms: srms,
+            structure_share_of_noise: srms / sigma,
+            lag1_autocorrelation: r1,
+            lag1_limit: r1_limit,
+            significant,
+            above_noise_floor: srms > STRUCTURE_SHARE * sigma,
+            vs_phase: binned(&ph, 0.0, 2.0 * PI, PHASE_BINS),
+            vs_velocity: binned(&vv, -1.0, 1.0, PROFILE_BINS),
+            vs_acceleration: binned(&aa, -1.0, 1.0, PROFILE_BINS),
+            vs_position: binned(&xx, -1.0, 1.0, PROFILE_BINS),
+        });
+    }
+    out
+}
+
+/// Correlation of each channel's residual with each coefficient's column (the effect
+/// signatures), pooled over runs: channel -> parameter key -> r.
+pub fn signature_correlations(
+    ctx: &Context,
+    fit: &Fit,
+) -> Vec<(Channel, Vec<(&'static str, f64)>)> {
+    let mut out = Vec::new();
+    for &ch in &ctx.present {
+        let mut res = Vec::new();
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); NP];
+        for (ri, run) in ctx.runs.iter().enumerate() {
+            let Some(r) = fit.residual(ctx, ri, ch) else {
+                continue;
+            };
+            for i in 0..r.len() {
+                let (_, row) = row(&ctx.geo, run, &fit.states[ri], fit.release_pa, ch, i);
+                res.push(r[i]);
+                for j in 0..NP {
+                    cols[j].push(row[j]);
+                }
+            }
+        }
+        let list: Vec<(&'static str, f64)> = Param::ALL
+            .iter()
+            .filter(|p| !matches!(p, Param::Damping | Param::InvC2))
+            .filter(|p| cols[p.index()].iter().any(|&v| v != 0.0))
+            .map(|p| (p.key(), correlation(&res, &cols[p.index()])))
+            .collect();
+        out.push((ch, list));
+    }
+    out
+}
