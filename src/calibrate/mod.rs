@@ -8,7 +8,14 @@ pub mod kinematics;
 pub mod library;
 pub mod model;
 pub mod qp;
+pub mod report;
 pub mod residual;
 pub mod select;
 pub mod stats;
+pub mod svg;
 pub mod synth;
+
+pub use campaign::{load_campaign, Campaign, Channel};
+pub use library::LibraryEffect;
+pub use report::{calibrate, calibrate_file, Calibration};
+pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunPlan, SynthOptions};
