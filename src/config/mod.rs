@@ -17,7 +17,7 @@ use std::path::Path;
 /// the file, the key and the line.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    toml::from_str(&text).map_err(|e| Error::Parse {
+    toml::from_str(&text).map_err(|e| Error::Toml {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })
