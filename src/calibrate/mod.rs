@@ -12,7 +12,6 @@ pub mod report;
 pub mod residual;
 pub mod select;
 pub mod stats;
-pub mod svg;
 pub mod synth;
 
 pub use campaign::{load_campaign, Campaign, Channel};

@@ -11,6 +11,7 @@ use super::select::{select_with_noise_refinement, Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::{Cavitation, CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
+use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
 use serde_json::{json, Map, Value};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -578,7 +579,7 @@ impl Calibration {
         for i in &self.implausible {
             let _ = writeln!(o, "- implausible coefficient: {i}");
         }
-        let _ = writeln!(o, "\n## Plots\n\n- `force_<run>.svg`: measured force, baseline and final model\n- `residual_phase.svg`: force residual against phase, baseline and final\n");
+        let _ = writeln!(o, "\n## Plots\n\n- `force_<run>.png/.svg`: measured force, baseline and final model\n- `residual_phase.png/.svg`: force residual against phase, baseline and final\n");
         o
     }
 
@@ -597,12 +598,6 @@ impl Calibration {
                 continue;
             };
             let t = &run.data.time_s;
-            let svg = super::svg::line_plot(
-                &format!("{}: rod force", run.data.name),
-                "time [s]",
-                "force [N]",
-                &[("measured", t, y), ("baseline", t, b), ("final", t, f)],
-            );
             let safe: String = run
                 .data
                 .name
@@ -615,7 +610,19 @@ impl Calibration {
                     }
                 })
                 .collect();
-            write_atomic(&dir.join(format!("force_{safe}.svg")), svg.as_bytes())?;
+            let spec = LinePlot {
+                title: format!("{}: rod force, measured and model", run.data.name),
+                x_label: "time [s]".into(),
+                y_label: "force [N]".into(),
+                series: vec![
+                    Series::line("measured", t.clone(), y.clone()),
+                    Series::line("baseline", t.clone(), b.clone()),
+                    Series::line("final", t.clone(), f.clone()),
+                ],
+                log_x: false,
+            };
+            line_plot(&dir.join(format!("force_{safe}")), &spec)
+                .map_err(|e| Error::model("plot", e.to_string()))?;
         }
         let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
         for (label, fit) in [("baseline", &s.baseline), ("final", &s.final_fit)] {
@@ -632,15 +639,23 @@ impl Calibration {
             }
             series.push((label.into(), ph, rr));
         }
-        let refs: Vec<(&str, &Vec<f64>, &Vec<f64>)> =
-            series.iter().map(|(l, a, b)| (l.as_str(), a, b)).collect();
-        let svg = super::svg::scatter_plot(
-            "force residual against phase",
-            "phase [rad]",
-            "residual [N]",
-            &refs,
-        );
-        write_atomic(&dir.join("residual_phase.svg"), svg.as_bytes())?;
+        let spec = LinePlot {
+            title: "force residual against phase (0 = mid-stroke moving up)".into(),
+            x_label: "phase [rad]".into(),
+            y_label: "measured - model [N]".into(),
+            series: series
+                .into_iter()
+                .map(|(l, x, y)| Series {
+                    name: l,
+                    x,
+                    y,
+                    style: SeriesStyle::Points,
+                })
+                .collect(),
+            log_x: false,
+        };
+        line_plot(&dir.join("residual_phase"), &spec)
+            .map_err(|e| Error::model("plot", e.to_string()))?;
         let _ = NCH;
         let _ = Status::Free;
         Ok(())

@@ -1,7 +1,9 @@
 //! The command line (clap): one subcommand per job. Each subcommand's `run` parses nothing
 //! itself: it calls the library and prints a summary.
 
+pub mod calibrate;
 pub mod simulate;
+pub mod synth_campaign;
 
 use clap::{Parser, Subcommand};
 
@@ -20,6 +22,7 @@ pub struct Cli {
 const EXAMPLES: &str = "Examples:
   wavepump simulate studies/nrc-flow-h3-t5.toml            one NRC lab case -> out/nrc-flow-h3-t5/
   wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
+  wavepump synth-campaign --out /tmp/camp && wavepump calibrate /tmp/camp/campaign.toml
 
 File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
 
@@ -27,11 +30,17 @@ File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
 pub enum Command {
     /// Run one case file: prescribed motion (the lab test) or a rod-force series.
     Simulate(simulate::SimulateArgs),
+    /// Fit the pump model to measured lab runs and pick the missing physics.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Write a virtual lab campaign with hidden effects (for testing calibrate).
+    SynthCampaign(synth_campaign::SynthCampaignArgs),
 }
 
 /// Run the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
+        Command::SynthCampaign(args) => synth_campaign::run(args),
     }
 }

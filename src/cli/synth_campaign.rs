@@ -1,0 +1,76 @@
+//! `wavepump synth-campaign --out DIR [--seed N] [--effect NAME:key=value,...]... [--noise realistic|none]`.
+
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, SynthOptions};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Noise {
+    Realistic,
+    None,
+}
+
+/// Write a virtual lab campaign of the NRC prototype with hidden effects.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  wavepump synth-campaign --out /tmp/camp
+  wavepump synth-campaign --out /tmp/camp --seed 7 --effect coulomb_friction:force_n=30 --effect flowmeter:gain=1.1,time_constant_s=0.4
+  wavepump synth-campaign --out /tmp/camp --effect binding:force_n=60,position_m=0.05,width_m=0.02
+
+Effects: fluid_inertia, coulomb_friction, valve_cracking, cavitation, force_offset, flowmeter,
+pressure_offset (the calibration library), and binding, cubic_friction (outside it).
+The runs are the report's matrix (heads 0.64, 4.04, 9.13 m; periods 3-20 s; 0.24 m stroke;
+5 cycles at 100 Hz). DIR gets campaign.toml, runs/*.csv and truth.json.")]
+pub struct SynthCampaignArgs {
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Random seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A hidden effect, NAME:key=value,... (repeatable).
+    #[arg(long = "effect", value_name = "NAME:key=value,...")]
+    pub effects: Vec<String>,
+    /// Sensor noise.
+    #[arg(long, value_enum, default_value_t = Noise::Realistic)]
+    pub noise: Noise,
+    /// Cycles per run.
+    #[arg(long, default_value_t = 5.0)]
+    pub cycles: f64,
+    /// Sample rate [Hz].
+    #[arg(long, default_value_t = 100.0)]
+    pub sample_rate_hz: f64,
+}
+
+pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
+    let mut hidden = HiddenEffects::default();
+    for e in &args.effects {
+        hidden.add(e)?;
+    }
+    if !(args.cycles >= 1.0) || !(args.sample_rate_hz > 0.0) {
+        anyhow::bail!("--cycles must be at least 1 and --sample-rate-hz positive");
+    }
+    let opts = SynthOptions {
+        seed: args.seed,
+        noise: match args.noise {
+            Noise::Realistic => NoiseLevel::Realistic,
+            Noise::None => NoiseLevel::None,
+        },
+        hidden,
+        cycles: args.cycles,
+        sample_rate_hz: args.sample_rate_hz,
+        ..SynthOptions::default()
+    };
+    let path = synth::write_campaign(&args.out, &opts)?;
+    println!(
+        "wrote {} ({} runs, hidden effects: {})",
+        path.display(),
+        opts.runs.len(),
+        if args.effects.is_empty() {
+            "none".to_string()
+        } else {
+            args.effects.join(" ")
+        }
+    );
+    Ok(())
+}
