@@ -1,0 +1,451 @@
+//! Calibration against virtual campaigns: each library effect found and recovered, nothing
+//! found when nothing is there, out-of-library physics flagged, bad input refused.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use wavepump::calibrate::{
+    calibrate_file, write_campaign, HiddenEffects, NoiseLevel, RunPlan, SynthOptions,
+};
+
+#[path = "../src/cli/calibrate.rs"]
+#[allow(dead_code)]
+mod cli_calibrate;
+#[path = "../src/cli/synth_campaign.rs"]
+#[allow(dead_code)]
+mod cli_synth;
+
+/// A small campaign (4 runs over the three heads, 4 cycles at 50 Hz) so the tests stay fast.
+fn small(effects: &[&str], seed: u64) -> SynthOptions {
+    let mut hidden = HiddenEffects::default();
+    for e in effects {
+        hidden.add(e).unwrap();
+    }
+    SynthOptions {
+        seed,
+        hidden,
+        runs: vec![
+            RunPlan {
+                outlet_head_m: 0.64,
+                period_s: 3.0,
+            },
+            RunPlan {
+                outlet_head_m: 0.64,
+                period_s: 6.0,
+            },
+            RunPlan {
+                outlet_head_m: 4.04,
+                period_s: 4.0,
+            },
+            RunPlan {
+                outlet_head_m: 9.13,
+                period_s: 5.0,
+            },
+        ],
+        cycles: 4.0,
+        sample_rate_hz: 50.0,
+        ..SynthOptions::default()
+    }
+}
+
+fn calibrated(opts: &SynthOptions) -> (tempfile::TempDir, Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), opts).unwrap();
+    let cal = calibrate_file(&path, false).unwrap();
+    cal.write_outputs(&dir.path().join("out")).unwrap();
+    let text = std::fs::read_to_string(dir.path().join("out/calibration.json")).unwrap();
+    (dir, serde_json::from_str(&text).unwrap())
+}
+
+fn accepted(j: &Value) -> Vec<String> {
+    j["effects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["accepted"].as_bool().unwrap())
+        .map(|e| e["name"].as_str().unwrap().to_string())
+        .collect()
+}
+
+fn within(j: &Value, key: &str, truth: f64, tol: f64) {
+    let v = j["fitted"][key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no fitted `{key}` in {}", j["fitted"]));
+    assert!(
+        (v / truth - 1.0).abs() <= tol,
+        "{key}: fitted {v}, truth {truth}"
+    );
+}
+
+/// The effect alone is found, its parameters recovered within 10 %, the held-out force error
+/// is within 20 % of the noise floor, and nothing unexplained remains.
+fn check_library_effect(spec: &str, effect: &str, params: &[(&str, f64)]) {
+    let (_d, j) = calibrated(&small(&[spec], 11));
+    assert_eq!(
+        accepted(&j),
+        vec![effect.to_string()],
+        "{spec}: {}",
+        j["effects"]
+    );
+    for (k, truth) in params {
+        within(&j, &format!("{effect}.{k}"), *truth, 0.10);
+    }
+    within(&j, "orifice_coefficient", 0.4136, 0.05);
+    within(&j, "viscous_damping_n_s_m", 1600.0, 0.05);
+    let noise = j["noise_floor_force_n"].as_f64().unwrap();
+    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    assert!(
+        fin <= 1.2 * noise,
+        "{spec}: held-out force RMSE {fin} vs noise floor {noise}"
+    );
+    assert!(j["baseline"]["heldout_force_rmse_n"].as_f64().unwrap() >= 0.99 * fin);
+    assert_eq!(
+        j["unexplained_residual"]["value"],
+        Value::Bool(false),
+        "{spec}: {}",
+        j["unexplained_residual"]
+    );
+}
+
+#[test]
+fn finds_fluid_inertia() {
+    check_library_effect(
+        "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=6",
+        "fluid_inertia",
+        &[("inlet_hose_length_m", 3.0), ("outlet_hose_length_m", 6.0)],
+    );
+}
+
+#[test]
+fn finds_coulomb_friction() {
+    check_library_effect(
+        "coulomb_friction:force_n=35",
+        "coulomb_friction",
+        &[("force_n", 35.0)],
+    );
+}
+
+#[test]
+fn finds_valve_cracking() {
+    check_library_effect(
+        "valve_cracking:cracking_pressure_pa=8000",
+        "valve_cracking",
+        &[("cracking_pressure_pa", 8000.0)],
+    );
+}
+
+#[test]
+fn finds_cavitation() {
+    check_library_effect(
+        "cavitation:release_pressure_pa=65000",
+        "cavitation",
+        &[("release_pressure_pa", 65000.0)],
+    );
+}
+
+#[test]
+fn finds_force_offset() {
+    check_library_effect(
+        "force_offset:offset_n=12",
+        "force_offset",
+        &[("offset_n", 12.0)],
+    );
+}
+
+#[test]
+fn finds_flowmeter() {
+    check_library_effect(
+        "flowmeter:gain=1.1,time_constant_s=0.4",
+        "flowmeter",
+        &[("gain", 1.1), ("time_constant_s", 0.4)],
+    );
+}
+
+#[test]
+fn finds_pressure_offsets() {
+    check_library_effect(
+        "pressure_offset:p1_pa=1500,p2_pa=-1200,p_supply_pa=800,p_main_out_pa=-900",
+        "pressure_offset",
+        &[
+            ("p1_pa", 1500.0),
+            ("p2_pa", -1200.0),
+            ("p_supply_pa", 800.0),
+            ("p_main_out_pa", -900.0),
+        ],
+    );
+}
+
+#[test]
+fn clean_data_gains_no_effect() {
+    let (_d, j) = calibrated(&small(&[], 5));
+    assert!(accepted(&j).is_empty(), "{}", j["effects"]);
+    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+    within(&j, "orifice_coefficient", 0.4136, 0.02);
+    let noise = j["noise_floor_force_n"].as_f64().unwrap();
+    assert!(
+        (noise / 4.0 - 1.0).abs() < 0.15,
+        "noise floor {noise} (truth 4 N)"
+    );
+    assert!(
+        j["implausible"].as_array().unwrap().is_empty(),
+        "{}",
+        j["implausible"]
+    );
+}
+
+#[test]
+fn out_of_library_binding_is_unexplained() {
+    let (_d, j) = calibrated(&small(
+        &["binding:force_n=60,position_m=0.05,width_m=0.02"],
+        3,
+    ));
+    assert_eq!(
+        j["unexplained_residual"]["value"],
+        Value::Bool(true),
+        "{}",
+        j["unexplained_residual"]
+    );
+    assert!(!j["unexplained_residual"]["evidence"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+}
+
+/// Without the pressure channels friction and cracking look alike: both are reported.
+#[test]
+fn friction_and_cracking_indistinguishable_without_pressures() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &small(&["coulomb_friction:force_n=35"], 2)).unwrap();
+    for f in std::fs::read_dir(dir.path().join("runs")).unwrap() {
+        let p = f.unwrap().path();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let kept: Vec<String> = text
+            .lines()
+            .map(|l| l.split(',').take(5).collect::<Vec<_>>().join(","))
+            .collect();
+        std::fs::write(&p, kept.join("\n") + "\n").unwrap();
+    }
+    let cal = calibrate_file(&path, false).unwrap();
+    let j = cal.to_json();
+    let acc = accepted(&j);
+    assert_eq!(acc.len(), 1, "{}", j["effects"]);
+    assert!(acc[0] == "coulomb_friction" || acc[0] == "valve_cracking");
+    let ind = j["indistinguishable"].as_array().unwrap();
+    assert_eq!(ind.len(), 1, "{}", j["indistinguishable"]);
+    let pair = [
+        ind[0]["accepted"].as_str().unwrap(),
+        ind[0]["indistinguishable_from"][0].as_str().unwrap(),
+    ];
+    assert!(
+        pair.contains(&"coulomb_friction") && pair.contains(&"valve_cracking"),
+        "{pair:?}"
+    );
+    assert!(cal.summary().contains("cannot be told apart"));
+}
+
+#[test]
+fn write_pump_fragment_is_a_valid_case_fragment() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(
+        dir.path(),
+        &small(
+            &["coulomb_friction:force_n=35", "force_offset:offset_n=10"],
+            4,
+        ),
+    )
+    .unwrap();
+    let cal = calibrate_file(&path, false).unwrap();
+    let out = dir.path().join("pump.toml");
+    cal.write_pump(&out).unwrap();
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Frag {
+        pump: wavepump::config::PumpSection,
+        fluid: wavepump::config::FluidSection,
+        effects: wavepump::config::EffectsSection,
+    }
+    let f: Frag = wavepump::config::read_toml(&out).unwrap();
+    let fluid = f.fluid.validate(&out).unwrap();
+    let p = f.pump.validate(&out, &f.fluid).unwrap();
+    let e = f.effects.validate(&out, &fluid).unwrap();
+    assert!((p.orifice_coefficient / 0.4136 - 1.0).abs() < 0.05);
+    let fc = e.coulomb_friction.expect("friction written").force_n;
+    assert!((fc / 35.0 - 1.0).abs() < 0.1, "{fc}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("# sensor: force_offset.offset_n"), "{text}");
+}
+
+// ---- bad input ----
+
+fn campaign_with_bad_run(edit: impl Fn(&Path)) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut opts = small(&[], 9);
+    opts.runs.truncate(2);
+    let path = write_campaign(dir.path(), &opts).unwrap();
+    edit(dir.path());
+    (dir, path)
+}
+
+fn first_csv(dir: &Path) -> PathBuf {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    v.sort();
+    v[0].clone()
+}
+
+fn edit_lines(p: &Path, f: impl Fn(usize, &str) -> Option<String>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let out: Vec<String> = text
+        .lines()
+        .enumerate()
+        .filter_map(|(i, l)| f(i, l))
+        .collect();
+    std::fs::write(p, out.join("\n") + "\n").unwrap();
+}
+
+fn expect_error(path: &Path, needles: &[&str]) {
+    let err = calibrate_file(path, false)
+        .expect_err("bad run must be an error")
+        .to_string();
+    for n in needles {
+        assert!(err.contains(n), "error `{err}` lacks `{n}`");
+    }
+    // With --skip-bad-runs the run is reported and left out; the rest is calibrated.
+    let cal = calibrate_file(path, true).unwrap();
+    assert_eq!(cal.campaign.skipped.len(), 1);
+    assert!(cal.campaign.skipped[0]
+        .reason
+        .contains(needles[needles.len() - 1]));
+    assert!(cal.summary().contains("skipped run"));
+    assert_eq!(cal.to_json()["skipped_runs"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn missing_required_column() {
+    let (d, p) = campaign_with_bad_run(|d| {
+        edit_lines(&first_csv(d), |_, l| {
+            Some(
+                l.split(',')
+                    .filter(|_| true)
+                    .enumerate()
+                    .filter(|(j, _)| *j != 3)
+                    .map(|(_, s)| s)
+                    .collect::<Vec<_>>()
+                    .join(","),
+            )
+        })
+    });
+    expect_error(&p, &["Flow_H0.64_T3_S240_001", "missing column `force_n`"]);
+    drop(d);
+}
+
+#[test]
+fn nan_value() {
+    let (_d, p) = campaign_with_bad_run(|d| {
+        edit_lines(&first_csv(d), |i, l| {
+            Some(if i == 10 {
+                let mut c: Vec<&str> = l.split(',').collect();
+                c[3] = "NaN";
+                c.join(",")
+            } else {
+                l.to_string()
+            })
+        })
+    });
+    expect_error(
+        &p,
+        &["Flow_H0.64_T3_S240_001", "line 11", "force_n", "not finite"],
+    );
+}
+
+#[test]
+fn non_increasing_time() {
+    let (_d, p) = campaign_with_bad_run(|d| {
+        let text = std::fs::read_to_string(first_csv(d)).unwrap();
+        let line5 = text.lines().nth(5).unwrap().to_string();
+        edit_lines(&first_csv(d), |i, l| {
+            Some(if i == 6 { line5.clone() } else { l.to_string() })
+        })
+    });
+    expect_error(&p, &["Flow_H0.64_T3_S240_001", "does not increase"]);
+}
+
+#[test]
+fn run_shorter_than_a_cycle() {
+    let (_d, p) = campaign_with_bad_run(|d| {
+        edit_lines(&first_csv(d), |i, l| (i < 100).then(|| l.to_string()))
+    });
+    expect_error(&p, &["Flow_H0.64_T3_S240_001", "less than one whole cycle"]);
+}
+
+#[test]
+fn campaign_names_missing_file() {
+    let (_d, p) = campaign_with_bad_run(|d| std::fs::remove_file(first_csv(d)).unwrap());
+    expect_error(&p, &["Flow_H0.64_T3_S240_001", "file not found"]);
+}
+
+#[test]
+fn unknown_campaign_key_is_refused() {
+    let (_d, p) = campaign_with_bad_run(|_| {});
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, format!("colour = 3\n{text}")).unwrap();
+    let err = calibrate_file(&p, true).unwrap_err().to_string();
+    assert!(err.contains("colour"), "{err}");
+}
+
+#[test]
+fn unknown_synth_effect_is_refused() {
+    let mut h = HiddenEffects::default();
+    assert!(h
+        .add("warp_drive:x=1")
+        .unwrap_err()
+        .to_string()
+        .contains("unknown effect"));
+    assert!(h
+        .add("coulomb_friction:speed=1")
+        .unwrap_err()
+        .to_string()
+        .contains("unknown key"));
+}
+
+/// The CLI pieces end to end: synth-campaign, then calibrate with --out and --write-pump.
+#[test]
+fn cli_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    cli_synth::run(cli_synth::SynthCampaignArgs {
+        out: dir.path().join("camp"),
+        seed: 3,
+        effects: vec!["force_offset:offset_n=20".into()],
+        noise: cli_synth::Noise::Realistic,
+        cycles: 2.0,
+        sample_rate_hz: 25.0,
+    })
+    .unwrap();
+    let out = dir.path().join("cal");
+    cli_calibrate::run(cli_calibrate::CalibrateArgs {
+        campaign: dir.path().join("camp/campaign.toml"),
+        out: Some(out.clone()),
+        write_pump: Some(out.join("pump.toml")),
+        skip_bad_runs: false,
+    })
+    .unwrap();
+    for f in [
+        "calibration.json",
+        "calibration.md",
+        "pump.toml",
+        "residual_phase.png",
+        "residual_phase.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let j: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("calibration.json")).unwrap())
+            .unwrap();
+    assert!(
+        accepted(&j).contains(&"force_offset".to_string()),
+        "{}",
+        j["effects"]
+    );
+    let _ = NoiseLevel::None;
+}
