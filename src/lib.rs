@@ -6,6 +6,7 @@
 //! The flow of data: files ([`config`]) -> pump model ([`pump`]) -> drive and solver
 //! ([`solve`], [`simulate`]) -> statistics and reports ([`series`], [`report`]).
 
+pub mod calibrate;
 pub mod config;
 pub mod error;
 pub mod pump;
