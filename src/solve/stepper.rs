@@ -220,6 +220,27 @@ impl<'a> Stepper<'a> {
     pub fn step(&mut self, f_start_n: f64, f_end_n: f64) -> StepReport {
         let dt = self.dt_s;
         let slope = (f_end_n - f_start_n) * self.inv_dt_s;
+        // Fast path: moving without cavitation or energy tracking, and no event in the step.
+        // It does exactly the arithmetic of the general path below, so results are the same.
+        if let Mode::Moving(dir) = self.mode {
+            if self.energy.is_none() && self.pump.effects.cavitation.is_none() {
+                let regime = self.pump.regime_free(dir);
+                let (x0, v0) = (self.position_m, self.velocity_m_s);
+                let lin = self.linearise(regime, f_start_n, slope);
+                let (x1, v1) = lin.at(dt);
+                let sign = dir.sign();
+                if sign * v1 > 0.0 && sign * x1 <= self.x_stop_m {
+                    self.position_m = x1;
+                    self.velocity_m_s = v1;
+                    self.acceleration_m_s2 = lin.g0 + lin.g1 * dt + lin.lambda * (v1 - v0);
+                    self.time_s += dt;
+                    return StepReport {
+                        delivered_m3: self.pump.discharge_area_m2(dir) * (x1 - x0).abs(),
+                        ..StepReport::default()
+                    };
+                }
+            }
+        }
         let mut report = StepReport::default();
         let mut tau = 0.0;
         let mut events = 0;
@@ -280,11 +301,20 @@ impl<'a> Stepper<'a> {
     /// after how long (within `remaining`), or `None` when it stays at rest.
     fn stuck_until(&self, f_n: f64, slope: f64, remaining: f64) -> (Option<Direction>, f64) {
         let voids = self.void_clamps();
-        let up = self.pump.regime(Direction::Up, voids);
-        let down = self.pump.regime(Direction::Down, voids);
+        let (k_up, k_down) = if voids == [false, false] {
+            (
+                self.pump.regime_free(Direction::Up).constant_n,
+                self.pump.regime_free(Direction::Down).constant_n,
+            )
+        } else {
+            (
+                self.pump.regime(Direction::Up, voids).constant_n,
+                self.pump.regime(Direction::Down, voids).constant_n,
+            )
+        };
         let base = f_n - self.drive.stiffness_n_m * self.position_m;
-        let net_up = base + up.constant_n;
-        let net_down = base + down.constant_n;
+        let net_up = base + k_up;
+        let net_down = base + k_down;
         let at_top = self.position_m >= self.x_stop_m;
         let at_bottom = self.position_m <= -self.x_stop_m;
         let scale = 1e-12 * (1.0 + f_n.abs());
@@ -313,6 +343,21 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// The equation linearised about the current state (exponential Rosenbrock-Euler):
+    /// lambda = d(net force)/dv / M, g0 = net force / M, g1 = (dF/dt - k v) / M.
+    #[inline]
+    fn linearise(&self, regime: &Regime, f_n: f64, slope: f64) -> Linear {
+        let (x0, v0) = (self.position_m, self.velocity_m_s);
+        let inv_m = 1.0 / self.mass(regime);
+        Linear {
+            x0,
+            v0,
+            lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) * inv_m,
+            g0: self.net_force(regime, f_n, x0, v0) * inv_m,
+            g1: (slope - self.drive.stiffness_n_m * v0) * inv_m,
+        }
+    }
+
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
     fn move_until_event(
@@ -337,14 +382,7 @@ impl<'a> Stepper<'a> {
             &owned
         };
         let m = self.mass(regime);
-        let inv_m = 1.0 / m;
-        let lin = Linear {
-            x0,
-            v0,
-            lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) * inv_m,
-            g0: self.net_force(regime, f_n, x0, v0) * inv_m,
-            g1: (slope - self.drive.stiffness_n_m * v0) * inv_m,
-        };
+        let lin = self.linearise(regime, f_n, slope);
         let (x1, v1) = lin.at(remaining);
         let reversed = s * v1 <= 0.0;
         let past_stop = s * x1 > self.x_stop_m;
@@ -427,20 +465,53 @@ impl<'a> Stepper<'a> {
     }
 }
 
-/// First root in (0, h] of a function positive just after 0 and not positive at h
-/// (bisection on the closed form; 52 halvings reach the step's round-off).
+/// First root in (0, h] of a function positive just after 0 and not positive at h, by the
+/// Illinois variant of regula falsi on the closed form (superlinear, bracketing: typically
+/// 6-10 evaluations). Returns a time at which the function is not positive.
+///
+/// Source: Dowell and Jarratt, BIT 11 (1971) 168-174.
 fn first_crossing(h: f64, f: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = (0.0, h);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
+    let mut f_lo = f(lo);
+    let mut f_hi = f(hi);
+    if f_lo <= 0.0 {
+        // Starting exactly at the boundary (from rest): begin the bracket just inside.
+        lo = 1e-12 * h;
+        f_lo = f(lo);
+        if f_lo <= 0.0 {
+            return lo;
         }
-        if f(mid) > 0.0 {
+    }
+    if f_hi > 0.0 {
+        return hi;
+    }
+    let mut side = 0;
+    let mut last = hi;
+    for _ in 0..100 {
+        let mut mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        if !(mid > lo && mid < hi) {
+            mid = 0.5 * (lo + hi);
+        }
+        let fm = f(mid);
+        if fm > 0.0 {
             lo = mid;
+            f_lo = fm;
+            if side == -1 {
+                f_hi *= 0.5;
+            }
+            side = -1;
         } else {
             hi = mid;
+            f_hi = fm;
+            if side == 1 {
+                f_lo *= 0.5;
+            }
+            side = 1;
         }
+        if fm == 0.0 || (mid - last).abs() <= 1e-14 * h || hi - lo <= 1e-14 * h {
+            break;
+        }
+        last = mid;
     }
     hi
 }
