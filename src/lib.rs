@@ -7,6 +7,7 @@
 //! ([`solve`], [`simulate`]) -> statistics and reports ([`series`], [`report`]).
 
 pub mod config;
+pub mod drive;
 pub mod error;
 pub mod pump;
 pub mod report;
@@ -14,5 +15,6 @@ pub mod sea;
 pub mod series;
 pub mod simulate;
 pub mod solve;
+pub mod study;
 
 pub use error::{Error, Result};

@@ -2,6 +2,7 @@
 //! itself: it calls the library and prints a summary.
 
 pub mod simulate;
+pub mod study;
 
 use clap::{Parser, Subcommand};
 
@@ -20,6 +21,7 @@ pub struct Cli {
 const EXAMPLES: &str = "Examples:
   wavepump simulate studies/nrc-flow-h3-t5.toml            one NRC lab case -> out/nrc-flow-h3-t5/
   wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
+  wavepump study studies/lords-cove.toml                    sea-state study -> out/lords-cove/
 
 File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
 
@@ -27,11 +29,14 @@ File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
 pub enum Command {
     /// Run one case file: prescribed motion (the lab test) or a rod-force series.
     Simulate(simulate::SimulateArgs),
+    /// Run a sea-state study: waves -> float -> pump, Monte Carlo, matrix, year.
+    Study(study::StudyArgs),
 }
 
 /// Run the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Study(args) => study::run(args),
     }
 }

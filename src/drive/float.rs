@@ -1,0 +1,122 @@
+//! A heaving vertical cylinder (radius r, draft T) rigidly coupled to the piston rod.
+//!
+//! * Hydrostatic stiffness `k = rho g pi r^2` on the position from mid-stroke.
+//! * Froude-Krylov excitation in the long-wave approximation: the undisturbed dynamic
+//!   pressure at the flat bottom (depth T) integrated over the waterplane area,
+//!
+//!   ```text
+//!   |X(f)| = rho g pi r^2 cosh(k (h - T)) / cosh(k h)     (finite depth h)
+//!   |X(f)| = rho g pi r^2 exp(-k T)                       (deep water)
+//!   ```
+//!
+//!   with k from the linear dispersion relation `omega^2 = g k tanh(k h)`
+//!   ([`crate::sea::metrics::wave_number_rad_m`]); in phase with the elevation at the axis.
+//!   Diffraction is neglected: valid for k r << 1 (a float small against the wave length;
+//!   at r = 0.3 m and T = 3 s, k r = 0.13).
+//! * Added mass: default `(4/3) rho r^3`, half the added mass of a disc of radius r in an
+//!   unbounded fluid (the usual low-draft estimate of a floating cylinder's heave added mass).
+//! * Radiation damping: default from the Haskind relation for an axisymmetric body,
+//!   `B = k |X|^2 / (4 rho g c_g)`, evaluated at `reference_period_s` (default 8 s) and held
+//!   constant (a constant-coefficient time-domain model; memory effects neglected).
+//! * Mass: default `rho pi r^2 T - m_p`, i.e. the float is ballasted so that it floats at its
+//!   draft with the piston's weight on it at mid-stroke (the study adds `m_p g` to the rod
+//!   force, see [`crate::drive`]).
+
+use crate::sea::metrics::{group_velocity_m_s, wave_number_rad_m};
+use crate::solve::stepper::DriveTerms;
+use realfft::num_complex::Complex;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// A heaving cylinder float.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Float {
+    pub radius_m: f64,
+    pub draft_m: f64,
+    pub mass_kg: f64,
+    pub added_mass_kg: f64,
+    pub radiation_damping_n_s_m: f64,
+    /// Water depth [m] (`f64::INFINITY`: deep water).
+    pub water_depth_m: f64,
+    pub density_kg_m3: f64,
+    pub gravity_m_s2: f64,
+}
+
+impl Float {
+    /// A float with the documented defaults for the optional terms: `mass_kg` defaults to the
+    /// ballasted mass `rho pi r^2 T - piston_mass_kg`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        radius_m: f64,
+        draft_m: f64,
+        mass_kg: Option<f64>,
+        added_mass_kg: Option<f64>,
+        radiation_damping_n_s_m: Option<f64>,
+        reference_period_s: f64,
+        water_depth_m: f64,
+        density_kg_m3: f64,
+        gravity_m_s2: f64,
+        piston_mass_kg: f64,
+    ) -> Self {
+        let mut f = Float {
+            radius_m,
+            draft_m,
+            mass_kg: 0.0,
+            added_mass_kg: 0.0,
+            radiation_damping_n_s_m: 0.0,
+            water_depth_m,
+            density_kg_m3,
+            gravity_m_s2,
+        };
+        f.mass_kg =
+            mass_kg.unwrap_or(density_kg_m3 * f.waterplane_area_m2() * draft_m - piston_mass_kg);
+        f.added_mass_kg = added_mass_kg.unwrap_or(4.0 / 3.0 * density_kg_m3 * radius_m.powi(3));
+        f.radiation_damping_n_s_m = radiation_damping_n_s_m
+            .unwrap_or_else(|| f.haskind_damping_n_s_m(1.0 / reference_period_s));
+        f
+    }
+
+    /// Waterplane area pi r^2 [m^2].
+    pub fn waterplane_area_m2(&self) -> f64 {
+        PI * self.radius_m * self.radius_m
+    }
+
+    /// Hydrostatic stiffness rho g pi r^2 [N/m].
+    pub fn stiffness_n_m(&self) -> f64 {
+        self.density_kg_m3 * self.gravity_m_s2 * self.waterplane_area_m2()
+    }
+
+    /// Depth attenuation cosh(k (h - T)) / cosh(k h) (deep: exp(-k T)), in an overflow-safe
+    /// form: exp(-k T) (1 + exp(-2 k (h - T))) / (1 + exp(-2 k h)).
+    pub fn attenuation(&self, f_hz: f64) -> f64 {
+        let k = wave_number_rad_m(f_hz, self.water_depth_m, self.gravity_m_s2);
+        let t = self.draft_m;
+        let h = self.water_depth_m;
+        if h.is_infinite() {
+            return (-k * t).exp();
+        }
+        (-k * t).exp() * (1.0 + (-2.0 * k * (h - t)).exp()) / (1.0 + (-2.0 * k * h).exp())
+    }
+
+    /// Froude-Krylov excitation per metre of amplitude (real: in phase with the elevation).
+    pub fn transfer(&self, f_hz: f64) -> Complex<f64> {
+        Complex::new(self.stiffness_n_m() * self.attenuation(f_hz), 0.0)
+    }
+
+    /// Haskind radiation damping k |X|^2 / (4 rho g c_g) at `f_hz` [N s/m].
+    pub fn haskind_damping_n_s_m(&self, f_hz: f64) -> f64 {
+        let k = wave_number_rad_m(f_hz, self.water_depth_m, self.gravity_m_s2);
+        let cg = group_velocity_m_s(f_hz, self.water_depth_m, self.gravity_m_s2);
+        let x = self.transfer(f_hz).norm();
+        k * x * x / (4.0 * self.density_kg_m3 * self.gravity_m_s2 * cg)
+    }
+
+    /// Drive terms: mass + added mass, radiation damping, hydrostatic stiffness.
+    pub fn terms(&self) -> DriveTerms {
+        DriveTerms {
+            extra_mass_kg: self.mass_kg + self.added_mass_kg,
+            extra_damping_n_s_m: self.radiation_damping_n_s_m,
+            stiffness_n_m: self.stiffness_n_m(),
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! Drives: what turns the waves into the force on the piston rod.
+//!
+//! Each drive gives the complex excitation transfer H(f) [N per metre of wave amplitude] for
+//! [`crate::sea::Realisation::synthesise`] and the [`DriveTerms`] (moving mass, damping,
+//! stiffness) the [`crate::solve::stepper::Stepper`] adds to the piston's equation.
+//!
+//! * [`float`] — a heaving vertical cylinder rigidly coupled to the rod (Froude-Krylov,
+//!   long-wave approximation).
+//! * [`rao`] — an excitation RAO table exported by a BEM code, plus the body's terms.
+//! * [`direct`] — a force per metre of wave applied straight to the rod (no body).
+//!
+//! Ballast convention (all drives): the drive carries the piston's weight at mid-stroke, so
+//! the study adds `m_p g` to the applied rod force (see
+//! [`crate::study::evaluate::run_realisation`]); the excitation series themselves are
+//! zero-mean wave forces.
+
+pub mod direct;
+pub mod float;
+pub mod rao;
+
+pub use direct::DirectDrive;
+pub use float::Float;
+pub use rao::RaoDrive;
+
+use crate::solve::stepper::DriveTerms;
+use realfft::num_complex::Complex;
+use serde::Serialize;
+
+/// One of the drives.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Drive {
+    Float(Float),
+    Rao(RaoDrive),
+    Direct(DirectDrive),
+}
+
+impl Drive {
+    /// Excitation transfer H(f) [N/m] (force per metre of wave amplitude, phase relative to
+    /// the elevation at the body's axis).
+    pub fn transfer(&self, f_hz: f64) -> Complex<f64> {
+        match self {
+            Drive::Float(d) => d.transfer(f_hz),
+            Drive::Rao(d) => d.transfer(f_hz),
+            Drive::Direct(d) => d.transfer(f_hz),
+        }
+    }
+
+    /// The body's mass, damping and stiffness for the stepper.
+    pub fn terms(&self) -> DriveTerms {
+        match self {
+            Drive::Float(d) => d.terms(),
+            Drive::Rao(d) => d.terms(),
+            Drive::Direct(d) => d.terms(),
+        }
+    }
+
+    /// Short name of the kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Drive::Float(_) => "float",
+            Drive::Rao(_) => "rao",
+            Drive::Direct(_) => "direct",
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! An excitation RAO table as a BEM code (WAMIT, NEMOH, Capytaine) exports it: CSV with the
+//! header `freq_hz,magnitude_n_m,phase_rad` (increasing frequencies, magnitude >= 0, phase
+//! unwrapped). Magnitude and phase are interpolated linearly in frequency and held at the end
+//! values outside the table. The body's mass, added mass, damping and stiffness are given in
+//! the study file (constant coefficients).
+
+use crate::error::{Error, Result};
+use crate::simulate::interpolate;
+use crate::solve::stepper::DriveTerms;
+use realfft::num_complex::Complex;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// An RAO-table drive.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RaoDrive {
+    pub file: PathBuf,
+    pub freq_hz: Vec<f64>,
+    pub magnitude_n_m: Vec<f64>,
+    pub phase_rad: Vec<f64>,
+    pub terms: DriveTerms,
+}
+
+impl RaoDrive {
+    /// Read the table from `file` (errors name the file, line and column).
+    pub fn read(file: &Path, terms: DriveTerms) -> Result<Self> {
+        let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
+        Self::parse(&text, file, terms)
+    }
+
+    /// Parse the table text (`file` only names it in errors).
+    pub fn parse(text: &str, file: &Path, terms: DriveTerms) -> Result<Self> {
+        const COLS: [&str; 3] = ["freq_hz", "magnitude_n_m", "phase_rad"];
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let Some((hline, header)) = lines.next() else {
+            return Err(Error::parse(file, 1, "header", "empty file"));
+        };
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        if names != COLS {
+            return Err(Error::parse(
+                file,
+                hline + 1,
+                "header",
+                format!(
+                    "expected `freq_hz,magnitude_n_m,phase_rad`, got `{}`",
+                    header.trim()
+                ),
+            ));
+        }
+        let (mut f, mut m, mut p) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, line) in lines {
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            if cells.len() != 3 {
+                return Err(Error::parse(
+                    file,
+                    i + 1,
+                    "*",
+                    format!("expected 3 columns, got {}", cells.len()),
+                ));
+            }
+            let mut v = [0.0; 3];
+            for c in 0..3 {
+                v[c] = cells[c].parse::<f64>().map_err(|_| {
+                    Error::parse(
+                        file,
+                        i + 1,
+                        COLS[c],
+                        format!("not a number: `{}`", cells[c]),
+                    )
+                })?;
+                if !v[c].is_finite() {
+                    return Err(Error::parse(file, i + 1, COLS[c], "not finite"));
+                }
+            }
+            if v[0] < 0.0 {
+                return Err(Error::parse(file, i + 1, COLS[0], "negative frequency"));
+            }
+            if let Some(&last) = f.last() {
+                if v[0] <= last {
+                    return Err(Error::parse(
+                        file,
+                        i + 1,
+                        COLS[0],
+                        format!("frequencies must increase ({} after {last})", v[0]),
+                    ));
+                }
+            }
+            if v[1] < 0.0 {
+                return Err(Error::parse(file, i + 1, COLS[1], "negative magnitude"));
+            }
+            f.push(v[0]);
+            m.push(v[1]);
+            p.push(v[2]);
+        }
+        if f.len() < 2 {
+            return Err(Error::parse(
+                file,
+                hline + 1,
+                "freq_hz",
+                "need at least 2 rows",
+            ));
+        }
+        Ok(RaoDrive {
+            file: file.to_path_buf(),
+            freq_hz: f,
+            magnitude_n_m: m,
+            phase_rad: p,
+            terms,
+        })
+    }
+
+    /// Interpolated excitation per metre of amplitude.
+    pub fn transfer(&self, f_hz: f64) -> Complex<f64> {
+        let m = interpolate(&self.freq_hz, &self.magnitude_n_m, f_hz);
+        let p = interpolate(&self.freq_hz, &self.phase_rad, f_hz);
+        Complex::from_polar(m, p)
+    }
+
+    /// The body's terms as given.
+    pub fn terms(&self) -> DriveTerms {
+        self.terms
+    }
+}

@@ -1,0 +1,362 @@
+//! The study file (TOML, unknown keys refused). See `docs/study.md`.
+
+use crate::config::case::heads_of;
+use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use crate::config::{read_toml, Checker};
+use crate::drive::{DirectDrive, Drive, Float, RaoDrive};
+use crate::error::Result;
+use crate::pump::Pump;
+use crate::sea::SeaStateSet;
+use crate::solve::stepper::DriveTerms;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The raw study file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub name: String,
+    pub description: Option<String>,
+    pub inlet_head_m: Option<f64>,
+    pub outlet_head_m: Option<f64>,
+    pub heads: Option<HeadsSection>,
+    pub pump: PumpSection,
+    pub fluid: FluidSection,
+    #[serde(default)]
+    pub effects: EffectsSection,
+    pub float: Option<FloatSection>,
+    pub drive: Option<DriveSection>,
+    pub study: StudySection,
+    #[serde(default)]
+    pub regular: Option<RegularSection>,
+    #[serde(default)]
+    pub outputs: OutputsSection,
+}
+
+/// `[float]`: a heaving cylinder (see [`crate::drive::float`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloatSection {
+    pub radius_m: f64,
+    pub draft_m: f64,
+    pub mass_kg: Option<f64>,
+    pub added_mass_kg: Option<f64>,
+    pub radiation_damping_n_s_m: Option<f64>,
+    pub reference_period_s: Option<f64>,
+    /// Sea-water density (default 1025 kg/m^3).
+    pub water_density_kg_m3: Option<f64>,
+}
+
+/// `[drive]`, by `kind`: `direct` or `rao`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DriveSection {
+    Direct {
+        force_per_m_n_m: f64,
+    },
+    Rao {
+        file: PathBuf,
+        #[serde(default)]
+        mass_kg: f64,
+        #[serde(default)]
+        added_mass_kg: f64,
+        #[serde(default)]
+        radiation_damping_n_s_m: f64,
+        #[serde(default)]
+        stiffness_n_m: f64,
+    },
+}
+
+/// `[study]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySection {
+    pub sea_states: PathBuf,
+    pub realisations: u32,
+    pub duration_s: f64,
+    pub dt_s: f64,
+    pub seed: u64,
+    #[serde(default)]
+    pub ramp_s: f64,
+    pub required_min_flow_m3_s: f64,
+    /// Absent: deep water.
+    pub water_depth_m: Option<f64>,
+    #[serde(default)]
+    pub random_amplitude: bool,
+}
+
+/// `[regular]`: regular-wave transfer curves.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegularSection {
+    pub heights_m: Vec<f64>,
+    pub periods_s: Vec<f64>,
+    /// Number of wave periods simulated per point after the ramp (default 20).
+    pub cycles: Option<f64>,
+}
+
+/// `[outputs]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsSection {
+    #[serde(default = "yes")]
+    pub plots: bool,
+    /// Length of the sample time series (CSV and plot) [s].
+    #[serde(default = "default_sample")]
+    pub sample_time_series_s: f64,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_sample() -> f64 {
+    300.0
+}
+
+impl Default for OutputsSection {
+    fn default() -> Self {
+        OutputsSection {
+            plots: true,
+            sample_time_series_s: default_sample(),
+        }
+    }
+}
+
+/// Checked `[study]` settings.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudySettings {
+    pub sea_states_file: PathBuf,
+    pub realisations: u32,
+    pub duration_s: f64,
+    pub dt_s: f64,
+    pub seed: u64,
+    pub ramp_s: f64,
+    pub required_min_flow_m3_s: f64,
+    /// `f64::INFINITY` for deep water (written as null in JSON).
+    pub water_depth_m: f64,
+    pub random_amplitude: bool,
+}
+
+/// Checked `[regular]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RegularSettings {
+    pub heights_m: Vec<f64>,
+    pub periods_s: Vec<f64>,
+    pub cycles: f64,
+}
+
+/// A checked study.
+#[derive(Debug, Clone)]
+pub struct Study {
+    pub name: String,
+    pub description: Option<String>,
+    pub path: PathBuf,
+    pub pump: Pump,
+    pub drive: Drive,
+    pub sea_states: SeaStateSet,
+    pub settings: StudySettings,
+    pub regular: Option<RegularSettings>,
+    pub outputs: OutputsSection,
+}
+
+/// Read and check a study file.
+pub fn load_study(path: &Path) -> Result<Study> {
+    let raw: StudyFile = read_toml(path)?;
+    let c = Checker { path };
+    if raw.name.trim().is_empty() {
+        return c.fail("name", "must not be empty");
+    }
+    let fluid = raw.fluid.validate(path)?;
+    let params = raw.pump.validate(path, &raw.fluid)?;
+    let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
+    let effects = raw.effects.validate(path, &fluid)?;
+    let pump = Pump::new(params, fluid, heads, effects);
+    let dir = path.parent().unwrap_or(Path::new("."));
+
+    let s = &raw.study;
+    if s.realisations == 0 {
+        return c.fail("study.realisations", "must be at least 1, got 0");
+    }
+    let dt_s = c.positive("study.dt_s", s.dt_s)?;
+    let duration_s = c.positive("study.duration_s", s.duration_s)?;
+    let ramp_s = c.non_negative("study.ramp_s", s.ramp_s)?;
+    if ramp_s >= duration_s {
+        return c.fail(
+            "study.ramp_s",
+            format!("ramp {ramp_s} s leaves nothing of the {duration_s} s record"),
+        );
+    }
+    let q_req = c.non_negative("study.required_min_flow_m3_s", s.required_min_flow_m3_s)?;
+    let depth = match s.water_depth_m {
+        None => f64::INFINITY,
+        Some(h) => c.positive("study.water_depth_m", h)?,
+    };
+    let ss_file = dir.join(&s.sea_states);
+    if !ss_file.is_file() {
+        return c.fail(
+            "study.sea_states",
+            format!("sea-state file {} does not exist", ss_file.display()),
+        );
+    }
+    let sea_states = SeaStateSet::load(&ss_file)?;
+    // Resolution of the spectra at the study step (the synthesis refuses a coarser step;
+    // check here so the error names this file and key).
+    let grid = crate::sea::sea_state::default_grid_hz();
+    for st in &sea_states.sea_states {
+        let spec = st.spectrum(&grid)?;
+        if let Err(e) = crate::sea::Realisation::new(
+            &spec.spectrum,
+            duration_s,
+            dt_s,
+            0,
+            0,
+            crate::sea::Amplitudes::Deterministic,
+        ) {
+            return c.fail(
+                "study.dt_s",
+                format!("sea state `{}` of {}: {e}", st.name, ss_file.display()),
+            );
+        }
+    }
+
+    let drive = match (&raw.float, &raw.drive) {
+        (Some(_), Some(_)) => return c.fail("drive", "give either [float] or [drive], not both"),
+        (None, None) => return c.fail("float", "missing: give [float] or [drive]"),
+        (Some(f), None) => {
+            let rho = c.positive(
+                "float.water_density_kg_m3",
+                f.water_density_kg_m3.unwrap_or(1025.0),
+            )?;
+            let r = c.positive("float.radius_m", f.radius_m)?;
+            let t = c.positive("float.draft_m", f.draft_m)?;
+            if t >= depth {
+                return c.fail(
+                    "float.draft_m",
+                    format!("draft {t} m reaches the sea bed ({depth} m)"),
+                );
+            }
+            let m = f
+                .mass_kg
+                .map(|m| c.positive("float.mass_kg", m))
+                .transpose()?;
+            let ma = f
+                .added_mass_kg
+                .map(|m| c.non_negative("float.added_mass_kg", m))
+                .transpose()?;
+            let b = f
+                .radiation_damping_n_s_m
+                .map(|m| c.non_negative("float.radiation_damping_n_s_m", m))
+                .transpose()?;
+            let tref = c.positive(
+                "float.reference_period_s",
+                f.reference_period_s.unwrap_or(8.0),
+            )?;
+            let fl = Float::new(
+                r,
+                t,
+                m,
+                ma,
+                b,
+                tref,
+                depth,
+                rho,
+                pump.fluid.gravity_m_s2,
+                pump.params.piston_mass_kg,
+            );
+            if !(fl.mass_kg > 0.0) {
+                return c.fail(
+                    "float.draft_m",
+                    format!(
+                        "the displaced mass rho pi r^2 T does not carry the piston ({} kg): ballasted mass {} kg",
+                        pump.params.piston_mass_kg, fl.mass_kg
+                    ),
+                );
+            }
+            Drive::Float(fl)
+        }
+        (None, Some(DriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
+            force_per_m_n_m: c.finite("drive.force_per_m_n_m", *force_per_m_n_m)?,
+        }),
+        (
+            None,
+            Some(DriveSection::Rao {
+                file,
+                mass_kg,
+                added_mass_kg,
+                radiation_damping_n_s_m,
+                stiffness_n_m,
+            }),
+        ) => {
+            let terms = DriveTerms {
+                extra_mass_kg: c.non_negative("drive.mass_kg", *mass_kg)?
+                    + c.non_negative("drive.added_mass_kg", *added_mass_kg)?,
+                extra_damping_n_s_m: c
+                    .non_negative("drive.radiation_damping_n_s_m", *radiation_damping_n_s_m)?,
+                stiffness_n_m: c.non_negative("drive.stiffness_n_m", *stiffness_n_m)?,
+            };
+            let f = dir.join(file);
+            if !f.is_file() {
+                return c.fail(
+                    "drive.file",
+                    format!("RAO file {} does not exist", f.display()),
+                );
+            }
+            Drive::Rao(RaoDrive::read(&f, terms)?)
+        }
+    };
+
+    let regular = match &raw.regular {
+        None => None,
+        Some(r) => {
+            if r.heights_m.is_empty() {
+                return c.fail("regular.heights_m", "empty list");
+            }
+            if r.periods_s.is_empty() {
+                return c.fail("regular.periods_s", "empty list");
+            }
+            for (i, h) in r.heights_m.iter().enumerate() {
+                c.positive(&format!("regular.heights_m[{i}]"), *h)?;
+            }
+            for (i, t) in r.periods_s.iter().enumerate() {
+                let t = c.positive(&format!("regular.periods_s[{i}]"), *t)?;
+                if t < 10.0 * dt_s {
+                    return c.fail(
+                        &format!("regular.periods_s[{i}]"),
+                        format!(
+                            "period {t} s is not resolved by dt_s = {dt_s} s (at least 10 steps)"
+                        ),
+                    );
+                }
+            }
+            Some(RegularSettings {
+                heights_m: r.heights_m.clone(),
+                periods_s: r.periods_s.clone(),
+                cycles: c.positive("regular.cycles", r.cycles.unwrap_or(20.0))?,
+            })
+        }
+    };
+    if !(raw.outputs.sample_time_series_s > 0.0) {
+        return c.fail("outputs.sample_time_series_s", "must be positive");
+    }
+    Ok(Study {
+        name: raw.name,
+        description: raw.description,
+        path: path.to_path_buf(),
+        pump,
+        drive,
+        sea_states,
+        settings: StudySettings {
+            sea_states_file: ss_file,
+            realisations: s.realisations,
+            duration_s,
+            dt_s,
+            seed: s.seed,
+            ramp_s,
+            required_min_flow_m3_s: q_req,
+            water_depth_m: depth,
+            random_amplitude: s.random_amplitude,
+        },
+        regular,
+        outputs: raw.outputs,
+    })
+}

@@ -1,0 +1,307 @@
+//! THE shared evaluation API: excitation force series computed once per (sea state,
+//! realisation) and reused across pump designs (common random numbers), and a deterministic
+//! parallel evaluation of a design over them.
+//!
+//! Determinism: every (state, realisation) item draws its waves from its own random stream
+//! ([`crate::sea::stream_index`]); items are evaluated with rayon, collected in index order
+//! and reduced serially, so the results are bit-identical for any number of threads.
+
+use crate::error::{Error, Result};
+use crate::pump::Pump;
+use crate::sea::{
+    ramp, stream_index, Amplitudes, Realisation, SeaStateSet, SpectralMetrics, SpectrumSpec,
+};
+use crate::solve::stepper::{DriveTerms, Mode, Stepper};
+use crate::study::montecarlo::{summarise, SeaStateStats};
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use serde::Serialize;
+
+/// How to draw the excitation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ExcitationSettings {
+    pub realisations: u32,
+    pub duration_s: f64,
+    pub dt_s: f64,
+    pub seed: u64,
+    /// Start-up ramp [s] (half-cosine); statistics exclude it.
+    pub ramp_s: f64,
+    pub random_amplitude: bool,
+}
+
+/// The excitation of one sea state.
+#[derive(Debug, Clone)]
+pub struct StateExcitation {
+    /// Index in the sea-state file.
+    pub index: u32,
+    pub name: String,
+    /// Hs (the file's for parametric spectra, else Hm0) [m].
+    pub hs_m: f64,
+    /// Tp (the file's for parametric spectra, else the spectral peak) [s].
+    pub tp_s: f64,
+    pub probability: f64,
+    pub hours_per_year: f64,
+    /// Wave force on the rod per realisation [N] (zero-mean, ramped), `n_samples` each.
+    pub forces_n: Vec<Vec<f64>>,
+}
+
+/// Excitation force series per sea state and realisation, plus the step and ramp.
+#[derive(Debug, Clone)]
+pub struct ExcitationSet {
+    pub settings: ExcitationSettings,
+    pub dt_s: f64,
+    pub ramp_s: f64,
+    /// Samples inside the ramp (statistics start there).
+    pub ramp_samples: usize,
+    /// Samples per realisation.
+    pub n_samples: usize,
+    pub states: Vec<StateExcitation>,
+}
+
+impl ExcitationSet {
+    /// Number of (state, realisation) items.
+    pub fn n_items(&self) -> usize {
+        self.states.iter().map(|s| s.forces_n.len()).sum()
+    }
+
+    /// Simulated time after the ramp over all items [h].
+    pub fn simulated_hours(&self) -> f64 {
+        let steps = (self.n_samples - 1 - self.ramp_samples.min(self.n_samples - 1)) as f64;
+        self.n_items() as f64 * steps * self.dt_s / 3600.0
+    }
+}
+
+/// Hs and Tp of a sea state.
+pub fn hs_tp_of(spec: &SpectrumSpec, spectrum: &crate::sea::Spectrum) -> (f64, f64) {
+    match spec {
+        SpectrumSpec::Jonswap { hs_m, tp_s, .. }
+        | SpectrumSpec::PiersonMoskowitz { hs_m, tp_s } => (*hs_m, *tp_s),
+        _ => {
+            let m = SpectralMetrics::of(spectrum);
+            (m.hm0_m, m.tp_s)
+        }
+    }
+}
+
+/// Draw every realisation of every sea state and pass it through `transfer` (rayon,
+/// deterministic). The ramp is applied to each force series.
+pub fn build_excitation(
+    sea_states: &SeaStateSet,
+    transfer: &(dyn Fn(f64) -> Complex<f64> + Sync),
+    settings: &ExcitationSettings,
+) -> Result<ExcitationSet> {
+    if settings.realisations == 0 {
+        return Err(Error::value("realisations", "must be at least 1, got 0"));
+    }
+    let grid = crate::sea::sea_state::default_grid_hz();
+    let spectra = sea_states
+        .sea_states
+        .iter()
+        .map(|s| s.spectrum(&grid).map(|r| r.spectrum))
+        .collect::<Result<Vec<_>>>()?;
+    let amplitudes = if settings.random_amplitude {
+        Amplitudes::Rayleigh
+    } else {
+        Amplitudes::Deterministic
+    };
+    let items: Vec<(usize, u32)> = (0..spectra.len())
+        .flat_map(|i| (0..settings.realisations).map(move |r| (i, r)))
+        .collect();
+    let series: Vec<Vec<f64>> = items
+        .par_iter()
+        .map(|&(i, r)| {
+            let st = &sea_states.sea_states[i];
+            let real = Realisation::new(
+                &spectra[i],
+                settings.duration_s,
+                settings.dt_s,
+                settings.seed,
+                stream_index(st.index, r),
+                amplitudes,
+            )
+            .map_err(|e| {
+                Error::value(
+                    format!("sea_state[{}] ({})", st.index, st.name),
+                    e.to_string(),
+                )
+            })?;
+            let mut f = real.synthesise(transfer);
+            ramp(&mut f, settings.ramp_s, settings.dt_s);
+            Ok(f)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let n_samples = series[0].len();
+    let mut it = series.into_iter();
+    let states = sea_states
+        .sea_states
+        .iter()
+        .zip(&spectra)
+        .map(|(st, sp)| {
+            let (hs_m, tp_s) = hs_tp_of(&st.spectrum, sp);
+            StateExcitation {
+                index: st.index,
+                name: st.name.clone(),
+                hs_m,
+                tp_s,
+                probability: st.probability,
+                hours_per_year: st.hours_per_year,
+                forces_n: it.by_ref().take(settings.realisations as usize).collect(),
+            }
+        })
+        .collect();
+    Ok(ExcitationSet {
+        settings: *settings,
+        dt_s: settings.dt_s,
+        ramp_s: settings.ramp_s,
+        ramp_samples: ramp_samples(settings.ramp_s, settings.dt_s),
+        n_samples,
+        states,
+    })
+}
+
+/// Number of samples with t < ramp_s.
+pub fn ramp_samples(ramp_s: f64, dt_s: f64) -> usize {
+    if ramp_s > 0.0 {
+        (ramp_s / dt_s).ceil() as usize
+    } else {
+        0
+    }
+}
+
+/// Statistics of one realisation (after the ramp).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct RealisationStats {
+    /// Delivered volume / time [m^3/s].
+    pub mean_flow_m3_s: f64,
+    /// q (p_out - p_in) at the mean flow [W].
+    pub mean_hydraulic_power_w: f64,
+    /// Largest |rod force| F - k x - c_d x' - m_d x'' (including the m_p g ballast) [N].
+    pub peak_rod_force_n: f64,
+    /// Smallest absolute chamber pressure (either chamber) [Pa].
+    pub min_abs_chamber_pressure_pa: f64,
+    /// Fraction of the time with a chamber clamped at the release pressure.
+    pub cavitation_time_fraction: f64,
+    /// End-stop impacts per hour.
+    pub impacts_per_hour: f64,
+    /// Fraction of the time at rest.
+    pub stuck_time_fraction: f64,
+    /// Highest minus lowest piston position [m].
+    pub stroke_used_m: f64,
+    /// Statistics time [s].
+    pub duration_s: f64,
+}
+
+/// Run one force series through the coupled pump (streaming statistics, nothing stored).
+///
+/// The applied rod force is `force_n[j] + m_p g` (the drive's ballast carries the piston's
+/// weight at mid-stroke), linear between samples; the piston starts at rest at mid-stroke.
+/// Statistics cover the steps after the first `ramp_samples` samples.
+pub fn run_realisation(
+    pump: &Pump,
+    drive: &DriveTerms,
+    force_n: &[f64],
+    dt_s: f64,
+    ramp_samples: usize,
+) -> RealisationStats {
+    let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
+    let p_atm = pump.fluid.atmospheric_pressure_pa;
+    let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
+    let mut delivered = 0.0;
+    let mut stuck = 0.0;
+    let mut clamped = 0.0;
+    let mut impacts = 0u64;
+    let mut peak = 0.0f64;
+    let mut p_min = f64::INFINITY;
+    let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut steps = 0usize;
+    for (j, w) in force_n.windows(2).enumerate() {
+        let f1 = w[1] + ballast;
+        let r = st.step(w[0] + ballast, f1);
+        if j + 1 <= ramp_samples {
+            continue;
+        }
+        steps += 1;
+        delivered += r.delivered_m3;
+        stuck += r.stuck_s;
+        clamped += r.clamped_s;
+        impacts += r.impacts as u64;
+        let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
+        let rod =
+            f1 - drive.stiffness_n_m * x - drive.extra_damping_n_s_m * v - drive.extra_mass_kg * a;
+        peak = peak.max(rod.abs());
+        let dir = match st.mode {
+            Mode::Moving(d) => d,
+            Mode::Stuck => st.last_direction,
+        };
+        let [p1, p2] = if st.clamped == [false, false] {
+            pump.chamber_pressures_pa(pump.regime_free(dir), v, a)
+        } else {
+            pump.chamber_pressures_pa(&pump.regime(dir, st.clamped), v, a)
+        };
+        p_min = p_min.min(p1.min(p2) + p_atm);
+        x_lo = x_lo.min(x);
+        x_hi = x_hi.max(x);
+    }
+    let t = steps as f64 * dt_s;
+    if steps == 0 {
+        return RealisationStats::default();
+    }
+    let q = delivered / t;
+    RealisationStats {
+        mean_flow_m3_s: q,
+        mean_hydraulic_power_w: pump.hydraulic_power_w(q),
+        peak_rod_force_n: peak,
+        min_abs_chamber_pressure_pa: p_min,
+        cavitation_time_fraction: clamped / t,
+        impacts_per_hour: impacts as f64 / t * 3600.0,
+        stuck_time_fraction: stuck / t,
+        stroke_used_m: x_hi - x_lo,
+        duration_s: t,
+    }
+}
+
+/// Evaluate a design over every (state, realisation) of `set`: per-state statistics in the
+/// order of the sea-state file. Bit-identical for any rayon thread count.
+pub fn evaluate_design(pump: &Pump, drive: &DriveTerms, set: &ExcitationSet) -> Vec<SeaStateStats> {
+    evaluate_design_with_progress(pump, drive, set, None)
+}
+
+/// [`evaluate_design`], ticking `progress` once per item.
+pub fn evaluate_design_with_progress(
+    pump: &Pump,
+    drive: &DriveTerms,
+    set: &ExcitationSet,
+    progress: Option<&ProgressBar>,
+) -> Vec<SeaStateStats> {
+    let items: Vec<(usize, usize)> = set
+        .states
+        .iter()
+        .enumerate()
+        .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
+        .collect();
+    let stats: Vec<RealisationStats> = items
+        .par_iter()
+        .map(|&(i, r)| {
+            let s = run_realisation(
+                pump,
+                drive,
+                &set.states[i].forces_n[r],
+                set.dt_s,
+                set.ramp_samples,
+            );
+            if let Some(p) = progress {
+                p.inc(1);
+            }
+            s
+        })
+        .collect();
+    let mut out = Vec::with_capacity(set.states.len());
+    let mut k = 0;
+    for st in &set.states {
+        let n = st.forces_n.len();
+        out.push(summarise(st, &stats[k..k + n]));
+        k += n;
+    }
+    out
+}

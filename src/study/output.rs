@@ -1,0 +1,493 @@
+//! `wavepump study`: run a study and write its files (each written whole: temp then rename).
+//!
+//! Files (columns in `docs/study.md`): `sea_states.csv`, `matrix_flow.csv`,
+//! `matrix_power.csv`, `regular.csv` (when `[regular]` is given), `sample_timeseries.csv`,
+//! `summary.json`; plots (PNG + SVG) `matrix_flow`, `regular_flow`, `regular_power`,
+//! `sample_timeseries`.
+
+use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable};
+use crate::report::plot::{
+    heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
+};
+use crate::sea::{stream_index, Amplitudes, Realisation};
+use crate::simulate::run_force_driven;
+use crate::study::config::Study;
+use crate::study::evaluate::{build_excitation, evaluate_design_with_progress, ExcitationSettings};
+use crate::study::montecarlo::SeaStateStats;
+use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::Instant;
+
+/// Wall times and throughput of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Timing {
+    pub threads: usize,
+    pub excitation_s: f64,
+    pub monte_carlo_s: f64,
+    pub regular_s: f64,
+    pub total_s: f64,
+    /// Simulated hours of the Monte Carlo (after the ramps).
+    pub simulated_hours: f64,
+    /// Simulated hours per wall second of the Monte Carlo (synthesis + integration).
+    pub simulated_hours_per_wall_s: f64,
+}
+
+/// Everything a study produced.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyResult {
+    pub name: String,
+    pub year: YearSummary,
+    pub sea_states: Vec<SeaStateStats>,
+    pub matrix: Vec<MatrixCell>,
+    pub regular: Vec<RegularPoint>,
+    pub timing: Timing,
+}
+
+/// Run the study's computations (no files). `progress`: show a bar on stderr when it is a
+/// terminal.
+pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
+    let t0 = Instant::now();
+    let s = &study.settings;
+    let settings = ExcitationSettings {
+        realisations: s.realisations,
+        duration_s: s.duration_s,
+        dt_s: s.dt_s,
+        seed: s.seed,
+        ramp_s: s.ramp_s,
+        random_amplitude: s.random_amplitude,
+    };
+    let drive = &study.drive;
+    let set = build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings)
+        .with_context(|| format!("{}: building the excitation", study.path.display()))?;
+    let t1 = Instant::now();
+    let bar = if progress && std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(set.n_items() as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} realisations ({eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message("Monte Carlo");
+    let stats = evaluate_design_with_progress(&study.pump, &drive.terms(), &set, Some(&bar));
+    bar.finish_and_clear();
+    let t2 = Instant::now();
+    let regular = match &study.regular {
+        Some(r) => regular_waves(
+            &study.pump,
+            drive,
+            &r.heights_m,
+            &r.periods_s,
+            r.cycles,
+            s.dt_s,
+            s.ramp_s,
+        ),
+        None => Vec::new(),
+    };
+    let t3 = Instant::now();
+    let hours = set.simulated_hours();
+    let mc = (t2 - t0).as_secs_f64();
+    Ok(StudyResult {
+        name: study.name.clone(),
+        year: year(&stats, s.required_min_flow_m3_s),
+        matrix: matrix(&stats),
+        sea_states: stats,
+        regular,
+        timing: Timing {
+            threads: rayon::current_num_threads(),
+            excitation_s: (t1 - t0).as_secs_f64(),
+            monte_carlo_s: (t2 - t1).as_secs_f64(),
+            regular_s: (t3 - t2).as_secs_f64(),
+            total_s: (t3 - t0).as_secs_f64(),
+            simulated_hours: hours,
+            simulated_hours_per_wall_s: hours / mc,
+        },
+    })
+}
+
+fn record(t: &mut CsvTable, text: &[&str], nums: &[f64]) -> anyhow::Result<()> {
+    let mut v: Vec<String> = text.iter().map(|s| s.to_string()).collect();
+    v.extend(nums.iter().map(|x| format_f64(*x)));
+    t.push_record(v)?;
+    Ok(())
+}
+
+fn header(cols: &[&str]) -> Vec<String> {
+    cols.iter().map(|s| s.to_string()).collect()
+}
+
+/// The per-state table.
+pub fn sea_states_table(stats: &[SeaStateStats]) -> anyhow::Result<CsvTable> {
+    let mut t = CsvTable::new(header(&[
+        "index",
+        "name",
+        "hs_m",
+        "tp_s",
+        "probability",
+        "hours_per_year",
+        "realisations",
+        "mean_flow_m3_s",
+        "flow_ci95_m3_s",
+        "flow_std_m3_s",
+        "flow_p10_m3_s",
+        "flow_p50_m3_s",
+        "flow_p90_m3_s",
+        "mean_hydraulic_power_w",
+        "power_ci95_w",
+        "peak_rod_force_mean_n",
+        "peak_rod_force_p90_n",
+        "min_abs_chamber_pressure_pa",
+        "cavitation_time_fraction",
+        "impacts_per_hour",
+        "stuck_time_fraction",
+        "stroke_used_m",
+    ]));
+    for s in stats {
+        record(
+            &mut t,
+            &[&s.index.to_string(), &s.name],
+            &[
+                s.hs_m,
+                s.tp_s,
+                s.probability,
+                s.hours_per_year,
+                s.realisations as f64,
+                s.mean_flow_m3_s,
+                s.flow_ci95_m3_s,
+                s.flow_std_m3_s,
+                s.flow_p10_m3_s,
+                s.flow_p50_m3_s,
+                s.flow_p90_m3_s,
+                s.mean_hydraulic_power_w,
+                s.power_ci95_w,
+                s.peak_rod_force_mean_n,
+                s.peak_rod_force_p90_n,
+                s.min_abs_chamber_pressure_pa,
+                s.cavitation_time_fraction,
+                s.impacts_per_hour,
+                s.stuck_time_fraction,
+                s.stroke_used_m,
+            ],
+        )?;
+    }
+    Ok(t)
+}
+
+/// Tidy matrix tables (flow, power).
+pub fn matrix_tables(cells: &[MatrixCell]) -> anyhow::Result<(CsvTable, CsvTable)> {
+    let mut flow = CsvTable::new(header(&[
+        "hs_m",
+        "tp_s",
+        "hours_per_year",
+        "states",
+        "count",
+        "mean_m3_s",
+        "ci95_m3_s",
+        "std_m3_s",
+        "p10_m3_s",
+        "p90_m3_s",
+    ]));
+    let mut power = CsvTable::new(header(&[
+        "hs_m",
+        "tp_s",
+        "hours_per_year",
+        "states",
+        "count",
+        "mean_w",
+        "ci95_w",
+    ]));
+    for c in cells {
+        flow.push_row(&[
+            c.hs_m,
+            c.tp_s,
+            c.hours_per_year,
+            c.states as f64,
+            c.count as f64,
+            c.mean_flow_m3_s,
+            c.flow_ci95_m3_s,
+            c.flow_std_m3_s,
+            c.flow_p10_m3_s,
+            c.flow_p90_m3_s,
+        ])?;
+        power.push_row(&[
+            c.hs_m,
+            c.tp_s,
+            c.hours_per_year,
+            c.states as f64,
+            c.count as f64,
+            c.mean_power_w,
+            c.power_ci95_w,
+        ])?;
+    }
+    Ok((flow, power))
+}
+
+/// The regular-wave table.
+pub fn regular_table(points: &[RegularPoint]) -> anyhow::Result<CsvTable> {
+    let mut t = CsvTable::new(header(&[
+        "height_m",
+        "period_s",
+        "force_amplitude_n",
+        "mean_flow_m3_s",
+        "mean_hydraulic_power_w",
+        "peak_rod_force_n",
+        "min_abs_chamber_pressure_pa",
+        "cavitation_time_fraction",
+        "impacts_per_hour",
+        "stuck_time_fraction",
+        "stroke_used_m",
+    ]));
+    for p in points {
+        let s = &p.stats;
+        t.push_row(&[
+            p.height_m,
+            p.period_s,
+            p.force_amplitude_n,
+            s.mean_flow_m3_s,
+            s.mean_hydraulic_power_w,
+            s.peak_rod_force_n,
+            s.min_abs_chamber_pressure_pa,
+            s.cavitation_time_fraction,
+            s.impacts_per_hour,
+            s.stuck_time_fraction,
+            s.stroke_used_m,
+        ])?;
+    }
+    Ok(t)
+}
+
+/// Run the study and write every output into `out`.
+pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::Result<()> {
+    ensure_dir(out)?;
+    sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
+    let (mf, mp) = matrix_tables(&result.matrix)?;
+    mf.write_atomic(&out.join("matrix_flow.csv"))?;
+    mp.write_atomic(&out.join("matrix_power.csv"))?;
+    if !result.regular.is_empty() {
+        regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
+    }
+    // Sample time series: realisation 0 of the most frequent sea state.
+    let s = &study.settings;
+    let (si, st) = study
+        .sea_states
+        .sea_states
+        .iter()
+        .enumerate()
+        .max_by(|a, b| {
+            a.1.hours_per_year
+                .total_cmp(&b.1.hours_per_year)
+                .then(b.0.cmp(&a.0))
+        })
+        .expect("at least one sea state");
+    let spec = st.spectrum(&crate::sea::sea_state::default_grid_hz())?;
+    let real = Realisation::new(
+        &spec.spectrum,
+        s.duration_s,
+        s.dt_s,
+        s.seed,
+        stream_index(st.index, 0),
+        if s.random_amplitude {
+            Amplitudes::Rayleigh
+        } else {
+            Amplitudes::Deterministic
+        },
+    )?;
+    let n =
+        ((study.outputs.sample_time_series_s / s.dt_s).round() as usize + 1).min(real.n_samples());
+    let mut eta = real.elevation_m();
+    let mut force = real.synthesise(|f| study.drive.transfer(f));
+    crate::sea::ramp(&mut eta, s.ramp_s, s.dt_s);
+    crate::sea::ramp(&mut force, s.ramp_s, s.dt_s);
+    eta.truncate(n);
+    force.truncate(n);
+    let ballast = study.pump.params.piston_mass_kg * study.pump.fluid.gravity_m_s2;
+    let applied: Vec<f64> = force.iter().map(|f| f + ballast).collect();
+    let run = run_force_driven(
+        &study.pump,
+        study.drive.terms(),
+        &applied,
+        s.dt_s,
+        0.0,
+        0.0,
+        false,
+    );
+    let p_atm = study.pump.fluid.atmospheric_pressure_pa;
+    let mut ts = CsvTable::new(header(&[
+        "time_s",
+        "elevation_m",
+        "wave_force_n",
+        "rod_force_n",
+        "position_m",
+        "velocity_m_s",
+        "flow_m3_s",
+        "p1_abs_pa",
+        "p2_abs_pa",
+    ]));
+    for (j, smp) in run.samples.iter().enumerate() {
+        ts.push_row(&[
+            smp.time_s,
+            eta[j],
+            force[j],
+            smp.force_n,
+            smp.position_m,
+            smp.velocity_m_s,
+            smp.flow_m3_s,
+            smp.p1_pa + p_atm,
+            smp.p2_pa + p_atm,
+        ])?;
+    }
+    ts.write_atomic(&out.join("sample_timeseries.csv"))?;
+
+    if study.outputs.plots {
+        let mut tps: Vec<f64> = result.matrix.iter().map(|c| c.tp_s).collect();
+        let mut hss: Vec<f64> = result.matrix.iter().map(|c| c.hs_m).collect();
+        for v in [&mut tps, &mut hss] {
+            v.sort_by(|a, b| a.total_cmp(b));
+            v.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+        }
+        let mut values = vec![vec![None; tps.len()]; hss.len()];
+        for c in &result.matrix {
+            let i = tps
+                .iter()
+                .position(|t| (t - c.tp_s).abs() < 1e-6)
+                .unwrap_or(0);
+            let j = hss
+                .iter()
+                .position(|h| (h - c.hs_m).abs() < 1e-6)
+                .unwrap_or(0);
+            values[j][i] = Some(c.mean_flow_m3_s * 1000.0);
+        }
+        heatmap(
+            &out.join("matrix_flow"),
+            &Heatmap {
+                title: format!("{}: mean flow per sea state", study.name),
+                x_label: "Tp [s]".into(),
+                y_label: "Hs [m]".into(),
+                x_centres: tps,
+                y_centres: hss,
+                values,
+                colorbar_label: "Mean flow [L/s]".into(),
+                annotate: true,
+            },
+        )?;
+        if let Some(r) = &study.regular {
+            for (stem, title, ylab, scale, get) in [
+                (
+                    "regular_flow",
+                    "regular waves: mean flow",
+                    "Mean flow [L/s]",
+                    1000.0,
+                    0usize,
+                ),
+                (
+                    "regular_power",
+                    "regular waves: hydraulic power",
+                    "Hydraulic power [W]",
+                    1.0,
+                    1,
+                ),
+            ] {
+                let series = r
+                    .heights_m
+                    .iter()
+                    .map(|&h| {
+                        let pts: Vec<&RegularPoint> =
+                            result.regular.iter().filter(|p| p.height_m == h).collect();
+                        Series::line(
+                            format!("H = {h} m"),
+                            pts.iter().map(|p| p.period_s).collect(),
+                            pts.iter()
+                                .map(|p| {
+                                    scale
+                                        * if get == 0 {
+                                            p.stats.mean_flow_m3_s
+                                        } else {
+                                            p.stats.mean_hydraulic_power_w
+                                        }
+                                })
+                                .collect(),
+                        )
+                    })
+                    .collect();
+                line_plot(
+                    &out.join(stem),
+                    &LinePlot {
+                        title: format!("{}: {title}", study.name),
+                        x_label: "Period [s]".into(),
+                        y_label: ylab.into(),
+                        series,
+                        log_x: false,
+                    },
+                )?;
+            }
+        }
+        let t: Vec<f64> = run.samples.iter().map(|s| s.time_s).collect();
+        let col = |f: &dyn Fn(&crate::series::Sample) -> f64| {
+            run.samples.iter().map(f).collect::<Vec<f64>>()
+        };
+        let panels = vec![
+            Panel {
+                y_label: "Elevation [m]".into(),
+                series: vec![("eta".into(), eta.clone())],
+            },
+            Panel {
+                y_label: "Force [N]".into(),
+                series: vec![
+                    ("wave force".into(), force.clone()),
+                    ("rod force".into(), col(&|s| s.force_n)),
+                ],
+            },
+            Panel {
+                y_label: "Position [m]".into(),
+                series: vec![("x".into(), col(&|s| s.position_m))],
+            },
+            Panel {
+                y_label: "Flow [L/s]".into(),
+                series: vec![("q".into(), col(&|s| s.flow_m3_s * 1000.0))],
+            },
+            Panel {
+                y_label: "Pressure abs [kPa]".into(),
+                series: vec![
+                    ("p1".into(), col(&|s| (s.p1_pa + p_atm) / 1000.0)),
+                    ("p2".into(), col(&|s| (s.p2_pa + p_atm) / 1000.0)),
+                ],
+            },
+        ];
+        stacked_time_series(
+            &out.join("sample_timeseries"),
+            &format!("{}: {} (realisation 0, state {si})", study.name, st.name),
+            &t,
+            &panels,
+        )?;
+    }
+    write_json_atomic(
+        &out.join("summary.json"),
+        &serde_json::json!({
+            "name": study.name,
+            "description": study.description,
+            "study_file": study.path,
+            "sea_state_file": study.settings.sea_states_file,
+            "settings": study.settings,
+            "regular_settings": study.regular,
+            "drive": study.drive,
+            "drive_terms": study.drive.terms(),
+            "pump": {
+                "params": study.pump.params,
+                "heads": study.pump.heads,
+                "effects": study.pump.effects.enabled_names(),
+            },
+            "year": result.year,
+            "sea_states": result.sea_states,
+            "matrix": result.matrix,
+            "regular": result.regular,
+            "timing": result.timing,
+        }),
+    )?;
+    Ok(())
+}
