@@ -206,6 +206,7 @@ pub fn run_realisation(
 ) -> RealisationStats {
     let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
     let p_atm = pump.fluid.atmospheric_pressure_pa;
+    let cavitation = pump.effects.cavitation.is_some();
     let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
     let mut delivered = 0.0;
     let mut stuck = 0.0;
@@ -234,10 +235,22 @@ pub fn run_realisation(
             Mode::Moving(d) => d,
             Mode::Stuck => st.last_direction,
         };
-        let [p1, p2] = if st.clamped == [false, false] {
+        // Chamber state at the step's end by the stepper's clamp law: a chamber with a void,
+        // or a filling chamber the orifice law would take below the release pressure, sits at
+        // the release pressure.
+        let clamp = if cavitation {
+            let cav = match st.mode {
+                Mode::Moving(_) => pump.cavitating(pump.regime_free(dir), v, a),
+                Mode::Stuck => [false, false],
+            };
+            [cav[0] || st.void_m3[0] > 0.0, cav[1] || st.void_m3[1] > 0.0]
+        } else {
+            [false, false]
+        };
+        let [p1, p2] = if clamp == [false, false] {
             pump.chamber_pressures_pa(pump.regime_free(dir), v, a)
         } else {
-            pump.chamber_pressures_pa(&pump.regime(dir, st.clamped), v, a)
+            pump.chamber_pressures_pa(&pump.regime(dir, clamp), v, a)
         };
         p_min = p_min.min(p1.min(p2) + p_atm);
         x_lo = x_lo.min(x);
