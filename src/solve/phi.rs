@@ -4,6 +4,19 @@
 //! (the stiff side, where it is well conditioned) and a Taylor series near zero.
 //! Source: Hochbruck and Ostermann, Exponential integrators, Acta Numerica 19 (2010) 209-286.
 
+/// 1/(j+3)!, j = 0..13.
+const PHI3_COEFFS: [f64; 14] = {
+    let mut c = [0.0; 14];
+    let mut f = 6.0;
+    let mut j = 0;
+    while j < 14 {
+        c[j] = 1.0 / f;
+        f *= (j + 4) as f64;
+        j += 1;
+    }
+    c
+};
+
 /// (phi1, phi2, phi3) at z, and e^z.
 #[inline]
 pub fn phi123(z: f64) -> (f64, f64, f64, f64) {
@@ -14,17 +27,27 @@ pub fn phi123(z: f64) -> (f64, f64, f64, f64) {
         let p3 = (p2 - 0.5) / z;
         (p1, p2, p3, e)
     } else {
-        // Horner on the series of phi3 = sum z^j/(j+3)!, 14 terms (|z| <= 0.5: error < 1e-19).
-        let mut p3 = 0.0;
-        let mut k = 16.0;
-        while k >= 3.0 {
-            // coefficient 1/k! built by Horner: p3 = (1 + z p3') / (j+3) ...
-            p3 = 1.0 / k + z * p3 / k;
-            k -= 1.0;
-        }
-        // p3 now equals sum_j z^j * 2!/(j+3)! * ... normalise: the loop computes
-        // 1/3 (1 + z/4 (1 + z/5 (...))) = 2! * phi3.
-        let p3 = p3 / 2.0;
+        // phi3 = sum_{j=0}^{13} z^j / (j+3)! (|z| <= 0.5: truncation < 1e-19), evaluated by
+        // Estrin's scheme on precomputed coefficients: no divisions and a short dependency
+        // chain (this sits in the solver's innermost loop).
+        let z2 = z * z;
+        let z4 = z2 * z2;
+        let z8 = z4 * z4;
+        let c = &PHI3_COEFFS;
+        let a0 = c[0] + z * c[1];
+        let a1 = c[2] + z * c[3];
+        let a2 = c[4] + z * c[5];
+        let a3 = c[6] + z * c[7];
+        let a4 = c[8] + z * c[9];
+        let a5 = c[10] + z * c[11];
+        let a6 = c[12] + z * c[13];
+        let b0 = a0 + z2 * a1;
+        let b1 = a2 + z2 * a3;
+        let b2 = a4 + z2 * a5;
+        let b3 = a6;
+        let d0 = b0 + z4 * b1;
+        let d1 = b2 + z4 * b3;
+        let p3 = d0 + z8 * d1;
         let p2 = 0.5 + z * p3;
         let p1 = 1.0 + z * p2;
         let e = 1.0 + z * p1;

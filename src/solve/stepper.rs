@@ -420,19 +420,61 @@ impl<'a> Stepper<'a> {
     }
 }
 
-/// First root in (0, h] of a function positive just after 0 and not positive at h
-/// (bisection on the closed form; 52 halvings reach the step's round-off).
+/// First root in (0, h] of a function positive just after 0 and not positive at h.
+///
+/// Bracketing regula falsi with the Illinois modification (superlinear on the smooth closed
+/// form), falling back to a bisection step whenever an iterate does not shrink the bracket by
+/// half; stops when the bracket no longer splits (the step's round-off). Returns the upper end
+/// of the bracket, where the function is not positive (as plain bisection did, in about a
+/// tenth of the evaluations).
 fn first_crossing(h: f64, f: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = (0.0, h);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if f(mid) > 0.0 {
-            lo = mid;
+    let (mut f_lo, mut f_hi) = (f(0.0).max(f64::MIN_POSITIVE), f(h).min(0.0));
+    let mut side = 0i8;
+    for _ in 0..100 {
+        let width = hi - lo;
+        let mut x = if f_lo - f_hi > 0.0 {
+            (lo * -f_hi + hi * f_lo) / (f_lo - f_hi)
         } else {
-            hi = mid;
+            0.5 * (lo + hi)
+        };
+        if !(x > lo && x < hi) {
+            x = 0.5 * (lo + hi);
+            if !(x > lo && x < hi) {
+                break;
+            }
+        }
+        let fx = f(x);
+        if fx > 0.0 {
+            lo = x;
+            f_lo = fx;
+            if side == 1 {
+                f_hi *= 0.5;
+            }
+            side = 1;
+        } else {
+            hi = x;
+            f_hi = fx.min(0.0);
+            if side == -1 {
+                f_lo *= 0.5;
+            }
+            side = -1;
+        }
+        if hi - lo > 0.5 * width {
+            // Slow progress: one bisection step.
+            let m = 0.5 * (lo + hi);
+            if !(m > lo && m < hi) {
+                break;
+            }
+            let fm = f(m);
+            if fm > 0.0 {
+                lo = m;
+                f_lo = fm;
+            } else {
+                hi = m;
+                f_hi = fm.min(0.0);
+            }
+            side = 0;
         }
     }
     hi
