@@ -62,6 +62,34 @@ fn benches(c: &mut Criterion) {
             })
         },
     );
+    g.bench_function("three_hour_synthesis_only_one_core", |b| {
+        b.iter(|| {
+            let r = Realisation::new(
+                &spec,
+                10800.0,
+                dt,
+                1,
+                stream_index(0, 0),
+                Amplitudes::Deterministic,
+            )
+            .unwrap();
+            r.synthesise(|fr| s.drive.transfer(fr))
+        })
+    });
+    let r3 = Realisation::new(
+        &spec,
+        10800.0,
+        dt,
+        1,
+        stream_index(0, 0),
+        Amplitudes::Deterministic,
+    )
+    .unwrap();
+    let mut f3 = r3.synthesise(|fr| s.drive.transfer(fr));
+    ramp(&mut f3, s.settings.ramp_s, dt);
+    g.bench_function("three_hour_integration_only_one_core", |b| {
+        b.iter(|| run_realisation(&s.pump, &terms, &f3, dt, (s.settings.ramp_s / dt) as usize))
+    });
     g.throughput(Throughput::Elements(1));
     g.bench_function(
         format!("realisation_{}s_one_core", s.settings.duration_s),

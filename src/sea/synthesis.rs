@@ -214,7 +214,11 @@ impl Realisation {
                 let u = 1.0 - uniform01(&mut rng); // (0, 1]
                 a *= (-u.ln()).sqrt();
             }
-            amplitude_m[k] = Complex::from_polar(a, phases[k - 1]);
+            // (Bins outside the spectrum keep their phase draw, for the stream's layout, but
+            // skip the sincos.)
+            if a > 0.0 {
+                amplitude_m[k] = Complex::from_polar(a, phases[k - 1]);
+            }
         }
         Ok(Realisation {
             n_samples: n,
