@@ -121,6 +121,23 @@ pub struct Stepper<'a> {
     q_max_m3_s: f64,
 }
 
+/// A regime borrowed from the pump's cache (free) or built for clamped chambers.
+enum RegimeRef<'a> {
+    Free(&'a Regime),
+    Owned(Regime),
+}
+
+impl std::ops::Deref for RegimeRef<'_> {
+    type Target = Regime;
+    #[inline]
+    fn deref(&self) -> &Regime {
+        match self {
+            RegimeRef::Free(r) => r,
+            RegimeRef::Owned(r) => r,
+        }
+    }
+}
+
 /// Closed-form solution of one linearised moving sub-step.
 #[derive(Debug, Clone, Copy)]
 struct Linear {
@@ -201,17 +218,28 @@ impl<'a> Stepper<'a> {
         [self.void_m3[0] > 0.0, self.void_m3[1] > 0.0]
     }
 
+    /// The regime for `dir` with `clamped` chambers: the pump's cached free regime by
+    /// reference when nothing is clamped (no copy of the regime in the hot loop).
+    #[inline]
+    fn regime_of(&self, dir: Direction, clamped: [bool; 2]) -> RegimeRef<'a> {
+        if clamped == [false, false] {
+            RegimeRef::Free(self.pump.regime_free(dir))
+        } else {
+            RegimeRef::Owned(self.pump.regime(dir, clamped))
+        }
+    }
+
     /// The regime for moving in `dir` from velocity `v` with applied force `f`.
-    fn moving_regime(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> Regime {
+    #[inline]
+    fn moving_regime(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> RegimeRef<'a> {
         let free = self.pump.regime_free(dir);
         if self.pump.effects.cavitation.is_none() {
-            return *free;
+            return RegimeRef::Free(free);
         }
         let a = self.net_force(free, f_n, x, v) / self.mass(free);
         let cav = self.pump.cavitating(free, v, a);
         let voids = self.void_clamps();
-        self.pump
-            .regime(dir, [cav[0] || voids[0], cav[1] || voids[1]])
+        self.regime_of(dir, [cav[0] || voids[0], cav[1] || voids[1]])
     }
 
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
@@ -282,8 +310,8 @@ impl<'a> Stepper<'a> {
     /// after how long (within `remaining`), or `None` when it stays at rest.
     fn stuck_until(&self, f_n: f64, slope: f64, remaining: f64) -> (Option<Direction>, f64) {
         let voids = self.void_clamps();
-        let up = self.pump.regime(Direction::Up, voids);
-        let down = self.pump.regime(Direction::Down, voids);
+        let up = self.regime_of(Direction::Up, voids);
+        let down = self.regime_of(Direction::Down, voids);
         let base = f_n - self.drive.stiffness_n_m * self.position_m;
         let net_up = base + up.constant_n;
         let net_down = base + down.constant_n;
@@ -327,17 +355,18 @@ impl<'a> Stepper<'a> {
     ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        let regime = self.moving_regime(dir, f_n, x0, v0);
+        let regime_ref = self.moving_regime(dir, f_n, x0, v0);
+        let regime: &Regime = &regime_ref;
         self.clamped = [
             regime.chambers[0].role == ChamberRole::Clamped,
             regime.chambers[1].role == ChamberRole::Clamped,
         ];
-        let m = self.mass(&regime);
+        let m = self.mass(regime);
         let lin = Linear {
             x0,
             v0,
             lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) / m,
-            g0: self.net_force(&regime, f_n, x0, v0) / m,
+            g0: self.net_force(regime, f_n, x0, v0) / m,
             g1: (slope - self.drive.stiffness_n_m * v0) / m,
         };
         let (x1, v1) = lin.at(remaining);
@@ -376,7 +405,7 @@ impl<'a> Stepper<'a> {
             self.impacts += 1;
         }
         if let Some(ledger) = self.energy.as_mut() {
-            accumulate_energy(ledger, &regime, self.damping_n_s_m, &lin, f_n, slope, used);
+            accumulate_energy(ledger, regime, self.damping_n_s_m, &lin, f_n, slope, used);
             ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
             ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
             ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
