@@ -108,6 +108,27 @@ pub fn build_excitation(
     let items: Vec<(usize, u32)> = (0..spectra.len())
         .flat_map(|i| (0..settings.realisations).map(move |r| (i, r)))
         .collect();
+    // Every realisation shares the FFT bins k df: tabulate the transfer once (bit-identical
+    // to evaluating it per realisation, and 1/(states x realisations) of the cost).
+    let probe = Realisation::new(
+        &spectra[0],
+        settings.duration_s,
+        settings.dt_s,
+        settings.seed,
+        stream_index(sea_states.sea_states[0].index, 0),
+        amplitudes,
+    )
+    .map_err(|e| {
+        Error::value(
+            format!("sea_state[0] ({})", sea_states.sea_states[0].name),
+            e.to_string(),
+        )
+    })?;
+    let table: Vec<Complex<f64>> = (0..=probe.n_samples() / 2)
+        .map(|k| transfer(probe.freq_hz(k)))
+        .collect();
+    let df = probe.df_hz();
+    let tabulated = |f: f64| table[((f / df).round() as usize).min(table.len() - 1)];
     let series: Vec<Vec<f64>> = items
         .par_iter()
         .map(|&(i, r)| {
@@ -126,7 +147,8 @@ pub fn build_excitation(
                     e.to_string(),
                 )
             })?;
-            let mut f = real.synthesise(transfer);
+            debug_assert_eq!(real.df_hz(), df);
+            let mut f = real.synthesise(tabulated);
             ramp(&mut f, settings.ramp_s, settings.dt_s);
             Ok(f)
         })
