@@ -8,6 +8,7 @@
 
 pub mod calibrate;
 pub mod config;
+pub mod drive;
 pub mod error;
 pub mod pump;
 pub mod report;
@@ -15,5 +16,6 @@ pub mod sea;
 pub mod series;
 pub mod simulate;
 pub mod solve;
+pub mod study;
 
 pub use error::{Error, Result};

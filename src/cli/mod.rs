@@ -3,6 +3,7 @@
 
 pub mod calibrate;
 pub mod simulate;
+pub mod study;
 pub mod synth_campaign;
 
 use clap::{Parser, Subcommand};
@@ -23,6 +24,7 @@ const EXAMPLES: &str = "Examples:
   wavepump simulate studies/nrc-flow-h3-t5.toml            one NRC lab case -> out/nrc-flow-h3-t5/
   wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
   wavepump synth-campaign --out /tmp/camp && wavepump calibrate /tmp/camp/campaign.toml
+  wavepump study studies/lords-cove.toml                    sea-state study -> out/lords-cove/
 
 File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
 
@@ -34,6 +36,8 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Write a virtual lab campaign with hidden effects (for testing calibrate).
     SynthCampaign(synth_campaign::SynthCampaignArgs),
+    /// Run a sea-state study: waves -> float -> pump, Monte Carlo, matrix, year.
+    Study(study::StudyArgs),
 }
 
 /// Run the parsed command.
@@ -42,5 +46,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::SynthCampaign(args) => synth_campaign::run(args),
+        Command::Study(args) => study::run(args),
     }
 }
