@@ -8,6 +8,7 @@
 
 pub mod config;
 pub mod error;
+pub mod optimise;
 pub mod pump;
 pub mod report;
 pub mod sea;

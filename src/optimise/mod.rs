@@ -1,0 +1,20 @@
+//! Design optimisation (`wavepump optimise`): the `[optimise]` table, the design problem over
+//! the Monte Carlo study (or a closed-form model), an SQP with clarabel QP subproblems, a
+//! particle swarm as global start and check, the out-of-sample check, and the reports.
+//!
+//! See `docs/optimise.md`.
+
+pub mod analytic;
+pub mod global;
+pub mod problem;
+pub mod result;
+pub mod sqp;
+
+pub use problem::{
+    ConstraintInfo, DesignModel, DesignProblem, Evaluation, ObjectiveKind, OptimiseSection,
+    ProblemSpec, PumpDesignProblem, SeaStateMetrics,
+};
+pub use result::{ConstraintReport, IterRecord, OptimResult};
+
+/// Progress callback: (solver name, iteration record).
+pub type Progress<'a> = &'a mut dyn FnMut(&str, &IterRecord);

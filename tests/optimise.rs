@@ -1,0 +1,328 @@
+//! Verification of the optimisers on problems whose optimum is known in closed form, and the
+//! errors of bad `[optimise]` tables.
+//!
+//! Model: the quasi-static pump (no effects, m_p = 0, c_visc = 0, p_in = 0, p_out = rho g h)
+//! under the prescribed sinusoid x = (S/2) sin(wt), v_max = pi S / T. Then (A.17)
+//!   mean flow  q = (A1 + A2) S / T
+//!   peak |F|   = p_out A2 + gamma v_max^2, gamma = alpha^2 (A1^3 + A2^3),
+//!                alpha = sqrt(rho/2) / (C A_o)   (downstroke, cos wt = -1; A2 > A1)
+//! both explicit in the diameters.
+
+use std::f64::consts::PI;
+use std::path::Path;
+use wavepump::optimise::analytic::SinusoidModel;
+use wavepump::optimise::global::{self, SwarmOptions};
+use wavepump::optimise::sqp::{self, SqpOptions};
+use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
+use wavepump::pump::{FluidParams, Heads, PumpParams};
+
+const S: f64 = 0.24;
+const T: f64 = 5.0;
+const H_OUT: f64 = 4.04;
+const ROD: f64 = 0.03;
+
+fn base() -> PumpParams {
+    let mut p = PumpParams::nrc_prototype();
+    p.piston_mass_kg = 0.0;
+    p.viscous_damping_n_s_m = 0.0;
+    p.rod_diameter_m = ROD;
+    p
+}
+
+fn model() -> SinusoidModel {
+    SinusoidModel::new(
+        base(),
+        FluidParams::fresh_water(17.0),
+        Heads {
+            inlet_head_m: 0.0,
+            outlet_head_m: H_OUT,
+        },
+        S,
+        T,
+    )
+}
+
+fn areas(d: f64) -> (f64, f64) {
+    (PI * (d * d - ROD * ROD) / 4.0, PI * d * d / 4.0)
+}
+
+fn peak_force(d: f64, orifice: f64) -> f64 {
+    let (a1, a2) = areas(d);
+    let ao = PI * orifice * orifice / 4.0;
+    let alpha = (1000.0_f64 / 2.0).sqrt() / (0.4136 * ao);
+    let v = PI * S / T;
+    1000.0 * 9.81 * H_OUT * a2 + alpha * alpha * (a1.powi(3) + a2.powi(3)) * v * v
+}
+
+/// Bore giving mean flow q: (A1 + A2) = q T / S.
+fn bore_for_flow(q: f64) -> f64 {
+    ((4.0 * q * T / (PI * S) + ROD * ROD) / 2.0).sqrt()
+}
+
+fn problem(toml: &str) -> PumpDesignProblem<SinusoidModel> {
+    let path = Path::new("test.toml");
+    let sec = OptimiseSection::from_study_text(path, toml).expect("parse");
+    let spec = sec.validate(path, false).expect("valid");
+    PumpDesignProblem::new(spec, model())
+}
+
+fn swarm_opts() -> SwarmOptions {
+    SwarmOptions {
+        particles: 24,
+        iterations: 60,
+        seed: 7,
+        polish_iterations: 400,
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+fn q_min() -> f64 {
+    let (a1, a2) = areas(0.08);
+    (a1 + a2) * S / T
+}
+
+#[test]
+fn model_matches_closed_form() {
+    let m = model();
+    let mut p = base();
+    p.piston_diameter_m = 0.09;
+    p.orifice_diameter_m = 0.02;
+    use wavepump::optimise::DesignModel;
+    let s = &m.metrics(&p, None)[0];
+    let (a1, a2) = areas(0.09);
+    assert!(rel(s.mean_flow_m3_s[0], (a1 + a2) * S / T) < 1e-12);
+    assert!(rel(s.peak_rod_force_n[0], peak_force(0.09, 0.02)) < 1e-9);
+}
+
+#[test]
+fn min_swept_volume_flow_active() {
+    let q = q_min();
+    let toml = format!(
+        r#"
+[optimise]
+objective = "minimise_swept_volume"
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.15
+start = 0.12
+[optimise.variables.orifice_diameter_m]
+min = 0.01
+max = 0.03
+start = 0.025
+[optimise.constraints.flow]
+q_min_m3_s = {q}
+[optimise.constraints.force]
+max_n = 2500.0
+percentile = 100
+"#
+    );
+    let p = problem(&toml);
+    let d_star = bore_for_flow(q);
+    assert!(peak_force(d_star, 0.03) < 2500.0);
+    let (a1, a2) = areas(d_star);
+    let v_star = (a1 + a2) * 0.43;
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).expect("sqp");
+    assert!(
+        rel(r.x[0], d_star) < 0.01,
+        "sqp bore {} vs {d_star}",
+        r.x[0]
+    );
+    assert!(
+        rel(r.objective, v_star) < 0.01,
+        "sqp {} vs {v_star}",
+        r.objective
+    );
+    let flow = r.constraints.iter().find(|c| c.name == "flow").unwrap();
+    assert!(flow.active);
+    // d V / d q_min = 0.43 T / S (exact: V = 0.43 (A1 + A2) = 0.43 q T / S).
+    let sens = flow.objective_per_unit_limit.unwrap();
+    assert!(rel(sens, 0.43 * T / S) < 0.02, "sensitivity {sens}");
+    let g = global::solve(&p, &swarm_opts(), &mut |_, _| {}).expect("swarm");
+    assert!(
+        rel(g.x[0], d_star) < 0.01,
+        "swarm bore {} vs {d_star}",
+        g.x[0]
+    );
+    assert!(rel(g.objective, v_star) < 0.01);
+}
+
+#[test]
+fn min_peak_force_orifice_at_bound() {
+    let q = q_min();
+    let toml = format!(
+        r#"
+[optimise]
+objective = "minimise_peak_force"
+objective_percentile = 100
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.15
+start = 0.12
+[optimise.variables.orifice_diameter_m]
+min = 0.01
+max = 0.03
+start = 0.015
+[optimise.constraints.flow]
+q_min_m3_s = {q}
+"#
+    );
+    let p = problem(&toml);
+    let d_star = bore_for_flow(q);
+    let f_star = peak_force(d_star, 0.03);
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).expect("sqp");
+    assert!(
+        rel(r.objective, f_star) < 0.01,
+        "sqp {} vs {f_star}",
+        r.objective
+    );
+    assert!(rel(r.x[0], d_star) < 0.01);
+    assert!(rel(r.x[1], 0.03) < 0.01);
+    assert!(r
+        .active_bounds
+        .iter()
+        .any(|b| b == "orifice_diameter_m=max"));
+    let g = global::solve(&p, &swarm_opts(), &mut |_, _| {}).expect("swarm");
+    assert!(
+        rel(g.objective, f_star) < 0.01,
+        "swarm {} vs {f_star}",
+        g.objective
+    );
+}
+
+#[test]
+fn max_flow_force_active_root_solve() {
+    let f_max = 1500.0;
+    let orifice = 0.0158;
+    let toml = format!(
+        r#"
+[optimise]
+objective = "maximise_annual_flow"
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.15
+start = 0.05
+[optimise.constraints.force]
+max_n = {f_max}
+percentile = 100
+"#
+    );
+    let p = problem(&toml);
+    // Independent 1-D root solve (bisection) of peak_force(D) = F_max.
+    let (mut a, mut b) = (0.04, 0.15);
+    for _ in 0..100 {
+        let m = 0.5 * (a + b);
+        if peak_force(m, orifice) > f_max {
+            b = m
+        } else {
+            a = m
+        }
+    }
+    let d_star = 0.5 * (a + b);
+    let (a1, a2) = areas(d_star);
+    let q_star = (a1 + a2) * S / T;
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).expect("sqp");
+    assert!(rel(r.x[0], d_star) < 0.01, "sqp {} vs {d_star}", r.x[0]);
+    assert!(rel(-r.objective, q_star) < 0.01);
+    let force = &r.constraints[0];
+    assert!(force.active && force.multiplier.unwrap() > 0.0);
+    // More force buys more flow: d(-q)/dF_max < 0.
+    assert!(force.objective_per_unit_limit.unwrap() < 0.0);
+    let g = global::solve(&p, &swarm_opts(), &mut |_, _| {}).expect("swarm");
+    assert!(rel(g.x[0], d_star) < 0.01, "swarm {} vs {d_star}", g.x[0]);
+}
+
+#[test]
+fn infeasible_is_an_error() {
+    let toml = r#"
+[optimise]
+objective = "minimise_swept_volume"
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.06
+[optimise.constraints.flow]
+q_min_m3_s = 0.01
+"#;
+    let p = problem(toml);
+    let e = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("infeasible: constraint `flow` cannot be met, best violation"),
+        "{msg}"
+    );
+    let e = global::solve(&p, &swarm_opts(), &mut |_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("infeasible: constraint `flow`"));
+    assert_eq!(p.n(), 1);
+}
+
+fn bad(body: &str) -> String {
+    let path = Path::new("bad.toml");
+    let text = format!("[pump]\nx = 1\n[optimise]\n{body}");
+    match OptimiseSection::from_study_text(path, &text).and_then(|s| s.validate(path, false)) {
+        Ok(_) => panic!("accepted: {body}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+const VAR: &str = "[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\n";
+
+#[test]
+fn bad_input_names_the_key() {
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.04\n"
+    ));
+    assert!(
+        m.contains("optimise.variables.piston_diameter_m") && m.contains("reversed"),
+        "{m}"
+    );
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.1\n"
+    ));
+    assert!(m.contains("empty"), "{m}");
+    let m = bad(&format!("objective = \"minimise_cost\"\n{VAR}"));
+    assert!(
+        m.contains("minimise_cost") && m.contains("unknown variant"),
+        "{m}"
+    );
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n{VAR}[optimise.constraints.noise]\nmax_db = 3\n"
+    ));
+    assert!(m.contains("noise") && m.contains("unknown field"), "{m}");
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n{VAR}[optimise.constraints.force]\nmax_n = 1000\npercentile = 150\n"
+    ));
+    assert!(
+        m.contains("optimise.constraints.force.percentile") && m.contains("150"),
+        "{m}"
+    );
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n{VAR}[optimise.constraints.cavitation]\npercentile = -1\n"
+    ));
+    assert!(
+        m.contains("optimise.constraints.cavitation.percentile"),
+        "{m}"
+    );
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n{VAR}[optimise.variables.stroke_length_m]\nmin = 0.1\nmax = 0.2\n"
+    ));
+    assert!(
+        m.contains("optimise.variables.stroke_length_m") && m.contains("no design variable"),
+        "{m}"
+    );
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n{VAR}[optimise.variables.float_radius_m]\nmin = 0.1\nmax = 0.2\n"
+    ));
+    assert!(
+        m.contains("optimise.variables.float_radius_m") && m.contains("no [float]"),
+        "{m}"
+    );
+    let m = bad(&format!(
+        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\nstart = 0.2\n"
+    ));
+    assert!(
+        m.contains("optimise.variables.piston_diameter_m.start"),
+        "{m}"
+    );
+}
