@@ -7,6 +7,7 @@
 //! ([`solve`], [`simulate`]) -> statistics and reports ([`series`], [`report`]).
 
 pub mod config;
+pub mod drive;
 pub mod error;
 pub mod optimise;
 pub mod pump;
@@ -15,5 +16,6 @@ pub mod sea;
 pub mod series;
 pub mod simulate;
 pub mod solve;
+pub mod study;
 
 pub use error::{Error, Result};
