@@ -1,6 +1,7 @@
 //! The command line (clap): one subcommand per job. Each subcommand's `run` parses nothing
 //! itself: it calls the library and prints a summary.
 
+pub mod optimise;
 pub mod simulate;
 pub mod study;
 
@@ -29,6 +30,8 @@ File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
 pub enum Command {
     /// Run one case file: prescribed motion (the lab test) or a rod-force series.
     Simulate(simulate::SimulateArgs),
+    /// Optimise the pump geometry of a study's [optimise] table (SQP and particle swarm).
+    Optimise(optimise::OptimiseArgs),
     /// Run a sea-state study: waves -> float -> pump, Monte Carlo, matrix, year.
     Study(study::StudyArgs),
 }
@@ -37,6 +40,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Optimise(args) => optimise::run(args),
         Command::Study(args) => study::run(args),
     }
 }

@@ -6,8 +6,10 @@
 
 pub mod analytic;
 pub mod global;
+pub mod montecarlo;
 pub mod problem;
 pub mod result;
+pub mod run;
 pub mod sqp;
 
 pub use problem::{

@@ -31,6 +31,9 @@ pub struct StudyFile {
     pub regular: Option<RegularSection>,
     #[serde(default)]
     pub outputs: OutputsSection,
+    /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
+    #[serde(default)]
+    pub optimise: Option<toml::Table>,
 }
 
 /// `[float]`: a heaving cylinder (see [`crate::drive::float`]).

@@ -1,0 +1,141 @@
+//! `wavepump optimise STUDY.toml [--out DIR] [--solver sqp|swarm|both]`.
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+use std::time::Instant;
+use wavepump::optimise::montecarlo::MonteCarloModel;
+use wavepump::optimise::run::{optimise, write_outputs, SolverChoice};
+use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
+use wavepump::study::load_study;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SolverArg {
+    Sqp,
+    Swarm,
+    Both,
+}
+
+/// Optimise the pump geometry of a study file's `[optimise]` table over its Monte Carlo.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  wavepump optimise studies/optimise-lords-cove.toml
+  wavepump optimise studies/optimise-lords-cove.toml --solver sqp --out /tmp/opt
+
+Writes DIR/optimum.json (optimum, objective, each constraint's value/limit/margin/active flag/
+multiplier, solver comparison, out-of-sample check), DIR/history.csv, DIR/history_objective.*,
+DIR/history_constraint.* and DIR/region.* (piston x orifice slice). DIR defaults to
+out/<study name>-optimise. Format: docs/optimise.md.")]
+pub struct OptimiseArgs {
+    /// The study file with an [optimise] table (see docs/optimise.md).
+    pub study: PathBuf,
+    /// Output directory (default: out/<study name>-optimise).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Solver: sqp (from the start), swarm (particle swarm + Nelder-Mead), or both.
+    #[arg(long, value_enum, default_value = "both")]
+    pub solver: SolverArg,
+    /// Points per axis of the feasible-region slice.
+    #[arg(long, default_value_t = 12)]
+    pub grid: usize,
+    /// Skip the plots (and the region grid).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let study = load_study(&args.study)?;
+    let text = std::fs::read_to_string(&args.study)
+        .with_context(|| format!("reading {}", args.study.display()))?;
+    let section = OptimiseSection::from_study_text(&args.study, &text)?;
+    let spec = section.validate(&args.study, study.drive.kind() == "float")?;
+    let model = MonteCarloModel::new(&study, 0, 1)
+        .with_context(|| format!("{}: building the excitation", args.study.display()))?;
+    eprintln!(
+        "optimise {}: {} variables, {} simulations per design, excitation built in {:.2} s",
+        study.name,
+        spec.variables.len(),
+        model.simulations_per_design(),
+        t0.elapsed().as_secs_f64()
+    );
+    let problem = PumpDesignProblem::new(spec, model);
+    let names = problem.variable_names();
+    let choice = match args.solver {
+        SolverArg::Sqp => SolverChoice::Sqp,
+        SolverArg::Swarm => SolverChoice::Swarm,
+        SolverArg::Both => SolverChoice::Both,
+    };
+    let mut progress = |solver: &str, r: &wavepump::optimise::IterRecord| {
+        let x: Vec<String> = names
+            .iter()
+            .zip(&r.x)
+            .map(|(n, v)| format!("{n}={v:.5}"))
+            .collect();
+        eprintln!(
+            "[{solver}] iter {:>3}  {}  objective {:.6e}  worst g {:+.3e}  ({} evaluations)",
+            r.iteration,
+            x.join(" "),
+            r.objective,
+            r.worst_constraint,
+            r.evaluations
+        );
+    };
+    let report = optimise(&problem, choice, &mut progress)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
+    write_outputs(&report, &problem, &out, !args.no_plots, args.grid)?;
+    let o = &report.optimum;
+    println!("optimum ({}): {}", o.solver, report.objective);
+    for (n, v) in o.variables.iter().zip(&o.x) {
+        println!("  {n} = {v:.6}");
+    }
+    println!("  objective = {:.6e}", o.objective);
+    for c in &o.constraints {
+        println!(
+            "  {:<18} value {:.5e} {} {:.5e} {}  margin {:+.4e}{}{}",
+            c.name,
+            c.value,
+            c.sense,
+            c.limit,
+            c.unit,
+            c.margin,
+            if c.active { "  ACTIVE" } else { "" },
+            c.objective_per_unit_limit
+                .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
+        );
+    }
+    if let Some(c) = &report.comparison {
+        println!(
+            "  sqp {:.6e} ({:.2} s) vs swarm {:.6e} ({:.2} s): objective differs by {:.3} %",
+            c.sqp_objective,
+            c.sqp_time_s,
+            c.swarm_objective,
+            c.swarm_time_s,
+            100.0 * c.objective_relative_difference
+        );
+    }
+    if let Some(oos) = &report.out_of_sample {
+        println!(
+            "  out of sample (seed +{}, {}x realisations): objective {:.6e}",
+            oos.seed_offset, oos.realisation_factor, oos.objective
+        );
+        for c in &oos.constraints {
+            println!("    {:<18} margin {:+.4e} {}", c.name, c.margin, c.unit);
+        }
+        if !oos.violated.is_empty() {
+            println!(
+                "  WARNING: violated out of sample: {}",
+                oos.violated.join(", ")
+            );
+        }
+    }
+    println!(
+        "  {:.1} designs/s, total {:.1} s; outputs in {}",
+        report.designs_per_second,
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,104 @@
+//! The Monte Carlo [`DesignModel`]: a study's sea states and drive, the excitation built once
+//! (common random numbers: every design sees the same wave forces), each design evaluated over
+//! every (sea state, realisation) in parallel with rayon via
+//! [`crate::study::evaluate::run_realisation`], collected in index order (deterministic).
+
+use super::problem::{DesignModel, SeaStateMetrics};
+use crate::error::Result;
+use crate::pump::{Pump, PumpParams};
+use crate::solve::stepper::DriveTerms;
+use crate::study::evaluate::{
+    build_excitation, run_realisation, ExcitationSet, ExcitationSettings,
+};
+use crate::study::Study;
+use rayon::prelude::*;
+
+/// A study's Monte Carlo as a design model.
+pub struct MonteCarloModel {
+    pub study: Study,
+    pub set: ExcitationSet,
+    pub terms: DriveTerms,
+}
+
+impl MonteCarloModel {
+    /// Build the excitation once, with the study's seed + `seed_offset` and `factor` x its
+    /// realisations.
+    pub fn new(study: &Study, seed_offset: u64, factor: usize) -> Result<Self> {
+        let s = &study.settings;
+        let settings = ExcitationSettings {
+            realisations: s.realisations * factor.max(1) as u32,
+            duration_s: s.duration_s,
+            dt_s: s.dt_s,
+            seed: s.seed.wrapping_add(seed_offset),
+            ramp_s: s.ramp_s,
+            random_amplitude: s.random_amplitude,
+        };
+        let drive = &study.drive;
+        let set = build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings)?;
+        Ok(MonteCarloModel {
+            study: study.clone(),
+            set,
+            terms: drive.terms(),
+        })
+    }
+
+    /// Number of (sea state, realisation) simulations per design.
+    pub fn simulations_per_design(&self) -> usize {
+        self.set.n_items()
+    }
+}
+
+impl DesignModel for MonteCarloModel {
+    fn base_params(&self) -> &PumpParams {
+        &self.study.pump.params
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        self.study.pump.fluid.vapour_pressure_pa
+    }
+    fn metrics(&self, params: &PumpParams, _float_radius_m: Option<f64>) -> Vec<SeaStateMetrics> {
+        let base = &self.study.pump;
+        let pump = Pump::new(params.clone(), base.fluid.clone(), base.heads, base.effects);
+        let items: Vec<(usize, usize)> = self
+            .set
+            .states
+            .iter()
+            .enumerate()
+            .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
+            .collect();
+        let stats: Vec<_> = items
+            .par_iter()
+            .map(|&(i, r)| {
+                run_realisation(
+                    &pump,
+                    &self.terms,
+                    &self.set.states[i].forces_n[r],
+                    self.set.dt_s,
+                    self.set.ramp_samples,
+                )
+            })
+            .collect();
+        let mut out: Vec<SeaStateMetrics> = self
+            .set
+            .states
+            .iter()
+            .map(|s| SeaStateMetrics {
+                weight: s.probability,
+                ..Default::default()
+            })
+            .collect();
+        for (&(i, _), st) in items.iter().zip(&stats) {
+            let m = &mut out[i];
+            m.mean_flow_m3_s.push(st.mean_flow_m3_s);
+            m.peak_rod_force_n.push(st.peak_rod_force_n);
+            m.min_abs_chamber_pressure_pa
+                .push(st.min_abs_chamber_pressure_pa);
+            m.impacts_per_hour.push(st.impacts_per_hour);
+        }
+        out
+    }
+    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        MonteCarloModel::new(&self.study, seed_offset, factor)
+            .ok()
+            .map(|m| Box::new(m) as Box<dyn DesignModel>)
+    }
+}
