@@ -326,3 +326,33 @@ fn bad_input_names_the_key() {
         "{m}"
     );
 }
+
+/// The Monte Carlo model of the worked example: common random numbers (the same design gives
+/// bit-identical statistics), and the out-of-sample model differs.
+#[test]
+fn monte_carlo_model_common_random_numbers() {
+    use wavepump::optimise::montecarlo::MonteCarloModel;
+    use wavepump::optimise::DesignModel;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/optimise-lords-cove.toml");
+    let study = wavepump::study::load_study(&path).expect("study");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let spec = OptimiseSection::from_study_text(&path, &text)
+        .unwrap()
+        .validate(&path, true)
+        .unwrap();
+    let model = MonteCarloModel::new(&study, 0, 1).unwrap();
+    let p = PumpDesignProblem::new(spec, model);
+    let x = p.start();
+    let a = p.evaluate(&x);
+    let b = p.evaluate(&x);
+    assert_eq!(a, b);
+    let fresh = p.model.fresh(1000, 2).expect("stochastic model");
+    let c = p.evaluate_on(fresh.as_ref(), &x);
+    assert_ne!(a.values, c.values);
+    // Swept volume of the prototype: (A1 + A2) x 0.43 m.
+    let (a1, a2) = (
+        PI * (0.0635f64.powi(2) - 0.03f64.powi(2)) / 4.0,
+        PI * 0.0635f64.powi(2) / 4.0,
+    );
+    assert!(rel(a.objective, (a1 + a2) * 0.43) < 1e-12);
+}

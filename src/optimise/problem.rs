@@ -155,6 +155,9 @@ pub struct SolverSection {
     pub particles: usize,
     #[serde(default = "swarm_iter")]
     pub swarm_iterations: u64,
+    /// Nelder-Mead polish of the swarm's best (iterations; 0: none).
+    #[serde(default = "polish")]
+    pub polish_iterations: u64,
     #[serde(default)]
     pub seed: u64,
     /// Finite differences: central (true) or forward.
@@ -174,6 +177,7 @@ impl Default for SolverSection {
             max_iterations: max_iter(),
             particles: particles(),
             swarm_iterations: swarm_iter(),
+            polish_iterations: polish(),
             seed: 0,
             central_differences: true,
             fd_step: fd_step(),
@@ -231,6 +235,9 @@ fn particles() -> usize {
 }
 fn swarm_iter() -> u64 {
     30
+}
+fn polish() -> u64 {
+    100
 }
 fn fd_step() -> f64 {
     1e-3

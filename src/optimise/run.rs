@@ -79,7 +79,7 @@ pub fn optimise<M: DesignModel>(
         particles: s.particles,
         iterations: s.swarm_iterations,
         seed: s.seed,
-        ..Default::default()
+        polish_iterations: s.polish_iterations,
     };
     let mut swarm = None;
     let mut sqp_res = None;

@@ -1,0 +1,46 @@
+//! Designs evaluated per second: the closed-form sinusoid model and the Monte Carlo model of
+//! `studies/optimise-lords-cove.toml` (excitation built once, outside the timing).
+//! Run: cargo bench --bench optimise
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::path::Path;
+use std::time::Duration;
+use wavepump::optimise::analytic::SinusoidModel;
+use wavepump::optimise::montecarlo::MonteCarloModel;
+use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
+use wavepump::pump::{FluidParams, Heads, PumpParams};
+
+fn bench(c: &mut Criterion) {
+    let path = Path::new("studies/optimise-lords-cove.toml");
+    let text = std::fs::read_to_string(path).expect("example study");
+    let spec = OptimiseSection::from_study_text(path, &text)
+        .and_then(|s| s.validate(path, true))
+        .expect("valid [optimise]");
+    let study = wavepump::study::load_study(path).expect("study");
+    let mc = PumpDesignProblem::new(spec.clone(), MonteCarloModel::new(&study, 0, 1).unwrap());
+    let an = PumpDesignProblem::new(
+        spec,
+        SinusoidModel::new(
+            PumpParams::nrc_prototype(),
+            FluidParams::fresh_water(17.0),
+            Heads {
+                inlet_head_m: 0.0,
+                outlet_head_m: 9.13,
+            },
+            0.24,
+            5.0,
+        ),
+    );
+    let x = mc.start();
+    let mut g = c.benchmark_group("optimise_designs");
+    g.throughput(Throughput::Elements(1));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    g.bench_function("monte_carlo_design", |b| b.iter(|| mc.evaluate(&x)));
+    g.bench_function("sinusoid_design", |b| b.iter(|| an.evaluate(&x)));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
