@@ -147,6 +147,17 @@ percentile = 100
         g.x[0]
     );
     assert!(rel(g.objective, v_star) < 0.01);
+    eprintln!(
+        "min swept volume: sqp {} iterations {} evaluations {:.4} s (rel err {:.2e}); \
+         swarm {} evaluations {:.4} s (rel err {:.2e})",
+        r.iterations,
+        r.evaluations,
+        r.wall_time_s,
+        rel(r.objective, v_star),
+        g.evaluations,
+        g.wall_time_s,
+        rel(g.objective, v_star)
+    );
 }
 
 #[test]
