@@ -124,7 +124,7 @@ percentile = 100
     assert!(peak_force(d_star, 0.03) < 2500.0);
     let (a1, a2) = areas(d_star);
     let v_star = (a1 + a2) * 0.43;
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).expect("sqp");
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
     assert!(
         rel(r.x[0], d_star) < 0.01,
         "sqp bore {} vs {d_star}",
@@ -140,7 +140,7 @@ percentile = 100
     // d V / d q_min = 0.43 T / S (exact: V = 0.43 (A1 + A2) = 0.43 q T / S).
     let sens = flow.objective_per_unit_limit.unwrap();
     assert!(rel(sens, 0.43 * T / S) < 0.02, "sensitivity {sens}");
-    let g = global::solve(&p, &swarm_opts(), &mut |_, _| {}).expect("swarm");
+    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
     assert!(
         rel(g.x[0], d_star) < 0.01,
         "swarm bore {} vs {d_star}",
@@ -183,7 +183,7 @@ q_min_m3_s = {q}
     let p = problem(&toml);
     let d_star = bore_for_flow(q);
     let f_star = peak_force(d_star, 0.03);
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).expect("sqp");
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
     assert!(
         rel(r.objective, f_star) < 0.01,
         "sqp {} vs {f_star}",
@@ -195,7 +195,7 @@ q_min_m3_s = {q}
         .active_bounds
         .iter()
         .any(|b| b == "orifice_diameter_m=max"));
-    let g = global::solve(&p, &swarm_opts(), &mut |_, _| {}).expect("swarm");
+    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
     assert!(
         rel(g.objective, f_star) < 0.01,
         "swarm {} vs {f_star}",
@@ -234,14 +234,14 @@ percentile = 100
     let d_star = 0.5 * (a + b);
     let (a1, a2) = areas(d_star);
     let q_star = (a1 + a2) * S / T;
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).expect("sqp");
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
     assert!(rel(r.x[0], d_star) < 0.01, "sqp {} vs {d_star}", r.x[0]);
     assert!(rel(-r.objective, q_star) < 0.01);
     let force = &r.constraints[0];
     assert!(force.active && force.multiplier.unwrap() > 0.0);
     // More force buys more flow: d(-q)/dF_max < 0.
     assert!(force.objective_per_unit_limit.unwrap() < 0.0);
-    let g = global::solve(&p, &swarm_opts(), &mut |_, _| {}).expect("swarm");
+    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
     assert!(rel(g.x[0], d_star) < 0.01, "swarm {} vs {d_star}", g.x[0]);
 }
 
@@ -257,13 +257,13 @@ max = 0.06
 q_min_m3_s = 0.01
 "#;
     let p = problem(toml);
-    let e = sqp::solve(&p, None, &SqpOptions::default(), &mut |_, _| {}).unwrap_err();
+    let e = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).unwrap_err();
     let msg = e.to_string();
     assert!(
         msg.contains("infeasible: constraint `flow` cannot be met, best violation"),
         "{msg}"
     );
-    let e = global::solve(&p, &swarm_opts(), &mut |_, _| {}).unwrap_err();
+    let e = global::solve(&p, &swarm_opts(), &|_, _| {}).unwrap_err();
     assert!(e.to_string().contains("infeasible: constraint `flow`"));
     assert_eq!(p.n(), 1);
 }
@@ -366,4 +366,101 @@ fn monte_carlo_model_common_random_numbers() {
         PI * 0.0635f64.powi(2) / 4.0,
     );
     assert!(rel(a.objective, (a1 + a2) * 0.43) < 1e-12);
+}
+
+/// A deterministic model whose "fresh" copy delivers 10 % less flow: the out-of-sample check
+/// must flag the flow constraint that is active in sample.
+struct Shifted {
+    inner: SinusoidModel,
+    flow_factor: f64,
+}
+
+impl wavepump::optimise::DesignModel for Shifted {
+    fn base_params(&self) -> &PumpParams {
+        self.inner.base_params()
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        self.inner.vapour_pressure_pa()
+    }
+    fn metrics(&self, p: &PumpParams, r: Option<f64>) -> Vec<wavepump::optimise::SeaStateMetrics> {
+        let mut m = self.inner.metrics(p, r);
+        for s in &mut m {
+            for q in &mut s.mean_flow_m3_s {
+                *q *= self.flow_factor;
+            }
+        }
+        m
+    }
+    fn fresh(&self, _: u64, _: usize) -> Option<Box<dyn wavepump::optimise::DesignModel>> {
+        Some(Box::new(Shifted {
+            inner: self.inner.clone(),
+            flow_factor: 0.9 * self.flow_factor,
+        }))
+    }
+}
+
+#[test]
+fn out_of_sample_flags_violation_and_outputs_written() {
+    use wavepump::optimise::run::{optimise, write_outputs, SolverChoice};
+    use wavepump::optimise::DesignModel;
+    let q = q_min();
+    let toml = format!(
+        r#"
+[optimise]
+objective = "minimise_swept_volume"
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.15
+start = 0.12
+[optimise.variables.orifice_diameter_m]
+min = 0.01
+max = 0.03
+[optimise.constraints.flow]
+q_min_m3_s = {q}
+[optimise.constraints.force]
+max_n = 2500.0
+percentile = 100
+[optimise.solver]
+particles = 12
+swarm_iterations = 20
+polish_iterations = 100
+"#
+    );
+    let path = Path::new("t.toml");
+    let spec = OptimiseSection::from_study_text(path, &toml)
+        .unwrap()
+        .validate(path, false)
+        .unwrap();
+    let p = PumpDesignProblem::new(
+        spec,
+        Shifted {
+            inner: model(),
+            flow_factor: 1.0,
+        },
+    );
+    let rep = optimise(&p, SolverChoice::Both, &|_, _| {}).expect("optimise");
+    let oos = rep.out_of_sample.as_ref().expect("stochastic model");
+    assert_eq!(oos.violated, vec!["flow".to_string()]);
+    let c = rep.comparison.as_ref().unwrap();
+    assert!(c.objective_relative_difference < 0.01, "{c:?}");
+    assert!(rep.swarm.as_ref().unwrap().history.len() >= 20);
+    let dir = tempfile::tempdir().unwrap();
+    write_outputs(&rep, &p, dir.path(), true, 6).unwrap();
+    for f in [
+        "optimum.json",
+        "history.csv",
+        "history_objective.png",
+        "history_constraint.svg",
+        "region.png",
+        "region.svg",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("optimum.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["optimum"]["constraints"][0]["name"], "flow");
+    assert_eq!(json["optimum"]["constraints"][0]["active"], true);
+    assert!(json["optimum"]["constraints"][0]["objective_per_unit_limit"].is_number());
+    let _ = p.model.vapour_pressure_pa();
 }

@@ -66,7 +66,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         SolverArg::Swarm => SolverChoice::Swarm,
         SolverArg::Both => SolverChoice::Both,
     };
-    let mut progress = |solver: &str, r: &wavepump::optimise::IterRecord| {
+    let progress = |solver: &str, r: &wavepump::optimise::IterRecord| {
         let x: Vec<String> = names
             .iter()
             .zip(&r.x)
@@ -81,7 +81,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
             r.evaluations
         );
     };
-    let report = optimise(&problem, choice, &mut progress)?;
+    let report = optimise(&problem, choice, &progress)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));

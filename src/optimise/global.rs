@@ -44,6 +44,7 @@ struct Best {
     phi: f64,
     eval: Option<Evaluation>,
     count: usize,
+    history: Vec<IterRecord>,
 }
 
 struct PenaltyCost<'a> {
@@ -52,6 +53,10 @@ struct PenaltyCost<'a> {
     hi: Vec<f64>,
     fs: f64,
     best: &'a Mutex<Best>,
+    /// Record the best every this many evaluations (one swarm iteration).
+    every: usize,
+    progress: Progress<'a>,
+    label: &'static str,
 }
 
 impl PenaltyCost<'_> {
@@ -84,6 +89,22 @@ impl CostFunction for PenaltyCost<'_> {
             b.u = uc;
             b.eval = Some(e);
         }
+        if b.count % self.every == 0 {
+            let ev = b.eval.as_ref().expect("an evaluation exists");
+            let rec = IterRecord {
+                iteration: b.history.len() + 1,
+                x: self.x_of(&b.u),
+                objective: ev.objective,
+                worst_constraint: if ev.constraints.is_empty() {
+                    0.0
+                } else {
+                    ev.worst()
+                },
+                evaluations: b.count,
+            };
+            (self.progress)(self.label, &rec);
+            b.history.push(rec);
+        }
         Ok(phi)
     }
 }
@@ -108,16 +129,20 @@ pub fn solve(
         phi: f64::INFINITY,
         eval: None,
         count: 1,
+        history: Vec::new(),
     });
-    let make = || PenaltyCost {
+    let particles = opts.particles.max(2);
+    let make = |every: usize, label: &'static str| PenaltyCost {
         p: problem,
         lo: lo.clone(),
         hi: hi.clone(),
         fs,
         best: &best,
+        every,
+        progress,
+        label,
     };
-    let cost = make();
-    let mut history = Vec::new();
+    let cost = make(usize::MAX, "swarm");
     let record = |it: usize, cost: &PenaltyCost| -> IterRecord {
         let b = cost.best.lock().expect("best lock");
         let e = b.eval.as_ref();
@@ -136,18 +161,12 @@ pub fn solve(
         }
     };
     let rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-    let pso = ParticleSwarm::new((vec![0.0; n], vec![1.0; n]), opts.particles.max(2))
-        .with_rng_generator(rng);
-    let res = Executor::new(make(), pso)
+    let pso = ParticleSwarm::new((vec![0.0; n], vec![1.0; n]), particles).with_rng_generator(rng);
+    let res = Executor::new(make(particles, "swarm"), pso)
         .configure(|s| s.max_iters(opts.iterations))
         .run()
         .map_err(|e| Error::model("swarm", format!("particle swarm failed: {e}")))?;
-    let swarm_iters = res.state().get_iter() as usize;
-    // History: one record per swarm iteration is not exposed without an observer; record the
-    // best after the swarm, and after the polish.
-    let r = record(swarm_iters, &cost);
-    progress("swarm", &r);
-    history.push(r);
+    let _swarm_iters = res.state().get_iter() as usize;
     if opts.polish_iterations > 0 {
         let ub = cost.best.lock().expect("best lock").u.clone();
         let mut simplex = vec![ub.clone()];
@@ -159,15 +178,18 @@ pub fn solve(
         let nm = NelderMead::new(simplex)
             .with_sd_tolerance(1e-12)
             .map_err(|e| Error::model("swarm", format!("Nelder-Mead: {e}")))?;
-        Executor::new(make(), nm)
+        Executor::new(make(particles, "swarm+nm"), nm)
             .configure(|s| s.max_iters(opts.polish_iterations))
             .run()
             .map_err(|e| Error::model("swarm", format!("Nelder-Mead polish failed: {e}")))?;
-        let r = record(swarm_iters + 1, &cost);
-        progress("swarm+nm", &r);
-        history.push(r);
     }
-    let b = cost.best.lock().expect("best lock");
+    let final_rec = record(0, &cost);
+    let mut b = cost.best.lock().expect("best lock");
+    let mut history = std::mem::take(&mut b.history);
+    history.push(IterRecord {
+        iteration: history.len() + 1,
+        ..final_rec
+    });
     let ev = b.eval.clone().unwrap_or(e0);
     let info = problem.constraint_info();
     check_feasible("swarm", &info, &ev)?;

@@ -18,5 +18,5 @@ pub use problem::{
 };
 pub use result::{ConstraintReport, IterRecord, OptimResult};
 
-/// Progress callback: (solver name, iteration record).
-pub type Progress<'a> = &'a mut dyn FnMut(&str, &IterRecord);
+/// Progress callback: (solver name, iteration record); called from worker threads too.
+pub type Progress<'a> = &'a (dyn Fn(&str, &IterRecord) + Sync);
