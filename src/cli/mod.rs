@@ -23,8 +23,9 @@ const EXAMPLES: &str = "Examples:
   wavepump simulate studies/nrc-flow-h3-t5.toml            one NRC lab case -> out/nrc-flow-h3-t5/
   wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
   wavepump study studies/lords-cove.toml                    sea-state study -> out/lords-cove/
+  wavepump optimise studies/optimise-lords-cove.toml        design optimisation -> out/optimise-lords-cove-optimise/
 
-File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
+File formats: docs/ (case-file.md, sea-states.md, study.md, optimise.md, calibration.md).";
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
