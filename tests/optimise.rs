@@ -464,3 +464,38 @@ polish_iterations = 100
     assert!(json["optimum"]["constraints"][0]["objective_per_unit_limit"].is_number());
     let _ = p.model.vapour_pressure_pa();
 }
+
+/// Cavitation constraint, closed form: the filling chamber 2 reaches
+/// p_atm - (alpha A2 v_max)^2 (absolute, p_in = 0), so maximising the flow subject to
+/// p_min >= p_v + margin gives A2 = sqrt(p_atm - p_v - margin) / (alpha v_max).
+#[test]
+fn max_flow_cavitation_active_closed_form() {
+    let orifice = 0.0158;
+    let margin = 20_000.0;
+    let toml = format!(
+        r#"
+[optimise]
+objective = "maximise_annual_flow"
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.25
+start = 0.06
+[optimise.constraints.cavitation]
+margin_pa = {margin}
+percentile = 0
+"#
+    );
+    let p = problem(&toml);
+    let fluid = FluidParams::fresh_water(17.0);
+    let ao = PI * orifice * orifice / 4.0;
+    let alpha = (1000.0_f64 / 2.0).sqrt() / (0.4136 * ao);
+    let v = PI * S / T;
+    let a2 =
+        (fluid.atmospheric_pressure_pa - fluid.vapour_pressure_pa - margin).sqrt() / (alpha * v);
+    let d_star = (4.0 * a2 / PI).sqrt();
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    assert!(rel(r.x[0], d_star) < 0.01, "sqp {} vs {d_star}", r.x[0]);
+    assert!(r.constraints[0].active);
+    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    assert!(rel(g.x[0], d_star) < 0.01, "swarm {} vs {d_star}", g.x[0]);
+}
