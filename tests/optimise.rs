@@ -281,16 +281,16 @@ const VAR: &str = "[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1
 
 #[test]
 fn bad_input_names_the_key() {
-    let m = bad(&format!(
-        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.04\n"
-    ));
+    let m = bad(
+        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.04\n",
+    );
     assert!(
         m.contains("optimise.variables.piston_diameter_m") && m.contains("reversed"),
         "{m}"
     );
-    let m = bad(&format!(
-        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.1\n"
-    ));
+    let m = bad(
+        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.1\n",
+    );
     assert!(m.contains("empty"), "{m}");
     let m = bad(&format!("objective = \"minimise_cost\"\n{VAR}"));
     assert!(
@@ -329,9 +329,9 @@ fn bad_input_names_the_key() {
         m.contains("optimise.variables.float_radius_m") && m.contains("no [float]"),
         "{m}"
     );
-    let m = bad(&format!(
-        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\nstart = 0.2\n"
-    ));
+    let m = bad(
+        "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\nstart = 0.2\n",
+    );
     assert!(
         m.contains("optimise.variables.piston_diameter_m.start"),
         "{m}"

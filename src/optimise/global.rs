@@ -89,7 +89,7 @@ impl CostFunction for PenaltyCost<'_> {
             b.u = uc;
             b.eval = Some(e);
         }
-        if b.count % self.every == 0 {
+        if b.count.is_multiple_of(self.every) {
             let ev = b.eval.as_ref().expect("an evaluation exists");
             let rec = IterRecord {
                 iteration: b.history.len() + 1,

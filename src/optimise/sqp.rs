@@ -112,8 +112,8 @@ impl Scaled<'_> {
         let mut jac = vec![vec![0.0; n]; m];
         for (i, (ea, eb, d)) in evals.iter().enumerate() {
             grad[i] = (ea.objective - eb.objective) / d;
-            for j in 0..m {
-                jac[j][i] = (ea.constraints[j] - eb.constraints[j]) / d;
+            for (j, row) in jac.iter_mut().enumerate() {
+                row[i] = (ea.constraints[j] - eb.constraints[j]) / d;
             }
         }
         (grad, jac)
