@@ -499,3 +499,63 @@ percentile = 0
     let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
     assert!(rel(g.x[0], d_star) < 0.01, "swarm {} vs {d_star}", g.x[0]);
 }
+
+/// Geometry constraint orifice <= 0.3 x bore coupled with the flow constraint: the optimum of
+/// min peak force lies on orifice = 0.3 D, D >= D_flow; found independently by a golden-section
+/// search of peak_force(D, 0.3 D) over D in [D_flow, 0.15].
+#[test]
+fn min_peak_force_geometry_coupled() {
+    let q = q_min();
+    let toml = format!(
+        r#"
+[optimise]
+objective = "minimise_peak_force"
+objective_percentile = 100
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.15
+start = 0.12
+[optimise.variables.orifice_diameter_m]
+min = 0.005
+max = 0.05
+start = 0.02
+[optimise.constraints.flow]
+q_min_m3_s = {q}
+[optimise.constraints.geometry]
+wall_margin_m = 0.005
+max_orifice_to_bore = 0.3
+"#
+    );
+    let p = problem(&toml);
+    let f = |d: f64| peak_force(d, 0.3 * d);
+    let (mut a, mut b) = (bore_for_flow(q), 0.15);
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..200 {
+        let c = b - phi * (b - a);
+        let d = a + phi * (b - a);
+        if f(c) < f(d) {
+            b = d
+        } else {
+            a = c
+        }
+    }
+    let d_star = 0.5 * (a + b);
+    let f_star = f(d_star);
+    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    assert!(
+        rel(r.objective, f_star) < 0.01,
+        "sqp {} vs {f_star}",
+        r.objective
+    );
+    assert!(rel(r.x[1] / r.x[0], 0.3) < 0.01);
+    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    assert!(
+        rel(g.objective, f_star) < 0.01,
+        "swarm {} vs {f_star}",
+        g.objective
+    );
+    eprintln!(
+        "geometry-coupled: D* = {d_star:.5}, sqp D = {:.5}, F* = {f_star:.1}",
+        r.x[0]
+    );
+}
