@@ -10,6 +10,7 @@ pub mod calibrate;
 pub mod config;
 pub mod drive;
 pub mod error;
+pub mod optimise;
 pub mod pump;
 pub mod report;
 pub mod sea;

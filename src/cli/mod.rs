@@ -2,6 +2,7 @@
 //! itself: it calls the library and prints a summary.
 
 pub mod calibrate;
+pub mod optimise;
 pub mod simulate;
 pub mod study;
 pub mod synth_campaign;
@@ -25,8 +26,9 @@ const EXAMPLES: &str = "Examples:
   wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
   wavepump synth-campaign --out /tmp/camp && wavepump calibrate /tmp/camp/campaign.toml
   wavepump study studies/lords-cove.toml                    sea-state study -> out/lords-cove/
+  wavepump optimise studies/optimise-lords-cove.toml        design optimisation -> out/optimise-lords-cove-optimise/
 
-File formats: docs/ (case-file.md, sea-states.md, study.md, calibration.md).";
+File formats: docs/ (case-file.md, sea-states.md, study.md, optimise.md, calibration.md).";
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -36,6 +38,8 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Write a virtual lab campaign with hidden effects (for testing calibrate).
     SynthCampaign(synth_campaign::SynthCampaignArgs),
+    /// Optimise the pump geometry of a study's [optimise] table (SQP and particle swarm).
+    Optimise(optimise::OptimiseArgs),
     /// Run a sea-state study: waves -> float -> pump, Monte Carlo, matrix, year.
     Study(study::StudyArgs),
 }
@@ -46,6 +50,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::SynthCampaign(args) => synth_campaign::run(args),
+        Command::Optimise(args) => optimise::run(args),
         Command::Study(args) => study::run(args),
     }
 }

@@ -1,0 +1,22 @@
+//! Design optimisation (`wavepump optimise`): the `[optimise]` table, the design problem over
+//! the Monte Carlo study (or a closed-form model), an SQP with clarabel QP subproblems, a
+//! particle swarm as global start and check, the out-of-sample check, and the reports.
+//!
+//! See `docs/optimise.md`.
+
+pub mod analytic;
+pub mod global;
+pub mod montecarlo;
+pub mod problem;
+pub mod result;
+pub mod run;
+pub mod sqp;
+
+pub use problem::{
+    ConstraintInfo, DesignModel, DesignProblem, Evaluation, ObjectiveKind, OptimiseSection,
+    ProblemSpec, PumpDesignProblem, SeaStateMetrics,
+};
+pub use result::{ConstraintReport, IterRecord, OptimResult};
+
+/// Progress callback: (solver name, iteration record); called from worker threads too.
+pub type Progress<'a> = &'a (dyn Fn(&str, &IterRecord) + Sync);
