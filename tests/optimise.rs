@@ -559,3 +559,23 @@ max_orifice_to_bore = 0.3
         r.x[0]
     );
 }
+
+#[test]
+fn sea_state_indices_past_the_study_are_refused() {
+    let path = Path::new("bad.toml");
+    let text = format!(
+        "[optimise]\nobjective = \"minimise_swept_volume\"\n{VAR}[optimise.constraints.flow]\nq_min_m3_s = 1e-4\nsea_states = [0, 5]\n[optimise.constraints.cavitation]\nsea_states = [2]\n"
+    );
+    let spec = OptimiseSection::from_study_text(path, &text)
+        .and_then(|s| s.validate(path, false))
+        .expect("valid table");
+    assert!(spec.check_sea_states(path, 6).is_ok());
+    let m = spec.check_sea_states(path, 5).unwrap_err().to_string();
+    assert!(
+        m.contains("optimise.constraints.flow.sea_states")
+            && m.contains("sea state 5 does not exist"),
+        "{m}"
+    );
+    let m = spec.check_sea_states(path, 2).unwrap_err().to_string();
+    assert!(m.contains("flow.sea_states"), "{m}");
+}

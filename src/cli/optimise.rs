@@ -50,6 +50,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         .with_context(|| format!("reading {}", args.study.display()))?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;
     let spec = section.validate(&args.study, study.drive.kind() == "float")?;
+    spec.check_sea_states(&args.study, study.sea_states.sea_states.len())?;
     let model = MonteCarloModel::new(&study, 0, 1)
         .with_context(|| format!("{}: building the excitation", args.study.display()))?;
     eprintln!(

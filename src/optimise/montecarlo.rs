@@ -90,8 +90,10 @@ impl DesignModel for MonteCarloModel {
             let m = &mut out[i];
             m.mean_flow_m3_s.push(st.mean_flow_m3_s);
             m.peak_rod_force_n.push(st.peak_rod_force_n);
+            // The free (unclamped) pressure: with cavitation on, the clamped one sits at the
+            // vapour pressure and has no gradient in the design.
             m.min_abs_chamber_pressure_pa
-                .push(st.min_abs_chamber_pressure_pa);
+                .push(st.min_free_chamber_pressure_pa);
             m.impacts_per_hour.push(st.impacts_per_hour);
         }
         out

@@ -51,7 +51,13 @@ pub struct FlowSection {
 }
 
 /// `[optimise.constraints.cavitation]`.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+///
+/// The pressure is the smallest absolute chamber pressure the free (unclamped) chamber laws
+/// demand: orifice loss and acceleration head below the supply pressure. With the
+/// `cavitation` effect on, the simulated chamber is clamped at the vapour pressure; the free
+/// value keeps going down, so it measures how far a design is from not cavitating (NPSH
+/// available minus required) and has a gradient the SQP can follow.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CavitationSection {
     #[serde(default = "yes")]
@@ -62,6 +68,10 @@ pub struct CavitationSection {
     /// Percentile over realisations of the per-realisation minimum (low: e.g. 5) [%].
     #[serde(default = "five")]
     pub percentile: f64,
+    /// Indices (0-based) of the sea states in which the pump must not cavitate (default: all;
+    /// storms usually cavitate any pump sized for everyday seas).
+    #[serde(default)]
+    pub sea_states: Option<Vec<usize>>,
 }
 
 /// `[optimise.constraints.force.buckling]`: Euler buckling of the rod.
@@ -306,6 +316,46 @@ pub struct ProblemSpec {
     pub solver: SolverSection,
     pub check_seed_offset: u64,
     pub check_realisation_factor: usize,
+}
+
+impl ProblemSpec {
+    /// Check the sea-state indices of the constraints against the study's `n_sea_states`
+    /// (0-based; an index past the end is an error, never silently ignored).
+    pub fn check_sea_states(&self, path: &Path, n_sea_states: usize) -> Result<()> {
+        let ck = Checker { path };
+        let lists = [
+            (
+                "optimise.constraints.flow.sea_states",
+                self.constraints
+                    .flow
+                    .as_ref()
+                    .and_then(|f| f.sea_states.as_ref()),
+            ),
+            (
+                "optimise.constraints.cavitation.sea_states",
+                self.constraints
+                    .cavitation
+                    .as_ref()
+                    .and_then(|c| c.sea_states.as_ref()),
+            ),
+        ];
+        for (key, list) in lists {
+            let Some(list) = list else { continue };
+            if list.is_empty() {
+                return ck.fail(
+                    key,
+                    "is empty: list at least one sea state, or leave it out for all",
+                );
+            }
+            if let Some(&bad) = list.iter().find(|&&i| i >= n_sea_states) {
+                return ck.fail(
+                    key,
+                    format!("sea state {bad} does not exist: the study has {n_sea_states} (indices from 0)"),
+                );
+            }
+        }
+        Ok(())
+    }
 }
 
 impl OptimiseSection {
@@ -735,10 +785,14 @@ pub fn evaluate_metrics(
                     / wsum
             }
             "cavitation" => {
-                let p = c.cavitation.map_or(5.0, |c| c.percentile);
+                let cav = c.cavitation.as_ref();
+                let p = cav.map_or(5.0, |c| c.percentile);
+                let states = cav.and_then(|c| c.sea_states.as_ref());
                 metrics
                     .iter()
-                    .map(|m| percentile(&m.min_abs_chamber_pressure_pa, p))
+                    .enumerate()
+                    .filter(|(i, _)| states.is_none_or(|s| s.contains(i)))
+                    .map(|(_, m)| percentile(&m.min_abs_chamber_pressure_pa, p))
                     .fold(f64::INFINITY, f64::min)
             }
             "force" => worst_peak(c.force.map_or(95.0, |f| f.percentile)),

@@ -200,8 +200,14 @@ pub struct RealisationStats {
     pub mean_hydraulic_power_w: f64,
     /// Largest |rod force| F - k x - c_d x' - m_d x'' (including the m_p g ballast) [N].
     pub peak_rod_force_n: f64,
-    /// Smallest absolute chamber pressure (either chamber) [Pa].
+    /// Smallest absolute chamber pressure (either chamber) [Pa]; with cavitation on it does
+    /// not go below the release pressure.
     pub min_abs_chamber_pressure_pa: f64,
+    /// Smallest absolute chamber pressure the free (uncavitated) chamber laws demand: the
+    /// orifice loss and acceleration head taken from the supply pressure without the clamp
+    /// [Pa]. Below the vapour pressure the pump cavitates, and by how much it says how far the
+    /// design is from not cavitating (an NPSH-style margin with a gradient in the design).
+    pub min_free_chamber_pressure_pa: f64,
     /// Fraction of the time with a chamber clamped at the release pressure.
     pub cavitation_time_fraction: f64,
     /// End-stop impacts per hour.
@@ -236,6 +242,7 @@ pub fn run_realisation(
     let mut impacts = 0u64;
     let mut peak = 0.0f64;
     let mut p_min = f64::INFINITY;
+    let mut p_free_min = f64::INFINITY;
     let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut steps = 0usize;
     for (j, w) in force_n.windows(2).enumerate() {
@@ -269,12 +276,16 @@ pub fn run_realisation(
         } else {
             [false, false]
         };
+        let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
         let [p1, p2] = if clamp == [false, false] {
-            pump.chamber_pressures_pa(pump.regime_free(dir), v, a)
+            free
         } else {
             pump.chamber_pressures_pa(&pump.regime(dir, clamp), v, a)
         };
         p_min = p_min.min(p1.min(p2) + p_atm);
+        if st.mode != Mode::Stuck {
+            p_free_min = p_free_min.min(free[0].min(free[1]) + p_atm);
+        }
         x_lo = x_lo.min(x);
         x_hi = x_hi.max(x);
     }
@@ -288,6 +299,7 @@ pub fn run_realisation(
         mean_hydraulic_power_w: pump.hydraulic_power_w(q),
         peak_rod_force_n: peak,
         min_abs_chamber_pressure_pa: p_min,
+        min_free_chamber_pressure_pa: p_free_min.min(p_min),
         cavitation_time_fraction: clamped / t,
         impacts_per_hour: impacts as f64 / t * 3600.0,
         stuck_time_fraction: stuck / t,
