@@ -38,8 +38,15 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         st.settings.dt_s,
         st.drive.kind()
     );
+    let w = result
+        .sea_states
+        .iter()
+        .map(|s| s.name.chars().count())
+        .max()
+        .unwrap_or(9)
+        .clamp(9, 60);
     println!(
-        "{:<24} {:>6} {:>5} {:>7} {:>16} {:>8} {:>8} {:>9} {:>7}",
+        "{:<w$} {:>6} {:>5} {:>7} {:>16} {:>8} {:>8} {:>9} {:>7}",
         "sea state",
         "Hs m",
         "Tp s",
@@ -52,8 +59,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     );
     for s in &result.sea_states {
         println!(
-            "{:<24} {:>6.2} {:>5.1} {:>7.0} {:>8.3} +-{:<6.3} {:>8.1} {:>8.0} {:>9.1} {:>7.0}",
-            s.name.chars().take(24).collect::<String>(),
+            "{:<w$} {:>6.2} {:>5.1} {:>7.0} {:>8.3} +-{:<6.3} {:>8.1} {:>8.0} {:>9.1} {:>7.0}",
+            s.name.chars().take(w).collect::<String>(),
             s.hs_m,
             s.tp_s,
             s.hours_per_year,
