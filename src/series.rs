@@ -43,6 +43,11 @@ pub struct RunSummary {
     pub min_cavitation_margin_pa: f64,
     /// Share of time with a chamber clamped at the release pressure [-].
     pub cavitation_time_fraction: f64,
+    /// End-stop impacts (force-driven runs; a prescribed motion never hits a stop).
+    pub end_stop_impacts: u64,
+    /// |work done by the rod force - (dissipation + work against the heads + change of kinetic
+    /// and potential energy)| / work done, integrated along the run.
+    pub energy_balance_relative_error: f64,
 }
 
 /// Summarise samples on a uniform or non-uniform grid (trapezoidal time means). A solver that
@@ -93,5 +98,38 @@ pub fn summarise(pump: &Pump, samples: &[Sample], delivered_volume_m3: Option<f6
         } else {
             0.0
         },
+        end_stop_impacts: 0,
+        energy_balance_relative_error: prescribed_energy_error(pump, samples),
     }
+}
+
+/// Energy balance of a sampled run from its force components (trapezoidal work integrals):
+/// work of the rod force against viscous, orifice, head, friction and cracking work plus the
+/// exact change of potential energy m_p g dx and of kinetic energy (piston and hose water),
+/// relative to the work done. Checks that the motion's velocity and acceleration agree and
+/// that the components account for the whole force.
+fn prescribed_energy_error(pump: &Pump, samples: &[Sample]) -> f64 {
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        return 0.0;
+    };
+    let (mut work, mut sinks) = (0.0, 0.0);
+    for w in samples.windows(2) {
+        let dt = w[1].time_s - w[0].time_s;
+        let trap = |f: &dyn Fn(&Sample) -> f64| {
+            0.5 * dt * (f(&w[0]) * w[0].velocity_m_s + f(&w[1]) * w[1].velocity_m_s)
+        };
+        work += trap(&|s| s.force_n);
+        sinks += trap(&|s| {
+            let c = &s.components;
+            c.viscous_n + c.bernoulli_n + c.head_n + c.friction_n + c.cracking_n
+        });
+    }
+    let kinetic = |s: &Sample| {
+        let dir = crate::pump::Direction::of_velocity(s.velocity_m_s);
+        let mass = pump.mass_kg() + pump.regime(dir, s.clamped).added_mass_kg;
+        0.5 * mass * s.velocity_m_s * s.velocity_m_s
+    };
+    let m_g = pump.mass_kg() * pump.fluid.gravity_m_s2;
+    sinks += m_g * (last.position_m - first.position_m) + kinetic(last) - kinetic(first);
+    (work - sinks).abs() / work.abs().max(f64::MIN_POSITIVE)
 }

@@ -109,7 +109,9 @@ fn force_result(case: &Case, drive: &'static str, force: &[f64], t0: f64) -> Sim
     for s in &mut samples {
         s.time_s += t0;
     }
-    let summary = summarise(&case.pump, &samples, Some(run.totals.delivered_volume_m3));
+    let mut summary = summarise(&case.pump, &samples, Some(run.totals.delivered_volume_m3));
+    summary.end_stop_impacts = run.totals.end_stop_impacts;
+    summary.energy_balance_relative_error = run.totals.energy_balance_relative_error;
     Simulation {
         name: case.name.clone(),
         drive,

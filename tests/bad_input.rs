@@ -167,6 +167,8 @@ fn cli_simulate_writes_the_series_and_summary() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     for key in [
         "mean_flow_m3_s",
+        "end_stop_impacts",
+        "energy_balance_relative_error",
         "peak_rod_force_n",
         "min_abs_chamber_pressure_pa",
         "cavitation_time_fraction",

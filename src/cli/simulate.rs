@@ -130,14 +130,22 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         ])?;
     }
     table.write_atomic(&out.join("timeseries.csv"))?;
-    let summary = serde_json::json!({
+    // The run's figures at the top level; force-driven details (steps, energy ledger) below.
+    let mut summary = serde_json::json!({
         "case": case.name,
         "case_file": case.path,
         "drive": sim.drive,
         "effects": case.pump.effects.enabled_names(),
-        "summary": sim.summary,
-        "force_driven": sim.force_driven,
     });
+    if let (Some(map), serde_json::Value::Object(figures)) =
+        (summary.as_object_mut(), serde_json::to_value(&sim.summary)?)
+    {
+        map.extend(figures);
+        map.insert(
+            "force_driven".into(),
+            serde_json::to_value(&sim.force_driven)?,
+        );
+    }
     report::output::write_json_atomic(&out.join("summary.json"), &summary)
         .with_context(|| format!("writing {}", out.display()))?;
     if !args.no_plots {
@@ -185,16 +193,16 @@ fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::pat
             f.dt_s * 1e3,
             f.steps
         );
-        println!("  end-stop impacts    {}", f.end_stop_impacts);
         println!(
             "  at rest             {:.1} % of the time",
             100.0 * f.time_at_rest_fraction
         );
-        println!(
-            "  energy balance      {:.2e} relative",
-            f.energy_balance_relative_error
-        );
     }
+    println!("  end-stop impacts    {}", s.end_stop_impacts);
+    println!(
+        "  energy balance      {:.2e} relative",
+        s.energy_balance_relative_error
+    );
     println!(
         "  wrote               {}/timeseries.csv, summary.json, timeseries.png/.svg",
         out.display()
