@@ -173,20 +173,11 @@ fn cli_simulate_writes_the_series_and_summary() {
         "min_abs_chamber_pressure_pa",
         "cavitation_time_fraction",
     ] {
-        assert!(summary["summary"][key].is_number(), "summary.{key}");
+        assert!(summary[key].is_number(), "summary.{key}");
     }
-    assert!(
-        summary["force_driven"]["end_stop_impacts"]
-            .as_u64()
-            .unwrap()
-            >= 1
-    );
-    assert!(
-        summary["force_driven"]["energy_balance_relative_error"]
-            .as_f64()
-            .unwrap()
-            < 1e-6
-    );
+    assert!(summary["end_stop_impacts"].as_u64().unwrap() >= 1);
+    assert!(summary["energy_balance_relative_error"].as_f64().unwrap() < 1e-6);
+    assert!(summary["force_driven"]["steps"].as_u64().unwrap() > 1000);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
         stdout.contains("mean flow") && stdout.contains("end-stop impacts"),
