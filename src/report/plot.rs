@@ -1,7 +1,7 @@
 //! Publication-quality plots that render on a fresh machine.
 //!
 //! Text is rendered by plotters' pure-Rust `ab_glyph` backend with the DejaVu Sans font that is
-//! compiled into the binary (`assets/fonts/DejaVuSans.ttf`), so no system font libraries
+//! compiled into the binary (`src/report/fonts/DejaVuSans.ttf`, licence beside it), so no system font libraries
 //! (fontconfig, freetype) and no installed fonts are needed.
 //!
 //! Every plot function writes both `<stem>.png` and `<stem>.svg` atomically (the PNG is encoded
@@ -27,7 +27,7 @@ use super::output::{commit_temp, create_temp_beside, write_atomic, OutputError};
 /// Font family name under which the bundled font is registered.
 pub const FONT: &str = "sans-serif";
 
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
 static FONT_ONCE: Once = Once::new();
 static FONT_OK: AtomicBool = AtomicBool::new(false);
 
@@ -55,7 +55,7 @@ pub enum PlotError {
     #[error("drawing {title:?} failed: {message}")]
     Draw { title: String, message: String },
     /// The bundled font could not be parsed.
-    #[error("the bundled font assets/fonts/DejaVuSans.ttf could not be loaded")]
+    #[error("the bundled font src/report/fonts/DejaVuSans.ttf could not be loaded")]
     Font,
     /// Writing an output file failed.
     #[error(transparent)]
