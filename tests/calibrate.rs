@@ -449,3 +449,165 @@ fn cli_end_to_end() {
     );
     let _ = NoiseLevel::None;
 }
+
+// ---- Outside-style campaigns (shapes and effects the fixtures above do not use) ----
+
+fn plans(v: &[(f64, f64)]) -> Vec<RunPlan> {
+    v.iter()
+        .map(|&(h, t)| RunPlan {
+            outlet_head_m: h,
+            period_s: t,
+        })
+        .collect()
+}
+
+/// Cavitation at a gas-release pressure (50 kPa absolute) at short periods: the void of the
+/// filling stroke collapses just after the reversal, where a tiny change of the void moves the
+/// collapse by a sample. Before the voids were integrated on sub-steps and the samples next to
+/// a collapse took the best of the neighbouring states, two samples per run cycle left
+/// 66 kPa residuals in p2: held-out force RMSE 6.8 N against a 4.1 N floor, a spurious
+/// `valve_cracking` (0.4 Pa) accepted and `unexplained_residual` true.
+#[test]
+fn gas_release_cavitation_at_short_periods() {
+    let mut o = small(&["cavitation:release_pressure_pa=50000"], 1);
+    o.runs = plans(&[(0.64, 2.0), (4.04, 2.5), (9.13, 3.0)]);
+    o.sample_rate_hz = 100.0;
+    let (_d, j) = calibrated(&o);
+    assert_eq!(
+        accepted(&j),
+        vec!["cavitation".to_string()],
+        "{}",
+        j["effects"]
+    );
+    within(&j, "cavitation.release_pressure_pa", 50000.0, 0.02);
+    let noise = j["noise_floor_force_n"].as_f64().unwrap();
+    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert_eq!(
+        j["unexplained_residual"]["value"],
+        Value::Bool(false),
+        "{}",
+        j["unexplained_residual"]
+    );
+}
+
+/// A candidate whose own parameter is nil must not be accepted because adding it moved the
+/// cavitation search to a better optimum (before: `pressure_offset` of ~10 Pa accepted on top
+/// of 20 kPa cavitation). Every accepted effect passes its Wald test.
+#[test]
+fn accepted_effects_have_significant_parameters() {
+    let mut o = small(&["cavitation:release_pressure_pa=20000"], 1);
+    o.runs = plans(&[(0.64, 2.0), (4.04, 2.5), (9.13, 3.0)]);
+    o.sample_rate_hz = 100.0;
+    let (_d, j) = calibrated(&o);
+    assert_eq!(
+        accepted(&j),
+        vec!["cavitation".to_string()],
+        "{}",
+        j["effects"]
+    );
+    within(&j, "cavitation.release_pressure_pa", 20000.0, 0.02);
+    for e in j["effects"].as_array().unwrap() {
+        if e["accepted"].as_bool().unwrap() && !e["wald"].is_null() {
+            assert!(e["wald"].as_f64().unwrap() > e["wald_limit"].as_f64().unwrap());
+        }
+    }
+}
+
+/// Out-of-library physics that a library effect or the baseline absorbs with a parameter that
+/// changes from run to run is flagged: stroke-end cushioning was "explained" as 52 N of
+/// Coulomb friction (truth: none) and cubic friction raised c_visc from 1600 to 2130 N s/m,
+/// with nothing under `implausible`.
+#[test]
+fn out_of_library_stand_ins_are_flagged_implausible() {
+    for spec in [
+        "cushioning:damping_n_s_m=3000,width_m=0.02",
+        "cubic_friction:coefficient_n_s3_m3=20000",
+    ] {
+        let mut o = small(&[spec], 4);
+        o.runs = plans(&[(0.64, 3.0), (0.64, 6.0), (4.04, 4.0), (9.13, 5.0)]);
+        let (_d, j) = calibrated(&o);
+        assert_eq!(
+            j["unexplained_residual"]["value"],
+            Value::Bool(true),
+            "{spec}: {}",
+            j["unexplained_residual"]
+        );
+        let imp = j["implausible"].to_string();
+        assert!(imp.contains("not consistent between runs"), "{spec}: {imp}");
+    }
+}
+
+/// Other out-of-library forces (position spring, velocity-squared seal friction) end
+/// unexplained and are not passed off as a library effect.
+#[test]
+fn spring_and_quadratic_friction_are_unexplained() {
+    for spec in [
+        "spring:stiffness_n_m=400",
+        "quadratic_friction:coefficient_n_s2_m2=400",
+    ] {
+        let (_d, j) = calibrated(&small(&[spec], 6));
+        assert_eq!(
+            j["unexplained_residual"]["value"],
+            Value::Bool(true),
+            "{spec}: {}",
+            j["unexplained_residual"]
+        );
+        assert!(accepted(&j).is_empty(), "{spec}: {}", j["effects"]);
+    }
+}
+
+/// A campaign unlike the fixtures: another pump (100 mm bore, 40 mm rod, 25 mm ports, 4 kg,
+/// C_orifice given), runs starting at phase 2 rad, 4.6 cycles, jittered time stamps, position
+/// read from a mid-stroke 30 mm off zero, only force and the chamber pressures, one head.
+#[test]
+fn unusual_campaign_shape_and_geometry() {
+    let mut o = small(&["coulomb_friction:force_n=30"], 8);
+    o.runs = plans(&[(4.04, 3.0), (4.04, 5.0), (4.04, 8.0)]);
+    o.cycles = 4.6;
+    o.sample_rate_hz = 80.0;
+    o.start_phase_rad = 2.0;
+    o.time_jitter_s = 0.002;
+    o.mid_offset_m = 0.03;
+    o.columns = vec!["p_lower_out_pa".into(), "p_upper_out_pa".into()];
+    o.params = wavepump::pump::PumpParams {
+        piston_diameter_m: 0.100,
+        rod_diameter_m: 0.040,
+        orifice_diameter_m: 0.025,
+        piston_mass_kg: 4.0,
+        orifice_coefficient: 0.6,
+        viscous_damping_n_s_m: 2500.0,
+        hose_inner_diameter_m: 0.025,
+        ..wavepump::pump::PumpParams::nrc_prototype()
+    };
+    o.give_orifice_coefficient = true;
+    let (_d, j) = calibrated(&o);
+    assert_eq!(
+        accepted(&j),
+        vec!["coulomb_friction".to_string()],
+        "{}",
+        j["effects"]
+    );
+    within(&j, "coulomb_friction.force_n", 30.0, 0.10);
+    within(&j, "viscous_damping_n_s_m", 2500.0, 0.05);
+    assert!(j["fitted"]["orifice_coefficient"].is_null());
+    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+}
+
+/// Clean force-only data with doubled sensor noise gains nothing over several seeds.
+#[test]
+fn clean_force_only_noisy_gains_nothing_over_seeds() {
+    for seed in [21, 22, 23] {
+        let mut o = small(&[], seed);
+        o.columns = vec![];
+        o.noise_scale = 2.0;
+        let (_d, j) = calibrated(&o);
+        assert!(accepted(&j).is_empty(), "seed {seed}: {}", j["effects"]);
+        assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+        assert!(
+            j["implausible"].as_array().unwrap().is_empty(),
+            "{}",
+            j["implausible"]
+        );
+    }
+}

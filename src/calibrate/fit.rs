@@ -11,12 +11,13 @@
 use super::campaign::{Campaign, Channel};
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row, run_state, Geometry, Param, PreparedRun, RunState, Split, FOLDS, NCH, NP,
+    first_order_lag, prepare, row, run_state, Geometry, Param, PreparedRun, RunState, Split, FOLDS,
+    NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
 use crate::error::Result;
-use crate::pump::{FluidParams, PumpParams};
+use crate::pump::{ChamberRole, FluidParams, PumpParams};
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
@@ -344,7 +345,11 @@ fn linear(
     let states: Vec<RunState> = ctx
         .runs
         .iter()
-        .map(|r| run_state(r, &ctx.base, &ctx.fluid, theta_ref, release, tau))
+        .map(|r| {
+            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, release, tau);
+            resolve_ambiguous(ctx, r, &mut st, theta_ref, release, tau);
+            st
+        })
         .collect();
     let (folds, _hold) = accumulate(ctx, status, &free, &states, release);
     let mut total = Stats::new(free.len());
@@ -359,6 +364,75 @@ fn linear(
         x,
         states,
     })
+}
+
+/// At a sample next to a predicted clamp start or void collapse the state is not determined
+/// (the collapse instant moves by a sample with the smallest change of the void volume): the
+/// sample takes whichever of its own and its neighbours' chamber roles fits the pressure and
+/// force channels best at `theta`. Choosing among the neighbours' states (rather than leaving
+/// the sample out) keeps the sample set the same for every model, so a spurious clamp cannot
+/// gain by dropping noisy samples.
+fn resolve_ambiguous(
+    ctx: &Context,
+    run: &PreparedRun,
+    st: &mut RunState,
+    theta: &[f64; NP],
+    release: Option<f64>,
+    tau: Option<f64>,
+) {
+    let n = st.roles.len();
+    if !st.ambiguous.iter().any(|&a| a) {
+        return;
+    }
+    let original = st.roles.clone();
+    let mut changed = false;
+    for i in 0..n {
+        if !st.ambiguous[i] || run.near_reversal[i] {
+            continue;
+        }
+        let mut cands = vec![original[i]];
+        if i > 0 {
+            cands.push(original[i - 1]);
+        }
+        if i + 1 < n {
+            cands.push(original[i + 1]);
+        }
+        let mut best = (f64::INFINITY, original[i]);
+        for c in cands {
+            st.roles[i] = c;
+            let mut cost = 0.0;
+            for ch in &ctx.present {
+                if *ch == Channel::Flow {
+                    continue;
+                }
+                let Some(y) = &run.data.channels[ch.index()] else {
+                    continue;
+                };
+                let (known, r) = row(&ctx.geo, run, st, release, *ch, i);
+                let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
+                cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
+            }
+            if cost < best.0 {
+                best = (cost, c);
+            }
+        }
+        st.roles[i] = best.1;
+        if best.1 != original[i] {
+            // Delivered flow of the chosen state: nothing while the discharging chamber's
+            // void collapses, the swept flow once it has.
+            let v = run.velocity_m_s[i];
+            let dis = if v >= 0.0 { 0 } else { 1 };
+            st.flow_true[i] = if best.1[dis] == ChamberRole::Clamped {
+                0.0
+            } else {
+                ctx.geo.areas[dis] * v.abs()
+            };
+            changed = true;
+        }
+    }
+    if changed {
+        st.flow_lagged = first_order_lag(&run.data.time_s, &st.flow_true, tau.unwrap_or(0.0));
+    }
 }
 
 struct Wrap<'a>(&'a dyn Fn(f64) -> f64);

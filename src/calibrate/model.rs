@@ -136,6 +136,9 @@ pub struct PreparedRun {
 /// sign of the fitted velocity is not reliable), so such samples are left out of fits and errors.
 pub const REVERSAL_SHARE: f64 = 0.6;
 
+/// Evaluation points per sample interval for the cavitation voids (see [`run_state`]).
+pub const CAVITATION_SUBSTEPS: usize = 8;
+
 /// Number of cross-validation folds (training cycles are dealt round-robin into them).
 pub const FOLDS: usize = 4;
 
@@ -219,6 +222,11 @@ const SIGMA: [f64; 2] = [-1.0, 1.0];
 #[derive(Debug, Clone)]
 pub struct RunState {
     pub roles: Vec<[ChamberRole; 2]>,
+    /// Next to a cavitation clamp starting or ending (the chamber's role differs from a
+    /// neighbouring sample's): the collapse instant moves by a sample with the smallest change
+    /// of the void, so the state there is not determined (the fit picks the neighbours' state
+    /// that fits best, see `fit::resolve_ambiguous`).
+    pub ambiguous: Vec<bool>,
     pub flow_true: Vec<f64>,
     pub flow_lagged: Vec<f64>,
 }
@@ -296,15 +304,38 @@ pub fn run_state(
     let mut flow = Vec::with_capacity(n);
     if release_abs_pa.is_some() {
         let pump = pump_for(base, fluid, run.data.heads, theta, release_abs_pa);
-        let motion: Vec<Kinematics> = (0..n)
-            .map(|i| Kinematics {
-                time_s: run.data.time_s[i],
-                position_m: run.position_fit_m[i],
-                velocity_m_s: run.velocity_m_s[i],
-                acceleration_m_s2: run.acceleration_m_s2[i],
-            })
-            .collect();
-        for s in evaluate(&pump, &motion) {
+        // The voids are integrated explicitly between the evaluation points, so the collapse
+        // instants (force and flow steps) are only as accurate as that grid: evaluate on
+        // CAVITATION_SUBSTEPS points per sample interval from the fitted motion and keep the
+        // states at the samples. (At the sample rate alone the collapse moves by up to a
+        // sample, which leaves a structured residual at high release pressures.)
+        let sample_at = |i: usize| Kinematics {
+            time_s: run.data.time_s[i],
+            position_m: run.position_fit_m[i],
+            velocity_m_s: run.velocity_m_s[i],
+            acceleration_m_s2: run.acceleration_m_s2[i],
+        };
+        let mut motion: Vec<Kinematics> = Vec::with_capacity(n * CAVITATION_SUBSTEPS);
+        let mut at_sample = Vec::with_capacity(n);
+        for i in 0..n {
+            if i > 0 {
+                let (ta, tb) = (run.data.time_s[i - 1], run.data.time_s[i]);
+                for j in 1..CAVITATION_SUBSTEPS {
+                    let t = ta + (tb - ta) * j as f64 / CAVITATION_SUBSTEPS as f64;
+                    let (x, v, a) = run.motion.eval(t);
+                    motion.push(Kinematics {
+                        time_s: t,
+                        position_m: x,
+                        velocity_m_s: v,
+                        acceleration_m_s2: a,
+                    });
+                }
+            }
+            at_sample.push(motion.len());
+            motion.push(sample_at(i));
+        }
+        let fine = evaluate(&pump, &motion);
+        for s in at_sample.iter().map(|&k| &fine[k]) {
             let dir = Direction::of_velocity(s.velocity_m_s);
             let free = pump.regime_free(dir);
             let mut r = [free.chambers[0].role, free.chambers[1].role];
@@ -333,8 +364,19 @@ pub fn run_state(
         }
     }
     let lagged = first_order_lag(&run.data.time_s, &flow, tau_s.unwrap_or(0.0));
+    let clamped = |r: &[ChamberRole; 2], k: usize| r[k] == ChamberRole::Clamped;
+    let ambiguous = (0..n)
+        .map(|i| {
+            (0..2).any(|k| {
+                let c = clamped(&roles[i], k);
+                (i > 0 && clamped(&roles[i - 1], k) != c)
+                    || (i + 1 < n && clamped(&roles[i + 1], k) != c)
+            })
+        })
+        .collect();
     RunState {
         roles,
+        ambiguous,
         flow_true: flow,
         flow_lagged: lagged,
     }

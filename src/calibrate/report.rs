@@ -72,6 +72,8 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
             ));
         }
     }
+    let inconsistent = run_consistency(&ctx, &selection.final_fit)?;
+    implausible.extend(inconsistent.iter().cloned());
     let baseline_structure = structure(&ctx, &selection.baseline);
     let final_structure = structure(&ctx, &selection.final_fit);
     let mut evidence = Vec::new();
@@ -89,6 +91,7 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
             ));
         }
     }
+    evidence.extend(inconsistent);
     Ok(Calibration {
         unexplained: !evidence.is_empty(),
         unexplained_evidence: evidence,
@@ -101,6 +104,84 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
         implausible,
     })
 }
+
+/// Run-to-run consistency of c_visc, 1/C^2 and the accepted effects' linear parameters: the
+/// final model is
+/// refitted on each run alone (inner nonlinear parameters held at their final values, flow
+/// channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
+/// R - 1 degrees of freedom is turned into z = (chi^2 - dof) / sqrt(2 dof). A physical
+/// constant of the rig must agree between runs; one that does not (z > Z_LIMIT and a spread
+/// above [`CONSISTENCY_SPREAD`] of its value) is standing in for something outside the
+/// library, e.g. a velocity-dependent loss fitted as Coulomb friction. Returns the findings.
+pub fn run_consistency(ctx: &Context, fit: &Fit) -> Result<Vec<String>> {
+    use super::fit::fit as fit_model;
+    let effects: Vec<LibraryEffect> = fit
+        .effects
+        .iter()
+        .copied()
+        .filter(|e| !matches!(e, LibraryEffect::Cavitation | LibraryEffect::Flowmeter))
+        .collect();
+    let params: Vec<Param> = [Param::Damping, Param::InvC2]
+        .into_iter()
+        .chain(effects.iter().flat_map(|e| e.params(&ctx.present)))
+        .filter(|p| fit.free(*p))
+        .collect();
+    if params.is_empty() || ctx.runs.len() < 3 {
+        return Ok(Vec::new());
+    }
+    let mut values: Vec<Vec<(f64, f64)>> = vec![Vec::new(); params.len()];
+    for r in 0..ctx.runs.len() {
+        let mut c = ctx.clone();
+        c.runs = vec![ctx.runs[r].clone()];
+        c.present.retain(|ch| *ch != Channel::Flow);
+        c.present
+            .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
+        if fit.release_pa.is_some() {
+            c.known_release_pa = fit.release_pa;
+        }
+        let f = fit_model(&c, &effects)?;
+        for (k, p) in params.iter().enumerate() {
+            if f.free(*p) {
+                values[k].push((f.theta[p.index()], f.std_err[p.index()]));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (k, p) in params.iter().enumerate() {
+        let v = &values[k];
+        if v.len() < 3 {
+            continue;
+        }
+        let all = fit.theta[p.index()];
+        let mut chi2 = 0.0;
+        for &(t, se) in v {
+            if se > 0.0 {
+                chi2 += ((t - all) / se).powi(2);
+            }
+        }
+        let dof = (v.len() - 1) as f64;
+        let z = (chi2 - dof) / (2.0 * dof).sqrt();
+        let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
+        let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+        if z > super::residual::Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs() {
+            out.push(format!(
+                "`{}` = {:.4e} is not consistent between runs: per-run fits {:.4e} .. {:.4e}, chi2 = {:.1} on {} dof (z = {:.1}); the effect is standing in for something outside the library",
+                p.key(),
+                all,
+                lo,
+                hi,
+                chi2,
+                dof,
+                z
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Share of a parameter's value that its run-to-run range must exceed to count as
+/// inconsistent ([`run_consistency`]).
+pub const CONSISTENCY_SPREAD: f64 = 0.2;
 
 fn param_value_map(
     fit: &Fit,
@@ -246,6 +327,8 @@ impl Calibration {
             "cv_chi2_gain": t.cv_gain,
             "cv_margin": t.cv_margin,
             "delta_bic": t.delta_bic,
+            "wald": t.wald,
+            "wald_limit": t.wald_limit,
             "signature": t.effect.signature(),
             "indistinguishable_from": twins,
         });

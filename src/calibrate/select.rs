@@ -24,7 +24,58 @@ pub struct Trial {
     pub cv_gain: f64,
     pub cv_margin: f64,
     pub delta_bic: f64,
+    /// Wald statistic sum ((theta - null) / se)^2 of the effect's own parameters and its
+    /// acceptance limit k + 3 sqrt(2 k) (k parameters); `None` for cavitation (no null value
+    /// inside the search range).
+    pub wald: Option<f64>,
+    pub wald_limit: Option<f64>,
     pub acceptable: bool,
+}
+
+/// Wald statistic of `effect`'s parameters in `f` against "no effect" (0 for lengths,
+/// forces, pressures and offsets; gain 1 and time constant 0 for the flow meter), with the
+/// number of parameters. Without it, a candidate whose own parameter is nil could still be
+/// accepted when adding it merely moves an inner nonlinear search (cavitation) to a better
+/// optimum.
+pub fn wald_statistic(f: &Fit, effect: LibraryEffect) -> Option<(f64, f64)> {
+    use super::model::Param;
+    let mut w = 0.0;
+    let mut k = 0.0;
+    let mut add = |z: f64| {
+        if z.is_nan() {
+            // 0 / 0: a nil parameter with no spread; adds nothing.
+        } else if z.is_finite() {
+            w += z * z;
+        } else {
+            w = f64::INFINITY;
+        }
+        k += 1.0;
+    };
+    match effect {
+        LibraryEffect::Cavitation => return None,
+        LibraryEffect::Flowmeter => {
+            let j = Param::FlowGain.index();
+            if f.free(Param::FlowGain) {
+                add((f.theta[j] - 1.0) / f.std_err[j]);
+            }
+            if let (Some(t), Some(se)) = (f.tau_s, f.tau_se_s) {
+                add(t / se);
+            }
+        }
+        _ => {
+            for p in Param::ALL {
+                if f.free(p) && effect_owns(effect, p) {
+                    add(f.theta[p.index()] / f.std_err[p.index()]);
+                }
+            }
+        }
+    }
+    (k > 0.0).then_some((w, k))
+}
+
+fn effect_owns(effect: LibraryEffect, p: super::model::Param) -> bool {
+    use super::campaign::Channel;
+    effect.params(&Channel::ALL).contains(&p)
 }
 
 /// Outcome of forward selection.
@@ -49,10 +100,18 @@ fn judge(current: &Fit, f: Fit, effect: LibraryEffect, step: usize) -> Trial {
     let gain = current.cv_chi2 - f.cv_chi2;
     let ratio = (f.chi2_train.max(1e-300) / current.chi2_train.max(1e-300)).min(1.0 + 1e-12);
     let dbic = f.n_eff * ratio.ln() + dp * f.n_eff.ln();
+    let wald = wald_statistic(&f, effect);
+    let wald_limit = wald.map(|(_, k)| k + 3.0 * (2.0 * k).sqrt());
+    let significant = match (wald, wald_limit) {
+        (Some((w, _)), Some(l)) => w > l,
+        _ => true,
+    };
     Trial {
         effect,
         step,
-        acceptable: gain > margin && dbic < 0.0,
+        acceptable: gain > margin && dbic < 0.0 && significant,
+        wald: wald.map(|w| w.0),
+        wald_limit,
         cv_gain: gain,
         cv_margin: margin,
         delta_bic: dbic,

@@ -103,10 +103,17 @@ pub struct HiddenEffects {
     pub flowmeter: Option<(f64, f64)>,
     pub binding: Option<Binding>,
     pub cubic_friction_n_s3_m3: Option<f64>,
+    /// Outside the library: position spring k (x - x_mid) [N/m].
+    pub spring_n_m: Option<f64>,
+    /// Outside the library: velocity-squared seal friction k x'|x'| [N s^2/m^2].
+    pub quadratic_friction_n_s2_m2: Option<f64>,
+    /// Outside the library: stroke-end cushioning, damping c x' ramping in linearly over the
+    /// last `width_m` of travel at each end ((damping [N s/m], width [m])).
+    pub cushioning: Option<(f64, f64)>,
 }
 
 /// Names accepted by `--effect`.
-pub const EFFECT_NAMES: [&str; 9] = [
+pub const EFFECT_NAMES: [&str; 12] = [
     "fluid_inertia",
     "coulomb_friction",
     "valve_cracking",
@@ -116,6 +123,9 @@ pub const EFFECT_NAMES: [&str; 9] = [
     "pressure_offset",
     "binding",
     "cubic_friction",
+    "spring",
+    "quadratic_friction",
+    "cushioning",
 ];
 
 impl HiddenEffects {
@@ -152,6 +162,9 @@ impl HiddenEffects {
             ],
             "binding" => &[("force_n", 60.0), ("position_m", 0.05), ("width_m", 0.02)],
             "cubic_friction" => &[("coefficient_n_s3_m3", 20000.0)],
+            "spring" => &[("stiffness_n_m", 300.0)],
+            "quadratic_friction" => &[("coefficient_n_s2_m2", 300.0)],
+            "cushioning" => &[("damping_n_s_m", 3000.0), ("width_m", 0.02)],
             _ => {
                 return Err(bad(format!(
                     "unknown effect `{name}` (known: {})",
@@ -216,6 +229,11 @@ impl HiddenEffects {
                 })
             }
             "cubic_friction" => self.cubic_friction_n_s3_m3 = Some(g("coefficient_n_s3_m3")),
+            "spring" => self.spring_n_m = Some(g("stiffness_n_m")),
+            "quadratic_friction" => {
+                self.quadratic_friction_n_s2_m2 = Some(g("coefficient_n_s2_m2"))
+            }
+            "cushioning" => self.cushioning = Some((g("damping_n_s_m"), g("width_m"))),
             _ => unreachable!(),
         }
         Ok(())
@@ -266,7 +284,32 @@ pub struct SynthOptions {
     pub inlet_head_m: f64,
     /// Truth is computed this many times finer than the samples, then decimated.
     pub oversample: usize,
+    /// Pump of the campaign (default: the NRC prototype).
+    pub params: PumpParams,
+    /// Write `orifice_coefficient` / `viscous_damping_n_s_m` into `[pump]` (held fixed).
+    pub give_orifice_coefficient: bool,
+    pub give_viscous_damping: bool,
+    /// Phase of the motion at the first sample [rad] (0 = mid-stroke moving up).
+    pub start_phase_rad: f64,
+    /// Mid-stroke position in the position reading [m].
+    pub mid_offset_m: f64,
+    /// Time stamps jittered uniformly by +- this [s] (must stay below half a sample step).
+    pub time_jitter_s: f64,
+    /// Gaussian sensor noise multiplied by this (quantisation steps unchanged).
+    pub noise_scale: f64,
+    /// Optional CSV columns written (of `flow_m3_s, p_supply_pa, p_lower_out_pa,
+    /// p_upper_out_pa, p_main_out_pa`).
+    pub columns: Vec<String>,
 }
+
+/// The optional CSV columns, in file order.
+pub const OPTIONAL_COLUMNS: [&str; 5] = [
+    "flow_m3_s",
+    "p_supply_pa",
+    "p_lower_out_pa",
+    "p_upper_out_pa",
+    "p_main_out_pa",
+];
 
 impl Default for SynthOptions {
     fn default() -> Self {
@@ -281,6 +324,14 @@ impl Default for SynthOptions {
             stroke_m: 0.24,
             inlet_head_m: 0.3,
             oversample: 4,
+            params: PumpParams::nrc_prototype(),
+            give_orifice_coefficient: false,
+            give_viscous_damping: false,
+            start_phase_rad: 0.0,
+            mid_offset_m: 0.0,
+            time_jitter_s: 0.0,
+            noise_scale: 1.0,
+            columns: OPTIONAL_COLUMNS.iter().map(|c| c.to_string()).collect(),
         }
     }
 }
@@ -306,12 +357,22 @@ fn run_name(p: &RunPlan, stroke: f64, k: usize) -> String {
 /// Write a virtual campaign into `dir`: `campaign.toml`, `runs/*.csv` and `truth.json`.
 /// Returns the campaign file's path.
 pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
-    let params = PumpParams::nrc_prototype();
+    let params = opts.params.clone();
+    for c in &opts.columns {
+        if !OPTIONAL_COLUMNS.contains(&c.as_str()) {
+            return Err(Error::model("synth", format!("unknown column `{c}`")));
+        }
+    }
     let fluid = FluidParams::fresh_water(17.0);
-    let noise = match opts.noise {
+    let mut noise = match opts.noise {
         NoiseLevel::Realistic => SensorNoise::realistic(),
         NoiseLevel::None => SensorNoise::none(),
     };
+    noise.position_sigma_m *= opts.noise_scale;
+    noise.tachometer_noise *= opts.noise_scale;
+    noise.force_sigma_n *= opts.noise_scale;
+    noise.pressure_sigma_pa *= opts.noise_scale;
+    noise.flow_sigma_m3_s *= opts.noise_scale;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
     let std_normal = Normal::new(0.0, 1.0).map_err(|e| Error::model("synth", e.to_string()))?;
     let mut runs = Vec::new();
@@ -327,10 +388,34 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
             outlet_head_m: plan.outlet_head_m,
         };
         let pump = Pump::new(params.clone(), fluid.clone(), heads, h.pump_effects);
-        let fine_dt = 1.0 / (opts.sample_rate_hz * opts.oversample as f64);
-        let n_fine = (opts.cycles * plan.period_s / fine_dt).round() as usize + 1;
+        let dt = 1.0 / opts.sample_rate_hz;
+        let n_coarse = (opts.cycles * plan.period_s / dt).round() as usize + 1;
+        let jit = opts.time_jitter_s.clamp(0.0, 0.45 * dt);
+        let t_coarse: Vec<f64> = (0..n_coarse)
+            .map(|i| {
+                let j = if jit > 0.0 && i > 0 {
+                    jit * (2.0 * rng.random::<f64>() - 1.0)
+                } else {
+                    0.0
+                };
+                i as f64 * dt + j
+            })
+            .collect();
+        let os = opts.oversample.max(1);
+        let n_fine = (n_coarse - 1) * os + 1;
+        let t0_phase = opts.start_phase_rad * plan.period_s / (2.0 * std::f64::consts::PI);
         let motion: Vec<_> = (0..n_fine)
-            .map(|i| sinusoid(opts.stroke_m, plan.period_s, 0.0, i as f64 * fine_dt))
+            .map(|i| {
+                let (c, f) = (i / os, i % os);
+                let t = if f == 0 {
+                    t_coarse[c]
+                } else {
+                    t_coarse[c] + (t_coarse[c + 1] - t_coarse[c]) * f as f64 / os as f64
+                };
+                let mut k = sinusoid(opts.stroke_m, plan.period_s, 0.0, t + t0_phase);
+                k.time_s = t;
+                k
+            })
             .collect();
         let samples = evaluate(&pump, &motion);
         let t_fine: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
@@ -344,11 +429,20 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
         };
         let tach_gain = 1.0 + noise.tachometer_gain_error * (2.0 * rng.random::<f64>() - 1.0);
         let v_peak = 0.5 * opts.stroke_m * 2.0 * std::f64::consts::PI / plan.period_s;
-        let mut csv = String::from(
-            "time_s,position_m,velocity_m_s,force_n,flow_m3_s,p_supply_pa,p_lower_out_pa,p_upper_out_pa,p_main_out_pa\n",
-        );
+        let keep: Vec<bool> = OPTIONAL_COLUMNS
+            .iter()
+            .map(|c| opts.columns.iter().any(|k| k == c))
+            .collect();
+        let mut csv = String::from("time_s,position_m,velocity_m_s,force_n");
+        for (c, k) in OPTIONAL_COLUMNS.iter().zip(&keep) {
+            if *k {
+                csv.push(',');
+                csv.push_str(c);
+            }
+        }
+        csv.push('\n');
         let mut nz = |s: f64| s * std_normal.sample(&mut rng);
-        for i in (0..n_fine).step_by(opts.oversample) {
+        for i in (0..n_fine).step_by(os) {
             let s = &samples[i];
             let (v, a, x) = (s.velocity_m_s, s.acceleration_m_s2, s.position_m);
             let sgn = if v >= 0.0 { 1.0 } else { -1.0 };
@@ -358,6 +452,16 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
             }
             if let Some(c) = h.cubic_friction_n_s3_m3 {
                 force += c * v * v * v;
+            }
+            if let Some(k) = h.spring_n_m {
+                force += k * x;
+            }
+            if let Some(k) = h.quadratic_friction_n_s2_m2 {
+                force += k * v * v.abs();
+            }
+            if let Some((c, w)) = h.cushioning {
+                let edge = 0.5 * opts.stroke_m - w;
+                force += c * v * ((x.abs() - edge) / w.max(1e-9)).clamp(0.0, 1.0);
             }
             let dir = Direction::of_velocity(v);
             let (dis, suc) = if dir == Direction::Up { (0, 1) } else { (1, 0) };
@@ -379,7 +483,10 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
             let off = h.pressure_offsets_pa;
             let row = [
                 s.time_s,
-                quantise(x + nz(noise.position_sigma_m), noise.position_step_m),
+                quantise(
+                    x + opts.mid_offset_m + nz(noise.position_sigma_m),
+                    noise.position_step_m,
+                ),
                 tach_gain * v + nz(noise.tachometer_noise * v_peak),
                 quantise(force + nz(noise.force_sigma_n), noise.force_step_n),
                 quantise(q_meter[i] + nz(noise.flow_sigma_m3_s), noise.flow_step_m3_s),
@@ -402,6 +509,9 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
             ];
             let mut line = String::new();
             for (j, v) in row.iter().enumerate() {
+                if j >= 4 && !keep[j - 4] {
+                    continue;
+                }
                 if j > 0 {
                     line.push(',');
                 }
@@ -423,8 +533,12 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
         });
     }
     let mut pump = PumpSection::from_params(&params);
-    pump.orifice_coefficient = None;
-    pump.viscous_damping_n_s_m = None;
+    if !opts.give_orifice_coefficient {
+        pump.orifice_coefficient = None;
+    }
+    if !opts.give_viscous_damping {
+        pump.viscous_damping_n_s_m = None;
+    }
     let file = CampaignFile {
         name: opts.name.clone(),
         description: Some(format!(
