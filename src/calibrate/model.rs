@@ -136,8 +136,10 @@ pub struct PreparedRun {
 /// sign of the fitted velocity is not reliable), so such samples are left out of fits and errors.
 pub const REVERSAL_SHARE: f64 = 0.6;
 
-/// Evaluation points per sample interval for the cavitation voids (see [`run_state`]).
+/// Largest number of evaluation points per sample interval for the cavitation voids, and the
+/// evaluation step they aim at (see [`run_state`]).
 pub const CAVITATION_SUBSTEPS: usize = 8;
+pub const CAVITATION_STEP_S: f64 = 1.25e-3;
 
 /// Number of cross-validation folds (training cycles are dealt round-robin into them).
 pub const FOLDS: usize = 4;
@@ -306,8 +308,8 @@ pub fn run_state(
         let pump = pump_for(base, fluid, run.data.heads, theta, release_abs_pa);
         // The voids are integrated explicitly between the evaluation points, so the collapse
         // instants (force and flow steps) are only as accurate as that grid: evaluate on
-        // CAVITATION_SUBSTEPS points per sample interval from the fitted motion and keep the
-        // states at the samples. (At the sample rate alone the collapse moves by up to a
+        // sub-steps of at most CAVITATION_STEP_S (at most CAVITATION_SUBSTEPS per sample
+        // interval) from the fitted motion and keep the states at the samples. (At the sample rate alone the collapse moves by up to a
         // sample, which leaves a structured residual at high release pressures.)
         let sample_at = |i: usize| Kinematics {
             time_s: run.data.time_s[i],
@@ -315,13 +317,15 @@ pub fn run_state(
             velocity_m_s: run.velocity_m_s[i],
             acceleration_m_s2: run.acceleration_m_s2[i],
         };
-        let mut motion: Vec<Kinematics> = Vec::with_capacity(n * CAVITATION_SUBSTEPS);
+        let dt = (run.data.time_s[n - 1] - run.data.time_s[0]) / (n - 1).max(1) as f64;
+        let sub = ((dt / CAVITATION_STEP_S).ceil() as usize).clamp(1, CAVITATION_SUBSTEPS);
+        let mut motion: Vec<Kinematics> = Vec::with_capacity(n * sub);
         let mut at_sample = Vec::with_capacity(n);
         for i in 0..n {
             if i > 0 {
                 let (ta, tb) = (run.data.time_s[i - 1], run.data.time_s[i]);
-                for j in 1..CAVITATION_SUBSTEPS {
-                    let t = ta + (tb - ta) * j as f64 / CAVITATION_SUBSTEPS as f64;
+                for j in 1..sub {
+                    let t = ta + (tb - ta) * j as f64 / sub as f64;
                     let (x, v, a) = run.motion.eval(t);
                     motion.push(Kinematics {
                         time_s: t,
