@@ -210,6 +210,53 @@ fn scenario(name: &str, seed: u64) -> Option<SynthOptions> {
             o.give_orifice_coefficient = name == "geom_c";
             o
         }
+        "hose2_in" => e(&["fluid_inertia:inlet_hose_length_m=2,outlet_hose_length_m=0"]),
+        "fric20_noise2" => {
+            let mut o = e(&["coulomb_friction:force_n=20"]);
+            o.noise_scale = 2.0;
+            o
+        }
+        "cav_fm" => {
+            let mut o = e(&[
+                "cavitation:release_pressure_pa=30000",
+                "flowmeter:gain=0.95,time_constant_s=0.3",
+            ]);
+            o.runs = runs(&[(0.64, 2.0), (4.04, 2.5), (9.13, 3.0), (4.04, 4.0)]);
+            o
+        }
+        "cav_rate50" => {
+            let mut o = e(&["cavitation:release_pressure_pa=40000"]);
+            o.runs = runs(&[(0.64, 2.0), (4.04, 2.5), (9.13, 3.0), (4.04, 4.0)]);
+            o.sample_rate_hz = 50.0;
+            o
+        }
+        "crack_fric_forceonly" => {
+            let mut o = e(&[
+                "coulomb_friction:force_n=20",
+                "valve_cracking:cracking_pressure_pa=5000",
+            ]);
+            o.columns = vec![];
+            o
+        }
+        "fm_few" => {
+            let mut o = e(&["flowmeter:gain=1.15,time_constant_s=0.5"]);
+            o.runs = runs(&[(0.64, 3.0), (4.04, 6.0), (4.04, 10.0), (9.13, 5.0)]);
+            o.columns = vec!["flow_m3_s".into()];
+            o
+        }
+        "offsets_geom" => {
+            let mut o = e(&[
+                "force_offset:offset_n=15",
+                "pressure_offset:p1_pa=1000,p2_pa=-800",
+            ]);
+            o.params = PumpParams {
+                piston_diameter_m: 0.100,
+                rod_diameter_m: 0.040,
+                orifice_diameter_m: 0.025,
+                ..PumpParams::nrc_prototype()
+            };
+            o
+        }
         "binding" => e(&["binding:force_n=60,position_m=0.05,width_m=0.02"]),
         "cubic" => e(&["cubic_friction:coefficient_n_s3_m3=20000"]),
         "spring" => e(&["spring:stiffness_n_m=400"]),
@@ -218,6 +265,9 @@ fn scenario(name: &str, seed: u64) -> Option<SynthOptions> {
         _ => return None,
     };
     o.name = name.into();
+    if std::env::var("SWEEP_NOISE_NONE").is_ok() {
+        o.noise = wavepump::calibrate::NoiseLevel::None;
+    }
     if let Ok(v) = std::env::var("SWEEP_OVERSAMPLE") {
         o.oversample = v.parse().unwrap();
     }

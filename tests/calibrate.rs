@@ -611,3 +611,28 @@ fn clean_force_only_noisy_gains_nothing_over_seeds() {
         );
     }
 }
+
+/// Noise-free (computed) data: before, the noise floor fell to the CSV print precision
+/// (~3e-8 N), the QP weights reached ~1e15 and clarabel stopped with `DualInfeasible`, so
+/// `calibrate` failed; with the floor at 1e-6 of each channel's RMS the truth is recovered
+/// and nil effects are not accepted.
+#[test]
+fn noise_free_campaign_calibrates() {
+    let mut o = small(&[], 1);
+    o.noise = NoiseLevel::None;
+    let (_d, j) = calibrated(&o);
+    assert!(accepted(&j).is_empty(), "{}", j["effects"]);
+    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+    within(&j, "orifice_coefficient", 0.4136, 1e-3);
+    let mut o = small(&["coulomb_friction:force_n=20"], 1);
+    o.noise = NoiseLevel::None;
+    let (_d, j) = calibrated(&o);
+    assert_eq!(
+        accepted(&j),
+        vec!["coulomb_friction".to_string()],
+        "{}",
+        j["effects"]
+    );
+    within(&j, "coulomb_friction.force_n", 20.0, 1e-3);
+    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+}

@@ -22,6 +22,12 @@ use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
 
+/// Smallest noise floor as a share of a channel's RMS. Noise-free (computed) data would
+/// otherwise get a floor at the print precision of the CSV (~1e-10 relative), so that model
+/// round-off counted as structure and nil effects were accepted; every real sensor is far
+/// noisier than 1e-6 of its signal.
+pub const NOISE_FLOOR_SHARE: f64 = 1e-6;
+
 /// Everything the fits share: the prepared runs, noise floors and the fixed coefficients.
 #[derive(Debug, Clone)]
 pub struct Context {
@@ -33,6 +39,8 @@ pub struct Context {
     pub present: Vec<Channel>,
     /// Noise floor per channel (pooled over runs) [SI].
     pub sigma: [f64; NCH],
+    /// Smallest noise floor per channel: [`NOISE_FLOOR_SHARE`] of the channel's RMS.
+    pub sigma_floor: [f64; NCH],
     /// Coefficients held fixed by the campaign (given keys and known effects).
     pub fixed: [Option<f64>; NP],
     /// Known cavitation (held fixed).
@@ -54,6 +62,7 @@ impl Context {
             .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))
             .collect();
         let mut sigma = [0.0; NCH];
+        let mut floor = [0.0; NCH];
         for ch in &present {
             let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0f64);
             for r in &runs {
@@ -64,8 +73,9 @@ impl Context {
                     scale = scale.max(rms(y));
                 }
             }
-            // Floor for noise-free data, so that the weights stay finite.
-            sigma[ch.index()] = (num / den).sqrt().max(1e-7 * scale).max(1e-300);
+            // Floor for noise-free data (see NOISE_FLOOR_SHARE).
+            floor[ch.index()] = (NOISE_FLOOR_SHARE * scale).max(1e-300);
+            sigma[ch.index()] = (num / den).sqrt().max(floor[ch.index()]);
         }
         let mut fixed = [None; NP];
         fixed[Param::Damping.index()] = c.fixed_damping_n_s_m;
@@ -95,6 +105,7 @@ impl Context {
             runs,
             present,
             sigma,
+            sigma_floor: floor,
             fixed,
             known_release_pa: e.cavitation.map(|c| c.release_pressure_pa),
             known,
@@ -114,8 +125,7 @@ impl Context {
                 }
             }
             if den > 0.0 {
-                let old = self.sigma[ch.index()];
-                self.sigma[ch.index()] = (num / den).sqrt().max(1e-9 * old).max(1e-300);
+                self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
             }
         }
     }
@@ -555,7 +565,9 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
     // Standard errors: s^2 (X'WX)^-1, inflated by n / n_eff for correlated residuals.
     let m = free.len();
     let dof = (out.n_train as f64 - out.n_params as f64).max(1.0);
-    let s2 = chi2_train / dof;
+    // In noise units; never below 1: when the residual is below the noise floor (noise-free
+    // data at NOISE_FLOOR_SHARE) the floor, not the residual, limits what can be resolved.
+    let s2 = (chi2_train / dof).max(1.0);
     let infl = (out.n_train as f64 / out.n_eff).max(1.0);
     if m > 0 {
         let a = DMatrix::from_fn(m, m, |i, j| lin.total.xtx[i][j]);

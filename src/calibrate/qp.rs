@@ -41,7 +41,13 @@ pub fn solve_bounded_ls(p: &[Vec<f64>], q: &[f64], nonneg: &[bool]) -> Result<Ve
         colptr.push(rowval.len());
     }
     let pm = CscMatrix::new(m, m, colptr, rowval, nzval);
-    let qs: Vec<f64> = (0..m).map(|j| d[j] * q[j]).collect();
+    // The objective is also scaled so that the solution is O(1): with phi = k psi the problem
+    // in psi has linear term q / k (bounds unchanged). Without it, nearly noise-free data
+    // (weights 1/sigma^2 with a tiny sigma) gave |phi| ~ 1e9 and clarabel reported the
+    // problem dual infeasible.
+    let qs0: Vec<f64> = (0..m).map(|j| d[j] * q[j]).collect();
+    let k = qs0.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+    let qs: Vec<f64> = qs0.iter().map(|v| v / k).collect();
     let bounded: Vec<usize> = (0..m).filter(|&j| nonneg[j]).collect();
     // -phi_j + s = 0, s >= 0.
     let rows = bounded.len().max(1);
@@ -80,7 +86,7 @@ pub fn solve_bounded_ls(p: &[Vec<f64>], q: &[f64], nonneg: &[bool]) -> Result<Ve
             ))
         }
     }
-    let mut x: Vec<f64> = (0..m).map(|j| d[j] * solver.solution.x[j]).collect();
+    let mut x: Vec<f64> = (0..m).map(|j| d[j] * k * solver.solution.x[j]).collect();
     for j in 0..m {
         if nonneg[j] && x[j] < 0.0 {
             x[j] = 0.0;
@@ -102,5 +108,19 @@ mod tests {
         assert!((x[0] - 2.0).abs() < 1e-6 && x[1].abs() < 1e-6, "{x:?}");
         let x = solve_bounded_ls(&p, &q, &[false, false]).unwrap();
         assert!((x[1] + 1.0).abs() < 1e-6, "{x:?}");
+    }
+
+    #[test]
+    fn huge_weights_still_solve() {
+        // Noise-free data: weights ~ 1e20, solution of ordinary size.
+        let w = 1e20;
+        let p = vec![vec![2.0 * w, 0.3 * w], vec![0.3 * w, 1.0 * w]];
+        let q = vec![
+            -2.0 * w * 1600.0 - 0.3 * w * 5.8,
+            -0.3 * w * 1600.0 - 1.0 * w * 5.8,
+        ];
+        let x = solve_bounded_ls(&p, &q, &[true, true]).unwrap();
+        assert!((x[0] / 1600.0 - 1.0).abs() < 1e-4, "{x:?}");
+        assert!((x[1] / 5.8 - 1.0).abs() < 1e-3, "{x:?}");
     }
 }

@@ -94,7 +94,8 @@ pub struct Selection {
 fn judge(current: &Fit, f: Fit, effect: LibraryEffect, step: usize) -> Trial {
     let dp = (f.n_params as f64 - current.n_params as f64).max(1.0);
     let n = f.n_train as f64;
-    let s2 = f.chi2_train / (n - f.n_params as f64).max(1.0);
+    // Never below 1 (the noise floor limits what can be resolved; see `fit`).
+    let s2 = (f.chi2_train / (n - f.n_params as f64).max(1.0)).max(1.0);
     let infl = (n / f.n_eff).max(1.0);
     let margin = (dp + 3.0 * (2.0 * dp).sqrt()) * s2 * infl;
     let gain = current.cv_chi2 - f.cv_chi2;
