@@ -265,6 +265,9 @@ fn scenario(name: &str, seed: u64) -> Option<SynthOptions> {
         _ => return None,
     };
     o.name = name.into();
+    if let Ok(v) = std::env::var("SWEEP_CYCLES") {
+        o.cycles = v.parse().unwrap();
+    }
     if std::env::var("SWEEP_NOISE_NONE").is_ok() {
         o.noise = wavepump::calibrate::NoiseLevel::None;
     }
