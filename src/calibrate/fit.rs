@@ -11,15 +11,22 @@
 use super::campaign::{Campaign, Channel};
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row, run_state, Geometry, Param, PreparedRun, RunState, Split, FOLDS, NCH, NP,
+    first_order_lag, prepare, row, run_state, Geometry, Param, PreparedRun, RunState, Split, FOLDS,
+    NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
 use crate::error::Result;
-use crate::pump::{FluidParams, PumpParams};
+use crate::pump::{ChamberRole, FluidParams, PumpParams};
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
+
+/// Smallest noise floor as a share of a channel's RMS. Noise-free (computed) data would
+/// otherwise get a floor at the print precision of the CSV (~1e-10 relative), so that model
+/// round-off counted as structure and nil effects were accepted; every real sensor is far
+/// noisier than 1e-6 of its signal.
+pub const NOISE_FLOOR_SHARE: f64 = 1e-6;
 
 /// Everything the fits share: the prepared runs, noise floors and the fixed coefficients.
 #[derive(Debug, Clone)]
@@ -32,6 +39,8 @@ pub struct Context {
     pub present: Vec<Channel>,
     /// Noise floor per channel (pooled over runs) [SI].
     pub sigma: [f64; NCH],
+    /// Smallest noise floor per channel: [`NOISE_FLOOR_SHARE`] of the channel's RMS.
+    pub sigma_floor: [f64; NCH],
     /// Coefficients held fixed by the campaign (given keys and known effects).
     pub fixed: [Option<f64>; NP],
     /// Known cavitation (held fixed).
@@ -53,6 +62,7 @@ impl Context {
             .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))
             .collect();
         let mut sigma = [0.0; NCH];
+        let mut floor = [0.0; NCH];
         for ch in &present {
             let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0f64);
             for r in &runs {
@@ -63,8 +73,9 @@ impl Context {
                     scale = scale.max(rms(y));
                 }
             }
-            // Floor for noise-free data, so that the weights stay finite.
-            sigma[ch.index()] = (num / den).sqrt().max(1e-7 * scale).max(1e-300);
+            // Floor for noise-free data (see NOISE_FLOOR_SHARE).
+            floor[ch.index()] = (NOISE_FLOOR_SHARE * scale).max(1e-300);
+            sigma[ch.index()] = (num / den).sqrt().max(floor[ch.index()]);
         }
         let mut fixed = [None; NP];
         fixed[Param::Damping.index()] = c.fixed_damping_n_s_m;
@@ -94,6 +105,7 @@ impl Context {
             runs,
             present,
             sigma,
+            sigma_floor: floor,
             fixed,
             known_release_pa: e.cavitation.map(|c| c.release_pressure_pa),
             known,
@@ -113,8 +125,7 @@ impl Context {
                 }
             }
             if den > 0.0 {
-                let old = self.sigma[ch.index()];
-                self.sigma[ch.index()] = (num / den).sqrt().max(1e-9 * old).max(1e-300);
+                self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
             }
         }
     }
@@ -344,7 +355,11 @@ fn linear(
     let states: Vec<RunState> = ctx
         .runs
         .iter()
-        .map(|r| run_state(r, &ctx.base, &ctx.fluid, theta_ref, release, tau))
+        .map(|r| {
+            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, release, tau);
+            resolve_ambiguous(ctx, r, &mut st, theta_ref, release, tau);
+            st
+        })
         .collect();
     let (folds, _hold) = accumulate(ctx, status, &free, &states, release);
     let mut total = Stats::new(free.len());
@@ -359,6 +374,75 @@ fn linear(
         x,
         states,
     })
+}
+
+/// At a sample next to a predicted clamp start or void collapse the state is not determined
+/// (the collapse instant moves by a sample with the smallest change of the void volume): the
+/// sample takes whichever of its own and its neighbours' chamber roles fits the pressure and
+/// force channels best at `theta`. Choosing among the neighbours' states (rather than leaving
+/// the sample out) keeps the sample set the same for every model, so a spurious clamp cannot
+/// gain by dropping noisy samples.
+fn resolve_ambiguous(
+    ctx: &Context,
+    run: &PreparedRun,
+    st: &mut RunState,
+    theta: &[f64; NP],
+    release: Option<f64>,
+    tau: Option<f64>,
+) {
+    let n = st.roles.len();
+    if !st.ambiguous.iter().any(|&a| a) {
+        return;
+    }
+    let original = st.roles.clone();
+    let mut changed = false;
+    for i in 0..n {
+        if !st.ambiguous[i] || run.near_reversal[i] {
+            continue;
+        }
+        let mut cands = vec![original[i]];
+        if i > 0 {
+            cands.push(original[i - 1]);
+        }
+        if i + 1 < n {
+            cands.push(original[i + 1]);
+        }
+        let mut best = (f64::INFINITY, original[i]);
+        for c in cands {
+            st.roles[i] = c;
+            let mut cost = 0.0;
+            for ch in &ctx.present {
+                if *ch == Channel::Flow {
+                    continue;
+                }
+                let Some(y) = &run.data.channels[ch.index()] else {
+                    continue;
+                };
+                let (known, r) = row(&ctx.geo, run, st, release, *ch, i);
+                let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
+                cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
+            }
+            if cost < best.0 {
+                best = (cost, c);
+            }
+        }
+        st.roles[i] = best.1;
+        if best.1 != original[i] {
+            // Delivered flow of the chosen state: nothing while the discharging chamber's
+            // void collapses, the swept flow once it has.
+            let v = run.velocity_m_s[i];
+            let dis = if v >= 0.0 { 0 } else { 1 };
+            st.flow_true[i] = if best.1[dis] == ChamberRole::Clamped {
+                0.0
+            } else {
+                ctx.geo.areas[dis] * v.abs()
+            };
+            changed = true;
+        }
+    }
+    if changed {
+        st.flow_lagged = first_order_lag(&run.data.time_s, &st.flow_true, tau.unwrap_or(0.0));
+    }
 }
 
 struct Wrap<'a>(&'a dyn Fn(f64) -> f64);
@@ -481,7 +565,9 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
     // Standard errors: s^2 (X'WX)^-1, inflated by n / n_eff for correlated residuals.
     let m = free.len();
     let dof = (out.n_train as f64 - out.n_params as f64).max(1.0);
-    let s2 = chi2_train / dof;
+    // In noise units; never below 1: when the residual is below the noise floor (noise-free
+    // data at NOISE_FLOOR_SHARE) the floor, not the residual, limits what can be resolved.
+    let s2 = (chi2_train / dof).max(1.0);
     let infl = (out.n_train as f64 / out.n_eff).max(1.0);
     if m > 0 {
         let a = DMatrix::from_fn(m, m, |i, j| lin.total.xtx[i][j]);
