@@ -203,29 +203,37 @@ impl<'a> Stepper<'a> {
         [self.void_m3[0] > 0.0, self.void_m3[1] > 0.0]
     }
 
-    /// The regime for moving in `dir` from velocity `v` with applied force `f`.
-    fn moving_regime(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> Regime {
-        let free = self.pump.regime_free(dir);
+    /// Chambers clamped when moving in `dir` from velocity `v` with applied force `f`: those
+    /// with a void, and filling chambers the free law would take below the release pressure.
+    #[inline]
+    fn moving_clamps(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> [bool; 2] {
         if self.pump.effects.cavitation.is_none() {
-            return *free;
+            return [false, false];
         }
+        let free = self.pump.regime_free(dir);
         let a = self.net_force(free, f_n, x, v) / self.mass(free);
         let cav = self.pump.cavitating(free, v, a);
         let voids = self.void_clamps();
-        self.pump
-            .regime(dir, [cav[0] || voids[0], cav[1] || voids[1]])
+        [cav[0] || voids[0], cav[1] || voids[1]]
+    }
+
+    /// The regime for moving in `dir` from velocity `v` with applied force `f`.
+    fn moving_regime(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> Regime {
+        self.pump.regime(dir, self.moving_clamps(dir, f_n, x, v))
     }
 
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
     pub fn step(&mut self, f_start_n: f64, f_end_n: f64) -> StepReport {
         let dt = self.dt_s;
         let slope = (f_end_n - f_start_n) * self.inv_dt_s;
-        // Fast path: moving without cavitation or energy tracking, and no event in the step.
-        // It does exactly the arithmetic of the general path below, so results are the same.
+        // Fast path: moving with no chamber clamped, no energy tracking, and no event in the
+        // step. It does exactly the arithmetic of the general path below, so results are the
+        // same.
         if let Mode::Moving(dir) = self.mode {
-            if self.energy.is_none() && self.pump.effects.cavitation.is_none() {
+            let (x0, v0) = (self.position_m, self.velocity_m_s);
+            if self.energy.is_none() && self.moving_clamps(dir, f_start_n, x0, v0) == [false, false]
+            {
                 let regime = self.pump.regime_free(dir);
-                let (x0, v0) = (self.position_m, self.velocity_m_s);
                 let lin = self.linearise(regime, f_start_n, slope);
                 let (x1, v1) = lin.at(dt);
                 let sign = dir.sign();
@@ -233,6 +241,7 @@ impl<'a> Stepper<'a> {
                     self.position_m = x1;
                     self.velocity_m_s = v1;
                     self.acceleration_m_s2 = lin.g0 + lin.g1 * dt + lin.lambda * (v1 - v0);
+                    self.clamped = [false, false];
                     self.time_s += dt;
                     return StepReport {
                         delivered_m3: self.pump.discharge_area_m2(dir) * (x1 - x0).abs(),
