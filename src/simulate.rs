@@ -2,7 +2,7 @@
 
 use crate::config::{Case, DriveSpec};
 use crate::pump::prescribed::{self, Kinematics};
-use crate::pump::{Direction, Pump};
+use crate::pump::Pump;
 use crate::series::{summarise, RunSummary, Sample};
 use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
 use serde::Serialize;
@@ -154,11 +154,9 @@ pub fn run_force_driven(
     let mut stuck = 0.0;
     samples.push(sample_of(pump, &drive, &st, force_n[0], 0.0));
     for w in force_n.windows(2) {
-        let x_before = st.position_m;
         let r = st.step(w[0], w[1]);
         delivered += r.delivered_m3;
         stuck += r.stuck_s;
-        let _ = x_before;
         samples.push(sample_of(pump, &drive, &st, w[1], r.delivered_m3 / dt_s));
     }
     // Swept volume from the travel of the recorded path (independent of the solver's
@@ -205,7 +203,6 @@ fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, flow: f64)
         components.weight_n = pump.mass_kg() * pump.fluid.gravity_m_s2;
         components.head_n = rod - components.weight_n;
     }
-    let _ = Direction::Up;
     Sample {
         time_s: st.time_s,
         position_m: x,

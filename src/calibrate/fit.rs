@@ -329,10 +329,9 @@ fn accumulate(
     (folds, hold)
 }
 
-fn solve(status: &[Status; NP], free: &[usize], s: &Stats) -> Result<Vec<f64>> {
+fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
     let q: Vec<f64> = s.xty.iter().map(|v| -v).collect();
     let nonneg: Vec<bool> = free.iter().map(|&j| Param::ALL[j].nonnegative()).collect();
-    let _ = status;
     solve_bounded_ls(&s.xtx, &q, &nonneg)
 }
 
@@ -366,7 +365,7 @@ fn linear(
     for f in &folds {
         total.add(f, 1.0);
     }
-    let x = solve(status, &free, &total)?;
+    let x = solve(&free, &total)?;
     Ok(Linear {
         theta: full_theta(status, &free, &x),
         folds,
@@ -539,7 +538,7 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
         }
         let mut rest = lin.total.clone();
         rest.add(&lin.folds[f], -1.0);
-        let x = solve(&status, &free, &rest)?;
+        let x = solve(&free, &rest)?;
         cv += lin.folds[f].chi2(&x);
     }
     let mut out = Fit {
