@@ -109,6 +109,15 @@ impl Channel {
         }
     }
 
+    /// The unit as a person writes it (for reports).
+    pub fn display_unit(self) -> &'static str {
+        match self {
+            Channel::Force => "N",
+            Channel::Flow => "m^3/s",
+            _ => "Pa",
+        }
+    }
+
     pub fn is_pressure(self) -> bool {
         matches!(
             self,

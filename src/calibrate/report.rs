@@ -637,7 +637,7 @@ impl Calibration {
                 o,
                 "| {} [{}] | {:.4e} | {:.4e} | {:.4e} |",
                 ch.short(),
-                ch.unit(),
+                ch.display_unit(),
                 self.ctx.sigma[ch.index()],
                 s.baseline.heldout_rmse[ch.index()],
                 s.final_fit.heldout_rmse[ch.index()]
