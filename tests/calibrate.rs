@@ -636,3 +636,32 @@ fn noise_free_campaign_calibrates() {
     within(&j, "coulomb_friction.force_n", 20.0, 1e-3);
     assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
 }
+
+/// Runs shorter than two whole cycles cannot give a held-out cycle of their own: whole runs are
+/// held out instead, and the held-out errors are still reported (and still honest).
+#[test]
+fn short_runs_hold_out_whole_runs() {
+    let mut opts = small(&["coulomb_friction:force_n=30"], 11);
+    opts.cycles = 1.6;
+    opts.runs.push(RunPlan {
+        outlet_head_m: 4.04,
+        period_s: 8.0,
+    });
+    opts.runs.push(RunPlan {
+        outlet_head_m: 9.13,
+        period_s: 10.0,
+    });
+    let (_dir, j) = calibrated(&opts);
+    let base = j["baseline"]["heldout_force_rmse_n"]
+        .as_f64()
+        .expect("held-out error reported");
+    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    let floor = j["noise_floor_force_n"].as_f64().unwrap();
+    assert_eq!(accepted(&j), vec!["coulomb_friction".to_string()]);
+    within(&j, "coulomb_friction.force_n", 30.0, 0.1);
+    assert!(
+        base > 2.0 * floor,
+        "the missing friction shows on held-out runs: {base}"
+    );
+    assert!(fin < 1.2 * floor, "final {fin} vs noise floor {floor}");
+}

@@ -49,14 +49,32 @@ pub struct Context {
     pub known: Vec<LibraryEffect>,
 }
 
+/// When no run is long enough to hold out a cycle of its own (all have fewer than two whole
+/// cycles), hold out whole runs instead: every third run from the third (the second of two),
+/// so that the held-out error is still measured on data the fit never saw.
+fn hold_out_whole_runs_if_needed(runs: &mut [PreparedRun]) {
+    let any_holdout = runs.iter().any(|r| r.split.contains(&Split::Holdout));
+    if any_holdout || runs.len() < 2 {
+        return;
+    }
+    let n = runs.len();
+    let held = |i: usize| if n == 2 { i == 1 } else { i % 3 == 2 };
+    for (i, r) in runs.iter_mut().enumerate() {
+        if held(i) {
+            r.split.iter_mut().for_each(|s| *s = Split::Holdout);
+        }
+    }
+}
+
 impl Context {
     pub fn new(c: &Campaign) -> Self {
-        let runs: Vec<PreparedRun> = c
+        let mut runs: Vec<PreparedRun> = c
             .runs
             .iter()
             .cloned()
             .map(|r| prepare(r, &c.fluid))
             .collect();
+        hold_out_whole_runs_if_needed(&mut runs);
         let present: Vec<Channel> = Channel::ALL
             .into_iter()
             .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))
