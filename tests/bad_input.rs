@@ -184,3 +184,33 @@ fn cli_simulate_writes_the_series_and_summary() {
         "{stdout}"
     );
 }
+
+#[test]
+fn position_series_outside_the_cylinder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = good_case()
+        .replace(
+            "kind = \"sinusoid\"",
+            "kind = \"position_series\"\ncsv = \"motion.csv\"",
+        )
+        .replace("stroke_m = 0.24\n", "")
+        .replace("period_s = 5\n", "")
+        .replace("cycles = 5\n", "");
+    let path = temp_file(&dir, "case.toml", &case);
+    temp_file(
+        &dir,
+        "motion.csv",
+        "time_s,position_m\n0,0\n0.01,0.001\n0.02,0.3\n0.03,0.1\n",
+    );
+    let msg = load_case(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("motion.csv") && msg.contains("line 4") && msg.contains("free travel"),
+        "{msg}"
+    );
+    temp_file(
+        &dir,
+        "motion.csv",
+        "time_s,position_m\n0,0\n0.01,0.001\n0.02,0.002\n",
+    );
+    assert!(load_case(&path).is_ok());
+}

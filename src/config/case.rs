@@ -193,6 +193,25 @@ pub fn load_case(path: &Path) -> Result<Case> {
         DriveSection::PositionSeries { csv } => {
             let file = dir.join(&csv);
             let (time_s, position_m) = read_two_columns(&file, "time_s", "position_m")?;
+            let travel = pump.params.half_travel_m();
+            if let Some(i) = position_m.iter().position(|x| x.abs() > travel + 1e-12) {
+                return Err(Error::Data {
+                    path: file,
+                    location: format!("line {}, column `position_m`", i + 2),
+                    reason: format!(
+                        "{} m is outside the free travel +-{travel} m of the cylinder",
+                        position_m[i]
+                    ),
+                });
+            }
+            if time_s.len() < 3 {
+                return Err(Error::Data {
+                    path: file,
+                    location: "rows".into(),
+                    reason: "a position series needs at least 3 samples for its acceleration"
+                        .into(),
+                });
+            }
             DriveSpec::PositionSeries { time_s, position_m }
         }
         DriveSection::ForceSeries { csv } => {
