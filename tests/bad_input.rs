@@ -114,6 +114,17 @@ fn force_series_with_nan_or_time_going_back_is_refused() {
     assert!(msg.contains("missing column `time_s`"), "{msg}");
     temp_file(&dir, "force.csv", "time_s,force_n\n0,0\n0.01,1\n0.02,2\n");
     assert!(load_case(&path).is_ok());
+    // A solver step coarser than the series would skip its samples.
+    let coarse = temp_file(
+        &dir,
+        "coarse.toml",
+        &format!("{case}\n[solver]\ndt_s = 0.015\n"),
+    );
+    let msg = load_case(&coarse).unwrap_err().to_string();
+    assert!(
+        msg.contains("solver.dt_s") && msg.contains("coarser than the force series"),
+        "{msg}"
+    );
 }
 
 #[test]

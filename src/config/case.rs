@@ -251,6 +251,19 @@ pub fn load_case(path: &Path) -> Result<Case> {
                 format!("{dt} s is longer than the force series"),
             );
         }
+        // The force is taken linear between solver steps: a step coarser than the series
+        // would skip its samples silently.
+        let mut spacing: Vec<f64> = time_s.windows(2).map(|w| w[1] - w[0]).collect();
+        spacing.sort_by(f64::total_cmp);
+        let median = spacing[spacing.len() / 2];
+        if dt > median * (1.0 + 1e-9) {
+            return c.fail(
+                "solver.dt_s",
+                format!(
+                    "{dt} s is coarser than the force series' sample spacing ({median} s): the solver would skip samples; use a step of at most {median} s or resample the series"
+                ),
+            );
+        }
     }
     let x0 = c.finite(
         "solver.initial_position_m",
