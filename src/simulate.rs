@@ -188,14 +188,9 @@ pub fn run_force_driven(
 
 fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, flow: f64) -> Sample {
     let (v, a, x) = (st.velocity_m_s, st.acceleration_m_s2, st.position_m);
-    let dir = match st.mode {
-        Mode::Moving(d) => d,
-        Mode::Stuck => st.last_direction,
-    };
-    let regime = pump.regime(dir, st.clamped);
+    let regime = pump.regime(st.current_direction(), st.clamped);
     let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
-    let rod =
-        f_n - drive.stiffness_n_m * x - drive.extra_damping_n_s_m * v - drive.extra_mass_kg * a;
+    let rod = drive.rod_force_n(f_n, x, v, a);
     let mut components = pump.force_components(&regime, v, a);
     if st.mode == Mode::Stuck {
         // At rest the head and friction forces are reactions: report the balance as "head".

@@ -16,6 +16,17 @@ pub struct DriveTerms {
     pub stiffness_n_m: f64,
 }
 
+impl DriveTerms {
+    /// The force the rod carries to the piston when the drive is pushed by `f_n` and moves at
+    /// (x, x', x''): F - k x - c x' - m x'' [N]. For a pure rod-force drive it is F itself.
+    #[inline]
+    pub fn rod_force_n(&self, f_n: f64, x_m: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
+        f_n - self.stiffness_n_m * x_m
+            - self.extra_damping_n_s_m * v_m_s
+            - self.extra_mass_kg * a_m_s2
+    }
+}
+
 /// The piston's state of motion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Mode {
@@ -170,6 +181,16 @@ impl<'a> Stepper<'a> {
             energy: None,
             q_max_m3_s: pump.clamped_inflow_m3_s(),
             inv_dt_s: 1.0 / dt_s,
+        }
+    }
+
+    /// The direction of motion now, or of the last motion while at rest (the chamber laws
+    /// at zero velocity, valves shut).
+    #[inline]
+    pub fn current_direction(&self) -> Direction {
+        match self.mode {
+            Mode::Moving(d) => d,
+            Mode::Stuck => self.last_direction,
         }
     }
 

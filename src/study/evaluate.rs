@@ -257,13 +257,8 @@ pub fn run_realisation(
         clamped += r.clamped_s;
         impacts += r.impacts as u64;
         let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
-        let rod =
-            f1 - drive.stiffness_n_m * x - drive.extra_damping_n_s_m * v - drive.extra_mass_kg * a;
-        peak = peak.max(rod.abs());
-        let dir = match st.mode {
-            Mode::Moving(d) => d,
-            Mode::Stuck => st.last_direction,
-        };
+        peak = peak.max(drive.rod_force_n(f1, x, v, a).abs());
+        let dir = st.current_direction();
         // Chamber state at the step's end by the stepper's clamp law: a chamber with a void,
         // or a filling chamber the orifice law would take below the release pressure, sits at
         // the release pressure.
