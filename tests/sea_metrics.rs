@@ -8,11 +8,11 @@ use wavepump::sea::spectrum::{uniform_grid, Spectrum};
 
 const CDIP: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/data/wave/mhkit_ValData2_CDiP.json"
+    "/tests/data/mhkit_ValData2_CDiP.json"
 );
 const NDBC: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../shared/data/wave/mhkit_ndbc_swden_2018-01.txt"
+    "/sea-states/data/mhkit_ndbc_swden_2018-01.txt"
 );
 
 fn rel(a: f64, b: f64) -> f64 {
