@@ -15,6 +15,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// An output file could not be written (atomic write, JSON or CSV encoding).
+    #[error(transparent)]
+    Output(#[from] crate::report::OutputError),
     /// A TOML file could not be parsed (syntax, unknown or missing key, wrong type).
     #[error("{}: {message}", path.display())]
     Toml { path: PathBuf, message: String },

@@ -517,7 +517,8 @@ fn accepted_effects_have_significant_parameters() {
 /// Out-of-library physics that a library effect or the baseline absorbs with a parameter that
 /// changes from run to run is flagged: stroke-end cushioning was "explained" as 52 N of
 /// Coulomb friction (truth: none) and cubic friction raised c_visc from 1600 to 2130 N s/m,
-/// with nothing under `implausible`.
+/// with nothing under `implausible`. Since the selection checks a winner's run-to-run
+/// consistency before accepting it, such a stand-in is refused with that reason.
 #[test]
 fn out_of_library_stand_ins_are_flagged_implausible() {
     for spec in [
@@ -533,8 +534,19 @@ fn out_of_library_stand_ins_are_flagged_implausible() {
             "{spec}: {}",
             j["unexplained_residual"]
         );
+        // Either the stand-in was refused at selection (its parameter fails the run-to-run
+        // check, given as the reason) or the final model's constant is flagged implausible.
         let imp = j["implausible"].to_string();
-        assert!(imp.contains("not consistent between runs"), "{spec}: {imp}");
+        let refused = j["effects"].as_array().unwrap().iter().any(|e| {
+            e["rejected_because"]
+                .as_str()
+                .is_some_and(|r| r.contains("not consistent between runs"))
+        });
+        assert!(
+            refused || imp.contains("not consistent between runs"),
+            "{spec}: {imp}; {}",
+            j["effects"]
+        );
     }
 }
 
@@ -664,4 +676,102 @@ fn short_runs_hold_out_whole_runs() {
         "the missing friction shows on held-out runs: {base}"
     );
     assert!(fin < 1.2 * floor, "final {fin} vs noise floor {floor}");
+}
+
+/// A new library effect together with fluid inertia on the small campaign at 100 Hz: every
+/// effect named, parameters within 10 %, held-out force error within 10 % of the noise floor,
+/// nothing unexplained. Returns the report.
+fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Value {
+    let mut o = small(
+        &[spec, "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5"],
+        17,
+    );
+    o.sample_rate_hz = 100.0;
+    let (_d, j) = calibrated(&o);
+    let acc = accepted(&j);
+    for n in names.iter().chain(&["fluid_inertia"]) {
+        assert!(acc.iter().any(|a| a == n), "{spec}: {n} not in {acc:?}: {}", j["effects"]);
+    }
+    for (k, truth) in params {
+        within(&j, k, *truth, 0.10);
+    }
+    within(&j, "fluid_inertia.inlet_hose_length_m", 3.0, 0.10);
+    within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
+    let noise = j["noise_floor_force_n"].as_f64().unwrap();
+    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    assert!(fin <= 1.1 * noise, "{spec}: held-out force RMSE {fin} vs noise floor {noise}");
+    assert_eq!(
+        j["unexplained_residual"]["value"],
+        Value::Bool(false),
+        "{spec}: {}",
+        j["unexplained_residual"]
+    );
+    j
+}
+
+/// Seal friction with a Stribeck peak and a smooth transition through zero velocity.
+#[test]
+fn finds_stribeck_friction_with_fluid_inertia() {
+    let j = check_with_inertia(
+        "coulomb_friction:force_n=30,stribeck_force_n=40,stribeck_velocity_m_s=0.04,regularisation_velocity_m_s=0.01",
+        &["stribeck_friction"],
+        &[
+            ("stribeck_friction.force_n", 30.0),
+            ("stribeck_friction.stribeck_force_n", 40.0),
+            ("stribeck_friction.stribeck_velocity_m_s", 0.04),
+            ("stribeck_friction.regularisation_velocity_m_s", 0.01),
+        ],
+    );
+    // Standard errors at sensible precision: finite and positive.
+    let se = j["std_errors"]["stribeck_friction.stribeck_force_n"].as_f64().unwrap();
+    assert!(se > 0.0 && se < 10.0, "{}", j["std_errors"]);
+}
+
+/// Gaseous cavitation (void persistence 0): the pressure floors and recovers with no void.
+#[test]
+fn finds_gaseous_cavitation_with_fluid_inertia() {
+    let j = check_with_inertia(
+        "cavitation:release_pressure_pa=60000,void_persistence=0",
+        &["cavitation"],
+        &[("cavitation.release_pressure_pa", 60000.0)],
+    );
+    assert_eq!(j["fitted"]["cavitation.void_persistence"].as_f64(), Some(0.0), "{}", j["fitted"]);
+}
+
+/// Vaporous cavitation (void persistence 1): the void is refilled before the pressure recovers.
+#[test]
+fn finds_vaporous_cavitation_with_fluid_inertia() {
+    let j = check_with_inertia(
+        "cavitation:release_pressure_pa=60000",
+        &["cavitation"],
+        &[("cavitation.release_pressure_pa", 60000.0)],
+    );
+    assert_eq!(j["fitted"]["cavitation.void_persistence"].as_f64(), Some(1.0), "{}", j["fitted"]);
+}
+
+/// A hidden effect far too small to matter (17 Pa valve cracking, the size the selection
+/// once accepted with no held-out gain) is rejected, with the reason given.
+#[test]
+fn zero_gain_effect_is_rejected_with_its_reason() {
+    let (_d, j) = calibrated(&small(&["valve_cracking:cracking_pressure_pa=17"], 9));
+    assert!(accepted(&j).is_empty(), "{}", j["effects"]);
+    let vc = j["effects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "valve_cracking")
+        .expect("valve_cracking tried");
+    assert!(vc["rejected_because"].is_string(), "{vc}");
+}
+
+/// Clean data over 20 seeds: nothing added (a short 3-run campaign to keep the test quick).
+#[test]
+fn clean_data_gains_nothing_over_20_seeds() {
+    for seed in 100..120 {
+        let mut o = small(&[], seed);
+        o.runs.truncate(3);
+        o.cycles = 3.0;
+        let (_d, j) = calibrated(&o);
+        assert!(accepted(&j).is_empty(), "seed {seed}: {}", j["effects"]);
+    }
 }

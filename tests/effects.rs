@@ -74,7 +74,7 @@ fn fluid_inertia_is_an_added_mass_in_phase_with_acceleration() {
 fn coulomb_friction_opposes_motion_and_leaves_pressures_alone() {
     let fc = 35.0;
     let e = Effects {
-        coulomb_friction: Some(CoulombFriction { force_n: fc }),
+        coulomb_friction: Some(CoulombFriction::coulomb(fc)),
         ..Effects::default()
     };
     let base = run(Effects::default(), 0.64, 5.0);
@@ -124,9 +124,7 @@ fn cavitation_clamps_the_filling_chamber_and_loses_volume() {
     );
     let p_release = 3000.0;
     let e = Effects {
-        cavitation: Some(Cavitation {
-            release_pressure_pa: p_release,
-        }),
+        cavitation: Some(Cavitation::vaporous(p_release)),
         ..Effects::default()
     };
     let pump = nrc_pump(0.0, 0.64, e);
@@ -199,7 +197,7 @@ fn friction_widens_the_band_a_force_driven_piston_rests_in() {
         0.0,
         0.64,
         Effects {
-            coulomb_friction: Some(CoulombFriction { force_n: fc }),
+            coulomb_friction: Some(CoulombFriction::coulomb(fc)),
             ..Effects::default()
         },
     );

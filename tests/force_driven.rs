@@ -162,7 +162,7 @@ fn energy_and_volume_balance_at_the_default_step() {
     for effects in [
         Effects::default(),
         Effects {
-            coulomb_friction: Some(wavepump::pump::CoulombFriction { force_n: 30.0 }),
+            coulomb_friction: Some(wavepump::pump::CoulombFriction::coulomb(30.0)),
             valve_cracking: Some(wavepump::pump::ValveCracking {
                 cracking_pressure_pa: 7000.0,
             }),

@@ -11,13 +11,13 @@
 use super::campaign::{Campaign, Channel};
 use super::library::LibraryEffect;
 use super::model::{
-    first_order_lag, prepare, row, run_state, Geometry, Param, PreparedRun, RunState, Split, FOLDS,
-    NCH, NP,
+    first_order_lag, prepare, row, row_at, run_state, FrictionShape, Param, PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
 use crate::error::Result;
-use crate::pump::{ChamberRole, FluidParams, PumpParams};
+use crate::pump::{Cavitation, CoulombFriction, Direction, FluidParams, Pump, PumpParams};
+use rayon::prelude::*;
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
@@ -33,7 +33,6 @@ pub const NOISE_FLOOR_SHARE: f64 = 1e-6;
 pub struct Context {
     pub base: PumpParams,
     pub fluid: FluidParams,
-    pub geo: Geometry,
     pub runs: Vec<PreparedRun>,
     /// Channels present in at least one run.
     pub present: Vec<Channel>,
@@ -44,7 +43,7 @@ pub struct Context {
     /// Coefficients held fixed by the campaign (given keys and known effects).
     pub fixed: [Option<f64>; NP],
     /// Known cavitation (held fixed).
-    pub known_release_pa: Option<f64>,
+    pub known_cavitation: Option<Cavitation>,
     /// Library effects given in the campaign's `[effects]` (not candidates).
     pub known: Vec<LibraryEffect>,
 }
@@ -119,13 +118,12 @@ impl Context {
         Context {
             base: c.params.clone(),
             fluid: c.fluid.clone(),
-            geo: Geometry::new(&c.params, &c.fluid),
             runs,
             present,
             sigma,
             sigma_floor: floor,
             fixed,
-            known_release_pa: e.cavitation.map(|c| c.release_pressure_pa),
+            known_cavitation: e.cavitation,
             known,
         }
     }
@@ -235,6 +233,11 @@ pub struct Fit {
     pub std_err: [f64; NP],
     pub release_pa: Option<f64>,
     pub release_se_pa: Option<f64>,
+    /// Void persistence of the fitted cavitation: 1 vaporous, 0 gaseous (both limits tried).
+    pub void_persistence: f64,
+    /// Friction shape (Stribeck and regularisation velocities) and their standard errors.
+    pub shape: FrictionShape,
+    pub shape_se: [Option<f64>; 2],
     pub tau_s: Option<f64>,
     pub tau_se_s: Option<f64>,
     /// Training chi^2 and weighted sample count.
@@ -266,6 +269,24 @@ impl Fit {
         Some(y.iter().zip(p).map(|(a, b)| a - b).collect())
     }
 
+    /// The fitted seal friction (Coulomb, with the Stribeck form when it was fitted).
+    pub fn friction(&self) -> CoulombFriction {
+        CoulombFriction {
+            force_n: self.theta[Param::Friction.index()],
+            stribeck_force_n: self.theta[Param::Stribeck.index()],
+            stribeck_velocity_m_s: self.shape.stribeck_velocity_m_s,
+            regularisation_velocity_m_s: self.shape.regularisation_velocity_m_s,
+        }
+    }
+
+    /// The fitted (or known) cavitation.
+    pub fn cavitation(&self) -> Option<Cavitation> {
+        self.release_pa.map(|p| Cavitation {
+            release_pressure_pa: p,
+            void_persistence: self.void_persistence,
+        })
+    }
+
     /// C_orifice.
     pub fn orifice_coefficient(&self) -> f64 {
         1.0 / self.theta[Param::InvC2.index()].max(1e-300).sqrt()
@@ -290,52 +311,135 @@ fn full_theta(status: &[Status; NP], free: &[usize], x: &[f64]) -> [f64; NP] {
     t
 }
 
-/// Accumulate per-fold and hold-out statistics.
+/// Per-fold and hold-out statistics of one run: (folds, held out); upper triangle of X'WX.
+pub(crate) type RunStats = (Vec<Stats>, Stats);
+
+/// Add (sign +1) or remove (-1) one sample of one channel to the statistics.
+#[inline]
+fn add_sample(
+    s: &mut Stats,
+    sign: f64,
+    w: f64,
+    y: f64,
+    (mut known, r): (f64, [f64; NP]),
+    status: &[Status; NP],
+    free: &[usize],
+) {
+    for j in 0..NP {
+        if let Status::Fixed(v) = status[j] {
+            known += r[j] * v;
+        }
+    }
+    let target = y - known;
+    let w = sign * w;
+    s.n = (s.n as i64 + sign as i64) as usize;
+    s.yty += w * target * target;
+    for (a, &ja) in free.iter().enumerate() {
+        let xa = r[ja];
+        if xa == 0.0 {
+            continue;
+        }
+        s.xty[a] += w * xa * target;
+        for (b, &jb) in free.iter().enumerate().skip(a) {
+            s.xtx[a][b] += w * xa * r[jb];
+        }
+    }
+}
+
+/// Statistics of one run. Without `base`, every channel present. With `base` (the run's
+/// statistics of the channels other than flow with no chamber clamped, [`free_stats`]), only the
+/// clamped samples are changed from it and the flow channel is added: sufficient statistics
+/// reused across the inner searches instead of re-accumulating every sample.
+fn accumulate_run(
+    ctx: &Context,
+    status: &[Status; NP],
+    free: &[usize],
+    (run, st): (&PreparedRun, &RunState),
+    base: Option<(&RunStats, &[Channel])>,
+    channels: &[Channel],
+) -> RunStats {
+    let m = free.len();
+    let (mut folds, mut hold) = match base {
+        Some((b, _)) => b.clone(),
+        None => (vec![Stats::new(m); FOLDS], Stats::new(m)),
+    };
+    for ch in channels {
+        let Some(y) = &run.data.channels[ch.index()] else {
+            continue;
+        };
+        let incremental = base.is_some_and(|(_, in_base)| in_base.contains(ch));
+        let w = 1.0 / ctx.sigma[ch.index()].powi(2);
+        for i in 0..y.len() {
+            let clamped = st.clamped[i] != [false, false];
+            if run.near_reversal[i] || (incremental && !clamped) {
+                continue;
+            }
+            let s = match run.split[i] {
+                Split::Train(f) => &mut folds[f],
+                Split::Holdout => &mut hold,
+            };
+            if incremental {
+                let unclamped = row_at(run, st, *ch, i, [false, false]);
+                add_sample(s, -1.0, w, y[i], unclamped, status, free);
+            }
+            add_sample(s, 1.0, w, y[i], row(run, st, *ch, i), status, free);
+        }
+    }
+    (folds, hold)
+}
+
+/// Per-run statistics with no chamber clamped of the channels that do not depend on the inner
+/// parameters being searched (all but flow, and but force when the friction shape is searched):
+/// the `base` of [`accumulate_run`].
+pub(crate) struct Base {
+    stats: Vec<RunStats>,
+    channels: Vec<Channel>,
+}
+
+fn free_stats(ctx: &Context, status: &[Status; NP], shape_searched: bool) -> Base {
+    let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
+    let channels: Vec<Channel> = ctx
+        .present
+        .iter()
+        .copied()
+        .filter(|ch| *ch != Channel::Flow && !(shape_searched && *ch == Channel::Force))
+        .collect();
+    let stats = ctx
+        .runs
+        .par_iter()
+        .map(|r| {
+            let none = (None, FrictionShape::default());
+            let st = run_state(r, &ctx.base, &ctx.fluid, &[0.0; NP], none, None);
+            accumulate_run(ctx, status, &free, (r, &st), None, &channels)
+        })
+        .collect();
+    Base { stats, channels }
+}
+
+/// Accumulate per-fold and hold-out statistics: runs in parallel, summed in run order (the
+/// same result for any thread count).
 fn accumulate(
     ctx: &Context,
     status: &[Status; NP],
     free: &[usize],
     states: &[RunState],
-    release: Option<f64>,
-) -> (Vec<Stats>, Stats) {
+    base: Option<&Base>,
+) -> RunStats {
     let m = free.len();
+    let per_run: Vec<RunStats> = (0..ctx.runs.len())
+        .into_par_iter()
+        .map(|k| {
+            let b = base.map(|b| (&b.stats[k], &b.channels[..]));
+            accumulate_run(ctx, status, free, (&ctx.runs[k], &states[k]), b, &ctx.present)
+        })
+        .collect();
     let mut folds = vec![Stats::new(m); FOLDS];
     let mut hold = Stats::new(m);
-    for (run, st) in ctx.runs.iter().zip(states) {
-        for ch in &ctx.present {
-            let Some(y) = &run.data.channels[ch.index()] else {
-                continue;
-            };
-            let w = 1.0 / ctx.sigma[ch.index()].powi(2);
-            for i in 0..y.len() {
-                if run.near_reversal[i] {
-                    continue;
-                }
-                let (mut known, r) = row(&ctx.geo, run, st, release, *ch, i);
-                for j in 0..NP {
-                    if let Status::Fixed(v) = status[j] {
-                        known += r[j] * v;
-                    }
-                }
-                let target = y[i] - known;
-                let s = match run.split[i] {
-                    Split::Train(f) => &mut folds[f],
-                    Split::Holdout => &mut hold,
-                };
-                s.n += 1;
-                s.yty += w * target * target;
-                for (a, &ja) in free.iter().enumerate() {
-                    let xa = r[ja];
-                    if xa == 0.0 {
-                        continue;
-                    }
-                    s.xty[a] += w * xa * target;
-                    for (b, &jb) in free.iter().enumerate().skip(a) {
-                        s.xtx[a][b] += w * xa * r[jb];
-                    }
-                }
-            }
+    for (f, h) in &per_run {
+        for (a, b) in folds.iter_mut().zip(f) {
+            a.add(b, 1.0);
         }
+        hold.add(h, 1.0);
     }
     for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
         for a in 0..m {
@@ -361,24 +465,27 @@ struct Linear {
     states: Vec<RunState>,
 }
 
+/// The coefficients' status and the sufficient statistics reused across a fit's searches.
+type Problem<'a> = (&'a [Status; NP], Option<&'a Base>);
+
 fn linear(
     ctx: &Context,
-    status: &[Status; NP],
+    (status, base): Problem,
     theta_ref: &[f64; NP],
-    release: Option<f64>,
-    tau: Option<f64>,
+    inner: Inner,
 ) -> Result<Linear> {
+    let Inner { cav, tau, shape } = inner;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let states: Vec<RunState> = ctx
         .runs
-        .iter()
+        .par_iter()
         .map(|r| {
-            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, release, tau);
-            resolve_ambiguous(ctx, r, &mut st, theta_ref, release, tau);
+            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, (cav, shape), tau);
+            resolve_ambiguous(ctx, r, &mut st, theta_ref, tau);
             st
         })
         .collect();
-    let (folds, _hold) = accumulate(ctx, status, &free, &states, release);
+    let (folds, _hold) = accumulate(ctx, status, &free, &states, base);
     let mut total = Stats::new(free.len());
     for f in &folds {
         total.add(f, 1.0);
@@ -404,14 +511,13 @@ fn resolve_ambiguous(
     run: &PreparedRun,
     st: &mut RunState,
     theta: &[f64; NP],
-    release: Option<f64>,
     tau: Option<f64>,
 ) {
-    let n = st.roles.len();
+    let n = st.clamped.len();
     if !st.ambiguous.iter().any(|&a| a) {
         return;
     }
-    let original = st.roles.clone();
+    let original = st.clamped.clone();
     let mut changed = false;
     for i in 0..n {
         if !st.ambiguous[i] || run.near_reversal[i] {
@@ -426,7 +532,7 @@ fn resolve_ambiguous(
         }
         let mut best = (f64::INFINITY, original[i]);
         for c in cands {
-            st.roles[i] = c;
+            st.clamped[i] = c;
             let mut cost = 0.0;
             for ch in &ctx.present {
                 if *ch == Channel::Flow {
@@ -435,7 +541,7 @@ fn resolve_ambiguous(
                 let Some(y) = &run.data.channels[ch.index()] else {
                     continue;
                 };
-                let (known, r) = row(&ctx.geo, run, st, release, *ch, i);
+                let (known, r) = row(run, st, *ch, i);
                 let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
                 cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
             }
@@ -443,16 +549,17 @@ fn resolve_ambiguous(
                 best = (cost, c);
             }
         }
-        st.roles[i] = best.1;
+        st.clamped[i] = best.1;
         if best.1 != original[i] {
             // Delivered flow of the chosen state: nothing while the discharging chamber's
             // void collapses, the swept flow once it has.
             let v = run.velocity_m_s[i];
-            let dis = if v >= 0.0 { 0 } else { 1 };
-            st.flow_true[i] = if best.1[dis] == ChamberRole::Clamped {
+            let dir = Direction::of_velocity(v);
+            st.flow_true[i] = if best.1[Pump::discharge_chamber(dir)] {
                 0.0
             } else {
-                ctx.geo.areas[dis] * v.abs()
+                let areas = [ctx.base.area_upper_m2(), ctx.base.area_lower_m2()];
+                areas[Pump::discharge_chamber(dir)] * v.abs()
             };
             changed = true;
         }
@@ -486,9 +593,12 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
     }
     let (a, b) = (xs[k.saturating_sub(1)], xs[(k + 1).min(grid)]);
     let mut best = (xs[k], fs[k]);
-    let solver = BrentOpt::new(a, b).set_tolerance(1e-8, 1e-6 * (hi - lo));
+    // Tolerance 1e-4 of the range: far below the parameters' uncertainties (the release
+    // pressure's chi^2 is piecewise smooth between chamber-state changes, where a finer
+    // tolerance only spends evaluations).
+    let solver = BrentOpt::new(a, b).set_tolerance(1e-8, 1e-4 * (hi - lo));
     if let Ok(res) = Executor::new(Wrap(f), solver)
-        .configure(|s| s.max_iters(40))
+        .configure(|s| s.max_iters(15))
         .run()
     {
         if let Some(x) = res.state().best_param {
@@ -500,52 +610,151 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
     best
 }
 
-/// Fit the baseline plus `effects` to the training samples.
-pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
-    let status = status_for(ctx, effects);
-    let has_cav = effects.contains(&LibraryEffect::Cavitation);
-    let has_flow = effects.contains(&LibraryEffect::Flowmeter);
-    let mut release = ctx.known_release_pa;
-    let mut tau: Option<f64> = if has_flow { Some(0.0) } else { None };
-    let mut theta_ref = linear(ctx, &status, &[0.0; NP], release, tau)?.theta;
-    if ctx.known_release_pa.is_some() {
-        theta_ref = linear(ctx, &status, &theta_ref, release, tau)?.theta;
+/// The inner nonlinear parameters of a fit.
+#[derive(Debug, Clone, Copy)]
+struct Inner {
+    cav: Option<Cavitation>,
+    tau: Option<f64>,
+    shape: FrictionShape,
+}
+
+/// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
+fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
+    match linear(ctx, prob, tr, inner) {
+        Ok(l) => l.total.chi2(&l.x),
+        Err(_) => f64::INFINITY,
     }
-    let chi2_at = |rel: Option<f64>, tau: Option<f64>, tr: &[f64; NP]| -> f64 {
-        match linear(ctx, &status, tr, rel, tau) {
-            Ok(l) => l.total.chi2(&l.x),
-            Err(_) => f64::INFINITY,
-        }
-    };
+}
+
+/// Search ranges of the friction shape [m/s].
+const STRIBECK_VELOCITY_RANGE: (f64, f64) = (0.005, 0.2);
+const REGULARISATION_VELOCITY_RANGE: (f64, f64) = (0.0, 0.05);
+
+/// Which inner parameters a fit searches.
+#[derive(Debug, Clone, Copy)]
+struct Searched {
+    /// Void persistence of the cavitation limit whose release pressure is searched.
+    persistence: Option<f64>,
+    flow: bool,
+    shape: bool,
+}
+
+/// Search the inner parameters (flow-meter time constant, friction shape, cavitation release
+/// pressure at a given void persistence) by alternating 1-D searches, the coefficients updated
+/// after each sweep (cavitation's chamber states depend on them). Returns the inner
+/// parameters, the coefficients they were found with and the training chi^2.
+fn search_inner(
+    ctx: &Context,
+    prob: Problem,
+    what: Searched,
+    start: (&[f64; NP], Inner),
+) -> Result<(Inner, [f64; NP], f64)> {
+    let (mut theta_ref, mut inner) = (*start.0, start.1);
     let (rel_lo, rel_hi) = (
         ctx.fluid.vapour_pressure_pa,
         0.95 * ctx.fluid.atmospheric_pressure_pa,
     );
-    let (tau_lo, tau_hi) = (
-        0.0,
-        LibraryEffect::Flowmeter.nonlinear().map_or(3.0, |n| n.2),
-    );
-    let sweeps = if has_cav {
+    let tau_hi = LibraryEffect::Flowmeter.nonlinear().map_or(3.0, |n| n.2);
+    let sweeps = if what.persistence.is_some() || what.shape {
         2
-    } else if has_flow {
-        1
     } else {
-        0
+        what.flow as usize
     };
-    for _ in 0..sweeps {
-        if has_flow {
-            let tr = theta_ref;
-            let f = |t: f64| chi2_at(release, Some(t), &tr);
-            tau = Some(search_1d(&f, tau_lo, tau_hi, 30).0);
+    for sweep in 0..sweeps {
+        // The first sweep scans the whole range; the second only two grid steps either side
+        // of the first's optimum (on a finer grid), which is where it moves.
+        let range = |x: f64, (lo, hi): (f64, f64), grid: usize| -> (f64, f64, usize) {
+            if sweep == 0 {
+                (lo, hi, grid)
+            } else {
+                let w = 2.0 * (hi - lo) / grid as f64;
+                ((x - w).max(lo), (x + w).min(hi), 8)
+            }
+        };
+        if what.flow {
+            let f = |t: f64| chi2_at(ctx, prob, Inner { tau: Some(t), ..inner }, &theta_ref);
+            let (lo, hi, g) = range(inner.tau.unwrap_or(0.0), (0.0, tau_hi), 30);
+            inner.tau = Some(search_1d(&f, lo, hi, g).0);
         }
-        if has_cav {
-            let tr = theta_ref;
-            let f = |p: f64| chi2_at(Some(p), tau, &tr);
-            release = Some(search_1d(&f, rel_lo, rel_hi, 24).0);
+        if what.shape {
+            let with = |vs: f64, vr: f64| Inner {
+                shape: FrictionShape {
+                    stribeck_velocity_m_s: vs,
+                    regularisation_velocity_m_s: vr,
+                },
+                ..inner
+            };
+            let (vs0, vr) = (
+                inner.shape.stribeck_velocity_m_s,
+                inner.shape.regularisation_velocity_m_s,
+            );
+            let f = |vs: f64| chi2_at(ctx, prob, with(vs, vr), &theta_ref);
+            let (lo, hi, g) = range(vs0, STRIBECK_VELOCITY_RANGE, 16);
+            let vs = search_1d(&f, lo, hi, g).0;
+            let f = |vr: f64| chi2_at(ctx, prob, with(vs, vr), &theta_ref);
+            let (lo, hi, g) = range(vr, REGULARISATION_VELOCITY_RANGE, 16);
+            inner = with(vs, search_1d(&f, lo, hi, g).0);
         }
-        theta_ref = linear(ctx, &status, &theta_ref, release, tau)?.theta;
+        if let Some(vp) = what.persistence {
+            let cav = |p: f64| Cavitation {
+                release_pressure_pa: p,
+                void_persistence: vp,
+            };
+            let f = |p: f64| chi2_at(ctx, prob, Inner { cav: Some(cav(p)), ..inner }, &theta_ref);
+            let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
+            let (lo, hi, g) = range(p0, (rel_lo, rel_hi), 24);
+            inner.cav = Some(cav(search_1d(&f, lo, hi, g).0));
+        }
+        theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
     }
-    let lin = linear(ctx, &status, &theta_ref, release, tau)?;
+    Ok((inner, theta_ref, chi2_at(ctx, prob, inner, &theta_ref)))
+}
+
+/// Fit the baseline plus `effects` to the training samples. Cavitation is fitted in both
+/// limits (vaporous, void persistence 1; gaseous, 0) and the better one kept.
+pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
+    let status = status_for(ctx, effects);
+    let has_cav = effects.contains(&LibraryEffect::Cavitation);
+    let has_flow = effects.contains(&LibraryEffect::Flowmeter);
+    let has_shape = effects.contains(&LibraryEffect::StribeckFriction);
+    let base = free_stats(ctx, &status, has_shape);
+    let prob: Problem = (&status, Some(&base));
+    let mut inner = Inner {
+        cav: ctx.known_cavitation,
+        tau: has_flow.then_some(0.0),
+        shape: FrictionShape::default(),
+    };
+    if has_shape {
+        inner.shape = FrictionShape {
+            stribeck_velocity_m_s: 0.05,
+            regularisation_velocity_m_s: 0.005,
+        };
+    }
+    let mut theta_ref = linear(ctx, prob, &[0.0; NP], inner)?.theta;
+    if ctx.known_cavitation.is_some() {
+        theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
+    }
+    let limits: &[Option<f64>] = if has_cav { &[Some(1.0), Some(0.0)] } else { &[None] };
+    let searched: Vec<Result<(Inner, [f64; NP], f64)>> = limits
+        .par_iter()
+        .map(|&vp| {
+            let what = Searched {
+                persistence: vp,
+                flow: has_flow,
+                shape: has_shape,
+            };
+            search_inner(ctx, prob, what, (&theta_ref, inner))
+        })
+        .collect();
+    let mut best: Option<(Inner, [f64; NP], f64)> = None;
+    for r in searched {
+        let r = r?;
+        if best.as_ref().is_none_or(|b| r.2 < b.2) {
+            best = Some(r);
+        }
+    }
+    let (inner, theta_ref, _) = best.expect("at least one limit");
+    let lin = linear(ctx, prob, &theta_ref, inner)?;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let chi2_train = lin.total.chi2(&lin.x);
     // Cross-validation over the training folds (nonlinear parameters at their full-data value).
@@ -564,30 +773,47 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
         status,
         theta: lin.theta,
         std_err: [0.0; NP],
-        release_pa: release,
+        release_pa: inner.cav.map(|c| c.release_pressure_pa),
         release_se_pa: None,
-        tau_s: tau,
+        void_persistence: inner.cav.map_or(1.0, |c| c.void_persistence),
+        tau_s: inner.tau,
         tau_se_s: None,
         chi2_train,
         n_train: lin.total.n,
         cv_chi2: cv,
         n_eff: lin.total.n as f64,
-        n_params: free.len() + has_cav as usize + has_flow as usize,
+        n_params: free.len() + has_cav as usize + has_flow as usize + 2 * has_shape as usize,
+        shape: inner.shape,
+        shape_se: [None; 2],
         states: lin.states,
         predictions: Vec::new(),
         heldout_rmse: [f64::NAN; NCH],
         train_rmse: [f64::NAN; NCH],
     };
     predict(ctx, &mut out);
-    // Standard errors: s^2 (X'WX)^-1, inflated by n / n_eff for correlated residuals.
+    standard_errors(ctx, prob, &mut out, &lin.total, inner, &theta_ref);
+    Ok(out)
+}
+
+/// Standard errors: s^2 (X'WX)^-1 for the coefficients, the curvature of chi^2 for the inner
+/// parameters, both inflated by n / n_eff for correlated residuals.
+fn standard_errors(
+    ctx: &Context,
+    prob: Problem,
+    out: &mut Fit,
+    total: &Stats,
+    inner: Inner,
+    theta_ref: &[f64; NP],
+) {
+    let free: Vec<usize> = (0..NP).filter(|&j| prob.0[j] == Status::Free).collect();
     let m = free.len();
     let dof = (out.n_train as f64 - out.n_params as f64).max(1.0);
     // In noise units; never below 1: when the residual is below the noise floor (noise-free
     // data at NOISE_FLOOR_SHARE) the floor, not the residual, limits what can be resolved.
-    let s2 = (chi2_train / dof).max(1.0);
+    let s2 = (out.chi2_train / dof).max(1.0);
     let infl = (out.n_train as f64 / out.n_eff).max(1.0);
     if m > 0 {
-        let a = DMatrix::from_fn(m, m, |i, j| lin.total.xtx[i][j]);
+        let a = DMatrix::from_fn(m, m, |i, j| total.xtx[i][j]);
         if let Ok(inv) = a.clone().pseudo_inverse(1e-12 * a.diagonal().max()) {
             for (c, &j) in free.iter().enumerate() {
                 out.std_err[j] = (s2 * infl * inv[(c, c)].max(0.0)).sqrt();
@@ -599,16 +825,44 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
         (d2 > 0.0).then(|| (2.0 * s2 * infl / d2).sqrt())
     };
-    if let (true, Some(t)) = (has_flow, tau) {
-        let f = |x: f64| chi2_at(release, Some(x), &theta_ref);
+    if let Some(t) = inner.tau {
+        let f = |x: f64| chi2_at(ctx, prob, Inner { tau: Some(x), ..inner }, theta_ref);
         let h = (0.01 * t).max(1e-3);
         out.tau_se_s = curvature_se(&f, t.max(h), h);
     }
-    if let (true, Some(p)) = (has_cav, release) {
-        let f = |x: f64| chi2_at(Some(x), tau, &theta_ref);
+    if let (true, Some(c)) = (out.effects.contains(&LibraryEffect::Cavitation), inner.cav) {
+        let f = |x: f64| {
+            let cav = Cavitation {
+                release_pressure_pa: x,
+                ..c
+            };
+            chi2_at(ctx, prob, Inner { cav: Some(cav), ..inner }, theta_ref)
+        };
+        let p = c.release_pressure_pa;
         out.release_se_pa = curvature_se(&f, p, 0.01 * p.max(100.0));
     }
-    Ok(out)
+    if out.effects.contains(&LibraryEffect::StribeckFriction) {
+        let sh = inner.shape;
+        let f = |x: f64| {
+            let shape = FrictionShape {
+                stribeck_velocity_m_s: x,
+                ..sh
+            };
+            chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref)
+        };
+        let vs = sh.stribeck_velocity_m_s;
+        out.shape_se[0] = curvature_se(&f, vs, 0.02 * vs);
+        let f = |x: f64| {
+            let shape = FrictionShape {
+                regularisation_velocity_m_s: x,
+                ..sh
+            };
+            chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref)
+        };
+        let vr = sh.regularisation_velocity_m_s;
+        let h = (0.02 * vr).max(1e-5);
+        out.shape_se[1] = curvature_se(&f, vr.max(h), h);
+    }
 }
 
 /// Fill in predictions, RMSEs and the effective sample count of a fit.
@@ -628,7 +882,7 @@ pub fn predict(ctx: &Context, fit: &mut Fit) {
             let mut out = Vec::with_capacity(y.len());
             let mut train_res = Vec::new();
             for i in 0..y.len() {
-                let (known, r) = row(&ctx.geo, run, st, fit.release_pa, *ch, i);
+                let (known, r) = row(run, st, *ch, i);
                 let v = known
                     + r.iter()
                         .zip(fit.theta.iter())
@@ -686,12 +940,12 @@ pub fn unconstrained_baseline(ctx: &Context) -> Result<(f64, f64)> {
                 &ctx.base,
                 &ctx.fluid,
                 &[0.0; NP],
-                ctx.known_release_pa,
+                (ctx.known_cavitation, FrictionShape::default()),
                 None,
             )
         })
         .collect();
-    let (folds, _) = accumulate(ctx, &status, &free, &states, ctx.known_release_pa);
+    let (folds, _) = accumulate(ctx, &status, &free, &states, None);
     let mut total = Stats::new(free.len());
     for f in &folds {
         total.add(f, 1.0);

@@ -14,6 +14,9 @@ pub enum LibraryEffect {
     FluidInertia,
     /// Seal friction F_c sign(x') in the force only.
     CoulombFriction,
+    /// Seal friction with a Stribeck peak and a smooth transition through zero velocity:
+    /// (F_c + F_s exp(-(x'/v_s)^2)) tanh(x'/v_reg), in the force only.
+    StribeckFriction,
     /// Check-valve cracking pressure: +-p_crack in both chamber pressures, (A1 + A2) p_crack
     /// sign(x') in the force.
     ValveCracking,
@@ -28,9 +31,10 @@ pub enum LibraryEffect {
 }
 
 impl LibraryEffect {
-    pub const ALL: [LibraryEffect; 7] = [
+    pub const ALL: [LibraryEffect; 8] = [
         LibraryEffect::FluidInertia,
         LibraryEffect::CoulombFriction,
+        LibraryEffect::StribeckFriction,
         LibraryEffect::ValveCracking,
         LibraryEffect::Cavitation,
         LibraryEffect::ForceOffset,
@@ -42,6 +46,7 @@ impl LibraryEffect {
         match self {
             LibraryEffect::FluidInertia => "fluid_inertia",
             LibraryEffect::CoulombFriction => "coulomb_friction",
+            LibraryEffect::StribeckFriction => "stribeck_friction",
             LibraryEffect::ValveCracking => "valve_cracking",
             LibraryEffect::Cavitation => "cavitation",
             LibraryEffect::ForceOffset => "force_offset",
@@ -59,6 +64,8 @@ impl LibraryEffect {
         match self {
             LibraryEffect::FluidInertia => vec![Param::InletLength, Param::OutletLength],
             LibraryEffect::CoulombFriction => vec![Param::Friction],
+            // The running friction F_c is freed with it (it may not have been accepted alone).
+            LibraryEffect::StribeckFriction => vec![Param::Friction, Param::Stribeck],
             LibraryEffect::ValveCracking => vec![Param::Cracking],
             LibraryEffect::Cavitation => vec![],
             LibraryEffect::ForceOffset => vec![Param::ForceOffset],
@@ -68,6 +75,15 @@ impl LibraryEffect {
                 .filter(|c| c.is_pressure())
                 .filter_map(|&c| Param::offset_of(c))
                 .collect(),
+        }
+    }
+
+    /// The parameters that are the effect's own (its Wald test and run-to-run consistency):
+    /// [`Self::params`] without the running friction that the Stribeck form shares.
+    pub fn own_params(self, present: &[Channel]) -> Vec<Param> {
+        match self {
+            LibraryEffect::StribeckFriction => vec![Param::Stribeck],
+            _ => self.params(present),
         }
     }
 
@@ -94,6 +110,7 @@ impl LibraryEffect {
         match self {
             LibraryEffect::FluidInertia => "force in phase with acceleration (added mass); chamber and hose pressures in phase with acceleration",
             LibraryEffect::CoulombFriction => "force step sign(x') of constant size; no pressure change",
+            LibraryEffect::StribeckFriction => "force against the motion rising smoothly through zero velocity, with a breakaway peak at low speed; no pressure change",
             LibraryEffect::ValveCracking => "force step (A1 + A2) p_crack sign(x'); +p_crack on the discharging, -p_crack on the filling chamber",
             LibraryEffect::Cavitation => "filling chamber flat at the release pressure at high speed; force and delivered flow lost until the void collapses",
             LibraryEffect::ForceOffset => "constant force",

@@ -1,12 +1,12 @@
 //! Calibration against measured laboratory data (`wavepump calibrate`), and the virtual
 //! campaigns that test it (`wavepump synth-campaign`). Format and method: `docs/calibration.md`.
 
-pub mod atomic;
 pub mod campaign;
 pub mod fit;
 pub mod kinematics;
 pub mod library;
 pub mod model;
+pub mod pipeline;
 pub mod qp;
 pub mod report;
 pub mod residual;
@@ -16,5 +16,6 @@ pub mod synth;
 
 pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;
-pub use report::{calibrate, calibrate_file, Calibration};
+pub use pipeline::{calibrate, calibrate_file};
+pub use report::Calibration;
 pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunPlan, SynthOptions};

@@ -1,25 +1,26 @@
 //! The calibration model: every measured channel as a known part plus a linear combination of
-//! the coefficients, `y = known + row . theta`, given the chamber roles of each sample.
+//! the coefficients, `y = known + row . theta`, given the chamber states of each sample.
 //!
-//! With the chamber laws of [`crate::pump`] (k = 1 upper, 2 lower; sigma_1 = -1, sigma_2 = +1;
-//! s = sign(x'); kq = rho / (2 A_o^2); kh = rho / A_h; u = 1 / C_orifice^2):
-//! - discharging chamber: p_k = p_out + p_crack + u kq A_k^2 v^2 + L_out kh s A_k a
-//! - filling chamber:     p_k = p_in  - p_crack - u kq A_k^2 v^2 - L_in  kh s A_k a
-//! - clamped chamber (cavitation): p_k = p_release - p_atm
-//! - rod force: F = m_p (g + a) + c v + F_c s - sum sigma_k A_k p_k + F_offset
-//! - supply hose: p_in - L_in kh s A_suction a; outlet hose: p_out + L_out kh s A_discharge a
-//! - flow meter: gain * lag_tau(q), q the delivered flow
-//!
-//! so the model is linear in (c, u, L_in, L_out, F_c, p_crack, offsets, gain); the cavitation
-//! release pressure and the flow-meter time constant are inner nonlinear parameters.
+//! The chamber law is the pump's own ([`crate::pump::Pump::regime`] and its effects): for given
+//! chamber states the rod force, chamber pressures and hose pressures of [`Pump`] are affine in
+//! theta = (c_visc, u = 1/C_orifice^2, L_in, L_out, F_c, p_crack), so each run keeps a
+//! [`Basis`] of pumps, one with every such coefficient zero and one per coefficient set to 1,
+//! and the column of a coefficient is the unit pump's value minus the zero pump's. An effect
+//! added to the pump reaches the calibrator through it. The sensors add their own terms: a
+//! zero offset per channel and the flow meter's gain x first-order lag of the delivered flow.
+//! The cavitation release pressure, its void persistence and the flow-meter time constant
+//! are inner nonlinear parameters (they change the chamber states, not the columns).
 
 use super::campaign::{Channel, RunData};
 use super::kinematics::{fit_motion, MotionFit};
-use crate::pump::prescribed::{evaluate, Kinematics};
-use crate::pump::{ChamberRole, Direction, Effects, FluidParams, Heads, Pump, PumpParams};
+use crate::pump::prescribed::{chamber_states, Kinematics};
+use crate::pump::{
+    Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads, Pump,
+    PumpParams, Regime, ValveCracking,
+};
 
 /// Number of linear parameters.
-pub const NP: usize = 12;
+pub const NP: usize = 13;
 /// Number of channels.
 pub const NCH: usize = 6;
 
@@ -38,6 +39,7 @@ pub enum Param {
     PSupplyOffset = 9,
     PMainOutOffset = 10,
     FlowGain = 11,
+    Stribeck = 12,
 }
 
 impl Param {
@@ -54,6 +56,7 @@ impl Param {
         Param::PSupplyOffset,
         Param::PMainOutOffset,
         Param::FlowGain,
+        Param::Stribeck,
     ];
 
     pub fn index(self) -> usize {
@@ -75,6 +78,7 @@ impl Param {
             Param::PSupplyOffset => "pressure_offset.p_supply_pa",
             Param::PMainOutOffset => "pressure_offset.p_main_out_pa",
             Param::FlowGain => "flowmeter.gain",
+            Param::Stribeck => "stribeck_friction.stribeck_force_n",
         }
     }
 
@@ -129,6 +133,10 @@ pub struct PreparedRun {
     pub p_out_pa: f64,
     /// Tachometer gain relative to the fitted velocity.
     pub tachometer_gain: f64,
+    /// The fitted motion on the sub-steps the cavitation voids are integrated on (see
+    /// [`CAVITATION_STEP_S`]), and the index of each sample in it; computed once.
+    pub fine_motion: Vec<Kinematics>,
+    pub fine_at_sample: Vec<usize>,
 }
 
 /// A sample is "at a reversal" when |x'| < REVERSAL_SHARE |x''| dt, i.e. within about half a
@@ -177,7 +185,10 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
         den += v[i] * v[i];
     }
     let rho_g = fluid.density_kg_m3 * fluid.gravity_m_s2;
+    let (fine_motion, fine_at_sample) = fine_motion(&run.time_s, &motion, &xf, &v, &a);
     PreparedRun {
+        fine_motion,
+        fine_at_sample,
         p_in_pa: rho_g * run.heads.inlet_head_m,
         p_out_pa: rho_g * run.heads.outlet_head_m,
         tachometer_gain: if den > 0.0 { num / den } else { f64::NAN },
@@ -192,45 +203,81 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
     }
 }
 
-/// Constants of the pump geometry used by the rows.
-#[derive(Debug, Clone, Copy)]
-pub struct Geometry {
-    pub areas: [f64; 2],
-    pub kq: f64,
-    pub kh: f64,
-    pub mass: f64,
-    pub g: f64,
-    pub p_atm: f64,
-}
-
-impl Geometry {
-    pub fn new(p: &PumpParams, f: &FluidParams) -> Self {
-        let ao = p.orifice_area_m2();
-        Geometry {
-            areas: [p.area_upper_m2(), p.area_lower_m2()],
-            kq: f.density_kg_m3 / (2.0 * ao * ao),
-            kh: f.density_kg_m3 / p.hose_area_m2(),
-            mass: p.piston_mass_kg,
-            g: f.gravity_m_s2,
-            p_atm: f.atmospheric_pressure_pa,
+/// The fitted motion on sub-steps of at most [`CAVITATION_STEP_S`] (at most
+/// [`CAVITATION_SUBSTEPS`] per sample interval), with the samples' own kinematics at the
+/// samples, and the index of each sample in it. The voids are integrated explicitly between
+/// these points, so the collapse instants (force and flow steps) are only as accurate as this
+/// grid (at the sample rate alone the collapse moves by up to a sample, which leaves a
+/// structured residual at high release pressures).
+fn fine_motion(
+    time_s: &[f64],
+    motion: &MotionFit,
+    x: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> (Vec<Kinematics>, Vec<usize>) {
+    let n = time_s.len();
+    let dt = (time_s[n - 1] - time_s[0]) / (n - 1).max(1) as f64;
+    let sub = ((dt / CAVITATION_STEP_S).ceil() as usize).clamp(1, CAVITATION_SUBSTEPS);
+    let mut fine: Vec<Kinematics> = Vec::with_capacity(n * sub);
+    let mut at_sample = Vec::with_capacity(n);
+    for i in 0..n {
+        if i > 0 {
+            let (ta, tb) = (time_s[i - 1], time_s[i]);
+            for j in 1..sub {
+                let t = ta + (tb - ta) * j as f64 / sub as f64;
+                let (x, v, a) = motion.eval(t);
+                fine.push(Kinematics {
+                    time_s: t,
+                    position_m: x,
+                    velocity_m_s: v,
+                    acceleration_m_s2: a,
+                });
+            }
         }
+        at_sample.push(fine.len());
+        fine.push(Kinematics {
+            time_s: time_s[i],
+            position_m: x[i],
+            velocity_m_s: v[i],
+            acceleration_m_s2: a[i],
+        });
     }
+    (fine, at_sample)
 }
 
-const SIGMA: [f64; 2] = [-1.0, 1.0];
+/// The pump coefficients of theta (the others are sensor terms).
+pub const PUMP_PARAMS: [Param; 7] = [
+    Param::Damping,
+    Param::InvC2,
+    Param::InletLength,
+    Param::OutletLength,
+    Param::Friction,
+    Param::Cracking,
+    Param::Stribeck,
+];
 
-/// Per-run state that depends on the nonlinear parameters: chamber roles, delivered flow and
-/// its lagged reading.
+/// The nonlinear parameters of the seal friction (see [`CoulombFriction`]): Stribeck velocity
+/// and regularisation velocity [m/s]; both 0 for plain Coulomb friction.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrictionShape {
+    pub stribeck_velocity_m_s: f64,
+    pub regularisation_velocity_m_s: f64,
+}
+
+/// Per-run state that depends on the nonlinear parameters: chamber states, delivered flow and
+/// its lagged reading, and the basis pumps the rows come from.
 #[derive(Debug, Clone)]
 pub struct RunState {
-    pub roles: Vec<[ChamberRole; 2]>,
-    /// Next to a cavitation clamp starting or ending (the chamber's role differs from a
+    pub clamped: Vec<[bool; 2]>,
+    /// Next to a cavitation clamp starting or ending (the chamber's state differs from a
     /// neighbouring sample's): the collapse instant moves by a sample with the smallest change
     /// of the void, so the state there is not determined (the fit picks the neighbours' state
     /// that fits best, see `fit::resolve_ambiguous`).
     pub ambiguous: Vec<bool>,
     pub flow_true: Vec<f64>,
     pub flow_lagged: Vec<f64>,
+    pub basis: Basis,
 }
 
 /// First-order lag y' = (q - y) / tau, exact for a piecewise-linear input; y(t0) = q(t0).
@@ -252,251 +299,214 @@ pub fn first_order_lag(time_s: &[f64], q: &[f64], tau_s: f64) -> Vec<f64> {
     y
 }
 
-/// Build a pump for a run with linear parameters `theta` and the effects implied by them.
+/// Build a pump for a run with linear parameters `theta`, the effects implied by them and the
+/// given cavitation. u = 1/C^2 = 0 is an ideal orifice (C infinite, no loss).
 pub fn pump_for(
     base: &PumpParams,
     fluid: &FluidParams,
     heads: Heads,
     theta: &[f64; NP],
-    release_abs_pa: Option<f64>,
+    (cavitation, shape): (Option<Cavitation>, FrictionShape),
 ) -> Pump {
     let mut p = base.clone();
-    p.viscous_damping_n_s_m = theta[Param::Damping.index()];
-    p.orifice_coefficient = 1.0 / theta[Param::InvC2.index()].max(1e-12).sqrt();
+    let t = |q: Param| theta[q.index()];
+    p.viscous_damping_n_s_m = t(Param::Damping);
+    let u = t(Param::InvC2);
+    p.orifice_coefficient = if u > 0.0 {
+        1.0 / u.sqrt()
+    } else {
+        f64::INFINITY
+    };
     let mut e = Effects::default();
-    let (li, lo) = (
-        theta[Param::InletLength.index()],
-        theta[Param::OutletLength.index()],
-    );
+    let (li, lo) = (t(Param::InletLength), t(Param::OutletLength));
     if li != 0.0 || lo != 0.0 {
-        e.fluid_inertia = Some(crate::pump::FluidInertia {
+        e.fluid_inertia = Some(FluidInertia {
             inlet_hose_length_m: li,
             outlet_hose_length_m: lo,
         });
     }
-    if theta[Param::Friction.index()] != 0.0 {
-        e.coulomb_friction = Some(crate::pump::CoulombFriction {
-            force_n: theta[Param::Friction.index()],
+    if t(Param::Friction) != 0.0 || t(Param::Stribeck) != 0.0 {
+        e.coulomb_friction = Some(CoulombFriction {
+            force_n: t(Param::Friction),
+            stribeck_force_n: t(Param::Stribeck),
+            stribeck_velocity_m_s: shape.stribeck_velocity_m_s,
+            regularisation_velocity_m_s: shape.regularisation_velocity_m_s,
         });
     }
-    if theta[Param::Cracking.index()] != 0.0 {
-        e.valve_cracking = Some(crate::pump::ValveCracking {
-            cracking_pressure_pa: theta[Param::Cracking.index()],
+    if t(Param::Cracking) != 0.0 {
+        e.valve_cracking = Some(ValveCracking {
+            cracking_pressure_pa: t(Param::Cracking),
         });
     }
-    if let Some(pr) = release_abs_pa {
-        e.cavitation = Some(crate::pump::Cavitation {
-            release_pressure_pa: pr,
-        });
-    }
+    e.cavitation = cavitation;
     Pump::new(p, fluid.clone(), heads, e)
 }
 
-/// Chamber roles and flows of a run for the given parameters.
+/// Index of a regime (direction, clamped chambers) in [`BasisPump::regimes`].
+fn regime_index(dir: Direction, clamped: [bool; 2]) -> usize {
+    (dir == Direction::Down) as usize * 4 + clamped[0] as usize * 2 + clamped[1] as usize
+}
+
+/// A pump with its eight regimes (direction x clamped chambers) built once.
+#[derive(Debug, Clone)]
+pub struct BasisPump {
+    pub pump: Pump,
+    regimes: Vec<Regime>,
+}
+
+impl BasisPump {
+    fn new(pump: Pump) -> Self {
+        let mut regimes = Vec::with_capacity(8);
+        for dir in [Direction::Up, Direction::Down] {
+            for c in [[false, false], [false, true], [true, false], [true, true]] {
+                regimes.push(pump.regime(dir, c));
+            }
+        }
+        BasisPump { pump, regimes }
+    }
+
+    /// The pump's value of a (non-flow) channel at (v, a) with chambers `clamped`.
+    #[inline]
+    fn value(&self, ch: Channel, v: f64, a: f64, clamped: [bool; 2]) -> f64 {
+        let regime = &self.regimes[regime_index(Direction::of_velocity(v), clamped)];
+        match ch {
+            Channel::Force => self.pump.rod_force_n(regime, v, a),
+            Channel::P1 => regime.chambers[0].pressure_pa(v, a),
+            Channel::P2 => regime.chambers[1].pressure_pa(v, a),
+            Channel::PSupply => self.pump.hose_pressures_pa(regime, a)[0],
+            Channel::PMainOut => self.pump.hose_pressures_pa(regime, a)[1],
+            Channel::Flow => 0.0,
+        }
+    }
+}
+
+/// The pump of a run with every pump coefficient zero, and with each set to 1 (the heads,
+/// geometry, fluid and cavitation of the run): the columns of the rows.
+#[derive(Debug, Clone)]
+pub struct Basis {
+    zero: BasisPump,
+    unit: Vec<(Param, BasisPump)>,
+}
+
+impl Basis {
+    pub fn new(
+        base: &PumpParams,
+        fluid: &FluidParams,
+        heads: Heads,
+        inner: (Option<Cavitation>, FrictionShape),
+    ) -> Self {
+        let zero = BasisPump::new(pump_for(base, fluid, heads, &[0.0; NP], inner));
+        let unit = PUMP_PARAMS
+            .iter()
+            .map(|&p| {
+                let mut theta = [0.0; NP];
+                theta[p.index()] = 1.0;
+                (p, BasisPump::new(pump_for(base, fluid, heads, &theta, inner)))
+            })
+            .collect();
+        Basis { zero, unit }
+    }
+}
+
+/// Chamber states and flows of a run for the given parameters, from the pump's own law of the
+/// voids ([`chamber_states`]) on the run's fine motion.
 pub fn run_state(
     run: &PreparedRun,
     base: &PumpParams,
     fluid: &FluidParams,
     theta: &[f64; NP],
-    release_abs_pa: Option<f64>,
+    (cavitation, shape): (Option<Cavitation>, FrictionShape),
     tau_s: Option<f64>,
 ) -> RunState {
     let n = run.data.time_s.len();
-    let mut roles = Vec::with_capacity(n);
-    let mut flow = Vec::with_capacity(n);
-    if release_abs_pa.is_some() {
-        let pump = pump_for(base, fluid, run.data.heads, theta, release_abs_pa);
-        // The voids are integrated explicitly between the evaluation points, so the collapse
-        // instants (force and flow steps) are only as accurate as that grid: evaluate on
-        // sub-steps of at most CAVITATION_STEP_S (at most CAVITATION_SUBSTEPS per sample
-        // interval) from the fitted motion and keep the states at the samples. (At the sample rate alone the collapse moves by up to a
-        // sample, which leaves a structured residual at high release pressures.)
-        let sample_at = |i: usize| Kinematics {
-            time_s: run.data.time_s[i],
-            position_m: run.position_fit_m[i],
-            velocity_m_s: run.velocity_m_s[i],
-            acceleration_m_s2: run.acceleration_m_s2[i],
-        };
-        let dt = (run.data.time_s[n - 1] - run.data.time_s[0]) / (n - 1).max(1) as f64;
-        let sub = ((dt / CAVITATION_STEP_S).ceil() as usize).clamp(1, CAVITATION_SUBSTEPS);
-        let mut motion: Vec<Kinematics> = Vec::with_capacity(n * sub);
-        let mut at_sample = Vec::with_capacity(n);
-        for i in 0..n {
-            if i > 0 {
-                let (ta, tb) = (run.data.time_s[i - 1], run.data.time_s[i]);
-                for j in 1..sub {
-                    let t = ta + (tb - ta) * j as f64 / sub as f64;
-                    let (x, v, a) = run.motion.eval(t);
-                    motion.push(Kinematics {
-                        time_s: t,
-                        position_m: x,
-                        velocity_m_s: v,
-                        acceleration_m_s2: a,
-                    });
-                }
-            }
-            at_sample.push(motion.len());
-            motion.push(sample_at(i));
-        }
-        let fine = evaluate(&pump, &motion);
-        for s in at_sample.iter().map(|&k| &fine[k]) {
-            let dir = Direction::of_velocity(s.velocity_m_s);
-            let free = pump.regime_free(dir);
-            let mut r = [free.chambers[0].role, free.chambers[1].role];
-            for k in 0..2 {
-                if s.clamped[k] {
-                    r[k] = ChamberRole::Clamped;
-                }
-            }
-            roles.push(r);
-            flow.push(s.flow_m3_s);
-        }
+    let pump = pump_for(base, fluid, run.data.heads, theta, (cavitation, shape));
+    // Voids carry state between instants only when they persist; without (gaseous limit) a
+    // chamber is clamped exactly while it cavitates, so the samples alone give the states.
+    let voids = cavitation.is_some_and(|c| c.void_persistence > 0.0);
+    let (clamped, flow): (Vec<[bool; 2]>, Vec<f64>) = if voids {
+        let fine = chamber_states(&pump, &run.fine_motion);
+        run.fine_at_sample
+            .iter()
+            .map(|&k| (fine[k].clamped, fine[k].delivered_m3_s))
+            .unzip()
     } else {
-        let areas = [base.area_upper_m2(), base.area_lower_m2()];
-        for &v in &run.velocity_m_s {
-            let r = if v >= 0.0 {
-                [ChamberRole::Discharge, ChamberRole::Suction]
-            } else {
-                [ChamberRole::Suction, ChamberRole::Discharge]
-            };
-            roles.push(r);
-            flow.push(if v >= 0.0 {
-                areas[0] * v
-            } else {
-                -areas[1] * v
-            });
-        }
-    }
+        let motion: Vec<Kinematics> = run.fine_at_sample.iter().map(|&k| run.fine_motion[k]).collect();
+        chamber_states(&pump, &motion)
+            .into_iter()
+            .map(|s| (s.clamped, s.delivered_m3_s))
+            .unzip()
+    };
     let lagged = first_order_lag(&run.data.time_s, &flow, tau_s.unwrap_or(0.0));
-    let clamped = |r: &[ChamberRole; 2], k: usize| r[k] == ChamberRole::Clamped;
     let ambiguous = (0..n)
         .map(|i| {
             (0..2).any(|k| {
-                let c = clamped(&roles[i], k);
-                (i > 0 && clamped(&roles[i - 1], k) != c)
-                    || (i + 1 < n && clamped(&roles[i + 1], k) != c)
+                let c = clamped[i][k];
+                (i > 0 && clamped[i - 1][k] != c) || (i + 1 < n && clamped[i + 1][k] != c)
             })
         })
         .collect();
     RunState {
-        roles,
+        clamped,
         ambiguous,
         flow_true: flow,
         flow_lagged: lagged,
+        basis: Basis::new(base, fluid, run.data.heads, (cavitation, shape)),
     }
 }
 
-/// Known part and row of channel `ch` at sample `i` (all parameters as columns).
-pub fn row(
-    geo: &Geometry,
+/// Known part and row of channel `ch` at sample `i` (all parameters as columns): the basis
+/// pumps' values for the pump coefficients, the sensor terms for the others.
+pub fn row(run: &PreparedRun, st: &RunState, ch: Channel, i: usize) -> (f64, [f64; NP]) {
+    row_at(run, st, ch, i, st.clamped[i])
+}
+
+/// [`row`] with the chambers `c` clamped instead of the state's.
+pub fn row_at(
     run: &PreparedRun,
     st: &RunState,
-    release_abs_pa: Option<f64>,
     ch: Channel,
     i: usize,
+    c: [bool; 2],
 ) -> (f64, [f64; NP]) {
-    let v = run.velocity_m_s[i];
-    let a = run.acceleration_m_s2[i];
-    let s = if v >= 0.0 { 1.0 } else { -1.0 };
-    let roles = st.roles[i];
-    let rel_g = release_abs_pa.map_or(0.0, |p| p - geo.p_atm);
     let mut r = [0.0; NP];
-    // Chamber pressure laws.
-    let chamber = |k: usize| -> (f64, [f64; NP]) {
-        let ak = geo.areas[k];
-        let mut c = [0.0; NP];
-        let known = match roles[k] {
-            ChamberRole::Discharge => {
-                c[Param::Cracking.index()] = 1.0;
-                c[Param::InvC2.index()] = geo.kq * ak * ak * v * v;
-                c[Param::OutletLength.index()] = geo.kh * s * ak * a;
-                run.p_out_pa
-            }
-            ChamberRole::Suction => {
-                c[Param::Cracking.index()] = -1.0;
-                c[Param::InvC2.index()] = -geo.kq * ak * ak * v * v;
-                c[Param::InletLength.index()] = -geo.kh * s * ak * a;
-                run.p_in_pa
-            }
-            ChamberRole::Clamped => rel_g,
-        };
-        (known, c)
-    };
-    let known = match ch {
-        Channel::Force => {
-            let mut known = geo.mass * (geo.g + a);
-            r[Param::Damping.index()] = v;
-            r[Param::Friction.index()] = s;
-            r[Param::ForceOffset.index()] = 1.0;
-            for k in 0..2 {
-                let (kn, c) = chamber(k);
-                known -= SIGMA[k] * geo.areas[k] * kn;
-                for j in 0..NP {
-                    r[j] -= SIGMA[k] * geo.areas[k] * c[j];
-                }
-            }
-            known
-        }
-        Channel::P1 | Channel::P2 => {
-            let k = if ch == Channel::P1 { 0 } else { 1 };
-            let (kn, c) = chamber(k);
-            r = c;
-            r[Param::offset_of(ch).unwrap().index()] = 1.0;
-            kn
-        }
-        Channel::PSupply => {
-            let k = if s > 0.0 { 1 } else { 0 };
-            if roles[k] == ChamberRole::Suction {
-                r[Param::InletLength.index()] = -geo.kh * s * geo.areas[k] * a;
-            }
-            r[Param::PSupplyOffset.index()] = 1.0;
-            run.p_in_pa
-        }
-        Channel::PMainOut => {
-            let k = if s > 0.0 { 0 } else { 1 };
-            if roles[k] == ChamberRole::Discharge {
-                r[Param::OutletLength.index()] = geo.kh * s * geo.areas[k] * a;
-            }
-            r[Param::PMainOutOffset.index()] = 1.0;
-            run.p_out_pa
-        }
-        Channel::Flow => {
-            r[Param::FlowGain.index()] = st.flow_lagged[i];
-            0.0
-        }
-    };
+    if ch == Channel::Flow {
+        r[Param::FlowGain.index()] = st.flow_lagged[i];
+        return (0.0, r);
+    }
+    let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
+    let known = st.basis.zero.value(ch, v, a, c);
+    for (p, b) in &st.basis.unit {
+        r[p.index()] = b.value(ch, v, a, c) - known;
+    }
+    if let Some(off) = Param::offset_of(ch) {
+        r[off.index()] = 1.0;
+    }
     (known, r)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pump::prescribed::sinusoid;
+    use crate::pump::prescribed::{evaluate, sinusoid};
 
+    /// The calibrator's prediction (known + row . theta) equals the pump's prescribed-motion
+    /// output for every combination of the pump effects (fluid inertia, friction, cracking,
+    /// vaporous and gaseous cavitation), channel by channel.
     #[test]
-    fn rows_reproduce_the_pump_model() {
+    fn rows_reproduce_the_pump_model_for_every_effect_combination() {
         let base = PumpParams::nrc_prototype();
         let fluid = FluidParams::fresh_water(17.0);
         let heads = Heads {
             inlet_head_m: 0.3,
             outlet_head_m: 4.04,
         };
-        let mut theta = [0.0; NP];
-        theta[Param::Damping.index()] = 1600.0;
-        theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
-        theta[Param::InletLength.index()] = 3.0;
-        theta[Param::OutletLength.index()] = 5.0;
-        theta[Param::Friction.index()] = 30.0;
-        theta[Param::Cracking.index()] = 7000.0;
-        theta[Param::FlowGain.index()] = 1.0;
-        let pump = pump_for(&base, &fluid, heads, &theta, None);
-        let t: Vec<f64> = (0..400).map(|i| i as f64 * 0.01).collect();
-        let k: Vec<Kinematics> = t.iter().map(|&t| sinusoid(0.24, 4.0, 0.0, t)).collect();
-        let samples = evaluate(&pump, &k);
+        let dt = 1e-3;
+        let t: Vec<f64> = (0..3000).map(|i| i as f64 * dt).collect();
+        let k: Vec<Kinematics> = t.iter().map(|&t| sinusoid(0.24, 3.0, 0.0, t)).collect();
         let data = RunData {
             name: "t".into(),
             csv: "t.csv".into(),
-            period_s: 4.0,
+            period_s: 3.0,
             stroke_m: 0.24,
             heads,
             time_s: t.clone(),
@@ -507,25 +517,70 @@ mod tests {
         let mut run = prepare(data, &fluid);
         run.velocity_m_s = k.iter().map(|k| k.velocity_m_s).collect();
         run.acceleration_m_s2 = k.iter().map(|k| k.acceleration_m_s2).collect();
-        let geo = Geometry::new(&base, &fluid);
-        let st = run_state(&run, &base, &fluid, &theta, None, None);
-        for i in 0..t.len() {
-            let dot = |r: &[f64; NP]| r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
-            let (kf, rf) = row(&geo, &run, &st, None, Channel::Force, i);
-            assert!(
-                (kf + dot(&rf) - samples[i].force_n).abs()
-                    < 1e-6 * (1.0 + samples[i].force_n.abs())
-            );
-            let (k1, r1) = row(&geo, &run, &st, None, Channel::P1, i);
-            assert!(
-                (k1 + dot(&r1) - samples[i].p1_pa).abs() < 1e-6 * (1.0 + samples[i].p1_pa.abs())
-            );
-            let (k2, r2) = row(&geo, &run, &st, None, Channel::P2, i);
-            assert!(
-                (k2 + dot(&r2) - samples[i].p2_pa).abs() < 1e-6 * (1.0 + samples[i].p2_pa.abs())
-            );
-            let (kq, rq) = row(&geo, &run, &st, None, Channel::Flow, i);
-            assert!((kq + dot(&rq) - samples[i].flow_m3_s).abs() < 1e-12);
+        run.fine_motion = k.clone();
+        run.fine_at_sample = (0..k.len()).collect();
+        let cavitations = [
+            None,
+            Some(Cavitation::vaporous(60_000.0)),
+            Some(Cavitation::gaseous(60_000.0)),
+        ];
+        let mut clamped_seen = [false; 3];
+        let shapes = [
+            FrictionShape::default(),
+            FrictionShape {
+                stribeck_velocity_m_s: 0.04,
+                regularisation_velocity_m_s: 0.01,
+            },
+        ];
+        for mask in 0..16u32 {
+            for (ci, cav) in cavitations.iter().enumerate() {
+                let mut theta = [0.0; NP];
+                theta[Param::Damping.index()] = 1600.0;
+                theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
+                theta[Param::FlowGain.index()] = 1.0;
+                if mask & 1 != 0 {
+                    theta[Param::InletLength.index()] = 3.0;
+                    theta[Param::OutletLength.index()] = 5.0;
+                }
+                if mask & 2 != 0 {
+                    theta[Param::Friction.index()] = 30.0;
+                }
+                if mask & 4 != 0 {
+                    theta[Param::Cracking.index()] = 7000.0;
+                }
+                // Stribeck peak with a regularised sign (the pump's full seal-friction law).
+                let shape = shapes[(mask >> 3) as usize];
+                if mask & 8 != 0 {
+                    theta[Param::Stribeck.index()] = 25.0;
+                }
+                let pump = pump_for(&base, &fluid, heads, &theta, (*cav, shape));
+                let samples = evaluate(&pump, &k);
+                let st = run_state(&run, &base, &fluid, &theta, (*cav, shape), None);
+                let dot =
+                    |r: &[f64; NP]| r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
+                for (i, s) in samples.iter().enumerate() {
+                    clamped_seen[ci] |= s.clamped.iter().any(|&c| c);
+                    assert_eq!(st.clamped[i], s.clamped, "sample {i}");
+                    let regime = pump.regime(Direction::of_velocity(s.velocity_m_s), s.clamped);
+                    let [ps, pm] = pump.hose_pressures_pa(&regime, s.acceleration_m_s2);
+                    for (ch, want) in [
+                        (Channel::Force, s.force_n),
+                        (Channel::P1, s.p1_pa),
+                        (Channel::P2, s.p2_pa),
+                        (Channel::PSupply, ps),
+                        (Channel::PMainOut, pm),
+                        (Channel::Flow, s.flow_m3_s),
+                    ] {
+                        let (kn, r) = row(&run, &st, ch, i);
+                        let got = kn + dot(&r);
+                        assert!(
+                            (got - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                            "{ch:?} at sample {i} (mask {mask}, cavitation {cav:?}): {got} vs {want}"
+                        );
+                    }
+                }
+            }
         }
+        assert!(clamped_seen[1] && clamped_seen[2], "cavitation never clamped a chamber");
     }
 }

@@ -1,16 +1,16 @@
 //! The calibration result: `calibration.json`, `calibration.md`, SVG plots, the terminal
 //! summary and the `--write-pump` fragment. JSON fields: `docs/calibration.md`.
 
-use super::atomic::{write_atomic, write_json_atomic};
-use super::campaign::{load_campaign, Campaign, Channel};
-use super::fit::{unconstrained_baseline, Context, Fit, Status};
+use crate::report::{ensure_dir, write_atomic, write_json_atomic};
+use super::campaign::{Campaign, Channel};
+use super::fit::{Context, Fit, Status};
 use super::library::LibraryEffect;
 use super::model::{Param, Split, NCH};
-use super::residual::{signature_correlations, structure, ChannelStructure};
-use super::select::{select_with_noise_refinement, Selection, Trial};
+use super::residual::{signature_correlations, ChannelStructure};
+use super::select::{Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
-use crate::pump::{Cavitation, CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
+use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
 use serde_json::{json, Map, Value};
 use std::fmt::Write as _;
@@ -30,158 +30,6 @@ pub struct Calibration {
     pub unexplained: bool,
     pub unexplained_evidence: Vec<String>,
 }
-
-/// Load `path` and calibrate.
-pub fn calibrate_file(path: &Path, skip_bad_runs: bool) -> Result<Calibration> {
-    calibrate(load_campaign(path, skip_bad_runs)?)
-}
-
-/// Calibrate a loaded campaign.
-pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
-    let ctx0 = Context::new(&campaign);
-    let (ctx, selection) = select_with_noise_refinement(&ctx0)?;
-    let unconstrained = unconstrained_baseline(&ctx)?;
-    let mut implausible = Vec::new();
-    if unconstrained.0 < 0.0 {
-        implausible.push(format!(
-            "baseline without bounds: negative viscous damping {:.1} N s/m",
-            unconstrained.0
-        ));
-    }
-    if unconstrained.1.is_nan() || unconstrained.1 > 1.0 {
-        implausible.push(format!(
-            "baseline without bounds: C_orifice {:.3} (> 1 or 1/C^2 <= 0) is not physical",
-            unconstrained.1
-        ));
-    }
-    for (label, f) in [
-        ("baseline", &selection.baseline),
-        ("final", &selection.final_fit),
-    ] {
-        for p in Param::ALL {
-            if f.free(p) && p.nonnegative() && f.theta[p.index()] <= 0.0 && p != Param::FlowGain {
-                if matches!(p, Param::Damping | Param::InvC2) {
-                    implausible.push(format!("{label}: `{}` pushed to its bound 0", p.key()));
-                }
-            }
-        }
-        if f.orifice_coefficient() > 1.0 {
-            implausible.push(format!(
-                "{label}: C_orifice {:.3} > 1",
-                f.orifice_coefficient()
-            ));
-        }
-    }
-    let inconsistent = run_consistency(&ctx, &selection.final_fit)?;
-    implausible.extend(inconsistent.iter().cloned());
-    let baseline_structure = structure(&ctx, &selection.baseline);
-    let final_structure = structure(&ctx, &selection.final_fit);
-    let mut evidence = Vec::new();
-    for s in &final_structure {
-        if s.significant && s.above_noise_floor {
-            evidence.push(format!(
-                "{}: residual structure {:.2} x noise floor ({:.4e}); phase-bin chi2 z = {:.1} (limit {}); lag-1 autocorrelation of decorrelated residual {:.3} (limit {:.3})",
-                s.channel,
-                s.structure_share_of_noise,
-                s.noise_floor,
-                s.phase_chi2_z,
-                super::residual::Z_LIMIT,
-                s.lag1_autocorrelation,
-                s.lag1_limit
-            ));
-        }
-    }
-    evidence.extend(inconsistent);
-    Ok(Calibration {
-        unexplained: !evidence.is_empty(),
-        unexplained_evidence: evidence,
-        campaign,
-        ctx,
-        selection,
-        baseline_structure,
-        final_structure,
-        unconstrained,
-        implausible,
-    })
-}
-
-/// Run-to-run consistency of c_visc, 1/C^2 and the accepted effects' linear parameters: the
-/// final model is
-/// refitted on each run alone (inner nonlinear parameters held at their final values, flow
-/// channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
-/// R - 1 degrees of freedom is turned into z = (chi^2 - dof) / sqrt(2 dof). A physical
-/// constant of the rig must agree between runs; one that does not (z > Z_LIMIT and a spread
-/// above [`CONSISTENCY_SPREAD`] of its value) is standing in for something outside the
-/// library, e.g. a velocity-dependent loss fitted as Coulomb friction. Returns the findings.
-pub fn run_consistency(ctx: &Context, fit: &Fit) -> Result<Vec<String>> {
-    use super::fit::fit as fit_model;
-    let effects: Vec<LibraryEffect> = fit
-        .effects
-        .iter()
-        .copied()
-        .filter(|e| !matches!(e, LibraryEffect::Cavitation | LibraryEffect::Flowmeter))
-        .collect();
-    let params: Vec<Param> = [Param::Damping, Param::InvC2]
-        .into_iter()
-        .chain(effects.iter().flat_map(|e| e.params(&ctx.present)))
-        .filter(|p| fit.free(*p))
-        .collect();
-    if params.is_empty() || ctx.runs.len() < 3 {
-        return Ok(Vec::new());
-    }
-    let mut values: Vec<Vec<(f64, f64)>> = vec![Vec::new(); params.len()];
-    for r in 0..ctx.runs.len() {
-        let mut c = ctx.clone();
-        c.runs = vec![ctx.runs[r].clone()];
-        c.present.retain(|ch| *ch != Channel::Flow);
-        c.present
-            .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
-        if fit.release_pa.is_some() {
-            c.known_release_pa = fit.release_pa;
-        }
-        let f = fit_model(&c, &effects)?;
-        for (k, p) in params.iter().enumerate() {
-            if f.free(*p) {
-                values[k].push((f.theta[p.index()], f.std_err[p.index()]));
-            }
-        }
-    }
-    let mut out = Vec::new();
-    for (k, p) in params.iter().enumerate() {
-        let v = &values[k];
-        if v.len() < 3 {
-            continue;
-        }
-        let all = fit.theta[p.index()];
-        let mut chi2 = 0.0;
-        for &(t, se) in v {
-            if se > 0.0 {
-                chi2 += ((t - all) / se).powi(2);
-            }
-        }
-        let dof = (v.len() - 1) as f64;
-        let z = (chi2 - dof) / (2.0 * dof).sqrt();
-        let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
-        let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
-        if z > super::residual::Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs() {
-            out.push(format!(
-                "`{}` = {:.4e} is not consistent between runs: per-run fits {:.4e} .. {:.4e}, chi2 = {:.1} on {} dof (z = {:.1}); the effect is standing in for something outside the library",
-                p.key(),
-                all,
-                lo,
-                hi,
-                chi2,
-                dof,
-                z
-            ));
-        }
-    }
-    Ok(out)
-}
-
-/// Share of a parameter's value that its run-to-run range must exceed to count as
-/// inconsistent ([`run_consistency`]).
-pub const CONSISTENCY_SPREAD: f64 = 0.2;
 
 fn param_value_map(
     fit: &Fit,
@@ -219,10 +67,25 @@ fn param_value_map(
         Some(LibraryEffect::Cavitation) => {
             v.insert("release_pressure_pa".into(), json!(fit.release_pa));
             s.insert("release_pressure_pa".into(), json!(fit.release_se_pa));
+            v.insert("void_persistence".into(), json!(fit.void_persistence));
+            let limit = if fit.void_persistence == 1.0 {
+                "vaporous"
+            } else {
+                "gaseous"
+            };
+            v.insert("limit".into(), json!(limit));
         }
         Some(LibraryEffect::Flowmeter) => {
             v.insert("time_constant_s".into(), json!(fit.tau_s));
             s.insert("time_constant_s".into(), json!(fit.tau_se_s));
+        }
+        Some(LibraryEffect::StribeckFriction) => {
+            let sh = fit.shape;
+            v.insert("stribeck_velocity_m_s".into(), json!(sh.stribeck_velocity_m_s));
+            s.insert("stribeck_velocity_m_s".into(), json!(fit.shape_se[0]));
+            let key = "regularisation_velocity_m_s";
+            v.insert(key.into(), json!(sh.regularisation_velocity_m_s));
+            s.insert(key.into(), json!(fit.shape_se[1]));
         }
         _ => {}
     }
@@ -329,6 +192,9 @@ impl Calibration {
             "delta_bic": t.delta_bic,
             "wald": t.wald,
             "wald_limit": t.wald_limit,
+            "heldout_chi2_gain": t.heldout_gain,
+            "heldout_chi2_gain_uncertainty": t.heldout_uncertainty,
+            "rejected_because": t.reason,
             "signature": t.effect.signature(),
             "indistinguishable_from": twins,
         });
@@ -455,20 +321,18 @@ impl Calibration {
                 outlet_hose_length_m: f.theta[Param::OutletLength.index()],
             });
         }
-        if has(LibraryEffect::CoulombFriction) {
-            e.coulomb_friction = Some(CoulombFriction {
-                force_n: f.theta[Param::Friction.index()],
-            });
+        if has(LibraryEffect::StribeckFriction) {
+            e.coulomb_friction = Some(f.friction());
+        } else if has(LibraryEffect::CoulombFriction) {
+            e.coulomb_friction = Some(CoulombFriction::coulomb(f.theta[Param::Friction.index()]));
         }
         if has(LibraryEffect::ValveCracking) {
             e.valve_cracking = Some(ValveCracking {
                 cracking_pressure_pa: f.theta[Param::Cracking.index()],
             });
         }
-        if let (true, Some(r)) = (has(LibraryEffect::Cavitation), f.release_pa) {
-            e.cavitation = Some(Cavitation {
-                release_pressure_pa: r,
-            });
+        if let (true, Some(c)) = (has(LibraryEffect::Cavitation), f.cavitation()) {
+            e.cavitation = Some(c);
         }
         (p, e)
     }
@@ -515,7 +379,10 @@ impl Calibration {
 
     /// Write the fragment atomically.
     pub fn write_pump(&self, path: &Path) -> Result<()> {
-        write_atomic(path, self.pump_fragment()?.as_bytes())
+        if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            ensure_dir(dir)?;
+        }
+        Ok(write_atomic(path, self.pump_fragment()?.as_bytes())?)
     }
 
     /// A readable summary for the terminal.
@@ -625,12 +492,22 @@ impl Calibration {
         }
         let _ = writeln!(
             o,
-            "\nFinal: C_orifice = {:.4} +- {:.4}, c_visc = {:.1} +- {:.1} N s/m.\n",
-            s.final_fit.orifice_coefficient(),
-            s.final_fit.orifice_coefficient_se(),
-            s.final_fit.theta[0],
-            s.final_fit.std_err[0]
+            "\nFinal: C_orifice = {}, c_visc = {} N s/m.\n",
+            with_se(
+                s.final_fit.orifice_coefficient(),
+                s.final_fit.orifice_coefficient_se()
+            ),
+            with_se(s.final_fit.theta[0], s.final_fit.std_err[0])
         );
+        let _ = writeln!(o, "Fitted parameters with their standard errors:\n");
+        let se = self.fitted_se();
+        for (k, v) in self.fitted() {
+            if let Some(v) = v.as_f64() {
+                let e = se.get(&k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+                let _ = writeln!(o, "- `{k}` = {}", with_se(v, e));
+            }
+        }
+        let _ = writeln!(o);
         let _ = writeln!(o, "## Error before and after (held-out cycles)\n\n| channel | noise floor | baseline | final |\n|---|---|---|---|");
         for ch in &self.ctx.present {
             let _ = writeln!(
@@ -668,7 +545,7 @@ impl Calibration {
 
     /// Write `calibration.json`, `calibration.md` and the plots into `dir`.
     pub fn write_outputs(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        ensure_dir(dir)?;
         write_json_atomic(&dir.join("calibration.json"), &self.to_json())?;
         write_atomic(&dir.join("calibration.md"), self.markdown().as_bytes())?;
         let s = &self.selection;
@@ -745,6 +622,21 @@ impl Calibration {
     }
 }
 
+/// `value +- se` with the standard error to two significant digits and the value to the same
+/// decimal place (never "+- 0.0000"); the value alone at 6 significant digits when the error is
+/// unknown.
+pub fn with_se(value: f64, se: f64) -> String {
+    if !(se.is_finite() && se > 0.0) {
+        return format!("{value:.6} (standard error unknown)");
+    }
+    let exp = se.log10().floor() as i32;
+    if !(-6..=6).contains(&exp) {
+        return format!("{value:.3e} +- {se:.2e}");
+    }
+    let decimals = (1 - exp).max(0) as usize;
+    format!("{value:.decimals$} +- {se:.decimals$}")
+}
+
 /// Physical meaning of an accepted effect, in words.
 pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
     let t = &f.theta;
@@ -756,14 +648,26 @@ pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
             t[Param::OutletLength.index()]
         ),
         LibraryEffect::CoulombFriction => format!("seal friction of {:.1} N against the motion", t[Param::Friction.index()]),
+        LibraryEffect::StribeckFriction => format!(
+            "seal friction {:.1} N running, {:.1} N more at breakaway (Stribeck velocity {:.1} mm/s), smooth through zero velocity (regularisation {:.1} mm/s)",
+            t[Param::Friction.index()],
+            t[Param::Stribeck.index()],
+            1000.0 * f.shape.stribeck_velocity_m_s,
+            1000.0 * f.shape.regularisation_velocity_m_s
+        ),
         LibraryEffect::ValveCracking => format!(
             "check valves crack at {:.2} kPa (a force step of {:.1} N)",
             t[Param::Cracking.index()] / 1000.0,
             t[Param::Cracking.index()] * (p.area_lower_m2() + p.area_upper_m2())
         ),
         LibraryEffect::Cavitation => format!(
-            "filling chamber clamped at {:.1} kPa absolute (cavitation / gas release)",
-            f.release_pa.unwrap_or(f64::NAN) / 1000.0
+            "filling chamber clamped at {:.1} kPa absolute ({})",
+            f.release_pa.unwrap_or(f64::NAN) / 1000.0,
+            if f.void_persistence == 1.0 {
+                "vaporous cavitation: the void is refilled before the pressure recovers"
+            } else {
+                "gaseous cavitation: the pressure floors and recovers with the liquid pressure, no void"
+            }
         ),
         LibraryEffect::ForceOffset => format!("load-cell zero offset {:.2} N", t[Param::ForceOffset.index()]),
         LibraryEffect::Flowmeter => format!(
@@ -778,5 +682,19 @@ pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
             t[Param::PSupplyOffset.index()],
             t[Param::PMainOutOffset.index()]
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::with_se;
+
+    #[test]
+    fn standard_errors_at_sensible_precision() {
+        assert_eq!(with_se(0.413_62, 0.000_21), "0.41362 +- 0.00021");
+        assert_eq!(with_se(1599.14, 12.3), "1599 +- 12");
+        assert_eq!(with_se(30.04, 0.35), "30.04 +- 0.35");
+        assert_eq!(with_se(2.0e-9, 3.0e-10), "2.000e-9 +- 3.00e-10");
+        assert!(with_se(1.0, 0.0).contains("unknown"));
     }
 }

@@ -46,6 +46,53 @@ pub struct ChannelStructure {
     pub vs_position: Vec<f64>,
 }
 
+/// Index and value of the bin with the largest |mean| (NaN bins skipped).
+fn peak_bin(bins: &[f64]) -> Option<(usize, f64)> {
+    bins.iter()
+        .copied()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+}
+
+impl ChannelStructure {
+    /// Where the structure lies, for a person to trace it to a cause: the cycle phase, the
+    /// stroke position and the velocity at which the binned mean residual is largest.
+    pub fn localisation(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some((b, v)) = peak_bin(&self.vs_phase) {
+            let w = 360.0 / PHASE_BINS as f64;
+            let (lo, hi) = (b as f64 * w, (b + 1) as f64 * w);
+            // Phase 0 is mid-stroke moving up: (0, 90) up to the top, (90, 270) down.
+            let part = if hi <= 90.0 {
+                "upstroke, lower half to top"
+            } else if hi <= 180.0 {
+                "downstroke from the top"
+            } else if hi <= 270.0 {
+                "downstroke to the bottom"
+            } else {
+                "upstroke from the bottom"
+            };
+            parts.push(format!(
+                "largest at phase {lo:.0}-{hi:.0} deg ({part}), mean residual {v:.3e}"
+            ));
+        }
+        let band = |bins: &[f64], what: &str| {
+            peak_bin(bins).map(|(b, v)| {
+                let w = 2.0 / bins.len() as f64;
+                format!(
+                    "{what} {:.2}..{:.2} of its peak (mean {v:.3e})",
+                    -1.0 + b as f64 * w,
+                    -1.0 + (b + 1) as f64 * w
+                )
+            })
+        };
+        parts.extend(band(&self.vs_position, "at stroke position"));
+        parts.extend(band(&self.vs_velocity, "at velocity"));
+        parts.join("; ")
+    }
+}
+
 fn binned(values: &[(f64, f64)], lo: f64, hi: f64, bins: usize) -> Vec<f64> {
     let mut s = vec![0.0; bins];
     let mut n = vec![0usize; bins];
@@ -177,7 +224,7 @@ pub fn signature_correlations(
                 continue;
             };
             for i in 0..r.len() {
-                let (_, row) = row(&ctx.geo, run, &fit.states[ri], fit.release_pa, ch, i);
+                let (_, row) = row(run, &fit.states[ri], ch, i);
                 res.push(r[i]);
                 for j in 0..NP {
                     cols[j].push(row[j]);

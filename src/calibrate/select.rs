@@ -11,9 +11,13 @@
 //! Candidates whose cross-validated chi^2 is within the margin of the winner's are reported as
 //! indistinguishable from it with the channels present.
 
-use super::fit::{fit, Context, Fit};
+use super::campaign::Channel;
+use super::fit::{fit, fit as fit_model, Context, Fit};
 use super::library::LibraryEffect;
+use super::model::{Param, Split};
+use super::residual::Z_LIMIT;
 use crate::error::Result;
+use rayon::prelude::*;
 
 /// One candidate tried at one step.
 #[derive(Debug, Clone)]
@@ -29,7 +33,13 @@ pub struct Trial {
     /// inside the search range).
     pub wald: Option<f64>,
     pub wald_limit: Option<f64>,
+    /// Held-out chi^2 gain over the current model and its standard uncertainty (`None` when
+    /// nothing is held out).
+    pub heldout_gain: Option<f64>,
+    pub heldout_uncertainty: Option<f64>,
     pub acceptable: bool,
+    /// Why the candidate was not accepted (`None` when accepted or never judged best).
+    pub reason: Option<String>,
 }
 
 /// Wald statistic of `effect`'s parameters in `f` against "no effect" (0 for lengths,
@@ -38,7 +48,6 @@ pub struct Trial {
 /// accepted when adding it merely moves an inner nonlinear search (cavitation) to a better
 /// optimum.
 pub fn wald_statistic(f: &Fit, effect: LibraryEffect) -> Option<(f64, f64)> {
-    use super::model::Param;
     let mut w = 0.0;
     let mut k = 0.0;
     let mut add = |z: f64| {
@@ -73,9 +82,8 @@ pub fn wald_statistic(f: &Fit, effect: LibraryEffect) -> Option<(f64, f64)> {
     (k > 0.0).then_some((w, k))
 }
 
-fn effect_owns(effect: LibraryEffect, p: super::model::Param) -> bool {
-    use super::campaign::Channel;
-    effect.params(&Channel::ALL).contains(&p)
+fn effect_owns(effect: LibraryEffect, p: Param) -> bool {
+    effect.own_params(&Channel::ALL).contains(&p)
 }
 
 /// Outcome of forward selection.
@@ -91,7 +99,41 @@ pub struct Selection {
     pub indistinguishable: Vec<(LibraryEffect, Vec<LibraryEffect>)>,
 }
 
-fn judge(current: &Fit, f: Fit, effect: LibraryEffect, step: usize) -> Trial {
+/// Held-out chi^2 gain of `f` over `current` (sum over held-out samples and channels of the
+/// fall of the squared residual in noise units) and its standard uncertainty: the spread of the
+/// per-sample falls, sqrt(sum (d - mean d)^2), inflated by sqrt(n / n_eff) for correlated
+/// residuals. `None` when nothing is held out.
+fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<(f64, f64)> {
+    let mut d = Vec::new();
+    for (ri, run) in ctx.runs.iter().enumerate() {
+        for ch in &ctx.present {
+            let (Some(y), Some(p0), Some(p1)) = (
+                run.data.channels[ch.index()].as_ref(),
+                current.predictions[ri][ch.index()].as_ref(),
+                f.predictions[ri][ch.index()].as_ref(),
+            ) else {
+                continue;
+            };
+            let sigma = ctx.sigma[ch.index()];
+            for i in 0..y.len() {
+                if run.split[i] == Split::Holdout && !run.near_reversal[i] {
+                    let (e0, e1) = ((y[i] - p0[i]) / sigma, (y[i] - p1[i]) / sigma);
+                    d.push(e0 * e0 - e1 * e1);
+                }
+            }
+        }
+    }
+    if d.is_empty() {
+        return None;
+    }
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let spread = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>().sqrt();
+    let infl = (f.n_train as f64 / f.n_eff).max(1.0);
+    Some((mean * n, spread * infl.sqrt()))
+}
+
+fn judge(ctx: &Context, current: &Fit, f: Fit, effect: LibraryEffect, step: usize) -> Trial {
     let dp = (f.n_params as f64 - current.n_params as f64).max(1.0);
     let n = f.n_train as f64;
     // Never below 1 (the noise floor limits what can be resolved; see `fit`).
@@ -107,10 +149,35 @@ fn judge(current: &Fit, f: Fit, effect: LibraryEffect, step: usize) -> Trial {
         (Some((w, _)), Some(l)) => w > l,
         _ => true,
     };
+    let held = heldout_gain(ctx, current, &f);
+    let held_ok = held.is_none_or(|(g, u)| g > u);
+    let reason = if gain <= margin {
+        Some(format!(
+            "cross-validated chi2 gain {gain:.1} is not above the noise margin {margin:.1}"
+        ))
+    } else if dbic >= 0.0 {
+        Some(format!("BIC does not fall (delta {dbic:.1})"))
+    } else if !significant {
+        Some(format!(
+            "its parameters are not significant (Wald {:.1} <= {:.1})",
+            wald.map_or(0.0, |w| w.0),
+            wald_limit.unwrap_or(0.0)
+        ))
+    } else if !held_ok {
+        let (g, u) = held.unwrap_or((0.0, 0.0));
+        Some(format!(
+            "held-out chi2 gain {g:.1} does not exceed its uncertainty {u:.1}"
+        ))
+    } else {
+        None
+    };
     Trial {
         effect,
         step,
-        acceptable: gain > margin && dbic < 0.0 && significant,
+        acceptable: reason.is_none(),
+        reason,
+        heldout_gain: held.map(|h| h.0),
+        heldout_uncertainty: held.map(|h| h.1),
         wald: wald.map(|w| w.0),
         wald_limit,
         cv_gain: gain,
@@ -137,6 +204,29 @@ pub fn select_with_noise_refinement(ctx: &Context) -> Result<(Context, Selection
     Ok((refined, s))
 }
 
+/// The acceptable trial with the largest cross-validated gain whose own parameters agree
+/// between runs ([`run_consistency`]); a winner that fails is made unacceptable with the
+/// finding as its reason, and the next is tried.
+fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>> {
+    loop {
+        let best = trials
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.acceptable)
+            .max_by(|a, b| a.1.cv_gain.total_cmp(&b.1.cv_gain))
+            .map(|(i, _)| i);
+        let Some(bi) = best else {
+            return Ok(None);
+        };
+        let found = run_consistency(ctx, &trials[bi].fit, Some(trials[bi].effect))?;
+        if found.is_empty() {
+            return Ok(Some(bi));
+        }
+        trials[bi].acceptable = false;
+        trials[bi].reason = Some(format!("run-to-run consistency: {}", found.join("; ")));
+    }
+}
+
 fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
     let mut current = baseline.clone();
     let mut remaining: Vec<LibraryEffect> = LibraryEffect::ALL
@@ -149,23 +239,20 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
     let mut step = 0;
     while !remaining.is_empty() {
         step += 1;
-        let mut trials = Vec::new();
-        for &e in &remaining {
-            let mut effects = current.effects.clone();
-            effects.push(e);
-            trials.push(judge(&current, fit(ctx, &effects)?, e, step));
-        }
-        let best = trials
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| t.acceptable)
-            .max_by(|a, b| {
-                a.1.cv_gain
-                    .partial_cmp(&b.1.cv_gain)
-                    .unwrap_or(std::cmp::Ordering::Equal)
+        // Candidates in parallel, judged in their fixed order (deterministic).
+        let fits: Vec<Result<Fit>> = remaining
+            .par_iter()
+            .map(|&e| {
+                let mut effects = current.effects.clone();
+                effects.push(e);
+                fit(ctx, &effects)
             })
-            .map(|(i, _)| i);
-        let Some(bi) = best else {
+            .collect();
+        let mut trials = Vec::new();
+        for (&e, f) in remaining.iter().zip(fits) {
+            trials.push(judge(ctx, &current, f?, e, step));
+        }
+        let Some(bi) = best_consistent(ctx, &mut trials)? else {
             last.extend(trials);
             break;
         };
@@ -203,3 +290,96 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
         indistinguishable: indist,
     })
 }
+
+/// Run-to-run consistency of c_visc, 1/C^2 and the accepted effects' linear parameters: the
+/// final model is
+/// refitted on each run alone (inner nonlinear parameters held at their final values, flow
+/// channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
+/// R - 1 degrees of freedom is turned into z = (chi^2 - dof) / sqrt(2 dof). A physical
+/// constant of the rig must agree between runs; one that does not (z > Z_LIMIT and a spread
+/// above [`CONSISTENCY_SPREAD`] of its value) is standing in for something outside the
+/// library, e.g. a velocity-dependent loss fitted as Coulomb friction. Returns the findings.
+pub fn run_consistency(
+    ctx: &Context,
+    fit: &Fit,
+    only: Option<LibraryEffect>,
+) -> Result<Vec<String>> {
+    let effects: Vec<LibraryEffect> = fit
+        .effects
+        .iter()
+        .copied()
+        .filter(|e| !matches!(e, LibraryEffect::Cavitation | LibraryEffect::Flowmeter))
+        .collect();
+    let params: Vec<Param> = match only {
+        Some(e) => e.own_params(&ctx.present),
+        None => [Param::Damping, Param::InvC2]
+            .into_iter()
+            .chain(effects.iter().flat_map(|e| e.params(&ctx.present)))
+            .collect(),
+    }
+    .into_iter()
+    .filter(|p| fit.free(*p))
+    .collect();
+    if params.is_empty() || ctx.runs.len() < 3 {
+        return Ok(Vec::new());
+    }
+    let per_run: Vec<Result<Fit>> = (0..ctx.runs.len())
+        .into_par_iter()
+        .map(|r| {
+            let mut c = ctx.clone();
+            c.runs = vec![ctx.runs[r].clone()];
+            c.present.retain(|ch| *ch != Channel::Flow);
+            c.present
+                .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
+            if fit.release_pa.is_some() {
+                c.known_cavitation = fit.cavitation();
+            }
+            fit_model(&c, &effects)
+        })
+        .collect();
+    let mut values: Vec<Vec<(f64, f64)>> = vec![Vec::new(); params.len()];
+    for f in per_run {
+        let f = f?;
+        for (k, p) in params.iter().enumerate() {
+            if f.free(*p) {
+                values[k].push((f.theta[p.index()], f.std_err[p.index()]));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (k, p) in params.iter().enumerate() {
+        let v = &values[k];
+        if v.len() < 3 {
+            continue;
+        }
+        let all = fit.theta[p.index()];
+        let mut chi2 = 0.0;
+        for &(t, se) in v {
+            if se > 0.0 {
+                chi2 += ((t - all) / se).powi(2);
+            }
+        }
+        let dof = (v.len() - 1) as f64;
+        let z = (chi2 - dof) / (2.0 * dof).sqrt();
+        let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
+        let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+        if z > Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs() {
+            out.push(format!(
+                "`{}` = {:.4e} is not consistent between runs: per-run fits {:.4e} .. {:.4e}, chi2 = {:.1} on {} dof (z = {:.1}); the effect is standing in for something outside the library",
+                p.key(),
+                all,
+                lo,
+                hi,
+                chi2,
+                dof,
+                z
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Share of a parameter's value that its run-to-run range must exceed to count as
+/// inconsistent ([`run_consistency`]).
+pub const CONSISTENCY_SPREAD: f64 = 0.2;
+

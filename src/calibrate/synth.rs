@@ -7,14 +7,14 @@
 //! `binding` (a position-dependent binding force F_b exp(-((x - x_b)/w)^2) sign(x')) and
 //! `cubic_friction` (k x'^3).
 
-use super::atomic::{write_atomic, write_json_atomic};
+use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use super::campaign::{CampaignFile, RunSection};
 use super::model::first_order_lag;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::prescribed::{evaluate, sinusoid};
 use crate::pump::{
-    Cavitation, ChamberRole, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads,
+    Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads,
     Pump, PumpParams, ValveCracking,
 };
 use rand::{Rng, SeedableRng};
@@ -149,9 +149,14 @@ impl HiddenEffects {
         }
         let allowed: &[(&str, f64)] = match name {
             "fluid_inertia" => &[("inlet_hose_length_m", 0.0), ("outlet_hose_length_m", 0.0)],
-            "coulomb_friction" => &[("force_n", 30.0)],
+            "coulomb_friction" => &[
+                ("force_n", 30.0),
+                ("stribeck_force_n", 0.0),
+                ("stribeck_velocity_m_s", 0.0),
+                ("regularisation_velocity_m_s", 0.0),
+            ],
             "valve_cracking" => &[("cracking_pressure_pa", 7000.0)],
-            "cavitation" => &[("release_pressure_pa", 65000.0)],
+            "cavitation" => &[("release_pressure_pa", 65000.0), ("void_persistence", 1.0)],
             "force_offset" => &[("offset_n", 15.0)],
             "flowmeter" => &[("gain", 1.1), ("time_constant_s", 0.4)],
             "pressure_offset" => &[
@@ -200,6 +205,9 @@ impl HiddenEffects {
             "coulomb_friction" => {
                 self.pump_effects.coulomb_friction = Some(CoulombFriction {
                     force_n: g("force_n"),
+                    stribeck_force_n: g("stribeck_force_n"),
+                    stribeck_velocity_m_s: g("stribeck_velocity_m_s"),
+                    regularisation_velocity_m_s: g("regularisation_velocity_m_s"),
                 })
             }
             "valve_cracking" => {
@@ -210,6 +218,7 @@ impl HiddenEffects {
             "cavitation" => {
                 self.pump_effects.cavitation = Some(Cavitation {
                     release_pressure_pa: g("release_pressure_pa"),
+                    void_persistence: g("void_persistence"),
                 })
             }
             "force_offset" => self.force_offset_n = g("offset_n"),
@@ -377,11 +386,6 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
     let std_normal = Normal::new(0.0, 1.0).map_err(|e| Error::model("synth", e.to_string()))?;
     let mut runs = Vec::new();
     let h = &opts.hidden;
-    let areas = [params.area_upper_m2(), params.area_lower_m2()];
-    let kh = fluid.density_kg_m3 / params.hose_area_m2();
-    let (l_in, l_out) = h.pump_effects.fluid_inertia.map_or((0.0, 0.0), |f| {
-        (f.inlet_hose_length_m, f.outlet_hose_length_m)
-    });
     for (k, plan) in opts.runs.iter().enumerate() {
         let heads = Heads {
             inlet_head_m: opts.inlet_head_m,
@@ -463,23 +467,8 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
                 let edge = 0.5 * opts.stroke_m - w;
                 force += c * v * ((x.abs() - edge) / w.max(1e-9)).clamp(0.0, 1.0);
             }
-            let dir = Direction::of_velocity(v);
-            let (dis, suc) = if dir == Direction::Up { (0, 1) } else { (1, 0) };
-            let free = pump.regime_free(dir);
-            let suction_open = !s.clamped[suc] && free.chambers[suc].role == ChamberRole::Suction;
-            let discharge_open = !s.clamped[dis];
-            let p_supply = pump.inlet_pressure_pa
-                - if suction_open {
-                    kh * l_in * sgn * areas[suc] * a
-                } else {
-                    0.0
-                };
-            let p_main = pump.outlet_pressure_pa
-                + if discharge_open {
-                    kh * l_out * sgn * areas[dis] * a
-                } else {
-                    0.0
-                };
+            let regime = pump.regime(Direction::of_velocity(v), s.clamped);
+            let [p_supply, p_main] = pump.hose_pressures_pa(&regime, a);
             let off = h.pressure_offsets_pa;
             let row = [
                 s.time_s,
@@ -522,6 +511,7 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
         }
         let name = run_name(plan, opts.stroke_m, k);
         let rel = PathBuf::from("runs").join(format!("{name}.csv"));
+        ensure_dir(&dir.join("runs"))?;
         write_atomic(&dir.join(&rel), csv.as_bytes())?;
         runs.push(RunSection {
             name,

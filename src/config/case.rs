@@ -231,6 +231,11 @@ pub fn load_case(path: &Path) -> Result<Case> {
             duration_s: c.positive("drive.duration_s", duration_s)?,
         },
     };
+    if matches!(drive, DriveSpec::ForceSeries { .. } | DriveSpec::ForceCosine { .. }) {
+        if let Err((key, reason)) = pump.check_force_driven() {
+            return c.fail(key, reason);
+        }
+    }
     let dt = c.positive("solver.dt_s", raw.solver.dt_s.unwrap_or(DEFAULT_DT_S))?;
     let resolving_period = match &drive {
         DriveSpec::ForceCosine { period_s, .. } => Some(*period_s),

@@ -81,6 +81,10 @@ pub struct CavitationSection {
     /// Absolute clamp pressure [Pa]; the fluid's vapour pressure when left out.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub release_pressure_pa: Option<f64>,
+    /// Share of the unfilled volume that stays as a void, in [0, 1]: 1 vaporous (default),
+    /// 0 gaseous (the pressure floors and recovers with no void to refill).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub void_persistence: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
@@ -89,6 +93,16 @@ pub struct CoulombFrictionSection {
     #[serde(default = "yes")]
     pub enabled: bool,
     pub force_n: f64,
+    /// Stribeck excess (breakaway minus running friction) [N]; 0 when left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stribeck_force_n: Option<f64>,
+    /// Stribeck velocity [m/s]; required (> 0) with `stribeck_force_n` > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stribeck_velocity_m_s: Option<f64>,
+    /// Regularisation velocity of the transition through zero velocity [m/s]; 0 (ideal sign)
+    /// when left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regularisation_velocity_m_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
@@ -273,6 +287,35 @@ impl HeadsSection {
     }
 }
 
+/// Checked seal friction: Coulomb force, optional Stribeck peak (excess and velocity, both
+/// needed) and regularisation velocity.
+fn friction_of(c: &Checker, f: &CoulombFrictionSection) -> Result<CoulombFriction> {
+    let mut out = CoulombFriction::coulomb(
+        c.non_negative("effects.coulomb_friction.force_n", f.force_n)?,
+    );
+    if let Some(fs) = f.stribeck_force_n {
+        out.stribeck_force_n = c.non_negative("effects.coulomb_friction.stribeck_force_n", fs)?;
+    }
+    match f.stribeck_velocity_m_s {
+        Some(vs) => {
+            out.stribeck_velocity_m_s =
+                c.positive("effects.coulomb_friction.stribeck_velocity_m_s", vs)?
+        }
+        None if out.stribeck_force_n > 0.0 => {
+            return c.fail(
+                "effects.coulomb_friction.stribeck_velocity_m_s",
+                "is required (> 0) when stribeck_force_n > 0",
+            )
+        }
+        None => {}
+    }
+    if let Some(vr) = f.regularisation_velocity_m_s {
+        out.regularisation_velocity_m_s =
+            c.non_negative("effects.coulomb_friction.regularisation_velocity_m_s", vr)?;
+    }
+    Ok(out)
+}
+
 impl EffectsSection {
     /// Checked effects; the cavitation release pressure defaults to the vapour pressure.
     pub fn validate(&self, path: &Path, fluid: &FluidParams) -> Result<Effects> {
@@ -301,14 +344,17 @@ impl EffectsSection {
                     format!("{p} Pa (absolute) is not below the atmosphere"),
                 );
             }
+            let void_persistence = match cav.void_persistence {
+                Some(v) => c.within("effects.cavitation.void_persistence", v, 0.0, 1.0)?,
+                None => 1.0,
+            };
             e.cavitation = Some(Cavitation {
                 release_pressure_pa: p,
+                void_persistence,
             });
         }
         if let Some(f) = self.coulomb_friction.filter(|f| f.enabled) {
-            e.coulomb_friction = Some(CoulombFriction {
-                force_n: c.non_negative("effects.coulomb_friction.force_n", f.force_n)?,
-            });
+            e.coulomb_friction = Some(friction_of(&c, &f)?);
         }
         if let Some(v) = self.valve_cracking.filter(|f| f.enabled) {
             e.valve_cracking = Some(ValveCracking {
@@ -332,10 +378,16 @@ impl EffectsSection {
             cavitation: e.cavitation.map(|c| CavitationSection {
                 enabled: true,
                 release_pressure_pa: Some(c.release_pressure_pa),
+                void_persistence: (c.void_persistence != 1.0).then_some(c.void_persistence),
             }),
             coulomb_friction: e.coulomb_friction.map(|f| CoulombFrictionSection {
                 enabled: true,
                 force_n: f.force_n,
+                stribeck_force_n: (f.stribeck_force_n != 0.0).then_some(f.stribeck_force_n),
+                stribeck_velocity_m_s: (f.stribeck_force_n != 0.0)
+                    .then_some(f.stribeck_velocity_m_s),
+                regularisation_velocity_m_s: (f.regularisation_velocity_m_s != 0.0)
+                    .then_some(f.regularisation_velocity_m_s),
             }),
             valve_cracking: e.valve_cracking.map(|v| ValveCrackingSection {
                 enabled: true,

@@ -29,19 +29,107 @@ pub struct FluidInertia {
 /// q_max = C A_o sqrt(2 (p_in,abs - p_release - p_crack)/rho) and a void of volume
 /// (A |x'| - q_max) dt grows; the void collapses at the start of the next discharge stroke before
 /// any water is delivered (lost volume). Fluid inertia is ignored while clamped.
+///
+/// `void_persistence` spans the two limits: 1 (the default) is vaporous cavitation, whose void
+/// must be refilled before the pressure recovers; 0 is gaseous cavitation (dissolved air comes
+/// out), where the pressure floors at the release pressure only while the liquid pressure would
+/// lie below it and recovers as soon as it rises, with no void to refill and no lost delivery.
+/// In between, that share of the unfilled volume stays as a void.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Cavitation {
     /// Absolute pressure at which the chamber is clamped [Pa].
     pub release_pressure_pa: f64,
+    /// Share of the unfilled volume that stays as a void, in [0, 1] (1: vaporous, 0: gaseous).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub void_persistence: f64,
 }
 
-/// Seal friction of constant magnitude against the motion (Coulomb), F_c sign(x').
+impl Cavitation {
+    /// Vaporous cavitation (void persistence 1) at an absolute release pressure [Pa].
+    pub fn vaporous(release_pressure_pa: f64) -> Self {
+        Cavitation {
+            release_pressure_pa,
+            void_persistence: 1.0,
+        }
+    }
+
+    /// Gaseous cavitation (void persistence 0) at an absolute release pressure [Pa].
+    pub fn gaseous(release_pressure_pa: f64) -> Self {
+        Cavitation {
+            release_pressure_pa,
+            void_persistence: 0.0,
+        }
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// Seal friction against the motion: Coulomb, with an optional Stribeck peak and a
+/// regularisation velocity,
 ///
-/// While the piston is stopped, friction holds it against any net force smaller than F_c.
+/// F_f(x') = (F_c + F_s exp(-(x'/v_s)^2)) sgn(x'),  sgn(x') = tanh(x'/v_reg) (sign(x') if v_reg = 0).
+///
+/// The viscous part of seal friction is the pump's `viscous_damping_n_s_m`. With F_s = 0 and
+/// v_reg = 0 (the defaults) this is plain Coulomb friction F_c sign(x'); while the piston is
+/// stopped, friction then holds it against any net force smaller than F_c.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CoulombFriction {
-    /// Friction force magnitude [N].
+    /// Running (Coulomb) friction force magnitude F_c [N].
     pub force_n: f64,
+    /// Stribeck excess F_s: breakaway minus running friction [N] (0: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub stribeck_force_n: f64,
+    /// Stribeck velocity v_s [m/s] (used when `stribeck_force_n` > 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub stribeck_velocity_m_s: f64,
+    /// Regularisation velocity v_reg of the smooth transition through zero velocity [m/s]
+    /// (0: ideal sign function).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub regularisation_velocity_m_s: f64,
+}
+
+impl CoulombFriction {
+    /// Plain Coulomb friction of magnitude `force_n` [N].
+    pub fn coulomb(force_n: f64) -> Self {
+        CoulombFriction {
+            force_n,
+            stribeck_force_n: 0.0,
+            stribeck_velocity_m_s: 0.0,
+            regularisation_velocity_m_s: 0.0,
+        }
+    }
+
+    /// Whether this is plain Coulomb friction (no Stribeck peak, no regularisation).
+    pub fn is_plain_coulomb(&self) -> bool {
+        self.stribeck_force_n == 0.0 && self.regularisation_velocity_m_s == 0.0
+    }
+
+    /// Friction magnitude times the (regularised) sign of the motion, F_f(x') [N]; `s` is the
+    /// sign of the regime's direction (used for the ideal sign function, x' = 0 counted up).
+    #[inline]
+    pub fn force_at(&self, s: f64, v_m_s: f64) -> f64 {
+        let sgn = if self.regularisation_velocity_m_s > 0.0 {
+            (v_m_s / self.regularisation_velocity_m_s).tanh()
+        } else {
+            s
+        };
+        let peak = if self.stribeck_force_n != 0.0 && self.stribeck_velocity_m_s > 0.0 {
+            self.stribeck_force_n * (-(v_m_s / self.stribeck_velocity_m_s).powi(2)).exp()
+        } else {
+            0.0
+        };
+        (self.force_n + peak) * sgn
+    }
 }
 
 /// Check valves that open only above a cracking pressure difference.

@@ -347,11 +347,60 @@ impl Pump {
         ]
     }
 
+    /// Hose pressures [p_supply, p_main_out] (gauge) [Pa]: the common inlet hose before the
+    /// inlet valves and the common outlet hose after the outlet valves. Each is its static head
+    /// plus the acceleration head of its water column while a chamber flows through it.
+    #[inline]
+    pub fn hose_pressures_pa(&self, regime: &Regime, a_m_s2: f64) -> [f64; 2] {
+        let column = |role: ChamberRole| {
+            regime
+                .chambers
+                .iter()
+                .find(|c| c.role == role)
+                .map_or(0.0, |c| c.inertia_pa_s2_m * a_m_s2)
+        };
+        [
+            self.inlet_pressure_pa + column(ChamberRole::Suction),
+            self.outlet_pressure_pa + column(ChamberRole::Discharge),
+        ]
+    }
+
+    /// Seal friction force on the piston at velocity `v` in `regime`, against the motion [N]:
+    /// -F_c sign(x') for plain Coulomb friction (the regime's constant), -F_f(x') of
+    /// [`CoulombFriction::force_at`] when it has a Stribeck peak or a regularisation velocity.
+    #[inline]
+    pub fn friction_force_n(&self, regime: &Regime, v_m_s: f64) -> f64 {
+        match self.effects.coulomb_friction {
+            Some(f) if !f.is_plain_coulomb() => -f.force_at(regime.direction.sign(), v_m_s),
+            _ => regime.friction_force_n,
+        }
+    }
+
+    /// Whether the force-driven stepper (force drives, design studies) can integrate this pump
+    /// exactly; the error is (key, reason) for the effect it cannot: regularised or Stribeck
+    /// friction (its stick/slip logic integrates plain Coulomb friction exactly, a
+    /// velocity-dependent friction not yet) and a void persistence other than 1.
+    pub fn check_force_driven(&self) -> Result<(), (&'static str, String)> {
+        if let Some(f) = self.effects.coulomb_friction {
+            if !f.is_plain_coulomb() {
+                return Err(("effects.coulomb_friction", "stribeck_force_n and regularisation_velocity_m_s are supported with prescribed motion only (sinusoid or position-series drives, calibration); the force-driven stepper integrates plain Coulomb friction exactly in its stick/slip logic and refuses a velocity-dependent friction".into()));
+            }
+        }
+        if let Some(c) = self.effects.cavitation {
+            if c.void_persistence != 1.0 {
+                return Err(("effects.cavitation.void_persistence", format!("{} is supported with prescribed motion only; the force-driven stepper integrates vaporous cavitation (void persistence 1)", c.void_persistence)));
+            }
+        }
+        Ok(())
+    }
+
     /// Rod force needed for the motion (x', x'') in `regime` (A.1 solved for F, i.e. A.17 with
-    /// the effects): F = m_p (g + x'') + c x' + F_c sign(x') - (p2 A2 - p1 A1) [N].
+    /// the effects): F = m_p (g + x'') + c x' + F_f(x') - (p2 A2 - p1 A1) [N].
     #[inline]
     pub fn rod_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
-        self.params.piston_mass_kg * a_m_s2 - regime.weight_force_n - regime.friction_force_n
+        self.params.piston_mass_kg * a_m_s2
+            - regime.weight_force_n
+            - self.friction_force_n(regime, v_m_s)
             + self.params.viscous_damping_n_s_m * v_m_s
             - self.pressure_force_n(regime, v_m_s, a_m_s2)
     }
@@ -365,7 +414,7 @@ impl Pump {
             bernoulli_n: regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s,
             head_n: -regime.head_force_n,
             fluid_inertia_n: regime.added_mass_kg * a_m_s2,
-            friction_n: -regime.friction_force_n,
+            friction_n: -self.friction_force_n(regime, v_m_s),
             cracking_n: -regime.crack_force_n,
         }
     }

@@ -63,15 +63,24 @@ pub fn kinematics_from_positions(time_s: &[f64], position_m: &[f64]) -> Vec<Kine
     out
 }
 
-/// Evaluate the pump along prescribed kinematics: rod force, chamber pressures, delivered flow.
-///
-/// Without cavitation each sample is independent (A.17, A.5/A.8, q = A1 x' or A2 |x'|).
-/// With cavitation the chamber voids are integrated between samples (see
-/// [`crate::pump::Cavitation`]): a clamped filling chamber grows a void, which the next
-/// discharge stroke collapses before delivering.
-pub fn evaluate(pump: &Pump, motion: &[Kinematics]) -> Vec<Sample> {
+/// Chamber state of the pump at one instant of a prescribed motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberState {
+    /// Chambers [1, 2] clamped at the release pressure (cavitating, or collapsing a void).
+    pub clamped: [bool; 2],
+    /// Delivered flow [m^3/s].
+    pub delivered_m3_s: f64,
+}
+
+/// The chamber states along prescribed kinematics: the law of the voids (see
+/// [`crate::pump::Cavitation`]). Without cavitation nothing is clamped and the discharging
+/// chamber delivers A |x'|. With it the voids are integrated between the samples: a clamped
+/// filling chamber grows a void (`void_persistence` of the volume the inlet cannot pass), which
+/// the next discharge stroke collapses before delivering.
+pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
     let areas = pump.areas_m2();
     let q_max = pump.clamped_inflow_m3_s();
+    let persistence = pump.effects.cavitation.map_or(1.0, |c| c.void_persistence);
     let mut void_m3 = [0.0_f64; 2];
     let mut out = Vec::with_capacity(motion.len());
     let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
@@ -91,7 +100,11 @@ pub fn evaluate(pump: &Pump, motion: &[Kinematics]) -> Vec<Sample> {
                     ChamberRole::Suction => {
                         if void_m3[c] > 0.0 || cav[c] {
                             clamped[c] = true;
-                            void_m3[c] = (void_m3[c] + swept - q_max * dt).max(0.0);
+                            void_m3[c] = if persistence == 1.0 {
+                                (void_m3[c] + swept - q_max * dt).max(0.0)
+                            } else {
+                                (void_m3[c] + persistence * (swept - q_max * dt)).max(0.0)
+                            };
                         }
                     }
                     ChamberRole::Discharge => {
@@ -110,20 +123,37 @@ pub fn evaluate(pump: &Pump, motion: &[Kinematics]) -> Vec<Sample> {
                 }
             }
         }
-        let regime = pump.regime(dir, clamped);
-        let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
-        out.push(Sample {
-            time_s: k.time_s,
-            position_m: k.position_m,
-            velocity_m_s: v,
-            acceleration_m_s2: a,
-            force_n: pump.rod_force_n(&regime, v, a),
-            p1_pa: p1,
-            p2_pa: p2,
-            flow_m3_s: delivered,
-            components: pump.force_components(&regime, v, a),
+        out.push(ChamberState {
             clamped,
+            delivered_m3_s: delivered,
         });
     }
     out
+}
+
+/// Evaluate the pump along prescribed kinematics: rod force, chamber pressures, delivered flow
+/// (A.17, A.5/A.8, q = A1 x' or A2 |x'|), with the chamber states of [`chamber_states`].
+pub fn evaluate(pump: &Pump, motion: &[Kinematics]) -> Vec<Sample> {
+    let states = chamber_states(pump, motion);
+    motion
+        .iter()
+        .zip(states)
+        .map(|(k, st)| {
+            let (v, a) = (k.velocity_m_s, k.acceleration_m_s2);
+            let regime = pump.regime(Direction::of_velocity(v), st.clamped);
+            let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
+            Sample {
+                time_s: k.time_s,
+                position_m: k.position_m,
+                velocity_m_s: v,
+                acceleration_m_s2: a,
+                force_n: pump.rod_force_n(&regime, v, a),
+                p1_pa: p1,
+                p2_pa: p2,
+                flow_m3_s: st.delivered_m3_s,
+                components: pump.force_components(&regime, v, a),
+                clamped: st.clamped,
+            }
+        })
+        .collect()
 }

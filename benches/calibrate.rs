@@ -1,0 +1,46 @@
+//! Calibration of the report's flow-test matrix (14 runs of 5 cycles at 100 Hz, about 590 s of
+//! data, all channels, realistic sensor noise), generated inside the bench.
+//!
+//! `cargo bench --bench calibrate -- --warm-up-time 1 --measurement-time 5`
+//!
+//! * `calibrate/inertia+friction`: fluid inertia and Coulomb friction hidden.
+//! * `calibrate/inertia+cavitation`: fluid inertia and vaporous cavitation at 65 kPa hidden
+//!   (the cavitation candidate's inner search dominates).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use wavepump::calibrate::{calibrate, load_campaign, SynthOptions};
+
+fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let mut opts = SynthOptions::default();
+    for e in effects {
+        opts.hidden.add(e).expect("effect");
+    }
+    let path = wavepump::calibrate::write_campaign(dir.path(), &opts).expect("campaign");
+    let c = load_campaign(&path, false).expect("load");
+    (dir, c)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("calibrate");
+    g.sample_size(10);
+    for (label, effects) in [
+        (
+            "inertia+friction",
+            &["fluid_inertia", "coulomb_friction:force_n=30"][..],
+        ),
+        (
+            "inertia+cavitation",
+            &["fluid_inertia", "cavitation:release_pressure_pa=65000"][..],
+        ),
+    ] {
+        let (_dir, camp) = campaign(effects);
+        g.bench_function(label, |b| {
+            b.iter(|| calibrate(camp.clone()).expect("calibration"))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
