@@ -4,7 +4,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use wavepump::calibrate::{
-    calibrate_file, write_campaign, HiddenEffects, NoiseLevel, RunPlan, SynthOptions,
+    calibrate_file, write_campaign, Calibration, HiddenEffects, NoiseLevel, RunPlan, SynthOptions,
 };
 
 #[path = "../src/cli/calibrate.rs"]
@@ -53,6 +53,10 @@ fn calibrated(opts: &SynthOptions) -> (tempfile::TempDir, Value) {
     let cal = calibrate_file(&path, false).unwrap();
     cal.write_outputs(&dir.path().join("out")).unwrap();
     let text = std::fs::read_to_string(dir.path().join("out/calibration.json")).unwrap();
+    // The document reads back as the library's `Calibration` type, equal to what was written.
+    let typed: Calibration = serde_json::from_str(&text).unwrap();
+    assert_eq!(typed, cal.report());
+    assert_eq!(typed.unexplained_residual.value, cal.unexplained);
     (dir, serde_json::from_str(&text).unwrap())
 }
 
@@ -683,14 +687,21 @@ fn short_runs_hold_out_whole_runs() {
 /// nothing unexplained. Returns the report.
 fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Value {
     let mut o = small(
-        &[spec, "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5"],
+        &[
+            spec,
+            "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5",
+        ],
         17,
     );
     o.sample_rate_hz = 100.0;
     let (_d, j) = calibrated(&o);
     let acc = accepted(&j);
     for n in names.iter().chain(&["fluid_inertia"]) {
-        assert!(acc.iter().any(|a| a == n), "{spec}: {n} not in {acc:?}: {}", j["effects"]);
+        assert!(
+            acc.iter().any(|a| a == n),
+            "{spec}: {n} not in {acc:?}: {}",
+            j["effects"]
+        );
     }
     for (k, truth) in params {
         within(&j, k, *truth, 0.10);
@@ -699,7 +710,10 @@ fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Val
     within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
     let noise = j["noise_floor_force_n"].as_f64().unwrap();
     let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
-    assert!(fin <= 1.1 * noise, "{spec}: held-out force RMSE {fin} vs noise floor {noise}");
+    assert!(
+        fin <= 1.1 * noise,
+        "{spec}: held-out force RMSE {fin} vs noise floor {noise}"
+    );
     assert_eq!(
         j["unexplained_residual"]["value"],
         Value::Bool(false),
@@ -723,7 +737,9 @@ fn finds_stribeck_friction_with_fluid_inertia() {
         ],
     );
     // Standard errors at sensible precision: finite and positive.
-    let se = j["std_errors"]["stribeck_friction.stribeck_force_n"].as_f64().unwrap();
+    let se = j["std_errors"]["stribeck_friction.stribeck_force_n"]
+        .as_f64()
+        .unwrap();
     assert!(se > 0.0 && se < 10.0, "{}", j["std_errors"]);
 }
 
@@ -735,7 +751,12 @@ fn finds_gaseous_cavitation_with_fluid_inertia() {
         &["cavitation"],
         &[("cavitation.release_pressure_pa", 60000.0)],
     );
-    assert_eq!(j["fitted"]["cavitation.void_persistence"].as_f64(), Some(0.0), "{}", j["fitted"]);
+    assert_eq!(
+        j["fitted"]["cavitation.void_persistence"].as_f64(),
+        Some(0.0),
+        "{}",
+        j["fitted"]
+    );
 }
 
 /// Vaporous cavitation (void persistence 1): the void is refilled before the pressure recovers.
@@ -746,7 +767,12 @@ fn finds_vaporous_cavitation_with_fluid_inertia() {
         &["cavitation"],
         &[("cavitation.release_pressure_pa", 60000.0)],
     );
-    assert_eq!(j["fitted"]["cavitation.void_persistence"].as_f64(), Some(1.0), "{}", j["fitted"]);
+    assert_eq!(
+        j["fitted"]["cavitation.void_persistence"].as_f64(),
+        Some(1.0),
+        "{}",
+        j["fitted"]
+    );
 }
 
 /// A hidden effect far too small to matter (17 Pa valve cracking, the size the selection

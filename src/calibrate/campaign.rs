@@ -153,7 +153,7 @@ impl RunData {
 }
 
 /// A run that was refused, with the reason (reported, and skipped only on request).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SkippedRun {
     pub name: String,
     pub reason: String,

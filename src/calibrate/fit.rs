@@ -11,16 +11,17 @@
 use super::campaign::{Campaign, Channel};
 use super::library::LibraryEffect;
 use super::model::{
-    first_order_lag, prepare, row, row_at, run_state, FrictionShape, Param, PreparedRun, RunState, Split, FOLDS, NCH, NP,
+    first_order_lag, prepare, row, row_at, run_state, FrictionShape, Param, PreparedRun, RunState,
+    Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
 use crate::error::Result;
 use crate::pump::{Cavitation, CoulombFriction, Direction, FluidParams, Pump, PumpParams};
-use rayon::prelude::*;
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 
 /// Smallest noise floor as a share of a channel's RMS. Noise-free (computed) data would
 /// otherwise get a floor at the print precision of the CSV (~1e-10 relative), so that model
@@ -369,7 +370,7 @@ fn accumulate_run(
         };
         let incremental = base.is_some_and(|(_, in_base)| in_base.contains(ch));
         let w = 1.0 / ctx.sigma[ch.index()].powi(2);
-        for i in 0..y.len() {
+        for (i, &yi) in y.iter().enumerate() {
             let clamped = st.clamped[i] != [false, false];
             if run.near_reversal[i] || (incremental && !clamped) {
                 continue;
@@ -380,9 +381,9 @@ fn accumulate_run(
             };
             if incremental {
                 let unclamped = row_at(run, st, *ch, i, [false, false]);
-                add_sample(s, -1.0, w, y[i], unclamped, status, free);
+                add_sample(s, -1.0, w, yi, unclamped, status, free);
             }
-            add_sample(s, 1.0, w, y[i], row(run, st, *ch, i), status, free);
+            add_sample(s, 1.0, w, yi, row(run, st, *ch, i), status, free);
         }
     }
     (folds, hold)
@@ -430,7 +431,14 @@ fn accumulate(
         .into_par_iter()
         .map(|k| {
             let b = base.map(|b| (&b.stats[k], &b.channels[..]));
-            accumulate_run(ctx, status, free, (&ctx.runs[k], &states[k]), b, &ctx.present)
+            accumulate_run(
+                ctx,
+                status,
+                free,
+                (&ctx.runs[k], &states[k]),
+                b,
+                &ctx.present,
+            )
         })
         .collect();
     let mut folds = vec![Stats::new(m); FOLDS];
@@ -672,7 +680,17 @@ fn search_inner(
             }
         };
         if what.flow {
-            let f = |t: f64| chi2_at(ctx, prob, Inner { tau: Some(t), ..inner }, &theta_ref);
+            let f = |t: f64| {
+                chi2_at(
+                    ctx,
+                    prob,
+                    Inner {
+                        tau: Some(t),
+                        ..inner
+                    },
+                    &theta_ref,
+                )
+            };
             let (lo, hi, g) = range(inner.tau.unwrap_or(0.0), (0.0, tau_hi), 30);
             inner.tau = Some(search_1d(&f, lo, hi, g).0);
         }
@@ -700,7 +718,17 @@ fn search_inner(
                 release_pressure_pa: p,
                 void_persistence: vp,
             };
-            let f = |p: f64| chi2_at(ctx, prob, Inner { cav: Some(cav(p)), ..inner }, &theta_ref);
+            let f = |p: f64| {
+                chi2_at(
+                    ctx,
+                    prob,
+                    Inner {
+                        cav: Some(cav(p)),
+                        ..inner
+                    },
+                    &theta_ref,
+                )
+            };
             let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
             let (lo, hi, g) = range(p0, (rel_lo, rel_hi), 24);
             inner.cav = Some(cav(search_1d(&f, lo, hi, g).0));
@@ -734,7 +762,11 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
     if ctx.known_cavitation.is_some() {
         theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
     }
-    let limits: &[Option<f64>] = if has_cav { &[Some(1.0), Some(0.0)] } else { &[None] };
+    let limits: &[Option<f64>] = if has_cav {
+        &[Some(1.0), Some(0.0)]
+    } else {
+        &[None]
+    };
     let searched: Vec<Result<(Inner, [f64; NP], f64)>> = limits
         .par_iter()
         .map(|&vp| {
@@ -826,7 +858,17 @@ fn standard_errors(
         (d2 > 0.0).then(|| (2.0 * s2 * infl / d2).sqrt())
     };
     if let Some(t) = inner.tau {
-        let f = |x: f64| chi2_at(ctx, prob, Inner { tau: Some(x), ..inner }, theta_ref);
+        let f = |x: f64| {
+            chi2_at(
+                ctx,
+                prob,
+                Inner {
+                    tau: Some(x),
+                    ..inner
+                },
+                theta_ref,
+            )
+        };
         let h = (0.01 * t).max(1e-3);
         out.tau_se_s = curvature_se(&f, t.max(h), h);
     }
@@ -836,28 +878,35 @@ fn standard_errors(
                 release_pressure_pa: x,
                 ..c
             };
-            chi2_at(ctx, prob, Inner { cav: Some(cav), ..inner }, theta_ref)
+            chi2_at(
+                ctx,
+                prob,
+                Inner {
+                    cav: Some(cav),
+                    ..inner
+                },
+                theta_ref,
+            )
         };
         let p = c.release_pressure_pa;
         out.release_se_pa = curvature_se(&f, p, 0.01 * p.max(100.0));
     }
     if out.effects.contains(&LibraryEffect::StribeckFriction) {
         let sh = inner.shape;
+        let at = |shape: FrictionShape| chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref);
         let f = |x: f64| {
-            let shape = FrictionShape {
+            at(FrictionShape {
                 stribeck_velocity_m_s: x,
                 ..sh
-            };
-            chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref)
+            })
         };
         let vs = sh.stribeck_velocity_m_s;
         out.shape_se[0] = curvature_se(&f, vs, 0.02 * vs);
         let f = |x: f64| {
-            let shape = FrictionShape {
+            at(FrictionShape {
                 regularisation_velocity_m_s: x,
                 ..sh
-            };
-            chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref)
+            })
         };
         let vr = sh.regularisation_velocity_m_s;
         let h = (0.02 * vr).max(1e-5);
@@ -881,14 +930,14 @@ pub fn predict(ctx: &Context, fit: &mut Fit) {
             };
             let mut out = Vec::with_capacity(y.len());
             let mut train_res = Vec::new();
-            for i in 0..y.len() {
+            for (i, &yi) in y.iter().enumerate() {
                 let (known, r) = row(run, st, *ch, i);
                 let v = known
                     + r.iter()
                         .zip(fit.theta.iter())
                         .map(|(a, b)| a * b)
                         .sum::<f64>();
-                let e = y[i] - v;
+                let e = yi - v;
                 out.push(v);
                 if run.near_reversal[i] {
                     continue;

@@ -17,5 +17,5 @@ pub mod synth;
 pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;
 pub use pipeline::{calibrate, calibrate_file};
-pub use report::Calibration;
+pub use report::{Calibration, CalibrationRun};
 pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunPlan, SynthOptions};

@@ -180,9 +180,9 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
         near.push(vi.abs() < REVERSAL_SHARE * ai.abs() * dt);
     }
     let (mut num, mut den) = (0.0, 0.0);
-    for i in 0..n {
-        num += run.velocity_m_s[i] * v[i];
-        den += v[i] * v[i];
+    for (tach, vi) in run.velocity_m_s.iter().zip(&v) {
+        num += tach * vi;
+        den += vi * vi;
     }
     let rho_g = fluid.density_kg_m3 * fluid.gravity_m_s2;
     let (fine_motion, fine_at_sample) = fine_motion(&run.time_s, &motion, &xf, &v, &a);
@@ -401,7 +401,10 @@ impl Basis {
             .map(|&p| {
                 let mut theta = [0.0; NP];
                 theta[p.index()] = 1.0;
-                (p, BasisPump::new(pump_for(base, fluid, heads, &theta, inner)))
+                (
+                    p,
+                    BasisPump::new(pump_for(base, fluid, heads, &theta, inner)),
+                )
             })
             .collect();
         Basis { zero, unit }
@@ -430,7 +433,11 @@ pub fn run_state(
             .map(|&k| (fine[k].clamped, fine[k].delivered_m3_s))
             .unzip()
     } else {
-        let motion: Vec<Kinematics> = run.fine_at_sample.iter().map(|&k| run.fine_motion[k]).collect();
+        let motion: Vec<Kinematics> = run
+            .fine_at_sample
+            .iter()
+            .map(|&k| run.fine_motion[k])
+            .collect();
         chamber_states(&pump, &motion)
             .into_iter()
             .map(|s| (s.clamped, s.delivered_m3_s))
@@ -581,6 +588,9 @@ mod tests {
                 }
             }
         }
-        assert!(clamped_seen[1] && clamped_seen[2], "cavitation never clamped a chamber");
+        assert!(
+            clamped_seen[1] && clamped_seen[2],
+            "cavitation never clamped a chamber"
+        );
     }
 }

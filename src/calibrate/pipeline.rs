@@ -1,23 +1,23 @@
 //! The calibration pipeline: load a campaign, select effects with noise floors refined on the
 //! baseline, check plausibility and run-to-run consistency, analyse the residual structure.
-//! The result is a [`Calibration`] (written by [`super::report`]).
+//! The result is a [`CalibrationRun`] (written by [`super::report`]).
 
 use super::campaign::{load_campaign, Campaign};
 use super::fit::{unconstrained_baseline, Context};
 use super::model::Param;
-use super::report::Calibration;
+use super::report::CalibrationRun;
 use super::residual::structure;
 use super::select::{run_consistency, select_with_noise_refinement};
 use crate::error::Result;
 use std::path::Path;
 
 /// Load `path` and calibrate.
-pub fn calibrate_file(path: &Path, skip_bad_runs: bool) -> Result<Calibration> {
+pub fn calibrate_file(path: &Path, skip_bad_runs: bool) -> Result<CalibrationRun> {
     calibrate(load_campaign(path, skip_bad_runs)?)
 }
 
 /// Calibrate a loaded campaign.
-pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
+pub fn calibrate(campaign: Campaign) -> Result<CalibrationRun> {
     let ctx0 = Context::new(&campaign);
     let (ctx, selection) = select_with_noise_refinement(&ctx0)?;
     let unconstrained = unconstrained_baseline(&ctx)?;
@@ -39,10 +39,9 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
         ("final", &selection.final_fit),
     ] {
         for p in Param::ALL {
-            if f.free(p) && p.nonnegative() && f.theta[p.index()] <= 0.0 && p != Param::FlowGain {
-                if matches!(p, Param::Damping | Param::InvC2) {
-                    implausible.push(format!("{label}: `{}` pushed to its bound 0", p.key()));
-                }
+            if f.free(p) && f.theta[p.index()] <= 0.0 && matches!(p, Param::Damping | Param::InvC2)
+            {
+                implausible.push(format!("{label}: `{}` pushed to its bound 0", p.key()));
             }
         }
         if f.orifice_coefficient() > 1.0 {
@@ -73,7 +72,7 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
         }
     }
     evidence.extend(inconsistent);
-    Ok(Calibration {
+    Ok(CalibrationRun {
         unexplained: !evidence.is_empty(),
         unexplained_evidence: evidence,
         campaign,
@@ -85,4 +84,3 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
         implausible,
     })
 }
-

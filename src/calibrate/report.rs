@@ -1,7 +1,7 @@
 //! The calibration result: `calibration.json`, `calibration.md`, SVG plots, the terminal
 //! summary and the `--write-pump` fragment. JSON fields: `docs/calibration.md`.
 
-use crate::report::{ensure_dir, write_atomic, write_json_atomic};
+use super::campaign::SkippedRun;
 use super::campaign::{Campaign, Channel};
 use super::fit::{Context, Fit, Status};
 use super::library::LibraryEffect;
@@ -11,14 +11,77 @@ use super::select::{Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
+use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// A finished calibration.
-#[derive(Debug, Clone)]
+/// The `calibration.json` document (fields: `docs/calibration.md`), written by serde and read
+/// back as this type. The per-run, per-effect and residual-analysis entries keep their keys
+/// (which depend on the channels present) as JSON objects.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
+    pub campaign: String,
+    pub campaign_file: String,
+    pub runs: Vec<Value>,
+    pub skipped_runs: Vec<SkippedRun>,
+    pub channels: Vec<String>,
+    pub holdout_scheme: String,
+    pub selection_rule: String,
+    pub noise_floor_force_n: f64,
+    pub noise_floor: Map<String, Value>,
+    pub held_fixed: Map<String, Value>,
+    pub known_effects: Vec<String>,
+    pub fitted: Map<String, Value>,
+    pub std_errors: Map<String, Value>,
+    pub baseline: Map<String, Value>,
+    #[serde(rename = "final")]
+    pub final_model: Map<String, Value>,
+    pub effects: Vec<Value>,
+    pub indistinguishable: Vec<Indistinguishable>,
+    pub implausible: Vec<String>,
+    pub unconstrained_baseline: UnconstrainedBaseline,
+    pub unexplained_residual: Unexplained,
+    pub residual_analysis: ResidualAnalysis,
+    pub baseline_signature_correlations: Map<String, Value>,
+}
+
+/// Accepted effect and the candidates it cannot be told apart from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Indistinguishable {
+    pub accepted: String,
+    pub indistinguishable_from: Vec<String>,
+    pub reason: String,
+}
+
+/// The baseline fitted without bounds (plausibility check); `None` where not physical.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnconstrainedBaseline {
+    pub viscous_damping_n_s_m: Option<f64>,
+    pub orifice_coefficient: Option<f64>,
+}
+
+/// Whether structure remains that no library effect explains, with the evidence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Unexplained {
+    pub value: bool,
+    pub evidence: Vec<String>,
+}
+
+/// Residual structure per channel of the baseline and the final model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResidualAnalysis {
+    pub baseline: Value,
+    #[serde(rename = "final")]
+    pub final_model: Value,
+}
+
+/// A finished calibration: the campaign, the fits and the findings, from which the outputs
+/// are written ([`CalibrationRun::report`], [`CalibrationRun::write_outputs`]).
+#[derive(Debug, Clone)]
+pub struct CalibrationRun {
     pub campaign: Campaign,
     pub ctx: Context,
     pub selection: Selection,
@@ -81,7 +144,10 @@ fn param_value_map(
         }
         Some(LibraryEffect::StribeckFriction) => {
             let sh = fit.shape;
-            v.insert("stribeck_velocity_m_s".into(), json!(sh.stribeck_velocity_m_s));
+            v.insert(
+                "stribeck_velocity_m_s".into(),
+                json!(sh.stribeck_velocity_m_s),
+            );
             s.insert("stribeck_velocity_m_s".into(), json!(fit.shape_se[0]));
             let key = "regularisation_velocity_m_s";
             v.insert(key.into(), json!(sh.regularisation_velocity_m_s));
@@ -112,7 +178,7 @@ fn rmse_fields(fit: &Fit, ctx: &Context) -> Map<String, Value> {
     m
 }
 
-impl Calibration {
+impl CalibrationRun {
     /// All fitted values of the final model (name -> value), library keys as
     /// `effect.parameter`.
     pub fn fitted(&self) -> Map<String, Value> {
@@ -207,8 +273,13 @@ impl Calibration {
         e
     }
 
-    /// The `calibration.json` document.
+    /// The `calibration.json` document as JSON.
     pub fn to_json(&self) -> Value {
+        serde_json::to_value(self.report()).unwrap_or(Value::Null)
+    }
+
+    /// The `calibration.json` document.
+    pub fn report(&self) -> Calibration {
         let ctx = &self.ctx;
         let sel = &self.selection;
         let runs: Vec<Value> = ctx
@@ -263,48 +334,56 @@ impl Calibration {
                 )
             })
             .collect();
-        let indist: Vec<Value> = sel
+        let indist: Vec<Indistinguishable> = sel
             .indistinguishable
             .iter()
-            .map(|(w, t)| {
-                json!({
-                    "accepted": w.name(),
-                    "indistinguishable_from": t.iter().map(|e| e.name()).collect::<Vec<_>>(),
-                    "reason": format!(
-                        "with the channels present ({}) the candidates fit equally well (cross-validated chi2 within the noise margin)",
-                        ctx.present.iter().map(|c| c.short()).collect::<Vec<_>>().join(", ")
-                    ),
-                })
+            .map(|(w, t)| Indistinguishable {
+                accepted: w.name().into(),
+                indistinguishable_from: t.iter().map(|e| e.name().to_string()).collect(),
+                reason: format!(
+                    "with the channels present ({}) the candidates fit equally well (cross-validated chi2 within the noise margin)",
+                    ctx.present.iter().map(|c| c.short()).collect::<Vec<_>>().join(", ")
+                ),
             })
             .collect();
         let fixed: Map<String, Value> = Param::ALL
             .iter()
             .filter_map(|p| ctx.fixed[p.index()].map(|v| (p.key().to_string(), json!(v))))
             .collect();
-        json!({
-            "campaign": self.campaign.name,
-            "campaign_file": self.campaign.path.display().to_string(),
-            "runs": runs,
-            "skipped_runs": self.campaign.skipped,
-            "channels": ctx.present.iter().map(|c| c.short()).collect::<Vec<_>>(),
-            "holdout_scheme": "the last whole cycle of each run with at least two whole cycles is held out; the other cycles are training data, dealt into 4 cross-validation folds by cycle index; samples within half a sample step of a velocity reversal are left out everywhere",
-            "selection_rule": "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff and BIC on the effective (decorrelated) sample count falls",
-            "noise_floor_force_n": ctx.sigma[0],
-            "noise_floor": noise,
-            "held_fixed": fixed,
-            "known_effects": ctx.known.iter().map(|e| e.name()).collect::<Vec<_>>(),
-            "fitted": self.fitted(),
-            "std_errors": self.fitted_se(),
-            "baseline": baseline,
-            "final": fin,
-            "effects": effects,
-            "indistinguishable": indist,
-            "implausible": self.implausible,
-            "unconstrained_baseline": {"viscous_damping_n_s_m": self.unconstrained.0, "orifice_coefficient": self.unconstrained.1},
-            "unexplained_residual": {"value": self.unexplained, "evidence": self.unexplained_evidence},
-            "residual_analysis": {"baseline": self.baseline_structure, "final": self.final_structure},
-            "baseline_signature_correlations": sig,
-        })
+        let finite = |v: f64| v.is_finite().then_some(v);
+        Calibration {
+            campaign: self.campaign.name.clone(),
+            campaign_file: self.campaign.path.display().to_string(),
+            runs,
+            skipped_runs: self.campaign.skipped.clone(),
+            channels: ctx.present.iter().map(|c| c.short().to_string()).collect(),
+            holdout_scheme: "the last whole cycle of each run with at least two whole cycles is held out; the other cycles are training data, dealt into 4 cross-validation folds by cycle index; samples within half a sample step of a velocity reversal are left out everywhere".into(),
+            selection_rule: "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty and its parameters agree between runs".into(),
+            noise_floor_force_n: ctx.sigma[0],
+            noise_floor: noise,
+            held_fixed: fixed,
+            known_effects: ctx.known.iter().map(|e| e.name().to_string()).collect(),
+            fitted: self.fitted(),
+            std_errors: self.fitted_se(),
+            baseline,
+            final_model: fin,
+            effects,
+            indistinguishable: indist,
+            implausible: self.implausible.clone(),
+            unconstrained_baseline: UnconstrainedBaseline {
+                viscous_damping_n_s_m: finite(self.unconstrained.0),
+                orifice_coefficient: finite(self.unconstrained.1),
+            },
+            unexplained_residual: Unexplained {
+                value: self.unexplained,
+                evidence: self.unexplained_evidence.clone(),
+            },
+            residual_analysis: ResidualAnalysis {
+                baseline: json!(self.baseline_structure),
+                final_model: json!(self.final_structure),
+            },
+            baseline_signature_correlations: sig,
+        }
     }
 
     /// The calibrated pump parameters and effects (fixed and fitted together).
@@ -546,7 +625,7 @@ impl Calibration {
     /// Write `calibration.json`, `calibration.md` and the plots into `dir`.
     pub fn write_outputs(&self, dir: &Path) -> Result<()> {
         ensure_dir(dir)?;
-        write_json_atomic(&dir.join("calibration.json"), &self.to_json())?;
+        write_json_atomic(&dir.join("calibration.json"), &self.report())?;
         write_atomic(&dir.join("calibration.md"), self.markdown().as_bytes())?;
         let s = &self.selection;
         for (r, run) in self.ctx.runs.iter().enumerate() {

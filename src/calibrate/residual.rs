@@ -9,6 +9,7 @@
 //!   structure is its RMS above the noise, sqrt((sum n_b mean_b^2 - dof sigma^2) / N).
 //! - lag-1 autocorrelation of the residual decimated to samples at least
 //!   [`DECORRELATION_S`] apart; white noise gives r1 ~ N(0, 1/n).
+//!
 //! A structure is significant when z > [`Z_LIMIT`] or r1 > [`Z_LIMIT`] / sqrt(n), and it is
 //! "above the noise floor" when its RMS exceeds [`STRUCTURE_SHARE`] of the noise floor.
 
@@ -122,8 +123,8 @@ pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
             let Some(res) = fit.residual(ctx, ri, ch) else {
                 continue;
             };
-            let mut sum = vec![0.0; PHASE_BINS];
-            let mut n = vec![0usize; PHASE_BINS];
+            let mut sum = [0.0; PHASE_BINS];
+            let mut n = [0usize; PHASE_BINS];
             let vmax = run
                 .velocity_m_s
                 .iter()
@@ -139,20 +140,20 @@ pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
                 .iter()
                 .fold(0.0f64, |m, v| m.max(v.abs()))
                 .max(1e-12);
-            for i in 0..res.len() {
-                ss += res[i] * res[i];
+            for (i, &ri) in res.iter().enumerate() {
+                ss += ri * ri;
                 cnt += 1;
                 if run.near_reversal[i] {
                     continue;
                 }
                 let b = ((run.phase_rad[i] / (2.0 * PI)) * PHASE_BINS as f64).floor() as usize
                     % PHASE_BINS;
-                sum[b] += res[i];
+                sum[b] += ri;
                 n[b] += 1;
-                ph.push((run.phase_rad[i], res[i]));
-                vv.push((run.velocity_m_s[i] / vmax, res[i]));
-                aa.push((run.acceleration_m_s2[i] / amax, res[i]));
-                xx.push((run.position_fit_m[i] / xmax, res[i]));
+                ph.push((run.phase_rad[i], ri));
+                vv.push((run.velocity_m_s[i] / vmax, ri));
+                aa.push((run.acceleration_m_s2[i] / amax, ri));
+                xx.push((run.position_fit_m[i] / xmax, ri));
             }
             for b in 0..PHASE_BINS {
                 if n[b] > 0 {
@@ -223,9 +224,9 @@ pub fn signature_correlations(
             let Some(r) = fit.residual(ctx, ri, ch) else {
                 continue;
             };
-            for i in 0..r.len() {
+            for (i, &e) in r.iter().enumerate() {
                 let (_, row) = row(run, &fit.states[ri], ch, i);
-                res.push(r[i]);
+                res.push(e);
                 for j in 0..NP {
                     cols[j].push(row[j]);
                 }

@@ -2,14 +2,19 @@
 //!
 //! Starting from the baseline (c_visc and 1/C^2 over all training runs), every remaining
 //! candidate is fitted jointly with the coefficients already in the model. A candidate is
-//! acceptable when both
+//! acceptable when all of
 //! - its cross-validated chi^2 (folds of whole training cycles) falls by more than noise can
 //!   explain: gain > (dp + 3 sqrt(2 dp)) s^2 n/n_eff, with dp the added parameters, s^2 the
-//!   residual variance per sample in noise units and n/n_eff the autocorrelation inflation, and
-//! - BIC on decorrelated samples falls: n_eff ln(chi2_new/chi2_old) + dp ln(n_eff) < 0.
-//! The acceptable candidate with the largest gain is added; the loop stops when none is left.
-//! Candidates whose cross-validated chi^2 is within the margin of the winner's are reported as
-//! indistinguishable from it with the channels present.
+//!   residual variance per sample in noise units and n/n_eff the autocorrelation inflation,
+//! - BIC on decorrelated samples falls: n_eff ln(chi2_new/chi2_old) + dp ln(n_eff) < 0,
+//! - its own parameters are significant (Wald test),
+//! - the held-out chi^2 falls by more than its uncertainty.
+//!
+//! The acceptable candidate with the largest gain is added if its own parameters agree between
+//! runs ([`run_consistency`]), otherwise the next; the loop stops when none is left. Every
+//! candidate not accepted carries the reason. Candidates whose cross-validated chi^2 is within
+//! the margin of the winner's are reported as indistinguishable from it with the channels
+//! present.
 
 use super::campaign::Channel;
 use super::fit::{fit, fit as fit_model, Context, Fit};
@@ -382,4 +387,3 @@ pub fn run_consistency(
 /// Share of a parameter's value that its run-to-run range must exceed to count as
 /// inconsistent ([`run_consistency`]).
 pub const CONSISTENCY_SPREAD: f64 = 0.2;
-

@@ -7,16 +7,16 @@
 //! `binding` (a position-dependent binding force F_b exp(-((x - x_b)/w)^2) sign(x')) and
 //! `cubic_friction` (k x'^3).
 
-use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use super::campaign::{CampaignFile, RunSection};
 use super::model::first_order_lag;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::prescribed::{evaluate, sinusoid};
 use crate::pump::{
-    Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads,
-    Pump, PumpParams, ValveCracking,
+    Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads, Pump,
+    PumpParams, ValveCracking,
 };
+use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;

@@ -16,9 +16,13 @@ pub enum Noise {
   wavepump synth-campaign --out /tmp/camp
   wavepump synth-campaign --out /tmp/camp --seed 7 --effect coulomb_friction:force_n=30 --effect flowmeter:gain=1.1,time_constant_s=0.4
   wavepump synth-campaign --out /tmp/camp --effect binding:force_n=60,position_m=0.05,width_m=0.02
+  wavepump synth-campaign --out /tmp/camp --effect coulomb_friction:force_n=30,stribeck_force_n=40,stribeck_velocity_m_s=0.04,regularisation_velocity_m_s=0.01
+  wavepump synth-campaign --out /tmp/camp --effect cavitation:release_pressure_pa=60000,void_persistence=0
 
-Effects: fluid_inertia, coulomb_friction, valve_cracking, cavitation, force_offset, flowmeter,
-pressure_offset (the calibration library), and binding, cubic_friction (outside it).
+Effects: fluid_inertia, coulomb_friction (with optional Stribeck peak and regularisation),
+valve_cracking, cavitation (void_persistence 1 vaporous, 0 gaseous), force_offset, flowmeter,
+pressure_offset (the calibration library), and binding, cubic_friction, spring,
+quadratic_friction, cushioning (outside it).
 The runs are the report's matrix (heads 0.64, 4.04, 9.13 m; periods 3-20 s; 0.24 m stroke;
 5 cycles at 100 Hz). DIR gets campaign.toml, runs/*.csv and truth.json.")]
 pub struct SynthCampaignArgs {

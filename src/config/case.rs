@@ -231,7 +231,10 @@ pub fn load_case(path: &Path) -> Result<Case> {
             duration_s: c.positive("drive.duration_s", duration_s)?,
         },
     };
-    if matches!(drive, DriveSpec::ForceSeries { .. } | DriveSpec::ForceCosine { .. }) {
+    if matches!(
+        drive,
+        DriveSpec::ForceSeries { .. } | DriveSpec::ForceCosine { .. }
+    ) {
         if let Err((key, reason)) = pump.check_force_driven() {
             return c.fail(key, reason);
         }

@@ -290,9 +290,8 @@ impl HeadsSection {
 /// Checked seal friction: Coulomb force, optional Stribeck peak (excess and velocity, both
 /// needed) and regularisation velocity.
 fn friction_of(c: &Checker, f: &CoulombFrictionSection) -> Result<CoulombFriction> {
-    let mut out = CoulombFriction::coulomb(
-        c.non_negative("effects.coulomb_friction.force_n", f.force_n)?,
-    );
+    let mut out =
+        CoulombFriction::coulomb(c.non_negative("effects.coulomb_friction.force_n", f.force_n)?);
     if let Some(fs) = f.stribeck_force_n {
         out.stribeck_force_n = c.non_negative("effects.coulomb_friction.stribeck_force_n", fs)?;
     }
