@@ -1,9 +1,16 @@
 //! The library's error type: every error names the file, the key or column, and the reason.
 //!
 //! A message such as `sea-states/x.toml: key `sea_state[2].hs_m`: must be positive, got -1`
-//! can be acted on without a debugger. The variants are generic so every module reuses them.
+//! can be acted on without a debugger. The variants are generic so every module reuses them;
+//! an error raised by another library keeps it as its [`std::error::Error::source`] (the
+//! binary prints the chain).
 
+use crate::report::output::OutputError;
+use crate::report::plot::PlotError;
 use std::path::PathBuf;
+
+/// Any error another library hands back, kept as the source of an [`Error::Failed`].
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
 
 /// Errors of the wavepump library.
 #[derive(Debug, thiserror::Error)]
@@ -15,17 +22,23 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// A TOML file could not be parsed (syntax, unknown or missing key, wrong type).
-    #[error("{}: {message}", path.display())]
-    Toml { path: PathBuf, message: String },
-    /// A tabular or line-oriented file has a bad value at a given line and column.
-    #[error("{}:{line}: column `{column}`: {reason}", file.display())]
-    Parse {
-        file: PathBuf,
-        /// 1-based line number.
-        line: usize,
-        /// Column name (or 1-based index when the file has no header).
-        column: String,
+    /// A TOML file could not be parsed (syntax, unknown or missing key, wrong type). The one
+    /// way every TOML file is read: [`crate::config::parse_toml`].
+    #[error("{}: {}", path.display(), source.to_string().trim_end())]
+    Toml {
+        path: PathBuf,
+        #[source]
+        source: toml::de::Error,
+    },
+    /// A data file (CSV, spectrum, buoy record) has a bad value. With a `line` the message
+    /// reads `FILE:LINE: LOCATION: REASON`, without `FILE: LOCATION: REASON`; `location` names
+    /// the column (`column `force_n``) or the part of the file (`header`, `rows`).
+    #[error("{}{}: {location}: {reason}", path.display(), line.map_or(String::new(), |l| format!(":{l}")))]
+    Data {
+        path: PathBuf,
+        /// 1-based line number, when the error is on one line.
+        line: Option<usize>,
+        location: String,
         reason: String,
     },
     /// A value in a file is present but not acceptable (non-physical, out of range,
@@ -36,19 +49,27 @@ pub enum Error {
         key: String,
         reason: String,
     },
-    /// A data file (CSV, spectrum) has a bad row or column.
-    #[error("{}: {location}: {reason}", path.display())]
-    Data {
-        path: PathBuf,
-        location: String,
-        reason: String,
-    },
     /// An invalid argument or value not tied to a file (`key` with its unit, e.g. `hs_m`).
     #[error("invalid `{key}`: {reason}")]
     Value { key: String, reason: String },
     /// A model or solver input that did not come from a file.
     #[error("{context}: {reason}")]
     Model { context: String, reason: String },
+    /// A library the model calls failed (the QP solver, argmin, a serialiser); the source
+    /// error is kept.
+    #[error("{context}: {reason}: {source}")]
+    Failed {
+        context: String,
+        reason: String,
+        #[source]
+        source: BoxError,
+    },
+    /// Writing an output file failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// Drawing a plot failed.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
 }
 
 impl Error {
@@ -65,15 +86,6 @@ impl Error {
         }
     }
 
-    /// The same as [`Error::invalid`] (a key of a configuration file).
-    pub fn config(
-        file: impl Into<PathBuf>,
-        key: impl Into<String>,
-        reason: impl Into<String>,
-    ) -> Self {
-        Error::invalid(file, key, reason)
-    }
-
     /// An [`Error::Value`]: a bad argument not tied to a file.
     pub fn value(key: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::Value {
@@ -82,17 +94,31 @@ impl Error {
         }
     }
 
-    /// An [`Error::Parse`] at `line` and `column` of `file`.
+    /// An [`Error::Data`] at `line` and `column` of `file` (`FILE:LINE: column `C`: REASON`).
     pub fn parse(
         file: impl Into<PathBuf>,
         line: usize,
         column: impl Into<String>,
         reason: impl Into<String>,
     ) -> Self {
-        Error::Parse {
-            file: file.into(),
-            line,
-            column: column.into(),
+        Error::Data {
+            path: file.into(),
+            line: Some(line),
+            location: format!("column `{}`", column.into()),
+            reason: reason.into(),
+        }
+    }
+
+    /// An [`Error::Data`] at a described `location` of `file` (`FILE: LOCATION: REASON`).
+    pub fn data(
+        file: impl Into<PathBuf>,
+        location: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> Self {
+        Error::Data {
+            path: file.into(),
+            line: None,
+            location: location.into(),
             reason: reason.into(),
         }
     }
@@ -102,6 +128,19 @@ impl Error {
         Error::Model {
             context: context.into(),
             reason: reason.into(),
+        }
+    }
+
+    /// An [`Error::Failed`]: `context` failed for `reason` because of `source`.
+    pub fn failed(
+        context: impl Into<String>,
+        reason: impl Into<String>,
+        source: impl Into<BoxError>,
+    ) -> Self {
+        Error::Failed {
+            context: context.into(),
+            reason: reason.into(),
+            source: source.into(),
         }
     }
 

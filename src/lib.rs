@@ -5,6 +5,27 @@
 //!
 //! The flow of data: files ([`config`]) -> pump model ([`pump`]) -> drive and solver
 //! ([`solve`], [`simulate`]) -> statistics and reports ([`series`], [`report`]).
+//!
+//! # The library's API
+//! The `wavepump` binary is a thin layer over these entry points (the tests and benchmarks
+//! use the same ones); everything else is an implementation detail that may change.
+//! - Reading files: [`config::load_case`] (a case file), [`study::load_study`] (a study
+//!   file), [`sea::SeaStateSet`] (a sea-state file), [`optimise::OptimiseSection`] (the
+//!   `[optimise]` table), [`calibrate::campaign`] (a lab campaign).
+//! - The pump: [`pump::Pump`] from [`pump::PumpParams`], [`pump::FluidParams`],
+//!   [`pump::Heads`] and [`pump::effects`]; the time stepper [`solve::stepper::Stepper`].
+//! - Runs: [`simulate::run_case`] and [`simulate::run_force_driven`] (one case), the study
+//!   pipeline in [`study`], the design optimisation [`optimise::optimise`] over a
+//!   [`optimise::DesignModel`] (the Monte Carlo [`optimise::montecarlo::MonteCarloModel`] or
+//!   the closed-form [`optimise::analytic::SinusoidModel`]), and the calibration in
+//!   [`calibrate`].
+//! - Reports are serde structs written as JSON and read back as the same types
+//!   ([`optimise::Optimum`], ...); CSV tables and plots go through [`report`].
+//! - Errors: one type, [`Error`], naming the file, the key or column, and the reason; errors
+//!   of other libraries are kept as its source.
+//!
+//! Modules and items marked `pub(crate)` (the shared QP helper, the solvers' internals) are
+//! not API.
 
 pub mod calibrate;
 pub mod config;
@@ -12,6 +33,7 @@ pub mod drive;
 pub mod error;
 pub mod optimise;
 pub mod pump;
+pub(crate) mod qp;
 pub mod report;
 pub mod sea;
 pub mod series;

@@ -135,7 +135,11 @@ percentile = 100
         "sqp {} vs {v_star}",
         r.objective
     );
-    let flow = r.constraints.iter().find(|c| c.name == "flow").unwrap();
+    let flow = r
+        .constraints
+        .iter()
+        .find(|c| c.kind == wavepump::optimise::ConstraintKind::Flow)
+        .unwrap();
     assert!(flow.active);
     // d V / d q_min = 0.43 T / S (exact: V = 0.43 (A1 + A2) = 0.43 q T / S).
     let sens = flow.objective_per_unit_limit.unwrap();
@@ -319,7 +323,9 @@ fn bad_input_names_the_key() {
         "objective = \"minimise_swept_volume\"\n{VAR}[optimise.variables.stroke_length_m]\nmin = 0.1\nmax = 0.2\n"
     ));
     assert!(
-        m.contains("optimise.variables.stroke_length_m") && m.contains("no design variable"),
+        m.contains("[optimise.variables.stroke_length_m]")
+            && m.contains("unknown variant `stroke_length_m`")
+            && m.contains("piston_diameter_m"),
         "{m}"
     );
     let m = bad(&format!(
@@ -401,8 +407,10 @@ impl wavepump::optimise::DesignModel for Shifted {
 
 #[test]
 fn out_of_sample_flags_violation_and_outputs_written() {
-    use wavepump::optimise::run::{optimise, write_outputs, SolverChoice};
-    use wavepump::optimise::DesignModel;
+    use wavepump::optimise::{
+        optimise, region_slice, write_outputs, ConstraintKind, DesignModel, Optimum, Sense,
+        SolverChoice, SolverKind, StopReason,
+    };
     let q = q_min();
     let toml = format!(
         r#"
@@ -440,12 +448,15 @@ polish_iterations = 100
     );
     let rep = optimise(&p, SolverChoice::Both, &|_, _| {}).expect("optimise");
     let oos = rep.out_of_sample.as_ref().expect("stochastic model");
-    assert_eq!(oos.violated, vec!["flow".to_string()]);
+    assert_eq!(oos.violated, vec![ConstraintKind::Flow]);
     let c = rep.comparison.as_ref().unwrap();
     assert!(c.objective_relative_difference < 0.01, "{c:?}");
     assert!(rep.swarm.as_ref().unwrap().history.len() >= 20);
     let dir = tempfile::tempdir().unwrap();
-    write_outputs(&rep, &p, dir.path(), true, 6).unwrap();
+    let region = region_slice(&p, &rep.optimum, 6).expect("both diameters are variables");
+    assert_eq!((region.x.len(), region.y.len()), (6, 6));
+    assert_eq!(region.boundaries.len(), 2, "flow and force boundaries");
+    write_outputs(&rep, Some(&region), dir.path(), true).unwrap();
     for f in [
         "optimum.json",
         "history.csv",
@@ -456,12 +467,37 @@ polish_iterations = 100
     ] {
         assert!(dir.path().join(f).is_file(), "{f} missing");
     }
-    let json: serde_json::Value =
+    // optimum.json reads back as the report it was written from.
+    let back: Optimum =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("optimum.json")).unwrap())
             .unwrap();
-    assert_eq!(json["optimum"]["constraints"][0]["name"], "flow");
-    assert_eq!(json["optimum"]["constraints"][0]["active"], true);
-    assert!(json["optimum"]["constraints"][0]["objective_per_unit_limit"].is_number());
+    // (serde_json parses a float to within an ulp: numbers compare to 1e-15.)
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * a.abs().max(b.abs());
+    assert_eq!(back.optimum.variables, rep.optimum.variables);
+    assert!(back.optimum.x.iter().zip(&rep.optimum.x).all(|(a, b)| close(*a, *b)));
+    assert!(close(back.optimum.objective, rep.optimum.objective));
+    assert_eq!(back.optimum.history.len(), rep.optimum.history.len());
+    assert_eq!(
+        back.out_of_sample.as_ref().unwrap().violated,
+        vec![ConstraintKind::Flow]
+    );
+    let flow = &back.optimum.constraints[0];
+    assert_eq!((flow.kind, flow.sense), (ConstraintKind::Flow, Sense::AtLeast));
+    assert_eq!(flow.unit, "m^3/s");
+    assert!(flow.active);
+    assert!(flow.objective_per_unit_limit.is_some());
+    assert_eq!(back.optimum.solver, SolverKind::Sqp);
+    assert!(back.optimum.converged);
+    assert_eq!(back.swarm.as_ref().unwrap().stop_reason, StopReason::BudgetUsed);
+    // history.csv: one row per recorded iteration of each solver, variables by name.
+    let csv = std::fs::read_to_string(dir.path().join("history.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "solver,iteration,piston_diameter_m,orifice_diameter_m,objective,worst_constraint,evaluations"
+    );
+    let rows = back.sqp.as_ref().unwrap().history.len() + back.swarm.as_ref().unwrap().history.len();
+    assert_eq!(lines.count(), rows);
     let _ = p.model.vapour_pressure_pa();
 }
 

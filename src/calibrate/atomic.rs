@@ -9,13 +9,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    crate::report::write_atomic(path, bytes)
-        .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))
+    Ok(crate::report::write_atomic(path, bytes)?)
 }
 
 /// Serialise `value` as pretty JSON and write it atomically.
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let text =
-        serde_json::to_string_pretty(value).map_err(|e| Error::model("json", e.to_string()))?;
+        serde_json::to_string_pretty(value).map_err(|e| Error::failed("json", "serialising", e))?;
     write_atomic(path, text.as_bytes())
 }

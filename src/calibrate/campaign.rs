@@ -271,10 +271,8 @@ fn load_run(
     }
     .validate(campaign, &format!("run[{i}] `{}`: ", spec.name))?;
     let csv = dir.join(&spec.csv);
-    let run_err = |location: String, reason: String| Error::Data {
-        path: csv.clone(),
-        location: format!("run `{}`, {location}", spec.name),
-        reason,
+    let run_err = |location: String, reason: String| {
+        Error::data(&csv, format!("run `{}`, {location}", spec.name), reason)
     };
     if !csv.is_file() {
         return Err(run_err(

@@ -4,9 +4,8 @@
 //! the columns scaled to unit curvature (theta = D phi, D = diag(1/sqrt(P_jj))) so that
 //! parameters of very different size (N s/m, m, Pa) are equally well conditioned.
 
-use crate::error::{Error, Result};
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use crate::error::Result;
+use nalgebra::DMatrix;
 
 /// Solve min 1/2 x'Px + q'x, x_j >= 0 where `nonneg[j]`. `p` is dense symmetric (m x m).
 pub fn solve_bounded_ls(p: &[Vec<f64>], q: &[f64], nonneg: &[bool]) -> Result<Vec<f64>> {
@@ -24,23 +23,9 @@ pub fn solve_bounded_ls(p: &[Vec<f64>], q: &[f64], nonneg: &[bool]) -> Result<Ve
         })
         .collect();
     // Scaled upper triangle, with a tiny ridge for (near-)collinear columns.
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for c in 0..m {
-        for r in 0..=c {
-            let mut v = d[r] * p[r][c] * d[c];
-            if r == c {
-                v += 1e-10;
-            }
-            if v != 0.0 {
-                rowval.push(r);
-                nzval.push(v);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let pm = CscMatrix::new(m, m, colptr, rowval, nzval);
+    let pm = DMatrix::from_fn(m, m, |r, c| {
+        d[r] * p[r][c] * d[c] + if r == c { 1e-10 } else { 0.0 }
+    });
     // The objective is also scaled so that the solution is O(1): with phi = k psi the problem
     // in psi has linear term q / k (bounds unchanged). Without it, nearly noise-free data
     // (weights 1/sigma^2 with a tiny sigma) gave |phi| ~ 1e9 and clarabel reported the
@@ -51,42 +36,29 @@ pub fn solve_bounded_ls(p: &[Vec<f64>], q: &[f64], nonneg: &[bool]) -> Result<Ve
     let bounded: Vec<usize> = (0..m).filter(|&j| nonneg[j]).collect();
     // -phi_j + s = 0, s >= 0.
     let rows = bounded.len().max(1);
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for j in 0..m {
-        if let Some(r) = bounded.iter().position(|&b| b == j) {
-            rowval.push(r);
-            nzval.push(-1.0);
+    let a = DMatrix::from_fn(rows, m, |r, j| {
+        if bounded.get(r) == Some(&j) {
+            -1.0
+        } else {
+            0.0
         }
-        colptr.push(rowval.len());
-    }
-    let a = CscMatrix::new(rows, m, colptr, rowval, nzval);
+    });
     // With no bounded parameter a single vacuous row 0 <= 1 keeps the cone non-empty.
     let b = if bounded.is_empty() {
         vec![1.0]
     } else {
         vec![0.0; rows]
     };
-    let cones = [NonnegativeConeT(rows)];
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 200,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&pm, &qs, &a, &b, &cones, settings)
-        .map_err(|e| Error::model("calibration QP", format!("clarabel setup failed: {e:?}")))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        other => {
-            return Err(Error::model(
-                "calibration QP",
-                format!("clarabel did not solve: {other:?}"),
-            ))
-        }
-    }
-    let mut x: Vec<f64> = (0..m).map(|j| d[j] * k * solver.solution.x[j]).collect();
+    let solution = crate::qp::solve(
+        "calibration QP",
+        &pm,
+        crate::qp::Pattern::Nonzeros,
+        &qs,
+        &a,
+        &b,
+        Some(200),
+    )?;
+    let mut x: Vec<f64> = (0..m).map(|j| d[j] * k * solution.x[j]).collect();
     for j in 0..m {
         if nonneg[j] && x[j] < 0.0 {
             x[j] = 0.0;

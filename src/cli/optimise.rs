@@ -5,8 +5,11 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Instant;
 use wavepump::optimise::montecarlo::MonteCarloModel;
-use wavepump::optimise::run::{optimise, write_outputs, SolverChoice};
-use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
+use wavepump::drive::Drive;
+use wavepump::optimise::{
+    optimise, region_slice, write_outputs, DesignProblem, OptimiseSection, Optimum,
+    PumpDesignProblem, SolverChoice,
+};
 use wavepump::study::load_study;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -49,7 +52,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&args.study)
         .with_context(|| format!("reading {}", args.study.display()))?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;
-    let spec = section.validate(&args.study, study.drive.kind() == "float")?;
+    let spec = section.validate(&args.study, matches!(study.drive, Drive::Float(_)))?;
     spec.check_sea_states(&args.study, study.sea_states.sea_states.len())?;
     let model = MonteCarloModel::new(&study, 0, 1)
         .with_context(|| format!("{}: building the excitation", args.study.display()))?;
@@ -61,7 +64,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         t0.elapsed().as_secs_f64()
     );
     let problem = PumpDesignProblem::new(spec, model);
-    let names = problem.variable_names();
+    let names = problem.variables();
     let choice = match args.solver {
         SolverArg::Sqp => SolverChoice::Sqp,
         SolverArg::Swarm => SolverChoice::Swarm,
@@ -86,7 +89,25 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
-    write_outputs(&report, &problem, &out, !args.no_plots, args.grid)?;
+    let region = if args.no_plots {
+        None
+    } else {
+        region_slice(&problem, &report.optimum, args.grid)
+    };
+    write_outputs(&report, region.as_ref(), &out, !args.no_plots)?;
+    print_summary(&report);
+    println!(
+        "  {:.1} designs/s, total {:.1} s; outputs in {}",
+        report.designs_per_second,
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The terminal summary: the optimum, each constraint's margin, the solver comparison and
+/// the out-of-sample check.
+fn print_summary(report: &Optimum) {
     let o = &report.optimum;
     println!("optimum ({}): {}", o.solver, report.objective);
     for (n, v) in o.variables.iter().zip(&o.x) {
@@ -96,9 +117,9 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     for c in &o.constraints {
         println!(
             "  {:<18} value {:.5e} {} {:.5e} {}  margin {:+.4e}{}{}",
-            c.name,
+            c.kind.name(),
             c.value,
-            c.sense,
+            c.sense.symbol(),
             c.limit,
             c.unit,
             c.margin,
@@ -123,20 +144,11 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
             oos.seed_offset, oos.realisation_factor, oos.objective
         );
         for c in &oos.constraints {
-            println!("    {:<18} margin {:+.4e} {}", c.name, c.margin, c.unit);
+            println!("    {:<18} margin {:+.4e} {}", c.kind.name(), c.margin, c.unit);
         }
         if !oos.violated.is_empty() {
-            println!(
-                "  WARNING: violated out of sample: {}",
-                oos.violated.join(", ")
-            );
+            let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
+            println!("  WARNING: violated out of sample: {}", names.join(", "));
         }
     }
-    println!(
-        "  {:.1} designs/s, total {:.1} s; outputs in {}",
-        report.designs_per_second,
-        t0.elapsed().as_secs_f64(),
-        out.display()
-    );
-    Ok(())
 }

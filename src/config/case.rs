@@ -152,7 +152,23 @@ pub fn load_case(path: &Path) -> Result<Case> {
     let effects = raw.effects.validate(path, &fluid)?;
     let pump = Pump::new(params, fluid, heads, effects);
     let dir = path.parent().unwrap_or(Path::new("."));
-    let drive = match raw.drive {
+    let drive = drive_of(&c, raw.drive, &pump, dir)?;
+    let solver = solver_of(&c, &raw.solver, &drive, &pump)?;
+    Ok(Case {
+        name: raw.name.unwrap_or_else(|| {
+            path.file_stem()
+                .map_or_else(|| "case".to_string(), |s| s.to_string_lossy().into_owned())
+        }),
+        path: path.to_path_buf(),
+        pump,
+        drive,
+        solver,
+    })
+}
+
+/// The checked `[drive]` table; series files are read relative to `dir`.
+fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> Result<DriveSpec> {
+    let drive = match section {
         DriveSection::Sinusoid {
             stroke_m,
             period_s,
@@ -195,22 +211,21 @@ pub fn load_case(path: &Path) -> Result<Case> {
             let (time_s, position_m) = read_two_columns(&file, "time_s", "position_m")?;
             let travel = pump.params.half_travel_m();
             if let Some(i) = position_m.iter().position(|x| x.abs() > travel + 1e-12) {
-                return Err(Error::Data {
-                    path: file,
-                    location: format!("line {}, column `position_m`", i + 2),
-                    reason: format!(
+                return Err(Error::data(
+                    file,
+                    format!("line {}, column `position_m`", i + 2),
+                    format!(
                         "{} m is outside the free travel +-{travel} m of the cylinder",
                         position_m[i]
                     ),
-                });
+                ));
             }
             if time_s.len() < 3 {
-                return Err(Error::Data {
-                    path: file,
-                    location: "rows".into(),
-                    reason: "a position series needs at least 3 samples for its acceleration"
-                        .into(),
-                });
+                return Err(Error::data(
+                    file,
+                    "rows",
+                    "a position series needs at least 3 samples for its acceleration",
+                ));
             }
             DriveSpec::PositionSeries { time_s, position_m }
         }
@@ -231,8 +246,18 @@ pub fn load_case(path: &Path) -> Result<Case> {
             duration_s: c.positive("drive.duration_s", duration_s)?,
         },
     };
-    let dt = c.positive("solver.dt_s", raw.solver.dt_s.unwrap_or(DEFAULT_DT_S))?;
-    let resolving_period = match &drive {
+    Ok(drive)
+}
+
+/// The checked `[solver]` table for `drive` (a step that resolves the drive).
+fn solver_of(
+    c: &Checker<'_>,
+    raw: &SolverSection,
+    drive: &DriveSpec,
+    pump: &Pump,
+) -> Result<SolverSettings> {
+    let dt = c.positive("solver.dt_s", raw.dt_s.unwrap_or(DEFAULT_DT_S))?;
+    let resolving_period = match drive {
         DriveSpec::ForceCosine { period_s, .. } => Some(*period_s),
         _ => None,
     };
@@ -244,7 +269,7 @@ pub fn load_case(path: &Path) -> Result<Case> {
             );
         }
     }
-    if let DriveSpec::ForceSeries { time_s, .. } = &drive {
+    if let DriveSpec::ForceSeries { time_s, .. } = drive {
         if dt > time_s[time_s.len() - 1] - time_s[0] {
             return c.fail(
                 "solver.dt_s",
@@ -267,7 +292,7 @@ pub fn load_case(path: &Path) -> Result<Case> {
     }
     let x0 = c.finite(
         "solver.initial_position_m",
-        raw.solver.initial_position_m.unwrap_or(0.0),
+        raw.initial_position_m.unwrap_or(0.0),
     )?;
     if x0.abs() > pump.params.half_travel_m() {
         return c.fail(
@@ -278,22 +303,13 @@ pub fn load_case(path: &Path) -> Result<Case> {
             ),
         );
     }
-    Ok(Case {
-        name: raw.name.unwrap_or_else(|| {
-            path.file_stem()
-                .map_or_else(|| "case".to_string(), |s| s.to_string_lossy().into_owned())
-        }),
-        path: path.to_path_buf(),
-        pump,
-        drive,
-        solver: SolverSettings {
-            dt_s: dt,
-            initial_position_m: x0,
-            initial_velocity_m_s: c.finite(
-                "solver.initial_velocity_m_s",
-                raw.solver.initial_velocity_m_s.unwrap_or(0.0),
-            )?,
-        },
+    Ok(SolverSettings {
+        dt_s: dt,
+        initial_position_m: x0,
+        initial_velocity_m_s: c.finite(
+            "solver.initial_velocity_m_s",
+            raw.initial_velocity_m_s.unwrap_or(0.0),
+        )?,
     })
 }
 
@@ -313,17 +329,13 @@ pub fn read_two_columns(
 
 /// Read the named columns (the first is time) of a CSV with a header row.
 pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let data_err = |location: String, reason: String| Error::Data {
-        path: path.to_path_buf(),
-        location,
-        reason,
-    };
+    let data_err = |location: String, reason: String| Error::data(path, location, reason);
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
         .from_path(path)
         .map_err(|e| match e.kind() {
-            csv::ErrorKind::Io(_) => Error::io(path, std::io::Error::other(e.to_string())),
+            csv::ErrorKind::Io(_) => Error::io(path, e.into()),
             _ => data_err("header".into(), e.to_string()),
         })?;
     let header = reader

@@ -17,9 +17,15 @@ use std::path::Path;
 /// the file, the key and the line.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    toml::from_str(&text).map_err(|e| Error::Toml {
+    parse_toml(path, &text)
+}
+
+/// Parse the TOML `text` of the file `path` into `T`: the one way a TOML error is reported
+/// ([`Error::Toml`], with the line, the key and toml's reason).
+pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
+    toml::from_str(text).map_err(|source| Error::Toml {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        source,
     })
 }
 

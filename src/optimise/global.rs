@@ -5,18 +5,18 @@
 //! Penalty: f / f_s + P sum max(0, g_i) + P sum max(0, g_i)^2 with P = 1e3 (exact for
 //! multipliers below P).
 
-use super::problem::{DesignProblem, Evaluation};
-use super::result::{active_bounds, check_feasible, constraint_reports, IterRecord, OptimResult};
+use super::problem::{DesignProblem, Evaluation, SolverSection, UnitBox};
+use super::result::{finish, IterRecord, OptimResult, SolverKind, SolverRun, StopReason};
 use super::Progress;
 use crate::error::{Error, Result};
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::{CostFunction, Executor};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
 use rand::SeedableRng;
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Swarm settings.
+/// Swarm settings (the defaults are [`SolverSection`]'s).
 #[derive(Debug, Clone, Copy)]
 pub struct SwarmOptions {
     pub particles: usize,
@@ -26,14 +26,20 @@ pub struct SwarmOptions {
     pub polish_iterations: u64,
 }
 
+impl From<&SolverSection> for SwarmOptions {
+    fn from(s: &SolverSection) -> Self {
+        SwarmOptions {
+            particles: s.particles,
+            iterations: s.swarm_iterations,
+            seed: s.seed,
+            polish_iterations: s.polish_iterations,
+        }
+    }
+}
+
 impl Default for SwarmOptions {
     fn default() -> Self {
-        SwarmOptions {
-            particles: 16,
-            iterations: 30,
-            seed: 0,
-            polish_iterations: 200,
-        }
+        SwarmOptions::from(&SolverSection::default())
     }
 }
 
@@ -49,8 +55,7 @@ struct Best {
 
 struct PenaltyCost<'a> {
     p: &'a dyn DesignProblem,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
+    unit: UnitBox,
     fs: f64,
     best: &'a Mutex<Best>,
     /// Record the best every this many evaluations (one swarm iteration).
@@ -61,10 +66,7 @@ struct PenaltyCost<'a> {
 
 impl PenaltyCost<'_> {
     fn x_of(&self, u: &[f64]) -> Vec<f64> {
-        u.iter()
-            .enumerate()
-            .map(|(i, ui)| self.lo[i] + ui.clamp(0.0, 1.0) * (self.hi[i] - self.lo[i]))
-            .collect()
+        self.unit.x_of(u)
     }
 }
 
@@ -116,14 +118,12 @@ pub fn solve(
     progress: Progress<'_>,
 ) -> Result<OptimResult> {
     let t0 = Instant::now();
-    let (lo, hi) = problem.bounds();
+    let unit = UnitBox::of(problem);
     let n = problem.n();
     let start = problem.start();
     let e0 = problem.evaluate(&start);
     let fs = e0.objective.abs().max(1e-300);
-    let u0: Vec<f64> = (0..n)
-        .map(|i| ((start[i] - lo[i]) / (hi[i] - lo[i])).clamp(0.0, 1.0))
-        .collect();
+    let u0 = unit.u_of(&start);
     let best = Mutex::new(Best {
         u: u0.clone(),
         phi: f64::INFINITY,
@@ -134,8 +134,7 @@ pub fn solve(
     let particles = opts.particles.max(2);
     let make = |every: usize, label: &'static str| PenaltyCost {
         p: problem,
-        lo: lo.clone(),
-        hi: hi.clone(),
+        unit: unit.clone(),
         fs,
         best: &best,
         every,
@@ -162,26 +161,13 @@ pub fn solve(
     };
     let rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
     let pso = ParticleSwarm::new((vec![0.0; n], vec![1.0; n]), particles).with_rng_generator(rng);
-    let res = Executor::new(make(particles, "swarm"), pso)
+    Executor::new(make(particles, "swarm"), pso)
         .configure(|s| s.max_iters(opts.iterations))
         .run()
-        .map_err(|e| Error::model("swarm", format!("particle swarm failed: {e}")))?;
-    let _swarm_iters = res.state().get_iter() as usize;
+        .map_err(|e| Error::failed("swarm", "particle swarm failed", e))?;
     if opts.polish_iterations > 0 {
         let ub = cost.best.lock().expect("best lock").u.clone();
-        let mut simplex = vec![ub.clone()];
-        for i in 0..n {
-            let mut v = ub.clone();
-            v[i] = if v[i] > 0.5 { v[i] - 0.05 } else { v[i] + 0.05 };
-            simplex.push(v);
-        }
-        let nm = NelderMead::new(simplex)
-            .with_sd_tolerance(1e-12)
-            .map_err(|e| Error::model("swarm", format!("Nelder-Mead: {e}")))?;
-        Executor::new(make(particles, "swarm+nm"), nm)
-            .configure(|s| s.max_iters(opts.polish_iterations))
-            .run()
-            .map_err(|e| Error::model("swarm", format!("Nelder-Mead polish failed: {e}")))?;
+        polish(make(particles, "swarm+nm"), ub, opts.polish_iterations)?;
     }
     let final_rec = record(0, &cost);
     let mut b = cost.best.lock().expect("best lock");
@@ -190,22 +176,37 @@ pub fn solve(
         iteration: history.len() + 1,
         ..final_rec
     });
-    let ev = b.eval.clone().unwrap_or(e0);
-    let info = problem.constraint_info();
-    check_feasible("swarm", &info, &ev)?;
-    let x = cost.x_of(&b.u);
-    Ok(OptimResult {
-        solver: "swarm".into(),
-        variables: problem.variable_names(),
-        active_bounds: active_bounds(problem, &x),
-        x,
-        objective_name: problem.objective_name(),
-        objective: ev.objective,
-        constraints: constraint_reports(&info, &ev, None, fs),
-        iterations: history.last().map_or(0, |h| h.iteration),
-        evaluations: b.count,
-        converged: true,
-        wall_time_s: t0.elapsed().as_secs_f64(),
-        history,
-    })
+    finish(
+        problem,
+        SolverRun {
+            solver: SolverKind::Swarm,
+            x: cost.x_of(&b.u),
+            eval: b.eval.clone().unwrap_or(e0),
+            multipliers: None,
+            objective_scale: fs,
+            iterations: history.last().map_or(0, |h| h.iteration),
+            evaluations: b.count,
+            stop: StopReason::BudgetUsed,
+            started: t0,
+            history,
+        },
+    )
+}
+
+/// Nelder-Mead on the penalty from a simplex around `ub` (steps of 0.05 inwards).
+fn polish(cost: PenaltyCost<'_>, ub: Vec<f64>, iterations: u64) -> Result<()> {
+    let mut simplex = vec![ub.clone()];
+    for i in 0..ub.len() {
+        let mut v = ub.clone();
+        v[i] = if v[i] > 0.5 { v[i] - 0.05 } else { v[i] + 0.05 };
+        simplex.push(v);
+    }
+    let nm = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-12)
+        .map_err(|e| Error::failed("swarm", "Nelder-Mead set-up", e))?;
+    Executor::new(cost, nm)
+        .configure(|s| s.max_iters(iterations))
+        .run()
+        .map_err(|e| Error::failed("swarm", "Nelder-Mead polish failed", e))?;
+    Ok(())
 }

@@ -13,10 +13,11 @@ pub mod run;
 pub mod sqp;
 
 pub use problem::{
-    ConstraintInfo, DesignModel, DesignProblem, Evaluation, ObjectiveKind, OptimiseSection,
-    ProblemSpec, PumpDesignProblem, SeaStateMetrics,
+    ConstraintInfo, ConstraintKind, DesignModel, DesignProblem, DesignVariable, Evaluation,
+    ObjectiveKind, OptimiseSection, ProblemSpec, PumpDesignProblem, SeaStateMetrics, Sense,
 };
-pub use result::{ConstraintReport, IterRecord, OptimResult};
+pub use result::{ConstraintReport, IterRecord, OptimResult, SolverKind, StopReason};
+pub use run::{optimise, region_slice, write_outputs, Optimum, SolverChoice};
 
 /// Progress callback: (solver name, iteration record); called from worker threads too.
 pub type Progress<'a> = &'a (dyn Fn(&str, &IterRecord) + Sync);

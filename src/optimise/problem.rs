@@ -9,18 +9,73 @@
 use crate::config::Checker;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
+use crate::study::montecarlo::percentile;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Design variables the pump model has, in the order they appear in x.
-pub const KNOWN_VARIABLES: [&str; 5] = [
-    "piston_diameter_m",
-    "rod_diameter_m",
-    "orifice_diameter_m",
-    "cylinder_length_m",
-    "float_radius_m",
-];
+/// A decision variable of the design: a pump dimension (or the float radius) [m].
+///
+/// Read by serde from the keys of `[optimise.variables]` (`piston_diameter_m`, ...); the
+/// order of the variants is the order of the variables in the design vector x.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignVariable {
+    /// Piston (bore) diameter D [m].
+    PistonDiameterM,
+    /// Rod diameter d [m].
+    RodDiameterM,
+    /// Orifice (valve port) diameter [m].
+    OrificeDiameterM,
+    /// Cylinder length (sets the free travel) [m].
+    CylinderLengthM,
+    /// Radius of the heaving float [m] (only with a `[float]` drive).
+    FloatRadiusM,
+}
+
+impl DesignVariable {
+    /// Every variable, in design-vector order.
+    pub const ALL: [DesignVariable; 5] = [
+        DesignVariable::PistonDiameterM,
+        DesignVariable::RodDiameterM,
+        DesignVariable::OrificeDiameterM,
+        DesignVariable::CylinderLengthM,
+        DesignVariable::FloatRadiusM,
+    ];
+
+    /// The key in `[optimise.variables]` and the column name in `history.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DesignVariable::PistonDiameterM => "piston_diameter_m",
+            DesignVariable::RodDiameterM => "rod_diameter_m",
+            DesignVariable::OrificeDiameterM => "orifice_diameter_m",
+            DesignVariable::CylinderLengthM => "cylinder_length_m",
+            DesignVariable::FloatRadiusM => "float_radius_m",
+        }
+    }
+
+    /// Unit of the variable.
+    pub fn unit(self) -> &'static str {
+        "m"
+    }
+
+    /// Set this variable to `value` on the pump `p` (or on the float radius).
+    fn apply(self, value: f64, p: &mut PumpParams, float_radius_m: &mut Option<f64>) {
+        match self {
+            DesignVariable::PistonDiameterM => p.piston_diameter_m = value,
+            DesignVariable::RodDiameterM => p.rod_diameter_m = value,
+            DesignVariable::OrificeDiameterM => p.orifice_diameter_m = value,
+            DesignVariable::CylinderLengthM => p.cylinder_length_m = value,
+            DesignVariable::FloatRadiusM => *float_radius_m = Some(value),
+        }
+    }
+}
+
+impl std::fmt::Display for DesignVariable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// `[optimise.variables.NAME]`: bounds and start of one decision variable [its unit].
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
@@ -155,6 +210,17 @@ pub enum ObjectiveKind {
     MaximiseAnnualFlow,
 }
 
+impl ObjectiveKind {
+    /// What is minimised, with its unit (the `objective` of `optimum.json`).
+    pub fn label(self) -> &'static str {
+        match self {
+            ObjectiveKind::MinimiseSweptVolume => "swept volume [m^3]",
+            ObjectiveKind::MinimisePeakForce => "peak rod force [N]",
+            ObjectiveKind::MaximiseAnnualFlow => "minus annual mean flow [m^3/s]",
+        }
+    }
+}
+
 /// Settings of the solvers (`[optimise.solver]`).
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -204,7 +270,7 @@ pub struct OptimiseSection {
     /// Percentile for `minimise_peak_force` (default: the force constraint's, or 95) [%].
     #[serde(default)]
     pub objective_percentile: Option<f64>,
-    pub variables: BTreeMap<String, VariableSection>,
+    pub variables: BTreeMap<DesignVariable, VariableSection>,
     #[serde(default)]
     pub constraints: ConstraintsSection,
     #[serde(default)]
@@ -265,39 +331,184 @@ fn two_u() -> usize {
 /// One decision variable, checked.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Variable {
-    pub name: String,
+    pub variable: DesignVariable,
     pub min: f64,
     pub max: f64,
     pub start: f64,
 }
 
-/// What a constraint's raw statistic is compared with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// What a constraint's raw statistic is compared with (written `<=` / `>=` in reports).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Sense {
     /// value <= limit
+    #[serde(rename = "<=")]
     AtMost,
     /// value >= limit
+    #[serde(rename = ">=")]
     AtLeast,
 }
 
-/// A switched-on constraint: name, limit, unit and scale of g.
+impl Sense {
+    /// `<=` or `>=`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Sense::AtMost => "<=",
+            Sense::AtLeast => ">=",
+        }
+    }
+
+    /// +1 for `<=`, -1 for `>=`: g = sign (value - limit) / scale.
+    pub fn sign(self) -> f64 {
+        match self {
+            Sense::AtMost => 1.0,
+            Sense::AtLeast => -1.0,
+        }
+    }
+}
+
+/// A design constraint: its name in reports, its unit, its sense and how its raw statistic
+/// is evaluated from a design's statistics ([`ConstraintKind::value`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintKind {
+    /// Smallest mean flow over the design sea states >= `q_min_m3_s` [m^3/s].
+    Flow,
+    /// Occurrence-weighted share of the year with mean flow >= `q_min_m3_s` [-].
+    FlowAnnualShare,
+    /// Smallest free absolute chamber pressure (percentile) >= vapour + margin [Pa].
+    Cavitation,
+    /// Peak rod force (percentile), worst sea state <= `max_n` [N].
+    Force,
+    /// Euler critical load of the rod >= safety factor x `max_n` [N].
+    Buckling,
+    /// Mean end-stop impacts per hour, worst sea state <= limit [1/h].
+    Stroke,
+    /// Piston diameter minus rod diameter >= wall margin [m].
+    GeometryRod,
+    /// Orifice diameter / piston diameter <= ratio [-].
+    GeometryOrifice,
+}
+
+impl ConstraintKind {
+    /// The name in reports (`optimum.json`, the terminal summary).
+    pub fn name(self) -> &'static str {
+        match self {
+            ConstraintKind::Flow => "flow",
+            ConstraintKind::FlowAnnualShare => "flow_annual_share",
+            ConstraintKind::Cavitation => "cavitation",
+            ConstraintKind::Force => "force",
+            ConstraintKind::Buckling => "buckling",
+            ConstraintKind::Stroke => "stroke",
+            ConstraintKind::GeometryRod => "geometry_rod",
+            ConstraintKind::GeometryOrifice => "geometry_orifice",
+        }
+    }
+
+    /// Unit of the raw statistic and the limit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            ConstraintKind::Flow => "m^3/s",
+            ConstraintKind::FlowAnnualShare
+            | ConstraintKind::GeometryOrifice => "-",
+            ConstraintKind::Cavitation => "Pa",
+            ConstraintKind::Force | ConstraintKind::Buckling => "N",
+            ConstraintKind::Stroke => "1/h",
+            ConstraintKind::GeometryRod => "m",
+        }
+    }
+
+    /// Whether the statistic must stay below or above its limit.
+    pub fn sense(self) -> Sense {
+        match self {
+            ConstraintKind::Force | ConstraintKind::Stroke | ConstraintKind::GeometryOrifice => {
+                Sense::AtMost
+            }
+            ConstraintKind::Flow
+            | ConstraintKind::FlowAnnualShare
+            | ConstraintKind::Cavitation
+            | ConstraintKind::Buckling
+            | ConstraintKind::GeometryRod => Sense::AtLeast,
+        }
+    }
+
+    /// The raw statistic of this constraint for a design.
+    fn value(self, d: &DesignStats<'_>) -> f64 {
+        let c = &d.spec.constraints;
+        match self {
+            ConstraintKind::Flow => d
+                .flows
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| d.in_flow_design_states(*i))
+                .map(|(_, q)| *q)
+                .fold(f64::INFINITY, f64::min),
+            ConstraintKind::FlowAnnualShare => {
+                let q = c.flow.as_ref().map_or(0.0, |f| f.q_min_m3_s);
+                d.metrics
+                    .iter()
+                    .zip(&d.flows)
+                    .filter(|(_, f)| **f >= q)
+                    .map(|(m, _)| m.weight)
+                    .sum::<f64>()
+                    / d.weight_sum
+            }
+            ConstraintKind::Cavitation => {
+                let cav = c.cavitation.as_ref();
+                let p = cav.map_or(five(), |c| c.percentile);
+                let states = cav.and_then(|c| c.sea_states.as_ref());
+                d.metrics
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| states.is_none_or(|s| s.contains(i)))
+                    .map(|(_, m)| percentile(&m.min_abs_chamber_pressure_pa, p))
+                    .fold(f64::INFINITY, f64::min)
+            }
+            ConstraintKind::Force => {
+                d.worst_peak_force_n(c.force.map_or(ninety_five(), |f| f.percentile))
+            }
+            ConstraintKind::Buckling => {
+                let b = c
+                    .force
+                    .and_then(|f| f.buckling)
+                    .expect("the buckling constraint exists only with [optimise.constraints.force.buckling]");
+                euler_buckling_n(d.params.rod_diameter_m, &b)
+            }
+            ConstraintKind::Stroke => d
+                .metrics
+                .iter()
+                .map(|m| mean(&m.impacts_per_hour))
+                .fold(0.0, f64::max),
+            ConstraintKind::GeometryRod => d.params.piston_diameter_m - d.params.rod_diameter_m,
+            ConstraintKind::GeometryOrifice => {
+                d.params.orifice_diameter_m / d.params.piston_diameter_m
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for ConstraintKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A switched-on constraint: its kind, limit and the scale of g.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConstraintInfo {
-    pub name: String,
-    pub sense: Sense,
+    pub kind: ConstraintKind,
     pub limit: f64,
-    pub unit: String,
     /// g = (value - limit) / scale (AtMost) or (limit - value) / scale (AtLeast).
     pub scale: f64,
 }
 
 impl ConstraintInfo {
+    fn new(kind: ConstraintKind, limit: f64, scale: f64) -> Self {
+        ConstraintInfo { kind, limit, scale }
+    }
+
     /// Scaled g (<= 0 feasible) of a raw value.
     pub fn g(&self, value: f64) -> f64 {
-        match self.sense {
-            Sense::AtMost => (value - self.limit) / self.scale,
-            Sense::AtLeast => (self.limit - value) / self.scale,
-        }
+        self.kind.sense().sign() * (value - self.limit) / self.scale
     }
 
     /// Margin in the constraint's unit (positive: satisfied).
@@ -361,29 +572,41 @@ impl ProblemSpec {
 impl OptimiseSection {
     /// Parse the `[optimise]` table out of a whole study file's text (other tables ignored).
     pub fn from_study_text(path: &Path, text: &str) -> Result<Self> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| Error::Toml {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        let Some(opt) = table.get("optimise") else {
-            return Err(Error::invalid(
-                path,
-                "optimise",
-                "the file has no [optimise] table",
-            ));
-        };
-        opt.clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| Error::Toml {
-                path: path.to_path_buf(),
-                message: format!("in [optimise]: {}", e.to_string().trim_end()),
-            })
+        /// The study file as far as `wavepump optimise` reads it.
+        #[derive(Deserialize)]
+        struct StudyOptimise {
+            optimise: Option<OptimiseSection>,
+        }
+        let file: StudyOptimise = crate::config::parse_toml(path, text)?;
+        file.optimise.ok_or_else(|| {
+            Error::invalid(path, "optimise", "the file has no [optimise] table")
+        })
     }
 
     /// Check bounds, names and percentiles. `has_float`: whether the study has a float (for
     /// `float_radius_m`).
     pub fn validate(&self, path: &Path, has_float: bool) -> Result<ProblemSpec> {
         let ck = Checker { path };
+        let variables = self.validated_variables(&ck, has_float)?;
+        self.check_constraints(&ck)?;
+        let objective_percentile = match self.objective_percentile {
+            Some(p) => ck.within("optimise.objective_percentile", p, 0.0, 100.0)?,
+            None => self.constraints.force.map_or(95.0, |f| f.percentile),
+        };
+        self.check_solver(&ck)?;
+        Ok(ProblemSpec {
+            objective: self.objective,
+            objective_percentile,
+            variables,
+            constraints: self.constraints.clone(),
+            solver: self.solver,
+            check_seed_offset: self.check_seed_offset,
+            check_realisation_factor: self.check_realisation_factor,
+        })
+    }
+
+    /// The decision variables with checked bounds and start, in design-vector order.
+    fn validated_variables(&self, ck: &Checker<'_>, has_float: bool) -> Result<Vec<Variable>> {
         if self.variables.is_empty() {
             return ck.fail(
                 "optimise.variables",
@@ -391,12 +614,10 @@ impl OptimiseSection {
             );
         }
         let mut variables = Vec::new();
-        for known in KNOWN_VARIABLES {
-            let Some(v) = self.variables.get(known) else {
-                continue;
-            };
-            let key = format!("optimise.variables.{known}");
-            if known == "float_radius_m" && !has_float {
+        // BTreeMap order is the enum's order: the design-vector order.
+        for (&variable, v) in &self.variables {
+            let key = format!("optimise.variables.{variable}");
+            if variable == DesignVariable::FloatRadiusM && !has_float {
                 return ck.fail(
                     &key,
                     "the study has no [float], so the float radius is not a design variable",
@@ -418,23 +639,17 @@ impl OptimiseSection {
                 None => 0.5 * (v.min + v.max),
             };
             variables.push(Variable {
-                name: known.to_string(),
+                variable,
                 min: v.min,
                 max: v.max,
                 start,
             });
         }
-        for name in self.variables.keys() {
-            if !KNOWN_VARIABLES.contains(&name.as_str()) {
-                return ck.fail(
-                    &format!("optimise.variables.{name}"),
-                    format!(
-                        "the pump has no design variable `{name}`; known: {}",
-                        KNOWN_VARIABLES.join(", ")
-                    ),
-                );
-            }
-        }
+        Ok(variables)
+    }
+
+    /// Limits, percentiles and factors of the constraint tables.
+    fn check_constraints(&self, ck: &Checker<'_>) -> Result<()> {
         let c = &self.constraints;
         if let Some(f) = &c.flow {
             ck.positive("optimise.constraints.flow.q_min_m3_s", f.q_min_m3_s)?;
@@ -494,10 +709,11 @@ impl OptimiseSection {
                 g.max_orifice_to_bore,
             )?;
         }
-        let objective_percentile = match self.objective_percentile {
-            Some(p) => ck.within("optimise.objective_percentile", p, 0.0, 100.0)?,
-            None => c.force.map_or(95.0, |f| f.percentile),
-        };
+        Ok(())
+    }
+
+    /// The solver settings and the out-of-sample check.
+    fn check_solver(&self, ck: &Checker<'_>) -> Result<()> {
         let s = &self.solver;
         if s.max_iterations == 0 {
             return ck.fail("optimise.solver.max_iterations", "must be at least 1");
@@ -510,15 +726,7 @@ impl OptimiseSection {
         if self.check_realisation_factor == 0 {
             return ck.fail("optimise.check_realisation_factor", "must be at least 1");
         }
-        Ok(ProblemSpec {
-            objective: self.objective,
-            objective_percentile,
-            variables,
-            constraints: self.constraints.clone(),
-            solver: self.solver,
-            check_seed_offset: self.check_seed_offset,
-            check_realisation_factor: self.check_realisation_factor,
-        })
+        Ok(())
     }
 }
 
@@ -575,8 +783,8 @@ pub trait DesignProblem: Sync {
     fn bounds(&self) -> (Vec<f64>, Vec<f64>);
     /// Starting point.
     fn start(&self) -> Vec<f64>;
-    /// Names of the variables.
-    fn variable_names(&self) -> Vec<String>;
+    /// The decision variables, in the order of x.
+    fn variables(&self) -> Vec<DesignVariable>;
     /// The switched-on constraints, in the order of [`Evaluation::constraints`].
     fn constraint_info(&self) -> Vec<ConstraintInfo>;
     /// Name and unit of the objective.
@@ -584,17 +792,34 @@ pub trait DesignProblem: Sync {
     fn evaluate(&self, x: &[f64]) -> Evaluation;
 }
 
-/// Percentile (linear interpolation between order statistics) of `v`, p in [0, 100].
-pub fn percentile(v: &[f64], p: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
+/// The design box [lo, hi] mapped onto the unit box u in [0, 1]^n, where both solvers work.
+#[derive(Debug, Clone)]
+pub(crate) struct UnitBox {
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+}
+
+impl UnitBox {
+    pub(crate) fn of(problem: &dyn DesignProblem) -> Self {
+        let (lo, hi) = problem.bounds();
+        UnitBox { lo, hi }
     }
-    let mut s: Vec<f64> = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
-    let pos = (p / 100.0).clamp(0.0, 1.0) * (s.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let j = (i + 1).min(s.len() - 1);
-    s[i] + (pos - i as f64) * (s[j] - s[i])
+
+    /// x = lo + clamp(u, 0, 1) (hi - lo).
+    pub(crate) fn x_of(&self, u: &[f64]) -> Vec<f64> {
+        u.iter()
+            .enumerate()
+            .map(|(i, ui)| self.lo[i] + ui.clamp(0.0, 1.0) * (self.hi[i] - self.lo[i]))
+            .collect()
+    }
+
+    /// u = clamp((x - lo) / (hi - lo), 0, 1).
+    pub(crate) fn u_of(&self, x: &[f64]) -> Vec<f64> {
+        x.iter()
+            .enumerate()
+            .map(|(i, xi)| ((xi - self.lo[i]) / (self.hi[i] - self.lo[i])).clamp(0.0, 1.0))
+            .collect()
+    }
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -625,35 +850,22 @@ impl<M: DesignModel> PumpDesignProblem<M> {
     pub fn evaluate_on(&self, model: &dyn DesignModel, x: &[f64]) -> Evaluation {
         let (p, r) = self.params_of(x);
         let metrics = model.metrics(&p, r);
-        evaluate_metrics(
-            &self.spec,
-            &p,
-            model.vapour_pressure_pa(),
-            &metrics,
-            &self.constraint_info(),
-        )
+        evaluate_metrics(&self.spec, &p, &metrics, &self.constraint_info())
     }
 }
 
 /// Set the decision variables of `x` on a copy of `base`.
-pub fn apply_design(spec: &ProblemSpec, base: &PumpParams, x: &[f64]) -> (PumpParams, Option<f64>) {
+pub(crate) fn apply_design(spec: &ProblemSpec, base: &PumpParams, x: &[f64]) -> (PumpParams, Option<f64>) {
     let mut p = base.clone();
     let mut float = None;
     for (v, &xi) in spec.variables.iter().zip(x) {
-        match v.name.as_str() {
-            "piston_diameter_m" => p.piston_diameter_m = xi,
-            "rod_diameter_m" => p.rod_diameter_m = xi,
-            "orifice_diameter_m" => p.orifice_diameter_m = xi,
-            "cylinder_length_m" => p.cylinder_length_m = xi,
-            "float_radius_m" => float = Some(xi),
-            _ => unreachable!("validated variable name"),
-        }
+        v.variable.apply(xi, &mut p, &mut float);
     }
     (p, float)
 }
 
 /// The constraints switched on by `spec`, with limits and scales.
-pub fn constraint_info(
+pub(crate) fn constraint_info(
     spec: &ProblemSpec,
     base: &PumpParams,
     vapour_pa: f64,
@@ -661,173 +873,129 @@ pub fn constraint_info(
     let c = &spec.constraints;
     let mut out = Vec::new();
     if let Some(f) = c.flow.as_ref().filter(|f| f.enabled) {
-        match f.annual_share_min {
-            None => out.push(ConstraintInfo {
-                name: "flow".into(),
-                sense: Sense::AtLeast,
-                limit: f.q_min_m3_s,
-                unit: "m^3/s".into(),
-                scale: f.q_min_m3_s,
-            }),
-            Some(s) => out.push(ConstraintInfo {
-                name: "flow_annual_share".into(),
-                sense: Sense::AtLeast,
-                limit: s,
-                unit: "-".into(),
-                scale: 1.0,
-            }),
-        }
+        out.push(match f.annual_share_min {
+            None => ConstraintInfo::new(ConstraintKind::Flow, f.q_min_m3_s, f.q_min_m3_s),
+            Some(s) => ConstraintInfo::new(ConstraintKind::FlowAnnualShare, s, 1.0),
+        });
     }
     if let Some(cv) = c.cavitation.as_ref().filter(|c| c.enabled) {
-        out.push(ConstraintInfo {
-            name: "cavitation".into(),
-            sense: Sense::AtLeast,
-            limit: vapour_pa + cv.margin_pa,
-            unit: "Pa".into(),
-            scale: 1.0e4,
-        });
+        out.push(ConstraintInfo::new(
+            ConstraintKind::Cavitation,
+            vapour_pa + cv.margin_pa,
+            1.0e4,
+        ));
     }
     if let Some(f) = c.force.as_ref().filter(|f| f.enabled) {
-        out.push(ConstraintInfo {
-            name: "force".into(),
-            sense: Sense::AtMost,
-            limit: f.max_n,
-            unit: "N".into(),
-            scale: f.max_n,
-        });
+        out.push(ConstraintInfo::new(ConstraintKind::Force, f.max_n, f.max_n));
         if let Some(b) = &f.buckling {
-            out.push(ConstraintInfo {
-                name: "buckling".into(),
-                sense: Sense::AtLeast,
-                limit: f.max_n * b.safety_factor,
-                unit: "N".into(),
-                scale: f.max_n * b.safety_factor,
-            });
+            let load = f.max_n * b.safety_factor;
+            out.push(ConstraintInfo::new(ConstraintKind::Buckling, load, load));
         }
     }
     if let Some(s) = c.stroke.as_ref().filter(|s| s.enabled) {
-        out.push(ConstraintInfo {
-            name: "stroke".into(),
-            sense: Sense::AtMost,
-            limit: s.max_impacts_per_hour,
-            unit: "1/h".into(),
-            scale: s.max_impacts_per_hour.max(1.0),
-        });
+        out.push(ConstraintInfo::new(
+            ConstraintKind::Stroke,
+            s.max_impacts_per_hour,
+            s.max_impacts_per_hour.max(1.0),
+        ));
     }
     if let Some(g) = c.geometry.as_ref().filter(|g| g.enabled) {
         let d = spec
             .variables
             .iter()
-            .find(|v| v.name == "piston_diameter_m")
+            .find(|v| v.variable == DesignVariable::PistonDiameterM)
             .map_or(base.piston_diameter_m, |v| v.max);
-        out.push(ConstraintInfo {
-            name: "geometry_rod".into(),
-            sense: Sense::AtLeast,
-            limit: g.wall_margin_m,
-            unit: "m".into(),
-            scale: d,
-        });
-        out.push(ConstraintInfo {
-            name: "geometry_orifice".into(),
-            sense: Sense::AtMost,
-            limit: g.max_orifice_to_bore,
-            unit: "-".into(),
-            scale: 1.0,
-        });
+        out.push(ConstraintInfo::new(
+            ConstraintKind::GeometryRod,
+            g.wall_margin_m,
+            d,
+        ));
+        out.push(ConstraintInfo::new(
+            ConstraintKind::GeometryOrifice,
+            g.max_orifice_to_bore,
+            1.0,
+        ));
     }
     out
 }
 
-/// Objective and constraints of `params` from its statistics.
-pub fn evaluate_metrics(
-    spec: &ProblemSpec,
-    params: &PumpParams,
-    _vapour_pa: f64,
-    metrics: &[SeaStateMetrics],
-    info: &[ConstraintInfo],
-) -> Evaluation {
-    let c = &spec.constraints;
-    let wsum: f64 = metrics
-        .iter()
-        .map(|m| m.weight)
-        .sum::<f64>()
-        .max(f64::MIN_POSITIVE);
-    let design = |i: usize| -> bool {
-        c.flow
+/// What the constraints and the objective of one design are evaluated from.
+struct DesignStats<'a> {
+    spec: &'a ProblemSpec,
+    params: &'a PumpParams,
+    metrics: &'a [SeaStateMetrics],
+    /// Mean flow of each sea state over its realisations [m^3/s].
+    flows: Vec<f64>,
+    /// Sum of the occurrence weights (positive).
+    weight_sum: f64,
+}
+
+impl<'a> DesignStats<'a> {
+    fn new(spec: &'a ProblemSpec, params: &'a PumpParams, metrics: &'a [SeaStateMetrics]) -> Self {
+        let weight_sum = metrics
+            .iter()
+            .map(|m| m.weight)
+            .sum::<f64>()
+            .max(f64::MIN_POSITIVE);
+        DesignStats {
+            spec,
+            params,
+            metrics,
+            flows: metrics.iter().map(|m| mean(&m.mean_flow_m3_s)).collect(),
+            weight_sum,
+        }
+    }
+
+    /// Whether sea state `i` is one of the flow constraint's design sea states.
+    fn in_flow_design_states(&self, i: usize) -> bool {
+        self.spec
+            .constraints
+            .flow
             .as_ref()
             .and_then(|f| f.sea_states.as_ref())
             .is_none_or(|s| s.contains(&i))
-    };
-    let flows: Vec<f64> = metrics.iter().map(|m| mean(&m.mean_flow_m3_s)).collect();
-    let worst_peak = |p: f64| -> f64 {
-        metrics
+    }
+
+    /// Peak rod force at percentile `p`, worst sea state [N].
+    fn worst_peak_force_n(&self, p: f64) -> f64 {
+        self.metrics
             .iter()
             .map(|m| percentile(&m.peak_rod_force_n, p))
             .fold(f64::NEG_INFINITY, f64::max)
-    };
-    let mut values = Vec::with_capacity(info.len());
-    for ci in info {
-        let v = match ci.name.as_str() {
-            "flow" => flows
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| design(*i))
-                .map(|(_, q)| *q)
-                .fold(f64::INFINITY, f64::min),
-            "flow_annual_share" => {
-                let q = c.flow.as_ref().map_or(0.0, |f| f.q_min_m3_s);
-                metrics
-                    .iter()
-                    .zip(&flows)
-                    .filter(|(_, f)| **f >= q)
-                    .map(|(m, _)| m.weight)
-                    .sum::<f64>()
-                    / wsum
-            }
-            "cavitation" => {
-                let cav = c.cavitation.as_ref();
-                let p = cav.map_or(5.0, |c| c.percentile);
-                let states = cav.and_then(|c| c.sea_states.as_ref());
-                metrics
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| states.is_none_or(|s| s.contains(i)))
-                    .map(|(_, m)| percentile(&m.min_abs_chamber_pressure_pa, p))
-                    .fold(f64::INFINITY, f64::min)
-            }
-            "force" => worst_peak(c.force.map_or(95.0, |f| f.percentile)),
-            "buckling" => {
-                let b = c
-                    .force
-                    .and_then(|f| f.buckling)
-                    .expect("buckling configured");
-                euler_buckling_n(params.rod_diameter_m, &b)
-            }
-            "stroke" => metrics
-                .iter()
-                .map(|m| mean(&m.impacts_per_hour))
-                .fold(0.0, f64::max),
-            "geometry_rod" => params.piston_diameter_m - params.rod_diameter_m,
-            "geometry_orifice" => params.orifice_diameter_m / params.piston_diameter_m,
-            other => unreachable!("constraint {other}"),
-        };
-        values.push(v);
     }
-    let objective = match spec.objective {
-        ObjectiveKind::MinimiseSweptVolume => swept_volume_m3(params),
-        ObjectiveKind::MinimisePeakForce => worst_peak(spec.objective_percentile),
-        ObjectiveKind::MaximiseAnnualFlow => {
-            -metrics
-                .iter()
-                .zip(&flows)
-                .map(|(m, q)| m.weight * q)
-                .sum::<f64>()
-                / wsum
+
+    /// The objective in its unit (minimised).
+    fn objective(&self) -> f64 {
+        match self.spec.objective {
+            ObjectiveKind::MinimiseSweptVolume => swept_volume_m3(self.params),
+            ObjectiveKind::MinimisePeakForce => {
+                self.worst_peak_force_n(self.spec.objective_percentile)
+            }
+            ObjectiveKind::MaximiseAnnualFlow => {
+                -self
+                    .metrics
+                    .iter()
+                    .zip(&self.flows)
+                    .map(|(m, q)| m.weight * q)
+                    .sum::<f64>()
+                    / self.weight_sum
+            }
         }
-    };
+    }
+}
+
+/// Objective and constraints of `params` from its statistics.
+pub(crate) fn evaluate_metrics(
+    spec: &ProblemSpec,
+    params: &PumpParams,
+    metrics: &[SeaStateMetrics],
+    info: &[ConstraintInfo],
+) -> Evaluation {
+    let stats = DesignStats::new(spec, params, metrics);
+    let values: Vec<f64> = info.iter().map(|ci| ci.kind.value(&stats)).collect();
     let constraints = info.iter().zip(&values).map(|(ci, v)| ci.g(*v)).collect();
     Evaluation {
-        objective,
+        objective: stats.objective(),
         constraints,
         values,
     }
@@ -839,7 +1007,7 @@ pub fn swept_volume_m3(p: &PumpParams) -> f64 {
 }
 
 /// Euler critical load of the rod, pi^2 E I / (K L)^2 with I = pi d^4 / 64 [N].
-pub fn euler_buckling_n(rod_diameter_m: f64, b: &BucklingSection) -> f64 {
+pub(crate) fn euler_buckling_n(rod_diameter_m: f64, b: &BucklingSection) -> f64 {
     let i = std::f64::consts::PI * rod_diameter_m.powi(4) / 64.0;
     let kl = b.effective_length_factor * b.rod_length_m;
     std::f64::consts::PI.powi(2) * b.youngs_modulus_pa * i / (kl * kl)
@@ -858,8 +1026,8 @@ impl<M: DesignModel> DesignProblem for PumpDesignProblem<M> {
     fn start(&self) -> Vec<f64> {
         self.spec.variables.iter().map(|v| v.start).collect()
     }
-    fn variable_names(&self) -> Vec<String> {
-        self.spec.variables.iter().map(|v| v.name.clone()).collect()
+    fn variables(&self) -> Vec<DesignVariable> {
+        self.spec.variables.iter().map(|v| v.variable).collect()
     }
     fn constraint_info(&self) -> Vec<ConstraintInfo> {
         constraint_info(
@@ -869,12 +1037,7 @@ impl<M: DesignModel> DesignProblem for PumpDesignProblem<M> {
         )
     }
     fn objective_name(&self) -> String {
-        match self.spec.objective {
-            ObjectiveKind::MinimiseSweptVolume => "swept volume [m^3]",
-            ObjectiveKind::MinimisePeakForce => "peak rod force [N]",
-            ObjectiveKind::MaximiseAnnualFlow => "minus annual mean flow [m^3/s]",
-        }
-        .to_string()
+        self.spec.objective.label().to_string()
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         self.evaluate_on(&self.model, x)

@@ -1,12 +1,12 @@
 //! What every solver reports: the optimum, each constraint's margin, active set, multipliers,
 //! iteration history, and the infeasibility error.
 
-use super::problem::{ConstraintInfo, DesignProblem, Evaluation};
+use super::problem::{ConstraintInfo, ConstraintKind, DesignProblem, DesignVariable, Evaluation, Sense};
 use crate::error::{Error, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One iteration of a solver.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IterRecord {
     pub iteration: usize,
     pub x: Vec<f64>,
@@ -18,12 +18,14 @@ pub struct IterRecord {
 }
 
 /// One constraint at the optimum.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConstraintReport {
-    pub name: String,
+    /// The constraint (`name` in the JSON: `flow`, `force`, ...).
+    #[serde(rename = "name")]
+    pub kind: ConstraintKind,
     pub unit: String,
     /// `<=` or `>=`.
-    pub sense: String,
+    pub sense: Sense,
     pub value: f64,
     pub limit: f64,
     /// Positive: satisfied by this much (in `unit`).
@@ -38,11 +40,66 @@ pub struct ConstraintReport {
     pub objective_per_unit_limit: Option<f64>,
 }
 
+/// Which solver produced a result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    /// Sequential quadratic programming ([`super::sqp`]).
+    Sqp,
+    /// Particle swarm with a Nelder-Mead polish ([`super::global`]).
+    Swarm,
+}
+
+impl SolverKind {
+    /// The name in reports and in `history.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Sqp => "sqp",
+            SolverKind::Swarm => "swarm",
+        }
+    }
+}
+
+impl std::fmt::Display for SolverKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a solver stopped (after argmin's `TerminationReason`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The SQP step fell below the tolerance at a feasible design.
+    StepBelowTolerance,
+    /// The SQP trust region shrank below the tolerance without a decrease of the merit function.
+    TrustRegionCollapsed,
+    /// A QP subproblem could not be solved; the best design so far is kept.
+    SubproblemFailed,
+    /// The iteration budget ran out.
+    MaxIterations,
+    /// The swarm and its polish used their whole budgets (the swarm has no convergence test).
+    BudgetUsed,
+}
+
+impl StopReason {
+    /// Whether a solver that stopped for this reason at a feasible design counts as converged
+    /// (`converged` in `optimum.json`).
+    pub fn converged(self) -> bool {
+        match self {
+            StopReason::StepBelowTolerance
+            | StopReason::TrustRegionCollapsed
+            | StopReason::BudgetUsed => true,
+            StopReason::SubproblemFailed | StopReason::MaxIterations => false,
+        }
+    }
+}
+
 /// Result of one solver.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OptimResult {
-    pub solver: String,
-    pub variables: Vec<String>,
+    pub solver: SolverKind,
+    pub variables: Vec<DesignVariable>,
     pub x: Vec<f64>,
     pub objective_name: String,
     pub objective: f64,
@@ -52,6 +109,8 @@ pub struct OptimResult {
     pub iterations: usize,
     pub evaluations: usize,
     pub converged: bool,
+    /// Why the solver stopped.
+    pub stop_reason: StopReason,
     pub wall_time_s: f64,
     pub history: Vec<IterRecord>,
 }
@@ -59,11 +118,11 @@ pub struct OptimResult {
 /// Feasibility tolerance on scaled g.
 pub const FEAS_TOL: f64 = 1e-4;
 /// |g| below this counts as active.
-pub const ACTIVE_TOL: f64 = 1e-3;
+pub(crate) const ACTIVE_TOL: f64 = 1e-3;
 
 /// Build the constraint reports of `eval`; `multipliers` of the scaled g and the objective
 /// scale used by the solver (objective = scale x solver objective).
-pub fn constraint_reports(
+pub(crate) fn constraint_reports(
     info: &[ConstraintInfo],
     eval: &Evaluation,
     multipliers: Option<&[f64]>,
@@ -77,19 +136,12 @@ pub fn constraint_reports(
             let sens = lambda.map(|l| {
                 // g = s (value - limit)/scale with s = +1 (<=) or -1 (>=): dg/dlimit = -s/scale;
                 // df*/d(eps) = -lambda for g <= eps, so df*/dlimit = lambda s / scale x f-scale.
-                let s = match ci.sense {
-                    super::problem::Sense::AtMost => 1.0,
-                    super::problem::Sense::AtLeast => -1.0,
-                };
-                -l * s / ci.scale * objective_scale
+                -l * ci.kind.sense().sign() / ci.scale * objective_scale
             });
             ConstraintReport {
-                name: ci.name.clone(),
-                unit: ci.unit.clone(),
-                sense: match ci.sense {
-                    super::problem::Sense::AtMost => "<=".into(),
-                    super::problem::Sense::AtLeast => ">=".into(),
-                },
+                kind: ci.kind,
+                unit: ci.kind.unit().to_string(),
+                sense: ci.kind.sense(),
                 value: eval.values[i],
                 limit: ci.limit,
                 margin: ci.margin(eval.values[i]),
@@ -105,7 +157,7 @@ pub fn constraint_reports(
 /// Names of the variables at a bound.
 pub fn active_bounds(problem: &dyn DesignProblem, x: &[f64]) -> Vec<String> {
     let (lo, hi) = problem.bounds();
-    let names = problem.variable_names();
+    let names = problem.variables();
     let mut out = Vec::new();
     for i in 0..x.len() {
         let tol = 1e-6 * (hi[i] - lo[i]);
@@ -120,7 +172,7 @@ pub fn active_bounds(problem: &dyn DesignProblem, x: &[f64]) -> Vec<String> {
 
 /// The error for a design that violates a constraint: "infeasible: constraint X cannot be met,
 /// best violation Y".
-pub fn check_feasible(solver: &str, info: &[ConstraintInfo], eval: &Evaluation) -> Result<()> {
+pub(crate) fn check_feasible(solver: SolverKind, info: &[ConstraintInfo], eval: &Evaluation) -> Result<()> {
     let worst = eval
         .constraints
         .iter()
@@ -130,18 +182,15 @@ pub fn check_feasible(solver: &str, info: &[ConstraintInfo], eval: &Evaluation) 
         if g > FEAS_TOL {
             let ci = &info[i];
             return Err(Error::model(
-                solver,
+                solver.name(),
                 format!(
                     "infeasible: constraint `{}` cannot be met, best violation {:.4e} {} \
                      (value {:.6e} against limit {} {:.6e}; scaled {:.3e})",
-                    ci.name,
+                    ci.kind,
                     -ci.margin(eval.values[i]),
-                    ci.unit,
+                    ci.kind.unit(),
                     eval.values[i],
-                    match ci.sense {
-                        super::problem::Sense::AtMost => "<=",
-                        super::problem::Sense::AtLeast => ">=",
-                    },
+                    ci.kind.sense().symbol(),
                     ci.limit,
                     g
                 ),
@@ -149,4 +198,46 @@ pub fn check_feasible(solver: &str, info: &[ConstraintInfo], eval: &Evaluation) 
         }
     }
     Ok(())
+}
+
+/// What a solver hands over when it stops, for [`finish`].
+pub(crate) struct SolverRun {
+    pub solver: SolverKind,
+    pub x: Vec<f64>,
+    pub eval: Evaluation,
+    /// Multipliers of the scaled g (SQP only).
+    pub multipliers: Option<Vec<f64>>,
+    /// Objective scale of the solver (objective = scale x solver objective).
+    pub objective_scale: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub stop: StopReason,
+    pub started: std::time::Instant,
+    pub history: Vec<IterRecord>,
+}
+
+/// The [`OptimResult`] of a solver run, or the infeasibility error.
+pub(crate) fn finish(problem: &dyn DesignProblem, run: SolverRun) -> Result<OptimResult> {
+    let info = problem.constraint_info();
+    check_feasible(run.solver, &info, &run.eval)?;
+    Ok(OptimResult {
+        solver: run.solver,
+        variables: problem.variables(),
+        active_bounds: active_bounds(problem, &run.x),
+        x: run.x,
+        objective_name: problem.objective_name(),
+        objective: run.eval.objective,
+        constraints: constraint_reports(
+            &info,
+            &run.eval,
+            run.multipliers.as_deref(),
+            run.objective_scale,
+        ),
+        iterations: run.iterations,
+        evaluations: run.evaluations,
+        converged: run.stop.converged(),
+        stop_reason: run.stop,
+        wall_time_s: run.started.elapsed().as_secs_f64(),
+        history: run.history,
+    })
 }

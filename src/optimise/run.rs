@@ -1,18 +1,19 @@
-//! Driving the solvers, the out-of-sample check and the output files of `wavepump optimise`.
+//! Driving the solvers, the out-of-sample check, the feasible-region slice, and the output
+//! files of `wavepump optimise` (the writer only writes what the pipeline computed).
 
-use super::problem::{DesignModel, DesignProblem, PumpDesignProblem};
-use super::result::{constraint_reports, ConstraintReport, OptimResult};
+use super::problem::{ConstraintKind, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem};
+use super::result::{constraint_reports, ConstraintReport, IterRecord, OptimResult, FEAS_TOL};
 use super::{global, sqp, Progress};
 use crate::error::{Error, Result};
 use crate::report::output::{ensure_dir, write_json_atomic, CsvTable};
 use crate::report::plot::{line_plot, region_plot, LinePlot, RegionPlot, Series};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
 /// Which solver(s) to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverChoice {
     Sqp,
@@ -22,18 +23,18 @@ pub enum SolverChoice {
 }
 
 /// The optimum re-simulated with fresh seeds and more realisations.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OutOfSample {
     pub seed_offset: u64,
     pub realisation_factor: usize,
     pub objective: f64,
     pub constraints: Vec<ConstraintReport>,
     /// Constraints violated out of sample (beyond the feasibility tolerance).
-    pub violated: Vec<String>,
+    pub violated: Vec<ConstraintKind>,
 }
 
 /// Solver comparison.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
     pub sqp_objective: f64,
     pub swarm_objective: f64,
@@ -45,9 +46,9 @@ pub struct Comparison {
     pub swarm_time_s: f64,
 }
 
-/// Everything `optimum.json` holds.
-#[derive(Debug, Clone, Serialize)]
-pub struct OptimiseReport {
+/// Everything `optimum.json` holds (written by serde, read back by the tests as this type).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Optimum {
     pub objective: String,
     pub optimum: OptimResult,
     pub sqp: Option<OptimResult>,
@@ -65,91 +66,23 @@ pub fn optimise<M: DesignModel>(
     problem: &PumpDesignProblem<M>,
     choice: SolverChoice,
     progress: Progress<'_>,
-) -> Result<OptimiseReport> {
+) -> Result<Optimum> {
     let t0 = Instant::now();
-    let s = &problem.spec.solver;
-    let sqp_opts = sqp::SqpOptions {
-        max_iterations: s.max_iterations,
-        central_differences: s.central_differences,
-        fd_step: s.fd_step,
-        tolerance: s.tolerance,
-        ..Default::default()
-    };
-    let swarm_opts = global::SwarmOptions {
-        particles: s.particles,
-        iterations: s.swarm_iterations,
-        seed: s.seed,
-        polish_iterations: s.polish_iterations,
-    };
-    let mut swarm = None;
-    let mut sqp_res = None;
-    if matches!(choice, SolverChoice::Swarm | SolverChoice::Both) {
-        swarm = Some(global::solve(problem, &swarm_opts, progress)?);
-    }
-    if matches!(choice, SolverChoice::Sqp | SolverChoice::Both) {
-        let first = sqp::solve(problem, None, &sqp_opts, progress);
-        sqp_res = match (&first, &swarm) {
-            (Ok(r), Some(g)) if r.objective > g.objective + 1e-3 * g.objective.abs() => {
-                // The swarm found better: polish its design with the SQP.
-                let second = sqp::solve(problem, Some(&g.x), &sqp_opts, progress)?;
-                let mut r = second;
-                r.wall_time_s += first.as_ref().map_or(0.0, |f| f.wall_time_s);
-                Some(r)
-            }
-            (Ok(_), _) => Some(first?),
-            (Err(_), Some(g)) => Some(sqp::solve(problem, Some(&g.x), &sqp_opts, progress)?),
-            (Err(_), None) => return Err(first.unwrap_err()),
-        };
-    }
+    let (sqp_res, swarm) = run_solvers(problem, choice, progress)?;
     let optimum = sqp_res
         .clone()
         .or_else(|| swarm.clone())
         .ok_or_else(|| Error::model("optimise", "no solver ran"))?;
     let comparison = match (&sqp_res, &swarm) {
-        (Some(a), Some(b)) => {
-            let (lo, hi) = problem.bounds();
-            Some(Comparison {
-                sqp_objective: a.objective,
-                swarm_objective: b.objective,
-                objective_relative_difference: (a.objective - b.objective).abs()
-                    / b.objective.abs().max(1e-300),
-                design_max_relative_difference: (0..a.x.len())
-                    .map(|i| (a.x[i] - b.x[i]).abs() / (hi[i] - lo[i]))
-                    .fold(0.0, f64::max),
-                sqp_time_s: a.wall_time_s,
-                swarm_time_s: b.wall_time_s,
-            })
-        }
+        (Some(a), Some(b)) => Some(compare(problem, a, b)),
         _ => None,
     };
-    let out_of_sample = problem
-        .model
-        .fresh(
-            problem.spec.check_seed_offset,
-            problem.spec.check_realisation_factor,
-        )
-        .map(|m| {
-            let ev = problem.evaluate_on(m.as_ref(), &optimum.x);
-            let info = problem.constraint_info();
-            let constraints = constraint_reports(&info, &ev, None, 1.0);
-            let violated = constraints
-                .iter()
-                .filter(|c| c.g > super::result::FEAS_TOL)
-                .map(|c| c.name.clone())
-                .collect();
-            OutOfSample {
-                seed_offset: problem.spec.check_seed_offset,
-                realisation_factor: problem.spec.check_realisation_factor,
-                objective: ev.objective,
-                constraints,
-                violated,
-            }
-        });
+    let out_of_sample = out_of_sample(problem, &optimum.x);
     let evals =
         sqp_res.as_ref().map_or(0, |r| r.evaluations) + swarm.as_ref().map_or(0, |r| r.evaluations);
     let solve_time = sqp_res.as_ref().map_or(0.0, |r| r.wall_time_s)
         + swarm.as_ref().map_or(0.0, |r| r.wall_time_s);
-    Ok(OptimiseReport {
+    Ok(Optimum {
         objective: problem.objective_name(),
         optimum,
         sqp: sqp_res,
@@ -161,43 +94,152 @@ pub fn optimise<M: DesignModel>(
     })
 }
 
-/// Write `optimum.json`, `history.csv`, the history plots and (when piston and orifice
-/// diameters are both variables) the feasible-region slice `region.{png,svg}` on an
-/// `n_grid` x `n_grid` grid.
-pub fn write_outputs<M: DesignModel>(
-    report: &OptimiseReport,
+/// The SQP and swarm results the choice asks for.
+fn run_solvers<M: DesignModel>(
     problem: &PumpDesignProblem<M>,
-    out: &Path,
-    plots: bool,
+    choice: SolverChoice,
+    progress: Progress<'_>,
+) -> Result<(Option<OptimResult>, Option<OptimResult>)> {
+    let s = &problem.spec.solver;
+    let sqp_opts = sqp::SqpOptions::from(s);
+    let mut swarm = None;
+    if matches!(choice, SolverChoice::Swarm | SolverChoice::Both) {
+        swarm = Some(global::solve(problem, &global::SwarmOptions::from(s), progress)?);
+    }
+    if !matches!(choice, SolverChoice::Sqp | SolverChoice::Both) {
+        return Ok((None, swarm));
+    }
+    let first = sqp::solve(problem, None, &sqp_opts, progress);
+    let sqp_res = match (first, &swarm) {
+        (Ok(r), Some(g)) if r.objective > g.objective + 1e-3 * g.objective.abs() => {
+            // The swarm found better: polish its design with the SQP.
+            let mut second = sqp::solve(problem, Some(&g.x), &sqp_opts, progress)?;
+            second.wall_time_s += r.wall_time_s;
+            second
+        }
+        (Ok(r), _) => r,
+        (Err(_), Some(g)) => sqp::solve(problem, Some(&g.x), &sqp_opts, progress)?,
+        (Err(e), None) => return Err(e),
+    };
+    Ok((Some(sqp_res), swarm))
+}
+
+/// How far the SQP's and the swarm's optima lie apart.
+fn compare(problem: &dyn DesignProblem, a: &OptimResult, b: &OptimResult) -> Comparison {
+    let (lo, hi) = problem.bounds();
+    Comparison {
+        sqp_objective: a.objective,
+        swarm_objective: b.objective,
+        objective_relative_difference: (a.objective - b.objective).abs()
+            / b.objective.abs().max(1e-300),
+        design_max_relative_difference: (0..a.x.len())
+            .map(|i| (a.x[i] - b.x[i]).abs() / (hi[i] - lo[i]))
+            .fold(0.0, f64::max),
+        sqp_time_s: a.wall_time_s,
+        swarm_time_s: b.wall_time_s,
+    }
+}
+
+/// The design x on the model with fresh random numbers (`None` for a deterministic model).
+fn out_of_sample<M: DesignModel>(problem: &PumpDesignProblem<M>, x: &[f64]) -> Option<OutOfSample> {
+    let spec = &problem.spec;
+    let fresh = problem
+        .model
+        .fresh(spec.check_seed_offset, spec.check_realisation_factor)?;
+    let ev = problem.evaluate_on(fresh.as_ref(), x);
+    let info = problem.constraint_info();
+    let constraints = constraint_reports(&info, &ev, None, 1.0);
+    let violated = constraints
+        .iter()
+        .filter(|c| c.g > FEAS_TOL)
+        .map(|c| c.kind)
+        .collect();
+    Some(OutOfSample {
+        seed_offset: spec.check_seed_offset,
+        realisation_factor: spec.check_realisation_factor,
+        objective: ev.objective,
+        constraints,
+        violated,
+    })
+}
+
+/// The feasible-region slice piston x orifice diameter (the other variables at the optimum)
+/// on an `n_grid` x `n_grid` grid, ready to draw; `None` unless both diameters are variables.
+pub fn region_slice(
+    problem: &dyn DesignProblem,
+    optimum: &OptimResult,
     n_grid: usize,
-) -> anyhow::Result<()> {
-    ensure_dir(out)?;
-    write_json_atomic(&out.join("optimum.json"), report)?;
-    let names = problem.variable_names();
-    let mut header = vec!["solver".to_string(), "iteration".to_string()];
-    header.extend(names.iter().cloned());
-    header.extend(["objective", "worst_constraint", "evaluations"].map(String::from));
-    let mut table = CsvTable::new(header);
-    let runs: Vec<&OptimResult> = report.sqp.iter().chain(report.swarm.iter()).collect();
-    for r in &runs {
-        for h in &r.history {
-            let mut f = vec![r.solver.clone(), h.iteration.to_string()];
-            f.extend(h.x.iter().map(|v| format!("{v:.9e}")));
-            f.push(format!("{:.9e}", h.objective));
-            f.push(format!("{:.6e}", h.worst_constraint));
-            f.push(h.evaluations.to_string());
-            table.push_record(f)?;
+) -> Option<RegionPlot> {
+    let vars = problem.variables();
+    let ix = vars.iter().position(|&v| v == DesignVariable::PistonDiameterM)?;
+    let iy = vars.iter().position(|&v| v == DesignVariable::OrificeDiameterM)?;
+    let (lo, hi) = problem.bounds();
+    let n = n_grid.max(3);
+    let grid = |i: usize| -> Vec<f64> {
+        (0..n)
+            .map(|k| lo[i] + (hi[i] - lo[i]) * k as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let (xs, ys) = (grid(ix), grid(iy));
+    let pts: Vec<(usize, usize)> = (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).collect();
+    let evals: Vec<_> = pts
+        .par_iter()
+        .map(|&(i, j)| {
+            let mut x = optimum.x.clone();
+            x[ix] = xs[i];
+            x[iy] = ys[j];
+            problem.evaluate(&x)
+        })
+        .collect();
+    let info = problem.constraint_info();
+    let mut feasible = vec![vec![false; n]; n];
+    let mut boundaries: Vec<(String, Vec<Vec<f64>>)> = info
+        .iter()
+        .map(|c| (c.kind.name().to_string(), vec![vec![0.0; n]; n]))
+        .collect();
+    for (&(i, j), e) in pts.iter().zip(&evals) {
+        feasible[j][i] = e.worst() <= FEAS_TOL;
+        for (k, b) in boundaries.iter_mut().enumerate() {
+            b.1[j][i] = e.constraints[k];
         }
     }
-    table.write_atomic(&out.join("history.csv"))?;
+    Some(RegionPlot {
+        title: "Feasible region: piston x orifice diameter (other variables at the optimum)"
+            .into(),
+        x_label: "piston diameter [m]".into(),
+        y_label: "orifice diameter [m]".into(),
+        x: xs,
+        y: ys,
+        feasible,
+        boundaries,
+        marker: Some((
+            optimum.x[ix],
+            optimum.x[iy],
+            format!("optimum ({})", optimum.solver),
+        )),
+    })
+}
+
+/// Write `optimum.json` and `history.csv`; with `plots`, the history plots and the
+/// feasible-region slice `region.{png,svg}` when given (see [`region_slice`]).
+pub fn write_outputs(
+    report: &Optimum,
+    region: Option<&RegionPlot>,
+    out: &Path,
+    plots: bool,
+) -> Result<()> {
+    ensure_dir(out)?;
+    write_json_atomic(&out.join("optimum.json"), report)?;
+    let runs: Vec<&OptimResult> = report.sqp.iter().chain(report.swarm.iter()).collect();
+    history_table(&report.optimum.variables, &runs)?.write_atomic(&out.join("history.csv"))?;
     if !plots {
         return Ok(());
     }
-    let series = |pick: &dyn Fn(&super::result::IterRecord) -> f64| -> Vec<Series> {
+    let series = |pick: &dyn Fn(&IterRecord) -> f64| -> Vec<Series> {
         runs.iter()
             .map(|r| {
                 Series::line(
-                    r.solver.clone(),
+                    r.solver.name(),
                     r.history.iter().map(|h| h.iteration as f64).collect(),
                     r.history.iter().map(pick).collect(),
                 )
@@ -224,58 +266,27 @@ pub fn write_outputs<M: DesignModel>(
             log_x: false,
         },
     )?;
-    let ix = names.iter().position(|n| n == "piston_diameter_m");
-    let iy = names.iter().position(|n| n == "orifice_diameter_m");
-    if let (Some(ix), Some(iy)) = (ix, iy) {
-        let (lo, hi) = problem.bounds();
-        let n = n_grid.max(3);
-        let grid = |i: usize| -> Vec<f64> {
-            (0..n)
-                .map(|k| lo[i] + (hi[i] - lo[i]) * k as f64 / (n - 1) as f64)
-                .collect()
-        };
-        let (xs, ys) = (grid(ix), grid(iy));
-        let pts: Vec<(usize, usize)> = (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).collect();
-        let evals: Vec<_> = pts
-            .par_iter()
-            .map(|&(i, j)| {
-                let mut x = report.optimum.x.clone();
-                x[ix] = xs[i];
-                x[iy] = ys[j];
-                problem.evaluate(&x)
-            })
-            .collect();
-        let info = problem.constraint_info();
-        let mut feasible = vec![vec![false; n]; n];
-        let mut bounds: Vec<(String, Vec<Vec<f64>>)> = info
-            .iter()
-            .map(|c| (c.name.clone(), vec![vec![0.0; n]; n]))
-            .collect();
-        for (&(i, j), e) in pts.iter().zip(&evals) {
-            feasible[j][i] = e.worst() <= super::result::FEAS_TOL;
-            for (k, b) in bounds.iter_mut().enumerate() {
-                b.1[j][i] = e.constraints[k];
-            }
-        }
-        region_plot(
-            &out.join("region"),
-            &RegionPlot {
-                title:
-                    "Feasible region: piston x orifice diameter (other variables at the optimum)"
-                        .into(),
-                x_label: "piston diameter [m]".into(),
-                y_label: "orifice diameter [m]".into(),
-                x: xs,
-                y: ys,
-                feasible,
-                boundaries: bounds,
-                marker: Some((
-                    report.optimum.x[ix],
-                    report.optimum.x[iy],
-                    format!("optimum ({})", report.optimum.solver),
-                )),
-            },
-        )?;
+    if let Some(region) = region {
+        region_plot(&out.join("region"), region)?;
     }
     Ok(())
+}
+
+/// `history.csv`: one row per solver iteration.
+fn history_table(variables: &[DesignVariable], runs: &[&OptimResult]) -> Result<CsvTable> {
+    let mut header = vec!["solver".to_string(), "iteration".to_string()];
+    header.extend(variables.iter().map(|v| v.name().to_string()));
+    header.extend(["objective", "worst_constraint", "evaluations"].map(String::from));
+    let mut table = CsvTable::new(header);
+    for r in runs {
+        for h in &r.history {
+            let mut f = vec![r.solver.name().to_string(), h.iteration.to_string()];
+            f.extend(h.x.iter().map(|v| format!("{v:.9e}")));
+            f.push(format!("{:.9e}", h.objective));
+            f.push(format!("{:.6e}", h.worst_constraint));
+            f.push(h.evaluations.to_string());
+            table.push_record(f)?;
+        }
+    }
+    Ok(table)
 }

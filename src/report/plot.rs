@@ -16,6 +16,7 @@ use std::sync::Once;
 
 use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -297,6 +298,36 @@ fn write_png_atomic(
     }
     commit_temp(&tmp, path)?;
     Ok(())
+}
+
+/// The size of a chart's legend box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Legend {
+    /// A whole figure's legend.
+    Full,
+    /// A panel's legend in a stacked figure (smaller text, less margin).
+    Compact,
+}
+
+/// The legend box every chart uses: upper right, on translucent white, grey border.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    legend: Legend,
+    title: &str,
+) -> Result<(), PlotError> {
+    let (opacity, size, margin) = match legend {
+        Legend::Full => (0.9, LEGEND_SIZE, 12),
+        Legend::Compact => (0.85, LEGEND_SIZE - 2.0, 8),
+    };
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(opacity))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font(font(size))
+        .margin(margin)
+        .draw()
+        .map_err(|e| draw_err(title, e))
 }
 
 fn draw_err<E: std::error::Error + Send + Sync>(
@@ -706,15 +737,7 @@ where
         }
     }
     if s.series.iter().any(|se| !se.name.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(font(LEGEND_SIZE))
-            .margin(12)
-            .draw()
-            .map_err(de)?;
+        draw_legend(&mut chart, Legend::Full, &s.title)?;
     }
     Ok(())
 }
@@ -800,15 +823,7 @@ fn draw_stacked<DB: DrawingBackend>(
             }
         }
         if p.series.iter().any(|(n, _)| !n.is_empty()) {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .label_font(font(LEGEND_SIZE - 2.0))
-                .margin(8)
-                .draw()
-                .map_err(de)?;
+            draw_legend(&mut chart, Legend::Compact, title)?;
         }
     }
     Ok(())
@@ -925,44 +940,61 @@ fn draw_heatmap<DB: DrawingBackend>(
         )
         .map_err(de)?;
     if s.annotate {
-        // Size the text to the smallest cell.
-        let plot = chart.plotting_area();
-        let min_px = |e: &[f64], horizontal: bool| {
-            e.windows(2)
-                .map(|w| {
-                    let (p0, p1) = if horizontal {
-                        (
-                            plot.map_coordinate(&(w[0], ye[0])).0,
-                            plot.map_coordinate(&(w[1], ye[0])).0,
-                        )
-                    } else {
-                        (
-                            plot.map_coordinate(&(xe[0], w[0])).1,
-                            plot.map_coordinate(&(xe[0], w[1])).1,
-                        )
-                    };
-                    (p1 - p0).abs()
-                })
-                .min()
-                .unwrap_or(0) as f64
-        };
-        let (cw, ch) = (min_px(&xe, true), min_px(&ye, false));
-        let labels: Vec<String> = cells.iter().map(|c| format_value(c.2)).collect();
-        let max_chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(1) as f64;
-        let size = (ch * 0.45).min(cw * 0.9 / (0.62 * max_chars)).min(18.0);
-        if size >= 8.0 {
-            let centre = Pos::new(HPos::Center, VPos::Center);
-            for (c, label) in cells.iter().zip(labels) {
-                let at = ((c.0 .0 + c.1 .0) / 2.0, (c.0 .1 + c.1 .1) / 2.0);
-                let text_color = contrast_text(viridis(norm(c.2)));
-                let style = font(size).color(&text_color).pos(centre);
-                chart
-                    .draw_series(std::iter::once(Text::new(label, at, style)))
-                    .map_err(de)?;
-            }
-        }
+        let colour = |v: f64| viridis(norm(v));
+        annotate_cells(&mut chart, &cells, (&xe[..], &ye[..]), &colour, &s.title)?;
     }
     draw_colorbar(&bar, &s.title, &s.colorbar_label, vlo, vhi)
+}
+
+/// One heatmap cell: its corners and value.
+type Cell = ((f64, f64), (f64, f64), f64);
+
+/// Write each cell's value in it, the text sized to the smallest cell (no text below 8 px),
+/// in black or white against the cell's `colour`.
+fn annotate_cells<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    cells: &[Cell],
+    (xe, ye): (&[f64], &[f64]),
+    colour: &dyn Fn(f64) -> RGBColor,
+    title: &str,
+) -> Result<(), PlotError> {
+    // Size the text to the smallest cell.
+    let plot = chart.plotting_area();
+    let min_px = |e: &[f64], horizontal: bool| {
+        e.windows(2)
+            .map(|w| {
+                let (p0, p1) = if horizontal {
+                    (
+                        plot.map_coordinate(&(w[0], ye[0])).0,
+                        plot.map_coordinate(&(w[1], ye[0])).0,
+                    )
+                } else {
+                    (
+                        plot.map_coordinate(&(xe[0], w[0])).1,
+                        plot.map_coordinate(&(xe[0], w[1])).1,
+                    )
+                };
+                (p1 - p0).abs()
+            })
+            .min()
+            .unwrap_or(0) as f64
+    };
+    let (cw, ch) = (min_px(xe, true), min_px(ye, false));
+    let labels: Vec<String> = cells.iter().map(|c| format_value(c.2)).collect();
+    let max_chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(1) as f64;
+    let size = (ch * 0.45).min(cw * 0.9 / (0.62 * max_chars)).min(18.0);
+    if size >= 8.0 {
+        let centre = Pos::new(HPos::Center, VPos::Center);
+        for (c, label) in cells.iter().zip(labels) {
+            let at = ((c.0 .0 + c.1 .0) / 2.0, (c.0 .1 + c.1 .1) / 2.0);
+            let text_color = contrast_text(colour(c.2));
+            let style = font(size).color(&text_color).pos(centre);
+            chart
+                .draw_series(std::iter::once(Text::new(label, at, style)))
+                .map_err(|e| draw_err(title, e))?;
+        }
+    }
+    Ok(())
 }
 
 /// A vertical viridis colorbar for values `lo..hi` with ticks and a label on its right.
@@ -1221,15 +1253,7 @@ fn draw_region<DB: DrawingBackend>(
         });
     }
     if !s.feasible.is_empty() || !s.boundaries.is_empty() || s.marker.is_some() {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(font(LEGEND_SIZE))
-            .margin(12)
-            .draw()
-            .map_err(de)?;
+        draw_legend(&mut chart, Legend::Full, &s.title)?;
     }
     Ok(())
 }

@@ -275,8 +275,7 @@ impl SeaStateSet {
     /// Parse and validate TOML text; `file` labels errors and relative paths resolve
     /// against its directory.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self> {
-        let raw: SeaStateFileToml = toml::from_str(text)
-            .map_err(|e| Error::config(file, "toml", e.to_string().trim_end().to_string()))?;
+        let raw: SeaStateFileToml = crate::config::parse_toml(file, text)?;
         Self::from_raw(raw, file)
     }
 
@@ -284,7 +283,7 @@ impl SeaStateSet {
     pub fn from_raw(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
         let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
         if raw.sea_state.is_empty() {
-            return Err(Error::config(file, "sea_state", "no [[sea_state]] tables"));
+            return Err(Error::invalid(file, "sea_state", "no [[sea_state]] tables"));
         }
         let key = |i: usize, name: &str, k: &str| format!("sea_state[{i}] ({name}).{k}");
         let mut kind = None;
@@ -293,7 +292,7 @@ impl SeaStateSet {
         let mut occ = Vec::with_capacity(raw.sea_state.len());
         for (i, s) in raw.sea_state.iter().enumerate() {
             let name = s.name.as_str();
-            let err = |k: &str, r: String| Error::config(file, key(i, name, k), r);
+            let err = |k: &str, r: String| Error::invalid(file, key(i, name, k), r);
             // occurrence
             let (k_here, v, kname) = match (s.hours_per_year, s.probability) {
                 (Some(h), None) => (OccurrenceKind::HoursPerYear, h, "hours_per_year"),
@@ -456,7 +455,7 @@ impl SeaStateSet {
         let total: f64 = occ.iter().sum();
         let kind = kind.expect("at least one sea state");
         if total.is_nan() || total <= 0.0 {
-            return Err(Error::config(
+            return Err(Error::invalid(
                 file,
                 match kind {
                     OccurrenceKind::HoursPerYear => "sea_state[*].hours_per_year",

@@ -224,8 +224,23 @@ impl<'a> Stepper<'a> {
         [self.void_m3[0] > 0.0, self.void_m3[1] > 0.0]
     }
 
-    /// Chambers clamped when moving in `dir` from velocity `v` with applied force `f`: those
-    /// with a void, and filling chambers the free law would take below the release pressure.
+    /// The clamp law (cavitation on): a chamber with a void, or (when `moving` in `dir` at
+    /// velocity v and acceleration a) a filling chamber the free orifice law would take below
+    /// the release pressure, is clamped at the release pressure. Without cavitation none is.
+    #[inline]
+    fn clamps(&self, moving: Option<(Direction, f64, f64)>) -> [bool; 2] {
+        if self.pump.effects.cavitation.is_none() {
+            return [false, false];
+        }
+        let cav = match moving {
+            Some((dir, v, a)) => self.pump.cavitating(self.pump.regime_free(dir), v, a),
+            None => [false, false],
+        };
+        let voids = self.void_clamps();
+        [cav[0] || voids[0], cav[1] || voids[1]]
+    }
+
+    /// Chambers clamped when moving in `dir` from velocity `v` with applied force `f`.
     #[inline]
     fn moving_clamps(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> [bool; 2] {
         if self.pump.effects.cavitation.is_none() {
@@ -233,9 +248,21 @@ impl<'a> Stepper<'a> {
         }
         let free = self.pump.regime_free(dir);
         let a = self.net_force(free, f_n, x, v) / self.mass(free);
-        let cav = self.pump.cavitating(free, v, a);
-        let voids = self.void_clamps();
-        [cav[0] || voids[0], cav[1] || voids[1]]
+        self.clamps(Some((dir, v, a)))
+    }
+
+    /// Chambers clamped in the present state (the end of the last step), by the clamp law at
+    /// its velocity and acceleration.
+    pub fn clamps_now(&self) -> [bool; 2] {
+        let moving = match self.mode {
+            Mode::Moving(_) => Some((
+                self.current_direction(),
+                self.velocity_m_s,
+                self.acceleration_m_s2,
+            )),
+            Mode::Stuck => None,
+        };
+        self.clamps(moving)
     }
 
     /// The regime for moving in `dir` from velocity `v` with applied force `f`.
@@ -388,6 +415,52 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// The earliest event within `remaining` of the motion `lin` in the direction of sign `s`
+    /// that ends at `(x1, v1)`: its time and kind, `None` if the sub-step has none.
+    fn first_event(
+        &self,
+        lin: &Linear,
+        s: f64,
+        remaining: f64,
+        x1: f64,
+        v1: f64,
+    ) -> Option<(f64, Event)> {
+        // Velocity zero (s v = 0) or the stop (s x = x_stop).
+        let t_zero = (s * v1 <= 0.0).then(|| first_crossing(remaining, |t| s * lin.at(t).1));
+        let t_stop = (s * x1 > self.x_stop_m)
+            .then(|| first_crossing(remaining, |t| self.x_stop_m - s * lin.at(t).0));
+        match (t_zero, t_stop) {
+            (Some(tz), Some(ts)) if ts < tz => Some((ts, Event::EndStop)),
+            (None, Some(ts)) => Some((ts, Event::EndStop)),
+            (Some(tz), _) => Some((tz, Event::Reversal)),
+            (None, None) => None,
+        }
+    }
+
+    /// The voids of the clamped chambers after sweeping `swept` in `dir` over `used`: a
+    /// filling chamber's void grows by the swept volume less the inflow, a discharging
+    /// chamber's void collapses first and the collapse is taken from `delivered`.
+    fn update_voids(&mut self, dir: Direction, swept: f64, used: f64, delivered: &mut f64) {
+        let areas = self.pump.areas_m2();
+        for k in 0..2 {
+            if !self.clamped[k] {
+                continue;
+            }
+            let vol = areas[k] * swept;
+            match self.pump.regime_free(dir).chambers[k].role {
+                ChamberRole::Suction => {
+                    self.void_m3[k] = (self.void_m3[k] + vol - self.q_max_m3_s * used).max(0.0);
+                }
+                ChamberRole::Discharge => {
+                    let collapsed = self.void_m3[k].min(vol);
+                    self.void_m3[k] -= collapsed;
+                    *delivered -= collapsed;
+                }
+                ChamberRole::Clamped => {}
+            }
+        }
+    }
+
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
     fn move_until_event(
@@ -414,36 +487,17 @@ impl<'a> Stepper<'a> {
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
         let (x1, v1) = lin.at(remaining);
-        let reversed = s * v1 <= 0.0;
-        let past_stop = s * x1 > self.x_stop_m;
-        let (used, x_end, v_end, event) = if !reversed && !past_stop {
-            (remaining, x1, v1, None)
-        } else {
-            // Earliest event: velocity zero (s v = 0) or the stop (s x = x_stop).
-            let t_zero = if reversed {
-                Some(first_crossing(remaining, |t| s * lin.at(t).1))
-            } else {
-                None
-            };
-            let t_stop = if past_stop {
-                Some(first_crossing(remaining, |t| {
-                    self.x_stop_m - s * lin.at(t).0
-                }))
-            } else {
-                None
-            };
-            match (t_zero, t_stop) {
-                (Some(tz), Some(ts)) if ts < tz => (ts, s * self.x_stop_m, 0.0, Some(true)),
-                (_, Some(ts)) if t_zero.is_none() => (ts, s * self.x_stop_m, 0.0, Some(true)),
-                (Some(tz), _) => {
-                    let (x, _) = lin.at(tz);
-                    (tz, x.clamp(-self.x_stop_m, self.x_stop_m), 0.0, Some(false))
-                }
-                _ => unreachable!("an event was detected"),
+        let (used, x_end, v_end, event) = match self.first_event(&lin, s, remaining, x1, v1) {
+            None => (remaining, x1, v1, None),
+            Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
+            Some((tz, Event::Reversal)) => {
+                let (x, _) = lin.at(tz);
+                let x = x.clamp(-self.x_stop_m, self.x_stop_m);
+                (tz, x, 0.0, Some(Event::Reversal))
             }
         };
         let mut v_impact = 0.0;
-        if event == Some(true) {
+        if event == Some(Event::EndStop) {
             v_impact = lin.at(used).1;
             report.impacts += 1;
             self.impacts += 1;
@@ -457,27 +511,9 @@ impl<'a> Stepper<'a> {
         }
         // Delivered volume and voids.
         let swept = (x_end - x0).abs();
-        let areas = self.pump.areas_m2();
         let mut delivered = self.pump.discharge_area_m2(dir) * swept;
         if self.pump.effects.cavitation.is_some() {
-            for k in 0..2 {
-                let role_free = self.pump.regime_free(dir).chambers[k].role;
-                if !self.clamped[k] {
-                    continue;
-                }
-                let vol = areas[k] * swept;
-                match role_free {
-                    ChamberRole::Suction => {
-                        self.void_m3[k] = (self.void_m3[k] + vol - self.q_max_m3_s * used).max(0.0);
-                    }
-                    ChamberRole::Discharge => {
-                        let collapsed = self.void_m3[k].min(vol);
-                        self.void_m3[k] -= collapsed;
-                        delivered -= collapsed;
-                    }
-                    ChamberRole::Clamped => {}
-                }
-            }
+            self.update_voids(dir, swept, used, &mut delivered);
             if self.clamped.iter().any(|&c| c) {
                 report.clamped_s += used;
             }
@@ -493,6 +529,15 @@ impl<'a> Stepper<'a> {
         }
         used
     }
+}
+
+/// What ends a sub-step before its end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Event {
+    /// The piston reaches an end stop (an impact).
+    EndStop,
+    /// The velocity passes through zero.
+    Reversal,
 }
 
 /// First root in (0, h] of a function positive just after 0 and not positive at h, by the

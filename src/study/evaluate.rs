@@ -234,7 +234,6 @@ pub fn run_realisation(
 ) -> RealisationStats {
     let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
     let p_atm = pump.fluid.atmospheric_pressure_pa;
-    let cavitation = pump.effects.cavitation.is_some();
     let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
     let mut delivered = 0.0;
     let mut stuck = 0.0;
@@ -259,18 +258,8 @@ pub fn run_realisation(
         let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
         peak = peak.max(drive.rod_force_n(f1, x, v, a).abs());
         let dir = st.current_direction();
-        // Chamber state at the step's end by the stepper's clamp law: a chamber with a void,
-        // or a filling chamber the orifice law would take below the release pressure, sits at
-        // the release pressure.
-        let clamp = if cavitation {
-            let cav = match st.mode {
-                Mode::Moving(_) => pump.cavitating(pump.regime_free(dir), v, a),
-                Mode::Stuck => [false, false],
-            };
-            [cav[0] || st.void_m3[0] > 0.0, cav[1] || st.void_m3[1] > 0.0]
-        } else {
-            [false, false]
-        };
+        // Chamber state at the step's end by the stepper's clamp law.
+        let clamp = st.clamps_now();
         let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
         let [p1, p2] = if clamp == [false, false] {
             free
