@@ -59,10 +59,13 @@ pub fn calibrate(campaign: Campaign) -> Result<Calibration> {
         ("final", &selection.final_fit),
     ] {
         for p in Param::ALL {
-            if f.free(p) && p.nonnegative() && f.theta[p.index()] <= 0.0 && p != Param::FlowGain {
-                if matches!(p, Param::Damping | Param::InvC2) {
-                    implausible.push(format!("{label}: `{}` pushed to its bound 0", p.key()));
-                }
+            if f.free(p)
+                && p.nonnegative()
+                && f.theta[p.index()] <= 0.0
+                && p != Param::FlowGain
+                && matches!(p, Param::Damping | Param::InvC2)
+            {
+                implausible.push(format!("{label}: `{}` pushed to its bound 0", p.key()));
             }
         }
         if f.orifice_coefficient() > 1.0 {

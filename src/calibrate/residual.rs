@@ -9,6 +9,7 @@
 //!   structure is its RMS above the noise, sqrt((sum n_b mean_b^2 - dof sigma^2) / N).
 //! - lag-1 autocorrelation of the residual decimated to samples at least
 //!   [`DECORRELATION_S`] apart; white noise gives r1 ~ N(0, 1/n).
+//!
 //! A structure is significant when z > [`Z_LIMIT`] or r1 > [`Z_LIMIT`] / sqrt(n), and it is
 //! "above the noise floor" when its RMS exceeds [`STRUCTURE_SHARE`] of the noise floor.
 
@@ -75,8 +76,8 @@ pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
             let Some(res) = fit.residual(ctx, ri, ch) else {
                 continue;
             };
-            let mut sum = vec![0.0; PHASE_BINS];
-            let mut n = vec![0usize; PHASE_BINS];
+            let mut sum = [0.0; PHASE_BINS];
+            let mut n = [0usize; PHASE_BINS];
             let vmax = run
                 .velocity_m_s
                 .iter()

@@ -7,6 +7,7 @@
 //!   explain: gain > (dp + 3 sqrt(2 dp)) s^2 n/n_eff, with dp the added parameters, s^2 the
 //!   residual variance per sample in noise units and n/n_eff the autocorrelation inflation, and
 //! - BIC on decorrelated samples falls: n_eff ln(chi2_new/chi2_old) + dp ln(n_eff) < 0.
+//!
 //! The acceptable candidate with the largest gain is added; the loop stops when none is left.
 //! Candidates whose cross-validated chi^2 is within the margin of the winner's are reported as
 //! indistinguishable from it with the channels present.

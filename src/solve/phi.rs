@@ -67,7 +67,7 @@ mod tests {
             -0.49, -0.1, -0.0999, 0.0999, 0.0, 1e-8, 0.3, -0.51, -1.0, -3.0,
         ] {
             let (p1, p2, p3, e) = phi123(z);
-            assert!((e - (z as f64).exp()).abs() < 1e-14, "exp at {z}");
+            assert!((e - z.exp()).abs() < 1e-14, "exp at {z}");
             assert!((p1 - series(z, 1)).abs() < 1e-13, "phi1 at {z}");
             assert!((p2 - series(z, 2)).abs() < 1e-13, "phi2 at {z}");
             assert!((p3 - series(z, 3)).abs() < 1e-13, "phi3 at {z}");

@@ -248,7 +248,7 @@ pub fn run_realisation(
     for (j, w) in force_n.windows(2).enumerate() {
         let f1 = w[1] + ballast;
         let r = st.step(w[0] + ballast, f1);
-        if j + 1 <= ramp_samples {
+        if j < ramp_samples {
             continue;
         }
         steps += 1;
