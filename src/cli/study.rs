@@ -2,7 +2,8 @@
 
 use clap::Args;
 use std::path::PathBuf;
-use wavepump::study::{self, output};
+use wavepump::study::record_study::{self, RecordStudyResult};
+use wavepump::study::{self, output, Study};
 
 /// Run a sea-state study: Monte Carlo over realisations of each sea state, regular-wave
 /// curves, the Hs x Tp matrix and the year.
@@ -27,6 +28,13 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&st.name));
+    if st.sea_states.records.is_some() {
+        let r = record_study::run_record_study(&st, true)?;
+        record_study::write_record_study(&st, &r, &out)?;
+        print_record_summary(&st, &r);
+        println!("wrote {}", out.display());
+        return Ok(());
+    }
     let result = output::run_study(&st, true)?;
     output::write_study(&st, &result, &out)?;
     println!(
@@ -89,4 +97,35 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     );
     println!("wrote {}", out.display());
     Ok(())
+}
+
+/// The terminal summary of a record study.
+pub fn print_record_summary(st: &Study, r: &RecordStudyResult) {
+    let s = &r.summary;
+    println!(
+        "{}: {} records used ({} skipped for missing values, {} gaps), {} to {}, {:.0} h; {} x {} s at dt {} s ({})",
+        st.name, s.records_used, s.records_skipped, s.gaps.len(), s.first_record_utc, s.last_record_utc,
+        s.record_hours, st.settings.realisations, st.settings.duration_s, st.settings.dt_s, st.drive.kind()
+    );
+    println!(
+        "flow: mean {:.3} L/s, {:.0} m3 delivered; availability (flow >= {:.3} L/s) {:.1} %",
+        s.mean_flow_m3_s * 1e3, s.delivered_volume_m3, s.required_min_flow_m3_s * 1e3, 100.0 * s.availability
+    );
+    let e = &s.shortfall_episodes;
+    println!("shortfalls: {} episodes, longest {:.0} h, mean {:.1} h", e.count, e.longest_h, e.mean_h);
+    let t = &s.tank;
+    println!(
+        "tank {:.1} m3 at demand {:.3} L/s: demand met {:.1} % of the time; volume needed for 95 / 99 / 100 %: {:.1} / {:.1} / {:.1} m3",
+        t.volume_m3, t.demand_m3_s * 1e3, 100.0 * t.demand_met_share, t.volume_needed_m3.p95, t.volume_needed_m3.p99, t.volume_needed_m3.p100
+    );
+    println!("IEC TS 62600-100 mean annual energy production: {:.1} kWh", s.mean_annual_energy_production_kwh);
+    for m in &s.monthly {
+        print!("{:>2}: {:5.1} %  ", m.month, 100.0 * m.availability);
+    }
+    println!();
+    let tm = &s.timing;
+    println!(
+        "throughput: {:.0} simulated h in {:.1} s ({} threads) = {:.0} simulated h per wall s",
+        tm.simulated_hours, tm.evaluation_s, tm.threads, tm.simulated_hours_per_wall_s
+    );
 }

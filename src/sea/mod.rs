@@ -7,6 +7,8 @@
 //!   power (IEC TS 62600-101, checked against MHKiT).
 //! * [`ndbc`] — reader for NDBC `swden` spectral-density text files.
 //! * [`csv_spectrum`] — reader for plain `freq_hz,density_m2_hz[,bin_width_hz]` CSV files.
+//! * [`records`] — `[[records]]` sources: NDBC files (plain, gzipped, realtime) and
+//!   hindcast CSV, one sea state per record, duration-weighted ([`utc`] time stamps).
 //! * [`sea_state`] — the `sea-states/*.toml` scatter-diagram / sea-state file format.
 //! * [`synthesis`] — surface elevation and linear responses by inverse real FFT.
 //!
@@ -15,9 +17,11 @@
 pub mod csv_spectrum;
 pub mod metrics;
 pub mod ndbc;
+pub mod records;
 pub mod sea_state;
 pub mod spectrum;
 pub mod synthesis;
+pub mod utc;
 
 pub use csv_spectrum::read_csv_spectrum;
 pub use metrics::SpectralMetrics;

@@ -38,6 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::sea::csv_spectrum::read_csv_spectrum;
 use crate::sea::ndbc::{read_swden, NdbcSwden};
+use crate::sea::records::{RecordSet, RecordsToml};
 use crate::sea::spectrum::{check_gamma, uniform_grid, Spectrum};
 
 /// Hours per (Julian) year used to convert probabilities to hours: 365.25 x 24.
@@ -125,6 +126,9 @@ pub struct SeaStateFileToml {
     /// The sea states.
     #[serde(default)]
     pub sea_state: Vec<SeaStateToml>,
+    /// Record sources (NDBC files, hindcast CSV): each record one sea state.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub records: Vec<RecordsToml>,
 }
 
 /// A validated spectrum description.
@@ -260,8 +264,10 @@ pub struct SeaStateSet {
     pub occurrence_kind: OccurrenceKind,
     /// Sum of the occurrences as given (hours or probability).
     pub occurrence_total_given: f64,
-    /// The sea states, in file order.
+    /// The sea states, in file order (empty for a record file).
     pub sea_states: Vec<SeaState>,
+    /// The records of `[[records]]` tables (then `sea_states` is empty).
+    pub records: Option<RecordSet>,
 }
 
 impl SeaStateSet {
@@ -283,8 +289,32 @@ impl SeaStateSet {
     /// Validate an already-deserialised file.
     pub fn from_raw(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
         let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
+        if !raw.records.is_empty() {
+            if !raw.sea_state.is_empty() {
+                return Err(Error::config(
+                    file,
+                    "records",
+                    "give either [[sea_state]] tables or [[records]] sources, not both",
+                ));
+            }
+            let set = RecordSet::load(&raw.records, file)?;
+            return Ok(SeaStateSet {
+                file: file.to_path_buf(),
+                name: raw.name,
+                description: raw.description,
+                source: raw.source,
+                occurrence_kind: OccurrenceKind::HoursPerYear,
+                occurrence_total_given: set.total_weight_s() / 3600.0,
+                sea_states: Vec::new(),
+                records: Some(set),
+            });
+        }
         if raw.sea_state.is_empty() {
-            return Err(Error::config(file, "sea_state", "no [[sea_state]] tables"));
+            return Err(Error::config(
+                file,
+                "sea_state",
+                "no [[sea_state]] tables and no [[records]] sources",
+            ));
         }
         let key = |i: usize, name: &str, k: &str| format!("sea_state[{i}] ({name}).{k}");
         let mut kind = None;
@@ -477,6 +507,7 @@ impl SeaStateSet {
             occurrence_kind: kind,
             occurrence_total_given: total,
             sea_states: states,
+            records: None,
         })
     }
 }

@@ -7,6 +7,7 @@ use crate::drive::{DirectDrive, Drive, Float, RaoDrive};
 use crate::error::Result;
 use crate::pump::Pump;
 use crate::sea::SeaStateSet;
+use crate::study::iec::IecBins;
 use crate::solve::stepper::DriveTerms;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -31,6 +32,10 @@ pub struct StudyFile {
     pub regular: Option<RegularSection>,
     #[serde(default)]
     pub outputs: OutputsSection,
+    /// `[tank]`: the shore tank of a record study.
+    pub tank: Option<TankSection>,
+    /// `[iec]`: IEC TS 62600-100 bin sizes.
+    pub iec: Option<IecBins>,
     /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
     #[serde(default)]
     pub optimise: Option<toml::Table>,
@@ -86,6 +91,22 @@ pub struct StudySection {
     pub water_depth_m: Option<f64>,
     #[serde(default)]
     pub random_amplitude: bool,
+}
+
+/// `[tank]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSection {
+    pub volume_m3: f64,
+    /// Default: `[study] required_min_flow_m3_s`.
+    pub demand_m3_s: Option<f64>,
+}
+
+/// Checked `[tank]` (volume 0 without the table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TankSettings {
+    pub volume_m3: f64,
+    pub demand_m3_s: f64,
 }
 
 /// `[regular]`: regular-wave transfer curves.
@@ -160,6 +181,8 @@ pub struct Study {
     pub settings: StudySettings,
     pub regular: Option<RegularSettings>,
     pub outputs: OutputsSection,
+    pub tank: TankSettings,
+    pub iec: IecBins,
 }
 
 /// Read and check a study file.
@@ -338,6 +361,19 @@ pub fn load_study(path: &Path) -> Result<Study> {
             })
         }
     };
+    let tank = TankSettings {
+        volume_m3: match &raw.tank {
+            Some(t) => c.non_negative("tank.volume_m3", t.volume_m3)?,
+            None => 0.0,
+        },
+        demand_m3_s: match raw.tank.as_ref().and_then(|t| t.demand_m3_s) {
+            Some(d) => c.non_negative("tank.demand_m3_s", d)?,
+            None => q_req,
+        },
+    };
+    let iec = raw.iec.unwrap_or_default();
+    c.positive("iec.hm0_bin_m", iec.hm0_bin_m)?;
+    c.positive("iec.te_bin_s", iec.te_bin_s)?;
     if !(raw.outputs.sample_time_series_s > 0.0) {
         return c.fail("outputs.sample_time_series_s", "must be positive");
     }
@@ -361,5 +397,7 @@ pub fn load_study(path: &Path) -> Result<Study> {
         },
         regular,
         outputs: raw.outputs,
+        tank,
+        iec,
     })
 }

@@ -7,11 +7,18 @@
 //! * [`montecarlo`] — statistics per sea state across realisations.
 //! * [`transfer`] — regular-wave curves, the matrix, the year.
 //! * [`output`] — the files and plots of `wavepump study`.
+//! * [`records`] — record-by-record evaluation of `[[records]]` sea-state files;
+//!   [`continuity`] (availability, shortfall episodes, the shore tank), [`iec`] (IEC TS
+//!   62600-100 matrices as MHKiT), [`record_study`] (the record study's figures and files).
 
 pub mod config;
+pub mod continuity;
 pub mod evaluate;
+pub mod iec;
 pub mod montecarlo;
 pub mod output;
+pub mod record_study;
+pub mod records;
 pub mod transfer;
 
 pub use config::{load_study, Study};

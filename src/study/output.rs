@@ -47,6 +47,22 @@ pub struct StudyResult {
     pub timing: Timing,
 }
 
+/// A progress bar with ETA on stderr (hidden unless `show` and stderr is a terminal).
+pub fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> ProgressBar {
+    let bar = if show && std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(&format!("{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}})"))
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(msg);
+    bar
+}
+
 /// Run the study's computations (no files). `progress`: show a bar on stderr when it is a
 /// terminal.
 pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
@@ -64,17 +80,7 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
     let set = build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings)
         .with_context(|| format!("{}: building the excitation", study.path.display()))?;
     let t1 = Instant::now();
-    let bar = if progress && std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(set.n_items() as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} realisations ({eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_message("Monte Carlo");
+    let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
     let stats = evaluate_design_with_progress(&study.pump, &drive.terms(), &set, Some(&bar));
     bar.finish_and_clear();
     let t2 = Instant::now();

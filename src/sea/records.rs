@@ -1,0 +1,495 @@
+//! Record sources of a sea-state file (`[[records]]`, see `docs/sea-states.md`): every
+//! record of NDBC spectral files or of a parametric hindcast CSV is one sea state, in time
+//! order, weighted by its duration.
+//!
+//! * `kind = "ndbc"`: swden history files (plain or gzipped `.txt.gz`, two- or four-digit
+//!   years, with or without minutes; [`crate::sea::ndbc`]) and the realtime `.data_spec`
+//!   layout (`YYYY MM DD hh mm sep_freq d1 (f1) d2 (f2) ...`, newest first).
+//! * `kind = "csv"`: `time` (ISO 8601 UTC), `hs_m`, `tp_s`, optional `te_s`, `gamma`; each
+//!   row a JONSWAP spectrum (DNV gamma unless given).
+//!
+//! Records with missing values (NDBC 99/999/9999, empty CSV cells) are skipped and listed.
+//! A record's weight is the time to the next record, capped at `max_weight_s` (the last
+//! record gets the median spacing, capped); spacings longer than 1.5 median spacings are
+//! reported as gaps. Two records at the same minute are refused.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::sea::ndbc::{parse_swden, NdbcRecord, NdbcSwden, SkippedRecord};
+use crate::sea::spectrum::{check_gamma, mhkit_bin_widths, Spectrum};
+use crate::sea::utc::{format_iso8601, month_of, parse_iso8601};
+
+/// Largest decompressed size of one record file [bytes].
+pub const MAX_RECORD_FILE_BYTES: u64 = 1 << 30;
+
+/// Which reader.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordKind {
+    /// NDBC swden (plain or gzipped) or realtime `.data_spec`.
+    Ndbc,
+    /// Parametric hindcast CSV.
+    Csv,
+}
+
+/// A `[[records]]` table as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordsToml {
+    pub kind: RecordKind,
+    /// Paths relative to the sea-state file.
+    pub files: Vec<PathBuf>,
+    /// First time used (ISO 8601 UTC, inclusive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
+    /// Last time used (ISO 8601 UTC, exclusive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<String>,
+    /// Months used (1-12); all when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub months: Option<Vec<u32>>,
+    /// Cap on a record's duration weight [s] (default 10800).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_weight_s: Option<f64>,
+}
+
+/// The sea of one record.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecordSea {
+    /// A measured spectrum.
+    Measured(Spectrum),
+    /// A JONSWAP spectrum on the default grid; `gamma` `None` = DNV rule.
+    Jonswap {
+        hs_m: f64,
+        tp_s: f64,
+        gamma: Option<f64>,
+    },
+}
+
+/// One record used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeaRecord {
+    /// Seconds since 1970-01-01 UTC.
+    pub time_s: i64,
+    /// Index into [`RecordSet::files`].
+    pub file: usize,
+    /// 1-based line.
+    pub line: usize,
+    pub sea: RecordSea,
+    /// The hindcast's own Te when its CSV gives `te_s`.
+    pub te_given_s: Option<f64>,
+    /// Duration weight [s].
+    pub weight_s: f64,
+}
+
+/// A record skipped for missing values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkippedInfo {
+    pub time_utc: String,
+    pub file: PathBuf,
+    pub line: usize,
+    pub reason: String,
+}
+
+/// A gap between consecutive records longer than 1.5 median spacings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Gap {
+    pub after_utc: String,
+    pub before_utc: String,
+    pub hours: f64,
+}
+
+/// Every record of a sea-state file's `[[records]]` tables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordSet {
+    pub files: Vec<PathBuf>,
+    /// In time order.
+    pub records: Vec<SeaRecord>,
+    pub skipped: Vec<SkippedInfo>,
+    pub gaps: Vec<Gap>,
+    /// Median spacing of the records [s].
+    pub median_step_s: f64,
+}
+
+struct Filter {
+    start: Option<i64>,
+    end: Option<i64>,
+    months: Option<Vec<u32>>,
+    max_weight_s: f64,
+}
+
+impl Filter {
+    fn keeps(&self, t: i64) -> bool {
+        self.start.is_none_or(|s| t >= s)
+            && self.end.is_none_or(|e| t < e)
+            && self.months.as_ref().is_none_or(|m| m.contains(&month_of(t)))
+    }
+}
+
+fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
+    let time = |k: &str, v: &Option<String>| {
+        v.as_deref()
+            .map(parse_iso8601)
+            .transpose()
+            .map_err(|e| Error::config(file, format!("{key}.{k}"), e.to_string()))
+    };
+    let (start, end) = (time("start", &t.start)?, time("end", &t.end)?);
+    if let (Some(s), Some(e)) = (start, end) {
+        if e <= s {
+            return Err(Error::config(file, format!("{key}.end"), "must be after start"));
+        }
+    }
+    if let Some(m) = &t.months {
+        if m.is_empty() || m.iter().any(|m| !(1..=12).contains(m)) {
+            return Err(Error::config(
+                file,
+                format!("{key}.months"),
+                format!("months must be a non-empty list of 1..12, got {m:?}"),
+            ));
+        }
+    }
+    let max_weight_s = t.max_weight_s.unwrap_or(10_800.0);
+    if !(max_weight_s.is_finite() && max_weight_s > 0.0) {
+        return Err(Error::config(
+            file,
+            format!("{key}.max_weight_s"),
+            format!("must be finite and positive, got {max_weight_s}"),
+        ));
+    }
+    Ok(Filter {
+        start,
+        end,
+        months: t.months.clone(),
+        max_weight_s,
+    })
+}
+
+/// Read a text file, gunzipping it when it starts with the gzip magic bytes.
+pub fn read_text_maybe_gz(path: &Path) -> Result<String> {
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut head = [0u8; 2];
+    let gz = {
+        let mut r = &f;
+        r.read(&mut head).map_err(|e| Error::io(path, e))? == 2 && head == [0x1f, 0x8b]
+    };
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    let limit = MAX_RECORD_FILE_BYTES + 1;
+    if gz {
+        flate2::read::MultiGzDecoder::new(f)
+            .take(limit)
+            .read_to_end(&mut bytes)
+    } else {
+        f.take(limit).read_to_end(&mut bytes)
+    }
+    .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > MAX_RECORD_FILE_BYTES {
+        return Err(Error::parse(
+            path,
+            0,
+            "file",
+            format!("larger than {MAX_RECORD_FILE_BYTES} bytes (decompressed)"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        Error::parse(path, 0, "file", format!("not UTF-8 text ({e}); gzip is read when the file starts with the gzip magic bytes"))
+    })
+}
+
+/// Read an NDBC spectral file: swden (plain or gzipped) or realtime `.data_spec`.
+pub fn read_ndbc_any(path: &Path) -> Result<NdbcSwden> {
+    let text = read_text_maybe_gz(path)?;
+    let first = text
+        .lines()
+        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    if first.is_some_and(|l| l.contains('(')) {
+        parse_data_spec(&text, path)
+    } else {
+        parse_swden(&text, path)
+    }
+}
+
+/// Parse NDBC's realtime `.data_spec` layout: `YYYY MM DD hh mm sep_freq d1 (f1) d2 (f2)
+/// ...` (lines starting with `#` are headers). Records keep the file's order (newest first).
+pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
+    let mut out = NdbcSwden {
+        file: file.to_path_buf(),
+        freq_hz: Vec::new(),
+        records: Vec::new(),
+        skipped: Vec::new(),
+    };
+    let mut row_index = 0;
+    for (i, l) in text.lines().enumerate() {
+        let line = i + 1;
+        let t = l.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = t.split_whitespace().collect();
+        if f.len() < 10 || (f.len() - 6) % 2 != 0 {
+            return Err(Error::parse(
+                file,
+                line,
+                "row",
+                format!("expected YYYY MM DD hh mm sep_freq then density (freq) pairs, found {} fields", f.len()),
+            ));
+        }
+        let names = ["YYYY", "MM", "DD", "hh", "mm"];
+        let mut d = [0u32; 5];
+        for k in 0..5 {
+            d[k] = f[k].parse().map_err(|_| {
+                Error::parse(file, line, names[k], format!("not an integer: `{}`", f[k]))
+            })?;
+        }
+        let ts = format!("{:04}-{:02}-{:02} {:02}:{:02}", d[0], d[1], d[2], d[3], d[4]);
+        parse_iso8601(&ts).map_err(|e| Error::parse(file, line, "date", e.to_string()))?;
+        let (mut freq, mut dens, mut missing) = (Vec::new(), Vec::new(), 0usize);
+        for (j, pair) in f[6..].chunks(2).enumerate() {
+            let col = format!("pair {}", j + 1);
+            let v: f64 = pair[0]
+                .parse()
+                .map_err(|_| Error::parse(file, line, &col, format!("density not a number: `{}`", pair[0])))?;
+            let fr = pair[1]
+                .strip_prefix('(')
+                .and_then(|s| s.strip_suffix(')'))
+                .and_then(|s| s.parse::<f64>().ok())
+                .ok_or_else(|| Error::parse(file, line, &col, format!("frequency must be `(number)`, got `{}`", pair[1])))?;
+            if !v.is_finite() || (v < 0.0) {
+                return Err(Error::parse(file, line, &col, format!("bad density {v}")));
+            }
+            if v == 99.0 || v == 999.0 || v == 9999.0 {
+                missing += 1;
+            }
+            freq.push(fr);
+            dens.push(v);
+        }
+        if missing > 0 {
+            out.skipped.push(SkippedRecord {
+                timestamp: ts,
+                row_index,
+                line,
+                reason: format!("missing value (99/999/9999) at {missing} of {} frequencies", freq.len()),
+            });
+        } else {
+            let w = mhkit_bin_widths(&freq);
+            let spectrum = Spectrum::new(freq.clone(), dens, Some(w))
+                .map_err(|e| Error::parse(file, line, "row", e.to_string()))?;
+            if out.freq_hz.is_empty() {
+                out.freq_hz = freq;
+            }
+            out.records.push(NdbcRecord {
+                timestamp: ts,
+                row_index,
+                line,
+                spectrum,
+            });
+        }
+        row_index += 1;
+    }
+    if out.records.is_empty() && out.skipped.is_empty() {
+        return Err(Error::parse(file, 1, "row", "no records"));
+    }
+    Ok(out)
+}
+
+/// One raw record before weighting.
+type Raw = (SeaRecord, f64);
+
+fn ndbc_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mut Vec<SkippedInfo>) -> Result<()> {
+    let d = read_ndbc_any(path)?;
+    let time = |ts: &str, line: usize| {
+        parse_iso8601(ts).map_err(|e| Error::parse(path, line, "date", e.to_string()))
+    };
+    for r in d.records {
+        let t = time(&r.timestamp, r.line)?;
+        if flt.keeps(t) {
+            out.push((
+                SeaRecord {
+                    time_s: t,
+                    file: fi,
+                    line: r.line,
+                    sea: RecordSea::Measured(r.spectrum),
+                    te_given_s: None,
+                    weight_s: 0.0,
+                },
+                flt.max_weight_s,
+            ));
+        }
+    }
+    for s in d.skipped {
+        let t = time(&s.timestamp, s.line)?;
+        if flt.keeps(t) {
+            sk.push(SkippedInfo {
+                time_utc: format_iso8601(t),
+                file: path.to_path_buf(),
+                line: s.line,
+                reason: s.reason,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn csv_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mut Vec<SkippedInfo>) -> Result<()> {
+    let text = read_text_maybe_gz(path)?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::parse(path, 1, "header", e.to_string()))?
+        .clone();
+    let mut cols = [None; 5];
+    const NAMES: [&str; 5] = ["time", "hs_m", "tp_s", "te_s", "gamma"];
+    for (i, h) in headers.iter().enumerate() {
+        match NAMES.iter().position(|n| *n == h) {
+            Some(k) => cols[k] = Some(i),
+            None => {
+                return Err(Error::parse(path, 1, h, "unknown column (expected time, hs_m, tp_s, optional te_s, gamma)"))
+            }
+        }
+    }
+    for k in 0..3 {
+        if cols[k].is_none() {
+            return Err(Error::parse(path, 1, NAMES[k], "missing column"));
+        }
+    }
+    for row in rdr.records() {
+        let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()))?;
+        let line = row.position().map(|p| p.line() as usize).unwrap_or(0);
+        let cell = |k: usize| cols[k].and_then(|i| row.get(i)).unwrap_or("");
+        let t = parse_iso8601(cell(0)).map_err(|e| Error::parse(path, line, "time", e.to_string()))?;
+        if !flt.keeps(t) {
+            continue;
+        }
+        let empty: Vec<&str> = (1..3).filter(|&k| cell(k).is_empty()).map(|k| NAMES[k]).collect();
+        if !empty.is_empty() {
+            sk.push(SkippedInfo {
+                time_utc: format_iso8601(t),
+                file: path.to_path_buf(),
+                line,
+                reason: format!("missing value: empty {}", empty.join(", ")),
+            });
+            continue;
+        }
+        let num = |k: usize| -> Result<Option<f64>> {
+            let c = cell(k);
+            if c.is_empty() {
+                return Ok(None);
+            }
+            match c.parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 => Ok(Some(v)),
+                _ => Err(Error::parse(path, line, NAMES[k], format!("must be a finite positive number, got `{c}`"))),
+            }
+        };
+        let gamma = num(4)?;
+        if let Some(g) = gamma {
+            check_gamma(g).map_err(|e| Error::parse(path, line, "gamma", e.to_string()))?;
+        }
+        let sea = RecordSea::Jonswap {
+            hs_m: num(1)?.expect("checked non-empty"),
+            tp_s: num(2)?.expect("checked non-empty"),
+            gamma,
+        };
+        out.push((
+            SeaRecord {
+                time_s: t,
+                file: fi,
+                line,
+                sea,
+                te_given_s: num(3)?,
+                weight_s: 0.0,
+            },
+            flt.max_weight_s,
+        ));
+    }
+    Ok(())
+}
+
+impl RecordSet {
+    /// Read every `[[records]]` table of the sea-state file `file`.
+    pub fn load(tables: &[RecordsToml], file: &Path) -> Result<RecordSet> {
+        let base = file.parent().unwrap_or(Path::new(""));
+        let (mut raw, mut skipped, mut files) = (Vec::new(), Vec::new(), Vec::new());
+        for (ti, t) in tables.iter().enumerate() {
+            let key = format!("records[{ti}]");
+            let flt = filter_of(t, file, &key)?;
+            if t.files.is_empty() {
+                return Err(Error::config(file, format!("{key}.files"), "empty list"));
+            }
+            for (j, f) in t.files.iter().enumerate() {
+                let p = base.join(f);
+                if !p.is_file() {
+                    return Err(Error::config(file, format!("{key}.files[{j}]"), format!("{} not found", p.display())));
+                }
+                let fi = files.len();
+                files.push(p.clone());
+                match t.kind {
+                    RecordKind::Ndbc => ndbc_records(&p, fi, &flt, &mut raw, &mut skipped)?,
+                    RecordKind::Csv => csv_records(&p, fi, &flt, &mut raw, &mut skipped)?,
+                }
+            }
+        }
+        if raw.is_empty() {
+            return Err(Error::config(file, "records", format!("no records used ({} skipped for missing values, the rest outside the window or months)", skipped.len())));
+        }
+        raw.sort_by_key(|(r, _)| r.time_s);
+        skipped.sort_by(|a, b| a.time_utc.cmp(&b.time_utc));
+        for w in raw.windows(2) {
+            if w[1].0.time_s / 60 == w[0].0.time_s / 60 {
+                return Err(Error::config(
+                    file,
+                    "records",
+                    format!(
+                        "two records at {}: {}:{} and {}:{}",
+                        format_iso8601(w[0].0.time_s),
+                        files[w[0].0.file].display(),
+                        w[0].0.line,
+                        files[w[1].0.file].display(),
+                        w[1].0.line
+                    ),
+                ));
+            }
+        }
+        Ok(Self::weighted(raw, skipped, files))
+    }
+
+    fn weighted(raw: Vec<Raw>, skipped: Vec<SkippedInfo>, files: Vec<PathBuf>) -> RecordSet {
+        let mut steps: Vec<i64> = raw.windows(2).map(|w| w[1].0.time_s - w[0].0.time_s).collect();
+        steps.sort_unstable();
+        let median = if steps.is_empty() { 3600.0 } else { steps[steps.len() / 2] as f64 };
+        let mut gaps = Vec::new();
+        let n = raw.len();
+        let mut records = Vec::with_capacity(n);
+        for i in 0..n {
+            let (mut r, cap) = raw[i].clone();
+            let dt = if i + 1 < n { (raw[i + 1].0.time_s - r.time_s) as f64 } else { median };
+            if i + 1 < n && dt > 1.5 * median {
+                gaps.push(Gap {
+                    after_utc: format_iso8601(r.time_s),
+                    before_utc: format_iso8601(raw[i + 1].0.time_s),
+                    hours: dt / 3600.0,
+                });
+            }
+            r.weight_s = dt.min(cap);
+            records.push(r);
+        }
+        RecordSet {
+            files,
+            records,
+            skipped,
+            gaps,
+            median_step_s: median,
+        }
+    }
+
+    /// Sum of the duration weights [s].
+    pub fn total_weight_s(&self) -> f64 {
+        self.records.iter().map(|r| r.weight_s).sum()
+    }
+}

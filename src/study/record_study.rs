@@ -1,0 +1,331 @@
+//! A study on records: the evaluation's rows reduced to availability, shortfall episodes,
+//! the shore tank, the IEC matrices and the plot series ([`record_result`]), and the files
+//! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
+
+use crate::report::output::{ensure_dir, write_json_atomic, CsvTable};
+use crate::report::plot::{line_plot, LinePlot, Series};
+use crate::sea::records::{Gap, RecordSet, SkippedInfo};
+use crate::sea::utc::{format_iso8601, month_of};
+use crate::study::config::Study;
+use crate::study::continuity::{
+    availability, episode_histogram, episodes, flow_duration, tank, Episode, TankSummary,
+    EPISODE_BINS_H,
+};
+use crate::study::iec::{matrices, IecMatrices};
+use crate::study::records::{evaluate_records, RecordRow};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `shortfall_episodes` of the summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSummary {
+    pub count: usize,
+    pub longest_h: f64,
+    pub mean_h: f64,
+    /// Histogram of episode durations: bin lower edges [h] (the last bin open) and counts.
+    pub histogram_edges_h: Vec<f64>,
+    pub histogram_counts: Vec<usize>,
+}
+
+/// One calendar month over all years of the record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MonthFigures {
+    pub month: u32,
+    pub hours: f64,
+    pub availability: f64,
+    pub mean_flow_m3_s: f64,
+    /// Episodes starting in the month.
+    pub shortfall_episodes: usize,
+}
+
+/// Wall time of the record evaluation (the only fields that differ between runs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecordTiming {
+    pub threads: usize,
+    pub evaluation_s: f64,
+    /// Simulated hours after the ramps.
+    pub simulated_hours: f64,
+    pub simulated_hours_per_wall_s: f64,
+}
+
+/// `summary.json` of a record study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordSummary {
+    pub name: String,
+    pub description: Option<String>,
+    pub study_file: PathBuf,
+    pub sea_state_file: PathBuf,
+    pub first_record_utc: String,
+    pub last_record_utc: String,
+    pub records_used: usize,
+    pub records_skipped: usize,
+    pub skipped: Vec<SkippedInfo>,
+    pub gaps: Vec<Gap>,
+    pub record_hours: f64,
+    pub required_min_flow_m3_s: f64,
+    pub availability: f64,
+    pub mean_flow_m3_s: f64,
+    pub delivered_volume_m3: f64,
+    pub mean_annual_energy_production_kwh: f64,
+    pub shortfall_episodes: EpisodeSummary,
+    pub monthly: Vec<MonthFigures>,
+    pub tank: TankSummary,
+    pub timing: RecordTiming,
+}
+
+/// Everything a record study produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordStudyResult {
+    pub rows: Vec<RecordRow>,
+    /// Tank level at each record's end [m^3].
+    pub tank_level_m3: Vec<f64>,
+    pub flow_duration: Vec<(f64, f64)>,
+    pub episodes: Vec<Episode>,
+    pub iec: IecMatrices,
+    pub summary: RecordSummary,
+    /// Plot series: (days since the first record, flow L/s, tank level m^3), bucket means
+    /// of at most 4000 points.
+    pub plot_series: Vec<(f64, f64, f64)>,
+}
+
+fn monthly(rows: &[RecordRow], eps: &[Episode], q_min: f64) -> Vec<MonthFigures> {
+    (1..=12)
+        .filter_map(|m| {
+            let idx: Vec<usize> = (0..rows.len()).filter(|&i| month_of(rows[i].time_s) == m).collect();
+            if idx.is_empty() {
+                return None;
+            }
+            let f: Vec<f64> = idx.iter().map(|&i| rows[i].mean_flow_m3_s).collect();
+            let w: Vec<f64> = idx.iter().map(|&i| rows[i].duration_weight_s).collect();
+            let tw: f64 = w.iter().sum();
+            Some(MonthFigures {
+                month: m,
+                hours: tw / 3600.0,
+                availability: availability(&f, &w, q_min),
+                mean_flow_m3_s: f.iter().zip(&w).map(|(q, w)| q * w).sum::<f64>() / tw,
+                shortfall_episodes: eps.iter().filter(|e| month_of(rows[e.first].time_s) == m).count(),
+            })
+        })
+        .collect()
+}
+
+fn plot_series(rows: &[RecordRow], level: &[f64]) -> Vec<(f64, f64, f64)> {
+    let k = rows.len().div_ceil(4000).max(1);
+    let t0 = rows[0].time_s;
+    rows.chunks(k)
+        .zip(level.chunks(k))
+        .map(|(r, l)| {
+            let n = r.len() as f64;
+            (
+                (r[0].time_s - t0) as f64 / 86_400.0,
+                r.iter().map(|x| x.mean_flow_m3_s).sum::<f64>() / n * 1000.0,
+                l.iter().sum::<f64>() / n,
+            )
+        })
+        .collect()
+}
+
+/// Evaluate every record of the study (progress bar on stderr when `progress`) and reduce.
+pub fn run_record_study(study: &Study, progress: bool) -> anyhow::Result<RecordStudyResult> {
+    let set = record_set(study)?;
+    let t0 = std::time::Instant::now();
+    let bar = crate::study::output::progress_bar(progress, set.records.len(), "records", "records");
+    let rows = evaluate_records(study, set, 0..set.records.len(), Some(&bar))?;
+    bar.finish_and_clear();
+    let timing = record_timing(study, rows.len(), t0.elapsed().as_secs_f64());
+    Ok(record_result(study, set, rows, timing))
+}
+
+/// The study's records (an error for a scatter study).
+pub fn record_set(study: &Study) -> anyhow::Result<&RecordSet> {
+    study.sea_states.records.as_ref().ok_or_else(|| {
+        anyhow::anyhow!("{}: not a record study ({} has no [[records]])", study.path.display(), study.settings.sea_states_file.display())
+    })
+}
+
+/// Timing of `n` records evaluated in `wall_s`.
+pub fn record_timing(study: &Study, n: usize, wall_s: f64) -> RecordTiming {
+    let s = &study.settings;
+    let steps = (s.duration_s / s.dt_s).round() - (crate::study::evaluate::ramp_samples(s.ramp_s, s.dt_s) as f64);
+    let hours = n as f64 * s.realisations as f64 * steps * s.dt_s / 3600.0;
+    RecordTiming {
+        threads: rayon::current_num_threads(),
+        evaluation_s: wall_s,
+        simulated_hours: hours,
+        simulated_hours_per_wall_s: hours / wall_s,
+    }
+}
+
+/// Reduce the rows of every record (in time order) to the study's figures.
+pub fn record_result(study: &Study, set: &RecordSet, rows: Vec<RecordRow>, timing: RecordTiming) -> RecordStudyResult {
+    let q_min = study.settings.required_min_flow_m3_s;
+    let f: Vec<f64> = rows.iter().map(|r| r.mean_flow_m3_s).collect();
+    let w: Vec<f64> = rows.iter().map(|r| r.duration_weight_s).collect();
+    let t: Vec<i64> = rows.iter().map(|r| r.time_s).collect();
+    let short: Vec<bool> = rows.iter().map(|r| r.shortfall).collect();
+    let eps = episodes(&short, &t, &w);
+    let (tank_summary, level) = tank(&f, &w, study.tank.demand_m3_s, study.tank.volume_m3);
+    let iec_rows: Vec<_> = rows
+        .iter()
+        .map(|r| (r.hm0_m, r.te_s, r.capture_width_m, r.energy_flux_w_m, 1.0))
+        .collect();
+    let iec = matrices(&iec_rows, study.iec);
+    let total_w: f64 = w.iter().sum();
+    let volume: f64 = f.iter().zip(&w).map(|(q, w)| q * w).sum();
+    let summary = RecordSummary {
+        name: study.name.clone(),
+        description: study.description.clone(),
+        study_file: study.path.clone(),
+        sea_state_file: study.settings.sea_states_file.clone(),
+        first_record_utc: format_iso8601(t[0]),
+        last_record_utc: format_iso8601(t[t.len() - 1]),
+        records_used: rows.len(),
+        records_skipped: set.skipped.len(),
+        skipped: set.skipped.clone(),
+        gaps: set.gaps.clone(),
+        record_hours: total_w / 3600.0,
+        required_min_flow_m3_s: q_min,
+        availability: availability(&f, &w, q_min),
+        mean_flow_m3_s: volume / total_w,
+        delivered_volume_m3: volume,
+        mean_annual_energy_production_kwh: iec.mean_annual_energy_production_kwh,
+        shortfall_episodes: EpisodeSummary {
+            count: eps.len(),
+            longest_h: eps.iter().map(|e| e.hours).fold(0.0, f64::max),
+            mean_h: if eps.is_empty() { 0.0 } else { eps.iter().map(|e| e.hours).sum::<f64>() / eps.len() as f64 },
+            histogram_edges_h: EPISODE_BINS_H.to_vec(),
+            histogram_counts: episode_histogram(&eps),
+        },
+        monthly: monthly(&rows, &eps, q_min),
+        tank: tank_summary,
+        timing,
+    };
+    RecordStudyResult {
+        flow_duration: flow_duration(&f, &w),
+        plot_series: plot_series(&rows, &level),
+        tank_level_m3: level,
+        episodes: eps,
+        iec,
+        summary,
+        rows,
+    }
+}
+
+fn header(cols: &[&str]) -> Vec<String> {
+    cols.iter().map(|s| s.to_string()).collect()
+}
+
+fn records_table(r: &RecordStudyResult) -> anyhow::Result<CsvTable> {
+    let mut t = CsvTable::new(header(&[
+        "time_utc", "hm0_m", "te_s", "tp_s", "energy_flux_w_m", "duration_weight_s", "mean_flow_m3_s",
+        "mean_power_w", "capture_width_m", "peak_rod_force_n", "cavitation_share", "shortfall",
+        "tank_level_m3",
+    ]));
+    for (row, level) in r.rows.iter().zip(&r.tank_level_m3) {
+        let mut v = vec![row.time_utc()];
+        v.extend(
+            [
+                row.hm0_m, row.te_s, row.tp_s, row.energy_flux_w_m, row.duration_weight_s,
+                row.mean_flow_m3_s, row.mean_power_w, row.capture_width_m, row.peak_rod_force_n,
+                row.cavitation_share,
+            ]
+            .iter()
+            .map(|x| crate::report::output::format_f64(*x)),
+        );
+        v.push(if row.shortfall { "1" } else { "0" }.into());
+        v.push(crate::report::output::format_f64(*level));
+        t.push_record(v)?;
+    }
+    Ok(t)
+}
+
+/// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
+pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> anyhow::Result<CsvTable> {
+    let mut h = vec!["hm0_m\\te_s".to_string()];
+    h.extend(m.te_centres_s.iter().map(|t| crate::report::output::format_f64(*t)));
+    let mut t = CsvTable::new(h);
+    for (c, row) in m.hm0_centres_m.iter().zip(values) {
+        let mut v = vec![*c];
+        v.extend(row);
+        t.push_row(&v)?;
+    }
+    Ok(t)
+}
+
+/// Write the IEC matrices of `m` into `out`.
+pub fn write_iec(m: &IecMatrices, out: &Path) -> anyhow::Result<()> {
+    for (name, v) in [
+        ("iec_capture_width_mean.csv", &m.capture_width_mean_m),
+        ("iec_capture_width_std.csv", &m.capture_width_std_m),
+        ("iec_capture_width_count.csv", &m.capture_width_count),
+        ("iec_capture_width_min.csv", &m.capture_width_min_m),
+        ("iec_capture_width_max.csv", &m.capture_width_max_m),
+        ("iec_frequency.csv", &m.frequency),
+        ("iec_wave_energy_flux_mean.csv", &m.energy_flux_mean_w_m),
+        ("iec_power_matrix.csv", &m.power_w),
+    ] {
+        iec_table(m, v)?.write_atomic(&out.join(name))?;
+    }
+    Ok(())
+}
+
+fn plot(out: &Path, stem: &str, title: String, x: &str, y: &str, s: Series) -> anyhow::Result<()> {
+    line_plot(
+        &out.join(stem),
+        &LinePlot {
+            title,
+            x_label: x.into(),
+            y_label: y.into(),
+            series: vec![s],
+            log_x: false,
+        },
+    )?;
+    Ok(())
+}
+
+fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Result<()> {
+    let n = &study.name;
+    let days: Vec<f64> = r.plot_series.iter().map(|p| p.0).collect();
+    let since = format!("Days since {}", r.summary.first_record_utc);
+    plot(out, "record_flow", format!("{n}: mean flow over the record"), &since, "Flow [L/s]",
+        Series::line("flow", days.clone(), r.plot_series.iter().map(|p| p.1).collect()))?;
+    plot(out, "tank_level", format!("{n}: shore tank level ({} m3)", study.tank.volume_m3), &since, "Level [m3]",
+        Series::line("level", days, r.plot_series.iter().map(|p| p.2).collect()))?;
+    plot(out, "flow_duration", format!("{n}: flow-duration curve"), "Share of time exceeded [%]", "Flow [L/s]",
+        Series::line("flow", r.flow_duration.iter().map(|p| 100.0 * p.0).collect(), r.flow_duration.iter().map(|p| 1000.0 * p.1).collect()))?;
+    let e = &r.summary.shortfall_episodes;
+    plot(out, "shortfall_durations", format!("{n}: shortfall episodes by duration"), "Episode duration from [h]", "Episodes",
+        Series::line("episodes", e.histogram_edges_h.clone(), e.histogram_counts.iter().map(|c| *c as f64).collect()))?;
+    let m = &r.summary.monthly;
+    plot(out, "monthly_availability", format!("{n}: availability by month"), "Month", "Availability [%]",
+        Series::line("availability", m.iter().map(|m| m.month as f64).collect(), m.iter().map(|m| 100.0 * m.availability).collect()))?;
+    Ok(())
+}
+
+/// Write every output of a record study into `out`.
+pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Result<()> {
+    ensure_dir(out)?;
+    records_table(r)?.write_atomic(&out.join("records.csv"))?;
+    let mut fd = CsvTable::new(header(&["exceedance_share", "flow_m3_s"]));
+    for (p, q) in &r.flow_duration {
+        fd.push_row(&[*p, *q])?;
+    }
+    fd.write_atomic(&out.join("flow_duration.csv"))?;
+    let mut ep = CsvTable::new(header(&["start_utc", "records", "hours", "month"]));
+    for e in &r.episodes {
+        let t = r.rows[e.first].time_s;
+        ep.push_record(vec![format_iso8601(t), e.records.to_string(), crate::report::output::format_f64(e.hours), month_of(t).to_string()])?;
+    }
+    ep.write_atomic(&out.join("shortfall_episodes.csv"))?;
+    let mut mt = CsvTable::new(header(&["month", "hours", "availability", "mean_flow_m3_s", "shortfall_episodes"]));
+    for m in &r.summary.monthly {
+        mt.push_row(&[m.month as f64, m.hours, m.availability, m.mean_flow_m3_s, m.shortfall_episodes as f64])?;
+    }
+    mt.write_atomic(&out.join("monthly.csv"))?;
+    write_iec(&r.iec, out)?;
+    if study.outputs.plots {
+        write_plots(study, r, out)?;
+    }
+    write_json_atomic(&out.join("summary.json"), &r.summary)?;
+    Ok(())
+}

@@ -1,0 +1,175 @@
+//! Record-by-record evaluation: every record of a `[[records]]` sea-state file gets its own
+//! realisations (streams keyed by the record's time stamp, so a record's result does not
+//! depend on the thread count, the shard or the window), run through the pump and reduced
+//! to one row. Records are synthesised, simulated and dropped one at a time per thread:
+//! memory holds the rows, never the time series.
+
+use crate::error::{Error, Result};
+use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
+use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
+use crate::sea::utc::{days_from_civil, format_iso8601};
+use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
+use crate::study::config::Study;
+use crate::study::evaluate::{ramp_samples, run_realisation};
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use serde::{Deserialize, Serialize};
+
+/// One record's result (a row of `records.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordRow {
+    /// Seconds since 1970 UTC.
+    pub time_s: i64,
+    pub hm0_m: f64,
+    pub te_s: f64,
+    pub tp_s: f64,
+    /// IEC TS 62600-101 energy flux at the study's depth [W/m].
+    pub energy_flux_w_m: f64,
+    pub duration_weight_s: f64,
+    /// Mean over the record's realisations.
+    pub mean_flow_m3_s: f64,
+    pub mean_power_w: f64,
+    /// mean_power_w / energy_flux_w_m [m].
+    pub capture_width_m: f64,
+    /// Mean over realisations of the largest |rod force| [N].
+    pub peak_rod_force_n: f64,
+    /// Mean share of time with a chamber at the release pressure.
+    pub cavitation_share: f64,
+    /// mean flow < the required minimum.
+    pub shortfall: bool,
+}
+
+impl RecordRow {
+    /// `YYYY-MM-DDThh:mm:ssZ`.
+    pub fn time_utc(&self) -> String {
+        format_iso8601(self.time_s)
+    }
+}
+
+/// Stream of realisation `r` of the record starting at `time_s`: keyed by the minutes since
+/// 1900-01-01 (records are at least a minute apart).
+pub fn record_stream(time_s: i64, r: u32) -> u64 {
+    let minutes = (time_s - days_from_civil(1900, 1, 1) * 86_400).div_euclid(60);
+    stream_index(minutes as u32, r)
+}
+
+/// Sea-water density of the energy flux: the float's, else 1025 kg/m^3.
+fn water_density(study: &Study) -> f64 {
+    match &study.drive {
+        crate::drive::Drive::Float(f) => f.density_kg_m3,
+        _ => 1025.0,
+    }
+}
+
+fn spectrum_of(rec: &SeaRecord, grid: &[f64]) -> Result<Spectrum> {
+    match &rec.sea {
+        RecordSea::Measured(s) => Ok(s.clone()),
+        RecordSea::Jonswap { hs_m, tp_s, gamma } => {
+            Ok(Spectrum::jonswap(*hs_m, *tp_s, *gamma, false, grid, None)?.spectrum)
+        }
+    }
+}
+
+/// The common step of every record: the transfer tabulated on the FFT bins.
+struct Plan {
+    table: Vec<Complex<f64>>,
+    df: f64,
+    amplitudes: Amplitudes,
+    ramp_samples: usize,
+    rho: f64,
+    grid: Vec<f64>,
+}
+
+impl Plan {
+    fn new(study: &Study, first: &Spectrum) -> Result<Plan> {
+        let s = &study.settings;
+        let probe = Realisation::new(first, s.duration_s, s.dt_s, s.seed, 0, Amplitudes::Deterministic)?;
+        Ok(Plan {
+            table: (0..=probe.n_samples() / 2)
+                .map(|k| study.drive.transfer(probe.freq_hz(k)))
+                .collect(),
+            df: probe.df_hz(),
+            amplitudes: if s.random_amplitude {
+                Amplitudes::Rayleigh
+            } else {
+                Amplitudes::Deterministic
+            },
+            ramp_samples: ramp_samples(s.ramp_s, s.dt_s),
+            rho: water_density(study),
+            grid: crate::sea::sea_state::default_grid_hz(),
+        })
+    }
+
+    fn row(&self, study: &Study, rec: &SeaRecord) -> Result<RecordRow> {
+        let s = &study.settings;
+        let spec = spectrum_of(rec, &self.grid)?;
+        let m = SpectralMetrics::of(&spec);
+        let j = wave_power_w_m(&spec, s.water_depth_m, self.rho, study.pump.fluid.gravity_m_s2)?;
+        let terms = study.drive.terms();
+        let n = s.realisations;
+        let (mut q, mut p, mut f, mut c) = (0.0, 0.0, 0.0, 0.0);
+        for r in 0..n {
+            let real = Realisation::new(&spec, s.duration_s, s.dt_s, s.seed, record_stream(rec.time_s, r), self.amplitudes)?;
+            let mut force =
+                real.synthesise(|fr| self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]);
+            ramp(&mut force, s.ramp_s, s.dt_s);
+            let st = run_realisation(&study.pump, &terms, &force, s.dt_s, self.ramp_samples);
+            q += st.mean_flow_m3_s;
+            p += st.mean_hydraulic_power_w;
+            f += st.peak_rod_force_n;
+            c += st.cavitation_time_fraction;
+        }
+        let k = n as f64;
+        let (q, p) = (q / k, p / k);
+        Ok(RecordRow {
+            time_s: rec.time_s,
+            hm0_m: m.hm0_m,
+            te_s: rec.te_given_s.unwrap_or(m.te_s),
+            tp_s: m.tp_s,
+            energy_flux_w_m: j,
+            duration_weight_s: rec.weight_s,
+            mean_flow_m3_s: q,
+            mean_power_w: p,
+            capture_width_m: if j > 0.0 { p / j } else { 0.0 },
+            peak_rod_force_n: f / k,
+            cavitation_share: c / k,
+            shortfall: q < s.required_min_flow_m3_s,
+        })
+    }
+}
+
+/// Evaluate records `range` of `set` (rayon; rows in record order, bit-identical for any
+/// thread count). `progress` ticks once per record.
+pub fn evaluate_records(
+    study: &Study,
+    set: &RecordSet,
+    range: std::ops::Range<usize>,
+    progress: Option<&ProgressBar>,
+) -> Result<Vec<RecordRow>> {
+    let Some(first) = set.records.first() else {
+        return Ok(Vec::new());
+    };
+    let grid = crate::sea::sea_state::default_grid_hz();
+    let plan = Plan::new(study, &spectrum_of(first, &grid)?)?;
+    set.records[range]
+        .par_iter()
+        .map(|rec| {
+            let row = plan.row(study, rec).map_err(|e| {
+                Error::value(
+                    format!(
+                        "record {} ({}:{})",
+                        format_iso8601(rec.time_s),
+                        set.files[rec.file].display(),
+                        rec.line
+                    ),
+                    e.to_string(),
+                )
+            });
+            if let Some(p) = progress {
+                p.inc(1);
+            }
+            row
+        })
+        .collect()
+}
