@@ -6,6 +6,7 @@ pub mod optimise;
 pub mod simulate;
 pub mod study;
 pub mod synth_campaign;
+pub mod synth_hindcast;
 
 use clap::{Parser, Subcommand};
 
@@ -26,6 +27,8 @@ const EXAMPLES: &str = "Examples:
   wavepump simulate studies/nrc-force-cosine.toml --out /tmp/cos
   wavepump synth-campaign --out /tmp/camp && wavepump calibrate /tmp/camp/campaign.toml
   wavepump study studies/lords-cove.toml                    sea-state study -> out/lords-cove/
+  wavepump synth-hindcast --out /tmp/h.csv --years 2            synthetic hourly hindcast CSV
+  wavepump study studies/synthetic-10y-hindcast.toml        record study -> out/synthetic-10y-hindcast/
   wavepump optimise studies/optimise-lords-cove.toml        design optimisation -> out/optimise-lords-cove-optimise/
 
 File formats: docs/ (case-file.md, sea-states.md, study.md, optimise.md, calibration.md).";
@@ -40,6 +43,8 @@ pub enum Command {
     SynthCampaign(synth_campaign::SynthCampaignArgs),
     /// Optimise the pump geometry of a study's [optimise] table (SQP and particle swarm).
     Optimise(optimise::OptimiseArgs),
+    /// Write a labelled synthetic multi-year hourly hindcast CSV.
+    SynthHindcast(synth_hindcast::SynthHindcastArgs),
     /// Run a sea-state study: waves -> float -> pump, Monte Carlo, matrix, year.
     Study(study::StudyArgs),
 }
@@ -52,5 +57,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::SynthCampaign(args) => synth_campaign::run(args),
         Command::Optimise(args) => optimise::run(args),
         Command::Study(args) => study::run(args),
+        Command::SynthHindcast(args) => synth_hindcast::run(args),
     }
 }

@@ -9,12 +9,14 @@
 //! * [`csv_spectrum`] — reader for plain `freq_hz,density_m2_hz[,bin_width_hz]` CSV files.
 //! * [`records`] — `[[records]]` sources: NDBC files (plain, gzipped, realtime) and
 //!   hindcast CSV, one sea state per record, duration-weighted ([`utc`] time stamps).
+//! * [`hindcast`] — a labelled synthetic multi-year hourly hindcast CSV.
 //! * [`sea_state`] — the `sea-states/*.toml` scatter-diagram / sea-state file format.
 //! * [`synthesis`] — surface elevation and linear responses by inverse real FFT.
 //!
 //! All quantities are SI and every field name carries its unit.
 
 pub mod csv_spectrum;
+pub mod hindcast;
 pub mod metrics;
 pub mod ndbc;
 pub mod records;
