@@ -45,7 +45,13 @@ fn ours() -> IecMatrices {
 fn bin_centres_are_mhkit_s() {
     let g = golden();
     let m = ours();
-    let c = |k: &str| -> Vec<f64> { g[k].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+    let c = |k: &str| -> Vec<f64> {
+        g[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
     assert_eq!(m.hm0_centres_m, c("hm0_centres_m"));
     assert_eq!(m.te_centres_s, c("te_centres_s"));
     assert_eq!(centres(7.2, 0.5).last(), Some(&7.0));
@@ -72,5 +78,8 @@ fn flux_power_and_annual_energy_equal_mhkit() {
     close("power", &m.power_w, &g["power_matrix"]);
     let want = g["maep_wh"].as_f64().unwrap() / 1000.0;
     let got = m.mean_annual_energy_production_kwh;
-    assert!((got - want).abs() <= 1e-9 * want, "MAEP {got} kWh against MHKiT {want}");
+    assert!(
+        (got - want).abs() <= 1e-9 * want,
+        "MAEP {got} kWh against MHKiT {want}"
+    );
 }

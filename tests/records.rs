@@ -20,17 +20,24 @@ fn set(toml_body: &str) -> SeaStateSet {
 }
 
 fn ndbc(files: &str, extra: &str) -> SeaStateSet {
-    set(&format!("[[records]]\nkind = \"ndbc\"\nfiles = [{files}]\n{extra}"))
+    set(&format!(
+        "[[records]]\nkind = \"ndbc\"\nfiles = [{files}]\n{extra}"
+    ))
 }
 
 #[test]
 fn gzipped_month_gives_identical_records() {
     let plain = ndbc(&format!("\"{MONTH}\""), "").records.unwrap();
-    let gz = ndbc("\"mhkit_ndbc_swden_2018-01.txt.gz\"", "").records.unwrap();
+    let gz = ndbc("\"mhkit_ndbc_swden_2018-01.txt.gz\"", "")
+        .records
+        .unwrap();
     assert_eq!(plain.records.len(), 743);
     assert_eq!(plain.records.len(), gz.records.len());
     for (a, b) in plain.records.iter().zip(&gz.records) {
-        assert_eq!((a.time_s, a.line, &a.sea, a.weight_s), (b.time_s, b.line, &b.sea, b.weight_s));
+        assert_eq!(
+            (a.time_s, a.line, &a.sea, a.weight_s),
+            (b.time_s, b.line, &b.sea, b.weight_s)
+        );
     }
     assert_eq!(plain.skipped, gz.skipped);
     // One gap in the month (a missing hour in the buoy's file) is reported.
@@ -40,7 +47,9 @@ fn gzipped_month_gives_identical_records() {
 #[test]
 fn realtime_data_spec_reads_the_same_spectra_in_time_order() {
     let month = ndbc(&format!("\"{MONTH}\""), "").records.unwrap();
-    let rt = ndbc("\"ndbc_2018-01_first6.data_spec\"", "").records.unwrap();
+    let rt = ndbc("\"ndbc_2018-01_first6.data_spec\"", "")
+        .records
+        .unwrap();
     assert_eq!(rt.records.len(), 6);
     for (a, b) in month.records.iter().zip(&rt.records) {
         assert_eq!(a.time_s, b.time_s);
@@ -58,10 +67,16 @@ fn missing_values_are_skipped_counted_and_bridged_by_the_weight() {
     assert_eq!(r.records.len(), 4);
     assert_eq!(r.skipped.len(), 1);
     assert_eq!(r.skipped[0].time_utc, "2018-01-01T02:40:00Z");
-    assert!(r.skipped[0].reason.contains(".0325"), "{}", r.skipped[0].reason);
+    assert!(
+        r.skipped[0].reason.contains(".0325"),
+        "{}",
+        r.skipped[0].reason
+    );
     let w: Vec<f64> = r.records.iter().map(|x| x.weight_s).collect();
     assert_eq!(w, vec![3600.0, 7200.0, 3600.0, 3600.0]);
-    let capped = ndbc("\"ndbc_missing.txt\"", "max_weight_s = 5000").records.unwrap();
+    let capped = ndbc("\"ndbc_missing.txt\"", "max_weight_s = 5000")
+        .records
+        .unwrap();
     assert_eq!(capped.records[1].weight_s, 5000.0);
 }
 
@@ -75,14 +90,18 @@ fn window_and_months_filter() {
     .unwrap();
     assert_eq!(r.records.len(), 24);
     let e = SeaStateSet::from_toml_str(
-        &format!("name = \"t\"\n[[records]]\nkind = \"ndbc\"\nfiles = [\"{MONTH}\"]\nmonths = [2]\n"),
+        &format!(
+            "name = \"t\"\n[[records]]\nkind = \"ndbc\"\nfiles = [\"{MONTH}\"]\nmonths = [2]\n"
+        ),
         Path::new("tests/data/ndbc/virtual.toml"),
     )
     .unwrap_err()
     .to_string();
     assert!(e.contains("no records used"), "{e}");
     let e = SeaStateSet::from_toml_str(
-        &format!("name = \"t\"\n[[records]]\nkind = \"ndbc\"\nfiles = [\"{MONTH}\"]\nmonths = [13]\n"),
+        &format!(
+            "name = \"t\"\n[[records]]\nkind = \"ndbc\"\nfiles = [\"{MONTH}\"]\nmonths = [13]\n"
+        ),
         Path::new("tests/data/ndbc/virtual.toml"),
     )
     .unwrap_err()
@@ -100,15 +119,29 @@ fn hindcast_csv_skips_empty_cells_and_names_bad_ones() {
     )
     .unwrap();
     let toml = dir.path().join("s.toml");
-    let s = SeaStateSet::from_toml_str("name = \"h\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n", &toml).unwrap();
+    let s = SeaStateSet::from_toml_str(
+        "name = \"h\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n",
+        &toml,
+    )
+    .unwrap();
     let r = s.records.unwrap();
     assert_eq!((r.records.len(), r.skipped.len()), (2, 1));
     assert!(r.skipped[0].reason.contains("hs_m"));
-    assert_eq!(r.records[1].sea, RecordSea::Jonswap { hs_m: 1.2, tp_s: 8.0, gamma: Some(2.0) });
+    assert_eq!(
+        r.records[1].sea,
+        RecordSea::Jonswap {
+            hs_m: 1.2,
+            tp_s: 8.0,
+            gamma: Some(2.0)
+        }
+    );
     std::fs::write(&csv, "time,hs_m,tp_s\n2030-01-01T00:00Z,-1,7.0\n").unwrap();
-    let e = SeaStateSet::from_toml_str("name = \"h\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n", &toml)
-        .unwrap_err()
-        .to_string();
+    let e = SeaStateSet::from_toml_str(
+        "name = \"h\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n",
+        &toml,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("h.csv:2") && e.contains("hs_m"), "{e}");
 }
 
@@ -188,7 +221,10 @@ fn study_with(window: &str) -> (tempfile::TempDir, PathBuf) {
     let month = std::fs::canonicalize("sea-states/data/mhkit_ndbc_swden_2018-01.txt").unwrap();
     std::fs::write(
         dir.path().join("sea.toml"),
-        format!("name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\n{window}\n", month.display().to_string()),
+        format!(
+            "name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\n{window}\n",
+            month.display().to_string()
+        ),
     )
     .unwrap();
     let p = dir.path().join("study.toml");
@@ -202,10 +238,17 @@ fn record_results_depend_on_the_time_stamp_only() {
     let (_b, pb) = study_with("start = \"2018-01-01T06:00Z\"\nend = \"2018-01-01T18:00Z\"");
     let sa = wavepump::study::load_study(&pa).unwrap();
     let sb = wavepump::study::load_study(&pb).unwrap();
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let ra = one.install(|| run_record_study(&sa, false)).unwrap();
     let rb = run_record_study(&sb, false).unwrap();
-    let common: Vec<_> = ra.rows.iter().filter(|r| rb.rows.iter().any(|x| x.time_s == r.time_s)).collect();
+    let common: Vec<_> = ra
+        .rows
+        .iter()
+        .filter(|r| rb.rows.iter().any(|x| x.time_s == r.time_s))
+        .collect();
     assert_eq!(common.len(), 6);
     for r in common {
         let other = rb.rows.iter().find(|x| x.time_s == r.time_s).unwrap();
@@ -224,7 +267,18 @@ fn record_study_writes_its_outputs_and_summary() {
     wavepump::study::record_study::write_record_study(&st, &r, &out).unwrap();
     let csv = std::fs::read_to_string(out.join("records.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    for c in ["time_utc", "hm0_m", "te_s", "tp_s", "energy_flux_w_m", "duration_weight_s", "mean_flow_m3_s", "mean_power_w", "capture_width_m", "shortfall"] {
+    for c in [
+        "time_utc",
+        "hm0_m",
+        "te_s",
+        "tp_s",
+        "energy_flux_w_m",
+        "duration_weight_s",
+        "mean_flow_m3_s",
+        "mean_power_w",
+        "capture_width_m",
+        "shortfall",
+    ] {
         assert!(header.split(',').any(|h| h == c), "{c} missing in {header}");
     }
     assert_eq!(csv.lines().count(), 1 + 24);
@@ -232,12 +286,26 @@ fn record_study_writes_its_outputs_and_summary() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!((s.records_used, s.records_skipped), (24, 0));
     // Availability by hand from the rows (duration-weighted).
-    let ok: f64 = r.rows.iter().filter(|x| !x.shortfall).map(|x| x.duration_weight_s).sum();
+    let ok: f64 = r
+        .rows
+        .iter()
+        .filter(|x| !x.shortfall)
+        .map(|x| x.duration_weight_s)
+        .sum();
     let all: f64 = r.rows.iter().map(|x| x.duration_weight_s).sum();
     assert_eq!(s.availability, ok / all);
     assert!(s.tank.volume_needed_m3.p95 <= s.tank.volume_needed_m3.p99);
     assert!(s.tank.volume_needed_m3.p99 <= s.tank.volume_needed_m3.p100);
-    for f in ["iec_capture_width_mean.csv", "iec_capture_width_std.csv", "iec_capture_width_count.csv", "iec_wave_energy_flux_mean.csv", "iec_power_matrix.csv", "flow_duration.csv", "shortfall_episodes.csv", "monthly.csv"] {
+    for f in [
+        "iec_capture_width_mean.csv",
+        "iec_capture_width_std.csv",
+        "iec_capture_width_count.csv",
+        "iec_wave_energy_flux_mean.csv",
+        "iec_power_matrix.csv",
+        "flow_duration.csv",
+        "shortfall_episodes.csv",
+        "monthly.csv",
+    ] {
         assert!(out.join(f).is_file(), "{f}");
     }
 }

@@ -2,6 +2,7 @@
 //! itself: it calls the library and prints a summary.
 
 pub mod calibrate;
+pub mod merge;
 pub mod optimise;
 pub mod simulate;
 pub mod study;
@@ -43,6 +44,8 @@ pub enum Command {
     SynthCampaign(synth_campaign::SynthCampaignArgs),
     /// Optimise the pump geometry of a study's [optimise] table (SQP and particle swarm).
     Optimise(optimise::OptimiseArgs),
+    /// Merge the shard files of `study --shard I/N` into the one-machine outputs.
+    Merge(merge::MergeArgs),
     /// Write a labelled synthetic multi-year hourly hindcast CSV.
     SynthHindcast(synth_hindcast::SynthHindcastArgs),
     /// Run a sea-state study: waves -> float -> pump, Monte Carlo, matrix, year.
@@ -58,5 +61,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Optimise(args) => optimise::run(args),
         Command::Study(args) => study::run(args),
         Command::SynthHindcast(args) => synth_hindcast::run(args),
+        Command::Merge(args) => merge::run(args),
     }
 }

@@ -3,6 +3,7 @@
 use clap::Args;
 use std::path::PathBuf;
 use wavepump::study::record_study::{self, RecordStudyResult};
+use wavepump::study::shard::{self, ShardOutcome, ShardSpec};
 use wavepump::study::{self, output, Study};
 
 /// Run a sea-state study: Monte Carlo over realisations of each sea state, regular-wave
@@ -11,6 +12,10 @@ use wavepump::study::{self, output, Study};
 #[command(after_help = "Examples:
   wavepump study studies/lords-cove.toml
   wavepump study studies/lords-cove.toml --out results/lc
+  wavepump study studies/ndbc-jan-2018-records.toml          a record study (records.csv, tank, IEC)
+  wavepump study studies/lords-cove.toml --shard 0/3 --out shards/   one third of the items
+  wavepump study studies/lords-cove.toml --shard auto --out shards/  Slurm/AWS Batch array task
+  wavepump merge out/lords-cove shards/                      the one-machine outputs from the shards
 
 Writes DIR/sea_states.csv, matrix_flow.csv, matrix_power.csv, regular.csv,
 sample_timeseries.csv, summary.json and the plots matrix_flow, regular_flow, regular_power,
@@ -21,6 +26,13 @@ pub struct StudyArgs {
     /// Output directory (default: out/<study name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Evaluate only shard I of N (0-based, e.g. 0/4) and write DIR/shard-I-of-N.json for
+    /// `wavepump merge`; `auto` reads Slurm or AWS Batch array variables.
+    #[arg(long, value_name = "I/N|auto")]
+    pub shard: Option<String>,
+    /// N for `--shard auto` on AWS Batch (Slurm gives SLURM_ARRAY_TASK_COUNT).
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<usize>,
 }
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
@@ -28,6 +40,34 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&st.name));
+    if let Some(text) = &args.shard {
+        let spec = if text == "auto" {
+            ShardSpec::auto(&|k| std::env::var(k).ok(), args.shard_count)?
+        } else {
+            ShardSpec::parse(text)?
+        };
+        let n = shard::item_count(&st);
+        let r = spec.range(n);
+        match shard::run_shard(&st, spec, &out, true)? {
+            ShardOutcome::Written(p) => println!(
+                "{}: shard {}/{}: items {}..{} of {n}; wrote {}",
+                st.name,
+                spec.index,
+                spec.count,
+                r.start,
+                r.end,
+                p.display()
+            ),
+            ShardOutcome::AlreadyFinished(p) => println!(
+                "{}: shard {}/{} already finished ({}): not redone",
+                st.name,
+                spec.index,
+                spec.count,
+                p.display()
+            ),
+        }
+        return Ok(());
+    }
     if st.sea_states.records.is_some() {
         let r = record_study::run_record_study(&st, true)?;
         record_study::write_record_study(&st, &r, &out)?;
@@ -37,6 +77,13 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     }
     let result = output::run_study(&st, true)?;
     output::write_study(&st, &result, &out)?;
+    print_scatter_summary(&st, &result);
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// The terminal summary of a scatter study.
+pub fn print_scatter_summary(st: &Study, result: &output::StudyResult) {
     println!(
         "{}: {} sea states x {} realisations of {} s at dt {} s ({})",
         st.name,
@@ -95,8 +142,6 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         "throughput: {:.1} simulated h in {:.2} s (excitation {:.2} s, Monte Carlo {:.2} s, regular {:.2} s; {} threads) = {:.0} simulated h per wall s",
         t.simulated_hours, t.total_s, t.excitation_s, t.monte_carlo_s, t.regular_s, t.threads, t.simulated_hours_per_wall_s
     );
-    println!("wrote {}", out.display());
-    Ok(())
 }
 
 /// The terminal summary of a record study.
@@ -109,16 +154,25 @@ pub fn print_record_summary(st: &Study, r: &RecordStudyResult) {
     );
     println!(
         "flow: mean {:.3} L/s, {:.0} m3 delivered; availability (flow >= {:.3} L/s) {:.1} %",
-        s.mean_flow_m3_s * 1e3, s.delivered_volume_m3, s.required_min_flow_m3_s * 1e3, 100.0 * s.availability
+        s.mean_flow_m3_s * 1e3,
+        s.delivered_volume_m3,
+        s.required_min_flow_m3_s * 1e3,
+        100.0 * s.availability
     );
     let e = &s.shortfall_episodes;
-    println!("shortfalls: {} episodes, longest {:.0} h, mean {:.1} h", e.count, e.longest_h, e.mean_h);
+    println!(
+        "shortfalls: {} episodes, longest {:.0} h, mean {:.1} h",
+        e.count, e.longest_h, e.mean_h
+    );
     let t = &s.tank;
     println!(
         "tank {:.1} m3 at demand {:.3} L/s: demand met {:.1} % of the time; volume needed for 95 / 99 / 100 %: {:.1} / {:.1} / {:.1} m3",
         t.volume_m3, t.demand_m3_s * 1e3, 100.0 * t.demand_met_share, t.volume_needed_m3.p95, t.volume_needed_m3.p99, t.volume_needed_m3.p100
     );
-    println!("IEC TS 62600-100 mean annual energy production: {:.1} kWh", s.mean_annual_energy_production_kwh);
+    println!(
+        "IEC TS 62600-100 mean annual energy production: {:.1} kWh",
+        s.mean_annual_energy_production_kwh
+    );
     for m in &s.monthly {
         print!("{:>2}: {:5.1} %  ", m.month, 100.0 * m.availability);
     }

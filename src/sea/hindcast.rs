@@ -40,11 +40,21 @@ pub const MAX_YEARS: u32 = 200;
 /// The hindcast as CSV text (`time,hs_m,tp_s`, header comments saying it is synthetic).
 pub fn synth_hindcast_csv(s: &HindcastSpec) -> Result<String> {
     if s.years == 0 || s.years > MAX_YEARS {
-        return Err(Error::value("years", format!("must be 1..={MAX_YEARS}, got {}", s.years)));
+        return Err(Error::value(
+            "years",
+            format!("must be 1..={MAX_YEARS}, got {}", s.years),
+        ));
     }
-    for (k, v) in [("hs_median_m", s.hs_median_m), ("persistence_h", s.persistence_h), ("sigma", s.sigma)] {
+    for (k, v) in [
+        ("hs_median_m", s.hs_median_m),
+        ("persistence_h", s.persistence_h),
+        ("sigma", s.sigma),
+    ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(Error::value(k, format!("must be finite and positive, got {v}")));
+            return Err(Error::value(
+                k,
+                format!("must be finite and positive, got {v}"),
+            ));
         }
     }
     let t0 = utc_seconds(s.start_year, 1, 1, 0, 0, 0)?;
@@ -65,8 +75,16 @@ pub fn synth_hindcast_csv(s: &HindcastSpec) -> Result<String> {
     for i in 0..n {
         let e: f64 = StandardNormal.sample(&mut rng);
         let u: f64 = StandardNormal.sample(&mut rng);
-        x = if i == 0 { s.sigma * e } else { phi * x + s.sigma * kick * e };
-        z = if i == 0 { 0.08 * u } else { phi * z + 0.08 * kick * u };
+        x = if i == 0 {
+            s.sigma * e
+        } else {
+            phi * x + s.sigma * kick * e
+        };
+        z = if i == 0 {
+            0.08 * u
+        } else {
+            phi * z + 0.08 * kick * u
+        };
         let t = t0 + 3600 * i as i64;
         let day = (t - t0) as f64 / 86_400.0 % 365.25;
         let mean = s.hs_median_m.ln()

@@ -126,7 +126,10 @@ impl Filter {
     fn keeps(&self, t: i64) -> bool {
         self.start.is_none_or(|s| t >= s)
             && self.end.is_none_or(|e| t < e)
-            && self.months.as_ref().is_none_or(|m| m.contains(&month_of(t)))
+            && self
+                .months
+                .as_ref()
+                .is_none_or(|m| m.contains(&month_of(t)))
     }
 }
 
@@ -140,7 +143,11 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
     let (start, end) = (time("start", &t.start)?, time("end", &t.end)?);
     if let (Some(s), Some(e)) = (start, end) {
         if e <= s {
-            return Err(Error::config(file, format!("{key}.end"), "must be after start"));
+            return Err(Error::config(
+                file,
+                format!("{key}.end"),
+                "must be after start",
+            ));
         }
     }
     if let Some(m) = &t.months {
@@ -196,7 +203,14 @@ pub fn read_text_maybe_gz(path: &Path) -> Result<String> {
         ));
     }
     String::from_utf8(bytes).map_err(|e| {
-        Error::parse(path, 0, "file", format!("not UTF-8 text ({e}); gzip is read when the file starts with the gzip magic bytes"))
+        Error::parse(
+            path,
+            0,
+            "file",
+            format!(
+                "not UTF-8 text ({e}); gzip is read when the file starts with the gzip magic bytes"
+            ),
+        )
     })
 }
 
@@ -230,12 +244,15 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
             continue;
         }
         let f: Vec<&str> = t.split_whitespace().collect();
-        if f.len() < 10 || (f.len() - 6) % 2 != 0 {
+        if f.len() < 10 || !(f.len() - 6).is_multiple_of(2) {
             return Err(Error::parse(
                 file,
                 line,
                 "row",
-                format!("expected YYYY MM DD hh mm sep_freq then density (freq) pairs, found {} fields", f.len()),
+                format!(
+                    "expected YYYY MM DD hh mm sep_freq then density (freq) pairs, found {} fields",
+                    f.len()
+                ),
             ));
         }
         let names = ["YYYY", "MM", "DD", "hh", "mm"];
@@ -245,19 +262,34 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
                 Error::parse(file, line, names[k], format!("not an integer: `{}`", f[k]))
             })?;
         }
-        let ts = format!("{:04}-{:02}-{:02} {:02}:{:02}", d[0], d[1], d[2], d[3], d[4]);
+        let ts = format!(
+            "{:04}-{:02}-{:02} {:02}:{:02}",
+            d[0], d[1], d[2], d[3], d[4]
+        );
         parse_iso8601(&ts).map_err(|e| Error::parse(file, line, "date", e.to_string()))?;
         let (mut freq, mut dens, mut missing) = (Vec::new(), Vec::new(), 0usize);
         for (j, pair) in f[6..].chunks(2).enumerate() {
             let col = format!("pair {}", j + 1);
-            let v: f64 = pair[0]
-                .parse()
-                .map_err(|_| Error::parse(file, line, &col, format!("density not a number: `{}`", pair[0])))?;
+            let v: f64 = pair[0].parse().map_err(|_| {
+                Error::parse(
+                    file,
+                    line,
+                    &col,
+                    format!("density not a number: `{}`", pair[0]),
+                )
+            })?;
             let fr = pair[1]
                 .strip_prefix('(')
                 .and_then(|s| s.strip_suffix(')'))
                 .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| Error::parse(file, line, &col, format!("frequency must be `(number)`, got `{}`", pair[1])))?;
+                .ok_or_else(|| {
+                    Error::parse(
+                        file,
+                        line,
+                        &col,
+                        format!("frequency must be `(number)`, got `{}`", pair[1]),
+                    )
+                })?;
             if !v.is_finite() || (v < 0.0) {
                 return Err(Error::parse(file, line, &col, format!("bad density {v}")));
             }
@@ -272,7 +304,10 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
                 timestamp: ts,
                 row_index,
                 line,
-                reason: format!("missing value (99/999/9999) at {missing} of {} frequencies", freq.len()),
+                reason: format!(
+                    "missing value (99/999/9999) at {missing} of {} frequencies",
+                    freq.len()
+                ),
             });
         } else {
             let w = mhkit_bin_widths(&freq);
@@ -299,7 +334,13 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
 /// One raw record before weighting.
 type Raw = (SeaRecord, f64);
 
-fn ndbc_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mut Vec<SkippedInfo>) -> Result<()> {
+fn ndbc_records(
+    path: &Path,
+    fi: usize,
+    flt: &Filter,
+    out: &mut Vec<Raw>,
+    sk: &mut Vec<SkippedInfo>,
+) -> Result<()> {
     let d = read_ndbc_any(path)?;
     let time = |ts: &str, line: usize| {
         parse_iso8601(ts).map_err(|e| Error::parse(path, line, "date", e.to_string()))
@@ -334,7 +375,13 @@ fn ndbc_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &m
     Ok(())
 }
 
-fn csv_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mut Vec<SkippedInfo>) -> Result<()> {
+fn csv_records(
+    path: &Path,
+    fi: usize,
+    flt: &Filter,
+    out: &mut Vec<Raw>,
+    sk: &mut Vec<SkippedInfo>,
+) -> Result<()> {
     let text = read_text_maybe_gz(path)?;
     let mut rdr = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
@@ -350,7 +397,12 @@ fn csv_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mu
         match NAMES.iter().position(|n| *n == h) {
             Some(k) => cols[k] = Some(i),
             None => {
-                return Err(Error::parse(path, 1, h, "unknown column (expected time, hs_m, tp_s, optional te_s, gamma)"))
+                return Err(Error::parse(
+                    path,
+                    1,
+                    h,
+                    "unknown column (expected time, hs_m, tp_s, optional te_s, gamma)",
+                ))
             }
         }
     }
@@ -363,11 +415,15 @@ fn csv_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mu
         let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()))?;
         let line = row.position().map(|p| p.line() as usize).unwrap_or(0);
         let cell = |k: usize| cols[k].and_then(|i| row.get(i)).unwrap_or("");
-        let t = parse_iso8601(cell(0)).map_err(|e| Error::parse(path, line, "time", e.to_string()))?;
+        let t =
+            parse_iso8601(cell(0)).map_err(|e| Error::parse(path, line, "time", e.to_string()))?;
         if !flt.keeps(t) {
             continue;
         }
-        let empty: Vec<&str> = (1..3).filter(|&k| cell(k).is_empty()).map(|k| NAMES[k]).collect();
+        let empty: Vec<&str> = (1..3)
+            .filter(|&k| cell(k).is_empty())
+            .map(|k| NAMES[k])
+            .collect();
         if !empty.is_empty() {
             sk.push(SkippedInfo {
                 time_utc: format_iso8601(t),
@@ -384,7 +440,12 @@ fn csv_records(path: &Path, fi: usize, flt: &Filter, out: &mut Vec<Raw>, sk: &mu
             }
             match c.parse::<f64>() {
                 Ok(v) if v.is_finite() && v > 0.0 => Ok(Some(v)),
-                _ => Err(Error::parse(path, line, NAMES[k], format!("must be a finite positive number, got `{c}`"))),
+                _ => Err(Error::parse(
+                    path,
+                    line,
+                    NAMES[k],
+                    format!("must be a finite positive number, got `{c}`"),
+                )),
             }
         };
         let gamma = num(4)?;
@@ -425,7 +486,11 @@ impl RecordSet {
             for (j, f) in t.files.iter().enumerate() {
                 let p = base.join(f);
                 if !p.is_file() {
-                    return Err(Error::config(file, format!("{key}.files[{j}]"), format!("{} not found", p.display())));
+                    return Err(Error::config(
+                        file,
+                        format!("{key}.files[{j}]"),
+                        format!("{} not found", p.display()),
+                    ));
                 }
                 let fi = files.len();
                 files.push(p.clone());
@@ -460,15 +525,26 @@ impl RecordSet {
     }
 
     fn weighted(raw: Vec<Raw>, skipped: Vec<SkippedInfo>, files: Vec<PathBuf>) -> RecordSet {
-        let mut steps: Vec<i64> = raw.windows(2).map(|w| w[1].0.time_s - w[0].0.time_s).collect();
+        let mut steps: Vec<i64> = raw
+            .windows(2)
+            .map(|w| w[1].0.time_s - w[0].0.time_s)
+            .collect();
         steps.sort_unstable();
-        let median = if steps.is_empty() { 3600.0 } else { steps[steps.len() / 2] as f64 };
+        let median = if steps.is_empty() {
+            3600.0
+        } else {
+            steps[steps.len() / 2] as f64
+        };
         let mut gaps = Vec::new();
         let n = raw.len();
         let mut records = Vec::with_capacity(n);
         for i in 0..n {
             let (mut r, cap) = raw[i].clone();
-            let dt = if i + 1 < n { (raw[i + 1].0.time_s - r.time_s) as f64 } else { median };
+            let dt = if i + 1 < n {
+                (raw[i + 1].0.time_s - r.time_s) as f64
+            } else {
+                median
+            };
             if i + 1 < n && dt > 1.5 * median {
                 gaps.push(Gap {
                     after_utc: format_iso8601(r.time_s),

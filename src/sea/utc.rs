@@ -24,7 +24,15 @@ pub fn civil_from_days(z: i64) -> (i64, u32, u32) {
     let mp = (5 * doy + 2) / 153;
     let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
     let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (if m <= 2 { yoe + era * 400 + 1 } else { yoe + era * 400 }, m, d)
+    (
+        if m <= 2 {
+            yoe + era * 400 + 1
+        } else {
+            yoe + era * 400
+        },
+        m,
+        d,
+    )
 }
 
 fn days_in_month(y: i64, m: u32) -> u32 {
@@ -81,7 +89,9 @@ pub fn parse_iso8601(text: &str) -> Result<i64> {
     }
     let tp: Vec<&str> = time.split(':').collect();
     if !(2..=3).contains(&tp.len()) {
-        return Err(err("time must be hh:mm or hh:mm:ss (offsets other than Z refused)"));
+        return Err(err(
+            "time must be hh:mm or hh:mm:ss (offsets other than Z refused)",
+        ));
     }
     let sec = if tp.len() == 3 { num(tp[2])? } else { 0 };
     utc_seconds(
@@ -119,8 +129,8 @@ mod tests {
     #[test]
     fn round_trip_and_known_values() {
         assert_eq!(parse_iso8601("1970-01-01T00:00:00Z").unwrap(), 0);
-        // 2018-01-01 00:40 UTC = 1514767200 + 2400
-        assert_eq!(parse_iso8601("2018-01-01 00:40").unwrap(), 1_514_769_600);
+        // 2018-01-01 00:40 UTC = 1514764800 + 2400
+        assert_eq!(parse_iso8601("2018-01-01 00:40").unwrap(), 1_514_767_200);
         assert_eq!(parse_iso8601("2000-02-29T12:00Z").unwrap(), 951_825_600);
         for t in [-86_400 * 365 * 80, 0, 951_825_600, 4_102_444_800] {
             assert_eq!(parse_iso8601(&format_iso8601(t)).unwrap(), t);

@@ -7,8 +7,8 @@ use crate::drive::{DirectDrive, Drive, Float, RaoDrive};
 use crate::error::Result;
 use crate::pump::Pump;
 use crate::sea::SeaStateSet;
-use crate::study::iec::IecBins;
 use crate::solve::stepper::DriveTerms;
+use crate::study::iec::IecBins;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

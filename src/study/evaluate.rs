@@ -316,13 +316,33 @@ pub fn evaluate_design_with_progress(
     set: &ExcitationSet,
     progress: Option<&ProgressBar>,
 ) -> Vec<SeaStateStats> {
+    let stats = evaluate_items(pump, drive, set, 0..set.n_items(), progress);
+    let mut out = Vec::with_capacity(set.states.len());
+    let mut k = 0;
+    for st in &set.states {
+        let n = st.forces_n.len();
+        out.push(summarise(st, &stats[k..k + n]));
+        k += n;
+    }
+    out
+}
+
+/// Statistics of items `range` of `set` ((state, realisation) pairs in state-major order),
+/// in order; bit-identical for any rayon thread count. Ticks `progress` once per item.
+pub fn evaluate_items(
+    pump: &Pump,
+    drive: &DriveTerms,
+    set: &ExcitationSet,
+    range: std::ops::Range<usize>,
+    progress: Option<&ProgressBar>,
+) -> Vec<RealisationStats> {
     let items: Vec<(usize, usize)> = set
         .states
         .iter()
         .enumerate()
         .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
         .collect();
-    let stats: Vec<RealisationStats> = items
+    items[range]
         .par_iter()
         .map(|&(i, r)| {
             let s = run_realisation(
@@ -337,13 +357,5 @@ pub fn evaluate_design_with_progress(
             }
             s
         })
-        .collect();
-    let mut out = Vec::with_capacity(set.states.len());
-    let mut k = 0;
-    for st in &set.states {
-        let n = st.forces_n.len();
-        out.push(summarise(st, &stats[k..k + n]));
-        k += n;
-    }
-    out
+        .collect()
 }

@@ -19,6 +19,7 @@ pub mod montecarlo;
 pub mod output;
 pub mod record_study;
 pub mod records;
+pub mod shard;
 pub mod transfer;
 
 pub use config::{load_study, Study};

@@ -13,6 +13,7 @@ use crate::sea::{stream_index, Amplitudes, Realisation};
 use crate::simulate::run_force_driven;
 use crate::study::config::Study;
 use crate::study::evaluate::{build_excitation, evaluate_design_with_progress, ExcitationSettings};
+use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
 use anyhow::Context;
@@ -44,6 +45,8 @@ pub struct StudyResult {
     pub sea_states: Vec<SeaStateStats>,
     pub matrix: Vec<MatrixCell>,
     pub regular: Vec<RegularPoint>,
+    /// IEC TS 62600-100 matrices over the sea states (frequency = probability).
+    pub iec: IecMatrices,
     pub timing: Timing,
 }
 
@@ -55,9 +58,11 @@ pub fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> Pr
         ProgressBar::hidden()
     };
     bar.set_style(
-        ProgressStyle::with_template(&format!("{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}})"))
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     bar.set_message(msg);
     bar
@@ -84,10 +89,67 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
     let stats = evaluate_design_with_progress(&study.pump, &drive.terms(), &set, Some(&bar));
     bar.finish_and_clear();
     let t2 = Instant::now();
+    let hours = set.simulated_hours();
+    let mut r = scatter_result(
+        study,
+        stats,
+        Timing {
+            threads: rayon::current_num_threads(),
+            excitation_s: (t1 - t0).as_secs_f64(),
+            monte_carlo_s: (t2 - t1).as_secs_f64(),
+            regular_s: 0.0,
+            total_s: 0.0,
+            simulated_hours: hours,
+            simulated_hours_per_wall_s: hours / (t2 - t0).as_secs_f64(),
+        },
+    )?;
+    let t3 = Instant::now();
+    r.timing.regular_s = (t3 - t2).as_secs_f64();
+    r.timing.total_s = (t3 - t0).as_secs_f64();
+    Ok(r)
+}
+
+/// IEC TS 62600-100 matrices of a scatter study: one row per sea state (Hm0, Te and the
+/// energy flux of its spectrum, capture width = mean power / J), weighted by its probability.
+pub fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> anyhow::Result<IecMatrices> {
+    let grid = crate::sea::sea_state::default_grid_hz();
+    let rows = study
+        .sea_states
+        .sea_states
+        .iter()
+        .zip(stats)
+        .map(|(st, s)| {
+            let spec = st.spectrum(&grid)?.spectrum;
+            let m = crate::sea::SpectralMetrics::of(&spec);
+            let j = crate::sea::metrics::wave_power_w_m(
+                &spec,
+                study.settings.water_depth_m,
+                crate::study::records::water_density(study),
+                study.pump.fluid.gravity_m_s2,
+            )?;
+            let cw = if j > 0.0 {
+                s.mean_hydraulic_power_w / j
+            } else {
+                0.0
+            };
+            Ok((m.hm0_m, m.te_s, cw, j, st.probability))
+        })
+        .collect::<crate::error::Result<Vec<_>>>()?;
+    Ok(crate::study::iec::matrices(&rows, study.iec))
+}
+
+/// The study's result from its per-state statistics: the year, the matrix, the IEC matrices
+/// and the regular-wave curves (computed here).
+pub fn scatter_result(
+    study: &Study,
+    stats: Vec<SeaStateStats>,
+    timing: Timing,
+) -> anyhow::Result<StudyResult> {
+    let s = &study.settings;
     let regular = match &study.regular {
         Some(r) => regular_waves(
             &study.pump,
-            drive,
+            &study.drive,
             &r.heights_m,
             &r.periods_s,
             r.cycles,
@@ -96,24 +158,14 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
         ),
         None => Vec::new(),
     };
-    let t3 = Instant::now();
-    let hours = set.simulated_hours();
-    let mc = (t2 - t0).as_secs_f64();
     Ok(StudyResult {
         name: study.name.clone(),
         year: year(&stats, s.required_min_flow_m3_s),
         matrix: matrix(&stats),
+        iec: scatter_iec(study, &stats)?,
         sea_states: stats,
         regular,
-        timing: Timing {
-            threads: rayon::current_num_threads(),
-            excitation_s: (t1 - t0).as_secs_f64(),
-            monte_carlo_s: (t2 - t1).as_secs_f64(),
-            regular_s: (t3 - t2).as_secs_f64(),
-            total_s: (t3 - t0).as_secs_f64(),
-            simulated_hours: hours,
-            simulated_hours_per_wall_s: hours / mc,
-        },
+        timing,
     })
 }
 
@@ -278,6 +330,7 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
     if !result.regular.is_empty() {
         regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
     }
+    crate::study::record_study::write_iec(&result.iec, out)?;
     // Sample time series: realisation 0 of the most frequent sea state.
     let s = &study.settings;
     let (si, st) = study

@@ -91,7 +91,9 @@ pub struct RecordStudyResult {
 fn monthly(rows: &[RecordRow], eps: &[Episode], q_min: f64) -> Vec<MonthFigures> {
     (1..=12)
         .filter_map(|m| {
-            let idx: Vec<usize> = (0..rows.len()).filter(|&i| month_of(rows[i].time_s) == m).collect();
+            let idx: Vec<usize> = (0..rows.len())
+                .filter(|&i| month_of(rows[i].time_s) == m)
+                .collect();
             if idx.is_empty() {
                 return None;
             }
@@ -103,7 +105,10 @@ fn monthly(rows: &[RecordRow], eps: &[Episode], q_min: f64) -> Vec<MonthFigures>
                 hours: tw / 3600.0,
                 availability: availability(&f, &w, q_min),
                 mean_flow_m3_s: f.iter().zip(&w).map(|(q, w)| q * w).sum::<f64>() / tw,
-                shortfall_episodes: eps.iter().filter(|e| month_of(rows[e.first].time_s) == m).count(),
+                shortfall_episodes: eps
+                    .iter()
+                    .filter(|e| month_of(rows[e.first].time_s) == m)
+                    .count(),
             })
         })
         .collect()
@@ -139,14 +144,19 @@ pub fn run_record_study(study: &Study, progress: bool) -> anyhow::Result<RecordS
 /// The study's records (an error for a scatter study).
 pub fn record_set(study: &Study) -> anyhow::Result<&RecordSet> {
     study.sea_states.records.as_ref().ok_or_else(|| {
-        anyhow::anyhow!("{}: not a record study ({} has no [[records]])", study.path.display(), study.settings.sea_states_file.display())
+        anyhow::anyhow!(
+            "{}: not a record study ({} has no [[records]])",
+            study.path.display(),
+            study.settings.sea_states_file.display()
+        )
     })
 }
 
 /// Timing of `n` records evaluated in `wall_s`.
 pub fn record_timing(study: &Study, n: usize, wall_s: f64) -> RecordTiming {
     let s = &study.settings;
-    let steps = (s.duration_s / s.dt_s).round() - (crate::study::evaluate::ramp_samples(s.ramp_s, s.dt_s) as f64);
+    let steps = (s.duration_s / s.dt_s).round()
+        - (crate::study::evaluate::ramp_samples(s.ramp_s, s.dt_s) as f64);
     let hours = n as f64 * s.realisations as f64 * steps * s.dt_s / 3600.0;
     RecordTiming {
         threads: rayon::current_num_threads(),
@@ -157,7 +167,12 @@ pub fn record_timing(study: &Study, n: usize, wall_s: f64) -> RecordTiming {
 }
 
 /// Reduce the rows of every record (in time order) to the study's figures.
-pub fn record_result(study: &Study, set: &RecordSet, rows: Vec<RecordRow>, timing: RecordTiming) -> RecordStudyResult {
+pub fn record_result(
+    study: &Study,
+    set: &RecordSet,
+    rows: Vec<RecordRow>,
+    timing: RecordTiming,
+) -> RecordStudyResult {
     let q_min = study.settings.required_min_flow_m3_s;
     let f: Vec<f64> = rows.iter().map(|r| r.mean_flow_m3_s).collect();
     let w: Vec<f64> = rows.iter().map(|r| r.duration_weight_s).collect();
@@ -192,7 +207,11 @@ pub fn record_result(study: &Study, set: &RecordSet, rows: Vec<RecordRow>, timin
         shortfall_episodes: EpisodeSummary {
             count: eps.len(),
             longest_h: eps.iter().map(|e| e.hours).fold(0.0, f64::max),
-            mean_h: if eps.is_empty() { 0.0 } else { eps.iter().map(|e| e.hours).sum::<f64>() / eps.len() as f64 },
+            mean_h: if eps.is_empty() {
+                0.0
+            } else {
+                eps.iter().map(|e| e.hours).sum::<f64>() / eps.len() as f64
+            },
             histogram_edges_h: EPISODE_BINS_H.to_vec(),
             histogram_counts: episode_histogram(&eps),
         },
@@ -217,16 +236,33 @@ fn header(cols: &[&str]) -> Vec<String> {
 
 fn records_table(r: &RecordStudyResult) -> anyhow::Result<CsvTable> {
     let mut t = CsvTable::new(header(&[
-        "time_utc", "hm0_m", "te_s", "tp_s", "energy_flux_w_m", "duration_weight_s", "mean_flow_m3_s",
-        "mean_power_w", "capture_width_m", "peak_rod_force_n", "cavitation_share", "shortfall",
+        "time_utc",
+        "hm0_m",
+        "te_s",
+        "tp_s",
+        "energy_flux_w_m",
+        "duration_weight_s",
+        "mean_flow_m3_s",
+        "mean_power_w",
+        "capture_width_m",
+        "peak_rod_force_n",
+        "cavitation_share",
+        "shortfall",
         "tank_level_m3",
     ]));
     for (row, level) in r.rows.iter().zip(&r.tank_level_m3) {
         let mut v = vec![row.time_utc()];
         v.extend(
             [
-                row.hm0_m, row.te_s, row.tp_s, row.energy_flux_w_m, row.duration_weight_s,
-                row.mean_flow_m3_s, row.mean_power_w, row.capture_width_m, row.peak_rod_force_n,
+                row.hm0_m,
+                row.te_s,
+                row.tp_s,
+                row.energy_flux_w_m,
+                row.duration_weight_s,
+                row.mean_flow_m3_s,
+                row.mean_power_w,
+                row.capture_width_m,
+                row.peak_rod_force_n,
                 row.cavitation_share,
             ]
             .iter()
@@ -242,7 +278,11 @@ fn records_table(r: &RecordStudyResult) -> anyhow::Result<CsvTable> {
 /// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
 pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> anyhow::Result<CsvTable> {
     let mut h = vec!["hm0_m\\te_s".to_string()];
-    h.extend(m.te_centres_s.iter().map(|t| crate::report::output::format_f64(*t)));
+    h.extend(
+        m.te_centres_s
+            .iter()
+            .map(|t| crate::report::output::format_f64(*t)),
+    );
     let mut t = CsvTable::new(h);
     for (c, row) in m.hm0_centres_m.iter().zip(values) {
         let mut v = vec![*c];
@@ -287,18 +327,64 @@ fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Resu
     let n = &study.name;
     let days: Vec<f64> = r.plot_series.iter().map(|p| p.0).collect();
     let since = format!("Days since {}", r.summary.first_record_utc);
-    plot(out, "record_flow", format!("{n}: mean flow over the record"), &since, "Flow [L/s]",
-        Series::line("flow", days.clone(), r.plot_series.iter().map(|p| p.1).collect()))?;
-    plot(out, "tank_level", format!("{n}: shore tank level ({} m3)", study.tank.volume_m3), &since, "Level [m3]",
-        Series::line("level", days, r.plot_series.iter().map(|p| p.2).collect()))?;
-    plot(out, "flow_duration", format!("{n}: flow-duration curve"), "Share of time exceeded [%]", "Flow [L/s]",
-        Series::line("flow", r.flow_duration.iter().map(|p| 100.0 * p.0).collect(), r.flow_duration.iter().map(|p| 1000.0 * p.1).collect()))?;
+    plot(
+        out,
+        "record_flow",
+        format!("{n}: mean flow over the record"),
+        &since,
+        "Flow [L/s]",
+        Series::line(
+            "flow",
+            days.clone(),
+            r.plot_series.iter().map(|p| p.1).collect(),
+        ),
+    )?;
+    plot(
+        out,
+        "tank_level",
+        format!("{n}: shore tank level ({} m3)", study.tank.volume_m3),
+        &since,
+        "Level [m3]",
+        Series::line("level", days, r.plot_series.iter().map(|p| p.2).collect()),
+    )?;
+    plot(
+        out,
+        "flow_duration",
+        format!("{n}: flow-duration curve"),
+        "Share of time exceeded [%]",
+        "Flow [L/s]",
+        Series::line(
+            "flow",
+            r.flow_duration.iter().map(|p| 100.0 * p.0).collect(),
+            r.flow_duration.iter().map(|p| 1000.0 * p.1).collect(),
+        ),
+    )?;
     let e = &r.summary.shortfall_episodes;
-    plot(out, "shortfall_durations", format!("{n}: shortfall episodes by duration"), "Episode duration from [h]", "Episodes",
-        Series::line("episodes", e.histogram_edges_h.clone(), e.histogram_counts.iter().map(|c| *c as f64).collect()))?;
+    plot(
+        out,
+        "shortfall_durations",
+        format!("{n}: shortfall episodes by duration"),
+        "Episode duration from [h]",
+        "Episodes",
+        Series::line(
+            "episodes",
+            e.histogram_edges_h.clone(),
+            e.histogram_counts.iter().map(|c| *c as f64).collect(),
+        ),
+    )?;
     let m = &r.summary.monthly;
-    plot(out, "monthly_availability", format!("{n}: availability by month"), "Month", "Availability [%]",
-        Series::line("availability", m.iter().map(|m| m.month as f64).collect(), m.iter().map(|m| 100.0 * m.availability).collect()))?;
+    plot(
+        out,
+        "monthly_availability",
+        format!("{n}: availability by month"),
+        "Month",
+        "Availability [%]",
+        Series::line(
+            "availability",
+            m.iter().map(|m| m.month as f64).collect(),
+            m.iter().map(|m| 100.0 * m.availability).collect(),
+        ),
+    )?;
     Ok(())
 }
 
@@ -314,12 +400,29 @@ pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> a
     let mut ep = CsvTable::new(header(&["start_utc", "records", "hours", "month"]));
     for e in &r.episodes {
         let t = r.rows[e.first].time_s;
-        ep.push_record(vec![format_iso8601(t), e.records.to_string(), crate::report::output::format_f64(e.hours), month_of(t).to_string()])?;
+        ep.push_record(vec![
+            format_iso8601(t),
+            e.records.to_string(),
+            crate::report::output::format_f64(e.hours),
+            month_of(t).to_string(),
+        ])?;
     }
     ep.write_atomic(&out.join("shortfall_episodes.csv"))?;
-    let mut mt = CsvTable::new(header(&["month", "hours", "availability", "mean_flow_m3_s", "shortfall_episodes"]));
+    let mut mt = CsvTable::new(header(&[
+        "month",
+        "hours",
+        "availability",
+        "mean_flow_m3_s",
+        "shortfall_episodes",
+    ]));
     for m in &r.summary.monthly {
-        mt.push_row(&[m.month as f64, m.hours, m.availability, m.mean_flow_m3_s, m.shortfall_episodes as f64])?;
+        mt.push_row(&[
+            m.month as f64,
+            m.hours,
+            m.availability,
+            m.mean_flow_m3_s,
+            m.shortfall_episodes as f64,
+        ])?;
     }
     mt.write_atomic(&out.join("monthly.csv"))?;
     write_iec(&r.iec, out)?;

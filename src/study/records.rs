@@ -55,7 +55,7 @@ pub fn record_stream(time_s: i64, r: u32) -> u64 {
 }
 
 /// Sea-water density of the energy flux: the float's, else 1025 kg/m^3.
-fn water_density(study: &Study) -> f64 {
+pub(crate) fn water_density(study: &Study) -> f64 {
     match &study.drive {
         crate::drive::Drive::Float(f) => f.density_kg_m3,
         _ => 1025.0,
@@ -84,7 +84,14 @@ struct Plan {
 impl Plan {
     fn new(study: &Study, first: &Spectrum) -> Result<Plan> {
         let s = &study.settings;
-        let probe = Realisation::new(first, s.duration_s, s.dt_s, s.seed, 0, Amplitudes::Deterministic)?;
+        let probe = Realisation::new(
+            first,
+            s.duration_s,
+            s.dt_s,
+            s.seed,
+            0,
+            Amplitudes::Deterministic,
+        )?;
         Ok(Plan {
             table: (0..=probe.n_samples() / 2)
                 .map(|k| study.drive.transfer(probe.freq_hz(k)))
@@ -105,14 +112,27 @@ impl Plan {
         let s = &study.settings;
         let spec = spectrum_of(rec, &self.grid)?;
         let m = SpectralMetrics::of(&spec);
-        let j = wave_power_w_m(&spec, s.water_depth_m, self.rho, study.pump.fluid.gravity_m_s2)?;
+        let j = wave_power_w_m(
+            &spec,
+            s.water_depth_m,
+            self.rho,
+            study.pump.fluid.gravity_m_s2,
+        )?;
         let terms = study.drive.terms();
         let n = s.realisations;
         let (mut q, mut p, mut f, mut c) = (0.0, 0.0, 0.0, 0.0);
         for r in 0..n {
-            let real = Realisation::new(&spec, s.duration_s, s.dt_s, s.seed, record_stream(rec.time_s, r), self.amplitudes)?;
-            let mut force =
-                real.synthesise(|fr| self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]);
+            let real = Realisation::new(
+                &spec,
+                s.duration_s,
+                s.dt_s,
+                s.seed,
+                record_stream(rec.time_s, r),
+                self.amplitudes,
+            )?;
+            let mut force = real.synthesise(|fr| {
+                self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]
+            });
             ramp(&mut force, s.ramp_s, s.dt_s);
             let st = run_realisation(&study.pump, &terms, &force, s.dt_s, self.ramp_samples);
             q += st.mean_flow_m3_s;

@@ -1,0 +1,33 @@
+//! `wavepump merge OUT SHARD_DIR...`.
+
+use clap::Args;
+use std::path::PathBuf;
+use wavepump::study::shard::{merge, Merged};
+
+/// Merge the shards of `wavepump study FILE --shard I/N` into the one-machine outputs.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  for i in 0 1 2; do wavepump study studies/lords-cove.toml --shard $i/3 --out shards/; done
+  wavepump merge out/lords-cove shards/
+  wavepump merge out/syn node-a/ node-b/ node-c/
+
+Every shard-I-of-N.json of the directories is read; the set must hold each shard 0..N-1 once,
+all of one study (file, sea states and record files unchanged) and one wavepump version, else
+the merge is refused naming the shard. OUT gets exactly the files of a one-machine run
+(timing fields aside). See docs/shards.md (with an example sbatch script).")]
+pub struct MergeArgs {
+    /// Output directory.
+    pub out: PathBuf,
+    /// Directories holding shard files.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+}
+
+pub fn run(args: MergeArgs) -> anyhow::Result<()> {
+    match merge(&args.out, &args.dirs)? {
+        Merged::Records(st, r) => super::study::print_record_summary(&st, &r),
+        Merged::Scatter(st, r) => super::study::print_scatter_summary(&st, &r),
+    }
+    println!("merged into {}", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,581 @@
+//! Past one machine: `wavepump study FILE --shard I/N --out DIR` evaluates only shard I
+//! (0-based) of N of the study's items (records, or (sea state, realisation) pairs of a
+//! scatter study; contiguous blocks `[I n / N, (I + 1) n / N)`) and writes
+//! `DIR/shard-I-of-N.json`; `wavepump merge OUT DIR...` checks the set (every shard once,
+//! one study fingerprint, one version) and writes exactly the outputs of a one-machine run
+//! (timing fields aside). Results cross the file as Rust's shortest round-trip decimal text,
+//! so merged numbers are bit-identical. Format: `docs/shards.md`.
+
+use crate::report::output::{format_f64, write_json_atomic};
+use crate::sea::SeaStateSet;
+use crate::study::config::{load_study, Study};
+use crate::study::evaluate::{
+    build_excitation, evaluate_items, hs_tp_of, ExcitationSettings, RealisationStats,
+    StateExcitation,
+};
+use crate::study::montecarlo::summarise;
+use crate::study::output::{progress_bar, scatter_result, write_study, Timing};
+use crate::study::record_study::{
+    record_result, record_set, record_timing, write_record_study, RecordStudyResult,
+};
+use crate::study::records::{evaluate_records, RecordRow};
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Format tag of a shard file.
+pub const SHARD_FORMAT: &str = "wavepump-shard-1";
+
+/// Which shard.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShardSpec {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl ShardSpec {
+    /// Parse `I/N` (0 <= I < N).
+    pub fn parse(text: &str) -> anyhow::Result<ShardSpec> {
+        let (i, n) = text.split_once('/').with_context(|| {
+            format!("--shard `{text}`: expected I/N (0-based I), e.g. 0/4, or auto")
+        })?;
+        let index: usize = i
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard `{text}`: I is not a number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard `{text}`: N is not a number"))?;
+        Self::new(index, count).with_context(|| format!("--shard `{text}`"))
+    }
+
+    fn new(index: usize, count: usize) -> anyhow::Result<ShardSpec> {
+        if count == 0 || index >= count {
+            bail!("shard index {index} must be in 0..{count} (0-based, N >= 1)");
+        }
+        Ok(ShardSpec { index, count })
+    }
+
+    /// `auto`: Slurm (`SLURM_ARRAY_TASK_ID` minus `SLURM_ARRAY_TASK_MIN` if set, of
+    /// `SLURM_ARRAY_TASK_COUNT`) or AWS Batch (`AWS_BATCH_JOB_ARRAY_INDEX` of `count`).
+    pub fn auto(
+        env: &dyn Fn(&str) -> Option<String>,
+        count: Option<usize>,
+    ) -> anyhow::Result<ShardSpec> {
+        let num = |k: &str| -> anyhow::Result<Option<usize>> {
+            env(k)
+                .map(|v| {
+                    v.trim()
+                        .parse::<usize>()
+                        .with_context(|| format!("{k}=`{v}` is not a number"))
+                })
+                .transpose()
+        };
+        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let n = match (num("SLURM_ARRAY_TASK_COUNT")?, count) {
+                (Some(n), _) | (None, Some(n)) => n,
+                (None, None) => {
+                    bail!("--shard auto: SLURM_ARRAY_TASK_COUNT is not set (give --shard-count N)")
+                }
+            };
+            return Self::new(
+                id.checked_sub(min)
+                    .context("SLURM_ARRAY_TASK_ID below SLURM_ARRAY_TASK_MIN")?,
+                n,
+            );
+        }
+        if let Some(id) = num("AWS_BATCH_JOB_ARRAY_INDEX")? {
+            let n = count
+                .context("--shard auto on AWS Batch needs --shard-count N (the array size)")?;
+            return Self::new(id, n);
+        }
+        bail!("--shard auto: neither SLURM_ARRAY_TASK_ID nor AWS_BATCH_JOB_ARRAY_INDEX is set")
+    }
+
+    /// Items `[I n / N, (I + 1) n / N)` of `n`.
+    pub fn range(&self, n: usize) -> std::ops::Range<usize> {
+        self.index * n / self.count..(self.index + 1) * n / self.count
+    }
+
+    /// `shard-I-of-N.json`.
+    pub fn file_name(&self) -> String {
+        format!("shard-{}-of-{}.json", self.index, self.count)
+    }
+}
+
+/// What a shard holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShardKind {
+    Records,
+    Scatter,
+}
+
+/// A shard file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShardFile {
+    pub format: String,
+    pub version: String,
+    /// The study file as given to `wavepump study` (merge reads it from there when it
+    /// exists, so the outputs name it as a one-machine run does) ...
+    pub study_file: PathBuf,
+    /// ... else from its absolute path.
+    pub study_file_absolute: PathBuf,
+    /// FNV-1a 64 of the study file, its sea-state file and every record file.
+    pub fingerprint: String,
+    pub kind: ShardKind,
+    pub shard: usize,
+    pub shards: usize,
+    pub items: usize,
+    pub first: usize,
+    pub end: usize,
+    pub wall_s: f64,
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+fn fnv(h: &mut u64, bytes: &[u8]) {
+    for b in bytes {
+        *h ^= *b as u64;
+        *h = h.wrapping_mul(0x100_0000_01b3);
+    }
+}
+
+/// The study's fingerprint: its file, its sea-state file and the record files.
+pub fn fingerprint(study: &Study) -> anyhow::Result<String> {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut files = vec![study.path.clone(), study.settings.sea_states_file.clone()];
+    if let Some(r) = &study.sea_states.records {
+        files.extend(r.files.iter().cloned());
+    }
+    for f in files {
+        fnv(
+            &mut h,
+            &std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?,
+        );
+        fnv(&mut h, &[0xff]);
+    }
+    Ok(format!("{h:016x}"))
+}
+
+const RECORD_COLUMNS: [&str; 12] = [
+    "time_s",
+    "hm0_m",
+    "te_s",
+    "tp_s",
+    "energy_flux_w_m",
+    "duration_weight_s",
+    "mean_flow_m3_s",
+    "mean_power_w",
+    "capture_width_m",
+    "peak_rod_force_n",
+    "cavitation_share",
+    "shortfall",
+];
+const STATS_COLUMNS: [&str; 10] = [
+    "mean_flow_m3_s",
+    "mean_hydraulic_power_w",
+    "peak_rod_force_n",
+    "min_abs_chamber_pressure_pa",
+    "min_free_chamber_pressure_pa",
+    "cavitation_time_fraction",
+    "impacts_per_hour",
+    "stuck_time_fraction",
+    "stroke_used_m",
+    "duration_s",
+];
+
+fn record_fields(r: &RecordRow) -> Vec<String> {
+    let mut v = vec![r.time_s.to_string()];
+    v.extend(
+        [
+            r.hm0_m,
+            r.te_s,
+            r.tp_s,
+            r.energy_flux_w_m,
+            r.duration_weight_s,
+            r.mean_flow_m3_s,
+            r.mean_power_w,
+            r.capture_width_m,
+            r.peak_rod_force_n,
+            r.cavitation_share,
+        ]
+        .iter()
+        .map(|x| format_f64(*x)),
+    );
+    v.push(u8::from(r.shortfall).to_string());
+    v
+}
+
+fn stats_fields(s: &RealisationStats) -> Vec<String> {
+    [
+        s.mean_flow_m3_s,
+        s.mean_hydraulic_power_w,
+        s.peak_rod_force_n,
+        s.min_abs_chamber_pressure_pa,
+        s.min_free_chamber_pressure_pa,
+        s.cavitation_time_fraction,
+        s.impacts_per_hour,
+        s.stuck_time_fraction,
+        s.stroke_used_m,
+        s.duration_s,
+    ]
+    .iter()
+    .map(|x| format_f64(*x))
+    .collect()
+}
+
+fn numbers(file: &Path, row: usize, f: &[String], n: usize) -> anyhow::Result<Vec<f64>> {
+    if f.len() != n {
+        bail!(
+            "{}: row {row} has {} fields, expected {n}",
+            file.display(),
+            f.len()
+        );
+    }
+    f.iter()
+        .map(|x| {
+            x.parse::<f64>()
+                .with_context(|| format!("{}: row {row}: `{x}` is not a number", file.display()))
+        })
+        .collect()
+}
+
+fn record_of(file: &Path, row: usize, f: &[String]) -> anyhow::Result<RecordRow> {
+    let v = numbers(file, row, &f[1.min(f.len())..], 11)?;
+    let time_s = f[0]
+        .parse()
+        .with_context(|| format!("{}: row {row}: bad time", file.display()))?;
+    Ok(RecordRow {
+        time_s,
+        hm0_m: v[0],
+        te_s: v[1],
+        tp_s: v[2],
+        energy_flux_w_m: v[3],
+        duration_weight_s: v[4],
+        mean_flow_m3_s: v[5],
+        mean_power_w: v[6],
+        capture_width_m: v[7],
+        peak_rod_force_n: v[8],
+        cavitation_share: v[9],
+        shortfall: v[10] != 0.0,
+    })
+}
+
+fn stats_of(file: &Path, row: usize, f: &[String]) -> anyhow::Result<RealisationStats> {
+    let v = numbers(file, row, f, 10)?;
+    Ok(RealisationStats {
+        mean_flow_m3_s: v[0],
+        mean_hydraulic_power_w: v[1],
+        peak_rod_force_n: v[2],
+        min_abs_chamber_pressure_pa: v[3],
+        min_free_chamber_pressure_pa: v[4],
+        cavitation_time_fraction: v[5],
+        impacts_per_hour: v[6],
+        stuck_time_fraction: v[7],
+        stroke_used_m: v[8],
+        duration_s: v[9],
+    })
+}
+
+fn excitation_settings(study: &Study) -> ExcitationSettings {
+    let s = &study.settings;
+    ExcitationSettings {
+        realisations: s.realisations,
+        duration_s: s.duration_s,
+        dt_s: s.dt_s,
+        seed: s.seed,
+        ramp_s: s.ramp_s,
+        random_amplitude: s.random_amplitude,
+    }
+}
+
+/// Number of items of a study.
+pub fn item_count(study: &Study) -> usize {
+    match &study.sea_states.records {
+        Some(r) => r.records.len(),
+        None => study.sea_states.sea_states.len() * study.settings.realisations as usize,
+    }
+}
+
+/// What [`run_shard`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShardOutcome {
+    Written(PathBuf),
+    AlreadyFinished(PathBuf),
+}
+
+/// Evaluate shard `spec` of the study and write `out/shard-I-of-N.json`; a finished shard of
+/// the same study and version is left as it is.
+pub fn run_shard(
+    study: &Study,
+    spec: ShardSpec,
+    out: &Path,
+    progress: bool,
+) -> anyhow::Result<ShardOutcome> {
+    let path = out.join(spec.file_name());
+    let fp = fingerprint(study)?;
+    if path.is_file() {
+        if let Ok(old) = read_shard(&path) {
+            if old.fingerprint == fp && old.version == env!("CARGO_PKG_VERSION") {
+                return Ok(ShardOutcome::AlreadyFinished(path));
+            }
+        }
+    }
+    let n = item_count(study);
+    let range = spec.range(n);
+    let t0 = Instant::now();
+    let bar = progress_bar(progress, range.len(), "items", "shard");
+    let (kind, columns, rows) = match &study.sea_states.records {
+        Some(set) => {
+            let rows = evaluate_records(study, set, range.clone(), Some(&bar))?;
+            (
+                ShardKind::Records,
+                &RECORD_COLUMNS[..],
+                rows.iter().map(record_fields).collect(),
+            )
+        }
+        None => {
+            let set = build_excitation(
+                &study.sea_states,
+                &|f| study.drive.transfer(f),
+                &excitation_settings(study),
+            )?;
+            let stats = evaluate_items(
+                &study.pump,
+                &study.drive.terms(),
+                &set,
+                range.clone(),
+                Some(&bar),
+            );
+            (
+                ShardKind::Scatter,
+                &STATS_COLUMNS[..],
+                stats.iter().map(stats_fields).collect(),
+            )
+        }
+    };
+    bar.finish_and_clear();
+    crate::report::output::ensure_dir(out)?;
+    let file = ShardFile {
+        format: SHARD_FORMAT.into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        study_file: study.path.clone(),
+        study_file_absolute: std::fs::canonicalize(&study.path)
+            .unwrap_or_else(|_| study.path.clone()),
+        fingerprint: fp,
+        kind,
+        shard: spec.index,
+        shards: spec.count,
+        items: n,
+        first: range.start,
+        end: range.end,
+        wall_s: t0.elapsed().as_secs_f64(),
+        columns: columns.iter().map(|c| c.to_string()).collect(),
+        rows,
+    };
+    write_json_atomic(&path, &file)?;
+    Ok(ShardOutcome::Written(path))
+}
+
+/// Read a shard file.
+pub fn read_shard(path: &Path) -> anyhow::Result<ShardFile> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading shard {}", path.display()))?;
+    let s: ShardFile = serde_json::from_str(&text)
+        .with_context(|| format!("shard {}: not a shard file", path.display()))?;
+    if s.format != SHARD_FORMAT {
+        bail!(
+            "shard {}: format `{}`, expected `{SHARD_FORMAT}`",
+            path.display(),
+            s.format
+        );
+    }
+    Ok(s)
+}
+
+/// The shard files of `dirs` (`shard-*-of-*.json`), sorted by name.
+fn shard_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for d in dirs {
+        let mut here = Vec::new();
+        for e in std::fs::read_dir(d)
+            .with_context(|| format!("reading shard directory {}", d.display()))?
+        {
+            let p = e
+                .with_context(|| format!("reading {}", d.display()))?
+                .path();
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            if name.starts_with("shard-") && name.ends_with(".json") {
+                here.push(p);
+            }
+        }
+        if here.is_empty() {
+            bail!("shard directory {} holds no shard-I-of-N.json", d.display());
+        }
+        out.extend(here);
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Check a complete, consistent set and return the shards in order.
+pub fn check_set(files: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardFile)>> {
+    let shards: Vec<(PathBuf, ShardFile)> = files
+        .iter()
+        .map(|p| read_shard(p).map(|s| (p.clone(), s)))
+        .collect::<anyhow::Result<_>>()?;
+    let (p0, s0) = &shards[0];
+    let mut slots: Vec<Option<&PathBuf>> = vec![None; s0.shards];
+    for (p, s) in &shards {
+        let differs = |what: &str, a: &str, b: &str| {
+            anyhow::anyhow!(
+                "shard {} is of another {what} ({b}) than {} ({a}): refused",
+                p.display(),
+                p0.display()
+            )
+        };
+        if s.version != s0.version {
+            return Err(differs("version", &s0.version, &s.version));
+        }
+        if s.fingerprint != s0.fingerprint
+            || s.study_file_absolute != s0.study_file_absolute
+            || s.items != s0.items
+            || s.kind != s0.kind
+        {
+            return Err(differs(
+                "study",
+                &s0.study_file.display().to_string(),
+                &s.study_file.display().to_string(),
+            ));
+        }
+        if s.shards != s0.shards {
+            return Err(differs(
+                "shard count",
+                &s0.shards.to_string(),
+                &s.shards.to_string(),
+            ));
+        }
+        let spec = ShardSpec::new(s.shard, s.shards)?;
+        let r = spec.range(s.items);
+        if (s.first, s.end) != (r.start, r.end) || s.rows.len() != r.len() {
+            bail!(
+                "shard {}: holds items {}..{} ({} rows), shard {}/{} is {}..{}",
+                p.display(),
+                s.first,
+                s.end,
+                s.rows.len(),
+                s.shard,
+                s.shards,
+                r.start,
+                r.end
+            );
+        }
+        if let Some(other) = slots[s.shard] {
+            bail!(
+                "shard {}/{} given twice: {} and {}",
+                s.shard,
+                s.shards,
+                other.display(),
+                p.display()
+            );
+        }
+        slots[s.shard] = Some(p);
+    }
+    if let Some(i) = slots.iter().position(|s| s.is_none()) {
+        bail!(
+            "shard {i}/{} (shard-{i}-of-{}.json) is missing from the set",
+            s0.shards,
+            s0.shards
+        );
+    }
+    let mut shards = shards;
+    shards.sort_by_key(|(_, s)| s.shard);
+    Ok(shards)
+}
+
+fn scatter_headers(sea: &SeaStateSet) -> anyhow::Result<Vec<StateExcitation>> {
+    let grid = crate::sea::sea_state::default_grid_hz();
+    sea.sea_states
+        .iter()
+        .map(|st| {
+            let sp = st.spectrum(&grid)?;
+            let (hs_m, tp_s) = hs_tp_of(&st.spectrum, &sp.spectrum);
+            Ok(StateExcitation {
+                index: st.index,
+                name: st.name.clone(),
+                hs_m,
+                tp_s,
+                probability: st.probability,
+                hours_per_year: st.hours_per_year,
+                forces_n: Vec::new(),
+            })
+        })
+        .collect()
+}
+
+/// What [`merge`] wrote.
+pub enum Merged {
+    Records(Box<Study>, Box<RecordStudyResult>),
+    Scatter(Box<Study>, Box<crate::study::output::StudyResult>),
+}
+
+/// Merge the shards of `dirs` and write the one-machine outputs into `out`.
+pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<Merged> {
+    let shards = check_set(&shard_files(dirs)?)?;
+    let s0 = &shards[0].1;
+    let path = if s0.study_file.is_file() {
+        &s0.study_file
+    } else {
+        &s0.study_file_absolute
+    };
+    let study = load_study(path)?;
+    if fingerprint(&study)? != s0.fingerprint {
+        bail!("study {} (or its sea-state or record files) changed since the shards were run: refused", s0.study_file.display());
+    }
+    let wall: f64 = shards.iter().map(|(_, s)| s.wall_s).sum();
+    let rows = shards
+        .iter()
+        .flat_map(|(p, s)| s.rows.iter().enumerate().map(move |(i, r)| (p, i, r)));
+    match s0.kind {
+        ShardKind::Records => {
+            let rows: Vec<RecordRow> = rows
+                .map(|(p, i, r)| record_of(p, i, r))
+                .collect::<anyhow::Result<_>>()?;
+            let set = record_set(&study)?;
+            let timing = record_timing(&study, rows.len(), wall);
+            let r = record_result(&study, set, rows, timing);
+            write_record_study(&study, &r, out)?;
+            Ok(Merged::Records(Box::new(study), Box::new(r)))
+        }
+        ShardKind::Scatter => {
+            let stats: Vec<RealisationStats> = rows
+                .map(|(p, i, r)| stats_of(p, i, r))
+                .collect::<anyhow::Result<_>>()?;
+            let heads = scatter_headers(&study.sea_states)?;
+            let n = study.settings.realisations as usize;
+            let per_state = heads
+                .iter()
+                .enumerate()
+                .map(|(k, h)| summarise(h, &stats[k * n..(k + 1) * n]))
+                .collect();
+            let hours = record_timing(&study, heads.len(), wall).simulated_hours;
+            let timing = Timing {
+                threads: rayon::current_num_threads(),
+                excitation_s: 0.0,
+                monte_carlo_s: wall,
+                regular_s: 0.0,
+                total_s: wall,
+                simulated_hours: hours,
+                simulated_hours_per_wall_s: hours / wall,
+            };
+            let r = scatter_result(&study, per_state, timing)?;
+            write_study(&study, &r, out)?;
+            Ok(Merged::Scatter(Box::new(study), Box::new(r)))
+        }
+    }
+}
