@@ -213,3 +213,100 @@ fn friction_widens_the_band_a_force_driven_piston_rests_in() {
     assert_eq!(held.totals.delivered_volume_m3, 0.0);
     let _ = a2;
 }
+
+/// Seal friction with a Stribeck peak and a regularisation velocity is, at every sample, the
+/// closed form (F_c + F_s exp(-(v/v_s)^2)) tanh(v/v_reg) against the motion, in the force only;
+/// without the optional keys it is plain Coulomb friction F_c sign(x').
+#[test]
+fn stribeck_friction_is_the_closed_form_and_plain_coulomb_is_unchanged() {
+    let (fc, fs, vs, vr) = (30.0, 40.0, 0.04, 0.01);
+    let with = |f: CoulombFriction| {
+        run(
+            Effects {
+                coulomb_friction: Some(f),
+                ..Effects::default()
+            },
+            4.04,
+            5.0,
+        )
+    };
+    let base = run(Effects::default(), 4.04, 5.0);
+    let stribeck = with(CoulombFriction {
+        force_n: fc,
+        stribeck_force_n: fs,
+        stribeck_velocity_m_s: vs,
+        regularisation_velocity_m_s: vr,
+    });
+    for (b, s) in base.iter().zip(&stribeck) {
+        let v = b.velocity_m_s;
+        let want = (fc + fs * (-(v / vs).powi(2)).exp()) * (v / vr).tanh();
+        let df = s.force_n - b.force_n;
+        assert!(
+            (df - want).abs() < 1e-9 * (1.0 + want.abs()),
+            "{df} vs {want}"
+        );
+        assert!((s.components.friction_n - want).abs() < 1e-9 * (1.0 + want.abs()));
+        assert_eq!((s.p1_pa, s.p2_pa), (b.p1_pa, b.p2_pa), "no pressure change");
+    }
+    let plain = with(CoulombFriction::coulomb(fc));
+    let parsed: CoulombFriction = serde_json::from_str(r#"{"force_n": 30.0}"#).unwrap();
+    assert_eq!(parsed, CoulombFriction::coulomb(fc));
+    for (p, b) in plain.iter().zip(&base) {
+        let want = if b.velocity_m_s >= 0.0 { fc } else { -fc };
+        assert!(
+            (p.force_n - b.force_n - want).abs() < 1e-9,
+            "plain Coulomb step"
+        );
+    }
+}
+
+/// Gaseous cavitation (void persistence 0): the filling chamber floors at the release pressure
+/// exactly while the liquid pressure would lie below it, recovers as soon as it rises, and no
+/// volume is lost; vaporous cavitation at the same pressure holds the clamp longer and loses
+/// volume.
+#[test]
+fn gaseous_cavitation_floors_the_pressure_without_a_void() {
+    let period = 1.6;
+    let p_atm = 101_325.0;
+    let p_release = 60_000.0;
+    let base = run(Effects::default(), 0.64, period);
+    let with = |c: Cavitation| {
+        let pump = nrc_pump(
+            0.0,
+            0.64,
+            Effects {
+                cavitation: Some(c),
+                ..Effects::default()
+            },
+        );
+        let s = evaluate(&pump, &motion(period, 3.0));
+        let sum = wavepump::series::summarise(&pump, &s, None);
+        (s, sum)
+    };
+    let (gas, gas_sum) = with(Cavitation::gaseous(p_release));
+    let (vap, vap_sum) = with(Cavitation::vaporous(p_release));
+    let mut clamped = 0;
+    for (b, g) in base.iter().zip(&gas) {
+        for (k, (pb, pg)) in [(b.p1_pa, g.p1_pa), (b.p2_pa, g.p2_pa)]
+            .into_iter()
+            .enumerate()
+        {
+            let below = pb + p_atm < p_release;
+            assert_eq!(
+                g.clamped[k], below,
+                "clamped exactly while below the release pressure"
+            );
+            let want = if below { p_release - p_atm } else { pb };
+            assert!((pg - want).abs() < 1e-6, "p{} = {pg} vs {want}", k + 1);
+            clamped += below as usize;
+        }
+        assert_eq!(g.flow_m3_s, b.flow_m3_s, "no lost delivery");
+    }
+    assert!(clamped > 10, "the case cavitates ({clamped} samples)");
+    let vap_clamped: usize = vap
+        .iter()
+        .map(|s| s.clamped.iter().filter(|c| **c).count())
+        .sum();
+    assert!(vap_clamped > clamped, "voids hold the clamp longer");
+    assert!(vap_sum.delivered_volume_m3 < gas_sum.delivered_volume_m3);
+}
