@@ -296,6 +296,11 @@ fn bad_input_names_the_key() {
         "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.1\nmax = 0.1\n",
     );
     assert!(m.contains("empty"), "{m}");
+    // A TOML error keeps toml's error as its source.
+    let path = Path::new("bad.toml");
+    let e = OptimiseSection::from_study_text(path, "[optimise]\nobjective = 3\n").unwrap_err();
+    assert!(matches!(e, wavepump::Error::Toml { .. }), "{e}");
+    assert!(std::error::Error::source(&e).is_some(), "{e}");
     let m = bad(&format!("objective = \"minimise_cost\"\n{VAR}"));
     assert!(
         m.contains("minimise_cost") && m.contains("unknown variant"),

@@ -390,6 +390,18 @@ pub enum ConstraintKind {
 }
 
 impl ConstraintKind {
+    /// Every constraint kind.
+    pub const ALL: [ConstraintKind; 8] = [
+        ConstraintKind::Flow,
+        ConstraintKind::FlowAnnualShare,
+        ConstraintKind::Cavitation,
+        ConstraintKind::Force,
+        ConstraintKind::Buckling,
+        ConstraintKind::Stroke,
+        ConstraintKind::GeometryRod,
+        ConstraintKind::GeometryOrifice,
+    ];
+
     /// The name in reports (`optimum.json`, the terminal summary).
     pub fn name(self) -> &'static str {
         match self {
@@ -591,7 +603,7 @@ impl OptimiseSection {
         self.check_constraints(&ck)?;
         let objective_percentile = match self.objective_percentile {
             Some(p) => ck.within("optimise.objective_percentile", p, 0.0, 100.0)?,
-            None => self.constraints.force.map_or(95.0, |f| f.percentile),
+            None => self.constraints.force.map_or(ninety_five(), |f| f.percentile),
         };
         self.check_solver(&ck)?;
         Ok(ProblemSpec {
@@ -1041,5 +1053,41 @@ impl<M: DesignModel> DesignProblem for PumpDesignProblem<M> {
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         self.evaluate_on(&self.model, x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_the_serde_names() {
+        for v in DesignVariable::ALL {
+            assert_eq!(serde_json::to_string(&v).unwrap(), format!("\"{}\"", v.name()));
+            let back: DesignVariable = serde_json::from_str(&format!("\"{v}\"")).unwrap();
+            assert_eq!(back, v);
+        }
+        for k in ConstraintKind::ALL {
+            assert_eq!(serde_json::to_string(&k).unwrap(), format!("\"{}\"", k.name()));
+        }
+        assert_eq!(serde_json::to_string(&Sense::AtMost).unwrap(), "\"<=\"");
+        assert_eq!(serde_json::to_string(&Sense::AtLeast).unwrap(), "\">=\"");
+    }
+
+    #[test]
+    fn variable_order_is_the_design_vector_order() {
+        let mut sorted = DesignVariable::ALL;
+        sorted.sort();
+        assert_eq!(sorted, DesignVariable::ALL);
+    }
+
+    #[test]
+    fn g_and_margin_follow_the_sense() {
+        let at_most = ConstraintInfo::new(ConstraintKind::Force, 100.0, 50.0);
+        assert_eq!(at_most.g(150.0), 1.0);
+        assert_eq!(at_most.margin(150.0), -50.0);
+        let at_least = ConstraintInfo::new(ConstraintKind::Flow, 2.0, 2.0);
+        assert_eq!(at_least.g(1.0), 0.5);
+        assert_eq!(at_least.margin(3.0), 1.0);
     }
 }
