@@ -16,6 +16,7 @@ use std::sync::Once;
 
 use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
+use plotters::chart::MeshStyle;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -298,6 +299,18 @@ fn write_png_atomic(
     }
     commit_temp(&tmp, path)?;
     Ok(())
+}
+
+/// The axis titles and the tick and title fonts every full-size chart uses.
+fn axis_text<'a, 'b, 'm, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+    x_label: &str,
+    y_label: &str,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(font(TICK_SIZE))
+        .axis_desc_style(font(DESC_SIZE))
 }
 
 /// The size of a chart's legend box.
@@ -677,12 +690,7 @@ where
         (r.end - r.start).abs()
     };
     let log_x = s.log_x;
-    chart
-        .configure_mesh()
-        .x_desc(&s.x_label)
-        .y_desc(&s.y_label)
-        .label_style(font(TICK_SIZE))
-        .axis_desc_style(font(DESC_SIZE))
+    axis_text(&mut chart.configure_mesh(), &s.x_label, &s.y_label)
         .x_label_formatter(&|v| format_tick(*v, if log_x { 0.0 } else { xspan * 1e-9 }))
         .y_label_formatter(&|v| format_tick(*v, ytol))
         .bold_line_style(RGBColor(220, 220, 220))
@@ -904,13 +912,8 @@ fn draw_heatmap<DB: DrawingBackend>(
         .y_label_area_size(90)
         .build_cartesian_2d(xr, yr)
         .map_err(de)?;
-    chart
-        .configure_mesh()
+    axis_text(&mut chart.configure_mesh(), &s.x_label, &s.y_label)
         .disable_mesh()
-        .x_desc(&s.x_label)
-        .y_desc(&s.y_label)
-        .label_style(font(TICK_SIZE))
-        .axis_desc_style(font(DESC_SIZE))
         .x_label_formatter(&|v| format_tick(*v, xtol))
         .y_label_formatter(&|v| format_tick(*v, ytol))
         .draw()
@@ -1211,12 +1214,7 @@ fn draw_region<DB: DrawingBackend>(
             }))
             .map_err(de)?;
     }
-    chart
-        .configure_mesh()
-        .x_desc(&s.x_label)
-        .y_desc(&s.y_label)
-        .label_style(font(TICK_SIZE))
-        .axis_desc_style(font(DESC_SIZE))
+    axis_text(&mut chart.configure_mesh(), &s.x_label, &s.y_label)
         .x_label_formatter(&|v| format_tick(*v, xtol))
         .y_label_formatter(&|v| format_tick(*v, ytol))
         // Translucent grid lines, so they stay subtle over the shading too.
