@@ -629,10 +629,16 @@ impl OptimiseSection {
         // BTreeMap order is the enum's order: the design-vector order.
         for (&variable, v) in &self.variables {
             let key = format!("optimise.variables.{variable}");
-            if variable == DesignVariable::FloatRadiusM && !has_float {
+            if variable == DesignVariable::FloatRadiusM {
+                // Neither model can vary it: the Monte Carlo model builds the float's wave
+                // excitation once per run (it would have to be rebuilt per design).
                 return ck.fail(
                     &key,
-                    "the study has no [float], so the float radius is not a design variable",
+                    if has_float {
+                        "the float radius is not a design variable yet: the float's excitation is built once per run"
+                    } else {
+                        "the study has no [float], so the float radius is not a design variable"
+                    },
                 );
             }
             ck.positive(&format!("{key}.min"), v.min)?;
