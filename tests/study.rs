@@ -262,15 +262,14 @@ fn writes_all_outputs() {
     }
     let ts = std::fs::read_to_string(out.join("sample_timeseries.csv")).unwrap();
     assert_eq!(ts.lines().count(), 1 + 1201);
-    let json: serde_json::Value =
+    // summary.json reads back as its type, equal to what the run produced.
+    let summary: wavepump::study::summary::StudySummary =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert!(json["year"]["mean_flow_m3_s"].as_f64().unwrap() > 0.0);
-    assert!(
-        json["timing"]["simulated_hours_per_wall_s"]
-            .as_f64()
-            .unwrap()
-            > 0.0
-    );
+    assert!(summary.year.mean_flow_m3_s > 0.0);
+    assert!(summary.timing.simulated_hours_per_wall_s > 0.0);
+    assert_eq!(summary.sea_states, r.sea_states);
+    assert_eq!(summary.settings.water_depth_m, s.settings.water_depth_m);
+    assert_eq!(summary.drive, s.drive);
 }
 
 fn err_of(sea: &str, rest: &str, body: &str) -> String {

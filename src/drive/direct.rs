@@ -5,10 +5,10 @@
 
 use crate::solve::stepper::DriveTerms;
 use realfft::num_complex::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Rod force = `force_per_m_n_m` x elevation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DirectDrive {
     pub force_per_m_n_m: f64,
 }

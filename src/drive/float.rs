@@ -25,18 +25,19 @@
 use crate::sea::metrics::{group_velocity_m_s, wave_number_rad_m};
 use crate::solve::stepper::DriveTerms;
 use realfft::num_complex::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// A heaving cylinder float.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Float {
     pub radius_m: f64,
     pub draft_m: f64,
     pub mass_kg: f64,
     pub added_mass_kg: f64,
     pub radiation_damping_n_s_m: f64,
-    /// Water depth [m] (`f64::INFINITY`: deep water).
+    /// Water depth [m] (`f64::INFINITY`: deep water, null in JSON).
+    #[serde(with = "crate::report::serde_inf")]
     pub water_depth_m: f64,
     pub density_kg_m3: f64,
     pub gravity_m_s2: f64,

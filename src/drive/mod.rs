@@ -24,10 +24,10 @@ pub use rao::RaoDrive;
 
 use crate::solve::stepper::DriveTerms;
 use realfft::num_complex::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One of the drives.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Drive {
     Float(Float),

@@ -8,11 +8,11 @@ use crate::error::{Error, Result};
 use crate::simulate::interpolate;
 use crate::solve::stepper::DriveTerms;
 use realfft::num_complex::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// An RAO-table drive.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RaoDrive {
     pub file: PathBuf,
     pub freq_hz: Vec<f64>,

@@ -3,6 +3,7 @@
 
 pub mod output;
 pub mod plot;
+pub mod serde_inf;
 
 pub use output::{ensure_dir, write_atomic, write_json_atomic, CsvTable, OutputError};
 pub use plot::{

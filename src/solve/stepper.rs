@@ -2,11 +2,11 @@
 
 use super::phi::phi123;
 use crate::pump::{ChamberRole, Direction, Pump, Regime};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What a drive adds to the piston's equation: a rigidly coupled body (a float) with its mass,
 /// damping and stiffness. All zero for a pure rod-force drive (A.13).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct DriveTerms {
     /// Mass moving with the piston (float mass plus added mass) [kg].
     pub extra_mass_kg: f64,

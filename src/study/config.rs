@@ -147,7 +147,7 @@ impl Default for OutputsSection {
 }
 
 /// Checked `[study]` settings.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudySettings {
     pub sea_states_file: PathBuf,
     pub realisations: u32,
@@ -157,12 +157,13 @@ pub struct StudySettings {
     pub ramp_s: f64,
     pub required_min_flow_m3_s: f64,
     /// `f64::INFINITY` for deep water (written as null in JSON).
+    #[serde(with = "crate::report::serde_inf")]
     pub water_depth_m: f64,
     pub random_amplitude: bool,
 }
 
 /// Checked `[regular]`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RegularSettings {
     pub heights_m: Vec<f64>,
     pub periods_s: Vec<f64>,

@@ -16,7 +16,7 @@ use crate::study::montecarlo::{summarise, SeaStateStats};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How to draw the excitation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -192,7 +192,7 @@ pub fn ramp_samples(ramp_s: f64, dt_s: f64) -> usize {
 }
 
 /// Statistics of one realisation (after the ramp).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct RealisationStats {
     /// Delivered volume / time [m^3/s].
     pub mean_flow_m3_s: f64,

@@ -9,10 +9,10 @@
 //!   impacts per hour, time at rest and stroke used: means.
 
 use crate::study::evaluate::{RealisationStats, StateExcitation};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Monte Carlo statistics of one sea state.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeaStateStats {
     pub index: u32,
     pub name: String,

@@ -15,16 +15,17 @@ use crate::study::config::Study;
 use crate::study::evaluate::{build_excitation, evaluate_design_with_progress, ExcitationSettings};
 use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
+use crate::study::summary::StudySummary;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
 /// Wall times and throughput of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     pub threads: usize,
     pub excitation_s: f64,
@@ -47,6 +48,9 @@ pub struct StudyResult {
     pub regular: Vec<RegularPoint>,
     /// IEC TS 62600-100 matrices over the sea states (frequency = probability).
     pub iec: IecMatrices,
+    /// The sample time series (written as CSV and plot, not in the summary).
+    #[serde(skip)]
+    pub sample: SampleSeries,
     pub timing: Timing,
 }
 
@@ -163,6 +167,7 @@ pub fn scatter_result(
         year: year(&stats, s.required_min_flow_m3_s),
         matrix: matrix(&stats),
         iec: scatter_iec(study, &stats)?,
+        sample: sample_series(study)?,
         sea_states: stats,
         regular,
         timing,
@@ -320,18 +325,20 @@ pub fn regular_table(points: &[RegularPoint]) -> anyhow::Result<CsvTable> {
     Ok(t)
 }
 
-/// Run the study and write every output into `out`.
-pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::Result<()> {
-    ensure_dir(out)?;
-    sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
-    let (mf, mp) = matrix_tables(&result.matrix)?;
-    mf.write_atomic(&out.join("matrix_flow.csv"))?;
-    mp.write_atomic(&out.join("matrix_power.csv"))?;
-    if !result.regular.is_empty() {
-        regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
-    }
-    crate::study::record_study::write_iec(&result.iec, out)?;
-    // Sample time series: realisation 0 of the most frequent sea state.
+/// The sample time series: realisation 0 of the most frequent sea state (the first of
+/// equals), its first `[outputs] sample_time_series_s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleSeries {
+    /// Index and name of the sea state.
+    pub state: (usize, String),
+    pub elevation_m: Vec<f64>,
+    pub wave_force_n: Vec<f64>,
+    /// The pump's samples of the force-driven run.
+    pub samples: Vec<crate::series::Sample>,
+}
+
+/// Compute the [`SampleSeries`] of a scatter study.
+pub fn sample_series(study: &Study) -> anyhow::Result<SampleSeries> {
     let s = &study.settings;
     let (si, st) = study
         .sea_states
@@ -343,7 +350,7 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
                 .total_cmp(&b.1.hours_per_year)
                 .then(b.0.cmp(&a.0))
         })
-        .expect("at least one sea state");
+        .context("no sea states")?;
     let spec = st.spectrum(&crate::sea::sea_state::default_grid_hz())?;
     let real = Realisation::new(
         &spec.spectrum,
@@ -376,6 +383,28 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         0.0,
         false,
     );
+    Ok(SampleSeries {
+        state: (si, st.name.clone()),
+        elevation_m: eta,
+        wave_force_n: force,
+        samples: run.samples,
+    })
+}
+
+/// Write every output of a scatter study into `out` (nothing is computed here).
+pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::Result<()> {
+    ensure_dir(out)?;
+    sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
+    let (mf, mp) = matrix_tables(&result.matrix)?;
+    mf.write_atomic(&out.join("matrix_flow.csv"))?;
+    mp.write_atomic(&out.join("matrix_power.csv"))?;
+    if !result.regular.is_empty() {
+        regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
+    }
+    crate::study::record_study::write_iec(&result.iec, out)?;
+    let sample = &result.sample;
+    let (samples, eta, force) = (&sample.samples, &sample.elevation_m, &sample.wave_force_n);
+    let (si, st_name) = (&sample.state.0, &sample.state.1);
     let p_atm = study.pump.fluid.atmospheric_pressure_pa;
     let mut ts = CsvTable::new(header(&[
         "time_s",
@@ -388,7 +417,7 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         "p1_abs_pa",
         "p2_abs_pa",
     ]));
-    for (j, smp) in run.samples.iter().enumerate() {
+    for (j, smp) in samples.iter().enumerate() {
         ts.push_row(&[
             smp.time_s,
             eta[j],
@@ -486,10 +515,9 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
                 )?;
             }
         }
-        let t: Vec<f64> = run.samples.iter().map(|s| s.time_s).collect();
-        let col = |f: &dyn Fn(&crate::series::Sample) -> f64| {
-            run.samples.iter().map(f).collect::<Vec<f64>>()
-        };
+        let t: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
+        let col =
+            |f: &dyn Fn(&crate::series::Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
         let panels = vec![
             Panel {
                 y_label: "Elevation [m]".into(),
@@ -520,33 +548,13 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         ];
         stacked_time_series(
             &out.join("sample_timeseries"),
-            &format!("{}: {} (realisation 0, state {si})", study.name, st.name),
+            &format!("{}: {} (realisation 0, state {si})", study.name, st_name),
             &t,
             &panels,
         )?;
     }
-    write_json_atomic(
-        &out.join("summary.json"),
-        &serde_json::json!({
-            "name": study.name,
-            "description": study.description,
-            "study_file": study.path,
-            "sea_state_file": study.settings.sea_states_file,
-            "settings": study.settings,
-            "regular_settings": study.regular,
-            "drive": study.drive,
-            "drive_terms": study.drive.terms(),
-            "pump": {
-                "params": study.pump.params,
-                "heads": study.pump.heads,
-                "effects": study.pump.effects.enabled_names(),
-            },
-            "year": result.year,
-            "sea_states": result.sea_states,
-            "matrix": result.matrix,
-            "regular": result.regular,
-            "timing": result.timing,
-        }),
-    )?;
+    // Through a Value: keys sorted at every level, as this file has always been written.
+    let summary = serde_json::to_value(StudySummary::of(study, result))?;
+    write_json_atomic(&out.join("summary.json"), &summary)?;
     Ok(())
 }

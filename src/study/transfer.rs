@@ -6,11 +6,11 @@ use crate::sea::ramp;
 use crate::study::evaluate::{ramp_samples, run_realisation, RealisationStats};
 use crate::study::montecarlo::SeaStateStats;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// One regular-wave point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RegularPoint {
     pub height_m: f64,
     pub period_s: f64,
@@ -76,7 +76,7 @@ pub fn regular_waves(
 
 /// One cell of the Hs x Tp matrix (states with the same Hs and Tp to 1e-6 pooled,
 /// occurrence-weighted).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MatrixCell {
     pub hs_m: f64,
     pub tp_s: f64,
@@ -132,7 +132,7 @@ pub fn matrix(stats: &[SeaStateStats]) -> Vec<MatrixCell> {
 }
 
 /// The year: occurrence-weighted figures.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct YearSummary {
     /// sum_i p_i q_i [m^3/s].
     pub mean_flow_m3_s: f64,
