@@ -138,12 +138,12 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
         v.as_deref()
             .map(parse_iso8601)
             .transpose()
-            .map_err(|e| Error::config(file, format!("{key}.{k}"), e.to_string()))
+            .map_err(|e| Error::invalid(file, format!("{key}.{k}"), e.to_string()))
     };
     let (start, end) = (time("start", &t.start)?, time("end", &t.end)?);
     if let (Some(s), Some(e)) = (start, end) {
         if e <= s {
-            return Err(Error::config(
+            return Err(Error::invalid(
                 file,
                 format!("{key}.end"),
                 "must be after start",
@@ -152,7 +152,7 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
     }
     if let Some(m) = &t.months {
         if m.is_empty() || m.iter().any(|m| !(1..=12).contains(m)) {
-            return Err(Error::config(
+            return Err(Error::invalid(
                 file,
                 format!("{key}.months"),
                 format!("months must be a non-empty list of 1..12, got {m:?}"),
@@ -161,7 +161,7 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
     }
     let max_weight_s = t.max_weight_s.unwrap_or(10_800.0);
     if !(max_weight_s.is_finite() && max_weight_s > 0.0) {
-        return Err(Error::config(
+        return Err(Error::invalid(
             file,
             format!("{key}.max_weight_s"),
             format!("must be finite and positive, got {max_weight_s}"),
@@ -481,12 +481,12 @@ impl RecordSet {
             let key = format!("records[{ti}]");
             let flt = filter_of(t, file, &key)?;
             if t.files.is_empty() {
-                return Err(Error::config(file, format!("{key}.files"), "empty list"));
+                return Err(Error::invalid(file, format!("{key}.files"), "empty list"));
             }
             for (j, f) in t.files.iter().enumerate() {
                 let p = base.join(f);
                 if !p.is_file() {
-                    return Err(Error::config(
+                    return Err(Error::invalid(
                         file,
                         format!("{key}.files[{j}]"),
                         format!("{} not found", p.display()),
@@ -501,13 +501,13 @@ impl RecordSet {
             }
         }
         if raw.is_empty() {
-            return Err(Error::config(file, "records", format!("no records used ({} skipped for missing values, the rest outside the window or months)", skipped.len())));
+            return Err(Error::invalid(file, "records", format!("no records used ({} skipped for missing values, the rest outside the window or months)", skipped.len())));
         }
         raw.sort_by_key(|(r, _)| r.time_s);
         skipped.sort_by(|a, b| a.time_utc.cmp(&b.time_utc));
         for w in raw.windows(2) {
             if w[1].0.time_s / 60 == w[0].0.time_s / 60 {
-                return Err(Error::config(
+                return Err(Error::invalid(
                     file,
                     "records",
                     format!(

@@ -281,8 +281,7 @@ impl SeaStateSet {
     /// Parse and validate TOML text; `file` labels errors and relative paths resolve
     /// against its directory.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self> {
-        let raw: SeaStateFileToml = toml::from_str(text)
-            .map_err(|e| Error::config(file, "toml", e.to_string().trim_end().to_string()))?;
+        let raw: SeaStateFileToml = crate::config::parse_toml(file, text)?;
         Self::from_raw(raw, file)
     }
 
@@ -291,7 +290,7 @@ impl SeaStateSet {
         let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
         if !raw.records.is_empty() {
             if !raw.sea_state.is_empty() {
-                return Err(Error::config(
+                return Err(Error::invalid(
                     file,
                     "records",
                     "give either [[sea_state]] tables or [[records]] sources, not both",
@@ -310,7 +309,7 @@ impl SeaStateSet {
             });
         }
         if raw.sea_state.is_empty() {
-            return Err(Error::config(
+            return Err(Error::invalid(
                 file,
                 "sea_state",
                 "no [[sea_state]] tables and no [[records]] sources",
@@ -323,7 +322,7 @@ impl SeaStateSet {
         let mut occ = Vec::with_capacity(raw.sea_state.len());
         for (i, s) in raw.sea_state.iter().enumerate() {
             let name = s.name.as_str();
-            let err = |k: &str, r: String| Error::config(file, key(i, name, k), r);
+            let err = |k: &str, r: String| Error::invalid(file, key(i, name, k), r);
             // occurrence
             let (k_here, v, kname) = match (s.hours_per_year, s.probability) {
                 (Some(h), None) => (OccurrenceKind::HoursPerYear, h, "hours_per_year"),
@@ -486,7 +485,7 @@ impl SeaStateSet {
         let total: f64 = occ.iter().sum();
         let kind = kind.expect("at least one sea state");
         if total.is_nan() || total <= 0.0 {
-            return Err(Error::config(
+            return Err(Error::invalid(
                 file,
                 match kind {
                     OccurrenceKind::HoursPerYear => "sea_state[*].hours_per_year",
