@@ -91,10 +91,7 @@ fn upper_triangle(p: &DMatrix<f64>, pattern: Pattern) -> CscMatrix<f64> {
 
 /// The CSC form of a dense matrix (zeros left out).
 fn csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
-    let rows: Vec<Vec<f64>> = m
-        .row_iter()
-        .map(|r| r.iter().copied().collect())
-        .collect();
+    let rows: Vec<Vec<f64>> = m.row_iter().map(|r| r.iter().copied().collect()).collect();
     CscMatrix::from(&rows)
 }
 
@@ -109,8 +106,16 @@ mod tests {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
         for pattern in [Pattern::Nonzeros, Pattern::DenseBlock(2)] {
             let s = solve("test", &p, pattern, &[-4.0, 2.0], &a, &[1.0, 0.0], None).unwrap();
-        assert!((s.x[0] - 1.0).abs() < 1e-7 && s.x[1].abs() < 1e-7, "{:?}", s.x);
-            assert!((s.z[0] - 2.0).abs() < 1e-6 && (s.z[1] - 2.0).abs() < 1e-6, "{:?}", s.z);
+            assert!(
+                (s.x[0] - 1.0).abs() < 1e-7 && s.x[1].abs() < 1e-7,
+                "{:?}",
+                s.x
+            );
+            assert!(
+                (s.z[0] - 2.0).abs() < 1e-6 && (s.z[1] - 2.0).abs() < 1e-6,
+                "{:?}",
+                s.z
+            );
         }
     }
 }

@@ -474,7 +474,12 @@ polish_iterations = 100
     // (serde_json parses a float to within an ulp: numbers compare to 1e-15.)
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * a.abs().max(b.abs());
     assert_eq!(back.optimum.variables, rep.optimum.variables);
-    assert!(back.optimum.x.iter().zip(&rep.optimum.x).all(|(a, b)| close(*a, *b)));
+    assert!(back
+        .optimum
+        .x
+        .iter()
+        .zip(&rep.optimum.x)
+        .all(|(a, b)| close(*a, *b)));
     assert!(close(back.optimum.objective, rep.optimum.objective));
     assert_eq!(back.optimum.history.len(), rep.optimum.history.len());
     assert_eq!(
@@ -482,13 +487,19 @@ polish_iterations = 100
         vec![ConstraintKind::Flow]
     );
     let flow = &back.optimum.constraints[0];
-    assert_eq!((flow.kind, flow.sense), (ConstraintKind::Flow, Sense::AtLeast));
+    assert_eq!(
+        (flow.kind, flow.sense),
+        (ConstraintKind::Flow, Sense::AtLeast)
+    );
     assert_eq!(flow.unit, "m^3/s");
     assert!(flow.active);
     assert!(flow.objective_per_unit_limit.is_some());
     assert_eq!(back.optimum.solver, SolverKind::Sqp);
     assert!(back.optimum.converged);
-    assert_eq!(back.swarm.as_ref().unwrap().stop_reason, StopReason::BudgetUsed);
+    assert_eq!(
+        back.swarm.as_ref().unwrap().stop_reason,
+        StopReason::BudgetUsed
+    );
     // history.csv: one row per recorded iteration of each solver, variables by name.
     let csv = std::fs::read_to_string(dir.path().join("history.csv")).unwrap();
     let mut lines = csv.lines();
@@ -496,7 +507,8 @@ polish_iterations = 100
         lines.next().unwrap(),
         "solver,iteration,piston_diameter_m,orifice_diameter_m,objective,worst_constraint,evaluations"
     );
-    let rows = back.sqp.as_ref().unwrap().history.len() + back.swarm.as_ref().unwrap().history.len();
+    let rows =
+        back.sqp.as_ref().unwrap().history.len() + back.swarm.as_ref().unwrap().history.len();
     assert_eq!(lines.count(), rows);
     let _ = p.model.vapour_pressure_pa();
 }

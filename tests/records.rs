@@ -309,3 +309,24 @@ fn record_study_writes_its_outputs_and_summary() {
         assert!(out.join(f).is_file(), "{f}");
     }
 }
+
+#[test]
+fn a_record_file_is_refused_by_the_scatter_excitation_with_a_reason() {
+    let s = ndbc("\"ndbc_missing.txt\"", "");
+    let settings = wavepump::study::ExcitationSettings {
+        realisations: 1,
+        duration_s: 100.0,
+        dt_s: 0.05,
+        seed: 1,
+        ramp_s: 0.0,
+        random_amplitude: false,
+    };
+    let e = wavepump::study::build_excitation(
+        &s,
+        &|_| realfft::num_complex::Complex::new(1.0, 0.0),
+        &settings,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("[[records]]"), "{e}");
+}

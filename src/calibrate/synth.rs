@@ -374,7 +374,8 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
     noise.pressure_sigma_pa *= opts.noise_scale;
     noise.flow_sigma_m3_s *= opts.noise_scale;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-    let std_normal = Normal::new(0.0, 1.0).map_err(|e| Error::failed("synth", "standard normal", e))?;
+    let std_normal =
+        Normal::new(0.0, 1.0).map_err(|e| Error::failed("synth", "standard normal", e))?;
     let mut runs = Vec::new();
     let h = &opts.hidden;
     let areas = [params.area_upper_m2(), params.area_lower_m2()];
@@ -557,7 +558,8 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
         effects: EffectsSection::default(),
         runs,
     };
-    let text = toml::to_string(&file).map_err(|e| Error::failed("campaign.toml", "writing TOML", e))?;
+    let text =
+        toml::to_string(&file).map_err(|e| Error::failed("campaign.toml", "writing TOML", e))?;
     let path = dir.join("campaign.toml");
     write_atomic(&path, text.as_bytes())?;
     #[derive(Serialize)]

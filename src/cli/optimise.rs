@@ -4,8 +4,8 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Instant;
-use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::drive::Drive;
+use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
     optimise, region_slice, write_outputs, DesignProblem, OptimiseSection, Optimum,
     PumpDesignProblem, SolverChoice,
@@ -144,7 +144,12 @@ fn print_summary(report: &Optimum) {
             oos.seed_offset, oos.realisation_factor, oos.objective
         );
         for c in &oos.constraints {
-            println!("    {:<18} margin {:+.4e} {}", c.kind.name(), c.margin, c.unit);
+            println!(
+                "    {:<18} margin {:+.4e} {}",
+                c.kind.name(),
+                c.margin,
+                c.unit
+            );
         }
         if !oos.violated.is_empty() {
             let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();

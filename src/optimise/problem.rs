@@ -408,8 +408,7 @@ impl ConstraintKind {
     pub fn unit(self) -> &'static str {
         match self {
             ConstraintKind::Flow => "m^3/s",
-            ConstraintKind::FlowAnnualShare
-            | ConstraintKind::GeometryOrifice => "-",
+            ConstraintKind::FlowAnnualShare | ConstraintKind::GeometryOrifice => "-",
             ConstraintKind::Cavitation => "Pa",
             ConstraintKind::Force | ConstraintKind::Buckling => "N",
             ConstraintKind::Stroke => "1/h",
@@ -578,9 +577,8 @@ impl OptimiseSection {
             optimise: Option<OptimiseSection>,
         }
         let file: StudyOptimise = crate::config::parse_toml(path, text)?;
-        file.optimise.ok_or_else(|| {
-            Error::invalid(path, "optimise", "the file has no [optimise] table")
-        })
+        file.optimise
+            .ok_or_else(|| Error::invalid(path, "optimise", "the file has no [optimise] table"))
     }
 
     /// Check bounds, names and percentiles. `has_float`: whether the study has a float (for
@@ -855,7 +853,11 @@ impl<M: DesignModel> PumpDesignProblem<M> {
 }
 
 /// Set the decision variables of `x` on a copy of `base`.
-pub(crate) fn apply_design(spec: &ProblemSpec, base: &PumpParams, x: &[f64]) -> (PumpParams, Option<f64>) {
+pub(crate) fn apply_design(
+    spec: &ProblemSpec,
+    base: &PumpParams,
+    x: &[f64],
+) -> (PumpParams, Option<f64>) {
     let mut p = base.clone();
     let mut float = None;
     for (v, &xi) in spec.variables.iter().zip(x) {

@@ -1,7 +1,9 @@
 //! What every solver reports: the optimum, each constraint's margin, active set, multipliers,
 //! iteration history, and the infeasibility error.
 
-use super::problem::{ConstraintInfo, ConstraintKind, DesignProblem, DesignVariable, Evaluation, Sense};
+use super::problem::{
+    ConstraintInfo, ConstraintKind, DesignProblem, DesignVariable, Evaluation, Sense,
+};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -172,7 +174,11 @@ pub fn active_bounds(problem: &dyn DesignProblem, x: &[f64]) -> Vec<String> {
 
 /// The error for a design that violates a constraint: "infeasible: constraint X cannot be met,
 /// best violation Y".
-pub(crate) fn check_feasible(solver: SolverKind, info: &[ConstraintInfo], eval: &Evaluation) -> Result<()> {
+pub(crate) fn check_feasible(
+    solver: SolverKind,
+    info: &[ConstraintInfo],
+    eval: &Evaluation,
+) -> Result<()> {
     let worst = eval
         .constraints
         .iter()

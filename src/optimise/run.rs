@@ -1,7 +1,9 @@
 //! Driving the solvers, the out-of-sample check, the feasible-region slice, and the output
 //! files of `wavepump optimise` (the writer only writes what the pipeline computed).
 
-use super::problem::{ConstraintKind, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem};
+use super::problem::{
+    ConstraintKind, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem,
+};
 use super::result::{constraint_reports, ConstraintReport, IterRecord, OptimResult, FEAS_TOL};
 use super::{global, sqp, Progress};
 use crate::error::{Error, Result};
@@ -104,7 +106,11 @@ fn run_solvers<M: DesignModel>(
     let sqp_opts = sqp::SqpOptions::from(s);
     let mut swarm = None;
     if matches!(choice, SolverChoice::Swarm | SolverChoice::Both) {
-        swarm = Some(global::solve(problem, &global::SwarmOptions::from(s), progress)?);
+        swarm = Some(global::solve(
+            problem,
+            &global::SwarmOptions::from(s),
+            progress,
+        )?);
     }
     if !matches!(choice, SolverChoice::Sqp | SolverChoice::Both) {
         return Ok((None, swarm));
@@ -171,8 +177,12 @@ pub fn region_slice(
     n_grid: usize,
 ) -> Option<RegionPlot> {
     let vars = problem.variables();
-    let ix = vars.iter().position(|&v| v == DesignVariable::PistonDiameterM)?;
-    let iy = vars.iter().position(|&v| v == DesignVariable::OrificeDiameterM)?;
+    let ix = vars
+        .iter()
+        .position(|&v| v == DesignVariable::PistonDiameterM)?;
+    let iy = vars
+        .iter()
+        .position(|&v| v == DesignVariable::OrificeDiameterM)?;
     let (lo, hi) = problem.bounds();
     let n = n_grid.max(3);
     let grid = |i: usize| -> Vec<f64> {
@@ -204,8 +214,7 @@ pub fn region_slice(
         }
     }
     Some(RegionPlot {
-        title: "Feasible region: piston x orifice diameter (other variables at the optimum)"
-            .into(),
+        title: "Feasible region: piston x orifice diameter (other variables at the optimum)".into(),
         x_label: "piston diameter [m]".into(),
         y_label: "orifice diameter [m]".into(),
         x: xs,

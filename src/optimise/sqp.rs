@@ -74,7 +74,12 @@ impl Scaled<'_> {
         self.p.evaluate(&self.x_of(u))
     }
     /// Gradient of the objective and Jacobian rows of the constraints (in u).
-    fn gradients(&self, u: &[f64], at: &Evaluation, o: &SqpOptions) -> (DVector<f64>, DMatrix<f64>) {
+    fn gradients(
+        &self,
+        u: &[f64],
+        at: &Evaluation,
+        o: &SqpOptions,
+    ) -> (DVector<f64>, DMatrix<f64>) {
         let n = u.len();
         let h = o.fd_step;
         // Perturbed points: (index, u+, u-) with one-sided steps at the bounds.
@@ -338,8 +343,8 @@ impl Sqp<'_> {
         let (u, ev, mu) = (&self.pt.u, &self.pt.ev, self.mu);
         let phi0 = merit(ev.objective, self.fs, &ev.constraints, mu);
         let lin_viol: f64 = ev.constraints.iter().map(|v| v.max(0.0)).sum::<f64>();
-        let pred = -(gs.iter().zip(&qp.p).map(|(a, b)| a * b).sum::<f64>())
-            + mu * (lin_viol - qp.elastic);
+        let pred =
+            -(gs.iter().zip(&qp.p).map(|(a, b)| a * b).sum::<f64>()) + mu * (lin_viol - qp.elastic);
         let mut alpha = 1.0;
         for _ in 0..10 {
             let un: Vec<f64> = (0..u.len())

@@ -28,9 +28,15 @@ mod tests {
 
     #[test]
     fn infinity_round_trips_through_null() {
-        let s = serde_json::to_string(&D { depth_m: f64::INFINITY }).unwrap();
+        let s = serde_json::to_string(&D {
+            depth_m: f64::INFINITY,
+        })
+        .unwrap();
         assert_eq!(s, r#"{"depth_m":null}"#);
-        assert_eq!(serde_json::from_str::<D>(&s).unwrap().depth_m, f64::INFINITY);
+        assert_eq!(
+            serde_json::from_str::<D>(&s).unwrap().depth_m,
+            f64::INFINITY
+        );
         let s = serde_json::to_string(&D { depth_m: 20.5 }).unwrap();
         assert_eq!(serde_json::from_str::<D>(&s).unwrap(), D { depth_m: 20.5 });
     }

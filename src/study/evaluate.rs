@@ -94,6 +94,15 @@ pub fn build_excitation(
     if settings.realisations == 0 {
         return Err(Error::value("realisations", "must be at least 1, got 0"));
     }
+    if sea_states.sea_states.is_empty() {
+        return Err(Error::value(
+            "sea_states",
+            format!(
+                "{} has no [[sea_state]] tables (a [[records]] file: `wavepump study` evaluates it record by record; optimising on records is not supported yet)",
+                sea_states.file.display()
+            ),
+        ));
+    }
     let grid = crate::sea::sea_state::default_grid_hz();
     let spectra = sea_states
         .sea_states
