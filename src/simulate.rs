@@ -5,7 +5,9 @@ use crate::pump::prescribed::{self, Kinematics};
 use crate::pump::Pump;
 use crate::series::{summarise, RunSummary, Sample};
 use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
+use crate::error::{Error, Result};
 use serde::Serialize;
+use std::path::Path;
 
 /// The outcome of a case.
 #[derive(Debug, Clone, Serialize)]
@@ -32,6 +34,63 @@ pub struct ForceDrivenTotals {
     pub energy: EnergyLedger,
     /// |applied work - sinks| / applied work.
     pub energy_balance_relative_error: f64,
+}
+
+/// Largest relative energy-balance residual a run may have before its answer is refused:
+/// the solver closes the balance to about 1e-6 at its default step, so a residual of 1e-3
+/// means the step does not resolve the forces (or the forces are beyond the model's range).
+pub const ENERGY_BALANCE_TOLERANCE: f64 = 1e-3;
+
+impl Simulation {
+    /// Checks the answer before it is written: every sample and figure finite, the energy
+    /// balance within [`ENERGY_BALANCE_TOLERANCE`]. Errors name the case file.
+    pub fn check(&self, case_file: &Path) -> Result<()> {
+        let bad = |key: &str, reason: String| Err(Error::invalid(case_file, key, reason));
+        let s = &self.summary;
+        let figures = [
+            ("mean_flow_m3_s", s.mean_flow_m3_s),
+            ("delivered_volume_m3", s.delivered_volume_m3),
+            ("mean_hydraulic_power_w", s.mean_hydraulic_power_w),
+            ("peak_rod_force_n", s.peak_rod_force_n),
+            ("min_abs_chamber_pressure_pa", s.min_abs_chamber_pressure_pa),
+            ("energy_balance_relative_error", s.energy_balance_relative_error),
+        ];
+        if let Some((name, v)) = figures.iter().find(|(_, v)| !v.is_finite()) {
+            return bad("drive", format!("the run gives a non-finite {name} ({v})"));
+        }
+        if let Some(smp) = self.samples.iter().find(|m| !sample_is_finite(m)) {
+            return bad(
+                "drive",
+                format!("the run gives a non-finite state at t = {} s", smp.time_s),
+            );
+        }
+        if s.energy_balance_relative_error > ENERGY_BALANCE_TOLERANCE {
+            return bad(
+                "solver.dt_s",
+                format!(
+                    "the energy balance is off by {:.3e} of the work done (tolerance {ENERGY_BALANCE_TOLERANCE:e}): \
+                     the step does not resolve the forces; use a smaller step or smaller forces",
+                    s.energy_balance_relative_error
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
+fn sample_is_finite(s: &Sample) -> bool {
+    [
+        s.time_s,
+        s.position_m,
+        s.velocity_m_s,
+        s.acceleration_m_s2,
+        s.force_n,
+        s.p1_pa,
+        s.p2_pa,
+        s.flow_m3_s,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
 }
 
 /// Run a checked case.

@@ -283,6 +283,7 @@ fn load_run(
         ));
     }
     let header = read_header(&csv).map_err(|e| run_err("header".into(), e))?;
+    check_header(&header).map_err(|e| run_err("header".into(), e))?;
     let mut names: Vec<&str> = REQUIRED_COLUMNS.to_vec();
     let optional: Vec<Channel> = Channel::ALL[1..]
         .iter()
@@ -306,6 +307,8 @@ fn load_run(
     for ch in &optional {
         channels[ch.index()] = it.next();
     }
+    check_motion(&time_s, &position_m, period, stroke, params.half_travel_m())
+        .map_err(|(location, reason)| run_err(location, reason))?;
     let duration = time_s[time_s.len() - 1] - time_s[0];
     if duration < period {
         return Err(run_err(
@@ -334,6 +337,89 @@ fn load_run(
         velocity_m_s,
         channels,
     })
+}
+
+/// Every column of a run CSV must be known and appear once: a typo would otherwise drop a
+/// channel silently.
+fn check_header(header: &[String]) -> std::result::Result<(), String> {
+    let known: Vec<&str> = REQUIRED_COLUMNS
+        .iter()
+        .copied()
+        .chain(Channel::ALL[1..].iter().map(|c| c.column()))
+        .collect();
+    for (i, h) in header.iter().enumerate() {
+        if !known.contains(&h.as_str()) {
+            return Err(format!(
+                "unknown column `{h}` (column {}; known: {})",
+                i + 1,
+                known.join(", ")
+            ));
+        }
+        if header[..i].contains(h) {
+            return Err(format!("column `{h}` appears twice (column {})", i + 1));
+        }
+    }
+    Ok(())
+}
+
+/// Sensor slack on the cylinder's travel when checking measured positions [m].
+const POSITION_SLACK_M: f64 = 0.005;
+/// Largest relative difference between the measured and the commanded stroke or period.
+const MOTION_TOLERANCE: f64 = 0.25;
+
+/// The measured motion must be the commanded one: positions inside the cylinder's travel,
+/// peak-to-peak within [`MOTION_TOLERANCE`] of `stroke_m`, and the period (from crossings of
+/// the mid-position with a hysteresis of a quarter stroke) within it of `period_s`. A run
+/// whose `period_s` or `stroke_m` is mistyped would otherwise be fitted to a wrong motion.
+/// Errors: (location, reason).
+fn check_motion(
+    t: &[f64],
+    x: &[f64],
+    period_s: f64,
+    stroke_m: f64,
+    half_travel_m: f64,
+) -> std::result::Result<(), (String, String)> {
+    let limit = half_travel_m + POSITION_SLACK_M;
+    if let Some(i) = x.iter().position(|v| v.abs() > limit) {
+        return Err((
+            format!("line {}, column `position_m`", i + 2),
+            format!("{} m is outside the cylinder's free travel +-{half_travel_m} m", x[i]),
+        ));
+    }
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let p2p = hi - lo;
+    if (p2p - stroke_m).abs() > MOTION_TOLERANCE * stroke_m {
+        return Err((
+            "column `position_m`".into(),
+            format!("the measured stroke (peak to peak) is {p2p:.4} m but the run's stroke_m is {stroke_m} m"),
+        ));
+    }
+    let mid = 0.5 * (lo + hi);
+    let band = 0.25 * p2p;
+    let mut side = 0i8;
+    let mut ups = Vec::new();
+    for (ti, xi) in t.iter().zip(x) {
+        if *xi > mid + band && side <= 0 {
+            if side < 0 {
+                ups.push(*ti);
+            }
+            side = 1;
+        } else if *xi < mid - band {
+            side = -1;
+        }
+    }
+    if ups.len() >= 2 {
+        let measured = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+        if (measured - period_s).abs() > MOTION_TOLERANCE * period_s {
+            return Err((
+                "column `position_m`".into(),
+                format!("the measured period is {measured:.3} s but the run's period_s is {period_s} s"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn read_header(path: &Path) -> std::result::Result<Vec<String>, String> {

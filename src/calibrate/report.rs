@@ -446,7 +446,7 @@ impl Calibration {
         let f = &self.selection.final_fit;
         let mut p = self.campaign.params.clone();
         p.viscous_damping_n_s_m = f.theta[Param::Damping.index()];
-        p.orifice_coefficient = f.orifice_coefficient().min(1.0);
+        p.orifice_coefficient = f.orifice_coefficient();
         let mut e = self.campaign.known_effects;
         let has = |x: LibraryEffect| self.selection.accepted.iter().any(|t| t.effect == x);
         if has(LibraryEffect::FluidInertia) {
@@ -513,9 +513,38 @@ impl Calibration {
         Ok(out)
     }
 
-    /// Write the fragment atomically.
+    /// The fragment, refused when the fitted pump is not physical (C_orifice outside (0, 1],
+    /// c_visc negative or non-finite): a pump is never clamped into range silently. `path`
+    /// is the pump file the error names.
+    pub fn checked_pump_fragment(&self, path: &Path) -> Result<String> {
+        let (p, _) = self.calibrated_pump();
+        let c = p.orifice_coefficient;
+        let d = p.viscous_damping_n_s_m;
+        let refuse = |key: &str, reason: String| {
+            Err(Error::invalid(
+                path,
+                key,
+                format!("not written: {reason} (campaign {})", self.campaign.path.display()),
+            ))
+        };
+        if !(c.is_finite() && c > 0.0 && c <= 1.0) {
+            return refuse(
+                "pump.orifice_coefficient",
+                format!("the fitted C_orifice {c:.4e} is not physical (it must lie in (0, 1]); check the runs' position and force channels"),
+            );
+        }
+        if !(d.is_finite() && d >= 0.0) {
+            return refuse(
+                "pump.viscous_damping_n_s_m",
+                format!("the fitted c_visc {d:.4e} N s/m is not physical"),
+            );
+        }
+        self.pump_fragment()
+    }
+
+    /// Write the checked fragment ([`Calibration::checked_pump_fragment`]) atomically.
     pub fn write_pump(&self, path: &Path) -> Result<()> {
-        write_atomic(path, self.pump_fragment()?.as_bytes())
+        write_atomic(path, self.checked_pump_fragment(path)?.as_bytes())
     }
 
     /// A readable summary for the terminal.

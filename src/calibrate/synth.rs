@@ -145,7 +145,9 @@ impl HiddenEffects {
             if !v.is_finite() {
                 return Err(bad(format!("`{k}` must be finite")));
             }
-            kv.insert(k.trim().to_string(), v);
+            if kv.insert(k.trim().to_string(), v).is_some() {
+                return Err(bad(format!("`{}` is given twice", k.trim())));
+            }
         }
         let allowed: &[(&str, f64)] = match name {
             "fluid_inertia" => &[("inlet_hose_length_m", 0.0), ("outlet_hose_length_m", 0.0)],

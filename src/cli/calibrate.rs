@@ -3,6 +3,8 @@
 use clap::Args;
 use std::path::PathBuf;
 use wavepump::calibrate;
+use wavepump::report::output::check_writable_file;
+use wavepump::report::OutputFolder;
 
 /// Calibrate the pump model against a campaign of measured lab runs.
 #[derive(Debug, Args)]
@@ -29,14 +31,41 @@ pub struct CalibrateArgs {
 }
 
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
-    let cal = calibrate::calibrate_file(&args.campaign, args.skip_bad_runs)?;
+    let campaign = calibrate::load_campaign(&args.campaign, args.skip_bad_runs)?;
     let out = args
         .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("calibrate-{}", cal.campaign.name)));
-    cal.write_outputs(&out)?;
-    if let Some(p) = &args.write_pump {
-        cal.write_pump(p)?;
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("calibrate-{}", campaign.name)));
+    let folder = OutputFolder::begin_for(&out, &[&args.campaign])?;
+    // A pump file inside the output folder is written with the folder; one elsewhere is
+    // checked for writability now, before the fit.
+    let pump_file = args.write_pump.as_ref().map(|p| match p.strip_prefix(&out) {
+        Ok(rel) if !rel.as_os_str().is_empty() => folder.path().join(rel),
+        _ => p.clone(),
+    });
+    if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
+        if !p.starts_with(folder.path()) {
+            check_writable_file(given)?;
+        }
     }
+    let cal = calibrate::calibrate(campaign)?;
+    cal.write_outputs(folder.path())?;
+    if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
+        match cal.checked_pump_fragment(given) {
+            Ok(text) => {
+                if let Some(dir) = p.parent() {
+                    std::fs::create_dir_all(dir)?;
+                }
+                wavepump::report::write_atomic(p, text.as_bytes())?;
+            }
+            Err(e) => {
+                // The report explains the refusal: keep it, then fail.
+                folder.commit()?;
+                print!("{}", cal.summary());
+                return Err(e.into());
+            }
+        }
+    }
+    folder.commit()?;
     print!("{}", cal.summary());
     println!("  wrote {}", out.join("calibration.json").display());
     if let Some(p) = &args.write_pump {

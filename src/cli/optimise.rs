@@ -45,7 +45,18 @@ pub struct OptimiseArgs {
 
 pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
+    let max_grid = wavepump::config::limits::MAX_GRID;
+    if !(3..=max_grid).contains(&args.grid) {
+        anyhow::bail!(
+            "--grid must lie in [3, {max_grid}] points per axis, got {}",
+            args.grid
+        );
+    }
     let study = load_study(&args.study)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
+    let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
     let text = std::fs::read_to_string(&args.study)
         .with_context(|| format!("reading {}", args.study.display()))?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;
@@ -83,10 +94,8 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         );
     };
     let report = optimise(&problem, choice, &progress)?;
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
-    write_outputs(&report, &problem, &out, !args.no_plots, args.grid)?;
+    write_outputs(&report, &problem, folder.path(), !args.no_plots, args.grid)?;
+    folder.commit()?;
     let o = &report.optimum;
     println!("optimum ({}): {}", o.solver, report.objective);
     for (n, v) in o.variables.iter().zip(&o.x) {

@@ -69,11 +69,13 @@ fn plot_series(
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let case = config::load_case(&args.case)?;
-    let sim = simulate::run_case(&case);
-    let out = args
+    let target = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
-    report::output::ensure_dir(&out)?;
+    let folder = report::OutputFolder::begin_for(&target, &[&args.case])?;
+    let sim = simulate::run_case(&case);
+    sim.check(&case.path)?;
+    let out = folder.path().to_path_buf();
     let p_atm = case.pump.fluid.atmospheric_pressure_pa;
     let mut table = report::output::CsvTable::new(
         [
@@ -151,7 +153,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     if !args.no_plots {
         plot_series(&case, &sim, &out)?;
     }
-    print_summary(&case, &sim, &out);
+    folder.commit()?;
+    print_summary(&case, &sim, &target);
     Ok(())
 }
 

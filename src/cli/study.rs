@@ -27,8 +27,10 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&st.name));
+    let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
     let result = output::run_study(&st, true)?;
-    output::write_study(&st, &result, &out)?;
+    output::write_study(&st, &result, folder.path())?;
+    folder.commit()?;
     println!(
         "{}: {} sea states x {} realisations of {} s at dt {} s ({})",
         st.name,

@@ -2,6 +2,8 @@
 
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
+use wavepump::config::limits;
+use wavepump::report::OutputFolder;
 use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, SynthOptions};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -44,11 +46,29 @@ pub struct SynthCampaignArgs {
 
 pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
     let mut hidden = HiddenEffects::default();
+    let mut seen = std::collections::BTreeSet::new();
     for e in &args.effects {
+        let name = e.split_once(':').map_or(e.as_str(), |(n, _)| n).trim();
+        if !seen.insert(name) {
+            anyhow::bail!(
+                "--effect {e}: `{name}` is given twice; give each effect once, with all its keys"
+            );
+        }
         hidden.add(e)?;
     }
-    if !(args.cycles >= 1.0) || !(args.sample_rate_hz > 0.0) {
-        anyhow::bail!("--cycles must be at least 1 and --sample-rate-hz positive");
+    if !(args.cycles >= 1.0 && args.cycles <= limits::MAX_CYCLES) {
+        anyhow::bail!(
+            "--cycles must lie in [1, {}], got {}",
+            limits::MAX_CYCLES,
+            args.cycles
+        );
+    }
+    if !(args.sample_rate_hz > 0.0 && args.sample_rate_hz <= limits::MAX_SAMPLE_RATE_HZ) {
+        anyhow::bail!(
+            "--sample-rate-hz must be positive and at most {} Hz, got {}",
+            limits::MAX_SAMPLE_RATE_HZ,
+            args.sample_rate_hz
+        );
     }
     let opts = SynthOptions {
         seed: args.seed,
@@ -61,7 +81,19 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
         sample_rate_hz: args.sample_rate_hz,
         ..SynthOptions::default()
     };
-    let path = synth::write_campaign(&args.out, &opts)?;
+    let longest_s = opts.runs.iter().map(|r| r.period_s).fold(0.0, f64::max);
+    limits::sample_count(
+        args.cycles * longest_s,
+        1.0 / args.sample_rate_hz,
+        limits::MAX_SERIES_SAMPLES,
+    )
+    .map_err(|e| {
+        anyhow::anyhow!("--cycles x --sample-rate-hz: the longest run ({longest_s} s period): {e}")
+    })?;
+    let folder = OutputFolder::begin(&args.out)?;
+    synth::write_campaign(folder.path(), &opts)?;
+    folder.commit()?;
+    let path = args.out.join("campaign.toml");
     println!(
         "wrote {} ({} runs, hidden effects: {})",
         path.display(),

@@ -2,7 +2,7 @@
 //! Format: `docs/case-file.md`.
 
 use super::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
-use super::{read_toml, Checker};
+use super::{limits, read_toml, Checker};
 use crate::error::{Error, Result};
 use crate::pump::{Heads, Pump};
 use serde::Deserialize;
@@ -182,11 +182,19 @@ pub fn load_case(path: &Path) -> Result<Case> {
                     ),
                 );
             }
+            let cycles = c.positive("drive.cycles", cycles.unwrap_or(5.0))?;
+            limits::checked_samples(
+                path,
+                "drive.cycles",
+                cycles * period,
+                sample_dt,
+                limits::MAX_CASE_SAMPLES,
+            )?;
             DriveSpec::Sinusoid {
                 stroke_m: stroke,
                 period_s: period,
                 offset_m: offset,
-                cycles: c.positive("drive.cycles", cycles.unwrap_or(5.0))?,
+                cycles,
                 sample_dt_s: sample_dt,
             }
         }
@@ -217,6 +225,17 @@ pub fn load_case(path: &Path) -> Result<Case> {
         DriveSection::ForceSeries { csv } => {
             let file = dir.join(&csv);
             let (time_s, force_n) = read_two_columns(&file, "time_s", "force_n")?;
+            if let Some(i) = force_n.iter().position(|f| f.abs() > limits::MAX_FORCE_N) {
+                return Err(Error::Data {
+                    path: file,
+                    location: format!("line {}, column `force_n`", i + 2),
+                    reason: format!(
+                        "{} N is above the largest force accepted ({:e} N)",
+                        force_n[i],
+                        limits::MAX_FORCE_N
+                    ),
+                });
+            }
             DriveSpec::ForceSeries { time_s, force_n }
         }
         DriveSection::ForceCosine {
@@ -225,9 +244,9 @@ pub fn load_case(path: &Path) -> Result<Case> {
             mean_n,
             duration_s,
         } => DriveSpec::ForceCosine {
-            amplitude_n: c.finite("drive.amplitude_n", amplitude_n)?,
+            amplitude_n: limits::checked_force(path, "drive.amplitude_n", amplitude_n)?,
             period_s: c.positive("drive.period_s", period_s)?,
-            mean_n: c.finite("drive.mean_n", mean_n)?,
+            mean_n: limits::checked_force(path, "drive.mean_n", mean_n)?,
             duration_s: c.positive("drive.duration_s", duration_s)?,
         },
     };
@@ -243,6 +262,22 @@ pub fn load_case(path: &Path) -> Result<Case> {
                 format!("{dt} s is too coarse for a {period} s period (at most period/20)"),
             );
         }
+    }
+    match &drive {
+        DriveSpec::ForceCosine { duration_s, .. } => {
+            limits::checked_samples(path, "drive.duration_s", *duration_s, dt, limits::MAX_CASE_SAMPLES)?;
+        }
+        DriveSpec::ForceSeries { time_s, .. } => {
+            let span = time_s[time_s.len() - 1] - time_s[0];
+            limits::checked_samples(path, "drive.csv", span, dt, limits::MAX_CASE_SAMPLES)
+                .map_err(|e| Error::invalid(path, "drive.csv", format!("the force series spans {span} s at solver.dt_s = {dt} s: {e}")))?;
+        }
+        DriveSpec::PositionSeries { time_s, .. } => {
+            if time_s.len() as u64 > limits::MAX_CASE_SAMPLES {
+                return c.fail("drive.csv", format!("{} samples, above the limit of {}", time_s.len(), limits::MAX_CASE_SAMPLES));
+            }
+        }
+        DriveSpec::Sinusoid { .. } => {}
     }
     if let DriveSpec::ForceSeries { time_s, .. } = &drive {
         if dt > time_s[time_s.len() - 1] - time_s[0] {
@@ -348,6 +383,12 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for (row, rec) in reader.records().enumerate() {
         let line = row + 2;
+        if row as u64 >= limits::MAX_CSV_ROWS {
+            return Err(data_err(
+                format!("line {line}"),
+                format!("more than {} data rows (the limit of a data file)", limits::MAX_CSV_ROWS),
+            ));
+        }
         let rec = rec.map_err(|e| data_err(format!("line {line}"), e.to_string()))?;
         for (c, &i) in idx.iter().enumerate() {
             let text = rec.get(i).unwrap_or("");

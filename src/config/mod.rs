@@ -5,6 +5,7 @@
 //! reason. See `docs/case-file.md` for the format.
 
 pub mod case;
+pub mod limits;
 pub mod sections;
 
 pub use case::{load_case, Case, DriveSpec, SolverSettings};

@@ -307,7 +307,11 @@ impl EffectsSection {
         }
         if let Some(f) = self.coulomb_friction.filter(|f| f.enabled) {
             e.coulomb_friction = Some(CoulombFriction {
-                force_n: c.non_negative("effects.coulomb_friction.force_n", f.force_n)?,
+                force_n: crate::config::limits::checked_force(
+                    path,
+                    "effects.coulomb_friction.force_n",
+                    c.non_negative("effects.coulomb_friction.force_n", f.force_n)?,
+                )?,
             });
         }
         if let Some(v) = self.valve_cracking.filter(|f| f.enabled) {

@@ -402,6 +402,12 @@ impl OptimiseSection {
                     "the study has no [float], so the float radius is not a design variable",
                 );
             }
+            if known == "float_radius_m" {
+                return ck.fail(
+                    &key,
+                    "the float radius cannot be optimised yet: the excitation would have to be rebuilt for every design (docs/optimise.md); optimise the pump for a few fixed radii instead",
+                );
+            }
             ck.positive(&format!("{key}.min"), v.min)?;
             ck.positive(&format!("{key}.max"), v.max)?;
             if v.max <= v.min {

@@ -4,7 +4,7 @@
 pub mod output;
 pub mod plot;
 
-pub use output::{ensure_dir, write_atomic, write_json_atomic, CsvTable, OutputError};
+pub use output::{ensure_dir, write_atomic, write_json_atomic, CsvTable, OutputError, OutputFolder};
 pub use plot::{
     heatmap, line_plot, region_plot, stacked_time_series, Figure, Heatmap, LinePlot, Panel,
     PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,

@@ -140,7 +140,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         let _ = fs::remove_file(&tmp);
         return Err(e);
     }
-    commit_temp(&tmp, path)
+    commit_temp(&tmp, path)?;
+    test_pause_after_file();
+    Ok(())
 }
 
 /// Serialises `value` as pretty-printed JSON (with a trailing newline) and writes it to `path`
@@ -269,4 +271,311 @@ impl CsvTable {
         let bytes = self.encode(path)?;
         write_atomic(path, &bytes)
     }
+}
+
+/// The environment variable of the write-phase test hook: when set to a number of
+/// milliseconds, every [`write_atomic`] sleeps that long after committing its file, so a test
+/// can kill a run in the middle of its write phase. Not documented for users.
+pub const TEST_PAUSE_ENV: &str = "WAVEPUMP_TEST_PAUSE_AFTER_EACH_FILE_MS";
+
+fn test_pause_after_file() {
+    static PAUSE: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    let pause = PAUSE.get_or_init(|| std::env::var(TEST_PAUSE_ENV).ok()?.parse().ok());
+    if let Some(ms) = pause {
+        std::thread::sleep(std::time::Duration::from_millis(*ms));
+    }
+}
+
+/// The name of the manifest every committed [`OutputFolder`] holds: the files of the run with
+/// their sizes and FNV-1a 64-bit hashes. It also marks the folder as a wavepump output folder
+/// that a later run may replace.
+pub const MANIFEST_NAME: &str = ".wavepump-manifest.json";
+
+/// One file of a [`Manifest`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct ManifestEntry {
+    /// Path relative to the output folder, `/`-separated.
+    pub path: String,
+    pub bytes: u64,
+    /// FNV-1a 64-bit hash of the content, 16 hex digits.
+    pub fnv1a64: String,
+}
+
+/// The completion manifest of an output folder (written last, see [`OutputFolder::commit`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct Manifest {
+    pub tool: String,
+    pub version: String,
+    pub files: Vec<ManifestEntry>,
+}
+
+/// FNV-1a 64-bit hash of `bytes` (a content fingerprint, not a cryptographic hash).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+impl Manifest {
+    /// The manifest of the files under `dir` (sorted by path; the manifest itself excluded).
+    pub fn of_dir(dir: &Path) -> Result<Manifest, OutputError> {
+        let mut files = Vec::new();
+        collect_files(dir, "", &mut files)?;
+        files.sort_by(|a, b| a.path.cmp(&b.path));
+        Ok(Manifest {
+            tool: "wavepump".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            files,
+        })
+    }
+}
+
+fn collect_files(dir: &Path, prefix: &str, out: &mut Vec<ManifestEntry>) -> Result<(), OutputError> {
+    for entry in fs::read_dir(dir).map_err(|e| OutputError::io(dir, e))? {
+        let entry = entry.map_err(|e| OutputError::io(dir, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let rel = if prefix.is_empty() { name.clone() } else { format!("{prefix}/{name}") };
+        let path = entry.path();
+        if path.is_dir() {
+            collect_files(&path, &rel, out)?;
+        } else if rel != MANIFEST_NAME {
+            let bytes = fs::read(&path).map_err(|e| OutputError::io(&path, e))?;
+            out.push(ManifestEntry {
+                path: rel,
+                bytes: bytes.len() as u64,
+                fnv1a64: format!("{:016x}", fnv1a64(&bytes)),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// An output folder written as a transaction.
+///
+/// [`OutputFolder::begin`] checks that the target can be written (before any computation, so
+/// a bad `--out` is refused at once with its own name) and creates a hidden staging folder
+/// beside it; the writers write into [`OutputFolder::path`]; [`OutputFolder::commit`] writes
+/// the [`Manifest`] last and swaps the staging folder in (an atomic exchange on Linux), then
+/// removes the old result. A reader therefore sees the complete old result or the complete new
+/// one, never new files beside old ones; a run that fails or is dropped before the commit
+/// removes its staging folder, and one that is killed leaves only a hidden staging folder that
+/// the next run into the same target removes.
+///
+/// A target that exists, is not empty and holds no manifest (not a wavepump output folder) is
+/// refused rather than replaced, so a mistyped `--out` never deletes a user's files.
+#[derive(Debug)]
+pub struct OutputFolder {
+    target: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+const STAGING_TAG: &str = ".staging-";
+const OLD_TAG: &str = ".old-";
+
+impl OutputFolder {
+    /// Checks `target` and creates the staging folder beside it (see the type's docs).
+    pub fn begin(target: &Path) -> Result<OutputFolder, OutputError> {
+        let invalid = |reason: String| OutputError::InvalidPath {
+            path: target.to_path_buf(),
+            reason,
+        };
+        let name = target
+            .file_name()
+            .filter(|n| *n != "." && *n != "..")
+            .ok_or_else(|| invalid("the output folder needs a name of its own (not `.` or `..`)".into()))?
+            .to_string_lossy()
+            .into_owned();
+        if target.exists() {
+            check_replaceable(target).map_err(invalid)?;
+        }
+        let parent = parent_dir(target);
+        fs::create_dir_all(parent)
+            .map_err(|e| invalid(format!("cannot create its parent folder {}: {e}", parent.display())))?;
+        remove_dead_staging(parent, &name);
+        let pid = std::process::id();
+        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let staging = parent.join(format!(".{name}{STAGING_TAG}{pid}-{n}"));
+        fs::create_dir(&staging).map_err(|e| {
+            invalid(format!("cannot write beside it in {}: {e}", parent.display()))
+        })?;
+        Ok(OutputFolder {
+            target: target.to_path_buf(),
+            staging,
+            committed: false,
+        })
+    }
+
+    /// [`OutputFolder::begin`], refusing a target that holds one of the run's `inputs` (the
+    /// swap would delete it, e.g. `calibrate --out` the campaign's own folder).
+    pub fn begin_for(target: &Path, inputs: &[&Path]) -> Result<OutputFolder, OutputError> {
+        if let Ok(t) = fs::canonicalize(target) {
+            for input in inputs {
+                if fs::canonicalize(input).is_ok_and(|i| i.starts_with(&t)) {
+                    return Err(OutputError::InvalidPath {
+                        path: target.to_path_buf(),
+                        reason: format!(
+                            "holds the input {}; the new result would replace it: choose another folder",
+                            input.display()
+                        ),
+                    });
+                }
+            }
+        }
+        OutputFolder::begin(target)
+    }
+
+    /// The folder the writers write into (the staging folder until [`OutputFolder::commit`]).
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// The final output folder.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Writes the manifest and swaps the staging folder in as the target.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let manifest = Manifest::of_dir(&self.staging)?;
+        write_json_atomic(&self.staging.join(MANIFEST_NAME), &manifest)?;
+        sync_dir(&self.staging);
+        if self.target.exists() {
+            // Checked again: the folder may have changed while the run computed.
+            check_replaceable(&self.target).map_err(|reason| OutputError::InvalidPath {
+                path: self.target.clone(),
+                reason,
+            })?;
+            swap_in(&self.staging, &self.target)?;
+        } else {
+            fs::rename(&self.staging, &self.target).map_err(|e| OutputError::io(&self.target, e))?;
+        }
+        self.committed = true;
+        sync_dir(parent_dir(&self.target));
+        Ok(())
+    }
+}
+
+impl Drop for OutputFolder {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+/// Ok when `target` is a folder a run may replace: an empty folder or one holding a manifest,
+/// writable. Otherwise the reason.
+fn check_replaceable(target: &Path) -> Result<(), String> {
+    if !target.is_dir() {
+        return Err("exists and is not a folder".into());
+    }
+    let mut entries = fs::read_dir(target).map_err(|e| format!("cannot read it: {e}"))?;
+    let empty = entries.next().is_none();
+    if !empty && !target.join(MANIFEST_NAME).is_file() {
+        return Err(format!(
+            "exists, is not empty and is not a wavepump output folder (no {MANIFEST_NAME}); \
+             give a new or empty folder, or remove it first"
+        ));
+    }
+    let meta = fs::metadata(target).map_err(|e| format!("cannot read it: {e}"))?;
+    if meta.permissions().readonly() {
+        return Err("the folder is read-only".into());
+    }
+    // Permission bits do not tell the whole story (owner, ACLs, read-only mounts): probe.
+    let probe = target.join(format!(".wavepump-probe-{}", std::process::id()));
+    fs::write(&probe, b"").map_err(|e| format!("cannot write into it: {e}"))?;
+    let _ = fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Replaces the existing folder `target` by `staging`: an atomic exchange where the system
+/// has one, else two renames (the old result stays complete under a hidden name between them).
+/// The old result is then removed.
+fn swap_in(staging: &Path, target: &Path) -> Result<(), OutputError> {
+    if exchange(staging, target).is_ok() {
+        // `staging` now holds the old result.
+        return fs::remove_dir_all(staging).map_err(|e| OutputError::io(staging, e));
+    }
+    let name = target.file_name().unwrap_or_default().to_string_lossy();
+    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    let old = parent_dir(target).join(format!(".{name}{OLD_TAG}{}-{n}", std::process::id()));
+    fs::rename(target, &old).map_err(|e| OutputError::io(target, e))?;
+    if let Err(e) = fs::rename(staging, target) {
+        let _ = fs::rename(&old, target);
+        return Err(OutputError::io(target, e));
+    }
+    fs::remove_dir_all(&old).map_err(|e| OutputError::io(&old, e))
+}
+
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let ca = std::ffi::CString::new(a.as_os_str().as_bytes())?;
+    let cb = std::ffi::CString::new(b.as_os_str().as_bytes())?;
+    // SAFETY: both are valid NUL-terminated paths; renameat2 only reads them.
+    let rc = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> io::Result<()> {
+    Err(io::Error::from(io::ErrorKind::Unsupported))
+}
+
+/// Removes the staging (or old) folders of `name` left in `parent` by runs that were killed
+/// (their process no longer exists). Best effort: only where process ids can be checked.
+fn remove_dead_staging(parent: &Path, name: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    let prefix = format!(".{name}");
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        let Some(tail) = rest.strip_prefix(STAGING_TAG).or_else(|| rest.strip_prefix(OLD_TAG)) else {
+            continue;
+        };
+        let Some(pid) = tail.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// Checks, before any computation, that the file `path` can be written: its folder exists and
+/// a temporary file can be created beside it (and is removed again). The error names `path`.
+pub fn check_writable_file(path: &Path) -> Result<(), OutputError> {
+    if path.is_dir() {
+        return Err(OutputError::InvalidPath {
+            path: path.to_path_buf(),
+            reason: "is a folder, not a file".into(),
+        });
+    }
+    let (tmp, file) = create_temp_beside(path, "").map_err(|e| OutputError::InvalidPath {
+        path: path.to_path_buf(),
+        reason: format!("cannot be written: {}", std::error::Error::source(&e).map_or(e.to_string(), |s| s.to_string())),
+    })?;
+    drop(file);
+    let _ = fs::remove_file(tmp);
+    Ok(())
 }

@@ -404,6 +404,24 @@ fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
+/// An axis range the tick generator can handle: finite ends, a finite span that is not lost
+/// in the ends' rounding (plotters steps through ticks and would never finish otherwise).
+fn check_axis(title: &str, r: &Range<f64>) -> Result<(), PlotError> {
+    let span = r.end - r.start;
+    let scale = r.start.abs().max(r.end.abs());
+    if r.start.is_finite() && r.end.is_finite() && span.is_finite() && span > scale * 1e-12 {
+        Ok(())
+    } else {
+        Err(invalid(
+            title,
+            format!(
+                "the axis range {} to {} cannot be drawn (values beyond the plottable range)",
+                r.start, r.end
+            ),
+        ))
+    }
+}
+
 /// Pads a linear range by `frac` of its span on both sides; a constant value `v` is widened
 /// to `v +/- 0.1 |v|` (or `+/- 1` when `v == 0`).
 fn pad_linear((lo, hi): (f64, f64), frac: f64) -> Range<f64> {
@@ -583,7 +601,10 @@ fn line_ranges(s: &LinePlot) -> Result<(Range<f64>, Range<f64>), PlotError> {
             } else {
                 pad_linear(xr, 0.02)
             };
-            Ok((x, pad_linear(yr, 0.06)))
+            let y = pad_linear(yr, 0.06);
+            check_axis(&s.title, &x)?;
+            check_axis(&s.title, &y)?;
+            Ok((x, y))
         }
         _ => Err(invalid(
             &s.title,
@@ -757,6 +778,8 @@ fn draw_stacked<DB: DrawingBackend>(
             finite_range(p.series.iter().flat_map(|(_, y)| y.iter().copied())).expect("validated"),
             0.08,
         );
+        check_axis(title, &tr)?;
+        check_axis(title, &yr)?;
         let ytol = (yr.end - yr.start) * 1e-9;
         let mut chart = ChartBuilder::on(area)
             .margin_left(20)
@@ -881,6 +904,8 @@ fn draw_heatmap<DB: DrawingBackend>(
     let (main, bar) = body.split_horizontally(w.saturating_sub(190));
     let xr = xe[0]..xe[xe.len() - 1];
     let yr = ye[0]..ye[ye.len() - 1];
+    check_axis(&s.title, &xr)?;
+    check_axis(&s.title, &yr)?;
     let xtol = (xr.end - xr.start) * 1e-9;
     let ytol = (yr.end - yr.start) * 1e-9;
     let mut chart = ChartBuilder::on(&main)
@@ -974,6 +999,7 @@ fn draw_colorbar<DB: DrawingBackend>(
     hi: f64,
 ) -> Result<(), PlotError> {
     let de = |e| draw_err(title, e);
+    check_axis(title, &(lo..hi))?;
     let tol = (hi - lo) * 1e-9;
     let mut bar = ChartBuilder::on(area)
         .margin_top(20)
@@ -1148,6 +1174,8 @@ fn draw_region<DB: DrawingBackend>(
     } else {
         ye[0]..ye[1]
     };
+    check_axis(&s.title, &xr)?;
+    check_axis(&s.title, &yr)?;
     let xtol = (xr.end - xr.start) * 1e-9;
     let ytol = (yr.end - yr.start) * 1e-9;
     let mut chart = ChartBuilder::on(root)

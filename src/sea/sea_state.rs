@@ -327,6 +327,13 @@ impl SeaStateSet {
                     format!("must be finite and non-negative, got {v}"),
                 ));
             }
+            let most = match k_here {
+                OccurrenceKind::HoursPerYear => MAX_HOURS_PER_YEAR,
+                OccurrenceKind::Probability => MAX_RELATIVE_WEIGHT,
+            };
+            if v > most {
+                return Err(err(kname, format!("must be at most {most}, got {v}")));
+            }
             occ.push(v);
 
             // keys allowed per kind
@@ -444,6 +451,7 @@ impl SeaStateSet {
                     SpectrumSpec::Csv { file: p, spectrum }
                 }
             };
+            check_on_grid_variance(&spectrum).map_err(|r| err("tp_s", r))?;
             states.push(SeaState {
                 index: i as u32,
                 name: s.name.clone(),
@@ -455,7 +463,7 @@ impl SeaStateSet {
         }
         let total: f64 = occ.iter().sum();
         let kind = kind.expect("at least one sea state");
-        if total.is_nan() || total <= 0.0 {
+        if !total.is_finite() || total <= 0.0 {
             return Err(Error::config(
                 file,
                 match kind {
@@ -479,6 +487,46 @@ impl SeaStateSet {
             sea_states: states,
         })
     }
+}
+
+/// Largest `hours_per_year` of one sea state (a leap year).
+const MAX_HOURS_PER_YEAR: f64 = 8784.0;
+/// Largest `probability` (a relative weight; normalised over the file).
+const MAX_RELATIVE_WEIGHT: f64 = 1e12;
+/// Largest relative difference between a parametric spectrum's variance on the default
+/// frequency grid and Hs^2/16 (before any renormalisation).
+const ON_GRID_VARIANCE_TOLERANCE: f64 = 0.1;
+
+/// A parametric spectrum must put its variance Hs^2/16 on the default frequency grid (to
+/// [`ON_GRID_VARIANCE_TOLERANCE`], before renormalisation): a peak period outside the grid
+/// would be reported as Hs while its energy is lost. Measured spectra are taken as given.
+fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result<(), String> {
+    let (hs_m, tp_s, raw) = match spec {
+        SpectrumSpec::Jonswap { hs_m, tp_s, gamma, .. } => (
+            *hs_m,
+            *tp_s,
+            SpectrumSpec::Jonswap {
+                hs_m: *hs_m,
+                tp_s: *tp_s,
+                gamma: *gamma,
+                renormalise: false,
+            },
+        ),
+        SpectrumSpec::PiersonMoskowitz { hs_m, tp_s } => (*hs_m, *tp_s, spec.clone()),
+        SpectrumSpec::Ndbc { .. } | SpectrumSpec::Csv { .. } => return Ok(()),
+    };
+    let grid = default_grid_hz();
+    let m0 = raw.build(&grid).map_err(|e| e.to_string())?.spectrum.variance_m2();
+    let want = hs_m * hs_m / 16.0;
+    if !((m0 - want).abs() <= ON_GRID_VARIANCE_TOLERANCE * want) {
+        return Err(format!(
+            "Hs {hs_m} m, Tp {tp_s} s puts a variance of {m0:.4e} m^2 on the frequency grid {} to {} Hz instead of Hs^2/16 = {want:.4e} m^2 (more than {} % off): the peak lies outside the grid",
+            grid[0],
+            grid[grid.len() - 1],
+            100.0 * ON_GRID_VARIANCE_TOLERANCE
+        ));
+    }
+    Ok(())
 }
 
 fn kind_name(k: SpectrumKind) -> &'static str {

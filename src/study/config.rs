@@ -2,7 +2,7 @@
 
 use crate::config::case::heads_of;
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
-use crate::config::{read_toml, Checker};
+use crate::config::{limits, read_toml, Checker};
 use crate::drive::{DirectDrive, Drive, Float, RaoDrive};
 use crate::error::Result;
 use crate::pump::Pump;
@@ -30,7 +30,7 @@ pub struct StudyFile {
     #[serde(default)]
     pub regular: Option<RegularSection>,
     #[serde(default)]
-    pub outputs: OutputsSection,
+    pub outputs: OutputsFile,
     /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
     #[serde(default)]
     pub optimise: Option<toml::Table>,
@@ -98,7 +98,17 @@ pub struct RegularSection {
     pub cycles: Option<f64>,
 }
 
-/// `[outputs]`.
+/// `[outputs]` as written (a missing `sample_time_series_s` is 300 s or the whole record
+/// when that is shorter).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsFile {
+    #[serde(default = "yes")]
+    pub plots: bool,
+    pub sample_time_series_s: Option<f64>,
+}
+
+/// Checked `[outputs]`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsSection {
@@ -114,6 +124,15 @@ fn yes() -> bool {
 }
 fn default_sample() -> f64 {
     300.0
+}
+
+impl Default for OutputsFile {
+    fn default() -> Self {
+        OutputsFile {
+            plots: true,
+            sample_time_series_s: None,
+        }
+    }
 }
 
 impl Default for OutputsSection {
@@ -202,6 +221,7 @@ pub fn load_study(path: &Path) -> Result<Study> {
         );
     }
     let sea_states = SeaStateSet::load(&ss_file)?;
+    check_sizes(path, &raw, sea_states.sea_states.len(), duration_s, dt_s)?;
     // Resolution of the spectra at the study step (the synthesis refuses a coarser step;
     // check here so the error names this file and key).
     let grid = crate::sea::sea_state::default_grid_hz();
@@ -231,7 +251,9 @@ pub fn load_study(path: &Path) -> Result<Study> {
                 f.water_density_kg_m3.unwrap_or(1025.0),
             )?;
             let r = c.positive("float.radius_m", f.radius_m)?;
+            let r = c.within("float.radius_m", r, 0.01, limits::MAX_FLOAT_RADIUS_M)?;
             let t = c.positive("float.draft_m", f.draft_m)?;
+            let t = c.within("float.draft_m", t, 0.01, limits::MAX_FLOAT_DRAFT_M)?;
             if t >= depth {
                 return c.fail(
                     "float.draft_m",
@@ -278,7 +300,12 @@ pub fn load_study(path: &Path) -> Result<Study> {
             Drive::Float(fl)
         }
         (None, Some(DriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
-            force_per_m_n_m: c.finite("drive.force_per_m_n_m", *force_per_m_n_m)?,
+            force_per_m_n_m: c.within(
+                "drive.force_per_m_n_m",
+                *force_per_m_n_m,
+                -limits::MAX_FORCE_N,
+                limits::MAX_FORCE_N,
+            )?,
         }),
         (
             None,
@@ -338,8 +365,18 @@ pub fn load_study(path: &Path) -> Result<Study> {
             })
         }
     };
-    if !(raw.outputs.sample_time_series_s > 0.0) {
-        return c.fail("outputs.sample_time_series_s", "must be positive");
+    let sample_s = raw
+        .outputs
+        .sample_time_series_s
+        .unwrap_or_else(|| default_sample().min(duration_s));
+    if !(sample_s > 0.0 && sample_s <= duration_s) {
+        return c.fail(
+            "outputs.sample_time_series_s",
+            format!("must be positive and at most study.duration_s ({duration_s} s), got {sample_s}"),
+        );
+    }
+    if let Drive::Rao(rao) = &drive {
+        check_rao_covers(path, rao, &sea_states)?;
     }
     Ok(Study {
         name: raw.name,
@@ -360,6 +397,100 @@ pub fn load_study(path: &Path) -> Result<Study> {
             random_amplitude: s.random_amplitude,
         },
         regular,
-        outputs: raw.outputs,
+        outputs: OutputsSection {
+            plots: raw.outputs.plots,
+            sample_time_series_s: sample_s,
+        },
     })
+}
+
+/// Sizes of the run, checked before any excitation is built: samples per record, the
+/// excitation held at once (sea states x realisations x samples), the regular-wave runs and
+/// the total solver steps (limits in [`crate::config::limits`]).
+fn check_sizes(
+    path: &Path,
+    raw: &StudyFile,
+    n_states: usize,
+    duration_s: f64,
+    dt_s: f64,
+) -> Result<()> {
+    let per_record =
+        limits::checked_samples(path, "study.duration_s", duration_s, dt_s, limits::MAX_SERIES_SAMPLES)?;
+    let held = limits::checked_product(
+        path,
+        "study.realisations",
+        "sea states x realisations x samples per record",
+        &[n_states as u64, u64::from(raw.study.realisations), per_record],
+        limits::MAX_STUDY_SAMPLES,
+    )?;
+    let mut steps = held;
+    if let Some(r) = &raw.regular {
+        let cycles = r.cycles.unwrap_or(20.0);
+        for (i, t) in r.periods_s.iter().enumerate() {
+            let key = format!("regular.periods_s[{i}]");
+            let extent = raw.study.ramp_s.max(2.0 * t) + cycles * t;
+            let n = limits::checked_samples(path, &key, extent, dt_s, limits::MAX_SERIES_SAMPLES)?;
+            let runs = r.heights_m.len() as u64;
+            steps = steps.checked_add(n.saturating_mul(runs)).unwrap_or(u64::MAX);
+        }
+    }
+    if steps > limits::MAX_STUDY_STEPS {
+        return Err(crate::error::Error::invalid(
+            path,
+            "study.realisations",
+            format!(
+                "the study takes {steps} solver steps (Monte Carlo and regular waves), above the limit of {}",
+                limits::MAX_STUDY_STEPS
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The part of a spectrum that must lie inside a drive table: all but this share of the
+/// variance at each end.
+const RAO_TAIL_SHARE: f64 = 0.001;
+
+/// An RAO table must cover the frequencies that carry each sea state's variance (all but
+/// [`RAO_TAIL_SHARE`] at each end); outside the table the force would be extrapolated.
+fn check_rao_covers(path: &Path, rao: &RaoDrive, sets: &SeaStateSet) -> Result<()> {
+    let grid = crate::sea::sea_state::default_grid_hz();
+    let (lo, hi) = (rao.freq_hz[0], rao.freq_hz[rao.freq_hz.len() - 1]);
+    for st in &sets.sea_states {
+        let spec = st.spectrum(&grid)?.spectrum;
+        let parts: Vec<f64> = spec
+            .density_m2_hz()
+            .iter()
+            .zip(spec.bin_width_hz())
+            .map(|(s, w)| s * w)
+            .collect();
+        let total: f64 = parts.iter().sum();
+        let mut acc = 0.0;
+        let (mut f_lo, mut f_hi) = (None, None);
+        for (f, p) in spec.freq_hz().iter().zip(&parts) {
+            acc += p;
+            if f_lo.is_none() && acc > RAO_TAIL_SHARE * total {
+                f_lo = Some(*f);
+            }
+            if f_hi.is_none() && acc >= (1.0 - RAO_TAIL_SHARE) * total {
+                f_hi = Some(*f);
+            }
+        }
+        let (Some(f_lo), Some(f_hi)) = (f_lo, f_hi) else {
+            continue;
+        };
+        if f_lo < lo || f_hi > hi {
+            return Err(crate::error::Error::invalid(
+                path,
+                "drive.file",
+                format!(
+                    "the RAO table {} covers {lo} to {hi} Hz but sea state `{}` of {} has its energy from {f_lo} to {f_hi} Hz: extend the table",
+                    rao.file.display(),
+                    st.name,
+                    sets.file.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -1,0 +1,129 @@
+//! Every size limit of the tool in one place. Sizes are computed with checked arithmetic from
+//! the keys that set them and refused above these limits *before* any allocation, with the
+//! file and key in the message. The limits are documented beside their keys in `docs/`.
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Samples (solver steps) of one series: a study record, a regular-wave run, a force series
+/// resampled at the solver step, a synthetic lab run. 2e7 samples is 5.5 h at 1 ms.
+pub const MAX_SERIES_SAMPLES: u64 = 20_000_000;
+
+/// Samples kept in memory by `wavepump simulate` for its time series (CSV and plot): about
+/// 1 GB with the CSV text. 10^6 samples is 1000 s at the default 1 ms step.
+pub const MAX_CASE_SAMPLES: u64 = 1_000_000;
+
+/// Excitation samples a study holds at once: sea states x realisations x samples per record
+/// (8 bytes each: 1.2 GB).
+pub const MAX_STUDY_SAMPLES: u64 = 150_000_000;
+
+/// Solver steps of a whole study run (the Monte Carlo plus the regular-wave runs): about an
+/// hour on two cores.
+pub const MAX_STUDY_STEPS: u64 = 20_000_000_000;
+
+/// Rows of a data CSV (run CSV, position or force series, spectrum, RAO table).
+pub const MAX_CSV_ROWS: u64 = 20_000_000;
+
+/// Points per axis of `optimise --grid` (the feasible-region slice evaluates grid^2 designs).
+pub const MAX_GRID: usize = 100;
+
+/// `synth-campaign --sample-rate-hz`: at most 10 kHz (the NRC rig logged at 100 Hz).
+pub const MAX_SAMPLE_RATE_HZ: f64 = 10_000.0;
+
+/// `synth-campaign --cycles`: at most 1000 cycles per run.
+pub const MAX_CYCLES: f64 = 1000.0;
+
+/// Largest force a file may give (rod force amplitude, mean, series values, Coulomb
+/// friction): 1 MN, about 170 times the NRC actuator's 6 kN rating. Larger values are typing
+/// errors for a pump of this class and overflow the energy ledger's precision.
+pub const MAX_FORCE_N: f64 = 1e6;
+
+/// Largest float radius [m] of a study's `[float]` (a 40 m diameter buoy).
+pub const MAX_FLOAT_RADIUS_M: f64 = 20.0;
+
+/// Largest float draft [m].
+pub const MAX_FLOAT_DRAFT_M: f64 = 30.0;
+
+/// The number of samples `extent / step` (+1 for the closing sample), checked: both finite and
+/// positive, the count at most `max`. `what` names the quantity in the error.
+pub fn sample_count(extent: f64, step: f64, max: u64) -> std::result::Result<u64, String> {
+    if !(extent.is_finite() && extent >= 0.0 && step.is_finite() && step > 0.0) {
+        return Err(format!(
+            "needs a finite extent and a positive step, got {extent} and {step}"
+        ));
+    }
+    let n = (extent / step).ceil();
+    if !(n < max as f64) {
+        return Err(format!(
+            "{extent} / {step} gives {n:.3e} samples, above the limit of {max}"
+        ));
+    }
+    Ok(n as u64 + 1)
+}
+
+/// [`sample_count`] with an error naming the file and key.
+pub fn checked_samples(
+    path: &Path,
+    key: &str,
+    extent: f64,
+    step: f64,
+    max: u64,
+) -> Result<u64> {
+    sample_count(extent, step, max).map_err(|reason| Error::invalid(path, key, reason))
+}
+
+/// `a * b` checked against `max`, with an error naming the file and key.
+pub fn checked_product(path: &Path, key: &str, what: &str, factors: &[u64], max: u64) -> Result<u64> {
+    let mut total: u64 = 1;
+    for &f in factors {
+        total = total.checked_mul(f).ok_or_else(|| {
+            Error::invalid(path, key, format!("{what} overflows (factors {factors:?})"))
+        })?;
+    }
+    if total > max {
+        let shown: Vec<String> = factors.iter().map(u64::to_string).collect();
+        return Err(Error::invalid(
+            path,
+            key,
+            format!(
+                "{what} = {} = {total}, above the limit of {max}",
+                shown.join(" x ")
+            ),
+        ));
+    }
+    Ok(total)
+}
+
+/// `value` finite with `|value| <= MAX_FORCE_N`, with an error naming the file and key.
+pub fn checked_force(path: &Path, key: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value.abs() <= MAX_FORCE_N {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            path,
+            key,
+            format!("must be a force of at most {MAX_FORCE_N:e} N in magnitude, got {value}"),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_are_bounded_before_any_allocation() {
+        assert_eq!(sample_count(25.0, 0.005, 100_000).unwrap(), 5001);
+        assert!(sample_count(1e308, 1e-3, MAX_SERIES_SAMPLES).is_err());
+        assert!(sample_count(1.0, 1e-9, MAX_SERIES_SAMPLES).is_err());
+        assert!(sample_count(f64::INFINITY, 1.0, MAX_SERIES_SAMPLES).is_err());
+        assert!(sample_count(1.0, 0.0, MAX_SERIES_SAMPLES).is_err());
+        let p = Path::new("s.toml");
+        assert!(checked_product(p, "k", "n", &[u64::MAX, 2], u64::MAX).is_err());
+        assert_eq!(checked_product(p, "k", "n", &[3, 4], 12).unwrap(), 12);
+        let e = checked_product(p, "study.realisations", "samples", &[38, 1_000_000_000, 24_000], MAX_STUDY_SAMPLES)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("s.toml") && e.contains("study.realisations"), "{e}");
+    }
+}

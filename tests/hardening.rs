@@ -1,0 +1,572 @@
+//! Hardening (issue 8): output folders are transactions, every size is bounded before work,
+//! answers are checked before they are written. Each reproducer of the issue has a test here
+//! that runs the release binary and asserts the message names the file and the key.
+
+mod common;
+
+use common::repo;
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use wavepump::report::output::{fnv1a64, Manifest, MANIFEST_NAME, TEST_PAUSE_ENV};
+
+fn wavepump() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wavepump"))
+}
+
+fn run(args: &[&str]) -> Output {
+    wavepump().args(args).output().expect("runs the binary")
+}
+
+/// Runs the binary, expects exit 2 and returns stderr (which must name every `needle`).
+fn refused(args: &[&str], needles: &[&str]) -> String {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "expected a refusal of {args:?}; stdout {} stderr {err}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "the message names `{n}`: {err}");
+    }
+    err
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A small, fast study (a few sea states, short records) written into `dir`.
+fn small_study(dir: &Path, seed: u64, plots: bool) -> PathBuf {
+    let ss = dir.join("ss.toml");
+    fs::write(
+        &ss,
+        "name = \"three\"\n\
+         [[sea_state]]\nname = \"a\"\nhours_per_year = 4000\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 7.0\n\
+         [[sea_state]]\nname = \"b\"\nhours_per_year = 3000\nspectrum = \"jonswap\"\nhs_m = 1.5\ntp_s = 8.0\n\
+         [[sea_state]]\nname = \"c\"\nhours_per_year = 1766\nspectrum = \"jonswap\"\nhs_m = 2.0\ntp_s = 9.0\n",
+    )
+    .unwrap();
+    let text = fs::read_to_string(repo("studies/lords-cove.toml")).unwrap();
+    let text = text
+        .replace("\"../sea-states/lords-cove.toml\"", "\"ss.toml\"")
+        .replace("realisations = 8", "realisations = 2")
+        .replace("duration_s = 1200.0", "duration_s = 300.0")
+        .replace("seed = 20260101", &format!("seed = {seed}"))
+        .replace(
+            "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
+            "periods_s = [5.0, 8.0]",
+        )
+        .replace("sample_time_series_s = 300.0", "sample_time_series_s = 100.0")
+        .replace("plots = true", &format!("plots = {plots}"));
+    let p = dir.join(format!("study-{seed}.toml"));
+    fs::write(&p, text).unwrap();
+    p
+}
+
+/// Every file under `dir` (relative path -> bytes).
+fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(dir: &Path, prefix: &str, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in fs::read_dir(dir).unwrap() {
+            let e = e.unwrap();
+            let name = e.file_name().to_string_lossy().into_owned();
+            let rel = if prefix.is_empty() {
+                name
+            } else {
+                format!("{prefix}/{name}")
+            };
+            if e.path().is_dir() {
+                walk(&e.path(), &rel, out);
+            } else {
+                out.insert(rel, fs::read(e.path()).unwrap());
+            }
+        }
+    }
+    let mut m = BTreeMap::new();
+    walk(dir, "", &mut m);
+    m
+}
+
+/// The folder is complete: its files are exactly those of its manifest, with their hashes.
+fn assert_complete(dir: &Path) {
+    let snap = snapshot(dir);
+    let manifest: Manifest =
+        serde_json::from_slice(snap.get(MANIFEST_NAME).expect("a manifest")).unwrap();
+    let listed: Vec<&str> = manifest.files.iter().map(|f| f.path.as_str()).collect();
+    let present: Vec<&str> = snap
+        .keys()
+        .map(String::as_str)
+        .filter(|k| *k != MANIFEST_NAME)
+        .collect();
+    assert_eq!(listed, present, "files of {}", dir.display());
+    for f in &manifest.files {
+        let bytes = &snap[&f.path];
+        assert_eq!(f.bytes, bytes.len() as u64, "{}", f.path);
+        assert_eq!(f.fnv1a64, format!("{:016x}", fnv1a64(bytes)), "{}", f.path);
+    }
+}
+
+fn hidden_leftovers(parent: &Path) -> Vec<String> {
+    fs::read_dir(parent)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+#[test]
+fn a_study_killed_in_its_write_phase_leaves_the_complete_old_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let old_study = small_study(dir.path(), 1, true);
+    ok(&[
+        "study",
+        old_study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_complete(&out);
+    let old = snapshot(&out);
+
+    // The new run pauses after each file; kill it once it has written two.
+    let new_study = small_study(dir.path(), 2, true);
+    let mut child = wavepump()
+        .args(["study", new_study.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .env(TEST_PAUSE_ENV, "400")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let staged_files = |parent: &Path| -> usize {
+        fs::read_dir(parent)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".res.staging-"))
+            .map(|e| fs::read_dir(e.path()).map(|d| d.count()).unwrap_or(0))
+            .sum()
+    };
+    while staged_files(dir.path()) < 2 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its write phase"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(120), "no write phase seen");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert_eq!(snapshot(&out), old, "the old result is untouched and complete");
+    assert!(!hidden_leftovers(dir.path()).is_empty(), "the staging folder of the killed run");
+
+    // The next run replaces the old result whole and removes the dead run's staging folder.
+    ok(&[
+        "study",
+        new_study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_complete(&out);
+    assert_ne!(snapshot(&out)["matrix_flow.csv"], old["matrix_flow.csv"]);
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+}
+
+#[test]
+fn a_rerun_leaves_no_stale_files_beside_the_new_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let with_plots = small_study(dir.path(), 1, true);
+    ok(&["study", with_plots.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(out.join("matrix_flow.png").is_file());
+    let text = fs::read_to_string(&with_plots)
+        .unwrap()
+        .replace("plots = true", "plots = false");
+    let no_plots = dir.path().join("no-plots.toml");
+    fs::write(&no_plots, text).unwrap();
+    ok(&["study", no_plots.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_complete(&out);
+    let names: Vec<String> = snapshot(&out).into_keys().collect();
+    assert!(
+        !names.iter().any(|n| n.ends_with(".png") || n.ends_with(".svg")),
+        "old plots left beside the new result: {names:?}"
+    );
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+}
+
+#[test]
+fn a_user_folder_is_never_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("mine");
+    fs::create_dir(&mine).unwrap();
+    fs::write(mine.join("notes.txt"), "keep me").unwrap();
+    let case = repo("studies/nrc-flow-h3-t5.toml");
+    refused(
+        &["simulate", case.to_str().unwrap(), "--out", mine.to_str().unwrap()],
+        &["mine", "not a wavepump output folder"],
+    );
+    assert_eq!(fs::read_to_string(mine.join("notes.txt")).unwrap(), "keep me");
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+}
+
+#[test]
+fn out_is_checked_before_any_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    fs::write(&file, "x").unwrap();
+    let blocked = file.join("out");
+    let study = repo("studies/optimise-lords-cove.toml");
+    let err = refused(
+        &["optimise", study.to_str().unwrap(), "--out", blocked.to_str().unwrap()],
+        &["a-file/out"],
+    );
+    assert!(!err.contains("excitation built"), "refused before the run: {err}");
+    let err = refused(
+        &["study", study.to_str().unwrap(), "--out", file.to_str().unwrap()],
+        &["a-file", "not a folder"],
+    );
+    assert!(!err.contains("throughput"), "{err}");
+}
+
+// ---------------------------------------------------------------------------------------
+// The issue's reproducers: each is refused with the file and the key, fast, without a panic.
+
+/// `text` written as `name` in `dir`.
+fn put(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    fs::write(&p, text).unwrap();
+    p
+}
+
+fn case_text(rel: &str) -> String {
+    fs::read_to_string(repo(rel)).unwrap()
+}
+
+/// Simulates `text` as a case and expects a refusal naming the case file and `key`.
+fn simulate_refused(text: &str, key: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let case = put(dir.path(), "bad-case.toml", text);
+    let out = dir.path().join("out");
+    let err = refused(
+        &["simulate", case.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &["bad-case.toml", key],
+    );
+    assert!(!out.exists(), "no output folder for a refused run");
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+    err
+}
+
+#[test]
+fn huge_run_lengths_of_a_case_are_refused_before_allocation() {
+    let cosine = case_text("studies/nrc-force-cosine.toml");
+    simulate_refused(&cosine.replace("duration_s = 120.0", "duration_s = 1e308"), "drive.duration_s");
+    simulate_refused(&cosine.replace("duration_s = 120.0", "duration_s = 1e9"), "drive.duration_s");
+    simulate_refused(
+        &cosine.replace("duration_s = 120.0", "duration_s = 120.0\n[solver]\ndt_s = 1e-9"),
+        "drive.duration_s",
+    );
+    let sine = case_text("studies/nrc-flow-h3-t5.toml");
+    simulate_refused(&sine.replace("cycles = 5", "cycles = 1e9"), "drive.cycles");
+}
+
+#[test]
+fn a_gap_in_a_force_series_is_refused_before_allocation() {
+    let dir = tempfile::tempdir().unwrap();
+    put(dir.path(), "force.csv", "time_s,force_n\n0,0\n0.001,10\n1e6,10\n");
+    let text = case_text("studies/nrc-force-cosine.toml").replace(
+        "kind = \"force_cosine\"\namplitude_n = 120.0\nperiod_s = 5.0\nduration_s = 120.0",
+        "kind = \"force_series\"\ncsv = \"force.csv\"",
+    );
+    let case = put(dir.path(), "gap.toml", &text);
+    let err = refused(
+        &["simulate", case.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &["gap.toml", "drive.csv"],
+    );
+    assert!(err.contains("limit"), "{err}");
+}
+
+#[test]
+fn forces_beyond_the_model_are_refused_and_the_energy_balance_is_checked() {
+    let cosine = case_text("studies/nrc-force-cosine.toml");
+    // 1e12 N gave an energy balance off by 417x with exit 0; 1e308 hung the plot.
+    simulate_refused(&cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e12"), "drive.amplitude_n");
+    simulate_refused(&cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e308"), "drive.amplitude_n");
+    let coulomb = cosine.replace(
+        "[drive]",
+        "[effects.coulomb_friction]\nenabled = true\nforce_n = 1e308\n\n[drive]",
+    );
+    simulate_refused(&coulomb, "effects.coulomb_friction.force_n");
+    // Inside the range but beyond what the step resolves: the answer is refused, not written.
+    let err = simulate_refused(
+        &cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e5"),
+        "solver.dt_s",
+    );
+    assert!(err.contains("energy balance"), "{err}");
+}
+
+/// A study in a temporary folder: `edit` changes the small study's text; the sea states
+/// are `ss` (or the small study's own when `None`).
+fn study_refused(edit: impl Fn(String) -> String, ss: Option<&str>, needles: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let base = small_study(dir.path(), 1, false);
+    if let Some(ss) = ss {
+        put(dir.path(), "ss.toml", ss);
+    }
+    let text = edit(fs::read_to_string(&base).unwrap());
+    let study = put(dir.path(), "bad-study.toml", &text);
+    let out = dir.path().join("out");
+    let err = refused(&["study", study.to_str().unwrap(), "--out", out.to_str().unwrap()], needles);
+    assert!(!out.exists());
+    err
+}
+
+#[test]
+fn huge_studies_are_refused_before_allocation() {
+    study_refused(|t| t.replace("duration_s = 300.0", "duration_s = 1e308"), None, &["bad-study.toml", "study.duration_s"]);
+    study_refused(|t| t.replace("duration_s = 300.0", "duration_s = 1e9"), None, &["bad-study.toml", "study.duration_s"]);
+    study_refused(|t| t.replace("dt_s = 0.05", "dt_s = 1e-9"), None, &["bad-study.toml", "study.duration_s"]);
+    study_refused(
+        |t| t.replace("realisations = 2", "realisations = 1000000000"),
+        None,
+        &["bad-study.toml", "study.realisations", "limit"],
+    );
+}
+
+#[test]
+fn a_sample_series_longer_than_the_record_is_refused() {
+    // `inf` panicked inside the writer and left four CSVs without a summary.
+    study_refused(
+        |t| t.replace("sample_time_series_s = 100.0", "sample_time_series_s = inf"),
+        None,
+        &["bad-study.toml", "outputs.sample_time_series_s"],
+    );
+}
+
+#[test]
+fn a_float_radius_beyond_the_model_is_refused() {
+    study_refused(
+        |t| t.replace("radius_m = 0.30", "radius_m = 1e308"),
+        None,
+        &["bad-study.toml", "float.radius_m"],
+    );
+}
+
+const ONE_STATE: &str = "name = \"one\"\n[[sea_state]]\nname = \"a\"\nhours_per_year = 8766\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 7.0\n";
+
+#[test]
+fn overflowing_occurrences_are_refused() {
+    let ss = format!(
+        "{ONE_STATE}[[sea_state]]\nname = \"b\"\nhours_per_year = 1e308\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 8.0\n"
+    );
+    study_refused(|t| t, Some(&ss), &["ss.toml", "hours_per_year"]);
+    let ss = ONE_STATE.replace("hours_per_year = 8766", "probability = 1e308");
+    study_refused(|t| t, Some(&ss), &["ss.toml", "probability"]);
+}
+
+#[test]
+fn a_spectrum_with_its_energy_off_the_grid_is_refused() {
+    for tp in ["0.01", "1e4"] {
+        for renormalise in ["false", "true"] {
+            let ss = ONE_STATE.replace("tp_s = 7.0", &format!("tp_s = {tp}\nrenormalise = {renormalise}"));
+            let err = study_refused(|t| t, Some(&ss), &["ss.toml", "tp_s"]);
+            assert!(err.contains("Hs^2/16"), "{err}");
+        }
+    }
+}
+
+#[test]
+fn an_rao_table_that_does_not_cover_the_spectrum_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // Covers 0.5-1.0 Hz only: the 7-9 s sea states' energy lies near 0.1-0.2 Hz.
+    put(
+        dir.path(),
+        "rao.csv",
+        "freq_hz,magnitude_n_m,phase_rad\n0.5,1900.0,-0.4\n1.0,800.0,-0.9\n",
+    );
+    let base = small_study(dir.path(), 1, false);
+    let text = fs::read_to_string(&base).unwrap();
+    let (head, rest) = text.split_once("[float]").unwrap();
+    let (_, tail) = rest.split_once("[study]").unwrap();
+    let text = format!(
+        "{head}[drive]\nkind = \"rao\"\nfile = \"rao.csv\"\nmass_kg = 143.0\nstiffness_n_m = 2840.0\n\n[study]{tail}"
+    );
+    let study = put(dir.path(), "rao-study.toml", &text);
+    let err = refused(
+        &["study", study.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &["rao-study.toml", "drive.file", "rao.csv"],
+    );
+    assert!(err.contains("Hz"), "{err}");
+}
+
+#[test]
+fn optimise_refuses_a_float_radius_and_a_huge_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
+        .unwrap()
+        .replace("../sea-states/", &format!("{}/", repo("sea-states").display()));
+    let with_radius = format!(
+        "{text}\n[optimise.variables.float_radius_m]\nmin = 0.2\nmax = 0.4\n"
+    );
+    let study = put(dir.path(), "opt.toml", &with_radius);
+    refused(
+        &["optimise", study.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &["opt.toml", "optimise.variables.float_radius_m"],
+    );
+    let study = put(dir.path(), "opt2.toml", &text);
+    refused(
+        &["optimise", study.to_str().unwrap(), "--grid", "100000", "--out", dir.path().join("o").to_str().unwrap()],
+        &["--grid", "100000"],
+    );
+}
+
+#[test]
+fn synth_campaign_refuses_huge_rates_and_repeated_effects() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("camp");
+    let out = out.to_str().unwrap();
+    refused(&["synth-campaign", "--out", out, "--sample-rate-hz", "1e9"], &["--sample-rate-hz"]);
+    refused(&["synth-campaign", "--out", out, "--cycles", "1e9"], &["--cycles"]);
+    refused(
+        &[
+            "synth-campaign", "--out", out,
+            "--effect", "coulomb_friction:force_n=30",
+            "--effect", "coulomb_friction:force_n=50",
+        ],
+        &["coulomb_friction", "twice"],
+    );
+    assert!(!Path::new(out).exists());
+}
+
+/// A one-run campaign in `dir` whose run CSV is `csv` (with `period_s`, `stroke_m`).
+fn campaign(dir: &Path, csv: &str, period_s: f64, stroke_m: f64) -> PathBuf {
+    fs::create_dir_all(dir.join("runs")).unwrap();
+    put(&dir.join("runs"), "r.csv", csv);
+    put(
+        dir,
+        "camp.toml",
+        &format!(
+            "name = \"c\"\n[pump]\npiston_mass_kg = 1.8303\npiston_diameter_m = 0.0635\nrod_diameter_m = 0.03\ncylinder_length_m = 0.43\norifice_diameter_m = 0.0158\nlower_valve_height_m = 0.68\nupper_valve_height_m = 1.166\nhose_inner_diameter_m = 0.0159\n[fluid]\ndensity_kg_m3 = 1000.0\ntemperature_c = 17.0\n[[run]]\nname = \"r\"\ncsv = \"runs/r.csv\"\nperiod_s = {period_s}\nstroke_m = {stroke_m}\ninlet_head_m = 0.3\noutlet_head_m = 0.64\n"
+        ),
+    )
+}
+
+/// A clean 3 s, 0.24 m sinusoid run CSV with `extra` columns (header, value).
+fn sine_run(extra: &[(&str, f64)], bad_line: Option<(usize, f64)>) -> String {
+    let mut s = String::from("time_s,position_m,velocity_m_s,force_n");
+    for (h, _) in extra {
+        s.push(',');
+        s.push_str(h);
+    }
+    s.push('\n');
+    let w = 2.0 * std::f64::consts::PI / 3.0;
+    for i in 0..=1500 {
+        let t = i as f64 * 0.01;
+        let mut x = 0.12 * (w * t).sin();
+        if let Some((line, v)) = bad_line {
+            if i + 2 == line {
+                x = v;
+            }
+        }
+        s.push_str(&format!("{t},{x},{},{}", 0.12 * w * (w * t).cos(), 150.0 * (w * t).cos()));
+        for (_, v) in extra {
+            s.push_str(&format!(",{v}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[test]
+fn unknown_or_duplicated_run_columns_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let camp = campaign(dir.path(), &sine_run(&[("flow_m3s", 1e-4)], None), 3.0, 0.24);
+    refused(
+        &["calibrate", camp.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &["r.csv", "flow_m3s", "unknown column"],
+    );
+    let camp = campaign(
+        dir.path(),
+        &sine_run(&[("flow_m3_s", 1e-4), ("flow_m3_s", 2e-4)], None),
+        3.0,
+        0.24,
+    );
+    refused(
+        &["calibrate", camp.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &["r.csv", "flow_m3_s", "twice"],
+    );
+}
+
+#[test]
+fn a_run_with_a_wrong_period_or_stroke_or_position_is_refused_or_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let out = out.to_str().unwrap();
+    let camp = campaign(dir.path(), &sine_run(&[], None), 8.0, 0.24);
+    refused(&["calibrate", camp.to_str().unwrap(), "--out", out], &["r.csv", "period"]);
+    let camp = campaign(dir.path(), &sine_run(&[], None), 3.0, 0.12);
+    refused(&["calibrate", camp.to_str().unwrap(), "--out", out], &["r.csv", "stroke"]);
+    // One sample of 4.3e9 m gave C_orifice 6.4e13; 1e300 hung the SVD.
+    for v in [4.3e9, 1e300] {
+        let camp = campaign(dir.path(), &sine_run(&[], Some((40, v))), 3.0, 0.24);
+        refused(
+            &["calibrate", camp.to_str().unwrap(), "--out", out],
+            &["r.csv", "line 40", "position_m"],
+        );
+    }
+    // With --skip-bad-runs the run is reported and left out; with no run left, refused.
+    let camp = campaign(dir.path(), &sine_run(&[], None), 8.0, 0.24);
+    refused(
+        &["calibrate", camp.to_str().unwrap(), "--skip-bad-runs", "--out", out],
+        &["camp.toml", "no usable run", "period"],
+    );
+}
+
+#[test]
+fn a_pump_outside_the_physical_range_is_not_written() {
+    use wavepump::calibrate::{calibrate_file, synth, SynthOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let opts = SynthOptions {
+        cycles: 2.0,
+        runs: SynthOptions::default().runs.into_iter().take(4).collect(),
+        ..SynthOptions::default()
+    };
+    let camp = synth::write_campaign(dir.path(), &opts).unwrap();
+    let mut cal = calibrate_file(&camp, false).unwrap();
+    let pump = dir.path().join("pump.toml");
+    cal.write_pump(&pump).expect("a healthy fit is written");
+    assert!(cal.selection.final_fit.orifice_coefficient() <= 1.0);
+    // A fit whose C_orifice is above 1 (1/C^2 = 0.25: C = 2) used to be clamped to 1 and
+    // written; it is refused, naming the pump file and the key.
+    let inv_c2 = wavepump::calibrate::model::Param::InvC2.index();
+    cal.selection.final_fit.theta[inv_c2] = 0.25;
+    let bad = dir.path().join("bad-pump.toml");
+    let err = cal.write_pump(&bad).unwrap_err().to_string();
+    assert!(err.contains("bad-pump.toml") && err.contains("pump.orifice_coefficient"), "{err}");
+    assert!(!bad.exists());
+}
+
+#[test]
+fn an_output_folder_holding_the_input_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let camp = dir.path().join("camp");
+    ok(&["synth-campaign", "--out", camp.to_str().unwrap(), "--cycles", "2"]);
+    assert_complete(&camp);
+    let before = snapshot(&camp);
+    let toml = camp.join("campaign.toml");
+    refused(
+        &["calibrate", toml.to_str().unwrap(), "--out", camp.to_str().unwrap()],
+        &["camp", "holds the input"],
+    );
+    assert_eq!(snapshot(&camp), before);
+}
