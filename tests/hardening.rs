@@ -68,7 +68,10 @@ fn small_study(dir: &Path, seed: u64, plots: bool) -> PathBuf {
             "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
             "periods_s = [5.0, 8.0]",
         )
-        .replace("sample_time_series_s = 300.0", "sample_time_series_s = 100.0")
+        .replace(
+            "sample_time_series_s = 300.0",
+            "sample_time_series_s = 100.0",
+        )
         .replace("plots = true", &format!("plots = {plots}"));
     let p = dir.join(format!("study-{seed}.toml"));
     fs::write(&p, text).unwrap();
@@ -163,13 +166,23 @@ fn a_study_killed_in_its_write_phase_leaves_the_complete_old_result() {
             child.try_wait().unwrap().is_none(),
             "the run ended before its write phase"
         );
-        assert!(t0.elapsed() < Duration::from_secs(120), "no write phase seen");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no write phase seen"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
-    assert_eq!(snapshot(&out), old, "the old result is untouched and complete");
-    assert!(!hidden_leftovers(dir.path()).is_empty(), "the staging folder of the killed run");
+    assert_eq!(
+        snapshot(&out),
+        old,
+        "the old result is untouched and complete"
+    );
+    assert!(
+        !hidden_leftovers(dir.path()).is_empty(),
+        "the staging folder of the killed run"
+    );
 
     // The next run replaces the old result whole and removes the dead run's staging folder.
     ok(&[
@@ -188,18 +201,30 @@ fn a_rerun_leaves_no_stale_files_beside_the_new_ones() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
     let with_plots = small_study(dir.path(), 1, true);
-    ok(&["study", with_plots.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    ok(&[
+        "study",
+        with_plots.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(out.join("matrix_flow.png").is_file());
     let text = fs::read_to_string(&with_plots)
         .unwrap()
         .replace("plots = true", "plots = false");
     let no_plots = dir.path().join("no-plots.toml");
     fs::write(&no_plots, text).unwrap();
-    ok(&["study", no_plots.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    ok(&[
+        "study",
+        no_plots.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_complete(&out);
     let names: Vec<String> = snapshot(&out).into_keys().collect();
     assert!(
-        !names.iter().any(|n| n.ends_with(".png") || n.ends_with(".svg")),
+        !names
+            .iter()
+            .any(|n| n.ends_with(".png") || n.ends_with(".svg")),
         "old plots left beside the new result: {names:?}"
     );
     assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
@@ -213,10 +238,18 @@ fn a_user_folder_is_never_replaced() {
     fs::write(mine.join("notes.txt"), "keep me").unwrap();
     let case = repo("studies/nrc-flow-h3-t5.toml");
     refused(
-        &["simulate", case.to_str().unwrap(), "--out", mine.to_str().unwrap()],
+        &[
+            "simulate",
+            case.to_str().unwrap(),
+            "--out",
+            mine.to_str().unwrap(),
+        ],
         &["mine", "not a wavepump output folder"],
     );
-    assert_eq!(fs::read_to_string(mine.join("notes.txt")).unwrap(), "keep me");
+    assert_eq!(
+        fs::read_to_string(mine.join("notes.txt")).unwrap(),
+        "keep me"
+    );
     assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
 }
 
@@ -228,12 +261,25 @@ fn out_is_checked_before_any_computation() {
     let blocked = file.join("out");
     let study = repo("studies/optimise-lords-cove.toml");
     let err = refused(
-        &["optimise", study.to_str().unwrap(), "--out", blocked.to_str().unwrap()],
+        &[
+            "optimise",
+            study.to_str().unwrap(),
+            "--out",
+            blocked.to_str().unwrap(),
+        ],
         &["a-file/out"],
     );
-    assert!(!err.contains("excitation built"), "refused before the run: {err}");
+    assert!(
+        !err.contains("excitation built"),
+        "refused before the run: {err}"
+    );
     let err = refused(
-        &["study", study.to_str().unwrap(), "--out", file.to_str().unwrap()],
+        &[
+            "study",
+            study.to_str().unwrap(),
+            "--out",
+            file.to_str().unwrap(),
+        ],
         &["a-file", "not a folder"],
     );
     assert!(!err.contains("throughput"), "{err}");
@@ -259,7 +305,12 @@ fn simulate_refused(text: &str, key: &str) -> String {
     let case = put(dir.path(), "bad-case.toml", text);
     let out = dir.path().join("out");
     let err = refused(
-        &["simulate", case.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &[
+            "simulate",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
         &["bad-case.toml", key],
     );
     assert!(!out.exists(), "no output folder for a refused run");
@@ -270,10 +321,19 @@ fn simulate_refused(text: &str, key: &str) -> String {
 #[test]
 fn huge_run_lengths_of_a_case_are_refused_before_allocation() {
     let cosine = case_text("studies/nrc-force-cosine.toml");
-    simulate_refused(&cosine.replace("duration_s = 120.0", "duration_s = 1e308"), "drive.duration_s");
-    simulate_refused(&cosine.replace("duration_s = 120.0", "duration_s = 1e9"), "drive.duration_s");
     simulate_refused(
-        &cosine.replace("duration_s = 120.0", "duration_s = 120.0\n[solver]\ndt_s = 1e-9"),
+        &cosine.replace("duration_s = 120.0", "duration_s = 1e308"),
+        "drive.duration_s",
+    );
+    simulate_refused(
+        &cosine.replace("duration_s = 120.0", "duration_s = 1e9"),
+        "drive.duration_s",
+    );
+    simulate_refused(
+        &cosine.replace(
+            "duration_s = 120.0",
+            "duration_s = 120.0\n[solver]\ndt_s = 1e-9",
+        ),
         "drive.duration_s",
     );
     let sine = case_text("studies/nrc-flow-h3-t5.toml");
@@ -283,14 +343,23 @@ fn huge_run_lengths_of_a_case_are_refused_before_allocation() {
 #[test]
 fn a_gap_in_a_force_series_is_refused_before_allocation() {
     let dir = tempfile::tempdir().unwrap();
-    put(dir.path(), "force.csv", "time_s,force_n\n0,0\n0.001,10\n1e6,10\n");
+    put(
+        dir.path(),
+        "force.csv",
+        "time_s,force_n\n0,0\n0.001,10\n1e6,10\n",
+    );
     let text = case_text("studies/nrc-force-cosine.toml").replace(
         "kind = \"force_cosine\"\namplitude_n = 120.0\nperiod_s = 5.0\nduration_s = 120.0",
         "kind = \"force_series\"\ncsv = \"force.csv\"",
     );
     let case = put(dir.path(), "gap.toml", &text);
     let err = refused(
-        &["simulate", case.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &[
+            "simulate",
+            case.to_str().unwrap(),
+            "--out",
+            dir.path().join("o").to_str().unwrap(),
+        ],
         &["gap.toml", "drive.csv"],
     );
     assert!(err.contains("limit"), "{err}");
@@ -300,8 +369,14 @@ fn a_gap_in_a_force_series_is_refused_before_allocation() {
 fn forces_beyond_the_model_are_refused_and_the_energy_balance_is_checked() {
     let cosine = case_text("studies/nrc-force-cosine.toml");
     // 1e12 N gave an energy balance off by 417x with exit 0; 1e308 hung the plot.
-    simulate_refused(&cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e12"), "drive.amplitude_n");
-    simulate_refused(&cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e308"), "drive.amplitude_n");
+    simulate_refused(
+        &cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e12"),
+        "drive.amplitude_n",
+    );
+    simulate_refused(
+        &cosine.replace("amplitude_n = 120.0", "amplitude_n = 1e308"),
+        "drive.amplitude_n",
+    );
     let coulomb = cosine.replace(
         "[drive]",
         "[effects.coulomb_friction]\nenabled = true\nforce_n = 1e308\n\n[drive]",
@@ -326,16 +401,36 @@ fn study_refused(edit: impl Fn(String) -> String, ss: Option<&str>, needles: &[&
     let text = edit(fs::read_to_string(&base).unwrap());
     let study = put(dir.path(), "bad-study.toml", &text);
     let out = dir.path().join("out");
-    let err = refused(&["study", study.to_str().unwrap(), "--out", out.to_str().unwrap()], needles);
+    let err = refused(
+        &[
+            "study",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        needles,
+    );
     assert!(!out.exists());
     err
 }
 
 #[test]
 fn huge_studies_are_refused_before_allocation() {
-    study_refused(|t| t.replace("duration_s = 300.0", "duration_s = 1e308"), None, &["bad-study.toml", "study.duration_s"]);
-    study_refused(|t| t.replace("duration_s = 300.0", "duration_s = 1e9"), None, &["bad-study.toml", "study.duration_s"]);
-    study_refused(|t| t.replace("dt_s = 0.05", "dt_s = 1e-9"), None, &["bad-study.toml", "study.duration_s"]);
+    study_refused(
+        |t| t.replace("duration_s = 300.0", "duration_s = 1e308"),
+        None,
+        &["bad-study.toml", "study.duration_s"],
+    );
+    study_refused(
+        |t| t.replace("duration_s = 300.0", "duration_s = 1e9"),
+        None,
+        &["bad-study.toml", "study.duration_s"],
+    );
+    study_refused(
+        |t| t.replace("dt_s = 0.05", "dt_s = 1e-9"),
+        None,
+        &["bad-study.toml", "study.duration_s"],
+    );
     study_refused(
         |t| t.replace("realisations = 2", "realisations = 1000000000"),
         None,
@@ -378,7 +473,10 @@ fn overflowing_occurrences_are_refused() {
 fn a_spectrum_with_its_energy_off_the_grid_is_refused() {
     for tp in ["0.01", "1e4"] {
         for renormalise in ["false", "true"] {
-            let ss = ONE_STATE.replace("tp_s = 7.0", &format!("tp_s = {tp}\nrenormalise = {renormalise}"));
+            let ss = ONE_STATE.replace(
+                "tp_s = 7.0",
+                &format!("tp_s = {tp}\nrenormalise = {renormalise}"),
+            );
             let err = study_refused(|t| t, Some(&ss), &["ss.toml", "tp_s"]);
             assert!(err.contains("Hs^2/16"), "{err}");
         }
@@ -403,7 +501,12 @@ fn an_rao_table_that_does_not_cover_the_spectrum_is_refused() {
     );
     let study = put(dir.path(), "rao-study.toml", &text);
     let err = refused(
-        &["study", study.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &[
+            "study",
+            study.to_str().unwrap(),
+            "--out",
+            dir.path().join("o").to_str().unwrap(),
+        ],
         &["rao-study.toml", "drive.file", "rao.csv"],
     );
     assert!(err.contains("Hz"), "{err}");
@@ -414,18 +517,32 @@ fn optimise_refuses_a_float_radius_and_a_huge_grid() {
     let dir = tempfile::tempdir().unwrap();
     let text = fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
         .unwrap()
-        .replace("../sea-states/", &format!("{}/", repo("sea-states").display()));
-    let with_radius = format!(
-        "{text}\n[optimise.variables.float_radius_m]\nmin = 0.2\nmax = 0.4\n"
-    );
+        .replace(
+            "../sea-states/",
+            &format!("{}/", repo("sea-states").display()),
+        );
+    let with_radius =
+        format!("{text}\n[optimise.variables.float_radius_m]\nmin = 0.2\nmax = 0.4\n");
     let study = put(dir.path(), "opt.toml", &with_radius);
     refused(
-        &["optimise", study.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+        &[
+            "optimise",
+            study.to_str().unwrap(),
+            "--out",
+            dir.path().join("o").to_str().unwrap(),
+        ],
         &["opt.toml", "optimise.variables.float_radius_m"],
     );
     let study = put(dir.path(), "opt2.toml", &text);
     refused(
-        &["optimise", study.to_str().unwrap(), "--grid", "100000", "--out", dir.path().join("o").to_str().unwrap()],
+        &[
+            "optimise",
+            study.to_str().unwrap(),
+            "--grid",
+            "100000",
+            "--out",
+            dir.path().join("o").to_str().unwrap(),
+        ],
         &["--grid", "100000"],
     );
 }
@@ -435,13 +552,23 @@ fn synth_campaign_refuses_huge_rates_and_repeated_effects() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("camp");
     let out = out.to_str().unwrap();
-    refused(&["synth-campaign", "--out", out, "--sample-rate-hz", "1e9"], &["--sample-rate-hz"]);
-    refused(&["synth-campaign", "--out", out, "--cycles", "1e9"], &["--cycles"]);
+    refused(
+        &["synth-campaign", "--out", out, "--sample-rate-hz", "1e9"],
+        &["--sample-rate-hz"],
+    );
+    refused(
+        &["synth-campaign", "--out", out, "--cycles", "1e9"],
+        &["--cycles"],
+    );
     refused(
         &[
-            "synth-campaign", "--out", out,
-            "--effect", "coulomb_friction:force_n=30",
-            "--effect", "coulomb_friction:force_n=50",
+            "synth-campaign",
+            "--out",
+            out,
+            "--effect",
+            "coulomb_friction:force_n=30",
+            "--effect",
+            "coulomb_friction:force_n=50",
         ],
         &["coulomb_friction", "twice"],
     );
@@ -478,7 +605,11 @@ fn sine_run(extra: &[(&str, f64)], bad_line: Option<(usize, f64)>) -> String {
                 x = v;
             }
         }
-        s.push_str(&format!("{t},{x},{},{}", 0.12 * w * (w * t).cos(), 150.0 * (w * t).cos()));
+        s.push_str(&format!(
+            "{t},{x},{},{}",
+            0.12 * w * (w * t).cos(),
+            150.0 * (w * t).cos()
+        ));
         for (_, v) in extra {
             s.push_str(&format!(",{v}"));
         }
@@ -487,12 +618,31 @@ fn sine_run(extra: &[(&str, f64)], bad_line: Option<(usize, f64)>) -> String {
     s
 }
 
+/// `calibrate CAMP --out OUT [extra]` is refused naming every needle.
+fn calibrate_refused(camp: &Path, out: &Path, extra: &[&str], needles: &[&str]) -> String {
+    let mut args = vec![
+        "calibrate",
+        camp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    refused(&args, needles)
+}
+
 #[test]
 fn unknown_or_duplicated_run_columns_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let camp = campaign(dir.path(), &sine_run(&[("flow_m3s", 1e-4)], None), 3.0, 0.24);
-    refused(
-        &["calibrate", camp.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+    let camp = campaign(
+        dir.path(),
+        &sine_run(&[("flow_m3s", 1e-4)], None),
+        3.0,
+        0.24,
+    );
+    calibrate_refused(
+        &camp,
+        &dir.path().join("o"),
+        &[],
         &["r.csv", "flow_m3s", "unknown column"],
     );
     let camp = campaign(
@@ -501,8 +651,10 @@ fn unknown_or_duplicated_run_columns_are_refused() {
         3.0,
         0.24,
     );
-    refused(
-        &["calibrate", camp.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()],
+    calibrate_refused(
+        &camp,
+        &dir.path().join("o"),
+        &[],
         &["r.csv", "flow_m3_s", "twice"],
     );
 }
@@ -510,24 +662,22 @@ fn unknown_or_duplicated_run_columns_are_refused() {
 #[test]
 fn a_run_with_a_wrong_period_or_stroke_or_position_is_refused_or_skipped() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("o");
-    let out = out.to_str().unwrap();
+    let out = &dir.path().join("o");
     let camp = campaign(dir.path(), &sine_run(&[], None), 8.0, 0.24);
-    refused(&["calibrate", camp.to_str().unwrap(), "--out", out], &["r.csv", "period"]);
+    calibrate_refused(&camp, out, &[], &["r.csv", "period"]);
     let camp = campaign(dir.path(), &sine_run(&[], None), 3.0, 0.12);
-    refused(&["calibrate", camp.to_str().unwrap(), "--out", out], &["r.csv", "stroke"]);
+    calibrate_refused(&camp, out, &[], &["r.csv", "stroke"]);
     // One sample of 4.3e9 m gave C_orifice 6.4e13; 1e300 hung the SVD.
     for v in [4.3e9, 1e300] {
         let camp = campaign(dir.path(), &sine_run(&[], Some((40, v))), 3.0, 0.24);
-        refused(
-            &["calibrate", camp.to_str().unwrap(), "--out", out],
-            &["r.csv", "line 40", "position_m"],
-        );
+        calibrate_refused(&camp, out, &[], &["r.csv", "line 40", "position_m"]);
     }
     // With --skip-bad-runs the run is reported and left out; with no run left, refused.
     let camp = campaign(dir.path(), &sine_run(&[], None), 8.0, 0.24);
-    refused(
-        &["calibrate", camp.to_str().unwrap(), "--skip-bad-runs", "--out", out],
+    calibrate_refused(
+        &camp,
+        out,
+        &["--skip-bad-runs"],
         &["camp.toml", "no usable run", "period"],
     );
 }
@@ -552,7 +702,10 @@ fn a_pump_outside_the_physical_range_is_not_written() {
     cal.selection.final_fit.theta[inv_c2] = 0.25;
     let bad = dir.path().join("bad-pump.toml");
     let err = cal.write_pump(&bad).unwrap_err().to_string();
-    assert!(err.contains("bad-pump.toml") && err.contains("pump.orifice_coefficient"), "{err}");
+    assert!(
+        err.contains("bad-pump.toml") && err.contains("pump.orifice_coefficient"),
+        "{err}"
+    );
     assert!(!bad.exists());
 }
 
@@ -560,12 +713,23 @@ fn a_pump_outside_the_physical_range_is_not_written() {
 fn an_output_folder_holding_the_input_is_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     let camp = dir.path().join("camp");
-    ok(&["synth-campaign", "--out", camp.to_str().unwrap(), "--cycles", "2"]);
+    ok(&[
+        "synth-campaign",
+        "--out",
+        camp.to_str().unwrap(),
+        "--cycles",
+        "2",
+    ]);
     assert_complete(&camp);
     let before = snapshot(&camp);
     let toml = camp.join("campaign.toml");
     refused(
-        &["calibrate", toml.to_str().unwrap(), "--out", camp.to_str().unwrap()],
+        &[
+            "calibrate",
+            toml.to_str().unwrap(),
+            "--out",
+            camp.to_str().unwrap(),
+        ],
         &["camp", "holds the input"],
     );
     assert_eq!(snapshot(&camp), before);

@@ -15,8 +15,8 @@ use std::time::Duration;
 
 /// Replacement values for a number: the edges the probe found bugs at.
 const NASTY: [&str; 14] = [
-    "0", "-1", "1e308", "-1e308", "1e-9", "inf", "-inf", "nan", "1e9", "1e-300", "4.3e9",
-    "0.01", "1e4", "-0.0",
+    "0", "-1", "1e308", "-1e308", "1e-9", "inf", "-inf", "nan", "1e9", "1e-300", "4.3e9", "0.01",
+    "1e4", "-0.0",
 ];
 
 /// One random mutation of `text`: a number replaced by a nasty value or scaled, a line
@@ -43,7 +43,8 @@ fn mutate(text: &str, rng: &mut ChaCha8Rng) -> String {
             let numeric: Vec<usize> = (0..out.len())
                 .filter(|&k| {
                     out[k].split_once('=').is_some_and(|(_, v)| {
-                        v.trim().starts_with(|c: char| c.is_ascii_digit() || c == '-')
+                        v.trim()
+                            .starts_with(|c: char| c.is_ascii_digit() || c == '-')
                     })
                 })
                 .collect();
@@ -68,7 +69,11 @@ fn mutate(text: &str, rng: &mut ChaCha8Rng) -> String {
 }
 
 /// Runs `f` on a thread, failing the test when it panics or takes longer than `limit`.
-fn bounded<T: Send + 'static>(what: &str, limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
+fn bounded<T: Send + 'static>(
+    what: &str,
+    limit: Duration,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> T {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
@@ -85,14 +90,19 @@ fn bounded<T: Send + 'static>(what: &str, limit: Duration, f: impl FnOnce() -> T
 fn csv_all_finite(path: &Path) -> bool {
     let text = std::fs::read_to_string(path).unwrap();
     text.lines().skip(1).all(|l| {
-        l.split(',').all(|c| c.parse::<f64>().map_or(true, f64::is_finite))
+        l.split(',')
+            .all(|c| c.parse::<f64>().map_or(true, f64::is_finite))
     })
 }
 
 #[test]
 fn mutated_cases_run_to_a_finite_result_or_are_refused() {
     let mut rng = ChaCha8Rng::seed_from_u64(20261216);
-    let sources = ["studies/nrc-flow-h3-t5.toml", "studies/nrc-force-cosine.toml", "studies/nrc-flow-h1-t3.toml"];
+    let sources = [
+        "studies/nrc-flow-h3-t5.toml",
+        "studies/nrc-force-cosine.toml",
+        "studies/nrc-flow-h1-t3.toml",
+    ];
     let dir = tempfile::tempdir().unwrap();
     let (mut ran, mut refused) = (0, 0);
     for n in 0..45 {
@@ -103,7 +113,13 @@ fn mutated_cases_run_to_a_finite_result_or_are_refused() {
         let out = dir.path().join(format!("o{n}"));
         let what = format!("mutant {n} of {src}:\n{text}");
         let mut child = Command::new(env!("CARGO_BIN_EXE_wavepump"))
-            .args(["simulate", case.to_str().unwrap(), "--no-plots", "--out", out.to_str().unwrap()])
+            .args([
+                "simulate",
+                case.to_str().unwrap(),
+                "--no-plots",
+                "--out",
+                out.to_str().unwrap(),
+            ])
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -124,22 +140,39 @@ fn mutated_cases_run_to_a_finite_result_or_are_refused() {
         match status.code() {
             Some(0) => {
                 ran += 1;
-                assert!(csv_all_finite(&out.join("timeseries.csv")), "{what}\nnon-finite output");
+                assert!(
+                    csv_all_finite(&out.join("timeseries.csv")),
+                    "{what}\nnon-finite output"
+                );
                 let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
                 let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
-                for key in ["mean_flow_m3_s", "peak_rod_force_n", "energy_balance_relative_error"] {
-                    assert!(v[key].as_f64().is_some_and(f64::is_finite), "{what}\n{key}: {}", v[key]);
+                for key in [
+                    "mean_flow_m3_s",
+                    "peak_rod_force_n",
+                    "energy_balance_relative_error",
+                ] {
+                    assert!(
+                        v[key].as_f64().is_some_and(f64::is_finite),
+                        "{what}\n{key}: {}",
+                        v[key]
+                    );
                 }
             }
             Some(2) => {
                 refused += 1;
-                assert!(err.starts_with("error: ") && err.contains(&format!("m{n}.toml")), "{what}\n{err}");
+                assert!(
+                    err.starts_with("error: ") && err.contains(&format!("m{n}.toml")),
+                    "{what}\n{err}"
+                );
                 assert!(!out.exists(), "{what}\nrefused but wrote output");
             }
             other => panic!("{what}\nexit {other:?}: {err}"),
         }
     }
-    assert!(ran > 3 && refused > 3, "both outcomes are exercised: {ran} ran, {refused} refused");
+    assert!(
+        ran > 3 && refused > 3,
+        "both outcomes are exercised: {ran} ran, {refused} refused"
+    );
 }
 
 #[test]
@@ -152,12 +185,17 @@ fn mutated_studies_sea_states_and_campaigns_load_or_are_refused() {
     }
     std::fs::copy(
         repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt"),
-        dir.path().join("sea-states/data/mhkit_ndbc_swden_2018-01.txt"),
+        dir.path()
+            .join("sea-states/data/mhkit_ndbc_swden_2018-01.txt"),
     )
     .unwrap();
     let opts = wavepump::calibrate::SynthOptions {
         cycles: 2.0,
-        runs: wavepump::calibrate::SynthOptions::default().runs.into_iter().take(2).collect(),
+        runs: wavepump::calibrate::SynthOptions::default()
+            .runs
+            .into_iter()
+            .take(2)
+            .collect(),
         ..Default::default()
     };
     let camp = wavepump::calibrate::synth::write_campaign(&dir.path().join("camp"), &opts).unwrap();
@@ -165,14 +203,27 @@ fn mutated_studies_sea_states_and_campaigns_load_or_are_refused() {
     let lc_study = std::fs::read_to_string(repo("studies/lords-cove.toml")).unwrap();
     let lc_states = std::fs::read_to_string(repo("sea-states/lords-cove.toml")).unwrap();
     let ndbc_states = std::fs::read_to_string(repo("sea-states/ndbc-jan-2018.toml")).unwrap();
-    let run_csv_path = std::fs::read_dir(dir.path().join("camp/runs")).unwrap().next().unwrap().unwrap().path();
+    let run_csv_path = std::fs::read_dir(dir.path().join("camp/runs"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
     let run_csv = std::fs::read_to_string(&run_csv_path).unwrap();
     let root = dir.path().to_path_buf();
     let limit = Duration::from_secs(30);
     for n in 0..60 {
         // Sea-state files (parametric and NDBC), then the study that reads them.
-        std::fs::write(root.join("sea-states/lords-cove.toml"), mutate(&lc_states, &mut rng)).unwrap();
-        std::fs::write(root.join("sea-states/ndbc-jan-2018.toml"), mutate(&ndbc_states, &mut rng)).unwrap();
+        std::fs::write(
+            root.join("sea-states/lords-cove.toml"),
+            mutate(&lc_states, &mut rng),
+        )
+        .unwrap();
+        std::fs::write(
+            root.join("sea-states/ndbc-jan-2018.toml"),
+            mutate(&ndbc_states, &mut rng),
+        )
+        .unwrap();
         std::fs::write(root.join("studies/s.toml"), mutate(&lc_study, &mut rng)).unwrap();
         let r = root.clone();
         let results = bounded(&format!("sea-state/study mutant {n}"), limit, move || {
@@ -184,10 +235,17 @@ fn mutated_studies_sea_states_and_campaigns_load_or_are_refused() {
             .map(|e| e.map(|e| e.to_string()))
         });
         for e in results.into_iter().flatten() {
-            assert!(e.contains(".toml") || e.contains(".txt"), "mutant {n}: the message names a file: {e}");
+            assert!(
+                e.contains(".toml") || e.contains(".txt"),
+                "mutant {n}: the message names a file: {e}"
+            );
         }
         // Campaigns and their run CSVs.
-        std::fs::write(root.join("camp/campaign.toml"), mutate(&camp_text, &mut rng)).unwrap();
+        std::fs::write(
+            root.join("camp/campaign.toml"),
+            mutate(&camp_text, &mut rng),
+        )
+        .unwrap();
         std::fs::write(&run_csv_path, mutate(&run_csv, &mut rng)).unwrap();
         let r = root.clone();
         let e = bounded(&format!("campaign mutant {n}"), limit, move || {

@@ -53,7 +53,7 @@ pub fn sample_count(extent: f64, step: f64, max: u64) -> std::result::Result<u64
         ));
     }
     let n = (extent / step).ceil();
-    if !(n < max as f64) {
+    if n >= max as f64 {
         return Err(format!(
             "{extent} / {step} gives {n:.3e} samples, above the limit of {max}"
         ));
@@ -62,18 +62,18 @@ pub fn sample_count(extent: f64, step: f64, max: u64) -> std::result::Result<u64
 }
 
 /// [`sample_count`] with an error naming the file and key.
-pub fn checked_samples(
-    path: &Path,
-    key: &str,
-    extent: f64,
-    step: f64,
-    max: u64,
-) -> Result<u64> {
+pub fn checked_samples(path: &Path, key: &str, extent: f64, step: f64, max: u64) -> Result<u64> {
     sample_count(extent, step, max).map_err(|reason| Error::invalid(path, key, reason))
 }
 
 /// `a * b` checked against `max`, with an error naming the file and key.
-pub fn checked_product(path: &Path, key: &str, what: &str, factors: &[u64], max: u64) -> Result<u64> {
+pub fn checked_product(
+    path: &Path,
+    key: &str,
+    what: &str,
+    factors: &[u64],
+    max: u64,
+) -> Result<u64> {
     let mut total: u64 = 1;
     for &f in factors {
         total = total.checked_mul(f).ok_or_else(|| {
@@ -121,9 +121,18 @@ mod tests {
         let p = Path::new("s.toml");
         assert!(checked_product(p, "k", "n", &[u64::MAX, 2], u64::MAX).is_err());
         assert_eq!(checked_product(p, "k", "n", &[3, 4], 12).unwrap(), 12);
-        let e = checked_product(p, "study.realisations", "samples", &[38, 1_000_000_000, 24_000], MAX_STUDY_SAMPLES)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("s.toml") && e.contains("study.realisations"), "{e}");
+        let e = checked_product(
+            p,
+            "study.realisations",
+            "samples",
+            &[38, 1_000_000_000, 24_000],
+            MAX_STUDY_SAMPLES,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("s.toml") && e.contains("study.realisations"),
+            "{e}"
+        );
     }
 }

@@ -330,11 +330,19 @@ impl Manifest {
     }
 }
 
-fn collect_files(dir: &Path, prefix: &str, out: &mut Vec<ManifestEntry>) -> Result<(), OutputError> {
+fn collect_files(
+    dir: &Path,
+    prefix: &str,
+    out: &mut Vec<ManifestEntry>,
+) -> Result<(), OutputError> {
     for entry in fs::read_dir(dir).map_err(|e| OutputError::io(dir, e))? {
         let entry = entry.map_err(|e| OutputError::io(dir, e))?;
         let name = entry.file_name().to_string_lossy().into_owned();
-        let rel = if prefix.is_empty() { name.clone() } else { format!("{prefix}/{name}") };
+        let rel = if prefix.is_empty() {
+            name.clone()
+        } else {
+            format!("{prefix}/{name}")
+        };
         let path = entry.path();
         if path.is_dir() {
             collect_files(&path, &rel, out)?;
@@ -383,21 +391,30 @@ impl OutputFolder {
         let name = target
             .file_name()
             .filter(|n| *n != "." && *n != "..")
-            .ok_or_else(|| invalid("the output folder needs a name of its own (not `.` or `..`)".into()))?
+            .ok_or_else(|| {
+                invalid("the output folder needs a name of its own (not `.` or `..`)".into())
+            })?
             .to_string_lossy()
             .into_owned();
         if target.exists() {
             check_replaceable(target).map_err(invalid)?;
         }
         let parent = parent_dir(target);
-        fs::create_dir_all(parent)
-            .map_err(|e| invalid(format!("cannot create its parent folder {}: {e}", parent.display())))?;
+        fs::create_dir_all(parent).map_err(|e| {
+            invalid(format!(
+                "cannot create its parent folder {}: {e}",
+                parent.display()
+            ))
+        })?;
         remove_dead_staging(parent, &name);
         let pid = std::process::id();
         let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
         let staging = parent.join(format!(".{name}{STAGING_TAG}{pid}-{n}"));
         fs::create_dir(&staging).map_err(|e| {
-            invalid(format!("cannot write beside it in {}: {e}", parent.display()))
+            invalid(format!(
+                "cannot write beside it in {}: {e}",
+                parent.display()
+            ))
         })?;
         Ok(OutputFolder {
             target: target.to_path_buf(),
@@ -448,7 +465,8 @@ impl OutputFolder {
             })?;
             swap_in(&self.staging, &self.target)?;
         } else {
-            fs::rename(&self.staging, &self.target).map_err(|e| OutputError::io(&self.target, e))?;
+            fs::rename(&self.staging, &self.target)
+                .map_err(|e| OutputError::io(&self.target, e))?;
         }
         self.committed = true;
         sync_dir(parent_dir(&self.target));
@@ -550,7 +568,10 @@ fn remove_dead_staging(parent: &Path, name: &str) {
         let Some(rest) = file.strip_prefix(&prefix) else {
             continue;
         };
-        let Some(tail) = rest.strip_prefix(STAGING_TAG).or_else(|| rest.strip_prefix(OLD_TAG)) else {
+        let Some(tail) = rest
+            .strip_prefix(STAGING_TAG)
+            .or_else(|| rest.strip_prefix(OLD_TAG))
+        else {
             continue;
         };
         let Some(pid) = tail.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
@@ -573,7 +594,10 @@ pub fn check_writable_file(path: &Path) -> Result<(), OutputError> {
     }
     let (tmp, file) = create_temp_beside(path, "").map_err(|e| OutputError::InvalidPath {
         path: path.to_path_buf(),
-        reason: format!("cannot be written: {}", std::error::Error::source(&e).map_or(e.to_string(), |s| s.to_string())),
+        reason: format!(
+            "cannot be written: {}",
+            std::error::Error::source(&e).map_or(e.to_string(), |s| s.to_string())
+        ),
     })?;
     drop(file);
     let _ = fs::remove_file(tmp);

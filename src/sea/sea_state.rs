@@ -518,7 +518,8 @@ fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result<(), String
     let grid = default_grid_hz();
     let m0 = raw.build(&grid).map_err(|e| e.to_string())?.spectrum.variance_m2();
     let want = hs_m * hs_m / 16.0;
-    if !((m0 - want).abs() <= ON_GRID_VARIANCE_TOLERANCE * want) {
+    let off = (m0 - want).abs();
+    if off.is_nan() || off > ON_GRID_VARIANCE_TOLERANCE * want {
         return Err(format!(
             "Hs {hs_m} m, Tp {tp_s} s puts a variance of {m0:.4e} m^2 on the frequency grid {} to {} Hz instead of Hs^2/16 = {want:.4e} m^2 (more than {} % off): the peak lies outside the grid",
             grid[0],

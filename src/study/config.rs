@@ -431,7 +431,7 @@ fn check_sizes(
             let extent = raw.study.ramp_s.max(2.0 * t) + cycles * t;
             let n = limits::checked_samples(path, &key, extent, dt_s, limits::MAX_SERIES_SAMPLES)?;
             let runs = r.heights_m.len() as u64;
-            steps = steps.checked_add(n.saturating_mul(runs)).unwrap_or(u64::MAX);
+            steps = steps.saturating_add(n.saturating_mul(runs));
         }
     }
     if steps > limits::MAX_STUDY_STEPS {

@@ -11,15 +11,27 @@ fn workdir() -> &'static Path {
     DIR.get_or_init(|| {
         let d = std::env::temp_dir().join(format!("wavepump-fuzz-{}", std::process::id()));
         let files: [(&str, &[u8]); 6] = [
-            ("sea-states/lords-cove.toml", include_bytes!("../../../sea-states/lords-cove.toml")),
-            ("sea-states/ndbc-jan-2018.toml", include_bytes!("../../../sea-states/ndbc-jan-2018.toml")),
+            (
+                "sea-states/lords-cove.toml",
+                include_bytes!("../../../sea-states/lords-cove.toml"),
+            ),
+            (
+                "sea-states/ndbc-jan-2018.toml",
+                include_bytes!("../../../sea-states/ndbc-jan-2018.toml"),
+            ),
             (
                 "sea-states/data/mhkit_ndbc_swden_2018-01.txt",
                 include_bytes!("../../../sea-states/data/mhkit_ndbc_swden_2018-01.txt"),
             ),
-            ("studies/rao.csv", include_bytes!("../corpus/rao/seed-float.csv")),
+            (
+                "studies/rao.csv",
+                include_bytes!("../corpus/rao/seed-float.csv"),
+            ),
             ("campaign/runs/r.csv", include_bytes!("../fixtures/run.csv")),
-            ("campaign/campaign.toml", include_bytes!("../corpus/campaign/seed-virtual-nrc-one-run.toml")),
+            (
+                "campaign/campaign.toml",
+                include_bytes!("../corpus/campaign/seed-virtual-nrc-one-run.toml"),
+            ),
         ];
         for (rel, bytes) in files {
             let p = d.join(rel);
