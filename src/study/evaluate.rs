@@ -234,7 +234,6 @@ pub fn run_realisation(
 ) -> RealisationStats {
     let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
     let p_atm = pump.fluid.atmospheric_pressure_pa;
-    let cavitation = pump.effects.cavitation.is_some();
     let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
     let mut delivered = 0.0;
     let mut stuck = 0.0;
@@ -248,7 +247,7 @@ pub fn run_realisation(
     for (j, w) in force_n.windows(2).enumerate() {
         let f1 = w[1] + ballast;
         let r = st.step(w[0] + ballast, f1);
-        if j + 1 <= ramp_samples {
+        if j < ramp_samples {
             continue;
         }
         steps += 1;
@@ -259,18 +258,8 @@ pub fn run_realisation(
         let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
         peak = peak.max(drive.rod_force_n(f1, x, v, a).abs());
         let dir = st.current_direction();
-        // Chamber state at the step's end by the stepper's clamp law: a chamber with a void,
-        // or a filling chamber the orifice law would take below the release pressure, sits at
-        // the release pressure.
-        let clamp = if cavitation {
-            let cav = match st.mode {
-                Mode::Moving(_) => pump.cavitating(pump.regime_free(dir), v, a),
-                Mode::Stuck => [false, false],
-            };
-            [cav[0] || st.void_m3[0] > 0.0, cav[1] || st.void_m3[1] > 0.0]
-        } else {
-            [false, false]
-        };
+        // Chamber state at the step's end by the stepper's clamp law.
+        let clamp = st.clamps_now();
         let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
         let [p1, p2] = if clamp == [false, false] {
             free
@@ -316,13 +305,33 @@ pub fn evaluate_design_with_progress(
     set: &ExcitationSet,
     progress: Option<&ProgressBar>,
 ) -> Vec<SeaStateStats> {
+    let stats = evaluate_items(pump, drive, set, 0..set.n_items(), progress);
+    let mut out = Vec::with_capacity(set.states.len());
+    let mut k = 0;
+    for st in &set.states {
+        let n = st.forces_n.len();
+        out.push(summarise(st, &stats[k..k + n]));
+        k += n;
+    }
+    out
+}
+
+/// Statistics of items `range` of `set` ((state, realisation) pairs in state-major order),
+/// in order; bit-identical for any rayon thread count. Ticks `progress` once per item.
+pub fn evaluate_items(
+    pump: &Pump,
+    drive: &DriveTerms,
+    set: &ExcitationSet,
+    range: std::ops::Range<usize>,
+    progress: Option<&ProgressBar>,
+) -> Vec<RealisationStats> {
     let items: Vec<(usize, usize)> = set
         .states
         .iter()
         .enumerate()
         .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
         .collect();
-    let stats: Vec<RealisationStats> = items
+    items[range]
         .par_iter()
         .map(|&(i, r)| {
             let s = run_realisation(
@@ -337,13 +346,5 @@ pub fn evaluate_design_with_progress(
             }
             s
         })
-        .collect();
-    let mut out = Vec::with_capacity(set.states.len());
-    let mut k = 0;
-    for st in &set.states {
-        let n = st.forces_n.len();
-        out.push(summarise(st, &stats[k..k + n]));
-        k += n;
-    }
-    out
+        .collect()
 }
