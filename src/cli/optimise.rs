@@ -48,7 +48,18 @@ pub struct OptimiseArgs {
 
 pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
+    let max_grid = wavepump::config::limits::MAX_GRID;
+    if !(3..=max_grid).contains(&args.grid) {
+        anyhow::bail!(
+            "--grid must lie in [3, {max_grid}] points per axis, got {}",
+            args.grid
+        );
+    }
     let study = load_study(&args.study)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
+    let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
     let text = std::fs::read_to_string(&args.study)
         .with_context(|| format!("reading {}", args.study.display()))?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;
@@ -86,15 +97,13 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         );
     };
     let report = optimise(&problem, choice, &progress)?;
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
     let region = if args.no_plots {
         None
     } else {
         region_slice(&problem, &report.optimum, args.grid)
     };
-    write_outputs(&report, region.as_ref(), &out, !args.no_plots)?;
+    write_outputs(&report, region.as_ref(), folder.path(), !args.no_plots)?;
+    folder.commit()?;
     print_summary(&report);
     println!(
         "  {:.1} designs/s, total {:.1} s; outputs in {}",

@@ -68,15 +68,20 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    // Shards share their folder between processes (above); a whole study writes its folder
+    // as a transaction (checked before the run, swapped in at the end).
+    let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
     if st.sea_states.records.is_some() {
         let r = record_study::run_record_study(&st, true)?;
-        record_study::write_record_study(&st, &r, &out)?;
+        record_study::write_record_study(&st, &r, folder.path())?;
+        folder.commit()?;
         print_record_summary(&st, &r);
         println!("wrote {}", out.display());
         return Ok(());
     }
     let result = output::run_study(&st, true)?;
-    output::write_study(&st, &result, &out)?;
+    output::write_study(&st, &result, folder.path())?;
+    folder.commit()?;
     print_scatter_summary(&st, &result);
     println!("wrote {}", out.display());
     Ok(())

@@ -639,6 +639,12 @@ impl OptimiseSection {
                     },
                 );
             }
+            if variable == DesignVariable::FloatRadiusM {
+                return ck.fail(
+                    &key,
+                    "the float radius cannot be optimised yet: the excitation would have to be rebuilt for every design (docs/optimise.md); optimise the pump for a few fixed radii instead",
+                );
+            }
             ck.positive(&format!("{key}.min"), v.min)?;
             ck.positive(&format!("{key}.max"), v.max)?;
             if v.max <= v.min {
