@@ -4,6 +4,9 @@
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
 use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
+use wavepump::drive::bem::BemData;
+use wavepump::drive::{BemDrive, Radiation};
+use wavepump::solve::memory::MemoryStates;
 use wavepump::solve::{DriveTerms, Stepper};
 
 fn nrc(outlet_head_m: f64) -> Pump {
@@ -68,6 +71,28 @@ fn bench_force_driven(c: &mut Criterion) {
             black_box(vol)
         })
     });
+    // The same float with radiation-memory states (Cummins) from the committed BEM fixtures:
+    // the cost of the memory states per step (order 5 for the Lord's Cove float, 7 for the
+    // large one).
+    for stem in ["lords-cove-float", "large-float"] {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("studies/data/bem/{stem}.nc"));
+        let data = BemData::read(&file, "Heave", 1025.0, 9.81).expect("fixture");
+        let bem = BemDrive::new(data, 300.0, Radiation::Memory).expect("fit");
+        let model = bem.fit.as_ref().expect("memory").state_space.clone();
+        let name = format!("float_memory_order_{}_dt_0.02", model.order());
+        group.bench_function(&name, |b| {
+            b.iter(|| {
+                let mut st = Stepper::new(&pump, drive, 0.02, 0.0, 0.0);
+                let mut mem = MemoryStates::new(&model, 0.02);
+                let mut vol = 0.0;
+                for w in f.windows(2) {
+                    vol += mem.step(&mut st, w[0], w[1]).delivered_m3;
+                }
+                black_box(vol)
+            })
+        });
+    }
     group.finish();
 }
 

@@ -43,6 +43,15 @@ pub enum Error {
         location: String,
         reason: String,
     },
+    /// A binary data file (NetCDF/HDF5) could not be decoded; the reader's error is the source.
+    #[error("{}: {what}: {source}", path.display())]
+    Decode {
+        path: PathBuf,
+        /// What was being read (a variable name, or `file`).
+        what: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// An invalid argument or value not tied to a file (`key` with its unit, e.g. `hs_m`).
     #[error("invalid `{key}`: {reason}")]
     Value { key: String, reason: String },
@@ -102,6 +111,19 @@ impl Error {
         Error::Model {
             context: context.into(),
             reason: reason.into(),
+        }
+    }
+
+    /// An [`Error::Decode`] error for `what` in `path`.
+    pub fn decode(
+        path: impl Into<PathBuf>,
+        what: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        Error::Decode {
+            path: path.into(),
+            what: what.into(),
+            source: Box::new(source),
         }
     }
 

@@ -143,6 +143,24 @@ pub fn run_force_driven(
     v0_m_s: f64,
     track_energy: bool,
 ) -> ForceDrivenRun {
+    run_force_driven_memory(pump, drive, None, force_n, dt_s, x0_m, v0_m_s, track_energy)
+}
+
+/// [`run_force_driven`] with radiation-memory states ([`crate::solve::memory`]) running with
+/// the piston; the sampled rod force includes the memory force (and so does the ledger's
+/// applied work).
+#[allow(clippy::too_many_arguments)]
+pub fn run_force_driven_memory(
+    pump: &Pump,
+    drive: DriveTerms,
+    memory: Option<&crate::solve::memory::StateSpace>,
+    force_n: &[f64],
+    dt_s: f64,
+    x0_m: f64,
+    v0_m_s: f64,
+    track_energy: bool,
+) -> ForceDrivenRun {
+    let mut mem = memory.map(|m| crate::solve::memory::MemoryStates::new(m, dt_s));
     let mut st = Stepper::new(pump, drive, dt_s, x0_m, v0_m_s);
     if track_energy {
         st.track_energy();
@@ -154,10 +172,16 @@ pub fn run_force_driven(
     let mut stuck = 0.0;
     samples.push(sample_of(pump, &drive, &st, force_n[0], 0.0));
     for w in force_n.windows(2) {
-        let r = st.step(w[0], w[1]);
+        let (r, f1) = match mem.as_mut() {
+            None => (st.step(w[0], w[1]), w[1]),
+            Some(m) => {
+                let r = m.step(&mut st, w[0], w[1]);
+                (r, w[1] - m.force_n())
+            }
+        };
         delivered += r.delivered_m3;
         stuck += r.stuck_s;
-        samples.push(sample_of(pump, &drive, &st, w[1], r.delivered_m3 / dt_s));
+        samples.push(sample_of(pump, &drive, &st, f1, r.delivered_m3 / dt_s));
     }
     // Swept volume from the travel of the recorded path (independent of the solver's
     // accounting): upward travel sweeps A1, downward A2. Exact when reversals fall on steps.

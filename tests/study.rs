@@ -157,7 +157,7 @@ fn k_bisect(f: f64, h: f64, g: f64) -> f64 {
 fn froude_krylov_closed_form_deep_and_finite_depth() {
     let (rho, g, r, t) = (1025.0, 9.81, 0.4, 0.7);
     let a = rho * g * PI * r * r;
-    let deep = Float::new(r, t, None, None, None, 8.0, f64::INFINITY, rho, g, 1.83);
+    let deep = Float::new(r, t, None, None, None, 8.0, f64::INFINITY, rho, g, 1.83).unwrap();
     for f in [0.05, 0.1, 0.2, 0.5] {
         let k = (2.0 * PI * f).powi(2) / g;
         let want = a * (-k * t).exp();
@@ -170,7 +170,7 @@ fn froude_krylov_closed_form_deep_and_finite_depth() {
         assert_eq!(got.im, 0.0);
     }
     for h in [5.0, 20.0] {
-        let fl = Float::new(r, t, None, None, None, 8.0, h, rho, g, 1.83);
+        let fl = Float::new(r, t, None, None, None, 8.0, h, rho, g, 1.83).unwrap();
         for f in [0.05, 0.1, 0.2, 0.5] {
             let k = k_bisect(f, h, g);
             let want = a * (k * (h - t)).cosh() / (k * h).cosh();
@@ -183,9 +183,11 @@ fn froude_krylov_closed_form_deep_and_finite_depth() {
     }
     // Long waves: the full hydrostatic force.
     assert!((deep.transfer(1e-4).re / a - 1.0).abs() < 1e-6);
-    // Ballasted mass and default added mass.
+    // Ballasted mass; the default added mass is the built-in table's (checked against a full
+    // BEM run in tests/bem.rs).
     assert!((deep.mass_kg - (rho * PI * r * r * t - 1.83)).abs() < 1e-9);
-    assert!((deep.added_mass_kg - 4.0 / 3.0 * rho * r.powi(3)).abs() < 1e-9);
+    let (a_nd, _) = Float::table_coefficients(r, t, 8.0, g).unwrap();
+    assert!((deep.added_mass_kg - a_nd * rho * r.powi(3)).abs() < 1e-9);
 }
 
 #[test]

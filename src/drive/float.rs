@@ -13,15 +13,23 @@
 //!   ([`crate::sea::metrics::wave_number_rad_m`]); in phase with the elevation at the axis.
 //!   Diffraction is neglected: valid for k r << 1 (a float small against the wave length;
 //!   at r = 0.3 m and T = 3 s, k r = 0.13).
-//! * Added mass: default `(4/3) rho r^3`, half the added mass of a disc of radius r in an
-//!   unbounded fluid (the usual low-draft estimate of a floating cylinder's heave added mass).
-//! * Radiation damping: default from the Haskind relation for an axisymmetric body,
-//!   `B = k |X|^2 / (4 rho g c_g)`, evaluated at `reference_period_s` (default 8 s) and held
-//!   constant (a constant-coefficient time-domain model; memory effects neglected).
+//! * Added mass: default `rho r^3 a(T/r, omega sqrt(r/g))` at the reference frequency
+//!   `omega = 2 pi / reference_period_s` (default 8 s), with `a` from a table of heave added
+//!   masses of vertical cylinders in deep water computed with Capytaine 3.0.0
+//!   ([`super::cylinder_table`]; T/r 0.25 to 4, omega sqrt(r/g) 0.05 to 1). The former
+//!   default `(4/3) rho r^3` (half a disc in unbounded fluid) is 1.7x low for the Lord's Cove
+//!   float (r 0.3 m, T 0.5 m).
+//! * Radiation damping: default the Haskind relation for an axisymmetric body,
+//!   `B = k |X|^2 / (4 rho g c_g)` with the Froude-Krylov X above, times the table's ratio of
+//!   the BEM damping to that value (deep water), at the reference period, held constant (a
+//!   constant-coefficient time-domain model; memory effects neglected). Accuracy against a
+//!   full BEM run in 20 m: see `docs/study.md`.
 //! * Mass: default `rho pi r^2 T - m_p`, i.e. the float is ballasted so that it floats at its
 //!   draft with the piston's weight on it at mid-stroke (the study adds `m_p g` to the rod
 //!   force, see [`crate::drive`]).
 
+use super::cylinder_table;
+use crate::error::{Error, Result};
 use crate::sea::metrics::{group_velocity_m_s, wave_number_rad_m};
 use crate::solve::stepper::DriveTerms;
 use realfft::num_complex::Complex;
@@ -57,7 +65,7 @@ impl Float {
         density_kg_m3: f64,
         gravity_m_s2: f64,
         piston_mass_kg: f64,
-    ) -> Self {
+    ) -> Result<Self> {
         let mut f = Float {
             radius_m,
             draft_m,
@@ -70,10 +78,44 @@ impl Float {
         };
         f.mass_kg =
             mass_kg.unwrap_or(density_kg_m3 * f.waterplane_area_m2() * draft_m - piston_mass_kg);
-        f.added_mass_kg = added_mass_kg.unwrap_or(4.0 / 3.0 * density_kg_m3 * radius_m.powi(3));
-        f.radiation_damping_n_s_m = radiation_damping_n_s_m
-            .unwrap_or_else(|| f.haskind_damping_n_s_m(1.0 / reference_period_s));
-        f
+        if added_mass_kg.is_none() || radiation_damping_n_s_m.is_none() {
+            let Some((a_nd, b_ratio)) =
+                Self::table_coefficients(radius_m, draft_m, reference_period_s, gravity_m_s2)
+            else {
+                let t = cylinder_table::table();
+                return Err(Error::value(
+                    "float.draft_m",
+                    format!(
+                        "the default added mass and damping need T/r in {} to {} and omega sqrt(r/g) in {} to {} at the reference period (got T/r {:.3}, omega sqrt(r/g) {:.3}): give added_mass_kg and radiation_damping_n_s_m",
+                        t.draft_over_radius[0],
+                        t.draft_over_radius[t.draft_over_radius.len() - 1],
+                        t.omega_nondim[0],
+                        t.omega_nondim[t.omega_nondim.len() - 1],
+                        draft_m / radius_m,
+                        2.0 * PI / reference_period_s * (radius_m / gravity_m_s2).sqrt()
+                    ),
+                ));
+            };
+            f.added_mass_kg = added_mass_kg.unwrap_or(a_nd * density_kg_m3 * radius_m.powi(3));
+            f.radiation_damping_n_s_m = radiation_damping_n_s_m
+                .unwrap_or_else(|| b_ratio * f.haskind_damping_n_s_m(1.0 / reference_period_s));
+        } else {
+            f.added_mass_kg = added_mass_kg.unwrap_or_default();
+            f.radiation_damping_n_s_m = radiation_damping_n_s_m.unwrap_or_default();
+        }
+        Ok(f)
+    }
+
+    /// The table's (A / (rho r^3), B / B_Haskind-FK) for a cylinder of radius r and draft T
+    /// at the reference period, or `None` outside the table.
+    pub fn table_coefficients(
+        radius_m: f64,
+        draft_m: f64,
+        reference_period_s: f64,
+        gravity_m_s2: f64,
+    ) -> Option<(f64, f64)> {
+        let omega_nd = 2.0 * PI / reference_period_s * (radius_m / gravity_m_s2).sqrt();
+        cylinder_table::table().at(draft_m / radius_m, omega_nd)
     }
 
     /// Waterplane area pi r^2 [m^2].

@@ -7,6 +7,8 @@
 //! * [`float`] — a heaving vertical cylinder rigidly coupled to the rod (Froude-Krylov,
 //!   long-wave approximation).
 //! * [`rao`] — an excitation RAO table exported by a BEM code, plus the body's terms.
+//! * [`bem`] — a body from a BEM file (Capytaine NetCDF or WAMIT): frequency-dependent
+//!   coefficients, radiation memory or constant coefficients at each sea state's Tp.
 //! * [`direct`] — a force per metre of wave applied straight to the rod (no body).
 //!
 //! Ballast convention (all drives): the drive carries the piston's weight at mid-stroke, so
@@ -14,10 +16,13 @@
 //! [`crate::study::evaluate::run_realisation`]); the excitation series themselves are
 //! zero-mean wave forces.
 
+pub mod bem;
+mod cylinder_table;
 pub mod direct;
 pub mod float;
 pub mod rao;
 
+pub use bem::{BemDrive, Body, Radiation};
 pub use direct::DirectDrive;
 pub use float::Float;
 pub use rao::RaoDrive;
@@ -33,6 +38,7 @@ pub enum Drive {
     Float(Float),
     Rao(RaoDrive),
     Direct(DirectDrive),
+    Bem(Box<BemDrive>),
 }
 
 impl Drive {
@@ -43,15 +49,27 @@ impl Drive {
             Drive::Float(d) => d.transfer(f_hz),
             Drive::Rao(d) => d.transfer(f_hz),
             Drive::Direct(d) => d.transfer(f_hz),
+            Drive::Bem(d) => d.transfer(f_hz),
         }
     }
 
-    /// The body's mass, damping and stiffness for the stepper.
+    /// The body's mass, damping and stiffness for the stepper (a BEM drive: its rigid part,
+    /// see [`BemDrive::terms`]; use [`Drive::body`] to run it).
     pub fn terms(&self) -> DriveTerms {
         match self {
             Drive::Float(d) => d.terms(),
             Drive::Rao(d) => d.terms(),
             Drive::Direct(d) => d.terms(),
+            Drive::Bem(d) => d.terms(),
+        }
+    }
+
+    /// What the drive puts on the piston in a sea state of peak period `tp_s` (a regular
+    /// wave of period `tp_s`): only a BEM drive depends on it or has memory states.
+    pub fn body(&self, tp_s: f64) -> Body {
+        match self {
+            Drive::Bem(d) => d.body(tp_s),
+            _ => Body::rigid(self.terms()),
         }
     }
 
@@ -61,6 +79,7 @@ impl Drive {
             Drive::Float(_) => "float",
             Drive::Rao(_) => "rao",
             Drive::Direct(_) => "direct",
+            Drive::Bem(_) => "bem",
         }
     }
 }

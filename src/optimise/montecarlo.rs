@@ -1,14 +1,14 @@
 //! The Monte Carlo [`DesignModel`]: a study's sea states and drive, the excitation built once
 //! (common random numbers: every design sees the same wave forces), each design evaluated over
 //! every (sea state, realisation) in parallel with rayon via
-//! [`crate::study::evaluate::run_realisation`], collected in index order (deterministic).
+//! [`crate::study::evaluate::run_realisation_body`], collected in index order (deterministic).
 
 use super::problem::{DesignModel, SeaStateMetrics};
 use crate::error::Result;
 use crate::pump::{Pump, PumpParams};
-use crate::solve::stepper::DriveTerms;
+use crate::drive::Body;
 use crate::study::evaluate::{
-    build_excitation, run_realisation, ExcitationSet, ExcitationSettings,
+    build_excitation, run_realisation_body, ExcitationSet, ExcitationSettings,
 };
 use crate::study::Study;
 use rayon::prelude::*;
@@ -17,7 +17,8 @@ use rayon::prelude::*;
 pub struct MonteCarloModel {
     pub study: Study,
     pub set: ExcitationSet,
-    pub terms: DriveTerms,
+    /// The drive's body per sea state (a BEM drive's coefficients at each Tp, or memory).
+    pub bodies: Vec<Body>,
 }
 
 impl MonteCarloModel {
@@ -35,10 +36,11 @@ impl MonteCarloModel {
         };
         let drive = &study.drive;
         let set = build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings)?;
+        let bodies = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
         Ok(MonteCarloModel {
             study: study.clone(),
             set,
-            terms: drive.terms(),
+            bodies,
         })
     }
 
@@ -68,9 +70,9 @@ impl DesignModel for MonteCarloModel {
         let stats: Vec<_> = items
             .par_iter()
             .map(|&(i, r)| {
-                run_realisation(
+                run_realisation_body(
                     &pump,
-                    &self.terms,
+                    &self.bodies[i],
                     &self.set.states[i].forces_n[r],
                     self.set.dt_s,
                     self.set.ramp_samples,

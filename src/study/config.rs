@@ -3,7 +3,8 @@
 use crate::config::case::heads_of;
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
 use crate::config::{read_toml, Checker};
-use crate::drive::{DirectDrive, Drive, Float, RaoDrive};
+use crate::drive::bem::{BemData, RANGE_TOLERANCE};
+use crate::drive::{BemDrive, DirectDrive, Drive, Float, Radiation, RaoDrive};
 use crate::error::Result;
 use crate::pump::Pump;
 use crate::sea::SeaStateSet;
@@ -67,6 +68,19 @@ pub enum DriveSection {
         radiation_damping_n_s_m: f64,
         #[serde(default)]
         stiffness_n_m: f64,
+    },
+    /// A BEM body (see [`crate::drive::bem`]).
+    Bem {
+        /// Capytaine `.nc`, or a WAMIT `.1` with its `.3` and `.hst` beside it.
+        file: PathBuf,
+        /// The dof that carries the rod (e.g. `Heave`).
+        dof: String,
+        /// `memory` (Cummins, state space) or `constant` (A, B at each state's Tp).
+        radiation: Radiation,
+        /// Default: the file's inertia less the piston's mass; required for WAMIT.
+        mass_kg: Option<f64>,
+        /// Sea-water density (default 1025 kg/m^3); the file's must match.
+        water_density_kg_m3: Option<f64>,
     },
 }
 
@@ -265,7 +279,13 @@ pub fn load_study(path: &Path) -> Result<Study> {
                 rho,
                 pump.fluid.gravity_m_s2,
                 pump.params.piston_mass_kg,
-            );
+            )
+            .map_err(|e| match e {
+                crate::error::Error::Value { key, reason } => {
+                    crate::error::Error::invalid(path, key, reason)
+                }
+                e => e,
+            })?;
             if !(fl.mass_kg > 0.0) {
                 return c.fail(
                     "float.draft_m",
@@ -306,11 +326,43 @@ pub fn load_study(path: &Path) -> Result<Study> {
             }
             Drive::Rao(RaoDrive::read(&f, terms)?)
         }
+        (
+            None,
+            Some(DriveSection::Bem {
+                file,
+                dof,
+                radiation,
+                mass_kg,
+                water_density_kg_m3,
+            }),
+        ) => {
+            let bem = BemSettings {
+                file: dir.join(file),
+                dof,
+                radiation: *radiation,
+                mass_kg: *mass_kg,
+                density_kg_m3: water_density_kg_m3.unwrap_or(1025.0),
+                depth_m: depth,
+            };
+            Drive::Bem(Box::new(bem_drive(&c, &bem, &pump, &sea_states)?))
+        }
     };
 
     let regular = match &raw.regular {
         None => None,
         Some(r) => {
+            if let Drive::Bem(b) = &drive {
+                let (lo, hi) = b.data.range_rad_s();
+                for (i, t) in r.periods_s.iter().enumerate() {
+                    let w = 2.0 * std::f64::consts::PI / t;
+                    if !b.in_range(w) {
+                        return c.fail(
+                            &format!("regular.periods_s[{i}]"),
+                            format!("period {t} s (omega {w:.4} rad/s) is outside the BEM range {lo:.4} to {hi:.4} rad/s of {}", b.data.file.display()),
+                        );
+                    }
+                }
+            }
             if r.heights_m.is_empty() {
                 return c.fail("regular.heights_m", "empty list");
             }
@@ -362,4 +414,79 @@ pub fn load_study(path: &Path) -> Result<Study> {
         regular,
         outputs: raw.outputs,
     })
+}
+
+/// The `[drive] kind = "bem"` settings, resolved.
+struct BemSettings<'a> {
+    file: PathBuf,
+    dof: &'a str,
+    radiation: Radiation,
+    mass_kg: Option<f64>,
+    density_kg_m3: f64,
+    depth_m: f64,
+}
+
+/// Read the BEM file and check it against the study: density, gravity, depth, mass, and
+/// every sea state's energy inside the file's frequency range.
+fn bem_drive(
+    c: &Checker,
+    s: &BemSettings,
+    pump: &Pump,
+    sea_states: &SeaStateSet,
+) -> Result<BemDrive> {
+    let rho = c.positive("drive.water_density_kg_m3", s.density_kg_m3)?;
+    if !s.file.is_file() {
+        return c.fail("drive.file", format!("BEM file {} does not exist", s.file.display()));
+    }
+    let g = pump.fluid.gravity_m_s2;
+    let data = BemData::read(&s.file, s.dof, rho, g)?;
+    let name = s.file.display();
+    let same = |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-6 * b.abs();
+    if let Some(r) = data.density_kg_m3.filter(|&r| !same(r, rho)) {
+        return c.fail(
+            "drive.water_density_kg_m3",
+            format!("{name} was computed for rho = {r} kg/m^3, the study's sea water is {rho} kg/m^3"),
+        );
+    }
+    if let Some(fg) = data.gravity_m_s2.filter(|&fg| !same(fg, g)) {
+        return c.fail(
+            "fluid.gravity_m_s2",
+            format!("{name} was computed for g = {fg} m/s^2, the study has {g} m/s^2"),
+        );
+    }
+    if let Some(h) = data.water_depth_m.filter(|&h| !same(h, s.depth_m)) {
+        return c.fail(
+            "study.water_depth_m",
+            format!("{name} was computed for a water depth of {h} m, the study has {} m", s.depth_m),
+        );
+    }
+    let mass = match (s.mass_kg, data.mass_kg) {
+        (Some(m), _) => c.positive("drive.mass_kg", m)?,
+        (None, Some(m)) => m - pump.params.piston_mass_kg,
+        (None, None) => {
+            return c.fail("drive.mass_kg", format!("required: {name} has no inertia matrix"))
+        }
+    };
+    if !(mass > 0.0) {
+        return c.fail("drive.mass_kg", format!("the body mass less the piston's is {mass} kg"));
+    }
+    let drive = BemDrive::new(data, mass, s.radiation)?;
+    let grid = crate::sea::sea_state::default_grid_hz();
+    for st in &sea_states.sea_states {
+        let spec = st.spectrum(&grid)?;
+        let out = drive.energy_outside(&spec.spectrum);
+        if out > RANGE_TOLERANCE {
+            let (lo, hi) = drive.data.range_rad_s();
+            return c.fail(
+                "drive.file",
+                format!(
+                    "sea state `{}`: {:.2} % of its variance lies outside the frequency range {lo:.4} to {hi:.4} rad/s of {name} (at most {} % allowed; extend the BEM run)",
+                    st.name,
+                    100.0 * out,
+                    100.0 * RANGE_TOLERANCE
+                ),
+            );
+        }
+    }
+    Ok(drive)
 }

@@ -11,6 +11,8 @@ use crate::pump::Pump;
 use crate::sea::{
     ramp, stream_index, Amplitudes, Realisation, SeaStateSet, SpectralMetrics, SpectrumSpec,
 };
+use crate::drive::Body;
+use crate::solve::memory::{MemoryStates, StateSpace};
 use crate::solve::stepper::{DriveTerms, Mode, Stepper};
 use crate::study::montecarlo::{summarise, SeaStateStats};
 use indicatif::ProgressBar;
@@ -232,6 +234,30 @@ pub fn run_realisation(
     dt_s: f64,
     ramp_samples: usize,
 ) -> RealisationStats {
+    run_body(pump, drive, None, force_n, dt_s, ramp_samples)
+}
+
+/// [`run_realisation`] for a [`Body`]: with radiation memory the memory states run with the
+/// piston ([`MemoryStates`]) and the rod force includes the memory force.
+pub fn run_realisation_body(
+    pump: &Pump,
+    body: &Body,
+    force_n: &[f64],
+    dt_s: f64,
+    ramp_samples: usize,
+) -> RealisationStats {
+    run_body(pump, &body.terms, body.memory.as_ref(), force_n, dt_s, ramp_samples)
+}
+
+fn run_body(
+    pump: &Pump,
+    drive: &DriveTerms,
+    memory: Option<&StateSpace>,
+    force_n: &[f64],
+    dt_s: f64,
+    ramp_samples: usize,
+) -> RealisationStats {
+    let mut mem = memory.map(|m| MemoryStates::new(m, dt_s));
     let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
     let p_atm = pump.fluid.atmospheric_pressure_pa;
     let cavitation = pump.effects.cavitation.is_some();
@@ -246,8 +272,15 @@ pub fn run_realisation(
     let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut steps = 0usize;
     for (j, w) in force_n.windows(2).enumerate() {
-        let f1 = w[1] + ballast;
-        let r = st.step(w[0] + ballast, f1);
+        let mut f1 = w[1] + ballast;
+        let r = match mem.as_mut() {
+            None => st.step(w[0] + ballast, f1),
+            Some(m) => {
+                let r = m.step(&mut st, w[0] + ballast, f1);
+                f1 -= m.force_n();
+                r
+            }
+        };
         if j + 1 <= ramp_samples {
             continue;
         }
@@ -316,6 +349,19 @@ pub fn evaluate_design_with_progress(
     set: &ExcitationSet,
     progress: Option<&ProgressBar>,
 ) -> Vec<SeaStateStats> {
+    let bodies = vec![Body::rigid(*drive); set.states.len()];
+    evaluate_bodies_with_progress(pump, &bodies, set, progress)
+}
+
+/// [`evaluate_design_with_progress`] with one [`Body`] per sea state of `set` (a BEM drive's
+/// coefficients at each state's Tp, or its memory states).
+pub fn evaluate_bodies_with_progress(
+    pump: &Pump,
+    bodies: &[Body],
+    set: &ExcitationSet,
+    progress: Option<&ProgressBar>,
+) -> Vec<SeaStateStats> {
+    assert_eq!(bodies.len(), set.states.len(), "one body per sea state");
     let items: Vec<(usize, usize)> = set
         .states
         .iter()
@@ -325,9 +371,9 @@ pub fn evaluate_design_with_progress(
     let stats: Vec<RealisationStats> = items
         .par_iter()
         .map(|&(i, r)| {
-            let s = run_realisation(
+            let s = run_realisation_body(
                 pump,
-                drive,
+                &bodies[i],
                 &set.states[i].forces_n[r],
                 set.dt_s,
                 set.ramp_samples,

@@ -10,9 +10,10 @@ use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
 };
 use crate::sea::{stream_index, Amplitudes, Realisation};
-use crate::simulate::run_force_driven;
+use crate::simulate::run_force_driven_memory;
 use crate::study::config::Study;
-use crate::study::evaluate::{build_excitation, evaluate_design_with_progress, ExcitationSettings};
+use crate::drive::Body;
+use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
 use anyhow::Context;
@@ -75,7 +76,8 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
             .progress_chars("=> "),
     );
     bar.set_message("Monte Carlo");
-    let stats = evaluate_design_with_progress(&study.pump, &drive.terms(), &set, Some(&bar));
+    let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
+    let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar));
     bar.finish_and_clear();
     let t2 = Instant::now();
     let regular = match &study.regular {
@@ -308,9 +310,12 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
     force.truncate(n);
     let ballast = study.pump.params.piston_mass_kg * study.pump.fluid.gravity_m_s2;
     let applied: Vec<f64> = force.iter().map(|f| f + ballast).collect();
-    let run = run_force_driven(
+    let (_, tp_s) = crate::study::evaluate::hs_tp_of(&st.spectrum, &spec.spectrum);
+    let body = study.drive.body(tp_s);
+    let run = run_force_driven_memory(
         &study.pump,
-        study.drive.terms(),
+        body.terms,
+        body.memory.as_ref(),
         &applied,
         s.dt_s,
         0.0,

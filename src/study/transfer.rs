@@ -3,7 +3,7 @@
 use crate::drive::Drive;
 use crate::pump::Pump;
 use crate::sea::ramp;
-use crate::study::evaluate::{ramp_samples, run_realisation, RealisationStats};
+use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats};
 use crate::study::montecarlo::SeaStateStats;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -54,7 +54,6 @@ pub fn regular_waves(
     dt_s: f64,
     ramp_s: f64,
 ) -> Vec<RegularPoint> {
-    let terms = drive.terms();
     let items: Vec<(f64, f64)> = heights_m
         .iter()
         .flat_map(|&h| periods_s.iter().map(move |&t| (h, t)))
@@ -68,7 +67,7 @@ pub fn regular_waves(
                 height_m: h,
                 period_s: t,
                 force_amplitude_n: drive.transfer(1.0 / t).norm() * 0.5 * h,
-                stats: run_realisation(pump, &terms, &f, dt_s, ramp_samples(r, dt_s)),
+                stats: run_realisation_body(pump, &drive.body(t), &f, dt_s, ramp_samples(r, dt_s)),
             }
         })
         .collect()

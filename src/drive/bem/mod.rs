@@ -1,0 +1,316 @@
+//! A body from a boundary-element model: Capytaine NetCDF or WAMIT text, one dof (the one
+//! that carries the rod), frequency-dependent added mass A(w), damping B(w) and excitation
+//! X(w), hydrostatic stiffness and (Capytaine) mass.
+//!
+//! * The excitation is interpolated linearly in frequency in magnitude and unwrapped phase;
+//!   A and B linearly. Outside the file's frequency range nothing is extrapolated: the
+//!   transfer is zero there, and a study refuses a sea state with more than
+//!   [`RANGE_TOLERANCE`] of its variance outside the range ([`BemDrive::energy_outside`]).
+//! * `radiation = "memory"`: the Cummins equation, `(m + A_inf) x'' + integral K x' + k x = F`,
+//!   K(t) from B(w) fitted by a state space ([`radiation`]) that runs with the piston
+//!   ([`crate::solve::memory`]).
+//! * `radiation = "constant"`: A and B at each sea state's peak period (each regular wave's
+//!   period), held constant (no memory states; faster).
+
+pub mod netcdf;
+pub mod radiation;
+pub mod wamit;
+
+use crate::error::{Error, Result};
+use crate::sea::Spectrum;
+use crate::simulate::interpolate;
+use crate::solve::memory::StateSpace;
+use crate::solve::stepper::DriveTerms;
+use radiation::RadiationFit;
+use realfft::num_complex::Complex;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+/// The largest fraction of a sea state's variance allowed outside the BEM frequency range.
+pub const RANGE_TOLERANCE: f64 = 0.01;
+
+/// One dof's hydrodynamic coefficients as read from a file (dimensional, e^{+i w t}).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BemData {
+    pub file: PathBuf,
+    pub dof: String,
+    /// Wave frequencies, finite and increasing [rad/s].
+    pub omega_rad_s: Vec<f64>,
+    pub added_mass_kg: Vec<f64>,
+    pub damping_n_s_m: Vec<f64>,
+    /// Excitation per metre of wave amplitude, e^{+i w t} (phase relative to the elevation at
+    /// the origin) [N/m].
+    #[serde(skip)]
+    pub excitation: Vec<Complex<f64>>,
+    /// Infinite-frequency added mass, when the file has it [kg].
+    pub added_mass_inf_kg: Option<f64>,
+    pub stiffness_n_m: f64,
+    /// The file's mass (Capytaine's inertia matrix) [kg].
+    pub mass_kg: Option<f64>,
+    /// The file's density, gravity and depth (Capytaine; `inf` depth: deep water).
+    pub density_kg_m3: Option<f64>,
+    pub gravity_m_s2: Option<f64>,
+    pub water_depth_m: Option<f64>,
+}
+
+impl BemData {
+    fn empty(file: &Path, dof: &str) -> Self {
+        BemData {
+            file: file.to_path_buf(),
+            dof: dof.to_string(),
+            omega_rad_s: Vec::new(),
+            added_mass_kg: Vec::new(),
+            damping_n_s_m: Vec::new(),
+            excitation: Vec::new(),
+            added_mass_inf_kg: None,
+            stiffness_n_m: 0.0,
+            mass_kg: None,
+            density_kg_m3: None,
+            gravity_m_s2: None,
+            water_depth_m: None,
+        }
+    }
+
+    /// Read a Capytaine `.nc` or a WAMIT `.1` (with its `.3` and `.hst`); WAMIT needs the
+    /// density and gravity to dimensionalise.
+    pub fn read(file: &Path, dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Result<Self> {
+        match file.extension().and_then(|e| e.to_str()) {
+            Some("nc") => netcdf::read(file, dof),
+            Some("1") => wamit::read(file, dof, density_kg_m3, gravity_m_s2),
+            _ => Err(Error::invalid(
+                file,
+                "file",
+                "expected a Capytaine NetCDF `.nc` or a WAMIT `.1` file",
+            )),
+        }
+    }
+
+    /// Sorted, finite, enough points, physical signs.
+    fn check(&self) -> Result<()> {
+        let f = &self.file;
+        if self.omega_rad_s.len() < 4 {
+            return Err(Error::invalid(
+                f,
+                "omega",
+                format!("{} finite frequencies, at least 4 needed", self.omega_rad_s.len()),
+            ));
+        }
+        for (i, w) in self.omega_rad_s.windows(2).enumerate() {
+            if !(w[1] > w[0]) {
+                return Err(Error::invalid(
+                    f,
+                    "omega",
+                    format!("frequencies must increase ({} after {} at index {})", w[1], w[0], i + 1),
+                ));
+            }
+        }
+        let named = [
+            ("added_mass", &self.added_mass_kg),
+            ("radiation_damping", &self.damping_n_s_m),
+        ];
+        for (name, v) in named {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Error::invalid(
+                    f,
+                    name,
+                    format!("not finite at omega {} rad/s", self.omega_rad_s[i]),
+                ));
+            }
+        }
+        if let Some(i) = self.excitation.iter().position(|x| !x.re.is_finite() || !x.im.is_finite()) {
+            return Err(Error::invalid(
+                f,
+                "excitation_force",
+                format!("not finite at omega {} rad/s", self.omega_rad_s[i]),
+            ));
+        }
+        // BEM noise leaves B slightly negative where it has decayed to nothing: allowed down
+        // to -1e-3 of its peak, refused below.
+        let b_peak = self.damping_n_s_m.iter().fold(0.0f64, |m, &b| m.max(b));
+        if let Some(i) = self.damping_n_s_m.iter().position(|&b| b < -1e-3 * b_peak) {
+            return Err(Error::invalid(
+                f,
+                "radiation_damping",
+                format!(
+                    "negative at omega {} rad/s ({} N s/m, peak {b_peak} N s/m)",
+                    self.omega_rad_s[i], self.damping_n_s_m[i]
+                ),
+            ));
+        }
+        if !(self.stiffness_n_m > 0.0) {
+            return Err(Error::invalid(
+                f,
+                "hydrostatic_stiffness",
+                format!("the `{}` stiffness must be positive, got {}", self.dof, self.stiffness_n_m),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Excitation magnitude and unwrapped phase at each frequency.
+    fn polar(&self) -> (Vec<f64>, Vec<f64>) {
+        let mag: Vec<f64> = self.excitation.iter().map(|x| x.norm()).collect();
+        let mut phase: Vec<f64> = Vec::with_capacity(mag.len());
+        for x in &self.excitation {
+            let mut p = x.arg();
+            if let Some(&last) = phase.last() {
+                p += 2.0 * PI * ((last - p) / (2.0 * PI)).round();
+            }
+            phase.push(p);
+        }
+        (mag, phase)
+    }
+
+    /// A(w) [kg], linear in w (held at the ends: callers check the range).
+    pub fn added_mass_at(&self, omega: f64) -> f64 {
+        interpolate(&self.omega_rad_s, &self.added_mass_kg, omega)
+    }
+
+    /// B(w) [N s/m], linear in w (held at the ends).
+    pub fn damping_at(&self, omega: f64) -> f64 {
+        interpolate(&self.omega_rad_s, &self.damping_n_s_m, omega)
+    }
+
+    /// The frequency range [rad/s].
+    pub fn range_rad_s(&self) -> (f64, f64) {
+        (self.omega_rad_s[0], self.omega_rad_s[self.omega_rad_s.len() - 1])
+    }
+}
+
+/// How radiation enters the time domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Radiation {
+    /// Cummins: A_inf plus the state-space memory.
+    Memory,
+    /// A and B at each sea state's peak period.
+    Constant,
+}
+
+/// What a drive puts on the piston for one sea state: the rigid terms and, with radiation
+/// memory, its state space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub terms: DriveTerms,
+    pub memory: Option<StateSpace>,
+}
+
+impl Body {
+    /// A body without memory.
+    pub fn rigid(terms: DriveTerms) -> Self {
+        Body {
+            terms,
+            memory: None,
+        }
+    }
+}
+
+/// The BEM drive.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BemDrive {
+    pub data: BemData,
+    /// Body mass (the file's inertia less the piston's, or the study's) [kg].
+    pub mass_kg: f64,
+    pub radiation: Radiation,
+    /// The memory fit (`radiation = "memory"`).
+    pub fit: Option<RadiationFit>,
+    #[serde(skip)]
+    magnitude: Vec<f64>,
+    #[serde(skip)]
+    phase: Vec<f64>,
+}
+
+impl BemDrive {
+    /// A drive from read data; fits the memory when asked.
+    pub fn new(data: BemData, mass_kg: f64, radiation: Radiation) -> Result<Self> {
+        let fit = match radiation {
+            Radiation::Memory => Some(radiation::fit(
+                &data.omega_rad_s,
+                &data.added_mass_kg,
+                &data.damping_n_s_m,
+                data.added_mass_inf_kg,
+                &data.file.display().to_string(),
+            )?),
+            Radiation::Constant => None,
+        };
+        let (magnitude, phase) = data.polar();
+        Ok(BemDrive {
+            data,
+            mass_kg,
+            radiation,
+            fit,
+            magnitude,
+            phase,
+        })
+    }
+
+    /// Excitation per metre of amplitude at `f_hz`; zero outside the file's range.
+    pub fn transfer(&self, f_hz: f64) -> Complex<f64> {
+        let w = 2.0 * PI * f_hz;
+        if !self.in_range(w) {
+            return Complex::new(0.0, 0.0);
+        }
+        let m = interpolate(&self.data.omega_rad_s, &self.magnitude, w);
+        let p = interpolate(&self.data.omega_rad_s, &self.phase, w);
+        Complex::from_polar(m, p)
+    }
+
+    /// Whether `omega` lies in the file's range (to rounding: 1e-12 relative).
+    pub fn in_range(&self, omega: f64) -> bool {
+        let (lo, hi) = self.data.range_rad_s();
+        omega >= lo * (1.0 - 1e-12) && omega <= hi * (1.0 + 1e-12)
+    }
+
+    /// The body for a sea state of peak period `tp_s` (or a regular wave of that period).
+    pub fn body(&self, tp_s: f64) -> Body {
+        let k = self.data.stiffness_n_m;
+        match &self.fit {
+            Some(fit) => Body {
+                terms: DriveTerms {
+                    extra_mass_kg: self.mass_kg + fit.report.a_inf_kg,
+                    extra_damping_n_s_m: 0.0,
+                    stiffness_n_m: k,
+                },
+                memory: Some(fit.state_space.clone()),
+            },
+            None => {
+                let w = 2.0 * PI / tp_s;
+                Body::rigid(DriveTerms {
+                    extra_mass_kg: self.mass_kg + self.data.added_mass_at(w),
+                    extra_damping_n_s_m: self.data.damping_at(w),
+                    stiffness_n_m: k,
+                })
+            }
+        }
+    }
+
+    /// The rigid part shown in summaries: with memory, m + A_inf and no damping; constant,
+    /// the coefficients at the middle of the range.
+    pub fn terms(&self) -> DriveTerms {
+        let (lo, hi) = self.data.range_rad_s();
+        self.body(4.0 * PI / (lo + hi)).terms
+    }
+
+    /// Fraction of the variance of `spectrum` outside the file's frequency range.
+    pub fn energy_outside(&self, spectrum: &Spectrum) -> f64 {
+        let (mut out, mut all) = (0.0, 0.0);
+        let bins = spectrum
+            .freq_hz()
+            .iter()
+            .zip(spectrum.density_m2_hz())
+            .zip(spectrum.bin_width_hz());
+        for ((f, s), df) in bins {
+            let w = 2.0 * PI * f;
+            all += s * df;
+            if !self.in_range(w) {
+                out += s * df;
+            }
+        }
+        if all > 0.0 {
+            out / all
+        } else {
+            0.0
+        }
+    }
+}

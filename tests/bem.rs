@@ -1,0 +1,397 @@
+//! BEM drive: Capytaine NetCDF and WAMIT import, radiation memory (Cummins) against the
+//! frequency domain, free decay against the convolution, refusals by name.
+
+mod common;
+
+use common::repo;
+use realfft::num_complex::Complex;
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use wavepump::drive::bem::radiation::{impulse_response, FIT_TOLERANCE};
+use wavepump::drive::bem::BemData;
+use wavepump::drive::{BemDrive, Radiation};
+use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
+use wavepump::simulate::run_force_driven_memory;
+
+const RHO: f64 = 1025.0;
+const G: f64 = 9.81;
+
+fn fixture(name: &str) -> PathBuf {
+    repo(&format!("studies/data/bem/{name}"))
+}
+
+fn read(name: &str) -> BemData {
+    BemData::read(&fixture(name), "Heave", RHO, G).unwrap()
+}
+
+/// A "pump" that is only a linear damper c (plus the piston's mass): no heads, negligible
+/// orifice loss (0.5 m ports), end stops 20 m away.
+fn damper(c_n_s_m: f64) -> Pump {
+    let mut p = PumpParams::nrc_prototype();
+    p.cylinder_length_m = 40.0;
+    p.orifice_diameter_m = 0.5;
+    p.orifice_coefficient = 1.0;
+    p.viscous_damping_n_s_m = c_n_s_m;
+    let mut fluid = FluidParams::fresh_water(10.0);
+    fluid.gravity_m_s2 = G;
+    Pump::new(
+        p,
+        fluid,
+        Heads {
+            inlet_head_m: 0.0,
+            outlet_head_m: 0.0,
+        },
+        Effects::default(),
+    )
+}
+
+#[test]
+fn netcdf_and_wamit_give_the_same_coefficients() {
+    for stem in ["lords-cove-float", "large-float"] {
+        let nc = read(&format!("{stem}.nc"));
+        let wa = read(&format!("{stem}.1"));
+        assert_eq!(nc.omega_rad_s.len(), wa.omega_rad_s.len(), "{stem}");
+        let b_max = nc.damping_n_s_m.iter().cloned().fold(0.0, f64::max);
+        let x_max = nc.excitation.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        for i in 0..nc.omega_rad_s.len() {
+            let w = nc.omega_rad_s[i];
+            // WAMIT text: 7 significant digits (12.6e).
+            assert!((wa.omega_rad_s[i] / w - 1.0).abs() < 1e-6, "{stem} omega {w}");
+            assert!((wa.added_mass_kg[i] / nc.added_mass_kg[i] - 1.0).abs() < 1e-6, "{stem} A at {w}");
+            assert!((wa.damping_n_s_m[i] - nc.damping_n_s_m[i]).abs() < 1e-6 * b_max, "{stem} B at {w}");
+            assert!((wa.excitation[i] - nc.excitation[i]).norm() < 1e-6 * x_max, "{stem} X at {w}: {} vs {}", wa.excitation[i], nc.excitation[i]);
+        }
+        assert!((wa.stiffness_n_m / nc.stiffness_n_m - 1.0).abs() < 1e-6, "{stem} k");
+        let (a, b) = (wa.added_mass_inf_kg.unwrap(), nc.added_mass_inf_kg.unwrap());
+        assert!((a / b - 1.0).abs() < 1e-6, "{stem} A_inf");
+    }
+}
+
+/// Amplitude and phase of the steady response x = Re(X e^{i w t}) to a regular wave of unit
+/// amplitude, simulated in the time domain (the stepper with the drive's body).
+fn time_domain_response(drive: &BemDrive, pump: &Pump, omega: f64, dt: f64) -> Complex<f64> {
+    let period = 2.0 * PI / omega;
+    let body = drive.body(period);
+    let fe = drive.transfer(omega / (2.0 * PI));
+    let ramp = (8.0 * period).max(40.0);
+    let measure = 8.0 * period;
+    let settle = (8.0 * period).max(60.0);
+    let n = ((ramp + settle + measure) / dt).round() as usize + 1;
+    let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
+    let force: Vec<f64> = (0..n)
+        .map(|j| {
+            let t = j as f64 * dt;
+            let r = if t < ramp { 0.5 * (1.0 - (PI * t / ramp).cos()) } else { 1.0 };
+            r * (fe * Complex::from_polar(1.0, omega * t)).re + ballast
+        })
+        .collect();
+    let run = run_force_driven_memory(pump, body.terms, body.memory.as_ref(), &force, dt, 0.0, 0.0, false);
+    // Least squares x = a cos(w t) - b sin(w t) over whole periods at the end: X = a + i b.
+    let start = n - (measure / dt).round() as usize;
+    let (mut a, mut b, mut cc, mut ss, mut cs) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for s in &run.samples[start..] {
+        let (c, si) = ((omega * s.time_s).cos(), -(omega * s.time_s).sin());
+        a += s.position_m * c;
+        b += s.position_m * si;
+        cc += c * c;
+        ss += si * si;
+        cs += c * si;
+    }
+    let det = cc * ss - cs * cs;
+    Complex::new((a * ss - b * cs) / det, (b * cc - a * cs) / det)
+}
+
+/// X = Fe / (k - w^2 (m + A(w)) + i w (B(w) + c)) at a BEM frequency.
+fn frequency_domain_response(data: &BemData, i: usize, mass: f64, c: f64) -> Complex<f64> {
+    let w = data.omega_rad_s[i];
+    let z = Complex::new(
+        data.stiffness_n_m - w * w * (mass + data.added_mass_kg[i]),
+        w * (data.damping_n_s_m[i] + c),
+    );
+    data.excitation[i] / z
+}
+
+fn check_regular(stem: &str, c: f64, radiation: Radiation, dt: f64) {
+    let data = read(&format!("{stem}.nc"));
+    let pump = damper(c);
+    let mass = data.mass_kg.unwrap();
+    let drive = BemDrive::new(data.clone(), mass - pump.params.piston_mass_kg, radiation).unwrap();
+    if let Some(f) = &drive.fit {
+        eprintln!("{stem}: {:?}", f.report);
+    }
+    let n = data.omega_rad_s.len();
+    let mut worst = (0.0f64, 0.0f64);
+    for i in (0..n).step_by(3).chain([n - 1]) {
+        let x_fd = frequency_domain_response(&data, i, mass, c);
+        let x_td = time_domain_response(&drive, &pump, data.omega_rad_s[i], dt);
+        let amp = x_td.norm() / x_fd.norm() - 1.0;
+        let ph = (x_td / x_fd).arg();
+        eprintln!("{stem} {radiation:?} w {:.3}: |X| {:.5e} vs {:.5e} ({:+.4} %), phase {:+.4} rad", data.omega_rad_s[i], x_td.norm(), x_fd.norm(), 100.0 * amp, ph);
+        worst = (worst.0.max(amp.abs()), worst.1.max(ph.abs()));
+    }
+    assert!(worst.0 < 0.01 && worst.1 < 0.02, "{stem} {radiation:?}: worst amplitude {:.4}, phase {:.4} rad", worst.0, worst.1);
+}
+
+#[test]
+fn memory_matches_the_frequency_domain_small_float() {
+    check_regular("lords-cove-float", 1600.0, Radiation::Memory, 0.02);
+}
+
+#[test]
+fn constant_coefficients_match_the_frequency_domain_small_float() {
+    check_regular("lords-cove-float", 1600.0, Radiation::Constant, 0.02);
+}
+
+#[test]
+fn memory_matches_the_frequency_domain_large_float() {
+    check_regular("large-float", 20_000.0, Radiation::Memory, 0.02);
+}
+
+#[test]
+fn constant_coefficients_match_the_frequency_domain_large_float() {
+    check_regular("large-float", 20_000.0, Radiation::Constant, 0.02);
+}
+
+/// Free decay from x0 by the Cummins equation with the convolution of K(t) (from B(w), not
+/// the state space) done directly: leapfrog at `h` with the trapezoid rule for the memory.
+fn convolution_decay(data: &BemData, a_inf: f64, mass: f64, c: f64, x0: f64, h: f64, t_end: f64) -> Vec<f64> {
+    let n = (t_end / h).round() as usize;
+    let kern: Vec<f64> = (0..=n)
+        .map(|i| impulse_response(&data.omega_rad_s, &data.damping_n_s_m, i as f64 * h))
+        .collect();
+    let m = mass + a_inf;
+    let k = data.stiffness_n_m;
+    let mut x = vec![0.0; n + 1];
+    let mut v = vec![0.0; n + 1];
+    x[0] = x0;
+    let conv = |v: &[f64], i: usize| -> f64 {
+        if i == 0 {
+            return 0.0;
+        }
+        let mut s = 0.5 * (kern[i] * v[0] + kern[0] * v[i]);
+        for j in 1..i {
+            s += kern[i - j] * v[j];
+        }
+        s * h
+    };
+    // Velocity Verlet with the memory force lagged half a step (second order in h).
+    let mut a = -(k * x[0]) / m;
+    for i in 0..n {
+        let v_half = v[i] + 0.5 * h * a;
+        x[i + 1] = x[i] + h * v_half;
+        // Implicit in v[i+1] only through c and K(0) h / 2: solve the linear equation.
+        let mut vv = v.clone();
+        vv[i + 1] = 0.0;
+        let known = conv(&vv, i + 1);
+        let lin = 0.5 * h * kern[0] * h;
+        // v1 = v_half + h/2 * (-(k x1 + c v1 + known + lin/h * v1 ... ) / m)
+        let num = v_half - 0.5 * h * (k * x[i + 1] + known) / m;
+        let den = 1.0 + 0.5 * h * (c + lin / h) / m;
+        v[i + 1] = num / den;
+        a = -(k * x[i + 1] + c * v[i + 1] + known + lin / h * v[i + 1]) / m;
+    }
+    x
+}
+
+#[test]
+fn free_decay_matches_the_impulse_response_convolution() {
+    for (stem, c, x0) in [("lords-cove-float", 50.0, 0.2), ("large-float", 2000.0, 0.5)] {
+        let data = read(&format!("{stem}.nc"));
+        let mass = data.mass_kg.unwrap();
+        let pump = damper(c);
+        let drive = BemDrive::new(data.clone(), mass - pump.params.piston_mass_kg, Radiation::Memory).unwrap();
+        let body = drive.body(8.0);
+        let dt: f64 = 0.01;
+        let t_end: f64 = 30.0;
+        let n = (t_end / dt).round() as usize + 1;
+        let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
+        let force = vec![ballast; n];
+        let run = run_force_driven_memory(&pump, body.terms, body.memory.as_ref(), &force, dt, x0, 0.0, false);
+        let h = 0.002;
+        let a_inf = drive.fit.as_ref().unwrap().report.a_inf_kg;
+        let reference = convolution_decay(&data, a_inf, mass, c, x0, h, t_end);
+        let step = (dt / h).round() as usize;
+        let mut worst = 0.0f64;
+        for (j, s) in run.samples.iter().enumerate() {
+            worst = worst.max((s.position_m - reference[j * step]).abs());
+        }
+        eprintln!("{stem}: free decay max |x - x_conv| = {:.3e} m of x0 = {x0} m", worst);
+        assert!(worst < 0.01 * x0, "{stem}: {worst} m");
+    }
+}
+
+#[test]
+fn state_space_fit_reproduces_the_impulse_response() {
+    for stem in ["lords-cove-float", "large-float"] {
+        let data = read(&format!("{stem}.nc"));
+        let drive = BemDrive::new(data.clone(), 100.0, Radiation::Memory).unwrap();
+        let fit = drive.fit.as_ref().unwrap();
+        assert!(fit.report.impulse_rel_l2_error <= FIT_TOLERANCE);
+        // Between the fit's samples, against the closed form; and the closed form against a
+        // fine trapezoid of (2/pi) B cos.
+        let dt = fit.report.sample_dt_s;
+        let (mut num, mut den) = (0.0, 0.0);
+        let mut t = 0.37 * dt;
+        while t < fit.report.t_end_s {
+            let k = impulse_response(&data.omega_rad_s, &data.damping_n_s_m, t);
+            let d = fit.state_space.impulse(t) - k;
+            num += d * d;
+            den += k * k;
+            t += dt;
+        }
+        let err = (num / den).sqrt();
+        eprintln!("{stem}: order {}, K(t) error at the samples {:.4}, between them {:.4}", fit.report.order, fit.report.impulse_rel_l2_error, err);
+        assert!(err <= 1.5 * FIT_TOLERANCE, "{stem}: {err}");
+        for t in [0.0, 0.5, 2.0, 7.0] {
+            let k = impulse_response(&data.omega_rad_s, &data.damping_n_s_m, t);
+            let w = &data.omega_rad_s;
+            let b = &data.damping_n_s_m;
+            let mut trap = 0.0;
+            let fine = 200;
+            let mut prev = (0.0, 0.0);
+            for i in 0..w.len() {
+                let (w0, b0) = prev;
+                for s in 1..=fine {
+                    let u0 = (s - 1) as f64 / fine as f64;
+                    let u1 = s as f64 / fine as f64;
+                    let (wa, wb) = (w0 + u0 * (w[i] - w0), w0 + u1 * (w[i] - w0));
+                    let (ba, bb) = (b0 + u0 * (b[i] - b0), b0 + u1 * (b[i] - b0));
+                    trap += 0.5 * (ba * (wa * t).cos() + bb * (wb * t).cos()) * (wb - wa);
+                }
+                prev = (w[i], b[i]);
+            }
+            let trap = 2.0 / PI * trap;
+            let scale = impulse_response(w, b, 0.0);
+            assert!((k - trap).abs() < 1e-4 * scale, "{stem} K({t}) {k} vs {trap}");
+        }
+    }
+}
+
+/// A study text with a BEM drive: the Lord's Cove study's pump and sea states, `drive` as the
+/// `[drive]` table body, `extra` appended to `[study]`.
+fn bem_study(dir: &tempfile::TempDir, drive: &str, depth: f64, regular: &str) -> PathBuf {
+    let text = format!(
+        r#"name = "bem-test"
+inlet_head_m = 0.0
+outlet_head_m = 9.13
+[pump]
+piston_mass_kg = 1.8303
+piston_diameter_m = 0.0635
+rod_diameter_m = 0.030
+cylinder_length_m = 0.430
+orifice_diameter_m = 0.0158
+orifice_coefficient = 0.4136
+viscous_damping_n_s_m = 1600.0
+lower_valve_height_m = 0.680
+upper_valve_height_m = 1.166
+hose_inner_diameter_m = 0.0159
+[fluid]
+density_kg_m3 = 1000.0
+temperature_c = 10.0
+gravity_m_s2 = 9.81
+[drive]
+kind = "bem"
+{drive}
+[study]
+sea_states = "{ss}"
+realisations = 1
+duration_s = 200.0
+dt_s = 0.05
+seed = 1
+ramp_s = 20.0
+required_min_flow_m3_s = 0.0002
+water_depth_m = {depth}
+{regular}
+"#,
+        ss = repo("sea-states/lords-cove.toml").display()
+    );
+    common::temp_file(dir, "study.toml", &text)
+}
+
+fn load_err(path: &std::path::Path) -> String {
+    format!("{:#}", wavepump::study::load_study(path).map(|_| ()).unwrap_err())
+}
+
+#[test]
+fn a_bem_study_loads_and_bad_files_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let nc = fixture("lords-cove-float.nc");
+    let good = format!("file = \"{}\"\ndof = \"Heave\"\nradiation = \"memory\"", nc.display());
+    let s = wavepump::study::load_study(&bem_study(&dir, &good, 20.0, "")).unwrap();
+    assert_eq!(s.drive.kind(), "bem");
+    // Wrong depth.
+    let e = load_err(&bem_study(&dir, &good, 30.0, ""));
+    assert!(e.contains("study.water_depth_m") && e.contains("20") && e.contains("lords-cove-float.nc"), "{e}");
+    // Wrong density.
+    let dens = format!("{good}\nwater_density_kg_m3 = 1000.0");
+    let e = load_err(&bem_study(&dir, &dens, 20.0, ""));
+    assert!(e.contains("drive.water_density_kg_m3") && e.contains("1025"), "{e}");
+    // No heave dof.
+    let surge = format!(
+        "file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"",
+        repo("tests/data/bem/surge-only.nc").display()
+    );
+    let e = load_err(&bem_study(&dir, &surge, 20.0, ""));
+    assert!(e.contains("surge-only.nc") && e.contains("Heave") && e.contains("radiating_dof"), "{e}");
+    // A regular wave outside the BEM range.
+    let e = load_err(&bem_study(&dir, &good, 20.0, "[regular]\nheights_m = [1.0]\nperiods_s = [40.0]"));
+    assert!(e.contains("regular.periods_s[0]") && e.contains("outside the BEM range"), "{e}");
+    // WAMIT without a mass.
+    let wamit = format!("file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"", fixture("lords-cove-float.1").display());
+    let e = load_err(&bem_study(&dir, &wamit, 20.0, ""));
+    assert!(e.contains("drive.mass_kg") && e.contains("required"), "{e}");
+}
+
+#[test]
+fn truncated_files_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    // A NetCDF file cut in half.
+    let bytes = std::fs::read(fixture("lords-cove-float.nc")).unwrap();
+    let cut = dir.path().join("cut.nc");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let e = BemData::read(&cut, "Heave", RHO, G).unwrap_err().to_string();
+    assert!(e.contains("cut.nc"), "{e}");
+    // A WAMIT .3 missing its last periods, and a .1 line cut short.
+    for ext in ["1", "3", "hst"] {
+        std::fs::copy(fixture(&format!("lords-cove-float.{ext}")), dir.path().join(format!("w.{ext}"))).unwrap();
+    }
+    let three = std::fs::read_to_string(dir.path().join("w.3")).unwrap();
+    let lines: Vec<&str> = three.lines().collect();
+    std::fs::write(dir.path().join("w.3"), lines[..lines.len() - 3].join("\n")).unwrap();
+    let e = BemData::read(&dir.path().join("w.1"), "Heave", RHO, G).unwrap_err().to_string();
+    assert!(e.contains("w.3") && e.contains("PER") && e.contains("truncated"), "{e}");
+    let one = std::fs::read_to_string(dir.path().join("w.1")).unwrap();
+    let mut lines: Vec<String> = one.lines().map(String::from).collect();
+    let last = lines.len() - 1;
+    lines[last] = lines[last].split_whitespace().take(3).collect::<Vec<_>>().join(" ");
+    std::fs::write(dir.path().join("w.1"), lines.join("\n")).unwrap();
+    let e = BemData::read(&dir.path().join("w.1"), "Heave", RHO, G).unwrap_err().to_string();
+    assert!(e.contains("w.1") && e.contains(&format!(":{}:", last + 1)), "{e}");
+}
+
+#[test]
+fn plain_float_defaults_are_close_to_bem() {
+    // The Lord's Cove float (r 0.3 m, T 0.5 m) in 20 m at the default reference period 8 s:
+    // the table defaults (deep water) against the committed Capytaine run (20 m).
+    let data = read("lords-cove-float.nc");
+    let fl = wavepump::drive::Float::new(0.3, 0.5, None, None, None, 8.0, 20.0, RHO, G, 1.83).unwrap();
+    let w = 2.0 * PI / 8.0;
+    let (a, b) = (data.added_mass_at(w), data.damping_at(w));
+    let (ea, eb) = (fl.added_mass_kg / a - 1.0, fl.radiation_damping_n_s_m / b - 1.0);
+    eprintln!("defaults at 8 s: A {:.2} kg vs BEM {a:.2} ({:+.1} %), B {:.3} vs {b:.3} N s/m ({:+.1} %)", fl.added_mass_kg, 100.0 * ea, fl.radiation_damping_n_s_m, 100.0 * eb);
+    assert!(ea.abs() < 0.02, "added mass {ea}");
+    assert!(eb.abs() < 0.03, "damping {eb}");
+    // Across the BEM range (each period as the reference): stated accuracy in docs/study.md.
+    let mut worst = (0.0f64, 0.0f64);
+    for (i, &w) in data.omega_rad_s.iter().enumerate() {
+        let t = 2.0 * PI / w;
+        if !(3.0..=20.0).contains(&t) {
+            continue;
+        }
+        let fl = wavepump::drive::Float::new(0.3, 0.5, None, None, None, t, 20.0, RHO, G, 1.83).unwrap();
+        worst.0 = worst.0.max((fl.added_mass_kg / data.added_mass_kg[i] - 1.0).abs());
+        worst.1 = worst.1.max((fl.radiation_damping_n_s_m - data.damping_n_s_m[i]).abs() / data.damping_n_s_m[i].max(1e-9));
+    }
+    eprintln!("worst over Tp 3-20 s: A {:.1} %, B {:.1} %", 100.0 * worst.0, 100.0 * worst.1);
+    assert!(worst.0 < 0.02 && worst.1 < 0.02, "{worst:?}");
+}
