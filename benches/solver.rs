@@ -2,10 +2,10 @@
 //! the cost of a prescribed-motion evaluation (A.17) per sample.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
-use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
 use wavepump::drive::bem::BemData;
 use wavepump::drive::{BemDrive, Radiation};
+use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
+use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
 use wavepump::solve::memory::MemoryStates;
 use wavepump::solve::{DriveTerms, Stepper};
 

@@ -53,15 +53,31 @@ fn netcdf_and_wamit_give_the_same_coefficients() {
         assert_eq!(nc.omega_rad_s.len(), wa.omega_rad_s.len(), "{stem}");
         let b_max = nc.damping_n_s_m.iter().cloned().fold(0.0, f64::max);
         let x_max = nc.excitation.iter().map(|x| x.norm()).fold(0.0, f64::max);
-        for i in 0..nc.omega_rad_s.len() {
-            let w = nc.omega_rad_s[i];
+        for (i, &w) in nc.omega_rad_s.iter().enumerate() {
             // WAMIT text: 7 significant digits (12.6e).
-            assert!((wa.omega_rad_s[i] / w - 1.0).abs() < 1e-6, "{stem} omega {w}");
-            assert!((wa.added_mass_kg[i] / nc.added_mass_kg[i] - 1.0).abs() < 1e-6, "{stem} A at {w}");
-            assert!((wa.damping_n_s_m[i] - nc.damping_n_s_m[i]).abs() < 1e-6 * b_max, "{stem} B at {w}");
-            assert!((wa.excitation[i] - nc.excitation[i]).norm() < 1e-6 * x_max, "{stem} X at {w}: {} vs {}", wa.excitation[i], nc.excitation[i]);
+            assert!(
+                (wa.omega_rad_s[i] / w - 1.0).abs() < 1e-6,
+                "{stem} omega {w}"
+            );
+            assert!(
+                (wa.added_mass_kg[i] / nc.added_mass_kg[i] - 1.0).abs() < 1e-6,
+                "{stem} A at {w}"
+            );
+            assert!(
+                (wa.damping_n_s_m[i] - nc.damping_n_s_m[i]).abs() < 1e-6 * b_max,
+                "{stem} B at {w}"
+            );
+            assert!(
+                (wa.excitation[i] - nc.excitation[i]).norm() < 1e-6 * x_max,
+                "{stem} X at {w}: {} vs {}",
+                wa.excitation[i],
+                nc.excitation[i]
+            );
         }
-        assert!((wa.stiffness_n_m / nc.stiffness_n_m - 1.0).abs() < 1e-6, "{stem} k");
+        assert!(
+            (wa.stiffness_n_m / nc.stiffness_n_m - 1.0).abs() < 1e-6,
+            "{stem} k"
+        );
         let (a, b) = (wa.added_mass_inf_kg.unwrap(), nc.added_mass_inf_kg.unwrap());
         assert!((a / b - 1.0).abs() < 1e-6, "{stem} A_inf");
     }
@@ -81,11 +97,24 @@ fn time_domain_response(drive: &BemDrive, pump: &Pump, omega: f64, dt: f64) -> C
     let force: Vec<f64> = (0..n)
         .map(|j| {
             let t = j as f64 * dt;
-            let r = if t < ramp { 0.5 * (1.0 - (PI * t / ramp).cos()) } else { 1.0 };
+            let r = if t < ramp {
+                0.5 * (1.0 - (PI * t / ramp).cos())
+            } else {
+                1.0
+            };
             r * (fe * Complex::from_polar(1.0, omega * t)).re + ballast
         })
         .collect();
-    let run = run_force_driven_memory(pump, body.terms, body.memory.as_ref(), &force, dt, 0.0, 0.0, false);
+    let run = run_force_driven_memory(
+        pump,
+        body.terms,
+        body.memory.as_ref(),
+        &force,
+        dt,
+        0.0,
+        0.0,
+        false,
+    );
     // Least squares x = a cos(w t) - b sin(w t) over whole periods at the end: X = a + i b.
     let start = n - (measure / dt).round() as usize;
     let (mut a, mut b, mut cc, mut ss, mut cs) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -126,10 +155,22 @@ fn check_regular(stem: &str, c: f64, radiation: Radiation, dt: f64) {
         let x_td = time_domain_response(&drive, &pump, data.omega_rad_s[i], dt);
         let amp = x_td.norm() / x_fd.norm() - 1.0;
         let ph = (x_td / x_fd).arg();
-        eprintln!("{stem} {radiation:?} w {:.3}: |X| {:.5e} vs {:.5e} ({:+.4} %), phase {:+.4} rad", data.omega_rad_s[i], x_td.norm(), x_fd.norm(), 100.0 * amp, ph);
+        eprintln!(
+            "{stem} {radiation:?} w {:.3}: |X| {:.5e} vs {:.5e} ({:+.4} %), phase {:+.4} rad",
+            data.omega_rad_s[i],
+            x_td.norm(),
+            x_fd.norm(),
+            100.0 * amp,
+            ph
+        );
         worst = (worst.0.max(amp.abs()), worst.1.max(ph.abs()));
     }
-    assert!(worst.0 < 0.01 && worst.1 < 0.02, "{stem} {radiation:?}: worst amplitude {:.4}, phase {:.4} rad", worst.0, worst.1);
+    assert!(
+        worst.0 < 0.01 && worst.1 < 0.02,
+        "{stem} {radiation:?}: worst amplitude {:.4}, phase {:.4} rad",
+        worst.0,
+        worst.1
+    );
 }
 
 #[test]
@@ -154,7 +195,15 @@ fn constant_coefficients_match_the_frequency_domain_large_float() {
 
 /// Free decay from x0 by the Cummins equation with the convolution of K(t) (from B(w), not
 /// the state space) done directly: leapfrog at `h` with the trapezoid rule for the memory.
-fn convolution_decay(data: &BemData, a_inf: f64, mass: f64, c: f64, x0: f64, h: f64, t_end: f64) -> Vec<f64> {
+fn convolution_decay(
+    data: &BemData,
+    a_inf: f64,
+    mass: f64,
+    c: f64,
+    x0: f64,
+    h: f64,
+    t_end: f64,
+) -> Vec<f64> {
     let n = (t_end / h).round() as usize;
     let kern: Vec<f64> = (0..=n)
         .map(|i| impulse_response(&data.omega_rad_s, &data.damping_n_s_m, i as f64 * h))
@@ -195,18 +244,35 @@ fn convolution_decay(data: &BemData, a_inf: f64, mass: f64, c: f64, x0: f64, h: 
 
 #[test]
 fn free_decay_matches_the_impulse_response_convolution() {
-    for (stem, c, x0) in [("lords-cove-float", 50.0, 0.2), ("large-float", 2000.0, 0.5)] {
+    for (stem, c, x0) in [
+        ("lords-cove-float", 50.0, 0.2),
+        ("large-float", 2000.0, 0.5),
+    ] {
         let data = read(&format!("{stem}.nc"));
         let mass = data.mass_kg.unwrap();
         let pump = damper(c);
-        let drive = BemDrive::new(data.clone(), mass - pump.params.piston_mass_kg, Radiation::Memory).unwrap();
+        let drive = BemDrive::new(
+            data.clone(),
+            mass - pump.params.piston_mass_kg,
+            Radiation::Memory,
+        )
+        .unwrap();
         let body = drive.body(8.0);
         let dt: f64 = 0.01;
         let t_end: f64 = 30.0;
         let n = (t_end / dt).round() as usize + 1;
         let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
         let force = vec![ballast; n];
-        let run = run_force_driven_memory(&pump, body.terms, body.memory.as_ref(), &force, dt, x0, 0.0, false);
+        let run = run_force_driven_memory(
+            &pump,
+            body.terms,
+            body.memory.as_ref(),
+            &force,
+            dt,
+            x0,
+            0.0,
+            false,
+        );
         let h = 0.002;
         let a_inf = drive.fit.as_ref().unwrap().report.a_inf_kg;
         let reference = convolution_decay(&data, a_inf, mass, c, x0, h, t_end);
@@ -215,7 +281,10 @@ fn free_decay_matches_the_impulse_response_convolution() {
         for (j, s) in run.samples.iter().enumerate() {
             worst = worst.max((s.position_m - reference[j * step]).abs());
         }
-        eprintln!("{stem}: free decay max |x - x_conv| = {:.3e} m of x0 = {x0} m", worst);
+        eprintln!(
+            "{stem}: free decay max |x - x_conv| = {:.3e} m of x0 = {x0} m",
+            worst
+        );
         assert!(worst < 0.01 * x0, "{stem}: {worst} m");
     }
 }
@@ -240,7 +309,10 @@ fn state_space_fit_reproduces_the_impulse_response() {
             t += dt;
         }
         let err = (num / den).sqrt();
-        eprintln!("{stem}: order {}, K(t) error at the samples {:.4}, between them {:.4}", fit.report.order, fit.report.impulse_rel_l2_error, err);
+        eprintln!(
+            "{stem}: order {}, K(t) error at the samples {:.4}, between them {:.4}",
+            fit.report.order, fit.report.impulse_rel_l2_error, err
+        );
         assert!(err <= 1.5 * FIT_TOLERANCE, "{stem}: {err}");
         for t in [0.0, 0.5, 2.0, 7.0] {
             let k = impulse_response(&data.omega_rad_s, &data.damping_n_s_m, t);
@@ -249,20 +321,23 @@ fn state_space_fit_reproduces_the_impulse_response() {
             let mut trap = 0.0;
             let fine = 200;
             let mut prev = (0.0, 0.0);
-            for i in 0..w.len() {
+            for (&wi, &bi) in w.iter().zip(b) {
                 let (w0, b0) = prev;
                 for s in 1..=fine {
                     let u0 = (s - 1) as f64 / fine as f64;
                     let u1 = s as f64 / fine as f64;
-                    let (wa, wb) = (w0 + u0 * (w[i] - w0), w0 + u1 * (w[i] - w0));
-                    let (ba, bb) = (b0 + u0 * (b[i] - b0), b0 + u1 * (b[i] - b0));
+                    let (wa, wb) = (w0 + u0 * (wi - w0), w0 + u1 * (wi - w0));
+                    let (ba, bb) = (b0 + u0 * (bi - b0), b0 + u1 * (bi - b0));
                     trap += 0.5 * (ba * (wa * t).cos() + bb * (wb * t).cos()) * (wb - wa);
                 }
-                prev = (w[i], b[i]);
+                prev = (wi, bi);
             }
             let trap = 2.0 / PI * trap;
             let scale = impulse_response(w, b, 0.0);
-            assert!((k - trap).abs() < 1e-4 * scale, "{stem} K({t}) {k} vs {trap}");
+            assert!(
+                (k - trap).abs() < 1e-4 * scale,
+                "{stem} K({t}) {k} vs {trap}"
+            );
         }
     }
 }
@@ -309,35 +384,61 @@ water_depth_m = {depth}
 }
 
 fn load_err(path: &std::path::Path) -> String {
-    format!("{:#}", wavepump::study::load_study(path).map(|_| ()).unwrap_err())
+    format!(
+        "{:#}",
+        wavepump::study::load_study(path).map(|_| ()).unwrap_err()
+    )
 }
 
 #[test]
 fn a_bem_study_loads_and_bad_files_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let nc = fixture("lords-cove-float.nc");
-    let good = format!("file = \"{}\"\ndof = \"Heave\"\nradiation = \"memory\"", nc.display());
+    let good = format!(
+        "file = \"{}\"\ndof = \"Heave\"\nradiation = \"memory\"",
+        nc.display()
+    );
     let s = wavepump::study::load_study(&bem_study(&dir, &good, 20.0, "")).unwrap();
     assert_eq!(s.drive.kind(), "bem");
     // Wrong depth.
     let e = load_err(&bem_study(&dir, &good, 30.0, ""));
-    assert!(e.contains("study.water_depth_m") && e.contains("20") && e.contains("lords-cove-float.nc"), "{e}");
+    assert!(
+        e.contains("study.water_depth_m") && e.contains("20") && e.contains("lords-cove-float.nc"),
+        "{e}"
+    );
     // Wrong density.
     let dens = format!("{good}\nwater_density_kg_m3 = 1000.0");
     let e = load_err(&bem_study(&dir, &dens, 20.0, ""));
-    assert!(e.contains("drive.water_density_kg_m3") && e.contains("1025"), "{e}");
+    assert!(
+        e.contains("drive.water_density_kg_m3") && e.contains("1025"),
+        "{e}"
+    );
     // No heave dof.
     let surge = format!(
         "file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"",
         repo("tests/data/bem/surge-only.nc").display()
     );
     let e = load_err(&bem_study(&dir, &surge, 20.0, ""));
-    assert!(e.contains("surge-only.nc") && e.contains("Heave") && e.contains("radiating_dof"), "{e}");
+    assert!(
+        e.contains("surge-only.nc") && e.contains("Heave") && e.contains("radiating_dof"),
+        "{e}"
+    );
     // A regular wave outside the BEM range.
-    let e = load_err(&bem_study(&dir, &good, 20.0, "[regular]\nheights_m = [1.0]\nperiods_s = [40.0]"));
-    assert!(e.contains("regular.periods_s[0]") && e.contains("outside the BEM range"), "{e}");
+    let e = load_err(&bem_study(
+        &dir,
+        &good,
+        20.0,
+        "[regular]\nheights_m = [1.0]\nperiods_s = [40.0]",
+    ));
+    assert!(
+        e.contains("regular.periods_s[0]") && e.contains("outside the BEM range"),
+        "{e}"
+    );
     // WAMIT without a mass.
-    let wamit = format!("file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"", fixture("lords-cove-float.1").display());
+    let wamit = format!(
+        "file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"",
+        fixture("lords-cove-float.1").display()
+    );
     let e = load_err(&bem_study(&dir, &wamit, 20.0, ""));
     assert!(e.contains("drive.mass_kg") && e.contains("required"), "{e}");
 }
@@ -349,24 +450,44 @@ fn truncated_files_are_refused_by_name() {
     let bytes = std::fs::read(fixture("lords-cove-float.nc")).unwrap();
     let cut = dir.path().join("cut.nc");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-    let e = BemData::read(&cut, "Heave", RHO, G).unwrap_err().to_string();
+    let e = BemData::read(&cut, "Heave", RHO, G)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("cut.nc"), "{e}");
     // A WAMIT .3 missing its last periods, and a .1 line cut short.
     for ext in ["1", "3", "hst"] {
-        std::fs::copy(fixture(&format!("lords-cove-float.{ext}")), dir.path().join(format!("w.{ext}"))).unwrap();
+        std::fs::copy(
+            fixture(&format!("lords-cove-float.{ext}")),
+            dir.path().join(format!("w.{ext}")),
+        )
+        .unwrap();
     }
     let three = std::fs::read_to_string(dir.path().join("w.3")).unwrap();
     let lines: Vec<&str> = three.lines().collect();
     std::fs::write(dir.path().join("w.3"), lines[..lines.len() - 3].join("\n")).unwrap();
-    let e = BemData::read(&dir.path().join("w.1"), "Heave", RHO, G).unwrap_err().to_string();
-    assert!(e.contains("w.3") && e.contains("PER") && e.contains("truncated"), "{e}");
+    let e = BemData::read(&dir.path().join("w.1"), "Heave", RHO, G)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("w.3") && e.contains("PER") && e.contains("truncated"),
+        "{e}"
+    );
     let one = std::fs::read_to_string(dir.path().join("w.1")).unwrap();
     let mut lines: Vec<String> = one.lines().map(String::from).collect();
     let last = lines.len() - 1;
-    lines[last] = lines[last].split_whitespace().take(3).collect::<Vec<_>>().join(" ");
+    lines[last] = lines[last]
+        .split_whitespace()
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(" ");
     std::fs::write(dir.path().join("w.1"), lines.join("\n")).unwrap();
-    let e = BemData::read(&dir.path().join("w.1"), "Heave", RHO, G).unwrap_err().to_string();
-    assert!(e.contains("w.1") && e.contains(&format!(":{}:", last + 1)), "{e}");
+    let e = BemData::read(&dir.path().join("w.1"), "Heave", RHO, G)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("w.1") && e.contains(&format!(":{}:", last + 1)),
+        "{e}"
+    );
 }
 
 #[test]
@@ -374,11 +495,21 @@ fn plain_float_defaults_are_close_to_bem() {
     // The Lord's Cove float (r 0.3 m, T 0.5 m) in 20 m at the default reference period 8 s:
     // the table defaults (deep water) against the committed Capytaine run (20 m).
     let data = read("lords-cove-float.nc");
-    let fl = wavepump::drive::Float::new(0.3, 0.5, None, None, None, 8.0, 20.0, RHO, G, 1.83).unwrap();
+    let fl =
+        wavepump::drive::Float::new(0.3, 0.5, None, None, None, 8.0, 20.0, RHO, G, 1.83).unwrap();
     let w = 2.0 * PI / 8.0;
     let (a, b) = (data.added_mass_at(w), data.damping_at(w));
-    let (ea, eb) = (fl.added_mass_kg / a - 1.0, fl.radiation_damping_n_s_m / b - 1.0);
-    eprintln!("defaults at 8 s: A {:.2} kg vs BEM {a:.2} ({:+.1} %), B {:.3} vs {b:.3} N s/m ({:+.1} %)", fl.added_mass_kg, 100.0 * ea, fl.radiation_damping_n_s_m, 100.0 * eb);
+    let (ea, eb) = (
+        fl.added_mass_kg / a - 1.0,
+        fl.radiation_damping_n_s_m / b - 1.0,
+    );
+    eprintln!(
+        "defaults at 8 s: A {:.2} kg vs BEM {a:.2} ({:+.1} %), B {:.3} vs {b:.3} N s/m ({:+.1} %)",
+        fl.added_mass_kg,
+        100.0 * ea,
+        fl.radiation_damping_n_s_m,
+        100.0 * eb
+    );
     assert!(ea.abs() < 0.02, "added mass {ea}");
     assert!(eb.abs() < 0.03, "damping {eb}");
     // Across the BEM range (each period as the reference): stated accuracy in docs/study.md.
@@ -388,10 +519,20 @@ fn plain_float_defaults_are_close_to_bem() {
         if !(3.0..=20.0).contains(&t) {
             continue;
         }
-        let fl = wavepump::drive::Float::new(0.3, 0.5, None, None, None, t, 20.0, RHO, G, 1.83).unwrap();
-        worst.0 = worst.0.max((fl.added_mass_kg / data.added_mass_kg[i] - 1.0).abs());
-        worst.1 = worst.1.max((fl.radiation_damping_n_s_m - data.damping_n_s_m[i]).abs() / data.damping_n_s_m[i].max(1e-9));
+        let fl =
+            wavepump::drive::Float::new(0.3, 0.5, None, None, None, t, 20.0, RHO, G, 1.83).unwrap();
+        worst.0 = worst
+            .0
+            .max((fl.added_mass_kg / data.added_mass_kg[i] - 1.0).abs());
+        worst.1 = worst.1.max(
+            (fl.radiation_damping_n_s_m - data.damping_n_s_m[i]).abs()
+                / data.damping_n_s_m[i].max(1e-9),
+        );
     }
-    eprintln!("worst over Tp 3-20 s: A {:.1} %, B {:.1} %", 100.0 * worst.0, 100.0 * worst.1);
+    eprintln!(
+        "worst over Tp 3-20 s: A {:.1} %, B {:.1} %",
+        100.0 * worst.0,
+        100.0 * worst.1
+    );
     assert!(worst.0 < 0.02 && worst.1 < 0.02, "{worst:?}");
 }

@@ -30,13 +30,21 @@ fn parse() -> CylinderTable {
     }
     let mut drafts: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     drafts.dedup();
-    let omegas: Vec<f64> = rows.iter().filter(|r| r[0] == drafts[0]).map(|r| r[1]).collect();
+    let omegas: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[0] == drafts[0])
+        .map(|r| r[1])
+        .collect();
     let grid = |col: usize| -> Vec<Vec<f64>> {
         rows.chunks(omegas.len())
             .map(|c| c.iter().map(|r| r[col]).collect())
             .collect()
     };
-    assert_eq!(rows.len(), drafts.len() * omegas.len(), "the built-in table is a full grid");
+    assert_eq!(
+        rows.len(),
+        drafts.len() * omegas.len(),
+        "the built-in table is a full grid"
+    );
     CylinderTable {
         added_mass: grid(2),
         damping_ratio: grid(3),

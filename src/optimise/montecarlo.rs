@@ -4,9 +4,9 @@
 //! [`crate::study::evaluate::run_realisation_body`], collected in index order (deterministic).
 
 use super::problem::{DesignModel, SeaStateMetrics};
+use crate::drive::Body;
 use crate::error::Result;
 use crate::pump::{Pump, PumpParams};
-use crate::drive::Body;
 use crate::study::evaluate::{
     build_excitation, run_realisation_body, ExcitationSet, ExcitationSettings,
 };

@@ -81,17 +81,17 @@ impl StateSpace {
             m[(i, n + i)] = -omega_rad_s;
             m[(n + i, i)] = omega_rad_s;
         }
-        let mut rhs = DVector::zeros(2 * n);
-        for i in 0..n {
-            rhs[i] = self.b[i];
-        }
+        let rhs = DVector::from_iterator(
+            2 * n,
+            self.b.iter().copied().chain(std::iter::repeat_n(0.0, n)),
+        );
         let Some(y) = m.lu().solve(&rhs) else {
             return (f64::NAN, f64::NAN);
         };
         let (mut re, mut im) = (0.0, 0.0);
-        for i in 0..n {
-            re += self.c[i] * y[i];
-            im += self.c[i] * y[n + i];
+        for (i, c) in self.c.iter().enumerate() {
+            re += c * y[i];
+            im += c * y[n + i];
         }
         (re, im)
     }
@@ -121,11 +121,11 @@ impl MemoryStates {
         // h phi2 B in its first n rows.
         let a = model.a_matrix();
         let mut m = DMatrix::zeros(n + 2, n + 2);
-        for i in 0..n {
+        for (i, b) in model.b.iter().enumerate() {
             for j in 0..n {
                 m[(i, j)] = a[(i, j)] * dt_s;
             }
-            m[(i, n)] = model.b[i] * dt_s;
+            m[(i, n)] = b * dt_s;
         }
         m[(n, n + 1)] = 1.0;
         let x = m.exp();

@@ -436,16 +436,22 @@ fn bem_drive(
 ) -> Result<BemDrive> {
     let rho = c.positive("drive.water_density_kg_m3", s.density_kg_m3)?;
     if !s.file.is_file() {
-        return c.fail("drive.file", format!("BEM file {} does not exist", s.file.display()));
+        return c.fail(
+            "drive.file",
+            format!("BEM file {} does not exist", s.file.display()),
+        );
     }
     let g = pump.fluid.gravity_m_s2;
     let data = BemData::read(&s.file, s.dof, rho, g)?;
     let name = s.file.display();
-    let same = |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-6 * b.abs();
+    let same =
+        |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-6 * b.abs();
     if let Some(r) = data.density_kg_m3.filter(|&r| !same(r, rho)) {
         return c.fail(
             "drive.water_density_kg_m3",
-            format!("{name} was computed for rho = {r} kg/m^3, the study's sea water is {rho} kg/m^3"),
+            format!(
+                "{name} was computed for rho = {r} kg/m^3, the study's sea water is {rho} kg/m^3"
+            ),
         );
     }
     if let Some(fg) = data.gravity_m_s2.filter(|&fg| !same(fg, g)) {
@@ -457,18 +463,27 @@ fn bem_drive(
     if let Some(h) = data.water_depth_m.filter(|&h| !same(h, s.depth_m)) {
         return c.fail(
             "study.water_depth_m",
-            format!("{name} was computed for a water depth of {h} m, the study has {} m", s.depth_m),
+            format!(
+                "{name} was computed for a water depth of {h} m, the study has {} m",
+                s.depth_m
+            ),
         );
     }
     let mass = match (s.mass_kg, data.mass_kg) {
         (Some(m), _) => c.positive("drive.mass_kg", m)?,
         (None, Some(m)) => m - pump.params.piston_mass_kg,
         (None, None) => {
-            return c.fail("drive.mass_kg", format!("required: {name} has no inertia matrix"))
+            return c.fail(
+                "drive.mass_kg",
+                format!("required: {name} has no inertia matrix"),
+            )
         }
     };
-    if !(mass > 0.0) {
-        return c.fail("drive.mass_kg", format!("the body mass less the piston's is {mass} kg"));
+    if mass.is_nan() || mass <= 0.0 {
+        return c.fail(
+            "drive.mass_kg",
+            format!("the body mass less the piston's is {mass} kg"),
+        );
     }
     let drive = BemDrive::new(data, mass, s.radiation)?;
     let grid = crate::sea::sea_state::default_grid_hz();

@@ -6,12 +6,12 @@
 //! ([`crate::sea::stream_index`]); items are evaluated with rayon, collected in index order
 //! and reduced serially, so the results are bit-identical for any number of threads.
 
+use crate::drive::Body;
 use crate::error::{Error, Result};
 use crate::pump::Pump;
 use crate::sea::{
     ramp, stream_index, Amplitudes, Realisation, SeaStateSet, SpectralMetrics, SpectrumSpec,
 };
-use crate::drive::Body;
 use crate::solve::memory::{MemoryStates, StateSpace};
 use crate::solve::stepper::{DriveTerms, Mode, Stepper};
 use crate::study::montecarlo::{summarise, SeaStateStats};
@@ -246,7 +246,14 @@ pub fn run_realisation_body(
     dt_s: f64,
     ramp_samples: usize,
 ) -> RealisationStats {
-    run_body(pump, &body.terms, body.memory.as_ref(), force_n, dt_s, ramp_samples)
+    run_body(
+        pump,
+        &body.terms,
+        body.memory.as_ref(),
+        force_n,
+        dt_s,
+        ramp_samples,
+    )
 }
 
 fn run_body(

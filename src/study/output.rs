@@ -5,6 +5,7 @@
 //! `summary.json`; plots (PNG + SVG) `matrix_flow`, `regular_flow`, `regular_power`,
 //! `sample_timeseries`.
 
+use crate::drive::Body;
 use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable};
 use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
@@ -12,7 +13,6 @@ use crate::report::plot::{
 use crate::sea::{stream_index, Amplitudes, Realisation};
 use crate::simulate::run_force_driven_memory;
 use crate::study::config::Study;
-use crate::drive::Body;
 use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};

@@ -93,15 +93,23 @@ impl BemData {
             return Err(Error::invalid(
                 f,
                 "omega",
-                format!("{} finite frequencies, at least 4 needed", self.omega_rad_s.len()),
+                format!(
+                    "{} finite frequencies, at least 4 needed",
+                    self.omega_rad_s.len()
+                ),
             ));
         }
         for (i, w) in self.omega_rad_s.windows(2).enumerate() {
-            if !(w[1] > w[0]) {
+            if w[1].is_nan() || w[1] <= w[0] {
                 return Err(Error::invalid(
                     f,
                     "omega",
-                    format!("frequencies must increase ({} after {} at index {})", w[1], w[0], i + 1),
+                    format!(
+                        "frequencies must increase ({} after {} at index {})",
+                        w[1],
+                        w[0],
+                        i + 1
+                    ),
                 ));
             }
         }
@@ -118,7 +126,11 @@ impl BemData {
                 ));
             }
         }
-        if let Some(i) = self.excitation.iter().position(|x| !x.re.is_finite() || !x.im.is_finite()) {
+        if let Some(i) = self
+            .excitation
+            .iter()
+            .position(|x| !x.re.is_finite() || !x.im.is_finite())
+        {
             return Err(Error::invalid(
                 f,
                 "excitation_force",
@@ -138,11 +150,14 @@ impl BemData {
                 ),
             ));
         }
-        if !(self.stiffness_n_m > 0.0) {
+        if self.stiffness_n_m.is_nan() || self.stiffness_n_m <= 0.0 {
             return Err(Error::invalid(
                 f,
                 "hydrostatic_stiffness",
-                format!("the `{}` stiffness must be positive, got {}", self.dof, self.stiffness_n_m),
+                format!(
+                    "the `{}` stiffness must be positive, got {}",
+                    self.dof, self.stiffness_n_m
+                ),
             ));
         }
         Ok(())
@@ -174,7 +189,10 @@ impl BemData {
 
     /// The frequency range [rad/s].
     pub fn range_rad_s(&self) -> (f64, f64) {
-        (self.omega_rad_s[0], self.omega_rad_s[self.omega_rad_s.len() - 1])
+        (
+            self.omega_rad_s[0],
+            self.omega_rad_s[self.omega_rad_s.len() - 1],
+        )
     }
 }
 

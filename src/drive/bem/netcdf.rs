@@ -25,7 +25,9 @@ struct Var {
 
 impl Var {
     fn read(nc: &NcFile, path: &Path, name: &str) -> Result<Var> {
-        let v = nc.variable(name).map_err(|e| Error::decode(path, name, e))?;
+        let v = nc
+            .variable(name)
+            .map_err(|e| Error::decode(path, name, e))?;
         let dims: Vec<String> = v.dimensions().iter().map(|d| d.name.clone()).collect();
         let shape: Vec<usize> = v.dimensions().iter().map(|d| d.size as usize).collect();
         let arr = nc
@@ -54,7 +56,7 @@ impl Var {
     /// The value at the named indices; every other dimension must have size 1.
     fn at(&self, path: &Path, index: &[(&str, usize)]) -> Result<f64> {
         let mut flat = 0;
-        for (d, (dim, &size)) in self.dims.iter().zip(&self.shape).enumerate() {
+        for (dim, &size) in self.dims.iter().zip(&self.shape) {
             let i = match index.iter().find(|(n, _)| n == dim) {
                 Some(&(_, i)) => i,
                 None if size == 1 => 0,
@@ -70,11 +72,12 @@ impl Var {
                 return Err(Error::invalid(
                     path,
                     &self.name,
-                    format!("dimension `{dim}` has {size} entries, index {i} needed (truncated array)"),
+                    format!(
+                        "dimension `{dim}` has {size} entries, index {i} needed (truncated array)"
+                    ),
                 ));
             }
             flat = flat * size + i;
-            let _ = d;
         }
         Ok(self.data[flat])
     }
@@ -151,7 +154,7 @@ pub fn read(path: &Path, dof: &str) -> Result<BemData> {
             data.added_mass_inf_kg = Some(a.at(path, &idx)?);
             continue;
         }
-        if !(om > 0.0) {
+        if om.is_nan() || om <= 0.0 {
             continue; // omega = 0: no wave, no damping.
         }
         data.omega_rad_s.push(om);

@@ -77,7 +77,8 @@ fn segment(wa: f64, wb: f64, ba: f64, bb: f64, t: f64) -> f64 {
             * h;
     }
     let s = (bb - ba) / h;
-    (bb * (wb * t).sin() - ba * (wa * t).sin()) / t + s * ((wb * t).cos() - (wa * t).cos()) / (t * t)
+    (bb * (wb * t).sin() - ba * (wa * t).sin()) / t
+        + s * ((wb * t).cos() - (wa * t).cos()) / (t * t)
 }
 
 /// How well the state space reproduces the BEM data (reported with every memory run).
@@ -125,7 +126,7 @@ pub fn fit(
     let w_max = omega[omega.len() - 1];
     let sample_dt_s = PI / (2.0 * w_max);
     let b_peak = b.iter().fold(0.0f64, |m, &x| m.max(x.abs()));
-    if !(b_peak > 0.0) {
+    if b_peak.is_nan() || b_peak <= 0.0 {
         return Err(Error::model(context, "radiation damping is zero at every frequency: no memory to fit (use radiation = \"constant\")"));
     }
     // Length: until the envelope of K stays below DECAY_FRACTION of its peak.
@@ -139,7 +140,7 @@ pub fn fit(
         .rposition(|&x| x.abs() > DECAY_FRACTION * k_peak)
         .unwrap_or(0);
     // An even number of samples past the decay, at least 16 rows.
-    let rows = ((last_big + 1) / 2 + 1).clamp(16, n_max / 2);
+    let rows = (last_big.div_ceil(2) + 1).clamp(16, n_max / 2);
     let k = &k_all[..2 * rows + 1];
     let t_end_s = (2 * rows) as f64 * sample_dt_s;
     let h0 = DMatrix::from_fn(rows, rows, |i, j| k[i + j]);
@@ -155,8 +156,14 @@ pub fn fit(
     let norm_k = k.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut best: Option<(StateSpace, f64)> = None;
     for order in 2..=MAX_ORDER.min(rows - 1) {
-        let Some(ss) = realise(&u, &vt, &svd.singular_values, &idx[..order], &h1, sample_dt_s)
-        else {
+        let Some(ss) = realise(
+            &u,
+            &vt,
+            &svd.singular_values,
+            &idx[..order],
+            &h1,
+            sample_dt_s,
+        ) else {
             continue;
         };
         let err = impulse_error(&ss, k, sample_dt_s) / norm_k;
@@ -172,7 +179,10 @@ pub fn fit(
         }
     }
     let Some((state_space, err)) = best else {
-        return Err(Error::model(context, "no stable state-space realisation of K(t) was found"));
+        return Err(Error::model(
+            context,
+            "no stable state-space realisation of K(t) was found",
+        ));
     };
     if err > FIT_TOLERANCE {
         return Err(Error::model(
@@ -252,7 +262,7 @@ fn realise(
     let un = DMatrix::from_fn(rows, n, |i, j| u[(i, keep[j])]);
     let vn = DMatrix::from_fn(rows, n, |i, j| vt[(keep[j], i)]);
     let sq: Vec<f64> = keep.iter().map(|&i| s[i].sqrt()).collect();
-    if sq.iter().any(|&x| !(x > 0.0)) {
+    if sq.iter().any(|&x| x.is_nan() || x <= 0.0) {
         return None;
     }
     let core = un.transpose() * h1 * &vn;
@@ -268,7 +278,9 @@ fn realise(
         return None;
     }
     Some(StateSpace {
-        a: (0..n).map(|i| (0..n).map(|j| ac[(i, j)]).collect()).collect(),
+        a: (0..n)
+            .map(|i| (0..n).map(|j| ac[(i, j)]).collect())
+            .collect(),
         b,
         c,
     })

@@ -36,7 +36,12 @@ fn rows(path: &Path, min_cols: usize) -> Result<Vec<(usize, Vec<f64>)>> {
         let mut v = Vec::new();
         for (c, tok) in t.split_whitespace().enumerate() {
             let x: f64 = tok.parse().map_err(|_| {
-                Error::parse(path, i + 1, (c + 1).to_string(), format!("not a number: `{tok}`"))
+                Error::parse(
+                    path,
+                    i + 1,
+                    (c + 1).to_string(),
+                    format!("not a number: `{tok}`"),
+                )
             })?;
             if !x.is_finite() {
                 return Err(Error::parse(path, i + 1, (c + 1).to_string(), "not finite"));
@@ -48,7 +53,10 @@ fn rows(path: &Path, min_cols: usize) -> Result<Vec<(usize, Vec<f64>)>> {
                 path,
                 i + 1,
                 "*",
-                format!("expected at least {min_cols} columns, got {} (truncated line?)", v.len()),
+                format!(
+                    "expected at least {min_cols} columns, got {} (truncated line?)",
+                    v.len()
+                ),
             ));
         }
         out.push((i + 1, v));
@@ -102,7 +110,10 @@ pub fn read(one: &Path, dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Res
         if v[2] != kf || v[1].abs() > 1e-9 {
             continue;
         }
-        exc.push((2.0 * PI / v[0], Complex::new(rho * g * v[5], rho * g * v[6])));
+        exc.push((
+            2.0 * PI / v[0],
+            Complex::new(rho * g * v[5], rho * g * v[6]),
+        ));
     }
     exc.sort_by(|a, b| a.0.total_cmp(&b.0));
     if exc.len() != rad.len() {
@@ -135,7 +146,11 @@ pub fn read(one: &Path, dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Res
         .find(|(_, v)| v[0] == kf && v[1] == kf)
         .map(|(_, v)| rho * g * v[2]);
     data.stiffness_n_m = c.ok_or_else(|| {
-        Error::invalid(&hst, "C", format!("no stiffness row `{k} {k}` for the dof `{dof}`"))
+        Error::invalid(
+            &hst,
+            "C",
+            format!("no stiffness row `{k} {k}` for the dof `{dof}`"),
+        )
     })?;
     data.check()?;
     Ok(data)
