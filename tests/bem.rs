@@ -342,44 +342,20 @@ fn state_space_fit_reproduces_the_impulse_response() {
     }
 }
 
-/// A study text with a BEM drive: the Lord's Cove study's pump and sea states, `drive` as the
-/// `[drive]` table body, `extra` appended to `[study]`.
+/// The Lord's Cove study with its `[float]` replaced by `[drive] kind = "bem"` + `drive`, the
+/// water depth set to `depth` and `regular` in place of its `[regular]` table.
 fn bem_study(dir: &tempfile::TempDir, drive: &str, depth: f64, regular: &str) -> PathBuf {
-    let text = format!(
-        r#"name = "bem-test"
-inlet_head_m = 0.0
-outlet_head_m = 9.13
-[pump]
-piston_mass_kg = 1.8303
-piston_diameter_m = 0.0635
-rod_diameter_m = 0.030
-cylinder_length_m = 0.430
-orifice_diameter_m = 0.0158
-orifice_coefficient = 0.4136
-viscous_damping_n_s_m = 1600.0
-lower_valve_height_m = 0.680
-upper_valve_height_m = 1.166
-hose_inner_diameter_m = 0.0159
-[fluid]
-density_kg_m3 = 1000.0
-temperature_c = 10.0
-gravity_m_s2 = 9.81
-[drive]
-kind = "bem"
-{drive}
-[study]
-sea_states = "{ss}"
-realisations = 1
-duration_s = 200.0
-dt_s = 0.05
-seed = 1
-ramp_s = 20.0
-required_min_flow_m3_s = 0.0002
-water_depth_m = {depth}
-{regular}
-"#,
-        ss = repo("sea-states/lords-cove.toml").display()
-    );
+    let base = std::fs::read_to_string(repo("studies/lords-cove.toml")).unwrap();
+    let (head, rest) = base.split_once("[float]").unwrap();
+    let (_, study) = rest.split_once("[study]").unwrap();
+    let (study, _) = study.split_once("[regular]").unwrap();
+    let study = study
+        .replace("water_depth_m = 20.0", &format!("water_depth_m = {depth}"))
+        .replace(
+            "\"../sea-states/lords-cove.toml\"",
+            &format!("\"{}\"", repo("sea-states/lords-cove.toml").display()),
+        );
+    let text = format!("{head}[drive]\nkind = \"bem\"\n{drive}\n[study]{study}\n{regular}\n");
     common::temp_file(dir, "study.toml", &text)
 }
 

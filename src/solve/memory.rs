@@ -100,16 +100,17 @@ impl StateSpace {
 /// The memory states discretised for one step size, ready to run beside a [`Stepper`].
 #[derive(Debug, Clone)]
 pub struct MemoryStates {
-    /// e^{A h}.
-    e: DMatrix<f64>,
+    n: usize,
+    /// e^{A h}, row-major.
+    e: Vec<f64>,
     /// h phi1(A h) B.
-    g1: DVector<f64>,
+    g1: Vec<f64>,
     /// h phi2(A h) B.
-    g2: DVector<f64>,
-    c: DVector<f64>,
-    z: DVector<f64>,
-    /// Scratch for the update.
-    next: DVector<f64>,
+    g2: Vec<f64>,
+    c: Vec<f64>,
+    z: Vec<f64>,
+    /// The states predicted for the step's end (scratch).
+    next: Vec<f64>,
     h: f64,
 }
 
@@ -130,12 +131,13 @@ impl MemoryStates {
         m[(n, n + 1)] = 1.0;
         let x = m.exp();
         MemoryStates {
-            e: x.view((0, 0), (n, n)).into_owned(),
-            g1: x.view((0, n), (n, 1)).column(0).into_owned(),
-            g2: x.view((0, n + 1), (n, 1)).column(0).into_owned(),
-            c: DVector::from_column_slice(&model.c),
-            z: DVector::zeros(n),
-            next: DVector::zeros(n),
+            n,
+            e: (0..n * n).map(|k| x[(k / n, k % n)]).collect(),
+            g1: (0..n).map(|i| x[(i, n)]).collect(),
+            g2: (0..n).map(|i| x[(i, n + 1)]).collect(),
+            c: model.c.clone(),
+            z: vec![0.0; n],
+            next: vec![0.0; n],
             h: dt_s,
         }
     }
@@ -143,15 +145,7 @@ impl MemoryStates {
     /// The memory force C z now [N] (it acts on the body as -C z).
     #[inline]
     pub fn force_n(&self) -> f64 {
-        self.c.dot(&self.z)
-    }
-
-    /// The states after a step from velocity `v0` to `v1` (into `self.next`).
-    #[inline]
-    fn advance_into_next(&mut self, v0: f64, v1: f64) {
-        self.next.gemv(1.0, &self.e, &self.z, 0.0);
-        self.next.axpy(v0, &self.g1, 1.0);
-        self.next.axpy(v1 - v0, &self.g2, 1.0);
+        dot(&self.c, &self.z)
     }
 
     /// One step of the piston and the memory states together: the applied force goes
@@ -161,11 +155,23 @@ impl MemoryStates {
         let v0 = stepper.velocity_m_s;
         let v_pred = v0 + stepper.acceleration_m_s2 * self.h;
         let m0 = self.force_n();
-        self.advance_into_next(v0, v_pred);
-        let m1 = self.c.dot(&self.next);
+        // Predicted end states: e z + g1 v0 + g2 (v_pred - v0).
+        let dv = v_pred - v0;
+        for (i, row) in self.e.chunks_exact(self.n).enumerate() {
+            self.next[i] = dot(row, &self.z) + self.g1[i] * v0 + self.g2[i] * dv;
+        }
+        let m1 = dot(&self.c, &self.next);
         let report = stepper.step(f_start_n - m0, f_end_n - m1);
-        self.advance_into_next(v0, stepper.velocity_m_s);
-        std::mem::swap(&mut self.z, &mut self.next);
+        // The states are linear in the end velocity: correct the prediction.
+        let correction = stepper.velocity_m_s - v_pred;
+        for ((z, next), g2) in self.z.iter_mut().zip(&self.next).zip(&self.g2) {
+            *z = next + g2 * correction;
+        }
         report
     }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
