@@ -376,6 +376,23 @@ fn a_bem_study_loads_and_bad_files_are_refused_by_name() {
     );
     let s = wavepump::study::load_study(&bem_study(&dir, &good, 20.0, "")).unwrap();
     assert_eq!(s.drive.kind(), "bem");
+    // End to end: memory and constant coefficients give the same year for this small float
+    // (its radiation damping is 1-20 N s/m against the pump's 1600).
+    let q_mem = wavepump::study::output::run_study(&s, false)
+        .unwrap()
+        .year
+        .mean_flow_m3_s;
+    let constant = good.replace("\"memory\"", "\"constant\"");
+    let s = wavepump::study::load_study(&bem_study(&dir, &constant, 20.0, "")).unwrap();
+    let q_const = wavepump::study::output::run_study(&s, false)
+        .unwrap()
+        .year
+        .mean_flow_m3_s;
+    eprintln!("year's mean flow: memory {q_mem:.6e}, constant {q_const:.6e} m^3/s");
+    assert!(
+        q_mem > 1e-4 && (q_mem / q_const - 1.0).abs() < 0.01,
+        "{q_mem} vs {q_const}"
+    );
     // Wrong depth.
     let e = load_err(&bem_study(&dir, &good, 30.0, ""));
     assert!(

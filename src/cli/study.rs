@@ -10,6 +10,7 @@ use wavepump::study::{self, output};
 #[command(after_help = "Examples:
   wavepump study studies/lords-cove.toml
   wavepump study studies/lords-cove.toml --out results/lc
+  wavepump study studies/lords-cove-bem.toml     # the float from a Capytaine file, radiation memory
 
 Writes DIR/sea_states.csv, matrix_flow.csv, matrix_power.csv, regular.csv,
 sample_timeseries.csv, summary.json and the plots matrix_flow, regular_flow, regular_power,
@@ -38,6 +39,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         st.settings.dt_s,
         st.drive.kind()
     );
+    if let wavepump::drive::Drive::Bem(b) = &st.drive {
+        println!("{}", b.summary_line());
+    }
     let w = result
         .sea_states
         .iter()

@@ -274,6 +274,38 @@ impl BemDrive {
         Complex::from_polar(m, p)
     }
 
+    /// One line for the terminal: the file, the range and, with memory, the fit's report.
+    pub fn summary_line(&self) -> String {
+        let (lo, hi) = self.data.range_rad_s();
+        let head = format!(
+            "BEM body {} (dof {}, {} frequencies {lo:.3} to {hi:.3} rad/s, mass {:.1} kg, k {:.0} N/m)",
+            self.data.file.display(),
+            self.data.dof,
+            self.data.omega_rad_s.len(),
+            self.mass_kg,
+            self.data.stiffness_n_m
+        );
+        match &self.fit {
+            None => format!("{head}; radiation: A and B at each sea state's Tp"),
+            Some(f) => {
+                let r = &f.report;
+                let file_a = r.a_inf_data_kg.map_or_else(
+                    || "none in the file".to_string(),
+                    |a| format!("file {a:.1} kg"),
+                );
+                format!(
+                    "{head}; radiation memory: {} states, K(t) error {:.2} % (required {:.1} %), B within {:.2} % of its peak, A_inf {:.1} kg by Ogilvie ({file_a}), A(w) within {:.2} kg",
+                    r.order,
+                    100.0 * r.impulse_rel_l2_error,
+                    100.0 * r.tolerance,
+                    100.0 * r.damping_max_rel_error,
+                    r.a_inf_kg,
+                    r.added_mass_max_error_kg
+                )
+            }
+        }
+    }
+
     /// Whether `omega` lies in the file's range (to rounding: 1e-12 relative).
     pub fn in_range(&self, omega: f64) -> bool {
         let (lo, hi) = self.data.range_rad_s();
