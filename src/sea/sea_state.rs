@@ -38,6 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::sea::csv_spectrum::read_csv_spectrum;
 use crate::sea::ndbc::{read_swden, NdbcSwden};
+use crate::sea::records::{RecordSet, RecordsToml};
 use crate::sea::spectrum::{check_gamma, uniform_grid, Spectrum};
 
 /// Hours per (Julian) year used to convert probabilities to hours: 365.25 x 24.
@@ -125,6 +126,9 @@ pub struct SeaStateFileToml {
     /// The sea states.
     #[serde(default)]
     pub sea_state: Vec<SeaStateToml>,
+    /// Record sources (NDBC files, hindcast CSV): each record one sea state.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub records: Vec<RecordsToml>,
 }
 
 /// A validated spectrum description.
@@ -260,8 +264,10 @@ pub struct SeaStateSet {
     pub occurrence_kind: OccurrenceKind,
     /// Sum of the occurrences as given (hours or probability).
     pub occurrence_total_given: f64,
-    /// The sea states, in file order.
+    /// The sea states, in file order (empty for a record file).
     pub sea_states: Vec<SeaState>,
+    /// The records of `[[records]]` tables (then `sea_states` is empty).
+    pub records: Option<RecordSet>,
 }
 
 impl SeaStateSet {
@@ -275,16 +281,39 @@ impl SeaStateSet {
     /// Parse and validate TOML text; `file` labels errors and relative paths resolve
     /// against its directory.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self> {
-        let raw: SeaStateFileToml = toml::from_str(text)
-            .map_err(|e| Error::config(file, "toml", e.to_string().trim_end().to_string()))?;
+        let raw: SeaStateFileToml = crate::config::parse_toml(file, text)?;
         Self::from_raw(raw, file)
     }
 
     /// Validate an already-deserialised file.
     pub fn from_raw(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
         let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
+        if !raw.records.is_empty() {
+            if !raw.sea_state.is_empty() {
+                return Err(Error::invalid(
+                    file,
+                    "records",
+                    "give either [[sea_state]] tables or [[records]] sources, not both",
+                ));
+            }
+            let set = RecordSet::load(&raw.records, file)?;
+            return Ok(SeaStateSet {
+                file: file.to_path_buf(),
+                name: raw.name,
+                description: raw.description,
+                source: raw.source,
+                occurrence_kind: OccurrenceKind::HoursPerYear,
+                occurrence_total_given: set.total_weight_s() / 3600.0,
+                sea_states: Vec::new(),
+                records: Some(set),
+            });
+        }
         if raw.sea_state.is_empty() {
-            return Err(Error::config(file, "sea_state", "no [[sea_state]] tables"));
+            return Err(Error::invalid(
+                file,
+                "sea_state",
+                "no [[sea_state]] tables and no [[records]] sources",
+            ));
         }
         let key = |i: usize, name: &str, k: &str| format!("sea_state[{i}] ({name}).{k}");
         let mut kind = None;
@@ -293,7 +322,7 @@ impl SeaStateSet {
         let mut occ = Vec::with_capacity(raw.sea_state.len());
         for (i, s) in raw.sea_state.iter().enumerate() {
             let name = s.name.as_str();
-            let err = |k: &str, r: String| Error::config(file, key(i, name, k), r);
+            let err = |k: &str, r: String| Error::invalid(file, key(i, name, k), r);
             // occurrence
             let (k_here, v, kname) = match (s.hours_per_year, s.probability) {
                 (Some(h), None) => (OccurrenceKind::HoursPerYear, h, "hours_per_year"),
@@ -456,7 +485,7 @@ impl SeaStateSet {
         let total: f64 = occ.iter().sum();
         let kind = kind.expect("at least one sea state");
         if total.is_nan() || total <= 0.0 {
-            return Err(Error::config(
+            return Err(Error::invalid(
                 file,
                 match kind {
                     OccurrenceKind::HoursPerYear => "sea_state[*].hours_per_year",
@@ -477,6 +506,7 @@ impl SeaStateSet {
             occurrence_kind: kind,
             occurrence_total_given: total,
             sea_states: states,
+            records: None,
         })
     }
 }

@@ -9,6 +9,7 @@ use crate::error::Result;
 use crate::pump::Pump;
 use crate::sea::SeaStateSet;
 use crate::solve::stepper::DriveTerms;
+use crate::study::iec::IecBins;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -32,6 +33,10 @@ pub struct StudyFile {
     pub regular: Option<RegularSection>,
     #[serde(default)]
     pub outputs: OutputsSection,
+    /// `[tank]`: the shore tank of a record study.
+    pub tank: Option<TankSection>,
+    /// `[iec]`: IEC TS 62600-100 bin sizes.
+    pub iec: Option<IecBins>,
     /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
     #[serde(default)]
     pub optimise: Option<toml::Table>,
@@ -102,6 +107,22 @@ pub struct StudySection {
     pub random_amplitude: bool,
 }
 
+/// `[tank]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSection {
+    pub volume_m3: f64,
+    /// Default: `[study] required_min_flow_m3_s`.
+    pub demand_m3_s: Option<f64>,
+}
+
+/// Checked `[tank]` (volume 0 without the table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TankSettings {
+    pub volume_m3: f64,
+    pub demand_m3_s: f64,
+}
+
 /// `[regular]`: regular-wave transfer curves.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -140,7 +161,7 @@ impl Default for OutputsSection {
 }
 
 /// Checked `[study]` settings.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudySettings {
     pub sea_states_file: PathBuf,
     pub realisations: u32,
@@ -150,12 +171,13 @@ pub struct StudySettings {
     pub ramp_s: f64,
     pub required_min_flow_m3_s: f64,
     /// `f64::INFINITY` for deep water (written as null in JSON).
+    #[serde(with = "crate::report::serde_inf")]
     pub water_depth_m: f64,
     pub random_amplitude: bool,
 }
 
 /// Checked `[regular]`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RegularSettings {
     pub heights_m: Vec<f64>,
     pub periods_s: Vec<f64>,
@@ -174,6 +196,8 @@ pub struct Study {
     pub settings: StudySettings,
     pub regular: Option<RegularSettings>,
     pub outputs: OutputsSection,
+    pub tank: TankSettings,
+    pub iec: IecBins,
 }
 
 /// Read and check a study file.
@@ -390,6 +414,19 @@ pub fn load_study(path: &Path) -> Result<Study> {
             })
         }
     };
+    let tank = TankSettings {
+        volume_m3: match &raw.tank {
+            Some(t) => c.non_negative("tank.volume_m3", t.volume_m3)?,
+            None => 0.0,
+        },
+        demand_m3_s: match raw.tank.as_ref().and_then(|t| t.demand_m3_s) {
+            Some(d) => c.non_negative("tank.demand_m3_s", d)?,
+            None => q_req,
+        },
+    };
+    let iec = raw.iec.unwrap_or_default();
+    c.positive("iec.hm0_bin_m", iec.hm0_bin_m)?;
+    c.positive("iec.te_bin_s", iec.te_bin_s)?;
     if !(raw.outputs.sample_time_series_s > 0.0) {
         return c.fail("outputs.sample_time_series_s", "must be positive");
     }
@@ -413,6 +450,8 @@ pub fn load_study(path: &Path) -> Result<Study> {
         },
         regular,
         outputs: raw.outputs,
+        tank,
+        iec,
     })
 }
 

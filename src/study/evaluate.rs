@@ -18,7 +18,7 @@ use crate::study::montecarlo::{summarise, SeaStateStats};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How to draw the excitation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -194,7 +194,7 @@ pub fn ramp_samples(ramp_s: f64, dt_s: f64) -> usize {
 }
 
 /// Statistics of one realisation (after the ramp).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct RealisationStats {
     /// Delivered volume / time [m^3/s].
     pub mean_flow_m3_s: f64,
@@ -267,7 +267,6 @@ fn run_body(
     let mut mem = memory.map(|m| MemoryStates::new(m, dt_s));
     let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
     let p_atm = pump.fluid.atmospheric_pressure_pa;
-    let cavitation = pump.effects.cavitation.is_some();
     let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
     let mut delivered = 0.0;
     let mut stuck = 0.0;
@@ -288,7 +287,7 @@ fn run_body(
                 r
             }
         };
-        if j + 1 <= ramp_samples {
+        if j < ramp_samples {
             continue;
         }
         steps += 1;
@@ -299,18 +298,8 @@ fn run_body(
         let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
         peak = peak.max(drive.rod_force_n(f1, x, v, a).abs());
         let dir = st.current_direction();
-        // Chamber state at the step's end by the stepper's clamp law: a chamber with a void,
-        // or a filling chamber the orifice law would take below the release pressure, sits at
-        // the release pressure.
-        let clamp = if cavitation {
-            let cav = match st.mode {
-                Mode::Moving(_) => pump.cavitating(pump.regime_free(dir), v, a),
-                Mode::Stuck => [false, false],
-            };
-            [cav[0] || st.void_m3[0] > 0.0, cav[1] || st.void_m3[1] > 0.0]
-        } else {
-            [false, false]
-        };
+        // Chamber state at the step's end by the stepper's clamp law.
+        let clamp = st.clamps_now();
         let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
         let [p1, p2] = if clamp == [false, false] {
             free
@@ -368,6 +357,27 @@ pub fn evaluate_bodies_with_progress(
     set: &ExcitationSet,
     progress: Option<&ProgressBar>,
 ) -> Vec<SeaStateStats> {
+    let stats = evaluate_items(pump, bodies, set, 0..set.n_items(), progress);
+    let mut out = Vec::with_capacity(set.states.len());
+    let mut k = 0;
+    for st in &set.states {
+        let n = st.forces_n.len();
+        out.push(summarise(st, &stats[k..k + n]));
+        k += n;
+    }
+    out
+}
+
+/// Statistics of items `range` of `set` ((state, realisation) pairs in state-major order),
+/// in order, with `bodies[i]` the drive's body in state i; bit-identical for any rayon thread
+/// count. Ticks `progress` once per item.
+pub fn evaluate_items(
+    pump: &Pump,
+    bodies: &[Body],
+    set: &ExcitationSet,
+    range: std::ops::Range<usize>,
+    progress: Option<&ProgressBar>,
+) -> Vec<RealisationStats> {
     assert_eq!(bodies.len(), set.states.len(), "one body per sea state");
     let items: Vec<(usize, usize)> = set
         .states
@@ -375,7 +385,7 @@ pub fn evaluate_bodies_with_progress(
         .enumerate()
         .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
         .collect();
-    let stats: Vec<RealisationStats> = items
+    items[range]
         .par_iter()
         .map(|&(i, r)| {
             let s = run_realisation_body(
@@ -390,13 +400,5 @@ pub fn evaluate_bodies_with_progress(
             }
             s
         })
-        .collect();
-    let mut out = Vec::with_capacity(set.states.len());
-    let mut k = 0;
-    for st in &set.states {
-        let n = st.forces_n.len();
-        out.push(summarise(st, &stats[k..k + n]));
-        k += n;
-    }
-    out
+        .collect()
 }

@@ -14,17 +14,19 @@ use crate::sea::{stream_index, Amplitudes, Realisation};
 use crate::simulate::run_force_driven_memory;
 use crate::study::config::Study;
 use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
+use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
+use crate::study::summary::StudySummary;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
 /// Wall times and throughput of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     pub threads: usize,
     pub excitation_s: f64,
@@ -45,7 +47,30 @@ pub struct StudyResult {
     pub sea_states: Vec<SeaStateStats>,
     pub matrix: Vec<MatrixCell>,
     pub regular: Vec<RegularPoint>,
+    /// IEC TS 62600-100 matrices over the sea states (frequency = probability).
+    pub iec: IecMatrices,
+    /// The sample time series (written as CSV and plot, not in the summary).
+    #[serde(skip)]
+    pub sample: SampleSeries,
     pub timing: Timing,
+}
+
+/// A progress bar with ETA on stderr (hidden unless `show` and stderr is a terminal).
+pub fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> ProgressBar {
+    let bar = if show && std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(msg);
+    bar
 }
 
 /// Run the study's computations (no files). `progress`: show a bar on stderr when it is a
@@ -65,25 +90,72 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
     let set = build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings)
         .with_context(|| format!("{}: building the excitation", study.path.display()))?;
     let t1 = Instant::now();
-    let bar = if progress && std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(set.n_items() as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} realisations ({eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_message("Monte Carlo");
+    let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
     let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
     let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar));
     bar.finish_and_clear();
     let t2 = Instant::now();
+    let hours = set.simulated_hours();
+    let mut r = scatter_result(
+        study,
+        stats,
+        Timing {
+            threads: rayon::current_num_threads(),
+            excitation_s: (t1 - t0).as_secs_f64(),
+            monte_carlo_s: (t2 - t1).as_secs_f64(),
+            regular_s: 0.0,
+            total_s: 0.0,
+            simulated_hours: hours,
+            simulated_hours_per_wall_s: hours / (t2 - t0).as_secs_f64(),
+        },
+    )?;
+    let t3 = Instant::now();
+    r.timing.regular_s = (t3 - t2).as_secs_f64();
+    r.timing.total_s = (t3 - t0).as_secs_f64();
+    Ok(r)
+}
+
+/// IEC TS 62600-100 matrices of a scatter study: one row per sea state (Hm0, Te and the
+/// energy flux of its spectrum, capture width = mean power / J), weighted by its probability.
+pub fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> anyhow::Result<IecMatrices> {
+    let grid = crate::sea::sea_state::default_grid_hz();
+    let rows = study
+        .sea_states
+        .sea_states
+        .iter()
+        .zip(stats)
+        .map(|(st, s)| {
+            let spec = st.spectrum(&grid)?.spectrum;
+            let m = crate::sea::SpectralMetrics::of(&spec);
+            let j = crate::sea::metrics::wave_power_w_m(
+                &spec,
+                study.settings.water_depth_m,
+                crate::study::records::water_density(study),
+                study.pump.fluid.gravity_m_s2,
+            )?;
+            let cw = if j > 0.0 {
+                s.mean_hydraulic_power_w / j
+            } else {
+                0.0
+            };
+            Ok((m.hm0_m, m.te_s, cw, j, st.probability))
+        })
+        .collect::<crate::error::Result<Vec<_>>>()?;
+    Ok(crate::study::iec::matrices(&rows, study.iec))
+}
+
+/// The study's result from its per-state statistics: the year, the matrix, the IEC matrices
+/// and the regular-wave curves (computed here).
+pub fn scatter_result(
+    study: &Study,
+    stats: Vec<SeaStateStats>,
+    timing: Timing,
+) -> anyhow::Result<StudyResult> {
+    let s = &study.settings;
     let regular = match &study.regular {
         Some(r) => regular_waves(
             &study.pump,
-            drive,
+            &study.drive,
             &r.heights_m,
             &r.periods_s,
             r.cycles,
@@ -92,24 +164,15 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
         ),
         None => Vec::new(),
     };
-    let t3 = Instant::now();
-    let hours = set.simulated_hours();
-    let mc = (t2 - t0).as_secs_f64();
     Ok(StudyResult {
         name: study.name.clone(),
         year: year(&stats, s.required_min_flow_m3_s),
         matrix: matrix(&stats),
+        iec: scatter_iec(study, &stats)?,
+        sample: sample_series(study)?,
         sea_states: stats,
         regular,
-        timing: Timing {
-            threads: rayon::current_num_threads(),
-            excitation_s: (t1 - t0).as_secs_f64(),
-            monte_carlo_s: (t2 - t1).as_secs_f64(),
-            regular_s: (t3 - t2).as_secs_f64(),
-            total_s: (t3 - t0).as_secs_f64(),
-            simulated_hours: hours,
-            simulated_hours_per_wall_s: hours / mc,
-        },
+        timing,
     })
 }
 
@@ -264,17 +327,20 @@ pub fn regular_table(points: &[RegularPoint]) -> anyhow::Result<CsvTable> {
     Ok(t)
 }
 
-/// Run the study and write every output into `out`.
-pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::Result<()> {
-    ensure_dir(out)?;
-    sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
-    let (mf, mp) = matrix_tables(&result.matrix)?;
-    mf.write_atomic(&out.join("matrix_flow.csv"))?;
-    mp.write_atomic(&out.join("matrix_power.csv"))?;
-    if !result.regular.is_empty() {
-        regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
-    }
-    // Sample time series: realisation 0 of the most frequent sea state.
+/// The sample time series: realisation 0 of the most frequent sea state (the first of
+/// equals), its first `[outputs] sample_time_series_s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleSeries {
+    /// Index and name of the sea state.
+    pub state: (usize, String),
+    pub elevation_m: Vec<f64>,
+    pub wave_force_n: Vec<f64>,
+    /// The pump's samples of the force-driven run.
+    pub samples: Vec<crate::series::Sample>,
+}
+
+/// Compute the [`SampleSeries`] of a scatter study.
+pub fn sample_series(study: &Study) -> anyhow::Result<SampleSeries> {
     let s = &study.settings;
     let (si, st) = study
         .sea_states
@@ -286,7 +352,7 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
                 .total_cmp(&b.1.hours_per_year)
                 .then(b.0.cmp(&a.0))
         })
-        .expect("at least one sea state");
+        .context("no sea states")?;
     let spec = st.spectrum(&crate::sea::sea_state::default_grid_hz())?;
     let real = Realisation::new(
         &spec.spectrum,
@@ -322,6 +388,28 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         0.0,
         false,
     );
+    Ok(SampleSeries {
+        state: (si, st.name.clone()),
+        elevation_m: eta,
+        wave_force_n: force,
+        samples: run.samples,
+    })
+}
+
+/// Write every output of a scatter study into `out` (nothing is computed here).
+pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::Result<()> {
+    ensure_dir(out)?;
+    sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
+    let (mf, mp) = matrix_tables(&result.matrix)?;
+    mf.write_atomic(&out.join("matrix_flow.csv"))?;
+    mp.write_atomic(&out.join("matrix_power.csv"))?;
+    if !result.regular.is_empty() {
+        regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
+    }
+    crate::study::record_study::write_iec(&result.iec, out)?;
+    let sample = &result.sample;
+    let (samples, eta, force) = (&sample.samples, &sample.elevation_m, &sample.wave_force_n);
+    let (si, st_name) = (&sample.state.0, &sample.state.1);
     let p_atm = study.pump.fluid.atmospheric_pressure_pa;
     let mut ts = CsvTable::new(header(&[
         "time_s",
@@ -334,7 +422,7 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         "p1_abs_pa",
         "p2_abs_pa",
     ]));
-    for (j, smp) in run.samples.iter().enumerate() {
+    for (j, smp) in samples.iter().enumerate() {
         ts.push_row(&[
             smp.time_s,
             eta[j],
@@ -432,10 +520,9 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
                 )?;
             }
         }
-        let t: Vec<f64> = run.samples.iter().map(|s| s.time_s).collect();
-        let col = |f: &dyn Fn(&crate::series::Sample) -> f64| {
-            run.samples.iter().map(f).collect::<Vec<f64>>()
-        };
+        let t: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
+        let col =
+            |f: &dyn Fn(&crate::series::Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
         let panels = vec![
             Panel {
                 y_label: "Elevation [m]".into(),
@@ -466,33 +553,13 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         ];
         stacked_time_series(
             &out.join("sample_timeseries"),
-            &format!("{}: {} (realisation 0, state {si})", study.name, st.name),
+            &format!("{}: {} (realisation 0, state {si})", study.name, st_name),
             &t,
             &panels,
         )?;
     }
-    write_json_atomic(
-        &out.join("summary.json"),
-        &serde_json::json!({
-            "name": study.name,
-            "description": study.description,
-            "study_file": study.path,
-            "sea_state_file": study.settings.sea_states_file,
-            "settings": study.settings,
-            "regular_settings": study.regular,
-            "drive": study.drive,
-            "drive_terms": study.drive.terms(),
-            "pump": {
-                "params": study.pump.params,
-                "heads": study.pump.heads,
-                "effects": study.pump.effects.enabled_names(),
-            },
-            "year": result.year,
-            "sea_states": result.sea_states,
-            "matrix": result.matrix,
-            "regular": result.regular,
-            "timing": result.timing,
-        }),
-    )?;
+    // Through a Value: keys sorted at every level, as this file has always been written.
+    let summary = serde_json::to_value(StudySummary::of(study, result))?;
+    write_json_atomic(&out.join("summary.json"), &summary)?;
     Ok(())
 }

@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 pub const RANGE_TOLERANCE: f64 = 0.01;
 
 /// One dof's hydrodynamic coefficients as read from a file (dimensional, e^{+i w t}).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BemData {
     pub file: PathBuf,
     pub dof: String,
@@ -40,8 +40,8 @@ pub struct BemData {
     pub added_mass_kg: Vec<f64>,
     pub damping_n_s_m: Vec<f64>,
     /// Excitation per metre of wave amplitude, e^{+i w t} (phase relative to the elevation at
-    /// the origin) [N/m].
-    #[serde(skip)]
+    /// the origin) [N/m]; serialised as `[re, im]` pairs.
+    #[serde(with = "complex_pairs")]
     pub excitation: Vec<Complex<f64>>,
     /// Infinite-frequency added mass, when the file has it [kg].
     pub added_mass_inf_kg: Option<f64>,
@@ -196,6 +196,21 @@ impl BemData {
     }
 }
 
+/// Complex numbers as `[re, im]` pairs in serde.
+mod complex_pairs {
+    use realfft::num_complex::Complex;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[Complex<f64>], s: S) -> Result<S::Ok, S::Error> {
+        v.iter().map(|c| [c.re, c.im]).collect::<Vec<_>>().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Complex<f64>>, D::Error> {
+        let pairs = Vec::<[f64; 2]>::deserialize(d)?;
+        Ok(pairs.into_iter().map(|[re, im]| Complex::new(re, im)).collect())
+    }
+}
+
 /// How radiation enters the time domain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -225,7 +240,7 @@ impl Body {
 }
 
 /// The BEM drive.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BemDrive {
     pub data: BemData,
     /// Body mass (the file's inertia less the piston's, or the study's) [kg].
@@ -233,9 +248,9 @@ pub struct BemDrive {
     pub radiation: Radiation,
     /// The memory fit (`radiation = "memory"`).
     pub fit: Option<RadiationFit>,
-    #[serde(skip)]
+    /// |X| at the file's frequencies [N/m].
     magnitude: Vec<f64>,
-    #[serde(skip)]
+    /// arg X, unwrapped [rad].
     phase: Vec<f64>,
 }
 

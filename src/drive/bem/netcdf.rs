@@ -15,6 +15,15 @@ use netcdf_reader::NcFile;
 use realfft::num_complex::Complex;
 use std::path::Path;
 
+/// A NetCDF/HDF5 decoding error of `what` (a variable, or `file`) in `path`, its source kept.
+fn decode(path: &Path, what: &str, source: netcdf_reader::Error) -> Error {
+    Error::failed(
+        path.display().to_string(),
+        format!("reading `{what}`"),
+        source,
+    )
+}
+
 /// A variable read whole, with its dimension names.
 struct Var {
     name: String,
@@ -25,14 +34,12 @@ struct Var {
 
 impl Var {
     fn read(nc: &NcFile, path: &Path, name: &str) -> Result<Var> {
-        let v = nc
-            .variable(name)
-            .map_err(|e| Error::decode(path, name, e))?;
+        let v = nc.variable(name).map_err(|e| decode(path, name, e))?;
         let dims: Vec<String> = v.dimensions().iter().map(|d| d.name.clone()).collect();
         let shape: Vec<usize> = v.dimensions().iter().map(|d| d.size as usize).collect();
         let arr = nc
             .read_variable_as_f64(name)
-            .map_err(|e| Error::decode(path, name, e))?;
+            .map_err(|e| decode(path, name, e))?;
         let data: Vec<f64> = arr.iter().copied().collect();
         if data.len() != shape.iter().product::<usize>() {
             return Err(Error::invalid(
@@ -96,7 +103,7 @@ impl Var {
 
 fn strings(nc: &NcFile, path: &Path, name: &str) -> Result<Vec<String>> {
     nc.read_variable_as_strings(name)
-        .map_err(|e| Error::decode(path, name, e))
+        .map_err(|e| decode(path, name, e))
 }
 
 fn dof_index(names: &[String], dof: &str, path: &Path, var: &str) -> Result<usize> {
@@ -111,7 +118,7 @@ fn dof_index(names: &[String], dof: &str, path: &Path, var: &str) -> Result<usiz
 
 /// Read the `dof` diagonal of a Capytaine NetCDF file.
 pub fn read(path: &Path, dof: &str) -> Result<BemData> {
-    let nc = NcFile::open(path).map_err(|e| Error::decode(path, "file", e))?;
+    let nc = NcFile::open(path).map_err(|e| decode(path, "file", e))?;
     let omega = Var::read(&nc, path, "omega")?;
     let rad = strings(&nc, path, "radiating_dof")?;
     let inf = strings(&nc, path, "influenced_dof")?;
