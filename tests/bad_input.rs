@@ -225,3 +225,37 @@ fn position_series_outside_the_cylinder_is_refused() {
     );
     assert!(load_case(&path).is_ok());
 }
+
+/// Regularised or Stribeck friction and partly persistent voids are integrated with prescribed
+/// motion only: a force-driven case is refused naming the key; bad values of the new keys are
+/// refused by key; the prescribed-motion case loads.
+#[test]
+fn new_effect_keys_are_checked_and_refused_in_force_driven_mode() {
+    let force = std::fs::read_to_string(repo("studies/nrc-force-cosine.toml")).unwrap();
+    let friction = "\n[effects.coulomb_friction]\nforce_n = 30.0\nstribeck_force_n = 20.0\nstribeck_velocity_m_s = 0.04\n";
+    let msg = error_of(&format!("{force}{friction}"));
+    assert!(msg.contains("effects.coulomb_friction"), "{msg}");
+    let gas = "\n[effects.cavitation]\nvoid_persistence = 0.0\n";
+    let msg = error_of(&format!("{force}{gas}"));
+    assert!(msg.contains("effects.cavitation.void_persistence"), "{msg}");
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_file(
+        &dir,
+        "case.toml",
+        &format!("{}{friction}{gas}", good_case()),
+    );
+    load_case(&path).expect("prescribed motion takes them");
+    let msg = error_of(&format!(
+        "{}\n[effects.coulomb_friction]\nforce_n = 30.0\nstribeck_force_n = 20.0\n",
+        good_case()
+    ));
+    assert!(
+        msg.contains("effects.coulomb_friction.stribeck_velocity_m_s"),
+        "{msg}"
+    );
+    let msg = error_of(&format!(
+        "{}\n[effects.cavitation]\nvoid_persistence = 1.5\n",
+        good_case()
+    ));
+    assert!(msg.contains("effects.cavitation.void_persistence"), "{msg}");
+}
