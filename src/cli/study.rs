@@ -12,6 +12,7 @@ use wavepump::study::{self, output, Study};
 #[command(after_help = "Examples:
   wavepump study studies/lords-cove.toml
   wavepump study studies/lords-cove.toml --out results/lc
+  wavepump study studies/lords-cove-bem.toml                 the float from a Capytaine file, radiation memory
   wavepump study studies/ndbc-jan-2018-records.toml          a record study (records.csv, tank, IEC)
   wavepump study studies/lords-cove.toml --shard 0/3 --out shards/   one third of the items
   wavepump study studies/lords-cove.toml --shard auto --out shards/  Slurm/AWS Batch array task
@@ -98,6 +99,9 @@ pub fn print_scatter_summary(st: &Study, result: &output::StudyResult) {
         st.settings.dt_s,
         st.drive.kind()
     );
+    if let wavepump::drive::Drive::Bem(b) = &st.drive {
+        println!("{}", b.summary_line());
+    }
     let w = result
         .sea_states
         .iter()

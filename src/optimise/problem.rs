@@ -601,7 +601,10 @@ impl OptimiseSection {
         self.check_constraints(&ck)?;
         let objective_percentile = match self.objective_percentile {
             Some(p) => ck.within("optimise.objective_percentile", p, 0.0, 100.0)?,
-            None => self.constraints.force.map_or(ninety_five(), |f| f.percentile),
+            None => self
+                .constraints
+                .force
+                .map_or(ninety_five(), |f| f.percentile),
         };
         self.check_solver(&ck)?;
         Ok(ProblemSpec {
@@ -1077,12 +1080,18 @@ mod tests {
     #[test]
     fn names_are_the_serde_names() {
         for v in DesignVariable::ALL {
-            assert_eq!(serde_json::to_string(&v).unwrap(), format!("\"{}\"", v.name()));
+            assert_eq!(
+                serde_json::to_string(&v).unwrap(),
+                format!("\"{}\"", v.name())
+            );
             let back: DesignVariable = serde_json::from_str(&format!("\"{v}\"")).unwrap();
             assert_eq!(back, v);
         }
         for k in ConstraintKind::ALL {
-            assert_eq!(serde_json::to_string(&k).unwrap(), format!("\"{}\"", k.name()));
+            assert_eq!(
+                serde_json::to_string(&k).unwrap(),
+                format!("\"{}\"", k.name())
+            );
         }
         assert_eq!(serde_json::to_string(&Sense::AtMost).unwrap(), "\"<=\"");
         assert_eq!(serde_json::to_string(&Sense::AtLeast).unwrap(), "\">=\"");

@@ -5,14 +5,15 @@
 //! `summary.json`; plots (PNG + SVG) `matrix_flow`, `regular_flow`, `regular_power`,
 //! `sample_timeseries`.
 
+use crate::drive::Body;
 use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable};
 use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
 };
 use crate::sea::{stream_index, Amplitudes, Realisation};
-use crate::simulate::run_force_driven;
+use crate::simulate::run_force_driven_memory;
 use crate::study::config::Study;
-use crate::study::evaluate::{build_excitation, evaluate_design_with_progress, ExcitationSettings};
+use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
 use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::summary::StudySummary;
@@ -90,7 +91,8 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
         .with_context(|| format!("{}: building the excitation", study.path.display()))?;
     let t1 = Instant::now();
     let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
-    let stats = evaluate_design_with_progress(&study.pump, &drive.terms(), &set, Some(&bar));
+    let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
+    let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar));
     bar.finish_and_clear();
     let t2 = Instant::now();
     let hours = set.simulated_hours();
@@ -374,9 +376,12 @@ pub fn sample_series(study: &Study) -> anyhow::Result<SampleSeries> {
     force.truncate(n);
     let ballast = study.pump.params.piston_mass_kg * study.pump.fluid.gravity_m_s2;
     let applied: Vec<f64> = force.iter().map(|f| f + ballast).collect();
-    let run = run_force_driven(
+    let (_, tp_s) = crate::study::evaluate::hs_tp_of(&st.spectrum, &spec.spectrum);
+    let body = study.drive.body(tp_s);
+    let run = run_force_driven_memory(
         &study.pump,
-        study.drive.terms(),
+        body.terms,
+        body.memory.as_ref(),
         &applied,
         s.dt_s,
         0.0,

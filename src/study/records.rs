@@ -10,7 +10,7 @@ use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
 use crate::sea::utc::{days_from_civil, format_iso8601};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use crate::study::config::Study;
-use crate::study::evaluate::{ramp_samples, run_realisation};
+use crate::study::evaluate::{ramp_samples, run_realisation_body};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
@@ -118,7 +118,7 @@ impl Plan {
             self.rho,
             study.pump.fluid.gravity_m_s2,
         )?;
-        let terms = study.drive.terms();
+        let body = study.drive.body(m.tp_s);
         let n = s.realisations;
         let (mut q, mut p, mut f, mut c) = (0.0, 0.0, 0.0, 0.0);
         for r in 0..n {
@@ -134,7 +134,7 @@ impl Plan {
                 self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]
             });
             ramp(&mut force, s.ramp_s, s.dt_s);
-            let st = run_realisation(&study.pump, &terms, &force, s.dt_s, self.ramp_samples);
+            let st = run_realisation_body(&study.pump, &body, &force, s.dt_s, self.ramp_samples);
             q += st.mean_flow_m3_s;
             p += st.mean_hydraulic_power_w;
             f += st.peak_rod_force_n;

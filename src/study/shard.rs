@@ -345,13 +345,12 @@ pub fn run_shard(
                 &|f| study.drive.transfer(f),
                 &excitation_settings(study),
             )?;
-            let stats = evaluate_items(
-                &study.pump,
-                &study.drive.terms(),
-                &set,
-                range.clone(),
-                Some(&bar),
-            );
+            let bodies: Vec<_> = set
+                .states
+                .iter()
+                .map(|st| study.drive.body(st.tp_s))
+                .collect();
+            let stats = evaluate_items(&study.pump, &bodies, &set, range.clone(), Some(&bar));
             (
                 ShardKind::Scatter,
                 &STATS_COLUMNS[..],
