@@ -330,3 +330,36 @@ fn a_record_file_is_refused_by_the_scatter_excitation_with_a_reason() {
     .to_string();
     assert!(e.contains("[[records]]"), "{e}");
 }
+
+#[test]
+fn bem_drive_refuses_a_record_outside_its_frequency_range() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("h.csv"),
+        "# SYNTHETIC\ntime,hs_m,tp_s\n2030-01-01T00:00Z,1.0,8.0\n2030-01-01T01:00Z,1.0,40.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("sea.toml"),
+        "name = \"h\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n",
+    )
+    .unwrap();
+    // The Lord's Cove float's BEM run spans 0.2 to 12 rad/s; a 40 s swell peaks at 0.157 rad/s.
+    let bem = std::fs::canonicalize("studies/data/bem/lords-cove-float.nc").unwrap();
+    let study = STUDY.replace(
+        "[float]\nradius_m = 0.30\ndraft_m = 0.50\n",
+        &format!(
+            "[drive]\nkind = \"bem\"\nfile = {:?}\ndof = \"Heave\"\nradiation = \"constant\"\n",
+            bem.display().to_string()
+        ),
+    );
+    assert!(study.contains("kind = \"bem\""));
+    let p = dir.path().join("study.toml");
+    std::fs::write(&p, study).unwrap();
+    let st = wavepump::study::load_study(&p).unwrap();
+    let e = run_record_study(&st, false).unwrap_err().to_string();
+    assert!(
+        e.contains("drive.file") && e.contains("h.csv:4") && e.contains("outside the frequency range"),
+        "{e}"
+    );
+}

@@ -4,6 +4,7 @@
 //! to one row. Records are synthesised, simulated and dropped one at a time per thread:
 //! memory holds the rows, never the time series.
 
+use crate::drive::bem::RANGE_TOLERANCE;
 use crate::error::{Error, Result};
 use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
 use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
@@ -71,6 +72,27 @@ fn spectrum_of(rec: &SeaRecord, grid: &[f64]) -> Result<Spectrum> {
     }
 }
 
+/// A BEM drive is never extrapolated: a record whose variance lies outside the file's
+/// frequency range by more than [`RANGE_TOLERANCE`] is refused, as a scatter sea state is.
+fn check_bem_range(study: &Study, spec: &Spectrum) -> Result<()> {
+    let crate::drive::Drive::Bem(bem) = &study.drive else {
+        return Ok(());
+    };
+    let out = bem.energy_outside(spec);
+    if out > RANGE_TOLERANCE {
+        let (lo, hi) = bem.data.range_rad_s();
+        return Err(Error::value(
+            "drive.file",
+            format!(
+                "{:.2} % of the record's variance lies outside the frequency range {lo:.4} to {hi:.4} rad/s of the BEM file (at most {} % allowed; extend the BEM run)",
+                100.0 * out,
+                100.0 * RANGE_TOLERANCE
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The common step of every record: the transfer tabulated on the FFT bins.
 struct Plan {
     table: Vec<Complex<f64>>,
@@ -111,6 +133,7 @@ impl Plan {
     fn row(&self, study: &Study, rec: &SeaRecord) -> Result<RecordRow> {
         let s = &study.settings;
         let spec = spectrum_of(rec, &self.grid)?;
+        check_bem_range(study, &spec)?;
         let m = SpectralMetrics::of(&spec);
         let j = wave_power_w_m(
             &spec,
