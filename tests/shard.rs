@@ -211,7 +211,10 @@ fn shard_specs_parse_and_come_from_array_variables() {
         ShardSpec::parse("2/5").unwrap(),
         ShardSpec { index: 2, count: 5 }
     );
-    assert!(ShardSpec::parse("5/5").is_err());
+    // 1-based numbering wraps: N/N is the first shard, so 1..=N covers every shard once.
+    assert_eq!(ShardSpec::parse("5/5").unwrap(), ShardSpec::parse("0/5").unwrap());
+    assert!(ShardSpec::parse("6/5").is_err());
+    assert!(ShardSpec::parse("1/0").is_err());
     assert!(ShardSpec::parse("x").is_err());
     let slurm = |k: &str| match k {
         "SLURM_ARRAY_TASK_ID" => Some("4".into()),

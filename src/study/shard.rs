@@ -35,7 +35,9 @@ pub struct ShardSpec {
 }
 
 impl ShardSpec {
-    /// Parse `I/N` (0 <= I < N).
+    /// Parse `I/N`: I is 0-based (0 <= I < N); `N/N` is taken as `0/N`, so that 1-based
+    /// numbering (1..=N, as Slurm arrays started at 1 or Playwright's `--shard` count) also
+    /// gives each shard exactly once.
     pub fn parse(text: &str) -> anyhow::Result<ShardSpec> {
         let (i, n) = text.split_once('/').with_context(|| {
             format!("--shard `{text}`: expected I/N (0-based I), e.g. 0/4, or auto")
@@ -48,6 +50,7 @@ impl ShardSpec {
             .trim()
             .parse()
             .with_context(|| format!("--shard `{text}`: N is not a number"))?;
+        let index = if index == count { 0 } else { index };
         Self::new(index, count).with_context(|| format!("--shard `{text}`"))
     }
 
