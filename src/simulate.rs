@@ -1,11 +1,11 @@
 //! Running one case (`wavepump simulate`): the prescribed-motion drive or the force-driven ODE.
 
 use crate::config::{Case, DriveSpec};
+use crate::error::{Error, Result};
 use crate::pump::prescribed::{self, Kinematics};
 use crate::pump::Pump;
 use crate::series::{summarise, RunSummary, Sample};
 use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
-use crate::error::{Error, Result};
 use serde::Serialize;
 use std::path::Path;
 
@@ -53,7 +53,10 @@ impl Simulation {
             ("mean_hydraulic_power_w", s.mean_hydraulic_power_w),
             ("peak_rod_force_n", s.peak_rod_force_n),
             ("min_abs_chamber_pressure_pa", s.min_abs_chamber_pressure_pa),
-            ("energy_balance_relative_error", s.energy_balance_relative_error),
+            (
+                "energy_balance_relative_error",
+                s.energy_balance_relative_error,
+            ),
         ];
         if let Some((name, v)) = figures.iter().find(|(_, v)| !v.is_finite()) {
             return bad("drive", format!("the run gives a non-finite {name} ({v})"));

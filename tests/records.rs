@@ -359,7 +359,9 @@ fn bem_drive_refuses_a_record_outside_its_frequency_range() {
     let st = wavepump::study::load_study(&p).unwrap();
     let e = run_record_study(&st, false).unwrap_err().to_string();
     assert!(
-        e.contains("drive.file") && e.contains("h.csv:4") && e.contains("outside the frequency range"),
+        e.contains("drive.file")
+            && e.contains("h.csv:4")
+            && e.contains("outside the frequency range"),
         "{e}"
     );
 }

@@ -212,7 +212,10 @@ fn shard_specs_parse_and_come_from_array_variables() {
         ShardSpec { index: 2, count: 5 }
     );
     // 1-based numbering wraps: N/N is the first shard, so 1..=N covers every shard once.
-    assert_eq!(ShardSpec::parse("5/5").unwrap(), ShardSpec::parse("0/5").unwrap());
+    assert_eq!(
+        ShardSpec::parse("5/5").unwrap(),
+        ShardSpec::parse("0/5").unwrap()
+    );
     assert!(ShardSpec::parse("6/5").is_err());
     assert!(ShardSpec::parse("1/0").is_err());
     assert!(ShardSpec::parse("x").is_err());

@@ -381,12 +381,17 @@ fn check_motion(
     if let Some(i) = x.iter().position(|v| v.abs() > limit) {
         return Err((
             format!("line {}, column `position_m`", i + 2),
-            format!("{} m is outside the cylinder's free travel +-{half_travel_m} m", x[i]),
+            format!(
+                "{} m is outside the cylinder's free travel +-{half_travel_m} m",
+                x[i]
+            ),
         ));
     }
     let (lo, hi) = x
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let p2p = hi - lo;
     if (p2p - stroke_m).abs() > MOTION_TOLERANCE * stroke_m {
         return Err((
@@ -413,7 +418,9 @@ fn check_motion(
         if (measured - period_s).abs() > MOTION_TOLERANCE * period_s {
             return Err((
                 "column `position_m`".into(),
-                format!("the measured period is {measured:.3} s but the run's period_s is {period_s} s"),
+                format!(
+                    "the measured period is {measured:.3} s but the run's period_s is {period_s} s"
+                ),
             ));
         }
     }

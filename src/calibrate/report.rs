@@ -467,7 +467,10 @@ impl CalibrationRun {
             Err(Error::invalid(
                 path,
                 key,
-                format!("not written: {reason} (campaign {})", self.campaign.path.display()),
+                format!(
+                    "not written: {reason} (campaign {})",
+                    self.campaign.path.display()
+                ),
             ))
         };
         if !(c.is_finite() && c > 0.0 && c <= 1.0) {
@@ -490,7 +493,10 @@ impl CalibrationRun {
         if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             ensure_dir(dir)?;
         }
-        Ok(write_atomic(path, self.checked_pump_fragment(path)?.as_bytes())?)
+        Ok(write_atomic(
+            path,
+            self.checked_pump_fragment(path)?.as_bytes(),
+        )?)
     }
 
     /// A readable summary for the terminal.

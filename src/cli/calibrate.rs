@@ -38,10 +38,13 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let folder = OutputFolder::begin_for(&out, &[&args.campaign])?;
     // A pump file inside the output folder is written with the folder; one elsewhere is
     // checked for writability now, before the fit.
-    let pump_file = args.write_pump.as_ref().map(|p| match p.strip_prefix(&out) {
-        Ok(rel) if !rel.as_os_str().is_empty() => folder.path().join(rel),
-        _ => p.clone(),
-    });
+    let pump_file = args
+        .write_pump
+        .as_ref()
+        .map(|p| match p.strip_prefix(&out) {
+            Ok(rel) if !rel.as_os_str().is_empty() => folder.path().join(rel),
+            _ => p.clone(),
+        });
     if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
         if !p.starts_with(folder.path()) {
             check_writable_file(given)?;

@@ -2,9 +2,9 @@
 
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
+use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, SynthOptions};
 use wavepump::config::limits;
 use wavepump::report::OutputFolder;
-use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, SynthOptions};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Noise {

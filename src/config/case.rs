@@ -422,7 +422,10 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
         if row as u64 >= limits::MAX_CSV_ROWS {
             return Err(data_err(
                 format!("line {line}"),
-                format!("more than {} data rows (the limit of a data file)", limits::MAX_CSV_ROWS),
+                format!(
+                    "more than {} data rows (the limit of a data file)",
+                    limits::MAX_CSV_ROWS
+                ),
             ));
         }
         let rec = rec.map_err(|e| data_err(format!("line {line}"), e.to_string()))?;

@@ -5,7 +5,9 @@ pub mod output;
 pub mod plot;
 pub mod serde_inf;
 
-pub use output::{ensure_dir, write_atomic, write_json_atomic, CsvTable, OutputError, OutputFolder};
+pub use output::{
+    ensure_dir, write_atomic, write_json_atomic, CsvTable, OutputError, OutputFolder,
+};
 pub use plot::{
     heatmap, line_plot, region_plot, stacked_time_series, Figure, Heatmap, LinePlot, Panel,
     PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,

@@ -532,7 +532,9 @@ const ON_GRID_VARIANCE_TOLERANCE: f64 = 0.1;
 /// would be reported as Hs while its energy is lost. Measured spectra are taken as given.
 fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result<(), String> {
     let (hs_m, tp_s, raw) = match spec {
-        SpectrumSpec::Jonswap { hs_m, tp_s, gamma, .. } => (
+        SpectrumSpec::Jonswap {
+            hs_m, tp_s, gamma, ..
+        } => (
             *hs_m,
             *tp_s,
             SpectrumSpec::Jonswap {
@@ -546,7 +548,11 @@ fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result<(), String
         SpectrumSpec::Ndbc { .. } | SpectrumSpec::Csv { .. } => return Ok(()),
     };
     let grid = default_grid_hz();
-    let m0 = raw.build(&grid).map_err(|e| e.to_string())?.spectrum.variance_m2();
+    let m0 = raw
+        .build(&grid)
+        .map_err(|e| e.to_string())?
+        .spectrum
+        .variance_m2();
     let want = hs_m * hs_m / 16.0;
     let off = (m0 - want).abs();
     if off.is_nan() || off > ON_GRID_VARIANCE_TOLERANCE * want {

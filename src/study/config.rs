@@ -464,7 +464,9 @@ pub fn load_study(path: &Path) -> Result<Study> {
     if !(sample_s > 0.0 && sample_s <= duration_s) {
         return c.fail(
             "outputs.sample_time_series_s",
-            format!("must be positive and at most study.duration_s ({duration_s} s), got {sample_s}"),
+            format!(
+                "must be positive and at most study.duration_s ({duration_s} s), got {sample_s}"
+            ),
         );
     }
     if let Drive::Rao(rao) = &drive {
@@ -508,13 +510,22 @@ fn check_sizes(
     duration_s: f64,
     dt_s: f64,
 ) -> Result<()> {
-    let per_record =
-        limits::checked_samples(path, "study.duration_s", duration_s, dt_s, limits::MAX_SERIES_SAMPLES)?;
+    let per_record = limits::checked_samples(
+        path,
+        "study.duration_s",
+        duration_s,
+        dt_s,
+        limits::MAX_SERIES_SAMPLES,
+    )?;
     let held = limits::checked_product(
         path,
         "study.realisations",
         "sea states x realisations x samples per record",
-        &[n_states as u64, u64::from(raw.study.realisations), per_record],
+        &[
+            n_states as u64,
+            u64::from(raw.study.realisations),
+            per_record,
+        ],
         limits::MAX_STUDY_SAMPLES,
     )?;
     let mut steps = held;

@@ -202,12 +202,18 @@ mod complex_pairs {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     pub fn serialize<S: Serializer>(v: &[Complex<f64>], s: S) -> Result<S::Ok, S::Error> {
-        v.iter().map(|c| [c.re, c.im]).collect::<Vec<_>>().serialize(s)
+        v.iter()
+            .map(|c| [c.re, c.im])
+            .collect::<Vec<_>>()
+            .serialize(s)
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Complex<f64>>, D::Error> {
         let pairs = Vec::<[f64; 2]>::deserialize(d)?;
-        Ok(pairs.into_iter().map(|[re, im]| Complex::new(re, im)).collect())
+        Ok(pairs
+            .into_iter()
+            .map(|[re, im]| Complex::new(re, im))
+            .collect())
     }
 }
 
