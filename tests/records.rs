@@ -3,6 +3,9 @@
 //! tank equals closed forms, and a record's result depends on its time stamp only (not the
 //! thread count or the window).
 
+mod common;
+
+use common::{study_table, STUDY_FLOAT, STUDY_PUMP};
 use std::path::{Path, PathBuf};
 use wavepump::sea::records::RecordSea;
 use wavepump::sea::SeaStateSet;
@@ -179,42 +182,14 @@ fn tank_square_wave_with_a_known_deficit() {
     assert!((v95 - 648.0).abs() < 1e-6, "{v95}");
 }
 
-const STUDY: &str = r#"
-name = "rec"
-inlet_head_m = 0.0
-outlet_head_m = 9.13
-[pump]
-piston_mass_kg = 1.8303
-piston_diameter_m = 0.0635
-rod_diameter_m = 0.030
-cylinder_length_m = 0.430
-orifice_diameter_m = 0.0158
-orifice_coefficient = 0.4136
-viscous_damping_n_s_m = 1600.0
-lower_valve_height_m = 0.680
-upper_valve_height_m = 1.166
-hose_inner_diameter_m = 0.0159
-[fluid]
-density_kg_m3 = 1000.0
-temperature_c = 10.0
-gravity_m_s2 = 9.81
-[float]
-radius_m = 0.30
-draft_m = 0.50
-[study]
-sea_states = "sea.toml"
-realisations = 2
-duration_s = 120.0
-dt_s = 0.05
-seed = 7
-ramp_s = 20.0
-required_min_flow_m3_s = 0.00021
-water_depth_m = 20.0
-[tank]
-volume_m3 = 1.0
-[outputs]
-plots = false
-"#;
+/// The record study of these tests: the example pump on the Lord's Cove float, 2 x 120 s per
+/// record, a 1 m^3 tank, no plots.
+fn study_text() -> String {
+    format!(
+        "name = \"rec\"\n{STUDY_PUMP}{STUDY_FLOAT}{}[tank]\nvolume_m3 = 1.0\n[outputs]\nplots = false\n",
+        study_table(2, 120.0, 7, 0.00021)
+    )
+}
 
 fn study_with(window: &str) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
@@ -228,7 +203,7 @@ fn study_with(window: &str) -> (tempfile::TempDir, PathBuf) {
     )
     .unwrap();
     let p = dir.path().join("study.toml");
-    std::fs::write(&p, STUDY).unwrap();
+    std::fs::write(&p, study_text()).unwrap();
     (dir, p)
 }
 
@@ -346,7 +321,7 @@ fn bem_drive_refuses_a_record_outside_its_frequency_range() {
     .unwrap();
     // The Lord's Cove float's BEM run spans 0.2 to 12 rad/s; a 40 s swell peaks at 0.157 rad/s.
     let bem = std::fs::canonicalize("studies/data/bem/lords-cove-float.nc").unwrap();
-    let study = STUDY.replace(
+    let study = study_text().replace(
         "[float]\nradius_m = 0.30\ndraft_m = 0.50\n",
         &format!(
             "[drive]\nkind = \"bem\"\nfile = {:?}\ndof = \"Heave\"\nradiation = \"constant\"\n",

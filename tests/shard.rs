@@ -2,42 +2,18 @@
 //! aside) for a record study and a scatter study; a missing, duplicated or mismatched shard is
 //! refused naming it; a finished shard is not redone.
 
+mod common;
+
+use common::{study_table, STUDY_FLOAT, STUDY_PUMP};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use wavepump::study::shard::{merge, run_shard, ShardOutcome, ShardSpec};
 use wavepump::study::{load_study, output, record_study};
 
-const PUMP: &str = r#"
-inlet_head_m = 0.0
-outlet_head_m = 9.13
-[pump]
-piston_mass_kg = 1.8303
-piston_diameter_m = 0.0635
-rod_diameter_m = 0.030
-cylinder_length_m = 0.430
-orifice_diameter_m = 0.0158
-orifice_coefficient = 0.4136
-viscous_damping_n_s_m = 1600.0
-lower_valve_height_m = 0.680
-upper_valve_height_m = 1.166
-hose_inner_diameter_m = 0.0159
-[fluid]
-density_kg_m3 = 1000.0
-temperature_c = 10.0
-gravity_m_s2 = 9.81
-[float]
-radius_m = 0.30
-draft_m = 0.50
-[tank]
-volume_m3 = 0.5
-[outputs]
-plots = false
-"#;
-
-fn study_body(realisations: u32) -> String {
-    format!(
-        "[study]\nsea_states = \"sea.toml\"\nrealisations = {realisations}\nduration_s = 100.0\ndt_s = 0.05\nseed = 3\nramp_s = 20.0\nrequired_min_flow_m3_s = 0.00021\nwater_depth_m = 20.0\n"
-    )
+/// The study's tables besides its name and `[study]`: the example pump on the Lord's Cove
+/// float, a 0.5 m^3 tank, no plots.
+fn pump_float_tank() -> String {
+    format!("{STUDY_PUMP}{STUDY_FLOAT}[tank]\nvolume_m3 = 0.5\n[outputs]\nplots = false\n")
 }
 
 fn write_study(dir: &Path, name: &str, sea: &str, realisations: u32) -> PathBuf {
@@ -45,7 +21,11 @@ fn write_study(dir: &Path, name: &str, sea: &str, realisations: u32) -> PathBuf 
     let p = dir.join("study.toml");
     std::fs::write(
         &p,
-        format!("name = \"{name}\"\n{PUMP}\n{}", study_body(realisations)),
+        format!(
+            "name = \"{name}\"\n{}\n{}",
+            pump_float_tank(),
+            study_table(realisations, 100.0, 3, 0.00021)
+        ),
     )
     .unwrap();
     p

@@ -1,34 +1,15 @@
 //! Study: determinism across thread counts and runs, Froude-Krylov transfer against the
 //! closed form, the quasi-static limit of regular waves, the year weighting, error cases.
 
+mod common;
+
+use common::{study_table, STUDY_PUMP};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use wavepump::drive::{Drive, Float};
 use wavepump::study::{
     self, build_excitation, evaluate_design, output, transfer, ExcitationSettings,
 };
-
-const PUMP: &str = r#"
-inlet_head_m = 0.0
-outlet_head_m = 9.13
-
-[pump]
-piston_mass_kg = 1.8303
-piston_diameter_m = 0.0635
-rod_diameter_m = 0.030
-cylinder_length_m = 0.430
-orifice_diameter_m = 0.0158
-orifice_coefficient = 0.4136
-viscous_damping_n_s_m = 1600.0
-lower_valve_height_m = 0.680
-upper_valve_height_m = 1.166
-hose_inner_diameter_m = 0.0159
-
-[fluid]
-density_kg_m3 = 1000.0
-temperature_c = 10.0
-gravity_m_s2 = 9.81
-"#;
 
 const SEA: &str = r#"
 name = "two states"
@@ -54,11 +35,12 @@ struct Files {
     study: PathBuf,
 }
 
-/// A study file in a temp dir with `study_extra` replacing the default [study] body.
+/// A study file in a temp dir: the example pump, `float_and_rest` and the `[study]` table
+/// `study_body`.
 fn files(sea: &str, float_and_rest: &str, study_body: &str) -> Files {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("sea.toml"), sea).unwrap();
-    let text = format!("name = \"t\"\n{PUMP}\n{float_and_rest}\n[study]\n{study_body}\n");
+    let text = format!("name = \"t\"\n{STUDY_PUMP}\n{float_and_rest}\n{study_body}\n");
     let study = dir.path().join("study.toml");
     std::fs::write(&study, text).unwrap();
     Files { _dir: dir, study }
@@ -66,26 +48,13 @@ fn files(sea: &str, float_and_rest: &str, study_body: &str) -> Files {
 
 const FLOAT: &str =
     "[effects.cavitation]\nenabled = true\n\n[float]\nradius_m = 0.3\ndraft_m = 0.5\n";
-const STUDY: &str = r#"sea_states = "sea.toml"
-realisations = 3
-duration_s = 240.0
-dt_s = 0.05
-seed = 7
-ramp_s = 20.0
-required_min_flow_m3_s = 0.0002
-water_depth_m = 20.0
-"#;
+/// The `[study]` table of these tests: 3 realisations of 240 s.
+fn study_body() -> String {
+    study_table(3, 240.0, 7, 0.0002)
+}
 
 fn settings(s: &study::Study) -> ExcitationSettings {
-    let t = &s.settings;
-    ExcitationSettings {
-        realisations: t.realisations,
-        duration_s: t.duration_s,
-        dt_s: t.dt_s,
-        seed: t.seed,
-        ramp_s: t.ramp_s,
-        random_amplitude: t.random_amplitude,
-    }
+    ExcitationSettings::of(&s.settings)
 }
 
 fn pool(n: usize) -> rayon::ThreadPool {
@@ -97,7 +66,7 @@ fn pool(n: usize) -> rayon::ThreadPool {
 
 #[test]
 fn bit_identical_across_thread_counts_and_runs() {
-    let f = files(SEA, FLOAT, STUDY);
+    let f = files(SEA, FLOAT, &study_body());
     let s = study::load_study(&f.study).unwrap();
     let run = |threads: usize| {
         pool(threads).install(|| {
@@ -195,7 +164,11 @@ fn regular_waves_reach_the_quasi_static_limit() {
     // A large float (k = 31.6 kN/m) in long 2 m waves: the pump's resistance is small against
     // the float's force, so the piston rides both stops each cycle and delivers
     // (A1 + A2) x full stroke per period.
-    let f = files(SEA, "[float]\nradius_m = 1.0\ndraft_m = 0.5\n", STUDY);
+    let f = files(
+        SEA,
+        "[float]\nradius_m = 1.0\ndraft_m = 0.5\n",
+        &study_body(),
+    );
     let s = study::load_study(&f.study).unwrap();
     let [a1, a2] = s.pump.areas_m2();
     let stroke = 2.0 * s.pump.params.half_travel_m();
@@ -210,7 +183,7 @@ fn regular_waves_reach_the_quasi_static_limit() {
 
 #[test]
 fn year_weighting_matches_hand_computation() {
-    let f = files(SEA, FLOAT, STUDY);
+    let f = files(SEA, FLOAT, &study_body());
     let mut s = study::load_study(&f.study).unwrap();
     let r = output::run_study(&s, false).unwrap();
     let (q0, q1) = (
@@ -241,7 +214,7 @@ fn writes_all_outputs() {
     let f = files(
         SEA,
         FLOAT,
-        &format!("{STUDY}\n[regular]\nheights_m = [1.0]\nperiods_s = [6.0, 10.0]\ncycles = 5\n\n[outputs]\nsample_time_series_s = 60.0\n"),
+        &format!("{}\n[regular]\nheights_m = [1.0]\nperiods_s = [6.0, 10.0]\ncycles = 5\n\n[outputs]\nsample_time_series_s = 60.0\n", study_body()),
     );
     let s = study::load_study(&f.study).unwrap();
     let out = f.study.parent().unwrap().join("out");
@@ -288,7 +261,11 @@ fn err_of(sea: &str, rest: &str, body: &str) -> String {
 
 #[test]
 fn error_cases_name_file_and_key() {
-    let e = err_of(SEA, FLOAT, &STUDY.replace("sea.toml", "missing.toml"));
+    let e = err_of(
+        SEA,
+        FLOAT,
+        &study_body().replace("sea.toml", "missing.toml"),
+    );
     assert!(
         e.contains("study.sea_states") && e.contains("missing.toml"),
         "{e}"
@@ -296,33 +273,53 @@ fn error_cases_name_file_and_key() {
     let e = err_of(
         SEA,
         FLOAT,
-        &STUDY.replace("realisations = 3", "realisations = 0"),
+        &study_body().replace("realisations = 3", "realisations = 0"),
     );
     assert!(e.contains("study.realisations"), "{e}");
-    let e = err_of(SEA, FLOAT, &STUDY.replace("dt_s = 0.05", "dt_s = 0.5"));
+    let e = err_of(
+        SEA,
+        FLOAT,
+        &study_body().replace("dt_s = 0.05", "dt_s = 0.5"),
+    );
     assert!(e.contains("study.dt_s") && e.contains("Nyquist"), "{e}");
-    let e = err_of(SEA, FLOAT, &STUDY.replace("dt_s = 0.05", "dt_s = -1.0"));
+    let e = err_of(
+        SEA,
+        FLOAT,
+        &study_body().replace("dt_s = 0.05", "dt_s = -1.0"),
+    );
     assert!(e.contains("study.dt_s"), "{e}");
-    let e = err_of(SEA, FLOAT, &format!("{STUDY}\nbogus_key = 1\n"));
+    let e = err_of(SEA, FLOAT, &format!("{}\nbogus_key = 1\n", study_body()));
     assert!(e.contains("bogus_key"), "{e}");
-    let e = err_of(&SEA.replace("3000", "-5"), FLOAT, STUDY);
+    let e = err_of(&SEA.replace("3000", "-5"), FLOAT, &study_body());
     assert!(
         e.contains("sea.toml") && e.contains("hours_per_year"),
         "{e}"
     );
-    let e = err_of(&SEA.replace("3000", "0").replace("1000", "0"), FLOAT, STUDY);
+    let e = err_of(
+        &SEA.replace("3000", "0").replace("1000", "0"),
+        FLOAT,
+        &study_body(),
+    );
     assert!(e.contains("sum to zero"), "{e}");
-    let e = err_of(SEA, "", STUDY);
+    let e = err_of(SEA, "", &study_body());
     assert!(e.contains("float"), "{e}");
-    let e = err_of(SEA, "[float]\nradius_m = -0.3\ndraft_m = 0.5\n", STUDY);
+    let e = err_of(
+        SEA,
+        "[float]\nradius_m = -0.3\ndraft_m = 0.5\n",
+        &study_body(),
+    );
     assert!(e.contains("float.radius_m"), "{e}");
     let e = err_of(
         SEA,
         FLOAT,
-        &STUDY.replace("ramp_s = 20.0", "ramp_s = 500.0"),
+        &study_body().replace("ramp_s = 20.0", "ramp_s = 500.0"),
     );
     assert!(e.contains("study.ramp_s"), "{e}");
-    let e = err_of(SEA, "[drive]\nkind = \"rao\"\nfile = \"nope.csv\"\n", STUDY);
+    let e = err_of(
+        SEA,
+        "[drive]\nkind = \"rao\"\nfile = \"nope.csv\"\n",
+        &study_body(),
+    );
     assert!(e.contains("drive.file"), "{e}");
 }
 

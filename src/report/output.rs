@@ -191,6 +191,11 @@ pub struct CsvTable {
 }
 
 impl CsvTable {
+    /// An empty table with the column names `columns`.
+    pub fn with_columns(columns: &[&str]) -> Self {
+        Self::new(columns.iter().map(|c| c.to_string()).collect())
+    }
+
     /// A table with the given column names and no rows.
     pub fn new(header: Vec<String>) -> Self {
         CsvTable {

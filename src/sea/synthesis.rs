@@ -67,6 +67,18 @@ pub enum Amplitudes {
     Rayleigh,
 }
 
+impl Amplitudes {
+    /// The amplitudes of a study's `random_amplitude` key: [`Amplitudes::Rayleigh`] when it
+    /// is set, else [`Amplitudes::Deterministic`].
+    pub fn random(random_amplitude: bool) -> Amplitudes {
+        if random_amplitude {
+            Amplitudes::Rayleigh
+        } else {
+            Amplitudes::Deterministic
+        }
+    }
+}
+
 /// The random-stream index of realisation `realisation` of sea state `sea_state`:
 /// `(sea_state << 32) | realisation`, unique for every pair.
 pub fn stream_index(sea_state: u32, realisation: u32) -> u64 {

@@ -226,6 +226,46 @@ pub fn load_study(path: &Path) -> Result<Study> {
     if raw.name.trim().is_empty() {
         return c.fail("name", "must not be empty");
     }
+    let pump = pump_of(&c, &raw)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let settings = settings_of(&c, dir, &raw.study)?;
+    let sea_states = SeaStateSet::load(&settings.sea_states_file)?;
+    let (duration_s, dt_s) = (settings.duration_s, settings.dt_s);
+    check_sizes(path, &raw, sea_states.sea_states.len(), duration_s, dt_s)?;
+    check_resolution(&c, &settings, &sea_states)?;
+    let drive = drive_of(&c, dir, &raw, &pump, &sea_states, settings.water_depth_m)?;
+    let regular = raw
+        .regular
+        .as_ref()
+        .map(|r| regular_of(&c, r, &drive, dt_s))
+        .transpose()?;
+    let tank = tank_of(&c, raw.tank.as_ref(), settings.required_min_flow_m3_s)?;
+    let iec = raw.iec.unwrap_or_default();
+    c.positive("iec.hm0_bin_m", iec.hm0_bin_m)?;
+    c.positive("iec.te_bin_s", iec.te_bin_s)?;
+    let outputs = outputs_of(&c, &raw.outputs, duration_s)?;
+    if let Drive::Rao(rao) = &drive {
+        check_rao_covers(path, rao, &sea_states)?;
+    }
+    Ok(Study {
+        name: raw.name,
+        description: raw.description,
+        path: path.to_path_buf(),
+        pump,
+        drive,
+        sea_states,
+        settings,
+        regular,
+        outputs,
+        tank,
+        iec,
+    })
+}
+
+/// The pump of the study: `[pump]`, `[fluid]`, the heads and `[effects]`, checked for the
+/// force-driven model.
+fn pump_of(c: &Checker, raw: &StudyFile) -> Result<Pump> {
+    let path = c.path;
     let fluid = raw.fluid.validate(path)?;
     let params = raw.pump.validate(path, &raw.fluid)?;
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
@@ -234,9 +274,11 @@ pub fn load_study(path: &Path) -> Result<Study> {
     if let Err((key, reason)) = pump.check_force_driven() {
         return c.fail(key, reason);
     }
-    let dir = path.parent().unwrap_or(Path::new("."));
+    Ok(pump)
+}
 
-    let s = &raw.study;
+/// The checked `[study]` table; the sea-state file (relative to `dir`) must exist.
+fn settings_of(c: &Checker, dir: &Path, s: &StudySection) -> Result<StudySettings> {
     if s.realisations == 0 {
         return c.fail("study.realisations", "must be at least 1, got 0");
     }
@@ -261,91 +303,59 @@ pub fn load_study(path: &Path) -> Result<Study> {
             format!("sea-state file {} does not exist", ss_file.display()),
         );
     }
-    let sea_states = SeaStateSet::load(&ss_file)?;
-    check_sizes(path, &raw, sea_states.sea_states.len(), duration_s, dt_s)?;
-    // Resolution of the spectra at the study step (the synthesis refuses a coarser step;
-    // check here so the error names this file and key).
+    Ok(StudySettings {
+        sea_states_file: ss_file,
+        realisations: s.realisations,
+        duration_s,
+        dt_s,
+        seed: s.seed,
+        ramp_s,
+        required_min_flow_m3_s: q_req,
+        water_depth_m: depth,
+        random_amplitude: s.random_amplitude,
+    })
+}
+
+/// Resolution of the spectra at the study step (the synthesis refuses a coarser step;
+/// checked here so the error names this file and key).
+fn check_resolution(c: &Checker, s: &StudySettings, sea_states: &SeaStateSet) -> Result<()> {
     let grid = crate::sea::sea_state::default_grid_hz();
     for st in &sea_states.sea_states {
         let spec = st.spectrum(&grid)?;
         if let Err(e) = crate::sea::Realisation::new(
             &spec.spectrum,
-            duration_s,
-            dt_s,
+            s.duration_s,
+            s.dt_s,
             0,
             0,
             crate::sea::Amplitudes::Deterministic,
         ) {
             return c.fail(
                 "study.dt_s",
-                format!("sea state `{}` of {}: {e}", st.name, ss_file.display()),
+                format!(
+                    "sea state `{}` of {}: {e}",
+                    st.name,
+                    s.sea_states_file.display()
+                ),
             );
         }
     }
+    Ok(())
+}
 
-    let drive = match (&raw.float, &raw.drive) {
+/// The drive: `[float]` or one `[drive]` kind (relative files resolved against `dir`).
+fn drive_of(
+    c: &Checker,
+    dir: &Path,
+    raw: &StudyFile,
+    pump: &Pump,
+    sea_states: &SeaStateSet,
+    depth: f64,
+) -> Result<Drive> {
+    Ok(match (&raw.float, &raw.drive) {
         (Some(_), Some(_)) => return c.fail("drive", "give either [float] or [drive], not both"),
         (None, None) => return c.fail("float", "missing: give [float] or [drive]"),
-        (Some(f), None) => {
-            let rho = c.positive(
-                "float.water_density_kg_m3",
-                f.water_density_kg_m3.unwrap_or(1025.0),
-            )?;
-            let r = c.positive("float.radius_m", f.radius_m)?;
-            let r = c.within("float.radius_m", r, 0.01, limits::MAX_FLOAT_RADIUS_M)?;
-            let t = c.positive("float.draft_m", f.draft_m)?;
-            let t = c.within("float.draft_m", t, 0.01, limits::MAX_FLOAT_DRAFT_M)?;
-            if t >= depth {
-                return c.fail(
-                    "float.draft_m",
-                    format!("draft {t} m reaches the sea bed ({depth} m)"),
-                );
-            }
-            let m = f
-                .mass_kg
-                .map(|m| c.positive("float.mass_kg", m))
-                .transpose()?;
-            let ma = f
-                .added_mass_kg
-                .map(|m| c.non_negative("float.added_mass_kg", m))
-                .transpose()?;
-            let b = f
-                .radiation_damping_n_s_m
-                .map(|m| c.non_negative("float.radiation_damping_n_s_m", m))
-                .transpose()?;
-            let tref = c.positive(
-                "float.reference_period_s",
-                f.reference_period_s.unwrap_or(8.0),
-            )?;
-            let fl = Float::new(
-                r,
-                t,
-                m,
-                ma,
-                b,
-                tref,
-                depth,
-                rho,
-                pump.fluid.gravity_m_s2,
-                pump.params.piston_mass_kg,
-            )
-            .map_err(|e| match e {
-                crate::error::Error::Value { key, reason } => {
-                    crate::error::Error::invalid(path, key, reason)
-                }
-                e => e,
-            })?;
-            if !(fl.mass_kg > 0.0) {
-                return c.fail(
-                    "float.draft_m",
-                    format!(
-                        "the displaced mass rho pi r^2 T does not carry the piston ({} kg): ballasted mass {} kg",
-                        pump.params.piston_mass_kg, fl.mass_kg
-                    ),
-                );
-            }
-            Drive::Float(fl)
-        }
+        (Some(f), None) => Drive::Float(float_of(c, f, pump, depth)?),
         (None, Some(DriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
             force_per_m_n_m: c.within(
                 "drive.force_per_m_n_m",
@@ -398,67 +408,134 @@ pub fn load_study(path: &Path) -> Result<Study> {
                 density_kg_m3: water_density_kg_m3.unwrap_or(1025.0),
                 depth_m: depth,
             };
-            Drive::Bem(Box::new(bem_drive(&c, &bem, &pump, &sea_states)?))
+            Drive::Bem(Box::new(bem_drive(c, &bem, pump, sea_states)?))
         }
-    };
+    })
+}
 
-    let regular = match &raw.regular {
-        None => None,
-        Some(r) => {
-            if let Drive::Bem(b) = &drive {
-                let (lo, hi) = b.data.range_rad_s();
-                for (i, t) in r.periods_s.iter().enumerate() {
-                    let w = 2.0 * std::f64::consts::PI / t;
-                    if !b.in_range(w) {
-                        return c.fail(
-                            &format!("regular.periods_s[{i}]"),
-                            format!("period {t} s (omega {w:.4} rad/s) is outside the BEM range {lo:.4} to {hi:.4} rad/s of {}", b.data.file.display()),
-                        );
-                    }
-                }
-            }
-            if r.heights_m.is_empty() {
-                return c.fail("regular.heights_m", "empty list");
-            }
-            if r.periods_s.is_empty() {
-                return c.fail("regular.periods_s", "empty list");
-            }
-            for (i, h) in r.heights_m.iter().enumerate() {
-                c.positive(&format!("regular.heights_m[{i}]"), *h)?;
-            }
-            for (i, t) in r.periods_s.iter().enumerate() {
-                let t = c.positive(&format!("regular.periods_s[{i}]"), *t)?;
-                if t < 10.0 * dt_s {
-                    return c.fail(
-                        &format!("regular.periods_s[{i}]"),
-                        format!(
-                            "period {t} s is not resolved by dt_s = {dt_s} s (at least 10 steps)"
-                        ),
-                    );
-                }
-            }
-            Some(RegularSettings {
-                heights_m: r.heights_m.clone(),
-                periods_s: r.periods_s.clone(),
-                cycles: c.positive("regular.cycles", r.cycles.unwrap_or(20.0))?,
-            })
+/// The checked `[float]` in water `depth` m deep.
+fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Float> {
+    let rho = c.positive(
+        "float.water_density_kg_m3",
+        f.water_density_kg_m3.unwrap_or(1025.0),
+    )?;
+    let r = c.positive("float.radius_m", f.radius_m)?;
+    let r = c.within("float.radius_m", r, 0.01, limits::MAX_FLOAT_RADIUS_M)?;
+    let t = c.positive("float.draft_m", f.draft_m)?;
+    let t = c.within("float.draft_m", t, 0.01, limits::MAX_FLOAT_DRAFT_M)?;
+    if t >= depth {
+        return c.fail(
+            "float.draft_m",
+            format!("draft {t} m reaches the sea bed ({depth} m)"),
+        );
+    }
+    let m = f
+        .mass_kg
+        .map(|m| c.positive("float.mass_kg", m))
+        .transpose()?;
+    let ma = f
+        .added_mass_kg
+        .map(|m| c.non_negative("float.added_mass_kg", m))
+        .transpose()?;
+    let b = f
+        .radiation_damping_n_s_m
+        .map(|m| c.non_negative("float.radiation_damping_n_s_m", m))
+        .transpose()?;
+    let tref = c.positive(
+        "float.reference_period_s",
+        f.reference_period_s.unwrap_or(8.0),
+    )?;
+    let fl = Float::new(
+        r,
+        t,
+        m,
+        ma,
+        b,
+        tref,
+        depth,
+        rho,
+        pump.fluid.gravity_m_s2,
+        pump.params.piston_mass_kg,
+    )
+    .map_err(|e| match e {
+        crate::error::Error::Value { key, reason } => {
+            crate::error::Error::invalid(c.path, key, reason)
         }
-    };
-    let tank = TankSettings {
-        volume_m3: match &raw.tank {
+        e => e,
+    })?;
+    if !(fl.mass_kg > 0.0) {
+        return c.fail(
+            "float.draft_m",
+            format!(
+                "the displaced mass rho pi r^2 T does not carry the piston ({} kg): ballasted mass {} kg",
+                pump.params.piston_mass_kg, fl.mass_kg
+            ),
+        );
+    }
+    Ok(fl)
+}
+
+/// The checked `[regular]`: every period inside a BEM drive's range and resolved by `dt_s`.
+fn regular_of(
+    c: &Checker,
+    r: &RegularSection,
+    drive: &Drive,
+    dt_s: f64,
+) -> Result<RegularSettings> {
+    if let Drive::Bem(b) = drive {
+        let (lo, hi) = b.data.range_rad_s();
+        for (i, t) in r.periods_s.iter().enumerate() {
+            let w = 2.0 * std::f64::consts::PI / t;
+            if !b.in_range(w) {
+                return c.fail(
+                    &format!("regular.periods_s[{i}]"),
+                    format!("period {t} s (omega {w:.4} rad/s) is outside the BEM range {lo:.4} to {hi:.4} rad/s of {}", b.data.file.display()),
+                );
+            }
+        }
+    }
+    if r.heights_m.is_empty() {
+        return c.fail("regular.heights_m", "empty list");
+    }
+    if r.periods_s.is_empty() {
+        return c.fail("regular.periods_s", "empty list");
+    }
+    for (i, h) in r.heights_m.iter().enumerate() {
+        c.positive(&format!("regular.heights_m[{i}]"), *h)?;
+    }
+    for (i, t) in r.periods_s.iter().enumerate() {
+        let t = c.positive(&format!("regular.periods_s[{i}]"), *t)?;
+        if t < 10.0 * dt_s {
+            return c.fail(
+                &format!("regular.periods_s[{i}]"),
+                format!("period {t} s is not resolved by dt_s = {dt_s} s (at least 10 steps)"),
+            );
+        }
+    }
+    Ok(RegularSettings {
+        heights_m: r.heights_m.clone(),
+        periods_s: r.periods_s.clone(),
+        cycles: c.positive("regular.cycles", r.cycles.unwrap_or(20.0))?,
+    })
+}
+
+/// The checked `[tank]` (volume 0 without the table; the demand defaults to `q_req`).
+fn tank_of(c: &Checker, tank: Option<&TankSection>, q_req: f64) -> Result<TankSettings> {
+    Ok(TankSettings {
+        volume_m3: match tank {
             Some(t) => c.non_negative("tank.volume_m3", t.volume_m3)?,
             None => 0.0,
         },
-        demand_m3_s: match raw.tank.as_ref().and_then(|t| t.demand_m3_s) {
+        demand_m3_s: match tank.and_then(|t| t.demand_m3_s) {
             Some(d) => c.non_negative("tank.demand_m3_s", d)?,
             None => q_req,
         },
-    };
-    let iec = raw.iec.unwrap_or_default();
-    c.positive("iec.hm0_bin_m", iec.hm0_bin_m)?;
-    c.positive("iec.te_bin_s", iec.te_bin_s)?;
-    let sample_s = raw
-        .outputs
+    })
+}
+
+/// The checked `[outputs]`: the sample series inside the record.
+fn outputs_of(c: &Checker, o: &OutputsFile, duration_s: f64) -> Result<OutputsSection> {
+    let sample_s = o
         .sample_time_series_s
         .unwrap_or_else(|| default_sample().min(duration_s));
     if !(sample_s > 0.0 && sample_s <= duration_s) {
@@ -469,34 +546,9 @@ pub fn load_study(path: &Path) -> Result<Study> {
             ),
         );
     }
-    if let Drive::Rao(rao) = &drive {
-        check_rao_covers(path, rao, &sea_states)?;
-    }
-    Ok(Study {
-        name: raw.name,
-        description: raw.description,
-        path: path.to_path_buf(),
-        pump,
-        drive,
-        sea_states,
-        settings: StudySettings {
-            sea_states_file: ss_file,
-            realisations: s.realisations,
-            duration_s,
-            dt_s,
-            seed: s.seed,
-            ramp_s,
-            required_min_flow_m3_s: q_req,
-            water_depth_m: depth,
-            random_amplitude: s.random_amplitude,
-        },
-        regular,
-        outputs: OutputsSection {
-            plots: raw.outputs.plots,
-            sample_time_series_s: sample_s,
-        },
-        tank,
-        iec,
+    Ok(OutputsSection {
+        plots: o.plots,
+        sample_time_series_s: sample_s,
     })
 }
 

@@ -10,10 +10,12 @@ use crate::drive::Body;
 use crate::error::{Error, Result};
 use crate::pump::Pump;
 use crate::sea::{
-    ramp, stream_index, Amplitudes, Realisation, SeaStateSet, SpectralMetrics, SpectrumSpec,
+    ramp, stream_index, Amplitudes, Realisation, SeaState, SeaStateSet, SpectralMetrics, Spectrum,
+    SpectrumSpec,
 };
 use crate::solve::memory::{MemoryStates, StateSpace};
 use crate::solve::stepper::{DriveTerms, Mode, Stepper};
+use crate::study::config::StudySettings;
 use crate::study::montecarlo::{summarise, SeaStateStats};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -86,13 +88,92 @@ pub fn hs_tp_of(spec: &SpectrumSpec, spectrum: &crate::sea::Spectrum) -> (f64, f
     }
 }
 
-/// Draw every realisation of every sea state and pass it through `transfer` (rayon,
-/// deterministic). The ramp is applied to each force series.
-pub fn build_excitation(
-    sea_states: &SeaStateSet,
-    transfer: &(dyn Fn(f64) -> Complex<f64> + Sync),
-    settings: &ExcitationSettings,
-) -> Result<ExcitationSet> {
+impl ExcitationSettings {
+    /// The excitation of a study's checked `[study]` table.
+    pub fn of(s: &StudySettings) -> ExcitationSettings {
+        ExcitationSettings {
+            realisations: s.realisations,
+            duration_s: s.duration_s,
+            dt_s: s.dt_s,
+            seed: s.seed,
+            ramp_s: s.ramp_s,
+            random_amplitude: s.random_amplitude,
+        }
+    }
+
+    /// Realisation `r` of the spectrum `spectrum` of sea state `st` (its own random stream).
+    pub(crate) fn realisation(
+        &self,
+        spectrum: &Spectrum,
+        st: &SeaState,
+        r: u32,
+    ) -> Result<Realisation> {
+        Realisation::new(
+            spectrum,
+            self.duration_s,
+            self.dt_s,
+            self.seed,
+            stream_index(st.index, r),
+            Amplitudes::random(self.random_amplitude),
+        )
+        .map_err(|e| {
+            Error::failed(
+                format!("sea_state[{}] ({})", st.index, st.name),
+                "cannot draw a realisation",
+                e,
+            )
+        })
+    }
+}
+
+impl StateExcitation {
+    /// Sea state `st` (its spectrum `spectrum` on the default grid) without force series.
+    pub fn header(st: &SeaState, spectrum: &Spectrum) -> StateExcitation {
+        let (hs_m, tp_s) = hs_tp_of(&st.spectrum, spectrum);
+        StateExcitation {
+            index: st.index,
+            name: st.name.clone(),
+            hs_m,
+            tp_s,
+            probability: st.probability,
+            hours_per_year: st.hours_per_year,
+            forces_n: Vec::new(),
+        }
+    }
+}
+
+/// A transfer function tabulated on the FFT bins `k df` shared by every realisation of one
+/// duration and step: bit-identical to evaluating it per realisation, at 1/(realisations)
+/// of the cost. Frequencies above the table take its last bin.
+pub(crate) struct TransferTable {
+    table: Vec<Complex<f64>>,
+    df_hz: f64,
+}
+
+impl TransferTable {
+    /// `transfer` on the bins of `probe`.
+    pub(crate) fn new(probe: &Realisation, transfer: &dyn Fn(f64) -> Complex<f64>) -> Self {
+        TransferTable {
+            table: (0..=probe.n_samples() / 2)
+                .map(|k| transfer(probe.freq_hz(k)))
+                .collect(),
+            df_hz: probe.df_hz(),
+        }
+    }
+
+    /// The transfer at bin frequency `f_hz`.
+    pub(crate) fn at(&self, f_hz: f64) -> Complex<f64> {
+        self.table[((f_hz / self.df_hz).round() as usize).min(self.table.len() - 1)]
+    }
+
+    /// The bin width [Hz].
+    pub(crate) fn df_hz(&self) -> f64 {
+        self.df_hz
+    }
+}
+
+/// The study's inputs to [`build_excitation`]: at least one realisation and one sea state.
+fn check_excitation_inputs(sea_states: &SeaStateSet, settings: &ExcitationSettings) -> Result<()> {
     if settings.realisations == 0 {
         return Err(Error::value("realisations", "must be at least 1, got 0"));
     }
@@ -105,61 +186,34 @@ pub fn build_excitation(
             ),
         ));
     }
+    Ok(())
+}
+
+/// Draw every realisation of every sea state and pass it through `transfer` (rayon,
+/// deterministic). The ramp is applied to each force series.
+pub fn build_excitation(
+    sea_states: &SeaStateSet,
+    transfer: &(dyn Fn(f64) -> Complex<f64> + Sync),
+    settings: &ExcitationSettings,
+) -> Result<ExcitationSet> {
+    check_excitation_inputs(sea_states, settings)?;
     let grid = crate::sea::sea_state::default_grid_hz();
     let spectra = sea_states
         .sea_states
         .iter()
         .map(|s| s.spectrum(&grid).map(|r| r.spectrum))
         .collect::<Result<Vec<_>>>()?;
-    let amplitudes = if settings.random_amplitude {
-        Amplitudes::Rayleigh
-    } else {
-        Amplitudes::Deterministic
-    };
+    let first = &sea_states.sea_states[0];
+    let table = TransferTable::new(&settings.realisation(&spectra[0], first, 0)?, transfer);
     let items: Vec<(usize, u32)> = (0..spectra.len())
         .flat_map(|i| (0..settings.realisations).map(move |r| (i, r)))
         .collect();
-    // Every realisation shares the FFT bins k df: tabulate the transfer once (bit-identical
-    // to evaluating it per realisation, and 1/(states x realisations) of the cost).
-    let probe = Realisation::new(
-        &spectra[0],
-        settings.duration_s,
-        settings.dt_s,
-        settings.seed,
-        stream_index(sea_states.sea_states[0].index, 0),
-        amplitudes,
-    )
-    .map_err(|e| {
-        Error::value(
-            format!("sea_state[0] ({})", sea_states.sea_states[0].name),
-            e.to_string(),
-        )
-    })?;
-    let table: Vec<Complex<f64>> = (0..=probe.n_samples() / 2)
-        .map(|k| transfer(probe.freq_hz(k)))
-        .collect();
-    let df = probe.df_hz();
-    let tabulated = |f: f64| table[((f / df).round() as usize).min(table.len() - 1)];
     let series: Vec<Vec<f64>> = items
         .par_iter()
         .map(|&(i, r)| {
-            let st = &sea_states.sea_states[i];
-            let real = Realisation::new(
-                &spectra[i],
-                settings.duration_s,
-                settings.dt_s,
-                settings.seed,
-                stream_index(st.index, r),
-                amplitudes,
-            )
-            .map_err(|e| {
-                Error::value(
-                    format!("sea_state[{}] ({})", st.index, st.name),
-                    e.to_string(),
-                )
-            })?;
-            debug_assert_eq!(real.df_hz(), df);
-            let mut f = real.synthesise(tabulated);
+            let real = settings.realisation(&spectra[i], &sea_states.sea_states[i], r)?;
+            debug_assert_eq!(real.df_hz(), table.df_hz());
+            let mut f = real.synthesise(|fr| table.at(fr));
             ramp(&mut f, settings.ramp_s, settings.dt_s);
             Ok(f)
         })
@@ -170,17 +224,9 @@ pub fn build_excitation(
         .sea_states
         .iter()
         .zip(&spectra)
-        .map(|(st, sp)| {
-            let (hs_m, tp_s) = hs_tp_of(&st.spectrum, sp);
-            StateExcitation {
-                index: st.index,
-                name: st.name.clone(),
-                hs_m,
-                tp_s,
-                probability: st.probability,
-                hours_per_year: st.hours_per_year,
-                forces_n: it.by_ref().take(settings.realisations as usize).collect(),
-            }
+        .map(|(st, sp)| StateExcitation {
+            forces_n: it.by_ref().take(settings.realisations as usize).collect(),
+            ..StateExcitation::header(st, sp)
         })
         .collect();
     Ok(ExcitationSet {

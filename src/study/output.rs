@@ -6,11 +6,11 @@
 //! `sample_timeseries`.
 
 use crate::drive::Body;
-use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable};
+use crate::error::{Error, Result};
+use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable, OutputError};
 use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
 };
-use crate::sea::{stream_index, Amplitudes, Realisation};
 use crate::simulate::run_force_driven_memory;
 use crate::study::config::Study;
 use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
@@ -18,7 +18,6 @@ use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::summary::StudySummary;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
@@ -75,20 +74,18 @@ pub fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> Pr
 
 /// Run the study's computations (no files). `progress`: show a bar on stderr when it is a
 /// terminal.
-pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
+pub fn run_study(study: &Study, progress: bool) -> Result<StudyResult> {
     let t0 = Instant::now();
-    let s = &study.settings;
-    let settings = ExcitationSettings {
-        realisations: s.realisations,
-        duration_s: s.duration_s,
-        dt_s: s.dt_s,
-        seed: s.seed,
-        ramp_s: s.ramp_s,
-        random_amplitude: s.random_amplitude,
-    };
+    let settings = ExcitationSettings::of(&study.settings);
     let drive = &study.drive;
-    let set = build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings)
-        .with_context(|| format!("{}: building the excitation", study.path.display()))?;
+    let set =
+        build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings).map_err(|e| {
+            Error::failed(
+                study.path.display().to_string(),
+                "building the excitation",
+                e,
+            )
+        })?;
     let t1 = Instant::now();
     let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
     let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
@@ -117,7 +114,7 @@ pub fn run_study(study: &Study, progress: bool) -> anyhow::Result<StudyResult> {
 
 /// IEC TS 62600-100 matrices of a scatter study: one row per sea state (Hm0, Te and the
 /// energy flux of its spectrum, capture width = mean power / J), weighted by its probability.
-pub fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> anyhow::Result<IecMatrices> {
+pub fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> Result<IecMatrices> {
     let grid = crate::sea::sea_state::default_grid_hz();
     let rows = study
         .sea_states
@@ -150,7 +147,7 @@ pub fn scatter_result(
     study: &Study,
     stats: Vec<SeaStateStats>,
     timing: Timing,
-) -> anyhow::Result<StudyResult> {
+) -> Result<StudyResult> {
     let s = &study.settings;
     let regular = match &study.regular {
         Some(r) => regular_waves(
@@ -176,20 +173,16 @@ pub fn scatter_result(
     })
 }
 
-fn record(t: &mut CsvTable, text: &[&str], nums: &[f64]) -> anyhow::Result<()> {
+fn record(t: &mut CsvTable, text: &[&str], nums: &[f64]) -> Result<()> {
     let mut v: Vec<String> = text.iter().map(|s| s.to_string()).collect();
     v.extend(nums.iter().map(|x| format_f64(*x)));
     t.push_record(v)?;
     Ok(())
 }
 
-fn header(cols: &[&str]) -> Vec<String> {
-    cols.iter().map(|s| s.to_string()).collect()
-}
-
 /// The per-state table.
-pub fn sea_states_table(stats: &[SeaStateStats]) -> anyhow::Result<CsvTable> {
-    let mut t = CsvTable::new(header(&[
+pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
+    let mut t = CsvTable::with_columns(&[
         "index",
         "name",
         "hs_m",
@@ -212,7 +205,7 @@ pub fn sea_states_table(stats: &[SeaStateStats]) -> anyhow::Result<CsvTable> {
         "impacts_per_hour",
         "stuck_time_fraction",
         "stroke_used_m",
-    ]));
+    ]);
     for s in stats {
         record(
             &mut t,
@@ -245,8 +238,8 @@ pub fn sea_states_table(stats: &[SeaStateStats]) -> anyhow::Result<CsvTable> {
 }
 
 /// Tidy matrix tables (flow, power).
-pub fn matrix_tables(cells: &[MatrixCell]) -> anyhow::Result<(CsvTable, CsvTable)> {
-    let mut flow = CsvTable::new(header(&[
+pub fn matrix_tables(cells: &[MatrixCell]) -> Result<(CsvTable, CsvTable)> {
+    let mut flow = CsvTable::with_columns(&[
         "hs_m",
         "tp_s",
         "hours_per_year",
@@ -257,8 +250,8 @@ pub fn matrix_tables(cells: &[MatrixCell]) -> anyhow::Result<(CsvTable, CsvTable
         "std_m3_s",
         "p10_m3_s",
         "p90_m3_s",
-    ]));
-    let mut power = CsvTable::new(header(&[
+    ]);
+    let mut power = CsvTable::with_columns(&[
         "hs_m",
         "tp_s",
         "hours_per_year",
@@ -266,7 +259,7 @@ pub fn matrix_tables(cells: &[MatrixCell]) -> anyhow::Result<(CsvTable, CsvTable
         "count",
         "mean_w",
         "ci95_w",
-    ]));
+    ]);
     for c in cells {
         flow.push_row(&[
             c.hs_m,
@@ -294,8 +287,8 @@ pub fn matrix_tables(cells: &[MatrixCell]) -> anyhow::Result<(CsvTable, CsvTable
 }
 
 /// The regular-wave table.
-pub fn regular_table(points: &[RegularPoint]) -> anyhow::Result<CsvTable> {
-    let mut t = CsvTable::new(header(&[
+pub fn regular_table(points: &[RegularPoint]) -> Result<CsvTable> {
+    let mut t = CsvTable::with_columns(&[
         "height_m",
         "period_s",
         "force_amplitude_n",
@@ -307,7 +300,7 @@ pub fn regular_table(points: &[RegularPoint]) -> anyhow::Result<CsvTable> {
         "impacts_per_hour",
         "stuck_time_fraction",
         "stroke_used_m",
-    ]));
+    ]);
     for p in points {
         let s = &p.stats;
         t.push_row(&[
@@ -340,7 +333,7 @@ pub struct SampleSeries {
 }
 
 /// Compute the [`SampleSeries`] of a scatter study.
-pub fn sample_series(study: &Study) -> anyhow::Result<SampleSeries> {
+pub fn sample_series(study: &Study) -> Result<SampleSeries> {
     let s = &study.settings;
     let (si, st) = study
         .sea_states
@@ -352,20 +345,15 @@ pub fn sample_series(study: &Study) -> anyhow::Result<SampleSeries> {
                 .total_cmp(&b.1.hours_per_year)
                 .then(b.0.cmp(&a.0))
         })
-        .context("no sea states")?;
+        .ok_or_else(|| {
+            Error::data(
+                &study.settings.sea_states_file,
+                "sea_state",
+                "no sea states",
+            )
+        })?;
     let spec = st.spectrum(&crate::sea::sea_state::default_grid_hz())?;
-    let real = Realisation::new(
-        &spec.spectrum,
-        s.duration_s,
-        s.dt_s,
-        s.seed,
-        stream_index(st.index, 0),
-        if s.random_amplitude {
-            Amplitudes::Rayleigh
-        } else {
-            Amplitudes::Deterministic
-        },
-    )?;
+    let real = ExcitationSettings::of(s).realisation(&spec.spectrum, st, 0)?;
     let n =
         ((study.outputs.sample_time_series_s / s.dt_s).round() as usize + 1).min(real.n_samples());
     let mut eta = real.elevation_m();
@@ -397,7 +385,7 @@ pub fn sample_series(study: &Study) -> anyhow::Result<SampleSeries> {
 }
 
 /// Write every output of a scatter study into `out` (nothing is computed here).
-pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::Result<()> {
+pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> Result<()> {
     ensure_dir(out)?;
     sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
     let (mf, mp) = matrix_tables(&result.matrix)?;
@@ -407,11 +395,30 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
     }
     crate::study::record_study::write_iec(&result.iec, out)?;
-    let sample = &result.sample;
-    let (samples, eta, force) = (&sample.samples, &sample.elevation_m, &sample.wave_force_n);
-    let (si, st_name) = (&sample.state.0, &sample.state.1);
     let p_atm = study.pump.fluid.atmospheric_pressure_pa;
-    let mut ts = CsvTable::new(header(&[
+    sample_table(&result.sample, p_atm)?.write_atomic(&out.join("sample_timeseries.csv"))?;
+    if study.outputs.plots {
+        matrix_plot(study, &result.matrix, out)?;
+        if let Some(r) = &study.regular {
+            regular_plots(study, &r.heights_m, &result.regular, out)?;
+        }
+        sample_plot(study, &result.sample, out)?;
+    }
+    // Through a Value: keys sorted at every level, as this file has always been written.
+    let path = out.join("summary.json");
+    let summary = serde_json::to_value(StudySummary::of(study, result)).map_err(|source| {
+        OutputError::Json {
+            path: path.clone(),
+            source,
+        }
+    })?;
+    write_json_atomic(&path, &summary)?;
+    Ok(())
+}
+
+/// The sample time series table (absolute chamber pressures: `p_atm` added).
+fn sample_table(sample: &SampleSeries, p_atm: f64) -> Result<CsvTable> {
+    let mut ts = CsvTable::with_columns(&[
         "time_s",
         "elevation_m",
         "wave_force_n",
@@ -421,12 +428,13 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
         "flow_m3_s",
         "p1_abs_pa",
         "p2_abs_pa",
-    ]));
-    for (j, smp) in samples.iter().enumerate() {
+    ]);
+    let (eta, force) = (&sample.elevation_m, &sample.wave_force_n);
+    for ((smp, eta), force) in sample.samples.iter().zip(eta).zip(force) {
         ts.push_row(&[
             smp.time_s,
-            eta[j],
-            force[j],
+            *eta,
+            *force,
             smp.force_n,
             smp.position_m,
             smp.velocity_m_s,
@@ -435,131 +443,137 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> anyhow::R
             smp.p2_pa + p_atm,
         ])?;
     }
-    ts.write_atomic(&out.join("sample_timeseries.csv"))?;
+    Ok(ts)
+}
 
-    if study.outputs.plots {
-        let mut tps: Vec<f64> = result.matrix.iter().map(|c| c.tp_s).collect();
-        let mut hss: Vec<f64> = result.matrix.iter().map(|c| c.hs_m).collect();
-        for v in [&mut tps, &mut hss] {
-            v.sort_by(|a, b| a.total_cmp(b));
-            v.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
-        }
-        let mut values = vec![vec![None; tps.len()]; hss.len()];
-        for c in &result.matrix {
-            let i = tps
-                .iter()
-                .position(|t| (t - c.tp_s).abs() < 1e-6)
-                .unwrap_or(0);
-            let j = hss
-                .iter()
-                .position(|h| (h - c.hs_m).abs() < 1e-6)
-                .unwrap_or(0);
-            values[j][i] = Some(c.mean_flow_m3_s * 1000.0);
-        }
-        heatmap(
-            &out.join("matrix_flow"),
-            &Heatmap {
-                title: format!("{}: mean flow per sea state", study.name),
-                x_label: "Tp [s]".into(),
-                y_label: "Hs [m]".into(),
-                x_centres: tps,
-                y_centres: hss,
-                values,
-                colorbar_label: "Mean flow [L/s]".into(),
-                annotate: true,
+/// The distinct values of `v` (to 1e-6), sorted.
+fn centres(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+    v
+}
+
+/// `matrix_flow`: the mean flow per (Hs, Tp) cell.
+fn matrix_plot(study: &Study, matrix: &[MatrixCell], out: &Path) -> Result<()> {
+    let tps = centres(matrix.iter().map(|c| c.tp_s).collect());
+    let hss = centres(matrix.iter().map(|c| c.hs_m).collect());
+    let mut values = vec![vec![None; tps.len()]; hss.len()];
+    let at = |axis: &[f64], v: f64| axis.iter().position(|t| (t - v).abs() < 1e-6).unwrap_or(0);
+    for c in matrix {
+        values[at(&hss, c.hs_m)][at(&tps, c.tp_s)] = Some(c.mean_flow_m3_s * 1000.0);
+    }
+    heatmap(
+        &out.join("matrix_flow"),
+        &Heatmap {
+            title: format!("{}: mean flow per sea state", study.name),
+            x_label: "Tp [s]".into(),
+            y_label: "Hs [m]".into(),
+            x_centres: tps,
+            y_centres: hss,
+            values,
+            colorbar_label: "Mean flow [L/s]".into(),
+            annotate: true,
+        },
+    )?;
+    Ok(())
+}
+
+/// A figure of a regular-wave point, with its plot: stem, title, y label.
+type RegularFigure = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&RegularPoint) -> f64,
+);
+
+/// `regular_flow` and `regular_power`: one curve over the period per wave height.
+fn regular_plots(
+    study: &Study,
+    heights_m: &[f64],
+    points: &[RegularPoint],
+    out: &Path,
+) -> Result<()> {
+    let figures: [RegularFigure; 2] = [
+        (
+            "regular_flow",
+            "regular waves: mean flow",
+            "Mean flow [L/s]",
+            |p| 1000.0 * p.stats.mean_flow_m3_s,
+        ),
+        (
+            "regular_power",
+            "regular waves: hydraulic power",
+            "Hydraulic power [W]",
+            |p| p.stats.mean_hydraulic_power_w,
+        ),
+    ];
+    for (stem, title, y_label, value) in figures {
+        let series = heights_m
+            .iter()
+            .map(|&h| {
+                let pts: Vec<&RegularPoint> = points.iter().filter(|p| p.height_m == h).collect();
+                Series::line(
+                    format!("H = {h} m"),
+                    pts.iter().map(|p| p.period_s).collect(),
+                    pts.iter().map(|p| value(p)).collect(),
+                )
+            })
+            .collect();
+        line_plot(
+            &out.join(stem),
+            &LinePlot {
+                title: format!("{}: {title}", study.name),
+                x_label: "Period [s]".into(),
+                y_label: y_label.into(),
+                series,
+                log_x: false,
             },
-        )?;
-        if let Some(r) = &study.regular {
-            for (stem, title, ylab, scale, get) in [
-                (
-                    "regular_flow",
-                    "regular waves: mean flow",
-                    "Mean flow [L/s]",
-                    1000.0,
-                    0usize,
-                ),
-                (
-                    "regular_power",
-                    "regular waves: hydraulic power",
-                    "Hydraulic power [W]",
-                    1.0,
-                    1,
-                ),
-            ] {
-                let series = r
-                    .heights_m
-                    .iter()
-                    .map(|&h| {
-                        let pts: Vec<&RegularPoint> =
-                            result.regular.iter().filter(|p| p.height_m == h).collect();
-                        Series::line(
-                            format!("H = {h} m"),
-                            pts.iter().map(|p| p.period_s).collect(),
-                            pts.iter()
-                                .map(|p| {
-                                    scale
-                                        * if get == 0 {
-                                            p.stats.mean_flow_m3_s
-                                        } else {
-                                            p.stats.mean_hydraulic_power_w
-                                        }
-                                })
-                                .collect(),
-                        )
-                    })
-                    .collect();
-                line_plot(
-                    &out.join(stem),
-                    &LinePlot {
-                        title: format!("{}: {title}", study.name),
-                        x_label: "Period [s]".into(),
-                        y_label: ylab.into(),
-                        series,
-                        log_x: false,
-                    },
-                )?;
-            }
-        }
-        let t: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
-        let col =
-            |f: &dyn Fn(&crate::series::Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
-        let panels = vec![
-            Panel {
-                y_label: "Elevation [m]".into(),
-                series: vec![("eta".into(), eta.clone())],
-            },
-            Panel {
-                y_label: "Force [N]".into(),
-                series: vec![
-                    ("wave force".into(), force.clone()),
-                    ("rod force".into(), col(&|s| s.force_n)),
-                ],
-            },
-            Panel {
-                y_label: "Position [m]".into(),
-                series: vec![("x".into(), col(&|s| s.position_m))],
-            },
-            Panel {
-                y_label: "Flow [L/s]".into(),
-                series: vec![("q".into(), col(&|s| s.flow_m3_s * 1000.0))],
-            },
-            Panel {
-                y_label: "Pressure abs [kPa]".into(),
-                series: vec![
-                    ("p1".into(), col(&|s| (s.p1_pa + p_atm) / 1000.0)),
-                    ("p2".into(), col(&|s| (s.p2_pa + p_atm) / 1000.0)),
-                ],
-            },
-        ];
-        stacked_time_series(
-            &out.join("sample_timeseries"),
-            &format!("{}: {} (realisation 0, state {si})", study.name, st_name),
-            &t,
-            &panels,
         )?;
     }
-    // Through a Value: keys sorted at every level, as this file has always been written.
-    let summary = serde_json::to_value(StudySummary::of(study, result))?;
-    write_json_atomic(&out.join("summary.json"), &summary)?;
+    Ok(())
+}
+
+/// `sample_timeseries`: elevation, forces, position, flow and chamber pressures.
+fn sample_plot(study: &Study, sample: &SampleSeries, out: &Path) -> Result<()> {
+    let samples = &sample.samples;
+    let p_atm = study.pump.fluid.atmospheric_pressure_pa;
+    let t: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
+    let col =
+        |f: &dyn Fn(&crate::series::Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
+    let panels = vec![
+        Panel {
+            y_label: "Elevation [m]".into(),
+            series: vec![("eta".into(), sample.elevation_m.clone())],
+        },
+        Panel {
+            y_label: "Force [N]".into(),
+            series: vec![
+                ("wave force".into(), sample.wave_force_n.clone()),
+                ("rod force".into(), col(&|s| s.force_n)),
+            ],
+        },
+        Panel {
+            y_label: "Position [m]".into(),
+            series: vec![("x".into(), col(&|s| s.position_m))],
+        },
+        Panel {
+            y_label: "Flow [L/s]".into(),
+            series: vec![("q".into(), col(&|s| s.flow_m3_s * 1000.0))],
+        },
+        Panel {
+            y_label: "Pressure abs [kPa]".into(),
+            series: vec![
+                ("p1".into(), col(&|s| (s.p1_pa + p_atm) / 1000.0)),
+                ("p2".into(), col(&|s| (s.p2_pa + p_atm) / 1000.0)),
+            ],
+        },
+    ];
+    let (si, st_name) = &sample.state;
+    stacked_time_series(
+        &out.join("sample_timeseries"),
+        &format!("{}: {} (realisation 0, state {si})", study.name, st_name),
+        &t,
+        &panels,
+    )?;
     Ok(())
 }

@@ -2,7 +2,8 @@
 //! the shore tank, the IEC matrices and the plot series ([`record_result`]), and the files
 //! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
 
-use crate::report::output::{ensure_dir, write_json_atomic, CsvTable};
+use crate::error::{Error, Result};
+use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable};
 use crate::report::plot::{line_plot, LinePlot, Series};
 use crate::sea::records::{Gap, RecordSet, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
@@ -12,7 +13,7 @@ use crate::study::continuity::{
     EPISODE_BINS_H,
 };
 use crate::study::iec::{matrices, IecMatrices};
-use crate::study::records::{evaluate_records, RecordRow};
+use crate::study::records::{evaluate_records, RecordRow, RECORD_FIGURE_COLUMNS};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -131,7 +132,7 @@ fn plot_series(rows: &[RecordRow], level: &[f64]) -> Vec<(f64, f64, f64)> {
 }
 
 /// Evaluate every record of the study (progress bar on stderr when `progress`) and reduce.
-pub fn run_record_study(study: &Study, progress: bool) -> anyhow::Result<RecordStudyResult> {
+pub fn run_record_study(study: &Study, progress: bool) -> Result<RecordStudyResult> {
     let set = record_set(study)?;
     let t0 = std::time::Instant::now();
     let bar = crate::study::output::progress_bar(progress, set.records.len(), "records", "records");
@@ -142,12 +143,15 @@ pub fn run_record_study(study: &Study, progress: bool) -> anyhow::Result<RecordS
 }
 
 /// The study's records (an error for a scatter study).
-pub fn record_set(study: &Study) -> anyhow::Result<&RecordSet> {
+pub fn record_set(study: &Study) -> Result<&RecordSet> {
     study.sea_states.records.as_ref().ok_or_else(|| {
-        anyhow::anyhow!(
-            "{}: not a record study ({} has no [[records]])",
-            study.path.display(),
-            study.settings.sea_states_file.display()
+        Error::invalid(
+            &study.path,
+            "study.sea_states",
+            format!(
+                "not a record study ({} has no [[records]])",
+                study.settings.sea_states_file.display()
+            ),
         )
     })
 }
@@ -230,59 +234,32 @@ pub fn record_result(
     }
 }
 
-fn header(cols: &[&str]) -> Vec<String> {
-    cols.iter().map(|s| s.to_string()).collect()
-}
-
-fn records_table(r: &RecordStudyResult) -> anyhow::Result<CsvTable> {
-    let mut t = CsvTable::new(header(&[
-        "time_utc",
-        "hm0_m",
-        "te_s",
-        "tp_s",
-        "energy_flux_w_m",
-        "duration_weight_s",
-        "mean_flow_m3_s",
-        "mean_power_w",
-        "capture_width_m",
-        "peak_rod_force_n",
-        "cavitation_share",
-        "shortfall",
-        "tank_level_m3",
-    ]));
+fn records_table(r: &RecordStudyResult) -> Result<CsvTable> {
+    let mut t = CsvTable::new(
+        std::iter::once("time_utc")
+            .chain(RECORD_FIGURE_COLUMNS)
+            .chain(["shortfall", "tank_level_m3"])
+            .map(String::from)
+            .collect(),
+    );
     for (row, level) in r.rows.iter().zip(&r.tank_level_m3) {
-        let mut v = vec![row.time_utc()];
-        v.extend(
-            [
-                row.hm0_m,
-                row.te_s,
-                row.tp_s,
-                row.energy_flux_w_m,
-                row.duration_weight_s,
-                row.mean_flow_m3_s,
-                row.mean_power_w,
-                row.capture_width_m,
-                row.peak_rod_force_n,
-                row.cavitation_share,
-            ]
-            .iter()
-            .map(|x| crate::report::output::format_f64(*x)),
-        );
-        v.push(if row.shortfall { "1" } else { "0" }.into());
-        v.push(crate::report::output::format_f64(*level));
-        t.push_record(v)?;
+        t.push_record(
+            std::iter::once(row.time_utc())
+                .chain(row.figures().iter().map(|x| format_f64(*x)))
+                .chain([
+                    if row.shortfall { "1" } else { "0" }.into(),
+                    format_f64(*level),
+                ])
+                .collect(),
+        )?;
     }
     Ok(t)
 }
 
 /// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
-pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> anyhow::Result<CsvTable> {
+pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> Result<CsvTable> {
     let mut h = vec!["hm0_m\\te_s".to_string()];
-    h.extend(
-        m.te_centres_s
-            .iter()
-            .map(|t| crate::report::output::format_f64(*t)),
-    );
+    h.extend(m.te_centres_s.iter().map(|t| format_f64(*t)));
     let mut t = CsvTable::new(h);
     for (c, row) in m.hm0_centres_m.iter().zip(values) {
         let mut v = vec![*c];
@@ -293,7 +270,7 @@ pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> anyhow::Result<CsvTabl
 }
 
 /// Write the IEC matrices of `m` into `out`.
-pub fn write_iec(m: &IecMatrices, out: &Path) -> anyhow::Result<()> {
+pub fn write_iec(m: &IecMatrices, out: &Path) -> Result<()> {
     for (name, v) in [
         ("iec_capture_width_mean.csv", &m.capture_width_mean_m),
         ("iec_capture_width_std.csv", &m.capture_width_std_m),
@@ -309,7 +286,7 @@ pub fn write_iec(m: &IecMatrices, out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn plot(out: &Path, stem: &str, title: String, x: &str, y: &str, s: Series) -> anyhow::Result<()> {
+fn plot(out: &Path, stem: &str, title: String, x: &str, y: &str, s: Series) -> Result<()> {
     line_plot(
         &out.join(stem),
         &LinePlot {
@@ -323,7 +300,7 @@ fn plot(out: &Path, stem: &str, title: String, x: &str, y: &str, s: Series) -> a
     Ok(())
 }
 
-fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Result<()> {
+fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
     let n = &study.name;
     let days: Vec<f64> = r.plot_series.iter().map(|p| p.0).collect();
     let since = format!("Days since {}", r.summary.first_record_utc);
@@ -389,32 +366,32 @@ fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Resu
 }
 
 /// Write every output of a record study into `out`.
-pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Result<()> {
+pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
     ensure_dir(out)?;
     records_table(r)?.write_atomic(&out.join("records.csv"))?;
-    let mut fd = CsvTable::new(header(&["exceedance_share", "flow_m3_s"]));
+    let mut fd = CsvTable::with_columns(&["exceedance_share", "flow_m3_s"]);
     for (p, q) in &r.flow_duration {
         fd.push_row(&[*p, *q])?;
     }
     fd.write_atomic(&out.join("flow_duration.csv"))?;
-    let mut ep = CsvTable::new(header(&["start_utc", "records", "hours", "month"]));
+    let mut ep = CsvTable::with_columns(&["start_utc", "records", "hours", "month"]);
     for e in &r.episodes {
         let t = r.rows[e.first].time_s;
         ep.push_record(vec![
             format_iso8601(t),
             e.records.to_string(),
-            crate::report::output::format_f64(e.hours),
+            format_f64(e.hours),
             month_of(t).to_string(),
         ])?;
     }
     ep.write_atomic(&out.join("shortfall_episodes.csv"))?;
-    let mut mt = CsvTable::new(header(&[
+    let mut mt = CsvTable::with_columns(&[
         "month",
         "hours",
         "availability",
         "mean_flow_m3_s",
         "shortfall_episodes",
-    ]));
+    ]);
     for m in &r.summary.monthly {
         mt.push_row(&[
             m.month as f64,

@@ -11,10 +11,9 @@ use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
 use crate::sea::utc::{days_from_civil, format_iso8601};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use crate::study::config::Study;
-use crate::study::evaluate::{ramp_samples, run_realisation_body};
+use crate::study::evaluate::{ramp_samples, run_realisation_body, TransferTable};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
-use realfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
 /// One record's result (a row of `records.csv`).
@@ -41,10 +40,65 @@ pub struct RecordRow {
     pub shortfall: bool,
 }
 
+/// The figures of a [`RecordRow`] between its time and its shortfall flag, in the column
+/// order of `records.csv` and of the shard files (one list for both).
+pub const RECORD_FIGURE_COLUMNS: [&str; 10] = [
+    "hm0_m",
+    "te_s",
+    "tp_s",
+    "energy_flux_w_m",
+    "duration_weight_s",
+    "mean_flow_m3_s",
+    "mean_power_w",
+    "capture_width_m",
+    "peak_rod_force_n",
+    "cavitation_share",
+];
+
 impl RecordRow {
     /// `YYYY-MM-DDThh:mm:ssZ`.
     pub fn time_utc(&self) -> String {
         format_iso8601(self.time_s)
+    }
+
+    /// The figures in the order of [`RECORD_FIGURE_COLUMNS`].
+    pub fn figures(&self) -> [f64; RECORD_FIGURE_COLUMNS.len()] {
+        [
+            self.hm0_m,
+            self.te_s,
+            self.tp_s,
+            self.energy_flux_w_m,
+            self.duration_weight_s,
+            self.mean_flow_m3_s,
+            self.mean_power_w,
+            self.capture_width_m,
+            self.peak_rod_force_n,
+            self.cavitation_share,
+        ]
+    }
+
+    /// The row of `time_s`, the `figures` of [`RecordRow::figures`] and `shortfall`.
+    pub fn from_figures(
+        time_s: i64,
+        figures: [f64; RECORD_FIGURE_COLUMNS.len()],
+        shortfall: bool,
+    ) -> RecordRow {
+        let [hm0_m, te_s, tp_s, energy_flux_w_m, duration_weight_s, mean_flow_m3_s, mean_power_w, capture_width_m, peak_rod_force_n, cavitation_share] =
+            figures;
+        RecordRow {
+            time_s,
+            hm0_m,
+            te_s,
+            tp_s,
+            energy_flux_w_m,
+            duration_weight_s,
+            mean_flow_m3_s,
+            mean_power_w,
+            capture_width_m,
+            peak_rod_force_n,
+            cavitation_share,
+            shortfall,
+        }
     }
 }
 
@@ -95,8 +149,7 @@ fn check_bem_range(study: &Study, spec: &Spectrum) -> Result<()> {
 
 /// The common step of every record: the transfer tabulated on the FFT bins.
 struct Plan {
-    table: Vec<Complex<f64>>,
-    df: f64,
+    table: TransferTable,
     amplitudes: Amplitudes,
     ramp_samples: usize,
     rho: f64,
@@ -115,15 +168,8 @@ impl Plan {
             Amplitudes::Deterministic,
         )?;
         Ok(Plan {
-            table: (0..=probe.n_samples() / 2)
-                .map(|k| study.drive.transfer(probe.freq_hz(k)))
-                .collect(),
-            df: probe.df_hz(),
-            amplitudes: if s.random_amplitude {
-                Amplitudes::Rayleigh
-            } else {
-                Amplitudes::Deterministic
-            },
+            table: TransferTable::new(&probe, &|f| study.drive.transfer(f)),
+            amplitudes: Amplitudes::random(s.random_amplitude),
             ramp_samples: ramp_samples(s.ramp_s, s.dt_s),
             rho: water_density(study),
             grid: crate::sea::sea_state::default_grid_hz(),
@@ -153,9 +199,7 @@ impl Plan {
                 record_stream(rec.time_s, r),
                 self.amplitudes,
             )?;
-            let mut force = real.synthesise(|fr| {
-                self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]
-            });
+            let mut force = real.synthesise(|fr| self.table.at(fr));
             ramp(&mut force, s.ramp_s, s.dt_s);
             let st = run_realisation_body(&study.pump, &body, &force, s.dt_s, self.ramp_samples);
             q += st.mean_flow_m3_s;

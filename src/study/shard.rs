@@ -6,20 +6,19 @@
 //! (timing fields aside). Results cross the file as Rust's shortest round-trip decimal text,
 //! so merged numbers are bit-identical. Format: `docs/shards.md`.
 
+use crate::error::{Error, Result};
 use crate::report::output::{format_f64, write_json_atomic};
 use crate::sea::SeaStateSet;
 use crate::study::config::{load_study, Study};
 use crate::study::evaluate::{
-    build_excitation, evaluate_items, hs_tp_of, ExcitationSettings, RealisationStats,
-    StateExcitation,
+    build_excitation, evaluate_items, ExcitationSettings, RealisationStats, StateExcitation,
 };
 use crate::study::montecarlo::summarise;
 use crate::study::output::{progress_bar, scatter_result, write_study, Timing};
 use crate::study::record_study::{
     record_result, record_set, record_timing, write_record_study, RecordStudyResult,
 };
-use crate::study::records::{evaluate_records, RecordRow};
-use anyhow::{bail, Context};
+use crate::study::records::{evaluate_records, RecordRow, RECORD_FIGURE_COLUMNS};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -38,41 +37,45 @@ impl ShardSpec {
     /// Parse `I/N`: I is 0-based (0 <= I < N); `N/N` is taken as `0/N`, so that 1-based
     /// numbering (1..=N, as Slurm arrays started at 1 or Playwright's `--shard` count) also
     /// gives each shard exactly once.
-    pub fn parse(text: &str) -> anyhow::Result<ShardSpec> {
-        let (i, n) = text.split_once('/').with_context(|| {
-            format!("--shard `{text}`: expected I/N (0-based I), e.g. 0/4, or auto")
-        })?;
-        let index: usize = i
-            .trim()
-            .parse()
-            .with_context(|| format!("--shard `{text}`: I is not a number"))?;
-        let count: usize = n
-            .trim()
-            .parse()
-            .with_context(|| format!("--shard `{text}`: N is not a number"))?;
+    pub fn parse(text: &str) -> Result<ShardSpec> {
+        let bad = |reason: &str| Error::value("--shard", format!("`{text}`: {reason}"));
+        let (i, n) = text
+            .split_once('/')
+            .ok_or_else(|| bad("expected I/N (0-based I), e.g. 0/4, or auto"))?;
+        let number = |v: &str, what: &str| {
+            v.trim().parse::<usize>().map_err(|e| {
+                Error::failed(
+                    format!("--shard `{text}`"),
+                    format!("{what} is not a number"),
+                    e,
+                )
+            })
+        };
+        let (index, count) = (number(i, "I")?, number(n, "N")?);
         let index = if index == count { 0 } else { index };
-        Self::new(index, count).with_context(|| format!("--shard `{text}`"))
+        Self::new(index, count).map_err(|reason| bad(&reason))
     }
 
-    fn new(index: usize, count: usize) -> anyhow::Result<ShardSpec> {
+    /// Shard `index` of `count`, or why not.
+    fn new(index: usize, count: usize) -> std::result::Result<ShardSpec, String> {
         if count == 0 || index >= count {
-            bail!("shard index {index} must be in 0..{count} (0-based, N >= 1)");
+            return Err(format!(
+                "shard index {index} must be in 0..{count} (0-based, N >= 1)"
+            ));
         }
         Ok(ShardSpec { index, count })
     }
 
     /// `auto`: Slurm (`SLURM_ARRAY_TASK_ID` minus `SLURM_ARRAY_TASK_MIN` if set, of
     /// `SLURM_ARRAY_TASK_COUNT`) or AWS Batch (`AWS_BATCH_JOB_ARRAY_INDEX` of `count`).
-    pub fn auto(
-        env: &dyn Fn(&str) -> Option<String>,
-        count: Option<usize>,
-    ) -> anyhow::Result<ShardSpec> {
-        let num = |k: &str| -> anyhow::Result<Option<usize>> {
+    pub fn auto(env: &dyn Fn(&str) -> Option<String>, count: Option<usize>) -> Result<ShardSpec> {
+        let bad = |reason: String| Error::value("--shard auto", reason);
+        let num = |k: &str| -> Result<Option<usize>> {
             env(k)
                 .map(|v| {
-                    v.trim()
-                        .parse::<usize>()
-                        .with_context(|| format!("{k}=`{v}` is not a number"))
+                    v.trim().parse::<usize>().map_err(|e| {
+                        Error::failed("--shard auto", format!("{k}=`{v}` is not a number"), e)
+                    })
                 })
                 .transpose()
         };
@@ -81,21 +84,25 @@ impl ShardSpec {
             let n = match (num("SLURM_ARRAY_TASK_COUNT")?, count) {
                 (Some(n), _) | (None, Some(n)) => n,
                 (None, None) => {
-                    bail!("--shard auto: SLURM_ARRAY_TASK_COUNT is not set (give --shard-count N)")
+                    return Err(bad(
+                        "SLURM_ARRAY_TASK_COUNT is not set (give --shard-count N)".into(),
+                    ))
                 }
             };
-            return Self::new(
-                id.checked_sub(min)
-                    .context("SLURM_ARRAY_TASK_ID below SLURM_ARRAY_TASK_MIN")?,
-                n,
-            );
+            let index = id
+                .checked_sub(min)
+                .ok_or_else(|| bad("SLURM_ARRAY_TASK_ID below SLURM_ARRAY_TASK_MIN".into()))?;
+            return Self::new(index, n).map_err(bad);
         }
         if let Some(id) = num("AWS_BATCH_JOB_ARRAY_INDEX")? {
-            let n = count
-                .context("--shard auto on AWS Batch needs --shard-count N (the array size)")?;
-            return Self::new(id, n);
+            let n = count.ok_or_else(|| {
+                bad("on AWS Batch it needs --shard-count N (the array size)".into())
+            })?;
+            return Self::new(id, n).map_err(bad);
         }
-        bail!("--shard auto: neither SLURM_ARRAY_TASK_ID nor AWS_BATCH_JOB_ARRAY_INDEX is set")
+        Err(bad(
+            "neither SLURM_ARRAY_TASK_ID nor AWS_BATCH_JOB_ARRAY_INDEX is set".into(),
+        ))
     }
 
     /// Items `[I n / N, (I + 1) n / N)` of `n`.
@@ -149,36 +156,28 @@ fn fnv(h: &mut u64, bytes: &[u8]) {
 }
 
 /// The study's fingerprint: its file, its sea-state file and the record files.
-pub fn fingerprint(study: &Study) -> anyhow::Result<String> {
+pub fn fingerprint(study: &Study) -> Result<String> {
     let mut h = 0xcbf2_9ce4_8422_2325u64;
     let mut files = vec![study.path.clone(), study.settings.sea_states_file.clone()];
     if let Some(r) = &study.sea_states.records {
         files.extend(r.files.iter().cloned());
     }
     for f in files {
-        fnv(
-            &mut h,
-            &std::fs::read(&f).with_context(|| format!("reading {}", f.display()))?,
-        );
+        fnv(&mut h, &std::fs::read(&f).map_err(|e| Error::io(&f, e))?);
         fnv(&mut h, &[0xff]);
     }
     Ok(format!("{h:016x}"))
 }
 
-const RECORD_COLUMNS: [&str; 12] = [
-    "time_s",
-    "hm0_m",
-    "te_s",
-    "tp_s",
-    "energy_flux_w_m",
-    "duration_weight_s",
-    "mean_flow_m3_s",
-    "mean_power_w",
-    "capture_width_m",
-    "peak_rod_force_n",
-    "cavitation_share",
-    "shortfall",
-];
+/// The columns of a records shard: the time, the figures, the shortfall flag.
+fn record_columns() -> Vec<String> {
+    std::iter::once("time_s")
+        .chain(RECORD_FIGURE_COLUMNS)
+        .chain(["shortfall"])
+        .map(String::from)
+        .collect()
+}
+
 const STATS_COLUMNS: [&str; 10] = [
     "mean_flow_m3_s",
     "mean_hydraulic_power_w",
@@ -193,25 +192,10 @@ const STATS_COLUMNS: [&str; 10] = [
 ];
 
 fn record_fields(r: &RecordRow) -> Vec<String> {
-    let mut v = vec![r.time_s.to_string()];
-    v.extend(
-        [
-            r.hm0_m,
-            r.te_s,
-            r.tp_s,
-            r.energy_flux_w_m,
-            r.duration_weight_s,
-            r.mean_flow_m3_s,
-            r.mean_power_w,
-            r.capture_width_m,
-            r.peak_rod_force_n,
-            r.cavitation_share,
-        ]
-        .iter()
-        .map(|x| format_f64(*x)),
-    );
-    v.push(u8::from(r.shortfall).to_string());
-    v
+    std::iter::once(r.time_s.to_string())
+        .chain(r.figures().iter().map(|x| format_f64(*x)))
+        .chain([u8::from(r.shortfall).to_string()])
+        .collect()
 }
 
 fn stats_fields(s: &RealisationStats) -> Vec<String> {
@@ -232,44 +216,39 @@ fn stats_fields(s: &RealisationStats) -> Vec<String> {
     .collect()
 }
 
-fn numbers(file: &Path, row: usize, f: &[String], n: usize) -> anyhow::Result<Vec<f64>> {
+fn numbers(file: &Path, row: usize, f: &[String], n: usize) -> Result<Vec<f64>> {
     if f.len() != n {
-        bail!(
-            "{}: row {row} has {} fields, expected {n}",
-            file.display(),
-            f.len()
-        );
+        return Err(Error::data(
+            file,
+            format!("row {row}"),
+            format!("has {} fields, expected {n}", f.len()),
+        ));
     }
     f.iter()
         .map(|x| {
-            x.parse::<f64>()
-                .with_context(|| format!("{}: row {row}: `{x}` is not a number", file.display()))
+            x.parse::<f64>().map_err(|e| {
+                Error::failed(
+                    format!("{}: row {row}", file.display()),
+                    format!("`{x}` is not a number"),
+                    e,
+                )
+            })
         })
         .collect()
 }
 
-fn record_of(file: &Path, row: usize, f: &[String]) -> anyhow::Result<RecordRow> {
-    let v = numbers(file, row, &f[1.min(f.len())..], 11)?;
+fn record_of(file: &Path, row: usize, f: &[String]) -> Result<RecordRow> {
+    let n = RECORD_FIGURE_COLUMNS.len();
+    let v = numbers(file, row, f.get(1..).unwrap_or_default(), n + 1)?;
     let time_s = f[0]
         .parse()
-        .with_context(|| format!("{}: row {row}: bad time", file.display()))?;
-    Ok(RecordRow {
-        time_s,
-        hm0_m: v[0],
-        te_s: v[1],
-        tp_s: v[2],
-        energy_flux_w_m: v[3],
-        duration_weight_s: v[4],
-        mean_flow_m3_s: v[5],
-        mean_power_w: v[6],
-        capture_width_m: v[7],
-        peak_rod_force_n: v[8],
-        cavitation_share: v[9],
-        shortfall: v[10] != 0.0,
-    })
+        .map_err(|e| Error::failed(format!("{}: row {row}", file.display()), "bad time", e))?;
+    let mut figures = [0.0; RECORD_FIGURE_COLUMNS.len()];
+    figures.copy_from_slice(&v[..n]);
+    Ok(RecordRow::from_figures(time_s, figures, v[n] != 0.0))
 }
 
-fn stats_of(file: &Path, row: usize, f: &[String]) -> anyhow::Result<RealisationStats> {
+fn stats_of(file: &Path, row: usize, f: &[String]) -> Result<RealisationStats> {
     let v = numbers(file, row, f, 10)?;
     Ok(RealisationStats {
         mean_flow_m3_s: v[0],
@@ -283,18 +262,6 @@ fn stats_of(file: &Path, row: usize, f: &[String]) -> anyhow::Result<Realisation
         stroke_used_m: v[8],
         duration_s: v[9],
     })
-}
-
-fn excitation_settings(study: &Study) -> ExcitationSettings {
-    let s = &study.settings;
-    ExcitationSettings {
-        realisations: s.realisations,
-        duration_s: s.duration_s,
-        dt_s: s.dt_s,
-        seed: s.seed,
-        ramp_s: s.ramp_s,
-        random_amplitude: s.random_amplitude,
-    }
 }
 
 /// Number of items of a study.
@@ -319,7 +286,7 @@ pub fn run_shard(
     spec: ShardSpec,
     out: &Path,
     progress: bool,
-) -> anyhow::Result<ShardOutcome> {
+) -> Result<ShardOutcome> {
     let path = out.join(spec.file_name());
     let fp = fingerprint(study)?;
     if path.is_file() {
@@ -338,7 +305,7 @@ pub fn run_shard(
             let rows = evaluate_records(study, set, range.clone(), Some(&bar))?;
             (
                 ShardKind::Records,
-                &RECORD_COLUMNS[..],
+                record_columns(),
                 rows.iter().map(record_fields).collect(),
             )
         }
@@ -346,7 +313,7 @@ pub fn run_shard(
             let set = build_excitation(
                 &study.sea_states,
                 &|f| study.drive.transfer(f),
-                &excitation_settings(study),
+                &ExcitationSettings::of(&study.settings),
             )?;
             let bodies: Vec<_> = set
                 .states
@@ -356,7 +323,7 @@ pub fn run_shard(
             let stats = evaluate_items(&study.pump, &bodies, &set, range.clone(), Some(&bar));
             (
                 ShardKind::Scatter,
-                &STATS_COLUMNS[..],
+                STATS_COLUMNS.map(String::from).to_vec(),
                 stats.iter().map(stats_fields).collect(),
             )
         }
@@ -377,7 +344,7 @@ pub fn run_shard(
         first: range.start,
         end: range.end,
         wall_s: t0.elapsed().as_secs_f64(),
-        columns: columns.iter().map(|c| c.to_string()).collect(),
+        columns,
         rows,
     };
     write_json_atomic(&path, &file)?;
@@ -385,39 +352,37 @@ pub fn run_shard(
 }
 
 /// Read a shard file.
-pub fn read_shard(path: &Path) -> anyhow::Result<ShardFile> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading shard {}", path.display()))?;
+pub fn read_shard(path: &Path) -> Result<ShardFile> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let s: ShardFile = serde_json::from_str(&text)
-        .with_context(|| format!("shard {}: not a shard file", path.display()))?;
+        .map_err(|e| Error::failed(format!("shard {}", path.display()), "not a shard file", e))?;
     if s.format != SHARD_FORMAT {
-        bail!(
-            "shard {}: format `{}`, expected `{SHARD_FORMAT}`",
-            path.display(),
-            s.format
-        );
+        return Err(Error::data(
+            path,
+            "format",
+            format!("`{}`, expected `{SHARD_FORMAT}`", s.format),
+        ));
     }
     Ok(s)
 }
 
 /// The shard files of `dirs` (`shard-*-of-*.json`), sorted by name.
-fn shard_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+fn shard_files(dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for d in dirs {
         let mut here = Vec::new();
-        for e in std::fs::read_dir(d)
-            .with_context(|| format!("reading shard directory {}", d.display()))?
-        {
-            let p = e
-                .with_context(|| format!("reading {}", d.display()))?
-                .path();
+        for e in std::fs::read_dir(d).map_err(|e| Error::io(d, e))? {
+            let p = e.map_err(|e| Error::io(d, e))?.path();
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
             if name.starts_with("shard-") && name.ends_with(".json") {
                 here.push(p);
             }
         }
         if here.is_empty() {
-            bail!("shard directory {} holds no shard-I-of-N.json", d.display());
+            return Err(refused(format!(
+                "shard directory {} holds no shard-I-of-N.json",
+                d.display()
+            )));
         }
         out.extend(here);
     }
@@ -425,47 +390,28 @@ fn shard_files(dirs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// A merge refused for `reason`.
+fn refused(reason: String) -> Error {
+    Error::model("merge", reason)
+}
+
 /// Check a complete, consistent set and return the shards in order.
-pub fn check_set(files: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardFile)>> {
+pub fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> {
     let shards: Vec<(PathBuf, ShardFile)> = files
         .iter()
         .map(|p| read_shard(p).map(|s| (p.clone(), s)))
-        .collect::<anyhow::Result<_>>()?;
-    let (p0, s0) = &shards[0];
+        .collect::<Result<_>>()?;
+    let Some((p0, s0)) = shards.first() else {
+        return Err(refused("no shard files given".into()));
+    };
     let mut slots: Vec<Option<&PathBuf>> = vec![None; s0.shards];
     for (p, s) in &shards {
-        let differs = |what: &str, a: &str, b: &str| {
-            anyhow::anyhow!(
-                "shard {} is of another {what} ({b}) than {} ({a}): refused",
-                p.display(),
-                p0.display()
-            )
-        };
-        if s.version != s0.version {
-            return Err(differs("version", &s0.version, &s.version));
-        }
-        if s.fingerprint != s0.fingerprint
-            || s.study_file_absolute != s0.study_file_absolute
-            || s.items != s0.items
-            || s.kind != s0.kind
-        {
-            return Err(differs(
-                "study",
-                &s0.study_file.display().to_string(),
-                &s.study_file.display().to_string(),
-            ));
-        }
-        if s.shards != s0.shards {
-            return Err(differs(
-                "shard count",
-                &s0.shards.to_string(),
-                &s.shards.to_string(),
-            ));
-        }
-        let spec = ShardSpec::new(s.shard, s.shards)?;
-        let r = spec.range(s.items);
+        check_same_run(p0, s0, p, s)?;
+        let r = ShardSpec::new(s.shard, s.shards)
+            .map_err(|reason| Error::data(p, "shard", reason))?
+            .range(s.items);
         if (s.first, s.end) != (r.start, r.end) || s.rows.len() != r.len() {
-            bail!(
+            return Err(refused(format!(
                 "shard {}: holds items {}..{} ({} rows), shard {}/{} is {}..{}",
                 p.display(),
                 s.first,
@@ -475,48 +421,64 @@ pub fn check_set(files: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardFile)>>
                 s.shards,
                 r.start,
                 r.end
-            );
+            )));
         }
         if let Some(other) = slots[s.shard] {
-            bail!(
+            return Err(refused(format!(
                 "shard {}/{} given twice: {} and {}",
                 s.shard,
                 s.shards,
                 other.display(),
                 p.display()
-            );
+            )));
         }
         slots[s.shard] = Some(p);
     }
     if let Some(i) = slots.iter().position(|s| s.is_none()) {
-        bail!(
+        return Err(refused(format!(
             "shard {i}/{} (shard-{i}-of-{}.json) is missing from the set",
-            s0.shards,
-            s0.shards
-        );
+            s0.shards, s0.shards
+        )));
     }
     let mut shards = shards;
     shards.sort_by_key(|(_, s)| s.shard);
     Ok(shards)
 }
 
-fn scatter_headers(sea: &SeaStateSet) -> anyhow::Result<Vec<StateExcitation>> {
+/// Shard `s` (file `p`) is of the same version, study and shard count as `s0` (file `p0`).
+fn check_same_run(p0: &Path, s0: &ShardFile, p: &Path, s: &ShardFile) -> Result<()> {
+    let differs = |what: &str, a: &str, b: &str| {
+        Err(refused(format!(
+            "shard {} is of another {what} ({b}) than {} ({a}): refused",
+            p.display(),
+            p0.display()
+        )))
+    };
+    if s.version != s0.version {
+        return differs("version", &s0.version, &s.version);
+    }
+    if s.fingerprint != s0.fingerprint
+        || s.study_file_absolute != s0.study_file_absolute
+        || s.items != s0.items
+        || s.kind != s0.kind
+    {
+        return differs(
+            "study",
+            &s0.study_file.display().to_string(),
+            &s.study_file.display().to_string(),
+        );
+    }
+    if s.shards != s0.shards {
+        return differs("shard count", &s0.shards.to_string(), &s.shards.to_string());
+    }
+    Ok(())
+}
+
+fn scatter_headers(sea: &SeaStateSet) -> Result<Vec<StateExcitation>> {
     let grid = crate::sea::sea_state::default_grid_hz();
     sea.sea_states
         .iter()
-        .map(|st| {
-            let sp = st.spectrum(&grid)?;
-            let (hs_m, tp_s) = hs_tp_of(&st.spectrum, &sp.spectrum);
-            Ok(StateExcitation {
-                index: st.index,
-                name: st.name.clone(),
-                hs_m,
-                tp_s,
-                probability: st.probability,
-                hours_per_year: st.hours_per_year,
-                forces_n: Vec::new(),
-            })
-        })
+        .map(|st| Ok(StateExcitation::header(st, &st.spectrum(&grid)?.spectrum)))
         .collect()
 }
 
@@ -527,7 +489,7 @@ pub enum Merged {
 }
 
 /// Merge the shards of `dirs` and write the one-machine outputs into `out`.
-pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<Merged> {
+pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Merged> {
     let shards = check_set(&shard_files(dirs)?)?;
     let s0 = &shards[0].1;
     let path = if s0.study_file.is_file() {
@@ -537,7 +499,18 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<Merged> {
     };
     let study = load_study(path)?;
     if fingerprint(&study)? != s0.fingerprint {
-        bail!("study {} (or its sea-state or record files) changed since the shards were run: refused", s0.study_file.display());
+        return Err(refused(format!(
+            "study {} (or its sea-state or record files) changed since the shards were run: refused",
+            s0.study_file.display()
+        )));
+    }
+    if s0.items != item_count(&study) {
+        return Err(refused(format!(
+            "the shards hold {} items, study {} has {}: refused",
+            s0.items,
+            s0.study_file.display(),
+            item_count(&study)
+        )));
     }
     let wall: f64 = shards.iter().map(|(_, s)| s.wall_s).sum();
     let rows = shards
@@ -547,7 +520,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<Merged> {
         ShardKind::Records => {
             let rows: Vec<RecordRow> = rows
                 .map(|(p, i, r)| record_of(p, i, r))
-                .collect::<anyhow::Result<_>>()?;
+                .collect::<Result<_>>()?;
             let set = record_set(&study)?;
             let timing = record_timing(&study, rows.len(), wall);
             let r = record_result(&study, set, rows, timing);
@@ -557,27 +530,36 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<Merged> {
         ShardKind::Scatter => {
             let stats: Vec<RealisationStats> = rows
                 .map(|(p, i, r)| stats_of(p, i, r))
-                .collect::<anyhow::Result<_>>()?;
-            let heads = scatter_headers(&study.sea_states)?;
-            let n = study.settings.realisations as usize;
-            let per_state = heads
-                .iter()
-                .enumerate()
-                .map(|(k, h)| summarise(h, &stats[k * n..(k + 1) * n]))
-                .collect();
-            let hours = record_timing(&study, heads.len(), wall).simulated_hours;
-            let timing = Timing {
-                threads: rayon::current_num_threads(),
-                excitation_s: 0.0,
-                monte_carlo_s: wall,
-                regular_s: 0.0,
-                total_s: wall,
-                simulated_hours: hours,
-                simulated_hours_per_wall_s: hours / wall,
-            };
-            let r = scatter_result(&study, per_state, timing)?;
+                .collect::<Result<_>>()?;
+            let r = merged_scatter(&study, &stats, wall)?;
             write_study(&study, &r, out)?;
             Ok(Merged::Scatter(Box::new(study), Box::new(r)))
         }
     }
+}
+
+/// The scatter study's result from the merged items' statistics (state-major order).
+fn merged_scatter(
+    study: &Study,
+    stats: &[RealisationStats],
+    wall_s: f64,
+) -> Result<crate::study::output::StudyResult> {
+    let heads = scatter_headers(&study.sea_states)?;
+    let n = study.settings.realisations as usize;
+    let per_state = heads
+        .iter()
+        .enumerate()
+        .map(|(k, h)| summarise(h, &stats[k * n..(k + 1) * n]))
+        .collect();
+    let hours = record_timing(study, heads.len(), wall_s).simulated_hours;
+    let timing = Timing {
+        threads: rayon::current_num_threads(),
+        excitation_s: 0.0,
+        monte_carlo_s: wall_s,
+        regular_s: 0.0,
+        total_s: wall_s,
+        simulated_hours: hours,
+        simulated_hours_per_wall_s: hours / wall_s,
+    };
+    scatter_result(study, per_state, timing)
 }

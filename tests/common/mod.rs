@@ -30,7 +30,53 @@ pub fn rel(a: f64, b: f64, scale: f64) -> f64 {
 
 /// Write `text` to a fresh temporary directory as `name`, returning its path.
 pub fn temp_file(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
-    let p = dir.path().join(name);
+    temp_file_in(dir.path(), name, text)
+}
+
+/// Write `text` as `dir/name`, returning its path.
+pub fn temp_file_in(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
+}
+
+/// The heads, `[pump]` and `[fluid]` tables of the example studies (studies/lords-cove.toml):
+/// the NRC prototype (Table 1, C_orifice 0.4136, c_visc 1600 N s/m, the 15.9 mm hose) at an
+/// outlet head of 9.13 m, fresh water at 10 C.
+pub const STUDY_PUMP: &str = r#"
+inlet_head_m = 0.0
+outlet_head_m = 9.13
+
+[pump]
+piston_mass_kg = 1.8303
+piston_diameter_m = 0.0635
+rod_diameter_m = 0.030
+cylinder_length_m = 0.430
+orifice_diameter_m = 0.0158
+orifice_coefficient = 0.4136
+viscous_damping_n_s_m = 1600.0
+lower_valve_height_m = 0.680
+upper_valve_height_m = 1.166
+hose_inner_diameter_m = 0.0159
+
+[fluid]
+density_kg_m3 = 1000.0
+temperature_c = 10.0
+gravity_m_s2 = 9.81
+"#;
+
+/// The `[float]` of the Lord's Cove study (radius 0.30 m, draft 0.50 m).
+pub const STUDY_FLOAT: &str = "[float]\nradius_m = 0.30\ndraft_m = 0.50\n";
+
+/// A `[study]` table over `sea.toml` beside the study: `realisations` of `duration_s` at
+/// dt 0.05 s after a 20 s ramp, in 20 m of water.
+pub fn study_table(
+    realisations: u32,
+    duration_s: f64,
+    seed: u64,
+    required_min_flow_m3_s: f64,
+) -> String {
+    format!(
+        "[study]\nsea_states = \"sea.toml\"\nrealisations = {realisations}\nduration_s = {duration_s:?}\ndt_s = 0.05\nseed = {seed}\nramp_s = 20.0\nrequired_min_flow_m3_s = {required_min_flow_m3_s}\nwater_depth_m = 20.0\n"
+    )
 }
