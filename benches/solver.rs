@@ -1,11 +1,12 @@
-//! Throughput of the pump core: ns per step of the force-driven solver (A.13) at 20 ms, and
-//! the cost of a prescribed-motion evaluation (A.17) per sample.
+//! Throughput of the pump core: ns per step of the force-driven solver (A.13) at 20 ms, with
+//! the velocity-dependent frictions and the cavitation limits, and the cost of a
+//! prescribed-motion evaluation (A.17) per sample.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use wavepump::drive::bem::BemData;
 use wavepump::drive::{BemDrive, Radiation};
 use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
-use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
+use wavepump::pump::{Cavitation, CoulombFriction, Effects, FluidParams, Heads, Pump, PumpParams};
 use wavepump::solve::memory::MemoryStates;
 use wavepump::solve::{DriveTerms, Stepper};
 
@@ -96,6 +97,100 @@ fn bench_force_driven(c: &mut Criterion) {
     group.finish();
 }
 
+/// The NRC pump at 4.04 m with one of the velocity-dependent frictions or cavitation limits.
+fn nrc_with(effects: Effects) -> Pump {
+    let pump = nrc(4.04);
+    Pump::new(pump.params, pump.fluid, pump.heads, effects)
+}
+
+/// ns per step with the new effects: Stribeck friction (ideal sign, breakaway stick band),
+/// regularised Stribeck friction at v_r = 0.1 mm/s at the study step of 50 ms, and gaseous and
+/// half-persistent cavitation (release 90 kPa, so the upstrokes clamp).
+fn bench_effects(c: &mut Criterion) {
+    let stribeck = CoulombFriction {
+        force_n: 30.0,
+        stribeck_force_n: 20.0,
+        stribeck_velocity_m_s: 0.05,
+        regularisation_velocity_m_s: 0.0,
+    };
+    let regularised = CoulombFriction {
+        regularisation_velocity_m_s: 1e-4,
+        ..stribeck
+    };
+    let cavitation = |p: f64| Cavitation {
+        release_pressure_pa: 90_000.0,
+        void_persistence: p,
+    };
+    let cases = [
+        (
+            "coulomb_dt_0.02",
+            0.02,
+            Effects {
+                coulomb_friction: Some(CoulombFriction::coulomb(30.0)),
+                ..Effects::default()
+            },
+        ),
+        (
+            "stribeck_dt_0.02",
+            0.02,
+            Effects {
+                coulomb_friction: Some(stribeck),
+                ..Effects::default()
+            },
+        ),
+        (
+            "regularised_1e-4_dt_0.05",
+            0.05,
+            Effects {
+                coulomb_friction: Some(regularised),
+                ..Effects::default()
+            },
+        ),
+        (
+            "vaporous_dt_0.02",
+            0.02,
+            Effects {
+                cavitation: Some(cavitation(1.0)),
+                ..Effects::default()
+            },
+        ),
+        (
+            "gaseous_dt_0.02",
+            0.02,
+            Effects {
+                cavitation: Some(cavitation(0.0)),
+                ..Effects::default()
+            },
+        ),
+        (
+            "half_persistent_dt_0.02",
+            0.02,
+            Effects {
+                cavitation: Some(cavitation(0.5)),
+                ..Effects::default()
+            },
+        ),
+    ];
+    let mut group = c.benchmark_group("force_driven_effects");
+    let n = 100_000;
+    for (name, dt, effects) in cases {
+        let pump = nrc_with(effects);
+        let f = force(dt, n);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut st = Stepper::new(&pump, DriveTerms::default(), dt, 0.0, 0.0);
+                let mut vol = 0.0;
+                for w in f.windows(2) {
+                    vol += st.step(w[0], w[1]).delivered_m3;
+                }
+                black_box(vol)
+            })
+        });
+    }
+    group.finish();
+}
+
 fn bench_prescribed(c: &mut Criterion) {
     let pump = nrc(9.13);
     let n = 10_000;
@@ -110,5 +205,5 @@ fn bench_prescribed(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_force_driven, bench_prescribed);
+criterion_group!(benches, bench_force_driven, bench_effects, bench_prescribed);
 criterion_main!(benches);

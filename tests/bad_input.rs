@@ -226,18 +226,24 @@ fn position_series_outside_the_cylinder_is_refused() {
     assert!(load_case(&path).is_ok());
 }
 
-/// Regularised or Stribeck friction and partly persistent voids are integrated with prescribed
-/// motion only: a force-driven case is refused naming the key; bad values of the new keys are
-/// refused by key; the prescribed-motion case loads.
+/// Regularised or Stribeck friction and partly persistent voids are integrated by the
+/// force-driven stepper as by prescribed motion: both cases load; bad values of the new keys
+/// are refused by key.
 #[test]
-fn new_effect_keys_are_checked_and_refused_in_force_driven_mode() {
+fn new_effect_keys_are_checked_and_taken_in_both_modes() {
     let force = std::fs::read_to_string(repo("studies/nrc-force-cosine.toml")).unwrap();
-    let friction = "\n[effects.coulomb_friction]\nforce_n = 30.0\nstribeck_force_n = 20.0\nstribeck_velocity_m_s = 0.04\n";
-    let msg = error_of(&format!("{force}{friction}"));
-    assert!(msg.contains("effects.coulomb_friction"), "{msg}");
+    let friction = "\n[effects.coulomb_friction]\nforce_n = 30.0\nstribeck_force_n = 20.0\nstribeck_velocity_m_s = 0.04\nregularisation_velocity_m_s = 0.001\n";
     let gas = "\n[effects.cavitation]\nvoid_persistence = 0.0\n";
-    let msg = error_of(&format!("{force}{gas}"));
-    assert!(msg.contains("effects.cavitation.void_persistence"), "{msg}");
+    let dir = tempfile::tempdir().unwrap();
+    let forced = temp_file(
+        &dir,
+        "nrc-force-cosine.toml",
+        &format!("{force}{friction}{gas}"),
+    );
+    let case = load_case(&forced).expect("the force-driven stepper takes them");
+    let f = case.pump.effects.coulomb_friction.unwrap();
+    assert_eq!(f.regularisation_velocity_m_s, 0.001);
+    assert_eq!(case.pump.effects.cavitation.unwrap().void_persistence, 0.0);
     let dir = tempfile::tempdir().unwrap();
     let path = temp_file(
         &dir,

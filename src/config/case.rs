@@ -153,14 +153,6 @@ pub fn load_case(path: &Path) -> Result<Case> {
     let pump = Pump::new(params, fluid, heads, effects);
     let dir = path.parent().unwrap_or(Path::new("."));
     let drive = drive_of(&c, raw.drive, &pump, dir)?;
-    if matches!(
-        drive,
-        DriveSpec::ForceSeries { .. } | DriveSpec::ForceCosine { .. }
-    ) {
-        if let Err((key, reason)) = pump.check_force_driven() {
-            return c.fail(key, reason);
-        }
-    }
     let solver = solver_of(&c, &raw.solver, &drive, &pump)?;
     Ok(Case {
         name: raw.name.unwrap_or_else(|| {

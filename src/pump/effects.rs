@@ -62,6 +62,22 @@ impl Cavitation {
     }
 }
 
+impl Cavitation {
+    /// The void of a clamped filling chamber after it swept `swept_m3` while the inlet passed
+    /// `inflow_m3` (q_max dt): `void_persistence` of the unfilled volume stays (vaporous: all of
+    /// it; gaseous: none, the chamber never holds a void) [m^3]. With nothing swept it is the
+    /// refill of a void at rest. The one void law of the prescribed-motion evaluation and the
+    /// force-driven stepper.
+    #[inline]
+    pub fn void_after_filling(&self, void_m3: f64, swept_m3: f64, inflow_m3: f64) -> f64 {
+        if self.void_persistence == 1.0 {
+            (void_m3 + swept_m3 - inflow_m3).max(0.0)
+        } else {
+            (void_m3 + self.void_persistence * (swept_m3 - inflow_m3)).max(0.0)
+        }
+    }
+}
+
 fn one() -> f64 {
     1.0
 }
@@ -81,7 +97,10 @@ fn is_zero(v: &f64) -> bool {
 ///
 /// The viscous part of seal friction is the pump's `viscous_damping_n_s_m`. With F_s = 0 and
 /// v_reg = 0 (the defaults) this is plain Coulomb friction F_c sign(x'); while the piston is
-/// stopped, friction then holds it against any net force smaller than F_c.
+/// stopped, friction then holds it against any net force smaller than F_c, or the breakaway
+/// F_c + F_s with a Stribeck peak ([`CoulombFriction::breakaway_n`]). With v_reg > 0 it is
+/// zero at rest and holds nothing. Every mode (prescribed motion and the force-driven
+/// stepper) uses this one law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CoulombFriction {
     /// Running (Coulomb) friction force magnitude F_c [N].
@@ -118,17 +137,62 @@ impl CoulombFriction {
     /// sign of the regime's direction (used for the ideal sign function, x' = 0 counted up).
     #[inline]
     pub fn force_at(&self, s: f64, v_m_s: f64) -> f64 {
-        let sgn = if self.regularisation_velocity_m_s > 0.0 {
-            (v_m_s / self.regularisation_velocity_m_s).tanh()
-        } else {
-            s
-        };
-        let peak = if self.stribeck_force_n != 0.0 && self.stribeck_velocity_m_s > 0.0 {
-            self.stribeck_force_n * (-(v_m_s / self.stribeck_velocity_m_s).powi(2)).exp()
+        let (sgn, peak) = (self.sgn(s, v_m_s), self.peak(v_m_s));
+        (self.force_n + peak) * sgn
+    }
+
+    /// F_f(x') of [`Self::force_at`] and its slope dF_f/dx' [N, N s/m] (on either side of
+    /// x' = 0 for the ideal sign function, whose jump is not in the slope): the Jacobian the
+    /// force-driven stepper linearises with.
+    #[inline]
+    pub fn force_and_slope(&self, s: f64, v_m_s: f64) -> (f64, f64) {
+        let (sgn, peak) = (self.sgn(s, v_m_s), self.peak(v_m_s));
+        let d_sgn = if self.regularisation_velocity_m_s > 0.0 {
+            (1.0 - sgn * sgn) / self.regularisation_velocity_m_s
         } else {
             0.0
         };
-        (self.force_n + peak) * sgn
+        let d_peak = if peak != 0.0 {
+            -2.0 * v_m_s / (self.stribeck_velocity_m_s * self.stribeck_velocity_m_s) * peak
+        } else {
+            0.0
+        };
+        (
+            (self.force_n + peak) * sgn,
+            (self.force_n + peak) * d_sgn + d_peak * sgn,
+        )
+    }
+
+    /// The largest net force friction holds a piston at rest against [N]: the breakaway force
+    /// F_c + F_s with the ideal sign function; 0 with a regularisation velocity (friction is
+    /// then zero at zero velocity and holds nothing).
+    #[inline]
+    pub fn breakaway_n(&self) -> f64 {
+        if self.regularisation_velocity_m_s > 0.0 {
+            0.0
+        } else {
+            self.force_n + self.peak(0.0)
+        }
+    }
+
+    /// The (regularised) sign of the motion.
+    #[inline]
+    fn sgn(&self, s: f64, v_m_s: f64) -> f64 {
+        if self.regularisation_velocity_m_s > 0.0 {
+            (v_m_s / self.regularisation_velocity_m_s).tanh()
+        } else {
+            s
+        }
+    }
+
+    /// The Stribeck excess F_s exp(-(x'/v_s)^2) [N].
+    #[inline]
+    fn peak(&self, v_m_s: f64) -> f64 {
+        if self.stribeck_force_n != 0.0 && self.stribeck_velocity_m_s > 0.0 {
+            self.stribeck_force_n * (-(v_m_s / self.stribeck_velocity_m_s).powi(2)).exp()
+        } else {
+            0.0
+        }
     }
 }
 

@@ -376,22 +376,21 @@ impl Pump {
         }
     }
 
-    /// Whether the force-driven stepper (force drives, design studies) can integrate this pump
-    /// exactly; the error is (key, reason) for the effect it cannot: regularised or Stribeck
-    /// friction (its stick/slip logic integrates plain Coulomb friction exactly, a
-    /// velocity-dependent friction not yet) and a void persistence other than 1.
-    pub fn check_force_driven(&self) -> Result<(), (&'static str, String)> {
-        if let Some(f) = self.effects.coulomb_friction {
-            if !f.is_plain_coulomb() {
-                return Err(("effects.coulomb_friction", "stribeck_force_n and regularisation_velocity_m_s are supported with prescribed motion only (sinusoid or position-series drives, calibration); the force-driven stepper integrates plain Coulomb friction exactly in its stick/slip logic and refuses a velocity-dependent friction".into()));
-            }
-        }
-        if let Some(c) = self.effects.cavitation {
-            if c.void_persistence != 1.0 {
-                return Err(("effects.cavitation.void_persistence", format!("{} is supported with prescribed motion only; the force-driven stepper integrates vaporous cavitation (void persistence 1)", c.void_persistence)));
-            }
-        }
-        Ok(())
+    /// The friction law of [`Self::friction_force_n`] and its slope in x' [N, N s/m], for the
+    /// force-driven stepper's linearisation: `None` for plain Coulomb friction (or none), whose
+    /// constant force is in the regime's `constant_n` and whose stick band is F_c.
+    #[inline]
+    pub fn velocity_friction(&self) -> Option<CoulombFriction> {
+        self.effects
+            .coulomb_friction
+            .filter(|f| !f.is_plain_coulomb())
+    }
+
+    /// The regime's forces other than friction that do not depend on the motion (head,
+    /// cracking, weight) [N]: `constant_n` without the plain Coulomb term.
+    #[inline]
+    pub fn static_force_n(regime: &Regime) -> f64 {
+        regime.head_force_n + regime.crack_force_n + regime.weight_force_n
     }
 
     /// Rod force needed for the motion (x', x'') in `regime` (A.1 solved for F, i.e. A.17 with

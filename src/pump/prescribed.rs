@@ -80,7 +80,6 @@ pub struct ChamberState {
 pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
     let areas = pump.areas_m2();
     let q_max = pump.clamped_inflow_m3_s();
-    let persistence = pump.effects.cavitation.map_or(1.0, |c| c.void_persistence);
     let mut void_m3 = [0.0_f64; 2];
     let mut out = Vec::with_capacity(motion.len());
     let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
@@ -92,7 +91,7 @@ pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
         let free = pump.regime_free(dir);
         let mut clamped = [false, false];
         let mut delivered = pump.discharge_area_m2(dir) * v.abs();
-        if pump.effects.cavitation.is_some() {
+        if let Some(cavitation) = pump.effects.cavitation {
             let cav = pump.cavitating(free, v, a);
             for c in 0..2 {
                 let swept = areas[c] * v.abs() * dt;
@@ -100,11 +99,8 @@ pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
                     ChamberRole::Suction => {
                         if void_m3[c] > 0.0 || cav[c] {
                             clamped[c] = true;
-                            void_m3[c] = if persistence == 1.0 {
-                                (void_m3[c] + swept - q_max * dt).max(0.0)
-                            } else {
-                                (void_m3[c] + persistence * (swept - q_max * dt)).max(0.0)
-                            };
+                            void_m3[c] =
+                                cavitation.void_after_filling(void_m3[c], swept, q_max * dt);
                         }
                     }
                     ChamberRole::Discharge => {

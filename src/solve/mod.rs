@@ -25,6 +25,19 @@
 //! are perfectly inelastic: the piston stops at the end of its travel, the impact is counted,
 //! and it stays there while the force pushes it into the stop.
 //!
+//! # Seal friction and cavitation
+//! Plain Coulomb friction is a constant of the regime, and the band a resting piston holds is
+//! widened by F_c. A Stribeck peak with the ideal sign function widens it by the breakaway
+//! F_c + F_s; once moving, friction follows the Stribeck curve and its slope (negative: the
+//! piston jumps ahead after breakaway) is in lambda. A regularisation velocity v_r makes
+//! friction smooth and zero at rest, so it holds nothing (the piston creeps under a force
+//! below the breakaway) and its slope, up to (F_c + F_s)/v_r at rest, is in lambda: the step is
+//! exact for that stiff linear part, so it stays stable at any step for any v_r > 0. The
+//! clamped chambers of cavitation are decided at each (sub-)step's start from the orifice law,
+//! and voids follow the Pump's void law ([`crate::pump::Cavitation::void_after_filling`]):
+//! all of the unfilled volume (vaporous), none (gaseous: the pressure floors while the liquid
+//! pressure would lie below the release pressure and recovers at once) or a share.
+//!
 //! Source: M. Hochbruck, A. Ostermann, J. Schweitzer, Exponential Rosenbrock-type methods,
 //! SIAM J. Numer. Anal. 47 (2009) 786-803; for the stick phase, the event-driven treatment of
 //! set-valued friction laws (Pfeiffer and Glocker, Multibody Dynamics with Unilateral Contacts,

@@ -1,7 +1,7 @@
 //! The stiff-stable, event-aware stepper (see the module docs of [`crate::solve`]).
 
 use super::phi::phi123;
-use crate::pump::{ChamberRole, Direction, Pump, Regime};
+use crate::pump::{ChamberRole, CoulombFriction, Direction, Pump, Regime};
 use serde::{Deserialize, Serialize};
 
 /// What a drive adds to the piston's equation: a rigidly coupled body (a float) with its mass,
@@ -131,6 +131,9 @@ pub struct Stepper<'a> {
     pub energy: Option<EnergyLedger>,
     q_max_m3_s: f64,
     inv_dt_s: f64,
+    /// Stribeck or regularised friction (velocity-dependent, in the linearisation); `None`
+    /// for plain Coulomb friction, a constant of the regime.
+    friction: Option<CoulombFriction>,
 }
 
 /// Closed-form solution of one linearised moving sub-step.
@@ -181,6 +184,7 @@ impl<'a> Stepper<'a> {
             energy: None,
             q_max_m3_s: pump.clamped_inflow_m3_s(),
             inv_dt_s: 1.0 / dt_s,
+            friction: pump.velocity_friction(),
         }
     }
 
@@ -213,9 +217,48 @@ impl<'a> Stepper<'a> {
     /// Net force on the moving system at (F, x, v) in `regime` [N].
     #[inline]
     fn net_force(&self, regime: &Regime, f_n: f64, x: f64, v: f64) -> f64 {
-        f_n - self.drive.stiffness_n_m * x + regime.constant_n
-            - regime.direction.sign() * regime.gamma_n_s2_m2 * v * v
-            - self.damping_n_s_m * v
+        match self.friction {
+            None => {
+                f_n - self.drive.stiffness_n_m * x + regime.constant_n
+                    - regime.direction.sign() * regime.gamma_n_s2_m2 * v * v
+                    - self.damping_n_s_m * v
+            }
+            Some(friction) => {
+                let s = regime.direction.sign();
+                f_n - self.drive.stiffness_n_m * x + Pump::static_force_n(regime)
+                    - friction.force_at(s, v)
+                    - s * regime.gamma_n_s2_m2 * v * v
+                    - self.damping_n_s_m * v
+            }
+        }
+    }
+
+    /// The constant forces [up, down] that hold the piston at rest in the chamber state of
+    /// `clamped` (the stick band is `-F - k x` between them): heads, cracking, weight and the
+    /// friction a resting piston can hold, F_c (plain Coulomb) or the breakaway F_c + F_s
+    /// (Stribeck), nothing with a regularisation velocity.
+    fn held_band(&self, clamped: [bool; 2]) -> (f64, f64) {
+        let (up, down) = if clamped == [false, false] {
+            (
+                *self.pump.regime_free(Direction::Up),
+                *self.pump.regime_free(Direction::Down),
+            )
+        } else {
+            (
+                self.pump.regime(Direction::Up, clamped),
+                self.pump.regime(Direction::Down, clamped),
+            )
+        };
+        match self.friction {
+            None => (up.constant_n, down.constant_n),
+            Some(friction) => {
+                let held = friction.breakaway_n();
+                (
+                    Pump::static_force_n(&up) - held,
+                    Pump::static_force_n(&down) + held,
+                )
+            }
+        }
     }
 
     /// Chambers clamped by a void (they stay at the release pressure until it is gone).
@@ -345,10 +388,10 @@ impl<'a> Stepper<'a> {
 
     /// Water keeps flowing into a clamped chamber's void while the piston rests.
     fn refill_voids(&mut self, duration_s: f64) {
-        if self.pump.effects.cavitation.is_some() {
+        if let Some(cavitation) = self.pump.effects.cavitation {
             for v in &mut self.void_m3 {
                 if *v > 0.0 {
-                    *v = (*v - self.q_max_m3_s * duration_s).max(0.0);
+                    *v = cavitation.void_after_filling(*v, 0.0, self.q_max_m3_s * duration_s);
                 }
             }
         }
@@ -357,18 +400,7 @@ impl<'a> Stepper<'a> {
     /// At rest with applied force `f` now, changing at `slope`: the direction it leaves in and
     /// after how long (within `remaining`), or `None` when it stays at rest.
     fn stuck_until(&self, f_n: f64, slope: f64, remaining: f64) -> (Option<Direction>, f64) {
-        let voids = self.void_clamps();
-        let (k_up, k_down) = if voids == [false, false] {
-            (
-                self.pump.regime_free(Direction::Up).constant_n,
-                self.pump.regime_free(Direction::Down).constant_n,
-            )
-        } else {
-            (
-                self.pump.regime(Direction::Up, voids).constant_n,
-                self.pump.regime(Direction::Down, voids).constant_n,
-            )
-        };
+        let (k_up, k_down) = self.held_band(self.void_clamps());
         let base = f_n - self.drive.stiffness_n_m * self.position_m;
         let net_up = base + k_up;
         let net_down = base + k_down;
@@ -401,15 +433,21 @@ impl<'a> Stepper<'a> {
     }
 
     /// The equation linearised about the current state (exponential Rosenbrock-Euler):
-    /// lambda = d(net force)/dv / M, g0 = net force / M, g1 = (dF/dt - k v) / M.
+    /// lambda = d(net force)/dv / M, g0 = net force / M, g1 = (dF/dt - k v) / M. A
+    /// velocity-dependent friction's slope dF_f/dv is in lambda (with a regularisation
+    /// velocity v_r it is F_c / v_r at rest: the stiffest term, solved exactly).
     #[inline]
     fn linearise(&self, regime: &Regime, f_n: f64, slope: f64) -> Linear {
         let (x0, v0) = (self.position_m, self.velocity_m_s);
         let inv_m = 1.0 / self.mass(regime);
+        let mut damping = self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs();
+        if let Some(friction) = self.friction {
+            damping += friction.force_and_slope(regime.direction.sign(), v0).1;
+        }
         Linear {
             x0,
             v0,
-            lambda: -(self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs()) * inv_m,
+            lambda: -damping * inv_m,
             g0: self.net_force(regime, f_n, x0, v0) * inv_m,
             g1: (slope - self.drive.stiffness_n_m * v0) * inv_m,
         }
@@ -441,6 +479,9 @@ impl<'a> Stepper<'a> {
     /// filling chamber's void grows by the swept volume less the inflow, a discharging
     /// chamber's void collapses first and the collapse is taken from `delivered`.
     fn update_voids(&mut self, dir: Direction, swept: f64, used: f64, delivered: &mut f64) {
+        let Some(cavitation) = self.pump.effects.cavitation else {
+            return;
+        };
         let areas = self.pump.areas_m2();
         for k in 0..2 {
             if !self.clamped[k] {
@@ -449,7 +490,8 @@ impl<'a> Stepper<'a> {
             let vol = areas[k] * swept;
             match self.pump.regime_free(dir).chambers[k].role {
                 ChamberRole::Suction => {
-                    self.void_m3[k] = (self.void_m3[k] + vol - self.q_max_m3_s * used).max(0.0);
+                    self.void_m3[k] =
+                        cavitation.void_after_filling(self.void_m3[k], vol, self.q_max_m3_s * used);
                 }
                 ChamberRole::Discharge => {
                     let collapsed = self.void_m3[k].min(vol);
@@ -503,7 +545,8 @@ impl<'a> Stepper<'a> {
             self.impacts += 1;
         }
         if let Some(ledger) = self.energy.as_mut() {
-            accumulate_energy(ledger, regime, self.damping_n_s_m, &lin, f_n, slope, used);
+            let laws = (self.pump, regime, self.damping_n_s_m);
+            accumulate_energy(ledger, laws, &lin, f_n, slope, used);
             ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
             ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
             ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
@@ -599,8 +642,7 @@ const GL_PANELS: usize = 8;
 /// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form).
 fn accumulate_energy(
     ledger: &mut EnergyLedger,
-    regime: &Regime,
-    damping: f64,
+    (pump, regime, damping): (&Pump, &Regime, f64),
     lin: &Linear,
     f_n: f64,
     slope: f64,
@@ -617,7 +659,7 @@ fn accumulate_energy(
             ledger.orifice_j += regime.gamma_n_s2_m2 * v * v * v.abs() * wt;
             ledger.head_work_j -= regime.head_force_n * v * wt;
             ledger.cracking_j -= regime.crack_force_n * v * wt;
-            ledger.friction_j -= regime.friction_force_n * v * wt;
+            ledger.friction_j -= pump.friction_force_n(regime, v) * v * wt;
         }
     }
 }

@@ -231,9 +231,6 @@ pub fn load_study(path: &Path) -> Result<Study> {
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
     let effects = raw.effects.validate(path, &fluid)?;
     let pump = Pump::new(params, fluid, heads, effects);
-    if let Err((key, reason)) = pump.check_force_driven() {
-        return c.fail(key, reason);
-    }
     let dir = path.parent().unwrap_or(Path::new("."));
 
     let s = &raw.study;
