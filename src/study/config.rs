@@ -262,19 +262,14 @@ pub fn load_study(path: &Path) -> Result<Study> {
     })
 }
 
-/// The pump of the study: `[pump]`, `[fluid]`, the heads and `[effects]`, checked for the
-/// force-driven model.
+/// The pump of the study: `[pump]`, `[fluid]`, the heads and `[effects]`.
 fn pump_of(c: &Checker, raw: &StudyFile) -> Result<Pump> {
     let path = c.path;
     let fluid = raw.fluid.validate(path)?;
     let params = raw.pump.validate(path, &raw.fluid)?;
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
     let effects = raw.effects.validate(path, &fluid)?;
-    let pump = Pump::new(params, fluid, heads, effects);
-    if let Err((key, reason)) = pump.check_force_driven() {
-        return c.fail(key, reason);
-    }
-    Ok(pump)
+    Ok(Pump::new(params, fluid, heads, effects))
 }
 
 /// The checked `[study]` table; the sea-state file (relative to `dir`) must exist.
