@@ -6,7 +6,7 @@ pub mod plot;
 pub mod serde_inf;
 
 pub use output::{
-    ensure_dir, write_atomic, write_json_atomic, CsvTable, OutputError, OutputFolder,
+    ensure_dir, write_atomic, write_json_atomic, CsvFile, CsvTable, OutputError, OutputFolder,
 };
 pub use plot::{
     heatmap, line_plot, region_plot, stacked_time_series, Figure, Heatmap, LinePlot, Panel,

@@ -273,6 +273,119 @@ impl CsvTable {
     }
 }
 
+/// A CSV file written row by row straight to disk (for tables with a row per record, which
+/// would otherwise be held whole in memory), with the guarantees of [`write_atomic`]: rows go
+/// to a temporary file beside the target, and only [`CsvFile::commit`] fsyncs and renames it
+/// over the target. Dropped without a commit (an error on the way), it removes the temporary
+/// file and leaves the target untouched. The bytes equal [`CsvTable`]'s for the same rows.
+///
+/// ```
+/// use wavepump::report::output::CsvFile;
+/// let dir = std::env::temp_dir().join(format!("wavepump-csvfile-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let path = dir.join("t.csv");
+/// let mut f = CsvFile::create(&path, &["t [s]", "x [m]"]).unwrap();
+/// f.write_row(&[0.0, 0.1]).unwrap();
+/// assert!(f.write_row(&[1.0]).is_err());
+/// f.commit().unwrap();
+/// assert_eq!(std::fs::read_to_string(&path).unwrap(), "t [s],x [m]\n0,0.1\n");
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub struct CsvFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    writer: Option<csv::Writer<io::BufWriter<File>>>,
+    width: usize,
+    rows: usize,
+}
+
+impl CsvFile {
+    /// Starts `path` (its directory must exist) with the header `header`.
+    pub fn create<S: AsRef<str>>(path: &Path, header: &[S]) -> Result<Self, OutputError> {
+        let (tmp, file) = create_temp_beside(path, "")?;
+        let writer = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(io::BufWriter::new(file));
+        let mut f = CsvFile {
+            path: path.to_path_buf(),
+            tmp,
+            writer: Some(writer),
+            width: header.len(),
+            rows: 0,
+        };
+        f.write_fields(header.iter().map(|h| h.as_ref()))?;
+        f.rows = 0;
+        Ok(f)
+    }
+
+    fn write_fields<I, T>(&mut self, fields: I) -> Result<(), OutputError>
+    where
+        I: IntoIterator<Item = T>,
+        T: AsRef<[u8]>,
+    {
+        let w = self.writer.as_mut().expect("writer present until commit");
+        w.write_record(fields).map_err(|source| OutputError::Csv {
+            path: self.path.clone(),
+            source,
+        })?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Appends a row of numbers, formatted with [`format_f64`]; a row whose width differs
+    /// from the header's is refused (and not written).
+    pub fn write_row(&mut self, values: &[f64]) -> Result<(), OutputError> {
+        self.check_width(values.len())?;
+        self.write_fields(values.iter().map(|&v| format_f64(v)))
+    }
+
+    /// Appends a row of already formatted fields (numbers formatted with [`format_f64`]).
+    pub fn write_record<S: AsRef<str>>(&mut self, fields: &[S]) -> Result<(), OutputError> {
+        self.check_width(fields.len())?;
+        self.write_fields(fields.iter().map(|f| f.as_ref()))
+    }
+
+    fn check_width(&self, got: usize) -> Result<(), OutputError> {
+        if got != self.width {
+            return Err(OutputError::RowWidth {
+                row: self.rows,
+                expected: self.width,
+                got,
+            });
+        }
+        Ok(())
+    }
+
+    /// Flushes the rows to disk and renames the file over the target.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let w = self.writer.take().expect("writer present until commit");
+        let tmp = &self.tmp;
+        let flushed = w
+            .into_inner()
+            .map_err(|e| OutputError::io(tmp, io::Error::other(e.to_string())))
+            .and_then(|b| {
+                b.into_inner()
+                    .map_err(|e| OutputError::io(tmp, e.into_error()))
+            })
+            .and_then(|file| file.sync_all().map_err(|e| OutputError::io(tmp, e)));
+        if let Err(e) = flushed {
+            let _ = fs::remove_file(tmp);
+            return Err(e);
+        }
+        commit_temp(tmp, &self.path)?;
+        test_pause_after_file();
+        Ok(())
+    }
+}
+
+impl Drop for CsvFile {
+    fn drop(&mut self) {
+        if self.writer.take().is_some() {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 /// The environment variable of the write-phase test hook: when set to a number of
 /// milliseconds, every [`write_atomic`] sleeps that long after committing its file, so a test
 /// can kill a run in the middle of its write phase. Not documented for users.
@@ -311,9 +424,35 @@ pub struct Manifest {
 
 /// FNV-1a 64-bit hash of `bytes` (a content fingerprint, not a cryptographic hash).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+    fnv1a64_extend(FNV_OFFSET, bytes)
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The FNV-1a state `h` after `bytes` (so a file can be hashed in pieces).
+fn fnv1a64_extend(h: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(h, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })
+}
+
+/// Size and FNV-1a 64-bit hash of the file `path`, read in pieces (a record study's
+/// `records.csv` is not held whole in memory).
+fn fnv1a64_file(path: &Path) -> Result<(u64, u64), OutputError> {
+    use std::io::Read;
+    let mut file = File::open(path).map_err(|e| OutputError::io(path, e))?;
+    let mut buf = vec![0u8; 1 << 16];
+    let (mut len, mut h) = (0u64, FNV_OFFSET);
+    loop {
+        let n = match file.read(&mut buf) {
+            Ok(0) => return Ok((len, h)),
+            Ok(n) => n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(OutputError::io(path, e)),
+        };
+        len += n as u64;
+        h = fnv1a64_extend(h, &buf[..n]);
+    }
 }
 
 impl Manifest {
@@ -347,11 +486,11 @@ fn collect_files(
         if path.is_dir() {
             collect_files(&path, &rel, out)?;
         } else if rel != MANIFEST_NAME {
-            let bytes = fs::read(&path).map_err(|e| OutputError::io(&path, e))?;
+            let (bytes, hash) = fnv1a64_file(&path)?;
             out.push(ManifestEntry {
                 path: rel,
-                bytes: bytes.len() as u64,
-                fnv1a64: format!("{:016x}", fnv1a64(&bytes)),
+                bytes,
+                fnv1a64: format!("{hash:016x}"),
             });
         }
     }

@@ -60,8 +60,8 @@ pub struct RecordsToml {
 /// The sea of one record.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RecordSea {
-    /// A measured spectrum.
-    Measured(Spectrum),
+    /// A measured spectrum (boxed: a CSV record's row stays small).
+    Measured(Box<Spectrum>),
     /// A JONSWAP spectrum on the default grid; `gamma` `None` = DNV rule.
     Jonswap {
         hs_m: f64,
@@ -331,8 +331,8 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
     Ok(out)
 }
 
-/// One raw record before weighting.
-type Raw = (SeaRecord, f64);
+/// One raw record before weighting: its `weight_s` holds the cap of its table.
+type Raw = SeaRecord;
 
 fn ndbc_records(
     path: &Path,
@@ -348,17 +348,14 @@ fn ndbc_records(
     for r in d.records {
         let t = time(&r.timestamp, r.line)?;
         if flt.keeps(t) {
-            out.push((
-                SeaRecord {
-                    time_s: t,
-                    file: fi,
-                    line: r.line,
-                    sea: RecordSea::Measured(r.spectrum),
-                    te_given_s: None,
-                    weight_s: 0.0,
-                },
-                flt.max_weight_s,
-            ));
+            out.push(SeaRecord {
+                time_s: t,
+                file: fi,
+                line: r.line,
+                sea: RecordSea::Measured(Box::new(r.spectrum)),
+                te_given_s: None,
+                weight_s: flt.max_weight_s,
+            });
         }
     }
     for s in d.skipped {
@@ -457,17 +454,14 @@ fn csv_records(
             tp_s: num(2)?.expect("checked non-empty"),
             gamma,
         };
-        out.push((
-            SeaRecord {
-                time_s: t,
-                file: fi,
-                line,
-                sea,
-                te_given_s: num(3)?,
-                weight_s: 0.0,
-            },
-            flt.max_weight_s,
-        ));
+        out.push(SeaRecord {
+            time_s: t,
+            file: fi,
+            line,
+            sea,
+            te_given_s: num(3)?,
+            weight_s: flt.max_weight_s,
+        });
     }
     Ok(())
 }
@@ -503,20 +497,20 @@ impl RecordSet {
         if raw.is_empty() {
             return Err(Error::invalid(file, "records", format!("no records used ({} skipped for missing values, the rest outside the window or months)", skipped.len())));
         }
-        raw.sort_by_key(|(r, _)| r.time_s);
+        raw.sort_by_key(|r| r.time_s);
         skipped.sort_by(|a, b| a.time_utc.cmp(&b.time_utc));
         for w in raw.windows(2) {
-            if w[1].0.time_s / 60 == w[0].0.time_s / 60 {
+            if w[1].time_s / 60 == w[0].time_s / 60 {
                 return Err(Error::invalid(
                     file,
                     "records",
                     format!(
                         "two records at {}: {}:{} and {}:{}",
-                        format_iso8601(w[0].0.time_s),
-                        files[w[0].0.file].display(),
-                        w[0].0.line,
-                        files[w[1].0.file].display(),
-                        w[1].0.line
+                        format_iso8601(w[0].time_s),
+                        files[w[0].file].display(),
+                        w[0].line,
+                        files[w[1].file].display(),
+                        w[1].line
                     ),
                 ));
             }
@@ -525,10 +519,7 @@ impl RecordSet {
     }
 
     fn weighted(raw: Vec<Raw>, skipped: Vec<SkippedInfo>, files: Vec<PathBuf>) -> RecordSet {
-        let mut steps: Vec<i64> = raw
-            .windows(2)
-            .map(|w| w[1].0.time_s - w[0].0.time_s)
-            .collect();
+        let mut steps: Vec<i64> = raw.windows(2).map(|w| w[1].time_s - w[0].time_s).collect();
         steps.sort_unstable();
         let median = if steps.is_empty() {
             3600.0
@@ -536,25 +527,22 @@ impl RecordSet {
             steps[steps.len() / 2] as f64
         };
         let mut gaps = Vec::new();
-        let n = raw.len();
-        let mut records = Vec::with_capacity(n);
-        for i in 0..n {
-            let (mut r, cap) = raw[i].clone();
-            let dt = if i + 1 < n {
-                (raw[i + 1].0.time_s - r.time_s) as f64
-            } else {
-                median
-            };
-            if i + 1 < n && dt > 1.5 * median {
+        // Weighted in place (the records are the largest thing a long record study holds).
+        let mut records = raw;
+        for i in 0..records.len() {
+            let next = records.get(i + 1).map(|r| r.time_s);
+            let r = &mut records[i];
+            let dt = next.map_or(median, |t| (t - r.time_s) as f64);
+            if let Some(t) = next.filter(|_| dt > 1.5 * median) {
                 gaps.push(Gap {
                     after_utc: format_iso8601(r.time_s),
-                    before_utc: format_iso8601(raw[i + 1].0.time_s),
+                    before_utc: format_iso8601(t),
                     hours: dt / 3600.0,
                 });
             }
-            r.weight_s = dt.min(cap);
-            records.push(r);
+            r.weight_s = dt.min(r.weight_s);
         }
+        records.shrink_to_fit();
         RecordSet {
             files,
             records,

@@ -2,7 +2,7 @@
 //! the shore tank, the IEC matrices and the plot series ([`record_result`]), and the files
 //! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
 
-use crate::report::output::{ensure_dir, write_json_atomic, CsvTable};
+use crate::report::output::{ensure_dir, write_json_atomic, CsvFile, CsvTable};
 use crate::report::plot::{line_plot, LinePlot, Series};
 use crate::sea::records::{Gap, RecordSet, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
@@ -234,24 +234,31 @@ fn header(cols: &[&str]) -> Vec<String> {
     cols.iter().map(|s| s.to_string()).collect()
 }
 
-fn records_table(r: &RecordStudyResult) -> anyhow::Result<CsvTable> {
-    let mut t = CsvTable::new(header(&[
-        "time_utc",
-        "hm0_m",
-        "te_s",
-        "tp_s",
-        "energy_flux_w_m",
-        "duration_weight_s",
-        "mean_flow_m3_s",
-        "mean_power_w",
-        "capture_width_m",
-        "peak_rod_force_n",
-        "cavitation_share",
-        "shortfall",
-        "tank_level_m3",
-    ]));
+/// `records.csv`, streamed row by row to disk (a table in memory would cost about 1.2 KB per
+/// record: a String per field).
+fn write_records_csv(r: &RecordStudyResult, path: &Path) -> anyhow::Result<()> {
+    let mut f = CsvFile::create(
+        path,
+        &[
+            "time_utc",
+            "hm0_m",
+            "te_s",
+            "tp_s",
+            "energy_flux_w_m",
+            "duration_weight_s",
+            "mean_flow_m3_s",
+            "mean_power_w",
+            "capture_width_m",
+            "peak_rod_force_n",
+            "cavitation_share",
+            "shortfall",
+            "tank_level_m3",
+        ],
+    )?;
+    let mut v: Vec<String> = Vec::with_capacity(13);
     for (row, level) in r.rows.iter().zip(&r.tank_level_m3) {
-        let mut v = vec![row.time_utc()];
+        v.clear();
+        v.push(row.time_utc());
         v.extend(
             [
                 row.hm0_m,
@@ -270,9 +277,10 @@ fn records_table(r: &RecordStudyResult) -> anyhow::Result<CsvTable> {
         );
         v.push(if row.shortfall { "1" } else { "0" }.into());
         v.push(crate::report::output::format_f64(*level));
-        t.push_record(v)?;
+        f.write_record(&v)?;
     }
-    Ok(t)
+    f.commit()?;
+    Ok(())
 }
 
 /// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
@@ -391,7 +399,7 @@ fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Resu
 /// Write every output of a record study into `out`.
 pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> anyhow::Result<()> {
     ensure_dir(out)?;
-    records_table(r)?.write_atomic(&out.join("records.csv"))?;
+    write_records_csv(r, &out.join("records.csv"))?;
     let mut fd = CsvTable::new(header(&["exceedance_share", "flow_m3_s"]));
     for (p, q) in &r.flow_duration {
         fd.push_row(&[*p, *q])?;

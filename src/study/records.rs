@@ -65,7 +65,7 @@ pub(crate) fn water_density(study: &Study) -> f64 {
 
 fn spectrum_of(rec: &SeaRecord, grid: &[f64]) -> Result<Spectrum> {
     match &rec.sea {
-        RecordSea::Measured(s) => Ok(s.clone()),
+        RecordSea::Measured(s) => Ok(s.as_ref().clone()),
         RecordSea::Jonswap { hs_m, tp_s, gamma } => {
             Ok(Spectrum::jonswap(*hs_m, *tp_s, *gamma, false, grid, None)?.spectrum)
         }
@@ -195,7 +195,26 @@ pub fn evaluate_records(
     };
     let grid = crate::sea::sea_state::default_grid_hz();
     let plan = Plan::new(study, &spectrum_of(first, &grid)?)?;
-    set.records[range]
+    let mut rows = Vec::with_capacity(range.len());
+    // In chunks: rayon collects a `Result<Vec>` through a linked list of pieces, which would
+    // hold every row twice at the end.
+    for chunk in set.records[range].chunks(EVALUATION_CHUNK) {
+        rows.extend(evaluate_chunk(study, set, &plan, chunk, progress)?);
+    }
+    Ok(rows)
+}
+
+/// Records evaluated per parallel batch (rows in order; the batch size does not change them).
+const EVALUATION_CHUNK: usize = 4096;
+
+fn evaluate_chunk(
+    study: &Study,
+    set: &RecordSet,
+    plan: &Plan,
+    chunk: &[SeaRecord],
+    progress: Option<&ProgressBar>,
+) -> Result<Vec<RecordRow>> {
+    chunk
         .par_iter()
         .map(|rec| {
             let row = plan.row(study, rec).map_err(|e| {
