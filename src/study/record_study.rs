@@ -3,7 +3,7 @@
 //! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
 
 use crate::error::{Error, Result};
-use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable};
+use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvFile, CsvTable};
 use crate::report::plot::{line_plot, LinePlot, Series};
 use crate::sea::records::{Gap, RecordSet, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
@@ -234,26 +234,25 @@ pub fn record_result(
     }
 }
 
-fn records_table(r: &RecordStudyResult) -> Result<CsvTable> {
-    let mut t = CsvTable::new(
-        std::iter::once("time_utc")
-            .chain(RECORD_FIGURE_COLUMNS)
-            .chain(["shortfall", "tank_level_m3"])
-            .map(String::from)
-            .collect(),
-    );
+/// `records.csv`, streamed row by row to disk (a table in memory would cost about 1.2 KB per
+/// record: a String per field).
+fn write_records_csv(r: &RecordStudyResult, path: &Path) -> Result<()> {
+    let header: Vec<&str> = std::iter::once("time_utc")
+        .chain(RECORD_FIGURE_COLUMNS)
+        .chain(["shortfall", "tank_level_m3"])
+        .collect();
+    let mut f = CsvFile::create(path, &header)?;
+    let mut v: Vec<String> = Vec::with_capacity(header.len());
     for (row, level) in r.rows.iter().zip(&r.tank_level_m3) {
-        t.push_record(
-            std::iter::once(row.time_utc())
-                .chain(row.figures().iter().map(|x| format_f64(*x)))
-                .chain([
-                    if row.shortfall { "1" } else { "0" }.into(),
-                    format_f64(*level),
-                ])
-                .collect(),
-        )?;
+        v.clear();
+        v.push(row.time_utc());
+        v.extend(row.figures().iter().map(|x| format_f64(*x)));
+        v.push(if row.shortfall { "1" } else { "0" }.into());
+        v.push(format_f64(*level));
+        f.write_record(&v)?;
     }
-    Ok(t)
+    f.commit()?;
+    Ok(())
 }
 
 /// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
@@ -368,7 +367,7 @@ fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
 /// Write every output of a record study into `out`.
 pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
     ensure_dir(out)?;
-    records_table(r)?.write_atomic(&out.join("records.csv"))?;
+    write_records_csv(r, &out.join("records.csv"))?;
     let mut fd = CsvTable::with_columns(&["exceedance_share", "flow_m3_s"]);
     for (p, q) in &r.flow_duration {
         fd.push_row(&[*p, *q])?;
