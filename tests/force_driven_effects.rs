@@ -404,15 +404,12 @@ fn gaseous_limit_is_the_prescribed_chamber_law_on_the_motion() {
     assert!(lost[0].abs() < 1e-12 && lost[1] > 1e-3 && lost[2] > lost[1]);
 }
 
-/// Ideal Stribeck friction with the heads' stick band (breakaway and stop events every
-/// stroke): the stepper converges at second order to its own 20 us solution (the events are
-/// located exactly, so they cost no order).
-#[test]
-fn stribeck_with_heads_converges_at_second_order() {
-    let pump = nrc_pump(0.0, 4.04, with_friction(stribeck(30.0, 20.0, 0.05, 0.0)));
+/// Max position errors of the stepper at 40, 20, 10 and 5 ms against its own 20 us solution
+/// over 30 s of the wave force at 4.04 m, and the observed orders.
+fn self_convergence(pump: &Pump) -> (Vec<f64>, Vec<f64>) {
     let duration = 30.0;
     let ref_dt = 2e-5;
-    let reference: Vec<f64> = run(&pump, &wave_force(ref_dt, duration, 18.0), ref_dt, false)
+    let reference: Vec<f64> = run(pump, &wave_force(ref_dt, duration, 18.0), ref_dt, false)
         .samples
         .iter()
         .map(|s| s.position_m)
@@ -420,12 +417,40 @@ fn stribeck_with_heads_converges_at_second_order() {
     let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005]
         .iter()
         .map(|&dt| {
-            let r = run(&pump, &wave_force(dt, duration, 18.0), dt, false);
+            let r = run(pump, &wave_force(dt, duration, 18.0), dt, false);
             max_position_error(&r.samples, &reference, ref_dt)
         })
         .collect();
-    let orders: Vec<f64> = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    let orders = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    (errors, orders)
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Ideal Stribeck friction with the heads' stick band (breakaway and stop events every
+/// stroke): the stepper converges at second order to its own 20 us solution (the events are
+/// located exactly, so they cost no order).
+#[test]
+fn stribeck_with_heads_converges_at_second_order() {
+    let pump = nrc_pump(0.0, 4.04, with_friction(stribeck(30.0, 20.0, 0.05, 0.0)));
+    let (errors, orders) = self_convergence(&pump);
     eprintln!("Stribeck with heads: max position errors {errors:?}, orders {orders:?}");
-    let mean_order = orders.iter().sum::<f64>() / orders.len() as f64;
-    assert!(mean_order > 1.7, "observed order {mean_order} ({orders:?})");
+    assert!(mean(&orders) > 1.7, "observed orders {orders:?}");
+}
+
+/// Gaseous cavitation converges at second order: the clamp starts and ends where the liquid
+/// pressure crosses the release pressure, so the force is continuous there. With a partly
+/// persistent void the instant the void is gone is located within the step; the release of the
+/// clamp then makes a force jump and the order is lower, but 5 ms steps stay within 0.1 mm.
+#[test]
+fn gaseous_and_partly_persistent_cavitation_converge() {
+    let (errors, orders) = self_convergence(&cavitating_pump(0.0));
+    eprintln!("gaseous: max position errors {errors:?}, orders {orders:?}");
+    assert!(mean(&orders) > 1.7, "observed orders {orders:?}");
+    let (errors, orders) = self_convergence(&cavitating_pump(0.5));
+    eprintln!("persistence 0.5: max position errors {errors:?}, orders {orders:?}");
+    assert!(errors[0] < 1e-3 && errors[3] < 1e-4, "errors {errors:?}");
+    assert!(errors.windows(2).all(|e| e[1] < e[0]), "errors {errors:?}");
 }

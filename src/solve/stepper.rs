@@ -475,6 +475,41 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// With a partly persistent or gaseous void law (persistence < 1), the first instant within
+    /// `used` of the motion `lin` at which a clamped chamber's void is gone (refilled while
+    /// filling, collapsed while discharging), so that the clamp ends exactly there. Vaporous
+    /// cavitation (persistence 1) keeps the step-start clamp decision it always had (its
+    /// outputs stay as they were).
+    fn void_empties(&self, dir: Direction, lin: &Linear, used: f64) -> Option<f64> {
+        let cavitation = self.pump.effects.cavitation?;
+        if cavitation.void_persistence == 1.0 {
+            return None;
+        }
+        let areas = self.pump.areas_m2();
+        let free = self.pump.regime_free(dir);
+        let mut first: Option<f64> = None;
+        for k in 0..2 {
+            let void = self.void_m3[k];
+            if !self.clamped[k] || void <= 0.0 {
+                continue;
+            }
+            let left = |t: f64| {
+                let vol = areas[k] * (lin.at(t).0 - lin.x0).abs();
+                match free.chambers[k].role {
+                    ChamberRole::Suction => {
+                        cavitation.void_after_filling(void, vol, self.q_max_m3_s * t)
+                    }
+                    _ => void - vol,
+                }
+            };
+            if left(used) <= 0.0 {
+                let t = first_crossing(used, left);
+                first = Some(first.map_or(t, |f: f64| f.min(t)));
+            }
+        }
+        first.filter(|&t| t < used)
+    }
+
     /// The voids of the clamped chambers after sweeping `swept` in `dir` over `used`: a
     /// filling chamber's void grows by the swept volume less the inflow, a discharging
     /// chamber's void collapses first and the collapse is taken from `delivered`.
@@ -529,15 +564,22 @@ impl<'a> Stepper<'a> {
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
         let (x1, v1) = lin.at(remaining);
-        let (used, x_end, v_end, event) = match self.first_event(&lin, s, remaining, x1, v1) {
-            None => (remaining, x1, v1, None),
-            Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
-            Some((tz, Event::Reversal)) => {
-                let (x, _) = lin.at(tz);
-                let x = x.clamp(-self.x_stop_m, self.x_stop_m);
-                (tz, x, 0.0, Some(Event::Reversal))
-            }
-        };
+        let (mut used, mut x_end, mut v_end, mut event) =
+            match self.first_event(&lin, s, remaining, x1, v1) {
+                None => (remaining, x1, v1, None),
+                Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
+                Some((tz, Event::Reversal)) => {
+                    let (x, _) = lin.at(tz);
+                    let x = x.clamp(-self.x_stop_m, self.x_stop_m);
+                    (tz, x, 0.0, Some(Event::Reversal))
+                }
+            };
+        if let Some(t) = self.void_empties(dir, &lin, used) {
+            // The chamber's void is gone before the sub-step's end: stop there, still moving,
+            // so the next sub-step takes the chamber law without it.
+            (used, event) = (t, None);
+            (x_end, v_end) = lin.at(t);
+        }
         let mut v_impact = 0.0;
         if event == Some(Event::EndStop) {
             v_impact = lin.at(used).1;
