@@ -454,3 +454,42 @@ fn gaseous_and_partly_persistent_cavitation_converge() {
     assert!(errors[0] < 1e-3 && errors[3] < 1e-4, "errors {errors:?}");
     assert!(errors.windows(2).all(|e| e[1] < e[0]), "errors {errors:?}");
 }
+
+/// The Lord's Cove study (shortened) with the new keys: it loads and runs with gaseous
+/// cavitation and with Stribeck or regularised friction, and the year's mean flow is
+/// plausible: friction lowers it, gaseous cavitation (no lost delivery) does not lower it
+/// below the vaporous study.
+#[test]
+fn design_study_takes_the_new_effects() {
+    let text = std::fs::read_to_string(common::repo("studies/lords-cove.toml"))
+        .unwrap()
+        .replace(
+            "\"../sea-states/lords-cove.toml\"",
+            &format!("{:?}", common::repo("sea-states/lords-cove.toml")),
+        )
+        .replace("realisations = 8", "realisations = 2")
+        .replace("duration_s = 1200.0", "duration_s = 300.0");
+    let dir = tempfile::tempdir().unwrap();
+    let flow = |effects: &str| {
+        let t = text.replace("[effects.cavitation]\nenabled = true\n", effects);
+        let path = common::temp_file(&dir, "study.toml", &t);
+        let study = wavepump::study::load_study(&path).expect("the study loads");
+        let r = wavepump::study::output::run_study(&study, false).expect("the study runs");
+        r.year.mean_flow_m3_s
+    };
+    let vaporous = flow("[effects.cavitation]\nenabled = true\n");
+    let gaseous = flow("[effects.cavitation]\nvoid_persistence = 0.0\n");
+    let friction = "[effects.coulomb_friction]\nforce_n = 30.0\nstribeck_force_n = 20.0\nstribeck_velocity_m_s = 0.05\n";
+    let stribeck = flow(&format!("[effects.cavitation]\n{friction}"));
+    let regularised = flow(&format!(
+        "[effects.cavitation]\n{friction}regularisation_velocity_m_s = 1e-4\n"
+    ));
+    eprintln!("mean flow: vaporous {vaporous}, gaseous {gaseous}, Stribeck {stribeck}, regularised {regularised}");
+    assert!(vaporous > 1e-4 && vaporous < 1e-3, "{vaporous}");
+    assert!(
+        gaseous >= vaporous,
+        "gaseous {gaseous} vs vaporous {vaporous}"
+    );
+    assert!(stribeck < vaporous && regularised < vaporous);
+    assert!(stribeck > 0.5 * vaporous && regularised > 0.5 * vaporous);
+}
