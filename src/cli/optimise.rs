@@ -7,10 +7,11 @@ use std::time::Instant;
 use wavepump::drive::Drive;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, DesignProblem, OptimiseSection, Optimum,
-    PumpDesignProblem, SolverChoice,
+    optimise, region_slice, write_outputs, DesignModel, DesignProblem, OptimiseSection, Optimum,
+    ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
 };
-use wavepump::study::load_study;
+use wavepump::report::OutputFolder;
+use wavepump::study::{load_study, Study};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum SolverArg {
@@ -24,6 +25,8 @@ pub enum SolverArg {
 #[command(after_help = "Examples:
   wavepump optimise studies/optimise-lords-cove.toml
   wavepump optimise studies/optimise-lords-cove.toml --solver sqp --out /tmp/opt
+  wavepump optimise studies/optimise-records-ndbc.toml --solver swarm   on a record study:
+                                         availability and shore-tank constraints or objective
 
 Writes DIR/optimum.json (optimum, objective, each constraint's value/limit/margin/active flag/
 multiplier, solver comparison, out-of-sample check), DIR/history.csv, DIR/history_objective.*,
@@ -58,20 +61,45 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let study = load_study(&args.study)?;
     let out = args
         .out
+        .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
     let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
     let text = std::fs::read_to_string(&args.study)
         .with_context(|| format!("reading {}", args.study.display()))?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;
     let spec = section.validate(&args.study, matches!(study.drive, Drive::Float(_)))?;
-    spec.check_sea_states(&args.study, study.sea_states.sea_states.len())?;
-    let model = MonteCarloModel::new(&study, 0, 1)
-        .with_context(|| format!("{}: building the excitation", args.study.display()))?;
+    let records = study.sea_states.records.as_ref();
+    spec.check_records(&args.study, records.is_some())?;
+    let n_states = records.map_or(study.sea_states.sea_states.len(), |r| r.records.len());
+    spec.check_sea_states(&args.study, n_states)?;
+    if records.is_some() {
+        let model = RecordModel::new(&study, 0, 1)
+            .with_context(|| format!("{}: checking the records", args.study.display()))?;
+        let per_design = model.simulations_per_design();
+        solve(&args, &study, spec, model, per_design, (&out, folder), t0)
+    } else {
+        let model = MonteCarloModel::new(&study, 0, 1)
+            .with_context(|| format!("{}: building the excitation", args.study.display()))?;
+        let per_design = model.simulations_per_design();
+        solve(&args, &study, spec, model, per_design, (&out, folder), t0)
+    }
+}
+
+/// Run the solvers on `model`, write the outputs and print the summary.
+fn solve<M: DesignModel>(
+    args: &OptimiseArgs,
+    study: &Study,
+    spec: ProblemSpec,
+    model: M,
+    per_design: usize,
+    (out, folder): (&std::path::Path, OutputFolder),
+    t0: Instant,
+) -> anyhow::Result<()> {
     eprintln!(
-        "optimise {}: {} variables, {} simulations per design, excitation built in {:.2} s",
+        "optimise {}: {} variables, {} simulations per design, set up in {:.2} s",
         study.name,
         spec.variables.len(),
-        model.simulations_per_design(),
+        per_design,
         t0.elapsed().as_secs_f64()
     );
     let problem = PumpDesignProblem::new(spec, model);
@@ -114,6 +142,23 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The record figures of a design: availability and the tank.
+fn print_record_figures(indent: &str, r: &RecordFigures) {
+    let t = &r.tank;
+    let v = &t.volume_needed_m3;
+    println!(
+        "{indent}availability (flow >= {:.3} L/s) {:.2} %; tank {:.1} m3 at {:.3} L/s: demand met {:.2} %; volume needed for 95 / 99 / 100 %: {:.2} / {:.2} / {:.2} m3",
+        1e3 * r.required_min_flow_m3_s,
+        100.0 * r.availability,
+        t.volume_m3,
+        1e3 * t.demand_m3_s,
+        100.0 * t.demand_met_share,
+        v.p95,
+        v.p99,
+        v.p100
+    );
+}
+
 /// The terminal summary: the optimum, each constraint's margin, the solver comparison and
 /// the out-of-sample check.
 fn print_summary(report: &Optimum) {
@@ -137,6 +182,9 @@ fn print_summary(report: &Optimum) {
                 .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
         );
     }
+    if let Some(r) = &report.records {
+        print_record_figures("  ", r);
+    }
     if let Some(c) = &report.comparison {
         println!(
             "  sqp {:.6e} ({:.2} s) vs swarm {:.6e} ({:.2} s): objective differs by {:.3} %",
@@ -159,6 +207,9 @@ fn print_summary(report: &Optimum) {
                 c.margin,
                 c.unit
             );
+        }
+        if let Some(r) = &oos.records {
+            print_record_figures("    ", r);
         }
         if !oos.violated.is_empty() {
             let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();

@@ -1,5 +1,5 @@
 //! Design optimisation (`wavepump optimise`): the `[optimise]` table, the design problem over
-//! the Monte Carlo study (or a closed-form model), an SQP with clarabel QP subproblems, a
+//! the Monte Carlo study, a record study's records (or a closed-form model), an SQP with clarabel QP subproblems, a
 //! particle swarm as global start and check, the out-of-sample check, and the reports.
 //!
 //! See `docs/optimise.md`.
@@ -8,14 +8,17 @@ pub mod analytic;
 pub mod global;
 pub mod montecarlo;
 pub mod problem;
+pub mod records;
 pub mod result;
 pub mod run;
 pub mod sqp;
 
 pub use problem::{
     ConstraintInfo, ConstraintKind, DesignModel, DesignProblem, DesignVariable, Evaluation,
-    ObjectiveKind, OptimiseSection, ProblemSpec, PumpDesignProblem, SeaStateMetrics, Sense,
+    ObjectiveKind, OptimiseSection, ProblemSpec, PumpDesignProblem, RecordContinuity,
+    RecordFigures, SeaStateMetrics, Sense,
 };
+pub use records::RecordModel;
 pub use result::{ConstraintReport, IterRecord, OptimResult, SolverKind, StopReason};
 pub use run::{optimise, region_slice, write_outputs, Optimum, SolverChoice};
 

@@ -50,6 +50,11 @@ impl MonteCarloModel {
     }
 }
 
+/// The study's pump (fluid, heads, effects) with the design's parameters.
+pub(crate) fn design_pump(base: &Pump, params: &PumpParams) -> Pump {
+    Pump::new(params.clone(), base.fluid.clone(), base.heads, base.effects)
+}
+
 impl DesignModel for MonteCarloModel {
     fn base_params(&self) -> &PumpParams {
         &self.study.pump.params
@@ -58,8 +63,7 @@ impl DesignModel for MonteCarloModel {
         self.study.pump.fluid.vapour_pressure_pa
     }
     fn metrics(&self, params: &PumpParams, _float_radius_m: Option<f64>) -> Vec<SeaStateMetrics> {
-        let base = &self.study.pump;
-        let pump = Pump::new(params.clone(), base.fluid.clone(), base.heads, base.effects);
+        let pump = design_pump(&self.study.pump, params);
         let items: Vec<(usize, usize)> = self
             .set
             .states

@@ -9,6 +9,10 @@
 use crate::config::Checker;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
+use crate::study::config::TankSettings;
+use crate::study::continuity::{
+    availability, sequent_peak, soft_availability, tank, tank_run, volume_for_share, TankSummary,
+};
 use crate::study::montecarlo::percentile;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -182,6 +186,45 @@ pub struct GeometrySection {
     pub max_orifice_to_bore: f64,
 }
 
+/// `[optimise.constraints.availability]` (record studies): the duration-weighted share of the
+/// record's time with flow >= `[study] required_min_flow_m3_s` is at least `min`.
+///
+/// Availability is a step function of the design (a record's flow crosses the minimum), so
+/// the constraint is put on a smooth lower bound of it: each record counts
+/// S((q - q_min) / (smoothing q_min)) with S the cubic smoothstep (0 at q_min, 1 at
+/// q_min (1 + smoothing)). Meeting it meets the exact availability; `smoothing = 0` is the
+/// exact step (use the swarm then).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AvailabilitySection {
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Least availability [-, 0..1].
+    pub min: f64,
+    /// Width of the soft step relative to the required flow [-, 0..1].
+    #[serde(default = "smoothing")]
+    pub smoothing: f64,
+}
+
+/// `[optimise.constraints.tank]` (record studies): the shore tank of the study's `[tank]`
+/// table (volume, demand). Give either key or both.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TankConstraintSection {
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// The `[tank]` volume meets the demand at least this share of the time [-, 0..1].
+    #[serde(default)]
+    pub demand_met_share_min: Option<f64>,
+    /// The tank volume needed to meet the demand `share` of the time is at most this [m^3].
+    #[serde(default)]
+    pub volume_needed_max_m3: Option<f64>,
+    /// Share of the time for `volume_needed_max_m3` [-, (0, 1]]; 1 (default) is the
+    /// sequent-peak volume that never runs dry (`volume_needed_m3.p100`).
+    #[serde(default = "one")]
+    pub share: f64,
+}
+
 /// `[optimise.constraints]`: each table present switches its constraint on.
 #[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -196,6 +239,10 @@ pub struct ConstraintsSection {
     pub stroke: Option<StrokeSection>,
     #[serde(default)]
     pub geometry: Option<GeometrySection>,
+    #[serde(default)]
+    pub availability: Option<AvailabilitySection>,
+    #[serde(default)]
+    pub tank: Option<TankConstraintSection>,
 }
 
 /// Objective of the design.
@@ -208,6 +255,9 @@ pub enum ObjectiveKind {
     MinimisePeakForce,
     /// Occurrence-weighted mean flow over the sea states [m^3/s].
     MaximiseAnnualFlow,
+    /// Shore-tank volume needed to meet the `[tank]` demand `objective_tank_share` of the
+    /// record's time (record studies) [m^3].
+    MinimiseTankVolume,
 }
 
 impl ObjectiveKind {
@@ -217,7 +267,13 @@ impl ObjectiveKind {
             ObjectiveKind::MinimiseSweptVolume => "swept volume [m^3]",
             ObjectiveKind::MinimisePeakForce => "peak rod force [N]",
             ObjectiveKind::MaximiseAnnualFlow => "minus annual mean flow [m^3/s]",
+            ObjectiveKind::MinimiseTankVolume => "tank volume needed [m^3]",
         }
+    }
+
+    /// Whether the objective needs a record study.
+    pub fn needs_records(self) -> bool {
+        matches!(self, ObjectiveKind::MinimiseTankVolume)
     }
 }
 
@@ -270,6 +326,9 @@ pub struct OptimiseSection {
     /// Percentile for `minimise_peak_force` (default: the force constraint's, or 95) [%].
     #[serde(default)]
     pub objective_percentile: Option<f64>,
+    /// Share of the time for `minimise_tank_volume` [-, (0, 1]] (default 1: never dry).
+    #[serde(default)]
+    pub objective_tank_share: Option<f64>,
     pub variables: BTreeMap<DesignVariable, VariableSection>,
     #[serde(default)]
     pub constraints: ConstraintsSection,
@@ -287,6 +346,9 @@ fn yes() -> bool {
 }
 fn five() -> f64 {
     5.0
+}
+fn smoothing() -> f64 {
+    0.05
 }
 fn ninety_five() -> f64 {
     95.0
@@ -387,11 +449,17 @@ pub enum ConstraintKind {
     GeometryRod,
     /// Orifice diameter / piston diameter <= ratio [-].
     GeometryOrifice,
+    /// Availability (soft lower bound, see [`AvailabilitySection`]) >= `min` [-].
+    Availability,
+    /// Share of the time the `[tank]` volume meets the demand >= limit [-].
+    TankDemandMetShare,
+    /// Tank volume needed for the constraint's share <= limit [m^3].
+    TankVolumeNeeded,
 }
 
 impl ConstraintKind {
     /// Every constraint kind.
-    pub const ALL: [ConstraintKind; 8] = [
+    pub const ALL: [ConstraintKind; 11] = [
         ConstraintKind::Flow,
         ConstraintKind::FlowAnnualShare,
         ConstraintKind::Cavitation,
@@ -400,6 +468,9 @@ impl ConstraintKind {
         ConstraintKind::Stroke,
         ConstraintKind::GeometryRod,
         ConstraintKind::GeometryOrifice,
+        ConstraintKind::Availability,
+        ConstraintKind::TankDemandMetShare,
+        ConstraintKind::TankVolumeNeeded,
     ];
 
     /// The name in reports (`optimum.json`, the terminal summary).
@@ -413,6 +484,9 @@ impl ConstraintKind {
             ConstraintKind::Stroke => "stroke",
             ConstraintKind::GeometryRod => "geometry_rod",
             ConstraintKind::GeometryOrifice => "geometry_orifice",
+            ConstraintKind::Availability => "availability",
+            ConstraintKind::TankDemandMetShare => "tank_demand_met_share",
+            ConstraintKind::TankVolumeNeeded => "tank_volume_needed",
         }
     }
 
@@ -420,7 +494,11 @@ impl ConstraintKind {
     pub fn unit(self) -> &'static str {
         match self {
             ConstraintKind::Flow => "m^3/s",
-            ConstraintKind::FlowAnnualShare | ConstraintKind::GeometryOrifice => "-",
+            ConstraintKind::FlowAnnualShare
+            | ConstraintKind::GeometryOrifice
+            | ConstraintKind::Availability
+            | ConstraintKind::TankDemandMetShare => "-",
+            ConstraintKind::TankVolumeNeeded => "m^3",
             ConstraintKind::Cavitation => "Pa",
             ConstraintKind::Force | ConstraintKind::Buckling => "N",
             ConstraintKind::Stroke => "1/h",
@@ -431,11 +509,14 @@ impl ConstraintKind {
     /// Whether the statistic must stay below or above its limit.
     pub fn sense(self) -> Sense {
         match self {
-            ConstraintKind::Force | ConstraintKind::Stroke | ConstraintKind::GeometryOrifice => {
-                Sense::AtMost
-            }
+            ConstraintKind::Force
+            | ConstraintKind::Stroke
+            | ConstraintKind::GeometryOrifice
+            | ConstraintKind::TankVolumeNeeded => Sense::AtMost,
             ConstraintKind::Flow
             | ConstraintKind::FlowAnnualShare
+            | ConstraintKind::Availability
+            | ConstraintKind::TankDemandMetShare
             | ConstraintKind::Cavitation
             | ConstraintKind::Buckling
             | ConstraintKind::GeometryRod => Sense::AtLeast,
@@ -493,6 +574,19 @@ impl ConstraintKind {
             ConstraintKind::GeometryOrifice => {
                 d.params.orifice_diameter_m / d.params.piston_diameter_m
             }
+            ConstraintKind::Availability => {
+                let a = c.availability.expect("the availability constraint exists only with [optimise.constraints.availability]");
+                let r = d.record_continuity();
+                soft_availability(&d.flows, &d.weights, r.required_min_flow_m3_s, a.smoothing)
+            }
+            ConstraintKind::TankDemandMetShare => {
+                let t = d.record_continuity().tank;
+                tank_run(&d.flows, &d.weights, t.demand_m3_s, t.volume_m3).0
+            }
+            ConstraintKind::TankVolumeNeeded => {
+                let share = c.tank.map_or(1.0, |t| t.share);
+                d.tank_volume_needed_m3(share)
+            }
         }
     }
 }
@@ -533,6 +627,8 @@ impl ConstraintInfo {
 pub struct ProblemSpec {
     pub objective: ObjectiveKind,
     pub objective_percentile: f64,
+    /// Share of the time for `minimise_tank_volume` (1: the sequent-peak volume).
+    pub objective_tank_share: f64,
     pub variables: Vec<Variable>,
     pub constraints: ConstraintsSection,
     pub solver: SolverSection,
@@ -580,6 +676,40 @@ impl ProblemSpec {
     }
 }
 
+/// A share of the record's time in (0, 1].
+fn share_in_range(ck: &Checker<'_>, key: &str, v: f64) -> Result<f64> {
+    if !(v > 0.0 && v <= 1.0) {
+        return ck.fail(key, format!("must lie in (0, 1], got {v}"));
+    }
+    Ok(v)
+}
+
+impl ProblemSpec {
+    /// Whether a constraint or the objective needs a record study.
+    pub fn needs_records(&self) -> bool {
+        let c = &self.constraints;
+        self.objective.needs_records() || c.availability.is_some() || c.tank.is_some()
+    }
+
+    /// Refuse the record constraints and objective on a study without records.
+    pub fn check_records(&self, path: &Path, has_records: bool) -> Result<()> {
+        if has_records || !self.needs_records() {
+            return Ok(());
+        }
+        let key = if self.objective.needs_records() {
+            "optimise.objective"
+        } else if self.constraints.availability.is_some() {
+            "optimise.constraints.availability"
+        } else {
+            "optimise.constraints.tank"
+        };
+        Checker { path }.fail(
+            key,
+            "needs a record study (a sea-state file with [[records]]); on a scatter study use optimise.constraints.flow.annual_share_min",
+        )
+    }
+}
+
 impl OptimiseSection {
     /// Parse the `[optimise]` table out of a whole study file's text (other tables ignored).
     pub fn from_study_text(path: &Path, text: &str) -> Result<Self> {
@@ -607,9 +737,20 @@ impl OptimiseSection {
                 .map_or(ninety_five(), |f| f.percentile),
         };
         self.check_solver(&ck)?;
+        let objective_tank_share = match self.objective_tank_share {
+            Some(_) if self.objective != ObjectiveKind::MinimiseTankVolume => {
+                return ck.fail(
+                    "optimise.objective_tank_share",
+                    "applies only to objective = \"minimise_tank_volume\"",
+                )
+            }
+            Some(v) => share_in_range(&ck, "optimise.objective_tank_share", v)?,
+            None => 1.0,
+        };
         Ok(ProblemSpec {
             objective: self.objective,
             objective_percentile,
+            objective_tank_share,
             variables,
             constraints: self.constraints.clone(),
             solver: self.solver,
@@ -734,6 +875,41 @@ impl OptimiseSection {
                 g.max_orifice_to_bore,
             )?;
         }
+        self.check_record_constraints(ck)
+    }
+
+    /// The availability and tank tables.
+    fn check_record_constraints(&self, ck: &Checker<'_>) -> Result<()> {
+        let c = &self.constraints;
+        if let Some(a) = &c.availability {
+            ck.within("optimise.constraints.availability.min", a.min, 0.0, 1.0)?;
+            ck.within(
+                "optimise.constraints.availability.smoothing",
+                a.smoothing,
+                0.0,
+                1.0,
+            )?;
+        }
+        if let Some(t) = &c.tank {
+            if t.demand_met_share_min.is_none() && t.volume_needed_max_m3.is_none() {
+                return ck.fail(
+                    "optimise.constraints.tank",
+                    "give demand_met_share_min, volume_needed_max_m3 or both",
+                );
+            }
+            if let Some(m) = t.demand_met_share_min {
+                ck.within(
+                    "optimise.constraints.tank.demand_met_share_min",
+                    m,
+                    0.0,
+                    1.0,
+                )?;
+            }
+            if let Some(v) = t.volume_needed_max_m3 {
+                ck.positive("optimise.constraints.tank.volume_needed_max_m3", v)?;
+            }
+            share_in_range(ck, "optimise.constraints.tank.share", t.share)?;
+        }
         Ok(())
     }
 
@@ -766,6 +942,35 @@ pub struct SeaStateMetrics {
     pub impacts_per_hour: Vec<f64>,
 }
 
+/// What the continuity figures of a record study are computed with: the required flow and
+/// the shore tank (the study's `[study]` and `[tank]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecordContinuity {
+    pub required_min_flow_m3_s: f64,
+    pub tank: TankSettings,
+}
+
+/// A design's continuity of supply over the record (the figures of a record study's
+/// `summary.json`, computed by the same laws).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecordFigures {
+    pub required_min_flow_m3_s: f64,
+    /// Exact duration-weighted share of time with flow >= the required minimum [-].
+    pub availability: f64,
+    pub tank: TankSummary,
+}
+
+impl RecordFigures {
+    /// The figures of per-record flows `flows` with duration weights `w`.
+    pub fn of(flows: &[f64], w: &[f64], c: &RecordContinuity) -> Self {
+        RecordFigures {
+            required_min_flow_m3_s: c.required_min_flow_m3_s,
+            availability: availability(flows, w, c.required_min_flow_m3_s),
+            tank: tank(flows, w, c.tank.demand_m3_s, c.tank.volume_m3).0,
+        }
+    }
+}
+
 /// A model that turns a pump geometry into statistics per sea state.
 pub trait DesignModel: Sync {
     /// The base pump parameters the decision variables modify.
@@ -777,6 +982,11 @@ pub trait DesignModel: Sync {
     /// The same model with fresh random numbers (seed offset) and `factor` x the realisations,
     /// for the out-of-sample check; `None` if the model is deterministic.
     fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>>;
+    /// For a model over a record study's records (each [`SeaStateMetrics`] one record, its
+    /// weight the duration weight in s): the required flow and the tank.
+    fn records(&self) -> Option<RecordContinuity> {
+        None
+    }
 }
 
 /// Result of one design evaluation.
@@ -875,7 +1085,30 @@ impl<M: DesignModel> PumpDesignProblem<M> {
     pub fn evaluate_on(&self, model: &dyn DesignModel, x: &[f64]) -> Evaluation {
         let (p, r) = self.params_of(x);
         let metrics = model.metrics(&p, r);
-        evaluate_metrics(&self.spec, &p, &metrics, &self.constraint_info())
+        evaluate_metrics(
+            &self.spec,
+            &p,
+            &metrics,
+            &self.constraint_info(),
+            model.records(),
+        )
+    }
+
+    /// Evaluate design x on `model` and, for a record model, its continuity figures.
+    pub fn assess_on(
+        &self,
+        model: &dyn DesignModel,
+        x: &[f64],
+    ) -> (Evaluation, Option<RecordFigures>) {
+        let (p, r) = self.params_of(x);
+        let metrics = model.metrics(&p, r);
+        let records = model.records();
+        let ev = evaluate_metrics(&self.spec, &p, &metrics, &self.constraint_info(), records);
+        let figures = records.map(|c| {
+            let stats = DesignStats::new(&self.spec, &p, &metrics, Some(c));
+            RecordFigures::of(&stats.flows, &stats.weights, &c)
+        });
+        (ev, figures)
     }
 }
 
@@ -928,6 +1161,7 @@ pub(crate) fn constraint_info(
             s.max_impacts_per_hour.max(1.0),
         ));
     }
+    record_constraint_info(spec, &mut out);
     if let Some(g) = c.geometry.as_ref().filter(|g| g.enabled) {
         let d = spec
             .variables
@@ -948,6 +1182,30 @@ pub(crate) fn constraint_info(
     out
 }
 
+/// The availability and tank constraints switched on by `spec`.
+fn record_constraint_info(spec: &ProblemSpec, out: &mut Vec<ConstraintInfo>) {
+    let c = &spec.constraints;
+    if let Some(a) = c.availability.as_ref().filter(|a| a.enabled) {
+        out.push(ConstraintInfo::new(
+            ConstraintKind::Availability,
+            a.min,
+            1.0,
+        ));
+    }
+    if let Some(t) = c.tank.as_ref().filter(|t| t.enabled) {
+        if let Some(m) = t.demand_met_share_min {
+            out.push(ConstraintInfo::new(
+                ConstraintKind::TankDemandMetShare,
+                m,
+                1.0,
+            ));
+        }
+        if let Some(v) = t.volume_needed_max_m3 {
+            out.push(ConstraintInfo::new(ConstraintKind::TankVolumeNeeded, v, v));
+        }
+    }
+}
+
 /// What the constraints and the objective of one design are evaluated from.
 struct DesignStats<'a> {
     spec: &'a ProblemSpec,
@@ -955,23 +1213,49 @@ struct DesignStats<'a> {
     metrics: &'a [SeaStateMetrics],
     /// Mean flow of each sea state over its realisations [m^3/s].
     flows: Vec<f64>,
+    /// The occurrence weights (records: the duration weights [s]).
+    weights: Vec<f64>,
     /// Sum of the occurrence weights (positive).
     weight_sum: f64,
+    /// The continuity settings of a record model.
+    records: Option<RecordContinuity>,
 }
 
 impl<'a> DesignStats<'a> {
-    fn new(spec: &'a ProblemSpec, params: &'a PumpParams, metrics: &'a [SeaStateMetrics]) -> Self {
-        let weight_sum = metrics
-            .iter()
-            .map(|m| m.weight)
-            .sum::<f64>()
-            .max(f64::MIN_POSITIVE);
+    fn new(
+        spec: &'a ProblemSpec,
+        params: &'a PumpParams,
+        metrics: &'a [SeaStateMetrics],
+        records: Option<RecordContinuity>,
+    ) -> Self {
+        let weights: Vec<f64> = metrics.iter().map(|m| m.weight).collect();
+        let weight_sum = weights.iter().sum::<f64>().max(f64::MIN_POSITIVE);
         DesignStats {
             spec,
             params,
             metrics,
             flows: metrics.iter().map(|m| mean(&m.mean_flow_m3_s)).collect(),
+            weights,
             weight_sum,
+            records,
+        }
+    }
+
+    /// The record study's continuity settings (the record constraints and objective are
+    /// refused by [`ProblemSpec::check_records`] on other models).
+    fn record_continuity(&self) -> RecordContinuity {
+        self.records.expect(
+            "record constraints and objectives need a record model (ProblemSpec::check_records)",
+        )
+    }
+
+    /// Tank volume needed to meet the demand `share` of the time (1: sequent peak) [m^3].
+    fn tank_volume_needed_m3(&self, share: f64) -> f64 {
+        let d = self.record_continuity().tank.demand_m3_s;
+        if share >= 1.0 {
+            sequent_peak(&self.flows, &self.weights, d)
+        } else {
+            volume_for_share(&self.flows, &self.weights, d, share)
         }
     }
 
@@ -1009,6 +1293,9 @@ impl<'a> DesignStats<'a> {
                     .sum::<f64>()
                     / self.weight_sum
             }
+            ObjectiveKind::MinimiseTankVolume => {
+                self.tank_volume_needed_m3(self.spec.objective_tank_share)
+            }
         }
     }
 }
@@ -1019,8 +1306,9 @@ pub(crate) fn evaluate_metrics(
     params: &PumpParams,
     metrics: &[SeaStateMetrics],
     info: &[ConstraintInfo],
+    records: Option<RecordContinuity>,
 ) -> Evaluation {
-    let stats = DesignStats::new(spec, params, metrics);
+    let stats = DesignStats::new(spec, params, metrics, records);
     let values: Vec<f64> = info.iter().map(|ci| ci.kind.value(&stats)).collect();
     let constraints = info.iter().zip(&values).map(|(ci, v)| ci.g(*v)).collect();
     Evaluation {

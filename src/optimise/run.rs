@@ -2,7 +2,7 @@
 //! files of `wavepump optimise` (the writer only writes what the pipeline computed).
 
 use super::problem::{
-    ConstraintKind, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem,
+    ConstraintKind, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem, RecordFigures,
 };
 use super::result::{constraint_reports, ConstraintReport, IterRecord, OptimResult, FEAS_TOL};
 use super::{global, sqp, Progress};
@@ -33,6 +33,9 @@ pub struct OutOfSample {
     pub constraints: Vec<ConstraintReport>,
     /// Constraints violated out of sample (beyond the feasibility tolerance).
     pub violated: Vec<ConstraintKind>,
+    /// A record study's continuity figures out of sample.
+    #[serde(default)]
+    pub records: Option<RecordFigures>,
 }
 
 /// Solver comparison.
@@ -58,6 +61,10 @@ pub struct Optimum {
     pub comparison: Option<Comparison>,
     /// `None` for a deterministic model.
     pub out_of_sample: Option<OutOfSample>,
+    /// A record study's continuity figures at the optimum (exact availability, the tank's
+    /// demand-met share and the volumes needed); `None` for other models.
+    #[serde(default)]
+    pub records: Option<RecordFigures>,
     /// Measured design evaluations per second over the whole run.
     pub designs_per_second: f64,
     pub total_time_s: f64,
@@ -80,6 +87,10 @@ pub fn optimise<M: DesignModel>(
         _ => None,
     };
     let out_of_sample = out_of_sample(problem, &optimum.x);
+    let records = problem
+        .model
+        .records()
+        .and_then(|_| problem.assess_on(&problem.model, &optimum.x).1);
     let evals =
         sqp_res.as_ref().map_or(0, |r| r.evaluations) + swarm.as_ref().map_or(0, |r| r.evaluations);
     let solve_time = sqp_res.as_ref().map_or(0.0, |r| r.wall_time_s)
@@ -91,6 +102,7 @@ pub fn optimise<M: DesignModel>(
         swarm,
         comparison,
         out_of_sample,
+        records,
         designs_per_second: evals as f64 / solve_time.max(1e-9),
         total_time_s: t0.elapsed().as_secs_f64(),
     })
@@ -152,7 +164,7 @@ fn out_of_sample<M: DesignModel>(problem: &PumpDesignProblem<M>, x: &[f64]) -> O
     let fresh = problem
         .model
         .fresh(spec.check_seed_offset, spec.check_realisation_factor)?;
-    let ev = problem.evaluate_on(fresh.as_ref(), x);
+    let (ev, records) = problem.assess_on(fresh.as_ref(), x);
     let info = problem.constraint_info();
     let constraints = constraint_reports(&info, &ev, None, 1.0);
     let violated = constraints
@@ -166,6 +178,7 @@ fn out_of_sample<M: DesignModel>(problem: &PumpDesignProblem<M>, x: &[f64]) -> O
         objective: ev.objective,
         constraints,
         violated,
+        records,
     })
 }
 

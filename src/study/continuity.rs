@@ -126,6 +126,26 @@ pub fn availability(flow: &[f64], w: &[f64], q_min: f64) -> f64 {
     ok / total
 }
 
+/// A smooth lower bound of [`availability`] for the optimiser: each record counts
+/// `S((q - q_min) / (width q_min))`, S the cubic smoothstep `3t^2 - 2t^3` on [0, 1] (0 at
+/// q_min, 1 from q_min (1 + width)), so it is continuously differentiable in the flows and
+/// never above the exact share. `width = 0` is the exact step.
+pub fn soft_availability(flow: &[f64], w: &[f64], q_min: f64, width: f64) -> f64 {
+    if width <= 0.0 {
+        return availability(flow, w, q_min);
+    }
+    let total: f64 = w.iter().sum();
+    let ok: f64 = flow
+        .iter()
+        .zip(w)
+        .map(|(q, w)| {
+            let t = ((q - q_min) / (width * q_min)).clamp(0.0, 1.0);
+            w * t * t * (3.0 - 2.0 * t)
+        })
+        .sum();
+    ok / total
+}
+
 /// Flow-duration curve: (exceedance share, flow) at shares 0, 0.01, ..., 1.
 pub fn flow_duration(flow: &[f64], w: &[f64]) -> Vec<(f64, f64)> {
     let mut order: Vec<usize> = (0..flow.len()).collect();
@@ -195,6 +215,19 @@ mod tests {
         assert_eq!(e.len(), 3);
         assert_eq!((e[0].records, e[0].hours), (2, 2.0));
         assert_eq!(episode_histogram(&e), vec![3, 0, 0, 0, 0, 0, 0, 0]);
+    }
+
+    #[test]
+    fn soft_availability_bounds_the_step_from_below() {
+        let w = [1.0, 2.0, 1.0, 4.0];
+        let q = [0.5, 1.0, 1.05, 1.2];
+        // Exact: the last three meet q_min = 1 (7 of 8).
+        assert_eq!(availability(&q, &w, 1.0), 7.0 / 8.0);
+        assert_eq!(soft_availability(&q, &w, 1.0, 0.0), 7.0 / 8.0);
+        // Width 0.1: q = 1 counts 0, q = 1.05 counts S(0.5) = 0.5, q = 1.2 counts 1.
+        let soft = soft_availability(&q, &w, 1.0, 0.1);
+        assert!((soft - (0.5 + 4.0) / 8.0).abs() < 1e-12, "{soft}");
+        assert!(soft <= availability(&q, &w, 1.0));
     }
 
     #[test]

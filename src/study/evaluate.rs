@@ -100,7 +100,7 @@ pub fn build_excitation(
         return Err(Error::value(
             "sea_states",
             format!(
-                "{} has no [[sea_state]] tables (a [[records]] file: `wavepump study` evaluates it record by record; optimising on records is not supported yet)",
+                "{} has no [[sea_state]] tables (a [[records]] file: `wavepump study` and `wavepump optimise` evaluate it record by record)",
                 sea_states.file.display()
             ),
         ));

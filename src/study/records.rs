@@ -5,13 +5,15 @@
 //! memory holds the rows, never the time series.
 
 use crate::drive::bem::RANGE_TOLERANCE;
+use crate::drive::Body;
 use crate::error::{Error, Result};
+use crate::pump::Pump;
 use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
 use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
 use crate::sea::utc::{days_from_civil, format_iso8601};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use crate::study::config::Study;
-use crate::study::evaluate::{ramp_samples, run_realisation_body};
+use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
@@ -93,21 +95,42 @@ fn check_bem_range(study: &Study, spec: &Spectrum) -> Result<()> {
     Ok(())
 }
 
-/// The common step of every record: the transfer tabulated on the FFT bins.
-struct Plan {
+/// A record ready to simulate: its spectrum, its spectral metrics and the drive's body at
+/// its peak period (nothing of it is kept once the record is done).
+pub(crate) struct PreparedRecord {
+    pub spectrum: Spectrum,
+    pub metrics: SpectralMetrics,
+    pub body: Body,
+}
+
+/// The common step of every record: the transfer tabulated on the FFT bins, the seed and the
+/// realisations per record (the study's, or another seed and count for the optimiser's
+/// out-of-sample check).
+pub(crate) struct Plan {
     table: Vec<Complex<f64>>,
     df: f64,
     amplitudes: Amplitudes,
     ramp_samples: usize,
     rho: f64,
     grid: Vec<f64>,
+    /// Study seed of the random streams.
+    pub seed: u64,
+    /// Realisations per record.
+    pub realisations: u32,
 }
 
 impl Plan {
-    fn new(study: &Study, first: &Spectrum) -> Result<Plan> {
+    /// The plan of `study` on the record set starting with `first`.
+    pub(crate) fn new(
+        study: &Study,
+        first: &SeaRecord,
+        seed: u64,
+        realisations: u32,
+    ) -> Result<Plan> {
         let s = &study.settings;
+        let grid = crate::sea::sea_state::default_grid_hz();
         let probe = Realisation::new(
-            first,
+            &spectrum_of(first, &grid)?,
             s.duration_s,
             s.dt_s,
             s.seed,
@@ -126,38 +149,92 @@ impl Plan {
             },
             ramp_samples: ramp_samples(s.ramp_s, s.dt_s),
             rho: water_density(study),
-            grid: crate::sea::sea_state::default_grid_hz(),
+            grid,
+            seed,
+            realisations,
         })
+    }
+
+    /// The record's spectrum (refused outside a BEM drive's range), metrics and body.
+    pub(crate) fn prepare(&self, study: &Study, rec: &SeaRecord) -> Result<PreparedRecord> {
+        let spectrum = spectrum_of(rec, &self.grid)?;
+        check_bem_range(study, &spectrum)?;
+        let metrics = SpectralMetrics::of(&spectrum);
+        let body = study.drive.body(metrics.tp_s);
+        Ok(PreparedRecord {
+            spectrum,
+            metrics,
+            body,
+        })
+    }
+
+    /// The wave realisation `r` of a prepared record (its stream keyed by the time stamp).
+    fn realisation(
+        &self,
+        study: &Study,
+        rec: &SeaRecord,
+        prep: &PreparedRecord,
+        r: u32,
+    ) -> Result<Realisation> {
+        let s = &study.settings;
+        Realisation::new(
+            &prep.spectrum,
+            s.duration_s,
+            s.dt_s,
+            self.seed,
+            record_stream(rec.time_s, r),
+            self.amplitudes,
+        )
+    }
+
+    /// Check that every realisation of the record can be drawn (so that [`Plan::simulate`]
+    /// cannot fail for it afterwards, whatever the pump).
+    pub(crate) fn check(&self, study: &Study, rec: &SeaRecord) -> Result<()> {
+        let prep = self.prepare(study, rec)?;
+        for r in 0..self.realisations {
+            self.realisation(study, rec, &prep, r)?;
+        }
+        Ok(())
+    }
+
+    /// Realisation `r` of the record through `pump`: the ramped wave force, simulated.
+    pub(crate) fn simulate(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        rec: &SeaRecord,
+        prep: &PreparedRecord,
+        r: u32,
+    ) -> Result<RealisationStats> {
+        let s = &study.settings;
+        let real = self.realisation(study, rec, prep, r)?;
+        let mut force = real.synthesise(|fr| {
+            self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]
+        });
+        ramp(&mut force, s.ramp_s, s.dt_s);
+        Ok(run_realisation_body(
+            pump,
+            &prep.body,
+            &force,
+            s.dt_s,
+            self.ramp_samples,
+        ))
     }
 
     fn row(&self, study: &Study, rec: &SeaRecord) -> Result<RecordRow> {
         let s = &study.settings;
-        let spec = spectrum_of(rec, &self.grid)?;
-        check_bem_range(study, &spec)?;
-        let m = SpectralMetrics::of(&spec);
+        let prep = self.prepare(study, rec)?;
+        let m = &prep.metrics;
         let j = wave_power_w_m(
-            &spec,
+            &prep.spectrum,
             s.water_depth_m,
             self.rho,
             study.pump.fluid.gravity_m_s2,
         )?;
-        let body = study.drive.body(m.tp_s);
-        let n = s.realisations;
+        let n = self.realisations;
         let (mut q, mut p, mut f, mut c) = (0.0, 0.0, 0.0, 0.0);
         for r in 0..n {
-            let real = Realisation::new(
-                &spec,
-                s.duration_s,
-                s.dt_s,
-                s.seed,
-                record_stream(rec.time_s, r),
-                self.amplitudes,
-            )?;
-            let mut force = real.synthesise(|fr| {
-                self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]
-            });
-            ramp(&mut force, s.ramp_s, s.dt_s);
-            let st = run_realisation_body(&study.pump, &body, &force, s.dt_s, self.ramp_samples);
+            let st = self.simulate(study, &study.pump, rec, &prep, r)?;
             q += st.mean_flow_m3_s;
             p += st.mean_hydraulic_power_w;
             f += st.peak_rod_force_n;
@@ -182,6 +259,16 @@ impl Plan {
     }
 }
 
+/// A record's place in the error messages: its time and its file and line.
+pub(crate) fn record_context(set: &RecordSet, rec: &SeaRecord) -> String {
+    format!(
+        "record {} ({}:{})",
+        format_iso8601(rec.time_s),
+        set.files[rec.file].display(),
+        rec.line
+    )
+}
+
 /// Evaluate records `range` of `set` (rayon; rows in record order, bit-identical for any
 /// thread count). `progress` ticks once per record.
 pub fn evaluate_records(
@@ -193,8 +280,8 @@ pub fn evaluate_records(
     let Some(first) = set.records.first() else {
         return Ok(Vec::new());
     };
-    let grid = crate::sea::sea_state::default_grid_hz();
-    let plan = Plan::new(study, &spectrum_of(first, &grid)?)?;
+    let s = &study.settings;
+    let plan = Plan::new(study, first, s.seed, s.realisations)?;
     let mut rows = Vec::with_capacity(range.len());
     // In chunks: rayon collects a `Result<Vec>` through a linked list of pieces, which would
     // hold every row twice at the end.
@@ -217,17 +304,9 @@ fn evaluate_chunk(
     chunk
         .par_iter()
         .map(|rec| {
-            let row = plan.row(study, rec).map_err(|e| {
-                Error::value(
-                    format!(
-                        "record {} ({}:{})",
-                        format_iso8601(rec.time_s),
-                        set.files[rec.file].display(),
-                        rec.line
-                    ),
-                    e.to_string(),
-                )
-            });
+            let row = plan
+                .row(study, rec)
+                .map_err(|e| Error::value(record_context(set, rec), e.to_string()));
             if let Some(p) = progress {
                 p.inc(1);
             }

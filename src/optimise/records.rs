@@ -1,0 +1,120 @@
+//! The record [`DesignModel`]: a record study's records as the design "sea states", each
+//! weighted by its duration. Common random numbers: every design draws record k's waves from
+//! the same stream (keyed by the record's time stamp, as `wavepump study` does), so the
+//! differences between designs are not Monte Carlo noise. The force series are synthesised
+//! again for every design and dropped (a record's series is never kept, so memory does not
+//! grow with the record's length); records run in parallel and are collected in time order,
+//! so the statistics are bit-identical for any thread count and equal to `wavepump study`'s
+//! rows for the same pump.
+
+use super::montecarlo::design_pump;
+use super::problem::{DesignModel, RecordContinuity, SeaStateMetrics};
+use crate::error::{Error, Result};
+use crate::pump::PumpParams;
+use crate::study::records::{record_context, Plan};
+use crate::study::Study;
+use rayon::prelude::*;
+
+/// A record study as a design model.
+pub struct RecordModel {
+    study: Study,
+    plan: Plan,
+}
+
+impl RecordModel {
+    /// The model with the study's seed + `seed_offset` and `factor` x its realisations per
+    /// record. Every record is checked here (spectrum, BEM range, realisations), so that a
+    /// design's evaluation cannot fail afterwards.
+    pub fn new(study: &Study, seed_offset: u64, factor: usize) -> Result<Self> {
+        let set = study.sea_states.records.as_ref().ok_or_else(|| {
+            Error::value(
+                "study.sea_states",
+                format!(
+                    "{} has no [[records]]: not a record study",
+                    study.settings.sea_states_file.display()
+                ),
+            )
+        })?;
+        let first = set
+            .records
+            .first()
+            .ok_or_else(|| Error::value("study.sea_states", "the record study has no records"))?;
+        let s = &study.settings;
+        let realisations = u32::try_from(factor.max(1))
+            .ok()
+            .and_then(|f| s.realisations.checked_mul(f))
+            .ok_or_else(|| {
+                Error::value(
+                    "optimise.check_realisation_factor",
+                    format!("{factor} x {} realisations overflows", s.realisations),
+                )
+            })?;
+        let plan = Plan::new(study, first, s.seed.wrapping_add(seed_offset), realisations)?;
+        set.records.par_iter().try_for_each(|rec| {
+            plan.check(study, rec)
+                .map_err(|e| Error::value(record_context(set, rec), e.to_string()))
+        })?;
+        Ok(RecordModel {
+            study: study.clone(),
+            plan,
+        })
+    }
+
+    /// Number of (record, realisation) simulations per design.
+    pub fn simulations_per_design(&self) -> usize {
+        self.record_list().len() * self.plan.realisations as usize
+    }
+
+    fn record_list(&self) -> &[crate::sea::records::SeaRecord] {
+        self.study
+            .sea_states
+            .records
+            .as_ref()
+            .map_or(&[], |set| &set.records)
+    }
+}
+
+impl DesignModel for RecordModel {
+    fn base_params(&self) -> &PumpParams {
+        &self.study.pump.params
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        self.study.pump.fluid.vapour_pressure_pa
+    }
+    fn metrics(&self, params: &PumpParams, _float_radius_m: Option<f64>) -> Vec<SeaStateMetrics> {
+        let pump = design_pump(&self.study.pump, params);
+        let st = &self.study;
+        self.record_list()
+            .par_iter()
+            .map(|rec| {
+                let checked = "every record was checked by RecordModel::new";
+                let prep = self.plan.prepare(st, rec).expect(checked);
+                let mut m = SeaStateMetrics {
+                    weight: rec.weight_s,
+                    ..Default::default()
+                };
+                for r in 0..self.plan.realisations {
+                    let s = self.plan.simulate(st, &pump, rec, &prep, r).expect(checked);
+                    m.mean_flow_m3_s.push(s.mean_flow_m3_s);
+                    m.peak_rod_force_n.push(s.peak_rod_force_n);
+                    // The free (unclamped) pressure, as the Monte Carlo model reports it.
+                    m.min_abs_chamber_pressure_pa
+                        .push(s.min_free_chamber_pressure_pa);
+                    m.impacts_per_hour.push(s.impacts_per_hour);
+                }
+                m
+            })
+            .collect()
+    }
+    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        RecordModel::new(&self.study, seed_offset, factor)
+            .ok()
+            .map(|m| Box::new(m) as Box<dyn DesignModel>)
+    }
+    fn records(&self) -> Option<RecordContinuity> {
+        Some(RecordContinuity {
+            required_min_flow_m3_s: self.study.settings.required_min_flow_m3_s,
+            tank: self.study.tank,
+        })
+    }
+}

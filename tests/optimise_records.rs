@@ -1,0 +1,417 @@
+//! Design on the record (`[optimise]` on a record study): the record model's figures equal
+//! `wavepump study`'s for the same pump, the tank constraints equal closed forms, the SQP
+//! meets an availability constraint at a closed-form optimum and on NDBC records (active, and
+//! exact availability held), the swarm lowers the tank volume, the optimum is the same for 1
+//! and 2 threads, and record constraints are refused on scatter studies.
+
+use std::path::{Path, PathBuf};
+use wavepump::optimise::global::SwarmOptions;
+use wavepump::optimise::{
+    optimise, ConstraintKind, DesignModel, DesignProblem, OptimiseSection, PumpDesignProblem,
+    RecordContinuity, RecordModel, SeaStateMetrics, SolverChoice,
+};
+use wavepump::pump::PumpParams;
+use wavepump::study::config::TankSettings;
+use wavepump::study::record_study::run_record_study;
+
+const STUDY: &str = r#"
+name = "rec-opt"
+inlet_head_m = 0.0
+outlet_head_m = 9.13
+[pump]
+piston_mass_kg = 1.8303
+piston_diameter_m = 0.0635
+rod_diameter_m = 0.030
+cylinder_length_m = 0.430
+orifice_diameter_m = 0.0158
+orifice_coefficient = 0.4136
+viscous_damping_n_s_m = 1600.0
+lower_valve_height_m = 0.680
+upper_valve_height_m = 1.166
+hose_inner_diameter_m = 0.0159
+[fluid]
+density_kg_m3 = 1000.0
+temperature_c = 10.0
+gravity_m_s2 = 9.81
+[effects.cavitation]
+enabled = true
+[float]
+radius_m = 0.30
+draft_m = 0.50
+[study]
+sea_states = "sea.toml"
+realisations = 1
+duration_s = 120.0
+dt_s = 0.05
+seed = 20260101
+ramp_s = 20.0
+required_min_flow_m3_s = 0.0002
+water_depth_m = 20.0
+[tank]
+volume_m3 = 1.0
+[outputs]
+plots = false
+"#;
+
+/// A record study on three days of the NDBC month (72 hourly records, about two thirds of
+/// them meeting 0.2 L/s with the NRC pump) with the `[optimise]` table `optimise`.
+fn ndbc_study(optimise: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let month = std::fs::canonicalize("sea-states/data/mhkit_ndbc_swden_2018-01.txt").unwrap();
+    std::fs::write(
+        dir.path().join("sea.toml"),
+        format!(
+            "name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\nstart = \"2018-01-04T00:00Z\"\nend = \"2018-01-07T00:00Z\"\n",
+            month.display().to_string()
+        ),
+    )
+    .unwrap();
+    let p = dir.path().join("study.toml");
+    std::fs::write(&p, format!("{STUDY}\n{optimise}")).unwrap();
+    (dir, p)
+}
+
+fn record_problem(path: &Path) -> PumpDesignProblem<RecordModel> {
+    let study = wavepump::study::load_study(path).unwrap();
+    let text = std::fs::read_to_string(path).unwrap();
+    let spec = OptimiseSection::from_study_text(path, &text)
+        .unwrap()
+        .validate(path, true)
+        .unwrap();
+    spec.check_records(path, true).unwrap();
+    PumpDesignProblem::new(spec, RecordModel::new(&study, 0, 1).unwrap())
+}
+
+const AVAILABILITY_TABLE: &str = r#"
+[optimise]
+objective = "minimise_swept_volume"
+[optimise.variables.piston_diameter_m]
+min = 0.035
+max = 0.10
+start = 0.0635
+[optimise.constraints.availability]
+min = 0.6
+[optimise.constraints.tank]
+demand_met_share_min = 0.5
+volume_needed_max_m3 = 100.0
+[optimise.solver]
+particles = 6
+swarm_iterations = 4
+polish_iterations = 20
+"#;
+
+#[test]
+fn record_model_figures_equal_the_record_study() {
+    let (_d, p) = ndbc_study(AVAILABILITY_TABLE);
+    let problem = record_problem(&p);
+    let study = wavepump::study::load_study(&p).unwrap();
+    let r = run_record_study(&study, false).unwrap();
+    assert_eq!(r.rows.len(), 72);
+    // The study's pump is the design x = start (D = 0.0635).
+    let (ev, fig) = problem.assess_on(&problem.model, &[0.0635]);
+    let fig = fig.expect("a record model gives record figures");
+    let s = &r.summary;
+    assert_eq!(fig.availability, s.availability);
+    assert_eq!(fig.tank, s.tank);
+    // The same flows record by record.
+    let metrics = problem.model.metrics(&study.pump.params, None);
+    for (m, row) in metrics.iter().zip(&r.rows) {
+        assert_eq!(m.mean_flow_m3_s, vec![row.mean_flow_m3_s]);
+        assert_eq!(m.weight, row.duration_weight_s);
+    }
+    // Constraint values: the soft availability never above the exact one; the tank's.
+    let info = problem.constraint_info();
+    let value = |k: ConstraintKind| ev.values[info.iter().position(|c| c.kind == k).unwrap()];
+    let soft = value(ConstraintKind::Availability);
+    assert!(
+        soft <= s.availability && soft > s.availability - 0.2,
+        "{soft}"
+    );
+    assert_eq!(
+        value(ConstraintKind::TankDemandMetShare),
+        s.tank.demand_met_share
+    );
+    assert_eq!(
+        value(ConstraintKind::TankVolumeNeeded),
+        s.tank.volume_needed_m3.p100
+    );
+    assert!(
+        s.availability > 0.4 && s.availability < 0.9,
+        "{}",
+        s.availability
+    );
+}
+
+#[test]
+fn sqp_meets_availability_on_records_identically_for_1_and_2_threads() {
+    let (_d, p) = ndbc_study(AVAILABILITY_TABLE);
+    let problem = record_problem(&p);
+    let start = problem.evaluate(&[0.0635]);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| optimise(&problem, SolverChoice::Sqp, &|_, _| {}))
+            .unwrap()
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one.optimum.x, two.optimum.x);
+    assert_eq!(one.optimum.objective, two.optimum.objective);
+    assert_eq!(one.records, two.records);
+    let o = &one.optimum;
+    assert!(o.converged, "{:?}", o.stop_reason);
+    assert!(o.objective < start.objective);
+    let a = o
+        .constraints
+        .iter()
+        .find(|c| c.kind == ConstraintKind::Availability)
+        .unwrap();
+    assert!(a.active, "availability not active: g = {}", a.g);
+    // The exact availability at the optimum holds the limit (the soft bound is below it).
+    let fig = one.records.unwrap();
+    assert!(fig.availability >= 0.6, "{}", fig.availability);
+    // The out-of-sample check (fresh seeds, 2 x realisations) reports record figures too.
+    let oos = one.out_of_sample.unwrap();
+    assert!(oos.records.is_some());
+    assert_eq!(oos.realisation_factor, 2);
+}
+
+#[test]
+fn swarm_lowers_the_tank_volume_needed_on_records() {
+    let (_d, p) = ndbc_study(
+        r#"
+[optimise]
+objective = "minimise_tank_volume"
+objective_tank_share = 0.99
+[optimise.variables.piston_diameter_m]
+min = 0.04
+max = 0.06
+start = 0.045
+[optimise.solver]
+particles = 6
+swarm_iterations = 4
+polish_iterations = 20
+"#,
+    );
+    let problem = record_problem(&p);
+    let start = problem.evaluate(&[0.045]);
+    let report = optimise(&problem, SolverChoice::Swarm, &|_, _| {}).unwrap();
+    let o = &report.optimum;
+    assert!(start.objective > 0.0);
+    assert!(
+        o.objective < 0.5 * start.objective,
+        "{} vs {}",
+        o.objective,
+        start.objective
+    );
+    // The objective is the p99 volume of the record figures at the optimum.
+    let fig = report.records.unwrap();
+    assert_eq!(o.objective, fig.tank.volume_needed_m3.p99);
+}
+
+/// Records of one hour each whose flows scale with the bore area: q_i = c_i (D / D0)^2.
+struct ScaledFlows {
+    base: PumpParams,
+    c: Vec<f64>,
+    tank: TankSettings,
+}
+
+impl DesignModel for ScaledFlows {
+    fn base_params(&self) -> &PumpParams {
+        &self.base
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        1228.0
+    }
+    fn metrics(&self, p: &PumpParams, _: Option<f64>) -> Vec<SeaStateMetrics> {
+        let s = (p.piston_diameter_m / self.base.piston_diameter_m).powi(2);
+        self.c
+            .iter()
+            .map(|c| SeaStateMetrics {
+                weight: 3600.0,
+                mean_flow_m3_s: vec![c * s],
+                peak_rod_force_n: vec![0.0],
+                min_abs_chamber_pressure_pa: vec![1e5],
+                impacts_per_hour: vec![0.0],
+            })
+            .collect()
+    }
+    fn fresh(&self, _: u64, _: usize) -> Option<Box<dyn DesignModel>> {
+        None
+    }
+    fn records(&self) -> Option<RecordContinuity> {
+        Some(RecordContinuity {
+            required_min_flow_m3_s: 1.0,
+            tank: self.tank,
+        })
+    }
+}
+
+fn scaled_problem(c: Vec<f64>, tank: TankSettings, table: &str) -> PumpDesignProblem<ScaledFlows> {
+    let path = Path::new("closed-form.toml");
+    let spec = OptimiseSection::from_study_text(path, table)
+        .unwrap()
+        .validate(path, false)
+        .unwrap();
+    let study =
+        wavepump::study::load_study(Path::new("studies/ndbc-jan-2018-records.toml")).unwrap();
+    PumpDesignProblem::new(
+        spec,
+        ScaledFlows {
+            base: study.pump.params,
+            c,
+            tank,
+        },
+    )
+}
+
+#[test]
+fn tank_constraints_equal_closed_forms() {
+    // Square-wave inflow: 6 h at 0.5, 6 h at 2 (x 4 cycles), demand 1: each low phase is a
+    // deficit of 0.5 x 6 h = 10,800 m^3, refilled in the high phase (surplus 1 x 6 h).
+    let c: Vec<f64> = (0..48)
+        .map(|i| if (i / 6) % 2 == 0 { 0.5 } else { 2.0 })
+        .collect();
+    let tank = TankSettings {
+        volume_m3: 3600.0,
+        demand_m3_s: 1.0,
+    };
+    let table = r#"
+[optimise]
+objective = "minimise_swept_volume"
+[optimise.variables.piston_diameter_m]
+min = 0.03
+max = 0.1
+start = 0.0635
+[optimise.constraints.tank]
+demand_met_share_min = 0.1
+volume_needed_max_m3 = 5400.0
+"#;
+    let problem = scaled_problem(c, tank, table);
+    let ev = problem.evaluate(&[0.0635]);
+    let info = problem.constraint_info();
+    let value = |k: ConstraintKind| ev.values[info.iter().position(|c| c.kind == k).unwrap()];
+    // p100 = the deficit of one low phase.
+    assert!((value(ConstraintKind::TankVolumeNeeded) - 10_800.0).abs() < 1e-9);
+    // A 3600 m^3 tank bridges 3600 / 0.5 = 7200 s of each 6 h low phase: met
+    // (6 h + 2 h) / 12 h of the time.
+    let met = value(ConstraintKind::TankDemandMetShare);
+    assert!((met - 8.0 / 12.0).abs() < 1e-12, "{met}");
+    // Smallest bore with p100 <= 5400 m^3: (1 - 0.5 s) 21,600 = 5400, s = (D / D0)^2 = 1.5.
+    let report = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
+    let d_star = 0.0635 * 1.5f64.sqrt();
+    let d = report.optimum.x[0];
+    assert!((d - d_star).abs() < 1e-4 * d_star, "{d} vs {d_star}");
+    let fig = report.records.unwrap();
+    assert!((fig.tank.volume_needed_m3.p100 - 5400.0).abs() < 1.0);
+}
+
+#[test]
+fn soft_availability_optimum_is_the_closed_form_for_both_solvers() {
+    // Half the records at 2 (always met), half at 0.8 (D / D0)^2; q_min = 1 and smoothing
+    // 0.1: availability 0.75 needs S(t) = 0.5 on the low half, t = 0.5, q = 1.05.
+    let c: Vec<f64> = (0..20)
+        .map(|i| if i % 2 == 0 { 2.0 } else { 0.8 })
+        .collect();
+    let tank = TankSettings {
+        volume_m3: 0.0,
+        demand_m3_s: 1.0,
+    };
+    let table = r#"
+[optimise]
+objective = "minimise_swept_volume"
+[optimise.variables.piston_diameter_m]
+min = 0.03
+max = 0.1
+start = 0.09
+[optimise.constraints.availability]
+min = 0.75
+smoothing = 0.1
+[optimise.solver]
+particles = 8
+swarm_iterations = 10
+polish_iterations = 60
+"#;
+    let problem = scaled_problem(c, tank, table);
+    let d_star = 0.0635 * (1.05f64 / 0.8).sqrt();
+    let sqp = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
+    assert!(
+        (sqp.optimum.x[0] - d_star).abs() < 1e-4 * d_star,
+        "{}",
+        sqp.optimum.x[0]
+    );
+    assert_eq!(sqp.records.unwrap().availability, 1.0);
+    let opts = SwarmOptions::from(&problem.spec.solver);
+    let swarm = wavepump::optimise::global::solve(&problem, &opts, &|_, _| {}).unwrap();
+    assert!(
+        (swarm.x[0] - d_star).abs() < 5e-3 * d_star,
+        "{}",
+        swarm.x[0]
+    );
+}
+
+fn refused(study_file: &str, table: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.toml");
+    std::fs::write(&p, table).unwrap();
+    let r = OptimiseSection::from_study_text(&p, table).and_then(|s| s.validate(&p, true));
+    match r {
+        Err(e) => e.to_string(),
+        Ok(spec) => spec
+            .check_records(Path::new(study_file), false)
+            .unwrap_err()
+            .to_string(),
+    }
+}
+
+#[test]
+fn record_keys_are_checked_and_refused_on_scatter_studies() {
+    let head = "[optimise]\nobjective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.03\nmax = 0.1\n";
+    let e = refused(
+        "studies/lords-cove.toml",
+        &format!("{head}[optimise.constraints.availability]\nmin = 0.9\n"),
+    );
+    assert!(
+        e.contains("optimise.constraints.availability") && e.contains("[[records]]"),
+        "{e}"
+    );
+    let e = refused(
+        "studies/lords-cove.toml",
+        &format!("{head}[optimise.constraints.tank]\nshare = 0.9\n"),
+    );
+    assert!(e.contains("give demand_met_share_min"), "{e}");
+    let e = refused(
+        "studies/lords-cove.toml",
+        &format!("{head}[optimise.constraints.tank]\nvolume_needed_max_m3 = 5.0\nshare = 1.5\n"),
+    );
+    assert!(
+        e.contains("optimise.constraints.tank.share") && e.contains("(0, 1]"),
+        "{e}"
+    );
+    let e = refused(
+        "studies/lords-cove.toml",
+        &head.replace(
+            "objective = \"minimise_swept_volume\"\n",
+            "objective = \"minimise_swept_volume\"\nobjective_tank_share = 0.9\n",
+        ),
+    );
+    assert!(e.contains("objective_tank_share"), "{e}");
+    let e = refused(
+        "studies/lords-cove.toml",
+        &head.replace("minimise_swept_volume", "minimise_tank_volume"),
+    );
+    assert!(
+        e.contains("optimise.objective") && e.contains("record study"),
+        "{e}"
+    );
+    let e = refused(
+        "studies/lords-cove.toml",
+        &format!("{head}[optimise.constraints.availability]\nmin = 0.9\nsmoothing = 2.0\n"),
+    );
+    assert!(
+        e.contains("optimise.constraints.availability.smoothing"),
+        "{e}"
+    );
+}
