@@ -37,8 +37,9 @@
 //! and voids follow the Pump's void law ([`crate::pump::Cavitation::void_after_filling`]):
 //! all of the unfilled volume (vaporous), none (gaseous: the pressure floors while the liquid
 //! pressure would lie below the release pressure and recovers at once) or a share. Below
-//! persistence 1 the instant a void is gone is located inside the step (the clamp ends there);
-//! vaporous cavitation keeps its step-start decision.
+//! persistence 1 the instant a void is gone (moving or at rest) is located inside the step (the
+//! clamp, and the band it holds at rest, end there); vaporous cavitation keeps its step-start
+//! decision.
 //!
 //! Source: M. Hochbruck, A. Ostermann, J. Schweitzer, Exponential Rosenbrock-type methods,
 //! SIAM J. Numer. Anal. 47 (2009) 786-803; for the stick phase, the event-driven treatment of

@@ -353,6 +353,15 @@ impl<'a> Stepper<'a> {
                         report.stuck_s += dt - tau;
                         break;
                     }
+                    if let Some((t, k)) = self.rest_void_empties(until) {
+                        // A void refilled at rest: the band it held changes there.
+                        report.stuck_s += t;
+                        self.refill_voids(t);
+                        self.void_m3[k] = 0.0;
+                        tau += t;
+                        events += 1;
+                        continue;
+                    }
                     match next_mode {
                         None => {
                             report.stuck_s += dt - tau;
@@ -395,6 +404,21 @@ impl<'a> Stepper<'a> {
                 }
             }
         }
+    }
+
+    /// With a partly persistent void law (0 < persistence < 1), the first instant within
+    /// `limit` at which a void refilling at rest is gone, and its chamber (vaporous voids keep
+    /// the band of the rest phase's start, as they always did).
+    fn rest_void_empties(&self, limit: f64) -> Option<(f64, usize)> {
+        let p = self.pump.effects.cavitation?.void_persistence;
+        if p == 1.0 || p == 0.0 {
+            return None;
+        }
+        (0..2)
+            .filter(|&k| self.void_m3[k] > 0.0)
+            .map(|k| (self.void_m3[k] / (p * self.q_max_m3_s), k))
+            .filter(|&(t, _)| t < limit)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
     }
 
     /// At rest with applied force `f` now, changing at `slope`: the direction it leaves in and
