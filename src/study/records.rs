@@ -13,10 +13,9 @@ use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
 use crate::sea::utc::{days_from_civil, format_iso8601};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use crate::study::config::Study;
-use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats};
+use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats, TransferTable};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
-use realfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
 /// One record's result (a row of `records.csv`).
@@ -43,10 +42,65 @@ pub struct RecordRow {
     pub shortfall: bool,
 }
 
+/// The figures of a [`RecordRow`] between its time and its shortfall flag, in the column
+/// order of `records.csv` and of the shard files (one list for both).
+pub const RECORD_FIGURE_COLUMNS: [&str; 10] = [
+    "hm0_m",
+    "te_s",
+    "tp_s",
+    "energy_flux_w_m",
+    "duration_weight_s",
+    "mean_flow_m3_s",
+    "mean_power_w",
+    "capture_width_m",
+    "peak_rod_force_n",
+    "cavitation_share",
+];
+
 impl RecordRow {
     /// `YYYY-MM-DDThh:mm:ssZ`.
     pub fn time_utc(&self) -> String {
         format_iso8601(self.time_s)
+    }
+
+    /// The figures in the order of [`RECORD_FIGURE_COLUMNS`].
+    pub fn figures(&self) -> [f64; RECORD_FIGURE_COLUMNS.len()] {
+        [
+            self.hm0_m,
+            self.te_s,
+            self.tp_s,
+            self.energy_flux_w_m,
+            self.duration_weight_s,
+            self.mean_flow_m3_s,
+            self.mean_power_w,
+            self.capture_width_m,
+            self.peak_rod_force_n,
+            self.cavitation_share,
+        ]
+    }
+
+    /// The row of `time_s`, the `figures` of [`RecordRow::figures`] and `shortfall`.
+    pub fn from_figures(
+        time_s: i64,
+        figures: [f64; RECORD_FIGURE_COLUMNS.len()],
+        shortfall: bool,
+    ) -> RecordRow {
+        let [hm0_m, te_s, tp_s, energy_flux_w_m, duration_weight_s, mean_flow_m3_s, mean_power_w, capture_width_m, peak_rod_force_n, cavitation_share] =
+            figures;
+        RecordRow {
+            time_s,
+            hm0_m,
+            te_s,
+            tp_s,
+            energy_flux_w_m,
+            duration_weight_s,
+            mean_flow_m3_s,
+            mean_power_w,
+            capture_width_m,
+            peak_rod_force_n,
+            cavitation_share,
+            shortfall,
+        }
     }
 }
 
@@ -107,8 +161,7 @@ pub(crate) struct PreparedRecord {
 /// realisations per record (the study's, or another seed and count for the optimiser's
 /// out-of-sample check).
 pub(crate) struct Plan {
-    table: Vec<Complex<f64>>,
-    df: f64,
+    table: TransferTable,
     amplitudes: Amplitudes,
     ramp_samples: usize,
     rho: f64,
@@ -138,15 +191,8 @@ impl Plan {
             Amplitudes::Deterministic,
         )?;
         Ok(Plan {
-            table: (0..=probe.n_samples() / 2)
-                .map(|k| study.drive.transfer(probe.freq_hz(k)))
-                .collect(),
-            df: probe.df_hz(),
-            amplitudes: if s.random_amplitude {
-                Amplitudes::Rayleigh
-            } else {
-                Amplitudes::Deterministic
-            },
+            table: TransferTable::new(&probe, &|f| study.drive.transfer(f)),
+            amplitudes: Amplitudes::random(s.random_amplitude),
             ramp_samples: ramp_samples(s.ramp_s, s.dt_s),
             rho: water_density(study),
             grid,
@@ -208,9 +254,7 @@ impl Plan {
     ) -> Result<RealisationStats> {
         let s = &study.settings;
         let real = self.realisation(study, rec, prep, r)?;
-        let mut force = real.synthesise(|fr| {
-            self.table[((fr / self.df).round() as usize).min(self.table.len() - 1)]
-        });
+        let mut force = real.synthesise(|fr| self.table.at(fr));
         ramp(&mut force, s.ramp_s, s.dt_s);
         Ok(run_realisation_body(
             pump,
