@@ -55,8 +55,9 @@ pub enum Error {
     /// A model or solver input that did not come from a file.
     #[error("{context}: {reason}")]
     Model { context: String, reason: String },
-    /// A library the model calls failed (the QP solver, argmin, a serialiser); the source
-    /// error is kept.
+    /// A step failed because of another error, kept as the source: a library the model
+    /// calls (the QP solver, argmin, a serialiser, a number parser) or a step of this one
+    /// (`study.toml: building the excitation: ...`).
     #[error("{context}: {reason}: {source}")]
     Failed {
         context: String,

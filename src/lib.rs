@@ -7,25 +7,36 @@
 //! ([`solve`], [`simulate`]) -> statistics and reports ([`series`], [`report`]).
 //!
 //! # The library's API
-//! The `wavepump` binary is a thin layer over these entry points (the tests and benchmarks
-//! use the same ones); everything else is an implementation detail that may change.
+//! The `wavepump` binary is a thin layer over these entry points (the tests, benchmarks and
+//! fuzz targets use the same ones); everything else is an implementation detail that may
+//! change, and helpers used only inside the crate are `pub(crate)`.
 //! - Reading files: [`config::load_case`] (a case file), [`study::load_study`] (a study
-//!   file), [`sea::SeaStateSet`] (a sea-state file), [`optimise::OptimiseSection`] (the
-//!   `[optimise]` table), [`calibrate::campaign`] (a lab campaign).
+//!   file), [`sea::SeaStateSet::load`] (a sea-state file), [`optimise::OptimiseSection`] (the
+//!   `[optimise]` table), [`calibrate::campaign::load_campaign`] (a lab campaign); the
+//!   parsers of data files ([`sea::read_swden`], [`sea::read_csv_spectrum`],
+//!   [`drive::RaoDrive`]). Every number read is checked against its physical range
+//!   ([`config::limits`], documented per key in `docs/limits.md`).
 //! - The pump: [`pump::Pump`] from [`pump::PumpParams`], [`pump::FluidParams`],
 //!   [`pump::Heads`] and [`pump::effects`]; the time stepper [`solve::stepper::Stepper`].
-//! - Runs: [`simulate::run_case`] and [`simulate::run_force_driven`] (one case), the study
-//!   pipeline in [`study`], the design optimisation [`optimise::optimise`] over a
-//!   [`optimise::DesignModel`] (the Monte Carlo [`optimise::montecarlo::MonteCarloModel`] or
-//!   the closed-form [`optimise::analytic::SinusoidModel`]), and the calibration in
-//!   [`calibrate`].
+//! - Runs: [`simulate::run_case`] and [`simulate::run_force_driven`] (one case); a study:
+//!   [`study::output::run_study`] then [`study::output::write_study`] (a scatter study),
+//!   [`study::record_study::run_record_study`] then
+//!   [`study::record_study::write_record_study`] (a record study), and its shards
+//!   [`study::shard::run_shard`] and [`study::shard::merge`]; the design optimisation
+//!   [`optimise::optimise`] over a [`optimise::DesignModel`] (the Monte Carlo
+//!   [`optimise::montecarlo::MonteCarloModel`] or the closed-form
+//!   [`optimise::analytic::SinusoidModel`]); the calibration in [`calibrate`].
+//! - Pipelines compute, writers write: a `run_*` function returns a result struct holding
+//!   every figure; a `write_*` function only writes it.
 //! - Reports are serde structs written as JSON and read back as the same types
-//!   ([`optimise::Optimum`], ...); CSV tables and plots go through [`report`].
+//!   ([`optimise::Optimum`], [`study::summary::StudySummary`],
+//!   [`study::record_study::RecordSummary`], ...); CSV tables, plots and transactional output
+//!   folders ([`report::OutputFolder`]) go through [`report`].
 //! - Errors: one type, [`Error`], naming the file, the key or column, and the reason; errors
 //!   of other libraries are kept as its source.
 //!
-//! Modules and items marked `pub(crate)` (the shared QP helper, the solvers' internals) are
-//! not API.
+//! Modules and items marked `pub(crate)` (the shared QP helper, the solvers' internals, the
+//! study pipeline's stages) are not API.
 
 pub mod calibrate;
 pub mod config;

@@ -47,6 +47,16 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
+/// `wavepump study STUDY --out OUT`, which must succeed; its stdout.
+fn study_into(study: &Path, out: &Path) -> String {
+    ok(&[
+        "study",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 /// A small, fast study (a few sea states, short records) written into `dir`.
 fn small_study(dir: &Path, seed: u64, plots: bool) -> PathBuf {
     let ss = dir.join("ss.toml");
@@ -133,12 +143,7 @@ fn a_study_killed_in_its_write_phase_leaves_the_complete_old_result() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
     let old_study = small_study(dir.path(), 1, true);
-    ok(&[
-        "study",
-        old_study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    study_into(&old_study, &out);
     assert_complete(&out);
     let old = snapshot(&out);
 
@@ -185,12 +190,7 @@ fn a_study_killed_in_its_write_phase_leaves_the_complete_old_result() {
     );
 
     // The next run replaces the old result whole and removes the dead run's staging folder.
-    ok(&[
-        "study",
-        new_study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    study_into(&new_study, &out);
     assert_complete(&out);
     assert_ne!(snapshot(&out)["matrix_flow.csv"], old["matrix_flow.csv"]);
     assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
@@ -201,24 +201,14 @@ fn a_rerun_leaves_no_stale_files_beside_the_new_ones() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
     let with_plots = small_study(dir.path(), 1, true);
-    ok(&[
-        "study",
-        with_plots.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    study_into(&with_plots, &out);
     assert!(out.join("matrix_flow.png").is_file());
     let text = fs::read_to_string(&with_plots)
         .unwrap()
         .replace("plots = true", "plots = false");
     let no_plots = dir.path().join("no-plots.toml");
     fs::write(&no_plots, text).unwrap();
-    ok(&[
-        "study",
-        no_plots.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    study_into(&no_plots, &out);
     assert_complete(&out);
     let names: Vec<String> = snapshot(&out).into_keys().collect();
     assert!(
@@ -478,7 +468,13 @@ fn a_spectrum_with_its_energy_off_the_grid_is_refused() {
                 &format!("tp_s = {tp}\nrenormalise = {renormalise}"),
             );
             let err = study_refused(|t| t, Some(&ss), &["ss.toml", "tp_s"]);
-            assert!(err.contains("Hs^2/16"), "{err}");
+            // 1e4 s lies above the range of a peak period (docs/limits.md) as well.
+            let why = if tp == "0.01" {
+                "Hs^2/16"
+            } else {
+                "at most 100"
+            };
+            assert!(err.contains(why), "{err}");
         }
     }
 }
@@ -733,4 +729,91 @@ fn an_output_folder_holding_the_input_is_not_replaced() {
         &["camp", "holds the input"],
     );
     assert_eq!(snapshot(&camp), before);
+}
+
+#[test]
+fn merge_writes_its_folder_as_a_transaction() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = small_study(dir.path(), 1, false);
+    let shards = dir.path().join("shards");
+    for i in 0..2 {
+        let spec = format!("{i}/2");
+        ok(&[
+            "study",
+            study.to_str().unwrap(),
+            "--shard",
+            &spec,
+            "--out",
+            shards.to_str().unwrap(),
+        ]);
+    }
+    // An older result with plots (files the merge does not write) in OUT.
+    let out = dir.path().join("res");
+    let older = small_study(dir.path(), 2, true);
+    study_into(&older, &out);
+    assert!(out.join("matrix_flow.png").is_file());
+    ok(&["merge", out.to_str().unwrap(), shards.to_str().unwrap()]);
+    assert_complete(&out);
+    let names: Vec<String> = snapshot(&out).into_keys().collect();
+    assert!(names.contains(&"summary.json".to_string()), "{names:?}");
+    assert!(
+        !names.iter().any(|n| n.ends_with(".png")),
+        "old plots left beside the merged result: {names:?}"
+    );
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+
+    // A refused merge (a shard missing) leaves OUT as it was and no staging folder.
+    let merged = snapshot(&out);
+    fs::remove_file(shards.join("shard-1-of-2.json")).unwrap();
+    refused(
+        &["merge", out.to_str().unwrap(), shards.to_str().unwrap()],
+        &["shard 1/2", "missing"],
+    );
+    assert_eq!(snapshot(&out), merged);
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+    // OUT may not hold the shards (the swap would delete them).
+    refused(
+        &[
+            "merge",
+            dir.path().to_str().unwrap(),
+            shards.to_str().unwrap(),
+        ],
+        &["holds the input"],
+    );
+}
+
+#[test]
+fn synth_hindcast_checks_out_first_and_replaces_the_file_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("h.csv");
+    fs::write(&out, "an older file\n").unwrap();
+    ok(&[
+        "synth-hindcast",
+        "--out",
+        out.to_str().unwrap(),
+        "--years",
+        "1",
+    ]);
+    let text = fs::read_to_string(&out).unwrap();
+    assert!(
+        text.contains("SYNTHETIC") && !text.contains("older"),
+        "{text}"
+    );
+    assert_eq!(
+        text.lines().filter(|l| !l.starts_with('#')).count(),
+        1 + 8760
+    );
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+    // A folder that does not exist, and a folder as --out: refused naming --out, before work.
+    let missing = dir.path().join("nope").join("h.csv");
+    refused(
+        &["synth-hindcast", "--out", missing.to_str().unwrap()],
+        &["nope/h.csv", "cannot be written"],
+    );
+    refused(
+        &["synth-hindcast", "--out", dir.path().to_str().unwrap()],
+        &["is a folder"],
+    );
+    assert_eq!(fs::read_to_string(&out).unwrap(), text);
+    assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
 }

@@ -91,7 +91,7 @@ fn model_matches_closed_form() {
     p.piston_diameter_m = 0.09;
     p.orifice_diameter_m = 0.02;
     use wavepump::optimise::DesignModel;
-    let s = &m.metrics(&p, None)[0];
+    let s = &m.metrics(&p)[0];
     let (a1, a2) = areas(0.09);
     assert!(rel(s.mean_flow_m3_s[0], (a1 + a2) * S / T) < 1e-12);
     assert!(rel(s.peak_rod_force_n[0], peak_force(0.09, 0.02)) < 1e-9);
@@ -407,8 +407,8 @@ impl wavepump::optimise::DesignModel for Shifted {
     fn vapour_pressure_pa(&self) -> f64 {
         self.inner.vapour_pressure_pa()
     }
-    fn metrics(&self, p: &PumpParams, r: Option<f64>) -> Vec<wavepump::optimise::SeaStateMetrics> {
-        let mut m = self.inner.metrics(p, r);
+    fn metrics(&self, p: &PumpParams) -> Vec<wavepump::optimise::SeaStateMetrics> {
+        let mut m = self.inner.metrics(p);
         for s in &mut m {
             for q in &mut s.mean_flow_m3_s {
                 *q *= self.flow_factor;

@@ -2,6 +2,7 @@
 
 use clap::Args;
 use std::path::PathBuf;
+use wavepump::report::OutputFolder;
 use wavepump::study::shard::{merge, Merged};
 
 /// Merge the shards of `wavepump study FILE --shard I/N` into the one-machine outputs.
@@ -14,7 +15,7 @@ use wavepump::study::shard::{merge, Merged};
 Every shard-I-of-N.json of the directories is read; the set must hold each shard 0..N-1 once,
 all of one study (file, sea states and record files unchanged) and one wavepump version, else
 the merge is refused naming the shard. OUT gets exactly the files of a one-machine run
-(timing fields aside). See docs/shards.md (with an example sbatch script).")]
+(timing fields aside), written as a transaction (docs/limits.md, \"Output folders\"). See docs/shards.md (with an example sbatch script).")]
 pub struct MergeArgs {
     /// Output directory.
     pub out: PathBuf,
@@ -24,7 +25,13 @@ pub struct MergeArgs {
 }
 
 pub fn run(args: MergeArgs) -> anyhow::Result<()> {
-    match merge(&args.out, &args.dirs)? {
+    // OUT is written as a transaction (checked first, swapped in at the end), as a
+    // one-machine `wavepump study` writes it; it may not hold the shard folders.
+    let inputs: Vec<&std::path::Path> = args.dirs.iter().map(PathBuf::as_path).collect();
+    let folder = OutputFolder::begin_for(&args.out, &inputs)?;
+    let merged = merge(folder.path(), &args.dirs)?;
+    folder.commit()?;
+    match merged {
         Merged::Records(st, r) => super::study::print_record_summary(&st, &r),
         Merged::Scatter(st, r) => super::study::print_scatter_summary(&st, &r),
     }

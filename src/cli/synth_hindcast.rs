@@ -2,7 +2,7 @@
 
 use clap::Args;
 use std::path::PathBuf;
-use wavepump::report::output::write_atomic;
+use wavepump::report::output::{check_writable_file, write_atomic};
 use wavepump::sea::hindcast::{synth_hindcast_csv, HindcastSpec};
 
 /// Write a labelled SYNTHETIC hourly hindcast CSV (time, hs_m, tp_s) for record studies.
@@ -42,6 +42,8 @@ pub struct SynthHindcastArgs {
 }
 
 pub fn run(a: SynthHindcastArgs) -> anyhow::Result<()> {
+    // --out is checked before any work; the file is written whole (temp beside it, renamed).
+    check_writable_file(&a.out)?;
     let text = synth_hindcast_csv(&HindcastSpec {
         start_year: a.start_year,
         years: a.years,

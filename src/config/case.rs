@@ -1,6 +1,7 @@
 //! Case files (`studies/nrc-*.toml`): one pump, one drive, run by `wavepump simulate`.
 //! Format: `docs/case-file.md`.
 
+use super::limits::Range;
 use super::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
 use super::{limits, read_toml, Checker};
 use crate::error::{Error, Result};
@@ -75,6 +76,9 @@ pub struct SolverSettings {
     pub initial_velocity_m_s: f64,
 }
 
+/// Periods and sample steps of a drive [s].
+const PERIOD_S: Range = Range::positive(3600.0);
+
 /// Default force-driven step [s].
 pub const DEFAULT_DT_S: f64 = 1e-3;
 
@@ -115,7 +119,7 @@ pub struct Case {
 }
 
 /// Heads from the top-level keys or the `[heads]` table (exactly one of the two).
-pub fn heads_of(
+pub(crate) fn heads_of(
     path: &Path,
     top_inlet: Option<f64>,
     top_outlet: Option<f64>,
@@ -175,45 +179,7 @@ fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> 
             offset_m,
             cycles,
             sample_dt_s,
-        } => {
-            let stroke = c.positive("drive.stroke_m", stroke_m)?;
-            let period = c.positive("drive.period_s", period_s)?;
-            let offset = c.finite("drive.offset_m", offset_m)?;
-            if offset.abs() + 0.5 * stroke > pump.params.half_travel_m() + 1e-12 {
-                return c.fail(
-                    "drive.stroke_m",
-                    format!(
-                        "stroke {stroke} m at offset {offset} m leaves the cylinder (free travel +-{} m)",
-                        pump.params.half_travel_m()
-                    ),
-                );
-            }
-            let sample_dt =
-                c.positive("drive.sample_dt_s", sample_dt_s.unwrap_or(period / 1000.0))?;
-            if sample_dt > period / 20.0 {
-                return c.fail(
-                    "drive.sample_dt_s",
-                    format!(
-                        "{sample_dt} s is too coarse for a {period} s period (at most period/20)"
-                    ),
-                );
-            }
-            let cycles = c.positive("drive.cycles", cycles.unwrap_or(5.0))?;
-            limits::checked_samples(
-                c.path,
-                "drive.cycles",
-                cycles * period,
-                sample_dt,
-                limits::MAX_CASE_SAMPLES,
-            )?;
-            DriveSpec::Sinusoid {
-                stroke_m: stroke,
-                period_s: period,
-                offset_m: offset,
-                cycles,
-                sample_dt_s: sample_dt,
-            }
-        }
+        } => sinusoid_of(c, pump, stroke_m, period_s, offset_m, cycles, sample_dt_s)?,
         DriveSection::PositionSeries { csv } => {
             let file = dir.join(&csv);
             let (time_s, position_m) = read_two_columns(&file, "time_s", "position_m")?;
@@ -261,12 +227,70 @@ fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> 
             duration_s,
         } => DriveSpec::ForceCosine {
             amplitude_n: limits::checked_force(c.path, "drive.amplitude_n", amplitude_n)?,
-            period_s: c.positive("drive.period_s", period_s)?,
+            period_s: c.range("drive.period_s", period_s, PERIOD_S)?,
             mean_n: limits::checked_force(c.path, "drive.mean_n", mean_n)?,
-            duration_s: c.positive("drive.duration_s", duration_s)?,
+            duration_s: c.range("drive.duration_s", duration_s, Range::positive(1e6))?,
         },
     };
     Ok(drive)
+}
+
+/// The checked `sinusoid` drive: the stroke at its offset inside the free travel, the samples
+/// fine enough and bounded in number.
+fn sinusoid_of(
+    c: &Checker<'_>,
+    pump: &Pump,
+    stroke_m: f64,
+    period_s: f64,
+    offset_m: f64,
+    cycles: Option<f64>,
+    sample_dt_s: Option<f64>,
+) -> Result<DriveSpec> {
+    let stroke = c.range("drive.stroke_m", stroke_m, Range::positive(2.0))?;
+    let period = c.range("drive.period_s", period_s, PERIOD_S)?;
+    let offset = c.range("drive.offset_m", offset_m, Range::closed(-10.0, 10.0))?;
+    let travel = pump.params.half_travel_m();
+    if offset.abs() > travel {
+        return c.fail(
+            "drive.offset_m",
+            format!("offset {offset} m is outside the free travel +-{travel} m"),
+        );
+    }
+    if offset.abs() + 0.5 * stroke > travel + 1e-12 {
+        return c.fail(
+            "drive.stroke_m",
+            format!(
+                "stroke {stroke} m at offset {offset} m leaves the cylinder (free travel +-{} m)",
+                pump.params.half_travel_m()
+            ),
+        );
+    }
+    let sample_dt = c.range(
+        "drive.sample_dt_s",
+        sample_dt_s.unwrap_or(period / 1000.0),
+        PERIOD_S,
+    )?;
+    if sample_dt > period / 20.0 {
+        return c.fail(
+            "drive.sample_dt_s",
+            format!("{sample_dt} s is too coarse for a {period} s period (at most period/20)"),
+        );
+    }
+    let cycles = c.range("drive.cycles", cycles.unwrap_or(5.0), Range::positive(1e4))?;
+    limits::checked_samples(
+        c.path,
+        "drive.cycles",
+        cycles * period,
+        sample_dt,
+        limits::MAX_CASE_SAMPLES,
+    )?;
+    Ok(DriveSpec::Sinusoid {
+        stroke_m: stroke,
+        period_s: period,
+        offset_m: offset,
+        cycles,
+        sample_dt_s: sample_dt,
+    })
 }
 
 /// The run lengths of a case, bounded before any allocation ([`limits::MAX_CASE_SAMPLES`]).
@@ -306,7 +330,11 @@ fn solver_of(
     drive: &DriveSpec,
     pump: &Pump,
 ) -> Result<SolverSettings> {
-    let dt = c.positive("solver.dt_s", raw.dt_s.unwrap_or(DEFAULT_DT_S))?;
+    let dt = c.range(
+        "solver.dt_s",
+        raw.dt_s.unwrap_or(DEFAULT_DT_S),
+        Range::positive(1.0),
+    )?;
     let resolving_period = match drive {
         DriveSpec::ForceCosine { period_s, .. } => Some(*period_s),
         _ => None,
@@ -341,9 +369,10 @@ fn solver_of(
             );
         }
     }
-    let x0 = c.finite(
+    let x0 = c.range(
         "solver.initial_position_m",
         raw.initial_position_m.unwrap_or(0.0),
+        Range::closed(-10.0, 10.0),
     )?;
     if x0.abs() > pump.params.half_travel_m() {
         return c.fail(
@@ -357,16 +386,17 @@ fn solver_of(
     Ok(SolverSettings {
         dt_s: dt,
         initial_position_m: x0,
-        initial_velocity_m_s: c.finite(
+        initial_velocity_m_s: c.range(
             "solver.initial_velocity_m_s",
             raw.initial_velocity_m_s.unwrap_or(0.0),
+            Range::closed(-100.0, 100.0),
         )?,
     })
 }
 
 /// Read two named columns of a CSV with a header row; NaN, non-finite values and
 /// non-increasing time are refused with the line and column.
-pub fn read_two_columns(
+pub(crate) fn read_two_columns(
     path: &Path,
     time_col: &str,
     value_col: &str,
@@ -379,7 +409,7 @@ pub fn read_two_columns(
 }
 
 /// Read the named columns (the first is time) of a CSV with a header row.
-pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     let data_err = |location: String, reason: String| Error::data(path, location, reason);
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)

@@ -62,12 +62,18 @@ pub fn sample_count(extent: f64, step: f64, max: u64) -> std::result::Result<u64
 }
 
 /// [`sample_count`] with an error naming the file and key.
-pub fn checked_samples(path: &Path, key: &str, extent: f64, step: f64, max: u64) -> Result<u64> {
+pub(crate) fn checked_samples(
+    path: &Path,
+    key: &str,
+    extent: f64,
+    step: f64,
+    max: u64,
+) -> Result<u64> {
     sample_count(extent, step, max).map_err(|reason| Error::invalid(path, key, reason))
 }
 
 /// `a * b` checked against `max`, with an error naming the file and key.
-pub fn checked_product(
+pub(crate) fn checked_product(
     path: &Path,
     key: &str,
     what: &str,
@@ -94,8 +100,70 @@ pub fn checked_product(
     Ok(total)
 }
 
+/// The physical range of a number read from a file (each key's range is in the table
+/// "Every number of an input file" of `docs/limits.md`): `lo` (excluded when `lo_open`) to
+/// `hi`, both finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+}
+
+impl Range {
+    /// `(0, hi]`: a positive quantity.
+    pub const fn positive(hi: f64) -> Range {
+        Range {
+            lo: 0.0,
+            hi,
+            lo_open: true,
+        }
+    }
+
+    /// `[lo, hi]`.
+    pub const fn closed(lo: f64, hi: f64) -> Range {
+        Range {
+            lo,
+            hi,
+            lo_open: false,
+        }
+    }
+
+    /// `value` is finite and inside.
+    pub fn contains(&self, value: f64) -> bool {
+        let above_lo = if self.lo_open {
+            value > self.lo
+        } else {
+            value >= self.lo
+        };
+        value.is_finite() && above_lo && value <= self.hi
+    }
+
+    /// The refusal of `value`: `must be ...`.
+    pub fn reason(&self, value: f64) -> String {
+        match (self.lo == 0.0, self.lo_open) {
+            (true, true) => format!(
+                "must be a positive number of at most {}, got {value}",
+                self.hi
+            ),
+            (true, false) => format!(
+                "must be zero or positive and at most {}, got {value}",
+                self.hi
+            ),
+            _ => format!("must lie in {self}, got {value}"),
+        }
+    }
+}
+
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let open = if self.lo_open { '(' } else { '[' };
+        write!(f, "{open}{}, {}]", self.lo, self.hi)
+    }
+}
+
 /// `value` finite with `|value| <= MAX_FORCE_N`, with an error naming the file and key.
-pub fn checked_force(path: &Path, key: &str, value: f64) -> Result<f64> {
+pub(crate) fn checked_force(path: &Path, key: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value.abs() <= MAX_FORCE_N {
         Ok(value)
     } else {

@@ -84,6 +84,15 @@ impl Checker<'_> {
         }
     }
 
+    /// `value` inside the physical `range` of `key` (see [`limits::Range`]).
+    pub fn range(&self, key: &str, value: f64, range: limits::Range) -> Result<f64> {
+        if range.contains(value) {
+            Ok(value)
+        } else {
+            Err(Error::invalid(self.path, key, range.reason(value)))
+        }
+    }
+
     pub fn fail<T>(&self, key: &str, reason: impl Into<String>) -> Result<T> {
         Err(Error::invalid(self.path, key, reason))
     }

@@ -1,6 +1,7 @@
 //! The `[pump]`, `[fluid]`, `[heads]` and `[effects]` tables shared by case, study and campaign
 //! files, and their validation.
 
+use super::limits::Range;
 use super::Checker;
 use crate::error::Result;
 use crate::pump::{
@@ -113,6 +114,12 @@ pub struct ValveCrackingSection {
     pub cracking_pressure_pa: f64,
 }
 
+/// Heights and heads [m]: valve heights, inlet and outlet heads.
+const HEIGHT_M: Range = Range::closed(-1000.0, 1000.0);
+
+/// Hose lengths of the fluid inertia [m].
+const HOSE_LENGTH_M: Range = Range::closed(0.0, 1e4);
+
 fn yes() -> bool {
     true
 }
@@ -135,15 +142,20 @@ impl FluidSection {
     /// Checked fluid; vapour pressure from the temperature (Buck 1996) unless given.
     pub fn validate(&self, path: &Path) -> Result<FluidParams> {
         let c = Checker { path };
-        let density = c.positive("fluid.density_kg_m3", self.density_kg_m3)?;
+        let density = c.range(
+            "fluid.density_kg_m3",
+            self.density_kg_m3,
+            Range::closed(500.0, 2000.0),
+        )?;
         let temperature = c.within("fluid.temperature_c", self.temperature_c, -2.0, 100.0)?;
-        let atm = c.positive(
+        let atm = c.range(
             "fluid.atmospheric_pressure_pa",
             self.atmospheric_pressure_pa
                 .unwrap_or(crate::pump::params::DEFAULT_ATMOSPHERIC_PA),
+            Range::positive(1e7),
         )?;
         let vapour = match self.vapour_pressure_pa {
-            Some(p) => c.non_negative("fluid.vapour_pressure_pa", p)?,
+            Some(p) => c.range("fluid.vapour_pressure_pa", p, Range::closed(0.0, 1e7))?,
             None => vapour_pressure_water_pa(temperature),
         };
         if vapour >= atm {
@@ -154,13 +166,14 @@ impl FluidSection {
                 ),
             );
         }
-        let g = c.positive(
+        let g = c.range(
             "fluid.gravity_m_s2",
             self.gravity_m_s2
                 .unwrap_or(crate::pump::params::DEFAULT_GRAVITY_M_S2),
+            Range::positive(30.0),
         )?;
         if let Some(mu) = self.dynamic_viscosity_pa_s {
-            c.positive("fluid.dynamic_viscosity_pa_s", mu)?;
+            c.range("fluid.dynamic_viscosity_pa_s", mu, Range::positive(10.0))?;
         }
         Ok(FluidParams {
             density_kg_m3: density,
@@ -177,24 +190,43 @@ impl PumpSection {
     /// fits them fills them in first. `fluid` gives the viscosity for the film damping model.
     pub fn validate(&self, path: &Path, fluid: &FluidSection) -> Result<PumpParams> {
         let c = Checker { path };
-        let d = c.positive("pump.piston_diameter_m", self.piston_diameter_m)?;
-        let rod = c.non_negative("pump.rod_diameter_m", self.rod_diameter_m)?;
+        let d = c.range(
+            "pump.piston_diameter_m",
+            self.piston_diameter_m,
+            Range::positive(2.0),
+        )?;
+        let rod = c.range(
+            "pump.rod_diameter_m",
+            self.rod_diameter_m,
+            Range::closed(0.0, 2.0),
+        )?;
         if rod >= d {
             return c.fail(
                 "pump.rod_diameter_m",
                 format!("rod diameter {rod} m must be smaller than the piston diameter {d} m"),
             );
         }
-        let orifice = c.positive("pump.orifice_diameter_m", self.orifice_diameter_m)?;
+        let orifice = c.range(
+            "pump.orifice_diameter_m",
+            self.orifice_diameter_m,
+            Range::positive(2.0),
+        )?;
         if orifice > d {
             return c.fail(
                 "pump.orifice_diameter_m",
                 format!("orifice diameter {orifice} m is wider than the bore {d} m"),
             );
         }
-        let length = c.positive("pump.cylinder_length_m", self.cylinder_length_m)?;
-        let piston_length =
-            c.non_negative("pump.piston_length_m", self.piston_length_m.unwrap_or(0.0))?;
+        let length = c.range(
+            "pump.cylinder_length_m",
+            self.cylinder_length_m,
+            Range::positive(20.0),
+        )?;
+        let piston_length = c.range(
+            "pump.piston_length_m",
+            self.piston_length_m.unwrap_or(0.0),
+            Range::closed(0.0, 20.0),
+        )?;
         if piston_length >= length {
             return c.fail(
                 "pump.piston_length_m",
@@ -223,7 +255,11 @@ impl PumpSection {
             }
         };
         Ok(PumpParams {
-            piston_mass_kg: c.positive("pump.piston_mass_kg", self.piston_mass_kg)?,
+            piston_mass_kg: c.range(
+                "pump.piston_mass_kg",
+                self.piston_mass_kg,
+                Range::positive(1e4),
+            )?,
             piston_diameter_m: d,
             rod_diameter_m: rod,
             cylinder_length_m: length,
@@ -231,12 +267,21 @@ impl PumpSection {
             orifice_diameter_m: orifice,
             orifice_coefficient: coefficient,
             viscous_damping_n_s_m: damping,
-            lower_valve_height_m: c
-                .finite("pump.lower_valve_height_m", self.lower_valve_height_m)?,
-            upper_valve_height_m: c
-                .finite("pump.upper_valve_height_m", self.upper_valve_height_m)?,
-            hose_inner_diameter_m: c
-                .positive("pump.hose_inner_diameter_m", self.hose_inner_diameter_m)?,
+            lower_valve_height_m: c.range(
+                "pump.lower_valve_height_m",
+                self.lower_valve_height_m,
+                HEIGHT_M,
+            )?,
+            upper_valve_height_m: c.range(
+                "pump.upper_valve_height_m",
+                self.upper_valve_height_m,
+                HEIGHT_M,
+            )?,
+            hose_inner_diameter_m: c.range(
+                "pump.hose_inner_diameter_m",
+                self.hose_inner_diameter_m,
+                Range::positive(2.0),
+            )?,
         })
     }
 
@@ -244,14 +289,19 @@ impl PumpSection {
     pub fn damping(&self, path: &Path, fluid: &FluidSection) -> Result<Option<f64>> {
         let c = Checker { path };
         match (self.viscous_damping_n_s_m, self.sliding_area_m2, self.radial_clearance_m) {
-            (Some(v), None, None) => Ok(Some(c.non_negative("pump.viscous_damping_n_s_m", v)?)),
+            (Some(v), None, None) => Ok(Some(c.range(
+                "pump.viscous_damping_n_s_m",
+                v,
+                Range::closed(0.0, 1e7),
+            )?)),
             (Some(_), _, _) => c.fail(
                 "pump.viscous_damping_n_s_m",
                 "give either viscous_damping_n_s_m or sliding_area_m2 + radial_clearance_m, not both",
             ),
             (None, Some(area), Some(clearance)) => {
-                let area = c.positive("pump.sliding_area_m2", area)?;
-                let clearance = c.positive("pump.radial_clearance_m", clearance)?;
+                let area = c.range("pump.sliding_area_m2", area, Range::positive(100.0))?;
+                let clearance =
+                    c.range("pump.radial_clearance_m", clearance, Range::positive(0.1))?;
                 let Some(mu) = fluid.dynamic_viscosity_pa_s else {
                     return c.fail(
                         "fluid.dynamic_viscosity_pa_s",
@@ -272,8 +322,16 @@ impl HeadsSection {
     /// straight through both valve pairs and the pump model does not apply).
     pub fn validate(&self, path: &Path, prefix: &str) -> Result<Heads> {
         let c = Checker { path };
-        let inlet = c.finite(&format!("{prefix}inlet_head_m"), self.inlet_head_m)?;
-        let outlet = c.finite(&format!("{prefix}outlet_head_m"), self.outlet_head_m)?;
+        let inlet = c.range(
+            &format!("{prefix}inlet_head_m"),
+            self.inlet_head_m,
+            HEIGHT_M,
+        )?;
+        let outlet = c.range(
+            &format!("{prefix}outlet_head_m"),
+            self.outlet_head_m,
+            HEIGHT_M,
+        )?;
         if outlet < inlet {
             return c.fail(
                 &format!("{prefix}outlet_head_m"),
@@ -299,8 +357,11 @@ fn friction_of(c: &Checker, f: &CoulombFrictionSection) -> Result<CoulombFrictio
     }
     match f.stribeck_velocity_m_s {
         Some(vs) => {
-            out.stribeck_velocity_m_s =
-                c.positive("effects.coulomb_friction.stribeck_velocity_m_s", vs)?
+            out.stribeck_velocity_m_s = c.range(
+                "effects.coulomb_friction.stribeck_velocity_m_s",
+                vs,
+                Range::positive(10.0),
+            )?
         }
         None if out.stribeck_force_n > 0.0 => {
             return c.fail(
@@ -311,8 +372,11 @@ fn friction_of(c: &Checker, f: &CoulombFrictionSection) -> Result<CoulombFrictio
         None => {}
     }
     if let Some(vr) = f.regularisation_velocity_m_s {
-        out.regularisation_velocity_m_s =
-            c.non_negative("effects.coulomb_friction.regularisation_velocity_m_s", vr)?;
+        out.regularisation_velocity_m_s = c.range(
+            "effects.coulomb_friction.regularisation_velocity_m_s",
+            vr,
+            Range::closed(0.0, 10.0),
+        )?;
     }
     Ok(out)
 }
@@ -324,19 +388,25 @@ impl EffectsSection {
         let mut e = Effects::default();
         if let Some(f) = self.fluid_inertia.filter(|f| f.enabled) {
             e.fluid_inertia = Some(FluidInertia {
-                inlet_hose_length_m: c.non_negative(
+                inlet_hose_length_m: c.range(
                     "effects.fluid_inertia.inlet_hose_length_m",
                     f.inlet_hose_length_m,
+                    HOSE_LENGTH_M,
                 )?,
-                outlet_hose_length_m: c.non_negative(
+                outlet_hose_length_m: c.range(
                     "effects.fluid_inertia.outlet_hose_length_m",
                     f.outlet_hose_length_m,
+                    HOSE_LENGTH_M,
                 )?,
             });
         }
         if let Some(cav) = self.cavitation.filter(|f| f.enabled) {
             let p = match cav.release_pressure_pa {
-                Some(p) => c.non_negative("effects.cavitation.release_pressure_pa", p)?,
+                Some(p) => c.range(
+                    "effects.cavitation.release_pressure_pa",
+                    p,
+                    Range::closed(0.0, 1e7),
+                )?,
                 None => fluid.vapour_pressure_pa,
             };
             if p >= fluid.atmospheric_pressure_pa {
@@ -359,9 +429,10 @@ impl EffectsSection {
         }
         if let Some(v) = self.valve_cracking.filter(|f| f.enabled) {
             e.valve_cracking = Some(ValveCracking {
-                cracking_pressure_pa: c.non_negative(
+                cracking_pressure_pa: c.range(
                     "effects.valve_cracking.cracking_pressure_pa",
                     v.cracking_pressure_pa,
+                    Range::closed(0.0, 1e7),
                 )?,
             });
         }

@@ -44,7 +44,7 @@ impl DesignModel for SinusoidModel {
     fn vapour_pressure_pa(&self) -> f64 {
         self.fluid.vapour_pressure_pa
     }
-    fn metrics(&self, params: &PumpParams, _float_radius_m: Option<f64>) -> Vec<SeaStateMetrics> {
+    fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
         let pump = Pump::new(
             params.clone(),
             self.fluid.clone(),

@@ -57,7 +57,7 @@ impl DesignModel for MonteCarloModel {
     fn vapour_pressure_pa(&self) -> f64 {
         self.study.pump.fluid.vapour_pressure_pa
     }
-    fn metrics(&self, params: &PumpParams, _float_radius_m: Option<f64>) -> Vec<SeaStateMetrics> {
+    fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
         let base = &self.study.pump;
         let pump = Pump::new(params.clone(), base.fluid.clone(), base.heads, base.effects);
         let items: Vec<(usize, usize)> = self

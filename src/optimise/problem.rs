@@ -59,14 +59,15 @@ impl DesignVariable {
         "m"
     }
 
-    /// Set this variable to `value` on the pump `p` (or on the float radius).
-    fn apply(self, value: f64, p: &mut PumpParams, float_radius_m: &mut Option<f64>) {
+    /// Set this variable to `value` on the pump `p`. The float radius is refused by
+    /// [`OptimiseSection::validate`], so a validated problem never holds it.
+    fn apply(self, value: f64, p: &mut PumpParams) {
         match self {
             DesignVariable::PistonDiameterM => p.piston_diameter_m = value,
             DesignVariable::RodDiameterM => p.rod_diameter_m = value,
             DesignVariable::OrificeDiameterM => p.orifice_diameter_m = value,
             DesignVariable::CylinderLengthM => p.cylinder_length_m = value,
-            DesignVariable::FloatRadiusM => *float_radius_m = Some(value),
+            DesignVariable::FloatRadiusM => {}
         }
     }
 }
@@ -642,12 +643,6 @@ impl OptimiseSection {
                     },
                 );
             }
-            if variable == DesignVariable::FloatRadiusM {
-                return ck.fail(
-                    &key,
-                    "the float radius cannot be optimised yet: the excitation would have to be rebuilt for every design (docs/optimise.md); optimise the pump for a few fixed radii instead",
-                );
-            }
             ck.positive(&format!("{key}.min"), v.min)?;
             ck.positive(&format!("{key}.max"), v.max)?;
             if v.max <= v.min {
@@ -772,8 +767,8 @@ pub trait DesignModel: Sync {
     fn base_params(&self) -> &PumpParams;
     /// Vapour pressure of the fluid, absolute [Pa].
     fn vapour_pressure_pa(&self) -> f64;
-    /// Statistics of the design `params` (and float radius, if a variable).
-    fn metrics(&self, params: &PumpParams, float_radius_m: Option<f64>) -> Vec<SeaStateMetrics>;
+    /// Statistics of the design `params`.
+    fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics>;
     /// The same model with fresh random numbers (seed offset) and `factor` x the realisations,
     /// for the out-of-sample check; `None` if the model is deterministic.
     fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>>;
@@ -866,31 +861,26 @@ impl<M: DesignModel> PumpDesignProblem<M> {
         PumpDesignProblem { spec, model }
     }
 
-    /// The pump parameters of design x (and the float radius, if a variable).
-    pub fn params_of(&self, x: &[f64]) -> (PumpParams, Option<f64>) {
+    /// The pump parameters of design x.
+    pub fn params_of(&self, x: &[f64]) -> PumpParams {
         apply_design(&self.spec, self.model.base_params(), x)
     }
 
     /// Evaluate design x on another model (the out-of-sample check).
     pub fn evaluate_on(&self, model: &dyn DesignModel, x: &[f64]) -> Evaluation {
-        let (p, r) = self.params_of(x);
-        let metrics = model.metrics(&p, r);
+        let p = self.params_of(x);
+        let metrics = model.metrics(&p);
         evaluate_metrics(&self.spec, &p, &metrics, &self.constraint_info())
     }
 }
 
 /// Set the decision variables of `x` on a copy of `base`.
-pub(crate) fn apply_design(
-    spec: &ProblemSpec,
-    base: &PumpParams,
-    x: &[f64],
-) -> (PumpParams, Option<f64>) {
+pub(crate) fn apply_design(spec: &ProblemSpec, base: &PumpParams, x: &[f64]) -> PumpParams {
     let mut p = base.clone();
-    let mut float = None;
     for (v, &xi) in spec.variables.iter().zip(x) {
-        v.variable.apply(xi, &mut p, &mut float);
+        v.variable.apply(xi, &mut p);
     }
-    (p, float)
+    p
 }
 
 /// The constraints switched on by `spec`, with limits and scales.

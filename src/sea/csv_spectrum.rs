@@ -41,32 +41,7 @@ pub fn parse_csv_spectrum(text: &str, file: &Path) -> Result<Spectrum> {
         .map(|p| p.line() as usize)
         .unwrap_or(1)
         .max(1);
-    let mut col_f = None;
-    let mut col_s = None;
-    let mut col_w = None;
-    for (i, h) in headers.iter().enumerate() {
-        let slot = match h {
-            "freq_hz" => &mut col_f,
-            "density_m2_hz" => &mut col_s,
-            "bin_width_hz" => &mut col_w,
-            other => {
-                return Err(Error::parse(
-                    file,
-                    hline,
-                    other,
-                    "unknown column (expected freq_hz, density_m2_hz, optional bin_width_hz)",
-                ))
-            }
-        };
-        if slot.is_some() {
-            return Err(Error::parse(file, hline, h, "duplicate column"));
-        }
-        *slot = Some(i);
-    }
-    let col_f = col_f.ok_or_else(|| Error::parse(file, hline, "freq_hz", "missing column"))?;
-    let col_s =
-        col_s.ok_or_else(|| Error::parse(file, hline, "density_m2_hz", "missing column"))?;
-
+    let cols = Columns::of(&headers, file, hline)?;
     let mut f = Vec::new();
     let mut s = Vec::new();
     let mut w = Vec::new();
@@ -76,62 +51,23 @@ pub fn parse_csv_spectrum(text: &str, file: &Path) -> Result<Spectrum> {
             Error::parse(file, line, "row", e.to_string())
         })?;
         let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
-        let get = |col: usize, name: &str| -> Result<f64> {
-            let t = rec
-                .get(col)
-                .ok_or_else(|| Error::parse(file, line, name, "missing value"))?;
-            let v: f64 = t
-                .parse()
-                .map_err(|_| Error::parse(file, line, name, format!("not a number: `{t}`")))?;
-            if !v.is_finite() {
-                return Err(Error::parse(file, line, name, format!("not finite: `{t}`")));
-            }
-            Ok(v)
-        };
-        let fi = get(col_f, "freq_hz")?;
-        if fi <= 0.0 {
+        if f.len() as u64 >= crate::config::limits::MAX_CSV_ROWS {
             return Err(Error::parse(
                 file,
                 line,
-                "freq_hz",
-                format!("must be positive, got {fi}"),
+                "row",
+                format!(
+                    "more than {} data rows (the limit of a data file)",
+                    crate::config::limits::MAX_CSV_ROWS
+                ),
             ));
         }
-        if let Some(&prev) = f.last() {
-            if fi <= prev {
-                return Err(Error::parse(
-                    file,
-                    line,
-                    "freq_hz",
-                    format!("frequencies must increase strictly, got {fi} after {prev}"),
-                ));
-            }
-        }
-        let si = get(col_s, "density_m2_hz")?;
-        if si < 0.0 {
-            return Err(Error::parse(
-                file,
-                line,
-                "density_m2_hz",
-                format!("must be non-negative, got {si}"),
-            ));
-        }
-        if let Some(cw) = col_w {
-            let wi = get(cw, "bin_width_hz")?;
-            if wi <= 0.0 {
-                return Err(Error::parse(
-                    file,
-                    line,
-                    "bin_width_hz",
-                    format!("must be positive, got {wi}"),
-                ));
-            }
-            w.push(wi);
-        }
+        let (fi, si, wi) = cols.row(&rec, line, f.last().copied(), file)?;
         f.push(fi);
         s.push(si);
+        w.extend(wi);
     }
-    if f.len() < 2 && col_w.is_none() {
+    if f.len() < 2 && cols.width.is_none() {
         return Err(Error::parse(
             file,
             hline,
@@ -145,8 +81,112 @@ pub fn parse_csv_spectrum(text: &str, file: &Path) -> Result<Spectrum> {
     if f.is_empty() {
         return Err(Error::parse(file, hline, "freq_hz", "no data rows"));
     }
-    Spectrum::new(f, s, col_w.map(|_| w))
+    Spectrum::new(f, s, cols.width.map(|_| w))
         .map_err(|e| Error::parse(file, 0, "spectrum", e.to_string()))
+}
+
+/// The positions of the columns in the header.
+struct Columns {
+    freq: usize,
+    density: usize,
+    width: Option<usize>,
+}
+
+impl Columns {
+    /// The columns of `headers` (line `hline`): known names only, each once.
+    fn of(headers: &csv::StringRecord, file: &Path, hline: usize) -> Result<Columns> {
+        let mut col_f = None;
+        let mut col_s = None;
+        let mut col_w = None;
+        for (i, h) in headers.iter().enumerate() {
+            let slot =
+                match h {
+                    "freq_hz" => &mut col_f,
+                    "density_m2_hz" => &mut col_s,
+                    "bin_width_hz" => &mut col_w,
+                    other => return Err(Error::parse(
+                        file,
+                        hline,
+                        other,
+                        "unknown column (expected freq_hz, density_m2_hz, optional bin_width_hz)",
+                    )),
+                };
+            if slot.is_some() {
+                return Err(Error::parse(file, hline, h, "duplicate column"));
+            }
+            *slot = Some(i);
+        }
+        Ok(Columns {
+            freq: col_f.ok_or_else(|| Error::parse(file, hline, "freq_hz", "missing column"))?,
+            density: col_s
+                .ok_or_else(|| Error::parse(file, hline, "density_m2_hz", "missing column"))?,
+            width: col_w,
+        })
+    }
+
+    /// Frequency (above `prev`), density and bin width (when the file has them) of a row.
+    fn row(
+        &self,
+        rec: &csv::StringRecord,
+        line: usize,
+        prev: Option<f64>,
+        file: &Path,
+    ) -> Result<(f64, f64, Option<f64>)> {
+        let get = |col: usize, name: &str| -> Result<f64> {
+            let t = rec
+                .get(col)
+                .ok_or_else(|| Error::parse(file, line, name, "missing value"))?;
+            let v: f64 = t
+                .parse()
+                .map_err(|_| Error::parse(file, line, name, format!("not a number: `{t}`")))?;
+            if !v.is_finite() {
+                return Err(Error::parse(file, line, name, format!("not finite: `{t}`")));
+            }
+            Ok(v)
+        };
+        let fi = get(self.freq, "freq_hz")?;
+        if fi <= 0.0 {
+            return Err(Error::parse(
+                file,
+                line,
+                "freq_hz",
+                format!("must be positive, got {fi}"),
+            ));
+        }
+        if let Some(prev) = prev.filter(|&p| fi <= p) {
+            return Err(Error::parse(
+                file,
+                line,
+                "freq_hz",
+                format!("frequencies must increase strictly, got {fi} after {prev}"),
+            ));
+        }
+        let si = get(self.density, "density_m2_hz")?;
+        if si < 0.0 {
+            return Err(Error::parse(
+                file,
+                line,
+                "density_m2_hz",
+                format!("must be non-negative, got {si}"),
+            ));
+        }
+        let wi = match self.width {
+            Some(cw) => {
+                let wi = get(cw, "bin_width_hz")?;
+                if wi <= 0.0 {
+                    return Err(Error::parse(
+                        file,
+                        line,
+                        "bin_width_hz",
+                        format!("must be positive, got {wi}"),
+                    ));
+                }
+                Some(wi)
+            }
+            None => None,
+        };
+        Ok((fi, si, wi))
+    }
 }
 
 #[cfg(test)]

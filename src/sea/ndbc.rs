@@ -70,7 +70,7 @@ pub struct NdbcSwden {
 }
 
 /// Missing-value codes of NDBC files.
-fn is_missing(v: f64) -> bool {
+pub(crate) fn is_missing(v: f64) -> bool {
     v == 99.0 || v == 999.0 || v == 9999.0
 }
 
@@ -91,57 +91,8 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
             None => return Err(Error::parse(file, 1, "header", "file is empty")),
         }
     };
-    let tokens: Vec<&str> = header
-        .trim()
-        .trim_start_matches('#')
-        .split_whitespace()
-        .collect();
-    let n_date = tokens
-        .iter()
-        .take_while(|t| t.parse::<f64>().is_err())
-        .count();
-    if !(4..=5).contains(&n_date) {
-        return Err(Error::parse(
-            file,
-            header_line,
-            "header",
-            format!(
-                "expected 4 or 5 date/time columns (YY MM DD hh [mm]) before the frequencies, found {n_date}"
-            ),
-        ));
-    }
-    let date_names: Vec<String> = tokens[..n_date].iter().map(|s| s.to_string()).collect();
-    let mut freq_hz = Vec::with_capacity(tokens.len() - n_date);
-    for (j, t) in tokens[n_date..].iter().enumerate() {
-        let f: f64 = t.parse().map_err(|_| {
-            Error::parse(
-                file,
-                header_line,
-                format!("frequency {}", j + 1),
-                format!("not a number: `{t}`"),
-            )
-        })?;
-        if !(f.is_finite() && f > 0.0) || freq_hz.last().is_some_and(|&p| f <= p) {
-            return Err(Error::parse(
-                file,
-                header_line,
-                format!("frequency {}", j + 1),
-                format!("frequencies must be positive and strictly increasing, got {f}"),
-            ));
-        }
-        freq_hz.push(f);
-    }
-    if freq_hz.len() < 2 {
-        return Err(Error::parse(
-            file,
-            header_line,
-            "header",
-            "need at least two frequencies",
-        ));
-    }
-    let widths = mhkit_bin_widths(&freq_hz);
-    let n_fields = n_date + freq_hz.len();
-
+    let h = Header::parse(header, header_line, file)?;
+    let widths = mhkit_bin_widths(&h.freq_hz);
     let mut records = Vec::new();
     let mut skipped = Vec::new();
     let mut row_index = 0usize;
@@ -151,71 +102,9 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = t.split_whitespace().collect();
-        if fields.len() != n_fields {
-            return Err(Error::parse(
-                file,
-                line,
-                "row",
-                format!(
-                    "expected {n_fields} fields ({n_date} date/time + {} densities), found {}",
-                    freq_hz.len(),
-                    fields.len()
-                ),
-            ));
-        }
-        let mut date = [0u32; 5];
-        let limits = [(0, 9999), (1, 12), (1, 31), (0, 23), (0, 59)];
-        for (k, name) in date_names.iter().enumerate() {
-            let v: u32 = fields[k].parse().map_err(|_| {
-                Error::parse(file, line, name, format!("not an integer: `{}`", fields[k]))
-            })?;
-            if v < limits[k].0 || v > limits[k].1 {
-                return Err(Error::parse(
-                    file,
-                    line,
-                    name,
-                    format!("{v} outside [{}, {}]", limits[k].0, limits[k].1),
-                ));
-            }
-            date[k] = v;
-        }
-        if date[0] < 100 {
-            date[0] += 1900;
-        }
-        let timestamp = format!(
-            "{:04}-{:02}-{:02} {:02}:{:02}",
-            date[0], date[1], date[2], date[3], date[4]
-        );
-        let mut density = Vec::with_capacity(freq_hz.len());
-        let mut missing = Vec::new();
-        for (j, tok) in fields[n_date..].iter().enumerate() {
-            let column = || tokens[n_date + j].to_string();
-            let v: f64 = tok.parse().map_err(|_| {
-                Error::parse(file, line, column(), format!("not a number: `{tok}`"))
-            })?;
-            if !v.is_finite() {
-                return Err(Error::parse(
-                    file,
-                    line,
-                    column(),
-                    format!("not finite: `{tok}`"),
-                ));
-            }
-            if is_missing(v) {
-                missing.push(tokens[n_date + j].to_string());
-            } else if v < 0.0 {
-                return Err(Error::parse(
-                    file,
-                    line,
-                    column(),
-                    format!("negative density {v}"),
-                ));
-            }
-            density.push(v);
-        }
+        let (timestamp, density, missing) = h.row(t, line, file)?;
         if missing.is_empty() {
-            let spectrum = Spectrum::new(freq_hz.clone(), density, Some(widths.clone()))
+            let spectrum = Spectrum::new(h.freq_hz.clone(), density, Some(widths.clone()))
                 .map_err(|e| Error::parse(file, line, "row", e.to_string()))?;
             records.push(NdbcRecord {
                 timestamp,
@@ -231,7 +120,7 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
                 reason: format!(
                     "missing value (99/999/9999) at {} of {} frequencies: {}",
                     missing.len(),
-                    freq_hz.len(),
+                    h.freq_hz.len(),
                     missing.join(" ")
                 ),
             });
@@ -240,10 +129,157 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
     }
     Ok(NdbcSwden {
         file: file.to_path_buf(),
-        freq_hz,
+        freq_hz: h.freq_hz,
         records,
         skipped,
     })
+}
+
+/// The header of a swden file: the date/time column names, then the band frequencies.
+struct Header<'a> {
+    tokens: Vec<&'a str>,
+    /// Date/time columns (4 or 5).
+    n_date: usize,
+    freq_hz: Vec<f64>,
+}
+
+impl<'a> Header<'a> {
+    /// Parse the header `text` (line `line` of `file`).
+    fn parse(text: &'a str, line: usize, file: &Path) -> Result<Header<'a>> {
+        let tokens: Vec<&str> = text
+            .trim()
+            .trim_start_matches('#')
+            .split_whitespace()
+            .collect();
+        let n_date = tokens
+            .iter()
+            .take_while(|t| t.parse::<f64>().is_err())
+            .count();
+        if !(4..=5).contains(&n_date) {
+            return Err(Error::parse(
+                file,
+                line,
+                "header",
+                format!(
+                    "expected 4 or 5 date/time columns (YY MM DD hh [mm]) before the frequencies, found {n_date}"
+                ),
+            ));
+        }
+        let mut freq_hz = Vec::with_capacity(tokens.len() - n_date);
+        for (j, t) in tokens[n_date..].iter().enumerate() {
+            let f: f64 = t.parse().map_err(|_| {
+                Error::parse(
+                    file,
+                    line,
+                    format!("frequency {}", j + 1),
+                    format!("not a number: `{t}`"),
+                )
+            })?;
+            if !(f.is_finite() && f > 0.0) || freq_hz.last().is_some_and(|&p| f <= p) {
+                return Err(Error::parse(
+                    file,
+                    line,
+                    format!("frequency {}", j + 1),
+                    format!("frequencies must be positive and strictly increasing, got {f}"),
+                ));
+            }
+            freq_hz.push(f);
+        }
+        if freq_hz.len() < 2 {
+            return Err(Error::parse(
+                file,
+                line,
+                "header",
+                "need at least two frequencies",
+            ));
+        }
+        Ok(Header {
+            tokens,
+            n_date,
+            freq_hz,
+        })
+    }
+
+    /// A data row `t` (line `line`): its timestamp `YYYY-MM-DD hh:mm`, its densities and the
+    /// columns holding a missing-value code.
+    fn row(&self, t: &str, line: usize, file: &Path) -> Result<(String, Vec<f64>, Vec<String>)> {
+        let n_date = self.n_date;
+        let n_fields = n_date + self.freq_hz.len();
+        let fields: Vec<&str> = t.split_whitespace().collect();
+        if fields.len() != n_fields {
+            return Err(Error::parse(
+                file,
+                line,
+                "row",
+                format!(
+                    "expected {n_fields} fields ({n_date} date/time + {} densities), found {}",
+                    self.freq_hz.len(),
+                    fields.len()
+                ),
+            ));
+        }
+        let timestamp = self.timestamp(&fields, line, file)?;
+        let mut density = Vec::with_capacity(self.freq_hz.len());
+        let mut missing = Vec::new();
+        for (j, tok) in fields[n_date..].iter().enumerate() {
+            let column = || self.tokens[n_date + j].to_string();
+            let v: f64 = tok.parse().map_err(|_| {
+                Error::parse(file, line, column(), format!("not a number: `{tok}`"))
+            })?;
+            if !v.is_finite() {
+                return Err(Error::parse(
+                    file,
+                    line,
+                    column(),
+                    format!("not finite: `{tok}`"),
+                ));
+            }
+            if is_missing(v) {
+                missing.push(column());
+            } else if v < 0.0 {
+                return Err(Error::parse(
+                    file,
+                    line,
+                    column(),
+                    format!("negative density {v}"),
+                ));
+            }
+            density.push(v);
+        }
+        Ok((timestamp, density, missing))
+    }
+
+    /// The row's date and time columns as `YYYY-MM-DD hh:mm` (two-digit years are 19YY).
+    fn timestamp(&self, fields: &[&str], line: usize, file: &Path) -> Result<String> {
+        let mut date = [0u32; 5];
+        let limits = [(0, 9999), (1, 12), (1, 31), (0, 23), (0, 59)];
+        for (k, name) in self.tokens[..self.n_date].iter().enumerate() {
+            let v: u32 = fields[k].parse().map_err(|_| {
+                Error::parse(
+                    file,
+                    line,
+                    *name,
+                    format!("not an integer: `{}`", fields[k]),
+                )
+            })?;
+            if v < limits[k].0 || v > limits[k].1 {
+                return Err(Error::parse(
+                    file,
+                    line,
+                    *name,
+                    format!("{v} outside [{}, {}]", limits[k].0, limits[k].1),
+                ));
+            }
+            date[k] = v;
+        }
+        if date[0] < 100 {
+            date[0] += 1900;
+        }
+        Ok(format!(
+            "{:04}-{:02}-{:02} {:02}:{:02}",
+            date[0], date[1], date[2], date[3], date[4]
+        ))
+    }
 }
 
 impl NdbcSwden {

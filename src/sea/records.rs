@@ -151,20 +151,28 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
         }
     }
     if let Some(m) = &t.months {
-        if m.is_empty() || m.iter().any(|m| !(1..=12).contains(m)) {
+        if m.is_empty() {
             return Err(Error::invalid(
                 file,
                 format!("{key}.months"),
+                "months must be a non-empty list of 1..12",
+            ));
+        }
+        if let Some(i) = m.iter().position(|m| !(1..=12).contains(m)) {
+            return Err(Error::invalid(
+                file,
+                format!("{key}.months[{i}]"),
                 format!("months must be a non-empty list of 1..12, got {m:?}"),
             ));
         }
     }
     let max_weight_s = t.max_weight_s.unwrap_or(10_800.0);
-    if !(max_weight_s.is_finite() && max_weight_s > 0.0) {
+    let range = crate::config::limits::Range::positive(1e7);
+    if !range.contains(max_weight_s) {
         return Err(Error::invalid(
             file,
             format!("{key}.max_weight_s"),
-            format!("must be finite and positive, got {max_weight_s}"),
+            range.reason(max_weight_s),
         ));
     }
     Ok(Filter {
@@ -176,7 +184,7 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
 }
 
 /// Read a text file, gunzipping it when it starts with the gzip magic bytes.
-pub fn read_text_maybe_gz(path: &Path) -> Result<String> {
+pub(crate) fn read_text_maybe_gz(path: &Path) -> Result<String> {
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut head = [0u8; 2];
     let gz = {
@@ -267,38 +275,7 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
             d[0], d[1], d[2], d[3], d[4]
         );
         parse_iso8601(&ts).map_err(|e| Error::parse(file, line, "date", e.to_string()))?;
-        let (mut freq, mut dens, mut missing) = (Vec::new(), Vec::new(), 0usize);
-        for (j, pair) in f[6..].chunks(2).enumerate() {
-            let col = format!("pair {}", j + 1);
-            let v: f64 = pair[0].parse().map_err(|_| {
-                Error::parse(
-                    file,
-                    line,
-                    &col,
-                    format!("density not a number: `{}`", pair[0]),
-                )
-            })?;
-            let fr = pair[1]
-                .strip_prefix('(')
-                .and_then(|s| s.strip_suffix(')'))
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    Error::parse(
-                        file,
-                        line,
-                        &col,
-                        format!("frequency must be `(number)`, got `{}`", pair[1]),
-                    )
-                })?;
-            if !v.is_finite() || (v < 0.0) {
-                return Err(Error::parse(file, line, &col, format!("bad density {v}")));
-            }
-            if v == 99.0 || v == 999.0 || v == 9999.0 {
-                missing += 1;
-            }
-            freq.push(fr);
-            dens.push(v);
-        }
+        let (freq, dens, missing) = data_spec_pairs(&f[6..], line, file)?;
         if missing > 0 {
             out.skipped.push(SkippedRecord {
                 timestamp: ts,
@@ -329,6 +306,48 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
         return Err(Error::parse(file, 1, "row", "no records"));
     }
     Ok(out)
+}
+
+/// The `density (freq)` pairs of a `.data_spec` row (line `line`): frequencies, densities and
+/// the number of missing-value codes.
+fn data_spec_pairs(
+    pairs: &[&str],
+    line: usize,
+    file: &Path,
+) -> Result<(Vec<f64>, Vec<f64>, usize)> {
+    let (mut freq, mut dens, mut missing) = (Vec::new(), Vec::new(), 0usize);
+    for (j, pair) in pairs.chunks(2).enumerate() {
+        let col = format!("pair {}", j + 1);
+        let v: f64 = pair[0].parse().map_err(|_| {
+            Error::parse(
+                file,
+                line,
+                &col,
+                format!("density not a number: `{}`", pair[0]),
+            )
+        })?;
+        let fr = pair[1]
+            .strip_prefix('(')
+            .and_then(|s| s.strip_suffix(')'))
+            .and_then(|s| s.parse::<f64>().ok())
+            .ok_or_else(|| {
+                Error::parse(
+                    file,
+                    line,
+                    &col,
+                    format!("frequency must be `(number)`, got `{}`", pair[1]),
+                )
+            })?;
+        if !v.is_finite() || (v < 0.0) {
+            return Err(Error::parse(file, line, &col, format!("bad density {v}")));
+        }
+        if crate::sea::ndbc::is_missing(v) {
+            missing += 1;
+        }
+        freq.push(fr);
+        dens.push(v);
+    }
+    Ok((freq, dens, missing))
 }
 
 /// One raw record before weighting: its `weight_s` holds the cap of its table.

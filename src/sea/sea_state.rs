@@ -35,6 +35,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::limits::Range;
 use crate::error::{Error, Result};
 use crate::sea::csv_spectrum::read_csv_spectrum;
 use crate::sea::ndbc::{read_swden, NdbcSwden};
@@ -287,26 +288,8 @@ impl SeaStateSet {
 
     /// Validate an already-deserialised file.
     pub fn from_raw(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
-        let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
         if !raw.records.is_empty() {
-            if !raw.sea_state.is_empty() {
-                return Err(Error::invalid(
-                    file,
-                    "records",
-                    "give either [[sea_state]] tables or [[records]] sources, not both",
-                ));
-            }
-            let set = RecordSet::load(&raw.records, file)?;
-            return Ok(SeaStateSet {
-                file: file.to_path_buf(),
-                name: raw.name,
-                description: raw.description,
-                source: raw.source,
-                occurrence_kind: OccurrenceKind::HoursPerYear,
-                occurrence_total_given: set.total_weight_s() / 3600.0,
-                sea_states: Vec::new(),
-                records: Some(set),
-            });
+            return Self::of_records(raw, file);
         }
         if raw.sea_state.is_empty() {
             return Err(Error::invalid(
@@ -315,190 +298,40 @@ impl SeaStateSet {
                 "no [[sea_state]] tables and no [[records]] sources",
             ));
         }
-        let key = |i: usize, name: &str, k: &str| format!("sea_state[{i}] ({name}).{k}");
+        let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
         let mut kind = None;
         let mut ndbc_cache: HashMap<PathBuf, NdbcSwden> = HashMap::new();
         let mut states = Vec::with_capacity(raw.sea_state.len());
-        let mut occ = Vec::with_capacity(raw.sea_state.len());
         for (i, s) in raw.sea_state.iter().enumerate() {
-            let name = s.name.as_str();
-            let err = |k: &str, r: String| Error::invalid(file, key(i, name, k), r);
-            // occurrence
-            let (k_here, v, kname) = match (s.hours_per_year, s.probability) {
-                (Some(h), None) => (OccurrenceKind::HoursPerYear, h, "hours_per_year"),
-                (None, Some(p)) => (OccurrenceKind::Probability, p, "probability"),
-                (Some(_), Some(_)) => {
-                    return Err(err(
-                        "probability",
-                        "give either hours_per_year or probability, not both".into(),
-                    ))
-                }
-                (None, None) => {
-                    return Err(err(
-                        "hours_per_year",
-                        "missing occurrence: give hours_per_year or probability".into(),
-                    ))
-                }
+            let err = |k: &str, r: String| {
+                Error::invalid(file, format!("sea_state[{i}] ({}).{k}", s.name), r)
             };
-            match kind {
-                None => kind = Some(k_here),
-                Some(k0) if k0 != k_here => {
-                    return Err(err(
-                        kname,
-                        "occurrence kinds are mixed in this file (use hours_per_year everywhere or probability everywhere)".into(),
-                    ))
-                }
-                _ => {}
-            }
-            if !(v.is_finite() && v >= 0.0) {
+            let (k_here, occurrence) = occurrence_of(s, &err)?;
+            if kind.is_some_and(|k0| k0 != k_here) {
                 return Err(err(
-                    kname,
-                    format!("must be finite and non-negative, got {v}"),
+                    k_here.key(),
+                    "occurrence kinds are mixed in this file (use hours_per_year everywhere or probability everywhere)".into(),
                 ));
             }
-            let most = match k_here {
-                OccurrenceKind::HoursPerYear => MAX_HOURS_PER_YEAR,
-                OccurrenceKind::Probability => MAX_RELATIVE_WEIGHT,
-            };
-            if v > most {
-                return Err(err(kname, format!("must be at most {most}, got {v}")));
-            }
-            occ.push(v);
-
-            // keys allowed per kind
-            let allowed: &[&str] = match s.spectrum {
-                SpectrumKind::Jonswap => &["hs_m", "tp_s", "gamma", "renormalise"],
-                SpectrumKind::PiersonMoskowitz => &["hs_m", "tp_s"],
-                SpectrumKind::Ndbc => &["file", "record"],
-                SpectrumKind::Csv => &["file"],
-            };
-            let present = [
-                ("hs_m", s.hs_m.is_some()),
-                ("tp_s", s.tp_s.is_some()),
-                ("gamma", s.gamma.is_some()),
-                ("renormalise", s.renormalise.is_some()),
-                ("file", s.file.is_some()),
-                ("record", s.record.is_some()),
-            ];
-            for (k, p) in present {
-                if p && !allowed.contains(&k) {
-                    return Err(err(
-                        k,
-                        format!(
-                            "not a key of spectrum = \"{}\" (allowed: {})",
-                            kind_name(s.spectrum),
-                            allowed.join(", ")
-                        ),
-                    ));
-                }
-            }
-            let positive = |k: &str, v: Option<f64>| -> Result<f64> {
-                let v = v.ok_or_else(|| err(k, "missing".into()))?;
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(err(k, format!("must be finite and positive, got {v}")));
-                }
-                Ok(v)
-            };
-            let resolve_file = || -> Result<PathBuf> {
-                let f = s
-                    .file
-                    .as_ref()
-                    .ok_or_else(|| err("file", "missing".into()))?;
-                let p = base.join(f);
-                if !p.is_file() {
-                    return Err(err(
-                        "file",
-                        format!("spectrum file {} not found", p.display()),
-                    ));
-                }
-                Ok(p)
-            };
-            let spectrum = match s.spectrum {
-                SpectrumKind::Jonswap => {
-                    let hs_m = positive("hs_m", s.hs_m)?;
-                    let tp_s = positive("tp_s", s.tp_s)?;
-                    if let Some(g) = s.gamma {
-                        check_gamma(g).map_err(|e| err("gamma", e.to_string()))?;
-                    }
-                    SpectrumSpec::Jonswap {
-                        hs_m,
-                        tp_s,
-                        gamma: s.gamma,
-                        renormalise: s.renormalise.unwrap_or(false),
-                    }
-                }
-                SpectrumKind::PiersonMoskowitz => SpectrumSpec::PiersonMoskowitz {
-                    hs_m: positive("hs_m", s.hs_m)?,
-                    tp_s: positive("tp_s", s.tp_s)?,
-                },
-                SpectrumKind::Ndbc => {
-                    let p = resolve_file()?;
-                    let record = s
-                        .record
-                        .clone()
-                        .ok_or_else(|| err("record", "missing".into()))?;
-                    if !ndbc_cache.contains_key(&p) {
-                        let d = read_swden(&p).map_err(|e| err("file", e.to_string()))?;
-                        ndbc_cache.insert(p.clone(), d);
-                    }
-                    let d = &ndbc_cache[&p];
-                    let found = match &record {
-                        RecordRef::Index(ix) => d.by_row_index(*ix),
-                        RecordRef::Timestamp(t) => d.by_timestamp(t),
-                    };
-                    let rec = match found {
-                        Some(r) => r,
-                        None => {
-                            let why = match &record {
-                                RecordRef::Index(ix) => d.skipped_reason(None, Some(*ix)),
-                                RecordRef::Timestamp(t) => d.skipped_reason(Some(t), None),
-                            };
-                            return Err(err(
-                                "record",
-                                match why {
-                                    Some(w) => format!(
-                                        "record {record} of {} was skipped: {w}",
-                                        p.display()
-                                    ),
-                                    None => {
-                                        format!("record {record} not found in {}", p.display())
-                                    }
-                                },
-                            ));
-                        }
-                    };
-                    SpectrumSpec::Ndbc {
-                        file: p.clone(),
-                        record,
-                        timestamp: rec.timestamp.clone(),
-                        spectrum: rec.spectrum.clone(),
-                    }
-                }
-                SpectrumKind::Csv => {
-                    let p = resolve_file()?;
-                    let spectrum = read_csv_spectrum(&p).map_err(|e| err("file", e.to_string()))?;
-                    SpectrumSpec::Csv { file: p, spectrum }
-                }
-            };
+            kind = Some(k_here);
+            check_spectrum_keys(s, &err)?;
+            let spectrum = spectrum_of(s, &base, &mut ndbc_cache, &err)?;
             check_on_grid_variance(&spectrum).map_err(|r| err("tp_s", r))?;
             states.push(SeaState {
                 index: i as u32,
                 name: s.name.clone(),
                 probability: 0.0,
                 hours_per_year: 0.0,
-                occurrence_given: v,
+                occurrence_given: occurrence,
                 spectrum,
             });
         }
-        let total: f64 = occ.iter().sum();
         let kind = kind.expect("at least one sea state");
+        let total: f64 = states.iter().map(|s| s.occurrence_given).sum();
         if !total.is_finite() || total <= 0.0 {
             return Err(Error::invalid(
                 file,
-                match kind {
-                    OccurrenceKind::HoursPerYear => "sea_state[*].hours_per_year",
-                    OccurrenceKind::Probability => "sea_state[*].probability",
-                },
+                format!("sea_state[*].{}", kind.key()),
                 "occurrences sum to zero",
             ));
         }
@@ -517,6 +350,211 @@ impl SeaStateSet {
             records: None,
         })
     }
+
+    /// A file of `[[records]]` sources (no `[[sea_state]]` tables).
+    fn of_records(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
+        if !raw.sea_state.is_empty() {
+            return Err(Error::invalid(
+                file,
+                "records",
+                "give either [[sea_state]] tables or [[records]] sources, not both",
+            ));
+        }
+        let set = RecordSet::load(&raw.records, file)?;
+        Ok(SeaStateSet {
+            file: file.to_path_buf(),
+            name: raw.name,
+            description: raw.description,
+            source: raw.source,
+            occurrence_kind: OccurrenceKind::HoursPerYear,
+            occurrence_total_given: set.total_weight_s() / 3600.0,
+            sea_states: Vec::new(),
+            records: Some(set),
+        })
+    }
+}
+
+/// An error at key `k` of one sea state.
+type StateError<'a> = dyn Fn(&str, String) -> Error + 'a;
+
+impl OccurrenceKind {
+    /// The key that gives it.
+    fn key(self) -> &'static str {
+        match self {
+            OccurrenceKind::HoursPerYear => "hours_per_year",
+            OccurrenceKind::Probability => "probability",
+        }
+    }
+}
+
+/// The occurrence of sea state `s` and how it is given: finite, non-negative, at most
+/// [`MAX_HOURS_PER_YEAR`] hours or [`MAX_RELATIVE_WEIGHT`].
+fn occurrence_of(s: &SeaStateToml, err: &StateError) -> Result<(OccurrenceKind, f64)> {
+    let (kind, v) = match (s.hours_per_year, s.probability) {
+        (Some(h), None) => (OccurrenceKind::HoursPerYear, h),
+        (None, Some(p)) => (OccurrenceKind::Probability, p),
+        (Some(_), Some(_)) => {
+            return Err(err(
+                "probability",
+                "give either hours_per_year or probability, not both".into(),
+            ))
+        }
+        (None, None) => {
+            return Err(err(
+                "hours_per_year",
+                "missing occurrence: give hours_per_year or probability".into(),
+            ))
+        }
+    };
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(err(
+            kind.key(),
+            format!("must be finite and non-negative, got {v}"),
+        ));
+    }
+    let most = match kind {
+        OccurrenceKind::HoursPerYear => MAX_HOURS_PER_YEAR,
+        OccurrenceKind::Probability => MAX_RELATIVE_WEIGHT,
+    };
+    if v > most {
+        return Err(err(kind.key(), format!("must be at most {most}, got {v}")));
+    }
+    Ok((kind, v))
+}
+
+/// Only the keys of the sea state's spectrum kind are given.
+fn check_spectrum_keys(s: &SeaStateToml, err: &StateError) -> Result<()> {
+    let allowed: &[&str] = match s.spectrum {
+        SpectrumKind::Jonswap => &["hs_m", "tp_s", "gamma", "renormalise"],
+        SpectrumKind::PiersonMoskowitz => &["hs_m", "tp_s"],
+        SpectrumKind::Ndbc => &["file", "record"],
+        SpectrumKind::Csv => &["file"],
+    };
+    let present = [
+        ("hs_m", s.hs_m.is_some()),
+        ("tp_s", s.tp_s.is_some()),
+        ("gamma", s.gamma.is_some()),
+        ("renormalise", s.renormalise.is_some()),
+        ("file", s.file.is_some()),
+        ("record", s.record.is_some()),
+    ];
+    for (k, p) in present {
+        if p && !allowed.contains(&k) {
+            return Err(err(
+                k,
+                format!(
+                    "not a key of spectrum = \"{}\" (allowed: {})",
+                    kind_name(s.spectrum),
+                    allowed.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Largest significant wave height of a sea state [m] (the largest measured are about 20 m).
+const HS_M: Range = Range::positive(30.0);
+/// Largest peak period of a sea state [s].
+const TP_S: Range = Range::positive(100.0);
+
+/// The spectrum of sea state `s` (measured files resolved against `base`, NDBC files read
+/// once into `ndbc_cache`).
+fn spectrum_of(
+    s: &SeaStateToml,
+    base: &Path,
+    ndbc_cache: &mut HashMap<PathBuf, NdbcSwden>,
+    err: &StateError,
+) -> Result<SpectrumSpec> {
+    let in_range = |k: &str, v: Option<f64>, range: Range| -> Result<f64> {
+        let v = v.ok_or_else(|| err(k, "missing".into()))?;
+        if !range.contains(v) {
+            return Err(err(k, range.reason(v)));
+        }
+        Ok(v)
+    };
+    let resolve_file = || -> Result<PathBuf> {
+        let f = s
+            .file
+            .as_ref()
+            .ok_or_else(|| err("file", "missing".into()))?;
+        let p = base.join(f);
+        if !p.is_file() {
+            return Err(err(
+                "file",
+                format!("spectrum file {} not found", p.display()),
+            ));
+        }
+        Ok(p)
+    };
+    Ok(match s.spectrum {
+        SpectrumKind::Jonswap => {
+            let hs_m = in_range("hs_m", s.hs_m, HS_M)?;
+            let tp_s = in_range("tp_s", s.tp_s, TP_S)?;
+            if let Some(g) = s.gamma {
+                check_gamma(g).map_err(|e| err("gamma", e.to_string()))?;
+            }
+            SpectrumSpec::Jonswap {
+                hs_m,
+                tp_s,
+                gamma: s.gamma,
+                renormalise: s.renormalise.unwrap_or(false),
+            }
+        }
+        SpectrumKind::PiersonMoskowitz => SpectrumSpec::PiersonMoskowitz {
+            hs_m: in_range("hs_m", s.hs_m, HS_M)?,
+            tp_s: in_range("tp_s", s.tp_s, TP_S)?,
+        },
+        SpectrumKind::Ndbc => {
+            let p = resolve_file()?;
+            let record = s
+                .record
+                .clone()
+                .ok_or_else(|| err("record", "missing".into()))?;
+            if !ndbc_cache.contains_key(&p) {
+                let d = read_swden(&p).map_err(|e| err("file", e.to_string()))?;
+                ndbc_cache.insert(p.clone(), d);
+            }
+            ndbc_spectrum(&ndbc_cache[&p], p, record, err)?
+        }
+        SpectrumKind::Csv => {
+            let p = resolve_file()?;
+            let spectrum = read_csv_spectrum(&p).map_err(|e| err("file", e.to_string()))?;
+            SpectrumSpec::Csv { file: p, spectrum }
+        }
+    })
+}
+
+/// The `record` of the NDBC file `d` (read from `file`), or why it is not there.
+fn ndbc_spectrum(
+    d: &NdbcSwden,
+    file: PathBuf,
+    record: RecordRef,
+    err: &StateError,
+) -> Result<SpectrumSpec> {
+    let found = match &record {
+        RecordRef::Index(ix) => d.by_row_index(*ix),
+        RecordRef::Timestamp(t) => d.by_timestamp(t),
+    };
+    let Some(rec) = found else {
+        let why = match &record {
+            RecordRef::Index(ix) => d.skipped_reason(None, Some(*ix)),
+            RecordRef::Timestamp(t) => d.skipped_reason(Some(t), None),
+        };
+        return Err(err(
+            "record",
+            match why {
+                Some(w) => format!("record {record} of {} was skipped: {w}", file.display()),
+                None => format!("record {record} not found in {}", file.display()),
+            },
+        ));
+    };
+    Ok(SpectrumSpec::Ndbc {
+        timestamp: rec.timestamp.clone(),
+        spectrum: rec.spectrum.clone(),
+        file,
+        record,
+    })
 }
 
 /// Largest `hours_per_year` of one sea state (a leap year).

@@ -134,6 +134,77 @@ impl std::fmt::Debug for Realisation {
     }
 }
 
+/// Samples of a record of `duration_s` at `dt_s`: `round(duration_s / dt_s)` rounded up to
+/// even, at least 4 and at most [`crate::config::limits::MAX_SERIES_SAMPLES`].
+fn sample_count(duration_s: f64, dt_s: f64) -> Result<usize> {
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return Err(Error::value(
+            "dt_s",
+            format!("must be finite and positive, got {dt_s}"),
+        ));
+    }
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(Error::value(
+            "duration_s",
+            format!("must be finite and positive, got {duration_s}"),
+        ));
+    }
+    let samples = (duration_s / dt_s).round();
+    if samples > crate::config::limits::MAX_SERIES_SAMPLES as f64 {
+        return Err(Error::value(
+            "duration_s",
+            format!(
+                "record of {duration_s} s at dt {dt_s} s has {samples:e} samples, above the limit of {}",
+                crate::config::limits::MAX_SERIES_SAMPLES
+            ),
+        ));
+    }
+    let mut n = samples as usize;
+    if n % 2 == 1 {
+        n += 1;
+    }
+    if n < 4 {
+        return Err(Error::value(
+            "duration_s",
+            format!("record of {duration_s} s at dt {dt_s} s has fewer than 4 samples"),
+        ));
+    }
+    Ok(n)
+}
+
+/// The Nyquist frequency of `dt_s` lies above the highest frequency carrying more than
+/// [`NYQUIST_TAIL_FRACTION`] of the spectrum's variance.
+fn check_nyquist(spectrum: &Spectrum, dt_s: f64) -> Result<()> {
+    // Resolution of the upper frequencies.
+    let m0 = spectrum.variance_m2();
+    let f_nyq = 0.5 / dt_s;
+    if m0 > 0.0 {
+        let mut tail = 0.0;
+        let mut f_needed = 0.0;
+        let f = spectrum.freq_hz();
+        let s = spectrum.density_m2_hz();
+        let w = spectrum.bin_width_hz();
+        for i in (0..f.len()).rev() {
+            tail += s[i] * w[i];
+            if tail > NYQUIST_TAIL_FRACTION * m0 {
+                f_needed = f[i];
+                break;
+            }
+        }
+        if f_needed > f_nyq {
+            return Err(Error::value(
+                "dt_s",
+                format!(
+                    "Nyquist frequency 1/(2 dt) = {f_nyq} Hz is below {f_needed} Hz, the highest \
+                     frequency carrying more than {NYQUIST_TAIL_FRACTION:e} of m0; use dt_s <= {}",
+                    0.5 / f_needed
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Realisation {
     /// Draw a realisation of `spectrum` for a record of `duration_s` at step `dt_s`.
     ///
@@ -151,55 +222,10 @@ impl Realisation {
         stream: u64,
         amplitudes: Amplitudes,
     ) -> Result<Self> {
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(Error::value(
-                "dt_s",
-                format!("must be finite and positive, got {dt_s}"),
-            ));
-        }
-        if !(duration_s.is_finite() && duration_s > 0.0) {
-            return Err(Error::value(
-                "duration_s",
-                format!("must be finite and positive, got {duration_s}"),
-            ));
-        }
-        let mut n = (duration_s / dt_s).round() as usize;
-        if n % 2 == 1 {
-            n += 1;
-        }
-        if n < 4 {
-            return Err(Error::value(
-                "duration_s",
-                format!("record of {duration_s} s at dt {dt_s} s has fewer than 4 samples"),
-            ));
-        }
-        // Resolution of the upper frequencies.
+        let n = sample_count(duration_s, dt_s)?;
+        check_nyquist(spectrum, dt_s)?;
         let m0 = spectrum.variance_m2();
         let f_nyq = 0.5 / dt_s;
-        if m0 > 0.0 {
-            let mut tail = 0.0;
-            let mut f_needed = 0.0;
-            let f = spectrum.freq_hz();
-            let s = spectrum.density_m2_hz();
-            let w = spectrum.bin_width_hz();
-            for i in (0..f.len()).rev() {
-                tail += s[i] * w[i];
-                if tail > NYQUIST_TAIL_FRACTION * m0 {
-                    f_needed = f[i];
-                    break;
-                }
-            }
-            if f_needed > f_nyq {
-                return Err(Error::value(
-                    "dt_s",
-                    format!(
-                        "Nyquist frequency 1/(2 dt) = {f_nyq} Hz is below {f_needed} Hz, the highest \
-                         frequency carrying more than {NYQUIST_TAIL_FRACTION:e} of m0; use dt_s <= {}",
-                        0.5 / f_needed
-                    ),
-                ));
-            }
-        }
         let df_hz = 1.0 / (n as f64 * dt_s);
         let half = n / 2;
         let mut target = vec![0.0; half + 1];

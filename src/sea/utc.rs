@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 
 /// Days since 1970-01-01 of a civil date (H. Hinnant's `days_from_civil`).
-pub fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
+pub(crate) fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
     let y = if m <= 2 { y - 1 } else { y };
     let era = if y >= 0 { y } else { y - 399 } / 400;
     let yoe = y - era * 400;
@@ -15,7 +15,7 @@ pub fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
 }
 
 /// The civil date (year, month, day) of a day number since 1970-01-01.
-pub fn civil_from_days(z: i64) -> (i64, u32, u32) {
+pub(crate) fn civil_from_days(z: i64) -> (i64, u32, u32) {
     let z = z + 719_468;
     let era = if z >= 0 { z } else { z - 146_096 } / 146_097;
     let doe = z - era * 146_097;
@@ -45,7 +45,7 @@ fn days_in_month(y: i64, m: u32) -> u32 {
 }
 
 /// Seconds since 1970 of a checked civil date and time; `Err` names the bad field.
-pub fn utc_seconds(y: i64, mo: u32, d: u32, h: u32, mi: u32, s: u32) -> Result<i64> {
+pub(crate) fn utc_seconds(y: i64, mo: u32, d: u32, h: u32, mi: u32, s: u32) -> Result<i64> {
     let bad = |k: &str, v: u32| Err(Error::value(k, format!("{v} is out of range")));
     if !(1..=12).contains(&mo) {
         return bad("month", mo);
@@ -66,7 +66,7 @@ pub fn utc_seconds(y: i64, mo: u32, d: u32, h: u32, mi: u32, s: u32) -> Result<i
 }
 
 /// Parse `YYYY-MM-DD[(T| )hh:mm[:ss]][Z|+00:00]` (UTC only).
-pub fn parse_iso8601(text: &str) -> Result<i64> {
+pub(crate) fn parse_iso8601(text: &str) -> Result<i64> {
     let t = text.trim();
     let err = |why: &str| {
         Error::value(
@@ -106,7 +106,7 @@ pub fn parse_iso8601(text: &str) -> Result<i64> {
 }
 
 /// `YYYY-MM-DDThh:mm:ssZ`.
-pub fn format_iso8601(t: i64) -> String {
+pub(crate) fn format_iso8601(t: i64) -> String {
     let (y, m, d) = civil_from_days(t.div_euclid(86_400));
     let s = t.rem_euclid(86_400);
     format!(
@@ -118,7 +118,7 @@ pub fn format_iso8601(t: i64) -> String {
 }
 
 /// Month 1-12 of a time.
-pub fn month_of(t: i64) -> u32 {
+pub(crate) fn month_of(t: i64) -> u32 {
     civil_from_days(t.div_euclid(86_400)).1
 }
 

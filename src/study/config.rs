@@ -1,6 +1,7 @@
 //! The study file (TOML, unknown keys refused). See `docs/study.md`.
 
 use crate::config::case::heads_of;
+use crate::config::limits::Range;
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
 use crate::config::{limits, read_toml, Checker};
 use crate::drive::bem::{BemData, RANGE_TOLERANCE};
@@ -219,6 +220,23 @@ pub struct Study {
     pub iec: IecBins,
 }
 
+/// Largest `[study] realisations`.
+const MAX_REALISATIONS: u32 = 1_000_000;
+/// Record lengths [s].
+const DURATION_S: Range = Range::positive(1e6);
+/// Flows: the required minimum and the tank's demand [m^3/s].
+const FLOW_M3_S: Range = Range::closed(0.0, 10.0);
+/// Masses and added masses of a body [kg].
+const MASS_KG: Range = Range::closed(0.0, 1e7);
+/// Radiation damping [N s/m].
+const DAMPING_N_S_M: Range = Range::closed(0.0, 1e7);
+/// Sea-water density [kg/m^3].
+const SEA_WATER_KG_M3: Range = Range::closed(500.0, 2000.0);
+/// Wave periods simulated per regular-wave point.
+const REGULAR_CYCLES: Range = Range::positive(1e4);
+/// Wave periods [s].
+const WAVE_PERIOD_S: Range = Range::positive(100.0);
+
 /// Read and check a study file.
 pub fn load_study(path: &Path) -> Result<Study> {
     let raw: StudyFile = read_toml(path)?;
@@ -241,8 +259,8 @@ pub fn load_study(path: &Path) -> Result<Study> {
         .transpose()?;
     let tank = tank_of(&c, raw.tank.as_ref(), settings.required_min_flow_m3_s)?;
     let iec = raw.iec.unwrap_or_default();
-    c.positive("iec.hm0_bin_m", iec.hm0_bin_m)?;
-    c.positive("iec.te_bin_s", iec.te_bin_s)?;
+    c.range("iec.hm0_bin_m", iec.hm0_bin_m, Range::positive(10.0))?;
+    c.range("iec.te_bin_s", iec.te_bin_s, Range::positive(10.0))?;
     let outputs = outputs_of(&c, &raw.outputs, duration_s)?;
     if let Drive::Rao(rao) = &drive {
         check_rao_covers(path, rao, &sea_states)?;
@@ -274,22 +292,32 @@ fn pump_of(c: &Checker, raw: &StudyFile) -> Result<Pump> {
 
 /// The checked `[study]` table; the sea-state file (relative to `dir`) must exist.
 fn settings_of(c: &Checker, dir: &Path, s: &StudySection) -> Result<StudySettings> {
-    if s.realisations == 0 {
-        return c.fail("study.realisations", "must be at least 1, got 0");
+    if !(1..=MAX_REALISATIONS).contains(&s.realisations) {
+        return c.fail(
+            "study.realisations",
+            format!(
+                "must be 1 to {MAX_REALISATIONS} (the limit per sea state or record), got {}",
+                s.realisations
+            ),
+        );
     }
-    let dt_s = c.positive("study.dt_s", s.dt_s)?;
-    let duration_s = c.positive("study.duration_s", s.duration_s)?;
-    let ramp_s = c.non_negative("study.ramp_s", s.ramp_s)?;
+    let dt_s = c.range("study.dt_s", s.dt_s, Range::positive(1.0))?;
+    let duration_s = c.range("study.duration_s", s.duration_s, DURATION_S)?;
+    let ramp_s = c.range("study.ramp_s", s.ramp_s, Range::closed(0.0, 1e6))?;
     if ramp_s >= duration_s {
         return c.fail(
             "study.ramp_s",
             format!("ramp {ramp_s} s leaves nothing of the {duration_s} s record"),
         );
     }
-    let q_req = c.non_negative("study.required_min_flow_m3_s", s.required_min_flow_m3_s)?;
+    let q_req = c.range(
+        "study.required_min_flow_m3_s",
+        s.required_min_flow_m3_s,
+        FLOW_M3_S,
+    )?;
     let depth = match s.water_depth_m {
         None => f64::INFINITY,
-        Some(h) => c.positive("study.water_depth_m", h)?,
+        Some(h) => c.range("study.water_depth_m", h, Range::positive(1e4))?,
     };
     let ss_file = dir.join(&s.sea_states);
     if !ss_file.is_file() {
@@ -370,11 +398,18 @@ fn drive_of(
             }),
         ) => {
             let terms = DriveTerms {
-                extra_mass_kg: c.non_negative("drive.mass_kg", *mass_kg)?
-                    + c.non_negative("drive.added_mass_kg", *added_mass_kg)?,
-                extra_damping_n_s_m: c
-                    .non_negative("drive.radiation_damping_n_s_m", *radiation_damping_n_s_m)?,
-                stiffness_n_m: c.non_negative("drive.stiffness_n_m", *stiffness_n_m)?,
+                extra_mass_kg: c.range("drive.mass_kg", *mass_kg, MASS_KG)?
+                    + c.range("drive.added_mass_kg", *added_mass_kg, MASS_KG)?,
+                extra_damping_n_s_m: c.range(
+                    "drive.radiation_damping_n_s_m",
+                    *radiation_damping_n_s_m,
+                    DAMPING_N_S_M,
+                )?,
+                stiffness_n_m: c.range(
+                    "drive.stiffness_n_m",
+                    *stiffness_n_m,
+                    Range::closed(0.0, 1e8),
+                )?,
             };
             let f = dir.join(file);
             if !f.is_file() {
@@ -410,9 +445,10 @@ fn drive_of(
 
 /// The checked `[float]` in water `depth` m deep.
 fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Float> {
-    let rho = c.positive(
+    let rho = c.range(
         "float.water_density_kg_m3",
         f.water_density_kg_m3.unwrap_or(1025.0),
+        SEA_WATER_KG_M3,
     )?;
     let r = c.positive("float.radius_m", f.radius_m)?;
     let r = c.within("float.radius_m", r, 0.01, limits::MAX_FLOAT_RADIUS_M)?;
@@ -426,19 +462,20 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
     }
     let m = f
         .mass_kg
-        .map(|m| c.positive("float.mass_kg", m))
+        .map(|m| c.range("float.mass_kg", m, Range::positive(1e7)))
         .transpose()?;
     let ma = f
         .added_mass_kg
-        .map(|m| c.non_negative("float.added_mass_kg", m))
+        .map(|m| c.range("float.added_mass_kg", m, MASS_KG))
         .transpose()?;
     let b = f
         .radiation_damping_n_s_m
-        .map(|m| c.non_negative("float.radiation_damping_n_s_m", m))
+        .map(|m| c.range("float.radiation_damping_n_s_m", m, DAMPING_N_S_M))
         .transpose()?;
-    let tref = c.positive(
+    let tref = c.range(
         "float.reference_period_s",
         f.reference_period_s.unwrap_or(8.0),
+        WAVE_PERIOD_S,
     )?;
     let fl = Float::new(
         r,
@@ -496,10 +533,14 @@ fn regular_of(
         return c.fail("regular.periods_s", "empty list");
     }
     for (i, h) in r.heights_m.iter().enumerate() {
-        c.positive(&format!("regular.heights_m[{i}]"), *h)?;
+        c.range(
+            &format!("regular.heights_m[{i}]"),
+            *h,
+            Range::positive(30.0),
+        )?;
     }
     for (i, t) in r.periods_s.iter().enumerate() {
-        let t = c.positive(&format!("regular.periods_s[{i}]"), *t)?;
+        let t = c.range(&format!("regular.periods_s[{i}]"), *t, WAVE_PERIOD_S)?;
         if t < 10.0 * dt_s {
             return c.fail(
                 &format!("regular.periods_s[{i}]"),
@@ -510,7 +551,7 @@ fn regular_of(
     Ok(RegularSettings {
         heights_m: r.heights_m.clone(),
         periods_s: r.periods_s.clone(),
-        cycles: c.positive("regular.cycles", r.cycles.unwrap_or(20.0))?,
+        cycles: c.range("regular.cycles", r.cycles.unwrap_or(20.0), REGULAR_CYCLES)?,
     })
 }
 
@@ -518,11 +559,11 @@ fn regular_of(
 fn tank_of(c: &Checker, tank: Option<&TankSection>, q_req: f64) -> Result<TankSettings> {
     Ok(TankSettings {
         volume_m3: match tank {
-            Some(t) => c.non_negative("tank.volume_m3", t.volume_m3)?,
+            Some(t) => c.range("tank.volume_m3", t.volume_m3, Range::closed(0.0, 1e9))?,
             None => 0.0,
         },
         demand_m3_s: match tank.and_then(|t| t.demand_m3_s) {
-            Some(d) => c.non_negative("tank.demand_m3_s", d)?,
+            Some(d) => c.range("tank.demand_m3_s", d, FLOW_M3_S)?,
             None => q_req,
         },
     })
@@ -577,7 +618,8 @@ fn check_sizes(
     )?;
     let mut steps = held;
     if let Some(r) = &raw.regular {
-        let cycles = r.cycles.unwrap_or(20.0);
+        let cycles =
+            Checker { path }.range("regular.cycles", r.cycles.unwrap_or(20.0), REGULAR_CYCLES)?;
         for (i, t) in r.periods_s.iter().enumerate() {
             let key = format!("regular.periods_s[{i}]");
             let extent = raw.study.ramp_s.max(2.0 * t) + cycles * t;
@@ -665,7 +707,11 @@ fn bem_drive(
     pump: &Pump,
     sea_states: &SeaStateSet,
 ) -> Result<BemDrive> {
-    let rho = c.positive("drive.water_density_kg_m3", s.density_kg_m3)?;
+    let rho = c.range(
+        "drive.water_density_kg_m3",
+        s.density_kg_m3,
+        SEA_WATER_KG_M3,
+    )?;
     if !s.file.is_file() {
         return c.fail(
             "drive.file",
@@ -701,7 +747,7 @@ fn bem_drive(
         );
     }
     let mass = match (s.mass_kg, data.mass_kg) {
-        (Some(m), _) => c.positive("drive.mass_kg", m)?,
+        (Some(m), _) => c.range("drive.mass_kg", m, Range::positive(1e7))?,
         (None, Some(m)) => m - pump.params.piston_mass_kg,
         (None, None) => {
             return c.fail(

@@ -173,7 +173,7 @@ pub fn episodes(shortfall: &[bool], times_s: &[i64], w: &[f64]) -> Vec<Episode> 
 }
 
 /// Counts of episodes per [`EPISODE_BINS_H`] bin.
-pub fn episode_histogram(eps: &[Episode]) -> Vec<usize> {
+pub(crate) fn episode_histogram(eps: &[Episode]) -> Vec<usize> {
     let mut h = vec![0; EPISODE_BINS_H.len()];
     for e in eps {
         let k = EPISODE_BINS_H.partition_point(|&b| b <= e.hours).max(1) - 1;

@@ -77,7 +77,7 @@ impl ExcitationSet {
 }
 
 /// Hs and Tp of a sea state.
-pub fn hs_tp_of(spec: &SpectrumSpec, spectrum: &crate::sea::Spectrum) -> (f64, f64) {
+pub(crate) fn hs_tp_of(spec: &SpectrumSpec, spectrum: &crate::sea::Spectrum) -> (f64, f64) {
     match spec {
         SpectrumSpec::Jonswap { hs_m, tp_s, .. }
         | SpectrumSpec::PiersonMoskowitz { hs_m, tp_s } => (*hs_m, *tp_s),
@@ -240,7 +240,7 @@ pub fn build_excitation(
 }
 
 /// Number of samples with t < ramp_s.
-pub fn ramp_samples(ramp_s: f64, dt_s: f64) -> usize {
+pub(crate) fn ramp_samples(ramp_s: f64, dt_s: f64) -> usize {
     if ramp_s > 0.0 {
         (ramp_s / dt_s).ceil() as usize
     } else {
@@ -294,7 +294,7 @@ pub fn run_realisation(
 
 /// [`run_realisation`] for a [`Body`]: with radiation memory the memory states run with the
 /// piston ([`MemoryStates`]) and the rod force includes the memory force.
-pub fn run_realisation_body(
+pub(crate) fn run_realisation_body(
     pump: &Pump,
     body: &Body,
     force_n: &[f64],
@@ -394,7 +394,7 @@ pub fn evaluate_design(pump: &Pump, drive: &DriveTerms, set: &ExcitationSet) -> 
 }
 
 /// [`evaluate_design`], ticking `progress` once per item.
-pub fn evaluate_design_with_progress(
+pub(crate) fn evaluate_design_with_progress(
     pump: &Pump,
     drive: &DriveTerms,
     set: &ExcitationSet,
@@ -406,7 +406,7 @@ pub fn evaluate_design_with_progress(
 
 /// [`evaluate_design_with_progress`] with one [`Body`] per sea state of `set` (a BEM drive's
 /// coefficients at each state's Tp, or its memory states).
-pub fn evaluate_bodies_with_progress(
+pub(crate) fn evaluate_bodies_with_progress(
     pump: &Pump,
     bodies: &[Body],
     set: &ExcitationSet,
@@ -426,7 +426,7 @@ pub fn evaluate_bodies_with_progress(
 /// Statistics of items `range` of `set` ((state, realisation) pairs in state-major order),
 /// in order, with `bodies[i]` the drive's body in state i; bit-identical for any rayon thread
 /// count. Ticks `progress` once per item.
-pub fn evaluate_items(
+pub(crate) fn evaluate_items(
     pump: &Pump,
     bodies: &[Body],
     set: &ExcitationSet,

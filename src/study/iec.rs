@@ -64,7 +64,7 @@ pub fn edges(c: &[f64]) -> Vec<f64> {
 }
 
 /// The bin of `v` (scipy `binned_statistic_2d`: right-open bins, the last one closed).
-pub fn bin_of(e: &[f64], v: f64) -> Option<usize> {
+pub(crate) fn bin_of(e: &[f64], v: f64) -> Option<usize> {
     let n = e.len() - 1;
     if !(v >= e[0] && v <= e[n]) {
         return None;
@@ -76,7 +76,7 @@ pub fn bin_of(e: &[f64], v: f64) -> Option<usize> {
 }
 
 /// The matrices of records `(hm0, te, capture width, J, weight)` on the given centres.
-pub fn matrices_on(
+pub(crate) fn matrices_on(
     rows: &[(f64, f64, f64, f64, f64)],
     hm0_c: Vec<f64>,
     te_c: Vec<f64>,

@@ -40,7 +40,7 @@ pub struct SeaStateStats {
 }
 
 /// Two-sided 95 % Student t quantile t_{0.975, df}.
-pub fn t975(df: usize) -> f64 {
+pub(crate) fn t975(df: usize) -> f64 {
     const T: [f64; 30] = [
         12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
         2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
@@ -73,7 +73,7 @@ pub fn percentile(values: &[f64], p: f64) -> f64 {
 }
 
 /// Mean, sample standard deviation and 95 % CI half-width (0 for one value).
-pub fn mean_std_ci(values: &[f64]) -> (f64, f64, f64) {
+pub(crate) fn mean_std_ci(values: &[f64]) -> (f64, f64, f64) {
     let n = values.len();
     let mean = values.iter().sum::<f64>() / n as f64;
     if n < 2 {

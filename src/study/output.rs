@@ -55,7 +55,7 @@ pub struct StudyResult {
 }
 
 /// A progress bar with ETA on stderr (hidden unless `show` and stderr is a terminal).
-pub fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> ProgressBar {
+pub(crate) fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> ProgressBar {
     let bar = if show && std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
     } else {
@@ -114,7 +114,7 @@ pub fn run_study(study: &Study, progress: bool) -> Result<StudyResult> {
 
 /// IEC TS 62600-100 matrices of a scatter study: one row per sea state (Hm0, Te and the
 /// energy flux of its spectrum, capture width = mean power / J), weighted by its probability.
-pub fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> Result<IecMatrices> {
+pub(crate) fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> Result<IecMatrices> {
     let grid = crate::sea::sea_state::default_grid_hz();
     let rows = study
         .sea_states
@@ -143,7 +143,7 @@ pub fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> Result<IecMatrices
 
 /// The study's result from its per-state statistics: the year, the matrix, the IEC matrices
 /// and the regular-wave curves (computed here).
-pub fn scatter_result(
+pub(crate) fn scatter_result(
     study: &Study,
     stats: Vec<SeaStateStats>,
     timing: Timing,
@@ -287,7 +287,7 @@ pub fn matrix_tables(cells: &[MatrixCell]) -> Result<(CsvTable, CsvTable)> {
 }
 
 /// The regular-wave table.
-pub fn regular_table(points: &[RegularPoint]) -> Result<CsvTable> {
+pub(crate) fn regular_table(points: &[RegularPoint]) -> Result<CsvTable> {
     let mut t = CsvTable::with_columns(&[
         "height_m",
         "period_s",
@@ -333,7 +333,7 @@ pub struct SampleSeries {
 }
 
 /// Compute the [`SampleSeries`] of a scatter study.
-pub fn sample_series(study: &Study) -> Result<SampleSeries> {
+pub(crate) fn sample_series(study: &Study) -> Result<SampleSeries> {
     let s = &study.settings;
     let (si, st) = study
         .sea_states

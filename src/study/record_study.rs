@@ -157,7 +157,7 @@ pub fn record_set(study: &Study) -> Result<&RecordSet> {
 }
 
 /// Timing of `n` records evaluated in `wall_s`.
-pub fn record_timing(study: &Study, n: usize, wall_s: f64) -> RecordTiming {
+pub(crate) fn record_timing(study: &Study, n: usize, wall_s: f64) -> RecordTiming {
     let s = &study.settings;
     let steps = (s.duration_s / s.dt_s).round()
         - (crate::study::evaluate::ramp_samples(s.ramp_s, s.dt_s) as f64);
@@ -171,7 +171,7 @@ pub fn record_timing(study: &Study, n: usize, wall_s: f64) -> RecordTiming {
 }
 
 /// Reduce the rows of every record (in time order) to the study's figures.
-pub fn record_result(
+pub(crate) fn record_result(
     study: &Study,
     set: &RecordSet,
     rows: Vec<RecordRow>,
@@ -256,7 +256,7 @@ fn write_records_csv(r: &RecordStudyResult, path: &Path) -> Result<()> {
 }
 
 /// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
-pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> Result<CsvTable> {
+pub(crate) fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> Result<CsvTable> {
     let mut h = vec!["hm0_m\\te_s".to_string()];
     h.extend(m.te_centres_s.iter().map(|t| format_f64(*t)));
     let mut t = CsvTable::new(h);
@@ -269,7 +269,7 @@ pub fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> Result<CsvTable> {
 }
 
 /// Write the IEC matrices of `m` into `out`.
-pub fn write_iec(m: &IecMatrices, out: &Path) -> Result<()> {
+pub(crate) fn write_iec(m: &IecMatrices, out: &Path) -> Result<()> {
     for (name, v) in [
         ("iec_capture_width_mean.csv", &m.capture_width_mean_m),
         ("iec_capture_width_std.csv", &m.capture_width_std_m),

@@ -78,7 +78,7 @@ impl RecordRow {
     }
 
     /// The row of `time_s`, the `figures` of [`RecordRow::figures`] and `shortfall`.
-    pub fn from_figures(
+    pub(crate) fn from_figures(
         time_s: i64,
         figures: [f64; RECORD_FIGURE_COLUMNS.len()],
         shortfall: bool,
@@ -104,7 +104,7 @@ impl RecordRow {
 
 /// Stream of realisation `r` of the record starting at `time_s`: keyed by the minutes since
 /// 1900-01-01 (records are at least a minute apart).
-pub fn record_stream(time_s: i64, r: u32) -> u64 {
+pub(crate) fn record_stream(time_s: i64, r: u32) -> u64 {
     let minutes = (time_s - days_from_civil(1900, 1, 1) * 86_400).div_euclid(60);
     stream_index(minutes as u32, r)
 }
@@ -228,7 +228,7 @@ impl Plan {
 
 /// Evaluate records `range` of `set` (rayon; rows in record order, bit-identical for any
 /// thread count). `progress` ticks once per record.
-pub fn evaluate_records(
+pub(crate) fn evaluate_records(
     study: &Study,
     set: &RecordSet,
     range: std::ops::Range<usize>,

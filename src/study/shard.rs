@@ -156,7 +156,7 @@ fn fnv(h: &mut u64, bytes: &[u8]) {
 }
 
 /// The study's fingerprint: its file, its sea-state file and the record files.
-pub fn fingerprint(study: &Study) -> Result<String> {
+pub(crate) fn fingerprint(study: &Study) -> Result<String> {
     let mut h = 0xcbf2_9ce4_8422_2325u64;
     let mut files = vec![study.path.clone(), study.settings.sea_states_file.clone()];
     if let Some(r) = &study.sea_states.records {
@@ -352,7 +352,7 @@ pub fn run_shard(
 }
 
 /// Read a shard file.
-pub fn read_shard(path: &Path) -> Result<ShardFile> {
+pub(crate) fn read_shard(path: &Path) -> Result<ShardFile> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let s: ShardFile = serde_json::from_str(&text)
         .map_err(|e| Error::failed(format!("shard {}", path.display()), "not a shard file", e))?;
@@ -396,7 +396,7 @@ fn refused(reason: String) -> Error {
 }
 
 /// Check a complete, consistent set and return the shards in order.
-pub fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> {
+pub(crate) fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> {
     let shards: Vec<(PathBuf, ShardFile)> = files
         .iter()
         .map(|p| read_shard(p).map(|s| (p.clone(), s)))

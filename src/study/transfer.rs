@@ -21,7 +21,7 @@ pub struct RegularPoint {
 
 /// The regular-wave force `(H/2) |X(f)| cos(2 pi f t + arg X(f))` sampled at `dt_s` for
 /// `ramp_s + cycles T`, ramped.
-pub fn regular_force(
+pub(crate) fn regular_force(
     drive: &Drive,
     height_m: f64,
     period_s: f64,

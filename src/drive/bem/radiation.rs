@@ -113,6 +113,11 @@ pub struct RadiationFit {
     pub report: FitReport,
 }
 
+/// Iterations of the SVD's implicit-shift QR per row of the Hankel matrix before it is
+/// refused (it converges in a few per row; the cap only stops a matrix of non-finite or
+/// wildly scaled samples from running for ever).
+const SVD_ITERATIONS_PER_ROW: usize = 100;
+
 /// Fit the memory of damping `b` and added mass `a` at `omega` (rad/s, increasing);
 /// `a_inf`: the file's infinite-frequency added mass, if any. `context` names the file in
 /// errors.
@@ -129,6 +134,29 @@ pub fn fit(
     if b_peak.is_nan() || b_peak <= 0.0 {
         return Err(Error::model(context, "radiation damping is zero at every frequency: no memory to fit (use radiation = \"constant\")"));
     }
+    let (k, rows) = impulse_samples(omega, b, sample_dt_s);
+    let (state_space, err) = best_realisation(&k, rows, sample_dt_s, context)?;
+    let (damping_max_rel_error, a_inf_kg, added_mass_max_error_kg) =
+        frequency_errors(&state_space, omega, a, b, b_peak);
+    Ok(RadiationFit {
+        report: FitReport {
+            order: state_space.order(),
+            tolerance: FIT_TOLERANCE,
+            impulse_rel_l2_error: err,
+            t_end_s: (2 * rows) as f64 * sample_dt_s,
+            sample_dt_s,
+            damping_max_rel_error,
+            a_inf_kg,
+            a_inf_data_kg: a_inf,
+            added_mass_max_error_kg,
+        },
+        state_space,
+    })
+}
+
+/// K(t) sampled at `sample_dt_s` from the damping `b` at `omega`, long enough to decay, and
+/// the rows of its Hankel matrices (the samples number 2 rows + 1).
+fn impulse_samples(omega: &[f64], b: &[f64], sample_dt_s: f64) -> (Vec<f64>, usize) {
     // Length: until the envelope of K stays below DECAY_FRACTION of its peak.
     let n_max = (T_MAX_S / sample_dt_s).ceil() as usize;
     let k_all: Vec<f64> = (0..=n_max)
@@ -141,11 +169,32 @@ pub fn fit(
         .unwrap_or(0);
     // An even number of samples past the decay, at least 16 rows.
     let rows = (last_big.div_ceil(2) + 1).clamp(16, n_max / 2);
-    let k = &k_all[..2 * rows + 1];
-    let t_end_s = (2 * rows) as f64 * sample_dt_s;
+    let mut k = k_all;
+    k.truncate(2 * rows + 1);
+    (k, rows)
+}
+
+/// The lowest-order stable state space whose K(t) meets [`FIT_TOLERANCE`] (Kung's
+/// Hankel-SVD realisation of the samples `k`), with its relative L2 error.
+fn best_realisation(
+    k: &[f64],
+    rows: usize,
+    sample_dt_s: f64,
+    context: &str,
+) -> Result<(StateSpace, f64)> {
     let h0 = DMatrix::from_fn(rows, rows, |i, j| k[i + j]);
     let h1 = DMatrix::from_fn(rows, rows, |i, j| k[i + j + 1]);
-    let svd = h0.svd(true, true);
+    // nalgebra's own tolerance (5 eps) with an iteration cap: an SVD that does not converge is
+    // an error, never a hang.
+    let max_iterations = SVD_ITERATIONS_PER_ROW * rows;
+    let svd = h0
+        .try_svd(true, true, 5.0 * f64::EPSILON, max_iterations)
+        .ok_or_else(|| {
+            Error::model(
+                context,
+                format!("the SVD of the {rows} x {rows} Hankel matrix of K(t) did not converge in {max_iterations} iterations"),
+            )
+        })?;
     let (u, vt) = match (svd.u, svd.v_t) {
         (Some(u), Some(vt)) => (u, vt),
         _ => return Err(Error::model(context, "SVD of the Hankel matrix failed")),
@@ -192,6 +241,19 @@ pub fn fit(
             ),
         ));
     }
+    Ok((state_space, err))
+}
+
+/// The fit against the file at its frequencies: the largest damping error relative to
+/// `b_peak`, the Ogilvie A_inf (median over the frequencies, robust to an isolated spike at
+/// an irregular frequency) and the largest added-mass error [kg].
+fn frequency_errors(
+    state_space: &StateSpace,
+    omega: &[f64],
+    a: &[f64],
+    b: &[f64],
+    b_peak: f64,
+) -> (f64, f64, f64) {
     let mut resp = Vec::with_capacity(omega.len());
     for &w in omega {
         resp.push(state_space.frequency_response(w));
@@ -206,7 +268,6 @@ pub fn fit(
         .zip(omega.iter().zip(a))
         .map(|((_, im), (w, ai))| ai - im / w)
         .collect();
-    // The median: robust to an isolated spike (an irregular frequency) in A(w).
     let mut sorted = ogilvie.clone();
     sorted.sort_by(f64::total_cmp);
     let a_inf_kg = if sorted.len() % 2 == 1 {
@@ -218,20 +279,7 @@ pub fn fit(
         .iter()
         .map(|o| (o - a_inf_kg).abs())
         .fold(0.0, f64::max);
-    Ok(RadiationFit {
-        report: FitReport {
-            order: state_space.order(),
-            tolerance: FIT_TOLERANCE,
-            impulse_rel_l2_error: err,
-            t_end_s,
-            sample_dt_s,
-            damping_max_rel_error,
-            a_inf_kg,
-            a_inf_data_kg: a_inf,
-            added_mass_max_error_kg,
-        },
-        state_space,
-    })
+    (damping_max_rel_error, a_inf_kg, added_mass_max_error_kg)
 }
 
 /// L2 norm of the fitted K at the samples minus the transform.
