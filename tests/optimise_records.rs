@@ -114,7 +114,7 @@ fn record_model_figures_equal_the_record_study() {
     assert_eq!(fig.availability, s.availability);
     assert_eq!(fig.tank, s.tank);
     // The same flows record by record.
-    let metrics = problem.model.metrics(&study.pump.params, None);
+    let metrics = problem.model.metrics(&study.pump.params);
     for (m, row) in metrics.iter().zip(&r.rows) {
         assert_eq!(m.mean_flow_m3_s, vec![row.mean_flow_m3_s]);
         assert_eq!(m.weight, row.duration_weight_s);
@@ -225,7 +225,7 @@ impl DesignModel for ScaledFlows {
     fn vapour_pressure_pa(&self) -> f64 {
         1228.0
     }
-    fn metrics(&self, p: &PumpParams, _: Option<f64>) -> Vec<SeaStateMetrics> {
+    fn metrics(&self, p: &PumpParams) -> Vec<SeaStateMetrics> {
         let s = (p.piston_diameter_m / self.base.piston_diameter_m).powi(2);
         self.c
             .iter()

@@ -81,7 +81,7 @@ impl DesignModel for RecordModel {
     fn vapour_pressure_pa(&self) -> f64 {
         self.study.pump.fluid.vapour_pressure_pa
     }
-    fn metrics(&self, params: &PumpParams, _float_radius_m: Option<f64>) -> Vec<SeaStateMetrics> {
+    fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
         let pump = design_pump(&self.study.pump, params);
         let st = &self.study;
         self.record_list()
