@@ -1,18 +1,23 @@
-//! Calibration of the report's flow-test matrix (14 runs of 5 cycles at 100 Hz, about 590 s of
-//! data, all channels, realistic sensor noise), generated inside the bench.
+//! Calibration of the report's 20-run flow-test matrix (`synth-campaign --matrix report20`:
+//! Table 3's full-stroke runs at 0.64 and 4.04 m, 5 cycles at 100 Hz, about 900 s of data, all
+//! channels, realistic sensor noise), generated inside the bench.
 //!
 //! `cargo bench --bench calibrate -- --warm-up-time 1 --measurement-time 5`
 //!
 //! * `calibrate/inertia+friction`: fluid inertia and Coulomb friction hidden.
 //! * `calibrate/inertia+cavitation`: fluid inertia and vaporous cavitation at 65 kPa hidden
 //!   (the cavitation candidate's inner search dominates).
+//! * `calibrate/inertia+gaseous`: fluid inertia and gaseous cavitation at 65 kPa hidden.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use wavepump::calibrate::{calibrate, load_campaign, SynthOptions};
+use wavepump::calibrate::{calibrate, load_campaign, RunMatrix, SynthOptions};
 
 fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
     let dir = tempfile::tempdir().expect("temporary directory");
-    let mut opts = SynthOptions::default();
+    let mut opts = SynthOptions {
+        runs: RunMatrix::Report20.runs(),
+        ..SynthOptions::default()
+    };
     for e in effects {
         opts.hidden.add(e).expect("effect");
     }
@@ -32,6 +37,13 @@ fn bench(c: &mut Criterion) {
         (
             "inertia+cavitation",
             &["fluid_inertia", "cavitation:release_pressure_pa=65000"][..],
+        ),
+        (
+            "inertia+gaseous",
+            &[
+                "fluid_inertia",
+                "cavitation:release_pressure_pa=65000,void_persistence=0",
+            ][..],
         ),
     ] {
         let (_dir, camp) = campaign(effects);

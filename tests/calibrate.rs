@@ -424,6 +424,7 @@ fn cli_end_to_end() {
         noise: cli_synth::Noise::Realistic,
         cycles: 2.0,
         sample_rate_hz: 25.0,
+        matrix: cli_synth::Matrix::Report14,
     })
     .unwrap();
     let out = dir.path().join("cal");

@@ -11,13 +11,13 @@
 use super::campaign::{Campaign, Channel};
 use super::library::LibraryEffect;
 use super::model::{
-    first_order_lag, prepare, row, row_at, run_state, FrictionShape, Param, PreparedRun, RunState,
-    Split, FOLDS, NCH, NP,
+    prepare, row, row_at, row_of, run_state, FrictionShape, Param, PreparedRun, RunState, Split,
+    FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
 use crate::error::Result;
-use crate::pump::{Cavitation, CoulombFriction, Direction, FluidParams, Pump, PumpParams};
+use crate::pump::{Cavitation, CoulombFriction, FluidParams, PumpParams};
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
@@ -45,6 +45,8 @@ pub struct Context {
     pub fixed: [Option<f64>; NP],
     /// Known cavitation (held fixed).
     pub known_cavitation: Option<Cavitation>,
+    /// Friction shape held fixed (the run-to-run refits hold the full fit's): not searched.
+    pub held_shape: Option<FrictionShape>,
     /// Library effects given in the campaign's `[effects]` (not candidates).
     pub known: Vec<LibraryEffect>,
 }
@@ -125,6 +127,7 @@ impl Context {
             sigma_floor: floor,
             fixed,
             known_cavitation: e.cavitation,
+            held_shape: None,
             known,
         }
     }
@@ -364,6 +367,8 @@ fn accumulate_run(
         Some((b, _)) => b.clone(),
         None => (vec![Stats::new(m); FOLDS], Stats::new(m)),
     };
+    // Columns of coefficients fixed at 0 are not needed.
+    let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
     for ch in channels {
         let Some(y) = &run.data.channels[ch.index()] else {
             continue;
@@ -380,10 +385,11 @@ fn accumulate_run(
                 Split::Holdout => &mut hold,
             };
             if incremental {
-                let unclamped = row_at(run, st, *ch, i, [false, false]);
+                let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
                 add_sample(s, -1.0, w, yi, unclamped, status, free);
             }
-            add_sample(s, 1.0, w, yi, row(run, st, *ch, i), status, free);
+            let r = row_of(run, st, (*ch, i, st.clamped[i]), &used);
+            add_sample(s, 1.0, w, yi, r, status, free);
         }
     }
     (folds, hold)
@@ -489,7 +495,8 @@ fn linear(
         .par_iter()
         .map(|r| {
             let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, (cav, shape), tau);
-            resolve_ambiguous(ctx, r, &mut st, theta_ref, tau);
+            let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
+            st.set_clamped(r, &changes, tau);
             st
         })
         .collect();
@@ -513,68 +520,43 @@ fn linear(
 /// sample takes whichever of its own and its neighbours' chamber roles fits the pressure and
 /// force channels best at `theta`. Choosing among the neighbours' states (rather than leaving
 /// the sample out) keeps the sample set the same for every model, so a spurious clamp cannot
-/// gain by dropping noisy samples.
+/// gain by dropping noisy samples. Returns the samples whose state changes, with the new
+/// state ([`RunState::set_clamped`] applies them).
 fn resolve_ambiguous(
     ctx: &Context,
     run: &PreparedRun,
-    st: &mut RunState,
+    st: &RunState,
     theta: &[f64; NP],
-    tau: Option<f64>,
-) {
+) -> Vec<(usize, [bool; 2])> {
     let n = st.clamped.len();
-    if !st.ambiguous.iter().any(|&a| a) {
-        return;
-    }
-    let original = st.clamped.clone();
-    let mut changed = false;
-    for i in 0..n {
-        if !st.ambiguous[i] || run.near_reversal[i] {
-            continue;
-        }
-        let mut cands = vec![original[i]];
-        if i > 0 {
-            cands.push(original[i - 1]);
-        }
-        if i + 1 < n {
-            cands.push(original[i + 1]);
-        }
-        let mut best = (f64::INFINITY, original[i]);
-        for c in cands {
-            st.clamped[i] = c;
-            let mut cost = 0.0;
-            for ch in &ctx.present {
-                if *ch == Channel::Flow {
-                    continue;
-                }
-                let Some(y) = &run.data.channels[ch.index()] else {
-                    continue;
-                };
-                let (known, r) = row(run, st, *ch, i);
-                let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
-                cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
-            }
-            if cost < best.0 {
-                best = (cost, c);
-            }
-        }
-        st.clamped[i] = best.1;
-        if best.1 != original[i] {
-            // Delivered flow of the chosen state: nothing while the discharging chamber's
-            // void collapses, the swept flow once it has.
-            let v = run.velocity_m_s[i];
-            let dir = Direction::of_velocity(v);
-            st.flow_true[i] = if best.1[Pump::discharge_chamber(dir)] {
-                0.0
-            } else {
-                let areas = [ctx.base.area_upper_m2(), ctx.base.area_lower_m2()];
-                areas[Pump::discharge_chamber(dir)] * v.abs()
+    let cost = |i: usize, c: [bool; 2]| -> f64 {
+        let mut cost = 0.0;
+        for ch in ctx.present.iter().filter(|ch| **ch != Channel::Flow) {
+            let Some(y) = &run.data.channels[ch.index()] else {
+                continue;
             };
-            changed = true;
+            let (known, r) = row_at(run, st, *ch, i, c);
+            let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
+            cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
+        }
+        cost
+    };
+    let mut changes = Vec::new();
+    for i in (0..n).filter(|&i| st.ambiguous[i] && !run.near_reversal[i]) {
+        let own = st.clamped[i];
+        let mut best = (cost(i, own), own);
+        let neighbours = [i.checked_sub(1), (i + 1 < n).then_some(i + 1)];
+        for c in neighbours.into_iter().flatten().map(|k| st.clamped[k]) {
+            let v = cost(i, c);
+            if v < best.0 {
+                best = (v, c);
+            }
+        }
+        if best.1 != own {
+            changes.push((i, best.1));
         }
     }
-    if changed {
-        st.flow_lagged = first_order_lag(&run.data.time_s, &st.flow_true, tau.unwrap_or(0.0));
-    }
+    changes
 }
 
 struct Wrap<'a>(&'a dyn Fn(f64) -> f64);
@@ -645,6 +627,17 @@ struct Searched {
     persistence: Option<f64>,
     flow: bool,
     shape: bool,
+    /// Parameters whose start value is already an optimum of a nested model (the current
+    /// model of the selection): searched near it only, never over the whole range.
+    warm: Warm,
+}
+
+/// Which inner parameters start warm (see [`Searched::warm`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct Warm {
+    cavitation: bool,
+    flow: bool,
+    shape: bool,
 }
 
 /// Search the inner parameters (flow-meter time constant, friction shape, cavitation release
@@ -663,16 +656,21 @@ fn search_inner(
         0.95 * ctx.fluid.atmospheric_pressure_pa,
     );
     let tau_hi = LibraryEffect::Flowmeter.nonlinear().map_or(3.0, |n| n.2);
-    let sweeps = if what.persistence.is_some() || what.shape {
+    // The first sweep scans the whole range; the next ones only two grid steps either side
+    // of the last optimum (on a finer grid), which is where it moves. Cavitation's chamber
+    // states need a second sweep with the updated coefficients; the two coupled friction
+    // velocities need more, until neither moves by more than SWEEP_TOLERANCE of its range.
+    let sweeps = if what.shape {
+        MAX_SWEEPS
+    } else if what.persistence.is_some() {
         2
     } else {
         what.flow as usize
     };
     for sweep in 0..sweeps {
-        // The first sweep scans the whole range; the second only two grid steps either side
-        // of the first's optimum (on a finer grid), which is where it moves.
-        let range = |x: f64, (lo, hi): (f64, f64), grid: usize| -> (f64, f64, usize) {
-            if sweep == 0 {
+        let before = inner;
+        let range = |x: f64, (lo, hi): (f64, f64), grid: usize, warm: bool| {
+            if sweep == 0 && !warm {
                 (lo, hi, grid)
             } else {
                 let w = 2.0 * (hi - lo) / grid as f64;
@@ -691,7 +689,7 @@ fn search_inner(
                     &theta_ref,
                 )
             };
-            let (lo, hi, g) = range(inner.tau.unwrap_or(0.0), (0.0, tau_hi), 30);
+            let (lo, hi, g) = range(inner.tau.unwrap_or(0.0), (0.0, tau_hi), 30, what.warm.flow);
             inner.tau = Some(search_1d(&f, lo, hi, g).0);
         }
         if what.shape {
@@ -707,10 +705,10 @@ fn search_inner(
                 inner.shape.regularisation_velocity_m_s,
             );
             let f = |vs: f64| chi2_at(ctx, prob, with(vs, vr), &theta_ref);
-            let (lo, hi, g) = range(vs0, STRIBECK_VELOCITY_RANGE, 16);
+            let (lo, hi, g) = range(vs0, STRIBECK_VELOCITY_RANGE, 16, what.warm.shape);
             let vs = search_1d(&f, lo, hi, g).0;
             let f = |vr: f64| chi2_at(ctx, prob, with(vs, vr), &theta_ref);
-            let (lo, hi, g) = range(vr, REGULARISATION_VELOCITY_RANGE, 16);
+            let (lo, hi, g) = range(vr, REGULARISATION_VELOCITY_RANGE, 16, what.warm.shape);
             inner = with(vs, search_1d(&f, lo, hi, g).0);
         }
         if let Some(vp) = what.persistence {
@@ -730,52 +728,148 @@ fn search_inner(
                 )
             };
             let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
-            let (lo, hi, g) = range(p0, (rel_lo, rel_hi), 24);
+            let (lo, hi, g) = range(p0, (rel_lo, rel_hi), 24, what.warm.cavitation);
             inner.cav = Some(cav(search_1d(&f, lo, hi, g).0));
         }
         theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
+        if sweep >= 1 && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
+            break;
+        }
     }
     Ok((inner, theta_ref, chi2_at(ctx, prob, inner, &theta_ref)))
+}
+
+/// Most sweeps of [`search_inner`], and the move (share of each parameter's range) below
+/// which a sweep ends the search.
+const MAX_SWEEPS: usize = 6;
+const SWEEP_TOLERANCE: f64 = 1e-3;
+
+/// Whether no inner parameter moved by more than [`SWEEP_TOLERANCE`] of its range.
+fn settled(a: Inner, b: Inner, (rel_lo, rel_hi): (f64, f64), tau_hi: f64) -> bool {
+    let close = |x: f64, y: f64, (lo, hi): (f64, f64)| (x - y).abs() <= SWEEP_TOLERANCE * (hi - lo);
+    let p = |i: Inner| i.cav.map_or(0.0, |c| c.release_pressure_pa);
+    close(p(a), p(b), (rel_lo, rel_hi))
+        && close(a.tau.unwrap_or(0.0), b.tau.unwrap_or(0.0), (0.0, tau_hi))
+        && close(
+            a.shape.stribeck_velocity_m_s,
+            b.shape.stribeck_velocity_m_s,
+            STRIBECK_VELOCITY_RANGE,
+        )
+        && close(
+            a.shape.regularisation_velocity_m_s,
+            b.shape.regularisation_velocity_m_s,
+            REGULARISATION_VELOCITY_RANGE,
+        )
+}
+
+/// Where a fit's inner search starts.
+#[derive(Debug, Clone, Copy)]
+pub enum Start<'a> {
+    /// Every inner parameter searched over its whole range.
+    Cold,
+    /// From a fitted model nested in this one (the current model of the forward selection):
+    /// its inner parameters (cavitation release pressure and limit, friction shape, flow-meter
+    /// time constant) are held at its optimum and only the new ones searched. A candidate is
+    /// judged so; the winner is then refitted [`Start::Near`].
+    Hold(&'a Fit),
+    /// As [`Start::Hold`], but the nested model's inner parameters are searched near its
+    /// optimum (never over the whole range again).
+    Near(&'a Fit),
+}
+
+/// What a fit searches: the cavitation limits (void persistence; `None`: release pressure not
+/// searched), whether the flow-meter time constant and friction shape are, which of them
+/// start warm, the start values and the coefficients that give the first chamber states.
+struct Plan {
+    limits: Vec<Option<f64>>,
+    flow: bool,
+    shape: bool,
+    warm: Warm,
+    inner: Inner,
+    theta_ref: [f64; NP],
+}
+
+/// The plan of a fit of the baseline plus `effects` from `from`.
+fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) -> Result<Plan> {
+    let has = |e: LibraryEffect| effects.contains(&e);
+    let (nested_fit, hold) = match from {
+        Start::Cold => (None, false),
+        Start::Hold(f) => (Some(f), true),
+        Start::Near(f) => (Some(f), false),
+    };
+    let nested = |e: LibraryEffect| nested_fit.filter(|w| has(e) && w.effects.contains(&e));
+    let mut p = Plan {
+        limits: if has(LibraryEffect::Cavitation) {
+            vec![Some(1.0), Some(0.0)]
+        } else {
+            vec![None]
+        },
+        flow: has(LibraryEffect::Flowmeter),
+        shape: has(LibraryEffect::StribeckFriction) && ctx.held_shape.is_none(),
+        warm: Warm::default(),
+        inner: Inner {
+            cav: ctx.known_cavitation,
+            tau: has(LibraryEffect::Flowmeter).then_some(0.0),
+            shape: ctx.held_shape.unwrap_or(FrictionShape {
+                stribeck_velocity_m_s: 0.05,
+                regularisation_velocity_m_s: 0.005,
+            }),
+        },
+        theta_ref: [0.0; NP],
+    };
+    if !has(LibraryEffect::StribeckFriction) {
+        p.inner.shape = FrictionShape::default();
+    }
+    if let Some(w) = nested(LibraryEffect::StribeckFriction) {
+        p.inner.shape = w.shape;
+        (p.shape, p.warm.shape) = (p.shape && !hold, true);
+    }
+    if let Some(w) = nested(LibraryEffect::Flowmeter) {
+        p.inner.tau = w.tau_s;
+        (p.flow, p.warm.flow) = (!hold, true);
+    }
+    if let Some(c) = nested(LibraryEffect::Cavitation).and_then(Fit::cavitation) {
+        // The limit was chosen when cavitation was accepted; only its release pressure moves.
+        p.inner.cav = Some(c);
+        p.warm.cavitation = true;
+        p.limits = vec![(!hold).then_some(c.void_persistence)];
+    }
+    p.theta_ref = match nested_fit {
+        Some(w) => w.theta,
+        None => linear(ctx, prob, &[0.0; NP], p.inner)?.theta,
+    };
+    if nested_fit.is_none() && ctx.known_cavitation.is_some() {
+        p.theta_ref = linear(ctx, prob, &p.theta_ref, p.inner)?.theta;
+    }
+    Ok(p)
 }
 
 /// Fit the baseline plus `effects` to the training samples. Cavitation is fitted in both
 /// limits (vaporous, void persistence 1; gaseous, 0) and the better one kept.
 pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
+    fit_from(ctx, effects, Start::Cold)
+}
+
+/// [`fit`] with the inner search started as `from` says.
+pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
     let status = status_for(ctx, effects);
-    let has_cav = effects.contains(&LibraryEffect::Cavitation);
-    let has_flow = effects.contains(&LibraryEffect::Flowmeter);
-    let has_shape = effects.contains(&LibraryEffect::StribeckFriction);
-    let base = free_stats(ctx, &status, has_shape);
+    let has = |e: LibraryEffect| effects.contains(&e) as usize;
+    let shape_in_model = effects.contains(&LibraryEffect::StribeckFriction);
+    // The force rows depend on the friction shape, so they are never in the shape-free base.
+    let base = free_stats(ctx, &status, shape_in_model);
     let prob: Problem = (&status, Some(&base));
-    let mut inner = Inner {
-        cav: ctx.known_cavitation,
-        tau: has_flow.then_some(0.0),
-        shape: FrictionShape::default(),
-    };
-    if has_shape {
-        inner.shape = FrictionShape {
-            stribeck_velocity_m_s: 0.05,
-            regularisation_velocity_m_s: 0.005,
-        };
-    }
-    let mut theta_ref = linear(ctx, prob, &[0.0; NP], inner)?.theta;
-    if ctx.known_cavitation.is_some() {
-        theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
-    }
-    let limits: &[Option<f64>] = if has_cav {
-        &[Some(1.0), Some(0.0)]
-    } else {
-        &[None]
-    };
-    let searched: Vec<Result<(Inner, [f64; NP], f64)>> = limits
+    let plan = plan(ctx, prob, effects, from)?;
+    let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
+        .limits
         .par_iter()
         .map(|&vp| {
             let what = Searched {
                 persistence: vp,
-                flow: has_flow,
-                shape: has_shape,
+                flow: plan.flow,
+                shape: plan.shape,
+                warm: plan.warm,
             };
-            search_inner(ctx, prob, what, (&theta_ref, inner))
+            search_inner(ctx, prob, what, (&plan.theta_ref, plan.inner))
         })
         .collect();
     let mut best: Option<(Inner, [f64; NP], f64)> = None;
@@ -814,7 +908,10 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
         n_train: lin.total.n,
         cv_chi2: cv,
         n_eff: lin.total.n as f64,
-        n_params: free.len() + has_cav as usize + has_flow as usize + 2 * has_shape as usize,
+        n_params: free.len()
+            + has(LibraryEffect::Cavitation)
+            + has(LibraryEffect::Flowmeter)
+            + 2 * has(LibraryEffect::StribeckFriction),
         shape: inner.shape,
         shape_se: [None; 2],
         states: lin.states,
@@ -823,7 +920,20 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
         train_rmse: [f64::NAN; NCH],
     };
     predict(ctx, &mut out);
-    standard_errors(ctx, prob, &mut out, &lin.total, inner, &theta_ref);
+    let searched = Searched {
+        persistence: plan.limits.iter().flatten().next().copied(),
+        flow: plan.flow,
+        shape: plan.shape,
+        warm: plan.warm,
+    };
+    standard_errors(
+        ctx,
+        (prob, searched),
+        &mut out,
+        &lin.total,
+        inner,
+        &theta_ref,
+    );
     Ok(out)
 }
 
@@ -831,7 +941,7 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
 /// parameters, both inflated by n / n_eff for correlated residuals.
 fn standard_errors(
     ctx: &Context,
-    prob: Problem,
+    (prob, searched): (Problem, Searched),
     out: &mut Fit,
     total: &Stats,
     inner: Inner,
@@ -857,7 +967,7 @@ fn standard_errors(
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
         (d2 > 0.0).then(|| (2.0 * s2 * infl / d2).sqrt())
     };
-    if let Some(t) = inner.tau {
+    if let (true, Some(t)) = (searched.flow, inner.tau) {
         let f = |x: f64| {
             chi2_at(
                 ctx,
@@ -872,7 +982,7 @@ fn standard_errors(
         let h = (0.01 * t).max(1e-3);
         out.tau_se_s = curvature_se(&f, t.max(h), h);
     }
-    if let (true, Some(c)) = (out.effects.contains(&LibraryEffect::Cavitation), inner.cav) {
+    if let (Some(_), Some(c)) = (searched.persistence, inner.cav) {
         let f = |x: f64| {
             let cav = Cavitation {
                 release_pressure_pa: x,
@@ -891,7 +1001,7 @@ fn standard_errors(
         let p = c.release_pressure_pa;
         out.release_se_pa = curvature_se(&f, p, 0.01 * p.max(100.0));
     }
-    if out.effects.contains(&LibraryEffect::StribeckFriction) {
+    if searched.shape {
         let sh = inner.shape;
         let at = |shape: FrictionShape| chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref);
         let f = |x: f64| {

@@ -18,4 +18,4 @@ pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;
 pub use pipeline::{calibrate, calibrate_file};
 pub use report::{Calibration, CalibrationRun};
-pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunPlan, SynthOptions};
+pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions};

@@ -137,6 +137,8 @@ pub struct PreparedRun {
     /// [`CAVITATION_STEP_S`]), and the index of each sample in it; computed once.
     pub fine_motion: Vec<Kinematics>,
     pub fine_at_sample: Vec<usize>,
+    /// The fitted motion at the samples (the states without persistent voids need no more).
+    pub sample_motion: Vec<Kinematics>,
 }
 
 /// A sample is "at a reversal" when |x'| < REVERSAL_SHARE |x''| dt, i.e. within about half a
@@ -186,9 +188,11 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
     }
     let rho_g = fluid.density_kg_m3 * fluid.gravity_m_s2;
     let (fine_motion, fine_at_sample) = fine_motion(&run.time_s, &motion, &xf, &v, &a);
+    let sample_motion = fine_at_sample.iter().map(|&k| fine_motion[k]).collect();
     PreparedRun {
         fine_motion,
         fine_at_sample,
+        sample_motion,
         p_in_pa: rho_g * run.heads.inlet_head_m,
         p_out_pa: rho_g * run.heads.outlet_head_m,
         tachometer_gain: if den > 0.0 { num / den } else { f64::NAN },
@@ -278,6 +282,34 @@ pub struct RunState {
     pub flow_true: Vec<f64>,
     pub flow_lagged: Vec<f64>,
     pub basis: Basis,
+}
+
+impl RunState {
+    /// Give the samples `changes` (index, chambers clamped) their new chamber state, with the
+    /// delivered flow of that state: the pump's swept flow of the discharging chamber, nothing
+    /// while that chamber is clamped (its void collapsing); the lagged reading follows.
+    pub fn set_clamped(
+        &mut self,
+        run: &PreparedRun,
+        changes: &[(usize, [bool; 2])],
+        tau_s: Option<f64>,
+    ) {
+        if changes.is_empty() {
+            return;
+        }
+        let pump = &self.basis.zero.pump;
+        for &(i, c) in changes {
+            let v = run.velocity_m_s[i];
+            let dir = Direction::of_velocity(v);
+            self.clamped[i] = c;
+            self.flow_true[i] = if c[Pump::discharge_chamber(dir)] {
+                0.0
+            } else {
+                pump.discharge_area_m2(dir) * v.abs()
+            };
+        }
+        self.flow_lagged = first_order_lag(&run.data.time_s, &self.flow_true, tau_s.unwrap_or(0.0));
+    }
 }
 
 /// First-order lag y' = (q - y) / tau, exact for a piecewise-linear input; y(t0) = q(t0).
@@ -433,12 +465,7 @@ pub fn run_state(
             .map(|&k| (fine[k].clamped, fine[k].delivered_m3_s))
             .unzip()
     } else {
-        let motion: Vec<Kinematics> = run
-            .fine_at_sample
-            .iter()
-            .map(|&k| run.fine_motion[k])
-            .collect();
-        chamber_states(&pump, &motion)
+        chamber_states(&pump, &run.sample_motion)
             .into_iter()
             .map(|s| (s.clamped, s.delivered_m3_s))
             .unzip()
@@ -475,6 +502,18 @@ pub fn row_at(
     i: usize,
     c: [bool; 2],
 ) -> (f64, [f64; NP]) {
+    row_of(run, st, (ch, i, c), &[true; NP])
+}
+
+/// [`row_at`] of channel `ch` at sample `i` with chambers `c`, with the columns of only the
+/// pump coefficients marked `used` (the others are left 0: a fit whose coefficient is fixed
+/// at 0 does not need its column).
+pub fn row_of(
+    run: &PreparedRun,
+    st: &RunState,
+    (ch, i, c): (Channel, usize, [bool; 2]),
+    used: &[bool; NP],
+) -> (f64, [f64; NP]) {
     let mut r = [0.0; NP];
     if ch == Channel::Flow {
         r[Param::FlowGain.index()] = st.flow_lagged[i];
@@ -483,7 +522,9 @@ pub fn row_at(
     let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
     let known = st.basis.zero.value(ch, v, a, c);
     for (p, b) in &st.basis.unit {
-        r[p.index()] = b.value(ch, v, a, c) - known;
+        if used[p.index()] {
+            r[p.index()] = b.value(ch, v, a, c) - known;
+        }
     }
     if let Some(off) = Param::offset_of(ch) {
         r[off.index()] = 1.0;
@@ -526,6 +567,7 @@ mod tests {
         run.acceleration_m_s2 = k.iter().map(|k| k.acceleration_m_s2).collect();
         run.fine_motion = k.clone();
         run.fine_at_sample = (0..k.len()).collect();
+        run.sample_motion = k.clone();
         let cavitations = [
             None,
             Some(Cavitation::vaporous(60_000.0)),

@@ -17,7 +17,7 @@
 //! present.
 
 use super::campaign::Channel;
-use super::fit::{fit, fit as fit_model, Context, Fit};
+use super::fit::{fit, fit as fit_model, fit_from, Context, Fit, Start};
 use super::library::LibraryEffect;
 use super::model::{Param, Split};
 use super::residual::Z_LIMIT;
@@ -232,6 +232,16 @@ fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>>
     }
 }
 
+/// Whether a model has inner (nonlinear) parameters: cavitation, flow meter or friction shape.
+fn has_inner(f: &Fit) -> bool {
+    f.effects.iter().any(|e| {
+        matches!(
+            e,
+            LibraryEffect::Cavitation | LibraryEffect::Flowmeter | LibraryEffect::StribeckFriction
+        )
+    })
+}
+
 fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
     let mut current = baseline.clone();
     let mut remaining: Vec<LibraryEffect> = LibraryEffect::ALL
@@ -250,7 +260,7 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
             .map(|&e| {
                 let mut effects = current.effects.clone();
                 effects.push(e);
-                fit(ctx, &effects)
+                fit_from(ctx, &effects, Start::Hold(&current))
             })
             .collect();
         let mut trials = Vec::new();
@@ -278,7 +288,13 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
             }
         }
         remaining.retain(|&e| e != winner.effect);
-        current = winner.fit.clone();
+        // The candidates were judged with the current model's inner parameters held; the
+        // winner's are searched again near their values.
+        current = if has_inner(&current) {
+            fit_from(ctx, &winner.fit.effects, Start::Near(&winner.fit))?
+        } else {
+            winner.fit.clone()
+        };
         accepted.push(winner);
     }
     // Keep the latest trial of each rejected candidate (twins were recorded when set aside).
@@ -298,8 +314,8 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
 
 /// Run-to-run consistency of c_visc, 1/C^2 and the accepted effects' linear parameters: the
 /// final model is
-/// refitted on each run alone (inner nonlinear parameters held at their final values, flow
-/// channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
+/// refitted on each run alone (inner nonlinear parameters, cavitation release pressure and
+/// friction shape, held at their final values; flow channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
 /// R - 1 degrees of freedom is turned into z = (chi^2 - dof) / sqrt(2 dof). A physical
 /// constant of the rig must agree between runs; one that does not (z > Z_LIMIT and a spread
 /// above [`CONSISTENCY_SPREAD`] of its value) is standing in for something outside the
@@ -338,6 +354,9 @@ pub fn run_consistency(
                 .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
             if fit.release_pa.is_some() {
                 c.known_cavitation = fit.cavitation();
+            }
+            if fit.effects.contains(&LibraryEffect::StribeckFriction) {
+                c.held_shape = Some(fit.shape);
             }
             fit_model(&c, &effects)
         })

@@ -281,6 +281,46 @@ pub fn report_matrix() -> Vec<RunPlan> {
     v
 }
 
+/// The report's full-stroke (240 mm) flow tests (Table 3) as 20 runs: head 0.64 m at the
+/// twelve periods 3, 4, 5, 6, 7, 8, 9, 10, 12, 14, 16, 20 s and 4.04 m at the eight periods
+/// 4, 5, 6, 7, 8, 9, 12, 14 s (the single 9.13 m test and the reduced strokes at 0.64 m are
+/// left out: a [`RunPlan`] has the campaign's one stroke).
+pub fn report_matrix_20() -> Vec<RunPlan> {
+    let low = [
+        3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 12.0, 14.0, 16.0, 20.0,
+    ];
+    let mid = [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 12.0, 14.0];
+    let plan = |outlet_head_m: f64| {
+        move |&period_s: &f64| RunPlan {
+            outlet_head_m,
+            period_s,
+        }
+    };
+    low.iter()
+        .map(plan(0.64))
+        .chain(mid.iter().map(plan(4.04)))
+        .collect()
+}
+
+/// A run matrix of `synth-campaign --matrix`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunMatrix {
+    /// [`report_matrix`]: 14 runs over the three heads (the default).
+    Report14,
+    /// [`report_matrix_20`]: the 20 full-stroke runs of Table 3 at the two lower heads.
+    Report20,
+}
+
+impl RunMatrix {
+    pub fn runs(self) -> Vec<RunPlan> {
+        match self {
+            RunMatrix::Report14 => report_matrix(),
+            RunMatrix::Report20 => report_matrix_20(),
+        }
+    }
+}
+
 /// Options of a virtual campaign.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SynthOptions {

@@ -2,9 +2,18 @@
 
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, SynthOptions};
+use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, RunMatrix, SynthOptions};
 use wavepump::config::limits;
 use wavepump::report::OutputFolder;
+
+/// Run matrix (see `docs/calibration.md`).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Matrix {
+    /// 14 runs: 0.64 m at 3, 4, 5, 6, 8, 10, 14, 20 s; 4.04 m at 4, 6, 8, 10, 14 s; 9.13 m at 5 s.
+    Report14,
+    /// 20 runs (Table 3, full stroke): 0.64 m at 3-10, 12, 14, 16, 20 s; 4.04 m at 4-9, 12, 14 s.
+    Report20,
+}
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Noise {
@@ -20,13 +29,15 @@ pub enum Noise {
   wavepump synth-campaign --out /tmp/camp --effect binding:force_n=60,position_m=0.05,width_m=0.02
   wavepump synth-campaign --out /tmp/camp --effect coulomb_friction:force_n=30,stribeck_force_n=40,stribeck_velocity_m_s=0.04,regularisation_velocity_m_s=0.01
   wavepump synth-campaign --out /tmp/camp --effect cavitation:release_pressure_pa=60000,void_persistence=0
+  wavepump synth-campaign --out /tmp/camp --matrix report20 --effect fluid_inertia
 
 Effects: fluid_inertia, coulomb_friction (with optional Stribeck peak and regularisation),
 valve_cracking, cavitation (void_persistence 1 vaporous, 0 gaseous), force_offset, flowmeter,
 pressure_offset (the calibration library), and binding, cubic_friction, spring,
 quadratic_friction, cushioning (outside it).
-The runs are the report's matrix (heads 0.64, 4.04, 9.13 m; periods 3-20 s; 0.24 m stroke;
-5 cycles at 100 Hz). DIR gets campaign.toml, runs/*.csv and truth.json.")]
+The runs are the report's matrix (--matrix report14: heads 0.64, 4.04, 9.13 m, periods
+3-20 s, 14 runs; report20: Table 3's 20 full-stroke runs at 0.64 and 4.04 m); 0.24 m stroke,
+5 cycles at 100 Hz. DIR gets campaign.toml, runs/*.csv and truth.json.")]
 pub struct SynthCampaignArgs {
     /// Output directory.
     #[arg(long)]
@@ -46,6 +57,9 @@ pub struct SynthCampaignArgs {
     /// Sample rate [Hz].
     #[arg(long, default_value_t = 100.0)]
     pub sample_rate_hz: f64,
+    /// Run matrix.
+    #[arg(long, value_enum, default_value_t = Matrix::Report14)]
+    pub matrix: Matrix,
 }
 
 pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
@@ -83,6 +97,11 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
         hidden,
         cycles: args.cycles,
         sample_rate_hz: args.sample_rate_hz,
+        runs: match args.matrix {
+            Matrix::Report14 => RunMatrix::Report14,
+            Matrix::Report20 => RunMatrix::Report20,
+        }
+        .runs(),
         ..SynthOptions::default()
     };
     let longest_s = opts.runs.iter().map(|r| r.period_s).fold(0.0, f64::max);
