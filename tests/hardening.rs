@@ -709,10 +709,9 @@ fn a_pump_outside_the_physical_range_is_not_written() {
     assert!(!bad.exists());
 }
 
-#[test]
-fn an_output_folder_holding_the_input_is_not_replaced() {
-    let dir = tempfile::tempdir().unwrap();
-    let camp = dir.path().join("camp");
+/// A two-cycle synthetic campaign (`synth-campaign`) in `dir/camp`, whose path it returns.
+fn small_campaign(dir: &Path) -> PathBuf {
+    let camp = dir.join("camp");
     ok(&[
         "synth-campaign",
         "--out",
@@ -720,6 +719,13 @@ fn an_output_folder_holding_the_input_is_not_replaced() {
         "--cycles",
         "2",
     ]);
+    camp
+}
+
+#[test]
+fn an_output_folder_holding_the_input_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let camp = small_campaign(dir.path());
     assert_complete(&camp);
     let before = snapshot(&camp);
     let toml = camp.join("campaign.toml");
@@ -733,4 +739,53 @@ fn an_output_folder_holding_the_input_is_not_replaced() {
         &["camp", "holds the input"],
     );
     assert_eq!(snapshot(&camp), before);
+}
+
+/// The text entry points the fuzz targets call (tests/fuzz) are the file loaders' own: the same
+/// result for an example file, and the same error (naming the file and the key) for a bad one.
+#[test]
+fn text_entry_points_are_the_file_loaders_own() {
+    use wavepump::calibrate::campaign::{load_campaign, parse_campaign};
+    use wavepump::config::case::{load_case, parse_case};
+    use wavepump::study::config::{load_study, parse_study};
+    let case = repo("studies/nrc-force-cosine.toml");
+    let text = fs::read_to_string(&case).unwrap();
+    assert_eq!(
+        format!("{:?}", parse_case(&text, &case).unwrap()),
+        format!("{:?}", load_case(&case).unwrap())
+    );
+    let study = repo("studies/lords-cove.toml");
+    let text = fs::read_to_string(&study).unwrap();
+    assert_eq!(
+        format!("{:?}", parse_study(&text, &study).unwrap()),
+        format!("{:?}", load_study(&study).unwrap())
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let camp = small_campaign(dir.path());
+    let toml = camp.join("campaign.toml");
+    let text = fs::read_to_string(&toml).unwrap();
+    let (a, b) = (
+        parse_campaign(&text, &toml, false).unwrap(),
+        load_campaign(&toml, false).unwrap(),
+    );
+    assert_eq!((a.runs.len(), &a.params), (b.runs.len(), &b.params));
+    assert!(!a.runs.is_empty());
+    assert_eq!(
+        a.runs.iter().map(|r| &r.time_s).collect::<Vec<_>>(),
+        b.runs.iter().map(|r| &r.time_s).collect::<Vec<_>>()
+    );
+
+    // A bad value: the same error from text and from the file, naming both.
+    let bad = text.replacen("period_s =", "period_s = -1.0 #", 1);
+    fs::write(&toml, &bad).unwrap();
+    let (e1, e2) = (
+        parse_campaign(&bad, &toml, false).unwrap_err().to_string(),
+        load_campaign(&toml, false).unwrap_err().to_string(),
+    );
+    assert_eq!(e1, e2);
+    assert!(
+        e1.contains("campaign.toml") && e1.contains("period_s"),
+        "{e1}"
+    );
 }

@@ -5,7 +5,7 @@
 //! then listed in [`Campaign::skipped`].
 
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
-use crate::config::{case::read_columns, read_toml};
+use crate::config::{case::read_columns, parse_toml, read_text};
 use crate::error::{Error, Result};
 use crate::pump::{Effects, FluidParams, Heads, PumpParams};
 use serde::{Deserialize, Serialize};
@@ -181,7 +181,13 @@ pub struct Campaign {
 /// Read and check a campaign. With `skip_bad_runs` a bad run is recorded in
 /// [`Campaign::skipped`] and left out; otherwise the first bad run is an error.
 pub fn load_campaign(path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
-    let file: CampaignFile = read_toml(path)?;
+    parse_campaign(&read_text(path)?, path, skip_bad_runs)
+}
+
+/// Check the TOML `text` of the campaign file `path` (errors name `path`; run CSVs are read
+/// relative to its folder). [`load_campaign`] is this on the file's text.
+pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
+    let file: CampaignFile = parse_toml(path, text)?;
     let fluid = file.fluid.validate(path)?;
     let fixed_damping = file.pump.damping(path, &file.fluid)?;
     let mut section = file.pump.clone();

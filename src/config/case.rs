@@ -2,7 +2,7 @@
 //! Format: `docs/case-file.md`.
 
 use super::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
-use super::{limits, read_toml, Checker};
+use super::{limits, parse_toml, read_text, Checker};
 use crate::error::{Error, Result};
 use crate::pump::{Heads, Pump};
 use serde::Deserialize;
@@ -144,7 +144,13 @@ pub fn heads_of(
 
 /// Read and check a case file.
 pub fn load_case(path: &Path) -> Result<Case> {
-    let raw: CaseFile = read_toml(path)?;
+    parse_case(&read_text(path)?, path)
+}
+
+/// Check the TOML `text` of the case file `path` (errors name `path`; series files are read
+/// relative to its folder). [`load_case`] is this on the file's text.
+pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
+    let raw: CaseFile = parse_toml(path, text)?;
     let c = Checker { path };
     let fluid = raw.fluid.validate(path)?;
     let params = raw.pump.validate(path, &raw.fluid)?;

@@ -17,8 +17,12 @@ use std::path::Path;
 /// Read a TOML file into `T`, with parse errors (unknown key, missing key, wrong type) naming
 /// the file, the key and the line.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_toml(path, &text)
+    parse_toml(path, &read_text(path)?)
+}
+
+/// The whole text of the file `path` (an I/O error, or text that is not UTF-8, names the file).
+pub fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
 }
 
 /// Parse the TOML `text` of the file `path` into `T`: the one way a TOML error is reported

@@ -2,7 +2,7 @@
 
 use crate::config::case::heads_of;
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
-use crate::config::{limits, read_toml, Checker};
+use crate::config::{limits, parse_toml, read_text, Checker};
 use crate::drive::bem::{BemData, RANGE_TOLERANCE};
 use crate::drive::{BemDrive, DirectDrive, Drive, Float, Radiation, RaoDrive};
 use crate::error::Result;
@@ -221,7 +221,13 @@ pub struct Study {
 
 /// Read and check a study file.
 pub fn load_study(path: &Path) -> Result<Study> {
-    let raw: StudyFile = read_toml(path)?;
+    parse_study(&read_text(path)?, path)
+}
+
+/// Check the TOML `text` of the study file `path` (errors name `path`; the sea-state and drive
+/// files are read relative to its folder). [`load_study`] is this on the file's text.
+pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
+    let raw: StudyFile = parse_toml(path, text)?;
     let c = Checker { path };
     if raw.name.trim().is_empty() {
         return c.fail("name", "must not be empty");

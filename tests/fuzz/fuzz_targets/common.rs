@@ -1,6 +1,10 @@
 // Shared by every fuzz target (included with `include!`): a per-process work folder laid out
 // like the repository (studies/, sea-states/ with its data, a campaign with one run), so the
 // seed files' relative paths resolve, and a helper that writes the fuzz input into it.
+//
+// The folder is on tmpfs (/dev/shm) when there is one and TMPDIR is not set: on ext4,
+// rewriting a file in place flushes it to disk on close (auto_da_alloc), which made a target
+// that writes its input (run_csv) wait for the disk on every execution (~300 exec/s).
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -9,7 +13,13 @@ use std::sync::OnceLock;
 fn workdir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let d = std::env::temp_dir().join(format!("wavepump-fuzz-{}", std::process::id()));
+        let shm = Path::new("/dev/shm");
+        let base = if std::env::var_os("TMPDIR").is_none() && shm.is_dir() {
+            shm.to_path_buf()
+        } else {
+            std::env::temp_dir()
+        };
+        let d = base.join(format!("wavepump-fuzz-{}", std::process::id()));
         let files: [(&str, &[u8]); 6] = [
             (
                 "sea-states/lords-cove.toml",
