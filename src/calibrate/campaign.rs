@@ -260,7 +260,12 @@ fn load_run(
 ) -> Result<RunData> {
     let key = |k: &str| format!("run[{i}] `{}`: {k}", spec.name);
     let c = crate::config::Checker { path: campaign };
-    let period = c.positive(&key("period_s"), spec.period_s)?;
+    // A lab run's commanded period: the same physical range as a case's `drive.period_s`.
+    let period = c.range(
+        &key("period_s"),
+        spec.period_s,
+        crate::config::limits::Range::positive(3600.0),
+    )?;
     let stroke = c.positive(&key("stroke_m"), spec.stroke_m)?;
     if 0.5 * stroke > params.half_travel_m() + 1e-12 {
         return c.fail(

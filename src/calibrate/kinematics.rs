@@ -65,9 +65,11 @@ fn lsq(time_s: &[f64], x: &[f64], omega: f64, k_max: usize) -> (DVector<f64>, f6
         .cholesky()
         .map(|c| c.solve(&atb))
         .unwrap_or_else(|| {
-            ata.svd(true, true)
-                .solve(&atb, 1e-12)
-                .unwrap_or_else(|_| DVector::zeros(m))
+            // nalgebra's own tolerance with an iteration cap: an SVD that does not converge
+            // gives the zero fit, whose error the motion check then refuses (never a hang).
+            ata.try_svd(true, true, 5.0 * f64::EPSILON, 100 * m)
+                .and_then(|svd| svd.solve(&atb, 1e-12).ok())
+                .unwrap_or_else(|| DVector::zeros(m))
         });
     let mut sse = 0.0;
     for i in 0..n {
