@@ -4,6 +4,9 @@
 //! exact availability held), the swarm lowers the tank volume, the optimum is the same for 1
 //! and 2 threads, and record constraints are refused on scatter studies.
 
+mod common;
+
+use common::{STUDY_FLOAT, STUDY_PUMP};
 use std::path::{Path, PathBuf};
 use wavepump::optimise::global::SwarmOptions;
 use wavepump::optimise::{
@@ -14,30 +17,8 @@ use wavepump::pump::PumpParams;
 use wavepump::study::config::TankSettings;
 use wavepump::study::record_study::run_record_study;
 
-const STUDY: &str = r#"
-name = "rec-opt"
-inlet_head_m = 0.0
-outlet_head_m = 9.13
-[pump]
-piston_mass_kg = 1.8303
-piston_diameter_m = 0.0635
-rod_diameter_m = 0.030
-cylinder_length_m = 0.430
-orifice_diameter_m = 0.0158
-orifice_coefficient = 0.4136
-viscous_damping_n_s_m = 1600.0
-lower_valve_height_m = 0.680
-upper_valve_height_m = 1.166
-hose_inner_diameter_m = 0.0159
-[fluid]
-density_kg_m3 = 1000.0
-temperature_c = 10.0
-gravity_m_s2 = 9.81
-[effects.cavitation]
-enabled = true
-[float]
-radius_m = 0.30
-draft_m = 0.50
+/// The study around the shared NRC pump and float (tests/common), cavitation on.
+const STUDY_REST: &str = r#"
 [study]
 sea_states = "sea.toml"
 realisations = 1
@@ -67,7 +48,10 @@ fn ndbc_study(optimise: &str) -> (tempfile::TempDir, PathBuf) {
     )
     .unwrap();
     let p = dir.path().join("study.toml");
-    std::fs::write(&p, format!("{STUDY}\n{optimise}")).unwrap();
+    let study = format!(
+        "name = \"rec-opt\"\n{STUDY_PUMP}[effects.cavitation]\nenabled = true\n{STUDY_FLOAT}{STUDY_REST}"
+    );
+    std::fs::write(&p, format!("{study}\n{optimise}")).unwrap();
     (dir, p)
 }
 
