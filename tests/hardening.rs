@@ -138,62 +138,236 @@ fn hidden_leftovers(parent: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The committed files (the manifest included, temporary files not) in the staging folders
+/// of the output folder `name` in `parent`.
+fn staged_files(parent: &Path, name: &str) -> usize {
+    let prefix = format!(".{name}.staging-");
+    fs::read_dir(parent)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .flat_map(|e| fs::read_dir(e.path()).into_iter().flatten().flatten())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.') || n == MANIFEST_NAME)
+        .count()
+}
+
+/// When to kill a run in its write phase.
+#[derive(Clone, Copy, Debug)]
+enum Kill {
+    /// Once its staging folder holds this many committed files (the manifest counts: files
+    /// + 1 is after the manifest, before the swap).
+    AfterFiles(usize),
+    /// This long after its first committed file (anywhere in the write phase, the swap and
+    /// the removal of the old result included).
+    AfterFirstFile(Duration),
+}
+
+/// Runs `args` (writing the output folder `out`, in `parent`) with `pause_ms` after each
+/// file and SIGKILLs it at `kill`. Returns whether it was killed (false: it had finished).
+fn run_and_kill(args: &[&str], out: &Path, pause_ms: u64, kill: Kill) -> bool {
+    let (parent, name) = (
+        out.parent().unwrap(),
+        out.file_name().unwrap().to_str().unwrap(),
+    );
+    let mut child = wavepump()
+        .args(args)
+        .env(TEST_PAUSE_ENV, pause_ms.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let wanted = match kill {
+        Kill::AfterFiles(n) => n,
+        Kill::AfterFirstFile(_) => 1,
+    };
+    let t0 = Instant::now();
+    while staged_files(parent, name) < wanted {
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "no write phase seen: {args:?}"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    if let Kill::AfterFirstFile(d) = kill {
+        std::thread::sleep(d);
+    }
+    let killed = child.try_wait().unwrap().is_none();
+    child.kill().unwrap(); // SIGKILL: no destructor, no clean-up runs
+    child.wait().unwrap();
+    killed
+}
+
+/// `args` (which write `out`, holding the complete result `old`) killed at every `kills`:
+/// each time `out` holds the complete old result or a complete new one, never a mix.
+/// Returns how many kills left the old result and how many a new one.
+fn kills_leave_old_or_new(
+    args: &[&str],
+    out: &Path,
+    old: &BTreeMap<String, Vec<u8>>,
+    pause_ms: u64,
+    kills: &[Kill],
+) -> (usize, usize) {
+    let (mut olds, mut news) = (0, 0);
+    for &kill in kills {
+        let killed = run_and_kill(args, out, pause_ms, kill);
+        assert_complete(out);
+        let now = snapshot(out);
+        if &now == old {
+            olds += 1;
+        } else {
+            assert_ne!(now[MANIFEST_NAME], old[MANIFEST_NAME], "{kill:?}");
+            news += 1;
+            // Back to the old result for the next kill.
+            fs::remove_dir_all(out).unwrap();
+            fs::create_dir(out).unwrap();
+            for (rel, bytes) in old {
+                let p = out.join(rel);
+                fs::create_dir_all(p.parent().unwrap()).unwrap();
+                fs::write(p, bytes).unwrap();
+            }
+        }
+        assert!(
+            killed || &now != old,
+            "a finished run left the old result: {kill:?}"
+        );
+    }
+    (olds, news)
+}
+
 #[test]
-fn a_study_killed_in_its_write_phase_leaves_the_complete_old_result() {
+fn a_study_killed_anywhere_in_its_write_phase_leaves_the_complete_old_or_new_result() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
     let old_study = small_study(dir.path(), 1, true);
     study_into(&old_study, &out);
     assert_complete(&out);
     let old = snapshot(&out);
+    let files = old.len() - 1; // the same files as the new run, the manifest aside
+    assert!(files > 10, "{files} files");
 
-    // The new run pauses after each file; kill it once it has written two.
+    // A real process, SIGKILLed after its first file, half of them, all of them, and
+    // after the manifest (before the swap): the old result stays, untouched.
     let new_study = small_study(dir.path(), 2, true);
-    let mut child = wavepump()
-        .args(["study", new_study.to_str().unwrap(), "--out"])
-        .arg(&out)
-        .env(TEST_PAUSE_ENV, "400")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    let staged_files = |parent: &Path| -> usize {
-        fs::read_dir(parent)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().starts_with(".res.staging-"))
-            .map(|e| fs::read_dir(e.path()).map(|d| d.count()).unwrap_or(0))
-            .sum()
-    };
-    while staged_files(dir.path()) < 2 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before its write phase"
-        );
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "no write phase seen"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    let args = [
+        "study",
+        new_study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let at_files: Vec<Kill> = [1, files / 2, files, files + 1]
+        .into_iter()
+        .map(Kill::AfterFiles)
+        .collect();
     assert_eq!(
-        snapshot(&out),
-        old,
-        "the old result is untouched and complete"
+        kills_leave_old_or_new(&args, &out, &old, 150, &at_files),
+        (at_files.len(), 0)
     );
     assert!(
         !hidden_leftovers(dir.path()).is_empty(),
-        "the staging folder of the killed run"
+        "the staging folders of the killed runs"
     );
+    // Killed at times spread over the whole write phase (files + 1 pauses of 40 ms) and past
+    // it (the swap, the removal of the old result): each time old or new, whole. The last
+    // delay is past the end, so a new result is seen at least once.
+    let phase = Duration::from_millis(40 * (files as u64 + 1));
+    let at_times: Vec<Kill> = (0..=10)
+        .map(|i| Kill::AfterFirstFile(phase * i / 8))
+        .collect();
+    let (olds, news) = kills_leave_old_or_new(&args, &out, &old, 40, &at_times);
+    assert!(olds >= 1 && news >= 1, "old {olds}, new {news}");
 
-    // The next run replaces the old result whole and removes the dead run's staging folder.
+    // The next run replaces the old result whole and removes the dead runs' staging folders.
     study_into(&new_study, &out);
     assert_complete(&out);
     assert_ne!(snapshot(&out)["matrix_flow.csv"], old["matrix_flow.csv"]);
     assert_eq!(hidden_leftovers(dir.path()), Vec::<String>::new());
+}
+
+#[test]
+fn calibrate_and_optimise_killed_in_their_write_phase_leave_the_complete_old_result() {
+    let dir = tempfile::tempdir().unwrap();
+    // calibrate: the old result of one campaign, a new run on another.
+    let camp_a = small_campaign(dir.path());
+    let camp_b = dir.path().join("camp-b");
+    ok(&[
+        "synth-campaign",
+        "--out",
+        camp_b.to_str().unwrap(),
+        "--cycles",
+        "2",
+        "--seed",
+        "9",
+    ]);
+    let out = dir.path().join("cal");
+    let (a, b) = (camp_a.join("campaign.toml"), camp_b.join("campaign.toml"));
+    ok(&[
+        "calibrate",
+        a.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let old = snapshot(&out);
+    let files = old.len() - 1;
+    let args = [
+        "calibrate",
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let kills: Vec<Kill> = [1, files, files + 1]
+        .into_iter()
+        .map(Kill::AfterFiles)
+        .collect();
+    assert_eq!(
+        kills_leave_old_or_new(&args, &out, &old, 100, &kills),
+        (kills.len(), 0)
+    );
+
+    // optimise: the same transaction.
+    let text = fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
+        .unwrap()
+        .replace(
+            "../sea-states/",
+            &format!("{}/", repo("sea-states").display()),
+        )
+        .replace("realisations = 2", "realisations = 1")
+        .replace("duration_s = 300.0", "duration_s = 150.0")
+        .replace(
+            "sample_time_series_s = 300.0",
+            "sample_time_series_s = 100.0",
+        );
+    let study = put(dir.path(), "opt.toml", &text);
+    let out = dir.path().join("opt");
+    let s = study.to_str().unwrap();
+    ok(&[
+        "optimise",
+        s,
+        "--solver",
+        "sqp",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let old = snapshot(&out);
+    let args = [
+        "optimise",
+        s,
+        "--solver",
+        "swarm",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    assert!(old.len() >= 3, "{:?}", old.keys());
+    let kills = [Kill::AfterFiles(1), Kill::AfterFiles(2)];
+    assert_eq!(
+        kills_leave_old_or_new(&args, &out, &old, 300, &kills),
+        (2, 0)
+    );
 }
 
 #[test]
@@ -871,4 +1045,375 @@ fn text_entry_points_are_the_file_loaders_own() {
         e1.contains("campaign.toml") && e1.contains("period_s"),
         "{e1}"
     );
+}
+
+// ---------------------------------------------------------------------------------------
+// Found by the outside audit (issue 8, second pass): each was a panic, a hang or an exit 0
+// with a non-finite or implausible answer. The messages name the file (or flag) and the key.
+
+/// A study of the small study's settings on the sea-state file text `ss` (in `dir`).
+fn study_on(dir: &Path, ss: &str) -> PathBuf {
+    let base = small_study(dir, 1, false);
+    put(dir, "ss.toml", ss);
+    base
+}
+
+fn study_refused_in(dir: &Path, study: &Path, needles: &[&str]) -> String {
+    let out = dir.join("out");
+    let err = refused(
+        &[
+            "study",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        needles,
+    );
+    assert!(!out.exists());
+    err
+}
+
+#[test]
+fn a_measured_spectrum_beyond_any_sea_is_refused_at_its_file() {
+    // A density of 1e200 m^2/Hz panicked in the IEC binning (capacity overflow).
+    let dir = tempfile::tempdir().unwrap();
+    put(
+        dir.path(),
+        "s.csv",
+        "freq_hz,density_m2_hz\n0.05,0\n0.1,1e200\n0.15,0.6\n0.2,0.1\n0.3,0\n",
+    );
+    let csv_state = "name = \"m\"\n[[sea_state]]\nname = \"m\"\nhours_per_year = 8766\nspectrum = \"csv\"\nfile = \"s.csv\"\n";
+    let study = study_on(dir.path(), csv_state);
+    let err = study_refused_in(dir.path(), &study, &["ss.toml", "s.csv", "Hm0"]);
+    assert!(err.contains("above 30 m"), "{err}");
+    // A frequency of 1e308 Hz was reported as a `study.dt_s` problem.
+    put(
+        dir.path(),
+        "s.csv",
+        "freq_hz,density_m2_hz\n0.1,0.5\n0.2,0.6\n1e308,0.1\n",
+    );
+    study_refused_in(dir.path(), &study, &["s.csv", "freq_hz", "at most 10 Hz"]);
+
+    // The same density in an NDBC record, and a record with no energy at all (Te = 0/0 was
+    // written as NaN in records.csv): the first refused at its line, the second skipped
+    // and listed.
+    let ndbc = fs::read_to_string(repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt")).unwrap();
+    let mut lines: Vec<String> = ndbc.lines().take(30).map(String::from).collect();
+    let mut fields: Vec<String> = lines[2].split_whitespace().map(String::from).collect();
+    fields[20] = "1e300".into();
+    lines[2] = fields.join(" ");
+    put(dir.path(), "x.txt", &(lines.join("\n") + "\n"));
+    let records = "name = \"r\"\n[[records]]\nkind = \"ndbc\"\nfiles = [\"x.txt\"]\n";
+    let study = study_on(dir.path(), records);
+    study_refused_in(dir.path(), &study, &["x.txt:3", "Hm0"]);
+    let calm: Vec<&str> = fields[..5]
+        .iter()
+        .map(String::as_str)
+        .chain(std::iter::repeat_n("0.00", fields.len() - 5))
+        .collect();
+    lines[2] = calm.join(" ");
+    put(dir.path(), "x.txt", &(lines.join("\n") + "\n"));
+    let out = dir.path().join("rec");
+    study_into(&study, &out);
+    let summary = fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("no energy"), "the calm record is listed");
+    let rows = fs::read_to_string(out.join("records.csv")).unwrap();
+    assert!(!rows.contains("NaN"), "{rows}");
+    assert_eq!(
+        rows.lines().count(),
+        1 + 28,
+        "28 records kept, the calm one skipped"
+    );
+}
+
+#[test]
+fn hindcast_rows_outside_a_sea_state_are_refused_at_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let records = "name = \"r\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n";
+    let study = study_on(dir.path(), records);
+    let head = "time,hs_m,tp_s\n2030-01-01T00:00:00Z,1.0,7.0\n";
+    for (row, needles) in [
+        (
+            "2030-01-01T01:00:00Z,1e200,7.0",
+            ["h.csv:3", "hs_m", "at most 30"],
+        ),
+        (
+            "2030-01-01T01:00:00Z,1.0,1e4",
+            ["h.csv:3", "tp_s", "at most 100"],
+        ),
+        (
+            "2030-01-01T01:00:00Z,1.0,0.01",
+            ["h.csv:3", "tp_s", "Hs^2/16"],
+        ),
+    ] {
+        put(dir.path(), "h.csv", &format!("{head}{row}\n"));
+        study_refused_in(dir.path(), &study, &needles);
+    }
+    put(
+        dir.path(),
+        "h.csv",
+        "time,hs_m,tp_s,hs_m\n2030-01-01T00:00:00Z,1.0,7.0,2.0\n",
+    );
+    study_refused_in(dir.path(), &study, &["h.csv", "hs_m", "twice"]);
+}
+
+#[test]
+fn an_rao_table_beyond_any_body_is_refused() {
+    // 1e300 N/m ran to exit 0 with peak rod forces of 9e299 N in the summary.
+    let dir = tempfile::tempdir().unwrap();
+    put(
+        dir.path(),
+        "rao.csv",
+        "freq_hz,magnitude_n_m,phase_rad\n0.01,1e300,0\n2.0,1e300,0\n",
+    );
+    let text = fs::read_to_string(small_study(dir.path(), 1, false)).unwrap();
+    let (head, rest) = text.split_once("[float]").unwrap();
+    let (_, tail) = rest.split_once("[study]").unwrap();
+    let study = put(
+        dir.path(),
+        "rao-study.toml",
+        &format!("{head}[drive]\nkind = \"rao\"\nfile = \"rao.csv\"\nmass_kg = 143.0\nstiffness_n_m = 2840.0\n\n[study]{tail}"),
+    );
+    study_refused_in(dir.path(), &study, &["rao.csv:2", "magnitude_n_m", "1e8"]);
+}
+
+#[test]
+fn a_name_never_puts_the_default_output_outside_out() {
+    // `name = "../../escape"` without --out wrote ../../escape beside the working folder.
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path().join("a").join("b");
+    fs::create_dir_all(&work).unwrap();
+    let text = fs::read_to_string(small_study(&work, 1, false))
+        .unwrap()
+        .replace("name = \"lords-cove\"", "name = \"../../escape\"");
+    let study = put(&work, "esc.toml", &text);
+    let out = wavepump()
+        .current_dir(&work)
+        .args(["study", study.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("esc.toml") && err.contains("`name`"), "{err}");
+    assert!(!dir.path().join("escape").exists() && !work.join("out").exists());
+}
+
+#[test]
+fn run_csv_readings_beyond_the_physics_are_refused_at_their_line() {
+    // A force of 1e300 N on one line ran to exit 0 with C_orifice NaN in calibration.md.
+    let dir = tempfile::tempdir().unwrap();
+    let out = &dir.path().join("o");
+    let with = |col: usize, v: &str, extra: &[(&str, f64)]| {
+        let mut lines: Vec<String> = sine_run(extra, None).lines().map(String::from).collect();
+        let mut f: Vec<String> = lines[49].split(',').map(String::from).collect();
+        f[col] = v.into();
+        lines[49] = f.join(",");
+        lines.join("\n") + "\n"
+    };
+    for (col, name, extra) in [
+        (3, "force_n", vec![]),
+        (2, "velocity_m_s", vec![]),
+        (4, "p_supply_pa", vec![("p_supply_pa", 3000.0)]),
+    ] {
+        let camp = campaign(dir.path(), &with(col, "1e300", &extra), 3.0, 0.24);
+        calibrate_refused(&camp, out, &[], &["r.csv", "line 50", name]);
+    }
+    // Comment lines count in the line numbers of a force series.
+    let series = "time_s,force_n\n# a comment\n# another\n0,0\n1,10\n0.5,10\n2,0\n";
+    put(dir.path(), "f.csv", series);
+    let text = case_text("studies/nrc-force-cosine.toml").replace(
+        "kind = \"force_cosine\"\namplitude_n = 120.0\nperiod_s = 5.0\nduration_s = 120.0",
+        "kind = \"force_series\"\ncsv = \"f.csv\"",
+    );
+    let case = put(dir.path(), "series.toml", &text);
+    refused(
+        &[
+            "simulate",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["f.csv", "line 6", "time_s"],
+    );
+}
+
+#[test]
+fn synthetic_campaign_and_hindcast_flags_outside_their_ranges_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let camp = dir.path().join("camp");
+    let camp = camp.to_str().unwrap();
+    // Each ran to exit 0 writing inf or NaN into the run CSVs (or runs of 0 samples).
+    for (flag, value, needle) in [
+        (
+            "--effect",
+            "coulomb_friction:force_n=1e308",
+            "effects.coulomb_friction.force_n",
+        ),
+        (
+            "--effect",
+            "fluid_inertia:inlet_hose_length_m=1e308",
+            "inlet_hose_length_m",
+        ),
+        (
+            "--effect",
+            "spring:stiffness_n_m=1e308",
+            "spring:stiffness_n_m",
+        ),
+        ("--sample-rate-hz", "1e-300", "samples per cycle"),
+    ] {
+        refused(
+            &["synth-campaign", "--out", camp, flag, value],
+            &[flag, needle],
+        );
+    }
+    assert!(!Path::new(camp).exists());
+    let h = dir.path().join("h.csv");
+    let h = h.to_str().unwrap();
+    for (flag, value) in [
+        ("--start-year", "99999999999"),
+        ("--hs-median-m", "1e308"),
+        ("--seasonal-amplitude", "NaN"),
+        ("--sigma", "inf"),
+        ("--persistence-h", "-1e9"),
+    ] {
+        let arg = format!("{flag}={value}");
+        refused(
+            &["synth-hindcast", "--out", h, "--years", "1", &arg],
+            &[flag],
+        );
+    }
+    refused(
+        &["synth-hindcast", "--out", h, "--years", "0"],
+        &["--years"],
+    );
+    assert!(!Path::new(h).exists());
+}
+
+#[test]
+fn optimiser_settings_that_would_run_for_ever_are_refused_before_the_run() {
+    // particles, swarm_iterations or check_realisation_factor of 1e9 ran past any timeout;
+    // bounds of 1e308 m or a flow of 1e308 m^3/s were reported as "infeasible" after the run.
+    let dir = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
+        .unwrap()
+        .replace(
+            "../sea-states/",
+            &format!("{}/", repo("sea-states").display()),
+        );
+    let objective = "objective = \"minimise_swept_volume\"";
+    let factor = |f: &str| format!("{objective}\ncheck_realisation_factor = {f}");
+    let cases: Vec<(Vec<(&str, String)>, &str)> = vec![
+        (
+            vec![("particles = 8", "particles = 1000000000".into())],
+            "optimise.solver.particles",
+        ),
+        (
+            vec![(
+                "swarm_iterations = 6",
+                "swarm_iterations = 1000000000".into(),
+            )],
+            "optimise.solver.swarm_iterations",
+        ),
+        (
+            vec![(
+                "max_iterations = 15",
+                "max_iterations = 1000000000000".into(),
+            )],
+            "optimise.solver.max_iterations",
+        ),
+        (
+            vec![(objective, factor("1000000000"))],
+            "optimise.check_realisation_factor",
+        ),
+        // Inside its range, but 38 x 8 x 100 x 6001 samples is above the study's limit.
+        (
+            vec![
+                (objective, factor("100")),
+                ("realisations = 2", "realisations = 8".into()),
+            ],
+            "sea states x realisations x factor",
+        ),
+        (
+            vec![("max = 0.10", "max = 1e308".into())],
+            "optimise.variables.piston_diameter_m.max",
+        ),
+        (
+            vec![("q_min_m3_s = 0.0002", "q_min_m3_s = 1e308".into())],
+            "optimise.constraints.flow.q_min_m3_s",
+        ),
+        (
+            vec![("margin_pa = 2000.0", "margin_pa = 1e308".into())],
+            "optimise.constraints.cavitation.margin_pa",
+        ),
+    ];
+    for (edits, key) in cases {
+        let mut edited = text.clone();
+        for (from, to) in &edits {
+            assert!(edited.contains(from), "{from}");
+            edited = edited.replacen(from, to, 1);
+        }
+        let study = put(dir.path(), "opt.toml", &edited);
+        let err = refused(
+            &[
+                "optimise",
+                study.to_str().unwrap(),
+                "--out",
+                dir.path().join("o").to_str().unwrap(),
+            ],
+            &["opt.toml", key],
+        );
+        assert!(
+            !err.contains("infeasible") && !err.contains("[sqp]"),
+            "refused before the run: {err}"
+        );
+    }
+}
+
+#[test]
+fn shard_counts_are_bounded_before_a_slot_per_shard_is_allocated() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = small_study(dir.path(), 1, false);
+    let shards = dir.path().join("shards");
+    let s = shards.to_str().unwrap();
+    refused(
+        &[
+            "study",
+            study.to_str().unwrap(),
+            "--shard",
+            "0/1000000000000",
+            "--out",
+            s,
+        ],
+        &["--shard", "limit of 100000"],
+    );
+    ok(&[
+        "study",
+        study.to_str().unwrap(),
+        "--shard",
+        "0/2",
+        "--out",
+        s,
+    ]);
+    // A shard file saying it is one of 1e15 (a merge allocated a slot per shard).
+    let f = shards.join("shard-0-of-2.json");
+    let text = fs::read_to_string(&f).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["shards"] = serde_json::json!(1_000_000_000_000_000u64);
+    fs::write(&f, serde_json::to_string(&v).unwrap()).unwrap();
+    refused(
+        &["merge", dir.path().join("m").to_str().unwrap(), s],
+        &["shard-0-of-2.json", "limit of 100000"],
+    );
+}
+
+#[test]
+fn a_case_run_too_long_for_its_step_names_the_step() {
+    let err = simulate_refused(
+        &case_text("studies/nrc-force-cosine.toml").replace(
+            "duration_s = 120.0",
+            "duration_s = 120.0\n[solver]\ndt_s = 1e-9",
+        ),
+        "drive.duration_s",
+    );
+    assert!(err.contains("solver.dt_s"), "{err}");
 }

@@ -118,6 +118,17 @@ impl Channel {
         }
     }
 
+    /// Largest magnitude a reading of this channel may have: a force of
+    /// [`crate::config::limits::MAX_FORCE_N`], a gauge pressure of 1e8 Pa (1000 bar), a flow
+    /// of 10 m^3/s. A larger value is a corrupt sample, refused naming its line.
+    pub fn max_abs(self) -> f64 {
+        match self {
+            Channel::Force => crate::config::limits::MAX_FORCE_N,
+            Channel::Flow => 10.0,
+            _ => 1e8,
+        }
+    }
+
     pub fn is_pressure(self) -> bool {
         matches!(
             self,
@@ -318,6 +329,8 @@ fn load_run(
     }
     check_motion(&time_s, &position_m, period, stroke, params.half_travel_m())
         .map_err(|(location, reason)| run_err(location, reason))?;
+    check_readings(&velocity_m_s, &channels)
+        .map_err(|(location, reason)| run_err(location, reason))?;
     let duration = time_s[time_s.len() - 1] - time_s[0];
     if duration < period {
         return Err(run_err(
@@ -431,6 +444,35 @@ fn check_motion(
                 "column `position_m`".into(),
                 format!(
                     "the measured period is {measured:.3} s but the run's period_s is {period_s} s"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Largest tachometer reading [m/s].
+const MAX_VELOCITY_M_S: f64 = 100.0;
+
+/// Every reading of the velocity and the channels inside its physical magnitude
+/// ([`Channel::max_abs`], [`MAX_VELOCITY_M_S`]); else the line and column.
+fn check_readings(
+    velocity_m_s: &[f64],
+    channels: &[Option<Vec<f64>>; 6],
+) -> std::result::Result<(), (String, String)> {
+    let columns = std::iter::once(("velocity_m_s", velocity_m_s, MAX_VELOCITY_M_S, "m/s")).chain(
+        Channel::ALL.iter().filter_map(|ch| {
+            let v = channels[ch.index()].as_deref()?;
+            Some((ch.column(), v, ch.max_abs(), ch.display_unit()))
+        }),
+    );
+    for (column, values, max, unit) in columns {
+        if let Some(i) = values.iter().position(|v| v.abs() > max) {
+            return Err((
+                format!("line {}, column `{column}`", i + 2),
+                format!(
+                    "{} {unit} is beyond the physical range (magnitude at most {max:e} {unit})",
+                    values[i]
                 ),
             ));
         }

@@ -32,9 +32,12 @@ pub struct CalibrateArgs {
 
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let campaign = calibrate::load_campaign(&args.campaign, args.skip_bad_runs)?;
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("calibrate-{}", campaign.name)));
+    let out = wavepump::report::output::out_or_default(
+        args.out,
+        &args.campaign,
+        &campaign.name,
+        format!("calibrate-{}", campaign.name),
+    )?;
     let folder = OutputFolder::begin_for(&out, &[&args.campaign])?;
     // A pump file inside the output folder is written with the folder; one elsewhere is
     // checked for writability now, before the fit.

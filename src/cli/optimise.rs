@@ -59,10 +59,12 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         );
     }
     let study = load_study(&args.study)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-optimise", study.name)));
+    let out = wavepump::report::output::out_or_default(
+        args.out.clone(),
+        &args.study,
+        &study.name,
+        format!("{}-optimise", study.name),
+    )?;
     let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
     let text = std::fs::read_to_string(&args.study)
         .with_context(|| format!("reading {}", args.study.display()))?;
@@ -78,6 +80,8 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         let per_design = model.simulations_per_design();
         solve(&args, &study, spec, model, per_design, (&out, folder), t0)
     } else {
+        // The out-of-sample check's excitation is bounded before the run.
+        MonteCarloModel::realisations(&study, spec.check_realisation_factor)?;
         let model = MonteCarloModel::new(&study, 0, 1)
             .with_context(|| format!("{}: building the excitation", args.study.display()))?;
         let per_design = model.simulations_per_design();

@@ -69,9 +69,12 @@ fn plot_series(
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let case = config::load_case(&args.case)?;
-    let target = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+    let target = wavepump::report::output::out_or_default(
+        args.out,
+        &args.case,
+        &case.name,
+        case.name.clone(),
+    )?;
     let folder = report::OutputFolder::begin_for(&target, &[&args.case])?;
     let sim = simulate::run_case(&case);
     sim.check(&case.path)?;

@@ -38,9 +38,8 @@ pub struct StudyArgs {
 
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let st = study::load_study(&args.study)?;
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(&st.name));
+    let out =
+        wavepump::report::output::out_or_default(args.out, &args.study, &st.name, st.name.clone())?;
     if let Some(text) = &args.shard {
         let spec = if text == "auto" {
             ShardSpec::auto(&|k| std::env::var(k).ok(), args.shard_count)?

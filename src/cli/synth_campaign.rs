@@ -3,7 +3,9 @@
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, RunMatrix, SynthOptions};
-use wavepump::config::limits;
+use wavepump::config::limits::{self, Range};
+use wavepump::config::EffectsSection;
+use wavepump::pump::FluidParams;
 use wavepump::report::OutputFolder;
 
 /// Run matrix (see `docs/calibration.md`).
@@ -62,6 +64,9 @@ pub struct SynthCampaignArgs {
     pub matrix: Matrix,
 }
 
+/// Samples per cycle a run needs (the run CSV reader's rule, docs/calibration.md).
+const MIN_SAMPLES_PER_CYCLE: f64 = 20.0;
+
 pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
     let mut hidden = HiddenEffects::default();
     let mut seen = std::collections::BTreeSet::new();
@@ -74,6 +79,7 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
         }
         hidden.add(e)?;
     }
+    check_hidden(&hidden)?;
     if !(args.cycles >= 1.0 && args.cycles <= limits::MAX_CYCLES) {
         anyhow::bail!(
             "--cycles must lie in [1, {}], got {}",
@@ -105,6 +111,19 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
         ..SynthOptions::default()
     };
     let longest_s = opts.runs.iter().map(|r| r.period_s).fold(0.0, f64::max);
+    let shortest_s = opts
+        .runs
+        .iter()
+        .map(|r| r.period_s)
+        .fold(f64::MAX, f64::min);
+    if args.sample_rate_hz * shortest_s < MIN_SAMPLES_PER_CYCLE {
+        anyhow::bail!(
+            "--sample-rate-hz {} gives {:.3} samples per cycle of the shortest run ({shortest_s} s): \
+             calibrate needs at least {MIN_SAMPLES_PER_CYCLE}",
+            args.sample_rate_hz,
+            args.sample_rate_hz * shortest_s
+        );
+    }
     limits::sample_count(
         args.cycles * longest_s,
         1.0 / args.sample_rate_hz,
@@ -127,5 +146,67 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
             args.effects.join(" ")
         }
     );
+    Ok(())
+}
+
+/// The hidden effects' numbers inside their physical ranges: the pump effects by the case
+/// file's own checks (`[effects]`, docs/limits.md), the sensor and outside-the-library
+/// effects by the ranges of docs/calibration.md. Refused naming `--effect` and the key.
+fn check_hidden(h: &HiddenEffects) -> anyhow::Result<()> {
+    EffectsSection::from_effects(&h.pump_effects).validate(
+        std::path::Path::new("--effect"),
+        &FluidParams::fresh_water(17.0),
+    )?;
+    let force = Range::closed(-limits::MAX_FORCE_N, limits::MAX_FORCE_N);
+    let width = Range::positive(1.0);
+    let mut checks: Vec<(&str, f64, Range)> =
+        vec![("force_offset:offset_n", h.force_offset_n, force)];
+    for (k, p) in [
+        "pressure_offset:p1_pa",
+        "pressure_offset:p2_pa",
+        "pressure_offset:p_supply_pa",
+        "pressure_offset:p_main_out_pa",
+    ]
+    .iter()
+    .zip(h.pressure_offsets_pa)
+    {
+        checks.push((k, p, Range::closed(-1e7, 1e7)));
+    }
+    if let Some((gain, tau)) = h.flowmeter {
+        checks.push(("flowmeter:gain", gain, Range::positive(10.0)));
+        checks.push(("flowmeter:time_constant_s", tau, Range::closed(0.0, 100.0)));
+    }
+    if let Some(b) = h.binding {
+        checks.push(("binding:force_n", b.force_n, force));
+        checks.push(("binding:position_m", b.position_m, Range::closed(-1.0, 1.0)));
+        checks.push(("binding:width_m", b.width_m, width));
+    }
+    let coefficients = [
+        (
+            "cubic_friction:coefficient_n_s3_m3",
+            h.cubic_friction_n_s3_m3,
+            1e9,
+        ),
+        ("spring:stiffness_n_m", h.spring_n_m, 1e8),
+        (
+            "quadratic_friction:coefficient_n_s2_m2",
+            h.quadratic_friction_n_s2_m2,
+            1e8,
+        ),
+    ];
+    for (k, v, hi) in coefficients {
+        if let Some(v) = v {
+            checks.push((k, v, Range::closed(0.0, hi)));
+        }
+    }
+    if let Some((c, w)) = h.cushioning {
+        checks.push(("cushioning:damping_n_s_m", c, Range::closed(0.0, 1e7)));
+        checks.push(("cushioning:width_m", w, width));
+    }
+    for (k, v, range) in checks {
+        if !range.contains(v) {
+            anyhow::bail!("--effect {k}: {}", range.reason(v));
+        }
+    }
     Ok(())
 }

@@ -304,7 +304,13 @@ fn check_case_sizes(c: &Checker<'_>, drive: &DriveSpec, dt: f64) -> Result<()> {
     let max = limits::MAX_CASE_SAMPLES;
     match drive {
         DriveSpec::ForceCosine { duration_s, .. } => {
-            limits::checked_samples(c.path, "drive.duration_s", *duration_s, dt, max)?;
+            limits::sample_count(*duration_s, dt, max).map_err(|e| {
+                Error::invalid(
+                    c.path,
+                    "drive.duration_s",
+                    format!("{duration_s} s at solver.dt_s = {dt} s: {e}"),
+                )
+            })?;
         }
         DriveSpec::ForceSeries { time_s, .. } => {
             let span = time_s[time_s.len() - 1] - time_s[0];
@@ -446,7 +452,12 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
     }
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for (row, rec) in reader.records().enumerate() {
-        let line = row + 2;
+        // The file's own line (comment and blank lines counted), else the row's place.
+        let line = rec
+            .as_ref()
+            .ok()
+            .and_then(|r| r.position())
+            .map_or(row + 2, |p| p.line() as usize);
         if row as u64 >= limits::MAX_CSV_ROWS {
             return Err(data_err(
                 format!("line {line}"),
@@ -471,6 +482,14 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
                     format!("{value} is not finite"),
                 ));
             }
+            if c == 0 {
+                if let Some(&prev) = cols[0].last().filter(|&&p| value <= p) {
+                    return Err(data_err(
+                        format!("line {line}, column `{}`", names[0]),
+                        format!("time {value} does not increase (previous {prev})"),
+                    ));
+                }
+            }
             cols[c].push(value);
         }
     }
@@ -480,14 +499,6 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
             "rows".into(),
             format!("need at least 2 samples, found {}", t.len()),
         ));
-    }
-    for i in 1..t.len() {
-        if t[i] <= t[i - 1] {
-            return Err(data_err(
-                format!("line {}, column `{}`", i + 2, names[0]),
-                format!("time {} does not increase (previous {})", t[i], t[i - 1]),
-            ));
-        }
     }
     Ok(cols)
 }

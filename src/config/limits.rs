@@ -38,6 +38,10 @@ pub const MAX_CYCLES: f64 = 1000.0;
 /// errors for a pump of this class and overflow the energy ledger's precision.
 pub const MAX_FORCE_N: f64 = 1e6;
 
+/// Largest excitation force per metre of wave amplitude [N/m] of an RAO table: about 8 times
+/// the hydrostatic stiffness rho g pi r^2 of the largest float (r = 20 m, 1.3e7 N/m).
+pub const MAX_EXCITATION_N_M: f64 = 1e8;
+
 /// Largest float radius [m] of a study's `[float]` (a 40 m diameter buoy).
 pub const MAX_FLOAT_RADIUS_M: f64 = 20.0;
 

@@ -64,18 +64,6 @@ impl Checker<'_> {
         }
     }
 
-    pub fn finite(&self, key: &str, value: f64) -> Result<f64> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            Err(Error::invalid(
-                self.path,
-                key,
-                format!("must be a finite number, got {value}"),
-            ))
-        }
-    }
-
     pub fn within(&self, key: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(value)

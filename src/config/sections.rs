@@ -185,16 +185,17 @@ impl FluidSection {
     }
 }
 
+/// Range of a pump diameter (piston, orifice; the rod's upper bound) [m].
+pub const DIAMETER_M: Range = Range::positive(2.0);
+/// Range of `pump.cylinder_length_m` [m].
+pub const CYLINDER_LENGTH_M: Range = Range::positive(20.0);
+
 impl PumpSection {
     /// Checked pump. `orifice_coefficient` and c_visc are required here; a campaign that
     /// fits them fills them in first. `fluid` gives the viscosity for the film damping model.
     pub fn validate(&self, path: &Path, fluid: &FluidSection) -> Result<PumpParams> {
         let c = Checker { path };
-        let d = c.range(
-            "pump.piston_diameter_m",
-            self.piston_diameter_m,
-            Range::positive(2.0),
-        )?;
+        let d = c.range("pump.piston_diameter_m", self.piston_diameter_m, DIAMETER_M)?;
         let rod = c.range(
             "pump.rod_diameter_m",
             self.rod_diameter_m,
@@ -209,7 +210,7 @@ impl PumpSection {
         let orifice = c.range(
             "pump.orifice_diameter_m",
             self.orifice_diameter_m,
-            Range::positive(2.0),
+            DIAMETER_M,
         )?;
         if orifice > d {
             return c.fail(
@@ -220,7 +221,7 @@ impl PumpSection {
         let length = c.range(
             "pump.cylinder_length_m",
             self.cylinder_length_m,
-            Range::positive(20.0),
+            CYLINDER_LENGTH_M,
         )?;
         let piston_length = c.range(
             "pump.piston_length_m",

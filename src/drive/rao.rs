@@ -4,6 +4,7 @@
 //! values outside the table. The body's mass, added mass, damping and stiffness are given in
 //! the study file (constant coefficients).
 
+use crate::config::limits::MAX_EXCITATION_N_M;
 use crate::error::{Error, Result};
 use crate::simulate::interpolate;
 use crate::solve::stepper::DriveTerms;
@@ -90,6 +91,14 @@ impl RaoDrive {
             }
             if v[1] < 0.0 {
                 return Err(Error::parse(file, i + 1, COLS[1], "negative magnitude"));
+            }
+            if v[1] > MAX_EXCITATION_N_M {
+                return Err(Error::parse(
+                    file,
+                    i + 1,
+                    COLS[1],
+                    format!("{} N/m is above {MAX_EXCITATION_N_M:e} N/m", v[1]),
+                ));
             }
             f.push(v[0]);
             m.push(v[1]);

@@ -4,8 +4,9 @@
 //! [`crate::study::evaluate::run_realisation_body`], collected in index order (deterministic).
 
 use super::problem::{DesignModel, SeaStateMetrics};
+use crate::config::limits;
 use crate::drive::Body;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::pump::{Pump, PumpParams};
 use crate::study::evaluate::{
     build_excitation, run_realisation_body, ExcitationSet, ExcitationSettings,
@@ -26,8 +27,9 @@ impl MonteCarloModel {
     /// realisations.
     pub fn new(study: &Study, seed_offset: u64, factor: usize) -> Result<Self> {
         let s = &study.settings;
+        let realisations = Self::realisations(study, factor)?;
         let settings = ExcitationSettings {
-            realisations: s.realisations * factor.max(1) as u32,
+            realisations,
             duration_s: s.duration_s,
             dt_s: s.dt_s,
             seed: s.seed.wrapping_add(seed_offset),
@@ -42,6 +44,34 @@ impl MonteCarloModel {
             set,
             bodies,
         })
+    }
+
+    /// The realisations of a model with `factor` x the study's (the out-of-sample check's),
+    /// refused naming `optimise.check_realisation_factor` when the excitation it holds is
+    /// beyond the study's own size limit (`MAX_STUDY_SAMPLES`). Call it before the run.
+    pub fn realisations(study: &Study, factor: usize) -> Result<u32> {
+        let s = &study.settings;
+        let per_record = limits::sample_count(s.duration_s, s.dt_s, limits::MAX_SERIES_SAMPLES)
+            .map_err(|e| Error::value("study.duration_s", e))?;
+        let realisations = limits::checked_product(
+            &study.path,
+            "optimise.check_realisation_factor",
+            "realisations x factor",
+            &[u64::from(s.realisations), factor.max(1) as u64],
+            u64::from(u32::MAX),
+        )?;
+        limits::checked_product(
+            &study.path,
+            "optimise.check_realisation_factor",
+            "sea states x realisations x factor x samples per record",
+            &[
+                study.sea_states.sea_states.len() as u64,
+                realisations,
+                per_record,
+            ],
+            limits::MAX_STUDY_SAMPLES,
+        )?;
+        Ok(realisations as u32)
     }
 
     /// Number of (sea state, realisation) simulations per design.

@@ -6,6 +6,7 @@
 //! (the Monte Carlo study, or the closed-form sinusoid of [`super::analytic`]), so the
 //! percentiles, the sea-state weighting and the scaling are shared by every model.
 
+use crate::config::limits::Range;
 use crate::config::Checker;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
@@ -38,6 +39,20 @@ pub enum DesignVariable {
 }
 
 impl DesignVariable {
+    /// The physical range of the pump (or float) key this variable sets.
+    pub fn range(self) -> Range {
+        use crate::config::sections::{CYLINDER_LENGTH_M, DIAMETER_M};
+        match self {
+            DesignVariable::PistonDiameterM
+            | DesignVariable::RodDiameterM
+            | DesignVariable::OrificeDiameterM => DIAMETER_M,
+            DesignVariable::CylinderLengthM => CYLINDER_LENGTH_M,
+            DesignVariable::FloatRadiusM => {
+                Range::closed(0.01, crate::config::limits::MAX_FLOAT_RADIUS_M)
+            }
+        }
+    }
+
     /// Every variable, in design-vector order.
     pub const ALL: [DesignVariable; 5] = [
         DesignVariable::PistonDiameterM,
@@ -785,7 +800,8 @@ impl OptimiseSection {
                 );
             }
             ck.positive(&format!("{key}.min"), v.min)?;
-            ck.positive(&format!("{key}.max"), v.max)?;
+            // The bounds lie in the pump key's own range (docs/limits.md).
+            ck.range(&format!("{key}.max"), v.max, variable.range())?;
             if v.max <= v.min {
                 return ck.fail(
                     &key,
@@ -813,7 +829,12 @@ impl OptimiseSection {
     fn check_constraints(&self, ck: &Checker<'_>) -> Result<()> {
         let c = &self.constraints;
         if let Some(f) = &c.flow {
-            ck.positive("optimise.constraints.flow.q_min_m3_s", f.q_min_m3_s)?;
+            // The range of the study's `required_min_flow_m3_s` (a flow of at most 10 m^3/s).
+            ck.range(
+                "optimise.constraints.flow.q_min_m3_s",
+                f.q_min_m3_s,
+                Range::positive(10.0),
+            )?;
             if let Some(s) = f.annual_share_min {
                 ck.within("optimise.constraints.flow.annual_share_min", s, 0.0, 1.0)?;
             }
@@ -825,7 +846,12 @@ impl OptimiseSection {
                 0.0,
                 100.0,
             )?;
-            ck.finite("optimise.constraints.cavitation.margin_pa", cv.margin_pa)?;
+            // A margin on an absolute pressure: beyond 10 bar either way it is a typing error.
+            ck.range(
+                "optimise.constraints.cavitation.margin_pa",
+                cv.margin_pa,
+                Range::closed(-1e6, 1e6),
+            )?;
         }
         if let Some(f) = &c.force {
             ck.positive("optimise.constraints.force.max_n", f.max_n)?;
@@ -911,20 +937,49 @@ impl OptimiseSection {
     /// The solver settings and the out-of-sample check.
     fn check_solver(&self, ck: &Checker<'_>) -> Result<()> {
         let s = &self.solver;
-        if s.max_iterations == 0 {
-            return ck.fail("optimise.solver.max_iterations", "must be at least 1");
-        }
-        if s.particles < 2 {
-            return ck.fail("optimise.solver.particles", "must be at least 2");
+        // Iteration and population counts bounded (docs/limits.md): each costs a study's
+        // Monte Carlo per design, so 10^4 iterations of 10^3 particles is already days.
+        let counts = [
+            (
+                "optimise.solver.max_iterations",
+                s.max_iterations as u64,
+                1,
+                10_000,
+            ),
+            ("optimise.solver.particles", s.particles as u64, 2, 1_000),
+            (
+                "optimise.solver.swarm_iterations",
+                s.swarm_iterations,
+                0,
+                10_000,
+            ),
+            (
+                "optimise.solver.polish_iterations",
+                s.polish_iterations,
+                0,
+                100_000,
+            ),
+            (
+                "optimise.check_realisation_factor",
+                self.check_realisation_factor as u64,
+                1,
+                MAX_CHECK_REALISATION_FACTOR as u64,
+            ),
+        ];
+        for (key, v, lo, hi) in counts {
+            if !(lo..=hi).contains(&v) {
+                return ck.fail(key, format!("must be {lo} to {hi}, got {v}"));
+            }
         }
         ck.within("optimise.solver.fd_step", s.fd_step, 1e-8, 0.1)?;
         ck.positive("optimise.solver.tolerance", s.tolerance)?;
-        if self.check_realisation_factor == 0 {
-            return ck.fail("optimise.check_realisation_factor", "must be at least 1");
-        }
         Ok(())
     }
 }
+
+/// Largest `check_realisation_factor` (the out-of-sample check's realisations are the
+/// study's times this; the study's size limits apply to the product as well).
+pub const MAX_CHECK_REALISATION_FACTOR: usize = 100;
 
 /// Statistics of one design in one sea state, one entry per realisation.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]

@@ -727,6 +727,35 @@ fn remove_dead_staging(parent: &Path, name: &str) {
     }
 }
 
+/// `--out` when given, else `out/<folder>` where `folder` is derived from the `name` key of
+/// `file`. The name must then make one plain folder name (no path separator, NUL, `.` or
+/// `..`): a name such as `../../x` would otherwise put the result outside `out/`.
+pub fn out_or_default(
+    out: Option<PathBuf>,
+    file: &Path,
+    name: &str,
+    folder: String,
+) -> crate::error::Result<PathBuf> {
+    if let Some(out) = out {
+        return Ok(out);
+    }
+    let plain = !folder.is_empty()
+        && folder != "."
+        && folder != ".."
+        && !folder.contains(['/', '\\', '\0']);
+    if !plain {
+        return Err(crate::error::Error::invalid(
+            file,
+            "name",
+            format!(
+                "`{name}` cannot name the default output folder out/{folder} (a path separator, \
+                 NUL, `.` or `..`): give --out"
+            ),
+        ));
+    }
+    Ok(PathBuf::from("out").join(folder))
+}
+
 /// Checks, before any computation, that the file `path` can be written: its folder exists and
 /// a temporary file can be created beside it (and is removed again). The error names `path`.
 pub fn check_writable_file(path: &Path) -> Result<(), OutputError> {

@@ -81,7 +81,7 @@ pub fn parse_csv_spectrum(text: &str, file: &Path) -> Result<Spectrum> {
     if f.is_empty() {
         return Err(Error::parse(file, hline, "freq_hz", "no data rows"));
     }
-    Spectrum::new(f, s, cols.width.map(|_| w))
+    Spectrum::measured(f, s, cols.width.map(|_| w))
         .map_err(|e| Error::parse(file, 0, "spectrum", e.to_string()))
 }
 

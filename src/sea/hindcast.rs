@@ -15,7 +15,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::config::limits::Range;
 use crate::error::{Error, Result};
+use crate::sea::spectrum::{MAX_HS_M, MAX_TP_S};
 use crate::sea::utc::{format_iso8601, utc_seconds};
 
 /// Generator settings.
@@ -37,26 +39,50 @@ pub struct HindcastSpec {
 /// Largest number of years written.
 pub const MAX_YEARS: u32 = 200;
 
-/// The hindcast as CSV text (`time,hs_m,tp_s`, header comments saying it is synthetic).
-pub fn synth_hindcast_csv(s: &HindcastSpec) -> Result<String> {
+/// First years `--start-year` may give (ISO 8601 four-digit years for the whole span).
+pub const START_YEARS: std::ops::RangeInclusive<i64> = 1000..=9000;
+
+/// The settings inside their ranges, else an error naming the command-line flag.
+fn check_spec(s: &HindcastSpec) -> Result<()> {
     if s.years == 0 || s.years > MAX_YEARS {
         return Err(Error::value(
-            "years",
+            "--years",
             format!("must be 1..={MAX_YEARS}, got {}", s.years),
         ));
     }
-    for (k, v) in [
-        ("hs_median_m", s.hs_median_m),
-        ("persistence_h", s.persistence_h),
-        ("sigma", s.sigma),
+    if !START_YEARS.contains(&s.start_year) {
+        return Err(Error::value(
+            "--start-year",
+            format!(
+                "must be {}..={}, got {}",
+                START_YEARS.start(),
+                START_YEARS.end(),
+                s.start_year
+            ),
+        ));
+    }
+    for (k, v, range) in [
+        ("--hs-median-m", s.hs_median_m, Range::positive(MAX_HS_M)),
+        (
+            "--seasonal-amplitude",
+            s.seasonal_amplitude,
+            Range::closed(0.0, 3.0),
+        ),
+        ("--sigma", s.sigma, Range::positive(3.0)),
+        ("--persistence-h", s.persistence_h, Range::positive(1e5)),
     ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Error::value(
-                k,
-                format!("must be finite and positive, got {v}"),
-            ));
+        if !range.contains(v) {
+            return Err(Error::value(k, range.reason(v)));
         }
     }
+    Ok(())
+}
+
+/// The hindcast as CSV text (`time,hs_m,tp_s`, header comments saying it is synthetic).
+/// Refused when a generated Hs leaves the range of a sea state's (as written, to the
+/// millimetre: (0, 30] m) or a Tp that of a period ((0, 100] s): never clamped.
+pub fn synth_hindcast_csv(s: &HindcastSpec) -> Result<String> {
+    check_spec(s)?;
     let t0 = utc_seconds(s.start_year, 1, 1, 0, 0, 0)?;
     let t1 = utc_seconds(s.start_year + s.years as i64, 1, 1, 0, 0, 0)?;
     let n = ((t1 - t0) / 3600) as usize;
@@ -91,6 +117,17 @@ pub fn synth_hindcast_csv(s: &HindcastSpec) -> Result<String> {
             + s.seasonal_amplitude * (2.0 * std::f64::consts::PI * (day - 15.0) / 365.25).cos();
         let hs = (mean + x).exp();
         let tp = 6.0 * hs.powf(0.33) * z.exp();
+        if !((0.0005..=MAX_HS_M).contains(&hs) && (0.005..=MAX_TP_S).contains(&tp)) {
+            return Err(Error::value(
+                "--hs-median-m",
+                format!(
+                    "the generated sea at {} has Hs {hs:.4e} m, Tp {tp:.4e} s, outside (0, {MAX_HS_M}] m, \
+                     (0, {MAX_TP_S}] s as written: lower --sigma or --seasonal-amplitude, or move \
+                     --hs-median-m",
+                    format_iso8601(t)
+                ),
+            ));
+        }
         out.push_str(&format!("{},{hs:.3},{tp:.2}\n", format_iso8601(t)));
     }
     Ok(out)

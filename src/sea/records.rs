@@ -20,7 +20,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::sea::ndbc::{parse_swden, NdbcRecord, NdbcSwden, SkippedRecord};
-use crate::sea::spectrum::{check_gamma, mhkit_bin_widths, Spectrum};
+use crate::sea::sea_state::SpectrumSpec;
+use crate::sea::spectrum::{check_gamma, mhkit_bin_widths, Spectrum, MAX_HS_M, MAX_TP_S};
 use crate::sea::utc::{format_iso8601, month_of, parse_iso8601};
 
 /// Largest decompressed size of one record file [bytes].
@@ -286,9 +287,16 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
                     freq.len()
                 ),
             });
+        } else if dens.iter().all(|&d| d == 0.0) {
+            out.skipped.push(SkippedRecord {
+                timestamp: ts,
+                row_index,
+                line,
+                reason: crate::sea::ndbc::NO_ENERGY.into(),
+            });
         } else {
             let w = mhkit_bin_widths(&freq);
-            let spectrum = Spectrum::new(freq.clone(), dens, Some(w))
+            let spectrum = Spectrum::measured(freq.clone(), dens, Some(w))
                 .map_err(|e| Error::parse(file, line, "row", e.to_string()))?;
             if out.freq_hz.is_empty() {
                 out.freq_hz = freq;
@@ -411,6 +419,9 @@ fn csv_records(
     const NAMES: [&str; 5] = ["time", "hs_m", "tp_s", "te_s", "gamma"];
     for (i, h) in headers.iter().enumerate() {
         match NAMES.iter().position(|n| *n == h) {
+            Some(k) if cols[k].is_some() => {
+                return Err(Error::parse(path, 1, h, "column appears twice"))
+            }
             Some(k) => cols[k] = Some(i),
             None => {
                 return Err(Error::parse(
@@ -449,30 +460,23 @@ fn csv_records(
             });
             continue;
         }
-        let num = |k: usize| -> Result<Option<f64>> {
-            let c = cell(k);
-            if c.is_empty() {
-                return Ok(None);
-            }
-            match c.parse::<f64>() {
-                Ok(v) if v.is_finite() && v > 0.0 => Ok(Some(v)),
-                _ => Err(Error::parse(
-                    path,
-                    line,
-                    NAMES[k],
-                    format!("must be a finite positive number, got `{c}`"),
-                )),
-            }
-        };
+        let num = |k: usize| hindcast_number(path, line, NAMES[k], cell(k));
         let gamma = num(4)?;
         if let Some(g) = gamma {
             check_gamma(g).map_err(|e| Error::parse(path, line, "gamma", e.to_string()))?;
         }
-        let sea = RecordSea::Jonswap {
-            hs_m: num(1)?.expect("checked non-empty"),
-            tp_s: num(2)?.expect("checked non-empty"),
+        let (hs_m, tp_s) = (
+            num(1)?.expect("checked non-empty"),
+            num(2)?.expect("checked non-empty"),
+        );
+        crate::sea::sea_state::check_on_grid_variance(&SpectrumSpec::Jonswap {
+            hs_m,
+            tp_s,
             gamma,
-        };
+            renormalise: false,
+        })
+        .map_err(|e| Error::parse(path, line, "tp_s", e))?;
+        let sea = RecordSea::Jonswap { hs_m, tp_s, gamma };
         out.push(SeaRecord {
             time_s: t,
             file: fi,
@@ -483,6 +487,28 @@ fn csv_records(
         });
     }
     Ok(())
+}
+
+/// A number of a hindcast CSV cell (`None` when empty): finite, positive and at most the
+/// range of its column (`hs_m` that of a sea state's Hs, `tp_s`, `te_s` that of a period).
+fn hindcast_number(path: &Path, line: usize, name: &str, c: &str) -> Result<Option<f64>> {
+    if c.is_empty() {
+        return Ok(None);
+    }
+    let hi = match name {
+        "hs_m" => MAX_HS_M,
+        "tp_s" | "te_s" => MAX_TP_S,
+        _ => f64::MAX,
+    };
+    match c.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= hi => Ok(Some(v)),
+        _ => Err(Error::parse(
+            path,
+            line,
+            name,
+            format!("must be a finite positive number of at most {hi}, got `{c}`"),
+        )),
+    }
 }
 
 impl RecordSet {

@@ -453,10 +453,10 @@ fn check_spectrum_keys(s: &SeaStateToml, err: &StateError) -> Result<()> {
     Ok(())
 }
 
-/// Largest significant wave height of a sea state [m] (the largest measured are about 20 m).
-const HS_M: Range = Range::positive(30.0);
-/// Largest peak period of a sea state [s].
-const TP_S: Range = Range::positive(100.0);
+/// Range of a parametric `hs_m` [m].
+const HS_M: Range = Range::positive(crate::sea::spectrum::MAX_HS_M);
+/// Range of a parametric `tp_s` [s].
+const TP_S: Range = Range::positive(crate::sea::spectrum::MAX_TP_S);
 
 /// The spectrum of sea state `s` (measured files resolved against `base`, NDBC files read
 /// once into `ndbc_cache`).
@@ -568,7 +568,7 @@ const ON_GRID_VARIANCE_TOLERANCE: f64 = 0.1;
 /// A parametric spectrum must put its variance Hs^2/16 on the default frequency grid (to
 /// [`ON_GRID_VARIANCE_TOLERANCE`], before renormalisation): a peak period outside the grid
 /// would be reported as Hs while its energy is lost. Measured spectra are taken as given.
-fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result<(), String> {
+pub(crate) fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result<(), String> {
     let (hs_m, tp_s, raw) = match spec {
         SpectrumSpec::Jonswap {
             hs_m, tp_s, gamma, ..

@@ -163,6 +163,17 @@ fn pm_density(hs_m: f64, fp_hz: f64, f_hz: f64) -> f64 {
     5.0 / 16.0 * hs_m * hs_m * fp_hz.powi(4) * f_hz.powi(-5) * (-1.25 * r4).exp()
 }
 
+/// Largest significant wave height of a sea state [m] (the largest measured are about 20 m):
+/// the range of a parametric `hs_m` and the bound on a measured spectrum's Hm0.
+pub const MAX_HS_M: f64 = 30.0;
+
+/// Largest peak (or energy) period of a sea state [s].
+pub const MAX_TP_S: f64 = 100.0;
+
+/// Highest frequency a measured spectrum may give [Hz] (waves of 0.1 s; buoys report up to
+/// about 0.5 Hz).
+pub const MAX_MEASURED_FREQ_HZ: f64 = 10.0;
+
 impl Spectrum {
     /// Build and validate a spectrum. `bin_width_hz = None` applies MHKiT's convention
     /// ([`mhkit_bin_widths`]); a single-frequency spectrum then needs explicit widths.
@@ -246,6 +257,45 @@ impl Spectrum {
             density_m2_hz,
             bin_width_hz,
         })
+    }
+
+    /// [`Spectrum::new`] for a measured spectrum (NDBC, CSV): its frequencies at most
+    /// [`MAX_MEASURED_FREQ_HZ`], its Hm0 = 4 sqrt(m0) at most [`MAX_HS_M`] and its energy
+    /// period at most [`MAX_TP_S`], so that a
+    /// typing error (a density of 1e200) is refused at the file rather than carried into the
+    /// study's sizes and bins.
+    pub fn measured(
+        freq_hz: Vec<f64>,
+        density_m2_hz: Vec<f64>,
+        bin_width_hz: Option<Vec<f64>>,
+    ) -> Result<Self> {
+        let s = Spectrum::new(freq_hz, density_m2_hz, bin_width_hz)?;
+        let f_max = s.freq_hz[s.freq_hz.len() - 1];
+        if f_max > MAX_MEASURED_FREQ_HZ {
+            return Err(Error::value(
+                "freq_hz",
+                format!(
+                    "a measured spectrum's frequencies must be at most {MAX_MEASURED_FREQ_HZ} Hz, got {f_max}"
+                ),
+            ));
+        }
+        let hm0 = crate::sea::metrics::hm0_m(&s);
+        if !(hm0 <= MAX_HS_M) {
+            return Err(Error::value(
+                "density_m2_hz",
+                format!("the spectrum's Hm0 = 4 sqrt(m0) is {hm0:.4e} m, above {MAX_HS_M} m"),
+            ));
+        }
+        let te = crate::sea::metrics::te_s(&s);
+        if hm0 > 0.0 && !(te <= MAX_TP_S) {
+            return Err(Error::value(
+                "freq_hz",
+                format!(
+                    "the spectrum's energy period Te = m-1/m0 is {te:.4e} s, above {MAX_TP_S} s"
+                ),
+            ));
+        }
+        Ok(s)
     }
 
     /// JONSWAP spectrum on the frequency grid `freq_hz` (IEC TS 62600-2 Annex;

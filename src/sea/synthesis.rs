@@ -40,9 +40,8 @@
 //! count. The draws are: all phases `phi_k` (k ascending), then, for Rayleigh amplitudes,
 //! all `U_k`; each uniform variate is `(next_u64() >> 11) * 2^-53`.
 
-use std::collections::HashMap;
 use std::f64::consts::PI;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -90,19 +89,48 @@ fn uniform01(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 type Plan = Arc<dyn ComplexToReal<f64>>;
-type PlanCache = Mutex<(RealFftPlanner<f64>, HashMap<usize, Plan>)>;
 
-/// Process-wide cache of inverse plans, one per record length.
+/// Record lengths whose inverse plans the process keeps (a study uses one: its records'; a
+/// many-study driver, a server or a fuzzer asks for ever new ones).
+pub(crate) const PLAN_CACHE_LENGTHS: usize = 8;
+
+/// Samples the kept plans may cover together (a plan of n samples holds about 16 n bytes of
+/// twiddles: 320 MB for one record of the largest size, [`MAX_SERIES_SAMPLES`]). The plan
+/// just made is kept whatever its size.
+///
+/// [`MAX_SERIES_SAMPLES`]: crate::config::limits::MAX_SERIES_SAMPLES
+pub(crate) const PLAN_CACHE_SAMPLES: usize = crate::config::limits::MAX_SERIES_SAMPLES as usize;
+
+/// The process-wide plans, most recently used last. Bounded in count and total size: an
+/// unbounded cache grows for ever in a long-running process. Each miss plans with a fresh
+/// planner (a kept `RealFftPlanner` would keep every length's sub-plans itself); the plan for
+/// a length is the same whichever planner made it.
+static PLANS: Mutex<Vec<(usize, Plan)>> = Mutex::new(Vec::new());
+
+/// The inverse plan for records of `n` samples (cached, see [`PLAN_CACHE_LENGTHS`]).
 fn plan_for(n: usize) -> Plan {
-    static PLANS: OnceLock<PlanCache> = OnceLock::new();
-    let m = PLANS.get_or_init(|| Mutex::new((RealFftPlanner::new(), HashMap::new())));
-    let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(p) = g.1.get(&n) {
-        return p.clone();
+    let mut cache = PLANS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = cache.iter().position(|(len, _)| *len == n) {
+        let hit = cache.remove(i);
+        let plan = hit.1.clone();
+        cache.push(hit);
+        return plan;
     }
-    let p = g.0.plan_fft_inverse(n);
-    g.1.insert(n, p.clone());
-    p
+    let plan = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+    cache.push((n, plan.clone()));
+    while cache.len() > 1
+        && (cache.len() > PLAN_CACHE_LENGTHS
+            || cache.iter().map(|(len, _)| len).sum::<usize>() > PLAN_CACHE_SAMPLES)
+    {
+        cache.remove(0);
+    }
+    plan
+}
+
+#[cfg(test)]
+/// Number of record lengths whose plans are cached now (at most [`PLAN_CACHE_LENGTHS`]).
+pub(crate) fn cached_plan_lengths() -> usize {
+    PLANS.lock().unwrap_or_else(|e| e.into_inner()).len()
 }
 
 /// One realisation of a sea state on an FFT grid: the complex amplitudes a_k.
@@ -503,6 +531,27 @@ mod tests {
         assert_eq!(x[0], 0.0);
         assert!((x[5] - 0.5).abs() < 1e-12);
         assert_eq!(x[10], 1.0);
+    }
+
+    #[test]
+    fn the_plan_cache_is_bounded_and_a_replanned_length_gives_the_same_record() {
+        // A record of 64 samples, transformed before and after 40 other lengths have pushed
+        // its plan out of the cache: bit-identical (the plan depends on the length only).
+        let inverse = |plan: Plan| {
+            let mut input = plan.make_input_vec();
+            for (k, x) in input.iter_mut().enumerate().take(32).skip(1) {
+                *x = Complex::new((k as f64).sin(), (0.3 * k as f64).cos());
+            }
+            let mut out = plan.make_output_vec();
+            plan.process(&mut input, &mut out).unwrap();
+            out
+        };
+        let before = inverse(plan_for(64));
+        for n in (0..40).map(|i| 100 + 2 * i) {
+            plan_for(n);
+            assert!(cached_plan_lengths() <= PLAN_CACHE_LENGTHS);
+        }
+        assert_eq!(before, inverse(plan_for(64)));
     }
 
     #[test]

@@ -265,8 +265,9 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
         .transpose()?;
     let tank = tank_of(&c, raw.tank.as_ref(), settings.required_min_flow_m3_s)?;
     let iec = raw.iec.unwrap_or_default();
-    c.range("iec.hm0_bin_m", iec.hm0_bin_m, Range::positive(10.0))?;
-    c.range("iec.te_bin_s", iec.te_bin_s, Range::positive(10.0))?;
+    // At least 0.1: with Hm0 <= 30 m and Te <= 100 s the matrices have at most 300 x 1000 bins.
+    c.range("iec.hm0_bin_m", iec.hm0_bin_m, Range::closed(0.1, 10.0))?;
+    c.range("iec.te_bin_s", iec.te_bin_s, Range::closed(0.1, 10.0))?;
     let outputs = outputs_of(&c, &raw.outputs, duration_s)?;
     if let Drive::Rao(rao) = &drive {
         check_rao_covers(path, rao, &sea_states)?;

@@ -26,6 +26,9 @@ use std::time::Instant;
 /// Format tag of a shard file.
 pub const SHARD_FORMAT: &str = "wavepump-shard-1";
 
+/// Largest shard count N (a merge keeps a slot per shard; `I x items / N` stays exact).
+pub const MAX_SHARDS: usize = 100_000;
+
 /// Which shard.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShardSpec {
@@ -61,6 +64,11 @@ impl ShardSpec {
         if count == 0 || index >= count {
             return Err(format!(
                 "shard index {index} must be in 0..{count} (0-based, N >= 1)"
+            ));
+        }
+        if count > MAX_SHARDS {
+            return Err(format!(
+                "{count} shards is above the limit of {MAX_SHARDS} (AWS Batch arrays hold 10,000 jobs)"
             ));
         }
         Ok(ShardSpec { index, count })
@@ -107,7 +115,9 @@ impl ShardSpec {
 
     /// Items `[I n / N, (I + 1) n / N)` of `n`.
     pub fn range(&self, n: usize) -> std::ops::Range<usize> {
-        self.index * n / self.count..(self.index + 1) * n / self.count
+        // In u128: `n` may come from a shard file, and I x n must not wrap.
+        let at = |i: usize| (i as u128 * n as u128 / self.count as u128) as usize;
+        at(self.index)..at(self.index + 1)
     }
 
     /// `shard-I-of-N.json`.
@@ -404,6 +414,7 @@ pub(crate) fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> 
     let Some((p0, s0)) = shards.first() else {
         return Err(refused("no shard files given".into()));
     };
+    ShardSpec::new(s0.shard, s0.shards).map_err(|reason| Error::data(p0, "shard", reason))?;
     let mut slots: Vec<Option<&PathBuf>> = vec![None; s0.shards];
     for (p, s) in &shards {
         check_same_run(p0, s0, p, s)?;
