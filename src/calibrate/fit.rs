@@ -16,6 +16,7 @@ use super::model::{
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
+use super::trials::{FlowTrials, ShapeTrials};
 use crate::error::Result;
 use crate::pump::{Cavitation, CoulombFriction, FluidParams, PumpParams};
 use argmin::core::{CostFunction, Executor};
@@ -192,7 +193,7 @@ pub struct Stats {
 }
 
 impl Stats {
-    fn new(m: usize) -> Self {
+    pub(crate) fn new(m: usize) -> Self {
         Stats {
             xtx: vec![vec![0.0; m]; m],
             xty: vec![0.0; m],
@@ -201,7 +202,7 @@ impl Stats {
         }
     }
 
-    fn add(&mut self, o: &Stats, sign: f64) {
+    pub(crate) fn add(&mut self, o: &Stats, sign: f64) {
         for (a, b) in self.xtx.iter_mut().zip(&o.xtx) {
             for (x, y) in a.iter_mut().zip(b) {
                 *x += sign * y;
@@ -320,7 +321,7 @@ pub(crate) type RunStats = (Vec<Stats>, Stats);
 
 /// Add (sign +1) or remove (-1) one sample of one channel to the statistics.
 #[inline]
-fn add_sample(
+pub(crate) fn add_sample(
     s: &mut Stats,
     sign: f64,
     w: f64,
@@ -354,7 +355,7 @@ fn add_sample(
 /// statistics of the channels other than flow with no chamber clamped, [`free_stats`]), only the
 /// clamped samples are changed from it and the flow channel is added: sufficient statistics
 /// reused across the inner searches instead of re-accumulating every sample.
-fn accumulate_run(
+pub(crate) fn accumulate_run(
     ctx: &Context,
     status: &[Status; NP],
     free: &[usize],
@@ -423,6 +424,22 @@ fn free_stats(ctx: &Context, status: &[Status; NP], shape_searched: bool) -> Bas
     Base { stats, channels }
 }
 
+impl Base {
+    /// Run `k`'s statistics and the channels they hold (the `base` of [`accumulate_run`]).
+    pub(crate) fn run(&self, k: usize) -> (&RunStats, &[Channel]) {
+        (&self.stats[k], &self.channels[..])
+    }
+}
+
+/// Fill the lower triangle of X'WX from the upper one.
+pub(crate) fn symmetrise(s: &mut Stats) {
+    for a in 0..s.xtx.len() {
+        for b in 0..a {
+            s.xtx[a][b] = s.xtx[b][a];
+        }
+    }
+}
+
 /// Accumulate per-fold and hold-out statistics: runs in parallel, summed in run order (the
 /// same result for any thread count).
 fn accumulate(
@@ -436,7 +453,7 @@ fn accumulate(
     let per_run: Vec<RunStats> = (0..ctx.runs.len())
         .into_par_iter()
         .map(|k| {
-            let b = base.map(|b| (&b.stats[k], &b.channels[..]));
+            let b = base.map(|b| b.run(k));
             accumulate_run(
                 ctx,
                 status,
@@ -456,33 +473,29 @@ fn accumulate(
         hold.add(h, 1.0);
     }
     for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
-        for a in 0..m {
-            for b in 0..a {
-                s.xtx[a][b] = s.xtx[b][a];
-            }
-        }
+        symmetrise(s);
     }
     (folds, hold)
 }
 
-fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
+pub(crate) fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
     let q: Vec<f64> = s.xty.iter().map(|v| -v).collect();
     let nonneg: Vec<bool> = free.iter().map(|&j| Param::ALL[j].nonnegative()).collect();
     solve_bounded_ls(&s.xtx, &q, &nonneg)
 }
 
-struct Linear {
-    theta: [f64; NP],
+pub(crate) struct Linear {
+    pub(crate) theta: [f64; NP],
     folds: Vec<Stats>,
     total: Stats,
     x: Vec<f64>,
-    states: Vec<RunState>,
+    pub(crate) states: Vec<RunState>,
 }
 
 /// The coefficients' status and the sufficient statistics reused across a fit's searches.
-type Problem<'a> = (&'a [Status; NP], Option<&'a Base>);
+pub(crate) type Problem<'a> = (&'a [Status; NP], Option<&'a Base>);
 
-fn linear(
+pub(crate) fn linear(
     ctx: &Context,
     (status, base): Problem,
     theta_ref: &[f64; NP],
@@ -602,7 +615,7 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
 
 /// The inner nonlinear parameters of a fit.
 #[derive(Debug, Clone, Copy)]
-struct Inner {
+pub(crate) struct Inner {
     cav: Option<Cavitation>,
     tau: Option<f64>,
     shape: FrictionShape,
@@ -678,17 +691,8 @@ fn search_inner(
             }
         };
         if what.flow {
-            let f = |t: f64| {
-                chi2_at(
-                    ctx,
-                    prob,
-                    Inner {
-                        tau: Some(t),
-                        ..inner
-                    },
-                    &theta_ref,
-                )
-            };
+            let trials = FlowTrials::new(ctx, prob, &theta_ref, inner)?;
+            let f = |t: f64| trials.chi2(t);
             let (lo, hi, g) = range(inner.tau.unwrap_or(0.0), (0.0, tau_hi), 30, what.warm.flow);
             inner.tau = Some(search_1d(&f, lo, hi, g).0);
         }
@@ -704,10 +708,11 @@ fn search_inner(
                 inner.shape.stribeck_velocity_m_s,
                 inner.shape.regularisation_velocity_m_s,
             );
-            let f = |vs: f64| chi2_at(ctx, prob, with(vs, vr), &theta_ref);
+            let trials = ShapeTrials::new(ctx, prob, &theta_ref, inner)?;
+            let f = |vs: f64| trials.chi2(with(vs, vr).shape);
             let (lo, hi, g) = range(vs0, STRIBECK_VELOCITY_RANGE, 16, what.warm.shape);
             let vs = search_1d(&f, lo, hi, g).0;
-            let f = |vr: f64| chi2_at(ctx, prob, with(vs, vr), &theta_ref);
+            let f = |vr: f64| trials.chi2(with(vs, vr).shape);
             let (lo, hi, g) = range(vr, REGULARISATION_VELOCITY_RANGE, 16, what.warm.shape);
             inner = with(vs, search_1d(&f, lo, hi, g).0);
         }

@@ -13,6 +13,7 @@ pub mod residual;
 pub mod select;
 pub mod stats;
 pub mod synth;
+mod trials;
 
 pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;

@@ -514,11 +514,10 @@ pub fn row_of(
     (ch, i, c): (Channel, usize, [bool; 2]),
     used: &[bool; NP],
 ) -> (f64, [f64; NP]) {
-    let mut r = [0.0; NP];
     if ch == Channel::Flow {
-        r[Param::FlowGain.index()] = st.flow_lagged[i];
-        return (0.0, r);
+        return flow_row(st.flow_lagged[i]);
     }
+    let mut r = [0.0; NP];
     let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
     let known = st.basis.zero.value(ch, v, a, c);
     for (p, b) in &st.basis.unit {
@@ -530,6 +529,34 @@ pub fn row_of(
         r[off.index()] = 1.0;
     }
     (known, r)
+}
+
+/// Known part and row of the flow channel: the flow meter's gain times the lagged delivered
+/// flow `lagged` [m^3/s].
+#[inline]
+pub fn flow_row(lagged: f64) -> (f64, [f64; NP]) {
+    let mut r = [0.0; NP];
+    r[Param::FlowGain.index()] = lagged;
+    (0.0, r)
+}
+
+/// The force columns of the running and the Stribeck friction coefficients (F_c, F_s) at
+/// velocity `v` with friction shape `shape`: the pump's friction law
+/// ([`CoulombFriction::force_at`]) with a unit coefficient. They depend on the velocity alone,
+/// not on the chamber states.
+#[inline]
+pub fn friction_columns(shape: FrictionShape, v: f64) -> [f64; 2] {
+    let s = Direction::of_velocity(v).sign();
+    let unit = |force_n: f64, stribeck_force_n: f64| {
+        CoulombFriction {
+            force_n,
+            stribeck_force_n,
+            stribeck_velocity_m_s: shape.stribeck_velocity_m_s,
+            regularisation_velocity_m_s: shape.regularisation_velocity_m_s,
+        }
+        .force_at(s, v)
+    };
+    [unit(1.0, 0.0), unit(0.0, 1.0)]
 }
 
 #[cfg(test)]
@@ -621,6 +648,15 @@ mod tests {
                         (Channel::Flow, s.flow_m3_s),
                     ] {
                         let (kn, r) = row(&run, &st, ch, i);
+                        if ch == Channel::Force {
+                            // The friction columns the shape trials use are the rows' own.
+                            let g = friction_columns(shape, s.velocity_m_s);
+                            let cols = [r[Param::Friction.index()], r[Param::Stribeck.index()]];
+                            assert!(
+                                (0..2).all(|c| (cols[c] - g[c]).abs() <= 1e-12),
+                                "friction columns at sample {i}: {cols:?} vs {g:?}"
+                            );
+                        }
                         let got = kn + dot(&r);
                         assert!(
                             (got - want).abs() <= 1e-9 * (1.0 + want.abs()),

@@ -1,0 +1,295 @@
+//! Cheap trials of the inner searches whose parameter leaves the chamber states alone.
+//!
+//! A fit's inner search ([`super::fit`]) re-solves the linear coefficients at every trial
+//! value. The flow-meter time constant changes only the flow channel's column, and the friction
+//! shape only the two friction columns of the force channel (they depend on the velocity alone,
+//! not on the chamber states). So, for a sweep of either, the chamber states and the training
+//! statistics of everything else are computed once ([`FlowTrials::new`], [`ShapeTrials::new`]),
+//! and a trial only adds the changing columns: for the shape, two columns per force sample
+//! against the stored rest of its row, instead of every row of every channel.
+//!
+//! The flow trials are exact. The shape trials hold the chamber states of the sweep's start:
+//! only the choice at the few samples whose state is ambiguous (next to a cavitation clamp
+//! starting or ending, `fit::resolve_ambiguous`) could depend on the shape; the fit is solved
+//! in full at the value found.
+
+use super::campaign::Channel;
+use super::fit::Context;
+use super::fit::{
+    accumulate_run, add_sample, linear, solve, symmetrise, Inner, Problem, Stats, Status,
+};
+use super::model::{
+    first_order_lag, flow_row, friction_columns, row_of, FrictionShape, Param, Split, NP,
+};
+use crate::error::Result;
+use rayon::prelude::*;
+
+/// Free coefficients of `status`, by index.
+fn free_of(status: &[Status; NP]) -> Vec<usize> {
+    (0..NP).filter(|&j| status[j] == Status::Free).collect()
+}
+
+/// Training totals (every fold, no hold-out) of one run's statistics of `channels`.
+fn training_total(
+    ctx: &Context,
+    (status, base): Problem,
+    free: &[usize],
+    (k, st): (usize, &super::model::RunState),
+    channels: &[Channel],
+) -> Stats {
+    let b = base.map(|b| b.run(k));
+    let (folds, _) = accumulate_run(ctx, status, free, (&ctx.runs[k], st), b, channels);
+    let mut s = Stats::new(free.len());
+    for f in &folds {
+        s.add(f, 1.0);
+    }
+    s
+}
+
+/// Sum `parts` in order onto `rest`, make it symmetric and return the chi^2 of its solution
+/// (infinite if the QP fails).
+fn chi2_of(free: &[usize], rest: &Stats, parts: &[Stats]) -> f64 {
+    let mut s = rest.clone();
+    for p in parts {
+        s.add(p, 1.0);
+    }
+    symmetrise(&mut s);
+    match solve(free, &s) {
+        Ok(x) => s.chi2(&x),
+        Err(_) => f64::INFINITY,
+    }
+}
+
+/// Trials of the flow-meter time constant: the chamber states and delivered flow of the
+/// sweep's start, and the training statistics of every channel but flow.
+pub(crate) struct FlowTrials<'a> {
+    ctx: &'a Context,
+    status: &'a [Status; NP],
+    free: Vec<usize>,
+    rest: Stats,
+    flow_true: Vec<Vec<f64>>,
+}
+
+impl<'a> FlowTrials<'a> {
+    pub(crate) fn new(
+        ctx: &'a Context,
+        prob: Problem<'a>,
+        theta_ref: &[f64; NP],
+        inner: Inner,
+    ) -> Result<Self> {
+        let lin = linear(ctx, prob, theta_ref, inner)?;
+        let free = free_of(prob.0);
+        let others: Vec<Channel> = ctx
+            .present
+            .iter()
+            .copied()
+            .filter(|c| *c != Channel::Flow)
+            .collect();
+        let parts: Vec<Stats> = lin
+            .states
+            .par_iter()
+            .enumerate()
+            .map(|(k, st)| training_total(ctx, prob, &free, (k, st), &others))
+            .collect();
+        let mut rest = Stats::new(free.len());
+        for p in &parts {
+            rest.add(p, 1.0);
+        }
+        Ok(FlowTrials {
+            ctx,
+            status: prob.0,
+            free,
+            rest,
+            flow_true: lin.states.into_iter().map(|s| s.flow_true).collect(),
+        })
+    }
+
+    /// Training chi^2 at time constant `tau_s`.
+    pub(crate) fn chi2(&self, tau_s: f64) -> f64 {
+        let ctx = self.ctx;
+        let w = 1.0 / ctx.sigma[Channel::Flow.index()].powi(2);
+        let parts: Vec<Stats> = (0..ctx.runs.len())
+            .into_par_iter()
+            .map(|k| {
+                let run = &ctx.runs[k];
+                let mut s = Stats::new(self.free.len());
+                let Some(y) = &run.data.channels[Channel::Flow.index()] else {
+                    return s;
+                };
+                let lagged = first_order_lag(&run.data.time_s, &self.flow_true[k], tau_s);
+                for (i, &yi) in y.iter().enumerate() {
+                    if run.near_reversal[i] || run.split[i] == Split::Holdout {
+                        continue;
+                    }
+                    add_sample(
+                        &mut s,
+                        1.0,
+                        w,
+                        yi,
+                        flow_row(lagged[i]),
+                        self.status,
+                        &self.free,
+                    );
+                }
+                s
+            })
+            .collect();
+        chi2_of(&self.free, &self.rest, &parts)
+    }
+}
+
+/// The friction coefficients (running and Stribeck), whose force columns depend on the shape.
+const FRICTION: [Param; 2] = [Param::Friction, Param::Stribeck];
+
+/// Trials of the friction shape: the training statistics of every channel with the friction
+/// columns of the force channel left out, and per force sample its weight, target, velocity
+/// and the rest of its row (the free coefficients other than friction).
+pub(crate) struct ShapeTrials {
+    free: Vec<usize>,
+    rest: Stats,
+    /// Positions in `free` of the free coefficients other than friction.
+    others: Vec<usize>,
+    /// Per friction coefficient: its position in `free`, or its fixed value.
+    friction: [std::result::Result<usize, f64>; 2],
+    /// Per run: [w, target, v, row at `others`...] per training force sample.
+    samples: Vec<Vec<f64>>,
+}
+
+impl ShapeTrials {
+    pub(crate) fn new(
+        ctx: &Context,
+        prob: Problem,
+        theta_ref: &[f64; NP],
+        inner: Inner,
+    ) -> Result<Self> {
+        let lin = linear(ctx, prob, theta_ref, inner)?;
+        let status = prob.0;
+        let free = free_of(status);
+        let pos = |p: Param| free.iter().position(|&j| j == p.index());
+        let others: Vec<usize> = (0..free.len())
+            .filter(|&a| !FRICTION.iter().any(|p| p.index() == free[a]))
+            .collect();
+        let friction = FRICTION.map(|p| match status[p.index()] {
+            Status::Free => Ok(pos(p).unwrap_or(0)),
+            Status::Fixed(v) => Err(v),
+        });
+        let channels: Vec<Channel> = ctx
+            .present
+            .iter()
+            .copied()
+            .filter(|c| *c != Channel::Force)
+            .collect();
+        let parts: Vec<(Stats, Vec<f64>)> = lin
+            .states
+            .par_iter()
+            .enumerate()
+            .map(|(k, st)| {
+                let mut s = training_total(ctx, prob, &free, (k, st), &channels);
+                let samples = force_rest(ctx, (status, &free, &others), (k, st), &mut s);
+                (s, samples)
+            })
+            .collect();
+        let mut rest = Stats::new(free.len());
+        let mut samples = Vec::with_capacity(parts.len());
+        for (s, v) in parts {
+            rest.add(&s, 1.0);
+            samples.push(v);
+        }
+        Ok(ShapeTrials {
+            free,
+            rest,
+            others,
+            friction,
+            samples,
+        })
+    }
+
+    /// Training chi^2 at friction shape `shape`.
+    pub(crate) fn chi2(&self, shape: FrictionShape) -> f64 {
+        let m = self.free.len();
+        let stride = 3 + self.others.len();
+        let parts: Vec<Stats> = self
+            .samples
+            .par_iter()
+            .map(|samples| {
+                let mut d = Stats::new(m);
+                for c in samples.chunks_exact(stride) {
+                    let (w, t, v) = (c[0], c[1], c[2]);
+                    let g = friction_columns(shape, v);
+                    let mut tp = t;
+                    for (f, gf) in self.friction.iter().zip(g) {
+                        if let Err(value) = f {
+                            tp -= value * gf;
+                        }
+                    }
+                    d.yty += w * (tp * tp - t * t);
+                    for (q, &a) in self.others.iter().enumerate() {
+                        let wx = w * c[3 + q];
+                        d.xty[a] += wx * (tp - t);
+                        for (f, gf) in self.friction.iter().zip(g) {
+                            if let Ok(pc) = *f {
+                                d.xtx[a.min(pc)][a.max(pc)] += wx * gf;
+                            }
+                        }
+                    }
+                    for (f, gf) in self.friction.iter().zip(g) {
+                        let Ok(pc) = *f else { continue };
+                        d.xty[pc] += w * gf * tp;
+                        for (h, gh) in self.friction.iter().zip(g) {
+                            if let Ok(pd) = *h {
+                                if pd >= pc {
+                                    d.xtx[pc][pd] += w * gf * gh;
+                                }
+                            }
+                        }
+                    }
+                }
+                d
+            })
+            .collect();
+        chi2_of(&self.free, &self.rest, &parts)
+    }
+}
+
+/// Add run `k`'s training force samples to `s` with their friction columns left out, and
+/// return them as [w, target, v, row at `others`...] for [`ShapeTrials::chi2`].
+fn force_rest(
+    ctx: &Context,
+    (status, free, others): (&[Status; NP], &[usize], &[usize]),
+    (k, st): (usize, &super::model::RunState),
+    s: &mut Stats,
+) -> Vec<f64> {
+    let run = &ctx.runs[k];
+    let Some(y) = &run.data.channels[Channel::Force.index()] else {
+        return Vec::new();
+    };
+    let w = 1.0 / ctx.sigma[Channel::Force.index()].powi(2);
+    let used: [bool; NP] = std::array::from_fn(|j| {
+        status[j] != Status::Fixed(0.0) && !FRICTION.iter().any(|p| p.index() == j)
+    });
+    let mut out = Vec::with_capacity(y.len() * (3 + others.len()));
+    for (i, &yi) in y.iter().enumerate() {
+        if run.near_reversal[i] || run.split[i] == Split::Holdout {
+            continue;
+        }
+        let (mut known, r) = row_of(run, st, (Channel::Force, i, st.clamped[i]), &used);
+        for j in 0..NP {
+            if let (Status::Fixed(v), true) = (status[j], used[j]) {
+                known += r[j] * v;
+            }
+        }
+        let t = yi - known;
+        s.n += 1;
+        s.yty += w * t * t;
+        out.extend([w, t, run.velocity_m_s[i]]);
+        for (q, &a) in others.iter().enumerate() {
+            let xa = r[free[a]];
+            out.push(xa);
+            s.xty[a] += w * xa * t;
+            for &b in &others[q..] {
+                s.xtx[a][b] += w * xa * r[free[b]];
+            }
+        }
+    }
+    out
+}
