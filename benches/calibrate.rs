@@ -9,6 +9,10 @@
 //!   (the cavitation candidate's inner search dominates).
 //! * `calibrate/inertia+gaseous`: fluid inertia and gaseous cavitation at 65 kPa hidden.
 
+// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
+// runs clippy with -D warnings.
+#![warn(clippy::too_many_lines)]
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use wavepump::calibrate::{calibrate, load_campaign, RunMatrix, SynthOptions};
 

@@ -2,6 +2,10 @@
 //! `studies/optimise-lords-cove.toml` (excitation built once, outside the timing).
 //! Run: cargo bench --bench optimise
 
+// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
+// runs clippy with -D warnings.
+#![warn(clippy::too_many_lines)]
+
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 use std::time::Duration;

@@ -2,6 +2,10 @@
 //! the velocity-dependent frictions and the cavitation limits, and the cost of a
 //! prescribed-motion evaluation (A.17) per sample.
 
+// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
+// runs clippy with -D warnings.
+#![warn(clippy::too_many_lines)]
+
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use wavepump::drive::bem::BemData;
 use wavepump::drive::{BemDrive, Radiation};

@@ -3,11 +3,17 @@
 //!
 //! cargo bench --bench study -- --warm-up-time 1 --measurement-time 3
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
+// runs clippy with -D warnings.
+#![warn(clippy::too_many_lines)]
+
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput};
 use std::path::Path;
-use wavepump::sea::{ramp, stream_index, Amplitudes, Realisation};
+use wavepump::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
+use wavepump::solve::DriveTerms;
 use wavepump::study::{
-    self, build_excitation, evaluate_design, run_realisation, ExcitationSettings,
+    self, build_excitation, evaluate_design, run_realisation, ExcitationSettings, RealisationStats,
 };
 
 fn lords_cove() -> study::Study {
@@ -22,10 +28,34 @@ fn pool(n: usize) -> rayon::ThreadPool {
         .unwrap()
 }
 
-fn benches(c: &mut Criterion) {
-    let s = lords_cove();
+/// The deterministic-amplitude realisation of `spec` over `duration_s` (stream `item`).
+fn realisation(s: &study::Study, spec: &Spectrum, duration_s: f64, item: u32) -> Realisation {
+    Realisation::new(
+        spec,
+        duration_s,
+        s.settings.dt_s,
+        1,
+        stream_index(0, item),
+        Amplitudes::Deterministic,
+    )
+    .unwrap()
+}
+
+/// The ramped excitation force of a realisation.
+fn forcing(s: &study::Study, r: &Realisation) -> Vec<f64> {
+    let mut f = r.synthesise(|fr| s.drive.transfer(fr));
+    ramp(&mut f, s.settings.ramp_s, s.settings.dt_s);
+    f
+}
+
+/// The float-pump integration of a forcing, as the study runs it.
+fn integrate(s: &study::Study, terms: &DriveTerms, f: &[f64]) -> RealisationStats {
     let dt = s.settings.dt_s;
-    let terms = s.drive.terms();
+    run_realisation(&s.pump, terms, f, dt, (s.settings.ramp_s / dt) as usize)
+}
+
+/// One 3-hour sea state, whole and in its two stages, and one study realisation.
+fn sea_state(g: &mut BenchmarkGroup<WallTime>, s: &study::Study) {
     // The most frequent sea state of the scatter.
     let st = s
         .sea_states
@@ -38,79 +68,40 @@ fn benches(c: &mut Criterion) {
         .unwrap()
         .spectrum;
     let one = pool(1);
-
-    let mut g = c.benchmark_group("study");
-    g.sample_size(10);
-    g.bench_function(
-        format!("three_hour_sea_state_one_core ({}, dt {dt} s)", st.name),
-        |b| {
-            b.iter(|| {
-                one.install(|| {
-                    let r = Realisation::new(
-                        &spec,
-                        10800.0,
-                        dt,
-                        1,
-                        stream_index(0, 0),
-                        Amplitudes::Deterministic,
-                    )
-                    .unwrap();
-                    let mut f = r.synthesise(|fr| s.drive.transfer(fr));
-                    ramp(&mut f, s.settings.ramp_s, dt);
-                    run_realisation(&s.pump, &terms, &f, dt, (s.settings.ramp_s / dt) as usize)
-                })
-            })
-        },
+    let terms = s.drive.terms();
+    let name = format!(
+        "three_hour_sea_state_one_core ({}, dt {} s)",
+        st.name, s.settings.dt_s
     );
-    g.bench_function("three_hour_synthesis_only_one_core", |b| {
+    g.bench_function(name, |b| {
         b.iter(|| {
-            let r = Realisation::new(
-                &spec,
-                10800.0,
-                dt,
-                1,
-                stream_index(0, 0),
-                Amplitudes::Deterministic,
-            )
-            .unwrap();
-            r.synthesise(|fr| s.drive.transfer(fr))
+            one.install(|| integrate(s, &terms, &forcing(s, &realisation(s, &spec, 10800.0, 0))))
         })
     });
-    let r3 = Realisation::new(
-        &spec,
-        10800.0,
-        dt,
-        1,
-        stream_index(0, 0),
-        Amplitudes::Deterministic,
-    )
-    .unwrap();
-    let mut f3 = r3.synthesise(|fr| s.drive.transfer(fr));
-    ramp(&mut f3, s.settings.ramp_s, dt);
+    g.bench_function("three_hour_synthesis_only_one_core", |b| {
+        b.iter(|| realisation(s, &spec, 10800.0, 0).synthesise(|fr| s.drive.transfer(fr)))
+    });
+    let f3 = forcing(s, &realisation(s, &spec, 10800.0, 0));
     g.bench_function("three_hour_integration_only_one_core", |b| {
-        b.iter(|| run_realisation(&s.pump, &terms, &f3, dt, (s.settings.ramp_s / dt) as usize))
+        b.iter(|| integrate(s, &terms, &f3))
     });
     g.throughput(Throughput::Elements(1));
     g.bench_function(
         format!("realisation_{}s_one_core", s.settings.duration_s),
         |b| {
             b.iter(|| {
-                let r = Realisation::new(
-                    &spec,
-                    s.settings.duration_s,
-                    dt,
-                    1,
-                    stream_index(0, 1),
-                    Amplitudes::Deterministic,
+                integrate(
+                    s,
+                    &terms,
+                    &forcing(s, &realisation(s, &spec, s.settings.duration_s, 1)),
                 )
-                .unwrap();
-                let mut f = r.synthesise(|fr| s.drive.transfer(fr));
-                ramp(&mut f, s.settings.ramp_s, dt);
-                run_realisation(&s.pump, &terms, &f, dt, (s.settings.ramp_s / dt) as usize)
             })
         },
     );
-    // Speed-up: evaluate the design over 8 states x 2 realisations (excitation prebuilt).
+}
+
+/// Speed-up: evaluate the design over 8 states x 2 realisations (excitation prebuilt).
+fn speed_up(g: &mut BenchmarkGroup<WallTime>, s: &study::Study) {
     let mut sub = s.sea_states.clone();
     sub.sea_states.truncate(8);
     let set = build_excitation(
@@ -119,13 +110,14 @@ fn benches(c: &mut Criterion) {
         &ExcitationSettings {
             realisations: 2,
             duration_s: s.settings.duration_s,
-            dt_s: dt,
+            dt_s: s.settings.dt_s,
             seed: 1,
             ramp_s: s.settings.ramp_s,
             random_amplitude: false,
         },
     )
     .unwrap();
+    let terms = s.drive.terms();
     g.throughput(Throughput::Elements(set.n_items() as u64));
     for n in [1, 2] {
         let p = pool(n);
@@ -134,6 +126,14 @@ fn benches(c: &mut Criterion) {
             |b| b.iter(|| p.install(|| evaluate_design(&s.pump, &terms, &set))),
         );
     }
+}
+
+fn benches(c: &mut Criterion) {
+    let s = lords_cove();
+    let mut g = c.benchmark_group("study");
+    g.sample_size(10);
+    sea_state(&mut g, &s);
+    speed_up(&mut g, &s);
     g.finish();
 }
 

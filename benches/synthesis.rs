@@ -6,6 +6,10 @@
 //! * `fft/20min` and `direct/20min`: 20-minute record at dt = 0.02 s (60 000 samples,
 //!   ~580 bins); the direct sum of a 3-hour record would take minutes per iteration.
 
+// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
+// runs clippy with -D warnings.
+#![warn(clippy::too_many_lines)]
+
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use realfft::num_complex::Complex;
 use wavepump::sea::spectrum::{uniform_grid, Spectrum};

@@ -38,6 +38,10 @@
 //! Modules and items marked `pub(crate)` (the shared QP helper, the solvers' internals, the
 //! study pipeline's stages) are not API.
 
+// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
+// runs clippy with -D warnings.
+#![warn(clippy::too_many_lines)]
+
 pub mod calibrate;
 pub mod config;
 pub mod drive;

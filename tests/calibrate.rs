@@ -1,10 +1,11 @@
 //! Calibration against virtual campaigns: each library effect found and recovered, nothing
 //! found when nothing is there, out-of-library physics flagged, bad input refused.
 
-use serde_json::Value;
 use std::path::{Path, PathBuf};
+use wavepump::calibrate::report::CavitationLimit;
 use wavepump::calibrate::{
-    calibrate_file, write_campaign, Calibration, HiddenEffects, NoiseLevel, RunPlan, SynthOptions,
+    calibrate_file, write_campaign, Calibration, Channel, HiddenEffects, LibraryEffect, NoiseLevel,
+    RunPlan, SynthOptions,
 };
 
 #[path = "../src/cli/calibrate.rs"]
@@ -47,33 +48,45 @@ fn small(effects: &[&str], seed: u64) -> SynthOptions {
     }
 }
 
-fn calibrated(opts: &SynthOptions) -> (tempfile::TempDir, Value) {
+/// `calibration.json` read as the library's `Calibration` type.
+fn read_calibration(path: &Path) -> Calibration {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn calibrated(opts: &SynthOptions) -> (tempfile::TempDir, Calibration) {
     let dir = tempfile::tempdir().unwrap();
     let path = write_campaign(dir.path(), opts).unwrap();
     let cal = calibrate_file(&path, false).unwrap();
     cal.write_outputs(&dir.path().join("out")).unwrap();
-    let text = std::fs::read_to_string(dir.path().join("out/calibration.json")).unwrap();
-    // The document reads back as the library's `Calibration` type, equal to what was written.
-    let typed: Calibration = serde_json::from_str(&text).unwrap();
-    assert_eq!(typed, cal.report());
+    let file = dir.path().join("out/calibration.json");
+    // The document reads back as the library's `Calibration` type, which writes it again to
+    // the same bytes (compared as text: NaN figures, written `null`, are not equal to
+    // themselves).
+    let typed = read_calibration(&file);
+    let again = serde_json::to_string_pretty(&typed).unwrap() + "\n";
+    assert_eq!(again, std::fs::read_to_string(&file).unwrap());
+    assert_eq!(
+        again,
+        serde_json::to_string_pretty(&cal.report()).unwrap() + "\n"
+    );
     assert_eq!(typed.unexplained_residual.value, cal.unexplained);
-    (dir, serde_json::from_str(&text).unwrap())
+    (dir, typed)
 }
 
-fn accepted(j: &Value) -> Vec<String> {
-    j["effects"]
-        .as_array()
-        .unwrap()
+fn accepted(j: &Calibration) -> Vec<String> {
+    j.effects
         .iter()
-        .filter(|e| e["accepted"].as_bool().unwrap())
-        .map(|e| e["name"].as_str().unwrap().to_string())
+        .filter(|e| e.accepted)
+        .map(|e| e.name.name().to_string())
         .collect()
 }
 
-fn within(j: &Value, key: &str, truth: f64, tol: f64) {
-    let v = j["fitted"][key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("no fitted `{key}` in {}", j["fitted"]));
+fn within(j: &Calibration, key: &str, truth: f64, tol: f64) {
+    let v = j
+        .fitted
+        .get(key)
+        .and_then(|v| v.as_f64())
+        .unwrap_or_else(|| panic!("no fitted `{key}` in {:?}", j.fitted));
     assert!(
         (v / truth - 1.0).abs() <= tol,
         "{key}: fitted {v}, truth {truth}"
@@ -87,26 +100,25 @@ fn check_library_effect(spec: &str, effect: &str, params: &[(&str, f64)]) {
     assert_eq!(
         accepted(&j),
         vec![effect.to_string()],
-        "{spec}: {}",
-        j["effects"]
+        "{spec}: {:?}",
+        j.effects
     );
     for (k, truth) in params {
         within(&j, &format!("{effect}.{k}"), *truth, 0.10);
     }
     within(&j, "orifice_coefficient", 0.4136, 0.05);
     within(&j, "viscous_damping_n_s_m", 1600.0, 0.05);
-    let noise = j["noise_floor_force_n"].as_f64().unwrap();
-    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(
         fin <= 1.2 * noise,
         "{spec}: held-out force RMSE {fin} vs noise floor {noise}"
     );
-    assert!(j["baseline"]["heldout_force_rmse_n"].as_f64().unwrap() >= 0.99 * fin);
-    assert_eq!(
-        j["unexplained_residual"]["value"],
-        Value::Bool(false),
-        "{spec}: {}",
-        j["unexplained_residual"]
+    assert!(j.baseline.heldout_rmse.get(Channel::Force).unwrap() >= 0.99 * fin);
+    assert!(
+        !j.unexplained_residual.value,
+        "{spec}: {:?}",
+        j.unexplained_residual
     );
 }
 
@@ -181,19 +193,15 @@ fn finds_pressure_offsets() {
 #[test]
 fn clean_data_gains_no_effect() {
     let (_d, j) = calibrated(&small(&[], 5));
-    assert!(accepted(&j).is_empty(), "{}", j["effects"]);
-    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+    assert!(accepted(&j).is_empty(), "{:?}", j.effects);
+    assert!(!j.unexplained_residual.value);
     within(&j, "orifice_coefficient", 0.4136, 0.02);
-    let noise = j["noise_floor_force_n"].as_f64().unwrap();
+    let noise = j.noise_floor_force_n;
     assert!(
         (noise / 4.0 - 1.0).abs() < 0.15,
         "noise floor {noise} (truth 4 N)"
     );
-    assert!(
-        j["implausible"].as_array().unwrap().is_empty(),
-        "{}",
-        j["implausible"]
-    );
+    assert!(j.implausible.is_empty(), "{:?}", j.implausible);
 }
 
 #[test]
@@ -202,16 +210,8 @@ fn out_of_library_binding_is_unexplained() {
         &["binding:force_n=60,position_m=0.05,width_m=0.02"],
         3,
     ));
-    assert_eq!(
-        j["unexplained_residual"]["value"],
-        Value::Bool(true),
-        "{}",
-        j["unexplained_residual"]
-    );
-    assert!(!j["unexplained_residual"]["evidence"]
-        .as_array()
-        .unwrap()
-        .is_empty());
+    assert!(j.unexplained_residual.value, "{:?}", j.unexplained_residual);
+    assert!(!j.unexplained_residual.evidence.is_empty());
 }
 
 /// Without the pressure channels friction and cracking look alike: both are reported.
@@ -229,18 +229,16 @@ fn friction_and_cracking_indistinguishable_without_pressures() {
         std::fs::write(&p, kept.join("\n") + "\n").unwrap();
     }
     let cal = calibrate_file(&path, false).unwrap();
-    let j = cal.to_json();
+    let j = cal.report();
     let acc = accepted(&j);
-    assert_eq!(acc.len(), 1, "{}", j["effects"]);
+    assert_eq!(acc.len(), 1, "{:?}", j.effects);
     assert!(acc[0] == "coulomb_friction" || acc[0] == "valve_cracking");
-    let ind = j["indistinguishable"].as_array().unwrap();
-    assert_eq!(ind.len(), 1, "{}", j["indistinguishable"]);
-    let pair = [
-        ind[0]["accepted"].as_str().unwrap(),
-        ind[0]["indistinguishable_from"][0].as_str().unwrap(),
-    ];
+    let ind = &j.indistinguishable;
+    assert_eq!(ind.len(), 1, "{ind:?}");
+    let pair = [ind[0].accepted, ind[0].indistinguishable_from[0]];
     assert!(
-        pair.contains(&"coulomb_friction") && pair.contains(&"valve_cracking"),
+        pair.contains(&LibraryEffect::CoulombFriction)
+            && pair.contains(&LibraryEffect::ValveCracking),
         "{pair:?}"
     );
     assert!(cal.summary().contains("cannot be told apart"));
@@ -322,7 +320,7 @@ fn expect_error(path: &Path, needles: &[&str]) {
         .reason
         .contains(needles[needles.len() - 1]));
     assert!(cal.summary().contains("skipped run"));
-    assert_eq!(cal.to_json()["skipped_runs"].as_array().unwrap().len(), 1);
+    assert_eq!(cal.report().skipped_runs.len(), 1);
 }
 
 #[test]
@@ -444,13 +442,11 @@ fn cli_end_to_end() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    let j: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("calibration.json")).unwrap())
-            .unwrap();
+    let j = read_calibration(&out.join("calibration.json"));
     assert!(
         accepted(&j).contains(&"force_offset".to_string()),
-        "{}",
-        j["effects"]
+        "{:?}",
+        j.effects
     );
     let _ = NoiseLevel::None;
 }
@@ -481,18 +477,17 @@ fn gas_release_cavitation_at_short_periods() {
     assert_eq!(
         accepted(&j),
         vec!["cavitation".to_string()],
-        "{}",
-        j["effects"]
+        "{:?}",
+        j.effects
     );
     within(&j, "cavitation.release_pressure_pa", 50000.0, 0.02);
-    let noise = j["noise_floor_force_n"].as_f64().unwrap();
-    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
-    assert_eq!(
-        j["unexplained_residual"]["value"],
-        Value::Bool(false),
-        "{}",
-        j["unexplained_residual"]
+    assert!(
+        !j.unexplained_residual.value,
+        "{:?}",
+        j.unexplained_residual
     );
 }
 
@@ -508,13 +503,13 @@ fn accepted_effects_have_significant_parameters() {
     assert_eq!(
         accepted(&j),
         vec!["cavitation".to_string()],
-        "{}",
-        j["effects"]
+        "{:?}",
+        j.effects
     );
     within(&j, "cavitation.release_pressure_pa", 20000.0, 0.02);
-    for e in j["effects"].as_array().unwrap() {
-        if e["accepted"].as_bool().unwrap() && !e["wald"].is_null() {
-            assert!(e["wald"].as_f64().unwrap() > e["wald_limit"].as_f64().unwrap());
+    for e in &j.effects {
+        if let (true, Some(wald)) = (e.accepted, e.wald) {
+            assert!(wald > e.wald_limit.unwrap());
         }
     }
 }
@@ -533,24 +528,23 @@ fn out_of_library_stand_ins_are_flagged_implausible() {
         let mut o = small(&[spec], 4);
         o.runs = plans(&[(0.64, 3.0), (0.64, 6.0), (4.04, 4.0), (9.13, 5.0)]);
         let (_d, j) = calibrated(&o);
-        assert_eq!(
-            j["unexplained_residual"]["value"],
-            Value::Bool(true),
-            "{spec}: {}",
-            j["unexplained_residual"]
+        assert!(
+            j.unexplained_residual.value,
+            "{spec}: {:?}",
+            j.unexplained_residual
         );
         // Either the stand-in was refused at selection (its parameter fails the run-to-run
         // check, given as the reason) or the final model's constant is flagged implausible.
-        let imp = j["implausible"].to_string();
-        let refused = j["effects"].as_array().unwrap().iter().any(|e| {
-            e["rejected_because"]
-                .as_str()
+        let imp = j.implausible.join("; ");
+        let refused = j.effects.iter().any(|e| {
+            e.rejected_because
+                .as_deref()
                 .is_some_and(|r| r.contains("not consistent between runs"))
         });
         assert!(
             refused || imp.contains("not consistent between runs"),
-            "{spec}: {imp}; {}",
-            j["effects"]
+            "{spec}: {imp}; {:?}",
+            j.effects
         );
     }
 }
@@ -564,13 +558,12 @@ fn spring_and_quadratic_friction_are_unexplained() {
         "quadratic_friction:coefficient_n_s2_m2=400",
     ] {
         let (_d, j) = calibrated(&small(&[spec], 6));
-        assert_eq!(
-            j["unexplained_residual"]["value"],
-            Value::Bool(true),
-            "{spec}: {}",
-            j["unexplained_residual"]
+        assert!(
+            j.unexplained_residual.value,
+            "{spec}: {:?}",
+            j.unexplained_residual
         );
-        assert!(accepted(&j).is_empty(), "{spec}: {}", j["effects"]);
+        assert!(accepted(&j).is_empty(), "{spec}: {:?}", j.effects);
     }
 }
 
@@ -602,13 +595,13 @@ fn unusual_campaign_shape_and_geometry() {
     assert_eq!(
         accepted(&j),
         vec!["coulomb_friction".to_string()],
-        "{}",
-        j["effects"]
+        "{:?}",
+        j.effects
     );
     within(&j, "coulomb_friction.force_n", 30.0, 0.10);
     within(&j, "viscous_damping_n_s_m", 2500.0, 0.05);
-    assert!(j["fitted"]["orifice_coefficient"].is_null());
-    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+    assert!(!j.fitted.contains_key("orifice_coefficient"));
+    assert!(!j.unexplained_residual.value);
 }
 
 /// Clean force-only data with doubled sensor noise gains nothing over several seeds.
@@ -619,13 +612,9 @@ fn clean_force_only_noisy_gains_nothing_over_seeds() {
         o.columns = vec![];
         o.noise_scale = 2.0;
         let (_d, j) = calibrated(&o);
-        assert!(accepted(&j).is_empty(), "seed {seed}: {}", j["effects"]);
-        assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
-        assert!(
-            j["implausible"].as_array().unwrap().is_empty(),
-            "{}",
-            j["implausible"]
-        );
+        assert!(accepted(&j).is_empty(), "seed {seed}: {:?}", j.effects);
+        assert!(!j.unexplained_residual.value);
+        assert!(j.implausible.is_empty(), "{:?}", j.implausible);
     }
 }
 
@@ -638,8 +627,8 @@ fn noise_free_campaign_calibrates() {
     let mut o = small(&[], 1);
     o.noise = NoiseLevel::None;
     let (_d, j) = calibrated(&o);
-    assert!(accepted(&j).is_empty(), "{}", j["effects"]);
-    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+    assert!(accepted(&j).is_empty(), "{:?}", j.effects);
+    assert!(!j.unexplained_residual.value);
     within(&j, "orifice_coefficient", 0.4136, 1e-3);
     let mut o = small(&["coulomb_friction:force_n=20"], 1);
     o.noise = NoiseLevel::None;
@@ -647,11 +636,11 @@ fn noise_free_campaign_calibrates() {
     assert_eq!(
         accepted(&j),
         vec!["coulomb_friction".to_string()],
-        "{}",
-        j["effects"]
+        "{:?}",
+        j.effects
     );
     within(&j, "coulomb_friction.force_n", 20.0, 1e-3);
-    assert_eq!(j["unexplained_residual"]["value"], Value::Bool(false));
+    assert!(!j.unexplained_residual.value);
 }
 
 /// Runs shorter than two whole cycles cannot give a held-out cycle of their own: whole runs are
@@ -669,11 +658,13 @@ fn short_runs_hold_out_whole_runs() {
         period_s: 10.0,
     });
     let (_dir, j) = calibrated(&opts);
-    let base = j["baseline"]["heldout_force_rmse_n"]
-        .as_f64()
+    let base = j
+        .baseline
+        .heldout_rmse
+        .get(Channel::Force)
         .expect("held-out error reported");
-    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
-    let floor = j["noise_floor_force_n"].as_f64().unwrap();
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    let floor = j.noise_floor_force_n;
     assert_eq!(accepted(&j), vec!["coulomb_friction".to_string()]);
     within(&j, "coulomb_friction.force_n", 30.0, 0.1);
     assert!(
@@ -686,7 +677,7 @@ fn short_runs_hold_out_whole_runs() {
 /// A new library effect together with fluid inertia on the small campaign at 100 Hz: every
 /// effect named, parameters within 10 %, held-out force error within 10 % of the noise floor,
 /// nothing unexplained. Returns the report.
-fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Value {
+fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Calibration {
     let mut o = small(
         &[
             spec,
@@ -700,8 +691,8 @@ fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Val
     for n in names.iter().chain(&["fluid_inertia"]) {
         assert!(
             acc.iter().any(|a| a == n),
-            "{spec}: {n} not in {acc:?}: {}",
-            j["effects"]
+            "{spec}: {n} not in {acc:?}: {:?}",
+            j.effects
         );
     }
     for (k, truth) in params {
@@ -709,17 +700,16 @@ fn check_with_inertia(spec: &str, names: &[&str], params: &[(&str, f64)]) -> Val
     }
     within(&j, "fluid_inertia.inlet_hose_length_m", 3.0, 0.10);
     within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
-    let noise = j["noise_floor_force_n"].as_f64().unwrap();
-    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(
         fin <= 1.1 * noise,
         "{spec}: held-out force RMSE {fin} vs noise floor {noise}"
     );
-    assert_eq!(
-        j["unexplained_residual"]["value"],
-        Value::Bool(false),
-        "{spec}: {}",
-        j["unexplained_residual"]
+    assert!(
+        !j.unexplained_residual.value,
+        "{spec}: {:?}",
+        j.unexplained_residual
     );
     j
 }
@@ -738,10 +728,8 @@ fn finds_stribeck_friction_with_fluid_inertia() {
         ],
     );
     // Standard errors at sensible precision: finite and positive.
-    let se = j["std_errors"]["stribeck_friction.stribeck_force_n"]
-        .as_f64()
-        .unwrap();
-    assert!(se > 0.0 && se < 10.0, "{}", j["std_errors"]);
+    let se = j.std_errors["stribeck_friction.stribeck_force_n"].unwrap();
+    assert!(se > 0.0 && se < 10.0, "{:?}", j.std_errors);
 }
 
 /// Gaseous cavitation (void persistence 0): the pressure floors and recovers with no void.
@@ -753,10 +741,14 @@ fn finds_gaseous_cavitation_with_fluid_inertia() {
         &[("cavitation.release_pressure_pa", 60000.0)],
     );
     assert_eq!(
-        j["fitted"]["cavitation.void_persistence"].as_f64(),
+        j.fitted["cavitation.void_persistence"].as_f64(),
         Some(0.0),
-        "{}",
-        j["fitted"]
+        "{:?}",
+        j.fitted
+    );
+    assert_eq!(
+        j.fitted["cavitation.limit"],
+        wavepump::calibrate::report::ParameterValue::Limit(CavitationLimit::Gaseous)
     );
 }
 
@@ -769,10 +761,14 @@ fn finds_vaporous_cavitation_with_fluid_inertia() {
         &[("cavitation.release_pressure_pa", 60000.0)],
     );
     assert_eq!(
-        j["fitted"]["cavitation.void_persistence"].as_f64(),
+        j.fitted["cavitation.void_persistence"].as_f64(),
         Some(1.0),
-        "{}",
-        j["fitted"]
+        "{:?}",
+        j.fitted
+    );
+    assert_eq!(
+        j.fitted["cavitation.limit"],
+        wavepump::calibrate::report::ParameterValue::Limit(CavitationLimit::Vaporous)
     );
 }
 
@@ -781,14 +777,13 @@ fn finds_vaporous_cavitation_with_fluid_inertia() {
 #[test]
 fn zero_gain_effect_is_rejected_with_its_reason() {
     let (_d, j) = calibrated(&small(&["valve_cracking:cracking_pressure_pa=17"], 9));
-    assert!(accepted(&j).is_empty(), "{}", j["effects"]);
-    let vc = j["effects"]
-        .as_array()
-        .unwrap()
+    assert!(accepted(&j).is_empty(), "{:?}", j.effects);
+    let vc = j
+        .effects
         .iter()
-        .find(|e| e["name"] == "valve_cracking")
+        .find(|e| e.name == LibraryEffect::ValveCracking)
         .expect("valve_cracking tried");
-    assert!(vc["rejected_because"].is_string(), "{vc}");
+    assert!(vc.rejected_because.is_some(), "{vc:?}");
 }
 
 /// Clean data over 20 seeds: nothing added (a short 3-run campaign to keep the test quick).
@@ -799,6 +794,6 @@ fn clean_data_gains_nothing_over_20_seeds() {
         o.runs.truncate(3);
         o.cycles = 3.0;
         let (_d, j) = calibrated(&o);
-        assert!(accepted(&j).is_empty(), "seed {seed}: {}", j["effects"]);
+        assert!(accepted(&j).is_empty(), "seed {seed}: {:?}", j.effects);
     }
 }

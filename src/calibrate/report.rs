@@ -13,46 +13,282 @@ use crate::error::{Error, Result};
 use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
 use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
+use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Map, Value};
+use serde::{Deserializer, Serializer};
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// How the data are split (`holdout_scheme` of `calibration.json`).
+const HOLDOUT_SCHEME: &str = "the last whole cycle of each run with at least two whole cycles is held out; the other cycles are training data, dealt into 4 cross-validation folds by cycle index; samples within half a sample step of a velocity reversal are left out everywhere";
+
+/// How effects are selected (`selection_rule` of `calibration.json`).
+const SELECTION_RULE: &str = "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty and its parameters agree between runs";
+
 /// The `calibration.json` document (fields: `docs/calibration.md`), written by serde and read
-/// back as this type. The per-run, per-effect and residual-analysis entries keep their keys
-/// (which depend on the channels present) as JSON objects.
+/// back as this type. serde_json writes a map's keys in sorted order; the nested structs list
+/// their fields in that order too, so the document reads the same as when it was built as
+/// maps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
     pub campaign: String,
     pub campaign_file: String,
-    pub runs: Vec<Value>,
+    pub runs: Vec<RunEntry>,
     pub skipped_runs: Vec<SkippedRun>,
-    pub channels: Vec<String>,
+    pub channels: Vec<Channel>,
     pub holdout_scheme: String,
     pub selection_rule: String,
     pub noise_floor_force_n: f64,
-    pub noise_floor: Map<String, Value>,
-    pub held_fixed: Map<String, Value>,
-    pub known_effects: Vec<String>,
-    pub fitted: Map<String, Value>,
-    pub std_errors: Map<String, Value>,
-    pub baseline: Map<String, Value>,
+    #[serde(with = "plain_keys")]
+    pub noise_floor: ChannelValues,
+    /// Coefficients held fixed by the campaign, by their keys (`effect.parameter`).
+    pub held_fixed: BTreeMap<String, f64>,
+    pub known_effects: Vec<LibraryEffect>,
+    /// The final model's fitted values, by key (`effect.parameter`, or the baseline's own).
+    pub fitted: BTreeMap<String, ParameterValue>,
+    /// Their standard errors (`null` where unknown).
+    pub std_errors: BTreeMap<String, Option<f64>>,
+    pub baseline: FitSummary,
     #[serde(rename = "final")]
-    pub final_model: Map<String, Value>,
-    pub effects: Vec<Value>,
+    pub final_model: FitSummary,
+    pub effects: Vec<EffectEntry>,
     pub indistinguishable: Vec<Indistinguishable>,
     pub implausible: Vec<String>,
     pub unconstrained_baseline: UnconstrainedBaseline,
     pub unexplained_residual: Unexplained,
     pub residual_analysis: ResidualAnalysis,
-    pub baseline_signature_correlations: Map<String, Value>,
+    /// Per channel (short name), the correlation of the baseline residual with each candidate
+    /// parameter's regressor (by key); `null` where undefined.
+    pub baseline_signature_correlations: BTreeMap<String, BTreeMap<String, Option<f64>>>,
+}
+
+/// A fitted value: a number (`null` where not finite) or, for cavitation, its limit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ParameterValue {
+    Number(f64),
+    Limit(CavitationLimit),
+    /// A number that was not finite (written as `null`).
+    Unknown,
+}
+
+impl ParameterValue {
+    /// The number, if it is one.
+    pub fn as_f64(self) -> Option<f64> {
+        match self {
+            ParameterValue::Number(v) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for ParameterValue {
+    /// As in the JSON document.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let text = serde_json::to_string(self).map_err(|_| std::fmt::Error)?;
+        f.write_str(&text)
+    }
+}
+
+/// Which limit of the cavitation model the fitted void persistence lies at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CavitationLimit {
+    /// Void persistence 1: the void is refilled before the pressure recovers.
+    Vaporous,
+    /// Void persistence below 1: the pressure floors and recovers with the liquid pressure.
+    Gaseous,
+}
+
+/// One figure per channel (`None` for a channel not present, by [`Channel::index`]). In
+/// `calibration.json` an object of the channels present, keyed as [`ChannelKey`] names them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ChannelValues(pub [Option<f64>; NCH]);
+
+impl ChannelValues {
+    /// `value(ch)` for each channel of `present`.
+    fn of(present: &[Channel], value: impl Fn(Channel) -> f64) -> Self {
+        let mut out = ChannelValues::default();
+        for &ch in present {
+            out.0[ch.index()] = Some(value(ch));
+        }
+        out
+    }
+
+    /// The figure of `ch`, if present.
+    pub fn get(&self, ch: Channel) -> Option<f64> {
+        self.0[ch.index()]
+    }
+}
+
+/// How a channel's figure is keyed in `calibration.json`.
+#[derive(Debug, Clone, Copy)]
+enum ChannelKey {
+    /// `<channel>_<unit>` (the noise floors).
+    Plain,
+    /// `heldout_<channel>_rmse_<unit>`.
+    HeldoutRmse,
+    /// `train_<channel>_rmse_<unit>`.
+    TrainRmse,
+}
+
+impl ChannelKey {
+    fn of(self, ch: Channel) -> String {
+        match self {
+            ChannelKey::Plain => format!("{}_{}", ch.short(), ch.unit()),
+            ChannelKey::HeldoutRmse => format!("heldout_{}_rmse_{}", ch.short(), ch.unit()),
+            ChannelKey::TrainRmse => format!("train_{}_rmse_{}", ch.short(), ch.unit()),
+        }
+    }
+
+    /// The channels present as (key, figure) in key order (a figure that is not finite is
+    /// written `null`).
+    fn serialize<S: Serializer>(
+        self,
+        v: &ChannelValues,
+        s: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        let entries: BTreeMap<String, f64> = Channel::ALL
+            .iter()
+            .filter_map(|&ch| v.get(ch).map(|x| (self.of(ch), x)))
+            .collect();
+        let mut map = s.serialize_map(Some(entries.len()))?;
+        for (k, x) in &entries {
+            map.serialize_entry(k, x)?;
+        }
+        map.end()
+    }
+
+    /// The channels whose keys are present (`null` read as NaN); other keys are left alone.
+    fn deserialize<'de, D: Deserializer<'de>>(
+        self,
+        d: D,
+    ) -> std::result::Result<ChannelValues, D::Error> {
+        let map = BTreeMap::<String, Option<f64>>::deserialize(d)?;
+        let mut out = ChannelValues::default();
+        for ch in Channel::ALL {
+            if let Some(x) = map.get(&self.of(ch)) {
+                out.0[ch.index()] = Some(x.unwrap_or(f64::NAN));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// serde `with` modules of [`ChannelValues`] fields, one per [`ChannelKey`].
+macro_rules! channel_values_with {
+    ($module:ident, $key:expr) => {
+        mod $module {
+            use super::{ChannelKey, ChannelValues};
+            pub fn serialize<S: serde::Serializer>(
+                v: &ChannelValues,
+                s: S,
+            ) -> Result<S::Ok, S::Error> {
+                $key.serialize(v, s)
+            }
+            pub fn deserialize<'de, D: serde::Deserializer<'de>>(
+                d: D,
+            ) -> Result<ChannelValues, D::Error> {
+                $key.deserialize(d)
+            }
+        }
+    };
+}
+channel_values_with!(plain_keys, ChannelKey::Plain);
+channel_values_with!(heldout_rmse_keys, ChannelKey::HeldoutRmse);
+channel_values_with!(train_rmse_keys, ChannelKey::TrainRmse);
+
+/// A run as calibrated: what the campaign states and what the fit of its motion found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunEntry {
+    pub channels: Vec<Channel>,
+    pub fitted_period_s: f64,
+    pub fitted_stroke_m: f64,
+    pub heldout_samples: usize,
+    pub inlet_head_m: f64,
+    pub name: String,
+    pub outlet_head_m: f64,
+    pub period_s: f64,
+    pub position_fit_rms_m: f64,
+    pub samples: usize,
+    pub stroke_m: f64,
+    pub tachometer_gain: f64,
+}
+
+/// The figures of one fit (the baseline or the final model): held-out and training RMSE per
+/// channel present, chi^2 and sample counts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitSummary {
+    pub cv_chi2: f64,
+    pub effective_samples: f64,
+    /// The final model's accepted effects (the final model only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effects: Option<Vec<LibraryEffect>>,
+    /// The fitted NRC coefficients (the baseline only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fitted: Option<BTreeMap<String, ParameterValue>>,
+    pub fitted_parameters: usize,
+    /// Held-out RMSE per channel (`heldout_<channel>_rmse_<unit>`).
+    #[serde(flatten, with = "heldout_rmse_keys")]
+    pub heldout_rmse: ChannelValues,
+    /// Standard errors of `fitted` (the baseline only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std_errors: Option<BTreeMap<String, Option<f64>>>,
+    pub train_chi2: f64,
+    /// Training RMSE per channel (`train_<channel>_rmse_<unit>`).
+    #[serde(flatten, with = "train_rmse_keys")]
+    pub train_rmse: ChannelValues,
+    pub train_samples: usize,
+}
+
+impl FitSummary {
+    fn of(fit: &Fit, ctx: &Context) -> Self {
+        FitSummary {
+            cv_chi2: fit.cv_chi2,
+            effective_samples: fit.n_eff,
+            effects: None,
+            fitted: None,
+            fitted_parameters: fit.n_params,
+            heldout_rmse: ChannelValues::of(&ctx.present, |ch| fit.heldout_rmse[ch.index()]),
+            std_errors: None,
+            train_chi2: fit.chi2_train,
+            train_rmse: ChannelValues::of(&ctx.present, |ch| fit.train_rmse[ch.index()]),
+            train_samples: fit.n_train,
+        }
+    }
+}
+
+/// A candidate effect as judged: accepted or rejected, with its fit and the tests' figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EffectEntry {
+    pub accepted: bool,
+    pub cv_chi2_gain: f64,
+    pub cv_margin: f64,
+    pub delta_bic: f64,
+    pub heldout_chi2_gain: Option<f64>,
+    pub heldout_chi2_gain_uncertainty: Option<f64>,
+    /// Held-out RMSE per channel of the candidate's fit (`heldout_<channel>_rmse_<unit>`).
+    #[serde(flatten, with = "heldout_rmse_keys")]
+    pub heldout_rmse: ChannelValues,
+    pub indistinguishable_from: Vec<LibraryEffect>,
+    pub name: LibraryEffect,
+    /// The effect's parameters by their keys within the effect.
+    pub parameters: BTreeMap<String, ParameterValue>,
+    pub rejected_because: Option<String>,
+    pub signature: String,
+    pub std_errors: BTreeMap<String, Option<f64>>,
+    pub step: usize,
+    pub wald: Option<f64>,
+    pub wald_limit: Option<f64>,
 }
 
 /// Accepted effect and the candidates it cannot be told apart from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Indistinguishable {
-    pub accepted: String,
-    pub indistinguishable_from: Vec<String>,
+    pub accepted: LibraryEffect,
+    pub indistinguishable_from: Vec<LibraryEffect>,
     pub reason: String,
 }
 
@@ -94,130 +330,129 @@ pub struct CalibrationRun {
     pub unexplained_evidence: Vec<String>,
 }
 
-fn param_value_map(
-    fit: &Fit,
-    effect: Option<LibraryEffect>,
-    ctx: &Context,
-) -> (Map<String, Value>, Map<String, Value>) {
-    let mut v = Map::new();
-    let mut s = Map::new();
+/// A finite number, or `None`.
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// Parameter values and standard errors of one fit, by key.
+type ParameterMaps = (
+    BTreeMap<String, ParameterValue>,
+    BTreeMap<String, Option<f64>>,
+);
+
+/// The values and standard errors of `effect`'s parameters in `fit` (keys within the effect),
+/// or of the baseline's NRC coefficients (their own keys) when `effect` is `None`.
+fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> ParameterMaps {
+    let mut v = BTreeMap::new();
+    let mut s = BTreeMap::new();
+    let mut put = |key: &str, value: f64, se: Option<f64>| {
+        v.insert(key.to_string(), ParameterValue::number(value));
+        s.insert(key.to_string(), se.and_then(finite));
+    };
     let params: Vec<Param> = match effect {
         Some(e) => e.params(&ctx.present),
         None => vec![Param::Damping, Param::InvC2],
     };
     for p in params {
         if p == Param::InvC2 {
-            v.insert(
-                "orifice_coefficient".into(),
-                json!(fit.orifice_coefficient()),
+            put(
+                "orifice_coefficient",
+                fit.orifice_coefficient(),
+                Some(fit.orifice_coefficient_se()),
             );
-            s.insert(
-                "orifice_coefficient".into(),
-                json!(fit.orifice_coefficient_se()),
-            );
-            continue;
-        }
-        let key = p.key().rsplit('.').next().unwrap_or(p.key()).to_string();
-        let key = if effect.is_none() {
-            p.key().to_string()
+        } else if effect.is_none() {
+            put(p.key(), fit.theta[p.index()], Some(fit.std_err[p.index()]));
         } else {
-            key
-        };
-        v.insert(key.clone(), json!(fit.theta[p.index()]));
-        s.insert(key, json!(fit.std_err[p.index()]));
+            let key = p.key().rsplit('.').next().unwrap_or(p.key());
+            put(key, fit.theta[p.index()], Some(fit.std_err[p.index()]));
+        }
     }
     match effect {
         Some(LibraryEffect::Cavitation) => {
-            v.insert("release_pressure_pa".into(), json!(fit.release_pa));
-            s.insert("release_pressure_pa".into(), json!(fit.release_se_pa));
-            v.insert("void_persistence".into(), json!(fit.void_persistence));
+            put(
+                "release_pressure_pa",
+                fit.release_pa.unwrap_or(f64::NAN),
+                fit.release_se_pa,
+            );
+            v.insert(
+                "void_persistence".into(),
+                ParameterValue::number(fit.void_persistence),
+            );
             let limit = if fit.void_persistence == 1.0 {
-                "vaporous"
+                CavitationLimit::Vaporous
             } else {
-                "gaseous"
+                CavitationLimit::Gaseous
             };
-            v.insert("limit".into(), json!(limit));
+            v.insert("limit".into(), ParameterValue::Limit(limit));
         }
         Some(LibraryEffect::Flowmeter) => {
-            v.insert("time_constant_s".into(), json!(fit.tau_s));
-            s.insert("time_constant_s".into(), json!(fit.tau_se_s));
+            put(
+                "time_constant_s",
+                fit.tau_s.unwrap_or(f64::NAN),
+                fit.tau_se_s,
+            );
         }
         Some(LibraryEffect::StribeckFriction) => {
             let sh = fit.shape;
-            v.insert(
-                "stribeck_velocity_m_s".into(),
-                json!(sh.stribeck_velocity_m_s),
+            put(
+                "stribeck_velocity_m_s",
+                sh.stribeck_velocity_m_s,
+                fit.shape_se[0],
             );
-            s.insert("stribeck_velocity_m_s".into(), json!(fit.shape_se[0]));
-            let key = "regularisation_velocity_m_s";
-            v.insert(key.into(), json!(sh.regularisation_velocity_m_s));
-            s.insert(key.into(), json!(fit.shape_se[1]));
+            put(
+                "regularisation_velocity_m_s",
+                sh.regularisation_velocity_m_s,
+                fit.shape_se[1],
+            );
         }
         _ => {}
     }
     (v, s)
 }
 
-fn rmse_fields(fit: &Fit, ctx: &Context) -> Map<String, Value> {
-    let mut m = Map::new();
-    for ch in &ctx.present {
-        m.insert(
-            format!("heldout_{}_rmse_{}", ch.short(), ch.unit()),
-            json!(fit.heldout_rmse[ch.index()]),
-        );
-        m.insert(
-            format!("train_{}_rmse_{}", ch.short(), ch.unit()),
-            json!(fit.train_rmse[ch.index()]),
-        );
+impl ParameterValue {
+    /// A number; `Unknown` where not finite.
+    fn number(v: f64) -> Self {
+        if v.is_finite() {
+            ParameterValue::Number(v)
+        } else {
+            ParameterValue::Unknown
+        }
     }
-    m.insert("cv_chi2".into(), json!(fit.cv_chi2));
-    m.insert("train_chi2".into(), json!(fit.chi2_train));
-    m.insert("train_samples".into(), json!(fit.n_train));
-    m.insert("effective_samples".into(), json!(fit.n_eff));
-    m.insert("fitted_parameters".into(), json!(fit.n_params));
-    m
 }
 
 impl CalibrationRun {
-    /// All fitted values of the final model (name -> value), library keys as
+    /// All fitted values of the final model and their standard errors, library keys as
     /// `effect.parameter`.
-    pub fn fitted(&self) -> Map<String, Value> {
+    fn fitted_maps(&self) -> ParameterMaps {
         let f = &self.selection.final_fit;
-        let mut m = Map::new();
-        if f.free(Param::Damping) {
-            m.insert("viscous_damping_n_s_m".into(), json!(f.theta[0]));
-        }
-        if f.free(Param::InvC2) {
-            m.insert("orifice_coefficient".into(), json!(f.orifice_coefficient()));
-        }
-        for t in &self.selection.accepted {
-            let (v, _) = param_value_map(f, Some(t.effect), &self.ctx);
-            for (k, val) in v {
-                m.insert(format!("{}.{k}", t.effect.name()), val);
+        let (mut v, mut s) = (BTreeMap::new(), BTreeMap::new());
+        let (bv, bs) = parameter_maps(f, None, &self.ctx);
+        for p in [Param::Damping, Param::InvC2] {
+            if f.free(p) {
+                let key = if p == Param::InvC2 {
+                    "orifice_coefficient"
+                } else {
+                    p.key()
+                };
+                v.insert(key.to_string(), bv[key]);
+                s.insert(key.to_string(), bs[key]);
             }
         }
-        m
+        for t in &self.selection.accepted {
+            let (ev, es) = parameter_maps(f, Some(t.effect), &self.ctx);
+            let name = t.effect.name();
+            v.extend(ev.into_iter().map(|(k, x)| (format!("{name}.{k}"), x)));
+            s.extend(es.into_iter().map(|(k, x)| (format!("{name}.{k}"), x)));
+        }
+        (v, s)
     }
 
-    fn fitted_se(&self) -> Map<String, Value> {
-        let f = &self.selection.final_fit;
-        let mut m = Map::new();
-        if f.free(Param::Damping) {
-            m.insert("viscous_damping_n_s_m".into(), json!(f.std_err[0]));
-        }
-        if f.free(Param::InvC2) {
-            m.insert(
-                "orifice_coefficient".into(),
-                json!(f.orifice_coefficient_se()),
-            );
-        }
-        for t in &self.selection.accepted {
-            let (_, s) = param_value_map(f, Some(t.effect), &self.ctx);
-            for (k, val) in s {
-                m.insert(format!("{}.{k}", t.effect.name()), val);
-            }
-        }
-        m
+    /// All fitted values of the final model (name -> value), library keys as
+    /// `effect.parameter`.
+    pub fn fitted(&self) -> BTreeMap<String, ParameterValue> {
+        self.fitted_maps().0
     }
 
     /// Names of the accepted effects, in order.
@@ -229,48 +464,96 @@ impl CalibrationRun {
             .collect()
     }
 
-    fn effect_entry(&self, t: &Trial, accepted: bool) -> Value {
-        let (v, s) = param_value_map(&t.fit, Some(t.effect), &self.ctx);
-        let twins: Vec<&str> = self
-            .selection
+    /// The effects `t.effect` cannot be told apart from.
+    fn twins(&self, effect: LibraryEffect) -> Vec<LibraryEffect> {
+        self.selection
             .indistinguishable
             .iter()
             .filter_map(|(w, tw)| {
-                if *w == t.effect {
-                    Some(tw.iter().map(|e| e.name()).collect::<Vec<_>>())
-                } else if tw.contains(&t.effect) {
-                    Some(vec![w.name()])
+                if *w == effect {
+                    Some(tw.clone())
+                } else if tw.contains(&effect) {
+                    Some(vec![*w])
                 } else {
                     None
                 }
             })
             .flatten()
-            .collect();
-        let mut e = json!({
-            "name": t.effect.name(),
-            "accepted": accepted,
-            "step": t.step,
-            "parameters": v,
-            "std_errors": s,
-            "heldout_force_rmse_n": t.fit.heldout_rmse[0],
-            "cv_chi2_gain": t.cv_gain,
-            "cv_margin": t.cv_margin,
-            "delta_bic": t.delta_bic,
-            "wald": t.wald,
-            "wald_limit": t.wald_limit,
-            "heldout_chi2_gain": t.heldout_gain,
-            "heldout_chi2_gain_uncertainty": t.heldout_uncertainty,
-            "rejected_because": t.reason,
-            "signature": t.effect.signature(),
-            "indistinguishable_from": twins,
-        });
-        for ch in &self.ctx.present {
-            if *ch != Channel::Force {
-                e[format!("heldout_{}_rmse_{}", ch.short(), ch.unit())] =
-                    json!(t.fit.heldout_rmse[ch.index()]);
-            }
+            .collect()
+    }
+
+    fn effect_entry(&self, t: &Trial, accepted: bool) -> EffectEntry {
+        let (parameters, std_errors) = parameter_maps(&t.fit, Some(t.effect), &self.ctx);
+        EffectEntry {
+            accepted,
+            cv_chi2_gain: t.cv_gain,
+            cv_margin: t.cv_margin,
+            delta_bic: t.delta_bic,
+            heldout_chi2_gain: t.heldout_gain,
+            heldout_chi2_gain_uncertainty: t.heldout_uncertainty,
+            heldout_rmse: ChannelValues::of(&self.ctx.present, |ch| t.fit.heldout_rmse[ch.index()]),
+            indistinguishable_from: self.twins(t.effect),
+            name: t.effect,
+            parameters,
+            rejected_because: t.reason.clone(),
+            signature: t.effect.signature().to_string(),
+            std_errors,
+            step: t.step,
+            wald: t.wald,
+            wald_limit: t.wald_limit,
         }
-        e
+    }
+
+    fn run_entries(&self) -> Vec<RunEntry> {
+        self.ctx
+            .runs
+            .iter()
+            .map(|r| RunEntry {
+                channels: r.data.present(),
+                fitted_period_s: 2.0 * std::f64::consts::PI / r.motion.omega_rad_s,
+                fitted_stroke_m: r.motion.stroke_m(),
+                heldout_samples: r.split.iter().filter(|s| **s == Split::Holdout).count(),
+                inlet_head_m: r.data.heads.inlet_head_m,
+                name: r.data.name.clone(),
+                outlet_head_m: r.data.heads.outlet_head_m,
+                period_s: r.data.period_s,
+                position_fit_rms_m: r.motion.residual_rms_m,
+                samples: r.data.time_s.len(),
+                stroke_m: r.data.stroke_m,
+                tachometer_gain: r.tachometer_gain,
+            })
+            .collect()
+    }
+
+    fn indistinguishable(&self) -> Vec<Indistinguishable> {
+        let channels = self
+            .ctx
+            .present
+            .iter()
+            .map(|c| c.short())
+            .collect::<Vec<_>>();
+        self.selection
+            .indistinguishable
+            .iter()
+            .map(|(w, t)| Indistinguishable {
+                accepted: *w,
+                indistinguishable_from: t.clone(),
+                reason: format!(
+                    "with the channels present ({}) the candidates fit equally well (cross-validated chi2 within the noise margin)",
+                    channels.join(", ")
+                ),
+            })
+            .collect()
+    }
+
+    fn signature_correlations(&self) -> BTreeMap<String, BTreeMap<String, Option<f64>>> {
+        signature_correlations(&self.ctx, &self.selection.baseline)
+            .into_iter()
+            .map(|(ch, l)| {
+                let row = l.into_iter().map(|(k, r)| (k.to_string(), finite(r)));
+                (ch.short().to_string(), row.collect())
+            })
+            .collect()
     }
 
     /// The `calibration.json` document as JSON.
@@ -282,93 +565,41 @@ impl CalibrationRun {
     pub fn report(&self) -> Calibration {
         let ctx = &self.ctx;
         let sel = &self.selection;
-        let runs: Vec<Value> = ctx
-            .runs
-            .iter()
-            .map(|r| {
-                json!({
-                    "name": r.data.name,
-                    "period_s": r.data.period_s,
-                    "fitted_period_s": 2.0 * std::f64::consts::PI / r.motion.omega_rad_s,
-                    "stroke_m": r.data.stroke_m,
-                    "fitted_stroke_m": r.motion.stroke_m(),
-                    "inlet_head_m": r.data.heads.inlet_head_m,
-                    "outlet_head_m": r.data.heads.outlet_head_m,
-                    "samples": r.data.time_s.len(),
-                    "heldout_samples": r.split.iter().filter(|s| **s == Split::Holdout).count(),
-                    "position_fit_rms_m": r.motion.residual_rms_m,
-                    "tachometer_gain": r.tachometer_gain,
-                    "channels": r.data.present().iter().map(|c| c.short()).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        let mut noise = Map::new();
-        for ch in &ctx.present {
-            noise.insert(
-                format!("{}_{}", ch.short(), ch.unit()),
-                json!(ctx.sigma[ch.index()]),
-            );
-        }
-        let mut baseline = rmse_fields(&sel.baseline, ctx);
-        let (bv, bs) = param_value_map(&sel.baseline, None, ctx);
-        baseline.insert("fitted".into(), Value::Object(bv));
-        baseline.insert("std_errors".into(), Value::Object(bs));
-        let mut fin = rmse_fields(&sel.final_fit, ctx);
-        fin.insert("effects".into(), json!(self.accepted_names()));
-        let mut effects: Vec<Value> = sel
+        let mut baseline = FitSummary::of(&sel.baseline, ctx);
+        let (bv, bs) = parameter_maps(&sel.baseline, None, ctx);
+        baseline.fitted = Some(bv);
+        baseline.std_errors = Some(bs);
+        let mut final_model = FitSummary::of(&sel.final_fit, ctx);
+        final_model.effects = Some(sel.accepted.iter().map(|t| t.effect).collect());
+        let mut effects: Vec<EffectEntry> = sel
             .accepted
             .iter()
             .map(|t| self.effect_entry(t, true))
             .collect();
         effects.extend(sel.rejected.iter().map(|t| self.effect_entry(t, false)));
-        let sig: Map<String, Value> = signature_correlations(ctx, &sel.baseline)
-            .into_iter()
-            .map(|(ch, l)| {
-                (
-                    ch.short().to_string(),
-                    Value::Object(
-                        l.into_iter()
-                            .map(|(k, r)| (k.to_string(), json!(r)))
-                            .collect(),
-                    ),
-                )
-            })
-            .collect();
-        let indist: Vec<Indistinguishable> = sel
-            .indistinguishable
+        let held_fixed = Param::ALL
             .iter()
-            .map(|(w, t)| Indistinguishable {
-                accepted: w.name().into(),
-                indistinguishable_from: t.iter().map(|e| e.name().to_string()).collect(),
-                reason: format!(
-                    "with the channels present ({}) the candidates fit equally well (cross-validated chi2 within the noise margin)",
-                    ctx.present.iter().map(|c| c.short()).collect::<Vec<_>>().join(", ")
-                ),
-            })
+            .filter_map(|p| ctx.fixed[p.index()].map(|v| (p.key().to_string(), v)))
             .collect();
-        let fixed: Map<String, Value> = Param::ALL
-            .iter()
-            .filter_map(|p| ctx.fixed[p.index()].map(|v| (p.key().to_string(), json!(v))))
-            .collect();
-        let finite = |v: f64| v.is_finite().then_some(v);
+        let (fitted, std_errors) = self.fitted_maps();
         Calibration {
             campaign: self.campaign.name.clone(),
             campaign_file: self.campaign.path.display().to_string(),
-            runs,
+            runs: self.run_entries(),
             skipped_runs: self.campaign.skipped.clone(),
-            channels: ctx.present.iter().map(|c| c.short().to_string()).collect(),
-            holdout_scheme: "the last whole cycle of each run with at least two whole cycles is held out; the other cycles are training data, dealt into 4 cross-validation folds by cycle index; samples within half a sample step of a velocity reversal are left out everywhere".into(),
-            selection_rule: "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty and its parameters agree between runs".into(),
+            channels: ctx.present.clone(),
+            holdout_scheme: HOLDOUT_SCHEME.into(),
+            selection_rule: SELECTION_RULE.into(),
             noise_floor_force_n: ctx.sigma[0],
-            noise_floor: noise,
-            held_fixed: fixed,
-            known_effects: ctx.known.iter().map(|e| e.name().to_string()).collect(),
-            fitted: self.fitted(),
-            std_errors: self.fitted_se(),
+            noise_floor: ChannelValues::of(&ctx.present, |ch| ctx.sigma[ch.index()]),
+            held_fixed,
+            known_effects: ctx.known.clone(),
+            fitted,
+            std_errors,
             baseline,
-            final_model: fin,
+            final_model,
             effects,
-            indistinguishable: indist,
+            indistinguishable: self.indistinguishable(),
             implausible: self.implausible.clone(),
             unconstrained_baseline: UnconstrainedBaseline {
                 viscous_damping_n_s_m: finite(self.unconstrained.0),
@@ -382,7 +613,7 @@ impl CalibrationRun {
                 baseline: json!(self.baseline_structure),
                 final_model: json!(self.final_structure),
             },
-            baseline_signature_correlations: sig,
+            baseline_signature_correlations: self.signature_correlations(),
         }
     }
 
@@ -614,10 +845,10 @@ impl CalibrationRun {
             with_se(s.final_fit.theta[0], s.final_fit.std_err[0])
         );
         let _ = writeln!(o, "Fitted parameters with their standard errors:\n");
-        let se = self.fitted_se();
-        for (k, v) in self.fitted() {
+        let (fitted, se) = self.fitted_maps();
+        for (k, v) in fitted {
             if let Some(v) = v.as_f64() {
-                let e = se.get(&k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+                let e = se.get(&k).copied().flatten().unwrap_or(f64::NAN);
                 let _ = writeln!(o, "- `{k}` = {}", with_se(v, e));
             }
         }

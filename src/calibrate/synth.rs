@@ -112,7 +112,144 @@ pub struct HiddenEffects {
     pub cushioning: Option<(f64, f64)>,
 }
 
-/// Names accepted by `--effect`.
+/// A hidden effect of `--effect NAME:key=value,...`: the library's effects by their report
+/// names and keys, and those outside the library.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum HiddenEffect {
+    FluidInertia,
+    CoulombFriction,
+    ValveCracking,
+    Cavitation,
+    ForceOffset,
+    Flowmeter,
+    PressureOffset,
+    Binding,
+    CubicFriction,
+    Spring,
+    QuadraticFriction,
+    Cushioning,
+}
+
+impl HiddenEffect {
+    const ALL: [HiddenEffect; 12] = [
+        HiddenEffect::FluidInertia,
+        HiddenEffect::CoulombFriction,
+        HiddenEffect::ValveCracking,
+        HiddenEffect::Cavitation,
+        HiddenEffect::ForceOffset,
+        HiddenEffect::Flowmeter,
+        HiddenEffect::PressureOffset,
+        HiddenEffect::Binding,
+        HiddenEffect::CubicFriction,
+        HiddenEffect::Spring,
+        HiddenEffect::QuadraticFriction,
+        HiddenEffect::Cushioning,
+    ];
+
+    fn name(self) -> &'static str {
+        EFFECT_NAMES[self as usize]
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+
+    /// The keys the effect takes, each with its default.
+    fn keys(self) -> &'static [(&'static str, f64)] {
+        match self {
+            HiddenEffect::FluidInertia => {
+                &[("inlet_hose_length_m", 0.0), ("outlet_hose_length_m", 0.0)]
+            }
+            HiddenEffect::CoulombFriction => &[
+                ("force_n", 30.0),
+                ("stribeck_force_n", 0.0),
+                ("stribeck_velocity_m_s", 0.0),
+                ("regularisation_velocity_m_s", 0.0),
+            ],
+            HiddenEffect::ValveCracking => &[("cracking_pressure_pa", 7000.0)],
+            HiddenEffect::Cavitation => {
+                &[("release_pressure_pa", 65000.0), ("void_persistence", 1.0)]
+            }
+            HiddenEffect::ForceOffset => &[("offset_n", 15.0)],
+            HiddenEffect::Flowmeter => &[("gain", 1.1), ("time_constant_s", 0.4)],
+            HiddenEffect::PressureOffset => &[
+                ("p1_pa", 0.0),
+                ("p2_pa", 0.0),
+                ("p_supply_pa", 0.0),
+                ("p_main_out_pa", 0.0),
+            ],
+            HiddenEffect::Binding => &[("force_n", 60.0), ("position_m", 0.05), ("width_m", 0.02)],
+            HiddenEffect::CubicFriction => &[("coefficient_n_s3_m3", 20000.0)],
+            HiddenEffect::Spring => &[("stiffness_n_m", 300.0)],
+            HiddenEffect::QuadraticFriction => &[("coefficient_n_s2_m2", 300.0)],
+            HiddenEffect::Cushioning => &[("damping_n_s_m", 3000.0), ("width_m", 0.02)],
+        }
+    }
+
+    /// Set the effect in `h`; `g` gives a key's value (given or default); `none_given` when
+    /// no key was given (fluid inertia and pressure offsets then take their own defaults).
+    fn apply(self, h: &mut HiddenEffects, g: impl Fn(&str) -> f64, none_given: bool) {
+        let e = &mut h.pump_effects;
+        match self {
+            HiddenEffect::FluidInertia => {
+                let (li, lo) = if none_given {
+                    (3.0, 5.0)
+                } else {
+                    (g("inlet_hose_length_m"), g("outlet_hose_length_m"))
+                };
+                e.fluid_inertia = Some(FluidInertia {
+                    inlet_hose_length_m: li,
+                    outlet_hose_length_m: lo,
+                })
+            }
+            HiddenEffect::CoulombFriction => {
+                e.coulomb_friction = Some(CoulombFriction {
+                    force_n: g("force_n"),
+                    stribeck_force_n: g("stribeck_force_n"),
+                    stribeck_velocity_m_s: g("stribeck_velocity_m_s"),
+                    regularisation_velocity_m_s: g("regularisation_velocity_m_s"),
+                })
+            }
+            HiddenEffect::ValveCracking => {
+                e.valve_cracking = Some(ValveCracking {
+                    cracking_pressure_pa: g("cracking_pressure_pa"),
+                })
+            }
+            HiddenEffect::Cavitation => {
+                e.cavitation = Some(Cavitation {
+                    release_pressure_pa: g("release_pressure_pa"),
+                    void_persistence: g("void_persistence"),
+                })
+            }
+            HiddenEffect::ForceOffset => h.force_offset_n = g("offset_n"),
+            HiddenEffect::Flowmeter => h.flowmeter = Some((g("gain"), g("time_constant_s"))),
+            HiddenEffect::PressureOffset => {
+                h.pressure_offsets_pa = if none_given {
+                    [1500.0, -1200.0, 800.0, -600.0]
+                } else {
+                    [g("p1_pa"), g("p2_pa"), g("p_supply_pa"), g("p_main_out_pa")]
+                }
+            }
+            HiddenEffect::Binding => {
+                h.binding = Some(Binding {
+                    force_n: g("force_n"),
+                    position_m: g("position_m"),
+                    width_m: g("width_m"),
+                })
+            }
+            HiddenEffect::CubicFriction => {
+                h.cubic_friction_n_s3_m3 = Some(g("coefficient_n_s3_m3"))
+            }
+            HiddenEffect::Spring => h.spring_n_m = Some(g("stiffness_n_m")),
+            HiddenEffect::QuadraticFriction => {
+                h.quadratic_friction_n_s2_m2 = Some(g("coefficient_n_s2_m2"))
+            }
+            HiddenEffect::Cushioning => h.cushioning = Some((g("damping_n_s_m"), g("width_m"))),
+        }
+    }
+}
+
+/// Names accepted by `--effect`, in the order of [`HiddenEffect::ALL`].
 pub const EFFECT_NAMES: [&str; 12] = [
     "fluid_inertia",
     "coulomb_friction",
@@ -128,57 +265,43 @@ pub const EFFECT_NAMES: [&str; 12] = [
     "cushioning",
 ];
 
+/// The `key=value,...` list of an `--effect` spec: finite numbers, each key once.
+fn parse_key_values(
+    rest: &str,
+    bad: impl Fn(String) -> Error,
+) -> Result<std::collections::BTreeMap<String, f64>> {
+    let mut kv = std::collections::BTreeMap::new();
+    for part in rest.split(',').filter(|p| !p.trim().is_empty()) {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or_else(|| bad(format!("`{part}` is not key=value")))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{v}` is not a number")))?;
+        if !v.is_finite() {
+            return Err(bad(format!("`{k}` must be finite")));
+        }
+        if kv.insert(k.trim().to_string(), v).is_some() {
+            return Err(bad(format!("`{}` is given twice", k.trim())));
+        }
+    }
+    Ok(kv)
+}
+
 impl HiddenEffects {
     /// Add an effect from `NAME:key=value,...` (keys as in the calibration report).
     pub fn add(&mut self, spec: &str) -> Result<()> {
         let bad = |reason: String| Error::model(format!("--effect {spec}"), reason);
         let (name, rest) = spec.split_once(':').unwrap_or((spec, ""));
-        let mut kv = std::collections::BTreeMap::new();
-        for part in rest.split(',').filter(|p| !p.trim().is_empty()) {
-            let (k, v) = part
-                .split_once('=')
-                .ok_or_else(|| bad(format!("`{part}` is not key=value")))?;
-            let v: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| bad(format!("`{v}` is not a number")))?;
-            if !v.is_finite() {
-                return Err(bad(format!("`{k}` must be finite")));
-            }
-            if kv.insert(k.trim().to_string(), v).is_some() {
-                return Err(bad(format!("`{}` is given twice", k.trim())));
-            }
-        }
-        let allowed: &[(&str, f64)] = match name {
-            "fluid_inertia" => &[("inlet_hose_length_m", 0.0), ("outlet_hose_length_m", 0.0)],
-            "coulomb_friction" => &[
-                ("force_n", 30.0),
-                ("stribeck_force_n", 0.0),
-                ("stribeck_velocity_m_s", 0.0),
-                ("regularisation_velocity_m_s", 0.0),
-            ],
-            "valve_cracking" => &[("cracking_pressure_pa", 7000.0)],
-            "cavitation" => &[("release_pressure_pa", 65000.0), ("void_persistence", 1.0)],
-            "force_offset" => &[("offset_n", 15.0)],
-            "flowmeter" => &[("gain", 1.1), ("time_constant_s", 0.4)],
-            "pressure_offset" => &[
-                ("p1_pa", 0.0),
-                ("p2_pa", 0.0),
-                ("p_supply_pa", 0.0),
-                ("p_main_out_pa", 0.0),
-            ],
-            "binding" => &[("force_n", 60.0), ("position_m", 0.05), ("width_m", 0.02)],
-            "cubic_friction" => &[("coefficient_n_s3_m3", 20000.0)],
-            "spring" => &[("stiffness_n_m", 300.0)],
-            "quadratic_friction" => &[("coefficient_n_s2_m2", 300.0)],
-            "cushioning" => &[("damping_n_s_m", 3000.0), ("width_m", 0.02)],
-            _ => {
-                return Err(bad(format!(
-                    "unknown effect `{name}` (known: {})",
-                    EFFECT_NAMES.join(", ")
-                )))
-            }
-        };
+        let kv = parse_key_values(rest, bad)?;
+        let effect = HiddenEffect::from_name(name).ok_or_else(|| {
+            bad(format!(
+                "unknown effect `{name}` (known: {})",
+                EFFECT_NAMES.join(", ")
+            ))
+        })?;
+        let allowed = effect.keys();
         for k in kv.keys() {
             if !allowed.iter().any(|(a, _)| a == k) {
                 return Err(bad(format!(
@@ -192,61 +315,7 @@ impl HiddenEffects {
                 .copied()
                 .unwrap_or_else(|| allowed.iter().find(|a| a.0 == k).map_or(0.0, |a| a.1))
         };
-        match name {
-            "fluid_inertia" => {
-                let (li, lo) = if kv.is_empty() {
-                    (3.0, 5.0)
-                } else {
-                    (g("inlet_hose_length_m"), g("outlet_hose_length_m"))
-                };
-                self.pump_effects.fluid_inertia = Some(FluidInertia {
-                    inlet_hose_length_m: li,
-                    outlet_hose_length_m: lo,
-                })
-            }
-            "coulomb_friction" => {
-                self.pump_effects.coulomb_friction = Some(CoulombFriction {
-                    force_n: g("force_n"),
-                    stribeck_force_n: g("stribeck_force_n"),
-                    stribeck_velocity_m_s: g("stribeck_velocity_m_s"),
-                    regularisation_velocity_m_s: g("regularisation_velocity_m_s"),
-                })
-            }
-            "valve_cracking" => {
-                self.pump_effects.valve_cracking = Some(ValveCracking {
-                    cracking_pressure_pa: g("cracking_pressure_pa"),
-                })
-            }
-            "cavitation" => {
-                self.pump_effects.cavitation = Some(Cavitation {
-                    release_pressure_pa: g("release_pressure_pa"),
-                    void_persistence: g("void_persistence"),
-                })
-            }
-            "force_offset" => self.force_offset_n = g("offset_n"),
-            "flowmeter" => self.flowmeter = Some((g("gain"), g("time_constant_s"))),
-            "pressure_offset" => {
-                self.pressure_offsets_pa = if kv.is_empty() {
-                    [1500.0, -1200.0, 800.0, -600.0]
-                } else {
-                    [g("p1_pa"), g("p2_pa"), g("p_supply_pa"), g("p_main_out_pa")]
-                }
-            }
-            "binding" => {
-                self.binding = Some(Binding {
-                    force_n: g("force_n"),
-                    position_m: g("position_m"),
-                    width_m: g("width_m"),
-                })
-            }
-            "cubic_friction" => self.cubic_friction_n_s3_m3 = Some(g("coefficient_n_s3_m3")),
-            "spring" => self.spring_n_m = Some(g("stiffness_n_m")),
-            "quadratic_friction" => {
-                self.quadratic_friction_n_s2_m2 = Some(g("coefficient_n_s2_m2"))
-            }
-            "cushioning" => self.cushioning = Some((g("damping_n_s_m"), g("width_m"))),
-            _ => unreachable!(),
-        }
+        effect.apply(self, g, kv.is_empty());
         Ok(())
     }
 }
@@ -405,174 +474,197 @@ fn run_name(p: &RunPlan, stroke: f64, k: usize) -> String {
     )
 }
 
-/// Write a virtual campaign into `dir`: `campaign.toml`, `runs/*.csv` and `truth.json`.
-/// Returns the campaign file's path.
-pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
-    let params = opts.params.clone();
-    for c in &opts.columns {
-        if !OPTIONAL_COLUMNS.contains(&c.as_str()) {
-            return Err(Error::model("synth", format!("unknown column `{c}`")));
+impl SensorNoise {
+    /// The noise of `opts`: its level, the Gaussian parts scaled by `noise_scale`.
+    fn of(opts: &SynthOptions) -> Self {
+        let mut noise = match opts.noise {
+            NoiseLevel::Realistic => SensorNoise::realistic(),
+            NoiseLevel::None => SensorNoise::none(),
+        };
+        noise.position_sigma_m *= opts.noise_scale;
+        noise.tachometer_noise *= opts.noise_scale;
+        noise.force_sigma_n *= opts.noise_scale;
+        noise.pressure_sigma_pa *= opts.noise_scale;
+        noise.flow_sigma_m3_s *= opts.noise_scale;
+        noise
+    }
+}
+
+impl HiddenEffects {
+    /// The rod force of the effects outside the pump model (load-cell offset, binding, cubic
+    /// and quadratic friction, spring, cushioning) at position `x`, velocity `v`.
+    fn extra_force_n(&self, x: f64, v: f64, stroke_m: f64) -> f64 {
+        let sgn = if v >= 0.0 { 1.0 } else { -1.0 };
+        let mut force = self.force_offset_n;
+        if let Some(b) = self.binding {
+            force += b.force_n * (-((x - b.position_m) / b.width_m).powi(2)).exp() * sgn;
+        }
+        if let Some(c) = self.cubic_friction_n_s3_m3 {
+            force += c * v * v * v;
+        }
+        if let Some(k) = self.spring_n_m {
+            force += k * x;
+        }
+        if let Some(k) = self.quadratic_friction_n_s2_m2 {
+            force += k * v * v.abs();
+        }
+        if let Some((c, w)) = self.cushioning {
+            let edge = 0.5 * stroke_m - w;
+            force += c * v * ((x.abs() - edge) / w.max(1e-9)).clamp(0.0, 1.0);
+        }
+        force
+    }
+}
+
+/// The seeded random streams of a campaign: one ChaCha8 stream, drawn in run order.
+struct Draws {
+    rng: rand_chacha::ChaCha8Rng,
+    std_normal: Normal<f64>,
+}
+
+impl Draws {
+    /// Uniform on [-1, 1).
+    fn symmetric(&mut self) -> f64 {
+        2.0 * self.rng.random::<f64>() - 1.0
+    }
+
+    /// Gaussian of standard deviation `sigma`.
+    fn normal(&mut self, sigma: f64) -> f64 {
+        sigma * self.std_normal.sample(&mut self.rng)
+    }
+}
+
+/// The fine time grid of one run: sample instants (jittered after the first), each step cut
+/// into `oversample` equal parts; returns the motion at each fine instant.
+fn fine_motion(
+    plan: &RunPlan,
+    opts: &SynthOptions,
+    draws: &mut Draws,
+) -> Vec<crate::pump::prescribed::Kinematics> {
+    let dt = 1.0 / opts.sample_rate_hz;
+    let n_coarse = (opts.cycles * plan.period_s / dt).round() as usize + 1;
+    let jit = opts.time_jitter_s.clamp(0.0, 0.45 * dt);
+    let t_coarse: Vec<f64> = (0..n_coarse)
+        .map(|i| {
+            let j = if jit > 0.0 && i > 0 {
+                jit * draws.symmetric()
+            } else {
+                0.0
+            };
+            i as f64 * dt + j
+        })
+        .collect();
+    let os = opts.oversample.max(1);
+    let n_fine = (n_coarse - 1) * os + 1;
+    let t0_phase = opts.start_phase_rad * plan.period_s / (2.0 * std::f64::consts::PI);
+    (0..n_fine)
+        .map(|i| {
+            let (c, f) = (i / os, i % os);
+            let t = if f == 0 {
+                t_coarse[c]
+            } else {
+                t_coarse[c] + (t_coarse[c + 1] - t_coarse[c]) * f as f64 / os as f64
+            };
+            let mut k = sinusoid(opts.stroke_m, plan.period_s, 0.0, t + t0_phase);
+            k.time_s = t;
+            k
+        })
+        .collect()
+}
+
+/// The CSV text of one run: the pump driven through the plan's motion, the hidden effects
+/// added, read by noisy, quantised sensors, decimated to the sample rate.
+fn run_csv(
+    pump: &Pump,
+    plan: &RunPlan,
+    opts: &SynthOptions,
+    noise: &SensorNoise,
+    draws: &mut Draws,
+) -> String {
+    let h = &opts.hidden;
+    let motion = fine_motion(plan, opts, draws);
+    let samples = evaluate(pump, &motion);
+    let t_fine: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
+    let q_fine: Vec<f64> = samples.iter().map(|s| s.flow_m3_s).collect();
+    let q_meter = match h.flowmeter {
+        Some((gain, tau)) => first_order_lag(&t_fine, &q_fine, tau)
+            .into_iter()
+            .map(|q| gain * q)
+            .collect(),
+        None => q_fine,
+    };
+    let tach_gain = 1.0 + noise.tachometer_gain_error * draws.symmetric();
+    let v_peak = 0.5 * opts.stroke_m * 2.0 * std::f64::consts::PI / plan.period_s;
+    let keep: Vec<bool> = OPTIONAL_COLUMNS
+        .iter()
+        .map(|c| opts.columns.iter().any(|k| k == c))
+        .collect();
+    let mut csv = String::from("time_s,position_m,velocity_m_s,force_n");
+    for (c, k) in OPTIONAL_COLUMNS.iter().zip(&keep) {
+        if *k {
+            csv.push(',');
+            csv.push_str(c);
         }
     }
-    let fluid = FluidParams::fresh_water(17.0);
-    let mut noise = match opts.noise {
-        NoiseLevel::Realistic => SensorNoise::realistic(),
-        NoiseLevel::None => SensorNoise::none(),
+    csv.push('\n');
+    let off = h.pressure_offsets_pa;
+    let pressure = |p: f64, draws: &mut Draws| {
+        quantise(
+            p + draws.normal(noise.pressure_sigma_pa),
+            noise.pressure_step_pa,
+        )
     };
-    noise.position_sigma_m *= opts.noise_scale;
-    noise.tachometer_noise *= opts.noise_scale;
-    noise.force_sigma_n *= opts.noise_scale;
-    noise.pressure_sigma_pa *= opts.noise_scale;
-    noise.flow_sigma_m3_s *= opts.noise_scale;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-    let std_normal =
-        Normal::new(0.0, 1.0).map_err(|e| Error::failed("synth", "standard normal", e))?;
-    let mut runs = Vec::new();
-    let h = &opts.hidden;
-    for (k, plan) in opts.runs.iter().enumerate() {
-        let heads = Heads {
-            inlet_head_m: opts.inlet_head_m,
-            outlet_head_m: plan.outlet_head_m,
-        };
-        let pump = Pump::new(params.clone(), fluid.clone(), heads, h.pump_effects);
-        let dt = 1.0 / opts.sample_rate_hz;
-        let n_coarse = (opts.cycles * plan.period_s / dt).round() as usize + 1;
-        let jit = opts.time_jitter_s.clamp(0.0, 0.45 * dt);
-        let t_coarse: Vec<f64> = (0..n_coarse)
-            .map(|i| {
-                let j = if jit > 0.0 && i > 0 {
-                    jit * (2.0 * rng.random::<f64>() - 1.0)
-                } else {
-                    0.0
-                };
-                i as f64 * dt + j
-            })
-            .collect();
-        let os = opts.oversample.max(1);
-        let n_fine = (n_coarse - 1) * os + 1;
-        let t0_phase = opts.start_phase_rad * plan.period_s / (2.0 * std::f64::consts::PI);
-        let motion: Vec<_> = (0..n_fine)
-            .map(|i| {
-                let (c, f) = (i / os, i % os);
-                let t = if f == 0 {
-                    t_coarse[c]
-                } else {
-                    t_coarse[c] + (t_coarse[c + 1] - t_coarse[c]) * f as f64 / os as f64
-                };
-                let mut k = sinusoid(opts.stroke_m, plan.period_s, 0.0, t + t0_phase);
-                k.time_s = t;
-                k
-            })
-            .collect();
-        let samples = evaluate(&pump, &motion);
-        let t_fine: Vec<f64> = samples.iter().map(|s| s.time_s).collect();
-        let q_fine: Vec<f64> = samples.iter().map(|s| s.flow_m3_s).collect();
-        let q_meter = match h.flowmeter {
-            Some((gain, tau)) => first_order_lag(&t_fine, &q_fine, tau)
-                .into_iter()
-                .map(|q| gain * q)
-                .collect(),
-            None => q_fine.clone(),
-        };
-        let tach_gain = 1.0 + noise.tachometer_gain_error * (2.0 * rng.random::<f64>() - 1.0);
-        let v_peak = 0.5 * opts.stroke_m * 2.0 * std::f64::consts::PI / plan.period_s;
-        let keep: Vec<bool> = OPTIONAL_COLUMNS
-            .iter()
-            .map(|c| opts.columns.iter().any(|k| k == c))
-            .collect();
-        let mut csv = String::from("time_s,position_m,velocity_m_s,force_n");
-        for (c, k) in OPTIONAL_COLUMNS.iter().zip(&keep) {
-            if *k {
-                csv.push(',');
-                csv.push_str(c);
+    for i in (0..samples.len()).step_by(opts.oversample.max(1)) {
+        let s = &samples[i];
+        let (v, a, x) = (s.velocity_m_s, s.acceleration_m_s2, s.position_m);
+        let force = s.force_n + h.extra_force_n(x, v, opts.stroke_m);
+        let regime = pump.regime(Direction::of_velocity(v), s.clamped);
+        let [p_supply, p_main] = pump.hose_pressures_pa(&regime, a);
+        let row = [
+            s.time_s,
+            quantise(
+                x + opts.mid_offset_m + draws.normal(noise.position_sigma_m),
+                noise.position_step_m,
+            ),
+            tach_gain * v + draws.normal(noise.tachometer_noise * v_peak),
+            quantise(
+                force + draws.normal(noise.force_sigma_n),
+                noise.force_step_n,
+            ),
+            quantise(
+                q_meter[i] + draws.normal(noise.flow_sigma_m3_s),
+                noise.flow_step_m3_s,
+            ),
+            pressure(p_supply + off[2], draws),
+            pressure(s.p2_pa + off[1], draws),
+            pressure(s.p1_pa + off[0], draws),
+            pressure(p_main + off[3], draws),
+        ];
+        for (j, v) in row.iter().enumerate() {
+            if j >= 4 && !keep[j - 4] {
+                continue;
             }
+            if j > 0 {
+                csv.push(',');
+            }
+            let _ = write!(csv, "{v:.9e}");
         }
         csv.push('\n');
-        let mut nz = |s: f64| s * std_normal.sample(&mut rng);
-        for i in (0..n_fine).step_by(os) {
-            let s = &samples[i];
-            let (v, a, x) = (s.velocity_m_s, s.acceleration_m_s2, s.position_m);
-            let sgn = if v >= 0.0 { 1.0 } else { -1.0 };
-            let mut force = s.force_n + h.force_offset_n;
-            if let Some(b) = h.binding {
-                force += b.force_n * (-((x - b.position_m) / b.width_m).powi(2)).exp() * sgn;
-            }
-            if let Some(c) = h.cubic_friction_n_s3_m3 {
-                force += c * v * v * v;
-            }
-            if let Some(k) = h.spring_n_m {
-                force += k * x;
-            }
-            if let Some(k) = h.quadratic_friction_n_s2_m2 {
-                force += k * v * v.abs();
-            }
-            if let Some((c, w)) = h.cushioning {
-                let edge = 0.5 * opts.stroke_m - w;
-                force += c * v * ((x.abs() - edge) / w.max(1e-9)).clamp(0.0, 1.0);
-            }
-            let regime = pump.regime(Direction::of_velocity(v), s.clamped);
-            let [p_supply, p_main] = pump.hose_pressures_pa(&regime, a);
-            let off = h.pressure_offsets_pa;
-            let row = [
-                s.time_s,
-                quantise(
-                    x + opts.mid_offset_m + nz(noise.position_sigma_m),
-                    noise.position_step_m,
-                ),
-                tach_gain * v + nz(noise.tachometer_noise * v_peak),
-                quantise(force + nz(noise.force_sigma_n), noise.force_step_n),
-                quantise(q_meter[i] + nz(noise.flow_sigma_m3_s), noise.flow_step_m3_s),
-                quantise(
-                    p_supply + off[2] + nz(noise.pressure_sigma_pa),
-                    noise.pressure_step_pa,
-                ),
-                quantise(
-                    s.p2_pa + off[1] + nz(noise.pressure_sigma_pa),
-                    noise.pressure_step_pa,
-                ),
-                quantise(
-                    s.p1_pa + off[0] + nz(noise.pressure_sigma_pa),
-                    noise.pressure_step_pa,
-                ),
-                quantise(
-                    p_main + off[3] + nz(noise.pressure_sigma_pa),
-                    noise.pressure_step_pa,
-                ),
-            ];
-            let mut line = String::new();
-            for (j, v) in row.iter().enumerate() {
-                if j >= 4 && !keep[j - 4] {
-                    continue;
-                }
-                if j > 0 {
-                    line.push(',');
-                }
-                let _ = write!(line, "{v:.9e}");
-            }
-            csv.push_str(&line);
-            csv.push('\n');
-        }
-        let name = run_name(plan, opts.stroke_m, k);
-        let rel = PathBuf::from("runs").join(format!("{name}.csv"));
-        ensure_dir(&dir.join("runs"))?;
-        write_atomic(&dir.join(&rel), csv.as_bytes())?;
-        runs.push(RunSection {
-            name,
-            csv: rel,
-            period_s: plan.period_s,
-            stroke_m: opts.stroke_m,
-            inlet_head_m: heads.inlet_head_m,
-            outlet_head_m: heads.outlet_head_m,
-        });
     }
-    let mut pump = PumpSection::from_params(&params);
+    csv
+}
+
+/// The `campaign.toml` of a virtual campaign: the pump (orifice coefficient and damping only
+/// where `opts` gives them), fresh water and the runs.
+fn campaign_file(opts: &SynthOptions, fluid: &FluidParams, runs: Vec<RunSection>) -> CampaignFile {
+    let mut pump = PumpSection::from_params(&opts.params);
     if !opts.give_orifice_coefficient {
         pump.orifice_coefficient = None;
     }
     if !opts.give_viscous_damping {
         pump.viscous_damping_n_s_m = None;
     }
-    let file = CampaignFile {
+    CampaignFile {
         name: opts.name.clone(),
         description: Some(format!(
             "virtual campaign from wavepump synth-campaign (seed {}, noise {:?}); hidden truth in truth.json",
@@ -589,28 +681,72 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
         },
         effects: EffectsSection::default(),
         runs,
+    }
+}
+
+/// The hidden truth of a virtual campaign (`truth.json`).
+#[derive(Serialize)]
+struct Truth<'a> {
+    orifice_coefficient: f64,
+    viscous_damping_n_s_m: f64,
+    hidden: &'a HiddenEffects,
+    noise: SensorNoise,
+    options: &'a SynthOptions,
+}
+
+/// Write a virtual campaign into `dir`: `campaign.toml`, `runs/*.csv` and `truth.json`.
+/// Returns the campaign file's path.
+pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
+    for c in &opts.columns {
+        if !OPTIONAL_COLUMNS.contains(&c.as_str()) {
+            return Err(Error::model("synth", format!("unknown column `{c}`")));
+        }
+    }
+    let fluid = FluidParams::fresh_water(17.0);
+    let noise = SensorNoise::of(opts);
+    let mut draws = Draws {
+        rng: rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed),
+        std_normal: Normal::new(0.0, 1.0)
+            .map_err(|e| Error::failed("synth", "standard normal", e))?,
     };
+    let mut runs = Vec::new();
+    for (k, plan) in opts.runs.iter().enumerate() {
+        let heads = Heads {
+            inlet_head_m: opts.inlet_head_m,
+            outlet_head_m: plan.outlet_head_m,
+        };
+        let pump = Pump::new(
+            opts.params.clone(),
+            fluid.clone(),
+            heads,
+            opts.hidden.pump_effects,
+        );
+        let csv = run_csv(&pump, plan, opts, &noise, &mut draws);
+        let name = run_name(plan, opts.stroke_m, k);
+        let rel = PathBuf::from("runs").join(format!("{name}.csv"));
+        ensure_dir(&dir.join("runs"))?;
+        write_atomic(&dir.join(&rel), csv.as_bytes())?;
+        runs.push(RunSection {
+            name,
+            csv: rel,
+            period_s: plan.period_s,
+            stroke_m: opts.stroke_m,
+            inlet_head_m: heads.inlet_head_m,
+            outlet_head_m: heads.outlet_head_m,
+        });
+    }
+    let file = campaign_file(opts, &fluid, runs);
     let text =
         toml::to_string(&file).map_err(|e| Error::failed("campaign.toml", "writing TOML", e))?;
     let path = dir.join("campaign.toml");
     write_atomic(&path, text.as_bytes())?;
-    #[derive(Serialize)]
-    struct Truth<'a> {
-        orifice_coefficient: f64,
-        viscous_damping_n_s_m: f64,
-        hidden: &'a HiddenEffects,
-        noise: SensorNoise,
-        options: &'a SynthOptions,
-    }
-    write_json_atomic(
-        &dir.join("truth.json"),
-        &Truth {
-            orifice_coefficient: params.orifice_coefficient,
-            viscous_damping_n_s_m: params.viscous_damping_n_s_m,
-            hidden: h,
-            noise,
-            options: opts,
-        },
-    )?;
+    let truth = Truth {
+        orifice_coefficient: opts.params.orifice_coefficient,
+        viscous_damping_n_s_m: opts.params.viscous_damping_n_s_m,
+        hidden: &opts.hidden,
+        noise,
+        options: opts,
+    };
+    write_json_atomic(&dir.join("truth.json"), &truth)?;
     Ok(path)
 }

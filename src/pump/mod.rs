@@ -318,6 +318,54 @@ impl Pump {
         out
     }
 
+    /// The clamp law (cavitation on): a chamber is held at the release pressure while it holds
+    /// a void, or when it fills and the free orifice law would take it below the release
+    /// pressure (`cavitating`, from [`Pump::cavitating`]). The one law of the prescribed-motion
+    /// evaluation and the force-driven stepper.
+    #[inline]
+    pub fn clamp_law(cavitating: [bool; 2], void_m3: [f64; 2]) -> [bool; 2] {
+        [
+            cavitating[0] || void_m3[0] > 0.0,
+            cavitating[1] || void_m3[1] > 0.0,
+        ]
+    }
+
+    /// The voids of the `clamped` chambers after a sweep in `dir` of `swept_m3` per chamber
+    /// while the inlet passed `inflow_m3`: a filling chamber's void follows
+    /// [`Cavitation::void_after_filling`], a discharging chamber's void collapses first.
+    /// Returns per chamber the volume collapsed (`Some` for a clamped discharging chamber),
+    /// which the delivery loses. The one void sweep of the prescribed-motion evaluation and
+    /// the force-driven stepper.
+    #[inline]
+    pub fn sweep_voids(
+        &self,
+        cavitation: &Cavitation,
+        dir: Direction,
+        clamped: [bool; 2],
+        swept_m3: [f64; 2],
+        inflow_m3: f64,
+        void_m3: &mut [f64; 2],
+    ) -> [Option<f64>; 2] {
+        let mut collapsed = [None, None];
+        for k in 0..2 {
+            if !clamped[k] {
+                continue;
+            }
+            match self.regime_free(dir).chambers[k].role {
+                ChamberRole::Suction => {
+                    void_m3[k] = cavitation.void_after_filling(void_m3[k], swept_m3[k], inflow_m3);
+                }
+                ChamberRole::Discharge => {
+                    let c = void_m3[k].min(swept_m3[k]);
+                    void_m3[k] -= c;
+                    collapsed[k] = Some(c);
+                }
+                ChamberRole::Clamped => {}
+            }
+        }
+        collapsed
+    }
+
     /// Largest inflow the inlet can pass into a clamped chamber [m^3/s]:
     /// q_max = sqrt(p_in,abs - p_crack - p_release) / alpha (steady orifice law, A.2).
     pub fn clamped_inflow_m3_s(&self) -> f64 {

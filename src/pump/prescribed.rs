@@ -1,7 +1,7 @@
 //! The laboratory drive: prescribed piston motion -> rod force, chamber pressures and flow
 //! (report A.16-A.17, with the effects of [`crate::pump::effects`]).
 
-use super::{ChamberRole, Direction, Pump};
+use super::{Direction, Pump};
 use crate::series::Sample;
 
 /// Prescribed kinematics at one instant.
@@ -92,30 +92,13 @@ pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
         let mut clamped = [false, false];
         let mut delivered = pump.discharge_area_m2(dir) * v.abs();
         if let Some(cavitation) = pump.effects.cavitation {
-            let cav = pump.cavitating(free, v, a);
-            for c in 0..2 {
-                let swept = areas[c] * v.abs() * dt;
-                match free.chambers[c].role {
-                    ChamberRole::Suction => {
-                        if void_m3[c] > 0.0 || cav[c] {
-                            clamped[c] = true;
-                            void_m3[c] =
-                                cavitation.void_after_filling(void_m3[c], swept, q_max * dt);
-                        }
-                    }
-                    ChamberRole::Discharge => {
-                        if void_m3[c] > 0.0 {
-                            clamped[c] = true;
-                            let collapsed = void_m3[c].min(swept);
-                            void_m3[c] -= collapsed;
-                            delivered = if dt > 0.0 {
-                                (swept - collapsed) / dt
-                            } else {
-                                0.0
-                            };
-                        }
-                    }
-                    ChamberRole::Clamped => {}
+            clamped = Pump::clamp_law(pump.cavitating(free, v, a), void_m3);
+            let swept = [areas[0] * v.abs() * dt, areas[1] * v.abs() * dt];
+            let collapsed =
+                pump.sweep_voids(&cavitation, dir, clamped, swept, q_max * dt, &mut void_m3);
+            for (k, c) in collapsed.into_iter().enumerate() {
+                if let Some(c) = c {
+                    delivered = if dt > 0.0 { (swept[k] - c) / dt } else { 0.0 };
                 }
             }
         }

@@ -279,8 +279,7 @@ impl<'a> Stepper<'a> {
             Some((dir, v, a)) => self.pump.cavitating(self.pump.regime_free(dir), v, a),
             None => [false, false],
         };
-        let voids = self.void_clamps();
-        [cav[0] || voids[0], cav[1] || voids[1]]
+        Pump::clamp_law(cav, self.void_m3)
     }
 
     /// Chambers clamped when moving in `dir` from velocity `v` with applied force `f`.
@@ -542,23 +541,16 @@ impl<'a> Stepper<'a> {
             return;
         };
         let areas = self.pump.areas_m2();
-        for k in 0..2 {
-            if !self.clamped[k] {
-                continue;
-            }
-            let vol = areas[k] * swept;
-            match self.pump.regime_free(dir).chambers[k].role {
-                ChamberRole::Suction => {
-                    self.void_m3[k] =
-                        cavitation.void_after_filling(self.void_m3[k], vol, self.q_max_m3_s * used);
-                }
-                ChamberRole::Discharge => {
-                    let collapsed = self.void_m3[k].min(vol);
-                    self.void_m3[k] -= collapsed;
-                    *delivered -= collapsed;
-                }
-                ChamberRole::Clamped => {}
-            }
+        let collapsed = self.pump.sweep_voids(
+            &cavitation,
+            dir,
+            self.clamped,
+            [areas[0] * swept, areas[1] * swept],
+            self.q_max_m3_s * used,
+            &mut self.void_m3,
+        );
+        for c in collapsed.into_iter().flatten() {
+            *delivered -= c;
         }
     }
 
