@@ -60,7 +60,7 @@ pub fn calibrate(campaign: Campaign) -> Result<CalibrationRun> {
         if s.significant && s.above_noise_floor {
             evidence.push(format!(
                 "{}: residual structure {:.2} x noise floor ({:.4e}); phase-bin chi2 z = {:.1} (limit {}); lag-1 autocorrelation of decorrelated residual {:.3} (limit {:.3}); {}",
-                s.channel,
+                s.channel.short(),
                 s.structure_share_of_noise,
                 s.noise_floor,
                 s.phase_chi2_z,

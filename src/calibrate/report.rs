@@ -11,12 +11,12 @@ use super::select::{Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
-use crate::report::{ensure_dir, write_atomic, write_json_atomic};
+use crate::report::{ensure_dir, serde_nan, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize};
 use serde::{Deserializer, Serializer};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -221,7 +221,9 @@ pub struct RunEntry {
 /// channel present, chi^2 and sample counts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitSummary {
+    #[serde(with = "serde_nan")]
     pub cv_chi2: f64,
+    #[serde(with = "serde_nan")]
     pub effective_samples: f64,
     /// The final model's accepted effects (the final model only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -236,6 +238,7 @@ pub struct FitSummary {
     /// Standard errors of `fitted` (the baseline only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub std_errors: Option<BTreeMap<String, Option<f64>>>,
+    #[serde(with = "serde_nan")]
     pub train_chi2: f64,
     /// Training RMSE per channel (`train_<channel>_rmse_<unit>`).
     #[serde(flatten, with = "train_rmse_keys")]
@@ -264,8 +267,11 @@ impl FitSummary {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EffectEntry {
     pub accepted: bool,
+    #[serde(with = "serde_nan")]
     pub cv_chi2_gain: f64,
+    #[serde(with = "serde_nan")]
     pub cv_margin: f64,
+    #[serde(with = "serde_nan")]
     pub delta_bic: f64,
     pub heldout_chi2_gain: Option<f64>,
     pub heldout_chi2_gain_uncertainty: Option<f64>,
@@ -309,9 +315,9 @@ pub struct Unexplained {
 /// Residual structure per channel of the baseline and the final model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResidualAnalysis {
-    pub baseline: Value,
+    pub baseline: Vec<ChannelStructure>,
     #[serde(rename = "final")]
-    pub final_model: Value,
+    pub final_model: Vec<ChannelStructure>,
 }
 
 /// A finished calibration: the campaign, the fits and the findings, from which the outputs
@@ -610,8 +616,8 @@ impl CalibrationRun {
                 evidence: self.unexplained_evidence.clone(),
             },
             residual_analysis: ResidualAnalysis {
-                baseline: json!(self.baseline_structure),
-                final_model: json!(self.final_structure),
+                baseline: self.baseline_structure.clone(),
+                final_model: self.final_structure.clone(),
             },
             baseline_signature_correlations: self.signature_correlations(),
         }

@@ -17,7 +17,8 @@ use super::campaign::Channel;
 use super::fit::{Context, Fit};
 use super::model::{row, Param, NP};
 use super::stats::{autocorrelation, correlation};
-use serde::Serialize;
+use crate::report::serde_nan;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 pub const PHASE_BINS: usize = 24;
@@ -26,25 +27,38 @@ pub const DECORRELATION_S: f64 = 0.05;
 pub const Z_LIMIT: f64 = 5.0;
 pub const STRUCTURE_SHARE: f64 = 0.25;
 
-/// Structure of one channel's residual.
-#[derive(Debug, Clone, Serialize)]
+/// Structure of one channel's residual (in `calibration.json` under `residual_analysis`; the
+/// fields in key order, as serde_json wrote them when the entry was a map; `null` for a
+/// statistic over no samples, read back as NaN).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ChannelStructure {
-    pub channel: &'static str,
-    pub noise_floor: f64,
-    pub rms: f64,
-    pub phase_chi2_z: f64,
-    pub structure_rms: f64,
-    pub structure_share_of_noise: f64,
-    pub lag1_autocorrelation: f64,
-    pub lag1_limit: f64,
-    pub significant: bool,
     pub above_noise_floor: bool,
+    pub channel: Channel,
+    #[serde(with = "serde_nan")]
+    pub lag1_autocorrelation: f64,
+    #[serde(with = "serde_nan")]
+    pub lag1_limit: f64,
+    #[serde(with = "serde_nan")]
+    pub noise_floor: f64,
+    #[serde(with = "serde_nan")]
+    pub phase_chi2_z: f64,
+    #[serde(with = "serde_nan")]
+    pub rms: f64,
+    pub significant: bool,
+    #[serde(with = "serde_nan")]
+    pub structure_rms: f64,
+    #[serde(with = "serde_nan")]
+    pub structure_share_of_noise: f64,
     /// Mean residual per bin, pooled over runs: phase [0, 2 pi), and velocity, acceleration,
     /// position each normalised by the run's peak to [-1, 1].
-    pub vs_phase: Vec<f64>,
-    pub vs_velocity: Vec<f64>,
+    #[serde(with = "serde_nan::vec")]
     pub vs_acceleration: Vec<f64>,
+    #[serde(with = "serde_nan::vec")]
+    pub vs_phase: Vec<f64>,
+    #[serde(with = "serde_nan::vec")]
     pub vs_position: Vec<f64>,
+    #[serde(with = "serde_nan::vec")]
+    pub vs_velocity: Vec<f64>,
 }
 
 /// Index and value of the bin with the largest |mean| (NaN bins skipped).
@@ -187,7 +201,7 @@ pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
         let r1_limit = Z_LIMIT / (r1_n.max(1) as f64).sqrt();
         let significant = z > Z_LIMIT || r1 > r1_limit;
         out.push(ChannelStructure {
-            channel: ch.short(),
+            channel: ch,
             noise_floor: sigma,
             rms: if cnt > 0 {
                 (ss / cnt as f64).sqrt()

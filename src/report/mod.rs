@@ -4,6 +4,7 @@
 pub mod output;
 pub mod plot;
 pub mod serde_inf;
+pub mod serde_nan;
 
 pub use output::{
     ensure_dir, write_atomic, write_json_atomic, CsvFile, CsvTable, OutputError, OutputFolder,
