@@ -76,7 +76,7 @@ def run_case(c):
     if "check" in spec:
         extra = spec["check"](d, rc, err, so)
         if extra: problems.append(extra)
-    return dict(id=c["id"], desc=c["desc"], rc=rc, time=round(dt, 2), msg=msg[:300], problems=problems, stdout_tail=so.strip().splitlines()[-1:] )
+    return dict(id=c["id"], desc=c["desc"], expect=c["expect"], rc=rc, time=round(dt, 2), msg=msg[:300], problems=problems, stdout_tail=so.strip().splitlines()[-1:] )
 
 def main():
     import cases  # noqa registers
