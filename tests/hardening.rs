@@ -1218,7 +1218,15 @@ fn run_csv_readings_beyond_the_physics_are_refused_at_their_line() {
         let camp = campaign(dir.path(), &with(col, "1e300", &extra), 3.0, 0.24);
         calibrate_refused(&camp, out, &[], &["r.csv", "line 50", name]);
     }
-    // Comment lines count in the line numbers of a force series.
+    // Comment lines count in the line numbers: a run CSV's position (data row 39 after three
+    // comment lines is line 43), and a force series' time.
+    let mut lines: Vec<String> = sine_run(&[], Some((40, 4.3e9)))
+        .lines()
+        .map(String::from)
+        .collect();
+    lines.splice(1..1, ["# a", "# b", "# c"].map(String::from));
+    let camp = campaign(dir.path(), &(lines.join("\n") + "\n"), 3.0, 0.24);
+    calibrate_refused(&camp, out, &[], &["r.csv", "line 43", "position_m"]);
     let series = "time_s,force_n\n# a comment\n# another\n0,0\n1,10\n0.5,10\n2,0\n";
     put(dir.path(), "f.csv", series);
     let text = case_text("studies/nrc-force-cosine.toml").replace(

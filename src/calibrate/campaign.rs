@@ -327,9 +327,17 @@ fn load_run(
     for ch in &optional {
         channels[ch.index()] = it.next();
     }
-    check_motion(&time_s, &position_m, period, stroke, params.half_travel_m())
-        .map_err(|(location, reason)| run_err(location, reason))?;
-    check_readings(&velocity_m_s, &channels)
+    let line = |row: usize| data_line(&csv, row);
+    check_motion(
+        &time_s,
+        &position_m,
+        period,
+        stroke,
+        params.half_travel_m(),
+        &line,
+    )
+    .map_err(|(location, reason)| run_err(location, reason))?;
+    check_readings(&velocity_m_s, &channels, &line)
         .map_err(|(location, reason)| run_err(location, reason))?;
     let duration = time_s[time_s.len() - 1] - time_s[0];
     if duration < period {
@@ -400,11 +408,12 @@ fn check_motion(
     period_s: f64,
     stroke_m: f64,
     half_travel_m: f64,
+    line: &dyn Fn(usize) -> usize,
 ) -> std::result::Result<(), (String, String)> {
     let limit = half_travel_m + POSITION_SLACK_M;
     if let Some(i) = x.iter().position(|v| v.abs() > limit) {
         return Err((
-            format!("line {}, column `position_m`", i + 2),
+            format!("line {}, column `position_m`", line(i)),
             format!(
                 "{} m is outside the cylinder's free travel +-{half_travel_m} m",
                 x[i]
@@ -459,6 +468,7 @@ const MAX_VELOCITY_M_S: f64 = 100.0;
 fn check_readings(
     velocity_m_s: &[f64],
     channels: &[Option<Vec<f64>>; 6],
+    line: &dyn Fn(usize) -> usize,
 ) -> std::result::Result<(), (String, String)> {
     let columns = std::iter::once(("velocity_m_s", velocity_m_s, MAX_VELOCITY_M_S, "m/s")).chain(
         Channel::ALL.iter().filter_map(|ch| {
@@ -469,7 +479,7 @@ fn check_readings(
     for (column, values, max, unit) in columns {
         if let Some(i) = values.iter().position(|v| v.abs() > max) {
             return Err((
-                format!("line {}, column `{column}`", i + 2),
+                format!("line {}, column `{column}`", line(i)),
                 format!(
                     "{} {unit} is beyond the physical range (magnitude at most {max:e} {unit})",
                     values[i]
@@ -478,6 +488,23 @@ fn check_readings(
         }
     }
     Ok(())
+}
+
+/// The file line of data row `row` (0-based) of the CSV `path`, comment and blank lines
+/// counted; read again only for an error message (`row + 2` if the file cannot be read).
+fn data_line(path: &Path, row: usize) -> usize {
+    csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(path)
+        .ok()
+        .and_then(|mut r| {
+            r.byte_records()
+                .nth(row)?
+                .ok()?
+                .position()
+                .map(|p| p.line())
+        })
+        .map_or(row + 2, |l| l as usize)
 }
 
 fn read_header(path: &Path) -> std::result::Result<Vec<String>, String> {

@@ -37,6 +37,7 @@ BEFORE = {
     "S09-hindcast-dup-col": "not run before the fix; read in the code: the last column of the name won",
     "S14-ndbc-zero-record-records": "exit 0, Te NaN in records.csv",
     "M01-merge-shard-huge-count": "not run before the fix; read in the code: `vec![None; shards]` before any check",
+    "C07-run-bad-line-after-comments": "refused, but at line 40: the data index, comment lines not counted",
     "C04-run-pressure-1e300": "not run before the fix; no bound (as A46)", "C05-run-velocity-1e300": "not run before the fix; no bound (as A46)",
 }
 def cell(t): return str(t).replace("|", "\\|").replace("\n", " ")
