@@ -240,6 +240,9 @@ pub struct Fit {
     pub release_se_pa: Option<f64>,
     /// Void persistence of the fitted cavitation: 1 vaporous, 0 gaseous (both limits tried).
     pub void_persistence: f64,
+    /// The optimum of each cavitation limit searched (the better one is `release_pa`): where
+    /// the next selection step starts this candidate's search.
+    pub cavitation_limits: Vec<Cavitation>,
     /// Friction shape (Stribeck and regularisation velocities) and their standard errors.
     pub shape: FrictionShape,
     pub shape_se: [Option<f64>; 2],
@@ -404,19 +407,21 @@ pub(crate) struct Base {
     channels: Vec<Channel>,
 }
 
-fn free_stats(ctx: &Context, status: &[Status; NP], shape_searched: bool) -> Base {
+/// `shape`: the friction shape the force rows are taken at, `None` when it is searched (the
+/// force channel is then left out).
+fn free_stats(ctx: &Context, status: &[Status; NP], shape: Option<FrictionShape>) -> Base {
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let channels: Vec<Channel> = ctx
         .present
         .iter()
         .copied()
-        .filter(|ch| *ch != Channel::Flow && !(shape_searched && *ch == Channel::Force))
+        .filter(|ch| *ch != Channel::Flow && !(shape.is_none() && *ch == Channel::Force))
         .collect();
     let stats = ctx
         .runs
         .par_iter()
         .map(|r| {
-            let none = (None, FrictionShape::default());
+            let none = (None, shape.unwrap_or_default());
             let st = run_state(r, &ctx.base, &ctx.fluid, &[0.0; NP], none, None);
             accumulate_run(ctx, status, &free, (r, &st), None, &channels)
         })
@@ -584,6 +589,57 @@ impl CostFunction for Wrap<'_> {
 
 /// Grid scan of `f` on [lo, hi], then Brent on the bracket around the best grid point.
 pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64, f64) {
+    let (x, fx, _) = search_1d_edge(f, lo, hi, grid);
+    (x, fx)
+}
+
+/// Most times [`search_window`] moves its window, and the relative fall of the objective
+/// needed to move it.
+const MAX_WINDOW_SHIFTS: usize = 4;
+const WINDOW_IMPROVEMENT: f64 = 1e-9;
+
+/// Search `f` on a window of half-width `w` around `x0` (8 grid intervals, then Brent) inside
+/// `bounds`; while the best grid point lies on an edge of the window that is not a bound, the
+/// window is moved there, twice as wide, and searched again (the optimum moved further than
+/// the window).
+pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f64)) -> f64 {
+    let mut best = (x0, f64::INFINITY);
+    let (mut centre, mut w) = (x0, w);
+    for shift in 0..=MAX_WINDOW_SHIFTS {
+        // Each move doubles the window: a long walk (the optimum far away) takes few moves.
+        if shift > 0 {
+            w *= 2.0;
+        }
+        let (a, b) = ((centre - w).max(lo), (centre + w).min(hi));
+        let (x, fx, edge) = search_1d_edge(f, a, b, 8);
+        // Moved on only for a real fall: on a plateau (a release pressure below every
+        // chamber's pressure clamps nothing) chi^2 differs only by round-off.
+        let improved = !best.1.is_finite() || fx < best.1 - WINDOW_IMPROVEMENT * best.1.abs();
+        if improved {
+            best = (x, fx);
+        }
+        let open_edge = match edge {
+            Some(Edge::Low) => a > lo,
+            Some(Edge::High) => b < hi,
+            None => false,
+        };
+        if !(improved && open_edge) {
+            break;
+        }
+        centre = x;
+    }
+    best.0
+}
+
+/// The end of the grid where a scan's best point lies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Edge {
+    Low,
+    High,
+}
+
+/// `f` on `grid` intervals of [lo, hi]: the index of the best point, the points and values.
+fn scan(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (usize, Vec<f64>, Vec<f64>) {
     let xs: Vec<f64> = (0..=grid)
         .map(|k| lo + (hi - lo) * k as f64 / grid as f64)
         .collect();
@@ -594,6 +650,17 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
             k = j;
         }
     }
+    (k, xs, fs)
+}
+
+/// [`search_1d`], also saying whether the best grid point was an end of the grid.
+fn search_1d_edge(
+    f: &dyn Fn(f64) -> f64,
+    lo: f64,
+    hi: f64,
+    grid: usize,
+) -> (f64, f64, Option<Edge>) {
+    let (k, xs, fs) = scan(f, lo, hi, grid);
     let (a, b) = (xs[k.saturating_sub(1)], xs[(k + 1).min(grid)]);
     let mut best = (xs[k], fs[k]);
     // Tolerance 1e-4 of the range: far below the parameters' uncertainties (the release
@@ -610,7 +677,14 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
             }
         }
     }
-    best
+    let edge = if k == 0 {
+        Some(Edge::Low)
+    } else if k == grid {
+        Some(Edge::High)
+    } else {
+        None
+    };
+    (best.0, best.1, edge)
 }
 
 /// The inner nonlinear parameters of a fit.
@@ -682,19 +756,19 @@ fn search_inner(
     };
     for sweep in 0..sweeps {
         let before = inner;
-        let range = |x: f64, (lo, hi): (f64, f64), grid: usize, warm: bool| {
-            if sweep == 0 && !warm {
-                (lo, hi, grid)
-            } else {
-                let w = 2.0 * (hi - lo) / grid as f64;
-                ((x - w).max(lo), (x + w).min(hi), 8)
-            }
-        };
+        let search =
+            |f: &dyn Fn(f64) -> f64, x: f64, (lo, hi): (f64, f64), grid: usize, warm: bool| {
+                if sweep == 0 && !warm {
+                    search_1d(f, lo, hi, grid).0
+                } else {
+                    search_window(f, x, 2.0 * (hi - lo) / grid as f64, (lo, hi))
+                }
+            };
         if what.flow {
             let trials = FlowTrials::new(ctx, prob, &theta_ref, inner)?;
             let f = |t: f64| trials.chi2(t);
-            let (lo, hi, g) = range(inner.tau.unwrap_or(0.0), (0.0, tau_hi), 30, what.warm.flow);
-            inner.tau = Some(search_1d(&f, lo, hi, g).0);
+            let t0 = inner.tau.unwrap_or(0.0);
+            inner.tau = Some(search(&f, t0, (0.0, tau_hi), 30, what.warm.flow));
         }
         if what.shape {
             let with = |vs: f64, vr: f64| Inner {
@@ -710,13 +784,18 @@ fn search_inner(
             );
             let trials = ShapeTrials::new(ctx, prob, &theta_ref, inner)?;
             let f = |vs: f64| trials.chi2(with(vs, vr).shape);
-            let (lo, hi, g) = range(vs0, STRIBECK_VELOCITY_RANGE, 16, what.warm.shape);
-            let vs = search_1d(&f, lo, hi, g).0;
+            let vs = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, what.warm.shape);
             let f = |vr: f64| trials.chi2(with(vs, vr).shape);
-            let (lo, hi, g) = range(vr, REGULARISATION_VELOCITY_RANGE, 16, what.warm.shape);
-            inner = with(vs, search_1d(&f, lo, hi, g).0);
+            let vr = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, what.warm.shape);
+            inner = with(vs, vr);
         }
         if let Some(vp) = what.persistence {
+            // The force rows at this sweep's friction shape join the base for the release
+            // pressure's trials when the shape is searched (they are then not in it).
+            let local = what
+                .shape
+                .then(|| free_stats(ctx, prob.0, Some(inner.shape)));
+            let prob = (prob.0, local.as_ref().or(prob.1));
             let cav = |p: f64| Cavitation {
                 release_pressure_pa: p,
                 void_persistence: vp,
@@ -733,8 +812,15 @@ fn search_inner(
                 )
             };
             let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
-            let (lo, hi, g) = range(p0, (rel_lo, rel_hi), 24, what.warm.cavitation);
-            inner.cav = Some(cav(search_1d(&f, lo, hi, g).0));
+            let p = if sweep == 0 && !what.warm.cavitation {
+                // The grid's best only: the next sweep searches near it with the updated
+                // coefficients (a Brent refinement here would be searched again there).
+                let (k, xs, _) = scan(&f, rel_lo, rel_hi, 24);
+                xs[k]
+            } else {
+                search(&f, p0, (rel_lo, rel_hi), 24, what.warm.cavitation)
+            };
+            inner.cav = Some(cav(p));
         }
         theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
         if sweep >= 1 && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
@@ -776,7 +862,10 @@ pub enum Start<'a> {
     /// its inner parameters (cavitation release pressure and limit, friction shape, flow-meter
     /// time constant) are held at its optimum and only the new ones searched. A candidate is
     /// judged so; the winner is then refitted [`Start::Near`].
-    Hold(&'a Fit),
+    /// The second fit, when given, is this candidate's own fit at the previous selection step:
+    /// its inner parameters start from their optimum there (searched near it, the window
+    /// moving with the optimum) instead of over the whole range again.
+    Hold(&'a Fit, Option<&'a Fit>),
     /// As [`Start::Hold`], but the nested model's inner parameters are searched near its
     /// optimum (never over the whole range again).
     Near(&'a Fit),
@@ -787,6 +876,8 @@ pub enum Start<'a> {
 /// start warm, the start values and the coefficients that give the first chamber states.
 struct Plan {
     limits: Vec<Option<f64>>,
+    /// Per limit, the release pressure its search starts warm from (see [`Start::Hold`]).
+    limit_start: Vec<Option<f64>>,
     flow: bool,
     shape: bool,
     warm: Warm,
@@ -797,10 +888,10 @@ struct Plan {
 /// The plan of a fit of the baseline plus `effects` from `from`.
 fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) -> Result<Plan> {
     let has = |e: LibraryEffect| effects.contains(&e);
-    let (nested_fit, hold) = match from {
-        Start::Cold => (None, false),
-        Start::Hold(f) => (Some(f), true),
-        Start::Near(f) => (Some(f), false),
+    let (nested_fit, hold, prior) = match from {
+        Start::Cold => (None, false, None),
+        Start::Hold(f, prior) => (Some(f), true, prior),
+        Start::Near(f) => (Some(f), false, None),
     };
     let nested = |e: LibraryEffect| nested_fit.filter(|w| has(e) && w.effects.contains(&e));
     let mut p = Plan {
@@ -809,6 +900,7 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         } else {
             vec![None]
         },
+        limit_start: vec![None; 2],
         flow: has(LibraryEffect::Flowmeter),
         shape: has(LibraryEffect::StribeckFriction) && ctx.held_shape.is_none(),
         warm: Warm::default(),
@@ -839,6 +931,9 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         p.warm.cavitation = true;
         p.limits = vec![(!hold).then_some(c.void_persistence)];
     }
+    if let Some(pr) = prior {
+        warm_from_prior(&mut p, pr, |e| has(e) && nested(e).is_none());
+    }
     p.theta_ref = match nested_fit {
         Some(w) => w.theta,
         None => linear(ctx, prob, &[0.0; NP], p.inner)?.theta,
@@ -847,6 +942,29 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         p.theta_ref = linear(ctx, prob, &p.theta_ref, p.inner)?.theta;
     }
     Ok(p)
+}
+
+/// Start the inner parameters of the effects `new` says are new to the nested model from
+/// `prior`, the candidate's fit at the previous selection step (see [`Start::Hold`]).
+fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(LibraryEffect) -> bool) {
+    let had = |e: LibraryEffect| new(e) && prior.effects.contains(&e);
+    if p.shape && had(LibraryEffect::StribeckFriction) {
+        (p.inner.shape, p.warm.shape) = (prior.shape, true);
+    }
+    if p.flow && had(LibraryEffect::Flowmeter) {
+        (p.inner.tau, p.warm.flow) = (prior.tau_s, true);
+    }
+    if had(LibraryEffect::Cavitation) {
+        p.limit_start = p
+            .limits
+            .iter()
+            .map(|vp| {
+                let c = prior.cavitation_limits.iter();
+                vp.and_then(|v| c.clone().find(|c| c.void_persistence == v))
+                    .map(|c| c.release_pressure_pa)
+            })
+            .collect();
+    }
 }
 
 /// Fit the baseline plus `effects` to the training samples. Cavitation is fitted in both
@@ -859,27 +977,49 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
 pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
     let status = status_for(ctx, effects);
     let has = |e: LibraryEffect| effects.contains(&e) as usize;
-    let shape_in_model = effects.contains(&LibraryEffect::StribeckFriction);
-    // The force rows depend on the friction shape, so they are never in the shape-free base.
-    let base = free_stats(ctx, &status, shape_in_model);
+    // The force rows depend on the friction shape: in the base only when it is not searched.
+    let held_shape = if effects.contains(&LibraryEffect::StribeckFriction) {
+        ctx.held_shape.or(match from {
+            Start::Hold(f, _) if f.effects.contains(&LibraryEffect::StribeckFriction) => {
+                Some(f.shape)
+            }
+            _ => None,
+        })
+    } else {
+        Some(FrictionShape::default())
+    };
+    let base = free_stats(ctx, &status, held_shape);
     let prob: Problem = (&status, Some(&base));
     let plan = plan(ctx, prob, effects, from)?;
     let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
         .limits
         .par_iter()
-        .map(|&vp| {
-            let what = Searched {
+        .zip(&plan.limit_start)
+        .map(|(&vp, &start)| {
+            let mut what = Searched {
                 persistence: vp,
                 flow: plan.flow,
                 shape: plan.shape,
                 warm: plan.warm,
             };
-            search_inner(ctx, prob, what, (&plan.theta_ref, plan.inner))
+            let mut inner = plan.inner;
+            if let (Some(v), Some(p0)) = (vp, start) {
+                inner.cav = Some(Cavitation {
+                    release_pressure_pa: p0,
+                    void_persistence: v,
+                });
+                what.warm.cavitation = true;
+            }
+            search_inner(ctx, prob, what, (&plan.theta_ref, inner))
         })
         .collect();
     let mut best: Option<(Inner, [f64; NP], f64)> = None;
+    let mut cavitation_limits = Vec::new();
     for r in searched {
         let r = r?;
+        if plan.limits.len() > 1 {
+            cavitation_limits.extend(r.0.cav);
+        }
         if best.as_ref().is_none_or(|b| r.2 < b.2) {
             best = Some(r);
         }
@@ -907,6 +1047,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
         release_pa: inner.cav.map(|c| c.release_pressure_pa),
         release_se_pa: None,
         void_persistence: inner.cav.map_or(1.0, |c| c.void_persistence),
+        cavitation_limits,
         tau_s: inner.tau,
         tau_se_s: None,
         chi2_train,

@@ -30,12 +30,16 @@ pub struct MotionFit {
     pub phase0_rad: f64,
 }
 
+/// [1, cos k w tau, sin k w tau for k = 1..K]: the harmonics from the fundamental by the
+/// angle-addition recurrence (one sin_cos per sample instead of K).
 fn basis(omega: f64, tau: f64, k_max: usize, row: &mut [f64]) {
     row[0] = 1.0;
+    let (s1, c1) = (omega * tau).sin_cos();
+    let (mut s, mut c) = (s1, c1);
     for k in 1..=k_max {
-        let (s, c) = (k as f64 * omega * tau).sin_cos();
         row[2 * k - 1] = c;
         row[2 * k] = s;
+        (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
     }
 }
 
@@ -150,9 +154,13 @@ impl MotionFit {
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let tau = t - self.t0_s;
         let (mut x, mut v, mut a) = (self.mean_m, 0.0, 0.0);
+        let (s1, c1) = (self.omega_rad_s * tau).sin_cos();
+        let (mut s, mut c) = (s1, c1);
         for (k, &(ak, bk)) in self.coeffs.iter().enumerate() {
             let kw = (k + 1) as f64 * self.omega_rad_s;
-            let (s, c) = (kw * tau).sin_cos();
+            if k > 0 {
+                (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
+            }
             x += ak * c + bk * s;
             v += kw * (-ak * s + bk * c);
             a += -kw * kw * (ak * c + bk * s);

@@ -13,7 +13,7 @@
 
 use super::campaign::{Channel, RunData};
 use super::kinematics::{fit_motion, MotionFit};
-use crate::pump::prescribed::{chamber_states, Kinematics};
+use crate::pump::prescribed::{chamber_states, chamber_states_at, Kinematics};
 use crate::pump::{
     Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads, Pump,
     PumpParams, Regime, ValveCracking,
@@ -444,7 +444,7 @@ impl Basis {
 }
 
 /// Chamber states and flows of a run for the given parameters, from the pump's own law of the
-/// voids ([`chamber_states`]) on the run's fine motion.
+/// voids ([`chamber_states`], [`chamber_states_at`]) on the run's fine motion.
 pub fn run_state(
     run: &PreparedRun,
     base: &PumpParams,
@@ -459,10 +459,9 @@ pub fn run_state(
     // chamber is clamped exactly while it cavitates, so the samples alone give the states.
     let voids = cavitation.is_some_and(|c| c.void_persistence > 0.0);
     let (clamped, flow): (Vec<[bool; 2]>, Vec<f64>) = if voids {
-        let fine = chamber_states(&pump, &run.fine_motion);
-        run.fine_at_sample
-            .iter()
-            .map(|&k| (fine[k].clamped, fine[k].delivered_m3_s))
+        chamber_states_at(&pump, &run.fine_motion, &run.fine_at_sample)
+            .into_iter()
+            .map(|s| (s.clamped, s.delivered_m3_s))
             .unzip()
     } else {
         chamber_states(&pump, &run.sample_motion)

@@ -250,17 +250,20 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
         .collect();
     let mut accepted = Vec::new();
     let mut last: Vec<Trial> = Vec::new();
+    let mut previous: Vec<Trial> = Vec::new();
     let mut indist = Vec::new();
     let mut step = 0;
     while !remaining.is_empty() {
         step += 1;
         // Candidates in parallel, judged in their fixed order (deterministic).
+        // Each candidate's inner search starts from its own optimum at the previous step.
         let fits: Vec<Result<Fit>> = remaining
             .par_iter()
             .map(|&e| {
                 let mut effects = current.effects.clone();
                 effects.push(e);
-                fit_from(ctx, &effects, Start::Hold(&current))
+                let prior = previous.iter().find(|t| t.effect == e).map(|t| &t.fit);
+                fit_from(ctx, &effects, Start::Hold(&current, prior))
             })
             .collect();
         let mut trials = Vec::new();
@@ -283,9 +286,10 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
             indist.push((winner.effect, twins.clone()));
             // The twins explain the same thing; they are not tried again on top of it.
             remaining.retain(|e| !twins.contains(e));
-            for t in trials.into_iter().filter(|t| twins.contains(&t.effect)) {
-                last.push(t);
-            }
+            let (set_aside, rest): (Vec<Trial>, Vec<Trial>) =
+                trials.into_iter().partition(|t| twins.contains(&t.effect));
+            last.extend(set_aside);
+            trials = rest;
         }
         remaining.retain(|&e| e != winner.effect);
         // The candidates were judged with the current model's inner parameters held; the
@@ -296,6 +300,7 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
             winner.fit.clone()
         };
         accepted.push(winner);
+        previous = trials;
     }
     // Keep the latest trial of each rejected candidate (twins were recorded when set aside).
     let mut rejected: Vec<Trial> = Vec::new();

@@ -306,16 +306,19 @@ impl Pump {
     /// Which chambers would fall below the release pressure at (v, a) in `regime` (only the
     /// filling chambers can); all false when cavitation is off.
     pub fn cavitating(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> [bool; 2] {
-        let Some(p_rel) = self.release_pressure_abs_pa() else {
-            return [false, false];
-        };
-        let p_atm = self.fluid.atmospheric_pressure_pa;
-        let mut out = [false, false];
-        for (k, law) in regime.chambers.iter().enumerate() {
-            out[k] =
-                law.role == ChamberRole::Suction && p_atm + law.pressure_pa(v_m_s, a_m_s2) < p_rel;
-        }
-        out
+        regime
+            .chambers
+            .map(|law| self.cavitates(&law, v_m_s, a_m_s2))
+    }
+
+    /// Whether a chamber under `law` would fall below the release pressure at (v, a): only a
+    /// filling chamber can; false when cavitation is off.
+    #[inline]
+    pub fn cavitates(&self, law: &ChamberLaw, v_m_s: f64, a_m_s2: f64) -> bool {
+        self.release_pressure_abs_pa().is_some_and(|p_rel| {
+            law.role == ChamberRole::Suction
+                && self.fluid.atmospheric_pressure_pa + law.pressure_pa(v_m_s, a_m_s2) < p_rel
+        })
     }
 
     /// Largest inflow the inlet can pass into a clamped chamber [m^3/s]:

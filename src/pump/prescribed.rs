@@ -78,53 +78,89 @@ pub struct ChamberState {
 /// filling chamber grows a void (`void_persistence` of the volume the inlet cannot pass), which
 /// the next discharge stroke collapses before delivering.
 pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
+    let mut out = Vec::with_capacity(motion.len());
+    for_each_state(pump, motion, |_, s| out.push(s));
+    out
+}
+
+/// [`chamber_states`] kept only at the instants `at` (increasing indices into `motion`): the
+/// voids are integrated on every instant of `motion` (e.g. sub-steps between the samples), the
+/// states are returned at `at` only.
+pub fn chamber_states_at(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Vec<ChamberState> {
+    let mut out = Vec::with_capacity(at.len());
+    let mut next = at.iter().peekable();
+    for_each_state(pump, motion, |k, s| {
+        if next.next_if(|&&i| i == k).is_some() {
+            out.push(s);
+        }
+    });
+    out
+}
+
+/// The law of the voids: calls `f(k, state)` for every instant k of `motion` in order.
+fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, ChamberState)) {
+    let Some(cavitation) = pump.effects.cavitation else {
+        for (k, m) in motion.iter().enumerate() {
+            let v = m.velocity_m_s;
+            let delivered_m3_s = pump.discharge_area_m2(Direction::of_velocity(v)) * v.abs();
+            let clamped = [false, false];
+            f(
+                k,
+                ChamberState {
+                    clamped,
+                    delivered_m3_s,
+                },
+            );
+        }
+        return;
+    };
     let areas = pump.areas_m2();
     let q_max = pump.clamped_inflow_m3_s();
-    let mut void_m3 = [0.0_f64; 2];
-    let mut out = Vec::with_capacity(motion.len());
-    let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
-    for k in motion {
-        let dt = (k.time_s - t_prev).max(0.0);
-        t_prev = k.time_s;
-        let (v, a) = (k.velocity_m_s, k.acceleration_m_s2);
-        let dir = Direction::of_velocity(v);
+    // Per direction (up, down): the free regime, and in it the filling (suction) chamber and
+    // the discharging one (a free regime has one of each).
+    let laws = [Direction::Up, Direction::Down].map(|dir| {
         let free = pump.regime_free(dir);
+        let suction = Pump::discharge_chamber(dir) ^ 1;
+        debug_assert_eq!(free.chambers[suction].role, ChamberRole::Suction);
+        (free, suction, Pump::discharge_chamber(dir))
+    });
+    let mut void_m3 = [0.0_f64; 2];
+    let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
+    for (k, m) in motion.iter().enumerate() {
+        let dt = (m.time_s - t_prev).max(0.0);
+        t_prev = m.time_s;
+        let (v, a) = (m.velocity_m_s, m.acceleration_m_s2);
+        let dir = Direction::of_velocity(v);
+        let (free, suc, dis) = laws[(dir == Direction::Down) as usize];
         let mut clamped = [false, false];
         let mut delivered = pump.discharge_area_m2(dir) * v.abs();
-        if let Some(cavitation) = pump.effects.cavitation {
-            let cav = pump.cavitating(free, v, a);
-            for c in 0..2 {
-                let swept = areas[c] * v.abs() * dt;
-                match free.chambers[c].role {
-                    ChamberRole::Suction => {
-                        if void_m3[c] > 0.0 || cav[c] {
-                            clamped[c] = true;
-                            void_m3[c] =
-                                cavitation.void_after_filling(void_m3[c], swept, q_max * dt);
-                        }
-                    }
-                    ChamberRole::Discharge => {
-                        if void_m3[c] > 0.0 {
-                            clamped[c] = true;
-                            let collapsed = void_m3[c].min(swept);
-                            void_m3[c] -= collapsed;
-                            delivered = if dt > 0.0 {
-                                (swept - collapsed) / dt
-                            } else {
-                                0.0
-                            };
-                        }
-                    }
-                    ChamberRole::Clamped => {}
-                }
-            }
+        // The filling chamber: clamped while it cavitates or holds a void, which grows by
+        // the volume the inlet cannot pass.
+        if void_m3[suc] > 0.0 || pump.cavitates(&free.chambers[suc], v, a) {
+            clamped[suc] = true;
+            let swept = areas[suc] * v.abs() * dt;
+            void_m3[suc] = cavitation.void_after_filling(void_m3[suc], swept, q_max * dt);
         }
-        out.push(ChamberState {
-            clamped,
-            delivered_m3_s: delivered,
-        });
+        // The discharging chamber: clamped while its void collapses, delivering nothing of it.
+        if void_m3[dis] > 0.0 {
+            clamped[dis] = true;
+            let swept = areas[dis] * v.abs() * dt;
+            let collapsed = void_m3[dis].min(swept);
+            void_m3[dis] -= collapsed;
+            delivered = if dt > 0.0 {
+                (swept - collapsed) / dt
+            } else {
+                0.0
+            };
+        }
+        f(
+            k,
+            ChamberState {
+                clamped,
+                delivered_m3_s: delivered,
+            },
+        );
     }
-    out
 }
 
 /// Evaluate the pump along prescribed kinematics: rod force, chamber pressures, delivered flow
