@@ -11,13 +11,14 @@
 use super::campaign::{Campaign, Channel};
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row, row_at, row_of, run_state, FrictionShape, Param, PreparedRun, RunState, Split,
-    FOLDS, NCH, NP,
+    prepare, pump_for, row, row_at, row_of, run_state, FrictionShape, Param, PreparedRun, RunState,
+    Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
 use super::trials::{FlowTrials, ShapeTrials};
 use crate::error::Result;
+use crate::pump::prescribed::lowest_filling_pressure_pa;
 use crate::pump::{Cavitation, CoulombFriction, FluidParams, PumpParams};
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
@@ -800,16 +801,23 @@ fn search_inner(
                 release_pressure_pa: p,
                 void_persistence: vp,
             };
+            // A release pressure at or below every filling pressure clamps nothing: chi^2 is
+            // the same there (computed once).
+            let floor = lowest_filling_pressure(ctx, &theta_ref, inner.shape);
+            let plateau = std::cell::OnceCell::new();
+            let at = |p: f64| {
+                let inner = Inner {
+                    cav: Some(cav(p)),
+                    ..inner
+                };
+                chi2_at(ctx, prob, inner, &theta_ref)
+            };
             let f = |p: f64| {
-                chi2_at(
-                    ctx,
-                    prob,
-                    Inner {
-                        cav: Some(cav(p)),
-                        ..inner
-                    },
-                    &theta_ref,
-                )
+                if p <= floor {
+                    *plateau.get_or_init(|| at(p))
+                } else {
+                    at(p)
+                }
             };
             let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
             let p = if sweep == 0 && !what.warm.cavitation {
@@ -828,6 +836,20 @@ fn search_inner(
         }
     }
     Ok((inner, theta_ref, chi2_at(ctx, prob, inner, &theta_ref)))
+}
+
+/// The lowest filling-chamber pressure of any run at coefficients `theta` (on the sub-steps the
+/// voids are integrated on, which include the samples) [Pa, absolute].
+fn lowest_filling_pressure(ctx: &Context, theta: &[f64; NP], shape: FrictionShape) -> f64 {
+    let lows: Vec<f64> = ctx
+        .runs
+        .par_iter()
+        .map(|r| {
+            let pump = pump_for(&ctx.base, &ctx.fluid, r.data.heads, theta, (None, shape));
+            lowest_filling_pressure_pa(&pump, &r.fine_motion)
+        })
+        .collect();
+    lows.into_iter().fold(f64::INFINITY, f64::min)
 }
 
 /// Most sweeps of [`search_inner`], and the move (share of each parameter's range) below

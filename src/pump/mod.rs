@@ -317,8 +317,14 @@ impl Pump {
     pub fn cavitates(&self, law: &ChamberLaw, v_m_s: f64, a_m_s2: f64) -> bool {
         self.release_pressure_abs_pa().is_some_and(|p_rel| {
             law.role == ChamberRole::Suction
-                && self.fluid.atmospheric_pressure_pa + law.pressure_pa(v_m_s, a_m_s2) < p_rel
+                && self.absolute_pressure_pa(law, v_m_s, a_m_s2) < p_rel
         })
+    }
+
+    /// Absolute pressure of a chamber under `law` at (v, a) [Pa].
+    #[inline]
+    pub fn absolute_pressure_pa(&self, law: &ChamberLaw, v_m_s: f64, a_m_s2: f64) -> f64 {
+        self.fluid.atmospheric_pressure_pa + law.pressure_pa(v_m_s, a_m_s2)
     }
 
     /// Largest inflow the inlet can pass into a clamped chamber [m^3/s]:

@@ -97,6 +97,18 @@ pub fn chamber_states_at(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Ve
     out
 }
 
+/// The lowest absolute pressure of the filling chamber along `motion` with no chamber clamped
+/// [Pa]: a release pressure at or below it clamps nothing ([`chamber_states`] is then the same
+/// as without cavitation).
+pub fn lowest_filling_pressure_pa(pump: &Pump, motion: &[Kinematics]) -> f64 {
+    motion.iter().fold(f64::INFINITY, |low, m| {
+        let (v, a) = (m.velocity_m_s, m.acceleration_m_s2);
+        let dir = Direction::of_velocity(v);
+        let law = &pump.regime_free(dir).chambers[Pump::discharge_chamber(dir) ^ 1];
+        low.min(pump.absolute_pressure_pa(law, v, a))
+    })
+}
+
 /// The law of the voids: calls `f(k, state)` for every instant k of `motion` in order.
 fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, ChamberState)) {
     let Some(cavitation) = pump.effects.cavitation else {
