@@ -6,34 +6,21 @@
 // runs clippy with -D warnings.
 #![warn(clippy::too_many_lines)]
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use std::path::Path;
 use std::time::Duration;
-use wavepump::optimise::analytic::SinusoidModel;
 use wavepump::optimise::montecarlo::MonteCarloModel;
-use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
-use wavepump::pump::{FluidParams, Heads, PumpParams};
+use wavepump::optimise::{DesignProblem, PumpDesignProblem};
+use wavepump::pump::PumpParams;
 
 fn bench(c: &mut Criterion) {
-    let path = Path::new("studies/optimise-lords-cove.toml");
-    let text = std::fs::read_to_string(path).expect("example study");
-    let spec = OptimiseSection::from_study_text(path, &text)
-        .and_then(|s| s.validate(path, true))
-        .expect("valid [optimise]");
-    let study = wavepump::study::load_study(path).expect("study");
+    let (study, spec) = common::lords_cove_design();
     let mc = PumpDesignProblem::new(spec.clone(), MonteCarloModel::new(&study, 0, 1).unwrap());
     let an = PumpDesignProblem::new(
         spec,
-        SinusoidModel::new(
-            PumpParams::nrc_prototype(),
-            FluidParams::fresh_water(17.0),
-            Heads {
-                inlet_head_m: 0.0,
-                outlet_head_m: 9.13,
-            },
-            0.24,
-            5.0,
-        ),
+        common::sinusoid_model(PumpParams::nrc_prototype(), 9.13, 0.24, 5.0),
     );
     let x = mc.start();
     let mut g = c.benchmark_group("optimise_designs");

@@ -7,9 +7,11 @@
 // runs clippy with -D warnings.
 #![warn(clippy::too_many_lines)]
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput};
-use std::path::Path;
 use wavepump::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use wavepump::solve::DriveTerms;
 use wavepump::study::{
@@ -17,15 +19,8 @@ use wavepump::study::{
 };
 
 fn lords_cove() -> study::Study {
-    study::load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/lords-cove.toml"))
+    study::load_study(&common::repo("studies/lords-cove.toml"))
         .expect("studies/lords-cove.toml loads")
-}
-
-fn pool(n: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
 }
 
 /// The deterministic-amplitude realisation of `spec` over `duration_s` (stream `item`).
@@ -67,7 +62,7 @@ fn sea_state(g: &mut BenchmarkGroup<WallTime>, s: &study::Study) {
         .spectrum(&wavepump::sea::sea_state::default_grid_hz())
         .unwrap()
         .spectrum;
-    let one = pool(1);
+    let one = common::pool(1);
     let terms = s.drive.terms();
     let name = format!(
         "three_hour_sea_state_one_core ({}, dt {} s)",
@@ -120,7 +115,7 @@ fn speed_up(g: &mut BenchmarkGroup<WallTime>, s: &study::Study) {
     let terms = s.drive.terms();
     g.throughput(Throughput::Elements(set.n_items() as u64));
     for n in [1, 2] {
-        let p = pool(n);
+        let p = common::pool(n);
         g.bench_function(
             format!("evaluate_design_16_realisations_{n}_threads"),
             |b| b.iter(|| p.install(|| evaluate_design(&s.pump, &terms, &set))),

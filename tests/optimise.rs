@@ -8,13 +8,15 @@
 //!                alpha = sqrt(rho/2) / (C A_o)   (downstroke, cos wt = -1; A2 > A1)
 //! both explicit in the diameters.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::path::Path;
 use wavepump::optimise::analytic::SinusoidModel;
 use wavepump::optimise::global::{self, SwarmOptions};
 use wavepump::optimise::sqp::{self, SqpOptions};
-use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
-use wavepump::pump::{FluidParams, Heads, PumpParams};
+use wavepump::optimise::{DesignProblem, OptimResult, OptimiseSection, PumpDesignProblem};
+use wavepump::pump::{FluidParams, PumpParams};
 
 const S: f64 = 0.24;
 const T: f64 = 5.0;
@@ -30,26 +32,22 @@ fn base() -> PumpParams {
 }
 
 fn model() -> SinusoidModel {
-    SinusoidModel::new(
-        base(),
-        FluidParams::fresh_water(17.0),
-        Heads {
-            inlet_head_m: 0.0,
-            outlet_head_m: H_OUT,
-        },
-        S,
-        T,
-    )
+    common::sinusoid_model(base(), H_OUT, S, T)
 }
 
 fn areas(d: f64) -> (f64, f64) {
     (PI * (d * d - ROD * ROD) / 4.0, PI * d * d / 4.0)
 }
 
+/// alpha = sqrt(rho/2) / (C A_o) of an orifice of diameter `orifice` (A.2).
+fn alpha(orifice: f64) -> f64 {
+    let ao = PI * orifice * orifice / 4.0;
+    (1000.0_f64 / 2.0).sqrt() / (0.4136 * ao)
+}
+
 fn peak_force(d: f64, orifice: f64) -> f64 {
     let (a1, a2) = areas(d);
-    let ao = PI * orifice * orifice / 4.0;
-    let alpha = (1000.0_f64 / 2.0).sqrt() / (0.4136 * ao);
+    let alpha = alpha(orifice);
     let v = PI * S / T;
     1000.0 * 9.81 * H_OUT * a2 + alpha * alpha * (a1.powi(3) + a2.powi(3)) * v * v
 }
@@ -77,6 +75,16 @@ fn swarm_opts() -> SwarmOptions {
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
+}
+
+/// SQP from the start with the default options, no progress.
+fn sqp_solve(p: &PumpDesignProblem<SinusoidModel>) -> wavepump::Result<OptimResult> {
+    sqp::solve(p, None, &SqpOptions::default(), &|_, _| {})
+}
+
+/// The particle swarm of [`swarm_opts`], no progress.
+fn swarm_solve(p: &PumpDesignProblem<SinusoidModel>) -> wavepump::Result<OptimResult> {
+    global::solve(p, &swarm_opts(), &|_, _| {})
 }
 
 fn q_min() -> f64 {
@@ -124,7 +132,7 @@ percentile = 100
     assert!(peak_force(d_star, 0.03) < 2500.0);
     let (a1, a2) = areas(d_star);
     let v_star = (a1 + a2) * 0.43;
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    let r = sqp_solve(&p).expect("sqp");
     assert!(
         rel(r.x[0], d_star) < 0.01,
         "sqp bore {} vs {d_star}",
@@ -144,7 +152,7 @@ percentile = 100
     // d V / d q_min = 0.43 T / S (exact: V = 0.43 (A1 + A2) = 0.43 q T / S).
     let sens = flow.objective_per_unit_limit.unwrap();
     assert!(rel(sens, 0.43 * T / S) < 0.02, "sensitivity {sens}");
-    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    let g = swarm_solve(&p).expect("swarm");
     assert!(
         rel(g.x[0], d_star) < 0.01,
         "swarm bore {} vs {d_star}",
@@ -187,7 +195,7 @@ q_min_m3_s = {q}
     let p = problem(&toml);
     let d_star = bore_for_flow(q);
     let f_star = peak_force(d_star, 0.03);
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    let r = sqp_solve(&p).expect("sqp");
     assert!(
         rel(r.objective, f_star) < 0.01,
         "sqp {} vs {f_star}",
@@ -199,7 +207,7 @@ q_min_m3_s = {q}
         .active_bounds
         .iter()
         .any(|b| b == "orifice_diameter_m=max"));
-    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    let g = swarm_solve(&p).expect("swarm");
     assert!(
         rel(g.objective, f_star) < 0.01,
         "swarm {} vs {f_star}",
@@ -238,14 +246,14 @@ percentile = 100
     let d_star = 0.5 * (a + b);
     let (a1, a2) = areas(d_star);
     let q_star = (a1 + a2) * S / T;
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    let r = sqp_solve(&p).expect("sqp");
     assert!(rel(r.x[0], d_star) < 0.01, "sqp {} vs {d_star}", r.x[0]);
     assert!(rel(-r.objective, q_star) < 0.01);
     let force = &r.constraints[0];
     assert!(force.active && force.multiplier.unwrap() > 0.0);
     // More force buys more flow: d(-q)/dF_max < 0.
     assert!(force.objective_per_unit_limit.unwrap() < 0.0);
-    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    let g = swarm_solve(&p).expect("swarm");
     assert!(rel(g.x[0], d_star) < 0.01, "swarm {} vs {d_star}", g.x[0]);
 }
 
@@ -261,13 +269,13 @@ max = 0.06
 q_min_m3_s = 0.01
 "#;
     let p = problem(toml);
-    let e = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).unwrap_err();
+    let e = sqp_solve(&p).unwrap_err();
     let msg = e.to_string();
     assert!(
         msg.contains("infeasible: constraint `flow` cannot be met, best violation"),
         "{msg}"
     );
-    let e = global::solve(&p, &swarm_opts(), &|_, _| {}).unwrap_err();
+    let e = swarm_solve(&p).unwrap_err();
     assert!(e.to_string().contains("infeasible: constraint `flow`"));
     assert_eq!(p.n(), 1);
 }
@@ -369,13 +377,7 @@ fn bad_input_names_the_key() {
 fn monte_carlo_model_common_random_numbers() {
     use wavepump::optimise::montecarlo::MonteCarloModel;
     use wavepump::optimise::DesignModel;
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/optimise-lords-cove.toml");
-    let study = wavepump::study::load_study(&path).expect("study");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let spec = OptimiseSection::from_study_text(&path, &text)
-        .unwrap()
-        .validate(&path, true)
-        .unwrap();
+    let (study, spec) = common::lords_cove_design();
     let model = MonteCarloModel::new(&study, 0, 1).unwrap();
     let p = PumpDesignProblem::new(spec, model);
     let x = p.start();
@@ -554,16 +556,15 @@ percentile = 0
     );
     let p = problem(&toml);
     let fluid = FluidParams::fresh_water(17.0);
-    let ao = PI * orifice * orifice / 4.0;
-    let alpha = (1000.0_f64 / 2.0).sqrt() / (0.4136 * ao);
+    let alpha = alpha(orifice);
     let v = PI * S / T;
     let a2 =
         (fluid.atmospheric_pressure_pa - fluid.vapour_pressure_pa - margin).sqrt() / (alpha * v);
     let d_star = (4.0 * a2 / PI).sqrt();
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    let r = sqp_solve(&p).expect("sqp");
     assert!(rel(r.x[0], d_star) < 0.01, "sqp {} vs {d_star}", r.x[0]);
     assert!(r.constraints[0].active);
-    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    let g = swarm_solve(&p).expect("swarm");
     assert!(rel(g.x[0], d_star) < 0.01, "swarm {} vs {d_star}", g.x[0]);
 }
 
@@ -608,14 +609,14 @@ max_orifice_to_bore = 0.3
     }
     let d_star = 0.5 * (a + b);
     let f_star = f(d_star);
-    let r = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).expect("sqp");
+    let r = sqp_solve(&p).expect("sqp");
     assert!(
         rel(r.objective, f_star) < 0.01,
         "sqp {} vs {f_star}",
         r.objective
     );
     assert!(rel(r.x[1] / r.x[0], 0.3) < 0.01);
-    let g = global::solve(&p, &swarm_opts(), &|_, _| {}).expect("swarm");
+    let g = swarm_solve(&p).expect("swarm");
     assert!(
         rel(g.objective, f_star) < 0.01,
         "swarm {} vs {f_star}",

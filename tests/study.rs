@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{study_table, STUDY_PUMP};
+use common::{pool, study_table, STUDY_PUMP};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use wavepump::drive::{Drive, Float};
@@ -55,13 +55,6 @@ fn study_body() -> String {
 
 fn settings(s: &study::Study) -> ExcitationSettings {
     ExcitationSettings::of(&s.settings)
-}
-
-fn pool(n: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
 }
 
 #[test]

@@ -322,6 +322,11 @@ enum Legend {
     Compact,
 }
 
+/// A legend swatch of a line: 24 px of the series' stroke at the legend entry's point.
+fn line_swatch((x, y): (i32, i32), color: RGBColor, width: u32) -> PathElement<(i32, i32)> {
+    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
+}
+
 /// The legend box every chart uses: upper right, on translucent white, grey border.
 fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
@@ -735,8 +740,7 @@ where
                     labelled = true;
                     let style = se.style;
                     ann.label(se.name.clone()).legend(move |(x, y)| {
-                        let line =
-                            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2));
+                        let line = line_swatch((x, y), color, 2);
                         let pt = Circle::new(
                             (x + 12, y),
                             if style == SeriesStyle::LinePoints {
@@ -847,9 +851,8 @@ fn draw_stacked<DB: DrawingBackend>(
                     .map_err(de)?;
                 if !labelled {
                     labelled = true;
-                    ann.label(name.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-                    });
+                    ann.label(name.clone())
+                        .legend(move |(x, y)| line_swatch((x, y), color, 2));
                 }
             }
         }
@@ -1259,9 +1262,8 @@ fn draw_region<DB: DrawingBackend>(
                     .map(|[a, b]| PathElement::new(vec![a, b], color.stroke_width(3))),
             )
             .map_err(de)?;
-        ann.label(name.clone()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-        });
+        ann.label(name.clone())
+            .legend(move |(x, y)| line_swatch((x, y), color, 3));
     }
     if let Some((mx, my, label)) = &s.marker {
         let (mx, my) = (*mx, *my);

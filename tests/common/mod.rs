@@ -80,3 +80,43 @@ pub fn study_table(
         "[study]\nsea_states = \"sea.toml\"\nrealisations = {realisations}\nduration_s = {duration_s:?}\ndt_s = 0.05\nseed = {seed}\nramp_s = 20.0\nrequired_min_flow_m3_s = {required_min_flow_m3_s}\nwater_depth_m = 20.0\n"
     )
 }
+
+/// The quasi-static lab model of the optimiser: `params` driven through the sinusoid of
+/// `stroke_m` and `period_s`, fresh water at 17 C, inlet head 0.
+pub fn sinusoid_model(
+    params: PumpParams,
+    outlet_head_m: f64,
+    stroke_m: f64,
+    period_s: f64,
+) -> wavepump::optimise::analytic::SinusoidModel {
+    wavepump::optimise::analytic::SinusoidModel::new(
+        params,
+        FluidParams::fresh_water(17.0),
+        Heads {
+            inlet_head_m: 0.0,
+            outlet_head_m,
+        },
+        stroke_m,
+        period_s,
+    )
+}
+
+/// The worked example of the optimiser (studies/optimise-lords-cove.toml): the study and its
+/// checked `[optimise]` table.
+pub fn lords_cove_design() -> (wavepump::study::Study, wavepump::optimise::ProblemSpec) {
+    let path = repo("studies/optimise-lords-cove.toml");
+    let study = wavepump::study::load_study(&path).expect("studies/optimise-lords-cove.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let spec = wavepump::optimise::OptimiseSection::from_study_text(&path, &text)
+        .and_then(|s| s.validate(&path, true))
+        .expect("valid [optimise]");
+    (study, spec)
+}
+
+/// A rayon pool of `n` threads.
+pub fn pool(n: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+}
