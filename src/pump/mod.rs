@@ -323,7 +323,7 @@ impl Pump {
     /// pressure (`cavitating`, from [`Pump::cavitating`]). The one law of the prescribed-motion
     /// evaluation and the force-driven stepper.
     #[inline]
-    pub fn clamp_law(cavitating: [bool; 2], void_m3: [f64; 2]) -> [bool; 2] {
+    pub(crate) fn clamp_law(cavitating: [bool; 2], void_m3: [f64; 2]) -> [bool; 2] {
         [
             cavitating[0] || void_m3[0] > 0.0,
             cavitating[1] || void_m3[1] > 0.0,
@@ -337,7 +337,7 @@ impl Pump {
     /// which the delivery loses. The one void sweep of the prescribed-motion evaluation and
     /// the force-driven stepper.
     #[inline]
-    pub fn sweep_voids(
+    pub(crate) fn sweep_voids(
         &self,
         cavitation: &Cavitation,
         dir: Direction,
