@@ -750,3 +750,20 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
     write_json_atomic(&dir.join("truth.json"), &truth)?;
     Ok(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{HiddenEffect, HiddenEffects, EFFECT_NAMES};
+
+    #[test]
+    fn every_effect_name_reads_back_and_takes_its_default_keys() {
+        assert_eq!(HiddenEffect::ALL.len(), EFFECT_NAMES.len());
+        for (e, name) in HiddenEffect::ALL.into_iter().zip(EFFECT_NAMES) {
+            assert_eq!(e.name(), name);
+            assert_eq!(HiddenEffect::from_name(name), Some(e));
+            let mut h = HiddenEffects::default();
+            h.add(name).unwrap();
+            assert_ne!(h, HiddenEffects::default(), "{name} changed nothing");
+        }
+    }
+}
