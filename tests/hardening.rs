@@ -564,18 +564,7 @@ fn study_refused(edit: impl Fn(String) -> String, ss: Option<&str>, needles: &[&
     }
     let text = edit(fs::read_to_string(&base).unwrap());
     let study = put(dir.path(), "bad-study.toml", &text);
-    let out = dir.path().join("out");
-    let err = refused(
-        &[
-            "study",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        needles,
-    );
-    assert!(!out.exists());
-    err
+    study_refused_in(dir.path(), &study, needles)
 }
 
 #[test]
