@@ -1084,8 +1084,9 @@ fn a_measured_spectrum_beyond_any_sea_is_refused_at_its_file() {
     study_refused_in(dir.path(), &study, &["s.csv", "freq_hz", "at most 10 Hz"]);
 
     // The same density in an NDBC record, and a record with no energy at all (Te = 0/0 was
-    // written as NaN in records.csv): the first refused at its line, the second skipped
-    // and listed.
+    // written as NaN in records.csv): the first refused at its line, the second kept as a
+    // calm (no period, no flow: a shortfall of its own duration, not time lent to the
+    // record before it).
     let ndbc = fs::read_to_string(repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt")).unwrap();
     let mut lines: Vec<String> = ndbc.lines().take(30).map(String::from).collect();
     let mut fields: Vec<String> = lines[2].split_whitespace().map(String::from).collect();
@@ -1104,15 +1105,21 @@ fn a_measured_spectrum_beyond_any_sea_is_refused_at_its_file() {
     put(dir.path(), "x.txt", &(lines.join("\n") + "\n"));
     let out = dir.path().join("rec");
     study_into(&study, &out);
-    let summary = fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(summary.contains("no energy"), "the calm record is listed");
     let rows = fs::read_to_string(out.join("records.csv")).unwrap();
     assert!(!rows.contains("NaN"), "{rows}");
-    assert_eq!(
-        rows.lines().count(),
-        1 + 28,
-        "28 records kept, the calm one skipped"
-    );
+    assert_eq!(rows.lines().count(), 1 + 29, "all 29 records kept: {rows}");
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let calm_row: Vec<&str> = rows.lines().nth(2).unwrap().split(',').collect();
+    for name in ["hm0_m", "te_s", "tp_s", "energy_flux_w_m", "mean_power_w"] {
+        let v: f64 = calm_row[col(name)].parse().unwrap();
+        assert_eq!(v, 0.0, "{name} of the calm: {rows}");
+    }
+    let q: f64 = calm_row[col("mean_flow_m3_s")].parse().unwrap();
+    assert!(q.abs() < 1e-12, "no waves, no flow: {q}");
+    assert_eq!(calm_row[col("shortfall")], "1", "a shortfall: {rows}");
+    let weight: f64 = calm_row[col("duration_weight_s")].parse().unwrap();
+    assert!(weight > 0.0, "the calm keeps its own duration");
 }
 
 #[test]

@@ -69,10 +69,6 @@ pub struct NdbcSwden {
     pub skipped: Vec<SkippedRecord>,
 }
 
-/// The reason a record whose densities are all 0 is skipped: a calm has no energy period
-/// (Te = m-1/m0 is 0/0) and drives nothing.
-pub(crate) const NO_ENERGY: &str = "no energy: every density is 0 (Te undefined)";
-
 /// Missing-value codes of NDBC files.
 pub(crate) fn is_missing(v: f64) -> bool {
     v == 99.0 || v == 999.0 || v == 9999.0
@@ -107,14 +103,7 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
             continue;
         }
         let (timestamp, density, missing) = h.row(t, line, file)?;
-        if missing.is_empty() && density.iter().all(|&d| d == 0.0) {
-            skipped.push(SkippedRecord {
-                timestamp,
-                row_index,
-                line,
-                reason: NO_ENERGY.into(),
-            });
-        } else if missing.is_empty() {
+        if missing.is_empty() {
             let spectrum = Spectrum::measured(h.freq_hz.clone(), density, Some(widths.clone()))
                 .map_err(|e| Error::parse(file, line, "row", e.to_string()))?;
             records.push(NdbcRecord {

@@ -287,13 +287,6 @@ pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
                     freq.len()
                 ),
             });
-        } else if dens.iter().all(|&d| d == 0.0) {
-            out.skipped.push(SkippedRecord {
-                timestamp: ts,
-                row_index,
-                line,
-                reason: crate::sea::ndbc::NO_ENERGY.into(),
-            });
         } else {
             let w = mhkit_bin_widths(&freq);
             let spectrum = Spectrum::measured(freq.clone(), dens, Some(w))

@@ -286,11 +286,19 @@ impl Plan {
         }
         let k = n as f64;
         let (q, p) = (q / k, p / k);
+        // A calm (every density 0) has no period: Te = m-1/m0 is 0/0. Its row says 0 s, and
+        // the pump, driven by a zero force, delivers what it delivers at rest.
+        let calm = m.m0 == 0.0;
+        let (te_s, tp_s) = if calm {
+            (0.0, 0.0)
+        } else {
+            (rec.te_given_s.unwrap_or(m.te_s), m.tp_s)
+        };
         Ok(RecordRow {
             time_s: rec.time_s,
             hm0_m: m.hm0_m,
-            te_s: rec.te_given_s.unwrap_or(m.te_s),
-            tp_s: m.tp_s,
+            te_s,
+            tp_s,
             energy_flux_w_m: j,
             duration_weight_s: rec.weight_s,
             mean_flow_m3_s: q,
