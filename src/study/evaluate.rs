@@ -373,15 +373,19 @@ fn run_body(
         return RealisationStats::default();
     }
     let q = delivered / t;
+    // A step's stuck and clamped parts add up to at most dt but are summed piece by piece
+    // (dt - tau, then tau): a pump stuck throughout (a calm) sums to t only within rounding,
+    // about 1e-13 above it. The shares are shares of t.
+    let share = |part_s: f64| (part_s / t).min(1.0);
     RealisationStats {
         mean_flow_m3_s: q,
         mean_hydraulic_power_w: pump.hydraulic_power_w(q),
         peak_rod_force_n: peak,
         min_abs_chamber_pressure_pa: p_min,
         min_free_chamber_pressure_pa: p_free_min.min(p_min),
-        cavitation_time_fraction: clamped / t,
+        cavitation_time_fraction: share(clamped),
         impacts_per_hour: impacts as f64 / t * 3600.0,
-        stuck_time_fraction: stuck / t,
+        stuck_time_fraction: share(stuck),
         stroke_used_m: x_hi - x_lo,
         duration_s: t,
     }
