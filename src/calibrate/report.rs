@@ -461,6 +461,12 @@ impl CalibrationRun {
         self.fitted_maps().0
     }
 
+    /// The channels present, by short name, comma-separated.
+    fn channel_list(&self) -> String {
+        let names: Vec<&str> = self.ctx.present.iter().map(|c| c.short()).collect();
+        names.join(", ")
+    }
+
     /// Names of the accepted effects, in order.
     pub fn accepted_names(&self) -> Vec<&'static str> {
         self.selection
@@ -532,12 +538,6 @@ impl CalibrationRun {
     }
 
     fn indistinguishable(&self) -> Vec<Indistinguishable> {
-        let channels = self
-            .ctx
-            .present
-            .iter()
-            .map(|c| c.short())
-            .collect::<Vec<_>>();
         self.selection
             .indistinguishable
             .iter()
@@ -546,7 +546,7 @@ impl CalibrationRun {
                 indistinguishable_from: t.clone(),
                 reason: format!(
                     "with the channels present ({}) the candidates fit equally well (cross-validated chi2 within the noise margin)",
-                    channels.join(", ")
+                    self.channel_list()
                 ),
             })
             .collect()
@@ -746,12 +746,7 @@ impl CalibrationRun {
             self.campaign.name,
             self.ctx.runs.len(),
             self.campaign.skipped.len(),
-            self.ctx
-                .present
-                .iter()
-                .map(|c| c.short())
-                .collect::<Vec<_>>()
-                .join(", ")
+            self.channel_list()
         );
         for sk in &self.campaign.skipped {
             let _ = writeln!(o, "  skipped run {}: {}", sk.name, sk.reason);
@@ -814,12 +809,7 @@ impl CalibrationRun {
             self.campaign.path.display(),
             self.ctx.runs.len(),
             self.campaign.skipped.len(),
-            self.ctx
-                .present
-                .iter()
-                .map(|c| c.short())
-                .collect::<Vec<_>>()
-                .join(", ")
+            self.channel_list()
         );
         for sk in &self.campaign.skipped {
             let _ = writeln!(o, "- skipped **{}**: {}", sk.name, sk.reason);

@@ -2,16 +2,10 @@
 //! water): written as JSON `null` (as serde_json writes non-finite numbers anyway) and read
 //! back from `null` as `f64::INFINITY`.
 
-use serde::{Deserialize, Deserializer, Serializer};
+use serde::{Deserialize, Deserializer};
 
-/// Finite: the number; otherwise `null`.
-pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if v.is_finite() {
-        s.serialize_f64(*v)
-    } else {
-        s.serialize_none()
-    }
-}
+/// Finite: the number; otherwise `null` (as [`super::serde_nan`] writes it).
+pub use super::serde_nan::serialize;
 
 /// `null`: `f64::INFINITY`.
 pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
