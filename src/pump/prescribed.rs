@@ -78,36 +78,82 @@ pub struct ChamberState {
 /// filling chamber grows a void (`void_persistence` of the volume the inlet cannot pass), which
 /// the next discharge stroke collapses before delivering.
 pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
+    let mut out = Vec::with_capacity(motion.len());
+    for_each_state(pump, motion, |_, s| out.push(s));
+    out
+}
+
+/// [`chamber_states`] kept only at the instants `at` (increasing indices into `motion`): the
+/// voids are integrated on every instant of `motion` (e.g. sub-steps between the samples), the
+/// states are returned at `at` only.
+pub fn chamber_states_at(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Vec<ChamberState> {
+    let mut out = Vec::with_capacity(at.len());
+    let mut next = at.iter().peekable();
+    for_each_state(pump, motion, |k, s| {
+        if next.next_if(|&&i| i == k).is_some() {
+            out.push(s);
+        }
+    });
+    out
+}
+
+/// The lowest absolute pressure of the filling chamber along `motion` with no chamber clamped
+/// [Pa]: a release pressure at or below it clamps nothing ([`chamber_states`] is then the same
+/// as without cavitation).
+pub fn lowest_filling_pressure_pa(pump: &Pump, motion: &[Kinematics]) -> f64 {
+    motion.iter().fold(f64::INFINITY, |low, m| {
+        let (v, a) = (m.velocity_m_s, m.acceleration_m_s2);
+        let dir = Direction::of_velocity(v);
+        let law = &pump.regime_free(dir).chambers[Pump::discharge_chamber(dir) ^ 1];
+        low.min(pump.absolute_pressure_pa(law, v, a))
+    })
+}
+
+/// The law of the voids: calls `f(k, state)` for every instant k of `motion` in order.
+fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, ChamberState)) {
+    let Some(cavitation) = pump.effects.cavitation else {
+        for (k, m) in motion.iter().enumerate() {
+            let v = m.velocity_m_s;
+            let delivered_m3_s = pump.discharge_area_m2(Direction::of_velocity(v)) * v.abs();
+            let clamped = [false, false];
+            f(
+                k,
+                ChamberState {
+                    clamped,
+                    delivered_m3_s,
+                },
+            );
+        }
+        return;
+    };
     let areas = pump.areas_m2();
     let q_max = pump.clamped_inflow_m3_s();
     let mut void_m3 = [0.0_f64; 2];
-    let mut out = Vec::with_capacity(motion.len());
     let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
-    for k in motion {
-        let dt = (k.time_s - t_prev).max(0.0);
-        t_prev = k.time_s;
-        let (v, a) = (k.velocity_m_s, k.acceleration_m_s2);
+    for (k, m) in motion.iter().enumerate() {
+        let dt = (m.time_s - t_prev).max(0.0);
+        t_prev = m.time_s;
+        let (v, a) = (m.velocity_m_s, m.acceleration_m_s2);
         let dir = Direction::of_velocity(v);
         let free = pump.regime_free(dir);
-        let mut clamped = [false, false];
         let mut delivered = pump.discharge_area_m2(dir) * v.abs();
-        if let Some(cavitation) = pump.effects.cavitation {
-            clamped = Pump::clamp_law(pump.cavitating(free, v, a), void_m3);
-            let swept = [areas[0] * v.abs() * dt, areas[1] * v.abs() * dt];
-            let collapsed =
-                pump.sweep_voids(&cavitation, dir, clamped, swept, q_max * dt, &mut void_m3);
-            for (k, c) in collapsed.into_iter().enumerate() {
-                if let Some(c) = c {
-                    delivered = if dt > 0.0 { (swept[k] - c) / dt } else { 0.0 };
-                }
+        let clamped = Pump::clamp_law(pump.cavitating(free, v, a), void_m3);
+        let swept = [areas[0] * v.abs() * dt, areas[1] * v.abs() * dt];
+        let collapsed =
+            pump.sweep_voids(&cavitation, dir, clamped, swept, q_max * dt, &mut void_m3);
+        for (c, swept) in collapsed.into_iter().zip(swept) {
+            if let Some(c) = c {
+                delivered = if dt > 0.0 { (swept - c) / dt } else { 0.0 };
             }
         }
-        out.push(ChamberState {
-            clamped,
-            delivered_m3_s: delivered,
-        });
+        f(
+            k,
+            ChamberState {
+                clamped,
+                delivered_m3_s: delivered,
+            },
+        );
     }
-    out
 }
 
 /// Evaluate the pump along prescribed kinematics: rod force, chamber pressures, delivered flow
