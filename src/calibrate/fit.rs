@@ -995,12 +995,10 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
     fit_from(ctx, effects, Start::Cold)
 }
 
-/// [`fit`] with the inner search started as `from` says.
-pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
-    let status = status_for(ctx, effects);
-    let has = |e: LibraryEffect| effects.contains(&e) as usize;
-    // The force rows depend on the friction shape: in the base only when it is not searched.
-    let held_shape = if effects.contains(&LibraryEffect::StribeckFriction) {
+/// The friction shape the force rows are built with: in the base only when it is not
+/// searched (held by the context, or by the model `from` holds when it has Stribeck friction).
+fn held_shape(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Option<FrictionShape> {
+    if effects.contains(&LibraryEffect::StribeckFriction) {
         ctx.held_shape.or(match from {
             Start::Hold(f, _) if f.effects.contains(&LibraryEffect::StribeckFriction) => {
                 Some(f.shape)
@@ -1009,8 +1007,30 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
         })
     } else {
         Some(FrictionShape::default())
-    };
-    let base = free_stats(ctx, &status, held_shape);
+    }
+}
+
+/// Cross-validation over the training folds (nonlinear parameters at their full-data value):
+/// the chi^2 of each fold under the fit to the other folds, summed.
+fn cross_validated_chi2(lin: &Linear, free: &[usize]) -> Result<f64> {
+    let mut cv = 0.0;
+    for f in 0..FOLDS {
+        if lin.folds[f].n == 0 {
+            continue;
+        }
+        let mut rest = lin.total.clone();
+        rest.add(&lin.folds[f], -1.0);
+        let x = solve(free, &rest)?;
+        cv += lin.folds[f].chi2(&x);
+    }
+    Ok(cv)
+}
+
+/// [`fit`] with the inner search started as `from` says.
+pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
+    let status = status_for(ctx, effects);
+    let has = |e: LibraryEffect| effects.contains(&e) as usize;
+    let base = free_stats(ctx, &status, held_shape(ctx, effects, from));
     let prob: Problem = (&status, Some(&base));
     let plan = plan(ctx, prob, effects, from)?;
     let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
@@ -1050,17 +1070,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
     let lin = linear(ctx, prob, &theta_ref, inner)?;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let chi2_train = lin.total.chi2(&lin.x);
-    // Cross-validation over the training folds (nonlinear parameters at their full-data value).
-    let mut cv = 0.0;
-    for f in 0..FOLDS {
-        if lin.folds[f].n == 0 {
-            continue;
-        }
-        let mut rest = lin.total.clone();
-        rest.add(&lin.folds[f], -1.0);
-        let x = solve(&free, &rest)?;
-        cv += lin.folds[f].chi2(&x);
-    }
+    let cv = cross_validated_chi2(&lin, &free)?;
     let mut out = Fit {
         effects: effects.to_vec(),
         status,
