@@ -802,3 +802,41 @@ fn clean_data_gains_nothing_over_20_seeds() {
         assert!(accepted(&j).is_empty(), "seed {seed}: {}", j["effects"]);
     }
 }
+
+/// A large run (2 x 10^5 rows: 100 cycles of 4 s at 500 Hz, fluid inertia and Coulomb
+/// friction hidden) is read and calibrated like a small one: both effects named, parameters
+/// within 10 %, the held-out force error at the noise floor (the run CSV is read straight
+/// into columns and the trials keep no per-sample predictions; issue 8's 10^6-row reproducer
+/// is in docs/calibration.md).
+#[test]
+fn large_run_is_calibrated() {
+    let mut o = small(
+        &[
+            "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5",
+            "coulomb_friction:force_n=30",
+        ],
+        5,
+    );
+    o.runs = plans(&[(0.64, 4.0)]);
+    o.cycles = 100.0;
+    o.sample_rate_hz = 500.0;
+    let (_d, j) = calibrated(&o);
+    assert_eq!(
+        j["runs"][0]["samples"].as_u64(),
+        Some(200_001),
+        "{}",
+        j["runs"]
+    );
+    let acc = accepted(&j);
+    for n in ["fluid_inertia", "coulomb_friction"] {
+        assert!(acc.iter().any(|a| a == n), "{n} not in {acc:?}");
+    }
+    within(&j, "coulomb_friction.force_n", 30.0, 0.10);
+    within(&j, "fluid_inertia.inlet_hose_length_m", 3.0, 0.10);
+    within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
+    within(&j, "orifice_coefficient", 0.4136, 0.05);
+    within(&j, "viscous_damping_n_s_m", 1600.0, 0.05);
+    let noise = j["noise_floor_force_n"].as_f64().unwrap();
+    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    assert!(fin <= 1.1 * noise, "held-out {fin} vs noise {noise}");
+}

@@ -8,7 +8,7 @@
 //! trial value. Cavitation's chamber states depend on the coefficients, so that search is
 //! repeated once with the updated coefficients (a fixed-point sweep).
 
-use super::campaign::{Campaign, Channel};
+use super::campaign::{Campaign, Channel, RunData};
 use super::library::LibraryEffect;
 use super::model::{
     prepare, pump_for, row, row_at, row_of, run_state, FrictionShape, Param, PreparedRun, RunState,
@@ -72,12 +72,14 @@ fn hold_out_whole_runs_if_needed(runs: &mut [PreparedRun]) {
 
 impl Context {
     pub fn new(c: &Campaign) -> Self {
-        let mut runs: Vec<PreparedRun> = c
-            .runs
-            .iter()
-            .cloned()
-            .map(|r| prepare(r, &c.fluid))
-            .collect();
+        Self::with_runs(c, c.runs.clone())
+    }
+
+    /// [`Context::new`] with the campaign's runs given by value (they are not copied: the
+    /// calibration moves them out of the campaign).
+    pub fn with_runs(c: &Campaign, runs: Vec<RunData>) -> Self {
+        let mut runs: Vec<PreparedRun> =
+            runs.into_par_iter().map(|r| prepare(r, &c.fluid)).collect();
         hold_out_whole_runs_if_needed(&mut runs);
         let present: Vec<Channel> = Channel::ALL
             .into_iter()
@@ -149,6 +151,22 @@ impl Context {
             if den > 0.0 {
                 self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
             }
+        }
+    }
+
+    /// This context with run `r` alone (the other runs are not copied).
+    pub fn for_run(&self, r: usize) -> Context {
+        Context {
+            base: self.base.clone(),
+            fluid: self.fluid.clone(),
+            runs: vec![self.runs[r].clone()],
+            present: self.present.clone(),
+            sigma: self.sigma,
+            sigma_floor: self.sigma_floor,
+            fixed: self.fixed,
+            known_cavitation: self.known_cavitation,
+            held_shape: self.held_shape,
+            known: self.known.clone(),
         }
     }
 
@@ -697,7 +715,9 @@ pub(crate) struct Inner {
 }
 
 /// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
+pub static TRIALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
+    TRIALS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     match linear(ctx, prob, tr, inner) {
         Ok(l) => l.total.chi2(&l.x),
         Err(_) => f64::INFINITY,
@@ -997,6 +1017,26 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
 
 /// [`fit`] with the inner search started as `from` says.
 pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
+    let t0 = std::time::Instant::now();
+    let tr0 = TRIALS.load(std::sync::atomic::Ordering::Relaxed);
+    let r = fit_from_x(ctx, effects, from);
+    if std::env::var("PROF").is_ok() {
+        eprintln!(
+            "PROF fit runs={} {:?} {} {:.3}s trials~{}",
+            ctx.runs.len(),
+            effects,
+            match from {
+                Start::Cold => "cold",
+                Start::Hold(..) => "hold",
+                Start::Near(_) => "near",
+            },
+            t0.elapsed().as_secs_f64(),
+            TRIALS.load(std::sync::atomic::Ordering::Relaxed) - tr0
+        );
+    }
+    r
+}
+fn fit_from_x(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
     let status = status_for(ctx, effects);
     let has = |e: LibraryEffect| effects.contains(&e) as usize;
     // The force rows depend on the friction shape: in the base only when it is not searched.

@@ -17,6 +17,6 @@ mod trials;
 
 pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;
-pub use pipeline::{calibrate, calibrate_file};
+pub use pipeline::{calibrate, calibrate_file, calibrate_with_progress};
 pub use report::{Calibration, CalibrationRun};
 pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions};

@@ -545,17 +545,14 @@ pub fn flow_row(lagged: f64) -> (f64, [f64; NP]) {
 /// not on the chamber states.
 #[inline]
 pub fn friction_columns(shape: FrictionShape, v: f64) -> [f64; 2] {
-    let s = Direction::of_velocity(v).sign();
-    let unit = |force_n: f64, stribeck_force_n: f64| {
-        CoulombFriction {
-            force_n,
-            stribeck_force_n,
-            stribeck_velocity_m_s: shape.stribeck_velocity_m_s,
-            regularisation_velocity_m_s: shape.regularisation_velocity_m_s,
-        }
-        .force_at(s, v)
+    let law = CoulombFriction {
+        force_n: 1.0,
+        stribeck_force_n: 1.0,
+        stribeck_velocity_m_s: shape.stribeck_velocity_m_s,
+        regularisation_velocity_m_s: shape.regularisation_velocity_m_s,
     };
-    [unit(1.0, 0.0), unit(0.0, 1.0)]
+    let (sgn, peak) = law.unit_factors(Direction::of_velocity(v).sign(), v);
+    [sgn, peak * sgn]
 }
 
 #[cfg(test)]

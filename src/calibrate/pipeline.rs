@@ -7,7 +7,7 @@ use super::fit::{unconstrained_baseline, Context};
 use super::model::Param;
 use super::report::CalibrationRun;
 use super::residual::structure;
-use super::select::{run_consistency, select_with_noise_refinement};
+use super::select::{run_consistency, select_with_noise_refinement, Progress};
 use crate::error::Result;
 use std::path::Path;
 
@@ -18,8 +18,21 @@ pub fn calibrate_file(path: &Path, skip_bad_runs: bool) -> Result<CalibrationRun
 
 /// Calibrate a loaded campaign.
 pub fn calibrate(campaign: Campaign) -> Result<CalibrationRun> {
-    let ctx0 = Context::new(&campaign);
-    let (ctx, selection) = select_with_noise_refinement(&ctx0)?;
+    calibrate_with_progress(campaign, &|_| {})
+}
+
+/// [`calibrate`], saying what it is doing through `progress` (the CLI shows it on a terminal).
+/// The campaign's runs move into the context (`CalibrationRun::ctx`, with their fitted
+/// motion): `CalibrationRun::campaign.runs` is left empty.
+pub fn calibrate_with_progress(
+    mut campaign: Campaign,
+    progress: Progress,
+) -> Result<CalibrationRun> {
+    progress("fitting the piston motion of each run");
+    let runs = std::mem::take(&mut campaign.runs);
+    let ctx = Context::with_runs(&campaign, runs);
+    let (ctx, selection) = select_with_noise_refinement(ctx, progress)?;
+    progress("checking plausibility and run-to-run consistency");
     let unconstrained = unconstrained_baseline(&ctx)?;
     let mut implausible = Vec::new();
     if unconstrained.0 < 0.0 {
@@ -53,6 +66,7 @@ pub fn calibrate(campaign: Campaign) -> Result<CalibrationRun> {
     }
     let inconsistent = run_consistency(&ctx, &selection.final_fit, None)?;
     implausible.extend(inconsistent.iter().cloned());
+    progress("analysing the residual structure");
     let baseline_structure = structure(&ctx, &selection.baseline);
     let final_structure = structure(&ctx, &selection.final_fit);
     let mut evidence = Vec::new();

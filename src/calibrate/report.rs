@@ -82,6 +82,7 @@ pub struct ResidualAnalysis {
 /// are written ([`CalibrationRun::report`], [`CalibrationRun::write_outputs`]).
 #[derive(Debug, Clone)]
 pub struct CalibrationRun {
+    /// The campaign, its runs moved into `ctx.runs` (`campaign.runs` is empty).
     pub campaign: Campaign,
     pub ctx: Context,
     pub selection: Selection,

@@ -17,7 +17,7 @@
 //! present.
 
 use super::campaign::Channel;
-use super::fit::{fit, fit as fit_model, fit_from, Context, Fit, Start};
+use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
 use super::library::LibraryEffect;
 use super::model::{Param, Split};
 use super::residual::Z_LIMIT;
@@ -138,7 +138,7 @@ fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<(f64, f64)> {
     Some((mean * n, spread * infl.sqrt()))
 }
 
-fn judge(ctx: &Context, current: &Fit, f: Fit, effect: LibraryEffect, step: usize) -> Trial {
+fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: usize) -> Trial {
     let dp = (f.n_params as f64 - current.n_params as f64).max(1.0);
     let n = f.n_train as f64;
     // Never below 1 (the noise floor limits what can be resolved; see `fit`).
@@ -155,6 +155,9 @@ fn judge(ctx: &Context, current: &Fit, f: Fit, effect: LibraryEffect, step: usiz
         _ => true,
     };
     let held = heldout_gain(ctx, current, &f);
+    // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
+    // numbers; the model that wins is predicted again).
+    f.predictions = Vec::new();
     let held_ok = held.is_none_or(|(g, u)| g > u);
     let reason = if gain <= margin {
         Some(format!(
@@ -195,17 +198,21 @@ fn judge(ctx: &Context, current: &Fit, f: Fit, effect: LibraryEffect, step: usiz
 /// Run forward selection over the applicable library effects not already known.
 pub fn forward_select(ctx: &Context) -> Result<Selection> {
     let baseline = fit(ctx, &[])?;
-    forward_from(ctx, baseline)
+    forward_from(ctx, baseline, &|_| {})
 }
 
 /// Noise floors refined on the baseline residual ([`Context::refine_noise`]), then
 /// [`forward_select`]. Returns the refined context with the selection.
-pub fn select_with_noise_refinement(ctx: &Context) -> Result<(Context, Selection)> {
-    let first = fit(ctx, &[])?;
-    let mut refined = ctx.clone();
+pub fn select_with_noise_refinement(
+    ctx: Context,
+    progress: Progress,
+) -> Result<(Context, Selection)> {
+    let first = fit(&ctx, &[])?;
+    let mut refined = ctx;
     refined.refine_noise(&first);
+    drop(first);
     let baseline = fit(&refined, &[])?;
-    let s = forward_from(&refined, baseline)?;
+    let s = forward_from(&refined, baseline, progress)?;
     Ok((refined, s))
 }
 
@@ -242,7 +249,23 @@ fn has_inner(f: &Fit) -> bool {
     })
 }
 
-fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
+/// Where the calibration says what it is doing (a progress line on a terminal).
+pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
+
+/// The effects of a model, for a person ("the baseline" when none).
+fn model_name(f: &Fit) -> String {
+    if f.effects.is_empty() {
+        "the baseline".into()
+    } else {
+        f.effects
+            .iter()
+            .map(|e| e.name())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    }
+}
+
+fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Selection> {
     let mut current = baseline.clone();
     let mut remaining: Vec<LibraryEffect> = LibraryEffect::ALL
         .into_iter()
@@ -257,24 +280,27 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
         step += 1;
         // Candidates in parallel, judged in their fixed order (deterministic).
         // Each candidate's inner search starts from its own optimum at the previous step.
-        let fits: Vec<Result<Fit>> = remaining
+        progress(&format!(
+            "selection step {step}: {} candidates on top of {}",
+            remaining.len(),
+            model_name(&current)
+        ));
+        let judged: Vec<Result<Trial>> = remaining
             .par_iter()
             .map(|&e| {
                 let mut effects = current.effects.clone();
                 effects.push(e);
                 let prior = previous.iter().find(|t| t.effect == e).map(|t| &t.fit);
-                fit_from(ctx, &effects, Start::Hold(&current, prior))
+                let f = fit_from(ctx, &effects, Start::Hold(&current, prior))?;
+                Ok(judge(ctx, &current, f, e, step))
             })
             .collect();
-        let mut trials = Vec::new();
-        for (&e, f) in remaining.iter().zip(fits) {
-            trials.push(judge(ctx, &current, f?, e, step));
-        }
+        let mut trials = judged.into_iter().collect::<Result<Vec<Trial>>>()?;
         let Some(bi) = best_consistent(ctx, &mut trials)? else {
             last.extend(trials);
             break;
         };
-        let winner = trials.remove(bi);
+        let mut winner = trials.remove(bi);
         let twins: Vec<LibraryEffect> = trials
             .iter()
             .filter(|t| {
@@ -297,8 +323,14 @@ fn forward_from(ctx: &Context, baseline: Fit) -> Result<Selection> {
         current = if has_inner(&current) {
             fit_from(ctx, &winner.fit.effects, Start::Near(&winner.fit))?
         } else {
-            winner.fit.clone()
+            let mut f = winner.fit.clone();
+            predict(ctx, &mut f);
+            f
         };
+        // Only the current model keeps its chamber states.
+        for t in trials.iter_mut().chain(std::iter::once(&mut winner)) {
+            t.fit.states = Vec::new();
+        }
         accepted.push(winner);
         previous = trials;
     }
@@ -352,8 +384,7 @@ pub fn run_consistency(
     let per_run: Vec<Result<Fit>> = (0..ctx.runs.len())
         .into_par_iter()
         .map(|r| {
-            let mut c = ctx.clone();
-            c.runs = vec![ctx.runs[r].clone()];
+            let mut c = ctx.for_run(r);
             c.present.retain(|ch| *ch != Channel::Flow);
             c.present
                 .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());

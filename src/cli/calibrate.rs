@@ -1,6 +1,7 @@
 //! `wavepump calibrate CAMPAIGN.toml [--out DIR] [--write-pump FILE] [--skip-bad-runs]`.
 
 use clap::Args;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use wavepump::calibrate;
 use wavepump::report::output::check_writable_file;
@@ -50,7 +51,19 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
             check_writable_file(given)?;
         }
     }
-    let cal = calibrate::calibrate(campaign)?;
+    // What the calibration is doing, on a terminal only (a large campaign takes a while).
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let cal = calibrate::calibrate_with_progress(campaign, &|stage: &str| {
+        bar.set_message(format!("calibrating: {stage}"));
+    });
+    bar.finish_and_clear();
+    let cal = cal?;
     cal.write_outputs(folder.path())?;
     if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
         match cal.checked_pump_fragment(given) {

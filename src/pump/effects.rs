@@ -141,6 +141,19 @@ impl CoulombFriction {
         (self.force_n + peak) * sgn
     }
 
+    /// The two factors of [`Self::force_at`] per unit force: (sgn(x'), exp(-(x'/v_s)^2)), so
+    /// that F_f = (F_c + F_s exp(-(x'/v_s)^2)) sgn(x') (the second is 0 without a Stribeck
+    /// velocity). The calibration's friction columns are these.
+    #[inline]
+    pub fn unit_factors(&self, s: f64, v_m_s: f64) -> (f64, f64) {
+        let peak = if self.stribeck_velocity_m_s > 0.0 {
+            (-(v_m_s / self.stribeck_velocity_m_s).powi(2)).exp()
+        } else {
+            0.0
+        };
+        (self.sgn(s, v_m_s), peak)
+    }
+
     /// F_f(x') of [`Self::force_at`] and its slope dF_f/dx' [N, N s/m] (on either side of
     /// x' = 0 for the ideal sign function, whose jump is not in the slope): the Jacobian the
     /// force-driven stepper linearises with.
@@ -188,8 +201,8 @@ impl CoulombFriction {
     /// The Stribeck excess F_s exp(-(x'/v_s)^2) [N].
     #[inline]
     fn peak(&self, v_m_s: f64) -> f64 {
-        if self.stribeck_force_n != 0.0 && self.stribeck_velocity_m_s > 0.0 {
-            self.stribeck_force_n * (-(v_m_s / self.stribeck_velocity_m_s).powi(2)).exp()
+        if self.stribeck_force_n != 0.0 {
+            self.stribeck_force_n * self.unit_factors(1.0, v_m_s).1
         } else {
             0.0
         }
