@@ -9,6 +9,7 @@
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Harmonics fitted to the position.
@@ -43,21 +44,38 @@ fn basis(omega: f64, tau: f64, k_max: usize, row: &mut [f64]) {
     }
 }
 
+/// Samples per chunk of the parallel sums of [`lsq`].
+const CHUNK: usize = 8192;
+
 fn lsq(time_s: &[f64], x: &[f64], omega: f64, k_max: usize) -> (DVector<f64>, f64) {
     let n = time_s.len();
     let m = 2 * k_max + 1;
     let t0 = time_s[0];
+    // Normal equations over fixed chunks of samples in parallel, summed in chunk order (the
+    // same result for any thread count): a run of 10^6 samples is not one long serial loop.
+    let parts: Vec<(DMatrix<f64>, DVector<f64>)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut ata = DMatrix::<f64>::zeros(m, m);
+            let mut atb = DVector::<f64>::zeros(m);
+            let mut row = vec![0.0; m];
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                basis(omega, time_s[i] - t0, k_max, &mut row);
+                for p in 0..m {
+                    atb[p] += row[p] * x[i];
+                    for q in p..m {
+                        ata[(p, q)] += row[p] * row[q];
+                    }
+                }
+            }
+            (ata, atb)
+        })
+        .collect();
     let mut ata = DMatrix::<f64>::zeros(m, m);
     let mut atb = DVector::<f64>::zeros(m);
-    let mut row = vec![0.0; m];
-    for i in 0..n {
-        basis(omega, time_s[i] - t0, k_max, &mut row);
-        for p in 0..m {
-            atb[p] += row[p] * x[i];
-            for q in p..m {
-                ata[(p, q)] += row[p] * row[q];
-            }
-        }
+    for (a, b) in &parts {
+        ata += a;
+        atb += b;
     }
     for p in 0..m {
         for q in 0..p {
@@ -75,13 +93,20 @@ fn lsq(time_s: &[f64], x: &[f64], omega: f64, k_max: usize) -> (DVector<f64>, f6
                 .and_then(|svd| svd.solve(&atb, 1e-12).ok())
                 .unwrap_or_else(|| DVector::zeros(m))
         });
-    let mut sse = 0.0;
-    for i in 0..n {
-        basis(omega, time_s[i] - t0, k_max, &mut row);
-        let f: f64 = row.iter().zip(sol.iter()).map(|(a, b)| a * b).sum();
-        sse += (x[i] - f).powi(2);
-    }
-    (sol, sse)
+    let sse: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut row = vec![0.0; m];
+            let mut sse = 0.0;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                basis(omega, time_s[i] - t0, k_max, &mut row);
+                let f: f64 = row.iter().zip(sol.iter()).map(|(a, b)| a * b).sum();
+                sse += (x[i] - f).powi(2);
+            }
+            sse
+        })
+        .collect();
+    (sol, sse.iter().sum())
 }
 
 struct OmegaCost<'a> {
