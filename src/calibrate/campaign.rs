@@ -118,6 +118,17 @@ impl Channel {
         }
     }
 
+    /// Largest magnitude a reading of this channel may have: a force of
+    /// [`crate::config::limits::MAX_FORCE_N`], a gauge pressure of 1e8 Pa (1000 bar), a flow
+    /// of 10 m^3/s. A larger value is a corrupt sample, refused naming its line.
+    pub fn max_abs(self) -> f64 {
+        match self {
+            Channel::Force => crate::config::limits::MAX_FORCE_N,
+            Channel::Flow => 10.0,
+            _ => 1e8,
+        }
+    }
+
     pub fn is_pressure(self) -> bool {
         matches!(
             self,
@@ -316,7 +327,17 @@ fn load_run(
     for ch in &optional {
         channels[ch.index()] = it.next();
     }
-    check_motion(&time_s, &position_m, period, stroke, params.half_travel_m())
+    let line = |row: usize| data_line(&csv, row);
+    check_motion(
+        &time_s,
+        &position_m,
+        period,
+        stroke,
+        params.half_travel_m(),
+        &line,
+    )
+    .map_err(|(location, reason)| run_err(location, reason))?;
+    check_readings(&velocity_m_s, &channels, &line)
         .map_err(|(location, reason)| run_err(location, reason))?;
     let duration = time_s[time_s.len() - 1] - time_s[0];
     if duration < period {
@@ -387,11 +408,12 @@ fn check_motion(
     period_s: f64,
     stroke_m: f64,
     half_travel_m: f64,
+    line: &dyn Fn(usize) -> usize,
 ) -> std::result::Result<(), (String, String)> {
     let limit = half_travel_m + POSITION_SLACK_M;
     if let Some(i) = x.iter().position(|v| v.abs() > limit) {
         return Err((
-            format!("line {}, column `position_m`", i + 2),
+            format!("line {}, column `position_m`", line(i)),
             format!(
                 "{} m is outside the cylinder's free travel +-{half_travel_m} m",
                 x[i]
@@ -436,6 +458,53 @@ fn check_motion(
         }
     }
     Ok(())
+}
+
+/// Largest tachometer reading [m/s].
+const MAX_VELOCITY_M_S: f64 = 100.0;
+
+/// Every reading of the velocity and the channels inside its physical magnitude
+/// ([`Channel::max_abs`], [`MAX_VELOCITY_M_S`]); else the line and column.
+fn check_readings(
+    velocity_m_s: &[f64],
+    channels: &[Option<Vec<f64>>; 6],
+    line: &dyn Fn(usize) -> usize,
+) -> std::result::Result<(), (String, String)> {
+    let columns = std::iter::once(("velocity_m_s", velocity_m_s, MAX_VELOCITY_M_S, "m/s")).chain(
+        Channel::ALL.iter().filter_map(|ch| {
+            let v = channels[ch.index()].as_deref()?;
+            Some((ch.column(), v, ch.max_abs(), ch.display_unit()))
+        }),
+    );
+    for (column, values, max, unit) in columns {
+        if let Some(i) = values.iter().position(|v| v.abs() > max) {
+            return Err((
+                format!("line {}, column `{column}`", line(i)),
+                format!(
+                    "{} {unit} is beyond the physical range (magnitude at most {max:e} {unit})",
+                    values[i]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The file line of data row `row` (0-based) of the CSV `path`, comment and blank lines
+/// counted; read again only for an error message (`row + 2` if the file cannot be read).
+fn data_line(path: &Path, row: usize) -> usize {
+    csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(path)
+        .ok()
+        .and_then(|mut r| {
+            r.byte_records()
+                .nth(row)?
+                .ok()?
+                .position()
+                .map(|p| p.line())
+        })
+        .map_or(row + 2, |l| l as usize)
 }
 
 fn read_header(path: &Path) -> std::result::Result<Vec<String>, String> {

@@ -1,7 +1,7 @@
 //! The laboratory drive: prescribed piston motion -> rod force, chamber pressures and flow
 //! (report A.16-A.17, with the effects of [`crate::pump::effects`]).
 
-use super::{ChamberRole, Direction, Pump};
+use super::{Direction, Pump};
 use crate::series::Sample;
 
 /// Prescribed kinematics at one instant.
@@ -128,14 +128,6 @@ fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, C
     };
     let areas = pump.areas_m2();
     let q_max = pump.clamped_inflow_m3_s();
-    // Per direction (up, down): the free regime, and in it the filling (suction) chamber and
-    // the discharging one (a free regime has one of each).
-    let laws = [Direction::Up, Direction::Down].map(|dir| {
-        let free = pump.regime_free(dir);
-        let suction = Pump::discharge_chamber(dir) ^ 1;
-        debug_assert_eq!(free.chambers[suction].role, ChamberRole::Suction);
-        (free, suction, Pump::discharge_chamber(dir))
-    });
     let mut void_m3 = [0.0_f64; 2];
     let mut t_prev = motion.first().map_or(0.0, |k| k.time_s);
     for (k, m) in motion.iter().enumerate() {
@@ -143,27 +135,16 @@ fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, C
         t_prev = m.time_s;
         let (v, a) = (m.velocity_m_s, m.acceleration_m_s2);
         let dir = Direction::of_velocity(v);
-        let (free, suc, dis) = laws[(dir == Direction::Down) as usize];
-        let mut clamped = [false, false];
+        let free = pump.regime_free(dir);
         let mut delivered = pump.discharge_area_m2(dir) * v.abs();
-        // The filling chamber: clamped while it cavitates or holds a void, which grows by
-        // the volume the inlet cannot pass.
-        if void_m3[suc] > 0.0 || pump.cavitates(&free.chambers[suc], v, a) {
-            clamped[suc] = true;
-            let swept = areas[suc] * v.abs() * dt;
-            void_m3[suc] = cavitation.void_after_filling(void_m3[suc], swept, q_max * dt);
-        }
-        // The discharging chamber: clamped while its void collapses, delivering nothing of it.
-        if void_m3[dis] > 0.0 {
-            clamped[dis] = true;
-            let swept = areas[dis] * v.abs() * dt;
-            let collapsed = void_m3[dis].min(swept);
-            void_m3[dis] -= collapsed;
-            delivered = if dt > 0.0 {
-                (swept - collapsed) / dt
-            } else {
-                0.0
-            };
+        let clamped = Pump::clamp_law(pump.cavitating(free, v, a), void_m3);
+        let swept = [areas[0] * v.abs() * dt, areas[1] * v.abs() * dt];
+        let collapsed =
+            pump.sweep_voids(&cavitation, dir, clamped, swept, q_max * dt, &mut void_m3);
+        for (c, swept) in collapsed.into_iter().zip(swept) {
+            if let Some(c) = c {
+                delivered = if dt > 0.0 { (swept - c) / dt } else { 0.0 };
+            }
         }
         f(
             k,
