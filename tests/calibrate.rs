@@ -816,12 +816,7 @@ fn large_run_is_calibrated() {
     o.cycles = 100.0;
     o.sample_rate_hz = 500.0;
     let (_d, j) = calibrated(&o);
-    assert_eq!(
-        j["runs"][0]["samples"].as_u64(),
-        Some(200_001),
-        "{}",
-        j["runs"]
-    );
+    assert_eq!(j.runs[0].samples, 200_001);
     let acc = accepted(&j);
     for n in ["fluid_inertia", "coulomb_friction"] {
         assert!(acc.iter().any(|a| a == n), "{n} not in {acc:?}");
@@ -831,7 +826,7 @@ fn large_run_is_calibrated() {
     within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
     within(&j, "orifice_coefficient", 0.4136, 0.05);
     within(&j, "viscous_damping_n_s_m", 1600.0, 0.05);
-    let noise = j["noise_floor_force_n"].as_f64().unwrap();
-    let fin = j["final"]["heldout_force_rmse_n"].as_f64().unwrap();
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(fin <= 1.1 * noise, "held-out {fin} vs noise {noise}");
 }

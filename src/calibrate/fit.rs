@@ -715,9 +715,7 @@ pub(crate) struct Inner {
 }
 
 /// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
-pub static TRIALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
-    TRIALS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     match linear(ctx, prob, tr, inner) {
         Ok(l) => l.total.chi2(&l.x),
         Err(_) => f64::INFINITY,
@@ -1009,50 +1007,13 @@ fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(LibraryEffect) -> boo
     }
 }
 
-/// Fit the baseline plus `effects` to the training samples. Cavitation is fitted in both
-/// limits (vaporous, void persistence 1; gaseous, 0) and the better one kept.
-pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
-    fit_from(ctx, effects, Start::Cold)
-}
-
-/// [`fit`] with the inner search started as `from` says.
-pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
-    let t0 = std::time::Instant::now();
-    let tr0 = TRIALS.load(std::sync::atomic::Ordering::Relaxed);
-    let r = fit_from_x(ctx, effects, from);
-    if std::env::var("PROF").is_ok() {
-        eprintln!(
-            "PROF fit runs={} {:?} {} {:.3}s trials~{}",
-            ctx.runs.len(),
-            effects,
-            match from {
-                Start::Cold => "cold",
-                Start::Hold(..) => "hold",
-                Start::Near(_) => "near",
-            },
-            t0.elapsed().as_secs_f64(),
-            TRIALS.load(std::sync::atomic::Ordering::Relaxed) - tr0
-        );
-    }
-    r
-}
-fn fit_from_x(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
-    let status = status_for(ctx, effects);
-    let has = |e: LibraryEffect| effects.contains(&e) as usize;
-    // The force rows depend on the friction shape: in the base only when it is not searched.
-    let held_shape = if effects.contains(&LibraryEffect::StribeckFriction) {
-        ctx.held_shape.or(match from {
-            Start::Hold(f, _) if f.effects.contains(&LibraryEffect::StribeckFriction) => {
-                Some(f.shape)
-            }
-            _ => None,
-        })
-    } else {
-        Some(FrictionShape::default())
-    };
-    let base = free_stats(ctx, &status, held_shape);
-    let prob: Problem = (&status, Some(&base));
-    let plan = plan(ctx, prob, effects, from)?;
+/// The inner search of `plan` in each cavitation limit (in parallel), the best kept: its
+/// inner parameters and coefficients, and the optimum of every limit searched.
+fn search_limits(
+    ctx: &Context,
+    prob: Problem,
+    plan: &Plan,
+) -> Result<(Inner, [f64; NP], Vec<Cavitation>)> {
     let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
         .limits
         .par_iter()
@@ -1087,6 +1048,34 @@ fn fit_from_x(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<F
         }
     }
     let (inner, theta_ref, _) = best.expect("at least one limit");
+    Ok((inner, theta_ref, cavitation_limits))
+}
+
+/// Fit the baseline plus `effects` to the training samples. Cavitation is fitted in both
+/// limits (vaporous, void persistence 1; gaseous, 0) and the better one kept.
+pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
+    fit_from(ctx, effects, Start::Cold)
+}
+
+/// [`fit`] with the inner search started as `from` says.
+pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
+    let status = status_for(ctx, effects);
+    let has = |e: LibraryEffect| effects.contains(&e) as usize;
+    // The force rows depend on the friction shape: in the base only when it is not searched.
+    let held_shape = if effects.contains(&LibraryEffect::StribeckFriction) {
+        ctx.held_shape.or(match from {
+            Start::Hold(f, _) if f.effects.contains(&LibraryEffect::StribeckFriction) => {
+                Some(f.shape)
+            }
+            _ => None,
+        })
+    } else {
+        Some(FrictionShape::default())
+    };
+    let base = free_stats(ctx, &status, held_shape);
+    let prob: Problem = (&status, Some(&base));
+    let plan = plan(ctx, prob, effects, from)?;
+    let (inner, theta_ref, cavitation_limits) = search_limits(ctx, prob, &plan)?;
     let lin = linear(ctx, prob, &theta_ref, inner)?;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let chi2_train = lin.total.chi2(&lin.x);
