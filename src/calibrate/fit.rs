@@ -8,7 +8,7 @@
 //! trial value. Cavitation's chamber states depend on the coefficients, so that search is
 //! repeated once with the updated coefficients (a fixed-point sweep).
 
-use super::campaign::{Campaign, Channel};
+use super::campaign::{Campaign, Channel, RunData};
 use super::library::LibraryEffect;
 use super::model::{
     prepare, pump_for, row, row_at, row_of, run_state, FrictionShape, Param, PreparedRun, RunState,
@@ -72,12 +72,14 @@ fn hold_out_whole_runs_if_needed(runs: &mut [PreparedRun]) {
 
 impl Context {
     pub fn new(c: &Campaign) -> Self {
-        let mut runs: Vec<PreparedRun> = c
-            .runs
-            .iter()
-            .cloned()
-            .map(|r| prepare(r, &c.fluid))
-            .collect();
+        Self::with_runs(c, c.runs.clone())
+    }
+
+    /// [`Context::new`] with the campaign's runs given by value (they are not copied: the
+    /// calibration moves them out of the campaign).
+    pub fn with_runs(c: &Campaign, runs: Vec<RunData>) -> Self {
+        let mut runs: Vec<PreparedRun> =
+            runs.into_par_iter().map(|r| prepare(r, &c.fluid)).collect();
         hold_out_whole_runs_if_needed(&mut runs);
         let present: Vec<Channel> = Channel::ALL
             .into_iter()
@@ -149,6 +151,22 @@ impl Context {
             if den > 0.0 {
                 self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
             }
+        }
+    }
+
+    /// This context with run `r` alone (the other runs are not copied).
+    pub fn for_run(&self, r: usize) -> Context {
+        Context {
+            base: self.base.clone(),
+            fluid: self.fluid.clone(),
+            runs: vec![self.runs[r].clone()],
+            present: self.present.clone(),
+            sigma: self.sigma,
+            sigma_floor: self.sigma_floor,
+            fixed: self.fixed,
+            known_cavitation: self.known_cavitation,
+            held_shape: self.held_shape,
+            known: self.known.clone(),
         }
     }
 
@@ -989,6 +1007,50 @@ fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(LibraryEffect) -> boo
     }
 }
 
+/// The inner search of `plan` in each cavitation limit (in parallel), the best kept: its
+/// inner parameters and coefficients, and the optimum of every limit searched.
+fn search_limits(
+    ctx: &Context,
+    prob: Problem,
+    plan: &Plan,
+) -> Result<(Inner, [f64; NP], Vec<Cavitation>)> {
+    let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
+        .limits
+        .par_iter()
+        .zip(&plan.limit_start)
+        .map(|(&vp, &start)| {
+            let mut what = Searched {
+                persistence: vp,
+                flow: plan.flow,
+                shape: plan.shape,
+                warm: plan.warm,
+            };
+            let mut inner = plan.inner;
+            if let (Some(v), Some(p0)) = (vp, start) {
+                inner.cav = Some(Cavitation {
+                    release_pressure_pa: p0,
+                    void_persistence: v,
+                });
+                what.warm.cavitation = true;
+            }
+            search_inner(ctx, prob, what, (&plan.theta_ref, inner))
+        })
+        .collect();
+    let mut best: Option<(Inner, [f64; NP], f64)> = None;
+    let mut cavitation_limits = Vec::new();
+    for r in searched {
+        let r = r?;
+        if plan.limits.len() > 1 {
+            cavitation_limits.extend(r.0.cav);
+        }
+        if best.as_ref().is_none_or(|b| r.2 < b.2) {
+            best = Some(r);
+        }
+    }
+    let (inner, theta_ref, _) = best.expect("at least one limit");
+    Ok((inner, theta_ref, cavitation_limits))
+}
+
 /// Fit the baseline plus `effects` to the training samples. Cavitation is fitted in both
 /// limits (vaporous, void persistence 1; gaseous, 0) and the better one kept.
 pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
@@ -1033,40 +1095,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
     let base = free_stats(ctx, &status, held_shape(ctx, effects, from));
     let prob: Problem = (&status, Some(&base));
     let plan = plan(ctx, prob, effects, from)?;
-    let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
-        .limits
-        .par_iter()
-        .zip(&plan.limit_start)
-        .map(|(&vp, &start)| {
-            let mut what = Searched {
-                persistence: vp,
-                flow: plan.flow,
-                shape: plan.shape,
-                warm: plan.warm,
-            };
-            let mut inner = plan.inner;
-            if let (Some(v), Some(p0)) = (vp, start) {
-                inner.cav = Some(Cavitation {
-                    release_pressure_pa: p0,
-                    void_persistence: v,
-                });
-                what.warm.cavitation = true;
-            }
-            search_inner(ctx, prob, what, (&plan.theta_ref, inner))
-        })
-        .collect();
-    let mut best: Option<(Inner, [f64; NP], f64)> = None;
-    let mut cavitation_limits = Vec::new();
-    for r in searched {
-        let r = r?;
-        if plan.limits.len() > 1 {
-            cavitation_limits.extend(r.0.cav);
-        }
-        if best.as_ref().is_none_or(|b| r.2 < b.2) {
-            best = Some(r);
-        }
-    }
-    let (inner, theta_ref, _) = best.expect("at least one limit");
+    let (inner, theta_ref, cavitation_limits) = search_limits(ctx, prob, &plan)?;
     let lin = linear(ctx, prob, &theta_ref, inner)?;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let chi2_train = lin.total.chi2(&lin.x);
