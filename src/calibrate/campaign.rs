@@ -339,23 +339,7 @@ fn load_run(
     .map_err(|(location, reason)| run_err(location, reason))?;
     check_readings(&velocity_m_s, &channels, &line)
         .map_err(|(location, reason)| run_err(location, reason))?;
-    let duration = time_s[time_s.len() - 1] - time_s[0];
-    if duration < period {
-        return Err(run_err(
-            "rows".into(),
-            format!("the samples cover {duration:.3} s, less than one whole cycle of {period} s"),
-        ));
-    }
-    let min_samples_per_cycle = 20.0;
-    let per_cycle = time_s.len() as f64 * period / duration;
-    if per_cycle < min_samples_per_cycle {
-        return Err(run_err(
-            "rows".into(),
-            format!(
-                "only {per_cycle:.1} samples per cycle (need at least {min_samples_per_cycle})"
-            ),
-        ));
-    }
+    check_coverage(&time_s, period).map_err(|reason| run_err("rows".into(), reason))?;
     Ok(RunData {
         name: spec.name.clone(),
         csv,
@@ -367,6 +351,25 @@ fn load_run(
         velocity_m_s,
         channels,
     })
+}
+
+/// The samples must cover at least one whole cycle of `period_s`, at 20 samples per cycle
+/// or more.
+fn check_coverage(time_s: &[f64], period_s: f64) -> std::result::Result<(), String> {
+    let duration = time_s[time_s.len() - 1] - time_s[0];
+    if duration < period_s {
+        return Err(format!(
+            "the samples cover {duration:.3} s, less than one whole cycle of {period_s} s"
+        ));
+    }
+    let min_samples_per_cycle = 20.0;
+    let per_cycle = time_s.len() as f64 * period_s / duration;
+    if per_cycle < min_samples_per_cycle {
+        return Err(format!(
+            "only {per_cycle:.1} samples per cycle (need at least {min_samples_per_cycle})"
+        ));
+    }
+    Ok(())
 }
 
 /// Every column of a run CSV must be known and appear once: a typo would otherwise drop a

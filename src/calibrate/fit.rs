@@ -809,44 +809,20 @@ fn search_inner(
             inner = with(vs, vr);
         }
         if let Some(vp) = what.persistence {
-            // The force rows at this sweep's friction shape join the base for the release
-            // pressure's trials when the shape is searched (they are then not in it).
-            let local = what
-                .shape
-                .then(|| free_stats(ctx, prob.0, Some(inner.shape)));
-            let prob = (prob.0, local.as_ref().or(prob.1));
-            let cav = |p: f64| Cavitation {
+            let cold = sweep == 0 && !what.warm.cavitation;
+            let p = search_release(
+                ctx,
+                prob,
+                (what.shape, vp),
+                inner,
+                &theta_ref,
+                cold,
+                &search,
+            );
+            inner.cav = Some(Cavitation {
                 release_pressure_pa: p,
                 void_persistence: vp,
-            };
-            // A release pressure at or below every filling pressure clamps nothing: chi^2 is
-            // the same there (computed once).
-            let floor = lowest_filling_pressure(ctx, &theta_ref, inner.shape);
-            let plateau = std::cell::OnceCell::new();
-            let at = |p: f64| {
-                let inner = Inner {
-                    cav: Some(cav(p)),
-                    ..inner
-                };
-                chi2_at(ctx, prob, inner, &theta_ref)
-            };
-            let f = |p: f64| {
-                if p <= floor {
-                    *plateau.get_or_init(|| at(p))
-                } else {
-                    at(p)
-                }
-            };
-            let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
-            let p = if sweep == 0 && !what.warm.cavitation {
-                // The grid's best only: the next sweep searches near it with the updated
-                // coefficients (a Brent refinement here would be searched again there).
-                let (k, xs, _) = scan(&f, rel_lo, rel_hi, 24);
-                xs[k]
-            } else {
-                search(&f, p0, (rel_lo, rel_hi), 24, what.warm.cavitation)
-            };
-            inner.cav = Some(cav(p));
+            });
         }
         theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
         if sweep >= 1 && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
@@ -854,6 +830,60 @@ fn search_inner(
         }
     }
     Ok((inner, theta_ref, chi2_at(ctx, prob, inner, &theta_ref)))
+}
+
+/// The signature of `search_inner`'s 1-D search: objective, start, range, grid, warm.
+type Search1d<'a> = &'a dyn Fn(&dyn Fn(f64) -> f64, f64, (f64, f64), usize, bool) -> f64;
+
+/// One sweep's search of the cavitation release pressure at void persistence `vp` (the
+/// friction shape searched too when `shape_searched`), the other inner parameters held at
+/// `inner`: a grid only when `cold` (the next sweep searches near its best with the updated
+/// coefficients; a Brent refinement here would be searched again there), else `search`.
+fn search_release(
+    ctx: &Context,
+    prob: Problem,
+    (shape_searched, vp): (bool, f64),
+    inner: Inner,
+    theta_ref: &[f64; NP],
+    cold: bool,
+    search: Search1d,
+) -> f64 {
+    let (rel_lo, rel_hi) = (
+        ctx.fluid.vapour_pressure_pa,
+        0.95 * ctx.fluid.atmospheric_pressure_pa,
+    );
+    // The force rows at this sweep's friction shape join the base for the release
+    // pressure's trials when the shape is searched (they are then not in it).
+    let local = shape_searched.then(|| free_stats(ctx, prob.0, Some(inner.shape)));
+    let prob = (prob.0, local.as_ref().or(prob.1));
+    // A release pressure at or below every filling pressure clamps nothing: chi^2 is the
+    // same there (computed once).
+    let floor = lowest_filling_pressure(ctx, theta_ref, inner.shape);
+    let plateau = std::cell::OnceCell::new();
+    let at = |p: f64| {
+        let inner = Inner {
+            cav: Some(Cavitation {
+                release_pressure_pa: p,
+                void_persistence: vp,
+            }),
+            ..inner
+        };
+        chi2_at(ctx, prob, inner, theta_ref)
+    };
+    let f = |p: f64| {
+        if p <= floor {
+            *plateau.get_or_init(|| at(p))
+        } else {
+            at(p)
+        }
+    };
+    if cold {
+        let (k, xs, _) = scan(&f, rel_lo, rel_hi, 24);
+        xs[k]
+    } else {
+        let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
+        search(&f, p0, (rel_lo, rel_hi), 24, true) // near p0
+    }
 }
 
 /// The lowest filling-chamber pressure of any run at coefficients `theta` (on the sub-steps the
