@@ -671,15 +671,21 @@ fn an_rao_table_that_does_not_cover_the_spectrum_is_refused() {
     assert!(err.contains("Hz"), "{err}");
 }
 
-#[test]
-fn optimise_refuses_a_float_radius_and_a_huge_grid() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
+/// `studies/optimise-lords-cove.toml` with its sea-state paths made absolute (to be written
+/// into a temporary folder).
+fn optimise_example() -> String {
+    fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
         .unwrap()
         .replace(
             "../sea-states/",
             &format!("{}/", repo("sea-states").display()),
-        );
+        )
+}
+
+#[test]
+fn optimise_refuses_a_float_radius_and_a_huge_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = optimise_example();
     let with_radius =
         format!("{text}\n[optimise.variables.float_radius_m]\nmin = 0.2\nmax = 0.4\n");
     let study = put(dir.path(), "opt.toml", &with_radius);
@@ -1298,12 +1304,7 @@ fn optimiser_settings_that_would_run_for_ever_are_refused_before_the_run() {
     // particles, swarm_iterations or check_realisation_factor of 1e9 ran past any timeout;
     // bounds of 1e308 m or a flow of 1e308 m^3/s were reported as "infeasible" after the run.
     let dir = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo("studies/optimise-lords-cove.toml"))
-        .unwrap()
-        .replace(
-            "../sea-states/",
-            &format!("{}/", repo("sea-states").display()),
-        );
+    let text = optimise_example();
     let objective = "objective = \"minimise_swept_volume\"";
     let factor = |f: &str| format!("{objective}\ncheck_realisation_factor = {f}");
     let cases: Vec<(Vec<(&str, String)>, &str)> = vec![
