@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use wavepump::calibrate::report::CavitationLimit;
 use wavepump::calibrate::{
-    calibrate_file, write_campaign, Calibration, Channel, HiddenEffects, LibraryEffect, NoiseLevel,
-    RunPlan, SynthOptions,
+    calibrate_file, calibrate_rows, load_campaign, write_campaign, Calibration, Channel,
+    HiddenEffects, LibraryEffect, NoiseLevel, RowFit, RunPlan, SynthOptions,
 };
 
 #[path = "../src/cli/calibrate.rs"]
@@ -431,6 +431,7 @@ fn cli_end_to_end() {
         out: Some(out.clone()),
         write_pump: Some(out.join("pump.toml")),
         skip_bad_runs: false,
+        every_row: false,
     })
     .unwrap();
     for f in [
@@ -801,7 +802,7 @@ fn clean_data_gains_nothing_over_20_seeds() {
 /// A large run (2 x 10^5 rows: 100 cycles of 4 s at 500 Hz, fluid inertia and Coulomb
 /// friction hidden) is read and calibrated like a small one: both effects named, parameters
 /// within 10 %, the held-out force error at the noise floor (the run CSV is read straight
-/// into columns and the trials keep no per-sample predictions; issue 8's 10^6-row reproducer
+/// into columns, the oversampled rows fitted on block means; issue 8's 10^6-row reproducer
 /// is in docs/calibration.md).
 #[test]
 fn large_run_is_calibrated() {
@@ -816,7 +817,10 @@ fn large_run_is_calibrated() {
     o.cycles = 100.0;
     o.sample_rate_hz = 500.0;
     let (_d, j) = calibrated(&o);
-    assert_eq!(j.runs[0].samples, 200_001);
+    // 2,000 rows per cycle at 500 Hz: fitted on block means of 4 rows (500 per cycle).
+    assert_eq!(j.runs[0].rows, Some(200_001));
+    assert_eq!(j.runs[0].rows_per_sample, Some(4));
+    assert_eq!(j.runs[0].samples, 50_001);
     let acc = accepted(&j);
     for n in ["fluid_inertia", "coulomb_friction"] {
         assert!(acc.iter().any(|a| a == n), "{n} not in {acc:?}");
@@ -829,4 +833,63 @@ fn large_run_is_calibrated() {
     let noise = j.noise_floor_force_n;
     let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(fin <= 1.1 * noise, "held-out {fin} vs noise {noise}");
+}
+
+/// Oversampled runs (1 kHz: 3,000 to 6,000 rows per cycle) are fitted on block means, with
+/// vaporous cavitation (a void collapsing inside a block) and fluid inertia hidden: the same
+/// effects as fitting every row, every parameter within 2 of the row fit's standard errors and
+/// within 10 % of the truth, the held-out force error at the block means' noise floor, nothing
+/// unexplained. The block sizes keep 500 samples per cycle and 100 Hz (the runs report them).
+#[test]
+fn oversampled_runs_are_fitted_on_block_means() {
+    let mut o = small(
+        &[
+            "cavitation:release_pressure_pa=60000",
+            "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5",
+        ],
+        17,
+    );
+    o.sample_rate_hz = 1000.0;
+    o.cycles = 4.0;
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &o).unwrap();
+    let fit = |rows: RowFit| {
+        let cal = calibrate_rows(load_campaign(&path, false).unwrap(), rows, &|_| {}).unwrap();
+        cal.report()
+    };
+    let blocks = fit(RowFit::BlockMeans);
+    let rows = fit(RowFit::EveryRow);
+    // Periods 3, 6, 4 and 5 s: min(1000 / 100, rows per cycle / 500) rows per block.
+    let sizes: Vec<Option<usize>> = blocks.runs.iter().map(|r| r.rows_per_sample).collect();
+    assert_eq!(sizes, [Some(6), Some(10), Some(8), Some(10)]);
+    for (b, r) in blocks.runs.iter().zip(&rows.runs) {
+        assert_eq!((r.rows, r.rows_per_sample), (None, None));
+        assert_eq!(b.rows, Some(r.samples));
+        assert_eq!(b.samples, r.samples.div_ceil(b.rows_per_sample.unwrap()));
+    }
+    assert_eq!(accepted(&blocks), accepted(&rows));
+    assert_eq!(accepted(&blocks), ["fluid_inertia", "cavitation"]);
+    for (key, v) in &rows.fitted {
+        let (Some(r), Some(b)) = (v.as_f64(), blocks.fitted[key].as_f64()) else {
+            continue;
+        };
+        // The release pressure's precision is the void grid's (1.25 ms), not the noise's:
+        // its standard error (under 1 Pa) undersells it, so 0.1 % is allowed too.
+        let se = rows.std_errors.get(key).copied().flatten().unwrap_or(0.0);
+        assert!(
+            (b - r).abs() <= (2.0 * se).max(1e-3 * r.abs()),
+            "{key}: blocks {b}, rows {r} +- {se}"
+        );
+    }
+    within(&blocks, "cavitation.release_pressure_pa", 60000.0, 0.10);
+    within(&blocks, "fluid_inertia.inlet_hose_length_m", 3.0, 0.10);
+    within(&blocks, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
+    let noise = blocks.noise_floor_force_n;
+    let fin = blocks.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    assert!(fin <= 1.1 * noise, "held-out {fin} vs noise {noise}");
+    assert!(
+        !blocks.unexplained_residual.value,
+        "{:?}",
+        blocks.unexplained_residual
+    );
 }

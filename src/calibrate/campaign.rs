@@ -151,6 +151,11 @@ pub struct RunData {
     pub velocity_m_s: Vec<f64>,
     /// Measured channels by [`Channel::index`]; `None` when the column is absent.
     pub channels: [Option<Vec<f64>>; 6],
+    /// Data rows read from the CSV.
+    pub rows: usize,
+    /// Rows averaged into each sample above: 1 as read; more once averaged in blocks for the
+    /// fit ([`super::blocks::average_oversampled`]).
+    pub rows_per_sample: usize,
 }
 
 impl RunData {
@@ -346,6 +351,8 @@ fn load_run(
         period_s: period,
         stroke_m: stroke,
         heads,
+        rows: time_s.len(),
+        rows_per_sample: 1,
         time_s,
         position_m,
         velocity_m_s,

@@ -11,8 +11,8 @@
 use super::campaign::{Campaign, Channel, RunData};
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, pump_for, row, row_at, row_of, run_state, FrictionShape, Param, PreparedRun, RunState,
-    Split, FOLDS, NCH, NP,
+    prepare, pump_for, row, row_at, row_of, row_of_block, run_state, FrictionShape, Param,
+    PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
@@ -399,7 +399,7 @@ pub(crate) fn accumulate_run(
         let incremental = base.is_some_and(|(_, in_base)| in_base.contains(ch));
         let w = 1.0 / ctx.sigma[ch.index()].powi(2);
         for (i, &yi) in y.iter().enumerate() {
-            let clamped = st.clamped[i] != [false, false];
+            let clamped = st.any_clamped(i);
             if run.near_reversal[i] || (incremental && !clamped) {
                 continue;
             }
@@ -411,7 +411,7 @@ pub(crate) fn accumulate_run(
                 let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
                 add_sample(s, -1.0, w, yi, unclamped, status, free);
             }
-            let r = row_of(run, st, (*ch, i, st.clamped[i]), &used);
+            let r = row_of_block(run, st, (*ch, i), &used);
             add_sample(s, 1.0, w, yi, r, status, free);
         }
     }

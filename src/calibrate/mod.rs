@@ -1,6 +1,7 @@
 //! Calibration against measured laboratory data (`wavepump calibrate`), and the virtual
 //! campaigns that test it (`wavepump synth-campaign`). Format and method: `docs/calibration.md`.
 
+pub mod blocks;
 pub mod campaign;
 pub mod fit;
 pub mod kinematics;
@@ -15,8 +16,9 @@ pub mod stats;
 pub mod synth;
 mod trials;
 
+pub use blocks::RowFit;
 pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;
-pub use pipeline::{calibrate, calibrate_file, calibrate_with_progress};
+pub use pipeline::{calibrate, calibrate_file, calibrate_rows, calibrate_with_progress};
 pub use report::{Calibration, CalibrationRun};
 pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions};

@@ -13,7 +13,9 @@
 
 use super::campaign::{Channel, RunData};
 use super::kinematics::{fit_motion, MotionFit};
-use crate::pump::prescribed::{chamber_states, chamber_states_at, Kinematics};
+use crate::pump::prescribed::{
+    chamber_block_states, chamber_states, chamber_states_at, BlockState, Kinematics,
+};
 use crate::pump::{
     Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads, Pump,
     PumpParams, Regime, ValveCracking,
@@ -279,6 +281,12 @@ pub struct RunState {
     /// of the void, so the state there is not determined (the fit picks the neighbours' state
     /// that fits best, see `fit::resolve_ambiguous`).
     pub ambiguous: Vec<bool>,
+    /// A run fitted on block means ([`super::blocks`]) with persistent voids: per sample, the
+    /// share of its block in each clamp state ([`BlockState::CLAMPS`]) where the block is not
+    /// all in one (a void collapsing inside it); empty for a run fitted row by row. The
+    /// block's rows are then the share-weighted rows of the states ([`row_of_block`]), and
+    /// nothing is ambiguous.
+    pub shares: Vec<Option<[f64; 4]>>,
     pub flow_true: Vec<f64>,
     pub flow_lagged: Vec<f64>,
     pub basis: Basis,
@@ -458,6 +466,9 @@ pub fn run_state(
     // Voids carry state between instants only when they persist; without (gaseous limit) a
     // chamber is clamped exactly while it cavitates, so the samples alone give the states.
     let voids = cavitation.is_some_and(|c| c.void_persistence > 0.0);
+    if voids && run.data.rows_per_sample > 1 {
+        return block_run_state(run, pump, (base, fluid), (cavitation, shape), tau_s);
+    }
     let (clamped, flow): (Vec<[bool; 2]>, Vec<f64>) = if voids {
         chamber_states_at(&pump, &run.fine_motion, &run.fine_at_sample)
             .into_iter()
@@ -481,8 +492,31 @@ pub fn run_state(
     RunState {
         clamped,
         ambiguous,
+        shares: Vec::new(),
         flow_true: flow,
         flow_lagged: lagged,
+        basis: Basis::new(base, fluid, run.data.heads, (cavitation, shape)),
+    }
+}
+
+/// [`run_state`] of a run fitted on block means, with persistent voids: the states as block
+/// means ([`chamber_block_states`] on the fine motion), so a void that collapses inside a
+/// block gives that block the share-weighted mean of the states, as the averaged rows saw it.
+fn block_run_state(
+    run: &PreparedRun,
+    pump: Pump,
+    (base, fluid): (&PumpParams, &FluidParams),
+    (cavitation, shape): (Option<Cavitation>, FrictionShape),
+    tau_s: Option<f64>,
+) -> RunState {
+    let blocks = chamber_block_states(&pump, &run.fine_motion, &run.fine_at_sample);
+    let flow: Vec<f64> = blocks.iter().map(|b| b.mean_delivered_m3_s).collect();
+    RunState {
+        clamped: blocks.iter().map(|b| b.centre.clamped).collect(),
+        ambiguous: vec![false; blocks.len()],
+        shares: blocks.iter().map(|b| b.shares).collect(),
+        flow_lagged: first_order_lag(&run.data.time_s, &flow, tau_s.unwrap_or(0.0)),
+        flow_true: flow,
         basis: Basis::new(base, fluid, run.data.heads, (cavitation, shape)),
     }
 }
@@ -490,7 +524,40 @@ pub fn run_state(
 /// Known part and row of channel `ch` at sample `i` (all parameters as columns): the basis
 /// pumps' values for the pump coefficients, the sensor terms for the others.
 pub fn row(run: &PreparedRun, st: &RunState, ch: Channel, i: usize) -> (f64, [f64; NP]) {
-    row_at(run, st, ch, i, st.clamped[i])
+    row_of_block(run, st, (ch, i), &[true; NP])
+}
+
+/// [`row_of`] at sample `i` in the state's own chamber states: where the sample's block is
+/// shared between clamp states ([`RunState::shares`]), the share-weighted mean of the rows
+/// (the rows are linear in the coefficients, so this is the block mean of the prediction).
+pub fn row_of_block(
+    run: &PreparedRun,
+    st: &RunState,
+    (ch, i): (Channel, usize),
+    used: &[bool; NP],
+) -> (f64, [f64; NP]) {
+    let Some(shares) = st.shares.get(i).copied().flatten() else {
+        return row_of(run, st, (ch, i, st.clamped[i]), used);
+    };
+    let (mut known, mut r) = (0.0, [0.0; NP]);
+    for (c, w) in BlockState::CLAMPS.into_iter().zip(shares) {
+        if w > 0.0 {
+            let (k, rc) = row_of(run, st, (ch, i, c), used);
+            known += w * k;
+            for (a, b) in r.iter_mut().zip(rc) {
+                *a += w * b;
+            }
+        }
+    }
+    (known, r)
+}
+
+impl RunState {
+    /// Whether sample `i` differs from the state with no chamber clamped (clamped, or a block
+    /// partly clamped).
+    pub fn any_clamped(&self, i: usize) -> bool {
+        self.clamped[i] != [false, false] || self.shares.get(i).is_some_and(Option::is_some)
+    }
 }
 
 /// [`row`] with the chambers `c` clamped instead of the state's.
@@ -560,6 +627,24 @@ mod tests {
     use super::*;
     use crate::pump::prescribed::{evaluate, sinusoid};
 
+    /// A 0.24 m, 3 s run with no measured channels at the instants of `k`, each standing for
+    /// `rows_per_sample` rows.
+    fn sinusoid_run(k: &[Kinematics], heads: Heads, rows_per_sample: usize) -> RunData {
+        RunData {
+            name: "t".into(),
+            csv: "t.csv".into(),
+            period_s: 3.0,
+            stroke_m: 0.24,
+            heads,
+            time_s: k.iter().map(|k| k.time_s).collect(),
+            position_m: k.iter().map(|k| k.position_m).collect(),
+            velocity_m_s: k.iter().map(|k| k.velocity_m_s).collect(),
+            channels: Default::default(),
+            rows: k.len() * rows_per_sample,
+            rows_per_sample,
+        }
+    }
+
     /// The calibrator's prediction (known + row . theta) equals the pump's prescribed-motion
     /// output for every combination of the pump effects (fluid inertia, friction, cracking,
     /// vaporous and gaseous cavitation), channel by channel.
@@ -574,18 +659,7 @@ mod tests {
         let dt = 1e-3;
         let t: Vec<f64> = (0..3000).map(|i| i as f64 * dt).collect();
         let k: Vec<Kinematics> = t.iter().map(|&t| sinusoid(0.24, 3.0, 0.0, t)).collect();
-        let data = RunData {
-            name: "t".into(),
-            csv: "t.csv".into(),
-            period_s: 3.0,
-            stroke_m: 0.24,
-            heads,
-            time_s: t.clone(),
-            position_m: k.iter().map(|k| k.position_m).collect(),
-            velocity_m_s: k.iter().map(|k| k.velocity_m_s).collect(),
-            channels: Default::default(),
-        };
-        let mut run = prepare(data, &fluid);
+        let mut run = prepare(sinusoid_run(&k, heads, 1), &fluid);
         run.velocity_m_s = k.iter().map(|k| k.velocity_m_s).collect();
         run.acceleration_m_s2 = k.iter().map(|k| k.acceleration_m_s2).collect();
         run.fine_motion = k.clone();
@@ -665,6 +739,90 @@ mod tests {
         assert!(
             clamped_seen[1] && clamped_seen[2],
             "cavitation never clamped a chamber"
+        );
+    }
+
+    /// On a run fitted on block means with persistent voids, the rows predict each block's
+    /// mean of the pump's own output over the block's instants (the voids integrated on a
+    /// 1 ms grid, blocks of 11 instants): a void collapsing inside a block gives that block
+    /// the share-weighted states, which the centre's state alone misses by a step.
+    #[test]
+    fn block_rows_predict_block_means_of_the_pump_model() {
+        let base = PumpParams::nrc_prototype();
+        let fluid = FluidParams::fresh_water(17.0);
+        let heads = Heads {
+            inlet_head_m: 0.3,
+            outlet_head_m: 4.04,
+        };
+        let k: Vec<Kinematics> = (0..12000)
+            .map(|i| sinusoid(0.24, 3.0, 0.0, i as f64 * 1e-3))
+            .collect();
+        // Blocks of 11 instants, symmetric about their sample.
+        let at: Vec<usize> = (0..k.len()).step_by(11).collect();
+        let centre: Vec<Kinematics> = at.iter().map(|&i| k[i]).collect();
+        let mut run = prepare(sinusoid_run(&centre, heads, 11), &fluid);
+        run.velocity_m_s = centre.iter().map(|k| k.velocity_m_s).collect();
+        run.acceleration_m_s2 = centre.iter().map(|k| k.acceleration_m_s2).collect();
+        run.fine_motion = k.clone();
+        run.fine_at_sample = at.clone();
+        run.sample_motion = centre;
+        let mut theta = [0.0; NP];
+        theta[Param::Damping.index()] = 1600.0;
+        theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
+        theta[Param::FlowGain.index()] = 1.0;
+        let cav = Some(Cavitation::vaporous(70_000.0));
+        let pump = pump_for(
+            &base,
+            &fluid,
+            heads,
+            &theta,
+            (cav, FrictionShape::default()),
+        );
+        let truth = evaluate(&pump, &k);
+        let st = run_state(
+            &run,
+            &base,
+            &fluid,
+            &theta,
+            (cav, FrictionShape::default()),
+            None,
+        );
+        let dot = |r: &[f64; NP]| r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
+        let (mut mixed, mut worst, mut worst_centre) = (0, 0.0_f64, 0.0_f64);
+        for (i, &c) in at.iter().enumerate() {
+            // The block of sample i: the instants nearer to it than to its neighbours.
+            let lo = if i == 0 {
+                0
+            } else {
+                (at[i - 1] + c).div_ceil(2)
+            };
+            let hi = at.get(i + 1).map_or(k.len(), |&n| (c + n).div_ceil(2));
+            let block = &truth[lo..hi];
+            let mean = |f: &dyn Fn(&crate::series::Sample) -> f64| {
+                block.iter().map(f).sum::<f64>() / block.len() as f64
+            };
+            let (kn, r) = row(&run, &st, Channel::Flow, i);
+            assert!(
+                (kn + dot(&r) - mean(&|s| s.flow_m3_s)).abs() < 1e-12,
+                "flow, block {i}"
+            );
+            if run.near_reversal[i] || i == 0 || i + 1 == at.len() {
+                continue;
+            }
+            mixed += usize::from(st.shares[i].is_some());
+            let (kn, r) = row(&run, &st, Channel::Force, i);
+            worst = worst.max((kn + dot(&r) - mean(&|s| s.force_n)).abs());
+            let (kn, r) = row_at(&run, &st, Channel::Force, i, st.clamped[i]);
+            worst_centre = worst_centre.max((kn + dot(&r) - mean(&|s| s.force_n)).abs());
+        }
+        assert!(mixed >= 4, "only {mixed} blocks saw a state change");
+        assert!(
+            worst < 0.5,
+            "block rows miss the block mean force by {worst} N"
+        );
+        assert!(
+            worst_centre > 10.0 * worst,
+            "{worst_centre} N with the centre's state"
         );
     }
 }

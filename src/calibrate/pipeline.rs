@@ -2,6 +2,7 @@
 //! baseline, check plausibility and run-to-run consistency, analyse the residual structure.
 //! The result is a [`CalibrationRun`] (written by [`super::report`]).
 
+use super::blocks::{average_oversampled, RowFit};
 use super::campaign::{load_campaign, Campaign};
 use super::fit::{unconstrained_baseline, Context};
 use super::model::Param;
@@ -24,12 +25,22 @@ pub fn calibrate(campaign: Campaign) -> Result<CalibrationRun> {
 /// [`calibrate`], saying what it is doing through `progress` (the CLI shows it on a terminal).
 /// The campaign's runs move into the context (`CalibrationRun::ctx`, with their fitted
 /// motion): `CalibrationRun::campaign.runs` is left empty.
-pub fn calibrate_with_progress(
+pub fn calibrate_with_progress(campaign: Campaign, progress: Progress) -> Result<CalibrationRun> {
+    calibrate_rows(campaign, RowFit::BlockMeans, progress)
+}
+
+/// [`calibrate_with_progress`], with the rows of oversampled runs fitted as `rows` says
+/// ([`RowFit`]: block means by default).
+pub fn calibrate_rows(
     mut campaign: Campaign,
+    rows: RowFit,
     progress: Progress,
 ) -> Result<CalibrationRun> {
+    let mut runs = std::mem::take(&mut campaign.runs);
+    if rows == RowFit::BlockMeans {
+        runs.iter_mut().for_each(average_oversampled);
+    }
     progress("fitting the piston motion of each run");
-    let runs = std::mem::take(&mut campaign.runs);
     let ctx = Context::with_runs(&campaign, runs);
     let (ctx, selection) = select_with_noise_refinement(ctx, progress)?;
     progress("checking plausibility and run-to-run consistency");

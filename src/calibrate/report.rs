@@ -212,6 +212,12 @@ pub struct RunEntry {
     pub outlet_head_m: f64,
     pub period_s: f64,
     pub position_fit_rms_m: f64,
+    /// Data rows of the CSV, when they were averaged in blocks (`rows_per_sample` > 1; then
+    /// `samples` counts the block means fitted). Absent for a run fitted row by row.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows_per_sample: Option<usize>,
     pub samples: usize,
     pub stroke_m: f64,
     pub tachometer_gain: f64,
@@ -531,6 +537,8 @@ impl CalibrationRun {
                 outlet_head_m: r.data.heads.outlet_head_m,
                 period_s: r.data.period_s,
                 position_fit_rms_m: r.motion.residual_rms_m,
+                rows: (r.data.rows_per_sample > 1).then_some(r.data.rows),
+                rows_per_sample: (r.data.rows_per_sample > 1).then_some(r.data.rows_per_sample),
                 samples: r.data.time_s.len(),
                 stroke_m: r.data.stroke_m,
                 tachometer_gain: r.tachometer_gain,

@@ -19,7 +19,7 @@ use super::fit::{
     accumulate_run, add_sample, linear, solve, symmetrise, Inner, Problem, Stats, Status,
 };
 use super::model::{
-    first_order_lag, flow_row, friction_columns, row_of, FrictionShape, Param, Split, NP,
+    first_order_lag, flow_row, friction_columns, row_of_block, FrictionShape, Param, Split, NP,
 };
 use crate::error::Result;
 use rayon::prelude::*;
@@ -272,7 +272,7 @@ fn force_rest(
         if run.near_reversal[i] || run.split[i] == Split::Holdout {
             continue;
         }
-        let (mut known, r) = row_of(run, st, (Channel::Force, i, st.clamped[i]), &used);
+        let (mut known, r) = row_of_block(run, st, (Channel::Force, i), &used);
         for j in 0..NP {
             if let (Status::Fixed(v), true) = (status[j], used[j]) {
                 known += r[j] * v;

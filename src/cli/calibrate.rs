@@ -12,11 +12,13 @@ use wavepump::report::OutputFolder;
 #[command(after_help = "Examples:
   wavepump synth-campaign --out /tmp/camp --effect fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5
   wavepump calibrate /tmp/camp/campaign.toml --out /tmp/cal --write-pump /tmp/cal/pump.toml
+  wavepump calibrate /tmp/camp/campaign.toml --out /tmp/cal-rows --every-row
 
 Fits c_visc and C_orifice (unless given), then adds library effects one at a time while the
 cross-validated error falls by more than noise explains. Writes DIR/calibration.json,
-DIR/calibration.md and plots; DIR defaults to out/calibrate-<campaign name>. Format and
-method: docs/calibration.md.")]
+DIR/calibration.md and plots; DIR defaults to out/calibrate-<campaign name>. A run logged
+faster than its motion needs (above 100 Hz and 500 samples per cycle) is fitted on block
+means of its rows. Format and method: docs/calibration.md.")]
 pub struct CalibrateArgs {
     /// The campaign file (TOML; see docs/calibration.md).
     pub campaign: PathBuf,
@@ -29,6 +31,10 @@ pub struct CalibrateArgs {
     /// Report and leave out bad runs instead of stopping at the first.
     #[arg(long)]
     pub skip_bad_runs: bool,
+    /// Fit every row of an oversampled run as read, instead of its block means (see
+    /// docs/calibration.md, "Oversampled runs"; slower, for checking).
+    #[arg(long)]
+    pub every_row: bool,
 }
 
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
@@ -62,7 +68,12 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let cal = calibrate::calibrate_with_progress(campaign, &|stage: &str| {
+    let rows = if args.every_row {
+        calibrate::RowFit::EveryRow
+    } else {
+        calibrate::RowFit::BlockMeans
+    };
+    let cal = calibrate::calibrate_rows(campaign, rows, &|stage: &str| {
         bar.set_message(format!("calibrating: {stage}"));
     });
     bar.finish_and_clear();

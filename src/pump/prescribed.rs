@@ -97,6 +97,82 @@ pub fn chamber_states_at(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Ve
     out
 }
 
+/// The chamber states over the blocks around the instants `at` (increasing indices into
+/// `motion`): what a sensor that averages over each block sees. Every instant of `motion`
+/// belongs to the block of its nearest instant of `at` (a tie to the later one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockState {
+    /// The state at the block's own instant.
+    pub centre: ChamberState,
+    /// The share of the block's instants in each clamp state, by
+    /// [`BlockState::clamp_index`]; `None` when every instant is in the centre's state.
+    pub shares: Option<[f64; 4]>,
+    /// The delivered flow averaged over the block [m^3/s].
+    pub mean_delivered_m3_s: f64,
+}
+
+impl BlockState {
+    /// The clamp states in the order of [`BlockState::shares`].
+    pub const CLAMPS: [[bool; 2]; 4] = [[false, false], [false, true], [true, false], [true, true]];
+
+    /// The index of `clamped` in [`BlockState::CLAMPS`].
+    pub fn clamp_index(clamped: [bool; 2]) -> usize {
+        usize::from(clamped[0]) * 2 + usize::from(clamped[1])
+    }
+}
+
+/// [`chamber_states_at`] as block means (see [`BlockState`]): the voids integrated on every
+/// instant of `motion`, each block's clamp shares and mean delivered flow kept.
+pub fn chamber_block_states(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Vec<BlockState> {
+    let mut out = Vec::with_capacity(at.len());
+    if at.is_empty() {
+        return out;
+    }
+    // The first instant of the next block: the midpoint to the next sample, rounded up.
+    let end_of = |i: usize| {
+        at.get(i + 1)
+            .map_or(usize::MAX, |&b| (at[i] + b).div_ceil(2))
+    };
+    let (mut i, mut end) = (0, end_of(0));
+    let mut counts = [0usize; 4];
+    let (mut delivered, mut centre) = (0.0, None);
+    let mut finish =
+        |counts: &mut [usize; 4], delivered: &mut f64, centre: Option<ChamberState>| {
+            let n: usize = counts.iter().sum();
+            let centre = centre.unwrap_or(ChamberState {
+                clamped: [false, false],
+                delivered_m3_s: 0.0,
+            });
+            let mixed = counts[BlockState::clamp_index(centre.clamped)] < n;
+            out.push(BlockState {
+                centre,
+                shares: mixed.then(|| counts.map(|c| c as f64 / n as f64)),
+                mean_delivered_m3_s: *delivered / n.max(1) as f64,
+            });
+            *counts = [0; 4];
+            *delivered = 0.0;
+        };
+    for_each_state(pump, motion, |k, s| {
+        if i >= at.len() {
+            return;
+        }
+        if k >= end {
+            finish(&mut counts, &mut delivered, centre.take());
+            i += 1;
+            end = end_of(i);
+        }
+        counts[BlockState::clamp_index(s.clamped)] += 1;
+        delivered += s.delivered_m3_s;
+        if k == at[i] {
+            centre = Some(s);
+        }
+    });
+    if i < at.len() {
+        finish(&mut counts, &mut delivered, centre.take());
+    }
+    out
+}
+
 /// The lowest absolute pressure of the filling chamber along `motion` with no chamber clamped
 /// [Pa]: a release pressure at or below it clamps nothing ([`chamber_states`] is then the same
 /// as without cavitation).
