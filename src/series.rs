@@ -1,7 +1,7 @@
 //! Time series of a pump run (any drive) and their summary statistics.
 
 use crate::pump::{ForceComponents, Pump};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One sample of a run. Pressures are gauge; add the atmosphere for absolute values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -25,7 +25,7 @@ pub struct Sample {
 }
 
 /// Summary of a run (written as `summary.json` by `wavepump simulate`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     pub duration_s: f64,
     pub samples: usize,

@@ -6,8 +6,47 @@ use crate::pump::prescribed::{self, Kinematics};
 use crate::pump::Pump;
 use crate::series::{summarise, RunSummary, Sample};
 use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
-use serde::Serialize;
-use std::path::Path;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `summary.json` of `wavepump simulate` (docs/formats.md): the case, its drive and effects,
+/// the run's figures ([`RunSummary`], at the top level) and the force-driven details.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimulateSummary {
+    pub case: String,
+    pub case_file: PathBuf,
+    pub drive: String,
+    pub effects: Vec<String>,
+    #[serde(flatten)]
+    pub figures: RunSummary,
+    /// `null` for a prescribed motion.
+    pub force_driven: Option<ForceDrivenTotals>,
+}
+
+impl SimulateSummary {
+    /// The summary of `sim`, a run of `case`.
+    pub fn of(case: &Case, sim: &Simulation) -> Self {
+        SimulateSummary {
+            case: case.name.clone(),
+            case_file: case.path.clone(),
+            drive: sim.drive.to_string(),
+            effects: case
+                .pump
+                .effects
+                .enabled_names()
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            figures: sim.summary.clone(),
+            force_driven: sim.force_driven.clone(),
+        }
+    }
+
+    /// The JSON document: keys in sorted order at every level, as every report of the tool.
+    pub fn to_json(&self) -> serde_json::Result<serde_json::Value> {
+        serde_json::to_value(self)
+    }
+}
 
 /// The outcome of a case.
 #[derive(Debug, Clone, Serialize)]
@@ -22,7 +61,7 @@ pub struct Simulation {
 }
 
 /// Totals of a force-driven run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ForceDrivenTotals {
     pub dt_s: f64,
     pub steps: usize,

@@ -189,6 +189,14 @@ fn cli_simulate_writes_the_series_and_summary() {
     assert!(summary["end_stop_impacts"].as_u64().unwrap() >= 1);
     assert!(summary["energy_balance_relative_error"].as_f64().unwrap() < 1e-6);
     assert!(summary["force_driven"]["steps"].as_u64().unwrap() > 1000);
+    // The document is the library's `SimulateSummary`, and writes again to the same bytes.
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let typed: wavepump::simulate::SimulateSummary = serde_json::from_str(&text).unwrap();
+    let again = serde_json::to_string_pretty(&typed.to_json().unwrap()).unwrap() + "\n";
+    assert_eq!(again, text);
+    let fd = typed.force_driven.expect("force-driven totals");
+    assert_eq!(fd.end_stop_impacts, typed.figures.end_stop_impacts);
+    assert_eq!(fd.delivered_volume_m3, typed.figures.delivered_volume_m3);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
         stdout.contains("mean flow") && stdout.contains("end-stop impacts"),

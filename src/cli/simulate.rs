@@ -136,21 +136,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     }
     table.write_atomic(&out.join("timeseries.csv"))?;
     // The run's figures at the top level; force-driven details (steps, energy ledger) below.
-    let mut summary = serde_json::json!({
-        "case": case.name,
-        "case_file": case.path,
-        "drive": sim.drive,
-        "effects": case.pump.effects.enabled_names(),
-    });
-    if let (Some(map), serde_json::Value::Object(figures)) =
-        (summary.as_object_mut(), serde_json::to_value(&sim.summary)?)
-    {
-        map.extend(figures);
-        map.insert(
-            "force_driven".into(),
-            serde_json::to_value(&sim.force_driven)?,
-        );
-    }
+    let summary = simulate::SimulateSummary::of(&case, &sim).to_json()?;
     report::output::write_json_atomic(&out.join("summary.json"), &summary)
         .with_context(|| format!("writing {}", out.display()))?;
     if !args.no_plots {

@@ -38,7 +38,7 @@ pub enum Mode {
 }
 
 /// Work and energy terms integrated along the solution [J]; see [`EnergyLedger::residual_j`].
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct EnergyLedger {
     /// Work done by the applied force, integral of F x' dt.
     pub applied_work_j: f64,
