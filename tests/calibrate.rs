@@ -802,8 +802,8 @@ fn clean_data_gains_nothing_over_20_seeds() {
 /// A large run (2 x 10^5 rows: 100 cycles of 4 s at 500 Hz, fluid inertia and Coulomb
 /// friction hidden) is read and calibrated like a small one: both effects named, parameters
 /// within 10 %, the held-out force error at the noise floor (the run CSV is read straight
-/// into columns, the oversampled rows fitted on block means; issue 8's 10^6-row reproducer
-/// is in docs/calibration.md).
+/// into columns, the oversampled rows fitted on block means, and the same on one thread;
+/// issue 8's 10^6-row reproducer is in docs/calibration.md).
 #[test]
 fn large_run_is_calibrated() {
     let mut o = small(
@@ -816,7 +816,16 @@ fn large_run_is_calibrated() {
     o.runs = plans(&[(0.64, 4.0)]);
     o.cycles = 100.0;
     o.sample_rate_hz = 500.0;
-    let (_d, j) = calibrated(&o);
+    let (d, j) = calibrated(&o);
+    // The run's statistics are summed in fixed chunks in parallel: one thread gives the
+    // same report, bit for bit.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| calibrate_file(&d.path().join("campaign.toml"), false).unwrap());
+    let text = |c: &Calibration| serde_json::to_string(c).unwrap();
+    assert_eq!(text(&one.report()), text(&j));
     // 2,000 rows per cycle at 500 Hz: fitted on block means of 4 rows (500 per cycle).
     assert_eq!(j.runs[0].rows, Some(200_001));
     assert_eq!(j.runs[0].rows_per_sample, Some(4));

@@ -377,6 +377,9 @@ pub(crate) fn add_sample(
 /// statistics of the channels other than flow with no chamber clamped, [`free_stats`]), only the
 /// clamped samples are changed from it and the flow channel is added: sufficient statistics
 /// reused across the inner searches instead of re-accumulating every sample.
+///
+/// A run longer than [`CHUNK_SAMPLES`] is summed in fixed chunks in parallel, added in chunk
+/// order (the same result for any thread count; a shorter run is one chunk).
 pub(crate) fn accumulate_run(
     ctx: &Context,
     status: &[Status; NP],
@@ -386,19 +389,62 @@ pub(crate) fn accumulate_run(
     channels: &[Channel],
 ) -> RunStats {
     let m = free.len();
-    let (mut folds, mut hold) = match base {
-        Some((b, _)) => b.clone(),
-        None => (vec![Stats::new(m); FOLDS], Stats::new(m)),
+    let n = run.data.time_s.len();
+    let start = |first: bool| match base {
+        Some((b, _)) if first => b.clone(),
+        _ => (vec![Stats::new(m); FOLDS], Stats::new(m)),
     };
+    let in_base = base.map(|(_, c)| c);
+    let chunk = |c: usize| {
+        let range = c * CHUNK_SAMPLES..n.min((c + 1) * CHUNK_SAMPLES);
+        let job = (status, free, in_base, channels);
+        accumulate_range(ctx, job, (run, st), range, start(c == 0))
+    };
+    let chunks = n.div_ceil(CHUNK_SAMPLES).max(1);
+    if chunks == 1 {
+        return chunk(0);
+    }
+    let parts: Vec<RunStats> = (0..chunks).into_par_iter().map(chunk).collect();
+    let mut parts = parts.into_iter();
+    let (mut folds, mut hold) = parts.next().unwrap_or_else(|| start(true));
+    for (f, h) in parts {
+        for (a, b) in folds.iter_mut().zip(&f) {
+            a.add(b, 1.0);
+        }
+        hold.add(&h, 1.0);
+    }
+    (folds, hold)
+}
+
+/// Samples per chunk of a run's statistics ([`accumulate_run`]).
+pub(crate) const CHUNK_SAMPLES: usize = 1 << 15;
+
+/// What [`accumulate_range`] sums: the coefficients' status, the free ones, the channels held
+/// in the base statistics (changed only where a chamber is clamped), the channels.
+type RangeJob<'a> = (
+    &'a [Status; NP],
+    &'a [usize],
+    Option<&'a [Channel]>,
+    &'a [Channel],
+);
+
+/// [`accumulate_run`] on the samples `range`, added to `(folds, hold)`.
+fn accumulate_range(
+    ctx: &Context,
+    (status, free, in_base, channels): RangeJob,
+    (run, st): (&PreparedRun, &RunState),
+    range: std::ops::Range<usize>,
+    (mut folds, mut hold): RunStats,
+) -> RunStats {
     // Columns of coefficients fixed at 0 are not needed.
     let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
     for ch in channels {
         let Some(y) = &run.data.channels[ch.index()] else {
             continue;
         };
-        let incremental = base.is_some_and(|(_, in_base)| in_base.contains(ch));
+        let incremental = in_base.is_some_and(|in_base| in_base.contains(ch));
         let w = 1.0 / ctx.sigma[ch.index()].powi(2);
-        for (i, &yi) in y.iter().enumerate() {
+        for (i, &yi) in y.iter().enumerate().take(range.end).skip(range.start) {
             let clamped = st.any_clamped(i);
             if run.near_reversal[i] || (incremental && !clamped) {
                 continue;

@@ -17,6 +17,7 @@ use super::campaign::Channel;
 use super::fit::Context;
 use super::fit::{
     accumulate_run, add_sample, linear, solve, symmetrise, Inner, Problem, Stats, Status,
+    CHUNK_SAMPLES,
 };
 use super::model::{
     first_order_lag, flow_row, friction_columns, row_of_block, FrictionShape, Param, Split, NP,
@@ -208,8 +209,14 @@ impl ShapeTrials {
     pub(crate) fn chi2(&self, shape: FrictionShape) -> f64 {
         let m = self.free.len();
         let stride = 3 + self.others.len();
-        let parts: Vec<Stats> = self
+        // Fixed chunks of each run's samples (one per run for runs up to CHUNK_SAMPLES),
+        // summed in order: the same result for any thread count.
+        let chunks: Vec<&[f64]> = self
             .samples
+            .iter()
+            .flat_map(|s| s.chunks(CHUNK_SAMPLES * stride))
+            .collect();
+        let parts: Vec<Stats> = chunks
             .par_iter()
             .map(|samples| {
                 let mut d = Stats::new(m);
