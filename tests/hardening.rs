@@ -848,6 +848,39 @@ fn a_run_with_a_wrong_period_or_stroke_or_position_is_refused_or_skipped() {
 }
 
 #[test]
+fn a_run_with_a_hole_or_an_endless_span_is_refused_at_its_time() {
+    // A time of 1e308 on the last row was refused as "0.0 samples per cycle", naming `rows`.
+    let dir = tempfile::tempdir().unwrap();
+    let out = &dir.path().join("o");
+    let mut lines: Vec<String> = sine_run(&[], None).lines().map(String::from).collect();
+    let last = lines.len() - 1;
+    let rest = lines[last].split_once(',').unwrap().1.to_string();
+    lines[last] = format!("1e308,{rest}");
+    let camp = campaign(dir.path(), &(lines.join("\n") + "\n"), 3.0, 0.24);
+    calibrate_refused(
+        &camp,
+        out,
+        &[],
+        &[
+            "r.csv",
+            "line 1502",
+            "column `time_s`",
+            "cycles of its period_s",
+        ],
+    );
+    // A hole of 2 s (200 steps of 10 ms) in the middle: the first sample after it is named.
+    let lines: Vec<String> = sine_run(&[], None).lines().map(String::from).collect();
+    let holed: Vec<String> = lines[..502].iter().chain(&lines[702..]).cloned().collect();
+    let camp = campaign(dir.path(), &(holed.join("\n") + "\n"), 3.0, 0.24);
+    calibrate_refused(
+        &camp,
+        out,
+        &[],
+        &["r.csv", "line 503", "column `time_s`", "median step", "gap"],
+    );
+}
+
+#[test]
 fn a_pump_outside_the_physical_range_is_not_written() {
     use wavepump::calibrate::{calibrate_file, synth, SynthOptions};
     let dir = tempfile::tempdir().unwrap();

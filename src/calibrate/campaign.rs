@@ -328,6 +328,7 @@ fn load_run(
         channels[ch.index()] = it.next();
     }
     let line = |row: usize| data_line(&csv, row);
+    check_sampling(&time_s, period, &line).map_err(|(l, reason)| run_err(l, reason))?;
     check_motion(
         &time_s,
         &position_m,
@@ -351,6 +352,53 @@ fn load_run(
         velocity_m_s,
         channels,
     })
+}
+
+/// Longest span of a run CSV, in cycles of its `period_s` (the limit of a case's
+/// `drive.cycles`).
+const MAX_RUN_CYCLES: f64 = 1e4;
+/// Longest step between consecutive samples of a run CSV, in median steps.
+const MAX_STEP_OVER_MEDIAN: f64 = 10.0;
+
+/// A lab run is sampled evenly: no step between consecutive samples longer than
+/// [`MAX_STEP_OVER_MEDIAN`] times the median step (a run with a hole in it cannot be fitted
+/// by the harmonic motion model), and the run spans at most [`MAX_RUN_CYCLES`] cycles of
+/// `period_s`. `t` is finite and strictly increasing (the CSV reader's check), with at
+/// least 2 samples. Errors: (location, reason), the location naming the line and `time_s`.
+fn check_sampling(
+    t: &[f64],
+    period_s: f64,
+    line: &dyn Fn(usize) -> usize,
+) -> std::result::Result<(), (String, String)> {
+    let at = |i: usize| format!("line {}, column `time_s`", line(i));
+    let max_span = MAX_RUN_CYCLES * period_s;
+    if let Some(i) = t.iter().position(|&v| v - t[0] > max_span) {
+        return Err((
+            at(i),
+            format!(
+                "time {} s is {:e} s after the first sample ({} s): a run spans at most {MAX_RUN_CYCLES:e} cycles of its period_s ({max_span} s)",
+                t[i],
+                t[i] - t[0],
+                t[0]
+            ),
+        ));
+    }
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = steps.len() / 2;
+    let median = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    drop(steps);
+    let limit = MAX_STEP_OVER_MEDIAN * median;
+    if let Some(i) = t.windows(2).position(|w| w[1] - w[0] > limit) {
+        return Err((
+            at(i + 1),
+            format!(
+                "time {} s is {:e} s after the previous sample, more than {MAX_STEP_OVER_MEDIAN} times the median step of {median:e} s: a run with a gap in it cannot be fitted by the harmonic motion model",
+                t[i + 1],
+                t[i + 1] - t[i]
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The samples must cover at least one whole cycle of `period_s`, at 20 samples per cycle
