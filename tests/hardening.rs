@@ -610,6 +610,60 @@ fn a_float_radius_beyond_the_model_is_refused() {
     );
 }
 
+#[test]
+fn sea_states_are_counted_before_any_is_loaded() {
+    // 1e5 [[sea_state]] tables were refused by the size limit only after about 12 s of
+    // validating each. Every state here references a spectrum file that does not exist: the
+    // refusal must be the count, made before any state is validated.
+    let state = |i: usize| {
+        format!("[[sea_state]]\nname = \"s{i}\"\nhours_per_year = 1\nspectrum = \"csv\"\nfile = \"missing.csv\"\n")
+    };
+    let many = |n: usize| format!("name = \"many\"\n{}", (0..n).map(state).collect::<String>());
+    let dir = tempfile::tempdir().unwrap();
+    // A state of this file is validated (and its missing file named) when the count allows.
+    let study = study_on(dir.path(), &many(2));
+    study_refused_in(
+        dir.path(),
+        &study,
+        &["ss.toml", "sea_state[0]", "missing.csv"],
+    );
+    let study = study_on(dir.path(), &many(10_001));
+    let err = study_refused_in(
+        dir.path(),
+        &study,
+        &[
+            "ss.toml",
+            "key `sea_state`",
+            "10001 [[sea_state]] tables",
+            "10000",
+        ],
+    );
+    assert!(!err.contains("missing.csv"), "{err}");
+    let err = wavepump::sea::SeaStateSet::load(dir.path().join("ss.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("10001 [[sea_state]]"), "{err}");
+    // 5000 states (within the count) x 8 realisations x 6001 samples is above the excitation
+    // limit of 1.5e8 samples: refused naming the study, the key and the sea-state file,
+    // before the missing spectrum file is looked for.
+    let study = study_on(dir.path(), &many(5000));
+    let text = fs::read_to_string(&study)
+        .unwrap()
+        .replace("realisations = 2", "realisations = 8");
+    let study = put(dir.path(), "bad-study.toml", &text);
+    let err = study_refused_in(
+        dir.path(),
+        &study,
+        &[
+            "bad-study.toml",
+            "study.realisations",
+            "ss.toml",
+            "5000 x 8 x 6001",
+        ],
+    );
+    assert!(!err.contains("missing.csv"), "{err}");
+}
+
 const ONE_STATE: &str = "name = \"one\"\n[[sea_state]]\nname = \"a\"\nhours_per_year = 8766\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 7.0\n";
 
 #[test]

@@ -275,8 +275,17 @@ impl SeaStateSet {
     /// Read and validate a sea-state file (reads the measured spectra it references).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
+        Self::from_raw(Self::read_raw(path)?, path)
+    }
+
+    /// Read and parse a sea-state file without validating its entries (nothing it references
+    /// is read): its `[[sea_state]]` tables are counted and bounded ([`MAX_SEA_STATES`]) so
+    /// that a caller can check the sizes they set before [`SeaStateSet::from_raw`].
+    pub fn read_raw(path: &Path) -> Result<SeaStateFileToml> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_toml_str(&text, path)
+        let raw: SeaStateFileToml = crate::config::parse_toml(path, &text)?;
+        check_count(&raw, path)?;
+        Ok(raw)
     }
 
     /// Parse and validate TOML text; `file` labels errors and relative paths resolve
@@ -288,6 +297,7 @@ impl SeaStateSet {
 
     /// Validate an already-deserialised file.
     pub fn from_raw(raw: SeaStateFileToml, file: &Path) -> Result<Self> {
+        check_count(&raw, file)?;
         if !raw.records.is_empty() {
             return Self::of_records(raw, file);
         }
@@ -372,6 +382,26 @@ impl SeaStateSet {
             records: Some(set),
         })
     }
+}
+
+/// Most `[[sea_state]]` tables of one file (a scatter diagram of 0.5 m Hs by 0.5 s Tp bins
+/// up to 30 m and 40 s has 4,800 cells).
+pub const MAX_SEA_STATES: usize = 10_000;
+
+/// The file's `[[sea_state]]` tables are at most [`MAX_SEA_STATES`], counted before any is
+/// validated or any spectrum file read.
+fn check_count(raw: &SeaStateFileToml, file: &Path) -> Result<()> {
+    if raw.sea_state.len() > MAX_SEA_STATES {
+        return Err(Error::invalid(
+            file,
+            "sea_state",
+            format!(
+                "{} [[sea_state]] tables, above the limit of {MAX_SEA_STATES} per file",
+                raw.sea_state.len()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// An error at key `k` of one sea state.

@@ -253,9 +253,16 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     let pump = pump_of(&c, &raw)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let settings = settings_of(&c, dir, &raw.study)?;
-    let sea_states = SeaStateSet::load(&settings.sea_states_file)?;
+    // Sizes are checked on the counted entries, before any sea state is validated or any
+    // spectrum file read.
+    let ss_file = &settings.sea_states_file;
+    let ss_raw = SeaStateSet::read_raw(ss_file)?;
     let (duration_s, dt_s) = (settings.duration_s, settings.dt_s);
-    check_sizes(path, &raw, sea_states.sea_states.len(), duration_s, dt_s)?;
+    check_sizes(path, &raw, ss_raw.sea_state.len(), duration_s, dt_s)?;
+    let sea_states = SeaStateSet::from_raw(ss_raw, ss_file)?;
+    if let Some(set) = &sea_states.records {
+        check_record_steps(path, &raw, set.records.len(), duration_s, dt_s)?;
+    }
     check_resolution(&c, &settings, &sea_states)?;
     let drive = drive_of(&c, dir, &raw, &pump, &sea_states, settings.water_depth_m)?;
     let regular = raw
@@ -612,10 +619,17 @@ fn check_sizes(
         dt_s,
         limits::MAX_SERIES_SAMPLES,
     )?;
+    let what = format!(
+        "sea states (of {}) x realisations x samples per record",
+        path.parent()
+            .unwrap_or(Path::new("."))
+            .join(&raw.study.sea_states)
+            .display()
+    );
     let held = limits::checked_product(
         path,
         "study.realisations",
-        "sea states x realisations x samples per record",
+        &what,
         &[
             n_states as u64,
             u64::from(raw.study.realisations),
@@ -645,6 +659,36 @@ fn check_sizes(
             ),
         ));
     }
+    Ok(())
+}
+
+/// The solver steps of a record study: records x realisations x samples per record, at most
+/// [`limits::MAX_STUDY_STEPS`] (records are streamed, so only the steps are bounded).
+fn check_record_steps(
+    path: &Path,
+    raw: &StudyFile,
+    records: usize,
+    duration_s: f64,
+    dt_s: f64,
+) -> Result<()> {
+    let per_record = limits::checked_samples(
+        path,
+        "study.duration_s",
+        duration_s,
+        dt_s,
+        limits::MAX_SERIES_SAMPLES,
+    )?;
+    limits::checked_product(
+        path,
+        "study.realisations",
+        "solver steps: records x realisations x samples per record",
+        &[
+            records as u64,
+            u64::from(raw.study.realisations),
+            per_record,
+        ],
+        limits::MAX_STUDY_STEPS,
+    )?;
     Ok(())
 }
 
