@@ -365,3 +365,82 @@ fn the_normaliser_takes_out_element_names() {
         None
     ));
 }
+
+/// The rows `| entries of `KEY` | `KEY` | N ... |` of the table `## Sizes` of docs/limits.md:
+/// (key, N).
+fn list_limits() -> Vec<(String, usize)> {
+    let text = std::fs::read_to_string(repo("docs/limits.md")).unwrap();
+    let start = text
+        .find("## Sizes")
+        .expect("the Sizes heading in docs/limits.md");
+    let section = &text[start..];
+    let end = section[3..].find("\n## ").map_or(section.len(), |i| i + 3);
+    let mut out = Vec::new();
+    for line in section[..end].lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if !line.starts_with("| entries of `") || cells.len() < 5 {
+            continue;
+        }
+        let key = cells[2].trim_matches('`').to_string();
+        let n = cells[3].split_whitespace().next().unwrap().parse().unwrap();
+        out.push((key, n));
+    }
+    out
+}
+
+#[test]
+fn every_documented_list_length_is_refused_beyond_its_limit_naming_the_key() {
+    let limits = list_limits();
+    let keys: Vec<&str> = limits.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(keys, ["regular.periods_s", "regular.heights_m"]);
+    for (key, n) in &limits {
+        let dir = tempfile::tempdir().unwrap();
+        let path = example("study", dir.path());
+        let table: Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+        // Valid entries: periods from 3 s, heights from 0.5 m, 0.01 apart.
+        let first = if key.ends_with("periods_s") { 3.0 } else { 0.5 };
+        let list = |len: usize| {
+            Value::Array(
+                (0..len)
+                    .map(|i| Value::Float(first + 0.01 * i as f64))
+                    .collect(),
+            )
+        };
+        for (len, accepted) in [(*n, true), (n + 1, false)] {
+            let mut t = table.clone();
+            set(&mut t, key, list(len));
+            std::fs::write(&path, toml::to_string(&t).unwrap()).unwrap();
+            match load("study", &path) {
+                None => assert!(accepted, "`{key}` with {len} entries accepted"),
+                Some(e) => {
+                    assert!(!accepted, "`{key}` with {len} entries refused: {e}");
+                    assert!(
+                        e.contains("study.toml") && e.contains(&format!("`{key}`")),
+                        "{e}"
+                    );
+                    assert!(e.contains(&format!("{len} entries")), "{e}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn every_example_of_studies_loads_within_the_limits() {
+    let mut loaded = 0;
+    for entry in std::fs::read_dir(repo("studies")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let err = if text.lines().any(|l| l.trim() == "[study]") {
+            wavepump::study::load_study(&path).err()
+        } else {
+            wavepump::config::load_case(&path).err()
+        };
+        assert!(err.is_none(), "{}: {}", path.display(), err.unwrap());
+        loaded += 1;
+    }
+    assert!(loaded >= 11, "only {loaded} examples in studies/");
+}

@@ -639,6 +639,7 @@ fn check_sizes(
     )?;
     let mut steps = held;
     if let Some(r) = &raw.regular {
+        check_regular_counts(path, r)?;
         let cycles =
             Checker { path }.range("regular.cycles", r.cycles.unwrap_or(20.0), REGULAR_CYCLES)?;
         for (i, t) in r.periods_s.iter().enumerate() {
@@ -658,6 +659,31 @@ fn check_sizes(
                 limits::MAX_STUDY_STEPS
             ),
         ));
+    }
+    Ok(())
+}
+
+/// Most entries of `regular.periods_s`: a transfer function is resolved by far fewer.
+pub const MAX_REGULAR_PERIODS: usize = 1000;
+/// Most entries of `regular.heights_m`.
+pub const MAX_REGULAR_HEIGHTS: usize = 100;
+
+/// The lists of `[regular]` are at most [`MAX_REGULAR_PERIODS`] periods and
+/// [`MAX_REGULAR_HEIGHTS`] heights long, checked before any entry is.
+fn check_regular_counts(path: &Path, r: &RegularSection) -> Result<()> {
+    let c = Checker { path };
+    for (key, n, max) in [
+        ("regular.periods_s", r.periods_s.len(), MAX_REGULAR_PERIODS),
+        ("regular.heights_m", r.heights_m.len(), MAX_REGULAR_HEIGHTS),
+    ] {
+        if n > max {
+            return c.fail(
+                key,
+                format!(
+                    "{n} entries, above the limit of {max} (a transfer function needs far fewer)"
+                ),
+            );
+        }
     }
     Ok(())
 }
