@@ -1509,3 +1509,125 @@ fn a_case_run_too_long_for_its_step_names_the_step() {
     );
     assert!(err.contains("solver.dt_s"), "{err}");
 }
+
+/// A command running the release binary as a user whom permission bits stop: as root (for
+/// whom they do not), through `setpriv` as `nobody`; otherwise as ourselves. Panics when root
+/// cannot drop its privileges, so the test never passes without testing.
+fn unprivileged_wavepump(probe: &Path) -> Command {
+    use std::os::unix::fs::MetadataExt;
+    let me = fs::metadata(probe).unwrap().uid();
+    let mut cmd = if me == 0 {
+        let mut c = Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups"]);
+        c.arg(env!("CARGO_BIN_EXE_wavepump"));
+        c
+    } else {
+        wavepump()
+    };
+    cmd.stdin(Stdio::null());
+    cmd
+}
+
+/// The locked `file` (mode 000) must be unreadable to the user of `unprivileged_wavepump`.
+fn assert_unreadable(file: &Path, probe: &Path) {
+    use std::os::unix::fs::MetadataExt;
+    let readable = if fs::metadata(probe).unwrap().uid() == 0 {
+        let out = Command::new("setpriv")
+            .args(["--reuid=65534", "--regid=65534", "--clear-groups", "cat"])
+            .arg(file)
+            .output()
+            .expect("setpriv runs (root must be able to drop its privileges for this test)");
+        assert!(
+            !String::from_utf8_lossy(&out.stderr).contains("setpriv"),
+            "setpriv could not drop root's privileges: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.status.success()
+    } else {
+        fs::read(file).is_ok()
+    };
+    assert!(
+        !readable,
+        "{} is still readable: the test would test nothing",
+        file.display()
+    );
+}
+
+#[test]
+fn unreadable_inputs_and_an_unwritable_out_are_refused_naming_them() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    // World-writable, so the unprivileged user can reach the files and stage an `--out`.
+    fs::set_permissions(dir, fs::Permissions::from_mode(0o777)).unwrap();
+    let probe = put(dir, "probe", "");
+    let case = put(dir, "case.toml", &case_text("studies/nrc-flow-h3-t5.toml"));
+    let study = small_study(dir, 1, false);
+    let camp = campaign(dir, &sine_run(&[], None), 3.0, 0.24);
+    let out = dir.join("o");
+    let (case_s, study_s, camp_s) = (
+        case.to_str().unwrap(),
+        study.to_str().unwrap(),
+        camp.to_str().unwrap(),
+    );
+    let out_s = out.to_str().unwrap();
+    let locked = dir.join("locked");
+    fs::create_dir(&locked).unwrap();
+    fs::set_permissions(&locked, fs::Permissions::from_mode(0o555)).unwrap();
+    const DENIED: &str = "Permission denied";
+    let refusals: [(&[&str], PathBuf, &str, &str); 6] = [
+        (
+            &["simulate", case_s, "--out", out_s],
+            case.clone(),
+            "case.toml",
+            DENIED,
+        ),
+        (
+            &["study", study_s, "--out", out_s],
+            study.clone(),
+            "study-1.toml",
+            DENIED,
+        ),
+        (
+            &["study", study_s, "--out", out_s],
+            dir.join("ss.toml"),
+            "ss.toml",
+            DENIED,
+        ),
+        (
+            &["calibrate", camp_s, "--out", out_s],
+            camp.clone(),
+            "camp.toml",
+            DENIED,
+        ),
+        (
+            &["calibrate", camp_s, "--out", out_s],
+            dir.join("runs/r.csv"),
+            "r.csv",
+            DENIED,
+        ),
+        (
+            &["simulate", case_s, "--out", locked.to_str().unwrap()],
+            locked.clone(),
+            "locked",
+            "read-only",
+        ),
+    ];
+    for (args, target, needle, reason) in refusals {
+        let mode = fs::metadata(&target).unwrap().permissions().mode();
+        if target.is_file() {
+            fs::set_permissions(&target, fs::Permissions::from_mode(0o000)).unwrap();
+            assert_unreadable(&target, &probe);
+        }
+        let run = unprivileged_wavepump(&probe).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            err.contains(needle) && err.contains(reason),
+            "{args:?} names {needle} ({reason}): {err}"
+        );
+        fs::set_permissions(&target, fs::Permissions::from_mode(mode)).unwrap();
+        assert!(!out.exists(), "{args:?} left {out_s}");
+    }
+}

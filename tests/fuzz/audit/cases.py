@@ -128,6 +128,50 @@ def _(d):
     os.chmod(d / "ro", 0o555)
     return dict(args=["simulate", "studies/nrc-flow-h3-t5.toml", "--out", "ro"], check=lambda d, rc, err, so: "temp name" if ".tmp-" in err else None)
 
+# ---------------- unreadable files, unwritable --out: run as nobody ----------------
+def as_nobody(d, spec, locked):
+    """`spec` run as nobody in `d` (world-writable, so `--out` can be made), with `locked`
+    (paths relative to `d`) chmod 000. Checks first that nobody really cannot read them."""
+    os.chmod(d, 0o777)
+    for rel in locked: os.chmod(d / rel, 0o000)
+    def check(d, rc, err, so):
+        import subprocess
+        from harness import UNPRIVILEGED
+        for rel in locked:
+            probe = subprocess.run([*UNPRIVILEGED, "test", "-r", str(d / rel)], capture_output=True)
+            if probe.returncode == 0: return f"NOT LOCKED: nobody can read {rel}"
+        return None
+    return dict(spec, unprivileged=True, check=check)
+@case("P01-case-unreadable", "case file chmod 000, run as nobody", needles=("bad.toml", "ermission denied"))
+def _(d): return as_nobody(d, sim(d, sine(d)), ["bad.toml"])
+@case("P02-study-unreadable", "study file chmod 000, run as nobody", needles=("bad.toml", "ermission denied"))
+def _(d): return as_nobody(d, study(d, small(d)), ["studies/bad.toml"])
+@case("P03-sea-state-unreadable", "sea-state file chmod 000, run as nobody", needles=("ss.toml", "ermission denied"))
+def _(d): return as_nobody(d, study(d, small(d)), ["studies/ss.toml"])
+@case("P04-campaign-unreadable", "campaign file chmod 000, run as nobody", needles=("camp.toml", "ermission denied"))
+def _(d): return as_nobody(d, camp(d, sine_csv()), ["camp/camp.toml"])
+@case("P05-run-csv-unreadable", "run CSV chmod 000, run as nobody", needles=("r.csv", "ermission denied"))
+def _(d): return as_nobody(d, camp(d, sine_csv()), ["camp/runs/r.csv"])
+@case("P06-force-series-unreadable", "force series CSV chmod 000, run as nobody", needles=("force.csv", "ermission denied"))
+def _(d):
+    wr(d, "force.csv", "time_s,force_n\n0,0\n1,10\n2,0\n3,-10\n4,0\n")
+    t = cos(d).replace('kind = "force_cosine"\namplitude_n = 120.0\nperiod_s = 5.0\nduration_s = 120.0', 'kind = "force_series"\ncsv = "force.csv"')
+    return as_nobody(d, sim(d, t, "series.toml"), ["force.csv"])
+@case("P07-spectrum-csv-unreadable", "measured spectrum CSV chmod 000, run as nobody", needles=("spec.csv", "ermission denied"))
+def _(d):
+    rows = "".join(f"{0.02 * i:.2f},{0.5 if 4 <= i <= 20 else 0.01}\n" for i in range(1, 60))
+    wr(d, "studies/spec.csv", "freq_hz,density_m2_hz\n" + rows)
+    spec = ss(d, 'name = "m"\n[[sea_state]]\nname = "m"\nhours_per_year = 8766\nspectrum = "csv"\nfile = "spec.csv"\n')
+    return as_nobody(d, spec, ["studies/spec.csv"])
+@case("P08-out-unwritable", "--out an empty folder of root's (755), run as nobody", needles=("locked",))
+def _(d):
+    (d / "locked").mkdir(); spec = sim(d, sine(d)); spec["args"][-1] = "locked"
+    return as_nobody(d, spec, [])
+@case("P09-out-parent-unwritable", "--out inside a folder of root's (755), run as nobody", needles=("sub",))
+def _(d):
+    (d / "sub").mkdir(); spec = sim(d, sine(d)); spec["args"][-1] = "sub/o"
+    return as_nobody(d, spec, [])
+
 # ---------------- my own ----------------
 @case("A01-empty-case", "empty case file", needles=("bad.toml",))
 def _(d): return sim(d, "")

@@ -14,6 +14,10 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 BIN = os.environ.get("WAVEPUMP", str(REPO / "target/release/wavepump"))
 ROOT = pathlib.Path(os.environ.get("AUDIT_DIR", "/tmp/wavepump-audit")) / "cases"
 CASES = []
+# Cases with `unprivileged` run the binary as `nobody` (the audit runs as root, for whom
+# permission bits do not stop reads or writes): setpriv, else runuser.
+UNPRIVILEGED = (["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"] if shutil.which("setpriv")
+                else ["runuser", "-u", "nobody", "--"])
 def case(cid, desc, expect="refuse", needles=(), timeout=30):
     def deco(fn):
         CASES.append(dict(id=cid, desc=desc, expect=expect, needles=needles, fn=fn, timeout=timeout))
@@ -53,7 +57,8 @@ def run_case(c):
     args = spec["args"]; out = spec.get("out")
     t0 = time.time()
     try:
-        r = subprocess.run([BIN] + args, cwd=d, capture_output=True, timeout=c["timeout"], env={**os.environ, **spec.get("env", {})})
+        cmd = ([*UNPRIVILEGED, BIN] if spec.get("unprivileged") else [BIN]) + args
+        r = subprocess.run(cmd, cwd=d, capture_output=True, timeout=c["timeout"], env={**os.environ, **spec.get("env", {})})
         rc = r.returncode; err = r.stderr.decode(errors="replace"); so = r.stdout.decode(errors="replace")
     except subprocess.TimeoutExpired:
         rc = "TIMEOUT"; err = ""; so = ""
