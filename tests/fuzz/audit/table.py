@@ -38,6 +38,10 @@ BEFORE = {
     "S14-ndbc-zero-record-records": "exit 0, Te NaN in records.csv",
     "M01-merge-shard-huge-count": "not run before the fix; read in the code: `vec![None; shards]` before any check",
     "C07-run-bad-line-after-comments": "refused, but at line 40: the data index, comment lines not counted",
+    # Fixed on 17 December 2026; "before" is the binary of the 16 December audit (branch hard).
+    "C03-run-time-1e308": "16 Dec: refused as `rows`: only 0.0 samples per cycle, no line or `time_s`",
+    "S04-regular-many": "16 Dec: exit 0 after about 45 s (the list had no limit)",
+    "S05-many-sea-states": "16 Dec: refused by the study's size limit after about 12 s of loading, naming the study only",
     "C04-run-pressure-1e300": "not run before the fix; no bound (as A46)", "C05-run-velocity-1e300": "not run before the fix; no bound (as A46)",
 }
 def cell(t): return str(t).replace("|", "\\|").replace("\n", " ")
