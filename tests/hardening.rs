@@ -610,6 +610,60 @@ fn a_float_radius_beyond_the_model_is_refused() {
     );
 }
 
+#[test]
+fn sea_states_are_counted_before_any_is_loaded() {
+    // 1e5 [[sea_state]] tables were refused by the size limit only after about 12 s of
+    // validating each. Every state here references a spectrum file that does not exist: the
+    // refusal must be the count, made before any state is validated.
+    let state = |i: usize| {
+        format!("[[sea_state]]\nname = \"s{i}\"\nhours_per_year = 1\nspectrum = \"csv\"\nfile = \"missing.csv\"\n")
+    };
+    let many = |n: usize| format!("name = \"many\"\n{}", (0..n).map(state).collect::<String>());
+    let dir = tempfile::tempdir().unwrap();
+    // A state of this file is validated (and its missing file named) when the count allows.
+    let study = study_on(dir.path(), &many(2));
+    study_refused_in(
+        dir.path(),
+        &study,
+        &["ss.toml", "sea_state[0]", "missing.csv"],
+    );
+    let study = study_on(dir.path(), &many(10_001));
+    let err = study_refused_in(
+        dir.path(),
+        &study,
+        &[
+            "ss.toml",
+            "key `sea_state`",
+            "10001 [[sea_state]] tables",
+            "10000",
+        ],
+    );
+    assert!(!err.contains("missing.csv"), "{err}");
+    let err = wavepump::sea::SeaStateSet::load(dir.path().join("ss.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("10001 [[sea_state]]"), "{err}");
+    // 5000 states (within the count) x 8 realisations x 6001 samples is above the excitation
+    // limit of 1.5e8 samples: refused naming the study, the key and the sea-state file,
+    // before the missing spectrum file is looked for.
+    let study = study_on(dir.path(), &many(5000));
+    let text = fs::read_to_string(&study)
+        .unwrap()
+        .replace("realisations = 2", "realisations = 8");
+    let study = put(dir.path(), "bad-study.toml", &text);
+    let err = study_refused_in(
+        dir.path(),
+        &study,
+        &[
+            "bad-study.toml",
+            "study.realisations",
+            "ss.toml",
+            "5000 x 8 x 6001",
+        ],
+    );
+    assert!(!err.contains("missing.csv"), "{err}");
+}
+
 const ONE_STATE: &str = "name = \"one\"\n[[sea_state]]\nname = \"a\"\nhours_per_year = 8766\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 7.0\n";
 
 #[test]
@@ -844,6 +898,39 @@ fn a_run_with_a_wrong_period_or_stroke_or_position_is_refused_or_skipped() {
         out,
         &["--skip-bad-runs"],
         &["camp.toml", "no usable run", "period"],
+    );
+}
+
+#[test]
+fn a_run_with_a_hole_or_an_endless_span_is_refused_at_its_time() {
+    // A time of 1e308 on the last row was refused as "0.0 samples per cycle", naming `rows`.
+    let dir = tempfile::tempdir().unwrap();
+    let out = &dir.path().join("o");
+    let mut lines: Vec<String> = sine_run(&[], None).lines().map(String::from).collect();
+    let last = lines.len() - 1;
+    let rest = lines[last].split_once(',').unwrap().1.to_string();
+    lines[last] = format!("1e308,{rest}");
+    let camp = campaign(dir.path(), &(lines.join("\n") + "\n"), 3.0, 0.24);
+    calibrate_refused(
+        &camp,
+        out,
+        &[],
+        &[
+            "r.csv",
+            "line 1502",
+            "column `time_s`",
+            "cycles of its period_s",
+        ],
+    );
+    // A hole of 2 s (200 steps of 10 ms) in the middle: the first sample after it is named.
+    let lines: Vec<String> = sine_run(&[], None).lines().map(String::from).collect();
+    let holed: Vec<String> = lines[..502].iter().chain(&lines[702..]).cloned().collect();
+    let camp = campaign(dir.path(), &(holed.join("\n") + "\n"), 3.0, 0.24);
+    calibrate_refused(
+        &camp,
+        out,
+        &[],
+        &["r.csv", "line 503", "column `time_s`", "median step", "gap"],
     );
 }
 
@@ -1421,4 +1508,126 @@ fn a_case_run_too_long_for_its_step_names_the_step() {
         "drive.duration_s",
     );
     assert!(err.contains("solver.dt_s"), "{err}");
+}
+
+/// A command running the release binary as a user whom permission bits stop: as root (for
+/// whom they do not), through `setpriv` as `nobody`; otherwise as ourselves. Panics when root
+/// cannot drop its privileges, so the test never passes without testing.
+fn unprivileged_wavepump(probe: &Path) -> Command {
+    use std::os::unix::fs::MetadataExt;
+    let me = fs::metadata(probe).unwrap().uid();
+    let mut cmd = if me == 0 {
+        let mut c = Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups"]);
+        c.arg(env!("CARGO_BIN_EXE_wavepump"));
+        c
+    } else {
+        wavepump()
+    };
+    cmd.stdin(Stdio::null());
+    cmd
+}
+
+/// The locked `file` (mode 000) must be unreadable to the user of `unprivileged_wavepump`.
+fn assert_unreadable(file: &Path, probe: &Path) {
+    use std::os::unix::fs::MetadataExt;
+    let readable = if fs::metadata(probe).unwrap().uid() == 0 {
+        let out = Command::new("setpriv")
+            .args(["--reuid=65534", "--regid=65534", "--clear-groups", "cat"])
+            .arg(file)
+            .output()
+            .expect("setpriv runs (root must be able to drop its privileges for this test)");
+        assert!(
+            !String::from_utf8_lossy(&out.stderr).contains("setpriv"),
+            "setpriv could not drop root's privileges: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.status.success()
+    } else {
+        fs::read(file).is_ok()
+    };
+    assert!(
+        !readable,
+        "{} is still readable: the test would test nothing",
+        file.display()
+    );
+}
+
+#[test]
+fn unreadable_inputs_and_an_unwritable_out_are_refused_naming_them() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    // World-writable, so the unprivileged user can reach the files and stage an `--out`.
+    fs::set_permissions(dir, fs::Permissions::from_mode(0o777)).unwrap();
+    let probe = put(dir, "probe", "");
+    let case = put(dir, "case.toml", &case_text("studies/nrc-flow-h3-t5.toml"));
+    let study = small_study(dir, 1, false);
+    let camp = campaign(dir, &sine_run(&[], None), 3.0, 0.24);
+    let out = dir.join("o");
+    let (case_s, study_s, camp_s) = (
+        case.to_str().unwrap(),
+        study.to_str().unwrap(),
+        camp.to_str().unwrap(),
+    );
+    let out_s = out.to_str().unwrap();
+    let locked = dir.join("locked");
+    fs::create_dir(&locked).unwrap();
+    fs::set_permissions(&locked, fs::Permissions::from_mode(0o555)).unwrap();
+    const DENIED: &str = "Permission denied";
+    let refusals: [(&[&str], PathBuf, &str, &str); 6] = [
+        (
+            &["simulate", case_s, "--out", out_s],
+            case.clone(),
+            "case.toml",
+            DENIED,
+        ),
+        (
+            &["study", study_s, "--out", out_s],
+            study.clone(),
+            "study-1.toml",
+            DENIED,
+        ),
+        (
+            &["study", study_s, "--out", out_s],
+            dir.join("ss.toml"),
+            "ss.toml",
+            DENIED,
+        ),
+        (
+            &["calibrate", camp_s, "--out", out_s],
+            camp.clone(),
+            "camp.toml",
+            DENIED,
+        ),
+        (
+            &["calibrate", camp_s, "--out", out_s],
+            dir.join("runs/r.csv"),
+            "r.csv",
+            DENIED,
+        ),
+        (
+            &["simulate", case_s, "--out", locked.to_str().unwrap()],
+            locked.clone(),
+            "locked",
+            "read-only",
+        ),
+    ];
+    for (args, target, needle, reason) in refusals {
+        let mode = fs::metadata(&target).unwrap().permissions().mode();
+        if target.is_file() {
+            fs::set_permissions(&target, fs::Permissions::from_mode(0o000)).unwrap();
+            assert_unreadable(&target, &probe);
+        }
+        let run = unprivileged_wavepump(&probe).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(
+            err.contains(needle) && err.contains(reason),
+            "{args:?} names {needle} ({reason}): {err}"
+        );
+        fs::set_permissions(&target, fs::Permissions::from_mode(mode)).unwrap();
+        assert!(!out.exists(), "{args:?} left {out_s}");
+    }
 }
