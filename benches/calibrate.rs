@@ -8,13 +8,17 @@
 //! * `calibrate/inertia+cavitation`: fluid inertia and vaporous cavitation at 65 kPa hidden
 //!   (the cavitation candidate's inner search dominates).
 //! * `calibrate/inertia+gaseous`: fluid inertia and gaseous cavitation at 65 kPa hidden.
+//! * `calibrate/large-run-1e6-rows`: issue 8's large input: one run of 10^6 rows (50 cycles of
+//!   20 s at 1 kHz, 130 MB of CSV), fluid inertia and Coulomb friction hidden, read from its
+//!   CSV and calibrated (fitted on block means of 10 rows, docs/calibration.md).
 
 // No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
 // runs clippy with -D warnings.
 #![warn(clippy::too_many_lines)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use wavepump::calibrate::{calibrate, load_campaign, RunMatrix, SynthOptions};
+use wavepump::calibrate::{calibrate, calibrate_file, load_campaign, RunMatrix, RunPlan};
+use wavepump::calibrate::{write_campaign, SynthOptions};
 
 fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
     let dir = tempfile::tempdir().expect("temporary directory");
@@ -25,7 +29,7 @@ fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campai
     for e in effects {
         opts.hidden.add(e).expect("effect");
     }
-    let path = wavepump::calibrate::write_campaign(dir.path(), &opts).expect("campaign");
+    let path = write_campaign(dir.path(), &opts).expect("campaign");
     let c = load_campaign(&path, false).expect("load");
     (dir, c)
 }
@@ -58,5 +62,28 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn bench_large_run(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let mut opts = SynthOptions {
+        runs: vec![RunPlan {
+            outlet_head_m: 0.64,
+            period_s: 20.0,
+        }],
+        cycles: 50.0,
+        sample_rate_hz: 1000.0,
+        ..SynthOptions::default()
+    };
+    for e in ["fluid_inertia", "coulomb_friction:force_n=30"] {
+        opts.hidden.add(e).expect("effect");
+    }
+    let path = write_campaign(dir.path(), &opts).expect("campaign");
+    let mut g = c.benchmark_group("calibrate");
+    g.sample_size(10);
+    g.bench_function("large-run-1e6-rows", |b| {
+        b.iter(|| calibrate_file(&path, false).expect("calibration"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_large_run);
 criterion_main!(benches);
