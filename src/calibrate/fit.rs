@@ -1310,48 +1310,32 @@ fn standard_errors(
 /// Fill in predictions, RMSEs and the effective sample count of a fit.
 pub fn predict(ctx: &Context, fit: &mut Fit) {
     let mut preds = Vec::with_capacity(ctx.runs.len());
-    let mut hold_sse = [0.0; NCH];
-    let mut hold_n = [0usize; NCH];
-    let mut train_sse = [0.0; NCH];
-    let mut train_n = [0usize; NCH];
+    let mut sums = [ChannelSums::default(); NCH];
     let mut n_eff = 0.0;
     for (run, st) in ctx.runs.iter().zip(&fit.states) {
+        // The channels of a run in parallel, each summed on from its sums over the runs
+        // before (the same sums, in the same order, for any thread count).
+        let done: Vec<(Channel, Vec<f64>, ChannelSums, f64)> = ctx
+            .present
+            .par_iter()
+            .filter(|ch| run.data.channels[ch.index()].is_some())
+            .map(|&ch| {
+                let (out, s, n) = predict_channel(run, st, ch, &fit.theta, sums[ch.index()]);
+                (ch, out, s, n)
+            })
+            .collect();
         let mut p: [Option<Vec<f64>>; NCH] = Default::default();
-        for ch in &ctx.present {
-            let Some(y) = &run.data.channels[ch.index()] else {
-                continue;
-            };
-            let mut out = Vec::with_capacity(y.len());
-            let mut train_res = Vec::new();
-            for (i, &yi) in y.iter().enumerate() {
-                let (known, r) = row(run, st, *ch, i);
-                let v = known
-                    + r.iter()
-                        .zip(fit.theta.iter())
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                let e = yi - v;
-                out.push(v);
-                if run.near_reversal[i] {
-                    continue;
-                }
-                match run.split[i] {
-                    Split::Holdout => {
-                        hold_sse[ch.index()] += e * e;
-                        hold_n[ch.index()] += 1;
-                    }
-                    Split::Train(_) => {
-                        train_sse[ch.index()] += e * e;
-                        train_n[ch.index()] += 1;
-                        train_res.push(e);
-                    }
-                }
-            }
-            n_eff += effective_count(train_res.len(), autocorrelation(&train_res, 1));
+        for (ch, out, s, n) in done {
+            sums[ch.index()] = s;
+            n_eff += n;
             p[ch.index()] = Some(out);
         }
         preds.push(p);
     }
+    let hold_sse = sums.map(|s| s.hold_sse);
+    let hold_n = sums.map(|s| s.hold_n);
+    let train_sse = sums.map(|s| s.train_sse);
+    let train_n = sums.map(|s| s.train_n);
     fit.predictions = preds;
     for c in 0..NCH {
         fit.heldout_rmse[c] = if hold_n[c] > 0 {
@@ -1366,6 +1350,51 @@ pub fn predict(ctx: &Context, fit: &mut Fit) {
         };
     }
     fit.n_eff = n_eff.max(1.0);
+}
+
+/// Squared residuals and counts of one channel, held out and training.
+#[derive(Debug, Clone, Copy, Default)]
+struct ChannelSums {
+    hold_sse: f64,
+    hold_n: usize,
+    train_sse: f64,
+    train_n: usize,
+}
+
+/// The prediction of channel `ch` of `run` at `theta`, its sums added to `sums`, and the
+/// effective sample count of its training residual.
+fn predict_channel(
+    run: &PreparedRun,
+    st: &RunState,
+    ch: Channel,
+    theta: &[f64; NP],
+    mut sums: ChannelSums,
+) -> (Vec<f64>, ChannelSums, f64) {
+    let y = run.data.channels[ch.index()].as_deref().unwrap_or(&[]);
+    let mut out = Vec::with_capacity(y.len());
+    let mut train_res = Vec::new();
+    for (i, &yi) in y.iter().enumerate() {
+        let (known, r) = row(run, st, ch, i);
+        let v = known + r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
+        let e = yi - v;
+        out.push(v);
+        if run.near_reversal[i] {
+            continue;
+        }
+        match run.split[i] {
+            Split::Holdout => {
+                sums.hold_sse += e * e;
+                sums.hold_n += 1;
+            }
+            Split::Train(_) => {
+                sums.train_sse += e * e;
+                sums.train_n += 1;
+                train_res.push(e);
+            }
+        }
+    }
+    let n_eff = effective_count(train_res.len(), autocorrelation(&train_res, 1));
+    (out, sums, n_eff)
 }
 
 /// Unconstrained baseline (c_visc and 1/C^2 free of bounds) for the plausibility checks:
