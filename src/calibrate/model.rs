@@ -530,19 +530,34 @@ pub fn row(run: &PreparedRun, st: &RunState, ch: Channel, i: usize) -> (f64, [f6
 /// [`row_of`] at sample `i` in the state's own chamber states: where the sample's block is
 /// shared between clamp states ([`RunState::shares`]), the share-weighted mean of the rows
 /// (the rows are linear in the coefficients, so this is the block mean of the prediction).
+/// Inlined into the hot loops: a sample fitted row by row costs one test more than
+/// [`row_of`].
+#[inline]
 pub fn row_of_block(
     run: &PreparedRun,
     st: &RunState,
     (ch, i): (Channel, usize),
     used: &[bool; NP],
 ) -> (f64, [f64; NP]) {
-    let Some(shares) = st.shares.get(i).copied().flatten() else {
-        return row_of(run, st, (ch, i, st.clamped[i]), used);
-    };
+    match st.shares.get(i) {
+        Some(Some(shares)) => mixed_row(run, st, (ch, i), used, shares),
+        _ => row_of(run, st, (ch, i, st.clamped[i]), used),
+    }
+}
+
+/// The share-weighted row of a block shared between clamp states ([`row_of_block`]).
+#[cold]
+fn mixed_row(
+    run: &PreparedRun,
+    st: &RunState,
+    (ch, i): (Channel, usize),
+    used: &[bool; NP],
+    shares: &[f64; 4],
+) -> (f64, [f64; NP]) {
     let (mut known, mut r) = (0.0, [0.0; NP]);
-    for (c, w) in BlockState::CLAMPS.into_iter().zip(shares) {
+    for (c, &w) in BlockState::CLAMPS.iter().zip(shares) {
         if w > 0.0 {
-            let (k, rc) = row_of(run, st, (ch, i, c), used);
+            let (k, rc) = row_of(run, st, (ch, i, *c), used);
             known += w * k;
             for (a, b) in r.iter_mut().zip(rc) {
                 *a += w * b;
@@ -555,6 +570,7 @@ pub fn row_of_block(
 impl RunState {
     /// Whether sample `i` differs from the state with no chamber clamped (clamped, or a block
     /// partly clamped).
+    #[inline]
     pub fn any_clamped(&self, i: usize) -> bool {
         self.clamped[i] != [false, false] || self.shares.get(i).is_some_and(Option::is_some)
     }
