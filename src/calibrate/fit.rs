@@ -406,14 +406,19 @@ pub(crate) fn accumulate_run(
     }
     let parts: Vec<RunStats> = (0..chunks).into_par_iter().map(chunk).collect();
     let mut parts = parts.into_iter();
-    let (mut folds, mut hold) = parts.next().unwrap_or_else(|| start(true));
-    for (f, h) in parts {
-        for (a, b) in folds.iter_mut().zip(&f) {
-            a.add(b, 1.0);
-        }
-        hold.add(&h, 1.0);
+    let mut total = parts.next().unwrap_or_else(|| start(true));
+    for p in &mut parts {
+        add_run_stats(&mut total, &p);
     }
-    (folds, hold)
+    total
+}
+
+/// Add the statistics `other` to `total`, fold by fold and the hold-out.
+fn add_run_stats((folds, hold): &mut RunStats, (f, h): &RunStats) {
+    for (a, b) in folds.iter_mut().zip(f) {
+        a.add(b, 1.0);
+    }
+    hold.add(h, 1.0);
 }
 
 /// Samples per chunk of a run's statistics ([`accumulate_run`]).
@@ -534,14 +539,11 @@ fn accumulate(
             )
         })
         .collect();
-    let mut folds = vec![Stats::new(m); FOLDS];
-    let mut hold = Stats::new(m);
-    for (f, h) in &per_run {
-        for (a, b) in folds.iter_mut().zip(f) {
-            a.add(b, 1.0);
-        }
-        hold.add(h, 1.0);
+    let mut total = (vec![Stats::new(m); FOLDS], Stats::new(m));
+    for r in &per_run {
+        add_run_stats(&mut total, r);
     }
+    let (mut folds, mut hold) = total;
     for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
         symmetrise(s);
     }
@@ -1332,22 +1334,17 @@ pub fn predict(ctx: &Context, fit: &mut Fit) {
         }
         preds.push(p);
     }
-    let hold_sse = sums.map(|s| s.hold_sse);
-    let hold_n = sums.map(|s| s.hold_n);
-    let train_sse = sums.map(|s| s.train_sse);
-    let train_n = sums.map(|s| s.train_n);
     fit.predictions = preds;
-    for c in 0..NCH {
-        fit.heldout_rmse[c] = if hold_n[c] > 0 {
-            (hold_sse[c] / hold_n[c] as f64).sqrt()
+    let rmse = |sse: f64, n: usize| {
+        if n > 0 {
+            (sse / n as f64).sqrt()
         } else {
             f64::NAN
-        };
-        fit.train_rmse[c] = if train_n[c] > 0 {
-            (train_sse[c] / train_n[c] as f64).sqrt()
-        } else {
-            f64::NAN
-        };
+        }
+    };
+    for (c, s) in sums.iter().enumerate() {
+        fit.heldout_rmse[c] = rmse(s.hold_sse, s.hold_n);
+        fit.train_rmse[c] = rmse(s.train_sse, s.train_n);
     }
     fit.n_eff = n_eff.max(1.0);
 }

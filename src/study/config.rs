@@ -258,10 +258,10 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     let ss_file = &settings.sea_states_file;
     let ss_raw = SeaStateSet::read_raw(ss_file)?;
     let (duration_s, dt_s) = (settings.duration_s, settings.dt_s);
-    check_sizes(path, &raw, ss_raw.sea_state.len(), duration_s, dt_s)?;
+    let per_record = check_sizes(path, &raw, ss_raw.sea_state.len(), duration_s, dt_s)?;
     let sea_states = SeaStateSet::from_raw(ss_raw, ss_file)?;
     if let Some(set) = &sea_states.records {
-        check_record_steps(path, &raw, set.records.len(), duration_s, dt_s)?;
+        check_record_steps(path, &raw, set.records.len(), per_record)?;
     }
     check_resolution(&c, &settings, &sea_states)?;
     let drive = drive_of(&c, dir, &raw, &pump, &sea_states, settings.water_depth_m)?;
@@ -604,14 +604,15 @@ fn outputs_of(c: &Checker, o: &OutputsFile, duration_s: f64) -> Result<OutputsSe
 
 /// Sizes of the run, checked before any excitation is built: samples per record, the
 /// excitation held at once (sea states x realisations x samples), the regular-wave runs and
-/// the total solver steps (limits in [`crate::config::limits`]).
+/// the total solver steps (limits in [`crate::config::limits`]). Returns the samples per
+/// record.
 fn check_sizes(
     path: &Path,
     raw: &StudyFile,
     n_states: usize,
     duration_s: f64,
     dt_s: f64,
-) -> Result<()> {
+) -> Result<u64> {
     let per_record = limits::checked_samples(
         path,
         "study.duration_s",
@@ -660,7 +661,7 @@ fn check_sizes(
             ),
         ));
     }
-    Ok(())
+    Ok(per_record)
 }
 
 /// Most entries of `regular.periods_s`: a transfer function is resolved by far fewer.
@@ -688,22 +689,10 @@ fn check_regular_counts(path: &Path, r: &RegularSection) -> Result<()> {
     Ok(())
 }
 
-/// The solver steps of a record study: records x realisations x samples per record, at most
-/// [`limits::MAX_STUDY_STEPS`] (records are streamed, so only the steps are bounded).
-fn check_record_steps(
-    path: &Path,
-    raw: &StudyFile,
-    records: usize,
-    duration_s: f64,
-    dt_s: f64,
-) -> Result<()> {
-    let per_record = limits::checked_samples(
-        path,
-        "study.duration_s",
-        duration_s,
-        dt_s,
-        limits::MAX_SERIES_SAMPLES,
-    )?;
+/// The solver steps of a record study: records x realisations x `per_record` samples (from
+/// [`check_sizes`]), at most [`limits::MAX_STUDY_STEPS`] (records are streamed, so only the
+/// steps are bounded).
+fn check_record_steps(path: &Path, raw: &StudyFile, records: usize, per_record: u64) -> Result<()> {
     limits::checked_product(
         path,
         "study.realisations",
