@@ -84,7 +84,12 @@ def run_case(c):
     return dict(id=c["id"], desc=c["desc"], expect=c["expect"], rc=rc, time=round(dt, 2), msg=msg[:300], problems=problems, stdout_tail=so.strip().splitlines()[-1:] )
 
 def main():
+    import importlib
     import cases  # noqa registers
+    # Further classes live in cases_<class>.py beside cases.py (issue 18's groups), each
+    # registering its cases with @case as cases.py does.
+    for extra in sorted(pathlib.Path(__file__).parent.glob("cases_*.py")):
+        importlib.import_module(extra.stem)
     sel = sys.argv[1:]
     res = []
     for c in CASES:
