@@ -194,6 +194,17 @@ pub struct Campaign {
     pub file: CampaignFile,
 }
 
+impl Campaign {
+    /// Every file the campaign reads: the campaign file and each run's CSV (skipped runs'
+    /// included). A run keeps them out of its output folder.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        std::iter::once(self.path.clone())
+            .chain(self.file.runs.iter().map(|r| dir.join(&r.csv)))
+            .collect()
+    }
+}
+
 /// Read and check a campaign. With `skip_bad_runs` a bad run is recorded in
 /// [`Campaign::skipped`] and left out; otherwise the first bad run is an error.
 pub fn load_campaign(path: &Path, skip_bad_runs: bool) -> Result<Campaign> {

@@ -45,16 +45,14 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         &campaign.name,
         format!("calibrate-{}", campaign.name),
     )?;
-    let folder = OutputFolder::begin_for(&out, &[&args.campaign])?;
-    // A pump file inside the output folder is written with the folder; one elsewhere is
-    // checked for writability now, before the fit.
-    let pump_file = args
-        .write_pump
-        .as_ref()
-        .map(|p| match p.strip_prefix(&out) {
-            Ok(rel) if !rel.as_os_str().is_empty() => folder.path().join(rel),
-            _ => p.clone(),
-        });
+    let inputs = campaign.input_files();
+    let folder = OutputFolder::begin_for(&out, &inputs)?;
+    // A pump file inside the output folder (however spelled) is written with the folder; one
+    // elsewhere is checked for writability now, before the fit; an input is never overwritten.
+    let pump_file = match &args.write_pump {
+        Some(p) => Some(folder.place(p, &inputs)?),
+        None => None,
+    };
     if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
         if !p.starts_with(folder.path()) {
             check_writable_file(given)?;

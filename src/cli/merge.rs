@@ -30,6 +30,11 @@ pub fn run(args: MergeArgs) -> anyhow::Result<()> {
     let inputs: Vec<&std::path::Path> = args.dirs.iter().map(PathBuf::as_path).collect();
     let folder = OutputFolder::begin_for(&args.out, &inputs)?;
     let merged = merge(folder.path(), &args.dirs)?;
+    // Nor the study the shards name, or its files (known once the shards are read).
+    let study = match &merged {
+        Merged::Records(st, _) | Merged::Scatter(st, _) => st,
+    };
+    folder.refuse_inputs(&study.input_files())?;
     folder.commit()?;
     match merged {
         Merged::Records(st, r) => super::study::print_record_summary(&st, &r),

@@ -65,7 +65,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         &study.name,
         format!("{}-optimise", study.name),
     )?;
-    let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
+    let folder = wavepump::report::OutputFolder::begin_for(&out, &study.input_files())?;
     let text = std::fs::read_to_string(&args.study)
         .with_context(|| format!("reading {}", args.study.display()))?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;

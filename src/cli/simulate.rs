@@ -75,7 +75,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         &case.name,
         case.name.clone(),
     )?;
-    let folder = report::OutputFolder::begin_for(&target, &[&args.case])?;
+    let folder = report::OutputFolder::begin_for(&target, &case.input_files())?;
     let sim = simulate::run_case(&case);
     sim.check(&case.path)?;
     let out = folder.path().to_path_buf();

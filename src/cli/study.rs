@@ -69,8 +69,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     // Shards share their folder between processes (above); a whole study writes its folder
-    // as a transaction (checked before the run, swapped in at the end).
-    let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
+    // as a transaction (checked before the run, swapped in at the end), never holding an
+    // input.
+    let folder = wavepump::report::OutputFolder::begin_for(&out, &st.input_files())?;
     if st.sea_states.records.is_some() {
         let r = record_study::run_record_study(&st, true)?;
         record_study::write_record_study(&st, &r, folder.path())?;

@@ -116,6 +116,18 @@ pub struct Case {
     pub pump: Pump,
     pub drive: DriveSpec,
     pub solver: SolverSettings,
+    /// The series CSV of a `position_series` or `force_series` drive.
+    pub series_file: Option<PathBuf>,
+}
+
+impl Case {
+    /// Every file the case reads: the case file and its series CSV. A run keeps them out of
+    /// its output folder.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        std::iter::once(self.path.clone())
+            .chain(self.series_file.clone())
+            .collect()
+    }
 }
 
 /// Heads from the top-level keys or the `[heads]` table (exactly one of the two).
@@ -162,6 +174,12 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
     let effects = raw.effects.validate(path, &fluid)?;
     let pump = Pump::new(params, fluid, heads, effects);
     let dir = path.parent().unwrap_or(Path::new("."));
+    let series_file = match &raw.drive {
+        DriveSection::PositionSeries { csv } | DriveSection::ForceSeries { csv } => {
+            Some(dir.join(csv))
+        }
+        _ => None,
+    };
     let drive = drive_of(&c, raw.drive, &pump, dir)?;
     let solver = solver_of(&c, &raw.solver, &drive, &pump)?;
     Ok(Case {
@@ -173,6 +191,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
         pump,
         drive,
         solver,
+        series_file,
     })
 }
 

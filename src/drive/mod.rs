@@ -42,6 +42,16 @@ pub enum Drive {
 }
 
 impl Drive {
+    /// The files the drive was read from (an RAO table, a BEM body's files; none for a float
+    /// or a direct force).
+    pub fn input_files(&self) -> Vec<std::path::PathBuf> {
+        match self {
+            Drive::Float(_) | Drive::Direct(_) => Vec::new(),
+            Drive::Rao(d) => vec![d.file.clone()],
+            Drive::Bem(d) => d.data.files(),
+        }
+    }
+
     /// Excitation transfer H(f) [N/m] (force per metre of wave amplitude, phase relative to
     /// the elevation at the body's axis).
     pub fn transfer(&self, f_hz: f64) -> Complex<f64> {

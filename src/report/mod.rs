@@ -1,10 +1,13 @@
 //! Report output: atomic files ([`output`]) and plots that render without system fonts
 //! ([`plot`]).
 
+pub(crate) mod failpoint;
 pub mod output;
 pub mod plot;
 pub mod serde_inf;
 pub mod serde_nan;
+#[cfg(all(test, target_os = "linux"))]
+mod write_phase_kills;
 
 pub use output::{
     ensure_dir, write_atomic, write_json_atomic, CsvFile, CsvTable, OutputError, OutputFolder,

@@ -13,6 +13,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use serde::Serialize;
 use thiserror::Error;
 
+use super::failpoint::{self, Failpoint};
+
+mod guard;
+pub(crate) use guard::resolve;
+
 /// Errors from the output writers. Each variant that concerns a file names its path.
 #[derive(Debug, Error)]
 pub enum OutputError {
@@ -111,6 +116,7 @@ pub(crate) fn commit_temp(tmp: &Path, path: &Path) -> Result<(), OutputError> {
         return result;
     }
     sync_dir(parent_dir(path));
+    failpoint::hit(Failpoint::FileCommitted);
     Ok(())
 }
 
@@ -140,9 +146,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         let _ = fs::remove_file(&tmp);
         return Err(e);
     }
-    commit_temp(&tmp, path)?;
-    test_pause_after_file();
-    Ok(())
+    commit_temp(&tmp, path)
 }
 
 /// Serialises `value` as pretty-printed JSON (with a trailing newline) and writes it to `path`
@@ -377,9 +381,7 @@ impl CsvFile {
             let _ = fs::remove_file(tmp);
             return Err(e);
         }
-        commit_temp(tmp, &self.path)?;
-        test_pause_after_file();
-        Ok(())
+        commit_temp(tmp, &self.path)
     }
 }
 
@@ -388,19 +390,6 @@ impl Drop for CsvFile {
         if self.writer.take().is_some() {
             let _ = fs::remove_file(&self.tmp);
         }
-    }
-}
-
-/// The environment variable of the write-phase test hook: when set to a number of
-/// milliseconds, every [`write_atomic`] sleeps that long after committing its file, so a test
-/// can kill a run in the middle of its write phase. Not documented for users.
-pub const TEST_PAUSE_ENV: &str = "WAVEPUMP_TEST_PAUSE_AFTER_EACH_FILE_MS";
-
-fn test_pause_after_file() {
-    static PAUSE: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
-    let pause = PAUSE.get_or_init(|| std::env::var(TEST_PAUSE_ENV).ok()?.parse().ok());
-    if let Some(ms) = pause {
-        std::thread::sleep(std::time::Duration::from_millis(*ms));
     }
 }
 
@@ -511,28 +500,53 @@ fn collect_files(
 /// removes the old result. A reader therefore sees the complete old result or the complete new
 /// one, never new files beside old ones; a run that fails or is dropped before the commit
 /// removes its staging folder, and one that is killed leaves only a hidden staging folder that
-/// the next run into the same target removes.
+/// the next run into the same target removes once it is provably a dead run's (this host,
+/// boot and PID namespace, its process gone).
 ///
-/// A target that exists, is not empty and holds no manifest (not a wavepump output folder) is
-/// refused rather than replaced, so a mistyped `--out` never deletes a user's files.
+/// Nothing a user put there is deleted: an existing target is replaced only when it is empty
+/// or holds exactly the unchanged files its manifest lists (otherwise the run is refused,
+/// naming the files that are not its own), and [`OutputFolder::begin_for`] refuses a target
+/// that holds one of the run's inputs. A target that is a symbolic link is written through:
+/// the folder it points to is replaced, the link stays.
 #[derive(Debug)]
 pub struct OutputFolder {
+    /// The folder replaced (a symbolic link's target resolved).
     target: PathBuf,
+    /// `target` with every existing part resolved, for the inside-checks.
+    resolved: PathBuf,
     staging: PathBuf,
     committed: bool,
 }
 
 const STAGING_TAG: &str = ".staging-";
 const OLD_TAG: &str = ".old-";
+const KEPT_TAG: &str = ".kept-";
+
+/// Prints the notices of an output folder (staging folders left, leftovers kept).
+fn notify(notices: impl IntoIterator<Item = String>) {
+    for n in notices {
+        eprintln!("note: {n}");
+    }
+}
 
 impl OutputFolder {
     /// Checks `target` and creates the staging folder beside it (see the type's docs).
     pub fn begin(target: &Path) -> Result<OutputFolder, OutputError> {
+        Self::begin_for(target, &[] as &[&Path])
+    }
+
+    /// [`OutputFolder::begin`], refusing a target that holds one of the run's `inputs`, by
+    /// resolved path (the swap would delete it: a campaign's run CSVs, a sea-state file, ...).
+    pub fn begin_for<P: AsRef<Path>>(
+        target: &Path,
+        inputs: &[P],
+    ) -> Result<OutputFolder, OutputError> {
         let invalid = |reason: String| OutputError::InvalidPath {
             path: target.to_path_buf(),
             reason,
         };
-        let name = target
+        let real = through_link(target).map_err(invalid)?;
+        let name = real
             .file_name()
             .filter(|n| *n != "." && *n != "..")
             .ok_or_else(|| {
@@ -540,50 +554,85 @@ impl OutputFolder {
             })?
             .to_string_lossy()
             .into_owned();
-        if target.exists() {
-            check_replaceable(target).map_err(invalid)?;
+        let resolved = resolve(&real).map_err(|e| invalid(e.to_string()))?;
+        let mut folder = OutputFolder {
+            target: real,
+            resolved,
+            staging: PathBuf::new(),
+            committed: true,
+        };
+        folder.refuse_inputs(inputs)?;
+        if fs::symlink_metadata(&folder.target).is_ok() {
+            guard::check_replaceable(&folder.target).map_err(invalid)?;
         }
-        let parent = parent_dir(target);
+        let parent = parent_dir(&folder.target);
         fs::create_dir_all(parent).map_err(|e| {
             invalid(format!(
                 "cannot create its parent folder {}: {e}",
                 parent.display()
             ))
         })?;
-        remove_dead_staging(parent, &name);
-        let pid = std::process::id();
-        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-        let staging = parent.join(format!(".{name}{STAGING_TAG}{pid}-{n}"));
+        notify(guard::remove_dead_staging(
+            parent,
+            &name,
+            &[STAGING_TAG, OLD_TAG],
+        ));
+        let staging = parent.join(format!(".{name}{STAGING_TAG}{}", unique_tail()));
         fs::create_dir(&staging).map_err(|e| {
             invalid(format!(
                 "cannot write beside it in {}: {e}",
                 parent.display()
             ))
         })?;
-        Ok(OutputFolder {
-            target: target.to_path_buf(),
-            staging,
-            committed: false,
-        })
+        folder.staging = staging;
+        folder.committed = false;
+        Ok(folder)
     }
 
-    /// [`OutputFolder::begin`], refusing a target that holds one of the run's `inputs` (the
-    /// swap would delete it, e.g. `calibrate --out` the campaign's own folder).
-    pub fn begin_for(target: &Path, inputs: &[&Path]) -> Result<OutputFolder, OutputError> {
-        if let Ok(t) = fs::canonicalize(target) {
-            for input in inputs {
-                if fs::canonicalize(input).is_ok_and(|i| i.starts_with(&t)) {
-                    return Err(OutputError::InvalidPath {
-                        path: target.to_path_buf(),
-                        reason: format!(
-                            "holds the input {}; the new result would replace it: choose another folder",
-                            input.display()
-                        ),
-                    });
-                }
+    /// Refuses every one of `inputs` that lies inside the target, by resolved path (for inputs
+    /// known only after the run started, e.g. the study a merge's shards name). The error
+    /// names the input.
+    pub fn refuse_inputs<P: AsRef<Path>>(&self, inputs: &[P]) -> Result<(), OutputError> {
+        for input in inputs.iter().map(AsRef::as_ref) {
+            if guard::inside(&self.resolved, input)?.is_some() {
+                return Err(OutputError::InvalidPath {
+                    path: self.target.clone(),
+                    reason: format!(
+                        "holds the input {}; the new result would replace it: choose another \
+                         folder",
+                        input.display()
+                    ),
+                });
             }
         }
-        OutputFolder::begin(target)
+        Ok(())
+    }
+
+    /// Where an extra file of the run (e.g. `calibrate --write-pump`) is written: a `path`
+    /// inside the target, however it is spelled (`cal/../cal/pump.toml`, an absolute path, a
+    /// link), goes into the staging folder and so into the result and its manifest; any other
+    /// `path` is written where it is. Refused when it is the target itself or one of `inputs`.
+    pub fn place<P: AsRef<Path>>(&self, path: &Path, inputs: &[P]) -> Result<PathBuf, OutputError> {
+        let invalid = |reason: String| OutputError::InvalidPath {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let resolved = resolve(path).map_err(|e| invalid(e.to_string()))?;
+        for input in inputs.iter().map(AsRef::as_ref) {
+            if resolve(input).is_ok_and(|i| i == resolved) {
+                return Err(invalid(format!(
+                    "is the input {}: writing it would overwrite that file",
+                    input.display()
+                )));
+            }
+        }
+        match resolved.strip_prefix(&self.resolved) {
+            Ok(rel) if rel.as_os_str().is_empty() => {
+                Err(invalid("is the output folder itself".into()))
+            }
+            Ok(rel) => Ok(self.staging.join(rel)),
+            Err(_) => Ok(path.to_path_buf()),
+        }
     }
 
     /// The folder the writers write into (the staging folder until [`OutputFolder::commit`]).
@@ -591,7 +640,7 @@ impl OutputFolder {
         &self.staging
     }
 
-    /// The final output folder.
+    /// The final output folder (a symbolic link given as `--out` resolved).
     pub fn target(&self) -> &Path {
         &self.target
     }
@@ -601,20 +650,73 @@ impl OutputFolder {
         let manifest = Manifest::of_dir(&self.staging)?;
         write_json_atomic(&self.staging.join(MANIFEST_NAME), &manifest)?;
         sync_dir(&self.staging);
-        if self.target.exists() {
+        failpoint::hit(Failpoint::BeforeSwap);
+        if fs::symlink_metadata(&self.target).is_ok() {
             // Checked again: the folder may have changed while the run computed.
-            check_replaceable(&self.target).map_err(|reason| OutputError::InvalidPath {
-                path: self.target.clone(),
-                reason,
+            let old = guard::check_replaceable(&self.target).map_err(|reason| {
+                OutputError::InvalidPath {
+                    path: self.target.clone(),
+                    reason,
+                }
             })?;
-            swap_in(&self.staging, &self.target)?;
+            self.swap_in(old.as_ref())?;
         } else {
             fs::rename(&self.staging, &self.target)
                 .map_err(|e| OutputError::io(&self.target, e))?;
+            self.committed = true;
+            failpoint::hit(Failpoint::AfterSwap);
         }
         self.committed = true;
         sync_dir(parent_dir(&self.target));
+        failpoint::hit(Failpoint::Committed);
         Ok(())
+    }
+
+    /// Replaces the existing target (whose manifest is `old`) by the staging folder: an atomic
+    /// exchange where the system has one, else two renames (the old result stays complete
+    /// under a hidden name between them). The old result's files are then removed.
+    fn swap_in(&mut self, old: Option<&Manifest>) -> Result<(), OutputError> {
+        let name = self
+            .target
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy();
+        let parent = parent_dir(&self.target);
+        let kept = parent.join(format!(".{name}{KEPT_TAG}{}", unique_tail()));
+        let aside = if exchange(&self.staging, &self.target).is_ok() {
+            // The staging folder now holds the old result.
+            self.staging.clone()
+        } else {
+            let aside = parent.join(format!(".{name}{OLD_TAG}{}", unique_tail()));
+            fs::rename(&self.target, &aside).map_err(|e| OutputError::io(&self.target, e))?;
+            if let Err(e) = fs::rename(&self.staging, &self.target) {
+                let _ = fs::rename(&aside, &self.target);
+                return Err(OutputError::io(&self.target, e));
+            }
+            aside
+        };
+        self.committed = true;
+        failpoint::hit(Failpoint::AfterSwap);
+        notify(guard::remove_old(&aside, old, &kept));
+        Ok(())
+    }
+}
+
+/// `<domain>-<pid>-<n>`: the tail of a staging, old or kept folder's name, unique on this
+/// host, boot and PID namespace (see [`guard::remove_dead_staging`]).
+fn unique_tail() -> String {
+    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    format!("{}-{}-{n}", guard::domain_tag(), std::process::id())
+}
+
+/// The folder an `--out` names: itself, or the folder a symbolic link points to (written
+/// through, the link never replaced). A link to nothing is refused.
+fn through_link(target: &Path) -> Result<PathBuf, String> {
+    match fs::symlink_metadata(target) {
+        Ok(m) if m.file_type().is_symlink() => fs::canonicalize(target).map_err(|e| {
+            format!("is a symbolic link to a folder that cannot be resolved ({e}): give the folder itself")
+        }),
+        _ => Ok(target.to_path_buf()),
     }
 }
 
@@ -624,50 +726,6 @@ impl Drop for OutputFolder {
             let _ = fs::remove_dir_all(&self.staging);
         }
     }
-}
-
-/// Ok when `target` is a folder a run may replace: an empty folder or one holding a manifest,
-/// writable. Otherwise the reason.
-fn check_replaceable(target: &Path) -> Result<(), String> {
-    if !target.is_dir() {
-        return Err("exists and is not a folder".into());
-    }
-    let mut entries = fs::read_dir(target).map_err(|e| format!("cannot read it: {e}"))?;
-    let empty = entries.next().is_none();
-    if !empty && !target.join(MANIFEST_NAME).is_file() {
-        return Err(format!(
-            "exists, is not empty and is not a wavepump output folder (no {MANIFEST_NAME}); \
-             give a new or empty folder, or remove it first"
-        ));
-    }
-    let meta = fs::metadata(target).map_err(|e| format!("cannot read it: {e}"))?;
-    if meta.permissions().readonly() {
-        return Err("the folder is read-only".into());
-    }
-    // Permission bits do not tell the whole story (owner, ACLs, read-only mounts): probe.
-    let probe = target.join(format!(".wavepump-probe-{}", std::process::id()));
-    fs::write(&probe, b"").map_err(|e| format!("cannot write into it: {e}"))?;
-    let _ = fs::remove_file(&probe);
-    Ok(())
-}
-
-/// Replaces the existing folder `target` by `staging`: an atomic exchange where the system
-/// has one, else two renames (the old result stays complete under a hidden name between them).
-/// The old result is then removed.
-fn swap_in(staging: &Path, target: &Path) -> Result<(), OutputError> {
-    if exchange(staging, target).is_ok() {
-        // `staging` now holds the old result.
-        return fs::remove_dir_all(staging).map_err(|e| OutputError::io(staging, e));
-    }
-    let name = target.file_name().unwrap_or_default().to_string_lossy();
-    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-    let old = parent_dir(target).join(format!(".{name}{OLD_TAG}{}-{n}", std::process::id()));
-    fs::rename(target, &old).map_err(|e| OutputError::io(target, e))?;
-    if let Err(e) = fs::rename(staging, target) {
-        let _ = fs::rename(&old, target);
-        return Err(OutputError::io(target, e));
-    }
-    fs::remove_dir_all(&old).map_err(|e| OutputError::io(&old, e))
 }
 
 #[cfg(target_os = "linux")]
@@ -695,36 +753,6 @@ fn exchange(a: &Path, b: &Path) -> io::Result<()> {
 #[cfg(not(target_os = "linux"))]
 fn exchange(_a: &Path, _b: &Path) -> io::Result<()> {
     Err(io::Error::from(io::ErrorKind::Unsupported))
-}
-
-/// Removes the staging (or old) folders of `name` left in `parent` by runs that were killed
-/// (their process no longer exists). Best effort: only where process ids can be checked.
-fn remove_dead_staging(parent: &Path, name: &str) {
-    if !Path::new("/proc/self").exists() {
-        return;
-    }
-    let Ok(entries) = fs::read_dir(parent) else {
-        return;
-    };
-    let prefix = format!(".{name}");
-    for entry in entries.flatten() {
-        let file = entry.file_name().to_string_lossy().into_owned();
-        let Some(rest) = file.strip_prefix(&prefix) else {
-            continue;
-        };
-        let Some(tail) = rest
-            .strip_prefix(STAGING_TAG)
-            .or_else(|| rest.strip_prefix(OLD_TAG))
-        else {
-            continue;
-        };
-        let Some(pid) = tail.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
-            continue;
-        };
-        if !Path::new(&format!("/proc/{pid}")).exists() {
-            let _ = fs::remove_dir_all(entry.path());
-        }
-    }
 }
 
 /// `--out` when given, else `out/<folder>` where `folder` is derived from the `name` key of

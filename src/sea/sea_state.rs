@@ -272,6 +272,20 @@ pub struct SeaStateSet {
 }
 
 impl SeaStateSet {
+    /// The files the set was read from: the sea-state file, each measured spectrum's file and
+    /// every record file.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let spectra = self.sea_states.iter().filter_map(|s| match &s.spectrum {
+            SpectrumSpec::Ndbc { file, .. } | SpectrumSpec::Csv { file, .. } => Some(file.clone()),
+            SpectrumSpec::Jonswap { .. } | SpectrumSpec::PiersonMoskowitz { .. } => None,
+        });
+        let records = self.records.iter().flat_map(|r| r.files.iter().cloned());
+        std::iter::once(self.file.clone())
+            .chain(spectra)
+            .chain(records)
+            .collect()
+    }
+
     /// Read and validate a sea-state file (reads the measured spectra it references).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();

@@ -220,6 +220,17 @@ pub struct Study {
     pub iec: IecBins,
 }
 
+impl Study {
+    /// Every file the study reads: the study file, the sea-state set's files (spectra, records)
+    /// and the drive's (RAO, BEM). A run keeps them out of its output folder.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path.clone()];
+        files.extend(self.sea_states.input_files());
+        files.extend(self.drive.input_files());
+        files
+    }
+}
+
 /// Largest `[study] realisations`.
 const MAX_REALISATIONS: u32 = 1_000_000;
 /// Record lengths [s].

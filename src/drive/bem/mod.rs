@@ -86,6 +86,14 @@ impl BemData {
         }
     }
 
+    /// The files [`BemData::read`] read for this data (WAMIT: the `.1`, `.3` and `.hst`).
+    pub fn files(&self) -> Vec<PathBuf> {
+        match self.file.extension().and_then(|e| e.to_str()) {
+            Some("1") => wamit::files(&self.file),
+            _ => vec![self.file.clone()],
+        }
+    }
+
     /// Sorted, finite, enough points, physical signs.
     fn check(&self) -> Result<()> {
         let f = &self.file;

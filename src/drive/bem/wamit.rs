@@ -68,6 +68,11 @@ fn sibling(one: &Path, ext: &str) -> PathBuf {
     one.with_extension(ext)
 }
 
+/// The files [`read`] reads for the `.1` file `one`: it, its `.3` and its `.hst`.
+pub(crate) fn files(one: &Path) -> Vec<PathBuf> {
+    vec![one.to_path_buf(), sibling(one, "3"), sibling(one, "hst")]
+}
+
 /// Read the `dof` diagonal of `<stem>.1`, `<stem>.3` and `<stem>.hst` (`one` is the `.1`).
 pub fn read(one: &Path, dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Result<BemData> {
     let Some(k) = wamit_index(dof) else {
