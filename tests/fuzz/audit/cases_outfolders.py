@@ -25,6 +25,7 @@ def kept(rel, text):
         f = d / rel
         return None if f.is_file() and f.read_text() == text else f"{rel} lost or changed"
     return check
+def count(d, rel): return len(list((d / rel).iterdir())) if (d / rel).is_dir() else 0
 def campaign(d):
     sh(d, "synth-campaign", "--out", "camp", "--cycles", "2"); return "camp/campaign.toml"
 
@@ -62,9 +63,9 @@ def _(d):
 def _(d):
     campaign(d)
     wr(d, "outside.toml", rd(d, "camp/campaign.toml").replace('csv = "runs/', 'csv = "camp/runs/'))
-    n = len(list((d / "camp/runs").iterdir()))
+    n = count(d, "camp/runs")
     return dict(args=["calibrate", "outside.toml", "--out", "camp"],
-                check=lambda d, rc, err, so: None if len(list((d / "camp/runs").iterdir())) == n else "run CSVs lost")
+                check=lambda d, rc, err, so: None if count(d, "camp/runs") == n else f"run CSVs lost: {n} -> {count(d, 'camp/runs')}")
 @case("U08-force-series-inside-out", "a case's force series inside --out (was: deleted)", needles=("holds the input", "f.csv"))
 def _(d):
     lab(d); series = "time_s,force_n\n" + "".join(f"{i*0.05},100\n" for i in range(201))
@@ -76,7 +77,7 @@ def pump_in(spelled):
     def fn(d):
         toml = campaign(d); sh(d, "calibrate", toml, "--out", "cal")
         return dict(args=["calibrate", toml, "--out", "cal", "--write-pump", spelled],
-                    check=lambda d, rc, err, so: None if (d / "cal/pump.toml").is_file() and "pump.toml" in rd(d, "cal/.wavepump-manifest.json") else "pump file lost")
+                    check=lambda d, rc, err, so: None if (d / "cal/pump.toml").is_file() and "pump.toml" in rd(d, "cal/.wavepump-manifest.json") else "pump file lost (reported written)" if "wrote" in so else "pump file lost")
     return fn
 case("U09-write-pump-dot", "--write-pump ./cal/pump.toml, cal an earlier result (was: reported wrote, then deleted)", expect="ok", timeout=120)(pump_in("./cal/pump.toml"))
 case("U10-write-pump-dotdot", "--write-pump cal/../cal/pump.toml (was: deleted by the swap)", expect="ok", timeout=120)(pump_in("cal/../cal/pump.toml"))

@@ -43,6 +43,22 @@ BEFORE = {
     "S04-regular-many": "16 Dec: exit 0 after about 45 s (the list had no limit)",
     "S05-many-sea-states": "16 Dec: refused by the study's size limit after about 12 s of loading, naming the study only",
     "C04-run-pressure-1e300": "not run before the fix; no bound (as A46)", "C05-run-velocity-1e300": "not run before the fix; no bound (as A46)",
+    # Issue 18, class U (output folders, test hook); "before" is main at 273c314.
+    "U01-added-file": "main 273c314: exit 0, res/notes.txt lost or changed",
+    "U02-edited-result": "main 273c314: exit 0, res/summary.json lost or changed",
+    "U03-empty-manifest": "main 273c314: exit 0, mine/data.csv lost or changed",
+    "U04-linked-manifest": "main 273c314: exit 0, mine/data.csv lost or changed",
+    "U05-seastate-inside-out": "main 273c314: exit 0, o/ss.toml lost or changed",
+    "U06-spectrum-inside-out": "main 273c314: exit 0, o/swden.txt lost or changed",
+    "U07-runs-inside-out": "main 273c314: exit 0, run CSVs lost: 14 -> 0",
+    "U08-force-series-inside-out": "main 273c314: exit 0, res/f.csv lost or changed",
+    "U09-write-pump-dot": "main 273c314: exit 0, pump file lost (reported written)",
+    "U10-write-pump-dotdot": "main 273c314: exit 0, pump file lost (reported written)",
+    "U11-write-pump-campaign": "main 273c314: exit 0, camp/campaign.toml lost or changed",
+    "U12-stale-staging-foreign": "main 273c314: exit 0, .res.staging-4000000000-0 removed",
+    "U13-out-symlink": "main 273c314: exit 0, link replaced",
+    "U14-out-dangling-symlink": "main 273c314: exit 2, `I/O error on dangling: Not a directory`, no word of the link",
+    "U15-test-pause-env": "main 273c314: TIMEOUT (slept 600 s after each file)",
 }
 def cell(t): return str(t).replace("|", "\\|").replace("\n", " ")
 print("| id | input | expected | got now (exit, s, message) | before | fixed? |")
