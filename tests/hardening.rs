@@ -4,12 +4,11 @@
 
 mod common;
 
+use common::folders::{assert_complete, hidden_entries as hidden_leftovers, small_study, snapshot};
 use common::repo;
-use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use wavepump::report::output::{fnv1a64, Manifest, MANIFEST_NAME};
 
 fn wavepump() -> Command {
     Command::new(env!("CARGO_BIN_EXE_wavepump"))
@@ -21,19 +20,7 @@ fn run(args: &[&str]) -> Output {
 
 /// Runs the binary, expects exit 2 and returns stderr (which must name every `needle`).
 fn refused(args: &[&str], needles: &[&str]) -> String {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "expected a refusal of {args:?}; stdout {} stderr {err}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "the message names `{n}`: {err}");
-    }
-    err
+    common::refusal(&run(args), &args, needles)
 }
 
 fn ok(args: &[&str]) -> String {
@@ -54,87 +41,6 @@ fn study_into(study: &Path, out: &Path) -> String {
         "--out",
         out.to_str().unwrap(),
     ])
-}
-
-/// A small, fast study (a few sea states, short records) written into `dir`.
-fn small_study(dir: &Path, seed: u64, plots: bool) -> PathBuf {
-    let ss = dir.join("ss.toml");
-    fs::write(
-        &ss,
-        "name = \"three\"\n\
-         [[sea_state]]\nname = \"a\"\nhours_per_year = 4000\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 7.0\n\
-         [[sea_state]]\nname = \"b\"\nhours_per_year = 3000\nspectrum = \"jonswap\"\nhs_m = 1.5\ntp_s = 8.0\n\
-         [[sea_state]]\nname = \"c\"\nhours_per_year = 1766\nspectrum = \"jonswap\"\nhs_m = 2.0\ntp_s = 9.0\n",
-    )
-    .unwrap();
-    let text = fs::read_to_string(repo("studies/lords-cove.toml")).unwrap();
-    let text = text
-        .replace("\"../sea-states/lords-cove.toml\"", "\"ss.toml\"")
-        .replace("realisations = 8", "realisations = 2")
-        .replace("duration_s = 1200.0", "duration_s = 300.0")
-        .replace("seed = 20260101", &format!("seed = {seed}"))
-        .replace(
-            "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
-            "periods_s = [5.0, 8.0]",
-        )
-        .replace(
-            "sample_time_series_s = 300.0",
-            "sample_time_series_s = 100.0",
-        )
-        .replace("plots = true", &format!("plots = {plots}"));
-    let p = dir.join(format!("study-{seed}.toml"));
-    fs::write(&p, text).unwrap();
-    p
-}
-
-/// Every file under `dir` (relative path -> bytes).
-fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(dir: &Path, prefix: &str, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(dir).unwrap() {
-            let e = e.unwrap();
-            let name = e.file_name().to_string_lossy().into_owned();
-            let rel = if prefix.is_empty() {
-                name
-            } else {
-                format!("{prefix}/{name}")
-            };
-            if e.path().is_dir() {
-                walk(&e.path(), &rel, out);
-            } else {
-                out.insert(rel, fs::read(e.path()).unwrap());
-            }
-        }
-    }
-    let mut m = BTreeMap::new();
-    walk(dir, "", &mut m);
-    m
-}
-
-/// The folder is complete: its files are exactly those of its manifest, with their hashes.
-fn assert_complete(dir: &Path) {
-    let snap = snapshot(dir);
-    let manifest: Manifest =
-        serde_json::from_slice(snap.get(MANIFEST_NAME).expect("a manifest")).unwrap();
-    let listed: Vec<&str> = manifest.files.iter().map(|f| f.path.as_str()).collect();
-    let present: Vec<&str> = snap
-        .keys()
-        .map(String::as_str)
-        .filter(|k| *k != MANIFEST_NAME)
-        .collect();
-    assert_eq!(listed, present, "files of {}", dir.display());
-    for f in &manifest.files {
-        let bytes = &snap[&f.path];
-        assert_eq!(f.bytes, bytes.len() as u64, "{}", f.path);
-        assert_eq!(f.fnv1a64, format!("{:016x}", fnv1a64(bytes)), "{}", f.path);
-    }
-}
-
-fn hidden_leftovers(parent: &Path) -> Vec<String> {
-    fs::read_dir(parent)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect()
 }
 
 #[test]

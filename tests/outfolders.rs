@@ -29,18 +29,7 @@ fn p(s: &str) -> &Path {
 
 /// Runs the binary, expects exit 2 and returns stderr (which must name every `needle`).
 fn refused(args: &[&Path], needles: &[&str]) -> String {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "expected a refusal of {args:?}; stdout {} stderr {err}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    for n in needles {
-        assert!(err.contains(n), "the message names `{n}`: {err}");
-    }
-    err
+    common::refusal(&run(args), &args, needles)
 }
 
 /// Runs the binary, expects success and returns stderr.
@@ -49,6 +38,16 @@ fn ok(args: &[&Path]) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{args:?} failed: {err}");
     err
+}
+
+/// The file `path` holds `text`, as the user left it.
+fn assert_text(path: &Path, text: &str) {
+    assert_eq!(
+        fs::read_to_string(path).unwrap(),
+        text,
+        "{}",
+        path.display()
+    );
 }
 
 fn put(path: &Path, text: &str) -> PathBuf {
@@ -95,6 +94,19 @@ fn study_on(path: &Path, ss: &Path) -> PathBuf {
     put(path, &text)
 }
 
+/// A two-cycle virtual campaign (`synth-campaign`) in `dir/camp`.
+fn campaign(dir: &Path) -> PathBuf {
+    let camp = dir.join("camp");
+    ok(&[
+        p("synth-campaign"),
+        p("--out"),
+        &camp,
+        p("--cycles"),
+        p("2"),
+    ]);
+    camp
+}
+
 /// A case run in a second (the report's lab case) and a result folder `res` of it.
 fn lab_result(dir: &Path) -> (PathBuf, PathBuf) {
     let case = repo("studies/nrc-flow-h3-t5.toml");
@@ -115,24 +127,15 @@ fn a_file_added_to_a_result_folder_survives_the_next_run_which_names_it() {
         &args,
         &["res", "notes.txt", "sub/more.txt", "does not list"],
     );
-    assert_eq!(
-        fs::read_to_string(res.join("notes.txt")).unwrap(),
-        "my notes"
-    );
-    assert_eq!(
-        fs::read_to_string(res.join("sub/more.txt")).unwrap(),
-        "more"
-    );
+    assert_text(&res.join("notes.txt"), "my notes");
+    assert_text(&res.join("sub/more.txt"), "more");
 
     // A result file the user edited is theirs too.
     fs::remove_file(res.join("notes.txt")).unwrap();
     fs::remove_dir_all(res.join("sub")).unwrap();
     put(&res.join("summary.json"), "{\"edited\": true}\n");
     refused(&args, &["summary.json", "changed since wavepump wrote"]);
-    assert_eq!(
-        fs::read_to_string(res.join("summary.json")).unwrap(),
-        "{\"edited\": true}\n"
-    );
+    assert_text(&res.join("summary.json"), "{\"edited\": true}\n");
 }
 
 #[test]
@@ -143,7 +146,8 @@ fn a_folder_whose_manifest_is_empty_a_link_or_garbled_is_not_replaced() {
     let mine = dir.path().join("mine");
     put(&mine.join("data.csv"), "1,2,3\n");
     let args = [p("simulate"), &case, p("--out"), &mine, p("--no-plots")];
-    let cases: [(&str, &dyn Fn(&Path)); 3] = [
+    type Make<'a> = &'a dyn Fn(&Path);
+    let cases: [(&str, Make); 3] = [
         ("is empty", &|m| fs::write(m, b"").unwrap()),
         ("symbolic link", &|m| {
             std::os::unix::fs::symlink(res.join(MANIFEST_NAME), m).unwrap()
@@ -160,10 +164,7 @@ fn a_folder_whose_manifest_is_empty_a_link_or_garbled_is_not_replaced() {
             &args,
             &["mine", "not a wavepump output folder", why, "data.csv"],
         );
-        assert_eq!(
-            fs::read_to_string(mine.join("data.csv")).unwrap(),
-            "1,2,3\n"
-        );
+        assert_text(&mine.join("data.csv"), "1,2,3\n");
     }
 }
 
@@ -266,14 +267,7 @@ fn a_force_series_and_a_campaigns_run_csvs_inside_out_are_refused() {
     assert!(res.join("f.csv").is_file());
 
     // calibrate: a campaign outside, its lab runs inside the (result) folder `--out`.
-    let camp = d.join("camp");
-    ok(&[
-        p("synth-campaign"),
-        p("--out"),
-        &camp,
-        p("--cycles"),
-        p("2"),
-    ]);
+    let camp = campaign(d);
     let runs = fs::read_dir(camp.join("runs")).unwrap().count();
     assert!(runs > 10, "{runs} runs");
     let text = fs::read_to_string(camp.join("campaign.toml"))
@@ -291,14 +285,7 @@ fn a_force_series_and_a_campaigns_run_csvs_inside_out_are_refused() {
 fn a_pump_file_inside_out_is_written_with_the_folder_however_spelled_and_never_over_an_input() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let camp = d.join("camp");
-    ok(&[
-        p("synth-campaign"),
-        p("--out"),
-        &camp,
-        p("--cycles"),
-        p("2"),
-    ]);
+    let camp = campaign(d);
     let toml = camp.join("campaign.toml");
     let cal = d.join("cal");
     ok(&[p("calibrate"), &toml, p("--out"), &cal]);

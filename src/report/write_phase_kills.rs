@@ -7,20 +7,19 @@
 //! machine.
 
 use super::failpoint::{self, Failpoint};
-use super::output::{fnv1a64, Manifest, OutputFolder, MANIFEST_NAME};
+use super::output::{OutputFolder, MANIFEST_NAME};
+#[path = "../../tests/common/folders.rs"]
+mod folders;
+use folders::{assert_complete, hidden_entries, small_study, snapshot};
 use std::collections::BTreeMap;
 use std::fs;
 use std::os::unix::process::ExitStatusExt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Set in a child: `job`, `point`, `nth`, `input`, `out`, one per line.
 const CHILD_ENV: &str = "WAVEPUMP_WRITE_PHASE_CHILD";
-
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
 
 /// Where a child kills itself: the `nth` (1-based) time it reaches `point`.
 #[derive(Debug, Clone, Copy)]
@@ -133,58 +132,6 @@ fn run_child(test: &str, job: &str, input: &Path, out: &Path, kill: Option<KillA
     }
 }
 
-/// Every file under `dir` (relative path -> bytes).
-fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(dir: &Path, prefix: &str, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(dir).unwrap() {
-            let e = e.unwrap();
-            let name = e.file_name().to_string_lossy().into_owned();
-            let rel = if prefix.is_empty() {
-                name
-            } else {
-                format!("{prefix}/{name}")
-            };
-            if e.path().is_dir() {
-                walk(&e.path(), &rel, out);
-            } else {
-                out.insert(rel, fs::read(e.path()).unwrap());
-            }
-        }
-    }
-    let mut m = BTreeMap::new();
-    walk(dir, "", &mut m);
-    m
-}
-
-/// The folder is complete: its files are exactly those of its manifest, with their hashes.
-fn assert_complete(dir: &Path) {
-    let snap = snapshot(dir);
-    let manifest: Manifest =
-        serde_json::from_slice(snap.get(MANIFEST_NAME).expect("a manifest")).unwrap();
-    let listed: Vec<&str> = manifest.files.iter().map(|f| f.path.as_str()).collect();
-    let present: Vec<&str> = snap
-        .keys()
-        .map(String::as_str)
-        .filter(|k| *k != MANIFEST_NAME)
-        .collect();
-    assert_eq!(listed, present, "files of {}", dir.display());
-    for f in &manifest.files {
-        let bytes = &snap[&f.path];
-        assert_eq!(f.bytes, bytes.len() as u64, "{}", f.path);
-        assert_eq!(f.fnv1a64, format!("{:016x}", fnv1a64(bytes)), "{}", f.path);
-    }
-}
-
-fn hidden_entries(parent: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(parent)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
-    v.sort();
-    v
-}
-
 /// Puts the result `snap` back into `out` as it was.
 fn restore(out: &Path, snap: &BTreeMap<String, Vec<u8>>) {
     fs::remove_dir_all(out).unwrap();
@@ -250,36 +197,6 @@ fn test_name(f: &str) -> String {
     format!("{module}::{f}")
 }
 
-/// A small study (three sea states, short records, plots) in `dir`.
-fn small_study(dir: &Path, seed: u64) -> PathBuf {
-    let ss = dir.join("ss.toml");
-    fs::write(
-        &ss,
-        "name = \"three\"\n\
-         [[sea_state]]\nname = \"a\"\nhours_per_year = 4000\nspectrum = \"jonswap\"\nhs_m = 1.0\ntp_s = 7.0\n\
-         [[sea_state]]\nname = \"b\"\nhours_per_year = 3000\nspectrum = \"jonswap\"\nhs_m = 1.5\ntp_s = 8.0\n\
-         [[sea_state]]\nname = \"c\"\nhours_per_year = 1766\nspectrum = \"jonswap\"\nhs_m = 2.0\ntp_s = 9.0\n",
-    )
-    .unwrap();
-    let text = fs::read_to_string(repo("studies/lords-cove.toml"))
-        .unwrap()
-        .replace("\"../sea-states/lords-cove.toml\"", "\"ss.toml\"")
-        .replace("realisations = 8", "realisations = 2")
-        .replace("duration_s = 1200.0", "duration_s = 300.0")
-        .replace("seed = 20260101", &format!("seed = {seed}"))
-        .replace(
-            "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
-            "periods_s = [5.0, 8.0]",
-        )
-        .replace(
-            "sample_time_series_s = 300.0",
-            "sample_time_series_s = 100.0",
-        );
-    let p = dir.join(format!("study-{seed}.toml"));
-    fs::write(&p, text).unwrap();
-    p
-}
-
 /// The failpoints of a write phase of `files` files: after each file (the manifest is the
 /// last), before the swap, after it, after the commit.
 fn every_point(files: usize) -> Vec<KillAt> {
@@ -307,7 +224,10 @@ fn a_study_killed_at_every_point_of_its_write_phase_leaves_the_complete_old_or_n
         "a_study_killed_at_every_point_of_its_write_phase_leaves_the_complete_old_or_new_result",
     );
     let dir = tempfile::tempdir().unwrap();
-    let (old, new) = (small_study(dir.path(), 1), small_study(dir.path(), 2));
+    let (old, new) = (
+        small_study(dir.path(), 1, true),
+        small_study(dir.path(), 2, true),
+    );
     // The number of files the new run writes (its folder's, the manifest aside).
     let probe = dir.path().join("probe");
     run_child(&test, "study", &new, &probe, None);

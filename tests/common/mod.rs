@@ -1,6 +1,8 @@
 //! Shared fixtures of the integration tests.
 #![allow(dead_code)]
 
+pub mod folders;
+
 use std::path::PathBuf;
 use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
 
@@ -119,4 +121,21 @@ pub fn pool(n: usize) -> rayon::ThreadPool {
         .num_threads(n)
         .build()
         .unwrap()
+}
+
+/// The stderr of a run that must have been refused (exit 2, no panic) with a message naming
+/// every `needle`; `what` names the run in a failure.
+pub fn refusal(out: &std::process::Output, what: &dyn std::fmt::Debug, needles: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "expected a refusal of {what:?}; stdout {} stderr {err}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "the message names `{n}`: {err}");
+    }
+    err
 }
