@@ -44,8 +44,10 @@
 
 pub mod calibrate;
 pub mod config;
+pub mod content_hash;
 pub mod drive;
 pub mod error;
+pub(crate) mod input;
 pub mod optimise;
 pub mod pump;
 pub(crate) mod qp;
@@ -55,5 +57,6 @@ pub mod series;
 pub mod simulate;
 pub mod solve;
 pub mod study;
+pub mod threads;
 
 pub use error::{Error, Result};

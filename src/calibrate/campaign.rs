@@ -301,10 +301,10 @@ fn load_run(
     let run_err = |location: String, reason: String| {
         Error::data(&csv, format!("run `{}`, {location}", spec.name), reason)
     };
-    if !csv.is_file() {
+    if let Some(why) = crate::input::why_not_regular(&csv, "file not found") {
         return Err(run_err(
             "csv".into(),
-            format!("file not found (campaign {})", campaign.display()),
+            format!("{why} (campaign {})", campaign.display()),
         ));
     }
     let header = read_header(&csv).map_err(|e| run_err("header".into(), e))?;
@@ -566,10 +566,9 @@ fn data_line(path: &Path, row: usize) -> usize {
 }
 
 fn read_header(path: &Path) -> std::result::Result<Vec<String>, String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(path)
+    let mut builder = csv::ReaderBuilder::new();
+    builder.trim(csv::Trim::All).comment(Some(b'#'));
+    let mut reader = crate::input::csv_reader(path, crate::input::MAX_DATA_CSV_BYTES, &builder)
         .map_err(|e| e.to_string())?;
     let h = reader.headers().map_err(|e| e.to_string())?;
     Ok(h.iter().map(|s| s.to_string()).collect())

@@ -52,8 +52,13 @@ pub enum Command {
     Study(study::StudyArgs),
 }
 
-/// Run the parsed command.
+/// Run the parsed command (on the global thread pool, built first; docs/limits.md,
+/// "Threads").
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    let pool = wavepump::threads::init_global_pool(None)?;
+    if let Some(notice) = pool.notice {
+        eprintln!("notice: {notice}");
+    }
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Calibrate(args) => calibrate::run(args),

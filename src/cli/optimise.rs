@@ -66,8 +66,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         format!("{}-optimise", study.name),
     )?;
     let folder = wavepump::report::OutputFolder::begin_for(&out, &[&args.study])?;
-    let text = std::fs::read_to_string(&args.study)
-        .with_context(|| format!("reading {}", args.study.display()))?;
+    let text = wavepump::config::read_text(&args.study)?;
     let section = OptimiseSection::from_study_text(&args.study, &text)?;
     let spec = section.validate(&args.study, matches!(study.drive, Drive::Float(_)))?;
     let records = study.sea_states.records.as_ref();

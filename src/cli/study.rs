@@ -31,8 +31,9 @@ pub struct StudyArgs {
     /// `wavepump merge`; `auto` reads Slurm or AWS Batch array variables.
     #[arg(long, value_name = "I/N|auto")]
     pub shard: Option<String>,
-    /// N for `--shard auto` on AWS Batch (Slurm gives SLURM_ARRAY_TASK_COUNT).
-    #[arg(long, value_name = "N")]
+    /// N for `--shard auto` on AWS Batch (Slurm gives SLURM_ARRAY_TASK_COUNT; a different
+    /// value, or an I/N that disagrees with the array variables, is refused naming both).
+    #[arg(long, value_name = "N", requires = "shard")]
     pub shard_count: Option<usize>,
 }
 
@@ -41,11 +42,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let out =
         wavepump::report::output::out_or_default(args.out, &args.study, &st.name, st.name.clone())?;
     if let Some(text) = &args.shard {
-        let spec = if text == "auto" {
-            ShardSpec::auto(&|k| std::env::var(k).ok(), args.shard_count)?
-        } else {
-            ShardSpec::parse(text)?
-        };
+        let spec = ShardSpec::resolve(text, args.shard_count, &|k| std::env::var(k).ok())?;
         let n = shard::item_count(&st);
         let r = spec.range(n);
         match shard::run_shard(&st, spec, &out, true)? {

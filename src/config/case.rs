@@ -423,14 +423,9 @@ pub(crate) fn read_two_columns(
 /// Read the named columns (the first is time) of a CSV with a header row.
 pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     let data_err = |location: String, reason: String| Error::data(path, location, reason);
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(path)
-        .map_err(|e| match e.kind() {
-            csv::ErrorKind::Io(_) => Error::io(path, e.into()),
-            _ => data_err("header".into(), e.to_string()),
-        })?;
+    let mut builder = csv::ReaderBuilder::new();
+    builder.trim(csv::Trim::All).comment(Some(b'#'));
+    let mut reader = crate::input::csv_reader(path, crate::input::MAX_DATA_CSV_BYTES, &builder)?;
     let header = reader
         .headers()
         .map_err(|e| data_err("header".into(), e.to_string()))?

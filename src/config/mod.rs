@@ -20,9 +20,11 @@ pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     parse_toml(path, &read_text(path)?)
 }
 
-/// The whole text of the file `path` (an I/O error, or text that is not UTF-8, names the file).
+/// The whole text of the TOML file `path`: a regular file of at most
+/// [`crate::input::MAX_TOML_BYTES`], lines bounded (an I/O error, a FIFO or device, an
+/// oversized file or line, or text that is not UTF-8, names the file).
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+    crate::input::read_text(path, crate::input::MAX_TOML_BYTES)
 }
 
 /// Parse the TOML `text` of the file `path` into `T`: the one way a TOML error is reported

@@ -25,7 +25,7 @@ pub struct RaoDrive {
 impl RaoDrive {
     /// Read the table from `file` (errors name the file, line and column).
     pub fn read(file: &Path, terms: DriveTerms) -> Result<Self> {
-        let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
+        let text = crate::input::read_text(file, crate::input::MAX_TABLE_BYTES)?;
         Self::parse(&text, file, terms)
     }
 

@@ -21,7 +21,7 @@ use crate::sea::spectrum::Spectrum;
 /// Read a CSV spectrum file; see the module documentation.
 pub fn read_csv_spectrum(path: impl AsRef<Path>) -> Result<Spectrum> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES)?;
     parse_csv_spectrum(&text, path)
 }
 

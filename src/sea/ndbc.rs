@@ -77,7 +77,7 @@ pub(crate) fn is_missing(v: f64) -> bool {
 /// Read an NDBC swden file; see the module documentation for the layout.
 pub fn read_swden(path: impl AsRef<Path>) -> Result<NdbcSwden> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES)?;
     parse_swden(&text, path)
 }
 

@@ -186,31 +186,21 @@ fn filter_of(t: &RecordsToml, file: &Path, key: &str) -> Result<Filter> {
 
 /// Read a text file, gunzipping it when it starts with the gzip magic bytes.
 pub(crate) fn read_text_maybe_gz(path: &Path) -> Result<String> {
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    // A regular file of at most the limit (from its metadata, before reading), read in
+    // bounded lines (`crate::input`).
+    let (f, len) = crate::input::open_bounded(path, MAX_RECORD_FILE_BYTES)?;
     let mut head = [0u8; 2];
     let gz = {
         let mut r = &f;
         r.read(&mut head).map_err(|e| Error::io(path, e))? == 2 && head == [0x1f, 0x8b]
     };
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut bytes = Vec::new();
-    let limit = MAX_RECORD_FILE_BYTES + 1;
-    if gz {
-        flate2::read::MultiGzDecoder::new(f)
-            .take(limit)
-            .read_to_end(&mut bytes)
+    let (f, _) = crate::input::open_bounded(path, MAX_RECORD_FILE_BYTES)?;
+    let bytes = if gz {
+        let unzip = flate2::read::MultiGzDecoder::new(f);
+        crate::input::read_capped(path, unzip, len, MAX_RECORD_FILE_BYTES)
     } else {
-        f.take(limit).read_to_end(&mut bytes)
-    }
-    .map_err(|e| Error::io(path, e))?;
-    if bytes.len() as u64 > MAX_RECORD_FILE_BYTES {
-        return Err(Error::parse(
-            path,
-            0,
-            "file",
-            format!("larger than {MAX_RECORD_FILE_BYTES} bytes (decompressed)"),
-        ));
-    }
+        crate::input::read_capped(path, f, len, MAX_RECORD_FILE_BYTES)
+    }?;
     String::from_utf8(bytes).map_err(|e| {
         Error::parse(
             path,
@@ -517,11 +507,11 @@ impl RecordSet {
             }
             for (j, f) in t.files.iter().enumerate() {
                 let p = base.join(f);
-                if !p.is_file() {
+                if let Some(why) = crate::input::why_not_regular(&p, "not found") {
                     return Err(Error::invalid(
                         file,
                         format!("{key}.files[{j}]"),
-                        format!("{} not found", p.display()),
+                        format!("{} {why}", p.display()),
                     ));
                 }
                 let fi = files.len();

@@ -282,7 +282,7 @@ impl SeaStateSet {
     /// is read): its `[[sea_state]]` tables are counted and bounded ([`MAX_SEA_STATES`]) so
     /// that a caller can check the sizes they set before [`SeaStateSet::from_raw`].
     pub fn read_raw(path: &Path) -> Result<SeaStateFileToml> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::config::read_text(path)?;
         let raw: SeaStateFileToml = crate::config::parse_toml(path, &text)?;
         check_count(&raw, path)?;
         Ok(raw)
@@ -509,11 +509,8 @@ fn spectrum_of(
             .as_ref()
             .ok_or_else(|| err("file", "missing".into()))?;
         let p = base.join(f);
-        if !p.is_file() {
-            return Err(err(
-                "file",
-                format!("spectrum file {} not found", p.display()),
-            ));
+        if let Some(why) = crate::input::why_not_regular(&p, "not found") {
+            return Err(err("file", format!("spectrum file {} {why}", p.display())));
         }
         Ok(p)
     };

@@ -8,7 +8,7 @@ use crate::drive::bem::{BemData, RANGE_TOLERANCE};
 use crate::drive::{BemDrive, DirectDrive, Drive, Float, Radiation, RaoDrive};
 use crate::error::Result;
 use crate::pump::Pump;
-use crate::sea::SeaStateSet;
+use crate::sea::{SeaStateSet, SpectrumSpec};
 use crate::solve::stepper::DriveTerms;
 use crate::study::iec::IecBins;
 use serde::{Deserialize, Serialize};
@@ -220,6 +220,35 @@ pub struct Study {
     pub iec: IecBins,
 }
 
+impl Study {
+    /// Every file the study reads, each once, in a fixed order: the study file, its sea-state
+    /// file, the spectrum files of its sea states (NDBC, CSV), its record files, and its
+    /// drive's files (RAO table; BEM file, with a WAMIT `.1`'s `.3` and `.hst`). Shards hash
+    /// these (`docs/shards.md`); an output folder must not hold any of them.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path.clone(), self.settings.sea_states_file.clone()];
+        for s in &self.sea_states.sea_states {
+            match &s.spectrum {
+                SpectrumSpec::Ndbc { file, .. } | SpectrumSpec::Csv { file, .. } => {
+                    files.push(file.clone())
+                }
+                SpectrumSpec::Jonswap { .. } | SpectrumSpec::PiersonMoskowitz { .. } => {}
+            }
+        }
+        if let Some(r) = &self.sea_states.records {
+            files.extend(r.files.iter().cloned());
+        }
+        match &self.drive {
+            Drive::Rao(rao) => files.push(rao.file.clone()),
+            Drive::Bem(bem) => files.extend(bem.data.source_files()),
+            Drive::Float(_) | Drive::Direct(_) => {}
+        }
+        let mut seen = std::collections::HashSet::new();
+        files.retain(|f| seen.insert(f.clone()));
+        files
+    }
+}
+
 /// Largest `[study] realisations`.
 const MAX_REALISATIONS: u32 = 1_000_000;
 /// Record lengths [s].
@@ -334,10 +363,10 @@ fn settings_of(c: &Checker, dir: &Path, s: &StudySection) -> Result<StudySetting
         Some(h) => c.range("study.water_depth_m", h, Range::positive(1e4))?,
     };
     let ss_file = dir.join(&s.sea_states);
-    if !ss_file.is_file() {
+    if let Some(why) = crate::input::why_not_regular(&ss_file, "does not exist") {
         return c.fail(
             "study.sea_states",
-            format!("sea-state file {} does not exist", ss_file.display()),
+            format!("sea-state file {} {why}", ss_file.display()),
         );
     }
     Ok(StudySettings {
@@ -426,11 +455,8 @@ fn drive_of(
                 )?,
             };
             let f = dir.join(file);
-            if !f.is_file() {
-                return c.fail(
-                    "drive.file",
-                    format!("RAO file {} does not exist", f.display()),
-                );
+            if let Some(why) = crate::input::why_not_regular(&f, "does not exist") {
+                return c.fail("drive.file", format!("RAO file {} {why}", f.display()));
             }
             Drive::Rao(RaoDrive::read(&f, terms)?)
         }
@@ -778,11 +804,8 @@ fn bem_drive(
         s.density_kg_m3,
         SEA_WATER_KG_M3,
     )?;
-    if !s.file.is_file() {
-        return c.fail(
-            "drive.file",
-            format!("BEM file {} does not exist", s.file.display()),
-        );
+    if let Some(why) = crate::input::why_not_regular(&s.file, "does not exist") {
+        return c.fail("drive.file", format!("BEM file {} {why}", s.file.display()));
     }
     let g = pump.fluid.gravity_m_s2;
     let data = BemData::read(&s.file, s.dof, rho, g)?;

@@ -2,12 +2,17 @@
 //! (0-based) of N of the study's items (records, or (sea state, realisation) pairs of a
 //! scatter study; contiguous blocks `[I n / N, (I + 1) n / N)`) and writes
 //! `DIR/shard-I-of-N.json`; `wavepump merge OUT DIR...` checks the set (every shard once,
-//! one study fingerprint, one version) and writes exactly the outputs of a one-machine run
-//! (timing fields aside). Results cross the file as Rust's shortest round-trip decimal text,
-//! so merged numbers are bit-identical. Format: `docs/shards.md`.
+//! one version, the same SHA-256 of every input file, which must still match) and every row
+//! (its hash, finite numbers inside the documented ranges, record times and weights those of
+//! the study), and writes exactly the outputs of a one-machine run (timing fields aside).
+//! Results cross the file as Rust's shortest round-trip decimal text, so merged numbers are
+//! bit-identical. Format: `docs/shards.md`.
 
+use crate::content_hash::{FileHash, Hasher};
 use crate::error::{Error, Result};
 use crate::report::output::{format_f64, write_json_atomic};
+use crate::sea::records::{RecordSet, SeaRecord};
+use crate::sea::utc::format_iso8601;
 use crate::sea::SeaStateSet;
 use crate::study::config::{load_study, Study};
 use crate::study::evaluate::{
@@ -24,7 +29,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Format tag of a shard file.
-pub const SHARD_FORMAT: &str = "wavepump-shard-1";
+pub const SHARD_FORMAT: &str = "wavepump-shard-2";
+
+/// Largest shard file `merge` reads [bytes]: 1 GiB.
+pub const MAX_SHARD_FILE_BYTES: u64 = 1 << 30;
 
 /// Largest shard count N (a merge keeps a slot per shard; `I x items / N` stays exact).
 pub const MAX_SHARDS: usize = 100_000;
@@ -74,22 +82,19 @@ impl ShardSpec {
         Ok(ShardSpec { index, count })
     }
 
-    /// `auto`: Slurm (`SLURM_ARRAY_TASK_ID` minus `SLURM_ARRAY_TASK_MIN` if set, of
-    /// `SLURM_ARRAY_TASK_COUNT`) or AWS Batch (`AWS_BATCH_JOB_ARRAY_INDEX` of `count`).
+    /// `auto`: Slurm (task ids `SLURM_ARRAY_TASK_MIN` (0 when unset), min + step, ... with
+    /// the step `SLURM_ARRAY_TASK_STEP` (1 when unset): shard (id - min) / step of
+    /// `SLURM_ARRAY_TASK_COUNT`) or AWS Batch (`AWS_BATCH_JOB_ARRAY_INDEX` of `count`). A
+    /// `count` (`--shard-count`) other than `SLURM_ARRAY_TASK_COUNT` is refused naming both.
     pub fn auto(env: &dyn Fn(&str) -> Option<String>, count: Option<usize>) -> Result<ShardSpec> {
         let bad = |reason: String| Error::value("--shard auto", reason);
-        let num = |k: &str| -> Result<Option<usize>> {
-            env(k)
-                .map(|v| {
-                    v.trim().parse::<usize>().map_err(|e| {
-                        Error::failed("--shard auto", format!("{k}=`{v}` is not a number"), e)
-                    })
-                })
-                .transpose()
-        };
-        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
-            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let n = match (num("SLURM_ARRAY_TASK_COUNT")?, count) {
+        if let Some(slurm) = SlurmTask::from_env(env)? {
+            let n = match (slurm.count, count) {
+                (Some(n), Some(c)) if n != c => {
+                    return Err(bad(format!(
+                        "--shard-count {c} conflicts with SLURM_ARRAY_TASK_COUNT={n}: give one"
+                    )))
+                }
                 (Some(n), _) | (None, Some(n)) => n,
                 (None, None) => {
                     return Err(bad(
@@ -97,12 +102,9 @@ impl ShardSpec {
                     ))
                 }
             };
-            let index = id
-                .checked_sub(min)
-                .ok_or_else(|| bad("SLURM_ARRAY_TASK_ID below SLURM_ARRAY_TASK_MIN".into()))?;
-            return Self::new(index, n).map_err(bad);
+            return Self::new(slurm.index()?, n).map_err(bad);
         }
-        if let Some(id) = num("AWS_BATCH_JOB_ARRAY_INDEX")? {
+        if let Some(id) = env_number(env, "AWS_BATCH_JOB_ARRAY_INDEX")? {
             let n = count.ok_or_else(|| {
                 bad("on AWS Batch it needs --shard-count N (the array size)".into())
             })?;
@@ -111,6 +113,55 @@ impl ShardSpec {
         Err(bad(
             "neither SLURM_ARRAY_TASK_ID nor AWS_BATCH_JOB_ARRAY_INDEX is set".into(),
         ))
+    }
+
+    /// `--shard TEXT` (`auto` or `I/N`) with `--shard-count` and the array variables of
+    /// `env`. An explicit `I/N` is refused, naming both, when `--shard-count` or the
+    /// environment says otherwise: N against `--shard-count` and `SLURM_ARRAY_TASK_COUNT`,
+    /// I against the task's shard index and its raw id (either numbering is accepted, so
+    /// `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT` works on a 1-based array).
+    pub fn resolve(
+        text: &str,
+        count: Option<usize>,
+        env: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<ShardSpec> {
+        if text == "auto" {
+            return Self::auto(env, count);
+        }
+        let spec = Self::parse(text)?;
+        let conflict = |theirs: String| {
+            Err(Error::value(
+                "--shard",
+                format!("`{text}` conflicts with {theirs}: give one"),
+            ))
+        };
+        if let Some(c) = count.filter(|c| *c != spec.count) {
+            return conflict(format!("--shard-count {c}"));
+        }
+        let given: usize = text
+            .split('/')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .parse()
+            .unwrap_or(0);
+        if let Some(slurm) = SlurmTask::from_env(env)? {
+            if let Some(n) = slurm.count.filter(|n| *n != spec.count) {
+                return conflict(format!("SLURM_ARRAY_TASK_COUNT={n}"));
+            }
+            let index = slurm.index()?;
+            if given != index && given != slurm.id && spec.index != index {
+                return conflict(format!(
+                    "SLURM_ARRAY_TASK_ID={} (shard {index} of the array)",
+                    slurm.id
+                ));
+            }
+        } else if let Some(id) = env_number(env, "AWS_BATCH_JOB_ARRAY_INDEX")? {
+            if id != spec.index && id != given {
+                return conflict(format!("AWS_BATCH_JOB_ARRAY_INDEX={id}"));
+            }
+        }
+        Ok(spec)
     }
 
     /// Items `[I n / N, (I + 1) n / N)` of `n`.
@@ -123,6 +174,56 @@ impl ShardSpec {
     /// `shard-I-of-N.json`.
     pub fn file_name(&self) -> String {
         format!("shard-{}-of-{}.json", self.index, self.count)
+    }
+}
+
+/// The number in the variable `key` of `env`, if set.
+fn env_number(env: &dyn Fn(&str) -> Option<String>, key: &str) -> Result<Option<usize>> {
+    env(key)
+        .map(|v| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|e| Error::failed("--shard", format!("{key}=`{v}` is not a number"), e))
+        })
+        .transpose()
+}
+
+/// A Slurm array task: `SLURM_ARRAY_TASK_ID`, `_MIN`, `_STEP` and `_COUNT`.
+struct SlurmTask {
+    id: usize,
+    min: usize,
+    step: usize,
+    count: Option<usize>,
+}
+
+impl SlurmTask {
+    fn from_env(env: &dyn Fn(&str) -> Option<String>) -> Result<Option<SlurmTask>> {
+        let Some(id) = env_number(env, "SLURM_ARRAY_TASK_ID")? else {
+            return Ok(None);
+        };
+        Ok(Some(SlurmTask {
+            id,
+            min: env_number(env, "SLURM_ARRAY_TASK_MIN")?.unwrap_or(0),
+            step: env_number(env, "SLURM_ARRAY_TASK_STEP")?.unwrap_or(1),
+            count: env_number(env, "SLURM_ARRAY_TASK_COUNT")?,
+        }))
+    }
+
+    /// (id - min) / step, refused unless whole and non-negative.
+    fn index(&self) -> Result<usize> {
+        let bad = |reason: String| Error::value("--shard auto", reason);
+        let (id, min, step) = (self.id, self.min, self.step);
+        let off = id.checked_sub(min).ok_or_else(|| {
+            bad(format!(
+                "SLURM_ARRAY_TASK_ID={id} is below SLURM_ARRAY_TASK_MIN={min}"
+            ))
+        })?;
+        if step == 0 || off % step != 0 {
+            return Err(bad(format!(
+                "SLURM_ARRAY_TASK_ID={id} is not SLURM_ARRAY_TASK_MIN={min} plus a multiple of SLURM_ARRAY_TASK_STEP={step}"
+            )));
+        }
+        Ok(off / step)
     }
 }
 
@@ -145,8 +246,11 @@ pub struct ShardFile {
     pub study_file: PathBuf,
     /// ... else from its absolute path.
     pub study_file_absolute: PathBuf,
-    /// FNV-1a 64 of the study file, its sea-state file and every record file.
+    /// SHA-256 of the `sha256` of [`ShardFile::inputs`], one per line (`\n` after each):
+    /// equal exactly when every input is.
     pub fingerprint: String,
+    /// Every file the study reads ([`Study::input_files`]) with its size and SHA-256.
+    pub inputs: Vec<FileHash>,
     pub kind: ShardKind,
     pub shard: usize,
     pub shards: usize,
@@ -156,27 +260,38 @@ pub struct ShardFile {
     pub wall_s: f64,
     pub columns: Vec<String>,
     pub rows: Vec<Vec<String>>,
+    /// SHA-256 of the rows as text: each row's fields joined by `,`, `\n` after every row
+    /// (`jq -r '.rows[] | join(",")' FILE | sha256sum`).
+    pub rows_sha256: String,
 }
 
-fn fnv(h: &mut u64, bytes: &[u8]) {
-    for b in bytes {
-        *h ^= *b as u64;
-        *h = h.wrapping_mul(0x100_0000_01b3);
-    }
+/// The size and SHA-256 of every input file of the study.
+pub(crate) fn input_hashes(study: &Study) -> Result<Vec<FileHash>> {
+    study
+        .input_files()
+        .iter()
+        .map(|f| FileHash::of(f))
+        .collect()
 }
 
-/// The study's fingerprint: its file, its sea-state file and the record files.
-pub(crate) fn fingerprint(study: &Study) -> Result<String> {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    let mut files = vec![study.path.clone(), study.settings.sea_states_file.clone()];
-    if let Some(r) = &study.sea_states.records {
-        files.extend(r.files.iter().cloned());
+/// The fingerprint of `inputs` (see [`ShardFile::fingerprint`]).
+pub(crate) fn fingerprint(inputs: &[FileHash]) -> String {
+    let mut h = Hasher::default();
+    for f in inputs {
+        h.update(f.sha256.as_bytes());
+        h.update(b"\n");
     }
-    for f in files {
-        fnv(&mut h, &std::fs::read(&f).map_err(|e| Error::io(&f, e))?);
-        fnv(&mut h, &[0xff]);
+    h.finish()
+}
+
+/// The hash of `rows` (see [`ShardFile::rows_sha256`]).
+pub(crate) fn rows_hash(rows: &[Vec<String>]) -> String {
+    let mut h = Hasher::default();
+    for r in rows {
+        h.update(r.join(",").as_bytes());
+        h.update(b"\n");
     }
-    Ok(format!("{h:016x}"))
+    h.finish()
 }
 
 /// The columns of a records shard: the time, the figures, the shortfall flag.
@@ -226,40 +341,178 @@ fn stats_fields(s: &RealisationStats) -> Vec<String> {
     .collect()
 }
 
-fn numbers(file: &Path, row: usize, f: &[String], n: usize) -> Result<Vec<f64>> {
-    if f.len() != n {
-        return Err(Error::data(
-            file,
-            format!("row {row}"),
-            format!("has {} fields, expected {n}", f.len()),
+/// The documented range of a shard column: a finite number from `lo` (excluded when
+/// `lo_open`) to `hi` (either may be infinite: finite is then the only bound).
+#[derive(Debug, Clone, Copy)]
+struct Bound {
+    lo: f64,
+    lo_open: bool,
+    hi: f64,
+}
+
+impl Bound {
+    const fn closed(lo: f64, hi: f64) -> Bound {
+        Bound {
+            lo,
+            lo_open: false,
+            hi,
+        }
+    }
+
+    const fn positive(hi: f64) -> Bound {
+        Bound {
+            lo: 0.0,
+            lo_open: true,
+            hi,
+        }
+    }
+
+    const NON_NEGATIVE: Bound = Bound::closed(0.0, f64::INFINITY);
+    const FINITE: Bound = Bound::closed(f64::NEG_INFINITY, f64::INFINITY);
+    const FRACTION: Bound = Bound::closed(0.0, 1.0);
+
+    fn check(&self, v: f64) -> std::result::Result<f64, String> {
+        let above = if self.lo_open {
+            v > self.lo
+        } else {
+            v >= self.lo
+        };
+        if v.is_finite() && above && v <= self.hi {
+            return Ok(v);
+        }
+        let open = if self.lo_open { '(' } else { '[' };
+        let close = if self.hi.is_finite() { ']' } else { ')' };
+        Err(format!(
+            "{v} is not a finite number in {open}{}, {}{close}",
+            self.lo, self.hi
+        ))
+    }
+}
+
+/// The ranges of [`RECORD_FIGURE_COLUMNS`] in a records shard (`docs/shards.md`).
+const RECORD_BOUNDS: [Bound; RECORD_FIGURE_COLUMNS.len()] = [
+    Bound::closed(0.0, 30.0),
+    Bound::closed(0.0, 100.0),
+    Bound::closed(0.0, 100.0),
+    Bound::NON_NEGATIVE,
+    Bound::positive(1e7),
+    Bound::closed(0.0, 10.0),
+    Bound::NON_NEGATIVE,
+    Bound::NON_NEGATIVE,
+    Bound::NON_NEGATIVE,
+    Bound::FRACTION,
+];
+
+/// The ranges of [`STATS_COLUMNS`] for `study` (`docs/shards.md`).
+fn stats_bounds(study: &Study) -> [Bound; 10] {
+    [
+        Bound::closed(0.0, 10.0),
+        Bound::NON_NEGATIVE,
+        Bound::NON_NEGATIVE,
+        Bound::FINITE,
+        Bound::FINITE,
+        Bound::FRACTION,
+        Bound::NON_NEGATIVE,
+        Bound::FRACTION,
+        Bound::closed(0.0, study.pump.params.cylinder_length_m),
+        Bound::positive(study.settings.duration_s),
+    ]
+}
+
+/// Where a row sits: its shard file, its row in the file and its item of the study.
+struct RowAt<'a> {
+    file: &'a Path,
+    row: usize,
+    item: usize,
+}
+
+impl RowAt<'_> {
+    fn err(&self, column: &str, reason: impl Into<String>) -> Error {
+        Error::data(
+            self.file,
+            format!("row {} (item {}), column `{column}`", self.row, self.item),
+            format!("{}: refused", reason.into()),
+        )
+    }
+
+    /// The numbers of `fields`, each finite and inside the bound of its column.
+    fn numbers(&self, fields: &[String], columns: &[&str], bounds: &[Bound]) -> Result<Vec<f64>> {
+        fields
+            .iter()
+            .zip(columns.iter().zip(bounds))
+            .map(|(x, (c, b))| {
+                let v = x
+                    .parse::<f64>()
+                    .map_err(|_| self.err(c, format!("`{x}` is not a number")))?;
+                b.check(v).map_err(|reason| self.err(c, reason))
+            })
+            .collect()
+    }
+
+    fn count(&self, fields: &[String], n: usize) -> Result<()> {
+        if fields.len() != n {
+            return Err(self.err("*", format!("has {} fields, expected {n}", fields.len())));
+        }
+        Ok(())
+    }
+}
+
+/// A records row, checked against the study's record `rec` (time, weight) and itself
+/// (capture width P/J, shortfall below `required_min`).
+fn record_of(at: &RowAt, f: &[String], rec: &SeaRecord, required_min: f64) -> Result<RecordRow> {
+    let n = RECORD_FIGURE_COLUMNS.len();
+    at.count(f, n + 2)?;
+    let time_s: i64 = f[0]
+        .parse()
+        .map_err(|_| at.err("time_s", format!("`{}` is not a whole second", f[0])))?;
+    if time_s != rec.time_s {
+        return Err(at.err(
+            "time_s",
+            format!(
+                "{time_s} is not the time of the study's record {} ({}, {})",
+                at.item,
+                rec.time_s,
+                format_iso8601(rec.time_s)
+            ),
         ));
     }
-    f.iter()
-        .map(|x| {
-            x.parse::<f64>().map_err(|e| {
-                Error::failed(
-                    format!("{}: row {row}", file.display()),
-                    format!("`{x}` is not a number"),
-                    e,
-                )
-            })
-        })
-        .collect()
-}
-
-fn record_of(file: &Path, row: usize, f: &[String]) -> Result<RecordRow> {
-    let n = RECORD_FIGURE_COLUMNS.len();
-    let v = numbers(file, row, f.get(1..).unwrap_or_default(), n + 1)?;
-    let time_s = f[0]
-        .parse()
-        .map_err(|e| Error::failed(format!("{}: row {row}", file.display()), "bad time", e))?;
+    let v = at.numbers(&f[1..=n], &RECORD_FIGURE_COLUMNS, &RECORD_BOUNDS)?;
     let mut figures = [0.0; RECORD_FIGURE_COLUMNS.len()];
-    figures.copy_from_slice(&v[..n]);
-    Ok(RecordRow::from_figures(time_s, figures, v[n] != 0.0))
+    figures.copy_from_slice(&v);
+    let row = RecordRow::from_figures(time_s, figures, f[n + 1] == "1");
+    if row.duration_weight_s.to_bits() != rec.weight_s.to_bits() {
+        let got = row.duration_weight_s;
+        return Err(at.err(
+            "duration_weight_s",
+            format!("{got} is not the record's weight {} s", rec.weight_s),
+        ));
+    }
+    let j = row.energy_flux_w_m;
+    let cw = if j > 0.0 { row.mean_power_w / j } else { 0.0 };
+    if row.capture_width_m.to_bits() != cw.to_bits() {
+        let got = row.capture_width_m;
+        return Err(at.err(
+            "capture_width_m",
+            format!("{got} is not mean_power_w / energy_flux_w_m = {cw}"),
+        ));
+    }
+    let short = row.mean_flow_m3_s < required_min;
+    if f[n + 1] != u8::from(short).to_string() {
+        return Err(at.err(
+            "shortfall",
+            format!(
+                "`{}` does not say whether mean_flow_m3_s is below {required_min} (expected {})",
+                f[n + 1],
+                u8::from(short)
+            ),
+        ));
+    }
+    Ok(row)
 }
 
-fn stats_of(file: &Path, row: usize, f: &[String]) -> Result<RealisationStats> {
-    let v = numbers(file, row, f, 10)?;
+fn stats_of(at: &RowAt, f: &[String], bounds: &[Bound; 10]) -> Result<RealisationStats> {
+    at.count(f, STATS_COLUMNS.len())?;
+    let v = at.numbers(f, &STATS_COLUMNS, bounds)?;
     Ok(RealisationStats {
         mean_flow_m3_s: v[0],
         mean_hydraulic_power_w: v[1],
@@ -298,19 +551,16 @@ pub fn run_shard(
     progress: bool,
 ) -> Result<ShardOutcome> {
     let path = out.join(spec.file_name());
-    let fp = fingerprint(study)?;
-    if path.is_file() {
-        if let Ok(old) = read_shard(&path) {
-            if old.fingerprint == fp && old.version == env!("CARGO_PKG_VERSION") {
-                return Ok(ShardOutcome::AlreadyFinished(path));
-            }
-        }
+    let inputs = input_hashes(study)?;
+    let fp = fingerprint(&inputs);
+    if finished(&path, spec, &fp) {
+        return Ok(ShardOutcome::AlreadyFinished(path));
     }
     let n = item_count(study);
     let range = spec.range(n);
     let t0 = Instant::now();
     let bar = progress_bar(progress, range.len(), "items", "shard");
-    let (kind, columns, rows) = match &study.sea_states.records {
+    let (kind, columns, rows): (_, _, Vec<Vec<String>>) = match &study.sea_states.records {
         Some(set) => {
             let rows = evaluate_records(study, set, range.clone(), Some(&bar))?;
             (
@@ -347,6 +597,7 @@ pub fn run_shard(
         study_file_absolute: std::fs::canonicalize(&study.path)
             .unwrap_or_else(|_| study.path.clone()),
         fingerprint: fp,
+        inputs,
         kind,
         shard: spec.index,
         shards: spec.count,
@@ -355,15 +606,28 @@ pub fn run_shard(
         end: range.end,
         wall_s: t0.elapsed().as_secs_f64(),
         columns,
+        rows_sha256: rows_hash(&rows),
         rows,
     };
     write_json_atomic(&path, &file)?;
     Ok(ShardOutcome::Written(path))
 }
 
+/// A whole shard file of this version for `spec` at `path`, of the inputs of fingerprint
+/// `fp` and with its rows' hash: a resubmitted task leaves it. Any other (inputs changed,
+/// another version, an edited or partial file) is recomputed.
+fn finished(path: &Path, spec: ShardSpec, fp: &str) -> bool {
+    read_shard(path).is_ok_and(|old| {
+        old.fingerprint == fp
+            && old.version == env!("CARGO_PKG_VERSION")
+            && (old.shard, old.shards) == (spec.index, spec.count)
+            && old.rows_sha256 == rows_hash(&old.rows)
+    })
+}
+
 /// Read a shard file.
 pub(crate) fn read_shard(path: &Path) -> Result<ShardFile> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, MAX_SHARD_FILE_BYTES)?;
     let s: ShardFile = serde_json::from_str(&text)
         .map_err(|e| Error::failed(format!("shard {}", path.display()), "not a shard file", e))?;
     if s.format != SHARD_FORMAT {
@@ -418,6 +682,7 @@ pub(crate) fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> 
     let mut slots: Vec<Option<&PathBuf>> = vec![None; s0.shards];
     for (p, s) in &shards {
         check_same_run(p0, s0, p, s)?;
+        check_rows(p, s)?;
         let r = ShardSpec::new(s.shard, s.shards)
             .map_err(|reason| Error::data(p, "shard", reason))?
             .range(s.items);
@@ -456,7 +721,43 @@ pub(crate) fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> 
     Ok(shards)
 }
 
-/// Shard `s` (file `p`) is of the same version, study and shard count as `s0` (file `p0`).
+/// The columns of a shard of `kind`.
+fn columns_of(kind: ShardKind) -> Vec<String> {
+    match kind {
+        ShardKind::Records => record_columns(),
+        ShardKind::Scatter => STATS_COLUMNS.map(String::from).to_vec(),
+    }
+}
+
+/// The shard `s` (file `p`) has its kind's columns and the rows its hash says.
+fn check_rows(p: &Path, s: &ShardFile) -> Result<()> {
+    if s.columns != columns_of(s.kind) {
+        return Err(Error::data(
+            p,
+            "columns",
+            format!(
+                "`{}`, expected `{}`: refused",
+                s.columns.join(","),
+                columns_of(s.kind).join(",")
+            ),
+        ));
+    }
+    let h = rows_hash(&s.rows);
+    if h != s.rows_sha256 {
+        return Err(Error::data(
+            p,
+            "rows",
+            format!(
+                "their SHA-256 is {h}, the file records {} (rows edited, reordered, added or removed since the shard was written): refused",
+                s.rows_sha256
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Shard `s` (file `p`) is of the same version, study, inputs and shard count as `s0` (file
+/// `p0`).
 fn check_same_run(p0: &Path, s0: &ShardFile, p: &Path, s: &ShardFile) -> Result<()> {
     let differs = |what: &str, a: &str, b: &str| {
         Err(refused(format!(
@@ -468,21 +769,81 @@ fn check_same_run(p0: &Path, s0: &ShardFile, p: &Path, s: &ShardFile) -> Result<
     if s.version != s0.version {
         return differs("version", &s0.version, &s.version);
     }
-    if s.fingerprint != s0.fingerprint
-        || s.study_file_absolute != s0.study_file_absolute
-        || s.items != s0.items
-        || s.kind != s0.kind
-    {
+    if s.study_file_absolute != s0.study_file_absolute || s.items != s0.items || s.kind != s0.kind {
         return differs(
             "study",
             &s0.study_file.display().to_string(),
             &s.study_file.display().to_string(),
         );
     }
+    if let Some(why) = inputs_differ(&s0.inputs, &s.inputs) {
+        return Err(refused(format!(
+            "shards {} and {} were run on different inputs: {why} (a file changed between array tasks; rerun the shards): refused",
+            p0.display(),
+            p.display()
+        )));
+    }
+    if s.fingerprint != s0.fingerprint || s.fingerprint != fingerprint(&s.inputs) {
+        return Err(Error::data(
+            p,
+            "fingerprint",
+            format!(
+                "`{}` is not the fingerprint of its inputs (`{}`): refused",
+                s.fingerprint,
+                fingerprint(&s.inputs)
+            ),
+        ));
+    }
     if s.shards != s0.shards {
         return differs("shard count", &s0.shards.to_string(), &s.shards.to_string());
     }
     Ok(())
+}
+
+/// How the input lists `a` (the first shard's, or as recorded) and `b` (another shard's, or
+/// as read now) differ, naming the file; `None` when every hash is the same.
+fn inputs_differ(a: &[FileHash], b: &[FileHash]) -> Option<String> {
+    for (x, y) in a.iter().zip(b) {
+        if x.sha256 != y.sha256 || x.bytes != y.bytes {
+            return Some(format!(
+                "input file {} has SHA-256 {} ({} bytes) in one and {} ({} bytes) in the other",
+                y.path.display(),
+                x.sha256,
+                x.bytes,
+                y.sha256,
+                y.bytes
+            ));
+        }
+    }
+    let name = |l: &[FileHash]| {
+        l.iter()
+            .map(|f| f.path.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    (a.len() != b.len()).then(|| {
+        format!(
+            "{} input files ({}) against {} ({})",
+            a.len(),
+            name(a),
+            b.len(),
+            name(b)
+        )
+    })
+}
+
+/// Every input file of the merged `study` still has the hash the shards recorded (`p0`,
+/// `s0`: the first shard).
+fn check_inputs_unchanged(study: &Study, p0: &Path, s0: &ShardFile) -> Result<()> {
+    let now = input_hashes(study)?;
+    match inputs_differ(&s0.inputs, &now) {
+        None => Ok(()),
+        Some(why) => Err(refused(format!(
+            "the study {} or a file it reads changed since the shards were run ({} is the shards' record, the other the file now): {why}: refused",
+            s0.study_file.display(),
+            p0.display()
+        ))),
+    }
 }
 
 fn scatter_headers(sea: &SeaStateSet) -> Result<Vec<StateExcitation>> {
@@ -502,19 +863,14 @@ pub enum Merged {
 /// Merge the shards of `dirs` and write the one-machine outputs into `out`.
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Merged> {
     let shards = check_set(&shard_files(dirs)?)?;
-    let s0 = &shards[0].1;
+    let (p0, s0) = &shards[0];
     let path = if s0.study_file.is_file() {
         &s0.study_file
     } else {
         &s0.study_file_absolute
     };
     let study = load_study(path)?;
-    if fingerprint(&study)? != s0.fingerprint {
-        return Err(refused(format!(
-            "study {} (or its sea-state or record files) changed since the shards were run: refused",
-            s0.study_file.display()
-        )));
-    }
+    check_inputs_unchanged(&study, p0, s0)?;
     if s0.items != item_count(&study) {
         return Err(refused(format!(
             "the shards hold {} items, study {} has {}: refused",
@@ -524,29 +880,51 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<Merged> {
         )));
     }
     let wall: f64 = shards.iter().map(|(_, s)| s.wall_s).sum();
-    let rows = shards
-        .iter()
-        .flat_map(|(p, s)| s.rows.iter().enumerate().map(move |(i, r)| (p, i, r)));
     match s0.kind {
         ShardKind::Records => {
-            let rows: Vec<RecordRow> = rows
-                .map(|(p, i, r)| record_of(p, i, r))
-                .collect::<Result<_>>()?;
             let set = record_set(&study)?;
+            let rows = record_rows(&study, set, &shards)?;
             let timing = record_timing(&study, rows.len(), wall);
             let r = record_result(&study, set, rows, timing);
             write_record_study(&study, &r, out)?;
             Ok(Merged::Records(Box::new(study), Box::new(r)))
         }
         ShardKind::Scatter => {
-            let stats: Vec<RealisationStats> = rows
-                .map(|(p, i, r)| stats_of(p, i, r))
+            let bounds = stats_bounds(&study);
+            let stats: Vec<RealisationStats> = rows_at(&shards)
+                .map(|(at, r)| stats_of(&at, r, &bounds))
                 .collect::<Result<_>>()?;
             let r = merged_scatter(&study, &stats, wall)?;
             write_study(&study, &r, out)?;
             Ok(Merged::Scatter(Box::new(study), Box::new(r)))
         }
     }
+}
+
+/// Every row of the ordered `shards` with its place.
+fn rows_at(shards: &[(PathBuf, ShardFile)]) -> impl Iterator<Item = (RowAt<'_>, &[String])> {
+    shards.iter().flat_map(|(p, s)| {
+        s.rows.iter().enumerate().map(move |(i, r)| {
+            let at = RowAt {
+                file: p,
+                row: i,
+                item: s.first + i,
+            };
+            (at, r.as_slice())
+        })
+    })
+}
+
+/// The checked rows of a records merge (item `k` is the study's record `k`).
+fn record_rows(
+    study: &Study,
+    set: &RecordSet,
+    shards: &[(PathBuf, ShardFile)],
+) -> Result<Vec<RecordRow>> {
+    let q_min = study.settings.required_min_flow_m3_s;
+    rows_at(shards)
+        .map(|(at, r)| record_of(&at, r, &set.records[at.item], q_min))
+        .collect()
 }
 
 /// The scatter study's result from the merged items' statistics (state-major order).

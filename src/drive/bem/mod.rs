@@ -72,6 +72,15 @@ impl BemData {
         }
     }
 
+    /// The files [`BemData::read`] reads for `self.file`: the `.nc`, or the WAMIT `.1`, `.3`
+    /// and `.hst`.
+    pub fn source_files(&self) -> Vec<PathBuf> {
+        match self.file.extension().and_then(|e| e.to_str()) {
+            Some("1") => wamit::companions(&self.file).to_vec(),
+            _ => vec![self.file.clone()],
+        }
+    }
+
     /// Read a Capytaine `.nc` or a WAMIT `.1` (with its `.3` and `.hst`); WAMIT needs the
     /// density and gravity to dimensionalise.
     pub fn read(file: &Path, dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Result<Self> {

@@ -118,6 +118,7 @@ fn dof_index(names: &[String], dof: &str, path: &Path, var: &str) -> Result<usiz
 
 /// Read the `dof` diagonal of a Capytaine NetCDF file.
 pub fn read(path: &Path, dof: &str) -> Result<BemData> {
+    crate::input::check_regular(path)?;
     let nc = NcFile::open(path).map_err(|e| decode(path, "file", e))?;
     let omega = Var::read(&nc, path, "omega")?;
     let rad = strings(&nc, path, "radiating_dof")?;

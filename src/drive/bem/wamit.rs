@@ -26,7 +26,7 @@ fn wamit_index(dof: &str) -> Option<u32> {
 
 /// The numbers of each data line (blank and `#` lines skipped), with 1-based line numbers.
 fn rows(path: &Path, min_cols: usize) -> Result<Vec<(usize, Vec<f64>)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES)?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let t = line.trim();
@@ -66,6 +66,11 @@ fn rows(path: &Path, min_cols: usize) -> Result<Vec<(usize, Vec<f64>)>> {
 
 fn sibling(one: &Path, ext: &str) -> PathBuf {
     one.with_extension(ext)
+}
+
+/// The files of a WAMIT run: `one` (the `.1`), its `.3` and its `.hst`.
+pub(crate) fn companions(one: &Path) -> [PathBuf; 3] {
+    [one.to_path_buf(), sibling(one, "3"), sibling(one, "hst")]
 }
 
 /// Read the `dof` diagonal of `<stem>.1`, `<stem>.3` and `<stem>.hst` (`one` is the `.1`).
