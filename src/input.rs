@@ -224,7 +224,7 @@ mod tests {
     #[test]
     fn a_long_line_or_a_long_file_is_refused_naming_it() {
         let mut text = b"a,b\n1,2\n".to_vec();
-        text.extend(std::iter::repeat(b'7').take(MAX_LINE_BYTES + 1));
+        text.extend(std::iter::repeat_n(b'7', MAX_LINE_BYTES + 1));
         let e = read_capped(Path::new("x.csv"), &text[..], 0, 1 << 30).unwrap_err();
         assert!(
             e.to_string().starts_with("x.csv: line 3: longer than"),

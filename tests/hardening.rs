@@ -1631,3 +1631,205 @@ fn unreadable_inputs_and_an_unwritable_out_are_refused_naming_them() {
         assert!(!out.exists(), "{args:?} left {out_s}");
     }
 }
+
+// ---- Issue 18, part 4: bounded reading (regular files only, per-file and per-line caps)
+// and the thread pool (audit class R, tests/fuzz/audit/cases_merge.py).
+
+/// A force-series case reading `csv` (a path written into the case as it is).
+fn force_series_case(dir: &Path, csv: &str) -> PathBuf {
+    let text = case_text("studies/nrc-force-cosine.toml").replace(
+        "kind = \"force_cosine\"\namplitude_n = 120.0\nperiod_s = 5.0\nduration_s = 120.0",
+        &format!("kind = \"force_series\"\ncsv = {csv:?}"),
+    );
+    put(dir, "series.toml", &text)
+}
+
+/// A study of `small_study` on the RAO table `file` (a path written as it is).
+fn rao_study(dir: &Path, file: &str) -> PathBuf {
+    let text = fs::read_to_string(small_study(dir, 1, false)).unwrap();
+    let (head, rest) = text.split_once("[float]").unwrap();
+    let (_, tail) = rest.split_once("[study]").unwrap();
+    put(
+        dir,
+        "rao-study.toml",
+        &format!("{head}[drive]\nkind = \"rao\"\nfile = {file:?}\nmass_kg = 143.0\nstiffness_n_m = 2840.0\n\n[study]{tail}"),
+    )
+}
+
+#[cfg(target_os = "linux")]
+fn mkfifo(path: &Path) {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(path.as_os_str().as_bytes()).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0, "mkfifo");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn inputs_that_are_not_regular_files_are_refused_naming_them() {
+    // A FIFO as the study file blocked for ever; `force_series = "/dev/zero"` and an RAO
+    // table at /dev/zero read without end and aborted; a directory gave an I/O error.
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo.toml");
+    mkfifo(&fifo);
+    let o = dir.path().join("o");
+    let o = o.to_str().unwrap();
+    refused(
+        &["study", fifo.to_str().unwrap(), "--out", o],
+        &["fifo.toml", "not a regular file", "FIFO"],
+    );
+    refused(
+        &["simulate", fifo.to_str().unwrap(), "--out", o],
+        &["fifo.toml", "not a regular file"],
+    );
+    let case = force_series_case(dir.path(), "/dev/zero");
+    refused(
+        &["simulate", case.to_str().unwrap(), "--out", o],
+        &["/dev/zero", "not a regular file", "device"],
+    );
+    let study = rao_study(dir.path(), "/dev/zero");
+    study_refused_in(
+        dir.path(),
+        &study,
+        &[
+            "rao-study.toml",
+            "drive.file",
+            "/dev/zero",
+            "not a regular file",
+        ],
+    );
+    fs::create_dir(dir.path().join("table.csv")).unwrap();
+    let study = rao_study(dir.path(), "table.csv");
+    study_refused_in(
+        dir.path(),
+        &study,
+        &["drive.file", "table.csv", "not a regular file", "directory"],
+    );
+    let ss = fs::read_to_string(small_study(dir.path(), 2, false)).unwrap();
+    let on_fifo = put(
+        dir.path(),
+        "on-fifo.toml",
+        &ss.replace("\"ss.toml\"", "\"fifo.toml\""),
+    );
+    study_refused_in(
+        dir.path(),
+        &on_fifo,
+        &["study.sea_states", "fifo.toml", "not a regular file"],
+    );
+}
+
+#[test]
+fn a_long_line_or_an_oversized_input_is_refused_before_it_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    // One 2 MiB field in a hindcast CSV (a number: 1.000...0) was read whole, and a 1 GB
+    // one cost 3.8 GB; now the line is refused at once, naming the file and the line.
+    let records = "name = \"r\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n";
+    let study = study_on(dir.path(), records);
+    let long = format!("1.{}", "0".repeat(2 << 20));
+    put(
+        dir.path(),
+        "h.csv",
+        &format!("time,hs_m,tp_s\n2030-01-01T00:00:00Z,1.0,7.0\n2030-01-01T01:00:00Z,{long},7.0\n"),
+    );
+    study_refused_in(
+        dir.path(),
+        &study,
+        &["h.csv", "line 3", "longer than 1048576 bytes"],
+    );
+    // The same in a force series (streamed by the CSV reader).
+    put(
+        dir.path(),
+        "f.csv",
+        &format!("time_s,force_n\n0,{long}\n1,0\n"),
+    );
+    let case = force_series_case(dir.path(), "f.csv");
+    let o = dir.path().join("o");
+    refused(
+        &[
+            "simulate",
+            case.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        &["f.csv", "line 2", "longer than 1048576 bytes"],
+    );
+    // Sizes come from the metadata, before a byte is read: sparse files of 17 MiB (a study)
+    // and 1.5 GiB (a force series) cost nothing here and are refused naming the limit.
+    let big = dir.path().join("big.toml");
+    fs::File::create(&big).unwrap().set_len(17 << 20).unwrap();
+    refused(
+        &["study", big.to_str().unwrap(), "--out", o.to_str().unwrap()],
+        &[
+            "big.toml",
+            "17825792 bytes",
+            "above the limit of 16777216 bytes",
+        ],
+    );
+    let huge = dir.path().join("huge.csv");
+    fs::File::create(&huge).unwrap().set_len(3 << 29).unwrap();
+    let case = force_series_case(dir.path(), "huge.csv");
+    refused(
+        &[
+            "simulate",
+            case.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        &["huge.csv", "above the limit of 1073741824 bytes"],
+    );
+}
+
+/// Runs `args` in `dir` with `RAYON_NUM_THREADS=threads`, its address space capped at 3 GiB
+/// (as a batch scheduler's memory cap would).
+#[cfg(target_os = "linux")]
+fn with_threads(args: &[&str], threads: &str) -> Output {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = wavepump();
+    cmd.args(args).env("RAYON_NUM_THREADS", threads);
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let cap = libc::rlimit {
+                rlim_cur: 3 << 30,
+                rlim_max: 3 << 30,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &cap) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    cmd.output().expect("runs the binary")
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn the_thread_pool_is_capped_with_a_notice_and_a_bad_count_refused() {
+    // RAYON_NUM_THREADS=100000 started thousands of threads, and under a memory cap panicked
+    // ("global thread pool has not been initialized").
+    let dir = tempfile::tempdir().unwrap();
+    let study = small_study(dir.path(), 3, false);
+    let out = dir.path().join("o");
+    let args = [
+        "study",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let run = with_threads(&args, "100000");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    let cap = wavepump::threads::max_threads();
+    assert!(
+        err.contains("RAYON_NUM_THREADS 100000 is above the cap")
+            && err.contains(&format!("using {cap}")),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["timing"]["threads"], cap, "{summary}");
+    let run = with_threads(&args, "many");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains("RAYON_NUM_THREADS=`many`"), "{err}");
+}
