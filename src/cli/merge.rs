@@ -13,8 +13,11 @@ use wavepump::study::shard::{merge, Merged};
   wavepump merge out/syn node-a/ node-b/ node-c/
 
 Every shard-I-of-N.json of the directories is read; the set must hold each shard 0..N-1 once,
-all of one study (file, sea states and record files unchanged) and one wavepump version, else
-the merge is refused naming the shard. OUT gets exactly the files of a one-machine run
+all of one study and one wavepump version, else the merge is refused naming the shard. Each
+shard's rows must match their SHA-256; all shards must record the same SHA-256 for every input
+file (study, sea states, spectra, records, RAO, BEM), and the files must still have it; every
+number must be finite and in its column's range, record times and weights those of the study;
+a mismatch is refused naming the file (and row and column). OUT gets exactly the files of a one-machine run
 (timing fields aside), written as a transaction (docs/limits.md, \"Output folders\"). See docs/shards.md (with an example sbatch script).")]
 pub struct MergeArgs {
     /// Output directory.
