@@ -1318,11 +1318,7 @@ fn run_csv_readings_beyond_the_physics_are_refused_at_their_line() {
     calibrate_refused(&camp, out, &[], &["r.csv", "line 43", "position_m"]);
     let series = "time_s,force_n\n# a comment\n# another\n0,0\n1,10\n0.5,10\n2,0\n";
     put(dir.path(), "f.csv", series);
-    let text = case_text("studies/nrc-force-cosine.toml").replace(
-        "kind = \"force_cosine\"\namplitude_n = 120.0\nperiod_s = 5.0\nduration_s = 120.0",
-        "kind = \"force_series\"\ncsv = \"f.csv\"",
-    );
-    let case = put(dir.path(), "series.toml", &text);
+    let case = force_series_case(dir.path(), "f.csv");
     refused(
         &[
             "simulate",
@@ -1685,7 +1681,13 @@ fn inputs_that_are_not_regular_files_are_refused_naming_them() {
     let case = force_series_case(dir.path(), "/dev/zero");
     refused(
         &["simulate", case.to_str().unwrap(), "--out", o],
-        &["/dev/zero", "not a regular file", "device"],
+        &[
+            "series.toml",
+            "drive.csv",
+            "/dev/zero",
+            "not a regular file",
+            "device",
+        ],
     );
     let study = rao_study(dir.path(), "/dev/zero");
     study_refused_in(

@@ -463,14 +463,23 @@ fn a_file_changed_between_array_tasks_is_refused_and_its_task_recomputes() {
     shard(0);
     std::fs::write(d.join("rao.csv"), RAO.replace("2600.0", "2700.0")).unwrap();
     shard(1);
-    merge_refused(d, &["rao.csv", "different inputs", "SHA-256"]);
+    merge_refused(
+        d,
+        &[
+            "rao.csv",
+            "different inputs",
+            "SHA-256",
+            "in sh/shard-0-of-2.json",
+            "in sh/shard-1-of-2.json",
+        ],
+    );
     let again = shard(0);
     assert!(!again.contains("already finished"), "{again}");
     assert!(shard(1).contains("already finished"));
     cli_ok(d, &["merge", "out", "sh"], &[]);
     std::fs::remove_dir_all(d.join("out")).unwrap();
     std::fs::write(d.join("rao.csv"), RAO).unwrap();
-    merge_refused(d, &["rao.csv", "changed since the shards were run"]);
+    merge_refused(d, &["rao.csv", "changed since the shards were run", "now"]);
 }
 
 #[test]

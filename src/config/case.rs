@@ -177,6 +177,16 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
 }
 
 /// The checked `[drive]` table; series files are read relative to `dir`.
+/// The series file `csv` of `drive.csv` (relative to `dir`): a regular file, else an error
+/// naming the key.
+fn series_file(c: &Checker<'_>, dir: &Path, csv: &Path) -> Result<std::path::PathBuf> {
+    let file = dir.join(csv);
+    match crate::input::why_not_regular(&file, "does not exist") {
+        None => Ok(file),
+        Some(why) => c.fail("drive.csv", format!("series file {} {why}", file.display())),
+    }
+}
+
 fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> Result<DriveSpec> {
     let drive = match section {
         DriveSection::Sinusoid {
@@ -187,7 +197,7 @@ fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> 
             sample_dt_s,
         } => sinusoid_of(c, pump, stroke_m, period_s, offset_m, cycles, sample_dt_s)?,
         DriveSection::PositionSeries { csv } => {
-            let file = dir.join(&csv);
+            let file = series_file(c, dir, &csv)?;
             let (time_s, position_m) = read_two_columns(&file, "time_s", "position_m")?;
             let travel = pump.params.half_travel_m();
             if let Some(i) = position_m.iter().position(|x| x.abs() > travel + 1e-12) {
@@ -210,7 +220,7 @@ fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> 
             DriveSpec::PositionSeries { time_s, position_m }
         }
         DriveSection::ForceSeries { csv } => {
-            let file = dir.join(&csv);
+            let file = series_file(c, dir, &csv)?;
             let (time_s, force_n) = read_two_columns(&file, "time_s", "force_n")?;
             if let Some(i) = force_n.iter().position(|f| f.abs() > limits::MAX_FORCE_N) {
                 return Err(Error::parse(

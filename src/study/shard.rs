@@ -776,11 +776,10 @@ fn check_same_run(p0: &Path, s0: &ShardFile, p: &Path, s: &ShardFile) -> Result<
             &s.study_file.display().to_string(),
         );
     }
-    if let Some(why) = inputs_differ(&s0.inputs, &s.inputs) {
+    let labels = [p0, p].map(|f| format!("in {}", f.display()));
+    if let Some(why) = inputs_differ(&s0.inputs, &s.inputs, [&labels[0], &labels[1]]) {
         return Err(refused(format!(
-            "shards {} and {} were run on different inputs: {why} (a file changed between array tasks; rerun the shards): refused",
-            p0.display(),
-            p.display()
+            "the shards were run on different inputs: {why} (a file changed between array tasks; rerun the shards): refused"
         )));
     }
     if s.fingerprint != s0.fingerprint || s.fingerprint != fingerprint(&s.inputs) {
@@ -800,18 +799,20 @@ fn check_same_run(p0: &Path, s0: &ShardFile, p: &Path, s: &ShardFile) -> Result<
     Ok(())
 }
 
-/// How the input lists `a` (the first shard's, or as recorded) and `b` (another shard's, or
-/// as read now) differ, naming the file; `None` when every hash is the same.
-fn inputs_differ(a: &[FileHash], b: &[FileHash]) -> Option<String> {
+/// How the input lists `a` and `b` (named `labels`: two shards, or the shards' record and
+/// the files now) differ, naming the file; `None` when every hash is the same.
+fn inputs_differ(a: &[FileHash], b: &[FileHash], labels: [&str; 2]) -> Option<String> {
     for (x, y) in a.iter().zip(b) {
         if x.sha256 != y.sha256 || x.bytes != y.bytes {
             return Some(format!(
-                "input file {} has SHA-256 {} ({} bytes) in one and {} ({} bytes) in the other",
+                "input file {} has SHA-256 {} ({} bytes) {}, {} ({} bytes) {}",
                 y.path.display(),
                 x.sha256,
                 x.bytes,
+                labels[0],
                 y.sha256,
-                y.bytes
+                y.bytes,
+                labels[1]
             ));
         }
     }
@@ -836,12 +837,12 @@ fn inputs_differ(a: &[FileHash], b: &[FileHash]) -> Option<String> {
 /// `s0`: the first shard).
 fn check_inputs_unchanged(study: &Study, p0: &Path, s0: &ShardFile) -> Result<()> {
     let now = input_hashes(study)?;
-    match inputs_differ(&s0.inputs, &now) {
+    let recorded = format!("recorded in {}", p0.display());
+    match inputs_differ(&s0.inputs, &now, [&recorded, "now"]) {
         None => Ok(()),
         Some(why) => Err(refused(format!(
-            "the study {} or a file it reads changed since the shards were run ({} is the shards' record, the other the file now): {why}: refused",
-            s0.study_file.display(),
-            p0.display()
+            "the study {} or a file it reads changed since the shards were run: {why}: refused",
+            s0.study_file.display()
         ))),
     }
 }
