@@ -196,6 +196,16 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
 }
 
 /// The checked `[drive]` table; series files are read relative to `dir`.
+/// The series file `csv` of `drive.csv` (relative to `dir`): a regular file, else an error
+/// naming the key.
+fn series_file(c: &Checker<'_>, dir: &Path, csv: &Path) -> Result<std::path::PathBuf> {
+    let file = dir.join(csv);
+    match crate::input::why_not_regular(&file, "does not exist") {
+        None => Ok(file),
+        Some(why) => c.fail("drive.csv", format!("series file {} {why}", file.display())),
+    }
+}
+
 fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> Result<DriveSpec> {
     let drive = match section {
         DriveSection::Sinusoid {
@@ -206,7 +216,7 @@ fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> 
             sample_dt_s,
         } => sinusoid_of(c, pump, stroke_m, period_s, offset_m, cycles, sample_dt_s)?,
         DriveSection::PositionSeries { csv } => {
-            let file = dir.join(&csv);
+            let file = series_file(c, dir, &csv)?;
             let (time_s, position_m) = read_two_columns(&file, "time_s", "position_m")?;
             let travel = pump.params.half_travel_m();
             if let Some(i) = position_m.iter().position(|x| x.abs() > travel + 1e-12) {
@@ -229,7 +239,7 @@ fn drive_of(c: &Checker<'_>, section: DriveSection, pump: &Pump, dir: &Path) -> 
             DriveSpec::PositionSeries { time_s, position_m }
         }
         DriveSection::ForceSeries { csv } => {
-            let file = dir.join(&csv);
+            let file = series_file(c, dir, &csv)?;
             let (time_s, force_n) = read_two_columns(&file, "time_s", "force_n")?;
             if let Some(i) = force_n.iter().position(|f| f.abs() > limits::MAX_FORCE_N) {
                 return Err(Error::parse(
@@ -442,14 +452,9 @@ pub(crate) fn read_two_columns(
 /// Read the named columns (the first is time) of a CSV with a header row.
 pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     let data_err = |location: String, reason: String| Error::data(path, location, reason);
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(path)
-        .map_err(|e| match e.kind() {
-            csv::ErrorKind::Io(_) => Error::io(path, e.into()),
-            _ => data_err("header".into(), e.to_string()),
-        })?;
+    let mut builder = csv::ReaderBuilder::new();
+    builder.trim(csv::Trim::All).comment(Some(b'#'));
+    let mut reader = crate::input::csv_reader(path, crate::input::MAX_DATA_CSV_BYTES, &builder)?;
     let header = reader
         .headers()
         .map_err(|e| data_err("header".into(), e.to_string()))?

@@ -221,12 +221,16 @@ pub struct Study {
 }
 
 impl Study {
-    /// Every file the study reads: the study file, the sea-state set's files (spectra, records)
-    /// and the drive's (RAO, BEM). A run keeps them out of its output folder.
+    /// Every file the study reads, each once, in a fixed order: the study file, the sea-state
+    /// set's files (its sea-state file, the spectrum files of its sea states, its record files)
+    /// and the drive's (RAO table; BEM file, with a WAMIT `.1`'s `.3` and `.hst`). Shards hash
+    /// these (`docs/shards.md`); an output folder must not hold any of them.
     pub fn input_files(&self) -> Vec<PathBuf> {
         let mut files = vec![self.path.clone()];
         files.extend(self.sea_states.input_files());
         files.extend(self.drive.input_files());
+        let mut seen = std::collections::HashSet::new();
+        files.retain(|f| seen.insert(f.clone()));
         files
     }
 }
@@ -345,10 +349,10 @@ fn settings_of(c: &Checker, dir: &Path, s: &StudySection) -> Result<StudySetting
         Some(h) => c.range("study.water_depth_m", h, Range::positive(1e4))?,
     };
     let ss_file = dir.join(&s.sea_states);
-    if !ss_file.is_file() {
+    if let Some(why) = crate::input::why_not_regular(&ss_file, "does not exist") {
         return c.fail(
             "study.sea_states",
-            format!("sea-state file {} does not exist", ss_file.display()),
+            format!("sea-state file {} {why}", ss_file.display()),
         );
     }
     Ok(StudySettings {
@@ -437,11 +441,8 @@ fn drive_of(
                 )?,
             };
             let f = dir.join(file);
-            if !f.is_file() {
-                return c.fail(
-                    "drive.file",
-                    format!("RAO file {} does not exist", f.display()),
-                );
+            if let Some(why) = crate::input::why_not_regular(&f, "does not exist") {
+                return c.fail("drive.file", format!("RAO file {} {why}", f.display()));
             }
             Drive::Rao(RaoDrive::read(&f, terms)?)
         }
@@ -789,11 +790,8 @@ fn bem_drive(
         s.density_kg_m3,
         SEA_WATER_KG_M3,
     )?;
-    if !s.file.is_file() {
-        return c.fail(
-            "drive.file",
-            format!("BEM file {} does not exist", s.file.display()),
-        );
+    if let Some(why) = crate::input::why_not_regular(&s.file, "does not exist") {
+        return c.fail("drive.file", format!("BEM file {} {why}", s.file.display()));
     }
     let g = pump.fluid.gravity_m_s2;
     let data = BemData::read(&s.file, s.dof, rho, g)?;

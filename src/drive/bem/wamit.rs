@@ -26,7 +26,7 @@ fn wamit_index(dof: &str) -> Option<u32> {
 
 /// The numbers of each data line (blank and `#` lines skipped), with 1-based line numbers.
 fn rows(path: &Path, min_cols: usize) -> Result<Vec<(usize, Vec<f64>)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, crate::input::MAX_TABLE_BYTES)?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let t = line.trim();
