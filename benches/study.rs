@@ -47,6 +47,7 @@ fn forcing(s: &study::Study, r: &Realisation) -> Vec<f64> {
 fn integrate(s: &study::Study, terms: &DriveTerms, f: &[f64]) -> RealisationStats {
     let dt = s.settings.dt_s;
     run_realisation(&s.pump, terms, f, dt, (s.settings.ramp_s / dt) as usize)
+        .expect("the bench study's runs pass their physical checks")
 }
 
 /// One 3-hour sea state, whole and in its two stages, and one study realisation.

@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use crate::pump::prescribed::{self, Kinematics};
 use crate::pump::Pump;
 use crate::series::{summarise, RunSummary, Sample};
+use crate::solve::check::{swept_m3, RunCheck};
 use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -58,6 +59,9 @@ pub struct Simulation {
     pub summary: RunSummary,
     /// Force-driven runs only.
     pub force_driven: Option<ForceDrivenTotals>,
+    /// The run's physical checks ([`Simulation::check`]).
+    #[serde(skip)]
+    pub check: RunCheck,
 }
 
 /// Totals of a force-driven run.
@@ -75,14 +79,13 @@ pub struct ForceDrivenTotals {
     pub energy_balance_relative_error: f64,
 }
 
-/// Largest relative energy-balance residual a run may have before its answer is refused:
-/// the solver closes the balance to about 1e-6 at its default step, so a residual of 1e-3
-/// means the step does not resolve the forces (or the forces are beyond the model's range).
-pub const ENERGY_BALANCE_TOLERANCE: f64 = 1e-3;
+/// The energy-balance tolerance of every run ([`crate::solve::check`]).
+pub use crate::solve::check::ENERGY_BALANCE_TOLERANCE;
 
 impl Simulation {
     /// Checks the answer before it is written: every sample and figure finite, the energy
-    /// balance within [`ENERGY_BALANCE_TOLERANCE`]. Errors name the case file.
+    /// balance within [`ENERGY_BALANCE_TOLERANCE`] and, force-driven, the kinematic bounds of
+    /// [`RunCheck`]. Errors name the case file.
     pub fn check(&self, case_file: &Path) -> Result<()> {
         let bad = |key: &str, reason: String| Err(Error::invalid(case_file, key, reason));
         let s = &self.summary;
@@ -106,15 +109,10 @@ impl Simulation {
                 format!("the run gives a non-finite state at t = {} s", smp.time_s),
             );
         }
-        if s.energy_balance_relative_error > ENERGY_BALANCE_TOLERANCE {
-            return bad(
-                "solver.dt_s",
-                format!(
-                    "the energy balance is off by {:.3e} of the work done (tolerance {ENERGY_BALANCE_TOLERANCE:e}): \
-                     the step does not resolve the forces; use a smaller step or smaller forces",
-                    s.energy_balance_relative_error
-                ),
-            );
+        // The laws of every run (energy balance; for a force-driven run also the stroke
+        // within the travel and the delivered volume within the swept one).
+        if let Some(v) = self.check.violation() {
+            return bad("solver.dt_s", v.to_string());
         }
         Ok(())
     }
@@ -187,12 +185,14 @@ pub fn run_case(case: &Case) -> Simulation {
 fn prescribed_result(case: &Case, drive: &'static str, motion: &[Kinematics]) -> Simulation {
     let samples = prescribed::evaluate(&case.pump, motion);
     let summary = summarise(&case.pump, &samples, None);
+    let check = RunCheck::energy_only(summary.energy_balance_relative_error);
     Simulation {
         name: case.name.clone(),
         drive,
         samples,
         summary,
         force_driven: None,
+        check,
     }
 }
 
@@ -213,12 +213,25 @@ fn force_result(case: &Case, drive: &'static str, force: &[f64], t0: f64) -> Sim
     let mut summary = summarise(&case.pump, &samples, Some(run.totals.delivered_volume_m3));
     summary.end_stop_impacts = run.totals.end_stop_impacts;
     summary.energy_balance_relative_error = run.totals.energy_balance_relative_error;
+    let (lo, hi) = samples
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+            (lo.min(s.position_m), hi.max(s.position_m))
+        });
+    let check = RunCheck::new(
+        &run.totals.energy,
+        hi - lo,
+        2.0 * case.pump.params.half_travel_m(),
+        run.totals.delivered_volume_m3,
+        run.totals.swept_volume_m3,
+    );
     Simulation {
         name: case.name.clone(),
         drive,
         samples,
         summary,
         force_driven: Some(run.totals),
+        check,
     }
 }
 
@@ -287,12 +300,7 @@ pub fn run_force_driven_memory(
     // Swept volume from the travel of the recorded path (independent of the solver's
     // accounting): upward travel sweeps A1, downward A2. Exact when reversals fall on steps.
     for w in samples.windows(2) {
-        let dx = w[1].position_m - w[0].position_m;
-        swept += if dx > 0.0 {
-            areas[0] * dx
-        } else {
-            -areas[1] * dx
-        };
+        swept += swept_m3(areas, w[0].position_m, w[1].position_m);
     }
     let steps = force_n.len() - 1;
     let energy = st.energy.unwrap_or_default();

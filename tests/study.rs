@@ -65,7 +65,7 @@ fn bit_identical_across_thread_counts_and_runs() {
         pool(threads).install(|| {
             let set =
                 build_excitation(&s.sea_states, &|fr| s.drive.transfer(fr), &settings(&s)).unwrap();
-            let stats = evaluate_design(&s.pump, &s.drive.terms(), &set);
+            let stats = evaluate_design(&s.pump, &s.drive.terms(), &set).unwrap();
             let bits: Vec<u64> = set
                 .states
                 .iter()
@@ -166,7 +166,8 @@ fn regular_waves_reach_the_quasi_static_limit() {
     let [a1, a2] = s.pump.areas_m2();
     let stroke = 2.0 * s.pump.params.half_travel_m();
     for period in [12.0, 20.0] {
-        let pts = transfer::regular_waves(&s.pump, &s.drive, &[2.0], &[period], 10.0, 0.02, 20.0);
+        let pts = transfer::regular_waves(&s.pump, &s.drive, &[2.0], &[period], 10.0, 0.02, 20.0)
+            .unwrap();
         let q = pts[0].stats.mean_flow_m3_s;
         let want = (a1 + a2) * stroke / period;
         assert!((q / want - 1.0).abs() < 0.01, "T={period}: {q} vs {want}");

@@ -172,6 +172,11 @@ fn print_summary(report: &Optimum) {
         println!("  {n} = {v:.6}");
     }
     println!("  objective = {:.6e}", o.objective);
+    if o.physics_checks_passed {
+        println!(
+            "  physical checks (energy balance, stroke, delivered <= swept): passed in every run"
+        );
+    }
     for c in &o.constraints {
         println!(
             "  {:<18} value {:.5e} {} {:.5e} {}  margin {:+.4e}{}{}",
@@ -214,6 +219,9 @@ fn print_summary(report: &Optimum) {
         }
         if let Some(r) = &oos.records {
             print_record_figures("    ", r);
+        }
+        if let Some(v) = &oos.physics_violation {
+            println!("  WARNING: out of sample, a run fails its physical checks: {v}");
         }
         if !oos.violated.is_empty() {
             let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();

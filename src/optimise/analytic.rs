@@ -77,6 +77,7 @@ impl DesignModel for SinusoidModel {
             } else {
                 0.0
             }],
+            violation: None,
         }]
     }
     fn fresh(&self, _seed_offset: u64, _factor: usize) -> Option<Box<dyn DesignModel>> {

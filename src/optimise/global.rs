@@ -81,7 +81,7 @@ impl CostFunction for PenaltyCost<'_> {
         // Points outside the box (Nelder-Mead) pay for the distance.
         let out: f64 = u.iter().zip(&uc).map(|(a, b)| (a - b).abs()).sum();
         let mut phi = e.objective / self.fs + PENALTY * (viol + viol2 + out);
-        if !phi.is_finite() {
+        if !phi.is_finite() || e.violation.is_some() {
             phi = f64::MAX;
         }
         let mut b = self.best.lock().expect("best lock");

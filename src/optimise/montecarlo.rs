@@ -9,7 +9,8 @@ use crate::drive::Body;
 use crate::error::{Error, Result};
 use crate::pump::{Pump, PumpParams};
 use crate::study::evaluate::{
-    build_excitation, run_realisation_body, ExcitationSet, ExcitationSettings,
+    build_excitation, items_of, run_realisation_checked, violation_error, ExcitationSet,
+    ExcitationSettings,
 };
 use crate::study::Study;
 use rayon::prelude::*;
@@ -94,17 +95,11 @@ impl DesignModel for MonteCarloModel {
     }
     fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
         let pump = design_pump(&self.study.pump, params);
-        let items: Vec<(usize, usize)> = self
-            .set
-            .states
-            .iter()
-            .enumerate()
-            .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
-            .collect();
+        let items = items_of(&self.set);
         let stats: Vec<_> = items
             .par_iter()
             .map(|&(i, r)| {
-                run_realisation_body(
+                run_realisation_checked(
                     &pump,
                     &self.bodies[i],
                     &self.set.states[i].forces_n[r],
@@ -122,8 +117,11 @@ impl DesignModel for MonteCarloModel {
                 ..Default::default()
             })
             .collect();
-        for (&(i, _), st) in items.iter().zip(&stats) {
+        for (&(i, r), (st, check)) in items.iter().zip(&stats) {
             let m = &mut out[i];
+            if let (None, Some(v)) = (&m.violation, check.violation()) {
+                m.violation = Some(violation_error(&self.set.states[i], r, v).to_string());
+            }
             m.mean_flow_m3_s.push(st.mean_flow_m3_s);
             m.peak_rod_force_n.push(st.peak_rod_force_n);
             // The free (unclamped) pressure: with cavitation on, the clamped one sits at the

@@ -990,6 +990,10 @@ pub struct SeaStateMetrics {
     pub peak_rod_force_n: Vec<f64>,
     pub min_abs_chamber_pressure_pa: Vec<f64>,
     pub impacts_per_hour: Vec<f64>,
+    /// The first realisation that fails its physical checks ([`crate::solve::check`]), named
+    /// with its sea state (or record): the design is then infeasible.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub violation: Option<String>,
 }
 
 /// What the continuity figures of a record study are computed with: the required flow and
@@ -1048,11 +1052,20 @@ pub struct Evaluation {
     pub constraints: Vec<f64>,
     /// Raw statistic of each constraint (compare with [`ConstraintInfo::limit`]).
     pub values: Vec<f64>,
+    /// The first run of the design that fails its physical checks (energy balance, stroke,
+    /// delivered within swept volume), with its sea state and realisation: such a design is
+    /// infeasible whatever its constraints.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub violation: Option<String>,
 }
 
 impl Evaluation {
-    /// Largest g (<= 0: feasible); -inf when unconstrained.
+    /// Largest g (<= 0: feasible); -inf when unconstrained; +inf when a run of the design
+    /// fails its physical checks.
     pub fn worst(&self) -> f64 {
+        if self.violation.is_some() {
+            return f64::INFINITY;
+        }
         self.constraints
             .iter()
             .cloned()
@@ -1360,6 +1373,7 @@ pub(crate) fn evaluate_metrics(
         objective: stats.objective(),
         constraints,
         values,
+        violation: metrics.iter().find_map(|m| m.violation.clone()),
     }
 }
 

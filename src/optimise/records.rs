@@ -11,7 +11,7 @@ use super::montecarlo::design_pump;
 use super::problem::{DesignModel, RecordContinuity, SeaStateMetrics};
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
-use crate::study::records::{record_context, Plan};
+use crate::study::records::{record_context, record_violation, Plan};
 use crate::study::Study;
 use rayon::prelude::*;
 
@@ -84,6 +84,11 @@ impl DesignModel for RecordModel {
     fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
         let pump = design_pump(&self.study.pump, params);
         let st = &self.study;
+        let set = st
+            .sea_states
+            .records
+            .as_ref()
+            .expect("a record model has records");
         self.record_list()
             .par_iter()
             .map(|rec| {
@@ -94,7 +99,10 @@ impl DesignModel for RecordModel {
                     ..Default::default()
                 };
                 for r in 0..self.plan.realisations {
-                    let s = self.plan.simulate(st, &pump, rec, &prep, r).expect(checked);
+                    let (s, check) = self.plan.simulate(st, &pump, rec, &prep, r).expect(checked);
+                    if let (None, Some(v)) = (&m.violation, check.violation()) {
+                        m.violation = Some(record_violation(set, rec, r, v).to_string());
+                    }
                     m.mean_flow_m3_s.push(s.mean_flow_m3_s);
                     m.peak_rod_force_n.push(s.peak_rod_force_n);
                     // The free (unclamped) pressure, as the Monte Carlo model reports it.

@@ -115,6 +115,11 @@ pub struct OptimResult {
     pub stop_reason: StopReason,
     pub wall_time_s: f64,
     pub history: Vec<IterRecord>,
+    /// Every run of the design passed its physical checks ([`crate::solve::check`]: energy
+    /// balance, stroke within the travel, delivered within the swept volume); a design that
+    /// fails them is never reported.
+    #[serde(default)]
+    pub physics_checks_passed: bool,
 }
 
 /// Feasibility tolerance on scaled g.
@@ -179,6 +184,12 @@ pub(crate) fn check_feasible(
     info: &[ConstraintInfo],
     eval: &Evaluation,
 ) -> Result<()> {
+    if let Some(v) = &eval.violation {
+        return Err(Error::model(
+            solver.name(),
+            format!("no design to report: the best design's run fails its physical check: {v}"),
+        ));
+    }
     let worst = eval
         .constraints
         .iter()
@@ -245,5 +256,6 @@ pub(crate) fn finish(problem: &dyn DesignProblem, run: SolverRun) -> Result<Opti
         stop_reason: run.stop,
         wall_time_s: run.started.elapsed().as_secs_f64(),
         history: run.history,
+        physics_checks_passed: run.eval.violation.is_none(),
     })
 }

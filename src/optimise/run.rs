@@ -36,6 +36,9 @@ pub struct OutOfSample {
     /// A record study's continuity figures out of sample.
     #[serde(default)]
     pub records: Option<RecordFigures>,
+    /// The first out-of-sample run that fails its physical checks, `None` when all pass.
+    #[serde(default)]
+    pub physics_violation: Option<String>,
 }
 
 /// Solver comparison.
@@ -179,6 +182,7 @@ fn out_of_sample<M: DesignModel>(problem: &PumpDesignProblem<M>, x: &[f64]) -> O
         constraints,
         violated,
         records,
+        physics_violation: ev.violation,
     })
 }
 

@@ -351,7 +351,11 @@ impl Sqp<'_> {
                 .map(|i| (u[i] + alpha * qp.p[i]).clamp(0.0, 1.0))
                 .collect();
             let en = self.sc.eval(&un);
-            let phi = merit(en.objective, self.fs, &en.constraints, mu);
+            // A design whose run fails its physical checks is never accepted.
+            let phi = match en.violation {
+                None => merit(en.objective, self.fs, &en.constraints, mu),
+                Some(_) => f64::INFINITY,
+            };
             if phi.is_finite() && phi <= phi0 - 1e-4 * alpha * pred.max(0.0) {
                 return Some(((alpha, un), en));
             }

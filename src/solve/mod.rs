@@ -46,6 +46,7 @@
 //! set-valued friction laws (Pfeiffer and Glocker, Multibody Dynamics with Unilateral Contacts,
 //! Wiley 1996).
 
+pub mod check;
 pub mod memory;
 pub mod phi;
 pub mod stepper;

@@ -230,6 +230,9 @@ const FLOW_M3_S: Range = Range::closed(0.0, 10.0);
 const MASS_KG: Range = Range::closed(0.0, 1e7);
 /// Radiation damping [N s/m].
 const DAMPING_N_S_M: Range = Range::closed(0.0, 1e7);
+/// Largest share of the displaced mass by which a given `float.mass_kg` (with the piston) may
+/// differ from it.
+const FLOAT_BALLAST_SHARE: f64 = 0.1;
 /// Sea-water density [kg/m^3].
 const SEA_WATER_KG_M3: Range = Range::closed(500.0, 2000.0);
 /// Wave periods simulated per regular-wave point.
@@ -265,6 +268,7 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     }
     check_resolution(&c, &settings, &sea_states)?;
     let drive = drive_of(&c, dir, &raw, &pump, &sea_states, settings.water_depth_m)?;
+    check_body_step(&c, &drive, &pump, dt_s)?;
     let regular = raw
         .regular
         .as_ref()
@@ -378,6 +382,26 @@ fn check_resolution(c: &Checker, s: &StudySettings, sea_states: &SeaStateSet) ->
         }
     }
     Ok(())
+}
+
+/// The study step must resolve the drive's body on its stiffness
+/// ([`crate::solve::check::largest_resolving_dt_s`]), else it is refused naming `study.dt_s`,
+/// the stiffness's key or file and the largest usable step.
+fn check_body_step(c: &Checker, drive: &Drive, pump: &Pump, dt_s: f64) -> Result<()> {
+    use crate::solve::check::{largest_resolving_dt_s, natural_period_s, MAX_OMEGA_DT};
+    let k = drive.terms().stiffness_n_m;
+    let m = pump.mass_kg() + drive.min_inertia_kg();
+    match largest_resolving_dt_s(m, k) {
+        Some(dt_max) if !(dt_s <= dt_max) => c.fail(
+            "study.dt_s",
+            format!(
+                "{dt_s} s does not resolve the body: its natural period 2 pi sqrt((m + A)/k) is                  {:.4e} s (m + A = {m:.6e} kg with the piston, k = {k:.6e} N/m from {}), the                  step must be at most {MAX_OMEGA_DT} sqrt((m + A)/k): use dt_s <= {dt_max:.4e} s                  (or a softer body)",
+                natural_period_s(m, k),
+                drive.stiffness_source()
+            ),
+        ),
+        _ => Ok(()),
+    }
 }
 
 /// The drive: `[float]` or one `[drive]` kind (relative files resolved against `dir`).
@@ -515,6 +539,25 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
             format!(
                 "the displaced mass rho pi r^2 T does not carry the piston ({} kg): ballasted mass {} kg",
                 pump.params.piston_mass_kg, fl.mass_kg
+            ),
+        );
+    }
+    // The drive carries the piston's weight at mid-stroke only when float and piston weigh
+    // what the float displaces at its draft; any other mass leaves a static force on the rod
+    // the model does not carry (a 200 kg float of 5 m radius at 2 m draft: 1.6 MN).
+    let displaced_kg = rho * fl.waterplane_area_m2() * t;
+    let carried_kg = fl.mass_kg + pump.params.piston_mass_kg;
+    if f.mass_kg.is_some() && (carried_kg - displaced_kg).abs() > FLOAT_BALLAST_SHARE * displaced_kg
+    {
+        return c.fail(
+            "float.mass_kg",
+            format!(
+                "{} kg with the piston's {} kg is not the {displaced_kg:.6e} kg the float displaces at                  its draft (rho pi r^2 T; at most {} % apart): the float would not float at                  mid-stroke, and the rod would carry a static {:.4e} N the model leaves out; give                  the ballasted mass {:.6e} kg (or leave mass_kg out)",
+                fl.mass_kg,
+                pump.params.piston_mass_kg,
+                100.0 * FLOAT_BALLAST_SHARE,
+                (displaced_kg - carried_kg).abs() * pump.fluid.gravity_m_s2,
+                displaced_kg - pump.params.piston_mass_kg
             ),
         );
     }

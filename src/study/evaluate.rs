@@ -13,6 +13,7 @@ use crate::sea::{
     ramp, stream_index, Amplitudes, Realisation, SeaState, SeaStateSet, SpectralMetrics, Spectrum,
     SpectrumSpec,
 };
+use crate::solve::check::{swept_m3, RunCheck, Violation};
 use crate::solve::memory::{MemoryStates, StateSpace};
 use crate::solve::stepper::{DriveTerms, Mode, Stepper};
 use crate::study::config::StudySettings;
@@ -281,26 +282,28 @@ pub struct RealisationStats {
 ///
 /// The applied rod force is `force_n[j] + m_p g` (the drive's ballast carries the piston's
 /// weight at mid-stroke), linear between samples; the piston starts at rest at mid-stroke.
-/// Statistics cover the steps after the first `ramp_samples` samples.
+/// Statistics cover the steps after the first `ramp_samples` samples. The run must pass the
+/// physical checks of [`crate::solve::check`] (energy balance over the run, stroke and
+/// delivered volume within the kinematic bounds after the ramp), else its [`Violation`].
 pub fn run_realisation(
     pump: &Pump,
     drive: &DriveTerms,
     force_n: &[f64],
     dt_s: f64,
     ramp_samples: usize,
-) -> RealisationStats {
-    run_body(pump, drive, None, force_n, dt_s, ramp_samples)
+) -> std::result::Result<RealisationStats, Violation> {
+    checked(run_body(pump, drive, None, force_n, dt_s, ramp_samples))
 }
 
-/// [`run_realisation`] for a [`Body`]: with radiation memory the memory states run with the
-/// piston ([`MemoryStates`]) and the rod force includes the memory force.
-pub(crate) fn run_realisation_body(
+/// [`run_realisation_body`] with the run's check beside its statistics, whatever it says
+/// (the optimiser marks a violating design infeasible).
+pub(crate) fn run_realisation_checked(
     pump: &Pump,
     body: &Body,
     force_n: &[f64],
     dt_s: f64,
     ramp_samples: usize,
-) -> RealisationStats {
+) -> (RealisationStats, RunCheck) {
     run_body(
         pump,
         &body.terms,
@@ -311,6 +314,34 @@ pub(crate) fn run_realisation_body(
     )
 }
 
+/// The statistics of a run that passes its checks, else the first violation.
+fn checked(
+    (stats, check): (RealisationStats, RunCheck),
+) -> std::result::Result<RealisationStats, Violation> {
+    match check.violation() {
+        None => Ok(stats),
+        Some(v) => Err(v),
+    }
+}
+
+/// [`run_realisation`] for a [`Body`]: with radiation memory the memory states run with the
+/// piston ([`MemoryStates`]) and the rod force includes the memory force.
+pub(crate) fn run_realisation_body(
+    pump: &Pump,
+    body: &Body,
+    force_n: &[f64],
+    dt_s: f64,
+    ramp_samples: usize,
+) -> std::result::Result<RealisationStats, Violation> {
+    checked(run_realisation_checked(
+        pump,
+        body,
+        force_n,
+        dt_s,
+        ramp_samples,
+    ))
+}
+
 fn run_body(
     pump: &Pump,
     drive: &DriveTerms,
@@ -318,18 +349,18 @@ fn run_body(
     force_n: &[f64],
     dt_s: f64,
     ramp_samples: usize,
-) -> RealisationStats {
+) -> (RealisationStats, RunCheck) {
     let mut mem = memory.map(|m| MemoryStates::new(m, dt_s));
     let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
-    let p_atm = pump.fluid.atmospheric_pressure_pa;
+    let areas = pump.areas_m2();
     let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
-    let mut delivered = 0.0;
-    let mut stuck = 0.0;
-    let mut clamped = 0.0;
+    st.track_energy();
+    let mut x_prev = st.position_m;
+    let (mut swept, mut delivered) = (0.0, 0.0);
+    let (mut stuck, mut clamped) = (0.0, 0.0);
     let mut impacts = 0u64;
     let mut peak = 0.0f64;
-    let mut p_min = f64::INFINITY;
-    let mut p_free_min = f64::INFINITY;
+    let (mut p_min, mut p_free_min) = (f64::INFINITY, f64::INFINITY);
     let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut steps = 0usize;
     for (j, w) in force_n.windows(2).enumerate() {
@@ -342,42 +373,43 @@ fn run_body(
                 r
             }
         };
+        let x_step = std::mem::replace(&mut x_prev, st.position_m);
         if j < ramp_samples {
             continue;
         }
         steps += 1;
+        swept += swept_m3(areas, x_step, st.position_m);
         delivered += r.delivered_m3;
         stuck += r.stuck_s;
         clamped += r.clamped_s;
         impacts += r.impacts as u64;
         let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
         peak = peak.max(drive.rod_force_n(f1, x, v, a).abs());
-        let dir = st.current_direction();
-        // Chamber state at the step's end by the stepper's clamp law.
-        let clamp = st.clamps_now();
-        let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
-        let [p1, p2] = if clamp == [false, false] {
-            free
-        } else {
-            pump.chamber_pressures_pa(&pump.regime(dir, clamp), v, a)
-        };
-        p_min = p_min.min(p1.min(p2) + p_atm);
-        if st.mode != Mode::Stuck {
-            p_free_min = p_free_min.min(free[0].min(free[1]) + p_atm);
+        let (p_end, p_free) = end_pressures(pump, &st);
+        p_min = p_min.min(p_end);
+        if let Some(p) = p_free {
+            p_free_min = p_free_min.min(p);
         }
         x_lo = x_lo.min(x);
         x_hi = x_hi.max(x);
     }
     let t = steps as f64 * dt_s;
+    let check = RunCheck::new(
+        &st.energy.unwrap_or_default(),
+        x_hi - x_lo, // -inf without steps
+        2.0 * pump.params.half_travel_m(),
+        delivered,
+        swept,
+    );
     if steps == 0 {
-        return RealisationStats::default();
+        return (RealisationStats::default(), check);
     }
     let q = delivered / t;
     // A step's stuck and clamped parts add up to at most dt but are summed piece by piece
     // (dt - tau, then tau): a pump stuck throughout (a calm) sums to t only within rounding,
     // about 1e-13 above it. The shares are shares of t.
     let share = |part_s: f64| (part_s / t).min(1.0);
-    RealisationStats {
+    let stats = RealisationStats {
         mean_flow_m3_s: q,
         mean_hydraulic_power_w: pump.hydraulic_power_w(q),
         peak_rod_force_n: peak,
@@ -388,12 +420,38 @@ fn run_body(
         stuck_time_fraction: share(stuck),
         stroke_used_m: x_hi - x_lo,
         duration_s: t,
-    }
+    };
+    (stats, check)
+}
+
+/// The smallest absolute chamber pressure at the end of the last step by the stepper's clamp
+/// law, and, while moving, the smallest the free (unclamped) chamber laws demand [Pa].
+fn end_pressures(pump: &Pump, st: &Stepper) -> (f64, Option<f64>) {
+    let (v, a) = (st.velocity_m_s, st.acceleration_m_s2);
+    let dir = st.current_direction();
+    let clamp = st.clamps_now();
+    let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
+    let [p1, p2] = if clamp == [false, false] {
+        free
+    } else {
+        pump.chamber_pressures_pa(&pump.regime(dir, clamp), v, a)
+    };
+    let p_atm = pump.fluid.atmospheric_pressure_pa;
+    let moving = st.mode != Mode::Stuck;
+    (
+        p1.min(p2) + p_atm,
+        moving.then(|| free[0].min(free[1]) + p_atm),
+    )
 }
 
 /// Evaluate a design over every (state, realisation) of `set`: per-state statistics in the
-/// order of the sea-state file. Bit-identical for any rayon thread count.
-pub fn evaluate_design(pump: &Pump, drive: &DriveTerms, set: &ExcitationSet) -> Vec<SeaStateStats> {
+/// order of the sea-state file. Bit-identical for any rayon thread count. A run that fails
+/// its physical checks is an error naming the sea state and realisation.
+pub fn evaluate_design(
+    pump: &Pump,
+    drive: &DriveTerms,
+    set: &ExcitationSet,
+) -> Result<Vec<SeaStateStats>> {
     evaluate_design_with_progress(pump, drive, set, None)
 }
 
@@ -403,7 +461,7 @@ pub(crate) fn evaluate_design_with_progress(
     drive: &DriveTerms,
     set: &ExcitationSet,
     progress: Option<&ProgressBar>,
-) -> Vec<SeaStateStats> {
+) -> Result<Vec<SeaStateStats>> {
     let bodies = vec![Body::rigid(*drive); set.states.len()];
     evaluate_bodies_with_progress(pump, &bodies, set, progress)
 }
@@ -415,8 +473,8 @@ pub(crate) fn evaluate_bodies_with_progress(
     bodies: &[Body],
     set: &ExcitationSet,
     progress: Option<&ProgressBar>,
-) -> Vec<SeaStateStats> {
-    let stats = evaluate_items(pump, bodies, set, 0..set.n_items(), progress);
+) -> Result<Vec<SeaStateStats>> {
+    let stats = evaluate_items(pump, bodies, set, 0..set.n_items(), progress)?;
     let mut out = Vec::with_capacity(set.states.len());
     let mut k = 0;
     for st in &set.states {
@@ -424,27 +482,43 @@ pub(crate) fn evaluate_bodies_with_progress(
         out.push(summarise(st, &stats[k..k + n]));
         k += n;
     }
-    out
+    Ok(out)
+}
+
+/// The (state, realisation) pairs of `set` in state-major order.
+pub(crate) fn items_of(set: &ExcitationSet) -> Vec<(usize, usize)> {
+    set.states
+        .iter()
+        .enumerate()
+        .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
+        .collect()
+}
+
+/// The error of realisation `r` of sea state `state` that fails its physical checks.
+pub(crate) fn violation_error(state: &StateExcitation, r: usize, v: Violation) -> Error {
+    Error::model(
+        format!(
+            "sea state `{}` (sea_state[{}]), realisation {r}",
+            state.name, state.index
+        ),
+        format!("the run fails its physical check: {v}"),
+    )
 }
 
 /// Statistics of items `range` of `set` ((state, realisation) pairs in state-major order),
 /// in order, with `bodies[i]` the drive's body in state i; bit-identical for any rayon thread
-/// count. Ticks `progress` once per item.
+/// count. Ticks `progress` once per item. The first item in index order that fails its
+/// physical checks is an error naming its sea state and realisation.
 pub(crate) fn evaluate_items(
     pump: &Pump,
     bodies: &[Body],
     set: &ExcitationSet,
     range: std::ops::Range<usize>,
     progress: Option<&ProgressBar>,
-) -> Vec<RealisationStats> {
+) -> Result<Vec<RealisationStats>> {
     assert_eq!(bodies.len(), set.states.len(), "one body per sea state");
-    let items: Vec<(usize, usize)> = set
-        .states
-        .iter()
-        .enumerate()
-        .flat_map(|(i, s)| (0..s.forces_n.len()).map(move |r| (i, r)))
-        .collect();
-    items[range]
+    let items = items_of(set);
+    let runs: Vec<_> = items[range.clone()]
         .par_iter()
         .map(|&(i, r)| {
             let s = run_realisation_body(
@@ -459,5 +533,9 @@ pub(crate) fn evaluate_items(
             }
             s
         })
+        .collect();
+    runs.into_iter()
+        .zip(&items[range])
+        .map(|(s, &(i, r))| s.map_err(|v| violation_error(&set.states[i], r, v)))
         .collect()
 }

@@ -89,7 +89,8 @@ pub fn run_study(study: &Study, progress: bool) -> Result<StudyResult> {
     let t1 = Instant::now();
     let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
     let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
-    let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar));
+    let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar))
+        .map_err(|e| Error::failed(study.path.display().to_string(), "the Monte Carlo", e))?;
     bar.finish_and_clear();
     let t2 = Instant::now();
     let hours = set.simulated_hours();
@@ -158,7 +159,7 @@ pub(crate) fn scatter_result(
             r.cycles,
             s.dt_s,
             s.ramp_s,
-        ),
+        )?,
         None => Vec::new(),
     };
     Ok(StudyResult {

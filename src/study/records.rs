@@ -12,8 +12,11 @@ use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
 use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
 use crate::sea::utc::{days_from_civil, format_iso8601};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
+use crate::solve::check::{RunCheck, Violation};
 use crate::study::config::Study;
-use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats, TransferTable};
+use crate::study::evaluate::{
+    ramp_samples, run_realisation_checked, RealisationStats, TransferTable,
+};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -251,12 +254,12 @@ impl Plan {
         rec: &SeaRecord,
         prep: &PreparedRecord,
         r: u32,
-    ) -> Result<RealisationStats> {
+    ) -> Result<(RealisationStats, RunCheck)> {
         let s = &study.settings;
         let real = self.realisation(study, rec, prep, r)?;
         let mut force = real.synthesise(|fr| self.table.at(fr));
         ramp(&mut force, s.ramp_s, s.dt_s);
-        Ok(run_realisation_body(
+        Ok(run_realisation_checked(
             pump,
             &prep.body,
             &force,
@@ -278,7 +281,13 @@ impl Plan {
         let n = self.realisations;
         let (mut q, mut p, mut f, mut c) = (0.0, 0.0, 0.0, 0.0);
         for r in 0..n {
-            let st = self.simulate(study, &study.pump, rec, &prep, r)?;
+            let (st, check) = self.simulate(study, &study.pump, rec, &prep, r)?;
+            if let Some(v) = check.violation() {
+                return Err(Error::model(
+                    format!("realisation {r}"),
+                    format!("the run fails its physical check: {v}"),
+                ));
+            }
             q += st.mean_flow_m3_s;
             p += st.mean_hydraulic_power_w;
             f += st.peak_rod_force_n;
@@ -309,6 +318,14 @@ impl Plan {
             shortfall: q < s.required_min_flow_m3_s,
         })
     }
+}
+
+/// The error of realisation `r` of record `rec` that fails its physical checks.
+pub(crate) fn record_violation(set: &RecordSet, rec: &SeaRecord, r: u32, v: Violation) -> Error {
+    Error::model(
+        format!("{}, realisation {r}", record_context(set, rec)),
+        format!("the run fails its physical check: {v}"),
+    )
 }
 
 /// A record's place in the error messages: its time and its file and line.
@@ -353,7 +370,9 @@ fn evaluate_chunk(
     chunk: &[SeaRecord],
     progress: Option<&ProgressBar>,
 ) -> Result<Vec<RecordRow>> {
-    chunk
+    // Collected in record order, then the first error in that order (a parallel collect into
+    // a `Result` would hand back whichever failing record finished first).
+    let rows: Vec<Result<RecordRow>> = chunk
         .par_iter()
         .map(|rec| {
             let row = plan
@@ -364,5 +383,6 @@ fn evaluate_chunk(
             }
             row
         })
-        .collect()
+        .collect();
+    rows.into_iter().collect()
 }

@@ -330,7 +330,7 @@ pub fn run_shard(
                 .iter()
                 .map(|st| study.drive.body(st.tp_s))
                 .collect();
-            let stats = evaluate_items(&study.pump, &bodies, &set, range.clone(), Some(&bar));
+            let stats = evaluate_items(&study.pump, &bodies, &set, range.clone(), Some(&bar))?;
             (
                 ShardKind::Scatter,
                 STATS_COLUMNS.map(String::from).to_vec(),

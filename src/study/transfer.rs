@@ -1,6 +1,7 @@
 //! Transfer functions of a design: (a) regular waves, (b) the Hs x Tp matrix, (c) the year.
 
 use crate::drive::Drive;
+use crate::error::{Error, Result};
 use crate::pump::Pump;
 use crate::sea::ramp;
 use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats};
@@ -44,7 +45,8 @@ pub(crate) fn regular_force(
 }
 
 /// Mean flow and power vs period for each height (rayon over points, collected in order).
-/// The ramp is `max(ramp_s, 2 T)`; statistics cover the `cycles` periods after it.
+/// The ramp is `max(ramp_s, 2 T)`; statistics cover the `cycles` periods after it. A point
+/// whose run fails its physical checks is an error naming its height and period.
 pub fn regular_waves(
     pump: &Pump,
     drive: &Drive,
@@ -53,24 +55,33 @@ pub fn regular_waves(
     cycles: f64,
     dt_s: f64,
     ramp_s: f64,
-) -> Vec<RegularPoint> {
+) -> Result<Vec<RegularPoint>> {
     let items: Vec<(f64, f64)> = heights_m
         .iter()
         .flat_map(|&h| periods_s.iter().map(move |&t| (h, t)))
         .collect();
-    items
+    let points: Vec<Result<RegularPoint>> = items
         .par_iter()
         .map(|&(h, t)| {
             let r = ramp_s.max(2.0 * t);
             let f = regular_force(drive, h, t, cycles, dt_s, r);
-            RegularPoint {
+            let stats = run_realisation_body(pump, &drive.body(t), &f, dt_s, ramp_samples(r, dt_s))
+                .map_err(|v| {
+                    Error::model(
+                        format!("regular wave H {h} m, T {t} s"),
+                        format!("the run fails its physical check: {v}"),
+                    )
+                })?;
+            Ok(RegularPoint {
                 height_m: h,
                 period_s: t,
                 force_amplitude_n: drive.transfer(1.0 / t).norm() * 0.5 * h,
-                stats: run_realisation_body(pump, &drive.body(t), &f, dt_s, ramp_samples(r, dt_s)),
-            }
+                stats,
+            })
         })
-        .collect()
+        .collect();
+    // The first failing point in order (deterministic whatever the threads).
+    points.into_iter().collect()
 }
 
 /// One cell of the Hs x Tp matrix (states with the same Hs and Tp to 1e-6 pooled,

@@ -196,6 +196,37 @@ impl BemData {
     }
 }
 
+/// The body's inertia m + A must be positive at every frequency of the file and, with
+/// radiation memory, at infinite frequency (`a_inf_kg`): a non-positive inertia has no motion
+/// (the equation's time constant changes sign). Refused naming the file.
+fn check_inertia(data: &BemData, mass_kg: f64, a_inf_kg: Option<f64>) -> Result<()> {
+    let bad = |what: String, a: f64| {
+        Err(Error::invalid(
+            &data.file,
+            "added_mass",
+            format!(
+                "the `{}` inertia m + A is not positive {what}: m {mass_kg} kg + A {a} kg = {} kg",
+                data.dof,
+                mass_kg + a
+            ),
+        ))
+    };
+    if let Some(a) = a_inf_kg {
+        if !(mass_kg + a > 0.0) {
+            return bad("at infinite frequency (the memory fit's A_inf)".into(), a);
+        }
+    }
+    let worst = data
+        .added_mass_kg
+        .iter()
+        .zip(&data.omega_rad_s)
+        .find(|(a, _)| !(mass_kg + **a > 0.0));
+    match worst {
+        Some((&a, w)) => bad(format!("at omega {w} rad/s"), a),
+        None => Ok(()),
+    }
+}
+
 /// Complex numbers as `[re, im]` pairs in serde.
 mod complex_pairs {
     use realfft::num_complex::Complex;
@@ -263,6 +294,7 @@ pub struct BemDrive {
 impl BemDrive {
     /// A drive from read data; fits the memory when asked.
     pub fn new(data: BemData, mass_kg: f64, radiation: Radiation) -> Result<Self> {
+        check_inertia(&data, mass_kg, None)?;
         let fit = match radiation {
             Radiation::Memory => Some(radiation::fit(
                 &data.omega_rad_s,
@@ -273,6 +305,9 @@ impl BemDrive {
             )?),
             Radiation::Constant => None,
         };
+        if let Some(f) = &fit {
+            check_inertia(&data, mass_kg, Some(f.report.a_inf_kg))?;
+        }
         let (magnitude, phase) = data.polar();
         Ok(BemDrive {
             data,
@@ -352,6 +387,22 @@ impl BemDrive {
                     extra_damping_n_s_m: self.data.damping_at(w),
                     stiffness_n_m: k,
                 })
+            }
+        }
+    }
+
+    /// The smallest inertia the body puts on the piston in any sea state: its mass plus
+    /// A_inf with memory, else plus the smallest A(w) of the file [kg].
+    pub fn min_inertia_kg(&self) -> f64 {
+        match &self.fit {
+            Some(fit) => self.mass_kg + fit.report.a_inf_kg,
+            None => {
+                let a_min = self
+                    .data
+                    .added_mass_kg
+                    .iter()
+                    .fold(f64::INFINITY, |m, &a| m.min(a));
+                self.mass_kg + a_min
             }
         }
     }
