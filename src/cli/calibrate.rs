@@ -25,7 +25,8 @@ pub struct CalibrateArgs {
     /// Output directory (default: out/calibrate-<campaign name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Also write the calibrated pump as a case-file [pump]/[fluid]/[effects] fragment.
+    /// Also write the calibrated pump as a case-file [pump]/[fluid]/[effects] fragment (a
+    /// FILE inside --out, however spelled, is written with the folder; an input is refused).
     #[arg(long, value_name = "FILE")]
     pub write_pump: Option<PathBuf>,
     /// Report and leave out bad runs instead of stopping at the first.

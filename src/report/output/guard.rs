@@ -311,3 +311,112 @@ pub(super) fn remove_old(old: &Path, manifest: Option<&Manifest>, kept: &Path) -
         listing(&left)
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{OutputFolder, MANIFEST_NAME};
+    use super::*;
+
+    #[test]
+    fn a_path_through_a_missing_folder_resolves_only_without_dotdot() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = fs::canonicalize(dir.path()).unwrap();
+        let made = resolve(&dir.path().join("a/./b/../c")).unwrap_err();
+        assert!(made.to_string().contains("`..` after a folder"), "{made}");
+        assert_eq!(
+            resolve(&dir.path().join("new/x.toml")).unwrap(),
+            real.join("new/x.toml")
+        );
+        fs::create_dir(dir.path().join("a")).unwrap();
+        assert_eq!(
+            resolve(&dir.path().join("a/../a/./y")).unwrap(),
+            real.join("a/y")
+        );
+    }
+
+    #[test]
+    fn a_file_added_while_the_run_computes_stops_the_commit_and_survives() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("res");
+        let first = OutputFolder::begin(&out).unwrap();
+        fs::write(first.path().join("a.csv"), "1\n").unwrap();
+        first.commit().unwrap();
+        let second = OutputFolder::begin(&out).unwrap();
+        fs::write(second.path().join("a.csv"), "2\n").unwrap();
+        fs::write(out.join("late.txt"), "mine").unwrap();
+        let err = second.commit().unwrap_err().to_string();
+        assert!(
+            err.contains("late.txt") && err.contains("does not list"),
+            "{err}"
+        );
+        assert_eq!(fs::read_to_string(out.join("a.csv")).unwrap(), "1\n");
+        assert_eq!(fs::read_to_string(out.join("late.txt")).unwrap(), "mine");
+        let names: Vec<String> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(
+            names,
+            ["res"],
+            "the refused run's staging folder is removed"
+        );
+    }
+
+    #[test]
+    fn removing_an_old_result_keeps_what_its_manifest_does_not_list() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = dir.path().join("old");
+        fs::create_dir_all(old.join("runs")).unwrap();
+        fs::write(old.join("runs/r.csv"), "x").unwrap();
+        fs::write(old.join("s.json"), "{}").unwrap();
+        let manifest = Manifest::of_dir(&old).unwrap();
+        fs::write(old.join(MANIFEST_NAME), "{}").unwrap();
+        assert_eq!(
+            remove_old(&old, Some(&manifest), &dir.path().join("k")),
+            None
+        );
+        assert!(!old.exists());
+
+        fs::create_dir_all(old.join("runs")).unwrap();
+        fs::write(old.join("runs/r.csv"), "x").unwrap();
+        fs::write(old.join("runs/mine.txt"), "mine").unwrap();
+        let kept = dir.path().join("kept");
+        let note = remove_old(&old, Some(&manifest), &kept).expect("a notice");
+        assert!(
+            note.contains("runs/mine.txt") && note.contains("kept"),
+            "{note}"
+        );
+        assert_eq!(
+            fs::read_to_string(kept.join("runs/mine.txt")).unwrap(),
+            "mine"
+        );
+        assert!(!kept.join("runs/r.csv").exists());
+    }
+
+    #[test]
+    fn only_this_domains_dead_runs_staging_folders_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let ours = run_domain().expect("Linux has a boot id, a host name and a PID namespace");
+        let alive = std::process::id();
+        let names = [
+            format!(".res.staging-{ours}-4000000000-0"),
+            format!(".res.staging-{ours}-{alive}-0"),
+            ".res.staging-4000000000-0".to_string(),
+            ".res.old-0000000000000000-4000000000-0".to_string(),
+            ".other.staging-0-0".to_string(),
+        ];
+        for n in &names {
+            fs::create_dir(dir.path().join(n)).unwrap();
+        }
+        let notices = remove_dead_staging(dir.path(), "res", &[".staging-", ".old-"]);
+        assert!(!dir.path().join(&names[0]).exists(), "a dead run of ours");
+        for n in &names[1..] {
+            assert!(dir.path().join(n).exists(), "{n} left");
+        }
+        assert_eq!(notices.len(), 3, "{notices:?}");
+        assert!(
+            notices[..].iter().any(|n| n.contains("is alive")),
+            "{notices:?}"
+        );
+    }
+}
