@@ -568,8 +568,12 @@ fn data_line(path: &Path, row: usize) -> usize {
 fn read_header(path: &Path) -> std::result::Result<Vec<String>, String> {
     let mut builder = csv::ReaderBuilder::new();
     builder.trim(csv::Trim::All).comment(Some(b'#'));
+    // The caller names the file: an I/O error gives its own reason only.
     let mut reader = crate::input::csv_reader(path, crate::input::MAX_DATA_CSV_BYTES, &builder)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| match e {
+            Error::Io { source, .. } => source.to_string(),
+            other => other.to_string(),
+        })?;
     let h = reader.headers().map_err(|e| e.to_string())?;
     Ok(h.iter().map(|s| s.to_string()).collect())
 }
