@@ -429,7 +429,7 @@ fn cli_end_to_end() {
     cli_calibrate::run(cli_calibrate::CalibrateArgs {
         campaign: dir.path().join("camp/campaign.toml"),
         out: Some(out.clone()),
-        write_pump: Some(out.join("pump.toml")),
+        write_pump: Some(dir.path().join("pump.toml")),
         skip_bad_runs: false,
         every_row: false,
     })
@@ -437,12 +437,12 @@ fn cli_end_to_end() {
     for f in [
         "calibration.json",
         "calibration.md",
-        "pump.toml",
         "residual_phase.png",
         "residual_phase.svg",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    assert!(dir.path().join("pump.toml").is_file(), "pump.toml missing");
     let j = read_calibration(&out.join("calibration.json"));
     assert!(
         accepted(&j).contains(&"force_offset".to_string()),

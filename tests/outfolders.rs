@@ -9,6 +9,7 @@
 
 mod common;
 
+use common::folders::snapshot;
 use common::repo;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -282,15 +283,17 @@ fn a_force_series_and_a_campaigns_run_csvs_inside_out_are_refused() {
 }
 
 #[test]
-fn a_pump_file_inside_out_is_written_with_the_folder_however_spelled_and_never_over_an_input() {
+fn a_pump_file_inside_out_is_refused_however_spelled_and_never_written_over_an_input() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let camp = campaign(d);
     let toml = camp.join("campaign.toml");
     let cal = d.join("cal");
     ok(&[p("calibrate"), &toml, p("--out"), &cal]);
+    let earlier = snapshot(&cal);
     let cal_s = cal.display().to_string();
     for spelled in [
+        format!("{cal_s}/pump.toml"),
         format!("{cal_s}/./pump.toml"),
         format!("{cal_s}/../cal/pump.toml"),
         format!(
@@ -300,23 +303,33 @@ fn a_pump_file_inside_out_is_written_with_the_folder_however_spelled_and_never_o
         ),
     ] {
         let pump = PathBuf::from(&spelled);
-        ok(&[
-            p("calibrate"),
-            &toml,
-            p("--out"),
-            &cal,
-            p("--write-pump"),
-            &pump,
-        ]);
-        let text = fs::read_to_string(cal.join("pump.toml"))
-            .unwrap_or_else(|e| panic!("--write-pump {spelled}: {e}"));
-        assert!(text.contains("[pump]"), "{text}");
-        let manifest = fs::read_to_string(cal.join(MANIFEST_NAME)).unwrap();
-        assert!(manifest.contains("\"pump.toml\""), "{manifest}");
-        // The next run (without it) replaces the folder: its pump file is the run's own.
-        ok(&[p("calibrate"), &toml, p("--out"), &cal]);
-        assert!(!cal.join("pump.toml").exists());
+        refused(
+            &[
+                p("calibrate"),
+                &toml,
+                p("--out"),
+                &cal,
+                p("--write-pump"),
+                &pump,
+            ],
+            &["--write-pump", "pump.toml", "lies inside the output folder"],
+        );
+        // Refused before anything is written: the earlier result is as it was.
+        assert_eq!(snapshot(&cal), earlier, "--write-pump {spelled}");
     }
+    // Outside --out it is written, and the next run keeps it.
+    let pump = d.join("pump-calibrated.toml");
+    ok(&[
+        p("calibrate"),
+        &toml,
+        p("--out"),
+        &cal,
+        p("--write-pump"),
+        &pump,
+    ]);
+    assert!(fs::read_to_string(&pump).unwrap().contains("[pump]"));
+    ok(&[p("calibrate"), &toml, p("--out"), &cal]);
+    assert!(pump.is_file());
     // The campaign itself (through a link, too) is never overwritten.
     let before = fs::read(&toml).unwrap();
     let link = d.join("link.toml");

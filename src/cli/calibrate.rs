@@ -1,5 +1,6 @@
 //! `wavepump calibrate CAMPAIGN.toml [--out DIR] [--write-pump FILE] [--skip-bad-runs]`.
 
+use anyhow::Context;
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -11,7 +12,7 @@ use wavepump::report::OutputFolder;
 #[derive(Debug, Args)]
 #[command(after_help = "Examples:
   wavepump synth-campaign --out /tmp/camp --effect fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5
-  wavepump calibrate /tmp/camp/campaign.toml --out /tmp/cal --write-pump /tmp/cal/pump.toml
+  wavepump calibrate /tmp/camp/campaign.toml --out /tmp/cal --write-pump /tmp/pump-calibrated.toml
   wavepump calibrate /tmp/camp/campaign.toml --out /tmp/cal-rows --every-row
 
 Fits c_visc and C_orifice (unless given), then adds library effects one at a time while the
@@ -25,8 +26,8 @@ pub struct CalibrateArgs {
     /// Output directory (default: out/calibrate-<campaign name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Also write the calibrated pump as a case-file [pump]/[fluid]/[effects] fragment (a
-    /// FILE inside --out, however spelled, is written with the folder; an input is refused).
+    /// Also write the calibrated pump as a case-file [pump]/[fluid]/[effects] fragment (FILE
+    /// may not lie inside --out, which each run replaces whole, nor be one of the inputs).
     #[arg(long, value_name = "FILE")]
     pub write_pump: Option<PathBuf>,
     /// Report and leave out bad runs instead of stopping at the first.
@@ -48,16 +49,18 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     )?;
     let inputs = campaign.input_files();
     let folder = OutputFolder::begin_for(&out, &inputs)?;
-    // A pump file inside the output folder (however spelled) is written with the folder; one
-    // elsewhere is checked for writability now, before the fit; an input is never overwritten.
+    // A pump file inside the output folder (however spelled) or equal to an input is refused;
+    // it is checked for writability now, before the fit.
     let pump_file = match &args.write_pump {
-        Some(p) => Some(folder.place(p, &inputs)?),
+        Some(p) => Some(
+            folder
+                .place(p, &inputs)
+                .with_context(|| format!("--write-pump {}", p.display()))?,
+        ),
         None => None,
     };
-    if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
-        if !p.starts_with(folder.path()) {
-            check_writable_file(given)?;
-        }
+    if let Some(p) = &pump_file {
+        check_writable_file(p)?;
     }
     // What the calibration is doing, on a terminal only (a large campaign takes a while).
     let bar = if std::io::stderr().is_terminal() {
@@ -78,8 +81,8 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let cal = cal?;
     cal.write_outputs(folder.path())?;
-    if let (Some(p), Some(given)) = (&pump_file, &args.write_pump) {
-        match cal.checked_pump_fragment(given) {
+    if let Some(p) = &pump_file {
+        match cal.checked_pump_fragment(p) {
             Ok(text) => {
                 if let Some(dir) = p.parent() {
                     std::fs::create_dir_all(dir)?;

@@ -608,10 +608,10 @@ impl OutputFolder {
         Ok(())
     }
 
-    /// Where an extra file of the run (e.g. `calibrate --write-pump`) is written: a `path`
-    /// inside the target, however it is spelled (`cal/../cal/pump.toml`, an absolute path, a
-    /// link), goes into the staging folder and so into the result and its manifest; any other
-    /// `path` is written where it is. Refused when it is the target itself or one of `inputs`.
+    /// Where an extra file of the run (e.g. `calibrate --write-pump`) is written: `path` as
+    /// given. Refused, by resolved path, when it lies inside the target however it is spelled
+    /// (`cal/../cal/pump.toml`, an absolute path, a link: the target is replaced as a whole by
+    /// each run, so a file there would not outlive the next one) or is one of `inputs`.
     pub fn place<P: AsRef<Path>>(&self, path: &Path, inputs: &[P]) -> Result<PathBuf, OutputError> {
         let invalid = |reason: String| OutputError::InvalidPath {
             path: path.to_path_buf(),
@@ -630,7 +630,11 @@ impl OutputFolder {
             Ok(rel) if rel.as_os_str().is_empty() => {
                 Err(invalid("is the output folder itself".into()))
             }
-            Ok(rel) => Ok(self.staging.join(rel)),
+            Ok(_) => Err(invalid(format!(
+                "lies inside the output folder {}, which each run replaces as a whole: write \
+                 the file outside it",
+                self.target.display()
+            ))),
             Err(_) => Ok(path.to_path_buf()),
         }
     }

@@ -77,10 +77,10 @@ def pump_in(spelled):
     def fn(d):
         toml = campaign(d); sh(d, "calibrate", toml, "--out", "cal")
         return dict(args=["calibrate", toml, "--out", "cal", "--write-pump", spelled],
-                    check=lambda d, rc, err, so: None if (d / "cal/pump.toml").is_file() and "pump.toml" in rd(d, "cal/.wavepump-manifest.json") else "pump file lost (reported written)" if "wrote" in so else "pump file lost")
+                    check=lambda d, rc, err, so: "reported written" if "wrote" in so else None if (d / "cal/calibration.json").is_file() else "earlier result lost")
     return fn
-case("U09-write-pump-dot", "--write-pump ./cal/pump.toml, cal an earlier result (was: reported wrote, then deleted)", expect="ok", timeout=120)(pump_in("./cal/pump.toml"))
-case("U10-write-pump-dotdot", "--write-pump cal/../cal/pump.toml (was: deleted by the swap)", expect="ok", timeout=120)(pump_in("cal/../cal/pump.toml"))
+case("U09-write-pump-dot", "--write-pump ./cal/pump.toml, cal an earlier result (was: reported wrote, then deleted)", needles=("--write-pump", "lies inside the output folder"), timeout=120)(pump_in("./cal/pump.toml"))
+case("U10-write-pump-dotdot", "--write-pump cal/../cal/pump.toml (was: deleted by the swap)", needles=("--write-pump", "lies inside the output folder"), timeout=120)(pump_in("cal/../cal/pump.toml"))
 @case("U11-write-pump-campaign", "--write-pump camp/campaign.toml (was: the campaign overwritten)", needles=("is the input", "campaign.toml"))
 def _(d):
     toml = campaign(d); before = rd(d, toml)
