@@ -187,7 +187,7 @@ pub(crate) fn check_feasible(
     if let Some(v) = &eval.violation {
         return Err(Error::model(
             solver.name(),
-            format!("no design to report: the best design's run fails its physical check: {v}"),
+            format!("no design to report, the best one fails its physical checks: {v}"),
         ));
     }
     let worst = eval

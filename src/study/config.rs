@@ -395,7 +395,7 @@ fn check_body_step(c: &Checker, drive: &Drive, pump: &Pump, dt_s: f64) -> Result
         Some(dt_max) if !(dt_s <= dt_max) => c.fail(
             "study.dt_s",
             format!(
-                "{dt_s} s does not resolve the body: its natural period 2 pi sqrt((m + A)/k) is                  {:.4e} s (m + A = {m:.6e} kg with the piston, k = {k:.6e} N/m from {}), the                  step must be at most {MAX_OMEGA_DT} sqrt((m + A)/k): use dt_s <= {dt_max:.4e} s                  (or a softer body)",
+                "{dt_s} s does not resolve the body: its natural period 2 pi sqrt((m + A)/k) is {:.4e} s (m + A = {m:.6e} kg with the piston, k = {k:.6e} N/m from {}), the step must be at most {MAX_OMEGA_DT} sqrt((m + A)/k): use dt_s <= {dt_max:.4e} s (or a softer body)",
                 natural_period_s(m, k),
                 drive.stiffness_source()
             ),
@@ -552,7 +552,7 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
         return c.fail(
             "float.mass_kg",
             format!(
-                "{} kg with the piston's {} kg is not the {displaced_kg:.6e} kg the float displaces at                  its draft (rho pi r^2 T; at most {} % apart): the float would not float at                  mid-stroke, and the rod would carry a static {:.4e} N the model leaves out; give                  the ballasted mass {:.6e} kg (or leave mass_kg out)",
+                "{} kg with the piston's {} kg is not the {displaced_kg:.6e} kg the float displaces at its draft (rho pi r^2 T; at most {} % apart): the float would not float at mid-stroke, and the rod would carry a static {:.4e} N the model leaves out; give the ballasted mass {:.6e} kg (or leave mass_kg out)",
                 fl.mass_kg,
                 pump.params.piston_mass_kg,
                 100.0 * FLOAT_BALLAST_SHARE,

@@ -51,7 +51,9 @@ def _(d):
     with h5py.File(d / "studies/data/bem/lords-cove-float.nc", "r+") as f:
         f["hydrostatic_stiffness"][...] = 1e6
     t = rd(d, "studies/lords-cove-bem.toml")
-    return study(d, t.replace("realisations = 8", "realisations = 1").replace("duration_s = 1200.0", "duration_s = 200.0"), "studies/bem.toml")
+    t = (t.replace("realisations = 8", "realisations = 1").replace("duration_s = 1200.0", "duration_s = 200.0")
+          .replace("sample_time_series_s = 300.0", "sample_time_series_s = 50.0").replace("plots = true", "plots = false"))
+    return study(d, t, "studies/bem.toml")
 @case("Y06-bem-added-mass-neg", "WAMIT added mass -1e5 kg at every frequency (m + A < 0; was: stroke above the travel)", needles=("w.1", "added_mass", "not positive"))
 def _(d): return wamit(d, edit_1=negative_a)
 @case("Y07-float-r5-200kg", "float radius 5 m, draft 2 m, mass 200 kg (displaces 161 t)", needles=("bad.toml", "float.mass_kg"))
@@ -70,9 +72,11 @@ def _(d):
     t = with_drive(small(d), HARD) + "\n[optimise]" + table.replace("sea_states = [7, 8, 13]", "sea_states = [0, 1]")
     wr(d, "studies/opt.toml", t)
     return dict(args=["optimise", "studies/opt.toml", "--out", "o"], out="o")
-@case("Y12-optimise-report-says-passed", "optimise-lords-cove: the optimum's report says its checks passed", expect="ok", timeout=600)
+@case("Y12-optimise-report-says-passed", "optimise-lords-cove with 1 realisation, 2 swarm iterations: the optimum's report says its checks passed", expect="ok", timeout=600)
 def _(d):
     import json
+    t = rd(d, "studies/optimise-lords-cove.toml").replace("realisations = 2", "realisations = 1").replace("swarm_iterations = 6", "swarm_iterations = 2")
+    wr(d, "studies/optimise-lords-cove.toml", t)
     def check(d, rc, err, so):
         if rc != 0: return None
         j = json.loads((d / "o/optimum.json").read_text())

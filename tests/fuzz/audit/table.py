@@ -43,6 +43,17 @@ BEFORE = {
     "S04-regular-many": "16 Dec: exit 0 after about 45 s (the list had no limit)",
     "S05-many-sea-states": "16 Dec: refused by the study's size limit after about 12 s of loading, naming the study only",
     "C04-run-pressure-1e300": "not run before the fix; no bound (as A46)", "C05-run-velocity-1e300": "not run before the fix; no bound (as A46)",
+    # Issue 18 part 1 (cases_physics.py); "before" is the binary of the original main (273c314).
+    "Y01-rao-stiff-1e6": "exit 0: 7.7e-3 m3/s with 3.1e4 impacts/h (converged 4.3e-4 m3/s)",
+    "Y02-rao-stiff-1e8": "exit 0: 0.19 m3/s with 5.8e5 impacts/h",
+    "Y04-wamit-hst-1e6": "exit 0, `null` in summary.json",
+    "Y05-netcdf-stiffness-1e6": "exit 0",
+    "Y06-bem-added-mass-neg": "exit 0, `null` in summary.json",
+    "Y07-float-r5-200kg": "exit 0",
+    "Y09-study-energy": "exit 0 (energy balance off by 28 %)",
+    "Y10-records-energy": "exit 0",
+    "Y11-optimise-energy": "refused as `infeasible: constraint cavitation`, from runs whose energy balance is off by up to 100 %",
+    "Y12-optimise-report-says-passed": "no `physics_checks_passed` in optimum.json",
 }
 def cell(t): return str(t).replace("|", "\\|").replace("\n", " ")
 print("| id | input | expected | got now (exit, s, message) | before | fixed? |")
