@@ -423,6 +423,9 @@ fn cli_end_to_end() {
         cycles: 2.0,
         sample_rate_hz: 25.0,
         matrix: cli_synth::Matrix::Report14,
+        third_harmonic: 0.0,
+        creep_m_s: 0.0,
+        hose_follows_column: false,
     })
     .unwrap();
     let out = dir.path().join("cal");
@@ -901,4 +904,125 @@ fn oversampled_runs_are_fitted_on_block_means() {
         "{:?}",
         blocks.unexplained_residual
     );
+}
+
+/// A campaign built as a lab would run it (issue 23): the report's 20-run matrix, 10 cycles
+/// at 100 Hz, an actuator with a 2 % third harmonic and a slow creep (2 mm over the longest
+/// run), realistic sensor noise, the inlet hose sensor following the column.
+fn lab_style(effects: &[&str], seed: u64) -> SynthOptions {
+    let mut o = small(effects, seed);
+    o.runs = wavepump::calibrate::RunMatrix::Report20.runs();
+    o.cycles = 10.0;
+    o.sample_rate_hz = 100.0;
+    o.actuator = wavepump::calibrate::Actuator {
+        third_harmonic: 0.02,
+        third_harmonic_phase_rad: 0.7,
+        creep_m_s: 1e-5,
+        hose_follows_column: true,
+    };
+    o
+}
+
+/// No passengers: an effect whose held-out gain on every channel is within noise is rejected,
+/// whatever its Wald statistic. On issue 23's campaign (8 m inlet hose, gaseous cavitation
+/// at 70 kPa absolute, the hose sensor following the column) the original selection accepted
+/// a valve cracking of 0.16 kPa at step 2 (held-out force RMSE 8.65 N before and 8.64 N after,
+/// p2 2327 -> 2319 Pa with a 250 Pa floor; Wald and the pooled held-out test passed).
+#[test]
+fn zero_gain_passenger_is_rejected() {
+    use wavepump::calibrate::select::Rejection;
+    let dir = tempfile::tempdir().unwrap();
+    let o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            "cavitation:release_pressure_pa=70000,void_persistence=0",
+        ],
+        1,
+    );
+    let path = write_campaign(dir.path(), &o).unwrap();
+    let cal = calibrate_file(&path, false).unwrap();
+    let names: Vec<LibraryEffect> = cal.selection.accepted.iter().map(|t| t.effect).collect();
+    assert!(!names.contains(&LibraryEffect::ValveCracking), "{names:?}");
+    let vc = cal
+        .selection
+        .rejected
+        .iter()
+        .find(|t| t.effect == LibraryEffect::ValveCracking)
+        .expect("valve_cracking tried");
+    assert!(
+        matches!(vc.reason, Some(Rejection::Passenger { .. })),
+        "{:?}",
+        vc.reason
+    );
+    // Every accepted effect brought a held-out gain beyond noise on some channel.
+    for t in &cal.selection.accepted {
+        let h = t.heldout.expect("held out");
+        assert!(
+            h.per_channel.iter().flatten().any(|g| g.above_noise()),
+            "{:?}: {h:?}",
+            t.effect
+        );
+    }
+}
+
+/// Issue 23: a seal whose friction changes smoothly across about 2 mm/s around zero velocity
+/// (regularised, tanh, no breakaway peak), on the lab-style campaign with fluid inertia. Before,
+/// it was named Coulomb at 33.9 N of 35 and the regularised law rejected as "not significant
+/// (Wald 4.6 <= 5.2)": its Wald test was on the breakaway force alone (truly nil here), not on
+/// the transition velocity (2.003 +- 0.015 mm/s); held-out force error 1.21 x the noise floor.
+#[test]
+fn regularised_friction_is_told_apart_from_coulomb() {
+    let o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5",
+            "coulomb_friction:force_n=35,regularisation_velocity_m_s=0.002",
+        ],
+        2,
+    );
+    let (_d, j) = calibrated(&o);
+    let acc = accepted(&j);
+    assert!(
+        acc.iter().any(|a| a == "stribeck_friction"),
+        "{acc:?}: {:?}",
+        j.effects
+    );
+    within(&j, "stribeck_friction.force_n", 35.0, 0.10);
+    within(
+        &j,
+        "stribeck_friction.regularisation_velocity_m_s",
+        0.002,
+        0.10,
+    );
+    within(&j, "fluid_inertia.inlet_hose_length_m", 3.0, 0.10);
+    within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+}
+
+/// A transition the data cannot resolve (0.5 mm/s at 50 Hz, where the velocity moves by
+/// 2.6 mm/s or more between samples at the reversals) is named Coulomb, and the regularised
+/// law is rejected saying that its transition is below the data's resolution.
+#[test]
+fn unresolved_transition_is_said_to_be_below_resolution() {
+    use wavepump::calibrate::select::Rejection;
+    let dir = tempfile::tempdir().unwrap();
+    let o = small(
+        &["coulomb_friction:force_n=35,regularisation_velocity_m_s=0.0005"],
+        3,
+    );
+    let path = write_campaign(dir.path(), &o).unwrap();
+    let cal = calibrate_file(&path, false).unwrap();
+    let names: Vec<LibraryEffect> = cal.selection.accepted.iter().map(|t| t.effect).collect();
+    assert_eq!(names, [LibraryEffect::CoulombFriction]);
+    let st = cal
+        .selection
+        .rejected
+        .iter()
+        .find(|t| t.effect == LibraryEffect::StribeckFriction)
+        .expect("stribeck_friction tried");
+    let Some(Rejection::TransitionBelowResolution { step_m_s, .. }) = &st.reason else {
+        panic!("{:?}", st.reason);
+    };
+    assert!(*step_m_s > 0.0005 && *step_m_s < 0.01, "{step_m_s}");
 }

@@ -6,6 +6,14 @@ use super::model::Param;
 use serde::{Deserialize, Serialize};
 
 /// A candidate effect of the library.
+///
+/// Seal kinds (issue 20, not in yet): when `src/pump/` gets the ring and clearance seal models,
+/// each becomes a variant here (`RingSeal`: friction coefficients per metre of ring;
+/// `ClearanceSeal`: the radial clearance, whose Couette force mu 2 pi R L x' / h is linear in
+/// 1/h and whose leakage enters the delivered flow), with its columns added to
+/// [`super::model::Param`] and the basis pumps of `model::Basis` (one per coefficient set to
+/// 1), its Wald null and own parameters in [`Self::own_params`], and its signature below; the
+/// selection, hold-out, passenger and run-to-run tests then apply unchanged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum LibraryEffect {

@@ -21,4 +21,6 @@ pub use campaign::{load_campaign, Campaign, Channel};
 pub use library::LibraryEffect;
 pub use pipeline::{calibrate, calibrate_file, calibrate_rows, calibrate_with_progress};
 pub use report::{Calibration, CalibrationRun};
-pub use synth::{write_campaign, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions};
+pub use synth::{
+    write_campaign, Actuator, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions,
+};

@@ -25,7 +25,7 @@ use std::path::Path;
 const HOLDOUT_SCHEME: &str = "the last whole cycle of each run with at least two whole cycles is held out; the other cycles are training data, dealt into 4 cross-validation folds by cycle index; samples within half a sample step of a velocity reversal are left out everywhere";
 
 /// How effects are selected (`selection_rule` of `calibration.json`).
-const SELECTION_RULE: &str = "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty and its parameters agree between runs";
+const SELECTION_RULE: &str = "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty, on some channel the held-out gain is beyond noise (no passengers) and its parameters agree between runs";
 
 /// The `calibration.json` document (fields: `docs/calibration.md`), written by serde and read
 /// back as this type. serde_json writes a map's keys in sorted order; the nested structs list
@@ -508,13 +508,13 @@ impl CalibrationRun {
             cv_chi2_gain: t.cv_gain,
             cv_margin: t.cv_margin,
             delta_bic: t.delta_bic,
-            heldout_chi2_gain: t.heldout_gain,
-            heldout_chi2_gain_uncertainty: t.heldout_uncertainty,
+            heldout_chi2_gain: t.heldout.map(|h| h.total.gain),
+            heldout_chi2_gain_uncertainty: t.heldout.map(|h| h.total.uncertainty),
             heldout_rmse: ChannelValues::of(&self.ctx.present, |ch| t.fit.heldout_rmse[ch.index()]),
             indistinguishable_from: self.twins(t.effect),
             name: t.effect,
             parameters,
-            rejected_because: t.reason.clone(),
+            rejected_because: t.reason.as_ref().map(ToString::to_string),
             signature: t.effect.signature().to_string(),
             std_errors,
             step: t.step,
@@ -998,6 +998,16 @@ pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
             t[Param::OutletLength.index()]
         ),
         LibraryEffect::CoulombFriction => format!("seal friction of {:.1} N against the motion", t[Param::Friction.index()]),
+        LibraryEffect::StribeckFriction
+            if t[Param::Stribeck.index()] <= 2.0 * f.std_err[Param::Stribeck.index()] =>
+        {
+            format!(
+                "regularised seal friction {:.1} N, smooth through zero velocity (regularisation {:.2} mm/s); no breakaway peak resolved ({:.1} N, below 2 standard errors)",
+                t[Param::Friction.index()],
+                1000.0 * f.shape.regularisation_velocity_m_s,
+                t[Param::Stribeck.index()],
+            )
+        }
         LibraryEffect::StribeckFriction => format!(
             "seal friction {:.1} N running, {:.1} N more at breakaway (Stribeck velocity {:.1} mm/s), smooth through zero velocity (regularisation {:.1} mm/s)",
             t[Param::Friction.index()],

@@ -19,7 +19,7 @@
 use super::campaign::Channel;
 use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
 use super::library::LibraryEffect;
-use super::model::{Param, Split};
+use super::model::{Param, Split, NCH};
 use super::residual::Z_LIMIT;
 use crate::error::Result;
 use rayon::prelude::*;
@@ -38,13 +38,12 @@ pub struct Trial {
     /// inside the search range).
     pub wald: Option<f64>,
     pub wald_limit: Option<f64>,
-    /// Held-out chi^2 gain over the current model and its standard uncertainty (`None` when
+    /// Held-out chi^2 gains over the current model, in all and per channel (`None` when
     /// nothing is held out).
-    pub heldout_gain: Option<f64>,
-    pub heldout_uncertainty: Option<f64>,
+    pub heldout: Option<HeldoutGains>,
     pub acceptable: bool,
     /// Why the candidate was not accepted (`None` when accepted or never judged best).
-    pub reason: Option<String>,
+    pub reason: Option<Rejection>,
 }
 
 /// Wald statistic of `effect`'s parameters in `f` against "no effect" (0 for lengths,
@@ -82,6 +81,14 @@ pub fn wald_statistic(f: &Fit, effect: LibraryEffect) -> Option<(f64, f64)> {
                     add(f.theta[p.index()] / f.std_err[p.index()]);
                 }
             }
+            // The regularised law's own parameter is its transition velocity too (null 0:
+            // Coulomb's step): a seal that changes smoothly through zero velocity with no
+            // breakaway peak (F_s = 0) is significant by it.
+            if effect == LibraryEffect::StribeckFriction {
+                if let Some(se) = f.shape_se[1] {
+                    add(f.shape.regularisation_velocity_m_s / se);
+                }
+            }
         }
     }
     (k > 0.0).then_some((w, k))
@@ -104,14 +111,75 @@ pub struct Selection {
     pub indistinguishable: Vec<(LibraryEffect, Vec<LibraryEffect>)>,
 }
 
-/// Held-out chi^2 gain of `f` over `current` (sum over held-out samples and channels of the
-/// fall of the squared residual in noise units) and its standard uncertainty: the spread of the
-/// per-sample falls, sqrt(sum (d - mean d)^2), inflated by sqrt(n / n_eff) for correlated
-/// residuals. `None` when nothing is held out.
-fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<(f64, f64)> {
-    let mut d = Vec::new();
-    for (ri, run) in ctx.runs.iter().enumerate() {
-        for ch in &ctx.present {
+/// Held-out chi^2 gain of a candidate over the current model: the sum over held-out samples of
+/// the fall of the squared residual in noise units, and its standard uncertainty.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldoutGain {
+    pub gain: f64,
+    pub uncertainty: f64,
+    /// The current model's held-out chi^2 (sum of its squared residuals in noise units) and
+    /// the samples it sums.
+    pub before: f64,
+    pub samples: usize,
+}
+
+impl HeldoutGain {
+    /// The gain of the pairs (e0^2, e1^2) of squared residuals in noise units (one per held-out
+    /// sample, current model and candidate): the sum of the falls d = e0^2 - e1^2, with the
+    /// uncertainty sqrt(sum (d - mean d)^2) inflated by sqrt(`inflation`) for correlated
+    /// residuals.
+    fn of(pairs: &[(f64, f64)], inflation: f64) -> Option<Self> {
+        if pairs.is_empty() {
+            return None;
+        }
+        let n = pairs.len() as f64;
+        let gain = pairs.iter().map(|(a, b)| a - b).sum::<f64>();
+        let mean = gain / n;
+        let spread = pairs
+            .iter()
+            .map(|(a, b)| (a - b - mean).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        Some(HeldoutGain {
+            gain,
+            uncertainty: spread * inflation.sqrt(),
+            before: pairs.iter().map(|p| p.0).sum(),
+            samples: pairs.len(),
+        })
+    }
+
+    /// Whether the gain stands out of the noise: above [`PASSENGER_Z`] uncertainties (it is
+    /// not chance) *and* above the standard deviation of the held-out chi^2 itself,
+    /// sqrt(2 n) x its mean (the held-out RMSE falls by more than its own statistical
+    /// uncertainty, RMSE / sqrt(2 n)): a real but negligible change of a large structured
+    /// residual is within noise.
+    pub fn above_noise(&self) -> bool {
+        let n = self.samples as f64;
+        self.gain > PASSENGER_Z * self.uncertainty && self.gain > self.before * (2.0 / n).sqrt()
+    }
+}
+
+/// Standard uncertainties a candidate's held-out gain must exceed on at least one channel
+/// ([`Rejection::Passenger`]).
+pub const PASSENGER_Z: f64 = 2.0;
+
+/// The held-out gains of a candidate: over all channels and per channel (by
+/// [`Channel::index`], `None` for a channel not present or with nothing held out).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldoutGains {
+    pub total: HeldoutGain,
+    pub per_channel: [Option<HeldoutGain>; NCH],
+}
+
+/// Held-out chi^2 gains of `f` over `current` ([`HeldoutGains`]): per held-out sample and
+/// channel the squared residuals e0^2, e1^2 in noise units, uncertainties inflated by n/n_eff. `None` when nothing is held out.
+fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<HeldoutGains> {
+    let infl = (f.n_train as f64 / f.n_eff).max(1.0);
+    let mut all = Vec::new();
+    let mut per_channel = [None; NCH];
+    for ch in &ctx.present {
+        let mut d = Vec::new();
+        for (ri, run) in ctx.runs.iter().enumerate() {
             let (Some(y), Some(p0), Some(p1)) = (
                 run.data.channels[ch.index()].as_ref(),
                 current.predictions[ri][ch.index()].as_ref(),
@@ -123,19 +191,176 @@ fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<(f64, f64)> {
             for i in 0..y.len() {
                 if run.split[i] == Split::Holdout && !run.near_reversal[i] {
                     let (e0, e1) = ((y[i] - p0[i]) / sigma, (y[i] - p1[i]) / sigma);
-                    d.push(e0 * e0 - e1 * e1);
+                    d.push((e0 * e0, e1 * e1));
                 }
             }
         }
+        per_channel[ch.index()] = HeldoutGain::of(&d, infl);
+        all.extend(d);
     }
-    if d.is_empty() {
+    Some(HeldoutGains {
+        total: HeldoutGain::of(&all, infl)?,
+        per_channel,
+    })
+}
+
+/// Why a candidate was not accepted: the first test it failed, with its numbers
+/// (`Display` gives the report's `rejected_because`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rejection {
+    /// The cross-validated chi^2 gain is within the noise margin.
+    CrossValidation { gain: f64, margin: f64 },
+    /// BIC does not fall.
+    Bic { delta: f64 },
+    /// The effect's own parameters are not significant (Wald test).
+    NotSignificant { wald: f64, limit: f64 },
+    /// The regularised friction failed `failed` (cross-validation, BIC or Wald), and the data
+    /// cannot show a transition through zero velocity narrower than `step_m_s`: the smallest
+    /// velocity step between samples at the reversals over the runs (|x''| dt, of run `run`
+    /// at `rate_hz`), or than the fitted motion's velocity error `velocity_error_m_s`
+    /// (position-fit RMS x omega) where that is larger.
+    TransitionBelowResolution {
+        failed: Box<Rejection>,
+        step_m_s: f64,
+        run: String,
+        rate_hz: f64,
+        velocity_error_m_s: f64,
+    },
+    /// The held-out chi^2 gain over all channels does not exceed its uncertainty.
+    NoHeldoutGain { gain: f64, uncertainty: f64 },
+    /// A passenger: on no channel does the held-out gain exceed [`PASSENGER_Z`] of its
+    /// uncertainty, whatever the other tests say (the largest ratio is given).
+    Passenger {
+        channel: Channel,
+        gain: f64,
+        uncertainty: f64,
+        before: f64,
+        samples: usize,
+    },
+    /// The winner's own parameters change from run to run.
+    RunToRun { findings: Vec<String> },
+}
+
+impl Rejection {
+    /// Whether the candidate's signature was not seen in the data (cross-validation, BIC or
+    /// Wald), as opposed to seen but of no held-out use or inconsistent between runs.
+    fn not_seen(&self) -> bool {
+        matches!(
+            self,
+            Rejection::CrossValidation { .. }
+                | Rejection::Bic { .. }
+                | Rejection::NotSignificant { .. }
+        )
+    }
+}
+
+impl std::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Rejection::CrossValidation { gain, margin } => write!(
+                f,
+                "cross-validated chi2 gain {gain:.1} is not above the noise margin {margin:.1}"
+            ),
+            Rejection::Bic { delta } => write!(f, "BIC does not fall (delta {delta:.1})"),
+            Rejection::NotSignificant { wald, limit } => write!(
+                f,
+                "its parameters are not significant (Wald {wald:.1} <= {limit:.1})"
+            ),
+            Rejection::TransitionBelowResolution {
+                failed,
+                step_m_s,
+                run,
+                rate_hz,
+                velocity_error_m_s,
+            } => write!(
+                f,
+                "{failed}; a transition through zero velocity narrower than {:.2} mm/s is below the data's resolution (the velocity moves {:.2} mm/s between samples at the reversals of run {run} at {rate_hz:.0} Hz; the fitted motion's velocity error is about {:.3} mm/s)",
+                1000.0 * step_m_s.max(*velocity_error_m_s),
+                1000.0 * step_m_s,
+                1000.0 * velocity_error_m_s
+            ),
+            Rejection::NoHeldoutGain { gain, uncertainty } => write!(
+                f,
+                "held-out chi2 gain {gain:.1} does not exceed its uncertainty {uncertainty:.1}"
+            ),
+            Rejection::Passenger {
+                channel,
+                gain,
+                uncertainty,
+                before,
+                samples,
+            } => write!(
+                f,
+                "no held-out gain beyond noise on any channel (a passenger; best: {} chi2 gain {gain:.1}, uncertainty {uncertainty:.1}, held-out chi2 {before:.1} on {samples} samples: the gain must exceed {PASSENGER_Z} uncertainties and sqrt(2 n) x the mean chi2)",
+                channel.short()
+            ),
+            Rejection::RunToRun { findings } => {
+                write!(f, "run-to-run consistency: {}", findings.join("; "))
+            }
+        }
+    }
+}
+
+/// [`Rejection::TransitionBelowResolution`]: the finest velocity step between samples at the
+/// reversals over the runs (|x''| dt at the largest |x'| still left out, i.e. at the reversal)
+/// and the velocity error of the fitted motion there.
+fn transition_resolution(ctx: &Context, failed: Rejection) -> Rejection {
+    let mut best = (f64::INFINITY, String::new(), f64::NAN, 0.0);
+    for run in &ctx.runs {
+        let t = &run.data.time_s;
+        let n = t.len();
+        if n < 2 {
+            continue;
+        }
+        let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+        let w = run.motion.omega_rad_s;
+        // |x''| at a reversal: the fitted motion's largest acceleration where x' = 0.
+        let a_rev = run
+            .velocity_m_s
+            .windows(2)
+            .zip(run.acceleration_m_s2.windows(2))
+            .filter(|(v, _)| v[0].signum() != v[1].signum())
+            .map(|(_, a)| 0.5 * (a[0].abs() + a[1].abs()))
+            .fold(f64::NAN, f64::min);
+        let step = a_rev * dt;
+        if step < best.0 {
+            best = (
+                step,
+                run.data.name.clone(),
+                1.0 / dt,
+                run.motion.residual_rms_m * w,
+            );
+        }
+    }
+    Rejection::TransitionBelowResolution {
+        failed: Box::new(failed),
+        step_m_s: best.0,
+        run: best.1,
+        rate_hz: best.2,
+        velocity_error_m_s: best.3,
+    }
+}
+
+/// The passenger test: `None` when some channel's held-out gain stands out of the noise,
+/// otherwise the channel closest to it.
+fn passenger(gains: &HeldoutGains) -> Option<Rejection> {
+    let present = gains
+        .per_channel
+        .iter()
+        .zip(Channel::ALL)
+        .filter_map(|(g, ch)| Some((ch, (*g)?)));
+    if present.clone().any(|(_, g)| g.above_noise()) {
         return None;
     }
-    let n = d.len() as f64;
-    let mean = d.iter().sum::<f64>() / n;
-    let spread = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>().sqrt();
-    let infl = (f.n_train as f64 / f.n_eff).max(1.0);
-    Some((mean * n, spread * infl.sqrt()))
+    let share = |g: &HeldoutGain| g.gain / g.before.max(f64::MIN_POSITIVE);
+    let (channel, g) = present.max_by(|a, b| share(&a.1).total_cmp(&share(&b.1)))?;
+    Some(Rejection::Passenger {
+        channel,
+        gain: g.gain,
+        uncertainty: g.uncertainty,
+        before: g.before,
+        samples: g.samples,
+    })
 }
 
 fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: usize) -> Trial {
@@ -150,42 +375,37 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     let dbic = f.n_eff * ratio.ln() + dp * f.n_eff.ln();
     let wald = wald_statistic(&f, effect);
     let wald_limit = wald.map(|(_, k)| k + 3.0 * (2.0 * k).sqrt());
-    let significant = match (wald, wald_limit) {
-        (Some((w, _)), Some(l)) => w > l,
-        _ => true,
-    };
     let held = heldout_gain(ctx, current, &f);
     // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
     // numbers; the model that wins is predicted again).
     f.predictions = Vec::new();
-    let held_ok = held.is_none_or(|(g, u)| g > u);
     let reason = if gain <= margin {
-        Some(format!(
-            "cross-validated chi2 gain {gain:.1} is not above the noise margin {margin:.1}"
-        ))
+        Some(Rejection::CrossValidation { gain, margin })
     } else if dbic >= 0.0 {
-        Some(format!("BIC does not fall (delta {dbic:.1})"))
-    } else if !significant {
-        Some(format!(
-            "its parameters are not significant (Wald {:.1} <= {:.1})",
-            wald.map_or(0.0, |w| w.0),
-            wald_limit.unwrap_or(0.0)
-        ))
-    } else if !held_ok {
-        let (g, u) = held.unwrap_or((0.0, 0.0));
-        Some(format!(
-            "held-out chi2 gain {g:.1} does not exceed its uncertainty {u:.1}"
-        ))
+        Some(Rejection::Bic { delta: dbic })
+    } else if let Some(((w, _), l)) = wald.zip(wald_limit).filter(|((w, _), l)| w <= l) {
+        Some(Rejection::NotSignificant { wald: w, limit: l })
+    } else if let Some(h) = held.filter(|h| h.total.gain <= h.total.uncertainty) {
+        Some(Rejection::NoHeldoutGain {
+            gain: h.total.gain,
+            uncertainty: h.total.uncertainty,
+        })
     } else {
-        None
+        held.as_ref().and_then(passenger)
+    };
+    // Regularised friction not seen: say what the data can resolve.
+    let reason = match reason {
+        Some(r) if effect == LibraryEffect::StribeckFriction && r.not_seen() => {
+            Some(transition_resolution(ctx, r))
+        }
+        r => r,
     };
     Trial {
         effect,
         step,
         acceptable: reason.is_none(),
         reason,
-        heldout_gain: held.map(|h| h.0),
-        heldout_uncertainty: held.map(|h| h.1),
+        heldout: held,
         wald: wald.map(|w| w.0),
         wald_limit,
         cv_gain: gain,
@@ -235,7 +455,7 @@ fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>>
             return Ok(Some(bi));
         }
         trials[bi].acceptable = false;
-        trials[bi].reason = Some(format!("run-to-run consistency: {}", found.join("; ")));
+        trials[bi].reason = Some(Rejection::RunToRun { findings: found });
     }
 }
 
@@ -442,3 +662,42 @@ pub fn run_consistency(
 /// Share of a parameter's value that its run-to-run range must exceed to count as
 /// inconsistent ([`run_consistency`]).
 pub const CONSISTENCY_SPREAD: f64 = 0.2;
+
+#[cfg(test)]
+mod tests {
+    use super::HeldoutGain;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// Pairs (e0^2, e1^2) of held-out samples: unit noise, the current model off by `miss`
+    /// (in noise units) on a residual of `structure` that the candidate leaves.
+    fn pairs(n: usize, miss: f64, structure: f64) -> Vec<(f64, f64)> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let normal = Normal::new(0.0, 1.0).unwrap();
+        (0..n)
+            .map(|i| {
+                let s = structure * (i as f64 * 0.01).sin();
+                let e1 = normal.sample(&mut rng) + s;
+                let e0 = e1 + miss * if i % 2 == 0 { 1.0 } else { -1.0 };
+                (e0 * e0, e1 * e1)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn heldout_gain_beyond_noise() {
+        // An effect of half the noise on a clean residual stands out (RMSE falls 11 %).
+        assert!(HeldoutGain::of(&pairs(40_000, 0.5, 0.0), 1.0)
+            .unwrap()
+            .above_noise());
+        // Nothing changed: within noise.
+        assert!(!HeldoutGain::of(&pairs(40_000, 0.0, 0.0), 1.0)
+            .unwrap()
+            .above_noise());
+        // A real but negligible change (0.5 noise) of a residual 10 x the noise: the held-out
+        // RMSE falls by 0.13 %, below its own uncertainty (1 / sqrt(2 n) = 0.35 %).
+        let h = HeldoutGain::of(&pairs(40_000, 0.5, 14.0), 1.0).unwrap();
+        assert!(h.gain > 2.0 * h.uncertainty, "{h:?}");
+        assert!(!h.above_noise(), "{h:?}");
+    }
+}

@@ -420,6 +420,47 @@ pub struct SynthOptions {
     /// Optional CSV columns written (of `flow_m3_s, p_supply_pa, p_lower_out_pa,
     /// p_upper_out_pa, p_main_out_pa`).
     pub columns: Vec<String>,
+    /// The actuator's departure from the commanded sinusoid (a lab rig's servo): none by
+    /// default.
+    pub actuator: Actuator,
+}
+
+/// How the actuator departs from the commanded sinusoid x0 + a0 sin(w t): a third harmonic
+/// h3 a0 sin(3 w t + phi3) and a slow creep of the mid-stroke at a constant rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Actuator {
+    /// Amplitude of the third harmonic as a share of the fundamental's (0.02 = 2 %).
+    pub third_harmonic: f64,
+    /// Its phase [rad].
+    pub third_harmonic_phase_rad: f64,
+    /// Drift of the mid-stroke [m/s] (1e-5: 2 mm over a 200 s run).
+    pub creep_m_s: f64,
+    /// The inlet hose's pressure sensor shows the acceleration head of the column moving with
+    /// the piston even while the filling chamber is clamped (cavitating); otherwise (the pump
+    /// model's law, `Pump::hose_pressures_pa`) only the static head then.
+    pub hose_follows_column: bool,
+}
+
+impl Actuator {
+    /// The actuator's motion at `time_s` for a commanded stroke and period (`time_s` from
+    /// the run's start, `phase_time_s` the commanded sinusoid's time).
+    fn motion(
+        &self,
+        stroke_m: f64,
+        period_s: f64,
+        time_s: f64,
+        phase_time_s: f64,
+    ) -> crate::pump::prescribed::Kinematics {
+        let mut k = sinusoid(stroke_m, period_s, 0.0, phase_time_s);
+        let a3 = self.third_harmonic * 0.5 * stroke_m;
+        let w3 = 3.0 * 2.0 * std::f64::consts::PI / period_s;
+        let (s, c) = (w3 * phase_time_s + self.third_harmonic_phase_rad).sin_cos();
+        k.time_s = time_s;
+        k.position_m += a3 * s + self.creep_m_s * time_s;
+        k.velocity_m_s += a3 * w3 * c + self.creep_m_s;
+        k.acceleration_m_s2 -= a3 * w3 * w3 * s;
+        k
+    }
 }
 
 /// The optional CSV columns, in file order.
@@ -452,6 +493,7 @@ impl Default for SynthOptions {
             time_jitter_s: 0.0,
             noise_scale: 1.0,
             columns: OPTIONAL_COLUMNS.iter().map(|c| c.to_string()).collect(),
+            actuator: Actuator::default(),
         }
     }
 }
@@ -565,9 +607,8 @@ fn fine_motion(
             } else {
                 t_coarse[c] + (t_coarse[c + 1] - t_coarse[c]) * f as f64 / os as f64
             };
-            let mut k = sinusoid(opts.stroke_m, plan.period_s, 0.0, t + t0_phase);
-            k.time_s = t;
-            k
+            opts.actuator
+                .motion(opts.stroke_m, plan.period_s, t, t + t0_phase)
         })
         .collect()
 }
@@ -619,7 +660,10 @@ fn run_csv(
         let (v, a, x) = (s.velocity_m_s, s.acceleration_m_s2, s.position_m);
         let force = s.force_n + h.extra_force_n(x, v, opts.stroke_m);
         let regime = pump.regime(Direction::of_velocity(v), s.clamped);
-        let [p_supply, p_main] = pump.hose_pressures_pa(&regime, a);
+        let [mut p_supply, p_main] = pump.hose_pressures_pa(&regime, a);
+        if opts.actuator.hose_follows_column {
+            p_supply = pump.hose_pressures_pa(&pump.regime(regime.direction, [false; 2]), a)[0];
+        }
         let row = [
             s.time_s,
             quantise(

@@ -2,7 +2,9 @@
 
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, RunMatrix, SynthOptions};
+use wavepump::calibrate::synth::{
+    self, Actuator, HiddenEffects, NoiseLevel, RunMatrix, SynthOptions,
+};
 use wavepump::config::limits::{self, Range};
 use wavepump::config::EffectsSection;
 use wavepump::pump::FluidParams;
@@ -62,7 +64,23 @@ pub struct SynthCampaignArgs {
     /// Run matrix.
     #[arg(long, value_enum, default_value_t = Matrix::Report14)]
     pub matrix: Matrix,
+    /// The actuator's third harmonic, a share of the stroke's amplitude (0.02 = 2 %), in [0, 0.2].
+    #[arg(long, default_value_t = 0.0)]
+    pub third_harmonic: f64,
+    /// Slow creep of the actuator's mid-stroke [m/s], |rate| at most 1e-3.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub creep_m_s: f64,
+    /// The inlet hose sensor follows the column's acceleration head even while the filling
+    /// chamber cavitates (otherwise the pump model's law: only the static head then).
+    #[arg(long)]
+    pub hose_follows_column: bool,
 }
+
+/// Largest actuator third harmonic (share of the fundamental) and creep rate [m/s].
+const MAX_THIRD_HARMONIC: f64 = 0.2;
+const MAX_CREEP_M_S: f64 = 1e-3;
+/// Phase of the actuator's third harmonic [rad] (a fixed, arbitrary servo phase).
+const THIRD_HARMONIC_PHASE_RAD: f64 = 0.7;
 
 /// Samples per cycle a run needs (the run CSV reader's rule, docs/calibration.md).
 const MIN_SAMPLES_PER_CYCLE: f64 = 20.0;
@@ -94,8 +112,26 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
             args.sample_rate_hz
         );
     }
+    if !(0.0..=MAX_THIRD_HARMONIC).contains(&args.third_harmonic) {
+        anyhow::bail!(
+            "--third-harmonic must lie in [0, {MAX_THIRD_HARMONIC}], got {}",
+            args.third_harmonic
+        );
+    }
+    if !(args.creep_m_s.abs() <= MAX_CREEP_M_S) {
+        anyhow::bail!(
+            "--creep-m-s must lie in [-{MAX_CREEP_M_S}, {MAX_CREEP_M_S}] m/s, got {}",
+            args.creep_m_s
+        );
+    }
     let opts = SynthOptions {
         seed: args.seed,
+        actuator: Actuator {
+            third_harmonic: args.third_harmonic,
+            third_harmonic_phase_rad: THIRD_HARMONIC_PHASE_RAD,
+            creep_m_s: args.creep_m_s,
+            hose_follows_column: args.hose_follows_column,
+        },
         noise: match args.noise {
             Noise::Realistic => NoiseLevel::Realistic,
             Noise::None => NoiseLevel::None,
