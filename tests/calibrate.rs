@@ -1021,8 +1021,10 @@ fn unresolved_transition_is_said_to_be_below_resolution() {
         .iter()
         .find(|t| t.effect == LibraryEffect::StribeckFriction)
         .expect("stribeck_friction tried");
-    let Some(Rejection::TransitionBelowResolution { step_m_s, .. }) = &st.reason else {
+    let Some(Rejection::TransitionBelowResolution { resolution, .. }) = &st.reason else {
         panic!("{:?}", st.reason);
     };
-    assert!(*step_m_s > 0.0005 && *step_m_s < 0.01, "{step_m_s}");
+    // The 6 s run at 50 Hz: |x''| dt = 0.12 m (2 pi / 6 s)^2 / 50 Hz = 2.6 mm/s.
+    let step = resolution.step_m_s;
+    assert!((step / 0.00263 - 1.0).abs() < 0.1, "{resolution:?}");
 }

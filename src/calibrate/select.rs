@@ -51,7 +51,11 @@ pub struct Trial {
 /// number of parameters. Without it, a candidate whose own parameter is nil could still be
 /// accepted when adding it merely moves an inner nonlinear search (cavitation) to a better
 /// optimum.
-pub fn wald_statistic(f: &Fit, effect: LibraryEffect) -> Option<(f64, f64)> {
+///
+/// The regularised law's transition velocity counts only where the data resolve it: above
+/// `resolution_m_s` ([`VelocityResolution::limit_m_s`]); below, a discrete sampling of the
+/// reversals can give it a spuriously small standard error.
+pub fn wald_statistic(f: &Fit, effect: LibraryEffect, resolution_m_s: f64) -> Option<(f64, f64)> {
     let mut w = 0.0;
     let mut k = 0.0;
     let mut add = |z: f64| {
@@ -84,9 +88,10 @@ pub fn wald_statistic(f: &Fit, effect: LibraryEffect) -> Option<(f64, f64)> {
             // The regularised law's own parameter is its transition velocity too (null 0:
             // Coulomb's step): a seal that changes smoothly through zero velocity with no
             // breakaway peak (F_s = 0) is significant by it.
-            if effect == LibraryEffect::StribeckFriction {
+            let v_reg = f.shape.regularisation_velocity_m_s;
+            if effect == LibraryEffect::StribeckFriction && v_reg > resolution_m_s {
                 if let Some(se) = f.shape_se[1] {
-                    add(f.shape.regularisation_velocity_m_s / se);
+                    add(v_reg / se);
                 }
             }
         }
@@ -215,16 +220,10 @@ pub enum Rejection {
     /// The effect's own parameters are not significant (Wald test).
     NotSignificant { wald: f64, limit: f64 },
     /// The regularised friction failed `failed` (cross-validation, BIC or Wald), and the data
-    /// cannot show a transition through zero velocity narrower than `step_m_s`: the smallest
-    /// velocity step between samples at the reversals over the runs (|x''| dt, of run `run`
-    /// at `rate_hz`), or than the fitted motion's velocity error `velocity_error_m_s`
-    /// (position-fit RMS x omega) where that is larger.
+    /// cannot show a transition through zero velocity narrower than `resolution`.
     TransitionBelowResolution {
         failed: Box<Rejection>,
-        step_m_s: f64,
-        run: String,
-        rate_hz: f64,
-        velocity_error_m_s: f64,
+        resolution: VelocityResolution,
     },
     /// The held-out chi^2 gain over all channels does not exceed its uncertainty.
     NoHeldoutGain { gain: f64, uncertainty: f64 },
@@ -266,18 +265,14 @@ impl std::fmt::Display for Rejection {
                 f,
                 "its parameters are not significant (Wald {wald:.1} <= {limit:.1})"
             ),
-            Rejection::TransitionBelowResolution {
-                failed,
-                step_m_s,
-                run,
-                rate_hz,
-                velocity_error_m_s,
-            } => write!(
+            Rejection::TransitionBelowResolution { failed, resolution } => write!(
                 f,
-                "{failed}; a transition through zero velocity narrower than {:.2} mm/s is below the data's resolution (the velocity moves {:.2} mm/s between samples at the reversals of run {run} at {rate_hz:.0} Hz; the fitted motion's velocity error is about {:.3} mm/s)",
-                1000.0 * step_m_s.max(*velocity_error_m_s),
-                1000.0 * step_m_s,
-                1000.0 * velocity_error_m_s
+                "{failed}; a transition through zero velocity narrower than {:.2} mm/s is below the data's resolution (the velocity moves {:.2} mm/s between samples at the reversals of run {} at {:.0} Hz; the fitted motion's velocity error is about {:.3} mm/s)",
+                1000.0 * resolution.limit_m_s(),
+                1000.0 * resolution.step_m_s,
+                resolution.run,
+                resolution.rate_hz,
+                1000.0 * resolution.velocity_error_m_s
             ),
             Rejection::NoHeldoutGain { gain, uncertainty } => write!(
                 f,
@@ -301,43 +296,55 @@ impl std::fmt::Display for Rejection {
     }
 }
 
-/// [`Rejection::TransitionBelowResolution`]: the finest velocity step between samples at the
-/// reversals over the runs (|x''| dt at the largest |x'| still left out, i.e. at the reversal)
-/// and the velocity error of the fitted motion there.
-fn transition_resolution(ctx: &Context, failed: Rejection) -> Rejection {
-    let mut best = (f64::INFINITY, String::new(), f64::NAN, 0.0);
-    for run in &ctx.runs {
-        let t = &run.data.time_s;
-        let n = t.len();
-        if n < 2 {
-            continue;
+/// What velocity detail the data resolve around a reversal: the finest velocity step between
+/// samples at the reversals over the runs (|x''| dt where x' = 0, of run `run` sampled at
+/// `rate_hz`) and the fitted motion's velocity error there (position-fit RMS x omega).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocityResolution {
+    pub step_m_s: f64,
+    pub run: String,
+    pub rate_hz: f64,
+    pub velocity_error_m_s: f64,
+}
+
+impl VelocityResolution {
+    fn of(ctx: &Context) -> Self {
+        let mut best = VelocityResolution {
+            step_m_s: f64::INFINITY,
+            run: String::new(),
+            rate_hz: f64::NAN,
+            velocity_error_m_s: f64::NAN,
+        };
+        for run in &ctx.runs {
+            let t = &run.data.time_s;
+            let n = t.len();
+            if n < 2 {
+                continue;
+            }
+            let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+            // |x''| at the reversals (the fitted velocity changes sign), the smallest.
+            let a_rev = run
+                .velocity_m_s
+                .windows(2)
+                .zip(run.acceleration_m_s2.windows(2))
+                .filter(|(v, _)| v[0].signum() != v[1].signum())
+                .map(|(_, a)| 0.5 * (a[0].abs() + a[1].abs()))
+                .fold(f64::INFINITY, f64::min);
+            if a_rev * dt < best.step_m_s {
+                best = VelocityResolution {
+                    step_m_s: a_rev * dt,
+                    run: run.data.name.clone(),
+                    rate_hz: 1.0 / dt,
+                    velocity_error_m_s: run.motion.residual_rms_m * run.motion.omega_rad_s,
+                };
+            }
         }
-        let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-        let w = run.motion.omega_rad_s;
-        // |x''| at a reversal: the fitted motion's largest acceleration where x' = 0.
-        let a_rev = run
-            .velocity_m_s
-            .windows(2)
-            .zip(run.acceleration_m_s2.windows(2))
-            .filter(|(v, _)| v[0].signum() != v[1].signum())
-            .map(|(_, a)| 0.5 * (a[0].abs() + a[1].abs()))
-            .fold(f64::NAN, f64::min);
-        let step = a_rev * dt;
-        if step < best.0 {
-            best = (
-                step,
-                run.data.name.clone(),
-                1.0 / dt,
-                run.motion.residual_rms_m * w,
-            );
-        }
+        best
     }
-    Rejection::TransitionBelowResolution {
-        failed: Box::new(failed),
-        step_m_s: best.0,
-        run: best.1,
-        rate_hz: best.2,
-        velocity_error_m_s: best.3,
+
+    /// The narrowest transition the data can show: the larger of the step and the error.
+    pub fn limit_m_s(&self) -> f64 {
+        self.step_m_s.max(self.velocity_error_m_s)
     }
 }
 
@@ -373,7 +380,8 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     let gain = current.cv_chi2 - f.cv_chi2;
     let ratio = (f.chi2_train.max(1e-300) / current.chi2_train.max(1e-300)).min(1.0 + 1e-12);
     let dbic = f.n_eff * ratio.ln() + dp * f.n_eff.ln();
-    let wald = wald_statistic(&f, effect);
+    let resolution = VelocityResolution::of(ctx);
+    let wald = wald_statistic(&f, effect, resolution.limit_m_s());
     let wald_limit = wald.map(|(_, k)| k + 3.0 * (2.0 * k).sqrt());
     let held = heldout_gain(ctx, current, &f);
     // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
@@ -396,7 +404,10 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     // Regularised friction not seen: say what the data can resolve.
     let reason = match reason {
         Some(r) if effect == LibraryEffect::StribeckFriction && r.not_seen() => {
-            Some(transition_resolution(ctx, r))
+            Some(Rejection::TransitionBelowResolution {
+                failed: Box::new(r),
+                resolution,
+            })
         }
         r => r,
     };
