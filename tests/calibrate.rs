@@ -923,6 +923,18 @@ fn lab_style(effects: &[&str], seed: u64) -> SynthOptions {
     o
 }
 
+/// The last trial of a candidate not accepted.
+fn rejected_trial(
+    cal: &wavepump::calibrate::CalibrationRun,
+    effect: LibraryEffect,
+) -> &wavepump::calibrate::select::Trial {
+    cal.selection
+        .rejected
+        .iter()
+        .find(|t| t.effect == effect)
+        .unwrap_or_else(|| panic!("{effect:?} tried and rejected"))
+}
+
 /// No passengers: an effect whose held-out gain on every channel is within noise is rejected,
 /// whatever its Wald statistic. On issue 23's campaign (8 m inlet hose, gaseous cavitation
 /// at 70 kPa absolute, the hose sensor following the column) the original selection accepted
@@ -943,12 +955,7 @@ fn zero_gain_passenger_is_rejected() {
     let cal = calibrate_file(&path, false).unwrap();
     let names: Vec<LibraryEffect> = cal.selection.accepted.iter().map(|t| t.effect).collect();
     assert!(!names.contains(&LibraryEffect::ValveCracking), "{names:?}");
-    let vc = cal
-        .selection
-        .rejected
-        .iter()
-        .find(|t| t.effect == LibraryEffect::ValveCracking)
-        .expect("valve_cracking tried");
+    let vc = rejected_trial(&cal, LibraryEffect::ValveCracking);
     assert!(
         matches!(vc.reason, Some(Rejection::Passenger { .. })),
         "{:?}",
@@ -1015,12 +1022,7 @@ fn unresolved_transition_is_said_to_be_below_resolution() {
     let cal = calibrate_file(&path, false).unwrap();
     let names: Vec<LibraryEffect> = cal.selection.accepted.iter().map(|t| t.effect).collect();
     assert_eq!(names, [LibraryEffect::CoulombFriction]);
-    let st = cal
-        .selection
-        .rejected
-        .iter()
-        .find(|t| t.effect == LibraryEffect::StribeckFriction)
-        .expect("stribeck_friction tried");
+    let st = rejected_trial(&cal, LibraryEffect::StribeckFriction);
     let Some(Rejection::TransitionBelowResolution { resolution, .. }) = &st.reason else {
         panic!("{:?}", st.reason);
     };
