@@ -34,6 +34,7 @@ pub enum Noise {
   wavepump synth-campaign --out /tmp/camp --effect coulomb_friction:force_n=30,stribeck_force_n=40,stribeck_velocity_m_s=0.04,regularisation_velocity_m_s=0.01
   wavepump synth-campaign --out /tmp/camp --effect cavitation:release_pressure_pa=60000,void_persistence=0
   wavepump synth-campaign --out /tmp/camp --matrix report20 --effect fluid_inertia
+  wavepump synth-campaign --out /tmp/camp --matrix report20 --cycles 10 --third-harmonic 0.02 --creep-m-s 1e-5 --hose-follows-column --effect fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3 --effect cavitation:release_pressure_pa=70000,void_persistence=0
 
 Effects: fluid_inertia, coulomb_friction (with optional Stribeck peak and regularisation),
 valve_cracking, cavitation (void_persistence 1 vaporous, 0 gaseous), force_offset, flowmeter,
@@ -41,7 +42,8 @@ pressure_offset (the calibration library), and binding, cubic_friction, spring,
 quadratic_friction, cushioning (outside it).
 The runs are the report's matrix (--matrix report14: heads 0.64, 4.04, 9.13 m, periods
 3-20 s, 14 runs; report20: Table 3's 20 full-stroke runs at 0.64 and 4.04 m); 0.24 m stroke,
-5 cycles at 100 Hz. DIR gets campaign.toml, runs/*.csv and truth.json.")]
+5 cycles at 100 Hz; the actuator follows the commanded sinusoid exactly unless --third-harmonic
+or --creep-m-s say otherwise. DIR gets campaign.toml, runs/*.csv and truth.json.")]
 pub struct SynthCampaignArgs {
     /// Output directory.
     #[arg(long)]
