@@ -2,7 +2,9 @@
 
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use wavepump::calibrate::synth::{self, HiddenEffects, NoiseLevel, RunMatrix, SynthOptions};
+use wavepump::calibrate::synth::{
+    self, Actuator, HiddenEffects, NoiseLevel, RunMatrix, SynthOptions,
+};
 use wavepump::config::limits::{self, Range};
 use wavepump::config::EffectsSection;
 use wavepump::pump::FluidParams;
@@ -32,6 +34,7 @@ pub enum Noise {
   wavepump synth-campaign --out /tmp/camp --effect coulomb_friction:force_n=30,stribeck_force_n=40,stribeck_velocity_m_s=0.04,regularisation_velocity_m_s=0.01
   wavepump synth-campaign --out /tmp/camp --effect cavitation:release_pressure_pa=60000,void_persistence=0
   wavepump synth-campaign --out /tmp/camp --matrix report20 --effect fluid_inertia
+  wavepump synth-campaign --out /tmp/camp --matrix report20 --cycles 10 --third-harmonic 0.02 --creep-m-s 1e-5 --hose-follows-column --effect fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3 --effect cavitation:release_pressure_pa=70000,void_persistence=0
 
 Effects: fluid_inertia, coulomb_friction (with optional Stribeck peak and regularisation),
 valve_cracking, cavitation (void_persistence 1 vaporous, 0 gaseous), force_offset, flowmeter,
@@ -39,7 +42,8 @@ pressure_offset (the calibration library), and binding, cubic_friction, spring,
 quadratic_friction, cushioning (outside it).
 The runs are the report's matrix (--matrix report14: heads 0.64, 4.04, 9.13 m, periods
 3-20 s, 14 runs; report20: Table 3's 20 full-stroke runs at 0.64 and 4.04 m); 0.24 m stroke,
-5 cycles at 100 Hz. DIR gets campaign.toml, runs/*.csv and truth.json.")]
+5 cycles at 100 Hz; the actuator follows the commanded sinusoid exactly unless --third-harmonic
+or --creep-m-s say otherwise. DIR gets campaign.toml, runs/*.csv and truth.json.")]
 pub struct SynthCampaignArgs {
     /// Output directory.
     #[arg(long)]
@@ -62,7 +66,23 @@ pub struct SynthCampaignArgs {
     /// Run matrix.
     #[arg(long, value_enum, default_value_t = Matrix::Report14)]
     pub matrix: Matrix,
+    /// The actuator's third harmonic, a share of the stroke's amplitude (0.02 = 2 %), in [0, 0.2].
+    #[arg(long, default_value_t = 0.0)]
+    pub third_harmonic: f64,
+    /// Slow creep of the actuator's mid-stroke [m/s], |rate| at most 1e-3.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub creep_m_s: f64,
+    /// The inlet hose sensor follows the column's acceleration head even while the filling
+    /// chamber cavitates (otherwise the pump model's law: only the static head then).
+    #[arg(long)]
+    pub hose_follows_column: bool,
 }
+
+/// Largest actuator third harmonic (share of the fundamental) and creep rate [m/s].
+const MAX_THIRD_HARMONIC: f64 = 0.2;
+const MAX_CREEP_M_S: f64 = 1e-3;
+/// Phase of the actuator's third harmonic [rad] (a fixed, arbitrary servo phase).
+const THIRD_HARMONIC_PHASE_RAD: f64 = 0.7;
 
 /// Samples per cycle a run needs (the run CSV reader's rule, docs/calibration.md).
 const MIN_SAMPLES_PER_CYCLE: f64 = 20.0;
@@ -94,8 +114,26 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
             args.sample_rate_hz
         );
     }
+    if !(0.0..=MAX_THIRD_HARMONIC).contains(&args.third_harmonic) {
+        anyhow::bail!(
+            "--third-harmonic must lie in [0, {MAX_THIRD_HARMONIC}], got {}",
+            args.third_harmonic
+        );
+    }
+    if !(args.creep_m_s.abs() <= MAX_CREEP_M_S) {
+        anyhow::bail!(
+            "--creep-m-s must lie in [-{MAX_CREEP_M_S}, {MAX_CREEP_M_S}] m/s, got {}",
+            args.creep_m_s
+        );
+    }
     let opts = SynthOptions {
         seed: args.seed,
+        actuator: Actuator {
+            third_harmonic: args.third_harmonic,
+            third_harmonic_phase_rad: THIRD_HARMONIC_PHASE_RAD,
+            creep_m_s: args.creep_m_s,
+            hose_follows_column: args.hose_follows_column,
+        },
         noise: match args.noise {
             Noise::Realistic => NoiseLevel::Realistic,
             Noise::None => NoiseLevel::None,
