@@ -18,10 +18,13 @@
 pub mod csv_spectrum;
 pub mod hindcast;
 pub mod metrics;
+pub mod nc_records;
 pub mod ndbc;
 pub mod records;
+pub mod records_csv;
 pub mod sea_state;
 pub mod spectrum;
+pub mod swan;
 pub mod synthesis;
 pub mod utc;
 

@@ -20,9 +20,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::sea::ndbc::{parse_swden, NdbcRecord, NdbcSwden, SkippedRecord};
-use crate::sea::sea_state::SpectrumSpec;
-use crate::sea::spectrum::{check_gamma, mhkit_bin_widths, Spectrum, MAX_HS_M, MAX_TP_S};
-use crate::sea::utc::{format_iso8601, month_of, parse_iso8601};
+use crate::sea::records_csv::{csv_records, CsvColumns};
+use crate::sea::spectrum::{mhkit_bin_widths, Spectrum};
+use crate::sea::utc::{check_record_time, format_iso8601, month_of, parse_iso8601};
 
 /// Largest decompressed size of one record file [bytes].
 pub const MAX_RECORD_FILE_BYTES: u64 = 1 << 30;
@@ -35,6 +35,68 @@ pub enum RecordKind {
     Ndbc,
     /// Parametric hindcast CSV.
     Csv,
+    /// WAVEWATCH III spectral NetCDF (`efth`).
+    Ww3,
+    /// ERA5 / ECMWF 2-D spectra NetCDF (`d2fd`).
+    Era5,
+    /// NDBC's NetCDF archive (`spectral_wave_density`).
+    NdbcNc,
+    /// SWAN `.spec` ASCII.
+    Swan,
+    /// CDIP NetCDF (`waveEnergyDensity`).
+    Cdip,
+}
+
+impl RecordKind {
+    /// The keys of a `[[records]]` table that only some kinds read, and whether this kind
+    /// reads each.
+    fn reads(self, key: &str) -> bool {
+        match key {
+            "columns" => self == RecordKind::Csv,
+            "station" => matches!(self, RecordKind::Ww3 | RecordKind::Swan),
+            "latitude" | "longitude" => self == RecordKind::Era5,
+            _ => true,
+        }
+    }
+}
+
+/// A station of a multi-station file: its 0-based index or its name.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StationRef {
+    Index(usize),
+    Name(String),
+}
+
+/// One spectrum of a record file, before the window.
+pub(crate) struct FileRecord {
+    pub(crate) time_s: i64,
+    /// 1-based position of the record in the file (its time index).
+    pub(crate) index: usize,
+    pub(crate) spectrum: Spectrum,
+}
+
+/// The spectra of a record file: what each spectral reader returns.
+pub(crate) struct FileSpectra {
+    pub(crate) records: Vec<FileRecord>,
+    /// (time, 1-based index, reason) of each record missing values.
+    pub(crate) skipped: Vec<(i64, usize, String)>,
+    /// What was selected in the file (station, grid point), for the summary.
+    pub(crate) selected: String,
+}
+
+impl FileSpectra {
+    pub(crate) fn new(selected: String) -> FileSpectra {
+        FileSpectra {
+            records: Vec::new(),
+            skipped: Vec::new(),
+            selected,
+        }
+    }
+
+    pub(crate) fn skip(&mut self, time_s: i64, index: usize, reason: String) {
+        self.skipped.push((time_s, index, reason));
+    }
 }
 
 /// A `[[records]]` table as written.
@@ -56,6 +118,76 @@ pub struct RecordsToml {
     /// Cap on a record's duration weight [s] (default 10800).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_weight_s: Option<f64>,
+    /// `kind = "csv"`: the file's own header names (extra columns then ignored).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<CsvColumns>,
+    /// `kind = "ww3"`, `"swan"`: the station (0-based index, or its name in a WW3 file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub station: Option<StationRef>,
+    /// `kind = "era5"`: the grid point nearest this latitude [degrees north].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latitude: Option<f64>,
+    /// `kind = "era5"`: the grid point nearest this longitude [degrees east, modulo 360].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub longitude: Option<f64>,
+}
+
+impl RecordsToml {
+    /// Refuse a key this kind does not read, and a latitude or longitude out of range.
+    fn check_keys(&self, file: &Path, key: &str) -> Result<()> {
+        let given = [
+            ("columns", self.columns.is_some()),
+            ("station", self.station.is_some()),
+            ("latitude", self.latitude.is_some()),
+            ("longitude", self.longitude.is_some()),
+        ];
+        if let Some((k, _)) = given.iter().find(|(k, g)| *g && !self.kind.reads(k)) {
+            return Err(Error::invalid(
+                file,
+                format!("{key}.{k}"),
+                format!("not read by kind = \"{}\"", self.kind.name()),
+            ));
+        }
+        for (k, v, range) in [
+            (
+                "latitude",
+                self.latitude,
+                crate::config::limits::Range::closed(-90.0, 90.0),
+            ),
+            (
+                "longitude",
+                self.longitude,
+                crate::config::limits::Range::closed(-360.0, 360.0),
+            ),
+        ] {
+            if let Some(v) = v.filter(|v| !range.contains(*v)) {
+                return Err(Error::invalid(file, format!("{key}.{k}"), range.reason(v)));
+            }
+        }
+        if self.latitude.is_some() != self.longitude.is_some() {
+            return Err(Error::invalid(
+                file,
+                format!("{key}.latitude"),
+                "give latitude and longitude together",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl RecordKind {
+    /// The kind's name as written.
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordKind::Ndbc => "ndbc",
+            RecordKind::Csv => "csv",
+            RecordKind::Ww3 => "ww3",
+            RecordKind::Era5 => "era5",
+            RecordKind::NdbcNc => "ndbc_nc",
+            RecordKind::Swan => "swan",
+            RecordKind::Cdip => "cdip",
+        }
+    }
 }
 
 /// The sea of one record.
@@ -96,6 +228,14 @@ pub struct SkippedInfo {
     pub reason: String,
 }
 
+/// What a reader selected in a multi-station or gridded file (the summary's `selected`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SelectedInfo {
+    pub file: PathBuf,
+    /// The station or grid point read.
+    pub selected: String,
+}
+
 /// A gap between consecutive records longer than 1.5 median spacings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Gap {
@@ -114,17 +254,21 @@ pub struct RecordSet {
     pub gaps: Vec<Gap>,
     /// Median spacing of the records [s].
     pub median_step_s: f64,
+    /// The station or grid point read from each multi-station or gridded file.
+    pub selected: Vec<SelectedInfo>,
 }
 
-struct Filter {
+/// The window, months and weight cap of a `[[records]]` table.
+pub(crate) struct Filter {
     start: Option<i64>,
     end: Option<i64>,
     months: Option<Vec<u32>>,
-    max_weight_s: f64,
+    pub(crate) max_weight_s: f64,
 }
 
 impl Filter {
-    fn keeps(&self, t: i64) -> bool {
+    /// Whether the record at `t` is used.
+    pub(crate) fn keeps(&self, t: i64) -> bool {
         self.start.is_none_or(|s| t >= s)
             && self.end.is_none_or(|e| t < e)
             && self
@@ -354,6 +498,52 @@ fn data_spec_pairs(
 /// One raw record before weighting: its `weight_s` holds the cap of its table.
 type Raw = SeaRecord;
 
+/// The records of a spectral reader's `fs` (file `path`, number `fi`) inside the window; what
+/// it selected in the file goes to `selected`.
+fn spectral_records(
+    path: &Path,
+    fi: usize,
+    fs: FileSpectra,
+    flt: &Filter,
+    out: &mut Vec<Raw>,
+    sk: &mut Vec<SkippedInfo>,
+    selected: &mut Vec<SelectedInfo>,
+) -> Result<()> {
+    let time = |t: i64, index: usize| {
+        check_record_time(t)
+            .map_err(|e| Error::parse(path, index, "time", format!("record {index}: {e}")))
+    };
+    for r in fs.records {
+        if flt.keeps(time(r.time_s, r.index)?) {
+            out.push(SeaRecord {
+                time_s: r.time_s,
+                file: fi,
+                line: r.index,
+                sea: RecordSea::Measured(Box::new(r.spectrum)),
+                te_given_s: None,
+                weight_s: flt.max_weight_s,
+            });
+        }
+    }
+    for (t, index, reason) in fs.skipped {
+        if flt.keeps(time(t, index)?) {
+            sk.push(SkippedInfo {
+                time_utc: format_iso8601(t),
+                file: path.to_path_buf(),
+                line: index,
+                reason,
+            });
+        }
+    }
+    if !fs.selected.is_empty() {
+        selected.push(SelectedInfo {
+            file: path.to_path_buf(),
+            selected: fs.selected,
+        });
+    }
+    Ok(())
+}
+
 fn ndbc_records(
     path: &Path,
     fi: usize,
@@ -363,7 +553,9 @@ fn ndbc_records(
 ) -> Result<()> {
     let d = read_ndbc_any(path)?;
     let time = |ts: &str, line: usize| {
-        parse_iso8601(ts).map_err(|e| Error::parse(path, line, "date", e.to_string()))
+        parse_iso8601(ts)
+            .and_then(check_record_time)
+            .map_err(|e| Error::parse(path, line, "date", e.to_string()))
     };
     for r in d.records {
         let t = time(&r.timestamp, r.line)?;
@@ -392,126 +584,16 @@ fn ndbc_records(
     Ok(())
 }
 
-fn csv_records(
-    path: &Path,
-    fi: usize,
-    flt: &Filter,
-    out: &mut Vec<Raw>,
-    sk: &mut Vec<SkippedInfo>,
-) -> Result<()> {
-    let text = read_text_maybe_gz(path)?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::parse(path, 1, "header", e.to_string()))?
-        .clone();
-    let mut cols = [None; 5];
-    const NAMES: [&str; 5] = ["time", "hs_m", "tp_s", "te_s", "gamma"];
-    for (i, h) in headers.iter().enumerate() {
-        match NAMES.iter().position(|n| *n == h) {
-            Some(k) if cols[k].is_some() => {
-                return Err(Error::parse(path, 1, h, "column appears twice"))
-            }
-            Some(k) => cols[k] = Some(i),
-            None => {
-                return Err(Error::parse(
-                    path,
-                    1,
-                    h,
-                    "unknown column (expected time, hs_m, tp_s, optional te_s, gamma)",
-                ))
-            }
-        }
-    }
-    for k in 0..3 {
-        if cols[k].is_none() {
-            return Err(Error::parse(path, 1, NAMES[k], "missing column"));
-        }
-    }
-    for row in rdr.records() {
-        let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()))?;
-        let line = row.position().map(|p| p.line() as usize).unwrap_or(0);
-        let cell = |k: usize| cols[k].and_then(|i| row.get(i)).unwrap_or("");
-        let t =
-            parse_iso8601(cell(0)).map_err(|e| Error::parse(path, line, "time", e.to_string()))?;
-        if !flt.keeps(t) {
-            continue;
-        }
-        let empty: Vec<&str> = (1..3)
-            .filter(|&k| cell(k).is_empty())
-            .map(|k| NAMES[k])
-            .collect();
-        if !empty.is_empty() {
-            sk.push(SkippedInfo {
-                time_utc: format_iso8601(t),
-                file: path.to_path_buf(),
-                line,
-                reason: format!("missing value: empty {}", empty.join(", ")),
-            });
-            continue;
-        }
-        let num = |k: usize| hindcast_number(path, line, NAMES[k], cell(k));
-        let gamma = num(4)?;
-        if let Some(g) = gamma {
-            check_gamma(g).map_err(|e| Error::parse(path, line, "gamma", e.to_string()))?;
-        }
-        let (hs_m, tp_s) = (
-            num(1)?.expect("checked non-empty"),
-            num(2)?.expect("checked non-empty"),
-        );
-        crate::sea::sea_state::check_on_grid_variance(&SpectrumSpec::Jonswap {
-            hs_m,
-            tp_s,
-            gamma,
-            renormalise: false,
-        })
-        .map_err(|e| Error::parse(path, line, "tp_s", e))?;
-        let sea = RecordSea::Jonswap { hs_m, tp_s, gamma };
-        out.push(SeaRecord {
-            time_s: t,
-            file: fi,
-            line,
-            sea,
-            te_given_s: num(3)?,
-            weight_s: flt.max_weight_s,
-        });
-    }
-    Ok(())
-}
-
-/// A number of a hindcast CSV cell (`None` when empty): finite, positive and at most the
-/// range of its column (`hs_m` that of a sea state's Hs, `tp_s`, `te_s` that of a period).
-fn hindcast_number(path: &Path, line: usize, name: &str, c: &str) -> Result<Option<f64>> {
-    if c.is_empty() {
-        return Ok(None);
-    }
-    let hi = match name {
-        "hs_m" => MAX_HS_M,
-        "tp_s" | "te_s" => MAX_TP_S,
-        _ => f64::MAX,
-    };
-    match c.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 && v <= hi => Ok(Some(v)),
-        _ => Err(Error::parse(
-            path,
-            line,
-            name,
-            format!("must be a finite positive number of at most {hi}, got `{c}`"),
-        )),
-    }
-}
-
 impl RecordSet {
     /// Read every `[[records]]` table of the sea-state file `file`.
     pub fn load(tables: &[RecordsToml], file: &Path) -> Result<RecordSet> {
         let base = file.parent().unwrap_or(Path::new(""));
         let (mut raw, mut skipped, mut files) = (Vec::new(), Vec::new(), Vec::new());
+        let mut selected = Vec::new();
         for (ti, t) in tables.iter().enumerate() {
             let key = format!("records[{ti}]");
             let flt = filter_of(t, file, &key)?;
+            t.check_keys(file, &key)?;
             if t.files.is_empty() {
                 return Err(Error::invalid(file, format!("{key}.files"), "empty list"));
             }
@@ -528,7 +610,17 @@ impl RecordSet {
                 files.push(p.clone());
                 match t.kind {
                     RecordKind::Ndbc => ndbc_records(&p, fi, &flt, &mut raw, &mut skipped)?,
-                    RecordKind::Csv => csv_records(&p, fi, &flt, &mut raw, &mut skipped)?,
+                    RecordKind::Swan => {
+                        let fs = crate::sea::swan::read(&p, t.station.as_ref())?;
+                        spectral_records(&p, fi, fs, &flt, &mut raw, &mut skipped, &mut selected)?
+                    }
+                    RecordKind::Ww3 | RecordKind::Era5 | RecordKind::NdbcNc | RecordKind::Cdip => {
+                        let fs = crate::sea::nc_records::read(&p, t)?;
+                        spectral_records(&p, fi, fs, &flt, &mut raw, &mut skipped, &mut selected)?
+                    }
+                    RecordKind::Csv => {
+                        csv_records(&p, fi, t.columns.as_ref(), &flt, &mut raw, &mut skipped)?
+                    }
                 }
             }
         }
@@ -553,7 +645,9 @@ impl RecordSet {
                 ));
             }
         }
-        Ok(Self::weighted(raw, skipped, files))
+        let mut set = Self::weighted(raw, skipped, files);
+        set.selected = selected;
+        Ok(set)
     }
 
     fn weighted(raw: Vec<Raw>, skipped: Vec<SkippedInfo>, files: Vec<PathBuf>) -> RecordSet {
@@ -587,6 +681,7 @@ impl RecordSet {
             skipped,
             gaps,
             median_step_s: median,
+            selected: Vec::new(),
         }
     }
 

@@ -327,6 +327,7 @@ impl SeaStateSet {
             check_spectrum_keys(s, &err)?;
             let spectrum = spectrum_of(s, &base, &mut ndbc_cache, &err)?;
             check_on_grid_variance(&spectrum).map_err(|r| err("tp_s", r))?;
+            check_not_calm(&spectrum).map_err(|(k, r)| err(k, r))?;
             states.push(SeaState {
                 index: i as u32,
                 name: s.name.clone(),
@@ -585,6 +586,36 @@ fn ndbc_spectrum(
         file,
         record,
     })
+}
+
+/// A measured spectrum with no energy (every density 0) is a calm: it has no period (Te =
+/// m-1/m0 is 0/0), so it cannot be a scatter sea state; a `[[records]]` study uses calms.
+/// `Err` gives the key (`record` or `file`) and the reason.
+fn check_not_calm(spec: &SpectrumSpec) -> std::result::Result<(), (&'static str, String)> {
+    let (key, s, what) = match spec {
+        SpectrumSpec::Ndbc {
+            spectrum,
+            file,
+            record,
+            ..
+        } => (
+            "record",
+            spectrum,
+            format!("record {record} of {}", file.display()),
+        ),
+        SpectrumSpec::Csv { spectrum, file } => ("file", spectrum, file.display().to_string()),
+        _ => return Ok(()),
+    };
+    if crate::sea::metrics::moment(s, 0) > 0.0 {
+        return Ok(());
+    }
+    Err((
+        key,
+        format!(
+            "{what} has no energy (every density 0): a calm has no period and is refused as a \
+             scatter sea state (a [[records]] study uses calms)"
+        ),
+    ))
 }
 
 /// Largest `hours_per_year` of one sea state (a leap year).

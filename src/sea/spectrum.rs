@@ -112,6 +112,45 @@ pub fn dnv_default_gamma(hs_m: f64, tp_s: f64) -> f64 {
     }
 }
 
+/// The peak period of the JONSWAP of height `hs_m` whose energy period Te = m-1/m0, sampled
+/// on `freq_hz` (MHKiT bin widths), is `te_s`; `gamma` `None` = the DNV default at that peak
+/// period. Returns (Tp, gamma used).
+///
+/// The relation Te/Tp is a function of gamma alone on a continuous frequency axis (the
+/// JONSWAP shape scales with f/fp): 0.8572 for gamma = 1 (Pierson-Moskowitz, Gamma(5/4) /
+/// 1.25^(1/4)), about 0.90 for gamma = 3.3 (IEC TS 62600-101 sec. 6.3.2). It is evaluated
+/// here numerically from the spectrum's moments on the grid itself, by the iteration
+/// Tp <- Tp Te / Te(Tp) from Tp = Te / 0.8572, so that the record's own Te matches `te_s` to
+/// 1e-12 relative. Errors: no convergence in 60 steps, or Tp leaving (0, [`MAX_TP_S`]].
+pub fn jonswap_tp_for_te(
+    hs_m: f64,
+    te_s: f64,
+    gamma: Option<f64>,
+    freq_hz: &[f64],
+) -> Result<(f64, f64)> {
+    check_hs_tp(hs_m, te_s)?;
+    let pm_ratio = 0.857_2;
+    let mut tp = te_s / pm_ratio;
+    for _ in 0..60 {
+        if !(tp > 0.0 && tp <= MAX_TP_S) {
+            break;
+        }
+        let j = Spectrum::jonswap(hs_m, tp, gamma, false, freq_hz, None)?;
+        let te = crate::sea::metrics::te_s(&j.spectrum);
+        if (te - te_s).abs() <= 1e-12 * te_s {
+            return Ok((tp, j.gamma));
+        }
+        tp *= te_s / te;
+    }
+    Err(Error::value(
+        "te_s",
+        format!(
+            "no JONSWAP of Hs {hs_m} m with a peak period in (0, {MAX_TP_S}] s has Te {te_s} s \
+             on the frequency grid"
+        ),
+    ))
+}
+
 /// A JONSWAP spectrum together with the peak-enhancement factor actually used.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Jonswap {
@@ -173,6 +212,10 @@ pub const MAX_TP_S: f64 = 100.0;
 /// Highest frequency a measured spectrum may give [Hz] (waves of 0.1 s; buoys report up to
 /// about 0.5 Hz).
 pub const MAX_MEASURED_FREQ_HZ: f64 = 10.0;
+
+/// Largest spectral density a measured spectrum may give [m^2/Hz] (a JONSWAP of Hs 30 m,
+/// Tp 25 s and gamma 10 peaks near 6e3 m^2/Hz).
+pub const MAX_MEASURED_DENSITY_M2_HZ: f64 = 1e4;
 
 impl Spectrum {
     /// Build and validate a spectrum. `bin_width_hz = None` applies MHKiT's convention
@@ -260,8 +303,9 @@ impl Spectrum {
     }
 
     /// [`Spectrum::new`] for a measured spectrum (NDBC, CSV): its frequencies at most
-    /// [`MAX_MEASURED_FREQ_HZ`], its Hm0 = 4 sqrt(m0) at most [`MAX_HS_M`] and its energy
-    /// period at most [`MAX_TP_S`], so that a
+    /// [`MAX_MEASURED_FREQ_HZ`], its densities at most [`MAX_MEASURED_DENSITY_M2_HZ`], its
+    /// Hm0 = 4 sqrt(m0) at most [`MAX_HS_M`] and its energy and peak periods at most
+    /// [`MAX_TP_S`], so that a
     /// typing error (a density of 1e200) is refused at the file rather than carried into the
     /// study's sizes and bins.
     pub fn measured(
@@ -270,6 +314,19 @@ impl Spectrum {
         bin_width_hz: Option<Vec<f64>>,
     ) -> Result<Self> {
         let s = Spectrum::new(freq_hz, density_m2_hz, bin_width_hz)?;
+        if let Some(i) = s
+            .density_m2_hz
+            .iter()
+            .position(|&d| d > MAX_MEASURED_DENSITY_M2_HZ)
+        {
+            return Err(Error::value(
+                format!("density_m2_hz[{i}]"),
+                format!(
+                    "a measured density must be at most {MAX_MEASURED_DENSITY_M2_HZ} m^2/Hz, got {}",
+                    s.density_m2_hz[i]
+                ),
+            ));
+        }
         let f_max = s.freq_hz[s.freq_hz.len() - 1];
         if f_max > MAX_MEASURED_FREQ_HZ {
             return Err(Error::value(
@@ -293,6 +350,13 @@ impl Spectrum {
                 format!(
                     "the spectrum's energy period Te = m-1/m0 is {te:.4e} s, above {MAX_TP_S} s"
                 ),
+            ));
+        }
+        let tp = crate::sea::metrics::tp_s(&s);
+        if hm0 > 0.0 && !(tp <= MAX_TP_S) {
+            return Err(Error::value(
+                "freq_hz",
+                format!("the spectrum's peak period Tp = 1/f_p is {tp:.4e} s, above {MAX_TP_S} s"),
             ));
         }
         Ok(s)

@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvFile, CsvTable};
 use crate::report::plot::{line_plot, LinePlot, Series};
-use crate::sea::records::{Gap, RecordSet, SkippedInfo};
+use crate::sea::records::{Gap, RecordSet, SelectedInfo, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
 use crate::study::config::Study;
 use crate::study::continuity::{
@@ -62,6 +62,9 @@ pub struct RecordSummary {
     pub records_skipped: usize,
     pub skipped: Vec<SkippedInfo>,
     pub gaps: Vec<Gap>,
+    /// The station or grid point read from each multi-station or gridded file.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub selected: Vec<SelectedInfo>,
     pub record_hours: f64,
     pub required_min_flow_m3_s: f64,
     pub availability: f64,
@@ -202,6 +205,7 @@ pub(crate) fn record_result(
         records_skipped: set.skipped.len(),
         skipped: set.skipped.clone(),
         gaps: set.gaps.clone(),
+        selected: set.selected.clone(),
         record_hours: total_w / 3600.0,
         required_min_flow_m3_s: q_min,
         availability: availability(&f, &w, q_min),

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::pump::Pump;
 use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
 use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
-use crate::sea::utc::{days_from_civil, format_iso8601};
+use crate::sea::utc::{check_record_time, format_iso8601, RECORD_TIMES};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use crate::study::config::Study;
 use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats, TransferTable};
@@ -105,10 +105,14 @@ impl RecordRow {
 }
 
 /// Stream of realisation `r` of the record starting at `time_s`: keyed by the minutes since
-/// 1900-01-01 (records are at least a minute apart).
-pub(crate) fn record_stream(time_s: i64, r: u32) -> u64 {
-    let minutes = (time_s - days_from_civil(1900, 1, 1) * 86_400).div_euclid(60);
-    stream_index(minutes as u32, r)
+/// 1900-01-01 (records are at least a minute apart). Record times are checked against
+/// [`RECORD_TIMES`] when they are read, so the minute fits 32 bits and no two record minutes
+/// share a stream.
+pub(crate) fn record_stream(time_s: i64, r: u32) -> Result<u64> {
+    let t = check_record_time(time_s)?;
+    let minutes = u32::try_from((t - RECORD_TIMES.start()).div_euclid(60))
+        .map_err(|_| Error::value("time", "minute since 1900 beyond 32 bits"))?;
+    Ok(stream_index(minutes, r))
 }
 
 /// Sea-water density of the energy flux: the float's, else 1025 kg/m^3.
@@ -228,7 +232,7 @@ impl Plan {
             s.duration_s,
             s.dt_s,
             self.seed,
-            record_stream(rec.time_s, r),
+            record_stream(rec.time_s, r)?,
             self.amplitudes,
         )
     }

@@ -1,0 +1,243 @@
+//! The parameter hindcast CSV of `[[records]] kind = "csv"`: one JONSWAP per row.
+//!
+//! Without `[records.columns]` the header is `time`, `hs_m`, `tp_s` and optionally `te_s`,
+//! `gamma`, and any other column is refused (a misspelt name is not silently ignored). With
+//! `[records.columns]` the keys `time`, `hm0`, `tp`, `te`, `gamma` name the file's own
+//! headers (`time` and `hm0` required, at least one of `tp` and `te`), and the other columns
+//! (latitude, direction, ...) are ignored. `time_units = "hours since 1900-01-01"` reads a
+//! numeric time column by the CF convention; otherwise times are ISO 8601 text, with an
+//! offset or read as UTC.
+//!
+//! A row with Tp builds its JONSWAP from Hm0 and Tp (its Te, when given, is reported as the
+//! record's Te). A row with Te and no Tp gets the JONSWAP whose Te on the default grid is
+//! the given Te ([`jonswap_tp_for_te`]). A row with an empty Hm0, or neither Tp nor Te, is
+//! skipped and listed.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::sea::records::{read_text_maybe_gz, Filter, RecordSea, SeaRecord, SkippedInfo};
+use crate::sea::sea_state::{check_on_grid_variance, default_grid_hz, SpectrumSpec};
+use crate::sea::spectrum::{check_gamma, jonswap_tp_for_te, MAX_HS_M, MAX_TP_S};
+use crate::sea::utc::{check_record_time, format_iso8601, parse_iso8601, CfTime};
+
+/// `[records.columns]`: the hindcast CSV's own header names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CsvColumns {
+    /// Header of the time column.
+    pub time: String,
+    /// Header of the spectral significant wave height Hm0 [m].
+    pub hm0: String,
+    /// Header of the peak period [s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tp: Option<String>,
+    /// Header of the energy period [s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub te: Option<String>,
+    /// Header of the JONSWAP peak-enhancement factor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<String>,
+    /// CF units of a numeric time column (`hours since 1900-01-01 00:00:00`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_units: Option<String>,
+}
+
+/// The quantities of a row, in the order of [`Layout::cols`].
+const QUANTITIES: [&str; 5] = ["time", "hm0", "tp", "te", "gamma"];
+/// The default header names (no `[records.columns]`).
+const DEFAULT_NAMES: [&str; 5] = ["time", "hs_m", "tp_s", "te_s", "gamma"];
+
+/// Where each quantity is in the file.
+struct Layout {
+    /// Column index of each of [`QUANTITIES`].
+    cols: [Option<usize>; 5],
+    /// The header name of each (for messages).
+    names: [String; 5],
+    time: Option<CfTime>,
+}
+
+impl Layout {
+    fn new(headers: &csv::StringRecord, map: Option<&CsvColumns>, path: &Path) -> Result<Layout> {
+        let names: [Option<String>; 5] = match map {
+            None => DEFAULT_NAMES.map(|n| Some(n.to_string())),
+            Some(c) => [
+                Some(c.time.clone()),
+                Some(c.hm0.clone()),
+                c.tp.clone(),
+                c.te.clone(),
+                c.gamma.clone(),
+            ],
+        };
+        let mut cols = [None; 5];
+        for (i, h) in headers.iter().enumerate() {
+            match names.iter().position(|n| n.as_deref() == Some(h)) {
+                Some(k) if cols[k].is_some() => {
+                    return Err(Error::parse(path, 1, h, "column appears twice"))
+                }
+                Some(k) => cols[k] = Some(i),
+                None if map.is_none() => {
+                    return Err(Error::parse(
+                        path,
+                        1,
+                        h,
+                        "unknown column (expected time, hs_m, tp_s, optional te_s, gamma; \
+                         [records.columns] maps other names and ignores other columns)",
+                    ))
+                }
+                None => {}
+            }
+        }
+        for k in 0..5 {
+            let required = k < 2 || (map.is_none() && k == 2);
+            if let Some(n) = &names[k] {
+                if cols[k].is_none() && (required || map.is_some()) {
+                    return Err(Error::parse(path, 1, n, "missing column"));
+                }
+            }
+        }
+        if cols[2].is_none() && cols[3].is_none() {
+            return Err(Error::parse(
+                path,
+                1,
+                "header",
+                "[records.columns] needs `tp` or `te` (or both)",
+            ));
+        }
+        let time = map
+            .and_then(|c| c.time_units.as_deref())
+            .map(|u| CfTime::parse(u, None))
+            .transpose()
+            .map_err(|e| Error::parse(path, 1, "columns.time_units", e.to_string()))?;
+        Ok(Layout {
+            cols,
+            names: std::array::from_fn(|k| {
+                names[k].clone().unwrap_or_else(|| QUANTITIES[k].into())
+            }),
+            time,
+        })
+    }
+
+    fn time(&self, cell: &str) -> Result<i64> {
+        let t = match &self.time {
+            None => parse_iso8601(cell)?,
+            Some(cf) => {
+                let v: f64 = cell.parse().map_err(|_| {
+                    Error::value(
+                        "time",
+                        format!("`{cell}` is not a number of the time units"),
+                    )
+                })?;
+                cf.seconds(v)?
+            }
+        };
+        check_record_time(t)
+    }
+}
+
+/// Read the hindcast CSV `path` (file `fi` of the set): its records in `out`, the rows
+/// skipped for missing values in `sk`.
+pub(crate) fn csv_records(
+    path: &Path,
+    fi: usize,
+    map: Option<&CsvColumns>,
+    flt: &Filter,
+    out: &mut Vec<SeaRecord>,
+    sk: &mut Vec<SkippedInfo>,
+) -> Result<()> {
+    let text = read_text_maybe_gz(path)?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::parse(path, 1, "header", e.to_string()))?
+        .clone();
+    let layout = Layout::new(&headers, map, path)?;
+    let grid = default_grid_hz();
+    for row in rdr.records() {
+        let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()))?;
+        let line = row.position().map(|p| p.line() as usize).unwrap_or(0);
+        let cell = |k: usize| layout.cols[k].and_then(|i| row.get(i)).unwrap_or("");
+        let t = layout
+            .time(cell(0))
+            .map_err(|e| Error::parse(path, line, &layout.names[0], e.to_string()))?;
+        if !flt.keeps(t) {
+            continue;
+        }
+        let num = |k: usize| hindcast_number(path, line, &layout.names[k], k, cell(k));
+        let (hm0, tp, te, gamma) = (num(1)?, num(2)?, num(3)?, num(4)?);
+        let (Some(hs_m), true) = (hm0, tp.is_some() || te.is_some()) else {
+            let mut empty = vec![];
+            if hm0.is_none() {
+                empty.push(layout.names[1].as_str());
+            }
+            if tp.is_none() && te.is_none() {
+                let present = [2, 3].into_iter().filter(|&k| layout.cols[k].is_some());
+                empty.extend(present.map(|k| layout.names[k].as_str()));
+            }
+            sk.push(SkippedInfo {
+                time_utc: format_iso8601(t),
+                file: path.to_path_buf(),
+                line,
+                reason: format!("missing value: empty {}", empty.join(", ")),
+            });
+            continue;
+        };
+        if let Some(g) = gamma {
+            check_gamma(g)
+                .map_err(|e| Error::parse(path, line, &layout.names[4], e.to_string()))?;
+        }
+        let tp_s = match (tp, te) {
+            (Some(tp), _) => tp,
+            (None, Some(te)) => {
+                jonswap_tp_for_te(hs_m, te, gamma, &grid)
+                    .map_err(|e| Error::parse(path, line, &layout.names[3], e.to_string()))?
+                    .0
+            }
+            (None, None) => unreachable!("skipped above"),
+        };
+        check_on_grid_variance(&SpectrumSpec::Jonswap {
+            hs_m,
+            tp_s,
+            gamma,
+            renormalise: false,
+        })
+        .map_err(|e| Error::parse(path, line, &layout.names[2], e))?;
+        out.push(SeaRecord {
+            time_s: t,
+            file: fi,
+            line,
+            sea: RecordSea::Jonswap { hs_m, tp_s, gamma },
+            te_given_s: te,
+            weight_s: flt.max_weight_s,
+        });
+    }
+    Ok(())
+}
+
+/// A number of a hindcast CSV cell of quantity `k` (`None` when empty): finite, positive
+/// and at most the range of its quantity (Hm0 that of a sea state's Hs, Tp and Te that of a
+/// period; gamma is checked by [`check_gamma`]).
+fn hindcast_number(path: &Path, line: usize, name: &str, k: usize, c: &str) -> Result<Option<f64>> {
+    if c.is_empty() {
+        return Ok(None);
+    }
+    let hi = match QUANTITIES[k] {
+        "hm0" => MAX_HS_M,
+        "tp" | "te" => MAX_TP_S,
+        _ => f64::MAX,
+    };
+    match c.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= hi => Ok(Some(v)),
+        _ => Err(Error::parse(
+            path,
+            line,
+            name,
+            format!("must be a finite positive number of at most {hi}, got `{c}`"),
+        )),
+    }
+}
