@@ -178,6 +178,13 @@ fn example(kind: &str, dir: &Path) -> PathBuf {
                 ),
             )
         }
+        "sea-state:era5" => put(
+            "sea.toml",
+            &format!(
+                "name = \"m\"\n[[records]]\nkind = \"era5\"\nfiles = [{:?}]\nlatitude = 47.1\nlongitude = -53.2\n",
+                repo("tests/data/records/era5_d2fd.nc").display().to_string()
+            ),
+        ),
         "campaign" => {
             use wavepump::calibrate::{synth, SynthOptions};
             let opts = SynthOptions {

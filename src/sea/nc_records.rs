@@ -27,7 +27,7 @@ use std::path::Path;
 use netcdf_reader::{NcFile, NcSliceInfo, NcSliceInfoElem, NcVariable};
 
 use crate::error::{Error, Result};
-use crate::sea::records::{FileRecord, FileSpectra, RecordKind, RecordsToml, StationRef};
+use crate::sea::records::{station_index, FileRecord, FileSpectra, RecordKind, RecordsToml};
 use crate::sea::spectrum::{mhkit_bin_widths, Spectrum};
 use crate::sea::utc::CfTime;
 
@@ -59,6 +59,11 @@ struct Nc<'a> {
 impl<'a> Nc<'a> {
     fn open(path: &'a Path) -> Result<Nc<'a>> {
         let nc = NcFile::open(path).map_err(|e| decode(path, "file", e))?;
+        Ok(Nc { nc, path })
+    }
+
+    fn from_bytes(bytes: &[u8], path: &'a Path) -> Result<Nc<'a>> {
+        let nc = NcFile::from_bytes(bytes).map_err(|e| decode(path, "file", e))?;
         Ok(Nc { nc, path })
     }
 
@@ -343,39 +348,26 @@ fn masked(fills: Vec<f64>) -> impl Fn(f64) -> Option<f64> {
 
 /// Read the records of a NetCDF record file of kind `t.kind`.
 pub(crate) fn read(path: &Path, t: &RecordsToml) -> Result<FileSpectra> {
-    let nc = Nc::open(path)?;
-    match t.kind {
-        RecordKind::Ww3 => ww3(&nc, t),
-        RecordKind::Era5 => era5(&nc, t),
-        RecordKind::NdbcNc => ndbc_nc(&nc),
-        RecordKind::Cdip => cdip(&nc),
-        _ => unreachable!("not a NetCDF kind"),
-    }
+    records_of(&Nc::open(path)?, t)
 }
 
-/// The station index of `want` among `names` (0-based index or name).
-fn station_index(nc: &Nc, names: &[String], n: u64, want: &StationRef) -> Result<u64> {
-    match want {
-        StationRef::Index(i) if (*i as u64) < n => Ok(*i as u64),
-        StationRef::Index(i) => Err(Error::invalid(
+/// The records of the NetCDF file `bytes` (named `path` in messages) of kind `t.kind`, as
+/// [`read`] gives them for a file (the fuzz targets' entry point).
+pub fn parse_netcdf_records(bytes: &[u8], path: &Path, t: &RecordsToml) -> Result<FileSpectra> {
+    records_of(&Nc::from_bytes(bytes, path)?, t)
+}
+
+fn records_of(nc: &Nc, t: &RecordsToml) -> Result<FileSpectra> {
+    match t.kind {
+        RecordKind::Ww3 => ww3(nc, t),
+        RecordKind::Era5 => era5(nc, t),
+        RecordKind::NdbcNc => ndbc_nc(nc),
+        RecordKind::Cdip => cdip(nc),
+        other => Err(Error::invalid(
             nc.path,
-            "station",
-            format!(
-                "station {i} asked for, the file has {n} (0-based: 0 to {})",
-                n - 1
-            ),
+            "kind",
+            format!("`{}` is not a NetCDF record kind", other.name()),
         )),
-        StationRef::Name(s) => names
-            .iter()
-            .position(|x| x == s)
-            .map(|i| i as u64)
-            .ok_or_else(|| {
-                Error::invalid(
-                    nc.path,
-                    "station_name",
-                    format!("no station `{s}` (the file has {names:?})"),
-                )
-            }),
     }
 }
 
@@ -406,16 +398,7 @@ fn ww3(nc: &Nc, t: &RecordsToml) -> Result<FileSpectra> {
     } else {
         Vec::new()
     };
-    let want = t.station.as_ref().ok_or_else(|| {
-        Error::invalid(
-            nc.path,
-            "station",
-            format!(
-                "the file holds {ns} stations {names:?}: give `station` (0-based index or name)"
-            ),
-        )
-    })?;
-    let st = station_index(nc, &names, ns, want)?;
+    let st = station_index(nc.path, &names, ns as usize, t.station.as_ref(), "stations")? as u64;
     let layout = Layout {
         var,
         time: ti,
@@ -475,48 +458,78 @@ fn nearest(grid: &[f64], want: f64, modulo: Option<f64>) -> usize {
     best
 }
 
+/// The ERA5 grid point used: nearest the table's latitude and longitude (longitudes
+/// modulo 360), or the file's only point.
+struct GridPoint {
+    lat_axis: usize,
+    lon_axis: usize,
+    lat_index: usize,
+    lon_index: usize,
+    lat: f64,
+    lon: f64,
+    want: (f64, f64),
+}
+
+impl GridPoint {
+    fn of(nc: &Nc, var: &str, d: &Dims, t: &RecordsToml) -> Result<GridPoint> {
+        let (lai, nla) = d.find(nc, var, &["latitude"])?;
+        let (loi, nlo) = d.find(nc, var, &["longitude"])?;
+        if nla * nlo > MAX_STATIONS {
+            return Err(Error::invalid(
+                nc.path,
+                var,
+                format!("declares {nla} x {nlo} grid points; at most {MAX_STATIONS} are read"),
+            ));
+        }
+        let lat = nc.vector(&d.names[lai], MAX_STATIONS)?;
+        let lon = nc.vector(&d.names[loi], MAX_STATIONS)?;
+        let want = match (t.latitude, t.longitude) {
+            (Some(a), Some(b)) => (a, b),
+            _ if lat.len() == 1 && lon.len() == 1 => (lat[0], lon[0]),
+            _ => {
+                return Err(Error::invalid(
+                    nc.path,
+                    "latitude",
+                    format!(
+                        "the file holds {} x {} grid points: give `latitude` and `longitude`",
+                        lat.len(),
+                        lon.len()
+                    ),
+                ))
+            }
+        };
+        let (ia, io) = (
+            nearest(&lat, want.0, None),
+            nearest(&lon, want.1, Some(360.0)),
+        );
+        Ok(GridPoint {
+            lat_axis: lai,
+            lon_axis: loi,
+            lat_index: ia,
+            lon_index: io,
+            lat: lat[ia],
+            lon: lon[io],
+            want,
+        })
+    }
+}
+
 fn era5(nc: &Nc, t: &RecordsToml) -> Result<FileSpectra> {
     let var = "d2fd";
     let d = Dims::of(nc, var)?;
     let (ti, _) = d.find(nc, var, &["time", "valid_time"])?;
     let (fi, _) = d.find(nc, var, &["frequency", "frequencyNumber"])?;
     let (di, _) = d.find(nc, var, &["direction", "directionNumber"])?;
-    let (lai, nla) = d.find(nc, var, &["latitude"])?;
-    let (loi, nlo) = d.find(nc, var, &["longitude"])?;
-    if nla * nlo > MAX_STATIONS {
-        return Err(Error::invalid(
-            nc.path,
-            var,
-            format!("declares {nla} x {nlo} grid points; at most {MAX_STATIONS} are read"),
-        ));
-    }
-    let lat = nc.vector(&d.names[lai], MAX_STATIONS)?;
-    let lon = nc.vector(&d.names[loi], MAX_STATIONS)?;
-    let (want_lat, want_lon) = match (t.latitude, t.longitude) {
-        (Some(a), Some(b)) => (a, b),
-        _ if lat.len() == 1 && lon.len() == 1 => (lat[0], lon[0]),
-        _ => {
-            return Err(Error::invalid(
-                nc.path,
-                "latitude",
-                format!(
-                    "the file holds {} x {} grid points: give `latitude` and `longitude`",
-                    lat.len(),
-                    lon.len()
-                ),
-            ))
-        }
-    };
-    let (ia, io) = (
-        nearest(&lat, want_lat, None),
-        nearest(&lon, want_lon, Some(360.0)),
-    );
+    let p = GridPoint::of(nc, var, &d, t)?;
     let layout = Layout {
         var,
         time: ti,
         freq: fi,
         dir: Some(di),
-        fixed: vec![(lai, ia as u64), (loi, io as u64)],
+        fixed: vec![
+            (p.lat_axis, p.lat_index as u64),
+            (p.lon_axis, p.lon_index as u64),
+        ],
     };
     let times = nc.times(&d.names[ti])?;
     let mut freq = nc.vector(&d.names[fi], MAX_SPECTRAL_BINS)?;
@@ -542,8 +555,8 @@ fn era5(nc: &Nc, t: &RecordsToml) -> Result<FileSpectra> {
         }
     };
     let mut out = FileSpectra::new(format!(
-        "grid point latitude {} longitude {} (nearest to {want_lat}, {want_lon})",
-        lat[ia], lon[io]
+        "grid point latitude {} longitude {} (nearest to {}, {})",
+        p.lat, p.lon, p.want.0, p.want.1
     ));
     let block = Block {
         times: &times,

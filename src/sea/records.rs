@@ -68,8 +68,36 @@ pub enum StationRef {
     Name(String),
 }
 
+/// The 0-based index of the station `want` (index or name) among the `n` stations (or
+/// locations: `what`) of the file `path`, whose names are `names`; `None` only when there is
+/// one.
+pub(crate) fn station_index(
+    path: &Path,
+    names: &[String],
+    n: usize,
+    want: Option<&StationRef>,
+    what: &str,
+) -> Result<usize> {
+    let err = |why: String| Err(Error::invalid(path, "station", why));
+    match want {
+        None if n == 1 => Ok(0),
+        None => err(format!(
+            "the file holds {n} {what} {names:?}: give `station` (0-based index or name)"
+        )),
+        Some(StationRef::Index(i)) if *i < n => Ok(*i),
+        Some(StationRef::Index(i)) => err(format!(
+            "station {i} asked for, the file has {n} {what} (0-based)"
+        )),
+        Some(StationRef::Name(s)) => match names.iter().position(|x| x == s) {
+            Some(i) => Ok(i),
+            None => err(format!("no station named `{s}` (the file has {names:?})")),
+        },
+    }
+}
+
 /// One spectrum of a record file, before the window.
-pub(crate) struct FileRecord {
+#[derive(Debug)]
+pub struct FileRecord {
     pub(crate) time_s: i64,
     /// 1-based position of the record in the file (its time index).
     pub(crate) index: usize,
@@ -77,7 +105,8 @@ pub(crate) struct FileRecord {
 }
 
 /// The spectra of a record file: what each spectral reader returns.
-pub(crate) struct FileSpectra {
+#[derive(Debug)]
+pub struct FileSpectra {
     pub(crate) records: Vec<FileRecord>,
     /// (time, 1-based index, reason) of each record missing values.
     pub(crate) skipped: Vec<(i64, usize, String)>,

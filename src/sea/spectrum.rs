@@ -314,19 +314,6 @@ impl Spectrum {
         bin_width_hz: Option<Vec<f64>>,
     ) -> Result<Self> {
         let s = Spectrum::new(freq_hz, density_m2_hz, bin_width_hz)?;
-        if let Some(i) = s
-            .density_m2_hz
-            .iter()
-            .position(|&d| d > MAX_MEASURED_DENSITY_M2_HZ)
-        {
-            return Err(Error::value(
-                format!("density_m2_hz[{i}]"),
-                format!(
-                    "a measured density must be at most {MAX_MEASURED_DENSITY_M2_HZ} m^2/Hz, got {}",
-                    s.density_m2_hz[i]
-                ),
-            ));
-        }
         let f_max = s.freq_hz[s.freq_hz.len() - 1];
         if f_max > MAX_MEASURED_FREQ_HZ {
             return Err(Error::value(
@@ -341,6 +328,19 @@ impl Spectrum {
             return Err(Error::value(
                 "density_m2_hz",
                 format!("the spectrum's Hm0 = 4 sqrt(m0) is {hm0:.4e} m, above {MAX_HS_M} m"),
+            ));
+        }
+        if let Some(i) = s
+            .density_m2_hz
+            .iter()
+            .position(|&d| d > MAX_MEASURED_DENSITY_M2_HZ)
+        {
+            return Err(Error::value(
+                format!("density_m2_hz[{i}]"),
+                format!(
+                    "a measured density must be at most {MAX_MEASURED_DENSITY_M2_HZ} m^2/Hz, got {}",
+                    s.density_m2_hz[i]
+                ),
             ));
         }
         let te = crate::sea::metrics::te_s(&s);

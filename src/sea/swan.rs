@@ -37,7 +37,7 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::sea::nc_records::{MAX_RECORD_TIMES, MAX_SPECTRAL_BINS, MAX_STATIONS};
-use crate::sea::records::{read_text_maybe_gz, FileRecord, FileSpectra, StationRef};
+use crate::sea::records::{read_text_maybe_gz, station_index, FileRecord, FileSpectra, StationRef};
 use crate::sea::spectrum::{mhkit_bin_widths, Spectrum};
 use crate::sea::utc::utc_seconds;
 
@@ -129,51 +129,42 @@ struct Header {
     exception: f64,
 }
 
+/// The next line, whose first word must be one of `keywords`.
+fn keyword<'a>(lines: &mut Lines<'a>, keywords: &[&str], why: &str) -> Result<&'a str> {
+    let (n, l) = lines.next(keywords[0])?;
+    if keywords.contains(&first(l)) {
+        return Ok(l);
+    }
+    Err(lines.err(
+        n,
+        keywords[0],
+        format!("`{}`: expected {} ({why})", first(l), keywords.join(" or ")),
+    ))
+}
+
 fn header(lines: &mut Lines) -> Result<Header> {
     let (n, l) = lines.next("SWAN")?;
     if !l.starts_with("SWAN") {
         return Err(lines.err(n, "SWAN", format!("not a SWAN spectral file: `{l}`")));
     }
-    let (n, l) = lines.next("TIME")?;
-    if first(l) != "TIME" {
-        return Err(lines.err(
-            n,
-            "TIME",
-            format!(
-                "`{}`: a stationary file (no TIME) has no record times",
-                first(l)
-            ),
-        ));
-    }
+    keyword(
+        lines,
+        &["TIME"],
+        "a stationary file, without TIME, has no record times",
+    )?;
     lines.next("time coding option")?;
-    let (n, l) = lines.next("LONLAT")?;
-    if !matches!(first(l), "LONLAT" | "LOCATIONS") {
-        return Err(lines.err(
-            n,
-            "LONLAT",
-            format!("expected LONLAT or LOCATIONS, found `{l}`"),
-        ));
-    }
+    keyword(lines, &["LONLAT", "LOCATIONS"], "the locations")?;
     let nloc = lines.count("number of locations", MAX_STATIONS)?;
     let mut names = Vec::with_capacity(nloc);
     for _ in 0..nloc {
         let (_, l) = lines.next("location")?;
         names.push(l.split_whitespace().skip(2).collect::<Vec<_>>().join(" "));
     }
-    let (n, l) = lines.next("AFREQ")?;
-    if !matches!(first(l), "AFREQ" | "RFREQ") {
-        return Err(lines.err(n, "AFREQ", format!("expected AFREQ or RFREQ, found `{l}`")));
-    }
+    keyword(lines, &["AFREQ", "RFREQ"], "the frequencies")?;
     let nf = lines.count("number of frequencies", MAX_SPECTRAL_BINS)?;
     let freq_hz = lines.numbers("frequency", nf)?;
-    let (n, l) = lines.next("NDIR")?;
-    if !matches!(first(l), "NDIR" | "CDIR") {
-        return Err(lines.err(
-            n,
-            "NDIR",
-            format!("`{}`: only 2-D spectra (NDIR or CDIR) are read", first(l)),
-        ));
-    }
+    keyword(lines, &["NDIR", "CDIR"], "only 2-D spectra are read")?;
+    let n = lines.last;
     let nd = lines.count("number of directions", MAX_SPECTRAL_BINS)?;
     let dirs = lines.numbers("direction", nd)?;
     let ddir_deg = regular_width(&dirs).ok_or_else(|| {
@@ -183,22 +174,13 @@ fn header(lines: &mut Lines) -> Result<Header> {
             format!("the {nd} directions are not a regular grid around the circle"),
         )
     })?;
-    let (n, l) = lines.next("QUANT")?;
-    if first(l) != "QUANT" {
-        return Err(lines.err(n, "QUANT", format!("expected QUANT, found `{l}`")));
-    }
+    keyword(lines, &["QUANT"], "the quantity table")?;
     lines.count("number of quantities", 1)?;
-    let (n, l) = lines.next("quantity")?;
-    if !first(l).eq_ignore_ascii_case("VaDens") {
-        return Err(lines.err(
-            n,
-            "quantity",
-            format!(
-                "`{}`: only VaDens (variance density, m2/Hz/degr) is read",
-                first(l)
-            ),
-        ));
-    }
+    keyword(
+        lines,
+        &["VaDens"],
+        "only variance densities, m2/Hz/degr, are read",
+    )?;
     lines.next("unit")?;
     let exception = lines.numbers("exception value", 1)?[0];
     Ok(Header {
@@ -300,35 +282,16 @@ fn block(
 
 /// Read the SWAN file `path`, the location `station` (required when it has several).
 pub(crate) fn read(path: &Path, station: Option<&StationRef>) -> Result<FileSpectra> {
-    let text = read_text_maybe_gz(path)?;
-    let mut lines = Lines::new(&text, path);
+    parse_swan(&read_text_maybe_gz(path)?, path, station)
+}
+
+/// The records of the SWAN text `text` (named `path` in messages), as [`read`] gives them
+/// for a file (the fuzz targets' entry point).
+pub fn parse_swan(text: &str, path: &Path, station: Option<&StationRef>) -> Result<FileSpectra> {
+    let mut lines = Lines::new(text, path);
     let h = header(&mut lines)?;
     let nloc = h.names.len();
-    let loc = match station {
-        None if nloc == 1 => 0,
-        None => {
-            return Err(Error::invalid(
-                path,
-                "station",
-                format!("the file has {nloc} locations: give `station` (0-based index or name)"),
-            ))
-        }
-        Some(StationRef::Index(i)) if *i < nloc => *i,
-        Some(StationRef::Index(i)) => {
-            return Err(Error::invalid(
-                path,
-                "station",
-                format!("station {i} asked for, the file has {nloc} locations (0-based)"),
-            ))
-        }
-        Some(StationRef::Name(s)) => h.names.iter().position(|n| n == s).ok_or_else(|| {
-            Error::invalid(
-                path,
-                "station",
-                format!("no location named `{s}` (names: {:?})", h.names),
-            )
-        })?,
-    };
+    let loc = station_index(path, &h.names, nloc, station, "locations")?;
     let mut out = FileSpectra::new(if nloc > 1 {
         format!("location {loc} `{}`", h.names[loc])
     } else {
