@@ -2,8 +2,8 @@
 since 1900 made the years 1000 and 9166 one random stream), documented ranges on every value
 of a record file (densities, Tp), and an all-zero NDBC record on a *scatter* study. Each has
 a regression test in tests/record_trust.rs."""
-from harness import case
-from cases import rd, wr, study, small
+from harness import case, CASES
+from cases import wr, study, small
 
 HEAD = "#YY  MM DD hh mm  .0200  .0325  .0375  .0500  .1000  .2000\n"
 
@@ -39,13 +39,11 @@ def _(d):
          "2018 01 01 01 40 0.0 0.5 0.0 0.1\n")
     return rec_study(d, 'name = "r"\n[[records]]\nkind = "ndbc"\nfiles = ["x.txt"]\n', [("studies/x.txt", t)])
 
+# The same study as S13 (which only asked for no panic), now required to refuse.
+S13 = next(c["fn"] for c in CASES if c["id"] == "S13-ndbc-zero-record")
+
 @case("W06-ndbc-zero-scatter", "all-zero NDBC record as a scatter sea state (ran with Tp 50 s)", needles=("x.toml", "record", "no energy"))
-def _(d):
-    t = rd(d, "sea-states/data/mhkit_ndbc_swden_2018-01.txt"); lines = t.splitlines()
-    parts = lines[1].split(); lines[1] = " ".join(parts[:5] + ["0.00"] * (len(parts) - 5))
-    wr(d, "sea-states/data/x.txt", "\n".join(lines) + "\n")
-    wr(d, "sea-states/x.toml", rd(d, "sea-states/ndbc-jan-2018.toml").replace("mhkit_ndbc_swden_2018-01.txt", "x.txt"))
-    return study(d, rd(d, "studies/ndbc-jan-2018.toml").replace("ndbc-jan-2018.toml", "x.toml").replace("realisations = 8", "realisations = 1").replace("duration_s = 1200.0", "duration_s = 400.0"))
+def _(d): return S13(d)
 
 @case("W07-spectrum-csv-zero-scatter", "all-zero spectrum CSV as a scatter sea state", needles=("z.csv", "no energy"))
 def _(d):
