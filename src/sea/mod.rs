@@ -7,8 +7,10 @@
 //!   power (IEC TS 62600-101, checked against MHKiT).
 //! * [`ndbc`] — reader for NDBC `swden` spectral-density text files.
 //! * [`csv_spectrum`] — reader for plain `freq_hz,density_m2_hz[,bin_width_hz]` CSV files.
-//! * [`records`] — `[[records]]` sources: NDBC files (plain, gzipped, realtime) and
-//!   hindcast CSV, one sea state per record, duration-weighted ([`utc`] time stamps).
+//! * [`records`] — `[[records]]` sources: NDBC files (plain, gzipped, realtime),
+//!   [`nc_records`] (WAVEWATCH III, ERA5, NDBC NetCDF, CDIP), [`swan`] `.spec` files and the
+//!   [`records_csv`] hindcast, one sea state per record, duration-weighted ([`utc`] time
+//!   stamps, jiff).
 //! * [`hindcast`] — a labelled synthetic multi-year hourly hindcast CSV.
 //! * [`sea_state`] — the `sea-states/*.toml` scatter-diagram / sea-state file format.
 //! * [`synthesis`] — surface elevation and linear responses by inverse real FFT.
