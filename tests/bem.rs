@@ -529,3 +529,518 @@ fn plain_float_defaults_are_close_to_bem() {
     );
     assert!(worst.0 < 0.02 && worst.1 < 0.02, "{worst:?}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Files from the wild (issue 22): tests/data/bem/make_wild.py wrote each layout from the same
+// Capytaine body; each must give that body's coefficients.
+
+fn wild(name: &str) -> PathBuf {
+    repo(&format!("tests/data/bem/{name}"))
+}
+
+fn opts(dof: &str) -> wavepump::drive::bem::BemOptions {
+    wavepump::drive::bem::BemOptions::new(dof, RHO, G)
+}
+
+fn read_wild(name: &str, o: &wavepump::drive::bem::BemOptions) -> BemData {
+    BemData::read_with(&wild(name), o).unwrap_or_else(|e| panic!("{name}: {e:#}"))
+}
+
+fn wild_err(path: &std::path::Path, o: &wavepump::drive::bem::BemOptions) -> String {
+    match BemData::read_with(path, o) {
+        Ok(_) => panic!("{} loaded", path.display()),
+        Err(e) => format!("{e:#}"),
+    }
+}
+
+/// `got` has the coefficients of `want` to `tol` relative (A, k, A_inf each; B, X against
+/// their peaks; omega 1e-6 relative: WAMIT's 7 digits).
+fn same_coefficients(what: &str, got: &BemData, want: &BemData, tol: f64) {
+    assert_eq!(got.omega_rad_s.len(), want.omega_rad_s.len(), "{what}");
+    let b_max = want.damping_n_s_m.iter().cloned().fold(0.0, f64::max);
+    let x_max = want.excitation.iter().map(|x| x.norm()).fold(0.0, f64::max);
+    for (i, &w) in want.omega_rad_s.iter().enumerate() {
+        assert!(
+            (got.omega_rad_s[i] / w - 1.0).abs() < 1e-6,
+            "{what} omega {w}"
+        );
+        assert!(
+            (got.added_mass_kg[i] / want.added_mass_kg[i] - 1.0).abs() < tol,
+            "{what} A at {w}: {} vs {}",
+            got.added_mass_kg[i],
+            want.added_mass_kg[i]
+        );
+        assert!(
+            (got.damping_n_s_m[i] - want.damping_n_s_m[i]).abs() < tol * b_max,
+            "{what} B at {w}: {} vs {}",
+            got.damping_n_s_m[i],
+            want.damping_n_s_m[i]
+        );
+        assert!(
+            (got.excitation[i] - want.excitation[i]).norm() < tol * x_max,
+            "{what} X at {w}: {} vs {}",
+            got.excitation[i],
+            want.excitation[i]
+        );
+    }
+    assert!(
+        (got.stiffness_n_m / want.stiffness_n_m - 1.0).abs() < tol,
+        "{what} k"
+    );
+    if let (Some(a), Some(b)) = (got.added_mass_inf_kg, want.added_mass_inf_kg) {
+        assert!((a / b - 1.0).abs() < tol, "{what} A_inf {a} vs {b}");
+    }
+}
+
+#[test]
+fn every_wild_layout_gives_the_coefficients_of_the_capytaine_file() {
+    let nc = read("lords-cove-float.nc");
+    let o = opts("Heave");
+    // WAMIT with header lines and ULEN 2 m from its .out; frequencies (IPEROUT 2) from its .out.
+    let hdr = read_wild("wamit-header.1", &o);
+    same_coefficients("wamit-header", &hdr, &nc, 1e-6);
+    let notes = hdr.notices.join("; ");
+    assert!(
+        notes.contains("header lines skipped: wamit-header.1 2 (`WAMIT Numeric Output")
+            && notes.contains("wamit-header.3 1")
+            && notes.contains("ULEN 2 m (from ")
+            && notes.contains("periods in the first column (from "),
+        "{notes}"
+    );
+    // The .out's gravity and depth are the file's, checked by a study like a NetCDF's.
+    assert_eq!(hdr.gravity_m_s2, Some(9.81));
+    assert_eq!(hdr.water_depth_m, Some(20.0));
+    let freq = read_wild("wamit-freq.1", &o);
+    same_coefficients("wamit-freq", &freq, &nc, 1e-6);
+    assert!(freq
+        .notices
+        .join(" ")
+        .contains("frequencies in the first column"));
+    // BEMIO .h5 (normalised by rho, g, omega; e^{+iwt}): exact but for the float arithmetic.
+    let h5 = read_wild("bemio.h5", &o);
+    same_coefficients("bemio.h5", &h5, &nc, 1e-12);
+    assert_eq!(
+        (h5.density_kg_m3, h5.gravity_m_s2, h5.water_depth_m),
+        (Some(RHO), Some(G), Some(20.0))
+    );
+    // Capytaine files over `period` (omega kept beside it) and `freq` (no omega variable).
+    for name in ["period-coord.nc", "freq-coord.nc"] {
+        same_coefficients(name, &read_wild(name, &o), &nc, 1e-12);
+    }
+    // Without its .out, the ULEN-2 file needs the key; ULEN 1 would be wrong by 2^3.
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["1", "3", "hst"] {
+        std::fs::copy(
+            wild(&format!("wamit-header.{ext}")),
+            dir.path().join(format!("h.{ext}")),
+        )
+        .unwrap();
+    }
+    let h = dir.path().join("h.1");
+    let plain = BemData::read_with(&h, &o).unwrap();
+    assert!((plain.added_mass_kg[0] / nc.added_mass_kg[0] - 0.125).abs() < 1e-6);
+    assert!(plain.notices.join(" ").contains("ULEN 1 m (default"));
+    let mut keyed = o.clone();
+    keyed.length_scale_m = Some(2.0);
+    same_coefficients(
+        "length_scale_m",
+        &BemData::read_with(&h, &keyed).unwrap(),
+        &nc,
+        1e-6,
+    );
+    // A key that contradicts the .out file is refused, naming both.
+    std::fs::copy(wild("wamit-header.out"), dir.path().join("h.out")).unwrap();
+    keyed.length_scale_m = Some(1.0);
+    let e = wild_err(&h, &keyed);
+    assert!(
+        e.contains("drive.length_scale_m") && e.contains("h.out"),
+        "{e}"
+    );
+    let mut periods = o.clone();
+    periods.period_output = Some(false);
+    let e = wild_err(&h, &periods);
+    assert!(e.contains("drive.wamit_period_output"), "{e}");
+    // WAMIT-only keys on a NetCDF file are refused.
+    let e = wild_err(&fixture("lords-cove-float.nc"), &periods);
+    assert!(
+        e.contains("drive.wamit_period_output") && e.contains("WAMIT"),
+        "{e}"
+    );
+}
+
+#[test]
+fn two_body_files_need_a_body_and_give_its_coefficients() {
+    let mut o = opts("Heave");
+    for name in ["two-body.nc", "two-body.1", "two-body.h5"] {
+        let e = wild_err(&wild(name), &o);
+        assert!(
+            e.contains(name) && e.contains("drive.body") && e.contains("2 bodies"),
+            "{e}"
+        );
+    }
+    o.body = Some(3);
+    let e = wild_err(&wild("two-body.nc"), &o);
+    assert!(
+        e.contains("body 3") && e.contains("`big`") && e.contains("`small`"),
+        "{e}"
+    );
+    for body in [1, 2] {
+        o.body = Some(body);
+        let nc = read_wild("two-body.nc", &o);
+        let notes = nc.notices.join("; ");
+        assert!(
+            notes.contains(&format!("body {body} of 2"))
+                && notes.contains("held fixed")
+                && notes.contains("coupling terms with the dof dropped"),
+            "{notes}"
+        );
+        // The other body's heave is named as the dropped coupling.
+        let other = if body == 1 {
+            "small__Heave"
+        } else {
+            "big__Heave"
+        };
+        assert!(notes.contains(other), "{notes}");
+        same_coefficients(
+            &format!("two-body.1 body {body}"),
+            &read_wild("two-body.1", &o),
+            &nc,
+            1e-6,
+        );
+        same_coefficients(
+            &format!("two-body.h5 body {body}"),
+            &read_wild("two-body.h5", &o),
+            &nc,
+            1e-12,
+        );
+    }
+    // The file's inertia of body 2 is its own (the coarse-meshed Lord's Cove float, within
+    // 3 % of the fine mesh's displaced mass).
+    o.body = Some(2);
+    let small = read_wild("two-body.nc", &o).mass_kg.unwrap();
+    let fine = read("lords-cove-float.nc").mass_kg.unwrap();
+    assert!((small / fine - 1.0).abs() < 0.03, "{small} vs {fine}");
+}
+
+/// The float on a linear damper, memory and constant radiation, against the frequency domain
+/// within 0.5 % and 0.01 rad (the wild layouts).
+fn check_regular_data(what: &str, data: &BemData, mass: f64, c: f64) {
+    let pump = damper(c);
+    for radiation in [Radiation::Memory, Radiation::Constant] {
+        let drive =
+            BemDrive::new(data.clone(), mass - pump.params.piston_mass_kg, radiation).unwrap();
+        let n = data.omega_rad_s.len();
+        let mut worst = (0.0f64, 0.0f64);
+        for i in (0..n).step_by(3).chain([n - 1]) {
+            let x_fd = frequency_domain_response(data, i, mass, c);
+            let x_td = time_domain_response(&drive, &pump, data.omega_rad_s[i], 0.02);
+            let amp = x_td.norm() / x_fd.norm() - 1.0;
+            worst = (
+                worst.0.max(amp.abs()),
+                worst.1.max((x_td / x_fd).arg().abs()),
+            );
+        }
+        eprintln!(
+            "{what} {radiation:?}: worst amplitude {:.4} %, phase {:.4} rad",
+            100.0 * worst.0,
+            worst.1
+        );
+        assert!(
+            worst.0 < 0.005 && worst.1 < 0.01,
+            "{what} {radiation:?}: worst amplitude {:.4}, phase {:.4} rad",
+            worst.0,
+            worst.1
+        );
+    }
+}
+
+#[test]
+fn wild_layouts_match_the_frequency_domain_on_a_damper() {
+    let mass = read("lords-cove-float.nc").mass_kg.unwrap();
+    let o = opts("Heave");
+    check_regular_data(
+        "wamit-header.1",
+        &read_wild("wamit-header.1", &o),
+        mass,
+        1600.0,
+    );
+    check_regular_data("bemio.h5", &read_wild("bemio.h5", &o), mass, 1600.0);
+    let mut o2 = o.clone();
+    o2.body = Some(2);
+    let small = read_wild("two-body.1", &o2);
+    let small_mass = read_wild("two-body.nc", &o2).mass_kg.unwrap();
+    check_regular_data("two-body.1 body 2", &small, small_mass, 1600.0);
+}
+
+#[test]
+fn non_finite_rows_at_the_ends_are_dropped_and_inside_refused_by_name() {
+    let nc = read("lords-cove-float.nc");
+    let o = opts("Heave");
+    let nan = read_wild("nan-rows.nc", &o);
+    let notes = nan.notices.join("; ");
+    assert!(
+        notes.contains("2 rows with non-finite values at the ends")
+            && notes.contains("0.2000")
+            && notes.contains("0.4000"),
+        "{notes}"
+    );
+    assert_eq!(nan.omega_rad_s, nc.omega_rad_s[2..].to_vec());
+    assert_eq!(nan.added_mass_kg, nc.added_mass_kg[2..].to_vec());
+    // A NaN inside the range (WAMIT text, damping of the 10th period) is refused by name.
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["1", "3", "hst"] {
+        std::fs::copy(
+            fixture(&format!("lords-cove-float.{ext}")),
+            dir.path().join(format!("n.{ext}")),
+        )
+        .unwrap();
+    }
+    let one = dir.path().join("n.1");
+    let text = std::fs::read_to_string(&one).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[10].split_whitespace().map(String::from).collect();
+    cells[4] = "NaN".into();
+    lines[10] = cells.join(" ");
+    std::fs::write(&one, lines.join("\n")).unwrap();
+    let e = wild_err(&one, &o);
+    assert!(
+        e.contains("n.1") && e.contains("radiation_damping") && e.contains("not finite at omega"),
+        "{e}"
+    );
+}
+
+/// The damping of the (3, 3) rows of a WAMIT `.1` text (the 5th column), with their lines.
+fn wamit_damping(text: &str) -> Vec<(usize, f64)> {
+    text.lines()
+        .enumerate()
+        .filter_map(|(i, l)| {
+            let c: Vec<f64> = l
+                .split_whitespace()
+                .map(|t| t.parse().ok())
+                .collect::<Option<Vec<f64>>>()?;
+            (c.len() == 5 && c[0] > 0.0).then(|| (i, c[4]))
+        })
+        .collect()
+}
+
+#[test]
+fn negative_damping_past_the_peak_is_clipped_or_capped_and_refused_below_it() {
+    let nc = read("lords-cove-float.nc");
+    let o = opts("Heave");
+    // No cap: the three negative values (-0.2 %, -1 %, -2 % of the peak) past the peak are
+    // clipped to 0, with a notice giving the share of the band.
+    let neg = read_wild("negative-damping.1", &o);
+    let n = neg.omega_rad_s.len();
+    assert_eq!(&neg.damping_n_s_m[n - 3..], &[0.0, 0.0, 0.0]);
+    assert_eq!(neg.clipped_damping_rad_s.len(), 3);
+    let notes = neg.notices.join("; ");
+    assert!(
+        notes.contains("negative past its peak at 3 of 41 frequencies")
+            && notes.contains("% of the band")
+            && notes.contains("clipped to 0"),
+        "{notes}"
+    );
+    // A cap below them drops them instead: the rest is the Capytaine file's.
+    let mut capped = o.clone();
+    capped.caps.max_rad_s = Some(10.6);
+    let cut = read_wild("negative-damping.1", &capped);
+    assert!(cut.clipped_damping_rad_s.is_empty());
+    assert_eq!(cut.omega_rad_s.len(), n - 3);
+    assert!(cut
+        .notices
+        .join(" ")
+        .contains("3 frequencies outside 0 to 10.6 rad/s"));
+    assert!((cut.damping_n_s_m[n - 4] / nc.damping_n_s_m[n - 4] - 1.0).abs() < 1e-5);
+    // A cap that keeps a negative value is refused: the user asked for that range.
+    capped.caps.max_rad_s = Some(11.8);
+    let e = wild_err(&wild("negative-damping.1"), &capped);
+    assert!(
+        e.contains("radiation_damping") && e.contains("negative at omega"),
+        "{e}"
+    );
+    // A lower cap drops the low frequencies.
+    let mut low = o.clone();
+    low.caps.min_rad_s = Some(1.0);
+    let lo = read_wild("negative-damping.1", &low);
+    assert!(lo.omega_rad_s[0] >= 1.0 && lo.omega_rad_s.len() == n - 4);
+    // Negative damping below the peak is refused even without a cap.
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["1", "3", "hst"] {
+        std::fs::copy(
+            wild(&format!("negative-damping.{ext}")),
+            dir.path().join(format!("d.{ext}")),
+        )
+        .unwrap();
+    }
+    let one = dir.path().join("d.1");
+    let text = std::fs::read_to_string(&one).unwrap();
+    let rows = wamit_damping(&text);
+    // The .1 rows run by increasing period: the 6th from the end is omega 1.25 rad/s.
+    let (line, _) = rows[rows.len() - 6];
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[line].split_whitespace().map(String::from).collect();
+    cells[4] = "-1.0e-2".into();
+    lines[line] = cells.join(" ");
+    std::fs::write(&one, lines.join("\n")).unwrap();
+    let e = wild_err(&one, &o);
+    assert!(
+        e.contains("d.1") && e.contains("radiation_damping") && e.contains("below the peak"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_study_reads_the_new_keys_and_refuses_clipped_damping_in_the_wave_band() {
+    let dir = tempfile::tempdir().unwrap();
+    let two = format!(
+        "file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"",
+        wild("two-body.nc").display()
+    );
+    let e = load_err(&bem_study(&dir, &two, 20.0, ""));
+    assert!(e.contains("drive.body") && e.contains("two-body.nc"), "{e}");
+    let s = wavepump::study::load_study(&bem_study(&dir, &format!("{two}\nbody = 2"), 20.0, ""))
+        .unwrap();
+    let wavepump::drive::Drive::Bem(b) = &s.drive else {
+        panic!("not a BEM drive")
+    };
+    let line = b.summary_line();
+    assert!(
+        line.contains("body 2 of 2 (`small`)") && line.contains("held fixed"),
+        "{line}"
+    );
+    // The clipped tail of negative-damping.1 (from 11 rad/s) holds no sea state's energy.
+    let neg = format!(
+        "file = \"{}\"\ndof = \"Heave\"\nradiation = \"memory\"\nmass_kg = 140.0",
+        wild("negative-damping.1").display()
+    );
+    let s = wavepump::study::load_study(&bem_study(&dir, &neg, 20.0, "")).unwrap();
+    let wavepump::drive::Drive::Bem(b) = &s.drive else {
+        panic!("not a BEM drive")
+    };
+    assert!(b.summary_line().contains("clipped to 0"));
+    // Negative damping from just past the peak on is in the wave band: refused by name.
+    for ext in ["1", "3", "hst"] {
+        std::fs::copy(
+            wild(&format!("negative-damping.{ext}")),
+            dir.path().join(format!("band.{ext}")),
+        )
+        .unwrap();
+    }
+    let one = dir.path().join("band.1");
+    let text = std::fs::read_to_string(&one).unwrap();
+    let rows = wamit_damping(&text);
+    let peak = rows
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+        .unwrap()
+        .0;
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    // Rows by increasing period: those before the peak's are past it in frequency.
+    for &(line, _) in &rows[..peak] {
+        let mut cells: Vec<String> = lines[line].split_whitespace().map(String::from).collect();
+        cells[4] = format!("{:e}", -0.05 * rows[peak].1);
+        lines[line] = cells.join(" ");
+    }
+    std::fs::write(&one, lines.join("\n")).unwrap();
+    let band = format!(
+        "file = \"{}\"\ndof = \"Heave\"\nradiation = \"constant\"\nmass_kg = 140.0",
+        one.display()
+    );
+    let e = load_err(&bem_study(&dir, &band, 20.0, ""));
+    assert!(
+        e.contains("drive.file") && e.contains("negative damping inside the wave band"),
+        "{e}"
+    );
+    // The frequency caps and WAMIT keys are range-checked by name.
+    let e = load_err(&bem_study(
+        &dir,
+        &format!("{neg}\nmax_frequency_rad_s = 0.0"),
+        20.0,
+        "",
+    ));
+    assert!(e.contains("drive.max_frequency_rad_s"), "{e}");
+    let e = load_err(&bem_study(
+        &dir,
+        &format!("{neg}\nlength_scale_m = -1.0"),
+        20.0,
+        "",
+    ));
+    assert!(e.contains("drive.length_scale_m"), "{e}");
+}
+
+// Issue 18: every value read from a BEM file inside the documented ranges, and declared sizes
+// bounded before anything is allocated. These pass through `BemData::read` as on main.
+
+/// A copy of the Lord's Cove WAMIT files in `dir` as `v.*`, with `edit(ext, text)` applied.
+fn wamit_copy(dir: &std::path::Path, edit: impl Fn(&str, &str) -> String) -> PathBuf {
+    for ext in ["1", "3", "hst"] {
+        let text = std::fs::read_to_string(fixture(&format!("lords-cove-float.{ext}"))).unwrap();
+        std::fs::write(dir.join(format!("v.{ext}")), edit(ext, &text)).unwrap();
+    }
+    dir.join("v.1")
+}
+
+/// `text` with the numbers of column `col` (0-based) of every line multiplied by `factor`.
+fn scale_column(text: &str, col: usize, factor: f64) -> String {
+    text.lines()
+        .map(|l| {
+            let mut c: Vec<String> = l.split_whitespace().map(String::from).collect();
+            if let Some(v) = c.get(col).and_then(|t| t.parse::<f64>().ok()) {
+                c[col] = format!("{:e}", v * factor);
+            }
+            c.join(" ")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn bem_values_outside_the_documented_ranges_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, usize, f64, &str); 4] = [
+        ("3", 5, 1e12, "excitation_force"),
+        ("1", 3, 1e12, "added_mass"),
+        ("1", 4, 1e300, "radiation_damping"),
+        ("hst", 2, 1e12, "hydrostatic_stiffness"),
+    ];
+    for (ext, col, factor, name) in cases {
+        let one = wamit_copy(dir.path(), |e, t| {
+            if e == ext {
+                let t = scale_column(t, col, factor);
+                // The .3's imaginary part too, so |X| is scaled.
+                if ext == "3" {
+                    scale_column(&t, 6, factor)
+                } else {
+                    t
+                }
+            } else {
+                t.to_string()
+            }
+        });
+        let e = match BemData::read(&one, "Heave", RHO, G) {
+            Ok(_) => panic!("{name} x {factor:e} was accepted"),
+            Err(e) => format!("{e:#}"),
+        };
+        assert!(e.contains(name) && e.contains("above"), "{name}: {e}");
+    }
+    // An inertia of 1e12 kg in a Capytaine file.
+    let e = match BemData::read(&wild("inertia-1e12.nc"), "Heave", RHO, G) {
+        Ok(_) => panic!("an inertia of 1e12 kg was accepted"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(e.contains("inertia_matrix") && e.contains("1e7"), "{e}");
+}
+
+#[test]
+fn declared_sizes_are_bounded_before_anything_is_read() {
+    // 9 kB declaring 1e8 frequencies (chunked, nothing written): refused from its header.
+    let e = match BemData::read(&wild("declared-1e8.nc"), "Heave", RHO, G) {
+        Ok(_) => panic!("declared-1e8.nc loaded"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(
+        e.contains("declared-1e8.nc") && e.contains("100000000") && e.contains("at most 10000"),
+        "{e}"
+    );
+}

@@ -42,6 +42,35 @@ pub const MAX_FORCE_N: f64 = 1e6;
 /// the hydrostatic stiffness rho g pi r^2 of the largest float (r = 20 m, 1.3e7 N/m).
 pub const MAX_EXCITATION_N_M: f64 = 1e8;
 
+/// Frequencies of a BEM file (NetCDF and HDF5 dimensions, WAMIT periods): a study's spectra
+/// live on 400 bins of 0.01-2 Hz, and BEM runs use tens to a few hundred frequencies.
+/// Checked on the declared sizes before anything is read.
+pub const MAX_BEM_FREQUENCIES: usize = 10_000;
+
+/// Bodies of a multi-body BEM file (`drive.body` at most this).
+pub const MAX_BEM_BODIES: usize = 50;
+
+/// Dofs of a BEM file (6 per body, or generalised modes): the length of a dof dimension.
+pub const MAX_BEM_DOFS: usize = 6 * MAX_BEM_BODIES;
+
+/// Values of one BEM variable read whole (8 bytes each: 160 MB).
+pub const MAX_BEM_VALUES: usize = 20_000_000;
+
+/// Bytes of a WAMIT text file (`.1`, `.3`, `.hst`, `.out`), checked before it is read.
+pub const MAX_BEM_TEXT_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Largest wave frequency of a BEM file [rad/s] (16 Hz; a study's spectra stop at 2 Hz, the
+/// measured ones at 10 Hz).
+pub const MAX_BEM_OMEGA_RAD_S: f64 = 100.0;
+
+/// Largest |added mass| (the range of `drive.mass_kg`) [kg], |radiation damping| (the range of
+/// `drive.radiation_damping_n_s_m`) [N s/m] and hydrostatic stiffness (the range of
+/// `drive.stiffness_n_m`) [N/m] of a BEM file; its excitation stops at
+/// [`MAX_EXCITATION_N_M`], as an RAO table's.
+pub const MAX_BEM_MASS_KG: f64 = 1e7;
+pub const MAX_BEM_DAMPING_N_S_M: f64 = 1e7;
+pub const MAX_BEM_STIFFNESS_N_M: f64 = 1e8;
+
 /// Largest float radius [m] of a study's `[float]` (a 40 m diameter buoy).
 pub const MAX_FLOAT_RADIUS_M: f64 = 20.0;
 

@@ -2,9 +2,11 @@
 
 use crate::config::case::heads_of;
 use crate::config::limits::Range;
+use crate::config::limits::{MAX_BEM_BODIES, MAX_BEM_OMEGA_RAD_S};
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
 use crate::config::{limits, parse_toml, read_text, Checker};
-use crate::drive::bem::{BemData, RANGE_TOLERANCE};
+use crate::drive::bem::wamit::MAX_LENGTH_SCALE_M;
+use crate::drive::bem::{BemData, BemOptions, FrequencyCaps, RANGE_TOLERANCE};
 use crate::drive::{BemDrive, DirectDrive, Drive, Float, Radiation, RaoDrive};
 use crate::error::Result;
 use crate::pump::Pump;
@@ -87,6 +89,18 @@ pub enum DriveSection {
         mass_kg: Option<f64>,
         /// Sea-water density (default 1025 kg/m^3); the file's must match.
         water_density_kg_m3: Option<f64>,
+        /// The body of a multi-body file (1-based; required when it holds more than one).
+        body: Option<i64>,
+        /// WAMIT's ULEN [m] (default: the `.out` file's, else 1).
+        length_scale_m: Option<f64>,
+        /// WAMIT's IPEROUT: periods (true) or frequencies (false) in the first column
+        /// (default: the `.out` file's, else periods).
+        wamit_period_output: Option<bool>,
+        /// Frequencies of the file below this are dropped [rad/s].
+        min_frequency_rad_s: Option<f64>,
+        /// Frequencies of the file above this are dropped [rad/s]; without it negative
+        /// damping past the peak is clipped to 0.
+        max_frequency_rad_s: Option<f64>,
     },
 }
 
@@ -442,6 +456,11 @@ fn drive_of(
                 radiation,
                 mass_kg,
                 water_density_kg_m3,
+                body,
+                length_scale_m,
+                wamit_period_output,
+                min_frequency_rad_s,
+                max_frequency_rad_s,
             }),
         ) => {
             let bem = BemSettings {
@@ -451,6 +470,10 @@ fn drive_of(
                 mass_kg: *mass_kg,
                 density_kg_m3: water_density_kg_m3.unwrap_or(1025.0),
                 depth_m: depth,
+                body: *body,
+                length_scale_m: *length_scale_m,
+                period_output: *wamit_period_output,
+                caps: (*min_frequency_rad_s, *max_frequency_rad_s),
             };
             Drive::Bem(Box::new(bem_drive(c, &bem, pump, sea_states)?))
         }
@@ -536,6 +559,16 @@ fn regular_of(
                 return c.fail(
                     &format!("regular.periods_s[{i}]"),
                     format!("period {t} s (omega {w:.4} rad/s) is outside the BEM range {lo:.4} to {hi:.4} rad/s of {}", b.data.file.display()),
+                );
+            }
+            if b.data
+                .clipped_damping_rad_s
+                .first()
+                .is_some_and(|&from| w >= from)
+            {
+                return c.fail(
+                    &format!("regular.periods_s[{i}]"),
+                    format!("period {t} s (omega {w:.4} rad/s) lies where the radiation damping of {} is negative (clipped to 0)", b.data.file.display()),
                 );
             }
         }
@@ -763,6 +796,50 @@ struct BemSettings<'a> {
     mass_kg: Option<f64>,
     density_kg_m3: f64,
     depth_m: f64,
+    body: Option<i64>,
+    length_scale_m: Option<f64>,
+    period_output: Option<bool>,
+    /// `min_frequency_rad_s`, `max_frequency_rad_s`.
+    caps: (Option<f64>, Option<f64>),
+}
+
+/// The reading options of `[drive] kind = "bem"`, each key inside its documented range.
+fn bem_options(c: &Checker, s: &BemSettings, rho: f64, g: f64) -> Result<BemOptions> {
+    let body = match s.body {
+        Some(b) if !(1..=MAX_BEM_BODIES as i64).contains(&b) => {
+            return c.fail(
+                "drive.body",
+                format!("must be a body number 1 to {MAX_BEM_BODIES}, got {b}"),
+            )
+        }
+        b => b.map(|b| b as u32),
+    };
+    let omega =
+        |key: &str, v: Option<f64>, range: Range| v.map(|v| c.range(key, v, range)).transpose();
+    Ok(BemOptions {
+        dof: s.dof.to_string(),
+        body,
+        density_kg_m3: rho,
+        gravity_m_s2: g,
+        length_scale_m: omega(
+            "drive.length_scale_m",
+            s.length_scale_m,
+            Range::positive(MAX_LENGTH_SCALE_M),
+        )?,
+        period_output: s.period_output,
+        caps: FrequencyCaps {
+            min_rad_s: omega(
+                "drive.min_frequency_rad_s",
+                s.caps.0,
+                Range::closed(0.0, MAX_BEM_OMEGA_RAD_S),
+            )?,
+            max_rad_s: omega(
+                "drive.max_frequency_rad_s",
+                s.caps.1,
+                Range::positive(MAX_BEM_OMEGA_RAD_S),
+            )?,
+        },
+    })
 }
 
 /// Read the BEM file and check it against the study: density, gravity, depth, mass, and
@@ -785,7 +862,8 @@ fn bem_drive(
         );
     }
     let g = pump.fluid.gravity_m_s2;
-    let data = BemData::read(&s.file, s.dof, rho, g)?;
+    let opts = bem_options(c, s, rho, g)?;
+    let data = BemData::read_with(&s.file, &opts)?;
     let name = s.file.display();
     let same =
         |a: f64, b: f64| (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-6 * b.abs();
@@ -832,6 +910,16 @@ fn bem_drive(
     let grid = crate::sea::sea_state::default_grid_hz();
     for st in &sea_states.sea_states {
         let spec = st.spectrum(&grid)?;
+        if let Some((from, share)) = drive.clipped_in_band(&spec.spectrum) {
+            return c.fail(
+                "drive.file",
+                format!(
+                    "sea state `{}`: {:.2} % of its variance lies at or above {from:.4} rad/s, where the radiation damping of {name} is negative (clipped to 0): negative damping inside the wave band is refused",
+                    st.name,
+                    100.0 * share
+                ),
+            );
+        }
         let out = drive.energy_outside(&spec.spectrum);
         if out > RANGE_TOLERANCE {
             let (lo, hi) = drive.data.range_rad_s();

@@ -134,6 +134,15 @@ fn check_bem_range(study: &Study, spec: &Spectrum) -> Result<()> {
     let crate::drive::Drive::Bem(bem) = &study.drive else {
         return Ok(());
     };
+    if let Some((from, share)) = bem.clipped_in_band(spec) {
+        return Err(Error::value(
+            "drive.file",
+            format!(
+                "{:.2} % of the record's variance lies at or above {from:.4} rad/s, where the BEM file's radiation damping is negative (clipped to 0): negative damping inside the wave band is refused",
+                100.0 * share
+            ),
+        ));
+    }
     let out = bem.energy_outside(spec);
     if out > RANGE_TOLERANCE {
         let (lo, hi) = bem.data.range_rad_s();

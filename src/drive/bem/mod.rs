@@ -1,6 +1,8 @@
-//! A body from a boundary-element model: Capytaine NetCDF or WAMIT text, one dof (the one
-//! that carries the rod), frequency-dependent added mass A(w), damping B(w) and excitation
-//! X(w), hydrostatic stiffness and (Capytaine) mass.
+//! A body from a boundary-element model: Capytaine NetCDF, WAMIT text or a WEC-Sim BEMIO
+//! `.h5`, one dof of one body (the one that carries the rod), frequency-dependent added mass
+//! A(w), damping B(w) and excitation X(w), hydrostatic stiffness and (Capytaine) mass. What
+//! the readers share (sorting, non-finite end rows, frequency caps, negative damping, value
+//! ranges, body selection) is in [`clean`]; what they did is in [`BemData::notices`].
 //!
 //! * The excitation is interpolated linearly in frequency in magnitude and unwrapped phase;
 //!   A and B linearly. Outside the file's frequency range nothing is extrapolated: the
@@ -12,6 +14,8 @@
 //! * `radiation = "constant"`: A and B at each sea state's peak period (each regular wave's
 //!   period), held constant (no memory states; faster).
 
+pub mod bemio;
+pub mod clean;
 pub mod netcdf;
 pub mod radiation;
 pub mod wamit;
@@ -21,6 +25,7 @@ use crate::sea::Spectrum;
 use crate::simulate::interpolate;
 use crate::solve::memory::StateSpace;
 use crate::solve::stepper::DriveTerms;
+pub use clean::FrequencyCaps;
 use radiation::RadiationFit;
 use realfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
@@ -52,6 +57,47 @@ pub struct BemData {
     pub density_kg_m3: Option<f64>,
     pub gravity_m_s2: Option<f64>,
     pub water_depth_m: Option<f64>,
+    /// What the reader did beyond reading: header lines skipped, the length scale and period
+    /// convention used, rows dropped, damping clipped, the body chosen and the coupling
+    /// dropped (shown in the summary).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notices: Vec<String>,
+    /// Frequencies whose negative damping past the peak was clipped to 0 [rad/s] (a study
+    /// refuses them inside a sea state's band).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clipped_damping_rad_s: Vec<f64>,
+}
+
+/// How to read a BEM file: the dof and body, the study's density and gravity, the WAMIT
+/// conventions when given in the study, and the frequency caps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BemOptions {
+    pub dof: String,
+    /// 1-based; required when the file holds more than one body.
+    pub body: Option<u32>,
+    pub density_kg_m3: f64,
+    pub gravity_m_s2: f64,
+    /// WAMIT's ULEN (`length_scale_m`); default: the `.out` file's, else 1 m.
+    pub length_scale_m: Option<f64>,
+    /// WAMIT's IPEROUT (`wamit_period_output`): periods (true) or frequencies (false) in the
+    /// first column; default: the `.out` file's, else periods.
+    pub period_output: Option<bool>,
+    pub caps: FrequencyCaps,
+}
+
+impl BemOptions {
+    /// The defaults: one body, the file's conventions, no caps.
+    pub fn new(dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Self {
+        BemOptions {
+            dof: dof.to_string(),
+            body: None,
+            density_kg_m3,
+            gravity_m_s2,
+            length_scale_m: None,
+            period_output: None,
+            caps: FrequencyCaps::default(),
+        }
+    }
 }
 
 impl BemData {
@@ -69,19 +115,42 @@ impl BemData {
             density_kg_m3: None,
             gravity_m_s2: None,
             water_depth_m: None,
+            notices: Vec::new(),
+            clipped_damping_rad_s: Vec::new(),
         }
     }
 
-    /// Read a Capytaine `.nc` or a WAMIT `.1` (with its `.3` and `.hst`); WAMIT needs the
-    /// density and gravity to dimensionalise.
+    /// Read a Capytaine `.nc` or a WAMIT `.1` (with its `.3` and `.hst`) with the default
+    /// options ([`BemOptions::new`]).
     pub fn read(file: &Path, dof: &str, density_kg_m3: f64, gravity_m_s2: f64) -> Result<Self> {
-        match file.extension().and_then(|e| e.to_str()) {
-            Some("nc") => netcdf::read(file, dof),
-            Some("1") => wamit::read(file, dof, density_kg_m3, gravity_m_s2),
+        Self::read_with(file, &BemOptions::new(dof, density_kg_m3, gravity_m_s2))
+    }
+
+    /// Read a Capytaine `.nc`, a WAMIT `.1` (with its `.3`, `.hst` and, when present, `.out`)
+    /// or a BEMIO `.h5`; WAMIT needs the density and gravity to dimensionalise.
+    pub fn read_with(file: &Path, opts: &BemOptions) -> Result<Self> {
+        let ext = file.extension().and_then(|e| e.to_str());
+        let wamit_only = [
+            ("drive.length_scale_m", opts.length_scale_m.is_some()),
+            ("drive.wamit_period_output", opts.period_output.is_some()),
+        ];
+        if let Some((key, _)) = wamit_only.iter().find(|(_, set)| *set) {
+            if ext != Some("1") {
+                return Err(Error::invalid(
+                    file,
+                    *key,
+                    "applies to WAMIT files only (this file carries its own units)",
+                ));
+            }
+        }
+        match ext {
+            Some("nc") => netcdf::read(file, opts),
+            Some("1") => wamit::read(file, opts),
+            Some("h5") => bemio::read(file, opts),
             _ => Err(Error::invalid(
                 file,
                 "file",
-                "expected a Capytaine NetCDF `.nc` or a WAMIT `.1` file",
+                "expected a Capytaine NetCDF `.nc`, a WAMIT `.1` or a WEC-Sim BEMIO `.h5` file",
             )),
         }
     }
@@ -138,14 +207,16 @@ impl BemData {
             ));
         }
         // BEM noise leaves B slightly negative where it has decayed to nothing: allowed down
-        // to -1e-3 of its peak, refused below.
+        // to -1e-3 of its peak; below, clipped past the peak by `finish` when there is no
+        // upper cap, refused here otherwise.
         let b_peak = self.damping_n_s_m.iter().fold(0.0f64, |m, &b| m.max(b));
-        if let Some(i) = self.damping_n_s_m.iter().position(|&b| b < -1e-3 * b_peak) {
+        let noise = clean::NEGATIVE_DAMPING_NOISE;
+        if let Some(i) = self.damping_n_s_m.iter().position(|&b| b < -noise * b_peak) {
             return Err(Error::invalid(
                 f,
                 "radiation_damping",
                 format!(
-                    "negative at omega {} rad/s ({} N s/m, peak {b_peak} N s/m)",
+                    "negative at omega {} rad/s ({} N s/m, peak {b_peak} N s/m): below the peak, or inside drive.max_frequency_rad_s",
                     self.omega_rad_s[i], self.damping_n_s_m[i]
                 ),
             ));
@@ -306,6 +377,11 @@ impl BemDrive {
             self.mass_kg,
             self.data.stiffness_n_m
         );
+        let head = self
+            .data
+            .notices
+            .iter()
+            .fold(head, |h, n| format!("{h}; {n}"));
         match &self.fit {
             None => format!("{head}; radiation: A and B at each sea state's Tp"),
             Some(f) => {
@@ -365,23 +441,37 @@ impl BemDrive {
 
     /// Fraction of the variance of `spectrum` outside the file's frequency range.
     pub fn energy_outside(&self, spectrum: &Spectrum) -> f64 {
-        let (mut out, mut all) = (0.0, 0.0);
-        let bins = spectrum
-            .freq_hz()
-            .iter()
-            .zip(spectrum.density_m2_hz())
-            .zip(spectrum.bin_width_hz());
-        for ((f, s), df) in bins {
-            let w = 2.0 * PI * f;
-            all += s * df;
-            if !self.in_range(w) {
-                out += s * df;
-            }
+        variance_share(spectrum, |w| !self.in_range(w))
+    }
+
+    /// Negative damping clipped inside the wave band of `spectrum`: the first clipped
+    /// frequency [rad/s] and the share of the variance from it up, when that share is above
+    /// [`RANGE_TOLERANCE`] (the caller refuses it).
+    pub fn clipped_in_band(&self, spectrum: &Spectrum) -> Option<(f64, f64)> {
+        let &from = self.data.clipped_damping_rad_s.first()?;
+        let share = variance_share(spectrum, |w| w >= from);
+        (share > RANGE_TOLERANCE).then_some((from, share))
+    }
+}
+
+/// Fraction of the variance of `spectrum` in the bins whose angular frequency passes `inside`.
+fn variance_share(spectrum: &Spectrum, inside: impl Fn(f64) -> bool) -> f64 {
+    let (mut out, mut all) = (0.0, 0.0);
+    let bins = spectrum
+        .freq_hz()
+        .iter()
+        .zip(spectrum.density_m2_hz())
+        .zip(spectrum.bin_width_hz());
+    for ((f, s), df) in bins {
+        let w = 2.0 * PI * f;
+        all += s * df;
+        if inside(w) {
+            out += s * df;
         }
-        if all > 0.0 {
-            out / all
-        } else {
-            0.0
-        }
+    }
+    if all > 0.0 {
+        out / all
+    } else {
+        0.0
     }
 }

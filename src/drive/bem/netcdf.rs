@@ -8,11 +8,22 @@
 //! the dof names `radiating_dof` / `influenced_dof`, and the scalars `rho`, `g`,
 //! `water_depth`. Capytaine's time convention is e^{-i w t}: its excitation is the conjugate
 //! of the e^{+i w t} transfer wavepump (and WAMIT) use.
+//!
+//! * The main coordinate may be `omega`, `freq` [Hz] or `period` [s] (Capytaine names it
+//!   after the one the run was set up with); omega is the `omega` variable over that
+//!   dimension when the file has one, else 2 pi f or 2 pi / T (period 0: omega = inf).
+//! * A multi-body file names its dofs `<body>__<dof>` (Capytaine's joined bodies): `body = N`
+//!   picks the N-th body in the order of `radiating_dof`.
+//! * Every declared dimension is checked against [`MAX_BEM_FREQUENCIES`] and every variable's
+//!   size against [`MAX_BEM_VALUES`] before anything is read.
 
-use super::BemData;
+use super::clean::{body_notice, select_body, Coupling};
+use super::{BemData, BemOptions};
+use crate::config::limits::{MAX_BEM_FREQUENCIES, MAX_BEM_VALUES};
 use crate::error::{Error, Result};
-use netcdf_reader::NcFile;
+use netcdf_reader::{NcDimension, NcFile};
 use realfft::num_complex::Complex;
+use std::f64::consts::PI;
 use std::path::Path;
 
 /// A NetCDF/HDF5 decoding error of `what` (a variable, or `file`) in `path`, its source kept.
@@ -32,11 +43,38 @@ struct Var {
     data: Vec<f64>,
 }
 
+/// The declared shape of `name`, each dimension at most [`MAX_BEM_FREQUENCIES`] long and the
+/// whole at most [`MAX_BEM_VALUES`], checked before anything is allocated.
+fn bounded_shape(path: &Path, name: &str, dims: &[NcDimension]) -> Result<Vec<usize>> {
+    let mut total = 1u64;
+    for d in dims {
+        if d.size > MAX_BEM_FREQUENCIES as u64 {
+            return Err(Error::invalid(
+                path,
+                name,
+                format!(
+                    "its dimension `{}` declares {} entries, at most {MAX_BEM_FREQUENCIES} are read (frequencies, dofs or directions of a BEM run)",
+                    d.name, d.size
+                ),
+            ));
+        }
+        total = total.saturating_mul(d.size);
+    }
+    if total > MAX_BEM_VALUES as u64 {
+        return Err(Error::invalid(
+            path,
+            name,
+            format!("declares {total} values, at most {MAX_BEM_VALUES} are read"),
+        ));
+    }
+    Ok(dims.iter().map(|d| d.size as usize).collect())
+}
+
 impl Var {
     fn read(nc: &NcFile, path: &Path, name: &str) -> Result<Var> {
         let v = nc.variable(name).map_err(|e| decode(path, name, e))?;
         let dims: Vec<String> = v.dimensions().iter().map(|d| d.name.clone()).collect();
-        let shape: Vec<usize> = v.dimensions().iter().map(|d| d.size as usize).collect();
+        let shape = bounded_shape(path, name, v.dimensions())?;
         let arr = nc
             .read_variable_as_f64(name)
             .map_err(|e| decode(path, name, e))?;
@@ -102,8 +140,78 @@ impl Var {
 }
 
 fn strings(nc: &NcFile, path: &Path, name: &str) -> Result<Vec<String>> {
+    let v = nc.variable(name).map_err(|e| decode(path, name, e))?;
+    bounded_shape(path, name, v.dimensions())?;
     nc.read_variable_as_strings(name)
         .map_err(|e| decode(path, name, e))
+}
+
+/// The frequency dimension of `added_mass` (`omega`, `freq` or `period`) and omega over it.
+fn frequencies(nc: &NcFile, path: &Path, a: &Var) -> Result<(String, Vec<f64>)> {
+    let freq: Vec<&String> = a
+        .dims
+        .iter()
+        .filter(|d| *d != "radiating_dof" && *d != "influenced_dof")
+        .collect();
+    let dim = match freq.as_slice() {
+        [d] if ["omega", "freq", "period"].contains(&d.as_str()) => d.to_string(),
+        _ => {
+            return Err(Error::invalid(
+                path,
+                "added_mass",
+                format!(
+                    "its dimensions {:?} should be one of omega, freq or period and the two dofs",
+                    a.dims
+                ),
+            ))
+        }
+    };
+    let has_omega = nc
+        .variable("omega")
+        .is_ok_and(|v| v.dimensions().len() == 1 && v.dimensions()[0].name == dim);
+    let omega = if has_omega {
+        Var::read(nc, path, "omega")?.data
+    } else {
+        let v = Var::read(nc, path, &dim)?.data;
+        match dim.as_str() {
+            "freq" => v.iter().map(|f| 2.0 * PI * f).collect(),
+            _ => v
+                .iter()
+                .map(|&t| {
+                    if t == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        2.0 * PI / t
+                    }
+                })
+                .collect(),
+        }
+    };
+    Ok((dim, omega))
+}
+
+/// The bodies of a file whose dofs are `<body>__<dof>` (one unnamed body otherwise), and the
+/// name of `dof` in the chosen one.
+fn body_dof(
+    path: &Path,
+    rad: &[String],
+    opts: &BemOptions,
+) -> Result<(Vec<String>, usize, String)> {
+    let mut names: Vec<String> = Vec::new();
+    for r in rad {
+        if let Some((b, _)) = r.split_once("__") {
+            if !names.iter().any(|n| n == b) {
+                names.push(b.to_string());
+            }
+        }
+    }
+    if names.is_empty() {
+        let body = select_body(path, opts.body, &["the file's body".to_string()])?;
+        return Ok((vec!["the file's body".to_string()], body, opts.dof.clone()));
+    }
+    let body = select_body(path, opts.body, &names)?;
+    let dof = format!("{}__{}", names[body], opts.dof);
+    Ok((names, body, dof))
 }
 
 fn dof_index(names: &[String], dof: &str, path: &Path, var: &str) -> Result<usize> {
@@ -116,26 +224,21 @@ fn dof_index(names: &[String], dof: &str, path: &Path, var: &str) -> Result<usiz
     })
 }
 
-/// Read the `dof` diagonal of a Capytaine NetCDF file.
-pub fn read(path: &Path, dof: &str) -> Result<BemData> {
+/// Read the `opts.dof` diagonal (of body `opts.body`) of a Capytaine NetCDF file.
+pub fn read(path: &Path, opts: &BemOptions) -> Result<BemData> {
     let nc = NcFile::open(path).map_err(|e| decode(path, "file", e))?;
-    let omega = Var::read(&nc, path, "omega")?;
     let rad = strings(&nc, path, "radiating_dof")?;
     let inf = strings(&nc, path, "influenced_dof")?;
+    let (bodies, body, dof) = body_dof(path, &rad, opts)?;
     let (ir, ii) = (
-        dof_index(&rad, dof, path, "radiating_dof")?,
-        dof_index(&inf, dof, path, "influenced_dof")?,
+        dof_index(&rad, &dof, path, "radiating_dof")?,
+        dof_index(&inf, &dof, path, "influenced_dof")?,
     );
     let a = Var::read(&nc, path, "added_mass")?;
     let b = Var::read(&nc, path, "radiation_damping")?;
-    let exc: Vec<Var> = if nc.variable("excitation_force").is_ok() {
-        vec![Var::read(&nc, path, "excitation_force")?]
-    } else {
-        vec![
-            Var::read(&nc, path, "Froude_Krylov_force")?,
-            Var::read(&nc, path, "diffraction_force")?,
-        ]
-    };
+    let (fdim, omega) = frequencies(&nc, path, &a)?;
+    let fdim = fdim.as_str();
+    let exc = excitation_vars(&nc, path)?;
     let (re, im) = match strings(&nc, path, "complex") {
         Ok(c) => (
             dof_index(&c, "re", path, "complex")?,
@@ -153,15 +256,15 @@ pub fn read(path: &Path, dof: &str) -> Result<BemData> {
             ));
         }
     }
-    let sel = |w: usize| [("omega", w), ("radiating_dof", ir), ("influenced_dof", ii)];
-    let mut data = BemData::empty(path, dof);
-    for (w, &om) in omega.data.iter().enumerate() {
+    let sel = |w: usize| [(fdim, w), ("radiating_dof", ir), ("influenced_dof", ii)];
+    let mut data = BemData::empty(path, &opts.dof);
+    for (w, &om) in omega.iter().enumerate() {
         let idx = sel(w);
         if om.is_infinite() {
             data.added_mass_inf_kg = Some(a.at(path, &idx)?);
             continue;
         }
-        if om.is_nan() || om <= 0.0 {
+        if om == 0.0 {
             continue; // omega = 0: no wave, no damping.
         }
         data.omega_rad_s.push(om);
@@ -170,7 +273,7 @@ pub fn read(path: &Path, dof: &str) -> Result<BemData> {
         let mut x = Complex::new(0.0, 0.0);
         for v in &exc {
             let ei = [
-                ("omega", w),
+                (fdim, w),
                 ("influenced_dof", ii),
                 ("wave_direction", beta),
                 ("complex", re),
@@ -192,6 +295,65 @@ pub fn read(path: &Path, dof: &str) -> Result<BemData> {
     data.density_kg_m3 = Some(Var::read(&nc, path, "rho")?.scalar(path)?);
     data.gravity_m_s2 = Some(Var::read(&nc, path, "g")?.scalar(path)?);
     data.water_depth_m = Some(Var::read(&nc, path, "water_depth")?.scalar(path)?);
-    data.check()?;
+    let couplings = coupling(path, [&a, &b], &rad, &inf, (ir, ii), fdim, &omega)?;
+    if bodies.len() > 1 || !couplings.is_empty() {
+        data.notices
+            .push(body_notice(&bodies, body, &dof, &couplings));
+    }
+    data.finish(opts.caps)?;
     Ok(data)
+}
+
+/// `excitation_force`, or its two parts.
+fn excitation_vars(nc: &NcFile, path: &Path) -> Result<Vec<Var>> {
+    Ok(if nc.variable("excitation_force").is_ok() {
+        vec![Var::read(nc, path, "excitation_force")?]
+    } else {
+        vec![
+            Var::read(nc, path, "Froude_Krylov_force")?,
+            Var::read(nc, path, "diffraction_force")?,
+        ]
+    })
+}
+
+/// The radiation terms between the drive's dof (`ir`, `ii`) and every other dof of the file,
+/// over the finite frequencies: the coupling a one-dof drive drops.
+fn coupling(
+    path: &Path,
+    [a, b]: [&Var; 2],
+    rad: &[String],
+    inf: &[String],
+    (ir, ii): (usize, usize),
+    fdim: &str,
+    omega: &[f64],
+) -> Result<Vec<Coupling>> {
+    let mut out = Vec::new();
+    for (o, name) in rad.iter().enumerate() {
+        if o == ir {
+            continue;
+        }
+        let Some(oi) = inf.iter().position(|n| n == name) else {
+            continue;
+        };
+        let mut t = Coupling {
+            other: name.clone(),
+            max_added_mass_kg: 0.0,
+            max_damping_n_s_m: 0.0,
+        };
+        for (w, om) in omega.iter().enumerate() {
+            if !(om.is_finite() && *om > 0.0) {
+                continue;
+            }
+            for (r, i) in [(o, ii), (ir, oi)] {
+                let idx = [(fdim, w), ("radiating_dof", r), ("influenced_dof", i)];
+                let (va, vb) = (a.at(path, &idx)?, b.at(path, &idx)?);
+                if va.is_finite() && vb.is_finite() {
+                    t.max_added_mass_kg = t.max_added_mass_kg.max(va.abs());
+                    t.max_damping_n_s_m = t.max_damping_n_s_m.max(vb.abs());
+                }
+            }
+        }
+        out.push(t);
+    }
+    Ok(out)
 }
