@@ -1044,3 +1044,30 @@ fn declared_sizes_are_bounded_before_anything_is_read() {
         "{e}"
     );
 }
+
+#[test]
+fn rao_frequencies_and_phases_outside_their_ranges_are_refused_by_name() {
+    use wavepump::drive::RaoDrive;
+    use wavepump::solve::stepper::DriveTerms;
+    let terms = DriveTerms {
+        extra_mass_kg: 143.0,
+        extra_damping_n_s_m: 0.0,
+        stiffness_n_m: 2840.0,
+    };
+    let file = std::path::Path::new("rao.csv");
+    let table = |last: &str| format!("freq_hz,magnitude_n_m,phase_rad\n0.05,2000.0,0.0\n{last}\n");
+    assert!(RaoDrive::parse(&table("1.0,2000.0,-0.5"), file, terms).is_ok());
+    for (last, col) in [
+        ("1e12,2000.0,0.0", "freq_hz"),
+        ("1.0,2000.0,1e300", "phase_rad"),
+    ] {
+        let e = match RaoDrive::parse(&table(last), file, terms) {
+            Ok(_) => panic!("`{last}` was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            e.contains("rao.csv") && e.contains(col) && e.contains("above"),
+            "{e}"
+        );
+    }
+}

@@ -6,11 +6,16 @@
 
 use crate::config::limits::MAX_EXCITATION_N_M;
 use crate::error::{Error, Result};
+use crate::sea::spectrum::MAX_MEASURED_FREQ_HZ;
 use crate::simulate::interpolate;
 use crate::solve::stepper::DriveTerms;
 use realfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// Largest |phase| of an RAO table [rad]: an unwrapped phase over any table stays far below
+/// (a 200-row table turning by pi per row reaches 630 rad).
+pub const MAX_RAO_PHASE_RAD: f64 = 1e4;
 
 /// An RAO-table drive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,6 +83,22 @@ impl RaoDrive {
             }
             if v[0] < 0.0 {
                 return Err(Error::parse(file, i + 1, COLS[0], "negative frequency"));
+            }
+            if v[0] > MAX_MEASURED_FREQ_HZ {
+                return Err(Error::parse(
+                    file,
+                    i + 1,
+                    COLS[0],
+                    format!("{} Hz is above {MAX_MEASURED_FREQ_HZ} Hz", v[0]),
+                ));
+            }
+            if v[2].abs() > MAX_RAO_PHASE_RAD {
+                return Err(Error::parse(
+                    file,
+                    i + 1,
+                    COLS[2],
+                    format!("{} rad is above {MAX_RAO_PHASE_RAD} rad in magnitude", v[2]),
+                ));
             }
             if let Some(&last) = f.last() {
                 if v[0] <= last {

@@ -49,13 +49,18 @@ pub struct BemData {
     #[serde(with = "complex_pairs")]
     pub excitation: Vec<Complex<f64>>,
     /// Infinite-frequency added mass, when the file has it [kg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub added_mass_inf_kg: Option<f64>,
     pub stiffness_n_m: f64,
     /// The file's mass (Capytaine's inertia matrix) [kg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
     /// The file's density, gravity and depth (Capytaine; `inf` depth: deep water).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_kg_m3: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_m_s2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub water_depth_m: Option<f64>,
     /// What the reader did beyond reading: header lines skipped, the length scale and period
     /// convention used, rows dropped, damping clipped, the body chosen and the coupling

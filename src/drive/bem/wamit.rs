@@ -381,7 +381,16 @@ pub fn read(one: &Path, opts: &BemOptions) -> Result<BemData> {
         data.notices
             .push(body_notice(&names, body, dof, &couplings));
     }
-    data.finish(opts.caps)?;
+    data.finish(opts.caps).map_err(|e| match e {
+        // The excitation and stiffness come from the .3 and the .hst: name those.
+        Error::Invalid { key, reason, .. } if key == "excitation_force" => {
+            Error::invalid(three, key, reason)
+        }
+        Error::Invalid { key, reason, .. } if key == "hydrostatic_stiffness" => {
+            Error::invalid(hst, key, reason)
+        }
+        e => e,
+    })?;
     Ok(data)
 }
 
