@@ -17,6 +17,9 @@ use std::path::{Path, PathBuf};
 /// (a 200-row table turning by pi per row reaches 630 rad).
 pub const MAX_RAO_PHASE_RAD: f64 = 1e4;
 
+/// The table's columns.
+const COLS: [&str; 3] = ["freq_hz", "magnitude_n_m", "phase_rad"];
+
 /// An RAO-table drive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RaoDrive {
@@ -36,7 +39,6 @@ impl RaoDrive {
 
     /// Parse the table text (`file` only names it in errors).
     pub fn parse(text: &str, file: &Path, terms: DriveTerms) -> Result<Self> {
-        const COLS: [&str; 3] = ["freq_hz", "magnitude_n_m", "phase_rad"];
         let mut lines = text
             .lines()
             .enumerate()
@@ -81,46 +83,7 @@ impl RaoDrive {
                     return Err(Error::parse(file, i + 1, COLS[c], "not finite"));
                 }
             }
-            if v[0] < 0.0 {
-                return Err(Error::parse(file, i + 1, COLS[0], "negative frequency"));
-            }
-            if v[0] > MAX_MEASURED_FREQ_HZ {
-                return Err(Error::parse(
-                    file,
-                    i + 1,
-                    COLS[0],
-                    format!("{} Hz is above {MAX_MEASURED_FREQ_HZ} Hz", v[0]),
-                ));
-            }
-            if v[2].abs() > MAX_RAO_PHASE_RAD {
-                return Err(Error::parse(
-                    file,
-                    i + 1,
-                    COLS[2],
-                    format!("{} rad is above {MAX_RAO_PHASE_RAD} rad in magnitude", v[2]),
-                ));
-            }
-            if let Some(&last) = f.last() {
-                if v[0] <= last {
-                    return Err(Error::parse(
-                        file,
-                        i + 1,
-                        COLS[0],
-                        format!("frequencies must increase ({} after {last})", v[0]),
-                    ));
-                }
-            }
-            if v[1] < 0.0 {
-                return Err(Error::parse(file, i + 1, COLS[1], "negative magnitude"));
-            }
-            if v[1] > MAX_EXCITATION_N_M {
-                return Err(Error::parse(
-                    file,
-                    i + 1,
-                    COLS[1],
-                    format!("{} N/m is above {MAX_EXCITATION_N_M:e} N/m", v[1]),
-                ));
-            }
+            check_row(file, i + 1, &v, f.last().copied())?;
             f.push(v[0]);
             m.push(v[1]);
             p.push(v[2]);
@@ -153,4 +116,50 @@ impl RaoDrive {
     pub fn terms(&self) -> DriveTerms {
         self.terms
     }
+}
+
+/// The checks of one row `v` (`freq_hz`, `magnitude_n_m`, `phase_rad`) at `line`, after the
+/// row `last` frequency: each value inside its documented range, frequencies increasing.
+fn check_row(file: &Path, line: usize, v: &[f64; 3], last: Option<f64>) -> Result<()> {
+    if v[0] < 0.0 {
+        return Err(Error::parse(file, line, COLS[0], "negative frequency"));
+    }
+    if v[0] > MAX_MEASURED_FREQ_HZ {
+        return Err(Error::parse(
+            file,
+            line,
+            COLS[0],
+            format!("{} Hz is above {MAX_MEASURED_FREQ_HZ} Hz", v[0]),
+        ));
+    }
+    if v[2].abs() > MAX_RAO_PHASE_RAD {
+        return Err(Error::parse(
+            file,
+            line,
+            COLS[2],
+            format!("{} rad is above {MAX_RAO_PHASE_RAD} rad in magnitude", v[2]),
+        ));
+    }
+    if let Some(last) = last {
+        if v[0] <= last {
+            return Err(Error::parse(
+                file,
+                line,
+                COLS[0],
+                format!("frequencies must increase ({} after {last})", v[0]),
+            ));
+        }
+    }
+    if v[1] < 0.0 {
+        return Err(Error::parse(file, line, COLS[1], "negative magnitude"));
+    }
+    if v[1] > MAX_EXCITATION_N_M {
+        return Err(Error::parse(
+            file,
+            line,
+            COLS[1],
+            format!("{} N/m is above {MAX_EXCITATION_N_M:e} N/m", v[1]),
+        ));
+    }
+    Ok(())
 }
