@@ -448,33 +448,8 @@ fn drive_of(
             }
             Drive::Rao(RaoDrive::read(&f, terms)?)
         }
-        (
-            None,
-            Some(DriveSection::Bem {
-                file,
-                dof,
-                radiation,
-                mass_kg,
-                water_density_kg_m3,
-                body,
-                length_scale_m,
-                wamit_period_output,
-                min_frequency_rad_s,
-                max_frequency_rad_s,
-            }),
-        ) => {
-            let bem = BemSettings {
-                file: dir.join(file),
-                dof,
-                radiation: *radiation,
-                mass_kg: *mass_kg,
-                density_kg_m3: water_density_kg_m3.unwrap_or(1025.0),
-                depth_m: depth,
-                body: *body,
-                length_scale_m: *length_scale_m,
-                period_output: *wamit_period_output,
-                caps: (*min_frequency_rad_s, *max_frequency_rad_s),
-            };
+        (None, Some(section @ DriveSection::Bem { .. })) => {
+            let bem = bem_settings(dir, section, depth);
             Drive::Bem(Box::new(bem_drive(c, &bem, pump, sea_states)?))
         }
     })
@@ -803,6 +778,37 @@ struct BemSettings<'a> {
     caps: (Option<f64>, Option<f64>),
 }
 
+/// The `[drive] kind = "bem"` section resolved against the study's folder and depth.
+fn bem_settings<'a>(dir: &Path, section: &'a DriveSection, depth: f64) -> BemSettings<'a> {
+    let DriveSection::Bem {
+        file,
+        dof,
+        radiation,
+        mass_kg,
+        water_density_kg_m3,
+        body,
+        length_scale_m,
+        wamit_period_output,
+        min_frequency_rad_s,
+        max_frequency_rad_s,
+    } = section
+    else {
+        unreachable!("bem_settings takes a `kind = \"bem\"` section")
+    };
+    BemSettings {
+        file: dir.join(file),
+        dof,
+        radiation: *radiation,
+        mass_kg: *mass_kg,
+        density_kg_m3: water_density_kg_m3.unwrap_or(1025.0),
+        depth_m: depth,
+        body: *body,
+        length_scale_m: *length_scale_m,
+        period_output: *wamit_period_output,
+        caps: (*min_frequency_rad_s, *max_frequency_rad_s),
+    }
+}
+
 /// The reading options of `[drive] kind = "bem"`, each key inside its documented range.
 fn bem_options(c: &Checker, s: &BemSettings, rho: f64, g: f64) -> Result<BemOptions> {
     let body = match s.body {
@@ -907,6 +913,14 @@ fn bem_drive(
         );
     }
     let drive = BemDrive::new(data, mass, s.radiation)?;
+    check_bem_band(c, &drive, sea_states)?;
+    Ok(drive)
+}
+
+/// Every sea state's energy inside the BEM file's frequency range and clear of its clipped
+/// negative damping.
+fn check_bem_band(c: &Checker, drive: &BemDrive, sea_states: &SeaStateSet) -> Result<()> {
+    let name = drive.data.file.display();
     let grid = crate::sea::sea_state::default_grid_hz();
     for st in &sea_states.sea_states {
         let spec = st.spectrum(&grid)?;
@@ -934,5 +948,5 @@ fn bem_drive(
             );
         }
     }
-    Ok(drive)
+    Ok(())
 }

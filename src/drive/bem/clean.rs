@@ -172,6 +172,46 @@ impl BemData {
                 format!("frequency {w} rad/s is outside (0, {MAX_BEM_OMEGA_RAD_S}] rad/s"),
             );
         }
+        self.check_series()?;
+        let within = |v: f64, max: f64| !v.is_finite() || v.abs() <= max;
+        if let Some(a) = self
+            .added_mass_inf_kg
+            .filter(|a| !within(*a, MAX_BEM_MASS_KG))
+        {
+            return bad(
+                "added_mass",
+                format!("{a} kg at omega = inf is above {MAX_BEM_MASS_KG:e} kg in magnitude"),
+            );
+        }
+        if let Some(m) = self
+            .mass_kg
+            .filter(|m| !(m.is_finite() && *m > 0.0 && *m <= MAX_BEM_MASS_KG))
+        {
+            return bad(
+                "inertia_matrix",
+                format!(
+                    "the `{}` inertia {m} kg is outside (0, {MAX_BEM_MASS_KG:e}] kg",
+                    self.dof
+                ),
+            );
+        }
+        let k = self.stiffness_n_m;
+        if k.is_finite() && k > MAX_BEM_STIFFNESS_N_M {
+            return bad(
+                "hydrostatic_stiffness",
+                format!(
+                    "the `{}` stiffness {k} N/m is above {MAX_BEM_STIFFNESS_N_M:e} N/m",
+                    self.dof
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// A, B and X at every frequency inside their ranges, named by variable.
+    fn check_series(&self) -> Result<()> {
+        let f = &self.file;
+        let bad = |name: &str, what: String| Err(Error::invalid(f, name, what));
         let within = |v: f64, max: f64| !v.is_finite() || v.abs() <= max;
         let series = [
             ("added_mass", &self.added_mass_kg, MAX_BEM_MASS_KG, "kg"),
@@ -204,37 +244,6 @@ impl BemData {
                     "|X| = {} N/m at omega {} rad/s is above {MAX_EXCITATION_N_M:e} N/m",
                     self.excitation[i].norm(),
                     self.omega_rad_s[i]
-                ),
-            );
-        }
-        if let Some(a) = self
-            .added_mass_inf_kg
-            .filter(|a| !within(*a, MAX_BEM_MASS_KG))
-        {
-            return bad(
-                "added_mass",
-                format!("{a} kg at omega = inf is above {MAX_BEM_MASS_KG:e} kg in magnitude"),
-            );
-        }
-        if let Some(m) = self
-            .mass_kg
-            .filter(|m| !(m.is_finite() && *m > 0.0 && *m <= MAX_BEM_MASS_KG))
-        {
-            return bad(
-                "inertia_matrix",
-                format!(
-                    "the `{}` inertia {m} kg is outside (0, {MAX_BEM_MASS_KG:e}] kg",
-                    self.dof
-                ),
-            );
-        }
-        let k = self.stiffness_n_m;
-        if k.is_finite() && k > MAX_BEM_STIFFNESS_N_M {
-            return bad(
-                "hydrostatic_stiffness",
-                format!(
-                    "the `{}` stiffness {k} N/m is above {MAX_BEM_STIFFNESS_N_M:e} N/m",
-                    self.dof
                 ),
             );
         }

@@ -342,30 +342,7 @@ pub fn read(one: &Path, opts: &BemOptions) -> Result<BemData> {
     let three = one.with_extension("3");
     let excitation = rows(&three, 7, &[2])?;
     let exc = excitation_rows(&three, &excitation, sel, conv, opts)?;
-    if exc.len() != rad.len() {
-        return Err(Error::invalid(
-            &three,
-            "PER",
-            format!(
-                "{} excitation periods for the dof `{dof}` at heading 0, the .1 file has {} (truncated file?)",
-                exc.len(),
-                rad.len()
-            ),
-        ));
-    }
-    for ((w, a, b), (we, x)) in rad.iter().zip(&exc) {
-        if (w - we).abs() > 1e-5 * w {
-            return Err(Error::invalid(
-                &three,
-                "PER",
-                format!("frequency {we} rad/s has no match in the .1 file"),
-            ));
-        }
-        data.omega_rad_s.push(*w);
-        data.added_mass_kg.push(*a);
-        data.damping_n_s_m.push(*b);
-        data.excitation.push(*x);
-    }
+    join(&three, dof, &rad, &exc, &mut data)?;
     data.added_mass_inf_kg = inf_added_mass(&radiation, sel, conv, opts.density_kg_m3);
     let hst = one.with_extension("hst");
     let hydrostatics = rows(&hst, 3, &[0, 1])?;
@@ -510,4 +487,39 @@ fn stiffness(hst: &Path, r: &Rows, sel: u32, conv: Conventions, opts: &BemOption
                 ),
             )
         })
+}
+
+/// The `.1` rows `rad` and the `.3` rows `exc` of one dof, matched by frequency, into `data`.
+fn join(
+    three: &Path,
+    dof: &str,
+    rad: &[(f64, f64, f64)],
+    exc: &[(f64, Complex<f64>)],
+    data: &mut BemData,
+) -> Result<()> {
+    if exc.len() != rad.len() {
+        return Err(Error::invalid(
+            three,
+            "PER",
+            format!(
+                "{} excitation periods for the dof `{dof}` at heading 0, the .1 file has {} (truncated file?)",
+                exc.len(),
+                rad.len()
+            ),
+        ));
+    }
+    for ((w, a, b), (we, x)) in rad.iter().zip(exc) {
+        if (w - we).abs() > 1e-5 * w {
+            return Err(Error::invalid(
+                three,
+                "PER",
+                format!("frequency {we} rad/s has no match in the .1 file"),
+            ));
+        }
+        data.omega_rad_s.push(*w);
+        data.added_mass_kg.push(*a);
+        data.damping_n_s_m.push(*b);
+        data.excitation.push(*x);
+    }
+    Ok(())
 }
