@@ -135,6 +135,7 @@ fn water_depth(h5: &Hdf5File, path: &Path) -> Result<f64> {
 
 /// Read dof `opts.dof` of body `opts.body` of a BEMIO `.h5`.
 pub fn read(path: &Path, opts: &BemOptions) -> Result<BemData> {
+    crate::input::check_regular(path)?;
     let h5 = Hdf5File::open(path).map_err(|e| decode(path, "file", e))?;
     let Some(k) = DOFS.iter().position(|d| *d == opts.dof) else {
         return Err(Error::invalid(
