@@ -58,6 +58,7 @@ struct Nc<'a> {
 
 impl<'a> Nc<'a> {
     fn open(path: &'a Path) -> Result<Nc<'a>> {
+        crate::input::check_regular(path)?;
         let nc = NcFile::open(path).map_err(|e| decode(path, "file", e))?;
         Ok(Nc { nc, path })
     }
