@@ -350,3 +350,80 @@ pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     let (x0, x1) = (xs[i - 1], xs[i]);
     ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
 }
+
+/// Writes `dir/report.html` of a case from its `summary.json` value `doc` (after the other
+/// files; with the time-series plot when `plots`).
+pub fn write_simulate_page(
+    case: &Case,
+    doc: &serde_json::Value,
+    dir: &Path,
+    plots: bool,
+) -> std::result::Result<(), crate::report::OutputError> {
+    use crate::report::page::{
+        pump_table, write_page, FigureRef, Input, Page, Table, Unit, COUNT, KPA, NEWTON, PERCENT,
+        WATT,
+    };
+    let drive = doc.get("drive").and_then(|d| d.as_str()).unwrap_or("?");
+    let mut page = Page::new(
+        "simulate",
+        format!("Case: {} ({drive} drive)", case.name),
+        "summary.json",
+    );
+    let mut rows = vec![
+        ("Duration", "/duration_s", Unit::new(1.0, 3, "s")),
+        ("Mean flow", "/mean_flow_m3_s", Unit::new(1e3, 4, "L/s")),
+        (
+            "Delivered volume",
+            "/delivered_volume_m3",
+            Unit::new(1e3, 3, "L"),
+        ),
+        ("Mean hydraulic power", "/mean_hydraulic_power_w", WATT),
+        ("Peak rod force", "/peak_rod_force_n", NEWTON),
+        (
+            "Lowest chamber pressure (abs)",
+            "/min_abs_chamber_pressure_pa",
+            KPA,
+        ),
+        (
+            "Margin to vapour or gas release",
+            "/min_cavitation_margin_pa",
+            KPA,
+        ),
+        ("Time cavitating", "/cavitation_time_fraction", PERCENT),
+        ("End-stop impacts", "/end_stop_impacts", COUNT),
+    ];
+    if doc.get("force_driven").is_some_and(|f| !f.is_null()) {
+        rows.extend([
+            ("Time step", "/force_driven/dt_s", Unit::new(1e3, 2, "ms")),
+            ("Steps", "/force_driven/steps", COUNT),
+            (
+                "Time at rest",
+                "/force_driven/time_at_rest_fraction",
+                PERCENT,
+            ),
+            (
+                "Swept volume",
+                "/force_driven/swept_volume_m3",
+                Unit::new(1e3, 3, "L"),
+            ),
+        ]);
+    }
+    page.tables
+        .push(Table::of_pointers("The run", doc, &rows)?.note(format!(
+            "Energy balance closes to {:.1e} (relative).",
+            doc.get("energy_balance_relative_error")
+                .and_then(|v| v.as_f64())
+                .unwrap_or(f64::NAN)
+        )));
+    if plots {
+        page.figures.push(FigureRef::new(
+            "timeseries",
+            "Piston position, rod force, chamber pressures and flow over the run.",
+        ));
+    }
+    let effects = case.pump.effects.enabled_names();
+    page.details.push(pump_table(&case.pump.params, &effects));
+    page.inputs.push(Input::file("Case file", &case.path));
+    write_page(&page, dir)?;
+    Ok(())
+}

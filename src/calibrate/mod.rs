@@ -7,6 +7,7 @@ pub mod fit;
 pub mod kinematics;
 pub mod library;
 pub mod model;
+mod page;
 pub mod pipeline;
 pub mod qp;
 pub mod report;

@@ -125,7 +125,7 @@ impl ChannelValues {
 
 /// How a channel's figure is keyed in `calibration.json`.
 #[derive(Debug, Clone, Copy)]
-enum ChannelKey {
+pub(crate) enum ChannelKey {
     /// `<channel>_<unit>` (the noise floors).
     Plain,
     /// `heldout_<channel>_rmse_<unit>`.
@@ -135,7 +135,7 @@ enum ChannelKey {
 }
 
 impl ChannelKey {
-    fn of(self, ch: Channel) -> String {
+    pub(crate) fn of(self, ch: Channel) -> String {
         match self {
             ChannelKey::Plain => format!("{}_{}", ch.short(), ch.unit()),
             ChannelKey::HeldoutRmse => format!("heldout_{}_rmse_{}", ch.short(), ch.unit()),
@@ -896,9 +896,11 @@ impl CalibrationRun {
     /// Write `calibration.json`, `calibration.md` and the plots into `dir`.
     pub fn write_outputs(&self, dir: &Path) -> Result<()> {
         ensure_dir(dir)?;
-        write_json_atomic(&dir.join("calibration.json"), &self.report())?;
+        let report = self.report();
+        write_json_atomic(&dir.join("calibration.json"), &report)?;
         write_atomic(&dir.join("calibration.md"), self.markdown().as_bytes())?;
         let s = &self.selection;
+        let mut force_plots = Vec::new();
         for (r, run) in self.ctx.runs.iter().enumerate() {
             let (Some(y), Some(b), Some(f)) = (
                 run.data.channels[0].as_ref(),
@@ -933,6 +935,7 @@ impl CalibrationRun {
             };
             line_plot(&dir.join(format!("force_{safe}")), &spec)
                 .map_err(|e| Error::model("plot", e.to_string()))?;
+            force_plots.push((run.data.name.clone(), format!("force_{safe}")));
         }
         let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
         for (label, fit) in [("baseline", &s.baseline), ("final", &s.final_fit)] {
@@ -968,6 +971,7 @@ impl CalibrationRun {
             .map_err(|e| Error::model("plot", e.to_string()))?;
         let _ = NCH;
         let _ = Status::Free;
+        super::page::write_calibration_page(&report, &force_plots, &self.campaign.path, dir)?;
         Ok(())
     }
 }

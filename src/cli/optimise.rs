@@ -7,8 +7,9 @@ use std::time::Instant;
 use wavepump::drive::Drive;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, DesignModel, DesignProblem, OptimiseSection, Optimum,
-    ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
+    optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem,
+    OptimiseSection, Optimum, ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel,
+    SolverChoice,
 };
 use wavepump::report::OutputFolder;
 use wavepump::study::{load_study, Study};
@@ -135,6 +136,13 @@ fn solve<M: DesignModel>(
         region_slice(&problem, &report.optimum, args.grid)
     };
     write_outputs(&report, region.as_ref(), folder.path(), !args.no_plots)?;
+    write_report_page(
+        &report,
+        study,
+        folder.path(),
+        !args.no_plots,
+        region.is_some(),
+    )?;
     folder.commit()?;
     print_summary(&report);
     println!(

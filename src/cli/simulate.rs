@@ -13,7 +13,8 @@ use wavepump::{config, report, simulate};
 
 Writes DIR/timeseries.csv (time_s, position_m, velocity_m_s, acceleration_m_s2, force_n,
 p1_pa, p2_pa, p1_abs_pa, p2_abs_pa, flow_m3_s, power_w, the force components *_n and the
-clamp flags) and DIR/summary.json, and the plot DIR/timeseries.png/.svg. DIR defaults to out/<case name>.")]
+clamp flags), DIR/summary.json, the plot DIR/timeseries.png/.svg and DIR/report.html (the
+run's figures, the plot and the inputs on one page). DIR defaults to out/<case name>.")]
 pub struct SimulateArgs {
     /// The case file (TOML; see docs/case-file.md).
     pub case: PathBuf,
@@ -142,6 +143,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     if !args.no_plots {
         plot_series(&case, &sim, &out)?;
     }
+    simulate::write_simulate_page(&case, &summary, &out, !args.no_plots)?;
     folder.commit()?;
     print_summary(&case, &sim, &target);
     Ok(())
@@ -196,7 +198,7 @@ fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::pat
         s.energy_balance_relative_error
     );
     println!(
-        "  wrote               {}/timeseries.csv, summary.json, timeseries.png/.svg",
+        "  wrote               {}/timeseries.csv, summary.json, timeseries.png/.svg, report.html",
         out.display()
     );
 }

@@ -7,12 +7,14 @@
 pub mod analytic;
 pub mod global;
 pub mod montecarlo;
+mod page;
 pub mod problem;
 pub mod records;
 pub mod result;
 pub mod run;
 pub mod sqp;
 
+pub use page::write_report_page;
 pub use problem::{
     ConstraintInfo, ConstraintKind, DesignModel, DesignProblem, DesignVariable, Evaluation,
     ObjectiveKind, OptimiseSection, ProblemSpec, PumpDesignProblem, RecordContinuity,

@@ -1,7 +1,8 @@
-//! Report output: atomic files ([`output`]) and plots that render without system fonts
-//! ([`plot`]).
+//! Report output: atomic files ([`output`]), plots that render without system fonts
+//! ([`plot`]) and the `report.html` page of every result folder ([`page`]).
 
 pub mod output;
+pub mod page;
 pub mod plot;
 pub mod serde_inf;
 pub mod serde_nan;

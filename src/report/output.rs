@@ -48,6 +48,13 @@ pub enum OutputError {
     /// The path cannot be used as an output file or directory.
     #[error("invalid output path {}: {reason}", path.display())]
     InvalidPath { path: PathBuf, reason: String },
+    /// The report page's template failed to render for `path`.
+    #[error("cannot render {}: {source}", path.display())]
+    Template {
+        path: PathBuf,
+        #[source]
+        source: minijinja::Error,
+    },
 }
 
 impl OutputError {

@@ -17,6 +17,7 @@ pub mod evaluate;
 pub mod iec;
 pub mod montecarlo;
 pub mod output;
+pub(crate) mod page;
 pub mod record_study;
 pub mod records;
 pub mod shard;

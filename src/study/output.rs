@@ -8,6 +8,7 @@
 use crate::drive::Body;
 use crate::error::{Error, Result};
 use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable, OutputError};
+use crate::report::page::write_page;
 use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
 };
@@ -413,6 +414,7 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> Result<()
         }
     })?;
     write_json_atomic(&path, &summary)?;
+    write_page(&crate::study::page::scatter_page(study, &summary)?, out)?;
     Ok(())
 }
 

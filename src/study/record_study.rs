@@ -3,7 +3,10 @@
 //! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
 
 use crate::error::{Error, Result};
-use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvFile, CsvTable};
+use crate::report::output::{
+    ensure_dir, format_f64, write_json_atomic, CsvFile, CsvTable, OutputError,
+};
+use crate::report::page::write_page;
 use crate::report::plot::{line_plot, LinePlot, Series};
 use crate::sea::records::{Gap, RecordSet, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
@@ -406,5 +409,10 @@ pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> R
         write_plots(study, r, out)?;
     }
     write_json_atomic(&out.join("summary.json"), &r.summary)?;
+    let doc = serde_json::to_value(&r.summary).map_err(|source| OutputError::Json {
+        path: out.join("summary.json"),
+        source,
+    })?;
+    write_page(&crate::study::page::record_page(study, &doc)?, out)?;
     Ok(())
 }
