@@ -147,6 +147,7 @@ fn line_plot_writes_png_and_svg() {
             },
         ],
         log_x: false,
+        y_from_zero: false,
     };
     let files = line_plot(&dir.join("line"), &spec).unwrap();
     assert_eq!(files.png, dir.join("line.png"));
@@ -172,6 +173,7 @@ fn log_x_line_plot() {
         y_label: "RAO [-]".into(),
         series: vec![Series::line("heave RAO", x, y)],
         log_x: true,
+        y_from_zero: false,
     };
     let files = line_plot(&dir.join("line_logx"), &spec).unwrap();
     check_plot(&files, Figure::Line(&spec));
@@ -186,6 +188,7 @@ fn line_plot_constant_data_and_errors() {
         y_label: "Q [L/s]".into(),
         series: vec![Series::line("Q", vec![0.0, 1.0, 2.0], vec![3.0, 3.0, 3.0])],
         log_x: false,
+        y_from_zero: false,
     };
     line_plot(&dir.join("constant"), &spec).unwrap();
 
@@ -220,6 +223,7 @@ fn line_plot_constant_data_and_errors() {
             title: "log of nothing".into(),
             series: vec![Series::line("a", vec![-1.0, 0.0], vec![1.0, 2.0])],
             log_x: true,
+            y_from_zero: false,
             ..Default::default()
         },
     ];

@@ -32,8 +32,8 @@ fn error_table(doc: &Value, cal: &Calibration) -> Result<Table, OutputError> {
         t.rows.push(vec![
             Cell::text(ch.short()),
             Cell::at(doc, &format!("/noise_floor/{plain}"), u)?,
-            Cell::at(doc, &format!("/baseline/heldout_rmse/{held}"), u)?,
-            Cell::at(doc, &format!("/final_model/heldout_rmse/{held}"), u)?,
+            Cell::at(doc, &format!("/baseline/{held}"), u)?,
+            Cell::at(doc, &format!("/final/{held}"), u)?,
         ]);
     }
     Ok(t)
@@ -59,7 +59,7 @@ fn effect_table(doc: &Value, cal: &Calibration) -> Result<Table, OutputError> {
             .iter()
             .map(|(k, v)| format!("{k} = {}", parameter_text(v, e.std_errors.get(k))))
             .collect();
-        let rmse = format!("/effects/{i}/heldout_rmse/{force}");
+        let rmse = format!("/effects/{i}/{force}");
         t.rows.push(vec![
             Cell::at(doc, &format!("/effects/{i}/step"), COUNT)?,
             Cell::text(e.name.name()),

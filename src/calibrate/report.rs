@@ -924,14 +924,17 @@ impl CalibrationRun {
                 .collect();
             let spec = LinePlot {
                 title: format!("{}: rod force, measured and model", run.data.name),
-                x_label: "time [s]".into(),
-                y_label: "force [N]".into(),
+                x_label: "Time [s]".into(),
+                y_label: "Rod force [N]".into(),
+                // The models dashed under the measured trace, drawn last on top.
                 series: vec![
-                    Series::line("measured", t.clone(), y.clone()),
-                    Series::line("baseline", t.clone(), b.clone()),
-                    Series::line("final", t.clone(), f.clone()),
+                    Series::line("baseline model (NRC, refitted)", t.clone(), b.clone())
+                        .styled(SeriesStyle::Dashed),
+                    Series::line("final model", t.clone(), f.clone()).styled(SeriesStyle::Dashed),
+                    Series::line("measured (load cell)", t.clone(), y.clone()),
                 ],
                 log_x: false,
+                y_from_zero: false,
             };
             line_plot(&dir.join(format!("force_{safe}")), &spec)
                 .map_err(|e| Error::model("plot", e.to_string()))?;
@@ -953,9 +956,9 @@ impl CalibrationRun {
             series.push((label.into(), ph, rr));
         }
         let spec = LinePlot {
-            title: "force residual against phase (0 = mid-stroke moving up)".into(),
-            x_label: "phase [rad]".into(),
-            y_label: "measured - model [N]".into(),
+            title: "Rod-force residual against phase (0 = mid-stroke moving up)".into(),
+            x_label: "Phase [rad]".into(),
+            y_label: "Rod force, measured - model [N]".into(),
             series: series
                 .into_iter()
                 .map(|(l, x, y)| Series {
@@ -966,6 +969,7 @@ impl CalibrationRun {
                 })
                 .collect(),
             log_x: false,
+            y_from_zero: false,
         };
         line_plot(&dir.join("residual_phase"), &spec)
             .map_err(|e| Error::model("plot", e.to_string()))?;

@@ -41,22 +41,28 @@ fn plot_series(
     let panels = vec![
         Panel {
             y_label: "Position [m]".into(),
-            series: vec![("x".into(), col(&|s| s.position_m))],
+            series: vec![("piston position".into(), col(&|s| s.position_m))],
         },
         Panel {
             y_label: "Rod force [N]".into(),
-            series: vec![("F".into(), col(&|s| s.force_n))],
+            series: vec![("rod force".into(), col(&|s| s.force_n))],
         },
         Panel {
             y_label: "Pressure abs [kPa]".into(),
             series: vec![
-                ("p1 (upper)".into(), col(&|s| (s.p1_pa + p_atm) / 1e3)),
-                ("p2 (lower)".into(), col(&|s| (s.p2_pa + p_atm) / 1e3)),
+                (
+                    "p1 (upper chamber)".into(),
+                    col(&|s| (s.p1_pa + p_atm) / 1e3),
+                ),
+                (
+                    "p2 (lower chamber)".into(),
+                    col(&|s| (s.p2_pa + p_atm) / 1e3),
+                ),
             ],
         },
         Panel {
             y_label: "Flow [L/s]".into(),
-            series: vec![("q".into(), col(&|s| s.flow_m3_s * 1e3))],
+            series: vec![("delivered flow".into(), col(&|s| s.flow_m3_s * 1e3))],
         },
     ];
     stacked_time_series(

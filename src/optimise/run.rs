@@ -272,20 +272,22 @@ pub fn write_outputs(
         &out.join("history_objective"),
         &LinePlot {
             title: "Optimisation history: objective".into(),
-            x_label: "iteration".into(),
+            x_label: "Iteration".into(),
             y_label: report.objective.clone(),
             series: series(&|h| h.objective),
             log_x: false,
+            y_from_zero: false,
         },
     )?;
     line_plot(
         &out.join("history_constraint"),
         &LinePlot {
             title: "Optimisation history: worst scaled constraint g (<= 0 feasible)".into(),
-            x_label: "iteration".into(),
-            y_label: "max g".into(),
+            x_label: "Iteration".into(),
+            y_label: "Worst scaled constraint g [-]".into(),
             series: series(&|h| h.worst_constraint),
             log_x: false,
+            y_from_zero: false,
         },
     )?;
     if let Some(region) = region {

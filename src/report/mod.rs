@@ -11,6 +11,6 @@ pub use output::{
     ensure_dir, write_atomic, write_json_atomic, CsvFile, CsvTable, OutputError, OutputFolder,
 };
 pub use plot::{
-    heatmap, line_plot, region_plot, stacked_time_series, Figure, Heatmap, LinePlot, Panel,
-    PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,
+    bar_chart, heatmap, line_plot, region_plot, stacked_time_series, BarChart, Figure, Heatmap,
+    LinePlot, Panel, PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,
 };

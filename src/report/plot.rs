@@ -19,6 +19,7 @@ use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
@@ -81,6 +82,10 @@ pub enum SeriesStyle {
     Points,
     /// A line with markers.
     LinePoints,
+    /// A dashed line (a model against measured data drawn solid).
+    Dashed,
+    /// A reference line (a required value, a limit): dashed, dark grey.
+    Reference,
 }
 
 /// One named data series of a [`LinePlot`].
@@ -102,6 +107,17 @@ impl Series {
             style: SeriesStyle::Line,
         }
     }
+
+    /// This series drawn in `style`.
+    pub fn styled(mut self, style: SeriesStyle) -> Self {
+        self.style = style;
+        self
+    }
+
+    /// A horizontal reference line at `y` from `x0` to `x1`.
+    pub fn reference(name: impl Into<String>, x0: f64, x1: f64, y: f64) -> Self {
+        Series::line(name, vec![x0, x1], vec![y, y]).styled(SeriesStyle::Reference)
+    }
 }
 
 /// An x-y chart of one or more series with a legend.
@@ -113,6 +129,22 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     /// Logarithmic x axis (points with x <= 0 are skipped).
     pub log_x: bool,
+    /// The y axis starts at 0 (for quantities that cannot be negative: a level, a count).
+    pub y_from_zero: bool,
+}
+
+/// A bar per category (months, histogram bins), its value label above it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BarChart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub categories: Vec<String>,
+    pub values: Vec<f64>,
+    /// The text above each bar (empty: none).
+    pub labels: Vec<String>,
+    /// The y axis ends at least at this value (100 for a percentage).
+    pub y_max: Option<f64>,
 }
 
 /// One panel of [`stacked_time_series`]: a y-axis label and named series sampled at the shared
@@ -166,6 +198,7 @@ pub enum Figure<'a> {
     },
     Heatmap(&'a Heatmap),
     Region(&'a RegionPlot),
+    Bar(&'a BarChart),
 }
 
 impl Figure<'_> {
@@ -176,6 +209,7 @@ impl Figure<'_> {
             Figure::Stacked { title, .. } => title,
             Figure::Heatmap(s) => &s.title,
             Figure::Region(s) => &s.title,
+            Figure::Bar(s) => &s.title,
         }
     }
 
@@ -186,6 +220,7 @@ impl Figure<'_> {
             Figure::Stacked { panels, .. } => (1200, 90 + 240 * panels.len().max(1) as u32),
             Figure::Heatmap(_) => (1200, 900),
             Figure::Region(_) => (1100, 900),
+            Figure::Bar(_) => (1200, 800),
         }
     }
 }
@@ -225,6 +260,11 @@ pub fn stacked_time_series(
 /// Writes `<stem>.png` and `<stem>.svg` of a heatmap with a viridis colorbar.
 pub fn heatmap(stem: &Path, spec: &Heatmap) -> Result<PlotFiles, PlotError> {
     save_figure(stem, Figure::Heatmap(spec))
+}
+
+/// Writes `<stem>.png` and `<stem>.svg` of a bar chart.
+pub fn bar_chart(stem: &Path, spec: &BarChart) -> Result<PlotFiles, PlotError> {
+    save_figure(stem, Figure::Bar(spec))
 }
 
 /// Writes `<stem>.png` and `<stem>.svg` of a feasible-region map with constraint boundaries.
@@ -513,9 +553,38 @@ fn finite_runs(x: &[f64], y: &[f64], keep_x: impl Fn(f64) -> bool) -> Vec<Vec<(f
 // ---------------------------------------------------------------------------------------------
 // Validation (done before any file is written)
 
+/// A bar chart's checks: bars, as many categories (and labels, if any), values finite >= 0.
+fn validate_bars(s: &BarChart) -> Result<(), PlotError> {
+    let title = &s.title;
+    if s.values.is_empty() {
+        return Err(invalid(title, "no bars"));
+    }
+    if s.categories.len() != s.values.len()
+        || !(s.labels.is_empty() || s.labels.len() == s.values.len())
+    {
+        return Err(invalid(
+            title,
+            format!(
+                "{} categories and {} labels for {} bars",
+                s.categories.len(),
+                s.labels.len(),
+                s.values.len()
+            ),
+        ));
+    }
+    if let Some(v) = s.values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        return Err(invalid(
+            title,
+            format!("bar value {v} is not finite and >= 0"),
+        ));
+    }
+    Ok(())
+}
+
 fn validate(fig: Figure<'_>) -> Result<(), PlotError> {
     let title = fig.title();
     match fig {
+        Figure::Bar(s) => validate_bars(s),
         Figure::Line(s) => {
             if s.series.is_empty() {
                 return Err(invalid(title, "no series"));
@@ -650,7 +719,12 @@ fn line_ranges(s: &LinePlot) -> Result<(Range<f64>, Range<f64>), PlotError> {
             } else {
                 pad_linear(xr, 0.02)
             };
-            let y = pad_linear(yr, 0.06);
+            let y = if s.y_from_zero && yr.0 >= 0.0 {
+                let r = pad_linear((0.0, yr.1), 0.06);
+                0.0..r.end
+            } else {
+                pad_linear(yr, 0.06)
+            };
             check_axis(&s.title, &x)?;
             check_axis(&s.title, &y)?;
             Ok((x, y))
@@ -688,6 +762,7 @@ fn draw_figure<DB: DrawingBackend>(
         Figure::Stacked { title, t, panels } => draw_stacked(root, title, t, panels),
         Figure::Heatmap(s) => draw_heatmap(root, s),
         Figure::Region(s) => draw_region(root, s),
+        Figure::Bar(s) => draw_bars(root, s),
     }
 }
 
@@ -704,8 +779,20 @@ where
 {
     let de = |e| draw_err(&s.title, e);
     let ytol = (yr.end - yr.start).abs() * 1e-9;
-    let mut chart = ChartBuilder::on(root)
-        .caption(&s.title, font(TITLE_SIZE))
+    let titled = root
+        .margin(12, 0, 0, 0)
+        .titled(&s.title, font(TITLE_SIZE))
+        .map_err(de)?;
+    let named: Vec<&Series> = s.series.iter().filter(|se| !se.name.is_empty()).collect();
+    // The legend sits right of the data, never over it.
+    let (plot_area, legend_area) = if named.is_empty() {
+        (titled.clone(), None)
+    } else {
+        let w = titled.dim_in_pixel().0 as i32;
+        let (a, b) = titled.split_horizontally(w - LEGEND_WIDTH);
+        (a, Some(b))
+    };
+    let mut chart = ChartBuilder::on(&plot_area)
         .margin(20)
         .x_label_area_size(60)
         .y_label_area_size(90)
@@ -723,56 +810,112 @@ where
         .light_line_style(RGBColor(242, 242, 242))
         .draw()
         .map_err(de)?;
-
     let keep = |x: f64| !log_x || x > 0.0;
     for (k, se) in s.series.iter().enumerate() {
-        let color = palette(k);
-        let line_style = color.stroke_width(2);
-        let draw_line = matches!(se.style, SeriesStyle::Line | SeriesStyle::LinePoints);
-        let draw_points = matches!(se.style, SeriesStyle::Points | SeriesStyle::LinePoints);
-        let mut labelled = false;
-        if draw_line {
-            for run in finite_runs(&se.x, &se.y, keep) {
-                let ann = chart
-                    .draw_series(LineSeries::new(run, line_style))
-                    .map_err(de)?;
-                if !labelled {
-                    labelled = true;
-                    let style = se.style;
-                    ann.label(se.name.clone()).legend(move |(x, y)| {
-                        let line = line_swatch((x, y), color, 2);
-                        let pt = Circle::new(
-                            (x + 12, y),
-                            if style == SeriesStyle::LinePoints {
-                                4
-                            } else {
-                                0
-                            },
-                            color.filled(),
-                        );
-                        EmptyElement::at((0, 0)) + line + pt
-                    });
+        let color = series_color(se, k);
+        let runs = finite_runs(&se.x, &se.y, keep);
+        match se.style {
+            SeriesStyle::Line | SeriesStyle::LinePoints => {
+                for run in &runs {
+                    chart
+                        .draw_series(LineSeries::new(run.clone(), color.stroke_width(2)))
+                        .map_err(de)?;
                 }
             }
-        }
-        if draw_points {
-            let pts: Vec<(f64, f64)> = finite_runs(&se.x, &se.y, keep)
-                .into_iter()
-                .flatten()
-                .collect();
-            let ann = chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))
-                .map_err(de)?;
-            if !labelled {
-                ann.label(se.name.clone())
-                    .legend(move |(x, y)| Circle::new((x + 12, y), 4, color.filled()));
+            SeriesStyle::Dashed | SeriesStyle::Reference => {
+                for run in &runs {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            run.clone(),
+                            10,
+                            6,
+                            color.stroke_width(2),
+                        ))
+                        .map_err(de)?;
+                }
             }
+            SeriesStyle::Points => {}
+        }
+        if matches!(se.style, SeriesStyle::Points | SeriesStyle::LinePoints) {
+            let pts = runs.into_iter().flatten();
+            chart
+                .draw_series(pts.map(|p| Circle::new(p, 4, color.filled())))
+                .map_err(de)?;
         }
     }
-    if s.series.iter().any(|se| !se.name.is_empty()) {
-        draw_legend(&mut chart, Legend::Full, &s.title)?;
+    if let Some(area) = legend_area {
+        draw_side_legend(&area, s, &s.title)?;
     }
     Ok(())
+}
+
+/// Width of the legend column right of a line chart [px].
+const LEGEND_WIDTH: i32 = 270;
+
+/// A series' colour: the palette's `k`-th, a reference line dark grey.
+fn series_color(se: &Series, k: usize) -> RGBColor {
+    match se.style {
+        SeriesStyle::Reference => RGBColor(60, 60, 60),
+        _ => palette(k),
+    }
+}
+
+/// The legend of a line chart in its own column: one swatch (as the series is drawn) and
+/// its name per named series, wrapped at the column's width.
+fn draw_side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    s: &LinePlot,
+    title: &str,
+) -> Result<(), PlotError> {
+    let de = |e| draw_err(title, e);
+    let mut y = 40;
+    let style = font(LEGEND_SIZE);
+    for (k, se) in s.series.iter().enumerate() {
+        if se.name.is_empty() {
+            continue;
+        }
+        let color = series_color(se, k);
+        let sw = (8, y + 9);
+        match se.style {
+            SeriesStyle::Line | SeriesStyle::LinePoints => {
+                area.draw(&line_swatch(sw, color, 2)).map_err(de)?
+            }
+            SeriesStyle::Dashed | SeriesStyle::Reference => area
+                .draw(&DashedPathElement::new(
+                    vec![sw, (sw.0 + 30, sw.1)],
+                    8,
+                    4,
+                    color.stroke_width(2),
+                ))
+                .map_err(de)?,
+            SeriesStyle::Points => {}
+        }
+        if matches!(se.style, SeriesStyle::Points | SeriesStyle::LinePoints) {
+            area.draw(&Circle::new((sw.0 + 12, sw.1), 4, color.filled()))
+                .map_err(de)?;
+        }
+        for line in wrap(&se.name, 24) {
+            area.draw_text(&line, &style, (46, y)).map_err(de)?;
+            y += 22;
+        }
+        y += 8;
+    }
+    Ok(())
+}
+
+/// `text` broken at spaces into lines of at most `width` characters (a longer word alone).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + 1 + word.chars().count() <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 fn draw_stacked<DB: DrawingBackend>(
@@ -1282,6 +1425,55 @@ fn draw_region<DB: DrawingBackend>(
     }
     if !s.feasible.is_empty() || !s.boundaries.is_empty() || s.marker.is_some() {
         draw_legend(&mut chart, Legend::Full, &s.title)?;
+    }
+    Ok(())
+}
+
+/// Bars from 0 at the categories' centres (x = 0, 1, ...), each labelled with its text above
+/// it and its category under the axis.
+fn draw_bars<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &BarChart,
+) -> Result<(), PlotError> {
+    let de = |e| draw_err(&s.title, e);
+    let n = s.values.len() as f64;
+    let top = s
+        .values
+        .iter()
+        .copied()
+        .fold(s.y_max.unwrap_or(0.0), f64::max);
+    let top = if top > 0.0 { top * 1.1 } else { 1.0 };
+    let mut chart = ChartBuilder::on(root)
+        .caption(&s.title, font(TITLE_SIZE))
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(90)
+        .build_cartesian_2d(-0.5..n - 0.5, 0.0..top)
+        .map_err(de)?;
+    axis_text(&mut chart.configure_mesh(), &s.x_label, &s.y_label)
+        .disable_x_mesh()
+        .x_labels(0)
+        .y_label_formatter(&|v| format_tick(*v, top * 1e-9))
+        .bold_line_style(RGBColor(220, 220, 220))
+        .light_line_style(RGBColor(242, 242, 242))
+        .draw()
+        .map_err(de)?;
+    let color = palette(0);
+    chart
+        .draw_series(s.values.iter().enumerate().map(|(i, v)| {
+            let x = i as f64;
+            Rectangle::new([(x - 0.4, 0.0), (x + 0.4, *v)], color.filled())
+        }))
+        .map_err(de)?;
+    let above = font(LEGEND_SIZE).pos(Pos::new(HPos::Center, VPos::Bottom));
+    let below = font(TICK_SIZE).pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, cat) in s.categories.iter().enumerate() {
+        let (x, y) = chart.backend_coord(&(i as f64, 0.0));
+        root.draw_text(cat, &below, (x, y + 8)).map_err(de)?;
+        if let Some(text) = s.labels.get(i) {
+            let (x, y) = chart.backend_coord(&(i as f64, s.values[i]));
+            root.draw_text(text, &above, (x, y - 4)).map_err(de)?;
+        }
     }
     Ok(())
 }

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable, OutputError};
 use crate::report::page::write_page;
 use crate::report::plot::{
-    heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series,
+    heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series, SeriesStyle,
 };
 use crate::simulate::run_force_driven_memory;
 use crate::study::config::Study;
@@ -510,15 +510,19 @@ fn regular_plots(
         ),
     ];
     for (stem, title, y_label, value) in figures {
-        let series = heights_m
+        let curves: Vec<(f64, Vec<&RegularPoint>)> = heights_m
             .iter()
-            .map(|&h| {
-                let pts: Vec<&RegularPoint> = points.iter().filter(|p| p.height_m == h).collect();
+            .map(|&h| (h, points.iter().filter(|p| p.height_m == h).collect()))
+            .collect();
+        let series = curves
+            .iter()
+            .map(|(h, pts)| {
                 Series::line(
-                    format!("H = {h} m"),
+                    format!("H = {h} m{}", overlap_note(*h, pts, &curves, value)),
                     pts.iter().map(|p| p.period_s).collect(),
                     pts.iter().map(|p| value(p)).collect(),
                 )
+                .styled(SeriesStyle::LinePoints)
             })
             .collect();
         line_plot(
@@ -529,10 +533,43 @@ fn regular_plots(
                 y_label: y_label.into(),
                 series,
                 log_x: false,
+                y_from_zero: false,
             },
         )?;
     }
     Ok(())
+}
+
+/// A legend note for a curve that lies on a lower height's curve (within 0.5 %) over two or
+/// more periods: where, and whether both hit the end stops there (stroke-limited).
+fn overlap_note(
+    h: f64,
+    pts: &[&RegularPoint],
+    curves: &[(f64, Vec<&RegularPoint>)],
+    value: fn(&RegularPoint) -> f64,
+) -> String {
+    let close = |a: &RegularPoint, b: &RegularPoint| {
+        let (va, vb) = (value(a), value(b));
+        a.period_s == b.period_s && (va - vb).abs() <= 5e-3 * va.abs().max(vb.abs()).max(1e-12)
+    };
+    for (h0, other) in curves.iter().filter(|(h0, _)| *h0 < h) {
+        let on: Vec<(&RegularPoint, &RegularPoint)> = pts
+            .iter()
+            .zip(other)
+            .filter(|(a, b)| close(a, b))
+            .map(|(a, b)| (*a, *b))
+            .collect();
+        if on.len() < 2 {
+            continue;
+        }
+        let (t0, t1) = (on[0].0.period_s, on[on.len() - 1].0.period_s);
+        let limited = on
+            .iter()
+            .all(|(a, b)| a.stats.impacts_per_hour > 0.0 && b.stats.impacts_per_hour > 0.0);
+        let why = if limited { ": both stroke-limited" } else { "" };
+        return format!(" (on H = {h0} m at T {t0}-{t1} s{why})");
+    }
+    String::new()
 }
 
 /// `sample_timeseries`: elevation, forces, position, flow and chamber pressures.
@@ -545,28 +582,34 @@ fn sample_plot(study: &Study, sample: &SampleSeries, out: &Path) -> Result<()> {
     let panels = vec![
         Panel {
             y_label: "Elevation [m]".into(),
-            series: vec![("eta".into(), sample.elevation_m.clone())],
+            series: vec![("wave elevation".into(), sample.elevation_m.clone())],
         },
         Panel {
-            y_label: "Force [N]".into(),
+            y_label: "Wave and rod force [N]".into(),
             series: vec![
-                ("wave force".into(), sample.wave_force_n.clone()),
+                ("wave force on the body".into(), sample.wave_force_n.clone()),
                 ("rod force".into(), col(&|s| s.force_n)),
             ],
         },
         Panel {
             y_label: "Position [m]".into(),
-            series: vec![("x".into(), col(&|s| s.position_m))],
+            series: vec![("piston position".into(), col(&|s| s.position_m))],
         },
         Panel {
             y_label: "Flow [L/s]".into(),
-            series: vec![("q".into(), col(&|s| s.flow_m3_s * 1000.0))],
+            series: vec![("delivered flow".into(), col(&|s| s.flow_m3_s * 1000.0))],
         },
         Panel {
             y_label: "Pressure abs [kPa]".into(),
             series: vec![
-                ("p1".into(), col(&|s| (s.p1_pa + p_atm) / 1000.0)),
-                ("p2".into(), col(&|s| (s.p2_pa + p_atm) / 1000.0)),
+                (
+                    "p1 (upper chamber)".into(),
+                    col(&|s| (s.p1_pa + p_atm) / 1000.0),
+                ),
+                (
+                    "p2 (lower chamber)".into(),
+                    col(&|s| (s.p2_pa + p_atm) / 1000.0),
+                ),
             ],
         },
     ];

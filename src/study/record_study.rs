@@ -7,7 +7,7 @@ use crate::report::output::{
     ensure_dir, format_f64, write_json_atomic, CsvFile, CsvTable, OutputError,
 };
 use crate::report::page::write_page;
-use crate::report::plot::{line_plot, LinePlot, Series};
+use crate::report::plot::{bar_chart, line_plot, BarChart, LinePlot, Series};
 use crate::sea::records::{Gap, RecordSet, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
 use crate::study::config::Study;
@@ -288,81 +288,137 @@ pub(crate) fn write_iec(m: &IecMatrices, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn plot(out: &Path, stem: &str, title: String, x: &str, y: &str, s: Series) -> Result<()> {
-    line_plot(
-        &out.join(stem),
-        &LinePlot {
-            title,
-            x_label: x.into(),
-            y_label: y.into(),
-            series: vec![s],
-            log_x: false,
-        },
-    )?;
+/// A line chart of `series` into `out/stem`.
+fn plot(out: &Path, stem: &str, spec: LinePlot) -> Result<()> {
+    line_plot(&out.join(stem), &spec)?;
     Ok(())
+}
+
+/// The required flow as a reference line from `x0` to `x1` [L/s].
+fn required_line(r: &RecordStudyResult, x0: f64, x1: f64) -> Series {
+    let q = 1e3 * r.summary.required_min_flow_m3_s;
+    Series::reference(format!("required flow {q:.3} L/s"), x0, x1, q)
+}
+
+/// The category names of the episode histogram: "a-b h" per bin, the last open.
+fn episode_bins(edges: &[f64]) -> Vec<String> {
+    edges
+        .iter()
+        .enumerate()
+        .map(|(i, a)| match edges.get(i + 1) {
+            Some(b) => format!("{a}-{b} h"),
+            None => format!("≥ {a} h"),
+        })
+        .collect()
 }
 
 fn write_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
     let n = &study.name;
     let days: Vec<f64> = r.plot_series.iter().map(|p| p.0).collect();
+    let (d0, d1) = (
+        days.first().copied().unwrap_or(0.0),
+        days.last().copied().unwrap_or(1.0),
+    );
     let since = format!("Days since {}", r.summary.first_record_utc);
+    let flow = Series::line(
+        "mean flow of the records",
+        days.clone(),
+        r.plot_series.iter().map(|p| p.1).collect(),
+    );
     plot(
         out,
         "record_flow",
-        format!("{n}: mean flow over the record"),
-        &since,
-        "Flow [L/s]",
-        Series::line(
-            "flow",
-            days.clone(),
-            r.plot_series.iter().map(|p| p.1).collect(),
-        ),
+        LinePlot {
+            title: format!("{n}: mean flow over the record"),
+            x_label: since.clone(),
+            y_label: "Flow [L/s]".into(),
+            series: vec![flow, required_line(r, d0, d1)],
+            log_x: false,
+            y_from_zero: true,
+        },
     )?;
+    let v = study.tank.volume_m3;
     plot(
         out,
         "tank_level",
-        format!("{n}: shore tank level ({} m3)", study.tank.volume_m3),
-        &since,
-        "Level [m3]",
-        Series::line("level", days, r.plot_series.iter().map(|p| p.2).collect()),
+        LinePlot {
+            title: format!("{n}: shore tank level ({v} m³ tank)"),
+            x_label: since,
+            y_label: "Tank level [m³]".into(),
+            series: vec![
+                Series::line(
+                    "level at the record's end",
+                    days,
+                    r.plot_series.iter().map(|p| p.2).collect(),
+                ),
+                Series::reference(format!("tank volume {v} m³"), d0, d1, v),
+            ],
+            log_x: false,
+            y_from_zero: true,
+        },
     )?;
     plot(
         out,
         "flow_duration",
-        format!("{n}: flow-duration curve"),
-        "Share of time exceeded [%]",
-        "Flow [L/s]",
-        Series::line(
-            "flow",
-            r.flow_duration.iter().map(|p| 100.0 * p.0).collect(),
-            r.flow_duration.iter().map(|p| 1000.0 * p.1).collect(),
-        ),
+        LinePlot {
+            title: format!("{n}: flow-duration curve"),
+            x_label: "Share of time exceeded [%]".into(),
+            y_label: "Flow [L/s]".into(),
+            series: vec![
+                Series::line(
+                    "flow exceeded",
+                    r.flow_duration.iter().map(|p| 100.0 * p.0).collect(),
+                    r.flow_duration.iter().map(|p| 1000.0 * p.1).collect(),
+                ),
+                required_line(r, 0.0, 100.0),
+            ],
+            log_x: false,
+            y_from_zero: true,
+        },
     )?;
+    write_bar_plots(study, r, out)
+}
+
+/// `shortfall_durations` and `monthly_availability`: bars per duration bin and per month.
+fn write_bar_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
+    let n = &study.name;
     let e = &r.summary.shortfall_episodes;
-    plot(
-        out,
-        "shortfall_durations",
-        format!("{n}: shortfall episodes by duration"),
-        "Episode duration from [h]",
-        "Episodes",
-        Series::line(
-            "episodes",
-            e.histogram_edges_h.clone(),
-            e.histogram_counts.iter().map(|c| *c as f64).collect(),
-        ),
+    bar_chart(
+        &out.join("shortfall_durations"),
+        &BarChart {
+            title: format!("{n}: shortfall episodes by duration"),
+            x_label: "Episode duration".into(),
+            y_label: "Episodes".into(),
+            categories: episode_bins(&e.histogram_edges_h),
+            values: e.histogram_counts.iter().map(|c| *c as f64).collect(),
+            labels: e.histogram_counts.iter().map(|c| c.to_string()).collect(),
+            y_max: None,
+        },
     )?;
     let m = &r.summary.monthly;
-    plot(
-        out,
-        "monthly_availability",
-        format!("{n}: availability by month"),
-        "Month",
-        "Availability [%]",
-        Series::line(
-            "availability",
-            m.iter().map(|m| m.month as f64).collect(),
-            m.iter().map(|m| 100.0 * m.availability).collect(),
-        ),
+    bar_chart(
+        &out.join("monthly_availability"),
+        &BarChart {
+            title: format!("{n}: availability by calendar month"),
+            x_label: "Month (all years of the record)".into(),
+            y_label: "Availability [%]".into(),
+            categories: m
+                .iter()
+                .map(|m| {
+                    crate::study::page::MONTHS
+                        .get((m.month as usize).wrapping_sub(1))
+                        .copied()
+                        .unwrap_or("?")
+                        .to_string()
+                })
+                .collect(),
+            values: m.iter().map(|m| 100.0 * m.availability).collect(),
+            labels: m
+                .iter()
+                .map(|m| format!("{:.1} %", 100.0 * m.availability))
+                .collect(),
+            y_max: Some(100.0),
+        },
     )?;
     Ok(())
 }
