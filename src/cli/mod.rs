@@ -32,7 +32,9 @@ const EXAMPLES: &str = "Examples:
   wavepump study studies/synthetic-10y-hindcast.toml        record study -> out/synthetic-10y-hindcast/
   wavepump optimise studies/optimise-lords-cove.toml        design optimisation -> out/optimise-lords-cove-optimise/
 
-File formats: docs/ (case-file.md, sea-states.md, study.md, optimise.md, calibration.md).";
+Every command writes its folder whole, with report.html: the key tables, the plots and the
+inputs on one page to open in a browser. `wavepump <command> --help` lists each command's
+files and keys; the file formats are described in the docs/ folder of the source repository.";
 
 #[derive(Debug, Subcommand)]
 pub enum Command {

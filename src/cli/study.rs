@@ -18,9 +18,15 @@ use wavepump::study::{self, output, Study};
   wavepump study studies/lords-cove.toml --shard auto --out shards/  Slurm/AWS Batch array task
   wavepump merge out/lords-cove shards/                      the one-machine outputs from the shards
 
-Writes DIR/sea_states.csv, matrix_flow.csv, matrix_power.csv, regular.csv,
-sample_timeseries.csv, summary.json and the plots matrix_flow, regular_flow, regular_power,
-sample_timeseries (PNG + SVG). DIR defaults to out/<study name>. See docs/study.md.")]
+A scatter study writes DIR/sea_states.csv, matrix_flow.csv, matrix_power.csv, regular.csv,
+sample_timeseries.csv, the IEC TS 62600-100 matrices iec_*.csv, summary.json and the plots
+matrix_flow, regular_flow, regular_power, sample_timeseries (PNG + SVG).
+A record study ([[records]] in its sea-state file) writes DIR/records.csv (one row per record),
+flow_duration.csv, shortfall_episodes.csv, monthly.csv, iec_*.csv, summary.json (availability,
+shortfall episodes, shore tank, months) and the plots record_flow, flow_duration, tank_level,
+shortfall_durations, monthly_availability.
+Both write DIR/report.html (the figures, plots and inputs on one page) and the manifest
+.wavepump-manifest.json. DIR defaults to out/<study name>.")]
 pub struct StudyArgs {
     /// The study file (TOML; see docs/study.md).
     pub study: PathBuf,
