@@ -346,11 +346,11 @@ struct RenderedFigure<'a> {
     svg: String,
 }
 
-/// A file of the folder, linked from the page.
+/// A file of the folder, linked from the page (no size: a JSON report's timing fields vary
+/// in length between runs, and the page is the same for the same seed).
 #[derive(Serialize)]
 struct Listed {
     name: String,
-    bytes: u64,
 }
 
 /// The whole template context.
@@ -437,10 +437,7 @@ fn list_files(dir: &Path) -> Result<Vec<Listed>, OutputError> {
         let name = entry.file_name().to_string_lossy().into_owned();
         let meta = entry.metadata().map_err(io)?;
         if meta.is_file() && !name.starts_with('.') && name != REPORT_NAME {
-            files.push(Listed {
-                name,
-                bytes: meta.len(),
-            });
+            files.push(Listed { name });
         }
     }
     files.sort_by(|a, b| a.name.cmp(&b.name));
