@@ -451,7 +451,8 @@ mod tests {
     #[test]
     fn numbers_group_thousands_and_drop_negative_zero() {
         assert_eq!(format_number(1234.56, WATT), "1\u{2009}234.6 W");
-        assert_eq!(format_number(-0.0004, L_S), "0.000 L/s");
+        assert_eq!(format_number(-4e-7, L_S), "0.000 L/s");
+        assert_eq!(format_number(-0.0004, L_S), "-0.400 L/s");
         assert_eq!(format_number(-0.0123, L_S), "-12.300 L/s");
         assert_eq!(format_number(0.957, PERCENT), "95.7 %");
         assert_eq!(format_number(123456.0, COUNT), "123\u{2009}456");
