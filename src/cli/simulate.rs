@@ -13,7 +13,8 @@ use wavepump::{config, report, simulate};
 
 Writes DIR/timeseries.csv (time_s, position_m, velocity_m_s, acceleration_m_s2, force_n,
 p1_pa, p2_pa, p1_abs_pa, p2_abs_pa, flow_m3_s, power_w, the force components *_n and the
-clamp flags) and DIR/summary.json, and the plot DIR/timeseries.png/.svg. DIR defaults to out/<case name>.")]
+clamp flags), DIR/summary.json, the plot DIR/timeseries.png/.svg and DIR/report.html (the
+run's figures, the plot and the inputs on one page). DIR defaults to out/<case name>.")]
 pub struct SimulateArgs {
     /// The case file (TOML; see docs/case-file.md).
     pub case: PathBuf,
@@ -40,22 +41,28 @@ fn plot_series(
     let panels = vec![
         Panel {
             y_label: "Position [m]".into(),
-            series: vec![("x".into(), col(&|s| s.position_m))],
+            series: vec![("piston position".into(), col(&|s| s.position_m))],
         },
         Panel {
             y_label: "Rod force [N]".into(),
-            series: vec![("F".into(), col(&|s| s.force_n))],
+            series: vec![("rod force".into(), col(&|s| s.force_n))],
         },
         Panel {
             y_label: "Pressure abs [kPa]".into(),
             series: vec![
-                ("p1 (upper)".into(), col(&|s| (s.p1_pa + p_atm) / 1e3)),
-                ("p2 (lower)".into(), col(&|s| (s.p2_pa + p_atm) / 1e3)),
+                (
+                    "p1 (upper chamber)".into(),
+                    col(&|s| (s.p1_pa + p_atm) / 1e3),
+                ),
+                (
+                    "p2 (lower chamber)".into(),
+                    col(&|s| (s.p2_pa + p_atm) / 1e3),
+                ),
             ],
         },
         Panel {
             y_label: "Flow [L/s]".into(),
-            series: vec![("q".into(), col(&|s| s.flow_m3_s * 1e3))],
+            series: vec![("delivered flow".into(), col(&|s| s.flow_m3_s * 1e3))],
         },
     ];
     stacked_time_series(
@@ -142,6 +149,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     if !args.no_plots {
         plot_series(&case, &sim, &out)?;
     }
+    simulate::write_simulate_page(&case, &summary, &out, !args.no_plots)?;
     folder.commit()?;
     print_summary(&case, &sim, &target);
     Ok(())
@@ -196,7 +204,7 @@ fn print_summary(case: &config::Case, sim: &simulate::Simulation, out: &std::pat
         s.energy_balance_relative_error
     );
     println!(
-        "  wrote               {}/timeseries.csv, summary.json, timeseries.png/.svg",
+        "  wrote               {}/timeseries.csv, summary.json, timeseries.png/.svg, report.html",
         out.display()
     );
 }

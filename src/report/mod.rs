@@ -1,8 +1,9 @@
-//! Report output: atomic files ([`output`]) and plots that render without system fonts
-//! ([`plot`]).
+//! Report output: atomic files ([`output`]), plots that render without system fonts
+//! ([`plot`]) and the `report.html` page of every result folder ([`page`]).
 
 pub(crate) mod failpoint;
 pub mod output;
+pub mod page;
 pub mod plot;
 pub mod serde_inf;
 pub mod serde_nan;
@@ -13,6 +14,6 @@ pub use output::{
     ensure_dir, write_atomic, write_json_atomic, CsvFile, CsvTable, OutputError, OutputFolder,
 };
 pub use plot::{
-    heatmap, line_plot, region_plot, stacked_time_series, Figure, Heatmap, LinePlot, Panel,
-    PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,
+    bar_chart, heatmap, line_plot, region_plot, stacked_time_series, BarChart, Figure, Heatmap,
+    LinePlot, Panel, PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,
 };
