@@ -139,7 +139,11 @@ struct OutFile {
 /// The files [`read`] reads for the `.1` file `one`: it, its `.3` and its `.hst`, and its
 /// `.out` when there is one.
 pub(crate) fn files(one: &Path) -> Vec<PathBuf> {
-    let mut files = vec![one.to_path_buf(), one.with_extension("3"), one.with_extension("hst")];
+    let mut files = vec![
+        one.to_path_buf(),
+        one.with_extension("3"),
+        one.with_extension("hst"),
+    ];
     let out = one.with_extension("out");
     if out.is_file() {
         files.push(out);
