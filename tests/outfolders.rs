@@ -74,24 +74,7 @@ const TWO_SEAS: &str = "name = \"two\"\n\
 /// A fast Lord's Cove study on the sea-state file `ss` (one realisation of 200 s, one
 /// regular point, no plots), written to `path`.
 fn study_on(path: &Path, ss: &Path) -> PathBuf {
-    let text = fs::read_to_string(repo("studies/lords-cove.toml"))
-        .unwrap()
-        .replace(
-            "\"../sea-states/lords-cove.toml\"",
-            &format!("{:?}", ss.display().to_string()),
-        )
-        .replace("realisations = 8", "realisations = 1")
-        .replace("duration_s = 1200.0", "duration_s = 200.0")
-        .replace(
-            "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
-            "periods_s = [5.0]",
-        )
-        .replace("heights_m = [0.5, 1.0, 2.0]", "heights_m = [1.0]")
-        .replace(
-            "sample_time_series_s = 300.0",
-            "sample_time_series_s = 50.0",
-        )
-        .replace("plots = true", "plots = false");
+    let text = common::fast_lords_cove(&format!("{:?}", ss.display().to_string()));
     put(path, &text)
 }
 

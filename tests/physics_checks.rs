@@ -64,21 +64,7 @@ const SEA_STATES: &str = "name = \"two\"\n\
 /// plots), in `dir` with its sea states, its `[float]` replaced by `drive` when given.
 fn small_study(dir: &Path, drive: Option<&str>) -> String {
     put(dir, "ss.toml", SEA_STATES);
-    let text = fs::read_to_string(repo("studies/lords-cove.toml"))
-        .unwrap()
-        .replace("\"../sea-states/lords-cove.toml\"", "\"ss.toml\"")
-        .replace("realisations = 8", "realisations = 1")
-        .replace("duration_s = 1200.0", "duration_s = 200.0")
-        .replace(
-            "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
-            "periods_s = [5.0]",
-        )
-        .replace("heights_m = [0.5, 1.0, 2.0]", "heights_m = [1.0]")
-        .replace(
-            "sample_time_series_s = 300.0",
-            "sample_time_series_s = 50.0",
-        )
-        .replace("plots = true", "plots = false");
+    let text = common::fast_lords_cove("\"ss.toml\"");
     match drive {
         None => text,
         Some(d) => {

@@ -11,6 +11,27 @@ pub fn repo(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
+/// The Lord's Cove study made fast: its sea-state file replaced by `sea_states` (a TOML
+/// string, quotes included), one realisation of 200 s, one regular wave (H 1 m, T 5 s), a 50 s
+/// sample series and no plots.
+pub fn fast_lords_cove(sea_states: &str) -> String {
+    std::fs::read_to_string(repo("studies/lords-cove.toml"))
+        .unwrap()
+        .replace("\"../sea-states/lords-cove.toml\"", sea_states)
+        .replace("realisations = 8", "realisations = 1")
+        .replace("duration_s = 1200.0", "duration_s = 200.0")
+        .replace(
+            "periods_s = [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 14.0]",
+            "periods_s = [5.0]",
+        )
+        .replace("heights_m = [0.5, 1.0, 2.0]", "heights_m = [1.0]")
+        .replace(
+            "sample_time_series_s = 300.0",
+            "sample_time_series_s = 50.0",
+        )
+        .replace("plots = true", "plots = false")
+}
+
 /// The NRC prototype (Table 1, C 0.4136, c 1600) with the given heads and effects, g = 9.81,
 /// rho = 1000.
 pub fn nrc_pump(inlet_head_m: f64, outlet_head_m: f64, effects: Effects) -> Pump {
