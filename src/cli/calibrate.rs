@@ -51,15 +51,10 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let folder = OutputFolder::begin_for(&out, &inputs)?;
     // A pump file inside the output folder (however spelled) or equal to an input is refused;
     // it is checked for writability now, before the fit.
-    let pump_file = match &args.write_pump {
-        Some(p) => Some(
-            folder
-                .place(p, &inputs)
-                .with_context(|| format!("--write-pump {}", p.display()))?,
-        ),
-        None => None,
-    };
-    if let Some(p) = &pump_file {
+    if let Some(p) = &args.write_pump {
+        folder
+            .check_extra_file(p, &inputs)
+            .with_context(|| format!("--write-pump {}", p.display()))?;
         check_writable_file(p)?;
     }
     // What the calibration is doing, on a terminal only (a large campaign takes a while).
@@ -81,7 +76,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let cal = cal?;
     cal.write_outputs(folder.path())?;
-    if let Some(p) = &pump_file {
+    if let Some(p) = &args.write_pump {
         match cal.checked_pump_fragment(p) {
             Ok(text) => {
                 if let Some(dir) = p.parent() {

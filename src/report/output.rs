@@ -615,11 +615,15 @@ impl OutputFolder {
         Ok(())
     }
 
-    /// Where an extra file of the run (e.g. `calibrate --write-pump`) is written: `path` as
-    /// given. Refused, by resolved path, when it lies inside the target however it is spelled
+    /// Checks an extra file the run writes beside its result (e.g. `calibrate --write-pump`).
+    /// Refused, by resolved path, when it lies inside the target however it is spelled
     /// (`cal/../cal/pump.toml`, an absolute path, a link: the target is replaced as a whole by
     /// each run, so a file there would not outlive the next one) or is one of `inputs`.
-    pub fn place<P: AsRef<Path>>(&self, path: &Path, inputs: &[P]) -> Result<PathBuf, OutputError> {
+    pub fn check_extra_file<P: AsRef<Path>>(
+        &self,
+        path: &Path,
+        inputs: &[P],
+    ) -> Result<(), OutputError> {
         let invalid = |reason: String| OutputError::InvalidPath {
             path: path.to_path_buf(),
             reason,
@@ -642,7 +646,7 @@ impl OutputFolder {
                  the file outside it",
                 self.target.display()
             ))),
-            Err(_) => Ok(path.to_path_buf()),
+            Err(_) => Ok(()),
         }
     }
 
