@@ -18,6 +18,8 @@ pub struct Sample {
     pub p2_pa: f64,
     /// Delivered flow [m^3/s].
     pub flow_m3_s: f64,
+    /// Leak past a clearance-sealed piston, high- to low-pressure chamber [m^3/s].
+    pub leak_m3_s: f64,
     /// Components of the rod force (report Figure 12).
     pub components: ForceComponents,
     /// Chambers [1, 2] clamped at the release pressure.
@@ -121,7 +123,7 @@ fn prescribed_energy_error(pump: &Pump, samples: &[Sample]) -> f64 {
         work += trap(&|s| s.force_n);
         sinks += trap(&|s| {
             let c = &s.components;
-            c.viscous_n + c.bernoulli_n + c.head_n + c.friction_n + c.cracking_n
+            c.viscous_n + c.bernoulli_n + c.head_n + c.friction_n + c.cracking_n + c.leakage_n
         });
     }
     let kinetic = |s: &Sample| {

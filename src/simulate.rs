@@ -3,7 +3,8 @@
 use crate::config::{Case, DriveSpec};
 use crate::error::{Error, Result};
 use crate::pump::prescribed::{self, Kinematics};
-use crate::pump::Pump;
+use crate::pump::seal::SealReport;
+use crate::pump::{Direction, Pump};
 use crate::series::{summarise, RunSummary, Sample};
 use crate::solve::check::{swept_m3, RunCheck};
 use crate::solve::{DriveTerms, EnergyLedger, Mode, Stepper};
@@ -22,6 +23,16 @@ pub struct SimulateSummary {
     pub figures: RunSummary,
     /// `null` for a prescribed motion.
     pub force_driven: Option<ForceDrivenTotals>,
+    /// Volume the discharging chambers sweep, A1 up + A2 down [m^3] (a `rings` or `clearance`
+    /// seal only; the `fixed` summary stays as it was).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swept_volume_m3: Option<f64>,
+    /// Volume leaked past the piston [m^3] (a `rings` or `clearance` seal only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leakage_volume_m3: Option<f64>,
+    /// The seal's figures (a `rings` or `clearance` seal only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seal: Option<SealReport>,
 }
 
 impl SimulateSummary {
@@ -40,6 +51,9 @@ impl SimulateSummary {
                 .collect(),
             figures: sim.summary.clone(),
             force_driven: sim.force_driven.clone(),
+            swept_volume_m3: sim.seal.as_ref().map(|_| sim.swept_volume_m3),
+            leakage_volume_m3: sim.seal.as_ref().map(|_| sim.leakage_volume_m3),
+            seal: sim.seal.clone(),
         }
     }
 
@@ -62,6 +76,13 @@ pub struct Simulation {
     /// The run's physical checks ([`Simulation::check`]).
     #[serde(skip)]
     pub check: RunCheck,
+    /// Volume swept by the discharging chambers [m^3]: prescribed, the integral of A |x'| by
+    /// the delivered volume's trapezoid rule; force-driven, the sampled path's.
+    pub swept_volume_m3: f64,
+    /// Volume leaked past the piston [m^3] (0 for a sealed piston).
+    pub leakage_volume_m3: f64,
+    /// The seal's figures, `None` for the `fixed` seal.
+    pub seal: Option<SealReport>,
 }
 
 /// Totals of a force-driven run.
@@ -77,6 +98,13 @@ pub struct ForceDrivenTotals {
     pub energy: EnergyLedger,
     /// |applied work - sinks| / applied work.
     pub energy_balance_relative_error: f64,
+    /// Volume leaked past a clearance-sealed piston [m^3] (written only when not zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub leakage_volume_m3: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The energy-balance tolerance of every run ([`crate::solve::check`]).
@@ -186,13 +214,26 @@ fn prescribed_result(case: &Case, drive: &'static str, motion: &[Kinematics]) ->
     let samples = prescribed::evaluate(&case.pump, motion);
     let summary = summarise(&case.pump, &samples, None);
     let check = RunCheck::energy_only(summary.energy_balance_relative_error);
+    let (mut swept, mut leaked) = (0.0, 0.0);
+    let swept_flow = |s: &Sample| {
+        let v = s.velocity_m_s;
+        case.pump.discharge_area_m2(Direction::of_velocity(v)) * v.abs()
+    };
+    for w in samples.windows(2) {
+        let dt = w[1].time_s - w[0].time_s;
+        swept += 0.5 * (swept_flow(&w[0]) + swept_flow(&w[1])) * dt;
+        leaked += 0.5 * (w[0].leak_m3_s + w[1].leak_m3_s) * dt;
+    }
     Simulation {
         name: case.name.clone(),
         drive,
+        seal: SealReport::of(&case.pump, &samples),
         samples,
         summary,
         force_driven: None,
         check,
+        swept_volume_m3: swept,
+        leakage_volume_m3: leaked,
     }
 }
 
@@ -228,8 +269,11 @@ fn force_result(case: &Case, drive: &'static str, force: &[f64], t0: f64) -> Sim
     Simulation {
         name: case.name.clone(),
         drive,
+        seal: SealReport::of(&case.pump, &samples),
         samples,
         summary,
+        swept_volume_m3: run.totals.swept_volume_m3,
+        leakage_volume_m3: run.totals.leakage_volume_m3,
         force_driven: Some(run.totals),
         check,
     }
@@ -282,9 +326,10 @@ pub fn run_force_driven_memory(
     let areas = pump.areas_m2();
     let mut samples = Vec::with_capacity(force_n.len());
     let mut delivered = 0.0;
+    let mut leaked = 0.0;
     let mut swept = 0.0;
     let mut stuck = 0.0;
-    samples.push(sample_of(pump, &drive, &st, force_n[0], 0.0));
+    samples.push(sample_of(pump, &drive, &st, force_n[0], [0.0, 0.0]));
     for w in force_n.windows(2) {
         let (r, f1) = match mem.as_mut() {
             None => (st.step(w[0], w[1]), w[1]),
@@ -294,8 +339,10 @@ pub fn run_force_driven_memory(
             }
         };
         delivered += r.delivered_m3;
+        leaked += r.leaked_m3;
         stuck += r.stuck_s;
-        samples.push(sample_of(pump, &drive, &st, f1, r.delivered_m3 / dt_s));
+        let flows = [r.delivered_m3 / dt_s, r.leaked_m3 / dt_s];
+        samples.push(sample_of(pump, &drive, &st, f1, flows));
     }
     // Swept volume from the travel of the recorded path (independent of the solver's
     // accounting): upward travel sweeps A1, downward A2. Exact when reversals fall on steps.
@@ -315,11 +362,14 @@ pub fn run_force_driven_memory(
             time_at_rest_fraction: stuck / (steps as f64 * dt_s),
             energy_balance_relative_error: energy.relative_residual(),
             energy,
+            leakage_volume_m3: leaked,
         },
     }
 }
 
-fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, flow: f64) -> Sample {
+/// The sample at the stepper's state; `[flow, leak]` are the step's mean delivered and leaked
+/// flows [m^3/s].
+fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, [flow, leak]: [f64; 2]) -> Sample {
     let (v, a, x) = (st.velocity_m_s, st.acceleration_m_s2, st.position_m);
     let regime = pump.regime(st.current_direction(), st.clamped);
     let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);
@@ -340,6 +390,7 @@ fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, flow: f64)
         p1_pa: p1,
         p2_pa: p2,
         flow_m3_s: flow,
+        leak_m3_s: leak,
         components,
         clamped: st.clamped,
     }

@@ -225,6 +225,14 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
         section.viscous_damping_n_s_m = Some(0.0);
     }
     let params = section.validate(path, &file.fluid)?;
+    if !params.seal.is_fixed() {
+        // Fitting per-metre ring coefficients or a clearance is issue 20, part 4.
+        return Err(Error::invalid(
+            path,
+            "pump.seal.kind",
+            "a calibration campaign fits c_visc of the fixed seal only; leave [pump.seal] out",
+        ));
+    }
     let known_effects = file.effects.validate(path, &fluid)?;
     if file.runs.is_empty() {
         return Err(Error::invalid(path, "run", "the campaign has no [[run]]"));

@@ -722,6 +722,7 @@ fn campaign_file(opts: &SynthOptions, fluid: &FluidParams, runs: Vec<RunSection>
             atmospheric_pressure_pa: None,
             gravity_m_s2: None,
             dynamic_viscosity_pa_s: None,
+            salinity_g_kg: None,
         },
         effects: EffectsSection::default(),
         runs,

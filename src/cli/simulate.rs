@@ -87,8 +87,9 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     sim.check(&case.path)?;
     let out = folder.path().to_path_buf();
     let p_atm = case.pump.fluid.atmospheric_pressure_pa;
-    let mut table = report::output::CsvTable::new(
-        [
+    // A leaking piston adds its leak and leakage force as the last columns.
+    let leaking = case.pump.leak().is_some();
+    let mut header: Vec<String> = [
             "time_s",
             "position_m",
             "velocity_m_s",
@@ -113,11 +114,14 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         ]
         .iter()
         .map(|s| s.to_string())
-        .collect(),
-    );
+        .collect();
+    if leaking {
+        header.extend(["leak_m3_s".to_string(), "leakage_n".to_string()]);
+    }
+    let mut table = report::output::CsvTable::new(header);
     for s in &sim.samples {
         let c = &s.components;
-        table.push_row(&[
+        let mut row = vec![
             s.time_s,
             s.position_m,
             s.velocity_m_s,
@@ -139,7 +143,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             c.cracking_n,
             f64::from(u8::from(s.clamped[0])),
             f64::from(u8::from(s.clamped[1])),
-        ])?;
+        ];
+        if leaking {
+            row.extend([s.leak_m3_s, c.leakage_n]);
+        }
+        table.push_row(&row)?;
     }
     table.write_atomic(&out.join("timeseries.csv"))?;
     // The run's figures at the top level; force-driven details (steps, energy ledger) below.

@@ -172,6 +172,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
     let params = raw.pump.validate(path, &raw.fluid)?;
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
     let effects = raw.effects.validate(path, &fluid)?;
+    super::sections::check_seal_effects(path, &params, &effects)?;
     let pump = Pump::new(params, fluid, heads, effects);
     let dir = path.parent().unwrap_or(Path::new("."));
     let series_file = match &raw.drive {

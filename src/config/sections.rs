@@ -4,9 +4,10 @@
 use super::limits::Range;
 use super::Checker;
 use crate::error::Result;
+use crate::pump::seal::seawater_viscosity_pa_s;
 use crate::pump::{
-    vapour_pressure_water_pa, Cavitation, CoulombFriction, Effects, FluidInertia, FluidParams,
-    Heads, PumpParams, ValveCracking,
+    vapour_pressure_water_pa, Cavitation, ClearanceSeal, CoulombFriction, Effects, FluidInertia,
+    FluidParams, Heads, PumpParams, RingSeal, RodSeal, Seal, ValveCracking,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -37,7 +38,47 @@ pub struct PumpSection {
     pub lower_valve_height_m: f64,
     pub upper_valve_height_m: f64,
     pub hose_inner_diameter_m: f64,
+    /// `[pump.seal]` (docs/seals.md); `kind = "fixed"` when left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seal: Option<SealSection>,
 }
+
+/// `[pump.seal]`: the seal model and its coefficients (docs/seals.md). Which keys a kind takes
+/// is checked in [`SealSection::validate`].
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SealSection {
+    /// `"fixed"` (default), `"rings"` or `"clearance"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub piston_damping_n_s_m2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub piston_friction_n_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod_damping_n_s_m2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod_friction_n_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eccentricity: Option<f64>,
+}
+
+/// Range of the seal damping per metre of circumference [N s/m^2].
+pub const SEAL_DAMPING_N_S_M2: Range = Range::closed(0.0, 1e7);
+/// Range of the seal friction per metre of circumference [N/m].
+pub const SEAL_FRICTION_N_M: Range = Range::closed(0.0, 1e6);
+/// Range of the radial clearance of a clearance seal [m] (also below 5 % of the bore).
+pub const SEAL_CLEARANCE_M: Range = Range::positive(0.01);
+/// Range of the gap length of a clearance seal [m].
+pub const SEAL_LENGTH_M: Range = Range::positive(10.0);
+/// Largest clearance over bore: the thin-film laws need h << D.
+pub const MAX_CLEARANCE_OVER_BORE: f64 = 0.05;
+/// Range of `fluid.salinity_g_kg` (Sharqawy et al. 2010 fit) [g/kg].
+pub const SALINITY_G_KG: Range = Range::closed(0.0, 150.0);
 
 /// `[fluid]`.
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
@@ -51,9 +92,14 @@ pub struct FluidSection {
     pub atmospheric_pressure_pa: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_m_s2: Option<f64>,
-    /// Needed only for c_visc from the film (`sliding_area_m2`, `radial_clearance_m`).
+    /// Needed only for c_visc from the film (`sliding_area_m2`, `radial_clearance_m`); with a
+    /// clearance seal it overrides the viscosity from the temperature and salinity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamic_viscosity_pa_s: Option<f64>,
+    /// Absolute salinity [g/kg] for the clearance seal's viscosity: 0 (fresh water, the
+    /// default) to 150; sea water is about 35.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub salinity_g_kg: Option<f64>,
 }
 
 /// `[heads]` (the keys may also stand at the top level of a case file).
@@ -175,6 +221,9 @@ impl FluidSection {
         if let Some(mu) = self.dynamic_viscosity_pa_s {
             c.range("fluid.dynamic_viscosity_pa_s", mu, Range::positive(10.0))?;
         }
+        if let Some(sal) = self.salinity_g_kg {
+            c.range("fluid.salinity_g_kg", sal, SALINITY_G_KG)?;
+        }
         Ok(FluidParams {
             density_kg_m3: density,
             temperature_c: temperature,
@@ -245,9 +294,15 @@ impl PumpSection {
                 )
             }
         };
+        let seal = match &self.seal {
+            Some(section) => section.validate(path, fluid, d)?,
+            None => Seal::Fixed,
+        };
         let damping = self.damping(path, fluid)?;
         let damping = match damping {
             Some(v) => v,
+            // Rings and clearance seals give the damping; c_visc adds to it.
+            None if !seal.is_fixed() => 0.0,
             None => {
                 return c.fail(
                     "pump.viscous_damping_n_s_m",
@@ -283,6 +338,7 @@ impl PumpSection {
                 self.hose_inner_diameter_m,
                 Range::positive(2.0),
             )?,
+            seal,
         })
     }
 
@@ -487,6 +543,188 @@ impl PumpSection {
             lower_valve_height_m: p.lower_valve_height_m,
             upper_valve_height_m: p.upper_valve_height_m,
             hose_inner_diameter_m: p.hose_inner_diameter_m,
+            seal: SealSection::from_seal(&p.seal),
         }
     }
+}
+
+impl SealSection {
+    /// The checked seal of a piston of diameter `d_m`; the clearance seal's viscosity from
+    /// `fluid` ([`FluidSection::viscosity_pa_s`]).
+    pub fn validate(&self, path: &Path, fluid: &FluidSection, d_m: f64) -> Result<Seal> {
+        let c = Checker { path };
+        let kind = self.kind.as_deref().unwrap_or("fixed");
+        let given = |key: &'static str, v: Option<f64>| v.map(|_| key);
+        let piston_keys = [
+            given("pump.seal.piston_damping_n_s_m2", self.piston_damping_n_s_m2),
+            given("pump.seal.piston_friction_n_m", self.piston_friction_n_m),
+        ];
+        let gap_keys = [
+            given("pump.seal.clearance_m", self.clearance_m),
+            given("pump.seal.length_m", self.length_m),
+            given("pump.seal.eccentricity", self.eccentricity),
+        ];
+        let rod_keys = [
+            given("pump.seal.rod_damping_n_s_m2", self.rod_damping_n_s_m2),
+            given("pump.seal.rod_friction_n_m", self.rod_friction_n_m),
+        ];
+        let refuse = |keys: &[Option<&'static str>], why: &str| -> Result<()> {
+            match keys.iter().flatten().next() {
+                Some(key) => c.fail(key, format!("not a key of kind = \"{kind}\": {why}")),
+                None => Ok(()),
+            }
+        };
+        let per_metre = |key: &str, v: Option<f64>, range: Range| -> Result<f64> {
+            c.range(key, v.unwrap_or(0.0), range)
+        };
+        let rod = || -> Result<RodSeal> {
+            Ok(RodSeal {
+                rod_damping_n_s_m2: per_metre(
+                    "pump.seal.rod_damping_n_s_m2",
+                    self.rod_damping_n_s_m2,
+                    SEAL_DAMPING_N_S_M2,
+                )?,
+                rod_friction_n_m: per_metre(
+                    "pump.seal.rod_friction_n_m",
+                    self.rod_friction_n_m,
+                    SEAL_FRICTION_N_M,
+                )?,
+            })
+        };
+        match kind {
+            "fixed" => {
+                let why = "the fixed seal is pump.viscous_damping_n_s_m and [effects] friction";
+                refuse(&piston_keys, why)?;
+                refuse(&gap_keys, why)?;
+                refuse(&rod_keys, why)?;
+                Ok(Seal::Fixed)
+            }
+            "rings" => {
+                refuse(&gap_keys, "a ring-sealed piston has no leaking gap")?;
+                Ok(Seal::Rings(RingSeal {
+                    piston_damping_n_s_m2: per_metre(
+                        "pump.seal.piston_damping_n_s_m2",
+                        self.piston_damping_n_s_m2,
+                        SEAL_DAMPING_N_S_M2,
+                    )?,
+                    piston_friction_n_m: per_metre(
+                        "pump.seal.piston_friction_n_m",
+                        self.piston_friction_n_m,
+                        SEAL_FRICTION_N_M,
+                    )?,
+                    rod: rod()?,
+                }))
+            }
+            "clearance" => {
+                refuse(&piston_keys, "a clearance seal has no piston ring")?;
+                Ok(Seal::Clearance(self.clearance(&c, fluid, d_m, rod()?)?))
+            }
+            other => c.fail(
+                "pump.seal.kind",
+                format!("unknown seal kind \"{other}\": use \"fixed\", \"rings\" or \"clearance\""),
+            ),
+        }
+    }
+
+    fn clearance(
+        &self,
+        c: &Checker<'_>,
+        fluid: &FluidSection,
+        d_m: f64,
+        rod: RodSeal,
+    ) -> Result<ClearanceSeal> {
+        let Some(h) = self.clearance_m else {
+            return c.fail("pump.seal.clearance_m", "missing (needed with kind = \"clearance\")");
+        };
+        let Some(length) = self.length_m else {
+            return c.fail("pump.seal.length_m", "missing (needed with kind = \"clearance\")");
+        };
+        let h = c.range("pump.seal.clearance_m", h, SEAL_CLEARANCE_M)?;
+        if h > MAX_CLEARANCE_OVER_BORE * d_m {
+            return c.fail(
+                "pump.seal.clearance_m",
+                format!(
+                    "clearance {h} m is more than {} of the bore {d_m} m: the thin-film laws \
+                     need h << D",
+                    MAX_CLEARANCE_OVER_BORE
+                ),
+            );
+        }
+        Ok(ClearanceSeal {
+            clearance_m: h,
+            length_m: c.range("pump.seal.length_m", length, SEAL_LENGTH_M)?,
+            eccentricity: c.within(
+                "pump.seal.eccentricity",
+                self.eccentricity.unwrap_or(0.0),
+                0.0,
+                1.0,
+            )?,
+            viscosity_pa_s: fluid.viscosity_pa_s(c.path)?,
+            rod,
+        })
+    }
+
+    /// The table that writes `seal` back; `None` for the default `fixed`.
+    pub fn from_seal(seal: &Seal) -> Option<Self> {
+        let mut out = SealSection {
+            kind: Some(seal.kind_name().to_string()),
+            ..SealSection::default()
+        };
+        let rod = |out: &mut SealSection, r: &RodSeal| {
+            out.rod_damping_n_s_m2 = Some(r.rod_damping_n_s_m2);
+            out.rod_friction_n_m = Some(r.rod_friction_n_m);
+        };
+        match seal {
+            Seal::Fixed => return None,
+            Seal::Rings(r) => {
+                out.piston_damping_n_s_m2 = Some(r.piston_damping_n_s_m2);
+                out.piston_friction_n_m = Some(r.piston_friction_n_m);
+                rod(&mut out, &r.rod);
+            }
+            Seal::Clearance(g) => {
+                out.clearance_m = Some(g.clearance_m);
+                out.length_m = Some(g.length_m);
+                out.eccentricity = Some(g.eccentricity);
+                rod(&mut out, &g.rod);
+            }
+        }
+        Some(out)
+    }
+}
+
+impl FluidSection {
+    /// The water's dynamic viscosity [Pa s]: `dynamic_viscosity_pa_s` when given, otherwise
+    /// Sharqawy et al. (2010) at `temperature_c` and `salinity_g_kg` (0 to 100 C).
+    pub fn viscosity_pa_s(&self, path: &Path) -> Result<f64> {
+        let c = Checker { path };
+        if let Some(mu) = self.dynamic_viscosity_pa_s {
+            return c.range("fluid.dynamic_viscosity_pa_s", mu, Range::positive(10.0));
+        }
+        let t = c.within("fluid.temperature_c", self.temperature_c, 0.0, 100.0)?;
+        let s = c.range(
+            "fluid.salinity_g_kg",
+            self.salinity_g_kg.unwrap_or(0.0),
+            SALINITY_G_KG,
+        )?;
+        Ok(seawater_viscosity_pa_s(t, s))
+    }
+}
+
+/// The effects a leaking (clearance-sealed) piston cannot have yet: the hose columns and
+/// cavitation make the valve flows depend on the chamber accelerations and voids, which the
+/// leak's chamber law (docs/seals.md) does not solve. Refused by name.
+pub(crate) fn check_seal_effects(path: &Path, params: &PumpParams, effects: &Effects) -> Result<()> {
+    let c = Checker { path };
+    if !matches!(params.seal, Seal::Clearance(_)) {
+        return Ok(());
+    }
+    let why = "is not supported with pump.seal.kind = \"clearance\" (the leaking chamber law \
+               is steady: no hose inertia, no cavitation; docs/seals.md)";
+    if effects.fluid_inertia.is_some() {
+        return c.fail("effects.fluid_inertia", why);
+    }
+    if effects.cavitation.is_some() {
+        return c.fail("effects.cavitation", why);
+    }
+    Ok(())
 }

@@ -19,11 +19,15 @@
 //! beta (A.10) and gamma x'^2 sign(x') with gamma = alpha^2 (A1^3 + A2^3) (A.12).
 
 pub mod effects;
+pub mod leak;
 pub mod params;
 pub mod prescribed;
+pub mod seal;
 
 pub use effects::{Cavitation, CoulombFriction, Effects, FluidInertia, ValveCracking};
+pub use leak::{Leak, LeakFlow, LeakPowers};
 pub use params::{vapour_pressure_water_pa, FluidParams, Heads, PumpParams};
+pub use seal::{ClearanceSeal, RingSeal, RodSeal, Seal};
 
 use serde::Serialize;
 
@@ -135,6 +139,16 @@ pub struct Pump {
     pub inlet_pressure_pa: f64,
     /// p_out, gauge [Pa].
     pub outlet_pressure_pa: f64,
+    /// Total viscous damping: `viscous_damping_n_s_m` plus the seal's [N s/m].
+    #[serde(skip)]
+    damping_n_s_m: f64,
+    /// Seal friction: the `[effects]` Coulomb friction with the seal's added to its running
+    /// force (`None` when neither has any).
+    #[serde(skip)]
+    friction: Option<CoulombFriction>,
+    /// Leakage past a clearance-sealed piston ([`crate::pump::leak`]).
+    #[serde(skip)]
+    pub(crate) leak: Option<Leak>,
     regime_up: Regime,
     regime_down: Regime,
 }
@@ -151,6 +165,21 @@ impl Pump {
             / (params.orifice_coefficient * params.orifice_area_m2());
         let gamma = alpha * alpha * (a1.powi(3) + a2.powi(3));
         let rho_g = fluid.density_kg_m3 * fluid.gravity_m_s2;
+        let (d, d_rod) = (params.piston_diameter_m, params.rod_diameter_m);
+        let damping_n_s_m = params.viscous_damping_n_s_m + params.seal.damping_n_s_m(d, d_rod);
+        let seal_friction = params.seal.friction_n(d, d_rod);
+        let friction = if seal_friction > 0.0 {
+            let mut f = effects
+                .coulomb_friction
+                .unwrap_or(CoulombFriction::coulomb(0.0));
+            f.force_n += seal_friction;
+            Some(f)
+        } else {
+            effects.coulomb_friction
+        };
+        let leak = params.seal.conductance_m3_s_pa(d).map(|g| Leak {
+            conductance_m3_s_pa: g,
+        });
         let mut pump = Pump {
             params,
             fluid,
@@ -162,6 +191,9 @@ impl Pump {
             gamma_n_s2_m2: gamma,
             inlet_pressure_pa: rho_g * heads.inlet_head_m,
             outlet_pressure_pa: rho_g * heads.outlet_head_m,
+            damping_n_s_m,
+            friction,
+            leak,
             regime_up: dummy_regime(),
             regime_down: dummy_regime(),
         };
@@ -192,10 +224,16 @@ impl Pump {
         self.params.piston_mass_kg
     }
 
-    /// Viscous damping c_visc [N s/m].
+    /// Viscous damping: c_visc plus the seal's ([`Seal::damping_n_s_m`]) [N s/m].
     #[inline]
     pub fn damping_n_s_m(&self) -> f64 {
-        self.params.viscous_damping_n_s_m
+        self.damping_n_s_m
+    }
+
+    /// The leakage past the piston, `None` for a sealed piston.
+    #[inline]
+    pub fn leak(&self) -> Option<Leak> {
+        self.leak
     }
 
     /// Release (clamp) pressure, absolute [Pa], if cavitation is on.
@@ -211,10 +249,10 @@ impl Pump {
             .map_or(0.0, |v| v.cracking_pressure_pa)
     }
 
-    /// Coulomb friction magnitude [N] (0 when the effect is off).
+    /// Coulomb friction magnitude, the effect's plus the seal's [N] (0 when neither).
     #[inline]
     pub fn friction_n(&self) -> f64 {
-        self.effects.coulomb_friction.map_or(0.0, |f| f.force_n)
+        self.friction.map_or(0.0, |f| f.force_n)
     }
 
     /// The regime for `direction` with no clamped chamber (cached).
@@ -390,6 +428,9 @@ impl Pump {
     /// Pressure force on the piston sum sigma_k A_k p_k = p2 A2 - p1 A1 [N].
     #[inline]
     pub fn pressure_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
+        if let Some(flow) = self.leak_flow(regime.direction, v_m_s) {
+            return flow.pressure_force_n;
+        }
         regime.head_force_n + regime.crack_force_n
             - regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s
             - regime.added_mass_kg * a_m_s2
@@ -398,6 +439,9 @@ impl Pump {
     /// Chamber gauge pressures [p1, p2] [Pa].
     #[inline]
     pub fn chamber_pressures_pa(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> [f64; 2] {
+        if let Some(flow) = self.leak_flow(regime.direction, v_m_s) {
+            return flow.pressures_pa;
+        }
         [
             regime.chambers[0].pressure_pa(v_m_s, a_m_s2),
             regime.chambers[1].pressure_pa(v_m_s, a_m_s2),
@@ -427,7 +471,7 @@ impl Pump {
     /// [`CoulombFriction::force_at`] when it has a Stribeck peak or a regularisation velocity.
     #[inline]
     pub fn friction_force_n(&self, regime: &Regime, v_m_s: f64) -> f64 {
-        match self.effects.coulomb_friction {
+        match self.friction {
             Some(f) if !f.is_plain_coulomb() => -f.force_at(regime.direction.sign(), v_m_s),
             _ => regime.friction_force_n,
         }
@@ -438,9 +482,7 @@ impl Pump {
     /// constant force is in the regime's `constant_n` and whose stick band is F_c.
     #[inline]
     pub fn velocity_friction(&self) -> Option<CoulombFriction> {
-        self.effects
-            .coulomb_friction
-            .filter(|f| !f.is_plain_coulomb())
+        self.friction.filter(|f| !f.is_plain_coulomb())
     }
 
     /// The regime's forces other than friction that do not depend on the motion (head,
@@ -457,21 +499,41 @@ impl Pump {
         self.params.piston_mass_kg * a_m_s2
             - regime.weight_force_n
             - self.friction_force_n(regime, v_m_s)
-            + self.params.viscous_damping_n_s_m * v_m_s
+            + self.damping_n_s_m * v_m_s
             - self.pressure_force_n(regime, v_m_s, a_m_s2)
     }
 
     /// The force components of the rod force (report Figure 12), which sum to it.
+    /// With leakage the pressure force's parts are their powers ([`LeakFlow::powers`]) over
+    /// x' (at rest the whole pressure force is the head part).
     pub fn force_components(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> ForceComponents {
+        let mut c = self.sealed_components(regime, v_m_s, a_m_s2);
+        if let (Some(flow), Some(leak)) = (self.leak_flow(regime.direction, v_m_s), self.leak) {
+            if v_m_s == 0.0 {
+                c.head_n = -flow.pressure_force_n;
+                (c.bernoulli_n, c.cracking_n) = (0.0, 0.0);
+            } else {
+                let p = flow.powers(self, leak.conductance_m3_s_pa);
+                c.head_n = p.head_w / v_m_s;
+                c.cracking_n = p.cracking_w / v_m_s;
+                c.bernoulli_n = p.orifice_w / v_m_s;
+                c.leakage_n = p.leakage_w / v_m_s;
+            }
+        }
+        c
+    }
+
+    fn sealed_components(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> ForceComponents {
         ForceComponents {
             weight_n: -regime.weight_force_n,
             inertia_n: self.params.piston_mass_kg * a_m_s2,
-            viscous_n: self.params.viscous_damping_n_s_m * v_m_s,
+            viscous_n: self.damping_n_s_m * v_m_s,
             bernoulli_n: regime.direction.sign() * regime.gamma_n_s2_m2 * v_m_s * v_m_s,
             head_n: -regime.head_force_n,
             fluid_inertia_n: regime.added_mass_kg * a_m_s2,
             friction_n: -self.friction_force_n(regime, v_m_s),
             cracking_n: -regime.crack_force_n,
+            leakage_n: 0.0,
         }
     }
 
@@ -519,6 +581,8 @@ pub struct ForceComponents {
     pub friction_n: f64,
     /// Valve cracking (effect `valve_cracking`).
     pub cracking_n: f64,
+    /// Leakage past a clearance-sealed piston (its dissipation Q^2/G over x').
+    pub leakage_n: f64,
 }
 
 impl ForceComponents {
@@ -532,6 +596,7 @@ impl ForceComponents {
             + self.fluid_inertia_n
             + self.friction_n
             + self.cracking_n
+            + self.leakage_n
     }
 }
 

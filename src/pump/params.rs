@@ -3,6 +3,7 @@
 //! Values here are already validated (see [`crate::config`]); the structs are plain data so
 //! that studies, the optimiser and the calibrator can copy and modify them freely.
 
+use super::seal::Seal;
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity used when a file does not give `gravity_m_s2` [m/s^2] (the report's 9.81).
@@ -37,6 +38,9 @@ pub struct PumpParams {
     pub upper_valve_height_m: f64,
     /// Inner diameter of the inlet and outlet hoses [m] (5/8 in = 15.9 mm).
     pub hose_inner_diameter_m: f64,
+    /// The seal model (`[pump.seal]`); `fixed` adds nothing to c_visc and the friction.
+    #[serde(default, skip_serializing_if = "Seal::is_fixed")]
+    pub seal: Seal,
 }
 
 impl PumpParams {
@@ -54,6 +58,7 @@ impl PumpParams {
             lower_valve_height_m: 0.680,
             upper_valve_height_m: 1.166,
             hose_inner_diameter_m: 0.0159,
+            seal: Seal::Fixed,
         }
     }
 

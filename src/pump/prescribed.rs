@@ -70,6 +70,8 @@ pub struct ChamberState {
     pub clamped: [bool; 2],
     /// Delivered flow [m^3/s].
     pub delivered_m3_s: f64,
+    /// Leak past a clearance-sealed piston [m^3/s] (0 for a sealed one).
+    pub leak_m3_s: f64,
 }
 
 /// The chamber states along prescribed kinematics: the law of the voids (see
@@ -142,6 +144,7 @@ pub fn chamber_block_states(pump: &Pump, motion: &[Kinematics], at: &[usize]) ->
             let centre = centre.unwrap_or(ChamberState {
                 clamped: [false, false],
                 delivered_m3_s: 0.0,
+                leak_m3_s: 0.0,
             });
             let mixed = counts[BlockState::clamp_index(centre.clamped)] < n;
             out.push(BlockState {
@@ -190,13 +193,18 @@ fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, C
     let Some(cavitation) = pump.effects.cavitation else {
         for (k, m) in motion.iter().enumerate() {
             let v = m.velocity_m_s;
-            let delivered_m3_s = pump.discharge_area_m2(Direction::of_velocity(v)) * v.abs();
+            let dir = Direction::of_velocity(v);
+            let (delivered_m3_s, leak_m3_s) = match pump.leak_flow(dir, v) {
+                Some(flow) => (flow.outlet_m3_s, flow.leak_m3_s),
+                None => (pump.discharge_area_m2(dir) * v.abs(), 0.0),
+            };
             let clamped = [false, false];
             f(
                 k,
                 ChamberState {
                     clamped,
                     delivered_m3_s,
+                    leak_m3_s,
                 },
             );
         }
@@ -227,6 +235,7 @@ fn for_each_state(pump: &Pump, motion: &[Kinematics], mut f: impl FnMut(usize, C
             ChamberState {
                 clamped,
                 delivered_m3_s: delivered,
+                leak_m3_s: 0.0,
             },
         );
     }
@@ -252,6 +261,7 @@ pub fn evaluate(pump: &Pump, motion: &[Kinematics]) -> Vec<Sample> {
                 p1_pa: p1,
                 p2_pa: p2,
                 flow_m3_s: st.delivered_m3_s,
+                leak_m3_s: st.leak_m3_s,
                 components: pump.force_components(&regime, v, a),
                 clamped: st.clamped,
             }

@@ -1,7 +1,7 @@
 //! The stiff-stable, event-aware stepper (see the module docs of [`crate::solve`]).
 
 use super::phi::phi123;
-use crate::pump::{ChamberRole, CoulombFriction, Direction, Pump, Regime};
+use crate::pump::{ChamberRole, CoulombFriction, Direction, Leak, Pump, Regime};
 use serde::{Deserialize, Serialize};
 
 /// What a drive adds to the piston's equation: a rigidly coupled body (a float) with its mass,
@@ -60,6 +60,14 @@ pub struct EnergyLedger {
     pub kinetic_j: f64,
     /// Kinetic energy lost in end-stop impacts.
     pub impact_j: f64,
+    /// Leakage dissipation past a clearance-sealed piston, integral of Q^2 / G dt (written
+    /// only when not zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub leakage_j: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl EnergyLedger {
@@ -74,7 +82,8 @@ impl EnergyLedger {
                 + self.potential_j
                 + self.elastic_j
                 + self.kinetic_j
-                + self.impact_j)
+                + self.impact_j
+                + self.leakage_j)
     }
 
     /// |residual| / applied work.
@@ -94,6 +103,8 @@ pub struct StepReport {
     pub impacts: u32,
     /// Time with a chamber clamped at the release pressure [s].
     pub clamped_s: f64,
+    /// Volume leaked past a clearance-sealed piston during the step [m^3].
+    pub leaked_m3: f64,
 }
 
 /// Largest number of events (zero crossings, stops, breakaways) handled in one step; beyond it
@@ -134,6 +145,9 @@ pub struct Stepper<'a> {
     /// Stribeck or regularised friction (velocity-dependent, in the linearisation); `None`
     /// for plain Coulomb friction, a constant of the regime.
     friction: Option<CoulombFriction>,
+    /// Leakage past a clearance-sealed piston: the pressure force is then the leaking chamber
+    /// law's ([`Pump::leak_flow`]), in the linearisation with its slope.
+    leak: Option<Leak>,
 }
 
 /// Closed-form solution of one linearised moving sub-step.
@@ -185,6 +199,7 @@ impl<'a> Stepper<'a> {
             q_max_m3_s: pump.clamped_inflow_m3_s(),
             inv_dt_s: 1.0 / dt_s,
             friction: pump.velocity_friction(),
+            leak: pump.leak(),
         }
     }
 
@@ -217,6 +232,9 @@ impl<'a> Stepper<'a> {
     /// Net force on the moving system at (F, x, v) in `regime` [N].
     #[inline]
     fn net_force(&self, regime: &Regime, f_n: f64, x: f64, v: f64) -> f64 {
+        if self.leak.is_some() {
+            return self.net_force_leaking(regime, f_n, x, v).0;
+        }
         match self.friction {
             None => {
                 f_n - self.drive.stiffness_n_m * x + regime.constant_n
@@ -231,6 +249,22 @@ impl<'a> Stepper<'a> {
                     - self.damping_n_s_m * v
             }
         }
+    }
+
+    /// [`Self::net_force`] of a leaking piston and its slope in v, less the damping [N, N s/m]:
+    /// weight, friction and the leaking chamber law's pressure force.
+    #[inline]
+    fn net_force_leaking(&self, regime: &Regime, f_n: f64, x: f64, v: f64) -> (f64, f64) {
+        let flow = self
+            .pump
+            .leak_flow(regime.direction, v)
+            .expect("a leaking stepper has a leaking pump");
+        let force = f_n - self.drive.stiffness_n_m * x
+            + regime.weight_force_n
+            + self.pump.friction_force_n(regime, v)
+            + flow.pressure_force_n
+            - self.damping_n_s_m * v;
+        (force, flow.slope_n_s_m)
     }
 
     /// The constant forces [up, down] that hold the piston at rest in the chamber state of
@@ -249,6 +283,24 @@ impl<'a> Stepper<'a> {
                 self.pump.regime(Direction::Down, clamped),
             )
         };
+        if self.leak.is_some() {
+            // A leaking piston holds no pressure difference at rest: p1 = p2 (docs/seals.md).
+            let held = self.friction.map_or(0.0, |f| f.breakaway_n());
+            let at_rest = |d: Direction, r: &Regime| {
+                let flow = self.pump.leak_flow(d, 0.0).expect("leaking pump");
+                r.weight_force_n + flow.pressure_force_n
+            };
+            return match self.friction {
+                None => (
+                    at_rest(Direction::Up, &up) + up.friction_force_n,
+                    at_rest(Direction::Down, &down) + down.friction_force_n,
+                ),
+                Some(_) => (
+                    at_rest(Direction::Up, &up) - held,
+                    at_rest(Direction::Down, &down) + held,
+                ),
+            };
+        }
         match self.friction {
             None => (up.constant_n, down.constant_n),
             Some(friction) => {
@@ -321,7 +373,9 @@ impl<'a> Stepper<'a> {
         // same.
         if let Mode::Moving(dir) = self.mode {
             let (x0, v0) = (self.position_m, self.velocity_m_s);
-            if self.energy.is_none() && self.moving_clamps(dir, f_start_n, x0, v0) == [false, false]
+            if self.energy.is_none()
+                && self.leak.is_none()
+                && self.moving_clamps(dir, f_start_n, x0, v0) == [false, false]
             {
                 let regime = self.pump.regime_free(dir);
                 let lin = self.linearise(regime, f_start_n, slope);
@@ -463,7 +517,14 @@ impl<'a> Stepper<'a> {
     fn linearise(&self, regime: &Regime, f_n: f64, slope: f64) -> Linear {
         let (x0, v0) = (self.position_m, self.velocity_m_s);
         let inv_m = 1.0 / self.mass(regime);
-        let mut damping = self.damping_n_s_m + 2.0 * regime.gamma_n_s2_m2 * v0.abs();
+        let (net, pressure_slope) = match self.leak {
+            None => (
+                self.net_force(regime, f_n, x0, v0),
+                -2.0 * regime.gamma_n_s2_m2 * v0.abs(),
+            ),
+            Some(_) => self.net_force_leaking(regime, f_n, x0, v0),
+        };
+        let mut damping = self.damping_n_s_m - pressure_slope;
         if let Some(friction) = self.friction {
             damping += friction.force_and_slope(regime.direction.sign(), v0).1;
         }
@@ -471,7 +532,7 @@ impl<'a> Stepper<'a> {
             x0,
             v0,
             lambda: -damping * inv_m,
-            g0: self.net_force(regime, f_n, x0, v0) * inv_m,
+            g0: net * inv_m,
             g1: (slope - self.drive.stiffness_n_m * v0) * inv_m,
         }
     }
@@ -602,9 +663,15 @@ impl<'a> Stepper<'a> {
             report.impacts += 1;
             self.impacts += 1;
         }
-        if let Some(ledger) = self.energy.as_mut() {
+        let mut leaked = 0.0;
+        if let Some(leak) = self.leak {
+            let laws = (self.pump, regime, self.damping_n_s_m);
+            leaked = integrate_leak(leak, self.energy.as_mut(), laws, &lin, f_n, slope, used);
+        } else if let Some(ledger) = self.energy.as_mut() {
             let laws = (self.pump, regime, self.damping_n_s_m);
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
+        }
+        if let Some(ledger) = self.energy.as_mut() {
             ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
             ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
             ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
@@ -612,7 +679,9 @@ impl<'a> Stepper<'a> {
         }
         // Delivered volume and voids.
         let swept = (x_end - x0).abs();
-        let mut delivered = self.pump.discharge_area_m2(dir) * swept;
+        // A leaking piston delivers what it sweeps less what leaks past it.
+        let mut delivered = self.pump.discharge_area_m2(dir) * swept - leaked;
+        report.leaked_m3 += leaked;
         if self.pump.effects.cavitation.is_some() {
             self.update_voids(dir, swept, used, &mut delivered);
             if self.clamped.iter().any(|&c| c) {
@@ -696,6 +765,45 @@ fn first_crossing(h: f64, f: impl Fn(f64) -> f64) -> f64 {
 const GL_NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
 const GL_WEIGHTS: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
 const GL_PANELS: usize = 8;
+
+/// For a leaking piston: the volume leaked over a moving sub-step and, with a `ledger`, the
+/// power of each force (the pressure force's parts from [`crate::pump::LeakFlow::powers`]),
+/// by the quadrature of [`accumulate_energy`] [m^3].
+fn integrate_leak(
+    leak: Leak,
+    mut ledger: Option<&mut EnergyLedger>,
+    (pump, regime, damping): (&Pump, &Regime, f64),
+    lin: &Linear,
+    f_n: f64,
+    slope: f64,
+    duration: f64,
+) -> f64 {
+    let panel = duration / GL_PANELS as f64;
+    let mut leaked = 0.0;
+    for p in 0..GL_PANELS {
+        for (node, w) in GL_NODES.iter().zip(GL_WEIGHTS) {
+            let t = (p as f64 + node) * panel;
+            let (_, v) = lin.at(t);
+            let wt = w * panel;
+            let flow = pump
+                .leak_flow(regime.direction, v)
+                .expect("a leaking stepper has a leaking pump");
+            leaked += flow.leak_m3_s * wt;
+            let Some(ledger) = ledger.as_deref_mut() else {
+                continue;
+            };
+            let powers = flow.powers(pump, leak.conductance_m3_s_pa);
+            ledger.applied_work_j += (f_n + slope * t) * v * wt;
+            ledger.viscous_j += damping * v * v * wt;
+            ledger.orifice_j += powers.orifice_w * wt;
+            ledger.head_work_j += powers.head_w * wt;
+            ledger.cracking_j += powers.cracking_w * wt;
+            ledger.leakage_j += powers.leakage_w * wt;
+            ledger.friction_j -= pump.friction_force_n(regime, v) * v * wt;
+        }
+    }
+    leaked
+}
 
 /// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form).
 fn accumulate_energy(

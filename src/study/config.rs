@@ -334,6 +334,7 @@ fn pump_of(c: &Checker, raw: &StudyFile) -> Result<Pump> {
     let params = raw.pump.validate(path, &raw.fluid)?;
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
     let effects = raw.effects.validate(path, &fluid)?;
+    crate::config::sections::check_seal_effects(path, &params, &effects)?;
     Ok(Pump::new(params, fluid, heads, effects))
 }
 
