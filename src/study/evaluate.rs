@@ -276,6 +276,14 @@ pub struct RealisationStats {
     pub stroke_used_m: f64,
     /// Statistics time [s].
     pub duration_s: f64,
+    /// Volume leaked past a clearance-sealed piston over the volume swept (delivered plus
+    /// leaked) [-] (written only when not zero).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub leakage_share: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Run one force series through the coupled pump (streaming statistics, nothing stored).
@@ -356,7 +364,7 @@ fn run_body(
     let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
     st.track_energy();
     let mut x_prev = st.position_m;
-    let (mut swept, mut delivered) = (0.0, 0.0);
+    let (mut swept, mut delivered, mut leaked) = (0.0, 0.0, 0.0);
     let (mut stuck, mut clamped) = (0.0, 0.0);
     let mut impacts = 0u64;
     let mut peak = 0.0f64;
@@ -380,6 +388,7 @@ fn run_body(
         steps += 1;
         swept += swept_m3(areas, x_step, st.position_m);
         delivered += r.delivered_m3;
+        leaked += r.leaked_m3;
         stuck += r.stuck_s;
         clamped += r.clamped_s;
         impacts += r.impacts as u64;
@@ -420,6 +429,11 @@ fn run_body(
         stuck_time_fraction: share(stuck),
         stroke_used_m: x_hi - x_lo,
         duration_s: t,
+        leakage_share: if leaked > 0.0 {
+            leaked / (delivered + leaked)
+        } else {
+            0.0
+        },
     };
     (stats, check)
 }
@@ -479,10 +493,19 @@ pub(crate) fn evaluate_bodies_with_progress(
     let mut k = 0;
     for st in &set.states {
         let n = st.forces_n.len();
-        out.push(summarise(st, &stats[k..k + n]));
+        let mut state = summarise(st, &stats[k..k + n]);
+        if pump.leak().is_some() {
+            state.leakage_share = Some(mean_leakage_share(&stats[k..k + n]));
+        }
+        out.push(state);
         k += n;
     }
     Ok(out)
+}
+
+/// The mean over realisations of the leakage share (in index order).
+fn mean_leakage_share(stats: &[RealisationStats]) -> f64 {
+    stats.iter().map(|s| s.leakage_share).sum::<f64>() / stats.len().max(1) as f64
 }
 
 /// The (state, realisation) pairs of `set` in state-major order.

@@ -37,6 +37,10 @@ pub struct SeaStateStats {
     pub impacts_per_hour: f64,
     pub stuck_time_fraction: f64,
     pub stroke_used_m: f64,
+    /// Mean share of the swept volume that leaks past a clearance-sealed piston [-]; only for
+    /// such a pump (the column `leakage_share` of sea_states.csv).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leakage_share: Option<f64>,
 }
 
 /// Two-sided 95 % Student t quantile t_{0.975, df}.
@@ -122,5 +126,6 @@ pub fn summarise(state: &StateExcitation, r: &[RealisationStats]) -> SeaStateSta
         impacts_per_hour: mean(r.iter().map(|s| s.impacts_per_hour)),
         stuck_time_fraction: mean(r.iter().map(|s| s.stuck_time_fraction)),
         stroke_used_m: mean(r.iter().map(|s| s.stroke_used_m)),
+        leakage_share: None,
     }
 }

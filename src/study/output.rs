@@ -184,7 +184,9 @@ fn record(t: &mut CsvTable, text: &[&str], nums: &[f64]) -> Result<()> {
 
 /// The per-state table.
 pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
-    let mut t = CsvTable::with_columns(&[
+    // A leaking (clearance-sealed) pump adds `leakage_share` as the last column.
+    let leaking = stats.iter().any(|s| s.leakage_share.is_some());
+    let mut columns = vec![
         "index",
         "name",
         "hs_m",
@@ -207,12 +209,13 @@ pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
         "impacts_per_hour",
         "stuck_time_fraction",
         "stroke_used_m",
-    ]);
+    ];
+    if leaking {
+        columns.push("leakage_share");
+    }
+    let mut t = CsvTable::with_columns(&columns);
     for s in stats {
-        record(
-            &mut t,
-            &[&s.index.to_string(), &s.name],
-            &[
+        let mut nums = vec![
                 s.hs_m,
                 s.tp_s,
                 s.probability,
@@ -233,8 +236,11 @@ pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
                 s.impacts_per_hour,
                 s.stuck_time_fraction,
                 s.stroke_used_m,
-            ],
-        )?;
+        ];
+        if leaking {
+            nums.push(s.leakage_share.unwrap_or(0.0));
+        }
+        record(&mut t, &[&s.index.to_string(), &s.name], &nums)?;
     }
     Ok(t)
 }

@@ -524,6 +524,7 @@ fn stats_of(at: &RowAt, f: &[String], bounds: &[Bound; 10]) -> Result<Realisatio
         stuck_time_fraction: v[7],
         stroke_used_m: v[8],
         duration_s: v[9],
+        leakage_share: 0.0,
     })
 }
 
@@ -550,6 +551,14 @@ pub fn run_shard(
     out: &Path,
     progress: bool,
 ) -> Result<ShardOutcome> {
+    if study.pump.leak().is_some() {
+        return Err(Error::invalid(
+            &study.path,
+            "pump.seal.kind",
+            "a clearance seal's leakage share is not carried by shard files yet: run the study \
+             whole (without --shard)",
+        ));
+    }
     let path = out.join(spec.file_name());
     let inputs = input_hashes(study)?;
     let fp = fingerprint(&inputs);
