@@ -10,7 +10,10 @@ use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criteri
 use wavepump::drive::bem::BemData;
 use wavepump::drive::{BemDrive, Radiation};
 use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
-use wavepump::pump::{Cavitation, CoulombFriction, Effects, FluidParams, Heads, Pump, PumpParams};
+use wavepump::pump::{
+    Cavitation, ClearanceSeal, CoulombFriction, Effects, FluidParams, Heads, Pump, PumpParams,
+    RingSeal, RodSeal, Seal,
+};
 use wavepump::solve::memory::MemoryStates;
 use wavepump::solve::{DriveTerms, Stepper};
 
@@ -209,5 +212,80 @@ fn bench_prescribed(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_force_driven, bench_effects, bench_prescribed);
+/// The seal models (issue 20, docs/seals.md) per force-driven step at 20 ms and 1 ms: `fixed`
+/// (c_visc 1600 N s/m), `rings` at the same damping per metre of circumference, and
+/// `clearance` (h 0.1 mm, L 50 mm: Couette damping plus the leaking chamber law, the leak
+/// integrated along each step) with the rod seal's share of the damping.
+fn bench_seals(c: &mut Criterion) {
+    let per_m = 1600.0 / (std::f64::consts::PI * (0.0635 + 0.030));
+    let rod = RodSeal {
+        rod_damping_n_s_m2: per_m,
+        rod_friction_n_m: 0.0,
+    };
+    let seals = [
+        ("fixed", Seal::Fixed, 1600.0),
+        (
+            "rings",
+            Seal::Rings(RingSeal {
+                piston_damping_n_s_m2: per_m,
+                piston_friction_n_m: 0.0,
+                rod,
+            }),
+            0.0,
+        ),
+        (
+            "clearance",
+            Seal::Clearance(ClearanceSeal {
+                clearance_m: 1e-4,
+                length_m: 0.05,
+                eccentricity: 0.0,
+                viscosity_pa_s: 1.08e-3,
+                rod,
+            }),
+            0.0,
+        ),
+    ];
+    let mut group = c.benchmark_group("seal");
+    let n = 100_000;
+    for (name, seal, c_visc) in seals {
+        let params = PumpParams {
+            seal,
+            viscous_damping_n_s_m: c_visc,
+            ..PumpParams::nrc_prototype()
+        };
+        let heads = Heads {
+            inlet_head_m: 0.0,
+            outlet_head_m: 4.04,
+        };
+        let pump = Pump::new(
+            params,
+            FluidParams::fresh_water(17.0),
+            heads,
+            Effects::default(),
+        );
+        for &dt in &[0.02, 0.001] {
+            let f = force(dt, n);
+            group.throughput(Throughput::Elements(n as u64));
+            group.bench_with_input(BenchmarkId::new(name, dt), &f, |b, f| {
+                b.iter(|| {
+                    let mut st = Stepper::new(&pump, DriveTerms::default(), dt, 0.0, 0.0);
+                    let mut vol = 0.0;
+                    for w in f.windows(2) {
+                        vol += st.step(w[0], w[1]).delivered_m3;
+                    }
+                    black_box(vol)
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_force_driven,
+    bench_effects,
+    bench_prescribed,
+    bench_seals
+);
 criterion_main!(benches);

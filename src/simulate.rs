@@ -369,7 +369,13 @@ pub fn run_force_driven_memory(
 
 /// The sample at the stepper's state; `[flow, leak]` are the step's mean delivered and leaked
 /// flows [m^3/s].
-fn sample_of(pump: &Pump, drive: &DriveTerms, st: &Stepper, f_n: f64, [flow, leak]: [f64; 2]) -> Sample {
+fn sample_of(
+    pump: &Pump,
+    drive: &DriveTerms,
+    st: &Stepper,
+    f_n: f64,
+    [flow, leak]: [f64; 2],
+) -> Sample {
     let (v, a, x) = (st.velocity_m_s, st.acceleration_m_s2, st.position_m);
     let regime = pump.regime(st.current_direction(), st.clamped);
     let [p1, p2] = pump.chamber_pressures_pa(&regime, v, a);

@@ -128,6 +128,10 @@ fn example(kind: &str, dir: &Path) -> PathBuf {
                 )
                 .replace("[fluid]", "[fluid]\ndynamic_viscosity_pa_s = 0.8"),
         ),
+        "case:rings" | "case:clearance" => {
+            let name = format!("studies/nrc-flow-h3-t5-{}.toml", &kind[5..]);
+            put("case.toml", &std::fs::read_to_string(repo(&name)).unwrap())
+        }
         "case:force_cosine" => put(
             "case.toml",
             &(std::fs::read_to_string(repo("studies/nrc-force-cosine.toml")).unwrap()

@@ -122,7 +122,10 @@ fn the_couette_force_is_mu_pi_d_l_v_over_h() {
         let regime = pump.regime(Direction::of_velocity(v), [false, false]);
         let c = pump.force_components(&regime, v, 0.0);
         let couette = MU * PI * D * L * v / H;
-        assert!((c.viscous_n - couette).abs() <= 1e-12 * couette.abs(), "{v}");
+        assert!(
+            (c.viscous_n - couette).abs() <= 1e-12 * couette.abs(),
+            "{v}"
+        );
     }
 }
 
@@ -176,9 +179,18 @@ fn below_the_leak_speed_the_annulus_chamber_passes_everything_through_the_gap() 
     }
     // Above the leak speed the outlet opens; the flows are continuous through the change.
     let v_star = g * dp / a1;
-    assert!(pump.leak_flow(Direction::Up, 2.0 * v_star).unwrap().outlet_m3_s > 0.0);
-    let below = pump.leak_flow(Direction::Up, v_star * (1.0 - 1e-9)).unwrap();
-    let above = pump.leak_flow(Direction::Up, v_star * (1.0 + 1e-4)).unwrap();
+    assert!(
+        pump.leak_flow(Direction::Up, 2.0 * v_star)
+            .unwrap()
+            .outlet_m3_s
+            > 0.0
+    );
+    let below = pump
+        .leak_flow(Direction::Up, v_star * (1.0 - 1e-9))
+        .unwrap();
+    let above = pump
+        .leak_flow(Direction::Up, v_star * (1.0 + 1e-4))
+        .unwrap();
     assert!(above.outlet_m3_s > 0.0 && below.outlet_m3_s == 0.0);
     assert!((below.leak_m3_s - above.leak_m3_s).abs() < 1e-3 * below.leak_m3_s);
 }
@@ -194,12 +206,18 @@ fn prescribed_delivered_plus_leaked_is_the_swept_volume() {
         sim.swept_volume_m3,
     );
     assert!(leak > 0.05 * swept, "the example leaks: {leak} of {swept}");
-    assert!((q + leak - swept).abs() <= 1e-9 * swept, "{q} + {leak} vs {swept}");
+    assert!(
+        (q + leak - swept).abs() <= 1e-9 * swept,
+        "{q} + {leak} vs {swept}"
+    );
     // The swept volume is the closed form 2 stroke (A1 + A2) per cycle, to the trapezoid
     // rule's accuracy on 1000 samples per cycle.
     let [a1, a2] = areas();
     let closed = 5.0 * 0.24 * (a1 + a2);
-    assert!((swept - closed).abs() < 1e-5 * closed, "{swept} vs {closed}");
+    assert!(
+        (swept - closed).abs() < 1e-5 * closed,
+        "{swept} vs {closed}"
+    );
     let seal = sim.seal.as_ref().unwrap();
     assert_eq!(seal.laminar, Some(true));
 }
@@ -218,7 +236,11 @@ fn the_force_driven_energy_balance_closes_with_leakage() {
     let t = &run.totals;
     let e = &t.energy;
     assert!(e.leakage_j > 0.01 * e.applied_work_j, "{e:?}");
-    assert!(t.energy_balance_relative_error < 1e-4, "{}", t.energy_balance_relative_error);
+    assert!(
+        t.energy_balance_relative_error < 1e-4,
+        "{}",
+        t.energy_balance_relative_error
+    );
     // Delivered plus leaked is what the chambers swept (the solver's own sub-step path) and
     // the sampled path's sweep to the step's reversal error.
     let both = t.delivered_volume_m3 + t.leakage_volume_m3;
@@ -259,7 +281,10 @@ fn fresh_water_viscosity_matches_the_iapws_2008_table() {
         let got = water_viscosity_pa_s(t) * 1e3;
         assert!((got - mu).abs() < 1e-3 * mu, "{t} C: {got} vs {mu}");
     }
-    assert_eq!(seawater_viscosity_pa_s(17.0, 0.0), water_viscosity_pa_s(17.0));
+    assert_eq!(
+        seawater_viscosity_pa_s(17.0, 0.0),
+        water_viscosity_pa_s(17.0)
+    );
 }
 
 #[test]
@@ -290,20 +315,71 @@ fn bad_seal_keys_are_refused_by_name() {
     assert!(load_case(&repo("studies/nrc-flow-h3-t5-clearance.toml")).is_ok());
     let rings = std::fs::read_to_string(repo("studies/nrc-flow-h3-t5-rings.toml")).unwrap();
     for (text, key) in [
-        (good.replace("\"clearance\"", "\"labyrinth\""), "pump.seal.kind"),
-        (good.replace("clearance_m = 1.0e-4", "clearance_m = -1.0e-4"), "pump.seal.clearance_m"),
-        (good.replace("clearance_m = 1.0e-4", "clearance_m = 5.0e-3"), "pump.seal.clearance_m"),
-        (good.replace("clearance_m = 1.0e-4\n", ""), "pump.seal.clearance_m"),
-        (good.replace("length_m = 0.05", "length_m = 0.0"), "pump.seal.length_m"),
-        (good.replace("eccentricity = 0.0", "eccentricity = 1.5"), "pump.seal.eccentricity"),
-        (good.replace("rod_friction_n_m = 0.0", "rod_friction_n_m = -1.0"), "pump.seal.rod_friction_n_m"),
-        (good.replace("eccentricity = 0.0", "piston_damping_n_s_m2 = 10.0"), "pump.seal.piston_damping_n_s_m2"),
-        (good.replace("temperature_c = 17.0", "temperature_c = -1.0"), "fluid.temperature_c"),
-        (good.replace("gravity_m_s2 = 9.81", "gravity_m_s2 = 9.81\nsalinity_g_kg = 200.0"), "fluid.salinity_g_kg"),
-        (format!("{good}\n[effects.cavitation]\n"), "effects.cavitation"),
-        (rings.replace("rod_friction_n_m = 0.0", "rod_friction_n_m = 0.0\nclearance_m = 1e-4"), "pump.seal.clearance_m"),
-        (rings.replace("piston_damping_n_s_m2 = 5447", "piston_damping_n_s_m2 = -5447"), "pump.seal.piston_damping_n_s_m2"),
-        (rings.replace("kind = \"rings\"", "kind = \"fixed\""), "pump.seal.piston_damping_n_s_m2"),
+        (
+            good.replace("\"clearance\"", "\"labyrinth\""),
+            "pump.seal.kind",
+        ),
+        (
+            good.replace("clearance_m = 1.0e-4", "clearance_m = -1.0e-4"),
+            "pump.seal.clearance_m",
+        ),
+        (
+            good.replace("clearance_m = 1.0e-4", "clearance_m = 5.0e-3"),
+            "pump.seal.clearance_m",
+        ),
+        (
+            good.replace("clearance_m = 1.0e-4\n", ""),
+            "pump.seal.clearance_m",
+        ),
+        (
+            good.replace("length_m = 0.05", "length_m = 0.0"),
+            "pump.seal.length_m",
+        ),
+        (
+            good.replace("eccentricity = 0.0", "eccentricity = 1.5"),
+            "pump.seal.eccentricity",
+        ),
+        (
+            good.replace("rod_friction_n_m = 0.0", "rod_friction_n_m = -1.0"),
+            "pump.seal.rod_friction_n_m",
+        ),
+        (
+            good.replace("eccentricity = 0.0", "piston_damping_n_s_m2 = 10.0"),
+            "pump.seal.piston_damping_n_s_m2",
+        ),
+        (
+            good.replace("temperature_c = 17.0", "temperature_c = -1.0"),
+            "fluid.temperature_c",
+        ),
+        (
+            good.replace(
+                "gravity_m_s2 = 9.81",
+                "gravity_m_s2 = 9.81\nsalinity_g_kg = 200.0",
+            ),
+            "fluid.salinity_g_kg",
+        ),
+        (
+            format!("{good}\n[effects.cavitation]\n"),
+            "effects.cavitation",
+        ),
+        (
+            rings.replace(
+                "rod_friction_n_m = 0.0",
+                "rod_friction_n_m = 0.0\nclearance_m = 1e-4",
+            ),
+            "pump.seal.clearance_m",
+        ),
+        (
+            rings.replace(
+                "piston_damping_n_s_m2 = 5447",
+                "piston_damping_n_s_m2 = -5447",
+            ),
+            "pump.seal.piston_damping_n_s_m2",
+        ),
+        (
+            rings.replace("kind = \"rings\"", "kind = \"fixed\""),
+            "pump.seal.piston_damping_n_s_m2",
+        ),
         (good.replace("eccentricity", "eccentrcity"), "eccentrcity"),
     ] {
         let msg = case_error(&text);

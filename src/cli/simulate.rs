@@ -90,31 +90,31 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     // A leaking piston adds its leak and leakage force as the last columns.
     let leaking = case.pump.leak().is_some();
     let mut header: Vec<String> = [
-            "time_s",
-            "position_m",
-            "velocity_m_s",
-            "acceleration_m_s2",
-            "force_n",
-            "p1_pa",
-            "p2_pa",
-            "p1_abs_pa",
-            "p2_abs_pa",
-            "flow_m3_s",
-            "power_w",
-            "weight_n",
-            "inertia_n",
-            "viscous_n",
-            "bernoulli_n",
-            "head_n",
-            "fluid_inertia_n",
-            "friction_n",
-            "cracking_n",
-            "clamped_1",
-            "clamped_2",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+        "time_s",
+        "position_m",
+        "velocity_m_s",
+        "acceleration_m_s2",
+        "force_n",
+        "p1_pa",
+        "p2_pa",
+        "p1_abs_pa",
+        "p2_abs_pa",
+        "flow_m3_s",
+        "power_w",
+        "weight_n",
+        "inertia_n",
+        "viscous_n",
+        "bernoulli_n",
+        "head_n",
+        "fluid_inertia_n",
+        "friction_n",
+        "cracking_n",
+        "clamped_1",
+        "clamped_2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     if leaking {
         header.extend(["leak_m3_s".to_string(), "leakage_n".to_string()]);
     }

@@ -556,7 +556,10 @@ impl SealSection {
         let kind = self.kind.as_deref().unwrap_or("fixed");
         let given = |key: &'static str, v: Option<f64>| v.map(|_| key);
         let piston_keys = [
-            given("pump.seal.piston_damping_n_s_m2", self.piston_damping_n_s_m2),
+            given(
+                "pump.seal.piston_damping_n_s_m2",
+                self.piston_damping_n_s_m2,
+            ),
             given("pump.seal.piston_friction_n_m", self.piston_friction_n_m),
         ];
         let gap_keys = [
@@ -634,10 +637,16 @@ impl SealSection {
         rod: RodSeal,
     ) -> Result<ClearanceSeal> {
         let Some(h) = self.clearance_m else {
-            return c.fail("pump.seal.clearance_m", "missing (needed with kind = \"clearance\")");
+            return c.fail(
+                "pump.seal.clearance_m",
+                "missing (needed with kind = \"clearance\")",
+            );
         };
         let Some(length) = self.length_m else {
-            return c.fail("pump.seal.length_m", "missing (needed with kind = \"clearance\")");
+            return c.fail(
+                "pump.seal.length_m",
+                "missing (needed with kind = \"clearance\")",
+            );
         };
         let h = c.range("pump.seal.clearance_m", h, SEAL_CLEARANCE_M)?;
         if h > MAX_CLEARANCE_OVER_BORE * d_m {
@@ -713,7 +722,11 @@ impl FluidSection {
 /// The effects a leaking (clearance-sealed) piston cannot have yet: the hose columns and
 /// cavitation make the valve flows depend on the chamber accelerations and voids, which the
 /// leak's chamber law (docs/seals.md) does not solve. Refused by name.
-pub(crate) fn check_seal_effects(path: &Path, params: &PumpParams, effects: &Effects) -> Result<()> {
+pub(crate) fn check_seal_effects(
+    path: &Path,
+    params: &PumpParams,
+    effects: &Effects,
+) -> Result<()> {
     let c = Checker { path };
     if !matches!(params.seal, Seal::Clearance(_)) {
         return Ok(());
