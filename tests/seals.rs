@@ -415,3 +415,124 @@ fn rings_and_clearance_examples_scale_with_the_bore() {
     assert!((c(big) - expected).abs() < 1e-9 * expected);
     assert!((c(ring) - 1600.0).abs() < 1e-9);
 }
+
+/// A model problem for the seal's design variables: the seal's loss at a piston speed v and a
+/// held pressure difference dp, as a drag force P / v = c_gap v + G dp^2 / v (Couette shear
+/// plus leakage dissipation), reported as the design's "peak rod force" so that
+/// `minimise_peak_force` minimises P(h, L) = mu pi D L v^2 / h + pi D h^3 dp^2 / (12 mu L).
+/// dP/dh = 0 gives h* = sqrt(2 mu L v / dp); at h* both terms grow as sqrt(L), so the optimum
+/// length is the shortest allowed.
+struct SealLoss {
+    base: PumpParams,
+    v_m_s: f64,
+    dp_pa: f64,
+}
+
+impl wavepump::optimise::DesignModel for SealLoss {
+    fn base_params(&self) -> &PumpParams {
+        &self.base
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        2000.0
+    }
+    fn metrics(&self, p: &PumpParams) -> Vec<wavepump::optimise::SeaStateMetrics> {
+        let pump = Pump::new(
+            p.clone(),
+            FluidParams::fresh_water(17.0),
+            Heads {
+                inlet_head_m: 0.0,
+                outlet_head_m: 1.0,
+            },
+            Effects::default(),
+        );
+        let g = pump.leak().expect("a clearance seal").conductance_m3_s_pa;
+        let drag = pump.damping_n_s_m() * self.v_m_s + g * self.dp_pa.powi(2) / self.v_m_s;
+        vec![wavepump::optimise::SeaStateMetrics {
+            weight: 1.0,
+            mean_flow_m3_s: vec![1.0],
+            peak_rod_force_n: vec![drag],
+            min_abs_chamber_pressure_pa: vec![1e5],
+            impacts_per_hour: vec![0.0],
+            violation: None,
+        }]
+    }
+    fn fresh(&self, _: u64, _: usize) -> Option<Box<dyn wavepump::optimise::DesignModel>> {
+        None
+    }
+}
+
+#[test]
+fn the_optimisers_find_the_clearance_that_balances_shear_and_leakage() {
+    use wavepump::optimise::global::{self, SwarmOptions};
+    use wavepump::optimise::sqp::{self, SqpOptions};
+    use wavepump::optimise::{OptimiseSection, PumpDesignProblem};
+    let toml = r#"
+[optimise]
+objective = "minimise_peak_force"
+objective_percentile = 100
+[optimise.variables.clearance_m]
+min = 1.0e-5
+max = 2.0e-4
+start = 1.5e-4
+[optimise.variables.seal_length_m]
+min = 0.02
+max = 0.1
+start = 0.06
+"#;
+    let path = std::path::Path::new("t.toml");
+    let spec = OptimiseSection::from_study_text(path, toml)
+        .unwrap()
+        .validate(path, false)
+        .unwrap();
+    let base = PumpParams {
+        seal: clearance(0.0),
+        viscous_damping_n_s_m: 0.0,
+        ..PumpParams::nrc_prototype()
+    };
+    spec.check_seal(path, &base).unwrap();
+    let (v, dp) = (0.1, 1e4);
+    let p = PumpDesignProblem::new(
+        spec.clone(),
+        SealLoss {
+            base: base.clone(),
+            v_m_s: v,
+            dp_pa: dp,
+        },
+    );
+    let h_star = (2.0 * MU * 0.02 * v / dp).sqrt();
+    let sqp = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).unwrap();
+    let swarm = global::solve(
+        &p,
+        &SwarmOptions {
+            particles: 24,
+            iterations: 60,
+            seed: 7,
+            polish_iterations: 400,
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    for r in [&sqp, &swarm] {
+        assert!(
+            (r.x[0] - h_star).abs() < 0.01 * h_star,
+            "{:?} vs {h_star}",
+            r.x
+        );
+        assert!((r.x[1] - 0.02).abs() < 1e-3 * 0.02, "{:?}", r.x);
+    }
+    // The same variables are refused on a ring-sealed pump, and a clearance box beyond the
+    // thin-film limit is refused, by name.
+    let ringed = PumpParams {
+        seal: rings(C_PER_M, 0.0),
+        ..base.clone()
+    };
+    let msg = spec.check_seal(path, &ringed).unwrap_err().to_string();
+    assert!(msg.contains("optimise.variables.clearance_m"), "{msg}");
+    let wide = toml.replace("max = 2.0e-4", "max = 4.0e-3");
+    let spec = OptimiseSection::from_study_text(path, &wide)
+        .unwrap()
+        .validate(path, false)
+        .unwrap();
+    let msg = spec.check_seal(path, &base).unwrap_err().to_string();
+    assert!(msg.contains("optimise.variables.clearance_m.max"), "{msg}");
+}

@@ -9,7 +9,7 @@
 use crate::config::limits::Range;
 use crate::config::Checker;
 use crate::error::{Error, Result};
-use crate::pump::PumpParams;
+use crate::pump::{PumpParams, Seal};
 use crate::study::config::TankSettings;
 use crate::study::continuity::{
     availability, sequent_peak, soft_availability, tank, tank_run, volume_for_share, TankSummary,
@@ -36,6 +36,10 @@ pub enum DesignVariable {
     CylinderLengthM,
     /// Radius of the heaving float [m] (only with a `[float]` drive).
     FloatRadiusM,
+    /// Radial clearance h of a clearance seal [m] (only with `pump.seal.kind = "clearance"`).
+    ClearanceM,
+    /// Gap length L of a clearance seal [m] (only with `pump.seal.kind = "clearance"`).
+    SealLengthM,
 }
 
 impl DesignVariable {
@@ -50,16 +54,20 @@ impl DesignVariable {
             DesignVariable::FloatRadiusM => {
                 Range::closed(0.01, crate::config::limits::MAX_FLOAT_RADIUS_M)
             }
+            DesignVariable::ClearanceM => crate::config::sections::SEAL_CLEARANCE_M,
+            DesignVariable::SealLengthM => crate::config::sections::SEAL_LENGTH_M,
         }
     }
 
     /// Every variable, in design-vector order.
-    pub const ALL: [DesignVariable; 5] = [
+    pub const ALL: [DesignVariable; 7] = [
         DesignVariable::PistonDiameterM,
         DesignVariable::RodDiameterM,
         DesignVariable::OrificeDiameterM,
         DesignVariable::CylinderLengthM,
         DesignVariable::FloatRadiusM,
+        DesignVariable::ClearanceM,
+        DesignVariable::SealLengthM,
     ];
 
     /// The key in `[optimise.variables]` and the column name in `history.csv`.
@@ -70,6 +78,8 @@ impl DesignVariable {
             DesignVariable::OrificeDiameterM => "orifice_diameter_m",
             DesignVariable::CylinderLengthM => "cylinder_length_m",
             DesignVariable::FloatRadiusM => "float_radius_m",
+            DesignVariable::ClearanceM => "clearance_m",
+            DesignVariable::SealLengthM => "seal_length_m",
         }
     }
 
@@ -79,7 +89,8 @@ impl DesignVariable {
     }
 
     /// Set this variable to `value` on the pump `p`. The float radius is refused by
-    /// [`OptimiseSection::validate`], so a validated problem never holds it.
+    /// [`OptimiseSection::validate`], so a validated problem never holds it; the seal's
+    /// variables need a clearance seal ([`ProblemSpec::check_seal`]).
     fn apply(self, value: f64, p: &mut PumpParams) {
         match self {
             DesignVariable::PistonDiameterM => p.piston_diameter_m = value,
@@ -87,6 +98,16 @@ impl DesignVariable {
             DesignVariable::OrificeDiameterM => p.orifice_diameter_m = value,
             DesignVariable::CylinderLengthM => p.cylinder_length_m = value,
             DesignVariable::FloatRadiusM => {}
+            DesignVariable::ClearanceM => {
+                if let Seal::Clearance(c) = &mut p.seal {
+                    c.clearance_m = value;
+                }
+            }
+            DesignVariable::SealLengthM => {
+                if let Seal::Clearance(c) = &mut p.seal {
+                    c.length_m = value;
+                }
+            }
         }
     }
 }
@@ -653,6 +674,47 @@ pub struct ProblemSpec {
 }
 
 impl ProblemSpec {
+    /// The seal's design variables (`clearance_m`, `seal_length_m`) need the pump's
+    /// `[pump.seal] kind = "clearance"`, and the largest clearance stays within the thin-film
+    /// limit (5 % of the smallest bore the box allows) at every design.
+    pub fn check_seal(&self, path: &Path, base: &PumpParams) -> Result<()> {
+        let ck = Checker { path };
+        let smallest_bore = self
+            .variables
+            .iter()
+            .find(|v| v.variable == DesignVariable::PistonDiameterM)
+            .map_or(base.piston_diameter_m, |v| v.min);
+        for v in &self.variables {
+            let key = format!("optimise.variables.{}", v.variable);
+            let seal_variable = matches!(
+                v.variable,
+                DesignVariable::ClearanceM | DesignVariable::SealLengthM
+            );
+            if seal_variable && !matches!(base.seal, Seal::Clearance(_)) {
+                return ck.fail(
+                    &key,
+                    format!(
+                        "is a variable of a clearance seal: the pump's seal is kind = \"{}\" \
+                         (set [pump.seal] kind = \"clearance\")",
+                        base.seal.kind_name()
+                    ),
+                );
+            }
+            let limit = crate::config::sections::MAX_CLEARANCE_OVER_BORE * smallest_bore;
+            if v.variable == DesignVariable::ClearanceM && v.max > limit {
+                return ck.fail(
+                    &format!("{key}.max"),
+                    format!(
+                        "{} m exceeds 5 % of the smallest bore {smallest_bore} m ({limit} m): \
+                         the thin-film laws need h << D",
+                        v.max
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// Check the sea-state indices of the constraints against the study's `n_sea_states`
     /// (0-based; an index past the end is an error, never silently ignored).
     pub fn check_sea_states(&self, path: &Path, n_sea_states: usize) -> Result<()> {
