@@ -219,6 +219,7 @@ impl DesignModel for ScaledFlows {
                 peak_rod_force_n: vec![0.0],
                 min_abs_chamber_pressure_pa: vec![1e5],
                 impacts_per_hour: vec![0.0],
+                leakage_share: Vec::new(),
                 violation: None,
             })
             .collect()

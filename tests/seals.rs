@@ -453,6 +453,8 @@ impl wavepump::optimise::DesignModel for SealLoss {
             peak_rod_force_n: vec![drag],
             min_abs_chamber_pressure_pa: vec![1e5],
             impacts_per_hour: vec![0.0],
+            // The leak G dp over the swept flow A2 v of the model's stroke.
+            leakage_share: vec![g * self.dp_pa / (p.area_lower_m2() * self.v_m_s)],
             violation: None,
         }]
     }
@@ -535,4 +537,79 @@ start = 0.06
         .unwrap();
     let msg = spec.check_seal(path, &base).unwrap_err().to_string();
     assert!(msg.contains("optimise.variables.clearance_m.max"), "{msg}");
+}
+
+#[test]
+fn the_volumetric_efficiency_constraint_caps_the_clearance_at_its_closed_form() {
+    use wavepump::optimise::global::{self, SwarmOptions};
+    use wavepump::optimise::sqp::{self, SqpOptions};
+    use wavepump::optimise::{DesignProblem, OptimiseSection, PumpDesignProblem};
+    // The model of the test above at L = 50 mm: the loss alone wants h* = 32.9 um, where
+    // 3.4e-4 of the swept flow A2 v leaks. Requiring 0.9999 delivered caps the leak
+    // G dp <= 1e-4 A2 v: h_max = (12 mu L 1e-4 A2 v / (pi D dp))^(1/3) = 21.7 um, the optimum.
+    let toml = r#"
+[optimise]
+objective = "minimise_peak_force"
+objective_percentile = 100
+[optimise.variables.clearance_m]
+min = 1.0e-5
+max = 2.0e-4
+start = 1.5e-4
+[optimise.constraints]
+volumetric_efficiency_min = 0.9999
+"#;
+    let path = std::path::Path::new("t.toml");
+    let spec = OptimiseSection::from_study_text(path, toml)
+        .unwrap()
+        .validate(path, false)
+        .unwrap();
+    let base = PumpParams {
+        seal: clearance(0.0),
+        viscous_damping_n_s_m: 0.0,
+        ..PumpParams::nrc_prototype()
+    };
+    let (v, dp) = (0.1, 1e4);
+    let p = PumpDesignProblem::new(
+        spec,
+        SealLoss {
+            base: base.clone(),
+            v_m_s: v,
+            dp_pa: dp,
+        },
+    );
+    let a2 = PI * D * D / 4.0;
+    let h_max = (12.0 * MU * L * 1e-4 * a2 * v / (PI * D * dp)).cbrt();
+    assert!(h_max < (2.0 * MU * L * v / dp).sqrt());
+    let sqp = sqp::solve(&p, None, &SqpOptions::default(), &|_, _| {}).unwrap();
+    let swarm = global::solve(
+        &p,
+        &SwarmOptions {
+            particles: 24,
+            iterations: 60,
+            seed: 7,
+            polish_iterations: 400,
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    for r in [&sqp, &swarm] {
+        assert!(
+            (r.x[0] - h_max).abs() < 0.01 * h_max,
+            "{:?} vs {h_max}",
+            r.x
+        );
+    }
+    let info = p.constraint_info();
+    assert_eq!(info[0].kind.name(), "volumetric_efficiency");
+    // Out of range is refused by name.
+    let bad = toml.replace("0.9999", "1.5");
+    let msg = OptimiseSection::from_study_text(path, &bad)
+        .unwrap()
+        .validate(path, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("optimise.constraints.volumetric_efficiency_min"),
+        "{msg}"
+    );
 }

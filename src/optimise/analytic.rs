@@ -65,7 +65,16 @@ impl DesignModel for SinusoidModel {
             .iter()
             .map(|s| s.p1_pa.min(s.p2_pa) + p_atm)
             .fold(f64::INFINITY, f64::min);
-        let flow = (pump.area_upper_m2 + pump.area_lower_m2) * self.stroke_m / self.period_s;
+        let mut flow = (pump.area_upper_m2 + pump.area_lower_m2) * self.stroke_m / self.period_s;
+        let mut leakage_share = Vec::new();
+        if pump.leak().is_some() {
+            // A leaking piston delivers the swept flow less the leak: the means over the
+            // cycle's uniform samples (exact trapezoid rule of a periodic series).
+            let q = samples.iter().map(|s| s.flow_m3_s).sum::<f64>() / n as f64;
+            let leak = samples.iter().map(|s| s.leak_m3_s).sum::<f64>() / n as f64;
+            leakage_share.push(leak / (q + leak));
+            flow = q;
+        }
         let travel = 2.0 * params.half_travel_m();
         vec![SeaStateMetrics {
             weight: 1.0,
@@ -77,6 +86,7 @@ impl DesignModel for SinusoidModel {
             } else {
                 0.0
             }],
+            leakage_share,
             violation: None,
         }]
     }

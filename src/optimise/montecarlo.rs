@@ -129,6 +129,9 @@ impl DesignModel for MonteCarloModel {
             m.min_abs_chamber_pressure_pa
                 .push(st.min_free_chamber_pressure_pa);
             m.impacts_per_hour.push(st.impacts_per_hour);
+            if pump.leak().is_some() {
+                m.leakage_share.push(st.leakage_share);
+            }
         }
         out
     }

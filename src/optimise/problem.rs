@@ -280,6 +280,10 @@ pub struct ConstraintsSection {
     pub availability: Option<AvailabilitySection>,
     #[serde(default)]
     pub tank: Option<TankConstraintSection>,
+    /// Least volumetric efficiency, delivered over swept volume, in every sea state (mean
+    /// over realisations) [-, 0..1]; below 1 only with a leaking (clearance) seal.
+    #[serde(default)]
+    pub volumetric_efficiency_min: Option<f64>,
 }
 
 /// Objective of the design.
@@ -492,11 +496,14 @@ pub enum ConstraintKind {
     TankDemandMetShare,
     /// Tank volume needed for the constraint's share <= limit [m^3].
     TankVolumeNeeded,
+    /// Smallest volumetric efficiency (delivered over swept) over the sea states >=
+    /// `volumetric_efficiency_min` [-].
+    VolumetricEfficiency,
 }
 
 impl ConstraintKind {
     /// Every constraint kind.
-    pub const ALL: [ConstraintKind; 11] = [
+    pub const ALL: [ConstraintKind; 12] = [
         ConstraintKind::Flow,
         ConstraintKind::FlowAnnualShare,
         ConstraintKind::Cavitation,
@@ -508,6 +515,7 @@ impl ConstraintKind {
         ConstraintKind::Availability,
         ConstraintKind::TankDemandMetShare,
         ConstraintKind::TankVolumeNeeded,
+        ConstraintKind::VolumetricEfficiency,
     ];
 
     /// The name in reports (`optimum.json`, the terminal summary).
@@ -524,6 +532,7 @@ impl ConstraintKind {
             ConstraintKind::Availability => "availability",
             ConstraintKind::TankDemandMetShare => "tank_demand_met_share",
             ConstraintKind::TankVolumeNeeded => "tank_volume_needed",
+            ConstraintKind::VolumetricEfficiency => "volumetric_efficiency",
         }
     }
 
@@ -534,7 +543,8 @@ impl ConstraintKind {
             ConstraintKind::FlowAnnualShare
             | ConstraintKind::GeometryOrifice
             | ConstraintKind::Availability
-            | ConstraintKind::TankDemandMetShare => "-",
+            | ConstraintKind::TankDemandMetShare
+            | ConstraintKind::VolumetricEfficiency => "-",
             ConstraintKind::TankVolumeNeeded => "m^3",
             ConstraintKind::Cavitation => "Pa",
             ConstraintKind::Force | ConstraintKind::Buckling => "N",
@@ -554,6 +564,7 @@ impl ConstraintKind {
             | ConstraintKind::FlowAnnualShare
             | ConstraintKind::Availability
             | ConstraintKind::TankDemandMetShare
+            | ConstraintKind::VolumetricEfficiency
             | ConstraintKind::Cavitation
             | ConstraintKind::Buckling
             | ConstraintKind::GeometryRod => Sense::AtLeast,
@@ -624,6 +635,12 @@ impl ConstraintKind {
                 let share = c.tank.map_or(1.0, |t| t.share);
                 d.tank_volume_needed_m3(share)
             }
+            // A sealed pump reports no leakage: its efficiency is 1.
+            ConstraintKind::VolumetricEfficiency => d
+                .metrics
+                .iter()
+                .map(|m| 1.0 - mean(&m.leakage_share))
+                .fold(1.0, f64::min),
         }
     }
 }
@@ -890,6 +907,14 @@ impl OptimiseSection {
     /// Limits, percentiles and factors of the constraint tables.
     fn check_constraints(&self, ck: &Checker<'_>) -> Result<()> {
         let c = &self.constraints;
+        if let Some(eta) = c.volumetric_efficiency_min {
+            ck.within(
+                "optimise.constraints.volumetric_efficiency_min",
+                eta,
+                0.0,
+                1.0,
+            )?;
+        }
         if let Some(f) = &c.flow {
             // The range of the study's `required_min_flow_m3_s` (a flow of at most 10 m^3/s).
             ck.range(
@@ -1052,6 +1077,10 @@ pub struct SeaStateMetrics {
     pub peak_rod_force_n: Vec<f64>,
     pub min_abs_chamber_pressure_pa: Vec<f64>,
     pub impacts_per_hour: Vec<f64>,
+    /// Share of the swept volume leaked past a clearance-sealed piston, per realisation
+    /// (empty for a sealed pump: no leak).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub leakage_share: Vec<f64>,
     /// The first realisation that fails its physical checks ([`crate::solve::check`]), named
     /// with its sea state (or record): the design is then infeasible.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -1282,6 +1311,13 @@ pub(crate) fn constraint_info(
         ));
     }
     record_constraint_info(spec, &mut out);
+    if let Some(eta) = c.volumetric_efficiency_min {
+        out.push(ConstraintInfo::new(
+            ConstraintKind::VolumetricEfficiency,
+            eta,
+            1.0,
+        ));
+    }
     if let Some(g) = c.geometry.as_ref().filter(|g| g.enabled) {
         let d = spec
             .variables

@@ -109,6 +109,9 @@ impl DesignModel for RecordModel {
                     m.min_abs_chamber_pressure_pa
                         .push(s.min_free_chamber_pressure_pa);
                     m.impacts_per_hour.push(s.impacts_per_hour);
+                    if pump.leak().is_some() {
+                        m.leakage_share.push(s.leakage_share);
+                    }
                 }
                 m
             })
