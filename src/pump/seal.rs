@@ -250,4 +250,31 @@ mod tests {
         assert_eq!(seal.conductance_m3_s_pa(0.1), None);
         assert_eq!(Seal::Fixed.damping_n_s_m(0.1, 0.02), 0.0);
     }
+
+    #[test]
+    fn a_seal_reads_back_what_it_writes() {
+        let seal = Seal::Clearance(ClearanceSeal {
+            clearance_m: 1e-4,
+            length_m: 0.05,
+            eccentricity: 0.3,
+            viscosity_pa_s: 1.08e-3,
+            rod: RodSeal {
+                rod_damping_n_s_m2: 10.0,
+                rod_friction_n_m: 2.0,
+            },
+        });
+        let json = serde_json::to_string(&seal).unwrap();
+        assert!(json.contains("\"kind\":\"clearance\""), "{json}");
+        assert_eq!(serde_json::from_str::<Seal>(&json).unwrap(), seal);
+        let mut p = crate::pump::PumpParams::nrc_prototype();
+        let fixed = serde_json::to_string(&p).unwrap();
+        assert!(
+            !fixed.contains("seal"),
+            "the fixed seal writes nothing: {fixed}"
+        );
+        p.seal = seal;
+        let back: crate::pump::PumpParams =
+            serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
+        assert_eq!(back, p);
+    }
 }
