@@ -274,7 +274,7 @@ fn leading_comments(path: &Path) -> Vec<String> {
 /// The pump as simulated.
 pub(crate) fn pump_table(params: &PumpParams, effects: &[&str]) -> Table {
     let p = params;
-    let rows = vec![
+    let mut rows = vec![
         ("Piston diameter D", Cell::num(p.piston_diameter_m, MM)),
         ("Rod diameter d", Cell::num(p.rod_diameter_m, MM)),
         ("Orifice diameter", Cell::num(p.orifice_diameter_m, MM)),
@@ -293,6 +293,26 @@ pub(crate) fn pump_table(params: &PumpParams, effects: &[&str]) -> Table {
             Cell::num(p.viscous_damping_n_s_m, Unit::new(1.0, 1, "N s/m")),
         ),
     ];
+    // A rings or clearance seal (docs/seals.md) adds its damping and friction at this
+    // geometry; the fixed seal's page is unchanged.
+    if !p.seal.is_fixed() {
+        let (d, d_rod) = (p.piston_diameter_m, p.rod_diameter_m);
+        rows.push((
+            "Seal damping (added to c_visc)",
+            Cell::num(p.seal.damping_n_s_m(d, d_rod), Unit::new(1.0, 1, "N s/m")),
+        ));
+        rows.push((
+            "Seal friction",
+            Cell::num(p.seal.friction_n(d, d_rod), Unit::new(1.0, 1, "N")),
+        ));
+    }
+    if let crate::pump::Seal::Clearance(c) = p.seal {
+        rows.push((
+            "Seal clearance h",
+            Cell::num(c.clearance_m, Unit::new(1e6, 1, "um")),
+        ));
+        rows.push(("Seal gap length L", Cell::num(c.length_m, MM)));
+    }
     let effects = if effects.is_empty() {
         "none (the NRC model)".to_string()
     } else {
