@@ -613,3 +613,47 @@ volumetric_efficiency_min = 0.9999
         "{msg}"
     );
 }
+
+/// The fast Lord's Cove study (cavitation off) with the pump's seal `seal` (TOML lines).
+fn lords_cove_with(seal: &str) -> (tempfile::TempDir, wavepump::study::Study) {
+    let sea = repo("sea-states/lords-cove.toml");
+    let text = common::fast_lords_cove(&format!("{:?}", sea.display().to_string()))
+        .replace(
+            "[effects.cavitation]\nenabled = true",
+            "[effects.cavitation]\nenabled = false",
+        )
+        .replace(
+            "hose_inner_diameter_m = 0.0159\n",
+            &format!("hose_inner_diameter_m = 0.0159\n{seal}\n"),
+        );
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_file(&dir, "study.toml", &text);
+    let study = wavepump::study::load_study(&path).unwrap();
+    (dir, study)
+}
+
+#[test]
+fn a_clearance_sealed_study_reports_its_leakage_share_per_sea_state() {
+    use wavepump::study::output::{run_study, sea_states_table};
+    let fixed = run_study(&lords_cove_with("").1, false).unwrap();
+    let header = sea_states_table(&fixed.sea_states)
+        .unwrap()
+        .header()
+        .to_vec();
+    assert_eq!(header.last().unwrap(), "stroke_used_m");
+    assert!(fixed.sea_states.iter().all(|s| s.leakage_share.is_none()));
+    let seal = "[pump.seal]\nkind = \"clearance\"\nclearance_m = 2.0e-4\nlength_m = 0.03\n\
+                rod_damping_n_s_m2 = 5447.0\n";
+    let leaky = run_study(&lords_cove_with(seal).1, false).unwrap();
+    let table = sea_states_table(&leaky.sea_states).unwrap();
+    assert_eq!(table.header().last().unwrap(), "leakage_share");
+    assert_eq!(table.header()[..header.len()], header[..]);
+    for (s, f) in leaky.sea_states.iter().zip(&fixed.sea_states) {
+        let share = s.leakage_share.unwrap();
+        assert!((0.0..1.0).contains(&share), "{}: {share}", s.name);
+        // Wherever the piston moves, some of its sweep leaks.
+        if f.mean_flow_m3_s > 1e-6 {
+            assert!(share > 0.0, "{}", s.name);
+        }
+    }
+}
