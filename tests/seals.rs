@@ -657,3 +657,26 @@ fn a_clearance_sealed_study_reports_its_leakage_share_per_sea_state() {
         }
     }
 }
+
+#[test]
+fn shards_of_a_clearance_sealed_study_are_refused_by_name() {
+    let seal = "[pump.seal]\nkind = \"clearance\"\nclearance_m = 2.0e-4\nlength_m = 0.03\n";
+    let (dir, study) = lords_cove_with(seal);
+    let out = dir.path().join("shards");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_wavepump"))
+        .args([
+            "study",
+            &study.path.display().to_string(),
+            "--shard",
+            "1/2",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        !run.status.success() && err.contains("pump.seal.kind"),
+        "{err}"
+    );
+}
