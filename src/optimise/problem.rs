@@ -9,7 +9,7 @@
 use crate::config::limits::Range;
 use crate::config::Checker;
 use crate::error::{Error, Result};
-use crate::pump::PumpParams;
+use crate::pump::{PumpParams, Seal};
 use crate::study::config::TankSettings;
 use crate::study::continuity::{
     availability, sequent_peak, soft_availability, tank, tank_run, volume_for_share, TankSummary,
@@ -36,6 +36,10 @@ pub enum DesignVariable {
     CylinderLengthM,
     /// Radius of the heaving float [m] (only with a `[float]` drive).
     FloatRadiusM,
+    /// Radial clearance h of a clearance seal [m] (only with `pump.seal.kind = "clearance"`).
+    ClearanceM,
+    /// Gap length L of a clearance seal [m] (only with `pump.seal.kind = "clearance"`).
+    SealLengthM,
 }
 
 impl DesignVariable {
@@ -50,16 +54,20 @@ impl DesignVariable {
             DesignVariable::FloatRadiusM => {
                 Range::closed(0.01, crate::config::limits::MAX_FLOAT_RADIUS_M)
             }
+            DesignVariable::ClearanceM => crate::config::sections::SEAL_CLEARANCE_M,
+            DesignVariable::SealLengthM => crate::config::sections::SEAL_LENGTH_M,
         }
     }
 
     /// Every variable, in design-vector order.
-    pub const ALL: [DesignVariable; 5] = [
+    pub const ALL: [DesignVariable; 7] = [
         DesignVariable::PistonDiameterM,
         DesignVariable::RodDiameterM,
         DesignVariable::OrificeDiameterM,
         DesignVariable::CylinderLengthM,
         DesignVariable::FloatRadiusM,
+        DesignVariable::ClearanceM,
+        DesignVariable::SealLengthM,
     ];
 
     /// The key in `[optimise.variables]` and the column name in `history.csv`.
@@ -70,6 +78,8 @@ impl DesignVariable {
             DesignVariable::OrificeDiameterM => "orifice_diameter_m",
             DesignVariable::CylinderLengthM => "cylinder_length_m",
             DesignVariable::FloatRadiusM => "float_radius_m",
+            DesignVariable::ClearanceM => "clearance_m",
+            DesignVariable::SealLengthM => "seal_length_m",
         }
     }
 
@@ -79,7 +89,8 @@ impl DesignVariable {
     }
 
     /// Set this variable to `value` on the pump `p`. The float radius is refused by
-    /// [`OptimiseSection::validate`], so a validated problem never holds it.
+    /// [`OptimiseSection::validate`], so a validated problem never holds it; the seal's
+    /// variables need a clearance seal ([`ProblemSpec::check_seal`]).
     fn apply(self, value: f64, p: &mut PumpParams) {
         match self {
             DesignVariable::PistonDiameterM => p.piston_diameter_m = value,
@@ -87,6 +98,16 @@ impl DesignVariable {
             DesignVariable::OrificeDiameterM => p.orifice_diameter_m = value,
             DesignVariable::CylinderLengthM => p.cylinder_length_m = value,
             DesignVariable::FloatRadiusM => {}
+            DesignVariable::ClearanceM => {
+                if let Seal::Clearance(c) = &mut p.seal {
+                    c.clearance_m = value;
+                }
+            }
+            DesignVariable::SealLengthM => {
+                if let Seal::Clearance(c) = &mut p.seal {
+                    c.length_m = value;
+                }
+            }
         }
     }
 }
@@ -259,6 +280,10 @@ pub struct ConstraintsSection {
     pub availability: Option<AvailabilitySection>,
     #[serde(default)]
     pub tank: Option<TankConstraintSection>,
+    /// Least volumetric efficiency, delivered over swept volume, in every sea state (mean
+    /// over realisations) [-, 0..1]; below 1 only with a leaking (clearance) seal.
+    #[serde(default)]
+    pub volumetric_efficiency_min: Option<f64>,
 }
 
 /// Objective of the design.
@@ -471,11 +496,14 @@ pub enum ConstraintKind {
     TankDemandMetShare,
     /// Tank volume needed for the constraint's share <= limit [m^3].
     TankVolumeNeeded,
+    /// Smallest volumetric efficiency (delivered over swept) over the sea states >=
+    /// `volumetric_efficiency_min` [-].
+    VolumetricEfficiency,
 }
 
 impl ConstraintKind {
     /// Every constraint kind.
-    pub const ALL: [ConstraintKind; 11] = [
+    pub const ALL: [ConstraintKind; 12] = [
         ConstraintKind::Flow,
         ConstraintKind::FlowAnnualShare,
         ConstraintKind::Cavitation,
@@ -487,6 +515,7 @@ impl ConstraintKind {
         ConstraintKind::Availability,
         ConstraintKind::TankDemandMetShare,
         ConstraintKind::TankVolumeNeeded,
+        ConstraintKind::VolumetricEfficiency,
     ];
 
     /// The name in reports (`optimum.json`, the terminal summary).
@@ -503,6 +532,7 @@ impl ConstraintKind {
             ConstraintKind::Availability => "availability",
             ConstraintKind::TankDemandMetShare => "tank_demand_met_share",
             ConstraintKind::TankVolumeNeeded => "tank_volume_needed",
+            ConstraintKind::VolumetricEfficiency => "volumetric_efficiency",
         }
     }
 
@@ -513,7 +543,8 @@ impl ConstraintKind {
             ConstraintKind::FlowAnnualShare
             | ConstraintKind::GeometryOrifice
             | ConstraintKind::Availability
-            | ConstraintKind::TankDemandMetShare => "-",
+            | ConstraintKind::TankDemandMetShare
+            | ConstraintKind::VolumetricEfficiency => "-",
             ConstraintKind::TankVolumeNeeded => "m^3",
             ConstraintKind::Cavitation => "Pa",
             ConstraintKind::Force | ConstraintKind::Buckling => "N",
@@ -533,6 +564,7 @@ impl ConstraintKind {
             | ConstraintKind::FlowAnnualShare
             | ConstraintKind::Availability
             | ConstraintKind::TankDemandMetShare
+            | ConstraintKind::VolumetricEfficiency
             | ConstraintKind::Cavitation
             | ConstraintKind::Buckling
             | ConstraintKind::GeometryRod => Sense::AtLeast,
@@ -603,6 +635,12 @@ impl ConstraintKind {
                 let share = c.tank.map_or(1.0, |t| t.share);
                 d.tank_volume_needed_m3(share)
             }
+            // A sealed pump reports no leakage: its efficiency is 1.
+            ConstraintKind::VolumetricEfficiency => d
+                .metrics
+                .iter()
+                .map(|m| 1.0 - mean(&m.leakage_share))
+                .fold(1.0, f64::min),
         }
     }
 }
@@ -653,6 +691,47 @@ pub struct ProblemSpec {
 }
 
 impl ProblemSpec {
+    /// The seal's design variables (`clearance_m`, `seal_length_m`) need the pump's
+    /// `[pump.seal] kind = "clearance"`, and the largest clearance stays within the thin-film
+    /// limit (5 % of the smallest bore the box allows) at every design.
+    pub fn check_seal(&self, path: &Path, base: &PumpParams) -> Result<()> {
+        let ck = Checker { path };
+        let smallest_bore = self
+            .variables
+            .iter()
+            .find(|v| v.variable == DesignVariable::PistonDiameterM)
+            .map_or(base.piston_diameter_m, |v| v.min);
+        for v in &self.variables {
+            let key = format!("optimise.variables.{}", v.variable);
+            let seal_variable = matches!(
+                v.variable,
+                DesignVariable::ClearanceM | DesignVariable::SealLengthM
+            );
+            if seal_variable && !matches!(base.seal, Seal::Clearance(_)) {
+                return ck.fail(
+                    &key,
+                    format!(
+                        "is a variable of a clearance seal: the pump's seal is kind = \"{}\" \
+                         (set [pump.seal] kind = \"clearance\")",
+                        base.seal.kind_name()
+                    ),
+                );
+            }
+            let limit = crate::config::sections::MAX_CLEARANCE_OVER_BORE * smallest_bore;
+            if v.variable == DesignVariable::ClearanceM && v.max > limit {
+                return ck.fail(
+                    &format!("{key}.max"),
+                    format!(
+                        "{} m exceeds 5 % of the smallest bore {smallest_bore} m ({limit} m): \
+                         the thin-film laws need h << D",
+                        v.max
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// Check the sea-state indices of the constraints against the study's `n_sea_states`
     /// (0-based; an index past the end is an error, never silently ignored).
     pub fn check_sea_states(&self, path: &Path, n_sea_states: usize) -> Result<()> {
@@ -828,6 +907,14 @@ impl OptimiseSection {
     /// Limits, percentiles and factors of the constraint tables.
     fn check_constraints(&self, ck: &Checker<'_>) -> Result<()> {
         let c = &self.constraints;
+        if let Some(eta) = c.volumetric_efficiency_min {
+            ck.within(
+                "optimise.constraints.volumetric_efficiency_min",
+                eta,
+                0.0,
+                1.0,
+            )?;
+        }
         if let Some(f) = &c.flow {
             // The range of the study's `required_min_flow_m3_s` (a flow of at most 10 m^3/s).
             ck.range(
@@ -990,6 +1077,10 @@ pub struct SeaStateMetrics {
     pub peak_rod_force_n: Vec<f64>,
     pub min_abs_chamber_pressure_pa: Vec<f64>,
     pub impacts_per_hour: Vec<f64>,
+    /// Share of the swept volume leaked past a clearance-sealed piston, per realisation
+    /// (empty for a sealed pump: no leak).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub leakage_share: Vec<f64>,
     /// The first realisation that fails its physical checks ([`crate::solve::check`]), named
     /// with its sea state (or record): the design is then infeasible.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -1220,6 +1311,13 @@ pub(crate) fn constraint_info(
         ));
     }
     record_constraint_info(spec, &mut out);
+    if let Some(eta) = c.volumetric_efficiency_min {
+        out.push(ConstraintInfo::new(
+            ConstraintKind::VolumetricEfficiency,
+            eta,
+            1.0,
+        ));
+    }
     if let Some(g) = c.geometry.as_ref().filter(|g| g.enabled) {
         let d = spec
             .variables

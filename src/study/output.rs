@@ -184,7 +184,9 @@ fn record(t: &mut CsvTable, text: &[&str], nums: &[f64]) -> Result<()> {
 
 /// The per-state table.
 pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
-    let mut t = CsvTable::with_columns(&[
+    // A leaking (clearance-sealed) pump adds `leakage_share` as the last column.
+    let leaking = stats.iter().any(|s| s.leakage_share.is_some());
+    let mut columns = vec![
         "index",
         "name",
         "hs_m",
@@ -207,34 +209,38 @@ pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
         "impacts_per_hour",
         "stuck_time_fraction",
         "stroke_used_m",
-    ]);
+    ];
+    if leaking {
+        columns.push("leakage_share");
+    }
+    let mut t = CsvTable::with_columns(&columns);
     for s in stats {
-        record(
-            &mut t,
-            &[&s.index.to_string(), &s.name],
-            &[
-                s.hs_m,
-                s.tp_s,
-                s.probability,
-                s.hours_per_year,
-                s.realisations as f64,
-                s.mean_flow_m3_s,
-                s.flow_ci95_m3_s,
-                s.flow_std_m3_s,
-                s.flow_p10_m3_s,
-                s.flow_p50_m3_s,
-                s.flow_p90_m3_s,
-                s.mean_hydraulic_power_w,
-                s.power_ci95_w,
-                s.peak_rod_force_mean_n,
-                s.peak_rod_force_p90_n,
-                s.min_abs_chamber_pressure_pa,
-                s.cavitation_time_fraction,
-                s.impacts_per_hour,
-                s.stuck_time_fraction,
-                s.stroke_used_m,
-            ],
-        )?;
+        let mut nums = vec![
+            s.hs_m,
+            s.tp_s,
+            s.probability,
+            s.hours_per_year,
+            s.realisations as f64,
+            s.mean_flow_m3_s,
+            s.flow_ci95_m3_s,
+            s.flow_std_m3_s,
+            s.flow_p10_m3_s,
+            s.flow_p50_m3_s,
+            s.flow_p90_m3_s,
+            s.mean_hydraulic_power_w,
+            s.power_ci95_w,
+            s.peak_rod_force_mean_n,
+            s.peak_rod_force_p90_n,
+            s.min_abs_chamber_pressure_pa,
+            s.cavitation_time_fraction,
+            s.impacts_per_hour,
+            s.stuck_time_fraction,
+            s.stroke_used_m,
+        ];
+        if leaking {
+            nums.push(s.leakage_share.unwrap_or(0.0));
+        }
+        record(&mut t, &[&s.index.to_string(), &s.name], &nums)?;
     }
     Ok(t)
 }
