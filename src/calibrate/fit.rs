@@ -9,9 +9,10 @@
 //! repeated once with the updated coefficients (a fixed-point sweep).
 
 use super::campaign::{Campaign, Channel, RunData};
+use super::floor::flat_floor_pa;
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, pump_for, row, row_at, row_of, row_of_block, run_state, FrictionShape, Param,
+    prepare, pump_for, row, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
     PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
@@ -45,8 +46,14 @@ pub struct Context {
     pub sigma_floor: [f64; NCH],
     /// Coefficients held fixed by the campaign (given keys and known effects).
     pub fixed: [Option<f64>; NP],
-    /// Known cavitation (held fixed).
+    /// Known cavitation (held fixed), with what the inlet hose sensor reads during its
+    /// clamps ([`HoseLaw`]; the pump's law for a campaign's known cavitation, the full fit's
+    /// for the run-to-run refits).
     pub known_cavitation: Option<Cavitation>,
+    pub known_hose: HoseLaw,
+    /// The flat level the chamber pressure channels share across runs, a candidate of the
+    /// release pressure's search ([`super::floor::flat_floor_pa`]) [Pa, absolute].
+    pub flat_floor_pa: Option<f64>,
     /// Friction shape held fixed (the run-to-run refits hold the full fit's): not searched.
     pub held_shape: Option<FrictionShape>,
     /// Library effects given in the campaign's `[effects]` (not candidates).
@@ -101,6 +108,7 @@ impl Context {
             floor[ch.index()] = (NOISE_FLOOR_SHARE * scale).max(1e-300);
             sigma[ch.index()] = (num / den).sqrt().max(floor[ch.index()]);
         }
+        let flat_floor_pa = flat_floor_pa(&runs, &sigma, c.fluid.atmospheric_pressure_pa);
         let mut fixed = [None; NP];
         fixed[Param::Damping.index()] = c.fixed_damping_n_s_m;
         fixed[Param::InvC2.index()] = c.fixed_orifice_coefficient.map(|v| 1.0 / (v * v));
@@ -131,6 +139,8 @@ impl Context {
             sigma_floor: floor,
             fixed,
             known_cavitation: e.cavitation,
+            known_hose: HoseLaw::default(),
+            flat_floor_pa,
             held_shape: None,
             known,
         }
@@ -165,6 +175,8 @@ impl Context {
             sigma_floor: self.sigma_floor,
             fixed: self.fixed,
             known_cavitation: self.known_cavitation,
+            known_hose: self.known_hose,
+            flat_floor_pa: self.flat_floor_pa,
             held_shape: self.held_shape,
             known: self.known.clone(),
         }
@@ -260,8 +272,12 @@ pub struct Fit {
     /// Void persistence of the fitted cavitation: 1 vaporous, 0 gaseous (both limits tried).
     pub void_persistence: f64,
     /// The optimum of each cavitation limit searched (the better one is `release_pa`): where
-    /// the next selection step starts this candidate's search.
-    pub cavitation_limits: Vec<Cavitation>,
+    /// the next selection step starts this candidate's search; with the hose law each was
+    /// searched with.
+    pub cavitation_limits: Vec<(Cavitation, HoseLaw)>,
+    /// What the inlet hose sensor reads while a chamber is clamped (chosen with the
+    /// cavitation when the `p_supply_pa` channel is present; the pump's law otherwise).
+    pub hose: HoseLaw,
     /// Friction shape (Stribeck and regularisation velocities) and their standard errors.
     pub shape: FrictionShape,
     pub shape_se: [Option<f64>; 2],
@@ -573,13 +589,19 @@ pub(crate) fn linear(
     theta_ref: &[f64; NP],
     inner: Inner,
 ) -> Result<Linear> {
-    let Inner { cav, tau, shape } = inner;
+    let Inner {
+        cav,
+        tau,
+        shape,
+        hose,
+    } = inner;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let states: Vec<RunState> = ctx
         .runs
         .par_iter()
         .map(|r| {
             let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, (cav, shape), tau);
+            st.hose = hose;
             let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
             st.set_clamped(r, &changes, tau);
             st
@@ -760,6 +782,7 @@ pub(crate) struct Inner {
     cav: Option<Cavitation>,
     tau: Option<f64>,
     shape: FrictionShape,
+    hose: HoseLaw,
 }
 
 /// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
@@ -925,12 +948,27 @@ fn search_release(
             at(p)
         }
     };
+    // A warm start on the plateau (it clamped nothing at the coefficients it was found
+    // with, e.g. before the inertia that makes the chambers reach it was in the model) says
+    // nothing about where the optimum is: the whole range is scanned again.
+    let p0 = inner.cav.map(|c| c.release_pressure_pa);
+    let on_plateau = p0.is_none_or(|p| p <= floor);
+    if !cold && !on_plateau {
+        return search(&f, p0.unwrap_or(rel_lo), (rel_lo, rel_hi), 24, true); // near p0
+    }
+    // The grid, and the flat level the chamber pressure channels share across runs.
+    let (k, xs, fs) = scan(&f, rel_lo, rel_hi, 24);
+    let mut best = (xs[k], fs[k]);
+    if let Some(p) = ctx.flat_floor_pa.filter(|p| *p > rel_lo && *p < rel_hi) {
+        let fp = f(p);
+        if fp < best.1 {
+            best = (p, fp);
+        }
+    }
     if cold {
-        let (k, xs, _) = scan(&f, rel_lo, rel_hi, 24);
-        xs[k]
+        best.0
     } else {
-        let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
-        search(&f, p0, (rel_lo, rel_hi), 24, true) // near p0
+        search(&f, best.0, (rel_lo, rel_hi), 24, true)
     }
 }
 
@@ -989,11 +1027,27 @@ pub enum Start<'a> {
     Near(&'a Fit),
 }
 
-/// What a fit searches: the cavitation limits (void persistence; `None`: release pressure not
+/// The cavitation limits a fit searches (void persistence, inlet hose sensor law): vaporous (1)
+/// and gaseous (0) with the pump's hose law, and when the `p_supply_pa` channel is present
+/// gaseous with the sensor following the column ([`HoseLaw::FollowsColumn`]: with no void the
+/// liquid stays against the piston; a vaporous void parts the column from it, so that pair is
+/// not tried).
+fn cavitation_limits(ctx: &Context) -> Vec<Option<(f64, HoseLaw)>> {
+    let mut out = vec![
+        Some((1.0, HoseLaw::StaticHead)),
+        Some((0.0, HoseLaw::StaticHead)),
+    ];
+    if ctx.present.contains(&Channel::PSupply) {
+        out.push(Some((0.0, HoseLaw::FollowsColumn)));
+    }
+    out
+}
+
+/// What a fit searches: the cavitation limits (void persistence and hose law; `None`: release pressure not
 /// searched), whether the flow-meter time constant and friction shape are, which of them
 /// start warm, the start values and the coefficients that give the first chamber states.
 struct Plan {
-    limits: Vec<Option<f64>>,
+    limits: Vec<Option<(f64, HoseLaw)>>,
     /// Per limit, the release pressure its search starts warm from (see [`Start::Hold`]).
     limit_start: Vec<Option<f64>>,
     flow: bool,
@@ -1014,16 +1068,17 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
     let nested = |e: LibraryEffect| nested_fit.filter(|w| has(e) && w.effects.contains(&e));
     let mut p = Plan {
         limits: if has(LibraryEffect::Cavitation) {
-            vec![Some(1.0), Some(0.0)]
+            cavitation_limits(ctx)
         } else {
             vec![None]
         },
-        limit_start: vec![None; 2],
+        limit_start: vec![None; 3],
         flow: has(LibraryEffect::Flowmeter),
         shape: has(LibraryEffect::StribeckFriction) && ctx.held_shape.is_none(),
         warm: Warm::default(),
         inner: Inner {
             cav: ctx.known_cavitation,
+            hose: ctx.known_hose,
             tau: has(LibraryEffect::Flowmeter).then_some(0.0),
             shape: ctx.held_shape.unwrap_or(FrictionShape {
                 stribeck_velocity_m_s: 0.05,
@@ -1046,8 +1101,9 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
     if let Some(c) = nested(LibraryEffect::Cavitation).and_then(Fit::cavitation) {
         // The limit was chosen when cavitation was accepted; only its release pressure moves.
         p.inner.cav = Some(c);
+        p.inner.hose = nested_fit.map_or(HoseLaw::default(), |w| w.hose);
         p.warm.cavitation = true;
-        p.limits = vec![(!hold).then_some(c.void_persistence)];
+        p.limits = vec![(!hold).then_some((c.void_persistence, p.inner.hose))];
     }
     if let Some(pr) = prior {
         warm_from_prior(&mut p, pr, |e| has(e) && nested(e).is_none());
@@ -1076,10 +1132,13 @@ fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(LibraryEffect) -> boo
         p.limit_start = p
             .limits
             .iter()
-            .map(|vp| {
+            .map(|lim| {
                 let c = prior.cavitation_limits.iter();
-                vp.and_then(|v| c.clone().find(|c| c.void_persistence == v))
-                    .map(|c| c.release_pressure_pa)
+                lim.and_then(|(v, h)| {
+                    c.clone()
+                        .find(|(c, ch)| c.void_persistence == v && *ch == h)
+                })
+                .map(|(c, _)| c.release_pressure_pa)
             })
             .collect();
     }
@@ -1091,12 +1150,13 @@ fn search_limits(
     ctx: &Context,
     prob: Problem,
     plan: &Plan,
-) -> Result<(Inner, [f64; NP], Vec<Cavitation>)> {
+) -> Result<(Inner, [f64; NP], Vec<(Cavitation, HoseLaw)>)> {
     let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
         .limits
         .par_iter()
         .zip(&plan.limit_start)
-        .map(|(&vp, &start)| {
+        .map(|(&lim, &start)| {
+            let vp = lim.map(|l| l.0);
             let mut what = Searched {
                 persistence: vp,
                 flow: plan.flow,
@@ -1111,6 +1171,9 @@ fn search_limits(
                 });
                 what.warm.cavitation = true;
             }
+            if let Some((_, hose)) = lim {
+                inner.hose = hose;
+            }
             search_inner(ctx, prob, what, (&plan.theta_ref, inner))
         })
         .collect();
@@ -1119,7 +1182,7 @@ fn search_limits(
     for r in searched {
         let r = r?;
         if plan.limits.len() > 1 {
-            cavitation_limits.extend(r.0.cav);
+            cavitation_limits.extend(r.0.cav.map(|c| (c, r.0.hose)));
         }
         if best.as_ref().is_none_or(|b| r.2 < b.2) {
             best = Some(r);
@@ -1187,6 +1250,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
         release_se_pa: None,
         void_persistence: inner.cav.map_or(1.0, |c| c.void_persistence),
         cavitation_limits,
+        hose: inner.hose,
         tau_s: inner.tau,
         tau_se_s: None,
         chi2_train,
@@ -1206,7 +1270,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
     };
     predict(ctx, &mut out);
     let searched = Searched {
-        persistence: plan.limits.iter().flatten().next().copied(),
+        persistence: plan.limits.iter().flatten().next().map(|l| l.0),
         flow: plan.flow,
         shape: plan.shape,
         warm: plan.warm,
@@ -1403,14 +1467,16 @@ pub fn unconstrained_baseline(ctx: &Context) -> Result<(f64, f64)> {
         .runs
         .iter()
         .map(|r| {
-            run_state(
+            let mut st = run_state(
                 r,
                 &ctx.base,
                 &ctx.fluid,
                 &[0.0; NP],
                 (ctx.known_cavitation, FrictionShape::default()),
                 None,
-            )
+            );
+            st.hose = ctx.known_hose;
+            st
         })
         .collect();
     let (folds, _) = accumulate(ctx, &status, &free, &states, None);

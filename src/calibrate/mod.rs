@@ -4,6 +4,7 @@
 pub mod blocks;
 pub mod campaign;
 pub mod fit;
+mod floor;
 pub mod kinematics;
 pub mod library;
 pub mod model;

@@ -271,6 +271,38 @@ pub struct FrictionShape {
     pub regularisation_velocity_m_s: f64,
 }
 
+/// What the inlet hose's pressure sensor (`p_supply_pa`) reads while the filling chamber is
+/// clamped (cavitating): a discrete inner parameter of cavitation, chosen by the fit when the
+/// channel is present. The pump's own law ([`Pump::hose_pressures_pa`]) has the hose's static
+/// head then (the column no longer accelerates with the piston); a sensor on a long hose can
+/// instead show the acceleration head of the column following the piston (the whole column
+/// inertia), as when the released gas keeps the liquid in the chamber in contact with the
+/// piston. One law for the calibrator and the virtual campaigns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HoseLaw {
+    /// The pump's law: the static head while the filling chamber is clamped.
+    #[default]
+    StaticHead,
+    /// The column's acceleration head also while the filling chamber is clamped.
+    FollowsColumn,
+}
+
+impl HoseLaw {
+    /// The chamber states the inlet hose sensor's reading is taken with when the chambers are
+    /// `clamped`.
+    #[inline]
+    pub fn supply_states(self, clamped: [bool; 2]) -> [bool; 2] {
+        match self {
+            HoseLaw::StaticHead => clamped,
+            HoseLaw::FollowsColumn => [false, false],
+        }
+    }
+
+    /// Both laws, the pump's first.
+    pub const ALL: [HoseLaw; 2] = [HoseLaw::StaticHead, HoseLaw::FollowsColumn];
+}
+
 /// Per-run state that depends on the nonlinear parameters: chamber states, delivered flow and
 /// its lagged reading, and the basis pumps the rows come from.
 #[derive(Debug, Clone)]
@@ -290,6 +322,9 @@ pub struct RunState {
     pub flow_true: Vec<f64>,
     pub flow_lagged: Vec<f64>,
     pub basis: Basis,
+    /// What the inlet hose sensor reads during a clamp ([`HoseLaw`]; the pump's law unless the
+    /// fit chose otherwise).
+    pub hose: HoseLaw,
 }
 
 impl RunState {
@@ -496,6 +531,7 @@ pub fn run_state(
         flow_true: flow,
         flow_lagged: lagged,
         basis: Basis::new(base, fluid, run.data.heads, (cavitation, shape)),
+        hose: HoseLaw::default(),
     }
 }
 
@@ -518,6 +554,7 @@ fn block_run_state(
         flow_lagged: first_order_lag(&run.data.time_s, &flow, tau_s.unwrap_or(0.0)),
         flow_true: flow,
         basis: Basis::new(base, fluid, run.data.heads, (cavitation, shape)),
+        hose: HoseLaw::default(),
     }
 }
 
@@ -601,6 +638,11 @@ pub fn row_of(
     }
     let mut r = [0.0; NP];
     let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
+    let c = if ch == Channel::PSupply {
+        st.hose.supply_states(c)
+    } else {
+        c
+    };
     let known = st.basis.zero.value(ch, v, a, c);
     for (p, b) in &st.basis.unit {
         if used[p.index()] {

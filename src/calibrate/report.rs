@@ -5,7 +5,7 @@ use super::campaign::SkippedRun;
 use super::campaign::{Campaign, Channel};
 use super::fit::{Context, Fit, Status};
 use super::library::LibraryEffect;
-use super::model::{Param, Split, NCH};
+use super::model::{HoseLaw, Param, Split, NCH};
 use super::residual::{signature_correlations, ChannelStructure};
 use super::select::{Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
@@ -70,6 +70,9 @@ pub struct Calibration {
 pub enum ParameterValue {
     Number(f64),
     Limit(CavitationLimit),
+    /// For cavitation, what the inlet hose sensor reads during a clamp (`supply_sensor`,
+    /// written only when it is not the pump's law).
+    HoseSensor(HoseLaw),
     /// A number that was not finite (written as `null`).
     Unknown,
 }
@@ -398,6 +401,9 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
                 CavitationLimit::Gaseous
             };
             v.insert("limit".into(), ParameterValue::Limit(limit));
+            if fit.hose != HoseLaw::default() {
+                v.insert("supply_sensor".into(), ParameterValue::HoseSensor(fit.hose));
+            }
         }
         Some(LibraryEffect::Flowmeter) => {
             put(
@@ -1029,12 +1035,18 @@ pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
             t[Param::Cracking.index()] * (p.area_lower_m2() + p.area_upper_m2())
         ),
         LibraryEffect::Cavitation => format!(
-            "filling chamber clamped at {:.1} kPa absolute ({})",
+            "filling chamber clamped at {:.1} kPa absolute ({}{})",
             f.release_pa.unwrap_or(f64::NAN) / 1000.0,
             if f.void_persistence == 1.0 {
                 "vaporous cavitation: the void is refilled before the pressure recovers"
             } else {
                 "gaseous cavitation: the pressure floors and recovers with the liquid pressure, no void"
+            },
+            match f.hose {
+                HoseLaw::StaticHead => "",
+                HoseLaw::FollowsColumn => {
+                    "; the inlet hose sensor shows the column's acceleration head during the clamp"
+                }
             }
         ),
         LibraryEffect::ForceOffset => format!("load-cell zero offset {:.2} N", t[Param::ForceOffset.index()]),

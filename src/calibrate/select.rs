@@ -621,6 +621,7 @@ pub fn run_consistency(
                 .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
             if fit.release_pa.is_some() {
                 c.known_cavitation = fit.cavitation();
+                c.known_hose = fit.hose;
             }
             if fit.effects.contains(&LibraryEffect::StribeckFriction) {
                 c.held_shape = Some(fit.shape);

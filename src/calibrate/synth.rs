@@ -8,7 +8,7 @@
 //! `cubic_friction` (k x'^3).
 
 use super::campaign::{CampaignFile, RunSection};
-use super::model::first_order_lag;
+use super::model::{first_order_lag, HoseLaw};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::prescribed::{evaluate, sinusoid};
@@ -660,10 +660,14 @@ fn run_csv(
         let (v, a, x) = (s.velocity_m_s, s.acceleration_m_s2, s.position_m);
         let force = s.force_n + h.extra_force_n(x, v, opts.stroke_m);
         let regime = pump.regime(Direction::of_velocity(v), s.clamped);
-        let [mut p_supply, p_main] = pump.hose_pressures_pa(&regime, a);
-        if opts.actuator.hose_follows_column {
-            p_supply = pump.hose_pressures_pa(&pump.regime(regime.direction, [false; 2]), a)[0];
-        }
+        let [_, p_main] = pump.hose_pressures_pa(&regime, a);
+        let hose = if opts.actuator.hose_follows_column {
+            HoseLaw::FollowsColumn
+        } else {
+            HoseLaw::StaticHead
+        };
+        let supply_regime = pump.regime(regime.direction, hose.supply_states(s.clamped));
+        let p_supply = pump.hose_pressures_pa(&supply_regime, a)[0];
         let row = [
             s.time_s,
             quantise(
