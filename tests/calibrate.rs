@@ -936,10 +936,14 @@ fn rejected_trial(
 }
 
 /// No passengers: an effect whose held-out gain on every channel is within noise is rejected,
-/// whatever its Wald statistic. On issue 23's campaign (8 m inlet hose, gaseous cavitation
-/// at 70 kPa absolute, the hose sensor following the column) the original selection accepted
-/// a valve cracking of 0.16 kPa at step 2 (held-out force RMSE 8.65 N before and 8.64 N after,
-/// p2 2327 -> 2319 Pa with a 250 Pa floor; Wald and the pooled held-out test passed).
+/// whatever its Wald statistic. A campaign whose structured residual the library cannot fit:
+/// an 8 m inlet hose with vaporous cavitation at 70 kPa absolute and the hose sensor following
+/// the column (with a void the calibrator does not try that sensor law, see
+/// `long_hose_gaseous_cavitation_is_named_with_inertia`). A valve cracking of about 0.08 kPa
+/// passes cross-validation, BIC, Wald and the pooled held-out test at step 3 (held-out force
+/// RMSE 12.04 N before and after; p1 chi2 gain 512 +- 377 on a held-out chi2 of 384,000) and
+/// only the per-channel passenger test rejects it. (Issue 23's first passenger, 0.16 kPa on
+/// the same campaign with gaseous cavitation, is gone since cavitation is named there.)
 #[test]
 fn zero_gain_passenger_is_rejected() {
     use wavepump::calibrate::select::Rejection;
@@ -947,7 +951,7 @@ fn zero_gain_passenger_is_rejected() {
     let o = lab_style(
         &[
             "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
-            "cavitation:release_pressure_pa=70000,void_persistence=0",
+            "cavitation:release_pressure_pa=70000,void_persistence=1",
         ],
         1,
     );
@@ -970,6 +974,49 @@ fn zero_gain_passenger_is_rejected() {
             t.effect
         );
     }
+}
+
+/// Issue 23: a long inlet hose (8 m, and 3 m outlet) with the filling chamber floored at a
+/// gas-release pressure of 70 kPa absolute (gaseous cavitation), the inlet hose sensor
+/// following the column's inertia during the clamp, on the lab-style campaign. Before: the
+/// inertia came out 7.44 m, cavitation was not named (its search stayed on the plateau where
+/// it clamps nothing, and with the pump's hose law a clamp made the `p_supply_pa` channel
+/// worse), held-out force error 2.19 x the noise floor. Now gaseous cavitation and fluid
+/// inertia are named, with the sensor law, no valve-cracking passenger.
+#[test]
+fn long_hose_gaseous_cavitation_is_named_with_inertia() {
+    let o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            "cavitation:release_pressure_pa=70000,void_persistence=0",
+        ],
+        1,
+    );
+    let (_d, j) = calibrated(&o);
+    let mut acc = accepted(&j);
+    acc.sort();
+    assert_eq!(acc, ["cavitation", "fluid_inertia"], "{:?}", j.effects);
+    within(&j, "cavitation.release_pressure_pa", 70000.0, 0.10);
+    within(&j, "fluid_inertia.inlet_hose_length_m", 8.0, 0.10);
+    within(&j, "fluid_inertia.outlet_hose_length_m", 3.0, 0.10);
+    assert_eq!(
+        j.fitted["cavitation.limit"],
+        wavepump::calibrate::report::ParameterValue::Limit(CavitationLimit::Gaseous)
+    );
+    assert_eq!(
+        j.fitted["cavitation.supply_sensor"],
+        wavepump::calibrate::report::ParameterValue::HoseSensor(
+            wavepump::calibrate::model::HoseLaw::FollowsColumn
+        )
+    );
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert!(
+        !j.unexplained_residual.value,
+        "{:?}",
+        j.unexplained_residual
+    );
 }
 
 /// Issue 23: a seal whose friction changes smoothly across about 2 mm/s around zero velocity

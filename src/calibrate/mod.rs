@@ -5,6 +5,7 @@ pub mod blocks;
 pub mod campaign;
 pub mod fit;
 mod floor;
+pub mod heldout;
 pub mod kinematics;
 pub mod library;
 pub mod model;

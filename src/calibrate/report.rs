@@ -288,6 +288,9 @@ pub struct EffectEntry {
     #[serde(flatten, with = "heldout_rmse_keys")]
     pub heldout_rmse: ChannelValues,
     pub indistinguishable_from: Vec<LibraryEffect>,
+    /// The held-out gain in the phase or velocity bin where it is largest (`null` when
+    /// nothing is held out).
+    pub local_evidence: Option<LocalEvidenceEntry>,
     pub name: LibraryEffect,
     /// The effect's parameters by their keys within the effect.
     pub parameters: BTreeMap<String, ParameterValue>,
@@ -297,6 +300,25 @@ pub struct EffectEntry {
     pub step: usize,
     pub wald: Option<f64>,
     pub wald_limit: Option<f64>,
+}
+
+/// A candidate's local evidence ([`crate::calibrate::heldout::LocalEvidence`]): the held-out
+/// chi^2 gain over the current model in the bin of the residual analysis where it is largest
+/// in standard uncertainties.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LocalEvidenceEntry {
+    /// `phase A-B deg` or `velocity A..B of its peak`.
+    pub bin: String,
+    pub channel: Channel,
+    #[serde(with = "serde_nan")]
+    pub heldout_chi2_before: f64,
+    #[serde(with = "serde_nan")]
+    pub heldout_chi2_gain: f64,
+    #[serde(with = "serde_nan")]
+    pub heldout_chi2_gain_uncertainty: f64,
+    pub samples: usize,
+    /// Whether it is strong enough to stand in for the Wald and passenger tests.
+    pub strong: bool,
 }
 
 /// Accepted effect and the candidates it cannot be told apart from.
@@ -518,6 +540,15 @@ impl CalibrationRun {
             heldout_chi2_gain_uncertainty: t.heldout.map(|h| h.total.uncertainty),
             heldout_rmse: ChannelValues::of(&self.ctx.present, |ch| t.fit.heldout_rmse[ch.index()]),
             indistinguishable_from: self.twins(t.effect),
+            local_evidence: t.local.map(|l| LocalEvidenceEntry {
+                bin: l.band.to_string(),
+                channel: l.channel,
+                heldout_chi2_before: l.gain.before,
+                heldout_chi2_gain: l.gain.gain,
+                heldout_chi2_gain_uncertainty: l.gain.uncertainty,
+                samples: l.gain.samples,
+                strong: l.strong(),
+            }),
             name: t.effect,
             parameters,
             rejected_because: t.reason.as_ref().map(ToString::to_string),

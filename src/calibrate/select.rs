@@ -18,8 +18,10 @@
 
 use super::campaign::Channel;
 use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
+use super::heldout::{heldout_gain, local_evidence};
+pub use super::heldout::{HeldoutGain, HeldoutGains, LocalEvidence, PASSENGER_Z};
 use super::library::LibraryEffect;
-use super::model::{Param, Split, NCH};
+use super::model::Param;
 use super::residual::Z_LIMIT;
 use crate::error::Result;
 use rayon::prelude::*;
@@ -41,6 +43,10 @@ pub struct Trial {
     /// Held-out chi^2 gains over the current model, in all and per channel (`None` when
     /// nothing is held out).
     pub heldout: Option<HeldoutGains>,
+    /// Held-out gain in the phase or velocity bin where it is largest
+    /// ([`super::heldout::local_evidence`]); when strong, it stands in for a Wald test the
+    /// effect's parameters fail globally and for the per-channel passenger test.
+    pub local: Option<LocalEvidence>,
     pub acceptable: bool,
     /// Why the candidate was not accepted (`None` when accepted or never judged best).
     pub reason: Option<Rejection>,
@@ -114,99 +120,6 @@ pub struct Selection {
     pub rejected: Vec<Trial>,
     /// Pairs (accepted effect, candidates it cannot be told apart from).
     pub indistinguishable: Vec<(LibraryEffect, Vec<LibraryEffect>)>,
-}
-
-/// Held-out chi^2 gain of a candidate over the current model: the sum over held-out samples of
-/// the fall of the squared residual in noise units, and its standard uncertainty.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HeldoutGain {
-    pub gain: f64,
-    pub uncertainty: f64,
-    /// The current model's held-out chi^2 (sum of its squared residuals in noise units) and
-    /// the samples it sums.
-    pub before: f64,
-    pub samples: usize,
-}
-
-impl HeldoutGain {
-    /// The gain of the pairs (e0^2, e1^2) of squared residuals in noise units (one per held-out
-    /// sample, current model and candidate): the sum of the falls d = e0^2 - e1^2, with the
-    /// uncertainty sqrt(sum (d - mean d)^2) inflated by sqrt(`inflation`) for correlated
-    /// residuals.
-    fn of(pairs: &[(f64, f64)], inflation: f64) -> Option<Self> {
-        if pairs.is_empty() {
-            return None;
-        }
-        let n = pairs.len() as f64;
-        let gain = pairs.iter().map(|(a, b)| a - b).sum::<f64>();
-        let mean = gain / n;
-        let spread = pairs
-            .iter()
-            .map(|(a, b)| (a - b - mean).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        Some(HeldoutGain {
-            gain,
-            uncertainty: spread * inflation.sqrt(),
-            before: pairs.iter().map(|p| p.0).sum(),
-            samples: pairs.len(),
-        })
-    }
-
-    /// Whether the gain stands out of the noise: above [`PASSENGER_Z`] uncertainties (it is
-    /// not chance) *and* above the standard deviation of the held-out chi^2 itself,
-    /// sqrt(2 n) x its mean (the held-out RMSE falls by more than its own statistical
-    /// uncertainty, RMSE / sqrt(2 n)): a real but negligible change of a large structured
-    /// residual is within noise.
-    pub fn above_noise(&self) -> bool {
-        let n = self.samples as f64;
-        self.gain > PASSENGER_Z * self.uncertainty && self.gain > self.before * (2.0 / n).sqrt()
-    }
-}
-
-/// Standard uncertainties a candidate's held-out gain must exceed on at least one channel
-/// ([`Rejection::Passenger`]).
-pub const PASSENGER_Z: f64 = 2.0;
-
-/// The held-out gains of a candidate: over all channels and per channel (by
-/// [`Channel::index`], `None` for a channel not present or with nothing held out).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HeldoutGains {
-    pub total: HeldoutGain,
-    pub per_channel: [Option<HeldoutGain>; NCH],
-}
-
-/// Held-out chi^2 gains of `f` over `current` ([`HeldoutGains`]): per held-out sample and
-/// channel the squared residuals e0^2, e1^2 in noise units, uncertainties inflated by n/n_eff. `None` when nothing is held out.
-fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<HeldoutGains> {
-    let infl = (f.n_train as f64 / f.n_eff).max(1.0);
-    let mut all = Vec::new();
-    let mut per_channel = [None; NCH];
-    for ch in &ctx.present {
-        let mut d = Vec::new();
-        for (ri, run) in ctx.runs.iter().enumerate() {
-            let (Some(y), Some(p0), Some(p1)) = (
-                run.data.channels[ch.index()].as_ref(),
-                current.predictions[ri][ch.index()].as_ref(),
-                f.predictions[ri][ch.index()].as_ref(),
-            ) else {
-                continue;
-            };
-            let sigma = ctx.sigma[ch.index()];
-            for i in 0..y.len() {
-                if run.split[i] == Split::Holdout && !run.near_reversal[i] {
-                    let (e0, e1) = ((y[i] - p0[i]) / sigma, (y[i] - p1[i]) / sigma);
-                    d.push((e0 * e0, e1 * e1));
-                }
-            }
-        }
-        per_channel[ch.index()] = HeldoutGain::of(&d, infl);
-        all.extend(d);
-    }
-    Some(HeldoutGains {
-        total: HeldoutGain::of(&all, infl)?,
-        per_channel,
-    })
 }
 
 /// Why a candidate was not accepted: the first test it failed, with its numbers
@@ -384,6 +297,8 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     let wald = wald_statistic(&f, effect, resolution.limit_m_s());
     let wald_limit = wald.map(|(_, k)| k + 3.0 * (2.0 * k).sqrt());
     let held = heldout_gain(ctx, current, &f);
+    let local = local_evidence(ctx, current, &f, infl);
+    let locally_strong = local.is_some_and(|l| l.strong());
     // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
     // numbers; the model that wins is predicted again).
     f.predictions = Vec::new();
@@ -391,13 +306,18 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
         Some(Rejection::CrossValidation { gain, margin })
     } else if dbic >= 0.0 {
         Some(Rejection::Bic { delta: dbic })
-    } else if let Some(((w, _), l)) = wald.zip(wald_limit).filter(|((w, _), l)| w <= l) {
+    } else if let Some(((w, _), l)) = wald
+        .zip(wald_limit)
+        .filter(|((w, _), l)| w <= l && !locally_strong)
+    {
         Some(Rejection::NotSignificant { wald: w, limit: l })
     } else if let Some(h) = held.filter(|h| h.total.gain <= h.total.uncertainty) {
         Some(Rejection::NoHeldoutGain {
             gain: h.total.gain,
             uncertainty: h.total.uncertainty,
         })
+    } else if locally_strong {
+        None
     } else {
         held.as_ref().and_then(passenger)
     };
@@ -417,6 +337,7 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
         acceptable: reason.is_none(),
         reason,
         heldout: held,
+        local,
         wald: wald.map(|w| w.0),
         wald_limit,
         cv_gain: gain,
@@ -674,42 +595,3 @@ pub fn run_consistency(
 /// Share of a parameter's value that its run-to-run range must exceed to count as
 /// inconsistent ([`run_consistency`]).
 pub const CONSISTENCY_SPREAD: f64 = 0.2;
-
-#[cfg(test)]
-mod tests {
-    use super::HeldoutGain;
-    use rand::SeedableRng;
-    use rand_distr::{Distribution, Normal};
-
-    /// Pairs (e0^2, e1^2) of held-out samples: unit noise, the current model off by `miss`
-    /// (in noise units) on a residual of `structure` that the candidate leaves.
-    fn pairs(n: usize, miss: f64, structure: f64) -> Vec<(f64, f64)> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let normal = Normal::new(0.0, 1.0).unwrap();
-        (0..n)
-            .map(|i| {
-                let s = structure * (i as f64 * 0.01).sin();
-                let e1 = normal.sample(&mut rng) + s;
-                let e0 = e1 + miss * if i % 2 == 0 { 1.0 } else { -1.0 };
-                (e0 * e0, e1 * e1)
-            })
-            .collect()
-    }
-
-    #[test]
-    fn heldout_gain_beyond_noise() {
-        // An effect of half the noise on a clean residual stands out (RMSE falls 11 %).
-        assert!(HeldoutGain::of(&pairs(40_000, 0.5, 0.0), 1.0)
-            .unwrap()
-            .above_noise());
-        // Nothing changed: within noise.
-        assert!(!HeldoutGain::of(&pairs(40_000, 0.0, 0.0), 1.0)
-            .unwrap()
-            .above_noise());
-        // A real but negligible change (0.5 noise) of a residual 10 x the noise: the held-out
-        // RMSE falls by 0.13 %, below its own uncertainty (1 / sqrt(2 n) = 0.35 %).
-        let h = HeldoutGain::of(&pairs(40_000, 0.5, 14.0), 1.0).unwrap();
-        assert!(h.gain > 2.0 * h.uncertainty, "{h:?}");
-        assert!(!h.above_noise(), "{h:?}");
-    }
-}
