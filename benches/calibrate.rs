@@ -8,6 +8,10 @@
 //! * `calibrate/inertia+cavitation`: fluid inertia and vaporous cavitation at 65 kPa hidden
 //!   (the cavitation candidate's inner search dominates).
 //! * `calibrate/inertia+gaseous`: fluid inertia and gaseous cavitation at 65 kPa hidden.
+//! * `calibrate/lab20x10/...`: issue 23's lab-style campaigns (`--matrix report20 --cycles 10
+//!   --third-harmonic 0.02 --creep-m-s 1e-5 --hose-follows-column`, about 1,800 s of data):
+//!   `regularised` (fluid inertia 3 + 5 m, regularised friction 35 N at 2 mm/s, seed 2) and
+//!   `long-hose-gaseous` (fluid inertia 8 + 3 m, gaseous cavitation at 70 kPa, seed 1).
 //! * `calibrate/large-run-1e6-rows`: issue 8's large input: one run of 10^6 rows (50 cycles of
 //!   20 s at 1 kHz, 130 MB of CSV), fluid inertia and Coulomb friction hidden, read from its
 //!   CSV and calibrated (fitted on block means of 10 rows, docs/calibration.md).
@@ -18,7 +22,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use wavepump::calibrate::{calibrate, calibrate_file, load_campaign, RunMatrix, RunPlan};
-use wavepump::calibrate::{write_campaign, SynthOptions};
+use wavepump::calibrate::{write_campaign, Actuator, SynthOptions};
 
 fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
     let dir = tempfile::tempdir().expect("temporary directory");
@@ -62,6 +66,58 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// Issue 23's lab-style campaign with `effects` hidden (see the module's documentation).
+fn lab_campaign(effects: &[&str], seed: u64) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let mut opts = SynthOptions {
+        runs: RunMatrix::Report20.runs(),
+        cycles: 10.0,
+        seed,
+        actuator: Actuator {
+            third_harmonic: 0.02,
+            third_harmonic_phase_rad: 0.7,
+            creep_m_s: 1e-5,
+            hose_follows_column: true,
+        },
+        ..SynthOptions::default()
+    };
+    for e in effects {
+        opts.hidden.add(e).expect("effect");
+    }
+    let path = write_campaign(dir.path(), &opts).expect("campaign");
+    let c = load_campaign(&path, false).expect("load");
+    (dir, c)
+}
+
+fn bench_lab(c: &mut Criterion) {
+    let mut g = c.benchmark_group("calibrate/lab20x10");
+    g.sample_size(10);
+    for (label, effects, seed) in [
+        (
+            "regularised",
+            &[
+                "fluid_inertia:inlet_hose_length_m=3,outlet_hose_length_m=5",
+                "coulomb_friction:force_n=35,regularisation_velocity_m_s=0.002",
+            ][..],
+            2,
+        ),
+        (
+            "long-hose-gaseous",
+            &[
+                "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+                "cavitation:release_pressure_pa=70000,void_persistence=0",
+            ][..],
+            1,
+        ),
+    ] {
+        let (_dir, camp) = lab_campaign(effects, seed);
+        g.bench_function(label, |b| {
+            b.iter(|| calibrate(camp.clone()).expect("calibration"))
+        });
+    }
+    g.finish();
+}
+
 fn bench_large_run(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("temporary directory");
     let mut opts = SynthOptions {
@@ -85,5 +141,5 @@ fn bench_large_run(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_large_run);
+criterion_group!(benches, bench, bench_lab, bench_large_run);
 criterion_main!(benches);

@@ -790,11 +790,18 @@ fn zero_gain_effect_is_rejected_with_its_reason() {
     assert!(vc.rejected_because.is_some(), "{vc:?}");
 }
 
-/// Clean data over 20 seeds: nothing added (a short 3-run campaign to keep the test quick).
+/// Clean data over 20 seeds: nothing added (a short 3-run campaign to keep the test quick),
+/// the plain sinusoid and the lab-style actuator (third harmonic, creep, hose sensor following
+/// the column: issue 23's campaigns, shortened to the 3 fastest runs of the 20-run matrix,
+/// 3 cycles at 100 Hz) alternately.
 #[test]
 fn clean_data_gains_nothing_over_20_seeds() {
     for seed in 100..120 {
-        let mut o = small(&[], seed);
+        let mut o = if seed % 2 == 0 {
+            small(&[], seed)
+        } else {
+            lab_style(&[], seed)
+        };
         o.runs.truncate(3);
         o.cycles = 3.0;
         let (_d, j) = calibrated(&o);
@@ -1052,6 +1059,28 @@ fn regularised_friction_is_told_apart_from_coulomb() {
     let noise = j.noise_floor_force_n;
     let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    // Its local evidence: on the force channel, in a bin next to a reversal (a phase bin
+    // within 15 deg of the top or bottom, or a velocity bin touching zero), strong.
+    let st = j
+        .effects
+        .iter()
+        .find(|e| e.accepted && e.name == LibraryEffect::StribeckFriction)
+        .unwrap();
+    let local = st.local_evidence.as_ref().expect("local evidence");
+    assert!(local.strong && local.channel == Channel::Force, "{local:?}");
+    let at_reversal = [
+        "phase 75-90 deg",
+        "phase 90-105 deg",
+        "phase 255-270 deg",
+        "phase 270-285 deg",
+        "velocity -0.17..0.00 of its peak",
+        "velocity 0.00..0.17 of its peak",
+    ];
+    assert!(at_reversal.contains(&local.bin.as_str()), "{local:?}");
+    assert!(
+        local.heldout_chi2_gain > 5.0 * local.heldout_chi2_gain_uncertainty,
+        "{local:?}"
+    );
 }
 
 /// A transition the data cannot resolve (0.5 mm/s at 50 Hz, where the velocity moves by
