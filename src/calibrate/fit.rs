@@ -260,6 +260,10 @@ impl Stats {
     }
 }
 
+/// The optimum of one cavitation limit searched: the cavitation and the inlet hose sensor's
+/// law it was searched with.
+pub type CavitationOptimum = (Cavitation, HoseLaw);
+
 /// A fitted model.
 #[derive(Debug, Clone)]
 pub struct Fit {
@@ -274,7 +278,7 @@ pub struct Fit {
     /// The optimum of each cavitation limit searched (the better one is `release_pa`): where
     /// the next selection step starts this candidate's search; with the hose law each was
     /// searched with.
-    pub cavitation_limits: Vec<(Cavitation, HoseLaw)>,
+    pub cavitation_limits: Vec<CavitationOptimum>,
     /// What the inlet hose sensor reads while a chamber is clamped (chosen with the
     /// cavitation when the `p_supply_pa` channel is present; the pump's law otherwise).
     pub hose: HoseLaw,
@@ -1150,7 +1154,7 @@ fn search_limits(
     ctx: &Context,
     prob: Problem,
     plan: &Plan,
-) -> Result<(Inner, [f64; NP], Vec<(Cavitation, HoseLaw)>)> {
+) -> Result<(Inner, [f64; NP], Vec<CavitationOptimum>)> {
     let searched: Vec<Result<(Inner, [f64; NP], f64)>> = plan
         .limits
         .par_iter()
