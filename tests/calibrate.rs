@@ -232,7 +232,11 @@ fn friction_and_cracking_indistinguishable_without_pressures() {
     let j = cal.report();
     let acc = accepted(&j);
     assert_eq!(acc.len(), 1, "{:?}", j.effects);
-    assert!(acc[0] == "coulomb_friction" || acc[0] == "valve_cracking");
+    assert!(
+        acc[0] == "coulomb_friction" || acc[0] == "valve_cracking",
+        "{acc:?}: {:?}",
+        j.effects
+    );
     let ind = &j.indistinguishable;
     assert_eq!(ind.len(), 1, "{ind:?}");
     let pair = [ind[0].accepted, ind[0].indistinguishable_from[0]];

@@ -700,8 +700,8 @@ impl CalibrationRun {
     }
 
     /// The `--write-pump` TOML fragment: `[pump]`, `[fluid]`, `[effects]` of a case file.
-    /// Sensor effects (offsets, flow meter) describe the instruments, not the pump, and are
-    /// written as comments.
+    /// Sensor effects (offsets, flow meter, the inlet hose sensor's law during a clamp)
+    /// describe the instruments, not the pump, and are written as comments.
     pub fn pump_fragment(&self) -> Result<String> {
         #[derive(serde::Serialize)]
         struct Fragment {
@@ -730,6 +730,7 @@ impl CalibrationRun {
             if k.starts_with("force_offset")
                 || k.starts_with("pressure_offset")
                 || k.starts_with("flowmeter")
+                || k == "cavitation.supply_sensor"
             {
                 let _ = writeln!(out, "# sensor: {k} = {v}");
             }

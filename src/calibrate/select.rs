@@ -299,6 +299,11 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     let held = heldout_gain(ctx, current, &f);
     let local = local_evidence(ctx, current, &f, infl);
     let locally_strong = local.is_some_and(|l| l.strong());
+    // The local evidence is a gain over the current model: it speaks for the effect's own
+    // parameters only where their Wald null is the current model (the effect absent). The
+    // Stribeck/regularised law's null is Coulomb's step, a model of its own: its local gain
+    // over the current model is mostly Coulomb's, so its Wald test stays.
+    let stands_for_wald = locally_strong && effect != LibraryEffect::StribeckFriction;
     // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
     // numbers; the model that wins is predicted again).
     f.predictions = Vec::new();
@@ -308,7 +313,7 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
         Some(Rejection::Bic { delta: dbic })
     } else if let Some(((w, _), l)) = wald
         .zip(wald_limit)
-        .filter(|((w, _), l)| w <= l && !locally_strong)
+        .filter(|((w, _), l)| w <= l && !stands_for_wald)
     {
         Some(Rejection::NotSignificant { wald: w, limit: l })
     } else if let Some(h) = held.filter(|h| h.total.gain <= h.total.uncertainty) {
