@@ -952,28 +952,26 @@ fn search_release(
             at(p)
         }
     };
-    // A warm start on the plateau (it clamped nothing at the coefficients it was found
-    // with, e.g. before the inertia that makes the chambers reach it was in the model) says
-    // nothing about where the optimum is: the whole range is scanned again.
-    let p0 = inner.cav.map(|c| c.release_pressure_pa);
-    let on_plateau = p0.is_none_or(|p| p <= floor);
-    if !cold && !on_plateau {
-        return search(&f, p0.unwrap_or(rel_lo), (rel_lo, rel_hi), 24, true); // near p0
-    }
-    // The grid, and the flat level the chamber pressure channels share across runs.
-    let (k, xs, fs) = scan(&f, rel_lo, rel_hi, 24);
-    let mut best = (xs[k], fs[k]);
-    if let Some(p) = ctx.flat_floor_pa.filter(|p| *p > rel_lo && *p < rel_hi) {
-        let fp = f(p);
-        if fp < best.1 {
-            best = (p, fp);
-        }
-    }
+    // The flat level the chamber pressure channels share across runs, when there is one: a
+    // candidate beside the grid (cold) or the warm start.
+    let flat = ctx.flat_floor_pa.filter(|p| *p > rel_lo && *p < rel_hi);
     if cold {
-        best.0
-    } else {
-        search(&f, best.0, (rel_lo, rel_hi), 24, true)
+        let (k, xs, fs) = scan(&f, rel_lo, rel_hi, 24);
+        return match flat {
+            Some(p) if f(p) < fs[k] => p,
+            _ => xs[k],
+        };
     }
+    // A warm start on the plateau (it clamped nothing at the coefficients it was found with,
+    // e.g. before the inertia that makes the chambers reach the floor was in the model) says
+    // nothing about where the optimum is: the flat level is searched instead when it fits
+    // better.
+    let p0 = inner.cav.map_or(rel_lo, |c| c.release_pressure_pa);
+    let start = match flat {
+        Some(p) if p0 <= floor && f(p) < f(p0) => p,
+        _ => p0,
+    };
+    search(&f, start, (rel_lo, rel_hi), 24, true) // near the start
 }
 
 /// The lowest filling-chamber pressure of any run at coefficients `theta` (on the sub-steps the
@@ -1033,6 +1031,7 @@ pub enum Start<'a> {
 
 /// The cavitation limits a fit searches (void persistence, inlet hose sensor law): vaporous (1)
 /// and gaseous (0) with the pump's hose law, and when the `p_supply_pa` channel is present
+/// and the chamber pressure channels show a floor shared across runs ([`Context::flat_floor_pa`]),
 /// gaseous with the sensor following the column ([`HoseLaw::FollowsColumn`]: with no void the
 /// liquid stays against the piston; a vaporous void parts the column from it, so that pair is
 /// not tried).
@@ -1041,7 +1040,9 @@ fn cavitation_limits(ctx: &Context) -> Vec<Option<(f64, HoseLaw)>> {
         Some((1.0, HoseLaw::StaticHead)),
         Some((0.0, HoseLaw::StaticHead)),
     ];
-    if ctx.present.contains(&Channel::PSupply) {
+    // The sensor law matters only during clamps: tried when the chamber pressure channels
+    // show a floor shared across runs (speed: a third limit costs a third more).
+    if ctx.present.contains(&Channel::PSupply) && ctx.flat_floor_pa.is_some() {
         out.push(Some((0.0, HoseLaw::FollowsColumn)));
     }
     out
