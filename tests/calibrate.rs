@@ -232,7 +232,11 @@ fn friction_and_cracking_indistinguishable_without_pressures() {
     let j = cal.report();
     let acc = accepted(&j);
     assert_eq!(acc.len(), 1, "{:?}", j.effects);
-    assert!(acc[0] == "coulomb_friction" || acc[0] == "valve_cracking");
+    assert!(
+        acc[0] == "coulomb_friction" || acc[0] == "valve_cracking",
+        "{acc:?}: {:?}",
+        j.effects
+    );
     let ind = &j.indistinguishable;
     assert_eq!(ind.len(), 1, "{ind:?}");
     let pair = [ind[0].accepted, ind[0].indistinguishable_from[0]];
@@ -790,11 +794,18 @@ fn zero_gain_effect_is_rejected_with_its_reason() {
     assert!(vc.rejected_because.is_some(), "{vc:?}");
 }
 
-/// Clean data over 20 seeds: nothing added (a short 3-run campaign to keep the test quick).
+/// Clean data over 20 seeds: nothing added (a short 3-run campaign to keep the test quick),
+/// the plain sinusoid and the lab-style actuator (third harmonic, creep, hose sensor following
+/// the column: issue 23's campaigns, shortened to the 3 fastest runs of the 20-run matrix,
+/// 3 cycles at 100 Hz) alternately.
 #[test]
 fn clean_data_gains_nothing_over_20_seeds() {
     for seed in 100..120 {
-        let mut o = small(&[], seed);
+        let mut o = if seed % 2 == 0 {
+            small(&[], seed)
+        } else {
+            lab_style(&[], seed)
+        };
         o.runs.truncate(3);
         o.cycles = 3.0;
         let (_d, j) = calibrated(&o);
@@ -936,10 +947,14 @@ fn rejected_trial(
 }
 
 /// No passengers: an effect whose held-out gain on every channel is within noise is rejected,
-/// whatever its Wald statistic. On issue 23's campaign (8 m inlet hose, gaseous cavitation
-/// at 70 kPa absolute, the hose sensor following the column) the original selection accepted
-/// a valve cracking of 0.16 kPa at step 2 (held-out force RMSE 8.65 N before and 8.64 N after,
-/// p2 2327 -> 2319 Pa with a 250 Pa floor; Wald and the pooled held-out test passed).
+/// whatever its Wald statistic. A campaign whose structured residual the library cannot fit:
+/// an 8 m inlet hose with vaporous cavitation at 70 kPa absolute and the hose sensor following
+/// the column (with a void the calibrator does not try that sensor law, see
+/// `long_hose_gaseous_cavitation_is_named_with_inertia`). A valve cracking of about 0.08 kPa
+/// passes cross-validation, BIC, Wald and the pooled held-out test at step 3 (held-out force
+/// RMSE 12.04 N before and after; p1 chi2 gain 512 +- 377 on a held-out chi2 of 384,000) and
+/// only the per-channel passenger test rejects it. (Issue 23's first passenger, 0.16 kPa on
+/// the same campaign with gaseous cavitation, is gone since cavitation is named there.)
 #[test]
 fn zero_gain_passenger_is_rejected() {
     use wavepump::calibrate::select::Rejection;
@@ -947,7 +962,7 @@ fn zero_gain_passenger_is_rejected() {
     let o = lab_style(
         &[
             "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
-            "cavitation:release_pressure_pa=70000,void_persistence=0",
+            "cavitation:release_pressure_pa=70000,void_persistence=1",
         ],
         1,
     );
@@ -970,6 +985,49 @@ fn zero_gain_passenger_is_rejected() {
             t.effect
         );
     }
+}
+
+/// Issue 23: a long inlet hose (8 m, and 3 m outlet) with the filling chamber floored at a
+/// gas-release pressure of 70 kPa absolute (gaseous cavitation), the inlet hose sensor
+/// following the column's inertia during the clamp, on the lab-style campaign. Before: the
+/// inertia came out 7.44 m, cavitation was not named (its search stayed on the plateau where
+/// it clamps nothing, and with the pump's hose law a clamp made the `p_supply_pa` channel
+/// worse), held-out force error 2.19 x the noise floor. Now gaseous cavitation and fluid
+/// inertia are named, with the sensor law, no valve-cracking passenger.
+#[test]
+fn long_hose_gaseous_cavitation_is_named_with_inertia() {
+    let o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            "cavitation:release_pressure_pa=70000,void_persistence=0",
+        ],
+        1,
+    );
+    let (_d, j) = calibrated(&o);
+    let mut acc = accepted(&j);
+    acc.sort();
+    assert_eq!(acc, ["cavitation", "fluid_inertia"], "{:?}", j.effects);
+    within(&j, "cavitation.release_pressure_pa", 70000.0, 0.10);
+    within(&j, "fluid_inertia.inlet_hose_length_m", 8.0, 0.10);
+    within(&j, "fluid_inertia.outlet_hose_length_m", 3.0, 0.10);
+    assert_eq!(
+        j.fitted["cavitation.limit"],
+        wavepump::calibrate::report::ParameterValue::Limit(CavitationLimit::Gaseous)
+    );
+    assert_eq!(
+        j.fitted["cavitation.supply_sensor"],
+        wavepump::calibrate::report::ParameterValue::HoseSensor(
+            wavepump::calibrate::model::HoseLaw::FollowsColumn
+        )
+    );
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert!(
+        !j.unexplained_residual.value,
+        "{:?}",
+        j.unexplained_residual
+    );
 }
 
 /// Issue 23: a seal whose friction changes smoothly across about 2 mm/s around zero velocity
@@ -1005,6 +1063,28 @@ fn regularised_friction_is_told_apart_from_coulomb() {
     let noise = j.noise_floor_force_n;
     let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
     assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    // Its local evidence: on the force channel, in a bin next to a reversal (a phase bin
+    // within 15 deg of the top or bottom, or a velocity bin touching zero), strong.
+    let st = j
+        .effects
+        .iter()
+        .find(|e| e.accepted && e.name == LibraryEffect::StribeckFriction)
+        .unwrap();
+    let local = st.local_evidence.as_ref().expect("local evidence");
+    assert!(local.strong && local.channel == Channel::Force, "{local:?}");
+    let at_reversal = [
+        "phase 75-90 deg",
+        "phase 90-105 deg",
+        "phase 255-270 deg",
+        "phase 270-285 deg",
+        "velocity -0.17..0.00 of its peak",
+        "velocity 0.00..0.17 of its peak",
+    ];
+    assert!(at_reversal.contains(&local.bin.as_str()), "{local:?}");
+    assert!(
+        local.heldout_chi2_gain > 5.0 * local.heldout_chi2_gain_uncertainty,
+        "{local:?}"
+    );
 }
 
 /// A transition the data cannot resolve (0.5 mm/s at 50 Hz, where the velocity moves by

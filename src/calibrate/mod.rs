@@ -4,6 +4,8 @@
 pub mod blocks;
 pub mod campaign;
 pub mod fit;
+mod floor;
+pub mod heldout;
 pub mod kinematics;
 pub mod library;
 pub mod model;

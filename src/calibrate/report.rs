@@ -5,7 +5,7 @@ use super::campaign::SkippedRun;
 use super::campaign::{Campaign, Channel};
 use super::fit::{Context, Fit, Status};
 use super::library::LibraryEffect;
-use super::model::{Param, Split, NCH};
+use super::model::{HoseLaw, Param, Split, NCH};
 use super::residual::{signature_correlations, ChannelStructure};
 use super::select::{Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
@@ -70,6 +70,9 @@ pub struct Calibration {
 pub enum ParameterValue {
     Number(f64),
     Limit(CavitationLimit),
+    /// For cavitation, what the inlet hose sensor reads during a clamp (`supply_sensor`,
+    /// written only when it is not the pump's law).
+    HoseSensor(HoseLaw),
     /// A number that was not finite (written as `null`).
     Unknown,
 }
@@ -285,6 +288,9 @@ pub struct EffectEntry {
     #[serde(flatten, with = "heldout_rmse_keys")]
     pub heldout_rmse: ChannelValues,
     pub indistinguishable_from: Vec<LibraryEffect>,
+    /// The held-out gain in the phase or velocity bin where it is largest (`null` when
+    /// nothing is held out).
+    pub local_evidence: Option<LocalEvidenceEntry>,
     pub name: LibraryEffect,
     /// The effect's parameters by their keys within the effect.
     pub parameters: BTreeMap<String, ParameterValue>,
@@ -294,6 +300,25 @@ pub struct EffectEntry {
     pub step: usize,
     pub wald: Option<f64>,
     pub wald_limit: Option<f64>,
+}
+
+/// A candidate's local evidence ([`crate::calibrate::heldout::LocalEvidence`]): the held-out
+/// chi^2 gain over the current model in the bin of the residual analysis where it is largest
+/// in standard uncertainties.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LocalEvidenceEntry {
+    /// `phase A-B deg` or `velocity A..B of its peak`.
+    pub bin: String,
+    pub channel: Channel,
+    #[serde(with = "serde_nan")]
+    pub heldout_chi2_before: f64,
+    #[serde(with = "serde_nan")]
+    pub heldout_chi2_gain: f64,
+    #[serde(with = "serde_nan")]
+    pub heldout_chi2_gain_uncertainty: f64,
+    pub samples: usize,
+    /// Whether it is strong enough to stand in for the Wald and passenger tests.
+    pub strong: bool,
 }
 
 /// Accepted effect and the candidates it cannot be told apart from.
@@ -398,6 +423,9 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
                 CavitationLimit::Gaseous
             };
             v.insert("limit".into(), ParameterValue::Limit(limit));
+            if fit.hose != HoseLaw::default() {
+                v.insert("supply_sensor".into(), ParameterValue::HoseSensor(fit.hose));
+            }
         }
         Some(LibraryEffect::Flowmeter) => {
             put(
@@ -512,6 +540,15 @@ impl CalibrationRun {
             heldout_chi2_gain_uncertainty: t.heldout.map(|h| h.total.uncertainty),
             heldout_rmse: ChannelValues::of(&self.ctx.present, |ch| t.fit.heldout_rmse[ch.index()]),
             indistinguishable_from: self.twins(t.effect),
+            local_evidence: t.local.map(|l| LocalEvidenceEntry {
+                bin: l.band.to_string(),
+                channel: l.channel,
+                heldout_chi2_before: l.gain.before,
+                heldout_chi2_gain: l.gain.gain,
+                heldout_chi2_gain_uncertainty: l.gain.uncertainty,
+                samples: l.gain.samples,
+                strong: l.strong(),
+            }),
             name: t.effect,
             parameters,
             rejected_because: t.reason.as_ref().map(ToString::to_string),
@@ -663,8 +700,8 @@ impl CalibrationRun {
     }
 
     /// The `--write-pump` TOML fragment: `[pump]`, `[fluid]`, `[effects]` of a case file.
-    /// Sensor effects (offsets, flow meter) describe the instruments, not the pump, and are
-    /// written as comments.
+    /// Sensor effects (offsets, flow meter, the inlet hose sensor's law during a clamp)
+    /// describe the instruments, not the pump, and are written as comments.
     pub fn pump_fragment(&self) -> Result<String> {
         #[derive(serde::Serialize)]
         struct Fragment {
@@ -693,6 +730,7 @@ impl CalibrationRun {
             if k.starts_with("force_offset")
                 || k.starts_with("pressure_offset")
                 || k.starts_with("flowmeter")
+                || k == "cavitation.supply_sensor"
             {
                 let _ = writeln!(out, "# sensor: {k} = {v}");
             }
@@ -1029,12 +1067,18 @@ pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
             t[Param::Cracking.index()] * (p.area_lower_m2() + p.area_upper_m2())
         ),
         LibraryEffect::Cavitation => format!(
-            "filling chamber clamped at {:.1} kPa absolute ({})",
+            "filling chamber clamped at {:.1} kPa absolute ({}{})",
             f.release_pa.unwrap_or(f64::NAN) / 1000.0,
             if f.void_persistence == 1.0 {
                 "vaporous cavitation: the void is refilled before the pressure recovers"
             } else {
                 "gaseous cavitation: the pressure floors and recovers with the liquid pressure, no void"
+            },
+            match f.hose {
+                HoseLaw::StaticHead => "",
+                HoseLaw::FollowsColumn => {
+                    "; the inlet hose sensor shows the column's acceleration head during the clamp"
+                }
             }
         ),
         LibraryEffect::ForceOffset => format!("load-cell zero offset {:.2} N", t[Param::ForceOffset.index()]),
