@@ -10,8 +10,9 @@ use wavepump::report::output::{
     ensure_dir, format_f64, write_atomic, write_json_atomic, CsvTable, OutputError,
 };
 use wavepump::report::plot::{
-    heatmap, line_plot, marching_squares, region_plot, render_rgb, stacked_time_series, viridis,
-    Figure, Heatmap, LinePlot, Panel, PlotError, PlotFiles, RegionPlot, Series, SeriesStyle,
+    feasible_region, heatmap, line_plot, region_plot, render_rgb, stacked_time_series, viridis,
+    zero_contour, Figure, Heatmap, LinePlot, Panel, PlotError, PlotFiles, RegionPlot, Series,
+    SeriesStyle,
 };
 
 const PNG_MAGIC: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
@@ -396,7 +397,7 @@ fn region_plot_writes_png_and_svg() {
 }
 
 #[test]
-fn marching_squares_finds_a_circle() {
+fn zero_contour_finds_a_circle() {
     let n = 41;
     let c: Vec<f64> = (0..n)
         .map(|i| -1.0 + 2.0 * i as f64 / (n - 1) as f64)
@@ -405,34 +406,144 @@ fn marching_squares_finds_a_circle() {
         .iter()
         .map(|&y| c.iter().map(|&x| x * x + y * y - 0.5).collect())
         .collect();
-    let segs = marching_squares(&c, &c, &g);
+    let segs = zero_contour(&c, &c, &g);
     assert!(segs.len() > 50);
     for s in &segs {
-        for (x, y) in s {
+        for (x, y) in [s.a, s.b] {
             let r = (x * x + y * y).sqrt();
             assert!(
                 (r - 0.5f64.sqrt()).abs() < 0.01,
                 "point off the circle: r = {r}"
             );
         }
+        // The gradient of x^2 + y^2 points outwards: (x, y) . grad > 0.
+        let m = ((s.a.0 + s.b.0) / 2.0, (s.a.1 + s.b.1) / 2.0);
+        assert!(
+            m.0 * s.grad.0 + m.1 * s.grad.1 > 0.0,
+            "gradient inwards at {m:?}"
+        );
     }
-    // Saddle cell: both diagonals crossed, two segments.
-    let segs = marching_squares(
+    // Saddle cell with a zero centre: every piece ends at the centre.
+    let segs = zero_contour(
         &[0.0, 1.0],
         &[0.0, 1.0],
         &[vec![1.0, -1.0], vec![-1.0, 1.0]],
     );
-    assert_eq!(segs.len(), 2);
+    assert!(!segs.is_empty());
+    assert!(segs.iter().all(|s| s.a == (0.5, 0.5) || s.b == (0.5, 0.5)));
     // No crossing, and NaN corners are skipped.
-    assert!(
-        marching_squares(&[0.0, 1.0], &[0.0, 1.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]).is_empty()
-    );
-    assert!(marching_squares(
+    assert!(zero_contour(&[0.0, 1.0], &[0.0, 1.0], &[vec![1.0, 1.0], vec![1.0, 1.0]]).is_empty());
+    assert!(zero_contour(
         &[0.0, 1.0],
         &[0.0, 1.0],
         &[vec![f64::NAN, -1.0], vec![1.0, 1.0]]
     )
     .is_empty());
+}
+
+/// Shoelace area of a polygon.
+fn polygon_area(p: &[(f64, f64)]) -> f64 {
+    let n = p.len();
+    (0..n)
+        .map(|k| p[k].0 * p[(k + 1) % n].1 - p[(k + 1) % n].0 * p[k].1)
+        .sum::<f64>()
+        .abs()
+        / 2.0
+}
+
+#[test]
+fn feasible_region_is_exact_for_linear_constraints_and_converges_for_a_disk() {
+    // Two linear constraints on the unit square: x + y <= 1.2 and y >= 0.3 x. Linear fields
+    // are interpolated exactly, so the shaded area is the polygon's closed form.
+    let c: Vec<f64> = (0..7).map(|i| i as f64 / 6.0).collect();
+    let field = |f: &dyn Fn(f64, f64) -> f64| -> Vec<Vec<f64>> {
+        c.iter()
+            .map(|&y| c.iter().map(|&x| f(x, y)).collect())
+            .collect()
+    };
+    let g1 = field(&|x, y| x + y - 1.2);
+    let g2 = field(&|x, y| 0.3 * x - y);
+    let polys = feasible_region(&c, &c, &[&g1, &g2], &[]);
+    let area: f64 = polys.iter().map(|p| polygon_area(p)).sum();
+    // The square minus {x + y > 1.2} (a triangle of legs 0.8) minus the part of {y < 0.3 x}
+    // with x + y <= 1.2, the quadrilateral (0,0), (1,0), (1,0.2), (12/13, 3.6/13).
+    let cut = polygon_area(&[
+        (0.0, 0.0),
+        (1.0, 0.0),
+        (1.0, 0.2),
+        (12.0 / 13.0, 3.6 / 13.0),
+    ]);
+    let exact = 1.0 - 0.8 * 0.8 / 2.0 - cut;
+    assert!((area - exact).abs() < 1e-12, "area {area} vs {exact}");
+    // Every vertex meets both constraints (to rounding).
+    for (x, y) in polys.iter().flatten() {
+        assert!(
+            x + y - 1.2 <= 1e-12 && 0.3 * x - y <= 1e-12,
+            "({x}, {y}) infeasible"
+        );
+    }
+    // A disk of radius^2 0.5: the area converges to pi r^2 at second order in the cell size.
+    let disk_err = |n: usize| {
+        let c: Vec<f64> = (0..n)
+            .map(|i| -1.0 + 2.0 * i as f64 / (n - 1) as f64)
+            .collect();
+        let g: Vec<Vec<f64>> = c
+            .iter()
+            .map(|&y| c.iter().map(|&x| x * x + y * y - 0.5).collect())
+            .collect();
+        let a: f64 = feasible_region(&c, &c, &[&g], &[])
+            .iter()
+            .map(|p| polygon_area(p))
+            .sum();
+        (a - std::f64::consts::PI * 0.5).abs()
+    };
+    let (e1, e2) = (disk_err(21), disk_err(41));
+    assert!(e1 < 0.02 && e2 < e1 / 3.0, "disk area errors {e1}, {e2}");
+    // A corner flagged infeasible for another reason (every g <= 0 there) drops its cell:
+    // the corner cell's feasible part is 1/36 less the triangle under y = 0.3 x (1/240).
+    let mut mask = vec![vec![true; 7]; 7];
+    mask[0][0] = false;
+    let masked: f64 = feasible_region(&c, &c, &[&g1, &g2], &mask)
+        .iter()
+        .map(|p| polygon_area(p))
+        .sum();
+    assert!(
+        (exact - masked - (1.0 / 36.0 - 1.0 / 240.0)).abs() < 1e-12,
+        "masked area {masked}"
+    );
+}
+
+#[test]
+fn region_legend_lists_only_drawn_boundaries() {
+    let (_keep, dir) = out_dir();
+    let c: Vec<f64> = (0..11).map(|i| i as f64 / 10.0).collect();
+    let field = |f: &dyn Fn(f64, f64) -> f64| -> Vec<Vec<f64>> {
+        c.iter()
+            .map(|&y| c.iter().map(|&x| f(x, y)).collect())
+            .collect()
+    };
+    let spec = RegionPlot {
+        title: "Legend check".into(),
+        x_label: "Piston diameter [m]".into(),
+        y_label: "Orifice diameter [m]".into(),
+        x: c.clone(),
+        y: c.clone(),
+        feasible: vec![],
+        boundaries: vec![
+            ("drawn_one".into(), field(&|x, y| x + y - 1.0)),
+            ("always_met".into(), field(&|x, _| x - 5.0)),
+            ("never_met".into(), field(&|_, y| 5.0 - y)),
+        ],
+        marker: Some((0.2, 0.3, "optimum".into())),
+    };
+    let files = region_plot(&dir.join("legend_check"), &spec).unwrap();
+    check_plot(&files, Figure::Region(&spec));
+    let svg = fs::read_to_string(&files.svg).unwrap();
+    assert!(svg.contains("drawn_one = limit"));
+    assert!(!svg.contains("always_met = limit") && !svg.contains("never_met = limit"));
+    assert!(svg.contains("always_met: met everywhere"));
+    assert!(svg.contains("never_met: violated everywhere"));
+    assert!(svg.contains("Ticks mark each boundary"));
 }
 
 #[test]

@@ -213,7 +213,7 @@ pub fn write_report_page(
             "Worst scaled constraint per iteration (at or below 0 is feasible).",
         ));
         if region {
-            page.figures.push(FigureRef::new("region", "A slice of the design space through the optimum: each constraint's boundary, the infeasible side shaded, the optimum marked."));
+            page.figures.push(FigureRef::new("region", "A slice of the design space through the optimum: the feasible region shaded, each constraint's boundary ticked on its feasible side, the optimum marked."));
         }
     }
     let effects = study.pump.effects.enabled_names();

@@ -232,8 +232,8 @@ pub fn region_slice(
     }
     Some(RegionPlot {
         title: "Feasible region: piston x orifice diameter (other variables at the optimum)".into(),
-        x_label: "piston diameter [m]".into(),
-        y_label: "orifice diameter [m]".into(),
+        x_label: "Piston diameter [m]".into(),
+        y_label: "Orifice diameter [m]".into(),
         x: xs,
         y: ys,
         feasible,

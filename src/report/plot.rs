@@ -27,6 +27,9 @@ use thiserror::Error;
 
 use super::output::{commit_temp, create_temp_beside, write_atomic, OutputError};
 
+mod region;
+pub use region::{feasible_polygons, feasible_region, zero_contour, ContourSegment};
+
 /// Font family name under which the bundled font is registered.
 pub const FONT: &str = "sans-serif";
 
@@ -219,7 +222,7 @@ impl Figure<'_> {
             Figure::Line(_) => (1200, 800),
             Figure::Stacked { panels, .. } => (1200, 90 + 240 * panels.len().max(1) as u32),
             Figure::Heatmap(_) => (1200, 900),
-            Figure::Region(_) => (1100, 900),
+            Figure::Region(_) => (1300, 900),
             Figure::Bar(_) => (1200, 800),
         }
     }
@@ -353,39 +356,9 @@ fn axis_text<'a, 'b, 'm, X: Ranged, Y: Ranged, DB: DrawingBackend>(
         .axis_desc_style(font(DESC_SIZE))
 }
 
-/// The size of a chart's legend box.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Legend {
-    /// A whole figure's legend.
-    Full,
-    /// A panel's legend in a stacked figure (smaller text, less margin).
-    Compact,
-}
-
 /// A legend swatch of a line: 24 px of the series' stroke at the legend entry's point.
 fn line_swatch((x, y): (i32, i32), color: RGBColor, width: u32) -> PathElement<(i32, i32)> {
     PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
-}
-
-/// The legend box every chart uses: upper right, on translucent white, grey border.
-fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    legend: Legend,
-    title: &str,
-) -> Result<(), PlotError> {
-    let (opacity, size, margin) = match legend {
-        Legend::Full => (0.9, LEGEND_SIZE, 12),
-        Legend::Compact => (0.85, LEGEND_SIZE - 2.0, 8),
-    };
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(opacity))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(font(size))
-        .margin(margin)
-        .draw()
-        .map_err(|e| draw_err(title, e))
 }
 
 fn draw_err<E: std::error::Error + Send + Sync>(
@@ -761,7 +734,7 @@ fn draw_figure<DB: DrawingBackend>(
         }
         Figure::Stacked { title, t, panels } => draw_stacked(root, title, t, panels),
         Figure::Heatmap(s) => draw_heatmap(root, s),
-        Figure::Region(s) => draw_region(root, s),
+        Figure::Region(s) => region::draw_region(root, s),
         Figure::Bar(s) => draw_bars(root, s),
     }
 }
@@ -959,7 +932,16 @@ fn draw_stacked<DB: DrawingBackend>(
         check_axis(title, &tr)?;
         check_axis(title, &yr)?;
         let ytol = (yr.end - yr.start) * 1e-9;
-        let mut chart = ChartBuilder::on(area)
+        let named = p.series.iter().any(|(n, _)| !n.is_empty());
+        // The legend sits in a column right of its panel, never over the traces.
+        let (plot_area, legend_area) = if named {
+            let w = area.dim_in_pixel().0 as i32;
+            let (a, b) = area.split_horizontally(w - PANEL_LEGEND_WIDTH);
+            (a, Some(b))
+        } else {
+            (area.clone(), None)
+        };
+        let mut chart = ChartBuilder::on(&plot_area)
             .margin_left(20)
             .margin_right(20)
             .margin_top(8)
@@ -985,23 +967,45 @@ fn draw_stacked<DB: DrawingBackend>(
             mesh.x_label_style(font(TICK_SIZE).color(&TRANSPARENT));
         }
         mesh.draw().map_err(de)?;
-        for (j, (name, y)) in p.series.iter().enumerate() {
+        for (j, (_, y)) in p.series.iter().enumerate() {
             let color = palette(j);
-            let mut labelled = false;
             for run in finite_runs(t, y, |_| true) {
-                let ann = chart
+                chart
                     .draw_series(LineSeries::new(run, color.stroke_width(2)))
                     .map_err(de)?;
-                if !labelled {
-                    labelled = true;
-                    ann.label(name.clone())
-                        .legend(move |(x, y)| line_swatch((x, y), color, 2));
-                }
             }
         }
-        if p.series.iter().any(|(n, _)| !n.is_empty()) {
-            draw_legend(&mut chart, Legend::Compact, title)?;
+        if let Some(legend) = legend_area {
+            draw_panel_legend(&legend, p, title)?;
         }
+    }
+    Ok(())
+}
+
+/// Width of the legend column right of each stacked panel [px].
+const PANEL_LEGEND_WIDTH: i32 = 250;
+
+/// A stacked panel's legend in its own column: a line swatch and the wrapped name of each
+/// named series.
+fn draw_panel_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    title: &str,
+) -> Result<(), PlotError> {
+    let de = |e| draw_err(title, e);
+    let style = font(LEGEND_SIZE - 1.0);
+    let mut y = 14;
+    for (j, (name, _)) in p.series.iter().enumerate() {
+        if name.is_empty() {
+            continue;
+        }
+        area.draw(&line_swatch((4, y + 9), palette(j), 2))
+            .map_err(de)?;
+        for line in wrap(name, 22) {
+            area.draw_text(&line, &style, (38, y)).map_err(de)?;
+            y += 20;
+        }
+        y += 6;
     }
     Ok(())
 }
@@ -1216,216 +1220,6 @@ fn draw_colorbar<DB: DrawingBackend>(
         BLACK.stroke_width(1),
     )))
     .map_err(de)?;
-    Ok(())
-}
-
-/// Zero-contour line segments of `g` on the grid `(x, y)` (`g[j][i]` at `(x[i], y[j])`) by
-/// marching squares with linear interpolation along cell edges; saddle cells are resolved by
-/// the cell-centre average. Cells with a non-finite corner are skipped.
-pub fn marching_squares(x: &[f64], y: &[f64], g: &[Vec<f64>]) -> Vec<[(f64, f64); 2]> {
-    let mut segs = Vec::new();
-    let ny = y.len().min(g.len());
-    for j in 0..ny.saturating_sub(1) {
-        let nx = x.len().min(g[j].len()).min(g[j + 1].len());
-        for i in 0..nx.saturating_sub(1) {
-            let (v00, v10, v01, v11) = (g[j][i], g[j][i + 1], g[j + 1][i], g[j + 1][i + 1]);
-            if ![v00, v10, v01, v11].iter().all(|v| v.is_finite()) {
-                continue;
-            }
-            let (x0, x1, y0, y1) = (x[i], x[i + 1], y[j], y[j + 1]);
-            let pos = |v: f64| v >= 0.0;
-            let cross = |a: f64, b: f64| {
-                let d = a - b;
-                if d == 0.0 {
-                    0.5
-                } else {
-                    a / d
-                }
-            };
-            // Crossings on bottom, right, top and left edges, in that order.
-            let mut p: [Option<(f64, f64)>; 4] = [None; 4];
-            if pos(v00) != pos(v10) {
-                p[0] = Some((x0 + cross(v00, v10) * (x1 - x0), y0));
-            }
-            if pos(v10) != pos(v11) {
-                p[1] = Some((x1, y0 + cross(v10, v11) * (y1 - y0)));
-            }
-            if pos(v01) != pos(v11) {
-                p[2] = Some((x0 + cross(v01, v11) * (x1 - x0), y1));
-            }
-            if pos(v00) != pos(v01) {
-                p[3] = Some((x0, y0 + cross(v00, v01) * (y1 - y0)));
-            }
-            match p {
-                [Some(b), Some(r), Some(t), Some(l)] => {
-                    let centre = (v00 + v10 + v01 + v11) / 4.0;
-                    if pos(centre) == pos(v00) {
-                        segs.push([b, r]);
-                        segs.push([t, l]);
-                    } else {
-                        segs.push([l, b]);
-                        segs.push([r, t]);
-                    }
-                }
-                _ => {
-                    let pts: Vec<_> = p.iter().flatten().copied().collect();
-                    if pts.len() == 2 {
-                        segs.push([pts[0], pts[1]]);
-                    }
-                }
-            }
-        }
-    }
-    segs
-}
-
-/// Polygons covering the feasible part of the grid: for each grid cell, the marching-squares
-/// polygon of the feasible corners (cut at edge midpoints where feasibility changes). A grid
-/// with a single row or column falls back to one rectangle per feasible point.
-pub fn feasible_polygons(x: &[f64], y: &[f64], feasible: &[Vec<bool>]) -> Vec<Vec<(f64, f64)>> {
-    let at = |j: usize, i: usize| {
-        feasible
-            .get(j)
-            .and_then(|r| r.get(i))
-            .copied()
-            .unwrap_or(false)
-    };
-    let mut polys = Vec::new();
-    if x.len() < 2 || y.len() < 2 {
-        let (xe, ye) = (edges(x), edges(y));
-        for j in 0..y.len() {
-            for i in 0..x.len() {
-                if at(j, i) {
-                    polys.push(vec![
-                        (xe[i], ye[j]),
-                        (xe[i + 1], ye[j]),
-                        (xe[i + 1], ye[j + 1]),
-                        (xe[i], ye[j + 1]),
-                    ]);
-                }
-            }
-        }
-        return polys;
-    }
-    for j in 0..y.len() - 1 {
-        for i in 0..x.len() - 1 {
-            // Corners counter-clockwise from the lower left.
-            let c = [
-                ((x[i], y[j]), at(j, i)),
-                ((x[i + 1], y[j]), at(j, i + 1)),
-                ((x[i + 1], y[j + 1]), at(j + 1, i + 1)),
-                ((x[i], y[j + 1]), at(j + 1, i)),
-            ];
-            let n_in = c.iter().filter(|k| k.1).count();
-            if n_in == 0 {
-                continue;
-            }
-            let mut poly = Vec::with_capacity(8);
-            for k in 0..4 {
-                let (p, inside) = c[k];
-                let (q, next_inside) = c[(k + 1) % 4];
-                if inside {
-                    poly.push(p);
-                }
-                if inside != next_inside {
-                    poly.push(((p.0 + q.0) / 2.0, (p.1 + q.1) / 2.0));
-                }
-            }
-            polys.push(poly);
-        }
-    }
-    polys
-}
-
-fn draw_region<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    s: &RegionPlot,
-) -> Result<(), PlotError> {
-    let de = |e| draw_err(&s.title, e);
-    let xe = edges(&s.x);
-    let ye = edges(&s.y);
-    // Axis range: the grid itself (cell edges would add half a cell of nothing).
-    let xr = if s.x.len() > 1 {
-        s.x[0]..s.x[s.x.len() - 1]
-    } else {
-        xe[0]..xe[1]
-    };
-    let yr = if s.y.len() > 1 {
-        s.y[0]..s.y[s.y.len() - 1]
-    } else {
-        ye[0]..ye[1]
-    };
-    check_axis(&s.title, &xr)?;
-    check_axis(&s.title, &yr)?;
-    let xtol = (xr.end - xr.start) * 1e-9;
-    let ytol = (yr.end - yr.start) * 1e-9;
-    let mut chart = ChartBuilder::on(root)
-        .caption(&s.title, font(TITLE_SIZE))
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(90)
-        .build_cartesian_2d(xr.clone(), yr.clone())
-        .map_err(de)?;
-    // Shading first (opaque, so abutting cells leave no seams), then the grid over it.
-    let shade = RGBColor(196, 232, 204);
-    if !s.feasible.is_empty() {
-        let polys = feasible_polygons(&s.x, &s.y, &s.feasible);
-        chart
-            .draw_series(
-                polys
-                    .iter()
-                    .map(|p| Polygon::new(p.clone(), shade.filled())),
-            )
-            .map_err(de)?
-            .label("Feasible")
-            .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], shade.filled()));
-        // The polygon rasteriser leaves hairline gaps between abutting cells; outlining
-        // each cell in the same colour closes them.
-        chart
-            .draw_series(polys.into_iter().map(|mut p| {
-                p.push(p[0]);
-                PathElement::new(p, shade.stroke_width(1))
-            }))
-            .map_err(de)?;
-    }
-    axis_text(&mut chart.configure_mesh(), &s.x_label, &s.y_label)
-        .x_label_formatter(&|v| format_tick(*v, xtol))
-        .y_label_formatter(&|v| format_tick(*v, ytol))
-        // Translucent grid lines, so they stay subtle over the shading too.
-        .bold_line_style(BLACK.mix(0.12))
-        .light_line_style(BLACK.mix(0.04))
-        .draw()
-        .map_err(de)?;
-    for (k, (name, g)) in s.boundaries.iter().enumerate() {
-        let color = palette(k);
-        let segs = marching_squares(&s.x, &s.y, g);
-        let ann = chart
-            .draw_series(
-                segs.into_iter()
-                    .map(|[a, b]| PathElement::new(vec![a, b], color.stroke_width(3))),
-            )
-            .map_err(de)?;
-        ann.label(name.clone())
-            .legend(move |(x, y)| line_swatch((x, y), color, 3));
-    }
-    if let Some((mx, my, label)) = &s.marker {
-        let (mx, my) = (*mx, *my);
-        let red = RGBColor(200, 0, 0);
-        let ann = chart
-            .draw_series([EmptyElement::at((mx, my))
-                + Circle::new((0, 0), 9, WHITE.filled())
-                + Circle::new((0, 0), 9, BLACK.stroke_width(2))
-                + Circle::new((0, 0), 5, red.filled())])
-            .map_err(de)?;
-        ann.label(label.clone()).legend(move |(x, y)| {
-            EmptyElement::at((x + 12, y))
-                + Circle::new((0, 0), 7, BLACK.stroke_width(2))
-                + Circle::new((0, 0), 4, red.filled())
-        });
-    }
-    if !s.feasible.is_empty() || !s.boundaries.is_empty() || s.marker.is_some() {
-        draw_legend(&mut chart, Legend::Full, &s.title)?;
-    }
     Ok(())
 }
 
