@@ -1,8 +1,9 @@
 //! The global rayon pool, built once, fallibly and with a cap, before any parallel work.
 //!
-//! The thread count is the one asked for (a `--threads N` flag, when a command has one), else
-//! `RAYON_NUM_THREADS`, else the available parallelism. It is capped at
-//! [`max_threads`] (4 x the available parallelism, at most [`MAX_THREADS`]) with a notice:
+//! The thread count is the one asked for (the global `--threads N` flag), else
+//! `RAYON_NUM_THREADS`, else the available parallelism. `--threads` 0 or above [`max_threads`]
+//! (4 x the available parallelism, at most [`MAX_THREADS`]) is refused naming the flag;
+//! `RAYON_NUM_THREADS` above it is capped with a notice:
 //! results are bit-identical for any thread count, so the cap never changes an answer, and
 //! `RAYON_NUM_THREADS=100000` no longer starts thousands of threads. A pool that cannot be
 //! built (threads cannot be spawned, say under a memory cap) is an error, not a panic.
@@ -43,6 +44,21 @@ pub fn thread_count(
     cap: usize,
 ) -> Result<PoolSetup> {
     let (asked, from) = match requested {
+        Some(0) => {
+            return Err(Error::value(
+                "--threads",
+                "0 threads: give at least 1 (or leave --threads out for the default)",
+            ))
+        }
+        Some(n) if n > cap => {
+            return Err(Error::value(
+                "--threads",
+                format!(
+                    "{n} is above the cap of {cap} threads (4 x the {} available cores, at most {MAX_THREADS})",
+                    available()
+                ),
+            ))
+        }
         Some(n) => (n, "--threads"),
         None => match env(ENV) {
             Some(v) => {
@@ -81,7 +97,7 @@ pub fn init_global_pool(requested: Option<usize>) -> Result<PoolSetup> {
             Error::failed(
                 "the thread pool",
                 format!(
-                    "cannot start {} threads (give fewer with {ENV})",
+                    "cannot start {} threads (give fewer with --threads or {ENV})",
                     setup.threads
                 ),
                 e,
@@ -102,6 +118,11 @@ mod tests {
         assert!(capped.notice.unwrap().contains("RAYON_NUM_THREADS 100000"));
         assert_eq!(thread_count(None, &env("3"), 8).unwrap().threads, 3);
         assert_eq!(thread_count(Some(2), &env("7"), 8).unwrap().threads, 2);
+        assert_eq!(thread_count(Some(8), &env("7"), 8).unwrap().threads, 8);
+        for bad in [0, 9] {
+            let e = thread_count(Some(bad), &env("7"), 8).unwrap_err();
+            assert!(e.to_string().contains("--threads"), "{e}");
+        }
         let e = thread_count(None, &env("many"), 8).unwrap_err();
         assert!(e.to_string().contains("RAYON_NUM_THREADS=`many`"), "{e}");
         let default = thread_count(None, &|_| None, MAX_THREADS).unwrap();

@@ -19,6 +19,11 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "wavepump", version, about, long_about = None, after_help = EXAMPLES)]
 pub struct Cli {
+    /// Worker threads for every command: 1 to 4 x the available cores (at most 1024).
+    /// Default: RAYON_NUM_THREADS when set, else the available cores. Results are
+    /// bit-identical for any count.
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -31,6 +36,7 @@ const EXAMPLES: &str = "Examples:
   wavepump synth-hindcast --out /tmp/h.csv --years 2            synthetic hourly hindcast CSV
   wavepump study studies/synthetic-10y-hindcast.toml        record study -> out/synthetic-10y-hindcast/
   wavepump optimise studies/optimise-lords-cove.toml        design optimisation -> out/optimise-lords-cove-optimise/
+  wavepump --threads 1 study studies/lords-cove.toml        the same answer on one thread
 
 Every command writes its folder whole, with report.html: the key tables, the plots and the
 inputs on one page to open in a browser. `wavepump <command> --help` lists each command's
@@ -57,7 +63,7 @@ pub enum Command {
 /// Run the parsed command (on the global thread pool, built first; docs/limits.md,
 /// "Threads").
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    let pool = wavepump::threads::init_global_pool(None)?;
+    let pool = wavepump::threads::init_global_pool(cli.threads)?;
     if let Some(notice) = pool.notice {
         eprintln!("notice: {notice}");
     }
