@@ -432,6 +432,11 @@ pub fn write_simulate_page(
     let effects = case.pump.effects.enabled_names();
     page.details.push(pump_table(&case.pump.params, &effects));
     page.inputs.push(Input::file("Case file", &case.path));
+    page.inputs.extend(
+        case.pump_file
+            .as_deref()
+            .map(|p| Input::file("Pump file", p)),
+    );
     write_page(&page, dir)?;
     Ok(())
 }

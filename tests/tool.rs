@@ -92,3 +92,164 @@ fn threads_zero_and_above_the_cap_are_refused_by_name() {
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("--threads"));
 }
+
+/// The `[pump]` table of the TOML `text` (its header line through the line before the next
+/// table), as written.
+fn pump_table(text: &str) -> String {
+    let start = text.find("[pump]\n").expect("a [pump] table");
+    let rest = &text[start + 7..];
+    let end = rest.find("\n[").map_or(rest.len(), |e| e + 1);
+    text[start..start + 7 + end].to_string()
+}
+
+/// Runs the study `study` into `dir/out_name` and returns its summary (timing aside) and CSVs.
+fn study_outputs(study: &Path, dir: &Path, out_name: &str) -> Vec<String> {
+    let out = dir.join(out_name);
+    ok(&wavepump(&[
+        "study",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    // The study file's own path differs by construction.
+    let mut summary = summary_sans_timing(&out);
+    summary.as_object_mut().unwrap().remove("study_file");
+    let mut v = vec![serde_json::to_string_pretty(&summary).unwrap()];
+    for csv in ["matrix_flow.csv", "regular.csv", "sea_states.csv"] {
+        v.push(fs::read_to_string(out.join(csv)).unwrap());
+    }
+    v
+}
+
+#[test]
+fn a_calibrated_pump_file_is_used_as_written_and_equals_pasting_it_inline() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let camp = d.join("camp");
+    ok(&wavepump(&[
+        "synth-campaign",
+        "--out",
+        camp.to_str().unwrap(),
+    ]));
+    let pump = d.join("calibrated-pump.toml");
+    ok(&wavepump(&[
+        "calibrate",
+        camp.join("campaign.toml").to_str().unwrap(),
+        "--out",
+        d.join("cal").to_str().unwrap(),
+        "--write-pump",
+        pump.to_str().unwrap(),
+    ]));
+    let pump_text = fs::read_to_string(&pump).unwrap();
+    let study_text = fs::read_to_string(small_study(d, 21, false)).unwrap();
+    let inline_pump = pump_table(&study_text);
+    // The study names the file (in place of its [pump]) ...
+    let by_file = d.join("by-file.toml");
+    fs::write(
+        &by_file,
+        study_text.replace(&inline_pump, "").replacen(
+            "name = ",
+            "pump = \"calibrated-pump.toml\"\nname = ",
+            1,
+        ),
+    )
+    .unwrap();
+    // ... or holds the file's [pump] table pasted in.
+    let pasted = d.join("pasted.toml");
+    fs::write(
+        &pasted,
+        study_text.replace(&inline_pump, &pump_table(&pump_text)),
+    )
+    .unwrap();
+    let a = study_outputs(&by_file, d, "a");
+    let b = study_outputs(&pasted, d, "b");
+    assert_eq!(a, b, "pump file and pasted [pump] give different results");
+    // The calibrated pump differs from the study's own (the fit moved C and c), so the
+    // comparison is not vacuous.
+    assert_ne!(pump_table(&pump_text), inline_pump);
+    let html = fs::read_to_string(d.join("a/report.html")).unwrap();
+    assert!(html.contains("Pump file") && html.contains("calibrated-pump.toml"));
+}
+
+#[test]
+fn pump_files_are_refused_by_name_when_doubled_missing_strict_or_inside_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let study_text = fs::read_to_string(small_study(d, 22, false)).unwrap();
+    let inline_pump = pump_table(&study_text);
+    let naming = |pump_line: &str, keep_inline: bool| -> String {
+        let body = if keep_inline {
+            study_text.clone()
+        } else {
+            study_text.replace(&inline_pump, "")
+        };
+        body.replacen("name = ", &format!("{pump_line}\nname = "), 1)
+    };
+    let refused = |name: &str, text: String, out: &Path, needles: &[&str]| {
+        let p = d.join(name);
+        fs::write(&p, text).unwrap();
+        let run = wavepump(&["study", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&run.stderr).to_string();
+        assert_eq!(run.status.code(), Some(2), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: {n:?} not in {err}");
+        }
+    };
+    let never = d.join("never");
+    fs::write(d.join("pump.toml"), &inline_pump).unwrap();
+    refused(
+        "both.toml",
+        naming("pump = \"pump.toml\"", true),
+        &never,
+        &["both.toml", "pump", "inline [pump]"],
+    );
+    refused(
+        "missing.toml",
+        naming("pump = \"no-such-pump.toml\"", false),
+        &never,
+        &["no-such-pump.toml"],
+    );
+    fs::write(
+        d.join("strict-pump.toml"),
+        inline_pump.replace("[pump]\n", "[pump]\nbore_mm = 63.5\n"),
+    )
+    .unwrap();
+    refused(
+        "strict.toml",
+        naming("pump = \"strict-pump.toml\"", false),
+        &never,
+        &["strict-pump.toml", "bore_mm"],
+    );
+    fs::write(
+        d.join("extra-pump.toml"),
+        format!("{inline_pump}\n[float]\nradius_m = 0.3\n"),
+    )
+    .unwrap();
+    refused(
+        "extra.toml",
+        naming("pump = \"extra-pump.toml\"", false),
+        &never,
+        &["extra-pump.toml", "float"],
+    );
+    // The pump file is an input: an output folder holding it is refused, naming it.
+    let out = d.join("out");
+    fs::create_dir(&out).unwrap();
+    fs::write(out.join("inside-pump.toml"), &inline_pump).unwrap();
+    refused(
+        "inside.toml",
+        naming("pump = \"out/inside-pump.toml\"", false),
+        &out,
+        &["inside-pump.toml"],
+    );
+    assert!(out.join("inside-pump.toml").exists());
+    assert!(!never.exists());
+    // And the good case runs.
+    let good = d.join("good.toml");
+    fs::write(&good, naming("pump = \"pump.toml\"", false)).unwrap();
+    ok(&wavepump(&[
+        "study",
+        good.to_str().unwrap(),
+        "--out",
+        d.join("g").to_str().unwrap(),
+    ]));
+}

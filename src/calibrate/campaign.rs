@@ -4,7 +4,8 @@
 //! reason; a bad run is skipped only when the caller asks for it (`--skip-bad-runs`), and is
 //! then listed in [`Campaign::skipped`].
 
-use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use crate::config::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
+use crate::config::sections::{EffectsSection, FluidSection, HeadsSection};
 use crate::config::{case::read_columns, parse_toml, read_text};
 use crate::error::{Error, Result};
 use crate::pump::{Effects, FluidParams, Heads, PumpParams};
@@ -21,8 +22,10 @@ pub struct CampaignFile {
     pub name: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    pub pump: PumpSection,
-    pub fluid: FluidSection,
+    /// An inline `[pump]` table or `pump = "FILE"` (see [`crate::config::pump_file`]).
+    pub pump: PumpEntry,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid: Option<FluidSection>,
     /// Effects known to be present; their parameters are held fixed.
     #[serde(default)]
     pub effects: EffectsSection,
@@ -192,6 +195,10 @@ pub struct Campaign {
     pub runs: Vec<RunData>,
     pub skipped: Vec<SkippedRun>,
     pub file: CampaignFile,
+    /// The `[fluid]` used (the campaign's, else its pump file's).
+    pub fluid_section: FluidSection,
+    /// The pump file of `pump = "FILE"`.
+    pub pump_file: Option<PathBuf>,
 }
 
 impl Campaign {
@@ -200,6 +207,7 @@ impl Campaign {
     pub fn input_files(&self) -> Vec<PathBuf> {
         let dir = self.path.parent().unwrap_or(Path::new("."));
         std::iter::once(self.path.clone())
+            .chain(self.pump_file.clone())
             .chain(self.file.runs.iter().map(|r| dir.join(&r.csv)))
             .collect()
     }
@@ -214,18 +222,19 @@ pub fn load_campaign(path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
 /// Check the TOML `text` of the campaign file `path` (errors name `path`; run CSVs are read
 /// relative to its folder). [`load_campaign`] is this on the file's text.
 pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
-    let file: CampaignFile = parse_toml(path, text)?;
-    let fluid = file.fluid.validate(path)?;
-    let fixed_damping = file.pump.damping(path, &file.fluid)?;
-    let mut section = file.pump.clone();
+    let file: CampaignFile = parse_toml(path, text).map_err(|e| explain_duplicate_pump(path, e))?;
+    let r = resolve_pump(path, &file.pump, file.fluid.as_ref(), &file.effects)?;
+    let fluid = r.fluid.validate(&r.fluid_path)?;
+    let fixed_damping = r.pump.damping(&r.pump_path, &r.fluid)?;
+    let mut section = r.pump.clone();
     if section.orifice_coefficient.is_none() {
         section.orifice_coefficient = Some(0.5);
     }
     if fixed_damping.is_none() {
         section.viscous_damping_n_s_m = Some(0.0);
     }
-    let params = section.validate(path, &file.fluid)?;
-    let known_effects = file.effects.validate(path, &fluid)?;
+    let params = section.validate(&r.pump_path, &r.fluid)?;
+    let known_effects = r.effects.validate(path, &fluid)?;
     if file.runs.is_empty() {
         return Err(Error::invalid(path, "run", "the campaign has no [[run]]"));
     }
@@ -271,10 +280,12 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
         fluid,
         known_effects,
         fixed_damping_n_s_m: fixed_damping,
-        fixed_orifice_coefficient: file.pump.orifice_coefficient,
+        fixed_orifice_coefficient: r.pump.orifice_coefficient,
         runs,
         skipped,
         file,
+        fluid_section: r.fluid,
+        pump_file: r.file,
     })
 }
 

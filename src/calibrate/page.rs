@@ -140,7 +140,7 @@ fn run_table(doc: &Value, cal: &Calibration) -> Result<Table, OutputError> {
 pub(crate) fn write_calibration_page(
     cal: &Calibration,
     force_plots: &[(String, String)],
-    campaign_file: &Path,
+    (campaign_file, pump_file): (&Path, Option<&Path>),
     dir: &Path,
 ) -> Result<(), OutputError> {
     let doc = serde_json::to_value(cal).map_err(|source| OutputError::Json {
@@ -188,6 +188,8 @@ pub(crate) fn write_calibration_page(
     page.details.push(run_table(&doc, cal)?);
     page.inputs
         .push(Input::file("Campaign file", campaign_file));
+    page.inputs
+        .extend(pump_file.map(|p| Input::file("Pump file", p)));
     write_page(&page, dir)?;
     Ok(())
 }

@@ -675,7 +675,7 @@ impl CalibrationRun {
         let (p, e) = self.calibrated_pump();
         let frag = Fragment {
             pump: PumpSection::from_params(&p),
-            fluid: self.campaign.file.fluid.clone(),
+            fluid: self.campaign.fluid_section.clone(),
             effects: EffectsSection::from_effects(&e),
         };
         let body =
@@ -975,7 +975,12 @@ impl CalibrationRun {
             .map_err(|e| Error::model("plot", e.to_string()))?;
         let _ = NCH;
         let _ = Status::Free;
-        super::page::write_calibration_page(&report, &force_plots, &self.campaign.path, dir)?;
+        super::page::write_calibration_page(
+            &report,
+            &force_plots,
+            (&self.campaign.path, self.campaign.pump_file.as_deref()),
+            dir,
+        )?;
         Ok(())
     }
 }

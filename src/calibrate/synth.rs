@@ -10,6 +10,7 @@
 use super::campaign::{CampaignFile, RunSection};
 use super::model::first_order_lag;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
+use crate::config::PumpEntry;
 use crate::error::{Error, Result};
 use crate::pump::prescribed::{evaluate, sinusoid};
 use crate::pump::{
@@ -714,15 +715,15 @@ fn campaign_file(opts: &SynthOptions, fluid: &FluidParams, runs: Vec<RunSection>
             "virtual campaign from wavepump synth-campaign (seed {}, noise {:?}); hidden truth in truth.json",
             opts.seed, opts.noise
         )),
-        pump,
-        fluid: FluidSection {
+        pump: PumpEntry::Inline(pump),
+        fluid: Some(FluidSection {
             density_kg_m3: fluid.density_kg_m3,
             temperature_c: fluid.temperature_c,
             vapour_pressure_pa: None,
             atmospheric_pressure_pa: None,
             gravity_m_s2: None,
             dynamic_viscosity_pa_s: None,
-        },
+        }),
         effects: EffectsSection::default(),
         runs,
     }

@@ -2,7 +2,8 @@
 //! Format: `docs/case-file.md`.
 
 use super::limits::Range;
-use super::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use super::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
+use super::sections::{EffectsSection, FluidSection, HeadsSection};
 use super::{limits, parse_toml, read_text, Checker};
 use crate::error::{Error, Result};
 use crate::pump::{Heads, Pump};
@@ -20,8 +21,9 @@ pub struct CaseFile {
     pub outlet_head_m: Option<f64>,
     /// ... or in a `[heads]` table.
     pub heads: Option<HeadsSection>,
-    pub pump: PumpSection,
-    pub fluid: FluidSection,
+    /// An inline `[pump]` table or `pump = "FILE"` (see [`super::pump_file`]).
+    pub pump: PumpEntry,
+    pub fluid: Option<FluidSection>,
     #[serde(default)]
     pub effects: EffectsSection,
     pub drive: DriveSection,
@@ -118,13 +120,16 @@ pub struct Case {
     pub solver: SolverSettings,
     /// The series CSV of a `position_series` or `force_series` drive.
     pub series_file: Option<PathBuf>,
+    /// The pump file of `pump = "FILE"`.
+    pub pump_file: Option<PathBuf>,
 }
 
 impl Case {
-    /// Every file the case reads: the case file and its series CSV. A run keeps them out of
-    /// its output folder.
+    /// Every file the case reads: the case file, its pump file and its series CSV. A run
+    /// keeps them out of its output folder.
     pub fn input_files(&self) -> Vec<PathBuf> {
         std::iter::once(self.path.clone())
+            .chain(self.pump_file.clone())
             .chain(self.series_file.clone())
             .collect()
     }
@@ -166,12 +171,13 @@ pub fn load_case(path: &Path) -> Result<Case> {
 /// Check the TOML `text` of the case file `path` (errors name `path`; series files are read
 /// relative to its folder). [`load_case`] is this on the file's text.
 pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
-    let raw: CaseFile = parse_toml(path, text)?;
+    let raw: CaseFile = parse_toml(path, text).map_err(|e| explain_duplicate_pump(path, e))?;
     let c = Checker { path };
-    let fluid = raw.fluid.validate(path)?;
-    let params = raw.pump.validate(path, &raw.fluid)?;
+    let r = resolve_pump(path, &raw.pump, raw.fluid.as_ref(), &raw.effects)?;
+    let fluid = r.fluid.validate(&r.fluid_path)?;
+    let params = r.pump.validate(&r.pump_path, &r.fluid)?;
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
-    let effects = raw.effects.validate(path, &fluid)?;
+    let effects = r.effects.validate(path, &fluid)?;
     let pump = Pump::new(params, fluid, heads, effects);
     let dir = path.parent().unwrap_or(Path::new("."));
     let series_file = match &raw.drive {
@@ -192,6 +198,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
         drive,
         solver,
         series_file,
+        pump_file: r.file,
     })
 }
 

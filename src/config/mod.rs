@@ -6,9 +6,11 @@
 
 pub mod case;
 pub mod limits;
+pub mod pump_file;
 pub mod sections;
 
 pub use case::{load_case, Case, DriveSpec, SolverSettings};
+pub use pump_file::{resolve_pump, PumpEntry, ResolvedPump};
 pub use sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
 
 use crate::error::{Error, Result};

@@ -138,6 +138,33 @@ pub struct EffectsSection {
     pub valve_cracking: Option<ValveCrackingSection>,
 }
 
+impl EffectsSection {
+    /// The effects of `self` and `other` together; the name of an effect both give is the
+    /// error.
+    pub fn combined(&self, other: &EffectsSection) -> std::result::Result<Self, &'static str> {
+        fn one<T: Copy>(
+            a: Option<T>,
+            b: Option<T>,
+            name: &'static str,
+        ) -> std::result::Result<Option<T>, &'static str> {
+            match (a, b) {
+                (Some(_), Some(_)) => Err(name),
+                (a, b) => Ok(a.or(b)),
+            }
+        }
+        Ok(EffectsSection {
+            fluid_inertia: one(self.fluid_inertia, other.fluid_inertia, "fluid_inertia")?,
+            cavitation: one(self.cavitation, other.cavitation, "cavitation")?,
+            coulomb_friction: one(
+                self.coulomb_friction,
+                other.coulomb_friction,
+                "coulomb_friction",
+            )?,
+            valve_cracking: one(self.valve_cracking, other.valve_cracking, "valve_cracking")?,
+        })
+    }
+}
+
 impl FluidSection {
     /// Checked fluid; vapour pressure from the temperature (Buck 1996) unless given.
     pub fn validate(&self, path: &Path) -> Result<FluidParams> {

@@ -3,7 +3,8 @@
 use crate::config::case::heads_of;
 use crate::config::limits::Range;
 use crate::config::limits::{MAX_BEM_BODIES, MAX_BEM_OMEGA_RAD_S};
-use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use crate::config::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
+use crate::config::sections::{EffectsSection, FluidSection, HeadsSection};
 use crate::config::{limits, parse_toml, read_text, Checker};
 use crate::drive::bem::wamit::MAX_LENGTH_SCALE_M;
 use crate::drive::bem::{BemData, BemOptions, FrequencyCaps, RANGE_TOLERANCE};
@@ -25,8 +26,9 @@ pub struct StudyFile {
     pub inlet_head_m: Option<f64>,
     pub outlet_head_m: Option<f64>,
     pub heads: Option<HeadsSection>,
-    pub pump: PumpSection,
-    pub fluid: FluidSection,
+    /// An inline `[pump]` table or `pump = "FILE"` (see [`crate::config::pump_file`]).
+    pub pump: PumpEntry,
+    pub fluid: Option<FluidSection>,
     #[serde(default)]
     pub effects: EffectsSection,
     pub float: Option<FloatSection>,
@@ -225,6 +227,8 @@ pub struct Study {
     pub description: Option<String>,
     pub path: PathBuf,
     pub pump: Pump,
+    /// The pump file of `pump = "FILE"`.
+    pub pump_file: Option<PathBuf>,
     pub drive: Drive,
     pub sea_states: SeaStateSet,
     pub settings: StudySettings,
@@ -235,12 +239,14 @@ pub struct Study {
 }
 
 impl Study {
-    /// Every file the study reads, each once, in a fixed order: the study file, the sea-state
+    /// Every file the study reads, each once, in a fixed order: the study file, its pump file,
+    /// the sea-state
     /// set's files (its sea-state file, the spectrum files of its sea states, its record files)
     /// and the drive's (RAO table; BEM file, with a WAMIT `.1`'s `.3` and `.hst`). Shards hash
     /// these (`docs/shards.md`); an output folder must not hold any of them.
     pub fn input_files(&self) -> Vec<PathBuf> {
         let mut files = vec![self.path.clone()];
+        files.extend(self.pump_file.clone());
         files.extend(self.sea_states.input_files());
         files.extend(self.drive.input_files());
         let mut seen = std::collections::HashSet::new();
@@ -277,12 +283,12 @@ pub fn load_study(path: &Path) -> Result<Study> {
 /// Check the TOML `text` of the study file `path` (errors name `path`; the sea-state and drive
 /// files are read relative to its folder). [`load_study`] is this on the file's text.
 pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
-    let raw: StudyFile = parse_toml(path, text)?;
+    let raw: StudyFile = parse_toml(path, text).map_err(|e| explain_duplicate_pump(path, e))?;
     let c = Checker { path };
     if raw.name.trim().is_empty() {
         return c.fail("name", "must not be empty");
     }
-    let pump = pump_of(&c, &raw)?;
+    let (pump, pump_file) = pump_of(&c, &raw)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let settings = settings_of(&c, dir, &raw.study)?;
     // Sizes are checked on the counted entries, before any sea state is validated or any
@@ -317,6 +323,7 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
         description: raw.description,
         path: path.to_path_buf(),
         pump,
+        pump_file,
         drive,
         sea_states,
         settings,
@@ -327,14 +334,16 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     })
 }
 
-/// The pump of the study: `[pump]`, `[fluid]`, the heads and `[effects]`.
-fn pump_of(c: &Checker, raw: &StudyFile) -> Result<Pump> {
+/// The pump of the study: `[pump]` (or its pump file), `[fluid]`, the heads and `[effects]`;
+/// with the pump file.
+fn pump_of(c: &Checker, raw: &StudyFile) -> Result<(Pump, Option<PathBuf>)> {
     let path = c.path;
-    let fluid = raw.fluid.validate(path)?;
-    let params = raw.pump.validate(path, &raw.fluid)?;
+    let r = resolve_pump(path, &raw.pump, raw.fluid.as_ref(), &raw.effects)?;
+    let fluid = r.fluid.validate(&r.fluid_path)?;
+    let params = r.pump.validate(&r.pump_path, &r.fluid)?;
     let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
-    let effects = raw.effects.validate(path, &fluid)?;
-    Ok(Pump::new(params, fluid, heads, effects))
+    let effects = r.effects.validate(path, &fluid)?;
+    Ok((Pump::new(params, fluid, heads, effects), r.file))
 }
 
 /// The checked `[study]` table; the sea-state file (relative to `dir`) must exist.

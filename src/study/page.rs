@@ -22,11 +22,18 @@ pub(crate) const MONTHS: [&str; 12] = [
 /// a BEM or RAO file of the drive.
 pub(crate) fn inputs(study: &Study) -> Vec<Input> {
     let ss = &study.sea_states;
-    let mut v = vec![
-        Input::file("Study file", &study.path).described(study.description.as_deref(), None),
+    let mut v =
+        vec![Input::file("Study file", &study.path).described(study.description.as_deref(), None)];
+    v.extend(
+        study
+            .pump_file
+            .as_deref()
+            .map(|p| Input::file("Pump file", p)),
+    );
+    v.push(
         Input::file("Sea states", &ss.file)
             .described(ss.description.as_deref(), ss.source.as_deref()),
-    ];
+    );
     match &study.drive {
         Drive::Bem(b) => v.push(Input {
             description: Some(b.summary_line()),
