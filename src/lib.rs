@@ -52,6 +52,7 @@ pub mod optimise;
 pub mod pump;
 pub(crate) mod qp;
 pub mod report;
+pub mod schema;
 pub mod sea;
 pub mod series;
 pub mod simulate;

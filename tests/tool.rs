@@ -253,3 +253,67 @@ fn pump_files_are_refused_by_name_when_doubled_missing_strict_or_inside_out() {
         d.join("g").to_str().unwrap(),
     ]));
 }
+
+#[test]
+fn checked_in_json_schemas_match_the_serde_types() {
+    let dir = common::repo("docs/schema");
+    let bless = std::env::var_os("WAVEPUMP_BLESS").is_some_and(|v| v == "1");
+    let mut stale = Vec::new();
+    for (name, schema) in wavepump::schema::file_schemas() {
+        let text = wavepump::schema::schema_text(&schema);
+        let path = dir.join(name);
+        if bless {
+            fs::create_dir_all(&dir).unwrap();
+            fs::write(&path, &text).unwrap();
+        } else if fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            stale.push(path.display().to_string());
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "stale JSON Schemas: {stale:?}; refresh them with \
+         `WAVEPUMP_BLESS=1 cargo test --release --locked --test tool checked_in_json_schemas` \
+         and commit docs/schema/"
+    );
+}
+
+#[test]
+fn the_schemas_know_every_key_of_the_examples_and_refuse_unknown_ones() {
+    let schemas: std::collections::BTreeMap<_, _> = wavepump::schema::file_schemas()
+        .into_iter()
+        .map(|(n, s)| (n, s.to_value()))
+        .collect();
+    let kind = |text: &str| {
+        if text.contains("\n[study]") {
+            "study.schema.json"
+        } else if text.contains("[[run]]") {
+            "campaign.schema.json"
+        } else {
+            "case.schema.json"
+        }
+    };
+    let mut checked = 0;
+    for entry in fs::read_dir(common::repo("studies")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = fs::read_to_string(&path).unwrap();
+        let schema = &schemas[kind(&text)];
+        assert_eq!(schema["additionalProperties"], false, "{}", path.display());
+        let table: toml::Table = toml::from_str(&text).unwrap();
+        for key in table.keys() {
+            assert!(
+                schema["properties"].get(key).is_some(),
+                "{}: key `{key}` missing from {}",
+                path.display(),
+                kind(&text)
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 10, "only {checked} example files");
+    // `pump` takes a table or a file name.
+    let pump = schemas["study.schema.json"]["$defs"]["PumpEntry"].to_string();
+    assert!(pump.contains("anyOf") && pump.contains("string"), "{pump}");
+}

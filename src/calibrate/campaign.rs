@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 pub const REQUIRED_COLUMNS: [&str; 4] = ["time_s", "position_m", "velocity_m_s", "force_n"];
 
 /// The raw campaign file.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CampaignFile {
     pub name: String,
@@ -34,7 +34,7 @@ pub struct CampaignFile {
 }
 
 /// One `[[run]]`.
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
     pub name: String,
@@ -47,7 +47,19 @@ pub struct RunSection {
 }
 
 /// A measured channel besides the required ones.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    PartialOrd,
+    Ord,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Channel {
     /// Rod force (load cell) [N].
@@ -172,7 +184,7 @@ impl RunData {
 }
 
 /// A run that was refused, with the reason (reported, and skipped only on request).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SkippedRun {
     pub name: String,
     pub reason: String,

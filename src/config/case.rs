@@ -11,7 +11,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The raw case file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaseFile {
     pub name: Option<String>,
@@ -32,7 +32,7 @@ pub struct CaseFile {
 }
 
 /// `[drive]`, by `kind`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DriveSection {
     /// The laboratory test: x = offset + stroke/2 sin(2 pi t / period) (A.16).
@@ -61,7 +61,7 @@ pub enum DriveSection {
 }
 
 /// `[solver]`: the force-driven ODE's settings.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
     /// Step [s] (default 1 ms; the solver is stable at 10-50 ms).

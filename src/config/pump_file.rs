@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The `pump` key: an inline `[pump]` table or the path of a pump file.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum PumpEntry {
     /// `[pump]` in the file itself.
@@ -47,7 +47,7 @@ impl<'de> Deserialize<'de> for PumpEntry {
 }
 
 /// A pump file as `calibrate --write-pump` writes it.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct PumpFile {
     pump: PumpSection,

@@ -13,7 +13,7 @@ use std::path::Path;
 
 /// `[pump]`: geometry and coefficients (report Table 1). `orifice_coefficient` and the damping
 /// may be left out only in a calibration campaign (they are then fitted).
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PumpSection {
     pub piston_mass_kg: f64,
@@ -40,7 +40,7 @@ pub struct PumpSection {
 }
 
 /// `[fluid]`.
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FluidSection {
     pub density_kg_m3: f64,
@@ -57,7 +57,7 @@ pub struct FluidSection {
 }
 
 /// `[heads]` (the keys may also stand at the top level of a case file).
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HeadsSection {
     pub inlet_head_m: f64,
@@ -65,7 +65,7 @@ pub struct HeadsSection {
 }
 
 /// One effect's table; `enabled = false` switches a written-down effect off.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FluidInertiaSection {
     #[serde(default = "yes")]
@@ -74,7 +74,7 @@ pub struct FluidInertiaSection {
     pub outlet_hose_length_m: f64,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CavitationSection {
     #[serde(default = "yes")]
@@ -88,7 +88,7 @@ pub struct CavitationSection {
     pub void_persistence: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CoulombFrictionSection {
     #[serde(default = "yes")]
@@ -106,7 +106,7 @@ pub struct CoulombFrictionSection {
     pub regularisation_velocity_m_s: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ValveCrackingSection {
     #[serde(default = "yes")]
@@ -125,7 +125,7 @@ fn yes() -> bool {
 }
 
 /// `[effects]`: physics the NRC model lacks, each off unless its table is present.
-#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EffectsSection {
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The raw study file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
     pub name: String,
@@ -43,12 +43,14 @@ pub struct StudyFile {
     /// `[iec]`: IEC TS 62600-100 bin sizes.
     pub iec: Option<IecBins>,
     /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
+    /// Its keys are checked by `wavepump optimise` (docs/optimise.md), not by this schema.
     #[serde(default)]
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub optimise: Option<toml::Table>,
 }
 
 /// `[float]`: a heaving cylinder (see [`crate::drive::float`]).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FloatSection {
     pub radius_m: f64,
@@ -62,7 +64,7 @@ pub struct FloatSection {
 }
 
 /// `[drive]`, by `kind`: `direct` or `rao`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DriveSection {
     Direct {
@@ -107,7 +109,7 @@ pub enum DriveSection {
 }
 
 /// `[study]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StudySection {
     pub sea_states: PathBuf,
@@ -125,7 +127,7 @@ pub struct StudySection {
 }
 
 /// `[tank]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TankSection {
     pub volume_m3: f64,
@@ -134,14 +136,14 @@ pub struct TankSection {
 }
 
 /// Checked `[tank]` (volume 0 without the table).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TankSettings {
     pub volume_m3: f64,
     pub demand_m3_s: f64,
 }
 
 /// `[regular]`: regular-wave transfer curves.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RegularSection {
     pub heights_m: Vec<f64>,
@@ -152,7 +154,7 @@ pub struct RegularSection {
 
 /// `[outputs]` as written (a missing `sample_time_series_s` is 300 s or the whole record
 /// when that is shorter).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsFile {
     #[serde(default = "yes")]
@@ -161,7 +163,7 @@ pub struct OutputsFile {
 }
 
 /// Checked `[outputs]`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsSection {
     #[serde(default = "yes")]

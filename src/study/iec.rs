@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 const HOURS_PER_YEAR: f64 = 8766.0;
 
 /// Bin sizes (centres at multiples of these).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct IecBins {
     pub hm0_bin_m: f64,
@@ -33,7 +33,7 @@ impl Default for IecBins {
 
 /// The matrices (rows Hm0 centres, columns Te centres; `NaN` in an empty bin except for
 /// count and frequency, which are 0).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct IecMatrices {
     pub hm0_centres_m: Vec<f64>,
     pub te_centres_s: Vec<f64>,

@@ -333,7 +333,7 @@ mod complex_pairs {
 }
 
 /// How radiation enters the time domain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Radiation {
     /// Cummins: A_inf plus the state-space memory.
