@@ -317,3 +317,81 @@ fn the_schemas_know_every_key_of_the_examples_and_refuse_unknown_ones() {
     let pump = schemas["study.schema.json"]["$defs"]["PumpEntry"].to_string();
     assert!(pump.contains("anyOf") && pump.contains("string"), "{pump}");
 }
+
+/// The text between `<!-- example: NAME -->` and the next `<!-- /example -->` in `doc`, and
+/// its byte range.
+fn example_block(doc: &str, name: &str) -> Option<(std::ops::Range<usize>, String)> {
+    let open = format!("<!-- example: {name} -->\n");
+    let start = doc.find(&open)? + open.len();
+    let end = start + doc[start..].find("<!-- /example -->")?;
+    Some((start..end, doc[start..end].to_string()))
+}
+
+/// The worked example of docs/optimise.md as the tool gives it now, from `optimum.json`.
+fn optimise_example_text(opt: &serde_json::Value) -> String {
+    let sqp = &opt["sqp"];
+    let x = |i: usize| sqp["x"][i].as_f64().unwrap() * 1e3;
+    let active: Vec<String> = opt["optimum"]["constraints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["active"] == true)
+        .map(|c| {
+            let name = c["name"].as_str().unwrap();
+            match name {
+                "flow" => format!(
+                    "flow\n  (d V / d limit = {:.1} m^3 per m^3/s)",
+                    c["objective_per_unit_limit"].as_f64().unwrap()
+                ),
+                "geometry_orifice" => "geometry_orifice (orifice <= 0.5 D)".to_string(),
+                other => other.to_string(),
+            }
+        })
+        .collect();
+    format!(
+        "  {} iterations, {} designs, {} (`{}`). The optimum is\n  D = {:.2} mm and orifice {:.2} mm, with swept volume {:.4e} m^3. Active: {}.\n",
+        sqp["iterations"],
+        sqp["evaluations"],
+        if sqp["converged"] == true { "converged" } else { "not converged" },
+        sqp["stop_reason"].as_str().unwrap(),
+        x(0),
+        x(1),
+        sqp["objective"].as_f64().unwrap(),
+        active.join(", ")
+    )
+}
+
+#[test]
+fn docs_examples_match_what_the_tool_gives_now() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("opt");
+    ok(&wavepump(&[
+        "optimise",
+        common::repo("studies/optimise-lords-cove.toml")
+            .to_str()
+            .unwrap(),
+        "--solver",
+        "sqp",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let opt: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("optimum.json")).unwrap()).unwrap();
+    let now = optimise_example_text(&opt);
+    let doc_path = common::repo("docs/optimise.md");
+    let doc = fs::read_to_string(&doc_path).unwrap();
+    let (range, quoted) = example_block(&doc, "optimise-lords-cove")
+        .expect("the example markers in docs/optimise.md");
+    if std::env::var_os("WAVEPUMP_BLESS").is_some_and(|v| v == "1") {
+        let mut fresh = doc.clone();
+        fresh.replace_range(range, &now);
+        fs::write(&doc_path, fresh).unwrap();
+        return;
+    }
+    assert_eq!(
+        quoted, now,
+        "docs/optimise.md, example `optimise-lords-cove`, is stale; rewrite it with \
+         `WAVEPUMP_BLESS=1 cargo test --release --locked --test tool docs_examples` and commit"
+    );
+}
