@@ -361,9 +361,48 @@ fn optimise_example_text(opt: &serde_json::Value) -> String {
     )
 }
 
+/// The Lord's Cove line of docs/study.md as the tool gives it now, from `summary.json`.
+fn study_example_text(s: &serde_json::Value) -> String {
+    let f = |p: &str| s.pointer(p).and_then(|v| v.as_f64()).unwrap();
+    format!(
+        "A = {:.1} kg, B = {:.2} N s/m; the year's mean flow {:.4} L/s, {:.0} m^3/yr, {:.1} % of the year\nmeeting {} L/s.\n",
+        f("/drive/added_mass_kg"),
+        f("/drive/radiation_damping_n_s_m"),
+        f("/year/mean_flow_m3_s") * 1e3,
+        f("/year/volume_per_year_m3"),
+        f("/year/fraction_meeting_required") * 100.0,
+        f("/year/required_min_flow_m3_s") * 1e3
+    )
+}
+
+/// Compares (or with `WAVEPUMP_BLESS=1` rewrites) the example `name` of the doc `rel`.
+fn check_example(rel: &str, name: &str, now: &str) -> Option<String> {
+    let doc_path = common::repo(rel);
+    let doc = fs::read_to_string(&doc_path).unwrap();
+    let (range, quoted) =
+        example_block(&doc, name).unwrap_or_else(|| panic!("example markers `{name}` in {rel}"));
+    if std::env::var_os("WAVEPUMP_BLESS").is_some_and(|v| v == "1") {
+        let mut fresh = doc.clone();
+        fresh.replace_range(range, now);
+        fs::write(&doc_path, fresh).unwrap();
+        return None;
+    }
+    (quoted != now)
+        .then(|| format!("{rel}, example `{name}`:\n  quoted: {quoted:?}\n  now:    {now:?}"))
+}
+
 #[test]
 fn docs_examples_match_what_the_tool_gives_now() {
     let dir = tempfile::tempdir().unwrap();
+    let study_out = dir.path().join("study");
+    ok(&wavepump(&[
+        "study",
+        common::repo("studies/lords-cove.toml").to_str().unwrap(),
+        "--out",
+        study_out.to_str().unwrap(),
+    ]));
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(study_out.join("summary.json")).unwrap()).unwrap();
     let out = dir.path().join("opt");
     ok(&wavepump(&[
         "optimise",
@@ -378,20 +417,25 @@ fn docs_examples_match_what_the_tool_gives_now() {
     ]));
     let opt: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("optimum.json")).unwrap()).unwrap();
-    let now = optimise_example_text(&opt);
-    let doc_path = common::repo("docs/optimise.md");
-    let doc = fs::read_to_string(&doc_path).unwrap();
-    let (range, quoted) = example_block(&doc, "optimise-lords-cove")
-        .expect("the example markers in docs/optimise.md");
-    if std::env::var_os("WAVEPUMP_BLESS").is_some_and(|v| v == "1") {
-        let mut fresh = doc.clone();
-        fresh.replace_range(range, &now);
-        fs::write(&doc_path, fresh).unwrap();
-        return;
-    }
-    assert_eq!(
-        quoted, now,
-        "docs/optimise.md, example `optimise-lords-cove`, is stale; rewrite it with \
-         `WAVEPUMP_BLESS=1 cargo test --release --locked --test tool docs_examples` and commit"
+    let stale: Vec<String> = [
+        (
+            "docs/optimise.md",
+            "optimise-lords-cove",
+            optimise_example_text(&opt),
+        ),
+        (
+            "docs/study.md",
+            "study-lords-cove",
+            study_example_text(&summary),
+        ),
+    ]
+    .iter()
+    .filter_map(|(rel, name, now)| check_example(rel, name, now))
+    .collect();
+    assert!(
+        stale.is_empty(),
+        "stale docs examples (rewrite them with \
+         `WAVEPUMP_BLESS=1 cargo test --release --locked --test tool docs_examples` and commit):\n{}",
+        stale.join("\n")
     );
 }
