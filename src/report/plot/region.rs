@@ -374,7 +374,7 @@ fn draw_boundary_label<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     map: &PixelMap,
     (name, segs, color): (&str, &[ContourSegment], RGBColor),
-    (taken, lines): (&[(f64, f64)], &[((f64, f64), (f64, f64))]),
+    (taken, lines): (&[Px], &[(Px, Px)]),
     title: &str,
 ) -> Result<Option<(f64, f64)>, PlotError> {
     let style = font(LEGEND_SIZE)
@@ -445,8 +445,68 @@ fn shade_feasible<DB: DrawingBackend>(
     Ok(!s.feasible.is_empty() || !fields.is_empty())
 }
 
+/// A pixel position.
+type Px = (f64, f64);
+
+/// A constraint without a boundary in the slice, and what it does there.
+type Absent<'a> = (&'a str, &'static str);
+
 /// One drawn boundary: its name, colour and segments.
 type Boundary<'a> = (&'a str, RGBColor, Vec<ContourSegment>);
+
+/// Draws each constraint's boundary with its feasible-side ticks, the marker and the
+/// boundaries' labels; returns the boundaries drawn and the constraints without one, with what
+/// they do in the slice.
+fn draw_boundaries<'s, DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &mut RegionChart<'_, DB>,
+    map: &PixelMap,
+    s: &'s RegionPlot,
+) -> Result<(Vec<Boundary<'s>>, Vec<Absent<'s>>), PlotError> {
+    let de = |e| draw_err(&s.title, e);
+    let mut drawn: Vec<Boundary> = Vec::new();
+    let mut absent: Vec<Absent> = Vec::new();
+    for (k, (name, g)) in s.boundaries.iter().enumerate() {
+        let segs = zero_contour(&s.x, &s.y, g);
+        if segs.is_empty() {
+            absent.push((name, no_boundary_status(g)));
+        } else {
+            drawn.push((name, palette(k), segs));
+        }
+    }
+    for (_, color, segs) in &drawn {
+        let color = *color;
+        chart
+            .draw_series(
+                segs.iter()
+                    .map(|c| PathElement::new(vec![c.a, c.b], color.stroke_width(3))),
+            )
+            .map_err(de)?;
+        draw_ticks(root, map, segs, color, &s.title)?;
+    }
+    let mut taken: Vec<(f64, f64)> = Vec::new();
+    if let Some((mx, my, _)) = &s.marker {
+        let (mx, my) = (*mx, *my);
+        chart
+            .draw_series([EmptyElement::at((mx, my))
+                + Circle::new((0, 0), 9, WHITE.filled())
+                + Circle::new((0, 0), 9, BLACK.stroke_width(2))
+                + Circle::new((0, 0), 5, MARKER.filled())])
+            .map_err(de)?;
+        taken.push(map.px((mx, my)));
+    }
+    let lines: Vec<_> = drawn
+        .iter()
+        .flat_map(|(_, _, segs)| segs.iter().map(|c| (map.px(c.a), map.px(c.b))))
+        .collect();
+    for (name, color, segs) in &drawn {
+        let avoid = (taken.as_slice(), lines.as_slice());
+        if let Some(p) = draw_boundary_label(root, map, (name, segs, *color), avoid, &s.title)? {
+            taken.push(p);
+        }
+    }
+    Ok((drawn, absent))
+}
 
 pub(super) fn draw_region<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -489,49 +549,15 @@ pub(super) fn draw_region<DB: DrawingBackend>(
         .draw()
         .map_err(de)?;
     let map = PixelMap::of(&chart, &xr, &yr);
-    let mut drawn: Vec<Boundary> = Vec::new();
-    let mut absent: Vec<(&str, &'static str)> = Vec::new();
-    for (k, (name, g)) in s.boundaries.iter().enumerate() {
-        let segs = zero_contour(&s.x, &s.y, g);
-        if segs.is_empty() {
-            absent.push((name, no_boundary_status(g)));
-        } else {
-            drawn.push((name, palette(k), segs));
-        }
-    }
-    for (_, color, segs) in &drawn {
-        let color = *color;
-        chart
-            .draw_series(
-                segs.iter()
-                    .map(|c| PathElement::new(vec![c.a, c.b], color.stroke_width(3))),
-            )
-            .map_err(de)?;
-        draw_ticks(root, &map, segs, color, &s.title)?;
-    }
-    let mut taken: Vec<(f64, f64)> = Vec::new();
-    if let Some((mx, my, _)) = &s.marker {
-        let (mx, my) = (*mx, *my);
-        chart
-            .draw_series([EmptyElement::at((mx, my))
-                + Circle::new((0, 0), 9, WHITE.filled())
-                + Circle::new((0, 0), 9, BLACK.stroke_width(2))
-                + Circle::new((0, 0), 5, MARKER.filled())])
-            .map_err(de)?;
-        taken.push(map.px((mx, my)));
-    }
-    let lines: Vec<_> = drawn
-        .iter()
-        .flat_map(|(_, _, segs)| segs.iter().map(|c| (map.px(c.a), map.px(c.b))))
-        .collect();
-    for (name, color, segs) in &drawn {
-        let avoid = (taken.as_slice(), lines.as_slice());
-        if let Some(p) = draw_boundary_label(root, &map, (name, segs, *color), avoid, &s.title)? {
-            taken.push(p);
-        }
-    }
+    let (drawn, absent) = draw_boundaries(root, &mut chart, &map, s)?;
+    let failed = s.feasible.iter().enumerate().any(|(j, row)| {
+        row.iter().enumerate().any(|(i, ok)| {
+            !ok && !s.boundaries.is_empty() && s.boundaries.iter().all(|(_, g)| g[j][i] <= 0.0)
+        })
+    });
     let legend = RegionLegend {
         shaded,
+        failed,
         drawn: drawn.iter().map(|(n, c, _)| (*n, *c)).collect(),
         marker: s.marker.as_ref().map(|m| m.2.as_str()),
         absent,
@@ -542,9 +568,12 @@ pub(super) fn draw_region<DB: DrawingBackend>(
 /// What the legend column of a region map lists.
 struct RegionLegend<'a> {
     shaded: bool,
+    /// Some design meets every constraint but failed otherwise (a physics check): its cells
+    /// are left blank.
+    failed: bool,
     drawn: Vec<(&'a str, RGBColor)>,
     marker: Option<&'a str>,
-    absent: Vec<(&'a str, &'static str)>,
+    absent: Vec<Absent<'a>>,
 }
 
 /// The legend column: the shading, each drawn boundary (its swatch ticked on the feasible
@@ -595,6 +624,13 @@ fn draw_region_legend<DB: DrawingBackend>(
     if !l.drawn.is_empty() {
         y += 6;
         for line in wrap("Ticks mark each boundary's feasible side.", 30) {
+            area.draw_text(&line, &style, (8, y)).map_err(de)?;
+            y += 22;
+        }
+    }
+    if l.failed {
+        y += 6;
+        for line in wrap("Blank cells inside: designs that fail a physics check.", 30) {
             area.draw_text(&line, &style, (8, y)).map_err(de)?;
             y += 22;
         }
