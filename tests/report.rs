@@ -544,6 +544,16 @@ fn region_legend_lists_only_drawn_boundaries() {
     assert!(svg.contains("always_met: met everywhere"));
     assert!(svg.contains("never_met: violated everywhere"));
     assert!(svg.contains("Ticks mark each boundary"));
+    assert!(!svg.contains("fail a physics check"));
+    // A design meeting every constraint but flagged infeasible (a failed physics check) is
+    // left blank, and the legend says why.
+    let mut failed = spec.clone();
+    failed.feasible = vec![vec![true; 11]; 11];
+    failed.feasible[1][1] = false;
+    failed.boundaries.truncate(2); // without the constraint violated everywhere
+    let files = region_plot(&dir.join("legend_failed"), &failed).unwrap();
+    let svg = fs::read_to_string(&files.svg).unwrap();
+    assert!(svg.contains("fail a physics check"));
 }
 
 #[test]
