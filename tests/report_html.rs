@@ -293,6 +293,14 @@ fn study_reports_open_in_a_browser() {
         let path = format!("studies/{study}.toml");
         let c = example(&browser, &root, study, &["study", &path]);
         assert_eq!(c.figures, figures, "{study}");
+        // The studies that name pumps/nrc-prototype.toml show it among their inputs.
+        if ["ndbc-jan-2018", "lords-cove-bem"].contains(&study) {
+            let html = fs::read_to_string(root.join(study).join("report.html")).unwrap();
+            assert!(
+                html.contains("Pump file") && html.contains("nrc-prototype.toml"),
+                "{study}: the pump file is not among the inputs"
+            );
+        }
     }
 }
 
