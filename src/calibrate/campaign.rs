@@ -4,7 +4,8 @@
 //! reason; a bad run is skipped only when the caller asks for it (`--skip-bad-runs`), and is
 //! then listed in [`Campaign::skipped`].
 
-use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
+use crate::config::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
+use crate::config::sections::{EffectsSection, FluidSection, HeadsSection};
 use crate::config::{case::read_columns, parse_toml, read_text};
 use crate::error::{Error, Result};
 use crate::pump::{Effects, FluidParams, Heads, PumpParams};
@@ -15,14 +16,16 @@ use std::path::{Path, PathBuf};
 pub const REQUIRED_COLUMNS: [&str; 4] = ["time_s", "position_m", "velocity_m_s", "force_n"];
 
 /// The raw campaign file.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CampaignFile {
     pub name: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    pub pump: PumpSection,
-    pub fluid: FluidSection,
+    /// An inline `[pump]` table or `pump = "FILE"` (see [`crate::config::pump_file`]).
+    pub pump: PumpEntry,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid: Option<FluidSection>,
     /// Effects known to be present; their parameters are held fixed.
     #[serde(default)]
     pub effects: EffectsSection,
@@ -31,7 +34,7 @@ pub struct CampaignFile {
 }
 
 /// One `[[run]]`.
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
     pub name: String,
@@ -44,7 +47,19 @@ pub struct RunSection {
 }
 
 /// A measured channel besides the required ones.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    PartialOrd,
+    Ord,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Channel {
     /// Rod force (load cell) [N].
@@ -169,7 +184,7 @@ impl RunData {
 }
 
 /// A run that was refused, with the reason (reported, and skipped only on request).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SkippedRun {
     pub name: String,
     pub reason: String,
@@ -192,6 +207,10 @@ pub struct Campaign {
     pub runs: Vec<RunData>,
     pub skipped: Vec<SkippedRun>,
     pub file: CampaignFile,
+    /// The `[fluid]` used (the campaign's, else its pump file's).
+    pub fluid_section: FluidSection,
+    /// The pump file of `pump = "FILE"`.
+    pub pump_file: Option<PathBuf>,
 }
 
 impl Campaign {
@@ -200,6 +219,7 @@ impl Campaign {
     pub fn input_files(&self) -> Vec<PathBuf> {
         let dir = self.path.parent().unwrap_or(Path::new("."));
         std::iter::once(self.path.clone())
+            .chain(self.pump_file.clone())
             .chain(self.file.runs.iter().map(|r| dir.join(&r.csv)))
             .collect()
     }
@@ -214,26 +234,27 @@ pub fn load_campaign(path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
 /// Check the TOML `text` of the campaign file `path` (errors name `path`; run CSVs are read
 /// relative to its folder). [`load_campaign`] is this on the file's text.
 pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Campaign> {
-    let file: CampaignFile = parse_toml(path, text)?;
-    let fluid = file.fluid.validate(path)?;
-    let fixed_damping = file.pump.damping(path, &file.fluid)?;
-    let mut section = file.pump.clone();
+    let file: CampaignFile = parse_toml(path, text).map_err(|e| explain_duplicate_pump(path, e))?;
+    let r = resolve_pump(path, &file.pump, file.fluid.as_ref(), &file.effects)?;
+    let fluid = r.fluid.validate(&r.fluid_path)?;
+    let fixed_damping = r.pump.damping(&r.pump_path, &r.fluid)?;
+    let mut section = r.pump.clone();
     if section.orifice_coefficient.is_none() {
         section.orifice_coefficient = Some(0.5);
     }
     if fixed_damping.is_none() {
         section.viscous_damping_n_s_m = Some(0.0);
     }
-    let params = section.validate(path, &file.fluid)?;
+    let params = section.validate(&r.pump_path, &r.fluid)?;
     if !params.seal.is_fixed() {
         // Fitting per-metre ring coefficients or a clearance is issue 20, part 4.
         return Err(Error::invalid(
-            path,
+            &r.pump_path,
             "pump.seal.kind",
             "a calibration campaign fits c_visc of the fixed seal only; leave [pump.seal] out",
         ));
     }
-    let known_effects = file.effects.validate(path, &fluid)?;
+    let known_effects = r.effects.validate(path, &fluid)?;
     if file.runs.is_empty() {
         return Err(Error::invalid(path, "run", "the campaign has no [[run]]"));
     }
@@ -279,10 +300,12 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
         fluid,
         known_effects,
         fixed_damping_n_s_m: fixed_damping,
-        fixed_orifice_coefficient: file.pump.orifice_coefficient,
+        fixed_orifice_coefficient: r.pump.orifice_coefficient,
         runs,
         skipped,
         file,
+        fluid_section: r.fluid,
+        pump_file: r.file,
     })
 }
 

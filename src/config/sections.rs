@@ -14,7 +14,7 @@ use std::path::Path;
 
 /// `[pump]`: geometry and coefficients (report Table 1). `orifice_coefficient` and the damping
 /// may be left out only in a calibration campaign (they are then fitted).
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PumpSection {
     pub piston_mass_kg: f64,
@@ -45,24 +45,31 @@ pub struct PumpSection {
 
 /// `[pump.seal]`: the seal model and its coefficients (docs/seals.md). Which keys a kind takes
 /// is checked in [`SealSection::validate`].
-#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SealSection {
     /// `"fixed"` (default), `"rings"` or `"clearance"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kind: Option<String>,
+    /// `rings`: piston-ring damping per metre of circumference pi D [N s/m^2].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub piston_damping_n_s_m2: Option<f64>,
+    /// `rings`: piston-ring Coulomb friction per metre of circumference pi D [N/m].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub piston_friction_n_m: Option<f64>,
+    /// `rings` and `clearance`: rod-seal damping per metre of circumference pi d_rod [N s/m^2].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rod_damping_n_s_m2: Option<f64>,
+    /// `rings` and `clearance`: rod-seal Coulomb friction per metre of circumference pi d_rod [N/m].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rod_friction_n_m: Option<f64>,
+    /// `clearance`: radial clearance h of the piston gap [m].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance_m: Option<f64>,
+    /// `clearance`: axial length L of the piston gap [m].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length_m: Option<f64>,
+    /// `clearance`: eccentricity of the piston in its bore, 0 to 1 (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eccentricity: Option<f64>,
 }
@@ -81,7 +88,7 @@ pub const MAX_CLEARANCE_OVER_BORE: f64 = 0.05;
 pub const SALINITY_G_KG: Range = Range::closed(0.0, 150.0);
 
 /// `[fluid]`.
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FluidSection {
     pub density_kg_m3: f64,
@@ -103,7 +110,7 @@ pub struct FluidSection {
 }
 
 /// `[heads]` (the keys may also stand at the top level of a case file).
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HeadsSection {
     pub inlet_head_m: f64,
@@ -111,7 +118,7 @@ pub struct HeadsSection {
 }
 
 /// One effect's table; `enabled = false` switches a written-down effect off.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FluidInertiaSection {
     #[serde(default = "yes")]
@@ -120,7 +127,7 @@ pub struct FluidInertiaSection {
     pub outlet_hose_length_m: f64,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CavitationSection {
     #[serde(default = "yes")]
@@ -134,7 +141,7 @@ pub struct CavitationSection {
     pub void_persistence: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CoulombFrictionSection {
     #[serde(default = "yes")]
@@ -152,7 +159,7 @@ pub struct CoulombFrictionSection {
     pub regularisation_velocity_m_s: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ValveCrackingSection {
     #[serde(default = "yes")]
@@ -171,7 +178,7 @@ fn yes() -> bool {
 }
 
 /// `[effects]`: physics the NRC model lacks, each off unless its table is present.
-#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EffectsSection {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -182,6 +189,33 @@ pub struct EffectsSection {
     pub coulomb_friction: Option<CoulombFrictionSection>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub valve_cracking: Option<ValveCrackingSection>,
+}
+
+impl EffectsSection {
+    /// The effects of `self` and `other` together; the name of an effect both give is the
+    /// error.
+    pub fn combined(&self, other: &EffectsSection) -> std::result::Result<Self, &'static str> {
+        fn one<T: Copy>(
+            a: Option<T>,
+            b: Option<T>,
+            name: &'static str,
+        ) -> std::result::Result<Option<T>, &'static str> {
+            match (a, b) {
+                (Some(_), Some(_)) => Err(name),
+                (a, b) => Ok(a.or(b)),
+            }
+        }
+        Ok(EffectsSection {
+            fluid_inertia: one(self.fluid_inertia, other.fluid_inertia, "fluid_inertia")?,
+            cavitation: one(self.cavitation, other.cavitation, "cavitation")?,
+            coulomb_friction: one(
+                self.coulomb_friction,
+                other.coulomb_friction,
+                "coulomb_friction",
+            )?,
+            valve_cracking: one(self.valve_cracking, other.valve_cracking, "valve_cracking")?,
+        })
+    }
 }
 
 impl FluidSection {
