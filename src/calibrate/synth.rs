@@ -719,7 +719,7 @@ fn campaign_file(opts: &SynthOptions, fluid: &FluidParams, runs: Vec<RunSection>
             "virtual campaign from wavepump synth-campaign (seed {}, noise {:?}); hidden truth in truth.json",
             opts.seed, opts.noise
         )),
-        pump: PumpEntry::Inline(pump),
+        pump: PumpEntry::Inline(Box::new(pump)),
         fluid: Some(FluidSection {
             density_kg_m3: fluid.density_kg_m3,
             temperature_c: fluid.temperature_c,

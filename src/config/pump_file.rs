@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 #[serde(untagged)]
 pub enum PumpEntry {
     /// `[pump]` in the file itself.
-    Inline(PumpSection),
+    Inline(Box<PumpSection>),
     /// `pump = "FILE"`, relative to the naming file's folder.
     File(PathBuf),
 }
@@ -39,7 +39,7 @@ impl<'de> Deserialize<'de> for PumpEntry {
                 map: A,
             ) -> std::result::Result<PumpEntry, A::Error> {
                 PumpSection::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(PumpEntry::Inline)
+                    .map(|p| PumpEntry::Inline(Box::new(p)))
             }
         }
         d.deserialize_any(V)
@@ -85,7 +85,7 @@ pub fn resolve_pump(
     };
     match entry {
         PumpEntry::Inline(p) => Ok(ResolvedPump {
-            pump: p.clone(),
+            pump: (**p).clone(),
             pump_path: path.to_path_buf(),
             fluid: fluid.cloned().ok_or_else(|| missing_fluid(""))?,
             fluid_path: path.to_path_buf(),
