@@ -4,9 +4,11 @@
 //! reason; a bad run is skipped only when the caller asks for it (`--skip-bad-runs`), and is
 //! then listed in [`Campaign::skipped`].
 
+use crate::calibrate::seals::RingSplit;
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection, PumpSection};
 use crate::config::{case::read_columns, parse_toml, read_text};
 use crate::error::{Error, Result};
+use crate::pump::seal::Seal;
 use crate::pump::{Effects, FluidParams, Heads, PumpParams};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -187,6 +189,9 @@ pub struct Campaign {
     pub known_effects: Effects,
     /// `Some(c)` when `viscous_damping_n_s_m` (or the film model) is given: held fixed.
     pub fixed_damping_n_s_m: Option<f64>,
+    /// `Some` for a `[pump.seal] kind = "rings"` campaign: the pump is fitted as the lumped
+    /// model (`params.seal` is `fixed`) and the totals are split into the rings by this.
+    pub ring_split: Option<RingSplit>,
     /// `Some(C)` when `orifice_coefficient` is given: held fixed.
     pub fixed_orifice_coefficient: Option<f64>,
     pub runs: Vec<RunData>,
@@ -202,6 +207,32 @@ impl Campaign {
         std::iter::once(self.path.clone())
             .chain(self.file.runs.iter().map(|r| dir.join(&r.csv)))
             .collect()
+    }
+}
+
+/// The seal of a campaign's pump: `rings` become the lumped model with a [`RingSplit`]
+/// (their own coefficients only set the split); `clearance` is refused.
+fn seal_split(
+    path: &Path,
+    params: &mut PumpParams,
+    fixed_damping: Option<f64>,
+) -> Result<Option<RingSplit>> {
+    match params.seal {
+        Seal::Fixed => Ok(None),
+        Seal::Rings(r) if fixed_damping.is_none() => {
+            params.seal = Seal::Fixed;
+            Ok(Some(RingSplit::new(&r)))
+        }
+        Seal::Rings(_) => Err(Error::invalid(
+            path,
+            "pump.viscous_damping_n_s_m",
+            "with [pump.seal] kind = \"rings\" the calibrator fits the rings' damping; leave viscous_damping_n_s_m (and the film model) out",
+        )),
+        Seal::Clearance(_) => Err(Error::invalid(
+            path,
+            "pump.seal.kind",
+            "the calibrator fits kind = \"fixed\" or \"rings\"; a clearance seal is not calibrated yet (docs/calibration.md, Seal kinds)",
+        )),
     }
 }
 
@@ -224,15 +255,8 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
     if fixed_damping.is_none() {
         section.viscous_damping_n_s_m = Some(0.0);
     }
-    let params = section.validate(path, &file.fluid)?;
-    if !params.seal.is_fixed() {
-        // Fitting per-metre ring coefficients or a clearance is issue 20, part 4.
-        return Err(Error::invalid(
-            path,
-            "pump.seal.kind",
-            "a calibration campaign fits c_visc of the fixed seal only; leave [pump.seal] out",
-        ));
-    }
+    let mut params = section.validate(path, &file.fluid)?;
+    let ring_split = seal_split(path, &mut params, fixed_damping)?;
     let known_effects = file.effects.validate(path, &fluid)?;
     if file.runs.is_empty() {
         return Err(Error::invalid(path, "run", "the campaign has no [[run]]"));
@@ -279,6 +303,7 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
         fluid,
         known_effects,
         fixed_damping_n_s_m: fixed_damping,
+        ring_split,
         fixed_orifice_coefficient: file.pump.orifice_coefficient,
         runs,
         skipped,

@@ -14,6 +14,7 @@ pub mod pipeline;
 pub mod qp;
 pub mod report;
 pub mod residual;
+pub mod seals;
 pub mod select;
 pub mod stats;
 pub mod synth;

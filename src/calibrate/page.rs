@@ -107,6 +107,17 @@ fn fitted_table(cal: &Calibration) -> Table {
     t
 }
 
+/// The rings of a ring-sealed campaign, with the split assumption as the caption.
+fn seal_table(cal: &Calibration) -> Option<Table> {
+    let r = cal.seal.as_ref()?;
+    let title = format!("Seal kind rings: {}", r.assumption);
+    let mut t = Table::new(&title, &["coefficient", "value ± standard error"]);
+    for (k, v) in r.lines() {
+        t.rows.push(vec![Cell::text(k), Cell::text(v)]);
+    }
+    Some(t)
+}
+
 fn run_table(doc: &Value, cal: &Calibration) -> Result<Table, OutputError> {
     let mut t = Table::new(
         "The runs",
@@ -170,6 +181,7 @@ pub(crate) fn write_calibration_page(
         effect_table(&doc, cal)?,
         fitted_table(cal),
     ];
+    page.tables.extend(seal_table(cal));
     page.figures = force_plots
         .iter()
         .map(|(run, stem)| {

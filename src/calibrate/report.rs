@@ -7,9 +7,11 @@ use super::fit::{Context, Fit, Status};
 use super::library::LibraryEffect;
 use super::model::{HoseLaw, Param, Split, NCH};
 use super::residual::{signature_correlations, ChannelStructure};
+use super::seals::RingsFit;
 use super::select::{Selection, Trial};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
+use crate::pump::seal::Seal;
 use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
 use crate::report::{ensure_dir, serde_nan, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
@@ -62,6 +64,9 @@ pub struct Calibration {
     /// Per channel (short name), the correlation of the baseline residual with each candidate
     /// parameter's regressor (by key); `null` where undefined.
     pub baseline_signature_correlations: BTreeMap<String, BTreeMap<String, Option<f64>>>,
+    /// Ring-sealed campaigns only: the rings' coefficients per metre from the fitted totals.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seal: Option<RingsFit>,
 }
 
 /// A fitted value: a number (`null` where not finite) or, for cavitation, its limit.
@@ -666,11 +671,47 @@ impl CalibrationRun {
                 final_model: self.final_structure.clone(),
             },
             baseline_signature_correlations: self.signature_correlations(),
+            seal: self.rings_fit(),
         }
+    }
+
+    /// Whether the final model holds the pure Coulomb friction (which rings can carry).
+    fn coulomb_accepted(&self) -> bool {
+        let has = |x: LibraryEffect| self.selection.accepted.iter().any(|t| t.effect == x);
+        has(LibraryEffect::CoulombFriction) && !has(LibraryEffect::StribeckFriction)
+    }
+
+    /// A ring-sealed campaign's rings, split from the fitted damping and (pure Coulomb)
+    /// friction by the campaign's assumption; `None` for other campaigns.
+    pub fn rings_fit(&self) -> Option<RingsFit> {
+        let split = self.campaign.ring_split?;
+        let f = &self.selection.final_fit;
+        let at = |p: Param| (f.theta[p.index()], f.std_err[p.index()]);
+        let friction = self.coulomb_accepted().then(|| at(Param::Friction));
+        let p = &self.campaign.params;
+        Some(split.fit(
+            at(Param::Damping),
+            friction,
+            p.piston_diameter_m,
+            p.rod_diameter_m,
+        ))
     }
 
     /// The calibrated pump parameters and effects (fixed and fitted together).
     pub fn calibrated_pump(&self) -> (PumpParams, Effects) {
+        let (mut p, mut e) = self.lumped_pump();
+        if let Some(r) = self.rings_fit() {
+            p.viscous_damping_n_s_m = 0.0;
+            p.seal = Seal::Rings(r.seal());
+            if self.coulomb_accepted() {
+                e.coulomb_friction = self.campaign.known_effects.coulomb_friction;
+            }
+        }
+        (p, e)
+    }
+
+    /// The calibrated pump as the lumped (fixed-seal) model that was fitted.
+    fn lumped_pump(&self) -> (PumpParams, Effects) {
         let f = &self.selection.final_fit;
         let mut p = self.campaign.params.clone();
         p.viscous_damping_n_s_m = f.theta[Param::Damping.index()];
@@ -744,7 +785,7 @@ impl CalibrationRun {
     /// c_visc negative or non-finite): a pump is never clamped into range silently. `path`
     /// is the pump file the error names.
     pub fn checked_pump_fragment(&self, path: &Path) -> Result<String> {
-        let (p, _) = self.calibrated_pump();
+        let (p, _) = self.lumped_pump();
         let c = p.orifice_coefficient;
         let d = p.viscous_damping_n_s_m;
         let refuse = |key: &str, reason: String| {
@@ -887,6 +928,13 @@ impl CalibrationRun {
             ),
             with_se(s.final_fit.theta[0], s.final_fit.std_err[0])
         );
+        if let Some(r) = self.rings_fit() {
+            let _ = writeln!(o, "Seal kind `rings`: {}. `--write-pump` writes these coefficients per metre as `[pump.seal]`:\n", r.assumption);
+            for (k, v) in r.lines() {
+                let _ = writeln!(o, "- `{k}` = {v}");
+            }
+            let _ = writeln!(o);
+        }
         let _ = writeln!(o, "Fitted parameters with their standard errors:\n");
         let (fitted, se) = self.fitted_maps();
         for (k, v) in fitted {

@@ -1,0 +1,260 @@
+//! The calibrator on ring-sealed pumps (`[pump.seal] kind = "rings"`, issue 20 item 4): a
+//! virtual campaign made with known ring coefficients per metre is calibrated back, the split
+//! assumption is reported, and the `--write-pump` file, loaded as a case pump, gives the fitted
+//! total damping at the lab diameters and the circumference law at another bore.
+
+mod common;
+
+use common::temp_file;
+use std::path::Path;
+use wavepump::calibrate::seals::RingsFit;
+use wavepump::calibrate::{calibrate_file, write_campaign, RunPlan, SynthOptions};
+use wavepump::config::load_case;
+use wavepump::pump::{PumpParams, RingSeal, RodSeal, Seal};
+
+const PI: f64 = std::f64::consts::PI;
+const D: f64 = 0.0635;
+const D_ROD: f64 = 0.030;
+
+/// The truth: per-metre damping 5000 (piston) and 9000 (rod) N s/m^2, so c = 5000 pi D +
+/// 9000 pi d = 1845.6 N s/m; friction 60 and 100 N/m, F_c = 21.4 N.
+fn truth() -> RingSeal {
+    RingSeal {
+        piston_damping_n_s_m2: 5000.0,
+        piston_friction_n_m: 60.0,
+        rod: RodSeal {
+            rod_damping_n_s_m2: 9000.0,
+            rod_friction_n_m: 100.0,
+        },
+    }
+}
+
+fn campaign(seal: RingSeal, seed: u64) -> SynthOptions {
+    let plan = |h, t| RunPlan {
+        outlet_head_m: h,
+        period_s: t,
+    };
+    SynthOptions {
+        seed,
+        runs: vec![
+            plan(0.64, 3.0),
+            plan(0.64, 6.0),
+            plan(4.04, 4.0),
+            plan(9.13, 5.0),
+        ],
+        cycles: 4.0,
+        sample_rate_hz: 50.0,
+        params: PumpParams {
+            viscous_damping_n_s_m: 0.0,
+            seal: Seal::Rings(seal),
+            ..PumpParams::nrc_prototype()
+        },
+        ..SynthOptions::default()
+    }
+}
+
+/// Replace the `[pump.seal]` table of the campaign file by `table` (its other keys kept).
+fn set_seal_table(path: &Path, table: &str) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let start = text
+        .find("[pump.seal]")
+        .expect("the campaign has a seal table");
+    let end = text[start + 1..]
+        .find("\n[")
+        .map_or(text.len(), |i| start + 2 + i);
+    let out = format!("{}{table}\n{}", &text[..start], &text[end..]);
+    std::fs::write(path, out).unwrap();
+}
+
+fn close(fit: f64, se: f64, truth: f64, what: &str) {
+    let err = (fit - truth).abs();
+    eprintln!(
+        "{what}: fitted {fit:.4} +- {se:.4}, truth {truth} ({:.3} %)",
+        100.0 * err / truth
+    );
+    assert!(
+        err <= 0.01 * truth && err <= 4.0 * se,
+        "{what}: fitted {fit} +- {se}, truth {truth}"
+    );
+}
+
+#[test]
+fn ring_coefficients_are_recovered_in_the_files_ratio() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &campaign(truth(), 5)).unwrap();
+    // The file's coefficients set only the ratio: three times the truth gives the same fit.
+    set_seal_table(
+        &path,
+        "[pump.seal]\nkind = \"rings\"\npiston_damping_n_s_m2 = 15000.0\nrod_damping_n_s_m2 = 27000.0\npiston_friction_n_m = 180.0\nrod_friction_n_m = 300.0",
+    );
+    let cal = calibrate_file(&path, false).unwrap();
+    let r: RingsFit = cal.report().seal.expect("a rings fit");
+    assert_eq!(r.kind, "rings");
+    assert!(
+        r.assumption.contains("ratio piston:rod = 15000:27000"),
+        "{}",
+        r.assumption
+    );
+    let t = truth();
+    close(
+        r.piston_damping_n_s_m2,
+        r.piston_damping_se,
+        t.piston_damping_n_s_m2,
+        "piston damping",
+    );
+    close(
+        r.rod_damping_n_s_m2,
+        r.rod_damping_se,
+        t.rod.rod_damping_n_s_m2,
+        "rod damping",
+    );
+    close(
+        r.piston_friction_n_m,
+        r.piston_friction_se,
+        t.piston_friction_n_m,
+        "piston friction",
+    );
+    close(
+        r.rod_friction_n_m,
+        r.rod_friction_se,
+        t.rod.rod_friction_n_m,
+        "rod friction",
+    );
+    // The standard errors are the totals' times the split factor w / (w_p pi D + w_r pi d).
+    let s = 1.0 / (15000.0 * PI * D + 27000.0 * PI * D_ROD);
+    assert!(
+        (r.piston_damping_se - 15000.0 * s * r.total_damping_se).abs()
+            <= 1e-12 * r.piston_damping_se
+    );
+    assert!(r.total_damping_se > 0.0);
+    // The split reproduces the fitted totals.
+    let c = r.piston_damping_n_s_m2 * PI * D + r.rod_damping_n_s_m2 * PI * D_ROD;
+    assert!((c - r.total_damping_n_s_m).abs() <= 1e-9 * c);
+    // It is reported in words in calibration.md and report.html too.
+    let out = dir.path().join("out");
+    cal.write_outputs(&out).unwrap();
+    for f in ["calibration.md", "report.html"] {
+        let text = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(text.contains("pump.seal.rod_damping_n_s_m2"), "{f}");
+        assert!(
+            text.contains("one lab geometry identifies only the totals"),
+            "{f}"
+        );
+    }
+    let json = std::fs::read_to_string(out.join("calibration.json")).unwrap();
+    assert!(json.contains("\"piston_damping_se\""));
+}
+
+#[test]
+fn without_a_ratio_the_rings_share_one_coefficient_per_metre() {
+    let per_m = 1600.0 / (PI * (D + D_ROD));
+    let equal = RingSeal {
+        piston_damping_n_s_m2: per_m,
+        piston_friction_n_m: 0.0,
+        rod: RodSeal {
+            rod_damping_n_s_m2: per_m,
+            rod_friction_n_m: 0.0,
+        },
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &campaign(equal, 8)).unwrap();
+    set_seal_table(&path, "[pump.seal]\nkind = \"rings\"");
+    let r = calibrate_file(&path, false).unwrap().report().seal.unwrap();
+    assert!(
+        r.assumption
+            .contains("equal on the piston ring and the rod seal"),
+        "{}",
+        r.assumption
+    );
+    assert_eq!(r.piston_damping_n_s_m2, r.rod_damping_n_s_m2);
+    close(
+        r.piston_damping_n_s_m2,
+        r.piston_damping_se,
+        per_m,
+        "damping per metre",
+    );
+    assert_eq!(
+        r.total_friction_n, None,
+        "no friction in the truth, none accepted"
+    );
+    assert_eq!(r.piston_friction_n_m, 0.0);
+}
+
+/// The written pump as a case: the fragment with a heads header and a drive.
+fn case_with(dir: &tempfile::TempDir, fragment: &str, name: &str) -> wavepump::config::Case {
+    let text = format!(
+        "name = \"{name}\"\ninlet_head_m = 0.0\noutlet_head_m = 9.13\n{fragment}\n[drive]\nkind = \"sinusoid\"\nstroke_m = 0.24\nperiod_s = 5\ncycles = 2\n"
+    );
+    load_case(&temp_file(dir, &format!("{name}.toml"), &text)).unwrap()
+}
+
+#[test]
+fn the_written_pump_scales_its_seals_by_circumference() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &campaign(truth(), 5)).unwrap();
+    let cal = calibrate_file(&path, false).unwrap();
+    let r = cal.report().seal.unwrap();
+    let out = dir.path().join("pump.toml");
+    cal.write_pump(&out).unwrap();
+    let fragment = std::fs::read_to_string(&out).unwrap();
+    assert!(fragment.contains("[pump.seal]") && fragment.contains("kind = \"rings\""));
+    let lab = case_with(&dir, &fragment, "lab");
+    let p = lab.pump.params.clone();
+    assert_eq!(p.viscous_damping_n_s_m, 0.0);
+    let Seal::Rings(rings) = p.seal else {
+        panic!("rings written: {:?}", p.seal)
+    };
+    assert_eq!(rings, r.seal());
+    // At the lab diameters: the fitted total damping and friction.
+    let c = lab.pump.damping_n_s_m();
+    assert!(
+        (c - r.total_damping_n_s_m).abs() <= 1e-9 * c,
+        "{c} vs {}",
+        r.total_damping_n_s_m
+    );
+    let fc = p.seal.friction_n(D, D_ROD);
+    let total_fc = r.total_friction_n.expect("friction accepted");
+    assert!((fc - total_fc).abs() <= 1e-9 * fc);
+    assert!(
+        lab.pump.effects.coulomb_friction.is_none(),
+        "the friction lives in the rings"
+    );
+    // At a 100 mm piston: c'_p pi D + c'_r pi d, the circumference law.
+    let big = fragment.replace("piston_diameter_m = 0.0635", "piston_diameter_m = 0.1");
+    assert_ne!(big, fragment);
+    let big = case_with(&dir, &big, "big");
+    let law = r.piston_damping_n_s_m2 * PI * 0.1 + r.rod_damping_n_s_m2 * PI * D_ROD;
+    let c_big = big.pump.damping_n_s_m();
+    assert!((c_big - law).abs() <= 1e-9 * law, "{c_big} vs {law}");
+    assert!(c_big > 1.2 * c);
+}
+
+#[test]
+fn a_clearance_campaign_and_fixed_damping_with_rings_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &campaign(truth(), 5)).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(
+        &path,
+        text.replace(
+            "[pump.seal]",
+            "viscous_damping_n_s_m = 100.0\n\n[pump.seal]",
+        ),
+    )
+    .unwrap();
+    let msg = calibrate_file(&path, false).unwrap_err().to_string();
+    assert!(
+        msg.contains("pump.viscous_damping_n_s_m") && msg.contains("rings"),
+        "{msg}"
+    );
+    std::fs::write(&path, &text).unwrap();
+    set_seal_table(
+        &path,
+        "[pump.seal]\nkind = \"clearance\"\nclearance_m = 1e-4\nlength_m = 0.05",
+    );
+    let msg = calibrate_file(&path, false).unwrap_err().to_string();
+    assert!(
+        msg.contains("pump.seal.kind") && msg.contains("clearance"),
+        "{msg}"
+    );
+}
