@@ -7,13 +7,10 @@ use serde::{Deserialize, Serialize};
 
 /// A candidate effect of the library.
 ///
-/// Seal kinds (issue 20, not in yet): when `src/pump/` gets the ring and clearance seal models,
-/// each becomes a variant here (`RingSeal`: friction coefficients per metre of ring;
-/// `ClearanceSeal`: the radial clearance, whose Couette force mu 2 pi R L x' / h is linear in
-/// 1/h and whose leakage enters the delivered flow), with its columns added to
-/// [`super::model::Param`] and the basis pumps of `model::Basis` (one per coefficient set to
-/// 1), its Wald null and own parameters in [`Self::own_params`], and its signature below; the
-/// selection, hold-out, passenger and run-to-run tests then apply unchanged.
+/// Seal kinds: ring seals are fitted as the lumped damping and `CoulombFriction` and split into
+/// per-metre coefficients afterwards ([`super::seals`]); a clearance seal (not fitted yet)
+/// would become a variant here, its Couette term linear in 1/h and its leak, nonlinear in h,
+/// searched like the friction shape, with its Wald null in [`Self::own_params`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum LibraryEffect {

@@ -377,14 +377,10 @@ pub fn first_order_lag(time_s: &[f64], q: &[f64], tau_s: f64) -> Vec<f64> {
 /// Build a pump for a run with linear parameters `theta`, the effects implied by them and the
 /// given cavitation. u = 1/C^2 = 0 is an ideal orifice (C infinite, no loss).
 ///
-/// The seam for seal kinds (issue 20's `[pump.seal]`, another branch): the seal's damping and
-/// friction are set here from theta, `Param::Damping` as c_visc and `Param::Friction` /
-/// `Param::Stribeck` as the friction law's coefficients. A ring seal's per-metre coefficients
-/// become new `Param`s mapped here to the seal of `p` (x the rings' length, so the row stays
-/// linear in them and gets its basis pump in [`Basis::new`] unchanged); a clearance seal's
-/// Couette term is linear in 1/h (a `Param` for 1/h, mapped here). The shape trials
-/// ([`friction_columns`]) then hold for any seal law whose velocity dependence is fixed by
-/// the inner parameters.
+/// Seals: `Param::Damping` is c_visc and `Param::Friction` / `Param::Stribeck` the friction
+/// law's coefficients; a rings campaign is fitted through them as the lumped model and split
+/// into the rings afterwards ([`super::seals`]), so `base` always holds the fixed seal here. A
+/// clearance seal's Couette term, linear in 1/h, would map a `Param` here.
 pub fn pump_for(
     base: &PumpParams,
     fluid: &FluidParams,

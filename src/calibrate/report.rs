@@ -810,6 +810,15 @@ impl CalibrationRun {
                 format!("the fitted c_visc {d:.4e} N s/m is not physical"),
             );
         }
+        if self.campaign.ring_split.is_some() {
+            // The split rings must load as a pump: the per-metre ranges of [pump.seal].
+            let (rings, _) = self.calibrated_pump();
+            if let Err(e) =
+                PumpSection::from_params(&rings).validate(path, &self.campaign.file.fluid)
+            {
+                return refuse("pump.seal", format!("the fitted rings do not load ({e})"));
+            }
+        }
         self.pump_fragment()
     }
 

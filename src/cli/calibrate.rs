@@ -19,7 +19,9 @@ Fits c_visc and C_orifice (unless given), then adds library effects one at a tim
 cross-validated error falls by more than noise explains. Writes DIR/calibration.json,
 DIR/calibration.md and plots; DIR defaults to out/calibrate-<campaign name>. A run logged
 faster than its motion needs (above 100 Hz and 500 samples per cycle) is fitted on block
-means of its rows. Format and method: docs/calibration.md.")]
+means of its rows. With [pump.seal] kind = \"rings\" the total damping and friction are split
+into per-metre ring coefficients (the file's ratio, or equal), and --write-pump writes them as
+[pump.seal]. Format and method: docs/calibration.md.")]
 pub struct CalibrateArgs {
     /// The campaign file (TOML; see docs/calibration.md).
     pub campaign: PathBuf,
