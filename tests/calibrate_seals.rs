@@ -258,3 +258,24 @@ fn a_clearance_campaign_and_fixed_damping_with_rings_are_refused_by_name() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_fixed_seal_campaign_reports_no_rings() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = SynthOptions {
+        params: PumpParams::nrc_prototype(),
+        ..campaign(truth(), 3)
+    };
+    let path = write_campaign(dir.path(), &opts).unwrap();
+    assert!(!std::fs::read_to_string(&path)
+        .unwrap()
+        .contains("[pump.seal]"));
+    let cal = calibrate_file(&path, false).unwrap();
+    assert!(cal.report().seal.is_none());
+    let json = serde_json::to_string_pretty(&cal.report()).unwrap();
+    assert!(
+        !json.contains("\"seal\""),
+        "fixed outputs keep their fields"
+    );
+    assert!(!cal.pump_fragment().unwrap().contains("[pump.seal]"));
+}
