@@ -73,6 +73,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let records = study.sea_states.records.as_ref();
     spec.check_records(&args.study, records.is_some())?;
     spec.check_seal(&args.study, &study.pump.params)?;
+    spec.check_float(&args.study, &study.drive)?;
     let n_states = records.map_or(study.sea_states.sea_states.len(), |r| r.records.len());
     spec.check_sea_states(&args.study, n_states)?;
     if records.is_some() {
@@ -180,6 +181,16 @@ fn print_summary(report: &Optimum) {
         println!("  {n} = {v:.6}");
     }
     println!("  objective = {:.6e}", o.objective);
+    for t in &report.cost {
+        println!(
+            "  cost of {:<13} {:.6e} m3 x {:.4e} per m3 = {:.6e} ({:.1} %)",
+            t.name,
+            t.quantity_m3,
+            t.multiplier_per_m3,
+            t.cost,
+            100.0 * t.share
+        );
+    }
     if o.physics_checks_passed {
         println!(
             "  physical checks (energy balance, stroke, delivered <= swept): passed in every run"

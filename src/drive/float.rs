@@ -49,6 +49,19 @@ pub struct Float {
     pub water_depth_m: f64,
     pub density_kg_m3: f64,
     pub gravity_m_s2: f64,
+    /// How the float is sized again at another radius and draft (the optimiser's float
+    /// variables): present when mass, added mass and damping all took their defaults.
+    #[serde(skip)]
+    pub sizing: Option<FloatSizing>,
+}
+
+/// What a float of the default coefficients is re-derived from at a new geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloatSizing {
+    /// The period of the table's added mass and damping [s].
+    pub reference_period_s: f64,
+    /// The piston's mass the ballast rule carries [kg].
+    pub piston_mass_kg: f64,
 }
 
 impl Float {
@@ -76,7 +89,14 @@ impl Float {
             water_depth_m,
             density_kg_m3,
             gravity_m_s2,
+            sizing: None,
         };
+        if mass_kg.is_none() && added_mass_kg.is_none() && radiation_damping_n_s_m.is_none() {
+            f.sizing = Some(FloatSizing {
+                reference_period_s,
+                piston_mass_kg,
+            });
+        }
         f.mass_kg =
             mass_kg.unwrap_or(density_kg_m3 * f.waterplane_area_m2() * draft_m - piston_mass_kg);
         if added_mass_kg.is_none() || radiation_damping_n_s_m.is_none() {
@@ -105,6 +125,31 @@ impl Float {
             f.radiation_damping_n_s_m = radiation_damping_n_s_m.unwrap_or_default();
         }
         Ok(f)
+    }
+
+    /// The same float at radius `radius_m` and draft `draft_m`: mass by the ballast rule
+    /// `rho pi r^2 T - m_p`, added mass and damping from the Capytaine table at the reference
+    /// period. `None` when the float's coefficients were given (not defaulted): they hold
+    /// for one geometry only. An error outside the table (never extrapolated).
+    pub fn resized(&self, radius_m: f64, draft_m: f64) -> Option<Result<Float>> {
+        let s = self.sizing?;
+        Some(Float::new(
+            radius_m,
+            draft_m,
+            None,
+            None,
+            None,
+            s.reference_period_s,
+            self.water_depth_m,
+            self.density_kg_m3,
+            self.gravity_m_s2,
+            s.piston_mass_kg,
+        ))
+    }
+
+    /// Displaced volume pi r^2 T [m^3].
+    pub fn displaced_volume_m3(&self) -> f64 {
+        self.waterplane_area_m2() * self.draft_m
     }
 
     /// The table's (A / (rho r^3), B / B_Haskind-FK) for a cylinder of radius r and draft T

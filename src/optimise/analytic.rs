@@ -3,7 +3,8 @@
 //! optimum is known in closed form: mean flow (A1 + A2) S / T, and the peak rod force of A.17
 //! sampled over one cycle (exact at the velocity extremes, which are samples).
 
-use super::problem::{DesignModel, SeaStateMetrics};
+use super::problem::{Design, DesignModel, FloatShape, SeaStateMetrics};
+use crate::drive::Float;
 use crate::pump::{prescribed, Effects, FluidParams, Heads, Pump, PumpParams};
 
 /// Prescribed sinusoidal motion of one stroke and period: one "sea state", one "realisation".
@@ -89,6 +90,84 @@ impl DesignModel for SinusoidModel {
             leakage_share,
             violation: None,
         }]
+    }
+    fn fresh(&self, _seed_offset: u64, _factor: usize) -> Option<Box<dyn DesignModel>> {
+        None
+    }
+}
+
+/// A deterministic [`DesignModel`] with a float to size: a heaving cylinder in a regular wave
+/// of amplitude `a` and period `T` drives the quasi-static pump of [`SinusoidModel`].
+///
+/// Quasi-static heave (the wave long against the float's natural period, the float's
+/// inertia neglected): the float feels `K (a_e cos wt - z)`, `K = rho g pi r^2` its
+/// hydrostatic stiffness ([`Float::stiffness_n_m`]) and `a_e = a cosh(k (h - T_d)) / cosh(k h)`
+/// the wave amplitude at its bottom ([`Float::attenuation`]). The pump holds still until that
+/// force reaches its head force `F_h = dp (A1 + A2) / 2` (`dp = rho_f g (h_out - h_in)`, each
+/// stroke direction taken at the mean chamber area), then follows at `F_h / K` behind the
+/// wave. The stroke is `S = 2 (a_e - F_h / K)` (0 when the float cannot lift the head), and
+/// the mean flow `(A1 + A2) S / T` exactly (every cycle sweeps both chambers once). The force
+/// and pressure statistics are those of [`SinusoidModel`] at this stroke. It is the model
+/// problem of `tests/codesign.rs`: with a cost linear in swept and float volume and a flow
+/// floor, the optimum is known in closed form (docs/optimise.md).
+#[derive(Debug, Clone)]
+pub struct FloatSinusoidModel {
+    pub pump: SinusoidModel,
+    /// The float at its base shape (its density, depth and gravity are used).
+    pub float: Float,
+    /// Wave amplitude a [m].
+    pub wave_amplitude_m: f64,
+}
+
+impl FloatSinusoidModel {
+    /// The head force F_h = dp (A1 + A2) / 2 [N] of pump `p`.
+    pub fn head_force_n(&self, p: &PumpParams) -> f64 {
+        let f = &self.pump.fluid;
+        let dp = f.density_kg_m3
+            * f.gravity_m_s2
+            * (self.pump.heads.outlet_head_m - self.pump.heads.inlet_head_m);
+        0.5 * dp * (p.area_upper_m2() + p.area_lower_m2())
+    }
+
+    /// The stroke S = 2 (a_e - F_h / K) of pump `p` on a float of `shape` (at least 0) [m].
+    pub fn stroke_m(&self, p: &PumpParams, shape: FloatShape) -> f64 {
+        let mut fl = self.float.clone();
+        fl.radius_m = shape.radius_m;
+        fl.draft_m = shape.draft_m;
+        let a_e = self.wave_amplitude_m * fl.attenuation(1.0 / self.pump.period_s);
+        (2.0 * (a_e - self.head_force_n(p) / fl.stiffness_n_m())).max(0.0)
+    }
+}
+
+impl DesignModel for FloatSinusoidModel {
+    fn base_params(&self) -> &PumpParams {
+        &self.pump.base
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        self.pump.fluid.vapour_pressure_pa
+    }
+    fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
+        self.design_metrics(&Design {
+            pump: params.clone(),
+            float: self.base_float(),
+        })
+    }
+    fn base_float(&self) -> Option<FloatShape> {
+        Some(FloatShape {
+            radius_m: self.float.radius_m,
+            draft_m: self.float.draft_m,
+        })
+    }
+    fn design_metrics(&self, design: &Design) -> Vec<SeaStateMetrics> {
+        let shape = design
+            .float
+            .expect("the float model's designs have a float");
+        let stroke_m = self.stroke_m(&design.pump, shape);
+        let at_stroke = SinusoidModel {
+            stroke_m,
+            ..self.pump.clone()
+        };
+        at_stroke.metrics(&design.pump)
     }
     fn fresh(&self, _seed_offset: u64, _factor: usize) -> Option<Box<dyn DesignModel>> {
         None

@@ -16,9 +16,9 @@ pub mod sqp;
 
 pub use page::write_report_page;
 pub use problem::{
-    ConstraintInfo, ConstraintKind, DesignModel, DesignProblem, DesignVariable, Evaluation,
-    ObjectiveKind, OptimiseSection, ProblemSpec, PumpDesignProblem, RecordContinuity,
-    RecordFigures, SeaStateMetrics, Sense,
+    ConstraintInfo, ConstraintKind, CostSection, CostTerm, Design, DesignModel, DesignProblem,
+    DesignVariable, Evaluation, FloatShape, ObjectiveKind, OptimiseSection, ProblemSpec,
+    PumpDesignProblem, RecordContinuity, RecordFigures, SeaStateMetrics, Sense,
 };
 pub use records::RecordModel;
 pub use result::{ConstraintReport, IterRecord, OptimResult, SolverKind, StopReason};

@@ -3,9 +3,9 @@
 //! every (sea state, realisation) in parallel with rayon via
 //! [`crate::study::evaluate::run_realisation_body`], collected in index order (deterministic).
 
-use super::problem::{DesignModel, SeaStateMetrics};
+use super::problem::{Design, DesignModel, FloatShape, SeaStateMetrics};
 use crate::config::limits;
-use crate::drive::Body;
+use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
 use crate::pump::{Pump, PumpParams};
 use crate::study::evaluate::{
@@ -94,22 +94,84 @@ impl DesignModel for MonteCarloModel {
         self.study.pump.fluid.vapour_pressure_pa
     }
     fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
+        self.run(params, &self.set, &self.bodies)
+    }
+    fn base_float(&self) -> Option<FloatShape> {
+        base_float(&self.study.drive)
+    }
+    fn design_metrics(&self, design: &Design) -> Vec<SeaStateMetrics> {
+        let Some(drive) = resized_drive(&self.study.drive, design.float) else {
+            return self.metrics(&design.pump);
+        };
+        // The same seed and streams (common random numbers): only the transfer changes.
+        let set = build_excitation(
+            &self.study.sea_states,
+            &|f| drive.transfer(f),
+            &self.set.settings,
+        )
+        .expect("the study's excitation was built once with these settings");
+        let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
+        self.run(&design.pump, &set, &bodies)
+    }
+    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        MonteCarloModel::new(&self.study, seed_offset, factor)
+            .ok()
+            .map(|m| Box::new(m) as Box<dyn DesignModel>)
+    }
+}
+
+/// The shape of the study's float (`None` for another drive).
+pub(crate) fn base_float(drive: &Drive) -> Option<FloatShape> {
+    match drive {
+        Drive::Float(f) => Some(FloatShape {
+            radius_m: f.radius_m,
+            draft_m: f.draft_m,
+        }),
+        _ => None,
+    }
+}
+
+/// The study's float drive at the design's shape, `None` when the shape is the study's own
+/// (or there is no float). The ballast rule and the table give mass, added mass and damping
+/// ([`crate::drive::Float::resized`]); the box was checked against the table
+/// ([`super::ProblemSpec::check_float`]), so the table covers every design inside it.
+pub(crate) fn resized_drive(drive: &Drive, shape: Option<FloatShape>) -> Option<Drive> {
+    let (Drive::Float(f), Some(s)) = (drive, shape) else {
+        return None;
+    };
+    if s.radius_m == f.radius_m && s.draft_m == f.draft_m {
+        return None;
+    }
+    let resized = f
+        .resized(s.radius_m, s.draft_m)
+        .expect("float variables need default coefficients (ProblemSpec::check_float)")
+        .expect("the box lies inside the table (ProblemSpec::check_float)");
+    Some(Drive::Float(resized))
+}
+
+impl MonteCarloModel {
+    /// Every (sea state, realisation) of the excitation `set` on `bodies` through the pump.
+    fn run(
+        &self,
+        params: &PumpParams,
+        set: &ExcitationSet,
+        bodies: &[Body],
+    ) -> Vec<SeaStateMetrics> {
         let pump = design_pump(&self.study.pump, params);
-        let items = items_of(&self.set);
+        let items = items_of(set);
         let stats: Vec<_> = items
             .par_iter()
             .map(|&(i, r)| {
                 run_realisation_checked(
                     &pump,
-                    &self.bodies[i],
-                    &self.set.states[i].forces_n[r],
-                    self.set.dt_s,
-                    self.set.ramp_samples,
+                    &bodies[i],
+                    &set.states[i].forces_n[r],
+                    set.dt_s,
+                    set.ramp_samples,
                 )
             })
             .collect();
-        let mut out: Vec<SeaStateMetrics> = self
-            .set
+        let mut out: Vec<SeaStateMetrics> = set
             .states
             .iter()
             .map(|s| SeaStateMetrics {
@@ -120,7 +182,7 @@ impl DesignModel for MonteCarloModel {
         for (&(i, r), (st, check)) in items.iter().zip(&stats) {
             let m = &mut out[i];
             if let (None, Some(v)) = (&m.violation, check.violation()) {
-                m.violation = Some(violation_error(&self.set.states[i], r, v).to_string());
+                m.violation = Some(violation_error(&set.states[i], r, v).to_string());
             }
             m.mean_flow_m3_s.push(st.mean_flow_m3_s);
             m.peak_rod_force_n.push(st.peak_rod_force_n);
@@ -134,10 +196,5 @@ impl DesignModel for MonteCarloModel {
             }
         }
         out
-    }
-    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
-        MonteCarloModel::new(&self.study, seed_offset, factor)
-            .ok()
-            .map(|m| Box::new(m) as Box<dyn DesignModel>)
     }
 }

@@ -90,7 +90,26 @@ fn optimum_tables(doc: &Value, report: &Optimum) -> Result<Vec<Table>, OutputErr
             opt("objective_per_unit_limit", Unit::new(1.0, 6, ""))?,
         ]);
     }
-    Ok(vec![design, cons])
+    let mut tables = vec![design, cons];
+    if !report.cost.is_empty() {
+        let mut t = Table::new(
+            "Cost at the optimum",
+            &["term", "quantity", "multiplier per m³", "cost", "share"],
+        )
+        .note("Each [optimise.cost] weight times its volume: the swept volume of the cylinder, the displaced volume of the float, the shore tank the record needs.");
+        for i in 0..report.cost.len() {
+            let p = |k: &str| format!("/cost/{i}/{k}");
+            t.rows.push(vec![
+                Cell::text(&report.cost[i].name),
+                Cell::at(doc, &p("quantity_m3"), Unit::new(1.0, 4, "m³"))?,
+                Cell::at(doc, &p("multiplier_per_m3"), Unit::new(1.0, 4, ""))?,
+                Cell::at(doc, &p("cost"), Unit::new(1.0, 4, ""))?,
+                Cell::at(doc, &p("share"), PERCENT)?,
+            ]);
+        }
+        tables.push(t);
+    }
+    Ok(tables)
 }
 
 /// The solver comparison and the out-of-sample check, when the run has them.

@@ -8,6 +8,7 @@
 
 use crate::config::limits::Range;
 use crate::config::Checker;
+use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::{PumpParams, Seal};
 use crate::study::config::TankSettings;
@@ -34,8 +35,10 @@ pub enum DesignVariable {
     OrificeDiameterM,
     /// Cylinder length (sets the free travel) [m].
     CylinderLengthM,
-    /// Radius of the heaving float [m] (only with a `[float]` drive).
+    /// Radius of the heaving float [m] (only with a `[float]` drive of default coefficients).
     FloatRadiusM,
+    /// Draft of the heaving float [m] (only with a `[float]` drive of default coefficients).
+    FloatDraftM,
     /// Radial clearance h of a clearance seal [m] (only with `pump.seal.kind = "clearance"`).
     ClearanceM,
     /// Gap length L of a clearance seal [m] (only with `pump.seal.kind = "clearance"`).
@@ -54,18 +57,22 @@ impl DesignVariable {
             DesignVariable::FloatRadiusM => {
                 Range::closed(0.01, crate::config::limits::MAX_FLOAT_RADIUS_M)
             }
+            DesignVariable::FloatDraftM => {
+                Range::closed(0.01, crate::config::limits::MAX_FLOAT_DRAFT_M)
+            }
             DesignVariable::ClearanceM => crate::config::sections::SEAL_CLEARANCE_M,
             DesignVariable::SealLengthM => crate::config::sections::SEAL_LENGTH_M,
         }
     }
 
     /// Every variable, in design-vector order.
-    pub const ALL: [DesignVariable; 7] = [
+    pub const ALL: [DesignVariable; 8] = [
         DesignVariable::PistonDiameterM,
         DesignVariable::RodDiameterM,
         DesignVariable::OrificeDiameterM,
         DesignVariable::CylinderLengthM,
         DesignVariable::FloatRadiusM,
+        DesignVariable::FloatDraftM,
         DesignVariable::ClearanceM,
         DesignVariable::SealLengthM,
     ];
@@ -78,6 +85,7 @@ impl DesignVariable {
             DesignVariable::OrificeDiameterM => "orifice_diameter_m",
             DesignVariable::CylinderLengthM => "cylinder_length_m",
             DesignVariable::FloatRadiusM => "float_radius_m",
+            DesignVariable::FloatDraftM => "float_draft_m",
             DesignVariable::ClearanceM => "clearance_m",
             DesignVariable::SealLengthM => "seal_length_m",
         }
@@ -88,16 +96,34 @@ impl DesignVariable {
         "m"
     }
 
-    /// Set this variable to `value` on the pump `p`. The float radius is refused by
-    /// [`OptimiseSection::validate`], so a validated problem never holds it; the seal's
-    /// variables need a clearance seal ([`ProblemSpec::check_seal`]).
-    fn apply(self, value: f64, p: &mut PumpParams) {
+    /// Whether the variable sizes the float.
+    pub fn is_float(self) -> bool {
+        matches!(
+            self,
+            DesignVariable::FloatRadiusM | DesignVariable::FloatDraftM
+        )
+    }
+
+    /// Set this variable to `value` on the design `d`. The float's variables need a float of
+    /// default coefficients ([`ProblemSpec::check_float`]); the seal's a clearance seal
+    /// ([`ProblemSpec::check_seal`]).
+    fn apply(self, value: f64, d: &mut Design) {
+        let p = &mut d.pump;
         match self {
             DesignVariable::PistonDiameterM => p.piston_diameter_m = value,
             DesignVariable::RodDiameterM => p.rod_diameter_m = value,
             DesignVariable::OrificeDiameterM => p.orifice_diameter_m = value,
             DesignVariable::CylinderLengthM => p.cylinder_length_m = value,
-            DesignVariable::FloatRadiusM => {}
+            DesignVariable::FloatRadiusM => {
+                if let Some(f) = &mut d.float {
+                    f.radius_m = value;
+                }
+            }
+            DesignVariable::FloatDraftM => {
+                if let Some(f) = &mut d.float {
+                    f.draft_m = value;
+                }
+            }
             DesignVariable::ClearanceM => {
                 if let Seal::Clearance(c) = &mut p.seal {
                     c.clearance_m = value;
@@ -110,6 +136,27 @@ impl DesignVariable {
             }
         }
     }
+}
+
+/// The shape of a heaving cylinder float [m].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FloatShape {
+    pub radius_m: f64,
+    pub draft_m: f64,
+}
+
+impl FloatShape {
+    /// Displaced volume pi r^2 T [m^3] (the float volume of the cost).
+    pub fn volume_m3(&self) -> f64 {
+        std::f64::consts::PI * self.radius_m * self.radius_m * self.draft_m
+    }
+}
+
+/// A trial design: the pump's parameters and the float's shape (`None` without a float).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    pub pump: PumpParams,
+    pub float: Option<FloatShape>,
 }
 
 impl std::fmt::Display for DesignVariable {
@@ -284,6 +331,37 @@ pub struct ConstraintsSection {
     /// over realisations) [-, 0..1]; below 1 only with a leaking (clearance) seal.
     #[serde(default)]
     pub volumetric_efficiency_min: Option<f64>,
+    /// Largest float draft [m], below the water depth (with the float's design variables).
+    #[serde(default)]
+    pub float_draft_max_m: Option<f64>,
+}
+
+/// `[optimise.cost]`: the weights of `objective = "minimise_cost"`, each per m^3 [cost/m^3].
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CostSection {
+    /// Per m^3 of the cylinder's swept volume (A1 + A2) x travel.
+    #[serde(default)]
+    pub per_swept_volume_m3: f64,
+    /// Per m^3 of the float's displaced volume pi r^2 T (needs a [float]).
+    #[serde(default)]
+    pub per_float_volume_m3: f64,
+    /// Per m^3 of shore tank needed to meet the `[tank]` demand (record studies).
+    #[serde(default)]
+    pub per_tank_volume_m3: f64,
+}
+
+/// One term of the cost at a design: the quantity, its multiplier, its cost and share.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CostTerm {
+    /// `swept_volume`, `float_volume` or `tank_volume`.
+    pub name: String,
+    pub quantity_m3: f64,
+    /// The weight per m^3 ([optimise.cost]).
+    pub multiplier_per_m3: f64,
+    pub cost: f64,
+    /// This term's share of the total cost [-].
+    pub share: f64,
 }
 
 /// Objective of the design.
@@ -299,6 +377,8 @@ pub enum ObjectiveKind {
     /// Shore-tank volume needed to meet the `[tank]` demand `objective_tank_share` of the
     /// record's time (record studies) [m^3].
     MinimiseTankVolume,
+    /// The `[optimise.cost]` weights times the swept, float and tank volumes [cost units].
+    MinimiseCost,
 }
 
 impl ObjectiveKind {
@@ -309,6 +389,7 @@ impl ObjectiveKind {
             ObjectiveKind::MinimisePeakForce => "peak rod force [N]",
             ObjectiveKind::MaximiseAnnualFlow => "minus annual mean flow [m^3/s]",
             ObjectiveKind::MinimiseTankVolume => "tank volume needed [m^3]",
+            ObjectiveKind::MinimiseCost => "cost [cost units]",
         }
     }
 
@@ -371,6 +452,9 @@ pub struct OptimiseSection {
     #[serde(default)]
     pub objective_tank_share: Option<f64>,
     pub variables: BTreeMap<DesignVariable, VariableSection>,
+    /// The weights of `minimise_cost`.
+    #[serde(default)]
+    pub cost: Option<CostSection>,
     #[serde(default)]
     pub constraints: ConstraintsSection,
     #[serde(default)]
@@ -499,11 +583,13 @@ pub enum ConstraintKind {
     /// Smallest volumetric efficiency (delivered over swept) over the sea states >=
     /// `volumetric_efficiency_min` [-].
     VolumetricEfficiency,
+    /// Float draft <= `float_draft_max_m` [m].
+    FloatDraft,
 }
 
 impl ConstraintKind {
     /// Every constraint kind.
-    pub const ALL: [ConstraintKind; 12] = [
+    pub const ALL: [ConstraintKind; 13] = [
         ConstraintKind::Flow,
         ConstraintKind::FlowAnnualShare,
         ConstraintKind::Cavitation,
@@ -516,6 +602,7 @@ impl ConstraintKind {
         ConstraintKind::TankDemandMetShare,
         ConstraintKind::TankVolumeNeeded,
         ConstraintKind::VolumetricEfficiency,
+        ConstraintKind::FloatDraft,
     ];
 
     /// The name in reports (`optimum.json`, the terminal summary).
@@ -533,6 +620,7 @@ impl ConstraintKind {
             ConstraintKind::TankDemandMetShare => "tank_demand_met_share",
             ConstraintKind::TankVolumeNeeded => "tank_volume_needed",
             ConstraintKind::VolumetricEfficiency => "volumetric_efficiency",
+            ConstraintKind::FloatDraft => "float_draft",
         }
     }
 
@@ -549,7 +637,7 @@ impl ConstraintKind {
             ConstraintKind::Cavitation => "Pa",
             ConstraintKind::Force | ConstraintKind::Buckling => "N",
             ConstraintKind::Stroke => "1/h",
-            ConstraintKind::GeometryRod => "m",
+            ConstraintKind::GeometryRod | ConstraintKind::FloatDraft => "m",
         }
     }
 
@@ -559,7 +647,8 @@ impl ConstraintKind {
             ConstraintKind::Force
             | ConstraintKind::Stroke
             | ConstraintKind::GeometryOrifice
-            | ConstraintKind::TankVolumeNeeded => Sense::AtMost,
+            | ConstraintKind::TankVolumeNeeded
+            | ConstraintKind::FloatDraft => Sense::AtMost,
             ConstraintKind::Flow
             | ConstraintKind::FlowAnnualShare
             | ConstraintKind::Availability
@@ -641,6 +730,11 @@ impl ConstraintKind {
                 .iter()
                 .map(|m| 1.0 - mean(&m.leakage_share))
                 .fold(1.0, f64::min),
+            ConstraintKind::FloatDraft => {
+                d.float
+                    .expect("the float draft constraint needs a float (ProblemSpec::check_float)")
+                    .draft_m
+            }
         }
     }
 }
@@ -684,6 +778,8 @@ pub struct ProblemSpec {
     /// Share of the time for `minimise_tank_volume` (1: the sequent-peak volume).
     pub objective_tank_share: f64,
     pub variables: Vec<Variable>,
+    /// The cost weights (all 0 unless `minimise_cost`).
+    pub cost: CostSection,
     pub constraints: ConstraintsSection,
     pub solver: SolverSection,
     pub check_seed_offset: u64,
@@ -730,6 +826,92 @@ impl ProblemSpec {
             }
         }
         Ok(())
+    }
+
+    /// The float's design variables (`float_radius_m`, `float_draft_m`) need a `[float]` of
+    /// default coefficients (mass by the ballast rule, added mass and damping from the table:
+    /// given values hold for one geometry), a box whose every corner the Capytaine table
+    /// covers (its T/r and omega sqrt(r/g) ranges; never extrapolated) and whose drafts stay
+    /// above the sea bed; `float_draft_max_m` needs a float and lies below the water depth.
+    pub fn check_float(&self, path: &Path, drive: &Drive) -> Result<()> {
+        let ck = Checker { path };
+        let key = "optimise.constraints.float_draft_max_m";
+        let float = match drive {
+            Drive::Float(f) => Some(f),
+            _ => None,
+        };
+        if let Some(t) = self.constraints.float_draft_max_m {
+            let Some(f) = float else {
+                return ck.fail(key, "limits the draft of a [float]: the study has none");
+            };
+            ck.positive(key, t)?;
+            if t >= f.water_depth_m {
+                return ck.fail(
+                    key,
+                    format!(
+                        "{t} m reaches the sea bed (water depth {} m)",
+                        f.water_depth_m
+                    ),
+                );
+            }
+        }
+        if float.is_none() && self.cost.per_float_volume_m3 > 0.0 {
+            return ck.fail(
+                "optimise.cost.per_float_volume_m3",
+                "prices the displaced volume of a [float]: the study has none",
+            );
+        }
+        let (Some(f), Some(v)) = (float, self.variables.iter().find(|v| v.variable.is_float()))
+        else {
+            return Ok(());
+        };
+        let vkey = format!("optimise.variables.{}", v.variable);
+        if f.sizing.is_none() {
+            return ck.fail(
+                &vkey,
+                "needs a [float] whose mass_kg, added_mass_kg and radiation_damping_n_s_m take their defaults (the ballast rule and the Capytaine table at each trial geometry): given values hold for one geometry",
+            );
+        }
+        let base = self.float_of(f);
+        let (r, t) = (
+            self.range_of(DesignVariable::FloatRadiusM, base.radius_m),
+            self.range_of(DesignVariable::FloatDraftM, base.draft_m),
+        );
+        for (ri, ti) in [(r.0, t.0), (r.0, t.1), (r.1, t.0), (r.1, t.1)] {
+            let corner = f.resized(ri, ti).expect("a float of default coefficients");
+            if let Err(e) = corner {
+                return ck.fail(
+                    &vkey,
+                    format!("the box corner radius {ri} m, draft {ti} m is outside the built-in table: {e}; narrow the box"),
+                );
+            }
+            if ti >= f.water_depth_m {
+                return ck.fail(
+                    "optimise.variables.float_draft_m.max",
+                    format!(
+                        "draft {ti} m reaches the sea bed (water depth {} m)",
+                        f.water_depth_m
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The float shape of the study's float `f` with no variable applied.
+    fn float_of(&self, f: &crate::drive::Float) -> FloatShape {
+        FloatShape {
+            radius_m: f.radius_m,
+            draft_m: f.draft_m,
+        }
+    }
+
+    /// (min, max) of variable `v` in the box, or (base, base) when it is not a variable.
+    fn range_of(&self, v: DesignVariable, base: f64) -> (f64, f64) {
+        self.variables
+            .iter()
+            .find(|x| x.variable == v)
+            .map_or((base, base), |x| (x.min, x.max))
     }
 
     /// Check the sea-state indices of the constraints against the study's `n_sea_states`
@@ -783,7 +965,10 @@ impl ProblemSpec {
     /// Whether a constraint or the objective needs a record study.
     pub fn needs_records(&self) -> bool {
         let c = &self.constraints;
-        self.objective.needs_records() || c.availability.is_some() || c.tank.is_some()
+        self.objective.needs_records()
+            || self.cost.per_tank_volume_m3 > 0.0
+            || c.availability.is_some()
+            || c.tank.is_some()
     }
 
     /// Refuse the record constraints and objective on a study without records.
@@ -793,6 +978,8 @@ impl ProblemSpec {
         }
         let key = if self.objective.needs_records() {
             "optimise.objective"
+        } else if self.cost.per_tank_volume_m3 > 0.0 {
+            "optimise.cost.per_tank_volume_m3"
         } else if self.constraints.availability.is_some() {
             "optimise.constraints.availability"
         } else {
@@ -832,11 +1019,15 @@ impl OptimiseSection {
                 .map_or(ninety_five(), |f| f.percentile),
         };
         self.check_solver(&ck)?;
+        let cost = self.checked_cost(&ck)?;
         let objective_tank_share = match self.objective_tank_share {
-            Some(_) if self.objective != ObjectiveKind::MinimiseTankVolume => {
+            Some(_)
+                if self.objective != ObjectiveKind::MinimiseTankVolume
+                    && cost.per_tank_volume_m3 == 0.0 =>
+            {
                 return ck.fail(
                     "optimise.objective_tank_share",
-                    "applies only to objective = \"minimise_tank_volume\"",
+                    "applies only to objective = \"minimise_tank_volume\" or a minimise_cost with optimise.cost.per_tank_volume_m3",
                 )
             }
             Some(v) => share_in_range(&ck, "optimise.objective_tank_share", v)?,
@@ -847,11 +1038,47 @@ impl OptimiseSection {
             objective_percentile,
             objective_tank_share,
             variables,
+            cost,
             constraints: self.constraints.clone(),
             solver: self.solver,
             check_seed_offset: self.check_seed_offset,
             check_realisation_factor: self.check_realisation_factor,
         })
+    }
+
+    /// The `[optimise.cost]` weights: only with `minimise_cost` (and required by it), each in
+    /// [0, 1e12] per m^3, at least one positive.
+    fn checked_cost(&self, ck: &Checker<'_>) -> Result<CostSection> {
+        let is_cost = self.objective == ObjectiveKind::MinimiseCost;
+        let Some(c) = self.cost else {
+            if is_cost {
+                return ck.fail(
+                    "optimise.cost",
+                    "objective = \"minimise_cost\" needs the [optimise.cost] weights (per_swept_volume_m3, per_float_volume_m3, per_tank_volume_m3)",
+                );
+            }
+            return Ok(CostSection::default());
+        };
+        if !is_cost {
+            return ck.fail(
+                "optimise.cost",
+                "applies only to objective = \"minimise_cost\"",
+            );
+        }
+        for (key, w) in [
+            ("optimise.cost.per_swept_volume_m3", c.per_swept_volume_m3),
+            ("optimise.cost.per_float_volume_m3", c.per_float_volume_m3),
+            ("optimise.cost.per_tank_volume_m3", c.per_tank_volume_m3),
+        ] {
+            ck.range(key, w, COST_PER_M3)?;
+        }
+        if c.per_swept_volume_m3 + c.per_float_volume_m3 + c.per_tank_volume_m3 <= 0.0 {
+            return ck.fail(
+                "optimise.cost",
+                "every weight is 0: give at least one positive",
+            );
+        }
+        Ok(c)
     }
 
     /// The decision variables with checked bounds and start, in design-vector order.
@@ -866,16 +1093,10 @@ impl OptimiseSection {
         // BTreeMap order is the enum's order: the design-vector order.
         for (&variable, v) in &self.variables {
             let key = format!("optimise.variables.{variable}");
-            if variable == DesignVariable::FloatRadiusM {
-                // Neither model can vary it: the Monte Carlo model builds the float's wave
-                // excitation once per run (it would have to be rebuilt per design).
+            if variable.is_float() && !has_float {
                 return ck.fail(
                     &key,
-                    if has_float {
-                        "the float radius is not a design variable yet: the float's excitation is built once per run"
-                    } else {
-                        "the study has no [float], so the float radius is not a design variable"
-                    },
+                    "sizes a [float] (a heaving cylinder whose added mass, damping and excitation the built-in Capytaine table gives at each trial geometry): the study has no [float], and a [drive] (kind = \"bem\" or \"rao\") holds one body's coefficients, for one geometry only",
                 );
             }
             ck.positive(&format!("{key}.min"), v.min)?;
@@ -1064,6 +1285,9 @@ impl OptimiseSection {
     }
 }
 
+/// The range of each `[optimise.cost]` weight [cost units per m^3].
+pub const COST_PER_M3: Range = Range::closed(0.0, 1e12);
+
 /// Largest `check_realisation_factor` (the out-of-sample check's realisations are the
 /// study's times this; the study's size limits apply to the product as well).
 pub const MAX_CHECK_REALISATION_FACTOR: usize = 100;
@@ -1122,8 +1346,18 @@ pub trait DesignModel: Sync {
     fn base_params(&self) -> &PumpParams;
     /// Vapour pressure of the fluid, absolute [Pa].
     fn vapour_pressure_pa(&self) -> f64;
-    /// Statistics of the design `params`.
+    /// Statistics of the design `params` (the study's float, if any).
     fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics>;
+    /// The study's float shape (`None`: the model has no float to size).
+    fn base_float(&self) -> Option<FloatShape> {
+        None
+    }
+    /// Statistics of a whole design, its float included. A model that sizes a float
+    /// overrides it; the default ignores the float (a model whose [`DesignModel::base_float`]
+    /// is `None`).
+    fn design_metrics(&self, design: &Design) -> Vec<SeaStateMetrics> {
+        self.metrics(&design.pump)
+    }
     /// The same model with fresh random numbers (seed offset) and `factor` x the realisations,
     /// for the out-of-sample check; `None` if the model is deterministic.
     fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>>;
@@ -1232,20 +1466,34 @@ impl<M: DesignModel> PumpDesignProblem<M> {
 
     /// The pump parameters of design x.
     pub fn params_of(&self, x: &[f64]) -> PumpParams {
-        apply_design(&self.spec, self.model.base_params(), x)
+        self.design_of(x).pump
+    }
+
+    /// The whole design x: pump and float.
+    pub fn design_of(&self, x: &[f64]) -> Design {
+        apply_design(
+            &self.spec,
+            &Design {
+                pump: self.model.base_params().clone(),
+                float: self.model.base_float(),
+            },
+            x,
+        )
     }
 
     /// Evaluate design x on another model (the out-of-sample check).
     pub fn evaluate_on(&self, model: &dyn DesignModel, x: &[f64]) -> Evaluation {
-        let p = self.params_of(x);
-        let metrics = model.metrics(&p);
-        evaluate_metrics(
-            &self.spec,
-            &p,
-            &metrics,
-            &self.constraint_info(),
-            model.records(),
-        )
+        self.assess_on(model, x).0
+    }
+
+    /// Each term of the cost of design x (`minimise_cost`; empty otherwise).
+    pub fn cost_terms(&self, x: &[f64]) -> Vec<CostTerm> {
+        if self.spec.objective != ObjectiveKind::MinimiseCost {
+            return Vec::new();
+        }
+        let d = self.design_of(x);
+        let metrics = self.model.design_metrics(&d);
+        DesignStats::new(&self.spec, &d, &metrics, self.model.records()).cost_terms()
     }
 
     /// Evaluate design x on `model` and, for a record model, its continuity figures.
@@ -1254,12 +1502,12 @@ impl<M: DesignModel> PumpDesignProblem<M> {
         model: &dyn DesignModel,
         x: &[f64],
     ) -> (Evaluation, Option<RecordFigures>) {
-        let p = self.params_of(x);
-        let metrics = model.metrics(&p);
+        let d = self.design_of(x);
+        let metrics = model.design_metrics(&d);
         let records = model.records();
-        let ev = evaluate_metrics(&self.spec, &p, &metrics, &self.constraint_info(), records);
+        let ev = evaluate_metrics(&self.spec, &d, &metrics, &self.constraint_info(), records);
         let figures = records.map(|c| {
-            let stats = DesignStats::new(&self.spec, &p, &metrics, Some(c));
+            let stats = DesignStats::new(&self.spec, &d, &metrics, Some(c));
             RecordFigures::of(&stats.flows, &stats.weights, &c)
         });
         (ev, figures)
@@ -1267,12 +1515,12 @@ impl<M: DesignModel> PumpDesignProblem<M> {
 }
 
 /// Set the decision variables of `x` on a copy of `base`.
-pub(crate) fn apply_design(spec: &ProblemSpec, base: &PumpParams, x: &[f64]) -> PumpParams {
-    let mut p = base.clone();
+pub(crate) fn apply_design(spec: &ProblemSpec, base: &Design, x: &[f64]) -> Design {
+    let mut d = base.clone();
     for (v, &xi) in spec.variables.iter().zip(x) {
-        v.variable.apply(xi, &mut p);
+        v.variable.apply(xi, &mut d);
     }
-    p
+    d
 }
 
 /// The constraints switched on by `spec`, with limits and scales.
@@ -1317,6 +1565,9 @@ pub(crate) fn constraint_info(
             eta,
             1.0,
         ));
+    }
+    if let Some(t) = c.float_draft_max_m {
+        out.push(ConstraintInfo::new(ConstraintKind::FloatDraft, t, t));
     }
     if let Some(g) = c.geometry.as_ref().filter(|g| g.enabled) {
         let d = spec
@@ -1366,6 +1617,7 @@ fn record_constraint_info(spec: &ProblemSpec, out: &mut Vec<ConstraintInfo>) {
 struct DesignStats<'a> {
     spec: &'a ProblemSpec,
     params: &'a PumpParams,
+    float: Option<FloatShape>,
     metrics: &'a [SeaStateMetrics],
     /// Mean flow of each sea state over its realisations [m^3/s].
     flows: Vec<f64>,
@@ -1380,7 +1632,7 @@ struct DesignStats<'a> {
 impl<'a> DesignStats<'a> {
     fn new(
         spec: &'a ProblemSpec,
-        params: &'a PumpParams,
+        design: &'a Design,
         metrics: &'a [SeaStateMetrics],
         records: Option<RecordContinuity>,
     ) -> Self {
@@ -1388,7 +1640,8 @@ impl<'a> DesignStats<'a> {
         let weight_sum = weights.iter().sum::<f64>().max(f64::MIN_POSITIVE);
         DesignStats {
             spec,
-            params,
+            params: &design.pump,
+            float: design.float,
             metrics,
             flows: metrics.iter().map(|m| mean(&m.mean_flow_m3_s)).collect(),
             weights,
@@ -1452,19 +1705,53 @@ impl<'a> DesignStats<'a> {
             ObjectiveKind::MinimiseTankVolume => {
                 self.tank_volume_needed_m3(self.spec.objective_tank_share)
             }
+            ObjectiveKind::MinimiseCost => self.cost_terms().iter().map(|t| t.cost).sum(),
         }
+    }
+
+    /// The terms of the cost: each weighted volume (a term of weight 0 is left out, so a
+    /// scatter study never asks for a tank).
+    fn cost_terms(&self) -> Vec<CostTerm> {
+        let c = &self.spec.cost;
+        let mut terms = Vec::new();
+        let mut push = |name: &str, w: f64, q: &dyn Fn() -> f64| {
+            if w > 0.0 {
+                let quantity_m3 = q();
+                terms.push(CostTerm {
+                    name: name.into(),
+                    quantity_m3,
+                    multiplier_per_m3: w,
+                    cost: w * quantity_m3,
+                    share: 0.0,
+                });
+            }
+        };
+        push("swept_volume", c.per_swept_volume_m3, &|| {
+            swept_volume_m3(self.params)
+        });
+        push("float_volume", c.per_float_volume_m3, &|| {
+            self.float.map_or(0.0, |f| f.volume_m3())
+        });
+        push("tank_volume", c.per_tank_volume_m3, &|| {
+            self.tank_volume_needed_m3(self.spec.objective_tank_share)
+        });
+        let total: f64 = terms.iter().map(|t| t.cost).sum();
+        for t in &mut terms {
+            t.share = if total > 0.0 { t.cost / total } else { 0.0 };
+        }
+        terms
     }
 }
 
 /// Objective and constraints of `params` from its statistics.
 pub(crate) fn evaluate_metrics(
     spec: &ProblemSpec,
-    params: &PumpParams,
+    design: &Design,
     metrics: &[SeaStateMetrics],
     info: &[ConstraintInfo],
     records: Option<RecordContinuity>,
 ) -> Evaluation {
-    let stats = DesignStats::new(spec, params, metrics, records);
+    let stats = DesignStats::new(spec, design, metrics, records);
     let values: Vec<f64> = info.iter().map(|ci| ci.kind.value(&stats)).collect();
     let constraints = info.iter().zip(&values).map(|(ci, v)| ci.g(*v)).collect();
     Evaluation {

@@ -7,8 +7,9 @@
 //! so the statistics are bit-identical for any thread count and equal to `wavepump study`'s
 //! rows for the same pump.
 
-use super::montecarlo::design_pump;
-use super::problem::{DesignModel, RecordContinuity, SeaStateMetrics};
+use super::montecarlo::{base_float, design_pump, resized_drive};
+use super::problem::{Design, DesignModel, FloatShape, RecordContinuity, SeaStateMetrics};
+use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
 use crate::study::records::{record_context, record_violation, Plan};
@@ -82,6 +83,34 @@ impl DesignModel for RecordModel {
         self.study.pump.fluid.vapour_pressure_pa
     }
     fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
+        self.run(params, &self.plan, &self.study.drive)
+    }
+    fn base_float(&self) -> Option<FloatShape> {
+        base_float(&self.study.drive)
+    }
+    fn design_metrics(&self, design: &Design) -> Vec<SeaStateMetrics> {
+        match resized_drive(&self.study.drive, design.float) {
+            // The same streams (common random numbers): only the transfer and body change.
+            Some(drive) => self.run(&design.pump, &self.plan.with_drive(&drive), &drive),
+            None => self.metrics(&design.pump),
+        }
+    }
+    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        RecordModel::new(&self.study, seed_offset, factor)
+            .ok()
+            .map(|m| Box::new(m) as Box<dyn DesignModel>)
+    }
+    fn records(&self) -> Option<RecordContinuity> {
+        Some(RecordContinuity {
+            required_min_flow_m3_s: self.study.settings.required_min_flow_m3_s,
+            tank: self.study.tank,
+        })
+    }
+}
+
+impl RecordModel {
+    /// Every record through the pump `params` driven by `drive` (tabulated in `plan`).
+    fn run(&self, params: &PumpParams, plan: &Plan, drive: &Drive) -> Vec<SeaStateMetrics> {
         let pump = design_pump(&self.study.pump, params);
         let st = &self.study;
         let set = st
@@ -93,13 +122,13 @@ impl DesignModel for RecordModel {
             .par_iter()
             .map(|rec| {
                 let checked = "every record was checked by RecordModel::new";
-                let prep = self.plan.prepare(st, rec).expect(checked);
+                let prep = plan.prepare_on(st, drive, rec).expect(checked);
                 let mut m = SeaStateMetrics {
                     weight: rec.weight_s,
                     ..Default::default()
                 };
-                for r in 0..self.plan.realisations {
-                    let (s, check) = self.plan.simulate(st, &pump, rec, &prep, r).expect(checked);
+                for r in 0..plan.realisations {
+                    let (s, check) = plan.simulate(st, &pump, rec, &prep, r).expect(checked);
                     if let (None, Some(v)) = (&m.violation, check.violation()) {
                         m.violation = Some(record_violation(set, rec, r, v).to_string());
                     }
@@ -116,16 +145,5 @@ impl DesignModel for RecordModel {
                 m
             })
             .collect()
-    }
-    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
-        RecordModel::new(&self.study, seed_offset, factor)
-            .ok()
-            .map(|m| Box::new(m) as Box<dyn DesignModel>)
-    }
-    fn records(&self) -> Option<RecordContinuity> {
-        Some(RecordContinuity {
-            required_min_flow_m3_s: self.study.settings.required_min_flow_m3_s,
-            tank: self.study.tank,
-        })
     }
 }

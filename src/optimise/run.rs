@@ -2,7 +2,8 @@
 //! files of `wavepump optimise` (the writer only writes what the pipeline computed).
 
 use super::problem::{
-    ConstraintKind, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem, RecordFigures,
+    ConstraintKind, CostTerm, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem,
+    RecordFigures,
 };
 use super::result::{constraint_reports, ConstraintReport, IterRecord, OptimResult, FEAS_TOL};
 use super::{global, sqp, Progress};
@@ -68,6 +69,10 @@ pub struct Optimum {
     /// demand-met share and the volumes needed); `None` for other models.
     #[serde(default)]
     pub records: Option<RecordFigures>,
+    /// `minimise_cost`: each term of the cost at the optimum (quantity, multiplier, cost,
+    /// share); absent for the other objectives.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cost: Vec<CostTerm>,
     /// Measured design evaluations per second over the whole run.
     pub designs_per_second: f64,
     pub total_time_s: f64,
@@ -94,6 +99,7 @@ pub fn optimise<M: DesignModel>(
         .model
         .records()
         .and_then(|_| problem.assess_on(&problem.model, &optimum.x).1);
+    let cost = problem.cost_terms(&optimum.x);
     let evals =
         sqp_res.as_ref().map_or(0, |r| r.evaluations) + swarm.as_ref().map_or(0, |r| r.evaluations);
     let solve_time = sqp_res.as_ref().map_or(0.0, |r| r.wall_time_s)
@@ -106,6 +112,7 @@ pub fn optimise<M: DesignModel>(
         comparison,
         out_of_sample,
         records,
+        cost,
         designs_per_second: evals as f64 / solve_time.max(1e-9),
         total_time_s: t0.elapsed().as_secs_f64(),
     })

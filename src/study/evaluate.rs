@@ -162,6 +162,16 @@ impl TransferTable {
         }
     }
 
+    /// `transfer` on this table's bins.
+    pub(crate) fn retabulated(&self, transfer: &dyn Fn(f64) -> Complex<f64>) -> Self {
+        TransferTable {
+            table: (0..self.table.len())
+                .map(|k| transfer(k as f64 * self.df_hz))
+                .collect(),
+            df_hz: self.df_hz,
+        }
+    }
+
     /// The transfer at bin frequency `f_hz`.
     pub(crate) fn at(&self, f_hz: f64) -> Complex<f64> {
         self.table[((f_hz / self.df_hz).round() as usize).min(self.table.len() - 1)]

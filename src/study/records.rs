@@ -5,7 +5,7 @@
 //! memory holds the rows, never the time series.
 
 use crate::drive::bem::RANGE_TOLERANCE;
-use crate::drive::Body;
+use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
 use crate::pump::Pump;
 use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
@@ -219,15 +219,39 @@ impl Plan {
 
     /// The record's spectrum (refused outside a BEM drive's range), metrics and body.
     pub(crate) fn prepare(&self, study: &Study, rec: &SeaRecord) -> Result<PreparedRecord> {
+        self.prepare_on(study, &study.drive, rec)
+    }
+
+    /// [`Plan::prepare`] with another drive's body (the optimiser's resized float).
+    pub(crate) fn prepare_on(
+        &self,
+        study: &Study,
+        drive: &Drive,
+        rec: &SeaRecord,
+    ) -> Result<PreparedRecord> {
         let spectrum = spectrum_of(rec, &self.grid)?;
         check_bem_range(study, &spectrum)?;
         let metrics = SpectralMetrics::of(&spectrum);
-        let body = study.drive.body(metrics.tp_s);
+        let body = drive.body(metrics.tp_s);
         Ok(PreparedRecord {
             spectrum,
             metrics,
             body,
         })
+    }
+
+    /// The same plan with `drive`'s transfer tabulated on the same bins (same seed, same
+    /// streams: common random numbers).
+    pub(crate) fn with_drive(&self, drive: &Drive) -> Plan {
+        Plan {
+            table: self.table.retabulated(&|f| drive.transfer(f)),
+            amplitudes: self.amplitudes,
+            ramp_samples: self.ramp_samples,
+            rho: self.rho,
+            grid: self.grid.clone(),
+            seed: self.seed,
+            realisations: self.realisations,
+        }
     }
 
     /// The wave realisation `r` of a prepared record (its stream keyed by the time stamp).
