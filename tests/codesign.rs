@@ -181,3 +181,183 @@ fn the_report_gives_each_cost_term_with_its_multiplier() {
     assert!(json["cost"][1]["multiplier_per_m3"].as_f64() == Some(W_FLOAT));
     assert!(p.variables().contains(&DesignVariable::FloatDraftM));
 }
+
+/// The `[optimise]` table `extra` (after a piston variable) checked against `study`'s drive:
+/// the error message, or `None` when accepted.
+fn float_check(study: &wavepump::study::Study, objective: &str, extra: &str) -> Option<String> {
+    let path = Path::new("codesign.toml");
+    let text = format!(
+        "[optimise]\nobjective = \"{objective}\"\n[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\n{extra}"
+    );
+    let has_float = matches!(study.drive, wavepump::drive::Drive::Float(_));
+    let spec = OptimiseSection::from_study_text(path, &text)
+        .and_then(|s| s.validate(path, has_float));
+    let spec = match spec {
+        Ok(s) => s,
+        Err(e) => return Some(e.to_string()),
+    };
+    let records = study.sea_states.records.is_some();
+    spec.check_records(path, records)
+        .and_then(|_| spec.check_float(path, &study.drive))
+        .err()
+        .map(|e| e.to_string())
+}
+
+fn lords_cove() -> wavepump::study::Study {
+    wavepump::study::load_study(&common::repo("studies/optimise-lords-cove.toml")).unwrap()
+}
+
+fn has(m: Option<String>, needles: &[&str]) {
+    let m = m.expect("refused");
+    for n in needles {
+        assert!(m.contains(n), "`{n}` in: {m}");
+    }
+}
+
+#[test]
+fn float_variables_are_refused_where_no_float_can_be_sized() {
+    let bem = wavepump::study::load_study(&common::repo("studies/lords-cove-bem.toml")).unwrap();
+    let radius = "[optimise.variables.float_radius_m]\nmin = 0.2\nmax = 0.4\n";
+    has(
+        float_check(&bem, "minimise_swept_volume", radius),
+        &["optimise.variables.float_radius_m", "bem", "one geometry"],
+    );
+    let draft = "[optimise.variables.float_draft_m]\nmin = 0.3\nmax = 0.6\n";
+    has(
+        float_check(&bem, "minimise_swept_volume", draft),
+        &["optimise.variables.float_draft_m", "no [float]"],
+    );
+    let lc = lords_cove();
+    assert_eq!(float_check(&lc, "minimise_swept_volume", radius), None);
+    assert_eq!(float_check(&lc, "minimise_swept_volume", draft), None);
+    // A box corner outside the Capytaine table (T/r = 0.5 / 0.05 = 10 > 4) is refused.
+    has(
+        float_check(
+            &lc,
+            "minimise_swept_volume",
+            "[optimise.variables.float_radius_m]\nmin = 0.05\nmax = 0.4\n",
+        ),
+        &["optimise.variables.float_radius_m", "outside the built-in table", "T/r"],
+    );
+    // Given coefficients hold for one geometry.
+    let mut given = lc.clone();
+    if let wavepump::drive::Drive::Float(f) = &mut given.drive {
+        f.sizing = None;
+    }
+    has(
+        float_check(&given, "minimise_swept_volume", radius),
+        &["optimise.variables.float_radius_m", "defaults", "one geometry"],
+    );
+}
+
+#[test]
+fn draft_limit_and_cost_weights_are_checked_by_name() {
+    let lc = lords_cove();
+    let depth = lc.settings.water_depth_m;
+    has(
+        float_check(
+            &lc,
+            "minimise_swept_volume",
+            &format!("[optimise.constraints]\nfloat_draft_max_m = {depth}\n"),
+        ),
+        &["optimise.constraints.float_draft_max_m", "sea bed"],
+    );
+    has(
+        float_check(&lc, "minimise_swept_volume", "[optimise.constraints]\nfloat_draft_max_m = -1.0\n"),
+        &["optimise.constraints.float_draft_max_m"],
+    );
+    assert_eq!(
+        float_check(&lc, "minimise_swept_volume", "[optimise.constraints]\nfloat_draft_max_m = 0.6\n"),
+        None
+    );
+    has(
+        float_check(&lc, "minimise_cost", ""),
+        &["optimise.cost", "needs the [optimise.cost] weights"],
+    );
+    has(
+        float_check(&lc, "minimise_swept_volume", "[optimise.cost]\nper_swept_volume_m3 = 1.0\n"),
+        &["optimise.cost", "minimise_cost"],
+    );
+    has(
+        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_swept_volume_m3 = -1.0\n"),
+        &["optimise.cost.per_swept_volume_m3"],
+    );
+    has(
+        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_swept_volume_m3 = 0.0\n"),
+        &["optimise.cost", "every weight is 0"],
+    );
+    has(
+        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_swept = 1.0\n"),
+        &["per_swept"],
+    );
+    // The tank weight needs a record study; the float weight a float.
+    has(
+        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_tank_volume_m3 = 1.0\n"),
+        &["optimise.cost.per_tank_volume_m3", "record study"],
+    );
+    let bem = wavepump::study::load_study(&common::repo("studies/lords-cove-bem.toml")).unwrap();
+    has(
+        float_check(&bem, "minimise_cost", "[optimise.cost]\nper_float_volume_m3 = 1.0\n"),
+        &["optimise.cost.per_float_volume_m3", "has none"],
+    );
+}
+
+#[test]
+fn a_resized_float_follows_the_ballast_rule_and_the_table() {
+    let lc = lords_cove();
+    let wavepump::drive::Drive::Float(f) = &lc.drive else {
+        panic!("a float study")
+    };
+    let g = f.resized(0.4, 0.6).expect("default coefficients").expect("in the table");
+    let mp = lc.pump.params.piston_mass_kg;
+    let displaced = f.density_kg_m3 * PI * 0.16 * 0.6;
+    assert!(rel(g.mass_kg + mp, displaced) < 1e-12);
+    assert!(rel(g.displaced_volume_m3(), PI * 0.16 * 0.6) < 1e-12);
+    let (a, b) = Float::table_coefficients(0.4, 0.6, 8.0, f.gravity_m_s2).unwrap();
+    assert!(rel(g.added_mass_kg, a * f.density_kg_m3 * 0.4f64.powi(3)) < 1e-12);
+    assert!(rel(g.radiation_damping_n_s_m, b * g.haskind_damping_n_s_m(1.0 / 8.0)) < 1e-12);
+    // The study's own shape is the study's float.
+    let same = f.resized(f.radius_m, f.draft_m).unwrap().unwrap();
+    assert_eq!(&same, f);
+}
+
+/// `studies/optimise-lords-cove.toml` cut to 1 realisation x 100 s, with the float radius
+/// `r`, written into `dir`.
+fn short_lords_cove(dir: &Path, r: &str) -> wavepump::study::Study {
+    let text = std::fs::read_to_string(common::repo("studies/optimise-lords-cove.toml"))
+        .unwrap()
+        .replace(
+            "\"../sea-states/",
+            &format!("\"{}/", common::repo("sea-states").display()),
+        )
+        .replace("realisations = 2", "realisations = 1")
+        .replace("duration_s = 300.0", "duration_s = 100.0")
+        .replace("sample_time_series_s = 300.0", "sample_time_series_s = 50.0")
+        .replace("radius_m = 0.30", &format!("radius_m = {r}"));
+    let path = dir.join(format!("lc-{r}.toml"));
+    std::fs::write(&path, text).unwrap();
+    wavepump::study::load_study(&path).unwrap()
+}
+
+#[test]
+fn a_float_design_equals_the_study_of_that_float() {
+    // The Monte Carlo model at a trial float radius gives, run by run, what a study of that
+    // float gives: the float is resized, its excitation re-synthesised on the same streams.
+    use wavepump::optimise::montecarlo::MonteCarloModel;
+    use wavepump::optimise::{Design, DesignModel, FloatShape};
+    let dir = tempfile::tempdir().unwrap();
+    let base = MonteCarloModel::new(&short_lords_cove(dir.path(), "0.30"), 0, 1).unwrap();
+    let other = MonteCarloModel::new(&short_lords_cove(dir.path(), "0.36"), 0, 1).unwrap();
+    let pump = base.study.pump.params.clone();
+    let design = Design {
+        pump: pump.clone(),
+        float: Some(FloatShape {
+            radius_m: 0.36,
+            draft_m: 0.5,
+        }),
+    };
+    let resized = base.design_metrics(&design);
+    assert_eq!(resized, other.metrics(&pump));
+    assert_ne!(resized, base.metrics(&pump));
+    assert!(resized.iter().all(|m| m.violation.is_none()));
+}

@@ -414,7 +414,7 @@ fn optimise_refuses_a_float_radius_and_a_huge_grid() {
     let dir = tempfile::tempdir().unwrap();
     let text = optimise_example();
     let with_radius =
-        format!("{text}\n[optimise.variables.float_radius_m]\nmin = 0.2\nmax = 0.4\n");
+        format!("{text}\n[optimise.variables.float_radius_m]\nmin = 0.01\nmax = 0.4\n");
     let study = put(dir.path(), "opt.toml", &with_radius);
     refused(
         &[
@@ -423,7 +423,7 @@ fn optimise_refuses_a_float_radius_and_a_huge_grid() {
             "--out",
             dir.path().join("o").to_str().unwrap(),
         ],
-        &["opt.toml", "optimise.variables.float_radius_m"],
+        &["opt.toml", "optimise.variables.float_radius_m", "outside the built-in table"],
     );
     let study = put(dir.path(), "opt2.toml", &text);
     refused(

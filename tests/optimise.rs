@@ -348,20 +348,15 @@ fn bad_input_names_the_key() {
         m.contains("optimise.variables.float_radius_m") && m.contains("no [float]"),
         "{m}"
     );
-    // With a float it is refused too (no model varies it; accepting it would be a silent
-    // no-op).
+    // With a float it is a design variable (the float's own checks: tests/codesign.rs).
     let text = format!(
         "[optimise]\nobjective = \"minimise_swept_volume\"\n{VAR}[optimise.variables.float_radius_m]\nmin = 0.1\nmax = 0.2\n"
     );
-    let m = OptimiseSection::from_study_text(path, &text)
+    let spec = OptimiseSection::from_study_text(path, &text)
         .unwrap()
         .validate(path, true)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        m.contains("optimise.variables.float_radius_m") && m.contains("not a design variable"),
-        "{m}"
-    );
+        .unwrap();
+    assert!(spec.variables.iter().any(|v| v.variable.is_float()));
     let m = bad(
         "objective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\nstart = 0.2\n",
     );
