@@ -190,8 +190,8 @@ fn float_check(study: &wavepump::study::Study, objective: &str, extra: &str) -> 
         "[optimise]\nobjective = \"{objective}\"\n[optimise.variables.piston_diameter_m]\nmin = 0.04\nmax = 0.1\n{extra}"
     );
     let has_float = matches!(study.drive, wavepump::drive::Drive::Float(_));
-    let spec = OptimiseSection::from_study_text(path, &text)
-        .and_then(|s| s.validate(path, has_float));
+    let spec =
+        OptimiseSection::from_study_text(path, &text).and_then(|s| s.validate(path, has_float));
     let spec = match spec {
         Ok(s) => s,
         Err(e) => return Some(e.to_string()),
@@ -237,7 +237,11 @@ fn float_variables_are_refused_where_no_float_can_be_sized() {
             "minimise_swept_volume",
             "[optimise.variables.float_radius_m]\nmin = 0.05\nmax = 0.4\n",
         ),
-        &["optimise.variables.float_radius_m", "outside the built-in table", "T/r"],
+        &[
+            "optimise.variables.float_radius_m",
+            "outside the built-in table",
+            "T/r",
+        ],
     );
     // Given coefficients hold for one geometry.
     let mut given = lc.clone();
@@ -246,7 +250,11 @@ fn float_variables_are_refused_where_no_float_can_be_sized() {
     }
     has(
         float_check(&given, "minimise_swept_volume", radius),
-        &["optimise.variables.float_radius_m", "defaults", "one geometry"],
+        &[
+            "optimise.variables.float_radius_m",
+            "defaults",
+            "one geometry",
+        ],
     );
 }
 
@@ -263,11 +271,19 @@ fn draft_limit_and_cost_weights_are_checked_by_name() {
         &["optimise.constraints.float_draft_max_m", "sea bed"],
     );
     has(
-        float_check(&lc, "minimise_swept_volume", "[optimise.constraints]\nfloat_draft_max_m = -1.0\n"),
+        float_check(
+            &lc,
+            "minimise_swept_volume",
+            "[optimise.constraints]\nfloat_draft_max_m = -1.0\n",
+        ),
         &["optimise.constraints.float_draft_max_m"],
     );
     assert_eq!(
-        float_check(&lc, "minimise_swept_volume", "[optimise.constraints]\nfloat_draft_max_m = 0.6\n"),
+        float_check(
+            &lc,
+            "minimise_swept_volume",
+            "[optimise.constraints]\nfloat_draft_max_m = 0.6\n"
+        ),
         None
     );
     has(
@@ -275,15 +291,27 @@ fn draft_limit_and_cost_weights_are_checked_by_name() {
         &["optimise.cost", "needs the [optimise.cost] weights"],
     );
     has(
-        float_check(&lc, "minimise_swept_volume", "[optimise.cost]\nper_swept_volume_m3 = 1.0\n"),
+        float_check(
+            &lc,
+            "minimise_swept_volume",
+            "[optimise.cost]\nper_swept_volume_m3 = 1.0\n",
+        ),
         &["optimise.cost", "minimise_cost"],
     );
     has(
-        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_swept_volume_m3 = -1.0\n"),
+        float_check(
+            &lc,
+            "minimise_cost",
+            "[optimise.cost]\nper_swept_volume_m3 = -1.0\n",
+        ),
         &["optimise.cost.per_swept_volume_m3"],
     );
     has(
-        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_swept_volume_m3 = 0.0\n"),
+        float_check(
+            &lc,
+            "minimise_cost",
+            "[optimise.cost]\nper_swept_volume_m3 = 0.0\n",
+        ),
         &["optimise.cost", "every weight is 0"],
     );
     has(
@@ -292,12 +320,20 @@ fn draft_limit_and_cost_weights_are_checked_by_name() {
     );
     // The tank weight needs a record study; the float weight a float.
     has(
-        float_check(&lc, "minimise_cost", "[optimise.cost]\nper_tank_volume_m3 = 1.0\n"),
+        float_check(
+            &lc,
+            "minimise_cost",
+            "[optimise.cost]\nper_tank_volume_m3 = 1.0\n",
+        ),
         &["optimise.cost.per_tank_volume_m3", "record study"],
     );
     let bem = wavepump::study::load_study(&common::repo("studies/lords-cove-bem.toml")).unwrap();
     has(
-        float_check(&bem, "minimise_cost", "[optimise.cost]\nper_float_volume_m3 = 1.0\n"),
+        float_check(
+            &bem,
+            "minimise_cost",
+            "[optimise.cost]\nper_float_volume_m3 = 1.0\n",
+        ),
         &["optimise.cost.per_float_volume_m3", "has none"],
     );
 }
@@ -308,14 +344,22 @@ fn a_resized_float_follows_the_ballast_rule_and_the_table() {
     let wavepump::drive::Drive::Float(f) = &lc.drive else {
         panic!("a float study")
     };
-    let g = f.resized(0.4, 0.6).expect("default coefficients").expect("in the table");
+    let g = f
+        .resized(0.4, 0.6)
+        .expect("default coefficients")
+        .expect("in the table");
     let mp = lc.pump.params.piston_mass_kg;
     let displaced = f.density_kg_m3 * PI * 0.16 * 0.6;
     assert!(rel(g.mass_kg + mp, displaced) < 1e-12);
     assert!(rel(g.displaced_volume_m3(), PI * 0.16 * 0.6) < 1e-12);
     let (a, b) = Float::table_coefficients(0.4, 0.6, 8.0, f.gravity_m_s2).unwrap();
     assert!(rel(g.added_mass_kg, a * f.density_kg_m3 * 0.4f64.powi(3)) < 1e-12);
-    assert!(rel(g.radiation_damping_n_s_m, b * g.haskind_damping_n_s_m(1.0 / 8.0)) < 1e-12);
+    assert!(
+        rel(
+            g.radiation_damping_n_s_m,
+            b * g.haskind_damping_n_s_m(1.0 / 8.0)
+        ) < 1e-12
+    );
     // The study's own shape is the study's float.
     let same = f.resized(f.radius_m, f.draft_m).unwrap().unwrap();
     assert_eq!(&same, f);
@@ -332,7 +376,10 @@ fn short_lords_cove(dir: &Path, r: &str) -> wavepump::study::Study {
         )
         .replace("realisations = 2", "realisations = 1")
         .replace("duration_s = 300.0", "duration_s = 100.0")
-        .replace("sample_time_series_s = 300.0", "sample_time_series_s = 50.0")
+        .replace(
+            "sample_time_series_s = 300.0",
+            "sample_time_series_s = 50.0",
+        )
         .replace("radius_m = 0.30", &format!("radius_m = {r}"));
     let path = dir.join(format!("lc-{r}.toml"));
     std::fs::write(&path, text).unwrap();
@@ -360,4 +407,28 @@ fn a_float_design_equals_the_study_of_that_float() {
     assert_eq!(resized, other.metrics(&pump));
     assert_ne!(resized, base.metrics(&pump));
     assert!(resized.iter().all(|m| m.violation.is_none()));
+}
+
+#[test]
+fn the_codesign_studies_pass_every_check() {
+    for name in ["codesign-lords-cove", "codesign-lords-cove-rings"] {
+        let path = common::repo(&format!("studies/{name}.toml"));
+        let study = wavepump::study::load_study(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let spec = OptimiseSection::from_study_text(&path, &text)
+            .and_then(|s| s.validate(&path, true))
+            .unwrap();
+        spec.check_records(&path, study.sea_states.records.is_some())
+            .unwrap();
+        spec.check_seal(&path, &study.pump.params).unwrap();
+        spec.check_float(&path, &study.drive).unwrap();
+        assert!(
+            spec.variables
+                .iter()
+                .filter(|v| v.variable.is_float())
+                .count()
+                == 2
+        );
+        assert!(spec.cost.per_tank_volume_m3 > 0.0 && spec.cost.per_float_volume_m3 > 0.0);
+    }
 }

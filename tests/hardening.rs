@@ -423,7 +423,11 @@ fn optimise_refuses_a_float_radius_and_a_huge_grid() {
             "--out",
             dir.path().join("o").to_str().unwrap(),
         ],
-        &["opt.toml", "optimise.variables.float_radius_m", "outside the built-in table"],
+        &[
+            "opt.toml",
+            "optimise.variables.float_radius_m",
+            "outside the built-in table",
+        ],
     );
     let study = put(dir.path(), "opt2.toml", &text);
     refused(
