@@ -309,11 +309,14 @@ fn bad_input_names_the_key() {
     let e = OptimiseSection::from_study_text(path, "[optimise]\nobjective = 3\n").unwrap_err();
     assert!(matches!(e, wavepump::Error::Toml { .. }), "{e}");
     assert!(std::error::Error::source(&e).is_some(), "{e}");
-    let m = bad(&format!("objective = \"minimise_cost\"\n{VAR}"));
+    let m = bad(&format!("objective = \"minimise_weight\"\n{VAR}"));
     assert!(
-        m.contains("minimise_cost") && m.contains("unknown variant"),
+        m.contains("minimise_weight") && m.contains("unknown variant"),
         "{m}"
     );
+    // minimise_cost is an objective, and needs its weights.
+    let m = bad(&format!("objective = \"minimise_cost\"\n{VAR}"));
+    assert!(m.contains("optimise.cost") && m.contains("weights"), "{m}");
     let m = bad(&format!(
         "objective = \"minimise_swept_volume\"\n{VAR}[optimise.constraints.noise]\nmax_db = 3\n"
     ));
