@@ -432,3 +432,36 @@ fn the_codesign_studies_pass_every_check() {
         assert!(spec.cost.per_tank_volume_m3 > 0.0 && spec.cost.per_float_volume_m3 > 0.0);
     }
 }
+
+#[test]
+fn a_float_design_on_the_records_equals_the_record_study_of_that_float() {
+    use wavepump::optimise::{Design, DesignModel, FloatShape, RecordModel};
+    let dir = tempfile::tempdir().unwrap();
+    let study = |r: &str| {
+        let text = std::fs::read_to_string(common::repo("studies/optimise-records-ndbc.toml"))
+            .unwrap()
+            .replace(
+                "\"../sea-states/",
+                &format!("\"{}/", common::repo("sea-states").display()),
+            )
+            .replace("duration_s = 300.0", "duration_s = 60.0")
+            .replace("ramp_s = 30.0", "ramp_s = 10.0")
+            .replace("radius_m = 0.30", &format!("radius_m = {r}"));
+        let path = dir.path().join(format!("rec-{r}.toml"));
+        std::fs::write(&path, text).unwrap();
+        wavepump::study::load_study(&path).unwrap()
+    };
+    let base = RecordModel::new(&study("0.30"), 0, 1).unwrap();
+    let other = RecordModel::new(&study("0.34"), 0, 1).unwrap();
+    let pump = base.base_params().clone();
+    let design = Design {
+        pump: pump.clone(),
+        float: Some(FloatShape {
+            radius_m: 0.34,
+            draft_m: 0.5,
+        }),
+    };
+    let resized = base.design_metrics(&design);
+    assert_eq!(resized, other.metrics(&pump));
+    assert_ne!(resized, base.metrics(&pump));
+}

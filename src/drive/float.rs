@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// A heaving cylinder float.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Float {
     pub radius_m: f64,
     pub draft_m: f64,
@@ -53,6 +53,21 @@ pub struct Float {
     /// variables): present when mass, added mass and damping all took their defaults.
     #[serde(skip)]
     pub sizing: Option<FloatSizing>,
+}
+
+/// Two floats are equal when their physics is: how they were sized (`sizing`, not written
+/// to the reports) is not compared, so a float read back from `summary.json` equals the run's.
+impl PartialEq for Float {
+    fn eq(&self, o: &Self) -> bool {
+        self.radius_m == o.radius_m
+            && self.draft_m == o.draft_m
+            && self.mass_kg == o.mass_kg
+            && self.added_mass_kg == o.added_mass_kg
+            && self.radiation_damping_n_s_m == o.radiation_damping_n_s_m
+            && self.water_depth_m == o.water_depth_m
+            && self.density_kg_m3 == o.density_kg_m3
+            && self.gravity_m_s2 == o.gravity_m_s2
+    }
 }
 
 /// What a float of the default coefficients is re-derived from at a new geometry.
