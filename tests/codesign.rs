@@ -198,7 +198,7 @@ fn float_check(study: &wavepump::study::Study, objective: &str, extra: &str) -> 
     };
     let records = study.sea_states.records.is_some();
     spec.check_records(path, records)
-        .and_then(|_| spec.check_float(path, &study.drive))
+        .and_then(|_| spec.check_float(path, study))
         .err()
         .map(|e| e.to_string())
 }
@@ -421,7 +421,7 @@ fn the_codesign_studies_pass_every_check() {
         spec.check_records(&path, study.sea_states.records.is_some())
             .unwrap();
         spec.check_seal(&path, &study.pump.params).unwrap();
-        spec.check_float(&path, &study.drive).unwrap();
+        spec.check_float(&path, &study).unwrap();
         assert!(
             spec.variables
                 .iter()

@@ -73,7 +73,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     let records = study.sea_states.records.as_ref();
     spec.check_records(&args.study, records.is_some())?;
     spec.check_seal(&args.study, &study.pump.params)?;
-    spec.check_float(&args.study, &study.drive)?;
+    spec.check_float(&args.study, &study)?;
     let n_states = records.map_or(study.sea_states.sea_states.len(), |r| r.records.len());
     spec.check_sea_states(&args.study, n_states)?;
     if records.is_some() {

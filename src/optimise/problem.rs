@@ -11,11 +11,13 @@ use crate::config::Checker;
 use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::{PumpParams, Seal};
+use crate::solve::check::{largest_resolving_dt_s, natural_period_s};
 use crate::study::config::TankSettings;
 use crate::study::continuity::{
     availability, sequent_peak, soft_availability, tank, tank_run, volume_for_share, TankSummary,
 };
 use crate::study::montecarlo::percentile;
+use crate::study::Study;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -832,9 +834,11 @@ impl ProblemSpec {
     /// default coefficients (mass by the ballast rule, added mass and damping from the table:
     /// given values hold for one geometry), a box whose every corner the Capytaine table
     /// covers (its T/r and omega sqrt(r/g) ranges; never extrapolated) and whose drafts stay
-    /// above the sea bed; `float_draft_max_m` needs a float and lies below the water depth.
-    pub fn check_float(&self, path: &Path, drive: &Drive) -> Result<()> {
+    /// above the sea bed and whose body `study.dt_s` resolves (as the study checks its own
+    /// float); `float_draft_max_m` needs a float and lies below the water depth.
+    pub fn check_float(&self, path: &Path, study: &Study) -> Result<()> {
         let ck = Checker { path };
+        let drive = &study.drive;
         let key = "optimise.constraints.float_draft_max_m";
         let float = match drive {
             Drive::Float(f) => Some(f),
@@ -878,11 +882,24 @@ impl ProblemSpec {
             self.range_of(DesignVariable::FloatDraftM, base.draft_m),
         );
         for (ri, ti) in [(r.0, t.0), (r.0, t.1), (r.1, t.0), (r.1, t.1)] {
-            let corner = f.resized(ri, ti).expect("a float of default coefficients");
-            if let Err(e) = corner {
+            let corner = match f.resized(ri, ti).expect("a float of default coefficients") {
+                Ok(c) => c,
+                Err(e) => {
+                    return ck.fail(
+                        &vkey,
+                        format!("the box corner radius {ri} m, draft {ti} m is outside the built-in table: {e}; narrow the box"),
+                    )
+                }
+            };
+            let (m, k) = (
+                study.pump.mass_kg() + corner.terms().extra_mass_kg,
+                corner.stiffness_n_m(),
+            );
+            let dt = study.settings.dt_s;
+            if let Some(dt_max) = largest_resolving_dt_s(m, k).filter(|&d| !(dt <= d)) {
                 return ck.fail(
                     &vkey,
-                    format!("the box corner radius {ri} m, draft {ti} m is outside the built-in table: {e}; narrow the box"),
+                    format!("study.dt_s = {dt} s does not resolve the float at the box corner radius {ri} m, draft {ti} m (natural period {:.4e} s): use dt_s <= {dt_max:.4e} s or narrow the box", natural_period_s(m, k)),
                 );
             }
             if ti >= f.water_depth_m {
