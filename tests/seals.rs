@@ -7,6 +7,7 @@
 mod common;
 
 use common::{repo, temp_file};
+use std::path::Path;
 use wavepump::config::load_case;
 use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
 use wavepump::pump::seal::{seawater_viscosity_pa_s, water_viscosity_pa_s};
@@ -658,25 +659,39 @@ fn a_clearance_sealed_study_reports_its_leakage_share_per_sea_state() {
     }
 }
 
-#[test]
-fn shards_of_a_clearance_sealed_study_are_refused_by_name() {
-    let seal = "[pump.seal]\nkind = \"clearance\"\nclearance_m = 2.0e-4\nlength_m = 0.03\n";
-    let (dir, study) = lords_cove_with(seal);
-    let out = dir.path().join("shards");
+/// Run the wavepump binary in `dir`; it must succeed.
+fn wavepump_ok(dir: &Path, args: &[&str]) {
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_wavepump"))
-        .args([
-            "study",
-            &study.path.display().to_string(),
-            "--shard",
-            "1/2",
-            "--out",
-        ])
-        .arg(&out)
+        .current_dir(dir)
+        .args(args)
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&run.stderr);
     assert!(
-        !run.status.success() && err.contains("pump.seal.kind"),
-        "{err}"
+        run.status.success(),
+        "wavepump {args:?}: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn shards_of_a_clearance_sealed_study_merge_to_the_whole_runs_leakage_share() {
+    let seal = "[pump.seal]\nkind = \"clearance\"\nclearance_m = 2.0e-4\nlength_m = 0.03\n";
+    let (dir, study) = lords_cove_with(seal);
+    let d = dir.path();
+    let path = study.path.display().to_string();
+    wavepump_ok(d, &["study", &path, "--out", "whole"]);
+    for spec in ["0/2", "1/2"] {
+        wavepump_ok(d, &["study", &path, "--shard", spec, "--out", "sh"]);
+    }
+    wavepump_ok(d, &["merge", "merged", "sh"]);
+    let whole = std::fs::read_to_string(d.join("whole/sea_states.csv")).unwrap();
+    let merged = std::fs::read_to_string(d.join("merged/sea_states.csv")).unwrap();
+    assert!(
+        whole.lines().next().unwrap().ends_with(",leakage_share"),
+        "{whole}"
+    );
+    assert_eq!(
+        merged, whole,
+        "the merged shards give the whole run's table"
     );
 }

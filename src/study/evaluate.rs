@@ -503,14 +503,24 @@ pub(crate) fn evaluate_bodies_with_progress(
     let mut k = 0;
     for st in &set.states {
         let n = st.forces_n.len();
-        let mut state = summarise(st, &stats[k..k + n]);
-        if pump.leak().is_some() {
-            state.leakage_share = Some(mean_leakage_share(&stats[k..k + n]));
-        }
-        out.push(state);
+        out.push(sea_state_stats(pump, st, &stats[k..k + n]));
         k += n;
     }
     Ok(out)
+}
+
+/// The statistics of one sea state from its realisations' (in index order), with the mean
+/// leakage share when `pump` leaks: the whole study and the merge of its shards both use it.
+pub(crate) fn sea_state_stats(
+    pump: &Pump,
+    header: &StateExcitation,
+    stats: &[RealisationStats],
+) -> SeaStateStats {
+    let mut state = summarise(header, stats);
+    if pump.leak().is_some() {
+        state.leakage_share = Some(mean_leakage_share(stats));
+    }
+    state
 }
 
 /// The mean over realisations of the leakage share (in index order).

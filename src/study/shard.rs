@@ -15,10 +15,10 @@ use crate::sea::records::{RecordSet, SeaRecord};
 use crate::sea::utc::format_iso8601;
 use crate::sea::SeaStateSet;
 use crate::study::config::{load_study, Study};
+use crate::study::evaluate::sea_state_stats;
 use crate::study::evaluate::{
     build_excitation, evaluate_items, ExcitationSettings, RealisationStats, StateExcitation,
 };
-use crate::study::montecarlo::summarise;
 use crate::study::output::{progress_bar, scatter_result, write_study, Timing};
 use crate::study::record_study::{
     record_result, record_set, record_timing, write_record_study, RecordStudyResult,
@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Format tag of a shard file.
-pub const SHARD_FORMAT: &str = "wavepump-shard-2";
+pub const SHARD_FORMAT: &str = "wavepump-shard-3";
 
 /// Largest shard file `merge` reads [bytes]: 1 GiB.
 pub const MAX_SHARD_FILE_BYTES: u64 = 1 << 30;
@@ -303,7 +303,7 @@ fn record_columns() -> Vec<String> {
         .collect()
 }
 
-const STATS_COLUMNS: [&str; 10] = [
+const STATS_COLUMNS: [&str; 11] = [
     "mean_flow_m3_s",
     "mean_hydraulic_power_w",
     "peak_rod_force_n",
@@ -314,6 +314,7 @@ const STATS_COLUMNS: [&str; 10] = [
     "stuck_time_fraction",
     "stroke_used_m",
     "duration_s",
+    "leakage_share",
 ];
 
 fn record_fields(r: &RecordRow) -> Vec<String> {
@@ -335,6 +336,7 @@ fn stats_fields(s: &RealisationStats) -> Vec<String> {
         s.stuck_time_fraction,
         s.stroke_used_m,
         s.duration_s,
+        s.leakage_share,
     ]
     .iter()
     .map(|x| format_f64(*x))
@@ -404,7 +406,7 @@ const RECORD_BOUNDS: [Bound; RECORD_FIGURE_COLUMNS.len()] = [
 ];
 
 /// The ranges of [`STATS_COLUMNS`] for `study` (`docs/shards.md`).
-fn stats_bounds(study: &Study) -> [Bound; 10] {
+fn stats_bounds(study: &Study) -> [Bound; STATS_COLUMNS.len()] {
     [
         Bound::closed(0.0, 10.0),
         Bound::NON_NEGATIVE,
@@ -416,6 +418,7 @@ fn stats_bounds(study: &Study) -> [Bound; 10] {
         Bound::FRACTION,
         Bound::closed(0.0, study.pump.params.cylinder_length_m),
         Bound::positive(study.settings.duration_s),
+        Bound::FRACTION,
     ]
 }
 
@@ -510,7 +513,11 @@ fn record_of(at: &RowAt, f: &[String], rec: &SeaRecord, required_min: f64) -> Re
     Ok(row)
 }
 
-fn stats_of(at: &RowAt, f: &[String], bounds: &[Bound; 10]) -> Result<RealisationStats> {
+fn stats_of(
+    at: &RowAt,
+    f: &[String],
+    bounds: &[Bound; STATS_COLUMNS.len()],
+) -> Result<RealisationStats> {
     at.count(f, STATS_COLUMNS.len())?;
     let v = at.numbers(f, &STATS_COLUMNS, bounds)?;
     Ok(RealisationStats {
@@ -524,7 +531,7 @@ fn stats_of(at: &RowAt, f: &[String], bounds: &[Bound; 10]) -> Result<Realisatio
         stuck_time_fraction: v[7],
         stroke_used_m: v[8],
         duration_s: v[9],
-        leakage_share: 0.0,
+        leakage_share: v[10],
     })
 }
 
@@ -551,14 +558,6 @@ pub fn run_shard(
     out: &Path,
     progress: bool,
 ) -> Result<ShardOutcome> {
-    if study.pump.leak().is_some() {
-        return Err(Error::invalid(
-            &study.path,
-            "pump.seal.kind",
-            "a clearance seal's leakage share is not carried by shard files yet: run the study \
-             whole (without --shard)",
-        ));
-    }
     let path = out.join(spec.file_name());
     let inputs = input_hashes(study)?;
     let fp = fingerprint(&inputs);
@@ -948,7 +947,7 @@ fn merged_scatter(
     let per_state = heads
         .iter()
         .enumerate()
-        .map(|(k, h)| summarise(h, &stats[k * n..(k + 1) * n]))
+        .map(|(k, h)| sea_state_stats(&study.pump, h, &stats[k * n..(k + 1) * n]))
         .collect();
     let hours = record_timing(study, heads.len(), wall_s).simulated_hours;
     let timing = Timing {
