@@ -16,7 +16,7 @@
 
 use super::campaign::Channel;
 use super::fit::{Context, Fit};
-use super::model::{Split, NCH};
+use super::model::{PreparedRun, Split, NCH};
 use super::residual::{PHASE_BINS, PROFILE_BINS, Z_LIMIT};
 use std::f64::consts::PI;
 
@@ -116,11 +116,7 @@ pub fn local_evidence(
         let mut phase: Vec<Vec<(f64, f64)>> = vec![Vec::new(); PHASE_BINS];
         let mut velocity: Vec<Vec<(f64, f64)>> = vec![Vec::new(); PROFILE_BINS];
         for (ri, run) in ctx.runs.iter().enumerate() {
-            let (Some(y), Some(p0), Some(p1)) = (
-                run.data.channels[ch.index()].as_ref(),
-                current.predictions[ri][ch.index()].as_ref(),
-                f.predictions[ri][ch.index()].as_ref(),
-            ) else {
+            let Some((y, p0, p1)) = measured_and_predicted(run, current, f, ri, ch) else {
                 continue;
             };
             let sigma = ctx.sigma[ch.index()];
@@ -234,6 +230,22 @@ pub struct HeldoutGains {
     pub per_channel: [Option<HeldoutGain>; NCH],
 }
 
+/// Channel `ch` of run `ri`: the measured series, the current fit's prediction and the
+/// candidate `f`'s; `None` when the run lacks the channel or either fit has no prediction.
+fn measured_and_predicted<'a>(
+    run: &'a PreparedRun,
+    current: &'a Fit,
+    f: &'a Fit,
+    ri: usize,
+    ch: Channel,
+) -> Option<(&'a [f64], &'a [f64], &'a [f64])> {
+    Some((
+        run.data.channels[ch.index()].as_deref()?,
+        current.predictions[ri][ch.index()].as_deref()?,
+        f.predictions[ri][ch.index()].as_deref()?,
+    ))
+}
+
 /// Held-out chi^2 gains of `f` over `current` ([`HeldoutGains`]): per held-out sample and
 /// channel the squared residuals e0^2, e1^2 in noise units, uncertainties inflated by n/n_eff. `None` when nothing is held out.
 pub(crate) fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<HeldoutGains> {
@@ -243,11 +255,7 @@ pub(crate) fn heldout_gain(ctx: &Context, current: &Fit, f: &Fit) -> Option<Held
     for ch in &ctx.present {
         let mut d = Vec::new();
         for (ri, run) in ctx.runs.iter().enumerate() {
-            let (Some(y), Some(p0), Some(p1)) = (
-                run.data.channels[ch.index()].as_ref(),
-                current.predictions[ri][ch.index()].as_ref(),
-                f.predictions[ri][ch.index()].as_ref(),
-            ) else {
+            let Some((y, p0, p1)) = measured_and_predicted(run, current, f, ri, *ch) else {
                 continue;
             };
             let sigma = ctx.sigma[ch.index()];
