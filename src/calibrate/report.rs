@@ -9,6 +9,7 @@ use super::model::{HoseLaw, Param, Split, NCH};
 use super::residual::{signature_correlations, ChannelStructure};
 use super::seals::RingsFit;
 use super::select::{Selection, Trial};
+pub use super::stats::with_se;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::seal::Seal;
@@ -1078,21 +1079,6 @@ impl CalibrationRun {
         )?;
         Ok(())
     }
-}
-
-/// `value +- se` with the standard error to two significant digits and the value to the same
-/// decimal place (never "+- 0.0000"); the value alone at 6 significant digits when the error is
-/// unknown.
-pub fn with_se(value: f64, se: f64) -> String {
-    if !(se.is_finite() && se > 0.0) {
-        return format!("{value:.6} (standard error unknown)");
-    }
-    let exp = se.log10().floor() as i32;
-    if !(-6..=6).contains(&exp) {
-        return format!("{value:.3e} +- {se:.2e}");
-    }
-    let decimals = (1 - exp).max(0) as usize;
-    format!("{value:.decimals$} +- {se:.decimals$}")
 }
 
 /// Physical meaning of an accepted effect, in words.

@@ -6,7 +6,7 @@
 //! The split is an assumption the data cannot check ([`RingSplit`]); it is reported with the
 //! coefficients, whose standard errors are the totals' scaled by the same factor.
 
-use super::report::with_se;
+use super::stats::with_se;
 use crate::pump::seal::{RingSeal, RodSeal};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;

@@ -74,6 +74,21 @@ pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
+/// `value +- se` with the standard error to two significant digits and the value to the same
+/// decimal place (never "+- 0.0000"); the value alone at 6 significant digits when the error is
+/// unknown.
+pub fn with_se(value: f64, se: f64) -> String {
+    if !(se.is_finite() && se > 0.0) {
+        return format!("{value:.6} (standard error unknown)");
+    }
+    let exp = se.log10().floor() as i32;
+    if !(-6..=6).contains(&exp) {
+        return format!("{value:.3e} +- {se:.2e}");
+    }
+    let decimals = (1 - exp).max(0) as usize;
+    format!("{value:.decimals$} +- {se:.decimals$}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
