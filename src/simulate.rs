@@ -99,12 +99,8 @@ pub struct ForceDrivenTotals {
     /// |applied work - sinks| / applied work.
     pub energy_balance_relative_error: f64,
     /// Volume leaked past a clearance-sealed piston [m^3] (written only when not zero).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "crate::pump::effects::is_zero")]
     pub leakage_volume_m3: f64,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
 }
 
 /// The energy-balance tolerance of every run ([`crate::solve::check`]).

@@ -86,7 +86,8 @@ fn is_one(v: &f64) -> bool {
     *v == 1.0
 }
 
-fn is_zero(v: &f64) -> bool {
+/// `skip_serializing_if` of an optional figure written only when not zero (the crate's one).
+pub(crate) fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 

@@ -508,12 +508,12 @@ impl Pump {
     /// x' (at rest the whole pressure force is the head part).
     pub fn force_components(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> ForceComponents {
         let mut c = self.sealed_components(regime, v_m_s, a_m_s2);
-        if let (Some(flow), Some(leak)) = (self.leak_flow(regime.direction, v_m_s), self.leak) {
+        if let Some(flow) = self.leak_flow(regime.direction, v_m_s) {
             if v_m_s == 0.0 {
                 c.head_n = -flow.pressure_force_n;
                 (c.bernoulli_n, c.cracking_n) = (0.0, 0.0);
             } else {
-                let p = flow.powers(self, leak.conductance_m3_s_pa);
+                let p = flow.powers(self);
                 c.head_n = p.head_w / v_m_s;
                 c.cracking_n = p.cracking_w / v_m_s;
                 c.bernoulli_n = p.orifice_w / v_m_s;

@@ -62,12 +62,8 @@ pub struct EnergyLedger {
     pub impact_j: f64,
     /// Leakage dissipation past a clearance-sealed piston, integral of Q^2 / G dt (written
     /// only when not zero).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "crate::pump::effects::is_zero")]
     pub leakage_j: f64,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
 }
 
 impl EnergyLedger {
@@ -664,9 +660,9 @@ impl<'a> Stepper<'a> {
             self.impacts += 1;
         }
         let mut leaked = 0.0;
-        if let Some(leak) = self.leak {
+        if self.leak.is_some() {
             let laws = (self.pump, regime, self.damping_n_s_m);
-            leaked = integrate_leak(leak, self.energy.as_mut(), laws, &lin, f_n, slope, used);
+            leaked = integrate_leak(self.energy.as_mut(), laws, &lin, f_n, slope, used);
         } else if let Some(ledger) = self.energy.as_mut() {
             let laws = (self.pump, regime, self.damping_n_s_m);
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
@@ -770,7 +766,6 @@ const GL_PANELS: usize = 8;
 /// power of each force (the pressure force's parts from [`crate::pump::LeakFlow::powers`]),
 /// by the quadrature of [`accumulate_energy`] [m^3].
 fn integrate_leak(
-    leak: Leak,
     mut ledger: Option<&mut EnergyLedger>,
     (pump, regime, damping): (&Pump, &Regime, f64),
     lin: &Linear,
@@ -792,7 +787,7 @@ fn integrate_leak(
             let Some(ledger) = ledger.as_deref_mut() else {
                 continue;
             };
-            let powers = flow.powers(pump, leak.conductance_m3_s_pa);
+            let powers = flow.powers(pump);
             ledger.applied_work_j += (f_n + slope * t) * v * wt;
             ledger.viscous_j += damping * v * v * wt;
             ledger.orifice_j += powers.orifice_w * wt;

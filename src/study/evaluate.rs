@@ -288,12 +288,8 @@ pub struct RealisationStats {
     pub duration_s: f64,
     /// Volume leaked past a clearance-sealed piston over the volume swept (delivered plus
     /// leaked) [-] (written only when not zero).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "crate::pump::effects::is_zero")]
     pub leakage_share: f64,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
 }
 
 /// Run one force series through the coupled pump (streaming statistics, nothing stored).
