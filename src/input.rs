@@ -32,6 +32,10 @@ pub const MAX_TABLE_BYTES: u64 = 256 << 20;
 /// Largest data CSV (run CSV, force or position series; at most 2e7 rows) [bytes]: 1 GiB.
 pub const MAX_DATA_CSV_BYTES: u64 = 1 << 30;
 
+/// Largest record file of a sea-state file's `[[records]]` (NDBC swden history, hindcast
+/// CSV, SWAN `.spec`) [bytes], on disk and decompressed: 1 GiB.
+pub const MAX_RECORD_FILE_BYTES: u64 = 1 << 30;
+
 /// `path` is a regular file (symlinks followed), else an error naming it.
 pub(crate) fn check_regular(path: &Path) -> Result<()> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
@@ -215,6 +219,35 @@ impl<R: Read> Read for LineCapped<R> {
         }
         Ok(n)
     }
+}
+
+/// Read a text file, gunzipping it when it starts with the gzip magic bytes.
+pub(crate) fn read_text_maybe_gz(path: &Path) -> Result<String> {
+    // A regular file of at most the limit (from its metadata, before reading), read in
+    // bounded lines.
+    let (f, len) = open_bounded(path, MAX_RECORD_FILE_BYTES)?;
+    let mut head = [0u8; 2];
+    let gz = {
+        let mut r = &f;
+        r.read(&mut head).map_err(|e| Error::io(path, e))? == 2 && head == [0x1f, 0x8b]
+    };
+    let (f, _) = open_bounded(path, MAX_RECORD_FILE_BYTES)?;
+    let bytes = if gz {
+        let unzip = flate2::read::MultiGzDecoder::new(f);
+        read_capped(path, unzip, len, MAX_RECORD_FILE_BYTES)
+    } else {
+        read_capped(path, f, len, MAX_RECORD_FILE_BYTES)
+    }?;
+    String::from_utf8(bytes).map_err(|e| {
+        Error::parse(
+            path,
+            0,
+            "file",
+            format!(
+                "not UTF-8 text ({e}); gzip is read when the file starts with the gzip magic bytes"
+            ),
+        )
+    })
 }
 
 #[cfg(test)]

@@ -48,28 +48,20 @@ pub struct SpectralMetrics {
     pub epsilon0: f64,
 }
 
-/// Spectral moment of order `n` (IEC TS 62600-101; MHKiT `frequency_moment`):
-///
-/// ```text
-/// m_n = sum_i S_i f_i^n df_i
-/// ```
+/// Spectral moment of order `n`, m_n = sum_i S_i f_i^n df_i (IEC TS 62600-101; MHKiT
+/// `frequency_moment`); the law is [`Spectrum::moment`].
 pub fn moment(s: &Spectrum, n: i32) -> f64 {
-    s.freq_hz()
-        .iter()
-        .zip(s.density_m2_hz())
-        .zip(s.bin_width_hz())
-        .map(|((f, d), w)| d * f.powi(n) * w)
-        .sum()
+    s.moment(n)
 }
 
-/// Hm0 = 4 sqrt(m0) (m), IEC TS 62600-101 sec. 6.3.
+/// Hm0 = 4 sqrt(m0) (m), IEC TS 62600-101 sec. 6.3 ([`Spectrum::hm0_m`]).
 pub fn hm0_m(s: &Spectrum) -> f64 {
-    4.0 * moment(s, 0).sqrt()
+    s.hm0_m()
 }
 
-/// Energy period Te = m_-1/m0 (s), IEC TS 62600-101 sec. 6.3.
+/// Energy period Te = m_-1/m0 (s), IEC TS 62600-101 sec. 6.3 ([`Spectrum::te_s`]).
 pub fn te_s(s: &Spectrum) -> f64 {
-    moment(s, -1) / moment(s, 0)
+    s.te_s()
 }
 
 /// Mean zero-crossing period T02 = sqrt(m0/m2) (s) (MHKiT `average_zero_crossing_period`).
@@ -77,17 +69,10 @@ pub fn t02_s(s: &Spectrum) -> f64 {
     (moment(s, 0) / moment(s, 2)).sqrt()
 }
 
-/// Peak period Tp = 1/f_p (s), f_p the frequency of the largest density; ties resolve to
-/// the lowest such frequency (as `pandas.idxmax` in MHKiT `peak_period`).
+/// Peak period Tp = 1/f_p (s), f_p the frequency of the largest density, the lowest on a
+/// tie (MHKiT `peak_period`; [`Spectrum::tp_s`]).
 pub fn tp_s(s: &Spectrum) -> f64 {
-    let d = s.density_m2_hz();
-    let mut imax = 0;
-    for i in 1..d.len() {
-        if d[i] > d[imax] {
-            imax = i;
-        }
-    }
-    1.0 / s.freq_hz()[imax]
+    s.tp_s()
 }
 
 /// Spectral width epsilon_0 = sqrt(m0 m_-2 / m_-1^2 - 1) (IEC TS 62600-101 sec. 6.3;
@@ -127,11 +112,6 @@ impl SpectralMetrics {
 }
 
 impl Spectrum {
-    /// Spectral moment m_n, see [`moment`].
-    pub fn moment(&self, n: i32) -> f64 {
-        moment(self, n)
-    }
-
     /// All standard metrics, see [`SpectralMetrics`].
     pub fn metrics(&self) -> SpectralMetrics {
         SpectralMetrics::of(self)

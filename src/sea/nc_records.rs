@@ -27,7 +27,8 @@ use std::path::Path;
 use netcdf_reader::{NcFile, NcSliceInfo, NcSliceInfoElem, NcVariable};
 
 use crate::error::{Error, Result};
-use crate::sea::records::{station_index, FileRecord, FileSpectra, RecordKind, RecordsToml};
+use crate::sea::record_rows::{FileRecord, FileSpectra};
+use crate::sea::record_table::{station_index, RecordKind, RecordsToml};
 use crate::sea::spectrum::{mhkit_bin_widths, Spectrum};
 use crate::sea::utc::CfTime;
 

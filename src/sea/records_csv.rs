@@ -15,35 +15,13 @@
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{Error, Result};
-use crate::sea::records::{read_text_maybe_gz, Filter, RecordSea, SeaRecord, SkippedInfo};
-use crate::sea::sea_state::{check_on_grid_variance, default_grid_hz, SpectrumSpec};
+use crate::input::read_text_maybe_gz;
+use crate::sea::record_rows::{RecordSea, SeaRecord, SkippedInfo};
+use crate::sea::record_table::{CsvColumns, Filter};
 use crate::sea::spectrum::{check_gamma, jonswap_tp_for_te, MAX_HS_M, MAX_TP_S};
+use crate::sea::spectrum_spec::{check_on_grid_variance, default_grid_hz, SpectrumSpec};
 use crate::sea::utc::{check_record_time, format_iso8601, parse_iso8601, CfTime};
-
-/// `[records.columns]`: the hindcast CSV's own header names.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CsvColumns {
-    /// Header of the time column.
-    pub time: String,
-    /// Header of the spectral significant wave height Hm0 [m].
-    pub hm0: String,
-    /// Header of the peak period [s].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tp: Option<String>,
-    /// Header of the energy period [s].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub te: Option<String>,
-    /// Header of the JONSWAP peak-enhancement factor.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gamma: Option<String>,
-    /// CF units of a numeric time column (`hours since 1900-01-01 00:00:00`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time_units: Option<String>,
-}
 
 /// The quantities of a row, in the order of [`Layout::cols`].
 const QUANTITIES: [&str; 5] = ["time", "hm0", "tp", "te", "gamma"];

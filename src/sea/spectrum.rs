@@ -12,8 +12,9 @@ use crate::error::{Error, Result};
 ///
 /// The spectrum is treated as a set of bins: bin `i` is centred (nominally) on
 /// `freq_hz[i]`, has width `bin_width_hz[i]` and carries variance
-/// `density_m2_hz[i] * bin_width_hz[i]` (m^2). All moments are the Riemann sums of
-/// [`crate::sea::metrics`].
+/// `density_m2_hz[i] * bin_width_hz[i]` (m^2). The spectral moments are Riemann sums over
+/// the bins ([`Spectrum::moment`]), the one law every metric of [`crate::sea::metrics`] and
+/// every range check here builds on.
 ///
 /// **Bin-width convention** when the widths are not given (see [`mhkit_bin_widths`]):
 /// MHKiT's — bin 0 has width `f1 - f0`, bin `i >= 1` has the backward difference
@@ -136,7 +137,7 @@ pub fn jonswap_tp_for_te(
             break;
         }
         let j = Spectrum::jonswap(hs_m, tp, gamma, false, freq_hz, None)?;
-        let te = crate::sea::metrics::te_s(&j.spectrum);
+        let te = j.spectrum.te_s();
         if (te - te_s).abs() <= 1e-12 * te_s {
             return Ok((tp, j.gamma));
         }
@@ -323,7 +324,7 @@ impl Spectrum {
                 ),
             ));
         }
-        let hm0 = crate::sea::metrics::hm0_m(&s);
+        let hm0 = s.hm0_m();
         if !(hm0 <= MAX_HS_M) {
             return Err(Error::value(
                 "density_m2_hz",
@@ -343,7 +344,7 @@ impl Spectrum {
                 ),
             ));
         }
-        let te = crate::sea::metrics::te_s(&s);
+        let te = s.te_s();
         if hm0 > 0.0 && !(te <= MAX_TP_S) {
             return Err(Error::value(
                 "freq_hz",
@@ -352,7 +353,7 @@ impl Spectrum {
                 ),
             ));
         }
-        let tp = crate::sea::metrics::tp_s(&s);
+        let tp = s.tp_s();
         if hm0 > 0.0 && !(tp <= MAX_TP_S) {
             return Err(Error::value(
                 "freq_hz",
@@ -478,11 +479,44 @@ impl Spectrum {
 
     /// Zeroth moment m0 = sum S_i df_i (m^2), the variance of the surface elevation.
     pub fn variance_m2(&self) -> f64 {
-        self.density_m2_hz
+        self.moment(0)
+    }
+
+    /// Spectral moment of order `n` (IEC TS 62600-101 sec. 6.3; MHKiT `frequency_moment`):
+    ///
+    /// ```text
+    /// m_n = sum_i S_i f_i^n df_i
+    /// ```
+    pub fn moment(&self, n: i32) -> f64 {
+        self.freq_hz
             .iter()
+            .zip(&self.density_m2_hz)
             .zip(&self.bin_width_hz)
-            .map(|(s, w)| s * w)
+            .map(|((f, d), w)| d * f.powi(n) * w)
             .sum()
+    }
+
+    /// Hm0 = 4 sqrt(m0) (m), IEC TS 62600-101 sec. 6.3.
+    pub fn hm0_m(&self) -> f64 {
+        4.0 * self.moment(0).sqrt()
+    }
+
+    /// Energy period Te = m_-1/m0 (s), IEC TS 62600-101 sec. 6.3.
+    pub fn te_s(&self) -> f64 {
+        self.moment(-1) / self.moment(0)
+    }
+
+    /// Peak period Tp = 1/f_p (s), f_p the frequency of the largest density; ties resolve to
+    /// the lowest such frequency (as `pandas.idxmax` in MHKiT `peak_period`).
+    pub fn tp_s(&self) -> f64 {
+        let d = &self.density_m2_hz;
+        let mut imax = 0;
+        for i in 1..d.len() {
+            if d[i] > d[imax] {
+                imax = i;
+            }
+        }
+        1.0 / self.freq_hz[imax]
     }
 
     /// Density at `f_hz` by linear interpolation between the sample points; zero outside

@@ -36,8 +36,10 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::input::read_text_maybe_gz;
 use crate::sea::nc_records::{MAX_RECORD_TIMES, MAX_SPECTRAL_BINS, MAX_STATIONS};
-use crate::sea::records::{read_text_maybe_gz, station_index, FileRecord, FileSpectra, StationRef};
+use crate::sea::record_rows::{FileRecord, FileSpectra};
+use crate::sea::record_table::{station_index, StationRef};
 use crate::sea::spectrum::{mhkit_bin_widths, Spectrum};
 use crate::sea::utc::utc_seconds;
 
