@@ -2,7 +2,7 @@
 //! Format: `docs/case-file.md`.
 
 use super::limits::Range;
-use super::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
+use super::pump_file::{checked_pump, explain_duplicate_pump, PumpEntry};
 use super::sections::{EffectsSection, FluidSection, HeadsSection};
 use super::{limits, parse_toml, read_text, Checker};
 use crate::error::{Error, Result};
@@ -173,13 +173,8 @@ pub fn load_case(path: &Path) -> Result<Case> {
 pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
     let raw: CaseFile = parse_toml(path, text).map_err(|e| explain_duplicate_pump(path, e))?;
     let c = Checker { path };
-    let r = resolve_pump(path, &raw.pump, raw.fluid.as_ref(), &raw.effects)?;
-    let fluid = r.fluid.validate(&r.fluid_path)?;
-    let params = r.pump.validate(&r.pump_path, &r.fluid)?;
-    let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
-    let effects = r.effects.validate(path, &fluid)?;
-    super::sections::check_seal_effects(&r.pump_path, &params, &effects)?;
-    let pump = Pump::new(params, fluid, heads, effects);
+    let heads = || heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads);
+    let (pump, pump_file) = checked_pump(path, &raw.pump, raw.fluid.as_ref(), &raw.effects, heads)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let series_file = match &raw.drive {
         DriveSection::PositionSeries { csv } | DriveSection::ForceSeries { csv } => {
@@ -199,7 +194,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case> {
         drive,
         solver,
         series_file,
-        pump_file: r.file,
+        pump_file,
     })
 }
 
@@ -467,21 +462,7 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
         .headers()
         .map_err(|e| data_err("header".into(), e.to_string()))?
         .clone();
-    let mut idx = Vec::new();
-    for name in names {
-        match header.iter().position(|h| h == *name) {
-            Some(i) => idx.push(i),
-            None => {
-                return Err(data_err(
-                    "header".into(),
-                    format!(
-                        "missing column `{name}` (found: {})",
-                        header.iter().collect::<Vec<_>>().join(", ")
-                    ),
-                ))
-            }
-        }
-    }
+    let idx = column_indices(path, &header, names)?;
     // Columns go straight into f64 vectors; one record buffer is reused for every row (no
     // per-row allocation: a 10^6-row run CSV is read in about a second).
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
@@ -506,24 +487,13 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
             ));
         }
         for (c, &i) in idx.iter().enumerate() {
-            let bytes = rec.get(i).unwrap_or(b"");
-            let parsed = std::str::from_utf8(bytes).ok().and_then(|t| t.parse().ok());
-            let value: f64 = parsed.ok_or_else(|| {
-                data_err(
-                    format!("line {line}, column `{}`", names[c]),
-                    format!("`{}` is not a number", String::from_utf8_lossy(bytes)),
-                )
-            })?;
-            if !value.is_finite() {
-                return Err(data_err(
-                    format!("line {line}, column `{}`", names[c]),
-                    format!("{value} is not finite"),
-                ));
-            }
+            let at = || format!("line {line}, column `{}`", names[c]);
+            let value =
+                finite_cell(rec.get(i).unwrap_or(b"")).map_err(|why| data_err(at(), why))?;
             if c == 0 {
                 if let Some(&prev) = cols[0].last().filter(|&&p| value <= p) {
                     return Err(data_err(
-                        format!("line {line}, column `{}`", names[0]),
+                        at(),
                         format!("time {value} does not increase (previous {prev})"),
                     ));
                 }
@@ -539,4 +509,34 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
         ));
     }
     Ok(cols)
+}
+
+/// The position of each of the columns `names` in the `header` of the CSV `path`.
+fn column_indices(path: &Path, header: &csv::StringRecord, names: &[&str]) -> Result<Vec<usize>> {
+    names
+        .iter()
+        .map(|name| {
+            header.iter().position(|h| h == *name).ok_or_else(|| {
+                Error::data(
+                    path,
+                    "header",
+                    format!(
+                        "missing column `{name}` (found: {})",
+                        header.iter().collect::<Vec<_>>().join(", ")
+                    ),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The number in one CSV cell: a finite float, else why not.
+fn finite_cell(bytes: &[u8]) -> std::result::Result<f64, String> {
+    let parsed: Option<f64> = std::str::from_utf8(bytes).ok().and_then(|t| t.parse().ok());
+    let value =
+        parsed.ok_or_else(|| format!("`{}` is not a number", String::from_utf8_lossy(bytes)))?;
+    if !value.is_finite() {
+        return Err(format!("{value} is not finite"));
+    }
+    Ok(value)
 }

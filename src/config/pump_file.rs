@@ -7,9 +7,10 @@
 //! (the fluid the pump works in is the study's), else the pump file's; the effects of both are
 //! combined, and an effect given in both is refused naming both files.
 
-use super::sections::{EffectsSection, FluidSection, PumpSection};
+use super::sections::{check_seal_effects, EffectsSection, FluidSection, PumpSection};
 use super::{parse_toml, read_text};
 use crate::error::{Error, Result};
+use crate::pump::{Heads, Pump};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -140,4 +141,23 @@ pub fn explain_duplicate_pump(path: &Path, e: Error) -> Error {
         }
         _ => e,
     }
+}
+
+/// The checked pump of the case or study file `path` from its `pump` entry, `[fluid]` and
+/// `[effects]` (a pump file's resolved by [`resolve_pump`]) and its heads (checked by `heads`,
+/// after the fluid and the pump's parameters, before the effects); with the pump file read.
+pub(crate) fn checked_pump(
+    path: &Path,
+    entry: &PumpEntry,
+    fluid: Option<&FluidSection>,
+    effects: &EffectsSection,
+    heads: impl FnOnce() -> Result<Heads>,
+) -> Result<(Pump, Option<PathBuf>)> {
+    let r = resolve_pump(path, entry, fluid, effects)?;
+    let fluid = r.fluid.validate(&r.fluid_path)?;
+    let params = r.pump.validate(&r.pump_path, &r.fluid)?;
+    let heads = heads()?;
+    let effects = r.effects.validate(path, &fluid)?;
+    check_seal_effects(&r.pump_path, &params, &effects)?;
+    Ok((Pump::new(params, fluid, heads, effects), r.file))
 }

@@ -121,7 +121,7 @@ pub struct HeadsSection {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FluidInertiaSection {
-    #[serde(default = "yes")]
+    #[serde(default = "enabled_when_written")]
     pub enabled: bool,
     pub inlet_hose_length_m: f64,
     pub outlet_hose_length_m: f64,
@@ -130,7 +130,7 @@ pub struct FluidInertiaSection {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CavitationSection {
-    #[serde(default = "yes")]
+    #[serde(default = "enabled_when_written")]
     pub enabled: bool,
     /// Absolute clamp pressure [Pa]; the fluid's vapour pressure when left out.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -144,7 +144,7 @@ pub struct CavitationSection {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CoulombFrictionSection {
-    #[serde(default = "yes")]
+    #[serde(default = "enabled_when_written")]
     pub enabled: bool,
     pub force_n: f64,
     /// Stribeck excess (breakaway minus running friction) [N]; 0 when left out.
@@ -162,7 +162,7 @@ pub struct CoulombFrictionSection {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ValveCrackingSection {
-    #[serde(default = "yes")]
+    #[serde(default = "enabled_when_written")]
     pub enabled: bool,
     pub cracking_pressure_pa: f64,
 }
@@ -173,7 +173,8 @@ const HEIGHT_M: Range = Range::closed(-1000.0, 1000.0);
 /// Hose lengths of the fluid inertia [m].
 const HOSE_LENGTH_M: Range = Range::closed(0.0, 1e4);
 
-fn yes() -> bool {
+/// `enabled` of an effect's table when left out: a written-down effect is on.
+fn enabled_when_written() -> bool {
     true
 }
 
@@ -273,11 +274,66 @@ pub const DIAMETER_M: Range = Range::positive(2.0);
 /// Range of `pump.cylinder_length_m` [m].
 pub const CYLINDER_LENGTH_M: Range = Range::positive(20.0);
 
+/// The checked bore of a pump [m] (a step of [`PumpSection::validate`]).
+struct Bore {
+    piston_diameter_m: f64,
+    rod_diameter_m: f64,
+    orifice_diameter_m: f64,
+    cylinder_length_m: f64,
+    piston_length_m: f64,
+}
+
 impl PumpSection {
     /// Checked pump. `orifice_coefficient` and c_visc are required here; a campaign that
     /// fits them fills them in first. `fluid` gives the viscosity for the film damping model.
     pub fn validate(&self, path: &Path, fluid: &FluidSection) -> Result<PumpParams> {
         let c = Checker { path };
+        let bore = self.bore(&c)?;
+        let coefficient = match self.orifice_coefficient {
+            Some(v) => c.within("pump.orifice_coefficient", v, 1e-3, 1.0)?,
+            None => {
+                return c.fail(
+                    "pump.orifice_coefficient",
+                    "missing (required outside a calibration campaign)",
+                )
+            }
+        };
+        let (seal, damping) = self.seal_and_damping(path, fluid, bore.piston_diameter_m)?;
+        Ok(PumpParams {
+            piston_mass_kg: c.range(
+                "pump.piston_mass_kg",
+                self.piston_mass_kg,
+                Range::positive(1e4),
+            )?,
+            piston_diameter_m: bore.piston_diameter_m,
+            rod_diameter_m: bore.rod_diameter_m,
+            cylinder_length_m: bore.cylinder_length_m,
+            piston_length_m: bore.piston_length_m,
+            orifice_diameter_m: bore.orifice_diameter_m,
+            orifice_coefficient: coefficient,
+            viscous_damping_n_s_m: damping,
+            lower_valve_height_m: c.range(
+                "pump.lower_valve_height_m",
+                self.lower_valve_height_m,
+                HEIGHT_M,
+            )?,
+            upper_valve_height_m: c.range(
+                "pump.upper_valve_height_m",
+                self.upper_valve_height_m,
+                HEIGHT_M,
+            )?,
+            hose_inner_diameter_m: c.range(
+                "pump.hose_inner_diameter_m",
+                self.hose_inner_diameter_m,
+                Range::positive(2.0),
+            )?,
+            seal,
+        })
+    }
+
+    /// The checked bore: each diameter and length in its range, the rod narrower than the
+    /// piston, the orifice no wider than the bore and the piston shorter than the cylinder.
+    fn bore(&self, c: &Checker) -> Result<Bore> {
         let d = c.range("pump.piston_diameter_m", self.piston_diameter_m, DIAMETER_M)?;
         let rod = c.range(
             "pump.rod_diameter_m",
@@ -319,61 +375,34 @@ impl PumpSection {
                 ),
             );
         }
-        let coefficient = match self.orifice_coefficient {
-            Some(v) => c.within("pump.orifice_coefficient", v, 1e-3, 1.0)?,
-            None => {
-                return c.fail(
-                    "pump.orifice_coefficient",
-                    "missing (required outside a calibration campaign)",
-                )
-            }
-        };
+        Ok(Bore {
+            piston_diameter_m: d,
+            rod_diameter_m: rod,
+            orifice_diameter_m: orifice,
+            cylinder_length_m: length,
+            piston_length_m: piston_length,
+        })
+    }
+
+    /// The checked seal of a piston of diameter `d_m` (fixed when `[pump.seal]` is left out)
+    /// and c_visc: rings and clearance seals give damping of their own (c_visc adds to it),
+    /// so only a fixed seal needs c_visc.
+    fn seal_and_damping(&self, path: &Path, fluid: &FluidSection, d_m: f64) -> Result<(Seal, f64)> {
         let seal = match &self.seal {
-            Some(section) => section.validate(path, fluid, d)?,
+            Some(section) => section.validate(path, fluid, d_m)?,
             None => Seal::Fixed,
         };
-        let damping = self.damping(path, fluid)?;
-        let damping = match damping {
+        let damping = match self.damping(path, fluid)? {
             Some(v) => v,
-            // Rings and clearance seals give the damping; c_visc adds to it.
             None if !seal.is_fixed() => 0.0,
             None => {
-                return c.fail(
+                return Checker { path }.fail(
                     "pump.viscous_damping_n_s_m",
                     "missing: give it, or `sliding_area_m2` and `radial_clearance_m` with `fluid.dynamic_viscosity_pa_s`",
                 )
             }
         };
-        Ok(PumpParams {
-            piston_mass_kg: c.range(
-                "pump.piston_mass_kg",
-                self.piston_mass_kg,
-                Range::positive(1e4),
-            )?,
-            piston_diameter_m: d,
-            rod_diameter_m: rod,
-            cylinder_length_m: length,
-            piston_length_m: piston_length,
-            orifice_diameter_m: orifice,
-            orifice_coefficient: coefficient,
-            viscous_damping_n_s_m: damping,
-            lower_valve_height_m: c.range(
-                "pump.lower_valve_height_m",
-                self.lower_valve_height_m,
-                HEIGHT_M,
-            )?,
-            upper_valve_height_m: c.range(
-                "pump.upper_valve_height_m",
-                self.upper_valve_height_m,
-                HEIGHT_M,
-            )?,
-            hose_inner_diameter_m: c.range(
-                "pump.hose_inner_diameter_m",
-                self.hose_inner_diameter_m,
-                Range::positive(2.0),
-            )?,
-            seal,
-        })
+        Ok((seal, damping))
     }
 
     /// c_visc from `viscous_damping_n_s_m`, or mu A_s / c_p; `None` when neither is given.

@@ -218,6 +218,88 @@ pub const MAX_MEASURED_FREQ_HZ: f64 = 10.0;
 /// Tp 25 s and gamma 10 peaks near 6e3 m^2/Hz).
 pub const MAX_MEASURED_DENSITY_M2_HZ: f64 = 1e4;
 
+/// The sample points of a spectrum: at least one frequency, finite, positive and strictly
+/// increasing, and one finite non-negative density per frequency.
+fn check_samples(freq_hz: &[f64], density_m2_hz: &[f64]) -> Result<()> {
+    if freq_hz.is_empty() {
+        return Err(Error::value("freq_hz", "spectrum has no frequencies"));
+    }
+    if density_m2_hz.len() != freq_hz.len() {
+        return Err(Error::value(
+            "density_m2_hz",
+            format!(
+                "length {} differs from freq_hz length {}",
+                density_m2_hz.len(),
+                freq_hz.len()
+            ),
+        ));
+    }
+    for (i, &f) in freq_hz.iter().enumerate() {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(Error::value(
+                format!("freq_hz[{i}]"),
+                format!("must be finite and positive, got {f}"),
+            ));
+        }
+        if i > 0 && f <= freq_hz[i - 1] {
+            return Err(Error::value(
+                format!("freq_hz[{i}]"),
+                format!(
+                    "frequencies must increase strictly, got {f} after {}",
+                    freq_hz[i - 1]
+                ),
+            ));
+        }
+    }
+    for (i, &s) in density_m2_hz.iter().enumerate() {
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(Error::value(
+                format!("density_m2_hz[{i}]"),
+                format!("must be finite and non-negative, got {s}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The bin widths of a spectrum on `freq_hz`: those given (one per frequency), else MHKiT's
+/// ([`mhkit_bin_widths`], which needs two frequencies); each finite and positive.
+fn bin_widths_of(freq_hz: &[f64], given: Option<Vec<f64>>) -> Result<Vec<f64>> {
+    let bin_width_hz = match given {
+        Some(w) => {
+            if w.len() != freq_hz.len() {
+                return Err(Error::value(
+                    "bin_width_hz",
+                    format!(
+                        "length {} differs from freq_hz length {}",
+                        w.len(),
+                        freq_hz.len()
+                    ),
+                ));
+            }
+            w
+        }
+        None => {
+            if freq_hz.len() < 2 {
+                return Err(Error::value(
+                    "bin_width_hz",
+                    "a single-frequency spectrum needs explicit bin widths",
+                ));
+            }
+            mhkit_bin_widths(freq_hz)
+        }
+    };
+    for (i, &w) in bin_width_hz.iter().enumerate() {
+        if !(w.is_finite() && w > 0.0) {
+            return Err(Error::value(
+                format!("bin_width_hz[{i}]"),
+                format!("must be finite and positive, got {w}"),
+            ));
+        }
+    }
+    Ok(bin_width_hz)
+}
+
 impl Spectrum {
     /// Build and validate a spectrum. `bin_width_hz = None` applies MHKiT's convention
     /// ([`mhkit_bin_widths`]); a single-frequency spectrum then needs explicit widths.
@@ -226,76 +308,8 @@ impl Spectrum {
         density_m2_hz: Vec<f64>,
         bin_width_hz: Option<Vec<f64>>,
     ) -> Result<Self> {
-        if freq_hz.is_empty() {
-            return Err(Error::value("freq_hz", "spectrum has no frequencies"));
-        }
-        if density_m2_hz.len() != freq_hz.len() {
-            return Err(Error::value(
-                "density_m2_hz",
-                format!(
-                    "length {} differs from freq_hz length {}",
-                    density_m2_hz.len(),
-                    freq_hz.len()
-                ),
-            ));
-        }
-        for (i, &f) in freq_hz.iter().enumerate() {
-            if !(f.is_finite() && f > 0.0) {
-                return Err(Error::value(
-                    format!("freq_hz[{i}]"),
-                    format!("must be finite and positive, got {f}"),
-                ));
-            }
-            if i > 0 && f <= freq_hz[i - 1] {
-                return Err(Error::value(
-                    format!("freq_hz[{i}]"),
-                    format!(
-                        "frequencies must increase strictly, got {f} after {}",
-                        freq_hz[i - 1]
-                    ),
-                ));
-            }
-        }
-        for (i, &s) in density_m2_hz.iter().enumerate() {
-            if !(s.is_finite() && s >= 0.0) {
-                return Err(Error::value(
-                    format!("density_m2_hz[{i}]"),
-                    format!("must be finite and non-negative, got {s}"),
-                ));
-            }
-        }
-        let bin_width_hz = match bin_width_hz {
-            Some(w) => {
-                if w.len() != freq_hz.len() {
-                    return Err(Error::value(
-                        "bin_width_hz",
-                        format!(
-                            "length {} differs from freq_hz length {}",
-                            w.len(),
-                            freq_hz.len()
-                        ),
-                    ));
-                }
-                w
-            }
-            None => {
-                if freq_hz.len() < 2 {
-                    return Err(Error::value(
-                        "bin_width_hz",
-                        "a single-frequency spectrum needs explicit bin widths",
-                    ));
-                }
-                mhkit_bin_widths(&freq_hz)
-            }
-        };
-        for (i, &w) in bin_width_hz.iter().enumerate() {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(Error::value(
-                    format!("bin_width_hz[{i}]"),
-                    format!("must be finite and positive, got {w}"),
-                ));
-            }
-        }
+        check_samples(&freq_hz, &density_m2_hz)?;
+        let bin_width_hz = bin_widths_of(&freq_hz, bin_width_hz)?;
         Ok(Spectrum {
             freq_hz,
             density_m2_hz,

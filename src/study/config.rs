@@ -3,7 +3,7 @@
 use crate::config::case::heads_of;
 use crate::config::limits::Range;
 use crate::config::limits::{MAX_BEM_BODIES, MAX_BEM_OMEGA_RAD_S};
-use crate::config::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
+use crate::config::pump_file::{checked_pump, explain_duplicate_pump, PumpEntry};
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection};
 use crate::config::{limits, parse_toml, read_text, Checker};
 use crate::drive::bem::wamit::MAX_LENGTH_SCALE_M;
@@ -157,7 +157,7 @@ pub struct RegularSection {
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsFile {
-    #[serde(default = "yes")]
+    #[serde(default = "plots_by_default")]
     pub plots: bool,
     pub sample_time_series_s: Option<f64>,
 }
@@ -166,17 +166,20 @@ pub struct OutputsFile {
 #[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsSection {
-    #[serde(default = "yes")]
+    #[serde(default = "plots_by_default")]
     pub plots: bool,
     /// Length of the sample time series (CSV and plot) [s].
-    #[serde(default = "default_sample")]
+    #[serde(default = "default_sample_time_series_s")]
     pub sample_time_series_s: f64,
 }
 
-fn yes() -> bool {
+/// `[outputs] plots` when left out: plots are drawn.
+fn plots_by_default() -> bool {
     true
 }
-fn default_sample() -> f64 {
+/// `[outputs] sample_time_series_s` when left out [s] (a study shortens it to a shorter
+/// record).
+fn default_sample_time_series_s() -> f64 {
     300.0
 }
 
@@ -193,7 +196,7 @@ impl Default for OutputsSection {
     fn default() -> Self {
         OutputsSection {
             plots: true,
-            sample_time_series_s: default_sample(),
+            sample_time_series_s: default_sample_time_series_s(),
         }
     }
 }
@@ -340,13 +343,8 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
 /// with the pump file.
 fn pump_of(c: &Checker, raw: &StudyFile) -> Result<(Pump, Option<PathBuf>)> {
     let path = c.path;
-    let r = resolve_pump(path, &raw.pump, raw.fluid.as_ref(), &raw.effects)?;
-    let fluid = r.fluid.validate(&r.fluid_path)?;
-    let params = r.pump.validate(&r.pump_path, &r.fluid)?;
-    let heads = heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads)?;
-    let effects = r.effects.validate(path, &fluid)?;
-    crate::config::sections::check_seal_effects(&r.pump_path, &params, &effects)?;
-    Ok((Pump::new(params, fluid, heads, effects), r.file))
+    let heads = || heads_of(path, raw.inlet_head_m, raw.outlet_head_m, raw.heads);
+    checked_pump(path, &raw.pump, raw.fluid.as_ref(), &raw.effects, heads)
 }
 
 /// The checked `[study]` table; the sea-state file (relative to `dir`) must exist.
@@ -564,13 +562,19 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
             ),
         );
     }
-    // The drive carries the piston's weight at mid-stroke only when float and piston weigh
-    // what the float displaces at its draft; any other mass leaves a static force on the rod
-    // the model does not carry (a 200 kg float of 5 m radius at 2 m draft: 1.6 MN).
-    let displaced_kg = rho * fl.waterplane_area_m2() * t;
+    if f.mass_kg.is_some() {
+        check_ballast(c, &fl, pump, rho * fl.waterplane_area_m2() * t)?;
+    }
+    Ok(fl)
+}
+
+/// A given `float.mass_kg` with the piston's is what the float displaces at its draft
+/// (`displaced_kg`, to [`FLOAT_BALLAST_SHARE`]). The drive carries the piston's weight at
+/// mid-stroke only then; any other mass leaves a static force on the rod the model does not
+/// carry (a 200 kg float of 5 m radius at 2 m draft: 1.6 MN).
+fn check_ballast(c: &Checker, fl: &Float, pump: &Pump, displaced_kg: f64) -> Result<()> {
     let carried_kg = fl.mass_kg + pump.params.piston_mass_kg;
-    if f.mass_kg.is_some() && (carried_kg - displaced_kg).abs() > FLOAT_BALLAST_SHARE * displaced_kg
-    {
+    if (carried_kg - displaced_kg).abs() > FLOAT_BALLAST_SHARE * displaced_kg {
         return c.fail(
             "float.mass_kg",
             format!(
@@ -583,7 +587,7 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
             ),
         );
     }
-    Ok(fl)
+    Ok(())
 }
 
 /// The checked `[regular]`: every period inside a BEM drive's range and resolved by `dt_s`.
@@ -662,7 +666,7 @@ fn tank_of(c: &Checker, tank: Option<&TankSection>, q_req: f64) -> Result<TankSe
 fn outputs_of(c: &Checker, o: &OutputsFile, duration_s: f64) -> Result<OutputsSection> {
     let sample_s = o
         .sample_time_series_s
-        .unwrap_or_else(|| default_sample().min(duration_s));
+        .unwrap_or_else(|| default_sample_time_series_s().min(duration_s));
     if !(sample_s > 0.0 && sample_s <= duration_s) {
         return c.fail(
             "outputs.sample_time_series_s",
