@@ -288,32 +288,27 @@ fn sinusoid_of(
     let period = c.range("drive.period_s", period_s, PERIOD_S)?;
     let offset = c.range("drive.offset_m", offset_m, Range::closed(-10.0, 10.0))?;
     let travel = pump.params.half_travel_m();
-    if offset.abs() > travel {
-        return c.fail(
-            "drive.offset_m",
-            format!("offset {offset} m is outside the free travel +-{travel} m"),
-        );
-    }
-    if offset.abs() + 0.5 * stroke > travel + 1e-12 {
-        return c.fail(
-            "drive.stroke_m",
+    c.refuse_if(offset.abs() > travel, "drive.offset_m", || {
+        format!("offset {offset} m is outside the free travel +-{travel} m")
+    })?;
+    c.refuse_if(
+        offset.abs() + 0.5 * stroke > travel + 1e-12,
+        "drive.stroke_m",
+        || {
             format!(
                 "stroke {stroke} m at offset {offset} m leaves the cylinder (free travel +-{} m)",
                 pump.params.half_travel_m()
-            ),
-        );
-    }
+            )
+        },
+    )?;
     let sample_dt = c.range(
         "drive.sample_dt_s",
         sample_dt_s.unwrap_or(period / 1000.0),
         PERIOD_S,
     )?;
-    if sample_dt > period / 20.0 {
-        return c.fail(
-            "drive.sample_dt_s",
-            format!("{sample_dt} s is too coarse for a {period} s period (at most period/20)"),
-        );
-    }
+    c.refuse_if(sample_dt > period / 20.0, "drive.sample_dt_s", || {
+        format!("{sample_dt} s is too coarse for a {period} s period (at most period/20)")
+    })?;
     let cycles = c.range("drive.cycles", cycles.unwrap_or(5.0), Range::positive(1e4))?;
     limits::checked_samples(
         c.path,
@@ -355,12 +350,9 @@ fn check_case_sizes(c: &Checker<'_>, drive: &DriveSpec, dt: f64) -> Result<()> {
             })?;
         }
         DriveSpec::PositionSeries { time_s, .. } => {
-            if time_s.len() as u64 > max {
-                return c.fail(
-                    "drive.csv",
-                    format!("{} samples, above the limit of {max}", time_s.len()),
-                );
-            }
+            c.refuse_if(time_s.len() as u64 > max, "drive.csv", || {
+                format!("{} samples, above the limit of {max}", time_s.len())
+            })?;
         }
         DriveSpec::Sinusoid { .. } => {}
     }
@@ -384,49 +376,43 @@ fn solver_of(
         _ => None,
     };
     if let Some(period) = resolving_period {
-        if dt > period / 20.0 {
-            return c.fail(
-                "solver.dt_s",
-                format!("{dt} s is too coarse for a {period} s period (at most period/20)"),
-            );
-        }
+        c.refuse_if(dt > period / 20.0, "solver.dt_s", || {
+            format!("{dt} s is too coarse for a {period} s period (at most period/20)")
+        })?;
     }
     check_case_sizes(c, drive, dt)?;
     if let DriveSpec::ForceSeries { time_s, .. } = drive {
-        if dt > time_s[time_s.len() - 1] - time_s[0] {
-            return c.fail(
-                "solver.dt_s",
-                format!("{dt} s is longer than the force series"),
-            );
-        }
+        c.refuse_if(
+            dt > time_s[time_s.len() - 1] - time_s[0],
+            "solver.dt_s",
+            || format!("{dt} s is longer than the force series"),
+        )?;
         // The force is taken linear between solver steps: a step coarser than the series
         // would skip its samples silently.
         let mut spacing: Vec<f64> = time_s.windows(2).map(|w| w[1] - w[0]).collect();
         spacing.sort_by(f64::total_cmp);
         let median = spacing[spacing.len() / 2];
-        if dt > median * (1.0 + 1e-9) {
-            return c.fail(
-                "solver.dt_s",
+        c.refuse_if(dt > median * (1.0 + 1e-9), "solver.dt_s", || {
                 format!(
                     "{dt} s is coarser than the force series' sample spacing ({median} s): the solver would skip samples; use a step of at most {median} s or resample the series"
-                ),
-            );
-        }
+                )
+        })?;
     }
     let x0 = c.range(
         "solver.initial_position_m",
         raw.initial_position_m.unwrap_or(0.0),
         Range::closed(-10.0, 10.0),
     )?;
-    if x0.abs() > pump.params.half_travel_m() {
-        return c.fail(
-            "solver.initial_position_m",
+    c.refuse_if(
+        x0.abs() > pump.params.half_travel_m(),
+        "solver.initial_position_m",
+        || {
             format!(
                 "{x0} m is outside the free travel +-{} m",
                 pump.params.half_travel_m()
-            ),
-        );
-    }
+            )
+        },
+    )?;
     Ok(SolverSettings {
         dt_s: dt,
         initial_position_m: x0,

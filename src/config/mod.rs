@@ -92,4 +92,13 @@ impl Checker<'_> {
     pub fn fail<T>(&self, key: &str, reason: impl Into<String>) -> Result<T> {
         Err(Error::invalid(self.path, key, reason))
     }
+
+    /// A rule across keys: refused at `key` with `reason` when `bad` (a rod no narrower than
+    /// its piston, a ramp as long as the record); the reason is written only then.
+    pub fn refuse_if(&self, bad: bool, key: &str, reason: impl FnOnce() -> String) -> Result<()> {
+        if bad {
+            return self.fail(key, reason());
+        }
+        Ok(())
+    }
 }

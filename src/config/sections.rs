@@ -239,14 +239,9 @@ impl FluidSection {
             Some(p) => c.range("fluid.vapour_pressure_pa", p, Range::closed(0.0, 1e7))?,
             None => vapour_pressure_water_pa(temperature),
         };
-        if vapour >= atm {
-            return c.fail(
-                "fluid.vapour_pressure_pa",
-                format!(
-                    "vapour pressure {vapour} Pa is not below the atmospheric pressure {atm} Pa"
-                ),
-            );
-        }
+        c.refuse_if(vapour >= atm, "fluid.vapour_pressure_pa", || {
+            format!("vapour pressure {vapour} Pa is not below the atmospheric pressure {atm} Pa")
+        })?;
         let g = c.range(
             "fluid.gravity_m_s2",
             self.gravity_m_s2
@@ -340,23 +335,17 @@ impl PumpSection {
             self.rod_diameter_m,
             Range::closed(0.0, 2.0),
         )?;
-        if rod >= d {
-            return c.fail(
-                "pump.rod_diameter_m",
-                format!("rod diameter {rod} m must be smaller than the piston diameter {d} m"),
-            );
-        }
+        c.refuse_if(rod >= d, "pump.rod_diameter_m", || {
+            format!("rod diameter {rod} m must be smaller than the piston diameter {d} m")
+        })?;
         let orifice = c.range(
             "pump.orifice_diameter_m",
             self.orifice_diameter_m,
             DIAMETER_M,
         )?;
-        if orifice > d {
-            return c.fail(
-                "pump.orifice_diameter_m",
-                format!("orifice diameter {orifice} m is wider than the bore {d} m"),
-            );
-        }
+        c.refuse_if(orifice > d, "pump.orifice_diameter_m", || {
+            format!("orifice diameter {orifice} m is wider than the bore {d} m")
+        })?;
         let length = c.range(
             "pump.cylinder_length_m",
             self.cylinder_length_m,
@@ -367,14 +356,9 @@ impl PumpSection {
             self.piston_length_m.unwrap_or(0.0),
             Range::closed(0.0, 20.0),
         )?;
-        if piston_length >= length {
-            return c.fail(
-                "pump.piston_length_m",
-                format!(
-                    "piston length {piston_length} m leaves no travel in a {length} m cylinder"
-                ),
-            );
-        }
+        c.refuse_if(piston_length >= length, "pump.piston_length_m", || {
+            format!("piston length {piston_length} m leaves no travel in a {length} m cylinder")
+        })?;
         Ok(Bore {
             piston_diameter_m: d,
             rod_diameter_m: rod,
@@ -452,12 +436,9 @@ impl HeadsSection {
             self.outlet_head_m,
             HEIGHT_M,
         )?;
-        if outlet < inlet {
-            return c.fail(
-                &format!("{prefix}outlet_head_m"),
-                format!("outlet head {outlet} m is below the inlet head {inlet} m: the water would flow through the pump unaided"),
-            );
-        }
+        c.refuse_if(outlet < inlet, &format!("{prefix}outlet_head_m"), || {
+                format!("outlet head {outlet} m is below the inlet head {inlet} m: the water would flow through the pump unaided")
+        })?;
         Ok(Heads {
             inlet_head_m: inlet,
             outlet_head_m: outlet,
@@ -529,12 +510,11 @@ impl EffectsSection {
                 )?,
                 None => fluid.vapour_pressure_pa,
             };
-            if p >= fluid.atmospheric_pressure_pa {
-                return c.fail(
-                    "effects.cavitation.release_pressure_pa",
-                    format!("{p} Pa (absolute) is not below the atmosphere"),
-                );
-            }
+            c.refuse_if(
+                p >= fluid.atmospheric_pressure_pa,
+                "effects.cavitation.release_pressure_pa",
+                || format!("{p} Pa (absolute) is not below the atmosphere"),
+            )?;
             let void_persistence = match cav.void_persistence {
                 Some(v) => c.within("effects.cavitation.void_persistence", v, 0.0, 1.0)?,
                 None => 1.0,
@@ -712,16 +692,17 @@ impl SealSection {
             );
         };
         let h = c.range("pump.seal.clearance_m", h, SEAL_CLEARANCE_M)?;
-        if h > MAX_CLEARANCE_OVER_BORE * d_m {
-            return c.fail(
-                "pump.seal.clearance_m",
+        c.refuse_if(
+            h > MAX_CLEARANCE_OVER_BORE * d_m,
+            "pump.seal.clearance_m",
+            || {
                 format!(
                     "clearance {h} m is more than {} of the bore {d_m} m: the thin-film laws \
                      need h << D",
                     MAX_CLEARANCE_OVER_BORE
-                ),
-            );
-        }
+                )
+            },
+        )?;
         Ok(ClearanceSeal {
             clearance_m: h,
             length_m: c.range("pump.seal.length_m", length, SEAL_LENGTH_M)?,

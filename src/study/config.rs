@@ -349,24 +349,22 @@ fn pump_of(c: &Checker, raw: &StudyFile) -> Result<(Pump, Option<PathBuf>)> {
 
 /// The checked `[study]` table; the sea-state file (relative to `dir`) must exist.
 fn settings_of(c: &Checker, dir: &Path, s: &StudySection) -> Result<StudySettings> {
-    if !(1..=MAX_REALISATIONS).contains(&s.realisations) {
-        return c.fail(
-            "study.realisations",
+    c.refuse_if(
+        !(1..=MAX_REALISATIONS).contains(&s.realisations),
+        "study.realisations",
+        || {
             format!(
                 "must be 1 to {MAX_REALISATIONS} (the limit per sea state or record), got {}",
                 s.realisations
-            ),
-        );
-    }
+            )
+        },
+    )?;
     let dt_s = c.range("study.dt_s", s.dt_s, Range::positive(1.0))?;
     let duration_s = c.range("study.duration_s", s.duration_s, DURATION_S)?;
     let ramp_s = c.range("study.ramp_s", s.ramp_s, Range::closed(0.0, 1e6))?;
-    if ramp_s >= duration_s {
-        return c.fail(
-            "study.ramp_s",
-            format!("ramp {ramp_s} s leaves nothing of the {duration_s} s record"),
-        );
-    }
+    c.refuse_if(ramp_s >= duration_s, "study.ramp_s", || {
+        format!("ramp {ramp_s} s leaves nothing of the {duration_s} s record")
+    })?;
     let q_req = c.range(
         "study.required_min_flow_m3_s",
         s.required_min_flow_m3_s,
@@ -512,12 +510,9 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
     let r = c.within("float.radius_m", r, 0.01, limits::MAX_FLOAT_RADIUS_M)?;
     let t = c.positive("float.draft_m", f.draft_m)?;
     let t = c.within("float.draft_m", t, 0.01, limits::MAX_FLOAT_DRAFT_M)?;
-    if t >= depth {
-        return c.fail(
-            "float.draft_m",
-            format!("draft {t} m reaches the sea bed ({depth} m)"),
-        );
-    }
+    c.refuse_if(t >= depth, "float.draft_m", || {
+        format!("draft {t} m reaches the sea bed ({depth} m)")
+    })?;
     let m = f
         .mass_kg
         .map(|m| c.range("float.mass_kg", m, Range::positive(1e7)))
@@ -553,15 +548,12 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
         }
         e => e,
     })?;
-    if !(fl.mass_kg > 0.0) {
-        return c.fail(
-            "float.draft_m",
+    c.refuse_if(!(fl.mass_kg > 0.0), "float.draft_m", || {
             format!(
                 "the displaced mass rho pi r^2 T does not carry the piston ({} kg): ballasted mass {} kg",
                 pump.params.piston_mass_kg, fl.mass_kg
-            ),
-        );
-    }
+            )
+    })?;
     if f.mass_kg.is_some() {
         check_ballast(c, &fl, pump, rho * fl.waterplane_area_m2() * t)?;
     }
@@ -574,9 +566,7 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
 /// carry (a 200 kg float of 5 m radius at 2 m draft: 1.6 MN).
 fn check_ballast(c: &Checker, fl: &Float, pump: &Pump, displaced_kg: f64) -> Result<()> {
     let carried_kg = fl.mass_kg + pump.params.piston_mass_kg;
-    if (carried_kg - displaced_kg).abs() > FLOAT_BALLAST_SHARE * displaced_kg {
-        return c.fail(
-            "float.mass_kg",
+    c.refuse_if((carried_kg - displaced_kg).abs() > FLOAT_BALLAST_SHARE * displaced_kg, "float.mass_kg", || {
             format!(
                 "{} kg with the piston's {} kg is not the {displaced_kg:.6e} kg the float displaces at its draft (rho pi r^2 T; at most {} % apart): the float would not float at mid-stroke, and the rod would carry a static {:.4e} N the model leaves out; give the ballasted mass {:.6e} kg (or leave mass_kg out)",
                 fl.mass_kg,
@@ -584,9 +574,8 @@ fn check_ballast(c: &Checker, fl: &Float, pump: &Pump, displaced_kg: f64) -> Res
                 100.0 * FLOAT_BALLAST_SHARE,
                 (displaced_kg - carried_kg).abs() * pump.fluid.gravity_m_s2,
                 displaced_kg - pump.params.piston_mass_kg
-            ),
-        );
-    }
+            )
+    })?;
     Ok(())
 }
 
