@@ -27,14 +27,14 @@ pub const MAX_TOML_BYTES: u64 = 16 << 20;
 
 /// Largest table file (spectrum CSV, RAO table, NDBC swden month, WAMIT `.1`/`.3`/`.hst`)
 /// [bytes]: 256 MiB.
-pub const MAX_TABLE_BYTES: u64 = 256 << 20;
+pub(crate) const MAX_TABLE_BYTES: u64 = 256 << 20;
 
 /// Largest data CSV (run CSV, force or position series; at most 2e7 rows) [bytes]: 1 GiB.
-pub const MAX_DATA_CSV_BYTES: u64 = 1 << 30;
+pub(crate) const MAX_DATA_CSV_BYTES: u64 = 1 << 30;
 
 /// Largest record file of a sea-state file's `[[records]]` (NDBC swden history, hindcast
 /// CSV, SWAN `.spec`) [bytes], on disk and decompressed: 1 GiB.
-pub const MAX_RECORD_FILE_BYTES: u64 = 1 << 30;
+pub(crate) const MAX_RECORD_FILE_BYTES: u64 = 1 << 30;
 
 /// `path` is a regular file (symlinks followed), else an error naming it.
 pub(crate) fn check_regular(path: &Path) -> Result<()> {

@@ -38,7 +38,7 @@ fn available() -> usize {
 
 /// The thread count for a request (`requested`, else `env`'s `RAYON_NUM_THREADS`; 0 or
 /// unset: the available parallelism), capped at `cap`, with the notice of a cap.
-pub fn thread_count(
+pub(crate) fn thread_count(
     requested: Option<usize>,
     env: &dyn Fn(&str) -> Option<String>,
     cap: usize,

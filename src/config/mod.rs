@@ -56,7 +56,7 @@ impl Checker<'_> {
         }
     }
 
-    pub fn non_negative(&self, key: &str, value: f64) -> Result<f64> {
+    pub(crate) fn non_negative(&self, key: &str, value: f64) -> Result<f64> {
         if value.is_finite() && value >= 0.0 {
             Ok(value)
         } else {
@@ -95,7 +95,12 @@ impl Checker<'_> {
 
     /// A rule across keys: refused at `key` with `reason` when `bad` (a rod no narrower than
     /// its piston, a ramp as long as the record); the reason is written only then.
-    pub fn refuse_if(&self, bad: bool, key: &str, reason: impl FnOnce() -> String) -> Result<()> {
+    pub(crate) fn refuse_if(
+        &self,
+        bad: bool,
+        key: &str,
+        reason: impl FnOnce() -> String,
+    ) -> Result<()> {
         if bad {
             return self.fail(key, reason());
         }

@@ -130,7 +130,7 @@ pub fn resolve_pump(
 
 /// A TOML error of `path` made plain when it is `pump = "FILE"` beside an inline `[pump]`
 /// table (toml reports a duplicate key); any other error unchanged.
-pub fn explain_duplicate_pump(path: &Path, e: Error) -> Error {
+pub(crate) fn explain_duplicate_pump(path: &Path, e: Error) -> Error {
     match &e {
         Error::Toml { source, .. } if source.message().contains("duplicate key `pump`") => {
             Error::invalid(

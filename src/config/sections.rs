@@ -75,17 +75,17 @@ pub struct SealSection {
 }
 
 /// Range of the seal damping per metre of circumference [N s/m^2].
-pub const SEAL_DAMPING_N_S_M2: Range = Range::closed(0.0, 1e7);
+pub(crate) const SEAL_DAMPING_N_S_M2: Range = Range::closed(0.0, 1e7);
 /// Range of the seal friction per metre of circumference [N/m].
-pub const SEAL_FRICTION_N_M: Range = Range::closed(0.0, 1e6);
+pub(crate) const SEAL_FRICTION_N_M: Range = Range::closed(0.0, 1e6);
 /// Range of the radial clearance of a clearance seal [m] (also below 5 % of the bore).
-pub const SEAL_CLEARANCE_M: Range = Range::positive(0.01);
+pub(crate) const SEAL_CLEARANCE_M: Range = Range::positive(0.01);
 /// Range of the gap length of a clearance seal [m].
-pub const SEAL_LENGTH_M: Range = Range::positive(10.0);
+pub(crate) const SEAL_LENGTH_M: Range = Range::positive(10.0);
 /// Largest clearance over bore: the thin-film laws need h << D.
-pub const MAX_CLEARANCE_OVER_BORE: f64 = 0.05;
+pub(crate) const MAX_CLEARANCE_OVER_BORE: f64 = 0.05;
 /// Range of `fluid.salinity_g_kg` (Sharqawy et al. 2010 fit) [g/kg].
-pub const SALINITY_G_KG: Range = Range::closed(0.0, 150.0);
+pub(crate) const SALINITY_G_KG: Range = Range::closed(0.0, 150.0);
 
 /// `[fluid]`.
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq, schemars::JsonSchema)]
@@ -265,9 +265,9 @@ impl FluidSection {
 }
 
 /// Range of a pump diameter (piston, orifice; the rod's upper bound) [m].
-pub const DIAMETER_M: Range = Range::positive(2.0);
+pub(crate) const DIAMETER_M: Range = Range::positive(2.0);
 /// Range of `pump.cylinder_length_m` [m].
-pub const CYLINDER_LENGTH_M: Range = Range::positive(20.0);
+pub(crate) const CYLINDER_LENGTH_M: Range = Range::positive(20.0);
 
 /// The checked bore of a pump [m] (a step of [`PumpSection::validate`]).
 struct Bore {
@@ -571,7 +571,7 @@ impl EffectsSection {
 
 impl PumpSection {
     /// The table that writes `p` back (for `calibrate --write-pump`).
-    pub fn from_params(p: &PumpParams) -> Self {
+    pub(crate) fn from_params(p: &PumpParams) -> Self {
         PumpSection {
             piston_mass_kg: p.piston_mass_kg,
             piston_diameter_m: p.piston_diameter_m,
@@ -718,7 +718,7 @@ impl SealSection {
     }
 
     /// The table that writes `seal` back; `None` for the default `fixed`.
-    pub fn from_seal(seal: &Seal) -> Option<Self> {
+    pub(crate) fn from_seal(seal: &Seal) -> Option<Self> {
         let mut out = SealSection {
             kind: Some(seal.kind_name().to_string()),
             ..SealSection::default()

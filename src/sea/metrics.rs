@@ -168,7 +168,7 @@ pub fn wave_number_rad_m(f_hz: f64, depth_m: f64, g_m_s2: f64) -> f64 {
 /// ```text
 /// c_g = (omega/k) * (1/2) (1 + 2 k h / sinh(2 k h))
 /// ```
-pub fn group_velocity_m_s(f_hz: f64, depth_m: f64, g_m_s2: f64) -> f64 {
+pub(crate) fn group_velocity_m_s(f_hz: f64, depth_m: f64, g_m_s2: f64) -> f64 {
     let w = 2.0 * PI * f_hz;
     let k = wave_number_rad_m(f_hz, depth_m, g_m_s2);
     let kh2 = 2.0 * k * depth_m;

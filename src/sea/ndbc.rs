@@ -284,17 +284,17 @@ impl<'a> Header<'a> {
 
 impl NdbcSwden {
     /// The valid record with the given timestamp (`YYYY-MM-DD hh:mm`).
-    pub fn by_timestamp(&self, timestamp: &str) -> Option<&NdbcRecord> {
+    pub(crate) fn by_timestamp(&self, timestamp: &str) -> Option<&NdbcRecord> {
         self.records.iter().find(|r| r.timestamp == timestamp)
     }
 
     /// The valid record at 0-based data-row index `row_index` (skipped rows count).
-    pub fn by_row_index(&self, row_index: usize) -> Option<&NdbcRecord> {
+    pub(crate) fn by_row_index(&self, row_index: usize) -> Option<&NdbcRecord> {
         self.records.iter().find(|r| r.row_index == row_index)
     }
 
     /// Why the record with this timestamp or row index was skipped, if it was.
-    pub fn skipped_reason(
+    pub(crate) fn skipped_reason(
         &self,
         timestamp: Option<&str>,
         row_index: Option<usize>,

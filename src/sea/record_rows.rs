@@ -9,7 +9,7 @@ use crate::sea::spectrum::Spectrum;
 
 /// One spectrum of a record file, before the window.
 #[derive(Debug)]
-pub struct FileRecord {
+pub(crate) struct FileRecord {
     pub(crate) time_s: i64,
     /// 1-based position of the record in the file (its time index).
     pub(crate) index: usize,

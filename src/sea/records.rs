@@ -59,7 +59,7 @@ pub struct RecordSet {
 }
 
 /// Read an NDBC spectral file: swden (plain or gzipped) or realtime `.data_spec`.
-pub fn read_ndbc_any(path: &Path) -> Result<NdbcSwden> {
+pub(crate) fn read_ndbc_any(path: &Path) -> Result<NdbcSwden> {
     let text = read_text_maybe_gz(path)?;
     let first = text
         .lines()
@@ -73,7 +73,7 @@ pub fn read_ndbc_any(path: &Path) -> Result<NdbcSwden> {
 
 /// Parse NDBC's realtime `.data_spec` layout: `YYYY MM DD hh mm sep_freq d1 (f1) d2 (f2)
 /// ...` (lines starting with `#` are headers). Records keep the file's order (newest first).
-pub fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
+pub(crate) fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
     let mut out = NdbcSwden {
         file: file.to_path_buf(),
         freq_hz: Vec::new(),
@@ -377,7 +377,7 @@ impl RecordSet {
     }
 
     /// Sum of the duration weights [s].
-    pub fn total_weight_s(&self) -> f64 {
+    pub(crate) fn total_weight_s(&self) -> f64 {
         self.records.iter().map(|r| r.weight_s).sum()
     }
 }

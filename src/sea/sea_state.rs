@@ -45,7 +45,7 @@ use crate::sea::spectrum_spec::check_on_grid_variance;
 pub use crate::sea::spectrum_spec::{default_grid_hz, RecordRef, ResolvedSpectrum, SpectrumSpec};
 
 /// Hours per (Julian) year used to convert probabilities to hours: 365.25 x 24.
-pub const HOURS_PER_YEAR: f64 = 8766.0;
+pub(crate) const HOURS_PER_YEAR: f64 = 8766.0;
 
 /// Spectrum kind keyword of a sea state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -186,7 +186,7 @@ impl SeaStateSet {
     /// Read and parse a sea-state file without validating its entries (nothing it references
     /// is read): its `[[sea_state]]` tables are counted and bounded ([`MAX_SEA_STATES`]) so
     /// that a caller can check the sizes they set before [`SeaStateSet::from_raw`].
-    pub fn read_raw(path: &Path) -> Result<SeaStateFileToml> {
+    pub(crate) fn read_raw(path: &Path) -> Result<SeaStateFileToml> {
         let text = crate::config::read_text(path)?;
         let raw: SeaStateFileToml = crate::config::parse_toml(path, &text)?;
         check_count(&raw, path)?;
