@@ -32,7 +32,7 @@ pub struct StudyFile {
     #[serde(default)]
     pub effects: EffectsSection,
     pub float: Option<FloatSection>,
-    pub drive: Option<DriveSection>,
+    pub drive: Option<WaveDriveSection>,
     pub study: StudySection,
     #[serde(default)]
     pub regular: Option<RegularSection>,
@@ -63,10 +63,12 @@ pub struct FloatSection {
     pub water_density_kg_m3: Option<f64>,
 }
 
-/// `[drive]`, by `kind`: `direct` or `rao`.
+/// `[drive]` of a study, by `kind`: how the waves drive the rod: `direct` (a force per metre
+/// of surface elevation), `rao` (a body's response table) or `bem` (a body's BEM file). Not the
+/// case file's prescribed [`crate::config::case::DriveSection`].
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum DriveSection {
+pub enum WaveDriveSection {
     Direct {
         force_per_m_n_m: f64,
     },
@@ -458,7 +460,7 @@ fn drive_of(
         (Some(_), Some(_)) => return c.fail("drive", "give either [float] or [drive], not both"),
         (None, None) => return c.fail("float", "missing: give [float] or [drive]"),
         (Some(f), None) => Drive::Float(float_of(c, f, pump, depth)?),
-        (None, Some(DriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
+        (None, Some(WaveDriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
             force_per_m_n_m: c.within(
                 "drive.force_per_m_n_m",
                 *force_per_m_n_m,
@@ -468,7 +470,7 @@ fn drive_of(
         }),
         (
             None,
-            Some(DriveSection::Rao {
+            Some(WaveDriveSection::Rao {
                 file,
                 mass_kg,
                 added_mass_kg,
@@ -496,7 +498,7 @@ fn drive_of(
             }
             Drive::Rao(RaoDrive::read(&f, terms)?)
         }
-        (None, Some(section @ DriveSection::Bem { .. })) => {
+        (None, Some(section @ WaveDriveSection::Bem { .. })) => {
             let bem = bem_settings(dir, section, depth);
             Drive::Bem(Box::new(bem_drive(c, &bem, pump, sea_states)?))
         }
@@ -846,8 +848,8 @@ struct BemSettings<'a> {
 }
 
 /// The `[drive] kind = "bem"` section resolved against the study's folder and depth.
-fn bem_settings<'a>(dir: &Path, section: &'a DriveSection, depth: f64) -> BemSettings<'a> {
-    let DriveSection::Bem {
+fn bem_settings<'a>(dir: &Path, section: &'a WaveDriveSection, depth: f64) -> BemSettings<'a> {
+    let WaveDriveSection::Bem {
         file,
         dof,
         radiation,
