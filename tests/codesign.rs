@@ -198,7 +198,12 @@ fn float_check(study: &wavepump::study::Study, objective: &str, extra: &str) -> 
     };
     let records = study.sea_states.records.is_some();
     spec.check_records(path, records)
-        .and_then(|_| spec.check_float(path, study))
+        .and_then(|_| {
+            spec.check_float(&wavepump::optimise::StudyContext {
+                path,
+                ..study.optimise_context()
+            })
+        })
         .err()
         .map(|e| e.to_string())
 }
@@ -414,14 +419,12 @@ fn the_codesign_studies_pass_every_check() {
     for name in ["codesign-lords-cove", "codesign-lords-cove-rings"] {
         let path = common::repo(&format!("studies/{name}.toml"));
         let study = wavepump::study::load_study(&path).unwrap();
-        let text = std::fs::read_to_string(&path).unwrap();
-        let spec = OptimiseSection::from_study_text(&path, &text)
-            .and_then(|s| s.validate(&path, true))
+        // Every check of the [optimise] table ran when the study file was read.
+        let spec = study
+            .optimise
+            .clone()
+            .expect("an [optimise] table")
             .unwrap();
-        spec.check_records(&path, study.sea_states.records.is_some())
-            .unwrap();
-        spec.check_seal(&path, &study.pump.params).unwrap();
-        spec.check_float(&path, &study).unwrap();
         assert!(
             spec.variables
                 .iter()

@@ -383,7 +383,7 @@ fn monte_carlo_model_common_random_numbers() {
     let b = p.evaluate(&x);
     assert_eq!(a, b);
     let fresh = p.model.fresh(1000, 2).expect("stochastic model");
-    let c = p.evaluate_on(fresh.as_ref(), &x);
+    let c = p.assess_on(fresh.as_ref(), &x).evaluation;
     assert_ne!(a.values, c.values);
     // Swept volume of the prototype: (A1 + A2) x 0.43 m.
     let (a1, a2) = (

@@ -92,7 +92,8 @@ fn record_model_figures_equal_the_record_study() {
     let r = run_record_study(&study, false).unwrap();
     assert_eq!(r.rows.len(), 72);
     // The study's pump is the design x = start (D = 0.0635).
-    let (ev, fig) = problem.assess_on(&problem.model, &[0.0635]);
+    let a = problem.assess_on(&problem.model, &[0.0635]);
+    let (ev, fig) = (a.evaluation, a.records);
     let fig = fig.expect("a record model gives record figures");
     let s = &r.summary;
     assert_eq!(fig.availability, s.availability);

@@ -4,12 +4,11 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Instant;
-use wavepump::drive::Drive;
+use wavepump::error::Error;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem,
-    OptimiseSection, Optimum, ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel,
-    SolverChoice,
+    optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem, Optimum,
+    ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
 };
 use wavepump::report::OutputFolder;
 use wavepump::study::{load_study, Study};
@@ -67,23 +66,21 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         format!("{}-optimise", study.name),
     )?;
     let folder = wavepump::report::OutputFolder::begin_for(&out, &study.input_files())?;
-    let text = wavepump::config::read_text(&args.study)?;
-    let section = OptimiseSection::from_study_text(&args.study, &text)?;
-    let spec = section.validate(&args.study, matches!(study.drive, Drive::Float(_)))?;
-    let records = study.sea_states.records.as_ref();
-    spec.check_records(&args.study, records.is_some())?;
-    spec.check_seal(&args.study, &study.pump.params)?;
-    spec.check_float(&args.study, &study)?;
-    let n_states = records.map_or(study.sea_states.sea_states.len(), |r| r.records.len());
-    spec.check_sea_states(&args.study, n_states)?;
-    if records.is_some() {
+    // Checked with the study file (docs/optimise.md); a refusal is reported here.
+    let spec = match &study.optimise {
+        None => {
+            return Err(
+                Error::invalid(&args.study, "optimise", "the file has no [optimise] table").into(),
+            )
+        }
+        Some(checked) => checked.clone()?,
+    };
+    if study.sea_states.records.is_some() {
         let model = RecordModel::new(&study, 0, 1)
             .with_context(|| format!("{}: checking the records", args.study.display()))?;
         let per_design = model.simulations_per_design();
         solve(&args, &study, spec, model, per_design, (&out, folder), t0)
     } else {
-        // The out-of-sample check's excitation is bounded before the run.
-        MonteCarloModel::realisations(&study, spec.check_realisation_factor)?;
         let model = MonteCarloModel::new(&study, 0, 1)
             .with_context(|| format!("{}: building the excitation", args.study.display()))?;
         let per_design = model.simulations_per_design();

@@ -3,7 +3,8 @@
 //! optimum is known in closed form: mean flow (A1 + A2) S / T, and the peak rod force of A.17
 //! sampled over one cycle (exact at the velocity extremes, which are samples).
 
-use super::problem::{Design, DesignModel, FloatShape, SeaStateMetrics};
+use super::design::{Design, FloatShape, SeaStateMetrics};
+use super::problem::DesignModel;
 use crate::drive::Float;
 use crate::pump::{prescribed, Effects, FluidParams, Heads, Pump, PumpParams};
 

@@ -5,8 +5,9 @@
 //! Penalty: f / f_s + P sum max(0, g_i) + P sum max(0, g_i)^2 with P = 1e3 (exact for
 //! multipliers below P).
 
-use super::problem::{DesignProblem, Evaluation, SolverSection, UnitBox};
+use super::problem::{DesignProblem, Evaluation, UnitBox};
 use super::result::{finish, IterRecord, OptimResult, SolverKind, SolverRun, StopReason};
+use super::spec::SolverSection;
 use super::Progress;
 use crate::error::{Error, Result};
 use argmin::core::{CostFunction, Executor};

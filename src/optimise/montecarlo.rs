@@ -3,14 +3,15 @@
 //! every (sea state, realisation) in parallel with rayon via
 //! [`crate::study::evaluate::run_realisation_body`], collected in index order (deterministic).
 
-use super::problem::{Design, DesignModel, FloatShape, SeaStateMetrics};
-use crate::config::limits;
+use super::design::{Design, FloatShape, SeaStateMetrics};
+use super::problem::DesignModel;
 use crate::drive::{Body, Drive};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::pump::{Pump, PumpParams};
+use crate::solve::check::RunCheck;
 use crate::study::evaluate::{
     build_excitation, items_of, run_realisation_checked, violation_error, ExcitationSet,
-    ExcitationSettings,
+    ExcitationSettings, RealisationStats,
 };
 use crate::study::Study;
 use rayon::prelude::*;
@@ -50,29 +51,10 @@ impl MonteCarloModel {
     /// The realisations of a model with `factor` x the study's (the out-of-sample check's),
     /// refused naming `optimise.check_realisation_factor` when the excitation it holds is
     /// beyond the study's own size limit (`MAX_STUDY_SAMPLES`). Call it before the run.
+    /// ([`crate::optimise::StudyContext::realisations_times`]; `parse_study` checks the
+    /// `[optimise]` table's factor with it.)
     pub fn realisations(study: &Study, factor: usize) -> Result<u32> {
-        let s = &study.settings;
-        let per_record = limits::sample_count(s.duration_s, s.dt_s, limits::MAX_SERIES_SAMPLES)
-            .map_err(|e| Error::value("study.duration_s", e))?;
-        let realisations = limits::checked_product(
-            &study.path,
-            "optimise.check_realisation_factor",
-            "realisations x factor",
-            &[u64::from(s.realisations), factor.max(1) as u64],
-            u64::from(u32::MAX),
-        )?;
-        limits::checked_product(
-            &study.path,
-            "optimise.check_realisation_factor",
-            "sea states x realisations x factor x samples per record",
-            &[
-                study.sea_states.sea_states.len() as u64,
-                realisations,
-                per_record,
-            ],
-            limits::MAX_STUDY_SAMPLES,
-        )?;
-        Ok(realisations as u32)
+        study.optimise_context().realisations_times(factor)
     }
 
     /// Number of (sea state, realisation) simulations per design.
@@ -180,21 +162,34 @@ impl MonteCarloModel {
             })
             .collect();
         for (&(i, r), (st, check)) in items.iter().zip(&stats) {
-            let m = &mut out[i];
-            if let (None, Some(v)) = (&m.violation, check.violation()) {
-                m.violation = Some(violation_error(&set.states[i], r, v).to_string());
-            }
-            m.mean_flow_m3_s.push(st.mean_flow_m3_s);
-            m.peak_rod_force_n.push(st.peak_rod_force_n);
-            // The free (unclamped) pressure: with cavitation on, the clamped one sits at the
-            // vapour pressure and has no gradient in the design.
-            m.min_abs_chamber_pressure_pa
-                .push(st.min_free_chamber_pressure_pa);
-            m.impacts_per_hour.push(st.impacts_per_hour);
-            if pump.leak().is_some() {
-                m.leakage_share.push(st.leakage_share);
-            }
+            record_run(&mut out[i], &pump, st, check, || {
+                Some(violation_error(&set.states[i], r, check.violation()?).to_string())
+            });
         }
         out
+    }
+}
+
+/// Add one run's statistics to its sea state's (or record's) `m`; the first run that fails
+/// its physical checks is named by `violation` (`None` when it passes).
+pub(crate) fn record_run(
+    m: &mut SeaStateMetrics,
+    pump: &Pump,
+    st: &RealisationStats,
+    check: &RunCheck,
+    violation: impl FnOnce() -> Option<String>,
+) {
+    if m.violation.is_none() && check.violation().is_some() {
+        m.violation = violation();
+    }
+    m.mean_flow_m3_s.push(st.mean_flow_m3_s);
+    m.peak_rod_force_n.push(st.peak_rod_force_n);
+    // The free (unclamped) pressure: with cavitation on, the clamped one sits at the vapour
+    // pressure and has no gradient in the design.
+    m.min_abs_chamber_pressure_pa
+        .push(st.min_free_chamber_pressure_pa);
+    m.impacts_per_hour.push(st.impacts_per_hour);
+    if pump.leak().is_some() {
+        m.leakage_share.push(st.leakage_share);
     }
 }

@@ -7,8 +7,9 @@
 //! so the statistics are bit-identical for any thread count and equal to `wavepump study`'s
 //! rows for the same pump.
 
-use super::montecarlo::{base_float, design_pump, resized_drive};
-use super::problem::{Design, DesignModel, FloatShape, RecordContinuity, SeaStateMetrics};
+use super::design::{Design, FloatShape, SeaStateMetrics};
+use super::montecarlo::{base_float, design_pump, record_run, resized_drive};
+use super::problem::{DesignModel, RecordContinuity};
 use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
@@ -129,18 +130,9 @@ impl RecordModel {
                 };
                 for r in 0..plan.realisations {
                     let (s, check) = plan.simulate(st, &pump, rec, &prep, r).expect(checked);
-                    if let (None, Some(v)) = (&m.violation, check.violation()) {
-                        m.violation = Some(record_violation(set, rec, r, v).to_string());
-                    }
-                    m.mean_flow_m3_s.push(s.mean_flow_m3_s);
-                    m.peak_rod_force_n.push(s.peak_rod_force_n);
-                    // The free (unclamped) pressure, as the Monte Carlo model reports it.
-                    m.min_abs_chamber_pressure_pa
-                        .push(s.min_free_chamber_pressure_pa);
-                    m.impacts_per_hour.push(s.impacts_per_hour);
-                    if pump.leak().is_some() {
-                        m.leakage_share.push(s.leakage_share);
-                    }
+                    record_run(&mut m, &pump, &s, &check, || {
+                        Some(record_violation(set, rec, r, check.violation()?).to_string())
+                    });
                 }
                 m
             })

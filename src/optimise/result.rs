@@ -1,9 +1,9 @@
 //! What every solver reports: the optimum, each constraint's margin, active set, multipliers,
 //! iteration history, and the infeasibility error.
 
-use super::problem::{
-    ConstraintInfo, ConstraintKind, DesignProblem, DesignVariable, Evaluation, Sense,
-};
+use super::constraint::{ConstraintInfo, ConstraintKind, Sense};
+use super::design::DesignVariable;
+use super::problem::{DesignProblem, Evaluation};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -143,12 +143,12 @@ pub(crate) fn constraint_reports(
             let sens = lambda.map(|l| {
                 // g = s (value - limit)/scale with s = +1 (<=) or -1 (>=): dg/dlimit = -s/scale;
                 // df*/d(eps) = -lambda for g <= eps, so df*/dlimit = lambda s / scale x f-scale.
-                -l * ci.kind.sense().sign() / ci.scale * objective_scale
+                -l * ci.sense.sign() / ci.scale * objective_scale
             });
             ConstraintReport {
                 kind: ci.kind,
-                unit: ci.kind.unit().to_string(),
-                sense: ci.kind.sense(),
+                unit: ci.unit.to_string(),
+                sense: ci.sense,
                 value: eval.values[i],
                 limit: ci.limit,
                 margin: ci.margin(eval.values[i]),
@@ -205,9 +205,9 @@ pub(crate) fn check_feasible(
                      (value {:.6e} against limit {} {:.6e}; scaled {:.3e})",
                     ci.kind,
                     -ci.margin(eval.values[i]),
-                    ci.kind.unit(),
+                    ci.unit,
                     eval.values[i],
-                    ci.kind.sense().symbol(),
+                    ci.sense.symbol(),
                     ci.limit,
                     g
                 ),

@@ -1,10 +1,9 @@
 //! Driving the solvers, the out-of-sample check, the feasible-region slice, and the output
 //! files of `wavepump optimise` (the writer only writes what the pipeline computed).
 
-use super::problem::{
-    ConstraintKind, CostTerm, DesignModel, DesignProblem, DesignVariable, PumpDesignProblem,
-    RecordFigures,
-};
+use super::constraint::ConstraintKind;
+use super::design::DesignVariable;
+use super::problem::{CostTerm, DesignModel, DesignProblem, PumpDesignProblem, RecordFigures};
 use super::result::{constraint_reports, ConstraintReport, IterRecord, OptimResult, FEAS_TOL};
 use super::{global, sqp, Progress};
 use crate::error::{Error, Result};
@@ -95,11 +94,7 @@ pub fn optimise<M: DesignModel>(
         _ => None,
     };
     let out_of_sample = out_of_sample(problem, &optimum.x);
-    let records = problem
-        .model
-        .records()
-        .and_then(|_| problem.assess_on(&problem.model, &optimum.x).1);
-    let cost = problem.cost_terms(&optimum.x);
+    let at_optimum = problem.assess_on(&problem.model, &optimum.x);
     let evals =
         sqp_res.as_ref().map_or(0, |r| r.evaluations) + swarm.as_ref().map_or(0, |r| r.evaluations);
     let solve_time = sqp_res.as_ref().map_or(0.0, |r| r.wall_time_s)
@@ -111,8 +106,8 @@ pub fn optimise<M: DesignModel>(
         swarm,
         comparison,
         out_of_sample,
-        records,
-        cost,
+        records: at_optimum.records,
+        cost: at_optimum.cost,
         designs_per_second: evals as f64 / solve_time.max(1e-9),
         total_time_s: t0.elapsed().as_secs_f64(),
     })
@@ -174,7 +169,8 @@ fn out_of_sample<M: DesignModel>(problem: &PumpDesignProblem<M>, x: &[f64]) -> O
     let fresh = problem
         .model
         .fresh(spec.check_seed_offset, spec.check_realisation_factor)?;
-    let (ev, records) = problem.assess_on(fresh.as_ref(), x);
+    let assessment = problem.assess_on(fresh.as_ref(), x);
+    let (ev, records) = (assessment.evaluation, assessment.records);
     let info = problem.constraint_info();
     let constraints = constraint_reports(&info, &ev, None, 1.0);
     let violated = constraints

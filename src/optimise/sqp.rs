@@ -14,8 +14,9 @@
 //! designs evaluated in parallel with rayon. Multipliers are clarabel's duals z of the
 //! linearised constraint rows.
 
-use super::problem::{DesignProblem, Evaluation, SolverSection, UnitBox};
+use super::problem::{DesignProblem, Evaluation, UnitBox};
 use super::result::{finish, IterRecord, OptimResult, SolverKind, SolverRun, StopReason, FEAS_TOL};
+use super::spec::SolverSection;
 use super::Progress;
 use crate::error::{Error, Result};
 use crate::qp::Pattern;

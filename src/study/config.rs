@@ -10,6 +10,7 @@ use crate::drive::bem::wamit::MAX_LENGTH_SCALE_M;
 use crate::drive::bem::{BemData, BemOptions, FrequencyCaps, RANGE_TOLERANCE};
 use crate::drive::{BemDrive, DirectDrive, Drive, Float, Radiation, RaoDrive};
 use crate::error::Result;
+use crate::optimise::{CheckedOptimise, ProblemSpec, StudyContext};
 use crate::pump::Pump;
 use crate::sea::SeaStateSet;
 use crate::solve::stepper::DriveTerms;
@@ -42,8 +43,8 @@ pub struct StudyFile {
     pub tank: Option<TankSection>,
     /// `[iec]`: IEC TS 62600-100 bin sizes.
     pub iec: Option<IecBins>,
-    /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
-    /// Its keys are checked by `wavepump optimise` (docs/optimise.md), not by this schema.
+    /// `[optimise]`: ignored by the study; checked into [`Study::optimise`] for `wavepump
+    /// optimise` (docs/optimise.md), its keys not by this schema.
     #[serde(default)]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub optimise: Option<toml::Table>,
@@ -240,9 +241,26 @@ pub struct Study {
     pub outputs: OutputsSection,
     pub tank: TankSettings,
     pub iec: IecBins,
+    /// The `[optimise]` table, checked against this study (`None` without one). `wavepump
+    /// study` ignores it; `wavepump optimise` reports a refusal kept here.
+    pub optimise: Option<CheckedOptimise>,
 }
 
 impl Study {
+    /// What the checks of `[optimise]` read from this study.
+    pub fn optimise_context(&self) -> StudyContext<'_> {
+        StudyContext {
+            path: &self.path,
+            drive: &self.drive,
+            pump: &self.pump,
+            dt_s: self.settings.dt_s,
+            duration_s: self.settings.duration_s,
+            realisations: self.settings.realisations,
+            scatter_states: self.sea_states.sea_states.len(),
+            records: self.sea_states.records.as_ref().map(|r| r.records.len()),
+        }
+    }
+
     /// Every file the study reads, each once, in a fixed order: the study file, its pump file,
     /// the sea-state
     /// set's files (its sea-state file, the spectrum files of its sea states, its record files)
@@ -322,7 +340,7 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     if let Drive::Rao(rao) = &drive {
         check_rao_covers(path, rao, &sea_states)?;
     }
-    Ok(Study {
+    let mut study = Study {
         name: raw.name,
         description: raw.description,
         path: path.to_path_buf(),
@@ -335,7 +353,13 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
         outputs,
         tank,
         iec,
-    })
+        optimise: None,
+    };
+    if raw.optimise.is_some() {
+        let checked = ProblemSpec::check_study(text, &study.optimise_context());
+        study.optimise = Some(checked.map_err(std::sync::Arc::new));
+    }
+    Ok(study)
 }
 
 /// The pump of the study: `[pump]` (or its pump file), `[fluid]`, the heads and `[effects]`;

@@ -1,0 +1,410 @@
+//! The constraints of a design as values: each switched-on constraint is one struct that holds
+//! its limit and parameters (built when `[optimise.constraints]` is checked) and implements
+//! [`ConstraintLaw`]: its name, unit, sense, limit, scale and how its raw statistic is
+//! evaluated, in one `impl` block (after argmin's small capability traits: the solvers ask a
+//! constraint for g, never which constraint it is). See docs/contributing.md, "How to add a
+//! constraint".
+//!
+//! * [`sea_states`]: statistics over the sea states (flow, cavitation, end stops, leakage).
+//! * [`structure`]: the rod and the geometry (force, buckling, wall, orifice, float draft).
+//! * [`records`]: a record study's continuity (availability, the shore tank).
+
+pub mod records;
+pub mod sea_states;
+pub mod structure;
+
+use super::context::StudyContext;
+use super::design::{FloatShape, SeaStateMetrics};
+use crate::config::Checker;
+use crate::error::Result;
+use crate::pump::PumpParams;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// The serde default of every constraint table's `enabled`: a table written down is on.
+pub(crate) fn enabled_by_default() -> bool {
+    true
+}
+
+/// What a constraint's raw statistic is compared with (written `<=` / `>=` in reports).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Sense {
+    /// value <= limit
+    #[serde(rename = "<=")]
+    AtMost,
+    /// value >= limit
+    #[serde(rename = ">=")]
+    AtLeast,
+}
+
+impl Sense {
+    /// `<=` or `>=`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Sense::AtMost => "<=",
+            Sense::AtLeast => ">=",
+        }
+    }
+
+    /// +1 for `<=`, -1 for `>=`: g = sign (value - limit) / scale.
+    pub fn sign(self) -> f64 {
+        match self {
+            Sense::AtMost => 1.0,
+            Sense::AtLeast => -1.0,
+        }
+    }
+}
+
+/// The name of a constraint in reports (`optimum.json`, the terminal summary); what it
+/// measures is documented on its struct ([`ConstraintLaw`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintKind {
+    /// [`sea_states::FlowMin`].
+    Flow,
+    /// [`sea_states::FlowAnnualShare`].
+    FlowAnnualShare,
+    /// [`sea_states::Cavitation`].
+    Cavitation,
+    /// [`structure::PeakForce`].
+    Force,
+    /// [`structure::Buckling`].
+    Buckling,
+    /// [`sea_states::Stroke`].
+    Stroke,
+    /// [`structure::RodWall`].
+    GeometryRod,
+    /// [`structure::OrificeToBore`].
+    GeometryOrifice,
+    /// [`records::Availability`].
+    Availability,
+    /// [`records::TankDemandMet`].
+    TankDemandMetShare,
+    /// [`records::TankVolumeNeeded`].
+    TankVolumeNeeded,
+    /// [`sea_states::VolumetricEfficiency`].
+    VolumetricEfficiency,
+    /// [`structure::FloatDraft`].
+    FloatDraft,
+}
+
+impl ConstraintKind {
+    /// Every constraint kind.
+    pub const ALL: [ConstraintKind; 13] = [
+        ConstraintKind::Flow,
+        ConstraintKind::FlowAnnualShare,
+        ConstraintKind::Cavitation,
+        ConstraintKind::Force,
+        ConstraintKind::Buckling,
+        ConstraintKind::Stroke,
+        ConstraintKind::GeometryRod,
+        ConstraintKind::GeometryOrifice,
+        ConstraintKind::Availability,
+        ConstraintKind::TankDemandMetShare,
+        ConstraintKind::TankVolumeNeeded,
+        ConstraintKind::VolumetricEfficiency,
+        ConstraintKind::FloatDraft,
+    ];
+
+    /// The name in reports (the serde name).
+    pub fn name(self) -> &'static str {
+        match self {
+            ConstraintKind::Flow => "flow",
+            ConstraintKind::FlowAnnualShare => "flow_annual_share",
+            ConstraintKind::Cavitation => "cavitation",
+            ConstraintKind::Force => "force",
+            ConstraintKind::Buckling => "buckling",
+            ConstraintKind::Stroke => "stroke",
+            ConstraintKind::GeometryRod => "geometry_rod",
+            ConstraintKind::GeometryOrifice => "geometry_orifice",
+            ConstraintKind::Availability => "availability",
+            ConstraintKind::TankDemandMetShare => "tank_demand_met_share",
+            ConstraintKind::TankVolumeNeeded => "tank_volume_needed",
+            ConstraintKind::VolumetricEfficiency => "volumetric_efficiency",
+            ConstraintKind::FloatDraft => "float_draft",
+        }
+    }
+}
+
+impl std::fmt::Display for ConstraintKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What a limit or a scale may depend on besides the constraint's own table: the model's
+/// fluid and base pump.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Basis<'a> {
+    /// Vapour pressure of the fluid, absolute [Pa].
+    pub vapour_pressure_pa: f64,
+    /// The pump the decision variables modify.
+    pub base: &'a PumpParams,
+}
+
+/// What a constraint reads of one design: its pump and float, and its statistics per sea
+/// state (implemented by the design problem's statistics, which hold the percentile and
+/// continuity laws of the study).
+pub(crate) trait DesignFigures {
+    /// The design's pump.
+    fn params(&self) -> &PumpParams;
+    /// The design's float (`None` without one).
+    fn float(&self) -> Option<FloatShape>;
+    /// The statistics of each sea state (or record).
+    fn sea_states(&self) -> &[SeaStateMetrics];
+    /// Mean flow of each sea state over its realisations [m^3/s].
+    fn flows(&self) -> &[f64];
+    /// Sum of the occurrence weights (positive).
+    fn weight_sum(&self) -> f64;
+    /// Peak rod force at percentile `p` [%] over realisations, worst sea state [N].
+    fn worst_peak_force_n(&self, p: f64) -> f64;
+    /// Smallest free absolute chamber pressure at percentile `p` [%] over realisations, over
+    /// the sea states `states` (all when `None`) [Pa].
+    fn least_chamber_pressure_pa(&self, p: f64, states: Option<&[usize]>) -> f64;
+    /// Soft availability of the record ([`crate::study::continuity::soft_availability`]) [-].
+    fn soft_availability(&self, smoothing: f64) -> f64;
+    /// Share of the record's time the `[tank]` meets its demand [-].
+    fn tank_demand_met_share(&self) -> f64;
+    /// Tank volume needed to meet the demand `share` of the time (1: sequent peak) [m^3].
+    fn tank_volume_needed_m3(&self, share: f64) -> f64;
+}
+
+/// One constraint: everything about it in one `impl` block.
+///
+/// g = sign (value - limit) / scale <= 0 is feasible ([`ConstraintInfo::g`]).
+pub(crate) trait ConstraintLaw: std::fmt::Debug + Send + Sync {
+    /// Its name in reports.
+    fn kind(&self) -> ConstraintKind;
+    /// Unit of the raw statistic and the limit.
+    fn unit(&self) -> &'static str;
+    /// Whether the statistic must stay below or above its limit.
+    fn sense(&self) -> Sense;
+    /// The limit, in [`ConstraintLaw::unit`].
+    fn limit(&self, basis: &Basis<'_>) -> f64;
+    /// The scale of g, in [`ConstraintLaw::unit`] (positive).
+    fn scale(&self, basis: &Basis<'_>) -> f64;
+    /// The raw statistic of a design.
+    fn value(&self, design: &dyn DesignFigures) -> f64;
+    /// What the constraint needs of the study around it (checked once, when the study file
+    /// is read); most need nothing.
+    fn check_study(&self, _ck: &Checker<'_>, _study: &StudyContext<'_>) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// A switched-on constraint, built by [`ConstraintsSection::build`].
+#[derive(Debug, Clone)]
+pub struct Constraint(Arc<dyn ConstraintLaw>);
+
+impl Constraint {
+    pub(crate) fn new(law: impl ConstraintLaw + 'static) -> Self {
+        Constraint(Arc::new(law))
+    }
+
+    /// Its name in reports.
+    pub fn kind(&self) -> ConstraintKind {
+        self.0.kind()
+    }
+
+    /// Its sense, unit, limit and scale on a model of `basis`.
+    pub(crate) fn info(&self, basis: &Basis<'_>) -> ConstraintInfo {
+        ConstraintInfo {
+            kind: self.0.kind(),
+            unit: self.0.unit(),
+            sense: self.0.sense(),
+            limit: self.0.limit(basis),
+            scale: self.0.scale(basis),
+        }
+    }
+
+    /// The raw statistic of a design.
+    pub(crate) fn value(&self, design: &dyn DesignFigures) -> f64 {
+        self.0.value(design)
+    }
+
+    /// Check what the constraint needs of the study around it.
+    pub(crate) fn check_study(&self, ck: &Checker<'_>, study: &StudyContext<'_>) -> Result<()> {
+        self.0.check_study(ck, study)
+    }
+}
+
+/// A switched-on constraint on a model: its name, unit, sense, limit and the scale of g.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConstraintInfo {
+    pub kind: ConstraintKind,
+    pub unit: &'static str,
+    pub sense: Sense,
+    pub limit: f64,
+    /// g = (value - limit) / scale (AtMost) or (limit - value) / scale (AtLeast).
+    pub scale: f64,
+}
+
+impl ConstraintInfo {
+    /// Scaled g (<= 0 feasible) of a raw value.
+    pub fn g(&self, value: f64) -> f64 {
+        self.sense.sign() * (value - self.limit) / self.scale
+    }
+
+    /// Margin in the constraint's unit (positive: satisfied).
+    pub fn margin(&self, value: f64) -> f64 {
+        -self.g(value) * self.scale
+    }
+}
+
+/// `[optimise.constraints]`: each table present switches its constraint on (`enabled = false`
+/// switches a written-down table off; its keys are checked all the same).
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintsSection {
+    #[serde(default)]
+    pub flow: Option<sea_states::FlowSection>,
+    #[serde(default)]
+    pub cavitation: Option<sea_states::CavitationSection>,
+    #[serde(default)]
+    pub force: Option<structure::ForceSection>,
+    #[serde(default)]
+    pub stroke: Option<sea_states::StrokeSection>,
+    #[serde(default)]
+    pub geometry: Option<structure::GeometrySection>,
+    #[serde(default)]
+    pub availability: Option<records::AvailabilitySection>,
+    #[serde(default)]
+    pub tank: Option<records::TankConstraintSection>,
+    /// Least volumetric efficiency, delivered over swept volume, in every sea state (mean
+    /// over realisations) [-, 0..1]; below 1 only with a leaking (clearance) seal.
+    #[serde(default)]
+    pub volumetric_efficiency_min: Option<f64>,
+    /// Largest float draft [m], below the water depth (with the float's design variables).
+    #[serde(default)]
+    pub float_draft_max_m: Option<f64>,
+}
+
+impl ConstraintsSection {
+    /// Check every table's limits (in the order of the tables' keys in docs/optimise.md) and
+    /// build the switched-on constraints, in report order. `piston_max_m`: the largest bore of
+    /// the design box (`None` when the bore is not a variable: the base pump's).
+    pub(crate) fn build(
+        &self,
+        ck: &Checker<'_>,
+        piston_max_m: Option<f64>,
+    ) -> Result<Vec<Constraint>> {
+        if let Some(eta) = self.volumetric_efficiency_min {
+            ck.within(
+                "optimise.constraints.volumetric_efficiency_min",
+                eta,
+                0.0,
+                1.0,
+            )?;
+        }
+        self.flow.as_ref().map(|f| f.check(ck)).transpose()?;
+        self.cavitation.as_ref().map(|c| c.check(ck)).transpose()?;
+        self.force.as_ref().map(|f| f.check(ck)).transpose()?;
+        self.stroke.as_ref().map(|s| s.check(ck)).transpose()?;
+        self.geometry.as_ref().map(|g| g.check(ck)).transpose()?;
+        self.availability
+            .as_ref()
+            .map(|a| a.check(ck))
+            .transpose()?;
+        self.tank.as_ref().map(|t| t.check(ck)).transpose()?;
+        let mut out = Vec::new();
+        if let Some(f) = self.flow.as_ref().filter(|f| f.enabled) {
+            out.push(f.constraint());
+        }
+        if let Some(c) = self.cavitation.as_ref().filter(|c| c.enabled) {
+            out.push(c.constraint());
+        }
+        if let Some(f) = self.force.as_ref().filter(|f| f.enabled) {
+            out.extend(f.constraints());
+        }
+        if let Some(s) = self.stroke.as_ref().filter(|s| s.enabled) {
+            out.push(s.constraint());
+        }
+        if let Some(a) = self.availability.as_ref().filter(|a| a.enabled) {
+            out.push(a.constraint());
+        }
+        if let Some(t) = self.tank.as_ref().filter(|t| t.enabled) {
+            out.extend(t.constraints());
+        }
+        out.extend(
+            self.volumetric_efficiency_min
+                .map(|min| Constraint::new(sea_states::VolumetricEfficiency { min })),
+        );
+        out.extend(
+            self.float_draft_max_m
+                .map(|max_m| Constraint::new(structure::FloatDraft { max_m })),
+        );
+        if let Some(g) = self.geometry.as_ref().filter(|g| g.enabled) {
+            out.extend(g.constraints(piston_max_m));
+        }
+        Ok(out)
+    }
+
+    /// The sea-state lists of the tables (0-based indices, checked against the study by
+    /// [`super::ProblemSpec::check_sea_states`]), with their keys.
+    pub(crate) fn sea_state_lists(&self) -> Vec<SeaStateList> {
+        let flow = self.flow.as_ref().and_then(|f| f.sea_states.clone());
+        let cavitation = self.cavitation.as_ref().and_then(|c| c.sea_states.clone());
+        [
+            ("optimise.constraints.flow.sea_states", flow),
+            ("optimise.constraints.cavitation.sea_states", cavitation),
+        ]
+        .into_iter()
+        .filter_map(|(key, list)| list.map(|indices| SeaStateList { key, indices }))
+        .collect()
+    }
+
+    /// The key of the first table that needs a record study.
+    pub(crate) fn record_table(&self) -> Option<&'static str> {
+        if self.availability.is_some() {
+            Some("optimise.constraints.availability")
+        } else if self.tank.is_some() {
+            Some("optimise.constraints.tank")
+        } else {
+            None
+        }
+    }
+}
+
+/// The sea states a constraint table names (`sea_states = [...]`), with its key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeaStateList {
+    pub key: &'static str,
+    pub indices: Vec<usize>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info(kind: ConstraintKind, sense: Sense, limit: f64, scale: f64) -> ConstraintInfo {
+        ConstraintInfo {
+            kind,
+            unit: "-",
+            sense,
+            limit,
+            scale,
+        }
+    }
+
+    #[test]
+    fn g_and_margin_follow_the_sense() {
+        let at_most = info(ConstraintKind::Force, Sense::AtMost, 100.0, 50.0);
+        assert_eq!(at_most.g(150.0), 1.0);
+        assert_eq!(at_most.margin(150.0), -50.0);
+        let at_least = info(ConstraintKind::Flow, Sense::AtLeast, 2.0, 2.0);
+        assert_eq!(at_least.g(1.0), 0.5);
+        assert_eq!(at_least.margin(3.0), 1.0);
+    }
+
+    #[test]
+    fn names_are_the_serde_names() {
+        for k in ConstraintKind::ALL {
+            assert_eq!(
+                serde_json::to_string(&k).unwrap(),
+                format!("\"{}\"", k.name())
+            );
+        }
+        assert_eq!(serde_json::to_string(&Sense::AtMost).unwrap(), "\"<=\"");
+        assert_eq!(serde_json::to_string(&Sense::AtLeast).unwrap(), "\">=\"");
+    }
+}

@@ -1,0 +1,212 @@
+//! Constraints of a record study: the availability of the supply and the shore tank of the
+//! study's `[tank]` table. A record study is required
+//! ([`crate::optimise::ProblemSpec::check_records`]).
+
+use super::{enabled_by_default, Basis, Constraint, ConstraintKind, ConstraintLaw};
+use super::{DesignFigures, Sense};
+use crate::config::Checker;
+use crate::error::Result;
+use serde::{Deserialize, Serialize};
+
+/// Default width of the availability's soft step, relative to the required flow [-].
+pub const DEFAULT_AVAILABILITY_SMOOTHING: f64 = 0.05;
+/// Default share of the time for `volume_needed_max_m3`: 1, the sequent-peak volume that
+/// never runs dry [-].
+pub const DEFAULT_TANK_SHARE: f64 = 1.0;
+
+fn default_availability_smoothing() -> f64 {
+    DEFAULT_AVAILABILITY_SMOOTHING
+}
+fn default_tank_share() -> f64 {
+    DEFAULT_TANK_SHARE
+}
+
+/// A share of the record's time in (0, 1].
+pub(crate) fn share_in_range(ck: &Checker<'_>, key: &str, v: f64) -> Result<f64> {
+    if !(v > 0.0 && v <= 1.0) {
+        return ck.fail(key, format!("must lie in (0, 1], got {v}"));
+    }
+    Ok(v)
+}
+
+/// `[optimise.constraints.availability]` (record studies): the duration-weighted share of the
+/// record's time with flow >= `[study] required_min_flow_m3_s` is at least `min`.
+///
+/// Availability is a step function of the design (a record's flow crosses the minimum), so
+/// the constraint is put on a smooth lower bound of it: each record counts
+/// S((q - q_min) / (smoothing q_min)) with S the cubic smoothstep (0 at q_min, 1 at
+/// q_min (1 + smoothing)). Meeting it meets the exact availability; `smoothing = 0` is the
+/// exact step (use the swarm then).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AvailabilitySection {
+    #[serde(default = "enabled_by_default")]
+    pub enabled: bool,
+    /// Least availability [-, 0..1].
+    pub min: f64,
+    /// Width of the soft step relative to the required flow [-, 0..1].
+    #[serde(default = "default_availability_smoothing")]
+    pub smoothing: f64,
+}
+
+impl AvailabilitySection {
+    pub(crate) fn check(&self, ck: &Checker<'_>) -> Result<()> {
+        ck.within("optimise.constraints.availability.min", self.min, 0.0, 1.0)?;
+        ck.within(
+            "optimise.constraints.availability.smoothing",
+            self.smoothing,
+            0.0,
+            1.0,
+        )?;
+        Ok(())
+    }
+
+    pub(crate) fn constraint(&self) -> Constraint {
+        Constraint::new(Availability {
+            min: self.min,
+            smoothing: self.smoothing,
+        })
+    }
+}
+
+/// Availability (the soft lower bound of [`AvailabilitySection`]) >= `min` [-].
+#[derive(Debug, Clone)]
+pub struct Availability {
+    pub min: f64,
+    /// Width of the soft step relative to the required flow [-].
+    pub smoothing: f64,
+}
+
+impl ConstraintLaw for Availability {
+    fn kind(&self) -> ConstraintKind {
+        ConstraintKind::Availability
+    }
+    fn unit(&self) -> &'static str {
+        "-"
+    }
+    fn sense(&self) -> Sense {
+        Sense::AtLeast
+    }
+    fn limit(&self, _: &Basis<'_>) -> f64 {
+        self.min
+    }
+    fn scale(&self, _: &Basis<'_>) -> f64 {
+        1.0
+    }
+    fn value(&self, d: &dyn DesignFigures) -> f64 {
+        d.soft_availability(self.smoothing)
+    }
+}
+
+/// `[optimise.constraints.tank]` (record studies): the shore tank of the study's `[tank]`
+/// table (volume, demand). Give either key or both.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TankConstraintSection {
+    #[serde(default = "enabled_by_default")]
+    pub enabled: bool,
+    /// The `[tank]` volume meets the demand at least this share of the time [-, 0..1].
+    #[serde(default)]
+    pub demand_met_share_min: Option<f64>,
+    /// The tank volume needed to meet the demand `share` of the time is at most this [m^3].
+    #[serde(default)]
+    pub volume_needed_max_m3: Option<f64>,
+    /// Share of the time for `volume_needed_max_m3` [-, (0, 1]]; 1 (default) is the
+    /// sequent-peak volume that never runs dry (`volume_needed_m3.p100`).
+    #[serde(default = "default_tank_share")]
+    pub share: f64,
+}
+
+impl TankConstraintSection {
+    pub(crate) fn check(&self, ck: &Checker<'_>) -> Result<()> {
+        if self.demand_met_share_min.is_none() && self.volume_needed_max_m3.is_none() {
+            return ck.fail(
+                "optimise.constraints.tank",
+                "give demand_met_share_min, volume_needed_max_m3 or both",
+            );
+        }
+        if let Some(m) = self.demand_met_share_min {
+            ck.within(
+                "optimise.constraints.tank.demand_met_share_min",
+                m,
+                0.0,
+                1.0,
+            )?;
+        }
+        if let Some(v) = self.volume_needed_max_m3 {
+            ck.positive("optimise.constraints.tank.volume_needed_max_m3", v)?;
+        }
+        share_in_range(ck, "optimise.constraints.tank.share", self.share)?;
+        Ok(())
+    }
+
+    /// The demand-met share and the volume needed, each when given.
+    pub(crate) fn constraints(&self) -> Vec<Constraint> {
+        let met = self
+            .demand_met_share_min
+            .map(|min| Constraint::new(TankDemandMet { min }));
+        let needed = self.volume_needed_max_m3.map(|max_m3| {
+            Constraint::new(TankVolumeNeeded {
+                max_m3,
+                share: self.share,
+            })
+        });
+        met.into_iter().chain(needed).collect()
+    }
+}
+
+/// Share of the time the `[tank]` volume meets the demand >= `min` [-].
+#[derive(Debug, Clone)]
+pub struct TankDemandMet {
+    pub min: f64,
+}
+
+impl ConstraintLaw for TankDemandMet {
+    fn kind(&self) -> ConstraintKind {
+        ConstraintKind::TankDemandMetShare
+    }
+    fn unit(&self) -> &'static str {
+        "-"
+    }
+    fn sense(&self) -> Sense {
+        Sense::AtLeast
+    }
+    fn limit(&self, _: &Basis<'_>) -> f64 {
+        self.min
+    }
+    fn scale(&self, _: &Basis<'_>) -> f64 {
+        1.0
+    }
+    fn value(&self, d: &dyn DesignFigures) -> f64 {
+        d.tank_demand_met_share()
+    }
+}
+
+/// Tank volume needed to meet the demand `share` of the time <= `max_m3` [m^3].
+#[derive(Debug, Clone)]
+pub struct TankVolumeNeeded {
+    pub max_m3: f64,
+    /// [-, (0, 1]]
+    pub share: f64,
+}
+
+impl ConstraintLaw for TankVolumeNeeded {
+    fn kind(&self) -> ConstraintKind {
+        ConstraintKind::TankVolumeNeeded
+    }
+    fn unit(&self) -> &'static str {
+        "m^3"
+    }
+    fn sense(&self) -> Sense {
+        Sense::AtMost
+    }
+    fn limit(&self, _: &Basis<'_>) -> f64 {
+        self.max_m3
+    }
+    fn scale(&self, _: &Basis<'_>) -> f64 {
+        self.max_m3
+    }
+    fn value(&self, d: &dyn DesignFigures) -> f64 {
+        d.tank_volume_needed_m3(self.share)
+    }
+}
