@@ -122,7 +122,7 @@ pub struct FloatSinusoidModel {
 
 impl FloatSinusoidModel {
     /// The head force F_h = dp (A1 + A2) / 2 [N] of pump `p`.
-    pub fn head_force_n(&self, p: &PumpParams) -> f64 {
+    pub(crate) fn head_force_n(&self, p: &PumpParams) -> f64 {
         let f = &self.pump.fluid;
         let dp = f.density_kg_m3
             * f.gravity_m_s2

@@ -89,23 +89,6 @@ pub enum ConstraintKind {
 }
 
 impl ConstraintKind {
-    /// Every constraint kind.
-    pub const ALL: [ConstraintKind; 13] = [
-        ConstraintKind::Flow,
-        ConstraintKind::FlowAnnualShare,
-        ConstraintKind::Cavitation,
-        ConstraintKind::Force,
-        ConstraintKind::Buckling,
-        ConstraintKind::Stroke,
-        ConstraintKind::GeometryRod,
-        ConstraintKind::GeometryOrifice,
-        ConstraintKind::Availability,
-        ConstraintKind::TankDemandMetShare,
-        ConstraintKind::TankVolumeNeeded,
-        ConstraintKind::VolumetricEfficiency,
-        ConstraintKind::FloatDraft,
-    ];
-
     /// The name in reports (the serde name).
     pub fn name(self) -> &'static str {
         match self {
@@ -169,20 +152,41 @@ pub(crate) trait DesignFigures {
     fn tank_volume_needed_m3(&self, share: f64) -> f64;
 }
 
+/// A constraint's name in reports, the unit of its statistic and limit, and its sense.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Label {
+    pub kind: ConstraintKind,
+    pub unit: &'static str,
+    pub sense: Sense,
+}
+
+impl Label {
+    pub(crate) fn new(kind: ConstraintKind, unit: &'static str, sense: Sense) -> Self {
+        Label { kind, unit, sense }
+    }
+}
+
+/// A constraint's limit and the scale of its g, both in its unit (the scale positive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Bound {
+    pub limit: f64,
+    pub scale: f64,
+}
+
+impl Bound {
+    pub(crate) fn new(limit: f64, scale: f64) -> Self {
+        Bound { limit, scale }
+    }
+}
+
 /// One constraint: everything about it in one `impl` block.
 ///
 /// g = sign (value - limit) / scale <= 0 is feasible ([`ConstraintInfo::g`]).
 pub(crate) trait ConstraintLaw: std::fmt::Debug + Send + Sync {
-    /// Its name in reports.
-    fn kind(&self) -> ConstraintKind;
-    /// Unit of the raw statistic and the limit.
-    fn unit(&self) -> &'static str;
-    /// Whether the statistic must stay below or above its limit.
-    fn sense(&self) -> Sense;
-    /// The limit, in [`ConstraintLaw::unit`].
-    fn limit(&self, basis: &Basis<'_>) -> f64;
-    /// The scale of g, in [`ConstraintLaw::unit`] (positive).
-    fn scale(&self, basis: &Basis<'_>) -> f64;
+    /// Its name in reports, unit and sense.
+    fn label(&self) -> Label;
+    /// Its limit and scale on a model of `basis`.
+    fn bound(&self, basis: &Basis<'_>) -> Bound;
     /// The raw statistic of a design.
     fn value(&self, design: &dyn DesignFigures) -> f64;
     /// What the constraint needs of the study around it (checked once, when the study file
@@ -203,17 +207,18 @@ impl Constraint {
 
     /// Its name in reports.
     pub fn kind(&self) -> ConstraintKind {
-        self.0.kind()
+        self.0.label().kind
     }
 
     /// Its sense, unit, limit and scale on a model of `basis`.
     pub(crate) fn info(&self, basis: &Basis<'_>) -> ConstraintInfo {
+        let (label, bound) = (self.0.label(), self.0.bound(basis));
         ConstraintInfo {
-            kind: self.0.kind(),
-            unit: self.0.unit(),
-            sense: self.0.sense(),
-            limit: self.0.limit(basis),
-            scale: self.0.scale(basis),
+            kind: label.kind,
+            unit: label.unit,
+            sense: label.sense,
+            limit: bound.limit,
+            scale: bound.scale,
         }
     }
 
@@ -367,7 +372,7 @@ impl ConstraintsSection {
 
 /// The sea states a constraint table names (`sea_states = [...]`), with its key.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SeaStateList {
+pub(crate) struct SeaStateList {
     pub key: &'static str,
     pub indices: Vec<usize>,
 }
@@ -375,6 +380,23 @@ pub struct SeaStateList {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every constraint kind.
+    const ALL: [ConstraintKind; 13] = [
+        ConstraintKind::Flow,
+        ConstraintKind::FlowAnnualShare,
+        ConstraintKind::Cavitation,
+        ConstraintKind::Force,
+        ConstraintKind::Buckling,
+        ConstraintKind::Stroke,
+        ConstraintKind::GeometryRod,
+        ConstraintKind::GeometryOrifice,
+        ConstraintKind::Availability,
+        ConstraintKind::TankDemandMetShare,
+        ConstraintKind::TankVolumeNeeded,
+        ConstraintKind::VolumetricEfficiency,
+        ConstraintKind::FloatDraft,
+    ];
 
     fn info(kind: ConstraintKind, sense: Sense, limit: f64, scale: f64) -> ConstraintInfo {
         ConstraintInfo {
@@ -398,7 +420,7 @@ mod tests {
 
     #[test]
     fn names_are_the_serde_names() {
-        for k in ConstraintKind::ALL {
+        for k in ALL {
             assert_eq!(
                 serde_json::to_string(&k).unwrap(),
                 format!("\"{}\"", k.name())

@@ -30,14 +30,14 @@ pub struct StudyContext<'a> {
 impl StudyContext<'_> {
     /// The sea states the constraints' indices refer to: the records of a record study, the
     /// scatter's sea states otherwise.
-    pub fn design_states(&self) -> usize {
+    pub(crate) fn design_states(&self) -> usize {
         self.records.unwrap_or(self.scatter_states)
     }
 
     /// The realisations of a Monte Carlo model with `factor` x the study's (the out-of-sample
     /// check's), refused naming `optimise.check_realisation_factor` when the excitation it
     /// holds is beyond the study's own size limit (`MAX_STUDY_SAMPLES`).
-    pub fn realisations_times(&self, factor: usize) -> Result<u32> {
+    pub(crate) fn realisations_times(&self, factor: usize) -> Result<u32> {
         let per_record =
             limits::sample_count(self.duration_s, self.dt_s, limits::MAX_SERIES_SAMPLES)
                 .map_err(|e| Error::value("study.duration_s", e))?;

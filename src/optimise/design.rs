@@ -51,18 +51,6 @@ impl DesignVariable {
         }
     }
 
-    /// Every variable, in design-vector order.
-    pub const ALL: [DesignVariable; 8] = [
-        DesignVariable::PistonDiameterM,
-        DesignVariable::RodDiameterM,
-        DesignVariable::OrificeDiameterM,
-        DesignVariable::CylinderLengthM,
-        DesignVariable::FloatRadiusM,
-        DesignVariable::FloatDraftM,
-        DesignVariable::ClearanceM,
-        DesignVariable::SealLengthM,
-    ];
-
     /// The key in `[optimise.variables]` and the column name in `history.csv`.
     pub fn name(self) -> &'static str {
         match self {
@@ -188,9 +176,21 @@ pub fn swept_volume_m3(p: &PumpParams) -> f64 {
 mod tests {
     use super::*;
 
+    /// Every variable, in design-vector order.
+    const ALL: [DesignVariable; 8] = [
+        DesignVariable::PistonDiameterM,
+        DesignVariable::RodDiameterM,
+        DesignVariable::OrificeDiameterM,
+        DesignVariable::CylinderLengthM,
+        DesignVariable::FloatRadiusM,
+        DesignVariable::FloatDraftM,
+        DesignVariable::ClearanceM,
+        DesignVariable::SealLengthM,
+    ];
+
     #[test]
     fn names_are_the_serde_names() {
-        for v in DesignVariable::ALL {
+        for v in ALL {
             assert_eq!(
                 serde_json::to_string(&v).unwrap(),
                 format!("\"{}\"", v.name())
@@ -202,8 +202,8 @@ mod tests {
 
     #[test]
     fn variable_order_is_the_design_vector_order() {
-        let mut sorted = DesignVariable::ALL;
+        let mut sorted = ALL;
         sorted.sort();
-        assert_eq!(sorted, DesignVariable::ALL);
+        assert_eq!(sorted, ALL);
     }
 }

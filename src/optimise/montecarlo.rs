@@ -29,7 +29,9 @@ impl MonteCarloModel {
     /// realisations.
     pub fn new(study: &Study, seed_offset: u64, factor: usize) -> Result<Self> {
         let s = &study.settings;
-        let realisations = Self::realisations(study, factor)?;
+        // Bounded like the study's own excitation, naming `optimise.check_realisation_factor`
+        // (`parse_study` checks the out-of-sample check's factor the same way).
+        let realisations = study.optimise_context().realisations_times(factor)?;
         let settings = ExcitationSettings {
             realisations,
             duration_s: s.duration_s,
@@ -46,15 +48,6 @@ impl MonteCarloModel {
             set,
             bodies,
         })
-    }
-
-    /// The realisations of a model with `factor` x the study's (the out-of-sample check's),
-    /// refused naming `optimise.check_realisation_factor` when the excitation it holds is
-    /// beyond the study's own size limit (`MAX_STUDY_SAMPLES`). Call it before the run.
-    /// ([`crate::optimise::StudyContext::realisations_times`]; `parse_study` checks the
-    /// `[optimise]` table's factor with it.)
-    pub fn realisations(study: &Study, factor: usize) -> Result<u32> {
-        study.optimise_context().realisations_times(factor)
     }
 
     /// Number of (sea state, realisation) simulations per design.

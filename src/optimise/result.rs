@@ -123,7 +123,7 @@ pub struct OptimResult {
 }
 
 /// Feasibility tolerance on scaled g.
-pub const FEAS_TOL: f64 = 1e-4;
+pub(crate) const FEAS_TOL: f64 = 1e-4;
 /// |g| below this counts as active.
 pub(crate) const ACTIVE_TOL: f64 = 1e-3;
 

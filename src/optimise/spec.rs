@@ -18,21 +18,21 @@ use std::path::Path;
 pub use checks::CheckedOptimise;
 
 /// Default SQP iterations.
-pub const DEFAULT_MAX_ITERATIONS: usize = 40;
+pub(crate) const DEFAULT_MAX_ITERATIONS: usize = 40;
 /// Default swarm size (particles).
-pub const DEFAULT_PARTICLES: usize = 16;
+pub(crate) const DEFAULT_PARTICLES: usize = 16;
 /// Default swarm iterations.
-pub const DEFAULT_SWARM_ITERATIONS: u64 = 30;
+pub(crate) const DEFAULT_SWARM_ITERATIONS: u64 = 30;
 /// Default Nelder-Mead polish iterations of the swarm's best.
-pub const DEFAULT_POLISH_ITERATIONS: u64 = 100;
+pub(crate) const DEFAULT_POLISH_ITERATIONS: u64 = 100;
 /// Default finite-difference step, relative to each variable's range [-].
-pub const DEFAULT_FD_STEP: f64 = 1e-3;
+pub(crate) const DEFAULT_FD_STEP: f64 = 1e-3;
 /// Default SQP step tolerance, relative to the ranges [-].
-pub const DEFAULT_TOLERANCE: f64 = 1e-5;
+pub(crate) const DEFAULT_TOLERANCE: f64 = 1e-5;
 /// Default seed offset of the out-of-sample check.
-pub const DEFAULT_CHECK_SEED_OFFSET: u64 = 1000;
+pub(crate) const DEFAULT_CHECK_SEED_OFFSET: u64 = 1000;
 /// Default realisation factor of the out-of-sample check.
-pub const DEFAULT_CHECK_REALISATION_FACTOR: usize = 2;
+pub(crate) const DEFAULT_CHECK_REALISATION_FACTOR: usize = 2;
 
 fn default_max_iterations() -> usize {
     DEFAULT_MAX_ITERATIONS
@@ -226,9 +226,9 @@ pub struct ProblemSpec {
     /// The switched-on constraints, in report order.
     pub constraints: Vec<Constraint>,
     /// The sea states the constraint tables name, checked by [`ProblemSpec::check_sea_states`].
-    pub sea_state_lists: Vec<SeaStateList>,
+    pub(crate) sea_state_lists: Vec<SeaStateList>,
     /// The key of the first item that needs a record study ([`ProblemSpec::check_records`]).
-    pub records_needed_by: Option<&'static str>,
+    pub(crate) records_needed_by: Option<&'static str>,
     pub solver: SolverSection,
     pub check_seed_offset: u64,
     pub check_realisation_factor: usize,
@@ -417,8 +417,8 @@ impl OptimiseSection {
 }
 
 /// The range of each `[optimise.cost]` weight [cost units per m^3].
-pub const COST_PER_M3: Range = Range::closed(0.0, 1e12);
+pub(crate) const COST_PER_M3: Range = Range::closed(0.0, 1e12);
 
 /// Largest `check_realisation_factor` (the out-of-sample check's realisations are the
 /// study's times this; the study's size limits apply to the product as well).
-pub const MAX_CHECK_REALISATION_FACTOR: usize = 100;
+pub(crate) const MAX_CHECK_REALISATION_FACTOR: usize = 100;

@@ -2,17 +2,17 @@
 //! study's `[tank]` table. A record study is required
 //! ([`crate::optimise::ProblemSpec::check_records`]).
 
-use super::{enabled_by_default, Basis, Constraint, ConstraintKind, ConstraintLaw};
-use super::{DesignFigures, Sense};
+use super::{enabled_by_default, Basis, Bound, Constraint, ConstraintKind, ConstraintLaw};
+use super::{DesignFigures, Label, Sense};
 use crate::config::Checker;
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
 /// Default width of the availability's soft step, relative to the required flow [-].
-pub const DEFAULT_AVAILABILITY_SMOOTHING: f64 = 0.05;
+pub(crate) const DEFAULT_AVAILABILITY_SMOOTHING: f64 = 0.05;
 /// Default share of the time for `volume_needed_max_m3`: 1, the sequent-peak volume that
 /// never runs dry [-].
-pub const DEFAULT_TANK_SHARE: f64 = 1.0;
+pub(crate) const DEFAULT_TANK_SHARE: f64 = 1.0;
 
 fn default_availability_smoothing() -> f64 {
     DEFAULT_AVAILABILITY_SMOOTHING
@@ -71,27 +71,18 @@ impl AvailabilitySection {
 
 /// Availability (the soft lower bound of [`AvailabilitySection`]) >= `min` [-].
 #[derive(Debug, Clone)]
-pub struct Availability {
+pub(crate) struct Availability {
     pub min: f64,
     /// Width of the soft step relative to the required flow [-].
     pub smoothing: f64,
 }
 
 impl ConstraintLaw for Availability {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::Availability
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::Availability, "-", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "-"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.min
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        1.0
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.min, 1.0)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.soft_availability(self.smoothing)
@@ -157,25 +148,16 @@ impl TankConstraintSection {
 
 /// Share of the time the `[tank]` volume meets the demand >= `min` [-].
 #[derive(Debug, Clone)]
-pub struct TankDemandMet {
+pub(crate) struct TankDemandMet {
     pub min: f64,
 }
 
 impl ConstraintLaw for TankDemandMet {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::TankDemandMetShare
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::TankDemandMetShare, "-", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "-"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.min
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        1.0
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.min, 1.0)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.tank_demand_met_share()
@@ -184,27 +166,18 @@ impl ConstraintLaw for TankDemandMet {
 
 /// Tank volume needed to meet the demand `share` of the time <= `max_m3` [m^3].
 #[derive(Debug, Clone)]
-pub struct TankVolumeNeeded {
+pub(crate) struct TankVolumeNeeded {
     pub max_m3: f64,
     /// [-, (0, 1]]
     pub share: f64,
 }
 
 impl ConstraintLaw for TankVolumeNeeded {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::TankVolumeNeeded
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::TankVolumeNeeded, "m^3", Sense::AtMost)
     }
-    fn unit(&self) -> &'static str {
-        "m^3"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtMost
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.max_m3
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        self.max_m3
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.max_m3, self.max_m3)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.tank_volume_needed_m3(self.share)

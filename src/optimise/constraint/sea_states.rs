@@ -1,8 +1,8 @@
 //! Constraints on statistics over the sea states: the flow, cavitation, end-stop impacts and
 //! the volumetric efficiency.
 
-use super::{enabled_by_default, Basis, Constraint, ConstraintKind, ConstraintLaw};
-use super::{DesignFigures, Sense};
+use super::{enabled_by_default, Basis, Bound, Constraint, ConstraintKind, ConstraintLaw};
+use super::{DesignFigures, Label, Sense};
 use crate::config::limits::Range;
 use crate::config::Checker;
 use crate::error::Result;
@@ -10,7 +10,7 @@ use crate::optimise::design::mean;
 use serde::{Deserialize, Serialize};
 
 /// Default percentile of the cavitation constraint: a low one of the per-realisation minima [%].
-pub const DEFAULT_CAVITATION_PERCENTILE: f64 = 5.0;
+pub(crate) const DEFAULT_CAVITATION_PERCENTILE: f64 = 5.0;
 
 fn default_cavitation_percentile() -> f64 {
     DEFAULT_CAVITATION_PERCENTILE
@@ -65,27 +65,18 @@ impl FlowSection {
 
 /// Smallest mean flow over the design sea states >= `q_min_m3_s` [m^3/s].
 #[derive(Debug, Clone)]
-pub struct FlowMin {
+pub(crate) struct FlowMin {
     pub q_min_m3_s: f64,
     /// The design sea states (all when `None`).
     pub sea_states: Option<Vec<usize>>,
 }
 
 impl ConstraintLaw for FlowMin {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::Flow
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::Flow, "m^3/s", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "m^3/s"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.q_min_m3_s
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        self.q_min_m3_s
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.q_min_m3_s, self.q_min_m3_s)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         let states = self.sea_states.as_deref();
@@ -101,26 +92,17 @@ impl ConstraintLaw for FlowMin {
 /// Occurrence-weighted share of the year with mean flow >= `q_min_m3_s` is at least
 /// `share_min` [-] (a step function of the design: use the swarm).
 #[derive(Debug, Clone)]
-pub struct FlowAnnualShare {
+pub(crate) struct FlowAnnualShare {
     pub q_min_m3_s: f64,
     pub share_min: f64,
 }
 
 impl ConstraintLaw for FlowAnnualShare {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::FlowAnnualShare
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::FlowAnnualShare, "-", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "-"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.share_min
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        1.0
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.share_min, 1.0)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.sea_states()
@@ -186,7 +168,7 @@ impl CavitationSection {
 /// Smallest free absolute chamber pressure (percentile over realisations) over the sea
 /// states >= vapour pressure + `margin_pa` [Pa].
 #[derive(Debug, Clone)]
-pub struct Cavitation {
+pub(crate) struct Cavitation {
     pub margin_pa: f64,
     /// [%]
     pub percentile: f64,
@@ -195,21 +177,12 @@ pub struct Cavitation {
 }
 
 impl ConstraintLaw for Cavitation {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::Cavitation
-    }
-    fn unit(&self) -> &'static str {
-        "Pa"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, basis: &Basis<'_>) -> f64 {
-        basis.vapour_pressure_pa + self.margin_pa
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::Cavitation, "Pa", Sense::AtLeast)
     }
     /// 0.1 bar.
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        1.0e4
+    fn bound(&self, basis: &Basis<'_>) -> Bound {
+        Bound::new(basis.vapour_pressure_pa + self.margin_pa, 1.0e4)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.least_chamber_pressure_pa(self.percentile, self.sea_states.as_deref())
@@ -245,26 +218,20 @@ impl StrokeSection {
 
 /// Mean end-stop impacts per hour, worst sea state <= `max_impacts_per_hour` [1/h].
 #[derive(Debug, Clone)]
-pub struct Stroke {
+pub(crate) struct Stroke {
     pub max_impacts_per_hour: f64,
 }
 
 impl ConstraintLaw for Stroke {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::Stroke
-    }
-    fn unit(&self) -> &'static str {
-        "1/h"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtMost
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.max_impacts_per_hour
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::Stroke, "1/h", Sense::AtMost)
     }
     /// At least one impact per hour (the limit may be 0).
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        self.max_impacts_per_hour.max(1.0)
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(
+            self.max_impacts_per_hour,
+            self.max_impacts_per_hour.max(1.0),
+        )
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.sea_states()
@@ -277,25 +244,16 @@ impl ConstraintLaw for Stroke {
 /// Smallest volumetric efficiency (delivered over swept, mean over realisations) over the
 /// sea states >= `min` [-] (`optimise.constraints.volumetric_efficiency_min`).
 #[derive(Debug, Clone)]
-pub struct VolumetricEfficiency {
+pub(crate) struct VolumetricEfficiency {
     pub min: f64,
 }
 
 impl ConstraintLaw for VolumetricEfficiency {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::VolumetricEfficiency
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::VolumetricEfficiency, "-", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "-"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.min
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        1.0
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.min, 1.0)
     }
     /// A sealed pump reports no leakage: its efficiency is 1.
     fn value(&self, d: &dyn DesignFigures) -> f64 {

@@ -1,8 +1,8 @@
 //! Constraints on the rod and the geometry: the peak rod force, Euler buckling, the wall
 //! between bore and rod, the orifice against the bore, and the float's draft.
 
-use super::{enabled_by_default, Basis, Constraint, ConstraintKind, ConstraintLaw};
-use super::{DesignFigures, Sense};
+use super::{enabled_by_default, Basis, Bound, Constraint, ConstraintKind, ConstraintLaw};
+use super::{DesignFigures, Label, Sense};
 use crate::config::Checker;
 use crate::drive::Drive;
 use crate::error::Result;
@@ -11,15 +11,15 @@ use serde::{Deserialize, Serialize};
 
 /// Default percentile of the peak rod force (the force constraint's and
 /// `minimise_peak_force`'s) over realisations [%].
-pub const DEFAULT_FORCE_PERCENTILE: f64 = 95.0;
+pub(crate) const DEFAULT_FORCE_PERCENTILE: f64 = 95.0;
 /// Default effective length factor K of the rod: one end fixed, one free [-].
-pub const DEFAULT_EFFECTIVE_LENGTH_FACTOR: f64 = 2.0;
+pub(crate) const DEFAULT_EFFECTIVE_LENGTH_FACTOR: f64 = 2.0;
 /// Default safety factor on the Euler load [-].
-pub const DEFAULT_BUCKLING_SAFETY_FACTOR: f64 = 1.0;
+pub(crate) const DEFAULT_BUCKLING_SAFETY_FACTOR: f64 = 1.0;
 /// Default wall between bore and rod [m].
-pub const DEFAULT_WALL_MARGIN_M: f64 = 0.005;
+pub(crate) const DEFAULT_WALL_MARGIN_M: f64 = 0.005;
 /// Default largest orifice diameter over bore [-].
-pub const DEFAULT_MAX_ORIFICE_TO_BORE: f64 = 0.5;
+pub(crate) const DEFAULT_MAX_ORIFICE_TO_BORE: f64 = 0.5;
 
 fn default_force_percentile() -> f64 {
     DEFAULT_FORCE_PERCENTILE
@@ -105,27 +105,18 @@ impl ForceSection {
 
 /// Peak rod force (percentile over realisations), worst sea state <= `max_n` [N].
 #[derive(Debug, Clone)]
-pub struct PeakForce {
+pub(crate) struct PeakForce {
     pub max_n: f64,
     /// [%]
     pub percentile: f64,
 }
 
 impl ConstraintLaw for PeakForce {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::Force
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::Force, "N", Sense::AtMost)
     }
-    fn unit(&self) -> &'static str {
-        "N"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtMost
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.max_n
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        self.max_n
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.max_n, self.max_n)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.worst_peak_force_n(self.percentile)
@@ -134,27 +125,20 @@ impl ConstraintLaw for PeakForce {
 
 /// Euler critical load of the rod >= safety factor x `max_n` [N].
 #[derive(Debug, Clone)]
-pub struct Buckling {
+pub(crate) struct Buckling {
     /// The force constraint's limit [N].
     pub max_n: f64,
     pub section: BucklingSection,
 }
 
 impl ConstraintLaw for Buckling {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::Buckling
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::Buckling, "N", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "N"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.max_n * self.section.safety_factor
-    }
-    fn scale(&self, basis: &Basis<'_>) -> f64 {
-        self.limit(basis)
+    /// Safety factor x the force limit, scaled by itself.
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        let load = self.max_n * self.section.safety_factor;
+        Bound::new(load, load)
     }
     /// pi^2 E I / (K L)^2 with I = pi d^4 / 64 [N].
     fn value(&self, d: &dyn DesignFigures) -> f64 {
@@ -208,27 +192,21 @@ impl GeometrySection {
 
 /// Piston diameter minus rod diameter >= `wall_margin_m` [m].
 #[derive(Debug, Clone)]
-pub struct RodWall {
+pub(crate) struct RodWall {
     pub wall_margin_m: f64,
     /// The largest bore of the design box (the scale); `None`: the base pump's bore.
     pub piston_max_m: Option<f64>,
 }
 
 impl ConstraintLaw for RodWall {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::GeometryRod
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::GeometryRod, "m", Sense::AtLeast)
     }
-    fn unit(&self) -> &'static str {
-        "m"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtLeast
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.wall_margin_m
-    }
-    fn scale(&self, basis: &Basis<'_>) -> f64 {
-        self.piston_max_m.unwrap_or(basis.base.piston_diameter_m)
+    fn bound(&self, basis: &Basis<'_>) -> Bound {
+        Bound::new(
+            self.wall_margin_m,
+            self.piston_max_m.unwrap_or(basis.base.piston_diameter_m),
+        )
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.params().piston_diameter_m - d.params().rod_diameter_m
@@ -237,25 +215,16 @@ impl ConstraintLaw for RodWall {
 
 /// Orifice diameter / piston diameter <= `max_ratio` [-].
 #[derive(Debug, Clone)]
-pub struct OrificeToBore {
+pub(crate) struct OrificeToBore {
     pub max_ratio: f64,
 }
 
 impl ConstraintLaw for OrificeToBore {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::GeometryOrifice
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::GeometryOrifice, "-", Sense::AtMost)
     }
-    fn unit(&self) -> &'static str {
-        "-"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtMost
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.max_ratio
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        1.0
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.max_ratio, 1.0)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.params().orifice_diameter_m / d.params().piston_diameter_m
@@ -265,25 +234,16 @@ impl ConstraintLaw for OrificeToBore {
 /// Float draft <= `max_m` (`optimise.constraints.float_draft_max_m`) [m]; a float is required
 /// ([`crate::optimise::ProblemSpec::check_float`]).
 #[derive(Debug, Clone)]
-pub struct FloatDraft {
+pub(crate) struct FloatDraft {
     pub max_m: f64,
 }
 
 impl ConstraintLaw for FloatDraft {
-    fn kind(&self) -> ConstraintKind {
-        ConstraintKind::FloatDraft
+    fn label(&self) -> Label {
+        Label::new(ConstraintKind::FloatDraft, "m", Sense::AtMost)
     }
-    fn unit(&self) -> &'static str {
-        "m"
-    }
-    fn sense(&self) -> Sense {
-        Sense::AtMost
-    }
-    fn limit(&self, _: &Basis<'_>) -> f64 {
-        self.max_m
-    }
-    fn scale(&self, _: &Basis<'_>) -> f64 {
-        self.max_m
+    fn bound(&self, _: &Basis<'_>) -> Bound {
+        Bound::new(self.max_m, self.max_m)
     }
     fn value(&self, d: &dyn DesignFigures) -> f64 {
         d.float()

@@ -22,7 +22,7 @@ impl ProblemSpec {
     /// Parse the `[optimise]` table of the study file's `text` and check it, alone and against
     /// the study `ctx`, in the order `wavepump optimise` reports refusals: the table, the
     /// records, the seal, the float, the sea-state indices, the out-of-sample size.
-    pub fn check_study(text: &str, ctx: &StudyContext<'_>) -> Result<ProblemSpec> {
+    pub(crate) fn check_study(text: &str, ctx: &StudyContext<'_>) -> Result<ProblemSpec> {
         let path = ctx.path;
         let has_float = matches!(ctx.drive, Drive::Float(_));
         let spec = OptimiseSection::from_study_text(path, text)?.validate(path, has_float)?;
@@ -190,11 +190,6 @@ impl ProblemSpec {
             }
         }
         Ok(())
-    }
-
-    /// Whether a constraint or the objective needs a record study.
-    pub fn needs_records(&self) -> bool {
-        self.records_needed_by.is_some()
     }
 
     /// Refuse the record constraints and objective on a study without records.
