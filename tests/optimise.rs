@@ -645,3 +645,30 @@ fn sea_state_indices_past_the_study_are_refused() {
     let m = spec.check_sea_states(path, 2).unwrap_err().to_string();
     assert!(m.contains("flow.sea_states"), "{m}");
 }
+
+/// `[optimise]` is checked once, when the study file is read: a good table is kept checked in
+/// `Study::optimise`, a refused one is kept as its error (the study itself still loads, as
+/// `wavepump study` ignores the table), and a file without one has `None`.
+#[test]
+fn the_optimise_table_is_checked_with_the_study_file() {
+    use wavepump::study::config::parse_study;
+    let path = common::repo("studies/optimise-lords-cove.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let good = parse_study(&text, &path).unwrap();
+    let spec = good.optimise.expect("a table").expect("a good table");
+    assert_eq!(
+        spec.constraints.len(),
+        6,
+        "flow, cavitation, force, buckling, 2 x geometry"
+    );
+    let bad_text = text.replace("[optimise]\n", "[optimise]\nobjective_percentile = 150\n");
+    assert_ne!(bad_text, text);
+    let bad = parse_study(&bad_text, &path).expect("the study itself is good");
+    let err = bad.optimise.expect("a table").unwrap_err().to_string();
+    assert!(
+        err.contains("key `optimise.objective_percentile`") && err.contains("150"),
+        "{err}"
+    );
+    let cut = &text[..text.find("[optimise]").unwrap()];
+    assert!(parse_study(cut, &path).unwrap().optimise.is_none());
+}

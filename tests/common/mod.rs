@@ -129,11 +129,9 @@ pub fn sinusoid_model(
 pub fn lords_cove_design() -> (wavepump::study::Study, wavepump::optimise::ProblemSpec) {
     let path = repo("studies/optimise-lords-cove.toml");
     let study = wavepump::study::load_study(&path).expect("studies/optimise-lords-cove.toml");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let spec = wavepump::optimise::OptimiseSection::from_study_text(&path, &text)
-        .and_then(|s| s.validate(&path, true))
-        .expect("valid [optimise]");
-    (study, spec)
+    // Checked with the study file.
+    let spec = study.optimise.clone().expect("an [optimise] table");
+    (study, spec.expect("valid [optimise]"))
 }
 
 /// A rayon pool of `n` threads.
