@@ -43,8 +43,9 @@ pub struct StudyFile {
     pub tank: Option<TankSection>,
     /// `[iec]`: IEC TS 62600-100 bin sizes.
     pub iec: Option<IecBins>,
-    /// `[optimise]`: ignored by the study; checked into [`Study::optimise`] for `wavepump
-    /// optimise` (docs/optimise.md), its keys not by this schema.
+    /// `[optimise]`: read by `wavepump optimise` (docs/optimise.md), ignored by the study.
+    /// Its keys are checked when the study file is read (a refusal stops only `wavepump
+    /// optimise`), not by this schema.
     #[serde(default)]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub optimise: Option<toml::Table>,
