@@ -1,6 +1,6 @@
 //! The constraints of a design as values: each switched-on constraint is one struct that holds
 //! its limit and parameters (built when `[optimise.constraints]` is checked) and implements
-//! [`ConstraintLaw`]: its name, unit, sense, limit, scale and how its raw statistic is
+//! `ConstraintLaw`: its name, unit, sense, limit, scale and how its raw statistic is
 //! evaluated, in one `impl` block (after argmin's small capability traits: the solvers ask a
 //! constraint for g, never which constraint it is). See docs/contributing.md, "How to add a
 //! constraint".
@@ -55,36 +55,37 @@ impl Sense {
     }
 }
 
-/// The name of a constraint in reports (`optimum.json`, the terminal summary); what it
-/// measures is documented on its struct ([`ConstraintLaw`]).
+/// The name of a constraint in reports (`optimum.json`, the terminal summary); its law is
+/// its struct's `ConstraintLaw` impl in [`sea_states`], [`structure`] or [`records`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConstraintKind {
-    /// [`sea_states::FlowMin`].
+    /// Smallest mean flow over the design sea states >= `q_min_m3_s` [m^3/s].
     Flow,
-    /// [`sea_states::FlowAnnualShare`].
+    /// Occurrence-weighted share of the year with mean flow >= `q_min_m3_s` [-].
     FlowAnnualShare,
-    /// [`sea_states::Cavitation`].
+    /// Smallest free absolute chamber pressure (percentile) >= vapour + margin [Pa].
     Cavitation,
-    /// [`structure::PeakForce`].
+    /// Peak rod force (percentile), worst sea state <= `max_n` [N].
     Force,
-    /// [`structure::Buckling`].
+    /// Euler critical load of the rod >= safety factor x `max_n` [N].
     Buckling,
-    /// [`sea_states::Stroke`].
+    /// Mean end-stop impacts per hour, worst sea state <= limit [1/h].
     Stroke,
-    /// [`structure::RodWall`].
+    /// Piston diameter minus rod diameter >= wall margin [m].
     GeometryRod,
-    /// [`structure::OrificeToBore`].
+    /// Orifice diameter / piston diameter <= ratio [-].
     GeometryOrifice,
-    /// [`records::Availability`].
+    /// Availability (soft lower bound, see [`records::AvailabilitySection`]) >= `min` [-].
     Availability,
-    /// [`records::TankDemandMet`].
+    /// Share of the time the `[tank]` volume meets the demand >= limit [-].
     TankDemandMetShare,
-    /// [`records::TankVolumeNeeded`].
+    /// Tank volume needed for the constraint's share <= limit [m^3].
     TankVolumeNeeded,
-    /// [`sea_states::VolumetricEfficiency`].
+    /// Smallest volumetric efficiency (delivered over swept) over the sea states >=
+    /// `volumetric_efficiency_min` [-].
     VolumetricEfficiency,
-    /// [`structure::FloatDraft`].
+    /// Float draft <= `float_draft_max_m` [m].
     FloatDraft,
 }
 
@@ -196,7 +197,7 @@ pub(crate) trait ConstraintLaw: std::fmt::Debug + Send + Sync {
     }
 }
 
-/// A switched-on constraint, built by [`ConstraintsSection::build`].
+/// A switched-on constraint, built when `[optimise.constraints]` is checked.
 #[derive(Debug, Clone)]
 pub struct Constraint(Arc<dyn ConstraintLaw>);
 

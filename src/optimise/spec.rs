@@ -213,7 +213,7 @@ pub struct Variable {
 }
 
 /// The checked `[optimise]` table (built by [`OptimiseSection::validate`]; checked against its
-/// study by [`ProblemSpec::check_study`]).
+/// study when the study file is read, into `Study::optimise`).
 #[derive(Debug, Clone)]
 pub struct ProblemSpec {
     pub objective: ObjectiveKind,

@@ -1,6 +1,6 @@
 //! The checks of a [`ProblemSpec`] against the study around it: records, the seal, the
 //! float's box, the sea-state indices and the out-of-sample check's size, run once by
-//! [`ProblemSpec::check_study`] when the study file is read.
+//! `ProblemSpec::check_study` when the study file is read.
 
 use super::{OptimiseSection, ProblemSpec};
 use crate::config::Checker;
@@ -77,7 +77,7 @@ impl ProblemSpec {
 
     /// The float's design variables (`float_radius_m`, `float_draft_m`) need a `[float]` of
     /// default coefficients (mass by the ballast rule, added mass and damping from the table:
-    /// given values hold for one geometry) and a box the table covers ([`Self::check_float_box`]);
+    /// given values hold for one geometry) and a box the table covers (`check_float_box`);
     /// `float_draft_max_m` needs a float and lies below the water depth; the float's cost
     /// needs a float.
     pub fn check_float(&self, ctx: &StudyContext<'_>) -> Result<()> {
