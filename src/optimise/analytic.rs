@@ -3,7 +3,8 @@
 //! optimum is known in closed form: mean flow (A1 + A2) S / T, and the peak rod force of A.17
 //! sampled over one cycle (exact at the velocity extremes, which are samples).
 
-use super::problem::{Design, DesignModel, FloatShape, SeaStateMetrics};
+use super::design::{Design, FloatShape, SeaStateMetrics};
+use super::problem::DesignModel;
 use crate::drive::Float;
 use crate::pump::{prescribed, Effects, FluidParams, Heads, Pump, PumpParams};
 
@@ -121,7 +122,7 @@ pub struct FloatSinusoidModel {
 
 impl FloatSinusoidModel {
     /// The head force F_h = dp (A1 + A2) / 2 [N] of pump `p`.
-    pub fn head_force_n(&self, p: &PumpParams) -> f64 {
+    pub(crate) fn head_force_n(&self, p: &PumpParams) -> f64 {
         let f = &self.pump.fluid;
         let dp = f.density_kg_m3
             * f.gravity_m_s2

@@ -10,6 +10,7 @@ use crate::drive::bem::wamit::MAX_LENGTH_SCALE_M;
 use crate::drive::bem::{BemData, BemOptions, FrequencyCaps, RANGE_TOLERANCE};
 use crate::drive::{BemDrive, DirectDrive, Drive, Float, Radiation, RaoDrive};
 use crate::error::Result;
+use crate::optimise::{CheckedOptimise, ProblemSpec, StudyContext};
 use crate::pump::Pump;
 use crate::sea::SeaStateSet;
 use crate::solve::stepper::DriveTerms;
@@ -32,7 +33,7 @@ pub struct StudyFile {
     #[serde(default)]
     pub effects: EffectsSection,
     pub float: Option<FloatSection>,
-    pub drive: Option<DriveSection>,
+    pub drive: Option<WaveDriveSection>,
     pub study: StudySection,
     #[serde(default)]
     pub regular: Option<RegularSection>,
@@ -42,8 +43,9 @@ pub struct StudyFile {
     pub tank: Option<TankSection>,
     /// `[iec]`: IEC TS 62600-100 bin sizes.
     pub iec: Option<IecBins>,
-    /// `[optimise]`: read by `wavepump optimise` (crate::optimise), ignored by the study.
-    /// Its keys are checked by `wavepump optimise` (docs/optimise.md), not by this schema.
+    /// `[optimise]`: read by `wavepump optimise` (docs/optimise.md), ignored by the study.
+    /// Its keys are checked when the study file is read (a refusal stops only `wavepump
+    /// optimise`), not by this schema.
     #[serde(default)]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub optimise: Option<toml::Table>,
@@ -63,10 +65,12 @@ pub struct FloatSection {
     pub water_density_kg_m3: Option<f64>,
 }
 
-/// `[drive]`, by `kind`: `direct` or `rao`.
+/// `[drive]` of a study, by `kind`: how the waves drive the rod: `direct` (a force per metre
+/// of surface elevation), `rao` (a body's response table) or `bem` (a body's BEM file). Not the
+/// case file's prescribed [`crate::config::case::DriveSection`].
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum DriveSection {
+pub enum WaveDriveSection {
     Direct {
         force_per_m_n_m: f64,
     },
@@ -241,9 +245,26 @@ pub struct Study {
     pub outputs: OutputsSection,
     pub tank: TankSettings,
     pub iec: IecBins,
+    /// The `[optimise]` table, checked against this study (`None` without one). `wavepump
+    /// study` ignores it; `wavepump optimise` reports a refusal kept here.
+    pub optimise: Option<CheckedOptimise>,
 }
 
 impl Study {
+    /// What the checks of `[optimise]` read from this study.
+    pub fn optimise_context(&self) -> StudyContext<'_> {
+        StudyContext {
+            path: &self.path,
+            drive: &self.drive,
+            pump: &self.pump,
+            dt_s: self.settings.dt_s,
+            duration_s: self.settings.duration_s,
+            realisations: self.settings.realisations,
+            scatter_states: self.sea_states.sea_states.len(),
+            records: self.sea_states.records.as_ref().map(|r| r.records.len()),
+        }
+    }
+
     /// Every file the study reads, each once, in a fixed order: the study file, its pump file,
     /// the sea-state
     /// set's files (its sea-state file, the spectrum files of its sea states, its record files)
@@ -323,7 +344,7 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     if let Drive::Rao(rao) = &drive {
         check_rao_covers(path, rao, &sea_states)?;
     }
-    Ok(Study {
+    let mut study = Study {
         name: raw.name,
         description: raw.description,
         path: path.to_path_buf(),
@@ -336,7 +357,13 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
         outputs,
         tank,
         iec,
-    })
+        optimise: None,
+    };
+    if raw.optimise.is_some() {
+        let checked = ProblemSpec::check_study(text, &study.optimise_context());
+        study.optimise = Some(checked.map_err(std::sync::Arc::new));
+    }
+    Ok(study)
 }
 
 /// The pump of the study: `[pump]` (or its pump file), `[fluid]`, the heads and `[effects]`;
@@ -454,7 +481,7 @@ fn drive_of(
         (Some(_), Some(_)) => return c.fail("drive", "give either [float] or [drive], not both"),
         (None, None) => return c.fail("float", "missing: give [float] or [drive]"),
         (Some(f), None) => Drive::Float(float_of(c, f, pump, depth)?),
-        (None, Some(DriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
+        (None, Some(WaveDriveSection::Direct { force_per_m_n_m })) => Drive::Direct(DirectDrive {
             force_per_m_n_m: c.within(
                 "drive.force_per_m_n_m",
                 *force_per_m_n_m,
@@ -464,7 +491,7 @@ fn drive_of(
         }),
         (
             None,
-            Some(DriveSection::Rao {
+            Some(WaveDriveSection::Rao {
                 file,
                 mass_kg,
                 added_mass_kg,
@@ -492,7 +519,7 @@ fn drive_of(
             }
             Drive::Rao(RaoDrive::read(&f, terms)?)
         }
-        (None, Some(section @ DriveSection::Bem { .. })) => {
+        (None, Some(section @ WaveDriveSection::Bem { .. })) => {
             let bem = bem_settings(dir, section, depth);
             Drive::Bem(Box::new(bem_drive(c, &bem, pump, sea_states)?))
         }
@@ -839,8 +866,8 @@ struct BemSettings<'a> {
 }
 
 /// The `[drive] kind = "bem"` section resolved against the study's folder and depth.
-fn bem_settings<'a>(dir: &Path, section: &'a DriveSection, depth: f64) -> BemSettings<'a> {
-    let DriveSection::Bem {
+fn bem_settings<'a>(dir: &Path, section: &'a WaveDriveSection, depth: f64) -> BemSettings<'a> {
+    let WaveDriveSection::Bem {
         file,
         dof,
         radiation,
