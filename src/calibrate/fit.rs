@@ -10,7 +10,8 @@
 
 use super::campaign::{Campaign, Channel, RunData};
 use super::floor::flat_floor_pa;
-use super::library::LibraryEffect;
+use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
+use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
 use super::model::{
     prepare, pump_for, row, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
     PreparedRun, RunState, Split, FOLDS, NCH, NP,
@@ -114,21 +115,13 @@ impl Context {
         fixed[Param::InvC2.index()] = c.fixed_orifice_coefficient.map(|v| 1.0 / (v * v));
         let mut known = Vec::new();
         let e = &c.known_effects;
-        if let Some(f) = e.fluid_inertia {
-            fixed[Param::InletLength.index()] = Some(f.inlet_hose_length_m);
-            fixed[Param::OutletLength.index()] = Some(f.outlet_hose_length_m);
-            known.push(LibraryEffect::FluidInertia);
-        }
-        if let Some(f) = e.coulomb_friction {
-            fixed[Param::Friction.index()] = Some(f.force_n);
-            known.push(LibraryEffect::CoulombFriction);
-        }
-        if let Some(v) = e.valve_cracking {
-            fixed[Param::Cracking.index()] = Some(v.cracking_pressure_pa);
-            known.push(LibraryEffect::ValveCracking);
-        }
-        if e.cavitation.is_some() {
-            known.push(LibraryEffect::Cavitation);
+        for effect in LibraryEffect::ALL {
+            if let Some(given) = (effect.spec().known)(e) {
+                for (p, v) in given {
+                    fixed[p.index()] = Some(v);
+                }
+                known.push(effect);
+            }
         }
         Context {
             base: c.params.clone(),
@@ -316,22 +309,27 @@ impl Fit {
         Some(y.iter().zip(p).map(|(a, b)| a - b).collect())
     }
 
+    /// The fitted values the effects' descriptors read.
+    pub(crate) fn fitted(&self) -> Fitted<'_> {
+        Fitted {
+            theta: &self.theta,
+            std_err: &self.std_err,
+            shape: self.shape,
+            release_pa: self.release_pa,
+            void_persistence: self.void_persistence,
+            hose: self.hose,
+            tau_s: self.tau_s,
+        }
+    }
+
     /// The fitted seal friction (Coulomb, with the Stribeck form when it was fitted).
     pub fn friction(&self) -> CoulombFriction {
-        CoulombFriction {
-            force_n: self.theta[Param::Friction.index()],
-            stribeck_force_n: self.theta[Param::Stribeck.index()],
-            stribeck_velocity_m_s: self.shape.stribeck_velocity_m_s,
-            regularisation_velocity_m_s: self.shape.regularisation_velocity_m_s,
-        }
+        self.fitted().friction()
     }
 
     /// The fitted (or known) cavitation.
     pub fn cavitation(&self) -> Option<Cavitation> {
-        self.release_pa.map(|p| Cavitation {
-            release_pressure_pa: p,
-            void_persistence: self.void_persistence,
-        })
+        self.fitted().cavitation()
     }
 
     /// C_orifice.
@@ -797,10 +795,6 @@ fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
     }
 }
 
-/// Search ranges of the friction shape [m/s].
-const STRIBECK_VELOCITY_RANGE: (f64, f64) = (0.005, 0.2);
-const REGULARISATION_VELOCITY_RANGE: (f64, f64) = (0.0, 0.05);
-
 /// Which inner parameters a fit searches.
 #[derive(Debug, Clone, Copy)]
 struct Searched {
@@ -836,7 +830,7 @@ fn search_inner(
         ctx.fluid.vapour_pressure_pa,
         0.95 * ctx.fluid.atmospheric_pressure_pa,
     );
-    let tau_hi = LibraryEffect::Flowmeter.nonlinear().map_or(3.0, |n| n.2);
+    let tau_hi = FLOW_LAG_RANGE_S.1;
     // The first sweep scans the whole range; the next ones only two grid steps either side
     // of the last optimum (on a finer grid), which is where it moves. Cavitation's chamber
     // states need a second sweep with the updated coefficients; the two coupled friction
@@ -862,7 +856,7 @@ fn search_inner(
             let trials = FlowTrials::new(ctx, prob, &theta_ref, inner)?;
             let f = |t: f64| trials.chi2(t);
             let t0 = inner.tau.unwrap_or(0.0);
-            inner.tau = Some(search(&f, t0, (0.0, tau_hi), 30, what.warm.flow));
+            inner.tau = Some(search(&f, t0, FLOW_LAG_RANGE_S, 30, what.warm.flow));
         }
         if what.shape {
             let with = |vs: f64, vr: f64| Inner {
@@ -1064,27 +1058,27 @@ struct Plan {
 
 /// The plan of a fit of the baseline plus `effects` from `from`.
 fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) -> Result<Plan> {
-    let has = |e: LibraryEffect| effects.contains(&e);
+    let has = |s: InnerSearch| searches(effects, s);
     let (nested_fit, hold, prior) = match from {
         Start::Cold => (None, false, None),
         Start::Hold(f, prior) => (Some(f), true, prior),
         Start::Near(f) => (Some(f), false, None),
     };
-    let nested = |e: LibraryEffect| nested_fit.filter(|w| has(e) && w.effects.contains(&e));
+    let nested = |s: InnerSearch| nested_fit.filter(|w| has(s) && searches(&w.effects, s));
     let mut p = Plan {
-        limits: if has(LibraryEffect::Cavitation) {
+        limits: if has(InnerSearch::ReleasePressure) {
             cavitation_limits(ctx)
         } else {
             vec![None]
         },
         limit_start: vec![None; 3],
-        flow: has(LibraryEffect::Flowmeter),
-        shape: has(LibraryEffect::StribeckFriction) && ctx.held_shape.is_none(),
+        flow: has(InnerSearch::FlowLag),
+        shape: has(InnerSearch::FrictionShape) && ctx.held_shape.is_none(),
         warm: Warm::default(),
         inner: Inner {
             cav: ctx.known_cavitation,
             hose: ctx.known_hose,
-            tau: has(LibraryEffect::Flowmeter).then_some(0.0),
+            tau: has(InnerSearch::FlowLag).then_some(0.0),
             shape: ctx.held_shape.unwrap_or(FrictionShape {
                 stribeck_velocity_m_s: 0.05,
                 regularisation_velocity_m_s: 0.005,
@@ -1092,18 +1086,18 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         },
         theta_ref: [0.0; NP],
     };
-    if !has(LibraryEffect::StribeckFriction) {
+    if !has(InnerSearch::FrictionShape) {
         p.inner.shape = FrictionShape::default();
     }
-    if let Some(w) = nested(LibraryEffect::StribeckFriction) {
+    if let Some(w) = nested(InnerSearch::FrictionShape) {
         p.inner.shape = w.shape;
         (p.shape, p.warm.shape) = (p.shape && !hold, true);
     }
-    if let Some(w) = nested(LibraryEffect::Flowmeter) {
+    if let Some(w) = nested(InnerSearch::FlowLag) {
         p.inner.tau = w.tau_s;
         (p.flow, p.warm.flow) = (!hold, true);
     }
-    if let Some(c) = nested(LibraryEffect::Cavitation).and_then(Fit::cavitation) {
+    if let Some(c) = nested(InnerSearch::ReleasePressure).and_then(Fit::cavitation) {
         // The limit was chosen when cavitation was accepted; only its release pressure moves.
         p.inner.cav = Some(c);
         p.inner.hose = nested_fit.map_or(HoseLaw::default(), |w| w.hose);
@@ -1111,7 +1105,7 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         p.limits = vec![(!hold).then_some((c.void_persistence, p.inner.hose))];
     }
     if let Some(pr) = prior {
-        warm_from_prior(&mut p, pr, |e| has(e) && nested(e).is_none());
+        warm_from_prior(&mut p, pr, |s| has(s) && nested(s).is_none());
     }
     p.theta_ref = match nested_fit {
         Some(w) => w.theta,
@@ -1125,15 +1119,15 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
 
 /// Start the inner parameters of the effects `new` says are new to the nested model from
 /// `prior`, the candidate's fit at the previous selection step (see [`Start::Hold`]).
-fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(LibraryEffect) -> bool) {
-    let had = |e: LibraryEffect| new(e) && prior.effects.contains(&e);
-    if p.shape && had(LibraryEffect::StribeckFriction) {
+fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(InnerSearch) -> bool) {
+    let had = |s: InnerSearch| new(s) && searches(&prior.effects, s);
+    if p.shape && had(InnerSearch::FrictionShape) {
         (p.inner.shape, p.warm.shape) = (prior.shape, true);
     }
-    if p.flow && had(LibraryEffect::Flowmeter) {
+    if p.flow && had(InnerSearch::FlowLag) {
         (p.inner.tau, p.warm.flow) = (prior.tau_s, true);
     }
-    if had(LibraryEffect::Cavitation) {
+    if had(InnerSearch::ReleasePressure) {
         p.limit_start = p
             .limits
             .iter()
@@ -1206,11 +1200,9 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
 /// The friction shape the force rows are built with: in the base only when it is not
 /// searched (held by the context, or by the model `from` holds when it has Stribeck friction).
 fn held_shape(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Option<FrictionShape> {
-    if effects.contains(&LibraryEffect::StribeckFriction) {
+    if searches(effects, InnerSearch::FrictionShape) {
         ctx.held_shape.or(match from {
-            Start::Hold(f, _) if f.effects.contains(&LibraryEffect::StribeckFriction) => {
-                Some(f.shape)
-            }
+            Start::Hold(f, _) if searches(&f.effects, InnerSearch::FrictionShape) => Some(f.shape),
             _ => None,
         })
     } else {
@@ -1237,7 +1229,6 @@ fn cross_validated_chi2(lin: &Linear, free: &[usize]) -> Result<f64> {
 /// [`fit`] with the inner search started as `from` says.
 pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
     let status = status_for(ctx, effects);
-    let has = |e: LibraryEffect| effects.contains(&e) as usize;
     let base = free_stats(ctx, &status, held_shape(ctx, effects, from));
     let prob: Problem = (&status, Some(&base));
     let plan = plan(ctx, prob, effects, from)?;
@@ -1262,10 +1253,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
         n_train: lin.total.n,
         cv_chi2: cv,
         n_eff: lin.total.n as f64,
-        n_params: free.len()
-            + has(LibraryEffect::Cavitation)
-            + has(LibraryEffect::Flowmeter)
-            + 2 * has(LibraryEffect::StribeckFriction),
+        n_params: free.len() + effects.iter().map(|e| e.inner_dof()).sum::<usize>(),
         shape: inner.shape,
         shape_se: [None; 2],
         states: lin.states,

@@ -84,6 +84,15 @@ impl Param {
         }
     }
 
+    /// The parameter's value when its effect is absent (the null of the Wald test): gain 1
+    /// for the flow meter, 0 for lengths, forces, pressures and offsets.
+    pub fn null(self) -> f64 {
+        match self {
+            Param::FlowGain => 1.0,
+            _ => 0.0,
+        }
+    }
+
     /// Whether the parameter is physically nonnegative (a bound in the QP).
     pub fn nonnegative(self) -> bool {
         !matches!(

@@ -4,7 +4,7 @@
 use super::campaign::SkippedRun;
 use super::campaign::{Campaign, Channel};
 use super::fit::{Context, Fit, Status};
-use super::library::LibraryEffect;
+use super::library::{searches, InnerSearch, LibraryEffect};
 use super::model::{HoseLaw, Param, Split, NCH};
 use super::residual::{signature_correlations, ChannelStructure};
 use super::seals::RingsFit;
@@ -13,7 +13,7 @@ pub use super::stats::with_se;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::seal::Seal;
-use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
+use crate::pump::{Effects, PumpParams};
 use crate::report::{ensure_dir, serde_nan, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
 use serde::ser::SerializeMap;
@@ -412,13 +412,28 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
             put(key, fit.theta[p.index()], Some(fit.std_err[p.index()]));
         }
     }
-    match effect {
-        Some(LibraryEffect::Cavitation) => {
-            put(
-                "release_pressure_pa",
-                fit.release_pa.unwrap_or(f64::NAN),
-                fit.release_se_pa,
-            );
+    if let Some(search) = effect.and_then(LibraryEffect::inner) {
+        inner_parameter_maps(fit, search, &mut v, &mut s);
+    }
+    (v, s)
+}
+
+/// The values and standard errors of an inner search's parameters in `fit`, added to `v`
+/// and `s` (keys within the effect).
+fn inner_parameter_maps(
+    fit: &Fit,
+    search: InnerSearch,
+    v: &mut BTreeMap<String, ParameterValue>,
+    s: &mut BTreeMap<String, Option<f64>>,
+) {
+    let mut put = |k: usize, value: f64, se: Option<f64>| {
+        let key = search.params()[k].key.to_string();
+        v.insert(key.clone(), ParameterValue::number(value));
+        s.insert(key, se.and_then(finite));
+    };
+    match search {
+        InnerSearch::ReleasePressure => {
+            put(0, fit.release_pa.unwrap_or(f64::NAN), fit.release_se_pa);
             v.insert(
                 "void_persistence".into(),
                 ParameterValue::number(fit.void_persistence),
@@ -433,29 +448,12 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
                 v.insert("supply_sensor".into(), ParameterValue::HoseSensor(fit.hose));
             }
         }
-        Some(LibraryEffect::Flowmeter) => {
-            put(
-                "time_constant_s",
-                fit.tau_s.unwrap_or(f64::NAN),
-                fit.tau_se_s,
-            );
+        InnerSearch::FlowLag => put(0, fit.tau_s.unwrap_or(f64::NAN), fit.tau_se_s),
+        InnerSearch::FrictionShape => {
+            put(0, fit.shape.stribeck_velocity_m_s, fit.shape_se[0]);
+            put(1, fit.shape.regularisation_velocity_m_s, fit.shape_se[1]);
         }
-        Some(LibraryEffect::StribeckFriction) => {
-            let sh = fit.shape;
-            put(
-                "stribeck_velocity_m_s",
-                sh.stribeck_velocity_m_s,
-                fit.shape_se[0],
-            );
-            put(
-                "regularisation_velocity_m_s",
-                sh.regularisation_velocity_m_s,
-                fit.shape_se[1],
-            );
-        }
-        _ => {}
     }
-    (v, s)
 }
 
 impl ParameterValue {
@@ -678,8 +676,12 @@ impl CalibrationRun {
 
     /// Whether the final model holds the pure Coulomb friction (which rings can carry).
     fn coulomb_accepted(&self) -> bool {
-        let has = |x: LibraryEffect| self.selection.accepted.iter().any(|t| t.effect == x);
-        has(LibraryEffect::CoulombFriction) && !has(LibraryEffect::StribeckFriction)
+        let accepted: Vec<LibraryEffect> =
+            self.selection.accepted.iter().map(|t| t.effect).collect();
+        let step = accepted
+            .iter()
+            .any(|e| e.params(&[]).contains(&Param::Friction));
+        step && !searches(&accepted, InnerSearch::FrictionShape)
     }
 
     /// A ring-sealed campaign's rings, split from the fitted damping and (pure Coulomb)
@@ -718,25 +720,12 @@ impl CalibrationRun {
         p.viscous_damping_n_s_m = f.theta[Param::Damping.index()];
         p.orifice_coefficient = f.orifice_coefficient();
         let mut e = self.campaign.known_effects;
-        let has = |x: LibraryEffect| self.selection.accepted.iter().any(|t| t.effect == x);
-        if has(LibraryEffect::FluidInertia) {
-            e.fluid_inertia = Some(FluidInertia {
-                inlet_hose_length_m: f.theta[Param::InletLength.index()],
-                outlet_hose_length_m: f.theta[Param::OutletLength.index()],
-            });
-        }
-        if has(LibraryEffect::StribeckFriction) {
-            e.coulomb_friction = Some(f.friction());
-        } else if has(LibraryEffect::CoulombFriction) {
-            e.coulomb_friction = Some(CoulombFriction::coulomb(f.theta[Param::Friction.index()]));
-        }
-        if has(LibraryEffect::ValveCracking) {
-            e.valve_cracking = Some(ValveCracking {
-                cracking_pressure_pa: f.theta[Param::Cracking.index()],
-            });
-        }
-        if let (true, Some(c)) = (has(LibraryEffect::Cavitation), f.cavitation()) {
-            e.cavitation = Some(c);
+        let fitted = f.fitted();
+        // In the library's order: a shaped friction replaces the step.
+        for x in LibraryEffect::ALL {
+            if self.selection.accepted.iter().any(|t| t.effect == x) {
+                (x.spec().apply)(&fitted, &mut e);
+            }
         }
         (p, e)
     }
@@ -769,11 +758,10 @@ impl CalibrationRun {
             }
         );
         for (k, v) in self.fitted() {
-            if k.starts_with("force_offset")
-                || k.starts_with("pressure_offset")
-                || k.starts_with("flowmeter")
-                || k == "cavitation.supply_sensor"
-            {
+            let sensor = LibraryEffect::ALL
+                .iter()
+                .any(|e| e.spec().sensor && k.starts_with(e.name()));
+            if sensor || k == "cavitation.supply_sensor" {
                 let _ = writeln!(out, "# sensor: {k} = {v}");
             }
         }
@@ -863,7 +851,8 @@ impl CalibrationRun {
                 "  + {:<17} held-out force RMSE {:.2} N  ({})",
                 t.effect.name(),
                 t.fit.heldout_rmse[0],
-                describe(t.effect, &s.final_fit, &self.campaign.params)
+                t.effect
+                    .describe(&s.final_fit.fitted(), &self.campaign.params)
             );
         }
         for (w, tw) in &s.indistinguishable {
@@ -922,7 +911,8 @@ impl CalibrationRun {
                 o,
                 "- **{}**: {}. Held-out force RMSE after adding it: {:.2} N.",
                 t.effect.name(),
-                describe(t.effect, &s.final_fit, &self.campaign.params),
+                t.effect
+                    .describe(&s.final_fit.fitted(), &self.campaign.params),
                 t.fit.heldout_rmse[0]
             );
         }
@@ -1078,70 +1068,6 @@ impl CalibrationRun {
             dir,
         )?;
         Ok(())
-    }
-}
-
-/// Physical meaning of an accepted effect, in words.
-pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
-    let t = &f.theta;
-    match e {
-        LibraryEffect::FluidInertia => format!(
-            "fluid inertia equal to {:.2} m of {:.1} mm hose on the inlet side and {:.2} m on the outlet side",
-            t[Param::InletLength.index()],
-            p.hose_inner_diameter_m * 1000.0,
-            t[Param::OutletLength.index()]
-        ),
-        LibraryEffect::CoulombFriction => format!("seal friction of {:.1} N against the motion", t[Param::Friction.index()]),
-        LibraryEffect::StribeckFriction
-            if t[Param::Stribeck.index()] <= 2.0 * f.std_err[Param::Stribeck.index()] =>
-        {
-            format!(
-                "regularised seal friction {:.1} N, smooth through zero velocity (regularisation {:.2} mm/s); no breakaway peak resolved ({:.1} N, below 2 standard errors)",
-                t[Param::Friction.index()],
-                1000.0 * f.shape.regularisation_velocity_m_s,
-                t[Param::Stribeck.index()],
-            )
-        }
-        LibraryEffect::StribeckFriction => format!(
-            "seal friction {:.1} N running, {:.1} N more at breakaway (Stribeck velocity {:.1} mm/s), smooth through zero velocity (regularisation {:.1} mm/s)",
-            t[Param::Friction.index()],
-            t[Param::Stribeck.index()],
-            1000.0 * f.shape.stribeck_velocity_m_s,
-            1000.0 * f.shape.regularisation_velocity_m_s
-        ),
-        LibraryEffect::ValveCracking => format!(
-            "check valves crack at {:.2} kPa (a force step of {:.1} N)",
-            t[Param::Cracking.index()] / 1000.0,
-            t[Param::Cracking.index()] * (p.area_lower_m2() + p.area_upper_m2())
-        ),
-        LibraryEffect::Cavitation => format!(
-            "filling chamber clamped at {:.1} kPa absolute ({}{})",
-            f.release_pa.unwrap_or(f64::NAN) / 1000.0,
-            if f.void_persistence == 1.0 {
-                "vaporous cavitation: the void is refilled before the pressure recovers"
-            } else {
-                "gaseous cavitation: the pressure floors and recovers with the liquid pressure, no void"
-            },
-            match f.hose {
-                HoseLaw::StaticHead => "",
-                HoseLaw::FollowsColumn => {
-                    "; the inlet hose sensor shows the column's acceleration head during the clamp"
-                }
-            }
-        ),
-        LibraryEffect::ForceOffset => format!("load-cell zero offset {:.2} N", t[Param::ForceOffset.index()]),
-        LibraryEffect::Flowmeter => format!(
-            "flow meter reads {:.1} % of the flow with a {:.3} s lag",
-            100.0 * t[Param::FlowGain.index()],
-            f.tau_s.unwrap_or(0.0)
-        ),
-        LibraryEffect::PressureOffset => format!(
-            "pressure zero offsets p1 {:.0} Pa, p2 {:.0} Pa, supply {:.0} Pa, main outlet {:.0} Pa",
-            t[Param::P1Offset.index()],
-            t[Param::P2Offset.index()],
-            t[Param::PSupplyOffset.index()],
-            t[Param::PMainOutOffset.index()]
-        ),
     }
 }
 

@@ -20,7 +20,7 @@ use super::campaign::Channel;
 use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
 use super::heldout::{heldout_gain, local_evidence};
 pub use super::heldout::{HeldoutGain, HeldoutGains, LocalEvidence, PASSENGER_Z};
-use super::library::LibraryEffect;
+use super::library::{searches, InnerSearch, LibraryEffect};
 use super::model::Param;
 use super::residual::Z_LIMIT;
 use crate::error::Result;
@@ -74,33 +74,31 @@ pub fn wald_statistic(f: &Fit, effect: LibraryEffect, resolution_m_s: f64) -> Op
         }
         k += 1.0;
     };
-    match effect {
-        LibraryEffect::Cavitation => return None,
-        LibraryEffect::Flowmeter => {
-            let j = Param::FlowGain.index();
-            if f.free(Param::FlowGain) {
-                add((f.theta[j] - 1.0) / f.std_err[j]);
-            }
+    // The release pressure has no null value inside its search range.
+    if effect.inner() == Some(InnerSearch::ReleasePressure) {
+        return None;
+    }
+    for p in Param::ALL {
+        if f.free(p) && effect_owns(effect, p) {
+            add((f.theta[p.index()] - p.null()) / f.std_err[p.index()]);
+        }
+    }
+    match effect.inner() {
+        Some(InnerSearch::FlowLag) => {
             if let (Some(t), Some(se)) = (f.tau_s, f.tau_se_s) {
                 add(t / se);
             }
         }
-        _ => {
-            for p in Param::ALL {
-                if f.free(p) && effect_owns(effect, p) {
-                    add(f.theta[p.index()] / f.std_err[p.index()]);
-                }
-            }
-            // The regularised law's own parameter is its transition velocity too (null 0:
-            // Coulomb's step): a seal that changes smoothly through zero velocity with no
-            // breakaway peak (F_s = 0) is significant by it.
+        // The regularised law's own parameter is its transition velocity too (null 0:
+        // Coulomb's step): a seal that changes smoothly through zero velocity with no
+        // breakaway peak (F_s = 0) is significant by it.
+        Some(InnerSearch::FrictionShape) => {
             let v_reg = f.shape.regularisation_velocity_m_s;
-            if effect == LibraryEffect::StribeckFriction && v_reg > resolution_m_s {
-                if let Some(se) = f.shape_se[1] {
-                    add(v_reg / se);
-                }
+            if let (true, Some(se)) = (v_reg > resolution_m_s, f.shape_se[1]) {
+                add(v_reg / se);
             }
         }
+        _ => {}
     }
     (k > 0.0).then_some((w, k))
 }
@@ -303,7 +301,8 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     // parameters only where their Wald null is the current model (the effect absent). The
     // Stribeck/regularised law's null is Coulomb's step, a model of its own: its local gain
     // over the current model is mostly Coulomb's, so its Wald test stays.
-    let stands_for_wald = locally_strong && effect != LibraryEffect::StribeckFriction;
+    let shaped = effect.inner() == Some(InnerSearch::FrictionShape);
+    let stands_for_wald = locally_strong && !shaped;
     // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
     // numbers; the model that wins is predicted again).
     f.predictions = Vec::new();
@@ -328,12 +327,10 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     };
     // Regularised friction not seen: say what the data can resolve.
     let reason = match reason {
-        Some(r) if effect == LibraryEffect::StribeckFriction && r.not_seen() => {
-            Some(Rejection::TransitionBelowResolution {
-                failed: Box::new(r),
-                resolution,
-            })
-        }
+        Some(r) if shaped && r.not_seen() => Some(Rejection::TransitionBelowResolution {
+            failed: Box::new(r),
+            resolution,
+        }),
         r => r,
     };
     Trial {
@@ -398,12 +395,7 @@ fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>>
 
 /// Whether a model has inner (nonlinear) parameters: cavitation, flow meter or friction shape.
 fn has_inner(f: &Fit) -> bool {
-    f.effects.iter().any(|e| {
-        matches!(
-            e,
-            LibraryEffect::Cavitation | LibraryEffect::Flowmeter | LibraryEffect::StribeckFriction
-        )
-    })
+    f.effects.iter().any(|e| e.inner().is_some())
 }
 
 /// Where the calibration says what it is doing (a progress line on a terminal).
@@ -523,7 +515,7 @@ pub fn run_consistency(
         .effects
         .iter()
         .copied()
-        .filter(|e| !matches!(e, LibraryEffect::Cavitation | LibraryEffect::Flowmeter))
+        .filter(|e| e.spec().refit_per_run)
         .collect();
     let params: Vec<Param> = match only {
         Some(e) => e.own_params(&ctx.present),
@@ -549,7 +541,7 @@ pub fn run_consistency(
                 c.known_cavitation = fit.cavitation();
                 c.known_hose = fit.hose;
             }
-            if fit.effects.contains(&LibraryEffect::StribeckFriction) {
+            if searches(&fit.effects, InnerSearch::FrictionShape) {
                 c.held_shape = Some(fit.shape);
             }
             fit_model(&c, &effects)

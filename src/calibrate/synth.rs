@@ -8,6 +8,7 @@
 //! `cubic_friction` (k x'^3).
 
 use super::campaign::{CampaignFile, RunSection};
+use super::library::LibraryEffect;
 use super::model::{first_order_lag, HoseLaw};
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::config::PumpEntry;
@@ -113,17 +114,12 @@ pub struct HiddenEffects {
     pub cushioning: Option<(f64, f64)>,
 }
 
-/// A hidden effect of `--effect NAME:key=value,...`: the library's effects by their report
-/// names and keys, and those outside the library.
+/// A hidden effect of `--effect NAME:key=value,...`: the library's effects by their
+/// `synth-campaign` names ([`super::library::EffectSpec::synth_name`]) and keys, and those
+/// outside the library.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum HiddenEffect {
-    FluidInertia,
-    CoulombFriction,
-    ValveCracking,
-    Cavitation,
-    ForceOffset,
-    Flowmeter,
-    PressureOffset,
+    Library(LibraryEffect),
     Binding,
     CubicFriction,
     Spring,
@@ -131,49 +127,65 @@ enum HiddenEffect {
     Cushioning,
 }
 
+/// The effects outside the library, with their names.
+const OUTSIDE: [(HiddenEffect, &str); 5] = [
+    (HiddenEffect::Binding, "binding"),
+    (HiddenEffect::CubicFriction, "cubic_friction"),
+    (HiddenEffect::Spring, "spring"),
+    (HiddenEffect::QuadraticFriction, "quadratic_friction"),
+    (HiddenEffect::Cushioning, "cushioning"),
+];
+
 impl HiddenEffect {
-    const ALL: [HiddenEffect; 12] = [
-        HiddenEffect::FluidInertia,
-        HiddenEffect::CoulombFriction,
-        HiddenEffect::ValveCracking,
-        HiddenEffect::Cavitation,
-        HiddenEffect::ForceOffset,
-        HiddenEffect::Flowmeter,
-        HiddenEffect::PressureOffset,
-        HiddenEffect::Binding,
-        HiddenEffect::CubicFriction,
-        HiddenEffect::Spring,
-        HiddenEffect::QuadraticFriction,
-        HiddenEffect::Cushioning,
-    ];
+    /// Every hidden effect: the library's that have a `synth-campaign` name of their own
+    /// (the Stribeck form is hidden as `coulomb_friction`), then the outside ones.
+    fn all() -> Vec<HiddenEffect> {
+        let library = LibraryEffect::ALL
+            .into_iter()
+            .filter(|e| e.spec().synth_name == e.name())
+            .map(HiddenEffect::Library);
+        library.chain(OUTSIDE.map(|(e, _)| e)).collect()
+    }
 
     fn name(self) -> &'static str {
-        EFFECT_NAMES[self as usize]
+        match self {
+            HiddenEffect::Library(e) => e.spec().synth_name,
+            other => OUTSIDE
+                .iter()
+                .find(|(e, _)| *e == other)
+                .map_or("", |(_, n)| n),
+        }
     }
 
     fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|e| e.name() == name)
+        Self::all().into_iter().find(|e| e.name() == name)
     }
 
     /// The keys the effect takes, each with its default.
     fn keys(self) -> &'static [(&'static str, f64)] {
         match self {
-            HiddenEffect::FluidInertia => {
+            HiddenEffect::Library(LibraryEffect::FluidInertia) => {
                 &[("inlet_hose_length_m", 0.0), ("outlet_hose_length_m", 0.0)]
             }
-            HiddenEffect::CoulombFriction => &[
+            HiddenEffect::Library(
+                LibraryEffect::CoulombFriction | LibraryEffect::StribeckFriction,
+            ) => &[
                 ("force_n", 30.0),
                 ("stribeck_force_n", 0.0),
                 ("stribeck_velocity_m_s", 0.0),
                 ("regularisation_velocity_m_s", 0.0),
             ],
-            HiddenEffect::ValveCracking => &[("cracking_pressure_pa", 7000.0)],
-            HiddenEffect::Cavitation => {
+            HiddenEffect::Library(LibraryEffect::ValveCracking) => {
+                &[("cracking_pressure_pa", 7000.0)]
+            }
+            HiddenEffect::Library(LibraryEffect::Cavitation) => {
                 &[("release_pressure_pa", 65000.0), ("void_persistence", 1.0)]
             }
-            HiddenEffect::ForceOffset => &[("offset_n", 15.0)],
-            HiddenEffect::Flowmeter => &[("gain", 1.1), ("time_constant_s", 0.4)],
-            HiddenEffect::PressureOffset => &[
+            HiddenEffect::Library(LibraryEffect::ForceOffset) => &[("offset_n", 15.0)],
+            HiddenEffect::Library(LibraryEffect::Flowmeter) => {
+                &[("gain", 1.1), ("time_constant_s", 0.4)]
+            }
+            HiddenEffect::Library(LibraryEffect::PressureOffset) => &[
                 ("p1_pa", 0.0),
                 ("p2_pa", 0.0),
                 ("p_supply_pa", 0.0),
@@ -192,7 +204,7 @@ impl HiddenEffect {
     fn apply(self, h: &mut HiddenEffects, g: impl Fn(&str) -> f64, none_given: bool) {
         let e = &mut h.pump_effects;
         match self {
-            HiddenEffect::FluidInertia => {
+            HiddenEffect::Library(LibraryEffect::FluidInertia) => {
                 let (li, lo) = if none_given {
                     (3.0, 5.0)
                 } else {
@@ -203,7 +215,9 @@ impl HiddenEffect {
                     outlet_hose_length_m: lo,
                 })
             }
-            HiddenEffect::CoulombFriction => {
+            HiddenEffect::Library(
+                LibraryEffect::CoulombFriction | LibraryEffect::StribeckFriction,
+            ) => {
                 e.coulomb_friction = Some(CoulombFriction {
                     force_n: g("force_n"),
                     stribeck_force_n: g("stribeck_force_n"),
@@ -211,20 +225,22 @@ impl HiddenEffect {
                     regularisation_velocity_m_s: g("regularisation_velocity_m_s"),
                 })
             }
-            HiddenEffect::ValveCracking => {
+            HiddenEffect::Library(LibraryEffect::ValveCracking) => {
                 e.valve_cracking = Some(ValveCracking {
                     cracking_pressure_pa: g("cracking_pressure_pa"),
                 })
             }
-            HiddenEffect::Cavitation => {
+            HiddenEffect::Library(LibraryEffect::Cavitation) => {
                 e.cavitation = Some(Cavitation {
                     release_pressure_pa: g("release_pressure_pa"),
                     void_persistence: g("void_persistence"),
                 })
             }
-            HiddenEffect::ForceOffset => h.force_offset_n = g("offset_n"),
-            HiddenEffect::Flowmeter => h.flowmeter = Some((g("gain"), g("time_constant_s"))),
-            HiddenEffect::PressureOffset => {
+            HiddenEffect::Library(LibraryEffect::ForceOffset) => h.force_offset_n = g("offset_n"),
+            HiddenEffect::Library(LibraryEffect::Flowmeter) => {
+                h.flowmeter = Some((g("gain"), g("time_constant_s")))
+            }
+            HiddenEffect::Library(LibraryEffect::PressureOffset) => {
                 h.pressure_offsets_pa = if none_given {
                     [1500.0, -1200.0, 800.0, -600.0]
                 } else {
@@ -250,21 +266,13 @@ impl HiddenEffect {
     }
 }
 
-/// Names accepted by `--effect`, in the order of [`HiddenEffect::ALL`].
-pub const EFFECT_NAMES: [&str; 12] = [
-    "fluid_inertia",
-    "coulomb_friction",
-    "valve_cracking",
-    "cavitation",
-    "force_offset",
-    "flowmeter",
-    "pressure_offset",
-    "binding",
-    "cubic_friction",
-    "spring",
-    "quadratic_friction",
-    "cushioning",
-];
+/// Names accepted by `--effect`, in the order of [`HiddenEffect::all`].
+pub fn effect_names() -> Vec<&'static str> {
+    HiddenEffect::all()
+        .into_iter()
+        .map(HiddenEffect::name)
+        .collect()
+}
 
 /// The `key=value,...` list of an `--effect` spec: finite numbers, each key once.
 fn parse_key_values(
@@ -299,7 +307,7 @@ impl HiddenEffects {
         let effect = HiddenEffect::from_name(name).ok_or_else(|| {
             bad(format!(
                 "unknown effect `{name}` (known: {})",
-                EFFECT_NAMES.join(", ")
+                effect_names().join(", ")
             ))
         })?;
         let allowed = effect.keys();
@@ -803,12 +811,13 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
 
 #[cfg(test)]
 mod tests {
-    use super::{HiddenEffect, HiddenEffects, EFFECT_NAMES};
+    use super::{effect_names, HiddenEffect, HiddenEffects};
 
     #[test]
     fn every_effect_name_reads_back_and_takes_its_default_keys() {
-        assert_eq!(HiddenEffect::ALL.len(), EFFECT_NAMES.len());
-        for (e, name) in HiddenEffect::ALL.into_iter().zip(EFFECT_NAMES) {
+        let names = effect_names();
+        assert_eq!(names.len(), 12, "{names:?}");
+        for (e, name) in HiddenEffect::all().into_iter().zip(names) {
             assert_eq!(e.name(), name);
             assert_eq!(HiddenEffect::from_name(name), Some(e));
             let mut h = HiddenEffects::default();
