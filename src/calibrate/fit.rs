@@ -8,250 +8,24 @@
 //! trial value. Cavitation's chamber states depend on the coefficients, so that search is
 //! repeated once with the updated coefficients (a fixed-point sweep).
 
-use super::campaign::{Campaign, Channel, RunData};
-use super::floor::flat_floor_pa;
+use super::campaign::Channel;
 use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
 use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
-use super::model::{
-    prepare, pump_for, row, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
-    PreparedRun, RunState, Split, FOLDS, NCH, NP,
-};
+pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
+use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
+use super::linear::Problem;
+use super::model::{pump_for, row, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState};
+use super::model::{Split, FOLDS, NCH, NP};
 use super::qp::solve_bounded_ls;
-use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
+use super::stats::{autocorrelation, effective_count, noise_sigma};
 use super::trials::{FlowTrials, ShapeTrials};
 use crate::error::Result;
 use crate::pump::prescribed::lowest_filling_pressure_pa;
-use crate::pump::{Cavitation, CoulombFriction, FluidParams, PumpParams};
+use crate::pump::{Cavitation, CoulombFriction};
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
-
-/// Smallest noise floor as a share of a channel's RMS. Noise-free (computed) data would
-/// otherwise get a floor at the print precision of the CSV (~1e-10 relative), so that model
-/// round-off counted as structure and nil effects were accepted; every real sensor is far
-/// noisier than 1e-6 of its signal.
-pub const NOISE_FLOOR_SHARE: f64 = 1e-6;
-
-/// Everything the fits share: the prepared runs, noise floors and the fixed coefficients.
-#[derive(Debug, Clone)]
-pub struct Context {
-    pub base: PumpParams,
-    pub fluid: FluidParams,
-    pub runs: Vec<PreparedRun>,
-    /// Channels present in at least one run.
-    pub present: Vec<Channel>,
-    /// Noise floor per channel (pooled over runs) [SI].
-    pub sigma: [f64; NCH],
-    /// Smallest noise floor per channel: [`NOISE_FLOOR_SHARE`] of the channel's RMS.
-    pub sigma_floor: [f64; NCH],
-    /// Coefficients held fixed by the campaign (given keys and known effects).
-    pub fixed: [Option<f64>; NP],
-    /// Known cavitation (held fixed), with what the inlet hose sensor reads during its
-    /// clamps ([`HoseLaw`]; the pump's law for a campaign's known cavitation, the full fit's
-    /// for the run-to-run refits).
-    pub known_cavitation: Option<Cavitation>,
-    pub known_hose: HoseLaw,
-    /// The flat level the chamber pressure channels share across runs, a candidate of the
-    /// release pressure's search ([`super::floor::flat_floor_pa`]) [Pa, absolute].
-    pub flat_floor_pa: Option<f64>,
-    /// Friction shape held fixed (the run-to-run refits hold the full fit's): not searched.
-    pub held_shape: Option<FrictionShape>,
-    /// Library effects given in the campaign's `[effects]` (not candidates).
-    pub known: Vec<LibraryEffect>,
-}
-
-/// When no run is long enough to hold out a cycle of its own (all have fewer than two whole
-/// cycles), hold out whole runs instead: every third run from the third (the second of two),
-/// so that the held-out error is still measured on data the fit never saw.
-fn hold_out_whole_runs_if_needed(runs: &mut [PreparedRun]) {
-    let any_holdout = runs.iter().any(|r| r.split.contains(&Split::Holdout));
-    if any_holdout || runs.len() < 2 {
-        return;
-    }
-    let n = runs.len();
-    let held = |i: usize| if n == 2 { i == 1 } else { i % 3 == 2 };
-    for (i, r) in runs.iter_mut().enumerate() {
-        if held(i) {
-            r.split.iter_mut().for_each(|s| *s = Split::Holdout);
-        }
-    }
-}
-
-impl Context {
-    pub fn new(c: &Campaign) -> Self {
-        Self::with_runs(c, c.runs.clone())
-    }
-
-    /// [`Context::new`] with the campaign's runs given by value (they are not copied: the
-    /// calibration moves them out of the campaign).
-    pub fn with_runs(c: &Campaign, runs: Vec<RunData>) -> Self {
-        let mut runs: Vec<PreparedRun> =
-            runs.into_par_iter().map(|r| prepare(r, &c.fluid)).collect();
-        hold_out_whole_runs_if_needed(&mut runs);
-        let present: Vec<Channel> = Channel::ALL
-            .into_iter()
-            .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))
-            .collect();
-        let mut sigma = [0.0; NCH];
-        let mut floor = [0.0; NCH];
-        for ch in &present {
-            let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0f64);
-            for r in &runs {
-                if let Some(y) = &r.data.channels[ch.index()] {
-                    let s = noise_sigma(y);
-                    num += s * s * y.len() as f64;
-                    den += y.len() as f64;
-                    scale = scale.max(rms(y));
-                }
-            }
-            // Floor for noise-free data (see NOISE_FLOOR_SHARE).
-            floor[ch.index()] = (NOISE_FLOOR_SHARE * scale).max(1e-300);
-            sigma[ch.index()] = (num / den).sqrt().max(floor[ch.index()]);
-        }
-        let flat_floor_pa = flat_floor_pa(&runs, &sigma, c.fluid.atmospheric_pressure_pa);
-        let mut fixed = [None; NP];
-        fixed[Param::Damping.index()] = c.fixed_damping_n_s_m;
-        fixed[Param::InvC2.index()] = c.fixed_orifice_coefficient.map(|v| 1.0 / (v * v));
-        let mut known = Vec::new();
-        let e = &c.known_effects;
-        for effect in LibraryEffect::ALL {
-            if let Some(given) = (effect.spec().known)(e) {
-                for (p, v) in given {
-                    fixed[p.index()] = Some(v);
-                }
-                known.push(effect);
-            }
-        }
-        Context {
-            base: c.params.clone(),
-            fluid: c.fluid.clone(),
-            runs,
-            present,
-            sigma,
-            sigma_floor: floor,
-            fixed,
-            known_cavitation: e.cavitation,
-            known_hose: HoseLaw::default(),
-            flat_floor_pa,
-            held_shape: None,
-            known,
-        }
-    }
-
-    /// Re-estimate the noise floors from the second differences of `fit`'s residuals (which
-    /// removes the curvature of the signal itself from the estimate).
-    pub fn refine_noise(&mut self, fit: &Fit) {
-        for ch in self.present.clone() {
-            let (mut num, mut den) = (0.0, 0.0);
-            for r in 0..self.runs.len() {
-                if let Some(res) = fit.residual(self, r, ch) {
-                    let s = noise_sigma(&res);
-                    num += s * s * res.len() as f64;
-                    den += res.len() as f64;
-                }
-            }
-            if den > 0.0 {
-                self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
-            }
-        }
-    }
-
-    /// This context with run `r` alone (the other runs are not copied).
-    pub fn for_run(&self, r: usize) -> Context {
-        Context {
-            base: self.base.clone(),
-            fluid: self.fluid.clone(),
-            runs: vec![self.runs[r].clone()],
-            present: self.present.clone(),
-            sigma: self.sigma,
-            sigma_floor: self.sigma_floor,
-            fixed: self.fixed,
-            known_cavitation: self.known_cavitation,
-            known_hose: self.known_hose,
-            flat_floor_pa: self.flat_floor_pa,
-            held_shape: self.held_shape,
-            known: self.known.clone(),
-        }
-    }
-
-    /// Whether any pressure channel is present.
-    pub fn has_pressures(&self) -> bool {
-        self.present.iter().any(|c| c.is_pressure())
-    }
-}
-
-/// Status of a linear coefficient in a model.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Status {
-    Free,
-    Fixed(f64),
-}
-
-/// The coefficients' status for the baseline plus `effects`.
-pub fn status_for(ctx: &Context, effects: &[LibraryEffect]) -> [Status; NP] {
-    let mut st = [Status::Fixed(0.0); NP];
-    st[Param::FlowGain.index()] = Status::Fixed(1.0);
-    st[Param::Damping.index()] = Status::Free;
-    st[Param::InvC2.index()] = Status::Free;
-    for e in effects {
-        for p in e.params(&ctx.present) {
-            st[p.index()] = Status::Free;
-        }
-    }
-    for (j, f) in ctx.fixed.iter().enumerate() {
-        if let Some(v) = f {
-            st[j] = Status::Fixed(*v);
-        }
-    }
-    st
-}
-
-/// Sufficient statistics of a weighted LS problem over the free coefficients.
-#[derive(Debug, Clone)]
-pub struct Stats {
-    pub xtx: Vec<Vec<f64>>,
-    pub xty: Vec<f64>,
-    pub yty: f64,
-    pub n: usize,
-}
-
-impl Stats {
-    pub(crate) fn new(m: usize) -> Self {
-        Stats {
-            xtx: vec![vec![0.0; m]; m],
-            xty: vec![0.0; m],
-            yty: 0.0,
-            n: 0,
-        }
-    }
-
-    pub(crate) fn add(&mut self, o: &Stats, sign: f64) {
-        for (a, b) in self.xtx.iter_mut().zip(&o.xtx) {
-            for (x, y) in a.iter_mut().zip(b) {
-                *x += sign * y;
-            }
-        }
-        for (x, y) in self.xty.iter_mut().zip(&o.xty) {
-            *x += sign * y;
-        }
-        self.yty += sign * o.yty;
-        self.n = (self.n as i64 + sign as i64 * o.n as i64) as usize;
-    }
-
-    /// chi^2 of coefficients `x` on these samples.
-    pub fn chi2(&self, x: &[f64]) -> f64 {
-        let m = x.len();
-        let mut v = self.yty;
-        for i in 0..m {
-            v -= 2.0 * x[i] * self.xty[i];
-            for j in 0..m {
-                v += x[i] * self.xtx[i][j] * x[j];
-            }
-        }
-        v.max(0.0)
-    }
-}
 
 /// The optimum of one cavitation limit searched: the cavitation and the inlet hose sensor's
 /// law it was searched with.
@@ -295,6 +69,26 @@ pub struct Fit {
     /// RMSE per channel over held-out and training samples [SI].
     pub heldout_rmse: [f64; NCH],
     pub train_rmse: [f64; NCH],
+}
+
+impl Context {
+    /// Re-estimate the noise floors from the second differences of `fit`'s residuals (which
+    /// removes the curvature of the signal itself from the estimate).
+    pub fn refine_noise(&mut self, fit: &Fit) {
+        for ch in self.present.clone() {
+            let (mut num, mut den) = (0.0, 0.0);
+            for r in 0..self.runs.len() {
+                if let Some(res) = fit.residual(self, r, ch) {
+                    let s = noise_sigma(&res);
+                    num += s * s * res.len() as f64;
+                    den += res.len() as f64;
+                }
+            }
+            if den > 0.0 {
+                self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
+            }
+        }
+    }
 }
 
 impl Fit {
@@ -341,331 +135,6 @@ impl Fit {
         let u = self.theta[Param::InvC2.index()].max(1e-300);
         0.5 * u.powf(-1.5) * self.std_err[Param::InvC2.index()]
     }
-}
-
-fn full_theta(status: &[Status; NP], free: &[usize], x: &[f64]) -> [f64; NP] {
-    let mut t = [0.0; NP];
-    for j in 0..NP {
-        if let Status::Fixed(v) = status[j] {
-            t[j] = v;
-        }
-    }
-    for (c, &j) in free.iter().enumerate() {
-        t[j] = x[c];
-    }
-    t
-}
-
-/// Per-fold and hold-out statistics of one run: (folds, held out); upper triangle of X'WX.
-pub(crate) type RunStats = (Vec<Stats>, Stats);
-
-/// Add (sign +1) or remove (-1) one sample of one channel to the statistics.
-#[inline]
-pub(crate) fn add_sample(
-    s: &mut Stats,
-    sign: f64,
-    w: f64,
-    y: f64,
-    (mut known, r): (f64, [f64; NP]),
-    status: &[Status; NP],
-    free: &[usize],
-) {
-    for j in 0..NP {
-        if let Status::Fixed(v) = status[j] {
-            known += r[j] * v;
-        }
-    }
-    let target = y - known;
-    let w = sign * w;
-    s.n = (s.n as i64 + sign as i64) as usize;
-    s.yty += w * target * target;
-    for (a, &ja) in free.iter().enumerate() {
-        let xa = r[ja];
-        if xa == 0.0 {
-            continue;
-        }
-        s.xty[a] += w * xa * target;
-        for (b, &jb) in free.iter().enumerate().skip(a) {
-            s.xtx[a][b] += w * xa * r[jb];
-        }
-    }
-}
-
-/// Statistics of one run. Without `base`, every channel present. With `base` (the run's
-/// statistics of the channels other than flow with no chamber clamped, [`free_stats`]), only the
-/// clamped samples are changed from it and the flow channel is added: sufficient statistics
-/// reused across the inner searches instead of re-accumulating every sample.
-///
-/// A run longer than [`CHUNK_SAMPLES`] is summed in fixed chunks in parallel, added in chunk
-/// order (the same result for any thread count; a shorter run is one chunk).
-pub(crate) fn accumulate_run(
-    ctx: &Context,
-    status: &[Status; NP],
-    free: &[usize],
-    (run, st): (&PreparedRun, &RunState),
-    base: Option<(&RunStats, &[Channel])>,
-    channels: &[Channel],
-) -> RunStats {
-    let m = free.len();
-    let n = run.data.time_s.len();
-    let start = |first: bool| match base {
-        Some((b, _)) if first => b.clone(),
-        _ => (vec![Stats::new(m); FOLDS], Stats::new(m)),
-    };
-    let in_base = base.map(|(_, c)| c);
-    let chunk = |c: usize| {
-        let range = c * CHUNK_SAMPLES..n.min((c + 1) * CHUNK_SAMPLES);
-        let job = (status, free, in_base, channels);
-        accumulate_range(ctx, job, (run, st), range, start(c == 0))
-    };
-    let chunks = n.div_ceil(CHUNK_SAMPLES).max(1);
-    if chunks == 1 {
-        return chunk(0);
-    }
-    let parts: Vec<RunStats> = (0..chunks).into_par_iter().map(chunk).collect();
-    let mut parts = parts.into_iter();
-    let mut total = parts.next().unwrap_or_else(|| start(true));
-    for p in &mut parts {
-        add_run_stats(&mut total, &p);
-    }
-    total
-}
-
-/// Add the statistics `other` to `total`, fold by fold and the hold-out.
-fn add_run_stats((folds, hold): &mut RunStats, (f, h): &RunStats) {
-    for (a, b) in folds.iter_mut().zip(f) {
-        a.add(b, 1.0);
-    }
-    hold.add(h, 1.0);
-}
-
-/// Samples per chunk of a run's statistics ([`accumulate_run`]).
-pub(crate) const CHUNK_SAMPLES: usize = 1 << 15;
-
-/// What [`accumulate_range`] sums: the coefficients' status, the free ones, the channels held
-/// in the base statistics (changed only where a chamber is clamped), the channels.
-type RangeJob<'a> = (
-    &'a [Status; NP],
-    &'a [usize],
-    Option<&'a [Channel]>,
-    &'a [Channel],
-);
-
-/// [`accumulate_run`] on the samples `range`, added to `(folds, hold)`.
-fn accumulate_range(
-    ctx: &Context,
-    (status, free, in_base, channels): RangeJob,
-    (run, st): (&PreparedRun, &RunState),
-    range: std::ops::Range<usize>,
-    (mut folds, mut hold): RunStats,
-) -> RunStats {
-    // Columns of coefficients fixed at 0 are not needed.
-    let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
-    for ch in channels {
-        let Some(y) = &run.data.channels[ch.index()] else {
-            continue;
-        };
-        let incremental = in_base.is_some_and(|in_base| in_base.contains(ch));
-        let w = 1.0 / ctx.sigma[ch.index()].powi(2);
-        for (i, &yi) in y.iter().enumerate().take(range.end).skip(range.start) {
-            let clamped = st.any_clamped(i);
-            if run.near_reversal[i] || (incremental && !clamped) {
-                continue;
-            }
-            let s = match run.split[i] {
-                Split::Train(f) => &mut folds[f],
-                Split::Holdout => &mut hold,
-            };
-            if incremental {
-                let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
-                add_sample(s, -1.0, w, yi, unclamped, status, free);
-            }
-            let r = row_of_block(run, st, (*ch, i), &used);
-            add_sample(s, 1.0, w, yi, r, status, free);
-        }
-    }
-    (folds, hold)
-}
-
-/// Per-run statistics with no chamber clamped of the channels that do not depend on the inner
-/// parameters being searched (all but flow, and but force when the friction shape is searched):
-/// the `base` of [`accumulate_run`].
-pub(crate) struct Base {
-    stats: Vec<RunStats>,
-    channels: Vec<Channel>,
-}
-
-/// `shape`: the friction shape the force rows are taken at, `None` when it is searched (the
-/// force channel is then left out).
-fn free_stats(ctx: &Context, status: &[Status; NP], shape: Option<FrictionShape>) -> Base {
-    let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
-    let channels: Vec<Channel> = ctx
-        .present
-        .iter()
-        .copied()
-        .filter(|ch| *ch != Channel::Flow && !(shape.is_none() && *ch == Channel::Force))
-        .collect();
-    let stats = ctx
-        .runs
-        .par_iter()
-        .map(|r| {
-            let none = (None, shape.unwrap_or_default());
-            let st = run_state(r, &ctx.base, &ctx.fluid, &[0.0; NP], none, None);
-            accumulate_run(ctx, status, &free, (r, &st), None, &channels)
-        })
-        .collect();
-    Base { stats, channels }
-}
-
-impl Base {
-    /// Run `k`'s statistics and the channels they hold (the `base` of [`accumulate_run`]).
-    pub(crate) fn run(&self, k: usize) -> (&RunStats, &[Channel]) {
-        (&self.stats[k], &self.channels[..])
-    }
-}
-
-/// Fill the lower triangle of X'WX from the upper one.
-pub(crate) fn symmetrise(s: &mut Stats) {
-    for a in 0..s.xtx.len() {
-        for b in 0..a {
-            s.xtx[a][b] = s.xtx[b][a];
-        }
-    }
-}
-
-/// Accumulate per-fold and hold-out statistics: runs in parallel, summed in run order (the
-/// same result for any thread count).
-fn accumulate(
-    ctx: &Context,
-    status: &[Status; NP],
-    free: &[usize],
-    states: &[RunState],
-    base: Option<&Base>,
-) -> RunStats {
-    let m = free.len();
-    let per_run: Vec<RunStats> = (0..ctx.runs.len())
-        .into_par_iter()
-        .map(|k| {
-            let b = base.map(|b| b.run(k));
-            accumulate_run(
-                ctx,
-                status,
-                free,
-                (&ctx.runs[k], &states[k]),
-                b,
-                &ctx.present,
-            )
-        })
-        .collect();
-    let mut total = (vec![Stats::new(m); FOLDS], Stats::new(m));
-    for r in &per_run {
-        add_run_stats(&mut total, r);
-    }
-    let (mut folds, mut hold) = total;
-    for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
-        symmetrise(s);
-    }
-    (folds, hold)
-}
-
-pub(crate) fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
-    let q: Vec<f64> = s.xty.iter().map(|v| -v).collect();
-    let nonneg: Vec<bool> = free.iter().map(|&j| Param::ALL[j].nonnegative()).collect();
-    solve_bounded_ls(&s.xtx, &q, &nonneg)
-}
-
-pub(crate) struct Linear {
-    pub(crate) theta: [f64; NP],
-    folds: Vec<Stats>,
-    total: Stats,
-    x: Vec<f64>,
-    pub(crate) states: Vec<RunState>,
-}
-
-/// The coefficients' status and the sufficient statistics reused across a fit's searches.
-pub(crate) type Problem<'a> = (&'a [Status; NP], Option<&'a Base>);
-
-pub(crate) fn linear(
-    ctx: &Context,
-    (status, base): Problem,
-    theta_ref: &[f64; NP],
-    inner: Inner,
-) -> Result<Linear> {
-    let Inner {
-        cav,
-        tau,
-        shape,
-        hose,
-    } = inner;
-    let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
-    let states: Vec<RunState> = ctx
-        .runs
-        .par_iter()
-        .map(|r| {
-            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, (cav, shape), tau);
-            st.hose = hose;
-            let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
-            st.set_clamped(r, &changes, tau);
-            st
-        })
-        .collect();
-    let (folds, _hold) = accumulate(ctx, status, &free, &states, base);
-    let mut total = Stats::new(free.len());
-    for f in &folds {
-        total.add(f, 1.0);
-    }
-    let x = solve(&free, &total)?;
-    Ok(Linear {
-        theta: full_theta(status, &free, &x),
-        folds,
-        total,
-        x,
-        states,
-    })
-}
-
-/// At a sample next to a predicted clamp start or void collapse the state is not determined
-/// (the collapse instant moves by a sample with the smallest change of the void volume): the
-/// sample takes whichever of its own and its neighbours' chamber roles fits the pressure and
-/// force channels best at `theta`. Choosing among the neighbours' states (rather than leaving
-/// the sample out) keeps the sample set the same for every model, so a spurious clamp cannot
-/// gain by dropping noisy samples. Returns the samples whose state changes, with the new
-/// state ([`RunState::set_clamped`] applies them).
-fn resolve_ambiguous(
-    ctx: &Context,
-    run: &PreparedRun,
-    st: &RunState,
-    theta: &[f64; NP],
-) -> Vec<(usize, [bool; 2])> {
-    let n = st.clamped.len();
-    let cost = |i: usize, c: [bool; 2]| -> f64 {
-        let mut cost = 0.0;
-        for ch in ctx.present.iter().filter(|ch| **ch != Channel::Flow) {
-            let Some(y) = &run.data.channels[ch.index()] else {
-                continue;
-            };
-            let (known, r) = row_at(run, st, *ch, i, c);
-            let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
-            cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
-        }
-        cost
-    };
-    let mut changes = Vec::new();
-    for i in (0..n).filter(|&i| st.ambiguous[i] && !run.near_reversal[i]) {
-        let own = st.clamped[i];
-        let mut best = (cost(i, own), own);
-        let neighbours = [i.checked_sub(1), (i + 1 < n).then_some(i + 1)];
-        for c in neighbours.into_iter().flatten().map(|k| st.clamped[k]) {
-            let v = cost(i, c);
-            if v < best.0 {
-                best = (v, c);
-            }
-        }
-        if best.1 != own {
-            changes.push((i, best.1));
-        }
-    }
-    changes
 }
 
 struct Wrap<'a>(&'a dyn Fn(f64) -> f64);
@@ -776,23 +245,6 @@ fn search_1d_edge(
         None
     };
     (best.0, best.1, edge)
-}
-
-/// The inner nonlinear parameters of a fit.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Inner {
-    cav: Option<Cavitation>,
-    tau: Option<f64>,
-    shape: FrictionShape,
-    hose: HoseLaw,
-}
-
-/// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
-fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
-    match linear(ctx, prob, tr, inner) {
-        Ok(l) => l.total.chi2(&l.x),
-        Err(_) => f64::INFINITY,
-    }
 }
 
 /// Which inner parameters a fit searches.

@@ -8,6 +8,7 @@ mod floor;
 pub mod heldout;
 pub mod kinematics;
 pub mod library;
+pub mod linear;
 pub mod model;
 mod page;
 pub mod pipeline;

@@ -14,8 +14,8 @@
 //! in full at the value found.
 
 use super::campaign::Channel;
-use super::fit::Context;
-use super::fit::{
+use super::linear::Context;
+use super::linear::{
     accumulate_run, add_sample, linear, solve, symmetrise, Inner, Problem, Stats, Status,
     CHUNK_SAMPLES,
 };
