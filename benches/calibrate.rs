@@ -21,8 +21,9 @@
 #![warn(clippy::too_many_lines)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use wavepump::calibrate::{calibrate, calibrate_file, load_campaign, RunMatrix, RunPlan};
+use wavepump::calibrate::{calibrate, calibrate_file, load_campaign, CalibrateOptions};
 use wavepump::calibrate::{write_campaign, Actuator, SynthOptions};
+use wavepump::calibrate::{RunMatrix, RunPlan};
 
 fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
     let dir = tempfile::tempdir().expect("temporary directory");
@@ -60,7 +61,7 @@ fn bench(c: &mut Criterion) {
     ] {
         let (_dir, camp) = campaign(effects);
         g.bench_function(label, |b| {
-            b.iter(|| calibrate(camp.clone()).expect("calibration"))
+            b.iter(|| calibrate(camp.clone(), &CalibrateOptions::default()).expect("calibration"))
         });
     }
     g.finish();
@@ -112,7 +113,7 @@ fn bench_lab(c: &mut Criterion) {
     ] {
         let (_dir, camp) = lab_campaign(effects, seed);
         g.bench_function(label, |b| {
-            b.iter(|| calibrate(camp.clone()).expect("calibration"))
+            b.iter(|| calibrate(camp.clone(), &CalibrateOptions::default()).expect("calibration"))
         });
     }
     g.finish();

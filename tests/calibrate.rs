@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use wavepump::calibrate::report::CavitationLimit;
 use wavepump::calibrate::{
-    calibrate_file, calibrate_rows, load_campaign, write_campaign, Calibration, Channel,
-    HiddenEffects, LibraryEffect, NoiseLevel, RowFit, RunPlan, SynthOptions,
+    calibrate, calibrate_file, load_campaign, write_campaign, CalibrateOptions, Calibration,
+    Channel, HiddenEffects, LibraryEffect, NoiseLevel, RowFit, RunPlan, SynthOptions,
 };
 
 #[path = "../src/cli/calibrate.rs"]
@@ -529,30 +529,28 @@ fn accepted_effects_have_significant_parameters() {
 /// consistency before accepting it, such a stand-in is refused with that reason.
 #[test]
 fn out_of_library_stand_ins_are_flagged_implausible() {
+    use wavepump::calibrate::select::Rejection;
+    use wavepump::calibrate::Finding;
     for spec in [
         "cushioning:damping_n_s_m=3000,width_m=0.02",
         "cubic_friction:coefficient_n_s3_m3=20000",
     ] {
         let mut o = small(&[spec], 4);
         o.runs = plans(&[(0.64, 3.0), (0.64, 6.0), (4.04, 4.0), (9.13, 5.0)]);
-        let (_d, j) = calibrated(&o);
-        assert!(
-            j.unexplained_residual.value,
-            "{spec}: {:?}",
-            j.unexplained_residual
-        );
+        let dir = tempfile::tempdir().unwrap();
+        let cal = calibrate_file(&write_campaign(dir.path(), &o).unwrap(), false).unwrap();
+        assert!(cal.unexplained, "{spec}: {:?}", cal.unexplained_evidence);
         // Either the stand-in was refused at selection (its parameter fails the run-to-run
         // check, given as the reason) or the final model's constant is flagged implausible.
-        let imp = j.implausible.join("; ");
-        let refused = j.effects.iter().any(|e| {
-            e.rejected_because
-                .as_deref()
-                .is_some_and(|r| r.contains("not consistent between runs"))
+        let inconsistent = |f: &Finding| matches!(f, Finding::Inconsistent { .. });
+        let refused = cal.selection.rejected.iter().any(|t| {
+            matches!(&t.reason, Some(Rejection::RunToRun { findings }) if findings.iter().any(inconsistent))
         });
         assert!(
-            refused || imp.contains("not consistent between runs"),
-            "{spec}: {imp}; {:?}",
-            j.effects
+            refused || cal.implausible.iter().any(inconsistent),
+            "{spec}: {:?}; {:?}",
+            cal.implausible,
+            cal.selection.rejected
         );
     }
 }
@@ -877,7 +875,11 @@ fn oversampled_runs_are_fitted_on_block_means() {
     let dir = tempfile::tempdir().unwrap();
     let path = write_campaign(dir.path(), &o).unwrap();
     let fit = |rows: RowFit| {
-        let cal = calibrate_rows(load_campaign(&path, false).unwrap(), rows, &|_| {}).unwrap();
+        let opts = CalibrateOptions {
+            rows,
+            ..CalibrateOptions::default()
+        };
+        let cal = calibrate(load_campaign(&path, false).unwrap(), &opts).unwrap();
         cal.report()
     };
     let blocks = fit(RowFit::BlockMeans);

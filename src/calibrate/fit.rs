@@ -11,10 +11,12 @@
 use super::campaign::Channel;
 use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
 use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
-pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
-use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
 use super::linear::Problem;
-use super::model::{pump_for, row, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState};
+use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
+pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
+use super::model::{
+    pump_for, row, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
+};
 use super::model::{Split, FOLDS, NCH, NP};
 use super::qp::solve_bounded_ls;
 use super::stats::{autocorrelation, effective_count, noise_sigma};

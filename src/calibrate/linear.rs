@@ -379,7 +379,11 @@ pub(crate) struct Base {
 
 /// `shape`: the friction shape the force rows are taken at, `None` when it is searched (the
 /// force channel is then left out).
-pub(crate) fn free_stats(ctx: &Context, status: &[Status; NP], shape: Option<FrictionShape>) -> Base {
+pub(crate) fn free_stats(
+    ctx: &Context,
+    status: &[Status; NP],
+    shape: Option<FrictionShape>,
+) -> Base {
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
     let channels: Vec<Channel> = ctx
         .present

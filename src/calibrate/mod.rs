@@ -3,6 +3,8 @@
 
 pub mod blocks;
 pub mod campaign;
+pub mod document;
+pub mod findings;
 pub mod fit;
 mod floor;
 pub mod heldout;
@@ -23,9 +25,10 @@ mod trials;
 
 pub use blocks::RowFit;
 pub use campaign::{load_campaign, Campaign, Channel};
+pub use document::Calibration;
+pub use findings::Finding;
 pub use library::LibraryEffect;
-pub use pipeline::{calibrate, calibrate_file, calibrate_rows, calibrate_with_progress};
-pub use report::{Calibration, CalibrationRun};
+pub use pipeline::{calibrate, calibrate_file, calibrate_rows, CalibrateOptions, CalibrationRun};
 pub use synth::{
     write_campaign, Actuator, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions,
 };

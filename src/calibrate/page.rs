@@ -2,7 +2,7 @@
 //! first, then the fitted values, the plots, the runs and the campaign file.
 
 use super::campaign::Channel;
-use super::report::{Calibration, ChannelKey, ParameterValue};
+use super::document::{Calibration, ChannelKey, ParameterValue};
 use super::stats::with_se;
 use crate::report::output::OutputError;
 use crate::report::page::{write_page, Cell, FigureRef, Input, Page, Table, Unit, COUNT};

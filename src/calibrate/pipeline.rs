@@ -4,98 +4,82 @@
 
 use super::blocks::{average_oversampled, RowFit};
 use super::campaign::{load_campaign, Campaign};
-use super::fit::{unconstrained_baseline, Context};
+use super::findings::{Finding, ModelLabel, StructureEvidence};
+use super::fit::{unconstrained_baseline, Fit};
+use super::linear::Context;
 use super::model::Param;
-use super::report::CalibrationRun;
-use super::residual::structure;
-use super::select::{run_consistency, select_with_noise_refinement, Progress};
+use super::residual::{structure, ChannelStructure, Z_LIMIT};
+use super::select::{run_consistency, select_with_noise_refinement, Progress, Selection};
 use crate::error::Result;
 use std::path::Path;
 
-/// Load `path` and calibrate.
+/// A finished calibration: the campaign, the fits and the findings, from which the outputs
+/// are written ([`CalibrationRun::report`], [`CalibrationRun::write_outputs`]).
+#[derive(Debug, Clone)]
+pub struct CalibrationRun {
+    /// The campaign, its runs moved into `ctx.runs` (`campaign.runs` is empty).
+    pub campaign: Campaign,
+    pub ctx: Context,
+    pub selection: Selection,
+    pub baseline_structure: Vec<ChannelStructure>,
+    pub final_structure: Vec<ChannelStructure>,
+    /// Unconstrained baseline for the plausibility check.
+    pub unconstrained: UnconstrainedFit,
+    pub implausible: Vec<Finding>,
+    pub unexplained: bool,
+    pub unexplained_evidence: Vec<Finding>,
+}
+
+/// The baseline fitted without bounds ([`unconstrained_baseline`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnconstrainedFit {
+    pub viscous_damping_n_s_m: f64,
+    /// C_orifice, NaN when 1/C^2 <= 0.
+    pub orifice_coefficient: f64,
+}
+
+/// How a campaign is calibrated.
+#[derive(Clone, Copy, Default)]
+pub struct CalibrateOptions<'a> {
+    /// How the rows of oversampled runs are fitted ([`RowFit`]: block means by default).
+    pub rows: RowFit,
+    /// Where the calibration says what it is doing (the CLI shows it on a terminal).
+    pub progress: Option<Progress<'a>>,
+}
+
+/// Load `path` and calibrate with the default options.
 pub fn calibrate_file(path: &Path, skip_bad_runs: bool) -> Result<CalibrationRun> {
-    calibrate(load_campaign(path, skip_bad_runs)?)
+    calibrate(
+        load_campaign(path, skip_bad_runs)?,
+        &CalibrateOptions::default(),
+    )
 }
 
-/// Calibrate a loaded campaign.
-pub fn calibrate(campaign: Campaign) -> Result<CalibrationRun> {
-    calibrate_with_progress(campaign, &|_| {})
-}
-
-/// [`calibrate`], saying what it is doing through `progress` (the CLI shows it on a terminal).
-/// The campaign's runs move into the context (`CalibrationRun::ctx`, with their fitted
-/// motion): `CalibrationRun::campaign.runs` is left empty.
-pub fn calibrate_with_progress(campaign: Campaign, progress: Progress) -> Result<CalibrationRun> {
-    calibrate_rows(campaign, RowFit::BlockMeans, progress)
-}
-
-/// [`calibrate_with_progress`], with the rows of oversampled runs fitted as `rows` says
-/// ([`RowFit`]: block means by default).
-pub fn calibrate_rows(
-    mut campaign: Campaign,
-    rows: RowFit,
-    progress: Progress,
-) -> Result<CalibrationRun> {
+/// Calibrate a loaded campaign. The campaign's runs move into the context
+/// (`CalibrationRun::ctx`, with their fitted motion): `CalibrationRun::campaign.runs` is left
+/// empty.
+pub fn calibrate(mut campaign: Campaign, opts: &CalibrateOptions) -> Result<CalibrationRun> {
+    let progress = opts.progress.unwrap_or(&|_| {});
     let mut runs = std::mem::take(&mut campaign.runs);
-    if rows == RowFit::BlockMeans {
+    if opts.rows == RowFit::BlockMeans {
         runs.iter_mut().for_each(average_oversampled);
     }
     progress("fitting the piston motion of each run");
     let ctx = Context::with_runs(&campaign, runs);
     let (ctx, selection) = select_with_noise_refinement(ctx, progress)?;
     progress("checking plausibility and run-to-run consistency");
-    let unconstrained = unconstrained_baseline(&ctx)?;
-    let mut implausible = Vec::new();
-    if unconstrained.0 < 0.0 {
-        implausible.push(format!(
-            "baseline without bounds: negative viscous damping {:.1} N s/m",
-            unconstrained.0
-        ));
-    }
-    if unconstrained.1.is_nan() || unconstrained.1 > 1.0 {
-        implausible.push(format!(
-            "baseline without bounds: C_orifice {:.3} (> 1 or 1/C^2 <= 0) is not physical",
-            unconstrained.1
-        ));
-    }
-    for (label, f) in [
-        ("baseline", &selection.baseline),
-        ("final", &selection.final_fit),
-    ] {
-        for p in Param::ALL {
-            if f.free(p) && f.theta[p.index()] <= 0.0 && matches!(p, Param::Damping | Param::InvC2)
-            {
-                implausible.push(format!("{label}: `{}` pushed to its bound 0", p.key()));
-            }
-        }
-        if f.orifice_coefficient() > 1.0 {
-            implausible.push(format!(
-                "{label}: C_orifice {:.3} > 1",
-                f.orifice_coefficient()
-            ));
-        }
-    }
+    let (u_damping, u_orifice) = unconstrained_baseline(&ctx)?;
+    let unconstrained = UnconstrainedFit {
+        viscous_damping_n_s_m: u_damping,
+        orifice_coefficient: u_orifice,
+    };
+    let mut implausible = plausibility(&unconstrained, &selection);
     let inconsistent = run_consistency(&ctx, &selection.final_fit, None)?;
     implausible.extend(inconsistent.iter().cloned());
     progress("analysing the residual structure");
     let baseline_structure = structure(&ctx, &selection.baseline);
     let final_structure = structure(&ctx, &selection.final_fit);
-    let mut evidence = Vec::new();
-    for s in &final_structure {
-        if s.significant && s.above_noise_floor {
-            evidence.push(format!(
-                "{}: residual structure {:.2} x noise floor ({:.4e}); phase-bin chi2 z = {:.1} (limit {}); lag-1 autocorrelation of decorrelated residual {:.3} (limit {:.3}); {}",
-                s.channel.short(),
-                s.structure_share_of_noise,
-                s.noise_floor,
-                s.phase_chi2_z,
-                super::residual::Z_LIMIT,
-                s.lag1_autocorrelation,
-                s.lag1_limit,
-                s.localisation()
-            ));
-        }
-    }
+    let mut evidence: Vec<Finding> = final_structure.iter().filter_map(evidence_of).collect();
     evidence.extend(inconsistent);
     Ok(CalibrationRun {
         unexplained: !evidence.is_empty(),
@@ -108,4 +92,77 @@ pub fn calibrate_rows(
         unconstrained,
         implausible,
     })
+}
+
+/// Coefficients that are not physical: in the baseline fitted without bounds, and at a bound
+/// or C_orifice above 1 in the baseline and the final model.
+fn plausibility(unconstrained: &UnconstrainedFit, selection: &Selection) -> Vec<Finding> {
+    let mut out = Vec::new();
+    let (d, c) = (
+        unconstrained.viscous_damping_n_s_m,
+        unconstrained.orifice_coefficient,
+    );
+    if d < 0.0 {
+        out.push(Finding::NegativeDamping(d));
+    }
+    if c.is_nan() || c > 1.0 {
+        out.push(Finding::UnboundedOrifice(c));
+    }
+    for (model, f) in [
+        (ModelLabel::Baseline, &selection.baseline),
+        (ModelLabel::Final, &selection.final_fit),
+    ] {
+        out.extend(at_bound(model, f));
+        if f.orifice_coefficient() > 1.0 {
+            out.push(Finding::OrificeAboveOne {
+                model,
+                value: f.orifice_coefficient(),
+            });
+        }
+    }
+    out
+}
+
+/// The positive coefficients of `f` (c_visc, 1/C^2) pushed to their bound 0.
+fn at_bound(model: ModelLabel, f: &Fit) -> impl Iterator<Item = Finding> + '_ {
+    Param::ALL
+        .into_iter()
+        .filter(move |&p| {
+            f.free(p) && f.theta[p.index()] <= 0.0 && matches!(p, Param::Damping | Param::InvC2)
+        })
+        .map(move |p| Finding::AtBound {
+            model,
+            key: p.key(),
+        })
+}
+
+/// A channel's residual structure as evidence, when significant and above the noise floor.
+fn evidence_of(s: &ChannelStructure) -> Option<Finding> {
+    (s.significant && s.above_noise_floor).then(|| {
+        Finding::Structure(StructureEvidence {
+            channel: s.channel,
+            share_of_noise: s.structure_share_of_noise,
+            noise_floor: s.noise_floor,
+            phase_chi2_z: s.phase_chi2_z,
+            z_limit: Z_LIMIT,
+            lag1_autocorrelation: s.lag1_autocorrelation,
+            lag1_limit: s.lag1_limit,
+            localisation: s.localisation(),
+        })
+    })
+}
+
+/// [`calibrate`] with these rows and progress. Kept only for the kill tests of
+/// `src/report/write_phase_kills.rs` (outside this module's owner's files); new code calls
+/// [`calibrate`] with [`CalibrateOptions`].
+pub fn calibrate_rows(
+    campaign: Campaign,
+    rows: RowFit,
+    progress: Progress,
+) -> Result<CalibrationRun> {
+    let opts = CalibrateOptions {
+        rows,
+        progress: Some(progress),
+    };
+    calibrate(campaign, &opts)
 }

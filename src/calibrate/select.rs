@@ -17,6 +17,7 @@
 //! present.
 
 use super::campaign::Channel;
+use super::findings::{texts, Finding, RunSpread};
 use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
 use super::heldout::{heldout_gain, local_evidence};
 pub use super::heldout::{HeldoutGain, HeldoutGains, LocalEvidence, PASSENGER_Z};
@@ -148,7 +149,7 @@ pub enum Rejection {
         samples: usize,
     },
     /// The winner's own parameters change from run to run.
-    RunToRun { findings: Vec<String> },
+    RunToRun { findings: Vec<Finding> },
 }
 
 impl Rejection {
@@ -201,7 +202,7 @@ impl std::fmt::Display for Rejection {
                 channel.short()
             ),
             Rejection::RunToRun { findings } => {
-                write!(f, "run-to-run consistency: {}", findings.join("; "))
+                write!(f, "run-to-run consistency: {}", texts(findings).join("; "))
             }
         }
     }
@@ -510,7 +511,7 @@ pub fn run_consistency(
     ctx: &Context,
     fit: &Fit,
     only: Option<LibraryEffect>,
-) -> Result<Vec<String>> {
+) -> Result<Vec<Finding>> {
     let effects: Vec<LibraryEffect> = fit
         .effects
         .iter()
@@ -574,16 +575,17 @@ pub fn run_consistency(
         let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
         let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
         if z > Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs() {
-            out.push(format!(
-                "`{}` = {:.4e} is not consistent between runs: per-run fits {:.4e} .. {:.4e}, chi2 = {:.1} on {} dof (z = {:.1}); the effect is standing in for something outside the library",
-                p.key(),
-                all,
-                lo,
-                hi,
-                chi2,
-                dof,
-                z
-            ));
+            out.push(Finding::Inconsistent {
+                key: p.key(),
+                spread: RunSpread {
+                    value: all,
+                    lowest: lo,
+                    highest: hi,
+                    chi2,
+                    dof,
+                    z,
+                },
+            });
         }
     }
     Ok(out)

@@ -72,9 +72,12 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     } else {
         calibrate::RowFit::BlockMeans
     };
-    let cal = calibrate::calibrate_rows(campaign, rows, &|stage: &str| {
-        bar.set_message(format!("calibrating: {stage}"));
-    });
+    let progress = |stage: &str| bar.set_message(format!("calibrating: {stage}"));
+    let opts = calibrate::CalibrateOptions {
+        rows,
+        progress: Some(&progress),
+    };
+    let cal = calibrate::calibrate(campaign, &opts);
     bar.finish_and_clear();
     let cal = cal?;
     cal.write_outputs(folder.path())?;
