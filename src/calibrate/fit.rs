@@ -313,23 +313,7 @@ fn search_inner(
             inner.tau = Some(search(&f, t0, FLOW_LAG_RANGE_S, 30, what.warm.flow));
         }
         if what.shape {
-            let with = |vs: f64, vr: f64| Inner {
-                shape: FrictionShape {
-                    stribeck_velocity_m_s: vs,
-                    regularisation_velocity_m_s: vr,
-                },
-                ..inner
-            };
-            let (vs0, vr) = (
-                inner.shape.stribeck_velocity_m_s,
-                inner.shape.regularisation_velocity_m_s,
-            );
-            let trials = ShapeTrials::new(ctx, prob, &theta_ref, inner)?;
-            let f = |vs: f64| trials.chi2(with(vs, vr).shape);
-            let vs = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, what.warm.shape);
-            let f = |vr: f64| trials.chi2(with(vs, vr).shape);
-            let vr = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, what.warm.shape);
-            inner = with(vs, vr);
+            inner.shape = search_shape(ctx, prob, (&theta_ref, inner), what.warm.shape, &search)?;
         }
         if let Some(vp) = what.persistence {
             let cold = sweep == 0 && !what.warm.cavitation;
@@ -357,6 +341,32 @@ fn search_inner(
 
 /// The signature of `search_inner`'s 1-D search: objective, start, range, grid, warm.
 type Search1d<'a> = &'a dyn Fn(&dyn Fn(f64) -> f64, f64, (f64, f64), usize, bool) -> f64;
+
+/// One sweep's search of the friction shape from `inner`'s (the Stribeck velocity, then the
+/// regularisation velocity at it), on cheap trials ([`ShapeTrials`]) at the coefficients
+/// `theta_ref`.
+fn search_shape(
+    ctx: &Context,
+    prob: Problem,
+    (theta_ref, inner): (&[f64; NP], Inner),
+    warm: bool,
+    search: Search1d,
+) -> Result<FrictionShape> {
+    let with = |vs: f64, vr: f64| FrictionShape {
+        stribeck_velocity_m_s: vs,
+        regularisation_velocity_m_s: vr,
+    };
+    let (vs0, vr) = (
+        inner.shape.stribeck_velocity_m_s,
+        inner.shape.regularisation_velocity_m_s,
+    );
+    let trials = ShapeTrials::new(ctx, prob, theta_ref, inner)?;
+    let f = |vs: f64| trials.chi2(with(vs, vr));
+    let vs = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, warm);
+    let f = |vr: f64| trials.chi2(with(vs, vr));
+    let vr = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, warm);
+    Ok(with(vs, vr))
+}
 
 /// One sweep's search of the cavitation release pressure at void persistence `vp` (the
 /// friction shape searched too when `shape_searched`), the other inner parameters held at
@@ -748,21 +758,50 @@ fn standard_errors(
     let dof = (out.n_train as f64 - out.n_params as f64).max(1.0);
     // In noise units; never below 1: when the residual is below the noise floor (noise-free
     // data at NOISE_FLOOR_SHARE) the floor, not the residual, limits what can be resolved.
-    let s2 = (out.chi2_train / dof).max(1.0);
-    let infl = (out.n_train as f64 / out.n_eff).max(1.0);
+    let scale = ErrorScale {
+        s2: (out.chi2_train / dof).max(1.0),
+        infl: (out.n_train as f64 / out.n_eff).max(1.0),
+    };
     if m > 0 {
         let a = DMatrix::from_fn(m, m, |i, j| total.xtx[i][j]);
         if let Ok(inv) = a.clone().pseudo_inverse(1e-12 * a.diagonal().max()) {
             for (c, &j) in free.iter().enumerate() {
-                out.std_err[j] = (s2 * infl * inv[(c, c)].max(0.0)).sqrt();
+                out.std_err[j] = (scale.s2 * scale.infl * inv[(c, c)].max(0.0)).sqrt();
             }
         }
     }
-    let curvature_se = |f: &dyn Fn(f64) -> f64, x: f64, h: f64| -> Option<f64> {
+    inner_standard_errors(ctx, (prob, searched), out, (inner, theta_ref), scale);
+}
+
+/// How a fit's standard errors are scaled: the residual variance per sample in noise units
+/// (never below 1) and the inflation n / n_eff for correlated residuals (never below 1).
+#[derive(Debug, Clone, Copy)]
+struct ErrorScale {
+    s2: f64,
+    infl: f64,
+}
+
+impl ErrorScale {
+    /// The standard error of a parameter at `x` from the curvature of chi^2 `f` (central
+    /// difference of step `h`); `None` where chi^2 is not convex there.
+    fn curvature_se(self, f: &dyn Fn(f64) -> f64, x: f64, h: f64) -> Option<f64> {
         let (fm, f0, fp) = (f(x - h), f(x), f(x + h));
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
-        (d2 > 0.0).then(|| (2.0 * s2 * infl / d2).sqrt())
-    };
+        (d2 > 0.0).then(|| (2.0 * self.s2 * self.infl / d2).sqrt())
+    }
+}
+
+/// Standard errors of the inner parameters searched (flow-meter time constant, release
+/// pressure, friction shape), from the curvature of chi^2 at `inner` with the coefficients
+/// re-solved from `theta_ref`.
+fn inner_standard_errors(
+    ctx: &Context,
+    (prob, searched): (Problem, Searched),
+    out: &mut Fit,
+    (inner, theta_ref): (Inner, &[f64; NP]),
+    scale: ErrorScale,
+) {
+    let curvature_se = |f: &dyn Fn(f64) -> f64, x: f64, h: f64| scale.curvature_se(f, x, h);
     if let (true, Some(t)) = (searched.flow, inner.tau) {
         let f = |x: f64| {
             chi2_at(

@@ -415,6 +415,42 @@ fn model_name(f: &Fit) -> String {
     }
 }
 
+/// Every candidate of `remaining` fitted on top of `current` (in parallel, judged in their
+/// fixed order: deterministic), each inner search started from the candidate's own optimum at
+/// the previous step (its trial in `previous`).
+fn try_candidates(
+    ctx: &Context,
+    current: &Fit,
+    remaining: &[LibraryEffect],
+    previous: &[Trial],
+    step: usize,
+) -> Result<Vec<Trial>> {
+    let judged: Vec<Result<Trial>> = remaining
+        .par_iter()
+        .map(|&e| {
+            let mut effects = current.effects.clone();
+            effects.push(e);
+            let prior = previous.iter().find(|t| t.effect == e).map(|t| &t.fit);
+            let f = fit_from(ctx, &effects, Start::Hold(current, prior))?;
+            Ok(judge(ctx, current, f, e, step))
+        })
+        .collect();
+    judged.into_iter().collect()
+}
+
+/// The model the winner makes current: the candidates were judged with `current`'s inner
+/// parameters held, so the winner's are searched again near their values (or, without any,
+/// its fit is predicted).
+fn refit_winner(ctx: &Context, current: &Fit, winner: &Fit) -> Result<Fit> {
+    if has_inner(current) {
+        fit_from(ctx, &winner.effects, Start::Near(winner))
+    } else {
+        let mut f = winner.clone();
+        predict(ctx, &mut f);
+        Ok(f)
+    }
+}
+
 fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Selection> {
     let mut current = baseline.clone();
     let mut remaining: Vec<LibraryEffect> = LibraryEffect::ALL
@@ -428,24 +464,12 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
     let mut step = 0;
     while !remaining.is_empty() {
         step += 1;
-        // Candidates in parallel, judged in their fixed order (deterministic).
-        // Each candidate's inner search starts from its own optimum at the previous step.
         progress(&format!(
             "selection step {step}: {} candidates on top of {}",
             remaining.len(),
             model_name(&current)
         ));
-        let judged: Vec<Result<Trial>> = remaining
-            .par_iter()
-            .map(|&e| {
-                let mut effects = current.effects.clone();
-                effects.push(e);
-                let prior = previous.iter().find(|t| t.effect == e).map(|t| &t.fit);
-                let f = fit_from(ctx, &effects, Start::Hold(&current, prior))?;
-                Ok(judge(ctx, &current, f, e, step))
-            })
-            .collect();
-        let mut trials = judged.into_iter().collect::<Result<Vec<Trial>>>()?;
+        let mut trials = try_candidates(ctx, &current, &remaining, &previous, step)?;
         let Some(bi) = best_consistent(ctx, &mut trials)? else {
             last.extend(trials);
             break;
@@ -468,15 +492,7 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
             trials = rest;
         }
         remaining.retain(|&e| e != winner.effect);
-        // The candidates were judged with the current model's inner parameters held; the
-        // winner's are searched again near their values.
-        current = if has_inner(&current) {
-            fit_from(ctx, &winner.fit.effects, Start::Near(&winner.fit))?
-        } else {
-            let mut f = winner.fit.clone();
-            predict(ctx, &mut f);
-            f
-        };
+        current = refit_winner(ctx, &current, &winner.fit)?;
         // Only the current model keeps its chamber states.
         for t in trials.iter_mut().chain(std::iter::once(&mut winner)) {
             t.fit.states = Vec::new();
@@ -533,20 +549,7 @@ pub fn run_consistency(
     }
     let per_run: Vec<Result<Fit>> = (0..ctx.runs.len())
         .into_par_iter()
-        .map(|r| {
-            let mut c = ctx.for_run(r);
-            c.present.retain(|ch| *ch != Channel::Flow);
-            c.present
-                .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
-            if fit.release_pa.is_some() {
-                c.known_cavitation = fit.cavitation();
-                c.known_hose = fit.hose;
-            }
-            if searches(&fit.effects, InnerSearch::FrictionShape) {
-                c.held_shape = Some(fit.shape);
-            }
-            fit_model(&c, &effects)
-        })
+        .map(|r| fit_model(&run_context(ctx, fit, r), &effects))
         .collect();
     let mut values: Vec<Vec<(f64, f64)>> = vec![Vec::new(); params.len()];
     for f in per_run {
@@ -557,38 +560,53 @@ pub fn run_consistency(
             }
         }
     }
-    let mut out = Vec::new();
-    for (k, p) in params.iter().enumerate() {
-        let v = &values[k];
-        if v.len() < 3 {
-            continue;
-        }
-        let all = fit.theta[p.index()];
-        let mut chi2 = 0.0;
-        for &(t, se) in v {
-            if se > 0.0 {
-                chi2 += ((t - all) / se).powi(2);
-            }
-        }
-        let dof = (v.len() - 1) as f64;
-        let z = (chi2 - dof) / (2.0 * dof).sqrt();
-        let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
-        let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
-        if z > Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs() {
-            out.push(Finding::Inconsistent {
-                key: p.key(),
-                spread: RunSpread {
-                    value: all,
-                    lowest: lo,
-                    highest: hi,
-                    chi2,
-                    dof,
-                    z,
-                },
-            });
+    let spreads = params.iter().zip(&values).filter(|(_, v)| v.len() >= 3);
+    Ok(spreads
+        .filter_map(|(p, v)| inconsistency(*p, fit.theta[p.index()], v))
+        .collect())
+}
+
+/// Run `r` alone for the run-to-run refit of `fit`: the flow channel and the channels the run
+/// lacks left out, the cavitation and friction shape held at `fit`'s.
+fn run_context(ctx: &Context, fit: &Fit, r: usize) -> Context {
+    let mut c = ctx.for_run(r);
+    c.present.retain(|ch| *ch != Channel::Flow);
+    c.present
+        .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
+    if fit.release_pa.is_some() {
+        c.known_cavitation = fit.cavitation();
+        c.known_hose = fit.hose;
+    }
+    if searches(&fit.effects, InnerSearch::FrictionShape) {
+        c.held_shape = Some(fit.shape);
+    }
+    c
+}
+
+/// The finding when parameter `p`, `all` over the whole campaign, changes between the
+/// per-run fits `v` (value, standard error) beyond noise and [`CONSISTENCY_SPREAD`].
+fn inconsistency(p: Param, all: f64, v: &[(f64, f64)]) -> Option<Finding> {
+    let mut chi2 = 0.0;
+    for &(t, se) in v {
+        if se > 0.0 {
+            chi2 += ((t - all) / se).powi(2);
         }
     }
-    Ok(out)
+    let dof = (v.len() - 1) as f64;
+    let z = (chi2 - dof) / (2.0 * dof).sqrt();
+    let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
+    let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+    (z > Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs()).then_some(Finding::Inconsistent {
+        key: p.key(),
+        spread: RunSpread {
+            value: all,
+            lowest: lo,
+            highest: hi,
+            chi2,
+            dof,
+            z,
+        },
+    })
 }
 
 /// Share of a parameter's value that its run-to-run range must exceed to count as
