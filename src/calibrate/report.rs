@@ -611,6 +611,14 @@ impl CalibrationRun {
             }
         }
         let _ = writeln!(o);
+        self.markdown_errors_and_residual(&mut o);
+        let _ = writeln!(o, "\n## Plots\n\n- `force_<run>.png/.svg`: measured force, baseline and final model\n- `residual_phase.png/.svg`: force residual against phase, baseline and final\n");
+        o
+    }
+
+    /// `calibration.md`'s error table (held-out RMSE before and after) and residual section.
+    fn markdown_errors_and_residual(&self, o: &mut String) {
+        let s = &self.selection;
         let _ = writeln!(o, "## Error before and after (held-out cycles)\n\n| channel | noise floor | baseline | final |\n|---|---|---|---|");
         for ch in &self.ctx.present {
             let _ = writeln!(
@@ -642,8 +650,6 @@ impl CalibrationRun {
         for i in &self.implausible {
             let _ = writeln!(o, "- implausible coefficient: {i}");
         }
-        let _ = writeln!(o, "\n## Plots\n\n- `force_<run>.png/.svg`: measured force, baseline and final model\n- `residual_phase.png/.svg`: force residual against phase, baseline and final\n");
-        o
     }
 
     /// Write `calibration.json`, `calibration.md` and the plots into `dir`.
@@ -652,6 +658,20 @@ impl CalibrationRun {
         let report = self.report();
         write_json_atomic(&dir.join("calibration.json"), &report)?;
         write_atomic(&dir.join("calibration.md"), self.markdown().as_bytes())?;
+        let force_plots = self.force_plots(dir)?;
+        self.residual_phase_plot(dir)?;
+        super::page::write_calibration_page(
+            &report,
+            &force_plots,
+            (&self.campaign.path, self.campaign.pump_file.as_deref()),
+            dir,
+        )?;
+        Ok(())
+    }
+
+    /// The `force_<run>` plots (measured force, baseline and final model) of the runs with a
+    /// force channel: (run name, plot file stem) of each.
+    fn force_plots(&self, dir: &Path) -> Result<Vec<(String, String)>> {
         let s = &self.selection;
         let mut force_plots = Vec::new();
         for (r, run) in self.ctx.runs.iter().enumerate() {
@@ -693,6 +713,12 @@ impl CalibrationRun {
                 .map_err(|e| Error::model("plot", e.to_string()))?;
             force_plots.push((run.data.name.clone(), format!("force_{safe}")));
         }
+        Ok(force_plots)
+    }
+
+    /// The `residual_phase` plot: the force residual against phase, baseline and final.
+    fn residual_phase_plot(&self, dir: &Path) -> Result<()> {
+        let s = &self.selection;
         let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
         for (label, fit) in [("baseline", &s.baseline), ("final", &s.final_fit)] {
             let (mut ph, mut rr) = (Vec::new(), Vec::new());
@@ -726,12 +752,6 @@ impl CalibrationRun {
         };
         line_plot(&dir.join("residual_phase"), &spec)
             .map_err(|e| Error::model("plot", e.to_string()))?;
-        super::page::write_calibration_page(
-            &report,
-            &force_plots,
-            (&self.campaign.path, self.campaign.pump_file.as_deref()),
-            dir,
-        )?;
         Ok(())
     }
 }
