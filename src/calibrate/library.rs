@@ -192,6 +192,9 @@ impl Fitted<'_> {
     }
 }
 
+/// A coefficient a campaign's `[effects]` gives, and its value.
+pub(crate) type Given = (Param, f64);
+
 /// Everything the calibration knows about one library effect.
 #[derive(Clone, Copy)]
 pub struct EffectSpec {
@@ -214,7 +217,7 @@ pub struct EffectSpec {
     /// The `synth-campaign --effect` name that hides it.
     pub synth_name: &'static str,
     /// The coefficients a campaign's `[effects]` fixes, when it gives the effect.
-    pub(crate) known: fn(&Effects) -> Option<Vec<(Param, f64)>>,
+    pub(crate) known: fn(&Effects) -> Option<Vec<Given>>,
     /// Put the fitted effect into the calibrated pump's effects.
     pub(crate) apply: fn(&Fitted, &mut Effects),
     /// Its physical meaning as fitted, in words.
@@ -230,7 +233,7 @@ impl std::fmt::Debug for EffectSpec {
 }
 
 /// No coefficient fixed, nothing in the pump (the sensor effects).
-fn not_in_pump(_: &Effects) -> Option<Vec<(Param, f64)>> {
+fn not_in_pump(_: &Effects) -> Option<Vec<Given>> {
     None
 }
 
