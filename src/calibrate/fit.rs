@@ -8,257 +8,26 @@
 //! trial value. Cavitation's chamber states depend on the coefficients, so that search is
 //! repeated once with the updated coefficients (a fixed-point sweep).
 
-use super::campaign::{Campaign, Channel, RunData};
-use super::floor::flat_floor_pa;
-use super::library::LibraryEffect;
+use super::campaign::Channel;
+use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
+use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
+use super::linear::Problem;
+use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
+pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
 use super::model::{
-    prepare, pump_for, row, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
-    PreparedRun, RunState, Split, FOLDS, NCH, NP,
+    pump_for, row, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
 };
+use super::model::{Split, FOLDS, NCH, NP};
 use super::qp::solve_bounded_ls;
-use super::stats::{autocorrelation, effective_count, noise_sigma, rms};
+use super::stats::{autocorrelation, effective_count, noise_sigma};
 use super::trials::{FlowTrials, ShapeTrials};
 use crate::error::Result;
 use crate::pump::prescribed::lowest_filling_pressure_pa;
-use crate::pump::{Cavitation, CoulombFriction, FluidParams, PumpParams};
+use crate::pump::{Cavitation, CoulombFriction};
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
-
-/// Smallest noise floor as a share of a channel's RMS. Noise-free (computed) data would
-/// otherwise get a floor at the print precision of the CSV (~1e-10 relative), so that model
-/// round-off counted as structure and nil effects were accepted; every real sensor is far
-/// noisier than 1e-6 of its signal.
-pub const NOISE_FLOOR_SHARE: f64 = 1e-6;
-
-/// Everything the fits share: the prepared runs, noise floors and the fixed coefficients.
-#[derive(Debug, Clone)]
-pub struct Context {
-    pub base: PumpParams,
-    pub fluid: FluidParams,
-    pub runs: Vec<PreparedRun>,
-    /// Channels present in at least one run.
-    pub present: Vec<Channel>,
-    /// Noise floor per channel (pooled over runs) [SI].
-    pub sigma: [f64; NCH],
-    /// Smallest noise floor per channel: [`NOISE_FLOOR_SHARE`] of the channel's RMS.
-    pub sigma_floor: [f64; NCH],
-    /// Coefficients held fixed by the campaign (given keys and known effects).
-    pub fixed: [Option<f64>; NP],
-    /// Known cavitation (held fixed), with what the inlet hose sensor reads during its
-    /// clamps ([`HoseLaw`]; the pump's law for a campaign's known cavitation, the full fit's
-    /// for the run-to-run refits).
-    pub known_cavitation: Option<Cavitation>,
-    pub known_hose: HoseLaw,
-    /// The flat level the chamber pressure channels share across runs, a candidate of the
-    /// release pressure's search ([`super::floor::flat_floor_pa`]) [Pa, absolute].
-    pub flat_floor_pa: Option<f64>,
-    /// Friction shape held fixed (the run-to-run refits hold the full fit's): not searched.
-    pub held_shape: Option<FrictionShape>,
-    /// Library effects given in the campaign's `[effects]` (not candidates).
-    pub known: Vec<LibraryEffect>,
-}
-
-/// When no run is long enough to hold out a cycle of its own (all have fewer than two whole
-/// cycles), hold out whole runs instead: every third run from the third (the second of two),
-/// so that the held-out error is still measured on data the fit never saw.
-fn hold_out_whole_runs_if_needed(runs: &mut [PreparedRun]) {
-    let any_holdout = runs.iter().any(|r| r.split.contains(&Split::Holdout));
-    if any_holdout || runs.len() < 2 {
-        return;
-    }
-    let n = runs.len();
-    let held = |i: usize| if n == 2 { i == 1 } else { i % 3 == 2 };
-    for (i, r) in runs.iter_mut().enumerate() {
-        if held(i) {
-            r.split.iter_mut().for_each(|s| *s = Split::Holdout);
-        }
-    }
-}
-
-impl Context {
-    pub fn new(c: &Campaign) -> Self {
-        Self::with_runs(c, c.runs.clone())
-    }
-
-    /// [`Context::new`] with the campaign's runs given by value (they are not copied: the
-    /// calibration moves them out of the campaign).
-    pub fn with_runs(c: &Campaign, runs: Vec<RunData>) -> Self {
-        let mut runs: Vec<PreparedRun> =
-            runs.into_par_iter().map(|r| prepare(r, &c.fluid)).collect();
-        hold_out_whole_runs_if_needed(&mut runs);
-        let present: Vec<Channel> = Channel::ALL
-            .into_iter()
-            .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))
-            .collect();
-        let mut sigma = [0.0; NCH];
-        let mut floor = [0.0; NCH];
-        for ch in &present {
-            let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0f64);
-            for r in &runs {
-                if let Some(y) = &r.data.channels[ch.index()] {
-                    let s = noise_sigma(y);
-                    num += s * s * y.len() as f64;
-                    den += y.len() as f64;
-                    scale = scale.max(rms(y));
-                }
-            }
-            // Floor for noise-free data (see NOISE_FLOOR_SHARE).
-            floor[ch.index()] = (NOISE_FLOOR_SHARE * scale).max(1e-300);
-            sigma[ch.index()] = (num / den).sqrt().max(floor[ch.index()]);
-        }
-        let flat_floor_pa = flat_floor_pa(&runs, &sigma, c.fluid.atmospheric_pressure_pa);
-        let mut fixed = [None; NP];
-        fixed[Param::Damping.index()] = c.fixed_damping_n_s_m;
-        fixed[Param::InvC2.index()] = c.fixed_orifice_coefficient.map(|v| 1.0 / (v * v));
-        let mut known = Vec::new();
-        let e = &c.known_effects;
-        if let Some(f) = e.fluid_inertia {
-            fixed[Param::InletLength.index()] = Some(f.inlet_hose_length_m);
-            fixed[Param::OutletLength.index()] = Some(f.outlet_hose_length_m);
-            known.push(LibraryEffect::FluidInertia);
-        }
-        if let Some(f) = e.coulomb_friction {
-            fixed[Param::Friction.index()] = Some(f.force_n);
-            known.push(LibraryEffect::CoulombFriction);
-        }
-        if let Some(v) = e.valve_cracking {
-            fixed[Param::Cracking.index()] = Some(v.cracking_pressure_pa);
-            known.push(LibraryEffect::ValveCracking);
-        }
-        if e.cavitation.is_some() {
-            known.push(LibraryEffect::Cavitation);
-        }
-        Context {
-            base: c.params.clone(),
-            fluid: c.fluid.clone(),
-            runs,
-            present,
-            sigma,
-            sigma_floor: floor,
-            fixed,
-            known_cavitation: e.cavitation,
-            known_hose: HoseLaw::default(),
-            flat_floor_pa,
-            held_shape: None,
-            known,
-        }
-    }
-
-    /// Re-estimate the noise floors from the second differences of `fit`'s residuals (which
-    /// removes the curvature of the signal itself from the estimate).
-    pub fn refine_noise(&mut self, fit: &Fit) {
-        for ch in self.present.clone() {
-            let (mut num, mut den) = (0.0, 0.0);
-            for r in 0..self.runs.len() {
-                if let Some(res) = fit.residual(self, r, ch) {
-                    let s = noise_sigma(&res);
-                    num += s * s * res.len() as f64;
-                    den += res.len() as f64;
-                }
-            }
-            if den > 0.0 {
-                self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
-            }
-        }
-    }
-
-    /// This context with run `r` alone (the other runs are not copied).
-    pub fn for_run(&self, r: usize) -> Context {
-        Context {
-            base: self.base.clone(),
-            fluid: self.fluid.clone(),
-            runs: vec![self.runs[r].clone()],
-            present: self.present.clone(),
-            sigma: self.sigma,
-            sigma_floor: self.sigma_floor,
-            fixed: self.fixed,
-            known_cavitation: self.known_cavitation,
-            known_hose: self.known_hose,
-            flat_floor_pa: self.flat_floor_pa,
-            held_shape: self.held_shape,
-            known: self.known.clone(),
-        }
-    }
-
-    /// Whether any pressure channel is present.
-    pub fn has_pressures(&self) -> bool {
-        self.present.iter().any(|c| c.is_pressure())
-    }
-}
-
-/// Status of a linear coefficient in a model.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Status {
-    Free,
-    Fixed(f64),
-}
-
-/// The coefficients' status for the baseline plus `effects`.
-pub fn status_for(ctx: &Context, effects: &[LibraryEffect]) -> [Status; NP] {
-    let mut st = [Status::Fixed(0.0); NP];
-    st[Param::FlowGain.index()] = Status::Fixed(1.0);
-    st[Param::Damping.index()] = Status::Free;
-    st[Param::InvC2.index()] = Status::Free;
-    for e in effects {
-        for p in e.params(&ctx.present) {
-            st[p.index()] = Status::Free;
-        }
-    }
-    for (j, f) in ctx.fixed.iter().enumerate() {
-        if let Some(v) = f {
-            st[j] = Status::Fixed(*v);
-        }
-    }
-    st
-}
-
-/// Sufficient statistics of a weighted LS problem over the free coefficients.
-#[derive(Debug, Clone)]
-pub struct Stats {
-    pub xtx: Vec<Vec<f64>>,
-    pub xty: Vec<f64>,
-    pub yty: f64,
-    pub n: usize,
-}
-
-impl Stats {
-    pub(crate) fn new(m: usize) -> Self {
-        Stats {
-            xtx: vec![vec![0.0; m]; m],
-            xty: vec![0.0; m],
-            yty: 0.0,
-            n: 0,
-        }
-    }
-
-    pub(crate) fn add(&mut self, o: &Stats, sign: f64) {
-        for (a, b) in self.xtx.iter_mut().zip(&o.xtx) {
-            for (x, y) in a.iter_mut().zip(b) {
-                *x += sign * y;
-            }
-        }
-        for (x, y) in self.xty.iter_mut().zip(&o.xty) {
-            *x += sign * y;
-        }
-        self.yty += sign * o.yty;
-        self.n = (self.n as i64 + sign as i64 * o.n as i64) as usize;
-    }
-
-    /// chi^2 of coefficients `x` on these samples.
-    pub fn chi2(&self, x: &[f64]) -> f64 {
-        let m = x.len();
-        let mut v = self.yty;
-        for i in 0..m {
-            v -= 2.0 * x[i] * self.xty[i];
-            for j in 0..m {
-                v += x[i] * self.xtx[i][j] * x[j];
-            }
-        }
-        v.max(0.0)
-    }
-}
 
 /// The optimum of one cavitation limit searched: the cavitation and the inlet hose sensor's
 /// law it was searched with.
@@ -304,6 +73,26 @@ pub struct Fit {
     pub train_rmse: [f64; NCH],
 }
 
+impl Context {
+    /// Re-estimate the noise floors from the second differences of `fit`'s residuals (which
+    /// removes the curvature of the signal itself from the estimate).
+    pub fn refine_noise(&mut self, fit: &Fit) {
+        for ch in self.present.clone() {
+            let (mut num, mut den) = (0.0, 0.0);
+            for r in 0..self.runs.len() {
+                if let Some(res) = fit.residual(self, r, ch) {
+                    let s = noise_sigma(&res);
+                    num += s * s * res.len() as f64;
+                    den += res.len() as f64;
+                }
+            }
+            if den > 0.0 {
+                self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);
+            }
+        }
+    }
+}
+
 impl Fit {
     pub fn free(&self, p: Param) -> bool {
         self.status[p.index()] == Status::Free
@@ -316,22 +105,27 @@ impl Fit {
         Some(y.iter().zip(p).map(|(a, b)| a - b).collect())
     }
 
+    /// The fitted values the effects' descriptors read.
+    pub(crate) fn fitted(&self) -> Fitted<'_> {
+        Fitted {
+            theta: &self.theta,
+            std_err: &self.std_err,
+            shape: self.shape,
+            release_pa: self.release_pa,
+            void_persistence: self.void_persistence,
+            hose: self.hose,
+            tau_s: self.tau_s,
+        }
+    }
+
     /// The fitted seal friction (Coulomb, with the Stribeck form when it was fitted).
     pub fn friction(&self) -> CoulombFriction {
-        CoulombFriction {
-            force_n: self.theta[Param::Friction.index()],
-            stribeck_force_n: self.theta[Param::Stribeck.index()],
-            stribeck_velocity_m_s: self.shape.stribeck_velocity_m_s,
-            regularisation_velocity_m_s: self.shape.regularisation_velocity_m_s,
-        }
+        self.fitted().friction()
     }
 
     /// The fitted (or known) cavitation.
     pub fn cavitation(&self) -> Option<Cavitation> {
-        self.release_pa.map(|p| Cavitation {
-            release_pressure_pa: p,
-            void_persistence: self.void_persistence,
-        })
+        self.fitted().cavitation()
     }
 
     /// C_orifice.
@@ -343,331 +137,6 @@ impl Fit {
         let u = self.theta[Param::InvC2.index()].max(1e-300);
         0.5 * u.powf(-1.5) * self.std_err[Param::InvC2.index()]
     }
-}
-
-fn full_theta(status: &[Status; NP], free: &[usize], x: &[f64]) -> [f64; NP] {
-    let mut t = [0.0; NP];
-    for j in 0..NP {
-        if let Status::Fixed(v) = status[j] {
-            t[j] = v;
-        }
-    }
-    for (c, &j) in free.iter().enumerate() {
-        t[j] = x[c];
-    }
-    t
-}
-
-/// Per-fold and hold-out statistics of one run: (folds, held out); upper triangle of X'WX.
-pub(crate) type RunStats = (Vec<Stats>, Stats);
-
-/// Add (sign +1) or remove (-1) one sample of one channel to the statistics.
-#[inline]
-pub(crate) fn add_sample(
-    s: &mut Stats,
-    sign: f64,
-    w: f64,
-    y: f64,
-    (mut known, r): (f64, [f64; NP]),
-    status: &[Status; NP],
-    free: &[usize],
-) {
-    for j in 0..NP {
-        if let Status::Fixed(v) = status[j] {
-            known += r[j] * v;
-        }
-    }
-    let target = y - known;
-    let w = sign * w;
-    s.n = (s.n as i64 + sign as i64) as usize;
-    s.yty += w * target * target;
-    for (a, &ja) in free.iter().enumerate() {
-        let xa = r[ja];
-        if xa == 0.0 {
-            continue;
-        }
-        s.xty[a] += w * xa * target;
-        for (b, &jb) in free.iter().enumerate().skip(a) {
-            s.xtx[a][b] += w * xa * r[jb];
-        }
-    }
-}
-
-/// Statistics of one run. Without `base`, every channel present. With `base` (the run's
-/// statistics of the channels other than flow with no chamber clamped, [`free_stats`]), only the
-/// clamped samples are changed from it and the flow channel is added: sufficient statistics
-/// reused across the inner searches instead of re-accumulating every sample.
-///
-/// A run longer than [`CHUNK_SAMPLES`] is summed in fixed chunks in parallel, added in chunk
-/// order (the same result for any thread count; a shorter run is one chunk).
-pub(crate) fn accumulate_run(
-    ctx: &Context,
-    status: &[Status; NP],
-    free: &[usize],
-    (run, st): (&PreparedRun, &RunState),
-    base: Option<(&RunStats, &[Channel])>,
-    channels: &[Channel],
-) -> RunStats {
-    let m = free.len();
-    let n = run.data.time_s.len();
-    let start = |first: bool| match base {
-        Some((b, _)) if first => b.clone(),
-        _ => (vec![Stats::new(m); FOLDS], Stats::new(m)),
-    };
-    let in_base = base.map(|(_, c)| c);
-    let chunk = |c: usize| {
-        let range = c * CHUNK_SAMPLES..n.min((c + 1) * CHUNK_SAMPLES);
-        let job = (status, free, in_base, channels);
-        accumulate_range(ctx, job, (run, st), range, start(c == 0))
-    };
-    let chunks = n.div_ceil(CHUNK_SAMPLES).max(1);
-    if chunks == 1 {
-        return chunk(0);
-    }
-    let parts: Vec<RunStats> = (0..chunks).into_par_iter().map(chunk).collect();
-    let mut parts = parts.into_iter();
-    let mut total = parts.next().unwrap_or_else(|| start(true));
-    for p in &mut parts {
-        add_run_stats(&mut total, &p);
-    }
-    total
-}
-
-/// Add the statistics `other` to `total`, fold by fold and the hold-out.
-fn add_run_stats((folds, hold): &mut RunStats, (f, h): &RunStats) {
-    for (a, b) in folds.iter_mut().zip(f) {
-        a.add(b, 1.0);
-    }
-    hold.add(h, 1.0);
-}
-
-/// Samples per chunk of a run's statistics ([`accumulate_run`]).
-pub(crate) const CHUNK_SAMPLES: usize = 1 << 15;
-
-/// What [`accumulate_range`] sums: the coefficients' status, the free ones, the channels held
-/// in the base statistics (changed only where a chamber is clamped), the channels.
-type RangeJob<'a> = (
-    &'a [Status; NP],
-    &'a [usize],
-    Option<&'a [Channel]>,
-    &'a [Channel],
-);
-
-/// [`accumulate_run`] on the samples `range`, added to `(folds, hold)`.
-fn accumulate_range(
-    ctx: &Context,
-    (status, free, in_base, channels): RangeJob,
-    (run, st): (&PreparedRun, &RunState),
-    range: std::ops::Range<usize>,
-    (mut folds, mut hold): RunStats,
-) -> RunStats {
-    // Columns of coefficients fixed at 0 are not needed.
-    let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
-    for ch in channels {
-        let Some(y) = &run.data.channels[ch.index()] else {
-            continue;
-        };
-        let incremental = in_base.is_some_and(|in_base| in_base.contains(ch));
-        let w = 1.0 / ctx.sigma[ch.index()].powi(2);
-        for (i, &yi) in y.iter().enumerate().take(range.end).skip(range.start) {
-            let clamped = st.any_clamped(i);
-            if run.near_reversal[i] || (incremental && !clamped) {
-                continue;
-            }
-            let s = match run.split[i] {
-                Split::Train(f) => &mut folds[f],
-                Split::Holdout => &mut hold,
-            };
-            if incremental {
-                let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
-                add_sample(s, -1.0, w, yi, unclamped, status, free);
-            }
-            let r = row_of_block(run, st, (*ch, i), &used);
-            add_sample(s, 1.0, w, yi, r, status, free);
-        }
-    }
-    (folds, hold)
-}
-
-/// Per-run statistics with no chamber clamped of the channels that do not depend on the inner
-/// parameters being searched (all but flow, and but force when the friction shape is searched):
-/// the `base` of [`accumulate_run`].
-pub(crate) struct Base {
-    stats: Vec<RunStats>,
-    channels: Vec<Channel>,
-}
-
-/// `shape`: the friction shape the force rows are taken at, `None` when it is searched (the
-/// force channel is then left out).
-fn free_stats(ctx: &Context, status: &[Status; NP], shape: Option<FrictionShape>) -> Base {
-    let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
-    let channels: Vec<Channel> = ctx
-        .present
-        .iter()
-        .copied()
-        .filter(|ch| *ch != Channel::Flow && !(shape.is_none() && *ch == Channel::Force))
-        .collect();
-    let stats = ctx
-        .runs
-        .par_iter()
-        .map(|r| {
-            let none = (None, shape.unwrap_or_default());
-            let st = run_state(r, &ctx.base, &ctx.fluid, &[0.0; NP], none, None);
-            accumulate_run(ctx, status, &free, (r, &st), None, &channels)
-        })
-        .collect();
-    Base { stats, channels }
-}
-
-impl Base {
-    /// Run `k`'s statistics and the channels they hold (the `base` of [`accumulate_run`]).
-    pub(crate) fn run(&self, k: usize) -> (&RunStats, &[Channel]) {
-        (&self.stats[k], &self.channels[..])
-    }
-}
-
-/// Fill the lower triangle of X'WX from the upper one.
-pub(crate) fn symmetrise(s: &mut Stats) {
-    for a in 0..s.xtx.len() {
-        for b in 0..a {
-            s.xtx[a][b] = s.xtx[b][a];
-        }
-    }
-}
-
-/// Accumulate per-fold and hold-out statistics: runs in parallel, summed in run order (the
-/// same result for any thread count).
-fn accumulate(
-    ctx: &Context,
-    status: &[Status; NP],
-    free: &[usize],
-    states: &[RunState],
-    base: Option<&Base>,
-) -> RunStats {
-    let m = free.len();
-    let per_run: Vec<RunStats> = (0..ctx.runs.len())
-        .into_par_iter()
-        .map(|k| {
-            let b = base.map(|b| b.run(k));
-            accumulate_run(
-                ctx,
-                status,
-                free,
-                (&ctx.runs[k], &states[k]),
-                b,
-                &ctx.present,
-            )
-        })
-        .collect();
-    let mut total = (vec![Stats::new(m); FOLDS], Stats::new(m));
-    for r in &per_run {
-        add_run_stats(&mut total, r);
-    }
-    let (mut folds, mut hold) = total;
-    for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
-        symmetrise(s);
-    }
-    (folds, hold)
-}
-
-pub(crate) fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
-    let q: Vec<f64> = s.xty.iter().map(|v| -v).collect();
-    let nonneg: Vec<bool> = free.iter().map(|&j| Param::ALL[j].nonnegative()).collect();
-    solve_bounded_ls(&s.xtx, &q, &nonneg)
-}
-
-pub(crate) struct Linear {
-    pub(crate) theta: [f64; NP],
-    folds: Vec<Stats>,
-    total: Stats,
-    x: Vec<f64>,
-    pub(crate) states: Vec<RunState>,
-}
-
-/// The coefficients' status and the sufficient statistics reused across a fit's searches.
-pub(crate) type Problem<'a> = (&'a [Status; NP], Option<&'a Base>);
-
-pub(crate) fn linear(
-    ctx: &Context,
-    (status, base): Problem,
-    theta_ref: &[f64; NP],
-    inner: Inner,
-) -> Result<Linear> {
-    let Inner {
-        cav,
-        tau,
-        shape,
-        hose,
-    } = inner;
-    let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
-    let states: Vec<RunState> = ctx
-        .runs
-        .par_iter()
-        .map(|r| {
-            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, (cav, shape), tau);
-            st.hose = hose;
-            let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
-            st.set_clamped(r, &changes, tau);
-            st
-        })
-        .collect();
-    let (folds, _hold) = accumulate(ctx, status, &free, &states, base);
-    let mut total = Stats::new(free.len());
-    for f in &folds {
-        total.add(f, 1.0);
-    }
-    let x = solve(&free, &total)?;
-    Ok(Linear {
-        theta: full_theta(status, &free, &x),
-        folds,
-        total,
-        x,
-        states,
-    })
-}
-
-/// At a sample next to a predicted clamp start or void collapse the state is not determined
-/// (the collapse instant moves by a sample with the smallest change of the void volume): the
-/// sample takes whichever of its own and its neighbours' chamber roles fits the pressure and
-/// force channels best at `theta`. Choosing among the neighbours' states (rather than leaving
-/// the sample out) keeps the sample set the same for every model, so a spurious clamp cannot
-/// gain by dropping noisy samples. Returns the samples whose state changes, with the new
-/// state ([`RunState::set_clamped`] applies them).
-fn resolve_ambiguous(
-    ctx: &Context,
-    run: &PreparedRun,
-    st: &RunState,
-    theta: &[f64; NP],
-) -> Vec<(usize, [bool; 2])> {
-    let n = st.clamped.len();
-    let cost = |i: usize, c: [bool; 2]| -> f64 {
-        let mut cost = 0.0;
-        for ch in ctx.present.iter().filter(|ch| **ch != Channel::Flow) {
-            let Some(y) = &run.data.channels[ch.index()] else {
-                continue;
-            };
-            let (known, r) = row_at(run, st, *ch, i, c);
-            let pred = known + r.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
-            cost += ((y[i] - pred) / ctx.sigma[ch.index()]).powi(2);
-        }
-        cost
-    };
-    let mut changes = Vec::new();
-    for i in (0..n).filter(|&i| st.ambiguous[i] && !run.near_reversal[i]) {
-        let own = st.clamped[i];
-        let mut best = (cost(i, own), own);
-        let neighbours = [i.checked_sub(1), (i + 1 < n).then_some(i + 1)];
-        for c in neighbours.into_iter().flatten().map(|k| st.clamped[k]) {
-            let v = cost(i, c);
-            if v < best.0 {
-                best = (v, c);
-            }
-        }
-        if best.1 != own {
-            changes.push((i, best.1));
-        }
-    }
-    changes
 }
 
 struct Wrap<'a>(&'a dyn Fn(f64) -> f64);
@@ -780,27 +249,6 @@ fn search_1d_edge(
     (best.0, best.1, edge)
 }
 
-/// The inner nonlinear parameters of a fit.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Inner {
-    cav: Option<Cavitation>,
-    tau: Option<f64>,
-    shape: FrictionShape,
-    hose: HoseLaw,
-}
-
-/// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
-fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
-    match linear(ctx, prob, tr, inner) {
-        Ok(l) => l.total.chi2(&l.x),
-        Err(_) => f64::INFINITY,
-    }
-}
-
-/// Search ranges of the friction shape [m/s].
-const STRIBECK_VELOCITY_RANGE: (f64, f64) = (0.005, 0.2);
-const REGULARISATION_VELOCITY_RANGE: (f64, f64) = (0.0, 0.05);
-
 /// Which inner parameters a fit searches.
 #[derive(Debug, Clone, Copy)]
 struct Searched {
@@ -836,7 +284,7 @@ fn search_inner(
         ctx.fluid.vapour_pressure_pa,
         0.95 * ctx.fluid.atmospheric_pressure_pa,
     );
-    let tau_hi = LibraryEffect::Flowmeter.nonlinear().map_or(3.0, |n| n.2);
+    let tau_hi = FLOW_LAG_RANGE_S.1;
     // The first sweep scans the whole range; the next ones only two grid steps either side
     // of the last optimum (on a finer grid), which is where it moves. Cavitation's chamber
     // states need a second sweep with the updated coefficients; the two coupled friction
@@ -862,26 +310,10 @@ fn search_inner(
             let trials = FlowTrials::new(ctx, prob, &theta_ref, inner)?;
             let f = |t: f64| trials.chi2(t);
             let t0 = inner.tau.unwrap_or(0.0);
-            inner.tau = Some(search(&f, t0, (0.0, tau_hi), 30, what.warm.flow));
+            inner.tau = Some(search(&f, t0, FLOW_LAG_RANGE_S, 30, what.warm.flow));
         }
         if what.shape {
-            let with = |vs: f64, vr: f64| Inner {
-                shape: FrictionShape {
-                    stribeck_velocity_m_s: vs,
-                    regularisation_velocity_m_s: vr,
-                },
-                ..inner
-            };
-            let (vs0, vr) = (
-                inner.shape.stribeck_velocity_m_s,
-                inner.shape.regularisation_velocity_m_s,
-            );
-            let trials = ShapeTrials::new(ctx, prob, &theta_ref, inner)?;
-            let f = |vs: f64| trials.chi2(with(vs, vr).shape);
-            let vs = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, what.warm.shape);
-            let f = |vr: f64| trials.chi2(with(vs, vr).shape);
-            let vr = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, what.warm.shape);
-            inner = with(vs, vr);
+            inner.shape = search_shape(ctx, prob, (&theta_ref, inner), what.warm.shape, &search)?;
         }
         if let Some(vp) = what.persistence {
             let cold = sweep == 0 && !what.warm.cavitation;
@@ -909,6 +341,32 @@ fn search_inner(
 
 /// The signature of `search_inner`'s 1-D search: objective, start, range, grid, warm.
 type Search1d<'a> = &'a dyn Fn(&dyn Fn(f64) -> f64, f64, (f64, f64), usize, bool) -> f64;
+
+/// One sweep's search of the friction shape from `inner`'s (the Stribeck velocity, then the
+/// regularisation velocity at it), on cheap trials ([`ShapeTrials`]) at the coefficients
+/// `theta_ref`.
+fn search_shape(
+    ctx: &Context,
+    prob: Problem,
+    (theta_ref, inner): (&[f64; NP], Inner),
+    warm: bool,
+    search: Search1d,
+) -> Result<FrictionShape> {
+    let with = |vs: f64, vr: f64| FrictionShape {
+        stribeck_velocity_m_s: vs,
+        regularisation_velocity_m_s: vr,
+    };
+    let (vs0, vr) = (
+        inner.shape.stribeck_velocity_m_s,
+        inner.shape.regularisation_velocity_m_s,
+    );
+    let trials = ShapeTrials::new(ctx, prob, theta_ref, inner)?;
+    let f = |vs: f64| trials.chi2(with(vs, vr));
+    let vs = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, warm);
+    let f = |vr: f64| trials.chi2(with(vs, vr));
+    let vr = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, warm);
+    Ok(with(vs, vr))
+}
 
 /// One sweep's search of the cavitation release pressure at void persistence `vp` (the
 /// friction shape searched too when `shape_searched`), the other inner parameters held at
@@ -1064,27 +522,27 @@ struct Plan {
 
 /// The plan of a fit of the baseline plus `effects` from `from`.
 fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) -> Result<Plan> {
-    let has = |e: LibraryEffect| effects.contains(&e);
+    let has = |s: InnerSearch| searches(effects, s);
     let (nested_fit, hold, prior) = match from {
         Start::Cold => (None, false, None),
         Start::Hold(f, prior) => (Some(f), true, prior),
         Start::Near(f) => (Some(f), false, None),
     };
-    let nested = |e: LibraryEffect| nested_fit.filter(|w| has(e) && w.effects.contains(&e));
+    let nested = |s: InnerSearch| nested_fit.filter(|w| has(s) && searches(&w.effects, s));
     let mut p = Plan {
-        limits: if has(LibraryEffect::Cavitation) {
+        limits: if has(InnerSearch::ReleasePressure) {
             cavitation_limits(ctx)
         } else {
             vec![None]
         },
         limit_start: vec![None; 3],
-        flow: has(LibraryEffect::Flowmeter),
-        shape: has(LibraryEffect::StribeckFriction) && ctx.held_shape.is_none(),
+        flow: has(InnerSearch::FlowLag),
+        shape: has(InnerSearch::FrictionShape) && ctx.held_shape.is_none(),
         warm: Warm::default(),
         inner: Inner {
             cav: ctx.known_cavitation,
             hose: ctx.known_hose,
-            tau: has(LibraryEffect::Flowmeter).then_some(0.0),
+            tau: has(InnerSearch::FlowLag).then_some(0.0),
             shape: ctx.held_shape.unwrap_or(FrictionShape {
                 stribeck_velocity_m_s: 0.05,
                 regularisation_velocity_m_s: 0.005,
@@ -1092,18 +550,18 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         },
         theta_ref: [0.0; NP],
     };
-    if !has(LibraryEffect::StribeckFriction) {
+    if !has(InnerSearch::FrictionShape) {
         p.inner.shape = FrictionShape::default();
     }
-    if let Some(w) = nested(LibraryEffect::StribeckFriction) {
+    if let Some(w) = nested(InnerSearch::FrictionShape) {
         p.inner.shape = w.shape;
         (p.shape, p.warm.shape) = (p.shape && !hold, true);
     }
-    if let Some(w) = nested(LibraryEffect::Flowmeter) {
+    if let Some(w) = nested(InnerSearch::FlowLag) {
         p.inner.tau = w.tau_s;
         (p.flow, p.warm.flow) = (!hold, true);
     }
-    if let Some(c) = nested(LibraryEffect::Cavitation).and_then(Fit::cavitation) {
+    if let Some(c) = nested(InnerSearch::ReleasePressure).and_then(Fit::cavitation) {
         // The limit was chosen when cavitation was accepted; only its release pressure moves.
         p.inner.cav = Some(c);
         p.inner.hose = nested_fit.map_or(HoseLaw::default(), |w| w.hose);
@@ -1111,7 +569,7 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         p.limits = vec![(!hold).then_some((c.void_persistence, p.inner.hose))];
     }
     if let Some(pr) = prior {
-        warm_from_prior(&mut p, pr, |e| has(e) && nested(e).is_none());
+        warm_from_prior(&mut p, pr, |s| has(s) && nested(s).is_none());
     }
     p.theta_ref = match nested_fit {
         Some(w) => w.theta,
@@ -1125,15 +583,15 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
 
 /// Start the inner parameters of the effects `new` says are new to the nested model from
 /// `prior`, the candidate's fit at the previous selection step (see [`Start::Hold`]).
-fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(LibraryEffect) -> bool) {
-    let had = |e: LibraryEffect| new(e) && prior.effects.contains(&e);
-    if p.shape && had(LibraryEffect::StribeckFriction) {
+fn warm_from_prior(p: &mut Plan, prior: &Fit, new: impl Fn(InnerSearch) -> bool) {
+    let had = |s: InnerSearch| new(s) && searches(&prior.effects, s);
+    if p.shape && had(InnerSearch::FrictionShape) {
         (p.inner.shape, p.warm.shape) = (prior.shape, true);
     }
-    if p.flow && had(LibraryEffect::Flowmeter) {
+    if p.flow && had(InnerSearch::FlowLag) {
         (p.inner.tau, p.warm.flow) = (prior.tau_s, true);
     }
-    if had(LibraryEffect::Cavitation) {
+    if had(InnerSearch::ReleasePressure) {
         p.limit_start = p
             .limits
             .iter()
@@ -1206,11 +664,9 @@ pub fn fit(ctx: &Context, effects: &[LibraryEffect]) -> Result<Fit> {
 /// The friction shape the force rows are built with: in the base only when it is not
 /// searched (held by the context, or by the model `from` holds when it has Stribeck friction).
 fn held_shape(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Option<FrictionShape> {
-    if effects.contains(&LibraryEffect::StribeckFriction) {
+    if searches(effects, InnerSearch::FrictionShape) {
         ctx.held_shape.or(match from {
-            Start::Hold(f, _) if f.effects.contains(&LibraryEffect::StribeckFriction) => {
-                Some(f.shape)
-            }
+            Start::Hold(f, _) if searches(&f.effects, InnerSearch::FrictionShape) => Some(f.shape),
             _ => None,
         })
     } else {
@@ -1237,7 +693,6 @@ fn cross_validated_chi2(lin: &Linear, free: &[usize]) -> Result<f64> {
 /// [`fit`] with the inner search started as `from` says.
 pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
     let status = status_for(ctx, effects);
-    let has = |e: LibraryEffect| effects.contains(&e) as usize;
     let base = free_stats(ctx, &status, held_shape(ctx, effects, from));
     let prob: Problem = (&status, Some(&base));
     let plan = plan(ctx, prob, effects, from)?;
@@ -1262,10 +717,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
         n_train: lin.total.n,
         cv_chi2: cv,
         n_eff: lin.total.n as f64,
-        n_params: free.len()
-            + has(LibraryEffect::Cavitation)
-            + has(LibraryEffect::Flowmeter)
-            + 2 * has(LibraryEffect::StribeckFriction),
+        n_params: free.len() + effects.iter().map(|e| e.inner_dof()).sum::<usize>(),
         shape: inner.shape,
         shape_se: [None; 2],
         states: lin.states,
@@ -1306,21 +758,50 @@ fn standard_errors(
     let dof = (out.n_train as f64 - out.n_params as f64).max(1.0);
     // In noise units; never below 1: when the residual is below the noise floor (noise-free
     // data at NOISE_FLOOR_SHARE) the floor, not the residual, limits what can be resolved.
-    let s2 = (out.chi2_train / dof).max(1.0);
-    let infl = (out.n_train as f64 / out.n_eff).max(1.0);
+    let scale = ErrorScale {
+        s2: (out.chi2_train / dof).max(1.0),
+        infl: (out.n_train as f64 / out.n_eff).max(1.0),
+    };
     if m > 0 {
         let a = DMatrix::from_fn(m, m, |i, j| total.xtx[i][j]);
         if let Ok(inv) = a.clone().pseudo_inverse(1e-12 * a.diagonal().max()) {
             for (c, &j) in free.iter().enumerate() {
-                out.std_err[j] = (s2 * infl * inv[(c, c)].max(0.0)).sqrt();
+                out.std_err[j] = (scale.s2 * scale.infl * inv[(c, c)].max(0.0)).sqrt();
             }
         }
     }
-    let curvature_se = |f: &dyn Fn(f64) -> f64, x: f64, h: f64| -> Option<f64> {
+    inner_standard_errors(ctx, (prob, searched), out, (inner, theta_ref), scale);
+}
+
+/// How a fit's standard errors are scaled: the residual variance per sample in noise units
+/// (never below 1) and the inflation n / n_eff for correlated residuals (never below 1).
+#[derive(Debug, Clone, Copy)]
+struct ErrorScale {
+    s2: f64,
+    infl: f64,
+}
+
+impl ErrorScale {
+    /// The standard error of a parameter at `x` from the curvature of chi^2 `f` (central
+    /// difference of step `h`); `None` where chi^2 is not convex there.
+    fn curvature_se(self, f: &dyn Fn(f64) -> f64, x: f64, h: f64) -> Option<f64> {
         let (fm, f0, fp) = (f(x - h), f(x), f(x + h));
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
-        (d2 > 0.0).then(|| (2.0 * s2 * infl / d2).sqrt())
-    };
+        (d2 > 0.0).then(|| (2.0 * self.s2 * self.infl / d2).sqrt())
+    }
+}
+
+/// Standard errors of the inner parameters searched (flow-meter time constant, release
+/// pressure, friction shape), from the curvature of chi^2 at `inner` with the coefficients
+/// re-solved from `theta_ref`.
+fn inner_standard_errors(
+    ctx: &Context,
+    (prob, searched): (Problem, Searched),
+    out: &mut Fit,
+    (inner, theta_ref): (Inner, &[f64; NP]),
+    scale: ErrorScale,
+) {
+    let curvature_se = |f: &dyn Fn(f64) -> f64, x: f64, h: f64| scale.curvature_se(f, x, h);
     if let (true, Some(t)) = (searched.flow, inner.tau) {
         let f = |x: f64| {
             chi2_at(

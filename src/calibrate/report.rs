@@ -1,24 +1,29 @@
 //! The calibration result: `calibration.json`, `calibration.md`, SVG plots, the terminal
 //! summary and the `--write-pump` fragment. JSON fields: `docs/calibration.md`.
 
-use super::campaign::SkippedRun;
-use super::campaign::{Campaign, Channel};
-use super::fit::{Context, Fit, Status};
-use super::library::LibraryEffect;
-use super::model::{HoseLaw, Param, Split, NCH};
-use super::residual::{signature_correlations, ChannelStructure};
+use super::campaign::Channel;
+use super::document::{
+    Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, LocalEvidenceEntry,
+    ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
+};
+/// The document's value types, also at their former path.
+pub use super::document::{CavitationLimit, ParameterValue};
+use super::findings::texts;
+use super::fit::Fit;
+use super::library::{searches, InnerSearch, LibraryEffect};
+use super::linear::Context;
+use super::model::{HoseLaw, Param, Split};
+use super::pipeline::CalibrationRun;
+use super::residual::signature_correlations;
 use super::seals::RingsFit;
-use super::select::{Selection, Trial};
+use super::select::Trial;
 pub use super::stats::with_se;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
 use crate::error::{Error, Result};
 use crate::pump::seal::Seal;
-use crate::pump::{CoulombFriction, Effects, FluidInertia, PumpParams, ValveCracking};
-use crate::report::{ensure_dir, serde_nan, write_atomic, write_json_atomic};
+use crate::pump::{Effects, PumpParams};
+use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
-use serde::ser::SerializeMap;
-use serde::{Deserialize, Serialize};
-use serde::{Deserializer, Serializer};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -29,237 +34,6 @@ const HOLDOUT_SCHEME: &str = "the last whole cycle of each run with at least two
 
 /// How effects are selected (`selection_rule` of `calibration.json`).
 const SELECTION_RULE: &str = "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty, on some channel the held-out gain is beyond noise (no passengers) and its parameters agree between runs";
-
-/// The `calibration.json` document (fields: `docs/calibration.md`), written by serde and read
-/// back as this type. serde_json writes a map's keys in sorted order; the nested structs list
-/// their fields in that order too, so the document reads the same as when it was built as
-/// maps.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Calibration {
-    pub campaign: String,
-    pub campaign_file: String,
-    pub runs: Vec<RunEntry>,
-    pub skipped_runs: Vec<SkippedRun>,
-    pub channels: Vec<Channel>,
-    pub holdout_scheme: String,
-    pub selection_rule: String,
-    pub noise_floor_force_n: f64,
-    #[serde(with = "plain_keys")]
-    pub noise_floor: ChannelValues,
-    /// Coefficients held fixed by the campaign, by their keys (`effect.parameter`).
-    pub held_fixed: BTreeMap<String, f64>,
-    pub known_effects: Vec<LibraryEffect>,
-    /// The final model's fitted values, by key (`effect.parameter`, or the baseline's own).
-    pub fitted: BTreeMap<String, ParameterValue>,
-    /// Their standard errors (`null` where unknown).
-    pub std_errors: BTreeMap<String, Option<f64>>,
-    pub baseline: FitSummary,
-    #[serde(rename = "final")]
-    pub final_model: FitSummary,
-    pub effects: Vec<EffectEntry>,
-    pub indistinguishable: Vec<Indistinguishable>,
-    pub implausible: Vec<String>,
-    pub unconstrained_baseline: UnconstrainedBaseline,
-    pub unexplained_residual: Unexplained,
-    pub residual_analysis: ResidualAnalysis,
-    /// Per channel (short name), the correlation of the baseline residual with each candidate
-    /// parameter's regressor (by key); `null` where undefined.
-    pub baseline_signature_correlations: BTreeMap<String, BTreeMap<String, Option<f64>>>,
-    /// Ring-sealed campaigns only: the rings' coefficients per metre from the fitted totals.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seal: Option<RingsFit>,
-}
-
-/// A fitted value: a number (`null` where not finite) or, for cavitation, its limit.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum ParameterValue {
-    Number(f64),
-    Limit(CavitationLimit),
-    /// For cavitation, what the inlet hose sensor reads during a clamp (`supply_sensor`,
-    /// written only when it is not the pump's law).
-    HoseSensor(HoseLaw),
-    /// A number that was not finite (written as `null`).
-    Unknown,
-}
-
-impl ParameterValue {
-    /// The number, if it is one.
-    pub fn as_f64(self) -> Option<f64> {
-        match self {
-            ParameterValue::Number(v) => Some(v),
-            _ => None,
-        }
-    }
-}
-
-impl std::fmt::Display for ParameterValue {
-    /// As in the JSON document.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let text = serde_json::to_string(self).map_err(|_| std::fmt::Error)?;
-        f.write_str(&text)
-    }
-}
-
-/// Which limit of the cavitation model the fitted void persistence lies at.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CavitationLimit {
-    /// Void persistence 1: the void is refilled before the pressure recovers.
-    Vaporous,
-    /// Void persistence below 1: the pressure floors and recovers with the liquid pressure.
-    Gaseous,
-}
-
-/// One figure per channel (`None` for a channel not present, by [`Channel::index`]). In
-/// `calibration.json` an object of the channels present, keyed as [`ChannelKey`] names them.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ChannelValues(pub [Option<f64>; NCH]);
-
-impl ChannelValues {
-    /// `value(ch)` for each channel of `present`.
-    fn of(present: &[Channel], value: impl Fn(Channel) -> f64) -> Self {
-        let mut out = ChannelValues::default();
-        for &ch in present {
-            out.0[ch.index()] = Some(value(ch));
-        }
-        out
-    }
-
-    /// The figure of `ch`, if present.
-    pub fn get(&self, ch: Channel) -> Option<f64> {
-        self.0[ch.index()]
-    }
-}
-
-/// How a channel's figure is keyed in `calibration.json`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum ChannelKey {
-    /// `<channel>_<unit>` (the noise floors).
-    Plain,
-    /// `heldout_<channel>_rmse_<unit>`.
-    HeldoutRmse,
-    /// `train_<channel>_rmse_<unit>`.
-    TrainRmse,
-}
-
-impl ChannelKey {
-    pub(crate) fn of(self, ch: Channel) -> String {
-        match self {
-            ChannelKey::Plain => format!("{}_{}", ch.short(), ch.unit()),
-            ChannelKey::HeldoutRmse => format!("heldout_{}_rmse_{}", ch.short(), ch.unit()),
-            ChannelKey::TrainRmse => format!("train_{}_rmse_{}", ch.short(), ch.unit()),
-        }
-    }
-
-    /// The channels present as (key, figure) in key order (a figure that is not finite is
-    /// written `null`).
-    fn serialize<S: Serializer>(
-        self,
-        v: &ChannelValues,
-        s: S,
-    ) -> std::result::Result<S::Ok, S::Error> {
-        let entries: BTreeMap<String, f64> = Channel::ALL
-            .iter()
-            .filter_map(|&ch| v.get(ch).map(|x| (self.of(ch), x)))
-            .collect();
-        let mut map = s.serialize_map(Some(entries.len()))?;
-        for (k, x) in &entries {
-            map.serialize_entry(k, x)?;
-        }
-        map.end()
-    }
-
-    /// The channels whose keys are present (`null` read as NaN); other keys are left alone.
-    fn deserialize<'de, D: Deserializer<'de>>(
-        self,
-        d: D,
-    ) -> std::result::Result<ChannelValues, D::Error> {
-        let map = BTreeMap::<String, Option<f64>>::deserialize(d)?;
-        let mut out = ChannelValues::default();
-        for ch in Channel::ALL {
-            if let Some(x) = map.get(&self.of(ch)) {
-                out.0[ch.index()] = Some(x.unwrap_or(f64::NAN));
-            }
-        }
-        Ok(out)
-    }
-}
-
-/// serde `with` modules of [`ChannelValues`] fields, one per [`ChannelKey`].
-macro_rules! channel_values_with {
-    ($module:ident, $key:expr) => {
-        mod $module {
-            use super::{ChannelKey, ChannelValues};
-            pub fn serialize<S: serde::Serializer>(
-                v: &ChannelValues,
-                s: S,
-            ) -> Result<S::Ok, S::Error> {
-                $key.serialize(v, s)
-            }
-            pub fn deserialize<'de, D: serde::Deserializer<'de>>(
-                d: D,
-            ) -> Result<ChannelValues, D::Error> {
-                $key.deserialize(d)
-            }
-        }
-    };
-}
-channel_values_with!(plain_keys, ChannelKey::Plain);
-channel_values_with!(heldout_rmse_keys, ChannelKey::HeldoutRmse);
-channel_values_with!(train_rmse_keys, ChannelKey::TrainRmse);
-
-/// A run as calibrated: what the campaign states and what the fit of its motion found.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunEntry {
-    pub channels: Vec<Channel>,
-    pub fitted_period_s: f64,
-    pub fitted_stroke_m: f64,
-    pub heldout_samples: usize,
-    pub inlet_head_m: f64,
-    pub name: String,
-    pub outlet_head_m: f64,
-    pub period_s: f64,
-    pub position_fit_rms_m: f64,
-    /// Data rows of the CSV, when they were averaged in blocks (`rows_per_sample` > 1; then
-    /// `samples` counts the block means fitted). Absent for a run fitted row by row.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rows: Option<usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rows_per_sample: Option<usize>,
-    pub samples: usize,
-    pub stroke_m: f64,
-    pub tachometer_gain: f64,
-}
-
-/// The figures of one fit (the baseline or the final model): held-out and training RMSE per
-/// channel present, chi^2 and sample counts.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FitSummary {
-    #[serde(with = "serde_nan")]
-    pub cv_chi2: f64,
-    #[serde(with = "serde_nan")]
-    pub effective_samples: f64,
-    /// The final model's accepted effects (the final model only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub effects: Option<Vec<LibraryEffect>>,
-    /// The fitted NRC coefficients (the baseline only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fitted: Option<BTreeMap<String, ParameterValue>>,
-    pub fitted_parameters: usize,
-    /// Held-out RMSE per channel (`heldout_<channel>_rmse_<unit>`).
-    #[serde(flatten, with = "heldout_rmse_keys")]
-    pub heldout_rmse: ChannelValues,
-    /// Standard errors of `fitted` (the baseline only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub std_errors: Option<BTreeMap<String, Option<f64>>>,
-    #[serde(with = "serde_nan")]
-    pub train_chi2: f64,
-    /// Training RMSE per channel (`train_<channel>_rmse_<unit>`).
-    #[serde(flatten, with = "train_rmse_keys")]
-    pub train_rmse: ChannelValues,
-    pub train_samples: usize,
-}
 
 impl FitSummary {
     fn of(fit: &Fit, ctx: &Context) -> Self {
@@ -276,102 +50,6 @@ impl FitSummary {
             train_samples: fit.n_train,
         }
     }
-}
-
-/// A candidate effect as judged: accepted or rejected, with its fit and the tests' figures.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EffectEntry {
-    pub accepted: bool,
-    #[serde(with = "serde_nan")]
-    pub cv_chi2_gain: f64,
-    #[serde(with = "serde_nan")]
-    pub cv_margin: f64,
-    #[serde(with = "serde_nan")]
-    pub delta_bic: f64,
-    pub heldout_chi2_gain: Option<f64>,
-    pub heldout_chi2_gain_uncertainty: Option<f64>,
-    /// Held-out RMSE per channel of the candidate's fit (`heldout_<channel>_rmse_<unit>`).
-    #[serde(flatten, with = "heldout_rmse_keys")]
-    pub heldout_rmse: ChannelValues,
-    pub indistinguishable_from: Vec<LibraryEffect>,
-    /// The held-out gain in the phase or velocity bin where it is largest (`null` when
-    /// nothing is held out).
-    pub local_evidence: Option<LocalEvidenceEntry>,
-    pub name: LibraryEffect,
-    /// The effect's parameters by their keys within the effect.
-    pub parameters: BTreeMap<String, ParameterValue>,
-    pub rejected_because: Option<String>,
-    pub signature: String,
-    pub std_errors: BTreeMap<String, Option<f64>>,
-    pub step: usize,
-    pub wald: Option<f64>,
-    pub wald_limit: Option<f64>,
-}
-
-/// A candidate's local evidence ([`crate::calibrate::heldout::LocalEvidence`]): the held-out
-/// chi^2 gain over the current model in the bin of the residual analysis where it is largest
-/// in standard uncertainties.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LocalEvidenceEntry {
-    /// `phase A-B deg` or `velocity A..B of its peak`.
-    pub bin: String,
-    pub channel: Channel,
-    #[serde(with = "serde_nan")]
-    pub heldout_chi2_before: f64,
-    #[serde(with = "serde_nan")]
-    pub heldout_chi2_gain: f64,
-    #[serde(with = "serde_nan")]
-    pub heldout_chi2_gain_uncertainty: f64,
-    pub samples: usize,
-    /// Whether it is strong enough to stand in for the Wald and passenger tests.
-    pub strong: bool,
-}
-
-/// Accepted effect and the candidates it cannot be told apart from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Indistinguishable {
-    pub accepted: LibraryEffect,
-    pub indistinguishable_from: Vec<LibraryEffect>,
-    pub reason: String,
-}
-
-/// The baseline fitted without bounds (plausibility check); `None` where not physical.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct UnconstrainedBaseline {
-    pub viscous_damping_n_s_m: Option<f64>,
-    pub orifice_coefficient: Option<f64>,
-}
-
-/// Whether structure remains that no library effect explains, with the evidence.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Unexplained {
-    pub value: bool,
-    pub evidence: Vec<String>,
-}
-
-/// Residual structure per channel of the baseline and the final model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ResidualAnalysis {
-    pub baseline: Vec<ChannelStructure>,
-    #[serde(rename = "final")]
-    pub final_model: Vec<ChannelStructure>,
-}
-
-/// A finished calibration: the campaign, the fits and the findings, from which the outputs
-/// are written ([`CalibrationRun::report`], [`CalibrationRun::write_outputs`]).
-#[derive(Debug, Clone)]
-pub struct CalibrationRun {
-    /// The campaign, its runs moved into `ctx.runs` (`campaign.runs` is empty).
-    pub campaign: Campaign,
-    pub ctx: Context,
-    pub selection: Selection,
-    pub baseline_structure: Vec<ChannelStructure>,
-    pub final_structure: Vec<ChannelStructure>,
-    /// Unconstrained baseline (c_visc, C_orifice) for the plausibility check.
-    pub unconstrained: (f64, f64),
-    pub implausible: Vec<String>,
-    pub unexplained: bool,
-    pub unexplained_evidence: Vec<String>,
 }
 
 /// A finite number, or `None`.
@@ -412,13 +90,28 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
             put(key, fit.theta[p.index()], Some(fit.std_err[p.index()]));
         }
     }
-    match effect {
-        Some(LibraryEffect::Cavitation) => {
-            put(
-                "release_pressure_pa",
-                fit.release_pa.unwrap_or(f64::NAN),
-                fit.release_se_pa,
-            );
+    if let Some(search) = effect.and_then(LibraryEffect::inner) {
+        inner_parameter_maps(fit, search, &mut v, &mut s);
+    }
+    (v, s)
+}
+
+/// The values and standard errors of an inner search's parameters in `fit`, added to `v`
+/// and `s` (keys within the effect).
+fn inner_parameter_maps(
+    fit: &Fit,
+    search: InnerSearch,
+    v: &mut BTreeMap<String, ParameterValue>,
+    s: &mut BTreeMap<String, Option<f64>>,
+) {
+    let mut put = |k: usize, value: f64, se: Option<f64>| {
+        let key = search.params()[k].key.to_string();
+        v.insert(key.clone(), ParameterValue::number(value));
+        s.insert(key, se.and_then(finite));
+    };
+    match search {
+        InnerSearch::ReleasePressure => {
+            put(0, fit.release_pa.unwrap_or(f64::NAN), fit.release_se_pa);
             v.insert(
                 "void_persistence".into(),
                 ParameterValue::number(fit.void_persistence),
@@ -433,38 +126,10 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
                 v.insert("supply_sensor".into(), ParameterValue::HoseSensor(fit.hose));
             }
         }
-        Some(LibraryEffect::Flowmeter) => {
-            put(
-                "time_constant_s",
-                fit.tau_s.unwrap_or(f64::NAN),
-                fit.tau_se_s,
-            );
-        }
-        Some(LibraryEffect::StribeckFriction) => {
-            let sh = fit.shape;
-            put(
-                "stribeck_velocity_m_s",
-                sh.stribeck_velocity_m_s,
-                fit.shape_se[0],
-            );
-            put(
-                "regularisation_velocity_m_s",
-                sh.regularisation_velocity_m_s,
-                fit.shape_se[1],
-            );
-        }
-        _ => {}
-    }
-    (v, s)
-}
-
-impl ParameterValue {
-    /// A number; `Unknown` where not finite.
-    fn number(v: f64) -> Self {
-        if v.is_finite() {
-            ParameterValue::Number(v)
-        } else {
-            ParameterValue::Unknown
+        InnerSearch::FlowLag => put(0, fit.tau_s.unwrap_or(f64::NAN), fit.tau_se_s),
+        InnerSearch::FrictionShape => {
+            put(0, fit.shape.stribeck_velocity_m_s, fit.shape_se[0]);
+            put(1, fit.shape.regularisation_velocity_m_s, fit.shape_se[1]);
         }
     }
 }
@@ -658,14 +323,14 @@ impl CalibrationRun {
             final_model,
             effects,
             indistinguishable: self.indistinguishable(),
-            implausible: self.implausible.clone(),
+            implausible: texts(&self.implausible),
             unconstrained_baseline: UnconstrainedBaseline {
-                viscous_damping_n_s_m: finite(self.unconstrained.0),
-                orifice_coefficient: finite(self.unconstrained.1),
+                viscous_damping_n_s_m: finite(self.unconstrained.viscous_damping_n_s_m),
+                orifice_coefficient: finite(self.unconstrained.orifice_coefficient),
             },
             unexplained_residual: Unexplained {
                 value: self.unexplained,
-                evidence: self.unexplained_evidence.clone(),
+                evidence: texts(&self.unexplained_evidence),
             },
             residual_analysis: ResidualAnalysis {
                 baseline: self.baseline_structure.clone(),
@@ -678,8 +343,12 @@ impl CalibrationRun {
 
     /// Whether the final model holds the pure Coulomb friction (which rings can carry).
     fn coulomb_accepted(&self) -> bool {
-        let has = |x: LibraryEffect| self.selection.accepted.iter().any(|t| t.effect == x);
-        has(LibraryEffect::CoulombFriction) && !has(LibraryEffect::StribeckFriction)
+        let accepted: Vec<LibraryEffect> =
+            self.selection.accepted.iter().map(|t| t.effect).collect();
+        let step = accepted
+            .iter()
+            .any(|e| e.params(&[]).contains(&Param::Friction));
+        step && !searches(&accepted, InnerSearch::FrictionShape)
     }
 
     /// A ring-sealed campaign's rings, split from the fitted damping and (pure Coulomb)
@@ -718,25 +387,12 @@ impl CalibrationRun {
         p.viscous_damping_n_s_m = f.theta[Param::Damping.index()];
         p.orifice_coefficient = f.orifice_coefficient();
         let mut e = self.campaign.known_effects;
-        let has = |x: LibraryEffect| self.selection.accepted.iter().any(|t| t.effect == x);
-        if has(LibraryEffect::FluidInertia) {
-            e.fluid_inertia = Some(FluidInertia {
-                inlet_hose_length_m: f.theta[Param::InletLength.index()],
-                outlet_hose_length_m: f.theta[Param::OutletLength.index()],
-            });
-        }
-        if has(LibraryEffect::StribeckFriction) {
-            e.coulomb_friction = Some(f.friction());
-        } else if has(LibraryEffect::CoulombFriction) {
-            e.coulomb_friction = Some(CoulombFriction::coulomb(f.theta[Param::Friction.index()]));
-        }
-        if has(LibraryEffect::ValveCracking) {
-            e.valve_cracking = Some(ValveCracking {
-                cracking_pressure_pa: f.theta[Param::Cracking.index()],
-            });
-        }
-        if let (true, Some(c)) = (has(LibraryEffect::Cavitation), f.cavitation()) {
-            e.cavitation = Some(c);
+        let fitted = f.fitted();
+        // In the library's order: a shaped friction replaces the step.
+        for x in LibraryEffect::ALL {
+            if self.selection.accepted.iter().any(|t| t.effect == x) {
+                (x.spec().apply)(&fitted, &mut e);
+            }
         }
         (p, e)
     }
@@ -769,11 +425,10 @@ impl CalibrationRun {
             }
         );
         for (k, v) in self.fitted() {
-            if k.starts_with("force_offset")
-                || k.starts_with("pressure_offset")
-                || k.starts_with("flowmeter")
-                || k == "cavitation.supply_sensor"
-            {
+            let sensor = LibraryEffect::ALL
+                .iter()
+                .any(|e| e.spec().sensor && k.starts_with(e.name()));
+            if sensor || k == "cavitation.supply_sensor" {
                 let _ = writeln!(out, "# sensor: {k} = {v}");
             }
         }
@@ -863,7 +518,8 @@ impl CalibrationRun {
                 "  + {:<17} held-out force RMSE {:.2} N  ({})",
                 t.effect.name(),
                 t.fit.heldout_rmse[0],
-                describe(t.effect, &s.final_fit, &self.campaign.params)
+                t.effect
+                    .describe(&s.final_fit.fitted(), &self.campaign.params)
             );
         }
         for (w, tw) in &s.indistinguishable {
@@ -922,7 +578,8 @@ impl CalibrationRun {
                 o,
                 "- **{}**: {}. Held-out force RMSE after adding it: {:.2} N.",
                 t.effect.name(),
-                describe(t.effect, &s.final_fit, &self.campaign.params),
+                t.effect
+                    .describe(&s.final_fit.fitted(), &self.campaign.params),
                 t.fit.heldout_rmse[0]
             );
         }
@@ -954,6 +611,14 @@ impl CalibrationRun {
             }
         }
         let _ = writeln!(o);
+        self.markdown_errors_and_residual(&mut o);
+        let _ = writeln!(o, "\n## Plots\n\n- `force_<run>.png/.svg`: measured force, baseline and final model\n- `residual_phase.png/.svg`: force residual against phase, baseline and final\n");
+        o
+    }
+
+    /// `calibration.md`'s error table (held-out RMSE before and after) and residual section.
+    fn markdown_errors_and_residual(&self, o: &mut String) {
+        let s = &self.selection;
         let _ = writeln!(o, "## Error before and after (held-out cycles)\n\n| channel | noise floor | baseline | final |\n|---|---|---|---|");
         for ch in &self.ctx.present {
             let _ = writeln!(
@@ -985,8 +650,6 @@ impl CalibrationRun {
         for i in &self.implausible {
             let _ = writeln!(o, "- implausible coefficient: {i}");
         }
-        let _ = writeln!(o, "\n## Plots\n\n- `force_<run>.png/.svg`: measured force, baseline and final model\n- `residual_phase.png/.svg`: force residual against phase, baseline and final\n");
-        o
     }
 
     /// Write `calibration.json`, `calibration.md` and the plots into `dir`.
@@ -995,6 +658,20 @@ impl CalibrationRun {
         let report = self.report();
         write_json_atomic(&dir.join("calibration.json"), &report)?;
         write_atomic(&dir.join("calibration.md"), self.markdown().as_bytes())?;
+        let force_plots = self.force_plots(dir)?;
+        self.residual_phase_plot(dir)?;
+        super::page::write_calibration_page(
+            &report,
+            &force_plots,
+            (&self.campaign.path, self.campaign.pump_file.as_deref()),
+            dir,
+        )?;
+        Ok(())
+    }
+
+    /// The `force_<run>` plots (measured force, baseline and final model) of the runs with a
+    /// force channel: (run name, plot file stem) of each.
+    fn force_plots(&self, dir: &Path) -> Result<Vec<(String, String)>> {
         let s = &self.selection;
         let mut force_plots = Vec::new();
         for (r, run) in self.ctx.runs.iter().enumerate() {
@@ -1036,6 +713,12 @@ impl CalibrationRun {
                 .map_err(|e| Error::model("plot", e.to_string()))?;
             force_plots.push((run.data.name.clone(), format!("force_{safe}")));
         }
+        Ok(force_plots)
+    }
+
+    /// The `residual_phase` plot: the force residual against phase, baseline and final.
+    fn residual_phase_plot(&self, dir: &Path) -> Result<()> {
+        let s = &self.selection;
         let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
         for (label, fit) in [("baseline", &s.baseline), ("final", &s.final_fit)] {
             let (mut ph, mut rr) = (Vec::new(), Vec::new());
@@ -1069,79 +752,7 @@ impl CalibrationRun {
         };
         line_plot(&dir.join("residual_phase"), &spec)
             .map_err(|e| Error::model("plot", e.to_string()))?;
-        let _ = NCH;
-        let _ = Status::Free;
-        super::page::write_calibration_page(
-            &report,
-            &force_plots,
-            (&self.campaign.path, self.campaign.pump_file.as_deref()),
-            dir,
-        )?;
         Ok(())
-    }
-}
-
-/// Physical meaning of an accepted effect, in words.
-pub fn describe(e: LibraryEffect, f: &Fit, p: &PumpParams) -> String {
-    let t = &f.theta;
-    match e {
-        LibraryEffect::FluidInertia => format!(
-            "fluid inertia equal to {:.2} m of {:.1} mm hose on the inlet side and {:.2} m on the outlet side",
-            t[Param::InletLength.index()],
-            p.hose_inner_diameter_m * 1000.0,
-            t[Param::OutletLength.index()]
-        ),
-        LibraryEffect::CoulombFriction => format!("seal friction of {:.1} N against the motion", t[Param::Friction.index()]),
-        LibraryEffect::StribeckFriction
-            if t[Param::Stribeck.index()] <= 2.0 * f.std_err[Param::Stribeck.index()] =>
-        {
-            format!(
-                "regularised seal friction {:.1} N, smooth through zero velocity (regularisation {:.2} mm/s); no breakaway peak resolved ({:.1} N, below 2 standard errors)",
-                t[Param::Friction.index()],
-                1000.0 * f.shape.regularisation_velocity_m_s,
-                t[Param::Stribeck.index()],
-            )
-        }
-        LibraryEffect::StribeckFriction => format!(
-            "seal friction {:.1} N running, {:.1} N more at breakaway (Stribeck velocity {:.1} mm/s), smooth through zero velocity (regularisation {:.1} mm/s)",
-            t[Param::Friction.index()],
-            t[Param::Stribeck.index()],
-            1000.0 * f.shape.stribeck_velocity_m_s,
-            1000.0 * f.shape.regularisation_velocity_m_s
-        ),
-        LibraryEffect::ValveCracking => format!(
-            "check valves crack at {:.2} kPa (a force step of {:.1} N)",
-            t[Param::Cracking.index()] / 1000.0,
-            t[Param::Cracking.index()] * (p.area_lower_m2() + p.area_upper_m2())
-        ),
-        LibraryEffect::Cavitation => format!(
-            "filling chamber clamped at {:.1} kPa absolute ({}{})",
-            f.release_pa.unwrap_or(f64::NAN) / 1000.0,
-            if f.void_persistence == 1.0 {
-                "vaporous cavitation: the void is refilled before the pressure recovers"
-            } else {
-                "gaseous cavitation: the pressure floors and recovers with the liquid pressure, no void"
-            },
-            match f.hose {
-                HoseLaw::StaticHead => "",
-                HoseLaw::FollowsColumn => {
-                    "; the inlet hose sensor shows the column's acceleration head during the clamp"
-                }
-            }
-        ),
-        LibraryEffect::ForceOffset => format!("load-cell zero offset {:.2} N", t[Param::ForceOffset.index()]),
-        LibraryEffect::Flowmeter => format!(
-            "flow meter reads {:.1} % of the flow with a {:.3} s lag",
-            100.0 * t[Param::FlowGain.index()],
-            f.tau_s.unwrap_or(0.0)
-        ),
-        LibraryEffect::PressureOffset => format!(
-            "pressure zero offsets p1 {:.0} Pa, p2 {:.0} Pa, supply {:.0} Pa, main outlet {:.0} Pa",
-            t[Param::P1Offset.index()],
-            t[Param::P2Offset.index()],
-            t[Param::PSupplyOffset.index()],
-            t[Param::PMainOutOffset.index()]
-        ),
     }
 }
 

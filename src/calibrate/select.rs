@@ -17,10 +17,11 @@
 //! present.
 
 use super::campaign::Channel;
+use super::findings::{texts, Finding, RunSpread};
 use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
 use super::heldout::{heldout_gain, local_evidence};
 pub use super::heldout::{HeldoutGain, HeldoutGains, LocalEvidence, PASSENGER_Z};
-use super::library::LibraryEffect;
+use super::library::{searches, InnerSearch, LibraryEffect};
 use super::model::Param;
 use super::residual::Z_LIMIT;
 use crate::error::Result;
@@ -74,33 +75,31 @@ pub fn wald_statistic(f: &Fit, effect: LibraryEffect, resolution_m_s: f64) -> Op
         }
         k += 1.0;
     };
-    match effect {
-        LibraryEffect::Cavitation => return None,
-        LibraryEffect::Flowmeter => {
-            let j = Param::FlowGain.index();
-            if f.free(Param::FlowGain) {
-                add((f.theta[j] - 1.0) / f.std_err[j]);
-            }
+    // The release pressure has no null value inside its search range.
+    if effect.inner() == Some(InnerSearch::ReleasePressure) {
+        return None;
+    }
+    for p in Param::ALL {
+        if f.free(p) && effect_owns(effect, p) {
+            add((f.theta[p.index()] - p.null()) / f.std_err[p.index()]);
+        }
+    }
+    match effect.inner() {
+        Some(InnerSearch::FlowLag) => {
             if let (Some(t), Some(se)) = (f.tau_s, f.tau_se_s) {
                 add(t / se);
             }
         }
-        _ => {
-            for p in Param::ALL {
-                if f.free(p) && effect_owns(effect, p) {
-                    add(f.theta[p.index()] / f.std_err[p.index()]);
-                }
-            }
-            // The regularised law's own parameter is its transition velocity too (null 0:
-            // Coulomb's step): a seal that changes smoothly through zero velocity with no
-            // breakaway peak (F_s = 0) is significant by it.
+        // The regularised law's own parameter is its transition velocity too (null 0:
+        // Coulomb's step): a seal that changes smoothly through zero velocity with no
+        // breakaway peak (F_s = 0) is significant by it.
+        Some(InnerSearch::FrictionShape) => {
             let v_reg = f.shape.regularisation_velocity_m_s;
-            if effect == LibraryEffect::StribeckFriction && v_reg > resolution_m_s {
-                if let Some(se) = f.shape_se[1] {
-                    add(v_reg / se);
-                }
+            if let (true, Some(se)) = (v_reg > resolution_m_s, f.shape_se[1]) {
+                add(v_reg / se);
             }
         }
+        _ => {}
     }
     (k > 0.0).then_some((w, k))
 }
@@ -150,7 +149,7 @@ pub enum Rejection {
         samples: usize,
     },
     /// The winner's own parameters change from run to run.
-    RunToRun { findings: Vec<String> },
+    RunToRun { findings: Vec<Finding> },
 }
 
 impl Rejection {
@@ -203,7 +202,7 @@ impl std::fmt::Display for Rejection {
                 channel.short()
             ),
             Rejection::RunToRun { findings } => {
-                write!(f, "run-to-run consistency: {}", findings.join("; "))
+                write!(f, "run-to-run consistency: {}", texts(findings).join("; "))
             }
         }
     }
@@ -303,7 +302,8 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     // parameters only where their Wald null is the current model (the effect absent). The
     // Stribeck/regularised law's null is Coulomb's step, a model of its own: its local gain
     // over the current model is mostly Coulomb's, so its Wald test stays.
-    let stands_for_wald = locally_strong && effect != LibraryEffect::StribeckFriction;
+    let shaped = effect.inner() == Some(InnerSearch::FrictionShape);
+    let stands_for_wald = locally_strong && !shaped;
     // The per-sample predictions are not kept for a trial (memory: a trial is reported by its
     // numbers; the model that wins is predicted again).
     f.predictions = Vec::new();
@@ -328,12 +328,10 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
     };
     // Regularised friction not seen: say what the data can resolve.
     let reason = match reason {
-        Some(r) if effect == LibraryEffect::StribeckFriction && r.not_seen() => {
-            Some(Rejection::TransitionBelowResolution {
-                failed: Box::new(r),
-                resolution,
-            })
-        }
+        Some(r) if shaped && r.not_seen() => Some(Rejection::TransitionBelowResolution {
+            failed: Box::new(r),
+            resolution,
+        }),
         r => r,
     };
     Trial {
@@ -398,12 +396,7 @@ fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>>
 
 /// Whether a model has inner (nonlinear) parameters: cavitation, flow meter or friction shape.
 fn has_inner(f: &Fit) -> bool {
-    f.effects.iter().any(|e| {
-        matches!(
-            e,
-            LibraryEffect::Cavitation | LibraryEffect::Flowmeter | LibraryEffect::StribeckFriction
-        )
-    })
+    f.effects.iter().any(|e| e.inner().is_some())
 }
 
 /// Where the calibration says what it is doing (a progress line on a terminal).
@@ -422,6 +415,42 @@ fn model_name(f: &Fit) -> String {
     }
 }
 
+/// Every candidate of `remaining` fitted on top of `current` (in parallel, judged in their
+/// fixed order: deterministic), each inner search started from the candidate's own optimum at
+/// the previous step (its trial in `previous`).
+fn try_candidates(
+    ctx: &Context,
+    current: &Fit,
+    remaining: &[LibraryEffect],
+    previous: &[Trial],
+    step: usize,
+) -> Result<Vec<Trial>> {
+    let judged: Vec<Result<Trial>> = remaining
+        .par_iter()
+        .map(|&e| {
+            let mut effects = current.effects.clone();
+            effects.push(e);
+            let prior = previous.iter().find(|t| t.effect == e).map(|t| &t.fit);
+            let f = fit_from(ctx, &effects, Start::Hold(current, prior))?;
+            Ok(judge(ctx, current, f, e, step))
+        })
+        .collect();
+    judged.into_iter().collect()
+}
+
+/// The model the winner makes current: the candidates were judged with `current`'s inner
+/// parameters held, so the winner's are searched again near their values (or, without any,
+/// its fit is predicted).
+fn refit_winner(ctx: &Context, current: &Fit, winner: &Fit) -> Result<Fit> {
+    if has_inner(current) {
+        fit_from(ctx, &winner.effects, Start::Near(winner))
+    } else {
+        let mut f = winner.clone();
+        predict(ctx, &mut f);
+        Ok(f)
+    }
+}
+
 fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Selection> {
     let mut current = baseline.clone();
     let mut remaining: Vec<LibraryEffect> = LibraryEffect::ALL
@@ -435,24 +464,12 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
     let mut step = 0;
     while !remaining.is_empty() {
         step += 1;
-        // Candidates in parallel, judged in their fixed order (deterministic).
-        // Each candidate's inner search starts from its own optimum at the previous step.
         progress(&format!(
             "selection step {step}: {} candidates on top of {}",
             remaining.len(),
             model_name(&current)
         ));
-        let judged: Vec<Result<Trial>> = remaining
-            .par_iter()
-            .map(|&e| {
-                let mut effects = current.effects.clone();
-                effects.push(e);
-                let prior = previous.iter().find(|t| t.effect == e).map(|t| &t.fit);
-                let f = fit_from(ctx, &effects, Start::Hold(&current, prior))?;
-                Ok(judge(ctx, &current, f, e, step))
-            })
-            .collect();
-        let mut trials = judged.into_iter().collect::<Result<Vec<Trial>>>()?;
+        let mut trials = try_candidates(ctx, &current, &remaining, &previous, step)?;
         let Some(bi) = best_consistent(ctx, &mut trials)? else {
             last.extend(trials);
             break;
@@ -475,15 +492,7 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
             trials = rest;
         }
         remaining.retain(|&e| e != winner.effect);
-        // The candidates were judged with the current model's inner parameters held; the
-        // winner's are searched again near their values.
-        current = if has_inner(&current) {
-            fit_from(ctx, &winner.fit.effects, Start::Near(&winner.fit))?
-        } else {
-            let mut f = winner.fit.clone();
-            predict(ctx, &mut f);
-            f
-        };
+        current = refit_winner(ctx, &current, &winner.fit)?;
         // Only the current model keeps its chamber states.
         for t in trials.iter_mut().chain(std::iter::once(&mut winner)) {
             t.fit.states = Vec::new();
@@ -518,12 +527,12 @@ pub fn run_consistency(
     ctx: &Context,
     fit: &Fit,
     only: Option<LibraryEffect>,
-) -> Result<Vec<String>> {
+) -> Result<Vec<Finding>> {
     let effects: Vec<LibraryEffect> = fit
         .effects
         .iter()
         .copied()
-        .filter(|e| !matches!(e, LibraryEffect::Cavitation | LibraryEffect::Flowmeter))
+        .filter(|e| e.spec().refit_per_run)
         .collect();
     let params: Vec<Param> = match only {
         Some(e) => e.own_params(&ctx.present),
@@ -540,20 +549,7 @@ pub fn run_consistency(
     }
     let per_run: Vec<Result<Fit>> = (0..ctx.runs.len())
         .into_par_iter()
-        .map(|r| {
-            let mut c = ctx.for_run(r);
-            c.present.retain(|ch| *ch != Channel::Flow);
-            c.present
-                .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
-            if fit.release_pa.is_some() {
-                c.known_cavitation = fit.cavitation();
-                c.known_hose = fit.hose;
-            }
-            if fit.effects.contains(&LibraryEffect::StribeckFriction) {
-                c.held_shape = Some(fit.shape);
-            }
-            fit_model(&c, &effects)
-        })
+        .map(|r| fit_model(&run_context(ctx, fit, r), &effects))
         .collect();
     let mut values: Vec<Vec<(f64, f64)>> = vec![Vec::new(); params.len()];
     for f in per_run {
@@ -564,37 +560,53 @@ pub fn run_consistency(
             }
         }
     }
-    let mut out = Vec::new();
-    for (k, p) in params.iter().enumerate() {
-        let v = &values[k];
-        if v.len() < 3 {
-            continue;
-        }
-        let all = fit.theta[p.index()];
-        let mut chi2 = 0.0;
-        for &(t, se) in v {
-            if se > 0.0 {
-                chi2 += ((t - all) / se).powi(2);
-            }
-        }
-        let dof = (v.len() - 1) as f64;
-        let z = (chi2 - dof) / (2.0 * dof).sqrt();
-        let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
-        let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
-        if z > Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs() {
-            out.push(format!(
-                "`{}` = {:.4e} is not consistent between runs: per-run fits {:.4e} .. {:.4e}, chi2 = {:.1} on {} dof (z = {:.1}); the effect is standing in for something outside the library",
-                p.key(),
-                all,
-                lo,
-                hi,
-                chi2,
-                dof,
-                z
-            ));
+    let spreads = params.iter().zip(&values).filter(|(_, v)| v.len() >= 3);
+    Ok(spreads
+        .filter_map(|(p, v)| inconsistency(*p, fit.theta[p.index()], v))
+        .collect())
+}
+
+/// Run `r` alone for the run-to-run refit of `fit`: the flow channel and the channels the run
+/// lacks left out, the cavitation and friction shape held at `fit`'s.
+fn run_context(ctx: &Context, fit: &Fit, r: usize) -> Context {
+    let mut c = ctx.for_run(r);
+    c.present.retain(|ch| *ch != Channel::Flow);
+    c.present
+        .retain(|ch| c.runs[0].data.channels[ch.index()].is_some());
+    if fit.release_pa.is_some() {
+        c.known_cavitation = fit.cavitation();
+        c.known_hose = fit.hose;
+    }
+    if searches(&fit.effects, InnerSearch::FrictionShape) {
+        c.held_shape = Some(fit.shape);
+    }
+    c
+}
+
+/// The finding when parameter `p`, `all` over the whole campaign, changes between the
+/// per-run fits `v` (value, standard error) beyond noise and [`CONSISTENCY_SPREAD`].
+fn inconsistency(p: Param, all: f64, v: &[(f64, f64)]) -> Option<Finding> {
+    let mut chi2 = 0.0;
+    for &(t, se) in v {
+        if se > 0.0 {
+            chi2 += ((t - all) / se).powi(2);
         }
     }
-    Ok(out)
+    let dof = (v.len() - 1) as f64;
+    let z = (chi2 - dof) / (2.0 * dof).sqrt();
+    let lo = v.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
+    let hi = v.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+    (z > Z_LIMIT && (hi - lo) > CONSISTENCY_SPREAD * all.abs()).then_some(Finding::Inconsistent {
+        key: p.key(),
+        spread: RunSpread {
+            value: all,
+            lowest: lo,
+            highest: hi,
+            chi2,
+            dof,
+            z,
+        },
+    })
 }
 
 /// Share of a parameter's value that its run-to-run range must exceed to count as
