@@ -378,13 +378,13 @@ fn a_bem_study_loads_and_bad_files_are_refused_by_name() {
     assert_eq!(s.drive.kind(), "bem");
     // End to end: memory and constant coefficients give the same year for this small float
     // (its radiation damping is 1-20 N s/m against the pump's 1600).
-    let q_mem = wavepump::study::output::run_study(&s, false)
+    let q_mem = wavepump::study::run::run_study(&s, false)
         .unwrap()
         .year
         .mean_flow_m3_s;
     let constant = good.replace("\"memory\"", "\"constant\"");
     let s = wavepump::study::load_study(&bem_study(&dir, &constant, 20.0, "")).unwrap();
-    let q_const = wavepump::study::output::run_study(&s, false)
+    let q_const = wavepump::study::run::run_study(&s, false)
         .unwrap()
         .year
         .mean_flow_m3_s;

@@ -474,7 +474,7 @@ fn design_study_takes_the_new_effects() {
         let t = text.replace("[effects.cavitation]\nenabled = true\n", effects);
         let path = common::temp_file(&dir, "study.toml", &t);
         let study = wavepump::study::load_study(&path).expect("the study loads");
-        let r = wavepump::study::output::run_study(&study, false).expect("the study runs");
+        let r = wavepump::study::run::run_study(&study, false).expect("the study runs");
         r.year.mean_flow_m3_s
     };
     let vaporous = flow("[effects.cavitation]\nenabled = true\n");

@@ -635,20 +635,28 @@ fn lords_cove_with(seal: &str) -> (tempfile::TempDir, wavepump::study::Study) {
 
 #[test]
 fn a_clearance_sealed_study_reports_its_leakage_share_per_sea_state() {
-    use wavepump::study::output::{run_study, sea_states_table};
+    use wavepump::study::output::sea_states_csv;
+    use wavepump::study::run::run_study;
+    let header_of = |csv: String| -> Vec<String> {
+        let first = csv.lines().next().unwrap_or_default().to_string();
+        first.split(',').map(str::to_string).collect()
+    };
     let fixed = run_study(&lords_cove_with("").1, false).unwrap();
-    let header = sea_states_table(&fixed.sea_states)
-        .unwrap()
-        .header()
-        .to_vec();
+    let header = header_of(sea_states_csv(&fixed.sea_states).unwrap());
     assert_eq!(header.last().unwrap(), "stroke_used_m");
     assert!(fixed.sea_states.iter().all(|s| s.leakage_share.is_none()));
     let seal = "[pump.seal]\nkind = \"clearance\"\nclearance_m = 2.0e-4\nlength_m = 0.03\n\
                 rod_damping_n_s_m2 = 5447.0\n";
     let leaky = run_study(&lords_cove_with(seal).1, false).unwrap();
-    let table = sea_states_table(&leaky.sea_states).unwrap();
-    assert_eq!(table.header().last().unwrap(), "leakage_share");
-    assert_eq!(table.header()[..header.len()], header[..]);
+    let csv = sea_states_csv(&leaky.sea_states).unwrap();
+    let leaky_header = header_of(csv.clone());
+    assert_eq!(leaky_header.last().unwrap(), "leakage_share");
+    assert_eq!(leaky_header[..header.len()], header[..]);
+    // Every row has the header's width, its last field the state's share as `{}` prints it.
+    for (line, s) in csv.lines().skip(1).zip(&leaky.sea_states) {
+        let last = line.rsplit(',').next().unwrap();
+        assert_eq!(last, format!("{}", s.leakage_share.unwrap()), "{line}");
+    }
     for (s, f) in leaky.sea_states.iter().zip(&fixed.sea_states) {
         let share = s.leakage_share.unwrap();
         assert!((0.0..1.0).contains(&share), "{}: {share}", s.name);

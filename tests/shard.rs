@@ -103,7 +103,7 @@ fn three_scatter_shards_merge_to_the_one_machine_run() {
     let p = write_study(d.path(), "sc", SCATTER, 4);
     let st = load_study(&p).unwrap();
     let one = d.path().join("one");
-    let r = output::run_study(&st, false).unwrap();
+    let r = wavepump::study::run::run_study(&st, false).unwrap();
     output::write_study(&st, &r, &one).unwrap();
     // Shards in three directories (three machines).
     let dirs: Vec<PathBuf> = (0..3).map(|i| d.path().join(format!("node{i}"))).collect();

@@ -85,14 +85,11 @@ fn bit_identical_across_thread_counts_and_runs() {
         .iter()
         .map(|&n| {
             pool(n).install(|| {
-                let r = output::run_study(&s, false).unwrap();
-                let mut t = output::sea_states_table(&r.sea_states)
-                    .unwrap()
-                    .to_csv_string()
-                    .unwrap();
-                let (mf, mp) = output::matrix_tables(&r.matrix).unwrap();
-                t += &mf.to_csv_string().unwrap();
-                t += &mp.to_csv_string().unwrap();
+                let r = wavepump::study::run::run_study(&s, false).unwrap();
+                let mut t = output::sea_states_csv(&r.sea_states).unwrap();
+                let (mf, mp) = output::matrix_csvs(&r.matrix).unwrap();
+                t += &mf;
+                t += &mp;
                 t
             })
         })
@@ -179,7 +176,7 @@ fn regular_waves_reach_the_quasi_static_limit() {
 fn year_weighting_matches_hand_computation() {
     let f = files(SEA, FLOAT, &study_body());
     let mut s = study::load_study(&f.study).unwrap();
-    let r = output::run_study(&s, false).unwrap();
+    let r = wavepump::study::run::run_study(&s, false).unwrap();
     let (q0, q1) = (
         r.sea_states[0].mean_flow_m3_s,
         r.sea_states[1].mean_flow_m3_s,
@@ -212,7 +209,7 @@ fn writes_all_outputs() {
     );
     let s = study::load_study(&f.study).unwrap();
     let out = f.study.parent().unwrap().join("out");
-    let r = output::run_study(&s, false).unwrap();
+    let r = wavepump::study::run::run_study(&s, false).unwrap();
     output::write_study(&s, &r, &out).unwrap();
     for name in [
         "sea_states.csv",

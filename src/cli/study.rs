@@ -4,7 +4,7 @@ use clap::Args;
 use std::path::PathBuf;
 use wavepump::study::record_study::{self, RecordStudyResult};
 use wavepump::study::shard::{self, ShardOutcome, ShardSpec};
-use wavepump::study::{self, output, Study};
+use wavepump::study::{self, output, run, Study};
 
 /// Run a sea-state study: Monte Carlo over realisations of each sea state, regular-wave
 /// curves, the Hs x Tp matrix and the year.
@@ -83,7 +83,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         println!("wrote {}", out.display());
         return Ok(());
     }
-    let result = output::run_study(&st, true)?;
+    let result = run::run_study(&st, true)?;
     output::write_study(&st, &result, folder.path())?;
     folder.commit()?;
     print_scatter_summary(&st, &result);
@@ -92,7 +92,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
 }
 
 /// The terminal summary of a scatter study.
-pub fn print_scatter_summary(st: &Study, result: &output::StudyResult) {
+pub fn print_scatter_summary(st: &Study, result: &run::StudyResult) {
     println!(
         "{}: {} sea states x {} realisations of {} s at dt {} s ({})",
         st.name,

@@ -5,6 +5,7 @@ pub(crate) mod failpoint;
 pub mod output;
 pub mod page;
 pub mod plot;
+pub mod rows;
 pub mod serde_inf;
 pub mod serde_nan;
 #[cfg(all(test, target_os = "linux"))]

@@ -318,20 +318,52 @@ pub struct CsvFile {
 impl CsvFile {
     /// Starts `path` (its directory must exist) with the header `header`.
     pub fn create<S: AsRef<str>>(path: &Path, header: &[S]) -> Result<Self, OutputError> {
-        let (tmp, file) = create_temp_beside(path, "")?;
-        let writer = csv::WriterBuilder::new()
-            .terminator(csv::Terminator::Any(b'\n'))
-            .from_writer(io::BufWriter::new(file));
-        let mut f = CsvFile {
-            path: path.to_path_buf(),
-            tmp,
-            writer: Some(writer),
-            width: header.len(),
-            rows: 0,
-        };
+        let mut f = Self::start(path, b"", header.len())?;
         f.write_fields(header.iter().map(|h| h.as_ref()))?;
         f.rows = 0;
         Ok(f)
+    }
+
+    /// Starts `path` (its directory must exist) with the header of the row type `R` (its
+    /// fields, see [`crate::report::rows`]); rows are added with [`CsvFile::serialize`].
+    pub fn for_rows<R: Serialize + Default>(path: &Path) -> Result<Self, OutputError> {
+        let header = super::rows::header_of::<R>(path)?;
+        Self::start(path, &header, 0)
+    }
+
+    /// The temporary file beside `path`, `head` written, and a row writer of `width` fields.
+    fn start(path: &Path, head: &[u8], width: usize) -> Result<Self, OutputError> {
+        let (tmp, file) = create_temp_beside(path, "")?;
+        let mut buf = io::BufWriter::new(file);
+        let written = buf.write_all(head).map_err(|e| OutputError::io(&tmp, e));
+        if let Err(e) = written {
+            drop(buf);
+            let _ = fs::remove_file(&tmp);
+            return Err(e);
+        }
+        let writer = csv::WriterBuilder::new()
+            .has_headers(false)
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(buf);
+        Ok(CsvFile {
+            path: path.to_path_buf(),
+            tmp,
+            writer: Some(writer),
+            width,
+            rows: 0,
+        })
+    }
+
+    /// Appends the row `row` (a row type of [`crate::report::rows`], the type the file was
+    /// started [`CsvFile::for_rows`] with).
+    pub fn serialize<R: Serialize>(&mut self, row: &R) -> Result<(), OutputError> {
+        let w = self.writer.as_mut().expect("writer present until commit");
+        w.serialize(row).map_err(|source| OutputError::Csv {
+            path: self.path.clone(),
+            source,
+        })?;
+        self.rows += 1;
+        Ok(())
     }
 
     fn write_fields<I, T>(&mut self, fields: I) -> Result<(), OutputError>

@@ -55,7 +55,7 @@ fn run_job(job: &str, input: &Path, out: &Path) -> crate::Result<()> {
         "study" => {
             let st = crate::study::load_study(input)?;
             let folder = OutputFolder::begin_for(out, &st.input_files())?;
-            let r = crate::study::output::run_study(&st, false)?;
+            let r = crate::study::run::run_study(&st, false)?;
             crate::study::output::write_study(&st, &r, folder.path())?;
             folder.commit()?;
         }

@@ -9,7 +9,10 @@
 //! every record weighs 1); mean energy flux J; the power matrix = mean CW x mean J; the mean
 //! annual energy production `8766 h x sum(CW J frequency)` over the filled bins.
 
+use crate::report::output::OutputError;
+use crate::report::rows::{write_csv_with_header, Float};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// Hours per (Julian) year used by MHKiT's annual energy.
 const HOURS_PER_YEAR: f64 = 8766.0;
@@ -46,6 +49,49 @@ pub struct IecMatrices {
     pub energy_flux_mean_w_m: Vec<Vec<f64>>,
     pub power_w: Vec<Vec<f64>>,
     pub mean_annual_energy_production_kwh: f64,
+}
+
+/// A row of an IEC matrix file: the Hm0 centre, then one value per Te centre (the header,
+/// `hm0_m\te_s` and the Te centres, is data: written by [`IecMatrices::write`]).
+#[derive(Debug, Serialize)]
+struct IecRow {
+    hm0_m: Float,
+    cells: Vec<Float>,
+}
+
+impl IecMatrices {
+    /// The files of the matrices, with the matrix each holds.
+    fn files(&self) -> [(&'static str, &Vec<Vec<f64>>); 8] {
+        [
+            ("iec_capture_width_mean.csv", &self.capture_width_mean_m),
+            ("iec_capture_width_std.csv", &self.capture_width_std_m),
+            ("iec_capture_width_count.csv", &self.capture_width_count),
+            ("iec_capture_width_min.csv", &self.capture_width_min_m),
+            ("iec_capture_width_max.csv", &self.capture_width_max_m),
+            ("iec_frequency.csv", &self.frequency),
+            ("iec_wave_energy_flux_mean.csv", &self.energy_flux_mean_w_m),
+            ("iec_power_matrix.csv", &self.power_w),
+        ]
+    }
+
+    /// Writes the matrices into `out`: per file a first row `hm0_m\te_s` and the Te centres,
+    /// then one row per Hm0 centre.
+    pub(crate) fn write(&self, out: &Path) -> Result<(), OutputError> {
+        let mut header = vec!["hm0_m\\te_s".to_string()];
+        header.extend(self.te_centres_s.iter().map(|t| t.to_string()));
+        for (name, values) in self.files() {
+            let rows = self
+                .hm0_centres_m
+                .iter()
+                .zip(values)
+                .map(|(c, row)| IecRow {
+                    hm0_m: Float(*c),
+                    cells: row.iter().copied().map(Float).collect(),
+                });
+            write_csv_with_header(&out.join(name), &header, rows)?;
+        }
+        Ok(())
+    }
 }
 
 /// Centres `k size`, k = 1..=K, K the smallest (at least 2) whose last edge covers `max`.

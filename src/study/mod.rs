@@ -6,7 +6,8 @@
 //!   designs; deterministic parallel evaluation). The optimiser builds on it.
 //! * [`montecarlo`] — statistics per sea state across realisations.
 //! * [`transfer`] — regular-wave curves, the matrix, the year.
-//! * [`output`] — the files and plots of `wavepump study`; [`summary`] its `summary.json`.
+//! * [`run`] — the pipeline of a scatter study ([`run::run_study`]); [`output`] — its files
+//!   and plots; [`summary`] its `summary.json`.
 //! * [`records`] — record-by-record evaluation of `[[records]]` sea-state files;
 //!   [`continuity`] (availability, shortfall episodes, the shore tank), [`iec`] (IEC TS
 //!   62600-100 matrices as MHKiT), [`record_study`] (the record study's figures and files).
@@ -20,6 +21,7 @@ pub mod output;
 pub(crate) mod page;
 pub mod record_study;
 pub mod records;
+pub mod run;
 pub mod shard;
 pub mod summary;
 pub mod transfer;

@@ -1,410 +1,250 @@
-//! `wavepump study`: run a study and write its files (each written whole: temp then rename).
+//! The files of a scatter study (each written whole: temp then rename), from its
+//! [`StudyResult`] (computed by [`crate::study::run`]).
 //!
 //! Files (columns in `docs/study.md`): `sea_states.csv`, `matrix_flow.csv`,
 //! `matrix_power.csv`, `regular.csv` (when `[regular]` is given), `sample_timeseries.csv`,
 //! `summary.json`; plots (PNG + SVG) `matrix_flow`, `regular_flow`, `regular_power`,
-//! `sample_timeseries`.
+//! `sample_timeseries`. Every CSV is a row type here (`docs/contributing.md`).
 
-use crate::drive::Body;
-use crate::error::{Error, Result};
-use crate::report::output::{ensure_dir, format_f64, write_json_atomic, CsvTable, OutputError};
+use crate::error::Result;
+use crate::report::output::{ensure_dir, write_atomic, write_json_atomic, OutputError};
 use crate::report::page::write_page;
 use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series, SeriesStyle,
 };
-use crate::simulate::run_force_driven_memory;
+use crate::report::rows::{csv_text, write_csv, Float};
 use crate::study::config::Study;
-use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
-use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
+use crate::study::run::{SampleSeries, StudyResult};
 use crate::study::summary::StudySummary;
-use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::{Deserialize, Serialize};
-use std::io::IsTerminal;
+use crate::study::transfer::{MatrixCell, RegularPoint};
+use serde::Serialize;
 use std::path::Path;
-use std::time::Instant;
 
-/// Wall times and throughput of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Timing {
-    pub threads: usize,
-    pub excitation_s: f64,
-    pub monte_carlo_s: f64,
-    pub regular_s: f64,
-    pub total_s: f64,
-    /// Simulated hours of the Monte Carlo (after the ramps).
-    pub simulated_hours: f64,
-    /// Simulated hours per wall second of the Monte Carlo (synthesis + integration).
-    pub simulated_hours_per_wall_s: f64,
+/// A row of `sea_states.csv`: one sea state's Monte Carlo statistics.
+#[derive(Debug, Default, Serialize)]
+pub(crate) struct SeaStateRow<'a> {
+    index: u32,
+    name: &'a str,
+    hs_m: Float,
+    tp_s: Float,
+    probability: Float,
+    hours_per_year: Float,
+    realisations: usize,
+    mean_flow_m3_s: Float,
+    flow_ci95_m3_s: Float,
+    flow_std_m3_s: Float,
+    flow_p10_m3_s: Float,
+    flow_p50_m3_s: Float,
+    flow_p90_m3_s: Float,
+    mean_hydraulic_power_w: Float,
+    power_ci95_w: Float,
+    peak_rod_force_mean_n: Float,
+    peak_rod_force_p90_n: Float,
+    min_abs_chamber_pressure_pa: Float,
+    cavitation_time_fraction: Float,
+    impacts_per_hour: Float,
+    stuck_time_fraction: Float,
+    stroke_used_m: Float,
 }
 
-/// Everything a study produced.
-#[derive(Debug, Clone, Serialize)]
-pub struct StudyResult {
-    pub name: String,
-    pub year: YearSummary,
-    pub sea_states: Vec<SeaStateStats>,
-    pub matrix: Vec<MatrixCell>,
-    pub regular: Vec<RegularPoint>,
-    /// IEC TS 62600-100 matrices over the sea states (frequency = probability).
-    pub iec: IecMatrices,
-    /// The sample time series (written as CSV and plot, not in the summary).
-    #[serde(skip)]
-    pub sample: SampleSeries,
-    pub timing: Timing,
-}
-
-/// A progress bar with ETA on stderr (hidden unless `show` and stderr is a terminal).
-pub(crate) fn progress_bar(show: bool, len: usize, unit: &str, msg: &'static str) -> ProgressBar {
-    let bar = if show && std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}})"
-        ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_message(msg);
-    bar
-}
-
-/// Run the study's computations (no files). `progress`: show a bar on stderr when it is a
-/// terminal.
-pub fn run_study(study: &Study, progress: bool) -> Result<StudyResult> {
-    let t0 = Instant::now();
-    let settings = ExcitationSettings::of(&study.settings);
-    let drive = &study.drive;
-    let set =
-        build_excitation(&study.sea_states, &|f| drive.transfer(f), &settings).map_err(|e| {
-            Error::failed(
-                study.path.display().to_string(),
-                "building the excitation",
-                e,
-            )
-        })?;
-    let t1 = Instant::now();
-    let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
-    let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
-    let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar))
-        .map_err(|e| Error::failed(study.path.display().to_string(), "the Monte Carlo", e))?;
-    bar.finish_and_clear();
-    let t2 = Instant::now();
-    let hours = set.simulated_hours();
-    let mut r = scatter_result(
-        study,
-        stats,
-        Timing {
-            threads: rayon::current_num_threads(),
-            excitation_s: (t1 - t0).as_secs_f64(),
-            monte_carlo_s: (t2 - t1).as_secs_f64(),
-            regular_s: 0.0,
-            total_s: 0.0,
-            simulated_hours: hours,
-            simulated_hours_per_wall_s: hours / (t2 - t0).as_secs_f64(),
-        },
-    )?;
-    let t3 = Instant::now();
-    r.timing.regular_s = (t3 - t2).as_secs_f64();
-    r.timing.total_s = (t3 - t0).as_secs_f64();
-    Ok(r)
-}
-
-/// IEC TS 62600-100 matrices of a scatter study: one row per sea state (Hm0, Te and the
-/// energy flux of its spectrum, capture width = mean power / J), weighted by its probability.
-pub(crate) fn scatter_iec(study: &Study, stats: &[SeaStateStats]) -> Result<IecMatrices> {
-    let grid = crate::sea::sea_state::default_grid_hz();
-    let rows = study
-        .sea_states
-        .sea_states
-        .iter()
-        .zip(stats)
-        .map(|(st, s)| {
-            let spec = st.spectrum(&grid)?.spectrum;
-            let m = crate::sea::SpectralMetrics::of(&spec);
-            let j = crate::sea::metrics::wave_power_w_m(
-                &spec,
-                study.settings.water_depth_m,
-                crate::study::records::water_density(study),
-                study.pump.fluid.gravity_m_s2,
-            )?;
-            let cw = if j > 0.0 {
-                s.mean_hydraulic_power_w / j
-            } else {
-                0.0
-            };
-            Ok((m.hm0_m, m.te_s, cw, j, st.probability))
-        })
-        .collect::<crate::error::Result<Vec<_>>>()?;
-    Ok(crate::study::iec::matrices(&rows, study.iec))
-}
-
-/// The study's result from its per-state statistics: the year, the matrix, the IEC matrices
-/// and the regular-wave curves (computed here).
-pub(crate) fn scatter_result(
-    study: &Study,
-    stats: Vec<SeaStateStats>,
-    timing: Timing,
-) -> Result<StudyResult> {
-    let s = &study.settings;
-    let regular = match &study.regular {
-        Some(r) => regular_waves(
-            &study.pump,
-            &study.drive,
-            &r.heights_m,
-            &r.periods_s,
-            r.cycles,
-            s.dt_s,
-            s.ramp_s,
-        )?,
-        None => Vec::new(),
-    };
-    Ok(StudyResult {
-        name: study.name.clone(),
-        year: year(&stats, s.required_min_flow_m3_s),
-        matrix: matrix(&stats),
-        iec: scatter_iec(study, &stats)?,
-        sample: sample_series(study)?,
-        sea_states: stats,
-        regular,
-        timing,
-    })
-}
-
-fn record(t: &mut CsvTable, text: &[&str], nums: &[f64]) -> Result<()> {
-    let mut v: Vec<String> = text.iter().map(|s| s.to_string()).collect();
-    v.extend(nums.iter().map(|x| format_f64(*x)));
-    t.push_record(v)?;
-    Ok(())
-}
-
-/// The per-state table.
-pub fn sea_states_table(stats: &[SeaStateStats]) -> Result<CsvTable> {
-    // A leaking (clearance-sealed) pump adds `leakage_share` as the last column.
-    let leaking = stats.iter().any(|s| s.leakage_share.is_some());
-    let mut columns = vec![
-        "index",
-        "name",
-        "hs_m",
-        "tp_s",
-        "probability",
-        "hours_per_year",
-        "realisations",
-        "mean_flow_m3_s",
-        "flow_ci95_m3_s",
-        "flow_std_m3_s",
-        "flow_p10_m3_s",
-        "flow_p50_m3_s",
-        "flow_p90_m3_s",
-        "mean_hydraulic_power_w",
-        "power_ci95_w",
-        "peak_rod_force_mean_n",
-        "peak_rod_force_p90_n",
-        "min_abs_chamber_pressure_pa",
-        "cavitation_time_fraction",
-        "impacts_per_hour",
-        "stuck_time_fraction",
-        "stroke_used_m",
-    ];
-    if leaking {
-        columns.push("leakage_share");
-    }
-    let mut t = CsvTable::with_columns(&columns);
-    for s in stats {
-        let mut nums = vec![
-            s.hs_m,
-            s.tp_s,
-            s.probability,
-            s.hours_per_year,
-            s.realisations as f64,
-            s.mean_flow_m3_s,
-            s.flow_ci95_m3_s,
-            s.flow_std_m3_s,
-            s.flow_p10_m3_s,
-            s.flow_p50_m3_s,
-            s.flow_p90_m3_s,
-            s.mean_hydraulic_power_w,
-            s.power_ci95_w,
-            s.peak_rod_force_mean_n,
-            s.peak_rod_force_p90_n,
-            s.min_abs_chamber_pressure_pa,
-            s.cavitation_time_fraction,
-            s.impacts_per_hour,
-            s.stuck_time_fraction,
-            s.stroke_used_m,
-        ];
-        if leaking {
-            nums.push(s.leakage_share.unwrap_or(0.0));
+impl<'a> From<&'a SeaStateStats> for SeaStateRow<'a> {
+    fn from(s: &'a SeaStateStats) -> Self {
+        SeaStateRow {
+            index: s.index,
+            name: &s.name,
+            hs_m: Float(s.hs_m),
+            tp_s: Float(s.tp_s),
+            probability: Float(s.probability),
+            hours_per_year: Float(s.hours_per_year),
+            realisations: s.realisations,
+            mean_flow_m3_s: Float(s.mean_flow_m3_s),
+            flow_ci95_m3_s: Float(s.flow_ci95_m3_s),
+            flow_std_m3_s: Float(s.flow_std_m3_s),
+            flow_p10_m3_s: Float(s.flow_p10_m3_s),
+            flow_p50_m3_s: Float(s.flow_p50_m3_s),
+            flow_p90_m3_s: Float(s.flow_p90_m3_s),
+            mean_hydraulic_power_w: Float(s.mean_hydraulic_power_w),
+            power_ci95_w: Float(s.power_ci95_w),
+            peak_rod_force_mean_n: Float(s.peak_rod_force_mean_n),
+            peak_rod_force_p90_n: Float(s.peak_rod_force_p90_n),
+            min_abs_chamber_pressure_pa: Float(s.min_abs_chamber_pressure_pa),
+            cavitation_time_fraction: Float(s.cavitation_time_fraction),
+            impacts_per_hour: Float(s.impacts_per_hour),
+            stuck_time_fraction: Float(s.stuck_time_fraction),
+            stroke_used_m: Float(s.stroke_used_m),
         }
-        record(&mut t, &[&s.index.to_string(), &s.name], &nums)?;
     }
-    Ok(t)
 }
 
-/// Tidy matrix tables (flow, power).
-pub fn matrix_tables(cells: &[MatrixCell]) -> Result<(CsvTable, CsvTable)> {
-    let mut flow = CsvTable::with_columns(&[
-        "hs_m",
-        "tp_s",
-        "hours_per_year",
-        "states",
-        "count",
-        "mean_m3_s",
-        "ci95_m3_s",
-        "std_m3_s",
-        "p10_m3_s",
-        "p90_m3_s",
-    ]);
-    let mut power = CsvTable::with_columns(&[
-        "hs_m",
-        "tp_s",
-        "hours_per_year",
-        "states",
-        "count",
-        "mean_w",
-        "ci95_w",
-    ]);
-    for c in cells {
-        flow.push_row(&[
-            c.hs_m,
-            c.tp_s,
-            c.hours_per_year,
-            c.states as f64,
-            c.count as f64,
-            c.mean_flow_m3_s,
-            c.flow_ci95_m3_s,
-            c.flow_std_m3_s,
-            c.flow_p10_m3_s,
-            c.flow_p90_m3_s,
-        ])?;
-        power.push_row(&[
-            c.hs_m,
-            c.tp_s,
-            c.hours_per_year,
-            c.states as f64,
-            c.count as f64,
-            c.mean_power_w,
-            c.power_ci95_w,
-        ])?;
-    }
-    Ok((flow, power))
+/// The column a leaking (clearance-sealed) pump adds after a [`SeaStateRow`]: written as the
+/// row tuple `(SeaStateRow, LeakageColumn)` when any sea state has a leakage share.
+#[derive(Debug, Default, Serialize)]
+pub(crate) struct LeakageColumn {
+    leakage_share: Float,
 }
 
-/// The regular-wave table.
-pub(crate) fn regular_table(points: &[RegularPoint]) -> Result<CsvTable> {
-    let mut t = CsvTable::with_columns(&[
-        "height_m",
-        "period_s",
-        "force_amplitude_n",
-        "mean_flow_m3_s",
-        "mean_hydraulic_power_w",
-        "peak_rod_force_n",
-        "min_abs_chamber_pressure_pa",
-        "cavitation_time_fraction",
-        "impacts_per_hour",
-        "stuck_time_fraction",
-        "stroke_used_m",
-    ]);
-    for p in points {
+/// `sea_states.csv` as text (a leaking pump adds `leakage_share` as the last column).
+pub fn sea_states_csv(stats: &[SeaStateStats]) -> Result<String> {
+    if stats.iter().any(|s| s.leakage_share.is_some()) {
+        let rows = stats.iter().map(|s| {
+            let leak = LeakageColumn {
+                leakage_share: Float(s.leakage_share.unwrap_or(0.0)),
+            };
+            (SeaStateRow::from(s), leak)
+        });
+        return Ok(csv_text(rows)?);
+    }
+    Ok(csv_text(stats.iter().map(SeaStateRow::from))?)
+}
+
+/// The columns every cell row of the matrix tables starts with.
+#[derive(Debug, Default, Serialize)]
+struct CellKey {
+    hs_m: Float,
+    tp_s: Float,
+    hours_per_year: Float,
+    states: usize,
+    count: usize,
+}
+
+impl From<&MatrixCell> for CellKey {
+    fn from(c: &MatrixCell) -> Self {
+        CellKey {
+            hs_m: Float(c.hs_m),
+            tp_s: Float(c.tp_s),
+            hours_per_year: Float(c.hours_per_year),
+            states: c.states,
+            count: c.count,
+        }
+    }
+}
+
+/// The flow of a row of `matrix_flow.csv` (after its [`CellKey`]).
+#[derive(Debug, Default, Serialize)]
+struct CellFlow {
+    mean_m3_s: Float,
+    ci95_m3_s: Float,
+    std_m3_s: Float,
+    p10_m3_s: Float,
+    p90_m3_s: Float,
+}
+
+/// The power of a row of `matrix_power.csv` (after its [`CellKey`]).
+#[derive(Debug, Default, Serialize)]
+struct CellPower {
+    mean_w: Float,
+    ci95_w: Float,
+}
+
+/// The tidy matrix tables `matrix_flow.csv` and `matrix_power.csv`, as text.
+pub fn matrix_csvs(cells: &[MatrixCell]) -> Result<(String, String)> {
+    let flow = cells.iter().map(|c| {
+        let f = CellFlow {
+            mean_m3_s: Float(c.mean_flow_m3_s),
+            ci95_m3_s: Float(c.flow_ci95_m3_s),
+            std_m3_s: Float(c.flow_std_m3_s),
+            p10_m3_s: Float(c.flow_p10_m3_s),
+            p90_m3_s: Float(c.flow_p90_m3_s),
+        };
+        (CellKey::from(c), f)
+    });
+    let power = cells.iter().map(|c| {
+        let p = CellPower {
+            mean_w: Float(c.mean_power_w),
+            ci95_w: Float(c.power_ci95_w),
+        };
+        (CellKey::from(c), p)
+    });
+    Ok((csv_text(flow)?, csv_text(power)?))
+}
+
+/// A row of `regular.csv`: one regular wave.
+#[derive(Debug, Default, Serialize)]
+struct RegularRow {
+    height_m: Float,
+    period_s: Float,
+    force_amplitude_n: Float,
+    mean_flow_m3_s: Float,
+    mean_hydraulic_power_w: Float,
+    peak_rod_force_n: Float,
+    min_abs_chamber_pressure_pa: Float,
+    cavitation_time_fraction: Float,
+    impacts_per_hour: Float,
+    stuck_time_fraction: Float,
+    stroke_used_m: Float,
+}
+
+impl From<&RegularPoint> for RegularRow {
+    fn from(p: &RegularPoint) -> Self {
         let s = &p.stats;
-        t.push_row(&[
-            p.height_m,
-            p.period_s,
-            p.force_amplitude_n,
-            s.mean_flow_m3_s,
-            s.mean_hydraulic_power_w,
-            s.peak_rod_force_n,
-            s.min_abs_chamber_pressure_pa,
-            s.cavitation_time_fraction,
-            s.impacts_per_hour,
-            s.stuck_time_fraction,
-            s.stroke_used_m,
-        ])?;
+        RegularRow {
+            height_m: Float(p.height_m),
+            period_s: Float(p.period_s),
+            force_amplitude_n: Float(p.force_amplitude_n),
+            mean_flow_m3_s: Float(s.mean_flow_m3_s),
+            mean_hydraulic_power_w: Float(s.mean_hydraulic_power_w),
+            peak_rod_force_n: Float(s.peak_rod_force_n),
+            min_abs_chamber_pressure_pa: Float(s.min_abs_chamber_pressure_pa),
+            cavitation_time_fraction: Float(s.cavitation_time_fraction),
+            impacts_per_hour: Float(s.impacts_per_hour),
+            stuck_time_fraction: Float(s.stuck_time_fraction),
+            stroke_used_m: Float(s.stroke_used_m),
+        }
     }
-    Ok(t)
 }
 
-/// The sample time series: realisation 0 of the most frequent sea state (the first of
-/// equals), its first `[outputs] sample_time_series_s`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SampleSeries {
-    /// Index and name of the sea state.
-    pub state: (usize, String),
-    pub elevation_m: Vec<f64>,
-    pub wave_force_n: Vec<f64>,
-    /// The pump's samples of the force-driven run.
-    pub samples: Vec<crate::series::Sample>,
+/// A row of `sample_timeseries.csv` (absolute chamber pressures).
+#[derive(Debug, Default, Serialize)]
+struct SampleRow {
+    time_s: Float,
+    elevation_m: Float,
+    wave_force_n: Float,
+    rod_force_n: Float,
+    position_m: Float,
+    velocity_m_s: Float,
+    flow_m3_s: Float,
+    p1_abs_pa: Float,
+    p2_abs_pa: Float,
 }
 
-/// Compute the [`SampleSeries`] of a scatter study.
-pub(crate) fn sample_series(study: &Study) -> Result<SampleSeries> {
-    let s = &study.settings;
-    let (si, st) = study
-        .sea_states
-        .sea_states
+/// The rows of the sample time series (`p_atm` added to the chamber pressures).
+fn sample_rows(sample: &SampleSeries, p_atm: f64) -> impl Iterator<Item = SampleRow> + '_ {
+    let (eta, force) = (&sample.elevation_m, &sample.wave_force_n);
+    sample
+        .samples
         .iter()
-        .enumerate()
-        .max_by(|a, b| {
-            a.1.hours_per_year
-                .total_cmp(&b.1.hours_per_year)
-                .then(b.0.cmp(&a.0))
+        .zip(eta)
+        .zip(force)
+        .map(move |((smp, eta), force)| SampleRow {
+            time_s: Float(smp.time_s),
+            elevation_m: Float(*eta),
+            wave_force_n: Float(*force),
+            rod_force_n: Float(smp.force_n),
+            position_m: Float(smp.position_m),
+            velocity_m_s: Float(smp.velocity_m_s),
+            flow_m3_s: Float(smp.flow_m3_s),
+            p1_abs_pa: Float(smp.p1_pa + p_atm),
+            p2_abs_pa: Float(smp.p2_pa + p_atm),
         })
-        .ok_or_else(|| {
-            Error::data(
-                &study.settings.sea_states_file,
-                "sea_state",
-                "no sea states",
-            )
-        })?;
-    let spec = st.spectrum(&crate::sea::sea_state::default_grid_hz())?;
-    let real = ExcitationSettings::of(s).realisation(&spec.spectrum, st, 0)?;
-    let n =
-        ((study.outputs.sample_time_series_s / s.dt_s).round() as usize + 1).min(real.n_samples());
-    let mut eta = real.elevation_m();
-    let mut force = real.synthesise(|f| study.drive.transfer(f));
-    crate::sea::ramp(&mut eta, s.ramp_s, s.dt_s);
-    crate::sea::ramp(&mut force, s.ramp_s, s.dt_s);
-    eta.truncate(n);
-    force.truncate(n);
-    let ballast = study.pump.params.piston_mass_kg * study.pump.fluid.gravity_m_s2;
-    let applied: Vec<f64> = force.iter().map(|f| f + ballast).collect();
-    let (_, tp_s) = crate::study::evaluate::hs_tp_of(&st.spectrum, &spec.spectrum);
-    let body = study.drive.body(tp_s);
-    let run = run_force_driven_memory(
-        &study.pump,
-        body.terms,
-        body.memory.as_ref(),
-        &applied,
-        s.dt_s,
-        0.0,
-        0.0,
-        false,
-    );
-    Ok(SampleSeries {
-        state: (si, st.name.clone()),
-        elevation_m: eta,
-        wave_force_n: force,
-        samples: run.samples,
-    })
 }
 
 /// Write every output of a scatter study into `out` (nothing is computed here).
 pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> Result<()> {
     ensure_dir(out)?;
-    sea_states_table(&result.sea_states)?.write_atomic(&out.join("sea_states.csv"))?;
-    let (mf, mp) = matrix_tables(&result.matrix)?;
-    mf.write_atomic(&out.join("matrix_flow.csv"))?;
-    mp.write_atomic(&out.join("matrix_power.csv"))?;
+    let text = |name: &str, csv: String| write_atomic(&out.join(name), csv.as_bytes());
+    text("sea_states.csv", sea_states_csv(&result.sea_states)?)?;
+    let (flow, power) = matrix_csvs(&result.matrix)?;
+    text("matrix_flow.csv", flow)?;
+    text("matrix_power.csv", power)?;
     if !result.regular.is_empty() {
-        regular_table(&result.regular)?.write_atomic(&out.join("regular.csv"))?;
+        let rows = result.regular.iter().map(RegularRow::from);
+        write_csv(&out.join("regular.csv"), rows)?;
     }
-    crate::study::record_study::write_iec(&result.iec, out)?;
+    result.iec.write(out)?;
     let p_atm = study.pump.fluid.atmospheric_pressure_pa;
-    sample_table(&result.sample, p_atm)?.write_atomic(&out.join("sample_timeseries.csv"))?;
+    let samples = sample_rows(&result.sample, p_atm);
+    write_csv(&out.join("sample_timeseries.csv"), samples)?;
     if study.outputs.plots {
         matrix_plot(study, &result.matrix, out)?;
         if let Some(r) = &study.regular {
@@ -423,36 +263,6 @@ pub fn write_study(study: &Study, result: &StudyResult, out: &Path) -> Result<()
     write_json_atomic(&path, &summary)?;
     write_page(&crate::study::page::scatter_page(study, &summary)?, out)?;
     Ok(())
-}
-
-/// The sample time series table (absolute chamber pressures: `p_atm` added).
-fn sample_table(sample: &SampleSeries, p_atm: f64) -> Result<CsvTable> {
-    let mut ts = CsvTable::with_columns(&[
-        "time_s",
-        "elevation_m",
-        "wave_force_n",
-        "rod_force_n",
-        "position_m",
-        "velocity_m_s",
-        "flow_m3_s",
-        "p1_abs_pa",
-        "p2_abs_pa",
-    ]);
-    let (eta, force) = (&sample.elevation_m, &sample.wave_force_n);
-    for ((smp, eta), force) in sample.samples.iter().zip(eta).zip(force) {
-        ts.push_row(&[
-            smp.time_s,
-            *eta,
-            *force,
-            smp.force_n,
-            smp.position_m,
-            smp.velocity_m_s,
-            smp.flow_m3_s,
-            smp.p1_pa + p_atm,
-            smp.p2_pa + p_atm,
-        ])?;
-    }
-    Ok(ts)
 }
 
 /// The distinct values of `v` (to 1e-6), sorted.

@@ -3,11 +3,10 @@
 //! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
 
 use crate::error::{Error, Result};
-use crate::report::output::{
-    ensure_dir, format_f64, write_json_atomic, CsvFile, CsvTable, OutputError,
-};
+use crate::report::output::{ensure_dir, write_json_atomic, CsvFile, OutputError};
 use crate::report::page::write_page;
 use crate::report::plot::{bar_chart, line_plot, BarChart, LinePlot, Series};
+use crate::report::rows::{write_csv, Float};
 use crate::sea::records::{Gap, RecordSet, SelectedInfo, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
 use crate::study::config::Study;
@@ -16,7 +15,7 @@ use crate::study::continuity::{
     EPISODE_BINS_H,
 };
 use crate::study::iec::{matrices, IecMatrices};
-use crate::study::records::{evaluate_records, RecordRow, RECORD_FIGURE_COLUMNS};
+use crate::study::records::{evaluate_records, RecordFigures, RecordRow};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -141,7 +140,7 @@ fn plot_series(rows: &[RecordRow], level: &[f64]) -> Vec<(f64, f64, f64)> {
 pub fn run_record_study(study: &Study, progress: bool) -> Result<RecordStudyResult> {
     let set = record_set(study)?;
     let t0 = std::time::Instant::now();
-    let bar = crate::study::output::progress_bar(progress, set.records.len(), "records", "records");
+    let bar = crate::study::run::progress_bar(progress, set.records.len(), "records", "records");
     let rows = evaluate_records(study, set, 0..set.records.len(), Some(&bar))?;
     bar.finish_and_clear();
     let timing = record_timing(study, rows.len(), t0.elapsed().as_secs_f64());
@@ -241,54 +240,99 @@ pub(crate) fn record_result(
     }
 }
 
+/// The columns of a `records.csv` row after its record's figures.
+#[derive(Debug, Default, Serialize)]
+struct RecordTail {
+    /// 1 when the mean flow is below the required minimum, else 0.
+    shortfall: u8,
+    tank_level_m3: Float,
+}
+
+/// The time column of a `records.csv` row.
+#[derive(Debug, Default, Serialize)]
+struct RecordTime {
+    time_utc: String,
+}
+
 /// `records.csv`, streamed row by row to disk (a table in memory would cost about 1.2 KB per
-/// record: a String per field).
+/// record: a String per field). A row is `(RecordTime, RecordFigures, RecordTail)`.
 fn write_records_csv(r: &RecordStudyResult, path: &Path) -> Result<()> {
-    let header: Vec<&str> = std::iter::once("time_utc")
-        .chain(RECORD_FIGURE_COLUMNS)
-        .chain(["shortfall", "tank_level_m3"])
-        .collect();
-    let mut f = CsvFile::create(path, &header)?;
-    let mut v: Vec<String> = Vec::with_capacity(header.len());
+    type Row = (RecordTime, RecordFigures, RecordTail);
+    let mut f = CsvFile::for_rows::<Row>(path)?;
     for (row, level) in r.rows.iter().zip(&r.tank_level_m3) {
-        v.clear();
-        v.push(row.time_utc());
-        v.extend(row.figures().iter().map(|x| format_f64(*x)));
-        v.push(if row.shortfall { "1" } else { "0" }.into());
-        v.push(format_f64(*level));
-        f.write_record(&v)?;
+        let time = RecordTime {
+            time_utc: row.time_utc(),
+        };
+        let tail = RecordTail {
+            shortfall: u8::from(row.shortfall),
+            tank_level_m3: Float(*level),
+        };
+        f.serialize(&(time, RecordFigures::from(row), tail))?;
     }
     f.commit()?;
     Ok(())
 }
 
-/// An IEC matrix: first row `hm0_m\te_s` and the Te centres, then one row per Hm0 centre.
-pub(crate) fn iec_table(m: &IecMatrices, values: &[Vec<f64>]) -> Result<CsvTable> {
-    let mut h = vec!["hm0_m\\te_s".to_string()];
-    h.extend(m.te_centres_s.iter().map(|t| format_f64(*t)));
-    let mut t = CsvTable::new(h);
-    for (c, row) in m.hm0_centres_m.iter().zip(values) {
-        let mut v = vec![*c];
-        v.extend(row);
-        t.push_row(&v)?;
-    }
-    Ok(t)
+/// A row of `flow_duration.csv`.
+#[derive(Debug, Default, Serialize)]
+struct FlowDurationRow {
+    exceedance_share: Float,
+    flow_m3_s: Float,
 }
 
-/// Write the IEC matrices of `m` into `out`.
-pub(crate) fn write_iec(m: &IecMatrices, out: &Path) -> Result<()> {
-    for (name, v) in [
-        ("iec_capture_width_mean.csv", &m.capture_width_mean_m),
-        ("iec_capture_width_std.csv", &m.capture_width_std_m),
-        ("iec_capture_width_count.csv", &m.capture_width_count),
-        ("iec_capture_width_min.csv", &m.capture_width_min_m),
-        ("iec_capture_width_max.csv", &m.capture_width_max_m),
-        ("iec_frequency.csv", &m.frequency),
-        ("iec_wave_energy_flux_mean.csv", &m.energy_flux_mean_w_m),
-        ("iec_power_matrix.csv", &m.power_w),
-    ] {
-        iec_table(m, v)?.write_atomic(&out.join(name))?;
+/// A row of `shortfall_episodes.csv`.
+#[derive(Debug, Default, Serialize)]
+struct EpisodeRow {
+    start_utc: String,
+    records: usize,
+    hours: Float,
+    month: u32,
+}
+
+/// A row of `monthly.csv`.
+#[derive(Debug, Default, Serialize)]
+struct MonthRow {
+    month: u32,
+    hours: Float,
+    availability: Float,
+    mean_flow_m3_s: Float,
+    shortfall_episodes: usize,
+}
+
+impl From<&MonthFigures> for MonthRow {
+    fn from(m: &MonthFigures) -> Self {
+        MonthRow {
+            month: m.month,
+            hours: Float(m.hours),
+            availability: Float(m.availability),
+            mean_flow_m3_s: Float(m.mean_flow_m3_s),
+            shortfall_episodes: m.shortfall_episodes,
+        }
     }
+}
+
+/// `records.csv`, `flow_duration.csv`, `shortfall_episodes.csv`, `monthly.csv` and the IEC
+/// matrices into `out`.
+fn write_tables(r: &RecordStudyResult, out: &Path) -> Result<()> {
+    write_records_csv(r, &out.join("records.csv"))?;
+    let fd = r.flow_duration.iter().map(|(p, q)| FlowDurationRow {
+        exceedance_share: Float(*p),
+        flow_m3_s: Float(*q),
+    });
+    write_csv(&out.join("flow_duration.csv"), fd)?;
+    let episodes = r.episodes.iter().map(|e| {
+        let t = r.rows[e.first].time_s;
+        EpisodeRow {
+            start_utc: format_iso8601(t),
+            records: e.records,
+            hours: Float(e.hours),
+            month: month_of(t),
+        }
+    });
+    write_csv(&out.join("shortfall_episodes.csv"), episodes)?;
+    let months = r.summary.monthly.iter().map(MonthRow::from);
+    write_csv(&out.join("monthly.csv"), months)?;
+    r.iec.write(out)?;
     Ok(())
 }
 
@@ -430,41 +474,7 @@ fn write_bar_plots(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<(
 /// Write every output of a record study into `out`.
 pub fn write_record_study(study: &Study, r: &RecordStudyResult, out: &Path) -> Result<()> {
     ensure_dir(out)?;
-    write_records_csv(r, &out.join("records.csv"))?;
-    let mut fd = CsvTable::with_columns(&["exceedance_share", "flow_m3_s"]);
-    for (p, q) in &r.flow_duration {
-        fd.push_row(&[*p, *q])?;
-    }
-    fd.write_atomic(&out.join("flow_duration.csv"))?;
-    let mut ep = CsvTable::with_columns(&["start_utc", "records", "hours", "month"]);
-    for e in &r.episodes {
-        let t = r.rows[e.first].time_s;
-        ep.push_record(vec![
-            format_iso8601(t),
-            e.records.to_string(),
-            format_f64(e.hours),
-            month_of(t).to_string(),
-        ])?;
-    }
-    ep.write_atomic(&out.join("shortfall_episodes.csv"))?;
-    let mut mt = CsvTable::with_columns(&[
-        "month",
-        "hours",
-        "availability",
-        "mean_flow_m3_s",
-        "shortfall_episodes",
-    ]);
-    for m in &r.summary.monthly {
-        mt.push_row(&[
-            m.month as f64,
-            m.hours,
-            m.availability,
-            m.mean_flow_m3_s,
-            m.shortfall_episodes as f64,
-        ])?;
-    }
-    mt.write_atomic(&out.join("monthly.csv"))?;
-    write_iec(&r.iec, out)?;
+    write_tables(r, out)?;
     if study.outputs.plots {
         write_plots(study, r, out)?;
     }

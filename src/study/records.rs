@@ -8,6 +8,7 @@ use crate::drive::bem::RANGE_TOLERANCE;
 use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
 use crate::pump::Pump;
+use crate::report::rows::Float;
 use crate::sea::metrics::{wave_power_w_m, SpectralMetrics};
 use crate::sea::records::{RecordSea, RecordSet, SeaRecord};
 use crate::sea::utc::{check_record_time, format_iso8601, RECORD_TIMES};
@@ -45,20 +46,41 @@ pub struct RecordRow {
     pub shortfall: bool,
 }
 
-/// The figures of a [`RecordRow`] between its time and its shortfall flag, in the column
-/// order of `records.csv` and of the shard files (one list for both).
-pub const RECORD_FIGURE_COLUMNS: [&str; 10] = [
-    "hm0_m",
-    "te_s",
-    "tp_s",
-    "energy_flux_w_m",
-    "duration_weight_s",
-    "mean_flow_m3_s",
-    "mean_power_w",
-    "capture_width_m",
-    "peak_rod_force_n",
-    "cavitation_share",
-];
+/// The figures of a [`RecordRow`] between its time and its shortfall flag: the columns of
+/// `records.csv` and of the shard files (one row type for both, `docs/study.md`).
+#[derive(Debug, Default, Serialize)]
+pub(crate) struct RecordFigures {
+    hm0_m: Float,
+    te_s: Float,
+    tp_s: Float,
+    energy_flux_w_m: Float,
+    duration_weight_s: Float,
+    mean_flow_m3_s: Float,
+    mean_power_w: Float,
+    capture_width_m: Float,
+    peak_rod_force_n: Float,
+    cavitation_share: Float,
+}
+
+/// How many [`RecordFigures`] a row has.
+pub(crate) const RECORD_FIGURES: usize = 10;
+
+impl From<&RecordRow> for RecordFigures {
+    fn from(r: &RecordRow) -> Self {
+        RecordFigures {
+            hm0_m: Float(r.hm0_m),
+            te_s: Float(r.te_s),
+            tp_s: Float(r.tp_s),
+            energy_flux_w_m: Float(r.energy_flux_w_m),
+            duration_weight_s: Float(r.duration_weight_s),
+            mean_flow_m3_s: Float(r.mean_flow_m3_s),
+            mean_power_w: Float(r.mean_power_w),
+            capture_width_m: Float(r.capture_width_m),
+            peak_rod_force_n: Float(r.peak_rod_force_n),
+            cavitation_share: Float(r.cavitation_share),
+        }
+    }
+}
 
 impl RecordRow {
     /// `YYYY-MM-DDThh:mm:ssZ`.
@@ -66,26 +88,11 @@ impl RecordRow {
         format_iso8601(self.time_s)
     }
 
-    /// The figures in the order of [`RECORD_FIGURE_COLUMNS`].
-    pub fn figures(&self) -> [f64; RECORD_FIGURE_COLUMNS.len()] {
-        [
-            self.hm0_m,
-            self.te_s,
-            self.tp_s,
-            self.energy_flux_w_m,
-            self.duration_weight_s,
-            self.mean_flow_m3_s,
-            self.mean_power_w,
-            self.capture_width_m,
-            self.peak_rod_force_n,
-            self.cavitation_share,
-        ]
-    }
-
-    /// The row of `time_s`, the `figures` of [`RecordRow::figures`] and `shortfall`.
+    /// The row of `time_s`, the `figures` in the column order of [`RecordFigures`] and
+    /// `shortfall` (a shard file's row read back).
     pub(crate) fn from_figures(
         time_s: i64,
-        figures: [f64; RECORD_FIGURE_COLUMNS.len()],
+        figures: [f64; RECORD_FIGURES],
         shortfall: bool,
     ) -> RecordRow {
         let [hm0_m, te_s, tp_s, energy_flux_w_m, duration_weight_s, mean_flow_m3_s, mean_power_w, capture_width_m, peak_rod_force_n, cavitation_share] =
@@ -422,4 +429,25 @@ fn evaluate_chunk(
         })
         .collect();
     rows.into_iter().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::rows::{columns_of, fields_of};
+
+    /// A row written as [`RecordFigures`] and read back with [`RecordRow::from_figures`] is
+    /// the same row: the two share one column order (the shard files depend on it).
+    #[test]
+    fn record_figures_read_back_in_their_column_order() {
+        let figures: [f64; RECORD_FIGURES] = std::array::from_fn(|i| 0.5 + i as f64);
+        let row = RecordRow::from_figures(1_000_000_020, figures, true);
+        let text = fields_of(&RecordFigures::from(&row)).unwrap();
+        let back: Vec<f64> = text.iter().map(|t| t.parse().unwrap()).collect();
+        assert_eq!(back, figures);
+        assert_eq!(columns_of::<RecordFigures>().len(), RECORD_FIGURES);
+        assert_eq!(columns_of::<RecordFigures>()[0], "hm0_m");
+        assert_eq!(row.hm0_m, 0.5);
+        assert_eq!(row.cavitation_share, 9.5);
+    }
 }

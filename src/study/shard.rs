@@ -10,7 +10,8 @@
 
 use crate::content_hash::{FileHash, Hasher};
 use crate::error::{Error, Result};
-use crate::report::output::{format_f64, write_json_atomic};
+use crate::report::output::write_json_atomic;
+use crate::report::rows::{self, fields_of, Float};
 use crate::sea::records::{RecordSet, SeaRecord};
 use crate::sea::utc::format_iso8601;
 use crate::sea::SeaStateSet;
@@ -19,11 +20,12 @@ use crate::study::evaluate::sea_state_stats;
 use crate::study::evaluate::{
     build_excitation, evaluate_items, ExcitationSettings, RealisationStats, StateExcitation,
 };
-use crate::study::output::{progress_bar, scatter_result, write_study, Timing};
+use crate::study::output::write_study;
 use crate::study::record_study::{
     record_result, record_set, record_timing, write_record_study, RecordStudyResult,
 };
-use crate::study::records::{evaluate_records, RecordRow, RECORD_FIGURE_COLUMNS};
+use crate::study::records::{evaluate_records, RecordFigures, RecordRow, RECORD_FIGURES};
+use crate::study::run::{progress_bar, scatter_result, StudyResult, Timing};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -294,53 +296,68 @@ pub(crate) fn rows_hash(rows: &[Vec<String>]) -> String {
     h.finish()
 }
 
-/// The columns of a records shard: the time, the figures, the shortfall flag.
-fn record_columns() -> Vec<String> {
-    std::iter::once("time_s")
-        .chain(RECORD_FIGURE_COLUMNS)
-        .chain(["shortfall"])
-        .map(String::from)
-        .collect()
+/// The time column of a records shard row.
+#[derive(Debug, Default, Serialize)]
+struct ShardTime {
+    time_s: i64,
 }
 
-const STATS_COLUMNS: [&str; 11] = [
-    "mean_flow_m3_s",
-    "mean_hydraulic_power_w",
-    "peak_rod_force_n",
-    "min_abs_chamber_pressure_pa",
-    "min_free_chamber_pressure_pa",
-    "cavitation_time_fraction",
-    "impacts_per_hour",
-    "stuck_time_fraction",
-    "stroke_used_m",
-    "duration_s",
-    "leakage_share",
-];
-
-fn record_fields(r: &RecordRow) -> Vec<String> {
-    std::iter::once(r.time_s.to_string())
-        .chain(r.figures().iter().map(|x| format_f64(*x)))
-        .chain([u8::from(r.shortfall).to_string()])
-        .collect()
+/// The last column of a records shard row: 1 when short of the required flow, else 0.
+#[derive(Debug, Default, Serialize)]
+struct ShardShortfall {
+    shortfall: u8,
 }
 
-fn stats_fields(s: &RealisationStats) -> Vec<String> {
-    [
-        s.mean_flow_m3_s,
-        s.mean_hydraulic_power_w,
-        s.peak_rod_force_n,
-        s.min_abs_chamber_pressure_pa,
-        s.min_free_chamber_pressure_pa,
-        s.cavitation_time_fraction,
-        s.impacts_per_hour,
-        s.stuck_time_fraction,
-        s.stroke_used_m,
-        s.duration_s,
-        s.leakage_share,
-    ]
-    .iter()
-    .map(|x| format_f64(*x))
-    .collect()
+/// A row of a records shard: the time, the figures of `records.csv`, the shortfall flag.
+type RecordShardRow = (ShardTime, RecordFigures, ShardShortfall);
+
+/// A row of a scatter shard: one (sea state, realisation) item's statistics.
+#[derive(Debug, Default, Serialize)]
+struct StatsRow {
+    mean_flow_m3_s: Float,
+    mean_hydraulic_power_w: Float,
+    peak_rod_force_n: Float,
+    min_abs_chamber_pressure_pa: Float,
+    min_free_chamber_pressure_pa: Float,
+    cavitation_time_fraction: Float,
+    impacts_per_hour: Float,
+    stuck_time_fraction: Float,
+    stroke_used_m: Float,
+    duration_s: Float,
+    leakage_share: Float,
+}
+
+/// How many columns a [`StatsRow`] has.
+const STATS_COUNT: usize = 11;
+
+impl From<&RealisationStats> for StatsRow {
+    fn from(s: &RealisationStats) -> Self {
+        StatsRow {
+            mean_flow_m3_s: Float(s.mean_flow_m3_s),
+            mean_hydraulic_power_w: Float(s.mean_hydraulic_power_w),
+            peak_rod_force_n: Float(s.peak_rod_force_n),
+            min_abs_chamber_pressure_pa: Float(s.min_abs_chamber_pressure_pa),
+            min_free_chamber_pressure_pa: Float(s.min_free_chamber_pressure_pa),
+            cavitation_time_fraction: Float(s.cavitation_time_fraction),
+            impacts_per_hour: Float(s.impacts_per_hour),
+            stuck_time_fraction: Float(s.stuck_time_fraction),
+            stroke_used_m: Float(s.stroke_used_m),
+            duration_s: Float(s.duration_s),
+            leakage_share: Float(s.leakage_share),
+        }
+    }
+}
+
+fn record_fields(r: &RecordRow) -> Result<Vec<String>> {
+    let time = ShardTime { time_s: r.time_s };
+    let flag = ShardShortfall {
+        shortfall: u8::from(r.shortfall),
+    };
+    Ok(fields_of(&(time, RecordFigures::from(r), flag))?)
+}
+
+fn stats_fields(s: &RealisationStats) -> Result<Vec<String>> {
+    Ok(fields_of(&StatsRow::from(s))?)
 }
 
 /// The documented range of a shard column: a finite number from `lo` (excluded when
@@ -391,8 +408,8 @@ impl Bound {
     }
 }
 
-/// The ranges of [`RECORD_FIGURE_COLUMNS`] in a records shard (`docs/shards.md`).
-const RECORD_BOUNDS: [Bound; RECORD_FIGURE_COLUMNS.len()] = [
+/// The ranges of the [`RecordFigures`] columns in a records shard (`docs/shards.md`).
+const RECORD_BOUNDS: [Bound; RECORD_FIGURES] = [
     Bound::closed(0.0, 30.0),
     Bound::closed(0.0, 100.0),
     Bound::closed(0.0, 100.0),
@@ -405,8 +422,8 @@ const RECORD_BOUNDS: [Bound; RECORD_FIGURE_COLUMNS.len()] = [
     Bound::FRACTION,
 ];
 
-/// The ranges of [`STATS_COLUMNS`] for `study` (`docs/shards.md`).
-fn stats_bounds(study: &Study) -> [Bound; STATS_COLUMNS.len()] {
+/// The ranges of the [`StatsRow`] columns for `study` (`docs/shards.md`).
+fn stats_bounds(study: &Study) -> [Bound; STATS_COUNT] {
     [
         Bound::closed(0.0, 10.0),
         Bound::NON_NEGATIVE,
@@ -439,7 +456,7 @@ impl RowAt<'_> {
     }
 
     /// The numbers of `fields`, each finite and inside the bound of its column.
-    fn numbers(&self, fields: &[String], columns: &[&str], bounds: &[Bound]) -> Result<Vec<f64>> {
+    fn numbers(&self, fields: &[String], columns: &[String], bounds: &[Bound]) -> Result<Vec<f64>> {
         fields
             .iter()
             .zip(columns.iter().zip(bounds))
@@ -463,7 +480,7 @@ impl RowAt<'_> {
 /// A records row, checked against the study's record `rec` (time, weight) and itself
 /// (capture width P/J, shortfall below `required_min`).
 fn record_of(at: &RowAt, f: &[String], rec: &SeaRecord, required_min: f64) -> Result<RecordRow> {
-    let n = RECORD_FIGURE_COLUMNS.len();
+    let n = RECORD_FIGURES;
     at.count(f, n + 2)?;
     let time_s: i64 = f[0]
         .parse()
@@ -479,8 +496,12 @@ fn record_of(at: &RowAt, f: &[String], rec: &SeaRecord, required_min: f64) -> Re
             ),
         ));
     }
-    let v = at.numbers(&f[1..=n], &RECORD_FIGURE_COLUMNS, &RECORD_BOUNDS)?;
-    let mut figures = [0.0; RECORD_FIGURE_COLUMNS.len()];
+    let v = at.numbers(
+        &f[1..=n],
+        &columns_of(ShardKind::Records)[1..=n],
+        &RECORD_BOUNDS,
+    )?;
+    let mut figures = [0.0; RECORD_FIGURES];
     figures.copy_from_slice(&v);
     let row = RecordRow::from_figures(time_s, figures, f[n + 1] == "1");
     if row.duration_weight_s.to_bits() != rec.weight_s.to_bits() {
@@ -513,13 +534,9 @@ fn record_of(at: &RowAt, f: &[String], rec: &SeaRecord, required_min: f64) -> Re
     Ok(row)
 }
 
-fn stats_of(
-    at: &RowAt,
-    f: &[String],
-    bounds: &[Bound; STATS_COLUMNS.len()],
-) -> Result<RealisationStats> {
-    at.count(f, STATS_COLUMNS.len())?;
-    let v = at.numbers(f, &STATS_COLUMNS, bounds)?;
+fn stats_of(at: &RowAt, f: &[String], bounds: &[Bound; STATS_COUNT]) -> Result<RealisationStats> {
+    at.count(f, STATS_COUNT)?;
+    let v = at.numbers(f, &columns_of(ShardKind::Scatter), bounds)?;
     Ok(RealisationStats {
         mean_flow_m3_s: v[0],
         mean_hydraulic_power_w: v[1],
@@ -573,8 +590,8 @@ pub fn run_shard(
             let rows = evaluate_records(study, set, range.clone(), Some(&bar))?;
             (
                 ShardKind::Records,
-                record_columns(),
-                rows.iter().map(record_fields).collect(),
+                columns_of(ShardKind::Records),
+                rows.iter().map(record_fields).collect::<Result<_>>()?,
             )
         }
         None => {
@@ -591,8 +608,8 @@ pub fn run_shard(
             let stats = evaluate_items(&study.pump, &bodies, &set, range.clone(), Some(&bar))?;
             (
                 ShardKind::Scatter,
-                STATS_COLUMNS.map(String::from).to_vec(),
-                stats.iter().map(stats_fields).collect(),
+                columns_of(ShardKind::Scatter),
+                stats.iter().map(stats_fields).collect::<Result<_>>()?,
             )
         }
     };
@@ -729,11 +746,11 @@ pub(crate) fn check_set(files: &[PathBuf]) -> Result<Vec<(PathBuf, ShardFile)>> 
     Ok(shards)
 }
 
-/// The columns of a shard of `kind`.
+/// The columns of a shard of `kind`: the fields of its row type.
 fn columns_of(kind: ShardKind) -> Vec<String> {
     match kind {
-        ShardKind::Records => record_columns(),
-        ShardKind::Scatter => STATS_COLUMNS.map(String::from).to_vec(),
+        ShardKind::Records => rows::columns_of::<RecordShardRow>(),
+        ShardKind::Scatter => rows::columns_of::<StatsRow>(),
     }
 }
 
@@ -866,7 +883,7 @@ fn scatter_headers(sea: &SeaStateSet) -> Result<Vec<StateExcitation>> {
 /// What [`merge`] wrote.
 pub enum Merged {
     Records(Box<Study>, Box<RecordStudyResult>),
-    Scatter(Box<Study>, Box<crate::study::output::StudyResult>),
+    Scatter(Box<Study>, Box<StudyResult>),
 }
 
 /// Merge the shards of `dirs` and write the one-machine outputs into `out`.
@@ -937,11 +954,7 @@ fn record_rows(
 }
 
 /// The scatter study's result from the merged items' statistics (state-major order).
-fn merged_scatter(
-    study: &Study,
-    stats: &[RealisationStats],
-    wall_s: f64,
-) -> Result<crate::study::output::StudyResult> {
+fn merged_scatter(study: &Study, stats: &[RealisationStats], wall_s: f64) -> Result<StudyResult> {
     let heads = scatter_headers(&study.sea_states)?;
     let n = study.settings.realisations as usize;
     let per_state = heads

@@ -7,7 +7,7 @@ use crate::pump::{Heads, PumpParams};
 use crate::solve::stepper::DriveTerms;
 use crate::study::config::{RegularSettings, Study, StudySettings};
 use crate::study::montecarlo::SeaStateStats;
-use crate::study::output::{StudyResult, Timing};
+use crate::study::run::{StudyResult, Timing};
 use crate::study::transfer::{MatrixCell, RegularPoint, YearSummary};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
