@@ -51,18 +51,8 @@ impl FileHash {
     /// Hash the regular file `path` (streamed; at most [`MAX_HASHED_BYTES`]).
     pub fn of(path: &Path) -> Result<FileHash> {
         let (file, _) = crate::input::open_bounded(path, MAX_HASHED_BYTES)?;
-        let mut h = Sha256::new();
-        let mut buf = vec![0u8; 1 << 16];
-        let mut bytes = 0u64;
-        let mut r = file.take(MAX_HASHED_BYTES + 1);
-        loop {
-            let n = r.read(&mut buf).map_err(|e| Error::io(path, e))?;
-            if n == 0 {
-                break;
-            }
-            h.update(&buf[..n]);
-            bytes += n as u64;
-        }
+        let (bytes, sha256) =
+            sha256_stream(file.take(MAX_HASHED_BYTES + 1)).map_err(|e| Error::io(path, e))?;
         if bytes > MAX_HASHED_BYTES {
             return Err(Error::data(
                 path,
@@ -73,8 +63,26 @@ impl FileHash {
         Ok(FileHash {
             path: path.to_path_buf(),
             bytes,
-            sha256: hex(&h.finalize()),
+            sha256,
         })
+    }
+}
+
+/// Size and SHA-256 (hex) of everything `r` yields, read in 64 KiB pieces (a record study's
+/// `records.csv` is never held whole in memory).
+pub fn sha256_stream(mut r: impl Read) -> std::io::Result<(u64, String)> {
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut bytes = 0u64;
+    loop {
+        let n = match r.read(&mut buf) {
+            Ok(0) => return Ok((bytes, hex(&h.finalize()))),
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        h.update(&buf[..n]);
+        bytes += n as u64;
     }
 }
 
@@ -97,5 +105,14 @@ mod tests {
         h.update(b"a");
         h.update(b"bc");
         assert_eq!(h.finish(), sha256_hex(b"abc"));
+        // Streamed across the 64 KiB pieces: FIPS 180-4's million `a`s.
+        let million = vec![b'a'; 1_000_000];
+        assert_eq!(
+            sha256_stream(&million[..]).unwrap(),
+            (
+                1_000_000,
+                "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0".to_string()
+            )
+        );
     }
 }

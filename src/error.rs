@@ -3,11 +3,10 @@
 //! A message such as `sea-states/x.toml: key `sea_state[2].hs_m`: must be positive, got -1`
 //! can be acted on without a debugger. The variants are generic so every module reuses them;
 //! an error raised by another library keeps it as its [`std::error::Error::source`] (the
-//! binary prints the chain).
+//! binary prints the chain). The writers' errors ([`OutputError`], [`PlotError`]) live here
+//! too, so this module imports nothing of the crate (`report` re-exports them).
 
-use crate::report::output::OutputError;
-use crate::report::plot::PlotError;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Any error another library hands back, kept as the source of an [`Error::Failed`].
 pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -152,6 +151,80 @@ impl Error {
             source,
         }
     }
+}
+
+/// Errors from the output writers. Each variant that concerns a file names its path.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// An operating-system I/O operation on `path` failed.
+    #[error("I/O error on {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A value could not be serialised to JSON for `path`.
+    #[error("cannot serialise JSON for {}: {source}", path.display())]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The CSV encoder failed (for `path`, if known).
+    #[error("CSV encoding failed for {}: {source}", path.display())]
+    Csv {
+        path: PathBuf,
+        #[source]
+        source: csv::Error,
+    },
+    /// A CSV row does not have as many fields as the header.
+    #[error("CSV row {row} has {got} fields but the header has {expected}")]
+    RowWidth {
+        /// Zero-based index the rejected row would have had.
+        row: usize,
+        expected: usize,
+        got: usize,
+    },
+    /// The path cannot be used as an output file or directory.
+    #[error("invalid output path {}: {reason}", path.display())]
+    InvalidPath { path: PathBuf, reason: String },
+    /// The report page's template failed to render for `path`.
+    #[error("cannot render {}: {source}", path.display())]
+    Template {
+        path: PathBuf,
+        #[source]
+        source: minijinja::Error,
+    },
+}
+
+impl OutputError {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// Errors from the plot functions.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The input cannot be plotted (empty, mismatched lengths, ...).
+    #[error("cannot plot {title:?}: {reason}")]
+    InvalidData { title: String, reason: String },
+    /// plotters failed while drawing (its error kept as the source).
+    #[error("drawing {title:?} failed: {source}")]
+    Draw {
+        title: String,
+        #[source]
+        source: BoxError,
+    },
+    /// The bundled font could not be parsed.
+    #[error("the bundled font src/report/fonts/DejaVuSans.ttf could not be loaded")]
+    Font,
+    /// Writing an output file failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
 }
 
 /// Result with the library's [`Error`].

@@ -152,6 +152,45 @@ fn a_folder_whose_manifest_is_empty_a_link_or_garbled_is_not_replaced() {
     }
 }
 
+/// A result folder of an older wavepump (its manifest lists FNV-1a hashes, `fnv1a64`, which
+/// this version no longer computes) cannot be verified: the run is refused, says why and what
+/// to do, and deletes nothing, even when every file is unchanged.
+#[test]
+fn an_older_wavepumps_fnv_manifest_is_refused_and_nothing_is_deleted() {
+    let dir = tempfile::tempdir().unwrap();
+    let (case, res) = lab_result(dir.path());
+    common::folders::assert_complete(&res);
+    let fnv = |bytes: &[u8]| {
+        let h = bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        format!("{h:016x}")
+    };
+    let files: Vec<serde_json::Value> = snapshot(&res)
+        .iter()
+        .filter(|(path, _)| *path != MANIFEST_NAME)
+        .map(|(path, bytes)| {
+            serde_json::json!({ "path": path, "bytes": bytes.len(), "fnv1a64": fnv(bytes) })
+        })
+        .collect();
+    let old = serde_json::json!({ "tool": "wavepump", "version": "0.1.0", "files": files });
+    fs::write(res.join(MANIFEST_NAME), old.to_string()).unwrap();
+    let before = snapshot(&res);
+    let args = [p("simulate"), &case, p("--out"), &res, p("--no-plots")];
+    refused(
+        &args,
+        &[
+            "res",
+            "older wavepump",
+            "fnv1a64",
+            "nothing was deleted",
+            "remove the folder yourself",
+            "another --out",
+        ],
+    );
+    assert_eq!(snapshot(&res), before, "the older result is left as it was");
+}
+
 #[test]
 fn study_inputs_inside_out_are_refused_by_resolved_path() {
     let dir = tempfile::tempdir().unwrap();

@@ -11,65 +11,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Serialize;
-use thiserror::Error;
 
 use super::failpoint::{self, Failpoint};
 
+pub use crate::error::OutputError;
+
 mod guard;
 pub(crate) use guard::resolve;
-
-/// Errors from the output writers. Each variant that concerns a file names its path.
-#[derive(Debug, Error)]
-pub enum OutputError {
-    /// An operating-system I/O operation on `path` failed.
-    #[error("I/O error on {}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: io::Error,
-    },
-    /// A value could not be serialised to JSON for `path`.
-    #[error("cannot serialise JSON for {}: {source}", path.display())]
-    Json {
-        path: PathBuf,
-        #[source]
-        source: serde_json::Error,
-    },
-    /// The CSV encoder failed (for `path`, if known).
-    #[error("CSV encoding failed for {}: {source}", path.display())]
-    Csv {
-        path: PathBuf,
-        #[source]
-        source: csv::Error,
-    },
-    /// A CSV row does not have as many fields as the header.
-    #[error("CSV row {row} has {got} fields but the header has {expected}")]
-    RowWidth {
-        /// Zero-based index the rejected row would have had.
-        row: usize,
-        expected: usize,
-        got: usize,
-    },
-    /// The path cannot be used as an output file or directory.
-    #[error("invalid output path {}: {reason}", path.display())]
-    InvalidPath { path: PathBuf, reason: String },
-    /// The report page's template failed to render for `path`.
-    #[error("cannot render {}: {source}", path.display())]
-    Template {
-        path: PathBuf,
-        #[source]
-        source: minijinja::Error,
-    },
-}
-
-impl OutputError {
-    fn io(path: &Path, source: io::Error) -> Self {
-        OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
-    }
-}
 
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
@@ -154,6 +102,27 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         return Err(e);
     }
     commit_temp(&tmp, path)
+}
+
+/// Writes the table of `rows` (a row type of [`super::rows`]: header = its fields, also
+/// without rows) to `path` atomically.
+pub fn write_csv<R: Serialize + Default>(
+    path: &Path,
+    rows: impl IntoIterator<Item = R>,
+) -> Result<(), OutputError> {
+    let bytes = super::rows::table_bytes(rows, path)?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes a table whose header is data (`header`, e.g. a matrix's column centres) and whose
+/// rows are `rows` (row types of [`super::rows`]), to `path` atomically.
+pub fn write_csv_with_header<R: Serialize>(
+    path: &Path,
+    header: &[String],
+    rows: impl IntoIterator<Item = R>,
+) -> Result<(), OutputError> {
+    let bytes = super::rows::encode(Some(header), rows, path)?;
+    write_atomic(path, &bytes)
 }
 
 /// Serialises `value` as pretty-printed JSON (with a trailing newline) and writes it to `path`
@@ -433,18 +402,19 @@ impl Drop for CsvFile {
 }
 
 /// The name of the manifest every committed [`OutputFolder`] holds: the files of the run with
-/// their sizes and FNV-1a 64-bit hashes. It also marks the folder as a wavepump output folder
-/// that a later run may replace.
+/// their sizes and SHA-256 hashes (`sha256sum` prints the same hex). It also marks the folder
+/// as a wavepump output folder that a later run may replace (`docs/limits.md`).
 pub const MANIFEST_NAME: &str = ".wavepump-manifest.json";
 
 /// One file of a [`Manifest`].
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ManifestEntry {
     /// Path relative to the output folder, `/`-separated.
     pub path: String,
     pub bytes: u64,
-    /// FNV-1a 64-bit hash of the content, 16 hex digits.
-    pub fnv1a64: String,
+    /// SHA-256 of the content, 64 lower-case hex digits (`sha256sum PATH`).
+    pub sha256: String,
 }
 
 /// The completion manifest of an output folder (written last, see [`OutputFolder::commit`]).
@@ -455,37 +425,10 @@ pub struct Manifest {
     pub files: Vec<ManifestEntry>,
 }
 
-/// FNV-1a 64-bit hash of `bytes` (a content fingerprint, not a cryptographic hash).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    fnv1a64_extend(FNV_OFFSET, bytes)
-}
-
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-
-/// The FNV-1a state `h` after `bytes` (so a file can be hashed in pieces).
-fn fnv1a64_extend(h: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(h, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// Size and FNV-1a 64-bit hash of the file `path`, read in pieces (a record study's
-/// `records.csv` is not held whole in memory).
-fn fnv1a64_file(path: &Path) -> Result<(u64, u64), OutputError> {
-    use std::io::Read;
-    let mut file = File::open(path).map_err(|e| OutputError::io(path, e))?;
-    let mut buf = vec![0u8; 1 << 16];
-    let (mut len, mut h) = (0u64, FNV_OFFSET);
-    loop {
-        let n = match file.read(&mut buf) {
-            Ok(0) => return Ok((len, h)),
-            Ok(n) => n,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(OutputError::io(path, e)),
-        };
-        len += n as u64;
-        h = fnv1a64_extend(h, &buf[..n]);
-    }
+/// Size and SHA-256 of the file `path`, read in pieces.
+fn sha256_file(path: &Path) -> Result<(u64, String), OutputError> {
+    let file = File::open(path).map_err(|e| OutputError::io(path, e))?;
+    crate::content_hash::sha256_stream(file).map_err(|e| OutputError::io(path, e))
 }
 
 impl Manifest {
@@ -519,11 +462,11 @@ fn collect_files(
         if path.is_dir() {
             collect_files(&path, &rel, out)?;
         } else if rel != MANIFEST_NAME {
-            let (bytes, hash) = fnv1a64_file(&path)?;
+            let (bytes, sha256) = sha256_file(&path)?;
             out.push(ManifestEntry {
                 path: rel,
                 bytes,
-                fnv1a64: format!("{hash:016x}"),
+                sha256,
             });
         }
     }

@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
+use super::output::{commit_temp, create_temp_beside, write_atomic};
+pub use crate::error::PlotError;
 use plotters::chart::MeshStyle;
 use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
@@ -23,9 +25,6 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
-use thiserror::Error;
-
-use super::output::{commit_temp, create_temp_beside, write_atomic, OutputError};
 
 mod region;
 pub use region::{feasible_polygons, feasible_region, zero_contour, ContourSegment};
@@ -49,23 +48,6 @@ pub fn ensure_font() -> Result<(), PlotError> {
     } else {
         Err(PlotError::Font)
     }
-}
-
-/// Errors from the plot functions.
-#[derive(Debug, Error)]
-pub enum PlotError {
-    /// The input cannot be plotted (empty, mismatched lengths, ...).
-    #[error("cannot plot {title:?}: {reason}")]
-    InvalidData { title: String, reason: String },
-    /// plotters failed while drawing.
-    #[error("drawing {title:?} failed: {message}")]
-    Draw { title: String, message: String },
-    /// The bundled font could not be parsed.
-    #[error("the bundled font src/report/fonts/DejaVuSans.ttf could not be loaded")]
-    Font,
-    /// Writing an output file failed.
-    #[error(transparent)]
-    Output(#[from] OutputError),
 }
 
 fn invalid(title: &str, reason: impl Into<String>) -> PlotError {
@@ -345,7 +327,7 @@ fn write_png_atomic(
 }
 
 /// The axis titles and the tick and title fonts every full-size chart uses.
-fn axis_text<'a, 'b, 'm, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+fn axis_text<'a, 'b, 'm, X: Ranged, Y: Ranged, DB: DrawingBackend<ErrorType: 'static>>(
     mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
     x_label: &str,
     y_label: &str,
@@ -361,13 +343,13 @@ fn line_swatch((x, y): (i32, i32), color: RGBColor, width: u32) -> PathElement<(
     PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
 }
 
-fn draw_err<E: std::error::Error + Send + Sync>(
+fn draw_err<E: std::error::Error + Send + Sync + 'static>(
     title: &str,
     e: plotters::drawing::DrawingAreaErrorKind<E>,
 ) -> PlotError {
     PlotError::Draw {
         title: title.to_string(),
-        message: e.to_string(),
+        source: Box::new(e),
     }
 }
 
@@ -716,7 +698,7 @@ fn line_ranges(s: &LinePlot) -> Result<(Range<f64>, Range<f64>), PlotError> {
 // ---------------------------------------------------------------------------------------------
 // Drawing
 
-fn draw_figure<DB: DrawingBackend>(
+fn draw_figure<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     fig: Figure<'_>,
 ) -> Result<(), PlotError> {
@@ -746,7 +728,7 @@ fn draw_line_chart<DB, XR>(
     yr: Range<f64>,
 ) -> Result<(), PlotError>
 where
-    DB: DrawingBackend,
+    DB: DrawingBackend<ErrorType: 'static>,
     XR: AsRangedCoord<Value = f64>,
     XR::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
@@ -835,7 +817,7 @@ fn series_color(se: &Series, k: usize) -> RGBColor {
 
 /// The legend of a line chart in its own column: one swatch (as the series is drawn) and
 /// its name per named series, wrapped at the column's width.
-fn draw_side_legend<DB: DrawingBackend>(
+fn draw_side_legend<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     s: &LinePlot,
     title: &str,
@@ -891,7 +873,7 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-fn draw_stacked<DB: DrawingBackend>(
+fn draw_stacked<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     t: &[f64],
@@ -987,7 +969,7 @@ const PANEL_LEGEND_WIDTH: i32 = 250;
 
 /// A stacked panel's legend in its own column: a line swatch and the wrapped name of each
 /// named series.
-fn draw_panel_legend<DB: DrawingBackend>(
+fn draw_panel_legend<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
     title: &str,
@@ -1051,7 +1033,7 @@ fn format_value(v: f64) -> String {
     trim_zeros(&format!("{v:.digits$}"))
 }
 
-fn draw_heatmap<DB: DrawingBackend>(
+fn draw_heatmap<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     s: &Heatmap,
 ) -> Result<(), PlotError> {
@@ -1129,7 +1111,7 @@ type Cell = ((f64, f64), (f64, f64), f64);
 
 /// Write each cell's value in it, the text sized to the smallest cell (no text below 8 px),
 /// in black or white against the cell's `colour`.
-fn annotate_cells<'a, DB: DrawingBackend + 'a>(
+fn annotate_cells<'a, DB: DrawingBackend<ErrorType: 'static> + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     cells: &[Cell],
     (xe, ye): (&[f64], &[f64]),
@@ -1176,7 +1158,7 @@ fn annotate_cells<'a, DB: DrawingBackend + 'a>(
 }
 
 /// A vertical viridis colorbar for values `lo..hi` with ticks and a label on its right.
-fn draw_colorbar<DB: DrawingBackend>(
+fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     label: &str,
@@ -1225,7 +1207,7 @@ fn draw_colorbar<DB: DrawingBackend>(
 
 /// Bars from 0 at the categories' centres (x = 0, 1, ...), each labelled with its text above
 /// it and its category under the axis.
-fn draw_bars<DB: DrawingBackend>(
+fn draw_bars<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     s: &BarChart,
 ) -> Result<(), PlotError> {

@@ -1,6 +1,7 @@
 //! CSV rows as types: a table's row is a `#[derive(Serialize, Default)]` struct (or a tuple
 //! of such structs, for a column present only in some runs), written with
-//! `csv::Writer::serialize`, so the header is the struct's field names and names and values
+//! `csv::Writer::serialize` (written whole by [`super::output::write_csv`], streamed by
+//! [`super::output::CsvFile::for_rows`]), so the header is the struct's field names and names and values
 //! cannot drift apart. Numbers are [`Float`]s: written as Rust's `{}` (shortest round-trip
 //! decimal, never an exponent), the text every wavepump CSV has always had.
 //!
@@ -17,7 +18,7 @@
 //! assert_eq!(csv_text(none).unwrap(), "t_s,x_m\n");
 //! ```
 
-use super::output::{write_atomic, OutputError};
+use crate::error::OutputError;
 use serde::{Serialize, Serializer};
 use std::path::Path;
 
@@ -112,7 +113,7 @@ pub(crate) fn encode<R: Serialize>(
 }
 
 /// The table of `rows` (header: `R`'s fields, also without rows) as CSV bytes.
-fn table_bytes<R: Serialize + Default>(
+pub(crate) fn table_bytes<R: Serialize + Default>(
     rows: impl IntoIterator<Item = R>,
     path: &Path,
 ) -> Result<Vec<u8>, OutputError> {
@@ -127,26 +128,6 @@ pub fn csv_text<R: Serialize + Default>(
 ) -> Result<String, OutputError> {
     let bytes = table_bytes(rows, Path::new("<memory>"))?;
     Ok(String::from_utf8(bytes).expect("CSV built from Strings is UTF-8"))
-}
-
-/// Writes the table of `rows` to `path` atomically (see [`write_atomic`]).
-pub fn write_csv<R: Serialize + Default>(
-    path: &Path,
-    rows: impl IntoIterator<Item = R>,
-) -> Result<(), OutputError> {
-    let bytes = table_bytes(rows, path)?;
-    write_atomic(path, &bytes)
-}
-
-/// Writes a table whose header is data (`header`, e.g. a matrix's column centres) and whose
-/// rows are `rows`, to `path` atomically.
-pub fn write_csv_with_header<R: Serialize>(
-    path: &Path,
-    header: &[String],
-    rows: impl IntoIterator<Item = R>,
-) -> Result<(), OutputError> {
-    let bytes = encode(Some(header), rows, path)?;
-    write_atomic(path, &bytes)
 }
 
 #[cfg(test)]

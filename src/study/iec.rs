@@ -9,8 +9,8 @@
 //! every record weighs 1); mean energy flux J; the power matrix = mean CW x mean J; the mean
 //! annual energy production `8766 h x sum(CW J frequency)` over the filled bins.
 
-use crate::report::output::OutputError;
-use crate::report::rows::{write_csv_with_header, Float};
+use crate::report::output::{write_csv_with_header, OutputError};
+use crate::report::rows::Float;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -7,12 +7,12 @@
 //! `sample_timeseries`. Every CSV is a row type here (`docs/contributing.md`).
 
 use crate::error::Result;
-use crate::report::output::{ensure_dir, write_atomic, write_json_atomic, OutputError};
+use crate::report::output::{ensure_dir, write_atomic, write_csv, write_json_atomic, OutputError};
 use crate::report::page::write_page;
 use crate::report::plot::{
     heatmap, line_plot, stacked_time_series, Heatmap, LinePlot, Panel, Series, SeriesStyle,
 };
-use crate::report::rows::{csv_text, write_csv, Float};
+use crate::report::rows::{csv_text, Float};
 use crate::study::config::Study;
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::run::{SampleSeries, StudyResult};

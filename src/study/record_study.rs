@@ -3,10 +3,10 @@
 //! of `wavepump study` for it ([`write_record_study`]). Formats: `docs/study.md`.
 
 use crate::error::{Error, Result};
-use crate::report::output::{ensure_dir, write_json_atomic, CsvFile, OutputError};
+use crate::report::output::{ensure_dir, write_csv, write_json_atomic, CsvFile, OutputError};
 use crate::report::page::write_page;
 use crate::report::plot::{bar_chart, line_plot, BarChart, LinePlot, Series};
-use crate::report::rows::{write_csv, Float};
+use crate::report::rows::Float;
 use crate::sea::records::{Gap, RecordSet, SelectedInfo, SkippedInfo};
 use crate::sea::utc::{format_iso8601, month_of};
 use crate::study::config::Study;

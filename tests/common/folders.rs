@@ -1,6 +1,6 @@
 //! Output-folder checks (and the small study whose folder they check) shared by the integration tests (`mod common`) and the library's
 //! write-phase kill tests (`#[path]`-included there): the folder's files against its manifest,
-//! hashed here independently of the library's FNV-1a.
+//! hashed here with the `sha2` crate directly (not through the library's hashing code).
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -32,11 +32,13 @@ pub fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     m
 }
 
-/// FNV-1a 64 (offset 0xcbf29ce484222325, prime 0x100000001b3) of `bytes`.
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+/// SHA-256 of `bytes`, as `sha256sum` prints it.
+fn sha256(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// The folder is complete: its files are exactly those of its manifest, with their sizes and
@@ -57,8 +59,7 @@ pub fn assert_complete(dir: &Path) {
         let path = f["path"].as_str().unwrap();
         let bytes = &snap[path];
         assert_eq!(f["bytes"].as_u64(), Some(bytes.len() as u64), "{path}");
-        let hash = format!("{:016x}", fnv1a64(bytes));
-        assert_eq!(f["fnv1a64"].as_str(), Some(hash.as_str()), "{path}");
+        assert_eq!(f["sha256"].as_str(), Some(sha256(bytes).as_str()), "{path}");
     }
 }
 

@@ -2,7 +2,7 @@
 //! folders"): which existing folder a run may replace, which inputs and extra files must stay
 //! out of it, and which leftover staging folders a run may remove.
 
-use super::{fnv1a64_file, parent_dir, Manifest, OutputError, MANIFEST_NAME};
+use super::{parent_dir, sha256_file, Manifest, OutputError, MANIFEST_NAME};
 use std::collections::BTreeSet;
 use std::fs;
 use std::io;
@@ -58,14 +58,35 @@ fn entries(dir: &Path, prefix: &str, out: &mut Vec<String>) -> Result<(), String
     Ok(())
 }
 
+/// Why a folder's manifest does not let a run replace the folder.
+#[derive(Debug, PartialEq)]
+enum Unreadable {
+    /// An older wavepump wrote it (FNV-1a hashes): the files cannot be checked against it.
+    Fnv,
+    /// It is missing or not a wavepump manifest (the reason).
+    Bad(String),
+}
+
+impl From<String> for Unreadable {
+    fn from(why: String) -> Self {
+        Unreadable::Bad(why)
+    }
+}
+
+impl From<&str> for Unreadable {
+    fn from(why: &str) -> Self {
+        Unreadable::Bad(why.into())
+    }
+}
+
 /// The manifest of `target`, which must be a regular file (not a link), not empty, not
 /// oversized, and parse as a wavepump manifest. Otherwise what is wrong with it.
-fn read_manifest(target: &Path) -> Result<Manifest, String> {
+fn read_manifest(target: &Path) -> Result<Manifest, Unreadable> {
     let path = target.join(MANIFEST_NAME);
     let meta = match fs::symlink_metadata(&path) {
         Ok(m) => m,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Err("is missing".into()),
-        Err(e) => return Err(format!("cannot be read: {e}")),
+        Err(e) => return Err(format!("cannot be read: {e}").into()),
     };
     if meta.file_type().is_symlink() {
         return Err("is a symbolic link, not a manifest wavepump wrote".into());
@@ -80,15 +101,30 @@ fn read_manifest(target: &Path) -> Result<Manifest, String> {
         return Err(format!(
             "has {} bytes, above the {MAX_MANIFEST_BYTES} of any manifest wavepump writes",
             meta.len()
-        ));
+        )
+        .into());
     }
     let bytes = fs::read(&path).map_err(|e| format!("cannot be read: {e}"))?;
+    if is_fnv_manifest(&bytes) {
+        return Err(Unreadable::Fnv);
+    }
     let manifest: Manifest =
         serde_json::from_slice(&bytes).map_err(|e| format!("does not parse ({e})"))?;
     if manifest.tool != "wavepump" {
-        return Err(format!("names the tool `{}`", manifest.tool));
+        return Err(format!("names the tool `{}`", manifest.tool).into());
     }
     Ok(manifest)
+}
+
+/// The manifest `bytes` are an older wavepump's: the tool `wavepump` and a file entry with
+/// an `fnv1a64` hash (the format before SHA-256).
+fn is_fnv_manifest(bytes: &[u8]) -> bool {
+    let Ok(doc) = serde_json::from_slice::<serde_json::Value>(bytes) else {
+        return false;
+    };
+    let files = doc.get("files").and_then(|f| f.as_array());
+    doc.get("tool").and_then(|t| t.as_str()) == Some("wavepump")
+        && files.is_some_and(|f| f.iter().any(|e| e.get("fnv1a64").is_some()))
 }
 
 /// Ok when the existing `target` is a folder a run may replace: empty, or holding exactly the
@@ -107,12 +143,18 @@ pub(super) fn check_replaceable(target: &Path) -> Result<Option<Manifest>, Strin
         check_writable(target)?;
         return Ok(None);
     }
-    let manifest = read_manifest(target).map_err(|why| {
-        format!(
+    let manifest = read_manifest(target).map_err(|why| match why {
+        Unreadable::Fnv => format!(
+            "is an output folder of an older wavepump: its {MANIFEST_NAME} lists FNV-1a hashes \
+             (`fnv1a64`), which this version no longer computes, so it cannot tell whether the \
+             files are still the ones wavepump wrote; nothing was deleted: remove the folder \
+             yourself (moving out any file to keep), or give another --out"
+        ),
+        Unreadable::Bad(why) => format!(
             "is not a wavepump output folder: its {MANIFEST_NAME} {why}; it holds {}: give a \
              new or empty folder, or remove it first",
             listing(&present)
-        )
+        ),
     })?;
     let listed: BTreeSet<&str> = manifest.files.iter().map(|f| f.path.as_str()).collect();
     let extra: Vec<String> = present
@@ -152,8 +194,8 @@ fn check_unchanged(target: &Path, manifest: &Manifest) -> Result<(), String> {
     let mut changed = Vec::new();
     for f in &manifest.files {
         let (bytes, hash) =
-            fnv1a64_file(&target.join(&f.path)).map_err(|e| format!("cannot read it: {e}"))?;
-        if bytes != f.bytes || format!("{hash:016x}") != f.fnv1a64 {
+            sha256_file(&target.join(&f.path)).map_err(|e| format!("cannot read it: {e}"))?;
+        if bytes != f.bytes || hash != f.sha256 {
             changed.push(f.path.clone());
         }
     }
@@ -206,8 +248,8 @@ pub(super) fn inside(target: &Path, input: &Path) -> Result<Option<PathBuf>, Out
     Ok(i.starts_with(target).then_some(i))
 }
 
-/// This host, boot and PID namespace: 16 hex digits of FNV-1a over the boot id, the host name
-/// and the PID namespace of `/proc`. None where they cannot be read: then no staging folder is
+/// This host, boot and PID namespace: the first 16 hex digits of the SHA-256 of the boot id,
+/// the host name and the PID namespace of `/proc`. None where they cannot be read: then no staging folder is
 /// ever provably a dead run's, and none is removed.
 pub(super) fn run_domain() -> Option<&'static str> {
     static DOMAIN: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
@@ -218,7 +260,7 @@ pub(super) fn run_domain() -> Option<&'static str> {
             let pidns = fs::read_link("/proc/self/ns/pid").ok()?;
             let mut key = format!("{}\0{}\0", boot.trim(), host.trim()).into_bytes();
             key.extend_from_slice(pidns.to_string_lossy().as_bytes());
-            Some(format!("{:016x}", super::fnv1a64(&key)))
+            Some(crate::content_hash::sha256_hex(&key)[..16].to_string())
         })
         .as_deref()
 }

@@ -269,7 +269,7 @@ struct PixelMap {
 }
 
 impl PixelMap {
-    fn of<DB: DrawingBackend>(
+    fn of<DB: DrawingBackend<ErrorType: 'static>>(
         chart: &RegionChart<'_, DB>,
         xr: &Range<f64>,
         yr: &Range<f64>,
@@ -337,7 +337,7 @@ fn ipt(p: (f64, f64)) -> (i32, i32) {
 }
 
 /// Ticks every [`TICK_EVERY_PX`] along `segs`, pointing to the feasible side.
-fn draw_ticks<DB: DrawingBackend>(
+fn draw_ticks<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     map: &PixelMap,
     segs: &[ContourSegment],
@@ -370,7 +370,7 @@ fn draw_ticks<DB: DrawingBackend>(
 
 /// The name of a boundary on its feasible side, at the segment deepest inside the plot that
 /// keeps clear of the `taken` label positions; returns the position used.
-fn draw_boundary_label<DB: DrawingBackend>(
+fn draw_boundary_label<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     map: &PixelMap,
     (name, segs, color): (&str, &[ContourSegment], RGBColor),
@@ -421,7 +421,7 @@ type RegionChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Rang
 
 /// Shades the feasible region (from the constraint functions when given, else from the
 /// feasibility flags); whether anything could be shaded.
-fn shade_feasible<DB: DrawingBackend>(
+fn shade_feasible<DB: DrawingBackend<ErrorType: 'static>>(
     chart: &mut RegionChart<'_, DB>,
     s: &RegionPlot,
 ) -> Result<bool, DrawingAreaErrorKind<DB::ErrorType>> {
@@ -457,7 +457,7 @@ type Boundary<'a> = (&'a str, RGBColor, Vec<ContourSegment>);
 /// Draws each constraint's boundary with its feasible-side ticks, the marker and the
 /// boundaries' labels; returns the boundaries drawn and the constraints without one, with what
 /// they do in the slice.
-fn draw_boundaries<'s, DB: DrawingBackend>(
+fn draw_boundaries<'s, DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     chart: &mut RegionChart<'_, DB>,
     map: &PixelMap,
@@ -508,7 +508,7 @@ fn draw_boundaries<'s, DB: DrawingBackend>(
     Ok((drawn, absent))
 }
 
-pub(super) fn draw_region<DB: DrawingBackend>(
+pub(super) fn draw_region<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     s: &RegionPlot,
 ) -> Result<(), PlotError> {
@@ -578,7 +578,7 @@ struct RegionLegend<'a> {
 
 /// The legend column: the shading, each drawn boundary (its swatch ticked on the feasible
 /// side), the marker, then a note naming the constraints without a boundary in the slice.
-fn draw_region_legend<DB: DrawingBackend>(
+fn draw_region_legend<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     l: &RegionLegend,
     title: &str,

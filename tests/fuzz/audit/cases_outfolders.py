@@ -3,7 +3,7 @@ test hook in the release binary. Each case prepares an earlier result or a user'
 the binary itself, then runs the command under test; `check` reports a lost or changed user
 file (the run's exit code and message are judged by the harness)."""
 from harness import case, BIN
-import json, os, pathlib, subprocess
+import hashlib, json, os, pathlib, subprocess
 from cases import wr, rd, small, SMALL_SS
 
 def sh(d, *args):
@@ -16,9 +16,8 @@ def again(out="res"): return ["simulate", "studies/nrc-flow-h3-t5.toml", "--out"
 def manifest(d, out):  # make d/out a result folder by the manifest rule (every file listed)
     p = d / out; files = []
     for f in sorted(x for x in p.rglob("*") if x.is_file() and x.name != ".wavepump-manifest.json"):
-        b = f.read_bytes(); h = 0xcbf29ce484222325
-        for c in b: h = ((h ^ c) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-        files.append(dict(path=str(f.relative_to(p)), bytes=len(b), fnv1a64=f"{h:016x}"))
+        b = f.read_bytes()
+        files.append(dict(path=str(f.relative_to(p)), bytes=len(b), sha256=hashlib.sha256(b).hexdigest()))
     (p / ".wavepump-manifest.json").write_text(json.dumps(dict(tool="wavepump", version="0.1.0", files=files)))
 def kept(rel, text):
     def check(d, rc, err, so):
