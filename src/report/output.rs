@@ -241,7 +241,7 @@ impl CsvTable {
         }
         w.into_inner().map_err(|e| OutputError::Io {
             path: path.to_path_buf(),
-            source: io::Error::other(e.to_string()),
+            source: e.into_error(),
         })
     }
 
@@ -379,7 +379,7 @@ impl CsvFile {
         let tmp = &self.tmp;
         let flushed = w
             .into_inner()
-            .map_err(|e| OutputError::io(tmp, io::Error::other(e.to_string())))
+            .map_err(|e| OutputError::io(tmp, e.into_error()))
             .and_then(|b| {
                 b.into_inner()
                     .map_err(|e| OutputError::io(tmp, e.into_error()))

@@ -536,90 +536,104 @@ fn validate_bars(s: &BarChart) -> Result<(), PlotError> {
     Ok(())
 }
 
+/// A line chart's checks: series, each with as many x as y values, and finite ranges.
+fn validate_line(s: &LinePlot) -> Result<(), PlotError> {
+    let title = &s.title;
+    if s.series.is_empty() {
+        return Err(invalid(title, "no series"));
+    }
+    for se in &s.series {
+        if se.x.len() != se.y.len() {
+            return Err(invalid(
+                title,
+                format!(
+                    "series {:?} has {} x values but {} y values",
+                    se.name,
+                    se.x.len(),
+                    se.y.len()
+                ),
+            ));
+        }
+    }
+    line_ranges(s).map(|_| ())
+}
+
+/// Stacked panels' checks: panels, a finite time, and per panel series as long as the time
+/// with some finite value.
+fn validate_stacked(title: &str, t: &[f64], panels: &[Panel]) -> Result<(), PlotError> {
+    if panels.is_empty() {
+        return Err(invalid(title, "no panels"));
+    }
+    finite_range(t.iter().copied())
+        .ok_or_else(|| invalid(title, "the time vector has no finite values"))?;
+    for (k, p) in panels.iter().enumerate() {
+        if p.series.is_empty() {
+            return Err(invalid(
+                title,
+                format!("panel {k} ({:?}) has no series", p.y_label),
+            ));
+        }
+        for (name, y) in &p.series {
+            if y.len() != t.len() {
+                return Err(invalid(
+                    title,
+                    format!(
+                        "series {name:?} has {} samples but t has {}",
+                        y.len(),
+                        t.len()
+                    ),
+                ));
+            }
+        }
+        finite_range(p.series.iter().flat_map(|(_, y)| y.iter().copied())).ok_or_else(|| {
+            invalid(
+                title,
+                format!("panel {k} ({:?}) has no finite values", p.y_label),
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// A heat map's checks: a full grid over increasing centres, some cell finite.
+fn validate_heatmap(s: &Heatmap) -> Result<(), PlotError> {
+    let title = &s.title;
+    check_grid(
+        title,
+        s.x_centres.len(),
+        s.y_centres.len(),
+        &s.values,
+        "values",
+    )?;
+    check_monotone(title, &s.x_centres, "x_centres")?;
+    check_monotone(title, &s.y_centres, "y_centres")?;
+    finite_range(s.values.iter().flatten().flatten().copied())
+        .ok_or_else(|| invalid(title, "no cell has a finite value"))?;
+    Ok(())
+}
+
+/// A region plot's checks: increasing axes, every grid (feasible, boundaries) full.
+fn validate_region(s: &RegionPlot) -> Result<(), PlotError> {
+    let title = &s.title;
+    check_monotone(title, &s.x, "x")?;
+    check_monotone(title, &s.y, "y")?;
+    if !s.feasible.is_empty() {
+        check_grid(title, s.x.len(), s.y.len(), &s.feasible, "feasible")?;
+    }
+    for (name, g) in &s.boundaries {
+        check_grid(title, s.x.len(), s.y.len(), g, name)?;
+    }
+    Ok(())
+}
+
+/// A figure's checks, by its kind.
 fn validate(fig: Figure<'_>) -> Result<(), PlotError> {
-    let title = fig.title();
     match fig {
         Figure::Bar(s) => validate_bars(s),
-        Figure::Line(s) => {
-            if s.series.is_empty() {
-                return Err(invalid(title, "no series"));
-            }
-            for se in &s.series {
-                if se.x.len() != se.y.len() {
-                    return Err(invalid(
-                        title,
-                        format!(
-                            "series {:?} has {} x values but {} y values",
-                            se.name,
-                            se.x.len(),
-                            se.y.len()
-                        ),
-                    ));
-                }
-            }
-            line_ranges(s).map(|_| ())
-        }
-        Figure::Stacked { t, panels, .. } => {
-            if panels.is_empty() {
-                return Err(invalid(title, "no panels"));
-            }
-            finite_range(t.iter().copied())
-                .ok_or_else(|| invalid(title, "the time vector has no finite values"))?;
-            for (k, p) in panels.iter().enumerate() {
-                if p.series.is_empty() {
-                    return Err(invalid(
-                        title,
-                        format!("panel {k} ({:?}) has no series", p.y_label),
-                    ));
-                }
-                for (name, y) in &p.series {
-                    if y.len() != t.len() {
-                        return Err(invalid(
-                            title,
-                            format!(
-                                "series {name:?} has {} samples but t has {}",
-                                y.len(),
-                                t.len()
-                            ),
-                        ));
-                    }
-                }
-                finite_range(p.series.iter().flat_map(|(_, y)| y.iter().copied())).ok_or_else(
-                    || {
-                        invalid(
-                            title,
-                            format!("panel {k} ({:?}) has no finite values", p.y_label),
-                        )
-                    },
-                )?;
-            }
-            Ok(())
-        }
-        Figure::Heatmap(s) => {
-            check_grid(
-                title,
-                s.x_centres.len(),
-                s.y_centres.len(),
-                &s.values,
-                "values",
-            )?;
-            check_monotone(title, &s.x_centres, "x_centres")?;
-            check_monotone(title, &s.y_centres, "y_centres")?;
-            finite_range(s.values.iter().flatten().flatten().copied())
-                .ok_or_else(|| invalid(title, "no cell has a finite value"))?;
-            Ok(())
-        }
-        Figure::Region(s) => {
-            check_monotone(title, &s.x, "x")?;
-            check_monotone(title, &s.y, "y")?;
-            if !s.feasible.is_empty() {
-                check_grid(title, s.x.len(), s.y.len(), &s.feasible, "feasible")?;
-            }
-            for (name, g) in &s.boundaries {
-                check_grid(title, s.x.len(), s.y.len(), g, name)?;
-            }
-            Ok(())
-        }
+        Figure::Line(s) => validate_line(s),
+        Figure::Stacked { title, t, panels } => validate_stacked(title, t, panels),
+        Figure::Heatmap(s) => validate_heatmap(s),
+        Figure::Region(s) => validate_region(s),
     }
 }
 
@@ -738,15 +752,8 @@ where
         .margin(12, 0, 0, 0)
         .titled(&s.title, font(TITLE_SIZE))
         .map_err(de)?;
-    let named: Vec<&Series> = s.series.iter().filter(|se| !se.name.is_empty()).collect();
-    // The legend sits right of the data, never over it.
-    let (plot_area, legend_area) = if named.is_empty() {
-        (titled.clone(), None)
-    } else {
-        let w = titled.dim_in_pixel().0 as i32;
-        let (a, b) = titled.split_horizontally(w - LEGEND_WIDTH);
-        (a, Some(b))
-    };
+    let named = s.series.iter().any(|se| !se.name.is_empty());
+    let (plot_area, legend_area) = legend_column(&titled, named, LEGEND_WIDTH);
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(20)
         .x_label_area_size(60)
@@ -806,6 +813,42 @@ where
 
 /// Width of the legend column right of a line chart [px].
 const LEGEND_WIDTH: i32 = 270;
+
+/// A drawing area and its parts.
+type Areas<DB> = (DrawingArea<DB, Shift>, Option<DrawingArea<DB, Shift>>);
+
+/// `area` split into the plot and, when there is a `legend`, a legend column `width` px
+/// wide at its right: a legend never sits over the data.
+fn legend_column<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    legend: bool,
+    width: i32,
+) -> Areas<DB> {
+    if !legend {
+        return (area.clone(), None);
+    }
+    let w = area.dim_in_pixel().0 as i32;
+    let (plot, column) = area.split_horizontally(w - width);
+    (plot, Some(column))
+}
+
+/// `body` split from the top into `n` panels `panel_h` px high, the last taking the rest
+/// (it also holds the time-axis labels).
+fn panel_areas<DB: DrawingBackend>(
+    body: DrawingArea<DB, Shift>,
+    n: usize,
+    panel_h: u32,
+) -> Vec<DrawingArea<DB, Shift>> {
+    let mut areas = Vec::with_capacity(n);
+    let mut rest = body;
+    for _ in 1..n {
+        let (top, bottom) = rest.split_vertically(panel_h);
+        areas.push(top);
+        rest = bottom;
+    }
+    areas.push(rest);
+    areas
+}
 
 /// A series' colour: the palette's `k`-th, a reference line dark grey.
 fn series_color(se: &Series, k: usize) -> RGBColor {
@@ -892,17 +935,7 @@ fn draw_stacked<DB: DrawingBackend<ErrorType: 'static>>(
     let n = panels.len() as u32;
     let x_area = 60u32;
     let panel_h = (h.saturating_sub(x_area)) / n;
-    let mut areas = Vec::with_capacity(panels.len());
-    let mut rest = body;
-    for k in 0..panels.len() {
-        if k + 1 == panels.len() {
-            areas.push(rest.clone());
-        } else {
-            let (top, bottom) = rest.split_vertically(panel_h);
-            areas.push(top);
-            rest = bottom;
-        }
-    }
+    let areas = panel_areas(body, panels.len(), panel_h);
     let tr = pad_linear(finite_range(t.iter().copied()).expect("validated"), 0.0);
     let ttol = (tr.end - tr.start) * 1e-9;
     for (k, (p, area)) in panels.iter().zip(&areas).enumerate() {
@@ -915,14 +948,7 @@ fn draw_stacked<DB: DrawingBackend<ErrorType: 'static>>(
         check_axis(title, &yr)?;
         let ytol = (yr.end - yr.start) * 1e-9;
         let named = p.series.iter().any(|(n, _)| !n.is_empty());
-        // The legend sits in a column right of its panel, never over the traces.
-        let (plot_area, legend_area) = if named {
-            let w = area.dim_in_pixel().0 as i32;
-            let (a, b) = area.split_horizontally(w - PANEL_LEGEND_WIDTH);
-            (a, Some(b))
-        } else {
-            (area.clone(), None)
-        };
+        let (plot_area, legend_area) = legend_column(area, named, PANEL_LEGEND_WIDTH);
         let mut chart = ChartBuilder::on(&plot_area)
             .margin_left(20)
             .margin_right(20)
