@@ -228,21 +228,7 @@ impl CsvTable {
     }
 
     fn encode(&self, path: &Path) -> Result<Vec<u8>, OutputError> {
-        let csv_err = |source| OutputError::Csv {
-            path: path.to_path_buf(),
-            source,
-        };
-        let mut w = csv::WriterBuilder::new()
-            .terminator(csv::Terminator::Any(b'\n'))
-            .from_writer(Vec::new());
-        w.write_record(&self.header).map_err(csv_err)?;
-        for r in &self.rows {
-            w.write_record(r).map_err(csv_err)?;
-        }
-        w.into_inner().map_err(|e| OutputError::Io {
-            path: path.to_path_buf(),
-            source: e.into_error(),
-        })
+        super::rows::encode(Some(&self.header), &self.rows, path)
     }
 
     /// The whole table as CSV text (RFC 4180 quoting, `\n` line ends).

@@ -35,30 +35,38 @@ impl Serialize for Float {
     }
 }
 
-/// The writer every table uses: `\n` line ends, no automatic header (the header is written
-/// once by [`header_of`], so that a table without rows still has it).
-fn writer<W: std::io::Write>(w: W) -> csv::Writer<W> {
+/// The writer every table uses: `\n` line ends; `headers` whether serialising the first row
+/// writes its field names first (only [`header_of`] asks: a table's header is written once
+/// by it, so that a table without rows still has one).
+fn writer<W: std::io::Write>(w: W, headers: bool) -> csv::Writer<W> {
     csv::WriterBuilder::new()
-        .has_headers(false)
+        .has_headers(headers)
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(w)
+}
+
+/// The CSV error of `path`.
+fn csv_err(path: &Path) -> impl Fn(csv::Error) -> OutputError + '_ {
+    move |source| OutputError::Csv {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The bytes of an in-memory writer (its flush error, an io error, kept as the source).
+fn finish(w: csv::Writer<Vec<u8>>, path: &Path) -> Result<Vec<u8>, OutputError> {
+    w.into_inner().map_err(|e| OutputError::Io {
+        path: path.to_path_buf(),
+        source: e.into_error(),
+    })
 }
 
 /// The header line of the row type `R` (its field names, `\n`-terminated), read from the
 /// serialisation of `R::default()`.
 pub(crate) fn header_of<R: Serialize + Default>(path: &Path) -> Result<Vec<u8>, OutputError> {
-    let csv_err = |source| OutputError::Csv {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut w = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::new());
-    w.serialize(R::default()).map_err(csv_err)?;
-    let bytes = w.into_inner().map_err(|e| OutputError::Io {
-        path: path.to_path_buf(),
-        source: e.into_error(),
-    })?;
+    let mut w = writer(Vec::new(), true);
+    w.serialize(R::default()).map_err(csv_err(path))?;
+    let bytes = finish(w, path)?;
     let end = bytes.iter().position(|&b| b == b'\n').map_or(0, |i| i + 1);
     Ok(bytes[..end].to_vec())
 }
@@ -95,21 +103,14 @@ pub(crate) fn encode<R: Serialize>(
     rows: impl IntoIterator<Item = R>,
     path: &Path,
 ) -> Result<Vec<u8>, OutputError> {
-    let csv_err = |source| OutputError::Csv {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut w = writer(Vec::new());
+    let mut w = writer(Vec::new(), false);
     if let Some(h) = header {
-        w.write_record(h).map_err(csv_err)?;
+        w.write_record(h).map_err(csv_err(path))?;
     }
     for row in rows {
-        w.serialize(row).map_err(csv_err)?;
+        w.serialize(row).map_err(csv_err(path))?;
     }
-    w.into_inner().map_err(|e| OutputError::Io {
-        path: path.to_path_buf(),
-        source: e.into_error(),
-    })
+    finish(w, path)
 }
 
 /// The table of `rows` (header: `R`'s fields, also without rows) as CSV bytes.
