@@ -70,7 +70,7 @@ impl FileHash {
 
 /// Size and SHA-256 (hex) of everything `r` yields, read in 64 KiB pieces (a record study's
 /// `records.csv` is never held whole in memory).
-pub fn sha256_stream(mut r: impl Read) -> std::io::Result<(u64, String)> {
+pub(crate) fn sha256_stream(mut r: impl Read) -> std::io::Result<(u64, String)> {
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     let mut bytes = 0u64;

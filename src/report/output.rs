@@ -106,7 +106,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 
 /// Writes the table of `rows` (a row type of [`super::rows`]: header = its fields, also
 /// without rows) to `path` atomically.
-pub fn write_csv<R: Serialize + Default>(
+pub(crate) fn write_csv<R: Serialize + Default>(
     path: &Path,
     rows: impl IntoIterator<Item = R>,
 ) -> Result<(), OutputError> {
@@ -116,7 +116,7 @@ pub fn write_csv<R: Serialize + Default>(
 
 /// Writes a table whose header is data (`header`, e.g. a matrix's column centres) and whose
 /// rows are `rows` (row types of [`super::rows`]), to `path` atomically.
-pub fn write_csv_with_header<R: Serialize>(
+pub(crate) fn write_csv_with_header<R: Serialize>(
     path: &Path,
     header: &[String],
     rows: impl IntoIterator<Item = R>,
@@ -281,7 +281,7 @@ impl CsvFile {
 
     /// Starts `path` (its directory must exist) with the header of the row type `R` (its
     /// fields, see [`crate::report::rows`]); rows are added with [`CsvFile::serialize`].
-    pub fn for_rows<R: Serialize + Default>(path: &Path) -> Result<Self, OutputError> {
+    pub(crate) fn for_rows<R: Serialize + Default>(path: &Path) -> Result<Self, OutputError> {
         let header = super::rows::header_of::<R>(path)?;
         Self::start(path, &header, 0)
     }
@@ -311,7 +311,7 @@ impl CsvFile {
 
     /// Appends the row `row` (a row type of [`crate::report::rows`], the type the file was
     /// started [`CsvFile::for_rows`] with).
-    pub fn serialize<R: Serialize>(&mut self, row: &R) -> Result<(), OutputError> {
+    pub(crate) fn serialize<R: Serialize>(&mut self, row: &R) -> Result<(), OutputError> {
         let w = self.writer.as_mut().expect("writer present until commit");
         w.serialize(row).map_err(|source| OutputError::Csv {
             path: self.path.clone(),

@@ -123,7 +123,7 @@ fn missing(pointer: &str) -> OutputError {
 }
 
 /// `v` in `unit` with thousands separated by a thin space (1 234.5 L/s).
-pub fn format_number(v: f64, unit: Unit) -> String {
+pub(crate) fn format_number(v: f64, unit: Unit) -> String {
     if !v.is_finite() {
         return "n/a".into();
     }
@@ -383,7 +383,7 @@ struct Context<'a> {
 }
 
 /// Renders `page` with the SVGs and the file list of `dir` to HTML text.
-pub fn render_page(page: &Page, dir: &Path) -> Result<String, OutputError> {
+pub(crate) fn render_page(page: &Page, dir: &Path) -> Result<String, OutputError> {
     let figures = page
         .figures
         .iter()

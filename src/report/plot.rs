@@ -30,7 +30,7 @@ mod region;
 pub use region::{feasible_polygons, feasible_region, zero_contour, ContourSegment};
 
 /// Font family name under which the bundled font is registered.
-pub const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 static FONT_BYTES: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
 static FONT_ONCE: Once = Once::new();
@@ -38,7 +38,7 @@ static FONT_OK: AtomicBool = AtomicBool::new(false);
 
 /// Registers the bundled DejaVu Sans as plotters' `"sans-serif"` font (once per process).
 /// Called by every plot function; public so callers drawing their own charts can use it too.
-pub fn ensure_font() -> Result<(), PlotError> {
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
     FONT_ONCE.call_once(|| {
         let ok = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok();
         FONT_OK.store(ok, Ordering::SeqCst);
@@ -272,7 +272,7 @@ pub fn render_rgb(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<Vec<u8>, PlotEr
 }
 
 /// Renders `fig` to SVG text.
-pub fn render_svg(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<String, PlotError> {
+pub(crate) fn render_svg(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<String, PlotError> {
     ensure_font()?;
     validate(fig)?;
     let mut svg = String::new();
@@ -285,7 +285,7 @@ pub fn render_svg(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<String, PlotErr
 }
 
 /// Renders `fig` at its default size and writes `<stem>.png` and `<stem>.svg` atomically.
-pub fn save_figure(stem: &Path, fig: Figure<'_>) -> Result<PlotFiles, PlotError> {
+pub(crate) fn save_figure(stem: &Path, fig: Figure<'_>) -> Result<PlotFiles, PlotError> {
     let size = fig.default_size();
     let rgb = render_rgb(fig, size)?;
     let svg = render_svg(fig, size)?;
@@ -374,7 +374,7 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 /// The `i`-th colour of the qualitative palette (cycling).
-pub fn palette(i: usize) -> RGBColor {
+pub(crate) fn palette(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
@@ -411,7 +411,7 @@ pub fn viridis(t: f64) -> RGBColor {
 
 /// Compact tick label: up to 4 significant digits, trailing zeros removed, scientific
 /// notation for very large or small magnitudes; values within `zero_tol` of 0 print as "0".
-pub fn format_tick(v: f64, zero_tol: f64) -> String {
+pub(crate) fn format_tick(v: f64, zero_tol: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }

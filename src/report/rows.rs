@@ -72,7 +72,7 @@ pub(crate) fn header_of<R: Serialize + Default>(path: &Path) -> Result<Vec<u8>, 
 }
 
 /// The field names of the row type `R`, in column order.
-pub fn columns_of<R: Serialize + Default>() -> Vec<String> {
+pub(crate) fn columns_of<R: Serialize + Default>() -> Vec<String> {
     let header = header_of::<R>(Path::new("<memory>")).unwrap_or_default();
     let text = String::from_utf8_lossy(&header);
     let line = text.trim_end_matches('\n');
@@ -80,7 +80,7 @@ pub fn columns_of<R: Serialize + Default>() -> Vec<String> {
 }
 
 /// The fields of one row, as text (a shard file's JSON row).
-pub fn fields_of<R: Serialize>(row: &R) -> Result<Vec<String>, OutputError> {
+pub(crate) fn fields_of<R: Serialize>(row: &R) -> Result<Vec<String>, OutputError> {
     let bytes = encode(None, std::iter::once(row), Path::new("<memory>"))?;
     let mut r = csv::ReaderBuilder::new()
         .has_headers(false)

@@ -130,7 +130,7 @@ pub fn availability(flow: &[f64], w: &[f64], q_min: f64) -> f64 {
 /// `S((q - q_min) / (width q_min))`, S the cubic smoothstep `3t^2 - 2t^3` on [0, 1] (0 at
 /// q_min, 1 from q_min (1 + width)), so it is continuously differentiable in the flows and
 /// never above the exact share. `width = 0` is the exact step.
-pub fn soft_availability(flow: &[f64], w: &[f64], q_min: f64, width: f64) -> f64 {
+pub(crate) fn soft_availability(flow: &[f64], w: &[f64], q_min: f64, width: f64) -> f64 {
     if width <= 0.0 {
         return availability(flow, w, q_min);
     }
