@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
+use super::output::{commit_temp, create_temp_beside, write_atomic};
+pub use crate::error::PlotError;
 use plotters::chart::MeshStyle;
 use plotters::coord::combinators::IntoLogRange;
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
@@ -23,15 +25,12 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
-use thiserror::Error;
-
-use super::output::{commit_temp, create_temp_beside, write_atomic, OutputError};
 
 mod region;
 pub use region::{feasible_polygons, feasible_region, zero_contour, ContourSegment};
 
 /// Font family name under which the bundled font is registered.
-pub const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 static FONT_BYTES: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
 static FONT_ONCE: Once = Once::new();
@@ -39,7 +38,7 @@ static FONT_OK: AtomicBool = AtomicBool::new(false);
 
 /// Registers the bundled DejaVu Sans as plotters' `"sans-serif"` font (once per process).
 /// Called by every plot function; public so callers drawing their own charts can use it too.
-pub fn ensure_font() -> Result<(), PlotError> {
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
     FONT_ONCE.call_once(|| {
         let ok = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok();
         FONT_OK.store(ok, Ordering::SeqCst);
@@ -49,23 +48,6 @@ pub fn ensure_font() -> Result<(), PlotError> {
     } else {
         Err(PlotError::Font)
     }
-}
-
-/// Errors from the plot functions.
-#[derive(Debug, Error)]
-pub enum PlotError {
-    /// The input cannot be plotted (empty, mismatched lengths, ...).
-    #[error("cannot plot {title:?}: {reason}")]
-    InvalidData { title: String, reason: String },
-    /// plotters failed while drawing.
-    #[error("drawing {title:?} failed: {message}")]
-    Draw { title: String, message: String },
-    /// The bundled font could not be parsed.
-    #[error("the bundled font src/report/fonts/DejaVuSans.ttf could not be loaded")]
-    Font,
-    /// Writing an output file failed.
-    #[error(transparent)]
-    Output(#[from] OutputError),
 }
 
 fn invalid(title: &str, reason: impl Into<String>) -> PlotError {
@@ -290,7 +272,7 @@ pub fn render_rgb(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<Vec<u8>, PlotEr
 }
 
 /// Renders `fig` to SVG text.
-pub fn render_svg(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<String, PlotError> {
+pub(crate) fn render_svg(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<String, PlotError> {
     ensure_font()?;
     validate(fig)?;
     let mut svg = String::new();
@@ -303,7 +285,7 @@ pub fn render_svg(fig: Figure<'_>, (w, h): (u32, u32)) -> Result<String, PlotErr
 }
 
 /// Renders `fig` at its default size and writes `<stem>.png` and `<stem>.svg` atomically.
-pub fn save_figure(stem: &Path, fig: Figure<'_>) -> Result<PlotFiles, PlotError> {
+pub(crate) fn save_figure(stem: &Path, fig: Figure<'_>) -> Result<PlotFiles, PlotError> {
     let size = fig.default_size();
     let rgb = render_rgb(fig, size)?;
     let svg = render_svg(fig, size)?;
@@ -345,7 +327,7 @@ fn write_png_atomic(
 }
 
 /// The axis titles and the tick and title fonts every full-size chart uses.
-fn axis_text<'a, 'b, 'm, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+fn axis_text<'a, 'b, 'm, X: Ranged, Y: Ranged, DB: DrawingBackend<ErrorType: 'static>>(
     mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
     x_label: &str,
     y_label: &str,
@@ -361,13 +343,13 @@ fn line_swatch((x, y): (i32, i32), color: RGBColor, width: u32) -> PathElement<(
     PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
 }
 
-fn draw_err<E: std::error::Error + Send + Sync>(
+fn draw_err<E: std::error::Error + Send + Sync + 'static>(
     title: &str,
     e: plotters::drawing::DrawingAreaErrorKind<E>,
 ) -> PlotError {
     PlotError::Draw {
         title: title.to_string(),
-        message: e.to_string(),
+        source: Box::new(e),
     }
 }
 
@@ -392,7 +374,7 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 /// The `i`-th colour of the qualitative palette (cycling).
-pub fn palette(i: usize) -> RGBColor {
+pub(crate) fn palette(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
@@ -429,7 +411,7 @@ pub fn viridis(t: f64) -> RGBColor {
 
 /// Compact tick label: up to 4 significant digits, trailing zeros removed, scientific
 /// notation for very large or small magnitudes; values within `zero_tol` of 0 print as "0".
-pub fn format_tick(v: f64, zero_tol: f64) -> String {
+pub(crate) fn format_tick(v: f64, zero_tol: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
@@ -554,90 +536,104 @@ fn validate_bars(s: &BarChart) -> Result<(), PlotError> {
     Ok(())
 }
 
+/// A line chart's checks: series, each with as many x as y values, and finite ranges.
+fn validate_line(s: &LinePlot) -> Result<(), PlotError> {
+    let title = &s.title;
+    if s.series.is_empty() {
+        return Err(invalid(title, "no series"));
+    }
+    for se in &s.series {
+        if se.x.len() != se.y.len() {
+            return Err(invalid(
+                title,
+                format!(
+                    "series {:?} has {} x values but {} y values",
+                    se.name,
+                    se.x.len(),
+                    se.y.len()
+                ),
+            ));
+        }
+    }
+    line_ranges(s).map(|_| ())
+}
+
+/// Stacked panels' checks: panels, a finite time, and per panel series as long as the time
+/// with some finite value.
+fn validate_stacked(title: &str, t: &[f64], panels: &[Panel]) -> Result<(), PlotError> {
+    if panels.is_empty() {
+        return Err(invalid(title, "no panels"));
+    }
+    finite_range(t.iter().copied())
+        .ok_or_else(|| invalid(title, "the time vector has no finite values"))?;
+    for (k, p) in panels.iter().enumerate() {
+        if p.series.is_empty() {
+            return Err(invalid(
+                title,
+                format!("panel {k} ({:?}) has no series", p.y_label),
+            ));
+        }
+        for (name, y) in &p.series {
+            if y.len() != t.len() {
+                return Err(invalid(
+                    title,
+                    format!(
+                        "series {name:?} has {} samples but t has {}",
+                        y.len(),
+                        t.len()
+                    ),
+                ));
+            }
+        }
+        finite_range(p.series.iter().flat_map(|(_, y)| y.iter().copied())).ok_or_else(|| {
+            invalid(
+                title,
+                format!("panel {k} ({:?}) has no finite values", p.y_label),
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// A heat map's checks: a full grid over increasing centres, some cell finite.
+fn validate_heatmap(s: &Heatmap) -> Result<(), PlotError> {
+    let title = &s.title;
+    check_grid(
+        title,
+        s.x_centres.len(),
+        s.y_centres.len(),
+        &s.values,
+        "values",
+    )?;
+    check_monotone(title, &s.x_centres, "x_centres")?;
+    check_monotone(title, &s.y_centres, "y_centres")?;
+    finite_range(s.values.iter().flatten().flatten().copied())
+        .ok_or_else(|| invalid(title, "no cell has a finite value"))?;
+    Ok(())
+}
+
+/// A region plot's checks: increasing axes, every grid (feasible, boundaries) full.
+fn validate_region(s: &RegionPlot) -> Result<(), PlotError> {
+    let title = &s.title;
+    check_monotone(title, &s.x, "x")?;
+    check_monotone(title, &s.y, "y")?;
+    if !s.feasible.is_empty() {
+        check_grid(title, s.x.len(), s.y.len(), &s.feasible, "feasible")?;
+    }
+    for (name, g) in &s.boundaries {
+        check_grid(title, s.x.len(), s.y.len(), g, name)?;
+    }
+    Ok(())
+}
+
+/// A figure's checks, by its kind.
 fn validate(fig: Figure<'_>) -> Result<(), PlotError> {
-    let title = fig.title();
     match fig {
         Figure::Bar(s) => validate_bars(s),
-        Figure::Line(s) => {
-            if s.series.is_empty() {
-                return Err(invalid(title, "no series"));
-            }
-            for se in &s.series {
-                if se.x.len() != se.y.len() {
-                    return Err(invalid(
-                        title,
-                        format!(
-                            "series {:?} has {} x values but {} y values",
-                            se.name,
-                            se.x.len(),
-                            se.y.len()
-                        ),
-                    ));
-                }
-            }
-            line_ranges(s).map(|_| ())
-        }
-        Figure::Stacked { t, panels, .. } => {
-            if panels.is_empty() {
-                return Err(invalid(title, "no panels"));
-            }
-            finite_range(t.iter().copied())
-                .ok_or_else(|| invalid(title, "the time vector has no finite values"))?;
-            for (k, p) in panels.iter().enumerate() {
-                if p.series.is_empty() {
-                    return Err(invalid(
-                        title,
-                        format!("panel {k} ({:?}) has no series", p.y_label),
-                    ));
-                }
-                for (name, y) in &p.series {
-                    if y.len() != t.len() {
-                        return Err(invalid(
-                            title,
-                            format!(
-                                "series {name:?} has {} samples but t has {}",
-                                y.len(),
-                                t.len()
-                            ),
-                        ));
-                    }
-                }
-                finite_range(p.series.iter().flat_map(|(_, y)| y.iter().copied())).ok_or_else(
-                    || {
-                        invalid(
-                            title,
-                            format!("panel {k} ({:?}) has no finite values", p.y_label),
-                        )
-                    },
-                )?;
-            }
-            Ok(())
-        }
-        Figure::Heatmap(s) => {
-            check_grid(
-                title,
-                s.x_centres.len(),
-                s.y_centres.len(),
-                &s.values,
-                "values",
-            )?;
-            check_monotone(title, &s.x_centres, "x_centres")?;
-            check_monotone(title, &s.y_centres, "y_centres")?;
-            finite_range(s.values.iter().flatten().flatten().copied())
-                .ok_or_else(|| invalid(title, "no cell has a finite value"))?;
-            Ok(())
-        }
-        Figure::Region(s) => {
-            check_monotone(title, &s.x, "x")?;
-            check_monotone(title, &s.y, "y")?;
-            if !s.feasible.is_empty() {
-                check_grid(title, s.x.len(), s.y.len(), &s.feasible, "feasible")?;
-            }
-            for (name, g) in &s.boundaries {
-                check_grid(title, s.x.len(), s.y.len(), g, name)?;
-            }
-            Ok(())
-        }
+        Figure::Line(s) => validate_line(s),
+        Figure::Stacked { title, t, panels } => validate_stacked(title, t, panels),
+        Figure::Heatmap(s) => validate_heatmap(s),
+        Figure::Region(s) => validate_region(s),
     }
 }
 
@@ -716,7 +712,7 @@ fn line_ranges(s: &LinePlot) -> Result<(Range<f64>, Range<f64>), PlotError> {
 // ---------------------------------------------------------------------------------------------
 // Drawing
 
-fn draw_figure<DB: DrawingBackend>(
+fn draw_figure<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     fig: Figure<'_>,
 ) -> Result<(), PlotError> {
@@ -746,7 +742,7 @@ fn draw_line_chart<DB, XR>(
     yr: Range<f64>,
 ) -> Result<(), PlotError>
 where
-    DB: DrawingBackend,
+    DB: DrawingBackend<ErrorType: 'static>,
     XR: AsRangedCoord<Value = f64>,
     XR::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
@@ -756,15 +752,8 @@ where
         .margin(12, 0, 0, 0)
         .titled(&s.title, font(TITLE_SIZE))
         .map_err(de)?;
-    let named: Vec<&Series> = s.series.iter().filter(|se| !se.name.is_empty()).collect();
-    // The legend sits right of the data, never over it.
-    let (plot_area, legend_area) = if named.is_empty() {
-        (titled.clone(), None)
-    } else {
-        let w = titled.dim_in_pixel().0 as i32;
-        let (a, b) = titled.split_horizontally(w - LEGEND_WIDTH);
-        (a, Some(b))
-    };
+    let named = s.series.iter().any(|se| !se.name.is_empty());
+    let (plot_area, legend_area) = legend_column(&titled, named, LEGEND_WIDTH);
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(20)
         .x_label_area_size(60)
@@ -825,6 +814,42 @@ where
 /// Width of the legend column right of a line chart [px].
 const LEGEND_WIDTH: i32 = 270;
 
+/// A drawing area and its parts.
+type Areas<DB> = (DrawingArea<DB, Shift>, Option<DrawingArea<DB, Shift>>);
+
+/// `area` split into the plot and, when there is a `legend`, a legend column `width` px
+/// wide at its right: a legend never sits over the data.
+fn legend_column<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    legend: bool,
+    width: i32,
+) -> Areas<DB> {
+    if !legend {
+        return (area.clone(), None);
+    }
+    let w = area.dim_in_pixel().0 as i32;
+    let (plot, column) = area.split_horizontally(w - width);
+    (plot, Some(column))
+}
+
+/// `body` split from the top into `n` panels `panel_h` px high, the last taking the rest
+/// (it also holds the time-axis labels).
+fn panel_areas<DB: DrawingBackend>(
+    body: DrawingArea<DB, Shift>,
+    n: usize,
+    panel_h: u32,
+) -> Vec<DrawingArea<DB, Shift>> {
+    let mut areas = Vec::with_capacity(n);
+    let mut rest = body;
+    for _ in 1..n {
+        let (top, bottom) = rest.split_vertically(panel_h);
+        areas.push(top);
+        rest = bottom;
+    }
+    areas.push(rest);
+    areas
+}
+
 /// A series' colour: the palette's `k`-th, a reference line dark grey.
 fn series_color(se: &Series, k: usize) -> RGBColor {
     match se.style {
@@ -835,7 +860,7 @@ fn series_color(se: &Series, k: usize) -> RGBColor {
 
 /// The legend of a line chart in its own column: one swatch (as the series is drawn) and
 /// its name per named series, wrapped at the column's width.
-fn draw_side_legend<DB: DrawingBackend>(
+fn draw_side_legend<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     s: &LinePlot,
     title: &str,
@@ -891,7 +916,7 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-fn draw_stacked<DB: DrawingBackend>(
+fn draw_stacked<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     t: &[f64],
@@ -910,17 +935,7 @@ fn draw_stacked<DB: DrawingBackend>(
     let n = panels.len() as u32;
     let x_area = 60u32;
     let panel_h = (h.saturating_sub(x_area)) / n;
-    let mut areas = Vec::with_capacity(panels.len());
-    let mut rest = body;
-    for k in 0..panels.len() {
-        if k + 1 == panels.len() {
-            areas.push(rest.clone());
-        } else {
-            let (top, bottom) = rest.split_vertically(panel_h);
-            areas.push(top);
-            rest = bottom;
-        }
-    }
+    let areas = panel_areas(body, panels.len(), panel_h);
     let tr = pad_linear(finite_range(t.iter().copied()).expect("validated"), 0.0);
     let ttol = (tr.end - tr.start) * 1e-9;
     for (k, (p, area)) in panels.iter().zip(&areas).enumerate() {
@@ -933,14 +948,7 @@ fn draw_stacked<DB: DrawingBackend>(
         check_axis(title, &yr)?;
         let ytol = (yr.end - yr.start) * 1e-9;
         let named = p.series.iter().any(|(n, _)| !n.is_empty());
-        // The legend sits in a column right of its panel, never over the traces.
-        let (plot_area, legend_area) = if named {
-            let w = area.dim_in_pixel().0 as i32;
-            let (a, b) = area.split_horizontally(w - PANEL_LEGEND_WIDTH);
-            (a, Some(b))
-        } else {
-            (area.clone(), None)
-        };
+        let (plot_area, legend_area) = legend_column(area, named, PANEL_LEGEND_WIDTH);
         let mut chart = ChartBuilder::on(&plot_area)
             .margin_left(20)
             .margin_right(20)
@@ -987,7 +995,7 @@ const PANEL_LEGEND_WIDTH: i32 = 250;
 
 /// A stacked panel's legend in its own column: a line swatch and the wrapped name of each
 /// named series.
-fn draw_panel_legend<DB: DrawingBackend>(
+fn draw_panel_legend<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
     title: &str,
@@ -1051,7 +1059,7 @@ fn format_value(v: f64) -> String {
     trim_zeros(&format!("{v:.digits$}"))
 }
 
-fn draw_heatmap<DB: DrawingBackend>(
+fn draw_heatmap<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     s: &Heatmap,
 ) -> Result<(), PlotError> {
@@ -1129,7 +1137,7 @@ type Cell = ((f64, f64), (f64, f64), f64);
 
 /// Write each cell's value in it, the text sized to the smallest cell (no text below 8 px),
 /// in black or white against the cell's `colour`.
-fn annotate_cells<'a, DB: DrawingBackend + 'a>(
+fn annotate_cells<'a, DB: DrawingBackend<ErrorType: 'static> + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     cells: &[Cell],
     (xe, ye): (&[f64], &[f64]),
@@ -1176,7 +1184,7 @@ fn annotate_cells<'a, DB: DrawingBackend + 'a>(
 }
 
 /// A vertical viridis colorbar for values `lo..hi` with ticks and a label on its right.
-fn draw_colorbar<DB: DrawingBackend>(
+fn draw_colorbar<DB: DrawingBackend<ErrorType: 'static>>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
     label: &str,
@@ -1225,7 +1233,7 @@ fn draw_colorbar<DB: DrawingBackend>(
 
 /// Bars from 0 at the categories' centres (x = 0, 1, ...), each labelled with its text above
 /// it and its category under the axis.
-fn draw_bars<DB: DrawingBackend>(
+fn draw_bars<DB: DrawingBackend<ErrorType: 'static>>(
     root: &DrawingArea<DB, Shift>,
     s: &BarChart,
 ) -> Result<(), PlotError> {
