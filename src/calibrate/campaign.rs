@@ -374,31 +374,12 @@ fn load_run(
             format!("{why} (campaign {})", campaign.display()),
         ));
     }
-    let header = read_header(&csv).map_err(|e| run_err("header".into(), e))?;
-    check_header(&header).map_err(|e| run_err("header".into(), e))?;
-    let mut names: Vec<&str> = REQUIRED_COLUMNS.to_vec();
-    let optional: Vec<Channel> = Channel::ALL[1..]
-        .iter()
-        .copied()
-        .filter(|ch| header.iter().any(|h| h == ch.column()))
-        .collect();
-    names.extend(optional.iter().map(|c| c.column()));
-    let cols = read_columns(&csv, &names).map_err(|e| match e {
-        Error::Data {
-            location, reason, ..
-        } => run_err(location, reason),
-        other => run_err("read".into(), other.to_string()),
-    })?;
-    let mut it = cols.into_iter();
-    let time_s = it.next().unwrap_or_default();
-    let position_m = it.next().unwrap_or_default();
-    let velocity_m_s = it.next().unwrap_or_default();
-    let force = it.next().unwrap_or_default();
-    let mut channels: [Option<Vec<f64>>; 6] = Default::default();
-    channels[0] = Some(force);
-    for ch in &optional {
-        channels[ch.index()] = it.next();
-    }
+    let RunColumns {
+        time_s,
+        position_m,
+        velocity_m_s,
+        channels,
+    } = read_run_columns(&csv, &run_err)?;
     let line = |row: usize| data_line(&csv, row);
     check_sampling(&time_s, period, &line).map_err(|(l, reason)| run_err(l, reason))?;
     check_motion(
@@ -421,6 +402,50 @@ fn load_run(
         heads,
         rows: time_s.len(),
         rows_per_sample: 1,
+        time_s,
+        position_m,
+        velocity_m_s,
+        channels,
+    })
+}
+
+/// The columns of a run CSV: the required ones and the optional channels its header has.
+struct RunColumns {
+    time_s: Vec<f64>,
+    position_m: Vec<f64>,
+    velocity_m_s: Vec<f64>,
+    channels: [Option<Vec<f64>>; 6],
+}
+
+/// Read a run CSV's required columns and whichever optional channels its header names;
+/// errors go through `run_err` (the run's name and the file).
+fn read_run_columns(csv: &Path, run_err: &dyn Fn(String, String) -> Error) -> Result<RunColumns> {
+    let header = read_header(csv).map_err(|e| run_err("header".into(), e))?;
+    check_header(&header).map_err(|e| run_err("header".into(), e))?;
+    let mut names: Vec<&str> = REQUIRED_COLUMNS.to_vec();
+    let optional: Vec<Channel> = Channel::ALL[1..]
+        .iter()
+        .copied()
+        .filter(|ch| header.iter().any(|h| h == ch.column()))
+        .collect();
+    names.extend(optional.iter().map(|c| c.column()));
+    let cols = read_columns(csv, &names).map_err(|e| match e {
+        Error::Data {
+            location, reason, ..
+        } => run_err(location, reason),
+        other => run_err("read".into(), other.to_string()),
+    })?;
+    let mut it = cols.into_iter();
+    let time_s = it.next().unwrap_or_default();
+    let position_m = it.next().unwrap_or_default();
+    let velocity_m_s = it.next().unwrap_or_default();
+    let force = it.next().unwrap_or_default();
+    let mut channels: [Option<Vec<f64>>; 6] = Default::default();
+    channels[0] = Some(force);
+    for ch in &optional {
+        channels[ch.index()] = it.next();
+    }
+    Ok(RunColumns {
         time_s,
         position_m,
         velocity_m_s,

@@ -28,7 +28,7 @@ pub use campaign::{load_campaign, Campaign, Channel};
 pub use document::Calibration;
 pub use findings::Finding;
 pub use library::LibraryEffect;
-pub use pipeline::{calibrate, calibrate_file, calibrate_rows, CalibrateOptions, CalibrationRun};
+pub use pipeline::{calibrate, calibrate_file, CalibrateOptions, CalibrationRun};
 pub use synth::{
     write_campaign, Actuator, HiddenEffects, NoiseLevel, RunMatrix, RunPlan, SynthOptions,
 };

@@ -717,6 +717,29 @@ mod tests {
         }
     }
 
+    /// The coefficients of one effect combination: the NRC baseline, plus fluid inertia
+    /// (bit 0), Coulomb friction (bit 1), valve cracking (bit 2) and a Stribeck peak (bit 3).
+    fn theta_for_mask(mask: u32) -> [f64; NP] {
+        let mut theta = [0.0; NP];
+        theta[Param::Damping.index()] = 1600.0;
+        theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
+        theta[Param::FlowGain.index()] = 1.0;
+        if mask & 1 != 0 {
+            theta[Param::InletLength.index()] = 3.0;
+            theta[Param::OutletLength.index()] = 5.0;
+        }
+        if mask & 2 != 0 {
+            theta[Param::Friction.index()] = 30.0;
+        }
+        if mask & 4 != 0 {
+            theta[Param::Cracking.index()] = 7000.0;
+        }
+        if mask & 8 != 0 {
+            theta[Param::Stribeck.index()] = 25.0;
+        }
+        theta
+    }
+
     /// The calibrator's prediction (known + row . theta) equals the pump's prescribed-motion
     /// output for every combination of the pump effects (fluid inertia, friction, cracking,
     /// vaporous and gaseous cavitation), channel by channel.
@@ -752,25 +775,9 @@ mod tests {
         ];
         for mask in 0..16u32 {
             for (ci, cav) in cavitations.iter().enumerate() {
-                let mut theta = [0.0; NP];
-                theta[Param::Damping.index()] = 1600.0;
-                theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
-                theta[Param::FlowGain.index()] = 1.0;
-                if mask & 1 != 0 {
-                    theta[Param::InletLength.index()] = 3.0;
-                    theta[Param::OutletLength.index()] = 5.0;
-                }
-                if mask & 2 != 0 {
-                    theta[Param::Friction.index()] = 30.0;
-                }
-                if mask & 4 != 0 {
-                    theta[Param::Cracking.index()] = 7000.0;
-                }
+                let theta = theta_for_mask(mask);
                 // Stribeck peak with a regularised sign (the pump's full seal-friction law).
                 let shape = shapes[(mask >> 3) as usize];
-                if mask & 8 != 0 {
-                    theta[Param::Stribeck.index()] = 25.0;
-                }
                 let pump = pump_for(&base, &fluid, heads, &theta, (*cav, shape));
                 let samples = evaluate(&pump, &k);
                 let st = run_state(&run, &base, &fluid, &theta, (*cav, shape), None);

@@ -151,18 +151,3 @@ fn evidence_of(s: &ChannelStructure) -> Option<Finding> {
         })
     })
 }
-
-/// [`calibrate`] with these rows and progress. Kept only for the kill tests of
-/// `src/report/write_phase_kills.rs` (outside this module's owner's files); new code calls
-/// [`calibrate`] with [`CalibrateOptions`].
-pub fn calibrate_rows(
-    campaign: Campaign,
-    rows: RowFit,
-    progress: Progress,
-) -> Result<CalibrationRun> {
-    let opts = CalibrateOptions {
-        rows,
-        progress: Some(progress),
-    };
-    calibrate(campaign, &opts)
-}

@@ -15,7 +15,7 @@
 
 use super::campaign::Channel;
 use super::fit::{Context, Fit};
-use super::model::{row, Param, NP};
+use super::model::{row, Param, PreparedRun, NP};
 use super::stats::{autocorrelation, correlation};
 use crate::report::serde_nan;
 use serde::{Deserialize, Serialize};
@@ -129,82 +129,108 @@ pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
     let mut out = Vec::new();
     for &ch in &ctx.present {
         let sigma = ctx.sigma[ch.index()];
-        let (mut chi2, mut dof, mut n_tot, mut between) = (0.0, 0.0, 0usize, 0.0);
-        let (mut r1_num, mut r1_n) = (0.0, 0usize);
-        let (mut ss, mut cnt) = (0.0, 0usize);
-        let (mut ph, mut vv, mut aa, mut xx) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut tally = StructureTally::default();
         for (ri, run) in ctx.runs.iter().enumerate() {
-            let Some(res) = fit.residual(ctx, ri, ch) else {
-                continue;
-            };
-            let mut sum = [0.0; PHASE_BINS];
-            let mut n = [0usize; PHASE_BINS];
-            let vmax = run
-                .velocity_m_s
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-                .max(1e-12);
-            let amax = run
-                .acceleration_m_s2
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-                .max(1e-12);
-            let xmax = run
-                .position_fit_m
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-                .max(1e-12);
-            for (i, &ri) in res.iter().enumerate() {
-                ss += ri * ri;
-                cnt += 1;
-                if run.near_reversal[i] {
-                    continue;
-                }
-                let b = ((run.phase_rad[i] / (2.0 * PI)) * PHASE_BINS as f64).floor() as usize
-                    % PHASE_BINS;
-                sum[b] += ri;
-                n[b] += 1;
-                ph.push((run.phase_rad[i], ri));
-                vv.push((run.velocity_m_s[i] / vmax, ri));
-                aa.push((run.acceleration_m_s2[i] / amax, ri));
-                xx.push((run.position_fit_m[i] / xmax, ri));
+            if let Some(res) = fit.residual(ctx, ri, ch) {
+                tally.add_run(run, &res, sigma);
             }
-            for b in 0..PHASE_BINS {
-                if n[b] > 0 {
-                    let m = sum[b] / n[b] as f64;
-                    chi2 += n[b] as f64 * m * m / (sigma * sigma);
-                    between += n[b] as f64 * m * m;
-                    dof += 1.0;
-                    n_tot += n[b];
-                }
-            }
-            let dt = (run.data.time_s[run.data.time_s.len() - 1] - run.data.time_s[0])
-                / (res.len() - 1) as f64;
-            let stride = ((DECORRELATION_S / dt).ceil() as usize).max(1);
-            let dec: Vec<f64> = res.iter().step_by(stride).copied().collect();
-            r1_num += autocorrelation(&dec, 1) * dec.len() as f64;
-            r1_n += dec.len();
         }
-        let z = if dof > 0.0 {
-            (chi2 - dof) / (2.0 * dof).sqrt()
+        out.push(tally.finish(ch, sigma));
+    }
+    out
+}
+
+/// Largest |x| of a series, at least 1e-12 (the scale a profile is normalised by).
+fn abs_max(xs: &[f64]) -> f64 {
+    xs.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12)
+}
+
+/// One channel's residual sums over the runs: the phase-bin chi-square, the lag-1
+/// autocorrelation of the decorrelated residual, and the profiles against phase, velocity,
+/// acceleration and position.
+#[derive(Default)]
+struct StructureTally {
+    chi2: f64,
+    dof: f64,
+    n_tot: usize,
+    between: f64,
+    r1_num: f64,
+    r1_n: usize,
+    ss: f64,
+    cnt: usize,
+    ph: Vec<(f64, f64)>,
+    vv: Vec<(f64, f64)>,
+    aa: Vec<(f64, f64)>,
+    xx: Vec<(f64, f64)>,
+}
+
+impl StructureTally {
+    /// Add one run's residual `res` (noise floor `sigma`); samples near a reversal count in
+    /// the RMS but not in the bins.
+    fn add_run(&mut self, run: &PreparedRun, res: &[f64], sigma: f64) {
+        let mut sum = [0.0; PHASE_BINS];
+        let mut n = [0usize; PHASE_BINS];
+        let vmax = abs_max(&run.velocity_m_s);
+        let amax = abs_max(&run.acceleration_m_s2);
+        let xmax = abs_max(&run.position_fit_m);
+        for (i, &ri) in res.iter().enumerate() {
+            self.ss += ri * ri;
+            self.cnt += 1;
+            if run.near_reversal[i] {
+                continue;
+            }
+            let b =
+                ((run.phase_rad[i] / (2.0 * PI)) * PHASE_BINS as f64).floor() as usize % PHASE_BINS;
+            sum[b] += ri;
+            n[b] += 1;
+            self.ph.push((run.phase_rad[i], ri));
+            self.vv.push((run.velocity_m_s[i] / vmax, ri));
+            self.aa.push((run.acceleration_m_s2[i] / amax, ri));
+            self.xx.push((run.position_fit_m[i] / xmax, ri));
+        }
+        for b in 0..PHASE_BINS {
+            if n[b] > 0 {
+                let m = sum[b] / n[b] as f64;
+                self.chi2 += n[b] as f64 * m * m / (sigma * sigma);
+                self.between += n[b] as f64 * m * m;
+                self.dof += 1.0;
+                self.n_tot += n[b];
+            }
+        }
+        let dt = (run.data.time_s[run.data.time_s.len() - 1] - run.data.time_s[0])
+            / (res.len() - 1) as f64;
+        let stride = ((DECORRELATION_S / dt).ceil() as usize).max(1);
+        let dec: Vec<f64> = res.iter().step_by(stride).copied().collect();
+        self.r1_num += autocorrelation(&dec, 1) * dec.len() as f64;
+        self.r1_n += dec.len();
+    }
+
+    /// The channel's structure: the chi-square z, the structure RMS above the noise floor,
+    /// the lag-1 test and the binned profiles.
+    fn finish(self, channel: Channel, sigma: f64) -> ChannelStructure {
+        let z = if self.dof > 0.0 {
+            (self.chi2 - self.dof) / (2.0 * self.dof).sqrt()
         } else {
             0.0
         };
-        let srms = if n_tot > 0 {
-            ((between - dof * sigma * sigma) / n_tot as f64)
+        let srms = if self.n_tot > 0 {
+            ((self.between - self.dof * sigma * sigma) / self.n_tot as f64)
                 .max(0.0)
                 .sqrt()
         } else {
             0.0
         };
-        let r1 = if r1_n > 0 { r1_num / r1_n as f64 } else { 0.0 };
-        let r1_limit = Z_LIMIT / (r1_n.max(1) as f64).sqrt();
-        let significant = z > Z_LIMIT || r1 > r1_limit;
-        out.push(ChannelStructure {
-            channel: ch,
+        let r1 = if self.r1_n > 0 {
+            self.r1_num / self.r1_n as f64
+        } else {
+            0.0
+        };
+        let r1_limit = Z_LIMIT / (self.r1_n.max(1) as f64).sqrt();
+        ChannelStructure {
+            channel,
             noise_floor: sigma,
-            rms: if cnt > 0 {
-                (ss / cnt as f64).sqrt()
+            rms: if self.cnt > 0 {
+                (self.ss / self.cnt as f64).sqrt()
             } else {
                 f64::NAN
             },
@@ -213,15 +239,14 @@ pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
             structure_share_of_noise: srms / sigma,
             lag1_autocorrelation: r1,
             lag1_limit: r1_limit,
-            significant,
+            significant: z > Z_LIMIT || r1 > r1_limit,
             above_noise_floor: srms > STRUCTURE_SHARE * sigma,
-            vs_phase: binned(&ph, 0.0, 2.0 * PI, PHASE_BINS),
-            vs_velocity: binned(&vv, -1.0, 1.0, PROFILE_BINS),
-            vs_acceleration: binned(&aa, -1.0, 1.0, PROFILE_BINS),
-            vs_position: binned(&xx, -1.0, 1.0, PROFILE_BINS),
-        });
+            vs_phase: binned(&self.ph, 0.0, 2.0 * PI, PHASE_BINS),
+            vs_velocity: binned(&self.vv, -1.0, 1.0, PROFILE_BINS),
+            vs_acceleration: binned(&self.aa, -1.0, 1.0, PROFILE_BINS),
+            vs_position: binned(&self.xx, -1.0, 1.0, PROFILE_BINS),
+        }
     }
-    out
 }
 
 /// Correlation of each channel's residual with each coefficient's column (the effect

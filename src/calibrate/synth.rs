@@ -649,14 +649,7 @@ fn run_csv(
         .iter()
         .map(|c| opts.columns.iter().any(|k| k == c))
         .collect();
-    let mut csv = String::from("time_s,position_m,velocity_m_s,force_n");
-    for (c, k) in OPTIONAL_COLUMNS.iter().zip(&keep) {
-        if *k {
-            csv.push(',');
-            csv.push_str(c);
-        }
-    }
-    csv.push('\n');
+    let mut csv = csv_header(&keep);
     let off = h.pressure_offsets_pa;
     let pressure = |p: f64, draws: &mut Draws| {
         quantise(
@@ -697,18 +690,36 @@ fn run_csv(
             pressure(s.p1_pa + off[0], draws),
             pressure(p_main + off[3], draws),
         ];
-        for (j, v) in row.iter().enumerate() {
-            if j >= 4 && !keep[j - 4] {
-                continue;
-            }
-            if j > 0 {
-                csv.push(',');
-            }
-            let _ = write!(csv, "{v:.9e}");
-        }
-        csv.push('\n');
+        push_row(&mut csv, &row, &keep);
     }
     csv
+}
+
+/// The header line of a run CSV: the required columns, then the optional ones kept.
+fn csv_header(keep: &[bool]) -> String {
+    let mut csv = String::from("time_s,position_m,velocity_m_s,force_n");
+    for (c, k) in OPTIONAL_COLUMNS.iter().zip(keep) {
+        if *k {
+            csv.push(',');
+            csv.push_str(c);
+        }
+    }
+    csv.push('\n');
+    csv
+}
+
+/// One sample's line of a run CSV: the four required readings, then the optional ones kept.
+fn push_row(csv: &mut String, row: &[f64], keep: &[bool]) {
+    for (j, v) in row.iter().enumerate() {
+        if j >= 4 && !keep[j - 4] {
+            continue;
+        }
+        if j > 0 {
+            csv.push(',');
+        }
+        let _ = write!(csv, "{v:.9e}");
+    }
+    csv.push('\n');
 }
 
 /// The `campaign.toml` of a virtual campaign: the pump (orifice coefficient and damping only

@@ -88,9 +88,33 @@ const THIRD_HARMONIC_PHASE_RAD: f64 = 0.7;
 const MIN_SAMPLES_PER_CYCLE: f64 = 20.0;
 
 pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
+    let hidden = hidden_of(&args.effects)?;
+    check_run_args(&args)?;
+    let opts = options_of(&args, hidden);
+    check_sample_budget(&args, &opts)?;
+    let folder = OutputFolder::begin(&args.out)?;
+    synth::write_campaign(folder.path(), &opts)?;
+    folder.commit()?;
+    let path = args.out.join("campaign.toml");
+    println!(
+        "wrote {} ({} runs, hidden effects: {})",
+        path.display(),
+        opts.runs.len(),
+        if args.effects.is_empty() {
+            "none".to_string()
+        } else {
+            args.effects.join(" ")
+        }
+    );
+    Ok(())
+}
+
+/// The `--effect NAME:k=v,...` arguments as the hidden effects, each name given once and
+/// every number inside its physical range ([`check_hidden`]).
+fn hidden_of(effects: &[String]) -> anyhow::Result<HiddenEffects> {
     let mut hidden = HiddenEffects::default();
     let mut seen = std::collections::BTreeSet::new();
-    for e in &args.effects {
+    for e in effects {
         let name = e.split_once(':').map_or(e.as_str(), |(n, _)| n).trim();
         if !seen.insert(name) {
             anyhow::bail!(
@@ -100,6 +124,11 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
         hidden.add(e)?;
     }
     check_hidden(&hidden)?;
+    Ok(hidden)
+}
+
+/// The run and actuator arguments inside their ranges, refused naming the flag.
+fn check_run_args(args: &SynthCampaignArgs) -> anyhow::Result<()> {
     if !(args.cycles >= 1.0 && args.cycles <= limits::MAX_CYCLES) {
         anyhow::bail!(
             "--cycles must lie in [1, {}], got {}",
@@ -126,7 +155,12 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
             args.creep_m_s
         );
     }
-    let opts = SynthOptions {
+    Ok(())
+}
+
+/// The checked arguments as the synthesiser's options.
+fn options_of(args: &SynthCampaignArgs, hidden: HiddenEffects) -> SynthOptions {
+    SynthOptions {
         seed: args.seed,
         actuator: Actuator {
             third_harmonic: args.third_harmonic,
@@ -147,7 +181,12 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
         }
         .runs(),
         ..SynthOptions::default()
-    };
+    }
+}
+
+/// Enough samples per cycle of the shortest run for calibrate, and no more samples in the
+/// longest run than a series may hold (bounded before anything is allocated).
+fn check_sample_budget(args: &SynthCampaignArgs, opts: &SynthOptions) -> anyhow::Result<()> {
     let longest_s = opts.runs.iter().map(|r| r.period_s).fold(0.0, f64::max);
     let shortest_s = opts
         .runs
@@ -170,20 +209,6 @@ pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
     .map_err(|e| {
         anyhow::anyhow!("--cycles x --sample-rate-hz: the longest run ({longest_s} s period): {e}")
     })?;
-    let folder = OutputFolder::begin(&args.out)?;
-    synth::write_campaign(folder.path(), &opts)?;
-    folder.commit()?;
-    let path = args.out.join("campaign.toml");
-    println!(
-        "wrote {} ({} runs, hidden effects: {})",
-        path.display(),
-        opts.runs.len(),
-        if args.effects.is_empty() {
-            "none".to_string()
-        } else {
-            args.effects.join(" ")
-        }
-    );
     Ok(())
 }
 

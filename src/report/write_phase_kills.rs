@@ -62,11 +62,11 @@ fn run_job(job: &str, input: &Path, out: &Path) -> crate::Result<()> {
         "calibrate" => {
             let c = crate::calibrate::load_campaign(input, false)?;
             let folder = OutputFolder::begin_for(out, &c.input_files())?;
-            let cal = crate::calibrate::calibrate_rows(
-                c,
-                crate::calibrate::RowFit::BlockMeans,
-                &|_: &str| {},
-            )?;
+            let opts = crate::calibrate::CalibrateOptions {
+                rows: crate::calibrate::RowFit::BlockMeans,
+                progress: None,
+            };
+            let cal = crate::calibrate::calibrate(c, &opts)?;
             cal.write_outputs(folder.path())?;
             folder.commit()?;
         }
