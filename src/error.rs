@@ -39,6 +39,10 @@ pub enum Error {
         line: Option<usize>,
         location: String,
         reason: String,
+        /// The error of another library (or an inner step) the reason was read from, when
+        /// there is one ([`Error::because`]).
+        #[source]
+        source: Option<BoxError>,
     },
     /// A value in a file is present but not acceptable (non-physical, out of range,
     /// inconsistent); `key` is its dotted TOML path such as `pump.rod_diameter_m`.
@@ -47,10 +51,19 @@ pub enum Error {
         path: PathBuf,
         key: String,
         reason: String,
+        /// The error the reason was read from, when there is one ([`Error::because`]).
+        #[source]
+        source: Option<BoxError>,
     },
     /// An invalid argument or value not tied to a file (`key` with its unit, e.g. `hs_m`).
     #[error("invalid `{key}`: {reason}")]
-    Value { key: String, reason: String },
+    Value {
+        key: String,
+        reason: String,
+        /// The error the reason was read from, when there is one ([`Error::because`]).
+        #[source]
+        source: Option<BoxError>,
+    },
     /// A model or solver input that did not come from a file.
     #[error("{context}: {reason}")]
     Model { context: String, reason: String },
@@ -83,6 +96,7 @@ impl Error {
             path: path.into(),
             key: key.into(),
             reason: reason.into(),
+            source: None,
         }
     }
 
@@ -91,6 +105,7 @@ impl Error {
         Error::Value {
             key: key.into(),
             reason: reason.into(),
+            source: None,
         }
     }
 
@@ -106,6 +121,7 @@ impl Error {
             line: Some(line),
             location: format!("column `{}`", column.into()),
             reason: reason.into(),
+            source: None,
         }
     }
 
@@ -120,6 +136,7 @@ impl Error {
             line: None,
             location: location.into(),
             reason: reason.into(),
+            source: None,
         }
     }
 
@@ -142,6 +159,20 @@ impl Error {
             reason: reason.into(),
             source: source.into(),
         }
+    }
+
+    /// The same error, keeping `cause` as its [`std::error::Error::source`]: the error of
+    /// another library (csv, toml, a number parser) or of an inner step whose text the
+    /// reason repeats. The message is unchanged (the binary prints a cause the message
+    /// already ends with once). Errors of other variants are returned as they are.
+    pub fn because(mut self, cause: impl Into<BoxError>) -> Self {
+        if let Error::Data { source, .. }
+        | Error::Invalid { source, .. }
+        | Error::Value { source, .. } = &mut self
+        {
+            *source = Some(cause.into());
+        }
+        self
     }
 
     /// An [`Error::Io`] error for `path`.
@@ -229,3 +260,27 @@ pub enum PlotError {
 
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `because` keeps another library's error as the source and leaves the message as the
+    /// constructor wrote it.
+    #[test]
+    fn because_keeps_the_source_and_the_message() {
+        let cause = "x1".parse::<f64>().unwrap_err();
+        let plain = Error::parse("a.csv", 3, "hs_m", cause.to_string());
+        let kept = Error::parse("a.csv", 3, "hs_m", cause.to_string()).because(cause.clone());
+        assert_eq!(plain.to_string(), kept.to_string());
+        assert_eq!(
+            kept.to_string(),
+            "a.csv:3: column `hs_m`: invalid float literal"
+        );
+        let source = std::error::Error::source(&kept).expect("the source is kept");
+        assert_eq!(source.to_string(), cause.to_string());
+        assert!(std::error::Error::source(&plain).is_none());
+        let model = Error::model("plot", "x").because(cause);
+        assert!(std::error::Error::source(&model).is_none());
+    }
+}

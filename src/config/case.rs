@@ -446,7 +446,7 @@ pub(crate) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>>
     let mut reader = crate::input::csv_reader(path, crate::input::MAX_DATA_CSV_BYTES, &builder)?;
     let header = reader
         .headers()
-        .map_err(|e| data_err("header".into(), e.to_string()))?
+        .map_err(|e| data_err("header".into(), e.to_string()).because(e))?
         .clone();
     let idx = column_indices(path, &header, names)?;
     // Columns go straight into f64 vectors; one record buffer is reused for every row (no

@@ -54,7 +54,7 @@ impl RecordModel {
         let plan = Plan::new(study, first, s.seed.wrapping_add(seed_offset), realisations)?;
         set.records.par_iter().try_for_each(|rec| {
             plan.check(study, rec)
-                .map_err(|e| Error::value(record_context(set, rec), e.to_string()))
+                .map_err(|e| Error::value(record_context(set, rec), e.to_string()).because(e))
         })?;
         Ok(RecordModel {
             study: study.clone(),

@@ -34,7 +34,7 @@ pub fn parse_csv_spectrum(text: &str, file: &Path) -> Result<Spectrum> {
         .from_reader(text.as_bytes());
     let headers = rdr
         .headers()
-        .map_err(|e| Error::parse(file, 1, "header", e.to_string()))?
+        .map_err(|e| Error::parse(file, 1, "header", e.to_string()).because(e))?
         .clone();
     let hline = headers
         .position()
@@ -82,7 +82,7 @@ pub fn parse_csv_spectrum(text: &str, file: &Path) -> Result<Spectrum> {
         return Err(Error::parse(file, hline, "freq_hz", "no data rows"));
     }
     Spectrum::measured(f, s, cols.width.map(|_| w))
-        .map_err(|e| Error::parse(file, 0, "spectrum", e.to_string()))
+        .map_err(|e| Error::parse(file, 0, "spectrum", e.to_string()).because(e))
 }
 
 /// The positions of the columns in the header.

@@ -119,13 +119,14 @@ impl<'a> Nc<'a> {
             )
         })?;
         let cf = CfTime::parse(&units, self.attr_str(name, "calendar").as_deref())
-            .map_err(|e| Error::invalid(self.path, name, e.to_string()))?;
+            .map_err(|e| Error::invalid(self.path, name, e.to_string()).because(e))?;
         let v = self.vector(name, MAX_RECORD_TIMES)?;
         v.iter()
             .enumerate()
             .map(|(i, &x)| {
-                cf.seconds(x)
-                    .map_err(|e| Error::invalid(self.path, format!("{name}[{i}]"), e.to_string()))
+                cf.seconds(x).map_err(|e| {
+                    Error::invalid(self.path, format!("{name}[{i}]"), e.to_string()).because(e)
+                })
             })
             .collect()
     }
@@ -330,7 +331,9 @@ impl Block<'_> {
                     }
                     let s =
                         Spectrum::measured(self.freq_hz.to_vec(), dens, Some(self.widths.clone()))
-                            .map_err(|e| Error::parse(nc.path, index, "record", e.to_string()))?;
+                            .map_err(|e| {
+                                Error::parse(nc.path, index, "record", e.to_string()).because(e)
+                            })?;
                     out.records.push(FileRecord {
                         time_s: self.times[t],
                         index,

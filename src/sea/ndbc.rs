@@ -105,7 +105,7 @@ pub fn parse_swden(text: &str, file: &Path) -> Result<NdbcSwden> {
         let (timestamp, density, missing) = h.row(t, line, file)?;
         if missing.is_empty() {
             let spectrum = Spectrum::measured(h.freq_hz.clone(), density, Some(widths.clone()))
-                .map_err(|e| Error::parse(file, line, "row", e.to_string()))?;
+                .map_err(|e| Error::parse(file, line, "row", e.to_string()).because(e))?;
             records.push(NdbcRecord {
                 timestamp,
                 row_index,

@@ -213,7 +213,7 @@ impl Filter {
             v.as_deref()
                 .map(parse_iso8601)
                 .transpose()
-                .map_err(|e| Error::invalid(file, format!("{key}.{k}"), e.to_string()))
+                .map_err(|e| Error::invalid(file, format!("{key}.{k}"), e.to_string()).because(e))
         };
         let (start, end) = (time("start", &t.start)?, time("end", &t.end)?);
         if let (Some(s), Some(e)) = (start, end) {

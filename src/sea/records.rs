@@ -110,7 +110,8 @@ pub(crate) fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
             "{:04}-{:02}-{:02} {:02}:{:02}",
             d[0], d[1], d[2], d[3], d[4]
         );
-        parse_iso8601(&ts).map_err(|e| Error::parse(file, line, "date", e.to_string()))?;
+        parse_iso8601(&ts)
+            .map_err(|e| Error::parse(file, line, "date", e.to_string()).because(e))?;
         let (freq, dens, missing) = data_spec_pairs(&f[6..], line, file)?;
         if missing > 0 {
             out.skipped.push(SkippedRecord {
@@ -125,7 +126,7 @@ pub(crate) fn parse_data_spec(text: &str, file: &Path) -> Result<NdbcSwden> {
         } else {
             let w = mhkit_bin_widths(&freq);
             let spectrum = Spectrum::measured(freq.clone(), dens, Some(w))
-                .map_err(|e| Error::parse(file, line, "row", e.to_string()))?;
+                .map_err(|e| Error::parse(file, line, "row", e.to_string()).because(e))?;
             if out.freq_hz.is_empty() {
                 out.freq_hz = freq;
             }
@@ -246,7 +247,7 @@ fn ndbc_records(
     let time = |ts: &str, line: usize| {
         parse_iso8601(ts)
             .and_then(check_record_time)
-            .map_err(|e| Error::parse(path, line, "date", e.to_string()))
+            .map_err(|e| Error::parse(path, line, "date", e.to_string()).because(e))
     };
     for r in d.records {
         let t = time(&r.timestamp, r.line)?;

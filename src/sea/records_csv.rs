@@ -88,7 +88,7 @@ impl Layout {
             .and_then(|c| c.time_units.as_deref())
             .map(|u| CfTime::parse(u, None))
             .transpose()
-            .map_err(|e| Error::parse(path, 1, "columns.time_units", e.to_string()))?;
+            .map_err(|e| Error::parse(path, 1, "columns.time_units", e.to_string()).because(e))?;
         Ok(Layout {
             cols,
             names: std::array::from_fn(|k| {
@@ -132,17 +132,17 @@ pub(crate) fn csv_records(
         .from_reader(text.as_bytes());
     let headers = rdr
         .headers()
-        .map_err(|e| Error::parse(path, 1, "header", e.to_string()))?
+        .map_err(|e| Error::parse(path, 1, "header", e.to_string()).because(e))?
         .clone();
     let layout = Layout::new(&headers, map, path)?;
     let grid = default_grid_hz();
     for row in rdr.records() {
-        let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()))?;
+        let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()).because(e))?;
         let line = row.position().map(|p| p.line() as usize).unwrap_or(0);
         let cell = |k: usize| layout.cols[k].and_then(|i| row.get(i)).unwrap_or("");
         let t = layout
             .time(cell(0))
-            .map_err(|e| Error::parse(path, line, &layout.names[0], e.to_string()))?;
+            .map_err(|e| Error::parse(path, line, &layout.names[0], e.to_string()).because(e))?;
         if !flt.keeps(t) {
             continue;
         }
@@ -166,14 +166,17 @@ pub(crate) fn csv_records(
             continue;
         };
         if let Some(g) = gamma {
-            check_gamma(g)
-                .map_err(|e| Error::parse(path, line, &layout.names[4], e.to_string()))?;
+            check_gamma(g).map_err(|e| {
+                Error::parse(path, line, &layout.names[4], e.to_string()).because(e)
+            })?;
         }
         let tp_s = match (tp, te) {
             (Some(tp), _) => tp,
             (None, Some(te)) => {
                 jonswap_tp_for_te(hs_m, te, gamma, &grid)
-                    .map_err(|e| Error::parse(path, line, &layout.names[3], e.to_string()))?
+                    .map_err(|e| {
+                        Error::parse(path, line, &layout.names[3], e.to_string()).because(e)
+                    })?
                     .0
             }
             (None, None) => unreachable!("skipped above"),

@@ -425,7 +425,7 @@ fn spectrum_of(
             let hs_m = in_range("hs_m", s.hs_m, HS_M)?;
             let tp_s = in_range("tp_s", s.tp_s, TP_S)?;
             if let Some(g) = s.gamma {
-                check_gamma(g).map_err(|e| err("gamma", e.to_string()))?;
+                check_gamma(g).map_err(|e| err("gamma", e.to_string()).because(e))?;
             }
             SpectrumSpec::Jonswap {
                 hs_m,
@@ -445,14 +445,15 @@ fn spectrum_of(
                 .clone()
                 .ok_or_else(|| err("record", "missing".into()))?;
             if !ndbc_cache.contains_key(&p) {
-                let d = read_swden(&p).map_err(|e| err("file", e.to_string()))?;
+                let d = read_swden(&p).map_err(|e| err("file", e.to_string()).because(e))?;
                 ndbc_cache.insert(p.clone(), d);
             }
             ndbc_spectrum(&ndbc_cache[&p], p, record, err)?
         }
         SpectrumKind::Csv => {
             let p = resolve_file()?;
-            let spectrum = read_csv_spectrum(&p).map_err(|e| err("file", e.to_string()))?;
+            let spectrum =
+                read_csv_spectrum(&p).map_err(|e| err("file", e.to_string()).because(e))?;
             SpectrumSpec::Csv { file: p, spectrum }
         }
     })

@@ -223,7 +223,7 @@ fn time_of(lines: &Lines, n: usize, l: &str) -> Result<i64> {
         num(&h[2..4]),
         num(&h[4..]),
     )
-    .map_err(|e| bad(e.to_string()))
+    .map_err(|e| bad(e.to_string()).because(e))
 }
 
 /// One location's block: `Some(density)` integrated over direction, `None` for NODATA or an
@@ -321,8 +321,9 @@ pub fn parse_swan(text: &str, path: &Path, station: Option<&StationRef>) -> Resu
                 Err(why) => out.skip(t, n, format!("missing value: {why}")),
                 Ok(dens) => {
                     let spectrum =
-                        Spectrum::measured(h.freq_hz.clone(), dens, Some(widths.clone()))
-                            .map_err(|e| Error::parse(path, n, "record", e.to_string()))?;
+                        Spectrum::measured(h.freq_hz.clone(), dens, Some(widths.clone())).map_err(
+                            |e| Error::parse(path, n, "record", e.to_string()).because(e),
+                        )?;
                     out.records.push(FileRecord {
                         time_s: t,
                         index: n,

@@ -462,7 +462,7 @@ impl Synthesiser {
         self.input[half] = zero;
         self.plan
             .process_with_scratch(&mut self.input, out, &mut self.scratch)
-            .map_err(|e| Error::value("fft", e.to_string()))
+            .map_err(|e| Error::value("fft", e.to_string()).because(e))
     }
 
     /// As [`Synthesiser::synthesise_into`], allocating the output.

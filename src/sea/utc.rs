@@ -44,11 +44,11 @@ pub(crate) fn utc_seconds(y: i64, mo: u32, d: u32, h: u32, mi: u32, s: u32) -> R
         small(s.into()),
         0,
     )
-    .map_err(|e| Error::value("date", e.to_string()))?;
+    .map_err(|e| Error::value("date", e.to_string()).because(e))?;
     Offset::UTC
         .to_timestamp(dt)
         .map(Timestamp::as_second)
-        .map_err(|e| Error::value("date", e.to_string()))
+        .map_err(|e| Error::value("date", e.to_string()).because(e))
 }
 
 /// Parse an ISO 8601 / RFC 3339 time: `YYYY-MM-DD[(T| )hh:mm[:ss]]` read as UTC, or with an
@@ -73,7 +73,7 @@ pub(crate) fn parse_iso8601(text: &str) -> Result<i64> {
             })?;
             Offset::UTC
                 .to_timestamp(dt)
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| err(e.to_string()).because(e))?
         }
     };
     if ts.subsec_nanosecond() != 0 {
@@ -148,7 +148,7 @@ impl CfTime {
                 "unknown unit `{unit}` (seconds, minutes, hours, days)"
             ))
         })?;
-        let epoch_s = parse_cf_epoch(epoch.trim()).map_err(|e| bad(e.to_string()))?;
+        let epoch_s = parse_cf_epoch(epoch.trim()).map_err(|e| bad(e.to_string()).because(e))?;
         // The standard calendar is Julian before 1582-10-15: refuse an epoch there.
         let gregorian_start = -12_219_292_800;
         if epoch_s < gregorian_start {

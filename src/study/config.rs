@@ -570,9 +570,16 @@ fn float_of(c: &Checker, f: &FloatSection, pump: &Pump, depth: f64) -> Result<Fl
         pump.params.piston_mass_kg,
     )
     .map_err(|e| match e {
-        crate::error::Error::Value { key, reason } => {
-            crate::error::Error::invalid(c.path, key, reason)
-        }
+        crate::error::Error::Value {
+            key,
+            reason,
+            source,
+        } => crate::error::Error::Invalid {
+            path: c.path.to_path_buf(),
+            key,
+            reason,
+            source,
+        },
         e => e,
     })?;
     c.refuse_if(!(fl.mass_kg > 0.0), "float.draft_m", || {

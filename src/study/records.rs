@@ -421,7 +421,7 @@ fn evaluate_chunk(
         .map(|rec| {
             let row = plan
                 .row(study, rec)
-                .map_err(|e| Error::value(record_context(set, rec), e.to_string()));
+                .map_err(|e| Error::value(record_context(set, rec), e.to_string()).because(e));
             if let Some(p) = progress {
                 p.inc(1);
             }
