@@ -11,7 +11,8 @@ use wavepump::drive::bem::radiation::{impulse_response, FIT_TOLERANCE};
 use wavepump::drive::bem::BemData;
 use wavepump::drive::{BemDrive, Radiation};
 use wavepump::pump::{Effects, FluidParams, Heads, Pump, PumpParams};
-use wavepump::simulate::run_force_driven_memory;
+use wavepump::simulate::run_force_driven;
+use wavepump::solve::DriveOptions;
 
 const RHO: f64 = 1025.0;
 const G: f64 = 9.81;
@@ -105,15 +106,15 @@ fn time_domain_response(drive: &BemDrive, pump: &Pump, omega: f64, dt: f64) -> C
             r * (fe * Complex::from_polar(1.0, omega * t)).re + ballast
         })
         .collect();
-    let run = run_force_driven_memory(
+    let run = run_force_driven(
         pump,
-        body.terms,
-        body.memory.as_ref(),
         &force,
         dt,
-        0.0,
-        0.0,
-        false,
+        &DriveOptions {
+            terms: body.terms,
+            memory: body.memory.as_ref(),
+            ..DriveOptions::default()
+        },
     );
     // Least squares x = a cos(w t) - b sin(w t) over whole periods at the end: X = a + i b.
     let start = n - (measure / dt).round() as usize;
@@ -263,15 +264,16 @@ fn free_decay_matches_the_impulse_response_convolution() {
         let n = (t_end / dt).round() as usize + 1;
         let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
         let force = vec![ballast; n];
-        let run = run_force_driven_memory(
+        let run = run_force_driven(
             &pump,
-            body.terms,
-            body.memory.as_ref(),
             &force,
             dt,
-            x0,
-            0.0,
-            false,
+            &DriveOptions {
+                terms: body.terms,
+                memory: body.memory.as_ref(),
+                x0_m: x0,
+                ..DriveOptions::default()
+            },
         );
         let h = 0.002;
         let a_inf = drive.fit.as_ref().unwrap().report.a_inf_kg;

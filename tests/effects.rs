@@ -8,7 +8,7 @@ use wavepump::pump::prescribed::{evaluate, sinusoid, Kinematics};
 use wavepump::pump::{Cavitation, CoulombFriction, Effects, FluidInertia, ValveCracking};
 use wavepump::series::Sample;
 use wavepump::simulate::run_force_driven;
-use wavepump::solve::DriveTerms;
+use wavepump::solve::DriveOptions;
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -191,7 +191,14 @@ fn friction_widens_the_band_a_force_driven_piston_rests_in() {
     let force: Vec<f64> = (0..=2000)
         .map(|i| weight + (up - weight + 0.6 * fc) * (i as f64 * 0.01).sin().signum())
         .collect();
-    let moving = run_force_driven(&pump, DriveTerms::default(), &force, 0.01, 0.0, 0.0, false);
+    let moving = run_force_driven(
+        &pump,
+        &force,
+        0.01,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
+    );
     assert!(moving.totals.delivered_volume_m3 > 0.0);
     let pump_f = nrc_pump(
         0.0,
@@ -203,12 +210,11 @@ fn friction_widens_the_band_a_force_driven_piston_rests_in() {
     );
     let held = run_force_driven(
         &pump_f,
-        DriveTerms::default(),
         &force,
         0.01,
-        0.0,
-        0.0,
-        false,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
     );
     assert_eq!(held.totals.delivered_volume_m3, 0.0);
     let _ = a2;

@@ -6,7 +6,7 @@ mod common;
 use common::nrc_pump;
 use wavepump::pump::Effects;
 use wavepump::simulate::run_force_driven;
-use wavepump::solve::DriveTerms;
+use wavepump::solve::{DriveOptions, DriveTerms};
 
 /// A wave-like force: weight-compensated sinusoid plus a slower component, sampled at `dt`.
 fn wave_force(dt: f64, duration: f64) -> Vec<f64> {
@@ -31,21 +31,19 @@ fn stable_and_accurate_at_20_ms() {
     let pump = nrc_pump(0.0, 4.04, Effects::default());
     let fine = run_force_driven(
         &pump,
-        DriveTerms::default(),
         &wave_force(1e-4, 40.0),
         1e-4,
-        0.0,
-        0.0,
-        false,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
     );
     let coarse = run_force_driven(
         &pump,
-        DriveTerms::default(),
         &wave_force(0.02, 40.0),
         0.02,
-        0.0,
-        0.0,
-        false,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
     );
     let mut worst = 0.0_f64;
     for s in &coarse.samples {
@@ -67,12 +65,11 @@ fn stable_at_50_ms_where_explicit_rk4_diverges() {
     let pump = nrc_pump(0.0, 9.13, Effects::default());
     let run = run_force_driven(
         &pump,
-        DriveTerms::default(),
         &wave_force(0.05, 200.0),
         0.05,
-        0.0,
-        0.0,
-        false,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
     );
     let vmax = run
         .samples
@@ -92,24 +89,22 @@ fn second_order_convergence_against_a_fine_reference() {
     let duration = 30.0;
     let reference = run_force_driven(
         &pump,
-        DriveTerms::default(),
         &wave_force(2e-5, duration),
         2e-5,
-        0.0,
-        0.0,
-        false,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
     );
     let steps = [0.04, 0.02, 0.01, 0.005];
     let mut errors = Vec::new();
     for &dt in &steps {
         let run = run_force_driven(
             &pump,
-            DriveTerms::default(),
             &wave_force(dt, duration),
             dt,
-            0.0,
-            0.0,
-            false,
+            &DriveOptions {
+                ..DriveOptions::default()
+            },
         );
         let err = run
             .samples
@@ -132,7 +127,15 @@ fn holds_still_inside_the_head_band_without_chatter() {
     let force: Vec<f64> = (0..=5000)
         .map(|i| 18.0 + 200.0 * (i as f64 * 0.01).sin())
         .collect();
-    let run = run_force_driven(&pump, DriveTerms::default(), &force, 0.01, 0.05, 0.0, false);
+    let run = run_force_driven(
+        &pump,
+        &force,
+        0.01,
+        &DriveOptions {
+            x0_m: 0.05,
+            ..DriveOptions::default()
+        },
+    );
     for s in &run.samples {
         assert_eq!(s.velocity_m_s, 0.0);
         assert_eq!(s.position_m, 0.05);
@@ -147,7 +150,14 @@ fn holds_still_inside_the_head_band_without_chatter() {
     let ramp: Vec<f64> = (0..=2000)
         .map(|i| threshold - 10.0 + 10.0 * i as f64 * dt)
         .collect();
-    let run = run_force_driven(&pump, DriveTerms::default(), &ramp, dt, 0.0, 0.0, false);
+    let run = run_force_driven(
+        &pump,
+        &ramp,
+        dt,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
+    );
     let first_move = run.samples.iter().find(|s| s.position_m != 0.0).unwrap();
     assert!(
         (first_move.time_s - 1.0).abs() <= dt + 1e-12,
@@ -176,12 +186,12 @@ fn energy_and_volume_balance_at_the_default_step() {
         let pump = nrc_pump(0.0, 4.04, effects);
         let run = run_force_driven(
             &pump,
-            DriveTerms::default(),
             &wave_force(dt, 60.0),
             dt,
-            0.0,
-            0.0,
-            true,
+            &DriveOptions {
+                track_energy: true,
+                ..DriveOptions::default()
+            },
         );
         let e = &run.totals.energy;
         eprintln!("{e:?}");
@@ -208,7 +218,14 @@ fn pure_cosine_force_drifts_down_under_its_weight_to_the_end_stop() {
     let force: Vec<f64> = (0..=12000)
         .map(|i| 120.0 * (2.0 * std::f64::consts::PI * i as f64 * dt / 5.0).cos())
         .collect();
-    let run = run_force_driven(&pump, DriveTerms::default(), &force, dt, 0.0, 0.0, false);
+    let run = run_force_driven(
+        &pump,
+        &force,
+        dt,
+        &DriveOptions {
+            ..DriveOptions::default()
+        },
+    );
     let x_stop = pump.params.half_travel_m();
     // Mean position over successive cycles falls.
     let cycle = (5.0 / dt) as usize;
@@ -253,8 +270,25 @@ fn float_drive_with_stiffness_converges() {
             .map(|i| 900.0 * (2.0 * std::f64::consts::PI * i as f64 * dt / 7.0).sin())
             .collect()
     };
-    let fine = run_force_driven(&pump, drive, &force(1e-4), 1e-4, 0.0, 0.0, false);
-    let coarse = run_force_driven(&pump, drive, &force(0.02), 0.02, 0.0, 0.0, true);
+    let fine = run_force_driven(
+        &pump,
+        &force(1e-4),
+        1e-4,
+        &DriveOptions {
+            terms: drive,
+            ..DriveOptions::default()
+        },
+    );
+    let coarse = run_force_driven(
+        &pump,
+        &force(0.02),
+        0.02,
+        &DriveOptions {
+            terms: drive,
+            track_energy: true,
+            ..DriveOptions::default()
+        },
+    );
     let err = coarse
         .samples
         .iter()

@@ -11,7 +11,7 @@ use wavepump::pump::prescribed::{evaluate, Kinematics};
 use wavepump::pump::{Cavitation, CoulombFriction, Effects, Pump};
 use wavepump::series::Sample;
 use wavepump::simulate::run_force_driven;
-use wavepump::solve::DriveTerms;
+use wavepump::solve::DriveOptions;
 
 const G: f64 = 9.81;
 const TAU: f64 = std::f64::consts::TAU;
@@ -63,7 +63,15 @@ fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 }
 
 fn run(pump: &Pump, force: &[f64], dt: f64, energy: bool) -> wavepump::simulate::ForceDrivenRun {
-    run_force_driven(pump, DriveTerms::default(), force, dt, 0.0, 0.0, energy)
+    run_force_driven(
+        pump,
+        force,
+        dt,
+        &DriveOptions {
+            track_energy: energy,
+            ..DriveOptions::default()
+        },
+    )
 }
 
 /// Without heads the only forces at rest are the weight and friction. A constant force between
@@ -97,7 +105,15 @@ fn stribeck_breakaway_and_steady_sliding_closed_forms() {
     let x0 = -0.2;
     let steps = 2000;
     let f = vec![weight + push; steps + 1];
-    let slide = run_force_driven(&pump, DriveTerms::default(), &f, 1e-4, x0, 0.0, false);
+    let slide = run_force_driven(
+        &pump,
+        &f,
+        1e-4,
+        &DriveOptions {
+            x0_m: x0,
+            ..DriveOptions::default()
+        },
+    );
     let v_end = slide.samples.last().unwrap().velocity_m_s;
     assert!(
         (v_end - v_ss).abs() < 1e-9 * v_ss,

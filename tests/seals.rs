@@ -16,7 +16,7 @@ use wavepump::pump::{
     RingSeal, RodSeal, Seal,
 };
 use wavepump::simulate::{run_case, run_force_driven};
-use wavepump::solve::DriveTerms;
+use wavepump::solve::DriveOptions;
 
 const PI: f64 = std::f64::consts::PI;
 const D: f64 = 0.0635;
@@ -105,7 +105,17 @@ fn rings_at_the_nrc_diameters_give_the_fixed_seals_forces() {
     let force: Vec<f64> = (0..=20_000)
         .map(|i| 18.0 + 120.0 * (2.0 * PI * i as f64 * 1e-3 / 5.0).cos())
         .collect();
-    let run = |p: &Pump| run_force_driven(p, DriveTerms::default(), &force, 1e-3, 0.0, 0.0, true);
+    let run = |p: &Pump| {
+        run_force_driven(
+            p,
+            &force,
+            1e-3,
+            &DriveOptions {
+                track_energy: true,
+                ..DriveOptions::default()
+            },
+        )
+    };
     let (ra, rb) = (run(&fixed), run(&ring));
     for (x, y) in ra.samples.iter().zip(&rb.samples) {
         assert!((x.position_m - y.position_m).abs() <= 1e-9 * 0.2);
@@ -228,7 +238,15 @@ fn force_driven_clearance(e: f64) -> wavepump::simulate::ForceDrivenRun {
     let force: Vec<f64> = (0..=60_000)
         .map(|i| 18.0 + 120.0 * (2.0 * PI * i as f64 * 1e-3 / 5.0).cos())
         .collect();
-    run_force_driven(&pump, DriveTerms::default(), &force, 1e-3, 0.0, 0.0, true)
+    run_force_driven(
+        &pump,
+        &force,
+        1e-3,
+        &DriveOptions {
+            track_energy: true,
+            ..DriveOptions::default()
+        },
+    )
 }
 
 #[test]
@@ -260,7 +278,15 @@ fn the_force_driven_leak_converges_at_smaller_steps() {
         let force: Vec<f64> = (0..=n)
             .map(|i| 18.0 + 120.0 * (2.0 * PI * i as f64 * dt / 5.0).cos())
             .collect();
-        run_force_driven(&pump, DriveTerms::default(), &force, dt, 0.0, 0.0, false).totals
+        run_force_driven(
+            &pump,
+            &force,
+            dt,
+            &DriveOptions {
+                ..DriveOptions::default()
+            },
+        )
+        .totals
     };
     let (a, b) = (run(1e-3), run(2.5e-4));
     let rel = (a.leakage_volume_m3 - b.leakage_volume_m3).abs() / b.leakage_volume_m3;

@@ -224,6 +224,13 @@ impl Pump {
         self.params.piston_mass_kg
     }
 
+    /// The drive's ballast m_p g [N]: the constant force that carries the piston's weight at
+    /// mid-stroke, added to a zero-mean wave force ([`crate::solve::DriveOptions::ballast`]).
+    #[inline]
+    pub fn ballast_n(&self) -> f64 {
+        self.params.piston_mass_kg * self.fluid.gravity_m_s2
+    }
+
     /// Viscous damping: c_visc plus the seal's ([`Seal::damping_n_s_m`]) [N s/m].
     #[inline]
     pub fn damping_n_s_m(&self) -> f64 {

@@ -47,8 +47,10 @@
 //! Wiley 1996).
 
 pub mod check;
+pub mod integrate;
 pub mod memory;
 pub mod phi;
 pub mod stepper;
 
+pub use integrate::{drive, DriveOptions, Step, StepObserver};
 pub use stepper::{DriveTerms, EnergyLedger, Mode, StepReport, Stepper};

@@ -14,8 +14,9 @@ use crate::sea::{
     SpectrumSpec,
 };
 use crate::solve::check::{swept_m3, RunCheck, Violation};
-use crate::solve::memory::{MemoryStates, StateSpace};
+use crate::solve::memory::StateSpace;
 use crate::solve::stepper::{DriveTerms, Mode, Stepper};
+use crate::solve::{self, DriveOptions, Step, StepObserver};
 use crate::study::config::StudySettings;
 use crate::study::montecarlo::{summarise, SeaStateStats};
 use indicatif::ProgressBar;
@@ -339,7 +340,7 @@ fn checked(
 }
 
 /// [`run_realisation`] for a [`Body`]: with radiation memory the memory states run with the
-/// piston ([`MemoryStates`]) and the rod force includes the memory force.
+/// piston ([`crate::solve::memory::MemoryStates`]) and the rod force includes the memory force.
 pub(crate) fn run_realisation_body(
     pump: &Pump,
     body: &Body,
@@ -356,6 +357,8 @@ pub(crate) fn run_realisation_body(
     ))
 }
 
+/// One realisation through the one integration loop ([`solve::drive`], with the ballast and
+/// the energy ledger), its statistics kept by a [`RealisationTally`].
 fn run_body(
     pump: &Pump,
     drive: &DriveTerms,
@@ -364,84 +367,131 @@ fn run_body(
     dt_s: f64,
     ramp_samples: usize,
 ) -> (RealisationStats, RunCheck) {
-    let mut mem = memory.map(|m| MemoryStates::new(m, dt_s));
-    let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
-    let areas = pump.areas_m2();
-    let mut st = Stepper::new(pump, *drive, dt_s, 0.0, 0.0);
-    st.track_energy();
-    let mut x_prev = st.position_m;
-    let (mut swept, mut delivered, mut leaked) = (0.0, 0.0, 0.0);
-    let (mut stuck, mut clamped) = (0.0, 0.0);
-    let mut impacts = 0u64;
-    let mut peak = 0.0f64;
-    let (mut p_min, mut p_free_min) = (f64::INFINITY, f64::INFINITY);
-    let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut steps = 0usize;
-    for (j, w) in force_n.windows(2).enumerate() {
-        let mut f1 = w[1] + ballast;
-        let r = match mem.as_mut() {
-            None => st.step(w[0] + ballast, f1),
-            Some(m) => {
-                let r = m.step(&mut st, w[0] + ballast, f1);
-                f1 -= m.force_n();
-                r
-            }
-        };
-        let x_step = std::mem::replace(&mut x_prev, st.position_m);
-        if j < ramp_samples {
-            continue;
-        }
-        steps += 1;
-        swept += swept_m3(areas, x_step, st.position_m);
-        delivered += r.delivered_m3;
-        leaked += r.leaked_m3;
-        stuck += r.stuck_s;
-        clamped += r.clamped_s;
-        impacts += r.impacts as u64;
-        let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
-        peak = peak.max(drive.rod_force_n(f1, x, v, a).abs());
-        let (p_end, p_free) = end_pressures(pump, &st);
-        p_min = p_min.min(p_end);
-        if let Some(p) = p_free {
-            p_free_min = p_free_min.min(p);
-        }
-        x_lo = x_lo.min(x);
-        x_hi = x_hi.max(x);
-    }
-    let t = steps as f64 * dt_s;
-    let check = RunCheck::new(
-        &st.energy.unwrap_or_default(),
-        x_hi - x_lo, // -inf without steps
-        2.0 * pump.params.half_travel_m(),
-        delivered,
-        swept,
-    );
-    if steps == 0 {
-        return (RealisationStats::default(), check);
-    }
-    let q = delivered / t;
-    // A step's stuck and clamped parts add up to at most dt but are summed piece by piece
-    // (dt - tau, then tau): a pump stuck throughout (a calm) sums to t only within rounding,
-    // about 1e-13 above it. The shares are shares of t.
-    let share = |part_s: f64| (part_s / t).min(1.0);
-    let stats = RealisationStats {
-        mean_flow_m3_s: q,
-        mean_hydraulic_power_w: pump.hydraulic_power_w(q),
-        peak_rod_force_n: peak,
-        min_abs_chamber_pressure_pa: p_min,
-        min_free_chamber_pressure_pa: p_free_min.min(p_min),
-        cavitation_time_fraction: share(clamped),
-        impacts_per_hour: impacts as f64 / t * 3600.0,
-        stuck_time_fraction: share(stuck),
-        stroke_used_m: x_hi - x_lo,
-        duration_s: t,
-        leakage_share: if leaked > 0.0 {
-            leaked / (delivered + leaked)
-        } else {
-            0.0
-        },
+    let opts = DriveOptions {
+        terms: *drive,
+        memory,
+        track_energy: true,
+        ballast: true,
+        ..DriveOptions::default()
     };
-    (stats, check)
+    let mut tally = RealisationTally::new(pump, drive, ramp_samples);
+    let st = solve::drive(pump, force_n, dt_s, &opts, &mut tally);
+    tally.finish(&st, dt_s)
+}
+
+/// The streaming statistics of one realisation, an observer of [`solve::drive`]: the steps
+/// after the first `ramp_samples` count (the path before them only sets the start position).
+struct RealisationTally<'a> {
+    pump: &'a Pump,
+    drive: DriveTerms,
+    ramp_samples: usize,
+    /// The position at the last step's start.
+    x_prev: f64,
+    swept: f64,
+    delivered: f64,
+    leaked: f64,
+    stuck: f64,
+    clamped: f64,
+    impacts: u64,
+    peak: f64,
+    p_min: f64,
+    p_free_min: f64,
+    x_lo: f64,
+    x_hi: f64,
+    steps: usize,
+}
+
+impl<'a> RealisationTally<'a> {
+    fn new(pump: &'a Pump, drive: &DriveTerms, ramp_samples: usize) -> Self {
+        RealisationTally {
+            pump,
+            drive: *drive,
+            ramp_samples,
+            x_prev: 0.0,
+            swept: 0.0,
+            delivered: 0.0,
+            leaked: 0.0,
+            stuck: 0.0,
+            clamped: 0.0,
+            impacts: 0,
+            peak: 0.0,
+            p_min: f64::INFINITY,
+            p_free_min: f64::INFINITY,
+            x_lo: f64::INFINITY,
+            x_hi: f64::NEG_INFINITY,
+            steps: 0,
+        }
+    }
+
+    /// The statistics over the counted steps and the run's check (`st` the stepper at the
+    /// end, with its energy ledger).
+    fn finish(self, st: &Stepper, dt_s: f64) -> (RealisationStats, RunCheck) {
+        let t = self.steps as f64 * dt_s;
+        let check = RunCheck::new(
+            &st.energy.unwrap_or_default(),
+            self.x_hi - self.x_lo, // -inf without steps
+            2.0 * self.pump.params.half_travel_m(),
+            self.delivered,
+            self.swept,
+        );
+        if self.steps == 0 {
+            return (RealisationStats::default(), check);
+        }
+        let q = self.delivered / t;
+        // A step's stuck and clamped parts add up to at most dt but are summed piece by piece
+        // (dt - tau, then tau): a pump stuck throughout (a calm) sums to t only within
+        // rounding, about 1e-13 above it. The shares are shares of t.
+        let share = |part_s: f64| (part_s / t).min(1.0);
+        let stats = RealisationStats {
+            mean_flow_m3_s: q,
+            mean_hydraulic_power_w: self.pump.hydraulic_power_w(q),
+            peak_rod_force_n: self.peak,
+            min_abs_chamber_pressure_pa: self.p_min,
+            min_free_chamber_pressure_pa: self.p_free_min.min(self.p_min),
+            cavitation_time_fraction: share(self.clamped),
+            impacts_per_hour: self.impacts as f64 / t * 3600.0,
+            stuck_time_fraction: share(self.stuck),
+            stroke_used_m: self.x_hi - self.x_lo,
+            duration_s: t,
+            leakage_share: if self.leaked > 0.0 {
+                self.leaked / (self.delivered + self.leaked)
+            } else {
+                0.0
+            },
+        };
+        (stats, check)
+    }
+}
+
+impl StepObserver for RealisationTally<'_> {
+    fn start(&mut self, st: &Stepper, _force_n: f64) {
+        self.x_prev = st.position_m;
+    }
+
+    fn step(&mut self, step: &Step) {
+        let (st, r) = (step.stepper, &step.report);
+        let x_step = std::mem::replace(&mut self.x_prev, st.position_m);
+        if step.index < self.ramp_samples {
+            return;
+        }
+        self.steps += 1;
+        self.swept += swept_m3(self.pump.areas_m2(), x_step, st.position_m);
+        self.delivered += r.delivered_m3;
+        self.leaked += r.leaked_m3;
+        self.stuck += r.stuck_s;
+        self.clamped += r.clamped_s;
+        self.impacts += r.impacts as u64;
+        let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
+        let rod = self.drive.rod_force_n(step.force_n, x, v, a);
+        self.peak = self.peak.max(rod.abs());
+        let (p_end, p_free) = end_pressures(self.pump, st);
+        self.p_min = self.p_min.min(p_end);
+        if let Some(p) = p_free {
+            self.p_free_min = self.p_free_min.min(p);
+        }
+        self.x_lo = self.x_lo.min(x);
+        self.x_hi = self.x_hi.max(x);
+    }
 }
 
 /// The smallest absolute chamber pressure at the end of the last step by the stepper's clamp
