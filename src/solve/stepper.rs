@@ -3,6 +3,7 @@
 use super::phi::phi123;
 use crate::pump::{ChamberRole, CoulombFriction, Direction, Leak, Pump, Regime};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// What a drive adds to the piston's equation: a rigidly coupled body (a float) with its mass,
 /// damping and stiffness. All zero for a pure rod-force drive (A.13).
@@ -364,31 +365,8 @@ impl<'a> Stepper<'a> {
     pub fn step(&mut self, f_start_n: f64, f_end_n: f64) -> StepReport {
         let dt = self.dt_s;
         let slope = (f_end_n - f_start_n) * self.inv_dt_s;
-        // Fast path: moving with no chamber clamped, no energy tracking, and no event in the
-        // step. It does exactly the arithmetic of the general path below, so results are the
-        // same.
-        if let Mode::Moving(dir) = self.mode {
-            let (x0, v0) = (self.position_m, self.velocity_m_s);
-            if self.energy.is_none()
-                && self.leak.is_none()
-                && self.moving_clamps(dir, f_start_n, x0, v0) == [false, false]
-            {
-                let regime = self.pump.regime_free(dir);
-                let lin = self.linearise(regime, f_start_n, slope);
-                let (x1, v1) = lin.at(dt);
-                let sign = dir.sign();
-                if sign * v1 > 0.0 && sign * x1 <= self.x_stop_m {
-                    self.position_m = x1;
-                    self.velocity_m_s = v1;
-                    self.acceleration_m_s2 = lin.g0 + lin.g1 * dt + lin.lambda * (v1 - v0);
-                    self.clamped = [false, false];
-                    self.time_s += dt;
-                    return StepReport {
-                        delivered_m3: self.pump.discharge_area_m2(dir) * (x1 - x0).abs(),
-                        ..StepReport::default()
-                    };
-                }
-            }
+        if let Some(report) = self.free_step(f_start_n, slope) {
+            return report;
         }
         let mut report = StepReport::default();
         let mut tau = 0.0;
@@ -397,32 +375,14 @@ impl<'a> Stepper<'a> {
             let f_tau = f_start_n + slope * tau;
             match self.mode {
                 Mode::Stuck => {
-                    let (next_mode, until) = self.stuck_until(f_tau, slope, dt - tau);
                     if events >= MAX_EVENTS_PER_STEP {
                         report.stuck_s += dt - tau;
                         break;
                     }
-                    if let Some((t, k)) = self.rest_void_empties(until) {
-                        // A void refilled at rest: the band it held changes there.
-                        report.stuck_s += t;
-                        self.refill_voids(t);
-                        self.void_m3[k] = 0.0;
-                        tau += t;
-                        events += 1;
-                        continue;
-                    }
-                    match next_mode {
-                        None => {
-                            report.stuck_s += dt - tau;
-                            self.refill_voids(dt - tau);
-                            tau = dt;
-                        }
-                        Some(dir) => {
-                            report.stuck_s += until;
-                            self.refill_voids(until);
-                            tau += until;
-                            self.mode = Mode::Moving(dir);
-                            self.last_direction = dir;
+                    match self.rest_until_event(f_tau, slope, dt - tau, &mut report) {
+                        None => tau = dt,
+                        Some(t) => {
+                            tau += t;
                             events += 1;
                         }
                     }
@@ -442,6 +402,71 @@ impl<'a> Stepper<'a> {
             self.acceleration_m_s2 = 0.0;
         }
         report
+    }
+
+    /// The fast path of [`Stepper::step`]: moving with no chamber clamped, no energy
+    /// tracking, no leak and no event in the step. It does exactly the arithmetic of the
+    /// general path, so results are the same; `None` (nothing changed) when the step needs
+    /// the general path.
+    #[inline]
+    fn free_step(&mut self, f_start_n: f64, slope: f64) -> Option<StepReport> {
+        let Mode::Moving(dir) = self.mode else {
+            return None;
+        };
+        let (x0, v0) = (self.position_m, self.velocity_m_s);
+        if self.energy.is_some()
+            || self.leak.is_some()
+            || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false]
+        {
+            return None;
+        }
+        let dt = self.dt_s;
+        let regime = self.pump.regime_free(dir);
+        let lin = self.linearise(regime, f_start_n, slope);
+        let (x1, v1) = lin.at(dt);
+        let sign = dir.sign();
+        if !(sign * v1 > 0.0 && sign * x1 <= self.x_stop_m) {
+            return None;
+        }
+        self.position_m = x1;
+        self.velocity_m_s = v1;
+        self.acceleration_m_s2 = lin.g0 + lin.g1 * dt + lin.lambda * (v1 - v0);
+        self.clamped = [false, false];
+        self.time_s += dt;
+        Some(StepReport {
+            delivered_m3: self.pump.discharge_area_m2(dir) * (x1 - x0).abs(),
+            ..StepReport::default()
+        })
+    }
+
+    /// At rest for at most `remaining` under the force `f_n` + `slope` t: the piston stays
+    /// until the force leaves the band it holds (it then moves off that way) or a void
+    /// refills (the band it held changes there). Returns the time to that event, `None` when
+    /// it rests to the end of `remaining`; adds the time at rest to `report`.
+    fn rest_until_event(
+        &mut self,
+        f_n: f64,
+        slope: f64,
+        remaining: f64,
+        report: &mut StepReport,
+    ) -> Option<f64> {
+        let (next_mode, until) = self.stuck_until(f_n, slope, remaining);
+        if let Some((t, k)) = self.rest_void_empties(until) {
+            report.stuck_s += t;
+            self.refill_voids(t);
+            self.void_m3[k] = 0.0;
+            return Some(t);
+        }
+        let Some(dir) = next_mode else {
+            report.stuck_s += remaining;
+            self.refill_voids(remaining);
+            return None;
+        };
+        report.stuck_s += until;
+        self.refill_voids(until);
+        self.mode = Mode::Moving(dir);
+        self.last_direction = dir;
+        Some(until)
     }
 
     /// Water keeps flowing into a clamped chamber's void while the piston rests.
@@ -611,6 +636,35 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// The regime of a moving sub-step in `dir` from the current state: without cavitation
+    /// the pump's free regime (borrowed), else the one the clamp law decides at the
+    /// sub-step's start, whose clamped chambers it records.
+    #[inline]
+    fn substep_regime(&mut self, dir: Direction, f_n: f64) -> Cow<'a, Regime> {
+        if self.pump.effects.cavitation.is_none() {
+            return Cow::Borrowed(self.pump.regime_free(dir));
+        }
+        let regime = self.moving_regime(dir, f_n, self.position_m, self.velocity_m_s);
+        self.clamped = [
+            regime.chambers[0].role == ChamberRole::Clamped,
+            regime.chambers[1].role == ChamberRole::Clamped,
+        ];
+        Cow::Owned(regime)
+    }
+
+    /// The stored energies of a sub-step in the ledger (when tracking): potential m_p g dx,
+    /// elastic k x^2 / 2, kinetic M v^2 / 2 (mass `m`) from `[x0, x1]` and `[v0, v1]`, and
+    /// the kinetic energy an end-stop impact at `v_impact` takes.
+    #[inline]
+    fn store_energy(&mut self, m: f64, [x0, x1]: [f64; 2], [v0, v1]: [f64; 2], v_impact: f64) {
+        if let Some(ledger) = self.energy.as_mut() {
+            ledger.potential_j += self.pump.ballast_n() * (x1 - x0);
+            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x1 * x1 - x0 * x0);
+            ledger.kinetic_j += 0.5 * m * (v1 * v1 - v0 * v0);
+            ledger.impact_j += 0.5 * m * v_impact * v_impact;
+        }
+    }
+
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
     fn move_until_event(
@@ -623,17 +677,8 @@ impl<'a> Stepper<'a> {
     ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        let owned;
-        let regime: &Regime = if self.pump.effects.cavitation.is_none() {
-            self.pump.regime_free(dir)
-        } else {
-            owned = self.moving_regime(dir, f_n, x0, v0);
-            self.clamped = [
-                owned.chambers[0].role == ChamberRole::Clamped,
-                owned.chambers[1].role == ChamberRole::Clamped,
-            ];
-            &owned
-        };
+        let regime = self.substep_regime(dir, f_n);
+        let regime: &Regime = &regime;
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
         let (x1, v1) = lin.at(remaining);
@@ -667,12 +712,7 @@ impl<'a> Stepper<'a> {
             let laws = (self.pump, regime, self.damping_n_s_m);
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
         }
-        if let Some(ledger) = self.energy.as_mut() {
-            ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
-            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
-            ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
-            ledger.impact_j += 0.5 * m * v_impact * v_impact;
-        }
+        self.store_energy(m, [x0, x_end], [v0, v_end], v_impact);
         // Delivered volume and voids.
         let swept = (x_end - x0).abs();
         // A leaking piston delivers what it sweeps less what leaks past it.

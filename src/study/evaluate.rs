@@ -18,7 +18,7 @@ use crate::solve::memory::StateSpace;
 use crate::solve::stepper::{DriveTerms, Mode, Stepper};
 use crate::solve::{self, DriveOptions, Step, StepObserver};
 use crate::study::config::StudySettings;
-use crate::study::montecarlo::{summarise, SeaStateStats};
+use crate::study::montecarlo::{mean, mean_std_ci, percentile, SeaStateStats};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
@@ -555,18 +555,47 @@ pub(crate) fn evaluate_bodies_with_progress(
     Ok(out)
 }
 
-/// The statistics of one sea state from its realisations' (in index order), with the mean
-/// leakage share when `pump` leaks: the whole study and the merge of its shards both use it.
+/// The statistics of one sea state from its realisations' (in index order, reduced
+/// serially; the formulas are [`crate::study::montecarlo`]'s), with the mean leakage share
+/// when `pump` leaks: the whole study and the merge of its shards both use it.
 pub(crate) fn sea_state_stats(
     pump: &Pump,
-    header: &StateExcitation,
-    stats: &[RealisationStats],
+    state: &StateExcitation,
+    r: &[RealisationStats],
 ) -> SeaStateStats {
-    let mut state = summarise(header, stats);
-    if pump.leak().is_some() {
-        state.leakage_share = Some(mean_leakage_share(stats));
+    let flows: Vec<f64> = r.iter().map(|s| s.mean_flow_m3_s).collect();
+    let powers: Vec<f64> = r.iter().map(|s| s.mean_hydraulic_power_w).collect();
+    let peaks: Vec<f64> = r.iter().map(|s| s.peak_rod_force_n).collect();
+    let (q, qs, qci) = mean_std_ci(&flows);
+    let (p, _, pci) = mean_std_ci(&powers);
+    SeaStateStats {
+        index: state.index,
+        name: state.name.clone(),
+        hs_m: state.hs_m,
+        tp_s: state.tp_s,
+        probability: state.probability,
+        hours_per_year: state.hours_per_year,
+        realisations: r.len(),
+        mean_flow_m3_s: q,
+        flow_ci95_m3_s: qci,
+        flow_std_m3_s: qs,
+        flow_p10_m3_s: percentile(&flows, 10.0),
+        flow_p50_m3_s: percentile(&flows, 50.0),
+        flow_p90_m3_s: percentile(&flows, 90.0),
+        mean_hydraulic_power_w: p,
+        power_ci95_w: pci,
+        peak_rod_force_mean_n: mean(peaks.iter().copied()),
+        peak_rod_force_p90_n: percentile(&peaks, 90.0),
+        min_abs_chamber_pressure_pa: r
+            .iter()
+            .map(|s| s.min_abs_chamber_pressure_pa)
+            .fold(f64::INFINITY, f64::min),
+        cavitation_time_fraction: mean(r.iter().map(|s| s.cavitation_time_fraction)),
+        impacts_per_hour: mean(r.iter().map(|s| s.impacts_per_hour)),
+        stuck_time_fraction: mean(r.iter().map(|s| s.stuck_time_fraction)),
+        stroke_used_m: mean(r.iter().map(|s| s.stroke_used_m)),
+        leakage_share: pump.leak().is_some().then(|| mean_leakage_share(r)),
     }
-    state
 }
 
 /// The mean over realisations of the leakage share (in index order).

@@ -7,8 +7,10 @@
 //! * Peak rod force: mean and 90th percentile of the per-realisation maxima.
 //! * Smallest absolute chamber pressure over all realisations; cavitation time fraction,
 //!   impacts per hour, time at rest and stroke used: means.
+//!
+//! The statistics themselves live here (a leaf); [`crate::study::evaluate`] reduces a sea
+//! state's realisations with them into its [`SeaStateStats`].
 
-use crate::study::evaluate::{RealisationStats, StateExcitation};
 use serde::{Deserialize, Serialize};
 
 /// Monte Carlo statistics of one sea state.
@@ -88,44 +90,8 @@ pub(crate) fn mean_std_ci(values: &[f64]) -> (f64, f64, f64) {
     (mean, s, t975(n - 1) * s / (n as f64).sqrt())
 }
 
-fn mean(values: impl Iterator<Item = f64>) -> f64 {
+/// The mean of `values` (in order).
+pub(crate) fn mean(values: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
     s / n as f64
-}
-
-/// Reduce the per-realisation statistics of one state (serially, in order).
-pub fn summarise(state: &StateExcitation, r: &[RealisationStats]) -> SeaStateStats {
-    let flows: Vec<f64> = r.iter().map(|s| s.mean_flow_m3_s).collect();
-    let powers: Vec<f64> = r.iter().map(|s| s.mean_hydraulic_power_w).collect();
-    let peaks: Vec<f64> = r.iter().map(|s| s.peak_rod_force_n).collect();
-    let (q, qs, qci) = mean_std_ci(&flows);
-    let (p, _, pci) = mean_std_ci(&powers);
-    SeaStateStats {
-        index: state.index,
-        name: state.name.clone(),
-        hs_m: state.hs_m,
-        tp_s: state.tp_s,
-        probability: state.probability,
-        hours_per_year: state.hours_per_year,
-        realisations: r.len(),
-        mean_flow_m3_s: q,
-        flow_ci95_m3_s: qci,
-        flow_std_m3_s: qs,
-        flow_p10_m3_s: percentile(&flows, 10.0),
-        flow_p50_m3_s: percentile(&flows, 50.0),
-        flow_p90_m3_s: percentile(&flows, 90.0),
-        mean_hydraulic_power_w: p,
-        power_ci95_w: pci,
-        peak_rod_force_mean_n: mean(peaks.iter().copied()),
-        peak_rod_force_p90_n: percentile(&peaks, 90.0),
-        min_abs_chamber_pressure_pa: r
-            .iter()
-            .map(|s| s.min_abs_chamber_pressure_pa)
-            .fold(f64::INFINITY, f64::min),
-        cavitation_time_fraction: mean(r.iter().map(|s| s.cavitation_time_fraction)),
-        impacts_per_hour: mean(r.iter().map(|s| s.impacts_per_hour)),
-        stuck_time_fraction: mean(r.iter().map(|s| s.stuck_time_fraction)),
-        stroke_used_m: mean(r.iter().map(|s| s.stroke_used_m)),
-        leakage_share: None,
-    }
 }
