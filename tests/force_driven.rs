@@ -297,3 +297,54 @@ fn float_drive_with_stiffness_converges() {
     assert!(err < 2e-3, "float position error {err}");
     assert!(coarse.totals.energy.relative_residual() < 1e-3);
 }
+
+/// One loop, two observers: the loop's ballast equals a force carrying m_p g itself, bit for
+/// bit, and the study's streaming statistics of a run (no ramp) agree with the sampled run of
+/// simulate: the same delivered volume over the same time, the same peak rod force and the
+/// same stroke (the extremes of the recorded samples after the start), the same impacts.
+#[test]
+fn the_study_statistics_and_the_samples_observe_one_loop() {
+    let pump = nrc_pump(0.0, 3.0, Effects::default());
+    let dt = 0.01;
+    let wave: Vec<f64> = wave_force(dt, 60.0).iter().map(|f| f - 18.0).collect();
+    let ballast = pump.params.piston_mass_kg * pump.fluid.gravity_m_s2;
+    let carried: Vec<f64> = wave.iter().map(|f| f + ballast).collect();
+    let energy = DriveOptions {
+        track_energy: true,
+        ..DriveOptions::default()
+    };
+    let by_loop = run_force_driven(
+        &pump,
+        &wave,
+        dt,
+        &DriveOptions {
+            ballast: true,
+            ..energy
+        },
+    );
+    let by_caller = run_force_driven(&pump, &carried, dt, &energy);
+    assert_eq!(by_loop.samples, by_caller.samples);
+    assert_eq!(by_loop.totals, by_caller.totals);
+
+    let stats =
+        wavepump::study::run_realisation(&pump, &DriveTerms::default(), &wave, dt, 0).unwrap();
+    let t = by_loop.totals.steps as f64 * dt;
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(rel(stats.duration_s, t) < 1e-12);
+    assert!(rel(stats.mean_flow_m3_s, by_loop.totals.delivered_volume_m3 / t) < 1e-12);
+    let after_start = &by_loop.samples[1..];
+    let peak = after_start
+        .iter()
+        .map(|s| s.force_n.abs())
+        .fold(0.0, f64::max);
+    assert_eq!(stats.peak_rod_force_n, peak);
+    let (lo, hi) = after_start
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+            (lo.min(s.position_m), hi.max(s.position_m))
+        });
+    assert_eq!(stats.stroke_used_m, hi - lo);
+    let impacts = by_loop.totals.end_stop_impacts as f64;
+    assert_eq!(stats.impacts_per_hour, impacts / t * 3600.0);
+    assert!(stats.mean_flow_m3_s > 0.0);
+}

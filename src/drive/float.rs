@@ -180,7 +180,7 @@ impl Float {
     }
 
     /// Waterplane area pi r^2 [m^2].
-    pub fn waterplane_area_m2(&self) -> f64 {
+    pub(crate) fn waterplane_area_m2(&self) -> f64 {
         PI * self.radius_m * self.radius_m
     }
 
@@ -191,7 +191,7 @@ impl Float {
 
     /// Depth attenuation cosh(k (h - T)) / cosh(k h) (deep: exp(-k T)), in an overflow-safe
     /// form: exp(-k T) (1 + exp(-2 k (h - T))) / (1 + exp(-2 k h)).
-    pub fn attenuation(&self, f_hz: f64) -> f64 {
+    pub(crate) fn attenuation(&self, f_hz: f64) -> f64 {
         let k = wave_number_rad_m(f_hz, self.water_depth_m, self.gravity_m_s2);
         let t = self.draft_m;
         let h = self.water_depth_m;

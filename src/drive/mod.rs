@@ -85,7 +85,7 @@ impl Drive {
 
     /// The smallest inertia (mass plus added mass, without the piston) the drive puts on the
     /// piston in any sea state [kg]: what the step must resolve on the drive's stiffness.
-    pub fn min_inertia_kg(&self) -> f64 {
+    pub(crate) fn min_inertia_kg(&self) -> f64 {
         match self {
             Drive::Bem(d) => d.min_inertia_kg(),
             _ => self.terms().extra_mass_kg,
@@ -93,7 +93,7 @@ impl Drive {
     }
 
     /// Where the drive's stiffness comes from, for messages: the key or the file.
-    pub fn stiffness_source(&self) -> String {
+    pub(crate) fn stiffness_source(&self) -> String {
         match self {
             Drive::Float(_) => "`float.radius_m` (rho g pi r^2)".into(),
             Drive::Rao(_) => "`drive.stiffness_n_m`".into(),

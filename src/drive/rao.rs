@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 /// Largest |phase| of an RAO table [rad]: an unwrapped phase over any table stays far below
 /// (a 200-row table turning by pi per row reaches 630 rad).
-pub const MAX_RAO_PHASE_RAD: f64 = 1e4;
+pub(crate) const MAX_RAO_PHASE_RAD: f64 = 1e4;
 
 /// The table's columns.
 const COLS: [&str; 3] = ["freq_hz", "magnitude_n_m", "phase_rad"];

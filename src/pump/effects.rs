@@ -69,7 +69,7 @@ impl Cavitation {
     /// refill of a void at rest. The one void law of the prescribed-motion evaluation and the
     /// force-driven stepper.
     #[inline]
-    pub fn void_after_filling(&self, void_m3: f64, swept_m3: f64, inflow_m3: f64) -> f64 {
+    pub(crate) fn void_after_filling(&self, void_m3: f64, swept_m3: f64, inflow_m3: f64) -> f64 {
         if self.void_persistence == 1.0 {
             (void_m3 + swept_m3 - inflow_m3).max(0.0)
         } else {
@@ -130,14 +130,14 @@ impl CoulombFriction {
     }
 
     /// Whether this is plain Coulomb friction (no Stribeck peak, no regularisation).
-    pub fn is_plain_coulomb(&self) -> bool {
+    pub(crate) fn is_plain_coulomb(&self) -> bool {
         self.stribeck_force_n == 0.0 && self.regularisation_velocity_m_s == 0.0
     }
 
     /// Friction magnitude times the (regularised) sign of the motion, F_f(x') [N]; `s` is the
     /// sign of the regime's direction (used for the ideal sign function, x' = 0 counted up).
     #[inline]
-    pub fn force_at(&self, s: f64, v_m_s: f64) -> f64 {
+    pub(crate) fn force_at(&self, s: f64, v_m_s: f64) -> f64 {
         let (sgn, peak) = (self.sgn(s, v_m_s), self.peak(v_m_s));
         (self.force_n + peak) * sgn
     }
@@ -146,7 +146,7 @@ impl CoulombFriction {
     /// that F_f = (F_c + F_s exp(-(x'/v_s)^2)) sgn(x') (the second is 0 without a Stribeck
     /// velocity). The calibration's friction columns are these.
     #[inline]
-    pub fn unit_factors(&self, s: f64, v_m_s: f64) -> (f64, f64) {
+    pub(crate) fn unit_factors(&self, s: f64, v_m_s: f64) -> (f64, f64) {
         let peak = if self.stribeck_velocity_m_s > 0.0 {
             (-(v_m_s / self.stribeck_velocity_m_s).powi(2)).exp()
         } else {
@@ -159,7 +159,7 @@ impl CoulombFriction {
     /// x' = 0 for the ideal sign function, whose jump is not in the slope): the Jacobian the
     /// force-driven stepper linearises with.
     #[inline]
-    pub fn force_and_slope(&self, s: f64, v_m_s: f64) -> (f64, f64) {
+    pub(crate) fn force_and_slope(&self, s: f64, v_m_s: f64) -> (f64, f64) {
         let (sgn, peak) = (self.sgn(s, v_m_s), self.peak(v_m_s));
         let d_sgn = if self.regularisation_velocity_m_s > 0.0 {
             (1.0 - sgn * sgn) / self.regularisation_velocity_m_s
@@ -181,7 +181,7 @@ impl CoulombFriction {
     /// F_c + F_s with the ideal sign function; 0 with a regularisation velocity (friction is
     /// then zero at zero velocity and holds nothing).
     #[inline]
-    pub fn breakaway_n(&self) -> f64 {
+    pub(crate) fn breakaway_n(&self) -> f64 {
         if self.regularisation_velocity_m_s > 0.0 {
             0.0
         } else {

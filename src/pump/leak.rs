@@ -120,7 +120,7 @@ impl Pump {
 impl LeakFlow {
     /// The powers of the pressure force's parts [W]; they sum to -F_p x'. `pump` is the
     /// leaking pump whose [`Pump::leak_flow`] this is (its conductance G gives Q^2 / G).
-    pub fn powers(&self, pump: &Pump) -> LeakPowers {
+    pub(crate) fn powers(&self, pump: &Pump) -> LeakPowers {
         let conductance_m3_s_pa = pump.leak.map_or(f64::INFINITY, |l| l.conductance_m3_s_pa);
         let alpha2 = pump.alpha * pump.alpha;
         let (qo, qi) = (self.outlet_m3_s, self.inlet_m3_s);

@@ -26,7 +26,8 @@ pub mod seal;
 
 pub use effects::{Cavitation, CoulombFriction, Effects, FluidInertia, ValveCracking};
 pub use leak::{Leak, LeakFlow, LeakPowers};
-pub use params::{vapour_pressure_water_pa, FluidParams, Heads, PumpParams};
+pub(crate) use params::vapour_pressure_water_pa;
+pub use params::{FluidParams, Heads, PumpParams};
 pub use seal::{ClearanceSeal, RingSeal, RodSeal, Seal};
 
 use serde::Serialize;
@@ -87,7 +88,7 @@ pub struct ChamberLaw {
 impl ChamberLaw {
     /// Gauge pressure at piston velocity `v` and acceleration `a` [Pa].
     #[inline]
-    pub fn pressure_pa(&self, v_m_s: f64, a_m_s2: f64) -> f64 {
+    pub(crate) fn pressure_pa(&self, v_m_s: f64, a_m_s2: f64) -> f64 {
         self.head_pa
             + self.crack_pa
             + self.quad_pa_s2_m2 * v_m_s * v_m_s
@@ -227,7 +228,7 @@ impl Pump {
     /// The drive's ballast m_p g [N]: the constant force that carries the piston's weight at
     /// mid-stroke, added to a zero-mean wave force ([`crate::solve::DriveOptions::ballast`]).
     #[inline]
-    pub fn ballast_n(&self) -> f64 {
+    pub(crate) fn ballast_n(&self) -> f64 {
         self.params.piston_mass_kg * self.fluid.gravity_m_s2
     }
 
@@ -244,13 +245,13 @@ impl Pump {
     }
 
     /// Release (clamp) pressure, absolute [Pa], if cavitation is on.
-    pub fn release_pressure_abs_pa(&self) -> Option<f64> {
+    pub(crate) fn release_pressure_abs_pa(&self) -> Option<f64> {
         self.effects.cavitation.map(|c| c.release_pressure_pa)
     }
 
     /// Cracking pressure of each valve [Pa] (0 when the effect is off).
     #[inline]
-    pub fn cracking_pa(&self) -> f64 {
+    pub(crate) fn cracking_pa(&self) -> f64 {
         self.effects
             .valve_cracking
             .map_or(0.0, |v| v.cracking_pressure_pa)
@@ -264,7 +265,7 @@ impl Pump {
 
     /// The regime for `direction` with no clamped chamber (cached).
     #[inline]
-    pub fn regime_free(&self, direction: Direction) -> &Regime {
+    pub(crate) fn regime_free(&self, direction: Direction) -> &Regime {
         match direction {
             Direction::Up => &self.regime_up,
             Direction::Down => &self.regime_down,
@@ -368,7 +369,7 @@ impl Pump {
 
     /// Absolute pressure of a chamber under `law` at (v, a) [Pa].
     #[inline]
-    pub fn absolute_pressure_pa(&self, law: &ChamberLaw, v_m_s: f64, a_m_s2: f64) -> f64 {
+    pub(crate) fn absolute_pressure_pa(&self, law: &ChamberLaw, v_m_s: f64, a_m_s2: f64) -> f64 {
         self.fluid.atmospheric_pressure_pa + law.pressure_pa(v_m_s, a_m_s2)
     }
 
@@ -422,7 +423,7 @@ impl Pump {
 
     /// Largest inflow the inlet can pass into a clamped chamber [m^3/s]:
     /// q_max = sqrt(p_in,abs - p_crack - p_release) / alpha (steady orifice law, A.2).
-    pub fn clamped_inflow_m3_s(&self) -> f64 {
+    pub(crate) fn clamped_inflow_m3_s(&self) -> f64 {
         let Some(p_rel) = self.release_pressure_abs_pa() else {
             return f64::INFINITY;
         };
@@ -434,7 +435,7 @@ impl Pump {
 
     /// Pressure force on the piston sum sigma_k A_k p_k = p2 A2 - p1 A1 [N].
     #[inline]
-    pub fn pressure_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
+    pub(crate) fn pressure_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
         if let Some(flow) = self.leak_flow(regime.direction, v_m_s) {
             return flow.pressure_force_n;
         }
@@ -445,7 +446,12 @@ impl Pump {
 
     /// Chamber gauge pressures [p1, p2] [Pa].
     #[inline]
-    pub fn chamber_pressures_pa(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> [f64; 2] {
+    pub(crate) fn chamber_pressures_pa(
+        &self,
+        regime: &Regime,
+        v_m_s: f64,
+        a_m_s2: f64,
+    ) -> [f64; 2] {
         if let Some(flow) = self.leak_flow(regime.direction, v_m_s) {
             return flow.pressures_pa;
         }
@@ -459,7 +465,7 @@ impl Pump {
     /// inlet valves and the common outlet hose after the outlet valves. Each is its static head
     /// plus the acceleration head of its water column while a chamber flows through it.
     #[inline]
-    pub fn hose_pressures_pa(&self, regime: &Regime, a_m_s2: f64) -> [f64; 2] {
+    pub(crate) fn hose_pressures_pa(&self, regime: &Regime, a_m_s2: f64) -> [f64; 2] {
         let column = |role: ChamberRole| {
             regime
                 .chambers
@@ -477,7 +483,7 @@ impl Pump {
     /// -F_c sign(x') for plain Coulomb friction (the regime's constant), -F_f(x') of
     /// [`CoulombFriction::force_at`] when it has a Stribeck peak or a regularisation velocity.
     #[inline]
-    pub fn friction_force_n(&self, regime: &Regime, v_m_s: f64) -> f64 {
+    pub(crate) fn friction_force_n(&self, regime: &Regime, v_m_s: f64) -> f64 {
         match self.friction {
             Some(f) if !f.is_plain_coulomb() => -f.force_at(regime.direction.sign(), v_m_s),
             _ => regime.friction_force_n,
@@ -488,21 +494,21 @@ impl Pump {
     /// force-driven stepper's linearisation: `None` for plain Coulomb friction (or none), whose
     /// constant force is in the regime's `constant_n` and whose stick band is F_c.
     #[inline]
-    pub fn velocity_friction(&self) -> Option<CoulombFriction> {
+    pub(crate) fn velocity_friction(&self) -> Option<CoulombFriction> {
         self.friction.filter(|f| !f.is_plain_coulomb())
     }
 
     /// The regime's forces other than friction that do not depend on the motion (head,
     /// cracking, weight) [N]: `constant_n` without the plain Coulomb term.
     #[inline]
-    pub fn static_force_n(regime: &Regime) -> f64 {
+    pub(crate) fn static_force_n(regime: &Regime) -> f64 {
         regime.head_force_n + regime.crack_force_n + regime.weight_force_n
     }
 
     /// Rod force needed for the motion (x', x'') in `regime` (A.1 solved for F, i.e. A.17 with
     /// the effects): F = m_p (g + x'') + c x' + F_f(x') - (p2 A2 - p1 A1) [N].
     #[inline]
-    pub fn rod_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
+    pub(crate) fn rod_force_n(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> f64 {
         self.params.piston_mass_kg * a_m_s2
             - regime.weight_force_n
             - self.friction_force_n(regime, v_m_s)
@@ -546,13 +552,13 @@ impl Pump {
 
     /// Hydraulic power of a delivered flow: q (p_out - p_in) [W].
     #[inline]
-    pub fn hydraulic_power_w(&self, flow_m3_s: f64) -> f64 {
+    pub(crate) fn hydraulic_power_w(&self, flow_m3_s: f64) -> f64 {
         flow_m3_s * (self.outlet_pressure_pa - self.inlet_pressure_pa)
     }
 
     /// Area of the chamber that discharges in `direction` [m^2].
     #[inline]
-    pub fn discharge_area_m2(&self, direction: Direction) -> f64 {
+    pub(crate) fn discharge_area_m2(&self, direction: Direction) -> f64 {
         match direction {
             Direction::Up => self.area_upper_m2,
             Direction::Down => self.area_lower_m2,
@@ -561,7 +567,7 @@ impl Pump {
 
     /// Index (0: chamber 1, 1: chamber 2) of the chamber that discharges in `direction`.
     #[inline]
-    pub fn discharge_chamber(direction: Direction) -> usize {
+    pub(crate) fn discharge_chamber(direction: Direction) -> usize {
         match direction {
             Direction::Up => 0,
             Direction::Down => 1,

@@ -7,9 +7,9 @@ use super::seal::Seal;
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity used when a file does not give `gravity_m_s2` [m/s^2] (the report's 9.81).
-pub const DEFAULT_GRAVITY_M_S2: f64 = 9.81;
+pub(crate) const DEFAULT_GRAVITY_M_S2: f64 = 9.81;
 /// Standard atmosphere [Pa].
-pub const DEFAULT_ATMOSPHERIC_PA: f64 = 101_325.0;
+pub(crate) const DEFAULT_ATMOSPHERIC_PA: f64 = 101_325.0;
 
 /// Geometry and coefficients of the double-acting pump (report Table 1 and Appendix A).
 ///
@@ -73,12 +73,12 @@ impl PumpParams {
     }
 
     /// Port area A_orifice [m^2].
-    pub fn orifice_area_m2(&self) -> f64 {
+    pub(crate) fn orifice_area_m2(&self) -> f64 {
         std::f64::consts::PI * self.orifice_diameter_m.powi(2) / 4.0
     }
 
     /// Hose bore area [m^2].
-    pub fn hose_area_m2(&self) -> f64 {
+    pub(crate) fn hose_area_m2(&self) -> f64 {
         std::f64::consts::PI * self.hose_inner_diameter_m.powi(2) / 4.0
     }
 
@@ -122,7 +122,7 @@ impl FluidParams {
 ///
 /// Source: A. L. Buck, Buck Research CR-1A User's Manual, Appendix 1 (1996); updated from
 /// J. Appl. Meteorol. 20 (1981) 1527-1532.
-pub fn vapour_pressure_water_pa(temperature_c: f64) -> f64 {
+pub(crate) fn vapour_pressure_water_pa(temperature_c: f64) -> f64 {
     let t = temperature_c;
     611.21 * ((18.678 - t / 234.5) * (t / (257.14 + t))).exp()
 }

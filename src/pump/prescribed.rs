@@ -29,7 +29,7 @@ pub fn sinusoid(stroke_m: f64, period_s: f64, offset_m: f64, time_s: f64) -> Kin
 /// Kinematics of a sampled position series by second-order finite differences on the
 /// (possibly non-uniform) grid; one-sided at the ends. Suitable for smooth commanded motion;
 /// noisy measured data is smoothed by the calibrator first.
-pub fn kinematics_from_positions(time_s: &[f64], position_m: &[f64]) -> Vec<Kinematics> {
+pub(crate) fn kinematics_from_positions(time_s: &[f64], position_m: &[f64]) -> Vec<Kinematics> {
     let n = time_s.len();
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
@@ -79,7 +79,7 @@ pub struct ChamberState {
 /// chamber delivers A |x'|. With it the voids are integrated between the samples: a clamped
 /// filling chamber grows a void (`void_persistence` of the volume the inlet cannot pass), which
 /// the next discharge stroke collapses before delivering.
-pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
+pub(crate) fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
     let mut out = Vec::with_capacity(motion.len());
     for_each_state(pump, motion, |_, s| out.push(s));
     out
@@ -88,7 +88,11 @@ pub fn chamber_states(pump: &Pump, motion: &[Kinematics]) -> Vec<ChamberState> {
 /// [`chamber_states`] kept only at the instants `at` (increasing indices into `motion`): the
 /// voids are integrated on every instant of `motion` (e.g. sub-steps between the samples), the
 /// states are returned at `at` only.
-pub fn chamber_states_at(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Vec<ChamberState> {
+pub(crate) fn chamber_states_at(
+    pump: &Pump,
+    motion: &[Kinematics],
+    at: &[usize],
+) -> Vec<ChamberState> {
     let mut out = Vec::with_capacity(at.len());
     let mut next = at.iter().peekable();
     for_each_state(pump, motion, |k, s| {
@@ -115,17 +119,22 @@ pub struct BlockState {
 
 impl BlockState {
     /// The clamp states in the order of [`BlockState::shares`].
-    pub const CLAMPS: [[bool; 2]; 4] = [[false, false], [false, true], [true, false], [true, true]];
+    pub(crate) const CLAMPS: [[bool; 2]; 4] =
+        [[false, false], [false, true], [true, false], [true, true]];
 
     /// The index of `clamped` in [`BlockState::CLAMPS`].
-    pub fn clamp_index(clamped: [bool; 2]) -> usize {
+    pub(crate) fn clamp_index(clamped: [bool; 2]) -> usize {
         usize::from(clamped[0]) * 2 + usize::from(clamped[1])
     }
 }
 
 /// [`chamber_states_at`] as block means (see [`BlockState`]): the voids integrated on every
 /// instant of `motion`, each block's clamp shares and mean delivered flow kept.
-pub fn chamber_block_states(pump: &Pump, motion: &[Kinematics], at: &[usize]) -> Vec<BlockState> {
+pub(crate) fn chamber_block_states(
+    pump: &Pump,
+    motion: &[Kinematics],
+    at: &[usize],
+) -> Vec<BlockState> {
     let mut out = Vec::with_capacity(at.len());
     if at.is_empty() {
         return out;
@@ -179,7 +188,7 @@ pub fn chamber_block_states(pump: &Pump, motion: &[Kinematics], at: &[usize]) ->
 /// The lowest absolute pressure of the filling chamber along `motion` with no chamber clamped
 /// [Pa]: a release pressure at or below it clamps nothing ([`chamber_states`] is then the same
 /// as without cavitation).
-pub fn lowest_filling_pressure_pa(pump: &Pump, motion: &[Kinematics]) -> f64 {
+pub(crate) fn lowest_filling_pressure_pa(pump: &Pump, motion: &[Kinematics]) -> f64 {
     motion.iter().fold(f64::INFINITY, |low, m| {
         let (v, a) = (m.velocity_m_s, m.acceleration_m_s2);
         let dir = Direction::of_velocity(v);

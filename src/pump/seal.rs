@@ -69,7 +69,7 @@ pub struct ClearanceSeal {
 
 impl ClearanceSeal {
     /// Couette damping of the gap on a piston of diameter `d_m`: mu pi D L / h [N s/m].
-    pub fn couette_damping_n_s_m(&self, d_m: f64) -> f64 {
+    pub(crate) fn couette_damping_n_s_m(&self, d_m: f64) -> f64 {
         self.viscosity_pa_s * PI * d_m * self.length_m / self.clearance_m
     }
 
@@ -83,14 +83,20 @@ impl ClearanceSeal {
     /// Reynolds number of the gap flow, rho U h / mu, with U the mean speed of the water in
     /// the gap relative to the bore: the Poiseuille mean Q / (pi D h) plus half the piston
     /// speed (the Couette mean). Laminar below about 2000 ([`LAMINAR_GAP_REYNOLDS`]).
-    pub fn gap_reynolds(&self, density_kg_m3: f64, d_m: f64, leak_m3_s: f64, v_m_s: f64) -> f64 {
+    pub(crate) fn gap_reynolds(
+        &self,
+        density_kg_m3: f64,
+        d_m: f64,
+        leak_m3_s: f64,
+        v_m_s: f64,
+    ) -> f64 {
         let u = leak_m3_s.abs() / (PI * d_m * self.clearance_m) + 0.5 * v_m_s.abs();
         density_kg_m3 * u * self.clearance_m / self.viscosity_pa_s
     }
 }
 
 /// Gap Reynolds number below which the annulus flow is laminar (the laws above hold).
-pub const LAMINAR_GAP_REYNOLDS: f64 = 2000.0;
+pub(crate) const LAMINAR_GAP_REYNOLDS: f64 = 2000.0;
 
 /// The seal model of the pump (`[pump.seal]`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -105,12 +111,12 @@ pub enum Seal {
 
 impl Seal {
     /// Whether this is the default `fixed` kind (which writes nothing).
-    pub fn is_fixed(&self) -> bool {
+    pub(crate) fn is_fixed(&self) -> bool {
         matches!(self, Seal::Fixed)
     }
 
     /// The `kind` key's value.
-    pub fn kind_name(&self) -> &'static str {
+    pub(crate) fn kind_name(&self) -> &'static str {
         match self {
             Seal::Fixed => "fixed",
             Seal::Rings(_) => "rings",

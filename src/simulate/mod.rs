@@ -293,7 +293,7 @@ fn force_result(case: &Case, drive: &'static str, force: &[f64], t0: f64) -> Sim
 }
 
 /// Linear interpolation in a increasing table (clamped at the ends).
-pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+pub(crate) fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     if x <= xs[0] {
         return ys[0];
     }

@@ -2,6 +2,9 @@
 //! time-series plot.
 
 use crate::config::Case;
+use crate::report::page::{
+    pump_table, write_page, FigureRef, Input, Page, Table, Unit, COUNT, KPA, NEWTON, PERCENT, WATT,
+};
 use crate::report::plot::{stacked_time_series, Panel, PlotError};
 use crate::series::Sample;
 use std::path::Path;
@@ -45,6 +48,32 @@ pub(crate) fn plot_series(case: &Case, sim: &Simulation, out: &Path) -> Result<(
     Ok(())
 }
 
+const LITRE: Unit = Unit::new(1e3, 3, "L");
+
+/// The rows of the page's table "The run" for every run: (label, pointer into
+/// `summary.json`, unit).
+#[rustfmt::skip]
+const RUN_ROWS: &[(&str, &str, Unit)] = &[
+    ("Duration", "/duration_s", Unit::new(1.0, 3, "s")),
+    ("Mean flow", "/mean_flow_m3_s", Unit::new(1e3, 4, "L/s")),
+    ("Delivered volume", "/delivered_volume_m3", LITRE),
+    ("Mean hydraulic power", "/mean_hydraulic_power_w", WATT),
+    ("Peak rod force", "/peak_rod_force_n", NEWTON),
+    ("Lowest chamber pressure (abs)", "/min_abs_chamber_pressure_pa", KPA),
+    ("Margin to vapour or gas release", "/min_cavitation_margin_pa", KPA),
+    ("Time cavitating", "/cavitation_time_fraction", PERCENT),
+    ("End-stop impacts", "/end_stop_impacts", COUNT),
+];
+
+/// The rows a force-driven run adds to "The run".
+#[rustfmt::skip]
+const FORCE_DRIVEN_ROWS: &[(&str, &str, Unit)] = &[
+    ("Time step", "/force_driven/dt_s", Unit::new(1e3, 2, "ms")),
+    ("Steps", "/force_driven/steps", COUNT),
+    ("Time at rest", "/force_driven/time_at_rest_fraction", PERCENT),
+    ("Swept volume", "/force_driven/swept_volume_m3", LITRE),
+];
+
 /// Writes `dir/report.html` of a case from its `summary.json` value `doc` (after the other
 /// files; with the time-series plot when `plots`).
 pub(crate) fn write_simulate_page(
@@ -53,47 +82,15 @@ pub(crate) fn write_simulate_page(
     dir: &Path,
     plots: bool,
 ) -> std::result::Result<(), crate::report::OutputError> {
-    use crate::report::page::{
-        pump_table, write_page, FigureRef, Input, Page, Table, Unit, COUNT, KPA, NEWTON, PERCENT,
-        WATT,
-    };
     let drive = doc.get("drive").and_then(|d| d.as_str()).unwrap_or("?");
     let mut page = Page::new(
         "simulate",
         format!("Case: {} ({drive} drive)", case.name),
         "summary.json",
     );
-    const LITRE: Unit = Unit::new(1e3, 3, "L");
-    let mut rows = vec![
-        ("Duration", "/duration_s", Unit::new(1.0, 3, "s")),
-        ("Mean flow", "/mean_flow_m3_s", Unit::new(1e3, 4, "L/s")),
-        ("Delivered volume", "/delivered_volume_m3", LITRE),
-        ("Mean hydraulic power", "/mean_hydraulic_power_w", WATT),
-        ("Peak rod force", "/peak_rod_force_n", NEWTON),
-        (
-            "Lowest chamber pressure (abs)",
-            "/min_abs_chamber_pressure_pa",
-            KPA,
-        ),
-        (
-            "Margin to vapour or gas release",
-            "/min_cavitation_margin_pa",
-            KPA,
-        ),
-        ("Time cavitating", "/cavitation_time_fraction", PERCENT),
-        ("End-stop impacts", "/end_stop_impacts", COUNT),
-    ];
+    let mut rows = RUN_ROWS.to_vec();
     if doc.get("force_driven").is_some_and(|f| !f.is_null()) {
-        rows.extend([
-            ("Time step", "/force_driven/dt_s", Unit::new(1e3, 2, "ms")),
-            ("Steps", "/force_driven/steps", COUNT),
-            (
-                "Time at rest",
-                "/force_driven/time_at_rest_fraction",
-                PERCENT,
-            ),
-            ("Swept volume", "/force_driven/swept_volume_m3", LITRE),
-        ]);
+        rows.extend_from_slice(FORCE_DRIVEN_ROWS);
     }
     page.tables
         .push(Table::of_pointers("The run", doc, &rows)?.note(format!(

@@ -37,24 +37,24 @@ pub const ENERGY_BALANCE_TOLERANCE: f64 = 1e-2;
 /// at every step. A reversal inside a step shortens the sampled path by about a dt^2 / 2 (a
 /// the piston's acceleration there): well under 1 % at the default step in waves of 1 s and
 /// more, while a chattering body delivers many times its sampled sweep.
-pub const SWEPT_VOLUME_TOLERANCE: f64 = 0.05;
+pub(crate) const SWEPT_VOLUME_TOLERANCE: f64 = 0.05;
 
 /// Largest omega_n dt the stepper resolves (see the module docs).
-pub const MAX_OMEGA_DT: f64 = 0.5;
+pub(crate) const MAX_OMEGA_DT: f64 = 0.5;
 
 /// Relative allowance on the free travel for the stroke used (rounding at the stops).
 const TRAVEL_TOLERANCE: f64 = 1e-9;
 
 /// The natural period 2 pi sqrt(M / k) of an inertia `mass_kg` on a stiffness
 /// `stiffness_n_m` [s].
-pub fn natural_period_s(mass_kg: f64, stiffness_n_m: f64) -> f64 {
+pub(crate) fn natural_period_s(mass_kg: f64, stiffness_n_m: f64) -> f64 {
     2.0 * std::f64::consts::PI * (mass_kg / stiffness_n_m).sqrt()
 }
 
 /// The largest step that resolves a body of inertia `mass_kg` on a stiffness `stiffness_n_m`:
 /// [`MAX_OMEGA_DT`] / omega_n = 0.5 sqrt(M / k) [s]; `None` without stiffness (nothing to
 /// resolve).
-pub fn largest_resolving_dt_s(mass_kg: f64, stiffness_n_m: f64) -> Option<f64> {
+pub(crate) fn largest_resolving_dt_s(mass_kg: f64, stiffness_n_m: f64) -> Option<f64> {
     (stiffness_n_m > 0.0).then(|| MAX_OMEGA_DT * (mass_kg / stiffness_n_m).sqrt())
 }
 
@@ -131,7 +131,7 @@ impl RunCheck {
 
     /// The check of a run whose motion is prescribed (no kinematics to judge): its energy
     /// balance only.
-    pub fn energy_only(energy_balance_relative_error: f64) -> Self {
+    pub(crate) fn energy_only(energy_balance_relative_error: f64) -> Self {
         RunCheck {
             energy_balance_relative_error,
             ..Default::default()
@@ -164,7 +164,7 @@ impl RunCheck {
 /// Swept volume of the step from `x0_m` to `x1_m` with the areas [A1, A2]: upward travel
 /// sweeps A1, downward A2 [m^3].
 #[inline]
-pub fn swept_m3(areas_m2: [f64; 2], x0_m: f64, x1_m: f64) -> f64 {
+pub(crate) fn swept_m3(areas_m2: [f64; 2], x0_m: f64, x1_m: f64) -> f64 {
     let dx = x1_m - x0_m;
     if dx > 0.0 {
         areas_m2[0] * dx

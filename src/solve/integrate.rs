@@ -83,6 +83,40 @@ impl<A: StepObserver, B: StepObserver> StepObserver for (A, B) {
 /// Integrate the piston (and the memory states of `opts.memory`) through the applied force
 /// `force_n`, sampled every `dt_s` and linear between samples, calling `observer` per step;
 /// returns the stepper at the end (its impacts and energy ledger). `force_n.len() - 1` steps.
+///
+/// A new quantity is a new observer (docs/contributing.md); a pair of observers is one:
+///
+/// ```
+/// use wavepump::pump::{Heads, Pump};
+/// use wavepump::solve::{self, DriveOptions, Step, StepObserver};
+///
+/// /// The largest speed reached [m/s].
+/// struct PeakSpeed(f64);
+/// impl StepObserver for PeakSpeed {
+///     fn step(&mut self, step: &Step) {
+///         self.0 = self.0.max(step.stepper.velocity_m_s.abs());
+///     }
+/// }
+/// /// The delivered volume [m^3].
+/// struct Delivered(f64);
+/// impl StepObserver for Delivered {
+///     fn step(&mut self, step: &Step) {
+///         self.0 += step.report.delivered_m3;
+///     }
+/// }
+/// let pump = Pump::nrc(Heads { inlet_head_m: 0.0, outlet_head_m: 3.0 });
+/// // A 3 kN cosine (period 4 s) for 20 s at 10 ms, its ballast added by the loop.
+/// let force: Vec<f64> = (0..=2000)
+///     .map(|i| 3000.0 * (std::f64::consts::PI * i as f64 * 0.01 / 2.0).cos())
+///     .collect();
+/// let opts = DriveOptions { ballast: true, ..DriveOptions::default() };
+/// let mut both = (PeakSpeed(0.0), Delivered(0.0));
+/// let st = solve::drive(&pump, &force, 0.01, &opts, &mut both);
+/// let mut alone = Delivered(0.0);
+/// solve::drive(&pump, &force, 0.01, &opts, &mut alone);
+/// assert_eq!(both.1 .0, alone.0); // the same steps, bit for bit
+/// assert!(both.0 .0 > 0.0 && alone.0 > 0.0 && st.time_s > 19.99);
+/// ```
 pub fn drive<'p>(
     pump: &'p Pump,
     force_n: &[f64],

@@ -52,7 +52,7 @@ impl StateSpace {
     }
 
     /// A as a matrix.
-    pub fn a_matrix(&self) -> DMatrix<f64> {
+    pub(crate) fn a_matrix(&self) -> DMatrix<f64> {
         let n = self.order();
         DMatrix::from_fn(n, n, |i, j| self.a[i][j])
     }
@@ -68,7 +68,7 @@ impl StateSpace {
     /// The transfer function C (i w I - A)^{-1} B = integral K(t) e^{-i w t} dt, as
     /// (real, imaginary): the real part is the radiation damping B(w), the imaginary part
     /// w (A(w) - A_inf).
-    pub fn frequency_response(&self, omega_rad_s: f64) -> (f64, f64) {
+    pub(crate) fn frequency_response(&self, omega_rad_s: f64) -> (f64, f64) {
         let n = self.order();
         // Real form of (i w I - A) y = B: [-A, -w I; w I, -A] [yr; yi] = [B; 0].
         let a = self.a_matrix();

@@ -22,7 +22,7 @@ const PHI3_SERIES: [f64; 9] = [
 /// For |z| >= 0.1 the recurrence (one division); rounding grows like 1/|z|^3 relative to
 /// phi3, below 1e-13 at |z| = 0.1. Nearer zero a 9-term Taylor series.
 #[inline]
-pub fn phi123(z: f64) -> (f64, f64, f64, f64) {
+pub(crate) fn phi123(z: f64) -> (f64, f64, f64, f64) {
     if z.abs() >= 0.1 {
         let e = z.exp();
         let iz = 1.0 / z;

@@ -21,7 +21,7 @@ impl DriveTerms {
     /// The force the rod carries to the piston when the drive is pushed by `f_n` and moves at
     /// (x, x', x''): F - k x - c x' - m x'' [N]. For a pure rod-force drive it is F itself.
     #[inline]
-    pub fn rod_force_n(&self, f_n: f64, x_m: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
+    pub(crate) fn rod_force_n(&self, f_n: f64, x_m: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
         f_n - self.stiffness_n_m * x_m
             - self.extra_damping_n_s_m * v_m_s
             - self.extra_mass_kg * a_m_s2
@@ -203,7 +203,7 @@ impl<'a> Stepper<'a> {
     /// The direction of motion now, or of the last motion while at rest (the chamber laws
     /// at zero velocity, valves shut).
     #[inline]
-    pub fn current_direction(&self) -> Direction {
+    pub(crate) fn current_direction(&self) -> Direction {
         match self.mode {
             Mode::Moving(d) => d,
             Mode::Stuck => self.last_direction,
@@ -344,7 +344,7 @@ impl<'a> Stepper<'a> {
 
     /// Chambers clamped in the present state (the end of the last step), by the clamp law at
     /// its velocity and acceleration.
-    pub fn clamps_now(&self) -> [bool; 2] {
+    pub(crate) fn clamps_now(&self) -> [bool; 2] {
         let moving = match self.mode {
             Mode::Moving(_) => Some((
                 self.current_direction(),

@@ -16,7 +16,7 @@ use std::path::Path;
 /// Negative damping down to this fraction of its peak is BEM noise where B has decayed to
 /// nothing: kept as read. Below it, negative damping past the peak is clipped to 0 (no upper
 /// cap) or refused.
-pub const NEGATIVE_DAMPING_NOISE: f64 = 1e-3;
+pub(crate) const NEGATIVE_DAMPING_NOISE: f64 = 1e-3;
 
 /// The frequency caps of `[drive]` (rad/s).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

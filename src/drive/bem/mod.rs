@@ -33,7 +33,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 /// The largest fraction of a sea state's variance allowed outside the BEM frequency range.
-pub const RANGE_TOLERANCE: f64 = 0.01;
+pub(crate) const RANGE_TOLERANCE: f64 = 0.01;
 
 /// One dof's hydrodynamic coefficients as read from a file (dimensional, e^{+i w t}).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -272,7 +272,7 @@ impl BemData {
     }
 
     /// The frequency range [rad/s].
-    pub fn range_rad_s(&self) -> (f64, f64) {
+    pub(crate) fn range_rad_s(&self) -> (f64, f64) {
         (
             self.omega_rad_s[0],
             self.omega_rad_s[self.omega_rad_s.len() - 1],
@@ -352,7 +352,7 @@ pub struct Body {
 
 impl Body {
     /// A body without memory.
-    pub fn rigid(terms: DriveTerms) -> Self {
+    pub(crate) fn rigid(terms: DriveTerms) -> Self {
         Body {
             terms,
             memory: None,
@@ -452,7 +452,7 @@ impl BemDrive {
     }
 
     /// Whether `omega` lies in the file's range (to rounding: 1e-12 relative).
-    pub fn in_range(&self, omega: f64) -> bool {
+    pub(crate) fn in_range(&self, omega: f64) -> bool {
         let (lo, hi) = self.data.range_rad_s();
         omega >= lo * (1.0 - 1e-12) && omega <= hi * (1.0 + 1e-12)
     }
@@ -482,7 +482,7 @@ impl BemDrive {
 
     /// The smallest inertia the body puts on the piston in any sea state: its mass plus
     /// A_inf with memory, else plus the smallest A(w) of the file [kg].
-    pub fn min_inertia_kg(&self) -> f64 {
+    pub(crate) fn min_inertia_kg(&self) -> f64 {
         match &self.fit {
             Some(fit) => self.mass_kg + fit.report.a_inf_kg,
             None => {
@@ -504,14 +504,14 @@ impl BemDrive {
     }
 
     /// Fraction of the variance of `spectrum` outside the file's frequency range.
-    pub fn energy_outside(&self, spectrum: &Spectrum) -> f64 {
+    pub(crate) fn energy_outside(&self, spectrum: &Spectrum) -> f64 {
         variance_share(spectrum, |w| !self.in_range(w))
     }
 
     /// Negative damping clipped inside the wave band of `spectrum`: the first clipped
     /// frequency [rad/s] and the share of the variance from it up, when that share is above
     /// [`RANGE_TOLERANCE`] (the caller refuses it).
-    pub fn clipped_in_band(&self, spectrum: &Spectrum) -> Option<(f64, f64)> {
+    pub(crate) fn clipped_in_band(&self, spectrum: &Spectrum) -> Option<(f64, f64)> {
         let &from = self.data.clipped_damping_rad_s.first()?;
         let share = variance_share(spectrum, |w| w >= from);
         (share > RANGE_TOLERANCE).then_some((from, share))

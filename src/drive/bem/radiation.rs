@@ -32,7 +32,7 @@ use std::f64::consts::PI;
 /// the order.
 pub const FIT_TOLERANCE: f64 = 0.005;
 /// Largest state-space order tried.
-pub const MAX_ORDER: usize = 16;
+pub(crate) const MAX_ORDER: usize = 16;
 /// K(t) is sampled until its envelope stays below this fraction of its peak (or 200 s).
 const DECAY_FRACTION: f64 = 1e-3;
 const T_MAX_S: f64 = 200.0;

@@ -32,7 +32,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 /// Largest ULEN [m] (`length_scale_m` and the `.out` file's `Length scale:`).
-pub const MAX_LENGTH_SCALE_M: f64 = 1000.0;
+pub(crate) const MAX_LENGTH_SCALE_M: f64 = 1000.0;
 
 /// WAMIT's rigid-body dofs in index order (1 = Surge).
 const DOFS: [&str; 6] = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"];
