@@ -3,7 +3,6 @@
 use super::phi::phi123;
 use crate::pump::{ChamberRole, CoulombFriction, Direction, Leak, Pump, Regime};
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 
 /// What a drive adds to the piston's equation: a rigidly coupled body (a float) with its mass,
 /// damping and stiffness. All zero for a pure rod-force drive (A.13).
@@ -636,32 +635,20 @@ impl<'a> Stepper<'a> {
         }
     }
 
-    /// The regime of a moving sub-step in `dir` from the current state: without cavitation
-    /// the pump's free regime (borrowed), else the one the clamp law decides at the
-    /// sub-step's start, whose clamped chambers it records.
+    /// Where a moving sub-step of at most `remaining` on `lin` (direction sign `s`) ends:
+    /// (time used, position, velocity, event) at the first event (an end stop, or the
+    /// velocity through zero), else at `remaining`.
     #[inline]
-    fn substep_regime(&mut self, dir: Direction, f_n: f64) -> Cow<'a, Regime> {
-        if self.pump.effects.cavitation.is_none() {
-            return Cow::Borrowed(self.pump.regime_free(dir));
-        }
-        let regime = self.moving_regime(dir, f_n, self.position_m, self.velocity_m_s);
-        self.clamped = [
-            regime.chambers[0].role == ChamberRole::Clamped,
-            regime.chambers[1].role == ChamberRole::Clamped,
-        ];
-        Cow::Owned(regime)
-    }
-
-    /// The stored energies of a sub-step in the ledger (when tracking): potential m_p g dx,
-    /// elastic k x^2 / 2, kinetic M v^2 / 2 (mass `m`) from `[x0, x1]` and `[v0, v1]`, and
-    /// the kinetic energy an end-stop impact at `v_impact` takes.
-    #[inline]
-    fn store_energy(&mut self, m: f64, [x0, x1]: [f64; 2], [v0, v1]: [f64; 2], v_impact: f64) {
-        if let Some(ledger) = self.energy.as_mut() {
-            ledger.potential_j += self.pump.ballast_n() * (x1 - x0);
-            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x1 * x1 - x0 * x0);
-            ledger.kinetic_j += 0.5 * m * (v1 * v1 - v0 * v0);
-            ledger.impact_j += 0.5 * m * v_impact * v_impact;
+    fn substep_end(&self, lin: &Linear, s: f64, remaining: f64) -> (f64, f64, f64, Option<Event>) {
+        let (x1, v1) = lin.at(remaining);
+        match self.first_event(lin, s, remaining, x1, v1) {
+            None => (remaining, x1, v1, None),
+            Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
+            Some((tz, Event::Reversal)) => {
+                let (x, _) = lin.at(tz);
+                let x = x.clamp(-self.x_stop_m, self.x_stop_m);
+                (tz, x, 0.0, Some(Event::Reversal))
+            }
         }
     }
 
@@ -677,21 +664,20 @@ impl<'a> Stepper<'a> {
     ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        let regime = self.substep_regime(dir, f_n);
-        let regime: &Regime = &regime;
+        let owned;
+        let regime: &Regime = if self.pump.effects.cavitation.is_none() {
+            self.pump.regime_free(dir)
+        } else {
+            owned = self.moving_regime(dir, f_n, x0, v0);
+            self.clamped = [
+                owned.chambers[0].role == ChamberRole::Clamped,
+                owned.chambers[1].role == ChamberRole::Clamped,
+            ];
+            &owned
+        };
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
-        let (x1, v1) = lin.at(remaining);
-        let (mut used, mut x_end, mut v_end, mut event) =
-            match self.first_event(&lin, s, remaining, x1, v1) {
-                None => (remaining, x1, v1, None),
-                Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
-                Some((tz, Event::Reversal)) => {
-                    let (x, _) = lin.at(tz);
-                    let x = x.clamp(-self.x_stop_m, self.x_stop_m);
-                    (tz, x, 0.0, Some(Event::Reversal))
-                }
-            };
+        let (mut used, mut x_end, mut v_end, mut event) = self.substep_end(&lin, s, remaining);
         if let Some(t) = self.void_empties(dir, &lin, used) {
             // The chamber's void is gone before the sub-step's end: stop there, still moving,
             // so the next sub-step takes the chamber law without it.
@@ -712,7 +698,12 @@ impl<'a> Stepper<'a> {
             let laws = (self.pump, regime, self.damping_n_s_m);
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
         }
-        self.store_energy(m, [x0, x_end], [v0, v_end], v_impact);
+        if let Some(ledger) = self.energy.as_mut() {
+            ledger.potential_j += self.pump.ballast_n() * (x_end - x0);
+            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
+            ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
+            ledger.impact_j += 0.5 * m * v_impact * v_impact;
+        }
         // Delivered volume and voids.
         let swept = (x_end - x0).abs();
         // A leaking piston delivers what it sweeps less what leaks past it.
