@@ -20,7 +20,7 @@ impl DriveTerms {
     /// The force the rod carries to the piston when the drive is pushed by `f_n` and moves at
     /// (x, x', x''): F - k x - c x' - m x'' [N]. For a pure rod-force drive it is F itself.
     #[inline]
-    pub fn rod_force_n(&self, f_n: f64, x_m: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
+    pub(crate) fn rod_force_n(&self, f_n: f64, x_m: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
         f_n - self.stiffness_n_m * x_m
             - self.extra_damping_n_s_m * v_m_s
             - self.extra_mass_kg * a_m_s2
@@ -202,7 +202,7 @@ impl<'a> Stepper<'a> {
     /// The direction of motion now, or of the last motion while at rest (the chamber laws
     /// at zero velocity, valves shut).
     #[inline]
-    pub fn current_direction(&self) -> Direction {
+    pub(crate) fn current_direction(&self) -> Direction {
         match self.mode {
             Mode::Moving(d) => d,
             Mode::Stuck => self.last_direction,
@@ -343,7 +343,7 @@ impl<'a> Stepper<'a> {
 
     /// Chambers clamped in the present state (the end of the last step), by the clamp law at
     /// its velocity and acceleration.
-    pub fn clamps_now(&self) -> [bool; 2] {
+    pub(crate) fn clamps_now(&self) -> [bool; 2] {
         let moving = match self.mode {
             Mode::Moving(_) => Some((
                 self.current_direction(),
@@ -364,31 +364,8 @@ impl<'a> Stepper<'a> {
     pub fn step(&mut self, f_start_n: f64, f_end_n: f64) -> StepReport {
         let dt = self.dt_s;
         let slope = (f_end_n - f_start_n) * self.inv_dt_s;
-        // Fast path: moving with no chamber clamped, no energy tracking, and no event in the
-        // step. It does exactly the arithmetic of the general path below, so results are the
-        // same.
-        if let Mode::Moving(dir) = self.mode {
-            let (x0, v0) = (self.position_m, self.velocity_m_s);
-            if self.energy.is_none()
-                && self.leak.is_none()
-                && self.moving_clamps(dir, f_start_n, x0, v0) == [false, false]
-            {
-                let regime = self.pump.regime_free(dir);
-                let lin = self.linearise(regime, f_start_n, slope);
-                let (x1, v1) = lin.at(dt);
-                let sign = dir.sign();
-                if sign * v1 > 0.0 && sign * x1 <= self.x_stop_m {
-                    self.position_m = x1;
-                    self.velocity_m_s = v1;
-                    self.acceleration_m_s2 = lin.g0 + lin.g1 * dt + lin.lambda * (v1 - v0);
-                    self.clamped = [false, false];
-                    self.time_s += dt;
-                    return StepReport {
-                        delivered_m3: self.pump.discharge_area_m2(dir) * (x1 - x0).abs(),
-                        ..StepReport::default()
-                    };
-                }
-            }
+        if let Some(report) = self.free_step(f_start_n, slope) {
+            return report;
         }
         let mut report = StepReport::default();
         let mut tau = 0.0;
@@ -397,32 +374,14 @@ impl<'a> Stepper<'a> {
             let f_tau = f_start_n + slope * tau;
             match self.mode {
                 Mode::Stuck => {
-                    let (next_mode, until) = self.stuck_until(f_tau, slope, dt - tau);
                     if events >= MAX_EVENTS_PER_STEP {
                         report.stuck_s += dt - tau;
                         break;
                     }
-                    if let Some((t, k)) = self.rest_void_empties(until) {
-                        // A void refilled at rest: the band it held changes there.
-                        report.stuck_s += t;
-                        self.refill_voids(t);
-                        self.void_m3[k] = 0.0;
-                        tau += t;
-                        events += 1;
-                        continue;
-                    }
-                    match next_mode {
-                        None => {
-                            report.stuck_s += dt - tau;
-                            self.refill_voids(dt - tau);
-                            tau = dt;
-                        }
-                        Some(dir) => {
-                            report.stuck_s += until;
-                            self.refill_voids(until);
-                            tau += until;
-                            self.mode = Mode::Moving(dir);
-                            self.last_direction = dir;
+                    match self.rest_until_event(f_tau, slope, dt - tau, &mut report) {
+                        None => tau = dt,
+                        Some(t) => {
+                            tau += t;
                             events += 1;
                         }
                     }
@@ -442,6 +401,71 @@ impl<'a> Stepper<'a> {
             self.acceleration_m_s2 = 0.0;
         }
         report
+    }
+
+    /// The fast path of [`Stepper::step`]: moving with no chamber clamped, no energy
+    /// tracking, no leak and no event in the step. It does exactly the arithmetic of the
+    /// general path, so results are the same; `None` (nothing changed) when the step needs
+    /// the general path.
+    #[inline]
+    fn free_step(&mut self, f_start_n: f64, slope: f64) -> Option<StepReport> {
+        let Mode::Moving(dir) = self.mode else {
+            return None;
+        };
+        let (x0, v0) = (self.position_m, self.velocity_m_s);
+        if self.energy.is_some()
+            || self.leak.is_some()
+            || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false]
+        {
+            return None;
+        }
+        let dt = self.dt_s;
+        let regime = self.pump.regime_free(dir);
+        let lin = self.linearise(regime, f_start_n, slope);
+        let (x1, v1) = lin.at(dt);
+        let sign = dir.sign();
+        if !(sign * v1 > 0.0 && sign * x1 <= self.x_stop_m) {
+            return None;
+        }
+        self.position_m = x1;
+        self.velocity_m_s = v1;
+        self.acceleration_m_s2 = lin.g0 + lin.g1 * dt + lin.lambda * (v1 - v0);
+        self.clamped = [false, false];
+        self.time_s += dt;
+        Some(StepReport {
+            delivered_m3: self.pump.discharge_area_m2(dir) * (x1 - x0).abs(),
+            ..StepReport::default()
+        })
+    }
+
+    /// At rest for at most `remaining` under the force `f_n` + `slope` t: the piston stays
+    /// until the force leaves the band it holds (it then moves off that way) or a void
+    /// refills (the band it held changes there). Returns the time to that event, `None` when
+    /// it rests to the end of `remaining`; adds the time at rest to `report`.
+    fn rest_until_event(
+        &mut self,
+        f_n: f64,
+        slope: f64,
+        remaining: f64,
+        report: &mut StepReport,
+    ) -> Option<f64> {
+        let (next_mode, until) = self.stuck_until(f_n, slope, remaining);
+        if let Some((t, k)) = self.rest_void_empties(until) {
+            report.stuck_s += t;
+            self.refill_voids(t);
+            self.void_m3[k] = 0.0;
+            return Some(t);
+        }
+        let Some(dir) = next_mode else {
+            report.stuck_s += remaining;
+            self.refill_voids(remaining);
+            return None;
+        };
+        report.stuck_s += until;
+        self.refill_voids(until);
+        self.mode = Mode::Moving(dir);
+        self.last_direction = dir;
+        Some(until)
     }
 
     /// Water keeps flowing into a clamped chamber's void while the piston rests.
@@ -611,6 +635,23 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// Where a moving sub-step of at most `remaining` on `lin` (direction sign `s`) ends:
+    /// (time used, position, velocity, event) at the first event (an end stop, or the
+    /// velocity through zero), else at `remaining`.
+    #[inline]
+    fn substep_end(&self, lin: &Linear, s: f64, remaining: f64) -> (f64, f64, f64, Option<Event>) {
+        let (x1, v1) = lin.at(remaining);
+        match self.first_event(lin, s, remaining, x1, v1) {
+            None => (remaining, x1, v1, None),
+            Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
+            Some((tz, Event::Reversal)) => {
+                let (x, _) = lin.at(tz);
+                let x = x.clamp(-self.x_stop_m, self.x_stop_m);
+                (tz, x, 0.0, Some(Event::Reversal))
+            }
+        }
+    }
+
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
     fn move_until_event(
@@ -636,17 +677,7 @@ impl<'a> Stepper<'a> {
         };
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
-        let (x1, v1) = lin.at(remaining);
-        let (mut used, mut x_end, mut v_end, mut event) =
-            match self.first_event(&lin, s, remaining, x1, v1) {
-                None => (remaining, x1, v1, None),
-                Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
-                Some((tz, Event::Reversal)) => {
-                    let (x, _) = lin.at(tz);
-                    let x = x.clamp(-self.x_stop_m, self.x_stop_m);
-                    (tz, x, 0.0, Some(Event::Reversal))
-                }
-            };
+        let (mut used, mut x_end, mut v_end, mut event) = self.substep_end(&lin, s, remaining);
         if let Some(t) = self.void_empties(dir, &lin, used) {
             // The chamber's void is gone before the sub-step's end: stop there, still moving,
             // so the next sub-step takes the chamber law without it.
@@ -668,7 +699,7 @@ impl<'a> Stepper<'a> {
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
         }
         if let Some(ledger) = self.energy.as_mut() {
-            ledger.potential_j += self.pump.mass_kg() * self.pump.fluid.gravity_m_s2 * (x_end - x0);
+            ledger.potential_j += self.pump.ballast_n() * (x_end - x0);
             ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
             ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
             ledger.impact_j += 0.5 * m * v_impact * v_impact;
