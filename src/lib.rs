@@ -12,20 +12,23 @@
 //! change, and helpers used only inside the crate are `pub(crate)`.
 //! - Reading files: [`config::load_case`] (a case file), [`study::load_study`] (a study
 //!   file), [`sea::SeaStateSet::load`] (a sea-state file), [`optimise::OptimiseSection`] (the
-//!   `[optimise]` table), [`calibrate::campaign::load_campaign`] (a lab campaign); the
+//!   `[optimise]` table, checked with its study into [`study::Study`]'s `optimise`),
+//!   [`calibrate::campaign::load_campaign`] (a lab campaign); the
 //!   parsers of data files ([`sea::read_swden`], [`sea::read_csv_spectrum`],
 //!   [`drive::RaoDrive`]). Every number read is checked against its physical range
 //!   ([`config::limits`], documented per key in `docs/limits.md`).
 //! - The pump: [`pump::Pump`] from [`pump::PumpParams`], [`pump::FluidParams`],
 //!   [`pump::Heads`] and [`pump::effects`]; the time stepper [`solve::stepper::Stepper`].
 //! - Runs: [`simulate::run_case`] and [`simulate::run_force_driven`] (one case); a study:
-//!   [`study::output::run_study`] then [`study::output::write_study`] (a scatter study),
+//!   [`study::run::run_study`] then [`study::output::write_study`] (a scatter study),
 //!   [`study::record_study::run_record_study`] then
 //!   [`study::record_study::write_record_study`] (a record study), and its shards
 //!   [`study::shard::run_shard`] and [`study::shard::merge`]; the design optimisation
 //!   [`optimise::optimise`] over a [`optimise::DesignModel`] (the Monte Carlo
 //!   [`optimise::montecarlo::MonteCarloModel`] or the closed-form
-//!   [`optimise::analytic::SinusoidModel`]); the calibration in [`calibrate`].
+//!   [`optimise::analytic::SinusoidModel`]); the calibration [`calibrate::calibrate`] with its
+//!   [`calibrate::CalibrateOptions`] (the effects are the descriptors of
+//!   [`calibrate::library::EFFECTS`]).
 //! - Pipelines compute, writers write: a `run_*` function returns a result struct holding
 //!   every figure; a `write_*` function only writes it.
 //! - Reports are serde structs written as JSON and read back as the same types
@@ -38,8 +41,8 @@
 //! Modules and items marked `pub(crate)` (the shared QP helper, the solvers' internals, the
 //! study pipeline's stages) are not API.
 
-// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
-// runs clippy with -D warnings.
+// No function over 80 lines (clippy.toml's threshold; clippy counts code lines, comments and
+// blanks aside); CI runs clippy with -D warnings.
 #![warn(clippy::too_many_lines)]
 
 pub mod calibrate;

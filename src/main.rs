@@ -1,7 +1,7 @@
 //! The `wavepump` binary: parse the command line, run it, print the error chain.
 
-// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
-// runs clippy with -D warnings.
+// No function over 80 lines (clippy.toml's threshold; clippy counts code lines, comments and
+// blanks aside); CI runs clippy with -D warnings.
 #![warn(clippy::too_many_lines)]
 
 use clap::Parser;
