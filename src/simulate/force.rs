@@ -5,7 +5,6 @@ use super::ForceDrivenTotals;
 use crate::pump::Pump;
 use crate::series::Sample;
 use crate::solve::check::swept_m3;
-use crate::solve::memory::StateSpace;
 use crate::solve::{self, DriveOptions, DriveTerms, Mode, Step, StepObserver, Stepper};
 
 /// Result of [`run_force_driven`].
@@ -31,30 +30,6 @@ pub fn run_force_driven(
     let mut recorder = SampleRecorder::new(pump, opts.terms, dt_s, force_n.len());
     let st = solve::drive(pump, force_n, dt_s, opts, &mut recorder);
     recorder.finish(&st)
-}
-
-/// [`run_force_driven`] with the arguments spelt out, for the study's sample series
-/// (study/output.rs) until it builds a [`DriveOptions`] itself.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn run_force_driven_memory(
-    pump: &Pump,
-    terms: DriveTerms,
-    memory: Option<&StateSpace>,
-    force_n: &[f64],
-    dt_s: f64,
-    x0_m: f64,
-    v0_m_s: f64,
-    track_energy: bool,
-) -> ForceDrivenRun {
-    let opts = DriveOptions {
-        terms,
-        memory,
-        x0_m,
-        v0_m_s,
-        track_energy,
-        ballast: false,
-    };
-    run_force_driven(pump, force_n, dt_s, &opts)
 }
 
 /// The observer that records a [`Sample`] at the start and after every step, and sums the

@@ -15,7 +15,6 @@ mod force;
 mod output;
 mod page;
 
-pub(crate) use force::run_force_driven_memory;
 pub use force::{run_force_driven, ForceDrivenRun};
 pub use output::write_simulation;
 

@@ -5,7 +5,8 @@
 
 use crate::drive::Body;
 use crate::error::{Error, Result};
-use crate::simulate::run_force_driven_memory;
+use crate::simulate::run_force_driven;
+use crate::solve::DriveOptions;
 use crate::study::config::Study;
 use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
 use crate::study::iec::IecMatrices;
@@ -208,20 +209,15 @@ pub(crate) fn sample_series(study: &Study) -> Result<SampleSeries> {
     crate::sea::ramp(&mut force, s.ramp_s, s.dt_s);
     eta.truncate(n);
     force.truncate(n);
-    let ballast = study.pump.params.piston_mass_kg * study.pump.fluid.gravity_m_s2;
-    let applied: Vec<f64> = force.iter().map(|f| f + ballast).collect();
     let (_, tp_s) = crate::study::evaluate::hs_tp_of(&st.spectrum, &spec.spectrum);
     let body = study.drive.body(tp_s);
-    let run = run_force_driven_memory(
-        &study.pump,
-        body.terms,
-        body.memory.as_ref(),
-        &applied,
-        s.dt_s,
-        0.0,
-        0.0,
-        false,
-    );
+    let opts = DriveOptions {
+        terms: body.terms,
+        memory: body.memory.as_ref(),
+        ballast: true,
+        ..DriveOptions::default()
+    };
+    let run = run_force_driven(&study.pump, &force, s.dt_s, &opts);
     Ok(SampleSeries {
         state: (si, st.name.clone()),
         elevation_m: eta,
