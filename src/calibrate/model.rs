@@ -26,22 +26,22 @@ pub const NP: usize = 13;
 /// Number of channels.
 pub const NCH: usize = 6;
 
-/// The linear parameters, by index.
+/// The linear parameters, by index (declaration order: `Damping` is 0, `Stribeck` 12).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Param {
-    Damping = 0,
-    InvC2 = 1,
-    InletLength = 2,
-    OutletLength = 3,
-    Friction = 4,
-    Cracking = 5,
-    ForceOffset = 6,
-    P1Offset = 7,
-    P2Offset = 8,
-    PSupplyOffset = 9,
-    PMainOutOffset = 10,
-    FlowGain = 11,
-    Stribeck = 12,
+    Damping,
+    InvC2,
+    InletLength,
+    OutletLength,
+    Friction,
+    Cracking,
+    ForceOffset,
+    P1Offset,
+    P2Offset,
+    PSupplyOffset,
+    PMainOutOffset,
+    FlowGain,
+    Stribeck,
 }
 
 impl Param {

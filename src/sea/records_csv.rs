@@ -115,6 +115,22 @@ impl Layout {
     }
 }
 
+impl Layout {
+    /// Why a row is skipped: the empty cells, the Hm0 column when `no_hm0`, and the period
+    /// columns the file has when `no_period` (neither Tp nor Te given).
+    fn missing_reason(&self, no_hm0: bool, no_period: bool) -> String {
+        let mut empty = vec![];
+        if no_hm0 {
+            empty.push(self.names[1].as_str());
+        }
+        if no_period {
+            let present = [2, 3].into_iter().filter(|&k| self.cols[k].is_some());
+            empty.extend(present.map(|k| self.names[k].as_str()));
+        }
+        format!("missing value: empty {}", empty.join(", "))
+    }
+}
+
 /// Read the hindcast CSV `path` (file `fi` of the set): its records in `out`, the rows
 /// skipped for missing values in `sk`.
 pub(crate) fn csv_records(
@@ -149,19 +165,11 @@ pub(crate) fn csv_records(
         let num = |k: usize| hindcast_number(path, line, &layout.names[k], k, cell(k));
         let (hm0, tp, te, gamma) = (num(1)?, num(2)?, num(3)?, num(4)?);
         let (Some(hs_m), true) = (hm0, tp.is_some() || te.is_some()) else {
-            let mut empty = vec![];
-            if hm0.is_none() {
-                empty.push(layout.names[1].as_str());
-            }
-            if tp.is_none() && te.is_none() {
-                let present = [2, 3].into_iter().filter(|&k| layout.cols[k].is_some());
-                empty.extend(present.map(|k| layout.names[k].as_str()));
-            }
             sk.push(SkippedInfo {
                 time_utc: format_iso8601(t),
                 file: path.to_path_buf(),
                 line,
-                reason: format!("missing value: empty {}", empty.join(", ")),
+                reason: layout.missing_reason(hm0.is_none(), tp.is_none() && te.is_none()),
             });
             continue;
         };
