@@ -12,6 +12,7 @@ mod common;
 
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput};
+use wavepump::drive::Body;
 use wavepump::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use wavepump::solve::DriveTerms;
 use wavepump::study::{
@@ -46,8 +47,15 @@ fn forcing(s: &study::Study, r: &Realisation) -> Vec<f64> {
 /// The float-pump integration of a forcing, as the study runs it.
 fn integrate(s: &study::Study, terms: &DriveTerms, f: &[f64]) -> RealisationStats {
     let dt = s.settings.dt_s;
-    run_realisation(&s.pump, terms, f, dt, (s.settings.ramp_s / dt) as usize)
-        .expect("the bench study's runs pass their physical checks")
+    run_realisation(
+        &s.pump,
+        &Body::rigid(*terms),
+        f,
+        dt,
+        (s.settings.ramp_s / dt) as usize,
+    )
+    .passed()
+    .expect("the bench study's runs pass their physical checks")
 }
 
 /// One 3-hour sea state, whole and in its two stages, and one study realisation.
@@ -113,13 +121,13 @@ fn speed_up(g: &mut BenchmarkGroup<WallTime>, s: &study::Study) {
         },
     )
     .unwrap();
-    let terms = s.drive.terms();
+    let bodies = vec![Body::rigid(s.drive.terms()); set.states.len()];
     g.throughput(Throughput::Elements(set.n_items() as u64));
     for n in [1, 2] {
         let p = common::pool(n);
         g.bench_function(
             format!("evaluate_design_16_realisations_{n}_threads"),
-            |b| b.iter(|| p.install(|| evaluate_design(&s.pump, &terms, &set))),
+            |b| b.iter(|| p.install(|| evaluate_design(&s.pump, &bodies, &set, None))),
         );
     }
 }

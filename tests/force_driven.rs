@@ -4,6 +4,7 @@
 mod common;
 
 use common::nrc_pump;
+use wavepump::drive::Body;
 use wavepump::pump::Effects;
 use wavepump::simulate::run_force_driven;
 use wavepump::solve::{DriveOptions, DriveTerms};
@@ -327,7 +328,9 @@ fn the_study_statistics_and_the_samples_observe_one_loop() {
     assert_eq!(by_loop.totals, by_caller.totals);
 
     let stats =
-        wavepump::study::run_realisation(&pump, &DriveTerms::default(), &wave, dt, 0).unwrap();
+        wavepump::study::run_realisation(&pump, &Body::rigid(DriveTerms::default()), &wave, dt, 0)
+            .passed()
+            .unwrap();
     let t = by_loop.totals.steps as f64 * dt;
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
     assert!(rel(stats.duration_s, t) < 1e-12);

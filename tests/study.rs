@@ -6,7 +6,7 @@ mod common;
 use common::{pool, study_table, STUDY_PUMP};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
-use wavepump::drive::{Drive, Float};
+use wavepump::drive::{Body, Drive, Float};
 use wavepump::study::{
     self, build_excitation, evaluate_design, output, transfer, ExcitationSettings,
 };
@@ -65,7 +65,8 @@ fn bit_identical_across_thread_counts_and_runs() {
         pool(threads).install(|| {
             let set =
                 build_excitation(&s.sea_states, &|fr| s.drive.transfer(fr), &settings(&s)).unwrap();
-            let stats = evaluate_design(&s.pump, &s.drive.terms(), &set).unwrap();
+            let bodies = vec![Body::rigid(s.drive.terms()); set.states.len()];
+            let stats = evaluate_design(&s.pump, &bodies, &set, None).unwrap();
             let bits: Vec<u64> = set
                 .states
                 .iter()

@@ -1,7 +1,7 @@
 //! The Monte Carlo [`DesignModel`]: a study's sea states and drive, the excitation built once
 //! (common random numbers: every design sees the same wave forces), each design evaluated over
 //! every (sea state, realisation) in parallel with rayon via
-//! [`crate::study::evaluate::run_realisation_body`], collected in index order (deterministic).
+//! [`crate::study::evaluate::run_realisation`], collected in index order (deterministic).
 
 use super::design::{Design, FloatShape, SeaStateMetrics};
 use super::problem::DesignModel;
@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::pump::{Pump, PumpParams};
 use crate::solve::check::RunCheck;
 use crate::study::evaluate::{
-    build_excitation, items_of, run_realisation_checked, violation_error, ExcitationSet,
+    build_excitation, items_of, run_realisation, violation_error, ExcitationSet,
     ExcitationSettings, RealisationStats,
 };
 use crate::study::Study;
@@ -137,13 +137,14 @@ impl MonteCarloModel {
         let stats: Vec<_> = items
             .par_iter()
             .map(|&(i, r)| {
-                run_realisation_checked(
+                let run = run_realisation(
                     &pump,
                     &bodies[i],
                     &set.states[i].forces_n[r],
                     set.dt_s,
                     set.ramp_samples,
-                )
+                );
+                (run.stats, run.check)
             })
             .collect();
         let mut out: Vec<SeaStateMetrics> = set

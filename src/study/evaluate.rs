@@ -293,68 +293,52 @@ pub struct RealisationStats {
     pub leakage_share: f64,
 }
 
-/// Run one force series through the coupled pump (streaming statistics, nothing stored).
+/// The statistics of one realisation's run beside its physical check
+/// ([`crate::solve::check`]): the optimiser marks a violating design infeasible, a study
+/// asks [`CheckedRun::passed`].
+#[derive(Debug, Clone)]
+pub struct CheckedRun {
+    pub stats: RealisationStats,
+    pub check: RunCheck,
+}
+
+impl CheckedRun {
+    /// The statistics of a run that passes its checks, else the first violation.
+    pub fn passed(self) -> std::result::Result<RealisationStats, Violation> {
+        match self.check.violation() {
+            None => Ok(self.stats),
+            Some(v) => Err(v),
+        }
+    }
+}
+
+/// Run one force series through the pump coupled to `body` (streaming statistics, nothing
+/// stored): the one way a realisation is run, by the study, the records, the transfer
+/// functions and the optimiser.
 ///
 /// The applied rod force is `force_n[j] + m_p g` (the drive's ballast carries the piston's
 /// weight at mid-stroke), linear between samples; the piston starts at rest at mid-stroke.
-/// Statistics cover the steps after the first `ramp_samples` samples. The run must pass the
-/// physical checks of [`crate::solve::check`] (energy balance over the run, stroke and
-/// delivered volume within the kinematic bounds after the ramp), else its [`Violation`].
+/// With radiation memory the memory states run with the piston
+/// ([`crate::solve::memory::MemoryStates`]) and the rod force includes the memory force.
+/// Statistics cover the steps after the first `ramp_samples` samples. The run's check holds
+/// the physical checks of [`crate::solve::check`] (energy balance over the run, stroke and
+/// delivered volume within the kinematic bounds after the ramp).
 pub fn run_realisation(
-    pump: &Pump,
-    drive: &DriveTerms,
-    force_n: &[f64],
-    dt_s: f64,
-    ramp_samples: usize,
-) -> std::result::Result<RealisationStats, Violation> {
-    checked(run_body(pump, drive, None, force_n, dt_s, ramp_samples))
-}
-
-/// [`run_realisation_body`] with the run's check beside its statistics, whatever it says
-/// (the optimiser marks a violating design infeasible).
-pub(crate) fn run_realisation_checked(
     pump: &Pump,
     body: &Body,
     force_n: &[f64],
     dt_s: f64,
     ramp_samples: usize,
-) -> (RealisationStats, RunCheck) {
-    run_body(
+) -> CheckedRun {
+    let (stats, check) = run_body(
         pump,
         &body.terms,
         body.memory.as_ref(),
         force_n,
         dt_s,
         ramp_samples,
-    )
-}
-
-/// The statistics of a run that passes its checks, else the first violation.
-fn checked(
-    (stats, check): (RealisationStats, RunCheck),
-) -> std::result::Result<RealisationStats, Violation> {
-    match check.violation() {
-        None => Ok(stats),
-        Some(v) => Err(v),
-    }
-}
-
-/// [`run_realisation`] for a [`Body`]: with radiation memory the memory states run with the
-/// piston ([`crate::solve::memory::MemoryStates`]) and the rod force includes the memory force.
-pub(crate) fn run_realisation_body(
-    pump: &Pump,
-    body: &Body,
-    force_n: &[f64],
-    dt_s: f64,
-    ramp_samples: usize,
-) -> std::result::Result<RealisationStats, Violation> {
-    checked(run_realisation_checked(
-        pump,
-        body,
-        force_n,
-        dt_s,
-        ramp_samples,
-    ))
+    );
+    CheckedRun { stats, check }
 }
 
 /// One realisation through the one integration loop ([`solve::drive`], with the ballast and
@@ -514,31 +498,12 @@ fn end_pressures(pump: &Pump, st: &Stepper) -> (f64, Option<f64>) {
     )
 }
 
-/// Evaluate a design over every (state, realisation) of `set`: per-state statistics in the
-/// order of the sea-state file. Bit-identical for any rayon thread count. A run that fails
-/// its physical checks is an error naming the sea state and realisation.
+/// Evaluate a design over every (state, realisation) of `set`, with one [`Body`] per sea
+/// state (a rigid drive's [`Body::rigid`] for each, or a BEM drive's coefficients at each
+/// state's Tp, or its memory states): per-state statistics in the order of the sea-state
+/// file, ticking `progress` once per item. Bit-identical for any rayon thread count. A run
+/// that fails its physical checks is an error naming the sea state and realisation.
 pub fn evaluate_design(
-    pump: &Pump,
-    drive: &DriveTerms,
-    set: &ExcitationSet,
-) -> Result<Vec<SeaStateStats>> {
-    evaluate_design_with_progress(pump, drive, set, None)
-}
-
-/// [`evaluate_design`], ticking `progress` once per item.
-pub(crate) fn evaluate_design_with_progress(
-    pump: &Pump,
-    drive: &DriveTerms,
-    set: &ExcitationSet,
-    progress: Option<&ProgressBar>,
-) -> Result<Vec<SeaStateStats>> {
-    let bodies = vec![Body::rigid(*drive); set.states.len()];
-    evaluate_bodies_with_progress(pump, &bodies, set, progress)
-}
-
-/// [`evaluate_design_with_progress`] with one [`Body`] per sea state of `set` (a BEM drive's
-/// coefficients at each state's Tp, or its memory states).
-pub(crate) fn evaluate_bodies_with_progress(
     pump: &Pump,
     bodies: &[Body],
     set: &ExcitationSet,
@@ -639,13 +604,14 @@ pub(crate) fn evaluate_items(
     let runs: Vec<_> = items[range.clone()]
         .par_iter()
         .map(|&(i, r)| {
-            let s = run_realisation_body(
+            let s = run_realisation(
                 pump,
                 &bodies[i],
                 &set.states[i].forces_n[r],
                 set.dt_s,
                 set.ramp_samples,
-            );
+            )
+            .passed();
             if let Some(p) = progress {
                 p.inc(1);
             }

@@ -28,7 +28,7 @@ pub mod transfer;
 
 pub use config::{load_study, Study};
 pub use evaluate::{
-    build_excitation, evaluate_design, run_realisation, ExcitationSet, ExcitationSettings,
-    RealisationStats, StateExcitation,
+    build_excitation, evaluate_design, run_realisation, CheckedRun, ExcitationSet,
+    ExcitationSettings, RealisationStats, StateExcitation,
 };
 pub use montecarlo::SeaStateStats;

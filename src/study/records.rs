@@ -15,9 +15,7 @@ use crate::sea::utc::{check_record_time, format_iso8601, RECORD_TIMES};
 use crate::sea::{ramp, stream_index, Amplitudes, Realisation, Spectrum};
 use crate::solve::check::{RunCheck, Violation};
 use crate::study::config::Study;
-use crate::study::evaluate::{
-    ramp_samples, run_realisation_checked, RealisationStats, TransferTable,
-};
+use crate::study::evaluate::{ramp_samples, run_realisation, RealisationStats, TransferTable};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -303,13 +301,8 @@ impl Plan {
         let real = self.realisation(study, rec, prep, r)?;
         let mut force = real.synthesise(|fr| self.table.at(fr));
         ramp(&mut force, s.ramp_s, s.dt_s);
-        Ok(run_realisation_checked(
-            pump,
-            &prep.body,
-            &force,
-            s.dt_s,
-            self.ramp_samples,
-        ))
+        let run = run_realisation(pump, &prep.body, &force, s.dt_s, self.ramp_samples);
+        Ok((run.stats, run.check))
     }
 
     fn row(&self, study: &Study, rec: &SeaRecord) -> Result<RecordRow> {

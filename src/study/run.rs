@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::simulate::run_force_driven;
 use crate::solve::DriveOptions;
 use crate::study::config::Study;
-use crate::study::evaluate::{build_excitation, evaluate_bodies_with_progress, ExcitationSettings};
+use crate::study::evaluate::{build_excitation, evaluate_design, ExcitationSettings};
 use crate::study::iec::IecMatrices;
 use crate::study::montecarlo::SeaStateStats;
 use crate::study::transfer::{matrix, regular_waves, year, MatrixCell, RegularPoint, YearSummary};
@@ -82,7 +82,7 @@ pub fn run_study(study: &Study, progress: bool) -> Result<StudyResult> {
     let t1 = Instant::now();
     let bar = progress_bar(progress, set.n_items(), "realisations", "Monte Carlo");
     let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
-    let stats = evaluate_bodies_with_progress(&study.pump, &bodies, &set, Some(&bar))
+    let stats = evaluate_design(&study.pump, &bodies, &set, Some(&bar))
         .map_err(|e| Error::failed(study.path.display().to_string(), "the Monte Carlo", e))?;
     bar.finish_and_clear();
     let t2 = Instant::now();

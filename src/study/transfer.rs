@@ -4,7 +4,7 @@ use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::Pump;
 use crate::sea::ramp;
-use crate::study::evaluate::{ramp_samples, run_realisation_body, RealisationStats};
+use crate::study::evaluate::{ramp_samples, run_realisation, RealisationStats};
 use crate::study::montecarlo::SeaStateStats;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -65,7 +65,8 @@ pub fn regular_waves(
         .map(|&(h, t)| {
             let r = ramp_s.max(2.0 * t);
             let f = regular_force(drive, h, t, cycles, dt_s, r);
-            let stats = run_realisation_body(pump, &drive.body(t), &f, dt_s, ramp_samples(r, dt_s))
+            let stats = run_realisation(pump, &drive.body(t), &f, dt_s, ramp_samples(r, dt_s))
+                .passed()
                 .map_err(|v| {
                     Error::model(
                         format!("regular wave H {h} m, T {t} s"),

@@ -352,7 +352,7 @@ pub struct Body {
 
 impl Body {
     /// A body without memory.
-    pub(crate) fn rigid(terms: DriveTerms) -> Self {
+    pub fn rigid(terms: DriveTerms) -> Self {
         Body {
             terms,
             memory: None,
