@@ -18,7 +18,7 @@ mod page;
 pub use force::{run_force_driven, ForceDrivenRun};
 pub use output::write_simulation;
 
-/// `summary.json` of `wavepump simulate` (docs/formats.md): the case, its drive and effects,
+/// `summary.json` of `wavepump simulate` (docs/case-file.md): the case, its drive and effects,
 /// the run's figures ([`RunSummary`], at the top level) and the force-driven details.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimulateSummary {

@@ -1,4 +1,4 @@
-//! The outputs of `wavepump simulate` (docs/formats.md): `timeseries.csv` (one
+//! The outputs of `wavepump simulate` (docs/case-file.md): `timeseries.csv` (one
 //! [`TimeseriesRow`] per sample, plus [`LeakColumns`] for a leaking piston), `summary.json`
 //! ([`SimulateSummary`]), the time-series plot and `report.html`. Nothing is computed here
 //! but the columns derived from a sample (absolute pressures, hydraulic power).
