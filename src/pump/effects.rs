@@ -40,7 +40,7 @@ pub struct Cavitation {
     /// Absolute pressure at which the chamber is clamped [Pa].
     pub release_pressure_pa: f64,
     /// Share of the unfilled volume that stays as a void, in [0, 1] (1: vaporous, 0: gaseous).
-    #[serde(default = "one", skip_serializing_if = "is_one")]
+    #[serde(default = "vaporous_persistence", skip_serializing_if = "is_vaporous")]
     pub void_persistence: f64,
 }
 
@@ -78,12 +78,14 @@ impl Cavitation {
     }
 }
 
-fn one() -> f64 {
+/// The default void persistence: 1, vaporous cavitation (the void persists until refilled).
+fn vaporous_persistence() -> f64 {
     1.0
 }
 
-fn is_one(v: &f64) -> bool {
-    *v == 1.0
+/// A persistence written only when it is not the vaporous default.
+fn is_vaporous(v: &f64) -> bool {
+    *v == vaporous_persistence()
 }
 
 /// `skip_serializing_if` of an optional figure written only when not zero (the crate's one).
