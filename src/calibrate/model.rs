@@ -717,6 +717,19 @@ mod tests {
         }
     }
 
+    /// The NRC prototype in fresh water at 17 C, at the lab's heads (0.3 m in, 4.04 m out).
+    fn nrc_lab() -> (PumpParams, FluidParams, Heads) {
+        let heads = Heads {
+            inlet_head_m: 0.3,
+            outlet_head_m: 4.04,
+        };
+        (
+            PumpParams::nrc_prototype(),
+            FluidParams::fresh_water(17.0),
+            heads,
+        )
+    }
+
     /// The coefficients of one effect combination: the NRC baseline, plus fluid inertia
     /// (bit 0), Coulomb friction (bit 1), valve cracking (bit 2) and a Stribeck peak (bit 3).
     fn theta_for_mask(mask: u32) -> [f64; NP] {
@@ -745,12 +758,7 @@ mod tests {
     /// vaporous and gaseous cavitation), channel by channel.
     #[test]
     fn rows_reproduce_the_pump_model_for_every_effect_combination() {
-        let base = PumpParams::nrc_prototype();
-        let fluid = FluidParams::fresh_water(17.0);
-        let heads = Heads {
-            inlet_head_m: 0.3,
-            outlet_head_m: 4.04,
-        };
+        let (base, fluid, heads) = nrc_lab();
         let dt = 1e-3;
         let t: Vec<f64> = (0..3000).map(|i| i as f64 * dt).collect();
         let k: Vec<Kinematics> = t.iter().map(|&t| sinusoid(0.24, 3.0, 0.0, t)).collect();
@@ -827,12 +835,7 @@ mod tests {
     /// the share-weighted states, which the centre's state alone misses by a step.
     #[test]
     fn block_rows_predict_block_means_of_the_pump_model() {
-        let base = PumpParams::nrc_prototype();
-        let fluid = FluidParams::fresh_water(17.0);
-        let heads = Heads {
-            inlet_head_m: 0.3,
-            outlet_head_m: 4.04,
-        };
+        let (base, fluid, heads) = nrc_lab();
         let k: Vec<Kinematics> = (0..12000)
             .map(|i| sinusoid(0.24, 3.0, 0.0, i as f64 * 1e-3))
             .collect();
