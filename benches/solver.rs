@@ -2,8 +2,8 @@
 //! the velocity-dependent frictions and the cavitation limits, and the cost of a
 //! prescribed-motion evaluation (A.17) per sample.
 
-// No function over 100 lines (clippy's count: code lines, comments and blanks aside); CI
-// runs clippy with -D warnings.
+// No function over 80 lines (clippy.toml's threshold; clippy counts code lines, comments and
+// blanks aside); CI runs clippy with -D warnings.
 #![warn(clippy::too_many_lines)]
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -110,10 +110,8 @@ fn nrc_with(effects: Effects) -> Pump {
     Pump::new(pump.params, pump.fluid, pump.heads, effects)
 }
 
-/// ns per step with the new effects: Stribeck friction (ideal sign, breakaway stick band),
-/// regularised Stribeck friction at v_r = 0.1 mm/s at the study step of 50 ms, and gaseous and
-/// half-persistent cavitation (release 90 kPa, so the upstrokes clamp).
-fn bench_effects(c: &mut Criterion) {
+/// The cases of [`bench_effects`]: (name, step [s], effects).
+fn effect_cases() -> [(&'static str, f64, Effects); 6] {
     let stribeck = CoulombFriction {
         force_n: 30.0,
         stribeck_force_n: 20.0,
@@ -128,7 +126,7 @@ fn bench_effects(c: &mut Criterion) {
         release_pressure_pa: 90_000.0,
         void_persistence: p,
     };
-    let cases = [
+    [
         (
             "coulomb_dt_0.02",
             0.02,
@@ -177,10 +175,16 @@ fn bench_effects(c: &mut Criterion) {
                 ..Effects::default()
             },
         ),
-    ];
+    ]
+}
+
+/// ns per step with the new effects: Stribeck friction (ideal sign, breakaway stick band),
+/// regularised Stribeck friction at v_r = 0.1 mm/s at the study step of 50 ms, and gaseous and
+/// half-persistent cavitation (release 90 kPa, so the upstrokes clamp).
+fn bench_effects(c: &mut Criterion) {
     let mut group = c.benchmark_group("force_driven_effects");
     let n = 100_000;
-    for (name, dt, effects) in cases {
+    for (name, dt, effects) in effect_cases() {
         let pump = nrc_with(effects);
         let f = force(dt, n);
         group.throughput(Throughput::Elements(n as u64));
