@@ -56,6 +56,7 @@ pub struct LeakPowers {
 impl Pump {
     /// The chamber state at velocity `v_m_s` in `direction` (the direction matters at rest
     /// only: it chooses which valve is about to open), `None` for a sealed piston.
+    #[inline]
     pub fn leak_flow(&self, direction: Direction, v_m_s: f64) -> Option<LeakFlow> {
         let leak = self.leak?;
         let g = leak.conductance_m3_s_pa;

@@ -795,7 +795,10 @@ const GL_PANELS: usize = 8;
 
 /// For a leaking piston: the volume leaked over a moving sub-step and, with a `ledger`, the
 /// power of each force (the pressure force's parts from [`crate::pump::LeakFlow::powers`]),
-/// by the quadrature of [`accumulate_energy`] [m^3].
+/// by the quadrature of [`accumulate_energy`] [m^3]. `#[inline]` with [`Pump::leak_flow`]: left
+/// to the codegen-unit split, the leak path lost its inlining at abbb401 (seal/clearance 26 ms
+/// to 41 ms).
+#[inline]
 fn integrate_leak(
     mut ledger: Option<&mut EnergyLedger>,
     (pump, regime, damping): (&Pump, &Regime, f64),
