@@ -25,18 +25,26 @@ use wavepump::calibrate::{calibrate, calibrate_file, load_campaign, CalibrateOpt
 use wavepump::calibrate::{write_campaign, Actuator, SynthOptions};
 use wavepump::calibrate::{RunMatrix, RunPlan};
 
-fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
+/// The campaign of `opts` with `effects` hidden, written to a temporary folder and loaded.
+fn written(
+    mut opts: SynthOptions,
+    effects: &[&str],
+) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
     let dir = tempfile::tempdir().expect("temporary directory");
-    let mut opts = SynthOptions {
-        runs: RunMatrix::Report20.runs(),
-        ..SynthOptions::default()
-    };
     for e in effects {
         opts.hidden.add(e).expect("effect");
     }
     let path = write_campaign(dir.path(), &opts).expect("campaign");
     let c = load_campaign(&path, false).expect("load");
     (dir, c)
+}
+
+fn campaign(effects: &[&str]) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
+    let opts = SynthOptions {
+        runs: RunMatrix::Report20.runs(),
+        ..SynthOptions::default()
+    };
+    written(opts, effects)
 }
 
 fn bench(c: &mut Criterion) {
@@ -69,8 +77,7 @@ fn bench(c: &mut Criterion) {
 
 /// Issue 23's lab-style campaign with `effects` hidden (see the module's documentation).
 fn lab_campaign(effects: &[&str], seed: u64) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
-    let dir = tempfile::tempdir().expect("temporary directory");
-    let mut opts = SynthOptions {
+    let opts = SynthOptions {
         runs: RunMatrix::Report20.runs(),
         cycles: 10.0,
         seed,
@@ -82,12 +89,7 @@ fn lab_campaign(effects: &[&str], seed: u64) -> (tempfile::TempDir, wavepump::ca
         },
         ..SynthOptions::default()
     };
-    for e in effects {
-        opts.hidden.add(e).expect("effect");
-    }
-    let path = write_campaign(dir.path(), &opts).expect("campaign");
-    let c = load_campaign(&path, false).expect("load");
-    (dir, c)
+    written(opts, effects)
 }
 
 fn bench_lab(c: &mut Criterion) {
