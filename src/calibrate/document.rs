@@ -40,6 +40,10 @@ pub struct Calibration {
     pub final_model: FitSummary,
     pub effects: Vec<EffectEntry>,
     pub indistinguishable: Vec<Indistinguishable>,
+    /// The refits of earlier effects and the pairs tried when no single candidate was
+    /// accepted and a structured residual remained (absent when none was tried).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub interactions: Vec<InteractionEntry>,
     pub implausible: Vec<String>,
     pub unconstrained_baseline: UnconstrainedBaseline,
     pub unexplained_residual: Unexplained,
@@ -263,6 +267,10 @@ pub struct EffectEntry {
     /// nothing is held out).
     pub local_evidence: Option<LocalEvidenceEntry>,
     pub name: LibraryEffect,
+    /// The other member when accepted as a pair (its tests are then over the single with
+    /// the other member, its parameters the pair's fit); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair_with: Option<LibraryEffect>,
     /// The effect's parameters by their keys within the effect.
     pub parameters: BTreeMap<String, ParameterValue>,
     pub rejected_because: Option<String>,
@@ -290,6 +298,32 @@ pub struct LocalEvidenceEntry {
     pub samples: usize,
     /// Whether it is strong enough to stand in for the Wald and passenger tests.
     pub strong: bool,
+}
+
+/// What an interaction tried ([`crate::calibrate::interactions`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InteractionKind {
+    /// A single candidate with the earlier effects' inner parameters searched jointly.
+    Refit,
+    /// Two candidates added together.
+    Pair,
+}
+
+/// A refit or a pair tried at a selection step (`interactions[]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InteractionEntry {
+    pub accepted: bool,
+    /// Cross-validated chi^2 gain over the model of the step.
+    #[serde(with = "serde_nan")]
+    pub cv_chi2_gain: f64,
+    /// Held-out RMSE per channel of the model with the members added.
+    #[serde(flatten, with = "heldout_rmse_keys")]
+    pub heldout_rmse: ChannelValues,
+    pub kind: InteractionKind,
+    pub members: Vec<LibraryEffect>,
+    pub rejected_because: Option<String>,
+    pub step: usize,
 }
 
 /// Accepted effect and the candidates it cannot be told apart from.

@@ -512,6 +512,25 @@ pub(crate) fn searches(effects: &[LibraryEffect], s: InnerSearch) -> bool {
     effects.iter().any(|e| e.inner() == Some(s))
 }
 
+/// Pairs of effects whose signatures overlap, so that one alone can be biased by the other
+/// missing and rejected (run-to-run, passenger) where the two together are not: the pairs the
+/// selection tries together when no single candidate is accepted and a structured residual
+/// remains ([`super::interactions`]), in this order.
+/// - fluid inertia with cavitation: the clamp clips the acceleration head of the filling
+///   chamber; without the inertia the chamber may never reach the floor, without the clamp the
+///   inertia fitted per run changes with how much of the stroke is clamped;
+/// - friction with cracking: both are force steps sign(x'); cracking also shifts the pressures;
+/// - cavitation with cracking: both move the filling chamber's pressure.
+pub(crate) const INTERACTIONS: [(LibraryEffect, LibraryEffect); 4] = [
+    (LibraryEffect::FluidInertia, LibraryEffect::Cavitation),
+    (LibraryEffect::CoulombFriction, LibraryEffect::ValveCracking),
+    (
+        LibraryEffect::StribeckFriction,
+        LibraryEffect::ValveCracking,
+    ),
+    (LibraryEffect::Cavitation, LibraryEffect::ValveCracking),
+];
+
 #[cfg(test)]
 mod tests {
     use super::{LibraryEffect, EFFECTS};

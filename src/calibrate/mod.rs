@@ -8,6 +8,7 @@ pub mod findings;
 pub mod fit;
 mod floor;
 pub mod heldout;
+pub mod interactions;
 pub mod kinematics;
 pub mod library;
 pub mod linear;

@@ -3,8 +3,8 @@
 
 use super::campaign::Channel;
 use super::document::{
-    Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, LocalEvidenceEntry,
-    ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
+    Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, InteractionEntry,
+    LocalEvidenceEntry, ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
 };
 /// The document's value types, also at their former path.
 pub use super::document::{CavitationLimit, ParameterValue};
@@ -33,6 +33,10 @@ use std::path::Path;
 const HOLDOUT_SCHEME: &str = "the last whole cycle of each run with at least two whole cycles is held out; the other cycles are training data, dealt into 4 cross-validation folds by cycle index; samples within half a sample step of a velocity reversal are left out everywhere";
 
 /// How effects are selected (`selection_rule` of `calibration.json`).
+/// `rejected_because` of an interaction that passed every test but was not chosen.
+const LARGER_GAIN: &str =
+    "acceptable, but another with a larger cross-validated gain was accepted at this step";
+
 const SELECTION_RULE: &str = "forward selection: add the candidate with the largest cross-validated chi2 gain while the gain exceeds (dp + 3 sqrt(2 dp)) s^2 n/n_eff, BIC on the effective (decorrelated) sample count falls, its own parameters are significant (Wald), the held-out chi2 falls by more than its uncertainty, on some channel the held-out gain is beyond noise (no passengers) and its parameters agree between runs";
 
 impl FitSummary {
@@ -221,6 +225,7 @@ impl CalibrationRun {
                 strong: l.strong(),
             }),
             name: t.effect,
+            pair_with: t.pair_with,
             parameters,
             rejected_because: t.reason.as_ref().map(ToString::to_string),
             signature: t.effect.signature().to_string(),
@@ -229,6 +234,27 @@ impl CalibrationRun {
             wald: t.wald,
             wald_limit: t.wald_limit,
         }
+    }
+
+    fn interaction_entries(&self) -> Vec<InteractionEntry> {
+        let present = &self.ctx.present;
+        self.selection
+            .interactions
+            .iter()
+            .map(|i| InteractionEntry {
+                accepted: i.accepted,
+                cv_chi2_gain: i.cv_gain,
+                heldout_rmse: ChannelValues::of(present, |ch| i.heldout_rmse[ch.index()]),
+                kind: i.kind,
+                members: i.members.clone(),
+                rejected_because: match &i.reason {
+                    Some(r) => Some(r.to_string()),
+                    None if !i.accepted => Some(LARGER_GAIN.into()),
+                    None => None,
+                },
+                step: i.step,
+            })
+            .collect()
     }
 
     fn run_entries(&self) -> Vec<RunEntry> {
@@ -323,6 +349,7 @@ impl CalibrationRun {
             final_model,
             effects,
             indistinguishable: self.indistinguishable(),
+            interactions: self.interaction_entries(),
             implausible: texts(&self.implausible),
             unconstrained_baseline: UnconstrainedBaseline {
                 viscous_damping_n_s_m: finite(self.unconstrained.viscous_damping_n_s_m),

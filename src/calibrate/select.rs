@@ -18,9 +18,10 @@
 
 use super::campaign::Channel;
 use super::findings::{texts, Finding, RunSpread};
-use super::fit::{fit, fit as fit_model, fit_from, predict, Context, Fit, Start};
+use super::fit::{fit, fit_from, predict, Context, Fit, Start};
 use super::heldout::{heldout_gain, local_evidence};
 pub use super::heldout::{HeldoutGain, HeldoutGains, LocalEvidence, PASSENGER_Z};
+use super::interactions::{after_singles, Interaction};
 use super::library::{searches, InnerSearch, LibraryEffect};
 use super::model::Param;
 use super::residual::Z_LIMIT;
@@ -49,6 +50,9 @@ pub struct Trial {
     /// effect's parameters fail globally and for the per-channel passenger test.
     pub local: Option<LocalEvidence>,
     pub acceptable: bool,
+    /// The other member when accepted as a pair ([`super::interactions`]): `fit` is the
+    /// pair's, and the tests are over the single with the other member.
+    pub pair_with: Option<LibraryEffect>,
     /// Why the candidate was not accepted (`None` when accepted or never judged best).
     pub reason: Option<Rejection>,
 }
@@ -119,6 +123,9 @@ pub struct Selection {
     pub rejected: Vec<Trial>,
     /// Pairs (accepted effect, candidates it cannot be told apart from).
     pub indistinguishable: Vec<(LibraryEffect, Vec<LibraryEffect>)>,
+    /// The refits and pairs tried when no single was accepted and a structured residual
+    /// remained ([`super::interactions`]), in the order tried.
+    pub interactions: Vec<Interaction>,
 }
 
 /// Why a candidate was not accepted: the first test it failed, with its numbers
@@ -282,7 +289,13 @@ fn passenger(gains: &HeldoutGains) -> Option<Rejection> {
     })
 }
 
-fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: usize) -> Trial {
+pub(crate) fn judge(
+    ctx: &Context,
+    current: &Fit,
+    mut f: Fit,
+    effect: LibraryEffect,
+    step: usize,
+) -> Trial {
     let dp = (f.n_params as f64 - current.n_params as f64).max(1.0);
     let n = f.n_train as f64;
     // Never below 1 (the noise floor limits what can be resolved; see `fit`).
@@ -338,6 +351,7 @@ fn judge(ctx: &Context, current: &Fit, mut f: Fit, effect: LibraryEffect, step: 
         effect,
         step,
         acceptable: reason.is_none(),
+        pair_with: None,
         reason,
         heldout: held,
         local,
@@ -374,7 +388,7 @@ pub fn select_with_noise_refinement(
 /// The acceptable trial with the largest cross-validated gain whose own parameters agree
 /// between runs ([`run_consistency`]); a winner that fails is made unacceptable with the
 /// finding as its reason, and the next is tried.
-fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>> {
+pub(crate) fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>> {
     loop {
         let best = trials
             .iter()
@@ -395,7 +409,7 @@ fn best_consistent(ctx: &Context, trials: &mut [Trial]) -> Result<Option<usize>>
 }
 
 /// Whether a model has inner (nonlinear) parameters: cavitation, flow meter or friction shape.
-fn has_inner(f: &Fit) -> bool {
+pub(crate) fn has_inner(f: &Fit) -> bool {
     f.effects.iter().any(|e| e.inner().is_some())
 }
 
@@ -451,6 +465,33 @@ fn refit_winner(ctx: &Context, current: &Fit, winner: &Fit) -> Result<Fit> {
     }
 }
 
+/// The candidates of `trials` that the winner `w` cannot be told apart from (acceptable, with a
+/// cross-validated chi^2 within its margin): recorded in `indist`, taken out of `remaining` and
+/// moved from `trials` to `last` (they are not tried again on top of it).
+fn set_aside_twins(
+    w: &Trial,
+    trials: &mut Vec<Trial>,
+    remaining: &mut Vec<LibraryEffect>,
+    last: &mut Vec<Trial>,
+    indist: &mut Vec<(LibraryEffect, Vec<LibraryEffect>)>,
+) {
+    let twins: Vec<LibraryEffect> = trials
+        .iter()
+        .filter(|t| t.acceptable && (t.fit.cv_chi2 - w.fit.cv_chi2).abs() < w.cv_margin)
+        .map(|t| t.effect)
+        .collect();
+    if twins.is_empty() {
+        return;
+    }
+    indist.push((w.effect, twins.clone()));
+    remaining.retain(|e| !twins.contains(e));
+    let (set_aside, rest): (Vec<Trial>, Vec<Trial>) = std::mem::take(trials)
+        .into_iter()
+        .partition(|t| twins.contains(&t.effect));
+    last.extend(set_aside);
+    *trials = rest;
+}
+
 fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Selection> {
     let mut current = baseline.clone();
     let mut remaining: Vec<LibraryEffect> = LibraryEffect::ALL
@@ -461,6 +502,7 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
     let mut last: Vec<Trial> = Vec::new();
     let mut previous: Vec<Trial> = Vec::new();
     let mut indist = Vec::new();
+    let mut interactions = Vec::new();
     let mut step = 0;
     while !remaining.is_empty() {
         step += 1;
@@ -470,34 +512,32 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
             model_name(&current)
         ));
         let mut trials = try_candidates(ctx, &current, &remaining, &previous, step)?;
-        let Some(bi) = best_consistent(ctx, &mut trials)? else {
-            last.extend(trials);
-            break;
+        let mut winners = match best_consistent(ctx, &mut trials)? {
+            Some(bi) => {
+                let w = trials.remove(bi);
+                set_aside_twins(&w, &mut trials, &mut remaining, &mut last, &mut indist);
+                vec![w]
+            }
+            None => match after_singles(ctx, &current, &trials, step, &mut interactions)? {
+                Some(w) => w,
+                None => {
+                    last.extend(trials);
+                    break;
+                }
+            },
         };
-        let mut winner = trials.remove(bi);
-        let twins: Vec<LibraryEffect> = trials
-            .iter()
-            .filter(|t| {
-                t.acceptable && (t.fit.cv_chi2 - winner.fit.cv_chi2).abs() < winner.cv_margin
-            })
-            .map(|t| t.effect)
-            .collect();
-        if !twins.is_empty() {
-            indist.push((winner.effect, twins.clone()));
-            // The twins explain the same thing; they are not tried again on top of it.
-            remaining.retain(|e| !twins.contains(e));
-            let (set_aside, rest): (Vec<Trial>, Vec<Trial>) =
-                trials.into_iter().partition(|t| twins.contains(&t.effect));
-            last.extend(set_aside);
-            trials = rest;
-        }
-        remaining.retain(|&e| e != winner.effect);
-        current = refit_winner(ctx, &current, &winner.fit)?;
+        trials.retain(|t| winners.iter().all(|w| w.effect != t.effect));
+        remaining.retain(|&e| winners.iter().all(|w| w.effect != e));
+        current = match winners[0].pair_with {
+            // A pair's inner searches started cold: search them again near their optimum.
+            Some(_) => fit_from(ctx, &winners[0].fit.effects, Start::Near(&winners[0].fit))?,
+            None => refit_winner(ctx, &current, &winners[0].fit)?,
+        };
         // Only the current model keeps its chamber states.
-        for t in trials.iter_mut().chain(std::iter::once(&mut winner)) {
+        for t in trials.iter_mut().chain(winners.iter_mut()) {
             t.fit.states = Vec::new();
         }
-        accepted.push(winner);
+        accepted.extend(winners);
         previous = trials;
     }
     // Keep the latest trial of each rejected candidate (twins were recorded when set aside).
@@ -512,13 +552,15 @@ fn forward_from(ctx: &Context, baseline: Fit, progress: Progress) -> Result<Sele
         accepted,
         rejected,
         indistinguishable: indist,
+        interactions,
     })
 }
 
 /// Run-to-run consistency of c_visc, 1/C^2 and the accepted effects' linear parameters: the
 /// final model is
 /// refitted on each run alone (inner nonlinear parameters, cavitation release pressure and
-/// friction shape, held at their final values; flow channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
+/// friction shape, held at their final values, the chamber states computed with its
+/// coefficients; flow channel left out), and for each parameter chi^2 = sum_r ((theta_r - theta) / se_r)^2 with
 /// R - 1 degrees of freedom is turned into z = (chi^2 - dof) / sqrt(2 dof). A physical
 /// constant of the rig must agree between runs; one that does not (z > Z_LIMIT and a spread
 /// above [`CONSISTENCY_SPREAD`] of its value) is standing in for something outside the
@@ -549,7 +591,7 @@ pub fn run_consistency(
     }
     let per_run: Vec<Result<Fit>> = (0..ctx.runs.len())
         .into_par_iter()
-        .map(|r| fit_model(&run_context(ctx, fit, r), &effects))
+        .map(|r| fit_from(&run_context(ctx, fit, r), &effects, Start::Hold(fit, None)))
         .collect();
     let mut values: Vec<Vec<(f64, f64)>> = vec![Vec::new(); params.len()];
     for f in per_run {
