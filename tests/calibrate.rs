@@ -1112,3 +1112,86 @@ fn unresolved_transition_is_said_to_be_below_resolution() {
     let step = resolution.step_m_s;
     assert!((step / 0.00263 - 1.0).abs() < 0.1, "{resolution:?}");
 }
+
+/// Cavitation (vaporous) and fluid inertia named, their parameters within 10 %,
+/// the held-out force error within 1.2 x the noise floor and nothing unexplained left.
+fn named_with_inertia_and_vaporous(j: &Calibration, release_pa: f64) {
+    let mut acc = accepted(j);
+    acc.sort();
+    assert_eq!(acc, ["cavitation", "fluid_inertia"], "{:?}", j.effects);
+    within(j, "cavitation.release_pressure_pa", release_pa, 0.10);
+    within(j, "fluid_inertia.inlet_hose_length_m", 8.0, 0.10);
+    within(j, "fluid_inertia.outlet_hose_length_m", 3.0, 0.10);
+    assert_eq!(
+        j.fitted["cavitation.limit"],
+        wavepump::calibrate::report::ParameterValue::Limit(CavitationLimit::Vaporous)
+    );
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert!(
+        !j.unexplained_residual.value,
+        "{:?}",
+        j.unexplained_residual
+    );
+}
+
+/// Issue 23, pairs: an 8 m inlet hose (3 m outlet) with vaporous cavitation at 60 kPa, the
+/// hose sensors on the pump's law, lab-style. No single is accepted: alone, the inertia is
+/// biased by the clamped samples and changes from run to run (4.3 to 8.0 m), and cavitation
+/// without the inertia barely clamps (a passenger). On main nothing was named and the
+/// held-out force error stayed at 35.5 N, 9.0 x the noise floor. The pair search names both
+/// at step 1, each member earning its place over the other alone.
+#[test]
+fn inertia_with_vaporous_cavitation_is_named_as_a_pair() {
+    use wavepump::calibrate::document::InteractionKind;
+    let mut o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            "cavitation:release_pressure_pa=60000,void_persistence=1",
+        ],
+        1,
+    );
+    o.actuator.hose_follows_column = false;
+    let (_d, j) = calibrated(&o);
+    named_with_inertia_and_vaporous(&j, 60000.0);
+    let pair = [LibraryEffect::FluidInertia, LibraryEffect::Cavitation];
+    for (e, other) in [(pair[0], pair[1]), (pair[1], pair[0])] {
+        let entry = j
+            .effects
+            .iter()
+            .find(|x| x.accepted && x.name == e)
+            .unwrap();
+        assert_eq!((entry.pair_with, entry.step), (Some(other), 1), "{entry:?}");
+    }
+    let won: Vec<_> = j.interactions.iter().filter(|i| i.accepted).collect();
+    assert_eq!(won.len(), 1, "{:?}", j.interactions);
+    assert_eq!(
+        (won[0].kind, won[0].members.as_slice()),
+        (InteractionKind::Pair, &pair[..])
+    );
+}
+
+/// Issue 23, refit of the earlier effects: the same hoses with vaporous cavitation at 85 kPa.
+/// Cavitation is accepted first (85.5 kPa, without the inertia); judged with its release
+/// pressure held, the inertia came out 4.98 m and was rejected as changing from run to run,
+/// and on main the held-out force error stayed at 27.6 N (7.0 x the noise floor). Refitted
+/// with the release pressure searched jointly, the inertia is named at step 2.
+#[test]
+fn inertia_after_cavitation_is_named_with_the_release_refitted() {
+    use wavepump::calibrate::document::InteractionKind;
+    let mut o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            "cavitation:release_pressure_pa=85000,void_persistence=1",
+        ],
+        1,
+    );
+    o.actuator.hose_follows_column = false;
+    let (_d, j) = calibrated(&o);
+    named_with_inertia_and_vaporous(&j, 85000.0);
+    let won: Vec<_> = j.interactions.iter().filter(|i| i.accepted).collect();
+    assert_eq!(won.len(), 1, "{:?}", j.interactions);
+    assert_eq!(won[0].kind, InteractionKind::Refit);
+    assert_eq!(won[0].members, [LibraryEffect::FluidInertia]);
+}

@@ -296,6 +296,11 @@ pub struct LocalEvidenceEntry {
     #[serde(with = "serde_nan")]
     pub heldout_chi2_gain_uncertainty: f64,
     pub samples: usize,
+    /// Local standard errors of the effect's own linear parameters in the final model, by
+    /// their keys within the effect: from the Fisher information of the training samples of
+    /// this bin and channel (accepted effects with strong evidence only; absent otherwise).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub std_errors: BTreeMap<String, Option<f64>>,
     /// Whether it is strong enough to stand in for the Wald and passenger tests.
     pub strong: bool,
 }

@@ -55,6 +55,29 @@ impl std::fmt::Display for Band {
     }
 }
 
+/// The peak |velocity| of a run (at least 1e-12): the scale of its velocity bins.
+pub(crate) fn peak_velocity(run: &PreparedRun) -> f64 {
+    run.velocity_m_s
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(1e-12)
+}
+
+/// The phase bin and the velocity bin of sample `i` of `run` (`vmax`: [`peak_velocity`]).
+fn bins_of(run: &PreparedRun, i: usize, vmax: f64) -> (usize, usize) {
+    let b = ((run.phase_rad[i] / (2.0 * PI)) * PHASE_BINS as f64).floor() as usize % PHASE_BINS;
+    let v = ((run.velocity_m_s[i] / vmax + 1.0) / 2.0 * PROFILE_BINS as f64)
+        .floor()
+        .clamp(0.0, PROFILE_BINS as f64 - 1.0) as usize;
+    (b, v)
+}
+
+/// The two bins sample `i` of `run` is in (`vmax`: [`peak_velocity`]).
+pub(crate) fn bands_of(run: &PreparedRun, i: usize, vmax: f64) -> [Band; 2] {
+    let (b, v) = bins_of(run, i, vmax);
+    [Band::Phase(b), Band::Velocity(v)]
+}
+
 /// A candidate's held-out gain in the bin where it is largest in standard uncertainties.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocalEvidence {
@@ -120,23 +143,15 @@ pub fn local_evidence(
                 continue;
             };
             let sigma = ctx.sigma[ch.index()];
-            let vmax = run
-                .velocity_m_s
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-                .max(1e-12);
+            let vmax = peak_velocity(run);
             for i in 0..y.len() {
                 if run.split[i] != Split::Holdout || run.near_reversal[i] {
                     continue;
                 }
                 let (e0, e1) = ((y[i] - p0[i]) / sigma, (y[i] - p1[i]) / sigma);
                 let pair = (e0 * e0, e1 * e1);
-                let b = ((run.phase_rad[i] / (2.0 * PI)) * PHASE_BINS as f64).floor() as usize
-                    % PHASE_BINS;
+                let (b, v) = bins_of(run, i, vmax);
                 phase[b].push(pair);
-                let v = ((run.velocity_m_s[i] / vmax + 1.0) / 2.0 * PROFILE_BINS as f64)
-                    .floor()
-                    .clamp(0.0, PROFILE_BINS as f64 - 1.0) as usize;
                 velocity[v].push(pair);
             }
         }

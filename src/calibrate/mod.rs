@@ -12,6 +12,7 @@ pub mod interactions;
 pub mod kinematics;
 pub mod library;
 pub mod linear;
+mod local_se;
 pub mod model;
 mod page;
 pub mod pipeline;

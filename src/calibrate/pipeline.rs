@@ -6,7 +6,9 @@ use super::blocks::{average_oversampled, RowFit};
 use super::campaign::{load_campaign, Campaign};
 use super::findings::{Finding, ModelLabel, StructureEvidence};
 use super::fit::{unconstrained_baseline, Fit};
+use super::library::LibraryEffect;
 use super::linear::Context;
+use super::local_se::local_std_errors;
 use super::model::Param;
 use super::residual::{structure, ChannelStructure, Z_LIMIT};
 use super::select::{run_consistency, select_with_noise_refinement, Progress, Selection};
@@ -28,6 +30,10 @@ pub struct CalibrationRun {
     pub implausible: Vec<Finding>,
     pub unexplained: bool,
     pub unexplained_evidence: Vec<Finding>,
+    /// Per accepted effect with strong local evidence, in the order accepted: the local
+    /// standard errors of its own linear parameters in the final model
+    /// ([`super::local_se`]).
+    pub local_std_errors: Vec<(LibraryEffect, Vec<(Param, f64)>)>,
 }
 
 /// The baseline fitted without bounds ([`unconstrained_baseline`]).
@@ -81,7 +87,9 @@ pub fn calibrate(mut campaign: Campaign, opts: &CalibrateOptions) -> Result<Cali
     let final_structure = structure(&ctx, &selection.final_fit);
     let mut evidence: Vec<Finding> = final_structure.iter().filter_map(evidence_of).collect();
     evidence.extend(inconsistent);
+    let local_std_errors = local_errors(&ctx, &selection);
     Ok(CalibrationRun {
+        local_std_errors,
         unexplained: !evidence.is_empty(),
         unexplained_evidence: evidence,
         campaign,
@@ -92,6 +100,15 @@ pub fn calibrate(mut campaign: Campaign, opts: &CalibrateOptions) -> Result<Cali
         unconstrained,
         implausible,
     })
+}
+
+/// The local standard errors of the accepted effects with strong local evidence.
+fn local_errors(ctx: &Context, s: &Selection) -> Vec<(LibraryEffect, Vec<(Param, f64)>)> {
+    s.accepted
+        .iter()
+        .filter_map(|t| Some((t, t.local.filter(|l| l.strong())?)))
+        .map(|(t, l)| (t.effect, local_std_errors(ctx, &s.final_fit, t.effect, &l)))
+        .collect()
 }
 
 /// Coefficients that are not physical: in the baseline fitted without bounds, and at a bound

@@ -90,14 +90,22 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
         } else if effect.is_none() {
             put(p.key(), fit.theta[p.index()], Some(fit.std_err[p.index()]));
         } else {
-            let key = p.key().rsplit('.').next().unwrap_or(p.key());
-            put(key, fit.theta[p.index()], Some(fit.std_err[p.index()]));
+            put(
+                within_effect(p.key()),
+                fit.theta[p.index()],
+                Some(fit.std_err[p.index()]),
+            );
         }
     }
     if let Some(search) = effect.and_then(LibraryEffect::inner) {
         inner_parameter_maps(fit, search, &mut v, &mut s);
     }
     (v, s)
+}
+
+/// A parameter's key within its effect (`force_n` of `coulomb_friction.force_n`).
+fn within_effect(key: &str) -> &str {
+    key.rsplit('.').next().unwrap_or(key)
 }
 
 /// The values and standard errors of an inner search's parameters in `fit`, added to `v`
@@ -222,6 +230,11 @@ impl CalibrationRun {
                 heldout_chi2_gain: l.gain.gain,
                 heldout_chi2_gain_uncertainty: l.gain.uncertainty,
                 samples: l.gain.samples,
+                std_errors: if accepted {
+                    self.local_errors_of(t.effect)
+                } else {
+                    BTreeMap::new()
+                },
                 strong: l.strong(),
             }),
             name: t.effect,
@@ -234,6 +247,17 @@ impl CalibrationRun {
             wald: t.wald,
             wald_limit: t.wald_limit,
         }
+    }
+
+    /// The local standard errors of an accepted effect ([`CalibrationRun::local_std_errors`])
+    /// by their keys within the effect.
+    fn local_errors_of(&self, effect: LibraryEffect) -> BTreeMap<String, Option<f64>> {
+        let found = self.local_std_errors.iter().find(|(e, _)| *e == effect);
+        found
+            .into_iter()
+            .flat_map(|(_, v)| v)
+            .map(|(p, se)| (within_effect(p.key()).to_string(), finite(*se)))
+            .collect()
     }
 
     fn interaction_entries(&self) -> Vec<InteractionEntry> {
@@ -609,6 +633,7 @@ impl CalibrationRun {
                     .describe(&s.final_fit.fitted(), &self.campaign.params),
                 t.fit.heldout_rmse[0]
             );
+            self.markdown_pair_and_local(t, &mut o);
         }
         for (w, tw) in &s.indistinguishable {
             let _ = writeln!(o, "- **{}** and **{}** cannot be told apart with the channels present; both explain the data equally well (pressure channels would separate valve cracking from friction).", w.name(), tw.iter().map(|e| e.name()).collect::<Vec<_>>().join("**, **"));
@@ -644,6 +669,30 @@ impl CalibrationRun {
     }
 
     /// `calibration.md`'s error table (held-out RMSE before and after) and residual section.
+    /// Under an accepted effect: the pair it was accepted with, and its strong local evidence
+    /// with the local standard errors.
+    fn markdown_pair_and_local(&self, t: &Trial, o: &mut String) {
+        if let Some(other) = t.pair_with {
+            let _ = writeln!(o, "  Accepted together with **{}** (no single candidate was accepted and a structured residual remained; each member earned its place over the other alone).", other.name());
+        }
+        let Some(l) = t.local.filter(|l| l.strong()) else {
+            return;
+        };
+        let se = self.local_errors_of(t.effect);
+        let se: Vec<String> = se
+            .iter()
+            .map(|(k, v)| format!("{k} +- {}", v.map_or("n/a".into(), |v| format!("{v:.3e}"))))
+            .collect();
+        let _ = writeln!(o, "  Strong local evidence: {l}.");
+        if !se.is_empty() {
+            let _ = writeln!(
+                o,
+                "  Local standard errors (that bin alone): {}.",
+                se.join(", ")
+            );
+        }
+    }
+
     fn markdown_errors_and_residual(&self, o: &mut String) {
         let s = &self.selection;
         let _ = writeln!(o, "## Error before and after (held-out cycles)\n\n| channel | noise floor | baseline | final |\n|---|---|---|---|");
