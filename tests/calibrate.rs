@@ -1195,3 +1195,67 @@ fn inertia_after_cavitation_is_named_with_the_release_refitted() {
     assert_eq!(won[0].kind, InteractionKind::Refit);
     assert_eq!(won[0].members, [LibraryEffect::FluidInertia]);
 }
+
+/// Local standard errors against a closed form: the Coulomb step's column in the force is
+/// sign(x') = +-1 on every sample (near-reversal samples left out), so the Fisher information
+/// of a bin is its training sample count n_b / sigma^2 and the local standard error of the
+/// friction force is sqrt(s^2 n / n_eff) sigma / sqrt(n_b), with the final fit's s^2 and
+/// inflation; counted here from the runs, independently of the library's bins.
+#[test]
+fn local_standard_error_of_a_force_step_is_the_closed_form() {
+    use std::f64::consts::PI;
+    use wavepump::calibrate::model::Split;
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_campaign(dir.path(), &small(&["coulomb_friction:force_n=30"], 11)).unwrap();
+    let cal = calibrate_file(&path, false).unwrap();
+    let j = cal.report();
+    let e = j
+        .effects
+        .iter()
+        .find(|e| e.accepted && e.name == LibraryEffect::CoulombFriction)
+        .expect("Coulomb friction accepted");
+    let local = e.local_evidence.as_ref().expect("local evidence");
+    assert!(local.strong && local.channel == Channel::Force, "{local:?}");
+    let se = local.std_errors["force_n"].expect("a local standard error");
+    // The bin's training samples.
+    let words: Vec<&str> = local.bin.split([' ', '-']).collect();
+    let in_bin = |run: &wavepump::calibrate::model::PreparedRun, i: usize| -> bool {
+        if local.bin.starts_with("phase ") {
+            let lo: f64 = words[1].parse().unwrap();
+            let k = (lo / 15.0).round() as usize;
+            ((run.phase_rad[i] / (2.0 * PI)) * 24.0).floor() as usize % 24 == k
+        } else {
+            let range: Vec<f64> = local.bin["velocity ".len()..]
+                .split(" of")
+                .next()
+                .unwrap()
+                .split("..")
+                .map(|x| x.parse().unwrap())
+                .collect();
+            let vmax = run.velocity_m_s.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let k = ((range[0] + 1.0) / 2.0 * 12.0).round() as usize;
+            let b = ((run.velocity_m_s[i] / vmax + 1.0) / 2.0 * 12.0).floor();
+            b.clamp(0.0, 11.0) as usize == k
+        }
+    };
+    let mut n_bin = 0usize;
+    for run in &cal.ctx.runs {
+        for i in 0..run.split.len() {
+            let train = matches!(run.split[i], Split::Train(_));
+            n_bin += usize::from(train && !run.near_reversal[i] && in_bin(run, i));
+        }
+    }
+    let f = &cal.selection.final_fit;
+    let n = f.n_train as f64;
+    let s2 = (f.chi2_train / (n - f.n_params as f64).max(1.0)).max(1.0);
+    let infl = (n / f.n_eff).max(1.0);
+    let expected = (s2 * infl).sqrt() * cal.ctx.sigma[0] / (n_bin as f64).sqrt();
+    assert!(
+        (se / expected - 1.0).abs() < 1e-6,
+        "local se {se}, closed form {expected} ({n_bin} samples in {})",
+        local.bin
+    );
+    // The bin is a part of the samples: it pins the force less well than all of them.
+    let global = e.std_errors["force_n"].unwrap();
+    assert!(se > global, "local {se} vs global {global}");
+}

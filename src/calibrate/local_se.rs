@@ -21,7 +21,7 @@ use nalgebra::DMatrix;
 
 /// The local standard errors of `effect`'s own free linear parameters in `fit` (the final
 /// model, predicted, with its chamber states), over the training samples of `local`'s bin
-/// and channel. Empty when the bin has no information on them (a singular Fisher matrix).
+/// and channel; NaN (reported `null`) when the bin cannot separate them ([`SEPARABLE`]).
 pub(crate) fn local_std_errors(
     ctx: &Context,
     fit: &Fit,
@@ -62,18 +62,44 @@ pub(crate) fn local_std_errors(
             }
         }
     }
-    let Some(cov) = info.try_inverse() else {
-        return Vec::new();
-    };
     let n = fit.n_train as f64;
     let s2 = (fit.chi2_train / (n - fit.n_params as f64).max(1.0)).max(1.0);
     let infl = (n / fit.n_eff).max(1.0);
+    let cov = separable(&info).and_then(|i| i.try_inverse());
     params
         .iter()
         .enumerate()
-        .filter(|(j, _)| cov[(*j, *j)] > 0.0)
-        .map(|(j, p)| (*p, (s2 * infl * cov[(j, j)]).sqrt()))
+        .map(|(j, p)| {
+            let v = cov.as_ref().map_or(f64::NAN, |c| c[(j, j)]);
+            (
+                *p,
+                if v > 0.0 {
+                    (s2 * infl * v).sqrt()
+                } else {
+                    f64::NAN
+                },
+            )
+        })
         .collect()
+}
+
+/// Smallest eigenvalue of the Fisher matrix's correlation form, as a share of its largest,
+/// below which the bin cannot separate the parameters (their columns are collinear there:
+/// both hose lengths move the force in one phase bin only as the acceleration does).
+const SEPARABLE: f64 = 1e-9;
+
+/// `info` when its parameters are separable ([`SEPARABLE`]), `None` otherwise.
+fn separable(info: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let d: Vec<f64> = (0..info.nrows()).map(|j| info[(j, j)]).collect();
+    if d.iter().any(|v| v.is_nan() || *v <= 0.0 || v.is_infinite()) {
+        return None;
+    }
+    let corr = DMatrix::from_fn(info.nrows(), info.ncols(), |a, b| {
+        info[(a, b)] / (d[a] * d[b]).sqrt()
+    });
+    let eig = corr.symmetric_eigenvalues();
+    let (lo, hi) = (eig.min(), eig.max());
+    (lo > SEPARABLE * hi).then(|| info.clone())
 }
 
 /// Per run, the column of coefficient `p` on channel `ch` in `fit` (empty for a run without
