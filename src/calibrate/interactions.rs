@@ -23,10 +23,10 @@
 
 pub use super::document::InteractionKind;
 use super::fit::{fit_from, predict, Context, Fit, Start};
+use super::judge::{best_consistent, has_inner, judge, run_consistency, Rejection, Trial};
 use super::library::{LibraryEffect, INTERACTIONS};
 use super::model::NCH;
 use super::residual::structure;
-use super::select::{best_consistent, has_inner, judge, run_consistency, Rejection, Trial};
 use crate::error::Result;
 use rayon::prelude::*;
 
@@ -112,27 +112,38 @@ pub(crate) fn after_singles(
     if singles.is_empty() || !structured(ctx, current) {
         return Ok(None);
     }
+    let at = StepAt {
+        ctx,
+        current,
+        singles,
+        step,
+    };
     if has_inner(current) {
-        if let Some(w) = refit_earlier(ctx, current, singles, step, log)? {
+        if let Some(w) = refit_earlier(&at, log)? {
             return Ok(Some(vec![w]));
         }
     }
-    pairs(ctx, current, singles, step, log)
+    pairs(&at, log)
+}
+
+/// The selection step the interactions are tried at: the context, the current model, the
+/// trials of the remaining candidates and the step's number.
+struct StepAt<'a> {
+    ctx: &'a Context,
+    current: &'a Fit,
+    singles: &'a [Trial],
+    step: usize,
 }
 
 /// Every remaining candidate with the earlier effects' inner parameters searched jointly
 /// ([`Start::Near`]), judged as a single; the best consistent one, if any.
-fn refit_earlier(
-    ctx: &Context,
-    current: &Fit,
-    singles: &[Trial],
-    step: usize,
-    log: &mut Vec<Interaction>,
-) -> Result<Option<Trial>> {
+fn refit_earlier(at: &StepAt, log: &mut Vec<Interaction>) -> Result<Option<Trial>> {
+    let (ctx, current, step) = (at.ctx, at.current, at.step);
     // The reference: the current model with its own inner parameters searched again, so that
     // a candidate is credited with its own gain only, not with that of the search.
     let reference = fit_from(ctx, &current.effects, Start::Near(current))?;
-    let judged: Vec<Result<Trial>> = singles
+    let judged: Vec<Result<Trial>> = at
+        .singles
         .par_iter()
         .map(|s| {
             let effects = with(current, &[s.effect]);
@@ -186,14 +197,9 @@ impl PairTrial {
 /// The pairs of [`INTERACTIONS`] whose members both have a trial in `singles`, fitted and
 /// judged; the acceptable one with the largest cross-validated gain whose members pass the
 /// run-to-run check.
-fn pairs(
-    ctx: &Context,
-    current: &Fit,
-    singles: &[Trial],
-    step: usize,
-    log: &mut Vec<Interaction>,
-) -> Result<Option<Vec<Trial>>> {
-    let single = |e: LibraryEffect| singles.iter().find(|t| t.effect == e);
+fn pairs(at: &StepAt, log: &mut Vec<Interaction>) -> Result<Option<Vec<Trial>>> {
+    let ctx = at.ctx;
+    let single = |e: LibraryEffect| at.singles.iter().find(|t| t.effect == e);
     let candidates: Vec<(&Trial, &Trial)> = INTERACTIONS
         .iter()
         .filter_map(|&(a, b)| Some((single(a)?, single(b)?)))
@@ -201,7 +207,7 @@ fn pairs(
         .collect();
     let judged: Vec<Result<PairTrial>> = candidates
         .par_iter()
-        .map(|&(a, b)| pair_trial(ctx, current, a, b, step))
+        .map(|&(a, b)| pair_trial(ctx, at.current, a, b, at.step))
         .collect();
     let mut tried = judged.into_iter().collect::<Result<Vec<PairTrial>>>()?;
     let mut order: Vec<usize> = (0..tried.len())

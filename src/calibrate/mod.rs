@@ -9,6 +9,7 @@ pub mod fit;
 mod floor;
 pub mod heldout;
 pub mod interactions;
+pub mod judge;
 pub mod kinematics;
 pub mod library;
 pub mod linear;
