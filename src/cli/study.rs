@@ -81,7 +81,13 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         folder.commit()?;
         print_record_summary(&st, &r);
         println!("wrote {}", out.display());
-        return Ok(());
+        return match &r.summary.table_check {
+            Some(c) if !c.passed => Err(anyhow::anyhow!(
+                "the table check did not pass (outputs written, flagged in summary.json and report.html): {}",
+                c.flags.join("; ")
+            )),
+            _ => Ok(()),
+        };
     }
     let result = run::run_study(&st, true)?;
     output::write_study(&st, &result, folder.path())?;
@@ -194,4 +200,32 @@ pub fn print_record_summary(st: &Study, r: &RecordStudyResult) {
         "throughput: {:.0} simulated h in {:.1} s ({} threads) = {:.0} simulated h per wall s",
         tm.simulated_hours, tm.evaluation_s, tm.threads, tm.simulated_hours_per_wall_s
     );
+    if let Some(c) = &s.table_check {
+        print_table_check(c);
+    }
+}
+
+/// The terminal lines of table mode's check (a warning per flag when it did not pass).
+fn print_table_check(c: &wavepump::study::table::TableCheck) {
+    let sims = &c.simulations;
+    println!(
+        "table: {} cells, {} nodes ({} knots Hm0 x Te x shape, {} refinements), {} realisations per node, standard error {:.4} (target {}); {} records interpolated, {} simulated exactly",
+        c.cells_built, c.nodes, c.knots.map(|k| k.to_string()).join(" x "), c.refinements,
+        c.realisations_per_node, c.flow_standard_error.reached, c.flow_standard_error.target,
+        c.records_interpolated, c.records_simulated_exactly
+    );
+    println!(
+        "table simulations: {} (nodes {}, check {}, outside the table {}) against {} in exact mode",
+        sims.total, sims.nodes, sims.check, sims.records_outside_table, sims.exact_mode
+    );
+    let e = &c.flow_error;
+    println!(
+        "table check on {} records: flow error p50 {:.4}, p95 {:.4} (target {}), max {:.4}; availability table {:.2} % / exact {:.2} %; tank for 100 %: table {:.1} / exact {:.1} m3",
+        c.records_checked, e.p50, e.p95, c.flow_error_p95_target, e.max,
+        100.0 * c.availability.table, 100.0 * c.availability.exact,
+        c.tank_volume_m3.table.p100, c.tank_volume_m3.exact.p100
+    );
+    for f in &c.flags {
+        eprintln!("warning: table check NOT passed: {f}");
+    }
 }

@@ -15,6 +15,7 @@ use crate::pump::Pump;
 use crate::sea::SeaStateSet;
 use crate::solve::stepper::DriveTerms;
 use crate::study::iec::IecBins;
+use crate::study::table::{Evaluation, TableSection, TableSettings};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -43,6 +44,8 @@ pub struct StudyFile {
     pub tank: Option<TankSection>,
     /// `[iec]`: IEC TS 62600-100 bin sizes.
     pub iec: Option<IecBins>,
+    /// `[table]`: table mode's targets and limits (`[study] evaluation = "table"`).
+    pub table: Option<TableSection>,
     /// `[optimise]`: read by `wavepump optimise` (docs/optimise.md), ignored by the study.
     /// Its keys are checked when the study file is read (a refusal stops only `wavepump
     /// optimise`), not by this schema.
@@ -128,6 +131,9 @@ pub struct StudySection {
     pub water_depth_m: Option<f64>,
     #[serde(default)]
     pub random_amplitude: bool,
+    /// `exact` (default) or `table` (a record study only; `[table]`).
+    #[serde(default)]
+    pub evaluation: Evaluation,
 }
 
 /// `[tank]`.
@@ -245,6 +251,11 @@ pub struct Study {
     pub outputs: OutputsSection,
     pub tank: TankSettings,
     pub iec: IecBins,
+    /// `[study] evaluation`.
+    pub evaluation: Evaluation,
+    /// The checked `[table]` (its defaults without one; read by table mode and by the
+    /// optimiser's table).
+    pub table: TableSettings,
     /// The `[optimise]` table, checked against this study (`None` without one). `wavepump
     /// study` ignores it; `wavepump optimise` reports a refusal kept here.
     pub optimise: Option<CheckedOptimise>,
@@ -341,6 +352,18 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
     c.range("iec.hm0_bin_m", iec.hm0_bin_m, Range::closed(0.1, 10.0))?;
     c.range("iec.te_bin_s", iec.te_bin_s, Range::closed(0.1, 10.0))?;
     let outputs = outputs_of(&c, &raw.outputs, duration_s)?;
+    let table = TableSettings::of(&c, raw.table.as_ref(), settings.required_min_flow_m3_s)?;
+    let evaluation = raw.study.evaluation;
+    c.refuse_if(
+        evaluation == Evaluation::Table && sea_states.records.is_none(),
+        "study.evaluation",
+        || {
+            format!(
+                "\"table\" is for record studies, and {} has no [[records]]",
+                settings.sea_states_file.display()
+            )
+        },
+    )?;
     if let Drive::Rao(rao) = &drive {
         check_rao_covers(path, rao, &sea_states)?;
     }
@@ -357,6 +380,8 @@ pub fn parse_study(text: &str, path: &Path) -> Result<Study> {
         outputs,
         tank,
         iec,
+        evaluation,
+        table,
         optimise: None,
     };
     if raw.optimise.is_some() {

@@ -10,7 +10,8 @@
 //!   and plots; [`summary`] its `summary.json`.
 //! * [`records`] — record-by-record evaluation of `[[records]]` sea-state files;
 //!   [`continuity`] (availability, shortfall episodes, the shore tank), [`iec`] (IEC TS
-//!   62600-100 matrices as MHKiT), [`record_study`] (the record study's figures and files).
+//!   62600-100 matrices as MHKiT), [`record_study`] (the record study's figures and files);
+//!   [`table`] (table mode: a certified transfer table per design).
 
 pub mod config;
 pub mod continuity;
@@ -24,6 +25,7 @@ pub mod records;
 pub mod run;
 pub mod shard;
 pub mod summary;
+pub mod table;
 pub mod transfer;
 
 pub use config::{load_study, Study};

@@ -16,6 +16,7 @@ use crate::study::continuity::{
 };
 use crate::study::iec::{matrices, IecMatrices};
 use crate::study::records::{evaluate_records, RecordFigures, RecordRow};
+use crate::study::table::{Evaluation, RecordTable, TableCheck};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -77,6 +78,9 @@ pub struct RecordSummary {
     pub monthly: Vec<MonthFigures>,
     pub tank: TankSummary,
     pub timing: RecordTiming,
+    /// Table mode's certifying check (absent in exact mode; `docs/study.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_check: Option<TableCheck>,
 }
 
 /// Everything a record study produced.
@@ -136,15 +140,34 @@ fn plot_series(rows: &[RecordRow], level: &[f64]) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-/// Evaluate every record of the study (progress bar on stderr when `progress`) and reduce.
+/// Evaluate every record of the study (progress bar on stderr when `progress`; exact mode)
+/// or its table (`[study] evaluation = "table"`) and reduce.
 pub fn run_record_study(study: &Study, progress: bool) -> Result<RecordStudyResult> {
     let set = record_set(study)?;
+    if study.evaluation == Evaluation::Table {
+        return run_table_study(study, set);
+    }
     let t0 = std::time::Instant::now();
     let bar = crate::study::run::progress_bar(progress, set.records.len(), "records", "records");
     let rows = evaluate_records(study, set, 0..set.records.len(), Some(&bar))?;
     bar.finish_and_clear();
     let timing = record_timing(study, rows.len(), t0.elapsed().as_secs_f64());
     Ok(record_result(study, set, rows, timing))
+}
+
+/// Table mode: the table built, adapted and checked for the study's design, its rows
+/// reduced as exact mode's are, with the check in the summary.
+fn run_table_study(study: &Study, set: &RecordSet) -> Result<RecordStudyResult> {
+    let t0 = std::time::Instant::now();
+    let (_, run) = RecordTable::build(study)?;
+    let mut timing = record_timing(study, run.rows.len(), t0.elapsed().as_secs_f64());
+    let per_sim =
+        timing.simulated_hours / (run.rows.len() as f64 * study.settings.realisations as f64);
+    timing.simulated_hours = per_sim * run.check.simulations.total as f64;
+    timing.simulated_hours_per_wall_s = timing.simulated_hours / timing.evaluation_s;
+    let mut r = record_result(study, set, run.rows, timing);
+    r.summary.table_check = Some(run.check);
+    Ok(r)
 }
 
 /// The study's records (an error for a scatter study).
@@ -228,6 +251,7 @@ pub(crate) fn record_result(
         monthly: monthly(&rows, &eps, q_min),
         tank: tank_summary,
         timing,
+        table_check: None,
     };
     RecordStudyResult {
         flow_duration: flow_duration(&f, &w),

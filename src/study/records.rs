@@ -267,13 +267,23 @@ impl Plan {
         prep: &PreparedRecord,
         r: u32,
     ) -> Result<Realisation> {
+        self.realisation_of(study, &prep.spectrum, record_stream(rec.time_s, r)?)
+    }
+
+    /// The wave realisation of `spectrum` on random stream `stream`.
+    fn realisation_of(
+        &self,
+        study: &Study,
+        spectrum: &Spectrum,
+        stream: u64,
+    ) -> Result<Realisation> {
         let s = &study.settings;
         Realisation::new(
-            &prep.spectrum,
+            spectrum,
             s.duration_s,
             s.dt_s,
             self.seed,
-            record_stream(rec.time_s, r)?,
+            stream,
             self.amplitudes,
         )
     }
@@ -297,17 +307,41 @@ impl Plan {
         prep: &PreparedRecord,
         r: u32,
     ) -> Result<(RealisationStats, RunCheck)> {
+        self.simulate_on(
+            study,
+            pump,
+            &prep.spectrum,
+            &prep.body,
+            record_stream(rec.time_s, r)?,
+        )
+    }
+
+    /// `spectrum` on random stream `stream` through `pump` on `body`: the ramped wave force,
+    /// simulated (a record's realisation, or a table node's).
+    pub(crate) fn simulate_on(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        spectrum: &Spectrum,
+        body: &Body,
+        stream: u64,
+    ) -> Result<(RealisationStats, RunCheck)> {
         let s = &study.settings;
-        let real = self.realisation(study, rec, prep, r)?;
+        let real = self.realisation_of(study, spectrum, stream)?;
         let mut force = real.synthesise(|fr| self.table.at(fr));
         ramp(&mut force, s.ramp_s, s.dt_s);
-        let run = run_realisation(pump, &prep.body, &force, s.dt_s, self.ramp_samples);
+        let run = run_realisation(pump, body, &force, s.dt_s, self.ramp_samples);
         Ok((run.stats, run.check))
     }
 
-    fn row(&self, study: &Study, rec: &SeaRecord) -> Result<RecordRow> {
+    /// The parts of a record's row that come from its sea state alone.
+    pub(crate) fn head(
+        &self,
+        study: &Study,
+        rec: &SeaRecord,
+        prep: &PreparedRecord,
+    ) -> Result<RowHead> {
         let s = &study.settings;
-        let prep = self.prepare(study, rec)?;
         let m = &prep.metrics;
         let j = wave_power_w_m(
             &prep.spectrum,
@@ -315,23 +349,6 @@ impl Plan {
             self.rho,
             study.pump.fluid.gravity_m_s2,
         )?;
-        let n = self.realisations;
-        let (mut q, mut p, mut f, mut c) = (0.0, 0.0, 0.0, 0.0);
-        for r in 0..n {
-            let (st, check) = self.simulate(study, &study.pump, rec, &prep, r)?;
-            if let Some(v) = check.violation() {
-                return Err(Error::model(
-                    format!("realisation {r}"),
-                    format!("the run fails its physical check: {v}"),
-                ));
-            }
-            q += st.mean_flow_m3_s;
-            p += st.mean_hydraulic_power_w;
-            f += st.peak_rod_force_n;
-            c += st.cavitation_time_fraction;
-        }
-        let k = n as f64;
-        let (q, p) = (q / k, p / k);
         // A calm (every density 0) has no period: Te = m-1/m0 is 0/0. Its row says 0 s, and
         // the pump, driven by a zero force, delivers what it delivers at rest.
         let calm = m.m0 == 0.0;
@@ -340,20 +357,128 @@ impl Plan {
         } else {
             (rec.te_given_s.unwrap_or(m.te_s), m.tp_s)
         };
-        Ok(RecordRow {
+        Ok(RowHead {
             time_s: rec.time_s,
             hm0_m: m.hm0_m,
             te_s,
             tp_s,
             energy_flux_w_m: j,
             duration_weight_s: rec.weight_s,
+        })
+    }
+
+    fn row(&self, study: &Study, rec: &SeaRecord) -> Result<RecordRow> {
+        let prep = self.prepare(study, rec)?;
+        let head = self.head(study, rec, &prep)?;
+        let mut sums = FigureSums::default();
+        for r in 0..self.realisations {
+            let (st, check) = self.simulate(study, &study.pump, rec, &prep, r)?;
+            if let Some(v) = check.violation() {
+                return Err(Error::model(
+                    format!("realisation {r}"),
+                    format!("the run fails its physical check: {v}"),
+                ));
+            }
+            sums.add(&st);
+        }
+        Ok(head.row(&sums.means(), study.settings.required_min_flow_m3_s))
+    }
+}
+
+/// The parts of a [`RecordRow`] that come from the record's sea state alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RowHead {
+    pub time_s: i64,
+    pub hm0_m: f64,
+    pub te_s: f64,
+    pub tp_s: f64,
+    pub energy_flux_w_m: f64,
+    pub duration_weight_s: f64,
+}
+
+/// The pump's figures of a record: means over realisations (simulated, or interpolated
+/// from a table's nodes).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RecordMeans {
+    pub mean_flow_m3_s: f64,
+    pub mean_power_w: f64,
+    pub peak_rod_force_n: f64,
+    pub cavitation_share: f64,
+}
+
+/// Sums over realisations of the figures of [`RecordMeans`] (and of the squared flow).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct FigureSums {
+    pub n: u32,
+    pub flow: f64,
+    pub flow_sq: f64,
+    pub power: f64,
+    pub force: f64,
+    pub cavitation: f64,
+}
+
+impl FigureSums {
+    /// Add one realisation.
+    pub(crate) fn add(&mut self, st: &RealisationStats) {
+        self.n += 1;
+        self.flow += st.mean_flow_m3_s;
+        self.flow_sq += st.mean_flow_m3_s * st.mean_flow_m3_s;
+        self.power += st.mean_hydraulic_power_w;
+        self.force += st.peak_rod_force_n;
+        self.cavitation += st.cavitation_time_fraction;
+    }
+
+    /// Add the realisations of `other`.
+    pub(crate) fn merge(&mut self, other: &FigureSums) {
+        self.n += other.n;
+        self.flow += other.flow;
+        self.flow_sq += other.flow_sq;
+        self.power += other.power;
+        self.force += other.force;
+        self.cavitation += other.cavitation;
+    }
+
+    /// The means.
+    pub(crate) fn means(&self) -> RecordMeans {
+        let k = self.n as f64;
+        RecordMeans {
+            mean_flow_m3_s: self.flow / k,
+            mean_power_w: self.power / k,
+            peak_rod_force_n: self.force / k,
+            cavitation_share: self.cavitation / k,
+        }
+    }
+
+    /// Sample standard deviation of the realisations' mean flows [m^3/s] (0 for one).
+    pub(crate) fn flow_sd(&self) -> f64 {
+        if self.n < 2 {
+            return 0.0;
+        }
+        let k = self.n as f64;
+        let var = (self.flow_sq - self.flow * self.flow / k) / (k - 1.0);
+        var.max(0.0).sqrt()
+    }
+}
+
+impl RowHead {
+    /// The row of this record with the pump's figures `m` (shortfall below `q_min`).
+    pub(crate) fn row(&self, m: &RecordMeans, q_min: f64) -> RecordRow {
+        let j = self.energy_flux_w_m;
+        let (q, p) = (m.mean_flow_m3_s, m.mean_power_w);
+        RecordRow {
+            time_s: self.time_s,
+            hm0_m: self.hm0_m,
+            te_s: self.te_s,
+            tp_s: self.tp_s,
+            energy_flux_w_m: j,
+            duration_weight_s: self.duration_weight_s,
             mean_flow_m3_s: q,
             mean_power_w: p,
             capture_width_m: if j > 0.0 { p / j } else { 0.0 },
-            peak_rod_force_n: f / k,
-            cavitation_share: c / k,
-            shortfall: q < s.required_min_flow_m3_s,
-        })
+            peak_rod_force_n: m.peak_rod_force_n,
+            cavitation_share: m.cavitation_share,
+            shortfall: q < q_min,
+        }
     }
 }
 

@@ -575,6 +575,7 @@ pub fn run_shard(
     out: &Path,
     progress: bool,
 ) -> Result<ShardOutcome> {
+    refuse_table_mode(study)?;
     let path = out.join(spec.file_name());
     let inputs = input_hashes(study)?;
     let fp = fingerprint(&inputs);
@@ -973,4 +974,17 @@ fn merged_scatter(study: &Study, stats: &[RealisationStats], wall_s: f64) -> Res
         simulated_hours_per_wall_s: hours / wall_s,
     };
     scatter_result(study, per_state, timing)
+}
+
+/// Table mode is not sharded: its grid adapts to every record's parameters and to the
+/// check's errors over the whole record, so no shard can build its part alone.
+fn refuse_table_mode(study: &Study) -> Result<()> {
+    if study.evaluation == crate::study::table::Evaluation::Table {
+        return Err(Error::invalid(
+            &study.path,
+            "study.evaluation",
+            "\"table\" cannot be run with --shard (the table adapts to all records and its check at once); run it whole on one machine, or shard the study with evaluation = \"exact\"",
+        ));
+    }
+    Ok(())
 }

@@ -1,0 +1,836 @@
+//! Table mode of a record study (`[study] evaluation = "table"`, `docs/study.md`): a
+//! certified transfer table per design.
+//!
+//! * The records' sea-state parameters (Hm0, Te, spectral width epsilon_0) span a tensor
+//!   grid ([`grid`]); only the cells holding records are built. A node simulates the
+//!   one-peaked parametric spectrum of its parameters ([`family`]) for a fixed set of random
+//!   streams (the same for every node and every design: common random numbers), enough of
+//!   them for its mean flow to meet `[table] flow_standard_error`.
+//! * Each record's mean flow, power, peak rod force and cavitation share are interpolated
+//!   multilinearly from its cell's corners; its Hm0, Te, Tp, energy flux and weight are its
+//!   own. Records whose width the node family cannot reach, and calms, are simulated exactly
+//!   on the same streams.
+//! * The check ([`check`]): a stratified random sample of the records (at least
+//!   `check_share` and `check_min`, in time order and across the cells) is simulated exactly
+//!   on the same streams; the grid is refined (the cells of the badly interpolated check
+//!   records split along the axis their flow varies most on) until the p95 of the relative
+//!   flow error is at most `flow_error_p95`, or a limit is reached and the result is flagged.
+//!
+//! The optimiser's API: [`RecordTable::build`] (grid and streams for the study's design),
+//! then [`RecordTable::evaluate`] for another pump and drive on the same fixed grid and
+//! streams, [`RecordTable::node_values`] and [`RecordTable::interpolate`] for the pieces,
+//! and [`RecordTable::check`] for the certifying check of any design.
+
+pub(crate) mod check;
+pub(crate) mod family;
+pub(crate) mod grid;
+pub mod settings;
+
+pub use check::{ErrorQuantiles, TableExact};
+pub use settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
+
+use crate::drive::{Body, Drive};
+use crate::error::{Error, Result};
+use crate::pump::Pump;
+use crate::sea::records::RecordSet;
+use crate::sea::{stream_index, Spectrum};
+use crate::study::config::Study;
+use crate::study::continuity::VolumeNeeded;
+use crate::study::records::{FigureSums, Plan, PreparedRecord, RecordMeans, RecordRow, RowHead};
+use grid::{key_of, Axis, Grid, NodeKey, Point};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The stream key of the table's realisations (nodes and check records): above every record
+/// minute since 1900 (at most 4.26e9 for the last record time, 9998-12-31).
+const TABLE_STREAM: u32 = u32::MAX;
+
+/// Stream of the table's realisation `r`.
+fn table_stream(r: u32) -> u64 {
+    stream_index(TABLE_STREAM, r)
+}
+
+/// Share of the family's epsilon_0 range kept clear at each end when records are placed in
+/// the table (a node's family range moves slightly with its Te on the frequency grid).
+const FAMILY_MARGIN: f64 = 0.01;
+
+/// One record as the table holds it.
+#[derive(Debug, Clone, Copy)]
+struct TableRecord {
+    head: RowHead,
+    /// Its point (Hm0, spectral Te, epsilon_0); `None`: simulated exactly (a calm, or a
+    /// width outside the node family).
+    x: Option<Point>,
+}
+
+/// A node: its point, spectrum and peak period.
+#[derive(Debug, Clone)]
+struct Node {
+    x: Point,
+    spectrum: Spectrum,
+    tp_s: f64,
+}
+
+/// What one design gave at every node: the realisations' sums, in node order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeValues {
+    sums: Vec<FigureSums>,
+}
+
+/// One round of the adaptation: the grid's size and the check's p95 flow error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RoundFigures {
+    pub cells: usize,
+    pub nodes: usize,
+    pub flow_error_p95: f64,
+}
+
+/// The Monte Carlo standard error of the nodes' mean flows, relative to
+/// max(flow, floor): the target and the largest over the nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StandardError {
+    pub target: f64,
+    pub reached: f64,
+}
+
+/// Simulations (realisations of one record length) run, against exact mode's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Simulations {
+    pub nodes: u64,
+    pub check: u64,
+    /// Records simulated exactly because the table does not hold them.
+    pub records_outside_table: u64,
+    pub total: u64,
+    /// What exact mode runs: records x `[study] realisations`.
+    pub exact_mode: u64,
+}
+
+/// `table_check` of `summary.json` (`docs/study.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TableCheck {
+    pub records_checked: usize,
+    /// |q_table - q_exact| / max(q_exact, `flow_error_floor_m3_s`) on the checked records.
+    pub flow_error: ErrorQuantiles,
+    pub flow_error_floor_m3_s: f64,
+    pub flow_error_p95_target: f64,
+    pub availability: TableExact<f64>,
+    /// The tank volume needed for 95 / 99 / 100 % of the demand, on the checked records.
+    pub tank_volume_m3: TableExact<VolumeNeeded>,
+    /// The p95 target and the standard error both met.
+    pub passed: bool,
+    /// Why not, one line each (empty when passed).
+    pub flags: Vec<String>,
+    pub shape_axis: ShapeAxis,
+    pub cells_built: usize,
+    pub nodes: usize,
+    pub knots: [usize; 3],
+    pub refinements: u32,
+    pub realisations_per_node: u32,
+    pub flow_standard_error: StandardError,
+    pub records_interpolated: usize,
+    pub records_simulated_exactly: usize,
+    pub simulations: Simulations,
+    /// The grid and error of every round, the first grid first.
+    pub rounds: Vec<RoundFigures>,
+}
+
+/// A table mode run of one design: every record's row and the check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableRun {
+    pub rows: Vec<RecordRow>,
+    pub check: TableCheck,
+}
+
+/// A certified transfer table of a record study: the grid, the nodes' spectra and the
+/// streams, fixed once built, so that any design is evaluated on them (common random
+/// numbers across designs).
+pub struct RecordTable {
+    settings: TableSettings,
+    plan: Plan,
+    records: Vec<TableRecord>,
+    grid: Grid,
+    nodes: Vec<Node>,
+    index: BTreeMap<NodeKey, usize>,
+    realisations: u32,
+    /// The checked records (indices in time order).
+    check: Vec<usize>,
+    refinements: u32,
+    rounds: Vec<RoundFigures>,
+    flags: Vec<String>,
+}
+
+/// The error of a node or record simulation that fails its physical check.
+fn violation(what: &str, r: u32, v: impl std::fmt::Display) -> Error {
+    Error::model(
+        format!("{what}, realisation {r}"),
+        format!("the run fails its physical check: {v}"),
+    )
+}
+
+/// The node of point `x`, named in errors.
+fn node_name(x: &Point) -> String {
+    format!(
+        "table node (Hm0 {:.4} m, Te {:.4} s, epsilon0 {:.4})",
+        x[0], x[1], x[2]
+    )
+}
+
+/// Realisations `reals` of every job (a spectrum on a body, named by `name`) through `pump`
+/// on `plan`'s streams: the sums per job (rayon over job x realisation, reduced in order, so
+/// bit-identical for any thread count).
+fn simulate_jobs(
+    study: &Study,
+    plan: &Plan,
+    pump: &Pump,
+    jobs: &[(&Spectrum, Body)],
+    reals: std::ops::Range<u32>,
+    name: &(dyn Fn(usize) -> String + Sync),
+) -> Result<Vec<FigureSums>> {
+    let per = reals.len();
+    let out: Vec<Result<_>> = (0..jobs.len() * per)
+        .into_par_iter()
+        .map(|k| {
+            let (j, r) = (k / per, reals.start + (k % per) as u32);
+            let (spec, body) = &jobs[j];
+            let (st, check) = plan.simulate_on(study, pump, spec, body, table_stream(r))?;
+            match check.violation() {
+                Some(v) => Err(violation(&name(j), r, v)),
+                None => Ok(st),
+            }
+        })
+        .collect();
+    let mut sums = vec![FigureSums::default(); jobs.len()];
+    for (k, st) in out.into_iter().enumerate() {
+        sums[k / per.max(1)].add(&st?);
+    }
+    Ok(sums)
+}
+
+/// The median of `v` (sorted in place).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    check::quantile(v, 0.5)
+}
+
+/// The records of `set` as the table holds them: their row heads and points (`shape` says
+/// whether epsilon_0 is the record's or the records' median).
+fn place(
+    study: &Study,
+    set: &RecordSet,
+    plan: &Plan,
+    shape: ShapeAxis,
+) -> Result<Vec<TableRecord>> {
+    let placed: Vec<Result<(TableRecord, f64)>> = set
+        .records
+        .par_iter()
+        .map(|rec| {
+            let ctx = |e: Error| {
+                Error::value(
+                    crate::study::records::record_context(set, rec),
+                    e.to_string(),
+                )
+                .because(e)
+            };
+            let prep = plan.prepare(study, rec).map_err(ctx)?;
+            let head = plan.head(study, rec, &prep).map_err(ctx)?;
+            let m = &prep.metrics;
+            let x = (m.m0 > 0.0).then_some([m.hm0_m, m.te_s, m.epsilon0]);
+            Ok((TableRecord { head, x }, m.epsilon0))
+        })
+        .collect();
+    let mut records = Vec::with_capacity(placed.len());
+    for p in placed {
+        records.push(p?.0);
+    }
+    let mut te: Vec<f64> = records.iter().filter_map(|r| r.x.map(|x| x[1])).collect();
+    if te.is_empty() {
+        return Ok(records);
+    }
+    // The family's range moves with the peak period on the grid: the range common to the
+    // records' shortest and longest Te holds at every node between them.
+    let grid = crate::sea::sea_state::default_grid_hz();
+    te.sort_by(f64::total_cmp);
+    let (a, b) = (te[0] / 0.857_2, te[te.len() - 1] / 0.857_2);
+    let (lo_a, hi_a) = family::epsilon0_range(a, &grid)?;
+    let (lo_b, hi_b) = family::epsilon0_range(b, &grid)?;
+    let (lo, hi) = (lo_a.max(lo_b), hi_a.min(hi_b));
+    let (lo, hi) = (
+        lo + FAMILY_MARGIN * (hi - lo),
+        hi - FAMILY_MARGIN * (hi - lo),
+    );
+    let mut eps: Vec<f64> = records.iter().filter_map(|r| r.x.map(|x| x[2])).collect();
+    let mid = median(&mut eps).clamp(lo, hi);
+    for r in &mut records {
+        r.x = match (r.x, shape) {
+            (Some([h, t, _]), ShapeAxis::None) => Some([h, t, mid]),
+            (Some(x), ShapeAxis::Epsilon0) if (lo..=hi).contains(&x[2]) => Some(x),
+            _ => None,
+        };
+    }
+    Ok(records)
+}
+
+/// The first grid: `knots` per axis at the quantiles of the `points`.
+fn first_grid(points: &[Point], knots: [u32; 3]) -> Grid {
+    let axes = std::array::from_fn(|d| {
+        let mut v: Vec<f64> = points.iter().map(|x| x[d]).collect();
+        if v.is_empty() {
+            return Axis { knots: vec![0.0] };
+        }
+        v.sort_by(f64::total_cmp);
+        Axis::quantiles(&v, knots[d] as usize)
+    });
+    Grid { axes }
+}
+
+impl RecordTable {
+    /// Build, adapt and check the table of `study`'s own pump and drive (`[table]` of the
+    /// study): the table, every record's row and the check.
+    pub fn build(study: &Study) -> Result<(RecordTable, TableRun)> {
+        let mut t = RecordTable::place_records(study)?;
+        let (pump, drive) = (&study.pump, &study.drive);
+        let n0 = t.settings.min_realisations;
+        t.add_nodes()?;
+        let mut values = t.simulate_nodes(study, pump, drive, 0, 0..n0)?;
+        t.realisations = t.realisations_needed(&values);
+        t.check_size(study)?;
+        let more = t.simulate_nodes(study, pump, drive, 0, n0..t.realisations)?;
+        values.merge(&more);
+        let exact = t.exact_check(study, pump, drive)?;
+        while t.adapt_round(&values, &exact)? {
+            let from = values.sums.len();
+            let new = t.simulate_all(study, pump, drive, from)?;
+            values.sums.extend(new.sums);
+        }
+        let rows = t.rows_with(study, pump, drive, &values)?;
+        let check = t.report(study, &values, &exact, &rows);
+        Ok((t, TableRun { rows, check }))
+    }
+
+    /// The table of `study` before any node is simulated: the records placed, the first
+    /// grid, the check sample.
+    fn place_records(study: &Study) -> Result<RecordTable> {
+        let set = crate::study::record_study::record_set(study)?;
+        let first = set.records.first().ok_or_else(|| {
+            Error::invalid(
+                &study.path,
+                "study.sea_states",
+                "the record set has no records",
+            )
+        })?;
+        let ts = study.table.clone();
+        let plan = Plan::new(study, first, study.settings.seed, ts.min_realisations)?;
+        let plan = plan.with_drive(&study.drive);
+        let records = place(study, set, &plan, ts.shape)?;
+        let eligible: Vec<usize> = (0..records.len())
+            .filter(|&i| records[i].x.is_some())
+            .collect();
+        let points: Vec<Point> = eligible.iter().filter_map(|&i| records[i].x).collect();
+        let grid = first_grid(&points, ts.initial_knots);
+        let n = check::check_count(eligible.len(), ts.check_share, ts.check_min as usize);
+        let at = |i: usize| records[i].x.map(|x| grid.stencil(&x).cell);
+        let check = check::sample(&eligible, n, study.settings.seed, at);
+        Ok(RecordTable {
+            realisations: ts.min_realisations,
+            settings: ts,
+            plan,
+            records,
+            grid,
+            nodes: Vec::new(),
+            index: BTreeMap::new(),
+            check,
+            refinements: 0,
+            rounds: Vec::new(),
+            flags: Vec::new(),
+        })
+    }
+
+    /// The points of the records the table holds.
+    fn points(&self) -> impl Iterator<Item = &Point> {
+        self.records.iter().filter_map(|r| r.x.as_ref())
+    }
+
+    /// The nodes the grid needs and the table lacks.
+    fn missing_nodes(&self, grid: &Grid) -> Vec<Point> {
+        let cells = grid.active_cells(self.points());
+        let mut nodes = grid.nodes_of(&cells);
+        nodes.retain(|x| !self.index.contains_key(&key_of(x)));
+        nodes
+    }
+
+    /// Build the spectra of the grid's missing nodes (refused above `table.max_nodes`).
+    fn add_nodes(&mut self) -> Result<()> {
+        let new = self.missing_nodes(&self.grid);
+        let total = self.nodes.len() + new.len();
+        if total > self.settings.max_nodes as usize {
+            return Err(Error::value(
+                "table.max_nodes",
+                format!(
+                    "the first grid needs {total} nodes, above the limit of {} (fewer table.initial_knots, or a larger table.max_nodes)",
+                    self.settings.max_nodes
+                ),
+            ));
+        }
+        self.push_nodes(new)
+    }
+
+    /// Build and append the nodes of `points`.
+    fn push_nodes(&mut self, points: Vec<Point>) -> Result<()> {
+        let grid = crate::sea::sea_state::default_grid_hz();
+        let built: Vec<Result<Node>> = points
+            .par_iter()
+            .map(|x| {
+                let (spectrum, tp_s) = family::node_spectrum(x[0], x[1], x[2], &grid)
+                    .map_err(|e| Error::value(node_name(x), e.to_string()).because(e))?;
+                Ok(Node {
+                    x: *x,
+                    spectrum,
+                    tp_s,
+                })
+            })
+            .collect();
+        for n in built {
+            let n = n?;
+            self.index.insert(key_of(&n.x), self.nodes.len());
+            self.nodes.push(n);
+        }
+        Ok(())
+    }
+
+    /// Every realisation of the nodes from index `from` on, in the two passes of the build
+    /// (the pilot's, then the rest), so that sums are added in one order for every design.
+    fn simulate_all(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        from: usize,
+    ) -> Result<NodeValues> {
+        let n0 = self.settings.min_realisations;
+        let mut values = self.simulate_nodes(study, pump, drive, from, 0..n0)?;
+        values.merge(&self.simulate_nodes(study, pump, drive, from, n0..self.realisations)?);
+        Ok(values)
+    }
+
+    /// Realisations `reals` of the nodes from index `from` on, through `pump` and `drive`.
+    fn simulate_nodes(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        from: usize,
+        reals: std::ops::Range<u32>,
+    ) -> Result<NodeValues> {
+        let plan = self.plan.with_drive(drive);
+        let nodes = &self.nodes[from..];
+        let jobs: Vec<(&Spectrum, Body)> = nodes
+            .iter()
+            .map(|n| (&n.spectrum, drive.body(n.tp_s)))
+            .collect();
+        let name = |j: usize| node_name(&nodes[j].x);
+        let sums = simulate_jobs(study, &plan, pump, &jobs, reals, &name)?;
+        Ok(NodeValues { sums })
+    }
+}
+
+impl NodeValues {
+    /// Add `other`'s realisations node by node (the same nodes, further streams).
+    fn merge(&mut self, other: &NodeValues) {
+        for (a, b) in self.sums.iter_mut().zip(&other.sums) {
+            a.merge(b);
+        }
+    }
+
+    /// The mean figures of node `i`.
+    pub fn means(&self, i: usize) -> RecordMeans {
+        self.sums[i].means()
+    }
+
+    /// Nodes held.
+    pub fn len(&self) -> usize {
+        self.sums.len()
+    }
+
+    /// No node.
+    pub fn is_empty(&self) -> bool {
+        self.sums.is_empty()
+    }
+}
+
+impl RecordTable {
+    /// Realisations per node for the flow standard error target, from the pilot's spread:
+    /// the most any node needs, (sd / (target max(q, floor)))^2, within
+    /// `[min_realisations, max_realisations]`.
+    fn realisations_needed(&self, pilot: &NodeValues) -> u32 {
+        let ts = &self.settings;
+        let need = pilot
+            .sums
+            .iter()
+            .map(|s| {
+                let scale =
+                    ts.flow_standard_error * s.means().mean_flow_m3_s.max(ts.flow_floor_m3_s);
+                (s.flow_sd() / scale).powi(2).ceil()
+            })
+            .fold(0.0, f64::max);
+        (need.min(f64::from(ts.max_realisations)) as u32)
+            .clamp(ts.min_realisations, ts.max_realisations)
+    }
+
+    /// The largest relative standard error of the nodes' mean flows.
+    fn standard_error(&self, values: &NodeValues) -> f64 {
+        let floor = self.settings.flow_floor_m3_s;
+        values
+            .sums
+            .iter()
+            .map(|s| s.flow_sd() / f64::from(s.n).sqrt() / s.means().mean_flow_m3_s.max(floor))
+            .fold(0.0, f64::max)
+    }
+
+    /// The solver steps of the table at its realisations (the nodes at their limit, the
+    /// check and the records outside), at most [`crate::config::limits::MAX_STUDY_STEPS`].
+    fn check_size(&self, study: &Study) -> Result<()> {
+        let s = &study.settings;
+        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
+        let jobs = self.settings.max_nodes as usize + self.check.len() + outside;
+        let samples = (s.duration_s / s.dt_s).round() as u64;
+        let steps = (jobs as u64)
+            .saturating_mul(u64::from(self.realisations))
+            .saturating_mul(samples);
+        if steps > crate::config::limits::MAX_STUDY_STEPS {
+            return Err(Error::invalid(
+                &study.path,
+                "table.max_realisations",
+                format!(
+                    "the table would take up to {steps} solver steps ({jobs} nodes and records x {} realisations x {samples} samples), above the limit of {}",
+                    self.realisations,
+                    crate::config::limits::MAX_STUDY_STEPS
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The prepared spectra of records `idx` for `drive`.
+    fn prepare(&self, study: &Study, drive: &Drive, idx: &[usize]) -> Result<Vec<PreparedRecord>> {
+        let set = crate::study::record_study::record_set(study)?;
+        idx.par_iter()
+            .map(|&i| self.plan.prepare_on(study, drive, &set.records[i]))
+            .collect::<Vec<Result<_>>>()
+            .into_iter()
+            .collect()
+    }
+
+    /// Records `idx` simulated exactly on the table's streams through `pump` and `drive`.
+    fn exact(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        idx: &[usize],
+    ) -> Result<Vec<RecordMeans>> {
+        let set = crate::study::record_study::record_set(study)?;
+        let preps = self.prepare(study, drive, idx)?;
+        let plan = self.plan.with_drive(drive);
+        let jobs: Vec<(&Spectrum, Body)> = preps
+            .iter()
+            .map(|p| (&p.spectrum, p.body.clone()))
+            .collect();
+        let name = |j: usize| crate::study::records::record_context(set, &set.records[idx[j]]);
+        let sums = simulate_jobs(study, &plan, pump, &jobs, 0..self.realisations, &name)?;
+        Ok(sums.iter().map(FigureSums::means).collect())
+    }
+
+    /// The check records simulated exactly (the same streams as the nodes).
+    fn exact_check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<Vec<RecordMeans>> {
+        self.exact(study, pump, drive, &self.check)
+    }
+
+    /// The interpolated figures of record `i` from the node `values` (`None` for a record
+    /// the table does not hold: a calm, or a width outside the node family).
+    pub fn interpolate(&self, values: &NodeValues, i: usize) -> Option<RecordMeans> {
+        let x = self.records.get(i)?.x?;
+        let mut m = RecordMeans::default();
+        for (p, w) in self.grid.stencil(&x).corners {
+            let v = values.means(self.index[&key_of(&p)]);
+            m.mean_flow_m3_s += w * v.mean_flow_m3_s;
+            m.mean_power_w += w * v.mean_power_w;
+            m.peak_rod_force_n += w * v.peak_rod_force_n;
+            m.cavitation_share += w * v.cavitation_share;
+        }
+        Some(m)
+    }
+
+    /// The relative flow errors of the check records from the node `values` against
+    /// their `exact` figures.
+    fn check_errors(&self, values: &NodeValues, exact: &[RecordMeans]) -> Vec<f64> {
+        let floor = self.settings.flow_floor_m3_s;
+        self.check
+            .iter()
+            .zip(exact)
+            .map(|(&i, e)| {
+                let t = self.interpolate(values, i).unwrap_or(*e);
+                check::flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor)
+            })
+            .collect()
+    }
+}
+
+/// Cells narrower than this share of their axis's span are not split.
+const MIN_CELL_SHARE: f64 = 1e-3;
+
+impl RecordTable {
+    /// One round of the adaptation on the node `values`: the check's p95; `true` when the
+    /// grid was refined (its new nodes still to simulate), `false` when it passes or a limit
+    /// stops it (noted for the flag).
+    fn adapt_round(&mut self, values: &NodeValues, exact: &[RecordMeans]) -> Result<bool> {
+        let errs = self.check_errors(values, exact);
+        let p95 = ErrorQuantiles::of(&errs).p95;
+        let cells = self.grid.active_cells(self.points()).len();
+        self.rounds.push(RoundFigures {
+            cells,
+            nodes: self.nodes.len(),
+            flow_error_p95: p95,
+        });
+        let ts = &self.settings;
+        if p95 <= ts.flow_error_p95 {
+            return Ok(false);
+        }
+        if self.refinements >= ts.max_refinements {
+            let why = format!(
+                "table.max_refinements = {} rounds reached",
+                ts.max_refinements
+            );
+            self.flags.push(why);
+            return Ok(false);
+        }
+        let Some(grid) = self.refined_grid(values, &errs) else {
+            let why =
+                "no cell of a badly interpolated check record can be split further".to_string();
+            self.flags.push(why);
+            return Ok(false);
+        };
+        let new = self.missing_nodes(&grid);
+        if self.nodes.len() + new.len() > ts.max_nodes as usize {
+            let why = format!(
+                "refining would need {} nodes, above table.max_nodes = {}",
+                self.nodes.len() + new.len(),
+                ts.max_nodes
+            );
+            self.flags.push(why);
+            return Ok(false);
+        }
+        self.grid = grid;
+        self.push_nodes(new)?;
+        self.refinements += 1;
+        Ok(true)
+    }
+
+    /// The grid with the cell of every check record above the error target split once,
+    /// along the axis its flow varies most on (`None`: nothing to split).
+    fn refined_grid(&self, values: &NodeValues, errs: &[f64]) -> Option<Grid> {
+        let target = self.settings.flow_error_p95;
+        let mut splits = BTreeSet::new();
+        for (&i, &e) in self.check.iter().zip(errs) {
+            let Some(x) = self.records[i].x.filter(|_| e > target) else {
+                continue;
+            };
+            let st = self.grid.stencil(&x);
+            if let Some(d) = self.split_axis(values, &st) {
+                splits.insert((d, self.grid.axes[d].knots[st.cell[d]].to_bits()));
+            }
+        }
+        let mut grid = self.grid.clone();
+        let mut any = false;
+        for (d, lo) in splits {
+            let axis = &mut grid.axes[d];
+            let span = axis.knots[axis.knots.len() - 1] - axis.knots[0];
+            if let Some(k) = axis.knots.iter().position(|&v| v.to_bits() == lo) {
+                any |= axis.split(k, MIN_CELL_SHARE * span);
+            }
+        }
+        any.then_some(grid)
+    }
+
+    /// The axis of a cell to split: the one its flow changes most along (relative to its
+    /// mean), among the axes where the cell is still wide enough.
+    fn split_axis(&self, values: &NodeValues, st: &grid::Stencil) -> Option<usize> {
+        let floor = self.settings.flow_floor_m3_s;
+        let q = |p: &Point| values.means(self.index[&key_of(p)]).mean_flow_m3_s;
+        let mean = st.corners.iter().map(|(p, _)| q(p)).sum::<f64>() / st.corners.len() as f64;
+        let mut best: Option<(usize, f64)> = None;
+        for d in 0..grid::DIMS {
+            let kn = &self.grid.axes[d].knots;
+            if kn.len() < 2 {
+                continue;
+            }
+            let (a, b) = (kn[st.cell[d]], kn[st.cell[d] + 1]);
+            let span = kn[kn.len() - 1] - kn[0];
+            if b - a < 2.0 * MIN_CELL_SHARE * span {
+                continue;
+            }
+            let side = |at: f64| {
+                let v: Vec<f64> = st
+                    .corners
+                    .iter()
+                    .filter(|(p, _)| p[d] == at)
+                    .map(|(p, _)| q(p))
+                    .collect();
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            };
+            let score = (side(b) - side(a)).abs() / mean.max(floor) + 1e-9 * (b - a) / span;
+            if best.is_none_or(|(_, s)| score > s) {
+                best = Some((d, score));
+            }
+        }
+        best.map(|b| b.0)
+    }
+
+    /// Every record's row: interpolated from the node `values`, or simulated exactly on
+    /// the table's streams for the records the table does not hold.
+    fn rows_with(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        values: &NodeValues,
+    ) -> Result<Vec<RecordRow>> {
+        let outside: Vec<usize> = (0..self.records.len())
+            .filter(|&i| self.records[i].x.is_none())
+            .collect();
+        let mut exact = self.exact(study, pump, drive, &outside)?.into_iter();
+        let q_min = study.settings.required_min_flow_m3_s;
+        let mut rows = Vec::with_capacity(self.records.len());
+        for (i, r) in self.records.iter().enumerate() {
+            let m = match self.interpolate(values, i) {
+                Some(m) => m,
+                None => exact.next().unwrap_or_default(),
+            };
+            rows.push(r.head.row(&m, q_min));
+        }
+        Ok(rows)
+    }
+}
+
+impl RecordTable {
+    /// `table_check` of a design: its node `values`, its check records' `exact` figures and
+    /// every record's `rows`.
+    fn report(
+        &self,
+        study: &Study,
+        values: &NodeValues,
+        exact: &[RecordMeans],
+        rows: &[RecordRow],
+    ) -> TableCheck {
+        let ts = &self.settings;
+        let q_min = study.settings.required_min_flow_m3_s;
+        let table_rows: Vec<RecordRow> = self.check.iter().map(|&i| rows[i].clone()).collect();
+        let exact_rows: Vec<RecordRow> = self
+            .check
+            .iter()
+            .zip(exact)
+            .map(|(&i, m)| self.records[i].head.row(m, q_min))
+            .collect();
+        let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
+        let (flow_error, availability, tank_volume_m3) =
+            check::compare(&table_rows, &exact_rows, ts.flow_floor_m3_s, q_min, tank);
+        let se = self.standard_error(values);
+        let mut flags = Vec::new();
+        if flow_error.p95 > ts.flow_error_p95 {
+            let why = if self.flags.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", self.flags.join("; "))
+            };
+            flags.push(format!(
+                "p95 flow error {:.4} above the target table.flow_error_p95 = {}{why}",
+                flow_error.p95, ts.flow_error_p95
+            ));
+        }
+        if se > ts.flow_standard_error {
+            flags.push(format!(
+                "standard error of a node's mean flow up to {se:.4}, above the target table.flow_standard_error = {} at table.max_realisations = {}",
+                ts.flow_standard_error, ts.max_realisations
+            ));
+        }
+        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
+        let n = u64::from(self.realisations);
+        let sims = Simulations {
+            nodes: self.nodes.len() as u64 * n,
+            check: self.check.len() as u64 * n,
+            records_outside_table: outside as u64 * n,
+            total: (self.nodes.len() + self.check.len() + outside) as u64 * n,
+            exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
+        };
+        TableCheck {
+            records_checked: self.check.len(),
+            flow_error,
+            flow_error_floor_m3_s: ts.flow_floor_m3_s,
+            flow_error_p95_target: ts.flow_error_p95,
+            availability,
+            tank_volume_m3,
+            passed: flags.is_empty(),
+            flags,
+            shape_axis: ts.shape,
+            cells_built: self.grid.active_cells(self.points()).len(),
+            nodes: self.nodes.len(),
+            knots: std::array::from_fn(|d| self.grid.axes[d].knots.len()),
+            refinements: self.refinements,
+            realisations_per_node: self.realisations,
+            flow_standard_error: StandardError {
+                target: ts.flow_standard_error,
+                reached: se,
+            },
+            records_interpolated: self.records.len() - outside,
+            records_simulated_exactly: outside,
+            simulations: sims,
+            rounds: self.rounds.clone(),
+        }
+    }
+
+    /// The node values of another `pump` and `drive` on this table's fixed grid and streams
+    /// (common random numbers: the same nodes, spectra and streams as every design).
+    pub fn node_values(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<NodeValues> {
+        self.simulate_all(study, pump, drive, 0)
+    }
+
+    /// Every record's row for `pump` and `drive` on the fixed grid and streams (the records
+    /// outside the table simulated exactly on the same streams). With the study's own pump
+    /// and drive this gives the rows [`RecordTable::build`] returned.
+    pub fn evaluate(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<Vec<RecordRow>> {
+        let values = self.node_values(study, pump, drive)?;
+        self.rows_with(study, pump, drive, &values)
+    }
+
+    /// [`RecordTable::evaluate`] with the certifying check of that design (its check
+    /// records simulated exactly on the same streams; the grid is not refined).
+    pub fn check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<TableRun> {
+        let values = self.node_values(study, pump, drive)?;
+        let rows = self.rows_with(study, pump, drive, &values)?;
+        let exact = self.exact_check(study, pump, drive)?;
+        let check = self.report(study, &values, &exact, &rows);
+        Ok(TableRun { rows, check })
+    }
+
+    /// Realisations per node (and per check record).
+    pub fn realisations(&self) -> u32 {
+        self.realisations
+    }
+
+    /// Nodes of the table.
+    pub fn nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The checked records (indices into the study's records, in time order).
+    pub fn checked_records(&self) -> &[usize] {
+        &self.check
+    }
+
+    /// Simulations one [`RecordTable::evaluate`] runs (nodes and records outside the table,
+    /// each times the realisations).
+    pub fn simulations_per_design(&self) -> u64 {
+        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
+        (self.nodes.len() + outside) as u64 * u64::from(self.realisations)
+    }
+}
