@@ -229,6 +229,10 @@ pub(crate) fn record_page(study: &Study, doc: &Value) -> Result<Page, OutputErro
         ],
     )?);
     page.tables.push(month_table(doc)?);
+    if doc.pointer("/table_check").is_some_and(|v| !v.is_null()) {
+        page.tables.push(table_check_table(doc)?);
+        page.warnings.extend(table_flags(doc));
+    }
     if study.outputs.plots {
         page.figures = record_figures();
     }
@@ -301,4 +305,77 @@ fn record_figures() -> Vec<FigureRef> {
     .into_iter()
     .map(|(s, c)| FigureRef::new(s, c))
     .collect()
+}
+
+/// Table mode's check (`/table_check` of the summary): the table against the exact
+/// simulation on the checked records.
+fn table_check_table(doc: &Value) -> Result<Table, OutputError> {
+    let share = Unit::new(100.0, 2, "%");
+    let t = Table::of_pointers(
+        "Table mode: the certifying check (table against exact, the same random streams)",
+        doc,
+        &[
+            ("Records checked", "/table_check/records_checked", COUNT),
+            ("Flow error p50", "/table_check/flow_error/p50", share),
+            ("Flow error p95", "/table_check/flow_error/p95", share),
+            (
+                "Flow error p95 target",
+                "/table_check/flow_error_p95_target",
+                share,
+            ),
+            ("Flow error max", "/table_check/flow_error/max", share),
+            (
+                "Availability, table",
+                "/table_check/availability/table",
+                PERCENT,
+            ),
+            (
+                "Availability, exact",
+                "/table_check/availability/exact",
+                PERCENT,
+            ),
+            (
+                "Tank for 100 %, table",
+                "/table_check/tank_volume_m3/table/p100",
+                M3,
+            ),
+            (
+                "Tank for 100 %, exact",
+                "/table_check/tank_volume_m3/exact/p100",
+                M3,
+            ),
+            ("Cells built", "/table_check/cells_built", COUNT),
+            ("Nodes", "/table_check/nodes", COUNT),
+            (
+                "Realisations per node",
+                "/table_check/realisations_per_node",
+                COUNT,
+            ),
+            ("Simulations run", "/table_check/simulations/total", COUNT),
+            (
+                "Simulations of exact mode",
+                "/table_check/simulations/exact_mode",
+                COUNT,
+            ),
+        ],
+    )?;
+    let passed = doc.pointer("/table_check/passed").and_then(Value::as_bool) == Some(true);
+    Ok(t.note(if passed {
+        "Passed: the p95 flow error and the nodes' standard error meet their targets."
+    } else {
+        "NOT PASSED: see the warnings above; these figures are not certified."
+    }))
+}
+
+/// The warnings of a table check that did not pass.
+fn table_flags(doc: &Value) -> Vec<String> {
+    doc.pointer("/table_check/flags")
+        .and_then(Value::as_array)
+        .map(|a| {
+            a.iter()
+                .filter_map(Value::as_str)
+                .map(|f| format!("Table check not passed: {f}"))
+                .collect()
+        })
+        .unwrap_or_default()
 }

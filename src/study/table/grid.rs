@@ -1,4 +1,4 @@
-//! The table's tensor grid over (Hm0, Te, epsilon_0): knots per axis (first at quantiles of
+//! The table's tensor grid over (Hm0, Te / sqrt(Hm0), epsilon_0): knots per axis (first at quantiles of
 //! the records, so that knots are dense where records are), refined by inserting knots, and
 //! multilinear weights. A cell (a box between neighbouring knots) is built only when a
 //! record lies in it: nodes are the corners of those cells, never of empty ones outside the
@@ -6,10 +6,10 @@
 
 use std::collections::BTreeSet;
 
-/// Dimensions of the grid: Hm0, Te, epsilon_0.
+/// Dimensions of the grid: Hm0, Te / sqrt(Hm0), epsilon_0.
 pub(crate) const DIMS: usize = 3;
 
-/// A point of the grid's space: (Hm0 m, Te s, epsilon_0).
+/// A point of the grid's space: (Hm0 m, Te / sqrt(Hm0) s/m^0.5, epsilon_0).
 pub(crate) type Point = [f64; DIMS];
 
 /// A node's key: the bits of its coordinates (knots are never moved, only inserted).

@@ -59,7 +59,7 @@ const FAMILY_MARGIN: f64 = 0.01;
 #[derive(Debug, Clone, Copy)]
 struct TableRecord {
     head: RowHead,
-    /// Its point (Hm0, spectral Te, epsilon_0); `None`: simulated exactly (a calm, or a
+    /// Its point (Hm0, spectral Te / sqrt(Hm0), epsilon_0); `None`: simulated exactly (a calm, or a
     /// width outside the node family).
     x: Option<Point>,
 }
@@ -72,9 +72,11 @@ struct Node {
     tp_s: f64,
 }
 
-/// What one design gave at every node: the realisations' sums, in node order.
+/// What one design gave at every node, in node order: the sums over the pilot realisations
+/// (which the check compares on) and over all realisations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NodeValues {
+    pilot: Vec<FigureSums>,
     sums: Vec<FigureSums>,
 }
 
@@ -168,11 +170,21 @@ fn violation(what: &str, r: u32, v: impl std::fmt::Display) -> Error {
     )
 }
 
+/// The energy period of point `x` [s]: its period axis is Te / sqrt(Hm0) (a steepness
+/// period: equal values are equally steep seas), so that the corners of a cell stay as steep
+/// as the records in it (a grid over Te itself puts a node at the highest Hm0 with the
+/// shortest Te, a sea no record comes near and too steep to simulate).
+fn te_of(x: &Point) -> f64 {
+    x[1] * x[0].sqrt()
+}
+
 /// The node of point `x`, named in errors.
 fn node_name(x: &Point) -> String {
     format!(
         "table node (Hm0 {:.4} m, Te {:.4} s, epsilon0 {:.4})",
-        x[0], x[1], x[2]
+        x[0],
+        te_of(x),
+        x[2]
     )
 }
 
@@ -235,7 +247,7 @@ fn place(
             let prep = plan.prepare(study, rec).map_err(ctx)?;
             let head = plan.head(study, rec, &prep).map_err(ctx)?;
             let m = &prep.metrics;
-            let x = (m.m0 > 0.0).then_some([m.hm0_m, m.te_s, m.epsilon0]);
+            let x = (m.m0 > 0.0).then(|| [m.hm0_m, m.te_s / m.hm0_m.sqrt(), m.epsilon0]);
             Ok((TableRecord { head, x }, m.epsilon0))
         })
         .collect();
@@ -243,7 +255,10 @@ fn place(
     for p in placed {
         records.push(p?.0);
     }
-    let mut te: Vec<f64> = records.iter().filter_map(|r| r.x.map(|x| x[1])).collect();
+    let mut te: Vec<f64> = records
+        .iter()
+        .filter_map(|r| r.x.as_ref().map(te_of))
+        .collect();
     if te.is_empty() {
         return Ok(records);
     }
@@ -292,19 +307,18 @@ impl RecordTable {
         let (pump, drive) = (&study.pump, &study.drive);
         let n0 = t.settings.min_realisations;
         t.add_nodes()?;
-        let mut values = t.simulate_nodes(study, pump, drive, 0, 0..n0)?;
-        t.realisations = t.realisations_needed(&values);
-        t.check_size(study)?;
-        let more = t.simulate_nodes(study, pump, drive, 0, n0..t.realisations)?;
-        values.merge(&more);
+        // The grid adapts on the pilot realisations, and the check compares on them.
+        let mut pilot = t.simulate_nodes(study, pump, drive, 0, 0..n0)?;
         let exact = t.exact_check(study, pump, drive)?;
-        while t.adapt_round(&values, &exact)? {
-            let from = values.sums.len();
-            let new = t.simulate_all(study, pump, drive, from)?;
-            values.sums.extend(new.sums);
+        while t.adapt_round(&pilot, &exact)? {
+            let from = pilot.len();
+            pilot.extend(t.simulate_nodes(study, pump, drive, from, 0..n0)?);
         }
+        t.realisations = t.realisations_needed(&pilot);
+        t.check_size(study)?;
+        let values = t.top_up(study, pump, drive, pilot)?;
         let rows = t.rows_with(study, pump, drive, &values)?;
-        let check = t.report(study, &values, &exact, &rows);
+        let check = t.report(study, &values, &exact);
         Ok((t, TableRun { rows, check }))
     }
 
@@ -381,7 +395,7 @@ impl RecordTable {
         let built: Vec<Result<Node>> = points
             .par_iter()
             .map(|x| {
-                let (spectrum, tp_s) = family::node_spectrum(x[0], x[1], x[2], &grid)
+                let (spectrum, tp_s) = family::node_spectrum(x[0], te_of(x), x[2], &grid)
                     .map_err(|e| Error::value(node_name(x), e.to_string()).because(e))?;
                 Ok(Node {
                     x: *x,
@@ -398,19 +412,22 @@ impl RecordTable {
         Ok(())
     }
 
-    /// Every realisation of the nodes from index `from` on, in the two passes of the build
-    /// (the pilot's, then the rest), so that sums are added in one order for every design.
-    fn simulate_all(
+    /// The node values from the nodes' `pilot` sums: the realisations after the pilot's
+    /// added node by node.
+    fn top_up(
         &self,
         study: &Study,
         pump: &Pump,
         drive: &Drive,
-        from: usize,
+        pilot: Vec<FigureSums>,
     ) -> Result<NodeValues> {
         let n0 = self.settings.min_realisations;
-        let mut values = self.simulate_nodes(study, pump, drive, from, 0..n0)?;
-        values.merge(&self.simulate_nodes(study, pump, drive, from, n0..self.realisations)?);
-        Ok(values)
+        let more = self.simulate_nodes(study, pump, drive, 0, n0..self.realisations)?;
+        let mut sums = pilot.clone();
+        for (a, b) in sums.iter_mut().zip(&more) {
+            a.merge(b);
+        }
+        Ok(NodeValues { pilot, sums })
     }
 
     /// Realisations `reals` of the nodes from index `from` on, through `pump` and `drive`.
@@ -421,7 +438,7 @@ impl RecordTable {
         drive: &Drive,
         from: usize,
         reals: std::ops::Range<u32>,
-    ) -> Result<NodeValues> {
+    ) -> Result<Vec<FigureSums>> {
         let plan = self.plan.with_drive(drive);
         let nodes = &self.nodes[from..];
         let jobs: Vec<(&Spectrum, Body)> = nodes
@@ -429,19 +446,11 @@ impl RecordTable {
             .map(|n| (&n.spectrum, drive.body(n.tp_s)))
             .collect();
         let name = |j: usize| node_name(&nodes[j].x);
-        let sums = simulate_jobs(study, &plan, pump, &jobs, reals, &name)?;
-        Ok(NodeValues { sums })
+        simulate_jobs(study, &plan, pump, &jobs, reals, &name)
     }
 }
 
 impl NodeValues {
-    /// Add `other`'s realisations node by node (the same nodes, further streams).
-    fn merge(&mut self, other: &NodeValues) {
-        for (a, b) in self.sums.iter_mut().zip(&other.sums) {
-            a.merge(b);
-        }
-    }
-
     /// The mean figures of node `i`.
     pub fn means(&self, i: usize) -> RecordMeans {
         self.sums[i].means()
@@ -462,10 +471,9 @@ impl RecordTable {
     /// Realisations per node for the flow standard error target, from the pilot's spread:
     /// the most any node needs, (sd / (target max(q, floor)))^2, within
     /// `[min_realisations, max_realisations]`.
-    fn realisations_needed(&self, pilot: &NodeValues) -> u32 {
+    fn realisations_needed(&self, pilot: &[FigureSums]) -> u32 {
         let ts = &self.settings;
         let need = pilot
-            .sums
             .iter()
             .map(|s| {
                 let scale =
@@ -528,6 +536,7 @@ impl RecordTable {
         pump: &Pump,
         drive: &Drive,
         idx: &[usize],
+        reals: u32,
     ) -> Result<Vec<RecordMeans>> {
         let set = crate::study::record_study::record_set(study)?;
         let preps = self.prepare(study, drive, idx)?;
@@ -537,22 +546,33 @@ impl RecordTable {
             .map(|p| (&p.spectrum, p.body.clone()))
             .collect();
         let name = |j: usize| crate::study::records::record_context(set, &set.records[idx[j]]);
-        let sums = simulate_jobs(study, &plan, pump, &jobs, 0..self.realisations, &name)?;
+        let sums = simulate_jobs(study, &plan, pump, &jobs, 0..reals, &name)?;
         Ok(sums.iter().map(FigureSums::means).collect())
     }
 
-    /// The check records simulated exactly (the same streams as the nodes).
+    /// The check records simulated exactly on the nodes' pilot streams.
     fn exact_check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<Vec<RecordMeans>> {
-        self.exact(study, pump, drive, &self.check)
+        self.exact(
+            study,
+            pump,
+            drive,
+            &self.check,
+            self.settings.min_realisations,
+        )
     }
 
     /// The interpolated figures of record `i` from the node `values` (`None` for a record
     /// the table does not hold: a calm, or a width outside the node family).
     pub fn interpolate(&self, values: &NodeValues, i: usize) -> Option<RecordMeans> {
+        self.interpolate_sums(&values.sums, i)
+    }
+
+    /// [`RecordTable::interpolate`] from the nodes' `sums`.
+    fn interpolate_sums(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
         let x = self.records.get(i)?.x?;
         let mut m = RecordMeans::default();
         for (p, w) in self.grid.stencil(&x).corners {
-            let v = values.means(self.index[&key_of(&p)]);
+            let v = sums[self.index[&key_of(&p)]].means();
             m.mean_flow_m3_s += w * v.mean_flow_m3_s;
             m.mean_power_w += w * v.mean_power_w;
             m.peak_rod_force_n += w * v.peak_rod_force_n;
@@ -563,18 +583,22 @@ impl RecordTable {
 
     /// The relative flow errors of the check records from the node `values` against
     /// their `exact` figures.
-    fn check_errors(&self, values: &NodeValues, exact: &[RecordMeans]) -> Vec<f64> {
+    fn check_errors(&self, pilot: &[FigureSums], exact: &[RecordMeans]) -> Vec<f64> {
         let floor = self.settings.flow_floor_m3_s;
         self.check
             .iter()
             .zip(exact)
             .map(|(&i, e)| {
-                let t = self.interpolate(values, i).unwrap_or(*e);
+                let t = self.interpolate_sums(pilot, i).unwrap_or(*e);
                 check::flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor)
             })
             .collect()
     }
 }
+
+/// A refinement round that leaves the p95 flow error above this share of the previous
+/// round's stops the adaptation (splitting cells no longer reduces the error).
+const STALL_SHARE: f64 = 0.9;
 
 /// Cells narrower than this share of their axis's span are not split.
 const MIN_CELL_SHARE: f64 = 1e-3;
@@ -583,8 +607,8 @@ impl RecordTable {
     /// One round of the adaptation on the node `values`: the check's p95; `true` when the
     /// grid was refined (its new nodes still to simulate), `false` when it passes or a limit
     /// stops it (noted for the flag).
-    fn adapt_round(&mut self, values: &NodeValues, exact: &[RecordMeans]) -> Result<bool> {
-        let errs = self.check_errors(values, exact);
+    fn adapt_round(&mut self, pilot: &[FigureSums], exact: &[RecordMeans]) -> Result<bool> {
+        let errs = self.check_errors(pilot, exact);
         let p95 = ErrorQuantiles::of(&errs).p95;
         let cells = self.grid.active_cells(self.points()).len();
         self.rounds.push(RoundFigures {
@@ -596,6 +620,16 @@ impl RecordTable {
         if p95 <= ts.flow_error_p95 {
             return Ok(false);
         }
+        if let Some(prev) = self.rounds.iter().rev().nth(1).map(|r| r.flow_error_p95) {
+            if p95 > STALL_SHARE * prev {
+                let why = format!(
+                    "refinement stalled: the last round took the p95 from {prev:.4} to {p95:.4} (less than {:.0} % better; the rest is not interpolation error: the node family's shape or Monte Carlo noise)",
+                    100.0 * (1.0 - STALL_SHARE)
+                );
+                self.flags.push(why);
+                return Ok(false);
+            }
+        }
         if self.refinements >= ts.max_refinements {
             let why = format!(
                 "table.max_refinements = {} rounds reached",
@@ -604,7 +638,7 @@ impl RecordTable {
             self.flags.push(why);
             return Ok(false);
         }
-        let Some(grid) = self.refined_grid(values, &errs) else {
+        let Some(grid) = self.refined_grid(pilot, &errs) else {
             let why =
                 "no cell of a badly interpolated check record can be split further".to_string();
             self.flags.push(why);
@@ -628,7 +662,7 @@ impl RecordTable {
 
     /// The grid with the cell of every check record above the error target split once,
     /// along the axis its flow varies most on (`None`: nothing to split).
-    fn refined_grid(&self, values: &NodeValues, errs: &[f64]) -> Option<Grid> {
+    fn refined_grid(&self, pilot: &[FigureSums], errs: &[f64]) -> Option<Grid> {
         let target = self.settings.flow_error_p95;
         let mut splits = BTreeSet::new();
         for (&i, &e) in self.check.iter().zip(errs) {
@@ -636,7 +670,7 @@ impl RecordTable {
                 continue;
             };
             let st = self.grid.stencil(&x);
-            if let Some(d) = self.split_axis(values, &st) {
+            if let Some(d) = self.split_axis(pilot, &st) {
                 splits.insert((d, self.grid.axes[d].knots[st.cell[d]].to_bits()));
             }
         }
@@ -654,9 +688,9 @@ impl RecordTable {
 
     /// The axis of a cell to split: the one its flow changes most along (relative to its
     /// mean), among the axes where the cell is still wide enough.
-    fn split_axis(&self, values: &NodeValues, st: &grid::Stencil) -> Option<usize> {
+    fn split_axis(&self, pilot: &[FigureSums], st: &grid::Stencil) -> Option<usize> {
         let floor = self.settings.flow_floor_m3_s;
-        let q = |p: &Point| values.means(self.index[&key_of(p)]).mean_flow_m3_s;
+        let q = |p: &Point| pilot[self.index[&key_of(p)]].means().mean_flow_m3_s;
         let mean = st.corners.iter().map(|(p, _)| q(p)).sum::<f64>() / st.corners.len() as f64;
         let mut best: Option<(usize, f64)> = None;
         for d in 0..grid::DIMS {
@@ -698,7 +732,9 @@ impl RecordTable {
         let outside: Vec<usize> = (0..self.records.len())
             .filter(|&i| self.records[i].x.is_none())
             .collect();
-        let mut exact = self.exact(study, pump, drive, &outside)?.into_iter();
+        let mut exact = self
+            .exact(study, pump, drive, &outside, self.realisations)?
+            .into_iter();
         let q_min = study.settings.required_min_flow_m3_s;
         let mut rows = Vec::with_capacity(self.records.len());
         for (i, r) in self.records.iter().enumerate() {
@@ -715,22 +751,21 @@ impl RecordTable {
 impl RecordTable {
     /// `table_check` of a design: its node `values`, its check records' `exact` figures and
     /// every record's `rows`.
-    fn report(
-        &self,
-        study: &Study,
-        values: &NodeValues,
-        exact: &[RecordMeans],
-        rows: &[RecordRow],
-    ) -> TableCheck {
+    fn report(&self, study: &Study, values: &NodeValues, exact: &[RecordMeans]) -> TableCheck {
         let ts = &self.settings;
         let q_min = study.settings.required_min_flow_m3_s;
-        let table_rows: Vec<RecordRow> = self.check.iter().map(|&i| rows[i].clone()).collect();
-        let exact_rows: Vec<RecordRow> = self
-            .check
-            .iter()
-            .zip(exact)
-            .map(|(&i, m)| self.records[i].head.row(m, q_min))
-            .collect();
+        let rows_of = |means: &mut dyn Iterator<Item = (usize, RecordMeans)>| -> Vec<RecordRow> {
+            means
+                .map(|(i, m)| self.records[i].head.row(&m, q_min))
+                .collect()
+        };
+        let pairs = self.check.iter().zip(exact);
+        let table_rows = rows_of(
+            &mut pairs
+                .clone()
+                .map(|(&i, e)| (i, self.interpolate_sums(&values.pilot, i).unwrap_or(*e))),
+        );
+        let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =
             check::compare(&table_rows, &exact_rows, ts.flow_floor_m3_s, q_min, tank);
@@ -749,17 +784,18 @@ impl RecordTable {
         }
         if se > ts.flow_standard_error {
             flags.push(format!(
-                "standard error of a node's mean flow up to {se:.4}, above the target table.flow_standard_error = {} at table.max_realisations = {}",
-                ts.flow_standard_error, ts.max_realisations
+                "standard error of a node's mean flow up to {se:.4} at {} realisations, above the target table.flow_standard_error = {} (table.max_realisations = {})",
+                self.realisations, ts.flow_standard_error, ts.max_realisations
             ));
         }
         let outside = self.records.iter().filter(|r| r.x.is_none()).count();
         let n = u64::from(self.realisations);
         let sims = Simulations {
             nodes: self.nodes.len() as u64 * n,
-            check: self.check.len() as u64 * n,
+            check: self.check.len() as u64 * u64::from(ts.min_realisations),
             records_outside_table: outside as u64 * n,
-            total: (self.nodes.len() + self.check.len() + outside) as u64 * n,
+            total: (self.nodes.len() + outside) as u64 * n
+                + self.check.len() as u64 * u64::from(ts.min_realisations),
             exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
         };
         TableCheck {
@@ -791,7 +827,9 @@ impl RecordTable {
     /// The node values of another `pump` and `drive` on this table's fixed grid and streams
     /// (common random numbers: the same nodes, spectra and streams as every design).
     pub fn node_values(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<NodeValues> {
-        self.simulate_all(study, pump, drive, 0)
+        let n0 = self.settings.min_realisations;
+        let pilot = self.simulate_nodes(study, pump, drive, 0, 0..n0)?;
+        self.top_up(study, pump, drive, pilot)
     }
 
     /// Every record's row for `pump` and `drive` on the fixed grid and streams (the records
@@ -808,7 +846,7 @@ impl RecordTable {
         let values = self.node_values(study, pump, drive)?;
         let rows = self.rows_with(study, pump, drive, &values)?;
         let exact = self.exact_check(study, pump, drive)?;
-        let check = self.report(study, &values, &exact, &rows);
+        let check = self.report(study, &values, &exact);
         Ok(TableRun { rows, check })
     }
 

@@ -39,7 +39,7 @@ pub enum ShapeAxis {
 #[serde(deny_unknown_fields)]
 pub struct TableSection {
     /// Target Monte Carlo standard error of a node's mean flow, relative to
-    /// max(flow, `flow_floor_m3_s`) (default 0.01).
+    /// max(flow, `flow_floor_m3_s`) (default 0.02).
     pub flow_standard_error: Option<f64>,
     /// Target p95 of the relative flow error on the check records (default 0.01).
     pub flow_error_p95: Option<f64>,
@@ -136,7 +136,7 @@ impl TableSettings {
         Ok(TableSettings {
             flow_standard_error: c.range(
                 "table.flow_standard_error",
-                t.flow_standard_error.unwrap_or(0.01),
+                t.flow_standard_error.unwrap_or(0.02),
                 SHARE,
             )?,
             flow_error_p95: c.range(
