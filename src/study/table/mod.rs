@@ -255,18 +255,23 @@ fn place(
     for p in placed {
         records.push(p?.0);
     }
-    let mut te: Vec<f64> = records
-        .iter()
-        .filter_map(|r| r.x.as_ref().map(te_of))
-        .collect();
-    if te.is_empty() {
+    let pts: Vec<Point> = records.iter().filter_map(|r| r.x).collect();
+    if pts.is_empty() {
         return Ok(records);
     }
     // The family's range moves with the peak period on the grid: the range common to the
-    // records' shortest and longest Te holds at every node between them.
+    // shortest and longest Te any node can have (corners of the records' box in Hm0 and
+    // Te / sqrt(Hm0)) holds at every node.
+    let span = |d: usize| {
+        let v = pts.iter().map(|x| x[d]);
+        (
+            v.clone().fold(f64::INFINITY, f64::min),
+            v.fold(0.0, f64::max),
+        )
+    };
+    let ((h0, h1), (s0, s1)) = (span(0), span(1));
     let grid = crate::sea::sea_state::default_grid_hz();
-    te.sort_by(f64::total_cmp);
-    let (a, b) = (te[0] / 0.857_2, te[te.len() - 1] / 0.857_2);
+    let (a, b) = (s0 * h0.sqrt() / 0.857_2, s1 * h1.sqrt() / 0.857_2);
     let (lo_a, hi_a) = family::epsilon0_range(a, &grid)?;
     let (lo_b, hi_b) = family::epsilon0_range(b, &grid)?;
     let (lo, hi) = (lo_a.max(lo_b), hi_a.min(hi_b));
