@@ -104,7 +104,7 @@ fn the_table_api_gives_the_same_rows_and_follows_another_design() {
     let mut params = st.pump.params.clone();
     params.orifice_diameter_m *= 1.25;
     let p0 = &st.pump;
-    let other = wavepump::pump::Pump::new(params, p0.fluid.clone(), p0.heads, p0.effects.clone());
+    let other = wavepump::pump::Pump::new(params, p0.fluid.clone(), p0.heads, p0.effects);
     let checked = table.check(&st, &other, &st.drive).unwrap();
     let (q0, q1): (f64, f64) = (
         run.rows.iter().map(|r| r.mean_flow_m3_s).sum(),

@@ -15,7 +15,7 @@ use crate::pump::Pump;
 use crate::sea::SeaStateSet;
 use crate::solve::stepper::DriveTerms;
 use crate::study::iec::IecBins;
-use crate::study::table::{Evaluation, TableSection, TableSettings};
+use crate::study::table_settings::{Evaluation, TableSection, TableSettings};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

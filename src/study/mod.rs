@@ -11,7 +11,8 @@
 //! * [`records`] — record-by-record evaluation of `[[records]]` sea-state files;
 //!   [`continuity`] (availability, shortfall episodes, the shore tank), [`iec`] (IEC TS
 //!   62600-100 matrices as MHKiT), [`record_study`] (the record study's figures and files);
-//!   [`table`] (table mode: a certified transfer table per design).
+//!   [`table`] (table mode: a certified transfer table per design; its keys in
+//!   [`table_settings`]).
 
 pub mod config;
 pub mod continuity;
@@ -26,6 +27,7 @@ pub mod run;
 pub mod shard;
 pub mod summary;
 pub mod table;
+pub mod table_settings;
 pub mod transfer;
 
 pub use config::{load_study, Study};

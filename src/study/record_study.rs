@@ -16,7 +16,8 @@ use crate::study::continuity::{
 };
 use crate::study::iec::{matrices, IecMatrices};
 use crate::study::records::{evaluate_records, RecordFigures, RecordRow};
-use crate::study::table::{Evaluation, RecordTable, TableCheck};
+use crate::study::table::{RecordTable, TableCheck};
+use crate::study::table_settings::Evaluation;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

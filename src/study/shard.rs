@@ -979,7 +979,7 @@ fn merged_scatter(study: &Study, stats: &[RealisationStats], wall_s: f64) -> Res
 /// Table mode is not sharded: its grid adapts to every record's parameters and to the
 /// check's errors over the whole record, so no shard can build its part alone.
 fn refuse_table_mode(study: &Study) -> Result<()> {
-    if study.evaluation == crate::study::table::Evaluation::Table {
+    if study.evaluation == crate::study::table_settings::Evaluation::Table {
         return Err(Error::invalid(
             &study.path,
             "study.evaluation",

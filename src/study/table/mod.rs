@@ -24,10 +24,9 @@
 pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
-pub mod settings;
 
+pub use crate::study::table_settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 pub use check::{ErrorQuantiles, TableExact};
-pub use settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 
 use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
@@ -330,7 +329,7 @@ impl RecordTable {
     /// The table of `study` before any node is simulated: the records placed, the first
     /// grid, the check sample.
     fn place_records(study: &Study) -> Result<RecordTable> {
-        let set = crate::study::record_study::record_set(study)?;
+        let set = records_of(study)?;
         let first = set.records.first().ok_or_else(|| {
             Error::invalid(
                 &study.path,
@@ -526,7 +525,7 @@ impl RecordTable {
 
     /// The prepared spectra of records `idx` for `drive`.
     fn prepare(&self, study: &Study, drive: &Drive, idx: &[usize]) -> Result<Vec<PreparedRecord>> {
-        let set = crate::study::record_study::record_set(study)?;
+        let set = records_of(study)?;
         idx.par_iter()
             .map(|&i| self.plan.prepare_on(study, drive, &set.records[i]))
             .collect::<Vec<Result<_>>>()
@@ -543,7 +542,7 @@ impl RecordTable {
         idx: &[usize],
         reals: u32,
     ) -> Result<Vec<RecordMeans>> {
-        let set = crate::study::record_study::record_set(study)?;
+        let set = records_of(study)?;
         let preps = self.prepare(study, drive, idx)?;
         let plan = self.plan.with_drive(drive);
         let jobs: Vec<(&Spectrum, Body)> = preps
@@ -876,4 +875,16 @@ impl RecordTable {
         let outside = self.records.iter().filter(|r| r.x.is_none()).count();
         (self.nodes.len() + outside) as u64 * u64::from(self.realisations)
     }
+}
+
+/// The record set of a study (table mode is refused for scatter studies when the study is
+/// read; this names it again for an API caller).
+fn records_of(study: &Study) -> Result<&RecordSet> {
+    study.sea_states.records.as_ref().ok_or_else(|| {
+        Error::invalid(
+            &study.path,
+            "study.evaluation",
+            "a table is built over the records of a record study, and this study has none",
+        )
+    })
 }
