@@ -26,7 +26,11 @@ flow_duration.csv, shortfall_episodes.csv, monthly.csv, iec_*.csv, summary.json 
 shortfall episodes, shore tank, months) and the plots record_flow, flow_duration, tank_level,
 shortfall_durations, monthly_availability.
 Both write DIR/report.html (the figures, plots and inputs on one page) and the manifest
-.wavepump-manifest.json. DIR defaults to out/<study name>.")]
+.wavepump-manifest.json. DIR defaults to out/<study name>.
+A record study with [study] evaluation = \"table\" interpolates every record from a certified
+transfer table over (Hm0, Te, spectral width) and reports its check in summary.json
+(table_check); a check that does not pass is flagged and exits 2 with the outputs written
+(docs/study.md, \"Table mode\"). Table mode cannot be sharded.")]
 pub struct StudyArgs {
     /// The study file (TOML; see docs/study.md).
     pub study: PathBuf,
