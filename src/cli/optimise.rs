@@ -8,7 +8,7 @@ use wavepump::error::Error;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
     optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem, Optimum,
-    ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
+    PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
 };
 use wavepump::report::OutputFolder;
 use wavepump::study::{load_study, Study};
@@ -79,12 +79,18 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         let model = RecordModel::new(&study, 0, 1)
             .with_context(|| format!("{}: checking the records", args.study.display()))?;
         let per_design = model.simulations_per_design();
-        solve(&args, &study, spec, model, per_design, (&out, folder), t0)
+        let problem = PumpDesignProblem::new(spec, model)
+            .with_flow_noise()
+            .with_context(|| {
+                format!("{}: the pilot run for the flow noise", args.study.display())
+            })?;
+        solve(&args, &study, problem, per_design, (&out, folder), t0)
     } else {
         let model = MonteCarloModel::new(&study, 0, 1)
             .with_context(|| format!("{}: building the excitation", args.study.display()))?;
         let per_design = model.simulations_per_design();
-        solve(&args, &study, spec, model, per_design, (&out, folder), t0)
+        let problem = PumpDesignProblem::new(spec, model);
+        solve(&args, &study, problem, per_design, (&out, folder), t0)
     }
 }
 
@@ -92,8 +98,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
 fn solve<M: DesignModel>(
     args: &OptimiseArgs,
     study: &Study,
-    spec: ProblemSpec,
-    model: M,
+    problem: PumpDesignProblem<M>,
     per_design: usize,
     (out, folder): (&std::path::Path, OutputFolder),
     t0: Instant,
@@ -101,11 +106,10 @@ fn solve<M: DesignModel>(
     eprintln!(
         "optimise {}: {} variables, {} simulations per design, set up in {:.2} s",
         study.name,
-        spec.variables.len(),
+        problem.spec.variables.len(),
         per_design,
         t0.elapsed().as_secs_f64()
     );
-    let problem = PumpDesignProblem::new(spec, model);
     let names = problem.variables();
     let choice = match args.solver {
         SolverArg::Sqp => SolverChoice::Sqp,
@@ -149,7 +153,28 @@ fn solve<M: DesignModel>(
         t0.elapsed().as_secs_f64(),
         out.display()
     );
-    Ok(())
+    check_passed(&report, out)
+}
+
+/// The run fails (after writing its outputs) when the optimum fails its out-of-sample check:
+/// a violated constraint or a run that fails its physical checks on the fresh waves.
+fn check_passed(report: &Optimum, out: &std::path::Path) -> anyhow::Result<()> {
+    let Some(oos) = report.out_of_sample.as_ref().filter(|o| !o.passed()) else {
+        return Ok(());
+    };
+    let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
+    anyhow::bail!(
+        "the optimum fails its out-of-sample check (seed + {}, {} x realisations): violated [{}]{}; \
+         see out_of_sample in {} (a `confidence` on the record constraints, more realisations or \
+         longer records: docs/optimise.md)",
+        oos.seed_offset,
+        oos.realisation_factor,
+        names.join(", "),
+        oos.physics_violation
+            .as_ref()
+            .map_or(String::new(), |v| format!("; a run fails its physical checks: {v}")),
+        out.join("optimum.json").display()
+    )
 }
 
 /// The record figures of a design: availability and the tank.
@@ -206,6 +231,24 @@ fn print_summary(report: &Optimum) {
             c.objective_per_unit_limit
                 .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
         );
+        if let Some(u) = &c.uncertainty {
+            println!(
+                "  {:<18} statistic {:.5e}, standard error {}, bound held {:.5e}",
+                "",
+                u.statistic,
+                u.standard_error
+                    .map_or("-".into(), |se| format!("{se:.3e}")),
+                u.bound
+            );
+        }
+    }
+    if let Some(n) = &report.flow_noise {
+        println!(
+            "  flow noise: {:.2} % per realisation (pooled over {} records, {} degrees of freedom)",
+            100.0 * n.relative_sd,
+            n.records_pooled,
+            n.degrees_of_freedom
+        );
     }
     if let Some(r) = &report.records {
         print_record_figures("  ", r);
@@ -227,10 +270,29 @@ fn print_summary(report: &Optimum) {
         );
         for c in &oos.constraints {
             println!(
-                "    {:<18} margin {:+.4e} {}",
+                "    {:<18} value {:.5e} {} {:.5e}  margin {:+.4e} {}{}  {}",
                 c.kind.name(),
+                c.value,
+                c.sense.symbol(),
+                c.limit,
                 c.margin,
-                c.unit
+                c.unit,
+                c.uncertainty
+                    .and_then(|u| u.standard_error)
+                    .map_or(String::new(), |se| format!("  (standard error {se:.3e})")),
+                if oos.violated.contains(&c.kind) {
+                    "FAIL"
+                } else {
+                    "pass"
+                }
+            );
+        }
+        if let Some(rc) = &oos.records_check {
+            println!(
+                "    verified on all {} records x {} realisations: {}",
+                rc.records_checked,
+                rc.realisations_per_record,
+                if rc.passed { "passed" } else { "FAILED" }
             );
         }
         if let Some(r) = &oos.records {

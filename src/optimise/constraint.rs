@@ -13,6 +13,7 @@ pub mod records;
 pub mod sea_states;
 pub mod structure;
 
+use super::confidence::Allowance;
 use super::context::StudyContext;
 use super::design::{FloatShape, SeaStateMetrics};
 use crate::config::Checker;
@@ -195,6 +196,11 @@ pub(crate) trait ConstraintLaw: std::fmt::Debug + Send + Sync {
     fn check_study(&self, _ck: &Checker<'_>, _study: &StudyContext<'_>) -> Result<()> {
         Ok(())
     }
+    /// How the bound is set back from the statistic for its Monte Carlo noise (record
+    /// constraints with `confidence` or `margin`, [`super::confidence`]); most have none.
+    fn allowance(&self) -> Option<Allowance> {
+        None
+    }
 }
 
 /// A switched-on constraint, built when `[optimise.constraints]` is checked.
@@ -226,6 +232,11 @@ impl Constraint {
     /// The raw statistic of a design.
     pub(crate) fn value(&self, design: &dyn DesignFigures) -> f64 {
         self.0.value(design)
+    }
+
+    /// How its bound is set back from its statistic (`None`: the statistic itself).
+    pub(crate) fn allowance(&self) -> Option<Allowance> {
+        self.0.allowance()
     }
 
     /// Check what the constraint needs of the study around it.
@@ -326,10 +337,10 @@ impl ConstraintsSection {
             out.push(s.constraint());
         }
         if let Some(a) = self.availability.as_ref().filter(|a| a.enabled) {
-            out.push(a.constraint());
+            out.push(a.constraint(ck)?);
         }
         if let Some(t) = self.tank.as_ref().filter(|t| t.enabled) {
-            out.extend(t.constraints());
+            out.extend(t.constraints(ck)?);
         }
         out.extend(
             self.volumetric_efficiency_min

@@ -7,6 +7,7 @@
 //! See `docs/optimise.md`.
 
 pub mod analytic;
+pub mod confidence;
 pub mod constraint;
 pub mod context;
 pub mod design;
@@ -20,12 +21,13 @@ pub mod run;
 pub mod spec;
 pub mod sqp;
 
+pub use confidence::{Allowance, FlowNoise, Uncertainty};
 pub use constraint::{Constraint, ConstraintInfo, ConstraintKind, ConstraintsSection, Sense};
 pub use context::StudyContext;
 pub use design::{Design, DesignVariable, FloatShape, SeaStateMetrics};
 pub use page::write_report_page;
 pub use problem::{
-    Assessment, CostTerm, DesignModel, DesignProblem, Evaluation, PumpDesignProblem,
+    Assessment, Bounds, CostTerm, DesignModel, DesignProblem, Evaluation, PumpDesignProblem,
     RecordContinuity, RecordFigures,
 };
 pub use records::RecordModel;

@@ -89,9 +89,15 @@ impl DesignModel for MonteCarloModel {
         self.run(&design.pump, &set, &bodies)
     }
     fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
-        MonteCarloModel::new(&self.study, seed_offset, factor)
-            .ok()
-            .map(|m| Box::new(m) as Box<dyn DesignModel>)
+        self.fresh_checked(seed_offset, factor).ok().flatten()
+    }
+    fn fresh_checked(
+        &self,
+        seed_offset: u64,
+        factor: usize,
+    ) -> Result<Option<Box<dyn DesignModel>>> {
+        let m = MonteCarloModel::new(&self.study, seed_offset, factor)?;
+        Ok(Some(Box::new(m) as Box<dyn DesignModel>))
     }
 }
 

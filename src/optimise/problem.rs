@@ -5,7 +5,8 @@
 //! Carlo study, a record study, or the closed-form sinusoid of [`super::analytic`]), so the
 //! percentiles, the sea-state weighting and the scaling are shared by every model.
 
-use super::constraint::{Basis, ConstraintInfo, DesignFigures};
+use super::confidence::{standard_error, FlowNoise, Uncertainty, REPLICATES};
+use super::constraint::{Basis, Constraint, ConstraintInfo, DesignFigures};
 use super::design::{mean, swept_volume_m3, Design, DesignVariable, FloatShape, SeaStateMetrics};
 use super::spec::{ObjectiveKind, ProblemSpec};
 use crate::pump::PumpParams;
@@ -84,6 +85,31 @@ pub trait DesignModel: Sync {
     fn records(&self) -> Option<RecordContinuity> {
         None
     }
+    /// The noise of a record's flow for the constraints with a stated confidence, estimated
+    /// once (a pilot run, [`super::RecordModel::with_flow_noise`]); `None`: pooled from each
+    /// design's own realisations (two or more per record), or none.
+    fn flow_noise(&self) -> Option<FlowNoise> {
+        None
+    }
+    /// The same model with fresh random numbers, as [`DesignModel::fresh`], with the error
+    /// that kept it from being built (a record whose fresh realisations cannot be drawn).
+    fn fresh_checked(
+        &self,
+        seed_offset: u64,
+        factor: usize,
+    ) -> crate::error::Result<Option<Box<dyn DesignModel>>> {
+        Ok(self.fresh(seed_offset, factor))
+    }
+}
+
+/// Whether [`PumpDesignProblem::assess_with`] holds a constraint's bound (its statistic set
+/// back by its allowance, [`super::confidence`]) or its plain statistic to the limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bounds {
+    /// The solvers' view: `statistic - allowance >= limit` (`+` for `<=`).
+    Applied,
+    /// The out-of-sample check's: the statistic itself against the limit.
+    Plain,
 }
 
 /// Result of one design evaluation.
@@ -93,13 +119,22 @@ pub struct Evaluation {
     pub objective: f64,
     /// Scaled g_i(x) <= 0.
     pub constraints: Vec<f64>,
-    /// Raw statistic of each constraint (compare with [`ConstraintInfo::limit`]).
+    /// The value held to each constraint's limit (compare with [`ConstraintInfo::limit`]):
+    /// its raw statistic, or with [`Bounds::Applied`] and an allowance, the bound.
     pub values: Vec<f64>,
+    /// Each constraint's statistic, standard error and bound when it has an allowance
+    /// (`confidence` or `margin`), in the order of `values`.
+    #[serde(skip_serializing_if = "no_uncertainty")]
+    pub uncertainty: Vec<Option<Uncertainty>>,
     /// The first run of the design that fails its physical checks (energy balance, stroke,
     /// delivered within swept volume), with its sea state and realisation: such a design is
     /// infeasible whatever its constraints.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub violation: Option<String>,
+}
+
+fn no_uncertainty(u: &[Option<Uncertainty>]) -> bool {
+    u.iter().all(Option::is_none)
 }
 
 impl Evaluation {
@@ -187,23 +222,33 @@ impl<M: DesignModel> PumpDesignProblem<M> {
     }
 
     /// Design x on `model` (the problem's own, or the out-of-sample check's): its evaluation,
-    /// a record model's continuity figures and the terms of its cost.
+    /// a record model's continuity figures and the terms of its cost; the constraints'
+    /// bounds applied ([`Bounds::Applied`]).
     pub fn assess_on(&self, model: &dyn DesignModel, x: &[f64]) -> Assessment {
+        self.assess_with(model, x, Bounds::Applied)
+    }
+
+    /// [`PumpDesignProblem::assess_on`] with the bounds applied or not.
+    pub fn assess_with(&self, model: &dyn DesignModel, x: &[f64], bounds: Bounds) -> Assessment {
         let d = self.design_of(x);
         let metrics = model.design_metrics(&d);
         let records = model.records();
         let stats = DesignStats::new(&d, &metrics, records);
         let info = constraint_info(&self.spec, &self.model);
-        let values: Vec<f64> = self
+        let noise = self.noise_for(model, &metrics);
+        let judged: Vec<(f64, Option<Uncertainty>)> = self
             .spec
             .constraints
             .iter()
-            .map(|c| c.value(&stats))
+            .zip(&info)
+            .map(|(c, ci)| judge(c, ci, &stats, noise.as_ref(), bounds))
             .collect();
+        let values: Vec<f64> = judged.iter().map(|j| j.0).collect();
         let evaluation = Evaluation {
             objective: stats.objective(&self.spec),
             constraints: info.iter().zip(&values).map(|(ci, v)| ci.g(*v)).collect(),
             values,
+            uncertainty: judged.iter().map(|j| j.1).collect(),
             violation: metrics.iter().find_map(|m| m.violation.clone()),
         };
         let cost = if self.spec.objective == ObjectiveKind::MinimiseCost {
@@ -215,8 +260,71 @@ impl<M: DesignModel> PumpDesignProblem<M> {
             evaluation,
             records: records.map(|c| RecordFigures::of(&stats.flows, &stats.weights, &c)),
             cost,
+            noise,
+            runs: (metrics.len(), counts_least(&metrics)),
         }
     }
+
+    /// The flow noise for the allowances on `model`: its own estimate, else pooled from the
+    /// design's realisations, else the problem model's (`None` when no constraint has an
+    /// allowance, or nothing to estimate it from).
+    fn noise_for(&self, model: &dyn DesignModel, metrics: &[SeaStateMetrics]) -> Option<FlowNoise> {
+        if !self
+            .spec
+            .constraints
+            .iter()
+            .any(|c| c.allowance().is_some())
+        {
+            return None;
+        }
+        let q_ref = model.records()?.required_min_flow_m3_s;
+        model
+            .flow_noise()
+            .or_else(|| FlowNoise::pooled(metrics, q_ref))
+            .or_else(|| self.model.flow_noise())
+    }
+}
+
+/// The value of constraint `c` held to its limit, with its statistic, standard error and
+/// bound when it has an allowance. Without a noise estimate the SE is unknown: a `confidence`
+/// bound is then infinitely far (the design infeasible), a `margin` bound still holds.
+fn judge(
+    c: &Constraint,
+    ci: &ConstraintInfo,
+    stats: &DesignStats<'_>,
+    noise: Option<&FlowNoise>,
+    bounds: Bounds,
+) -> (f64, Option<Uncertainty>) {
+    let statistic = c.value(stats);
+    let Some(allowance) = c.allowance() else {
+        return (statistic, None);
+    };
+    let counts: Vec<usize> = stats
+        .metrics
+        .iter()
+        .map(|m| m.mean_flow_m3_s.len())
+        .collect();
+    let standard_error = noise.map(|n| {
+        let stat = |q: &[f64]| c.value(&stats.with_flows(q));
+        standard_error(&stats.flows, &counts, n.relative_sd, REPLICATES, &stat)
+    });
+    let amount = match (allowance, standard_error) {
+        (super::Allowance::Margin { margin }, _) => margin,
+        (a, Some(se)) => a.amount(se),
+        (_, None) => f64::INFINITY,
+    };
+    let bound = statistic + ci.sense.sign() * amount;
+    let u = Uncertainty {
+        statistic,
+        standard_error,
+        allowance,
+        bound,
+    };
+    let value = match bounds {
+        Bounds::Applied => bound,
+        Bounds::Plain => statistic,
+    };
+    (value, Some(u))
 }
 
 /// What [`PumpDesignProblem::assess_on`] finds of one design.
@@ -227,6 +335,20 @@ pub struct Assessment {
     pub records: Option<RecordFigures>,
     /// `minimise_cost`: each term of the cost (empty for the other objectives).
     pub cost: Vec<CostTerm>,
+    /// The flow noise the constraints' standard errors were computed with (`None` when no
+    /// constraint has an allowance).
+    pub noise: Option<FlowNoise>,
+    /// Sea states (records) run, and the fewest realisations of any of them.
+    pub runs: (usize, usize),
+}
+
+/// The fewest realisations of any sea state (0 for none).
+fn counts_least(metrics: &[SeaStateMetrics]) -> usize {
+    metrics
+        .iter()
+        .map(|m| m.mean_flow_m3_s.len())
+        .min()
+        .unwrap_or(0)
 }
 
 /// The switched-on constraints of `spec` on `model`, with limits and scales.
@@ -270,6 +392,16 @@ impl<'a> DesignStats<'a> {
             weights,
             weight_sum,
             records,
+        }
+    }
+
+    /// The same statistics with the per-record flows replaced by `flows` (a bootstrap
+    /// replicate, [`super::confidence::standard_error`]).
+    fn with_flows(&self, flows: &[f64]) -> DesignStats<'a> {
+        DesignStats {
+            flows: flows.to_vec(),
+            weights: self.weights.clone(),
+            ..*self
         }
     }
 

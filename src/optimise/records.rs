@@ -7,9 +7,10 @@
 //! so the statistics are bit-identical for any thread count and equal to `wavepump study`'s
 //! rows for the same pump.
 
+use super::confidence::FlowNoise;
 use super::design::{Design, FloatShape, SeaStateMetrics};
 use super::montecarlo::{base_float, design_pump, record_run, resized_drive};
-use super::problem::{DesignModel, RecordContinuity};
+use super::problem::{DesignModel, DesignProblem, PumpDesignProblem, RecordContinuity};
 use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
@@ -21,6 +22,10 @@ use rayon::prelude::*;
 pub struct RecordModel {
     study: Study,
     plan: Plan,
+    /// The seed offset and realisation factor the model was built with.
+    offset_factor: (u64, usize),
+    /// The pilot's flow noise ([`RecordModel::with_flow_noise`]).
+    noise: Option<FlowNoise>,
 }
 
 impl RecordModel {
@@ -59,7 +64,40 @@ impl RecordModel {
         Ok(RecordModel {
             study: study.clone(),
             plan,
+            offset_factor: (seed_offset, factor),
+            noise: None,
         })
+    }
+
+    /// The model with the noise of a record's flow estimated by a pilot run of `design` on
+    /// twice its realisations per record (the same seed: the model's own realisations and as
+    /// many more), pooled by [`FlowNoise::pooled`] around the required flow. Every design's
+    /// standard errors then use it (smooth in the design); an error when no record gives
+    /// a flow to pool.
+    pub fn with_flow_noise(mut self, design: &Design) -> Result<Self> {
+        let (offset, factor) = self.offset_factor;
+        let pilot = RecordModel::new(&self.study, offset, 2 * factor.max(1))?;
+        let q_ref = self.study.settings.required_min_flow_m3_s;
+        let metrics = pilot.design_metrics(design);
+        let noise = FlowNoise::pooled(&metrics, q_ref).ok_or_else(|| {
+            Error::value(
+                "optimise.constraints",
+                "confidence: no record flows at the start design, so the Monte Carlo noise of \
+                 a record's flow cannot be estimated; start from a design that delivers",
+            )
+        })?;
+        self.noise = Some(noise);
+        Ok(self)
+    }
+
+    /// Number of records.
+    pub fn records_count(&self) -> usize {
+        self.record_list().len()
+    }
+
+    /// Realisations per record.
+    pub fn realisations(&self) -> usize {
+        self.plan.realisations as usize
     }
 
     /// Number of (record, realisation) simulations per design.
@@ -97,9 +135,18 @@ impl DesignModel for RecordModel {
         }
     }
     fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
-        RecordModel::new(&self.study, seed_offset, factor)
-            .ok()
-            .map(|m| Box::new(m) as Box<dyn DesignModel>)
+        self.fresh_checked(seed_offset, factor).ok().flatten()
+    }
+    fn fresh_checked(
+        &self,
+        seed_offset: u64,
+        factor: usize,
+    ) -> Result<Option<Box<dyn DesignModel>>> {
+        let m = RecordModel::new(&self.study, seed_offset, factor)?;
+        Ok(Some(Box::new(m) as Box<dyn DesignModel>))
+    }
+    fn flow_noise(&self) -> Option<FlowNoise> {
+        self.noise
     }
     fn records(&self) -> Option<RecordContinuity> {
         Some(RecordContinuity {
@@ -137,5 +184,24 @@ impl RecordModel {
                 m
             })
             .collect()
+    }
+}
+
+impl PumpDesignProblem<RecordModel> {
+    /// The problem with its record model's flow noise estimated at the start design
+    /// ([`RecordModel::with_flow_noise`]) when a constraint has an allowance (`confidence`
+    /// or `margin`); unchanged otherwise.
+    pub fn with_flow_noise(self) -> Result<Self> {
+        if !self
+            .spec
+            .constraints
+            .iter()
+            .any(|c| c.allowance().is_some())
+        {
+            return Ok(self);
+        }
+        let start = self.design_of(&self.start());
+        let PumpDesignProblem { spec, model } = self;
+        Ok(PumpDesignProblem::new(spec, model.with_flow_noise(&start)?))
     }
 }

@@ -1,6 +1,7 @@
 //! What every solver reports: the optimum, each constraint's margin, active set, multipliers,
 //! iteration history, and the infeasibility error.
 
+use super::confidence::Uncertainty;
 use super::constraint::{ConstraintInfo, ConstraintKind, Sense};
 use super::design::DesignVariable;
 use super::problem::{DesignProblem, Evaluation};
@@ -40,6 +41,11 @@ pub struct ConstraintReport {
     /// d(objective)/d(limit): the change of the optimal objective per unit increase of the
     /// limit, in objective units per constraint unit (SQP only). "What one more unit buys."
     pub objective_per_unit_limit: Option<f64>,
+    /// A record constraint with `confidence` or `margin`: its statistic, standard error and
+    /// the bound held to the limit (`value` is then the bound; in the out-of-sample check the
+    /// statistic).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// Which solver produced a result.
@@ -156,6 +162,7 @@ pub(crate) fn constraint_reports(
                 active: g.abs() < ACTIVE_TOL || lambda.is_some_and(|l| l > 1e-6),
                 multiplier: lambda,
                 objective_per_unit_limit: sens,
+                uncertainty: eval.uncertainty.get(i).copied().flatten(),
             }
         })
         .collect()

@@ -1,9 +1,12 @@
 //! Driving the solvers, the out-of-sample check, the feasible-region slice, and the output
 //! files of `wavepump optimise` (the writer only writes what the pipeline computed).
 
-use super::constraint::ConstraintKind;
+use super::confidence::FlowNoise;
+use super::constraint::{ConstraintKind, Sense};
 use super::design::DesignVariable;
-use super::problem::{CostTerm, DesignModel, DesignProblem, PumpDesignProblem, RecordFigures};
+use super::problem::{
+    Bounds, CostTerm, DesignModel, DesignProblem, PumpDesignProblem, RecordFigures,
+};
 use super::result::{constraint_reports, ConstraintReport, IterRecord, OptimResult, FEAS_TOL};
 use super::{global, sqp, Progress};
 use crate::error::{Error, Result};
@@ -39,6 +42,49 @@ pub struct OutOfSample {
     /// The first out-of-sample run that fails its physical checks, `None` when all pass.
     #[serde(default)]
     pub physics_violation: Option<String>,
+    /// A record study: the verification on every record (each constraint's statistic, SE,
+    /// limit and pass/fail); absent for other models.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub records_check: Option<RecordCheck>,
+}
+
+impl OutOfSample {
+    /// Whether the check passed: no constraint violated, every run physical.
+    pub fn passed(&self) -> bool {
+        self.violated.is_empty() && self.physics_violation.is_none()
+    }
+}
+
+/// The optimum verified on every record with fresh random numbers: each constraint's plain
+/// statistic against its limit (not the bound the solvers held: the check asks whether the
+/// requirement itself holds on new waves).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordCheck {
+    pub records_checked: usize,
+    /// The fewest realisations of any record in the check.
+    pub realisations_per_record: usize,
+    /// The flow noise pooled from the check's own realisations at the optimum (`None` when
+    /// no constraint has an allowance).
+    pub flow_noise: Option<FlowNoise>,
+    /// No constraint violated and every run physical.
+    pub passed: bool,
+    pub constraints: Vec<CheckedConstraint>,
+}
+
+/// One constraint in the [`RecordCheck`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckedConstraint {
+    pub name: ConstraintKind,
+    pub unit: String,
+    pub sense: Sense,
+    /// The statistic on the fresh records [unit].
+    pub statistic: f64,
+    /// Its standard error on the fresh records (with `confidence` or `margin`) [unit].
+    pub standard_error: Option<f64>,
+    pub limit: f64,
+    /// Positive: met by this much [unit].
+    pub margin: f64,
+    pub passed: bool,
 }
 
 /// Solver comparison.
@@ -72,6 +118,10 @@ pub struct Optimum {
     /// share); absent for the other objectives.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cost: Vec<CostTerm>,
+    /// The flow noise of the constraints with a stated confidence (the pilot's estimate);
+    /// absent without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flow_noise: Option<FlowNoise>,
     /// Measured design evaluations per second over the whole run.
     pub designs_per_second: f64,
     pub total_time_s: f64,
@@ -93,7 +143,7 @@ pub fn optimise<M: DesignModel>(
         (Some(a), Some(b)) => Some(compare(problem, a, b)),
         _ => None,
     };
-    let out_of_sample = out_of_sample(problem, &optimum.x);
+    let out_of_sample = out_of_sample(problem, &optimum.x)?;
     let at_optimum = problem.assess_on(&problem.model, &optimum.x);
     let evals =
         sqp_res.as_ref().map_or(0, |r| r.evaluations) + swarm.as_ref().map_or(0, |r| r.evaluations);
@@ -108,6 +158,7 @@ pub fn optimise<M: DesignModel>(
         out_of_sample,
         records: at_optimum.records,
         cost: at_optimum.cost,
+        flow_noise: problem.model.flow_noise(),
         designs_per_second: evals as f64 / solve_time.max(1e-9),
         total_time_s: t0.elapsed().as_secs_f64(),
     })
@@ -163,30 +214,59 @@ fn compare(problem: &dyn DesignProblem, a: &OptimResult, b: &OptimResult) -> Com
     }
 }
 
-/// The design x on the model with fresh random numbers (`None` for a deterministic model).
-fn out_of_sample<M: DesignModel>(problem: &PumpDesignProblem<M>, x: &[f64]) -> Option<OutOfSample> {
+/// The design x on the model with fresh random numbers, its plain statistics against the
+/// limits (`None` for a deterministic model; an error when the fresh model cannot be built).
+fn out_of_sample<M: DesignModel>(
+    problem: &PumpDesignProblem<M>,
+    x: &[f64],
+) -> Result<Option<OutOfSample>> {
     let spec = &problem.spec;
-    let fresh = problem
+    let Some(fresh) = problem
         .model
-        .fresh(spec.check_seed_offset, spec.check_realisation_factor)?;
-    let assessment = problem.assess_on(fresh.as_ref(), x);
-    let (ev, records) = (assessment.evaluation, assessment.records);
+        .fresh_checked(spec.check_seed_offset, spec.check_realisation_factor)?
+    else {
+        return Ok(None);
+    };
+    let assessment = problem.assess_with(fresh.as_ref(), x, Bounds::Plain);
+    let ev = &assessment.evaluation;
     let info = problem.constraint_info();
-    let constraints = constraint_reports(&info, &ev, None, 1.0);
-    let violated = constraints
+    let constraints = constraint_reports(&info, ev, None, 1.0);
+    let violated: Vec<ConstraintKind> = constraints
         .iter()
         .filter(|c| c.g > FEAS_TOL)
         .map(|c| c.kind)
         .collect();
-    Some(OutOfSample {
+    let records_check = assessment.records.map(|_| RecordCheck {
+        records_checked: assessment.runs.0,
+        realisations_per_record: assessment.runs.1,
+        flow_noise: assessment.noise,
+        passed: violated.is_empty() && ev.violation.is_none(),
+        constraints: constraints.iter().map(checked).collect(),
+    });
+    Ok(Some(OutOfSample {
         seed_offset: spec.check_seed_offset,
         realisation_factor: spec.check_realisation_factor,
         objective: ev.objective,
         constraints,
         violated,
-        records,
-        physics_violation: ev.violation,
-    })
+        records: assessment.records,
+        physics_violation: assessment.evaluation.violation.clone(),
+        records_check,
+    }))
+}
+
+/// A constraint of the out-of-sample check as the [`RecordCheck`] reports it.
+fn checked(c: &ConstraintReport) -> CheckedConstraint {
+    CheckedConstraint {
+        name: c.kind,
+        unit: c.unit.clone(),
+        sense: c.sense,
+        statistic: c.value,
+        standard_error: c.uncertainty.and_then(|u| u.standard_error),
+        limit: c.limit,
+        margin: c.margin,
+        passed: c.g <= FEAS_TOL,
+    }
 }
 
 /// The feasible-region slice piston x orifice diameter (the other variables at the optimum)

@@ -1,0 +1,349 @@
+//! Record constraints with a stated confidence (docs/optimise.md, "Constraints with a stated
+//! confidence"). A record's flow is the mean of a few random realisations, so a record
+//! statistic (availability, the tank's demand-met share, the volume needed) is itself a Monte
+//! Carlo estimate, and an optimiser that puts it exactly on its limit tunes the design to that
+//! noise. The constraint is therefore put on `statistic - allowance` (`>=`) or
+//! `statistic + allowance` (`<=`), where the allowance is `z SE` (`confidence`, z the normal
+//! quantile) or a stated `margin`.
+//!
+//! * The noise of a record's flow: [`FlowNoise`], one relative standard deviation c of a
+//!   realisation's mean flow, pooled over the records near the required flow from their
+//!   realisations' spread (at least two per record: a pilot run of the start design on twice
+//!   the realisations when the study has one, [`crate::optimise::RecordModel::with_flow_noise`]).
+//! * The standard error of a statistic: [`standard_error`], a parametric bootstrap: the
+//!   statistic of flows q_k (1 + c z_jk / sqrt(n_k)) over [`REPLICATES`] fixed normal draws
+//!   z_jk (the same for every design, so that the SE is smooth in the design and the SQP's
+//!   finite differences see it), records independent (each has its own random stream).
+
+use super::design::{mean, SeaStateMetrics};
+use crate::config::Checker;
+use crate::error::Result;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Bootstrap replicates of a standard error (the SE's own relative error is about
+/// 1 / sqrt(2 x 128) = 6 %).
+pub(crate) const REPLICATES: usize = 128;
+/// Seed of the bootstrap's normal draws (fixed: every design sees the same draws).
+const BOOTSTRAP_SEED: u64 = 0x0b00_75_7a_a9;
+/// Least `confidence` (z = 0) and largest (z = 3.72).
+pub(crate) const CONFIDENCE_RANGE: (f64, f64) = (0.5, 0.9999);
+/// The records pooled for the flow noise: mean flow within this factor of the required flow.
+const BAND_FACTOR: f64 = 2.0;
+/// Fewest degrees of freedom pooled in the band before the pool widens to every record
+/// with a positive flow.
+const MIN_BAND_DOF: usize = 30;
+
+/// How a record constraint's bound is set back from its statistic (in the constraint's unit).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Allowance {
+    /// `z SE`, z the standard normal quantile of the one-sided `level`.
+    Confidence { level: f64, z: f64 },
+    /// A stated margin.
+    Margin { margin: f64 },
+}
+
+impl Allowance {
+    /// The allowance of a table's `confidence` and `margin` keys (at most one), checked:
+    /// `confidence` in [`CONFIDENCE_RANGE`], `margin` in [0, `margin_max`].
+    pub(crate) fn from_keys(
+        ck: &Checker<'_>,
+        table: &str,
+        confidence: Option<f64>,
+        (margin_key, margin, margin_max): (&str, Option<f64>, f64),
+    ) -> Result<Option<Allowance>> {
+        match (confidence, margin) {
+            (Some(_), Some(_)) => ck.fail(
+                &format!("{table}.{margin_key}"),
+                format!("give {table}.confidence or {table}.{margin_key}, not both"),
+            ),
+            (Some(level), None) => {
+                let (lo, hi) = CONFIDENCE_RANGE;
+                ck.within(&format!("{table}.confidence"), level, lo, hi)?;
+                Ok(Some(Allowance::Confidence {
+                    level,
+                    z: normal_quantile(level),
+                }))
+            }
+            (None, Some(m)) => {
+                ck.within(&format!("{table}.{margin_key}"), m, 0.0, margin_max)?;
+                Ok(Some(Allowance::Margin { margin: m }))
+            }
+            (None, None) => Ok(None),
+        }
+    }
+
+    /// The allowance for a statistic of standard error `se` [the constraint's unit].
+    pub(crate) fn amount(self, se: f64) -> f64 {
+        match self {
+            Allowance::Confidence { z, .. } => z * se,
+            Allowance::Margin { margin } => margin,
+        }
+    }
+}
+
+/// A constraint's statistic, its Monte Carlo standard error and the bound put on it
+/// (`optimum.json`: `constraints[].uncertainty`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Uncertainty {
+    /// The statistic of the design's per-record flows [the constraint's unit].
+    pub statistic: f64,
+    /// Its Monte Carlo standard error (bootstrap over the flow noise) [unit]; `None` without
+    /// a noise estimate (a `margin` needs none).
+    pub standard_error: Option<f64>,
+    /// How the bound is set.
+    pub allowance: Allowance,
+    /// `statistic - allowance` (`>=`) or `statistic + allowance` (`<=`): the value the solver
+    /// holds to the limit [unit].
+    pub bound: f64,
+}
+
+/// The Monte Carlo noise of a record's flow: the relative standard deviation of one
+/// realisation's mean flow about the record's mean, pooled over records.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FlowNoise {
+    /// c: standard deviation of one realisation's mean flow over the record's mean [-].
+    pub relative_sd: f64,
+    /// Records pooled.
+    pub records_pooled: usize,
+    /// Degrees of freedom pooled (sum over the pooled records of realisations - 1).
+    pub degrees_of_freedom: usize,
+    /// Realisations per record in the run it was estimated from.
+    pub realisations: usize,
+    /// The pooled records' mean flows lie in [lo, hi] [m^3/s] (hi infinite: every record
+    /// with a positive flow).
+    pub band_m3_s: [f64; 2],
+}
+
+impl FlowNoise {
+    /// c pooled over the records whose mean flow lies within [`BAND_FACTOR`] of `q_ref`
+    /// (widened to every record with a positive flow when the band holds fewer than
+    /// [`MIN_BAND_DOF`] degrees of freedom): c^2 = sum_k sum_r (q_kr - q_k)^2 / q_k^2 over
+    /// sum_k (n_k - 1). `None` without two realisations of a flowing record.
+    pub(crate) fn pooled(metrics: &[SeaStateMetrics], q_ref: f64) -> Option<FlowNoise> {
+        let band = [q_ref / BAND_FACTOR, q_ref * BAND_FACTOR];
+        pool(metrics, band)
+            .filter(|n| n.degrees_of_freedom >= MIN_BAND_DOF)
+            .or_else(|| pool(metrics, [f64::MIN_POSITIVE, f64::INFINITY]))
+    }
+}
+
+fn pool(metrics: &[SeaStateMetrics], band: [f64; 2]) -> Option<FlowNoise> {
+    let (mut ss, mut dof, mut records, mut most) = (0.0, 0usize, 0usize, 0usize);
+    for m in metrics {
+        let (q, n) = (mean(&m.mean_flow_m3_s), m.mean_flow_m3_s.len());
+        most = most.max(n);
+        if n < 2 || !(q >= band[0] && q <= band[1]) {
+            continue;
+        }
+        ss += m
+            .mean_flow_m3_s
+            .iter()
+            .map(|x| ((x - q) / q).powi(2))
+            .sum::<f64>();
+        dof += n - 1;
+        records += 1;
+    }
+    (dof > 0).then(|| FlowNoise {
+        relative_sd: (ss / dof as f64).sqrt(),
+        records_pooled: records,
+        degrees_of_freedom: dof,
+        realisations: most,
+        band_m3_s: band,
+    })
+}
+
+/// The standard deviation of `stat` over `replicates` bootstrap flows
+/// max(0, q_k (1 + c z_jk / sqrt(n_k))), z_jk fixed standard normal draws (replicate j's
+/// stream seeded by j: the same draws for every design and thread count).
+pub(crate) fn standard_error(
+    flows: &[f64],
+    realisations: &[usize],
+    relative_sd: f64,
+    replicates: usize,
+    stat: &(dyn Fn(&[f64]) -> f64 + Sync),
+) -> f64 {
+    let values: Vec<f64> = (0..replicates)
+        .into_par_iter()
+        .map(|j| {
+            let mut rng = ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED.wrapping_add(j as u64));
+            let q: Vec<f64> = flows
+                .iter()
+                .zip(realisations)
+                .map(|(&q, &n)| {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    (q * (1.0 + relative_sd * z / (n.max(1) as f64).sqrt())).max(0.0)
+                })
+                .collect();
+            stat(&q)
+        })
+        .collect();
+    let m = mean(&values);
+    let var = values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (replicates.max(2) - 1) as f64;
+    var.sqrt()
+}
+
+/// The standard normal quantile Phi^-1(p), p in (0, 1) (Acklam's rational approximation,
+/// relative error below 1.2e-9).
+pub(crate) fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    const P_LOW: f64 = 0.02425;
+    if p < P_LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - P_LOW {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::continuity::availability;
+
+    #[test]
+    fn normal_quantile_matches_published_values() {
+        // Abramowitz & Stegun table 26.5 / NIST: Phi^-1(0.95) = 1.644853627, (0.975) =
+        // 1.959963985, (0.999) = 3.090232306, (0.5) = 0.
+        for (p, z) in [
+            (0.95, 1.644_853_627),
+            (0.975, 1.959_963_985),
+            (0.999, 3.090_232_306),
+            (0.01, -2.326_347_874),
+        ] {
+            assert!((normal_quantile(p) - z).abs() < 1e-8, "{p}");
+        }
+        assert!(normal_quantile(0.5).abs() < 1e-15);
+    }
+
+    fn record(flows: Vec<f64>) -> SeaStateMetrics {
+        SeaStateMetrics {
+            weight: 1.0,
+            mean_flow_m3_s: flows,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn pooled_noise_recovers_a_known_relative_sd() {
+        // 400 records at flows 0.6 to 1.6 (q_ref 1), 3 realisations each with relative sd
+        // 0.05: the pooled c has 800 degrees of freedom, relative error ~ 1 / sqrt(1600).
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let metrics: Vec<_> = (0..400)
+            .map(|k| {
+                let q = 0.6 + k as f64 / 400.0;
+                let r: Vec<f64> = (0..3)
+                    .map(|_| {
+                        let z: f64 = StandardNormal.sample(&mut rng);
+                        q * (1.0 + 0.05 * z)
+                    })
+                    .collect();
+                record(r)
+            })
+            .collect();
+        let n = FlowNoise::pooled(&metrics, 1.0).unwrap();
+        assert_eq!(n.degrees_of_freedom, 800);
+        assert!((n.relative_sd - 0.05).abs() < 0.0035, "{}", n.relative_sd);
+        // One realisation per record: nothing to pool.
+        let one: Vec<_> = (0..10).map(|_| record(vec![1.0])).collect();
+        assert!(FlowNoise::pooled(&one, 1.0).is_none());
+    }
+
+    #[test]
+    fn bootstrap_se_of_the_availability_is_the_binomial_closed_form() {
+        // Records independent, flow q_k with sd s_k = c q_k: the exact-step availability
+        // sum_k 1[q_k' >= 1] / N has variance sum_k p_k (1 - p_k) / N^2 with
+        // p_k = Phi((q_k - 1) / s_k) (computed here by the error-function-free relation
+        // p = P(Z >= (1 - q) / s) through a fine midpoint sum of the normal density).
+        let n = 300;
+        let c = 0.05;
+        let flows: Vec<f64> = (0..n).map(|k| 0.9 + 0.2 * k as f64 / n as f64).collect();
+        let w = vec![1.0; n];
+        let counts = vec![1; n];
+        let phi = |x: f64| -> f64 {
+            let (lo, steps) = (-10.0, 20_000);
+            let h = (x - lo) / steps as f64;
+            (0..steps)
+                .map(|i| {
+                    let t = lo + (i as f64 + 0.5) * h;
+                    (-0.5 * t * t).exp() * h
+                })
+                .sum::<f64>()
+                / (2.0 * std::f64::consts::PI).sqrt()
+        };
+        let var: f64 = flows
+            .iter()
+            .map(|q| {
+                let p = phi((q - 1.0) / (c * q));
+                p * (1.0 - p)
+            })
+            .sum::<f64>()
+            / (n * n) as f64;
+        let se = standard_error(&flows, &counts, c, 4000, &|q| availability(q, &w, 1.0));
+        let rel = (se - var.sqrt()).abs() / var.sqrt();
+        assert!(rel < 0.04, "bootstrap {se} vs closed form {}", var.sqrt());
+        // Twice the realisations per record: the noise of each flow falls by sqrt(2).
+        let two = vec![2; n];
+        let se2 = standard_error(&flows, &two, c, 4000, &|q| availability(q, &w, 1.0));
+        assert!(se2 < se, "{se2} vs {se}");
+    }
+
+    #[test]
+    fn allowance_keys_are_checked() {
+        let path = std::path::Path::new("s.toml");
+        let ck = Checker { path };
+        let t = "optimise.constraints.availability";
+        let m = ("margin", None, 1.0);
+        let a = Allowance::from_keys(&ck, t, Some(0.95), m)
+            .unwrap()
+            .unwrap();
+        assert_eq!(a.amount(0.01), normal_quantile(0.95) * 0.01);
+        let e = Allowance::from_keys(&ck, t, Some(0.3), m).unwrap_err();
+        assert!(e.to_string().contains("availability.confidence"), "{e}");
+        let e = Allowance::from_keys(&ck, t, Some(0.9), ("margin", Some(0.01), 1.0)).unwrap_err();
+        assert!(e.to_string().contains("not both"), "{e}");
+        let e = Allowance::from_keys(&ck, t, None, ("margin", Some(-0.01), 1.0)).unwrap_err();
+        assert!(e.to_string().contains("availability.margin"), "{e}");
+        assert_eq!(Allowance::from_keys(&ck, t, None, m).unwrap(), None);
+    }
+}
