@@ -196,11 +196,16 @@ polish_iterations = 20
     assert_eq!(o.objective, fig.tank.volume_needed_m3.p99);
 }
 
-/// Records of one hour each whose flows scale with the bore area: q_i = c_i (D / D0)^2.
+/// Records of one hour each whose flows scale with the bore area: q_i = c_i (D / D0)^2;
+/// with `spread` a > 0, two realisations q_i (1 + a) and q_i (1 - a) (a pooled relative sd of
+/// a sqrt 2 per realisation); `fresh_scale`: the out-of-sample model's flows are these times
+/// the factor (a fresh check that must fail when the factor is below 1 at an active limit).
 struct ScaledFlows {
     base: PumpParams,
     c: Vec<f64>,
     tank: TankSettings,
+    spread: f64,
+    fresh_scale: Option<f64>,
 }
 
 impl DesignModel for ScaledFlows {
@@ -212,11 +217,16 @@ impl DesignModel for ScaledFlows {
     }
     fn metrics(&self, p: &PumpParams) -> Vec<SeaStateMetrics> {
         let s = (p.piston_diameter_m / self.base.piston_diameter_m).powi(2);
+        let a = self.spread;
         self.c
             .iter()
             .map(|c| SeaStateMetrics {
                 weight: 3600.0,
-                mean_flow_m3_s: vec![c * s],
+                mean_flow_m3_s: if a > 0.0 {
+                    vec![c * s * (1.0 + a), c * s * (1.0 - a)]
+                } else {
+                    vec![c * s]
+                },
                 peak_rod_force_n: vec![0.0],
                 min_abs_chamber_pressure_pa: vec![1e5],
                 impacts_per_hour: vec![0.0],
@@ -226,7 +236,15 @@ impl DesignModel for ScaledFlows {
             .collect()
     }
     fn fresh(&self, _: u64, _: usize) -> Option<Box<dyn DesignModel>> {
-        None
+        self.fresh_scale.map(|f| {
+            Box::new(ScaledFlows {
+                base: self.base.clone(),
+                c: self.c.iter().map(|c| c * f).collect(),
+                tank: self.tank,
+                spread: self.spread,
+                fresh_scale: None,
+            }) as Box<dyn DesignModel>
+        })
     }
     fn records(&self) -> Option<RecordContinuity> {
         Some(RecordContinuity {
@@ -237,6 +255,16 @@ impl DesignModel for ScaledFlows {
 }
 
 fn scaled_problem(c: Vec<f64>, tank: TankSettings, table: &str) -> PumpDesignProblem<ScaledFlows> {
+    noisy_problem(c, tank, table, (0.0, None))
+}
+
+/// [`scaled_problem`] with the realisations' `spread` and the fresh model's scale.
+fn noisy_problem(
+    c: Vec<f64>,
+    tank: TankSettings,
+    table: &str,
+    (spread, fresh_scale): (f64, Option<f64>),
+) -> PumpDesignProblem<ScaledFlows> {
     let path = Path::new("closed-form.toml");
     let spec = OptimiseSection::from_study_text(path, table)
         .unwrap()
@@ -250,6 +278,8 @@ fn scaled_problem(c: Vec<f64>, tank: TankSettings, table: &str) -> PumpDesignPro
             base: study.pump.params,
             c,
             tank,
+            spread,
+            fresh_scale,
         },
     )
 }
@@ -401,4 +431,148 @@ fn record_keys_are_checked_and_refused_on_scatter_studies() {
         e.contains("optimise.constraints.availability.smoothing"),
         "{e}"
     );
+    let e = refused(
+        "studies/lords-cove.toml",
+        &format!("{head}[optimise.constraints.availability]\nmin = 0.9\nconfidence = 0.3\n"),
+    );
+    assert!(
+        e.contains("optimise.constraints.availability.confidence") && e.contains("[0.5, 0.9999]"),
+        "{e}"
+    );
+    let e = refused(
+        "studies/lords-cove.toml",
+        &format!("{head}[optimise.constraints.tank]\ndemand_met_share_min = 0.9\nconfidence = 0.9\nmargin = 0.01\n"),
+    );
+    assert!(
+        e.contains("optimise.constraints.tank.margin") && e.contains("not both"),
+        "{e}"
+    );
+}
+
+/// Half the records at 2 (always met), half at 0.8 (D / D0)^2, q_min = 1, smoothing 0.1, as
+/// in `soft_availability_optimum_is_the_closed_form_for_both_solvers`, the availability
+/// table given `extra` keys.
+fn half_met_table(extra: &str) -> (Vec<f64>, TankSettings, String) {
+    let c: Vec<f64> = (0..20)
+        .map(|i| if i % 2 == 0 { 2.0 } else { 0.8 })
+        .collect();
+    let tank = TankSettings {
+        volume_m3: 0.0,
+        demand_m3_s: 1.0,
+    };
+    let table = format!(
+        "[optimise]\nobjective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.03\nmax = 0.1\nstart = 0.09\n[optimise.constraints.availability]\nmin = 0.75\nsmoothing = 0.1\n{extra}"
+    );
+    (c, tank, table)
+}
+
+/// The cubic smoothstep of the soft availability, S(t) on [0, 1].
+fn smoothstep(t: f64) -> f64 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[test]
+fn confidence_bound_is_the_statistic_less_z_standard_errors_of_the_closed_form() {
+    // Two realisations q (1 +- a) per record: the pooled relative sd is a sqrt 2 exactly,
+    // and each record's mean flow has sd a q. The soft availability of 10 low records at q
+    // (the high ones never move) has variance Var S((q (1 + a Z) - 1) / 0.1) / 40, computed
+    // here by quadrature over Z (independent of the bootstrap that the model uses).
+    let a = 0.05;
+    let (c, tank, table) = half_met_table("confidence = 0.95\n");
+    let problem = noisy_problem(c, tank, &table, (a, None));
+    let report = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
+    let o = &report.optimum;
+    let av = &o.constraints[0];
+    assert_eq!(av.kind, ConstraintKind::Availability);
+    let u = av
+        .uncertainty
+        .expect("a confidence constraint reports its uncertainty");
+    let se = u.standard_error.unwrap();
+    let z = 1.644_853_627;
+    assert!((u.bound - (u.statistic - z * se)).abs() < 1e-8, "{u:?}");
+    assert_eq!(av.value, u.bound);
+    assert!(av.active && (u.bound - 0.75).abs() < 1e-4, "{u:?}");
+    let noise = report.flow_noise.expect("the noise used is reported");
+    assert!((noise.relative_sd - a * 2f64.sqrt()).abs() < 1e-12);
+    // The quadrature SE at the optimum.
+    let q = 0.8 * (o.x[0] / 0.0635).powi(2);
+    let (n, lo, hi) = (4000, -8.0, 8.0);
+    let h = (hi - lo) / n as f64;
+    let (mut m1, mut m2) = (0.0, 0.0);
+    for i in 0..n {
+        let zi = lo + (i as f64 + 0.5) * h;
+        let p = (-0.5 * zi * zi).exp() * h / (2.0 * std::f64::consts::PI).sqrt();
+        let s = smoothstep((q * (1.0 + a * zi) - 1.0) / 0.1);
+        m1 += p * s;
+        m2 += p * s * s;
+    }
+    let se_ref = ((m2 - m1 * m1) / 40.0).sqrt();
+    assert!(
+        (se - se_ref).abs() < 0.15 * se_ref,
+        "bootstrap SE {se} vs quadrature {se_ref}"
+    );
+    // The bound costs bore: the plain optimum is q = 1.05, D0 sqrt(1.05 / 0.8).
+    let d_plain = 0.0635 * (1.05f64 / 0.8).sqrt();
+    assert!(o.x[0] > d_plain * 1.001, "{} vs {d_plain}", o.x[0]);
+}
+
+#[test]
+fn an_out_of_sample_shortfall_is_flagged_on_every_record() {
+    // The plain optimum sits on its limit; fresh flows 3 % lower must fail the check (and
+    // equal flows pass it), judged on the plain statistic of all 20 records.
+    let (c, tank, table) = half_met_table("");
+    for (scale, pass) in [(0.97, false), (1.0, true)] {
+        let problem = noisy_problem(c.clone(), tank, &table, (0.0, Some(scale)));
+        let report = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
+        let oos = report.out_of_sample.expect("a fresh model is checked");
+        let rc = oos.records_check.as_ref().expect("a record model's check");
+        assert_eq!(rc.records_checked, 20);
+        assert_eq!(rc.passed, pass, "{rc:?}");
+        assert_eq!(oos.passed(), pass);
+        let av = &rc.constraints[0];
+        assert_eq!(av.name, ConstraintKind::Availability);
+        assert_eq!(av.passed, pass);
+        assert_eq!(oos.violated.contains(&ConstraintKind::Availability), !pass);
+        if !pass {
+            assert!(av.statistic < 0.75 - 1e-3 && av.margin < 0.0, "{av:?}");
+        }
+    }
+}
+
+#[test]
+fn confidence_optimum_on_ndbc_records_holds_out_of_sample() {
+    // 72 NDBC records, one 120 s realisation each: the flow noise comes from a pilot of the
+    // start design on 2 realisations; at 99 % confidence the optimum's availability on fresh
+    // seeds (2 realisations per record) stays above its limit, where the plain optimum sits
+    // on the limit in sample and is only reported.
+    let table = AVAILABILITY_TABLE.replace(
+        "[optimise.constraints.availability]\nmin = 0.6\n",
+        "[optimise.constraints.availability]\nmin = 0.6\nconfidence = 0.99\n",
+    );
+    let (_d, p) = ndbc_study(&table);
+    let problem = record_problem(&p).with_flow_noise().unwrap();
+    let noise = problem.model.flow_noise().expect("the pilot's noise");
+    assert!(noise.degrees_of_freedom >= 30, "{noise:?}");
+    assert!(
+        noise.relative_sd > 0.0 && noise.relative_sd < 0.5,
+        "{noise:?}"
+    );
+    let conf = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
+    let (_d2, p2) = ndbc_study(AVAILABILITY_TABLE);
+    let plain = optimise(&record_problem(&p2), SolverChoice::Sqp, &|_, _| {}).unwrap();
+    let u = conf.optimum.constraints[0].uncertainty.unwrap();
+    let se = u.standard_error.unwrap();
+    assert!(se > 1e-4 && se < 0.1, "{u:?}");
+    assert!(u.statistic >= 0.6 + 2.3 * se, "{u:?}");
+    assert!(
+        conf.optimum.x[0] > plain.optimum.x[0],
+        "the bound costs bore"
+    );
+    let oos = conf.out_of_sample.unwrap();
+    let rc = oos.records_check.unwrap();
+    assert_eq!((rc.records_checked, rc.realisations_per_record), (72, 2));
+    assert!(rc.passed, "{rc:?}");
+    assert!(rc.constraints[0].standard_error.unwrap() > 0.0);
+    assert!(plain.out_of_sample.unwrap().records_check.is_some());
 }

@@ -118,8 +118,8 @@ pub struct Optimum {
     /// share); absent for the other objectives.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cost: Vec<CostTerm>,
-    /// The flow noise of the constraints with a stated confidence (the pilot's estimate);
-    /// absent without one.
+    /// The flow noise the constraints with an allowance were judged with at the optimum (the
+    /// pilot's estimate, or pooled from the design's own realisations); absent without one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flow_noise: Option<FlowNoise>,
     /// Measured design evaluations per second over the whole run.
@@ -158,7 +158,7 @@ pub fn optimise<M: DesignModel>(
         out_of_sample,
         records: at_optimum.records,
         cost: at_optimum.cost,
-        flow_noise: problem.model.flow_noise(),
+        flow_noise: at_optimum.noise,
         designs_per_second: evals as f64 / solve_time.max(1e-9),
         total_time_s: t0.elapsed().as_secs_f64(),
     })
