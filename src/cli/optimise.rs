@@ -218,30 +218,7 @@ fn print_summary(report: &Optimum) {
             "  physical checks (energy balance, stroke, delivered <= swept): passed in every run"
         );
     }
-    for c in &o.constraints {
-        println!(
-            "  {:<18} value {:.5e} {} {:.5e} {}  margin {:+.4e}{}{}",
-            c.kind.name(),
-            c.value,
-            c.sense.symbol(),
-            c.limit,
-            c.unit,
-            c.margin,
-            if c.active { "  ACTIVE" } else { "" },
-            c.objective_per_unit_limit
-                .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
-        );
-        if let Some(u) = &c.uncertainty {
-            println!(
-                "  {:<18} statistic {:.5e}, standard error {}, bound held {:.5e}",
-                "",
-                u.statistic,
-                u.standard_error
-                    .map_or("-".into(), |se| format!("{se:.3e}")),
-                u.bound
-            );
-        }
-    }
+    print_constraints(&o.constraints);
     if let Some(n) = &report.flow_noise {
         println!(
             "  flow noise: {:.2} % per realisation (pooled over {} records, {} degrees of freedom)",
@@ -264,46 +241,85 @@ fn print_summary(report: &Optimum) {
         );
     }
     if let Some(oos) = &report.out_of_sample {
+        print_out_of_sample(oos);
+    }
+}
+
+/// "name value V >= L" of a constraint report.
+fn value_against_limit(c: &wavepump::optimise::ConstraintReport) -> String {
+    format!(
+        "{:<18} value {:.5e} {} {:.5e}",
+        c.kind.name(),
+        c.value,
+        c.sense.symbol(),
+        c.limit
+    )
+}
+
+/// Each constraint at the optimum: value, limit, margin, activity, and with an allowance the
+/// statistic, its standard error and the bound held.
+fn print_constraints(constraints: &[wavepump::optimise::ConstraintReport]) {
+    for c in constraints {
         println!(
-            "  out of sample (seed +{}, {}x realisations): objective {:.6e}",
-            oos.seed_offset, oos.realisation_factor, oos.objective
+            "  {} {}  margin {:+.4e}{}{}",
+            value_against_limit(c),
+            c.unit,
+            c.margin,
+            if c.active { "  ACTIVE" } else { "" },
+            c.objective_per_unit_limit
+                .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
         );
-        for c in &oos.constraints {
+        if let Some(u) = &c.uncertainty {
             println!(
-                "    {:<18} value {:.5e} {} {:.5e}  margin {:+.4e} {}{}  {}",
-                c.kind.name(),
-                c.value,
-                c.sense.symbol(),
-                c.limit,
-                c.margin,
-                c.unit,
-                c.uncertainty
-                    .and_then(|u| u.standard_error)
-                    .map_or(String::new(), |se| format!("  (standard error {se:.3e})")),
-                if oos.violated.contains(&c.kind) {
-                    "FAIL"
-                } else {
-                    "pass"
-                }
+                "  {:<18} statistic {:.5e}, standard error {}, bound held {:.5e}",
+                "",
+                u.statistic,
+                u.standard_error
+                    .map_or("-".into(), |se| format!("{se:.3e}")),
+                u.bound
             );
         }
-        if let Some(rc) = &oos.records_check {
-            println!(
-                "    verified on all {} records x {} realisations: {}",
-                rc.records_checked,
-                rc.realisations_per_record,
-                if rc.passed { "passed" } else { "FAILED" }
-            );
-        }
-        if let Some(r) = &oos.records {
-            print_record_figures("    ", r);
-        }
-        if let Some(v) = &oos.physics_violation {
-            println!("  WARNING: out of sample, a run fails its physical checks: {v}");
-        }
-        if !oos.violated.is_empty() {
-            let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
-            println!("  WARNING: violated out of sample: {}", names.join(", "));
-        }
+    }
+}
+
+/// The out-of-sample check: each constraint's value and pass/fail, the record check.
+fn print_out_of_sample(oos: &wavepump::optimise::run::OutOfSample) {
+    println!(
+        "  out of sample (seed +{}, {}x realisations): objective {:.6e}",
+        oos.seed_offset, oos.realisation_factor, oos.objective
+    );
+    for c in &oos.constraints {
+        println!(
+            "    {}  margin {:+.4e} {}{}  {}",
+            value_against_limit(c),
+            c.margin,
+            c.unit,
+            c.uncertainty
+                .and_then(|u| u.standard_error)
+                .map_or(String::new(), |se| format!("  (standard error {se:.3e})")),
+            if oos.violated.contains(&c.kind) {
+                "FAIL"
+            } else {
+                "pass"
+            }
+        );
+    }
+    if let Some(rc) = &oos.records_check {
+        println!(
+            "    verified on all {} records x {} realisations: {}",
+            rc.records_checked,
+            rc.realisations_per_record,
+            if rc.passed { "passed" } else { "FAILED" }
+        );
+    }
+    if let Some(r) = &oos.records {
+        print_record_figures("    ", r);
+    }
+    if let Some(v) = &oos.physics_violation {
+        println!("  WARNING: out of sample, a run fails its physical checks: {v}");
+    }
+    if !oos.violated.is_empty() {
+        let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
+        println!("  WARNING: violated out of sample: {}", names.join(", "));
     }
 }

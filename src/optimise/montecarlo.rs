@@ -4,7 +4,7 @@
 //! [`crate::study::evaluate::run_realisation`], collected in index order (deterministic).
 
 use super::design::{Design, FloatShape, SeaStateMetrics};
-use super::problem::DesignModel;
+use super::problem::{boxed, DesignModel};
 use crate::drive::{Body, Drive};
 use crate::error::Result;
 use crate::pump::{Pump, PumpParams};
@@ -88,16 +88,11 @@ impl DesignModel for MonteCarloModel {
         let bodies: Vec<Body> = set.states.iter().map(|st| drive.body(st.tp_s)).collect();
         self.run(&design.pump, &set, &bodies)
     }
-    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
-        self.fresh_checked(seed_offset, factor).ok().flatten()
+    fn fresh(&self, offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        self.fresh_checked(offset, factor).ok().flatten()
     }
-    fn fresh_checked(
-        &self,
-        seed_offset: u64,
-        factor: usize,
-    ) -> Result<Option<Box<dyn DesignModel>>> {
-        let m = MonteCarloModel::new(&self.study, seed_offset, factor)?;
-        Ok(Some(Box::new(m) as Box<dyn DesignModel>))
+    fn fresh_checked(&self, offset: u64, factor: usize) -> Result<Option<Box<dyn DesignModel>>> {
+        boxed(MonteCarloModel::new(&self.study, offset, factor))
     }
 }
 

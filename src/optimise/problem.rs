@@ -102,6 +102,13 @@ pub trait DesignModel: Sync {
     }
 }
 
+/// A built model as the boxed fresh model of [`DesignModel::fresh_checked`].
+pub(crate) fn boxed<M: DesignModel + 'static>(
+    model: crate::error::Result<M>,
+) -> crate::error::Result<Option<Box<dyn DesignModel>>> {
+    Ok(Some(Box::new(model?)))
+}
+
 /// Whether [`PumpDesignProblem::assess_with`] holds a constraint's bound (its statistic set
 /// back by its allowance, [`super::confidence`]) or its plain statistic to the limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -10,7 +10,7 @@
 use super::confidence::FlowNoise;
 use super::design::{Design, FloatShape, SeaStateMetrics};
 use super::montecarlo::{base_float, design_pump, record_run, resized_drive};
-use super::problem::{DesignModel, DesignProblem, PumpDesignProblem, RecordContinuity};
+use super::problem::{boxed, DesignModel, DesignProblem, PumpDesignProblem, RecordContinuity};
 use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
@@ -134,16 +134,11 @@ impl DesignModel for RecordModel {
             None => self.metrics(&design.pump),
         }
     }
-    fn fresh(&self, seed_offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
-        self.fresh_checked(seed_offset, factor).ok().flatten()
+    fn fresh(&self, offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        self.fresh_checked(offset, factor).ok().flatten()
     }
-    fn fresh_checked(
-        &self,
-        seed_offset: u64,
-        factor: usize,
-    ) -> Result<Option<Box<dyn DesignModel>>> {
-        let m = RecordModel::new(&self.study, seed_offset, factor)?;
-        Ok(Some(Box::new(m) as Box<dyn DesignModel>))
+    fn fresh_checked(&self, offset: u64, factor: usize) -> Result<Option<Box<dyn DesignModel>>> {
+        boxed(RecordModel::new(&self.study, offset, factor))
     }
     fn flow_noise(&self) -> Option<FlowNoise> {
         self.noise
