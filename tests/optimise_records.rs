@@ -576,3 +576,29 @@ fn confidence_optimum_on_ndbc_records_holds_out_of_sample() {
     assert!(rc.constraints[0].standard_error.unwrap() > 0.0);
     assert!(plain.out_of_sample.unwrap().records_check.is_some());
 }
+
+#[test]
+fn table_evaluation_is_refused_where_the_table_cannot_answer() {
+    let head = "[optimise]\nobjective = \"minimise_swept_volume\"\nevaluation = \"table\"\n[optimise.variables.piston_diameter_m]\nmin = 0.03\nmax = 0.1\n";
+    let e = refused("studies/lords-cove.toml", head);
+    assert!(
+        e.contains("optimise.evaluation") && e.contains("record study"),
+        "{e}"
+    );
+    let p = Path::new("s.toml");
+    let table = format!("{head}[optimise.constraints.cavitation]\nmargin_pa = 2000.0\n");
+    let spec = OptimiseSection::from_study_text(p, &table)
+        .unwrap()
+        .validate(p, true)
+        .unwrap();
+    let e = spec.check_records(p, true).unwrap_err().to_string();
+    assert!(
+        e.contains("optimise.evaluation") && e.contains("cavitation"),
+        "{e}"
+    );
+    let ok = OptimiseSection::from_study_text(p, head)
+        .unwrap()
+        .validate(p, true)
+        .unwrap();
+    assert!(ok.check_records(p, true).is_ok());
+}

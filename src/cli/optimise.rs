@@ -7,8 +7,9 @@ use std::time::Instant;
 use wavepump::error::Error;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem, Optimum,
-    PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
+    optimise, region_slice, write_outputs, write_report_page, DesignEvaluation, DesignModel,
+    DesignProblem, Optimum, ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel,
+    SolverChoice, TableModel,
 };
 use wavepump::report::OutputFolder;
 use wavepump::study::{load_study, Study};
@@ -76,15 +77,7 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         Some(checked) => checked.clone()?,
     };
     if study.sea_states.records.is_some() {
-        let model = RecordModel::new(&study, 0, 1)
-            .with_context(|| format!("{}: checking the records", args.study.display()))?;
-        let per_design = model.simulations_per_design();
-        let problem = PumpDesignProblem::new(spec, model)
-            .with_flow_noise()
-            .with_context(|| {
-                format!("{}: the pilot run for the flow noise", args.study.display())
-            })?;
-        solve(&args, &study, problem, per_design, (&out, folder), t0)
+        run_records(&args, &study, spec, (&out, folder), t0)
     } else {
         let model = MonteCarloModel::new(&study, 0, 1)
             .with_context(|| format!("{}: building the excitation", args.study.display()))?;
@@ -92,6 +85,46 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         let problem = PumpDesignProblem::new(spec, model);
         solve(&args, &study, problem, per_design, (&out, folder), t0)
     }
+}
+
+/// A record study: the table model (`[optimise] evaluation = "table"`) or the exact one, with
+/// the pilot for the flow noise of a `confidence`.
+fn run_records(
+    args: &OptimiseArgs,
+    study: &Study,
+    spec: ProblemSpec,
+    out: (&std::path::Path, OutputFolder),
+    t0: Instant,
+) -> anyhow::Result<()> {
+    let file = args.study.display();
+    let pilot = || format!("{file}: the pilot run for the flow noise");
+    if spec.evaluation == DesignEvaluation::Table {
+        let model =
+            TableModel::new(study).with_context(|| format!("{file}: building the table"))?;
+        print_table_check(model.table_check());
+        let per_design = model.simulations_per_design() as usize;
+        let problem = PumpDesignProblem::new(spec, model).with_flow_noise();
+        return solve(
+            args,
+            study,
+            problem.with_context(pilot)?,
+            per_design,
+            out,
+            t0,
+        );
+    }
+    let model =
+        RecordModel::new(study, 0, 1).with_context(|| format!("{file}: checking the records"))?;
+    let per_design = model.simulations_per_design();
+    let problem = PumpDesignProblem::new(spec, model).with_flow_noise();
+    solve(
+        args,
+        study,
+        problem.with_context(pilot)?,
+        per_design,
+        out,
+        t0,
+    )
 }
 
 /// Run the solvers on `model`, write the outputs and print the summary.
@@ -175,6 +208,23 @@ fn check_passed(report: &Optimum, out: &std::path::Path) -> anyhow::Result<()> {
             .map_or(String::new(), |v| format!("; a run fails its physical checks: {v}")),
         out.join("optimum.json").display()
     )
+}
+
+/// The table's check at the study's pump (table mode): how well it reproduces exact mode.
+fn print_table_check(c: &wavepump::study::table::TableCheck) {
+    eprintln!(
+        "table: {} nodes, {} records checked exactly, flow error p50 / p95 / max {:.2} / {:.2} / {:.2} %; {}",
+        c.nodes,
+        c.records_checked,
+        100.0 * c.flow_error.p50,
+        100.0 * c.flow_error.p95,
+        100.0 * c.flow_error.max,
+        if c.passed {
+            "passed".to_string()
+        } else {
+            format!("FLAGGED: {}", c.flags.join("; "))
+        }
+    );
 }
 
 /// The record figures of a design: availability and the tank.

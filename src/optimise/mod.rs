@@ -20,6 +20,7 @@ pub mod result;
 pub mod run;
 pub mod spec;
 pub mod sqp;
+pub mod table;
 
 pub use confidence::{Allowance, FlowNoise, Uncertainty};
 pub use constraint::{Constraint, ConstraintInfo, ConstraintKind, ConstraintsSection, Sense};
@@ -33,7 +34,10 @@ pub use problem::{
 pub use records::RecordModel;
 pub use result::{ConstraintReport, IterRecord, OptimResult, SolverKind, StopReason};
 pub use run::{optimise, region_slice, write_outputs, Optimum, SolverChoice};
-pub use spec::{CheckedOptimise, CostSection, ObjectiveKind, OptimiseSection, ProblemSpec};
+pub use spec::{
+    CheckedOptimise, CostSection, DesignEvaluation, ObjectiveKind, OptimiseSection, ProblemSpec,
+};
+pub use table::TableModel;
 
 /// Progress callback: (solver name, iteration record); called from worker threads too.
 pub type Progress<'a> = &'a (dyn Fn(&str, &IterRecord) + Sync);

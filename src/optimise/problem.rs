@@ -102,6 +102,30 @@ pub trait DesignModel: Sync {
     }
 }
 
+/// A model whose flow noise a pilot run estimates (the record and table models).
+pub trait FlowNoisePilot: Sized {
+    /// The model with the flow noise estimated at `design`.
+    fn piloted(self, design: &Design) -> crate::error::Result<Self>;
+}
+
+impl<M: DesignModel + FlowNoisePilot> PumpDesignProblem<M> {
+    /// The problem with its model's flow noise estimated at the start design when a
+    /// constraint has an allowance (`confidence` or `margin`); unchanged otherwise.
+    pub fn with_flow_noise(self) -> crate::error::Result<Self> {
+        if !self
+            .spec
+            .constraints
+            .iter()
+            .any(|c| c.allowance().is_some())
+        {
+            return Ok(self);
+        }
+        let start = self.design_of(&self.start());
+        let PumpDesignProblem { spec, model } = self;
+        Ok(PumpDesignProblem::new(spec, model.piloted(&start)?))
+    }
+}
+
 /// A built model as the boxed fresh model of [`DesignModel::fresh_checked`].
 pub(crate) fn boxed<M: DesignModel + 'static>(
     model: crate::error::Result<M>,

@@ -10,7 +10,7 @@
 use super::confidence::FlowNoise;
 use super::design::{Design, FloatShape, SeaStateMetrics};
 use super::montecarlo::{base_float, design_pump, record_run, resized_drive};
-use super::problem::{boxed, DesignModel, DesignProblem, PumpDesignProblem, RecordContinuity};
+use super::problem::{boxed, DesignModel, FlowNoisePilot, RecordContinuity};
 use crate::drive::Drive;
 use crate::error::{Error, Result};
 use crate::pump::PumpParams;
@@ -182,21 +182,8 @@ impl RecordModel {
     }
 }
 
-impl PumpDesignProblem<RecordModel> {
-    /// The problem with its record model's flow noise estimated at the start design
-    /// ([`RecordModel::with_flow_noise`]) when a constraint has an allowance (`confidence`
-    /// or `margin`); unchanged otherwise.
-    pub fn with_flow_noise(self) -> Result<Self> {
-        if !self
-            .spec
-            .constraints
-            .iter()
-            .any(|c| c.allowance().is_some())
-        {
-            return Ok(self);
-        }
-        let start = self.design_of(&self.start());
-        let PumpDesignProblem { spec, model } = self;
-        Ok(PumpDesignProblem::new(spec, model.with_flow_noise(&start)?))
+impl FlowNoisePilot for RecordModel {
+    fn piloted(self, design: &Design) -> Result<Self> {
+        self.with_flow_noise(design)
     }
 }

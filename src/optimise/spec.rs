@@ -201,6 +201,20 @@ pub struct OptimiseSection {
     pub check_seed_offset: u64,
     #[serde(default = "default_check_realisation_factor")]
     pub check_realisation_factor: usize,
+    /// How a design is evaluated on a record study (default `exact`).
+    #[serde(default)]
+    pub evaluation: DesignEvaluation,
+}
+
+/// `[optimise] evaluation`: a record study's designs simulated record by record (`exact`), or
+/// on the study's certified transfer table (`table`, [`crate::optimise::TableModel`]); the
+/// optimum is verified exactly on every record either way.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignEvaluation {
+    #[default]
+    Exact,
+    Table,
 }
 
 /// One decision variable, checked.
@@ -232,6 +246,8 @@ pub struct ProblemSpec {
     pub solver: SolverSection,
     pub check_seed_offset: u64,
     pub check_realisation_factor: usize,
+    /// `exact` or `table` (a record study's).
+    pub evaluation: DesignEvaluation,
 }
 
 impl OptimiseSection {
@@ -291,6 +307,7 @@ impl OptimiseSection {
             solver: self.solver,
             check_seed_offset: self.check_seed_offset,
             check_realisation_factor: self.check_realisation_factor,
+            evaluation: self.evaluation,
         })
     }
 

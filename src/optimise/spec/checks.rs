@@ -2,7 +2,7 @@
 //! float's box, the sea-state indices and the out-of-sample check's size, run once by
 //! `ProblemSpec::check_study` when the study file is read.
 
-use super::{OptimiseSection, ProblemSpec};
+use super::{DesignEvaluation, ObjectiveKind, OptimiseSection, ProblemSpec};
 use crate::config::Checker;
 use crate::drive::{Drive, Float};
 use crate::error::{Error, Result};
@@ -194,12 +194,43 @@ impl ProblemSpec {
 
     /// Refuse the record constraints and objective on a study without records.
     pub fn check_records(&self, path: &Path, has_records: bool) -> Result<()> {
+        let ck = Checker { path };
+        if self.evaluation == DesignEvaluation::Table {
+            ck.refuse_if(!has_records, "optimise.evaluation", || {
+                "\"table\" needs a record study (a sea-state file with [[records]])".into()
+            })?;
+            self.check_table_figures(&ck)?;
+        }
         match self.records_needed_by {
-            Some(key) if !has_records => Checker { path }.fail(
+            Some(key) if !has_records => ck.fail(
                 key,
                 "needs a record study (a sea-state file with [[records]]); on a scatter study use optimise.constraints.flow.annual_share_min",
             ),
             _ => Ok(()),
         }
+    }
+
+    /// The table holds each record's mean flow, power and peak force, not the chamber
+    /// pressure, the end-stop impacts or the leak per realisation: the constraints and the
+    /// objective that need those are refused with `evaluation = "table"`.
+    fn check_table_figures(&self, ck: &Checker<'_>) -> Result<()> {
+        use crate::optimise::ConstraintKind as K;
+        let needs_runs = |k: K| {
+            matches!(
+                k,
+                K::Cavitation | K::Stroke | K::VolumetricEfficiency | K::Force | K::Buckling
+            )
+        };
+        if let Some(c) = self.constraints.iter().find(|c| needs_runs(c.kind())) {
+            return ck.fail(
+                "optimise.evaluation",
+                format!("\"table\" holds mean flows only: constraint `{}` needs every run (use evaluation = \"exact\")", c.kind()),
+            );
+        }
+        ck.refuse_if(
+            self.objective == ObjectiveKind::MinimisePeakForce,
+            "optimise.evaluation",
+            || "\"table\" holds mean flows only: minimise_peak_force needs every run (use evaluation = \"exact\")".into(),
+        )
     }
 }
