@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 /// 1 / sqrt(2 x 128) = 6 %).
 pub(crate) const REPLICATES: usize = 128;
 /// Seed of the bootstrap's normal draws (fixed: every design sees the same draws).
-const BOOTSTRAP_SEED: u64 = 0x0b00_75_7a_a9;
+const BOOTSTRAP_SEED: u64 = 0x000b_0075_7aa9;
 /// Least `confidence` (z = 0) and largest (z = 3.72).
 pub(crate) const CONFIDENCE_RANGE: (f64, f64) = (0.5, 0.9999);
 /// The records pooled for the flow noise: mean flow within this factor of the required flow.
