@@ -7,8 +7,9 @@ use std::time::Instant;
 use wavepump::error::Error;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem, Optimum,
-    ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel, SolverChoice,
+    optimise, region_slice, write_outputs, write_report_page, DesignEvaluation, DesignModel,
+    DesignProblem, Optimum, ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel,
+    SolverChoice, TableModel,
 };
 use wavepump::report::OutputFolder;
 use wavepump::study::{load_study, Study};
@@ -76,24 +77,61 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
         Some(checked) => checked.clone()?,
     };
     if study.sea_states.records.is_some() {
-        let model = RecordModel::new(&study, 0, 1)
-            .with_context(|| format!("{}: checking the records", args.study.display()))?;
-        let per_design = model.simulations_per_design();
-        solve(&args, &study, spec, model, per_design, (&out, folder), t0)
+        run_records(&args, &study, spec, (&out, folder), t0)
     } else {
         let model = MonteCarloModel::new(&study, 0, 1)
             .with_context(|| format!("{}: building the excitation", args.study.display()))?;
         let per_design = model.simulations_per_design();
-        solve(&args, &study, spec, model, per_design, (&out, folder), t0)
+        let problem = PumpDesignProblem::new(spec, model);
+        solve(&args, &study, problem, per_design, (&out, folder), t0)
     }
+}
+
+/// A record study: the table model (`[optimise] evaluation = "table"`) or the exact one, with
+/// the pilot for the flow noise of a `confidence`.
+fn run_records(
+    args: &OptimiseArgs,
+    study: &Study,
+    spec: ProblemSpec,
+    out: (&std::path::Path, OutputFolder),
+    t0: Instant,
+) -> anyhow::Result<()> {
+    let file = args.study.display();
+    let pilot = || format!("{file}: the pilot run for the flow noise");
+    if spec.evaluation == DesignEvaluation::Table {
+        let model =
+            TableModel::new(study).with_context(|| format!("{file}: building the table"))?;
+        print_table_check(model.table_check());
+        let per_design = model.simulations_per_design() as usize;
+        let problem = PumpDesignProblem::new(spec, model).with_flow_noise();
+        return solve(
+            args,
+            study,
+            problem.with_context(pilot)?,
+            per_design,
+            out,
+            t0,
+        );
+    }
+    let model =
+        RecordModel::new(study, 0, 1).with_context(|| format!("{file}: checking the records"))?;
+    let per_design = model.simulations_per_design();
+    let problem = PumpDesignProblem::new(spec, model).with_flow_noise();
+    solve(
+        args,
+        study,
+        problem.with_context(pilot)?,
+        per_design,
+        out,
+        t0,
+    )
 }
 
 /// Run the solvers on `model`, write the outputs and print the summary.
 fn solve<M: DesignModel>(
     args: &OptimiseArgs,
     study: &Study,
-    spec: ProblemSpec,
-    model: M,
+    problem: PumpDesignProblem<M>,
     per_design: usize,
     (out, folder): (&std::path::Path, OutputFolder),
     t0: Instant,
@@ -101,11 +139,10 @@ fn solve<M: DesignModel>(
     eprintln!(
         "optimise {}: {} variables, {} simulations per design, set up in {:.2} s",
         study.name,
-        spec.variables.len(),
+        problem.spec.variables.len(),
         per_design,
         t0.elapsed().as_secs_f64()
     );
-    let problem = PumpDesignProblem::new(spec, model);
     let names = problem.variables();
     let choice = match args.solver {
         SolverArg::Sqp => SolverChoice::Sqp,
@@ -149,7 +186,45 @@ fn solve<M: DesignModel>(
         t0.elapsed().as_secs_f64(),
         out.display()
     );
-    Ok(())
+    check_passed(&report, out)
+}
+
+/// The run fails (after writing its outputs) when the optimum fails its out-of-sample check:
+/// a violated constraint or a run that fails its physical checks on the fresh waves.
+fn check_passed(report: &Optimum, out: &std::path::Path) -> anyhow::Result<()> {
+    let Some(oos) = report.out_of_sample.as_ref().filter(|o| !o.passed()) else {
+        return Ok(());
+    };
+    let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
+    anyhow::bail!(
+        "the optimum fails its out-of-sample check (seed + {}, {} x realisations): violated [{}]{}; \
+         see out_of_sample in {} (a `confidence` on the record constraints, more realisations or \
+         longer records: docs/optimise.md)",
+        oos.seed_offset,
+        oos.realisation_factor,
+        names.join(", "),
+        oos.physics_violation
+            .as_ref()
+            .map_or(String::new(), |v| format!("; a run fails its physical checks: {v}")),
+        out.join("optimum.json").display()
+    )
+}
+
+/// The table's check at the study's pump (table mode): how well it reproduces exact mode.
+fn print_table_check(c: &wavepump::study::table::TableCheck) {
+    eprintln!(
+        "table: {} nodes, {} records checked exactly, flow error p50 / p95 / max {:.2} / {:.2} / {:.2} %; {}",
+        c.nodes,
+        c.records_checked,
+        100.0 * c.flow_error.p50,
+        100.0 * c.flow_error.p95,
+        100.0 * c.flow_error.max,
+        if c.passed {
+            "passed".to_string()
+        } else {
+            format!("FLAGGED: {}", c.flags.join("; "))
+        }
+    );
 }
 
 /// The record figures of a design: availability and the tank.
@@ -193,18 +268,13 @@ fn print_summary(report: &Optimum) {
             "  physical checks (energy balance, stroke, delivered <= swept): passed in every run"
         );
     }
-    for c in &o.constraints {
+    print_constraints(&o.constraints);
+    if let Some(n) = &report.flow_noise {
         println!(
-            "  {:<18} value {:.5e} {} {:.5e} {}  margin {:+.4e}{}{}",
-            c.kind.name(),
-            c.value,
-            c.sense.symbol(),
-            c.limit,
-            c.unit,
-            c.margin,
-            if c.active { "  ACTIVE" } else { "" },
-            c.objective_per_unit_limit
-                .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
+            "  flow noise: {:.2} % per realisation (pooled over {} records, {} degrees of freedom)",
+            100.0 * n.relative_sd,
+            n.records_pooled,
+            n.degrees_of_freedom
         );
     }
     if let Some(r) = &report.records {
@@ -221,27 +291,85 @@ fn print_summary(report: &Optimum) {
         );
     }
     if let Some(oos) = &report.out_of_sample {
+        print_out_of_sample(oos);
+    }
+}
+
+/// "name value V >= L" of a constraint report.
+fn value_against_limit(c: &wavepump::optimise::ConstraintReport) -> String {
+    format!(
+        "{:<18} value {:.5e} {} {:.5e}",
+        c.kind.name(),
+        c.value,
+        c.sense.symbol(),
+        c.limit
+    )
+}
+
+/// Each constraint at the optimum: value, limit, margin, activity, and with an allowance the
+/// statistic, its standard error and the bound held.
+fn print_constraints(constraints: &[wavepump::optimise::ConstraintReport]) {
+    for c in constraints {
         println!(
-            "  out of sample (seed +{}, {}x realisations): objective {:.6e}",
-            oos.seed_offset, oos.realisation_factor, oos.objective
+            "  {} {}  margin {:+.4e}{}{}",
+            value_against_limit(c),
+            c.unit,
+            c.margin,
+            if c.active { "  ACTIVE" } else { "" },
+            c.objective_per_unit_limit
+                .map_or(String::new(), |s| format!("  d(obj)/d(limit) {s:.4e}"))
         );
-        for c in &oos.constraints {
+        if let Some(u) = &c.uncertainty {
             println!(
-                "    {:<18} margin {:+.4e} {}",
-                c.kind.name(),
-                c.margin,
-                c.unit
+                "  {:<18} statistic {:.5e}, standard error {}, bound held {:.5e}",
+                "",
+                u.statistic,
+                u.standard_error
+                    .map_or("-".into(), |se| format!("{se:.3e}")),
+                u.bound
             );
         }
-        if let Some(r) = &oos.records {
-            print_record_figures("    ", r);
-        }
-        if let Some(v) = &oos.physics_violation {
-            println!("  WARNING: out of sample, a run fails its physical checks: {v}");
-        }
-        if !oos.violated.is_empty() {
-            let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
-            println!("  WARNING: violated out of sample: {}", names.join(", "));
-        }
+    }
+}
+
+/// The out-of-sample check: each constraint's value and pass/fail, the record check.
+fn print_out_of_sample(oos: &wavepump::optimise::run::OutOfSample) {
+    println!(
+        "  out of sample (seed +{}, {}x realisations): objective {:.6e}",
+        oos.seed_offset, oos.realisation_factor, oos.objective
+    );
+    for c in &oos.constraints {
+        println!(
+            "    {}  margin {:+.4e} {}{}  {}",
+            value_against_limit(c),
+            c.margin,
+            c.unit,
+            c.uncertainty
+                .and_then(|u| u.standard_error)
+                .map_or(String::new(), |se| format!("  (standard error {se:.3e})")),
+            if oos.violated.contains(&c.kind) {
+                "FAIL"
+            } else {
+                "pass"
+            }
+        );
+    }
+    if let Some(rc) = &oos.records_check {
+        println!(
+            "    verified on all {} records x {} realisations: {}",
+            rc.records_checked,
+            rc.realisations_per_record,
+            if rc.passed { "passed" } else { "FAILED" }
+        );
+    }
+    if let Some(r) = &oos.records {
+        print_record_figures("    ", r);
+    }
+    if let Some(v) = &oos.physics_violation {
+        println!("  WARNING: out of sample, a run fails its physical checks: {v}");
+    }
+    if !oos.violated.is_empty() {
+        let names: Vec<&str> = oos.violated.iter().map(|k| k.name()).collect();
+        println!("  WARNING: violated out of sample: {}", names.join(", "));
     }
 }

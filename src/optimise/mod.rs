@@ -7,6 +7,7 @@
 //! See `docs/optimise.md`.
 
 pub mod analytic;
+pub mod confidence;
 pub mod constraint;
 pub mod context;
 pub mod design;
@@ -19,19 +20,24 @@ pub mod result;
 pub mod run;
 pub mod spec;
 pub mod sqp;
+pub mod table;
 
+pub use confidence::{Allowance, FlowNoise, Uncertainty};
 pub use constraint::{Constraint, ConstraintInfo, ConstraintKind, ConstraintsSection, Sense};
 pub use context::StudyContext;
 pub use design::{Design, DesignVariable, FloatShape, SeaStateMetrics};
 pub use page::write_report_page;
 pub use problem::{
-    Assessment, CostTerm, DesignModel, DesignProblem, Evaluation, PumpDesignProblem,
+    Assessment, Bounds, CostTerm, DesignModel, DesignProblem, Evaluation, PumpDesignProblem,
     RecordContinuity, RecordFigures,
 };
 pub use records::RecordModel;
 pub use result::{ConstraintReport, IterRecord, OptimResult, SolverKind, StopReason};
 pub use run::{optimise, region_slice, write_outputs, Optimum, SolverChoice};
-pub use spec::{CheckedOptimise, CostSection, ObjectiveKind, OptimiseSection, ProblemSpec};
+pub use spec::{
+    CheckedOptimise, CostSection, DesignEvaluation, ObjectiveKind, OptimiseSection, ProblemSpec,
+};
+pub use table::TableModel;
 
 /// Progress callback: (solver name, iteration record); called from worker threads too.
 pub type Progress<'a> = &'a (dyn Fn(&str, &IterRecord) + Sync);
