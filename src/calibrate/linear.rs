@@ -6,6 +6,7 @@
 
 use super::campaign::{Campaign, Channel, RunData};
 use super::floor::flat_floor_pa;
+use super::free_rows::attach_free_rows;
 use super::library::LibraryEffect;
 use super::model::{
     prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun,
@@ -79,6 +80,7 @@ impl Context {
         let mut runs: Vec<PreparedRun> =
             runs.into_par_iter().map(|r| prepare(r, &c.fluid)).collect();
         hold_out_whole_runs_if_needed(&mut runs);
+        attach_free_rows(&mut runs, &c.params, &c.fluid);
         let present: Vec<Channel> = Channel::ALL
             .into_iter()
             .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))

@@ -7,6 +7,7 @@ pub mod document;
 pub mod findings;
 pub mod fit;
 mod floor;
+mod free_rows;
 pub mod heldout;
 pub mod kinematics;
 pub mod library;

@@ -12,6 +12,7 @@
 //! are inner nonlinear parameters (they change the chamber states, not the columns).
 
 use super::campaign::{Channel, RunData};
+use super::free_rows::{FreeRow, FreeRows};
 use super::kinematics::{fit_motion, MotionFit};
 use crate::pump::prescribed::{
     chamber_block_states, chamber_states, chamber_states_at, BlockState, Kinematics,
@@ -20,6 +21,7 @@ use crate::pump::{
     Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads, Pump,
     PumpParams, Regime, ValveCracking,
 };
+use std::sync::Arc;
 
 /// Number of linear parameters.
 pub const NP: usize = 13;
@@ -150,6 +152,9 @@ pub struct PreparedRun {
     pub fine_at_sample: Vec<usize>,
     /// The fitted motion at the samples (the states without persistent voids need no more).
     pub sample_motion: Vec<Kinematics>,
+    /// The rows with no chamber clamped, computed once ([`super::free_rows`]; `None`: evaluated
+    /// as needed). Set by the fit's context, whose fixed pump they are computed with.
+    pub free_rows: Option<Arc<FreeRows>>,
 }
 
 /// A sample is "at a reversal" when |x'| < REVERSAL_SHARE |x''| dt, i.e. within about half a
@@ -204,6 +209,7 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
         fine_motion,
         fine_at_sample,
         sample_motion,
+        free_rows: None,
         p_in_pa: rho_g * run.heads.inlet_head_m,
         p_out_pa: rho_g * run.heads.outlet_head_m,
         tachometer_gain: if den > 0.0 { num / den } else { f64::NAN },
@@ -475,6 +481,8 @@ impl BasisPump {
 pub struct Basis {
     zero: BasisPump,
     unit: Vec<(Param, BasisPump)>,
+    /// The friction shape of the friction coefficients' unit pumps.
+    shape: FrictionShape,
 }
 
 impl Basis {
@@ -496,7 +504,23 @@ impl Basis {
                 )
             })
             .collect();
-        Basis { zero, unit }
+        Basis {
+            zero,
+            unit,
+            shape: inner.1,
+        }
+    }
+
+    /// The values of [`FreeRow`] for a (non-flow) channel at (v, a) with no chamber clamped:
+    /// the zero pump's value, then each unit pump's minus it (the columns of [`row_of`]).
+    pub(crate) fn free_values(&self, ch: Channel, v: f64, a: f64) -> FreeRow {
+        let mut out = [0.0; 1 + PUMP_PARAMS.len()];
+        let known = self.zero.value(ch, v, a, [false, false]);
+        out[0] = known;
+        for (o, (_, b)) in out[1..].iter_mut().zip(&self.unit) {
+            *o = b.value(ch, v, a, [false, false]) - known;
+        }
+        out
     }
 }
 
@@ -657,10 +681,43 @@ pub fn row_of(
     } else {
         c
     };
+    if c == [false, false] {
+        if let Some(values) = run.free_rows.as_deref().and_then(|f| f.at(ch, i)) {
+            return free_row(st, (ch, v, a), used, values);
+        }
+    }
     let known = st.basis.zero.value(ch, v, a, c);
     for (p, b) in &st.basis.unit {
         if used[p.index()] {
             r[p.index()] = b.value(ch, v, a, c) - known;
+        }
+    }
+    if let Some(off) = Param::offset_of(ch) {
+        r[off.index()] = 1.0;
+    }
+    (known, r)
+}
+
+/// [`row_of`] with no chamber clamped from the run's stored values ([`super::free_rows`]): the
+/// same numbers, but for the friction columns of the force channel at a shape other than the
+/// default one the values were stored at, which are evaluated.
+#[inline]
+fn free_row(
+    st: &RunState,
+    (ch, v, a): (Channel, f64, f64),
+    used: &[bool; NP],
+    values: &FreeRow,
+) -> (f64, [f64; NP]) {
+    let mut r = [0.0; NP];
+    let known = values[0];
+    let shaped = ch == Channel::Force && st.basis.shape != FrictionShape::default();
+    for ((p, b), &stored) in st.basis.unit.iter().zip(&values[1..]) {
+        if used[p.index()] {
+            r[p.index()] = if shaped && matches!(p, Param::Friction | Param::Stribeck) {
+                b.value(ch, v, a, [false, false]) - known
+            } else {
+                stored
+            };
         }
     }
     if let Some(off) = Param::offset_of(ch) {
