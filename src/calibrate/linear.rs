@@ -9,8 +9,8 @@ use super::floor::flat_floor_pa;
 use super::free_rows::attach_free_rows;
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun,
-    RunState, Split, FOLDS, NCH, NP,
+    flow_row, prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
+    PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{noise_sigma, rms};
@@ -263,16 +263,58 @@ pub(crate) fn add_sample(
     let w = sign * w;
     s.n = (s.n as i64 + sign as i64) as usize;
     s.yty += w * target * target;
-    for (a, &ja) in free.iter().enumerate() {
-        let xa = r[ja];
+    // The free columns gathered once; w x_a formed once per row of X'WX (the same products
+    // and sums as term by term: (w x_a) x_b is how w * x_a * x_b associates).
+    let m = free.len();
+    let mut x = [0.0; NP];
+    for (xb, &jb) in x.iter_mut().zip(free) {
+        *xb = r[jb];
+    }
+    for (a, row) in s.xtx.iter_mut().enumerate().take(m) {
+        let xa = x[a];
         if xa == 0.0 {
             continue;
         }
-        s.xty[a] += w * xa * target;
-        for (b, &jb) in free.iter().enumerate().skip(a) {
-            s.xtx[a][b] += w * xa * r[jb];
+        let wx = w * xa;
+        s.xty[a] += wx * target;
+        for (v, &xb) in row[a..m].iter_mut().zip(&x[a..m]) {
+            *v += wx * xb;
         }
     }
+}
+
+/// [`add_sample`] (sign +1) of a flow sample whose lagged delivered flow is `lagged`
+/// ([`flow_row`]): the row has it in the flow-meter gain's column alone (`gain`, its position
+/// among the free coefficients when free), so only that entry of X'WX and X'Wy changes; the
+/// other terms of [`add_sample`] add exact zeros, which change nothing.
+#[inline]
+pub(crate) fn add_flow_sample(
+    s: &mut Stats,
+    (w, y, lagged): (f64, f64, f64),
+    status: &[Status; NP],
+    gain: Option<usize>,
+) {
+    let (mut known, r) = flow_row(lagged);
+    for j in 0..NP {
+        if let Status::Fixed(v) = status[j] {
+            known += r[j] * v;
+        }
+    }
+    let target = y - known;
+    s.n += 1;
+    s.yty += w * target * target;
+    if let Some(a) = gain {
+        if lagged != 0.0 {
+            let wx = w * lagged;
+            s.xty[a] += wx * target;
+            s.xtx[a][a] += wx * lagged;
+        }
+    }
+}
+
+/// The position of the flow-meter gain among the free coefficients `free`, when free.
+pub(crate) fn gain_position(free: &[usize]) -> Option<usize> {
+    free.iter().position(|&j| j == Param::FlowGain.index())
 }
 
 /// Statistics of one run. Without `base`, every channel present. With `base` (the run's
@@ -345,6 +387,7 @@ fn accumulate_range(
 ) -> RunStats {
     // Columns of coefficients fixed at 0 are not needed.
     let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
+    let gain = gain_position(free);
     for ch in channels {
         let Some(y) = &run.data.channels[ch.index()] else {
             continue;
@@ -360,6 +403,11 @@ fn accumulate_range(
                 Split::Train(f) => &mut folds[f],
                 Split::Holdout => &mut hold,
             };
+            // A block shared between clamp states takes the share-weighted row (below).
+            if *ch == Channel::Flow && !st.shares.get(i).is_some_and(Option::is_some) {
+                add_flow_sample(s, (w, yi, st.flow_lagged[i]), status, gain);
+                continue;
+            }
             if incremental {
                 let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
                 add_sample(s, -1.0, w, yi, unclamped, status, free);

@@ -16,11 +16,11 @@
 use super::campaign::Channel;
 use super::linear::Context;
 use super::linear::{
-    accumulate_run, add_sample, linear, solve, symmetrise, Inner, Problem, Stats, Status,
-    CHUNK_SAMPLES,
+    accumulate_run, add_flow_sample, gain_position, linear, solve, symmetrise, Inner, Problem,
+    Stats, Status, CHUNK_SAMPLES,
 };
 use super::model::{
-    first_order_lag, flow_row, friction_columns, row_of_block, FrictionShape, Param, Split, NP,
+    first_order_lag, friction_columns, row_of_block, FrictionShape, Param, Split, NP,
 };
 use crate::error::Result;
 use rayon::prelude::*;
@@ -109,6 +109,7 @@ impl<'a> FlowTrials<'a> {
     pub(crate) fn chi2(&self, tau_s: f64) -> f64 {
         let ctx = self.ctx;
         let w = 1.0 / ctx.sigma[Channel::Flow.index()].powi(2);
+        let gain = gain_position(&self.free);
         let parts: Vec<Stats> = (0..ctx.runs.len())
             .into_par_iter()
             .map(|k| {
@@ -122,15 +123,7 @@ impl<'a> FlowTrials<'a> {
                     if run.near_reversal[i] || run.split[i] == Split::Holdout {
                         continue;
                     }
-                    add_sample(
-                        &mut s,
-                        1.0,
-                        w,
-                        yi,
-                        flow_row(lagged[i]),
-                        self.status,
-                        &self.free,
-                    );
+                    add_flow_sample(&mut s, (w, yi, lagged[i]), self.status, gain);
                 }
                 s
             })
