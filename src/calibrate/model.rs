@@ -741,14 +741,39 @@ pub fn flow_row(lagged: f64) -> (f64, [f64; NP]) {
 /// not on the chamber states.
 #[inline]
 pub fn friction_columns(shape: FrictionShape, v: f64) -> [f64; 2] {
-    let law = CoulombFriction {
+    let (sgn, peak) = (friction_sign(shape, v), friction_peak(shape, v));
+    [sgn, peak * sgn]
+}
+
+/// The two factors of the pump's friction law per unit force at velocity `v`
+/// ([`CoulombFriction::unit_factors`]): the (regularised) sign of the motion, which depends on
+/// the regularisation velocity alone, and the Stribeck peak, which depends on the Stribeck
+/// velocity alone (each evaluated without the other, so a search of one velocity can keep the
+/// other's factor).
+#[inline]
+pub(crate) fn friction_sign(shape: FrictionShape, v: f64) -> f64 {
+    unit_law(0.0, shape.regularisation_velocity_m_s)
+        .unit_factors(Direction::of_velocity(v).sign(), v)
+        .0
+}
+
+/// The Stribeck factor of [`friction_sign`]'s law.
+#[inline]
+pub(crate) fn friction_peak(shape: FrictionShape, v: f64) -> f64 {
+    unit_law(shape.stribeck_velocity_m_s, 0.0)
+        .unit_factors(Direction::of_velocity(v).sign(), v)
+        .1
+}
+
+/// The friction law with unit forces at the Stribeck and regularisation velocities given.
+#[inline]
+fn unit_law(stribeck_velocity_m_s: f64, regularisation_velocity_m_s: f64) -> CoulombFriction {
+    CoulombFriction {
         force_n: 1.0,
         stribeck_force_n: 1.0,
-        stribeck_velocity_m_s: shape.stribeck_velocity_m_s,
-        regularisation_velocity_m_s: shape.regularisation_velocity_m_s,
-    };
-    let (sgn, peak) = law.unit_factors(Direction::of_velocity(v).sign(), v);
-    [sgn, peak * sgn]
+        stribeck_velocity_m_s,
+        regularisation_velocity_m_s,
+    }
 }
 
 #[cfg(test)]

@@ -20,10 +20,11 @@ use super::linear::{
     Stats, Status, CHUNK_SAMPLES,
 };
 use super::model::{
-    first_order_lag, friction_columns, row_of_block, FrictionShape, Param, Split, NP,
+    first_order_lag, friction_peak, friction_sign, row_of_block, FrictionShape, Param, Split, NP,
 };
 use crate::error::Result;
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// Free coefficients of `status`, by index.
 fn free_of(status: &[Status; NP]) -> Vec<usize> {
@@ -147,6 +148,50 @@ pub(crate) struct ShapeTrials {
     friction: [std::result::Result<usize, f64>; 2],
     /// Per run: [w, target, v, row at `others`...] per training force sample.
     samples: Vec<Vec<f64>>,
+    /// The friction law's two factors at every sample, kept for the velocity that set them.
+    factors: Mutex<Factors>,
+}
+
+/// The factors of the friction columns ([`friction_sign`], [`friction_peak`]) per run and
+/// training force sample, with the regularisation and Stribeck velocity each was computed at:
+/// a search of one velocity re-evaluates that factor only (the sign's tanh is most of a
+/// trial's cost while the Stribeck velocity is searched).
+#[derive(Default)]
+struct Factors {
+    sign: Option<(u64, Vec<Vec<f64>>)>,
+    peak: Option<(u64, Vec<Vec<f64>>)>,
+}
+
+impl Factors {
+    /// The factors at `shape` (computed where the velocity changed).
+    fn at(
+        &mut self,
+        shape: FrictionShape,
+        samples: &[Vec<f64>],
+        stride: usize,
+    ) -> (&[Vec<f64>], &[Vec<f64>]) {
+        let eval = |f: &(dyn Fn(f64) -> f64 + Sync)| -> Vec<Vec<f64>> {
+            samples
+                .par_iter()
+                .map(|s| s.chunks_exact(stride).map(|c| f(c[2])).collect())
+                .collect()
+        };
+        let vr = shape.regularisation_velocity_m_s.to_bits();
+        if self.sign.as_ref().is_some_and(|(k, _)| *k != vr) {
+            self.sign = None;
+        }
+        let vs = shape.stribeck_velocity_m_s.to_bits();
+        if self.peak.as_ref().is_some_and(|(k, _)| *k != vs) {
+            self.peak = None;
+        }
+        let sign = self
+            .sign
+            .get_or_insert_with(|| (vr, eval(&|v| friction_sign(shape, v))));
+        let peak = self
+            .peak
+            .get_or_insert_with(|| (vs, eval(&|v| friction_peak(shape, v))));
+        (&sign.1, &peak.1)
+    }
 }
 
 impl ShapeTrials {
@@ -195,6 +240,7 @@ impl ShapeTrials {
             others,
             friction,
             samples,
+            factors: Mutex::default(),
         })
     }
 
@@ -209,13 +255,24 @@ impl ShapeTrials {
             .iter()
             .flat_map(|s| s.chunks(CHUNK_SAMPLES * stride))
             .collect();
+        let mut factors = self.factors.lock().unwrap_or_else(|e| e.into_inner());
+        let (sign, peak) = factors.at(shape, &self.samples, stride);
+        let sign = sign.iter().flat_map(|s| s.chunks(CHUNK_SAMPLES));
+        let peak = peak.iter().flat_map(|s| s.chunks(CHUNK_SAMPLES));
+        let chunks: Vec<(&[f64], &[f64], &[f64])> = chunks
+            .into_iter()
+            .zip(sign.zip(peak))
+            .map(|(c, (s, p))| (c, s, p))
+            .collect();
         let parts: Vec<Stats> = chunks
             .par_iter()
-            .map(|samples| {
+            .map(|&(samples, sign, peak)| {
                 let mut d = Stats::new(m);
-                for c in samples.chunks_exact(stride) {
-                    let (w, t, v) = (c[0], c[1], c[2]);
-                    let g = friction_columns(shape, v);
+                let rows = samples.chunks_exact(stride).zip(sign.iter().zip(peak));
+                for (c, (&sgn, &pk)) in rows {
+                    let (w, t) = (c[0], c[1]);
+                    // friction_columns(shape, v), its two factors kept between trials.
+                    let g = [sgn, pk * sgn];
                     let mut tp = t;
                     for (f, gf) in self.friction.iter().zip(g) {
                         if let Err(value) = f {
