@@ -965,7 +965,7 @@ pub fn unconstrained_baseline(ctx: &Context) -> Result<(f64, f64)> {
             st
         })
         .collect();
-    let (folds, _) = accumulate(ctx, &status, &free, &states, None);
+    let folds = accumulate(ctx, &status, &free, &states, None);
     let mut total = Stats::new(free.len());
     for f in &folds {
         total.add(f, 1.0);

@@ -1,6 +1,6 @@
 //! The linear layer of a fit: the context every fit shares (prepared runs, noise floors,
 //! fixed coefficients), the coefficients' status, the weighted least-squares sufficient
-//! statistics of the training folds and the hold-out, and the bounded linear solve at given
+//! statistics of the training folds, and the bounded linear solve at given
 //! inner nonlinear parameters ([`linear`]). The fit ([`super::fit`]) and the cheap inner trials
 //! ([`super::trials`]) are built on it.
 
@@ -240,8 +240,9 @@ pub(crate) fn full_theta(status: &[Status; NP], free: &[usize], x: &[f64]) -> [f
     t
 }
 
-/// Per-fold and hold-out statistics of one run: (folds, held out); upper triangle of X'WX.
-pub(crate) type RunStats = (Vec<Stats>, Stats);
+/// Per-fold training statistics of one run (upper triangle of X'WX). The held-out samples are
+/// in no fit's statistics: the hold-out is judged on the predictions ([`super::heldout`]).
+pub(crate) type RunStats = Vec<Stats>;
 
 /// Add (sign +1) or remove (-1) one sample of one channel to the statistics.
 #[inline]
@@ -336,7 +337,7 @@ pub(crate) fn accumulate_run(
     let n = run.data.time_s.len();
     let start = |first: bool| match base {
         Some((b, _)) if first => b.clone(),
-        _ => (vec![Stats::new(m); FOLDS], Stats::new(m)),
+        _ => vec![Stats::new(m); FOLDS],
     };
     let in_base = base.map(|(_, c)| c);
     let chunk = |c: usize| {
@@ -357,12 +358,11 @@ pub(crate) fn accumulate_run(
     total
 }
 
-/// Add the statistics `other` to `total`, fold by fold and the hold-out.
-fn add_run_stats((folds, hold): &mut RunStats, (f, h): &RunStats) {
-    for (a, b) in folds.iter_mut().zip(f) {
+/// Add the statistics `other` to `total`, fold by fold.
+fn add_run_stats(total: &mut RunStats, other: &RunStats) {
+    for (a, b) in total.iter_mut().zip(other) {
         a.add(b, 1.0);
     }
-    hold.add(h, 1.0);
 }
 
 /// Samples per chunk of a run's statistics ([`accumulate_run`]).
@@ -377,13 +377,13 @@ type RangeJob<'a> = (
     &'a [Channel],
 );
 
-/// [`accumulate_run`] on the samples `range`, added to `(folds, hold)`.
+/// [`accumulate_run`] on the training samples of `range`, added to `folds`.
 fn accumulate_range(
     ctx: &Context,
     (status, free, in_base, channels): RangeJob,
     (run, st): (&PreparedRun, &RunState),
     range: std::ops::Range<usize>,
-    (mut folds, mut hold): RunStats,
+    mut folds: RunStats,
 ) -> RunStats {
     // Columns of coefficients fixed at 0 are not needed.
     let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
@@ -399,10 +399,10 @@ fn accumulate_range(
             if run.near_reversal[i] || (incremental && !clamped) {
                 continue;
             }
-            let s = match run.split[i] {
-                Split::Train(f) => &mut folds[f],
-                Split::Holdout => &mut hold,
+            let Split::Train(f) = run.split[i] else {
+                continue;
             };
+            let s = &mut folds[f];
             // A block shared between clamp states takes the share-weighted row (below).
             if *ch == Channel::Flow && !st.shares.get(i).is_some_and(Option::is_some) {
                 add_flow_sample(s, (w, yi, st.flow_lagged[i]), status, gain);
@@ -416,7 +416,7 @@ fn accumulate_range(
             add_sample(s, 1.0, w, yi, r, status, free);
         }
     }
-    (folds, hold)
+    folds
 }
 
 /// Per-run statistics with no chamber clamped of the channels that do not depend on the inner
@@ -469,7 +469,7 @@ pub(crate) fn symmetrise(s: &mut Stats) {
     }
 }
 
-/// Accumulate per-fold and hold-out statistics: runs in parallel, summed in run order (the
+/// Accumulate per-fold training statistics: runs in parallel, summed in run order (the
 /// same result for any thread count).
 pub(crate) fn accumulate(
     ctx: &Context,
@@ -493,15 +493,14 @@ pub(crate) fn accumulate(
             )
         })
         .collect();
-    let mut total = (vec![Stats::new(m); FOLDS], Stats::new(m));
+    let mut folds = vec![Stats::new(m); FOLDS];
     for r in &per_run {
-        add_run_stats(&mut total, r);
+        add_run_stats(&mut folds, r);
     }
-    let (mut folds, mut hold) = total;
-    for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
+    for s in folds.iter_mut() {
         symmetrise(s);
     }
-    (folds, hold)
+    folds
 }
 
 pub(crate) fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
@@ -545,7 +544,7 @@ pub(crate) fn linear(
             st
         })
         .collect();
-    let (folds, _hold) = accumulate(ctx, status, &free, &states, base);
+    let folds = accumulate(ctx, status, &free, &states, base);
     let mut total = Stats::new(free.len());
     for f in &folds {
         total.add(f, 1.0);

@@ -40,7 +40,7 @@ fn training_total(
     channels: &[Channel],
 ) -> Stats {
     let b = base.map(|b| b.run(k));
-    let (folds, _) = accumulate_run(ctx, status, free, (&ctx.runs[k], st), b, channels);
+    let folds = accumulate_run(ctx, status, free, (&ctx.runs[k], st), b, channels);
     let mut s = Stats::new(free.len());
     for f in &folds {
         s.add(f, 1.0);
