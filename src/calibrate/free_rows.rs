@@ -84,3 +84,87 @@ pub(crate) fn attach_free_rows(runs: &mut [PreparedRun], base: &PumpParams, flui
         .filter(|(_, k)| *k)
         .for_each(|(r, _)| r.free_rows = Some(Arc::new(FreeRows::new(r, base, fluid))));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibrate::campaign::RunData;
+    use crate::calibrate::model::{prepare, row_at, run_state, HoseLaw, Param, NP};
+    use crate::pump::prescribed::sinusoid;
+    use crate::pump::{Cavitation, Heads};
+
+    /// The stored rows are the evaluated ones, bit for bit, whatever the cavitation (none,
+    /// vaporous, gaseous, at two release pressures), the friction shape, the inlet hose
+    /// sensor's law and the linear coefficients the chamber states come from; clamped samples
+    /// (not stored) are evaluated as before. Checked on a run at the lab's heads whose
+    /// filling chamber cavitates.
+    #[test]
+    fn stored_rows_are_the_evaluated_rows_bit_for_bit() {
+        let (base, fluid) = (PumpParams::nrc_prototype(), FluidParams::fresh_water(17.0));
+        let heads = Heads {
+            inlet_head_m: 0.3,
+            outlet_head_m: 4.04,
+        };
+        let t: Vec<f64> = (0..1200).map(|i| i as f64 * 0.01).collect();
+        let k: Vec<_> = t.iter().map(|&t| sinusoid(0.24, 3.0, 0.0, t)).collect();
+        let mut channels: [Option<Vec<f64>>; NCH] = Default::default();
+        for ch in Channel::ALL {
+            channels[ch.index()] = Some(vec![0.0; t.len()]);
+        }
+        let data = RunData {
+            name: "t".into(),
+            csv: "t.csv".into(),
+            period_s: 3.0,
+            stroke_m: 0.24,
+            heads,
+            time_s: t.clone(),
+            position_m: k.iter().map(|k| k.position_m).collect(),
+            velocity_m_s: k.iter().map(|k| k.velocity_m_s).collect(),
+            channels,
+            rows: t.len(),
+            rows_per_sample: 1,
+        };
+        let plain = prepare(data, &fluid);
+        let mut stored = vec![plain.clone()];
+        attach_free_rows(&mut stored, &base, &fluid);
+        let stored = &stored[0];
+        assert!(stored.free_rows.is_some());
+        let mut theta = [0.0; NP];
+        theta[Param::Damping.index()] = 1600.0;
+        theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
+        theta[Param::InletLength.index()] = 8.0;
+        let shapes = [
+            FrictionShape::default(),
+            FrictionShape {
+                stribeck_velocity_m_s: 0.04,
+                regularisation_velocity_m_s: 0.002,
+            },
+        ];
+        let cavitations = [
+            None,
+            Some(Cavitation::vaporous(70_000.0)),
+            Some(Cavitation::gaseous(70_000.0)),
+            Some(Cavitation::gaseous(40_000.0)),
+        ];
+        let mut clamped = 0;
+        for (cav, shape) in cavitations.iter().flat_map(|c| shapes.map(|s| (*c, s))) {
+            for hose in HoseLaw::ALL {
+                let mut st = run_state(&plain, &base, &fluid, &theta, (cav, shape), None);
+                st.hose = hose;
+                for i in 0..t.len() {
+                    clamped += usize::from(st.clamped[i] != [false, false]);
+                    for ch in Channel::ALL {
+                        for c in [st.clamped[i], [false, false]] {
+                            let want = row_at(&plain, &st, ch, i, c);
+                            let got = row_at(stored, &st, ch, i, c);
+                            let bits =
+                                |(k, r): (f64, [f64; NP])| (k.to_bits(), r.map(f64::to_bits));
+                            assert_eq!(bits(got), bits(want), "{ch:?} at {i}, {cav:?}, {shape:?}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(clamped > 100, "only {clamped} clamped samples");
+    }
+}
