@@ -18,55 +18,37 @@
 //! that evaluate their rows as before).
 
 use super::campaign::Channel;
-use super::model::{Basis, FrictionShape, PreparedRun, NCH, PUMP_PARAMS};
+use super::model::{Basis, FreeRow, FreeRows, FrictionShape, PreparedRun, NCH};
 use crate::pump::{FluidParams, PumpParams};
 use rayon::prelude::*;
 use std::sync::Arc;
 
-/// The values of one sample and channel: the zero pump's, then the column of each of
-/// [`PUMP_PARAMS`] (its unit pump's value minus the zero pump's).
-pub(crate) type FreeRow = [f64; 1 + PUMP_PARAMS.len()];
-
 /// Most samples (summed over runs) whose unclamped rows are kept: about 170 MB with five
 /// channels. A campaign fitted row by row beyond it evaluates the rest as it goes.
-pub const FREE_ROWS_MAX_SAMPLES: usize = 1 << 19;
+pub(crate) const FREE_ROWS_MAX_SAMPLES: usize = 1 << 19;
 
-/// The unclamped rows of one run, per channel with data (flow has none: its row is the lagged
-/// delivered flow).
-#[derive(Debug, Default)]
-pub struct FreeRows {
-    rows: [Vec<FreeRow>; NCH],
-}
-
-impl FreeRows {
-    /// The rows of `run` with the fixed pump `base` in `fluid`, at the default friction shape.
-    fn new(run: &PreparedRun, base: &PumpParams, fluid: &FluidParams) -> Self {
-        let basis = Basis::new(
-            base,
-            fluid,
-            run.data.heads,
-            (None, FrictionShape::default()),
-        );
-        let mut rows: [Vec<FreeRow>; NCH] = Default::default();
-        for ch in Channel::ALL {
-            if ch == Channel::Flow || run.data.channels[ch.index()].is_none() {
-                continue;
-            }
-            rows[ch.index()] = (0..run.data.time_s.len())
-                .map(|i| {
-                    let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
-                    basis.free_values(ch, v, a)
-                })
-                .collect();
+/// The unclamped rows of `run` with the fixed pump `base` in `fluid`, at the default friction
+/// shape, per channel with data (flow has none: its row is the lagged delivered flow).
+fn free_rows_of(run: &PreparedRun, base: &PumpParams, fluid: &FluidParams) -> FreeRows {
+    let basis = Basis::new(
+        base,
+        fluid,
+        run.data.heads,
+        (None, FrictionShape::default()),
+    );
+    let mut rows: [Vec<FreeRow>; NCH] = Default::default();
+    for ch in Channel::ALL {
+        if ch == Channel::Flow || run.data.channels[ch.index()].is_none() {
+            continue;
         }
-        FreeRows { rows }
+        rows[ch.index()] = (0..run.data.time_s.len())
+            .map(|i| {
+                let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
+                basis.free_values(ch, v, a)
+            })
+            .collect();
     }
-
-    /// The values of channel `ch` at sample `i`, when kept.
-    #[inline]
-    pub(crate) fn at(&self, ch: Channel, i: usize) -> Option<&FreeRow> {
-        self.rows[ch.index()].get(i)
-    }
+    FreeRows { rows }
 }
 
 /// Give the runs (in order, while [`FREE_ROWS_MAX_SAMPLES`] allows) their unclamped rows.
@@ -82,7 +64,7 @@ pub(crate) fn attach_free_rows(runs: &mut [PreparedRun], base: &PumpParams, flui
     runs.par_iter_mut()
         .zip(keep)
         .filter(|(_, k)| *k)
-        .for_each(|(r, _)| r.free_rows = Some(Arc::new(FreeRows::new(r, base, fluid))));
+        .for_each(|(r, _)| r.free_rows = Some(Arc::new(free_rows_of(r, base, fluid))));
 }
 
 #[cfg(test)]

@@ -12,7 +12,6 @@
 //! are inner nonlinear parameters (they change the chamber states, not the columns).
 
 use super::campaign::{Channel, RunData};
-use super::free_rows::{FreeRow, FreeRows};
 use super::kinematics::{fit_motion, MotionFit};
 use crate::pump::prescribed::{
     chamber_block_states, chamber_states, chamber_states_at, BlockState, Kinematics,
@@ -265,6 +264,26 @@ fn fine_motion(
         });
     }
     (fine, at_sample)
+}
+
+/// The values of one sample and channel with no chamber clamped ([`super::free_rows`]): the
+/// zero pump's, then the column of each of [`PUMP_PARAMS`] (its unit pump's value minus the
+/// zero pump's).
+pub(crate) type FreeRow = [f64; 1 + PUMP_PARAMS.len()];
+
+/// The unclamped rows of one run, per channel with data (flow has none: its row is the lagged
+/// delivered flow); built by [`super::free_rows`].
+#[derive(Debug, Default)]
+pub struct FreeRows {
+    pub(crate) rows: [Vec<FreeRow>; NCH],
+}
+
+impl FreeRows {
+    /// The values of channel `ch` at sample `i`, when kept.
+    #[inline]
+    pub(crate) fn at(&self, ch: Channel, i: usize) -> Option<&FreeRow> {
+        self.rows[ch.index()].get(i)
+    }
 }
 
 /// The pump coefficients of theta (the others are sensor terms).
