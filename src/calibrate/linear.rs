@@ -1,15 +1,16 @@
 //! The linear layer of a fit: the context every fit shares (prepared runs, noise floors,
 //! fixed coefficients), the coefficients' status, the weighted least-squares sufficient
-//! statistics of the training folds and the hold-out, and the bounded linear solve at given
+//! statistics of the training folds, and the bounded linear solve at given
 //! inner nonlinear parameters ([`linear`]). The fit ([`super::fit`]) and the cheap inner trials
 //! ([`super::trials`]) are built on it.
 
 use super::campaign::{Campaign, Channel, RunData};
 use super::floor::flat_floor_pa;
+use super::free_rows::attach_free_rows;
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun,
-    RunState, Split, FOLDS, NCH, NP,
+    flow_row, prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
+    PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{noise_sigma, rms};
@@ -79,6 +80,7 @@ impl Context {
         let mut runs: Vec<PreparedRun> =
             runs.into_par_iter().map(|r| prepare(r, &c.fluid)).collect();
         hold_out_whole_runs_if_needed(&mut runs);
+        attach_free_rows(&mut runs, &c.params, &c.fluid);
         let present: Vec<Channel> = Channel::ALL
             .into_iter()
             .filter(|ch| runs.iter().any(|r| r.data.channels[ch.index()].is_some()))
@@ -238,8 +240,9 @@ pub(crate) fn full_theta(status: &[Status; NP], free: &[usize], x: &[f64]) -> [f
     t
 }
 
-/// Per-fold and hold-out statistics of one run: (folds, held out); upper triangle of X'WX.
-pub(crate) type RunStats = (Vec<Stats>, Stats);
+/// Per-fold training statistics of one run (upper triangle of X'WX). The held-out samples are
+/// in no fit's statistics: the hold-out is judged on the predictions ([`super::heldout`]).
+pub(crate) type RunStats = Vec<Stats>;
 
 /// Add (sign +1) or remove (-1) one sample of one channel to the statistics.
 #[inline]
@@ -261,16 +264,58 @@ pub(crate) fn add_sample(
     let w = sign * w;
     s.n = (s.n as i64 + sign as i64) as usize;
     s.yty += w * target * target;
-    for (a, &ja) in free.iter().enumerate() {
-        let xa = r[ja];
+    // The free columns gathered once; w x_a formed once per row of X'WX (the same products
+    // and sums as term by term: (w x_a) x_b is how w * x_a * x_b associates).
+    let m = free.len();
+    let mut x = [0.0; NP];
+    for (xb, &jb) in x.iter_mut().zip(free) {
+        *xb = r[jb];
+    }
+    for (a, row) in s.xtx.iter_mut().enumerate().take(m) {
+        let xa = x[a];
         if xa == 0.0 {
             continue;
         }
-        s.xty[a] += w * xa * target;
-        for (b, &jb) in free.iter().enumerate().skip(a) {
-            s.xtx[a][b] += w * xa * r[jb];
+        let wx = w * xa;
+        s.xty[a] += wx * target;
+        for (v, &xb) in row[a..m].iter_mut().zip(&x[a..m]) {
+            *v += wx * xb;
         }
     }
+}
+
+/// [`add_sample`] (sign +1) of a flow sample whose lagged delivered flow is `lagged`
+/// ([`flow_row`]): the row has it in the flow-meter gain's column alone (`gain`, its position
+/// among the free coefficients when free), so only that entry of X'WX and X'Wy changes; the
+/// other terms of [`add_sample`] add exact zeros, which change nothing.
+#[inline]
+pub(crate) fn add_flow_sample(
+    s: &mut Stats,
+    (w, y, lagged): (f64, f64, f64),
+    status: &[Status; NP],
+    gain: Option<usize>,
+) {
+    let (mut known, r) = flow_row(lagged);
+    for j in 0..NP {
+        if let Status::Fixed(v) = status[j] {
+            known += r[j] * v;
+        }
+    }
+    let target = y - known;
+    s.n += 1;
+    s.yty += w * target * target;
+    if let Some(a) = gain {
+        if lagged != 0.0 {
+            let wx = w * lagged;
+            s.xty[a] += wx * target;
+            s.xtx[a][a] += wx * lagged;
+        }
+    }
+}
+
+/// The position of the flow-meter gain among the free coefficients `free`, when free.
+pub(crate) fn gain_position(free: &[usize]) -> Option<usize> {
+    free.iter().position(|&j| j == Param::FlowGain.index())
 }
 
 /// Statistics of one run. Without `base`, every channel present. With `base` (the run's
@@ -292,7 +337,7 @@ pub(crate) fn accumulate_run(
     let n = run.data.time_s.len();
     let start = |first: bool| match base {
         Some((b, _)) if first => b.clone(),
-        _ => (vec![Stats::new(m); FOLDS], Stats::new(m)),
+        _ => vec![Stats::new(m); FOLDS],
     };
     let in_base = base.map(|(_, c)| c);
     let chunk = |c: usize| {
@@ -313,12 +358,11 @@ pub(crate) fn accumulate_run(
     total
 }
 
-/// Add the statistics `other` to `total`, fold by fold and the hold-out.
-fn add_run_stats((folds, hold): &mut RunStats, (f, h): &RunStats) {
-    for (a, b) in folds.iter_mut().zip(f) {
+/// Add the statistics `other` to `total`, fold by fold.
+fn add_run_stats(total: &mut RunStats, other: &RunStats) {
+    for (a, b) in total.iter_mut().zip(other) {
         a.add(b, 1.0);
     }
-    hold.add(h, 1.0);
 }
 
 /// Samples per chunk of a run's statistics ([`accumulate_run`]).
@@ -333,16 +377,17 @@ type RangeJob<'a> = (
     &'a [Channel],
 );
 
-/// [`accumulate_run`] on the samples `range`, added to `(folds, hold)`.
+/// [`accumulate_run`] on the training samples of `range`, added to `folds`.
 fn accumulate_range(
     ctx: &Context,
     (status, free, in_base, channels): RangeJob,
     (run, st): (&PreparedRun, &RunState),
     range: std::ops::Range<usize>,
-    (mut folds, mut hold): RunStats,
+    mut folds: RunStats,
 ) -> RunStats {
     // Columns of coefficients fixed at 0 are not needed.
     let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
+    let gain = gain_position(free);
     for ch in channels {
         let Some(y) = &run.data.channels[ch.index()] else {
             continue;
@@ -354,10 +399,15 @@ fn accumulate_range(
             if run.near_reversal[i] || (incremental && !clamped) {
                 continue;
             }
-            let s = match run.split[i] {
-                Split::Train(f) => &mut folds[f],
-                Split::Holdout => &mut hold,
+            let Split::Train(f) = run.split[i] else {
+                continue;
             };
+            let s = &mut folds[f];
+            // A block shared between clamp states takes the share-weighted row (below).
+            if *ch == Channel::Flow && !st.shares.get(i).is_some_and(Option::is_some) {
+                add_flow_sample(s, (w, yi, st.flow_lagged[i]), status, gain);
+                continue;
+            }
             if incremental {
                 let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
                 add_sample(s, -1.0, w, yi, unclamped, status, free);
@@ -366,7 +416,7 @@ fn accumulate_range(
             add_sample(s, 1.0, w, yi, r, status, free);
         }
     }
-    (folds, hold)
+    folds
 }
 
 /// Per-run statistics with no chamber clamped of the channels that do not depend on the inner
@@ -419,7 +469,7 @@ pub(crate) fn symmetrise(s: &mut Stats) {
     }
 }
 
-/// Accumulate per-fold and hold-out statistics: runs in parallel, summed in run order (the
+/// Accumulate per-fold training statistics: runs in parallel, summed in run order (the
 /// same result for any thread count).
 pub(crate) fn accumulate(
     ctx: &Context,
@@ -443,15 +493,14 @@ pub(crate) fn accumulate(
             )
         })
         .collect();
-    let mut total = (vec![Stats::new(m); FOLDS], Stats::new(m));
+    let mut folds = vec![Stats::new(m); FOLDS];
     for r in &per_run {
-        add_run_stats(&mut total, r);
+        add_run_stats(&mut folds, r);
     }
-    let (mut folds, mut hold) = total;
-    for s in folds.iter_mut().chain(std::iter::once(&mut hold)) {
+    for s in folds.iter_mut() {
         symmetrise(s);
     }
-    (folds, hold)
+    folds
 }
 
 pub(crate) fn solve(free: &[usize], s: &Stats) -> Result<Vec<f64>> {
@@ -495,7 +544,7 @@ pub(crate) fn linear(
             st
         })
         .collect();
-    let (folds, _hold) = accumulate(ctx, status, &free, &states, base);
+    let folds = accumulate(ctx, status, &free, &states, base);
     let mut total = Stats::new(free.len());
     for f in &folds {
         total.add(f, 1.0);

@@ -20,6 +20,7 @@ use crate::pump::{
     Cavitation, CoulombFriction, Direction, Effects, FluidInertia, FluidParams, Heads, Pump,
     PumpParams, Regime, ValveCracking,
 };
+use std::sync::Arc;
 
 /// Number of linear parameters.
 pub const NP: usize = 13;
@@ -150,6 +151,9 @@ pub struct PreparedRun {
     pub fine_at_sample: Vec<usize>,
     /// The fitted motion at the samples (the states without persistent voids need no more).
     pub sample_motion: Vec<Kinematics>,
+    /// The rows with no chamber clamped, computed once ([`super::free_rows`]; `None`: evaluated
+    /// as needed). Set by the fit's context, whose fixed pump they are computed with.
+    pub free_rows: Option<Arc<FreeRows>>,
 }
 
 /// A sample is "at a reversal" when |x'| < REVERSAL_SHARE |x''| dt, i.e. within about half a
@@ -204,6 +208,7 @@ pub fn prepare(run: RunData, fluid: &FluidParams) -> PreparedRun {
         fine_motion,
         fine_at_sample,
         sample_motion,
+        free_rows: None,
         p_in_pa: rho_g * run.heads.inlet_head_m,
         p_out_pa: rho_g * run.heads.outlet_head_m,
         tachometer_gain: if den > 0.0 { num / den } else { f64::NAN },
@@ -259,6 +264,26 @@ fn fine_motion(
         });
     }
     (fine, at_sample)
+}
+
+/// The values of one sample and channel with no chamber clamped ([`super::free_rows`]): the
+/// zero pump's, then the column of each of [`PUMP_PARAMS`] (its unit pump's value minus the
+/// zero pump's).
+pub(crate) type FreeRow = [f64; 1 + PUMP_PARAMS.len()];
+
+/// The unclamped rows of one run, per channel with data (flow has none: its row is the lagged
+/// delivered flow); built by [`super::free_rows`].
+#[derive(Debug, Default)]
+pub struct FreeRows {
+    pub(crate) rows: [Vec<FreeRow>; NCH],
+}
+
+impl FreeRows {
+    /// The values of channel `ch` at sample `i`, when kept.
+    #[inline]
+    pub(crate) fn at(&self, ch: Channel, i: usize) -> Option<&FreeRow> {
+        self.rows[ch.index()].get(i)
+    }
 }
 
 /// The pump coefficients of theta (the others are sensor terms).
@@ -475,6 +500,8 @@ impl BasisPump {
 pub struct Basis {
     zero: BasisPump,
     unit: Vec<(Param, BasisPump)>,
+    /// The friction shape of the friction coefficients' unit pumps.
+    shape: FrictionShape,
 }
 
 impl Basis {
@@ -496,7 +523,23 @@ impl Basis {
                 )
             })
             .collect();
-        Basis { zero, unit }
+        Basis {
+            zero,
+            unit,
+            shape: inner.1,
+        }
+    }
+
+    /// The values of [`FreeRow`] for a (non-flow) channel at (v, a) with no chamber clamped:
+    /// the zero pump's value, then each unit pump's minus it (the columns of [`row_of`]).
+    pub(crate) fn free_values(&self, ch: Channel, v: f64, a: f64) -> FreeRow {
+        let mut out = [0.0; 1 + PUMP_PARAMS.len()];
+        let known = self.zero.value(ch, v, a, [false, false]);
+        out[0] = known;
+        for (o, (_, b)) in out[1..].iter_mut().zip(&self.unit) {
+            *o = b.value(ch, v, a, [false, false]) - known;
+        }
+        out
     }
 }
 
@@ -657,10 +700,43 @@ pub fn row_of(
     } else {
         c
     };
+    if c == [false, false] {
+        if let Some(values) = run.free_rows.as_deref().and_then(|f| f.at(ch, i)) {
+            return free_row(st, (ch, v, a), used, values);
+        }
+    }
     let known = st.basis.zero.value(ch, v, a, c);
     for (p, b) in &st.basis.unit {
         if used[p.index()] {
             r[p.index()] = b.value(ch, v, a, c) - known;
+        }
+    }
+    if let Some(off) = Param::offset_of(ch) {
+        r[off.index()] = 1.0;
+    }
+    (known, r)
+}
+
+/// [`row_of`] with no chamber clamped from the run's stored values ([`super::free_rows`]): the
+/// same numbers, but for the friction columns of the force channel at a shape other than the
+/// default one the values were stored at, which are evaluated.
+#[inline]
+fn free_row(
+    st: &RunState,
+    (ch, v, a): (Channel, f64, f64),
+    used: &[bool; NP],
+    values: &FreeRow,
+) -> (f64, [f64; NP]) {
+    let mut r = [0.0; NP];
+    let known = values[0];
+    let shaped = ch == Channel::Force && st.basis.shape != FrictionShape::default();
+    for ((p, b), &stored) in st.basis.unit.iter().zip(&values[1..]) {
+        if used[p.index()] {
+            r[p.index()] = if shaped && matches!(p, Param::Friction | Param::Stribeck) {
+                b.value(ch, v, a, [false, false]) - known
+            } else {
+                stored
+            };
         }
     }
     if let Some(off) = Param::offset_of(ch) {
@@ -684,14 +760,39 @@ pub fn flow_row(lagged: f64) -> (f64, [f64; NP]) {
 /// not on the chamber states.
 #[inline]
 pub fn friction_columns(shape: FrictionShape, v: f64) -> [f64; 2] {
-    let law = CoulombFriction {
+    let (sgn, peak) = (friction_sign(shape, v), friction_peak(shape, v));
+    [sgn, peak * sgn]
+}
+
+/// The two factors of the pump's friction law per unit force at velocity `v`
+/// ([`CoulombFriction::unit_factors`]): the (regularised) sign of the motion, which depends on
+/// the regularisation velocity alone, and the Stribeck peak, which depends on the Stribeck
+/// velocity alone (each evaluated without the other, so a search of one velocity can keep the
+/// other's factor).
+#[inline]
+pub(crate) fn friction_sign(shape: FrictionShape, v: f64) -> f64 {
+    unit_law(0.0, shape.regularisation_velocity_m_s)
+        .unit_factors(Direction::of_velocity(v).sign(), v)
+        .0
+}
+
+/// The Stribeck factor of [`friction_sign`]'s law.
+#[inline]
+pub(crate) fn friction_peak(shape: FrictionShape, v: f64) -> f64 {
+    unit_law(shape.stribeck_velocity_m_s, 0.0)
+        .unit_factors(Direction::of_velocity(v).sign(), v)
+        .1
+}
+
+/// The friction law with unit forces at the Stribeck and regularisation velocities given.
+#[inline]
+fn unit_law(stribeck_velocity_m_s: f64, regularisation_velocity_m_s: f64) -> CoulombFriction {
+    CoulombFriction {
         force_n: 1.0,
         stribeck_force_n: 1.0,
-        stribeck_velocity_m_s: shape.stribeck_velocity_m_s,
-        regularisation_velocity_m_s: shape.regularisation_velocity_m_s,
-    };
-    let (sgn, peak) = law.unit_factors(Direction::of_velocity(v).sign(), v);
-    [sgn, peak * sgn]
+        stribeck_velocity_m_s,
+        regularisation_velocity_m_s,
+    }
 }
 
 #[cfg(test)]
