@@ -4,7 +4,7 @@ use realfft::num_complex::Complex;
 use realfft::RealFftPlanner;
 use wavepump::sea::spectrum::{uniform_grid, Spectrum};
 use wavepump::sea::synthesis::{
-    ramp, realisations, stream_index, Amplitudes, Realisation, Synthesiser,
+    fft_length, ramp, realisations, stream_index, Amplitudes, Realisation, Synthesiser,
 };
 
 const SEED: u64 = 20_240_611;
@@ -95,8 +95,15 @@ fn fft_equals_direct_sum() {
     let s = jonswap();
     // a complex linear transfer function (first-order lag) and plain elevation
     let h = |f: f64| Complex::new(1.0, 0.0) / Complex::new(1.0, f / 0.15) * 3.0e4;
-    for amps in [Amplitudes::Deterministic, Amplitudes::Rayleigh] {
-        let r = Realisation::new(&s, 600.0, 0.1, SEED, stream_index(1, 2), amps).unwrap();
+    // 600 s at 0.1 s: 6000 samples, one FFT period; 610 s: 6100 = 2^2 5^2 61 samples, the
+    // first 6100 of a 6144-sample FFT (padded to a fast length)
+    for (amps, duration_s) in [
+        (Amplitudes::Deterministic, 600.0),
+        (Amplitudes::Rayleigh, 600.0),
+        (Amplitudes::Deterministic, 610.0),
+    ] {
+        let r = Realisation::new(&s, duration_s, 0.1, SEED, stream_index(1, 2), amps).unwrap();
+        assert_eq!(r.fft_len() == r.n_samples(), duration_s == 600.0);
         for (scale, fft, direct) in [
             (
                 1.0,
@@ -229,4 +236,53 @@ fn ramp_tapers_start_only() {
     assert_eq!(x[0], 0.0);
     assert!((x[100] - 0.5 * eta[100]).abs() < 1e-12);
     assert_eq!(&x[200..], &eta[200..]);
+}
+
+/// The prime factors of `n` are 2, 3 and 5 only.
+fn five_smooth(mut n: usize) -> bool {
+    for p in [2, 3, 5] {
+        while n % p == 0 {
+            n /= p;
+        }
+    }
+    n == 1
+}
+
+#[test]
+fn fft_length_is_the_least_even_five_smooth_length_not_below_n() {
+    // exhaustive against the definition over a range, plus the hour at 0.05 s
+    for n in (4..5000).step_by(2) {
+        let m = fft_length(n);
+        assert!(m >= n && m % 2 == 0 && five_smooth(m / 2), "{n} -> {m}");
+        assert!(
+            (n..m).step_by(2).all(|l| !five_smooth(l / 2)),
+            "{n} -> {m} is not the least"
+        );
+    }
+    assert_eq!(fft_length(73_200), 73_728); // 2^4 3 5^2 61 -> 2^13 3^2
+    assert_eq!(fft_length(6_000), 6_000);
+}
+
+#[test]
+fn a_padded_record_keeps_its_length_and_the_spectrum_variance() {
+    // 3660 s at 0.25 s: 14,640 = 2^4 3 5 61 samples, synthesised on a longer fast FFT; the
+    // record keeps its n samples and the process the spectrum's variance (random phase:
+    // sum of the bin variances on the finer grid df = 1/(N dt)).
+    let s = jonswap();
+    let m0 = s.variance_m2();
+    let r = Realisation::new(&s, 3660.0, 0.25, SEED, 0, Amplitudes::Deterministic).unwrap();
+    assert_eq!(r.n_samples(), 14_640);
+    assert_eq!(r.fft_len(), fft_length(14_640));
+    assert!(r.fft_len() > r.n_samples());
+    assert!((r.df_hz() * r.period_s() - 1.0).abs() < 1e-12);
+    assert!((r.duration_s() - 3660.0).abs() < 1e-9);
+    assert!(((r.variance_m2() - m0) / m0).abs() < 0.01);
+    let eta = r.elevation_m();
+    assert_eq!(eta.len(), 14_640);
+    // a record of about 1,400 peak periods: its sample variance within a few per cent of m0
+    let var_t: f64 = eta.iter().map(|x| x * x).sum::<f64>() / eta.len() as f64;
+    assert!(((var_t - m0) / m0).abs() < 0.05, "{var_t} vs {m0}");
+    // its first samples are those of the same process' whole period
+    let mut syn = Synthesiser::new(r.n_samples()).unwrap();
+    assert_eq!(syn.synthesise(&r, |_| Complex::new(1.0, 0.0)).unwrap(), eta);
 }

@@ -3,10 +3,15 @@
 //!
 //! # Method
 //!
-//! A record of `n` samples at step `dt` has duration `T = n dt`; the synthesis grid is
-//! `f_k = k df` with `df = 1/T`, so the record is exactly one repeat period (periodic, no
-//! leakage in its periodogram). For `k = 1 .. n/2 - 1` (DC and Nyquist are left empty) the
-//! complex amplitude is
+//! A record of `n` samples at step `dt` has duration `n dt`. It is synthesised on an FFT of
+//! `N` samples, `N` the smallest even length `>= n` whose prime factors are 2, 3 and 5
+//! ([`fft_length`]: `N = n` when `n` already is such a length; 73,200 samples, 2^4 3 5^2 61,
+//! become 73,728 = 2^13 3^2), and the first `n` samples are used. The synthesis grid is
+//! `f_k = k df` with `df = 1/(N dt)`: the process is periodic with period `N dt`, stationary,
+//! and any `n` consecutive samples of it are a realisation of the spectrum at that frequency
+//! resolution. When `N = n` the record is exactly one repeat period (periodic, no leakage in
+//! its periodogram). For `k = 1 .. N/2 - 1` (DC and Nyquist are left empty) the complex
+//! amplitude is
 //!
 //! ```text
 //! a_k = A_k e^{i phi_k},  phi_k ~ U[0, 2 pi)
@@ -27,9 +32,9 @@
 //! x(t_j) = Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j},  t_j = j dt,  j = 0 .. n-1
 //! ```
 //!
-//! computed with one inverse real FFT: realfft's unnormalised inverse gives
-//! `x_j = sum_{k=0}^{n-1} X_k e^{+i 2 pi j k / n}` for a Hermitian `X`, so `X_k = H_k a_k / 2`
-//! for `0 < k < n/2` and `X_0 = X_{n/2} = 0` (realfft rejects non-zero imaginary parts
+//! computed with one inverse real FFT of length `N`: realfft's unnormalised inverse gives
+//! `x_j = sum_{k=0}^{N-1} X_k e^{+i 2 pi j k / N}` for a Hermitian `X`, so `X_k = H_k a_k / 2`
+//! for `0 < k < N/2` and `X_0 = X_{N/2} = 0` (realfft rejects non-zero imaginary parts
 //! there).
 //!
 //! # Random streams
@@ -101,6 +106,26 @@ pub(crate) const PLAN_CACHE_LENGTHS: usize = 8;
 /// [`MAX_SERIES_SAMPLES`]: crate::config::limits::MAX_SERIES_SAMPLES
 pub(crate) const PLAN_CACHE_SAMPLES: usize = crate::config::limits::MAX_SERIES_SAMPLES as usize;
 
+/// The smallest even length `>= n` with no prime factor above 5 (a 5-smooth number; rustfft
+/// has fast butterflies for these and falls back to Rader or Bluestein for a large prime
+/// factor such as the 61 of 73,200). `n` itself when it is one. Such lengths are dense
+/// (consecutive ones differ by under 2 % above 10^4), so the padding is small.
+pub fn fft_length(n: usize) -> usize {
+    let smooth = |mut m: usize| {
+        for p in [2, 3, 5] {
+            while m % p == 0 {
+                m /= p;
+            }
+        }
+        m == 1
+    };
+    let mut m = n.max(2).div_ceil(2);
+    while !smooth(m) {
+        m += 1;
+    }
+    2 * m
+}
+
 /// The process-wide plans, most recently used last. Bounded in count and total size: an
 /// unbounded cache grows for ever in a long-running process. Each miss plans with a fresh
 /// planner (a kept `RealFftPlanner` would keep every length's sub-plans itself); the plan for
@@ -137,11 +162,13 @@ pub(crate) fn cached_plan_lengths() -> usize {
 #[derive(Clone)]
 pub struct Realisation {
     n_samples: usize,
+    /// FFT length N >= n_samples ([`fft_length`]).
+    fft_len: usize,
     dt_s: f64,
     df_hz: f64,
-    /// a_k for k = 0 ..= n/2 (entries 0 and n/2 are zero), in m.
+    /// a_k for k = 0 ..= N/2 (entries 0 and N/2 are zero), in m.
     amplitude_m: Vec<Complex<f64>>,
-    /// S(f_k) df for k = 0 ..= n/2 (m^2).
+    /// S(f_k) df for k = 0 ..= N/2 (m^2).
     target_bin_variance_m2: Vec<f64>,
     study_seed: u64,
     stream: u64,
@@ -153,6 +180,7 @@ impl std::fmt::Debug for Realisation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Realisation")
             .field("n_samples", &self.n_samples)
+            .field("fft_len", &self.fft_len)
             .field("dt_s", &self.dt_s)
             .field("df_hz", &self.df_hz)
             .field("study_seed", &self.study_seed)
@@ -237,7 +265,8 @@ impl Realisation {
     /// Draw a realisation of `spectrum` for a record of `duration_s` at step `dt_s`.
     ///
     /// The number of samples is `n = round(duration_s/dt_s)` rounded up to even; the
-    /// effective duration is `n dt_s` ([`Realisation::duration_s`]). Errors: non-positive or
+    /// effective duration is `n dt_s` ([`Realisation::duration_s`]); the FFT length is
+    /// `N = `[`fft_length`]`(n)` and the bins are `k / (N dt_s)`. Errors: non-positive or
     /// non-finite `duration_s`/`dt_s`; fewer than 4 samples; a time step whose Nyquist
     /// frequency 1/(2 dt) lies below the highest frequency carrying more than
     /// [`NYQUIST_TAIL_FRACTION`] of m0 (i.e. more than that fraction of the variance would
@@ -254,8 +283,9 @@ impl Realisation {
         check_nyquist(spectrum, dt_s)?;
         let m0 = spectrum.variance_m2();
         let f_nyq = 0.5 / dt_s;
-        let df_hz = 1.0 / (n as f64 * dt_s);
-        let half = n / 2;
+        let fft_len = fft_length(n);
+        let df_hz = 1.0 / (fft_len as f64 * dt_s);
+        let half = fft_len / 2;
         let mut target = vec![0.0; half + 1];
         for (k, t) in target.iter_mut().enumerate().take(half).skip(1) {
             *t = spectrum.density_at(k as f64 * df_hz) * df_hz;
@@ -289,6 +319,7 @@ impl Realisation {
         }
         Ok(Realisation {
             n_samples: n,
+            fft_len,
             dt_s,
             df_hz,
             amplitude_m,
@@ -296,7 +327,7 @@ impl Realisation {
             study_seed,
             stream,
             amplitudes,
-            plan: plan_for(n),
+            plan: plan_for(fft_len),
         })
     }
 
@@ -304,17 +335,25 @@ impl Realisation {
     pub fn n_samples(&self) -> usize {
         self.n_samples
     }
+    /// FFT length N >= n ([`fft_length`]); the bins are k = 0 ..= N/2.
+    pub fn fft_len(&self) -> usize {
+        self.fft_len
+    }
     /// Time step (s).
     pub fn dt_s(&self) -> f64 {
         self.dt_s
     }
-    /// Frequency spacing df = 1/(n dt) (Hz).
+    /// Frequency spacing df = 1/(N dt) (Hz).
     pub fn df_hz(&self) -> f64 {
         self.df_hz
     }
-    /// Effective record duration n dt (s), the repeat period.
+    /// Effective record duration n dt (s).
     pub fn duration_s(&self) -> f64 {
         self.n_samples as f64 * self.dt_s
+    }
+    /// Repeat period of the synthesised process, N dt (s): the record duration when N = n.
+    pub fn period_s(&self) -> f64 {
+        self.fft_len as f64 * self.dt_s
     }
     /// The study seed.
     pub fn study_seed(&self) -> u64 {
@@ -332,11 +371,11 @@ impl Realisation {
     pub fn freq_hz(&self, k: usize) -> f64 {
         k as f64 * self.df_hz
     }
-    /// Complex amplitudes a_k (m) for k = 0 ..= n/2 (entries 0 and n/2 are zero).
+    /// Complex amplitudes a_k (m) for k = 0 ..= N/2 (entries 0 and N/2 are zero).
     pub fn amplitudes_m(&self) -> &[Complex<f64>] {
         &self.amplitude_m
     }
-    /// Target bin variances S(f_k) df (m^2), k = 0 ..= n/2.
+    /// Target bin variances S(f_k) df (m^2), k = 0 ..= N/2.
     pub fn target_bin_variance_m2(&self) -> &[f64] {
         &self.target_bin_variance_m2
     }
@@ -363,9 +402,9 @@ impl Realisation {
     }
 
     /// Reference implementation: the same series by direct summation of
-    /// `Re(H(f_k) a_k e^{i 2 pi (k j mod n) / n})` over the non-zero bins (O(n x bins)).
+    /// `Re(H(f_k) a_k e^{i 2 pi (k j mod N) / N})` over the non-zero bins (O(n x bins)).
     pub fn synthesise_direct(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
-        let n = self.n_samples as u64;
+        let n = self.fft_len as u64;
         let bins: Vec<(u64, Complex<f64>)> = self
             .amplitude_m
             .iter()
@@ -374,7 +413,7 @@ impl Realisation {
             .map(|(k, a)| (k as u64, transfer(self.freq_hz(k)) * a))
             .collect();
         let w = 2.0 * PI / n as f64;
-        (0..n)
+        (0..self.n_samples as u64)
             .map(|j| {
                 bins.iter()
                     .map(|&(k, c)| {
@@ -395,10 +434,13 @@ pub struct Synthesiser {
     plan: Plan,
     input: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
+    /// The whole inverse transform (N samples) when N > n, else empty.
+    padded: Vec<f64>,
 }
 
 impl Synthesiser {
-    /// A synthesiser for records of `n_samples` (even, >= 4).
+    /// A synthesiser for records of `n_samples` (even, >= 4), on an FFT of
+    /// [`fft_length`]`(n_samples)`.
     pub fn new(n_samples: usize) -> Result<Self> {
         if n_samples < 4 || n_samples % 2 == 1 {
             return Err(Error::value(
@@ -406,7 +448,7 @@ impl Synthesiser {
                 format!("must be even and at least 4, got {n_samples}"),
             ));
         }
-        Ok(Self::with_plan(n_samples, plan_for(n_samples)))
+        Ok(Self::with_plan(n_samples, plan_for(fft_length(n_samples))))
     }
 
     /// A synthesiser sharing the plan of `r`.
@@ -417,11 +459,17 @@ impl Synthesiser {
     fn with_plan(n_samples: usize, plan: Plan) -> Self {
         let input = plan.make_input_vec();
         let scratch = plan.make_scratch_vec();
+        let padded = if plan.len() > n_samples {
+            plan.make_output_vec()
+        } else {
+            Vec::new()
+        };
         Synthesiser {
             n_samples,
             plan,
             input,
             scratch,
+            padded,
         }
     }
 
@@ -457,12 +505,21 @@ impl Synthesiser {
                 zero
             };
         }
-        let half = self.n_samples / 2;
+        let half = self.plan.len() / 2;
         self.input[0] = zero;
         self.input[half] = zero;
+        let whole = if self.padded.is_empty() {
+            &mut *out
+        } else {
+            &mut self.padded[..]
+        };
         self.plan
-            .process_with_scratch(&mut self.input, out, &mut self.scratch)
-            .map_err(|e| Error::value("fft", e.to_string()).because(e))
+            .process_with_scratch(&mut self.input, whole, &mut self.scratch)
+            .map_err(|e| Error::value("fft", e.to_string()).because(e))?;
+        if !self.padded.is_empty() {
+            out.copy_from_slice(&self.padded[..self.n_samples]);
+        }
+        Ok(())
     }
 
     /// As [`Synthesiser::synthesise_into`], allocating the output.

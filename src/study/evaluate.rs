@@ -156,7 +156,7 @@ impl TransferTable {
     /// `transfer` on the bins of `probe`.
     pub(crate) fn new(probe: &Realisation, transfer: &dyn Fn(f64) -> Complex<f64>) -> Self {
         TransferTable {
-            table: (0..=probe.n_samples() / 2)
+            table: (0..=probe.fft_len() / 2)
                 .map(|k| transfer(probe.freq_hz(k)))
                 .collect(),
             df_hz: probe.df_hz(),
