@@ -544,12 +544,37 @@ impl Spectrum {
         }
         // first index with f[i] >= f_hz
         let i = f.partition_point(|&x| x < f_hz);
+        self.interpolated(i, f_hz)
+    }
+
+    /// The density at `f_hz` inside the range, `i` the first index with `f[i] >= f_hz`.
+    fn interpolated(&self, i: usize, f_hz: f64) -> f64 {
+        let f = &self.freq_hz;
         if f[i] == f_hz {
             return self.density_m2_hz[i];
         }
         let (f0, f1) = (f[i - 1], f[i]);
         let (s0, s1) = (self.density_m2_hz[i - 1], self.density_m2_hz[i]);
         s0 + (s1 - s0) * (f_hz - f0) / (f1 - f0)
+    }
+
+    /// [`Spectrum::density_at`] at `k df_hz` for every `k` in `bins`, in one sweep (the
+    /// same values bit for bit, without a search per frequency).
+    pub fn density_on_bins(&self, df_hz: f64, bins: std::ops::Range<usize>) -> Vec<f64> {
+        let f = &self.freq_hz;
+        let (lo, hi) = (f[0], f[f.len() - 1]);
+        let mut i = 0;
+        bins.map(|k| {
+            let f_hz = k as f64 * df_hz;
+            if !(f_hz >= lo && f_hz <= hi) {
+                return 0.0;
+            }
+            while f[i] < f_hz {
+                i += 1;
+            }
+            self.interpolated(i, f_hz)
+        })
+        .collect()
     }
 
     /// A copy with every density multiplied by `factor` (which must be finite and

@@ -166,10 +166,13 @@ pub struct Realisation {
     fft_len: usize,
     dt_s: f64,
     df_hz: f64,
-    /// a_k for k = 0 ..= N/2 (entries 0 and N/2 are zero), in m.
-    amplitude_m: Vec<Complex<f64>>,
-    /// S(f_k) df for k = 0 ..= N/2 (m^2).
-    target_bin_variance_m2: Vec<f64>,
+    /// The bins that may be non-zero, `first_bin .. first_bin + band_m.len()` (within
+    /// `1 .. N/2`): those inside the spectrum's frequency range; a_k is zero elsewhere.
+    first_bin: usize,
+    /// a_k on the band (m).
+    band_m: Vec<Complex<f64>>,
+    /// S(f_k) df on the band (m^2).
+    band_target_m2: Vec<f64>,
     study_seed: u64,
     stream: u64,
     amplitudes: Amplitudes,
@@ -261,6 +264,68 @@ fn check_nyquist(spectrum: &Spectrum, dt_s: f64) -> Result<()> {
     Ok(())
 }
 
+/// The bins `k` of `1 .. half` (below Nyquist, DC aside) whose frequency `k df_hz` may lie in
+/// the spectrum's range (a bin either side to spare: [`Spectrum::density_on_bins`] is zero
+/// outside it); empty, at bin 1, when none does.
+fn spectrum_band(spectrum: &Spectrum, df_hz: f64, half: usize) -> std::ops::Range<usize> {
+    let f = spectrum.freq_hz();
+    let (lo, hi) = (f[0] / df_hz, f[f.len() - 1] / df_hz);
+    let first = (lo.floor().max(1.0) as usize).min(half);
+    let end = ((hi.ceil() + 2.0).min(half as f64) as usize).max(first);
+    first..end
+}
+
+/// The draws of one realisation's band of bins from its random stream, whose layout covers
+/// every bin of `1 .. half`: phase k is draw k - 1, Rayleigh variate k is draw
+/// `half - 1 + k - 1` (each draw one u64, two 32-bit words); the draws of bins outside the
+/// band are skipped, not made.
+struct BandDraws {
+    rng: ChaCha8Rng,
+    half: usize,
+    first_bin: usize,
+}
+
+impl BandDraws {
+    fn new(study_seed: u64, stream: u64, half: usize, first_bin: usize) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(study_seed);
+        rng.set_stream(stream);
+        BandDraws {
+            rng,
+            half,
+            first_bin,
+        }
+    }
+
+    /// `count` uniform variates from draw `draw` on.
+    fn uniforms(&mut self, draw: usize, count: usize) -> Vec<f64> {
+        self.rng.set_word_pos(2 * draw as u128);
+        (0..count).map(|_| uniform01(&mut self.rng)).collect()
+    }
+
+    /// a_k on the band of bin variances `target`: A_k e^{i phi_k}, zero where A_k is.
+    fn amplitudes(mut self, target: &[f64], amplitudes: Amplitudes) -> Vec<Complex<f64>> {
+        let count = target.len();
+        let phases = self.uniforms(self.first_bin - 1, count);
+        let rayleigh = match amplitudes {
+            Amplitudes::Rayleigh => self.uniforms(self.half - 1 + self.first_bin - 1, count),
+            Amplitudes::Deterministic => Vec::new(),
+        };
+        (0..count)
+            .map(|j| {
+                let mut a = (2.0 * target[j]).sqrt();
+                if let Some(&u) = rayleigh.get(j) {
+                    a *= (-(1.0 - u).ln()).sqrt(); // 1 - u in (0, 1]
+                }
+                if a > 0.0 {
+                    Complex::from_polar(a, 2.0 * PI * phases[j])
+                } else {
+                    Complex::new(0.0, 0.0)
+                }
+            })
+            .collect()
+    }
+}
+
 impl Realisation {
     /// Draw a realisation of `spectrum` for a record of `duration_s` at step `dt_s`.
     ///
@@ -281,49 +346,36 @@ impl Realisation {
     ) -> Result<Self> {
         let n = sample_count(duration_s, dt_s)?;
         check_nyquist(spectrum, dt_s)?;
-        let m0 = spectrum.variance_m2();
-        let f_nyq = 0.5 / dt_s;
         let fft_len = fft_length(n);
         let df_hz = 1.0 / (fft_len as f64 * dt_s);
-        let half = fft_len / 2;
-        let mut target = vec![0.0; half + 1];
-        for (k, t) in target.iter_mut().enumerate().take(half).skip(1) {
-            *t = spectrum.density_at(k as f64 * df_hz) * df_hz;
-        }
-        if m0 > 0.0 && target.iter().all(|&t| t == 0.0) {
+        let bins = spectrum_band(spectrum, df_hz, fft_len / 2);
+        let target: Vec<f64> = spectrum
+            .density_on_bins(df_hz, bins.clone())
+            .into_iter()
+            .map(|d| d * df_hz)
+            .collect();
+        if spectrum.variance_m2() > 0.0 && target.iter().all(|&t| t == 0.0) {
             return Err(Error::value(
                 "duration_s",
                 format!(
-                    "no FFT frequency k/T (df = {df_hz} Hz, up to {f_nyq} Hz) falls inside the \
+                    "no FFT frequency k/T (df = {df_hz} Hz, up to {} Hz) falls inside the \
                      spectrum's range {}..{} Hz",
+                    0.5 / dt_s,
                     spectrum.freq_hz()[0],
                     spectrum.freq_hz()[spectrum.len() - 1]
                 ),
             ));
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(study_seed);
-        rng.set_stream(stream);
-        let phases: Vec<f64> = (1..half).map(|_| 2.0 * PI * uniform01(&mut rng)).collect();
-        let mut amplitude_m = vec![Complex::new(0.0, 0.0); half + 1];
-        for k in 1..half {
-            let mut a = (2.0 * target[k]).sqrt();
-            if amplitudes == Amplitudes::Rayleigh {
-                let u = 1.0 - uniform01(&mut rng); // (0, 1]
-                a *= (-u.ln()).sqrt();
-            }
-            // (Bins outside the spectrum keep their phase draw, for the stream's layout, but
-            // skip the sincos.)
-            if a > 0.0 {
-                amplitude_m[k] = Complex::from_polar(a, phases[k - 1]);
-            }
-        }
+        let draws = BandDraws::new(study_seed, stream, fft_len / 2, bins.start);
+        let band_m = draws.amplitudes(&target, amplitudes);
         Ok(Realisation {
             n_samples: n,
             fft_len,
             dt_s,
             df_hz,
-            amplitude_m,
-            target_bin_variance_m2: target,
+            first_bin: bins.start,
+            band_m,
+            band_target_m2: target,
             study_seed,
             stream,
             amplitudes,
@@ -372,27 +424,45 @@ impl Realisation {
         k as f64 * self.df_hz
     }
     /// Complex amplitudes a_k (m) for k = 0 ..= N/2 (entries 0 and N/2 are zero).
-    pub fn amplitudes_m(&self) -> &[Complex<f64>] {
-        &self.amplitude_m
+    pub fn amplitudes_m(&self) -> Vec<Complex<f64>> {
+        self.on_all_bins(&self.band_m, Complex::new(0.0, 0.0))
     }
     /// Target bin variances S(f_k) df (m^2), k = 0 ..= N/2.
-    pub fn target_bin_variance_m2(&self) -> &[f64] {
-        &self.target_bin_variance_m2
+    pub fn target_bin_variance_m2(&self) -> Vec<f64> {
+        self.on_all_bins(&self.band_target_m2, 0.0)
+    }
+    /// The bins that may carry energy (inside the spectrum's range) and their a_k (m).
+    pub fn band_m(&self) -> (std::ops::Range<usize>, &[Complex<f64>]) {
+        let first = self.first_bin;
+        (first..first + self.band_m.len(), &self.band_m)
+    }
+    /// `band` on the bins 0 ..= N/2, `zero` outside it.
+    fn on_all_bins<T: Copy>(&self, band: &[T], zero: T) -> Vec<T> {
+        let mut all = vec![zero; self.fft_len / 2 + 1];
+        all[self.first_bin..self.first_bin + band.len()].copy_from_slice(band);
+        all
     }
     /// Variance of this record, sum |a_k|^2 / 2 (m^2).
     pub fn variance_m2(&self) -> f64 {
-        self.amplitude_m.iter().map(|a| 0.5 * a.norm_sqr()).sum()
+        self.band_m.iter().map(|a| 0.5 * a.norm_sqr()).sum()
     }
 
     /// Time series `Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j}` on `t_j = j dt`,
-    /// `j = 0 .. n-1`, by inverse real FFT (plan cached per `n`; buffers allocated per
-    /// call — use a [`Synthesiser`] to reuse them). `transfer` is evaluated only at the
-    /// frequencies with non-zero amplitude.
+    /// `j = 0 .. n-1`, by inverse real FFT (plan cached per `N`; the FFT buffers are the
+    /// calling thread's, kept for the next record of the same length). `transfer` is
+    /// evaluated only at the frequencies with non-zero amplitude.
     pub fn synthesise(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
-        let mut s = Synthesiser::for_realisation(self);
         let mut out = vec![0.0; self.n_samples];
-        s.synthesise_into(self, transfer, &mut out)
-            .expect("buffers sized from the realisation");
+        THREAD_SYNTHESISER.with_borrow_mut(|kept| {
+            let fits =
+                |s: &Synthesiser| s.n_samples == self.n_samples && s.plan.len() == self.fft_len;
+            let s = match kept {
+                Some(s) if fits(s) => s,
+                _ => kept.insert(Synthesiser::for_realisation(self)),
+            };
+            s.synthesise_into(self, transfer, &mut out)
+                .expect("buffers sized from the realisation");
+        });
         out
     }
 
@@ -406,11 +476,11 @@ impl Realisation {
     pub fn synthesise_direct(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
         let n = self.fft_len as u64;
         let bins: Vec<(u64, Complex<f64>)> = self
-            .amplitude_m
+            .band_m
             .iter()
-            .enumerate()
-            .filter(|(_, a)| a.norm_sqr() > 0.0)
-            .map(|(k, a)| (k as u64, transfer(self.freq_hz(k)) * a))
+            .zip(self.first_bin..)
+            .filter(|(a, _)| a.norm_sqr() > 0.0)
+            .map(|(a, k)| (k as u64, transfer(self.freq_hz(k)) * a))
             .collect();
         let w = 2.0 * PI / n as f64;
         (0..self.n_samples as u64)
@@ -424,6 +494,13 @@ impl Realisation {
             })
             .collect()
     }
+}
+
+thread_local! {
+    /// The last synthesiser [`Realisation::synthesise`] used on this thread (one record
+    /// length: a study's records share it).
+    static THREAD_SYNTHESISER: std::cell::RefCell<Option<Synthesiser>> =
+        const { std::cell::RefCell::new(None) };
 }
 
 /// A reusable inverse-FFT synthesiser for records of one length: holds the realfft plan,
@@ -498,16 +575,13 @@ impl Synthesiser {
             ));
         }
         let zero = Complex::new(0.0, 0.0);
-        for (x, (k, a)) in self.input.iter_mut().zip(r.amplitude_m.iter().enumerate()) {
-            *x = if a.norm_sqr() > 0.0 {
-                transfer(r.freq_hz(k)) * a * 0.5
-            } else {
-                zero
-            };
+        self.input.fill(zero);
+        let band = &mut self.input[r.first_bin..r.first_bin + r.band_m.len()];
+        for (x, (a, k)) in band.iter_mut().zip(r.band_m.iter().zip(r.first_bin..)) {
+            if a.norm_sqr() > 0.0 {
+                *x = transfer(r.freq_hz(k)) * a * 0.5;
+            }
         }
-        let half = self.plan.len() / 2;
-        self.input[0] = zero;
-        self.input[half] = zero;
         let whole = if self.padded.is_empty() {
             &mut *out
         } else {
