@@ -1,5 +1,7 @@
 //! Study benchmarks: one 3-hour sea state (synthesis + coupled float-pump integration at the
-//! study dt) on one core; realisations per second; speed-up from 1 to 2 threads.
+//! study dt) on one core; realisations per second; speed-up from 1 to 2 threads. The
+//! integration-only bench reports its throughput in steps: 1 / throughput is the time of one
+//! float-coupled step as a study takes it.
 //!
 //! cargo bench --bench study -- --warm-up-time 1 --measurement-time 3
 
@@ -86,6 +88,9 @@ fn sea_state(g: &mut BenchmarkGroup<WallTime>, s: &study::Study) {
         b.iter(|| realisation(s, &spec, 10800.0, 0).synthesise(|fr| s.drive.transfer(fr)))
     });
     let f3 = forcing(s, &realisation(s, &spec, 10800.0, 0));
+    // Steps per iteration: the throughput is float-coupled steps per second as the study
+    // takes them (energy ledger and the realisation's tally included).
+    g.throughput(Throughput::Elements((f3.len() - 1) as u64));
     g.bench_function("three_hour_integration_only_one_core", |b| {
         b.iter(|| integrate(s, &terms, &f3))
     });

@@ -43,9 +43,36 @@ pub(crate) fn phi123(z: f64) -> (f64, f64, f64, f64) {
     }
 }
 
+/// (phi1, phi2) at z given `e`, a value of e^z (within rounding): the recurrence of
+/// [`phi123`] from `e` for |z| >= 0.1, its Taylor series (which needs no exponential) nearer
+/// zero. For a run of points whose exponentials come from a product of a few (the energy
+/// quadrature's nodes), so that each does not cost an `exp`.
+#[inline]
+pub(crate) fn phi12_with_exp(z: f64, e: f64) -> (f64, f64) {
+    if z.abs() >= 0.1 {
+        let iz = 1.0 / z;
+        let p1 = (e - 1.0) * iz;
+        let p2 = (p1 - 1.0) * iz;
+        (p1, p2)
+    } else {
+        let (p1, p2, _, _) = phi123(z);
+        (p1, p2)
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::phi123;
+    use super::{phi123, phi12_with_exp};
+
+    #[test]
+    fn phi12_from_a_given_exponential_matches_phi123() {
+        for &z in &[-3.0, -0.7, -0.1, -0.0999, -1e-3, 0.0, 0.05, 0.4] {
+            let (p1, p2, _, e) = phi123(z);
+            let (q1, q2) = phi12_with_exp(z, e * (1.0 + 4.0 * f64::EPSILON));
+            assert!((q1 - p1).abs() <= 1e-14 * p1.abs(), "phi1 at {z}");
+            assert!((q2 - p2).abs() <= 1e-13 * p2.abs(), "phi2 at {z}");
+        }
+    }
 
     fn series(z: f64, k: u32) -> f64 {
         let mut sum = 0.0;

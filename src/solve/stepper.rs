@@ -1,6 +1,6 @@
 //! The stiff-stable, event-aware stepper (see the module docs of [`crate::solve`]).
 
-use super::phi::phi123;
+use super::phi::{phi123, phi12_with_exp};
 use crate::pump::{ChamberRole, CoulombFriction, Direction, Leak, Pump, Regime};
 use serde::{Deserialize, Serialize};
 
@@ -165,6 +165,41 @@ impl Linear {
         let v = self.v0 + tau * p1 * self.g0 + t2 * p2 * self.g1;
         let x = self.x0 + self.v0 * tau + t2 * p2 * self.g0 + t2 * tau * p3 * self.g1;
         (x, v)
+    }
+
+    /// The velocity after tau, given e^{lambda tau} (within rounding) as `e`: the formula of
+    /// [`Linear::at`] without its exponential.
+    #[inline]
+    fn velocity_with_exp(&self, tau: f64, e: f64) -> f64 {
+        let (p1, p2) = phi12_with_exp(self.lambda * tau, e);
+        self.v0 + tau * p1 * self.g0 + tau * tau * p2 * self.g1
+    }
+
+    /// The velocity at the energy quadrature's nodes of a sub-step of `duration`, node by
+    /// node (panel-major, as [`GL_NODES`] on [`GL_PANELS`] panels), handed to `visit(t, v)`.
+    /// The exponentials e^{lambda t} come from four: the three nodes' of the first panel
+    /// times powers of the panel's (round-off apart, the values of [`Linear::at`]).
+    #[inline]
+    fn for_each_node_velocity(&self, duration: f64, mut visit: impl FnMut(f64, f64, f64)) {
+        let panel = duration / GL_PANELS as f64;
+        // Below |lambda t| = 0.1 the phi functions come from their series, without e.
+        let exp = |z: f64| {
+            if (self.lambda * duration).abs() < 0.1 {
+                1.0
+            } else {
+                z.exp()
+            }
+        };
+        let e_panel = exp(self.lambda * panel);
+        let e_node = GL_NODES.map(|node| exp(self.lambda * node * panel));
+        let mut e_p = 1.0;
+        for p in 0..GL_PANELS {
+            for ((node, w), e) in GL_NODES.iter().zip(GL_WEIGHTS).zip(e_node) {
+                let t = (p as f64 + node) * panel;
+                visit(t, self.velocity_with_exp(t, e * e_p), w * panel);
+            }
+            e_p *= e_panel;
+        }
     }
 }
 
@@ -353,11 +388,6 @@ impl<'a> Stepper<'a> {
             Mode::Stuck => None,
         };
         self.clamps(moving)
-    }
-
-    /// The regime for moving in `dir` from velocity `v` with applied force `f`.
-    fn moving_regime(&self, dir: Direction, f_n: f64, x: f64, v: f64) -> Regime {
-        self.pump.regime(dir, self.moving_clamps(dir, f_n, x, v))
     }
 
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
@@ -668,12 +698,19 @@ impl<'a> Stepper<'a> {
         let regime: &Regime = if self.pump.effects.cavitation.is_none() {
             self.pump.regime_free(dir)
         } else {
-            owned = self.moving_regime(dir, f_n, x0, v0);
+            // The free regime by reference (no copy) when no chamber is clamped.
+            let clamps = self.moving_clamps(dir, f_n, x0, v0);
+            let regime = if clamps == [false, false] {
+                self.pump.regime_free(dir)
+            } else {
+                owned = self.pump.regime(dir, clamps);
+                &owned
+            };
             self.clamped = [
-                owned.chambers[0].role == ChamberRole::Clamped,
-                owned.chambers[1].role == ChamberRole::Clamped,
+                regime.chambers[0].role == ChamberRole::Clamped,
+                regime.chambers[1].role == ChamberRole::Clamped,
             ];
-            &owned
+            regime
         };
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
@@ -834,7 +871,8 @@ fn integrate_leak(
     leaked
 }
 
-/// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form).
+/// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form,
+/// the nodes' exponentials from [`Linear::for_each_node_velocity`]).
 fn accumulate_energy(
     ledger: &mut EnergyLedger,
     (pump, regime, damping): (&Pump, &Regime, f64),
@@ -843,18 +881,12 @@ fn accumulate_energy(
     slope: f64,
     duration: f64,
 ) {
-    let panel = duration / GL_PANELS as f64;
-    for p in 0..GL_PANELS {
-        for (node, w) in GL_NODES.iter().zip(GL_WEIGHTS) {
-            let t = (p as f64 + node) * panel;
-            let (_, v) = lin.at(t);
-            let wt = w * panel;
-            ledger.applied_work_j += (f_n + slope * t) * v * wt;
-            ledger.viscous_j += damping * v * v * wt;
-            ledger.orifice_j += regime.gamma_n_s2_m2 * v * v * v.abs() * wt;
-            ledger.head_work_j -= regime.head_force_n * v * wt;
-            ledger.cracking_j -= regime.crack_force_n * v * wt;
-            ledger.friction_j -= pump.friction_force_n(regime, v) * v * wt;
-        }
-    }
+    lin.for_each_node_velocity(duration, |t, v, wt| {
+        ledger.applied_work_j += (f_n + slope * t) * v * wt;
+        ledger.viscous_j += damping * v * v * wt;
+        ledger.orifice_j += regime.gamma_n_s2_m2 * v * v * v.abs() * wt;
+        ledger.head_work_j -= regime.head_force_n * v * wt;
+        ledger.cracking_j -= regime.crack_force_n * v * wt;
+        ledger.friction_j -= pump.friction_force_n(regime, v) * v * wt;
+    });
 }
