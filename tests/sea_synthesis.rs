@@ -241,7 +241,7 @@ fn ramp_tapers_start_only() {
 /// The prime factors of `n` are 2, 3 and 5 only.
 fn five_smooth(mut n: usize) -> bool {
     for p in [2, 3, 5] {
-        while n % p == 0 {
+        while n.is_multiple_of(p) {
             n /= p;
         }
     }
@@ -253,7 +253,10 @@ fn fft_length_is_the_least_even_five_smooth_length_not_below_n() {
     // exhaustive against the definition over a range, plus the hour at 0.05 s
     for n in (4..5000).step_by(2) {
         let m = fft_length(n);
-        assert!(m >= n && m % 2 == 0 && five_smooth(m / 2), "{n} -> {m}");
+        assert!(
+            m >= n && m.is_multiple_of(2) && five_smooth(m / 2),
+            "{n} -> {m}"
+        );
         assert!(
             (n..m).step_by(2).all(|l| !five_smooth(l / 2)),
             "{n} -> {m} is not the least"

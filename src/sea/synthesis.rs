@@ -113,7 +113,7 @@ pub(crate) const PLAN_CACHE_SAMPLES: usize = crate::config::limits::MAX_SERIES_S
 pub fn fft_length(n: usize) -> usize {
     let smooth = |mut m: usize| {
         for p in [2, 3, 5] {
-            while m % p == 0 {
+            while m.is_multiple_of(p) {
                 m /= p;
             }
         }

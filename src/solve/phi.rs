@@ -68,9 +68,11 @@ mod tests {
     fn phi12_from_a_given_exponential_matches_phi123() {
         for &z in &[-3.0, -0.7, -0.1, -0.0999, -1e-3, 0.0, 0.05, 0.4] {
             let (p1, p2, _, e) = phi123(z);
+            // e off by 4 ulp (a product of a few exponentials): phi1 moves by 4 eps e / |z|,
+            // phi2 by 4 eps e / z^2 (5e-14 at |z| = 0.1), beside phi123's own rounding there.
             let (q1, q2) = phi12_with_exp(z, e * (1.0 + 4.0 * f64::EPSILON));
             assert!((q1 - p1).abs() <= 1e-14 * p1.abs(), "phi1 at {z}");
-            assert!((q2 - p2).abs() <= 1e-13 * p2.abs(), "phi2 at {z}");
+            assert!((q2 - p2).abs() <= 3e-13 * p2.abs(), "phi2 at {z}");
         }
     }
 
