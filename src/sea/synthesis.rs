@@ -3,10 +3,15 @@
 //!
 //! # Method
 //!
-//! A record of `n` samples at step `dt` has duration `T = n dt`; the synthesis grid is
-//! `f_k = k df` with `df = 1/T`, so the record is exactly one repeat period (periodic, no
-//! leakage in its periodogram). For `k = 1 .. n/2 - 1` (DC and Nyquist are left empty) the
-//! complex amplitude is
+//! A record of `n` samples at step `dt` has duration `n dt`. It is synthesised on an FFT of
+//! `N` samples, `N` the smallest even length `>= n` whose prime factors are 2, 3 and 5
+//! ([`fft_length`]: `N = n` when `n` already is such a length; 73,200 samples, 2^4 3 5^2 61,
+//! become 73,728 = 2^13 3^2), and the first `n` samples are used. The synthesis grid is
+//! `f_k = k df` with `df = 1/(N dt)`: the process is periodic with period `N dt`, stationary,
+//! and any `n` consecutive samples of it are a realisation of the spectrum at that frequency
+//! resolution. When `N = n` the record is exactly one repeat period (periodic, no leakage in
+//! its periodogram). For `k = 1 .. N/2 - 1` (DC and Nyquist are left empty) the complex
+//! amplitude is
 //!
 //! ```text
 //! a_k = A_k e^{i phi_k},  phi_k ~ U[0, 2 pi)
@@ -27,9 +32,9 @@
 //! x(t_j) = Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j},  t_j = j dt,  j = 0 .. n-1
 //! ```
 //!
-//! computed with one inverse real FFT: realfft's unnormalised inverse gives
-//! `x_j = sum_{k=0}^{n-1} X_k e^{+i 2 pi j k / n}` for a Hermitian `X`, so `X_k = H_k a_k / 2`
-//! for `0 < k < n/2` and `X_0 = X_{n/2} = 0` (realfft rejects non-zero imaginary parts
+//! computed with one inverse real FFT of length `N`: realfft's unnormalised inverse gives
+//! `x_j = sum_{k=0}^{N-1} X_k e^{+i 2 pi j k / N}` for a Hermitian `X`, so `X_k = H_k a_k / 2`
+//! for `0 < k < N/2` and `X_0 = X_{N/2} = 0` (realfft rejects non-zero imaginary parts
 //! there).
 //!
 //! # Random streams
@@ -101,6 +106,26 @@ pub(crate) const PLAN_CACHE_LENGTHS: usize = 8;
 /// [`MAX_SERIES_SAMPLES`]: crate::config::limits::MAX_SERIES_SAMPLES
 pub(crate) const PLAN_CACHE_SAMPLES: usize = crate::config::limits::MAX_SERIES_SAMPLES as usize;
 
+/// The smallest even length `>= n` with no prime factor above 5 (a 5-smooth number; rustfft
+/// has fast butterflies for these and falls back to Rader or Bluestein for a large prime
+/// factor such as the 61 of 73,200). `n` itself when it is one. Such lengths are dense
+/// (consecutive ones differ by under 2 % above 10^4), so the padding is small.
+pub fn fft_length(n: usize) -> usize {
+    let smooth = |mut m: usize| {
+        for p in [2, 3, 5] {
+            while m.is_multiple_of(p) {
+                m /= p;
+            }
+        }
+        m == 1
+    };
+    let mut m = n.max(2).div_ceil(2);
+    while !smooth(m) {
+        m += 1;
+    }
+    2 * m
+}
+
 /// The process-wide plans, most recently used last. Bounded in count and total size: an
 /// unbounded cache grows for ever in a long-running process. Each miss plans with a fresh
 /// planner (a kept `RealFftPlanner` would keep every length's sub-plans itself); the plan for
@@ -137,12 +162,17 @@ pub(crate) fn cached_plan_lengths() -> usize {
 #[derive(Clone)]
 pub struct Realisation {
     n_samples: usize,
+    /// FFT length N >= n_samples ([`fft_length`]).
+    fft_len: usize,
     dt_s: f64,
     df_hz: f64,
-    /// a_k for k = 0 ..= n/2 (entries 0 and n/2 are zero), in m.
-    amplitude_m: Vec<Complex<f64>>,
-    /// S(f_k) df for k = 0 ..= n/2 (m^2).
-    target_bin_variance_m2: Vec<f64>,
+    /// The bins that may be non-zero, `first_bin .. first_bin + band_m.len()` (within
+    /// `1 .. N/2`): those inside the spectrum's frequency range; a_k is zero elsewhere.
+    first_bin: usize,
+    /// a_k on the band (m).
+    band_m: Vec<Complex<f64>>,
+    /// S(f_k) df on the band (m^2).
+    band_target_m2: Vec<f64>,
     study_seed: u64,
     stream: u64,
     amplitudes: Amplitudes,
@@ -153,6 +183,7 @@ impl std::fmt::Debug for Realisation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Realisation")
             .field("n_samples", &self.n_samples)
+            .field("fft_len", &self.fft_len)
             .field("dt_s", &self.dt_s)
             .field("df_hz", &self.df_hz)
             .field("study_seed", &self.study_seed)
@@ -233,11 +264,74 @@ fn check_nyquist(spectrum: &Spectrum, dt_s: f64) -> Result<()> {
     Ok(())
 }
 
+/// The bins `k` of `1 .. half` (below Nyquist, DC aside) whose frequency `k df_hz` may lie in
+/// the spectrum's range (a bin either side to spare: [`Spectrum::density_on_bins`] is zero
+/// outside it); empty, at bin 1, when none does.
+fn spectrum_band(spectrum: &Spectrum, df_hz: f64, half: usize) -> std::ops::Range<usize> {
+    let f = spectrum.freq_hz();
+    let (lo, hi) = (f[0] / df_hz, f[f.len() - 1] / df_hz);
+    let first = (lo.floor().max(1.0) as usize).min(half);
+    let end = ((hi.ceil() + 2.0).min(half as f64) as usize).max(first);
+    first..end
+}
+
+/// The draws of one realisation's band of bins from its random stream, whose layout covers
+/// every bin of `1 .. half`: phase k is draw k - 1, Rayleigh variate k is draw
+/// `half - 1 + k - 1` (each draw one u64, two 32-bit words); the draws of bins outside the
+/// band are skipped, not made.
+struct BandDraws {
+    rng: ChaCha8Rng,
+    half: usize,
+    first_bin: usize,
+}
+
+impl BandDraws {
+    fn new(study_seed: u64, stream: u64, half: usize, first_bin: usize) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(study_seed);
+        rng.set_stream(stream);
+        BandDraws {
+            rng,
+            half,
+            first_bin,
+        }
+    }
+
+    /// `count` uniform variates from draw `draw` on.
+    fn uniforms(&mut self, draw: usize, count: usize) -> Vec<f64> {
+        self.rng.set_word_pos(2 * draw as u128);
+        (0..count).map(|_| uniform01(&mut self.rng)).collect()
+    }
+
+    /// a_k on the band of bin variances `target`: A_k e^{i phi_k}, zero where A_k is.
+    fn amplitudes(mut self, target: &[f64], amplitudes: Amplitudes) -> Vec<Complex<f64>> {
+        let count = target.len();
+        let phases = self.uniforms(self.first_bin - 1, count);
+        let rayleigh = match amplitudes {
+            Amplitudes::Rayleigh => self.uniforms(self.half - 1 + self.first_bin - 1, count),
+            Amplitudes::Deterministic => Vec::new(),
+        };
+        (0..count)
+            .map(|j| {
+                let mut a = (2.0 * target[j]).sqrt();
+                if let Some(&u) = rayleigh.get(j) {
+                    a *= (-(1.0 - u).ln()).sqrt(); // 1 - u in (0, 1]
+                }
+                if a > 0.0 {
+                    Complex::from_polar(a, 2.0 * PI * phases[j])
+                } else {
+                    Complex::new(0.0, 0.0)
+                }
+            })
+            .collect()
+    }
+}
+
 impl Realisation {
     /// Draw a realisation of `spectrum` for a record of `duration_s` at step `dt_s`.
     ///
     /// The number of samples is `n = round(duration_s/dt_s)` rounded up to even; the
-    /// effective duration is `n dt_s` ([`Realisation::duration_s`]). Errors: non-positive or
+    /// effective duration is `n dt_s` ([`Realisation::duration_s`]); the FFT length is
+    /// `N = `[`fft_length`]`(n)` and the bins are `k / (N dt_s)`. Errors: non-positive or
     /// non-finite `duration_s`/`dt_s`; fewer than 4 samples; a time step whose Nyquist
     /// frequency 1/(2 dt) lies below the highest frequency carrying more than
     /// [`NYQUIST_TAIL_FRACTION`] of m0 (i.e. more than that fraction of the variance would
@@ -252,51 +346,40 @@ impl Realisation {
     ) -> Result<Self> {
         let n = sample_count(duration_s, dt_s)?;
         check_nyquist(spectrum, dt_s)?;
-        let m0 = spectrum.variance_m2();
-        let f_nyq = 0.5 / dt_s;
-        let df_hz = 1.0 / (n as f64 * dt_s);
-        let half = n / 2;
-        let mut target = vec![0.0; half + 1];
-        for (k, t) in target.iter_mut().enumerate().take(half).skip(1) {
-            *t = spectrum.density_at(k as f64 * df_hz) * df_hz;
-        }
-        if m0 > 0.0 && target.iter().all(|&t| t == 0.0) {
+        let fft_len = fft_length(n);
+        let df_hz = 1.0 / (fft_len as f64 * dt_s);
+        let bins = spectrum_band(spectrum, df_hz, fft_len / 2);
+        let target: Vec<f64> = spectrum
+            .density_on_bins(df_hz, bins.clone())
+            .into_iter()
+            .map(|d| d * df_hz)
+            .collect();
+        if spectrum.variance_m2() > 0.0 && target.iter().all(|&t| t == 0.0) {
             return Err(Error::value(
                 "duration_s",
                 format!(
-                    "no FFT frequency k/T (df = {df_hz} Hz, up to {f_nyq} Hz) falls inside the \
+                    "no FFT frequency k/T (df = {df_hz} Hz, up to {} Hz) falls inside the \
                      spectrum's range {}..{} Hz",
+                    0.5 / dt_s,
                     spectrum.freq_hz()[0],
                     spectrum.freq_hz()[spectrum.len() - 1]
                 ),
             ));
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(study_seed);
-        rng.set_stream(stream);
-        let phases: Vec<f64> = (1..half).map(|_| 2.0 * PI * uniform01(&mut rng)).collect();
-        let mut amplitude_m = vec![Complex::new(0.0, 0.0); half + 1];
-        for k in 1..half {
-            let mut a = (2.0 * target[k]).sqrt();
-            if amplitudes == Amplitudes::Rayleigh {
-                let u = 1.0 - uniform01(&mut rng); // (0, 1]
-                a *= (-u.ln()).sqrt();
-            }
-            // (Bins outside the spectrum keep their phase draw, for the stream's layout, but
-            // skip the sincos.)
-            if a > 0.0 {
-                amplitude_m[k] = Complex::from_polar(a, phases[k - 1]);
-            }
-        }
+        let draws = BandDraws::new(study_seed, stream, fft_len / 2, bins.start);
+        let band_m = draws.amplitudes(&target, amplitudes);
         Ok(Realisation {
             n_samples: n,
+            fft_len,
             dt_s,
             df_hz,
-            amplitude_m,
-            target_bin_variance_m2: target,
+            first_bin: bins.start,
+            band_m,
+            band_target_m2: target,
             study_seed,
             stream,
             amplitudes,
-            plan: plan_for(n),
+            plan: plan_for(fft_len),
         })
     }
 
@@ -304,17 +387,25 @@ impl Realisation {
     pub fn n_samples(&self) -> usize {
         self.n_samples
     }
+    /// FFT length N >= n ([`fft_length`]); the bins are k = 0 ..= N/2.
+    pub fn fft_len(&self) -> usize {
+        self.fft_len
+    }
     /// Time step (s).
     pub fn dt_s(&self) -> f64 {
         self.dt_s
     }
-    /// Frequency spacing df = 1/(n dt) (Hz).
+    /// Frequency spacing df = 1/(N dt) (Hz).
     pub fn df_hz(&self) -> f64 {
         self.df_hz
     }
-    /// Effective record duration n dt (s), the repeat period.
+    /// Effective record duration n dt (s).
     pub fn duration_s(&self) -> f64 {
         self.n_samples as f64 * self.dt_s
+    }
+    /// Repeat period of the synthesised process, N dt (s): the record duration when N = n.
+    pub fn period_s(&self) -> f64 {
+        self.fft_len as f64 * self.dt_s
     }
     /// The study seed.
     pub fn study_seed(&self) -> u64 {
@@ -332,28 +423,46 @@ impl Realisation {
     pub fn freq_hz(&self, k: usize) -> f64 {
         k as f64 * self.df_hz
     }
-    /// Complex amplitudes a_k (m) for k = 0 ..= n/2 (entries 0 and n/2 are zero).
-    pub fn amplitudes_m(&self) -> &[Complex<f64>] {
-        &self.amplitude_m
+    /// Complex amplitudes a_k (m) for k = 0 ..= N/2 (entries 0 and N/2 are zero).
+    pub fn amplitudes_m(&self) -> Vec<Complex<f64>> {
+        self.on_all_bins(&self.band_m, Complex::new(0.0, 0.0))
     }
-    /// Target bin variances S(f_k) df (m^2), k = 0 ..= n/2.
-    pub fn target_bin_variance_m2(&self) -> &[f64] {
-        &self.target_bin_variance_m2
+    /// Target bin variances S(f_k) df (m^2), k = 0 ..= N/2.
+    pub fn target_bin_variance_m2(&self) -> Vec<f64> {
+        self.on_all_bins(&self.band_target_m2, 0.0)
+    }
+    /// The bins that may carry energy (inside the spectrum's range) and their a_k (m).
+    pub fn band_m(&self) -> (std::ops::Range<usize>, &[Complex<f64>]) {
+        let first = self.first_bin;
+        (first..first + self.band_m.len(), &self.band_m)
+    }
+    /// `band` on the bins 0 ..= N/2, `zero` outside it.
+    fn on_all_bins<T: Copy>(&self, band: &[T], zero: T) -> Vec<T> {
+        let mut all = vec![zero; self.fft_len / 2 + 1];
+        all[self.first_bin..self.first_bin + band.len()].copy_from_slice(band);
+        all
     }
     /// Variance of this record, sum |a_k|^2 / 2 (m^2).
     pub fn variance_m2(&self) -> f64 {
-        self.amplitude_m.iter().map(|a| 0.5 * a.norm_sqr()).sum()
+        self.band_m.iter().map(|a| 0.5 * a.norm_sqr()).sum()
     }
 
     /// Time series `Re sum_k H(f_k) a_k e^{i 2 pi f_k t_j}` on `t_j = j dt`,
-    /// `j = 0 .. n-1`, by inverse real FFT (plan cached per `n`; buffers allocated per
-    /// call — use a [`Synthesiser`] to reuse them). `transfer` is evaluated only at the
-    /// frequencies with non-zero amplitude.
+    /// `j = 0 .. n-1`, by inverse real FFT (plan cached per `N`; the FFT buffers are the
+    /// calling thread's, kept for the next record of the same length). `transfer` is
+    /// evaluated only at the frequencies with non-zero amplitude.
     pub fn synthesise(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
-        let mut s = Synthesiser::for_realisation(self);
         let mut out = vec![0.0; self.n_samples];
-        s.synthesise_into(self, transfer, &mut out)
-            .expect("buffers sized from the realisation");
+        THREAD_SYNTHESISER.with_borrow_mut(|kept| {
+            let fits =
+                |s: &Synthesiser| s.n_samples == self.n_samples && s.plan.len() == self.fft_len;
+            let s = match kept {
+                Some(s) if fits(s) => s,
+                _ => kept.insert(Synthesiser::for_realisation(self)),
+            };
+            s.synthesise_into(self, transfer, &mut out)
+                .expect("buffers sized from the realisation");
+        });
         out
     }
 
@@ -363,18 +472,18 @@ impl Realisation {
     }
 
     /// Reference implementation: the same series by direct summation of
-    /// `Re(H(f_k) a_k e^{i 2 pi (k j mod n) / n})` over the non-zero bins (O(n x bins)).
+    /// `Re(H(f_k) a_k e^{i 2 pi (k j mod N) / N})` over the non-zero bins (O(n x bins)).
     pub fn synthesise_direct(&self, transfer: impl Fn(f64) -> Complex<f64>) -> Vec<f64> {
-        let n = self.n_samples as u64;
+        let n = self.fft_len as u64;
         let bins: Vec<(u64, Complex<f64>)> = self
-            .amplitude_m
+            .band_m
             .iter()
-            .enumerate()
-            .filter(|(_, a)| a.norm_sqr() > 0.0)
-            .map(|(k, a)| (k as u64, transfer(self.freq_hz(k)) * a))
+            .zip(self.first_bin..)
+            .filter(|(a, _)| a.norm_sqr() > 0.0)
+            .map(|(a, k)| (k as u64, transfer(self.freq_hz(k)) * a))
             .collect();
         let w = 2.0 * PI / n as f64;
-        (0..n)
+        (0..self.n_samples as u64)
             .map(|j| {
                 bins.iter()
                     .map(|&(k, c)| {
@@ -387,6 +496,13 @@ impl Realisation {
     }
 }
 
+thread_local! {
+    /// The last synthesiser [`Realisation::synthesise`] used on this thread (one record
+    /// length: a study's records share it).
+    static THREAD_SYNTHESISER: std::cell::RefCell<Option<Synthesiser>> =
+        const { std::cell::RefCell::new(None) };
+}
+
 /// A reusable inverse-FFT synthesiser for records of one length: holds the realfft plan,
 /// the half-spectrum buffer and the scratch space, so repeated syntheses (many transfer
 /// functions, many realisations) allocate nothing.
@@ -395,10 +511,13 @@ pub struct Synthesiser {
     plan: Plan,
     input: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
+    /// The whole inverse transform (N samples) when N > n, else empty.
+    padded: Vec<f64>,
 }
 
 impl Synthesiser {
-    /// A synthesiser for records of `n_samples` (even, >= 4).
+    /// A synthesiser for records of `n_samples` (even, >= 4), on an FFT of
+    /// [`fft_length`]`(n_samples)`.
     pub fn new(n_samples: usize) -> Result<Self> {
         if n_samples < 4 || n_samples % 2 == 1 {
             return Err(Error::value(
@@ -406,7 +525,7 @@ impl Synthesiser {
                 format!("must be even and at least 4, got {n_samples}"),
             ));
         }
-        Ok(Self::with_plan(n_samples, plan_for(n_samples)))
+        Ok(Self::with_plan(n_samples, plan_for(fft_length(n_samples))))
     }
 
     /// A synthesiser sharing the plan of `r`.
@@ -417,11 +536,17 @@ impl Synthesiser {
     fn with_plan(n_samples: usize, plan: Plan) -> Self {
         let input = plan.make_input_vec();
         let scratch = plan.make_scratch_vec();
+        let padded = if plan.len() > n_samples {
+            plan.make_output_vec()
+        } else {
+            Vec::new()
+        };
         Synthesiser {
             n_samples,
             plan,
             input,
             scratch,
+            padded,
         }
     }
 
@@ -450,19 +575,25 @@ impl Synthesiser {
             ));
         }
         let zero = Complex::new(0.0, 0.0);
-        for (x, (k, a)) in self.input.iter_mut().zip(r.amplitude_m.iter().enumerate()) {
-            *x = if a.norm_sqr() > 0.0 {
-                transfer(r.freq_hz(k)) * a * 0.5
-            } else {
-                zero
-            };
+        self.input.fill(zero);
+        let band = &mut self.input[r.first_bin..r.first_bin + r.band_m.len()];
+        for (x, (a, k)) in band.iter_mut().zip(r.band_m.iter().zip(r.first_bin..)) {
+            if a.norm_sqr() > 0.0 {
+                *x = transfer(r.freq_hz(k)) * a * 0.5;
+            }
         }
-        let half = self.n_samples / 2;
-        self.input[0] = zero;
-        self.input[half] = zero;
+        let whole = if self.padded.is_empty() {
+            &mut *out
+        } else {
+            &mut self.padded[..]
+        };
         self.plan
-            .process_with_scratch(&mut self.input, out, &mut self.scratch)
-            .map_err(|e| Error::value("fft", e.to_string()).because(e))
+            .process_with_scratch(&mut self.input, whole, &mut self.scratch)
+            .map_err(|e| Error::value("fft", e.to_string()).because(e))?;
+        if !self.padded.is_empty() {
+            out.copy_from_slice(&self.padded[..self.n_samples]);
+        }
+        Ok(())
     }
 
     /// As [`Synthesiser::synthesise_into`], allocating the output.
