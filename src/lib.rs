@@ -22,10 +22,12 @@
 //! - Runs: [`simulate::run_case`] and [`simulate::run_force_driven`] (one case); a study:
 //!   [`study::run::run_study`] then [`study::output::write_study`] (a scatter study),
 //!   [`study::record_study::run_record_study`] then
-//!   [`study::record_study::write_record_study`] (a record study), and its shards
+//!   [`study::record_study::write_record_study`] (a record study; in table mode through
+//!   [`study::table::RecordTable`]), and its shards
 //!   [`study::shard::run_shard`] and [`study::shard::merge`]; the design optimisation
 //!   [`optimise::optimise`] over a [`optimise::DesignModel`] (the Monte Carlo
-//!   [`optimise::montecarlo::MonteCarloModel`] or the closed-form
+//!   [`optimise::montecarlo::MonteCarloModel`], the record models
+//!   [`optimise::RecordModel`] and [`optimise::TableModel`], or the closed-form
 //!   [`optimise::analytic::SinusoidModel`]); the calibration [`calibrate::calibrate`] with its
 //!   [`calibrate::CalibrateOptions`] (the effects are the descriptors of
 //!   [`calibrate::library::EFFECTS`]).
