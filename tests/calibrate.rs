@@ -95,6 +95,13 @@ fn within(j: &Calibration, key: &str, truth: f64, tol: f64) {
 
 /// The effect alone is found, its parameters recovered within 10 %, the held-out force error
 /// is within 20 % of the noise floor, and nothing unexplained remains.
+/// The held-out force error is within 1.2x the campaign's noise floor (issue 23's bar).
+fn assert_force_at_noise_floor(j: &Calibration) {
+    let noise = j.noise_floor_force_n;
+    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
+    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+}
+
 fn check_library_effect(spec: &str, effect: &str, params: &[(&str, f64)]) {
     let (_d, j) = calibrated(&small(&[spec], 11));
     assert_eq!(
@@ -489,9 +496,7 @@ fn gas_release_cavitation_at_short_periods() {
         j.effects
     );
     within(&j, "cavitation.release_pressure_pa", 50000.0, 0.02);
-    let noise = j.noise_floor_force_n;
-    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
-    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert_force_at_noise_floor(&j);
     assert!(
         !j.unexplained_residual.value,
         "{:?}",
@@ -1022,9 +1027,7 @@ fn long_hose_gaseous_cavitation_is_named_with_inertia() {
             wavepump::calibrate::model::HoseLaw::FollowsColumn
         )
     );
-    let noise = j.noise_floor_force_n;
-    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
-    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert_force_at_noise_floor(&j);
     assert!(
         !j.unexplained_residual.value,
         "{:?}",
@@ -1062,9 +1065,7 @@ fn regularised_friction_is_told_apart_from_coulomb() {
     );
     within(&j, "fluid_inertia.inlet_hose_length_m", 3.0, 0.10);
     within(&j, "fluid_inertia.outlet_hose_length_m", 5.0, 0.10);
-    let noise = j.noise_floor_force_n;
-    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
-    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert_force_at_noise_floor(&j);
     // Its local evidence: on the force channel, in a bin next to a reversal (a phase bin
     // within 15 deg of the top or bottom, or a velocity bin touching zero), strong.
     let st = j
@@ -1126,9 +1127,7 @@ fn named_with_inertia_and_vaporous(j: &Calibration, release_pa: f64) {
         j.fitted["cavitation.limit"],
         wavepump::calibrate::report::ParameterValue::Limit(CavitationLimit::Vaporous)
     );
-    let noise = j.noise_floor_force_n;
-    let fin = j.final_model.heldout_rmse.get(Channel::Force).unwrap();
-    assert!(fin <= 1.2 * noise, "held-out {fin} vs noise {noise}");
+    assert_force_at_noise_floor(j);
     assert!(
         !j.unexplained_residual.value,
         "{:?}",

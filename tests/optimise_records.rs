@@ -386,67 +386,48 @@ fn refused(study_file: &str, table: &str) -> String {
 #[test]
 fn record_keys_are_checked_and_refused_on_scatter_studies() {
     let head = "[optimise]\nobjective = \"minimise_swept_volume\"\n[optimise.variables.piston_diameter_m]\nmin = 0.03\nmax = 0.1\n";
-    let e = refused(
-        "studies/lords-cove.toml",
-        &format!("{head}[optimise.constraints.availability]\nmin = 0.9\n"),
-    );
-    assert!(
-        e.contains("optimise.constraints.availability") && e.contains("[[records]]"),
-        "{e}"
-    );
-    let e = refused(
-        "studies/lords-cove.toml",
-        &format!("{head}[optimise.constraints.tank]\nshare = 0.9\n"),
-    );
-    assert!(e.contains("give demand_met_share_min"), "{e}");
-    let e = refused(
-        "studies/lords-cove.toml",
-        &format!("{head}[optimise.constraints.tank]\nvolume_needed_max_m3 = 5.0\nshare = 1.5\n"),
-    );
-    assert!(
-        e.contains("optimise.constraints.tank.share") && e.contains("(0, 1]"),
-        "{e}"
-    );
-    let e = refused(
-        "studies/lords-cove.toml",
-        &head.replace(
-            "objective = \"minimise_swept_volume\"\n",
-            "objective = \"minimise_swept_volume\"\nobjective_tank_share = 0.9\n",
+    // (the [optimise] table, every text its refusal must contain)
+    let cases: Vec<(String, &[&str])> = vec![
+        (
+            format!("{head}[optimise.constraints.availability]\nmin = 0.9\n"),
+            &["optimise.constraints.availability", "[[records]]"],
         ),
-    );
-    assert!(e.contains("objective_tank_share"), "{e}");
-    let e = refused(
-        "studies/lords-cove.toml",
-        &head.replace("minimise_swept_volume", "minimise_tank_volume"),
-    );
-    assert!(
-        e.contains("optimise.objective") && e.contains("record study"),
-        "{e}"
-    );
-    let e = refused(
-        "studies/lords-cove.toml",
-        &format!("{head}[optimise.constraints.availability]\nmin = 0.9\nsmoothing = 2.0\n"),
-    );
-    assert!(
-        e.contains("optimise.constraints.availability.smoothing"),
-        "{e}"
-    );
-    let e = refused(
-        "studies/lords-cove.toml",
-        &format!("{head}[optimise.constraints.availability]\nmin = 0.9\nconfidence = 0.3\n"),
-    );
-    assert!(
-        e.contains("optimise.constraints.availability.confidence") && e.contains("[0.5, 0.9999]"),
-        "{e}"
-    );
-    let e = refused(
-        "studies/lords-cove.toml",
-        &format!("{head}[optimise.constraints.tank]\ndemand_met_share_min = 0.9\nconfidence = 0.9\nmargin = 0.01\n"),
-    );
-    assert!(
-        e.contains("optimise.constraints.tank.margin") && e.contains("not both"),
-        "{e}"
-    );
+        (
+            format!("{head}[optimise.constraints.tank]\nshare = 0.9\n"),
+            &["give demand_met_share_min"],
+        ),
+        (
+            format!("{head}[optimise.constraints.tank]\nvolume_needed_max_m3 = 5.0\nshare = 1.5\n"),
+            &["optimise.constraints.tank.share", "(0, 1]"],
+        ),
+        (
+            head.replace(
+                "objective = \"minimise_swept_volume\"\n",
+                "objective = \"minimise_swept_volume\"\nobjective_tank_share = 0.9\n",
+            ),
+            &["objective_tank_share"],
+        ),
+        (
+            head.replace("minimise_swept_volume", "minimise_tank_volume"),
+            &["optimise.objective", "record study"],
+        ),
+        (
+            format!("{head}[optimise.constraints.availability]\nmin = 0.9\nsmoothing = 2.0\n"),
+            &["optimise.constraints.availability.smoothing"],
+        ),
+        (
+            format!("{head}[optimise.constraints.availability]\nmin = 0.9\nconfidence = 0.3\n"),
+            &["optimise.constraints.availability.confidence", "[0.5, 0.9999]"],
+        ),
+        (
+            format!("{head}[optimise.constraints.tank]\ndemand_met_share_min = 0.9\nconfidence = 0.9\nmargin = 0.01\n"),
+            &["optimise.constraints.tank.margin", "not both"],
+        ),
+    ];
+    for (table, needles) in &cases {
+        let e = refused("studies/lords-cove.toml", table);
+        assert!(needles.iter().all(|n| e.contains(n)), "{table}\n-> {e}");
+    }
 }
 
 /// Half the records at 2 (always met), half at 0.8 (D / D0)^2, q_min = 1, smoothing 0.1, as
