@@ -247,3 +247,98 @@ fn table_mode_needs_records_and_is_not_sharded() {
         "{err}"
     );
 }
+
+/// A table study on `days` of the measured NDBC month from 2018-01-04 (hourly records,
+/// two-peaked and broad spectra the one-peaked node family does not reproduce), 120 s
+/// realisations, cavitation on; `extra` appended to `[study]` and `tail` to the file.
+fn ndbc_study_with(days: u32, study_extra: &str, tail: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let month = common::repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt");
+    std::fs::write(
+        dir.path().join("sea.toml"),
+        format!(
+            "name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\nstart = \"2018-01-04T00:00Z\"\nend = \"2018-01-{:02}T00:00Z\"\n",
+            month.display().to_string(),
+            4 + days
+        ),
+    )
+    .unwrap();
+    let text = format!(
+        "name = \"tab-ndbc\"\n{STUDY_PUMP}[effects.cavitation]\nenabled = true\n{STUDY_FLOAT}{}{study_extra}\n[tank]\nvolume_m3 = 1.0\n[outputs]\nplots = false\n{tail}",
+        study_table(1, 120.0, 5, 0.0002)
+    );
+    let p = dir.path().join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    (dir, p)
+}
+
+/// On measured spectra the check is honest about its Monte Carlo noise: the paired
+/// differences of the same streams do not cancel (a measured spectrum is not the node's),
+/// so `flow_error_noise` is well above zero; a check that does not pass on the pilot
+/// streams is judged on all the table's streams; and the table's month-mean flow matches an
+/// exact-mode run on independent streams within the check's p95 (plus the exact run's own
+/// Monte Carlo error).
+#[test]
+fn on_measured_spectra_the_check_reports_its_noise_and_the_table_holds() {
+    let (_d, p) = ndbc_study_with(3, "evaluation = \"table\"", "");
+    let st = load(&p);
+    let r = run_record_study(&st, false).unwrap();
+    let c = r.summary.table_check.as_ref().unwrap();
+    assert_eq!(
+        c.records_checked, 72,
+        "every record of a short record is checked"
+    );
+    let pilot = st.table.min_realisations;
+    let last = c.rounds.last().unwrap().flow_error_p95;
+    if last > c.flow_error_p95_target && c.realisations_per_node > pilot {
+        assert_eq!(c.check_realisations, c.realisations_per_node, "{c:#?}");
+    } else {
+        assert_eq!(c.check_realisations, pilot, "{c:#?}");
+    }
+    // Measured spectra: the noise of the paired difference is resolved but not zero.
+    assert!(c.flow_error_noise.p50 > 1e-4, "{:?}", c.flow_error_noise);
+    assert!(c.flow_error_noise.p50 <= c.flow_error_noise.p95);
+    assert!(c.flow_error_noise.p95 <= c.flow_error_noise.max);
+    // The simulations count the check as run.
+    let exact_check = c.records_checked as u64 * u64::from(c.check_realisations);
+    assert!(c.simulations.check >= exact_check, "{:?}", c.simulations);
+    // Exact mode on 8 independent realisations per record (other streams: the record
+    // streams, not the table's).
+    let (_d2, p2) = ndbc_study_with(3, "", "");
+    let text = std::fs::read_to_string(&p2)
+        .unwrap()
+        .replace("realisations = 1\n", "realisations = 8\n");
+    std::fs::write(&p2, text).unwrap();
+    let ex = run_record_study(&load(&p2), false).unwrap();
+    let mean = |rows: &[wavepump::study::records::RecordRow]| {
+        rows.iter().map(|r| r.mean_flow_m3_s).sum::<f64>() / rows.len() as f64
+    };
+    let (qt, qe) = (mean(&r.rows), mean(&ex.rows));
+    // The exact month mean's own Monte Carlo error: per-realisation flows of a 120 s
+    // realisation spread by about 6 % (measured: the nodes' flow_sd), over 72 x 8
+    // realisations: 0.25 %; three of them allowed.
+    let rel = (qt - qe).abs() / qe;
+    assert!(
+        rel <= c.flow_error.p95 + 0.0075,
+        "{qt} vs {qe}: {rel} ({:?})",
+        c.flow_error
+    );
+}
+
+/// On parametric records (the node family's own JONSWAP spectra) the same streams give the
+/// same waves at a record and its corners, so the check's noise nearly cancels: its p95 is
+/// far below the target, and the check is judged on the pilot streams it passes on.
+#[test]
+fn on_parametric_records_the_check_noise_cancels() {
+    let (_d, p) = study_with("evaluation = \"table\"", "");
+    let st = load(&p);
+    let r = run_record_study(&st, false).unwrap();
+    let c = r.summary.table_check.as_ref().unwrap();
+    assert!(c.passed, "{c:#?}");
+    assert_eq!(c.check_realisations, st.table.min_realisations);
+    assert!(
+        c.flow_error_noise.p95 < 0.5 * c.flow_error_p95_target,
+        "{:?}",
+        c.flow_error_noise
+    );
+}

@@ -24,6 +24,7 @@
 pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
+pub(crate) mod noise;
 
 pub use crate::study::table_settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 pub use check::{ErrorQuantiles, TableExact};
@@ -122,6 +123,12 @@ pub struct TableCheck {
     pub passed: bool,
     /// Why not, one line each (empty when passed).
     pub flags: Vec<String>,
+    /// Streams each checked record is compared on: `min_realisations`, or the table's
+    /// `realisations_per_node` when the check on the pilot streams did not pass.
+    pub check_realisations: u32,
+    /// The standard error of the checked records' relative flow errors (their paired
+    /// differences stream by stream): p50, p95 and the largest.
+    pub flow_error_noise: ErrorQuantiles,
     pub shape_axis: ShapeAxis,
     pub cells_built: usize,
     pub nodes: usize,
@@ -156,6 +163,8 @@ pub struct RecordTable {
     realisations: u32,
     /// The checked records (indices in time order).
     check: Vec<usize>,
+    /// Streams each checked record is compared on (`noise::RecordTable::judged_check`).
+    check_realisations: u32,
     refinements: u32,
     rounds: Vec<RoundFigures>,
     flags: Vec<String>,
@@ -198,6 +207,20 @@ fn simulate_jobs(
     reals: std::ops::Range<u32>,
     name: &(dyn Fn(usize) -> String + Sync),
 ) -> Result<Vec<FigureSums>> {
+    let out = simulate_streams(study, plan, pump, jobs, reals, name)?;
+    Ok(out.into_iter().map(|(s, _)| s).collect())
+}
+
+/// [`simulate_jobs`] with every realisation's mean flow kept: per job, its sums and its
+/// flows stream by stream.
+fn simulate_streams(
+    study: &Study,
+    plan: &Plan,
+    pump: &Pump,
+    jobs: &[(&Spectrum, Body)],
+    reals: std::ops::Range<u32>,
+    name: &(dyn Fn(usize) -> String + Sync),
+) -> Result<Vec<(FigureSums, Vec<f64>)>> {
     let per = reals.len();
     let out: Vec<Result<_>> = (0..jobs.len() * per)
         .into_par_iter()
@@ -211,9 +234,12 @@ fn simulate_jobs(
             }
         })
         .collect();
-    let mut sums = vec![FigureSums::default(); jobs.len()];
+    let mut sums = vec![(FigureSums::default(), Vec::with_capacity(per)); jobs.len()];
     for (k, st) in out.into_iter().enumerate() {
-        sums[k / per.max(1)].add(&st?);
+        let st = st?;
+        let job = &mut sums[k / per.max(1)];
+        job.0.add(&st);
+        job.1.push(st.mean_flow_m3_s);
     }
     Ok(sums)
 }
@@ -313,14 +339,16 @@ impl RecordTable {
         t.add_nodes()?;
         // The grid adapts on the pilot realisations, and the check compares on them.
         let mut pilot = t.simulate_nodes(study, pump, drive, 0, 0..n0)?;
-        let exact = t.exact_check(study, pump, drive)?;
-        while t.adapt_round(&pilot, &exact)? {
+        let exact = t.exact_streams(study, pump, drive, &t.check, n0)?;
+        let means: Vec<RecordMeans> = exact.iter().map(|e| e.0.means()).collect();
+        while t.adapt_round(&pilot, &means)? {
             let from = pilot.len();
             pilot.extend(t.simulate_nodes(study, pump, drive, from, 0..n0)?);
         }
         t.realisations = t.realisations_needed(&pilot);
         t.check_size(study)?;
         let values = t.top_up(study, pump, drive, pilot)?;
+        let exact = t.judged_check(study, &values, exact)?;
         let rows = t.rows_with(study, pump, drive, &values)?;
         let check = t.report(study, &values, &exact);
         Ok((t, TableRun { rows, check }))
@@ -358,6 +386,7 @@ impl RecordTable {
             nodes: Vec::new(),
             index: BTreeMap::new(),
             check,
+            check_realisations: study.table.min_realisations,
             refinements: 0,
             rounds: Vec::new(),
             flags: Vec::new(),
@@ -554,17 +583,6 @@ impl RecordTable {
         Ok(sums.iter().map(FigureSums::means).collect())
     }
 
-    /// The check records simulated exactly on the nodes' pilot streams.
-    fn exact_check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<Vec<RecordMeans>> {
-        self.exact(
-            study,
-            pump,
-            drive,
-            &self.check,
-            self.settings.min_realisations,
-        )
-    }
-
     /// The interpolated figures of record `i` from the node `values` (`None` for a record
     /// the table does not hold: a calm, or a width outside the node family).
     pub fn interpolate(&self, values: &NodeValues, i: usize) -> Option<RecordMeans> {
@@ -755,7 +773,7 @@ impl RecordTable {
 impl RecordTable {
     /// `table_check` of a design: its node `values`, its check records' `exact` figures and
     /// every record's `rows`.
-    fn report(&self, study: &Study, values: &NodeValues, exact: &[RecordMeans]) -> TableCheck {
+    fn report(&self, study: &Study, values: &NodeValues, exact: &noise::CheckRun) -> TableCheck {
         let ts = &self.settings;
         let q_min = study.settings.required_min_flow_m3_s;
         let rows_of = |means: &mut dyn Iterator<Item = (usize, RecordMeans)>| -> Vec<RecordRow> {
@@ -763,24 +781,29 @@ impl RecordTable {
                 .map(|(i, m)| self.records[i].head.row(&m, q_min))
                 .collect()
         };
-        let pairs = self.check.iter().zip(exact);
+        let means = exact.means();
+        let pairs = self.check.iter().zip(&means);
+        let sums = self.check_sums(values);
         let table_rows = rows_of(
             &mut pairs
                 .clone()
-                .map(|(&i, e)| (i, self.interpolate_sums(&values.pilot, i).unwrap_or(*e))),
+                .map(|(&i, e)| (i, self.interpolate_sums(sums, i).unwrap_or(*e))),
         );
         let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =
             check::compare(&table_rows, &exact_rows, ts.flow_floor_m3_s, q_min, tank);
         let se = self.standard_error(values);
+        let noise = ErrorQuantiles::of(&exact.relative_standard_errors(ts.flow_floor_m3_s));
         let mut flags = Vec::new();
         if flow_error.p95 > ts.flow_error_p95 {
-            let why = if self.flags.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", self.flags.join("; "))
-            };
+            let mut why: Vec<String> = self.flags.clone();
+            why.push(noise::noise_note(
+                &noise,
+                flow_error.p95,
+                exact.realisations,
+            ));
+            let why = format!(" ({})", why.join("; "));
             flags.push(format!(
                 "p95 flow error {:.4} above the target table.flow_error_p95 = {}{why}",
                 flow_error.p95, ts.flow_error_p95
@@ -796,10 +819,9 @@ impl RecordTable {
         let n = u64::from(self.realisations);
         let sims = Simulations {
             nodes: self.nodes.len() as u64 * n,
-            check: self.check.len() as u64 * u64::from(ts.min_realisations),
+            check: exact.simulations,
             records_outside_table: outside as u64 * n,
-            total: (self.nodes.len() + outside) as u64 * n
-                + self.check.len() as u64 * u64::from(ts.min_realisations),
+            total: (self.nodes.len() + outside) as u64 * n + exact.simulations,
             exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
         };
         TableCheck {
@@ -811,6 +833,8 @@ impl RecordTable {
             tank_volume_m3,
             passed: flags.is_empty(),
             flags,
+            check_realisations: exact.realisations,
+            flow_error_noise: noise,
             shape_axis: ts.shape,
             cells_built: self.grid.active_cells(self.points()).len(),
             nodes: self.nodes.len(),
@@ -849,7 +873,7 @@ impl RecordTable {
     pub fn check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<TableRun> {
         let values = self.node_values(study, pump, drive)?;
         let rows = self.rows_with(study, pump, drive, &values)?;
-        let exact = self.exact_check(study, pump, drive)?;
+        let exact = self.check_run(study, pump, drive, self.check_realisations)?;
         let check = self.report(study, &values, &exact);
         Ok(TableRun { rows, check })
     }
