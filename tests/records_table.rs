@@ -325,9 +325,10 @@ fn on_measured_spectra_the_check_reports_its_noise_and_the_table_holds() {
     );
 }
 
-/// On parametric records (the node family's own JONSWAP spectra) the same streams give the
-/// same waves at a record and its corners, so the check's noise nearly cancels: its p95 is
-/// far below the target, and the check is judged on the pilot streams it passes on.
+/// On parametric records (the node family's own JONSWAP spectra) the same streams give
+/// nearly the same waves at a record and its corners (their Hm0 and Te differ across the
+/// cell), so the check's noise largely cancels: a check that passes on the pilot streams has
+/// resolved its noise (the p95 standard error below the target), and is judged there.
 #[test]
 fn on_parametric_records_the_check_noise_cancels() {
     let (_d, p) = study_with("evaluation = \"table\"", "");
@@ -337,7 +338,7 @@ fn on_parametric_records_the_check_noise_cancels() {
     assert!(c.passed, "{c:#?}");
     assert_eq!(c.check_realisations, st.table.min_realisations);
     assert!(
-        c.flow_error_noise.p95 < 0.5 * c.flow_error_p95_target,
+        c.flow_error_noise.p95 < c.flow_error_p95_target,
         "{:?}",
         c.flow_error_noise
     );

@@ -197,22 +197,8 @@ fn node_name(x: &Point) -> String {
 }
 
 /// Realisations `reals` of every job (a spectrum on a body, named by `name`) through `pump`
-/// on `plan`'s streams: the sums per job (rayon over job x realisation, reduced in order, so
-/// bit-identical for any thread count).
-fn simulate_jobs(
-    study: &Study,
-    plan: &Plan,
-    pump: &Pump,
-    jobs: &[(&Spectrum, Body)],
-    reals: std::ops::Range<u32>,
-    name: &(dyn Fn(usize) -> String + Sync),
-) -> Result<Vec<FigureSums>> {
-    let out = simulate_streams(study, plan, pump, jobs, reals, name)?;
-    Ok(out.into_iter().map(|(s, _)| s).collect())
-}
-
-/// [`simulate_jobs`] with every realisation's mean flow kept: per job, its sums and its
-/// flows stream by stream.
+/// on `plan`'s streams: per job, the sums and the mean flow of every stream (rayon over job x
+/// realisation, reduced in order, so bit-identical for any thread count).
 fn simulate_streams(
     study: &Study,
     plan: &Plan,
@@ -479,7 +465,8 @@ impl RecordTable {
             .map(|n| (&n.spectrum, drive.body(n.tp_s)))
             .collect();
         let name = |j: usize| node_name(&nodes[j].x);
-        simulate_jobs(study, &plan, pump, &jobs, reals, &name)
+        let runs = simulate_streams(study, &plan, pump, &jobs, reals, &name)?;
+        Ok(runs.into_iter().map(|r| r.0).collect())
     }
 }
 
@@ -560,27 +547,6 @@ impl RecordTable {
             .collect::<Vec<Result<_>>>()
             .into_iter()
             .collect()
-    }
-
-    /// Records `idx` simulated exactly on the table's streams through `pump` and `drive`.
-    fn exact(
-        &self,
-        study: &Study,
-        pump: &Pump,
-        drive: &Drive,
-        idx: &[usize],
-        reals: u32,
-    ) -> Result<Vec<RecordMeans>> {
-        let set = records_of(study)?;
-        let preps = self.prepare(study, drive, idx)?;
-        let plan = self.plan.with_drive(drive);
-        let jobs: Vec<(&Spectrum, Body)> = preps
-            .iter()
-            .map(|p| (&p.spectrum, p.body.clone()))
-            .collect();
-        let name = |j: usize| crate::study::records::record_context(set, &set.records[idx[j]]);
-        let sums = simulate_jobs(study, &plan, pump, &jobs, 0..reals, &name)?;
-        Ok(sums.iter().map(FigureSums::means).collect())
     }
 
     /// The interpolated figures of record `i` from the node `values` (`None` for a record
@@ -755,8 +721,9 @@ impl RecordTable {
             .filter(|&i| self.records[i].x.is_none())
             .collect();
         let mut exact = self
-            .exact(study, pump, drive, &outside, self.realisations)?
-            .into_iter();
+            .exact_streams(study, pump, drive, &outside, self.realisations)?
+            .into_iter()
+            .map(|r| r.0.means());
         let q_min = study.settings.required_min_flow_m3_s;
         let mut rows = Vec::with_capacity(self.records.len());
         for (i, r) in self.records.iter().enumerate() {

@@ -229,3 +229,34 @@ pub(crate) fn noise_note(noise: &ErrorQuantiles, p95: f64, reals: u32) -> String
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sample standard deviation of 1, 2, 3, 4 is sqrt(5/3); of one value, 0.
+    #[test]
+    fn sample_sd_is_the_unbiased_one() {
+        assert!((sample_sd(&[1.0, 2.0, 3.0, 4.0]) - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert_eq!(sample_sd(&[2.0]), 0.0);
+    }
+
+    /// The relative standard error is sd / sqrt(n) over max(q_exact, floor).
+    #[test]
+    fn relative_standard_errors_use_the_floor() {
+        let sums = |n: u32, q: f64| FigureSums {
+            n,
+            flow: q * f64::from(n),
+            ..FigureSums::default()
+        };
+        let run = CheckRun {
+            realisations: 16,
+            exact: vec![sums(16, 2.0), sums(16, 0.01)],
+            paired_sd: vec![0.4, 0.4],
+            simulations: 0,
+        };
+        let se = run.relative_standard_errors(0.5);
+        assert!((se[0] - 0.4 / 4.0 / 2.0).abs() < 1e-15);
+        assert!((se[1] - 0.4 / 4.0 / 0.5).abs() < 1e-15);
+    }
+}
