@@ -13,9 +13,10 @@ use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANG
 use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
 use super::linear::Problem;
 use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
+use super::linear::shared_free_stats;
 pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
 use super::model::{
-    pump_for, row, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
+    pump_for, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
 };
 use super::model::{Split, FOLDS, NCH, NP};
 use super::qp::solve_bounded_ls;
@@ -693,7 +694,7 @@ fn cross_validated_chi2(lin: &Linear, free: &[usize]) -> Result<f64> {
 /// [`fit`] with the inner search started as `from` says.
 pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result<Fit> {
     let status = status_for(ctx, effects);
-    let base = free_stats(ctx, &status, held_shape(ctx, effects, from));
+    let base = shared_free_stats(ctx, &status, held_shape(ctx, effects, from));
     let prob: Problem = (&status, Some(&base));
     let plan = plan(ctx, prob, effects, from)?;
     let (inner, theta_ref, cavitation_limits) = search_limits(ctx, prob, &plan)?;
@@ -920,8 +921,10 @@ fn predict_channel(
     let y = run.data.channels[ch.index()].as_deref().unwrap_or(&[]);
     let mut out = Vec::with_capacity(y.len());
     let mut train_res = Vec::new();
+    // The columns of coefficients at 0 are left 0 (they add zeros to the prediction).
+    let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0);
     for (i, &yi) in y.iter().enumerate() {
-        let (known, r) = row(run, st, ch, i);
+        let (known, r) = row_of_block(run, st, (ch, i), &used);
         let v = known + r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
         let e = yi - v;
         out.push(v);

@@ -9,7 +9,7 @@ use super::floor::flat_floor_pa;
 use super::free_rows::attach_free_rows;
 use super::library::LibraryEffect;
 use super::model::{
-    flow_row, prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
+    prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
     PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
@@ -17,6 +17,7 @@ use super::stats::{noise_sigma, rms};
 use crate::error::Result;
 use crate::pump::{Cavitation, FluidParams, PumpParams};
 use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
 
 /// Smallest noise floor as a share of a channel's RMS. Noise-free (computed) data would
 /// otherwise get a floor at the print precision of the CSV (~1e-10 relative), so that model
@@ -50,6 +51,9 @@ pub struct Context {
     pub held_shape: Option<FrictionShape>,
     /// Library effects given in the campaign's `[effects]` (not candidates).
     pub known: Vec<LibraryEffect>,
+    /// The base statistics with every column, kept between the fits of this context
+    /// ([`shared_free_stats`]); `None` for a context fitted once (a run-to-run refit's).
+    pub(crate) base_cache: Option<Arc<BaseCache>>,
 }
 
 /// When no run is long enough to hold out a cycle of its own (all have fewer than two whole
@@ -128,6 +132,7 @@ impl Context {
             flat_floor_pa,
             held_shape: None,
             known,
+            base_cache: Some(Arc::default()),
         }
     }
 
@@ -146,6 +151,7 @@ impl Context {
             flat_floor_pa: self.flat_floor_pa,
             held_shape: self.held_shape,
             known: self.known.clone(),
+            base_cache: None,
         }
     }
 
@@ -285,7 +291,7 @@ pub(crate) fn add_sample(
 }
 
 /// [`add_sample`] (sign +1) of a flow sample whose lagged delivered flow is `lagged`
-/// ([`flow_row`]): the row has it in the flow-meter gain's column alone (`gain`, its position
+/// ([`super::model::flow_row`]): the row has it in the flow-meter gain's column alone (`gain`, its position
 /// among the free coefficients when free), so only that entry of X'WX and X'Wy changes; the
 /// other terms of [`add_sample`] add exact zeros, which change nothing.
 #[inline]
@@ -295,12 +301,13 @@ pub(crate) fn add_flow_sample(
     status: &[Status; NP],
     gain: Option<usize>,
 ) {
-    let (mut known, r) = flow_row(lagged);
-    for j in 0..NP {
-        if let Status::Fixed(v) = status[j] {
-            known += r[j] * v;
-        }
-    }
+    // The known part of [`add_sample`] for the row of [`super::model::flow_row`]: its only nonzero column is
+    // the gain's, so the sum over the fixed coefficients is 0.0 + lagged x the fixed gain (the
+    // other terms add zeros, which change nothing).
+    let known = match status[Param::FlowGain.index()] {
+        Status::Fixed(v) => 0.0 + lagged * v,
+        Status::Free => 0.0,
+    };
     let target = y - known;
     s.n += 1;
     s.yty += w * target * target;
@@ -388,15 +395,35 @@ fn accumulate_range(
     // Columns of coefficients fixed at 0 are not needed.
     let used: [bool; NP] = std::array::from_fn(|j| status[j] != Status::Fixed(0.0));
     let gain = gain_position(free);
+    // The training samples whose state differs from no chamber clamped, found once: the only
+    // ones a channel held in the base changes (in sample order, as a full pass adds them).
+    let changed: Vec<(usize, usize)> = match in_base {
+        Some(_) => range
+            .clone()
+            .filter(|&i| st.any_clamped(i) && !run.near_reversal[i])
+            .filter_map(|i| match run.split[i] {
+                Split::Train(f) => Some((i, f)),
+                Split::Holdout => None,
+            })
+            .collect(),
+        None => Vec::new(),
+    };
     for ch in channels {
         let Some(y) = &run.data.channels[ch.index()] else {
             continue;
         };
-        let incremental = in_base.is_some_and(|in_base| in_base.contains(ch));
         let w = 1.0 / ctx.sigma[ch.index()].powi(2);
+        if in_base.is_some_and(|in_base| in_base.contains(ch)) {
+            for &(i, f) in &changed {
+                let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
+                add_sample(&mut folds[f], -1.0, w, y[i], unclamped, status, free);
+                let r = row_of_block(run, st, (*ch, i), &used);
+                add_sample(&mut folds[f], 1.0, w, y[i], r, status, free);
+            }
+            continue;
+        }
         for (i, &yi) in y.iter().enumerate().take(range.end).skip(range.start) {
-            let clamped = st.any_clamped(i);
-            if run.near_reversal[i] || (incremental && !clamped) {
+            if run.near_reversal[i] {
                 continue;
             }
             let Split::Train(f) = run.split[i] else {
@@ -408,10 +435,6 @@ fn accumulate_range(
                 add_flow_sample(s, (w, yi, st.flow_lagged[i]), status, gain);
                 continue;
             }
-            if incremental {
-                let unclamped = row_of(run, st, (*ch, i, [false, false]), &used);
-                add_sample(s, -1.0, w, yi, unclamped, status, free);
-            }
             let r = row_of_block(run, st, (*ch, i), &used);
             add_sample(s, 1.0, w, yi, r, status, free);
         }
@@ -422,6 +445,7 @@ fn accumulate_range(
 /// Per-run statistics with no chamber clamped of the channels that do not depend on the inner
 /// parameters being searched (all but flow, and but force when the friction shape is searched):
 /// the `base` of [`accumulate_run`].
+#[derive(Debug)]
 pub(crate) struct Base {
     stats: Vec<RunStats>,
     channels: Vec<Channel>,
@@ -451,6 +475,106 @@ pub(crate) fn free_stats(
         })
         .collect();
     Base { stats, channels }
+}
+
+/// [`free_stats`] through the context's cache ([`Context::base_cache`]): the statistics with
+/// every column (every coefficient free, none fixed) are accumulated once per friction shape
+/// and noise floors, and a fit's are their rows and columns of its free coefficients. The
+/// same sums in the same order: a sample's products of two free columns, its target and
+/// weight do not depend on which other columns are free, so the result is bit for bit
+/// [`free_stats`]'s. That holds while every fixed coefficient is 0 in these channels (the
+/// flow-meter gain's column is 0 outside the flow channel): otherwise [`free_stats`] is
+/// called.
+pub(crate) fn shared_free_stats(
+    ctx: &Context,
+    status: &[Status; NP],
+    shape: Option<FrictionShape>,
+) -> Base {
+    let exact = (0..NP).all(|j| match status[j] {
+        Status::Free => true,
+        Status::Fixed(v) => v == 0.0 || j == Param::FlowGain.index(),
+    });
+    let Some(cache) = ctx.base_cache.as_deref().filter(|_| exact) else {
+        return free_stats(ctx, status, shape);
+    };
+    let key = base_key(ctx, shape);
+    let found = cache.find(&key);
+    let full = found.unwrap_or_else(|| {
+        let full = Arc::new(free_stats(ctx, &[Status::Free; NP], shape));
+        cache.insert(key, full.clone());
+        full
+    });
+    let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
+    Base {
+        stats: full.stats.iter().map(|r| subset(r, &free)).collect(),
+        channels: full.channels.clone(),
+    }
+}
+
+/// What the base statistics of a context depend on besides its runs: the friction shape
+/// (bits), the noise floors (bits) and the channels present.
+type BaseKey = (Option<[u64; 2]>, [u64; NCH], Vec<Channel>);
+
+fn base_key(ctx: &Context, shape: Option<FrictionShape>) -> BaseKey {
+    (
+        shape.map(|s| {
+            [
+                s.stribeck_velocity_m_s.to_bits(),
+                s.regularisation_velocity_m_s.to_bits(),
+            ]
+        }),
+        ctx.sigma.map(f64::to_bits),
+        ctx.present.clone(),
+    )
+}
+
+/// Most base statistics a context keeps (the oldest is dropped first).
+const BASE_CACHE_ENTRIES: usize = 8;
+
+/// The full-column base statistics of a context by [`BaseKey`] ([`shared_free_stats`]).
+/// Filled without holding the lock while summing: two fits may sum the same entry at once
+/// (with the same result); a fit never waits for another's.
+#[derive(Debug, Default)]
+pub(crate) struct BaseCache {
+    entries: Mutex<Vec<(BaseKey, Arc<Base>)>>,
+}
+
+impl BaseCache {
+    fn find(&self, key: &BaseKey) -> Option<Arc<Base>> {
+        let entries = self.entries.lock().unwrap_or_else(|e| e.into_inner());
+        entries.iter().find(|(k, _)| k == key).map(|(_, b)| b.clone())
+    }
+
+    fn insert(&self, key: BaseKey, base: Arc<Base>) {
+        let mut entries = self.entries.lock().unwrap_or_else(|e| e.into_inner());
+        if entries.iter().any(|(k, _)| *k == key) {
+            return;
+        }
+        if entries.len() >= BASE_CACHE_ENTRIES {
+            entries.remove(0);
+        }
+        entries.push((key, base));
+    }
+}
+
+/// The statistics of the coefficients `free` (by index, increasing) out of statistics with
+/// every column: the upper triangle, as [`accumulate_run`] leaves it.
+fn subset(full: &RunStats, free: &[usize]) -> RunStats {
+    let m = free.len();
+    full.iter()
+        .map(|s| {
+            let mut o = Stats::new(m);
+            for (a, &ja) in free.iter().enumerate() {
+                o.xty[a] = s.xty[ja];
+                for (b, &jb) in free.iter().enumerate().skip(a) {
+                    o.xtx[a][b] = s.xtx[ja][jb];
+                }
+            }
+            o.yty = s.yty;
+            o.n = s.n;
+            o
+        })
+        .collect()
 }
 
 impl Base {
