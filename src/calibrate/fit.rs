@@ -203,17 +203,27 @@ enum Edge {
 
 /// `f` on `grid` intervals of [lo, hi]: the index of the best point, the points and values.
 fn scan(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (usize, Vec<f64>, Vec<f64>) {
-    let xs: Vec<f64> = (0..=grid)
-        .map(|k| lo + (hi - lo) * k as f64 / grid as f64)
-        .collect();
+    let xs = grid_points(lo, hi, grid);
     let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
+    (best_index(&fs), xs, fs)
+}
+
+/// The `grid + 1` points of [`scan`] on [lo, hi].
+fn grid_points(lo: f64, hi: f64, grid: usize) -> Vec<f64> {
+    (0..=grid)
+        .map(|k| lo + (hi - lo) * k as f64 / grid as f64)
+        .collect()
+}
+
+/// The index of the smallest of `fs` (the first of equals).
+fn best_index(fs: &[f64]) -> usize {
     let mut k = 0;
     for j in 1..fs.len() {
         if fs[j] < fs[k] {
             k = j;
         }
     }
-    (k, xs, fs)
+    k
 }
 
 /// [`search_1d`], also saying whether the best grid point was an end of the grid.
@@ -415,7 +425,18 @@ fn search_release(
     // candidate beside the grid (cold) or the warm start.
     let flat = ctx.flat_floor_pa.filter(|p| *p > rel_lo && *p < rel_hi);
     if cold {
-        let (k, xs, fs) = scan(&f, rel_lo, rel_hi, 24);
+        // The grid's points in parallel (each trial is independent; the plateau's value is
+        // computed first, at the first point on it, as the scan in order would).
+        let xs = grid_points(rel_lo, rel_hi, 24);
+        let low = xs.iter().find(|&&p| p <= floor).map(|&p| f(p));
+        let fs: Vec<f64> = xs
+            .par_iter()
+            .map(|&p| match low {
+                Some(v) if p <= floor => v,
+                _ => at(p),
+            })
+            .collect();
+        let k = best_index(&fs);
         return match flat {
             Some(p) if f(p) < fs[k] => p,
             _ => xs[k],
@@ -785,8 +806,9 @@ struct ErrorScale {
 impl ErrorScale {
     /// The standard error of a parameter at `x` from the curvature of chi^2 `f` (central
     /// difference of step `h`); `None` where chi^2 is not convex there.
-    fn curvature_se(self, f: &dyn Fn(f64) -> f64, x: f64, h: f64) -> Option<f64> {
-        let (fm, f0, fp) = (f(x - h), f(x), f(x + h));
+    fn curvature_se(self, f: &(dyn Fn(f64) -> f64 + Sync), x: f64, h: f64) -> Option<f64> {
+        // The three trials in parallel (independent).
+        let ((fm, f0), fp) = rayon::join(|| rayon::join(|| f(x - h), || f(x)), || f(x + h));
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
         (d2 > 0.0).then(|| (2.0 * self.s2 * self.infl / d2).sqrt())
     }
@@ -802,7 +824,8 @@ fn inner_standard_errors(
     (inner, theta_ref): (Inner, &[f64; NP]),
     scale: ErrorScale,
 ) {
-    let curvature_se = |f: &dyn Fn(f64) -> f64, x: f64, h: f64| scale.curvature_se(f, x, h);
+    let curvature_se =
+        |f: &(dyn Fn(f64) -> f64 + Sync), x: f64, h: f64| scale.curvature_se(f, x, h);
     if let (true, Some(t)) = (searched.flow, inner.tau) {
         let f = |x: f64| {
             chi2_at(
@@ -862,28 +885,29 @@ fn inner_standard_errors(
 
 /// Fill in predictions, RMSEs and the effective sample count of a fit.
 pub fn predict(ctx: &Context, fit: &mut Fit) {
-    let mut preds = Vec::with_capacity(ctx.runs.len());
+    // Every channel of every run in parallel; the squared residuals are then summed run by
+    // run in sample order (the same sums, in the same order, for any thread count).
+    let jobs: Vec<(usize, Channel)> = (0..ctx.runs.len())
+        .flat_map(|k| {
+            let run = &ctx.runs[k];
+            ctx.present
+                .iter()
+                .filter(move |ch| run.data.channels[ch.index()].is_some())
+                .map(move |&ch| (k, ch))
+        })
+        .collect();
+    let done: Vec<(Vec<f64>, f64)> = jobs
+        .par_iter()
+        .map(|&(k, ch)| predict_channel(&ctx.runs[k], &fit.states[k], ch, &fit.theta))
+        .collect();
+    let mut preds: Vec<[Option<Vec<f64>>; NCH]> =
+        (0..ctx.runs.len()).map(|_| Default::default()).collect();
     let mut sums = [ChannelSums::default(); NCH];
     let mut n_eff = 0.0;
-    for (run, st) in ctx.runs.iter().zip(&fit.states) {
-        // The channels of a run in parallel, each summed on from its sums over the runs
-        // before (the same sums, in the same order, for any thread count).
-        let done: Vec<(Channel, Vec<f64>, ChannelSums, f64)> = ctx
-            .present
-            .par_iter()
-            .filter(|ch| run.data.channels[ch.index()].is_some())
-            .map(|&ch| {
-                let (out, s, n) = predict_channel(run, st, ch, &fit.theta, sums[ch.index()]);
-                (ch, out, s, n)
-            })
-            .collect();
-        let mut p: [Option<Vec<f64>>; NCH] = Default::default();
-        for (ch, out, s, n) in done {
-            sums[ch.index()] = s;
-            n_eff += n;
-            p[ch.index()] = Some(out);
-        }
-        preds.push(p);
+    for (&(k, ch), (out, n)) in jobs.iter().zip(done) {
+        sums[ch.index()].add_run(&ctx.runs[k], ch, &out);
+        n_eff += n;
+        preds[k][ch.index()] = Some(out);
     }
     fit.predictions = preds;
     let rmse = |sse: f64, n: usize| {
@@ -909,15 +933,37 @@ struct ChannelSums {
     train_n: usize,
 }
 
-/// The prediction of channel `ch` of `run` at `theta`, its sums added to `sums`, and the
-/// effective sample count of its training residual.
+impl ChannelSums {
+    /// Add the squared residuals of channel `ch` of `run` predicted as `pred`.
+    fn add_run(&mut self, run: &PreparedRun, ch: Channel, pred: &[f64]) {
+        let y = run.data.channels[ch.index()].as_deref().unwrap_or(&[]);
+        for (i, (&yi, &v)) in y.iter().zip(pred).enumerate() {
+            if run.near_reversal[i] {
+                continue;
+            }
+            let e = yi - v;
+            match run.split[i] {
+                Split::Holdout => {
+                    self.hold_sse += e * e;
+                    self.hold_n += 1;
+                }
+                Split::Train(_) => {
+                    self.train_sse += e * e;
+                    self.train_n += 1;
+                }
+            }
+        }
+    }
+}
+
+/// The prediction of channel `ch` of `run` at `theta`, and the effective sample count of its
+/// training residual.
 fn predict_channel(
     run: &PreparedRun,
     st: &RunState,
     ch: Channel,
     theta: &[f64; NP],
-    mut sums: ChannelSums,
-) -> (Vec<f64>, ChannelSums, f64) {
+) -> (Vec<f64>, f64) {
     let y = run.data.channels[ch.index()].as_deref().unwrap_or(&[]);
     let mut out = Vec::with_capacity(y.len());
     let mut train_res = Vec::new();
@@ -926,25 +972,13 @@ fn predict_channel(
     for (i, &yi) in y.iter().enumerate() {
         let (known, r) = row_of_block(run, st, (ch, i), &used);
         let v = known + r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
-        let e = yi - v;
         out.push(v);
-        if run.near_reversal[i] {
-            continue;
-        }
-        match run.split[i] {
-            Split::Holdout => {
-                sums.hold_sse += e * e;
-                sums.hold_n += 1;
-            }
-            Split::Train(_) => {
-                sums.train_sse += e * e;
-                sums.train_n += 1;
-                train_res.push(e);
-            }
+        if !run.near_reversal[i] && matches!(run.split[i], Split::Train(_)) {
+            train_res.push(yi - v);
         }
     }
     let n_eff = effective_count(train_res.len(), autocorrelation(&train_res, 1));
-    (out, sums, n_eff)
+    (out, n_eff)
 }
 
 /// Unconstrained baseline (c_visc and 1/C^2 free of bounds) for the plausibility checks:
