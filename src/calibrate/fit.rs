@@ -11,9 +11,9 @@
 use super::campaign::Channel;
 use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
 use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
+use super::linear::shared_free_stats;
 use super::linear::Problem;
 use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
-use super::linear::shared_free_stats;
 pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
 use super::model::{
     pump_for, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,

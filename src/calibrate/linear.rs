@@ -9,8 +9,8 @@ use super::floor::flat_floor_pa;
 use super::free_rows::attach_free_rows;
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param,
-    PreparedRun, RunState, Split, FOLDS, NCH, NP,
+    prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun,
+    RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{noise_sigma, rms};
@@ -542,7 +542,10 @@ pub(crate) struct BaseCache {
 impl BaseCache {
     fn find(&self, key: &BaseKey) -> Option<Arc<Base>> {
         let entries = self.entries.lock().unwrap_or_else(|e| e.into_inner());
-        entries.iter().find(|(k, _)| k == key).map(|(_, b)| b.clone())
+        entries
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, b)| b.clone())
     }
 
     fn insert(&self, key: BaseKey, base: Arc<Base>) {
