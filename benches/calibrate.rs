@@ -11,7 +11,10 @@
 //! * `calibrate/lab20x10/...`: issue 23's lab-style campaigns (`--matrix report20 --cycles 10
 //!   --third-harmonic 0.02 --creep-m-s 1e-5 --hose-follows-column`, about 1,800 s of data):
 //!   `regularised` (fluid inertia 3 + 5 m, regularised friction 35 N at 2 mm/s, seed 2) and
-//!   `long-hose-gaseous` (fluid inertia 8 + 3 m, gaseous cavitation at 70 kPa, seed 1).
+//!   `long-hose-gaseous` (fluid inertia 8 + 3 m, gaseous cavitation at 70 kPa, seed 1);
+//!   tests/calibrate.rs's interaction campaigns, the hose sensors on the pump's law (seed 1):
+//!   `pair-vaporous-60k` and `refit-vaporous-85k` (fluid inertia 8 + 3 m, vaporous cavitation
+//!   at 60 or 85 kPa).
 //! * `calibrate/large-run-1e6-rows`: issue 8's large input: one run of 10^6 rows (50 cycles of
 //!   20 s at 1 kHz, 130 MB of CSV), fluid inertia and Coulomb friction hidden, read from its
 //!   CSV and calibrated (fitted on block means of 10 rows, docs/calibration.md).
@@ -75,8 +78,18 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-/// Issue 23's lab-style campaign with `effects` hidden (see the module's documentation).
+/// Issue 23's lab-style campaign with `effects` hidden (see the module's documentation), the
+/// hose sensors following the column.
 fn lab_campaign(effects: &[&str], seed: u64) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
+    lab_campaign_with(effects, seed, true)
+}
+
+/// [`lab_campaign`], the hose sensors following the column or on the pump's law.
+fn lab_campaign_with(
+    effects: &[&str],
+    seed: u64,
+    hose_follows_column: bool,
+) -> (tempfile::TempDir, wavepump::calibrate::Campaign) {
     let opts = SynthOptions {
         runs: RunMatrix::Report20.runs(),
         cycles: 10.0,
@@ -85,7 +98,7 @@ fn lab_campaign(effects: &[&str], seed: u64) -> (tempfile::TempDir, wavepump::ca
             third_harmonic: 0.02,
             third_harmonic_phase_rad: 0.7,
             creep_m_s: 1e-5,
-            hose_follows_column: true,
+            hose_follows_column,
         },
         ..SynthOptions::default()
     };
@@ -114,6 +127,20 @@ fn bench_lab(c: &mut Criterion) {
         ),
     ] {
         let (_dir, camp) = lab_campaign(effects, seed);
+        g.bench_function(label, |b| {
+            b.iter(|| calibrate(camp.clone(), &CalibrateOptions::default()).expect("calibration"))
+        });
+    }
+    // tests/calibrate.rs's interaction campaigns (hose sensors on the pump's law, seed 1):
+    // inertia with vaporous cavitation at 60 kPa (named as a pair) and at 85 kPa (the inertia
+    // named after cavitation, the release refitted).
+    for (label, release) in [("pair-vaporous-60k", 60000), ("refit-vaporous-85k", 85000)] {
+        let cavitation = format!("cavitation:release_pressure_pa={release},void_persistence=1");
+        let effects = [
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            cavitation.as_str(),
+        ];
+        let (_dir, camp) = lab_campaign_with(&effects, 1, false);
         g.bench_function(label, |b| {
             b.iter(|| calibrate(camp.clone(), &CalibrateOptions::default()).expect("calibration"))
         });
