@@ -746,3 +746,80 @@ pub(crate) fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]
         Err(_) => f64::INFINITY,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibrate::{load_campaign, write_campaign, RunPlan, SynthOptions};
+
+    /// The bits of a fit's base statistics, run by run and fold by fold.
+    fn bits(b: &Base) -> Vec<(Vec<u64>, Vec<u64>, u64, usize)> {
+        let flat = |s: &Stats| {
+            let xtx = s.xtx.iter().flatten().map(|v| v.to_bits()).collect();
+            let xty = s.xty.iter().map(|v| v.to_bits()).collect();
+            (xtx, xty, s.yty.to_bits(), s.n)
+        };
+        b.stats.iter().flatten().map(flat).collect()
+    }
+
+    /// The cached base statistics (every column summed once, a fit's free rows and columns
+    /// taken) are the directly summed ones bit for bit, for models with different free
+    /// coefficients (baseline, inertia and friction, the flow meter's gain, cracking), at the
+    /// default and a held friction shape and with the force left out, on a cache miss and a
+    /// hit; a model with a coefficient fixed at a nonzero value is summed directly.
+    #[test]
+    fn shared_base_statistics_are_the_direct_ones_bit_for_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut opts = SynthOptions {
+            runs: vec![
+                RunPlan {
+                    outlet_head_m: 0.64,
+                    period_s: 3.0,
+                },
+                RunPlan {
+                    outlet_head_m: 4.04,
+                    period_s: 5.0,
+                },
+            ],
+            cycles: 3.0,
+            ..SynthOptions::default()
+        };
+        for e in ["fluid_inertia", "coulomb_friction:force_n=30"] {
+            opts.hidden.add(e).unwrap();
+        }
+        let path = write_campaign(dir.path(), &opts).unwrap();
+        let ctx = Context::new(&load_campaign(&path, false).unwrap());
+        let models = [
+            vec![],
+            vec![LibraryEffect::FluidInertia, LibraryEffect::CoulombFriction],
+            vec![
+                LibraryEffect::Flowmeter,
+                LibraryEffect::ValveCracking,
+                LibraryEffect::PressureOffset,
+            ],
+        ];
+        let held = FrictionShape {
+            stribeck_velocity_m_s: 0.04,
+            regularisation_velocity_m_s: 0.002,
+        };
+        let mut fixed = status_for(&ctx, &models[1]);
+        fixed[Param::Damping.index()] = Status::Fixed(1600.0);
+        let statuses: Vec<[Status; NP]> = models
+            .iter()
+            .map(|m| status_for(&ctx, m))
+            .chain([fixed])
+            .collect();
+        for shape in [Some(FrictionShape::default()), Some(held), None] {
+            for status in &statuses {
+                for _ in 0..2 {
+                    let want = bits(&free_stats(&ctx, status, shape));
+                    let got = bits(&shared_free_stats(&ctx, status, shape));
+                    assert_eq!(got, want, "{status:?} at {shape:?}");
+                }
+            }
+        }
+        let cache = ctx.base_cache.as_deref().unwrap();
+        let entries = cache.entries.lock().unwrap().len();
+        assert_eq!(entries, 3, "one entry per shape");
+    }
+}
