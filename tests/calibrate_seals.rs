@@ -7,7 +7,8 @@ mod common;
 
 use common::temp_file;
 use std::path::Path;
-use wavepump::calibrate::seals::RingsFit;
+use wavepump::calibrate::seals::{ClearanceFit, RingsFit};
+use wavepump::calibrate::synth::with_seal;
 use wavepump::calibrate::{calibrate_file, write_campaign, RunPlan, SynthOptions};
 use wavepump::config::load_case;
 use wavepump::pump::{PumpParams, RingSeal, RodSeal, Seal};
@@ -230,7 +231,7 @@ fn the_written_pump_scales_its_seals_by_circumference() {
 }
 
 #[test]
-fn a_clearance_campaign_and_fixed_damping_with_rings_are_refused_by_name() {
+fn fixed_damping_with_rings_or_clearance_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let path = write_campaign(dir.path(), &campaign(truth(), 5)).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
@@ -247,14 +248,14 @@ fn a_clearance_campaign_and_fixed_damping_with_rings_are_refused_by_name() {
         msg.contains("pump.viscous_damping_n_s_m") && msg.contains("rings"),
         "{msg}"
     );
-    std::fs::write(&path, &text).unwrap();
+    // A clearance campaign is fitted now (below); with the damping given it is refused too.
     set_seal_table(
         &path,
         "[pump.seal]\nkind = \"clearance\"\nclearance_m = 1e-4\nlength_m = 0.05",
     );
     let msg = calibrate_file(&path, false).unwrap_err().to_string();
     assert!(
-        msg.contains("pump.seal.kind") && msg.contains("clearance"),
+        msg.contains("pump.viscous_damping_n_s_m") && msg.contains("clearance"),
         "{msg}"
     );
 }
@@ -278,4 +279,199 @@ fn a_fixed_seal_campaign_reports_no_rings() {
         "fixed outputs keep their fields"
     );
     assert!(!cal.pump_fragment().unwrap().contains("[pump.seal]"));
+}
+
+// ---- clearance seals (issue 23 item 5) ----
+
+/// The truth of the clearance campaigns: h = 100 um, L = 50 mm, concentric, a rod seal of
+/// 2000 N s/m^2 (188 N s/m) and 100 N/m (9.4 N). The Couette damping mu pi D L / h of water
+/// in the gap is only 0.108 N s/m, below the damping's standard error (about 1.4 N s/m here):
+/// the force cannot resolve h, the leak does (G ~ h^3).
+const CLEARANCE: &str =
+    "clearance:clearance_m=1e-4,length_m=0.05,rod_damping_n_s_m2=2000,rod_friction_n_m=100";
+const H_TRUE: f64 = 1e-4;
+
+/// A clearance campaign of [`campaign`]'s runs with `viscous_damping_n_s_m` of damping that is
+/// not the gap's (0 for a clean annulus); the file's clearance is set to 3x the truth (it is
+/// not used: the clearance is searched over its whole range).
+fn clearance_campaign(dir: &Path, seed: u64, extra_damping: f64) -> std::path::PathBuf {
+    let mut params = with_seal(&PumpParams::nrc_prototype(), CLEARANCE).unwrap();
+    params.viscous_damping_n_s_m = extra_damping;
+    let opts = SynthOptions {
+        params,
+        ..campaign(truth(), seed)
+    };
+    let path = write_campaign(dir, &opts).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("clearance_m = 0.0001"), "{text}");
+    std::fs::write(
+        &path,
+        text.replace("clearance_m = 0.0001", "clearance_m = 0.0003"),
+    )
+    .unwrap();
+    path
+}
+
+fn clearance_of(path: &Path) -> (wavepump::calibrate::CalibrationRun, ClearanceFit) {
+    let cal = calibrate_file(path, false).unwrap();
+    let c = cal.report().clearance.expect("a clearance fit");
+    eprintln!("{}", serde_json::to_string_pretty(&c).unwrap());
+    (cal, c)
+}
+
+#[test]
+fn the_clearance_is_recovered_from_the_damping_and_the_leak() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cal, c) = clearance_of(&clearance_campaign(dir.path(), 5, 0.0));
+    assert_eq!(c.kind, "clearance");
+    let se = c.clearance_se_m.expect("a standard error");
+    close(c.clearance_m, se, H_TRUE, "clearance (joint)");
+    let leak_se = c.leak_estimate.clearance_se_m.unwrap();
+    close(
+        c.leak_estimate.clearance_m,
+        leak_se,
+        H_TRUE,
+        "clearance (leak)",
+    );
+    // The force estimate is consistent with the truth but unresolved (error above h).
+    let f = c.force_estimate.expect("a force estimate");
+    let f_se = f.clearance_se_m.unwrap();
+    assert!(
+        (f.clearance_m - H_TRUE).abs() <= 4.0 * f_se && f_se > H_TRUE,
+        "{f:?}"
+    );
+    assert!(!c.couette_resolved);
+    assert!(
+        (c.couette_damping_n_s_m - 0.1077).abs() < 0.002,
+        "{}",
+        c.couette_damping_n_s_m
+    );
+    assert!(c.estimates_agree, "{:?}", c.disagreement_z);
+    assert!(c.disagreement_z.unwrap() < 3.0);
+    // The laminar check: the leak at 9.13 m head and the piston speed give Re of order 10.
+    assert!(c.laminar && c.max_gap_reynolds > 1.0 && c.max_gap_reynolds < 2000.0);
+    assert_eq!(c.length_m, 0.05);
+    assert!(c.assumption.contains("L = 0.05 m"), "{}", c.assumption);
+    // The rod seal's friction from the accepted Coulomb friction: 100 N/m.
+    close(c.rod_friction_n_m, c.rod_friction_se, 100.0, "rod friction");
+    let names: Vec<&str> = c.excluded_effects.iter().map(|e| e.name()).collect();
+    assert_eq!(names, ["fluid_inertia", "cavitation"]);
+    let doc = cal.report();
+    assert!(doc.seal.is_none());
+    assert!(doc.known_effects.is_empty(), "{:?}", doc.known_effects);
+    let json = serde_json::to_string(&doc).unwrap();
+    assert!(json.contains("\"clearance\":{\"kind\":\"clearance\""));
+    let out = dir.path().join("out");
+    cal.write_outputs(&out).unwrap();
+    for f in ["calibration.md", "report.html"] {
+        let text = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(text.contains("pump.seal.clearance_m"), "{f}");
+        assert!(text.contains("clearance from the leak alone"), "{f}");
+    }
+}
+
+#[test]
+fn the_written_clearance_pump_reproduces_the_damping_and_the_leak() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cal, c) = clearance_of(&clearance_campaign(dir.path(), 8, 0.0));
+    let out = dir.path().join("pump.toml");
+    cal.write_pump(&out).unwrap();
+    let fragment = std::fs::read_to_string(&out).unwrap();
+    assert!(fragment.contains("kind = \"clearance\""), "{fragment}");
+    let lab = case_with(&dir, &fragment, "lab");
+    let p = lab.pump.params.clone();
+    assert_eq!(p.viscous_damping_n_s_m, 0.0);
+    let Seal::Clearance(seal) = p.seal else {
+        panic!("clearance written: {:?}", p.seal)
+    };
+    assert_eq!(seal, c.seal());
+    // The damping of the final model (tied to h) and the fitted leak, to 1e-9.
+    let fitted_c = cal.selection.final_fit.theta[0];
+    let damping = lab.pump.damping_n_s_m();
+    assert!((damping - c.seal_damping_n_s_m).abs() <= 1e-9 * damping);
+    assert!(
+        (damping - fitted_c).abs() <= 1e-9 * damping,
+        "{damping} vs {fitted_c}"
+    );
+    let g = lab.pump.leak().expect("a leaking pump").conductance_m3_s_pa;
+    assert!((g - c.leak_conductance_m3_s_pa).abs() <= 1e-9 * g);
+    assert!(
+        lab.pump.effects.coulomb_friction.is_none(),
+        "the friction lives in the rod seal"
+    );
+    // The conductance follows h^3: the truth's within 3 x 4 % of it.
+    let g_true = PI * D * H_TRUE.powi(3) / (12.0 * c.viscosity_pa_s * 0.05);
+    assert!((g / g_true - 1.0).abs() < 0.12, "{g} vs {g_true}");
+}
+
+#[test]
+fn a_damping_that_is_not_the_gaps_is_flagged_as_disagreement() {
+    let dir = tempfile::tempdir().unwrap();
+    // 800 N s/m of damping beside the gap's: the Couette reading of h falls to
+    // mu pi D L / 800 = 0.013 um, resolved and far from the leak's.
+    let (cal, c) = clearance_of(&clearance_campaign(dir.path(), 5, 800.0));
+    let leak_se = c.leak_estimate.clearance_se_m.unwrap();
+    close(
+        c.leak_estimate.clearance_m,
+        leak_se,
+        H_TRUE,
+        "clearance (leak)",
+    );
+    let f = c.force_estimate.unwrap();
+    assert!(f.clearance_m < 0.7 * H_TRUE, "{f:?}");
+    assert!(!c.estimates_agree && c.disagreement_z.unwrap() > 3.0);
+    assert!(
+        c.couette_resolved,
+        "800 N s/m beside the gap is far above the damping's error"
+    );
+    let implausible = cal.report().implausible.join("\n");
+    assert!(
+        implausible.contains("not the clean annulus"),
+        "{implausible}"
+    );
+}
+
+#[test]
+fn a_clearance_campaign_without_flow_or_chamber_pressures_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut params = with_seal(&PumpParams::nrc_prototype(), CLEARANCE).unwrap();
+    params.viscous_damping_n_s_m = 0.0;
+    let opts = SynthOptions {
+        params,
+        columns: vec!["p_supply_pa".into(), "p_main_out_pa".into()],
+        ..campaign(truth(), 5)
+    };
+    let path = write_campaign(dir.path(), &opts).unwrap();
+    let msg = calibrate_file(&path, false).unwrap_err().to_string();
+    for needle in [
+        "pump.seal.kind",
+        "flow_m3_s",
+        "p_upper_out_pa",
+        "p_lower_out_pa",
+        "not identified",
+    ] {
+        assert!(msg.contains(needle), "{needle}: {msg}");
+    }
+}
+
+#[test]
+fn the_seal_option_is_checked_by_the_case_files_rules() {
+    let nrc = PumpParams::nrc_prototype();
+    let msg = with_seal(&nrc, "clearance:clearance_m=1e-4")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("pump.seal.length_m"), "{msg}");
+    let msg = with_seal(&nrc, "clearance:gap_m=1e-4")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("unknown key `gap_m`"), "{msg}");
+    let p = with_seal(&nrc, CLEARANCE).unwrap();
+    assert_eq!(p.viscous_damping_n_s_m, 0.0);
+    let Seal::Clearance(c) = p.seal else { panic!() };
+    // The water of the virtual campaigns: fresh at 17 C, 1.08 mPa s.
+    assert!(
+        (c.viscosity_pa_s - 1.08e-3).abs() < 0.01e-3,
+        "{}",
+        c.viscosity_pa_s
+    );
 }

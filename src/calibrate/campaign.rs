@@ -9,7 +9,7 @@ use crate::config::pump_file::{explain_duplicate_pump, resolve_pump, PumpEntry};
 use crate::config::sections::{EffectsSection, FluidSection, HeadsSection};
 use crate::config::{case::read_columns, parse_toml, read_text};
 use crate::error::{Error, Result};
-use crate::pump::seal::Seal;
+use crate::pump::seal::{ClearanceSeal, Seal};
 use crate::pump::{Effects, FluidParams, Heads, PumpParams};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -207,6 +207,11 @@ pub struct Campaign {
     /// `Some` for a `[pump.seal] kind = "rings"` campaign: the pump is fitted as the lumped
     /// model (`params.seal` is `fixed`) and the totals are split into the rings by this.
     pub ring_split: Option<RingSplit>,
+    /// `Some` for a `[pump.seal] kind = "clearance"` campaign: the file's seal (its length,
+    /// eccentricity, viscosity and rod seal are held; the clearance is fitted,
+    /// [`super::clearance`]); `params.seal` is `fixed` and the leak is a correction of the
+    /// measured channels.
+    pub clearance: Option<ClearanceSeal>,
     /// `Some(C)` when `orifice_coefficient` is given: held fixed.
     pub fixed_orifice_coefficient: Option<f64>,
     pub runs: Vec<RunData>,
@@ -230,30 +235,33 @@ impl Campaign {
     }
 }
 
-/// The seal of a campaign's pump: `rings` become the lumped model with a [`RingSplit`]
-/// (their own coefficients only set the split); `clearance` is refused.
+/// The seal of a campaign's pump, as the calibrator fits it: `params.seal` becomes `fixed`
+/// (the lumped model) and `rings` keep a [`RingSplit`] (their own coefficients only set the
+/// split), `clearance` the file's seal (what is held while the clearance is fitted).
+type SealPlan = (Option<RingSplit>, Option<ClearanceSeal>);
+
 fn seal_split(
     path: &Path,
     params: &mut PumpParams,
     fixed_damping: Option<f64>,
-) -> Result<Option<RingSplit>> {
-    match params.seal {
-        Seal::Fixed => Ok(None),
-        Seal::Rings(r) if fixed_damping.is_none() => {
-            params.seal = Seal::Fixed;
-            Ok(Some(RingSplit::new(&r)))
-        }
-        Seal::Rings(_) => Err(Error::invalid(
+) -> Result<SealPlan> {
+    let seal = params.seal;
+    if !seal.is_fixed() && fixed_damping.is_some() {
+        return Err(Error::invalid(
             path,
             "pump.viscous_damping_n_s_m",
-            "with [pump.seal] kind = \"rings\" the calibrator fits the rings' damping; leave viscous_damping_n_s_m (and the film model) out",
-        )),
-        Seal::Clearance(_) => Err(Error::invalid(
-            path,
-            "pump.seal.kind",
-            "the calibrator fits kind = \"fixed\" or \"rings\"; a clearance seal is not calibrated yet (docs/calibration.md, Seal kinds)",
-        )),
+            format!(
+                "with [pump.seal] kind = \"{}\" the calibrator fits the seal's damping; leave viscous_damping_n_s_m (and the film model) out",
+                seal.kind_name()
+            ),
+        ));
     }
+    params.seal = Seal::Fixed;
+    Ok(match seal {
+        Seal::Fixed => (None, None),
+        Seal::Rings(r) => (Some(RingSplit::new(&r)), None),
+        Seal::Clearance(c) => (None, Some(c)),
+    })
 }
 
 /// Read and check a campaign. With `skip_bad_runs` a bad run is recorded in
@@ -277,7 +285,7 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
         section.viscous_damping_n_s_m = Some(0.0);
     }
     let mut params = section.validate(&r.pump_path, &r.fluid)?;
-    let ring_split = seal_split(&r.pump_path, &mut params, fixed_damping)?;
+    let (ring_split, clearance) = seal_split(&r.pump_path, &mut params, fixed_damping)?;
     let known_effects = r.effects.validate(path, &fluid)?;
     if file.runs.is_empty() {
         return Err(Error::invalid(path, "run", "the campaign has no [[run]]"));
@@ -325,6 +333,7 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
         known_effects,
         fixed_damping_n_s_m: fixed_damping,
         ring_split,
+        clearance,
         fixed_orifice_coefficient: r.pump.orifice_coefficient,
         runs,
         skipped,

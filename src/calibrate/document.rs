@@ -6,7 +6,7 @@ use super::campaign::{Channel, SkippedRun};
 use super::library::LibraryEffect;
 use super::model::{HoseLaw, NCH};
 use super::residual::ChannelStructure;
-use super::seals::RingsFit;
+use super::seals::{ClearanceFit, RingsFit};
 use crate::report::serde_nan;
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -54,6 +54,10 @@ pub struct Calibration {
     /// Ring-sealed campaigns only: the rings' coefficients per metre from the fitted totals.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seal: Option<RingsFit>,
+    /// Clearance-sealed campaigns only: the fitted gap, its estimates from the leak and from
+    /// the damping, and the laminar check.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<ClearanceFit>,
 }
 
 /// A fitted value: a number (`null` where not finite) or, for cavitation, its limit.

@@ -68,6 +68,15 @@ pub enum Finding {
     },
     /// Residual structure above the noise floor.
     Structure(StructureEvidence),
+    /// A clearance seal whose Couette damping and leak give clearances (m, with standard
+    /// errors) that differ by `z` standard errors: not a clean annulus.
+    ClearanceDisagrees {
+        force: (f64, f64),
+        leak: (f64, f64),
+        z: f64,
+    },
+    /// A clearance seal's gap flow above the laminar Reynolds number.
+    GapNotLaminar { reynolds: f64, limit: f64 },
 }
 
 impl fmt::Display for Finding {
@@ -101,6 +110,15 @@ impl fmt::Display for Finding {
                 s.lag1_autocorrelation,
                 s.lag1_limit,
                 s.localisation
+            ),
+            Finding::ClearanceDisagrees { force, leak, z } => write!(
+                f,
+                "clearance seal: the Couette damping gives h = {:.3} +- {:.3} um and the leak h = {:.3} +- {:.3} um, {z:.1} standard errors apart: the seal is not the clean annulus of the law (another damping, a tapered or worn gap, or a different length or eccentricity)",
+                1e6 * force.0, 1e6 * force.1, 1e6 * leak.0, 1e6 * leak.1
+            ),
+            Finding::GapNotLaminar { reynolds, limit } => write!(
+                f,
+                "clearance seal: the gap Reynolds number reaches {reynolds:.0}, above the laminar limit {limit}: the Couette and Poiseuille laws do not hold there"
             ),
         }
     }

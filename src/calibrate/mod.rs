@@ -3,6 +3,7 @@
 
 pub mod blocks;
 pub mod campaign;
+pub mod clearance;
 pub mod document;
 pub mod findings;
 pub mod fit;

@@ -108,12 +108,16 @@ fn fitted_table(cal: &Calibration) -> Table {
     t
 }
 
-/// The rings of a ring-sealed campaign, with the split assumption as the caption.
+/// The rings of a ring-sealed campaign, or the gap of a clearance-sealed one, with the
+/// assumption as the caption.
 fn seal_table(cal: &Calibration) -> Option<Table> {
-    let r = cal.seal.as_ref()?;
-    let title = format!("Seal kind rings: {}", r.assumption);
+    let (title, lines) = match (&cal.seal, &cal.clearance) {
+        (Some(r), _) => (format!("Seal kind rings: {}", r.assumption), r.lines()),
+        (_, Some(c)) => (format!("Seal kind clearance: {}", c.assumption), c.lines()),
+        _ => return None,
+    };
     let mut t = Table::new(&title, &["coefficient", "value ± standard error"]);
-    for (k, v) in r.lines() {
+    for (k, v) in lines {
         t.rows.push(vec![Cell::text(k), Cell::text(v)]);
     }
     Some(t)

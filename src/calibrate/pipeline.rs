@@ -11,7 +11,7 @@ use super::linear::Context;
 use super::local_se::local_std_errors;
 use super::model::Param;
 use super::residual::{structure, ChannelStructure, Z_LIMIT};
-use super::select::{run_consistency, select_with_noise_refinement, Progress, Selection};
+use super::select::{run_consistency, Progress, Selection};
 use crate::error::Result;
 use std::path::Path;
 
@@ -34,6 +34,8 @@ pub struct CalibrationRun {
     /// standard errors of its own linear parameters in the final model
     /// ([`super::local_se`]).
     pub local_std_errors: Vec<(LibraryEffect, Vec<(Param, f64)>)>,
+    /// A clearance-sealed campaign's fitted gap ([`super::clearance`]).
+    pub clearance: Option<super::seals::ClearanceFit>,
 }
 
 /// The baseline fitted without bounds ([`unconstrained_baseline`]).
@@ -72,7 +74,7 @@ pub fn calibrate(mut campaign: Campaign, opts: &CalibrateOptions) -> Result<Cali
     }
     progress("fitting the piston motion of each run");
     let ctx = Context::with_runs(&campaign, runs);
-    let (ctx, selection) = select_with_noise_refinement(ctx, progress)?;
+    let (ctx, selection, clearance) = super::clearance::select_for(&campaign, ctx, progress)?;
     progress("checking plausibility and run-to-run consistency");
     let (u_damping, u_orifice) = unconstrained_baseline(&ctx)?;
     let unconstrained = UnconstrainedFit {
@@ -90,6 +92,7 @@ pub fn calibrate(mut campaign: Campaign, opts: &CalibrateOptions) -> Result<Cali
     let local_std_errors = local_errors(&ctx, &selection);
     Ok(CalibrationRun {
         local_std_errors,
+        clearance,
         unexplained: !evidence.is_empty(),
         unexplained_evidence: evidence,
         campaign,

@@ -2,20 +2,21 @@
 //! summary and the `--write-pump` fragment. JSON fields: `docs/calibration.md`.
 
 use super::campaign::Channel;
+use super::clearance::EXCLUDED;
 use super::document::{
     Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, InteractionEntry,
     LocalEvidenceEntry, ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
 };
 /// The document's value types, also at their former path.
 pub use super::document::{CavitationLimit, ParameterValue};
-use super::findings::texts;
+use super::findings::{texts, Finding};
 use super::fit::Fit;
 use super::library::{searches, InnerSearch, LibraryEffect};
 use super::linear::Context;
 use super::model::{HoseLaw, Param, Split};
 use super::pipeline::CalibrationRun;
 use super::residual::signature_correlations;
-use super::seals::RingsFit;
+use super::seals::{ClearanceFit, RingsFit};
 use super::select::Trial;
 pub use super::stats::with_se;
 use crate::config::sections::{EffectsSection, FluidSection, PumpSection};
@@ -366,7 +367,7 @@ impl CalibrationRun {
             noise_floor_force_n: ctx.sigma[0],
             noise_floor: ChannelValues::of(&ctx.present, |ch| ctx.sigma[ch.index()]),
             held_fixed,
-            known_effects: ctx.known.clone(),
+            known_effects: self.known_effects(),
             fitted,
             std_errors,
             baseline,
@@ -374,7 +375,7 @@ impl CalibrationRun {
             effects,
             indistinguishable: self.indistinguishable(),
             interactions: self.interaction_entries(),
-            implausible: texts(&self.implausible),
+            implausible: texts(&self.implausible_findings()),
             unconstrained_baseline: UnconstrainedBaseline {
                 viscous_damping_n_s_m: finite(self.unconstrained.viscous_damping_n_s_m),
                 orifice_coefficient: finite(self.unconstrained.orifice_coefficient),
@@ -389,7 +390,40 @@ impl CalibrationRun {
             },
             baseline_signature_correlations: self.signature_correlations(),
             seal: self.rings_fit(),
+            clearance: self.clearance_fit(),
         }
+    }
+
+    /// A clearance-sealed campaign's gap, with the rod seal's friction from the accepted pure
+    /// Coulomb friction; `None` for other campaigns.
+    pub fn clearance_fit(&self) -> Option<ClearanceFit> {
+        let f = &self.selection.final_fit;
+        let friction = self.coulomb_accepted().then(|| {
+            let j = Param::Friction.index();
+            (f.theta[j], f.std_err[j])
+        });
+        let d_rod = self.campaign.params.rod_diameter_m;
+        Some(self.clearance.clone()?.with_rod_friction(friction, d_rod))
+    }
+
+    /// The implausible findings, the clearance seal's included.
+    fn implausible_findings(&self) -> Vec<Finding> {
+        let mut out = self.implausible.clone();
+        out.extend(self.clearance_fit().iter().flat_map(ClearanceFit::findings));
+        out
+    }
+
+    /// The campaign's known effects as reported (a clearance campaign's excluded effects are
+    /// held out of the selection, not known).
+    fn known_effects(&self) -> Vec<LibraryEffect> {
+        let excluded = |e: &LibraryEffect| self.clearance.is_some() && EXCLUDED.contains(e);
+        let given = |e: &LibraryEffect| (e.spec().known)(&self.campaign.known_effects).is_some();
+        let ctx = &self.ctx;
+        ctx.known
+            .iter()
+            .copied()
+            .filter(|e| !excluded(e) || given(e))
+            .collect()
     }
 
     /// Whether the final model holds the pure Coulomb friction (which rings can carry).
@@ -421,9 +455,14 @@ impl CalibrationRun {
     /// The calibrated pump parameters and effects (fixed and fitted together).
     pub fn calibrated_pump(&self) -> (PumpParams, Effects) {
         let (mut p, mut e) = self.lumped_pump();
-        if let Some(r) = self.rings_fit() {
+        let seal = match (self.rings_fit(), self.clearance_fit()) {
+            (Some(r), _) => Some(Seal::Rings(r.seal())),
+            (_, Some(c)) => Some(Seal::Clearance(c.seal())),
+            _ => None,
+        };
+        if let Some(seal) = seal {
             p.viscous_damping_n_s_m = 0.0;
-            p.seal = Seal::Rings(r.seal());
+            p.seal = seal;
             if self.coulomb_accepted() {
                 e.coulomb_friction = self.campaign.known_effects.coulomb_friction;
             }
@@ -517,13 +556,13 @@ impl CalibrationRun {
                 format!("the fitted c_visc {d:.4e} N s/m is not physical"),
             );
         }
-        if self.campaign.ring_split.is_some() {
-            // The split rings must load as a pump: the per-metre ranges of [pump.seal].
+        if self.campaign.ring_split.is_some() || self.clearance.is_some() {
+            // The split rings or the fitted gap must load as a pump: the ranges of [pump.seal].
             let (rings, _) = self.calibrated_pump();
             if let Err(e) =
                 PumpSection::from_params(&rings).validate(path, &self.campaign.fluid_section)
             {
-                return refuse("pump.seal", format!("the fitted rings do not load ({e})"));
+                return refuse("pump.seal", format!("the fitted seal does not load ({e})"));
             }
         }
         self.pump_fragment()
@@ -589,7 +628,7 @@ impl CalibrationRun {
             s.final_fit.heldout_rmse[0],
             s.final_fit.heldout_rmse[0] / self.ctx.sigma[0]
         );
-        for i in &self.implausible {
+        for i in &self.implausible_findings() {
             let _ = writeln!(o, "  implausible: {i}");
         }
         if self.unexplained {
@@ -651,6 +690,13 @@ impl CalibrationRun {
             let _ = writeln!(o, "Seal kind `rings`: {}. `--write-pump` writes these coefficients per metre as `[pump.seal]`:\n", r.assumption);
             for (k, v) in r.lines() {
                 let _ = writeln!(o, "- `{k}` = {v}");
+            }
+            let _ = writeln!(o);
+        }
+        if let Some(c) = self.clearance_fit() {
+            let _ = writeln!(o, "Seal kind `clearance`: {}. The measured channels are fitted with the leak at h taken off. `--write-pump` writes `[pump.seal]` with this clearance:\n", c.assumption);
+            for (k, v) in c.lines() {
+                let _ = writeln!(o, "- {k}: {v}");
             }
             let _ = writeln!(o);
         }
@@ -723,7 +769,7 @@ impl CalibrationRun {
                 "No residual structure above the noise floor after selection."
             );
         }
-        for i in &self.implausible {
+        for i in &self.implausible_findings() {
             let _ = writeln!(o, "- implausible coefficient: {i}");
         }
     }

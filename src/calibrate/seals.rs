@@ -7,7 +7,7 @@
 //! coefficients, whose standard errors are the totals' scaled by the same factor.
 
 use super::stats::with_se;
-use crate::pump::seal::{RingSeal, RodSeal};
+use crate::pump::seal::{ClearanceSeal, RingSeal, RodSeal, Seal};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -193,6 +193,243 @@ impl RingsFit {
         RingSeal {
             piston_damping_n_s_m2: self.piston_damping_n_s_m2,
             piston_friction_n_m: self.piston_friction_n_m,
+            rod: RodSeal {
+                rod_damping_n_s_m2: self.rod_damping_n_s_m2,
+                rod_friction_n_m: self.rod_friction_n_m,
+            },
+        }
+    }
+}
+
+/// One estimate of the clearance h and its standard error (`null` where chi^2 is not convex
+/// there).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ClearanceEstimate {
+    pub clearance_m: f64,
+    pub clearance_se_m: Option<f64>,
+}
+
+/// `clearance` in calibration.json (clearance-sealed campaigns only,
+/// [`super::clearance`]): the fitted clearance h (the damping tied to it), the estimates from
+/// the leak alone and from the Couette damping alone and whether they agree, what was held at
+/// the campaign file's values, and the laminar check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClearanceFit {
+    /// `"clearance"`.
+    pub kind: String,
+    pub assumption: String,
+    /// The fitted radial clearance h [m] (force and leak together) and its standard error.
+    pub clearance_m: f64,
+    pub clearance_se_m: Option<f64>,
+    /// h from the leak alone (the damping free).
+    pub leak_estimate: ClearanceEstimate,
+    /// h from the Couette damping alone, mu pi D L / (c - c'_r pi d) (`null` when the fitted
+    /// c is not above the rod seal's damping).
+    pub force_estimate: Option<ClearanceEstimate>,
+    /// |h_force - h_leak| / sqrt(se_force^2 + se_leak^2) (`null` without both errors).
+    pub disagreement_z: Option<f64>,
+    /// Whether the two estimates agree within [`super::clearance::DISAGREEMENT_Z`] standard
+    /// errors (`false` also when one is missing).
+    pub estimates_agree: bool,
+    /// Whether the damping the force attributes to the gap, c - c'_r pi d of the leak-only
+    /// fit, is above 2 of its standard errors: otherwise the force cannot see the gap (water
+    /// in a 0.1 mm gap gives about 0.1 N s/m) and the force estimate is uninformative, its
+    /// error larger than half of it.
+    pub couette_resolved: bool,
+    /// The fitted total damping c of the leak-only fit [N s/m] and its standard error.
+    pub leak_fit_damping_n_s_m: f64,
+    pub leak_fit_damping_se: f64,
+    /// Held at the campaign file's values: gap length L [m], eccentricity e, the water's
+    /// viscosity mu [Pa s] (from `[fluid]`) and the rod seal's damping per metre [N s/m^2].
+    pub length_m: f64,
+    pub eccentricity: f64,
+    pub viscosity_pa_s: f64,
+    pub rod_damping_n_s_m2: f64,
+    /// pi d_rod [m].
+    pub rod_circumference_m: f64,
+    /// At the fitted h: the Couette damping mu pi D L / h and the seal's total (with the rod
+    /// seal's) [N s/m], and the gap's leakage conductance G [m^3/(s Pa)].
+    pub couette_damping_n_s_m: f64,
+    pub seal_damping_n_s_m: f64,
+    pub leak_conductance_m3_s_pa: f64,
+    /// The largest gap Reynolds number over every sample at the fitted h, the limit and
+    /// whether the gap flow stayed laminar (below it), where the laws hold.
+    pub max_gap_reynolds: f64,
+    pub laminar_gap_reynolds: f64,
+    pub laminar: bool,
+    /// The rod seal's Coulomb friction per metre (the accepted pure Coulomb friction over
+    /// pi d; 0 when none or a shaped friction was accepted) and its standard error.
+    pub rod_friction_n_m: f64,
+    pub rod_friction_se: f64,
+    /// Library effects not tried: the leaking chamber law has no fluid inertia and no
+    /// cavitation.
+    pub excluded_effects: Vec<super::library::LibraryEffect>,
+}
+
+impl ClearanceFit {
+    /// The fit from the joint `seal` (its clearance fitted) on a piston of `d_m` and rod of
+    /// `d_rod_m`, the joint standard error, the leak and force estimates, the leak-only fit's
+    /// damping and the largest gap Reynolds number with its laminar limit.
+    pub(crate) fn new(
+        (seal, d_m, d_rod_m): (ClearanceSeal, f64, f64),
+        (se, leak, force): (Option<f64>, ClearanceEstimate, Option<ClearanceEstimate>),
+        (c, c_se): (f64, f64),
+        (reynolds, limit): (f64, f64),
+    ) -> Self {
+        let disagreement_z = force.and_then(|f| {
+            let (a, b) = (f.clearance_se_m?, leak.clearance_se_m?);
+            Some((f.clearance_m - leak.clearance_m).abs() / (a * a + b * b).sqrt())
+        });
+        let total = Seal::Clearance(seal).damping_n_s_m(d_m, d_rod_m);
+        ClearanceFit {
+            kind: "clearance".into(),
+            assumption: format!(
+                "the gap length L = {} m, eccentricity e = {}, viscosity {:.4e} Pa s and the rod seal's damping {} N s/m^2 are held at the campaign file's values (one geometry gives G ~ h^3 (1 + 1.5 e^2) / L and c ~ L / h); the clearance h is fitted from the Couette damping and the leak together",
+                seal.length_m, seal.eccentricity, seal.viscosity_pa_s, seal.rod.rod_damping_n_s_m2
+            ),
+            clearance_m: seal.clearance_m,
+            clearance_se_m: se,
+            leak_estimate: leak,
+            force_estimate: force,
+            estimates_agree: disagreement_z.is_some_and(|z| z <= super::clearance::DISAGREEMENT_Z),
+            disagreement_z,
+            couette_resolved: c - seal.rod.damping_n_s_m(d_rod_m) > 2.0 * c_se,
+            leak_fit_damping_n_s_m: c,
+            leak_fit_damping_se: c_se,
+            length_m: seal.length_m,
+            eccentricity: seal.eccentricity,
+            viscosity_pa_s: seal.viscosity_pa_s,
+            rod_damping_n_s_m2: seal.rod.rod_damping_n_s_m2,
+            rod_circumference_m: PI * d_rod_m,
+            couette_damping_n_s_m: total - seal.rod.damping_n_s_m(d_rod_m),
+            seal_damping_n_s_m: total,
+            leak_conductance_m3_s_pa: seal.conductance_m3_s_pa(d_m),
+            max_gap_reynolds: reynolds,
+            laminar_gap_reynolds: limit,
+            laminar: reynolds < limit,
+            rod_friction_n_m: 0.0,
+            rod_friction_se: 0.0,
+            excluded_effects: super::clearance::EXCLUDED.to_vec(),
+        }
+    }
+
+    /// The rod seal's friction from an accepted pure Coulomb friction (value, standard error)
+    /// on a rod of `d_rod_m`.
+    pub(crate) fn with_rod_friction(mut self, friction: Option<(f64, f64)>, d_rod_m: f64) -> Self {
+        if let Some((f, se)) = friction {
+            self.rod_friction_n_m = f / (PI * d_rod_m);
+            self.rod_friction_se = se / (PI * d_rod_m);
+        }
+        self
+    }
+
+    /// (key, value) lines of the fit, for calibration.md and report.html.
+    pub fn lines(&self) -> Vec<(&'static str, String)> {
+        let um = |e: &ClearanceEstimate| match e.clearance_se_m {
+            Some(se) => format!("{} um", with_se(1e6 * e.clearance_m, 1e6 * se)),
+            None => format!("{:.3} um (standard error not defined)", 1e6 * e.clearance_m),
+        };
+        let joint = ClearanceEstimate {
+            clearance_m: self.clearance_m,
+            clearance_se_m: self.clearance_se_m,
+        };
+        vec![
+            ("pump.seal.clearance_m (force and leak)", um(&joint)),
+            ("clearance from the leak alone", um(&self.leak_estimate)),
+            (
+                "clearance from the Couette damping alone",
+                self.force_estimate
+                    .as_ref()
+                    .map_or("none (fitted damping not above the rod seal's)".into(), um),
+            ),
+            (
+                "force and leak estimates",
+                match (self.estimates_agree, self.disagreement_z) {
+                    (true, Some(z)) => format!("agree ({z:.1} standard errors apart)"),
+                    (false, Some(z)) => {
+                        format!("DISAGREE ({z:.1} standard errors apart): not a clean annulus")
+                    }
+                    _ => "not compared (an estimate or its error is missing)".into(),
+                },
+            ),
+            (
+                "Couette damping resolved by the force",
+                if self.couette_resolved {
+                    "yes".into()
+                } else {
+                    format!(
+                        "no: the damping beyond the rod seal's, {:.3} N s/m, is below 2 standard errors ({:.3} N s/m; the gap's at h is {:.3} N s/m); h comes from the leak",
+                        self.leak_fit_damping_n_s_m - self.rod_damping_n_s_m2 * self.rod_circumference_m,
+                        self.leak_fit_damping_se,
+                        self.couette_damping_n_s_m
+                    )
+                },
+            ),
+            (
+                "seal damping at h (Couette + rod)",
+                format!(
+                    "{:.1} + {:.1} N s/m",
+                    self.couette_damping_n_s_m,
+                    self.seal_damping_n_s_m - self.couette_damping_n_s_m
+                ),
+            ),
+            (
+                "leak conductance G",
+                format!("{:.4e} m^3/(s Pa)", self.leak_conductance_m3_s_pa),
+            ),
+            (
+                "largest gap Reynolds number",
+                format!(
+                    "{:.1} ({} below {})",
+                    self.max_gap_reynolds,
+                    if self.laminar {
+                        "laminar:"
+                    } else {
+                        "NOT laminar: not"
+                    },
+                    self.laminar_gap_reynolds
+                ),
+            ),
+            (
+                "pump.seal.rod_friction_n_m",
+                format!(
+                    "{} N/m",
+                    with_se(self.rod_friction_n_m, self.rod_friction_se)
+                ),
+            ),
+        ]
+    }
+
+    /// What is wrong with the fit: the estimates disagreeing, the gap flow not laminar.
+    pub(crate) fn findings(&self) -> Vec<super::findings::Finding> {
+        use super::findings::Finding;
+        let mut out = Vec::new();
+        if let (Some(z), Some(f)) = (self.disagreement_z, self.force_estimate) {
+            if !self.estimates_agree {
+                let se = |e: &ClearanceEstimate| e.clearance_se_m.unwrap_or(f64::NAN);
+                out.push(Finding::ClearanceDisagrees {
+                    force: (f.clearance_m, se(&f)),
+                    leak: (self.leak_estimate.clearance_m, se(&self.leak_estimate)),
+                    z,
+                });
+            }
+        }
+        if !self.laminar {
+            out.push(Finding::GapNotLaminar {
+                reynolds: self.max_gap_reynolds,
+                limit: self.laminar_gap_reynolds,
+            });
+        }
+        out
+    }
+
+    /// The `[pump.seal]` clearance table of this fit.
+    pub fn seal(&self) -> ClearanceSeal {
+        ClearanceSeal {
+            clearance_m: self.clearance_m,
+            length_m: self.length_m,
+            eccentricity: self.eccentricity,
+            viscosity_pa_s: self.viscosity_pa_s,
             rod: RodSeal {
                 rod_damping_n_s_m2: self.rod_damping_n_s_m2,
                 rod_friction_n_m: self.rod_friction_n_m,

@@ -739,18 +739,78 @@ fn campaign_file(opts: &SynthOptions, fluid: &FluidParams, runs: Vec<RunSection>
             opts.seed, opts.noise
         )),
         pump: PumpEntry::Inline(Box::new(pump)),
-        fluid: Some(FluidSection {
-            density_kg_m3: fluid.density_kg_m3,
-            temperature_c: fluid.temperature_c,
-            vapour_pressure_pa: None,
-            atmospheric_pressure_pa: None,
-            gravity_m_s2: None,
-            dynamic_viscosity_pa_s: None,
-            salinity_g_kg: None,
-        }),
+        fluid: Some(fluid_section(fluid)),
         effects: EffectsSection::default(),
         runs,
     }
+}
+
+/// The `[fluid]` a virtual campaign writes: its density and temperature (the rest, the
+/// viscosity included, from them).
+fn fluid_section(fluid: &FluidParams) -> FluidSection {
+    FluidSection {
+        density_kg_m3: fluid.density_kg_m3,
+        temperature_c: fluid.temperature_c,
+        vapour_pressure_pa: None,
+        atmospheric_pressure_pa: None,
+        gravity_m_s2: None,
+        dynamic_viscosity_pa_s: None,
+        salinity_g_kg: None,
+    }
+}
+
+/// The water of every virtual campaign: fresh at 17 C.
+pub fn campaign_fluid() -> FluidParams {
+    FluidParams::fresh_water(17.0)
+}
+
+/// The keys of `--seal KIND:key=value,...` ([`with_seal`]), as in `[pump.seal]`.
+pub const SEAL_KEYS: [&str; 7] = [
+    "piston_damping_n_s_m2",
+    "piston_friction_n_m",
+    "rod_damping_n_s_m2",
+    "rod_friction_n_m",
+    "clearance_m",
+    "length_m",
+    "eccentricity",
+];
+
+/// `params` with the seal of a `--seal KIND:key=value,...` spec (`[pump.seal]`'s kind and
+/// keys, checked by the case file's own rules with the campaign's water,
+/// [`campaign_fluid`]). A `rings` or `clearance` seal carries all the damping: the pump's
+/// `viscous_damping_n_s_m` is set to 0.
+pub fn with_seal(params: &PumpParams, spec: &str) -> Result<PumpParams> {
+    let bad = |reason: String| Error::model(format!("--seal {spec}"), reason);
+    let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
+    let kv = parse_key_values(rest, bad)?;
+    let mut seal = crate::config::sections::SealSection {
+        kind: Some(kind.trim().to_string()),
+        ..Default::default()
+    };
+    for (k, v) in kv {
+        let slot = match k.as_str() {
+            "piston_damping_n_s_m2" => &mut seal.piston_damping_n_s_m2,
+            "piston_friction_n_m" => &mut seal.piston_friction_n_m,
+            "rod_damping_n_s_m2" => &mut seal.rod_damping_n_s_m2,
+            "rod_friction_n_m" => &mut seal.rod_friction_n_m,
+            "clearance_m" => &mut seal.clearance_m,
+            "length_m" => &mut seal.length_m,
+            "eccentricity" => &mut seal.eccentricity,
+            _ => {
+                return Err(bad(format!(
+                    "unknown key `{k}` (keys: {})",
+                    SEAL_KEYS.join(", ")
+                )))
+            }
+        };
+        *slot = Some(v);
+    }
+    let mut section = PumpSection::from_params(params);
+    section.seal = Some(seal);
+    if kind.trim() != "fixed" {
+        section.viscous_damping_n_s_m = Some(0.0);
+    }
+    section.validate(Path::new("--seal"), &fluid_section(&campaign_fluid()))
 }
 
 /// The hidden truth of a virtual campaign (`truth.json`).
@@ -771,7 +831,7 @@ pub fn write_campaign(dir: &Path, opts: &SynthOptions) -> Result<PathBuf> {
             return Err(Error::model("synth", format!("unknown column `{c}`")));
         }
     }
-    let fluid = FluidParams::fresh_water(17.0);
+    let fluid = campaign_fluid();
     let noise = SensorNoise::of(opts);
     let mut draws = Draws {
         rng: rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed),

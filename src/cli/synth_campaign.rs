@@ -7,7 +7,7 @@ use wavepump::calibrate::synth::{
 };
 use wavepump::config::limits::{self, Range};
 use wavepump::config::EffectsSection;
-use wavepump::pump::FluidParams;
+use wavepump::pump::{FluidParams, PumpParams, Seal};
 use wavepump::report::OutputFolder;
 
 /// Run matrix (see `docs/calibration.md`).
@@ -35,6 +35,7 @@ pub enum Noise {
   wavepump synth-campaign --out /tmp/camp --effect cavitation:release_pressure_pa=60000,void_persistence=0
   wavepump synth-campaign --out /tmp/camp --matrix report20 --effect fluid_inertia
   wavepump synth-campaign --out /tmp/camp --matrix report20 --cycles 10 --third-harmonic 0.02 --creep-m-s 1e-5 --hose-follows-column --effect fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3 --effect cavitation:release_pressure_pa=70000,void_persistence=0
+  wavepump synth-campaign --out /tmp/camp --seal clearance:clearance_m=1e-4,length_m=0.05,rod_damping_n_s_m2=2000 --effect coulomb_friction:force_n=10
 
 Effects: fluid_inertia, coulomb_friction (with optional Stribeck peak and regularisation),
 valve_cracking, cavitation (void_persistence 1 vaporous, 0 gaseous), force_offset, flowmeter,
@@ -76,6 +77,13 @@ pub struct SynthCampaignArgs {
     /// chamber cavitates (otherwise the pump model's law: only the static head then).
     #[arg(long)]
     pub hose_follows_column: bool,
+    /// The campaign pump's seal, KIND:key=value,... with the keys of [pump.seal]
+    /// (docs/seals.md): e.g. clearance:clearance_m=1e-4,length_m=0.05 (a ringless piston
+    /// leaking through its gap) or rings:piston_damping_n_s_m2=5000,rod_damping_n_s_m2=9000.
+    /// With rings or clearance the seal carries all the damping (viscous_damping_n_s_m 0).
+    /// Default: the NRC prototype's fixed damping.
+    #[arg(long, value_name = "KIND:key=value,...")]
+    pub seal: Option<String>,
 }
 
 /// Largest actuator third harmonic (share of the fundamental) and creep rate [m/s].
@@ -90,7 +98,11 @@ const MIN_SAMPLES_PER_CYCLE: f64 = 20.0;
 pub fn run(args: SynthCampaignArgs) -> anyhow::Result<()> {
     let hidden = hidden_of(&args.effects)?;
     check_run_args(&args)?;
-    let opts = options_of(&args, hidden);
+    let params = params_of(&args, &hidden)?;
+    let opts = SynthOptions {
+        params,
+        ..options_of(&args, hidden)
+    };
     check_sample_budget(&args, &opts)?;
     let folder = OutputFolder::begin(&args.out)?;
     synth::write_campaign(folder.path(), &opts)?;
@@ -125,6 +137,25 @@ fn hidden_of(effects: &[String]) -> anyhow::Result<HiddenEffects> {
     }
     check_hidden(&hidden)?;
     Ok(hidden)
+}
+
+/// The campaign's pump: the NRC prototype with the `--seal` given. A clearance seal's leaking
+/// chamber law has no fluid inertia and no cavitation: those hidden effects are refused with it.
+fn params_of(args: &SynthCampaignArgs, hidden: &HiddenEffects) -> anyhow::Result<PumpParams> {
+    let nrc = PumpParams::nrc_prototype();
+    let Some(spec) = &args.seal else {
+        return Ok(nrc);
+    };
+    let params = synth::with_seal(&nrc, spec)?;
+    let e = &hidden.pump_effects;
+    if matches!(params.seal, Seal::Clearance(_))
+        && (e.fluid_inertia.is_some() || e.cavitation.is_some())
+    {
+        anyhow::bail!(
+            "--seal {spec}: a clearance seal's leaking chamber law has no fluid inertia and no cavitation (docs/seals.md); leave --effect fluid_inertia and cavitation out"
+        );
+    }
+    Ok(params)
 }
 
 /// The run and actuator arguments inside their ranges, refused naming the flag.
