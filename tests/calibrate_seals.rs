@@ -429,6 +429,21 @@ fn a_damping_that_is_not_the_gaps_is_flagged_as_disagreement() {
         implausible.contains("not the clean annulus"),
         "{implausible}"
     );
+    // Not tied: h is the leak's and the damping is fitted free (about 188.6 + 800 N s/m);
+    // the written pump carries the part that is not the seal's as viscous_damping_n_s_m.
+    assert_eq!(c.clearance_m, c.leak_estimate.clearance_m);
+    let fitted_c = cal.selection.final_fit.theta[0];
+    assert!((fitted_c - 988.6).abs() < 10.0, "{fitted_c}");
+    let out = dir.path().join("pump.toml");
+    cal.write_pump(&out).unwrap();
+    let lab = case_with(&dir, &std::fs::read_to_string(&out).unwrap(), "lab");
+    let extra = lab.pump.params.viscous_damping_n_s_m;
+    assert!((extra - (fitted_c - c.seal_damping_n_s_m)).abs() < 1e-9 * fitted_c);
+    let damping = lab.pump.damping_n_s_m();
+    assert!(
+        (damping - fitted_c).abs() <= 1e-9 * fitted_c,
+        "{damping} vs {fitted_c}"
+    );
 }
 
 #[test]

@@ -107,6 +107,18 @@ impl Search<'_> {
         ctx
     }
 
+    /// How many standard errors the damping `fit` found (the leak at `h` taken off) is from
+    /// the seal's damping at `h` (Couette plus the rod seal's), the error of h (`se`) carried
+    /// through the Couette term: the force and the leak compared on h, in the damping.
+    fn disagreement(&self, h: f64, se: Option<f64>, fit: &Fit) -> Option<f64> {
+        let j = Param::Damping.index();
+        let (c, c_se) = (fit.theta[j], fit.std_err[j]);
+        let rod = self.damping(f64::INFINITY);
+        let slope = (self.damping(h) - rod) / h; // |d(couette)/dh|
+        let var = c_se * c_se + (slope * se?).powi(2);
+        (var > 0.0).then(|| (c - self.damping(h)).abs() / var.sqrt())
+    }
+
     /// The model `effects` fitted at clearance `h`, the leak solved at `at`'s coefficients.
     fn fit_at(&self, h: f64, effects: &[LibraryEffect], at: &Fit, tie: bool) -> Result<Fit> {
         let ctx = self.corrected(h, at, tie);
@@ -331,9 +343,17 @@ pub(crate) fn select(
     let effects = sel.final_fit.effects.clone();
     progress("fitting the clearance from the leak, and from the leak and the damping together");
     let (h_leak, se_leak, leak_fit) = s.search(&effects, false, Some(h0), &sel.final_fit)?;
-    let (h, se, joint) = s.search(&effects, true, Some(h_leak), &leak_fit)?;
-    let (ctx, sel) = select_with_noise_refinement(s.corrected(h, &joint, true), progress)?;
-    let fit = estimates(&s, (h_leak, se_leak, &leak_fit), (h, se), &sel);
+    let z = s.disagreement(h_leak, se_leak, &leak_fit);
+    // Tied only when the force and the leak agree on h: otherwise the final model keeps the
+    // leak's h and a free damping (the damping that is not the gap's is reported).
+    let tie = z.is_some_and(|z| z <= DISAGREEMENT_Z);
+    let (h, se, at) = if tie {
+        s.search(&effects, true, Some(h_leak), &leak_fit)?
+    } else {
+        (h_leak, se_leak, leak_fit.clone())
+    };
+    let (ctx, sel) = select_with_noise_refinement(s.corrected(h, &at, tie), progress)?;
+    let fit = estimates(&s, (h_leak, se_leak, &leak_fit), (h, se, z), &sel);
     Ok((ctx, sel, fit))
 }
 
@@ -341,7 +361,7 @@ pub(crate) fn select(
 fn estimates(
     s: &Search,
     (h_leak, se_leak, leak_fit): (f64, Option<f64>, &Fit),
-    (h, se): (f64, Option<f64>),
+    (h, se, z): (f64, Option<f64>, Option<f64>),
     sel: &Selection,
 ) -> ClearanceFit {
     let p = &s.raw.base;
@@ -364,7 +384,7 @@ fn estimates(
     let reynolds = max_gap_reynolds(s.raw, &joint, &sel.final_fit.theta);
     ClearanceFit::new(
         (joint, p.piston_diameter_m, p.rod_diameter_m),
-        (se, leak, force),
+        (se, leak, force, z),
         (c, c_se),
         (reynolds, LAMINAR_GAP_REYNOLDS),
     )

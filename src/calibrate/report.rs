@@ -461,7 +461,12 @@ impl CalibrationRun {
             _ => None,
         };
         if let Some(seal) = seal {
-            p.viscous_damping_n_s_m = 0.0;
+            // A clearance seal whose damping was not tied to h (force and leak disagree):
+            // the fitted damping that is not the seal's.
+            p.viscous_damping_n_s_m = match self.clearance_fit() {
+                Some(c) if !c.estimates_agree => p.viscous_damping_n_s_m - c.seal_damping_n_s_m,
+                _ => 0.0,
+            };
             p.seal = seal;
             if self.coulomb_accepted() {
                 e.coulomb_friction = self.campaign.known_effects.coulomb_friction;

@@ -226,10 +226,14 @@ pub struct ClearanceFit {
     /// h from the Couette damping alone, mu pi D L / (c - c'_r pi d) (`null` when the fitted
     /// c is not above the rod seal's damping).
     pub force_estimate: Option<ClearanceEstimate>,
-    /// |h_force - h_leak| / sqrt(se_force^2 + se_leak^2) (`null` without both errors).
+    /// The force and the leak compared on h, in the damping: |c - c_seal(h_leak)| / sqrt(
+    /// se_c^2 + (dc_seal/dh se_h)^2), with c the leak-only fit's damping and c_seal(h) = mu pi
+    /// D L / h + c'_r pi d (`null` without the leak estimate's error).
     pub disagreement_z: Option<f64>,
-    /// Whether the two estimates agree within [`super::clearance::DISAGREEMENT_Z`] standard
-    /// errors (`false` also when one is missing).
+    /// Whether they agree within [`super::clearance::DISAGREEMENT_Z`] standard errors (`false`
+    /// also when not compared). Only then is the final damping tied to h (`clearance_m` is
+    /// the joint estimate); otherwise `clearance_m` is the leak's and the damping is fitted
+    /// free, the part that is not the seal's written as `viscous_damping_n_s_m`.
     pub estimates_agree: bool,
     /// Whether the damping the force attributes to the gap, c - c'_r pi d of the leak-only
     /// fit, is above 2 of its standard errors: otherwise the force cannot see the gap (water
@@ -272,14 +276,15 @@ impl ClearanceFit {
     /// damping and the largest gap Reynolds number with its laminar limit.
     pub(crate) fn new(
         (seal, d_m, d_rod_m): (ClearanceSeal, f64, f64),
-        (se, leak, force): (Option<f64>, ClearanceEstimate, Option<ClearanceEstimate>),
+        (se, leak, force, disagreement_z): (
+            Option<f64>,
+            ClearanceEstimate,
+            Option<ClearanceEstimate>,
+            Option<f64>,
+        ),
         (c, c_se): (f64, f64),
         (reynolds, limit): (f64, f64),
     ) -> Self {
-        let disagreement_z = force.and_then(|f| {
-            let (a, b) = (f.clearance_se_m?, leak.clearance_se_m?);
-            Some((f.clearance_m - leak.clearance_m).abs() / (a * a + b * b).sqrt())
-        });
         let total = Seal::Clearance(seal).damping_n_s_m(d_m, d_rod_m);
         ClearanceFit {
             kind: "clearance".into(),
@@ -404,15 +409,16 @@ impl ClearanceFit {
     pub(crate) fn findings(&self) -> Vec<super::findings::Finding> {
         use super::findings::Finding;
         let mut out = Vec::new();
-        if let (Some(z), Some(f)) = (self.disagreement_z, self.force_estimate) {
-            if !self.estimates_agree {
-                let se = |e: &ClearanceEstimate| e.clearance_se_m.unwrap_or(f64::NAN);
-                out.push(Finding::ClearanceDisagrees {
-                    force: (f.clearance_m, se(&f)),
-                    leak: (self.leak_estimate.clearance_m, se(&self.leak_estimate)),
-                    z,
-                });
-            }
+        if let (Some(z), false) = (self.disagreement_z, self.estimates_agree) {
+            let se = |e: &ClearanceEstimate| e.clearance_se_m.unwrap_or(f64::NAN);
+            let force = self
+                .force_estimate
+                .map_or((f64::NAN, f64::NAN), |f| (f.clearance_m, se(&f)));
+            out.push(Finding::ClearanceDisagrees {
+                force,
+                leak: (self.leak_estimate.clearance_m, se(&self.leak_estimate)),
+                z,
+            });
         }
         if !self.laminar {
             out.push(Finding::GapNotLaminar {
