@@ -437,6 +437,7 @@ fn cli_end_to_end() {
         third_harmonic: 0.0,
         creep_m_s: 0.0,
         hose_follows_column: false,
+        seal: None,
     })
     .unwrap();
     let out = dir.path().join("cal");
