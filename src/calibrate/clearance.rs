@@ -33,6 +33,7 @@
 //! solve them (docs/seals.md).
 
 use super::campaign::{Campaign, Channel};
+use super::findings::Finding;
 use super::fit::{fit_from, search_1d, search_window, Fit, Start};
 use super::library::LibraryEffect;
 use super::linear::Context;
@@ -51,9 +52,7 @@ pub const CLEARANCE_SEARCH_M: (f64, f64) = (2e-6, 1e-3);
 /// The largest clearance searched as a share of the bore (the pump's own limit, h << D).
 const MAX_SEARCH_OVER_BORE: f64 = 0.05;
 const GRID: usize = 24;
-/// The force and leak estimates of h disagree beyond this many standard errors of their
-/// difference: the seal is not a clean annulus (a finding).
-pub const DISAGREEMENT_Z: f64 = 3.0;
+pub use super::seals::DISAGREEMENT_Z;
 
 /// The effects a clearance campaign does not try: the leaking chamber law has no fluid inertia
 /// and no cavitation (docs/seals.md).
@@ -387,6 +386,7 @@ fn estimates(
         (se, leak, force, z),
         (c, c_se),
         (reynolds, LAMINAR_GAP_REYNOLDS),
+        EXCLUDED.iter().map(|e| e.name().to_string()).collect(),
     )
 }
 
@@ -407,4 +407,27 @@ pub(crate) fn select_for(
             Ok((ctx, sel, None))
         }
     }
+}
+
+/// What is wrong with a clearance fit: the estimates disagreeing, the gap flow not laminar.
+pub(crate) fn findings(fit: &ClearanceFit) -> Vec<Finding> {
+    let mut out = Vec::new();
+    if let (Some(z), false) = (fit.disagreement_z, fit.estimates_agree) {
+        let se = |e: &ClearanceEstimate| e.clearance_se_m.unwrap_or(f64::NAN);
+        let force = fit
+            .force_estimate
+            .map_or((f64::NAN, f64::NAN), |f| (f.clearance_m, se(&f)));
+        out.push(Finding::ClearanceDisagrees {
+            force,
+            leak: (fit.leak_estimate.clearance_m, se(&fit.leak_estimate)),
+            z,
+        });
+    }
+    if !fit.laminar {
+        out.push(Finding::GapNotLaminar {
+            reynolds: fit.max_gap_reynolds,
+            limit: fit.laminar_gap_reynolds,
+        });
+    }
+    out
 }

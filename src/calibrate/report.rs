@@ -2,7 +2,7 @@
 //! summary and the `--write-pump` fragment. JSON fields: `docs/calibration.md`.
 
 use super::campaign::Channel;
-use super::clearance::EXCLUDED;
+use super::clearance::{self, EXCLUDED};
 use super::document::{
     Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, InteractionEntry,
     LocalEvidenceEntry, ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
@@ -409,7 +409,7 @@ impl CalibrationRun {
     /// The implausible findings, the clearance seal's included.
     fn implausible_findings(&self) -> Vec<Finding> {
         let mut out = self.implausible.clone();
-        out.extend(self.clearance_fit().iter().flat_map(ClearanceFit::findings));
+        out.extend(self.clearance_fit().iter().flat_map(clearance::findings));
         out
     }
 

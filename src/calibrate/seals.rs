@@ -201,6 +201,11 @@ impl RingsFit {
     }
 }
 
+/// The force and leak estimates of a clearance seal's h disagree beyond this many standard
+/// errors (compared in the damping, [`ClearanceFit::disagreement_z`]): the seal is not a clean
+/// annulus (a finding).
+pub const DISAGREEMENT_Z: f64 = 3.0;
+
 /// One estimate of the clearance h and its standard error (`null` where chi^2 is not convex
 /// there).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -230,7 +235,7 @@ pub struct ClearanceFit {
     /// se_c^2 + (dc_seal/dh se_h)^2), with c the leak-only fit's damping and c_seal(h) = mu pi
     /// D L / h + c'_r pi d (`null` without the leak estimate's error).
     pub disagreement_z: Option<f64>,
-    /// Whether they agree within [`super::clearance::DISAGREEMENT_Z`] standard errors (`false`
+    /// Whether they agree within [`DISAGREEMENT_Z`] standard errors (`false`
     /// also when not compared). Only then is the final damping tied to h (`clearance_m` is
     /// the joint estimate); otherwise `clearance_m` is the leak's and the damping is fitted
     /// free, the part that is not the seal's written as `viscous_damping_n_s_m`.
@@ -267,7 +272,7 @@ pub struct ClearanceFit {
     pub rod_friction_se: f64,
     /// Library effects not tried: the leaking chamber law has no fluid inertia and no
     /// cavitation.
-    pub excluded_effects: Vec<super::library::LibraryEffect>,
+    pub excluded_effects: Vec<String>,
 }
 
 impl ClearanceFit {
@@ -284,6 +289,7 @@ impl ClearanceFit {
         ),
         (c, c_se): (f64, f64),
         (reynolds, limit): (f64, f64),
+        excluded_effects: Vec<String>,
     ) -> Self {
         let total = Seal::Clearance(seal).damping_n_s_m(d_m, d_rod_m);
         ClearanceFit {
@@ -296,7 +302,7 @@ impl ClearanceFit {
             clearance_se_m: se,
             leak_estimate: leak,
             force_estimate: force,
-            estimates_agree: disagreement_z.is_some_and(|z| z <= super::clearance::DISAGREEMENT_Z),
+            estimates_agree: disagreement_z.is_some_and(|z| z <= DISAGREEMENT_Z),
             disagreement_z,
             couette_resolved: c - seal.rod.damping_n_s_m(d_rod_m) > 2.0 * c_se,
             leak_fit_damping_n_s_m: c,
@@ -314,7 +320,7 @@ impl ClearanceFit {
             laminar: reynolds < limit,
             rod_friction_n_m: 0.0,
             rod_friction_se: 0.0,
-            excluded_effects: super::clearance::EXCLUDED.to_vec(),
+            excluded_effects,
         }
     }
 
@@ -403,30 +409,6 @@ impl ClearanceFit {
                 ),
             ),
         ]
-    }
-
-    /// What is wrong with the fit: the estimates disagreeing, the gap flow not laminar.
-    pub(crate) fn findings(&self) -> Vec<super::findings::Finding> {
-        use super::findings::Finding;
-        let mut out = Vec::new();
-        if let (Some(z), false) = (self.disagreement_z, self.estimates_agree) {
-            let se = |e: &ClearanceEstimate| e.clearance_se_m.unwrap_or(f64::NAN);
-            let force = self
-                .force_estimate
-                .map_or((f64::NAN, f64::NAN), |f| (f.clearance_m, se(&f)));
-            out.push(Finding::ClearanceDisagrees {
-                force,
-                leak: (self.leak_estimate.clearance_m, se(&self.leak_estimate)),
-                z,
-            });
-        }
-        if !self.laminar {
-            out.push(Finding::GapNotLaminar {
-                reynolds: self.max_gap_reynolds,
-                limit: self.laminar_gap_reynolds,
-            });
-        }
-        out
     }
 
     /// The `[pump.seal]` clearance table of this fit.

@@ -21,7 +21,12 @@ DIR/calibration.md and plots; DIR defaults to out/calibrate-<campaign name>. A r
 faster than its motion needs (above 100 Hz and 500 samples per cycle) is fitted on block
 means of its rows. With [pump.seal] kind = \"rings\" the total damping and friction are split
 into per-metre ring coefficients (the file's ratio, or equal), and --write-pump writes them as
-[pump.seal]. Format and method: docs/calibration.md.")]
+[pump.seal]. With kind = \"clearance\" (a ringless piston leaking through its gap) the
+clearance h is fitted from the leak in the flow and chamber pressure channels and from the
+Couette damping (gap length, eccentricity and rod-seal damping held at the file's values),
+both estimates reported and compared, the gap's Reynolds number checked, and --write-pump
+writes the fitted [pump.seal]; a clearance campaign needs flow_m3_s, p_upper_out_pa or
+p_lower_out_pa. Format and method: docs/calibration.md.")]
 pub struct CalibrateArgs {
     /// The campaign file (TOML; see docs/calibration.md).
     pub campaign: PathBuf,
