@@ -1259,3 +1259,30 @@ fn local_standard_error_of_a_force_step_is_the_closed_form() {
     let global = e.std_errors["force_n"].unwrap();
     assert!(se > global, "local {se} vs global {global}");
 }
+
+/// Issue 23, the last lab-style case: vaporous cavitation at 60 kPa with the inlet hose sensor
+/// following the column (the 8 m inlet and 3 m outlet hoses). The virtual lab's sensor reads
+/// the column's acceleration head while the void persists; the calibrator tried that sensor
+/// law only with gaseous cavitation, so on 7605e9d the gaseous limit was chosen and the
+/// held-out force error stayed at 6.61 N, 1.67 x the noise floor, flagged unexplained. With the
+/// vaporous limit also searched with the follows-column law, both effects are named with
+/// the sensor law and the force error is at the floor (4.02 N, 1.02 x; 8.00 m, 3.00 m,
+/// 60.0 kPa).
+#[test]
+fn vaporous_cavitation_with_the_hose_following_the_column_is_named() {
+    let o = lab_style(
+        &[
+            "fluid_inertia:inlet_hose_length_m=8,outlet_hose_length_m=3",
+            "cavitation:release_pressure_pa=60000,void_persistence=1",
+        ],
+        1,
+    );
+    let (_d, j) = calibrated(&o);
+    named_with_inertia_and_vaporous(&j, 60000.0);
+    assert_eq!(
+        j.fitted["cavitation.supply_sensor"],
+        wavepump::calibrate::report::ParameterValue::HoseSensor(
+            wavepump::calibrate::model::HoseLaw::FollowsColumn
+        )
+    );
+}

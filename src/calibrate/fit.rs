@@ -490,18 +490,19 @@ pub enum Start<'a> {
 /// The cavitation limits a fit searches (void persistence, inlet hose sensor law): vaporous (1)
 /// and gaseous (0) with the pump's hose law, and when the `p_supply_pa` channel is present
 /// and the chamber pressure channels show a floor shared across runs ([`Context::flat_floor_pa`]),
-/// gaseous with the sensor following the column ([`HoseLaw::FollowsColumn`]: with no void the
-/// liquid stays against the piston; a vaporous void parts the column from it, so that pair is
-/// not tried).
+/// gaseous and vaporous with the sensor following the column ([`HoseLaw::FollowsColumn`]: with
+/// no void the liquid stays against the piston; with a void a sensor far up a long hose can
+/// still read the column's acceleration head, as the lab-style virtual campaigns write it).
 fn cavitation_limits(ctx: &Context) -> Vec<Option<(f64, HoseLaw)>> {
     let mut out = vec![
         Some((1.0, HoseLaw::StaticHead)),
         Some((0.0, HoseLaw::StaticHead)),
     ];
     // The sensor law matters only during clamps: tried when the chamber pressure channels
-    // show a floor shared across runs (speed: a third limit costs a third more).
+    // show a floor shared across runs (speed: each limit costs a cavitation search more).
     if ctx.present.contains(&Channel::PSupply) && ctx.flat_floor_pa.is_some() {
         out.push(Some((0.0, HoseLaw::FollowsColumn)));
+        out.push(Some((1.0, HoseLaw::FollowsColumn)));
     }
     out
 }
@@ -535,7 +536,7 @@ fn plan(ctx: &Context, prob: Problem, effects: &[LibraryEffect], from: Start) ->
         } else {
             vec![None]
         },
-        limit_start: vec![None; 3],
+        limit_start: vec![None; 4],
         flow: has(InnerSearch::FlowLag),
         shape: has(InnerSearch::FrictionShape) && ctx.held_shape.is_none(),
         warm: Warm::default(),
