@@ -354,8 +354,7 @@ fn the_clearance_is_recovered_from_the_damping_and_the_leak() {
     assert!(c.assumption.contains("L = 0.05 m"), "{}", c.assumption);
     // The rod seal's friction from the accepted Coulomb friction: 100 N/m.
     close(c.rod_friction_n_m, c.rod_friction_se, 100.0, "rod friction");
-    let names: Vec<&str> = c.excluded_effects.iter().map(|e| e.name()).collect();
-    assert_eq!(names, ["fluid_inertia", "cavitation"]);
+    assert_eq!(c.excluded_effects, ["fluid_inertia", "cavitation"]);
     let doc = cal.report();
     assert!(doc.seal.is_none());
     assert!(doc.known_effects.is_empty(), "{:?}", doc.known_effects);
