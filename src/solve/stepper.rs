@@ -167,40 +167,67 @@ impl Linear {
         (x, v)
     }
 
-    /// The velocity after tau, given e^{lambda tau} (within rounding) as `e`: the formula of
-    /// [`Linear::at`] without its exponential.
+    /// The energy quadrature's nodes of a sub-step of `duration` (panel-major, [`GL_NODES`]
+    /// on [`GL_PANELS`] panels): their times, weights and the closed form's velocities there.
+    ///
+    /// For |lambda duration| >= 0.1 the velocity is v0 + d1 g0 + d2 g1 with
+    /// d1 = t phi1 = (e - 1) / lambda and d2 = t^2 phi2 = (d1 - t) / lambda (the recurrence of
+    /// [`phi123`] multiplied out: one division for every node), and the exponentials
+    /// e = e^{lambda t} come from four (the first panel's three nodes times powers of the
+    /// panel's). The error is a few ulp of the velocity scale g0 / lambda at every node (the
+    /// cancellation in e - 1 at the first nodes is relative to that scale), so the values are
+    /// those of [`Linear::at`] to round-off. Nearer zero the Taylor series of
+    /// [`phi12_with_exp`], without exponentials.
     #[inline]
-    fn velocity_with_exp(&self, tau: f64, e: f64) -> f64 {
-        let (p1, p2) = phi12_with_exp(self.lambda * tau, e);
-        self.v0 + tau * p1 * self.g0 + tau * tau * p2 * self.g1
-    }
-
-    /// The velocity at the energy quadrature's nodes of a sub-step of `duration`, node by
-    /// node (panel-major, as [`GL_NODES`] on [`GL_PANELS`] panels), handed to `visit(t, v)`.
-    /// The exponentials e^{lambda t} come from four: the three nodes' of the first panel
-    /// times powers of the panel's (round-off apart, the values of [`Linear::at`]).
-    #[inline]
-    fn for_each_node_velocity(&self, duration: f64, mut visit: impl FnMut(f64, f64, f64)) {
+    fn quadrature_nodes(&self, duration: f64) -> QuadratureNodes {
         let panel = duration / GL_PANELS as f64;
-        // Below |lambda t| = 0.1 the phi functions come from their series, without e.
-        let exp = |z: f64| {
-            if (self.lambda * duration).abs() < 0.1 {
-                1.0
-            } else {
-                z.exp()
-            }
+        let mut q = QuadratureNodes {
+            t: [0.0; QUADRATURE_NODES],
+            w: [0.0; QUADRATURE_NODES],
+            v: [0.0; QUADRATURE_NODES],
         };
-        let e_panel = exp(self.lambda * panel);
-        let e_node = GL_NODES.map(|node| exp(self.lambda * node * panel));
+        for p in 0..GL_PANELS {
+            for j in 0..GL_NODES.len() {
+                let k = p * GL_NODES.len() + j;
+                q.t[k] = (p as f64 + GL_NODES[j]) * panel;
+                q.w[k] = GL_WEIGHTS[j] * panel;
+            }
+        }
+        if (self.lambda * duration).abs() < 0.1 {
+            for (v, &t) in q.v.iter_mut().zip(&q.t) {
+                let (p1, p2) = phi12_with_exp(self.lambda * t, 1.0);
+                *v = self.v0 + t * p1 * self.g0 + t * t * p2 * self.g1;
+            }
+            return q;
+        }
+        let e_panel = (self.lambda * panel).exp();
+        let e_node = GL_NODES.map(|node| (self.lambda * node * panel).exp());
+        let inv_lambda = 1.0 / self.lambda;
         let mut e_p = 1.0;
         for p in 0..GL_PANELS {
-            for ((node, w), e) in GL_NODES.iter().zip(GL_WEIGHTS).zip(e_node) {
-                let t = (p as f64 + node) * panel;
-                visit(t, self.velocity_with_exp(t, e * e_p), w * panel);
+            for (j, e_j) in e_node.iter().enumerate() {
+                let k = p * GL_NODES.len() + j;
+                let d1 = (e_j * e_p - 1.0) * inv_lambda;
+                let d2 = (d1 - q.t[k]) * inv_lambda;
+                q.v[k] = self.v0 + d1 * self.g0 + d2 * self.g1;
             }
             e_p *= e_panel;
         }
+        q
     }
+}
+
+/// Number of nodes of the energy quadrature of a moving sub-step.
+const QUADRATURE_NODES: usize = GL_PANELS * GL_NODES.len();
+
+/// The energy quadrature's nodes of one moving sub-step ([`Linear::quadrature_nodes`]).
+struct QuadratureNodes {
+    /// Times from the sub-step's start [s].
+    t: [f64; QUADRATURE_NODES],
+    /// Weights [s].
+    w: [f64; QUADRATURE_NODES],
+    /// Velocities of the closed form [m/s].
+    v: [f64; QUADRATURE_NODES],
 }
 
 impl<'a> Stepper<'a> {
@@ -433,20 +460,17 @@ impl<'a> Stepper<'a> {
         report
     }
 
-    /// The fast path of [`Stepper::step`]: moving with no chamber clamped, no energy
-    /// tracking, no leak and no event in the step. It does exactly the arithmetic of the
-    /// general path, so results are the same; `None` (nothing changed) when the step needs
-    /// the general path.
+    /// The fast path of [`Stepper::step`]: moving with no chamber clamped, no leak and no
+    /// event in the step. It does exactly the arithmetic of the general path (the energy
+    /// ledger's included), so results are the same; `None` (nothing changed) when the step
+    /// needs the general path.
     #[inline]
     fn free_step(&mut self, f_start_n: f64, slope: f64) -> Option<StepReport> {
         let Mode::Moving(dir) = self.mode else {
             return None;
         };
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        if self.energy.is_some()
-            || self.leak.is_some()
-            || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false]
-        {
+        if self.leak.is_some() || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false] {
             return None;
         }
         let dt = self.dt_s;
@@ -456,6 +480,12 @@ impl<'a> Stepper<'a> {
         let sign = dir.sign();
         if !(sign * v1 > 0.0 && sign * x1 <= self.x_stop_m) {
             return None;
+        }
+        if let Some(ledger) = self.energy.as_mut() {
+            let laws = (self.pump, regime, self.damping_n_s_m);
+            accumulate_energy(ledger, laws, &lin, f_start_n, slope, dt);
+            let m = self.mass(regime);
+            self.stored_energy(m, (x0, v0), (x1, v1), 0.0);
         }
         self.position_m = x1;
         self.velocity_m_s = v1;
@@ -682,6 +712,23 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// The ledger's stored and impact terms of a moving sub-step of mass `m` from (x0, v0)
+    /// to (x1, v1) that hits a stop at `v_impact` (0 without an impact); nothing when the
+    /// ledger is off.
+    #[inline]
+    fn stored_energy(&mut self, m: f64, (x0, v0): (f64, f64), (x1, v1): (f64, f64), v_impact: f64) {
+        let (ballast, k) = (self.pump.ballast_n(), self.drive.stiffness_n_m);
+        let Some(ledger) = self.energy.as_mut() else {
+            return;
+        };
+        ledger.potential_j += ballast * (x1 - x0);
+        ledger.elastic_j += 0.5 * k * (x1 * x1 - x0 * x0);
+        ledger.kinetic_j += 0.5 * m * (v1 * v1 - v0 * v0);
+        if v_impact != 0.0 {
+            ledger.impact_j += 0.5 * m * v_impact * v_impact;
+        }
+    }
+
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
     fn move_until_event(
@@ -735,12 +782,7 @@ impl<'a> Stepper<'a> {
             let laws = (self.pump, regime, self.damping_n_s_m);
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
         }
-        if let Some(ledger) = self.energy.as_mut() {
-            ledger.potential_j += self.pump.ballast_n() * (x_end - x0);
-            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
-            ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
-            ledger.impact_j += 0.5 * m * v_impact * v_impact;
-        }
+        self.stored_energy(m, (x0, v0), (x_end, v_end), v_impact);
         // Delivered volume and voids.
         let swept = (x_end - x0).abs();
         // A leaking piston delivers what it sweeps less what leaks past it.
@@ -872,7 +914,10 @@ fn integrate_leak(
 }
 
 /// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form,
-/// the nodes' exponentials from [`Linear::for_each_node_velocity`]).
+/// at the nodes of [`Linear::quadrature_nodes`]). The quadrature sums the weighted powers of
+/// the velocity once (`sum w v`, `sum w t v`, `sum w v^2`, `sum w v^2 |v|`, each in four
+/// interleaved partial sums so that the loop vectorises) and each force's coefficient
+/// multiplies its sum: the same integrals as node by node, to round-off.
 fn accumulate_energy(
     ledger: &mut EnergyLedger,
     (pump, regime, damping): (&Pump, &Regime, f64),
@@ -881,12 +926,31 @@ fn accumulate_energy(
     slope: f64,
     duration: f64,
 ) {
-    lin.for_each_node_velocity(duration, |t, v, wt| {
-        ledger.applied_work_j += (f_n + slope * t) * v * wt;
-        ledger.viscous_j += damping * v * v * wt;
-        ledger.orifice_j += regime.gamma_n_s2_m2 * v * v * v.abs() * wt;
-        ledger.head_work_j -= regime.head_force_n * v * wt;
-        ledger.cracking_j -= regime.crack_force_n * v * wt;
-        ledger.friction_j -= pump.friction_force_n(regime, v) * v * wt;
-    });
+    let q = lin.quadrature_nodes(duration);
+    let mut acc = [[0.0; 4]; 4];
+    for k in 0..QUADRATURE_NODES {
+        let (v, lane) = (q.v[k], k % 4);
+        let wv = q.w[k] * v;
+        acc[0][lane] += wv;
+        acc[1][lane] += q.t[k] * wv;
+        acc[2][lane] += wv * v;
+        acc[3][lane] += wv * v * v.abs();
+    }
+    let [s_v, s_tv, s_vv, s_v3] = acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]));
+    ledger.applied_work_j += f_n * s_v + slope * s_tv;
+    ledger.viscous_j += damping * s_vv;
+    ledger.orifice_j += regime.gamma_n_s2_m2 * s_v3;
+    ledger.head_work_j -= regime.head_force_n * s_v;
+    ledger.cracking_j -= regime.crack_force_n * s_v;
+    ledger.friction_j += match pump.velocity_friction() {
+        // A Stribeck or regularised law, node by node.
+        Some(f) => {
+            let sign = regime.direction.sign();
+            (0..QUADRATURE_NODES)
+                .map(|k| f.force_at(sign, q.v[k]) * q.w[k] * q.v[k])
+                .sum::<f64>()
+        }
+        // Plain Coulomb friction (or none): the regime's constant, against the motion.
+        None => -regime.friction_force_n * s_v,
+    };
 }
