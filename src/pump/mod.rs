@@ -152,7 +152,14 @@ pub struct Pump {
     pub(crate) leak: Option<Leak>,
     regime_up: Regime,
     regime_down: Regime,
+    /// The regimes with a chamber clamped, [up, down] x [chamber 1, chamber 2, both]
+    /// (cached: the stepper and a study's tally ask for them every cavitating step).
+    #[serde(skip)]
+    regimes_clamped: [[Regime; 3]; 2],
 }
+
+/// The chamber states with a clamp, in the order of the cache `Pump::regimes_clamped`.
+const CLAMPED_STATES: [[bool; 2]; 3] = [[true, false], [false, true], [true, true]];
 
 /// Chamber signs sigma_k: the force of chamber k on the piston is sigma_k A_k p_k.
 const SIGMA: [f64; 2] = [-1.0, 1.0];
@@ -197,9 +204,15 @@ impl Pump {
             leak,
             regime_up: dummy_regime(),
             regime_down: dummy_regime(),
+            regimes_clamped: [[dummy_regime(); 3]; 2],
         };
         pump.regime_up = pump.build_regime(Direction::Up, [false, false]);
         pump.regime_down = pump.build_regime(Direction::Down, [false, false]);
+        for (d, dir) in [Direction::Up, Direction::Down].into_iter().enumerate() {
+            for (c, clamped) in CLAMPED_STATES.into_iter().enumerate() {
+                pump.regimes_clamped[d][c] = pump.build_regime(dir, clamped);
+            }
+        }
         pump
     }
 
@@ -274,10 +287,21 @@ impl Pump {
 
     /// The regime for `direction` with the given chambers ([1, 2]) clamped.
     pub fn regime(&self, direction: Direction, clamped: [bool; 2]) -> Regime {
-        if clamped == [false, false] {
-            *self.regime_free(direction)
-        } else {
-            self.build_regime(direction, clamped)
+        *self.regime_ref(direction, clamped)
+    }
+
+    /// [`Pump::regime`] by reference (every regime is built once, in [`Pump::new`]).
+    #[inline]
+    pub(crate) fn regime_ref(&self, direction: Direction, clamped: [bool; 2]) -> &Regime {
+        let d = match direction {
+            Direction::Up => 0,
+            Direction::Down => 1,
+        };
+        match clamped {
+            [false, false] => self.regime_free(direction),
+            [true, false] => &self.regimes_clamped[d][0],
+            [false, true] => &self.regimes_clamped[d][1],
+            [true, true] => &self.regimes_clamped[d][2],
         }
     }
 
@@ -352,9 +376,24 @@ impl Pump {
     /// Which chambers would fall below the release pressure at (v, a) in `regime` (only the
     /// filling chambers can); all false when cavitation is off.
     pub fn cavitating(&self, regime: &Regime, v_m_s: f64, a_m_s2: f64) -> [bool; 2] {
-        regime
-            .chambers
-            .map(|law| self.cavitates(&law, v_m_s, a_m_s2))
+        self.cavitating_at(
+            regime,
+            regime.chambers.map(|law| law.pressure_pa(v_m_s, a_m_s2)),
+        )
+    }
+
+    /// [`Pump::cavitating`] given the gauge pressures [p1, p2] of `regime`'s chamber laws at
+    /// the state (for a caller that has them already: a study's tally) [Pa].
+    #[inline]
+    pub(crate) fn cavitating_at(&self, regime: &Regime, law_pa: [f64; 2]) -> [bool; 2] {
+        let Some(p_rel) = self.release_pressure_abs_pa() else {
+            return [false, false];
+        };
+        let below = |k: usize| {
+            regime.chambers[k].role == ChamberRole::Suction
+                && self.fluid.atmospheric_pressure_pa + law_pa[k] < p_rel
+        };
+        [below(0), below(1)]
     }
 
     /// Whether a chamber under `law` would fall below the release pressure at (v, a): only a
@@ -634,5 +673,34 @@ fn dummy_regime() -> Regime {
         weight_force_n: 0.0,
         constant_n: 0.0,
         gamma_n_s2_m2: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod regime_cache_tests {
+    use super::{Direction, Heads, Pump, CLAMPED_STATES};
+    use crate::pump::effects::Effects;
+
+    /// Every cached regime is the one `build_regime` makes, bit for bit.
+    #[test]
+    fn cached_regimes_are_the_built_ones() {
+        let mut pump = Pump::nrc(Heads {
+            inlet_head_m: 0.5,
+            outlet_head_m: 9.13,
+        });
+        let effects = Effects {
+            cavitation: Some(crate::pump::effects::Cavitation::vaporous(2339.0)),
+            ..pump.effects
+        };
+        pump = Pump::new(pump.params, pump.fluid, pump.heads, effects);
+        for dir in [Direction::Up, Direction::Down] {
+            for clamped in CLAMPED_STATES.into_iter().chain([[false, false]]) {
+                assert_eq!(
+                    *pump.regime_ref(dir, clamped),
+                    pump.build_regime(dir, clamped),
+                    "{dir:?} {clamped:?}"
+                );
+            }
+        }
     }
 }

@@ -178,14 +178,10 @@ impl Linear {
     /// cancellation in e - 1 at the first nodes is relative to that scale), so the values are
     /// those of [`Linear::at`] to round-off. Nearer zero the Taylor series of
     /// [`phi12_with_exp`], without exponentials.
+    /// The nodes are written into `q` (filled in place: no copy of the arrays).
     #[inline]
-    fn quadrature_nodes(&self, duration: f64) -> QuadratureNodes {
+    fn quadrature_nodes(&self, duration: f64, q: &mut QuadratureNodes) {
         let panel = duration / GL_PANELS as f64;
-        let mut q = QuadratureNodes {
-            t: [0.0; QUADRATURE_NODES],
-            w: [0.0; QUADRATURE_NODES],
-            v: [0.0; QUADRATURE_NODES],
-        };
         for p in 0..GL_PANELS {
             for j in 0..GL_NODES.len() {
                 let k = p * GL_NODES.len() + j;
@@ -198,7 +194,7 @@ impl Linear {
                 let (p1, p2) = phi12_with_exp(self.lambda * t, 1.0);
                 *v = self.v0 + t * p1 * self.g0 + t * t * p2 * self.g1;
             }
-            return q;
+            return;
         }
         let e_panel = (self.lambda * panel).exp();
         let e_node = GL_NODES.map(|node| (self.lambda * node * panel).exp());
@@ -213,14 +209,13 @@ impl Linear {
             }
             e_p *= e_panel;
         }
-        q
     }
 }
 
 /// Number of nodes of the energy quadrature of a moving sub-step.
 const QUADRATURE_NODES: usize = GL_PANELS * GL_NODES.len();
 
-/// The energy quadrature's nodes of one moving sub-step ([`Linear::quadrature_nodes`]).
+/// The energy quadrature's nodes of one moving sub-step (filled by [`Linear::quadrature_nodes`]).
 struct QuadratureNodes {
     /// Times from the sub-step's start [s].
     t: [f64; QUADRATURE_NODES],
@@ -330,17 +325,10 @@ impl<'a> Stepper<'a> {
     /// friction a resting piston can hold, F_c (plain Coulomb) or the breakaway F_c + F_s
     /// (Stribeck), nothing with a regularisation velocity.
     fn held_band(&self, clamped: [bool; 2]) -> (f64, f64) {
-        let (up, down) = if clamped == [false, false] {
-            (
-                *self.pump.regime_free(Direction::Up),
-                *self.pump.regime_free(Direction::Down),
-            )
-        } else {
-            (
-                self.pump.regime(Direction::Up, clamped),
-                self.pump.regime(Direction::Down, clamped),
-            )
-        };
+        let (up, down) = (
+            self.pump.regime_ref(Direction::Up, clamped),
+            self.pump.regime_ref(Direction::Down, clamped),
+        );
         if self.leak.is_some() {
             // A leaking piston holds no pressure difference at rest: p1 = p2 (docs/seals.md).
             let held = self.friction.map_or(0.0, |f| f.breakaway_n());
@@ -404,17 +392,20 @@ impl<'a> Stepper<'a> {
     }
 
     /// Chambers clamped in the present state (the end of the last step), by the clamp law at
-    /// its velocity and acceleration.
-    pub(crate) fn clamps_now(&self) -> [bool; 2] {
-        let moving = match self.mode {
-            Mode::Moving(_) => Some((
-                self.current_direction(),
-                self.velocity_m_s,
-                self.acceleration_m_s2,
-            )),
-            Mode::Stuck => None,
+    /// its velocity and acceleration, given the gauge pressures [p1, p2] of the free regime's
+    /// chamber laws there (the caller has them: they are not evaluated again).
+    #[inline]
+    pub(crate) fn clamps_now_at(&self, free_law_pa: [f64; 2]) -> [bool; 2] {
+        if self.pump.effects.cavitation.is_none() {
+            return [false, false];
+        }
+        let cav = match self.mode {
+            Mode::Moving(dir) => self
+                .pump
+                .cavitating_at(self.pump.regime_free(dir), free_law_pa),
+            Mode::Stuck => [false, false],
         };
-        self.clamps(moving)
+        Pump::clamp_law(cav, self.void_m3)
     }
 
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
@@ -741,18 +732,13 @@ impl<'a> Stepper<'a> {
     ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        let owned;
         let regime: &Regime = if self.pump.effects.cavitation.is_none() {
             self.pump.regime_free(dir)
         } else {
-            // The free regime by reference (no copy) when no chamber is clamped.
-            let clamps = self.moving_clamps(dir, f_n, x0, v0);
-            let regime = if clamps == [false, false] {
-                self.pump.regime_free(dir)
-            } else {
-                owned = self.pump.regime(dir, clamps);
-                &owned
-            };
+            // Every regime by reference (no copy): the pump keeps them all.
+            let regime = self
+                .pump
+                .regime_ref(dir, self.moving_clamps(dir, f_n, x0, v0));
             self.clamped = [
                 regime.chambers[0].role == ChamberRole::Clamped,
                 regime.chambers[1].role == ChamberRole::Clamped,
@@ -926,7 +912,12 @@ fn accumulate_energy(
     slope: f64,
     duration: f64,
 ) {
-    let q = lin.quadrature_nodes(duration);
+    let mut q = QuadratureNodes {
+        t: [0.0; QUADRATURE_NODES],
+        w: [0.0; QUADRATURE_NODES],
+        v: [0.0; QUADRATURE_NODES],
+    };
+    lin.quadrature_nodes(duration, &mut q);
     let mut acc = [[0.0; 4]; 4];
     for k in 0..QUADRATURE_NODES {
         let (v, lane) = (q.v[k], k % 4);
@@ -953,4 +944,52 @@ fn accumulate_energy(
         // Plain Coulomb friction (or none): the regime's constant, against the motion.
         None => -regime.friction_force_n * s_v,
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Linear, QuadratureNodes, QUADRATURE_NODES};
+
+    /// The quadrature's node velocities (one division, exponentials from four) are the closed
+    /// form's of [`Linear::at`] to round-off of the velocity scale, on both sides of the
+    /// series switch and on the stiff side.
+    #[test]
+    fn quadrature_node_velocities_match_the_closed_form() {
+        for &(lambda, duration) in &[
+            (-8.0, 0.05),
+            (-1.9, 0.05),
+            (-870.0, 0.05),
+            (-870.0, 1e-4),
+            (-0.5, 0.05),
+            (3.0, 0.05),
+        ] {
+            let lin = Linear {
+                x0: 0.01,
+                v0: 0.2,
+                lambda,
+                g0: 4.0,
+                g1: -30.0,
+            };
+            let mut q = QuadratureNodes {
+                t: [0.0; QUADRATURE_NODES],
+                w: [0.0; QUADRATURE_NODES],
+                v: [0.0; QUADRATURE_NODES],
+            };
+            lin.quadrature_nodes(duration, &mut q);
+            let scale = lin.v0.abs() + (lin.g0 / lambda).abs() + (lin.g1 / (lambda * lambda)).abs();
+            for k in 0..QUADRATURE_NODES {
+                let (_, v) = lin.at(q.t[k]);
+                assert!(
+                    (q.v[k] - v).abs() <= 1e-14 * scale,
+                    "lambda {lambda}, duration {duration}, node {k}: {} vs {v}",
+                    q.v[k]
+                );
+            }
+            // The weights integrate 1 and t exactly (to round-off) over the sub-step.
+            let (sw, st) = (0..QUADRATURE_NODES)
+                .fold((0.0, 0.0), |(a, b), k| (a + q.w[k], b + q.w[k] * q.t[k]));
+            assert!((sw - duration).abs() <= 1e-15 * duration);
+            assert!((st - 0.5 * duration * duration).abs() <= 1e-15 * duration * duration);
+        }
+    }
 }

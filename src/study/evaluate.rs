@@ -483,12 +483,18 @@ impl StepObserver for RealisationTally<'_> {
 fn end_pressures(pump: &Pump, st: &Stepper) -> (f64, Option<f64>) {
     let (v, a) = (st.velocity_m_s, st.acceleration_m_s2);
     let dir = st.current_direction();
-    let clamp = st.clamps_now();
-    let free = pump.chamber_pressures_pa(pump.regime_free(dir), v, a);
+    let free_regime = pump.regime_free(dir);
+    // The free chamber laws' pressures serve the clamp law and, without a leak, the output.
+    let laws = free_regime.chambers.map(|law| law.pressure_pa(v, a));
+    let clamp = st.clamps_now_at(laws);
+    let free = match pump.leak() {
+        Some(_) => pump.chamber_pressures_pa(free_regime, v, a),
+        None => laws,
+    };
     let [p1, p2] = if clamp == [false, false] {
         free
     } else {
-        pump.chamber_pressures_pa(&pump.regime(dir, clamp), v, a)
+        pump.chamber_pressures_pa(pump.regime_ref(dir, clamp), v, a)
     };
     let p_atm = pump.fluid.atmospheric_pressure_pa;
     let moving = st.mode != Mode::Stuck;
