@@ -338,12 +338,12 @@ impl<'a> Stepper<'a> {
             };
             return match self.friction {
                 None => (
-                    at_rest(Direction::Up, &up) + up.friction_force_n,
-                    at_rest(Direction::Down, &down) + down.friction_force_n,
+                    at_rest(Direction::Up, up) + up.friction_force_n,
+                    at_rest(Direction::Down, down) + down.friction_force_n,
                 ),
                 Some(_) => (
-                    at_rest(Direction::Up, &up) - held,
-                    at_rest(Direction::Down, &down) + held,
+                    at_rest(Direction::Up, up) - held,
+                    at_rest(Direction::Down, down) + held,
                 ),
             };
         }
@@ -352,8 +352,8 @@ impl<'a> Stepper<'a> {
             Some(friction) => {
                 let held = friction.breakaway_n();
                 (
-                    Pump::static_force_n(&up) - held,
-                    Pump::static_force_n(&down) + held,
+                    Pump::static_force_n(up) - held,
+                    Pump::static_force_n(down) + held,
                 )
             }
         }
