@@ -167,40 +167,62 @@ impl Linear {
         (x, v)
     }
 
-    /// The velocity after tau, given e^{lambda tau} (within rounding) as `e`: the formula of
-    /// [`Linear::at`] without its exponential.
+    /// The energy quadrature's nodes of a sub-step of `duration` (panel-major, [`GL_NODES`]
+    /// on [`GL_PANELS`] panels): their times, weights and the closed form's velocities there.
+    ///
+    /// For |lambda duration| >= 0.1 the velocity is v0 + d1 g0 + d2 g1 with
+    /// d1 = t phi1 = (e - 1) / lambda and d2 = t^2 phi2 = (d1 - t) / lambda (the recurrence of
+    /// [`phi123`] multiplied out: one division for every node), and the exponentials
+    /// e = e^{lambda t} come from four (the first panel's three nodes times powers of the
+    /// panel's). The error is a few ulp of the velocity scale g0 / lambda at every node (the
+    /// cancellation in e - 1 at the first nodes is relative to that scale), so the values are
+    /// those of [`Linear::at`] to round-off. Nearer zero the Taylor series of
+    /// [`phi12_with_exp`], without exponentials.
+    /// The nodes are written into `q` (filled in place: no copy of the arrays).
     #[inline]
-    fn velocity_with_exp(&self, tau: f64, e: f64) -> f64 {
-        let (p1, p2) = phi12_with_exp(self.lambda * tau, e);
-        self.v0 + tau * p1 * self.g0 + tau * tau * p2 * self.g1
-    }
-
-    /// The velocity at the energy quadrature's nodes of a sub-step of `duration`, node by
-    /// node (panel-major, as [`GL_NODES`] on [`GL_PANELS`] panels), handed to `visit(t, v)`.
-    /// The exponentials e^{lambda t} come from four: the three nodes' of the first panel
-    /// times powers of the panel's (round-off apart, the values of [`Linear::at`]).
-    #[inline]
-    fn for_each_node_velocity(&self, duration: f64, mut visit: impl FnMut(f64, f64, f64)) {
+    fn quadrature_nodes(&self, duration: f64, q: &mut QuadratureNodes) {
         let panel = duration / GL_PANELS as f64;
-        // Below |lambda t| = 0.1 the phi functions come from their series, without e.
-        let exp = |z: f64| {
-            if (self.lambda * duration).abs() < 0.1 {
-                1.0
-            } else {
-                z.exp()
+        for p in 0..GL_PANELS {
+            for j in 0..GL_NODES.len() {
+                let k = p * GL_NODES.len() + j;
+                q.t[k] = (p as f64 + GL_NODES[j]) * panel;
+                q.w[k] = GL_WEIGHTS[j] * panel;
             }
-        };
-        let e_panel = exp(self.lambda * panel);
-        let e_node = GL_NODES.map(|node| exp(self.lambda * node * panel));
+        }
+        if (self.lambda * duration).abs() < 0.1 {
+            for (v, &t) in q.v.iter_mut().zip(&q.t) {
+                let (p1, p2) = phi12_with_exp(self.lambda * t, 1.0);
+                *v = self.v0 + t * p1 * self.g0 + t * t * p2 * self.g1;
+            }
+            return;
+        }
+        let e_panel = (self.lambda * panel).exp();
+        let e_node = GL_NODES.map(|node| (self.lambda * node * panel).exp());
+        let inv_lambda = 1.0 / self.lambda;
         let mut e_p = 1.0;
         for p in 0..GL_PANELS {
-            for ((node, w), e) in GL_NODES.iter().zip(GL_WEIGHTS).zip(e_node) {
-                let t = (p as f64 + node) * panel;
-                visit(t, self.velocity_with_exp(t, e * e_p), w * panel);
+            for (j, e_j) in e_node.iter().enumerate() {
+                let k = p * GL_NODES.len() + j;
+                let d1 = (e_j * e_p - 1.0) * inv_lambda;
+                let d2 = (d1 - q.t[k]) * inv_lambda;
+                q.v[k] = self.v0 + d1 * self.g0 + d2 * self.g1;
             }
             e_p *= e_panel;
         }
     }
+}
+
+/// Number of nodes of the energy quadrature of a moving sub-step.
+const QUADRATURE_NODES: usize = GL_PANELS * GL_NODES.len();
+
+/// The energy quadrature's nodes of one moving sub-step (filled by [`Linear::quadrature_nodes`]).
+struct QuadratureNodes {
+    /// Times from the sub-step's start [s].
+    t: [f64; QUADRATURE_NODES],
+    /// Weights [s].
+    w: [f64; QUADRATURE_NODES],
+    /// Velocities of the closed form [m/s].
+    v: [f64; QUADRATURE_NODES],
 }
 
 impl<'a> Stepper<'a> {
@@ -303,17 +325,10 @@ impl<'a> Stepper<'a> {
     /// friction a resting piston can hold, F_c (plain Coulomb) or the breakaway F_c + F_s
     /// (Stribeck), nothing with a regularisation velocity.
     fn held_band(&self, clamped: [bool; 2]) -> (f64, f64) {
-        let (up, down) = if clamped == [false, false] {
-            (
-                *self.pump.regime_free(Direction::Up),
-                *self.pump.regime_free(Direction::Down),
-            )
-        } else {
-            (
-                self.pump.regime(Direction::Up, clamped),
-                self.pump.regime(Direction::Down, clamped),
-            )
-        };
+        let (up, down) = (
+            self.pump.regime_ref(Direction::Up, clamped),
+            self.pump.regime_ref(Direction::Down, clamped),
+        );
         if self.leak.is_some() {
             // A leaking piston holds no pressure difference at rest: p1 = p2 (docs/seals.md).
             let held = self.friction.map_or(0.0, |f| f.breakaway_n());
@@ -323,12 +338,12 @@ impl<'a> Stepper<'a> {
             };
             return match self.friction {
                 None => (
-                    at_rest(Direction::Up, &up) + up.friction_force_n,
-                    at_rest(Direction::Down, &down) + down.friction_force_n,
+                    at_rest(Direction::Up, up) + up.friction_force_n,
+                    at_rest(Direction::Down, down) + down.friction_force_n,
                 ),
                 Some(_) => (
-                    at_rest(Direction::Up, &up) - held,
-                    at_rest(Direction::Down, &down) + held,
+                    at_rest(Direction::Up, up) - held,
+                    at_rest(Direction::Down, down) + held,
                 ),
             };
         }
@@ -337,8 +352,8 @@ impl<'a> Stepper<'a> {
             Some(friction) => {
                 let held = friction.breakaway_n();
                 (
-                    Pump::static_force_n(&up) - held,
-                    Pump::static_force_n(&down) + held,
+                    Pump::static_force_n(up) - held,
+                    Pump::static_force_n(down) + held,
                 )
             }
         }
@@ -377,17 +392,20 @@ impl<'a> Stepper<'a> {
     }
 
     /// Chambers clamped in the present state (the end of the last step), by the clamp law at
-    /// its velocity and acceleration.
-    pub(crate) fn clamps_now(&self) -> [bool; 2] {
-        let moving = match self.mode {
-            Mode::Moving(_) => Some((
-                self.current_direction(),
-                self.velocity_m_s,
-                self.acceleration_m_s2,
-            )),
-            Mode::Stuck => None,
+    /// its velocity and acceleration, given the gauge pressures [p1, p2] of the free regime's
+    /// chamber laws there (the caller has them: they are not evaluated again).
+    #[inline]
+    pub(crate) fn clamps_now_at(&self, free_law_pa: [f64; 2]) -> [bool; 2] {
+        if self.pump.effects.cavitation.is_none() {
+            return [false, false];
+        }
+        let cav = match self.mode {
+            Mode::Moving(dir) => self
+                .pump
+                .cavitating_at(self.pump.regime_free(dir), free_law_pa),
+            Mode::Stuck => [false, false],
         };
-        self.clamps(moving)
+        Pump::clamp_law(cav, self.void_m3)
     }
 
     /// Advance one step with the applied force going linearly from `f_start_n` to `f_end_n`.
@@ -433,20 +451,17 @@ impl<'a> Stepper<'a> {
         report
     }
 
-    /// The fast path of [`Stepper::step`]: moving with no chamber clamped, no energy
-    /// tracking, no leak and no event in the step. It does exactly the arithmetic of the
-    /// general path, so results are the same; `None` (nothing changed) when the step needs
-    /// the general path.
+    /// The fast path of [`Stepper::step`]: moving with no chamber clamped, no leak and no
+    /// event in the step. It does exactly the arithmetic of the general path (the energy
+    /// ledger's included), so results are the same; `None` (nothing changed) when the step
+    /// needs the general path.
     #[inline]
     fn free_step(&mut self, f_start_n: f64, slope: f64) -> Option<StepReport> {
         let Mode::Moving(dir) = self.mode else {
             return None;
         };
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        if self.energy.is_some()
-            || self.leak.is_some()
-            || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false]
-        {
+        if self.leak.is_some() || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false] {
             return None;
         }
         let dt = self.dt_s;
@@ -456,6 +471,12 @@ impl<'a> Stepper<'a> {
         let sign = dir.sign();
         if !(sign * v1 > 0.0 && sign * x1 <= self.x_stop_m) {
             return None;
+        }
+        if let Some(ledger) = self.energy.as_mut() {
+            let laws = (self.pump, regime, self.damping_n_s_m);
+            accumulate_energy(ledger, laws, &lin, f_start_n, slope, dt);
+            let m = self.mass(regime);
+            self.stored_energy(m, (x0, v0), (x1, v1), 0.0);
         }
         self.position_m = x1;
         self.velocity_m_s = v1;
@@ -682,6 +703,23 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// The ledger's stored and impact terms of a moving sub-step of mass `m` from (x0, v0)
+    /// to (x1, v1) that hits a stop at `v_impact` (0 without an impact); nothing when the
+    /// ledger is off.
+    #[inline]
+    fn stored_energy(&mut self, m: f64, (x0, v0): (f64, f64), (x1, v1): (f64, f64), v_impact: f64) {
+        let (ballast, k) = (self.pump.ballast_n(), self.drive.stiffness_n_m);
+        let Some(ledger) = self.energy.as_mut() else {
+            return;
+        };
+        ledger.potential_j += ballast * (x1 - x0);
+        ledger.elastic_j += 0.5 * k * (x1 * x1 - x0 * x0);
+        ledger.kinetic_j += 0.5 * m * (v1 * v1 - v0 * v0);
+        if v_impact != 0.0 {
+            ledger.impact_j += 0.5 * m * v_impact * v_impact;
+        }
+    }
+
     /// Move in `dir` for at most `remaining`, stopping at the first event (velocity zero or an
     /// end stop). Returns the time used; updates the state, the report and the ledger.
     fn move_until_event(
@@ -694,18 +732,13 @@ impl<'a> Stepper<'a> {
     ) -> f64 {
         let s = dir.sign();
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        let owned;
         let regime: &Regime = if self.pump.effects.cavitation.is_none() {
             self.pump.regime_free(dir)
         } else {
-            // The free regime by reference (no copy) when no chamber is clamped.
-            let clamps = self.moving_clamps(dir, f_n, x0, v0);
-            let regime = if clamps == [false, false] {
-                self.pump.regime_free(dir)
-            } else {
-                owned = self.pump.regime(dir, clamps);
-                &owned
-            };
+            // Every regime by reference (no copy): the pump keeps them all.
+            let regime = self
+                .pump
+                .regime_ref(dir, self.moving_clamps(dir, f_n, x0, v0));
             self.clamped = [
                 regime.chambers[0].role == ChamberRole::Clamped,
                 regime.chambers[1].role == ChamberRole::Clamped,
@@ -735,12 +768,7 @@ impl<'a> Stepper<'a> {
             let laws = (self.pump, regime, self.damping_n_s_m);
             accumulate_energy(ledger, laws, &lin, f_n, slope, used);
         }
-        if let Some(ledger) = self.energy.as_mut() {
-            ledger.potential_j += self.pump.ballast_n() * (x_end - x0);
-            ledger.elastic_j += 0.5 * self.drive.stiffness_n_m * (x_end * x_end - x0 * x0);
-            ledger.kinetic_j += 0.5 * m * (v_end * v_end - v0 * v0);
-            ledger.impact_j += 0.5 * m * v_impact * v_impact;
-        }
+        self.stored_energy(m, (x0, v0), (x_end, v_end), v_impact);
         // Delivered volume and voids.
         let swept = (x_end - x0).abs();
         // A leaking piston delivers what it sweeps less what leaks past it.
@@ -872,7 +900,10 @@ fn integrate_leak(
 }
 
 /// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form,
-/// the nodes' exponentials from [`Linear::for_each_node_velocity`]).
+/// at the nodes of [`Linear::quadrature_nodes`]). The quadrature sums the weighted powers of
+/// the velocity once (`sum w v`, `sum w t v`, `sum w v^2`, `sum w v^2 |v|`, each in four
+/// interleaved partial sums so that the loop vectorises) and each force's coefficient
+/// multiplies its sum: the same integrals as node by node, to round-off.
 fn accumulate_energy(
     ledger: &mut EnergyLedger,
     (pump, regime, damping): (&Pump, &Regime, f64),
@@ -881,12 +912,84 @@ fn accumulate_energy(
     slope: f64,
     duration: f64,
 ) {
-    lin.for_each_node_velocity(duration, |t, v, wt| {
-        ledger.applied_work_j += (f_n + slope * t) * v * wt;
-        ledger.viscous_j += damping * v * v * wt;
-        ledger.orifice_j += regime.gamma_n_s2_m2 * v * v * v.abs() * wt;
-        ledger.head_work_j -= regime.head_force_n * v * wt;
-        ledger.cracking_j -= regime.crack_force_n * v * wt;
-        ledger.friction_j -= pump.friction_force_n(regime, v) * v * wt;
-    });
+    let mut q = QuadratureNodes {
+        t: [0.0; QUADRATURE_NODES],
+        w: [0.0; QUADRATURE_NODES],
+        v: [0.0; QUADRATURE_NODES],
+    };
+    lin.quadrature_nodes(duration, &mut q);
+    let mut acc = [[0.0; 4]; 4];
+    for k in 0..QUADRATURE_NODES {
+        let (v, lane) = (q.v[k], k % 4);
+        let wv = q.w[k] * v;
+        acc[0][lane] += wv;
+        acc[1][lane] += q.t[k] * wv;
+        acc[2][lane] += wv * v;
+        acc[3][lane] += wv * v * v.abs();
+    }
+    let [s_v, s_tv, s_vv, s_v3] = acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]));
+    ledger.applied_work_j += f_n * s_v + slope * s_tv;
+    ledger.viscous_j += damping * s_vv;
+    ledger.orifice_j += regime.gamma_n_s2_m2 * s_v3;
+    ledger.head_work_j -= regime.head_force_n * s_v;
+    ledger.cracking_j -= regime.crack_force_n * s_v;
+    ledger.friction_j += match pump.velocity_friction() {
+        // A Stribeck or regularised law, node by node.
+        Some(f) => {
+            let sign = regime.direction.sign();
+            (0..QUADRATURE_NODES)
+                .map(|k| f.force_at(sign, q.v[k]) * q.w[k] * q.v[k])
+                .sum::<f64>()
+        }
+        // Plain Coulomb friction (or none): the regime's constant, against the motion.
+        None => -regime.friction_force_n * s_v,
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Linear, QuadratureNodes, QUADRATURE_NODES};
+
+    /// The quadrature's node velocities (one division, exponentials from four) are the closed
+    /// form's of [`Linear::at`] to round-off of the velocity scale, on both sides of the
+    /// series switch and on the stiff side.
+    #[test]
+    fn quadrature_node_velocities_match_the_closed_form() {
+        for &(lambda, duration) in &[
+            (-8.0, 0.05),
+            (-1.9, 0.05),
+            (-870.0, 0.05),
+            (-870.0, 1e-4),
+            (-0.5, 0.05),
+            (3.0, 0.05),
+        ] {
+            let lin = Linear {
+                x0: 0.01,
+                v0: 0.2,
+                lambda,
+                g0: 4.0,
+                g1: -30.0,
+            };
+            let mut q = QuadratureNodes {
+                t: [0.0; QUADRATURE_NODES],
+                w: [0.0; QUADRATURE_NODES],
+                v: [0.0; QUADRATURE_NODES],
+            };
+            lin.quadrature_nodes(duration, &mut q);
+            let scale = lin.v0.abs() + (lin.g0 / lambda).abs() + (lin.g1 / (lambda * lambda)).abs();
+            for k in 0..QUADRATURE_NODES {
+                let (_, v) = lin.at(q.t[k]);
+                assert!(
+                    (q.v[k] - v).abs() <= 1e-14 * scale,
+                    "lambda {lambda}, duration {duration}, node {k}: {} vs {v}",
+                    q.v[k]
+                );
+            }
+            // The weights integrate 1 and t exactly (to round-off) over the sub-step.
+            let (sw, st) = (0..QUADRATURE_NODES)
+                .fold((0.0, 0.0), |(a, b), k| (a + q.w[k], b + q.w[k] * q.t[k]));
+            assert!((sw - duration).abs() <= 1e-15 * duration);
+            assert!((st - 0.5 * duration * duration).abs() <= 1e-15 * duration * duration);
+        }
+    }
 }
