@@ -103,7 +103,7 @@ impl Search<'_> {
         if tie {
             ctx.fixed[Param::Damping.index()] = Some(self.damping(h));
         }
-        ctx
+        ctx.fresh_cache()
     }
 
     /// How many standard errors the damping `fit` found (the leak at `h` taken off) is from
@@ -300,7 +300,7 @@ fn without_excluded(mut ctx: Context) -> Context {
             ctx.known.push(e);
         }
     }
-    ctx
+    ctx.fresh_cache()
 }
 
 /// The selection of a clearance campaign (see the module doc): the leak-only search with the

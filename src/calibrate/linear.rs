@@ -52,7 +52,8 @@ pub struct Context {
     /// Library effects given in the campaign's `[effects]` (not candidates).
     pub known: Vec<LibraryEffect>,
     /// The base statistics with every column, kept between the fits of this context
-    /// ([`shared_free_stats`]); `None` for a context fitted once (a run-to-run refit's).
+    /// ([`shared_free_stats`]); `None` for a context fitted once (a run-to-run refit's). A
+    /// context whose data or known effects change takes a new one ([`Context::fresh_cache`]).
     pub(crate) base_cache: Option<Arc<BaseCache>>,
 }
 
@@ -134,6 +135,13 @@ impl Context {
             known,
             base_cache: Some(Arc::default()),
         }
+    }
+
+    /// This context with an empty cache of base statistics: for a copy whose channels or
+    /// known effects were changed (the cached sums are of the data they were made from).
+    pub(crate) fn fresh_cache(mut self) -> Context {
+        self.base_cache = self.base_cache.map(|_| Arc::default());
+        self
     }
 
     /// This context with run `r` alone (the other runs are not copied).
