@@ -49,6 +49,9 @@ use std::path::Path;
 /// The range h is searched in [m]: 2 um up to 1 mm (or [`MAX_SEARCH_OVER_BORE`] of the bore,
 /// whichever is smaller), on a logarithmic grid of [`GRID`] points.
 pub const CLEARANCE_SEARCH_M: (f64, f64) = (2e-6, 1e-3);
+
+/// A fitted gap within this factor of an end of the search range is at the limit (flagged).
+const SEARCH_LIMIT_FACTOR: f64 = 1.02;
 /// The largest clearance searched as a share of the bore (the pump's own limit, h << D).
 const MAX_SEARCH_OVER_BORE: f64 = 0.05;
 const GRID: usize = 24;
@@ -386,7 +389,10 @@ fn estimates(
         (se, leak, force, z),
         (c, c_se),
         (reynolds, LAMINAR_GAP_REYNOLDS),
-        EXCLUDED.iter().map(|e| e.name().to_string()).collect(),
+        (
+            EXCLUDED.iter().map(|e| e.name().to_string()).collect(),
+            (10f64.powf(s.range_log.0), 10f64.powf(s.range_log.1)),
+        ),
     )
 }
 
@@ -423,6 +429,14 @@ pub(crate) fn findings(fit: &ClearanceFit) -> Vec<Finding> {
             z,
         });
     }
+    let (lo, hi) = fit.search_range_m;
+    let at_limit = |h: f64| h <= lo * SEARCH_LIMIT_FACTOR || h >= hi / SEARCH_LIMIT_FACTOR;
+    if at_limit(fit.clearance_m) || at_limit(fit.leak_estimate.clearance_m) {
+        out.push(Finding::ClearanceAtSearchLimit {
+            clearance_m: fit.clearance_m,
+            range_m: fit.search_range_m,
+        });
+    }
     if !fit.laminar {
         out.push(Finding::GapNotLaminar {
             reynolds: fit.max_gap_reynolds,
@@ -430,4 +444,51 @@ pub(crate) fn findings(fit: &ClearanceFit) -> Vec<Finding> {
         });
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pump::seal::RodSeal;
+
+    /// A clearance fit at gap `h` (and its leak estimate at `h`) searched on 2 um .. 1 mm.
+    fn fit_at(h: f64) -> ClearanceFit {
+        let seal = ClearanceSeal {
+            clearance_m: h,
+            length_m: 0.05,
+            eccentricity: 0.0,
+            viscosity_pa_s: 1.0e-3,
+            rod: RodSeal::default(),
+        };
+        let leak = ClearanceEstimate {
+            clearance_m: h,
+            clearance_se_m: Some(0.01 * h),
+        };
+        ClearanceFit::new(
+            (seal, 0.1, 0.03),
+            (Some(0.01 * h), leak, None, None),
+            (1.0, 1.0),
+            (100.0, LAMINAR_GAP_REYNOLDS),
+            (Vec::new(), CLEARANCE_SEARCH_M),
+        )
+    }
+
+    fn at_limit(fit: &ClearanceFit) -> bool {
+        findings(fit)
+            .iter()
+            .any(|f| matches!(f, Finding::ClearanceAtSearchLimit { .. }))
+    }
+
+    #[test]
+    fn a_gap_at_either_end_of_its_search_is_flagged_and_one_inside_is_not() {
+        assert!(at_limit(&fit_at(CLEARANCE_SEARCH_M.1)));
+        assert!(at_limit(&fit_at(CLEARANCE_SEARCH_M.0)));
+        assert!(!at_limit(&fit_at(1e-4)));
+        assert!(!at_limit(&fit_at(1.05 * CLEARANCE_SEARCH_M.0)));
+        let text = findings(&fit_at(CLEARANCE_SEARCH_M.1))[0].to_string();
+        assert!(
+            text.contains("1000.000 um") && text.contains("bound"),
+            "{text}"
+        );
+    }
 }

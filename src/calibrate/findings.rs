@@ -77,6 +77,12 @@ pub enum Finding {
     },
     /// A clearance seal's gap flow above the laminar Reynolds number.
     GapNotLaminar { reynolds: f64, limit: f64 },
+    /// A clearance seal's fitted gap h (m) at an end of its search range (m): the data want a
+    /// gap the search does not reach, so h is a bound, not an estimate.
+    ClearanceAtSearchLimit {
+        clearance_m: f64,
+        range_m: (f64, f64),
+    },
 }
 
 impl fmt::Display for Finding {
@@ -119,6 +125,16 @@ impl fmt::Display for Finding {
             Finding::GapNotLaminar { reynolds, limit } => write!(
                 f,
                 "clearance seal: the gap Reynolds number reaches {reynolds:.0}, above the laminar limit {limit}: the Couette and Poiseuille laws do not hold there"
+            ),
+            Finding::ClearanceAtSearchLimit {
+                clearance_m,
+                range_m,
+            } => write!(
+                f,
+                "clearance seal: the fitted gap h = {:.3} um is at an end of the search range {:.3} .. {:.3} um: it is a bound, not an estimate (a leak or damping the annulus law cannot give)",
+                1e6 * clearance_m,
+                1e6 * range_m.0,
+                1e6 * range_m.1
             ),
         }
     }

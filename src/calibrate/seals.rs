@@ -273,6 +273,10 @@ pub struct ClearanceFit {
     /// Library effects not tried: the leaking chamber law has no fluid inertia and no
     /// cavitation.
     pub excluded_effects: Vec<String>,
+    /// The range h was searched on [m] (`CLEARANCE_SEARCH_M`, the upper end at most
+    /// `MAX_SEARCH_OVER_BORE` x the bore); a fitted h at either end is flagged.
+    #[serde(default)]
+    pub search_range_m: (f64, f64),
 }
 
 impl ClearanceFit {
@@ -289,7 +293,7 @@ impl ClearanceFit {
         ),
         (c, c_se): (f64, f64),
         (reynolds, limit): (f64, f64),
-        excluded_effects: Vec<String>,
+        (excluded_effects, search_range_m): (Vec<String>, (f64, f64)),
     ) -> Self {
         let total = Seal::Clearance(seal).damping_n_s_m(d_m, d_rod_m);
         ClearanceFit {
@@ -321,6 +325,7 @@ impl ClearanceFit {
             rod_friction_n_m: 0.0,
             rod_friction_se: 0.0,
             excluded_effects,
+            search_range_m,
         }
     }
 
