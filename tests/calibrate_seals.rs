@@ -181,6 +181,13 @@ fn without_a_ratio_the_rings_share_one_coefficient_per_metre() {
     assert_eq!(r.piston_friction_n_m, 0.0);
 }
 
+/// The pump fragment `calibrate --write-pump` writes for `cal`, written into `dir`.
+fn written_pump(cal: &wavepump::calibrate::CalibrationRun, dir: &tempfile::TempDir) -> String {
+    let out = dir.path().join("pump.toml");
+    cal.write_pump(&out).unwrap();
+    std::fs::read_to_string(&out).unwrap()
+}
+
 /// The written pump as a case: the fragment with a heads header and a drive.
 fn case_with(dir: &tempfile::TempDir, fragment: &str, name: &str) -> wavepump::config::Case {
     let text = format!(
@@ -195,9 +202,7 @@ fn the_written_pump_scales_its_seals_by_circumference() {
     let path = write_campaign(dir.path(), &campaign(truth(), 5)).unwrap();
     let cal = calibrate_file(&path, false).unwrap();
     let r = cal.report().seal.unwrap();
-    let out = dir.path().join("pump.toml");
-    cal.write_pump(&out).unwrap();
-    let fragment = std::fs::read_to_string(&out).unwrap();
+    let fragment = written_pump(&cal, &dir);
     assert!(fragment.contains("[pump.seal]") && fragment.contains("kind = \"rings\""));
     let lab = case_with(&dir, &fragment, "lab");
     let p = lab.pump.params.clone();
@@ -373,9 +378,7 @@ fn the_clearance_is_recovered_from_the_damping_and_the_leak() {
 fn the_written_clearance_pump_reproduces_the_damping_and_the_leak() {
     let dir = tempfile::tempdir().unwrap();
     let (cal, c) = clearance_of(&clearance_campaign(dir.path(), 8, 0.0));
-    let out = dir.path().join("pump.toml");
-    cal.write_pump(&out).unwrap();
-    let fragment = std::fs::read_to_string(&out).unwrap();
+    let fragment = written_pump(&cal, &dir);
     assert!(fragment.contains("kind = \"clearance\""), "{fragment}");
     let lab = case_with(&dir, &fragment, "lab");
     let p = lab.pump.params.clone();

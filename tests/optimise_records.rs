@@ -329,29 +329,10 @@ volume_needed_max_m3 = 5400.0
 fn soft_availability_optimum_is_the_closed_form_for_both_solvers() {
     // Half the records at 2 (always met), half at 0.8 (D / D0)^2; q_min = 1 and smoothing
     // 0.1: availability 0.75 needs S(t) = 0.5 on the low half, t = 0.5, q = 1.05.
-    let c: Vec<f64> = (0..20)
-        .map(|i| if i % 2 == 0 { 2.0 } else { 0.8 })
-        .collect();
-    let tank = TankSettings {
-        volume_m3: 0.0,
-        demand_m3_s: 1.0,
-    };
-    let table = r#"
-[optimise]
-objective = "minimise_swept_volume"
-[optimise.variables.piston_diameter_m]
-min = 0.03
-max = 0.1
-start = 0.09
-[optimise.constraints.availability]
-min = 0.75
-smoothing = 0.1
-[optimise.solver]
-particles = 8
-swarm_iterations = 10
-polish_iterations = 60
-"#;
-    let problem = scaled_problem(c, tank, table);
+    let (c, tank, table) = half_met_table(
+        "[optimise.solver]\nparticles = 8\nswarm_iterations = 10\npolish_iterations = 60\n",
+    );
+    let problem = scaled_problem(c, tank, &table);
     let d_star = 0.0635 * (1.05f64 / 0.8).sqrt();
     let sqp = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
     assert!(
