@@ -14,6 +14,7 @@ use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
 use super::linear::shared_free_stats;
 use super::linear::Problem;
 use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
+use super::linear::{chi2_at_with, ClampSweep};
 pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
 use super::model::{
     pump_for, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
@@ -404,6 +405,8 @@ fn search_release(
     // same there (computed once).
     let floor = lowest_filling_pressure(ctx, theta_ref, inner.shape);
     let plateau = std::cell::OnceCell::new();
+    // Each trial integrates the chamber states only where they can clamp (the same states).
+    let sweep = ClampSweep::new(ctx, theta_ref, inner.shape, vp);
     let at = |p: f64| {
         let inner = Inner {
             cav: Some(Cavitation {
@@ -412,7 +415,7 @@ fn search_release(
             }),
             ..inner
         };
-        chi2_at(ctx, prob, inner, theta_ref)
+        chi2_at_with(ctx, prob, inner, theta_ref, Some(&sweep))
     };
     let f = |p: f64| {
         if p <= floor {

@@ -5,12 +5,13 @@
 //! ([`super::trials`]) are built on it.
 
 use super::campaign::{Campaign, Channel, RunData};
+use super::clamp_blocks::ClampBlocks;
 use super::floor::flat_floor_pa;
 use super::free_rows::attach_free_rows;
 use super::library::LibraryEffect;
 use super::model::{
-    prepare, row_at, row_of, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun,
-    RunState, Split, FOLDS, NCH, NP,
+    clamp_blocks_for, prepare, row_at, row_of, row_of_block, run_state, run_state_with,
+    FrictionShape, HoseLaw, Param, PreparedRun, RunState, Split, FOLDS, NCH, NP,
 };
 use super::qp::solve_bounded_ls;
 use super::stats::{noise_sigma, rms};
@@ -657,9 +658,21 @@ pub(crate) type Problem<'a> = (&'a [Status; NP], Option<&'a Base>);
 
 pub(crate) fn linear(
     ctx: &Context,
+    prob: Problem,
+    theta_ref: &[f64; NP],
+    inner: Inner,
+) -> Result<Linear> {
+    linear_with(ctx, prob, theta_ref, inner, None)
+}
+
+/// [`linear`], a release-pressure trial's chamber states integrated only where they can clamp
+/// when `sweep` (its sweep's [`ClampSweep`]) is given and holds for them: the same result.
+pub(crate) fn linear_with(
+    ctx: &Context,
     (status, base): Problem,
     theta_ref: &[f64; NP],
     inner: Inner,
+    sweep: Option<&ClampSweep>,
 ) -> Result<Linear> {
     let Inner {
         cav,
@@ -671,8 +684,11 @@ pub(crate) fn linear(
     let states: Vec<RunState> = ctx
         .runs
         .par_iter()
-        .map(|r| {
-            let mut st = run_state(r, &ctx.base, &ctx.fluid, theta_ref, (cav, shape), tau);
+        .enumerate()
+        .map(|(k, r)| {
+            let blocks = sweep.and_then(|s| s.run(k, theta_ref, (cav, shape)));
+            let with = (&ctx.base, &ctx.fluid);
+            let mut st = run_state_with(r, with, theta_ref, (cav, shape), tau, blocks);
             st.hose = hose;
             let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
             st.set_clamped(r, &changes, tau);
@@ -747,9 +763,62 @@ pub(crate) struct Inner {
     pub(crate) hose: HoseLaw,
 }
 
+/// Every run's [`ClampBlocks`] for one sweep of release-pressure trials at coefficients
+/// `theta`, friction shape `shape` and void persistence `vp`, what their chamber states depend
+/// on besides the release pressure ([`linear_with`]).
+#[derive(Debug, Clone)]
+pub(crate) struct ClampSweep {
+    theta: [f64; NP],
+    shape: FrictionShape,
+    vp: f64,
+    runs: Vec<ClampBlocks>,
+}
+
+impl ClampSweep {
+    pub(crate) fn new(ctx: &Context, theta: &[f64; NP], shape: FrictionShape, vp: f64) -> Self {
+        let with = (&ctx.base, &ctx.fluid);
+        let runs = ctx
+            .runs
+            .par_iter()
+            .map(|r| clamp_blocks_for(r, with, theta, shape, vp))
+            .collect();
+        ClampSweep {
+            theta: *theta,
+            shape,
+            vp,
+            runs,
+        }
+    }
+
+    /// Run `k`'s blocks when they hold for the states at `theta`, `cavitation` and `shape`
+    /// (the sweep's coefficients, shape and void persistence); `None` otherwise.
+    fn run(
+        &self,
+        k: usize,
+        theta: &[f64; NP],
+        (cavitation, shape): (Option<Cavitation>, FrictionShape),
+    ) -> Option<&ClampBlocks> {
+        let bits = |t: &[f64; NP]| t.map(f64::to_bits);
+        let same = bits(&self.theta) == bits(theta) && shape == self.shape;
+        let limit = cavitation.is_some_and(|c| c.void_persistence == self.vp);
+        (same && limit).then(|| &self.runs[k])
+    }
+}
+
 /// Training chi^2 of the linear fit at given inner parameters (infinite if the QP fails).
 pub(crate) fn chi2_at(ctx: &Context, prob: Problem, inner: Inner, tr: &[f64; NP]) -> f64 {
-    match linear(ctx, prob, tr, inner) {
+    chi2_at_with(ctx, prob, inner, tr, None)
+}
+
+/// [`chi2_at`] through [`linear_with`] (a release trial of the sweep `sweep`).
+pub(crate) fn chi2_at_with(
+    ctx: &Context,
+    prob: Problem,
+    inner: Inner,
+    tr: &[f64; NP],
+    sweep: Option<&ClampSweep>,
+) -> f64 {
+    match linear_with(ctx, prob, tr, inner, sweep) {
         Ok(l) => l.total.chi2(&l.x),
         Err(_) => f64::INFINITY,
     }

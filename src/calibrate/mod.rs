@@ -3,6 +3,7 @@
 
 pub mod blocks;
 pub mod campaign;
+mod clamp_blocks;
 pub mod clearance;
 pub mod document;
 pub mod findings;

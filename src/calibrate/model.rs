@@ -12,6 +12,7 @@
 //! are inner nonlinear parameters (they change the chamber states, not the columns).
 
 use super::campaign::{Channel, RunData};
+use super::clamp_blocks::ClampBlocks;
 use super::kinematics::{fit_motion, MotionFit};
 use crate::pump::prescribed::{
     chamber_block_states, chamber_states, chamber_states_at, BlockState, Kinematics,
@@ -553,6 +554,20 @@ pub fn run_state(
     (cavitation, shape): (Option<Cavitation>, FrictionShape),
     tau_s: Option<f64>,
 ) -> RunState {
+    let inner = (cavitation, shape);
+    run_state_with(run, (base, fluid), theta, inner, tau_s, None)
+}
+
+/// [`run_state`], the chamber states of a release-pressure trial integrated only where they
+/// can clamp when `blocks` (the sweep's, [`ClampBlocks`]) are given: bit for bit the same.
+pub(crate) fn run_state_with(
+    run: &PreparedRun,
+    (base, fluid): (&PumpParams, &FluidParams),
+    theta: &[f64; NP],
+    (cavitation, shape): (Option<Cavitation>, FrictionShape),
+    tau_s: Option<f64>,
+    blocks: Option<&ClampBlocks>,
+) -> RunState {
     let n = run.data.time_s.len();
     let pump = pump_for(base, fluid, run.data.heads, theta, (cavitation, shape));
     // Voids carry state between instants only when they persist; without (gaseous limit) a
@@ -561,17 +576,15 @@ pub fn run_state(
     if voids && run.data.rows_per_sample > 1 {
         return block_run_state(run, pump, (base, fluid), (cavitation, shape), tau_s);
     }
-    let (clamped, flow): (Vec<[bool; 2]>, Vec<f64>) = if voids {
-        chamber_states_at(&pump, &run.fine_motion, &run.fine_at_sample)
-            .into_iter()
-            .map(|s| (s.clamped, s.delivered_m3_s))
-            .unzip()
-    } else {
-        chamber_states(&pump, &run.sample_motion)
-            .into_iter()
-            .map(|s| (s.clamped, s.delivered_m3_s))
-            .unzip()
+    let states = match (blocks, cavitation) {
+        (Some(b), Some(c)) => b.states(&pump, states_motion(run, voids), c.release_pressure_pa),
+        _ if voids => chamber_states_at(&pump, &run.fine_motion, &run.fine_at_sample),
+        _ => chamber_states(&pump, &run.sample_motion),
     };
+    let (clamped, flow): (Vec<[bool; 2]>, Vec<f64>) = states
+        .into_iter()
+        .map(|s| (s.clamped, s.delivered_m3_s))
+        .unzip();
     let lagged = first_order_lag(&run.data.time_s, &flow, tau_s.unwrap_or(0.0));
     let ambiguous = (0..n)
         .map(|i| {
@@ -590,6 +603,37 @@ pub fn run_state(
         basis: Basis::new(base, fluid, run.data.heads, (cavitation, shape)),
         hose: HoseLaw::default(),
     }
+}
+
+/// The motion a run's chamber states are integrated on and the instants of its samples in it
+/// (`None`: every instant): the sub-steps with persistent voids, the samples without.
+fn states_motion(run: &PreparedRun, voids: bool) -> (&[Kinematics], Option<&[usize]>) {
+    if voids {
+        (&run.fine_motion, Some(&run.fine_at_sample))
+    } else {
+        (&run.sample_motion, None)
+    }
+}
+
+/// The [`ClampBlocks`] of `run` for the release trials at coefficients `theta`, friction shape
+/// `shape` and void persistence `vp` (see [`run_state_with`]).
+pub(crate) fn clamp_blocks_for(
+    run: &PreparedRun,
+    (base, fluid): (&PumpParams, &FluidParams),
+    theta: &[f64; NP],
+    shape: FrictionShape,
+    vp: f64,
+) -> ClampBlocks {
+    let heads = run.data.heads;
+    let plain = pump_for(base, fluid, heads, theta, (None, shape));
+    let with_release = |p: f64| {
+        let cav = Cavitation {
+            release_pressure_pa: p,
+            void_persistence: vp,
+        };
+        pump_for(base, fluid, heads, theta, (Some(cav), shape))
+    };
+    ClampBlocks::new(&plain, with_release, states_motion(run, vp > 0.0))
 }
 
 /// [`run_state`] of a run fitted on block means, with persistent voids: the states as block
@@ -927,6 +971,59 @@ mod tests {
         assert!(
             clamped_seen[1] && clamped_seen[2],
             "cavitation never clamped a chamber"
+        );
+    }
+
+    /// A release trial's chamber states integrated only where they can clamp
+    /// ([`ClampBlocks`]) are the states integrated on the whole motion bit for bit: vaporous,
+    /// gaseous and a partly persistent void, release pressures from one that clamps nothing to
+    /// 0.95 atm, states, delivered and lagged flows and the ambiguous samples.
+    #[test]
+    fn skipped_release_trials_give_the_full_states_bit_for_bit() {
+        let (base, fluid, heads) = nrc_lab();
+        // Four cycles on a 1 ms grid, a sample every 8th instant (the sub-steps between).
+        let k: Vec<Kinematics> = (0..12000)
+            .map(|i| sinusoid(0.24, 3.0, 0.0, i as f64 * 1e-3))
+            .collect();
+        let at: Vec<usize> = (0..k.len()).step_by(8).collect();
+        let centre: Vec<Kinematics> = at.iter().map(|&i| k[i]).collect();
+        let mut run = prepare(sinusoid_run(&centre, heads, 1), &fluid);
+        run.velocity_m_s = centre.iter().map(|k| k.velocity_m_s).collect();
+        run.acceleration_m_s2 = centre.iter().map(|k| k.acceleration_m_s2).collect();
+        run.fine_motion = k;
+        run.fine_at_sample = at;
+        run.sample_motion = centre;
+        let theta = theta_for_mask(1 | 2);
+        let shape = FrictionShape::default();
+        let bits = |st: &RunState| {
+            let f = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (
+                st.clamped.clone(),
+                st.ambiguous.clone(),
+                f(&st.flow_true),
+                f(&st.flow_lagged),
+            )
+        };
+        let mut partly = 0;
+        for vp in [1.0, 0.0, 0.5] {
+            let blocks = clamp_blocks_for(&run, (&base, &fluid), &theta, shape, vp);
+            for p in (0..=24).map(|j| 2_000.0 + 4_000.0 * j as f64) {
+                let cav = Some(Cavitation {
+                    release_pressure_pa: p,
+                    void_persistence: vp,
+                });
+                let tau = Some(0.05);
+                let want = run_state(&run, &base, &fluid, &theta, (cav, shape), tau);
+                let with = (&base, &fluid);
+                let got = run_state_with(&run, with, &theta, (cav, shape), tau, Some(&blocks));
+                assert_eq!(bits(&got), bits(&want), "persistence {vp} at {p} Pa");
+                let n = want.clamped.iter().filter(|c| c[0] || c[1]).count();
+                partly += usize::from(n > 0 && n < want.clamped.len() / 2);
+            }
+        }
+        assert!(
+            partly >= 10,
+            "too few trials clamp part of the run: {partly}"
         );
     }
 
