@@ -846,20 +846,17 @@ fn inner_standard_errors(
         out.tau_se_s = curvature_se(&f, t.max(h), h);
     }
     if let (Some(_), Some(c)) = (searched.persistence, inner.cav) {
+        let sweep = ClampSweep::new(ctx, theta_ref, inner.shape, c.void_persistence);
         let f = |x: f64| {
             let cav = Cavitation {
                 release_pressure_pa: x,
                 ..c
             };
-            chi2_at(
-                ctx,
-                prob,
-                Inner {
-                    cav: Some(cav),
-                    ..inner
-                },
-                theta_ref,
-            )
+            let inner = Inner {
+                cav: Some(cav),
+                ..inner
+            };
+            chi2_at_with(ctx, prob, inner, theta_ref, Some(&sweep))
         };
         let p = c.release_pressure_pa;
         out.release_se_pa = curvature_se(&f, p, 0.01 * p.max(100.0));

@@ -771,7 +771,7 @@ pub(crate) struct ClampSweep {
     theta: [f64; NP],
     shape: FrictionShape,
     vp: f64,
-    runs: Vec<ClampBlocks>,
+    runs: Vec<Option<ClampBlocks>>,
 }
 
 impl ClampSweep {
@@ -801,7 +801,7 @@ impl ClampSweep {
         let bits = |t: &[f64; NP]| t.map(f64::to_bits);
         let same = bits(&self.theta) == bits(theta) && shape == self.shape;
         let limit = cavitation.is_some_and(|c| c.void_persistence == self.vp);
-        (same && limit).then(|| &self.runs[k])
+        self.runs[k].as_ref().filter(|_| same && limit)
     }
 }
 

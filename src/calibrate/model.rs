@@ -616,14 +616,18 @@ fn states_motion(run: &PreparedRun, voids: bool) -> (&[Kinematics], Option<&[usi
 }
 
 /// The [`ClampBlocks`] of `run` for the release trials at coefficients `theta`, friction shape
-/// `shape` and void persistence `vp` (see [`run_state_with`]).
+/// `shape` and void persistence `vp` (see [`run_state_with`]); `None` for a run fitted on block
+/// means with persistent voids (its states are block means, [`chamber_block_states`]).
 pub(crate) fn clamp_blocks_for(
     run: &PreparedRun,
     (base, fluid): (&PumpParams, &FluidParams),
     theta: &[f64; NP],
     shape: FrictionShape,
     vp: f64,
-) -> ClampBlocks {
+) -> Option<ClampBlocks> {
+    if vp > 0.0 && run.data.rows_per_sample > 1 {
+        return None;
+    }
     let heads = run.data.heads;
     let plain = pump_for(base, fluid, heads, theta, (None, shape));
     let with_release = |p: f64| {
@@ -633,7 +637,11 @@ pub(crate) fn clamp_blocks_for(
         };
         pump_for(base, fluid, heads, theta, (Some(cav), shape))
     };
-    ClampBlocks::new(&plain, with_release, states_motion(run, vp > 0.0))
+    Some(ClampBlocks::new(
+        &plain,
+        with_release,
+        states_motion(run, vp > 0.0),
+    ))
 }
 
 /// [`run_state`] of a run fitted on block means, with persistent voids: the states as block
@@ -1006,7 +1014,7 @@ mod tests {
         };
         let mut partly = 0;
         for vp in [1.0, 0.0, 0.5] {
-            let blocks = clamp_blocks_for(&run, (&base, &fluid), &theta, shape, vp);
+            let blocks = clamp_blocks_for(&run, (&base, &fluid), &theta, shape, vp).unwrap();
             for p in (0..=24).map(|j| 2_000.0 + 4_000.0 * j as f64) {
                 let cav = Some(Cavitation {
                     release_pressure_pa: p,

@@ -25,6 +25,7 @@ use crate::pump::seal::Seal;
 use crate::pump::{Effects, PumpParams};
 use crate::report::{ensure_dir, write_atomic, write_json_atomic};
 use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
+use rayon::prelude::*;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -785,8 +786,11 @@ impl CalibrationRun {
         let report = self.report();
         write_json_atomic(&dir.join("calibration.json"), &report)?;
         write_atomic(&dir.join("calibration.md"), self.markdown().as_bytes())?;
-        let force_plots = self.force_plots(dir)?;
-        self.residual_phase_plot(dir)?;
+        // The plots are independent files: drawn at the same time.
+        let (force_plots, phase) =
+            rayon::join(|| self.force_plots(dir), || self.residual_phase_plot(dir));
+        let force_plots = force_plots?;
+        phase?;
         super::page::write_calibration_page(
             &report,
             &force_plots,
@@ -836,11 +840,17 @@ impl CalibrationRun {
                 log_x: false,
                 y_from_zero: false,
             };
-            line_plot(&dir.join(format!("force_{safe}")), &spec)
-                .map_err(|e| Error::model("plot", e.to_string()))?;
-            force_plots.push((run.data.name.clone(), format!("force_{safe}")));
+            force_plots.push((run.data.name.clone(), format!("force_{safe}"), spec));
         }
-        Ok(force_plots)
+        // Drawn in parallel: each plot is its own files (the folder's manifest is sorted).
+        let drawn: Vec<_> = force_plots
+            .par_iter()
+            .map(|(_, stem, spec)| line_plot(&dir.join(stem), spec))
+            .collect();
+        for d in drawn {
+            d.map_err(|e| Error::model("plot", e.to_string()))?;
+        }
+        Ok(force_plots.into_iter().map(|(n, s, _)| (n, s)).collect())
     }
 
     /// The `residual_phase` plot: the force residual against phase, baseline and final.
