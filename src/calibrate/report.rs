@@ -28,6 +28,7 @@ use crate::report::{line_plot, LinePlot, Series, SeriesStyle};
 use rayon::prelude::*;
 use serde_json::Value;
 use std::collections::BTreeMap;
+use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -853,37 +854,53 @@ impl CalibrationRun {
         Ok(force_plots.into_iter().map(|(n, s, _)| (n, s)).collect())
     }
 
-    /// The `residual_phase` plot: the force residual against phase, baseline and final.
+    /// The `residual_phase` plot: the force residual against phase, baseline and final, as the
+    /// mean and the mean +- one standard deviation in [`PLOT_PHASE_BINS`] phase bins (a point
+    /// per sample would be hundreds of thousands of SVG circles). Samples in the reversal band
+    /// are left out, as in the fit: their bins are gaps in the lines.
     fn residual_phase_plot(&self, dir: &Path) -> Result<()> {
         let s = &self.selection;
-        let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
-        for (label, fit) in [("baseline", &s.baseline), ("final", &s.final_fit)] {
-            let (mut ph, mut rr) = (Vec::new(), Vec::new());
-            for r in 0..self.ctx.runs.len() {
-                if let Some(res) = fit.residual(&self.ctx, r, Channel::Force) {
-                    for (i, v) in res.iter().enumerate() {
-                        if !self.ctx.runs[r].near_reversal[i] {
-                            ph.push(self.ctx.runs[r].phase_rad[i]);
-                            rr.push(*v);
-                        }
+        let x: Vec<f64> = (0..PLOT_PHASE_BINS)
+            .map(|k| (k as f64 + 0.5) * 2.0 * PI / PLOT_PHASE_BINS as f64)
+            .collect();
+        let mut series = Vec::new();
+        for (label, fit, style) in [
+            ("baseline", &s.baseline, SeriesStyle::Dashed),
+            ("final", &s.final_fit, SeriesStyle::Line),
+        ] {
+            let mut bins = vec![PhaseBin::default(); PLOT_PHASE_BINS];
+            for (r, run) in self.ctx.runs.iter().enumerate() {
+                let Some(res) = fit.residual(&self.ctx, r, Channel::Force) else {
+                    continue;
+                };
+                for (i, v) in res.iter().enumerate() {
+                    if !run.near_reversal[i] {
+                        let k = (run.phase_rad[i] / (2.0 * PI) * PLOT_PHASE_BINS as f64).floor();
+                        bins[(k as usize) % PLOT_PHASE_BINS].add(*v);
                     }
                 }
             }
-            series.push((label.into(), ph, rr));
+            let (mean, sd): (Vec<f64>, Vec<f64>) = bins.iter().map(PhaseBin::mean_sd).unzip();
+            let shifted = |sign: f64| -> Vec<f64> {
+                mean.iter().zip(&sd).map(|(m, d)| m + sign * d).collect()
+            };
+            series.push(
+                Series::line(format!("{label}: mean + 1 sd"), x.clone(), shifted(1.0))
+                    .styled(SeriesStyle::Dashed),
+            );
+            series.push(
+                Series::line(format!("{label}: mean - 1 sd"), x.clone(), shifted(-1.0))
+                    .styled(SeriesStyle::Dashed),
+            );
+            series.push(Series::line(format!("{label}: mean"), x.clone(), mean).styled(style));
         }
         let spec = LinePlot {
-            title: "Rod-force residual against phase (0 = mid-stroke moving up)".into(),
+            title: format!(
+                "Rod-force residual against phase ({PLOT_PHASE_BINS} bins; 0 = mid-stroke moving up; reversal band left out)"
+            ),
             x_label: "Phase [rad]".into(),
             y_label: "Rod force, measured - model [N]".into(),
-            series: series
-                .into_iter()
-                .map(|(l, x, y)| Series {
-                    name: l,
-                    x,
-                    y,
-                    style: SeriesStyle::Points,
-                })
-                .collect(),
+            series,
             log_x: false,
             y_from_zero: false,
         };
@@ -893,9 +910,51 @@ impl CalibrationRun {
     }
 }
 
+/// Phase bins of the `residual_phase` plot (finer than the residual analysis's
+/// [`super::residual::PHASE_BINS`]: the plot shows the shape, the analysis tests it).
+const PLOT_PHASE_BINS: usize = 96;
+
+/// One phase bin's running mean and sum of squared deviations (Welford's update).
+#[derive(Debug, Clone, Copy, Default)]
+struct PhaseBin {
+    n: usize,
+    mean: f64,
+    m2: f64,
+}
+
+impl PhaseBin {
+    fn add(&mut self, v: f64) {
+        self.n += 1;
+        let d = v - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (v - self.mean);
+    }
+
+    /// The bin's mean and standard deviation; NaN (a gap in the line) for an empty bin.
+    fn mean_sd(&self) -> (f64, f64) {
+        if self.n == 0 {
+            return (f64::NAN, f64::NAN);
+        }
+        (self.mean, (self.m2 / self.n as f64).sqrt())
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::with_se;
+    use super::{with_se, PhaseBin};
+
+    #[test]
+    fn a_phase_bin_gives_the_mean_and_population_sd_or_a_gap() {
+        let mut b = PhaseBin::default();
+        assert!(b.mean_sd().0.is_nan() && b.mean_sd().1.is_nan());
+        // 1e6 offset: the naive sum of squares would lose the spread to cancellation.
+        for v in [2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0] {
+            b.add(1.0e6 + v);
+        }
+        let (m, sd) = b.mean_sd();
+        assert!((m - (1.0e6 + 5.0)).abs() < 1e-9, "{m}");
+        assert!((sd - 2.0).abs() < 1e-9, "{sd}");
+    }
 
     #[test]
     fn standard_errors_at_sensible_precision() {
