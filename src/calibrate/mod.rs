@@ -18,6 +18,7 @@ pub mod linear;
 mod local_se;
 pub mod model;
 mod page;
+mod profile_se;
 pub mod pipeline;
 pub mod qp;
 pub mod report;

@@ -36,6 +36,9 @@ pub struct CalibrationRun {
     pub local_std_errors: Vec<(LibraryEffect, Vec<(Param, f64)>)>,
     /// A clearance-sealed campaign's fitted gap ([`super::clearance`]).
     pub clearance: Option<super::seals::ClearanceFit>,
+    /// Per accepted effect with an inner search: its nonlinear parameters' profile standard
+    /// errors in the final model, global and local ([`super::profile_se`]).
+    pub(crate) nonlinear_std_errors: Vec<(LibraryEffect, Vec<super::profile_se::NonlinearSe>)>,
 }
 
 /// The baseline fitted without bounds ([`unconstrained_baseline`]).
@@ -91,6 +94,7 @@ pub fn calibrate(mut campaign: Campaign, opts: &CalibrateOptions) -> Result<Cali
     evidence.extend(inconsistent);
     let local_std_errors = local_errors(&ctx, &selection);
     Ok(CalibrationRun {
+        nonlinear_std_errors: super::profile_se::of_selection(&ctx, &selection),
         local_std_errors,
         clearance,
         unexplained: !evidence.is_empty(),
