@@ -1034,6 +1034,16 @@ fn long_hose_gaseous_cavitation_is_named_with_inertia() {
         "{:?}",
         j.unexplained_residual
     );
+    // The release pressure's profile standard error: resolved, the truth within 4 of them.
+    let cav = j
+        .effects
+        .iter()
+        .find(|e| e.accepted && e.name == LibraryEffect::Cavitation)
+        .unwrap();
+    let rp = &cav.nonlinear_std_errors["release_pressure_pa"];
+    let se = rp.std_error.unwrap_or_else(|| panic!("{rp:?}"));
+    let fitted = j.fitted["cavitation.release_pressure_pa"].as_f64().unwrap();
+    assert!((fitted - 70000.0).abs() < 4.0 * se && se < 100.0, "{fitted} vs {rp:?}");
 }
 
 /// Issue 23: a seal whose friction changes smoothly across about 2 mm/s around zero velocity
@@ -1089,6 +1099,22 @@ fn regularised_friction_is_told_apart_from_coulomb() {
         local.heldout_chi2_gain > 5.0 * local.heldout_chi2_gain_uncertainty,
         "{local:?}"
     );
+    // Its nonlinear parameters' profile standard errors (issue 23, item 1): the transition
+    // velocity resolved globally and over the reversal bin alone, the bin pinning it less well
+    // than every sample; within 4 of them of the truth; the profile's curvature agrees with the
+    // fit's own fixed-step curvature within 20 %. The Stribeck velocity of a friction with no
+    // breakaway peak (F_s 0.07 N) is not pinned: unresolved, no number.
+    let vr = &st.nonlinear_std_errors["regularisation_velocity_m_s"];
+    let global = vr.std_error.expect("resolved globally");
+    let lc = vr.local.as_ref().expect("strong local evidence: a local error");
+    let local_se = lc.local_std_error.expect("resolved locally");
+    assert!(local_se > global, "{vr:?}");
+    let fitted = j.fitted["stribeck_friction.regularisation_velocity_m_s"].as_f64().unwrap();
+    assert!((fitted - 0.002).abs() < 4.0 * global, "{fitted} vs {vr:?}");
+    let quick = j.std_errors["stribeck_friction.regularisation_velocity_m_s"].unwrap();
+    assert!((global / quick - 1.0).abs() < 0.2, "{global} vs {quick}");
+    let vs = &st.nonlinear_std_errors["stribeck_velocity_m_s"];
+    assert!(vs.std_error.is_none() && vs.unresolved.is_some(), "{vs:?}");
 }
 
 /// A transition the data cannot resolve (0.5 mm/s at 50 Hz, where the velocity moves by

@@ -5,6 +5,7 @@
 use super::campaign::{Channel, SkippedRun};
 use super::library::LibraryEffect;
 use super::model::{HoseLaw, NCH};
+pub use super::profile_se::Unresolved;
 use super::residual::ChannelStructure;
 use super::seals::{ClearanceFit, RingsFit};
 use crate::report::serde_nan;
@@ -271,6 +272,11 @@ pub struct EffectEntry {
     /// nothing is held out).
     pub local_evidence: Option<LocalEvidenceEntry>,
     pub name: LibraryEffect,
+    /// The nonlinear (inner) parameters' standard errors from the profile chi^2's curvature
+    /// in the final model, by their keys within the effect (accepted effects with an inner
+    /// search only; absent otherwise).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub nonlinear_std_errors: BTreeMap<String, NonlinearStdError>,
     /// The other member when accepted as a pair (its tests are then over the single with
     /// the other member, its parameters the pair's fit); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -307,6 +313,39 @@ pub struct LocalEvidenceEntry {
     pub std_errors: BTreeMap<String, Option<f64>>,
     /// Whether it is strong enough to stand in for the Wald and passenger tests.
     pub strong: bool,
+}
+
+/// A nonlinear parameter's standard error from the curvature of the profile chi^2 (the
+/// linear coefficients refitted at each trial value), globally and over the bin of the
+/// effect's strong local evidence (`crate::calibrate::profile_se`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NonlinearStdError {
+    /// Over the bin of the strong local evidence (absent without it).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub local: Option<LocalCurvature>,
+    /// How it was found ([`NONLINEAR_SE_METHOD`]).
+    pub method: String,
+    /// `null` when unresolved.
+    pub std_error: Option<f64>,
+    /// The last central-difference step (the parameter's unit).
+    pub step: f64,
+    /// Steps tried.
+    pub steps: usize,
+    /// Why there is no standard error (`null` when resolved).
+    pub unresolved: Option<Unresolved>,
+}
+
+/// The method of [`NonlinearStdError`].
+pub const NONLINEAR_SE_METHOD: &str = "profile_chi2_curvature";
+
+/// [`NonlinearStdError`] over the bin of the strong local evidence: the effect's own linear
+/// coefficients refitted on its training samples at each trial value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LocalCurvature {
+    pub local_std_error: Option<f64>,
+    pub local_step: f64,
+    pub local_steps: usize,
+    pub local_unresolved: Option<Unresolved>,
 }
 
 /// What an interaction tried ([`crate::calibrate::interactions`]).

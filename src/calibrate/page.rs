@@ -123,6 +123,36 @@ fn seal_table(cal: &Calibration) -> Option<Table> {
     Some(t)
 }
 
+/// The nonlinear parameters' profile standard errors of the accepted effects (none: no table).
+fn nonlinear_table(cal: &Calibration) -> Option<Table> {
+    let mut t = Table::new(
+        "Nonlinear parameters: standard errors from the profile chi² curvature",
+        &["parameter", "value ± standard error", "over the local-evidence bin alone"],
+    )
+    .note("The linear coefficients are refitted at each trial value; the step is one standard error, checked at twice the step. Unresolved: no number (docs/calibration.md).");
+    let text = |x: f64, se: Option<f64>, why: Option<super::document::Unresolved>| match (se, why) {
+        (Some(se), _) => with_se(x, se),
+        (None, Some(why)) => format!("{x:.4e} ({why})"),
+        (None, None) => format!("{x:.4e} (unresolved)"),
+    };
+    for e in cal.effects.iter().filter(|e| e.accepted) {
+        for (k, n) in &e.nonlinear_std_errors {
+            let Some(x) = e.parameters.get(k).and_then(|v| v.as_f64()) else {
+                continue;
+            };
+            let local = n.local.as_ref().map_or("no strong local evidence".to_string(), |l| {
+                text(x, l.local_std_error, l.local_unresolved)
+            });
+            t.rows.push(vec![
+                Cell::text(format!("{}.{k}", e.name.name())),
+                Cell::text(text(x, n.std_error, n.unresolved)),
+                Cell::text(local),
+            ]);
+        }
+    }
+    (!t.rows.is_empty()).then_some(t)
+}
+
 fn run_table(doc: &Value, cal: &Calibration) -> Result<Table, OutputError> {
     let mut t = Table::new(
         "The runs",
@@ -187,6 +217,7 @@ pub(crate) fn write_calibration_page(
         fitted_table(cal),
     ];
     page.tables.extend(seal_table(cal));
+    page.tables.extend(nonlinear_table(cal));
     page.figures = force_plots
         .iter()
         .map(|(run, stem)| {

@@ -18,7 +18,9 @@
 //! [`AGREE`]: the step is then one standard error, where chi^2 rises by about s^2 n/n_eff on
 //! each side. The quadratic-range check: the curvature at twice that step must give the same
 //! standard error within [`AGREE`] (a kink, or a profile that is not parabolic over +-2 standard
-//! errors, fails it). A curvature that is not positive, a step that fails the check or never
+//! errors, fails it). Where the second difference is not positive the step is widened 3 x
+//! (a few samples changing chamber state can outweigh a small step's rise). A curvature that
+//! is not positive at any step, a step that fails the check or never
 //! settles within [`MAX_STEPS`], or a step that does not fit inside the parameter's search
 //! range leave the parameter **unresolved**, with no number ([`Unresolved`]).
 
@@ -39,6 +41,8 @@ pub(crate) const AGREE: f64 = 0.2;
 pub(crate) const MAX_STEPS: usize = 8;
 /// A step moves by at most this factor from the one before.
 const STEP_RATIO: f64 = 10.0;
+/// The factor a step is widened by where the profile is not convex.
+const WIDER: f64 = 3.0;
 
 /// Why a nonlinear parameter has no standard error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -281,10 +285,19 @@ pub(crate) fn curvature(
     };
     let agree = |a: f64, b: f64| (a / b - 1.0).abs() <= AGREE;
     let mut h = first;
+    // Not convex at a step: a few samples changing state can outweigh a small step's rise,
+    // so a wider step is tried; the reason stays if none is convex.
+    let mut flat = false;
     for steps in 1..=MAX_STEPS {
         let done = |se| Curvature { se, step: h, steps };
         let se = match se_at(h) {
             Ok(se) => se,
+            Err(Unresolved::NotConvex) if steps < MAX_STEPS => {
+                flat = true;
+                h *= WIDER;
+                continue;
+            }
+            Err(Unresolved::AtRangeEnd) if flat => return done(Err(Unresolved::NotConvex)),
             Err(why) => return done(Err(why)),
         };
         if agree(se, h) {
@@ -298,7 +311,11 @@ pub(crate) fn curvature(
         h = se.clamp(h / STEP_RATIO, h * STEP_RATIO);
     }
     Curvature {
-        se: Err(Unresolved::NotQuadratic),
+        se: Err(if flat {
+            Unresolved::NotConvex
+        } else {
+            Unresolved::NotQuadratic
+        }),
         step: h,
         steps: MAX_STEPS,
     }

@@ -7,6 +7,8 @@ use super::document::{
     Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, InteractionEntry,
     LocalEvidenceEntry, ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
 };
+use super::document::{LocalCurvature, NonlinearStdError, NONLINEAR_SE_METHOD};
+use super::profile_se::NonlinearSe;
 /// The document's value types, also at their former path.
 pub use super::document::{CavitationLimit, ParameterValue};
 use super::findings::{texts, Finding};
@@ -102,6 +104,23 @@ fn parameter_maps(fit: &Fit, effect: Option<LibraryEffect>, ctx: &Context) -> Pa
         inner_parameter_maps(fit, search, &mut v, &mut s);
     }
     (v, s)
+}
+
+/// The `calibration.json` entry of one nonlinear parameter's standard errors.
+fn nonlinear_entry(p: &NonlinearSe) -> NonlinearStdError {
+    NonlinearStdError {
+        local: p.local.map(|c| LocalCurvature {
+            local_std_error: c.se.ok(),
+            local_step: c.step,
+            local_steps: c.steps,
+            local_unresolved: c.se.err(),
+        }),
+        method: NONLINEAR_SE_METHOD.to_string(),
+        std_error: p.global.se.ok(),
+        step: p.global.step,
+        steps: p.global.steps,
+        unresolved: p.global.se.err(),
+    }
 }
 
 /// A parameter's key within its effect (`force_n` of `coulomb_friction.force_n`).
@@ -239,6 +258,11 @@ impl CalibrationRun {
                 strong: l.strong(),
             }),
             name: t.effect,
+            nonlinear_std_errors: if accepted {
+                self.nonlinear_errors_of(t.effect)
+            } else {
+                BTreeMap::new()
+            },
             pair_with: t.pair_with,
             parameters,
             rejected_because: t.reason.as_ref().map(ToString::to_string),
@@ -248,6 +272,17 @@ impl CalibrationRun {
             wald: t.wald,
             wald_limit: t.wald_limit,
         }
+    }
+
+    /// The nonlinear parameters' profile standard errors of an accepted effect
+    /// ([`CalibrationRun::nonlinear_std_errors`]) by their keys within the effect.
+    fn nonlinear_errors_of(&self, effect: LibraryEffect) -> BTreeMap<String, NonlinearStdError> {
+        let found = self.nonlinear_std_errors.iter().find(|(e, _)| *e == effect);
+        found
+            .into_iter()
+            .flat_map(|(_, v)| v)
+            .map(|p| (p.key.to_string(), nonlinear_entry(p)))
+            .collect()
     }
 
     /// The local standard errors of an accepted effect ([`CalibrationRun::local_std_errors`])
@@ -678,6 +713,7 @@ impl CalibrationRun {
                 t.fit.heldout_rmse[0]
             );
             self.markdown_pair_and_local(t, &mut o);
+            self.markdown_nonlinear(t.effect, &mut o);
         }
         for (w, tw) in &s.indistinguishable {
             let _ = writeln!(o, "- **{}** and **{}** cannot be told apart with the channels present; both explain the data equally well (pressure channels would separate valve cracking from friction).", w.name(), tw.iter().map(|e| e.name()).collect::<Vec<_>>().join("**, **"));
@@ -741,6 +777,27 @@ impl CalibrationRun {
                 "  Local standard errors (that bin alone): {}.",
                 se.join(", ")
             );
+        }
+    }
+
+    /// Under an accepted effect: its nonlinear parameters' profile standard errors, global and
+    /// local, or why a parameter is unresolved.
+    fn markdown_nonlinear(&self, effect: LibraryEffect, o: &mut String) {
+        let text = |c: &super::profile_se::Curvature| match c.se {
+            Ok(se) => format!("+- {se:.3e}"),
+            Err(why) => why.to_string(),
+        };
+        let found = self.nonlinear_std_errors.iter().find(|(e, _)| *e == effect);
+        let items: Vec<String> = found
+            .into_iter()
+            .flat_map(|(_, v)| v)
+            .map(|p| {
+                let local = p.local.map_or(String::new(), |c| format!(" (that bin alone: {})", text(&c)));
+                format!("{} = {:.6e} {}{local}", p.key, p.value, text(&p.global))
+            })
+            .collect();
+        if !items.is_empty() {
+            let _ = writeln!(o, "  Nonlinear parameters (curvature of the profile chi^2, linear coefficients refitted): {}.", items.join("; "));
         }
     }
 
