@@ -5,7 +5,6 @@
 use super::campaign::{Channel, SkippedRun};
 use super::library::LibraryEffect;
 use super::model::{HoseLaw, NCH};
-pub use super::profile_se::Unresolved;
 use super::residual::ChannelStructure;
 use super::seals::{ClearanceFit, RingsFit};
 use crate::report::serde_nan;
@@ -333,6 +332,29 @@ pub struct NonlinearStdError {
     pub steps: usize,
     /// Why there is no standard error (`null` when resolved).
     pub unresolved: Option<Unresolved>,
+}
+
+/// Why a nonlinear parameter has no standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unresolved {
+    /// The profile chi^2 is flat or falls on one side: the data do not pin the parameter.
+    NotConvex,
+    /// The step never settled at one standard error, or twice the step gave another curvature.
+    NotQuadratic,
+    /// The step does not fit between the value and an end of its search range (the fitted
+    /// value is within about a standard error of the end: a bound, not an estimate).
+    AtRangeEnd,
+}
+
+impl std::fmt::Display for Unresolved {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Unresolved::NotConvex => "unresolved: the profile chi^2 is not convex there",
+            Unresolved::NotQuadratic => "unresolved: not quadratic over +-2 standard errors",
+            Unresolved::AtRangeEnd => "unresolved: within a step of its search range's end",
+        })
+    }
 }
 
 /// The method of [`NonlinearStdError`].

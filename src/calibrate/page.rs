@@ -140,9 +140,12 @@ fn nonlinear_table(cal: &Calibration) -> Option<Table> {
             let Some(x) = e.parameters.get(k).and_then(|v| v.as_f64()) else {
                 continue;
             };
-            let local = n.local.as_ref().map_or("no strong local evidence".to_string(), |l| {
-                text(x, l.local_std_error, l.local_unresolved)
-            });
+            let local = n
+                .local
+                .as_ref()
+                .map_or("no strong local evidence".to_string(), |l| {
+                    text(x, l.local_std_error, l.local_unresolved)
+                });
             t.rows.push(vec![
                 Cell::text(format!("{}.{k}", e.name.name())),
                 Cell::text(text(x, n.std_error, n.unresolved)),

@@ -25,6 +25,7 @@
 //! range leave the parameter **unresolved**, with no number ([`Unresolved`]).
 
 use super::campaign::Channel;
+pub use super::document::Unresolved;
 use super::fit::{predict, Fit};
 use super::heldout::{bands_of, peak_velocity, LocalEvidence};
 use super::library::{InnerRange, InnerSearch, LibraryEffect};
@@ -33,7 +34,6 @@ use super::model::{FrictionShape, Split};
 use super::select::Selection;
 use crate::pump::Cavitation;
 use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
 
 /// Two standard errors from successive steps agree when their ratio is within 1 +- this.
 pub(crate) const AGREE: f64 = 0.2;
@@ -43,29 +43,6 @@ pub(crate) const MAX_STEPS: usize = 8;
 const STEP_RATIO: f64 = 10.0;
 /// The factor a step is widened by where the profile is not convex.
 const WIDER: f64 = 3.0;
-
-/// Why a nonlinear parameter has no standard error.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Unresolved {
-    /// The profile chi^2 is flat or falls on one side: the data do not pin the parameter.
-    NotConvex,
-    /// The step never settled at one standard error, or twice the step gave another curvature.
-    NotQuadratic,
-    /// The step does not fit between the value and an end of its search range (the fitted
-    /// value is within about a standard error of the end: a bound, not an estimate).
-    AtRangeEnd,
-}
-
-impl std::fmt::Display for Unresolved {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Unresolved::NotConvex => "unresolved: the profile chi^2 is not convex there",
-            Unresolved::NotQuadratic => "unresolved: not quadratic over +-2 standard errors",
-            Unresolved::AtRangeEnd => "unresolved: within a step of its search range's end",
-        })
-    }
-}
 
 /// The curvature standard error of one parameter on one set of samples, or why there is none.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -208,7 +185,12 @@ impl<'a> Profile<'a> {
     }
 
     /// The global and (with `local`) local standard errors of parameter `k` of `effect`.
-    fn parameter(&self, k: usize, effect: LibraryEffect, local: Option<LocalEvidence>) -> NonlinearSe {
+    fn parameter(
+        &self,
+        k: usize,
+        effect: LibraryEffect,
+        local: Option<LocalEvidence>,
+    ) -> NonlinearSe {
         let x = self.value(k);
         let range = self.range(k);
         let scale = error_scale(self.fit);
@@ -387,7 +369,10 @@ impl LocalBin {
         };
         let y = self.gather(p.ctx, &moved, true);
         let pred = self.gather(p.ctx, &moved, false);
-        let r = DVector::from_iterator(y.len(), y.iter().zip(&pred).map(|(a, b)| (a - b) / self.sigma));
+        let r = DVector::from_iterator(
+            y.len(),
+            y.iter().zip(&pred).map(|(a, b)| (a - b) / self.sigma),
+        );
         let cols: Vec<Vec<f64>> = self
             .own
             .iter()
@@ -396,7 +381,11 @@ impl LocalBin {
                 unit.theta[j] += 1.0;
                 predict(p.ctx, &mut unit);
                 let moved_pred = self.gather(p.ctx, &unit, false);
-                moved_pred.iter().zip(&pred).map(|(a, b)| (a - b) / self.sigma).collect()
+                moved_pred
+                    .iter()
+                    .zip(&pred)
+                    .map(|(a, b)| (a - b) / self.sigma)
+                    .collect()
             })
             .collect();
         refitted_chi2(&r, &cols)

@@ -7,16 +7,16 @@ use super::document::{
     Calibration, ChannelValues, EffectEntry, FitSummary, Indistinguishable, InteractionEntry,
     LocalEvidenceEntry, ResidualAnalysis, RunEntry, UnconstrainedBaseline, Unexplained,
 };
-use super::document::{LocalCurvature, NonlinearStdError, NONLINEAR_SE_METHOD};
-use super::profile_se::NonlinearSe;
 /// The document's value types, also at their former path.
 pub use super::document::{CavitationLimit, ParameterValue};
+use super::document::{LocalCurvature, NonlinearStdError, NONLINEAR_SE_METHOD};
 use super::findings::{texts, Finding};
 use super::fit::Fit;
 use super::library::{searches, InnerSearch, LibraryEffect};
 use super::linear::Context;
 use super::model::{HoseLaw, Param, Split};
 use super::pipeline::CalibrationRun;
+use super::profile_se::NonlinearSe;
 use super::residual::signature_correlations;
 use super::seals::{ClearanceFit, RingsFit};
 use super::select::Trial;
@@ -792,7 +792,9 @@ impl CalibrationRun {
             .into_iter()
             .flat_map(|(_, v)| v)
             .map(|p| {
-                let local = p.local.map_or(String::new(), |c| format!(" (that bin alone: {})", text(&c)));
+                let local = p.local.map_or(String::new(), |c| {
+                    format!(" (that bin alone: {})", text(&c))
+                });
                 format!("{} = {:.6e} {}{local}", p.key, p.value, text(&p.global))
             })
             .collect();
