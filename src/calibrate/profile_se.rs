@@ -26,11 +26,11 @@
 
 use super::campaign::Channel;
 pub use super::document::Unresolved;
-use super::fit::{predict, Fit};
+use super::fit::Fit;
 use super::heldout::{bands_of, peak_velocity, LocalEvidence};
 use super::library::{InnerRange, InnerSearch, LibraryEffect};
 use super::linear::{free_stats, linear, Base, Context, Inner, Status};
-use super::model::{FrictionShape, Split};
+use super::model::{row_of_block, FrictionShape, RunState, Split, NP};
 use super::select::Selection;
 use crate::pump::Cavitation;
 use nalgebra::{DMatrix, DVector};
@@ -224,19 +224,12 @@ impl<'a> Profile<'a> {
         }
     }
 
-    /// The final model with parameter `k` at `x`: its chamber states at the final
-    /// coefficients, predicted with those coefficients held.
-    fn moved(&self, k: usize, x: f64) -> Option<Fit> {
+    /// The chamber states of the final model with parameter `k` at `x` (at the final
+    /// coefficients).
+    fn states_at(&self, k: usize, x: f64) -> Option<Vec<RunState>> {
         let prob = (&self.fit.status, Some(&self.base));
         let l = linear(self.ctx, prob, &self.fit.theta, self.with(k, x)).ok()?;
-        let mut f = self.fit.clone();
-        f.states = l.states;
-        let inner = self.with(k, x);
-        f.shape = inner.shape;
-        f.tau_s = inner.tau;
-        f.release_pa = inner.cav.map(|c| c.release_pressure_pa);
-        predict(self.ctx, &mut f);
-        Some(f)
+        Some(l.states)
     }
 }
 
@@ -344,51 +337,33 @@ impl LocalBin {
         }
     }
 
-    /// The bin's values of channel `ch` in `fit`'s predictions (measured when `measured`).
-    fn gather(&self, ctx: &Context, fit: &Fit, measured: bool) -> Vec<f64> {
-        let c = self.channel.index();
-        let mut out = Vec::new();
-        for (r, idx) in self.samples.iter().enumerate() {
-            let v = if measured {
-                ctx.runs[r].data.channels[c].as_deref()
-            } else {
-                fit.predictions[r][c].as_deref()
-            };
-            if let Some(v) = v {
-                out.extend(idx.iter().map(|&i| v[i]));
-            }
-        }
-        out
-    }
-
     /// The bin's chi^2 with parameter `k` of `p` at `x`, the effect's own free linear
     /// coefficients refitted on the bin's samples (infinite if the model cannot be evaluated).
+    /// The prediction is affine in the coefficients for given chamber states, so each sample's
+    /// row gives both the prediction at the final coefficients and the own coefficients'
+    /// columns.
     fn chi2(&self, p: &Profile, k: usize, x: f64) -> f64 {
-        let Some(moved) = p.moved(k, x) else {
+        let Some(states) = p.states_at(k, x) else {
             return f64::INFINITY;
         };
-        let y = self.gather(p.ctx, &moved, true);
-        let pred = self.gather(p.ctx, &moved, false);
-        let r = DVector::from_iterator(
-            y.len(),
-            y.iter().zip(&pred).map(|(a, b)| (a - b) / self.sigma),
-        );
-        let cols: Vec<Vec<f64>> = self
-            .own
-            .iter()
-            .map(|&j| {
-                let mut unit = moved.clone();
-                unit.theta[j] += 1.0;
-                predict(p.ctx, &mut unit);
-                let moved_pred = self.gather(p.ctx, &unit, false);
-                moved_pred
-                    .iter()
-                    .zip(&pred)
-                    .map(|(a, b)| (a - b) / self.sigma)
-                    .collect()
-            })
-            .collect();
-        refitted_chi2(&r, &cols)
+        let theta = &p.fit.theta;
+        let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0 || self.own.contains(&j));
+        let (mut r, mut cols) = (Vec::new(), vec![Vec::new(); self.own.len()]);
+        for (ri, idx) in self.samples.iter().enumerate() {
+            let run = &p.ctx.runs[ri];
+            let Some(y) = run.data.channels[self.channel.index()].as_deref() else {
+                continue;
+            };
+            for &i in idx {
+                let (known, row) = row_of_block(run, &states[ri], (self.channel, i), &used);
+                let pred = known + row.iter().zip(theta).map(|(a, b)| a * b).sum::<f64>();
+                r.push((y[i] - pred) / self.sigma);
+                for (c, &j) in cols.iter_mut().zip(&self.own) {
+                    c.push(row[j] / self.sigma);
+                }
+            }
+        }
+        refitted_chi2(&DVector::from_vec(r), &cols)
     }
 }
 
