@@ -1043,7 +1043,10 @@ fn long_hose_gaseous_cavitation_is_named_with_inertia() {
     let rp = &cav.nonlinear_std_errors["release_pressure_pa"];
     let se = rp.std_error.unwrap_or_else(|| panic!("{rp:?}"));
     let fitted = j.fitted["cavitation.release_pressure_pa"].as_f64().unwrap();
-    assert!((fitted - 70000.0).abs() < 4.0 * se && se < 100.0, "{fitted} vs {rp:?}");
+    assert!(
+        (fitted - 70000.0).abs() < 4.0 * se && se < 100.0,
+        "{fitted} vs {rp:?}"
+    );
 }
 
 /// Issue 23: a seal whose friction changes smoothly across about 2 mm/s around zero velocity
@@ -1106,10 +1109,15 @@ fn regularised_friction_is_told_apart_from_coulomb() {
     // breakaway peak (F_s 0.07 N) is not pinned: unresolved, no number.
     let vr = &st.nonlinear_std_errors["regularisation_velocity_m_s"];
     let global = vr.std_error.expect("resolved globally");
-    let lc = vr.local.as_ref().expect("strong local evidence: a local error");
+    let lc = vr
+        .local
+        .as_ref()
+        .expect("strong local evidence: a local error");
     let local_se = lc.local_std_error.expect("resolved locally");
     assert!(local_se > global, "{vr:?}");
-    let fitted = j.fitted["stribeck_friction.regularisation_velocity_m_s"].as_f64().unwrap();
+    let fitted = j.fitted["stribeck_friction.regularisation_velocity_m_s"]
+        .as_f64()
+        .unwrap();
     assert!((fitted - 0.002).abs() < 4.0 * global, "{fitted} vs {vr:?}");
     let quick = j.std_errors["stribeck_friction.regularisation_velocity_m_s"].unwrap();
     assert!((global / quick - 1.0).abs() < 0.2, "{global} vs {quick}");

@@ -18,7 +18,12 @@ fn small(effects: &[&str], seed: u64) -> SynthOptions {
     SynthOptions {
         seed,
         hidden,
-        runs: vec![plan(0.64, 3.0), plan(0.64, 6.0), plan(4.04, 4.0), plan(9.13, 5.0)],
+        runs: vec![
+            plan(0.64, 3.0),
+            plan(0.64, 6.0),
+            plan(4.04, 4.0),
+            plan(9.13, 5.0),
+        ],
         cycles: 4.0,
         sample_rate_hz: 50.0,
         ..SynthOptions::default()
@@ -27,11 +32,18 @@ fn small(effects: &[&str], seed: u64) -> SynthOptions {
 
 /// The fitted value and the nonlinear standard error entry of `effect.key`, `None` when the
 /// effect was not accepted.
-fn fitted_with_se(opts: &SynthOptions, effect: &str, key: &str) -> Option<(f64, NonlinearStdError)> {
+fn fitted_with_se(
+    opts: &SynthOptions,
+    effect: &str,
+    key: &str,
+) -> Option<(f64, NonlinearStdError)> {
     let dir = tempfile::tempdir().unwrap();
     let path = write_campaign(dir.path(), opts).unwrap();
     let j = calibrate_file(&path, false).unwrap().report();
-    let e = j.effects.iter().find(|e| e.accepted && e.name.name() == effect)?;
+    let e = j
+        .effects
+        .iter()
+        .find(|e| e.accepted && e.name.name() == effect)?;
     let value = e.parameters[key].as_f64().unwrap();
     Some((value, e.nonlinear_std_errors[key].clone()))
 }
@@ -45,7 +57,9 @@ fn spread_and_se(spec: &str, effect: &str, key: &str, seeds: std::ops::Range<u64
         let (v, se) = fitted_with_se(&small(&[spec], seed), effect, key)
             .unwrap_or_else(|| panic!("seed {seed}: {effect} not accepted"));
         assert_eq!(se.method, "profile_chi2_curvature");
-        let s = se.std_error.unwrap_or_else(|| panic!("seed {seed}: {se:?}"));
+        let s = se
+            .std_error
+            .unwrap_or_else(|| panic!("seed {seed}: {se:?}"));
         assert!(se.unresolved.is_none(), "{se:?}");
         values.push(v);
         se2 += s * s;
@@ -69,7 +83,10 @@ fn flow_lag_standard_error_is_the_spread_over_seeds() {
     );
     let ratio = spread / se;
     eprintln!("time constant: spread {spread:.4e} s, se {se:.4e} s, ratio {ratio:.3}");
-    assert!((0.6..1.6).contains(&ratio), "spread {spread} s, se {se} s: ratio {ratio}");
+    assert!(
+        (0.6..1.6).contains(&ratio),
+        "spread {spread} s, se {se} s: ratio {ratio}"
+    );
 }
 
 /// The gas-release pressure of gaseous cavitation over 12 noise seeds: the reported standard
@@ -85,7 +102,10 @@ fn release_pressure_standard_error_is_the_spread_over_seeds() {
     );
     let ratio = spread / se;
     eprintln!("release pressure: spread {spread:.4e} Pa, se {se:.4e} Pa, ratio {ratio:.3}");
-    assert!((0.6..1.6).contains(&ratio), "spread {spread} Pa, se {se} Pa: ratio {ratio}");
+    assert!(
+        (0.6..1.6).contains(&ratio),
+        "spread {spread} Pa, se {se} Pa: ratio {ratio}"
+    );
 }
 
 /// The standard error scales with the noise: the same campaign (seed and effect) with the
@@ -102,5 +122,29 @@ fn flow_lag_standard_error_scales_with_the_noise() {
     };
     let ratio = at(2.0) / at(1.0);
     eprintln!("time constant se ratio for twice the noise: {ratio:.3}");
-    assert!((1.6..2.4).contains(&ratio), "se ratio {ratio} for twice the noise");
+    assert!(
+        (1.6..2.4).contains(&ratio),
+        "se ratio {ratio} for twice the noise"
+    );
+}
+
+/// The standard error scales as 1/sqrt(runs): the campaign's four runs written twice (eight
+/// runs, each with its own noise) give the time constant's error / sqrt(2) (within 20 %).
+#[test]
+fn flow_lag_standard_error_scales_as_one_over_the_root_of_the_runs() {
+    let spec = "flowmeter:gain=1.1,time_constant_s=0.4";
+    let four = small(&[spec], 5);
+    let mut eight = four.clone();
+    eight.runs.extend(four.runs.clone());
+    let se = |o: &SynthOptions| {
+        let (_, se) = fitted_with_se(o, "flowmeter", "time_constant_s").expect("accepted");
+        se.std_error.expect("resolved")
+    };
+    let ratio = se(&four) / se(&eight);
+    eprintln!("time constant se ratio for twice the runs: {ratio:.3} (sqrt 2 = 1.414)");
+    let want = 2f64.sqrt();
+    assert!(
+        (ratio / want - 1.0).abs() < 0.2,
+        "se ratio {ratio} for twice the runs"
+    );
 }
