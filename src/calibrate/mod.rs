@@ -20,6 +20,7 @@ mod local_se;
 pub mod model;
 mod page;
 pub mod pipeline;
+mod profile_se;
 pub mod qp;
 pub mod report;
 pub mod residual;
