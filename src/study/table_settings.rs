@@ -38,8 +38,8 @@ pub enum ShapeAxis {
 #[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TableSection {
-    /// Target Monte Carlo standard error of a node's mean flow, relative to
-    /// max(flow, `flow_floor_m3_s`) (default 0.02).
+    /// Target Monte Carlo standard error of the study's year mean flow from the table's
+    /// node noise, relative (default 0.005; `docs/study.md`, "Cost of table mode").
     pub flow_standard_error: Option<f64>,
     /// Target p95 of the relative flow error on the check records (default 0.01).
     pub flow_error_p95: Option<f64>,
@@ -62,6 +62,12 @@ pub struct TableSection {
     pub initial_knots: Option<[u32; 3]>,
     /// The shape axis (default `epsilon0`).
     pub shape: Option<ShapeAxis>,
+    /// Target Monte Carlo standard error of the study's availability from the table's node
+    /// noise, a share (default 0.0025).
+    pub availability_standard_error: Option<f64>,
+    /// Realisations per check record, the first of the pilot's streams (default 2, at most
+    /// `min_realisations`).
+    pub check_realisations: Option<u32>,
 }
 
 /// Checked `[table]`.
@@ -78,6 +84,8 @@ pub struct TableSettings {
     pub check_min: u32,
     pub initial_knots: [u32; 3],
     pub shape: ShapeAxis,
+    pub availability_standard_error: f64,
+    pub check_realisations: u32,
 }
 
 /// Relative standard error and error targets.
@@ -112,7 +120,7 @@ impl TableSettings {
         let min_r = count(
             c,
             "table.min_realisations",
-            t.min_realisations.unwrap_or(8),
+            t.min_realisations.unwrap_or(4),
             2,
             MAX_NODE_REALISATIONS,
         )?;
@@ -136,7 +144,7 @@ impl TableSettings {
         Ok(TableSettings {
             flow_standard_error: c.range(
                 "table.flow_standard_error",
-                t.flow_standard_error.unwrap_or(0.02),
+                t.flow_standard_error.unwrap_or(0.005),
                 SHARE,
             )?,
             flow_error_p95: c.range(
@@ -175,6 +183,18 @@ impl TableSettings {
             )?,
             initial_knots: knots,
             shape: t.shape.unwrap_or_default(),
+            availability_standard_error: c.range(
+                "table.availability_standard_error",
+                t.availability_standard_error.unwrap_or(0.0025),
+                SHARE,
+            )?,
+            check_realisations: count(
+                c,
+                "table.check_realisations",
+                t.check_realisations.unwrap_or(2.min(min_r)),
+                1,
+                min_r,
+            )?,
         })
     }
 }

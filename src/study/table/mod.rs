@@ -4,15 +4,18 @@
 //! * The records' sea-state parameters (Hm0, Te, spectral width epsilon_0) span a tensor
 //!   grid ([`grid`]); only the cells holding records are built. A node simulates the
 //!   one-peaked parametric spectrum of its parameters ([`family`]) for a fixed set of random
-//!   streams (the same for every node and every design: common random numbers), enough of
-//!   them for its mean flow to meet `[table] flow_standard_error`.
+//!   streams (the same for every node and every design: common random numbers), as many of
+//!   them as the study's year figures need: their Monte Carlo standard errors (the year's
+//!   mean flow, `[table] flow_standard_error`, and its availability,
+//!   `availability_standard_error`) bounded from the nodes' influence on them
+//!   ([`precision`]).
 //! * Each record's mean flow, power, peak rod force and cavitation share are interpolated
 //!   multilinearly from its cell's corners; its Hm0, Te, Tp, energy flux and weight are its
 //!   own. Records whose width the node family cannot reach, and calms, are simulated exactly
 //!   on the same streams.
 //! * The check ([`check`]): a stratified random sample of the records (at least
 //!   `check_share` and `check_min`, in time order and across the cells) is simulated exactly
-//!   on the same streams; the grid is refined (the cells of the badly interpolated check
+//!   on the first `check_realisations` of the same streams; the grid is refined (the cells of the badly interpolated check
 //!   records split along the axis their flow varies most on) until the p95 of the relative
 //!   flow error is at most `flow_error_p95`, or a limit is reached and the result is flagged.
 //!
@@ -24,9 +27,11 @@
 pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
+pub(crate) mod precision;
 
 pub use crate::study::table_settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 pub use check::{ErrorQuantiles, TableExact};
+pub use precision::FigureErrors;
 
 use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
@@ -71,13 +76,65 @@ struct Node {
     tp_s: f64,
 }
 
-/// What one design gave at every node, in node order: the sums over the pilot realisations
-/// (which the check compares on) and over all realisations.
+/// What one design gave at every node, in node order: the pilot's sums and the sums over
+/// all of a node's realisations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NodeValues {
-    pilot: Vec<FigureSums>,
+    pilot: Pilot,
     sums: Vec<FigureSums>,
 }
+
+/// The nodes' sums over the pilot streams, in node order.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Pilot {
+    /// Per pilot stream (`[stream][node]`): the nodes' covariance and the check's noise.
+    streams: Vec<Vec<FigureSums>>,
+    /// The check's streams together: what the check compares on.
+    check: Vec<FigureSums>,
+    /// Every pilot stream: the adaptation's split axes and the allocation's spread.
+    all: Vec<FigureSums>,
+}
+
+impl Pilot {
+    /// Append the nodes of `more` (the nodes after this pilot's).
+    fn extend(&mut self, more: Pilot) {
+        for (s, m) in self.streams.iter_mut().zip(more.streams) {
+            s.extend(m);
+        }
+        self.check.extend(more.check);
+        self.all.extend(more.all);
+    }
+}
+
+/// The sums of `parts` merged element by element (all of one length).
+fn merged(parts: &[Vec<FigureSums>]) -> Vec<FigureSums> {
+    let mut out = parts.first().cloned().unwrap_or_default();
+    for p in parts.iter().skip(1) {
+        for (a, b) in out.iter_mut().zip(p) {
+            a.merge(b);
+        }
+    }
+    out
+}
+
+/// The check records simulated exactly, per check stream, and their means over the check
+/// streams.
+struct CheckExact {
+    streams: Vec<Vec<FigureSums>>,
+    means: Vec<RecordMeans>,
+}
+
+impl CheckExact {
+    /// Of the per-stream sums `streams` (`[stream][check record]`).
+    fn of(streams: Vec<Vec<FigureSums>>) -> CheckExact {
+        let means = merged(&streams).iter().map(FigureSums::means).collect();
+        CheckExact { streams, means }
+    }
+}
+
+/// The check's noise (p95 over its records) the first check allows, as a share of
+/// `flow_error_p95`: below it the check's error is mostly the table's own.
+const CHECK_NOISE_SHARE: f64 = 0.5;
 
 /// One round of the adaptation: the grid's size and the check's p95 flow error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -87,12 +144,20 @@ pub struct RoundFigures {
     pub flow_error_p95: f64,
 }
 
-/// The Monte Carlo standard error of the nodes' mean flows, relative to
-/// max(flow, floor): the target and the largest over the nodes.
+/// A Monte Carlo standard error of a year figure from the table's node noise: the target and
+/// the bound reached (`precision`: no independence of the nodes assumed).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StandardError {
     pub target: f64,
     pub reached: f64,
+}
+
+/// Realisations per node: the fewest, the mean and the most.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NodeRealisations {
+    pub min: u32,
+    pub mean: f64,
+    pub max: u32,
 }
 
 /// Simulations (realisations of one record length) run, against exact mode's.
@@ -127,8 +192,21 @@ pub struct TableCheck {
     pub nodes: usize,
     pub knots: [usize; 3],
     pub refinements: u32,
+    /// The most realisations any node got.
     pub realisations_per_node: u32,
+    pub node_realisations: NodeRealisations,
+    /// The year's mean flow (relative).
     pub flow_standard_error: StandardError,
+    /// The year's availability (a share).
+    pub availability_standard_error: StandardError,
+    /// Exact mode's own Monte Carlo error on the same figures (`[study] realisations` per
+    /// record), estimated from the nodes' spread.
+    pub exact_mode_standard_error: FigureErrors,
+    /// Realisations per check record (the first of the nodes' streams).
+    pub check_realisations: u32,
+    /// The Monte Carlo noise of a check record's paired flow error (the sd of its
+    /// per-stream errors / sqrt(streams), relative like the error); `None` with one stream.
+    pub check_noise: Option<ErrorQuantiles>,
     pub records_interpolated: usize,
     pub records_simulated_exactly: usize,
     pub simulations: Simulations,
@@ -153,7 +231,11 @@ pub struct RecordTable {
     grid: Grid,
     nodes: Vec<Node>,
     index: BTreeMap<NodeKey, usize>,
-    realisations: u32,
+    /// Realisations per node, in node order.
+    realisations: Vec<u32>,
+    /// Streams per check record (from `check_realisations` up to `min_realisations`, until
+    /// the check's noise is at most [`CHECK_NOISE_SHARE`] of its target).
+    check_streams: u32,
     /// The checked records (indices in time order).
     check: Vec<usize>,
     refinements: u32,
@@ -187,22 +269,25 @@ fn node_name(x: &Point) -> String {
     )
 }
 
-/// Realisations `reals` of every job (a spectrum on a body, named by `name`) through `pump`
-/// on `plan`'s streams: the sums per job (rayon over job x realisation, reduced in order, so
-/// bit-identical for any thread count).
+/// Realisations `reals[j]` of every job j (a spectrum on a body, named by `name`) through
+/// `pump` on `plan`'s streams: the sums per job (rayon over job x realisation, reduced in
+/// order, so bit-identical for any thread count).
 fn simulate_jobs(
     study: &Study,
     plan: &Plan,
     pump: &Pump,
     jobs: &[(&Spectrum, Body)],
-    reals: std::ops::Range<u32>,
+    reals: &[std::ops::Range<u32>],
     name: &(dyn Fn(usize) -> String + Sync),
 ) -> Result<Vec<FigureSums>> {
-    let per = reals.len();
-    let out: Vec<Result<_>> = (0..jobs.len() * per)
-        .into_par_iter()
-        .map(|k| {
-            let (j, r) = (k / per, reals.start + (k % per) as u32);
+    let work: Vec<(usize, u32)> = reals
+        .iter()
+        .enumerate()
+        .flat_map(|(j, r)| r.clone().map(move |k| (j, k)))
+        .collect();
+    let out: Vec<Result<_>> = work
+        .par_iter()
+        .map(|&(j, r)| {
             let (spec, body) = &jobs[j];
             let (st, check) = plan.simulate_on(study, pump, spec, body, table_stream(r))?;
             match check.violation() {
@@ -212,8 +297,8 @@ fn simulate_jobs(
         })
         .collect();
     let mut sums = vec![FigureSums::default(); jobs.len()];
-    for (k, st) in out.into_iter().enumerate() {
-        sums[k / per.max(1)].add(&st?);
+    for (&(j, _), st) in work.iter().zip(out) {
+        sums[j].add(&st?);
     }
     Ok(sums)
 }
@@ -309,16 +394,16 @@ impl RecordTable {
     pub fn build(study: &Study) -> Result<(RecordTable, TableRun)> {
         let mut t = RecordTable::place_records(study)?;
         let (pump, drive) = (&study.pump, &study.drive);
-        let n0 = t.settings.min_realisations;
         t.add_nodes()?;
-        // The grid adapts on the pilot realisations, and the check compares on them.
-        let mut pilot = t.simulate_nodes(study, pump, drive, 0, 0..n0)?;
-        let exact = t.exact_check(study, pump, drive)?;
+        // The grid adapts on the pilot realisations, and the check compares on its first
+        // streams.
+        let mut pilot = t.simulate_pilot(study, pump, drive, 0)?;
+        let exact = t.first_check(study, &mut pilot)?;
         while t.adapt_round(&pilot, &exact)? {
-            let from = pilot.len();
-            pilot.extend(t.simulate_nodes(study, pump, drive, from, 0..n0)?);
+            let from = pilot.all.len();
+            pilot.extend(t.simulate_pilot(study, pump, drive, from)?);
         }
-        t.realisations = t.realisations_needed(&pilot);
+        t.realisations = t.allocate(study, &pilot);
         t.check_size(study)?;
         let values = t.top_up(study, pump, drive, pilot)?;
         let rows = t.rows_with(study, pump, drive, &values)?;
@@ -350,7 +435,8 @@ impl RecordTable {
         let at = |i: usize| records[i].x.map(|x| grid.stencil(&x).cell);
         let check = check::sample(&eligible, n, study.settings.seed, at);
         Ok(RecordTable {
-            realisations: ts.min_realisations,
+            realisations: Vec::new(),
+            check_streams: ts.check_realisations,
             settings: ts,
             plan,
             records,
@@ -416,32 +502,60 @@ impl RecordTable {
         Ok(())
     }
 
-    /// The node values from the nodes' `pilot` sums: the realisations after the pilot's
-    /// added node by node.
+    /// The node values from the nodes' `pilot` sums: each node's realisations after the
+    /// pilot's added, up to its allocation.
     fn top_up(
         &self,
         study: &Study,
         pump: &Pump,
         drive: &Drive,
-        pilot: Vec<FigureSums>,
+        pilot: Pilot,
     ) -> Result<NodeValues> {
         let n0 = self.settings.min_realisations;
-        let more = self.simulate_nodes(study, pump, drive, 0, n0..self.realisations)?;
-        let mut sums = pilot.clone();
+        let reals: Vec<_> = self.realisations.iter().map(|&n| n0..n.max(n0)).collect();
+        let more = self.simulate_nodes(study, pump, drive, 0, &reals)?;
+        let mut sums = pilot.all.clone();
         for (a, b) in sums.iter_mut().zip(&more) {
             a.merge(b);
         }
         Ok(NodeValues { pilot, sums })
     }
 
-    /// Realisations `reals` of the nodes from index `from` on, through `pump` and `drive`.
+    /// The pilot of the nodes from index `from` on: each of the `min_realisations` streams
+    /// alone.
+    fn simulate_pilot(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        from: usize,
+    ) -> Result<Pilot> {
+        let n = self.nodes.len() - from;
+        let streams = (0..self.settings.min_realisations)
+            .map(|r| self.simulate_nodes(study, pump, drive, from, &vec![r..r + 1; n]))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(self.pilot_of(streams))
+    }
+
+    /// The pilot of per-stream node sums `streams`.
+    fn pilot_of(&self, streams: Vec<Vec<FigureSums>>) -> Pilot {
+        let c = self.check_streams as usize;
+        Pilot {
+            check: merged(&streams[..c.min(streams.len())]),
+            all: merged(&streams),
+            streams,
+        }
+    }
+
+    /// Realisations `reals[j]` of the nodes from index `from` on (node `from + j`), through
+    /// `pump` and `drive`.
     fn simulate_nodes(
         &self,
         study: &Study,
         pump: &Pump,
         drive: &Drive,
         from: usize,
-        reals: std::ops::Range<u32>,
+        reals: &[std::ops::Range<u32>],
     ) -> Result<Vec<FigureSums>> {
         let plan = self.plan.with_drive(drive);
         let nodes = &self.nodes[from..];
@@ -472,55 +586,107 @@ impl NodeValues {
 }
 
 impl RecordTable {
-    /// Realisations per node for the flow standard error target, from the pilot's spread:
-    /// the most any node needs, (sd / (target max(q, floor)))^2, within
-    /// `[min_realisations, max_realisations]`.
-    fn realisations_needed(&self, pilot: &[FigureSums]) -> u32 {
-        let ts = &self.settings;
-        let need = pilot
+    /// The records the table holds as the precision sees them: weights and corner nodes.
+    fn served(&self) -> Vec<precision::Served> {
+        self.records
             .iter()
-            .map(|s| {
-                let scale =
-                    ts.flow_standard_error * s.means().mean_flow_m3_s.max(ts.flow_floor_m3_s);
-                (s.flow_sd() / scale).powi(2).ceil()
+            .filter_map(|r| {
+                let x = r.x?;
+                let corners = self.grid.stencil(&x).corners;
+                Some(precision::Served {
+                    weight_s: r.head.duration_weight_s,
+                    corners: corners
+                        .iter()
+                        .map(|(p, w)| (self.index[&key_of(p)], *w))
+                        .collect(),
+                })
             })
-            .fold(0.0, f64::max);
-        (need.min(f64::from(ts.max_realisations)) as u32)
-            .clamp(ts.min_realisations, ts.max_realisations)
+            .collect()
     }
 
-    /// The largest relative standard error of the nodes' mean flows.
-    fn standard_error(&self, values: &NodeValues) -> f64 {
-        let floor = self.settings.flow_floor_m3_s;
-        values
-            .sums
-            .iter()
-            .map(|s| s.flow_sd() / f64::from(s.n).sqrt() / s.means().mean_flow_m3_s.max(floor))
-            .fold(0.0, f64::max)
+    /// The duration weight of every record [s].
+    fn total_weight_s(&self) -> f64 {
+        let w: f64 = self.records.iter().map(|r| r.head.duration_weight_s).sum();
+        w.max(f64::MIN_POSITIVE)
     }
 
-    /// The solver steps of the table at its realisations (the nodes at their limit, the
-    /// check and the records outside), at most [`crate::config::limits::MAX_STUDY_STEPS`].
+    /// The year figures' targets of `study`.
+    fn targets(&self, study: &Study) -> precision::Targets {
+        precision::Targets {
+            mean_flow: self.settings.flow_standard_error,
+            availability: self.settings.availability_standard_error,
+            q_min: study.settings.required_min_flow_m3_s,
+            flow_floor: self.settings.flow_floor_m3_s,
+        }
+    }
+
+    /// Realisations per node for the year figures' targets, from the `pilot`'s spread and
+    /// the nodes' influence, within [`min_realisations`, `max_realisations`].
+    fn allocate(&self, study: &Study, pilot: &Pilot) -> Vec<u32> {
+        let ts = &self.settings;
+        let t = self.targets(study);
+        let inf = precision::influence(&self.served(), self.total_weight_s(), &pilot.all, &t);
+        let dev = precision::deviations(&pilot.streams, &pilot.all);
+        let range = (ts.min_realisations, ts.max_realisations);
+        precision::allocate(&inf, &dev, &pilot.all, &t, range)
+    }
+
+    /// The year figures' standard errors of the node `values` at their realisations (the
+    /// covariance from the pilot), and exact mode's own error on them.
+    fn figure_errors(&self, study: &Study, values: &NodeValues) -> (FigureErrors, FigureErrors) {
+        let (served, w, sums) = (self.served(), self.total_weight_s(), &values.sums);
+        let t = self.targets(study);
+        let inf = precision::influence(&served, w, sums, &t);
+        let dev = precision::deviations(&values.pilot.streams, &values.pilot.all);
+        let n: Vec<f64> = sums.iter().map(|s| f64::from(s.n)).collect();
+        let exact = precision::exact_mode_error(&served, w, sums, &t, study.settings.realisations);
+        (precision::errors(&inf, &dev, &n), exact)
+    }
+
+    /// Simulations of the nodes at their realisations.
+    fn node_simulations(&self) -> u64 {
+        self.realisations.iter().map(|&n| u64::from(n)).sum()
+    }
+
+    /// Records the table does not hold.
+    fn outside(&self) -> usize {
+        self.records.iter().filter(|r| r.x.is_none()).count()
+    }
+
+    /// The solver steps of the table at its realisations (the nodes at their allocation,
+    /// the check and the records outside), at most
+    /// [`crate::config::limits::MAX_STUDY_STEPS`].
     fn check_size(&self, study: &Study) -> Result<()> {
         let s = &study.settings;
-        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
-        let jobs = self.settings.max_nodes as usize + self.check.len() + outside;
+        let sims = self.simulations(study).total;
         let samples = (s.duration_s / s.dt_s).round() as u64;
-        let steps = (jobs as u64)
-            .saturating_mul(u64::from(self.realisations))
-            .saturating_mul(samples);
+        let steps = sims.saturating_mul(samples);
         if steps > crate::config::limits::MAX_STUDY_STEPS {
             return Err(Error::invalid(
                 &study.path,
                 "table.max_realisations",
                 format!(
-                    "the table would take up to {steps} solver steps ({jobs} nodes and records x {} realisations x {samples} samples), above the limit of {}",
-                    self.realisations,
+                    "the table would take {steps} solver steps ({sims} simulations of nodes and records x {samples} samples), above the limit of {}",
                     crate::config::limits::MAX_STUDY_STEPS
                 ),
             ));
         }
         Ok(())
+    }
+
+    /// The simulations of the table and of exact mode.
+    fn simulations(&self, study: &Study) -> Simulations {
+        let ts = &self.settings;
+        let nodes = self.node_simulations();
+        let check = self.check.len() as u64 * u64::from(self.check_streams);
+        let outside = self.outside() as u64 * u64::from(ts.min_realisations);
+        Simulations {
+            nodes,
+            check,
+            records_outside_table: outside,
+            total: nodes + check + outside,
+            exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
+        }
     }
 
     /// The prepared spectra of records `idx` for `drive`.
@@ -540,8 +706,8 @@ impl RecordTable {
         pump: &Pump,
         drive: &Drive,
         idx: &[usize],
-        reals: u32,
-    ) -> Result<Vec<RecordMeans>> {
+        reals: std::ops::Range<u32>,
+    ) -> Result<Vec<FigureSums>> {
         let set = records_of(study)?;
         let preps = self.prepare(study, drive, idx)?;
         let plan = self.plan.with_drive(drive);
@@ -550,19 +716,72 @@ impl RecordTable {
             .map(|p| (&p.spectrum, p.body.clone()))
             .collect();
         let name = |j: usize| crate::study::records::record_context(set, &set.records[idx[j]]);
-        let sums = simulate_jobs(study, &plan, pump, &jobs, 0..reals, &name)?;
-        Ok(sums.iter().map(FigureSums::means).collect())
+        simulate_jobs(study, &plan, pump, &jobs, &vec![reals; idx.len()], &name)
     }
 
-    /// The check records simulated exactly on the nodes' pilot streams.
-    fn exact_check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<Vec<RecordMeans>> {
-        self.exact(
-            study,
-            pump,
-            drive,
-            &self.check,
-            self.settings.min_realisations,
-        )
+    /// The check records simulated exactly on the nodes' check streams, one stream at a
+    /// time.
+    fn exact_check(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<CheckExact> {
+        let streams = (0..self.check_streams)
+            .map(|r| self.exact(study, pump, drive, &self.check, r..r + 1))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(CheckExact::of(streams))
+    }
+
+    /// The first check of a build: streams added one at a time, from `check_realisations`
+    /// up to `min_realisations`, until the p95 of the check's noise against the first grid's
+    /// `pilot` is at most [`CHECK_NOISE_SHARE`] x `flow_error_p95` (the pilot's check sums
+    /// are set to the streams taken).
+    fn first_check(&mut self, study: &Study, pilot: &mut Pilot) -> Result<CheckExact> {
+        let (pump, drive) = (&study.pump, &study.drive);
+        let mut exact = self.exact_check(study, pump, drive)?;
+        let ts = &self.settings;
+        let target = CHECK_NOISE_SHARE * ts.flow_error_p95;
+        while self.check_streams < ts.min_realisations
+            && self
+                .check_noise(pilot, &exact)
+                .is_some_and(|q| q.p95 > target)
+        {
+            let r = self.check_streams;
+            let more = self.exact(study, pump, drive, &self.check, r..r + 1)?;
+            let mut streams = exact.streams;
+            streams.push(more);
+            exact = CheckExact::of(streams);
+            self.check_streams += 1;
+        }
+        *pilot = self.pilot_of(std::mem::take(&mut pilot.streams));
+        Ok(exact)
+    }
+
+    /// The check's Monte Carlo noise: per check record, the sd of its per-stream flow errors
+    /// (table from the nodes' stream against exact on the stream) / sqrt(streams), relative
+    /// like the error (`None` with one stream).
+    fn check_noise(&self, pilot: &Pilot, exact: &CheckExact) -> Option<ErrorQuantiles> {
+        let c = exact.streams.len();
+        if c < 2 {
+            return None;
+        }
+        let floor = self.settings.flow_floor_m3_s;
+        let noise: Vec<f64> = self
+            .check
+            .iter()
+            .enumerate()
+            .map(|(j, &i)| {
+                let d: Vec<f64> = (0..c)
+                    .map(|r| {
+                        let e = exact.streams[r][j].means().mean_flow_m3_s;
+                        let t = self
+                            .interpolate_sums(&pilot.streams[r], i)
+                            .map_or(e, |m| m.mean_flow_m3_s);
+                        t - e
+                    })
+                    .collect();
+                let m = d.iter().sum::<f64>() / c as f64;
+                let var = d.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (c - 1) as f64;
+                (var / c as f64).sqrt() / exact.means[j].mean_flow_m3_s.max(floor)
+            })
+            .collect();
+        Some(ErrorQuantiles::of(&noise))
     }
 
     /// The interpolated figures of record `i` from the node `values` (`None` for a record
@@ -611,8 +830,8 @@ impl RecordTable {
     /// One round of the adaptation on the node `values`: the check's p95; `true` when the
     /// grid was refined (its new nodes still to simulate), `false` when it passes or a limit
     /// stops it (noted for the flag).
-    fn adapt_round(&mut self, pilot: &[FigureSums], exact: &[RecordMeans]) -> Result<bool> {
-        let errs = self.check_errors(pilot, exact);
+    fn adapt_round(&mut self, pilot: &Pilot, exact: &CheckExact) -> Result<bool> {
+        let errs = self.check_errors(&pilot.check, &exact.means);
         let p95 = ErrorQuantiles::of(&errs).p95;
         let cells = self.grid.active_cells(self.points()).len();
         self.rounds.push(RoundFigures {
@@ -642,7 +861,7 @@ impl RecordTable {
             self.flags.push(why);
             return Ok(false);
         }
-        let Some(grid) = self.refined_grid(pilot, &errs) else {
+        let Some(grid) = self.refined_grid(&pilot.all, &errs) else {
             let why =
                 "no cell of a badly interpolated check record can be split further".to_string();
             self.flags.push(why);
@@ -736,9 +955,11 @@ impl RecordTable {
         let outside: Vec<usize> = (0..self.records.len())
             .filter(|&i| self.records[i].x.is_none())
             .collect();
+        let n0 = self.settings.min_realisations;
         let mut exact = self
-            .exact(study, pump, drive, &outside, self.realisations)?
-            .into_iter();
+            .exact(study, pump, drive, &outside, 0..n0)?
+            .into_iter()
+            .map(|s| s.means());
         let q_min = study.settings.required_min_flow_m3_s;
         let mut rows = Vec::with_capacity(self.records.len());
         for (i, r) in self.records.iter().enumerate() {
@@ -755,7 +976,7 @@ impl RecordTable {
 impl RecordTable {
     /// `table_check` of a design: its node `values`, its check records' `exact` figures and
     /// every record's `rows`.
-    fn report(&self, study: &Study, values: &NodeValues, exact: &[RecordMeans]) -> TableCheck {
+    fn report(&self, study: &Study, values: &NodeValues, exact: &CheckExact) -> TableCheck {
         let ts = &self.settings;
         let q_min = study.settings.required_min_flow_m3_s;
         let rows_of = |means: &mut dyn Iterator<Item = (usize, RecordMeans)>| -> Vec<RecordRow> {
@@ -763,44 +984,26 @@ impl RecordTable {
                 .map(|(i, m)| self.records[i].head.row(&m, q_min))
                 .collect()
         };
-        let pairs = self.check.iter().zip(exact);
-        let table_rows = rows_of(
-            &mut pairs
-                .clone()
-                .map(|(&i, e)| (i, self.interpolate_sums(&values.pilot, i).unwrap_or(*e))),
-        );
+        let pairs = self.check.iter().zip(&exact.means);
+        let table_rows = rows_of(&mut pairs.clone().map(|(&i, e)| {
+            (
+                i,
+                self.interpolate_sums(&values.pilot.check, i).unwrap_or(*e),
+            )
+        }));
         let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =
             check::compare(&table_rows, &exact_rows, ts.flow_floor_m3_s, q_min, tank);
-        let se = self.standard_error(values);
-        let mut flags = Vec::new();
-        if flow_error.p95 > ts.flow_error_p95 {
-            let why = if self.flags.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", self.flags.join("; "))
-            };
-            flags.push(format!(
-                "p95 flow error {:.4} above the target table.flow_error_p95 = {}{why}",
-                flow_error.p95, ts.flow_error_p95
-            ));
-        }
-        if se > ts.flow_standard_error {
-            flags.push(format!(
-                "standard error of a node's mean flow up to {se:.4} at {} realisations, above the target table.flow_standard_error = {} (table.max_realisations = {})",
-                self.realisations, ts.flow_standard_error, ts.max_realisations
-            ));
-        }
-        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
-        let n = u64::from(self.realisations);
-        let sims = Simulations {
-            nodes: self.nodes.len() as u64 * n,
-            check: self.check.len() as u64 * u64::from(ts.min_realisations),
-            records_outside_table: outside as u64 * n,
-            total: (self.nodes.len() + outside) as u64 * n
-                + self.check.len() as u64 * u64::from(ts.min_realisations),
-            exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
+        let (se, exact_mode_standard_error) = self.figure_errors(study, values);
+        let flags = self.flags_of(flow_error.p95, &se, q_min > 0.0);
+        let outside = self.outside();
+        let n = &self.realisations;
+        let max = n.iter().copied().max().unwrap_or(0);
+        let node_realisations = NodeRealisations {
+            min: n.iter().copied().min().unwrap_or(0),
+            mean: self.node_simulations() as f64 / n.len().max(1) as f64,
+            max,
         };
         TableCheck {
             records_checked: self.check.len(),
@@ -816,23 +1019,63 @@ impl RecordTable {
             nodes: self.nodes.len(),
             knots: std::array::from_fn(|d| self.grid.axes[d].knots.len()),
             refinements: self.refinements,
-            realisations_per_node: self.realisations,
+            realisations_per_node: max,
+            node_realisations,
             flow_standard_error: StandardError {
                 target: ts.flow_standard_error,
-                reached: se,
+                reached: se.mean_flow,
             },
+            availability_standard_error: StandardError {
+                target: ts.availability_standard_error,
+                reached: se.availability,
+            },
+            exact_mode_standard_error,
+            check_realisations: self.check_streams,
+            check_noise: self.check_noise(&values.pilot, exact),
             records_interpolated: self.records.len() - outside,
             records_simulated_exactly: outside,
-            simulations: sims,
+            simulations: self.simulations(study),
             rounds: self.rounds.clone(),
         }
+    }
+
+    /// Why a check did not pass, one line each: the check's `p95` flow error above its
+    /// target, or a year figure's standard error bound `se` above its target at
+    /// `max_realisations` (the availability's only when the study requires a flow).
+    fn flags_of(&self, p95: f64, se: &FigureErrors, has_availability: bool) -> Vec<String> {
+        let ts = &self.settings;
+        let mut flags = Vec::new();
+        if p95 > ts.flow_error_p95 {
+            let why = if self.flags.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", self.flags.join("; "))
+            };
+            flags.push(format!(
+                "p95 flow error {p95:.4} above the target table.flow_error_p95 = {}{why}",
+                ts.flow_error_p95
+            ));
+        }
+        let at_cap = format!("table.max_realisations = {}", ts.max_realisations);
+        if se.mean_flow > ts.flow_standard_error {
+            flags.push(format!(
+                "standard error of the year's mean flow up to {:.5}, above the target table.flow_standard_error = {} ({at_cap})",
+                se.mean_flow, ts.flow_standard_error
+            ));
+        }
+        if has_availability && se.availability > ts.availability_standard_error {
+            flags.push(format!(
+                "standard error of the availability up to {:.5}, above the target table.availability_standard_error = {} ({at_cap})",
+                se.availability, ts.availability_standard_error
+            ));
+        }
+        flags
     }
 
     /// The node values of another `pump` and `drive` on this table's fixed grid and streams
     /// (common random numbers: the same nodes, spectra and streams as every design).
     pub fn node_values(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<NodeValues> {
-        let n0 = self.settings.min_realisations;
-        let pilot = self.simulate_nodes(study, pump, drive, 0, 0..n0)?;
+        let pilot = self.simulate_pilot(study, pump, drive, 0)?;
         self.top_up(study, pump, drive, pilot)
     }
 
@@ -854,9 +1097,9 @@ impl RecordTable {
         Ok(TableRun { rows, check })
     }
 
-    /// Realisations per node (and per check record).
-    pub fn realisations(&self) -> u32 {
-        self.realisations
+    /// Realisations per node, in node order.
+    pub fn node_realisations(&self) -> &[u32] {
+        &self.realisations
     }
 
     /// Nodes of the table.
@@ -869,11 +1112,11 @@ impl RecordTable {
         &self.check
     }
 
-    /// Simulations one [`RecordTable::evaluate`] runs (nodes and records outside the table,
-    /// each times the realisations).
+    /// Simulations one [`RecordTable::evaluate`] runs (each node at its realisations, and
+    /// the records outside the table at `min_realisations`).
     pub fn simulations_per_design(&self) -> u64 {
-        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
-        (self.nodes.len() + outside) as u64 * u64::from(self.realisations)
+        let n0 = u64::from(self.settings.min_realisations);
+        self.node_simulations() + self.outside() as u64 * n0
     }
 }
 
