@@ -7,7 +7,7 @@ use std::time::Instant;
 use wavepump::error::Error;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, write_report_page, DesignEvaluation, DesignModel,
+    optimise, region_slice, write_outputs, write_report_page, DesignModel,
     DesignProblem, Optimum, ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel,
     SolverChoice, TableModel,
 };
@@ -87,8 +87,9 @@ pub fn run(args: OptimiseArgs) -> anyhow::Result<()> {
     }
 }
 
-/// A record study: the table model (`[optimise] evaluation = "table"`) or the exact one, with
-/// the pilot for the flow noise of a `confidence`.
+/// A record study: the table model (`[optimise] evaluation = "table"`, or `auto` on a long
+/// record, [`ProblemSpec::uses_table`]) or the exact one, with the pilot for the flow noise
+/// of a `confidence`.
 fn run_records(
     args: &OptimiseArgs,
     study: &Study,
@@ -98,7 +99,9 @@ fn run_records(
 ) -> anyhow::Result<()> {
     let file = args.study.display();
     let pilot = || format!("{file}: the pilot run for the flow noise");
-    if spec.evaluation == DesignEvaluation::Table {
+    let records = study.sea_states.records.as_ref().map_or(0, |s| s.records.len());
+    let record_simulations = records as u64 * u64::from(study.settings.realisations);
+    if spec.uses_table(record_simulations) {
         let model =
             TableModel::new(study).with_context(|| format!("{file}: building the table"))?;
         print_table_check(model.table_check());

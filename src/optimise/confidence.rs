@@ -125,26 +125,54 @@ impl FlowNoise {
     /// [`MIN_BAND_DOF`] degrees of freedom): c^2 = sum_k sum_r (q_kr - q_k)^2 / q_k^2 over
     /// sum_k (n_k - 1). `None` without two realisations of a flowing record.
     pub(crate) fn pooled(metrics: &[SeaStateMetrics], q_ref: f64) -> Option<FlowNoise> {
+        let spread: Vec<Spread> = metrics
+            .iter()
+            .map(|m| {
+                let (q, n) = (mean(&m.mean_flow_m3_s), m.mean_flow_m3_s.len());
+                let ss = m.mean_flow_m3_s.iter().map(|x| ((x - q) / q).powi(2)).sum();
+                Spread { q, ss, n }
+            })
+            .collect();
+        FlowNoise::pooled_spread(&spread, q_ref)
+    }
+
+    /// c pooled as [`FlowNoise::pooled`] from each sea state's mean flow `q`, its
+    /// realisations `n` and their sample sd `sd` (a table's nodes: `(q, sd, n)`).
+    pub(crate) fn pooled_sd(stats: &[(f64, f64, usize)], q_ref: f64) -> Option<FlowNoise> {
+        let spread: Vec<Spread> = stats
+            .iter()
+            .map(|&(q, sd, n)| Spread {
+                q,
+                ss: n.saturating_sub(1) as f64 * (sd / q).powi(2),
+                n,
+            })
+            .collect();
+        FlowNoise::pooled_spread(&spread, q_ref)
+    }
+
+    fn pooled_spread(spread: &[Spread], q_ref: f64) -> Option<FlowNoise> {
         let band = [q_ref / BAND_FACTOR, q_ref * BAND_FACTOR];
-        pool(metrics, band)
+        pool(spread, band)
             .filter(|n| n.degrees_of_freedom >= MIN_BAND_DOF)
-            .or_else(|| pool(metrics, [f64::MIN_POSITIVE, f64::INFINITY]))
+            .or_else(|| pool(spread, [f64::MIN_POSITIVE, f64::INFINITY]))
     }
 }
 
-fn pool(metrics: &[SeaStateMetrics], band: [f64; 2]) -> Option<FlowNoise> {
+/// A sea state's mean flow, sum of squared relative deviations and realisations.
+struct Spread {
+    q: f64,
+    ss: f64,
+    n: usize,
+}
+
+fn pool(spread: &[Spread], band: [f64; 2]) -> Option<FlowNoise> {
     let (mut ss, mut dof, mut records, mut most) = (0.0, 0usize, 0usize, 0usize);
-    for m in metrics {
-        let (q, n) = (mean(&m.mean_flow_m3_s), m.mean_flow_m3_s.len());
+    for &Spread { q, ss: s, n } in spread {
         most = most.max(n);
         if n < 2 || !(q >= band[0] && q <= band[1]) {
             continue;
         }
-        ss += m
-            .mean_flow_m3_s
-            .iter()
-            .map(|x| ((x - q) / q).powi(2))
-            .sum::<f64>();
+        ss += s;
         dof += n - 1;
         records += 1;
     }

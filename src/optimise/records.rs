@@ -90,6 +90,12 @@ impl RecordModel {
         Ok(self)
     }
 
+    /// The model with the flow noise `noise` estimated elsewhere (a table's nodes).
+    pub(crate) fn with_noise(mut self, noise: FlowNoise) -> Self {
+        self.noise = Some(noise);
+        self
+    }
+
     /// Number of records.
     pub fn records_count(&self) -> usize {
         self.record_list().len()

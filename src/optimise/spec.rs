@@ -201,21 +201,28 @@ pub struct OptimiseSection {
     pub check_seed_offset: u64,
     #[serde(default = "default_check_realisation_factor")]
     pub check_realisation_factor: usize,
-    /// How a design is evaluated on a record study (default `exact`).
+    /// How a design is evaluated on a record study (default `auto`).
     #[serde(default)]
     pub evaluation: DesignEvaluation,
 }
 
 /// `[optimise] evaluation`: a record study's designs simulated record by record (`exact`), or
-/// on the study's certified transfer table (`table`, [`crate::optimise::TableModel`]); the
-/// optimum is verified exactly on every record either way.
+/// on the study's certified transfer table (`table`, [`crate::optimise::TableModel`]), or
+/// (`auto`, the default) the table where it is cheaper and can answer
+/// ([`ProblemSpec::uses_table`]); the optimum is verified exactly on every record either way.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DesignEvaluation {
     #[default]
+    Auto,
     Exact,
     Table,
 }
+
+/// `evaluation = "auto"` takes the table from this many record simulations per design
+/// (records x `[study] realisations`) on: measured cheaper there (the 10-year hindcast,
+/// 87,648, docs/optimise.md), dearer on a month (743).
+pub const AUTO_TABLE_MIN_SIMULATIONS: u64 = 20_000;
 
 /// One decision variable, checked.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -4,9 +4,10 @@
 //! streams are then held fixed for every design (common random numbers), so a design costs
 //! the table's nodes instead of every record, and the finite differences of the SQP stay
 //! smooth. The out-of-sample check is exact: the optimum is simulated on every record with a
-//! fresh seed ([`RecordModel`]), and the flow noise of a `confidence` comes from the exact
-//! pilot (the noise of one exact realisation per record: what the check's records see, and
-//! more).
+//! fresh seed ([`RecordModel`]), and the flow noise of a `confidence` comes from the table's
+//! nodes at the start design: the spread of their realisations, each one realisation of
+//! `duration_s` on a node's sea state, as a record's exact realisation is (no exact pilot:
+//! on ten years that would cost two exact designs).
 
 use super::confidence::FlowNoise;
 use super::design::{Design, FloatShape, SeaStateMetrics};
@@ -14,7 +15,7 @@ use super::montecarlo::{base_float, design_pump, resized_drive};
 use super::problem::{DesignModel, FlowNoisePilot, RecordContinuity};
 use super::records::RecordModel;
 use crate::drive::Drive;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::pump::PumpParams;
 use crate::study::records::RecordRow;
 use crate::study::table::{RecordTable, TableCheck};
@@ -53,9 +54,22 @@ impl TableModel {
         self.table.simulations_per_design()
     }
 
-    /// The model with the flow noise of the exact pilot ([`RecordModel::with_flow_noise`]).
+    /// The model with the flow noise of `design` pooled from the table's nodes (their
+    /// realisations' spread, [`FlowNoise::pooled_sd`], the records' band of flows).
     pub fn with_flow_noise(mut self, design: &Design) -> Result<Self> {
-        self.exact = self.exact.with_flow_noise(design)?;
+        let drive = resized_drive(&self.study.drive, design.float);
+        let drive = drive.as_ref().unwrap_or(&self.study.drive);
+        let pump = design_pump(&self.study.pump, &design.pump);
+        let values = self.table.node_values(&self.study, &pump, drive)?;
+        let q_ref = self.study.settings.required_min_flow_m3_s;
+        let noise = FlowNoise::pooled_sd(&values.flow_spread(), q_ref).ok_or_else(|| {
+            Error::value(
+                "optimise.constraints",
+                "confidence: no table node flows at the start design, so the Monte Carlo noise \
+                 of a record's flow cannot be estimated; start from a design that delivers",
+            )
+        })?;
+        self.exact = self.exact.with_noise(noise);
         Ok(self)
     }
 

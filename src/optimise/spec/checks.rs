@@ -214,6 +214,15 @@ impl ProblemSpec {
     /// pressure, the end-stop impacts or the leak per realisation: the constraints and the
     /// objective that need those are refused with `evaluation = "table"`.
     fn check_table_figures(&self, ck: &Checker<'_>) -> Result<()> {
+        match self.table_refusal() {
+            Some(why) => ck.fail("optimise.evaluation", why),
+            None => Ok(()),
+        }
+    }
+
+    /// Why the table cannot answer this problem (a constraint or objective that needs every
+    /// run), or `None`.
+    fn table_refusal(&self) -> Option<String> {
         use crate::optimise::ConstraintKind as K;
         let needs_runs = |k: K| {
             matches!(
@@ -222,15 +231,24 @@ impl ProblemSpec {
             )
         };
         if let Some(c) = self.constraints.iter().find(|c| needs_runs(c.kind())) {
-            return ck.fail(
-                "optimise.evaluation",
-                format!("\"table\" holds mean flows only: constraint `{}` needs every run (use evaluation = \"exact\")", c.kind()),
-            );
+            return Some(format!("\"table\" holds mean flows only: constraint `{}` needs every run (use evaluation = \"exact\")", c.kind()));
         }
-        ck.refuse_if(
-            self.objective == ObjectiveKind::MinimisePeakForce,
-            "optimise.evaluation",
-            || "\"table\" holds mean flows only: minimise_peak_force needs every run (use evaluation = \"exact\")".into(),
-        )
+        (self.objective == ObjectiveKind::MinimisePeakForce).then(|| {
+            "\"table\" holds mean flows only: minimise_peak_force needs every run (use evaluation = \"exact\")".into()
+        })
+    }
+
+    /// Whether a record study's designs are evaluated on the table: `table`, or `auto` when
+    /// a design costs at least [`super::AUTO_TABLE_MIN_SIMULATIONS`] record simulations
+    /// (`record_simulations`) and the table can answer the problem.
+    pub fn uses_table(&self, record_simulations: u64) -> bool {
+        match self.evaluation {
+            DesignEvaluation::Table => true,
+            DesignEvaluation::Exact => false,
+            DesignEvaluation::Auto => {
+                record_simulations >= super::AUTO_TABLE_MIN_SIMULATIONS
+                    && self.table_refusal().is_none()
+            }
+        }
     }
 }

@@ -574,6 +574,15 @@ impl NodeValues {
         self.sums[i].means()
     }
 
+    /// Each node's mean flow [m^3/s], the sample sd of its realisations' mean flows
+    /// [m^3/s] and its realisations.
+    pub fn flow_spread(&self) -> Vec<(f64, f64, usize)> {
+        self.sums
+            .iter()
+            .map(|s| (s.means().mean_flow_m3_s, s.flow_sd(), s.n as usize))
+            .collect()
+    }
+
     /// Nodes held.
     pub fn len(&self) -> usize {
         self.sums.len()
