@@ -583,3 +583,63 @@ fn table_evaluation_is_refused_where_the_table_cannot_answer() {
         .unwrap();
     assert!(ok.check_records(p, true).is_ok());
 }
+
+/// 150 hourly parametric records (JONSWAP, Hs 0.4 to 2.6 m, Tp 4.5 to 10 s along two slow
+/// cycles) in `dir`, as `sea.toml`.
+fn parametric_records(dir: &Path) {
+    let mut s = String::from("time,hs_m,tp_s\n");
+    for i in 0..150 {
+        let (d, h) = (1 + i / 24, i % 24);
+        let (a, b) = ((i as f64 / 19.0).sin(), (i as f64 / 11.0 + 1.0).cos());
+        let (hs, tp) = (1.5 + 1.1 * a, 7.25 + 1.75 * b + 0.5 * a);
+        s.push_str(&format!("2030-01-{d:02}T{h:02}:00:00Z,{hs:.3},{tp:.3}\n"));
+    }
+    std::fs::write(dir.join("h.csv"), s).unwrap();
+    let sea = "name = \"h\"\n[[records]]\nkind = \"csv\"\nfiles = [\"h.csv\"]\n";
+    std::fs::write(dir.join("sea.toml"), sea).unwrap();
+}
+
+#[test]
+#[ignore = "known failure: the table's common-stream error at the optimum (docs/optimise.md, \"Known limit\")"]
+fn table_optimum_on_a_small_record_verifies_exactly() {
+    // The SQP on the table (grid and streams fixed across designs, flow noise from its
+    // nodes), availability >= 0.6 at 95 % confidence; the optimum is then simulated exactly
+    // on every record with a fresh seed and 2 realisations, and holds.
+    let dir = tempfile::tempdir().unwrap();
+    parametric_records(dir.path());
+    let rest = STUDY_REST.replace("duration_s = 120.0", "duration_s = 60.0");
+    let opt = AVAILABILITY_TABLE
+        .replace("[optimise.constraints.availability]\nmin = 0.6\n", "[optimise.constraints.availability]\nmin = 0.6\nconfidence = 0.95\n")
+        .replace("[optimise.constraints.tank]\ndemand_met_share_min = 0.5\nvolume_needed_max_m3 = 100.0\n", "")
+        .replace("[optimise]\n", "[optimise]\nevaluation = \"table\"\ncheck_realisation_factor = 2\n");
+    let table = "[table]\nflow_standard_error = 0.01\navailability_standard_error = 0.01\nmax_realisations = 64\n";
+    let p = dir.path().join("study.toml");
+    let text = format!("name = \"tab-opt\"\n{STUDY_PUMP}[effects.cavitation]\nenabled = true\n{STUDY_FLOAT}{rest}\n{opt}{table}");
+    std::fs::write(&p, text).unwrap();
+    let study = wavepump::study::load_study(&p).unwrap();
+    let spec = OptimiseSection::from_study_text(&p, &std::fs::read_to_string(&p).unwrap())
+        .unwrap()
+        .validate(&p, true)
+        .unwrap();
+    spec.check_records(&p, true).unwrap();
+    assert!(spec.uses_table(150));
+    let model = wavepump::optimise::TableModel::new(&study).unwrap();
+    assert!(model.table_check().passed, "{:#?}", model.table_check());
+    assert!(model.simulations_per_design() > 0);
+    let problem = PumpDesignProblem::new(spec, model)
+        .with_flow_noise()
+        .unwrap();
+    let noise = problem.model.flow_noise().expect("the nodes' noise");
+    assert!(
+        noise.relative_sd > 0.0 && noise.relative_sd < 0.5,
+        "{noise:?}"
+    );
+    let r = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
+    let u = r.optimum.constraints[0].uncertainty.unwrap();
+    assert!(u.bound >= 0.6 - 1e-3, "{u:?}");
+    let oos = r.out_of_sample.expect("verified");
+    let rc = oos.records_check.expect("on every record");
+    assert_eq!((rc.records_checked, rc.realisations_per_record), (150, 2));
+    assert!(rc.passed, "{rc:?}");
+    assert!(rc.constraints[0].statistic >= 0.6, "{rc:?}");
+}

@@ -7,9 +7,8 @@ use std::time::Instant;
 use wavepump::error::Error;
 use wavepump::optimise::montecarlo::MonteCarloModel;
 use wavepump::optimise::{
-    optimise, region_slice, write_outputs, write_report_page, DesignModel,
-    DesignProblem, Optimum, ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel,
-    SolverChoice, TableModel,
+    optimise, region_slice, write_outputs, write_report_page, DesignModel, DesignProblem, Optimum,
+    ProblemSpec, PumpDesignProblem, RecordFigures, RecordModel, SolverChoice, TableModel,
 };
 use wavepump::report::OutputFolder;
 use wavepump::study::{load_study, Study};
@@ -99,7 +98,11 @@ fn run_records(
 ) -> anyhow::Result<()> {
     let file = args.study.display();
     let pilot = || format!("{file}: the pilot run for the flow noise");
-    let records = study.sea_states.records.as_ref().map_or(0, |s| s.records.len());
+    let records = study
+        .sea_states
+        .records
+        .as_ref()
+        .map_or(0, |s| s.records.len());
     let record_simulations = records as u64 * u64::from(study.settings.realisations);
     if spec.uses_table(record_simulations) {
         let model =

@@ -131,6 +131,7 @@ impl TableSettings {
             min_r,
             MAX_NODE_REALISATIONS,
         )?;
+        let (availability_standard_error, check_realisations) = cost_keys(c, t, min_r)?;
         let knots = t.initial_knots.unwrap_or([6, 6, 3]);
         for (i, (k, lo)) in knots.iter().zip([2, 2, 1]).enumerate() {
             count(
@@ -183,18 +184,26 @@ impl TableSettings {
             )?,
             initial_knots: knots,
             shape: t.shape.unwrap_or_default(),
-            availability_standard_error: c.range(
-                "table.availability_standard_error",
-                t.availability_standard_error.unwrap_or(0.0025),
-                SHARE,
-            )?,
-            check_realisations: count(
-                c,
-                "table.check_realisations",
-                t.check_realisations.unwrap_or(2.min(min_r)),
-                1,
-                min_r,
-            )?,
+            availability_standard_error,
+            check_realisations,
         })
     }
+}
+
+/// `table.availability_standard_error` (default 0.0025) and `table.check_realisations`
+/// (default 2, 1 to `min_r`), checked.
+fn cost_keys(c: &Checker, t: &TableSection, min_r: u32) -> Result<(f64, u32)> {
+    let se = c.range(
+        "table.availability_standard_error",
+        t.availability_standard_error.unwrap_or(0.0025),
+        SHARE,
+    )?;
+    let streams = count(
+        c,
+        "table.check_realisations",
+        t.check_realisations.unwrap_or(2.min(min_r)),
+        1,
+        min_r,
+    )?;
+    Ok((se, streams))
 }

@@ -35,6 +35,11 @@
 use crate::study::records::FigureSums;
 use serde::{Deserialize, Serialize};
 
+/// The share of each target the allocation aims at: the check reports the errors with the
+/// nodes' means over all their realisations, which move the influence (the records' flows)
+/// slightly from the pilot's.
+pub(crate) const ALLOCATION_SHARE: f64 = 0.9;
+
 /// Half-width of the availability kernel, as a share of the required flow.
 pub(crate) const AVAILABILITY_BAND: f64 = 0.1;
 
@@ -177,7 +182,7 @@ fn ratio(inf: &Influence, dev: &[Vec<f64>], n: &[f64], t: &Targets) -> f64 {
 }
 
 /// Realisations per node (in `[floor, cap]`) for both year figures' standard errors to meet
-/// their `t`argets: Neyman's shape kappa g_n sd_n with the least kappa that does (module
+/// [`ALLOCATION_SHARE`] of their `t`argets: Neyman's shape kappa g_n sd_n with the least kappa that does (module
 /// docs), from the pilot's per-stream deviations `dev` and all-stream sums `pilot`. All at
 /// `cap` when even that misses (the check then flags it).
 pub(crate) fn allocate(
@@ -187,6 +192,11 @@ pub(crate) fn allocate(
     t: &Targets,
     (floor, cap): (u32, u32),
 ) -> Vec<u32> {
+    let t = &Targets {
+        mean_flow: ALLOCATION_SHARE * t.mean_flow,
+        availability: ALLOCATION_SHARE * t.availability,
+        ..*t
+    };
     let (lo, hi) = (f64::from(floor), f64::from(cap));
     let shape: Vec<f64> = (0..pilot.len())
         .map(|n| {
