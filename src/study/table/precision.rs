@@ -396,12 +396,13 @@ mod tests {
         let n = allocate(&inf, &dev, &pilot, &t(0.002), (4, 100_000));
         let nf: Vec<f64> = n.iter().map(|&v| f64::from(v)).collect();
         let e = errors(&inf, &dev, &nf).mean_flow;
-        assert!(e <= 0.002, "{e} at {n:?}");
+        let aim = ALLOCATION_SHARE * 0.002;
+        assert!(e <= aim, "{e} at {n:?}");
         let fewer: Vec<f64> = nf
             .iter()
             .map(|&v| if v > 4.0 { 0.95 * v } else { v })
             .collect();
-        assert!(errors(&inf, &dev, &fewer).mean_flow > 0.002, "{n:?}");
+        assert!(errors(&inf, &dev, &fewer).mean_flow > aim, "{n:?}");
         assert_eq!(
             allocate(&inf, &dev, &pilot, &t(0.5), (4, 100_000)),
             vec![4, 4, 4]
