@@ -22,7 +22,7 @@ pub mod spec;
 pub mod sqp;
 pub mod table;
 
-pub use confidence::{Allowance, FlowNoise, Uncertainty};
+pub use confidence::{Allowance, FlowNoise, NodeNoise, Uncertainty};
 pub use constraint::{Constraint, ConstraintInfo, ConstraintKind, ConstraintsSection, Sense};
 pub use context::StudyContext;
 pub use design::{Design, DesignVariable, FloatShape, SeaStateMetrics};

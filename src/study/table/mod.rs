@@ -4,17 +4,23 @@
 //! * The records' sea-state parameters (Hm0, Te, spectral width epsilon_0) span a tensor
 //!   grid ([`grid`]); only the cells holding records are built. A node simulates the
 //!   one-peaked parametric spectrum of its parameters ([`family`]) for a fixed set of random
-//!   streams (the same for every node and every design: common random numbers), enough of
-//!   them for its mean flow to meet `[table] flow_standard_error`.
+//!   streams (the same for every node and every design: common random numbers), as many of
+//!   them as the study's year figures need: their Monte Carlo standard errors (the year's
+//!   mean flow, `[table] flow_standard_error`, and its availability,
+//!   `availability_standard_error`) bounded from the nodes' influence on them
+//!   ([`precision`]).
 //! * Each record's mean flow, power, peak rod force and cavitation share are interpolated
 //!   multilinearly from its cell's corners; its Hm0, Te, Tp, energy flux and weight are its
 //!   own. Records whose width the node family cannot reach, and calms, are simulated exactly
 //!   on the same streams.
 //! * The check ([`check`]): a stratified random sample of the records (at least
 //!   `check_share` and `check_min`, in time order and across the cells) is simulated exactly
-//!   on the same streams; the grid is refined (the cells of the badly interpolated check
-//!   records split along the axis their flow varies most on) until the p95 of the relative
-//!   flow error is at most `flow_error_p95`, or a limit is reached and the result is flagged.
+//!   on the first of the same streams (from `check_min_realisations` up, until the check's
+//!   Monte Carlo noise is resolved, [`noise`]); the grid is refined (the cells of the badly
+//!   interpolated check records split along the axis their flow varies most on) until the
+//!   p95 of the relative flow error is at most `flow_error_p95`, or a limit is reached and
+//!   the result is flagged. A check that does not pass on the pilot streams is judged on all
+//!   the table's streams.
 //!
 //! The optimiser's API: [`RecordTable::build`] (grid and streams for the study's design),
 //! then [`RecordTable::evaluate`] for another pump and drive on the same fixed grid and
@@ -25,9 +31,11 @@ pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
 pub(crate) mod noise;
+pub(crate) mod precision;
 
 pub use crate::study::table_settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 pub use check::{ErrorQuantiles, TableExact};
+pub use precision::FigureErrors;
 
 use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
@@ -72,12 +80,45 @@ struct Node {
     tp_s: f64,
 }
 
-/// What one design gave at every node, in node order: the sums over the pilot realisations
-/// (which the check compares on) and over all realisations.
+/// What one design gave at every node, in node order: the pilot's sums and the sums over
+/// all of a node's realisations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NodeValues {
-    pilot: Vec<FigureSums>,
+    pilot: Pilot,
     sums: Vec<FigureSums>,
+}
+
+/// The nodes' sums over the pilot streams, in node order.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Pilot {
+    /// Per pilot stream (`[stream][node]`): the nodes' covariance and the check's noise.
+    streams: Vec<Vec<FigureSums>>,
+    /// The check's streams together: what the check compares on.
+    check: Vec<FigureSums>,
+    /// Every pilot stream: the adaptation's split axes and the allocation's spread.
+    all: Vec<FigureSums>,
+}
+
+impl Pilot {
+    /// Append the nodes of `more` (the nodes after this pilot's).
+    fn extend(&mut self, more: Pilot) {
+        for (s, m) in self.streams.iter_mut().zip(more.streams) {
+            s.extend(m);
+        }
+        self.check.extend(more.check);
+        self.all.extend(more.all);
+    }
+}
+
+/// The sums of `parts` merged element by element (all of one length).
+fn merged(parts: &[Vec<FigureSums>]) -> Vec<FigureSums> {
+    let mut out = parts.first().cloned().unwrap_or_default();
+    for p in parts.iter().skip(1) {
+        for (a, b) in out.iter_mut().zip(p) {
+            a.merge(b);
+        }
+    }
+    out
 }
 
 /// One round of the adaptation: the grid's size and the check's p95 flow error.
@@ -88,12 +129,20 @@ pub struct RoundFigures {
     pub flow_error_p95: f64,
 }
 
-/// The Monte Carlo standard error of the nodes' mean flows, relative to
-/// max(flow, floor): the target and the largest over the nodes.
+/// A Monte Carlo standard error of a year figure from the table's node noise: the target and
+/// the bound reached (`precision`: no independence of the nodes assumed).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StandardError {
     pub target: f64,
     pub reached: f64,
+}
+
+/// Realisations per node: the fewest, the mean and the most.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NodeRealisations {
+    pub min: u32,
+    pub mean: f64,
+    pub max: u32,
 }
 
 /// Simulations (realisations of one record length) run, against exact mode's.
@@ -123,19 +172,29 @@ pub struct TableCheck {
     pub passed: bool,
     /// Why not, one line each (empty when passed).
     pub flags: Vec<String>,
-    /// Streams each checked record is compared on: `min_realisations`, or the table's
-    /// `realisations_per_node` when the check on the pilot streams did not pass.
+    /// Streams each checked record is compared on: the pilot's first streams the check
+    /// took (from `check_min_realisations` until its noise was resolved), or the most
+    /// realisations of any node when the check on the pilot streams did not pass.
     pub check_realisations: u32,
     /// The standard error of the checked records' relative flow errors (their paired
-    /// differences stream by stream): p50, p95 and the largest.
+    /// differences stream by stream on the pilot streams, over sqrt(`check_realisations`)):
+    /// p50, p95 and the largest.
     pub flow_error_noise: ErrorQuantiles,
     pub shape_axis: ShapeAxis,
     pub cells_built: usize,
     pub nodes: usize,
     pub knots: [usize; 3],
     pub refinements: u32,
+    /// The most realisations any node got.
     pub realisations_per_node: u32,
+    pub node_realisations: NodeRealisations,
+    /// The year's mean flow (relative).
     pub flow_standard_error: StandardError,
+    /// The year's availability (a share).
+    pub availability_standard_error: StandardError,
+    /// Exact mode's own Monte Carlo error on the same figures (`[study] realisations` per
+    /// record), estimated from the nodes' spread.
+    pub exact_mode_standard_error: FigureErrors,
     pub records_interpolated: usize,
     pub records_simulated_exactly: usize,
     pub simulations: Simulations,
@@ -160,11 +219,17 @@ pub struct RecordTable {
     grid: Grid,
     nodes: Vec<Node>,
     index: BTreeMap<NodeKey, usize>,
-    realisations: u32,
+    /// Realisations per node, in node order.
+    realisations: Vec<u32>,
+    /// The pilot streams the check's paired differences use (from `check_min_realisations`
+    /// up to `min_realisations`, until the check's noise is resolved: [`noise`]).
+    check_streams: u32,
+    /// Streams each checked record is compared on: `check_streams`, or the most
+    /// realisations of any node when the check on the pilot streams did not pass
+    /// ([`RecordTable::judged_check`]); [`RecordTable::check`] uses it for every design.
+    check_realisations: u32,
     /// The checked records (indices in time order).
     check: Vec<usize>,
-    /// Streams each checked record is compared on (`noise::RecordTable::judged_check`).
-    check_realisations: u32,
     refinements: u32,
     rounds: Vec<RoundFigures>,
     flags: Vec<String>,
@@ -196,22 +261,26 @@ fn node_name(x: &Point) -> String {
     )
 }
 
-/// Realisations `reals` of every job (a spectrum on a body, named by `name`) through `pump`
-/// on `plan`'s streams: per job, the sums and the mean flow of every stream (rayon over job x
-/// realisation, reduced in order, so bit-identical for any thread count).
+/// The one per-stream simulator of the table: realisations `reals[j]` of every job j (a
+/// spectrum on a body, named by `name`) through `pump` on `plan`'s streams. Per job, one
+/// [`FigureSums`] per stream of its range, in stream order (rayon over job x realisation,
+/// collected in order, so bit-identical for any thread count); [`total`] merges them.
 fn simulate_streams(
     study: &Study,
     plan: &Plan,
     pump: &Pump,
     jobs: &[(&Spectrum, Body)],
-    reals: std::ops::Range<u32>,
+    reals: &[std::ops::Range<u32>],
     name: &(dyn Fn(usize) -> String + Sync),
-) -> Result<Vec<(FigureSums, Vec<f64>)>> {
-    let per = reals.len();
-    let out: Vec<Result<_>> = (0..jobs.len() * per)
-        .into_par_iter()
-        .map(|k| {
-            let (j, r) = (k / per, reals.start + (k % per) as u32);
+) -> Result<Vec<Vec<FigureSums>>> {
+    let work: Vec<(usize, u32)> = reals
+        .iter()
+        .enumerate()
+        .flat_map(|(j, r)| r.clone().map(move |k| (j, k)))
+        .collect();
+    let out: Vec<Result<_>> = work
+        .par_iter()
+        .map(|&(j, r)| {
             let (spec, body) = &jobs[j];
             let (st, check) = plan.simulate_on(study, pump, spec, body, table_stream(r))?;
             match check.violation() {
@@ -220,14 +289,23 @@ fn simulate_streams(
             }
         })
         .collect();
-    let mut sums = vec![(FigureSums::default(), Vec::with_capacity(per)); jobs.len()];
-    for (k, st) in out.into_iter().enumerate() {
-        let st = st?;
-        let job = &mut sums[k / per.max(1)];
-        job.0.add(&st);
-        job.1.push(st.mean_flow_m3_s);
+    let mut runs: Vec<Vec<FigureSums>> =
+        reals.iter().map(|r| Vec::with_capacity(r.len())).collect();
+    for (&(j, _), st) in work.iter().zip(out) {
+        let mut one = FigureSums::default();
+        one.add(&st?);
+        runs[j].push(one);
     }
-    Ok(sums)
+    Ok(runs)
+}
+
+/// The sums of the streams `runs` together (in stream order).
+fn total(runs: &[FigureSums]) -> FigureSums {
+    let mut s = FigureSums::default();
+    for r in runs {
+        s.merge(r);
+    }
+    s
 }
 
 /// The median of `v` (sorted in place).
@@ -321,17 +399,16 @@ impl RecordTable {
     pub fn build(study: &Study) -> Result<(RecordTable, TableRun)> {
         let mut t = RecordTable::place_records(study)?;
         let (pump, drive) = (&study.pump, &study.drive);
-        let n0 = t.settings.min_realisations;
         t.add_nodes()?;
-        // The grid adapts on the pilot realisations, and the check compares on them.
-        let mut pilot = t.simulate_nodes(study, pump, drive, 0, 0..n0)?;
-        let exact = t.exact_streams(study, pump, drive, &t.check, n0)?;
-        let means: Vec<RecordMeans> = exact.iter().map(|e| e.0.means()).collect();
-        while t.adapt_round(&pilot, &means)? {
-            let from = pilot.len();
-            pilot.extend(t.simulate_nodes(study, pump, drive, from, 0..n0)?);
+        // The grid adapts on the pilot realisations, and the check compares on its first
+        // streams.
+        let mut pilot = t.simulate_pilot(study, pump, drive, 0)?;
+        let exact = t.first_check(study, &mut pilot)?;
+        while t.adapt_round(&pilot, &exact)? {
+            let from = pilot.all.len();
+            pilot.extend(t.simulate_pilot(study, pump, drive, from)?);
         }
-        t.realisations = t.realisations_needed(&pilot);
+        t.realisations = t.allocate(study, &pilot);
         t.check_size(study)?;
         let values = t.top_up(study, pump, drive, pilot)?;
         let exact = t.judged_check(study, &values, exact)?;
@@ -364,7 +441,9 @@ impl RecordTable {
         let at = |i: usize| records[i].x.map(|x| grid.stencil(&x).cell);
         let check = check::sample(&eligible, n, study.settings.seed, at);
         Ok(RecordTable {
-            realisations: ts.min_realisations,
+            realisations: Vec::new(),
+            check_streams: ts.check_min_realisations,
+            check_realisations: ts.check_min_realisations,
             settings: ts,
             plan,
             records,
@@ -372,7 +451,6 @@ impl RecordTable {
             nodes: Vec::new(),
             index: BTreeMap::new(),
             check,
-            check_realisations: study.table.min_realisations,
             refinements: 0,
             rounds: Vec::new(),
             flags: Vec::new(),
@@ -431,33 +509,68 @@ impl RecordTable {
         Ok(())
     }
 
-    /// The node values from the nodes' `pilot` sums: the realisations after the pilot's
-    /// added node by node.
+    /// The node values from the nodes' `pilot` sums: each node's realisations after the
+    /// pilot's added, up to its allocation.
     fn top_up(
         &self,
         study: &Study,
         pump: &Pump,
         drive: &Drive,
-        pilot: Vec<FigureSums>,
+        pilot: Pilot,
     ) -> Result<NodeValues> {
         let n0 = self.settings.min_realisations;
-        let more = self.simulate_nodes(study, pump, drive, 0, n0..self.realisations)?;
-        let mut sums = pilot.clone();
+        let reals: Vec<_> = self.realisations.iter().map(|&n| n0..n.max(n0)).collect();
+        let more = self.simulate_nodes(study, pump, drive, 0, &reals)?;
+        let mut sums = pilot.all.clone();
         for (a, b) in sums.iter_mut().zip(&more) {
-            a.merge(b);
+            a.merge(&total(b));
         }
         Ok(NodeValues { pilot, sums })
     }
 
-    /// Realisations `reals` of the nodes from index `from` on, through `pump` and `drive`.
+    /// The pilot of the nodes from index `from` on: each of the `min_realisations` streams
+    /// alone.
+    fn simulate_pilot(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        from: usize,
+    ) -> Result<Pilot> {
+        let n0 = self.settings.min_realisations;
+        let runs = self.simulate_nodes(
+            study,
+            pump,
+            drive,
+            from,
+            &vec![0..n0; self.nodes.len() - from],
+        )?;
+        let streams = (0..n0 as usize)
+            .map(|r| runs.iter().map(|node| node[r]).collect())
+            .collect();
+        Ok(self.pilot_of(streams))
+    }
+
+    /// The pilot of per-stream node sums `streams`.
+    fn pilot_of(&self, streams: Vec<Vec<FigureSums>>) -> Pilot {
+        let c = self.check_streams as usize;
+        Pilot {
+            check: merged(&streams[..c.min(streams.len())]),
+            all: merged(&streams),
+            streams,
+        }
+    }
+
+    /// Realisations `reals[j]` of the nodes from index `from` on (node `from + j`), through
+    /// `pump` and `drive`.
     fn simulate_nodes(
         &self,
         study: &Study,
         pump: &Pump,
         drive: &Drive,
         from: usize,
-        reals: std::ops::Range<u32>,
-    ) -> Result<Vec<FigureSums>> {
+        reals: &[std::ops::Range<u32>],
+    ) -> Result<Vec<Vec<FigureSums>>> {
         let plan = self.plan.with_drive(drive);
         let nodes = &self.nodes[from..];
         let jobs: Vec<(&Spectrum, Body)> = nodes
@@ -465,8 +578,7 @@ impl RecordTable {
             .map(|n| (&n.spectrum, drive.body(n.tp_s)))
             .collect();
         let name = |j: usize| node_name(&nodes[j].x);
-        let runs = simulate_streams(study, &plan, pump, &jobs, reals, &name)?;
-        Ok(runs.into_iter().map(|r| r.0).collect())
+        simulate_streams(study, &plan, pump, &jobs, reals, &name)
     }
 }
 
@@ -474,6 +586,26 @@ impl NodeValues {
     /// The mean figures of node `i`.
     pub fn means(&self, i: usize) -> RecordMeans {
         self.sums[i].means()
+    }
+
+    /// Each node's mean flow [m^3/s], the sample sd of its realisations' mean flows
+    /// [m^3/s] and its realisations.
+    pub fn flow_spread(&self) -> Vec<(f64, f64, usize)> {
+        self.sums
+            .iter()
+            .map(|s| (s.means().mean_flow_m3_s, s.flow_sd(), s.n as usize))
+            .collect()
+    }
+
+    /// Each node's realisations, in node order.
+    pub fn realisations(&self) -> Vec<u32> {
+        self.sums.iter().map(|s| s.n).collect()
+    }
+
+    /// The deviation of each pilot stream's mean flow from the node's pilot mean [m^3/s],
+    /// `[stream][node]` (the nodes' stream covariance, [`precision::deviations`]).
+    pub fn stream_deviations(&self) -> Vec<Vec<f64>> {
+        precision::deviations(&self.pilot.streams, &self.pilot.all)
     }
 
     /// Nodes held.
@@ -488,55 +620,105 @@ impl NodeValues {
 }
 
 impl RecordTable {
-    /// Realisations per node for the flow standard error target, from the pilot's spread:
-    /// the most any node needs, (sd / (target max(q, floor)))^2, within
-    /// `[min_realisations, max_realisations]`.
-    fn realisations_needed(&self, pilot: &[FigureSums]) -> u32 {
-        let ts = &self.settings;
-        let need = pilot
+    /// The records the table holds as the precision sees them: weights and corner nodes.
+    fn served(&self) -> Vec<precision::Served> {
+        self.records
             .iter()
-            .map(|s| {
-                let scale =
-                    ts.flow_standard_error * s.means().mean_flow_m3_s.max(ts.flow_floor_m3_s);
-                (s.flow_sd() / scale).powi(2).ceil()
+            .zip(self.record_stencils())
+            .filter(|(r, _)| r.x.is_some())
+            .map(|(r, corners)| precision::Served {
+                weight_s: r.head.duration_weight_s,
+                corners,
             })
-            .fold(0.0, f64::max);
-        (need.min(f64::from(ts.max_realisations)) as u32)
-            .clamp(ts.min_realisations, ts.max_realisations)
+            .collect()
     }
 
-    /// The largest relative standard error of the nodes' mean flows.
-    fn standard_error(&self, values: &NodeValues) -> f64 {
-        let floor = self.settings.flow_floor_m3_s;
-        values
-            .sums
-            .iter()
-            .map(|s| s.flow_sd() / f64::from(s.n).sqrt() / s.means().mean_flow_m3_s.max(floor))
-            .fold(0.0, f64::max)
+    /// The duration weight of every record [s].
+    fn total_weight_s(&self) -> f64 {
+        let w: f64 = self.records.iter().map(|r| r.head.duration_weight_s).sum();
+        w.max(f64::MIN_POSITIVE)
     }
 
-    /// The solver steps of the table at its realisations (the nodes at their limit, the
-    /// check and the records outside), at most [`crate::config::limits::MAX_STUDY_STEPS`].
+    /// The year figures' targets of `study`.
+    fn targets(&self, study: &Study) -> precision::Targets {
+        precision::Targets {
+            mean_flow: self.settings.flow_standard_error,
+            availability: self.settings.availability_standard_error,
+            q_min: study.settings.required_min_flow_m3_s,
+            flow_floor: self.settings.flow_floor_m3_s,
+        }
+    }
+
+    /// Realisations per node for the year figures' targets, from the `pilot`'s spread and
+    /// the nodes' influence, within [`min_realisations`, `max_realisations`].
+    fn allocate(&self, study: &Study, pilot: &Pilot) -> Vec<u32> {
+        let ts = &self.settings;
+        let t = self.targets(study);
+        let inf = precision::influence(&self.served(), self.total_weight_s(), &pilot.all, &t);
+        let dev = precision::deviations(&pilot.streams, &pilot.all);
+        let range = (ts.min_realisations, ts.max_realisations);
+        precision::allocate(&inf, &dev, &pilot.all, &t, range)
+    }
+
+    /// The year figures' standard errors of the node `values` at their realisations (the
+    /// covariance from the pilot), and exact mode's own error on them.
+    fn figure_errors(&self, study: &Study, values: &NodeValues) -> (FigureErrors, FigureErrors) {
+        let (served, w, sums) = (self.served(), self.total_weight_s(), &values.sums);
+        let t = self.targets(study);
+        let inf = precision::influence(&served, w, sums, &t);
+        let dev = precision::deviations(&values.pilot.streams, &values.pilot.all);
+        let n: Vec<f64> = sums.iter().map(|s| f64::from(s.n)).collect();
+        let exact = precision::exact_mode_error(&served, w, sums, &t, study.settings.realisations);
+        (precision::errors(&inf, &dev, &n), exact)
+    }
+
+    /// Simulations of the nodes at their realisations.
+    fn node_simulations(&self) -> u64 {
+        self.realisations.iter().map(|&n| u64::from(n)).sum()
+    }
+
+    /// Records the table does not hold.
+    fn outside(&self) -> usize {
+        self.records.iter().filter(|r| r.x.is_none()).count()
+    }
+
+    /// The solver steps of the table at its realisations (the nodes at their allocation,
+    /// the check and the records outside), at most
+    /// [`crate::config::limits::MAX_STUDY_STEPS`].
     fn check_size(&self, study: &Study) -> Result<()> {
         let s = &study.settings;
-        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
-        let jobs = self.settings.max_nodes as usize + self.check.len() + outside;
+        // The judged check may rerun on all the streams of the most realised node.
+        let most = self.realisations.iter().copied().max().unwrap_or(0);
+        let rerun = u64::from(most.saturating_sub(self.check_realisations));
+        let sims = self.simulations(study).total + self.check.len() as u64 * rerun;
         let samples = (s.duration_s / s.dt_s).round() as u64;
-        let steps = (jobs as u64)
-            .saturating_mul(u64::from(self.realisations))
-            .saturating_mul(samples);
+        let steps = sims.saturating_mul(samples);
         if steps > crate::config::limits::MAX_STUDY_STEPS {
             return Err(Error::invalid(
                 &study.path,
                 "table.max_realisations",
                 format!(
-                    "the table would take up to {steps} solver steps ({jobs} nodes and records x {} realisations x {samples} samples), above the limit of {}",
-                    self.realisations,
+                    "the table would take {steps} solver steps ({sims} simulations of nodes and records x {samples} samples), above the limit of {}",
                     crate::config::limits::MAX_STUDY_STEPS
                 ),
             ));
         }
         Ok(())
+    }
+
+    /// The simulations of the table and of exact mode.
+    fn simulations(&self, study: &Study) -> Simulations {
+        let ts = &self.settings;
+        let nodes = self.node_simulations();
+        let check = self.check.len() as u64 * u64::from(self.check_realisations);
+        let outside = self.outside() as u64 * u64::from(ts.min_realisations);
+        Simulations {
+            nodes,
+            check,
+            records_outside_table: outside,
+            total: nodes + check + outside,
+            exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
+        }
     }
 
     /// The prepared spectra of records `idx` for `drive`.
@@ -549,13 +731,42 @@ impl RecordTable {
             .collect()
     }
 
+    /// Records `idx` simulated exactly on the table's streams `reals` through `pump` and
+    /// `drive`: per record, one sums per stream.
+    fn exact(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+        idx: &[usize],
+        reals: std::ops::Range<u32>,
+    ) -> Result<Vec<Vec<FigureSums>>> {
+        let set = records_of(study)?;
+        let preps = self.prepare(study, drive, idx)?;
+        let plan = self.plan.with_drive(drive);
+        let jobs: Vec<(&Spectrum, Body)> = preps
+            .iter()
+            .map(|p| (&p.spectrum, p.body.clone()))
+            .collect();
+        let name = |j: usize| crate::study::records::record_context(set, &set.records[idx[j]]);
+        simulate_streams(study, &plan, pump, &jobs, &vec![reals; idx.len()], &name)
+    }
+
     /// The interpolated figures of record `i` from the node `values` (`None` for a record
     /// the table does not hold: a calm, or a width outside the node family).
     pub fn interpolate(&self, values: &NodeValues, i: usize) -> Option<RecordMeans> {
-        self.interpolate_sums(&values.sums, i)
+        self.record_prediction(&values.sums, i)
     }
 
-    /// [`RecordTable::interpolate`] from the nodes' `sums`.
+    /// The table's prediction of record `i` from the nodes' `sums` (`None` for a record the
+    /// table does not hold): the one place a record's table figures are made, for its row,
+    /// for the check and for the check's per-stream noise alike.
+    fn record_prediction(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
+        self.interpolate_sums(sums, i)
+    }
+
+    /// The multilinear interpolation of record `i`'s figures from its cell's corners in the
+    /// nodes' `sums`.
     fn interpolate_sums(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
         let x = self.records.get(i)?.x?;
         let mut m = RecordMeans::default();
@@ -577,7 +788,7 @@ impl RecordTable {
             .iter()
             .zip(exact)
             .map(|(&i, e)| {
-                let t = self.interpolate_sums(pilot, i).unwrap_or(*e);
+                let t = self.record_prediction(pilot, i).unwrap_or(*e);
                 check::flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor)
             })
             .collect()
@@ -595,8 +806,8 @@ impl RecordTable {
     /// One round of the adaptation on the node `values`: the check's p95; `true` when the
     /// grid was refined (its new nodes still to simulate), `false` when it passes or a limit
     /// stops it (noted for the flag).
-    fn adapt_round(&mut self, pilot: &[FigureSums], exact: &[RecordMeans]) -> Result<bool> {
-        let errs = self.check_errors(pilot, exact);
+    fn adapt_round(&mut self, pilot: &Pilot, exact: &noise::CheckRun) -> Result<bool> {
+        let errs = self.check_errors(&pilot.check, &exact.means());
         let p95 = ErrorQuantiles::of(&errs).p95;
         let cells = self.grid.active_cells(self.points()).len();
         self.rounds.push(RoundFigures {
@@ -626,7 +837,7 @@ impl RecordTable {
             self.flags.push(why);
             return Ok(false);
         }
-        let Some(grid) = self.refined_grid(pilot, &errs) else {
+        let Some(grid) = self.refined_grid(&pilot.all, &errs) else {
             let why =
                 "no cell of a badly interpolated check record can be split further".to_string();
             self.flags.push(why);
@@ -720,10 +931,11 @@ impl RecordTable {
         let outside: Vec<usize> = (0..self.records.len())
             .filter(|&i| self.records[i].x.is_none())
             .collect();
+        let n0 = self.settings.min_realisations;
         let mut exact = self
-            .exact_streams(study, pump, drive, &outside, self.realisations)?
+            .exact(study, pump, drive, &outside, 0..n0)?
             .into_iter()
-            .map(|r| r.0.means());
+            .map(|s| total(&s).means());
         let q_min = study.settings.required_min_flow_m3_s;
         let mut rows = Vec::with_capacity(self.records.len());
         for (i, r) in self.records.iter().enumerate() {
@@ -754,42 +966,26 @@ impl RecordTable {
         let table_rows = rows_of(
             &mut pairs
                 .clone()
-                .map(|(&i, e)| (i, self.interpolate_sums(sums, i).unwrap_or(*e))),
+                .map(|(&i, e)| (i, self.record_prediction(sums, i).unwrap_or(*e))),
         );
         let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =
             check::compare(&table_rows, &exact_rows, ts.flow_floor_m3_s, q_min, tank);
-        let se = self.standard_error(values);
-        let noise = ErrorQuantiles::of(&exact.relative_standard_errors(ts.flow_floor_m3_s));
-        let mut flags = Vec::new();
-        if flow_error.p95 > ts.flow_error_p95 {
-            let mut why: Vec<String> = self.flags.clone();
-            why.push(noise::noise_note(
-                &noise,
-                flow_error.p95,
-                exact.realisations,
-            ));
-            let why = format!(" ({})", why.join("; "));
-            flags.push(format!(
-                "p95 flow error {:.4} above the target table.flow_error_p95 = {}{why}",
-                flow_error.p95, ts.flow_error_p95
-            ));
-        }
-        if se > ts.flow_standard_error {
-            flags.push(format!(
-                "standard error of a node's mean flow up to {se:.4} at {} realisations, above the target table.flow_standard_error = {} (table.max_realisations = {})",
-                self.realisations, ts.flow_standard_error, ts.max_realisations
-            ));
-        }
-        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
-        let n = u64::from(self.realisations);
-        let sims = Simulations {
-            nodes: self.nodes.len() as u64 * n,
-            check: exact.simulations,
-            records_outside_table: outside as u64 * n,
-            total: (self.nodes.len() + outside) as u64 * n + exact.simulations,
-            exact_mode: self.records.len() as u64 * u64::from(study.settings.realisations),
+        let (se, exact_mode_standard_error) = self.figure_errors(study, values);
+        let noise = exact.flow_error_noise(self, &values.pilot);
+        let flags = self.flags_of(
+            (flow_error.p95, &noise, exact.realisations),
+            &se,
+            q_min > 0.0,
+        );
+        let outside = self.outside();
+        let n = &self.realisations;
+        let max = n.iter().copied().max().unwrap_or(0);
+        let node_realisations = NodeRealisations {
+            min: n.iter().copied().min().unwrap_or(0),
+            mean: self.node_simulations() as f64 / n.len().max(1) as f64,
+            max,
         };
         TableCheck {
             records_checked: self.check.len(),
@@ -807,23 +1003,64 @@ impl RecordTable {
             nodes: self.nodes.len(),
             knots: std::array::from_fn(|d| self.grid.axes[d].knots.len()),
             refinements: self.refinements,
-            realisations_per_node: self.realisations,
+            realisations_per_node: max,
+            node_realisations,
             flow_standard_error: StandardError {
                 target: ts.flow_standard_error,
-                reached: se,
+                reached: se.mean_flow,
             },
+            availability_standard_error: StandardError {
+                target: ts.availability_standard_error,
+                reached: se.availability,
+            },
+            exact_mode_standard_error,
             records_interpolated: self.records.len() - outside,
             records_simulated_exactly: outside,
-            simulations: sims,
+            simulations: self.simulations(study),
             rounds: self.rounds.clone(),
         }
+    }
+
+    /// Why a check did not pass, one line each: the check's `p95` flow error above its
+    /// target, or a year figure's standard error bound `se` above its target at
+    /// `max_realisations` (the availability's only when the study requires a flow).
+    fn flags_of(
+        &self,
+        (p95, noise, reals): (f64, &ErrorQuantiles, u32),
+        se: &FigureErrors,
+        has_availability: bool,
+    ) -> Vec<String> {
+        let ts = &self.settings;
+        let mut flags = Vec::new();
+        if p95 > ts.flow_error_p95 {
+            let mut why = self.flags.clone();
+            why.push(noise::noise_note(noise, p95, reals));
+            let why = format!(" ({})", why.join("; "));
+            flags.push(format!(
+                "p95 flow error {p95:.4} above the target table.flow_error_p95 = {}{why}",
+                ts.flow_error_p95
+            ));
+        }
+        let at_cap = format!("table.max_realisations = {}", ts.max_realisations);
+        if se.mean_flow > ts.flow_standard_error {
+            flags.push(format!(
+                "standard error of the year's mean flow up to {:.5}, above the target table.flow_standard_error = {} ({at_cap})",
+                se.mean_flow, ts.flow_standard_error
+            ));
+        }
+        if has_availability && se.availability > ts.availability_standard_error {
+            flags.push(format!(
+                "standard error of the availability up to {:.5}, above the target table.availability_standard_error = {} ({at_cap})",
+                se.availability, ts.availability_standard_error
+            ));
+        }
+        flags
     }
 
     /// The node values of another `pump` and `drive` on this table's fixed grid and streams
     /// (common random numbers: the same nodes, spectra and streams as every design).
     pub fn node_values(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<NodeValues> {
-        let n0 = self.settings.min_realisations;
-        let pilot = self.simulate_nodes(study, pump, drive, 0, 0..n0)?;
+        let pilot = self.simulate_pilot(study, pump, drive, 0)?;
         self.top_up(study, pump, drive, pilot)
     }
 
@@ -831,8 +1068,36 @@ impl RecordTable {
     /// outside the table simulated exactly on the same streams). With the study's own pump
     /// and drive this gives the rows [`RecordTable::build`] returned.
     pub fn evaluate(&self, study: &Study, pump: &Pump, drive: &Drive) -> Result<Vec<RecordRow>> {
+        Ok(self.evaluate_values(study, pump, drive)?.0)
+    }
+
+    /// [`RecordTable::evaluate`] with the node values the rows come from.
+    pub fn evaluate_values(
+        &self,
+        study: &Study,
+        pump: &Pump,
+        drive: &Drive,
+    ) -> Result<(Vec<RecordRow>, NodeValues)> {
         let values = self.node_values(study, pump, drive)?;
-        self.rows_with(study, pump, drive, &values)
+        let rows = self.rows_with(study, pump, drive, &values)?;
+        Ok((rows, values))
+    }
+
+    /// Every record's corners on the grid (node index, interpolation weight), in record
+    /// order; empty for a record the table does not hold.
+    pub fn record_stencils(&self) -> Vec<Vec<(usize, f64)>> {
+        self.records
+            .iter()
+            .map(|r| {
+                r.x.map_or_else(Vec::new, |x| {
+                    let st = self.grid.stencil(&x);
+                    st.corners
+                        .iter()
+                        .map(|(p, w)| (self.index[&key_of(p)], *w))
+                        .collect()
+                })
+            })
+            .collect()
     }
 
     /// [`RecordTable::evaluate`] with the certifying check of that design (its check
@@ -845,9 +1110,9 @@ impl RecordTable {
         Ok(TableRun { rows, check })
     }
 
-    /// Realisations per node (and per check record).
-    pub fn realisations(&self) -> u32 {
-        self.realisations
+    /// Realisations per node, in node order.
+    pub fn node_realisations(&self) -> &[u32] {
+        &self.realisations
     }
 
     /// Nodes of the table.
@@ -860,11 +1125,11 @@ impl RecordTable {
         &self.check
     }
 
-    /// Simulations one [`RecordTable::evaluate`] runs (nodes and records outside the table,
-    /// each times the realisations).
+    /// Simulations one [`RecordTable::evaluate`] runs (each node at its realisations, and
+    /// the records outside the table at `min_realisations`).
     pub fn simulations_per_design(&self) -> u64 {
-        let outside = self.records.iter().filter(|r| r.x.is_none()).count();
-        (self.nodes.len() + outside) as u64 * u64::from(self.realisations)
+        let n0 = u64::from(self.settings.min_realisations);
+        self.node_simulations() + self.outside() as u64 * n0
     }
 }
 

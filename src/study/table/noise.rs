@@ -9,35 +9,43 @@
 //!
 //! So the check reports it: every checked record's paired difference
 //! d_r = q_table,r - q_exact,r per stream r (the table's value of stream r interpolated from
-//! the corners' flows of that stream) gives the standard error sd(d) / sqrt(n) of its error
-//! (`flow_error_noise`; the differences of the pilot streams give sd(d), n is the streams
-//! the check compares on). And when the check on the pilot streams does not pass, it is rerun
-//! on all the table's streams (the check records simulated exactly on the nodes' N
-//! realisations, the table interpolated from the nodes' full means), so that the noise falls
-//! by sqrt(N / pilot) before the result is judged (`check_realisations`).
+//! the corners' flows of that stream, which [`super::NodeValues`] keeps for every pilot
+//! stream, so no corner is simulated again) gives the standard error sd(d) / sqrt(n) of its
+//! error (`flow_error_noise`; the differences of the check's pilot streams give sd(d), n is
+//! the streams the check compares on).
+//!
+//! The check takes its streams incrementally: it starts on the first
+//! `check_min_realisations` of the pilot's streams and adds one at a time, up to
+//! `min_realisations`, until the p95 of that noise is at most [`CHECK_NOISE_SHARE`] of
+//! `flow_error_p95` (on parametric records two streams do). And when the check on those
+//! streams does not pass, it is judged on all the table's streams: the check records
+//! simulated exactly on the streams of the most realised node (the pilot's streams reused,
+//! only the rest run), the table interpolated from the nodes' full means, so that the noise
+//! falls by sqrt(streams / pilot streams) before the result is judged
+//! (`check_realisations`). `simulations.check` counts the check records' exact runs:
+//! records checked x `check_realisations`, each stream run once.
 
 use super::check::ErrorQuantiles;
-use super::grid::key_of;
-use super::{records_of, simulate_streams, NodeValues, RecordTable};
-use crate::drive::{Body, Drive};
+use super::{total, NodeValues, Pilot, RecordTable};
+use crate::drive::Drive;
 use crate::error::Result;
 use crate::pump::Pump;
-use crate::sea::Spectrum;
 use crate::study::config::Study;
 use crate::study::records::{FigureSums, RecordMeans};
-use std::collections::BTreeMap;
 
-/// The exact side of a check: every checked record's sums and per-stream flows on streams
-/// `0..realisations`, and the paired standard deviation of its difference to the table.
+/// The check's noise (p95 over its records) the first check allows, as a share of
+/// `flow_error_p95`: below it the check's error is mostly the table's own.
+pub(crate) const CHECK_NOISE_SHARE: f64 = 0.5;
+
+/// The exact side of a check: the checked records on streams `0..realisations`, the first
+/// of them (the pilot streams the paired differences use) kept stream by stream.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct CheckRun {
+    /// `[stream][check record]` on the paired streams.
+    streams: Vec<Vec<FigureSums>>,
+    /// Per check record, the sums over every stream judged.
+    exact: Vec<FigureSums>,
     pub realisations: u32,
-    pub exact: Vec<FigureSums>,
-    /// sd over the pilot streams of q_table,r - q_exact,r, per checked record [m^3/s].
-    pub paired_sd: Vec<f64>,
-    /// Simulations the check ran: the checked records and the corners of their cells run
-    /// again per stream for the paired differences.
-    pub simulations: u64,
 }
 
 /// The sample standard deviation of `d` (0 for fewer than two).
@@ -51,78 +59,73 @@ fn sample_sd(d: &[f64]) -> f64 {
 }
 
 impl CheckRun {
+    /// Of the checked records' runs `runs` (`[record][stream]`, streams from 0), the first
+    /// `paired` streams kept one by one.
+    fn of(runs: &[Vec<FigureSums>], paired: u32) -> CheckRun {
+        let streams = (0..paired as usize)
+            .map(|r| runs.iter().map(|rec| rec[r]).collect())
+            .collect();
+        CheckRun {
+            streams,
+            exact: runs.iter().map(|rec| total(rec)).collect(),
+            realisations: runs.first().map_or(0, |r| r.len() as u32),
+        }
+    }
+
+    /// The run with the checked records' next streams `more` (`[record][stream]`) added:
+    /// paired too when `paired`.
+    fn extended(mut self, more: &[Vec<FigureSums>], paired: bool) -> CheckRun {
+        let k = more.first().map_or(0, Vec::len);
+        if paired {
+            for r in 0..k {
+                self.streams.push(more.iter().map(|rec| rec[r]).collect());
+            }
+        }
+        for (e, m) in self.exact.iter_mut().zip(more) {
+            e.merge(&total(m));
+        }
+        self.realisations += k as u32;
+        self
+    }
+
     /// The exact means of the checked records.
     pub(crate) fn means(&self) -> Vec<RecordMeans> {
         self.exact.iter().map(FigureSums::means).collect()
     }
 
-    /// The standard error of every checked record's relative flow error:
-    /// sd(d) / sqrt(n) / max(q_exact, `floor`).
-    pub(crate) fn relative_standard_errors(&self, floor: f64) -> Vec<f64> {
+    /// The standard error of every checked record's relative flow error against `table`
+    /// (its nodes' `pilot` streams): sd_r(q_table,r - q_exact,r) / sqrt(realisations) /
+    /// max(q_exact, `flow_floor_m3_s`), p50, p95 and the largest.
+    pub(super) fn flow_error_noise(&self, table: &RecordTable, pilot: &Pilot) -> ErrorQuantiles {
         let n = f64::from(self.realisations.max(1)).sqrt();
-        self.exact
+        let floor = table.settings.flow_floor_m3_s;
+        let se: Vec<f64> = table
+            .check
             .iter()
-            .zip(&self.paired_sd)
-            .map(|(e, sd)| sd / n / e.means().mean_flow_m3_s.max(floor))
-            .collect()
+            .enumerate()
+            .map(|(j, &i)| {
+                let d: Vec<f64> = self
+                    .streams
+                    .iter()
+                    .zip(&pilot.streams)
+                    .map(|(ex, nodes)| {
+                        let e = ex[j].means().mean_flow_m3_s;
+                        table
+                            .record_prediction(nodes, i)
+                            .map_or(e, |m| m.mean_flow_m3_s)
+                            - e
+                    })
+                    .collect();
+                sample_sd(&d) / n / self.exact[j].means().mean_flow_m3_s.max(floor)
+            })
+            .collect();
+        ErrorQuantiles::of(&se)
     }
 }
 
 impl RecordTable {
-    /// Records `idx` simulated exactly on the table's streams `0..reals`: each record's sums
-    /// and per-stream flows.
-    pub(super) fn exact_streams(
-        &self,
-        study: &Study,
-        pump: &Pump,
-        drive: &Drive,
-        idx: &[usize],
-        reals: u32,
-    ) -> Result<Vec<(FigureSums, Vec<f64>)>> {
-        let set = records_of(study)?;
-        let preps = self.prepare(study, drive, idx)?;
-        let plan = self.plan.with_drive(drive);
-        let jobs: Vec<(&Spectrum, Body)> = preps
-            .iter()
-            .map(|p| (&p.spectrum, p.body.clone()))
-            .collect();
-        let name = |j: usize| crate::study::records::record_context(set, &set.records[idx[j]]);
-        simulate_streams(study, &plan, pump, &jobs, 0..reals, &name)
-    }
-
-    /// The per-stream flows on streams `0..reals` of every node a checked record's cell
-    /// has, by node index.
-    fn corner_streams(
-        &self,
-        study: &Study,
-        pump: &Pump,
-        drive: &Drive,
-        reals: u32,
-    ) -> Result<BTreeMap<usize, Vec<f64>>> {
-        let mut wanted = std::collections::BTreeSet::new();
-        for &i in &self.check {
-            if let Some(x) = self.records[i].x {
-                for (p, _) in self.grid.stencil(&x).corners {
-                    wanted.insert(self.index[&key_of(&p)]);
-                }
-            }
-        }
-        let wanted: Vec<usize> = wanted.into_iter().collect();
-        let plan = self.plan.with_drive(drive);
-        let jobs: Vec<(&Spectrum, Body)> = wanted
-            .iter()
-            .map(|&k| (&self.nodes[k].spectrum, drive.body(self.nodes[k].tp_s)))
-            .collect();
-        let name = |j: usize| super::node_name(&self.nodes[wanted[j]].x);
-        let flows = simulate_streams(study, &plan, pump, &jobs, 0..reals, &name)?;
-        Ok(wanted
-            .into_iter()
-            .zip(flows.into_iter().map(|f| f.1))
-            .collect())
-    }
-
     /// The check of `pump` and `drive` on streams `0..reals`: the checked records simulated
-    /// exactly, with their paired differences to the table.
+    /// exactly, the first `check_streams` kept for the paired differences.
     pub(crate) fn check_run(
         &self,
         study: &Study,
@@ -130,84 +133,60 @@ impl RecordTable {
         drive: &Drive,
         reals: u32,
     ) -> Result<CheckRun> {
-        let exact = self.exact_streams(study, pump, drive, &self.check, reals)?;
-        self.paired(study, pump, drive, exact, reals)
+        let runs = self.exact(study, pump, drive, &self.check, 0..reals)?;
+        Ok(CheckRun::of(&runs, self.check_streams.min(reals)))
     }
 
-    /// The check run of the checked records' `exact` sums and flows on `reals` streams: the
-    /// paired difference to the table stream by stream on the pilot streams (the corners of
-    /// their cells simulated again per stream; a record the table does not hold has none).
-    fn paired(
-        &self,
-        study: &Study,
-        pump: &Pump,
-        drive: &Drive,
-        exact: Vec<(FigureSums, Vec<f64>)>,
-        reals: u32,
-    ) -> Result<CheckRun> {
-        let n0 = self.settings.min_realisations.min(reals);
-        let corners = self.corner_streams(study, pump, drive, n0)?;
-        let paired_sd = self
-            .check
-            .iter()
-            .zip(&exact)
-            .map(|(&i, (_, e))| {
-                let Some(x) = self.records[i].x else {
-                    return 0.0;
-                };
-                let st = self.grid.stencil(&x);
-                let d: Vec<f64> = (0..n0 as usize)
-                    .map(|r| {
-                        let t: f64 = st
-                            .corners
-                            .iter()
-                            .map(|(p, w)| w * corners[&self.index[&key_of(p)]][r])
-                            .sum();
-                        t - e[r]
-                    })
-                    .collect();
-                sample_sd(&d)
-            })
-            .collect();
-        Ok(CheckRun {
-            realisations: reals,
-            exact: exact.into_iter().map(|e| e.0).collect(),
-            paired_sd,
-            simulations: self.check.len() as u64 * u64::from(reals)
-                + corners.len() as u64 * u64::from(n0),
-        })
+    /// The first check of a build: streams added one at a time, from
+    /// `check_min_realisations` up to `min_realisations`, until the p95 of the check's noise
+    /// against the first grid's `pilot` is at most [`CHECK_NOISE_SHARE`] x `flow_error_p95`
+    /// (the pilot's check sums are then set to the streams taken).
+    pub(super) fn first_check(&mut self, study: &Study, pilot: &mut Pilot) -> Result<CheckRun> {
+        let (pump, drive) = (&study.pump, &study.drive);
+        let mut run = self.check_run(study, pump, drive, self.check_streams)?;
+        let ts = &self.settings;
+        let target = CHECK_NOISE_SHARE * ts.flow_error_p95;
+        while self.check_streams < ts.min_realisations
+            && run.flow_error_noise(self, pilot).p95 > target
+        {
+            let r = self.check_streams;
+            let more = self.exact(study, pump, drive, &self.check, r..r + 1)?;
+            run = run.extended(&more, true);
+            self.check_streams += 1;
+        }
+        self.check_realisations = self.check_streams;
+        *pilot = self.pilot_of(std::mem::take(&mut pilot.streams));
+        Ok(run)
     }
 
-    /// The check that is judged, from the checked records' `pilot` runs: on the pilot
-    /// streams when it passes there (or the table has no more streams), else rerun on all
-    /// the table's streams (noted in `check_realisations`, which [`RecordTable::check`]
-    /// then uses for every design).
+    /// The check that is judged, from the build's check `run` on the pilot streams: that
+    /// one when it passes (or no node has more streams), else extended to the streams of
+    /// the most realised node (noted in `check_realisations`, which
+    /// [`RecordTable::check`] then uses for every design).
     pub(crate) fn judged_check(
         &mut self,
         study: &Study,
         values: &NodeValues,
-        pilot: Vec<(FigureSums, Vec<f64>)>,
+        run: CheckRun,
     ) -> Result<CheckRun> {
-        let means: Vec<RecordMeans> = pilot.iter().map(|p| p.0.means()).collect();
-        let p95 = ErrorQuantiles::of(&self.check_errors(&values.pilot, &means)).p95;
-        let (pump, drive) = (&study.pump, &study.drive);
-        let n0 = self.settings.min_realisations;
-        if p95 <= self.settings.flow_error_p95 || self.realisations <= n0 {
-            return self.paired(study, pump, drive, pilot, n0);
+        let p95 = ErrorQuantiles::of(&self.check_errors(&values.pilot.check, &run.means())).p95;
+        let most = self.realisations.iter().copied().max().unwrap_or(0);
+        if p95 <= self.settings.flow_error_p95 || most <= run.realisations {
+            return Ok(run);
         }
-        self.check_realisations = self.realisations;
-        let mut run = self.check_run(study, pump, drive, self.realisations)?;
-        run.simulations += self.check.len() as u64 * u64::from(n0);
-        Ok(run)
+        let (pump, drive) = (&study.pump, &study.drive);
+        let more = self.exact(study, pump, drive, &self.check, run.realisations..most)?;
+        self.check_realisations = most;
+        Ok(run.extended(&more, false))
     }
 
-    /// The node sums the check compares on: the pilot's, or all the table's when the check
-    /// runs on all its streams.
+    /// The node sums the check compares on: the pilot's check streams, or all the table's
+    /// when the check runs on all its streams.
     pub(crate) fn check_sums<'a>(&self, values: &'a NodeValues) -> &'a [FigureSums] {
-        if self.check_realisations > self.settings.min_realisations {
+        if self.check_realisations > self.check_streams {
             &values.sums
         } else {
-            &values.pilot
+            &values.pilot.check
         }
     }
 }
@@ -241,22 +220,29 @@ mod tests {
         assert_eq!(sample_sd(&[2.0]), 0.0);
     }
 
-    /// The relative standard error is sd / sqrt(n) over max(q_exact, floor).
+    /// A check run keeps its paired streams one by one and sums every stream once: the
+    /// first streams of the records' runs, the totals over all, the streams added later
+    /// counted once (the flows add up to the sum of every stream's flow).
     #[test]
-    fn relative_standard_errors_use_the_floor() {
-        let sums = |n: u32, q: f64| FigureSums {
-            n,
-            flow: q * f64::from(n),
+    fn a_check_run_counts_every_stream_once() {
+        let one = |q: f64| FigureSums {
+            n: 1,
+            flow: q,
+            flow_sq: q * q,
             ..FigureSums::default()
         };
-        let run = CheckRun {
-            realisations: 16,
-            exact: vec![sums(16, 2.0), sums(16, 0.01)],
-            paired_sd: vec![0.4, 0.4],
-            simulations: 0,
-        };
-        let se = run.relative_standard_errors(0.5);
-        assert!((se[0] - 0.4 / 4.0 / 2.0).abs() < 1e-15);
-        assert!((se[1] - 0.4 / 4.0 / 0.5).abs() < 1e-15);
+        let runs: Vec<Vec<FigureSums>> = (0..2)
+            .map(|k| (0..3).map(|r| one(f64::from(10 * k + r))).collect())
+            .collect();
+        let run = CheckRun::of(&runs, 2);
+        assert_eq!(run.realisations, 3);
+        assert_eq!(run.streams.len(), 2);
+        assert_eq!(run.streams[1][1].flow, 11.0);
+        let more: Vec<Vec<FigureSums>> = (0..2).map(|k| vec![one(f64::from(100 * k))]).collect();
+        let run = run.extended(&more, false);
+        assert_eq!((run.realisations, run.streams.len()), (4, 2));
+        assert_eq!(run.exact[1].n, 4);
+        assert_eq!(run.exact[1].flow, 10.0 + 11.0 + 12.0 + 100.0);
+        assert!((run.means()[0].mean_flow_m3_s - 3.0 / 4.0).abs() < 1e-15);
     }
 }
