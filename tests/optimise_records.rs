@@ -580,11 +580,39 @@ fn parametric_records(dir: &Path) {
     std::fs::write(dir.join("sea.toml"), sea).unwrap();
 }
 
+/// A table model seen as if its records were independent: the nodes' common error left out
+/// of the bound (the default [`DesignModel::design_metrics_with_noise`]), as before the fix.
+struct RecordsIndependent<'a>(&'a wavepump::optimise::TableModel);
+
+impl DesignModel for RecordsIndependent<'_> {
+    fn base_params(&self) -> &PumpParams {
+        self.0.base_params()
+    }
+    fn vapour_pressure_pa(&self) -> f64 {
+        self.0.vapour_pressure_pa()
+    }
+    fn metrics(&self, params: &PumpParams) -> Vec<SeaStateMetrics> {
+        self.0.metrics(params)
+    }
+    fn fresh(&self, offset: u64, factor: usize) -> Option<Box<dyn DesignModel>> {
+        self.0.fresh(offset, factor)
+    }
+    fn records(&self) -> Option<RecordContinuity> {
+        self.0.records()
+    }
+    fn flow_noise(&self) -> Option<wavepump::optimise::FlowNoise> {
+        self.0.flow_noise()
+    }
+}
+
 #[test]
 fn table_optimum_on_a_small_record_verifies_exactly() {
     // The SQP on the table (grid and streams fixed across designs, flow noise from its
     // nodes), availability >= 0.6 at 95 % confidence; the optimum is then simulated exactly
-    // on every record with a fresh seed and 2 realisations, and holds.
+    // on every record with a fresh seed and 2 realisations, and holds. It holds because the
+    // bound carries the table's own error: the nodes' Monte Carlo error, common to the
+    // records they serve (without it the optimum failed: 62.7 % exact against 73.3 % on the
+    // table, docs/optimise.md), and the statistic is the one exact runs give.
     let dir = tempfile::tempdir().unwrap();
     parametric_records(dir.path());
     let rest = STUDY_REST.replace("duration_s = 120.0", "duration_s = 60.0");
@@ -617,9 +645,22 @@ fn table_optimum_on_a_small_record_verifies_exactly() {
     let r = optimise(&problem, SolverChoice::Sqp, &|_, _| {}).unwrap();
     let u = r.optimum.constraints[0].uncertainty.unwrap();
     assert!(u.bound >= 0.6 - 1e-3, "{u:?}");
+    // The right reason: at the optimum the nodes' common error is a large part of the
+    // standard error (the records' independent noise alone gives much less), and the
+    // statistic is below the availability of the table's mean flows.
+    let alone = problem.assess_on(&RecordsIndependent(&problem.model), &r.optimum.x);
+    let a = alone.evaluation.uncertainty[0].unwrap();
+    let (se, se_alone) = (u.standard_error.unwrap(), a.standard_error.unwrap());
+    assert!(se > 1.2 * se_alone, "{se} vs {se_alone} ({u:?} {a:?})");
+    assert!(u.statistic < a.statistic, "{u:?} {a:?}");
+    eprintln!(
+        "table optimum x {:?}: {u:?}; records independent: {a:?}",
+        r.optimum.x
+    );
     let oos = r.out_of_sample.expect("verified");
     let rc = oos.records_check.expect("on every record");
     assert_eq!((rc.records_checked, rc.realisations_per_record), (150, 2));
     assert!(rc.passed, "{rc:?}");
     assert!(rc.constraints[0].statistic >= 0.6, "{rc:?}");
+    eprintln!("exact verification: {rc:?}");
 }

@@ -10,7 +10,7 @@
 //!   realisation's mean flow, pooled over the records near the required flow from their
 //!   realisations' spread (at least two per record: a pilot run of the start design on twice
 //!   the realisations when the study has one, [`crate::optimise::RecordModel::with_flow_noise`]).
-//! * The standard error of a statistic: [`standard_error`], a parametric bootstrap: the
+//! * The standard error of a statistic: [`replicated`], a parametric bootstrap: the
 //!   statistic of flows q_k (1 + c z_jk / sqrt(n_k)) over [`REPLICATES`] fixed normal draws
 //!   z_jk (the same for every design, so that the SE is smooth in the design and the SQP's
 //!   finite differences see it), records independent (each has its own random stream).
@@ -215,7 +215,7 @@ pub struct NodeNoise {
 }
 
 impl NodeNoise {
-    /// The shifts of `replicates` replicates (those of [`standard_error`]) from the pilot
+    /// The shifts of `replicates` replicates (those of [`replicated`]) from the pilot
     /// deviations `dev` (`[stream][node]`, m^3/s) and the nodes' realisations `n`, spread by
     /// `stencils`. `None` with fewer than two pilot streams (no covariance to draw from).
     pub(crate) fn new(
@@ -254,24 +254,13 @@ impl NodeNoise {
     }
 }
 
-/// The standard deviation of `stat` over `replicates` bootstrap flows
+/// The mean and the standard deviation of `stat` over `replicates` bootstrap flows
 /// max(0, (q_k + s_jk) (1 + c z_jk / sqrt(n_k))), z_jk fixed standard normal draws (replicate
 /// j's stream seeded by j: the same draws for every design and thread count) and s_jk the
-/// `common` error's shift of record k (a table's nodes, [`NodeNoise`]; 0 without).
-pub(crate) fn standard_error(
-    flows: &[f64],
-    realisations: &[usize],
-    noise: (f64, Option<&NodeNoise>),
-    replicates: usize,
-    stat: &(dyn Fn(&[f64]) -> f64 + Sync),
-) -> f64 {
-    replicated(flows, realisations, noise, replicates, stat).1
-}
-
-/// The mean and the standard deviation of `stat` over the bootstrap replicates of
-/// [`standard_error`]: the mean is the statistic as records simulated with the noise of their
-/// `realisations` would give it (a step-like statistic such as the availability of noisy
-/// flows is not that of their means).
+/// `common` error's shift of record k (a table's nodes, [`NodeNoise`]; 0 without). The sd is
+/// the statistic's standard error; the mean is the statistic as records simulated with the
+/// noise of their `realisations` would give it (a step-like statistic such as the
+/// availability of noisy flows is not that of their means).
 pub(crate) fn replicated(
     flows: &[f64],
     realisations: &[usize],
@@ -436,14 +425,15 @@ mod tests {
             })
             .sum::<f64>()
             / (n * n) as f64;
-        let se = standard_error(&flows, &counts, (c, None), 4000, &|q| {
+        let se = replicated(&flows, &counts, (c, None), 4000, &|q| {
             availability(q, &w, 1.0)
-        });
+        })
+        .1;
         let rel = (se - var.sqrt()).abs() / var.sqrt();
         assert!(rel < 0.04, "bootstrap {se} vs closed form {}", var.sqrt());
         // Twice the realisations per record: the noise of each flow falls by sqrt(2).
         let two = vec![2; n];
-        let se2 = standard_error(&flows, &two, (c, None), 4000, &|q| availability(q, &w, 1.0));
+        let se2 = replicated(&flows, &two, (c, None), 4000, &|q| availability(q, &w, 1.0)).1;
         assert!(se2 < se, "{se2} vs {se}");
     }
 
@@ -464,7 +454,7 @@ mod tests {
         let noise = NodeNoise::new(&dev, &[4, 4, 4], stencils, reps).unwrap();
         let flows = [1.0, 2.0, 1.5];
         let mean = |q: &[f64]| q.iter().sum::<f64>() / 3.0;
-        let se = standard_error(&flows, &[1, 1, 1], (0.0, Some(&noise)), reps, &mean);
+        let se = replicated(&flows, &[1, 1, 1], (0.0, Some(&noise)), reps, &mean).1;
         let u = [0.5 / 3.0, 0.8 / 3.0, 0.7 / 3.0];
         let cov = |a: usize, b: usize| dev.iter().map(|d| d[a] * d[b]).sum::<f64>() / 3.0;
         let var: f64 = (0..3)
@@ -478,7 +468,7 @@ mod tests {
             var.sqrt()
         );
         // Without the common error (and no record noise) nothing moves.
-        let none = standard_error(&flows, &[1, 1, 1], (0.0, None), 64, &mean);
+        let none = replicated(&flows, &[1, 1, 1], (0.0, None), 64, &mean).1;
         assert!(none < 1e-15, "{none}");
         // One pilot stream: no covariance to draw from.
         let one: std::sync::Arc<[Vec<(usize, f64)>]> = vec![vec![(0, 1.0)]].into();
