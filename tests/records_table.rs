@@ -206,6 +206,21 @@ fn bad_table_keys_are_refused_by_name() {
         ("[table]\nmax_refinements = 99\n", "table.max_refinements"),
         ("[table]\nrefine = 3\n", "refine"),
         ("[table]\nshape = \"gamma\"\n", "gamma"),
+        (
+            "[table]\ncheck_min_realisations = 1\n",
+            "table.check_min_realisations",
+        ),
+        (
+            "[table]\nmin_realisations = 4\ncheck_min_realisations = 5\n",
+            "table.check_min_realisations",
+        ),
+        (
+            "[table]\navailability_standard_error = 0.0\n",
+            "table.availability_standard_error",
+        ),
+        // cost21's name for check_min_realisations (the table_check field of that name is
+        // the streams the check used): refused as unknown.
+        ("[table]\ncheck_realisations = 2\n", "check_realisations"),
     ] {
         let e = refusal(t, tail);
         assert!(e.contains(key), "{tail}: {e}");
