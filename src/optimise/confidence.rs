@@ -10,10 +10,17 @@
 //!   realisation's mean flow, pooled over the records near the required flow from their
 //!   realisations' spread (at least two per record: a pilot run of the start design on twice
 //!   the realisations when the study has one, [`crate::optimise::RecordModel::with_flow_noise`]).
-//! * The standard error of a statistic: [`standard_error`], a parametric bootstrap: the
+//! * The standard error of a statistic: [`replicated`], a parametric bootstrap: the
 //!   statistic of flows q_k (1 + c z_jk / sqrt(n_k)) over [`REPLICATES`] fixed normal draws
 //!   z_jk (the same for every design, so that the SE is smooth in the design and the SQP's
 //!   finite differences see it), records independent (each has its own random stream).
+//! * On a table ([`crate::optimise::TableModel`]) the records are not independent: each
+//!   record's flow is interpolated from a few nodes, every node serves many records, and the
+//!   nodes share their streams. The Monte Carlo error of the nodes' means is then common to
+//!   the records, and moves a statistic as one: [`NodeNoise`] adds it to every replicate
+//!   (each replicate's node shifts drawn with the nodes' stream covariance, spread to the
+//!   records through their interpolation weights), so that the bound holds the table's own
+//!   standard error too (docs/optimise.md, "The table's own error in the bound").
 
 use super::design::{mean, SeaStateMetrics};
 use crate::config::Checker;
@@ -29,6 +36,9 @@ use serde::{Deserialize, Serialize};
 pub(crate) const REPLICATES: usize = 128;
 /// Seed of the bootstrap's normal draws (fixed: every design sees the same draws).
 const BOOTSTRAP_SEED: u64 = 0x000b_0075_7aa9;
+/// Seed of the table nodes' shifts (apart from the records' draws, so that a model without
+/// nodes sees the draws it always did).
+const NODE_SEED: u64 = 0x000b_0075_70de;
 /// Least `confidence` (z = 0) and largest (z = 3.72).
 pub(crate) const CONFIDENCE_RANGE: (f64, f64) = (0.5, 0.9999);
 /// The records pooled for the flow noise: mean flow within this factor of the required flow.
@@ -125,26 +135,54 @@ impl FlowNoise {
     /// [`MIN_BAND_DOF`] degrees of freedom): c^2 = sum_k sum_r (q_kr - q_k)^2 / q_k^2 over
     /// sum_k (n_k - 1). `None` without two realisations of a flowing record.
     pub(crate) fn pooled(metrics: &[SeaStateMetrics], q_ref: f64) -> Option<FlowNoise> {
+        let spread: Vec<Spread> = metrics
+            .iter()
+            .map(|m| {
+                let (q, n) = (mean(&m.mean_flow_m3_s), m.mean_flow_m3_s.len());
+                let ss = m.mean_flow_m3_s.iter().map(|x| ((x - q) / q).powi(2)).sum();
+                Spread { q, ss, n }
+            })
+            .collect();
+        FlowNoise::pooled_spread(&spread, q_ref)
+    }
+
+    /// c pooled as [`FlowNoise::pooled`] from each sea state's mean flow `q`, its
+    /// realisations `n` and their sample sd `sd` (a table's nodes: `(q, sd, n)`).
+    pub(crate) fn pooled_sd(stats: &[(f64, f64, usize)], q_ref: f64) -> Option<FlowNoise> {
+        let spread: Vec<Spread> = stats
+            .iter()
+            .map(|&(q, sd, n)| Spread {
+                q,
+                ss: n.saturating_sub(1) as f64 * (sd / q).powi(2),
+                n,
+            })
+            .collect();
+        FlowNoise::pooled_spread(&spread, q_ref)
+    }
+
+    fn pooled_spread(spread: &[Spread], q_ref: f64) -> Option<FlowNoise> {
         let band = [q_ref / BAND_FACTOR, q_ref * BAND_FACTOR];
-        pool(metrics, band)
+        pool(spread, band)
             .filter(|n| n.degrees_of_freedom >= MIN_BAND_DOF)
-            .or_else(|| pool(metrics, [f64::MIN_POSITIVE, f64::INFINITY]))
+            .or_else(|| pool(spread, [f64::MIN_POSITIVE, f64::INFINITY]))
     }
 }
 
-fn pool(metrics: &[SeaStateMetrics], band: [f64; 2]) -> Option<FlowNoise> {
+/// A sea state's mean flow, sum of squared relative deviations and realisations.
+struct Spread {
+    q: f64,
+    ss: f64,
+    n: usize,
+}
+
+fn pool(spread: &[Spread], band: [f64; 2]) -> Option<FlowNoise> {
     let (mut ss, mut dof, mut records, mut most) = (0.0, 0usize, 0usize, 0usize);
-    for m in metrics {
-        let (q, n) = (mean(&m.mean_flow_m3_s), m.mean_flow_m3_s.len());
+    for &Spread { q, ss: s, n } in spread {
         most = most.max(n);
         if n < 2 || !(q >= band[0] && q <= band[1]) {
             continue;
         }
-        ss += m
-            .mean_flow_m3_s
-            .iter()
-            .map(|x| ((x - q) / q).powi(2))
-            .sum::<f64>();
+        ss += s;
         dof += n - 1;
         records += 1;
     }
@@ -157,16 +195,79 @@ fn pool(metrics: &[SeaStateMetrics], band: [f64; 2]) -> Option<FlowNoise> {
     })
 }
 
-/// The standard deviation of `stat` over `replicates` bootstrap flows
-/// max(0, q_k (1 + c z_jk / sqrt(n_k))), z_jk fixed standard normal draws (replicate j's
-/// stream seeded by j: the same draws for every design and thread count).
-pub(crate) fn standard_error(
+/// The Monte Carlo error of a table's node means, common to the records they serve: per
+/// bootstrap replicate j a shift of every node's mean flow,
+///
+///   delta_jn = sum_r g_jr d_rn / sqrt((R - 1) N_n),
+///
+/// d_rn the deviation of pilot stream r's flow at node n from the node's pilot mean (R pilot
+/// streams), g_jr fixed standard normal draws and N_n the node's realisations. Its covariance
+/// is C_nm / sqrt(N_n N_m), C the pilot's stream covariance of one realisation's flow: the
+/// nodes' correlation through their common streams is kept (a little conservative where
+/// N_n and N_m differ: nested streams give C_nm / max(N_n, N_m)). A record's shift is its
+/// interpolation weights times its corners' shifts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeNoise {
+    /// `[replicate][node]` [m^3/s].
+    shifts: Vec<Vec<f64>>,
+    /// Per record, its corners (node, weight); empty for a record the table does not hold.
+    stencils: std::sync::Arc<[Vec<(usize, f64)>]>,
+}
+
+impl NodeNoise {
+    /// The shifts of `replicates` replicates (those of [`replicated`]) from the pilot
+    /// deviations `dev` (`[stream][node]`, m^3/s) and the nodes' realisations `n`, spread by
+    /// `stencils`. `None` with fewer than two pilot streams (no covariance to draw from).
+    pub(crate) fn new(
+        dev: &[Vec<f64>],
+        n: &[u32],
+        stencils: std::sync::Arc<[Vec<(usize, f64)>]>,
+        replicates: usize,
+    ) -> Option<NodeNoise> {
+        let streams = dev.len();
+        if streams < 2 || replicates == 0 {
+            return None;
+        }
+        let shifts = (0..replicates)
+            .map(|j| {
+                let mut rng = ChaCha8Rng::seed_from_u64(NODE_SEED.wrapping_add(j as u64));
+                let g: Vec<f64> = (0..streams)
+                    .map(|_| StandardNormal.sample(&mut rng))
+                    .collect();
+                (0..n.len())
+                    .map(|k| {
+                        let s: f64 = dev.iter().zip(&g).map(|(d, g)| g * d[k]).sum();
+                        s / ((streams - 1) as f64 * f64::from(n[k].max(1))).sqrt()
+                    })
+                    .collect()
+            })
+            .collect();
+        Some(NodeNoise { shifts, stencils })
+    }
+
+    /// Record `k`'s flow shift in replicate `j` [m^3/s].
+    fn shift(&self, j: usize, k: usize) -> f64 {
+        let shifts = &self.shifts[j % self.shifts.len()];
+        self.stencils
+            .get(k)
+            .map_or(0.0, |c| c.iter().map(|&(n, w)| w * shifts[n]).sum())
+    }
+}
+
+/// The mean and the standard deviation of `stat` over `replicates` bootstrap flows
+/// max(0, (q_k + s_jk) (1 + c z_jk / sqrt(n_k))), z_jk fixed standard normal draws (replicate
+/// j's stream seeded by j: the same draws for every design and thread count) and s_jk the
+/// `common` error's shift of record k (a table's nodes, [`NodeNoise`]; 0 without). The sd is
+/// the statistic's standard error; the mean is the statistic as records simulated with the
+/// noise of their `realisations` would give it (a step-like statistic such as the
+/// availability of noisy flows is not that of their means).
+pub(crate) fn replicated(
     flows: &[f64],
     realisations: &[usize],
-    relative_sd: f64,
+    (relative_sd, common): (f64, Option<&NodeNoise>),
     replicates: usize,
     stat: &(dyn Fn(&[f64]) -> f64 + Sync),
-) -> f64 {
+) -> (f64, f64) {
     let values: Vec<f64> = (0..replicates)
         .into_par_iter()
         .map(|j| {
@@ -174,8 +275,13 @@ pub(crate) fn standard_error(
             let q: Vec<f64> = flows
                 .iter()
                 .zip(realisations)
-                .map(|(&q, &n)| {
+                .enumerate()
+                .map(|(k, (&q, &n))| {
                     let z: f64 = StandardNormal.sample(&mut rng);
+                    let q = match common {
+                        Some(c) => q + c.shift(j, k),
+                        None => q,
+                    };
                     (q * (1.0 + relative_sd * z / (n.max(1) as f64).sqrt())).max(0.0)
                 })
                 .collect();
@@ -184,7 +290,7 @@ pub(crate) fn standard_error(
         .collect();
     let m = mean(&values);
     let var = values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (replicates.max(2) - 1) as f64;
-    var.sqrt()
+    (m, var.sqrt())
 }
 
 /// The standard normal quantile Phi^-1(p), p in (0, 1) (Acklam's rational approximation,
@@ -319,13 +425,54 @@ mod tests {
             })
             .sum::<f64>()
             / (n * n) as f64;
-        let se = standard_error(&flows, &counts, c, 4000, &|q| availability(q, &w, 1.0));
+        let se = replicated(&flows, &counts, (c, None), 4000, &|q| {
+            availability(q, &w, 1.0)
+        })
+        .1;
         let rel = (se - var.sqrt()).abs() / var.sqrt();
         assert!(rel < 0.04, "bootstrap {se} vs closed form {}", var.sqrt());
         // Twice the realisations per record: the noise of each flow falls by sqrt(2).
         let two = vec![2; n];
-        let se2 = standard_error(&flows, &two, c, 4000, &|q| availability(q, &w, 1.0));
+        let se2 = replicated(&flows, &two, (c, None), 4000, &|q| availability(q, &w, 1.0)).1;
         assert!(se2 < se, "{se2} vs {se}");
+    }
+
+    /// A linear statistic of records interpolated from correlated nodes: the bootstrap SE
+    /// with the nodes' common error is the closed form sqrt(u' C u / N), u_n the statistic's
+    /// weight on node n (its records' interpolation weights), C the streams' covariance.
+    #[test]
+    fn node_noise_gives_the_closed_form_se_of_a_linear_statistic() {
+        let dev = vec![
+            vec![0.02, 0.03, -0.01],
+            vec![-0.01, 0.01, 0.02],
+            vec![0.00, -0.03, 0.01],
+            vec![-0.01, -0.01, -0.02],
+        ];
+        let stencils: std::sync::Arc<[Vec<(usize, f64)>]> =
+            vec![vec![(0, 0.5), (1, 0.5)], vec![(1, 0.3), (2, 0.7)], vec![]].into();
+        let reps = 20_000;
+        let noise = NodeNoise::new(&dev, &[4, 4, 4], stencils, reps).unwrap();
+        let flows = [1.0, 2.0, 1.5];
+        let mean = |q: &[f64]| q.iter().sum::<f64>() / 3.0;
+        let se = replicated(&flows, &[1, 1, 1], (0.0, Some(&noise)), reps, &mean).1;
+        let u = [0.5 / 3.0, 0.8 / 3.0, 0.7 / 3.0];
+        let cov = |a: usize, b: usize| dev.iter().map(|d| d[a] * d[b]).sum::<f64>() / 3.0;
+        let var: f64 = (0..3)
+            .flat_map(|a| (0..3).map(move |b| (a, b)))
+            .map(|(a, b)| u[a] * u[b] * cov(a, b))
+            .sum::<f64>()
+            / 4.0;
+        assert!(
+            (se / var.sqrt() - 1.0).abs() < 0.03,
+            "{se} vs {}",
+            var.sqrt()
+        );
+        // Without the common error (and no record noise) nothing moves.
+        let none = replicated(&flows, &[1, 1, 1], (0.0, None), 64, &mean).1;
+        assert!(none < 1e-15, "{none}");
+        // One pilot stream: no covariance to draw from.
+        let one: std::sync::Arc<[Vec<(usize, f64)>]> = vec![vec![(0, 1.0)]].into();
+        assert!(NodeNoise::new(&dev[..1], &[4, 4, 4], one, 8).is_none());
     }
 
     #[test]

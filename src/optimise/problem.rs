@@ -5,7 +5,7 @@
 //! Carlo study, a record study, or the closed-form sinusoid of [`super::analytic`]), so the
 //! percentiles, the sea-state weighting and the scaling are shared by every model.
 
-use super::confidence::{standard_error, FlowNoise, Uncertainty, REPLICATES};
+use super::confidence::{replicated, FlowNoise, NodeNoise, Uncertainty, REPLICATES};
 use super::constraint::{Basis, Constraint, ConstraintInfo, DesignFigures};
 use super::design::{mean, swept_volume_m3, Design, DesignVariable, FloatShape, SeaStateMetrics};
 use super::spec::{ObjectiveKind, ProblemSpec};
@@ -76,6 +76,15 @@ pub trait DesignModel: Sync {
     /// is `None`).
     fn design_metrics(&self, design: &Design) -> Vec<SeaStateMetrics> {
         self.metrics(&design.pump)
+    }
+    /// [`DesignModel::design_metrics`] with the model's own Monte Carlo error common to its
+    /// records (a table's nodes, [`NodeNoise`]), which a constraint's standard error then
+    /// holds too. The default: records independent, none.
+    fn design_metrics_with_noise(
+        &self,
+        design: &Design,
+    ) -> (Vec<SeaStateMetrics>, Option<NodeNoise>) {
+        (self.design_metrics(design), None)
     }
     /// The same model with fresh random numbers (seed offset) and `factor` x the realisations,
     /// for the out-of-sample check; `None` if the model is deterministic.
@@ -262,7 +271,7 @@ impl<M: DesignModel> PumpDesignProblem<M> {
     /// [`PumpDesignProblem::assess_on`] with the bounds applied or not.
     pub fn assess_with(&self, model: &dyn DesignModel, x: &[f64], bounds: Bounds) -> Assessment {
         let d = self.design_of(x);
-        let metrics = model.design_metrics(&d);
+        let (metrics, common) = model.design_metrics_with_noise(&d);
         let records = model.records();
         let stats = DesignStats::new(&d, &metrics, records);
         let info = constraint_info(&self.spec, &self.model);
@@ -272,7 +281,7 @@ impl<M: DesignModel> PumpDesignProblem<M> {
             .constraints
             .iter()
             .zip(&info)
-            .map(|(c, ci)| judge(c, ci, &stats, noise.as_ref(), bounds))
+            .map(|(c, ci)| judge(c, ci, &stats, (noise.as_ref(), common.as_ref()), bounds))
             .collect();
         let values: Vec<f64> = judged.iter().map(|j| j.0).collect();
         let evaluation = Evaluation {
@@ -318,12 +327,13 @@ impl<M: DesignModel> PumpDesignProblem<M> {
 
 /// The value of constraint `c` held to its limit, with its statistic, standard error and
 /// bound when it has an allowance. Without a noise estimate the SE is unknown: a `confidence`
-/// bound is then infinitely far (the design infeasible), a `margin` bound still holds.
+/// bound is then infinitely far (the design infeasible), a `margin` bound still holds. The
+/// SE holds the records' flow `noise` and the model's `common` error (a table's nodes).
 fn judge(
     c: &Constraint,
     ci: &ConstraintInfo,
     stats: &DesignStats<'_>,
-    noise: Option<&FlowNoise>,
+    (noise, common): (Option<&FlowNoise>, Option<&NodeNoise>),
     bounds: Bounds,
 ) -> (f64, Option<Uncertainty>) {
     let statistic = c.value(stats);
@@ -335,10 +345,23 @@ fn judge(
         .iter()
         .map(|m| m.mean_flow_m3_s.len())
         .collect();
-    let standard_error = noise.map(|n| {
+    let replicates = noise.map(|n| {
         let stat = |q: &[f64]| c.value(&stats.with_flows(q));
-        standard_error(&stats.flows, &counts, n.relative_sd, REPLICATES, &stat)
+        replicated(
+            &stats.flows,
+            &counts,
+            (n.relative_sd, common),
+            REPLICATES,
+            &stat,
+        )
     });
+    let standard_error = replicates.map(|r| r.1);
+    // On a table the records' flows are the nodes' means, less noisy than a record's exact
+    // run: the statistic is then the one exact runs would give (the replicates' mean).
+    let statistic = match (common, replicates) {
+        (Some(_), Some((m, _))) => m,
+        _ => statistic,
+    };
     let amount = match (allowance, standard_error) {
         (super::Allowance::Margin { margin }, _) => margin,
         (a, Some(se)) => a.amount(se),

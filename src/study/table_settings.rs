@@ -38,8 +38,8 @@ pub enum ShapeAxis {
 #[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TableSection {
-    /// Target Monte Carlo standard error of a node's mean flow, relative to
-    /// max(flow, `flow_floor_m3_s`) (default 0.02).
+    /// Target Monte Carlo standard error of the study's year mean flow from the table's
+    /// node noise, relative (default 0.005; `docs/study.md`, "Cost of table mode").
     pub flow_standard_error: Option<f64>,
     /// Target p95 of the relative flow error on the check records (default 0.01).
     pub flow_error_p95: Option<f64>,
@@ -62,6 +62,13 @@ pub struct TableSection {
     pub initial_knots: Option<[u32; 3]>,
     /// The shape axis (default `epsilon0`).
     pub shape: Option<ShapeAxis>,
+    /// Target Monte Carlo standard error of the study's availability from the table's node
+    /// noise, a share (default 0.0025).
+    pub availability_standard_error: Option<f64>,
+    /// The pilot streams the check starts on (default 2, 2 to `min_realisations`); it adds
+    /// streams up to `min_realisations` until its noise is resolved (`docs/study.md`,
+    /// "Table mode"; the streams it used are `table_check.check_realisations`).
+    pub check_min_realisations: Option<u32>,
 }
 
 /// Checked `[table]`.
@@ -78,6 +85,8 @@ pub struct TableSettings {
     pub check_min: u32,
     pub initial_knots: [u32; 3],
     pub shape: ShapeAxis,
+    pub availability_standard_error: f64,
+    pub check_min_realisations: u32,
 }
 
 /// Relative standard error and error targets.
@@ -112,7 +121,7 @@ impl TableSettings {
         let min_r = count(
             c,
             "table.min_realisations",
-            t.min_realisations.unwrap_or(8),
+            t.min_realisations.unwrap_or(4),
             2,
             MAX_NODE_REALISATIONS,
         )?;
@@ -123,6 +132,7 @@ impl TableSettings {
             min_r,
             MAX_NODE_REALISATIONS,
         )?;
+        let (availability_standard_error, check_min_realisations) = cost_keys(c, t, min_r)?;
         let knots = t.initial_knots.unwrap_or([6, 6, 3]);
         for (i, (k, lo)) in knots.iter().zip([2, 2, 1]).enumerate() {
             count(
@@ -136,7 +146,7 @@ impl TableSettings {
         Ok(TableSettings {
             flow_standard_error: c.range(
                 "table.flow_standard_error",
-                t.flow_standard_error.unwrap_or(0.02),
+                t.flow_standard_error.unwrap_or(0.005),
                 SHARE,
             )?,
             flow_error_p95: c.range(
@@ -175,6 +185,26 @@ impl TableSettings {
             )?,
             initial_knots: knots,
             shape: t.shape.unwrap_or_default(),
+            availability_standard_error,
+            check_min_realisations,
         })
     }
+}
+
+/// `table.availability_standard_error` (default 0.0025) and `table.check_min_realisations`
+/// (default 2, 2 to `min_r`: the check's noise needs two streams), checked.
+fn cost_keys(c: &Checker, t: &TableSection, min_r: u32) -> Result<(f64, u32)> {
+    let se = c.range(
+        "table.availability_standard_error",
+        t.availability_standard_error.unwrap_or(0.0025),
+        SHARE,
+    )?;
+    let streams = count(
+        c,
+        "table.check_min_realisations",
+        t.check_min_realisations.unwrap_or(2),
+        2,
+        min_r,
+    )?;
+    Ok((se, streams))
 }
