@@ -34,6 +34,38 @@ pub enum ShapeAxis {
     None,
 }
 
+/// The frequency band of the table's node spectra (`docs/study.md`, "Spectral shape in
+/// table mode").
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum NodeBand {
+    /// The records' band: nodes have no energy outside the lowest to highest frequency of
+    /// the records' spectra (the default; the whole default grid for parametric records).
+    #[default]
+    Records,
+    /// The whole default grid, 0.01 to 2 Hz, whatever the records' band (the tables of
+    /// before this key).
+    Full,
+}
+
+/// `[table] shape_correction`: the first-order correction of the records' spectral shape
+/// (`docs/study.md`, "Spectral shape in table mode").
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeCorrectionMode {
+    /// `bands` when a record has a measured spectrum, else `off` (the default).
+    #[default]
+    Auto,
+    /// Band-share deviations from the nodes, ridge-fitted on the check, certified held out.
+    Bands,
+    /// No correction (the tables of before this key).
+    Off,
+}
+
 /// `[table]` as written (every key optional).
 #[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -62,6 +94,10 @@ pub struct TableSection {
     pub initial_knots: Option<[u32; 3]>,
     /// The shape axis (default `epsilon0`).
     pub shape: Option<ShapeAxis>,
+    /// The node spectra's frequency band (default `records`).
+    pub node_band: Option<NodeBand>,
+    /// The shape correction (default `auto`).
+    pub shape_correction: Option<ShapeCorrectionMode>,
 }
 
 /// Checked `[table]`.
@@ -78,6 +114,8 @@ pub struct TableSettings {
     pub check_min: u32,
     pub initial_knots: [u32; 3],
     pub shape: ShapeAxis,
+    pub node_band: NodeBand,
+    pub shape_correction: ShapeCorrectionMode,
 }
 
 /// Relative standard error and error targets.
@@ -175,6 +213,8 @@ impl TableSettings {
             )?,
             initial_knots: knots,
             shape: t.shape.unwrap_or_default(),
+            node_band: t.node_band.unwrap_or_default(),
+            shape_correction: t.shape_correction.unwrap_or_default(),
         })
     }
 }

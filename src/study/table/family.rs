@@ -14,11 +14,15 @@
 //! itself, then the peak period is set so that the node's Te matches to 1e-12, and the
 //! densities are scaled so that its Hm0 matches exactly.
 
+use super::grid::Point;
 use crate::error::{Error, Result};
+use crate::sea::record_rows::RecordSea;
+use crate::sea::records::RecordSet;
 use crate::sea::Spectrum;
+use crate::study::table_settings::NodeBand;
 
-/// Lowest shape parameter (Ochi-Hubble lambda 0.2).
-const U_MIN: f64 = -0.8;
+/// Lowest shape parameter (Ochi-Hubble lambda 0.05).
+const U_MIN: f64 = -0.95;
 /// Highest shape parameter (JONSWAP gamma 10).
 const U_MAX: f64 = 9.0;
 /// Te / Tp of Pierson-Moskowitz, the first guess of the peak period.
@@ -39,7 +43,7 @@ fn shape(u: f64, tp_s: f64, grid: &[f64]) -> Result<Spectrum> {
 }
 
 /// epsilon_0 of `s`.
-fn epsilon0(s: &Spectrum) -> f64 {
+pub(crate) fn epsilon0(s: &Spectrum) -> f64 {
     let (a, b, c) = (s.moment(-2), s.moment(-1), s.moment(0));
     (c * a / (b * b) - 1.0).max(0.0).sqrt()
 }
@@ -52,16 +56,16 @@ pub(crate) fn epsilon0_range(tp_s: f64, grid: &[f64]) -> Result<(f64, f64)> {
     ))
 }
 
-/// The shape `u` whose epsilon_0 at `tp_s` is `eps0` (bisection, 60 halvings).
+/// The shape `u` whose epsilon_0 at `tp_s` is `eps0` (bisection, 60 halvings); the end of
+/// the family's range at `tp_s` nearest to `eps0` when it lies outside (a node at a corner
+/// of a cell reaching beyond the records, counted in `table_check.shape.nodes_width_limited`).
 fn shape_for(eps0: f64, tp_s: f64, grid: &[f64]) -> Result<f64> {
     let (lo_e, hi_e) = epsilon0_range(tp_s, grid)?;
-    if !(lo_e..=hi_e).contains(&eps0) {
-        return Err(Error::value(
-            "epsilon0",
-            format!(
-                "{eps0:.4} is outside the node family's {lo_e:.4} to {hi_e:.4} at Tp {tp_s:.3} s"
-            ),
-        ));
+    if eps0 >= hi_e {
+        return Ok(U_MIN);
+    }
+    if eps0 <= lo_e {
+        return Ok(U_MAX);
     }
     let (mut lo, mut hi) = (U_MIN, U_MAX);
     for _ in 0..60 {
@@ -111,6 +115,56 @@ pub(crate) fn node_spectrum(
     let s = if m0 > 0.0 { s.scaled(target / m0)? } else { s };
     let tp_s = crate::sea::SpectralMetrics::of(&s).tp_s;
     Ok((s, tp_s))
+}
+
+/// Fewest frequencies of a node grid cut to the records' band (below it the full grid is
+/// kept: a band that narrow holds no sea a table could interpolate).
+const MIN_BAND_POINTS: usize = 16;
+
+/// The frequency grid of the nodes: the default grid cut to the records' band, from the
+/// lowest to the highest frequency any record's spectrum has (a JONSWAP record spans the
+/// default grid). Exact mode synthesises a measured record on its own band only (NDBC's
+/// stops at 0.485 Hz), so a node with the family's tail above it would carry energy no
+/// record has, where this float's heave resonance (about 1.7 s) turns it into flow
+/// (`docs/study.md`, "Spectral shape in table mode"). Records on the default grid (the
+/// synthetic hindcast's) keep the whole grid.
+pub(crate) fn node_grid(set: &RecordSet, band: NodeBand) -> Vec<f64> {
+    let full = crate::sea::sea_state::default_grid_hz();
+    if band == NodeBand::Full {
+        return full;
+    }
+    let whole = (full[0], full[full.len() - 1]);
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for r in &set.records {
+        let (a, b) = match &r.sea {
+            RecordSea::Measured(s) => {
+                let f = s.freq_hz();
+                (f[0], f[f.len() - 1])
+            }
+            RecordSea::Jonswap { .. } => whole,
+        };
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    let tol = 1e-9 * hi;
+    let cut: Vec<f64> = full
+        .iter()
+        .copied()
+        .filter(|&f| f >= lo - tol && f <= hi + tol)
+        .collect();
+    if cut.len() < MIN_BAND_POINTS {
+        full
+    } else {
+        cut
+    }
+}
+
+/// The peak periods of Pierson-Moskowitz at the shortest and longest energy period of
+/// `points` (Hm0, Te / sqrt(Hm0), epsilon_0) [s].
+pub(crate) fn te_span(points: &[Point]) -> (f64, f64) {
+    let te = points.iter().map(|x| x[1] * x[0].sqrt());
+    let lo = te.clone().fold(f64::INFINITY, f64::min);
+    (lo / PM_TE_TP, te.fold(0.0, f64::max) / PM_TE_TP)
 }
 
 #[cfg(test)]

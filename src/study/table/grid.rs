@@ -124,20 +124,30 @@ impl Grid {
         points.map(|x| self.stencil(x).cell).collect()
     }
 
+    /// The corners of cell `c` (one per distinct knot combination; 8 unless an axis is
+    /// degenerate).
+    pub(crate) fn corners_of(&self, c: &Cell) -> Vec<Point> {
+        let mid: Point = std::array::from_fn(|d| {
+            let kn = &self.axes[d].knots;
+            if kn.len() == 1 {
+                kn[0]
+            } else {
+                0.5 * (kn[c[d]] + kn[c[d] + 1])
+            }
+        });
+        self.stencil(&mid)
+            .corners
+            .into_iter()
+            .map(|(p, _)| p)
+            .collect()
+    }
+
     /// The corners of `cells`, each once, in key order.
     pub(crate) fn nodes_of(&self, cells: &BTreeSet<Cell>) -> Vec<Point> {
         let mut keys = BTreeSet::new();
         let mut out = Vec::new();
         for c in cells {
-            let mid: Point = std::array::from_fn(|d| {
-                let kn = &self.axes[d].knots;
-                if kn.len() == 1 {
-                    kn[0]
-                } else {
-                    0.5 * (kn[c[d]] + kn[c[d] + 1])
-                }
-            });
-            for (p, _) in self.stencil(&mid).corners {
+            for p in self.corners_of(c) {
                 if keys.insert(key_of(&p)) {
                     out.push(p);
                 }

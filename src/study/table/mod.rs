@@ -25,9 +25,11 @@ pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
 pub(crate) mod noise;
+pub(crate) mod shape;
 
 pub use crate::study::table_settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 pub use check::{ErrorQuantiles, TableExact};
+pub use shape::{NodeBand, ShapeCorrectionMode, ShapeCorrectionReport};
 
 use crate::drive::{Body, Drive};
 use crate::error::{Error, Result};
@@ -141,6 +143,8 @@ pub struct TableCheck {
     pub simulations: Simulations,
     /// The grid and error of every round, the first grid first.
     pub rounds: Vec<RoundFigures>,
+    /// The node band and the shape correction ([`shape`]).
+    pub shape_correction: ShapeCorrectionReport,
 }
 
 /// A table mode run of one design: every record's row and the check.
@@ -168,6 +172,10 @@ pub struct RecordTable {
     refinements: u32,
     rounds: Vec<RoundFigures>,
     flags: Vec<String>,
+    /// The nodes' frequency grid: the records' band ([`family::node_grid`]).
+    node_grid: Vec<f64>,
+    /// The shape correction fitted on the check ([`shape`]).
+    shape: shape::Correction,
 }
 
 /// The error of a node or record simulation that fails its physical check.
@@ -243,6 +251,7 @@ fn place(
     set: &RecordSet,
     plan: &Plan,
     shape: ShapeAxis,
+    grid: &[f64],
 ) -> Result<Vec<TableRecord>> {
     let placed: Vec<Result<(TableRecord, f64)>> = set
         .records
@@ -271,20 +280,11 @@ fn place(
         return Ok(records);
     }
     // The family's range moves with the peak period on the grid: the range common to the
-    // shortest and longest Te any node can have (corners of the records' box in Hm0 and
-    // Te / sqrt(Hm0)) holds at every node.
-    let span = |d: usize| {
-        let v = pts.iter().map(|x| x[d]);
-        (
-            v.clone().fold(f64::INFINITY, f64::min),
-            v.fold(0.0, f64::max),
-        )
-    };
-    let ((h0, h1), (s0, s1)) = (span(0), span(1));
-    let grid = crate::sea::sea_state::default_grid_hz();
-    let (a, b) = (s0 * h0.sqrt() / 0.857_2, s1 * h1.sqrt() / 0.857_2);
-    let (lo_a, hi_a) = family::epsilon0_range(a, &grid)?;
-    let (lo_b, hi_b) = family::epsilon0_range(b, &grid)?;
+    // records' shortest and longest Te (a corner beyond it is built at the nearest width
+    // the family reaches, `family::node_spectrum`).
+    let (a, b) = family::te_span(&pts);
+    let (lo_a, hi_a) = family::epsilon0_range(a, grid)?;
+    let (lo_b, hi_b) = family::epsilon0_range(b, grid)?;
     let (lo, hi) = (lo_a.max(lo_b), hi_a.min(hi_b));
     let (lo, hi) = (
         lo + FAMILY_MARGIN * (hi - lo),
@@ -335,6 +335,7 @@ impl RecordTable {
         t.check_size(study)?;
         let values = t.top_up(study, pump, drive, pilot)?;
         let exact = t.judged_check(study, &values, exact)?;
+        t.fit_shape(study, t.check_sums(&values), &exact.means())?;
         let rows = t.rows_with(study, pump, drive, &values)?;
         let check = t.report(study, &values, &exact);
         Ok((t, TableRun { rows, check }))
@@ -354,17 +355,20 @@ impl RecordTable {
         let ts = study.table.clone();
         let plan = Plan::new(study, first, study.settings.seed, ts.min_realisations)?;
         let plan = plan.with_drive(&study.drive);
-        let records = place(study, set, &plan, ts.shape)?;
+        let node_grid = family::node_grid(set, ts.node_band);
+        let records = place(study, set, &plan, ts.shape, &node_grid)?;
+        let points: Vec<Point> = records.iter().filter_map(|r| r.x).collect();
+        let grid = first_grid(&points, ts.initial_knots);
         let eligible: Vec<usize> = (0..records.len())
             .filter(|&i| records[i].x.is_some())
             .collect();
-        let points: Vec<Point> = eligible.iter().filter_map(|&i| records[i].x).collect();
-        let grid = first_grid(&points, ts.initial_knots);
         let n = check::check_count(eligible.len(), ts.check_share, ts.check_min as usize);
         let at = |i: usize| records[i].x.map(|x| grid.stencil(&x).cell);
         let check = check::sample(&eligible, n, study.settings.seed, at);
         Ok(RecordTable {
             realisations: ts.min_realisations,
+            node_grid,
+            shape: shape::Correction::default(),
             settings: ts,
             plan,
             records,
@@ -410,11 +414,11 @@ impl RecordTable {
 
     /// Build and append the nodes of `points`.
     fn push_nodes(&mut self, points: Vec<Point>) -> Result<()> {
-        let grid = crate::sea::sea_state::default_grid_hz();
+        let grid = &self.node_grid;
         let built: Vec<Result<Node>> = points
             .par_iter()
             .map(|x| {
-                let (spectrum, tp_s) = family::node_spectrum(x[0], te_of(x), x[2], &grid)
+                let (spectrum, tp_s) = family::node_spectrum(x[0], te_of(x), x[2], grid)
                     .map_err(|e| Error::value(node_name(x), e.to_string()).because(e))?;
                 Ok(Node {
                     x: *x,
@@ -728,7 +732,7 @@ impl RecordTable {
         let mut rows = Vec::with_capacity(self.records.len());
         for (i, r) in self.records.iter().enumerate() {
             let m = match self.interpolate(values, i) {
-                Some(m) => m,
+                Some(m) => self.shape.corrected(i, m),
                 None => exact.next().unwrap_or_default(),
             };
             rows.push(r.head.row(&m, q_min));
@@ -751,11 +755,13 @@ impl RecordTable {
         let means = exact.means();
         let pairs = self.check.iter().zip(&means);
         let sums = self.check_sums(values);
-        let table_rows = rows_of(
-            &mut pairs
-                .clone()
-                .map(|(&i, e)| (i, self.interpolate_sums(sums, i).unwrap_or(*e))),
-        );
+        let table_rows = rows_of(&mut pairs.clone().map(|(&i, e)| {
+            (
+                i,
+                self.interpolate_sums(sums, i)
+                    .map_or(*e, |m| self.shape.held_out(i, m)),
+            )
+        }));
         let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =
@@ -816,6 +822,7 @@ impl RecordTable {
             records_simulated_exactly: outside,
             simulations: sims,
             rounds: self.rounds.clone(),
+            shape_correction: self.shape_report(study, sums, &means),
         }
     }
 

@@ -1,0 +1,292 @@
+//! The shape correction of table mode (`[table] shape_correction`, `docs/study.md`,
+//! "Spectral shape in table mode"): what the node family's one-peaked spectrum does not carry
+//! of a measured record's shape, learned from the check's exact simulations and certified
+//! out of sample.
+//!
+//! * A spectrum's **shape features** are the shares of its variance m0 in a few bands of
+//!   absolute frequency ([`EDGES_HZ`]): the float and the pump respond to frequency, not to
+//!   a normalised one. A record's feature deviation phi is its features less the
+//!   interpolated features of its cell's corners (the spectra the table's flow comes from),
+//!   so a record on the family's shape at a node has phi = 0.
+//! * The **correction** is first order: q = q_table (1 + phi . beta), beta a ridge regression
+//!   (no intercept, columns scaled to unit root mean square, penalty [`RIDGE`] x n) of the
+//!   checked records' relative residuals y = (q_exact - q_table) / max(q_table, floor) on
+//!   their phi. So phi = 0 gives no correction, and a record set without shape deviations
+//!   gives beta = 0.
+//! * The **certified error is held out**: the checked records are cut into [`FOLDS`] folds
+//!   (record k of the time-ordered check in fold k mod 10); each is corrected with the beta
+//!   fitted on the other nine, and `table_check.flow_error` is the error of those held-out
+//!   corrections (`shape_correction.flow_error_before` is the uncorrected table's). The beta
+//!   fitted on all checked records corrects every other record.
+
+use super::check::{flow_error, ErrorQuantiles};
+use super::grid::key_of;
+use super::RecordTable;
+use crate::error::{Error, Result};
+use crate::sea::Spectrum;
+use crate::study::config::Study;
+use crate::study::records::{FigureSums, RecordMeans};
+pub use crate::study::table_settings::{NodeBand, ShapeCorrectionMode};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Inner band edges [Hz]: 10 bands, the first below 0.06 Hz (long swell), the last above
+/// 0.4 Hz (the short tail, where this float's heave resonance, about 0.6 Hz, lifts it).
+pub const EDGES_HZ: [f64; 9] = [0.06, 0.08, 0.10, 0.125, 0.16, 0.2, 0.25, 0.3, 0.4];
+
+/// Bands of the features.
+pub(crate) const BANDS: usize = EDGES_HZ.len() + 1;
+
+/// Folds of the held-out certification.
+pub const FOLDS: usize = 10;
+
+/// Ridge penalty per checked record (on unit-scaled columns).
+pub const RIDGE: f64 = 1e-2;
+
+/// Shape features of one spectrum: its variance shares per band.
+pub(crate) type Features = [f64; BANDS];
+
+/// The variance shares of `s` in the bands of [`EDGES_HZ`] (by bin centre; they sum to 1).
+pub(crate) fn features(s: &Spectrum) -> Features {
+    let m0 = s.moment(0);
+    let mut out = [0.0; BANDS];
+    if m0 <= 0.0 {
+        return out;
+    }
+    let bins = s
+        .freq_hz()
+        .iter()
+        .zip(s.density_m2_hz())
+        .zip(s.bin_width_hz());
+    for ((f, d), w) in bins {
+        out[EDGES_HZ.partition_point(|&e| e <= *f)] += d * w / m0;
+    }
+    out
+}
+
+/// The fitted correction (empty when off): every record's feature deviation, the
+/// coefficients and the checked records' held-out factors.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Correction {
+    /// phi per record (zeros for a record the table does not hold).
+    phi: Vec<Features>,
+    beta: Option<Features>,
+    /// Checked record -> its held-out factor 1 + phi . beta_(-fold).
+    held_out: BTreeMap<usize, f64>,
+}
+
+/// `table_check.shape_correction` of `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShapeCorrectionReport {
+    /// `[table] shape_correction` as resolved: `bands` or `off`.
+    pub method: ShapeCorrectionMode,
+    /// `[table] node_band` and the band the nodes' spectra span [Hz].
+    pub node_band: NodeBand,
+    pub node_band_hz: [f64; 2],
+    /// Nodes built at the end of the family's width range (a cell corner beyond it).
+    pub nodes_width_limited: usize,
+    /// Inner band edges of the features [Hz].
+    pub band_edges_hz: Vec<f64>,
+    /// beta per band (empty when off).
+    pub coefficients: Vec<f64>,
+    pub folds: usize,
+    /// The uncorrected table's flow error on the checked records (`flow_error` is the
+    /// held-out corrected one; equal when off).
+    pub flow_error_before: ErrorQuantiles,
+}
+
+/// Solve the ridge normal equations of rows `x` and targets `y` (columns scaled to unit
+/// root mean square, penalty `RIDGE` x n): the coefficients on the unscaled columns.
+fn ridge(x: &[Features], y: &[f64]) -> Features {
+    let n = x.len().max(1) as f64;
+    let scale: Features = std::array::from_fn(|b| {
+        let r = (x.iter().map(|v| v[b] * v[b]).sum::<f64>() / n).sqrt();
+        if r > 0.0 {
+            r
+        } else {
+            1.0
+        }
+    });
+    let a = nalgebra::DMatrix::from_fn(BANDS, BANDS, |i, j| {
+        let s: f64 = x.iter().map(|v| v[i] * v[j]).sum::<f64>() / (scale[i] * scale[j]);
+        s + if i == j { RIDGE * n } else { 0.0 }
+    });
+    let rhs = nalgebra::DVector::from_fn(BANDS, |i, _| {
+        x.iter().zip(y).map(|(v, t)| v[i] * t).sum::<f64>() / scale[i]
+    });
+    // Positive definite (a Gram matrix plus a positive diagonal).
+    let sol = a.cholesky().map(|c| c.solve(&rhs));
+    std::array::from_fn(|b| sol.as_ref().map_or(0.0, |s| s[b] / scale[b]))
+}
+
+/// phi . beta.
+fn dot(phi: &Features, beta: &Features) -> f64 {
+    phi.iter().zip(beta).map(|(a, b)| a * b).sum()
+}
+
+/// The coefficients of the rows `x`, `y`, and the held-out factor of every row (row k in
+/// fold k mod [`FOLDS`], corrected by the fit on the other folds).
+pub(crate) fn fit_held_out(x: &[Features], y: &[f64]) -> (Features, Vec<f64>) {
+    let beta = ridge(x, y);
+    let mut held = vec![1.0; x.len()];
+    for fold in 0..FOLDS.min(x.len()) {
+        let keep = |k: &usize| k % FOLDS != fold;
+        let xs: Vec<Features> = (0..x.len()).filter(keep).map(|k| x[k]).collect();
+        let ys: Vec<f64> = (0..x.len()).filter(keep).map(|k| y[k]).collect();
+        let b = ridge(&xs, &ys);
+        for k in (fold..x.len()).step_by(FOLDS) {
+            held[k] = 1.0 + dot(&x[k], &b);
+        }
+    }
+    (beta, held)
+}
+
+impl Correction {
+    /// The factor of record `i`'s table flow (1 when off).
+    fn factor(&self, i: usize) -> f64 {
+        self.beta.map_or(1.0, |b| 1.0 + dot(&self.phi[i], &b))
+    }
+
+    /// The flow of record `i`'s table `m` corrected (unchanged when off).
+    pub(crate) fn corrected(&self, i: usize, mut m: RecordMeans) -> RecordMeans {
+        m.mean_flow_m3_s *= self.factor(i);
+        m
+    }
+
+    /// [`Correction::corrected`] for a checked record: by its held-out factor.
+    pub(crate) fn held_out(&self, i: usize, mut m: RecordMeans) -> RecordMeans {
+        m.mean_flow_m3_s *= self.held_out.get(&i).copied().unwrap_or(self.factor(i));
+        m
+    }
+
+    /// A factor that is not a non-negative number (a correction larger than the flow) is
+    /// refused, naming the record.
+    fn refuse_negative(&self) -> Result<()> {
+        let all = (0..self.phi.len()).map(|i| (i, self.factor(i)));
+        let held = self.held_out.iter().map(|(&i, &f)| (i, f));
+        for (i, f) in all.chain(held) {
+            if !(f.is_finite() && f >= 0.0) {
+                return Err(Error::model(
+                    format!("table shape correction of record {i}"),
+                    format!("the flow factor {f} is not a non-negative number (the shape deviation is outside what the check records cover; set [table] shape_correction = \"off\")"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl RecordTable {
+    /// Whether the shape correction runs: `bands`, or `auto` with a measured record.
+    fn shape_on(&self, study: &Study) -> bool {
+        match self.settings.shape_correction {
+            ShapeCorrectionMode::Off => false,
+            ShapeCorrectionMode::Bands => true,
+            ShapeCorrectionMode::Auto => super::records_of(study).is_ok_and(|s| {
+                s.records
+                    .iter()
+                    .any(|r| matches!(r.sea, crate::sea::record_rows::RecordSea::Measured(_)))
+            }),
+        }
+    }
+
+    /// The feature deviation of every record the table holds from its cell's corners.
+    fn deviations(&self, study: &Study) -> Result<Vec<Features>> {
+        let all: Vec<usize> = (0..self.records.len()).collect();
+        let preps = self.prepare(study, &study.drive, &all)?;
+        let node_f: Vec<Features> = self.nodes.iter().map(|n| features(&n.spectrum)).collect();
+        Ok(self
+            .records
+            .iter()
+            .zip(&preps)
+            .map(|(r, p)| {
+                let Some(x) = r.x else {
+                    return [0.0; BANDS];
+                };
+                let mut phi = features(&p.spectrum);
+                for (c, w) in self.grid.stencil(&x).corners {
+                    let f = &node_f[self.index[&key_of(&c)]];
+                    for (v, n) in phi.iter_mut().zip(f) {
+                        *v -= w * n;
+                    }
+                }
+                phi
+            })
+            .collect())
+    }
+
+    /// Fit the shape correction on the checked records' `exact` means against the table
+    /// interpolated from the node `sums` they are compared on.
+    pub(super) fn fit_shape(
+        &mut self,
+        study: &Study,
+        sums: &[FigureSums],
+        exact: &[RecordMeans],
+    ) -> Result<()> {
+        if !self.shape_on(study) {
+            return Ok(());
+        }
+        let phi = self.deviations(study)?;
+        let floor = self.settings.flow_floor_m3_s;
+        let (mut x, mut y, mut idx) = (vec![], vec![], vec![]);
+        for (&i, e) in self.check.iter().zip(exact) {
+            let Some(t) = self.interpolate_sums(sums, i) else {
+                continue;
+            };
+            let (qt, qe) = (t.mean_flow_m3_s, e.mean_flow_m3_s);
+            x.push(phi[i]);
+            y.push((qe - qt) / qt.max(floor));
+            idx.push(i);
+        }
+        let (beta, held) = fit_held_out(&x, &y);
+        let c = Correction {
+            phi,
+            beta: Some(beta),
+            held_out: idx.into_iter().zip(held).collect(),
+        };
+        c.refuse_negative()?;
+        self.shape = c;
+        Ok(())
+    }
+
+    /// `table_check.shape_correction` of a check: the checked records' `exact` means
+    /// against the table interpolated from the node `sums` they are compared on.
+    pub(super) fn shape_report(
+        &self,
+        study: &Study,
+        sums: &[FigureSums],
+        exact: &[RecordMeans],
+    ) -> ShapeCorrectionReport {
+        let floor = self.settings.flow_floor_m3_s;
+        let before: Vec<f64> = self
+            .check
+            .iter()
+            .zip(exact)
+            .map(|(&i, e)| {
+                let t = self.interpolate_sums(sums, i).unwrap_or(*e);
+                flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor)
+            })
+            .collect();
+        let g = &self.node_grid;
+        let limited = self
+            .nodes
+            .iter()
+            .filter(|n| (super::family::epsilon0(&n.spectrum) - n.x[2]).abs() > 1e-3)
+            .count();
+        let on = self.shape_on(study);
+        ShapeCorrectionReport {
+            method: if on {
+                ShapeCorrectionMode::Bands
+            } else {
+                ShapeCorrectionMode::Off
+            },
+            node_band: self.settings.node_band,
+            node_band_hz: [g[0], g[g.len() - 1]],
+            nodes_width_limited: limited,
+            band_edges_hz: EDGES_HZ.to_vec(),
+            coefficients: self.shape.beta.map(|b| b.to_vec()).unwrap_or_default(),
+            folds: FOLDS,
+            flow_error_before: ErrorQuantiles::of(&before),
+        }
+    }
+}
