@@ -25,7 +25,7 @@ pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
 pub(crate) mod noise;
-pub(crate) mod shape;
+pub mod shape;
 
 pub use crate::study::table_settings::{Evaluation, ShapeAxis, TableSection, TableSettings};
 pub use check::{ErrorQuantiles, TableExact};

@@ -35,7 +35,7 @@ use std::collections::BTreeMap;
 pub const EDGES_HZ: [f64; 9] = [0.06, 0.08, 0.10, 0.125, 0.16, 0.2, 0.25, 0.3, 0.4];
 
 /// Bands of the features.
-pub(crate) const BANDS: usize = EDGES_HZ.len() + 1;
+pub const BANDS: usize = EDGES_HZ.len() + 1;
 
 /// Folds of the held-out certification.
 pub const FOLDS: usize = 10;
@@ -44,10 +44,10 @@ pub const FOLDS: usize = 10;
 pub const RIDGE: f64 = 1e-2;
 
 /// Shape features of one spectrum: its variance shares per band.
-pub(crate) type Features = [f64; BANDS];
+pub type Features = [f64; BANDS];
 
 /// The variance shares of `s` in the bands of [`EDGES_HZ`] (by bin centre; they sum to 1).
-pub(crate) fn features(s: &Spectrum) -> Features {
+pub fn features(s: &Spectrum) -> Features {
     let m0 = s.moment(0);
     let mut out = [0.0; BANDS];
     if m0 <= 0.0 {
@@ -126,7 +126,7 @@ fn dot(phi: &Features, beta: &Features) -> f64 {
 
 /// The coefficients of the rows `x`, `y`, and the held-out factor of every row (row k in
 /// fold k mod [`FOLDS`], corrected by the fit on the other folds).
-pub(crate) fn fit_held_out(x: &[Features], y: &[f64]) -> (Features, Vec<f64>) {
+pub fn fit_held_out(x: &[Features], y: &[f64]) -> (Features, Vec<f64>) {
     let beta = ridge(x, y);
     let mut held = vec![1.0; x.len()];
     for fold in 0..FOLDS.min(x.len()) {
