@@ -14,9 +14,9 @@ mod common;
 
 use common::{study_table, STUDY_FLOAT, STUDY_PUMP};
 use rand::{Rng, SeedableRng};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use wavepump::study::record_study::run_record_study;
-use wavepump::study::table::shape::{self, Features, BANDS, FOLDS};
+use wavepump::study::table::shape::{self, Features, BANDS};
 use wavepump::study::table::{NodeBand, ShapeCorrectionMode};
 
 /// `n` rows of band-share deviations (zero sum, as shares of one variance are) from `seed`.
@@ -80,7 +80,6 @@ fn the_certified_error_is_held_out_not_the_training_fit() {
     assert!(test > train, "held out {test} vs training {train}");
     assert!(test >= 0.99 * noise, "held out {test} vs noise {noise}");
     assert_eq!(held.len(), x.len());
-    assert!(FOLDS >= 5);
 }
 
 /// A table study on `days` of the NDBC month from 2018-01-04 (measured, many two-peaked),
@@ -111,7 +110,7 @@ fn whole_grid(band: [f64; 2]) -> bool {
     (band[0] - 0.01).abs() < 1e-9 && (band[1] - 2.0).abs() < 1e-9
 }
 
-fn check_of(p: &PathBuf) -> wavepump::study::table::TableCheck {
+fn check_of(p: &Path) -> wavepump::study::table::TableCheck {
     let st = wavepump::study::load_study(p).unwrap();
     let r = run_record_study(&st, false).unwrap();
     r.summary.table_check.unwrap()

@@ -755,13 +755,11 @@ impl RecordTable {
         let means = exact.means();
         let pairs = self.check.iter().zip(&means);
         let sums = self.check_sums(values);
-        let table_rows = rows_of(&mut pairs.clone().map(|(&i, e)| {
-            (
-                i,
-                self.interpolate_sums(sums, i)
-                    .map_or(*e, |m| self.shape.held_out(i, m)),
-            )
-        }));
+        let table_rows = rows_of(
+            &mut pairs
+                .clone()
+                .map(|(&i, e)| (i, self.held_out_sums(sums, i).unwrap_or(*e))),
+        );
         let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =

@@ -215,6 +215,12 @@ impl RecordTable {
             .collect())
     }
 
+    /// A checked record `i`'s table figures from the node `sums`, by its held-out correction.
+    pub(super) fn held_out_sums(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
+        let m = self.interpolate_sums(sums, i)?;
+        Some(self.shape.held_out(i, m))
+    }
+
     /// Fit the shape correction on the checked records' `exact` means against the table
     /// interpolated from the node `sums` they are compared on.
     pub(super) fn fit_shape(
