@@ -49,6 +49,7 @@
 pub mod check;
 pub mod integrate;
 pub mod memory;
+pub(crate) mod moments;
 pub mod phi;
 pub mod stepper;
 

@@ -1,5 +1,6 @@
 //! The stiff-stable, event-aware stepper (see the module docs of [`crate::solve`]).
 
+use super::moments::{self, Moments};
 use super::phi::{phi123, phi12_with_exp};
 use crate::pump::{ChamberRole, CoulombFriction, Direction, Leak, Pump, Regime};
 use serde::{Deserialize, Serialize};
@@ -899,11 +900,11 @@ fn integrate_leak(
     leaked
 }
 
-/// Integrate the power of each force over a moving sub-step (Gauss-Legendre on the closed form,
-/// at the nodes of [`Linear::quadrature_nodes`]). The quadrature sums the weighted powers of
-/// the velocity once (`sum w v`, `sum w t v`, `sum w v^2`, `sum w v^2 |v|`, each in four
-/// interleaved partial sums so that the loop vectorises) and each force's coefficient
-/// multiplies its sum: the same integrals as node by node, to round-off.
+/// Integrate the power of each force over a moving sub-step. Each force's coefficient
+/// multiplies one of the velocity's moments (`int v`, `int t v`, `int v^2`, `int v^2 |v|`):
+/// in closed form ([`moments::sub_step`]) whenever the velocity provably keeps its sign and
+/// friction is plain Coulomb (a regime constant), else by [`quadrature_moments`] (a Stribeck
+/// or regularised law is integrated node by node there).
 fn accumulate_energy(
     ledger: &mut EnergyLedger,
     (pump, regime, damping): (&Pump, &Regime, f64),
@@ -912,12 +913,45 @@ fn accumulate_energy(
     slope: f64,
     duration: f64,
 ) {
-    let mut q = QuadratureNodes {
-        t: [0.0; QUADRATURE_NODES],
-        w: [0.0; QUADRATURE_NODES],
-        v: [0.0; QUADRATURE_NODES],
+    let sign = regime.direction.sign();
+    let velocity_friction = pump.velocity_friction();
+    let closed = match velocity_friction {
+        None => moments::sub_step((lin.v0, lin.g0, lin.g1, lin.lambda), duration, sign),
+        Some(_) => None,
     };
-    lin.quadrature_nodes(duration, &mut q);
+    let (m, friction_j) = match closed {
+        // Plain Coulomb friction (or none): the regime's constant, against the motion.
+        Some(m) => (m, -regime.friction_force_n * m.v),
+        None => {
+            let mut q = QuadratureNodes {
+                t: [0.0; QUADRATURE_NODES],
+                w: [0.0; QUADRATURE_NODES],
+                v: [0.0; QUADRATURE_NODES],
+            };
+            lin.quadrature_nodes(duration, &mut q);
+            let m = quadrature_moments(&q);
+            let friction_j = match velocity_friction {
+                // A Stribeck or regularised law, node by node.
+                Some(f) => (0..QUADRATURE_NODES)
+                    .map(|k| f.force_at(sign, q.v[k]) * q.w[k] * q.v[k])
+                    .sum::<f64>(),
+                None => -regime.friction_force_n * m.v,
+            };
+            (m, friction_j)
+        }
+    };
+    ledger.applied_work_j += f_n * m.v + slope * m.tv;
+    ledger.viscous_j += damping * m.vv;
+    ledger.orifice_j += regime.gamma_n_s2_m2 * m.v3;
+    ledger.head_work_j -= regime.head_force_n * m.v;
+    ledger.cracking_j -= regime.crack_force_n * m.v;
+    ledger.friction_j += friction_j;
+}
+
+/// The velocity's moments by Gauss-Legendre at the nodes of [`Linear::quadrature_nodes`]
+/// (`|v|` node by node, so a sign change inside is integrated too): the weighted powers are
+/// summed once, each in four interleaved partial sums so that the loop vectorises.
+fn quadrature_moments(q: &QuadratureNodes) -> Moments {
     let mut acc = [[0.0; 4]; 4];
     for k in 0..QUADRATURE_NODES {
         let (v, lane) = (q.v[k], k % 4);
@@ -927,23 +961,8 @@ fn accumulate_energy(
         acc[2][lane] += wv * v;
         acc[3][lane] += wv * v * v.abs();
     }
-    let [s_v, s_tv, s_vv, s_v3] = acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]));
-    ledger.applied_work_j += f_n * s_v + slope * s_tv;
-    ledger.viscous_j += damping * s_vv;
-    ledger.orifice_j += regime.gamma_n_s2_m2 * s_v3;
-    ledger.head_work_j -= regime.head_force_n * s_v;
-    ledger.cracking_j -= regime.crack_force_n * s_v;
-    ledger.friction_j += match pump.velocity_friction() {
-        // A Stribeck or regularised law, node by node.
-        Some(f) => {
-            let sign = regime.direction.sign();
-            (0..QUADRATURE_NODES)
-                .map(|k| f.force_at(sign, q.v[k]) * q.w[k] * q.v[k])
-                .sum::<f64>()
-        }
-        // Plain Coulomb friction (or none): the regime's constant, against the motion.
-        None => -regime.friction_force_n * s_v,
-    };
+    let [v, tv, vv, v3] = acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]));
+    Moments { v, tv, vv, v3 }
 }
 
 #[cfg(test)]
