@@ -20,7 +20,7 @@ use crate::input::read_text_maybe_gz;
 use crate::sea::record_rows::{RecordSea, SeaRecord, SkippedInfo};
 use crate::sea::record_table::{CsvColumns, Filter};
 use crate::sea::spectrum::{check_gamma, jonswap_tp_for_te, MAX_HS_M, MAX_TP_S};
-use crate::sea::spectrum_spec::{check_on_grid_variance, default_grid_hz, SpectrumSpec};
+use crate::sea::spectrum_spec::{default_grid_hz, OnGridVarianceMemo};
 use crate::sea::utc::{check_record_time, format_iso8601, parse_iso8601, CfTime};
 
 /// The quantities of a row, in the order of [`Layout::cols`].
@@ -152,6 +152,7 @@ pub(crate) fn csv_records(
         .clone();
     let layout = Layout::new(&headers, map, path)?;
     let grid = default_grid_hz();
+    let mut on_grid = OnGridVarianceMemo::default();
     for row in rdr.records() {
         let row = row.map_err(|e| Error::parse(path, 0, "row", e.to_string()).because(e))?;
         let line = row.position().map(|p| p.line() as usize).unwrap_or(0);
@@ -189,13 +190,9 @@ pub(crate) fn csv_records(
             }
             (None, None) => unreachable!("skipped above"),
         };
-        check_on_grid_variance(&SpectrumSpec::Jonswap {
-            hs_m,
-            tp_s,
-            gamma,
-            renormalise: false,
-        })
-        .map_err(|e| Error::parse(path, line, &layout.names[2], e))?;
+        on_grid
+            .check_jonswap(hs_m, tp_s, gamma)
+            .map_err(|e| Error::parse(path, line, &layout.names[2], e))?;
         out.push(SeaRecord {
             time_s: t,
             file: fi,

@@ -163,3 +163,89 @@ pub(crate) fn check_on_grid_variance(spec: &SpectrumSpec) -> std::result::Result
     }
     Ok(())
 }
+
+/// [`check_on_grid_variance`] of many JONSWAP records (a hindcast's rows), remembered by
+/// (Tp, gamma): the share of Hs^2/16 a JONSWAP puts on the grid depends on Hs only through
+/// gamma (the density is Hs^2 times a function of f, Tp and gamma), and a hindcast of tens of
+/// thousands of rows repeats a few thousand (Tp, gamma) pairs (87,648 rows, about 900 Tp
+/// values, gamma mostly 1 or 5 by the DNV default, in `bench-10y-hourly`). The share is
+/// computed once per pair at Hs = 1 m; a record whose share lies within the tolerance by more
+/// than 1e-9 of it (far beyond the rounding of the Hs scaling, ~1e-15) passes, every other
+/// record (near the limit, or failing: its message names its own Hs) takes the full check.
+/// Same decisions as the full check on every record.
+#[derive(Debug, Default)]
+pub(crate) struct OnGridVarianceMemo {
+    shares: std::collections::HashMap<(u64, u64), f64>,
+}
+
+impl OnGridVarianceMemo {
+    /// The check of `JONSWAP(hs_m, tp_s, gamma)` (not renormalised).
+    pub(crate) fn check_jonswap(
+        &mut self,
+        hs_m: f64,
+        tp_s: f64,
+        gamma: Option<f64>,
+    ) -> std::result::Result<(), String> {
+        let spec = |hs_m, gamma| SpectrumSpec::Jonswap {
+            hs_m,
+            tp_s,
+            gamma,
+            renormalise: false,
+        };
+        let g = gamma.unwrap_or_else(|| crate::sea::spectrum::dnv_default_gamma(hs_m, tp_s));
+        let key = (tp_s.to_bits(), g.to_bits());
+        let share = match self.shares.get(&key) {
+            Some(&s) => s,
+            None => {
+                let unit = spec(1.0, Some(g)).build(&default_grid_hz());
+                let s = unit.map_or(f64::NAN, |r| 16.0 * r.spectrum.variance_m2());
+                self.shares.insert(key, s);
+                s
+            }
+        };
+        let clear = ON_GRID_VARIANCE_TOLERANCE * (1.0 - 1e-9);
+        if hs_m.is_finite() && hs_m > 0.0 && (share - 1.0).abs() <= clear {
+            return Ok(());
+        }
+        check_on_grid_variance(&spec(hs_m, gamma))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{check_on_grid_variance, OnGridVarianceMemo, SpectrumSpec};
+
+    /// The memo decides as the full check on every record, passing and failing (peaks off
+    /// either end of the grid), with gamma given and defaulted, repeated pairs included.
+    #[test]
+    fn the_memo_decides_as_the_full_check() {
+        let mut memo = OnGridVarianceMemo::default();
+        let (mut passed, mut failed) = (0, 0);
+        for round in 0..2 {
+            for &tp in &[
+                0.4, 0.55, 0.6, 0.8, 1.5, 6.62, 12.0, 60.0, 80.0, 95.0, 100.0,
+            ] {
+                for &hs in &[0.05, 0.7, 1.893, 9.0] {
+                    for gamma in [None, Some(1.0), Some(3.3), Some(7.0)] {
+                        let full = check_on_grid_variance(&SpectrumSpec::Jonswap {
+                            hs_m: hs,
+                            tp_s: tp,
+                            gamma,
+                            renormalise: false,
+                        });
+                        assert_eq!(memo.check_jonswap(hs, tp, gamma), full, "round {round}");
+                        if full.is_ok() {
+                            passed += 1;
+                        } else {
+                            failed += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            passed > 100 && failed > 10,
+            "{passed} passed, {failed} failed"
+        );
+    }
+}

@@ -124,7 +124,10 @@ impl Basis {
         } else {
             Self::recurrence(z)
         };
-        [basis.j03, basis.e1].iter().all(|v| v.is_finite()).then_some(basis)
+        [basis.j03, basis.e1]
+            .iter()
+            .all(|v| v.is_finite())
+            .then_some(basis)
     }
 
     /// The recurrence by parts (|z| >= 2).
@@ -249,9 +252,15 @@ mod tests {
     fn moments_match_a_fine_quadrature() {
         let h = 0.05;
         let mut checked = 0;
-        for &z in &[-43.5, -5.0, -2.0001, -1.9999, -1.2, -0.9999, -0.3, -1e-3, 0.0, 0.4, 1.5, 3.0] {
+        for &z in &[
+            -43.5, -5.0, -2.0001, -1.9999, -1.2, -0.9999, -0.3, -1e-3, 0.0, 0.4, 1.5, 3.0,
+        ] {
             for &(v0, g0, g1) in &[(0.3, 2.0, -10.0), (0.0, 1.5, 40.0), (-0.2, -0.5, 3.0)] {
-                let sign = if v0 < 0.0 || (v0 == 0.0 && g0 < 0.0) { -1.0 } else { 1.0 };
+                let sign = if v0 < 0.0 || (v0 == 0.0 && g0 < 0.0) {
+                    -1.0
+                } else {
+                    1.0
+                };
                 let lin = (v0, g0, g1, z / h);
                 let Some(m) = sub_step(lin, h, sign) else {
                     continue;
@@ -300,7 +309,15 @@ mod tests {
         }
         // Known values at 0: J_ij(0) = int tau^i (tau^2/2)^j.
         let b = Basis::at(0.0).unwrap();
-        let want = [1.0 / 6.0, 1.0 / 8.0, 1.0 / 10.0, 1.0 / 20.0, 1.0 / 24.0, 1.0 / 56.0, 0.5];
+        let want = [
+            1.0 / 6.0,
+            1.0 / 8.0,
+            1.0 / 10.0,
+            1.0 / 20.0,
+            1.0 / 24.0,
+            1.0 / 56.0,
+            0.5,
+        ];
         let got = [b.j01, b.j11, b.j21, b.j02, b.j12, b.j03, b.e1];
         for (g, w) in got.iter().zip(want) {
             assert!((g - w).abs() <= 1e-16);
