@@ -14,13 +14,19 @@
 //! J_ij(z) = int_0^1 tau^i E(tau)^j dtau, (i, j) in {(0,1), (1,1), (2,1), (0,2), (1,2), (0,3)},
 //! and E(1) = phi2(z). These are entire functions of z alone (not of the step or the state).
 //!
-//! - |z| < 2: their Taylor series, with coefficients built at compile time from
+//! - |z| < 0.5: their Taylor series, with coefficients built at compile time from
 //!   E = sum_m z^m tau^{m+2} / (m+2)! (so E^j's coefficients are convolutions of 1/(m+2)!):
-//!   25 terms for |z| < 1, 34 for |z| < 2, each truncated below 1e-17 of the function's value.
-//! - |z| >= 2: the recurrence from integrating d/dtau (tau^i E^j) by parts with
+//!   16 terms for |z| < 0.25, 18 for |z| < 0.5, each truncated below 1e-17 of the function's
+//!   value, evaluated in z^2 (even and odd terms in two chains: half the latency).
+//! - |z| >= 0.5: the recurrence from integrating d/dtau (tau^i E^j) by parts with
 //!   E' = z E + tau: E(1)^j = i J_(i-1)j + j z J_ij + j J_(i+1)(j-1), one exponential and one
-//!   division (relative error below 5e-15 from z = 2 on; it loses digits like 1/|z|^6 nearer
-//!   zero, which the series covers).
+//!   division. It loses digits like 1/|z|^6 toward zero: against 50-digit quadrature its
+//!   relative error is at most 9e-14 (J03), 2e-14 (J12) and 3e-15 (the others) at |z| = 0.5,
+//!   below 2e-14 from |z| = 1 on and 5e-15 from |z| = 2 on (the bound [`super::phi`] accepts
+//!   for its own recurrence is 1e-13); 3e-13 (J03) at z = +0.5, a growing solution, which
+//!   needs a negative damping (only a velocity-dependent friction's, integrated by the
+//!   stepper's quadrature instead). J03 and J12 weigh the curvature r cubed and squared,
+//!   so on a wave step the moments are exact to round-off of their size.
 //!
 //! |v|^3 = s v^3 only while v keeps the sign s of the motion. v'' = (lambda g0 + g1) e^{lambda t}
 //! keeps one sign, so v has at most one interior extremum, and it is a minimum (in the sense of
@@ -28,10 +34,12 @@
 //! as it is at both ends, and [`sub_step`] answers; otherwise it returns `None` and the caller
 //! keeps its quadrature.
 
-/// Number of Taylor levels stored (z^0 .. z^33).
-const LEVELS: usize = 34;
-/// Levels used for |z| < 1 (truncation below 1e-17 for every column).
-const LEVELS_NEAR: usize = 25;
+/// Number of Taylor levels stored (z^0 .. z^17), enough for |z| < [`SWITCH`].
+const LEVELS: usize = 18;
+/// Levels used for |z| < 0.25 (truncation below 1e-17 for every column).
+const LEVELS_NEAR: usize = 16;
+/// |z| from which the recurrence replaces the series.
+const SWITCH: f64 = 0.5;
 /// Columns of [`SERIES`]: J01, J11, J21, J02, J12, J03, E(1) = phi2, and a zero (eight lanes).
 const COLUMNS: usize = 8;
 
@@ -103,13 +111,19 @@ impl Basis {
     /// large positive z: growing solutions).
     #[inline]
     pub(crate) fn at(z: f64) -> Option<Basis> {
-        let basis = if z.abs() < 2.0 {
-            let levels = if z.abs() < 1.0 { LEVELS_NEAR } else { LEVELS };
-            let mut acc = [0.0; COLUMNS];
-            for row in SERIES[..levels].iter().rev() {
-                for (a, &c) in acc.iter_mut().zip(row) {
-                    *a = *a * z + c;
+        let basis = if z.abs() < SWITCH {
+            let levels = if z.abs() < 0.25 { LEVELS_NEAR } else { LEVELS };
+            let z2 = z * z;
+            let (mut even, mut odd) = ([0.0; COLUMNS], [0.0; COLUMNS]);
+            for pair in SERIES[..levels].chunks_exact(2).rev() {
+                for k in 0..COLUMNS {
+                    even[k] = even[k] * z2 + pair[0][k];
+                    odd[k] = odd[k] * z2 + pair[1][k];
                 }
+            }
+            let mut acc = [0.0; COLUMNS];
+            for k in 0..COLUMNS {
+                acc[k] = even[k] + z * odd[k];
             }
             let [j01, j11, j21, j02, j12, j03, e1, _] = acc;
             Basis {
@@ -130,7 +144,7 @@ impl Basis {
             .then_some(basis)
     }
 
-    /// The recurrence by parts (|z| >= 2).
+    /// The recurrence by parts (|z| >= [`SWITCH`]).
     #[inline]
     fn recurrence(z: f64) -> Basis {
         let iz = 1.0 / z;
@@ -246,7 +260,7 @@ mod tests {
         sum
     }
 
-    /// Every moment matches an independent fine quadrature of the closed form to 1e-13 of
+    /// Every moment matches an independent fine quadrature of the closed form to 2e-13 of
     /// its scale, on both sides of both series tiers and the recurrence, stiff and growing.
     #[test]
     fn moments_match_a_fine_quadrature() {
@@ -276,7 +290,7 @@ mod tests {
                 ];
                 for (k, (got, want, s)) in cases.into_iter().enumerate() {
                     assert!(
-                        (got - want).abs() <= 1e-13 * s,
+                        (got - want).abs() <= 2e-13 * s,
                         "z {z}, v0 {v0}: moment {k}: {got} vs {want}"
                     );
                 }
@@ -285,11 +299,11 @@ mod tests {
         assert_eq!(checked, 36, "every case keeps its sign");
     }
 
-    /// The series and the recurrence agree where they meet (|z| = 2) and the series' two
-    /// tiers where they meet (|z| = 1); E(1) is phi2.
+    /// The series and the recurrence agree where they meet (|z| = 0.5, to the recurrence's
+    /// error there) and beyond; E(1) is phi2.
     #[test]
     fn series_and_recurrence_agree_at_the_switch() {
-        for z in [-2.0, 2.0, -1.0, 1.0, -2.5] {
+        for z in [-0.5, 0.5, -0.7, -1.0, -2.0, 3.0] {
             let r = Basis::recurrence(z);
             let s = Basis::at(z * (1.0 - 1e-15)).unwrap();
             for (a, b) in [
@@ -301,7 +315,7 @@ mod tests {
                 (r.j03, s.j03),
                 (r.e1, s.e1),
             ] {
-                let tol = if z.abs() >= 2.0 { 1e-14 } else { 1e-12 };
+                let tol = 5e-13;
                 assert!((a - b).abs() <= tol * b.abs(), "z {z}: {a} vs {b}");
             }
             let phi2 = (z.exp() - 1.0 - z) / (z * z);
