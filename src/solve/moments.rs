@@ -125,16 +125,7 @@ impl Basis {
             for k in 0..COLUMNS {
                 acc[k] = even[k] + z * odd[k];
             }
-            let [j01, j11, j21, j02, j12, j03, e1, _] = acc;
-            Basis {
-                j01,
-                j11,
-                j21,
-                j02,
-                j12,
-                j03,
-                e1,
-            }
+            Basis::from_columns(acc)
         } else {
             Self::recurrence(z)
         };
@@ -157,6 +148,12 @@ impl Basis {
         let j02 = (e1_2 - 2.0 * j11) * 0.5 * iz;
         let j12 = (e1_2 - j02 - 2.0 * j21) * 0.5 * iz;
         let j03 = (e1_2 * e1 - 3.0 * j12) * iz / 3.0;
+        Basis::from_columns([j01, j11, j21, j02, j12, j03, e1, 0.0])
+    }
+
+    /// The basis from the columns of [`SERIES`] (the last one unused).
+    #[inline]
+    fn from_columns([j01, j11, j21, j02, j12, j03, e1, _]: [f64; COLUMNS]) -> Basis {
         Basis {
             j01,
             j11,
