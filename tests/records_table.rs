@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{study_table, STUDY_FLOAT, STUDY_PUMP};
+use common::{ndbc_study_with, study_table, STUDY_FLOAT, STUDY_PUMP};
 use std::path::{Path, PathBuf};
 use wavepump::study::record_study::run_record_study;
 use wavepump::study::table::RecordTable;
@@ -261,30 +261,6 @@ fn table_mode_needs_records_and_is_not_sharded() {
         err.contains("--shard") && err.contains("study.evaluation"),
         "{err}"
     );
-}
-
-/// A table study on `days` of the measured NDBC month from 2018-01-04 (hourly records,
-/// two-peaked and broad spectra the one-peaked node family does not reproduce), 120 s
-/// realisations, cavitation on; `extra` appended to `[study]` and `tail` to the file.
-fn ndbc_study_with(days: u32, study_extra: &str, tail: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    let month = common::repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt");
-    std::fs::write(
-        dir.path().join("sea.toml"),
-        format!(
-            "name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\nstart = \"2018-01-04T00:00Z\"\nend = \"2018-01-{:02}T00:00Z\"\n",
-            month.display().to_string(),
-            4 + days
-        ),
-    )
-    .unwrap();
-    let text = format!(
-        "name = \"tab-ndbc\"\n{STUDY_PUMP}[effects.cavitation]\nenabled = true\n{STUDY_FLOAT}{}{study_extra}\n[tank]\nvolume_m3 = 1.0\n[outputs]\nplots = false\n{tail}",
-        study_table(1, 120.0, 5, 0.0002)
-    );
-    let p = dir.path().join("study.toml");
-    std::fs::write(&p, text).unwrap();
-    (dir, p)
 }
 
 /// On measured spectra the check is honest about its Monte Carlo noise: the paired

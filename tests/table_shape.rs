@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::{study_table, STUDY_FLOAT, STUDY_PUMP};
+use common::{ndbc_study_with, study_table, STUDY_FLOAT, STUDY_PUMP};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use wavepump::study::record_study::run_record_study;
@@ -82,27 +82,10 @@ fn the_certified_error_is_held_out_not_the_training_fit() {
     assert_eq!(held.len(), x.len());
 }
 
-/// A table study on `days` of the NDBC month from 2018-01-04 (measured, many two-peaked),
-/// 120 s realisations, cavitation on; `table` appended as the `[table]` section.
+/// A table study on `days` of the NDBC month from 2018-01-04 (`common::ndbc_study_with`),
+/// `table` as its `[table]` section.
 fn ndbc_study(days: u32, table: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    let month = common::repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt");
-    std::fs::write(
-        dir.path().join("sea.toml"),
-        format!(
-            "name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\nstart = \"2018-01-04T00:00Z\"\nend = \"2018-01-{:02}T00:00Z\"\n",
-            month.display().to_string(),
-            4 + days
-        ),
-    )
-    .unwrap();
-    let text = format!(
-        "name = \"shape\"\n{STUDY_PUMP}[effects.cavitation]\nenabled = true\n{STUDY_FLOAT}{}evaluation = \"table\"\n[tank]\nvolume_m3 = 1.0\n[outputs]\nplots = false\n[table]\n{table}",
-        study_table(1, 120.0, 5, 0.0002)
-    );
-    let p = dir.path().join("study.toml");
-    std::fs::write(&p, text).unwrap();
-    (dir, p)
+    ndbc_study_with(days, "evaluation = \"table\"", &format!("[table]\n{table}"))
 }
 
 /// The band of the whole default grid, 0.01 to 2 Hz.

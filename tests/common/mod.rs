@@ -104,6 +104,30 @@ pub fn study_table(
     )
 }
 
+/// A record study on `days` of the measured NDBC month from 2018-01-04 (hourly records,
+/// many two-peaked and broad spectra the one-peaked node family does not reproduce), 120 s
+/// realisations, cavitation on; `study_extra` appended to `[study]` and `tail` to the file.
+pub fn ndbc_study_with(days: u32, study_extra: &str, tail: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let month = repo("sea-states/data/mhkit_ndbc_swden_2018-01.txt");
+    std::fs::write(
+        dir.path().join("sea.toml"),
+        format!(
+            "name = \"m\"\n[[records]]\nkind = \"ndbc\"\nfiles = [{:?}]\nstart = \"2018-01-04T00:00Z\"\nend = \"2018-01-{:02}T00:00Z\"\n",
+            month.display().to_string(),
+            4 + days
+        ),
+    )
+    .unwrap();
+    let text = format!(
+        "name = \"tab-ndbc\"\n{STUDY_PUMP}[effects.cavitation]\nenabled = true\n{STUDY_FLOAT}{}{study_extra}\n[tank]\nvolume_m3 = 1.0\n[outputs]\nplots = false\n{tail}",
+        study_table(1, 120.0, 5, 0.0002)
+    );
+    let p = dir.path().join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    (dir, p)
+}
+
 /// The quasi-static lab model of the optimiser: `params` driven through the sinusoid of
 /// `stroke_m` and `period_s`, fresh water at 17 C, inlet head 0.
 pub fn sinusoid_model(

@@ -759,18 +759,14 @@ impl RecordTable {
     /// The interpolated figures of record `i` from the node `values` (`None` for a record
     /// the table does not hold: a calm, or a width outside the node family).
     pub fn interpolate(&self, values: &NodeValues, i: usize) -> Option<RecordMeans> {
-        self.record_prediction(&values.sums, i)
-    }
-
-    /// The table's prediction of record `i` from the nodes' `sums` (`None` for a record the
-    /// table does not hold): the one place a record's table figures are made, for its row,
-    /// for the check and for the check's per-stream noise alike.
-    fn record_prediction(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
-        self.interpolate_sums(sums, i)
+        self.interpolate_sums(&values.sums, i)
     }
 
     /// The multilinear interpolation of record `i`'s figures from its cell's corners in the
-    /// nodes' `sums`.
+    /// nodes' `sums` (`None` for a record the table does not hold): the table's prediction
+    /// before the shape correction, which the grid adapts on, the check's per-stream noise is
+    /// taken from and the correction is fitted to (`shape.rs` corrects it for a record's row,
+    /// `shape::Correction::corrected`, and for the certified check, `held_out_sums`).
     fn interpolate_sums(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
         let x = self.records.get(i)?.x?;
         let mut m = RecordMeans::default();
@@ -792,7 +788,7 @@ impl RecordTable {
             .iter()
             .zip(exact)
             .map(|(&i, e)| {
-                let t = self.record_prediction(pilot, i).unwrap_or(*e);
+                let t = self.interpolate_sums(pilot, i).unwrap_or(*e);
                 check::flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor)
             })
             .collect()

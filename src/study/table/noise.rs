@@ -111,7 +111,7 @@ impl CheckRun {
                     .map(|(ex, nodes)| {
                         let e = ex[j].means().mean_flow_m3_s;
                         table
-                            .record_prediction(nodes, i)
+                            .interpolate_sums(nodes, i)
                             .map_or(e, |m| m.mean_flow_m3_s)
                             - e
                     })
