@@ -8,11 +8,16 @@
 //!   a normalised one. A record's feature deviation phi is its features less the
 //!   interpolated features of its cell's corners (the spectra the table's flow comes from),
 //!   so a record on the family's shape at a node has phi = 0.
-//! * The **correction** is first order: q = q_table (1 + phi . beta), beta a ridge regression
-//!   (no intercept, columns scaled to unit root mean square, penalty [`RIDGE`] x n) of the
-//!   checked records' relative residuals y = (q_exact - q_table) / max(q_table, floor) on
-//!   their phi. So phi = 0 gives no correction, and a record set without shape deviations
-//!   gives beta = 0.
+//! * The **correction** is first order in phi, its sensitivity linear in the sea's size and
+//!   period: q = q_table (1 + z . beta), z = phi (x) [1, ln Hm0 - c_h, ln Te - c_t] (the
+//!   [`TERMS`] x [`BANDS`] products, c the mean of ln Hm0 and ln Te over the records the table
+//!   holds: features, no exact result), beta a ridge regression (no intercept, columns scaled
+//!   to unit root mean square, penalty [`RIDGE`] x n) of the checked records' relative
+//!   residuals y = (q_exact - q_table) / max(q_table, floor) on their z. A band's share moves
+//!   the flow by how the float and pump respond at that frequency, which depends on how large
+//!   and how long the sea is (round 3, `docs/study.md`: on the NDBC month the held-out p95
+//!   falls from 1.78 to about 1.2 %). So phi = 0 gives no correction, and a record set
+//!   without shape deviations gives beta = 0.
 //! * The **certified error is held out**: the checked records are cut into [`FOLDS`] folds
 //!   (record k of the time-ordered check in fold k mod 10); each is corrected with the beta
 //!   fitted on the other nine, and `table_check.flow_error` is the error of those held-out
@@ -46,6 +51,19 @@ pub const RIDGE: f64 = 1e-2;
 /// Shape features of one spectrum: its variance shares per band.
 pub type Features = [f64; BANDS];
 
+/// The factors each band deviation is multiplied by: 1, ln Hm0 - c_h, ln Te - c_t.
+pub const TERMS: usize = 3;
+
+/// One record's regression row: phi (x) [1, ln Hm0 - c_h, ln Te - c_t], term-major (the
+/// first [`BANDS`] are phi itself).
+pub type Row = [f64; BANDS * TERMS];
+
+/// The regression row of a deviation `phi` at `ln_hm0` and `ln_te` (centred), term-major.
+pub fn row(phi: &Features, ln_hm0: f64, ln_te: f64) -> Row {
+    let term = [1.0, ln_hm0, ln_te];
+    std::array::from_fn(|k| phi[k % BANDS] * term[k / BANDS])
+}
+
 /// The variance shares of `s` in the bands of [`EDGES_HZ`] (by bin centre; they sum to 1).
 pub fn features(s: &Spectrum) -> Features {
     let m0 = s.moment(0);
@@ -68,9 +86,11 @@ pub fn features(s: &Spectrum) -> Features {
 /// coefficients and the checked records' held-out factors.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Correction {
-    /// phi per record (zeros for a record the table does not hold).
-    phi: Vec<Features>,
-    beta: Option<Features>,
+    /// The regression row z per record (zeros for a record the table does not hold).
+    phi: Vec<Row>,
+    beta: Option<Row>,
+    /// The centres c_h, c_t of ln Hm0 and ln Te.
+    centre: [f64; 2],
     /// Checked record -> its held-out factor 1 + phi . beta_(-fold).
     held_out: BTreeMap<usize, f64>,
 }
@@ -87,8 +107,15 @@ pub struct ShapeCorrectionReport {
     pub nodes_width_limited: usize,
     /// Inner band edges of the features [Hz].
     pub band_edges_hz: Vec<f64>,
-    /// beta per band (empty when off).
+    /// beta per band (empty when off): the band deviations' own coefficients.
     pub coefficients: Vec<f64>,
+    /// beta per band of phi x (ln Hm0 - c_h) and of phi x (ln Te - c_t) (empty when off).
+    pub coefficients_ln_hm0: Vec<f64>,
+    pub coefficients_ln_te: Vec<f64>,
+    /// c_h = the mean ln(Hm0 / 1 m) and c_t = the mean ln(Te / 1 s) of the records the
+    /// table holds.
+    pub centre_ln_hm0_m: f64,
+    pub centre_ln_te_s: f64,
     pub folds: usize,
     /// The uncorrected table's flow error on the checked records (`flow_error` is the
     /// held-out corrected one; equal when off).
@@ -97,9 +124,9 @@ pub struct ShapeCorrectionReport {
 
 /// Solve the ridge normal equations of rows `x` and targets `y` (columns scaled to unit
 /// root mean square, penalty `RIDGE` x n): the coefficients on the unscaled columns.
-fn ridge(x: &[Features], y: &[f64]) -> Features {
+fn ridge<const K: usize>(x: &[[f64; K]], y: &[f64]) -> [f64; K] {
     let n = x.len().max(1) as f64;
-    let scale: Features = std::array::from_fn(|b| {
+    let scale: [f64; K] = std::array::from_fn(|b| {
         let r = (x.iter().map(|v| v[b] * v[b]).sum::<f64>() / n).sqrt();
         if r > 0.0 {
             r
@@ -107,11 +134,11 @@ fn ridge(x: &[Features], y: &[f64]) -> Features {
             1.0
         }
     });
-    let a = nalgebra::DMatrix::from_fn(BANDS, BANDS, |i, j| {
+    let a = nalgebra::DMatrix::from_fn(K, K, |i, j| {
         let s: f64 = x.iter().map(|v| v[i] * v[j]).sum::<f64>() / (scale[i] * scale[j]);
         s + if i == j { RIDGE * n } else { 0.0 }
     });
-    let rhs = nalgebra::DVector::from_fn(BANDS, |i, _| {
+    let rhs = nalgebra::DVector::from_fn(K, |i, _| {
         x.iter().zip(y).map(|(v, t)| v[i] * t).sum::<f64>() / scale[i]
     });
     // Positive definite (a Gram matrix plus a positive diagonal).
@@ -120,18 +147,18 @@ fn ridge(x: &[Features], y: &[f64]) -> Features {
 }
 
 /// phi . beta.
-fn dot(phi: &Features, beta: &Features) -> f64 {
+fn dot<const K: usize>(phi: &[f64; K], beta: &[f64; K]) -> f64 {
     phi.iter().zip(beta).map(|(a, b)| a * b).sum()
 }
 
 /// The coefficients of the rows `x`, `y`, and the held-out factor of every row (row k in
 /// fold k mod [`FOLDS`], corrected by the fit on the other folds).
-pub fn fit_held_out(x: &[Features], y: &[f64]) -> (Features, Vec<f64>) {
+pub fn fit_held_out<const K: usize>(x: &[[f64; K]], y: &[f64]) -> ([f64; K], Vec<f64>) {
     let beta = ridge(x, y);
     let mut held = vec![1.0; x.len()];
     for fold in 0..FOLDS.min(x.len()) {
         let keep = |k: &usize| k % FOLDS != fold;
-        let xs: Vec<Features> = (0..x.len()).filter(keep).map(|k| x[k]).collect();
+        let xs: Vec<[f64; K]> = (0..x.len()).filter(keep).map(|k| x[k]).collect();
         let ys: Vec<f64> = (0..x.len()).filter(keep).map(|k| y[k]).collect();
         let b = ridge(&xs, &ys);
         for k in (fold..x.len()).step_by(FOLDS) {
@@ -190,29 +217,31 @@ impl RecordTable {
         }
     }
 
-    /// The feature deviation of every record the table holds from its cell's corners.
-    fn deviations(&self, study: &Study) -> Result<Vec<Features>> {
+    /// The regression row of every record the table holds (its feature deviation from its
+    /// cell's corners, times the centred ln Hm0 and ln Te) and the centres.
+    fn deviations(&self, study: &Study) -> Result<(Vec<Row>, [f64; 2])> {
         let all: Vec<usize> = (0..self.records.len()).collect();
         let preps = self.prepare(study, &study.drive, &all)?;
         let node_f: Vec<Features> = self.nodes.iter().map(|n| features(&n.spectrum)).collect();
-        Ok(self
-            .records
-            .iter()
-            .zip(&preps)
-            .map(|(r, p)| {
-                let Some(x) = r.x else {
-                    return [0.0; BANDS];
-                };
-                let mut phi = features(&p.spectrum);
-                for (c, w) in self.grid.stencil(&x).corners {
-                    let f = &node_f[self.index[&key_of(&c)]];
-                    for (v, n) in phi.iter_mut().zip(f) {
-                        *v -= w * n;
-                    }
+        let logs = |r: &super::TableRecord| [r.head.hm0_m.ln(), r.head.te_s.ln()];
+        let held: Vec<[f64; 2]> = self.records.iter().filter(|r| r.x.is_some()).map(logs).collect();
+        let n = held.len().max(1) as f64;
+        let centre: [f64; 2] = std::array::from_fn(|k| held.iter().map(|l| l[k]).sum::<f64>() / n);
+        let rows = self.records.iter().zip(&preps).map(|(r, p)| {
+            let Some(x) = r.x else {
+                return [0.0; BANDS * TERMS];
+            };
+            let mut phi = features(&p.spectrum);
+            for (c, w) in self.grid.stencil(&x).corners {
+                let f = &node_f[self.index[&key_of(&c)]];
+                for (v, n) in phi.iter_mut().zip(f) {
+                    *v -= w * n;
                 }
-                phi
-            })
-            .collect())
+            }
+            let [h, t] = logs(r);
+            row(&phi, h - centre[0], t - centre[1])
+        });
+        Ok((rows.collect(), centre))
     }
 
     /// A checked record `i`'s table figures from the node `sums`, by its held-out correction.
@@ -232,7 +261,7 @@ impl RecordTable {
         if !self.shape_on(study) {
             return Ok(());
         }
-        let phi = self.deviations(study)?;
+        let (phi, centre) = self.deviations(study)?;
         let floor = self.settings.flow_floor_m3_s;
         let (mut x, mut y, mut idx) = (vec![], vec![], vec![]);
         for (&i, e) in self.check.iter().zip(exact) {
@@ -248,6 +277,7 @@ impl RecordTable {
         let c = Correction {
             phi,
             beta: Some(beta),
+            centre,
             held_out: idx.into_iter().zip(held).collect(),
         };
         c.refuse_negative()?;
@@ -280,6 +310,10 @@ impl RecordTable {
             .filter(|n| (super::family::epsilon0(&n.spectrum) - n.x[2]).abs() > 1e-3)
             .count();
         let on = self.shape_on(study);
+        let term = |k: usize| {
+            let b = self.shape.beta.as_ref();
+            b.map(|b| b[k * BANDS..(k + 1) * BANDS].to_vec()).unwrap_or_default()
+        };
         ShapeCorrectionReport {
             method: if on {
                 ShapeCorrectionMode::Bands
@@ -290,7 +324,11 @@ impl RecordTable {
             node_band_hz: [g[0], g[g.len() - 1]],
             nodes_width_limited: limited,
             band_edges_hz: EDGES_HZ.to_vec(),
-            coefficients: self.shape.beta.map(|b| b.to_vec()).unwrap_or_default(),
+            coefficients: term(0),
+            coefficients_ln_hm0: term(1),
+            coefficients_ln_te: term(2),
+            centre_ln_hm0_m: self.shape.centre[0],
+            centre_ln_te_s: self.shape.centre[1],
             folds: FOLDS,
             flow_error_before: ErrorQuantiles::of(&before),
         }
