@@ -26,7 +26,7 @@
 
 use super::check::{flow_error, ErrorQuantiles};
 use super::grid::key_of;
-use super::RecordTable;
+use super::{te_of, RecordTable};
 use crate::error::{Error, Result};
 use crate::sea::Spectrum;
 use crate::study::config::Study;
@@ -51,23 +51,56 @@ pub const RIDGE: f64 = 1e-2;
 /// Shape features of one spectrum: its variance shares per band.
 pub type Features = [f64; BANDS];
 
+/// Inner band edges of the relative features, in f Te (the sea's own period): 12 bands
+/// about the energy frequency 1 / Te, where the spectrum's peak and its width lie.
+pub const RELATIVE_EDGES: [f64; 11] = [0.5, 0.65, 0.8, 0.9, 1.0, 1.1, 1.25, 1.45, 1.7, 2.0, 2.5];
+
+/// Bands of the relative features.
+pub const RELATIVE_BANDS: usize = RELATIVE_EDGES.len() + 1;
+
+/// Shape features of one spectrum in f Te: its variance shares per relative band.
+pub type RelativeFeatures = [f64; RELATIVE_BANDS];
+
 /// The factors each band deviation is multiplied by: 1, ln Hm0 - c_h, ln Te - c_t.
 pub const TERMS: usize = 3;
 
-/// One record's regression row: phi (x) [1, ln Hm0 - c_h, ln Te - c_t], term-major (the
-/// first [`BANDS`] are phi itself).
-pub type Row = [f64; BANDS * TERMS];
+/// Columns of a regression row ([`row`]).
+pub const COLUMNS: usize = BANDS * TERMS + RELATIVE_BANDS + 2;
 
-/// The regression row of a deviation `phi` at `ln_hm0` and `ln_te` (centred), term-major.
-pub fn row(phi: &Features, ln_hm0: f64, ln_te: f64) -> Row {
-    let term = [1.0, ln_hm0, ln_te];
-    std::array::from_fn(|k| phi[k % BANDS] * term[k / BANDS])
+/// One record's regression row ([`row`]).
+pub type Row = [f64; COLUMNS];
+
+/// A record's deviations from its cell's corners and its centred logarithms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deviation {
+    /// Band shares (absolute frequency) less the corners' interpolated ones.
+    pub phi: Features,
+    /// Relative band shares (f Te) less the corners' interpolated ones (each at its own Te).
+    pub relative: RelativeFeatures,
+    /// ln(Hm0 / 1 m) - c_h and ln(Te / 1 s) - c_t.
+    pub ln_hm0: f64,
+    pub ln_te: f64,
 }
 
-/// The variance shares of `s` in the bands of [`EDGES_HZ`] (by bin centre; they sum to 1).
-pub fn features(s: &Spectrum) -> Features {
+/// The regression row of a deviation: phi, phi (ln Hm0 - c_h), phi (ln Te - c_t) (term-major,
+/// the first [`BANDS`] are phi itself), the relative deviations, then ln Hm0 - c_h and
+/// ln Te - c_t themselves.
+pub fn row(d: &Deviation) -> Row {
+    let term = [1.0, d.ln_hm0, d.ln_te];
+    let n = BANDS * TERMS;
+    std::array::from_fn(|k| match k {
+        _ if k < n => d.phi[k % BANDS] * term[k / BANDS],
+        _ if k < n + RELATIVE_BANDS => d.relative[k - n],
+        _ if k == COLUMNS - 2 => d.ln_hm0,
+        _ => d.ln_te,
+    })
+}
+
+/// The variance shares of `s` in bands of `edges` of `scale` x f (by bin centre; they sum
+/// to 1).
+fn shares<const K: usize>(s: &Spectrum, edges: &[f64], scale: f64) -> [f64; K] {
     let m0 = s.moment(0);
-    let mut out = [0.0; BANDS];
+    let mut out = [0.0; K];
     if m0 <= 0.0 {
         return out;
     }
@@ -77,9 +110,19 @@ pub fn features(s: &Spectrum) -> Features {
         .zip(s.density_m2_hz())
         .zip(s.bin_width_hz());
     for ((f, d), w) in bins {
-        out[EDGES_HZ.partition_point(|&e| e <= *f)] += d * w / m0;
+        out[edges.partition_point(|&e| e <= *f * scale)] += d * w / m0;
     }
     out
+}
+
+/// The variance shares of `s` in the bands of [`EDGES_HZ`] (by bin centre; they sum to 1).
+pub fn features(s: &Spectrum) -> Features {
+    shares(s, &EDGES_HZ, 1.0)
+}
+
+/// The variance shares of `s` in the bands of [`RELATIVE_EDGES`] of f `te_s`.
+pub fn relative_features(s: &Spectrum, te_s: f64) -> RelativeFeatures {
+    shares(s, &RELATIVE_EDGES, te_s)
 }
 
 /// The fitted correction (empty when off): every record's feature deviation, the
@@ -112,6 +155,12 @@ pub struct ShapeCorrectionReport {
     /// beta per band of phi x (ln Hm0 - c_h) and of phi x (ln Te - c_t) (empty when off).
     pub coefficients_ln_hm0: Vec<f64>,
     pub coefficients_ln_te: Vec<f64>,
+    /// Inner band edges of the relative features (in f Te) and their beta (empty when off).
+    pub relative_band_edges: Vec<f64>,
+    pub coefficients_relative: Vec<f64>,
+    /// beta of ln Hm0 - c_h and of ln Te - c_t themselves (0 when off).
+    pub coefficient_ln_hm0: f64,
+    pub coefficient_ln_te: f64,
     /// c_h = the mean ln(Hm0 / 1 m) and c_t = the mean ln(Te / 1 s) of the records the
     /// table holds.
     pub centre_ln_hm0_m: f64,
@@ -217,29 +266,37 @@ impl RecordTable {
         }
     }
 
-    /// The regression row of every record the table holds (its feature deviation from its
-    /// cell's corners, times the centred ln Hm0 and ln Te) and the centres.
+    /// The regression row of every record the table holds ([`row`] of its deviation from
+    /// its cell's corners) and the centres c_h, c_t.
     fn deviations(&self, study: &Study) -> Result<(Vec<Row>, [f64; 2])> {
         let all: Vec<usize> = (0..self.records.len()).collect();
         let preps = self.prepare(study, &study.drive, &all)?;
-        let node_f: Vec<Features> = self.nodes.iter().map(|n| features(&n.spectrum)).collect();
+        let node_f: Vec<(Features, RelativeFeatures)> = self
+            .nodes
+            .iter()
+            .map(|n| (features(&n.spectrum), relative_features(&n.spectrum, te_of(&n.x))))
+            .collect();
         let logs = |r: &super::TableRecord| [r.head.hm0_m.ln(), r.head.te_s.ln()];
         let held: Vec<[f64; 2]> = self.records.iter().filter(|r| r.x.is_some()).map(logs).collect();
         let n = held.len().max(1) as f64;
         let centre: [f64; 2] = std::array::from_fn(|k| held.iter().map(|l| l[k]).sum::<f64>() / n);
         let rows = self.records.iter().zip(&preps).map(|(r, p)| {
             let Some(x) = r.x else {
-                return [0.0; BANDS * TERMS];
+                return [0.0; COLUMNS];
             };
-            let mut phi = features(&p.spectrum);
-            for (c, w) in self.grid.stencil(&x).corners {
-                let f = &node_f[self.index[&key_of(&c)]];
-                for (v, n) in phi.iter_mut().zip(f) {
-                    *v -= w * n;
-                }
-            }
             let [h, t] = logs(r);
-            row(&phi, h - centre[0], t - centre[1])
+            let mut d = Deviation {
+                phi: features(&p.spectrum),
+                relative: relative_features(&p.spectrum, r.head.te_s),
+                ln_hm0: h - centre[0],
+                ln_te: t - centre[1],
+            };
+            for (c, w) in self.grid.stencil(&x).corners {
+                let (f, g) = &node_f[self.index[&key_of(&c)]];
+                d.phi.iter_mut().zip(f).for_each(|(v, n)| *v -= w * n);
+                d.relative.iter_mut().zip(g).for_each(|(v, n)| *v -= w * n);
+            }
+            row(&d)
         });
         Ok((rows.collect(), centre))
     }
@@ -310,10 +367,12 @@ impl RecordTable {
             .filter(|n| (super::family::epsilon0(&n.spectrum) - n.x[2]).abs() > 1e-3)
             .count();
         let on = self.shape_on(study);
-        let term = |k: usize| {
+        let part = |a: usize, n: usize| {
             let b = self.shape.beta.as_ref();
-            b.map(|b| b[k * BANDS..(k + 1) * BANDS].to_vec()).unwrap_or_default()
+            b.map(|b| b[a..a + n].to_vec()).unwrap_or_default()
         };
+        let term = |k: usize| part(k * BANDS, BANDS);
+        let main = |k: usize| self.shape.beta.map_or(0.0, |b| b[COLUMNS - 2 + k]);
         ShapeCorrectionReport {
             method: if on {
                 ShapeCorrectionMode::Bands
@@ -327,6 +386,10 @@ impl RecordTable {
             coefficients: term(0),
             coefficients_ln_hm0: term(1),
             coefficients_ln_te: term(2),
+            relative_band_edges: RELATIVE_EDGES.to_vec(),
+            coefficients_relative: part(BANDS * TERMS, RELATIVE_BANDS),
+            coefficient_ln_hm0: main(0),
+            coefficient_ln_te: main(1),
             centre_ln_hm0_m: self.shape.centre[0],
             centre_ln_te_s: self.shape.centre[1],
             folds: FOLDS,
