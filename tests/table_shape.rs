@@ -8,7 +8,10 @@
 //!   NDBC's 0.485 Hz, the table's `flow_error` is the held-out corrected one, and the
 //!   correction's fit is certified against the same check's exact simulations;
 //! * on records of the node family's own shape (JONSWAP) the default (`auto`) is off and the
-//!   band-share deviations of a record from its node vanish.
+//!   band-share deviations of a record from its node vanish;
+//! * round 3: a response whose band sensitivity grows with ln Hm0 and ln Te (closed form) is
+//!   recovered out of sample by the correction's rows and not by the band shares alone, and
+//!   the relative band shares (in f Te) of a self-similar spectrum do not move with its period.
 
 mod common;
 
@@ -16,7 +19,7 @@ use common::{ndbc_study_with, study_table, STUDY_FLOAT, STUDY_PUMP};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use wavepump::study::record_study::run_record_study;
-use wavepump::study::table::shape::{self, Features, BANDS};
+use wavepump::study::table::shape::{self, Deviation, Features, BANDS, RELATIVE_BANDS};
 use wavepump::study::table::{NodeBand, ShapeCorrectionMode};
 
 /// `n` rows of band-share deviations (zero sum, as shares of one variance are) from `seed`.
@@ -118,6 +121,11 @@ fn on_measured_spectra_the_records_band_and_the_correction_reduce_the_error() {
     assert!(whole_grid(cf.shape_correction.node_band_hz));
     assert_eq!(s.coefficients.len(), BANDS);
     assert!(s.coefficients.iter().all(|b| b.is_finite()));
+    assert_eq!(s.coefficients_ln_hm0.len(), BANDS);
+    assert_eq!(s.coefficients_ln_te.len(), BANDS);
+    assert_eq!(s.coefficients_relative.len(), RELATIVE_BANDS);
+    assert_eq!(s.relative_band_edges.len() + 1, RELATIVE_BANDS);
+    assert!(s.centre_ln_hm0_m.is_finite() && s.centre_ln_te_s > 1.0);
     // The same table with the correction off gives the uncorrected error.
     assert_eq!(co.shape_correction.method, ShapeCorrectionMode::Off);
     assert!(co.shape_correction.coefficients.is_empty());
@@ -184,4 +192,99 @@ fn on_the_family_shape_the_correction_is_zero() {
     assert!(s.coefficients.is_empty());
     assert!(whole_grid(s.node_band_hz));
     assert_eq!(c.flow_error, s.flow_error_before);
+}
+
+/// The held-out rms error of `fit_held_out` on rows `x` against `y`.
+fn held_out_rms<const K: usize>(x: &[[f64; K]], y: &[f64]) -> f64 {
+    let (_, held) = shape::fit_held_out(x, y);
+    let s: f64 = held
+        .iter()
+        .zip(y)
+        .map(|(f, t)| (t - (f - 1.0)).powi(2))
+        .sum();
+    (s / y.len() as f64).sqrt()
+}
+
+/// A flow whose band sensitivity depends on the sea (closed form):
+/// y = phi . beta (1 + 3 l_h - 2 l_t) + r . gamma + 0.01 l_h, with l_h, l_t the centred
+/// ln Hm0 and ln Te and r the relative band deviations. The correction's rows ([`shape::row`])
+/// hold every term, so their held-out prediction is within the ridge's shrinkage (5 % of the
+/// response's rms); the band shares alone (round 2's rows) miss the interaction and the
+/// rest (more than 30 % of the rms left).
+#[test]
+fn the_rows_recover_a_sensitivity_that_grows_with_the_sea() {
+    let phi = deviations(400, 21);
+    let rel = deviations(400, 22);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    let beta: Features = std::array::from_fn(|b| 0.6 * ((b as f64) * 0.9).cos());
+    let devs: Vec<Deviation> = phi
+        .iter()
+        .zip(&rel)
+        .map(|(p, r)| Deviation {
+            phi: *p,
+            relative: std::array::from_fn(|b| r[b % BANDS]),
+            ln_hm0: rng.random_range(-0.8..0.8),
+            ln_te: rng.random_range(-0.3..0.3),
+        })
+        .collect();
+    let y: Vec<f64> = devs
+        .iter()
+        .map(|d| {
+            let g: f64 = d
+                .relative
+                .iter()
+                .enumerate()
+                .map(|(b, v)| v * (0.2 - 0.04 * b as f64))
+                .sum();
+            dot(&d.phi, &beta) * (1.0 + 3.0 * d.ln_hm0 - 2.0 * d.ln_te) + g + 0.01 * d.ln_hm0
+        })
+        .collect();
+    let rms = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
+    let rows: Vec<shape::Row> = devs.iter().map(shape::row).collect();
+    let full = held_out_rms(&rows, &y);
+    let bands = held_out_rms(&phi, &y);
+    assert!(
+        full < 0.05 * rms,
+        "rows: held out rms {full} vs response rms {rms}"
+    );
+    assert!(bands > 0.3 * rms, "band shares alone: {bands} vs {rms}");
+    // A record on the family's shape at a node (every deviation 0) is not corrected, whatever
+    // its logarithms' terms: only the main effects remain.
+    let at_node = shape::row(&Deviation {
+        phi: [0.0; BANDS],
+        relative: [0.0; RELATIVE_BANDS],
+        ln_hm0: 0.0,
+        ln_te: 0.0,
+    });
+    assert!(at_node.iter().all(|v| *v == 0.0));
+}
+
+/// JONSWAP spectra of one gamma are self-similar in f Tp (so in f Te): their relative band
+/// shares agree at 6 s and 12 s (to the frequency grid's binning, 0.02), while their shares
+/// in absolute frequency do not.
+#[test]
+fn relative_shares_are_of_the_shape_not_the_period() {
+    let grid = wavepump::sea::sea_state::default_grid_hz();
+    let spec = |tp: f64| {
+        wavepump::sea::Spectrum::jonswap(2.0, tp, Some(2.0), false, &grid, None)
+            .unwrap()
+            .spectrum
+    };
+    let (a, b) = (spec(6.0), spec(12.0));
+    let te = |s: &wavepump::sea::Spectrum| s.moment(-1) / s.moment(0);
+    let (ra, rb) = (
+        shape::relative_features(&a, te(&a)),
+        shape::relative_features(&b, te(&b)),
+    );
+    assert!((ra.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    for (x, y) in ra.iter().zip(&rb) {
+        assert!((x - y).abs() < 0.02, "{ra:?} vs {rb:?}");
+    }
+    let (fa, fb) = (shape::features(&a), shape::features(&b));
+    let moved = fa
+        .iter()
+        .zip(&fb)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.2, "absolute shares move with the period: {moved}");
 }

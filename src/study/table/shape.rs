@@ -8,16 +8,18 @@
 //!   a normalised one. A record's feature deviation phi is its features less the
 //!   interpolated features of its cell's corners (the spectra the table's flow comes from),
 //!   so a record on the family's shape at a node has phi = 0.
-//! * The **correction** is first order in phi, its sensitivity linear in the sea's size and
-//!   period: q = q_table (1 + z . beta), z = phi (x) [1, ln Hm0 - c_h, ln Te - c_t] (the
-//!   [`TERMS`] x [`BANDS`] products, c the mean of ln Hm0 and ln Te over the records the table
-//!   holds: features, no exact result), beta a ridge regression (no intercept, columns scaled
-//!   to unit root mean square, penalty [`RIDGE`] x n) of the checked records' relative
-//!   residuals y = (q_exact - q_table) / max(q_table, floor) on their z. A band's share moves
-//!   the flow by how the float and pump respond at that frequency, which depends on how large
-//!   and how long the sea is (round 3, `docs/study.md`: on the NDBC month the held-out p95
-//!   falls from 1.78 to about 1.2 %). So phi = 0 gives no correction, and a record set
-//!   without shape deviations gives beta = 0.
+//! * The **correction** is first order in the deviations: q = q_table (1 + z . beta), z the
+//!   record's [`row`] (round 3, `docs/study.md` "Round 3: the correction"): phi, phi times
+//!   ln Hm0 - c_h and phi times ln Te - c_t (a band's share moves the flow by how the float
+//!   and pump respond at that frequency, which depends on how large and how long the sea is),
+//!   the deviations of the shares in [`RELATIVE_EDGES`] of f Te (the shape in the sea's own
+//!   period: how peaked and how wide), and ln Hm0 - c_h and ln Te - c_t themselves (what the
+//!   family misses on these records as the sea grows). c_h and c_t are the means of ln Hm0
+//!   and ln Te over the records the table holds (features, no exact result). beta is a ridge
+//!   regression (no intercept, columns scaled to unit root mean square, penalty [`RIDGE`] x
+//!   n) of the checked records' relative residuals y = (q_exact - q_table) /
+//!   max(q_table, floor) on their z. A record set without deviations and at the centre gives
+//!   beta = 0; the deviations alone vanish on a node.
 //! * The **certified error is held out**: the checked records are cut into [`FOLDS`] folds
 //!   (record k of the time-ordered check in fold k mod 10); each is corrected with the beta
 //!   fitted on the other nine, and `table_check.flow_error` is the error of those held-out
@@ -274,10 +276,20 @@ impl RecordTable {
         let node_f: Vec<(Features, RelativeFeatures)> = self
             .nodes
             .iter()
-            .map(|n| (features(&n.spectrum), relative_features(&n.spectrum, te_of(&n.x))))
+            .map(|n| {
+                (
+                    features(&n.spectrum),
+                    relative_features(&n.spectrum, te_of(&n.x)),
+                )
+            })
             .collect();
         let logs = |r: &super::TableRecord| [r.head.hm0_m.ln(), r.head.te_s.ln()];
-        let held: Vec<[f64; 2]> = self.records.iter().filter(|r| r.x.is_some()).map(logs).collect();
+        let held: Vec<[f64; 2]> = self
+            .records
+            .iter()
+            .filter(|r| r.x.is_some())
+            .map(logs)
+            .collect();
         let n = held.len().max(1) as f64;
         let centre: [f64; 2] = std::array::from_fn(|k| held.iter().map(|l| l[k]).sum::<f64>() / n);
         let rows = self.records.iter().zip(&preps).map(|(r, p)| {
