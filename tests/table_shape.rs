@@ -260,11 +260,11 @@ fn the_rows_recover_a_sensitivity_that_grows_with_the_sea() {
 }
 
 /// JONSWAP spectra of one gamma are self-similar in f Tp (so in f Te): their relative band
-/// shares agree at 6 s and 12 s (to the frequency grid's binning, 0.02), while their shares
+/// shares agree at 6 s and 12 s (on a 0.2 mHz grid, to its binning: 0.005), while their shares
 /// in absolute frequency do not.
 #[test]
 fn relative_shares_are_of_the_shape_not_the_period() {
-    let grid = wavepump::sea::sea_state::default_grid_hz();
+    let grid: Vec<f64> = (50..=10_000).map(|k| f64::from(k) * 2e-4).collect();
     let spec = |tp: f64| {
         wavepump::sea::Spectrum::jonswap(2.0, tp, Some(2.0), false, &grid, None)
             .unwrap()
@@ -278,7 +278,7 @@ fn relative_shares_are_of_the_shape_not_the_period() {
     );
     assert!((ra.iter().sum::<f64>() - 1.0).abs() < 1e-12);
     for (x, y) in ra.iter().zip(&rb) {
-        assert!((x - y).abs() < 0.02, "{ra:?} vs {rb:?}");
+        assert!((x - y).abs() < 0.005, "{ra:?} vs {rb:?}");
     }
     let (fa, fb) = (shape::features(&a), shape::features(&b));
     let moved = fa
