@@ -11,6 +11,7 @@ use crate::config::{case::read_columns, parse_toml, read_text};
 use crate::error::{Error, Result};
 use crate::pump::seal::{ClearanceSeal, Seal};
 use crate::pump::{Effects, FluidParams, Heads, PumpParams};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -294,7 +295,15 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
     let mut runs = Vec::new();
     let mut skipped = Vec::new();
     let mut names = std::collections::HashSet::new();
-    for (i, spec) in file.runs.iter().enumerate() {
+    // The runs' CSVs are read in parallel and taken in file order: the first problem in that
+    // order is the one reported, as reading them one by one would.
+    let loaded: Vec<Result<RunData>> = file
+        .runs
+        .par_iter()
+        .enumerate()
+        .map(|(i, spec)| load_run(path, dir, i, spec, &params))
+        .collect();
+    for ((i, spec), loaded) in file.runs.iter().enumerate().zip(loaded) {
         if !names.insert(spec.name.clone()) {
             return Err(Error::invalid(
                 path,
@@ -302,7 +311,7 @@ pub fn parse_campaign(text: &str, path: &Path, skip_bad_runs: bool) -> Result<Ca
                 format!("duplicate run name `{}`", spec.name),
             ));
         }
-        match load_run(path, dir, i, spec, &params) {
+        match loaded {
             Ok(run) => runs.push(run),
             Err(e) if skip_bad_runs => skipped.push(SkippedRun {
                 name: spec.name.clone(),

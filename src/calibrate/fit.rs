@@ -79,14 +79,26 @@ impl Context {
     /// Re-estimate the noise floors from the second differences of `fit`'s residuals (which
     /// removes the curvature of the signal itself from the estimate).
     pub fn refine_noise(&mut self, fit: &Fit) {
-        for ch in self.present.clone() {
+        // Each run's floor in parallel, pooled in run order (the same for any thread count).
+        let ctx: &Context = self;
+        let per_run: Vec<Vec<Option<(f64, usize)>>> = ctx
+            .present
+            .par_iter()
+            .map(|&ch| {
+                (0..ctx.runs.len())
+                    .into_par_iter()
+                    .map(|r| {
+                        fit.residual(ctx, r, ch)
+                            .map(|res| (noise_sigma(&res), res.len()))
+                    })
+                    .collect()
+            })
+            .collect();
+        for (ch, per_run) in self.present.clone().into_iter().zip(per_run) {
             let (mut num, mut den) = (0.0, 0.0);
-            for r in 0..self.runs.len() {
-                if let Some(res) = fit.residual(self, r, ch) {
-                    let s = noise_sigma(&res);
-                    num += s * s * res.len() as f64;
-                    den += res.len() as f64;
-                }
+            for (s, len) in per_run.into_iter().flatten() {
+                num += s * s * len as f64;
+                den += len as f64;
             }
             if den > 0.0 {
                 self.sigma[ch.index()] = (num / den).sqrt().max(self.sigma_floor[ch.index()]);

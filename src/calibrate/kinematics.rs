@@ -31,51 +31,74 @@ pub struct MotionFit {
     pub phase0_rad: f64,
 }
 
+/// Columns of the motion's basis: the mean and a cosine and sine per harmonic.
+const M: usize = 2 * HARMONICS + 1;
+
 /// [1, cos k w tau, sin k w tau for k = 1..K]: the harmonics from the fundamental by the
 /// angle-addition recurrence (one sin_cos per sample instead of K).
-fn basis(omega: f64, tau: f64, k_max: usize, row: &mut [f64]) {
+#[inline]
+fn basis(omega: f64, tau: f64) -> [f64; M] {
+    let mut row = [0.0; M];
     row[0] = 1.0;
     let (s1, c1) = (omega * tau).sin_cos();
     let (mut s, mut c) = (s1, c1);
-    for k in 1..=k_max {
+    for k in 1..=HARMONICS {
         row[2 * k - 1] = c;
         row[2 * k] = s;
         (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
     }
+    row
 }
 
 /// Samples per chunk of the parallel sums of [`lsq`].
 const CHUNK: usize = 8192;
 
-fn lsq(time_s: &[f64], x: &[f64], omega: f64, k_max: usize) -> (DVector<f64>, f64) {
-    let n = time_s.len();
-    let m = 2 * k_max + 1;
+/// The upper triangle of A'A and A'x over samples `range` (each entry summed in sample order).
+fn normal_equations(
+    time_s: &[f64],
+    x: &[f64],
+    omega: f64,
+    range: std::ops::Range<usize>,
+) -> ([[f64; M]; M], [f64; M]) {
     let t0 = time_s[0];
+    let mut ata = [[0.0; M]; M];
+    let mut atb = [0.0; M];
+    for i in range {
+        let row = basis(omega, time_s[i] - t0);
+        for p in 0..M {
+            atb[p] += row[p] * x[i];
+            let rp = row[p];
+            for (a, &rq) in ata[p][p..].iter_mut().zip(&row[p..]) {
+                *a += rp * rq;
+            }
+        }
+    }
+    (ata, atb)
+}
+
+/// Least-squares fit of the basis at `omega` to `x`: the coefficients and the sum of squared
+/// residuals. Fixed-size sums (the same products and sums, in the same order, as summing into
+/// nalgebra matrices entry by entry, without their indexing in the inner loop).
+fn lsq(time_s: &[f64], x: &[f64], omega: f64) -> (DVector<f64>, f64) {
+    let n = time_s.len();
+    let m = M;
+    let t0 = time_s[0];
+    let range = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
     // Normal equations over fixed chunks of samples in parallel, summed in chunk order (the
     // same result for any thread count): a run of 10^6 samples is not one long serial loop.
-    let parts: Vec<(DMatrix<f64>, DVector<f64>)> = (0..n.div_ceil(CHUNK))
+    let parts: Vec<([[f64; M]; M], [f64; M])> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
-        .map(|c| {
-            let mut ata = DMatrix::<f64>::zeros(m, m);
-            let mut atb = DVector::<f64>::zeros(m);
-            let mut row = vec![0.0; m];
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                basis(omega, time_s[i] - t0, k_max, &mut row);
-                for p in 0..m {
-                    atb[p] += row[p] * x[i];
-                    for q in p..m {
-                        ata[(p, q)] += row[p] * row[q];
-                    }
-                }
-            }
-            (ata, atb)
-        })
+        .map(|c| normal_equations(time_s, x, omega, range(c)))
         .collect();
     let mut ata = DMatrix::<f64>::zeros(m, m);
     let mut atb = DVector::<f64>::zeros(m);
     for (a, b) in &parts {
-        ata += a;
-        atb += b;
+        for p in 0..m {
+            atb[p] += b[p];
+            for q in 0..m {
+                ata[(p, q)] += a[p][q];
+            }
+        }
     }
     for p in 0..m {
         for q in 0..p {
@@ -96,10 +119,9 @@ fn lsq(time_s: &[f64], x: &[f64], omega: f64, k_max: usize) -> (DVector<f64>, f6
     let sse: Vec<f64> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut row = vec![0.0; m];
             let mut sse = 0.0;
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                basis(omega, time_s[i] - t0, k_max, &mut row);
+            for i in range(c) {
+                let row = basis(omega, time_s[i] - t0);
                 let f: f64 = row.iter().zip(sol.iter()).map(|(a, b)| a * b).sum();
                 sse += (x[i] - f).powi(2);
             }
@@ -118,7 +140,7 @@ impl CostFunction for OmegaCost<'_> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, omega: &f64) -> Result<f64, argmin::core::Error> {
-        Ok(lsq(self.t, self.x, *omega, HARMONICS).1)
+        Ok(lsq(self.t, self.x, *omega).1)
     }
 }
 
@@ -134,7 +156,7 @@ pub fn fit_motion(time_s: &[f64], position_m: &[f64], period_s: f64) -> MotionFi
     let mut best = (f64::INFINITY, w0);
     for j in 0..=steps {
         let w = w0 - span + 2.0 * span * j as f64 / steps as f64;
-        let sse = lsq(time_s, position_m, w, HARMONICS).1;
+        let sse = lsq(time_s, position_m, w).1;
         if sse < best.0 {
             best = (sse, w);
         }
@@ -159,7 +181,7 @@ pub fn fit_motion(time_s: &[f64], position_m: &[f64], period_s: f64) -> MotionFi
             }
         }
     }
-    let (sol, sse) = lsq(time_s, position_m, omega, HARMONICS);
+    let (sol, sse) = lsq(time_s, position_m, omega);
     let coeffs: Vec<(f64, f64)> = (1..=HARMONICS)
         .map(|k| (sol[2 * k - 1], sol[2 * k]))
         .collect();

@@ -93,15 +93,24 @@ impl Context {
             .collect();
         let mut sigma = [0.0; NCH];
         let mut floor = [0.0; NCH];
-        for ch in &present {
+        // Each run's floor and RMS in parallel, pooled in run order below.
+        let per_run: Vec<Vec<Option<(f64, usize, f64)>>> = present
+            .par_iter()
+            .map(|ch| {
+                runs.par_iter()
+                    .map(|r| {
+                        let y = r.data.channels[ch.index()].as_ref()?;
+                        Some((noise_sigma(y), y.len(), rms(y)))
+                    })
+                    .collect()
+            })
+            .collect();
+        for (ch, per_run) in present.iter().zip(per_run) {
             let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0f64);
-            for r in &runs {
-                if let Some(y) = &r.data.channels[ch.index()] {
-                    let s = noise_sigma(y);
-                    num += s * s * y.len() as f64;
-                    den += y.len() as f64;
-                    scale = scale.max(rms(y));
-                }
+            for (s, len, r) in per_run.into_iter().flatten() {
+                num += s * s * len as f64;
+                den += len as f64;
+                scale = scale.max(r);
             }
             // Floor for noise-free data (see NOISE_FLOOR_SHARE).
             floor[ch.index()] = (NOISE_FLOOR_SHARE * scale).max(1e-300);

@@ -18,6 +18,7 @@ use super::fit::{Context, Fit};
 use super::model::{row, Param, PreparedRun, NP};
 use super::stats::{autocorrelation, correlation};
 use crate::report::serde_nan;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -125,19 +126,22 @@ fn binned(values: &[(f64, f64)], lo: f64, hi: f64, bins: usize) -> Vec<f64> {
 }
 
 /// Structure of every channel's residual for `fit` (all samples, training and held-out).
+/// The channels are tallied in parallel, each over its runs in order (the same result for any
+/// thread count).
 pub fn structure(ctx: &Context, fit: &Fit) -> Vec<ChannelStructure> {
-    let mut out = Vec::new();
-    for &ch in &ctx.present {
-        let sigma = ctx.sigma[ch.index()];
-        let mut tally = StructureTally::default();
-        for (ri, run) in ctx.runs.iter().enumerate() {
-            if let Some(res) = fit.residual(ctx, ri, ch) {
-                tally.add_run(run, &res, sigma);
+    ctx.present
+        .par_iter()
+        .map(|&ch| {
+            let sigma = ctx.sigma[ch.index()];
+            let mut tally = StructureTally::default();
+            for (ri, run) in ctx.runs.iter().enumerate() {
+                if let Some(res) = fit.residual(ctx, ri, ch) {
+                    tally.add_run(run, &res, sigma);
+                }
             }
-        }
-        out.push(tally.finish(ch, sigma));
-    }
-    out
+            tally.finish(ch, sigma)
+        })
+        .collect()
 }
 
 /// Largest |x| of a series, at least 1e-12 (the scale a profile is normalised by).
@@ -255,29 +259,31 @@ pub fn signature_correlations(
     ctx: &Context,
     fit: &Fit,
 ) -> Vec<(Channel, Vec<(&'static str, f64)>)> {
-    let mut out = Vec::new();
-    for &ch in &ctx.present {
-        let mut res = Vec::new();
-        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); NP];
-        for (ri, run) in ctx.runs.iter().enumerate() {
-            let Some(r) = fit.residual(ctx, ri, ch) else {
-                continue;
-            };
-            for (i, &e) in r.iter().enumerate() {
-                let (_, row) = row(run, &fit.states[ri], ch, i);
-                res.push(e);
-                for j in 0..NP {
-                    cols[j].push(row[j]);
+    // The channels in parallel, each over its runs in order (the same for any thread count).
+    ctx.present
+        .par_iter()
+        .map(|&ch| {
+            let mut res = Vec::new();
+            let mut cols: Vec<Vec<f64>> = vec![Vec::new(); NP];
+            for (ri, run) in ctx.runs.iter().enumerate() {
+                let Some(r) = fit.residual(ctx, ri, ch) else {
+                    continue;
+                };
+                for (i, &e) in r.iter().enumerate() {
+                    let (_, row) = row(run, &fit.states[ri], ch, i);
+                    res.push(e);
+                    for j in 0..NP {
+                        cols[j].push(row[j]);
+                    }
                 }
             }
-        }
-        let list: Vec<(&'static str, f64)> = Param::ALL
-            .iter()
-            .filter(|p| !matches!(p, Param::Damping | Param::InvC2))
-            .filter(|p| cols[p.index()].iter().any(|&v| v != 0.0))
-            .map(|p| (p.key(), correlation(&res, &cols[p.index()])))
-            .collect();
-        out.push((ch, list));
-    }
-    out
+            let list: Vec<(&'static str, f64)> = Param::ALL
+                .iter()
+                .filter(|p| !matches!(p, Param::Damping | Param::InvC2))
+                .filter(|p| cols[p.index()].iter().any(|&v| v != 0.0))
+                .map(|p| (p.key(), correlation(&res, &cols[p.index()])))
+                .collect();
+            (ch, list)
+        })
+        .collect()
 }
