@@ -264,47 +264,102 @@ impl ShapeTrials {
             .zip(sign.zip(peak))
             .map(|(c, (s, p))| (c, s, p))
             .collect();
+        let layout = TrialLayout::of(&self.others, &self.friction);
         let parts: Vec<Stats> = chunks
             .par_iter()
-            .map(|&(samples, sign, peak)| {
-                let mut d = Stats::new(m);
-                let rows = samples.chunks_exact(stride).zip(sign.iter().zip(peak));
-                for (c, (&sgn, &pk)) in rows {
-                    let (w, t) = (c[0], c[1]);
-                    // friction_columns(shape, v), its two factors kept between trials.
-                    let g = [sgn, pk * sgn];
-                    let mut tp = t;
-                    for (f, gf) in self.friction.iter().zip(g) {
-                        if let Err(value) = f {
-                            tp -= value * gf;
-                        }
-                    }
-                    d.yty += w * (tp * tp - t * t);
-                    for (q, &a) in self.others.iter().enumerate() {
-                        let wx = w * c[3 + q];
-                        d.xty[a] += wx * (tp - t);
-                        for (f, gf) in self.friction.iter().zip(g) {
-                            if let Ok(pc) = *f {
-                                d.xtx[a.min(pc)][a.max(pc)] += wx * gf;
-                            }
-                        }
-                    }
-                    for (f, gf) in self.friction.iter().zip(g) {
-                        let Ok(pc) = *f else { continue };
-                        d.xty[pc] += w * gf * tp;
-                        for (h, gh) in self.friction.iter().zip(g) {
-                            if let Ok(pd) = *h {
-                                if pd >= pc {
-                                    d.xtx[pc][pd] += w * gf * gh;
-                                }
-                            }
-                        }
-                    }
-                }
-                d
-            })
+            .map(|&(samples, sign, peak)| layout.sums(m, (samples, stride), (sign, peak)))
             .collect();
         chi2_of(&self.free, &self.rest, &parts)
+    }
+}
+
+/// Where a friction-shape trial's sums go ([`ShapeTrials::chi2`]): the positions among the
+/// free coefficients of the other coefficients and of the free friction coefficients (with
+/// which factor of the law each takes), and the fixed friction coefficients' values.
+struct TrialLayout<'a> {
+    others: &'a [usize],
+    /// (position in `free`, index of its column in [sign, peak x sign]).
+    free_friction: Vec<(usize, usize)>,
+    /// (fixed value, index of its column).
+    fixed_friction: Vec<(f64, usize)>,
+}
+
+impl<'a> TrialLayout<'a> {
+    fn of(others: &'a [usize], friction: &[std::result::Result<usize, f64>; 2]) -> Self {
+        let mut free_friction = Vec::new();
+        let mut fixed_friction = Vec::new();
+        for (g, f) in friction.iter().enumerate() {
+            match *f {
+                Ok(pc) => free_friction.push((pc, g)),
+                Err(value) => fixed_friction.push((value, g)),
+            }
+        }
+        TrialLayout {
+            others,
+            free_friction,
+            fixed_friction,
+        }
+    }
+
+    /// The change of the statistics (over `m` free coefficients) when the friction columns at
+    /// the factors `(sign, peak)` join the stored samples ([w, target, v, row at `others`...],
+    /// `stride` values each). Each sum has its own accumulator, added in sample order: the
+    /// same products and sums as adding every sample's terms to the statistics in turn.
+    fn sums(
+        &self,
+        m: usize,
+        (samples, stride): (&[f64], usize),
+        (sign, peak): (&[f64], &[f64]),
+    ) -> Stats {
+        let no = self.others.len();
+        let mut yty = 0.0;
+        let mut xty_o = [0.0; NP];
+        let mut xtx_of = [[0.0; 2]; NP];
+        let mut xty_f = [0.0; 2];
+        let mut xtx_ff = [[0.0; 2]; 2];
+        let rows = samples.chunks_exact(stride).zip(sign.iter().zip(peak));
+        for (c, (&sgn, &pk)) in rows {
+            let (w, t) = (c[0], c[1]);
+            // friction_columns(shape, v), its two factors kept between trials.
+            let g = [sgn, pk * sgn];
+            let mut tp = t;
+            for &(value, gi) in &self.fixed_friction {
+                tp -= value * g[gi];
+            }
+            yty += w * (tp * tp - t * t);
+            for (q, &x) in c[3..3 + no].iter().enumerate() {
+                let wx = w * x;
+                xty_o[q] += wx * (tp - t);
+                for (k, &(_, gi)) in self.free_friction.iter().enumerate() {
+                    xtx_of[q][k] += wx * g[gi];
+                }
+            }
+            for (k, &(pc, gk)) in self.free_friction.iter().enumerate() {
+                xty_f[k] += w * g[gk] * tp;
+                for (l, &(pd, gl)) in self.free_friction.iter().enumerate() {
+                    if pd >= pc {
+                        xtx_ff[k][l] += w * g[gk] * g[gl];
+                    }
+                }
+            }
+        }
+        let mut d = Stats::new(m);
+        d.yty += yty;
+        for (q, &a) in self.others.iter().enumerate() {
+            d.xty[a] += xty_o[q];
+            for (k, &(pc, _)) in self.free_friction.iter().enumerate() {
+                d.xtx[a.min(pc)][a.max(pc)] += xtx_of[q][k];
+            }
+        }
+        for (k, &(pc, _)) in self.free_friction.iter().enumerate() {
+            d.xty[pc] += xty_f[k];
+            for (l, &(pd, _)) in self.free_friction.iter().enumerate() {
+                if pd >= pc {
+                    d.xtx[pc][pd] += xtx_ff[k][l];
+                }
+            }
+        }
+        d
     }
 }
 
