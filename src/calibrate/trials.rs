@@ -405,3 +405,100 @@ fn force_rest(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The change of the statistics term by term, sample after sample (what
+    /// [`TrialLayout::sums`] replaces): the reference for its bits.
+    fn direct(
+        m: usize,
+        (others, friction): (&[usize], &[std::result::Result<usize, f64>; 2]),
+        (samples, stride): (&[f64], usize),
+        (sign, peak): (&[f64], &[f64]),
+    ) -> Stats {
+        let mut d = Stats::new(m);
+        let rows = samples.chunks_exact(stride).zip(sign.iter().zip(peak));
+        for (c, (&sgn, &pk)) in rows {
+            let (w, t) = (c[0], c[1]);
+            let g = [sgn, pk * sgn];
+            let mut tp = t;
+            for (f, gf) in friction.iter().zip(g) {
+                if let Err(value) = f {
+                    tp -= value * gf;
+                }
+            }
+            d.yty += w * (tp * tp - t * t);
+            for (q, &a) in others.iter().enumerate() {
+                let wx = w * c[3 + q];
+                d.xty[a] += wx * (tp - t);
+                for (f, gf) in friction.iter().zip(g) {
+                    if let Ok(pc) = *f {
+                        d.xtx[a.min(pc)][a.max(pc)] += wx * gf;
+                    }
+                }
+            }
+            for (f, gf) in friction.iter().zip(g) {
+                let Ok(pc) = *f else { continue };
+                d.xty[pc] += w * gf * tp;
+                for (h, gh) in friction.iter().zip(g) {
+                    if let Ok(pd) = *h {
+                        if pd >= pc {
+                            d.xtx[pc][pd] += w * gf * gh;
+                        }
+                    }
+                }
+            }
+        }
+        d
+    }
+
+    fn bits(s: &Stats) -> (Vec<u64>, Vec<u64>, u64) {
+        let xtx = s.xtx.iter().flatten().map(|v| v.to_bits()).collect();
+        (
+            xtx,
+            s.xty.iter().map(|v| v.to_bits()).collect(),
+            s.yty.to_bits(),
+        )
+    }
+
+    #[test]
+    fn trial_sums_are_the_term_by_term_sums_bit_for_bit() {
+        // A fixed pseudo-random sequence of samples of widely different sizes.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let others = [0usize, 2, 3, 5];
+        let stride = 3 + others.len();
+        let n = 2000;
+        let mut samples = Vec::with_capacity(n * stride);
+        let (mut sign, mut peak) = (Vec::new(), Vec::new());
+        for _ in 0..n {
+            samples.push(1.0 + next().abs() * 1e3);
+            samples.push(next() * 40.0);
+            samples.push(next() * 0.3);
+            for _ in &others {
+                samples.push(next() * 10f64.powi((next() * 4.0) as i32));
+            }
+            sign.push(next());
+            peak.push(next().abs());
+        }
+        for friction in [
+            [Ok(1), Ok(4)],
+            [Ok(4), Err(0.7)],
+            [Err(35.0), Ok(1)],
+            [Err(2.0), Err(0.1)],
+        ] {
+            let layout = TrialLayout::of(&others, &friction);
+            let got = layout.sums(6, (&samples, stride), (&sign, &peak));
+            let want = direct(6, (&others, &friction), (&samples, stride), (&sign, &peak));
+            assert_eq!(bits(&got), bits(&want), "friction {friction:?}");
+            assert_eq!(got.n, want.n);
+        }
+    }
+}
