@@ -34,6 +34,8 @@
 //! as it is at both ends, and [`sub_step`] answers; otherwise it returns `None` and the caller
 //! keeps its quadrature.
 
+use super::phi::Phi;
+
 /// Number of Taylor levels stored (z^0 .. z^17), enough for |z| < [`SWITCH`].
 const LEVELS: usize = 18;
 /// Levels used for |z| < 0.25 (truncation below 1e-17 for every column).
@@ -45,6 +47,28 @@ const COLUMNS: usize = 8;
 
 /// Taylor coefficients of the columns, row m the coefficient of z^m.
 const SERIES: [[f64; COLUMNS]; LEVELS] = series();
+
+/// Columns that carry a function (the last of [`SERIES`] is a zero).
+const USED: usize = COLUMNS - 1;
+
+/// [`SERIES`] as the two chains evaluate it: row i holds, per used column, the coefficients
+/// of z^(2i) and z^(2i+1) side by side (one 16-byte load per column and level).
+const PAIRS: [[[f64; 2]; USED]; LEVELS / 2] = pairs();
+
+/// [`PAIRS`] from [`SERIES`].
+const fn pairs() -> [[[f64; 2]; USED]; LEVELS / 2] {
+    let mut out = [[[0.0; 2]; USED]; LEVELS / 2];
+    let mut i = 0;
+    while i < LEVELS / 2 {
+        let mut k = 0;
+        while k < USED {
+            out[i][k] = [SERIES[2 * i][k], SERIES[2 * i + 1][k]];
+            k += 1;
+        }
+        i += 1;
+    }
+    out
+}
 
 /// The coefficient table: e_j[m] = coefficient of z^m tau^{m+2j} in E^j, and
 /// J_ij's coefficient of z^m is e_j[m] / (m + 2j + i + 1).
@@ -109,25 +133,42 @@ pub(crate) struct Basis {
 impl Basis {
     /// The basis at z (series or recurrence, see the module docs); `None` if not finite (a
     /// large positive z: growing solutions).
+    #[cfg(test)]
+    fn at(z: f64) -> Option<Basis> {
+        Self::at_knowing(z, None)
+    }
+
+    /// [`Basis::at`], continuing the stepper's own [`Phi`] when it was evaluated at the same
+    /// z by its recurrence: phi2(z) = E(1) and 1/z are then taken from it (the recurrence below
+    /// computes them by the same arithmetic, so the values are the same bit for bit), saving
+    /// the exponential and the division.
     #[inline]
-    pub(crate) fn at(z: f64) -> Option<Basis> {
+    pub(crate) fn at_knowing(z: f64, known: Option<&Phi>) -> Option<Basis> {
         let basis = if z.abs() < SWITCH {
             let levels = if z.abs() < 0.25 { LEVELS_NEAR } else { LEVELS };
             let z2 = z * z;
-            let (mut even, mut odd) = ([0.0; COLUMNS], [0.0; COLUMNS]);
-            for pair in SERIES[..levels].chunks_exact(2).rev() {
-                for k in 0..COLUMNS {
-                    even[k] = even[k] * z2 + pair[0][k];
-                    odd[k] = odd[k] * z2 + pair[1][k];
+            // Per column the even and the odd chain, [even, odd], side by side.
+            let mut chains = [[0.0; 2]; USED];
+            for row in PAIRS[..levels / 2].iter().rev() {
+                for (c, coef) in chains.iter_mut().zip(row) {
+                    *c = [c[0] * z2 + coef[0], c[1] * z2 + coef[1]];
                 }
             }
             let mut acc = [0.0; COLUMNS];
-            for k in 0..COLUMNS {
-                acc[k] = even[k] + z * odd[k];
+            for (a, c) in acc.iter_mut().zip(&chains) {
+                *a = c[0] + z * c[1];
             }
             Basis::from_columns(acc)
         } else {
-            Self::recurrence(z)
+            match known {
+                Some(&Phi {
+                    z: known_z,
+                    p2,
+                    inv_z: Some(iz),
+                    ..
+                }) if known_z == z => Self::recurrence_from(iz, p2),
+                _ => Self::recurrence(z),
+            }
         };
         [basis.j03, basis.e1]
             .iter()
@@ -141,6 +182,12 @@ impl Basis {
         let iz = 1.0 / z;
         let p1 = (z.exp() - 1.0) * iz;
         let e1 = (p1 - 1.0) * iz;
+        Self::recurrence_from(iz, e1)
+    }
+
+    /// The recurrence by parts from 1/z and E(1) = phi2(z).
+    #[inline]
+    fn recurrence_from(iz: f64, e1: f64) -> Basis {
         let j01 = (e1 - 0.5) * iz;
         let j11 = (e1 - j01 - 1.0 / 3.0) * iz;
         let j21 = (e1 - 2.0 * j11 - 0.25) * iz;
@@ -181,20 +228,22 @@ pub(crate) struct Moments {
 }
 
 /// The moments of the closed form v0 + g0 d1 + g1 d2 (growth rate `lambda`) over `duration`,
-/// moving in the direction of sign `sign`; `None` when the velocity may change sign inside
+/// moving in the direction of sign `sign` (`end`: the stepper's [`Phi`] at the sub-step's end,
+/// if it has it, reused by [`Basis::at_knowing`]); `None` when the velocity may change sign inside
 /// the sub-step (the caller integrates |v|^3 otherwise) or the basis is not finite.
 #[inline]
 pub(crate) fn sub_step(
     (v0, g0, g1, lambda): (f64, f64, f64, f64),
     duration: f64,
     sign: f64,
+    end: Option<&Phi>,
 ) -> Option<Moments> {
     let h = duration;
     let z = lambda * h;
     if sign * g0 < 0.0 && sign * (lambda * g0 + g1) > 0.0 {
         return None;
     }
-    let b = Basis::at(z)?;
+    let b = Basis::at_knowing(z, end)?;
     let (a, p) = (v0, g0 * h);
     let r = p * z + g1 * h * h;
     if sign * a < 0.0 || sign * (a + p + r * b.e1) < 0.0 {
@@ -217,7 +266,7 @@ pub(crate) fn sub_step(
 
 #[cfg(test)]
 mod tests {
-    use super::{sub_step, Basis};
+    use super::{sub_step, Basis, Phi};
 
     /// The closed form's velocity at t (phi functions by their definitions, an independent
     /// route from [`Basis`]).
@@ -273,7 +322,7 @@ mod tests {
                     1.0
                 };
                 let lin = (v0, g0, g1, z / h);
-                let Some(m) = sub_step(lin, h, sign) else {
+                let Some(m) = sub_step(lin, h, sign, None) else {
                     continue;
                 };
                 checked += 1;
@@ -335,14 +384,31 @@ mod tests {
         }
     }
 
+    /// The basis continuing the stepper's phi functions is the basis computed afresh, bit
+    /// for bit, on both sides of both switches; a `Phi` of another z is not used.
+    #[test]
+    fn a_known_phi_gives_the_same_basis() {
+        for &z in &[
+            -43.5, -2.0, -0.7, -0.5, -0.4999, -0.3, -0.1, -0.05, 0.0, 0.3, 0.5, 1.5,
+        ] {
+            let fresh = Basis::at(z);
+            assert_eq!(Basis::at_knowing(z, Some(&Phi::at(z))), fresh, "z {z}");
+            assert_eq!(
+                Basis::at_knowing(z, Some(&Phi::at(0.9 * z))),
+                fresh,
+                "z {z}"
+            );
+        }
+    }
+
     /// A velocity that may pass through zero inside the sub-step (decelerating, then
     /// accelerating back) is left to the quadrature.
     #[test]
     fn a_possible_sign_change_is_declined() {
         // s = +1, g0 < 0 and lambda g0 + g1 > 0: an interior minimum.
-        assert!(sub_step((0.01, -2.0, 200.0, -1.0), 0.05, 1.0).is_none());
+        assert!(sub_step((0.01, -2.0, 200.0, -1.0), 0.05, 1.0, None).is_none());
         // Ending on the other side.
-        assert!(sub_step((0.01, -2.0, 0.0, -1.0), 0.05, 1.0).is_none());
-        assert!(sub_step((0.01, 2.0, 0.0, -1.0), 0.05, 1.0).is_some());
+        assert!(sub_step((0.01, -2.0, 0.0, -1.0), 0.05, 1.0, None).is_none());
+        assert!(sub_step((0.01, 2.0, 0.0, -1.0), 0.05, 1.0, None).is_some());
     }
 }

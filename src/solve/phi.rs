@@ -23,23 +23,62 @@ const PHI3_SERIES: [f64; 9] = [
 /// phi3, below 1e-13 at |z| = 0.1. Nearer zero a 9-term Taylor series.
 #[inline]
 pub(crate) fn phi123(z: f64) -> (f64, f64, f64, f64) {
-    if z.abs() >= 0.1 {
-        let e = z.exp();
-        let iz = 1.0 / z;
-        let p1 = (e - 1.0) * iz;
-        let p2 = (p1 - 1.0) * iz;
-        let p3 = (p2 - 0.5) * iz;
-        (p1, p2, p3, e)
-    } else {
-        let mut acc = PHI3_SERIES[8];
-        for &c in PHI3_SERIES[..8].iter().rev() {
-            acc = c + z * acc;
+    let phi = Phi::at(z);
+    (phi.p1, phi.p2, phi.p3, phi.e)
+}
+
+/// [`phi123`] at z with what its recurrence computed on the way: 1/z (`None` where the
+/// series was taken), so that a caller continuing the recurrence at the same z (the energy
+/// ledger's moments, [`super::moments`]) needs neither the exponential nor the division again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Phi {
+    /// The argument.
+    pub(crate) z: f64,
+    pub(crate) p1: f64,
+    pub(crate) p2: f64,
+    pub(crate) p3: f64,
+    /// e^z.
+    pub(crate) e: f64,
+    /// 1/z when the recurrence was taken (|z| >= 0.1).
+    pub(crate) inv_z: Option<f64>,
+}
+
+impl Phi {
+    /// The values of [`phi123`] at z (the same arithmetic).
+    #[inline]
+    pub(crate) fn at(z: f64) -> Phi {
+        if z.abs() >= 0.1 {
+            let e = z.exp();
+            let iz = 1.0 / z;
+            let p1 = (e - 1.0) * iz;
+            let p2 = (p1 - 1.0) * iz;
+            let p3 = (p2 - 0.5) * iz;
+            Phi {
+                z,
+                p1,
+                p2,
+                p3,
+                e,
+                inv_z: Some(iz),
+            }
+        } else {
+            let mut acc = PHI3_SERIES[8];
+            for &c in PHI3_SERIES[..8].iter().rev() {
+                acc = c + z * acc;
+            }
+            let p3 = 0.5 * acc;
+            let p2 = 0.5 + z * p3;
+            let p1 = 1.0 + z * p2;
+            let e = 1.0 + z * p1;
+            Phi {
+                z,
+                p1,
+                p2,
+                p3,
+                e,
+                inv_z: None,
+            }
         }
-        let p3 = 0.5 * acc;
-        let p2 = 0.5 + z * p3;
-        let p1 = 1.0 + z * p2;
-        let e = 1.0 + z * p1;
-        (p1, p2, p3, e)
     }
 }
 

@@ -1,7 +1,7 @@
 //! The stiff-stable, event-aware stepper (see the module docs of [`crate::solve`]).
 
 use super::moments::{self, Moments};
-use super::phi::{phi123, phi12_with_exp};
+use super::phi::{phi12_with_exp, Phi};
 use crate::pump::{ChamberRole, CoulombFriction, Direction, Leak, Pump, Regime};
 use serde::{Deserialize, Serialize};
 
@@ -145,6 +145,9 @@ pub struct Stepper<'a> {
     /// Leakage past a clearance-sealed piston: the pressure force is then the leaking chamber
     /// law's ([`Pump::leak_flow`]), in the linearisation with its slope.
     leak: Option<Leak>,
+    /// The moving mass of each direction's free regime and its inverse [kg, 1/kg] ([Up,
+    /// Down]): [`Self::mass`] of [`Pump::regime_free`], computed once (the same values).
+    free_mass: [(f64, f64); 2],
 }
 
 /// Closed-form solution of one linearised moving sub-step.
@@ -161,11 +164,20 @@ impl Linear {
     /// Position and velocity after tau.
     #[inline]
     fn at(&self, tau: f64) -> (f64, f64) {
-        let (p1, p2, p3, _) = phi123(self.lambda * tau);
+        let (x, v, _) = self.at_keeping(tau);
+        (x, v)
+    }
+
+    /// [`Linear::at`] with the phi functions it evaluated at lambda tau (for the energy
+    /// ledger of a sub-step ending at tau: [`moments::sub_step`] continues their recurrence).
+    #[inline]
+    fn at_keeping(&self, tau: f64) -> (f64, f64, Phi) {
+        let phi = Phi::at(self.lambda * tau);
+        let (p1, p2, p3) = (phi.p1, phi.p2, phi.p3);
         let t2 = tau * tau;
         let v = self.v0 + tau * p1 * self.g0 + t2 * p2 * self.g1;
         let x = self.x0 + self.v0 * tau + t2 * p2 * self.g0 + t2 * tau * p3 * self.g1;
-        (x, v)
+        (x, v, phi)
     }
 
     /// The energy quadrature's nodes of a sub-step of `duration` (panel-major, [`GL_NODES`]
@@ -254,6 +266,10 @@ impl<'a> Stepper<'a> {
             inv_dt_s: 1.0 / dt_s,
             friction: pump.velocity_friction(),
             leak: pump.leak(),
+            free_mass: [Direction::Up, Direction::Down].map(|d| {
+                let m = pump.mass_kg() + pump.regime_free(d).added_mass_kg + drive.extra_mass_kg;
+                (m, 1.0 / m)
+            }),
         }
     }
 
@@ -278,13 +294,15 @@ impl<'a> Stepper<'a> {
     }
 
     /// Total moving mass in a regime [kg].
-    #[inline]
+    #[inline(always)]
     fn mass(&self, regime: &Regime) -> f64 {
         self.pump.mass_kg() + regime.added_mass_kg + self.drive.extra_mass_kg
     }
 
-    /// Net force on the moving system at (F, x, v) in `regime` [N].
-    #[inline]
+    /// Net force on the moving system at (F, x, v) in `regime` [N]. `#[inline(always)]`, as
+    /// [`Self::linearise`] and [`Self::stored_energy`]: left out of line by plain `#[inline]`
+    /// in the fast path, where the call cost about 10 % of its instructions (callgrind).
+    #[inline(always)]
     fn net_force(&self, regime: &Regime, f_n: f64, x: f64, v: f64) -> f64 {
         if self.leak.is_some() {
             return self.net_force_leaking(regime, f_n, x, v).0;
@@ -462,21 +480,34 @@ impl<'a> Stepper<'a> {
             return None;
         };
         let (x0, v0) = (self.position_m, self.velocity_m_s);
-        if self.leak.is_some() || self.moving_clamps(dir, f_start_n, x0, v0) != [false, false] {
+        if self.leak.is_some() {
+            return None;
+        }
+        // The clamp law's acceleration and the linearisation take the same net force (that of
+        // [`Self::moving_clamps`] and [`Self::linearise`], evaluated once here).
+        let regime = self.pump.regime_free(dir);
+        let net = self.net_force(regime, f_start_n, x0, v0);
+        let (m, inv_m) = self.free_mass[dir_index(dir)];
+        if self.pump.effects.cavitation.is_some()
+            && self.clamps(Some((dir, v0, net / m))) != [false, false]
+        {
             return None;
         }
         let dt = self.dt_s;
-        let regime = self.pump.regime_free(dir);
-        let lin = self.linearise(regime, f_start_n, slope);
-        let (x1, v1) = lin.at(dt);
+        let lin = self.linear(
+            regime,
+            (net, inv_m),
+            -2.0 * regime.gamma_n_s2_m2 * v0.abs(),
+            slope,
+        );
+        let (x1, v1, phi) = lin.at_keeping(dt);
         let sign = dir.sign();
         if !(sign * v1 > 0.0 && sign * x1 <= self.x_stop_m) {
             return None;
         }
         if let Some(ledger) = self.energy.as_mut() {
             let laws = (self.pump, regime, self.damping_n_s_m);
-            accumulate_energy(ledger, laws, &lin, f_start_n, slope, dt);
-            let m = self.mass(regime);
+            accumulate_energy(ledger, laws, (&lin, Some(&phi)), f_start_n, slope, dt);
             self.stored_energy(m, (x0, v0), (x1, v1), 0.0);
         }
         self.position_m = x1;
@@ -585,7 +616,7 @@ impl<'a> Stepper<'a> {
     /// lambda = d(net force)/dv / M, g0 = net force / M, g1 = (dF/dt - k v) / M. A
     /// velocity-dependent friction's slope dF_f/dv is in lambda (with a regularisation
     /// velocity v_r it is F_c / v_r at rest: the stiffest term, solved exactly).
-    #[inline]
+    #[inline(always)]
     fn linearise(&self, regime: &Regime, f_n: f64, slope: f64) -> Linear {
         let (x0, v0) = (self.position_m, self.velocity_m_s);
         let inv_m = 1.0 / self.mass(regime);
@@ -596,6 +627,20 @@ impl<'a> Stepper<'a> {
             ),
             Some(_) => self.net_force_leaking(regime, f_n, x0, v0),
         };
+        self.linear(regime, (net, inv_m), pressure_slope, slope)
+    }
+
+    /// [`Self::linearise`] given the net force and the inverse mass in `regime` and the
+    /// pressure force's slope in v.
+    #[inline(always)]
+    fn linear(
+        &self,
+        regime: &Regime,
+        (net, inv_m): (f64, f64),
+        pressure_slope: f64,
+        slope: f64,
+    ) -> Linear {
+        let (x0, v0) = (self.position_m, self.velocity_m_s);
         let mut damping = self.damping_n_s_m - pressure_slope;
         if let Some(friction) = self.friction {
             damping += friction.force_and_slope(regime.direction.sign(), v0).1;
@@ -689,12 +734,22 @@ impl<'a> Stepper<'a> {
 
     /// Where a moving sub-step of at most `remaining` on `lin` (direction sign `s`) ends:
     /// (time used, position, velocity, event) at the first event (an end stop, or the
-    /// velocity through zero), else at `remaining`.
+    /// velocity through zero), else at `remaining` (then with the phi functions there, for
+    /// the ledger: `end`).
     #[inline]
-    fn substep_end(&self, lin: &Linear, s: f64, remaining: f64) -> (f64, f64, f64, Option<Event>) {
-        let (x1, v1) = lin.at(remaining);
+    fn substep_end(
+        &self,
+        lin: &Linear,
+        s: f64,
+        remaining: f64,
+        end: &mut Option<Phi>,
+    ) -> (f64, f64, f64, Option<Event>) {
+        let (x1, v1, phi) = lin.at_keeping(remaining);
         match self.first_event(lin, s, remaining, x1, v1) {
-            None => (remaining, x1, v1, None),
+            None => {
+                *end = Some(phi);
+                (remaining, x1, v1, None)
+            }
             Some((ts, Event::EndStop)) => (ts, s * self.x_stop_m, 0.0, Some(Event::EndStop)),
             Some((tz, Event::Reversal)) => {
                 let (x, _) = lin.at(tz);
@@ -707,7 +762,7 @@ impl<'a> Stepper<'a> {
     /// The ledger's stored and impact terms of a moving sub-step of mass `m` from (x0, v0)
     /// to (x1, v1) that hits a stop at `v_impact` (0 without an impact); nothing when the
     /// ledger is off.
-    #[inline]
+    #[inline(always)]
     fn stored_energy(&mut self, m: f64, (x0, v0): (f64, f64), (x1, v1): (f64, f64), v_impact: f64) {
         let (ballast, k) = (self.pump.ballast_n(), self.drive.stiffness_n_m);
         let Some(ledger) = self.energy.as_mut() else {
@@ -748,11 +803,13 @@ impl<'a> Stepper<'a> {
         };
         let m = self.mass(regime);
         let lin = self.linearise(regime, f_n, slope);
-        let (mut used, mut x_end, mut v_end, mut event) = self.substep_end(&lin, s, remaining);
+        let mut end = None;
+        let (mut used, mut x_end, mut v_end, mut event) =
+            self.substep_end(&lin, s, remaining, &mut end);
         if let Some(t) = self.void_empties(dir, &lin, used) {
             // The chamber's void is gone before the sub-step's end: stop there, still moving,
             // so the next sub-step takes the chamber law without it.
-            (used, event) = (t, None);
+            (used, event, end) = (t, None, None);
             (x_end, v_end) = lin.at(t);
         }
         let mut v_impact = 0.0;
@@ -767,7 +824,7 @@ impl<'a> Stepper<'a> {
             leaked = integrate_leak(self.energy.as_mut(), laws, &lin, f_n, slope, used);
         } else if let Some(ledger) = self.energy.as_mut() {
             let laws = (self.pump, regime, self.damping_n_s_m);
-            accumulate_energy(ledger, laws, &lin, f_n, slope, used);
+            accumulate_energy(ledger, laws, (&lin, end.as_ref()), f_n, slope, used);
         }
         self.stored_energy(m, (x0, v0), (x_end, v_end), v_impact);
         // Delivered volume and voids.
@@ -791,6 +848,15 @@ impl<'a> Stepper<'a> {
             self.velocity_m_s = 0.0;
         }
         used
+    }
+}
+
+/// Index of a direction in [`Stepper`]'s per-direction arrays ([Up, Down]).
+#[inline(always)]
+fn dir_index(dir: Direction) -> usize {
+    match dir {
+        Direction::Up => 0,
+        Direction::Down => 1,
     }
 }
 
@@ -904,11 +970,12 @@ fn integrate_leak(
 /// multiplies one of the velocity's moments (`int v`, `int t v`, `int v^2`, `int v^2 |v|`):
 /// in closed form ([`moments::sub_step`]) whenever the velocity provably keeps its sign and
 /// friction is plain Coulomb (a regime constant), else by [`quadrature_moments`] (a Stribeck
-/// or regularised law is integrated node by node there).
+/// or regularised law is integrated node by node there). `end`: the phi functions of `lin`
+/// at `duration`, when the caller evaluated them (the closed form continues their recurrence).
 fn accumulate_energy(
     ledger: &mut EnergyLedger,
     (pump, regime, damping): (&Pump, &Regime, f64),
-    lin: &Linear,
+    (lin, end): (&Linear, Option<&Phi>),
     f_n: f64,
     slope: f64,
     duration: f64,
@@ -916,7 +983,7 @@ fn accumulate_energy(
     let sign = regime.direction.sign();
     let velocity_friction = pump.velocity_friction();
     let closed = match velocity_friction {
-        None => moments::sub_step((lin.v0, lin.g0, lin.g1, lin.lambda), duration, sign),
+        None => moments::sub_step((lin.v0, lin.g0, lin.g1, lin.lambda), duration, sign, end),
         Some(_) => None,
     };
     let (m, friction_j) = match closed {

@@ -467,14 +467,31 @@ impl StepObserver for RealisationTally<'_> {
         self.impacts += r.impacts as u64;
         let (x, v, a) = (st.position_m, st.velocity_m_s, st.acceleration_m_s2);
         let rod = self.drive.rod_force_n(step.force_n, x, v, a);
-        self.peak = self.peak.max(rod.abs());
+        raise(&mut self.peak, rod.abs());
         let (p_end, p_free) = end_pressures(self.pump, st);
-        self.p_min = self.p_min.min(p_end);
+        lower(&mut self.p_min, p_end);
         if let Some(p) = p_free {
-            self.p_free_min = self.p_free_min.min(p);
+            lower(&mut self.p_free_min, p);
         }
-        self.x_lo = self.x_lo.min(x);
-        self.x_hi = self.x_hi.max(x);
+        lower(&mut self.x_lo, x);
+        raise(&mut self.x_hi, x);
+    }
+}
+
+/// `*least = least.min(x)` for a running minimum that is never NaN (it starts at +inf): a
+/// NaN `x` leaves it, as `f64::min` would, without `min`'s NaN selects on every step.
+#[inline(always)]
+fn lower(least: &mut f64, x: f64) {
+    if x < *least {
+        *least = x;
+    }
+}
+
+/// `*most = most.max(x)` for a running maximum that is never NaN (see [`lower`]).
+#[inline(always)]
+fn raise(most: &mut f64, x: f64) {
+    if x > *most {
+        *most = x;
     }
 }
 
