@@ -267,7 +267,7 @@ impl<'a> Stepper<'a> {
             friction: pump.velocity_friction(),
             leak: pump.leak(),
             free_mass: [Direction::Up, Direction::Down].map(|d| {
-                let m = pump.mass_kg() + pump.regime_free(d).added_mass_kg + drive.extra_mass_kg;
+                let m = moving_mass(pump, &drive, pump.regime_free(d));
                 (m, 1.0 / m)
             }),
         }
@@ -296,7 +296,7 @@ impl<'a> Stepper<'a> {
     /// Total moving mass in a regime [kg].
     #[inline(always)]
     fn mass(&self, regime: &Regime) -> f64 {
-        self.pump.mass_kg() + regime.added_mass_kg + self.drive.extra_mass_kg
+        moving_mass(self.pump, &self.drive, regime)
     }
 
     /// Net force on the moving system at (F, x, v) in `regime` [N]. `#[inline(always)]`, as
@@ -406,7 +406,15 @@ impl<'a> Stepper<'a> {
             return [false, false];
         }
         let free = self.pump.regime_free(dir);
-        let a = self.net_force(free, f_n, x, v) / self.mass(free);
+        self.moving_clamps_at(dir, v, self.net_force(free, f_n, x, v) / self.mass(free))
+    }
+
+    /// [`Self::moving_clamps`] given the free regime's acceleration `a` at velocity `v`.
+    #[inline(always)]
+    fn moving_clamps_at(&self, dir: Direction, v: f64, a: f64) -> [bool; 2] {
+        if self.pump.effects.cavitation.is_none() {
+            return [false, false];
+        }
         self.clamps(Some((dir, v, a)))
     }
 
@@ -488,9 +496,7 @@ impl<'a> Stepper<'a> {
         let regime = self.pump.regime_free(dir);
         let net = self.net_force(regime, f_start_n, x0, v0);
         let (m, inv_m) = self.free_mass[dir_index(dir)];
-        if self.pump.effects.cavitation.is_some()
-            && self.clamps(Some((dir, v0, net / m))) != [false, false]
-        {
+        if self.moving_clamps_at(dir, v0, net / m) != [false, false] {
             return None;
         }
         let dt = self.dt_s;
@@ -849,6 +855,13 @@ impl<'a> Stepper<'a> {
         }
         used
     }
+}
+
+/// Total moving mass of `pump` on `drive` in `regime` [kg]: the piston and rod, the
+/// regime's added fluid mass and the drive's (float) mass.
+#[inline(always)]
+fn moving_mass(pump: &Pump, drive: &DriveTerms, regime: &Regime) -> f64 {
+    pump.mass_kg() + regime.added_mass_kg + drive.extra_mass_kg
 }
 
 /// Index of a direction in [`Stepper`]'s per-direction arrays ([Up, Down]).

@@ -97,15 +97,9 @@ impl CheckRun {
     /// (its nodes' `pilot` streams): sd_r(q_table,r - q_exact,r) / sqrt(realisations) /
     /// max(q_exact, `flow_floor_m3_s`), p50, p95 and the largest.
     pub(super) fn flow_error_noise(&self, table: &RecordTable, pilot: &Pilot) -> ErrorQuantiles {
-        ErrorQuantiles::of(&self.flow_error_se(table, pilot))
-    }
-
-    /// Every checked record's standard error of its relative flow error (check order):
-    /// [`CheckRun::flow_error_noise`]'s values.
-    pub(super) fn flow_error_se(&self, table: &RecordTable, pilot: &Pilot) -> Vec<f64> {
         let n = f64::from(self.realisations.max(1)).sqrt();
         let floor = table.settings.flow_floor_m3_s;
-        table
+        let se: Vec<f64> = table
             .check
             .iter()
             .enumerate()
@@ -124,7 +118,8 @@ impl CheckRun {
                     .collect();
                 sample_sd(&d) / n / self.exact[j].means().mean_flow_m3_s.max(floor)
             })
-            .collect()
+            .collect();
+        ErrorQuantiles::of(&se)
     }
 }
 
