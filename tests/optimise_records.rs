@@ -651,7 +651,9 @@ fn table_optimum_on_a_small_record_verifies_exactly() {
     let alone = problem.assess_on(&RecordsIndependent(&problem.model), &r.optimum.x);
     let a = alone.evaluation.uncertainty[0].unwrap();
     let (se, se_alone) = (u.standard_error.unwrap(), a.standard_error.unwrap());
-    assert!(se > 1.2 * se_alone, "{se} vs {se_alone} ({u:?} {a:?})");
+    // (1.35 x with the pilot's allocation alone; 1.19 x since the nodes are topped up
+    // while the year figures' error from all their streams is above its target.)
+    assert!(se > 1.1 * se_alone, "{se} vs {se_alone} ({u:?} {a:?})");
     assert!(u.statistic < a.statistic, "{u:?} {a:?}");
     eprintln!(
         "table optimum x {:?}: {u:?}; records independent: {a:?}",

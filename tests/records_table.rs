@@ -281,8 +281,18 @@ fn on_measured_spectra_the_check_reports_its_noise_and_the_table_holds() {
     );
     let pilot = st.table.min_realisations;
     let last = c.rounds.last().unwrap().flow_error_p95;
-    if last > c.flow_error_p95_target && c.realisations_per_node > pilot {
-        assert_eq!(c.check_realisations, c.realisations_per_node, "{c:#?}");
+    if c.check_realisations > pilot {
+        // Judged on K streams: only after the pilot check failed, every corner of a checked
+        // record realised on them, and K enough for the noise's p95 to fall to half the
+        // target (unless K is at the cap).
+        assert!(last > c.flow_error_p95_target, "{c:#?}");
+        assert!(c.check_realisations <= c.node_realisations.max, "{c:#?}");
+        let goal = 0.5 * c.flow_error_p95_target;
+        assert!(
+            c.flow_error_noise.p95 <= 1.05 * goal
+                || c.check_realisations == st.table.max_realisations,
+            "{c:#?}"
+        );
     } else {
         assert_eq!(c.check_realisations, pilot, "{c:#?}");
     }

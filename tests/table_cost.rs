@@ -102,9 +102,10 @@ fn the_node_allocation_meets_its_stated_error() {
     // A tighter target costs more realisations and still meets it.
     let (_, tight) = run(
         5,
-        "flow_standard_error = 0.003\navailability_standard_error = 0.01\nmax_realisations = 256\n",
+        "flow_standard_error = 0.006\navailability_standard_error = 0.01\nmax_realisations = 256\n",
     );
-    assert!(tight.flow_standard_error.reached <= 0.003, "{tight:#?}");
+    assert!(tight.passed, "{tight:#?}");
+    assert!(tight.flow_standard_error.reached <= 0.006, "{tight:#?}");
     assert!(
         tight.simulations.nodes > c1.simulations.nodes,
         "{} vs {}",

@@ -97,6 +97,10 @@ pub struct TableSection {
     /// Target Monte Carlo standard error of the study's availability from the table's node
     /// noise, a share (default 0.0025).
     pub availability_standard_error: Option<f64>,
+    /// The year figures' standard-error targets are at least this share of exact mode's
+    /// own Monte Carlo error on them (default 0.5; 0: the stated targets alone; `docs/study.md`,
+    /// "Cost of table mode").
+    pub exact_error_share: Option<f64>,
     /// The pilot streams the check starts on (default 2, 2 to `min_realisations`); it adds
     /// streams up to `min_realisations` until its noise is resolved (`docs/study.md`,
     /// "Table mode"; the streams it used are `table_check.check_realisations`).
@@ -122,6 +126,7 @@ pub struct TableSettings {
     pub initial_knots: [u32; 3],
     pub shape: ShapeAxis,
     pub availability_standard_error: f64,
+    pub exact_error_share: f64,
     pub check_min_realisations: u32,
     pub node_band: NodeBand,
     pub shape_correction: ShapeCorrectionMode,
@@ -170,7 +175,8 @@ impl TableSettings {
             min_r,
             MAX_NODE_REALISATIONS,
         )?;
-        let (availability_standard_error, check_min_realisations) = cost_keys(c, t, min_r)?;
+        let (availability_standard_error, exact_error_share, check_min_realisations) =
+            cost_keys(c, t, min_r)?;
         let knots = t.initial_knots.unwrap_or([6, 6, 3]);
         for (i, (k, lo)) in knots.iter().zip([2, 2, 1]).enumerate() {
             count(
@@ -224,6 +230,7 @@ impl TableSettings {
             initial_knots: knots,
             shape: t.shape.unwrap_or_default(),
             availability_standard_error,
+            exact_error_share,
             check_min_realisations,
             node_band: t.node_band.unwrap_or_default(),
             shape_correction: t.shape_correction.unwrap_or_default(),
@@ -231,13 +238,19 @@ impl TableSettings {
     }
 }
 
-/// `table.availability_standard_error` (default 0.0025) and `table.check_min_realisations`
-/// (default 2, 2 to `min_r`: the check's noise needs two streams), checked.
-fn cost_keys(c: &Checker, t: &TableSection, min_r: u32) -> Result<(f64, u32)> {
+/// `table.availability_standard_error` (default 0.0025), `table.exact_error_share` (default
+/// 0.5, 0 to 1) and `table.check_min_realisations` (default 2, 2 to `min_r`: the check's noise
+/// needs two streams), checked.
+fn cost_keys(c: &Checker, t: &TableSection, min_r: u32) -> Result<(f64, f64, u32)> {
     let se = c.range(
         "table.availability_standard_error",
         t.availability_standard_error.unwrap_or(0.0025),
         SHARE,
+    )?;
+    let share = c.range(
+        "table.exact_error_share",
+        t.exact_error_share.unwrap_or(0.5),
+        Range::closed(0.0, 1.0),
     )?;
     let streams = count(
         c,
@@ -246,5 +259,5 @@ fn cost_keys(c: &Checker, t: &TableSection, min_r: u32) -> Result<(f64, u32)> {
         2,
         min_r,
     )?;
-    Ok((se, streams))
+    Ok((se, share, streams))
 }

@@ -3,7 +3,7 @@
 //! reports for them (`table_check`, `docs/study.md`).
 
 use crate::study::continuity::{availability, tank, VolumeNeeded};
-use crate::study::records::RecordRow;
+use crate::study::records::{RecordMeans, RecordRow};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -129,6 +129,18 @@ pub(crate) fn compare(
             exact: tank(&fe, &w, demand, volume).0.volume_needed_m3,
         },
     )
+}
+
+/// The checked records as the check compares them, in check order: the table interpolated
+/// from the corners (before the shape correction) and the exact figures, both on the same
+/// streams: the pilot's check streams (`streams` `None`), or per record the first
+/// `streams[j]` of the table's, all its corners have (a node's realisations beyond them
+/// would pair with no exact stream and only add the node's own noise, which the year
+/// figures' standard errors account for).
+pub(crate) struct Pairs {
+    pub table: Vec<RecordMeans>,
+    pub exact: Vec<RecordMeans>,
+    pub streams: Option<Vec<u32>>,
 }
 
 #[cfg(test)]

@@ -19,14 +19,15 @@
 //!   Monte Carlo noise is resolved, [`noise`]); the grid is refined (the cells of the badly
 //!   interpolated check records split along the axis their flow varies most on) until the
 //!   p95 of the relative flow error is at most `flow_error_p95`, or a limit is reached and
-//!   the result is flagged. A check that does not pass on the pilot streams is judged on all
-//!   the table's streams.
+//!   the result is flagged. A check that does not pass on the pilot streams is judged on as
+//!   many streams as its noise needs, every checked record's corners topped up to them.
 //!
 //! The optimiser's API: [`RecordTable::build`] (grid and streams for the study's design),
 //! then [`RecordTable::evaluate`] for another pump and drive on the same fixed grid and
 //! streams, [`RecordTable::node_values`] and [`RecordTable::interpolate`] for the pieces,
 //! and [`RecordTable::check`] for the certifying check of any design.
 
+mod allocation;
 pub(crate) mod check;
 pub(crate) mod family;
 pub(crate) mod grid;
@@ -84,10 +85,13 @@ struct Node {
 
 /// What one design gave at every node, in node order: the pilot's sums and the sums over
 /// all of a node's realisations.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct NodeValues {
     pilot: Pilot,
     sums: Vec<FigureSums>,
+    /// Every stream of each node, `[node][stream]` (streams 0..N_n): the year figures'
+    /// standard errors from all of them ([`precision::variance_nested`]).
+    runs: Vec<Vec<FigureSums>>,
 }
 
 /// The nodes' sums over the pilot streams, in node order.
@@ -175,8 +179,9 @@ pub struct TableCheck {
     /// Why not, one line each (empty when passed).
     pub flags: Vec<String>,
     /// Streams each checked record is compared on: the pilot's first streams the check
-    /// took (from `check_min_realisations` until its noise was resolved), or the most
-    /// realisations of any node when the check on the pilot streams did not pass.
+    /// took (from `check_min_realisations` until its noise was resolved), or, when the
+    /// check on the pilot streams did not pass, the K streams its noise needs (every
+    /// checked record's corners realised on them).
     pub check_realisations: u32,
     /// The standard error of the checked records' relative flow errors (their paired
     /// differences stream by stream on the pilot streams, over sqrt(`check_realisations`)):
@@ -189,6 +194,9 @@ pub struct TableCheck {
     pub refinements: u32,
     /// The most realisations any node got.
     pub realisations_per_node: u32,
+    /// Top-ups after the pilot's allocation, while a year figure's standard error from all
+    /// the nodes' streams was above its target (`docs/study.md`, "Cost of table mode").
+    pub top_ups: u32,
     pub node_realisations: NodeRealisations,
     /// The year's mean flow (relative).
     pub flow_standard_error: StandardError,
@@ -228,8 +236,8 @@ pub struct RecordTable {
     /// The pilot streams the check's paired differences use (from `check_min_realisations`
     /// up to `min_realisations`, until the check's noise is resolved: [`noise`]).
     check_streams: u32,
-    /// Streams each checked record is compared on: `check_streams`, or the most
-    /// realisations of any node when the check on the pilot streams did not pass
+    /// Streams each checked record is compared on: `check_streams`, or the K streams the
+    /// judged check's noise needs when the check on the pilot streams did not pass
     /// ([`RecordTable::judged_check`]); [`RecordTable::check`] uses it for every design.
     check_realisations: u32,
     /// The checked records (indices in time order).
@@ -237,6 +245,11 @@ pub struct RecordTable {
     refinements: u32,
     rounds: Vec<RoundFigures>,
     flags: Vec<String>,
+    /// Top-ups after the pilot's allocation ([`allocation`]).
+    top_ups: u32,
+    /// The year figures' standard-error targets: the stated ones, or `exact_error_share` of
+    /// exact mode's own error when larger ([`allocation`]), set once from the pilot.
+    year_targets: FigureErrors,
     /// The nodes' frequency grid: the records' band ([`family::node_grid`]).
     node_grid: Vec<f64>,
     /// The shape correction fitted on the check ([`shape`]).
@@ -408,11 +421,10 @@ impl RecordTable {
             let from = pilot.all.len();
             pilot.extend(t.simulate_pilot(study, pump, drive, from)?);
         }
-        t.realisations = t.allocate(study, &pilot);
-        t.check_size(study)?;
-        let values = t.top_up(study, pump, drive, pilot)?;
-        let exact = t.judged_check(study, &values, exact)?;
-        t.fit_shape(study, t.check_sums(&values), &exact.means())?;
+        t.year_targets = t.year_targets_of(study, &pilot.all);
+        let mut values = t.realise(study, pilot)?;
+        let exact = t.judged_check(study, &mut values, exact)?;
+        t.fit_shape(study, &t.pairs(&values, &exact))?;
         let rows = t.rows_with(study, pump, drive, &values)?;
         let check = t.report(study, &values, &exact);
         Ok((t, TableRun { rows, check }))
@@ -458,6 +470,11 @@ impl RecordTable {
             refinements: 0,
             rounds: Vec::new(),
             flags: Vec::new(),
+            top_ups: 0,
+            year_targets: FigureErrors {
+                mean_flow: study.table.flow_standard_error,
+                availability: study.table.availability_standard_error,
+            },
         })
     }
 
@@ -511,25 +528,6 @@ impl RecordTable {
             self.nodes.push(n);
         }
         Ok(())
-    }
-
-    /// The node values from the nodes' `pilot` sums: each node's realisations after the
-    /// pilot's added, up to its allocation.
-    fn top_up(
-        &self,
-        study: &Study,
-        pump: &Pump,
-        drive: &Drive,
-        pilot: Pilot,
-    ) -> Result<NodeValues> {
-        let n0 = self.settings.min_realisations;
-        let reals: Vec<_> = self.realisations.iter().map(|&n| n0..n.max(n0)).collect();
-        let more = self.simulate_nodes(study, pump, drive, 0, &reals)?;
-        let mut sums = pilot.all.clone();
-        for (a, b) in sums.iter_mut().zip(&more) {
-            a.merge(&total(b));
-        }
-        Ok(NodeValues { pilot, sums })
     }
 
     /// The pilot of the nodes from index `from` on: each of the `min_realisations` streams
@@ -646,34 +644,11 @@ impl RecordTable {
     /// The year figures' targets of `study`.
     fn targets(&self, study: &Study) -> precision::Targets {
         precision::Targets {
-            mean_flow: self.settings.flow_standard_error,
-            availability: self.settings.availability_standard_error,
+            mean_flow: self.year_targets.mean_flow,
+            availability: self.year_targets.availability,
             q_min: study.settings.required_min_flow_m3_s,
             flow_floor: self.settings.flow_floor_m3_s,
         }
-    }
-
-    /// Realisations per node for the year figures' targets, from the `pilot`'s spread and
-    /// the nodes' influence, within [`min_realisations`, `max_realisations`].
-    fn allocate(&self, study: &Study, pilot: &Pilot) -> Vec<u32> {
-        let ts = &self.settings;
-        let t = self.targets(study);
-        let inf = precision::influence(&self.served(), self.total_weight_s(), &pilot.all, &t);
-        let dev = precision::deviations(&pilot.streams, &pilot.all);
-        let range = (ts.min_realisations, ts.max_realisations);
-        precision::allocate(&inf, &dev, &pilot.all, &t, range)
-    }
-
-    /// The year figures' standard errors of the node `values` at their realisations (the
-    /// covariance from the pilot), and exact mode's own error on them.
-    fn figure_errors(&self, study: &Study, values: &NodeValues) -> (FigureErrors, FigureErrors) {
-        let (served, w, sums) = (self.served(), self.total_weight_s(), &values.sums);
-        let t = self.targets(study);
-        let inf = precision::influence(&served, w, sums, &t);
-        let dev = precision::deviations(&values.pilot.streams, &values.pilot.all);
-        let n: Vec<f64> = sums.iter().map(|s| f64::from(s.n)).collect();
-        let exact = precision::exact_mode_error(&served, w, sums, &t, study.settings.realisations);
-        (precision::errors(&inf, &dev, &n), exact)
     }
 
     /// Simulations of the nodes at their realisations.
@@ -768,10 +743,33 @@ impl RecordTable {
     /// taken from and the correction is fitted to (`shape.rs` corrects it for a record's row,
     /// `shape::Correction::corrected`, and for the certified check, `held_out_sums`).
     fn interpolate_sums(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
+        self.interpolate_with(i, |n| sums[n].means())
+    }
+
+    /// Record `i`'s corners (node index, interpolation weight; empty for a record the
+    /// table does not hold).
+    fn record_corners(&self, i: usize) -> Vec<(usize, f64)> {
+        let Some(x) = self.records.get(i).and_then(|r| r.x) else {
+            return Vec::new();
+        };
+        let st = self.grid.stencil(&x);
+        st.corners
+            .iter()
+            .map(|(p, w)| (self.index[&key_of(p)], *w))
+            .collect()
+    }
+
+    /// The multilinear interpolation of record `i`'s figures from its corners' figures
+    /// `node(n)` (`None` for a record the table does not hold).
+    fn interpolate_with(
+        &self,
+        i: usize,
+        node: impl Fn(usize) -> RecordMeans,
+    ) -> Option<RecordMeans> {
         let x = self.records.get(i)?.x?;
         let mut m = RecordMeans::default();
         for (p, w) in self.grid.stencil(&x).corners {
-            let v = sums[self.index[&key_of(&p)]].means();
+            let v = node(self.index[&key_of(&p)]);
             m.mean_flow_m3_s += w * v.mean_flow_m3_s;
             m.mean_power_w += w * v.mean_power_w;
             m.peak_rod_force_n += w * v.peak_rod_force_n;
@@ -960,20 +958,20 @@ impl RecordTable {
                 .map(|(i, m)| self.records[i].head.row(&m, q_min))
                 .collect()
         };
-        let means = exact.means();
-        let pairs = self.check.iter().zip(&means);
-        let sums = self.check_sums(values);
+        let pairs = self.pairs(values, exact);
         let table_rows = rows_of(
-            &mut pairs
-                .clone()
-                .map(|(&i, e)| (i, self.held_out_sums(sums, i).unwrap_or(*e))),
+            &mut self
+                .check
+                .iter()
+                .zip(&pairs.table)
+                .map(|(&i, t)| (i, self.shape.held_out(i, *t))),
         );
-        let exact_rows = rows_of(&mut pairs.map(|(&i, e)| (i, *e)));
+        let exact_rows = rows_of(&mut self.check.iter().zip(&pairs.exact).map(|(&i, e)| (i, *e)));
         let tank = (study.tank.demand_m3_s, study.tank.volume_m3);
         let (flow_error, availability, tank_volume_m3) =
             check::compare(&table_rows, &exact_rows, ts.flow_floor_m3_s, q_min, tank);
         let (se, exact_mode_standard_error) = self.figure_errors(study, values);
-        let noise = exact.flow_error_noise(self, &values.pilot);
+        let noise = exact.flow_error_noise(self, &values.pilot, pairs.streams.as_deref());
         let flags = self.flags_of(
             (flow_error.p95, &noise, exact.realisations),
             &se,
@@ -1004,13 +1002,14 @@ impl RecordTable {
             knots: std::array::from_fn(|d| self.grid.axes[d].knots.len()),
             refinements: self.refinements,
             realisations_per_node: max,
+            top_ups: self.top_ups,
             node_realisations,
             flow_standard_error: StandardError {
-                target: ts.flow_standard_error,
+                target: self.year_targets.mean_flow,
                 reached: se.mean_flow,
             },
             availability_standard_error: StandardError {
-                target: ts.availability_standard_error,
+                target: self.year_targets.availability,
                 reached: se.availability,
             },
             exact_mode_standard_error,
@@ -1018,7 +1017,7 @@ impl RecordTable {
             records_simulated_exactly: outside,
             simulations: self.simulations(study),
             rounds: self.rounds.clone(),
-            shape_correction: self.shape_report(study, sums, &means),
+            shape_correction: self.shape_report(study, &pairs),
         }
     }
 
@@ -1042,17 +1041,35 @@ impl RecordTable {
                 ts.flow_error_p95
             ));
         }
-        let at_cap = format!("table.max_realisations = {}", ts.max_realisations);
-        if se.mean_flow > ts.flow_standard_error {
+        let most = self.realisations.iter().copied().max().unwrap_or(0);
+        let at_cap = if most >= ts.max_realisations {
+            format!("nodes at table.max_realisations = {}", ts.max_realisations)
+        } else {
+            format!(
+                "estimated from all the nodes' streams after {} of at most {} top-ups",
+                self.top_ups,
+                allocation::MAX_TOP_UPS
+            )
+        };
+        let share = ts.exact_error_share;
+        let why = |stated: f64, target: f64| {
+            if target > stated {
+                format!("table.exact_error_share = {share} of exact mode's own error; ")
+            } else {
+                String::new()
+            }
+        };
+        let y = &self.year_targets;
+        if se.mean_flow > y.mean_flow {
             flags.push(format!(
-                "standard error of the year's mean flow up to {:.5}, above the target table.flow_standard_error = {} ({at_cap})",
-                se.mean_flow, ts.flow_standard_error
+                "standard error of the year's mean flow up to {:.5}, above its target {:.5} ({}table.flow_standard_error = {}; {at_cap})",
+                se.mean_flow, y.mean_flow, why(ts.flow_standard_error, y.mean_flow), ts.flow_standard_error
             ));
         }
-        if has_availability && se.availability > ts.availability_standard_error {
+        if has_availability && se.availability > y.availability {
             flags.push(format!(
-                "standard error of the availability up to {:.5}, above the target table.availability_standard_error = {} ({at_cap})",
-                se.availability, ts.availability_standard_error
+                "standard error of the availability up to {:.5}, above its target {:.5} ({}table.availability_standard_error = {}; {at_cap})",
+                se.availability, y.availability, why(ts.availability_standard_error, y.availability), ts.availability_standard_error
             ));
         }
         flags
@@ -1087,17 +1104,8 @@ impl RecordTable {
     /// Every record's corners on the grid (node index, interpolation weight), in record
     /// order; empty for a record the table does not hold.
     pub fn record_stencils(&self) -> Vec<Vec<(usize, f64)>> {
-        self.records
-            .iter()
-            .map(|r| {
-                r.x.map_or_else(Vec::new, |x| {
-                    let st = self.grid.stencil(&x);
-                    st.corners
-                        .iter()
-                        .map(|(p, w)| (self.index[&key_of(p)], *w))
-                        .collect()
-                })
-            })
+        (0..self.records.len())
+            .map(|i| self.record_corners(i))
             .collect()
     }
 

@@ -18,14 +18,16 @@
 //! `check_min_realisations` of the pilot's streams and adds one at a time, up to
 //! `min_realisations`, until the p95 of that noise is at most [`CHECK_NOISE_SHARE`] of
 //! `flow_error_p95` (on parametric records two streams do). And when the check on those
-//! streams does not pass, it is judged on all the table's streams: the check records
-//! simulated exactly on the streams of the most realised node (the pilot's streams reused,
-//! only the rest run), the table interpolated from the nodes' full means, so that the noise
-//! falls by sqrt(streams / pilot streams) before the result is judged
+//! streams does not pass, it is judged on K streams, as many as its noise needs (the p95 over
+//! the records of (sd(d) / (CHECK_NOISE_SHARE `flow_error_p95` q))^2): every corner of a
+//! checked record topped up to K streams, the checked records run on them (the pilot's
+//! streams reused), and each record compared with its corners' sums over the same K streams
+//! ([`Pairs`]), so that the comparison stays paired and the noise falls by
+//! sqrt(K / pilot streams) before the result is judged
 //! (`check_realisations`). `simulations.check` counts the check records' exact runs:
 //! records checked x `check_realisations`, each stream run once.
 
-use super::check::ErrorQuantiles;
+use super::check::{ErrorQuantiles, Pairs};
 use super::{total, NodeValues, Pilot, RecordTable};
 use crate::drive::Drive;
 use crate::error::Result;
@@ -37,11 +39,12 @@ use crate::study::records::{FigureSums, RecordMeans};
 /// `flow_error_p95`: below it the check's error is mostly the table's own.
 pub(crate) const CHECK_NOISE_SHARE: f64 = 0.5;
 
-/// The exact side of a check: the checked records on streams `0..realisations`, the first
-/// of them (the pilot streams the paired differences use) kept stream by stream.
+/// The exact side of a check: the checked records on streams `0..realisations`, kept
+/// stream by stream (the paired differences and the comparison on the streams a record's
+/// corners share, [`Pairs`]).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct CheckRun {
-    /// `[stream][check record]` on the paired streams.
+    /// `[stream][check record]`.
     streams: Vec<Vec<FigureSums>>,
     /// Per check record, the sums over every stream judged.
     exact: Vec<FigureSums>,
@@ -59,10 +62,10 @@ fn sample_sd(d: &[f64]) -> f64 {
 }
 
 impl CheckRun {
-    /// Of the checked records' runs `runs` (`[record][stream]`, streams from 0), the first
-    /// `paired` streams kept one by one.
-    fn of(runs: &[Vec<FigureSums>], paired: u32) -> CheckRun {
-        let streams = (0..paired as usize)
+    /// The checked records' runs `runs` (`[record][stream]`, streams from 0).
+    fn of(runs: &[Vec<FigureSums>]) -> CheckRun {
+        let k = runs.first().map_or(0, Vec::len);
+        let streams = (0..k)
             .map(|r| runs.iter().map(|rec| rec[r]).collect())
             .collect();
         CheckRun {
@@ -72,14 +75,11 @@ impl CheckRun {
         }
     }
 
-    /// The run with the checked records' next streams `more` (`[record][stream]`) added:
-    /// paired too when `paired`.
-    fn extended(mut self, more: &[Vec<FigureSums>], paired: bool) -> CheckRun {
+    /// The run with the checked records' next streams `more` (`[record][stream]`) added.
+    fn extended(mut self, more: &[Vec<FigureSums>]) -> CheckRun {
         let k = more.first().map_or(0, Vec::len);
-        if paired {
-            for r in 0..k {
-                self.streams.push(more.iter().map(|rec| rec[r]).collect());
-            }
+        for r in 0..k {
+            self.streams.push(more.iter().map(|rec| rec[r]).collect());
         }
         for (e, m) in self.exact.iter_mut().zip(more) {
             e.merge(&total(m));
@@ -93,13 +93,38 @@ impl CheckRun {
         self.exact.iter().map(FigureSums::means).collect()
     }
 
+    /// The exact figures of checked record `j` on its first `m` streams.
+    fn first_streams(&self, j: usize, m: u32) -> RecordMeans {
+        let mut s = FigureSums::default();
+        for st in &self.streams[..m as usize] {
+            s.merge(&st[j]);
+        }
+        s.means()
+    }
+
     /// The standard error of every checked record's relative flow error against `table`
-    /// (its nodes' `pilot` streams): sd_r(q_table,r - q_exact,r) / sqrt(realisations) /
-    /// max(q_exact, `flow_floor_m3_s`), p50, p95 and the largest.
-    pub(super) fn flow_error_noise(&self, table: &RecordTable, pilot: &Pilot) -> ErrorQuantiles {
-        let n = f64::from(self.realisations.max(1)).sqrt();
+    /// (its nodes' `pilot` streams): [`CheckRun::paired_sd`] / sqrt(n_j), n_j the streams
+    /// record j is compared on (`streams`, else all of this run's), p50, p95 and the
+    /// largest.
+    pub(super) fn flow_error_noise(
+        &self,
+        table: &RecordTable,
+        pilot: &Pilot,
+        streams: Option<&[u32]>,
+    ) -> ErrorQuantiles {
+        let n = |j: usize| f64::from(streams.map_or(self.realisations, |s| s[j]).max(1)).sqrt();
+        let sd = self.paired_sd(table, pilot);
+        let se: Vec<f64> = sd.iter().enumerate().map(|(j, s)| s / n(j)).collect();
+        ErrorQuantiles::of(&se)
+    }
+
+    /// Per checked record, the sample sd of its paired differences
+    /// d_r = q_table,r - q_exact,r over the `pilot` streams this run holds (the table's
+    /// value of stream r interpolated from the corners' stream r), relative to
+    /// max(q_exact, `flow_floor_m3_s`).
+    fn paired_sd(&self, table: &RecordTable, pilot: &Pilot) -> Vec<f64> {
         let floor = table.settings.flow_floor_m3_s;
-        let se: Vec<f64> = table
+        table
             .check
             .iter()
             .enumerate()
@@ -116,10 +141,9 @@ impl CheckRun {
                             - e
                     })
                     .collect();
-                sample_sd(&d) / n / self.exact[j].means().mean_flow_m3_s.max(floor)
+                sample_sd(&d) / self.exact[j].means().mean_flow_m3_s.max(floor)
             })
-            .collect();
-        ErrorQuantiles::of(&se)
+            .collect()
     }
 }
 
@@ -134,7 +158,7 @@ impl RecordTable {
         reals: u32,
     ) -> Result<CheckRun> {
         let runs = self.exact(study, pump, drive, &self.check, 0..reals)?;
-        Ok(CheckRun::of(&runs, self.check_streams.min(reals)))
+        Ok(CheckRun::of(&runs))
     }
 
     /// The first check of a build: streams added one at a time, from
@@ -147,11 +171,11 @@ impl RecordTable {
         let ts = &self.settings;
         let target = CHECK_NOISE_SHARE * ts.flow_error_p95;
         while self.check_streams < ts.min_realisations
-            && run.flow_error_noise(self, pilot).p95 > target
+            && run.flow_error_noise(self, pilot, None).p95 > target
         {
             let r = self.check_streams;
             let more = self.exact(study, pump, drive, &self.check, r..r + 1)?;
-            run = run.extended(&more, true);
+            run = run.extended(&more);
             self.check_streams += 1;
         }
         self.check_realisations = self.check_streams;
@@ -160,33 +184,98 @@ impl RecordTable {
     }
 
     /// The check that is judged, from the build's check `run` on the pilot streams: that
-    /// one when it passes (or no node has more streams), else extended to the streams of
-    /// the most realised node (noted in `check_realisations`, which
-    /// [`RecordTable::check`] then uses for every design).
+    /// one when it passes, else on K streams, enough for the p95 of its noise to fall to
+    /// [`CHECK_NOISE_SHARE`] of `flow_error_p95` ([`RecordTable::check_streams_needed`]):
+    /// every corner of a checked record topped up to K streams (`values`), the checked
+    /// records run on them, K noted in `check_realisations` (which [`RecordTable::check`]
+    /// then uses for every design).
     pub(crate) fn judged_check(
         &mut self,
         study: &Study,
-        values: &NodeValues,
+        values: &mut NodeValues,
         run: CheckRun,
     ) -> Result<CheckRun> {
         let p95 = ErrorQuantiles::of(&self.check_errors(&values.pilot.check, &run.means())).p95;
-        let most = self.realisations.iter().copied().max().unwrap_or(0);
-        if p95 <= self.settings.flow_error_p95 || most <= run.realisations {
+        if p95 <= self.settings.flow_error_p95 {
             return Ok(run);
         }
+        let k = self.check_streams_needed(&run, &values.pilot);
+        if k <= run.realisations {
+            return Ok(run);
+        }
+        *values = self.top_up_corners(study, std::mem::take(values), k)?;
         let (pump, drive) = (&study.pump, &study.drive);
-        let more = self.exact(study, pump, drive, &self.check, run.realisations..most)?;
-        self.check_realisations = most;
-        Ok(run.extended(&more, false))
+        let more = self.exact(study, pump, drive, &self.check, run.realisations..k)?;
+        self.check_realisations = k;
+        Ok(run.extended(&more))
     }
 
-    /// The node sums the check compares on: the pilot's check streams, or all the table's
-    /// when the check runs on all its streams.
-    pub(crate) fn check_sums<'a>(&self, values: &'a NodeValues) -> &'a [FigureSums] {
-        if self.check_realisations > self.check_streams {
-            &values.sums
-        } else {
-            &values.pilot.check
+    /// The streams the judged check needs: per checked record, K_j = (sd_j(d) /
+    /// ([`CHECK_NOISE_SHARE`] `flow_error_p95` max(q_exact, floor)))^2 from the paired
+    /// differences d of the `pilot` streams `run` holds, and their p95, within
+    /// [`min_realisations`, `max_realisations`].
+    fn check_streams_needed(&self, run: &CheckRun, pilot: &Pilot) -> u32 {
+        let ts = &self.settings;
+        let goal = CHECK_NOISE_SHARE * ts.flow_error_p95;
+        let sd = run.paired_sd(self, pilot);
+        let mut k: Vec<f64> = sd.iter().map(|s| (s / goal).powi(2).ceil()).collect();
+        k.sort_by(f64::total_cmp);
+        let k95 = super::check::quantile(&k, 0.95).ceil();
+        let (lo, hi) = (
+            f64::from(ts.min_realisations),
+            f64::from(ts.max_realisations),
+        );
+        k95.clamp(lo, hi) as u32
+    }
+
+    /// Per checked record, the streams all its cell's corners have.
+    fn shared_streams(&self, values: &NodeValues) -> Vec<u32> {
+        self.check
+            .iter()
+            .map(|&i| {
+                let corners = self.record_corners(i);
+                let n = corners.iter().map(|&(c, _)| values.runs[c].len()).min();
+                n.unwrap_or(0) as u32
+            })
+            .collect()
+    }
+
+    /// The checked records as the check compares them ([`Pairs`]): on the pilot's check
+    /// streams, or, when the check runs on more, each record on the streams its corners
+    /// share (at most the `run`'s).
+    pub(crate) fn pairs(&self, values: &NodeValues, run: &CheckRun) -> Pairs {
+        let exact = run.means();
+        if self.check_realisations <= self.check_streams {
+            let sums = &values.pilot.check;
+            let table = self.check.iter().zip(&exact);
+            return Pairs {
+                table: table
+                    .map(|(&i, e)| self.interpolate_sums(sums, i).unwrap_or(*e))
+                    .collect(),
+                exact,
+                streams: None,
+            };
+        }
+        let streams: Vec<u32> = self
+            .shared_streams(values)
+            .into_iter()
+            .map(|m| m.min(run.realisations))
+            .collect();
+        let table = self
+            .check
+            .iter()
+            .zip(&streams)
+            .zip(&exact)
+            .map(|((&i, &m), e)| {
+                let prefix = |c: usize| total(&values.runs[c][..m as usize]).means();
+                self.interpolate_with(i, prefix).unwrap_or(*e)
+            });
+        Pairs {
+            table: table.collect(),
+            exact: (0..streams.len())
+                .map(|j| run.first_streams(j, streams[j]))
+                .collect(),
+            streams: Some(streams),
         }
     }
 }
@@ -234,13 +323,13 @@ mod tests {
         let runs: Vec<Vec<FigureSums>> = (0..2)
             .map(|k| (0..3).map(|r| one(f64::from(10 * k + r))).collect())
             .collect();
-        let run = CheckRun::of(&runs, 2);
+        let run = CheckRun::of(&runs);
         assert_eq!(run.realisations, 3);
-        assert_eq!(run.streams.len(), 2);
+        assert_eq!(run.streams.len(), 3);
         assert_eq!(run.streams[1][1].flow, 11.0);
         let more: Vec<Vec<FigureSums>> = (0..2).map(|k| vec![one(f64::from(100 * k))]).collect();
-        let run = run.extended(&more, false);
-        assert_eq!((run.realisations, run.streams.len()), (4, 2));
+        let run = run.extended(&more);
+        assert_eq!((run.realisations, run.streams.len()), (4, 4));
         assert_eq!(run.exact[1].n, 4);
         assert_eq!(run.exact[1].flow, 10.0 + 11.0 + 12.0 + 100.0);
         assert!((run.means()[0].mean_flow_m3_s - 3.0 / 4.0).abs() < 1e-15);

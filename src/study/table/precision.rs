@@ -162,6 +162,54 @@ pub(crate) fn variance(u: &[f64], dev: &[Vec<f64>], n: &[f64]) -> f64 {
     (total / (dev.len() - 1) as f64).max(0.0)
 }
 
+/// The deviations of every stream of each node from its mean over them, `[node][stream]`
+/// (node n's streams 0..N_n: `runs[n]`).
+pub(crate) fn deviations_nested(runs: &[Vec<FigureSums>]) -> Vec<Vec<f64>> {
+    runs.iter()
+        .map(|r| {
+            let q: Vec<f64> = r.iter().map(|s| s.means().mean_flow_m3_s).collect();
+            let m = q.iter().sum::<f64>() / q.len().max(1) as f64;
+            q.iter().map(|v| v - m).collect()
+        })
+        .collect()
+}
+
+/// [`variance`] from every stream each node has rather than the pilot's: `dev[n]` the
+/// deviations of node n's streams 0..N_n (N_n = its length) from its mean. C_nm comes
+/// from the min(N_n, N_m) streams two nodes share (divisor min - 1), so a node's own
+/// spread and its covariance with the well-realised nodes are estimated on many streams;
+/// nodes with fewer than two streams count 0. O(sum_n N_n) after a sort by N: for stream r
+/// the nodes holding it are a suffix of that order, and each pair (n before m) adds
+/// 2 x_n x_m / ((N_n - 1) N_m), x = u d.
+pub(crate) fn variance_nested(u: &[f64], dev: &[Vec<f64>]) -> f64 {
+    let mut order: Vec<usize> = (0..dev.len()).filter(|&n| dev[n].len() >= 2).collect();
+    order.sort_by(|&i, &j| dev[i].len().cmp(&dev[j].len()).then(i.cmp(&j)));
+    let longest = order.last().map_or(0, |&n| dev[n].len());
+    let (mut total, mut start) = (0.0, 0);
+    for r in 0..longest {
+        while dev[order[start]].len() <= r {
+            start += 1;
+        }
+        let mut prefix = 0.0;
+        for &m in &order[start..] {
+            let k = dev[m].len() as f64;
+            let x = u[m] * dev[m][r];
+            total += x / k * (2.0 * prefix + x / (k - 1.0));
+            prefix += x / (k - 1.0);
+        }
+    }
+    total.max(0.0)
+}
+
+/// The year figures' standard errors from every stream of the nodes (`dev` of
+/// [`deviations_nested`]): what the table reports and is judged on.
+pub(crate) fn errors_nested(inf: &Influence, dev: &[Vec<f64>]) -> FigureErrors {
+    FigureErrors {
+        mean_flow: variance_nested(&inf.flow, dev).sqrt() / inf.mean_flow_m3_s,
+        availability: variance_nested(&inf.availability, dev).sqrt(),
+    }
+}
+
 /// The year figures' standard errors for node realisations `n` (module docs).
 pub(crate) fn errors(inf: &Influence, dev: &[Vec<f64>], n: &[f64]) -> FigureErrors {
     FigureErrors {
@@ -348,6 +396,41 @@ mod tests {
         let got = variance(&u, &dev, &n);
         // The nested-stream law gives min/max, below the bound unless all N are equal.
         assert!(got <= want + 1e-14 && got > 0.5 * want, "{got} {want}");
+    }
+
+    /// `variance_nested` is the double sum sum_n sum_m u_n u_m C_nm / max(N_n, N_m) with
+    /// C_nm on the min(N_n, N_m) shared streams (divisor min - 1), written out; with equal N
+    /// it is `variance`; a node of one stream counts 0.
+    #[test]
+    fn nested_variance_is_the_double_sum_on_shared_streams() {
+        let dev: Vec<Vec<f64>> = vec![
+            vec![0.3, -0.1, 0.2, -0.4],
+            vec![-0.2, 0.4, -0.1, 0.1, 0.3, -0.5, 0.0],
+            vec![0.1, -0.2, 0.3, -0.3, 0.1],
+            vec![-0.2, -0.1, -0.4, 0.2, 0.5, 0.1, -0.3, 0.2, 0.0],
+            vec![0.7],
+        ];
+        let u = [0.5, 1.5, 0.25, 2.0, 3.0];
+        let mut brute = 0.0;
+        for a in 0..4 {
+            for b in 0..4 {
+                let (na, nb) = (dev[a].len(), dev[b].len());
+                let k = na.min(nb);
+                let c: f64 = (0..k).map(|r| dev[a][r] * dev[b][r]).sum::<f64>() / (k - 1) as f64;
+                brute += u[a] * u[b] * c / na.max(nb) as f64;
+            }
+        }
+        let got = variance_nested(&u, &dev);
+        assert!(
+            (got - brute).abs() < 1e-14 * brute.abs().max(1.0),
+            "{got} {brute}"
+        );
+        let equal: Vec<Vec<f64>> = dev.iter().take(4).map(|d| d[..4].to_vec()).collect();
+        let by_stream: Vec<Vec<f64>> = (0..4)
+            .map(|r| equal.iter().map(|d| d[r]).collect())
+            .collect();
+        let v = variance(&u[..4], &by_stream, &[4.0; 4]);
+        assert!((variance_nested(&u[..4], &equal) - v).abs() < 1e-14, "{v}");
     }
 
     /// Node sums of `n` realisations with mean `q` and sample sd `sd`.

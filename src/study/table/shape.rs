@@ -26,13 +26,13 @@
 //!   corrections (`shape_correction.flow_error_before` is the uncorrected table's). The beta
 //!   fitted on all checked records corrects every other record.
 
-use super::check::{flow_error, ErrorQuantiles};
+use super::check::{flow_error, ErrorQuantiles, Pairs};
 use super::grid::key_of;
 use super::{te_of, RecordTable};
 use crate::error::{Error, Result};
 use crate::sea::Spectrum;
 use crate::study::config::Study;
-use crate::study::records::{FigureSums, RecordMeans};
+use crate::study::records::RecordMeans;
 pub use crate::study::table_settings::{NodeBand, ShapeCorrectionMode};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -313,30 +313,16 @@ impl RecordTable {
         Ok((rows.collect(), centre))
     }
 
-    /// A checked record `i`'s table figures from the node `sums`, by its held-out correction.
-    pub(super) fn held_out_sums(&self, sums: &[FigureSums], i: usize) -> Option<RecordMeans> {
-        let m = self.interpolate_sums(sums, i)?;
-        Some(self.shape.held_out(i, m))
-    }
-
-    /// Fit the shape correction on the checked records' `exact` means against the table
-    /// interpolated from the node `sums` they are compared on.
-    pub(super) fn fit_shape(
-        &mut self,
-        study: &Study,
-        sums: &[FigureSums],
-        exact: &[RecordMeans],
-    ) -> Result<()> {
+    /// Fit the shape correction on the checked records' exact means against the table
+    /// interpolated on the streams they are compared on (`pairs`).
+    pub(super) fn fit_shape(&mut self, study: &Study, pairs: &Pairs) -> Result<()> {
         if !self.shape_on(study) {
             return Ok(());
         }
         let (phi, centre) = self.deviations(study)?;
         let floor = self.settings.flow_floor_m3_s;
         let (mut x, mut y, mut idx) = (vec![], vec![], vec![]);
-        for (&i, e) in self.check.iter().zip(exact) {
-            let Some(t) = self.interpolate_sums(sums, i) else {
-                continue;
-            };
+        for ((&i, e), t) in self.check.iter().zip(&pairs.exact).zip(&pairs.table) {
             let (qt, qe) = (t.mean_flow_m3_s, e.mean_flow_m3_s);
             x.push(phi[i]);
             y.push((qe - qt) / qt.max(floor));
@@ -354,23 +340,15 @@ impl RecordTable {
         Ok(())
     }
 
-    /// `table_check.shape_correction` of a check: the checked records' `exact` means
-    /// against the table interpolated from the node `sums` they are compared on.
-    pub(super) fn shape_report(
-        &self,
-        study: &Study,
-        sums: &[FigureSums],
-        exact: &[RecordMeans],
-    ) -> ShapeCorrectionReport {
+    /// `table_check.shape_correction` of a check: the checked records' exact means against
+    /// the table interpolated on the streams they are compared on (`pairs`).
+    pub(super) fn shape_report(&self, study: &Study, pairs: &Pairs) -> ShapeCorrectionReport {
         let floor = self.settings.flow_floor_m3_s;
-        let before: Vec<f64> = self
-            .check
+        let before: Vec<f64> = pairs
+            .table
             .iter()
-            .zip(exact)
-            .map(|(&i, e)| {
-                let t = self.interpolate_sums(sums, i).unwrap_or(*e);
-                flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor)
-            })
+            .zip(&pairs.exact)
+            .map(|(t, e)| flow_error(t.mean_flow_m3_s, e.mean_flow_m3_s, floor))
             .collect();
         let g = &self.node_grid;
         let limited = self
