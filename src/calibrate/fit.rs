@@ -283,6 +283,9 @@ struct Searched {
     /// Parameters whose start value is already an optimum of a nested model (the current
     /// model of the selection): searched near it only, never over the whole range.
     warm: Warm,
+    /// Whether the training chi^2 of the result is needed (several cavitation limits are
+    /// compared by it); otherwise it is not computed.
+    compare: bool,
 }
 
 /// Which inner parameters start warm (see [`Searched::warm`]).
@@ -360,7 +363,12 @@ fn search_inner(
             break;
         }
     }
-    Ok((inner, theta_ref, chi2_at(ctx, prob, inner, &theta_ref)))
+    let chi2 = if what.compare {
+        chi2_at(ctx, prob, inner, &theta_ref)
+    } else {
+        f64::NAN
+    };
+    Ok((inner, theta_ref, chi2))
 }
 
 /// The signature of `search_inner`'s 1-D search: objective, start, range, grid, warm.
@@ -663,6 +671,7 @@ fn search_limits(
                 flow: plan.flow,
                 shape: plan.shape,
                 warm: plan.warm,
+                compare: plan.limits.len() > 1,
             };
             let mut inner = plan.inner;
             if let (Some(v), Some(p0)) = (vp, start) {
@@ -769,6 +778,7 @@ pub fn fit_from(ctx: &Context, effects: &[LibraryEffect], from: Start) -> Result
         flow: plan.flow,
         shape: plan.shape,
         warm: plan.warm,
+        compare: false,
     };
     standard_errors(
         ctx,
@@ -825,6 +835,11 @@ impl ErrorScale {
     fn curvature_se(self, f: &(dyn Fn(f64) -> f64 + Sync), x: f64, h: f64) -> Option<f64> {
         // The three trials in parallel (independent).
         let ((fm, f0), fp) = rayon::join(|| rayon::join(|| f(x - h), || f(x)), || f(x + h));
+        self.curvature_from(fm, f0, fp, h)
+    }
+
+    /// [`Self::curvature_se`] from chi^2 at x - h, x and x + h.
+    fn curvature_from(self, fm: f64, f0: f64, fp: f64, h: f64) -> Option<f64> {
         let d2 = (fp - 2.0 * f0 + fm) / (h * h);
         (d2 > 0.0).then(|| (2.0 * self.s2 * self.infl / d2).sqrt())
     }
@@ -842,20 +857,14 @@ fn inner_standard_errors(
 ) {
     let curvature_se =
         |f: &(dyn Fn(f64) -> f64 + Sync), x: f64, h: f64| scale.curvature_se(f, x, h);
+    // The time constant's and the shape's trials on the cheap trials of their searches (the
+    // same chi^2 up to round-off: the chamber states at `theta_ref` held).
     if let (true, Some(t)) = (searched.flow, inner.tau) {
-        let f = |x: f64| {
-            chi2_at(
-                ctx,
-                prob,
-                Inner {
-                    tau: Some(x),
-                    ..inner
-                },
-                theta_ref,
-            )
-        };
-        let h = (0.01 * t).max(1e-3);
-        out.tau_se_s = curvature_se(&f, t.max(h), h);
+        if let Ok(trials) = FlowTrials::new(ctx, prob, theta_ref, inner) {
+            let f = |x: f64| trials.chi2(x);
+            let h = (0.01 * t).max(1e-3);
+            out.tau_se_s = curvature_se(&f, t.max(h), h);
+        }
     }
     if let (Some(_), Some(c)) = (searched.persistence, inner.cav) {
         let sweep = ClampSweep::new(ctx, theta_ref, inner.shape, c.void_persistence);
@@ -874,26 +883,44 @@ fn inner_standard_errors(
         out.release_se_pa = curvature_se(&f, p, 0.01 * p.max(100.0));
     }
     if searched.shape {
-        let sh = inner.shape;
-        let at = |shape: FrictionShape| chi2_at(ctx, prob, Inner { shape, ..inner }, theta_ref);
-        let f = |x: f64| {
-            at(FrictionShape {
-                stribeck_velocity_m_s: x,
-                ..sh
-            })
-        };
-        let vs = sh.stribeck_velocity_m_s;
-        out.shape_se[0] = curvature_se(&f, vs, 0.02 * vs);
-        let f = |x: f64| {
-            at(FrictionShape {
-                regularisation_velocity_m_s: x,
-                ..sh
-            })
-        };
-        let vr = sh.regularisation_velocity_m_s;
-        let h = (0.02 * vr).max(1e-5);
-        out.shape_se[1] = curvature_se(&f, vr.max(h), h);
+        out.shape_se = shape_standard_errors(ctx, prob, (inner, theta_ref), scale);
     }
+}
+
+/// The friction shape's standard errors (Stribeck, regularisation velocity) from the curvature
+/// of chi^2 on the shape's cheap trials ([`ShapeTrials`], one trial at a time: they share
+/// their factors' cache).
+fn shape_standard_errors(
+    ctx: &Context,
+    prob: Problem,
+    (inner, theta_ref): (Inner, &[f64; NP]),
+    scale: ErrorScale,
+) -> [Option<f64>; 2] {
+    let Ok(trials) = ShapeTrials::new(ctx, prob, theta_ref, inner) else {
+        return [None; 2];
+    };
+    let sh = inner.shape;
+    let curvature = |f: &dyn Fn(f64) -> f64, x: f64, h: f64| {
+        let (fm, f0, fp) = (f(x - h), f(x), f(x + h));
+        scale.curvature_from(fm, f0, fp, h)
+    };
+    let f = |x: f64| {
+        trials.chi2(FrictionShape {
+            stribeck_velocity_m_s: x,
+            ..sh
+        })
+    };
+    let vs = sh.stribeck_velocity_m_s;
+    let se_vs = curvature(&f, vs, 0.02 * vs);
+    let f = |x: f64| {
+        trials.chi2(FrictionShape {
+            regularisation_velocity_m_s: x,
+            ..sh
+        })
+    };
+    let vr = sh.regularisation_velocity_m_s;
+    let h = (0.02 * vr).max(1e-5);
+    [se_vs, curvature(&f, vr.max(h), h)]
 }
 
 /// Fill in predictions, RMSEs and the effective sample count of a fit.

@@ -683,27 +683,8 @@ pub(crate) fn linear_with(
     inner: Inner,
     sweep: Option<&ClampSweep>,
 ) -> Result<Linear> {
-    let Inner {
-        cav,
-        tau,
-        shape,
-        hose,
-    } = inner;
     let free: Vec<usize> = (0..NP).filter(|&j| status[j] == Status::Free).collect();
-    let states: Vec<RunState> = ctx
-        .runs
-        .par_iter()
-        .enumerate()
-        .map(|(k, r)| {
-            let blocks = sweep.and_then(|s| s.run(k, theta_ref, (cav, shape)));
-            let with = (&ctx.base, &ctx.fluid);
-            let mut st = run_state_with(r, with, theta_ref, (cav, shape), tau, blocks);
-            st.hose = hose;
-            let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
-            st.set_clamped(r, &changes, tau);
-            st
-        })
-        .collect();
+    let states = states_at(ctx, theta_ref, inner, sweep);
     let folds = accumulate(ctx, status, &free, &states, base);
     let mut total = Stats::new(free.len());
     for f in &folds {
@@ -717,6 +698,35 @@ pub(crate) fn linear_with(
         x,
         states,
     })
+}
+
+/// The chamber states of every run that [`linear_with`] fits with (at `theta_ref` and
+/// `inner`, the ambiguous samples resolved): what the cheap trials ([`super::trials`]) hold.
+pub(crate) fn states_at(
+    ctx: &Context,
+    theta_ref: &[f64; NP],
+    inner: Inner,
+    sweep: Option<&ClampSweep>,
+) -> Vec<RunState> {
+    let Inner {
+        cav,
+        tau,
+        shape,
+        hose,
+    } = inner;
+    ctx.runs
+        .par_iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let blocks = sweep.and_then(|s| s.run(k, theta_ref, (cav, shape)));
+            let with = (&ctx.base, &ctx.fluid);
+            let mut st = run_state_with(r, with, theta_ref, (cav, shape), tau, blocks);
+            st.hose = hose;
+            let changes = resolve_ambiguous(ctx, r, &st, theta_ref);
+            st.set_clamped(r, &changes, tau);
+            st
+        })
+        .collect()
 }
 
 /// At a sample next to a predicted clamp start or void collapse the state is not determined

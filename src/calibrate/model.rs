@@ -758,9 +758,14 @@ pub fn row_of(
         }
     }
     let known = st.basis.zero.value(ch, v, a, c);
+    let g = shaped_friction(st, ch, v);
     for (p, b) in &st.basis.unit {
         if used[p.index()] {
-            r[p.index()] = b.value(ch, v, a, c) - known;
+            r[p.index()] = match (p, g) {
+                (Param::Friction, Some(g)) => g[0],
+                (Param::Stribeck, Some(g)) => g[1],
+                _ => b.value(ch, v, a, c) - known,
+            };
         }
     }
     if let Some(off) = Param::offset_of(ch) {
@@ -770,24 +775,24 @@ pub fn row_of(
 }
 
 /// [`row_of`] with no chamber clamped from the run's stored values ([`super::free_rows`]): the
-/// same numbers, but for the friction columns of the force channel at a shape other than the
-/// default one the values were stored at, which are evaluated.
+/// same numbers (the friction columns at another shape than the stored rows' are evaluated,
+/// [`shaped_friction`]).
 #[inline]
 fn free_row(
     st: &RunState,
-    (ch, v, a): (Channel, f64, f64),
+    (ch, v, _): (Channel, f64, f64),
     used: &[bool; NP],
     values: &FreeRow,
 ) -> (f64, [f64; NP]) {
     let mut r = [0.0; NP];
     let known = values[0];
-    let shaped = ch == Channel::Force && st.basis.shape != FrictionShape::default();
-    for ((p, b), &stored) in st.basis.unit.iter().zip(&values[1..]) {
+    let g = shaped_friction(st, ch, v);
+    for ((p, _), &stored) in st.basis.unit.iter().zip(&values[1..]) {
         if used[p.index()] {
-            r[p.index()] = if shaped && matches!(p, Param::Friction | Param::Stribeck) {
-                b.value(ch, v, a, [false, false]) - known
-            } else {
-                stored
+            r[p.index()] = match (p, g) {
+                (Param::Friction, Some(g)) => g[0],
+                (Param::Stribeck, Some(g)) => g[1],
+                _ => stored,
             };
         }
     }
@@ -795,6 +800,16 @@ fn free_row(
         r[off.index()] = 1.0;
     }
     (known, r)
+}
+
+/// The force channel's friction columns at a shape other than the default one (the stored
+/// rows' shape): the pump's law per unit force ([`friction_columns`]), evaluated once, where
+/// the unit pumps' rod force minus the zero pump's gives the same up to round-off (the
+/// friction force depends on the velocity alone, not on the chamber states).
+#[inline]
+fn shaped_friction(st: &RunState, ch: Channel, v: f64) -> Option<[f64; 2]> {
+    (ch == Channel::Force && st.basis.shape != FrictionShape::default())
+        .then(|| friction_columns(st.basis.shape, v))
 }
 
 /// Known part and row of the flow channel: the flow meter's gain times the lagged delivered

@@ -16,7 +16,7 @@
 use super::campaign::Channel;
 use super::linear::Context;
 use super::linear::{
-    accumulate_run, add_flow_sample, gain_position, linear, solve, symmetrise, Inner, Problem,
+    accumulate_run, add_flow_sample, gain_position, solve, states_at, symmetrise, Inner, Problem,
     Stats, Status, CHUNK_SAMPLES,
 };
 use super::model::{
@@ -79,7 +79,7 @@ impl<'a> FlowTrials<'a> {
         theta_ref: &[f64; NP],
         inner: Inner,
     ) -> Result<Self> {
-        let lin = linear(ctx, prob, theta_ref, inner)?;
+        let states = states_at(ctx, theta_ref, inner, None);
         let free = free_of(prob.0);
         let others: Vec<Channel> = ctx
             .present
@@ -87,8 +87,7 @@ impl<'a> FlowTrials<'a> {
             .copied()
             .filter(|c| *c != Channel::Flow)
             .collect();
-        let parts: Vec<Stats> = lin
-            .states
+        let parts: Vec<Stats> = states
             .par_iter()
             .enumerate()
             .map(|(k, st)| training_total(ctx, prob, &free, (k, st), &others))
@@ -102,7 +101,7 @@ impl<'a> FlowTrials<'a> {
             status: prob.0,
             free,
             rest,
-            flow_true: lin.states.into_iter().map(|s| s.flow_true).collect(),
+            flow_true: states.into_iter().map(|s| s.flow_true).collect(),
         })
     }
 
@@ -201,7 +200,7 @@ impl ShapeTrials {
         theta_ref: &[f64; NP],
         inner: Inner,
     ) -> Result<Self> {
-        let lin = linear(ctx, prob, theta_ref, inner)?;
+        let states = states_at(ctx, theta_ref, inner, None);
         let status = prob.0;
         let free = free_of(status);
         let pos = |p: Param| free.iter().position(|&j| j == p.index());
@@ -218,8 +217,7 @@ impl ShapeTrials {
             .copied()
             .filter(|c| *c != Channel::Force)
             .collect();
-        let parts: Vec<(Stats, Vec<f64>)> = lin
-            .states
+        let parts: Vec<(Stats, Vec<f64>)> = states
             .par_iter()
             .enumerate()
             .map(|(k, st)| {

@@ -104,6 +104,11 @@ pub(crate) fn is_zero(v: &f64) -> bool {
 /// F_c + F_s with a Stribeck peak ([`CoulombFriction::breakaway_n`]). With v_reg > 0 it is
 /// zero at rest and holds nothing. Every mode (prescribed motion and the force-driven
 /// stepper) uses this one law.
+/// The argument from which tanh is exactly +-1 in double precision (see `CoulombFriction::sgn`):
+/// the regularised sign is not evaluated beyond it (most samples of a stroke, the friction
+/// shape's trials in the calibration).
+pub(crate) const TANH_SATURATED: f64 = 20.0;
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CoulombFriction {
     /// Running (Coulomb) friction force magnitude F_c [N].
@@ -191,11 +196,18 @@ impl CoulombFriction {
         }
     }
 
-    /// The (regularised) sign of the motion.
+    /// The (regularised) sign of the motion: tanh(x'/v_reg), which is +-1 in double precision
+    /// from |x'/v_reg| = 19.1 on (1 - tanh(20) = 8.5e-18 is below half the spacing of the
+    /// doubles below 1, 5.6e-17), so it is not evaluated there ([`TANH_SATURATED`]).
     #[inline]
     fn sgn(&self, s: f64, v_m_s: f64) -> f64 {
         if self.regularisation_velocity_m_s > 0.0 {
-            (v_m_s / self.regularisation_velocity_m_s).tanh()
+            let x = v_m_s / self.regularisation_velocity_m_s;
+            if x.abs() >= TANH_SATURATED {
+                1f64.copysign(x)
+            } else {
+                x.tanh()
+            }
         } else {
             s
         }
@@ -250,5 +262,35 @@ impl Effects {
             names.push("valve_cracking");
         }
         names
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The saturated regularised sign is tanh's own value: +-1 exactly from TANH_SATURATED on
+    /// (on a dense set of arguments up to 10^4 regularisation velocities), so skipping tanh
+    /// there changes no number.
+    #[test]
+    fn saturated_sign_is_tanh_bit_for_bit() {
+        let f = CoulombFriction {
+            force_n: 1.0,
+            stribeck_force_n: 0.0,
+            stribeck_velocity_m_s: 0.0,
+            regularisation_velocity_m_s: 0.002,
+        };
+        assert_eq!(19.1f64.tanh(), 1.0);
+        for k in 0..200_000 {
+            let x = TANH_SATURATED * (1.0 + k as f64 * 2.5e-3).powf(1.0 + (k % 7) as f64 * 0.1);
+            for v in [x * 0.002, -x * 0.002] {
+                let want = (v / 0.002).tanh();
+                assert_eq!(f.sgn(1.0, v).to_bits(), want.to_bits(), "v = {v}");
+            }
+        }
+        // Below the threshold tanh itself is evaluated.
+        for v in [0.0, 1e-6, -3e-4, 0.0399, -0.0399] {
+            assert_eq!(f.sgn(1.0, v).to_bits(), (v / 0.002).tanh().to_bits());
+        }
     }
 }
