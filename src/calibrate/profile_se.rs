@@ -29,9 +29,10 @@ pub use super::document::Unresolved;
 use super::fit::Fit;
 use super::heldout::{bands_of, peak_velocity, LocalEvidence};
 use super::library::{InnerRange, InnerSearch, LibraryEffect};
-use super::linear::{free_stats, linear, Base, Context, Inner, Status};
+use super::linear::{free_stats, linear, states_at, Base, Context, Inner, Status};
 use super::model::{row_of_block, FrictionShape, RunState, Split, NP};
 use super::select::Selection;
+use super::trials::ShapeTrials;
 use crate::pump::Cavitation;
 use nalgebra::{DMatrix, DVector};
 
@@ -114,6 +115,8 @@ struct Profile<'a> {
     inner: Inner,
     /// Statistics with no chamber clamped of the channels the search leaves alone.
     base: Base,
+    /// The friction shape's cheap trials, built at the first use.
+    trials: std::sync::OnceLock<Option<ShapeTrials>>,
 }
 
 impl<'a> Profile<'a> {
@@ -130,6 +133,7 @@ impl<'a> Profile<'a> {
                 hose: fit.hose,
             },
             base: free_stats(ctx, &fit.status, held),
+            trials: std::sync::OnceLock::new(),
         }
     }
 
@@ -215,21 +219,31 @@ impl<'a> Profile<'a> {
     }
 
     /// Training chi^2 of the whole model with parameter `k` at `x`, every free linear
-    /// coefficient refitted (infinite if the fit fails).
+    /// coefficient refitted (infinite if the fit fails). The friction shape's on the cheap
+    /// trials of its search ([`ShapeTrials`]: the same chi^2 up to round-off, the chamber
+    /// states at the final coefficients held).
     fn global_chi2(&self, k: usize, x: f64) -> f64 {
         let prob = (&self.fit.status, Some(&self.base));
-        match linear(self.ctx, prob, &self.fit.theta, self.with(k, x)) {
-            Ok(l) => l.total.chi2(&l.x),
-            Err(_) => f64::INFINITY,
+        let theta = &self.fit.theta;
+        let trials = self.trials.get_or_init(|| {
+            (self.search == InnerSearch::FrictionShape)
+                .then(|| ShapeTrials::new(self.ctx, prob, theta, self.inner).ok())
+                .flatten()
+        });
+        let inner = self.with(k, x);
+        match trials {
+            Some(t) => t.chi2(inner.shape),
+            None => match linear(self.ctx, prob, theta, inner) {
+                Ok(l) => l.total.chi2(&l.x),
+                Err(_) => f64::INFINITY,
+            },
         }
     }
 
     /// The chamber states of the final model with parameter `k` at `x` (at the final
-    /// coefficients).
+    /// coefficients), as its linear fit has them.
     fn states_at(&self, k: usize, x: f64) -> Option<Vec<RunState>> {
-        let prob = (&self.fit.status, Some(&self.base));
-        let l = linear(self.ctx, prob, &self.fit.theta, self.with(k, x)).ok()?;
-        Some(l.states)
+        Some(states_at(self.ctx, &self.fit.theta, self.with(k, x), None))
     }
 }
 

@@ -24,7 +24,7 @@ use super::model::{
 };
 use crate::error::Result;
 use rayon::prelude::*;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// Free coefficients of `status`, by index.
 fn free_of(status: &[Status; NP]) -> Vec<usize> {
@@ -154,42 +154,51 @@ pub(crate) struct ShapeTrials {
 /// The factors of the friction columns ([`friction_sign`], [`friction_peak`]) per run and
 /// training force sample, with the regularisation and Stribeck velocity each was computed at:
 /// a search of one velocity re-evaluates that factor only (the sign's tanh is most of a
-/// trial's cost while the Stribeck velocity is searched).
+/// trial's cost while the Stribeck velocity is searched). They are computed and used outside
+/// the lock (trials may run at the same time, e.g. a curvature's two sides).
 #[derive(Default)]
 struct Factors {
-    sign: Option<(u64, Vec<Vec<f64>>)>,
-    peak: Option<(u64, Vec<Vec<f64>>)>,
+    sign: Option<(u64, Arc<Vec<Vec<f64>>>)>,
+    peak: Option<(u64, Arc<Vec<Vec<f64>>>)>,
 }
 
-impl Factors {
+/// One factor of [`Factors`] per run and training force sample.
+type Factor = Arc<Vec<Vec<f64>>>;
+
+impl ShapeTrials {
     /// The factors at `shape` (computed where the velocity changed).
-    fn at(
-        &mut self,
-        shape: FrictionShape,
-        samples: &[Vec<f64>],
-        stride: usize,
-    ) -> (&[Vec<f64>], &[Vec<f64>]) {
-        let eval = |f: &(dyn Fn(f64) -> f64 + Sync)| -> Vec<Vec<f64>> {
-            samples
-                .par_iter()
-                .map(|s| s.chunks_exact(stride).map(|c| f(c[2])).collect())
-                .collect()
+    fn factors_at(&self, shape: FrictionShape, stride: usize) -> (Factor, Factor) {
+        let eval = |f: &(dyn Fn(f64) -> f64 + Sync)| -> Factor {
+            Arc::new(
+                self.samples
+                    .par_iter()
+                    .map(|s| s.chunks_exact(stride).map(|c| f(c[2])).collect())
+                    .collect(),
+            )
         };
+        let lock = || self.factors.lock().unwrap_or_else(|e| e.into_inner());
         let vr = shape.regularisation_velocity_m_s.to_bits();
-        if self.sign.as_ref().is_some_and(|(k, _)| *k != vr) {
-            self.sign = None;
-        }
         let vs = shape.stribeck_velocity_m_s.to_bits();
-        if self.peak.as_ref().is_some_and(|(k, _)| *k != vs) {
-            self.peak = None;
-        }
-        let sign = self
-            .sign
-            .get_or_insert_with(|| (vr, eval(&|v| friction_sign(shape, v))));
-        let peak = self
-            .peak
-            .get_or_insert_with(|| (vs, eval(&|v| friction_peak(shape, v))));
-        (&sign.1, &peak.1)
+        let hit = |c: &Option<(u64, Factor)>, key: u64| {
+            c.as_ref()
+                .filter(|(k, _)| *k == key)
+                .map(|(_, f)| f.clone())
+        };
+        let (sign, peak) = {
+            let f = lock();
+            (hit(&f.sign, vr), hit(&f.peak, vs))
+        };
+        let sign = sign.unwrap_or_else(|| {
+            let v = eval(&|v| friction_sign(shape, v));
+            lock().sign = Some((vr, v.clone()));
+            v
+        });
+        let peak = peak.unwrap_or_else(|| {
+            let v = eval(&|v| friction_peak(shape, v));
+            lock().peak = Some((vs, v.clone()));
+            v
+        });
+        (sign, peak)
     }
 }
 
@@ -253,8 +262,7 @@ impl ShapeTrials {
             .iter()
             .flat_map(|s| s.chunks(CHUNK_SAMPLES * stride))
             .collect();
-        let mut factors = self.factors.lock().unwrap_or_else(|e| e.into_inner());
-        let (sign, peak) = factors.at(shape, &self.samples, stride);
+        let (sign, peak) = self.factors_at(shape, stride);
         let sign = sign.iter().flat_map(|s| s.chunks(CHUNK_SAMPLES));
         let peak = peak.iter().flat_map(|s| s.chunks(CHUNK_SAMPLES));
         let chunks: Vec<(&[f64], &[f64], &[f64])> = chunks
