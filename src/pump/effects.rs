@@ -93,6 +93,11 @@ pub(crate) fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
+/// The argument from which tanh is exactly +-1 in double precision (see `CoulombFriction::sgn`):
+/// the regularised sign is not evaluated beyond it (most samples of a stroke, the friction
+/// shape's trials in the calibration).
+pub(crate) const TANH_SATURATED: f64 = 20.0;
+
 /// Seal friction against the motion: Coulomb, with an optional Stribeck peak and a
 /// regularisation velocity,
 ///
@@ -104,11 +109,6 @@ pub(crate) fn is_zero(v: &f64) -> bool {
 /// F_c + F_s with a Stribeck peak ([`CoulombFriction::breakaway_n`]). With v_reg > 0 it is
 /// zero at rest and holds nothing. Every mode (prescribed motion and the force-driven
 /// stepper) uses this one law.
-/// The argument from which tanh is exactly +-1 in double precision (see `CoulombFriction::sgn`):
-/// the regularised sign is not evaluated beyond it (most samples of a stroke, the friction
-/// shape's trials in the calibration).
-pub(crate) const TANH_SATURATED: f64 = 20.0;
-
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CoulombFriction {
     /// Running (Coulomb) friction force magnitude F_c [N].
