@@ -17,7 +17,7 @@ use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, 
 use super::linear::{chi2_at_with, ClampSweep};
 pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
 use super::model::{
-    pump_for, row_of_block, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
+    predictions, pump_for, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
 };
 use super::model::{Split, FOLDS, NCH, NP};
 use super::qp::solve_bounded_ls;
@@ -1005,18 +1005,14 @@ fn predict_channel(
     theta: &[f64; NP],
 ) -> (Vec<f64>, f64) {
     let y = run.data.channels[ch.index()].as_deref().unwrap_or(&[]);
-    let mut out = Vec::with_capacity(y.len());
-    let mut train_res = Vec::new();
-    // The columns of coefficients at 0 are left 0 (they add zeros to the prediction).
-    let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0);
-    for (i, &yi) in y.iter().enumerate() {
-        let (known, r) = row_of_block(run, st, (ch, i), &used);
-        let v = known + r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>();
-        out.push(v);
-        if !run.near_reversal[i] && matches!(run.split[i], Split::Train(_)) {
-            train_res.push(yi - v);
-        }
-    }
+    let out = predictions(run, st, ch, theta);
+    let train_res: Vec<f64> = y
+        .iter()
+        .zip(&out)
+        .enumerate()
+        .filter(|&(i, _)| !run.near_reversal[i] && matches!(run.split[i], Split::Train(_)))
+        .map(|(_, (&yi, &v))| yi - v)
+        .collect();
     let n_eff = effective_count(train_res.len(), autocorrelation(&train_res, 1));
     (out, n_eff)
 }

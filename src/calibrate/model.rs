@@ -774,6 +774,95 @@ pub fn row_of(
     (known, r)
 }
 
+/// The predictions `known + row . theta` of channel `ch` of `run` at every sample, the rows of
+/// [`row_of_block`]: the same products summed in the same order, where an unclamped sample's
+/// stored row ([`super::free_rows`]) is read through a column map built once per channel
+/// instead of assembling the row sample by sample (what most of a prediction costs).
+pub(crate) fn predictions(
+    run: &PreparedRun,
+    st: &RunState,
+    ch: Channel,
+    theta: &[f64; NP],
+) -> Vec<f64> {
+    let n = run.data.time_s.len();
+    // The columns of coefficients at 0 are left 0 (they add zeros to the prediction).
+    let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0);
+    let slow = |i: usize| {
+        let (known, r) = row_of_block(run, st, (ch, i), &used);
+        known + r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>()
+    };
+    let stored = match (ch, run.free_rows.as_deref()) {
+        (Channel::Flow, _) | (_, None) => None,
+        (_, Some(f)) => Some(&f.rows[ch.index()]).filter(|r| r.len() == n),
+    };
+    let Some(stored) = stored else {
+        return (0..n).map(slow).collect();
+    };
+    let map = FreeColumns::new(st, ch, &used);
+    (0..n)
+        .map(|i| {
+            let shared = st.shares.get(i).is_some_and(Option::is_some);
+            let c = match ch {
+                Channel::PSupply => st.hose.supply_states(st.clamped[i]),
+                _ => st.clamped[i],
+            };
+            if shared || c != [false, false] {
+                return slow(i);
+            }
+            let values = &stored[i];
+            // The stored row, then 0, 1 and the friction columns at the trial's shape: each
+            // coefficient's column is one of them ([`FreeColumns`]).
+            let mut ext = [0.0; EXTENDED];
+            ext[..values.len()].copy_from_slice(values);
+            ext[ONE] = 1.0;
+            if let Some(g) = shaped_friction(st, ch, run.velocity_m_s[i]) {
+                ext[SHAPED] = g[0];
+                ext[SHAPED + 1] = g[1];
+            }
+            values[0]
+                + map
+                    .src
+                    .iter()
+                    .zip(theta.iter())
+                    .map(|(&q, b)| ext[q] * b)
+                    .sum::<f64>()
+        })
+        .collect()
+}
+
+/// The positions in [`predictions`]' extended row of 0, 1 and the two shaped friction
+/// columns, after the stored row, and its length.
+const ZERO: usize = 1 + PUMP_PARAMS.len();
+const ONE: usize = ZERO + 1;
+const SHAPED: usize = ONE + 1;
+const EXTENDED: usize = SHAPED + 2;
+
+/// Where each coefficient's column of an unclamped row comes from ([`free_row`]'s rules), as a
+/// position in [`predictions`]' extended row: per coefficient, in coefficient order.
+struct FreeColumns {
+    src: [usize; NP],
+}
+
+impl FreeColumns {
+    fn new(st: &RunState, ch: Channel, used: &[bool; NP]) -> Self {
+        let mut src = [ZERO; NP];
+        let shaped = ch == Channel::Force && st.basis.shape != FrictionShape::default();
+        for (q, (p, _)) in st.basis.unit.iter().enumerate() {
+            if used[p.index()] {
+                src[p.index()] = match (p, shaped) {
+                    (Param::Friction, true) => SHAPED,
+                    (Param::Stribeck, true) => SHAPED + 1,
+                    _ => 1 + q,
+                };
+            }
+        }
+        if let Some(off) = Param::offset_of(ch) {
+            src[off.index()] = ONE;
+        }
+        FreeColumns { src }
+    }
+}
+
 /// [`row_of`] with no chamber clamped from the run's stored values ([`super::free_rows`]): the
 /// same numbers (the friction columns at another shape than the stored rows' are evaluated,
 /// [`shaped_friction`]).
