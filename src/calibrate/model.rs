@@ -397,9 +397,13 @@ pub fn first_order_lag(time_s: &[f64], q: &[f64], tau_s: f64) -> Vec<f64> {
     }
     let mut y = Vec::with_capacity(q.len());
     y.push(q[0]);
+    // The decay over a step depends on the step alone, and a uniformly sampled record's steps
+    // take a few values (the round-off of the time stamps' differences): each one's decay is
+    // computed once (the same number).
+    let mut decays = StepDecays::new(tau_s);
     for i in 1..q.len() {
         let h = time_s[i] - time_s[i - 1];
-        let e = (-h / tau_s).exp();
+        let e = decays.at(h);
         // Exact response to a ramp from q[i-1] to q[i] over h.
         let slope = (q[i] - q[i - 1]) / h;
         let prev = y[i - 1];
@@ -407,6 +411,41 @@ pub fn first_order_lag(time_s: &[f64], q: &[f64], tau_s: f64) -> Vec<f64> {
         y.push(yi);
     }
     y
+}
+
+/// The first-order lag's decay exp(-h / tau) per time step h, the last few steps' kept
+/// ([`first_order_lag`]).
+struct StepDecays {
+    tau_s: f64,
+    /// (bits of h, decay), filled in turn.
+    kept: [(u64, f64); STEP_DECAYS],
+    next: usize,
+}
+
+/// Distinct time steps [`StepDecays`] keeps.
+const STEP_DECAYS: usize = 16;
+
+impl StepDecays {
+    fn new(tau_s: f64) -> Self {
+        StepDecays {
+            tau_s,
+            // No time step has these bits (a NaN's): every slot misses until filled.
+            kept: [(u64::MAX, 0.0); STEP_DECAYS],
+            next: 0,
+        }
+    }
+
+    #[inline]
+    fn at(&mut self, h: f64) -> f64 {
+        let bits = h.to_bits();
+        if let Some((_, e)) = self.kept.iter().find(|(b, _)| *b == bits) {
+            return *e;
+        }
+        let e = (-h / self.tau_s).exp();
+        self.kept[self.next] = (bits, e);
+        self.next = (self.next + 1) % STEP_DECAYS;
+        e
+    }
 }
 
 /// Build a pump for a run with linear parameters `theta`, the effects implied by them and the

@@ -317,6 +317,85 @@ impl<'a> TrialLayout<'a> {
         (samples, stride): (&[f64], usize),
         (sign, peak): (&[f64], &[f64]),
     ) -> Stats {
+        // The usual layout (both friction coefficients free, a few other coefficients) with
+        // its accumulators in registers: the same sums (see `sums_both_free`).
+        if let ([(p0, 0), (p1, 1)], []) = (&self.free_friction[..], &self.fixed_friction[..]) {
+            let job = (m, (*p0, *p1), (samples, stride), (sign, peak));
+            macro_rules! fixed {
+                ($($n:literal)*) => {
+                    match self.others.len() {
+                        $($n => return self.sums_both_free::<$n>(job),)*
+                        _ => {}
+                    }
+                };
+            }
+            fixed!(0 1 2 3 4 5 6 7 8 9 10);
+        }
+        self.sums_any(m, (samples, stride), (sign, peak))
+    }
+
+    /// [`Self::sums`] with both friction coefficients free (at positions `(p0, p1)` of the free
+    /// coefficients, taking the sign and the peak x sign) and `NO` other coefficients: each
+    /// accumulator takes the same terms in the same order as [`Self::sums_any`]'s (so the
+    /// same bits), held in fixed-size arrays.
+    fn sums_both_free<const NO: usize>(
+        &self,
+        (m, (p0, p1), (samples, stride), (sign, peak)): SumsJob,
+    ) -> Stats {
+        let mut yty = 0.0;
+        let mut xty_o = [0.0; NO];
+        let mut xtx_of = [[0.0; 2]; NO];
+        let mut xty_f = [0.0; 2];
+        let mut xtx_ff = [[0.0; 2]; 2];
+        let pos = [p0, p1];
+        let rows = samples.chunks_exact(stride).zip(sign.iter().zip(peak));
+        for (c, (&sgn, &pk)) in rows {
+            let (w, t) = (c[0], c[1]);
+            let g = [sgn, pk * sgn];
+            let tp = t;
+            yty += w * (tp * tp - t * t);
+            let x: &[f64; NO] = c[3..3 + NO].try_into().expect("stride");
+            for q in 0..NO {
+                let wx = w * x[q];
+                xty_o[q] += wx * (tp - t);
+                xtx_of[q][0] += wx * g[0];
+                xtx_of[q][1] += wx * g[1];
+            }
+            for k in 0..2 {
+                xty_f[k] += w * g[k] * tp;
+                for l in 0..2 {
+                    if pos[l] >= pos[k] {
+                        xtx_ff[k][l] += w * g[k] * g[l];
+                    }
+                }
+            }
+        }
+        let mut d = Stats::new(m);
+        d.yty += yty;
+        for (q, &a) in self.others.iter().enumerate() {
+            d.xty[a] += xty_o[q];
+            for (k, &pc) in pos.iter().enumerate() {
+                d.xtx[a.min(pc)][a.max(pc)] += xtx_of[q][k];
+            }
+        }
+        for (k, &pc) in pos.iter().enumerate() {
+            d.xty[pc] += xty_f[k];
+            for (l, &pd) in pos.iter().enumerate() {
+                if pd >= pc {
+                    d.xtx[pc][pd] += xtx_ff[k][l];
+                }
+            }
+        }
+        d
+    }
+
+    /// [`Self::sums`] for any layout.
+    fn sums_any(
+        &self,
+        m: usize,
+        (samples, stride): (&[f64], usize),
+        (sign, peak): (&[f64], &[f64]),
+    ) -> Stats {
         let no = self.others.len();
         let mut yty = 0.0;
         let mut xty_o = [0.0; NP];
@@ -368,6 +447,15 @@ impl<'a> TrialLayout<'a> {
         d
     }
 }
+
+/// What [`TrialLayout::sums_both_free`] sums: the number of free coefficients, the positions
+/// of the two friction coefficients among them, the samples and their stride, the factors.
+type SumsJob<'a> = (
+    usize,
+    (usize, usize),
+    (&'a [f64], usize),
+    (&'a [f64], &'a [f64]),
+);
 
 /// Add run `k`'s training force samples to `s` with their friction columns left out, and
 /// return them as [w, target, v, row at `others`...] for [`ShapeTrials::chi2`].
@@ -479,32 +567,43 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
-        let others = [0usize, 2, 3, 5];
-        let stride = 3 + others.len();
-        let n = 2000;
-        let mut samples = Vec::with_capacity(n * stride);
-        let (mut sign, mut peak) = (Vec::new(), Vec::new());
-        for _ in 0..n {
-            samples.push(1.0 + next().abs() * 1e3);
-            samples.push(next() * 40.0);
-            samples.push(next() * 0.3);
-            for _ in &others {
-                samples.push(next() * 10f64.powi((next() * 4.0) as i32));
-            }
-            sign.push(next());
-            peak.push(next().abs());
-        }
-        for friction in [
-            [Ok(1), Ok(4)],
-            [Ok(4), Err(0.7)],
-            [Err(35.0), Ok(1)],
-            [Err(2.0), Err(0.1)],
+        // Layouts of 0 to 11 other coefficients: the fixed-size sums (up to 10) and the
+        // general ones, with both friction coefficients free, one or none.
+        for others in [
+            vec![],
+            vec![0usize],
+            vec![0, 2, 3, 5],
+            (0..11).collect::<Vec<usize>>(),
         ] {
-            let layout = TrialLayout::of(&others, &friction);
-            let got = layout.sums(6, (&samples, stride), (&sign, &peak));
-            let want = direct(6, (&others, &friction), (&samples, stride), (&sign, &peak));
-            assert_eq!(bits(&got), bits(&want), "friction {friction:?}");
-            assert_eq!(got.n, want.n);
+            let m = 2 + others.iter().max().map_or(0, |&a| a + 1);
+            let (fa, fb) = (m - 2, m - 1);
+            let stride = 3 + others.len();
+            let n = 2000;
+            let mut samples = Vec::with_capacity(n * stride);
+            let (mut sign, mut peak) = (Vec::new(), Vec::new());
+            for _ in 0..n {
+                samples.push(1.0 + next().abs() * 1e3);
+                samples.push(next() * 40.0);
+                samples.push(next() * 0.3);
+                for _ in &others {
+                    samples.push(next() * 10f64.powi((next() * 4.0) as i32));
+                }
+                sign.push(next());
+                peak.push(next().abs());
+            }
+            for friction in [
+                [Ok(fa), Ok(fb)],
+                [Ok(fb), Ok(fa)],
+                [Ok(fb), Err(0.7)],
+                [Err(35.0), Ok(fa)],
+                [Err(2.0), Err(0.1)],
+            ] {
+                let layout = TrialLayout::of(&others, &friction);
+                let got = layout.sums(m, (&samples, stride), (&sign, &peak));
+                let want = direct(m, (&others, &friction), (&samples, stride), (&sign, &peak));
+                assert_eq!(bits(&got), bits(&want), "{others:?}, friction {friction:?}");
+                assert_eq!(got.n, want.n);
+            }
         }
     }
 }
