@@ -71,17 +71,15 @@ pub(crate) fn attach_free_rows(runs: &mut [PreparedRun], base: &PumpParams, flui
 mod tests {
     use super::*;
     use crate::calibrate::campaign::RunData;
-    use crate::calibrate::model::{prepare, row_at, run_state, HoseLaw, Param, NP};
+    use crate::calibrate::model::{
+        predictions, prepare, row_at, row_of_block, run_state, HoseLaw, Param, NP,
+    };
     use crate::pump::prescribed::sinusoid;
     use crate::pump::{Cavitation, Heads};
 
-    /// The stored rows are the evaluated ones, bit for bit, whatever the cavitation (none,
-    /// vaporous, gaseous, at two release pressures), the friction shape, the inlet hose
-    /// sensor's law and the linear coefficients the chamber states come from; clamped samples
-    /// (not stored) are evaluated as before. Checked on a run at the lab's heads whose
-    /// filling chamber cavitates.
-    #[test]
-    fn stored_rows_are_the_evaluated_rows_bit_for_bit() {
+    /// A run at the lab's heads whose filling chamber cavitates (as it is and with its stored
+    /// rows), its pump and fluid, and coefficients with fluid inertia.
+    fn lab_run() -> (PreparedRun, PreparedRun, PumpParams, FluidParams, [f64; NP]) {
         let (base, fluid) = (PumpParams::nrc_prototype(), FluidParams::fresh_water(17.0));
         let heads = Heads {
             inlet_head_m: 0.3,
@@ -109,12 +107,24 @@ mod tests {
         let plain = prepare(data, &fluid);
         let mut stored = vec![plain.clone()];
         attach_free_rows(&mut stored, &base, &fluid);
-        let stored = &stored[0];
-        assert!(stored.free_rows.is_some());
         let mut theta = [0.0; NP];
         theta[Param::Damping.index()] = 1600.0;
         theta[Param::InvC2.index()] = 1.0 / 0.4136f64.powi(2);
         theta[Param::InletLength.index()] = 8.0;
+        let stored = stored.pop().expect("one run");
+        assert!(stored.free_rows.is_some());
+        (plain, stored, base, fluid, theta)
+    }
+
+    /// The stored rows are the evaluated ones, bit for bit, whatever the cavitation (none,
+    /// vaporous, gaseous, at two release pressures), the friction shape, the inlet hose
+    /// sensor's law and the linear coefficients the chamber states come from; clamped samples
+    /// (not stored) are evaluated as before. Checked on a run at the lab's heads whose
+    /// filling chamber cavitates.
+    #[test]
+    fn stored_rows_are_the_evaluated_rows_bit_for_bit() {
+        let (plain, stored, base, fluid, theta) = lab_run();
+        let (stored, t) = (&stored, &plain.data.time_s);
         let shapes = [
             FrictionShape::default(),
             FrictionShape {
@@ -148,5 +158,53 @@ mod tests {
             }
         }
         assert!(clamped > 100, "only {clamped} clamped samples");
+    }
+
+    /// The predictions through the stored rows' column map are the row-by-row ones
+    /// (`known + row . theta` from `row_of_block` on the run without stored rows), bit for bit,
+    /// with and without cavitation, at the default and another friction shape, under both hose
+    /// laws, with every channel's offset, both friction coefficients and the flow-meter gain
+    /// in the coefficients.
+    #[test]
+    fn predictions_are_the_row_by_row_ones_bit_for_bit() {
+        let (plain, stored, base, fluid, mut theta) = lab_run();
+        for (p, v) in [
+            (Param::Friction, 30.0),
+            (Param::Stribeck, 12.0),
+            (Param::ForceOffset, -3.5),
+            (Param::P1Offset, 250.0),
+            (Param::PSupplyOffset, -80.0),
+            (Param::FlowGain, 1.02),
+        ] {
+            theta[p.index()] = v;
+        }
+        let shapes = [
+            FrictionShape::default(),
+            FrictionShape {
+                stribeck_velocity_m_s: 0.04,
+                regularisation_velocity_m_s: 0.002,
+            },
+        ];
+        for cav in [None, Some(Cavitation::gaseous(70_000.0))] {
+            for (shape, hose) in shapes.iter().flat_map(|s| HoseLaw::ALL.map(|h| (*s, h))) {
+                let mut st = run_state(&plain, &base, &fluid, &theta, (cav, shape), None);
+                st.hose = hose;
+                let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0);
+                for ch in Channel::ALL {
+                    let want: Vec<u64> = (0..plain.data.time_s.len())
+                        .map(|i| {
+                            let (known, r) = row_of_block(&plain, &st, (ch, i), &used);
+                            let dot = r.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>();
+                            (known + dot).to_bits()
+                        })
+                        .collect();
+                    let got: Vec<u64> = predictions(&stored, &st, ch, &theta)
+                        .into_iter()
+                        .map(f64::to_bits)
+                        .collect();
+                    assert_eq!(got, want, "{ch:?}, {cav:?}, {shape:?}, {hose:?}");
+                }
+            }
+        }
     }
 }

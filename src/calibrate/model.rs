@@ -417,8 +417,9 @@ pub fn first_order_lag(time_s: &[f64], q: &[f64], tau_s: f64) -> Vec<f64> {
 /// ([`first_order_lag`]).
 struct StepDecays {
     tau_s: f64,
-    /// (bits of h, decay), filled in turn.
+    /// (bits of h, decay): the first `filled` slots, replaced in turn once all are.
     kept: [(u64, f64); STEP_DECAYS],
+    filled: usize,
     next: usize,
 }
 
@@ -429,8 +430,8 @@ impl StepDecays {
     fn new(tau_s: f64) -> Self {
         StepDecays {
             tau_s,
-            // No time step has these bits (a NaN's): every slot misses until filled.
-            kept: [(u64::MAX, 0.0); STEP_DECAYS],
+            kept: [(0, 0.0); STEP_DECAYS],
+            filled: 0,
             next: 0,
         }
     }
@@ -438,11 +439,12 @@ impl StepDecays {
     #[inline]
     fn at(&mut self, h: f64) -> f64 {
         let bits = h.to_bits();
-        if let Some((_, e)) = self.kept.iter().find(|(b, _)| *b == bits) {
+        if let Some((_, e)) = self.kept[..self.filled].iter().find(|(b, _)| *b == bits) {
             return *e;
         }
         let e = (-h / self.tau_s).exp();
         self.kept[self.next] = (bits, e);
+        self.filled = (self.filled + 1).min(STEP_DECAYS);
         self.next = (self.next + 1) % STEP_DECAYS;
         e
     }
@@ -993,6 +995,41 @@ fn unit_law(stribeck_velocity_m_s: f64, regularisation_velocity_m_s: f64) -> Cou
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The lag with its decays kept per distinct step is the lag with exp(-h / tau) at every
+    /// step, bit for bit: on a 100 Hz record's stamps (a few distinct steps, repeated) and on
+    /// irregular steps (more distinct ones than are kept).
+    #[test]
+    fn lag_with_kept_decays_is_the_direct_lag_bit_for_bit() {
+        let direct = |t: &[f64], q: &[f64], tau: f64| -> Vec<f64> {
+            let mut y = vec![q[0]];
+            for i in 1..q.len() {
+                let h = t[i] - t[i - 1];
+                let e = (-h / tau).exp();
+                let slope = (q[i] - q[i - 1]) / h;
+                let prev = y[i - 1];
+                y.push(q[i] - slope * tau + (prev - q[i - 1] + slope * tau) * e);
+            }
+            y
+        };
+        let uniform: Vec<f64> = (0..3000).map(|i| i as f64 * 0.01).collect();
+        let irregular: Vec<f64> = (0..3000)
+            .scan(0.0, |t, i| {
+                *t += 0.01 + 1e-4 * ((i * 37 % 41) as f64);
+                Some(*t)
+            })
+            .collect();
+        for t in [uniform, irregular] {
+            let q: Vec<f64> = t.iter().map(|&t| (1.3 * t).sin().max(0.0) * 1e-3).collect();
+            for tau in [0.05, 0.4, 3.0] {
+                let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(first_order_lag(&t, &q, tau)),
+                    bits(direct(&t, &q, tau))
+                );
+            }
+        }
+    }
     use crate::pump::prescribed::{evaluate, sinusoid};
 
     /// A 0.24 m, 3 s run with no measured channels at the instants of `k`, each standing for
