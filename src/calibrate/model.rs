@@ -413,40 +413,39 @@ pub fn first_order_lag(time_s: &[f64], q: &[f64], tau_s: f64) -> Vec<f64> {
     y
 }
 
-/// The first-order lag's decay exp(-h / tau) per time step h, the last few steps' kept
-/// ([`first_order_lag`]).
+/// The first-order lag's decay exp(-h / tau) per time step h, kept in a small direct-mapped
+/// table by the bits of h ([`first_order_lag`]): one comparison per step on a hit.
 struct StepDecays {
     tau_s: f64,
-    /// (bits of h, decay): the first `filled` slots, replaced in turn once all are.
-    kept: [(u64, f64); STEP_DECAYS],
-    filled: usize,
-    next: usize,
+    /// (bits of h, decay) per slot; a slot not yet filled holds `None`.
+    kept: [Option<(u64, f64)>; STEP_DECAYS],
 }
 
-/// Distinct time steps [`StepDecays`] keeps.
-const STEP_DECAYS: usize = 16;
+/// Slots of [`StepDecays`] (a power of two).
+const STEP_DECAYS: usize = 64;
 
 impl StepDecays {
     fn new(tau_s: f64) -> Self {
         StepDecays {
             tau_s,
-            kept: [(0, 0.0); STEP_DECAYS],
-            filled: 0,
-            next: 0,
+            kept: [None; STEP_DECAYS],
         }
     }
 
     #[inline]
     fn at(&mut self, h: f64) -> f64 {
         let bits = h.to_bits();
-        if let Some((_, e)) = self.kept[..self.filled].iter().find(|(b, _)| *b == bits) {
-            return *e;
+        // Fibonacci hashing: the top bits of the product mix the low mantissa bits in which
+        // a record's steps differ.
+        let slot = (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize % STEP_DECAYS;
+        match self.kept[slot] {
+            Some((b, e)) if b == bits => e,
+            _ => {
+                let e = (-h / self.tau_s).exp();
+                self.kept[slot] = Some((bits, e));
+                e
+            }
         }
-        let e = (-h / self.tau_s).exp();
-        self.kept[self.next] = (bits, e);
-        self.filled = (self.filled + 1).min(STEP_DECAYS);
-        self.next = (self.next + 1) % STEP_DECAYS;
-        e
     }
 }
 
@@ -799,7 +798,7 @@ pub fn row_of(
         }
     }
     let known = st.basis.zero.value(ch, v, a, c);
-    let g = shaped_friction(st, ch, v);
+    let g = shaped_friction(st, ch, v, used);
     for (p, b) in &st.basis.unit {
         if used[p.index()] {
             r[p.index()] = match (p, g) {
@@ -856,7 +855,7 @@ pub(crate) fn predictions(
             let mut ext = [0.0; EXTENDED];
             ext[..values.len()].copy_from_slice(values);
             ext[ONE] = 1.0;
-            if let Some(g) = shaped_friction(st, ch, run.velocity_m_s[i]) {
+            if let Some(g) = shaped_friction(st, ch, run.velocity_m_s[i], &used) {
                 ext[SHAPED] = g[0];
                 ext[SHAPED + 1] = g[1];
             }
@@ -916,7 +915,7 @@ fn free_row(
 ) -> (f64, [f64; NP]) {
     let mut r = [0.0; NP];
     let known = values[0];
-    let g = shaped_friction(st, ch, v);
+    let g = shaped_friction(st, ch, v, used);
     for ((p, _), &stored) in st.basis.unit.iter().zip(&values[1..]) {
         if used[p.index()] {
             r[p.index()] = match (p, g) {
@@ -937,8 +936,10 @@ fn free_row(
 /// the unit pumps' rod force minus the zero pump's gives the same up to round-off (the
 /// friction force depends on the velocity alone, not on the chamber states).
 #[inline]
-fn shaped_friction(st: &RunState, ch: Channel, v: f64) -> Option<[f64; 2]> {
-    (ch == Channel::Force && st.basis.shape != FrictionShape::default())
+fn shaped_friction(st: &RunState, ch: Channel, v: f64, used: &[bool; NP]) -> Option<[f64; 2]> {
+    // Not evaluated when neither friction column is used (a tanh and an exp per sample).
+    let needed = used[Param::Friction.index()] || used[Param::Stribeck.index()];
+    (ch == Channel::Force && needed && st.basis.shape != FrictionShape::default())
         .then(|| friction_columns(st.basis.shape, v))
 }
 
