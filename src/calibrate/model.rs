@@ -838,7 +838,7 @@ pub(crate) fn predictions(
     let Some(stored) = stored else {
         return (0..n).map(slow).collect();
     };
-    let map = FreeColumns::new(st, ch, &used);
+    let map = FreeColumns::new(st, ch, theta);
     (0..n)
         .map(|i| {
             let shared = st.shares.get(i).is_some_and(Option::is_some);
@@ -858,6 +858,15 @@ pub(crate) fn predictions(
             if let Some(g) = shaped_friction(st, ch, run.velocity_m_s[i], &used) {
                 ext[SHAPED] = g[0];
                 ext[SHAPED + 1] = g[1];
+            }
+            // The terms of the coefficients at 0 are zeros: adding a zero to a nonzero partial
+            // sum changes nothing, and a zero partial sum only in its sign, which a nonzero
+            // term then overrides. So the used terms alone give the same number, but for the
+            // sign of a zero result, which the whole sum settles.
+            let used_terms = map.used.iter().map(|&(q, b)| ext[q] * b).sum::<f64>();
+            let v = values[0] + used_terms;
+            if v != 0.0 {
+                return v;
             }
             values[0]
                 + map
@@ -881,10 +890,13 @@ const EXTENDED: usize = SHAPED + 2;
 /// position in [`predictions`]' extended row: per coefficient, in coefficient order.
 struct FreeColumns {
     src: [usize; NP],
+    /// (position, coefficient) of the coefficients not at 0, in coefficient order.
+    used: Vec<(usize, f64)>,
 }
 
 impl FreeColumns {
-    fn new(st: &RunState, ch: Channel, used: &[bool; NP]) -> Self {
+    fn new(st: &RunState, ch: Channel, theta: &[f64; NP]) -> Self {
+        let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0);
         let mut src = [ZERO; NP];
         let shaped = ch == Channel::Force && st.basis.shape != FrictionShape::default();
         for (q, (p, _)) in st.basis.unit.iter().enumerate() {
@@ -899,7 +911,11 @@ impl FreeColumns {
         if let Some(off) = Param::offset_of(ch) {
             src[off.index()] = ONE;
         }
-        FreeColumns { src }
+        let used = (0..NP)
+            .filter(|&j| used[j])
+            .map(|j| (src[j], theta[j]))
+            .collect();
+        FreeColumns { src, used }
     }
 }
 
