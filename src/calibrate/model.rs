@@ -787,15 +787,9 @@ pub fn row_of(
     }
     let mut r = [0.0; NP];
     let (v, a) = (run.velocity_m_s[i], run.acceleration_m_s2[i]);
-    let c = if ch == Channel::PSupply {
-        st.hose.supply_states(c)
-    } else {
-        c
-    };
-    if c == [false, false] {
-        if let Some(values) = run.free_rows.as_deref().and_then(|f| f.at(ch, i)) {
-            return free_row(st, (ch, v, a), used, values);
-        }
+    let c = channel_states(st, ch, c);
+    if let Some(values) = stored_row(run, (ch, i, c)) {
+        return free_row(st, (ch, v, a), used, values);
     }
     let known = st.basis.zero.value(ch, v, a, c);
     let g = shaped_friction(st, ch, v, used);
@@ -831,25 +825,18 @@ pub(crate) fn predictions(
         let (known, r) = row_of_block(run, st, (ch, i), &used);
         known + r.iter().zip(theta.iter()).map(|(a, b)| a * b).sum::<f64>()
     };
-    let stored = match (ch, run.free_rows.as_deref()) {
-        (Channel::Flow, _) | (_, None) => None,
-        (_, Some(f)) => Some(&f.rows[ch.index()]).filter(|r| r.len() == n),
-    };
-    let Some(stored) = stored else {
+    if ch == Channel::Flow || run.free_rows.is_none() {
         return (0..n).map(slow).collect();
-    };
+    }
     let map = FreeColumns::new(st, ch, theta);
     (0..n)
         .map(|i| {
+            // What `row_of_block` reads from the stored rows, read from them here.
             let shared = st.shares.get(i).is_some_and(Option::is_some);
-            let c = match ch {
-                Channel::PSupply => st.hose.supply_states(st.clamped[i]),
-                _ => st.clamped[i],
-            };
-            if shared || c != [false, false] {
+            let c = channel_states(st, ch, st.clamped[i]);
+            let Some(values) = stored_row(run, (ch, i, c)).filter(|_| !shared) else {
                 return slow(i);
-            }
-            let values = &stored[i];
+            };
             // The stored row, then 0, 1 and the friction columns at the trial's shape: each
             // coefficient's column is one of them ([`FreeColumns`]).
             let mut ext = [0.0; EXTENDED];
@@ -917,6 +904,25 @@ impl FreeColumns {
             .collect();
         FreeColumns { src, used }
     }
+}
+
+/// The chamber states a channel's row is taken at, from the chambers' `c`: the inlet hose
+/// sensor's law decides for the supply pressure ([`HoseLaw::supply_states`]).
+#[inline]
+fn channel_states(st: &RunState, ch: Channel, c: [bool; 2]) -> [bool; 2] {
+    match ch {
+        Channel::PSupply => st.hose.supply_states(c),
+        _ => c,
+    }
+}
+
+/// The stored row ([`super::free_rows`]) of channel `ch` at sample `i` when its states `c`
+/// ([`channel_states`]) clamp nothing and the run keeps its rows.
+#[inline]
+fn stored_row(run: &PreparedRun, (ch, i, c): (Channel, usize, [bool; 2])) -> Option<&FreeRow> {
+    (c == [false, false])
+        .then(|| run.free_rows.as_deref().and_then(|f| f.at(ch, i)))
+        .flatten()
 }
 
 /// [`row_of`] with no chamber clamped from the run's stored values ([`super::free_rows`]): the
