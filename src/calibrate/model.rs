@@ -828,7 +828,7 @@ pub(crate) fn predictions(
     if ch == Channel::Flow || run.free_rows.is_none() {
         return (0..n).map(slow).collect();
     }
-    let map = FreeColumns::new(st, ch, theta);
+    let map = FreeColumns::new(st, ch, theta, &used);
     (0..n)
         .map(|i| {
             // What `row_of_block` reads from the stored rows, read from them here.
@@ -882,8 +882,8 @@ struct FreeColumns {
 }
 
 impl FreeColumns {
-    fn new(st: &RunState, ch: Channel, theta: &[f64; NP]) -> Self {
-        let used: [bool; NP] = std::array::from_fn(|j| theta[j] != 0.0);
+    /// The map at coefficients `theta`, `used` saying which are not at 0.
+    fn new(st: &RunState, ch: Channel, theta: &[f64; NP], used: &[bool; NP]) -> Self {
         let mut src = [ZERO; NP];
         let shaped = ch == Channel::Force && st.basis.shape != FrictionShape::default();
         for (q, (p, _)) in st.basis.unit.iter().enumerate() {

@@ -342,8 +342,8 @@ impl<'a> TrialLayout<'a> {
         &self,
         (m, (p0, p1), (samples, stride), (sign, peak)): SumsJob,
     ) -> Stats {
-        let mut yty = 0.0;
-        let mut xty_o = [0.0; NO];
+        // With no friction coefficient fixed the target is unchanged: the changes of y'Wy and
+        // of the other coefficients' X'Wy are zeros (left out; the statistics start at 0).
         let mut xtx_of = [[0.0; 2]; NO];
         let mut xty_f = [0.0; 2];
         let mut xtx_ff = [[0.0; 2]; 2];
@@ -352,17 +352,14 @@ impl<'a> TrialLayout<'a> {
         for (c, (&sgn, &pk)) in rows {
             let (w, t) = (c[0], c[1]);
             let g = [sgn, pk * sgn];
-            let tp = t;
-            yty += w * (tp * tp - t * t);
             let x: &[f64; NO] = c[3..3 + NO].try_into().expect("stride");
             for q in 0..NO {
                 let wx = w * x[q];
-                xty_o[q] += wx * (tp - t);
                 xtx_of[q][0] += wx * g[0];
                 xtx_of[q][1] += wx * g[1];
             }
             for k in 0..2 {
-                xty_f[k] += w * g[k] * tp;
+                xty_f[k] += w * g[k] * t;
                 for l in 0..2 {
                     if pos[l] >= pos[k] {
                         xtx_ff[k][l] += w * g[k] * g[l];
@@ -371,9 +368,7 @@ impl<'a> TrialLayout<'a> {
             }
         }
         let mut d = Stats::new(m);
-        d.yty += yty;
         for (q, &a) in self.others.iter().enumerate() {
-            d.xty[a] += xty_o[q];
             for (k, &pc) in pos.iter().enumerate() {
                 d.xtx[a.min(pc)][a.max(pc)] += xtx_of[q][k];
             }
