@@ -165,8 +165,8 @@ impl CostFunction for Wrap<'_> {
 
 /// Grid scan of `f` on [lo, hi], then Brent on the bracket around the best grid point.
 pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64, f64) {
-    let (x, fx, _) = search_1d_edge(f, lo, hi, grid);
-    (x, fx)
+    let g = Scan::of(f, lo, hi, grid);
+    g.refined(f)
 }
 
 /// Most times [`search_window`] moves its window, and the relative fall of the objective
@@ -174,12 +174,24 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
 const MAX_WINDOW_SHIFTS: usize = 4;
 const WINDOW_IMPROVEMENT: f64 = 1e-9;
 
-/// Search `f` on a window of half-width `w` around `x0` (8 grid intervals, then Brent) inside
-/// `bounds`; while the best grid point lies on an edge of the window that is not a bound, the
-/// window is moved there, twice as wide, and searched again (the optimum moved further than
-/// the window).
+/// Search `f` on a window of half-width `w` around `x0` (8 grid intervals) inside `bounds`;
+/// while the best grid point lies on an edge of the window that is not a bound, the window is
+/// moved there, twice as wide, and scanned again (the optimum moved further than the window).
+/// Brent then refines the bracket around the best grid point of all the windows: once, not in
+/// each window passed through. A point a moved window shares with an earlier one (to
+/// [`SAME_POINT`] of the range) takes that point and its value instead of a new evaluation.
 pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f64)) -> f64 {
-    let mut best = (x0, f64::INFINITY);
+    let seen = std::cell::RefCell::new(Vec::<(f64, f64)>::new());
+    let near = SAME_POINT * (hi - lo);
+    let known = |x: f64| -> (f64, f64) {
+        let hit = seen.borrow().iter().copied().find(|p| (p.0 - x).abs() <= near);
+        hit.unwrap_or_else(|| {
+            let v = (x, f(x));
+            seen.borrow_mut().push(v);
+            v
+        })
+    };
+    let mut best: Option<Scan> = None;
     let (mut centre, mut w) = (x0, w);
     for shift in 0..=MAX_WINDOW_SHIFTS {
         // Each move doubles the window: a long walk (the optimum far away) takes few moves.
@@ -187,25 +199,30 @@ pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f6
             w *= 2.0;
         }
         let (a, b) = ((centre - w).max(lo), (centre + w).min(hi));
-        let (x, fx, edge) = search_1d_edge(f, a, b, 8);
+        let scan = Scan::with(&known, a, b, 8);
         // Moved on only for a real fall: on a plateau (a release pressure below every
         // chamber's pressure clamps nothing) chi^2 differs only by round-off.
-        let improved = !best.1.is_finite() || fx < best.1 - WINDOW_IMPROVEMENT * best.1.abs();
-        if improved {
-            best = (x, fx);
-        }
-        let open_edge = match edge {
+        let improved = best
+            .as_ref()
+            .is_none_or(|b| scan.fx() < b.fx() - WINDOW_IMPROVEMENT * b.fx().abs());
+        let open_edge = match scan.edge() {
             Some(Edge::Low) => a > lo,
             Some(Edge::High) => b < hi,
             None => false,
         };
+        centre = scan.x();
+        if improved {
+            best = Some(scan);
+        }
         if !(improved && open_edge) {
             break;
         }
-        centre = x;
     }
-    best.0
+    best.map_or(x0, |b| b.refined(f).0)
 }
+
+/// Points closer than this share of a search's range are one point ([`search_window`]).
+const SAME_POINT: f64 = 1e-9;
 
 /// The end of the grid where a scan's best point lies.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -214,14 +231,74 @@ enum Edge {
     High,
 }
 
-/// `f` on `grid` intervals of [lo, hi]: the index of the best point, the points and values.
-fn scan(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (usize, Vec<f64>, Vec<f64>) {
-    let xs = grid_points(lo, hi, grid);
-    let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
-    (best_index(&fs), xs, fs)
+/// A grid scan: the points (`grid` intervals of [lo, hi]), their values and the best's index.
+struct Scan {
+    xs: Vec<f64>,
+    fs: Vec<f64>,
+    k: usize,
 }
 
-/// The `grid + 1` points of [`scan`] on [lo, hi].
+impl Scan {
+    fn of(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> Scan {
+        Scan::with(&|x| (x, f(x)), lo, hi, grid)
+    }
+
+    /// The scan with each grid point's (point, value) from `at` (which may answer an
+    /// earlier point the same to round-off).
+    fn with(at: &dyn Fn(f64) -> (f64, f64), lo: f64, hi: f64, grid: usize) -> Scan {
+        let (xs, fs): (Vec<f64>, Vec<f64>) = grid_points(lo, hi, grid).into_iter().map(at).unzip();
+        Scan {
+            k: best_index(&fs),
+            xs,
+            fs,
+        }
+    }
+
+    fn x(&self) -> f64 {
+        self.xs[self.k]
+    }
+
+    fn fx(&self) -> f64 {
+        self.fs[self.k]
+    }
+
+    /// The end of the grid the best point is at, if any.
+    fn edge(&self) -> Option<Edge> {
+        if self.k == 0 {
+            Some(Edge::Low)
+        } else if self.k + 1 == self.xs.len() {
+            Some(Edge::High)
+        } else {
+            None
+        }
+    }
+
+    /// Brent on the bracket around the best grid point: the better of its result and that
+    /// point, with its value.
+    fn refined(&self, f: &dyn Fn(f64) -> f64) -> (f64, f64) {
+        let last = self.xs.len() - 1;
+        let (a, b) = (self.xs[self.k.saturating_sub(1)], self.xs[(self.k + 1).min(last)]);
+        let mut best = (self.x(), self.fx());
+        // Tolerance 1e-4 of the grid's range: far below the parameters' uncertainties (the
+        // release pressure's chi^2 is piecewise smooth between chamber-state changes, where a
+        // finer tolerance only spends evaluations).
+        let span = self.xs[last] - self.xs[0];
+        let solver = BrentOpt::new(a, b).set_tolerance(1e-8, 1e-4 * span);
+        if let Ok(res) = Executor::new(Wrap(f), solver)
+            .configure(|s| s.max_iters(15))
+            .run()
+        {
+            if let Some(x) = res.state().best_param {
+                if res.state().best_cost < best.1 {
+                    best = (x, res.state().best_cost);
+                }
+            }
+        }
+        best
+    }
+}
+
+/// The `grid + 1` points of a scan on [lo, hi].
 fn grid_points(lo: f64, hi: f64, grid: usize) -> Vec<f64> {
     (0..=grid)
         .map(|k| lo + (hi - lo) * k as f64 / grid as f64)
@@ -239,40 +316,6 @@ fn best_index(fs: &[f64]) -> usize {
     k
 }
 
-/// [`search_1d`], also saying whether the best grid point was an end of the grid.
-fn search_1d_edge(
-    f: &dyn Fn(f64) -> f64,
-    lo: f64,
-    hi: f64,
-    grid: usize,
-) -> (f64, f64, Option<Edge>) {
-    let (k, xs, fs) = scan(f, lo, hi, grid);
-    let (a, b) = (xs[k.saturating_sub(1)], xs[(k + 1).min(grid)]);
-    let mut best = (xs[k], fs[k]);
-    // Tolerance 1e-4 of the range: far below the parameters' uncertainties (the release
-    // pressure's chi^2 is piecewise smooth between chamber-state changes, where a finer
-    // tolerance only spends evaluations).
-    let solver = BrentOpt::new(a, b).set_tolerance(1e-8, 1e-4 * (hi - lo));
-    if let Ok(res) = Executor::new(Wrap(f), solver)
-        .configure(|s| s.max_iters(15))
-        .run()
-    {
-        if let Some(x) = res.state().best_param {
-            if res.state().best_cost < best.1 {
-                best = (x, res.state().best_cost);
-            }
-        }
-    }
-    let edge = if k == 0 {
-        Some(Edge::Low)
-    } else if k == grid {
-        Some(Edge::High)
-    } else {
-        None
-    };
-    (best.0, best.1, edge)
-}
-
 /// Which inner parameters a fit searches.
 #[derive(Debug, Clone, Copy)]
 struct Searched {
@@ -286,6 +329,15 @@ struct Searched {
     /// Whether the training chi^2 of the result is needed (several cavitation limits are
     /// compared by it); otherwise it is not computed.
     compare: bool,
+}
+
+impl Searched {
+    /// Whether every inner parameter searched starts warm.
+    fn all_warm(&self) -> bool {
+        (!self.flow || self.warm.flow)
+            && (!self.shape || self.warm.shape)
+            && (self.persistence.is_none() || self.warm.cavitation)
+    }
 }
 
 /// Which inner parameters start warm (see [`Searched::warm`]).
@@ -359,7 +411,9 @@ fn search_inner(
             });
         }
         theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
-        if sweep >= 1 && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
+        // A search that started at an optimum found before (every parameter warm) and did
+        // not move from it has converged in its first sweep.
+        if (sweep >= 1 || what.all_warm()) && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
             break;
         }
     }

@@ -151,8 +151,10 @@ pub fn fit_motion(time_s: &[f64], position_m: &[f64], period_s: f64) -> MotionFi
     // Resolution of the frequency over the record; search +-2 % but at least a few bins.
     let span = (0.02 * w0).max(2.0 * PI / duration * 0.5).min(0.2 * w0);
     let mut omega = w0;
-    // Coarse scan first (the SSE has side lobes), then Brent on the best bracket.
-    let steps = 16;
+    // Coarse scan first (the SSE has side lobes about 2 pi / duration apart), a quarter of a
+    // lobe per step (4 to 16 steps), then Brent on the best bracket.
+    let lobe = 2.0 * PI / duration;
+    let steps = ((2.0 * span / (0.25 * lobe)).ceil() as usize).clamp(4, 16);
     let mut best = (f64::INFINITY, w0);
     for j in 0..=steps {
         let w = w0 - span + 2.0 * span * j as f64 / steps as f64;
