@@ -3,18 +3,19 @@
 //! All channels present are fitted jointly, each weighted by 1/sigma^2 with sigma its noise
 //! floor, so that chi^2 = sum (residual / sigma)^2. The linear coefficients are a bounded
 //! least-squares QP ([`super::qp`]); the inner nonlinear parameters (cavitation release
-//! pressure, flow-meter time constant) are found by a grid scan followed by argmin's `BrentOpt`
-//! on the bracket around the best grid point, the linear coefficients being re-solved at each
-//! trial value. Cavitation's chamber states depend on the coefficients, so that search is
+//! pressure, flow-meter time constant) are found by a grid scan followed by Brent's method
+//! seeded with the bracket around the best grid point ([`super::bracket`]), the linear
+//! coefficients being re-solved at each trial value. Cavitation's chamber states depend on the coefficients, so that search is
 //! repeated once with the updated coefficients (a fixed-point sweep).
 
+use super::bracket::{brent_seeded, Bracket};
 use super::campaign::Channel;
 use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
 use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
 use super::linear::shared_free_stats;
 use super::linear::Problem;
 use super::linear::{accumulate, chi2_at, free_stats, full_theta, linear, solve, Inner, Linear};
-use super::linear::{chi2_at_with, ClampSweep};
+use super::linear::{chi2_at_with, linear_with, ClampSweep};
 pub use super::linear::{status_for, Context, Stats, Status, NOISE_FLOOR_SHARE};
 use super::model::{
     predictions, pump_for, run_state, FrictionShape, HoseLaw, Param, PreparedRun, RunState,
@@ -26,8 +27,6 @@ use super::trials::{FlowTrials, ShapeTrials};
 use crate::error::Result;
 use crate::pump::prescribed::lowest_filling_pressure_pa;
 use crate::pump::{Cavitation, CoulombFriction};
-use argmin::core::{CostFunction, Executor};
-use argmin::solver::brent::BrentOpt;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -153,16 +152,6 @@ impl Fit {
     }
 }
 
-struct Wrap<'a>(&'a dyn Fn(f64) -> f64);
-
-impl CostFunction for Wrap<'_> {
-    type Param = f64;
-    type Output = f64;
-    fn cost(&self, x: &f64) -> std::result::Result<f64, argmin::core::Error> {
-        Ok((self.0)(*x))
-    }
-}
-
 /// Grid scan of `f` on [lo, hi], then Brent on the bracket around the best grid point.
 pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64, f64) {
     let g = Scan::of(f, lo, hi, grid);
@@ -174,9 +163,15 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
 const MAX_WINDOW_SHIFTS: usize = 4;
 const WINDOW_IMPROVEMENT: f64 = 1e-9;
 
-/// Search `f` on a window of half-width `w` around `x0` (8 grid intervals) inside `bounds`;
-/// while the best grid point lies on an edge of the window that is not a bound, the window is
-/// moved there, twice as wide, and scanned again (the optimum moved further than the window).
+/// Grid intervals of a [`search_window`] window: its points a half-width apart, as far apart
+/// as the grid of the first (cold) search whose optimum it starts from; the seeded Brent
+/// ([`Scan::refined`]) takes the bracket from there.
+const WINDOW_INTERVALS: usize = 4;
+
+/// Search `f` on a window of half-width `w` around `x0` ([`WINDOW_INTERVALS`] grid intervals)
+/// inside `bounds`; while the best grid point lies on an edge of the window that is not a
+/// bound, the window is moved there, twice as wide, and scanned again (the optimum moved
+/// further than the window).
 /// Brent then refines the bracket around the best grid point of all the windows: once, not in
 /// each window passed through. A point a moved window shares with an earlier one (to
 /// [`SAME_POINT`] of the range) takes that point and its value instead of a new evaluation.
@@ -184,7 +179,11 @@ pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f6
     let seen = std::cell::RefCell::new(Vec::<(f64, f64)>::new());
     let near = SAME_POINT * (hi - lo);
     let known = |x: f64| -> (f64, f64) {
-        let hit = seen.borrow().iter().copied().find(|p| (p.0 - x).abs() <= near);
+        let hit = seen
+            .borrow()
+            .iter()
+            .copied()
+            .find(|p| (p.0 - x).abs() <= near);
         hit.unwrap_or_else(|| {
             let v = (x, f(x));
             seen.borrow_mut().push(v);
@@ -199,7 +198,7 @@ pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f6
             w *= 2.0;
         }
         let (a, b) = ((centre - w).max(lo), (centre + w).min(hi));
-        let scan = Scan::with(&known, a, b, 8);
+        let scan = Scan::with(&known, a, b, WINDOW_INTERVALS);
         // Moved on only for a real fall: on a plateau (a release pressure below every
         // chamber's pressure clamps nothing) chi^2 differs only by round-off.
         let improved = best
@@ -220,6 +219,11 @@ pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f6
     }
     best.map_or(x0, |b| b.refined(f).0)
 }
+
+/// The change of a chi^2 (in noise units) below which a search's bracket is flat and not
+/// refined ([`Scan::refined`]): a hundredth of the unit a single sample's noise contributes,
+/// far below the margins candidates are judged by (several units).
+const FLAT_CHI2: f64 = 1e-2;
 
 /// Points closer than this share of a search's range are one point ([`search_window`]).
 const SAME_POINT: f64 = 1e-9;
@@ -273,28 +277,49 @@ impl Scan {
         }
     }
 
-    /// Brent on the bracket around the best grid point: the better of its result and that
-    /// point, with its value.
+    /// Brent on the bracket around the best grid point, seeded with the grid's three points
+    /// there ([`brent_seeded`]): the better of its result and that point, with its value. The objectives are chi^2 in noise units, so the curvature of
+    /// the three points around the best says the parameter's resolution (its standard error
+    /// sqrt(2 / chi^2'')); Brent stops at a tenth of it (but not before 1e-4 of the grid's
+    /// range), and is not run where the grid already resolves that well or where the
+    /// objective varies by less than [`FLAT_CHI2`] over the bracket (no point inside can fall
+    /// by more than about that: the objectives are smooth between the grid points).
     fn refined(&self, f: &dyn Fn(f64) -> f64) -> (f64, f64) {
         let last = self.xs.len() - 1;
-        let (a, b) = (self.xs[self.k.saturating_sub(1)], self.xs[(self.k + 1).min(last)]);
+        let (ka, kb) = (self.k.saturating_sub(1), (self.k + 1).min(last));
+        let (a, b) = (self.xs[ka], self.xs[kb]);
         let mut best = (self.x(), self.fx());
-        // Tolerance 1e-4 of the grid's range: far below the parameters' uncertainties (the
-        // release pressure's chi^2 is piecewise smooth between chamber-state changes, where a
-        // finer tolerance only spends evaluations).
+        if self.fs[ka].max(self.fs[kb]) - best.1 < FLAT_CHI2 {
+            return best;
+        }
         let span = self.xs[last] - self.xs[0];
-        let solver = BrentOpt::new(a, b).set_tolerance(1e-8, 1e-4 * span);
-        if let Ok(res) = Executor::new(Wrap(f), solver)
-            .configure(|s| s.max_iters(15))
-            .run()
-        {
-            if let Some(x) = res.state().best_param {
-                if res.state().best_cost < best.1 {
-                    best = (x, res.state().best_cost);
-                }
-            }
+        let tolerance = (1e-4 * span).max(0.1 * self.resolution().unwrap_or(0.0));
+        if tolerance >= 0.5 * (b - a) {
+            return best;
+        }
+        let bracket = Bracket {
+            a: (a, self.fs[ka]),
+            x: best,
+            b: (b, self.fs[kb]),
+        };
+        let found = brent_seeded(f, bracket, tolerance, 15);
+        if found.1 < best.1 {
+            best = found;
         }
         best
+    }
+
+    /// The standard error sqrt(2 / chi^2'') of the parameter from the curvature of the best
+    /// grid point and its two neighbours (equally spaced); `None` at an end of the grid or
+    /// where the three are not convex.
+    fn resolution(&self) -> Option<f64> {
+        let k = self.k;
+        if k == 0 || k + 1 == self.xs.len() {
+            return None;
+        }
+        let h = 0.5 * (self.xs[k + 1] - self.xs[k - 1]);
+        let curvature = (self.fs[k - 1] - 2.0 * self.fs[k] + self.fs[k + 1]) / (h * h);
+        (curvature > 0.0 && curvature.is_finite()).then(|| (2.0 / curvature).sqrt())
     }
 }
 
@@ -394,14 +419,17 @@ fn search_inner(
         if what.shape {
             inner.shape = search_shape(ctx, prob, (&theta_ref, inner), what.warm.shape, &search)?;
         }
+        // The release trials' chamber states, integrated only where they can clamp: also
+        // the states of the sweep's last fit (the same coefficients, shape and limit).
+        let mut clamps = None;
         if let Some(vp) = what.persistence {
             let cold = sweep == 0 && !what.warm.cavitation;
+            let trials = ClampSweep::new(ctx, &theta_ref, inner.shape, vp);
             let p = search_release(
                 ctx,
                 prob,
                 (what.shape, vp),
-                inner,
-                &theta_ref,
+                (inner, &theta_ref, &trials),
                 cold,
                 &search,
             );
@@ -409,8 +437,9 @@ fn search_inner(
                 release_pressure_pa: p,
                 void_persistence: vp,
             });
+            clamps = Some(trials);
         }
-        theta_ref = linear(ctx, prob, &theta_ref, inner)?.theta;
+        theta_ref = linear_with(ctx, prob, &theta_ref, inner, clamps.as_ref())?.theta;
         // A search that started at an optimum found before (every parameter warm) and did
         // not move from it has converged in its first sweep.
         if (sweep >= 1 || what.all_warm()) && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
@@ -462,8 +491,7 @@ fn search_release(
     ctx: &Context,
     prob: Problem,
     (shape_searched, vp): (bool, f64),
-    inner: Inner,
-    theta_ref: &[f64; NP],
+    (inner, theta_ref, sweep): (Inner, &[f64; NP], &ClampSweep),
     cold: bool,
     search: Search1d,
 ) -> f64 {
@@ -479,8 +507,8 @@ fn search_release(
     // same there (computed once).
     let floor = lowest_filling_pressure(ctx, theta_ref, inner.shape);
     let plateau = std::cell::OnceCell::new();
-    // Each trial integrates the chamber states only where they can clamp (the same states).
-    let sweep = ClampSweep::new(ctx, theta_ref, inner.shape, vp);
+    // Each trial integrates the chamber states only where they can clamp (`sweep`, at
+    // `theta_ref`, this sweep's shape and `vp`: the same states).
     let at = |p: f64| {
         let inner = Inner {
             cav: Some(Cavitation {
@@ -489,7 +517,7 @@ fn search_release(
             }),
             ..inner
         };
-        chi2_at_with(ctx, prob, inner, theta_ref, Some(&sweep))
+        chi2_at_with(ctx, prob, inner, theta_ref, Some(sweep))
     };
     let f = |p: f64| {
         if p <= floor {

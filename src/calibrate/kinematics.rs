@@ -3,11 +3,11 @@
 //! The actuator is position-controlled on a sinusoid, so the position of a run is fitted by
 //! least squares with the commanded frequency and its harmonics,
 //! x(t) = x0 + sum_k (a_k cos k w t + b_k sin k w t), k = 1..K, with w refined by a bounded
-//! 1-D search (argmin `BrentOpt`) within +-2 % of the nominal 2 pi / period. Velocity and
+//! 1-D search (a grid, then Brent's method seeded with its best bracket, [`super::bracket`])
+//! within +-2 % of the nominal 2 pi / period. Velocity and
 //! acceleration are the analytic derivatives of the fit: no differencing of raw samples.
 
-use argmin::core::{CostFunction, Executor};
-use argmin::solver::brent::BrentOpt;
+use super::bracket::{brent_seeded, Bracket};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -131,58 +131,31 @@ fn lsq(time_s: &[f64], x: &[f64], omega: f64) -> (DVector<f64>, f64) {
     (sol, sse.iter().sum())
 }
 
-struct OmegaCost<'a> {
-    t: &'a [f64],
-    x: &'a [f64],
-}
-
-impl CostFunction for OmegaCost<'_> {
-    type Param = f64;
-    type Output = f64;
-    fn cost(&self, omega: &f64) -> Result<f64, argmin::core::Error> {
-        Ok(lsq(self.t, self.x, *omega).1)
-    }
-}
-
 /// Fit the motion of a run whose nominal period is `period_s`.
 pub fn fit_motion(time_s: &[f64], position_m: &[f64], period_s: f64) -> MotionFit {
     let w0 = 2.0 * PI / period_s;
     let duration = time_s[time_s.len() - 1] - time_s[0];
     // Resolution of the frequency over the record; search +-2 % but at least a few bins.
     let span = (0.02 * w0).max(2.0 * PI / duration * 0.5).min(0.2 * w0);
-    let mut omega = w0;
     // Coarse scan first (the SSE has side lobes about 2 pi / duration apart), a quarter of a
-    // lobe per step (4 to 16 steps), then Brent on the best bracket.
+    // lobe per step (4 to 16 steps), then Brent seeded with the best step and its neighbours
+    // (the SSE is near a parabola within a quarter lobe of its minimum).
     let lobe = 2.0 * PI / duration;
     let steps = ((2.0 * span / (0.25 * lobe)).ceil() as usize).clamp(4, 16);
-    let mut best = (f64::INFINITY, w0);
-    for j in 0..=steps {
-        let w = w0 - span + 2.0 * span * j as f64 / steps as f64;
-        let sse = lsq(time_s, position_m, w).1;
-        if sse < best.0 {
-            best = (sse, w);
-        }
-    }
-    let h = 2.0 * span / steps as f64;
-    let solver = BrentOpt::new(best.1 - h, best.1 + h).set_tolerance(1e-10, 1e-10 * w0);
-    if let Ok(res) = Executor::new(
-        OmegaCost {
-            t: time_s,
-            x: position_m,
-        },
-        solver,
-    )
-    .configure(|s| s.max_iters(60))
-    .run()
-    {
-        if let Some(w) = res.state().best_param {
-            if res.state().best_cost <= best.0 {
-                omega = w;
-            } else {
-                omega = best.1;
-            }
-        }
-    }
+    let scan: Vec<(f64, f64)> = (0..=steps)
+        .map(|j| {
+            let w = w0 - span + 2.0 * span * j as f64 / steps as f64;
+            (w, lsq(time_s, position_m, w).1)
+        })
+        .collect();
+    let k = (0..scan.len()).fold(0, |k, j| if scan[j].1 < scan[k].1 { j } else { k });
+    let bracket = Bracket {
+        a: scan[k.saturating_sub(1)],
+        x: scan[k],
+        b: scan[(k + 1).min(steps)],
+    };
+    let sse_at = |w: f64| lsq(time_s, position_m, w).1;
+    let omega = brent_seeded(&sse_at, bracket, 1e-10 * w0, 60).0;
     let (sol, sse) = lsq(time_s, position_m, omega);
     let coeffs: Vec<(f64, f64)> = (1..=HARMONICS)
         .map(|k| (sol[2 * k - 1], sol[2 * k]))

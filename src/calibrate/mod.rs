@@ -2,6 +2,7 @@
 //! campaigns that test it (`wavepump synth-campaign`). Format and method: `docs/calibration.md`.
 
 pub mod blocks;
+mod bracket;
 pub mod campaign;
 mod clamp_blocks;
 pub mod clearance;
