@@ -13,12 +13,26 @@
 //! chamber is no longer clamped (its void collapsed). Everywhere else the states are the
 //! unclamped ones. Bit for bit [`chamber_states_at`] on the whole motion: a stretch starts at
 //! an unclamped instant with no void (where the step length does not enter the law), and ends
-//! at an unclamped instant, after which no void is left (`stretch_states_are_the_full_ones`).
+//! at an unclamped instant, after which no void is left
+//! (`skipped_release_trials_give_the_full_states_bit_for_bit`). The states are kept and given
+//! as the two columns the fit reads (clamped chambers, delivered flow), not as whole states.
 
 use crate::pump::prescribed::{
     chamber_states_at, lowest_filling_pressure_pa, ChamberState, Kinematics,
 };
 use crate::pump::Pump;
+
+/// The chamber states at the samples as the fit reads them: per sample, the chambers clamped
+/// and the delivered flow [m^3/s].
+pub(crate) type StateColumns = (Vec<[bool; 2]>, Vec<f64>);
+
+/// [`StateColumns`] of `states`.
+pub(crate) fn columns(states: Vec<ChamberState>) -> StateColumns {
+    states
+        .into_iter()
+        .map(|s| (s.clamped, s.delivered_m3_s))
+        .unzip()
+}
 
 /// Instants per block of [`ClampBlocks`].
 pub(crate) const CLAMP_BLOCK: usize = 64;
@@ -29,8 +43,8 @@ pub(crate) struct ClampBlocks {
     /// The lowest free filling-chamber pressure of each block of [`CLAMP_BLOCK`] instants of
     /// the motion the states are integrated on [Pa, absolute].
     lows: Vec<f64>,
-    /// The states at the samples with nothing clamped.
-    free: Vec<ChamberState>,
+    /// The chambers clamped and the delivered flow at the samples with nothing clamped.
+    free: StateColumns,
     /// Without `at` (every instant a sample: the gaseous limit), the instants 0, 1, ...
     every: Vec<usize>,
 }
@@ -55,19 +69,30 @@ impl ClampBlocks {
         // The unclamped states by the pump's own law, at a release pressure that clamps
         // nothing (the lowest filling pressure: a chamber clamps strictly below it).
         let floor = lows.iter().copied().fold(f64::INFINITY, f64::min);
-        let free = chamber_states_at(&with_release(floor), motion, at.unwrap_or(&every));
+        let free = columns(chamber_states_at(
+            &with_release(floor),
+            motion,
+            at.unwrap_or(&every),
+        ));
         ClampBlocks { lows, free, every }
+    }
+
+    /// The lowest free filling-chamber pressure over the motion [Pa, absolute]: a release
+    /// pressure at or below it clamps nothing.
+    pub(crate) fn lowest(&self) -> f64 {
+        self.lows.iter().copied().fold(f64::INFINITY, f64::min)
     }
 
     /// The states at the samples (`at` as given to [`ClampBlocks::new`]) under `pump`, the
     /// trial's, cavitating at release pressure `p_rel`: [`chamber_states_at`] on the whole
-    /// motion, bit for bit, integrated only on the stretches that can clamp.
+    /// motion, bit for bit, integrated only on the stretches that can clamp; as its
+    /// [`StateColumns`].
     pub(crate) fn states(
         &self,
         pump: &Pump,
         (motion, at): (&[Kinematics], Option<&[usize]>),
         p_rel: f64,
-    ) -> Vec<ChamberState> {
+    ) -> StateColumns {
         let at = at.unwrap_or(&self.every);
         let mut out = self.free.clone();
         let (n, mut b) = (motion.len(), 0);
@@ -93,7 +118,7 @@ fn stretch(
     (b, n): (usize, usize),
     lows: &[f64],
     p_rel: f64,
-    out: &mut [ChamberState],
+    out: &mut StateColumns,
 ) -> usize {
     let s = (b * CLAMP_BLOCK).saturating_sub(1);
     let mut e = ((b + 1) * CLAMP_BLOCK).min(n);
@@ -112,7 +137,10 @@ fn stretch(
         let states = chamber_states_at(pump, &motion[s..e], &local);
         let open = states.last().is_some_and(|st| st.clamped != [false, false]);
         if !open || e == n {
-            out[lo..hi].copy_from_slice(&states[..hi - lo]);
+            for (k, st) in states[..hi - lo].iter().enumerate() {
+                out.0[lo + k] = st.clamped;
+                out.1[lo + k] = st.delivered_m3_s;
+            }
             return e;
         }
         // Still clamped (a void not yet collapsed): twice as long, to a block's end.

@@ -278,18 +278,20 @@ impl Scan {
     }
 
     /// Brent on the bracket around the best grid point, seeded with the grid's three points
-    /// there ([`brent_seeded`]): the better of its result and that point, with its value. The objectives are chi^2 in noise units, so the curvature of
-    /// the three points around the best says the parameter's resolution (its standard error
-    /// sqrt(2 / chi^2'')); Brent stops at a tenth of it (but not before 1e-4 of the grid's
-    /// range), and is not run where the grid already resolves that well or where the
-    /// objective varies by less than [`FLAT_CHI2`] over the bracket (no point inside can fall
-    /// by more than about that: the objectives are smooth between the grid points).
+    /// there ([`brent_seeded`]): the better of its result and that point, with its value.
+    /// The objectives are chi^2 in noise units, so the curvature of the three points around
+    /// the best says the parameter's resolution (its standard error sqrt(2 / chi^2'')); Brent
+    /// stops at a tenth of it (but not before 1e-4 of the grid's range), and is not run where
+    /// the grid already resolves that well, where the objective varies by less than
+    /// [`FLAT_CHI2`] over the bracket (no point inside can fall by more than about that: the
+    /// objectives are smooth between the grid points), or where it rises from an end of the
+    /// grid that is the best point ([`Scan::rises_from_edge`]).
     fn refined(&self, f: &dyn Fn(f64) -> f64) -> (f64, f64) {
         let last = self.xs.len() - 1;
         let (ka, kb) = (self.k.saturating_sub(1), (self.k + 1).min(last));
         let (a, b) = (self.xs[ka], self.xs[kb]);
         let mut best = (self.x(), self.fx());
-        if self.fs[ka].max(self.fs[kb]) - best.1 < FLAT_CHI2 {
+        if self.fs[ka].max(self.fs[kb]) - best.1 < FLAT_CHI2 || self.rises_from_edge() {
             return best;
         }
         let span = self.xs[last] - self.xs[0];
@@ -307,6 +309,23 @@ impl Scan {
             best = found;
         }
         best
+    }
+
+    /// Whether the best point is at an end of the grid and the objective rises from there
+    /// into the grid: the slope at the end of the parabola through the three points there
+    /// points uphill inwards, so the minimum on the bracket is the end itself (a parameter at
+    /// its bound, or unresolved) and Brent would only spend evaluations approaching it.
+    fn rises_from_edge(&self) -> bool {
+        let (f, l) = (&self.fs, self.xs.len() - 1);
+        if l < 2 {
+            return false;
+        }
+        // The slope towards the interior, times twice the grid step.
+        match self.edge() {
+            Some(Edge::Low) => -3.0 * f[0] + 4.0 * f[1] - f[2] >= 0.0,
+            Some(Edge::High) => -3.0 * f[l] + 4.0 * f[l - 1] - f[l - 2] >= 0.0,
+            None => false,
+        }
     }
 
     /// The standard error sqrt(2 / chi^2'') of the parameter from the curvature of the best
@@ -504,8 +523,11 @@ fn search_release(
     let local = shape_searched.then(|| free_stats(ctx, prob.0, Some(inner.shape)));
     let prob = (prob.0, local.as_ref().or(prob.1));
     // A release pressure at or below every filling pressure clamps nothing: chi^2 is the
-    // same there (computed once).
-    let floor = lowest_filling_pressure(ctx, theta_ref, inner.shape);
+    // same there (computed once). The sweep's blocks know it (on the samples in the gaseous
+    // limit, which clamps only there).
+    let floor = sweep
+        .lowest()
+        .unwrap_or_else(|| lowest_filling_pressure(ctx, theta_ref, inner.shape));
     let plateau = std::cell::OnceCell::new();
     // Each trial integrates the chamber states only where they can clamp (`sweep`, at
     // `theta_ref`, this sweep's shape and `vp`: the same states).
@@ -1133,4 +1155,54 @@ pub fn unconstrained_baseline(ctx: &Context) -> Result<(f64, f64)> {
         t[Param::Damping.index()],
         if u > 0.0 { 1.0 / u.sqrt() } else { f64::NAN },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    /// `f` counting its evaluations.
+    fn counted(f: impl Fn(f64) -> f64) -> (impl Fn(f64) -> f64, std::rc::Rc<Cell<usize>>) {
+        let n = std::rc::Rc::new(Cell::new(0));
+        let m = n.clone();
+        (
+            move |x| {
+                m.set(m.get() + 1);
+                f(x)
+            },
+            n,
+        )
+    }
+
+    #[test]
+    fn a_search_finds_an_interior_minimum_to_a_tenth_of_its_resolution() {
+        // chi^2 = ((x - 0.3137) / 0.01)^2 + 40: a standard error of 0.01 sqrt 2.
+        let (f, n) = counted(|x: f64| ((x - 0.3137) / 0.01).powi(2) + 40.0);
+        let (x, fx) = search_1d(&f, 0.0, 1.0, 16);
+        assert!((x - 0.3137).abs() < 1e-3, "{x}");
+        assert!((fx - 40.0).abs() < 1e-2);
+        // The grid's 17 points and the parabola's vertex (a parabola: found at once).
+        assert!(n.get() <= 19, "{} evaluations", n.get());
+        // From a warm start two windows away: the window moves, then refines.
+        let x = search_window(&f, 0.42, 0.05, (0.0, 1.0));
+        assert!((x - 0.3137).abs() < 1e-3, "{x}");
+    }
+
+    #[test]
+    fn a_minimum_at_a_bound_is_the_bound_without_refinement() {
+        // Rising from the lower bound: the grid's points only.
+        let (f, n) = counted(|x: f64| 3.0 * x + (x - 0.2).powi(2));
+        let (x, _) = search_1d(&f, 0.0, 1.0, 16);
+        assert_eq!((x, n.get()), (0.0, 17));
+        // Falling to the upper bound of a window: its points only.
+        let (g, m) = counted(|x: f64| -x.powi(3));
+        assert_eq!(search_window(&g, 0.9, 0.1, (0.0, 1.0)), 1.0);
+        assert_eq!(m.get(), WINDOW_INTERVALS + 1, "the window's points only");
+        // A minimum just inside the bound is refined (the slope at the end points downhill
+        // inwards).
+        let h = |x: f64| ((x - 0.01) / 0.02).powi(2);
+        let (x, _) = search_1d(&h, 0.0, 1.0, 16);
+        assert!((x - 0.01).abs() < 2e-3, "{x}");
+    }
 }

@@ -809,6 +809,15 @@ impl ClampSweep {
         }
     }
 
+    /// The lowest free filling-chamber pressure of any run on the motion its states are
+    /// integrated on (a release pressure at or below it clamps nothing); `None` when a run
+    /// has no blocks.
+    pub(crate) fn lowest(&self) -> Option<f64> {
+        self.runs
+            .iter()
+            .try_fold(f64::INFINITY, |low, r| Some(low.min(r.as_ref()?.lowest())))
+    }
+
     /// Run `k`'s blocks when they hold for the states at `theta`, `cavitation` and `shape`
     /// (the sweep's coefficients, shape and void persistence); `None` otherwise.
     fn run(

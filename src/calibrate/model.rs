@@ -12,7 +12,7 @@
 //! are inner nonlinear parameters (they change the chamber states, not the columns).
 
 use super::campaign::{Channel, RunData};
-use super::clamp_blocks::ClampBlocks;
+use super::clamp_blocks::{columns, ClampBlocks};
 use super::kinematics::{fit_motion, MotionFit};
 use crate::pump::prescribed::{
     chamber_block_states, chamber_states, chamber_states_at, BlockState, Kinematics,
@@ -616,15 +616,15 @@ pub(crate) fn run_state_with(
     if voids && run.data.rows_per_sample > 1 {
         return block_run_state(run, pump, (base, fluid), (cavitation, shape), tau_s);
     }
-    let states = match (blocks, cavitation) {
+    let (clamped, flow) = match (blocks, cavitation) {
         (Some(b), Some(c)) => b.states(&pump, states_motion(run, voids), c.release_pressure_pa),
-        _ if voids => chamber_states_at(&pump, &run.fine_motion, &run.fine_at_sample),
-        _ => chamber_states(&pump, &run.sample_motion),
+        _ if voids => columns(chamber_states_at(
+            &pump,
+            &run.fine_motion,
+            &run.fine_at_sample,
+        )),
+        _ => columns(chamber_states(&pump, &run.sample_motion)),
     };
-    let (clamped, flow): (Vec<[bool; 2]>, Vec<f64>) = states
-        .into_iter()
-        .map(|s| (s.clamped, s.delivered_m3_s))
-        .unzip();
     let lagged = first_order_lag(&run.data.time_s, &flow, tau_s.unwrap_or(0.0));
     let ambiguous = (0..n)
         .map(|i| {
