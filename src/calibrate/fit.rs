@@ -158,6 +158,17 @@ pub fn search_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> (f64,
     g.refined(f)
 }
 
+/// A 1-D search's optimum and the parameter's resolution there: its standard error from the
+/// curvature of the grid around the best point ([`Scan::resolution`]; `None` at an end of the
+/// grid or where the objective is not convex there).
+type Resolved = (f64, Option<f64>);
+
+/// [`search_1d`]: the optimum and its resolution.
+fn search_1d_resolved(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, grid: usize) -> Resolved {
+    let g = Scan::of(f, lo, hi, grid);
+    (g.refined(f).0, g.resolution())
+}
+
 /// Most times [`search_window`] moves its window, and the relative fall of the objective
 /// needed to move it.
 const MAX_WINDOW_SHIFTS: usize = 4;
@@ -175,7 +186,17 @@ const WINDOW_INTERVALS: usize = 4;
 /// Brent then refines the bracket around the best grid point of all the windows: once, not in
 /// each window passed through. A point a moved window shares with an earlier one (to
 /// [`SAME_POINT`] of the range) takes that point and its value instead of a new evaluation.
-pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f64)) -> f64 {
+pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, bounds: (f64, f64)) -> f64 {
+    search_window_resolved(f, x0, w, bounds).0
+}
+
+/// [`search_window`]: the optimum and its resolution (from the window that found it).
+fn search_window_resolved(
+    f: &dyn Fn(f64) -> f64,
+    x0: f64,
+    w: f64,
+    (lo, hi): (f64, f64),
+) -> Resolved {
     let seen = std::cell::RefCell::new(Vec::<(f64, f64)>::new());
     let near = SAME_POINT * (hi - lo);
     let known = |x: f64| -> (f64, f64) {
@@ -217,7 +238,7 @@ pub fn search_window(f: &dyn Fn(f64) -> f64, x0: f64, w: f64, (lo, hi): (f64, f6
             break;
         }
     }
-    best.map_or(x0, |b| b.refined(f).0)
+    best.map_or((x0, None), |b| (b.refined(f).0, b.resolution()))
 }
 
 /// The change of a chi^2 (in noise units) below which a search's bracket is flat and not
@@ -409,9 +430,10 @@ fn search_inner(
     );
     let tau_hi = FLOW_LAG_RANGE_S.1;
     // The first sweep scans the whole range; the next ones only two grid steps either side
-    // of the last optimum (on a finer grid), which is where it moves. Cavitation's chamber
+    // of the last optimum, which is where it moves. Cavitation's chamber
     // states need a second sweep with the updated coefficients; the two coupled friction
-    // velocities need more, until neither moves by more than SWEEP_TOLERANCE of its range.
+    // velocities need more, until neither moves by more than SWEEP_TOLERANCE of its range
+    // (or SWEEP_RESOLUTION of its standard error, [`settled`]).
     let sweeps = if what.shape {
         MAX_SWEEPS
     } else if what.persistence.is_some() {
@@ -419,24 +441,27 @@ fn search_inner(
     } else {
         what.flow as usize
     };
+    // The friction velocities' resolutions at the last sweep's optima.
+    let mut shape_se = [None; 2];
     for sweep in 0..sweeps {
         let before = inner;
         let search =
             |f: &dyn Fn(f64) -> f64, x: f64, (lo, hi): (f64, f64), grid: usize, warm: bool| {
                 if sweep == 0 && !warm {
-                    search_1d(f, lo, hi, grid).0
+                    search_1d_resolved(f, lo, hi, grid)
                 } else {
-                    search_window(f, x, 2.0 * (hi - lo) / grid as f64, (lo, hi))
+                    search_window_resolved(f, x, 2.0 * (hi - lo) / grid as f64, (lo, hi))
                 }
             };
         if what.flow {
             let trials = FlowTrials::new(ctx, prob, &theta_ref, inner)?;
             let f = |t: f64| trials.chi2(t);
             let t0 = inner.tau.unwrap_or(0.0);
-            inner.tau = Some(search(&f, t0, FLOW_LAG_RANGE_S, 30, what.warm.flow));
+            inner.tau = Some(search(&f, t0, FLOW_LAG_RANGE_S, 30, what.warm.flow).0);
         }
         if what.shape {
-            inner.shape = search_shape(ctx, prob, (&theta_ref, inner), what.warm.shape, &search)?;
+            let searched = (&theta_ref, inner);
+            (inner.shape, shape_se) = search_shape(ctx, prob, searched, what.warm.shape, &search)?;
         }
         // The release trials' chamber states, integrated only where they can clamp: also
         // the states of the sweep's last fit (the same coefficients, shape and limit).
@@ -461,7 +486,8 @@ fn search_inner(
         theta_ref = linear_with(ctx, prob, &theta_ref, inner, clamps.as_ref())?.theta;
         // A search that started at an optimum found before (every parameter warm) and did
         // not move from it has converged in its first sweep.
-        if (sweep >= 1 || what.all_warm()) && settled(before, inner, (rel_lo, rel_hi), tau_hi) {
+        let ranges = ((rel_lo, rel_hi), tau_hi);
+        if (sweep >= 1 || what.all_warm()) && settled(before, inner, ranges, shape_se) {
             break;
         }
     }
@@ -473,19 +499,20 @@ fn search_inner(
     Ok((inner, theta_ref, chi2))
 }
 
-/// The signature of `search_inner`'s 1-D search: objective, start, range, grid, warm.
-type Search1d<'a> = &'a dyn Fn(&dyn Fn(f64) -> f64, f64, (f64, f64), usize, bool) -> f64;
+/// The signature of `search_inner`'s 1-D search: objective, start, range, grid, warm; the
+/// optimum and its resolution.
+type Search1d<'a> = &'a dyn Fn(&dyn Fn(f64) -> f64, f64, (f64, f64), usize, bool) -> Resolved;
 
 /// One sweep's search of the friction shape from `inner`'s (the Stribeck velocity, then the
 /// regularisation velocity at it), on cheap trials ([`ShapeTrials`]) at the coefficients
-/// `theta_ref`.
+/// `theta_ref`; with the two velocities' resolutions.
 fn search_shape(
     ctx: &Context,
     prob: Problem,
     (theta_ref, inner): (&[f64; NP], Inner),
     warm: bool,
     search: Search1d,
-) -> Result<FrictionShape> {
+) -> Result<(FrictionShape, [Option<f64>; 2])> {
     let with = |vs: f64, vr: f64| FrictionShape {
         stribeck_velocity_m_s: vs,
         regularisation_velocity_m_s: vr,
@@ -496,10 +523,10 @@ fn search_shape(
     );
     let trials = ShapeTrials::new(ctx, prob, theta_ref, inner)?;
     let f = |vs: f64| trials.chi2(with(vs, vr));
-    let vs = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, warm);
+    let (vs, vs_se) = search(&f, vs0, STRIBECK_VELOCITY_RANGE, 16, warm);
     let f = |vr: f64| trials.chi2(with(vs, vr));
-    let vr = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, warm);
-    Ok(with(vs, vr))
+    let (vr, vr_se) = search(&f, vr, REGULARISATION_VELOCITY_RANGE, 16, warm);
+    Ok((with(vs, vr), [vs_se, vr_se]))
 }
 
 /// One sweep's search of the cavitation release pressure at void persistence `vp` (the
@@ -578,7 +605,7 @@ fn search_release(
         Some(p) if p0 <= floor && f(p) < f(p0) => p,
         _ => p0,
     };
-    search(&f, start, (rel_lo, rel_hi), 24, true) // near the start
+    search(&f, start, (rel_lo, rel_hi), 24, true).0 // near the start
 }
 
 /// The lowest filling-chamber pressure of any run at coefficients `theta` (on the sub-steps the
@@ -599,22 +626,42 @@ fn lowest_filling_pressure(ctx: &Context, theta: &[f64; NP], shape: FrictionShap
 /// which a sweep ends the search.
 const MAX_SWEEPS: usize = 6;
 const SWEEP_TOLERANCE: f64 = 1e-3;
+/// The move, as a share of a friction velocity's standard error, below which a sweep leaves
+/// it settled ([`settled`]).
+const SWEEP_RESOLUTION: f64 = 0.1;
 
-/// Whether no inner parameter moved by more than [`SWEEP_TOLERANCE`] of its range.
-fn settled(a: Inner, b: Inner, (rel_lo, rel_hi): (f64, f64), tau_hi: f64) -> bool {
+/// Whether no inner parameter moved by more than [`SWEEP_TOLERANCE`] of its range; a
+/// friction velocity whose resolution `shape_se` is known also when it moved by no more than
+/// [`SWEEP_RESOLUTION`] of it (a velocity the data barely resolve, e.g. a Stribeck velocity
+/// without a Stribeck peak, creeps along a flat valley by more than a thousandth of its
+/// range per sweep, each move far inside its standard error).
+fn settled(
+    a: Inner,
+    b: Inner,
+    ((rel_lo, rel_hi), tau_hi): ((f64, f64), f64),
+    shape_se: [Option<f64>; 2],
+) -> bool {
     let close = |x: f64, y: f64, (lo, hi): (f64, f64)| (x - y).abs() <= SWEEP_TOLERANCE * (hi - lo);
+    let resolved = |x: f64, y: f64, se: Option<f64>| {
+        se.is_some_and(|se| (x - y).abs() <= SWEEP_RESOLUTION * se)
+    };
+    let close_shape = |x: f64, y: f64, range: (f64, f64), se: Option<f64>| {
+        close(x, y, range) || resolved(x, y, se)
+    };
     let p = |i: Inner| i.cav.map_or(0.0, |c| c.release_pressure_pa);
     close(p(a), p(b), (rel_lo, rel_hi))
         && close(a.tau.unwrap_or(0.0), b.tau.unwrap_or(0.0), (0.0, tau_hi))
-        && close(
+        && close_shape(
             a.shape.stribeck_velocity_m_s,
             b.shape.stribeck_velocity_m_s,
             STRIBECK_VELOCITY_RANGE,
+            shape_se[0],
         )
-        && close(
+        && close_shape(
             a.shape.regularisation_velocity_m_s,
             b.shape.regularisation_velocity_m_s,
             REGULARISATION_VELOCITY_RANGE,
+            shape_se[1],
         )
 }
 
