@@ -3,10 +3,11 @@
 //! All channels present are fitted jointly, each weighted by 1/sigma^2 with sigma its noise
 //! floor, so that chi^2 = sum (residual / sigma)^2. The linear coefficients are a bounded
 //! least-squares QP ([`super::qp`]); the inner nonlinear parameters (cavitation release
-//! pressure, flow-meter time constant) are found by a grid scan followed by Brent's method
-//! seeded with the bracket around the best grid point ([`super::bracket`]), the linear
-//! coefficients being re-solved at each trial value. Cavitation's chamber states depend on the coefficients, so that search is
-//! repeated once with the updated coefficients (a fixed-point sweep).
+//! pressure, flow-meter time constant, friction velocities) are found by a grid scan followed
+//! by Brent's method seeded with the bracket around the best grid point ([`super::bracket`]),
+//! the linear coefficients being re-solved at each trial value. Cavitation's chamber states
+//! depend on the coefficients, so that search is repeated with the updated coefficients (a
+//! fixed-point sweep).
 
 use super::bracket::{brent_seeded, Bracket};
 use super::campaign::Channel;
