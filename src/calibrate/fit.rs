@@ -704,9 +704,10 @@ fn cavitation_limits(ctx: &Context) -> Vec<Option<(f64, HoseLaw)>> {
     out
 }
 
-/// What a fit searches: the cavitation limits (void persistence and hose law; `None`: release pressure not
-/// searched), whether the flow-meter time constant and friction shape are, which of them
-/// start warm, the start values and the coefficients that give the first chamber states.
+/// What a fit searches: the cavitation limits (void persistence and hose law; `None`: release
+/// pressure not searched), whether the flow-meter time constant and friction shape are, which
+/// of them start warm, the start values and the coefficients that give the first chamber
+/// states.
 struct Plan {
     limits: Vec<Option<(f64, HoseLaw)>>,
     /// Per limit, the release pressure its search starts warm from (see [`Start::Hold`]).
