@@ -20,6 +20,30 @@ pub struct Bracket {
     pub b: (f64, f64),
 }
 
+impl Bracket {
+    /// The bracket of a grid scan (points `xs`, values `fs`) around its point `k`: `k` and its
+    /// neighbours, `k` itself on the side of an end of the grid.
+    pub fn around(xs: &[f64], fs: &[f64], k: usize) -> Bracket {
+        let (ka, kb) = (k.saturating_sub(1), (k + 1).min(xs.len() - 1));
+        Bracket {
+            a: (xs[ka], fs[ka]),
+            x: (xs[k], fs[k]),
+            b: (xs[kb], fs[kb]),
+        }
+    }
+}
+
+/// The index of the smallest of `fs` (the first of equals; 0 when all are NaN).
+pub fn best_index(fs: &[f64]) -> usize {
+    let mut k = 0;
+    for j in 1..fs.len() {
+        if fs[j] < fs[k] {
+            k = j;
+        }
+    }
+    k
+}
+
 /// The golden section's smaller share, (3 - sqrt 5) / 2.
 const GOLDEN: f64 = 0.381_966_011_250_105_1;
 

@@ -68,7 +68,7 @@ impl ClampBlocks {
         };
         // The unclamped states by the pump's own law, at a release pressure that clamps
         // nothing (the lowest filling pressure: a chamber clamps strictly below it).
-        let floor = lows.iter().copied().fold(f64::INFINITY, f64::min);
+        let floor = lowest_of(&lows);
         let free = columns(chamber_states_at(
             &with_release(floor),
             motion,
@@ -80,7 +80,7 @@ impl ClampBlocks {
     /// The lowest free filling-chamber pressure over the motion [Pa, absolute]: a release
     /// pressure at or below it clamps nothing.
     pub(crate) fn lowest(&self) -> f64 {
-        self.lows.iter().copied().fold(f64::INFINITY, f64::min)
+        lowest_of(&self.lows)
     }
 
     /// The states at the samples (`at` as given to [`ClampBlocks::new`]) under `pump`, the
@@ -107,6 +107,11 @@ impl ClampBlocks {
         }
         out
     }
+}
+
+/// The lowest of the blocks' lowest pressures (NaN blocks aside).
+fn lowest_of(lows: &[f64]) -> f64 {
+    lows.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
 /// Integrate the stretch that starts at block `b` (from the instant before it, unclamped with

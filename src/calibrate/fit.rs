@@ -9,7 +9,7 @@
 //! depend on the coefficients, so that search is repeated with the updated coefficients (a
 //! fixed-point sweep).
 
-use super::bracket::{brent_seeded, Bracket};
+use super::bracket::{best_index, brent_seeded, Bracket};
 use super::campaign::Channel;
 use super::library::{searches, Fitted, InnerSearch, LibraryEffect, FLOW_LAG_RANGE_S};
 use super::library::{REGULARISATION_VELOCITY_RANGE, STRIBECK_VELOCITY_RANGE};
@@ -309,23 +309,16 @@ impl Scan {
     /// objectives are smooth between the grid points), or where it rises from an end of the
     /// grid that is the best point ([`Scan::rises_from_edge`]).
     fn refined(&self, f: &dyn Fn(f64) -> f64) -> (f64, f64) {
-        let last = self.xs.len() - 1;
-        let (ka, kb) = (self.k.saturating_sub(1), (self.k + 1).min(last));
-        let (a, b) = (self.xs[ka], self.xs[kb]);
-        let mut best = (self.x(), self.fx());
-        if self.fs[ka].max(self.fs[kb]) - best.1 < FLAT_CHI2 || self.rises_from_edge() {
+        let bracket = Bracket::around(&self.xs, &self.fs, self.k);
+        let mut best = bracket.x;
+        if bracket.a.1.max(bracket.b.1) - best.1 < FLAT_CHI2 || self.rises_from_edge() {
             return best;
         }
-        let span = self.xs[last] - self.xs[0];
+        let span = self.xs[self.xs.len() - 1] - self.xs[0];
         let tolerance = (1e-4 * span).max(0.1 * self.resolution().unwrap_or(0.0));
-        if tolerance >= 0.5 * (b - a) {
+        if tolerance >= 0.5 * (bracket.b.0 - bracket.a.0) {
             return best;
         }
-        let bracket = Bracket {
-            a: (a, self.fs[ka]),
-            x: best,
-            b: (b, self.fs[kb]),
-        };
         let found = brent_seeded(f, bracket, tolerance, 15);
         if found.1 < best.1 {
             best = found;
@@ -369,17 +362,6 @@ fn grid_points(lo: f64, hi: f64, grid: usize) -> Vec<f64> {
     (0..=grid)
         .map(|k| lo + (hi - lo) * k as f64 / grid as f64)
         .collect()
-}
-
-/// The index of the smallest of `fs` (the first of equals).
-fn best_index(fs: &[f64]) -> usize {
-    let mut k = 0;
-    for j in 1..fs.len() {
-        if fs[j] < fs[k] {
-            k = j;
-        }
-    }
-    k
 }
 
 /// Which inner parameters a fit searches.
@@ -431,8 +413,8 @@ fn search_inner(
     );
     let tau_hi = FLOW_LAG_RANGE_S.1;
     // The first sweep scans the whole range; the next ones only two grid steps either side
-    // of the last optimum, which is where it moves. Cavitation's chamber
-    // states need a second sweep with the updated coefficients; the two coupled friction
+    // of the last optimum, which is where it moves. Cavitation's chamber states need a
+    // second sweep with the updated coefficients; the two coupled friction
     // velocities need more, until neither moves by more than SWEEP_TOLERANCE of its range
     // (or SWEEP_RESOLUTION of its standard error, [`settled`]).
     let sweeps = if what.shape {

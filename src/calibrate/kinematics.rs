@@ -4,10 +4,10 @@
 //! least squares with the commanded frequency and its harmonics,
 //! x(t) = x0 + sum_k (a_k cos k w t + b_k sin k w t), k = 1..K, with w refined by a bounded
 //! 1-D search (a grid, then Brent's method seeded with its best bracket, [`super::bracket`])
-//! within +-2 % of the nominal 2 pi / period. Velocity and
-//! acceleration are the analytic derivatives of the fit: no differencing of raw samples.
+//! within +-2 % of the nominal 2 pi / period. Velocity and acceleration are the analytic
+//! derivatives of the fit: no differencing of raw samples.
 
-use super::bracket::{brent_seeded, Bracket};
+use super::bracket::{best_index, brent_seeded, Bracket};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -142,18 +142,11 @@ pub fn fit_motion(time_s: &[f64], position_m: &[f64], period_s: f64) -> MotionFi
     // (the SSE is near a parabola within a quarter lobe of its minimum).
     let lobe = 2.0 * PI / duration;
     let steps = ((2.0 * span / (0.25 * lobe)).ceil() as usize).clamp(4, 16);
-    let scan: Vec<(f64, f64)> = (0..=steps)
-        .map(|j| {
-            let w = w0 - span + 2.0 * span * j as f64 / steps as f64;
-            (w, lsq(time_s, position_m, w).1)
-        })
+    let ws: Vec<f64> = (0..=steps)
+        .map(|j| w0 - span + 2.0 * span * j as f64 / steps as f64)
         .collect();
-    let k = (0..scan.len()).fold(0, |k, j| if scan[j].1 < scan[k].1 { j } else { k });
-    let bracket = Bracket {
-        a: scan[k.saturating_sub(1)],
-        x: scan[k],
-        b: scan[(k + 1).min(steps)],
-    };
+    let sse: Vec<f64> = ws.iter().map(|&w| lsq(time_s, position_m, w).1).collect();
+    let bracket = Bracket::around(&ws, &sse, best_index(&sse));
     let sse_at = |w: f64| lsq(time_s, position_m, w).1;
     let omega = brent_seeded(&sse_at, bracket, 1e-10 * w0, 60).0;
     let (sol, sse) = lsq(time_s, position_m, omega);
